@@ -1,0 +1,67 @@
+# flexbody — set-up, demo and tests. `make demo` and `make test` install what a fresh Debian machine lacks.
+SHELL := /bin/bash
+VENV ?= .venv
+PY := $(VENV)/bin/python
+PY_PACKAGES := numpy scipy h5py meshio gmsh ngsolve
+CARGO ?= cargo
+export FLEXBODY_PYTHON := $(abspath $(PY))
+
+.PHONY: all deps sysdeps pydeps build demo test lint fmt bench bench-reduce reference meshes clean-out
+
+all: build
+
+## System packages (Debian): HDF5 C library and pkg-config for the hdf5-metno crate.
+sysdeps:
+	@if ! pkg-config --exists hdf5 2>/dev/null || ! command -v pkg-config >/dev/null; then \
+	  echo "installing libhdf5-dev pkg-config (apt-get)"; \
+	  SUDO=$$( [ "$$(id -u)" = 0 ] || echo sudo ); \
+	  $$SUDO apt-get update -qq && DEBIAN_FRONTEND=noninteractive $$SUDO apt-get install -y -qq libhdf5-dev pkg-config >/dev/null; \
+	fi
+
+## Python venv with the reference and peer tools (never used on the product's path).
+pydeps: $(VENV)/.stamp
+$(VENV)/.stamp:
+	python3 -m venv $(VENV)
+	$(VENV)/bin/pip install -q --disable-pip-version-check $(PY_PACKAGES)
+	touch $@
+
+deps: sysdeps pydeps
+
+build: sysdeps
+	$(CARGO) build --release --workspace --bins
+
+## Reduce the bundled mesh to a body file (the simulate step joins when the runtime lands).
+demo: deps build
+	mkdir -p out
+	./target/release/reduce data/meshes/block_tet10.msh -o out/block.h5 --modes 12 --material steel
+	./target/release/reduce data/meshes/block_tet10.msh -o out/block_clamped.h5 --modes 10 --fix left
+	$(PY) -c "import h5py; f=h5py.File('out/block.h5'); print('out/block.h5:', dict(f.attrs)['format'], 'modes', f['modes/basis'].shape)"
+
+## All tests, release profile (heavy numerics). Python references are required here.
+test: deps
+	FLEXBODY_REQUIRE_PYTHON=1 $(CARGO) test --release --workspace --all-targets
+	FLEXBODY_REQUIRE_PYTHON=1 $(CARGO) test --release --workspace --doc
+
+lint:
+	$(CARGO) fmt --all -- --check
+	$(CARGO) clippy --workspace --all-targets -- -D warnings
+
+fmt:
+	$(CARGO) fmt --all
+
+## Regenerate committed data.
+meshes: pydeps
+	$(PY) scripts/make-meshes.py
+
+reference: pydeps
+	$(PY) tests/reference/ngsolve_block.py data/meshes/block_tet10.msh --order 2 -o tests/reference/ngsolve_block_tet10.json
+	$(PY) tests/reference/ngsolve_block.py data/meshes/block_tet4.msh --order 1 -o tests/reference/ngsolve_block_tet4.json
+	$(PY) tests/reference/beam_theory.py -o tests/reference/beam_theory_block.json
+
+## Benchmarks (not tests): write tables for BENCHMARKS.md.
+bench: bench-reduce
+bench-reduce: deps build
+	$(CARGO) run --release --bin bench-reduce -- --out bench-out
+
+clean-out:
+	rm -rf out bench-out

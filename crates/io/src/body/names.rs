@@ -1,0 +1,51 @@
+//! HDF5 names of the schema v1 groups, datasets and attributes, shared by writer and reader.
+
+pub const ATTR_FORMAT: &str = "format";
+pub const ATTR_VERSION: &str = "version";
+pub const ATTR_UNITS: &str = "units";
+pub const ATTR_DOF_ORDER: &str = "dof_order";
+pub const ATTR_CREATED_BY: &str = "created_by";
+pub const ATTR_SOURCE_SHA256: &str = "source_sha256";
+pub const ATTR_SOURCE_NAME: &str = "source_name";
+
+pub const MESH: &str = "mesh";
+pub const NODES: &str = "nodes";
+pub const NODE_TAGS: &str = "node_tags";
+pub const SURFACE: &str = "surface";
+pub const ELEMENTS: &str = "elements";
+pub const NODE_SETS: &str = "node_sets";
+
+pub const MATERIAL: &str = "material";
+pub const ATTR_E: &str = "E";
+pub const ATTR_NU: &str = "nu";
+pub const ATTR_RHO: &str = "rho";
+
+pub const FE: &str = "fe";
+pub const MASS_SCALAR: &str = "mass_scalar";
+pub const STIFFNESS: &str = "stiffness";
+pub const ATTR_MASS_KIND: &str = "mass_kind";
+pub const INDPTR: &str = "indptr";
+pub const INDICES: &str = "indices";
+pub const DATA: &str = "data";
+pub const ATTR_SHAPE: &str = "shape";
+
+pub const MODES: &str = "modes";
+pub const BASIS: &str = "basis";
+pub const EIGENVALUES: &str = "eigenvalues";
+pub const FREQUENCIES_HZ: &str = "frequencies_hz";
+pub const RESIDUALS: &str = "residuals";
+pub const TABLE: &str = "table";
+pub const TABLE_KIND: &str = "kind";
+pub const TABLE_INTERFACE: &str = "interface";
+pub const TABLE_DOF: &str = "dof";
+pub const TABLE_FREQ_HZ: &str = "freq_hz";
+pub const ATTR_BASIS_KIND: &str = "basis_kind";
+pub const ATTR_FIXED_NODE_SET: &str = "fixed_node_set";
+pub const ATTR_RIGID_MODES_REMOVED: &str = "rigid_modes_removed";
+
+pub const REDUCED: &str = "reduced";
+pub const MASS: &str = "mass";
+pub const DAMPING: &str = "damping";
+
+/// Rows of a basis chunk: chunks of (min(3n, BASIS_CHUNK_ROWS), m).
+pub const BASIS_CHUNK_ROWS: usize = 4096;

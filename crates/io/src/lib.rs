@@ -1,0 +1,12 @@
+//! File formats of flexbody. This crate knows nothing of numerics: it reads and writes
+//! Gmsh meshes ([`msh`]), the body HDF5 schema ([`body`]) and (later) scene and result files.
+//!
+//! Conventions (asserted at the boundaries): SI units, 0-based node indices that are rows of
+//! the node table, interleaved DOF order `x₀ y₀ z₀ x₁ …`, element node order as in Gmsh.
+
+pub mod body;
+pub mod mesh;
+pub mod msh;
+pub mod topology;
+
+pub use mesh::{ElementBlock, ElementKind, Mesh};

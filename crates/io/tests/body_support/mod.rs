@@ -1,0 +1,252 @@
+//! Shared by the body-file tests: a synthetic body from a deterministic random generator,
+//! and a bit-for-bit comparison of two bodies.
+#![allow(dead_code)]
+
+use std::collections::BTreeMap;
+
+use flexbody_io::body::{
+    BasisKind, BodyFile, BodyMesh, BodyMeta, Csr, FeMatrices, MassKind, ModeBasis, ModeRow,
+    ReducedMatrices, RegionMaterial,
+};
+use flexbody_io::ElementKind;
+
+/// SplitMix64: small, deterministic, good enough for test data.
+pub struct Rng(u64);
+
+impl Rng {
+    pub fn new(seed: u64) -> Rng {
+        Rng(seed)
+    }
+
+    pub fn next_u64(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+
+    /// Uniform in [-1, 1).
+    pub fn unit(&mut self) -> f64 {
+        (self.next_u64() >> 11) as f64 / (1u64 << 52) as f64 - 1.0
+    }
+
+    /// Uniform integer in 0..n.
+    pub fn below(&mut self, n: usize) -> usize {
+        (self.next_u64() % n as u64) as usize
+    }
+
+    /// `count` distinct sorted values in 0..n.
+    pub fn subset(&mut self, n: usize, count: usize) -> Vec<usize> {
+        let mut chosen = std::collections::BTreeSet::new();
+        while chosen.len() < count {
+            chosen.insert(self.below(n));
+        }
+        chosen.into_iter().collect()
+    }
+}
+
+/// A random CSR matrix with sorted, unique columns and `per_row` entries per row.
+pub fn random_csr(rng: &mut Rng, nrows: usize, ncols: usize, per_row: usize) -> Csr {
+    let mut indptr = vec![0];
+    let mut indices = Vec::new();
+    let mut data = Vec::new();
+    for _ in 0..nrows {
+        for c in rng.subset(ncols, per_row) {
+            indices.push(c);
+            data.push(rng.unit() * 1e9);
+        }
+        indptr.push(indices.len());
+    }
+    Csr {
+        nrows,
+        ncols,
+        indptr,
+        indices,
+        data,
+    }
+}
+
+/// Number of nodes of the synthetic body.
+pub const NODES: usize = 60;
+/// Number of modes of the synthetic body.
+pub const MODES: usize = 7;
+
+/// A complete body (every optional part present) with random but deterministic data, and
+/// awkward floats (−0, subnormals, extremes) that must survive bit for bit.
+pub fn synthetic_body(seed: u64) -> BodyFile {
+    synthetic_body_sized(seed, NODES, MODES)
+}
+
+/// As [`synthetic_body`] with `n` nodes (n ≥ 10) and `m` modes (m ≥ 6).
+pub fn synthetic_body_sized(seed: u64, n: usize, m: usize) -> BodyFile {
+    let mut rng = Rng::new(seed);
+    let mut nodes: Vec<[f64; 3]> = (0..n)
+        .map(|_| [rng.unit() * 0.1, rng.unit() * 0.02, rng.unit() * 0.03])
+        .collect();
+    nodes[0] = [-0.0, 5e-324, f64::MIN_POSITIVE];
+    nodes[1] = [f64::MAX, -f64::MAX, 1.0 / 3.0];
+    let node_tags = (0..n as i64).map(|i| 1 + 7 * i + (i % 3) * (1 << 40)).collect();
+    let surface = (0..45)
+        .map(|_| [rng.below(n) as u32, rng.below(n) as u32, rng.below(n) as u32])
+        .collect();
+    let elements = vec![
+        (ElementKind::Tet4, (0..12 * 4).map(|_| rng.below(n) as u32).collect()),
+        (ElementKind::Tet10, (0..5 * 10).map(|_| rng.below(n) as u32).collect()),
+    ];
+    let mut node_sets = BTreeMap::new();
+    for (name, count) in [("left", 6), ("right", 9), ("clamp", 4)] {
+        let set = rng.subset(n, count).into_iter().map(|i| i as u32).collect();
+        node_sets.insert(name.to_string(), set);
+    }
+    let mesh = BodyMesh {
+        nodes,
+        node_tags,
+        surface,
+        elements,
+        node_sets,
+    };
+    let materials = vec![
+        RegionMaterial {
+            region: "aluminium".into(),
+            youngs_modulus: 7.0e10,
+            poisson_ratio: 0.33,
+            density: 2700.0,
+        },
+        RegionMaterial {
+            region: "steel".into(),
+            youngs_modulus: 2.1e11,
+            poisson_ratio: 0.3,
+            density: 7850.0,
+        },
+    ];
+    let fe = FeMatrices {
+        mass_scalar: random_csr(&mut rng, n, n, 5),
+        stiffness: random_csr(&mut rng, 3 * n, 3 * n, 11),
+        mass_kind: MassKind::Consistent,
+    };
+    let mut basis: Vec<f64> = (0..3 * n * m).map(|_| rng.unit() * 0.05).collect();
+    basis[5] = -0.0;
+    let eigenvalues: Vec<f64> = (0..m)
+        .map(|j| (2.0 * std::f64::consts::PI * 100.0 * (j + 1) as f64).powi(2) * (1.0 + 0.1 * rng.unit()))
+        .collect();
+    let frequencies_hz: Vec<f64> = eigenvalues
+        .iter()
+        .map(|l| l.sqrt() / (2.0 * std::f64::consts::PI))
+        .collect();
+    let residuals = (0..m).map(|_| 1e-12 * (1.5 + rng.unit())).collect();
+    let table = (0..m)
+        .map(|j| {
+            let constraint = j >= 5;
+            ModeRow {
+                kind: if constraint { "constraint" } else { "fixed-interface" }.into(),
+                interface: constraint.then(|| "left".to_string()),
+                dof: constraint.then_some(j as i32 - 5),
+                freq_hz: frequencies_hz[j],
+            }
+        })
+        .collect();
+    let modes = ModeBasis {
+        n_dofs: 3 * n,
+        n_modes: m,
+        basis,
+        eigenvalues,
+        frequencies_hz,
+        residuals,
+        table,
+        basis_kind: BasisKind::CraigBampton,
+        fixed_node_set: None,
+        rigid_modes_removed: 0,
+    };
+    let square = |rng: &mut Rng| (0..m * m).map(|_| rng.unit()).collect::<Vec<f64>>();
+    let reduced = ReducedMatrices {
+        m,
+        mass: square(&mut rng),
+        stiffness: square(&mut rng),
+        damping: Some(square(&mut rng)),
+    };
+    BodyFile {
+        meta: BodyMeta {
+            created_by: "flexbody-reduce 0.1.0 (test)".into(),
+            source_sha256: format!("{:016x}{:016x}{:016x}{:016x}", rng.next_u64(), rng.next_u64(), rng.next_u64(), rng.next_u64()),
+            source_name: "synthetic-ü.msh".into(),
+        },
+        mesh,
+        materials,
+        fe: Some(fe),
+        modes: Some(modes),
+        reduced: Some(reduced),
+    }
+}
+
+/// A minimal valid body: mesh and materials only (every optional part `None`).
+pub fn minimal_body(seed: u64) -> BodyFile {
+    let mut body = synthetic_body(seed);
+    body.fe = None;
+    body.modes = None;
+    body.reduced = None;
+    body
+}
+
+fn bits(values: &[f64]) -> Vec<u64> {
+    values.iter().map(|v| v.to_bits()).collect()
+}
+
+fn assert_bits(name: &str, a: &[f64], b: &[f64]) {
+    assert_eq!(a.len(), b.len(), "{name}: lengths differ");
+    if let Some(i) = (0..a.len()).find(|&i| a[i].to_bits() != b[i].to_bits()) {
+        panic!("{name}: entry {i} differs: {:e} vs {:e}", a[i], b[i]);
+    }
+    assert_eq!(bits(a), bits(b));
+}
+
+/// Asserts `a` and `b` are equal, every float compared by its bit pattern.
+pub fn assert_bitwise_eq(a: &BodyFile, b: &BodyFile) {
+    assert_eq!(a.meta, b.meta);
+    assert_bits("nodes", a.mesh.nodes.as_flattened(), b.mesh.nodes.as_flattened());
+    assert_eq!(a.mesh.node_tags, b.mesh.node_tags);
+    assert_eq!(a.mesh.surface, b.mesh.surface);
+    assert_eq!(a.mesh.elements, b.mesh.elements);
+    assert_eq!(a.mesh.node_sets, b.mesh.node_sets);
+    assert_eq!(a.materials.len(), b.materials.len());
+    for (x, y) in a.materials.iter().zip(&b.materials) {
+        assert_eq!(x.region, y.region);
+        assert_bits(&x.region, &[x.youngs_modulus, x.poisson_ratio, x.density], &[y.youngs_modulus, y.poisson_ratio, y.density]);
+    }
+    assert_eq!(a.fe.is_some(), b.fe.is_some(), "fe presence");
+    if let (Some(x), Some(y)) = (&a.fe, &b.fe) {
+        assert_eq!(x.mass_kind, y.mass_kind);
+        for (name, p, q) in [("mass_scalar", &x.mass_scalar, &y.mass_scalar), ("stiffness", &x.stiffness, &y.stiffness)] {
+            assert_eq!((p.nrows, p.ncols), (q.nrows, q.ncols), "{name} shape");
+            assert_eq!(p.indptr, q.indptr, "{name} indptr");
+            assert_eq!(p.indices, q.indices, "{name} indices");
+            assert_bits(name, &p.data, &q.data);
+        }
+    }
+    assert_eq!(a.modes.is_some(), b.modes.is_some(), "modes presence");
+    if let (Some(x), Some(y)) = (&a.modes, &b.modes) {
+        assert_eq!((x.n_dofs, x.n_modes), (y.n_dofs, y.n_modes));
+        assert_bits("basis", &x.basis, &y.basis);
+        assert_bits("eigenvalues", &x.eigenvalues, &y.eigenvalues);
+        assert_bits("frequencies_hz", &x.frequencies_hz, &y.frequencies_hz);
+        assert_bits("residuals", &x.residuals, &y.residuals);
+        assert_eq!(x.table.len(), y.table.len());
+        for (r, s) in x.table.iter().zip(&y.table) {
+            assert_eq!((&r.kind, &r.interface, r.dof), (&s.kind, &s.interface, s.dof));
+            assert_eq!(r.freq_hz.to_bits(), s.freq_hz.to_bits());
+        }
+        assert_eq!(x.basis_kind, y.basis_kind);
+        assert_eq!(x.fixed_node_set, y.fixed_node_set);
+        assert_eq!(x.rigid_modes_removed, y.rigid_modes_removed);
+    }
+    assert_eq!(a.reduced.is_some(), b.reduced.is_some(), "reduced presence");
+    if let (Some(x), Some(y)) = (&a.reduced, &b.reduced) {
+        assert_eq!(x.m, y.m);
+        assert_bits("reduced mass", &x.mass, &y.mass);
+        assert_bits("reduced stiffness", &x.stiffness, &y.stiffness);
+        assert_eq!(x.damping.is_some(), y.damping.is_some(), "damping presence");
+        if let (Some(p), Some(q)) = (&x.damping, &y.damping) {
+            assert_bits("reduced damping", p, q);
+        }
+    }
+}

@@ -1,0 +1,310 @@
+//! Block Krylov–Schur (thick-restart block Lanczos) with locking, in the M̄-inner product, for the
+//! largest eigenvalues θ = 1/(λ − σ) of OP = (K̄ − σM̄)⁻¹ M̄.
+//!
+//! Invariant kept between steps (exact up to round-off):
+//! `OP V = V H + Q S`, with `V` (3n × m) the active M̄-orthonormal basis, `H` = Vᵀ M̄ OP V (m × m,
+//! symmetric), `Q` (3n × b) the next block and `S` (b × m) its coupling — the last block's `B` after
+//! an expansion, a full spike after a restart. Converged Ritz vectors are locked into `X` and every new
+//! block is M̄-orthogonalised against `X` and `V` by block classical Gram–Schmidt, twice.
+
+use std::time::Instant;
+
+use faer::linalg::matmul::matmul;
+use faer::reborrow::{Reborrow, ReborrowMut};
+use faer::{Accum, Mat, MatMut, MatRef, Par, Side};
+
+use super::pencil::Pencil;
+use super::rng::SplitMix64;
+use super::shift_invert::ShiftInvert;
+use super::{EigenError, EigenStats};
+
+/// Iteration parameters.
+#[derive(Clone, Copy)]
+pub(crate) struct KsParams {
+    /// Block size b.
+    pub block: usize,
+    /// Convergence: ‖OP x − θx‖_M ≤ tol·θ.
+    pub tol: f64,
+    /// Restart limit.
+    pub max_restarts: usize,
+    /// Parallelism of dense kernels.
+    pub par: Par,
+}
+
+/// Fixed seed of the start block (determinism).
+const SEED: u64 = 0x5EED_F1E7_B0D1_0001;
+
+/// Iteration state.
+pub(crate) struct KrylovSchur<'a> {
+    op: &'a ShiftInvert,
+    pencil: &'a Pencil<'a>,
+    p: KsParams,
+    n: usize,
+    /// Locked (converged) vectors and their M̄ products.
+    x: Mat<f64>,
+    mx: Mat<f64>,
+    nlocked: usize,
+    /// Active basis (capacity window + b) and M̄ V.
+    v: Mat<f64>,
+    mv: Mat<f64>,
+    h: Mat<f64>,
+    m: usize,
+    window: usize,
+    restarts: usize,
+    started: bool,
+    rng: SplitMix64,
+}
+
+impl<'a> KrylovSchur<'a> {
+    /// New iteration on `op` for a problem of dimension `n`; `window` = active basis size.
+    pub(crate) fn new(op: &'a ShiftInvert, pencil: &'a Pencil<'a>, p: KsParams, n: usize, window: usize) -> Self {
+        let b = p.block;
+        Self {
+            op,
+            pencil,
+            p,
+            n,
+            x: Mat::zeros(n, 0),
+            mx: Mat::zeros(n, 0),
+            nlocked: 0,
+            v: Mat::zeros(n, window + b),
+            mv: Mat::zeros(n, window + b),
+            h: Mat::zeros(window + b, window + b),
+            m: 0,
+            window,
+            restarts: 0,
+            started: false,
+            rng: SplitMix64::new(SEED),
+        }
+    }
+
+    /// Active window size needed for `nev` wanted pairs with block size `b` (before capping to n).
+    pub(crate) fn window_for(nev: usize, b: usize) -> usize {
+        let w = (2 * nev).max(nev + 4 * b);
+        w.div_ceil(b) * b
+    }
+
+    /// The first `k` locked (converged) vectors, θ descending (λ ascending).
+    pub(crate) fn locked(&self, k: usize) -> MatRef<'_, f64> {
+        self.x.as_ref().subcols(0, k)
+    }
+
+    /// Iterates until `nev` pairs are locked.
+    pub(crate) fn run(&mut self, nev: usize, stats: &mut EigenStats, progress: &dyn Fn(usize, usize)) -> Result<(), EigenError> {
+        let b = self.p.block;
+        if !self.started {
+            let w = self.rng.block(self.n, b);
+            self.install_start_block(w, stats);
+            self.started = true;
+        }
+        while self.nlocked < nev {
+            while self.m + b <= self.window {
+                self.expand(stats);
+            }
+            let t = Instant::now();
+            self.restart(nev);
+            stats.orthogonalisation_seconds += t.elapsed().as_secs_f64();
+            self.restarts += 1;
+            stats.restarts = self.restarts;
+            progress(self.restarts, self.nlocked);
+            if self.nlocked < nev && self.restarts >= self.p.max_restarts {
+                return Err(EigenError::NotConverged { converged: self.nlocked, wanted: nev, restarts: self.restarts });
+            }
+        }
+        Ok(())
+    }
+
+    fn install_start_block(&mut self, mut w: Mat<f64>, stats: &mut EigenStats) {
+        let b = self.p.block;
+        let mut c = Mat::zeros(0, b);
+        let (mw, _) = self.orthonormalise(&mut w, 0, &mut c, stats);
+        self.v.as_mut().subcols_mut(0, b).copy_from(&w);
+        self.mv.as_mut().subcols_mut(0, b).copy_from(&mw);
+        self.m = 0;
+    }
+
+    /// One block step: W = OP Q, orthonormalise, append.
+    fn expand(&mut self, stats: &mut EigenStats) {
+        let (b, m) = (self.p.block, self.m);
+        let cur = m + b;
+        let t = Instant::now();
+        let mut w = self.mv.as_ref().subcols(m, b).to_owned();
+        self.op.solve_in_place(w.as_mut());
+        stats.solve_seconds += t.elapsed().as_secs_f64();
+        stats.operator_columns += b;
+        let mut c = Mat::zeros(cur, b);
+        let (mw, bb) = self.orthonormalise(&mut w, cur, &mut c, stats);
+        let t = Instant::now();
+        self.h.as_mut().submatrix_mut(0, m, cur, b).copy_from(&c);
+        self.h.as_mut().submatrix_mut(cur, m, b, b).copy_from(&bb);
+        self.v.as_mut().subcols_mut(cur, b).copy_from(&w);
+        self.mv.as_mut().subcols_mut(cur, b).copy_from(&mw);
+        self.m = cur;
+        stats.orthogonalisation_seconds += t.elapsed().as_secs_f64();
+    }
+
+    /// M̄-orthogonalises the block `w` against X and V[:, ..cur] (coefficients on V added to `c`),
+    /// then M̄-orthonormalises it in place: w_in = X(..) + V c + w_out B. Returns (M̄ w_out, B).
+    fn orthonormalise(&mut self, w: &mut Mat<f64>, cur: usize, c: &mut Mat<f64>, stats: &mut EigenStats) -> (Mat<f64>, Mat<f64>) {
+        let b = w.ncols();
+        let par = self.p.par;
+        let mut mw = Mat::zeros(self.n, b);
+        let t = Instant::now();
+        self.pencil.apply_mass(w.as_ref(), mw.as_mut());
+        stats.mass_seconds += t.elapsed().as_secs_f64();
+        let before: Vec<f64> = (0..b).map(|j| m_norm(w.as_ref(), mw.as_ref(), j)).collect();
+        let t = Instant::now();
+        for _ in 0..2 {
+            self.project_out(w.as_mut(), cur, Some(c.as_mut()));
+        }
+        stats.orthogonalisation_seconds += t.elapsed().as_secs_f64();
+        let t = Instant::now();
+        self.pencil.apply_mass(w.as_ref(), mw.as_mut());
+        stats.mass_seconds += t.elapsed().as_secs_f64();
+        let t = Instant::now();
+        let mut bb = Mat::zeros(b, b);
+        for j in 0..b {
+            for _ in 0..2 {
+                intra_block_project(w.as_mut(), mw.as_mut(), j, Some(bb.as_mut()));
+            }
+            let nrm = m_norm(w.as_ref(), mw.as_ref(), j);
+            if nrm > 1e-12 * before[j] && nrm > 0.0 {
+                scale_col(w.as_mut(), mw.as_mut(), j, 1.0 / nrm);
+                bb[(j, j)] = nrm;
+            } else {
+                // the Krylov space is (numerically) exhausted in this direction: continue with a
+                // fresh deterministic random direction orthogonal to everything so far
+                self.replace_with_random(w, &mut mw, j, cur);
+                bb[(j, j)] = 0.0;
+            }
+        }
+        let _ = par;
+        stats.orthogonalisation_seconds += t.elapsed().as_secs_f64();
+        (mw, bb)
+    }
+
+    fn replace_with_random(&mut self, w: &mut Mat<f64>, mw: &mut Mat<f64>, j: usize, cur: usize) {
+        for _attempt in 0..8 {
+            let mut r = self.rng.block(self.n, 1);
+            for _ in 0..2 {
+                self.project_out(r.as_mut(), cur, None);
+            }
+            w.as_mut().col_mut(j).copy_from(r.col(0));
+            let mut mr = Mat::zeros(self.n, 1);
+            self.pencil.apply_mass(r.as_ref(), mr.as_mut());
+            mw.as_mut().col_mut(j).copy_from(mr.col(0));
+            let before = m_norm(w.as_ref(), mw.as_ref(), j);
+            for _ in 0..2 {
+                intra_block_project(w.as_mut(), mw.as_mut(), j, None);
+            }
+            let nrm = m_norm(w.as_ref(), mw.as_ref(), j);
+            if nrm > 1e-8 * before {
+                scale_col(w.as_mut(), mw.as_mut(), j, 1.0 / nrm);
+                return;
+            }
+        }
+        // the whole space is spanned (cannot happen when window + locked < n)
+        w.as_mut().col_mut(j).fill(0.0);
+        mw.as_mut().col_mut(j).fill(0.0);
+    }
+
+    /// w ← w − X (MXᵀ w) − V (MVᵀ w) over the active columns V[:, ..cur]; adds V coefficients to c.
+    fn project_out(&self, mut w: MatMut<'_, f64>, cur: usize, c: Option<MatMut<'_, f64>>) {
+        let par = self.p.par;
+        let k = w.ncols();
+        if self.nlocked > 0 {
+            let x = self.x.as_ref().subcols(0, self.nlocked);
+            let mx = self.mx.as_ref().subcols(0, self.nlocked);
+            let mut cx = Mat::zeros(self.nlocked, k);
+            matmul(cx.as_mut(), Accum::Replace, mx.transpose(), w.rb(), 1.0, par);
+            matmul(w.rb_mut(), Accum::Add, x, cx.as_ref(), -1.0, par);
+        }
+        if cur > 0 {
+            let v = self.v.as_ref().subcols(0, cur);
+            let mv = self.mv.as_ref().subcols(0, cur);
+            let mut cv = Mat::zeros(cur, k);
+            matmul(cv.as_mut(), Accum::Replace, mv.transpose(), w.rb(), 1.0, par);
+            matmul(w.rb_mut(), Accum::Add, v, cv.as_ref(), -1.0, par);
+            if let Some(mut c) = c {
+                for j in 0..k {
+                    for i in 0..cur {
+                        c[(i, j)] += cv[(i, j)];
+                    }
+                }
+            }
+        }
+    }
+
+    /// Rayleigh–Ritz on the active basis, locking of converged leading pairs, thick restart.
+    fn restart(&mut self, nev: usize) {
+        let (b, m, par) = (self.p.block, self.m, self.p.par);
+        let hs = Mat::from_fn(m, m, |i, j| 0.5 * (self.h[(i, j)] + self.h[(j, i)]));
+        let evd = hs.self_adjoint_eigen(Side::Lower).expect("symmetric tridiagonal-like eigenproblem of moderate size");
+        // descending θ
+        let theta: Vec<f64> = (0..m).map(|i| evd.S()[m - 1 - i]).collect();
+        let y = Mat::from_fn(m, m, |i, j| evd.U()[(i, m - 1 - j)]);
+        let spike = self.h.as_ref().submatrix(m, 0, b, m).to_owned();
+        let sy = &spike * &y; // b × m
+        let res: Vec<f64> = (0..m).map(|j| sy.col(j).norm_l2()).collect();
+
+        let mut k = 0;
+        while k < m && self.nlocked + k < nev && res[k] <= self.p.tol * theta[k].abs() {
+            k += 1;
+        }
+        let rem = nev - self.nlocked - k;
+        let keep = (rem + (self.window.saturating_sub(rem)) / 2).max(rem + 1).min(self.window - b).min(m - k);
+        let ysel = y.as_ref().subcols(0, k + keep);
+        let mut t = Mat::zeros(self.n, k + keep);
+        let mut mt = Mat::zeros(self.n, k + keep);
+        matmul(t.as_mut(), Accum::Replace, self.v.as_ref().subcols(0, m), ysel, 1.0, par);
+        matmul(mt.as_mut(), Accum::Replace, self.mv.as_ref().subcols(0, m), ysel, 1.0, par);
+        if k > 0 {
+            let nl = self.nlocked;
+            self.x.resize_with(self.n, nl + k, |_, _| 0.0);
+            self.mx.resize_with(self.n, nl + k, |_, _| 0.0);
+            self.x.as_mut().subcols_mut(nl, k).copy_from(t.as_ref().subcols(0, k));
+            self.mx.as_mut().subcols_mut(nl, k).copy_from(mt.as_ref().subcols(0, k));
+            self.nlocked += k;
+        }
+        let q = self.v.as_ref().subcols(m, b).to_owned();
+        let mq = self.mv.as_ref().subcols(m, b).to_owned();
+        self.v.as_mut().subcols_mut(0, keep).copy_from(t.as_ref().subcols(k, keep));
+        self.mv.as_mut().subcols_mut(0, keep).copy_from(mt.as_ref().subcols(k, keep));
+        self.v.as_mut().subcols_mut(keep, b).copy_from(&q);
+        self.mv.as_mut().subcols_mut(keep, b).copy_from(&mq);
+        self.h.fill(0.0);
+        for i in 0..keep {
+            self.h[(i, i)] = theta[k + i];
+        }
+        self.h.as_mut().submatrix_mut(keep, 0, b, keep).copy_from(sy.as_ref().subcols(k, keep));
+        self.m = keep;
+    }
+}
+
+fn m_norm(w: MatRef<'_, f64>, mw: MatRef<'_, f64>, j: usize) -> f64 {
+    let d = w.col(j).transpose() * mw.col(j);
+    d.max(0.0).sqrt()
+}
+
+fn scale_col(mut w: MatMut<'_, f64>, mut mw: MatMut<'_, f64>, j: usize, s: f64) {
+    for x in w.rb_mut().col_mut(j).iter_mut() {
+        *x *= s;
+    }
+    for x in mw.rb_mut().col_mut(j).iter_mut() {
+        *x *= s;
+    }
+}
+
+/// Column j of the block against the already orthonormal columns 0..j (M̄-inner product, MGS).
+fn intra_block_project(mut w: MatMut<'_, f64>, mut mw: MatMut<'_, f64>, j: usize, mut bb: Option<MatMut<'_, f64>>) {
+    for i in 0..j {
+        let r = mw.rb().col(i).transpose() * w.rb().col(j);
+        if let Some(bb) = bb.as_mut() {
+            bb[(i, j)] += r;
+        }
+        let (wi, mut wj) = w.rb_mut().two_cols_mut(i, j);
+        wj += faer::Scale(-r) * wi.rb();
+        let (mwi, mut mwj) = mw.rb_mut().two_cols_mut(i, j);
+        mwj += faer::Scale(-r) * mwi.rb();
+    }
+}

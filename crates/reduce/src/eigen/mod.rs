@@ -1,0 +1,506 @@
+//! Sparse symmetric generalized eigensolver for `K̄ φ = λ M̄ φ` (THEORY §11.1).
+//!
+//! Shift-invert block Krylov–Schur (thick-restart block Lanczos with locking) on faer's supernodal
+//! Cholesky factor of `K̄ − σ M̄`, in the M̄-inner product, with full M̄-reorthogonalisation (block
+//! classical Gram–Schmidt, twice). `M̄ = M_s ⊗ I₃` is never formed: it is applied through the scalar
+//! mass matrix `M_s` acting on the three interleaved DOF components.
+//!
+//! Eigenvalues are `λ = ω²` in rad²/s²; vectors are M̄-orthonormal (`Φᵀ M̄ Φ = I`).
+//!
+//! * [`free_free_modes`]: `σ = −α` with `α = 1e-8 · max_i K̄_ii / M̄_ii` (a bound of the mesh's highest
+//!   eigenvalue, so `K̄ + αM̄` is SPD with a condition number ≈ 1e8 independent of the mesh); the
+//!   six rigid modes are detected (see [`rigid`]) and removed.
+//! * [`clamped_modes`]: all three DOFs of the given nodes fixed; `σ = 0` by default (`K_ff` is SPD).
+//!
+//! Degenerate pairs are never split at the cut: if `λ_m` and `λ_{m+1}` agree to a relative
+//! [`EigenOptions::cluster_tol`], the whole cluster is included and the number of extra modes is
+//! reported in [`Eigenmodes::extended_for_cluster`] (so `eigenvalues.len()` may exceed `n_modes`).
+
+mod clamp;
+mod cluster;
+mod dense;
+mod krylov_schur;
+mod pencil;
+pub mod rigid;
+mod rng;
+mod shift_invert;
+
+use std::time::Instant;
+
+use faer::sparse::SparseColMat;
+use faer::Mat;
+
+use krylov_schur::{KrylovSchur, KsParams};
+use pencil::Pencil;
+pub use shift_invert::Ordering;
+use shift_invert::ShiftInvert;
+
+/// Phase of an eigen solve, reported to the progress callback.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum EigenPhase {
+    /// Building `K̄ − σM̄`, the fill-reducing ordering and the Cholesky factor.
+    Factorising,
+    /// Krylov–Schur iterations (one report per restart).
+    Iterating,
+    /// Rayleigh–Ritz clean-up, residuals, rigid-mode and cluster checks.
+    Finalising,
+}
+
+/// One progress report (for a progress bar).
+#[derive(Debug, Clone, Copy)]
+pub struct EigenProgress {
+    /// Current phase.
+    pub phase: EigenPhase,
+    /// Restart (outer iteration) count so far.
+    pub iteration: usize,
+    /// Eigenpairs converged and locked so far (rigid modes included).
+    pub converged: usize,
+    /// Eigenpairs wanted in total (rigid modes and one look-ahead mode included).
+    pub wanted: usize,
+}
+
+/// Progress callback type.
+pub type ProgressFn<'a> = &'a (dyn Fn(EigenProgress) + Sync);
+
+/// Options of an eigen solve.
+#[derive(Clone, Copy)]
+pub struct EigenOptions<'a> {
+    /// Number of elastic modes wanted (rigid modes are not counted).
+    pub n_modes: usize,
+    /// Convergence target: a Ritz pair `(θ, x)` of the shift-inverted operator is converged when its
+    /// residual `‖OP x − θ x‖_M ≤ tol · θ`. Default 1e-12. The reported residuals of the original
+    /// problem have a floating-point floor of about `ε · λ_max / λ` (ε = 2.2e-16).
+    pub tol: f64,
+    /// Shift σ (rad²/s²) overriding the automatic choice; `K̄ − σM̄` must be SPD (σ below the lowest
+    /// eigenvalue, i.e. σ < 0 for a free body).
+    pub shift: Option<f64>,
+    /// Maximum number of Krylov–Schur restarts before [`EigenError::NotConverged`].
+    pub max_restarts: usize,
+    /// Threads for factorisation, solves and dense kernels (0 = rayon's global pool size).
+    pub threads: usize,
+    /// Block size of the block Krylov method (1 = plain Lanczos). Default 4.
+    pub block_size: usize,
+    /// Relative gap below which two eigenvalues count as one cluster at the cut. Default 1e-8.
+    pub cluster_tol: f64,
+    /// Relative threshold for rigid modes: `|λ| < rigid_tol · λ_ref` (see [`rigid`]). Default 1e-6.
+    pub rigid_tol: f64,
+    /// Fill-reducing ordering of the Cholesky factorisation.
+    pub ordering: Ordering,
+    /// Progress callback (phase, iteration, converged count).
+    pub progress: Option<ProgressFn<'a>>,
+}
+
+impl Default for EigenOptions<'_> {
+    fn default() -> Self {
+        Self {
+            n_modes: 20,
+            tol: 1e-12,
+            shift: None,
+            max_restarts: 300,
+            threads: 0,
+            block_size: 4,
+            cluster_tol: 1e-8,
+            rigid_tol: 1e-6,
+            ordering: Ordering::NodeAmd,
+            progress: None,
+        }
+    }
+}
+
+impl std::fmt::Debug for EigenOptions<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("EigenOptions")
+            .field("n_modes", &self.n_modes)
+            .field("tol", &self.tol)
+            .field("shift", &self.shift)
+            .field("max_restarts", &self.max_restarts)
+            .field("threads", &self.threads)
+            .field("block_size", &self.block_size)
+            .field("cluster_tol", &self.cluster_tol)
+            .field("rigid_tol", &self.rigid_tol)
+            .field("ordering", &self.ordering)
+            .field("progress", &self.progress.is_some())
+            .finish()
+    }
+}
+
+/// Wall-clock seconds per phase and work counters of one solve.
+#[derive(Debug, Clone, Default)]
+pub struct EigenStats {
+    /// Building the shifted matrix `K̄ − σM̄` (s).
+    pub assemble_shifted_seconds: f64,
+    /// Fill-reducing ordering and symbolic factorisation (s).
+    pub symbolic_seconds: f64,
+    /// Numeric Cholesky factorisation (s).
+    pub numeric_seconds: f64,
+    /// Triangular solves with the factor (s).
+    pub solve_seconds: f64,
+    /// M̄ products (s).
+    pub mass_seconds: f64,
+    /// Orthogonalisation and restarts (dense block operations) (s).
+    pub orthogonalisation_seconds: f64,
+    /// Final Rayleigh–Ritz clean-up and residuals (s).
+    pub finalise_seconds: f64,
+    /// Whole call (s).
+    pub total_seconds: f64,
+    /// Shift σ used (rad²/s²).
+    pub shift: f64,
+    /// Stored entries of the Cholesky factor L.
+    pub factor_nnz: usize,
+    /// Dimension of the factorised matrix.
+    pub dofs: usize,
+    /// Krylov–Schur restarts.
+    pub restarts: usize,
+    /// Operator applications (columns solved).
+    pub operator_columns: usize,
+    /// Block size used.
+    pub block_size: usize,
+}
+
+/// Result of an eigen solve.
+#[derive(Debug, Clone)]
+pub struct Eigenmodes {
+    /// Elastic eigenvalues λ = ω² (rad²/s²), ascending.
+    pub eigenvalues: Vec<f64>,
+    /// Mode shapes, 3n × m, M̄-orthonormal, interleaved DOFs (clamped: fixed DOFs are zero rows).
+    pub vectors: Mat<f64>,
+    /// Relative residual per mode: `‖K̄φ − λM̄φ‖ / ‖K̄φ‖`.
+    pub residuals: Vec<f64>,
+    /// Eigenvalues of the detected rigid modes (free-free only; ≈ 0, rad²/s²).
+    pub rigid_eigenvalues: Vec<f64>,
+    /// Relative residuals of the rigid modes: `‖K̄φ − λM̄φ‖ / (‖K̄φ‖ + |λ|‖M̄φ‖)`.
+    pub rigid_residuals: Vec<f64>,
+    /// Modes added beyond `n_modes` so that a degenerate cluster is not split at the cut.
+    pub extended_for_cluster: usize,
+    /// Timings and counters.
+    pub stats: EigenStats,
+}
+
+impl Eigenmodes {
+    /// Natural frequencies f = √λ / 2π (Hz) of the elastic modes.
+    pub fn frequencies_hz(&self) -> Vec<f64> {
+        self.eigenvalues
+            .iter()
+            .map(|&l| l.max(0.0).sqrt() / (2.0 * std::f64::consts::PI))
+            .collect()
+    }
+}
+
+/// Errors of the eigensolver.
+#[derive(Debug, thiserror::Error)]
+pub enum EigenError {
+    /// Matrix shapes do not fit together.
+    #[error("shape mismatch: {what}")]
+    Shape {
+        /// Description naming the shapes.
+        what: String,
+    },
+    /// A matrix holds NaN or infinite values.
+    #[error("{matrix} holds a non-finite value at (row {row}, column {col}); check the material data and the mesh")]
+    NonFinite {
+        /// Which matrix.
+        matrix: &'static str,
+        /// Row of the entry.
+        row: usize,
+        /// Column of the entry.
+        col: usize,
+    },
+    /// A diagonal entry of M_s is not positive, so M_s is not SPD.
+    #[error("the scalar mass matrix M_s is not positive definite: diagonal entry of node {node} is {value:e}; check densities and element orientation")]
+    MassNotPositive {
+        /// Node index.
+        node: usize,
+        /// The diagonal value (kg).
+        value: f64,
+    },
+    /// Invalid option value.
+    #[error("invalid option: {0}")]
+    Option(String),
+    /// A clamped node index is out of range.
+    #[error("fixed node {node} is out of range: the mesh has {n_nodes} nodes")]
+    FixedNode {
+        /// The offending node index.
+        node: u32,
+        /// Node count.
+        n_nodes: usize,
+    },
+    /// The structure has fewer DOFs than the requested number of modes.
+    #[error("{wanted} modes requested but the problem has only {dofs} free DOFs (rigid modes included); ask for fewer modes")]
+    TooFewDofs {
+        /// Modes requested (rigid modes included).
+        wanted: usize,
+        /// Free DOFs.
+        dofs: usize,
+    },
+    /// Cholesky of `K̄ − σM̄` failed.
+    #[error("the shifted stiffness K - ({shift:e})·M is not positive definite (Cholesky failed): {hint}")]
+    NotPositiveDefinite {
+        /// Shift used.
+        shift: f64,
+        /// What it probably means.
+        hint: String,
+    },
+    /// More than six (near-)zero eigenvalues in a free-free solve.
+    #[error("{count} rigid (zero-frequency) modes found where a free body has 6: the mesh has disconnected parts, duplicated nodes or a mechanism")]
+    TooManyRigidModes {
+        /// Rigid modes found (a lower bound when all computed modes were rigid).
+        count: usize,
+    },
+    /// Fewer than six (near-)zero eigenvalues in a free-free solve.
+    #[error("the body is supported somewhere (fewer than six rigid modes: {count}); free-free modes need an unsupported stiffness matrix")]
+    TooFewRigidModes {
+        /// Rigid modes found.
+        count: usize,
+    },
+    /// A clamped solve found (near-)zero eigenvalues.
+    #[error("the clamped structure still has {count} zero-frequency mode(s): the fixed nodes do not prevent all rigid motions (fix more nodes, not all on one line)")]
+    Mechanism {
+        /// Near-zero modes found.
+        count: usize,
+    },
+    /// The Krylov iteration did not converge.
+    #[error("eigensolver did not converge: {converged} of {wanted} eigenpairs after {restarts} restarts (raise max_restarts or loosen tol)")]
+    NotConverged {
+        /// Converged pairs.
+        converged: usize,
+        /// Wanted pairs.
+        wanted: usize,
+        /// Restarts done.
+        restarts: usize,
+    },
+    /// Out of memory or index overflow inside faer.
+    #[error("sparse factorisation failed: {0}")]
+    Factorisation(String),
+    /// A dense eigen/Cholesky decomposition of a small projected matrix failed.
+    #[error("dense projected problem failed: {0}")]
+    Dense(String),
+}
+
+/// Free-free eigenmodes of `K̄ φ = λ M̄ φ`: the `n_modes` lowest elastic modes, rigid modes removed.
+///
+/// `k` is K̄ (3n×3n, both triangles stored, symmetric PSD), `m_s` the scalar mass matrix (n×n, SPD).
+pub fn free_free_modes(
+    k: &SparseColMat<usize, f64>,
+    m_s: &SparseColMat<usize, f64>,
+    opts: &EigenOptions,
+) -> Result<Eigenmodes, EigenError> {
+    let t0 = Instant::now();
+    validate(k, m_s, opts)?;
+    let pencil = Pencil::new(k, m_s);
+    let sigma = match opts.shift {
+        Some(s) => s,
+        None => -1e-8 * pencil.diagonal_ratio_max(),
+    };
+    solve(&pencil, sigma, Problem::FreeFree, opts, t0)
+}
+
+/// Clamped eigenmodes: all three DOFs of `fixed_nodes` are zero; the `n_modes` lowest modes.
+///
+/// Vectors are padded with zeros to 3n rows.
+pub fn clamped_modes(
+    k: &SparseColMat<usize, f64>,
+    m_s: &SparseColMat<usize, f64>,
+    fixed_nodes: &[u32],
+    opts: &EigenOptions,
+) -> Result<Eigenmodes, EigenError> {
+    let t0 = Instant::now();
+    validate(k, m_s, opts)?;
+    let n = m_s.nrows();
+    if fixed_nodes.is_empty() {
+        return Err(EigenError::Option(
+            "clamped_modes needs at least one fixed node (use free_free_modes for a free body)".into(),
+        ));
+    }
+    let reduction = clamp::Reduction::new(n, fixed_nodes)?;
+    let (k_ff, m_ff) = reduction.reduce(k, m_s);
+    let pencil = Pencil::new(&k_ff, &m_ff);
+    let sigma = opts.shift.unwrap_or(0.0);
+    let mut modes = solve(&pencil, sigma, Problem::Clamped, opts, t0)?;
+    modes.vectors = reduction.pad(modes.vectors.as_ref());
+    modes.stats.total_seconds = t0.elapsed().as_secs_f64();
+    Ok(modes)
+}
+
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Problem {
+    FreeFree,
+    Clamped,
+}
+
+fn validate(
+    k: &SparseColMat<usize, f64>,
+    m_s: &SparseColMat<usize, f64>,
+    opts: &EigenOptions,
+) -> Result<(), EigenError> {
+    let n = m_s.nrows();
+    if m_s.ncols() != n {
+        return Err(EigenError::Shape {
+            what: format!("the scalar mass matrix M_s is {}×{}, it must be square (n×n)", n, m_s.ncols()),
+        });
+    }
+    if k.nrows() != 3 * n || k.ncols() != 3 * n {
+        return Err(EigenError::Shape {
+            what: format!(
+                "the stiffness K is {}×{} but M_s is {}×{}: K must be 3n×3n = {}×{}",
+                k.nrows(),
+                k.ncols(),
+                n,
+                n,
+                3 * n,
+                3 * n
+            ),
+        });
+    }
+    if n == 0 {
+        return Err(EigenError::Shape { what: "the matrices are empty (no nodes)".into() });
+    }
+    pencil::check_finite(k, "the stiffness matrix K")?;
+    pencil::check_finite(m_s, "the scalar mass matrix M_s")?;
+    pencil::check_mass_diagonal(m_s)?;
+    if opts.n_modes == 0 {
+        return Err(EigenError::Option("n_modes must be at least 1".into()));
+    }
+    if !(opts.tol > 0.0 && opts.tol < 1.0) {
+        return Err(EigenError::Option(format!("tol must be in (0, 1), got {}", opts.tol)));
+    }
+    if opts.block_size == 0 || opts.block_size > 64 {
+        return Err(EigenError::Option(format!("block_size must be in 1..=64, got {}", opts.block_size)));
+    }
+    if let Some(s) = opts.shift {
+        if !s.is_finite() {
+            return Err(EigenError::Option(format!("shift must be finite, got {s}")));
+        }
+    }
+    if !(opts.cluster_tol >= 0.0 && opts.rigid_tol > 0.0 && opts.rigid_tol < 1.0) {
+        return Err(EigenError::Option("cluster_tol must be >= 0 and rigid_tol in (0, 1)".into()));
+    }
+    Ok(())
+}
+
+fn report(opts: &EigenOptions, p: EigenProgress) {
+    if let Some(cb) = opts.progress {
+        cb(p);
+    }
+}
+
+fn solve(
+    pencil: &Pencil,
+    sigma: f64,
+    problem: Problem,
+    opts: &EigenOptions,
+    t0: Instant,
+) -> Result<Eigenmodes, EigenError> {
+    let par = if opts.threads == 1 { faer::Par::Seq } else { faer::Par::rayon(opts.threads) };
+    let dofs = pencil.dofs();
+    let n_rigid = if problem == Problem::FreeFree { 6 } else { 0 };
+    // rigid modes + wanted + one look-ahead to see the gap at the cut
+    let mut nev = n_rigid + opts.n_modes + 1;
+    if n_rigid + opts.n_modes > dofs {
+        return Err(EigenError::TooFewDofs { wanted: n_rigid + opts.n_modes, dofs });
+    }
+    nev = nev.min(dofs);
+    let mut stats = EigenStats { shift: sigma, dofs, block_size: opts.block_size, ..Default::default() };
+    report(opts, EigenProgress { phase: EigenPhase::Factorising, iteration: 0, converged: 0, wanted: nev });
+
+    let window = KrylovSchur::window_for(nev, opts.block_size);
+    let noise_scale = pencil.diagonal_ratio_max();
+    // tiny problems: the Krylov window would not fit, solve densely
+    let dense_all = if nev + window + 2 * opts.block_size >= dofs {
+        let tf = Instant::now();
+        let all = dense::all_modes(pencil, par)?;
+        stats.finalise_seconds += tf.elapsed().as_secs_f64();
+        Some(all)
+    } else {
+        None
+    };
+    let si = match dense_all {
+        Some(_) => None,
+        None => Some(ShiftInvert::new(pencil, sigma, opts.ordering, par, &mut stats).map_err(|e| match e {
+            shift_invert::FactorError::NotPositiveDefinite => EigenError::NotPositiveDefinite {
+                shift: sigma,
+                hint: match problem {
+                    Problem::FreeFree => "the stiffness is not positive semi-definite or the shift is above the lowest eigenvalue (check element orientation and material data)".into(),
+                    Problem::Clamped => "the fixed nodes do not prevent all rigid motions (mechanism) or the stiffness is indefinite".into(),
+                },
+            },
+            shift_invert::FactorError::Faer(s) => EigenError::Factorisation(s),
+        })?),
+    };
+
+    let params = KsParams { block: opts.block_size, tol: opts.tol, max_restarts: opts.max_restarts, par };
+    let mut ks = si.as_ref().map(|si| KrylovSchur::new(si, pencil, params, dofs, window));
+    loop {
+        let ritz = match (&mut ks, &dense_all) {
+            (Some(ks), _) => {
+                ks.run(nev, &mut stats, &|it, conv| {
+                    report(opts, EigenProgress { phase: EigenPhase::Iterating, iteration: it, converged: conv, wanted: nev })
+                })?;
+        report(opts, EigenProgress { phase: EigenPhase::Finalising, iteration: stats.restarts, converged: nev, wanted: nev });
+                let tf = Instant::now();
+                let ritz = dense::rayleigh_ritz(pencil, ks.locked(nev), par)?;
+                stats.finalise_seconds += tf.elapsed().as_secs_f64();
+                ritz
+            }
+            (None, Some(all)) => dense::Ritz {
+                eigenvalues: all.eigenvalues[..nev].to_vec(),
+                vectors: all.vectors.as_ref().subcols(0, nev).to_owned(),
+                residuals: all.residuals[..nev].to_vec(),
+                rigid_residuals: all.rigid_residuals[..nev].to_vec(),
+            },
+            (None, None) => unreachable!("either the Krylov iteration or the dense solution exists"),
+        };
+        // rigid classification
+        let n_zero = rigid::count_rigid(&ritz.eigenvalues, opts.rigid_tol, noise_scale);
+        let n_skip = match problem {
+            Problem::FreeFree => {
+                if n_zero > 6 {
+                    return Err(EigenError::TooManyRigidModes { count: n_zero });
+                }
+                if n_zero < 6 {
+                    return Err(EigenError::TooFewRigidModes { count: n_zero });
+                }
+                6
+            }
+            Problem::Clamped => {
+                if n_zero > 0 {
+                    return Err(EigenError::Mechanism { count: n_zero });
+                }
+                0
+            }
+        };
+        let cut = n_skip + opts.n_modes;
+        match cluster::cut_after_cluster(&ritz.eigenvalues, cut, opts.cluster_tol) {
+            cluster::Cut::At(end) if end <= dofs => {
+                stats.total_seconds = t0.elapsed().as_secs_f64();
+                return Ok(finish(ritz, n_skip, end, opts.n_modes, stats));
+            }
+            cluster::Cut::At(end) => {
+                // the cluster extends to the whole space: keep what exists
+                let end = end.min(dofs);
+                stats.total_seconds = t0.elapsed().as_secs_f64();
+                return Ok(finish(ritz, n_skip, end, opts.n_modes, stats));
+            }
+            cluster::Cut::NeedMore(more) => {
+                if nev >= dofs {
+                    stats.total_seconds = t0.elapsed().as_secs_f64();
+                    return Ok(finish(ritz, n_skip, dofs, opts.n_modes, stats));
+                }
+                nev = (nev + more).min(dofs);
+            }
+        }
+    }
+}
+
+fn finish(ritz: dense::Ritz, n_skip: usize, end: usize, n_modes: usize, stats: EigenStats) -> Eigenmodes {
+    let m = end - n_skip;
+    let vectors = ritz.vectors.as_ref().subcols(n_skip, m).to_owned();
+    Eigenmodes {
+        eigenvalues: ritz.eigenvalues[n_skip..end].to_vec(),
+        vectors,
+        residuals: ritz.residuals[n_skip..end].to_vec(),
+        rigid_eigenvalues: ritz.eigenvalues[..n_skip].to_vec(),
+        rigid_residuals: ritz.rigid_residuals[..n_skip].to_vec(),
+        extended_for_cluster: m.saturating_sub(n_modes),
+        stats,
+    }
+}

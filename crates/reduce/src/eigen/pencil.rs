@@ -1,0 +1,223 @@
+//! The matrix pencil (K̄, M̄ = M_s ⊗ I₃): products, the shifted matrix K̄ − σM̄ and the node graph.
+
+use faer::sparse::{SparseColMat, SymbolicSparseColMat};
+use faer::reborrow::ReborrowMut;
+use faer::{MatMut, MatRef};
+
+use super::EigenError;
+
+/// K̄ (3n×3n, both triangles) and the scalar mass M_s (n×n), interleaved DOFs.
+pub(crate) struct Pencil<'a> {
+    k: &'a SparseColMat<usize, f64>,
+    m_s: &'a SparseColMat<usize, f64>,
+}
+
+impl<'a> Pencil<'a> {
+    /// Wraps the two matrices (shapes already checked).
+    pub(crate) fn new(k: &'a SparseColMat<usize, f64>, m_s: &'a SparseColMat<usize, f64>) -> Self {
+        Self { k, m_s }
+    }
+
+    /// Number of DOFs 3n.
+    pub(crate) fn dofs(&self) -> usize {
+        self.k.nrows()
+    }
+
+    /// Number of nodes n.
+    pub(crate) fn nodes(&self) -> usize {
+        self.m_s.nrows()
+    }
+
+    /// max_i K̄_ii / M̄_ii (rad²/s²): a Rayleigh quotient, so a lower bound of λ_max and in practice
+    /// within a small factor of it. Used as the scale of the problem.
+    pub(crate) fn diagonal_ratio_max(&self) -> f64 {
+        let mut best = 0.0f64;
+        for j in 0..self.dofs() {
+            let kd = diag_entry(self.k, j);
+            let md = diag_entry(self.m_s, j / 3);
+            if md > 0.0 {
+                best = best.max(kd / md);
+            }
+        }
+        best
+    }
+
+    /// Y = M̄ X for a block X (3n×b).
+    pub(crate) fn apply_mass(&self, x: MatRef<'_, f64>, mut y: MatMut<'_, f64>) {
+        let m = self.m_s.as_ref();
+        let n = self.nodes();
+        for col in 0..x.ncols() {
+            let xc = x.col(col);
+            let mut yc = y.rb_mut().col_mut(col);
+            for a in 0..n {
+                let rows = m.row_idx_of_col_raw(a);
+                let vals = m.val_of_col(a);
+                let (mut s0, mut s1, mut s2) = (0.0, 0.0, 0.0);
+                for (&b, &v) in rows.iter().zip(vals) {
+                    let b = b;
+                    s0 += v * xc[3 * b];
+                    s1 += v * xc[3 * b + 1];
+                    s2 += v * xc[3 * b + 2];
+                }
+                yc[3 * a] = s0;
+                yc[3 * a + 1] = s1;
+                yc[3 * a + 2] = s2;
+            }
+        }
+    }
+
+    /// Y = K̄ X for a block X (3n×b) (K̄ symmetric: column i is row i).
+    pub(crate) fn apply_stiffness(&self, x: MatRef<'_, f64>, mut y: MatMut<'_, f64>) {
+        let k = self.k.as_ref();
+        for col in 0..x.ncols() {
+            let xc = x.col(col);
+            let mut yc = y.rb_mut().col_mut(col);
+            for i in 0..self.dofs() {
+                let rows = k.row_idx_of_col_raw(i);
+                let vals = k.val_of_col(i);
+                let mut s = 0.0;
+                for (&r, &v) in rows.iter().zip(vals) {
+                    s += v * xc[r];
+                }
+                yc[i] = s;
+            }
+        }
+    }
+
+    /// Lower triangle of K̄ − σM̄ as one sparse matrix (patterns merged, duplicates summed).
+    pub(crate) fn shifted_lower(&self, sigma: f64) -> SparseColMat<usize, f64> {
+        let k = self.k.as_ref();
+        let m = self.m_s.as_ref();
+        let nd = self.dofs();
+        let mut col_ptr = Vec::with_capacity(nd + 1);
+        let mut row_idx = Vec::with_capacity(k.compute_nnz() / 2 + nd);
+        let mut val = Vec::with_capacity(k.compute_nnz() / 2 + nd);
+        let mut buf: Vec<(usize, f64)> = Vec::new();
+        col_ptr.push(0usize);
+        for j in 0..nd {
+            buf.clear();
+            let (a, c) = (j / 3, j % 3);
+            for (&r, &v) in k.row_idx_of_col_raw(j).iter().zip(k.val_of_col(j)) {
+                let r = r;
+                if r >= j {
+                    buf.push((r, v));
+                }
+            }
+            if sigma != 0.0 {
+                for (&b, &v) in m.row_idx_of_col_raw(a).iter().zip(m.val_of_col(a)) {
+                    let r = 3 * b + c;
+                    if r >= j {
+                        buf.push((r, -sigma * v));
+                    }
+                }
+            }
+            buf.sort_unstable_by_key(|e| e.0);
+            let mut last = usize::MAX;
+            for &(r, v) in buf.iter() {
+                if r == last {
+                    *val.last_mut().expect("an entry was pushed") += v;
+                } else {
+                    row_idx.push(r);
+                    val.push(v);
+                    last = r;
+                }
+            }
+            col_ptr.push(row_idx.len());
+        }
+        let symbolic = SymbolicSparseColMat::new_checked(nd, nd, col_ptr, None, row_idx);
+        SparseColMat::new(symbolic, val)
+    }
+
+    /// Symmetric node adjacency (n×n, both triangles, sorted, diagonal included): nodes a and b are
+    /// adjacent when K̄ or M_s couples any of their DOFs.
+    pub(crate) fn node_graph(&self) -> SymbolicSparseColMat<usize> {
+        let k = self.k.as_ref();
+        let m = self.m_s.as_ref();
+        let n = self.nodes();
+        let mut mark = vec![usize::MAX; n];
+        let mut col_ptr = Vec::with_capacity(n + 1);
+        let mut row_idx: Vec<usize> = Vec::with_capacity(m.compute_nnz() + n);
+        col_ptr.push(0);
+        for a in 0..n {
+            let start = row_idx.len();
+            let mut push = |b: usize, row_idx: &mut Vec<usize>| {
+                if mark[b] != a {
+                    mark[b] = a;
+                    row_idx.push(b);
+                }
+            };
+            push(a, &mut row_idx);
+            for c in 0..3 {
+                for &r in k.row_idx_of_col_raw(3 * a + c) {
+                    push(r / 3, &mut row_idx);
+                }
+            }
+            for &b in m.row_idx_of_col_raw(a) {
+                push(b, &mut row_idx);
+            }
+            row_idx[start..].sort_unstable();
+            col_ptr.push(row_idx.len());
+        }
+        // make it structurally symmetric (K̄ and M_s should be; do not assume)
+        symmetrise_pattern(n, &col_ptr, &row_idx)
+    }
+}
+
+fn symmetrise_pattern(n: usize, col_ptr: &[usize], row_idx: &[usize]) -> SymbolicSparseColMat<usize> {
+    let mut cols: Vec<Vec<usize>> = (0..n).map(|a| row_idx[col_ptr[a]..col_ptr[a + 1]].to_vec()).collect();
+    let mut needs = false;
+    for a in 0..n {
+        for &b in &row_idx[col_ptr[a]..col_ptr[a + 1]] {
+            if row_idx[col_ptr[b]..col_ptr[b + 1]].binary_search(&a).is_err() {
+                cols[b].push(a);
+                needs = true;
+            }
+        }
+    }
+    let mut ptr = Vec::with_capacity(n + 1);
+    let mut idx = Vec::with_capacity(row_idx.len());
+    ptr.push(0);
+    for mut c in cols {
+        if needs {
+            c.sort_unstable();
+            c.dedup();
+        }
+        idx.extend_from_slice(&c);
+        ptr.push(idx.len());
+    }
+    SymbolicSparseColMat::new_checked(n, n, ptr, None, idx)
+}
+
+fn diag_entry(a: &SparseColMat<usize, f64>, j: usize) -> f64 {
+    let a = a.as_ref();
+    a.row_idx_of_col_raw(j)
+        .iter()
+        .zip(a.val_of_col(j))
+        .filter(|(r, _)| **r == j)
+        .map(|(_, &v)| v)
+        .sum()
+}
+
+/// Checks that every stored value is finite; names the matrix and the entry otherwise.
+pub(crate) fn check_finite(a: &SparseColMat<usize, f64>, name: &'static str) -> Result<(), EigenError> {
+    let a = a.as_ref();
+    for j in 0..a.ncols() {
+        for (&r, &v) in a.row_idx_of_col_raw(j).iter().zip(a.val_of_col(j)) {
+            if !v.is_finite() {
+                return Err(EigenError::NonFinite { matrix: name, row: r, col: j });
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Checks that the diagonal of M_s is positive (a necessary condition for SPD).
+pub(crate) fn check_mass_diagonal(m_s: &SparseColMat<usize, f64>) -> Result<(), EigenError> {
+    for a in 0..m_s.nrows() {
+        let d = diag_entry(m_s, a);
+        if d.is_nan() || d <= 0.0 {
+            return Err(EigenError::MassNotPositive { node: a, value: d });
+        }
+    }
+    Ok(())
+}

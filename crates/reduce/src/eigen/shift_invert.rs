@@ -1,0 +1,133 @@
+//! Sparse Cholesky of K̄ − σM̄ (faer supernodal) and block solves: the shift-invert operator.
+
+use std::time::Instant;
+
+use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::linalg::cholesky::llt::factor::LltRegularization;
+use faer::sparse::linalg::cholesky::{
+    factorize_symbolic_cholesky, CholeskySymbolicParams, LltRef, SymbolicCholesky, SymmetricOrdering,
+};
+use faer::sparse::linalg::amd;
+use faer::{Conj, MatMut, Par, Side};
+
+use super::pencil::Pencil;
+use super::EigenStats;
+
+/// Fill-reducing ordering of the factorisation.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Ordering {
+    /// AMD on the n×n node graph, expanded to the 3 DOFs of each node (cheaper ordering, DOF
+    /// triplets stay together in supernodes). Default.
+    #[default]
+    NodeAmd,
+    /// faer's AMD on the full 3n×3n pattern.
+    DofAmd,
+}
+
+/// Why the factorisation failed.
+pub(crate) enum FactorError {
+    /// A non-positive pivot.
+    NotPositiveDefinite,
+    /// Out of memory / index overflow.
+    Faer(String),
+}
+
+/// The Cholesky factor of K̄ − σM̄ with its symbolic structure.
+pub(crate) struct ShiftInvert {
+    symbolic: SymbolicCholesky<usize>,
+    values: Vec<f64>,
+    par: Par,
+}
+
+impl ShiftInvert {
+    /// Builds K̄ − σM̄, orders, and factorises it.
+    pub(crate) fn new(
+        pencil: &Pencil,
+        sigma: f64,
+        ordering: Ordering,
+        par: Par,
+        stats: &mut EigenStats,
+    ) -> Result<Self, FactorError> {
+        let t = Instant::now();
+        let a = pencil.shifted_lower(sigma);
+        stats.assemble_shifted_seconds += t.elapsed().as_secs_f64();
+
+        let t = Instant::now();
+        let nd = pencil.dofs();
+        let node_perm;
+        let ord = match ordering {
+            Ordering::DofAmd => SymmetricOrdering::Amd,
+            Ordering::NodeAmd => {
+                node_perm = node_amd(pencil)?;
+                let (fwd, inv) = &node_perm;
+                let p = faer::perm::PermRef::new_checked(fwd, inv, nd);
+                // the borrow lives as long as node_perm
+                SymmetricOrdering::Custom(p)
+            }
+        };
+        let symbolic = factorize_symbolic_cholesky(a.symbolic(), Side::Lower, ord, CholeskySymbolicParams::default())
+            .map_err(|e| FactorError::Faer(format!("{e:?}")))?;
+        stats.symbolic_seconds += t.elapsed().as_secs_f64();
+
+        let t = Instant::now();
+        let mut values = Vec::new();
+        values
+            .try_reserve_exact(symbolic.len_val())
+            .map_err(|_| FactorError::Faer("out of memory for the Cholesky factor".into()))?;
+        values.resize(symbolic.len_val(), 0.0);
+        let req = symbolic.factorize_numeric_llt_scratch::<f64>(par, Default::default());
+        let mut mem = MemBuffer::try_new(req).map_err(|_| FactorError::Faer("out of memory (scratch)".into()))?;
+        symbolic
+            .factorize_numeric_llt(
+                &mut values,
+                a.as_ref(),
+                Side::Lower,
+                LltRegularization::default(),
+                par,
+                MemStack::new(&mut mem),
+                Default::default(),
+            )
+            .map_err(|_| FactorError::NotPositiveDefinite)?;
+        stats.numeric_seconds += t.elapsed().as_secs_f64();
+        stats.factor_nnz = values.len();
+        if values.iter().any(|v| !v.is_finite()) {
+            return Err(FactorError::NotPositiveDefinite);
+        }
+        Ok(Self { symbolic, values, par })
+    }
+
+    /// rhs ← (K̄ − σM̄)⁻¹ rhs for a block of right-hand sides.
+    pub(crate) fn solve_in_place(&self, rhs: MatMut<'_, f64>) {
+        let k = rhs.ncols();
+        let req = self.symbolic.solve_in_place_scratch::<f64>(k, self.par);
+        let mut mem = MemBuffer::new(req);
+        LltRef::new(&self.symbolic, &self.values).solve_in_place_with_conj(
+            Conj::No,
+            rhs,
+            self.par,
+            MemStack::new(&mut mem),
+        );
+    }
+}
+
+/// AMD on the node graph, expanded to DOFs: returns (forward, inverse) DOF permutations.
+fn node_amd(pencil: &Pencil) -> Result<(Vec<usize>, Vec<usize>), FactorError> {
+    let g = pencil.node_graph();
+    let n = g.nrows();
+    let mut fwd = vec![0usize; n];
+    let mut inv = vec![0usize; n];
+    let nnz = g.compute_nnz();
+    let mut mem = MemBuffer::try_new(amd::order_scratch::<usize>(n, nnz))
+        .map_err(|_| FactorError::Faer("out of memory (ordering)".into()))?;
+    amd::order(&mut fwd, &mut inv, g.as_ref(), amd::Control::default(), MemStack::new(&mut mem))
+        .map_err(|e| FactorError::Faer(format!("{e:?}")))?;
+    let mut fwd3 = vec![0usize; 3 * n];
+    let mut inv3 = vec![0usize; 3 * n];
+    for i in 0..n {
+        for c in 0..3 {
+            fwd3[3 * i + c] = 3 * fwd[i] + c;
+            inv3[3 * i + c] = 3 * inv[i] + c;
+        }
+    }
+    Ok((fwd3, inv3))
+}
