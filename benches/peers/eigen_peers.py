@@ -39,6 +39,9 @@ def parse(argv):
     p.add_argument("--timeout", type=float, default=1800.0, help="timeout per solver phase in s (default 1800)")
     p.add_argument("--skip-superlu-above", type=int, default=None, metavar="NDOF",
                    help="skip (b) when ndof > NDOF (reported as skipped)")
+    p.add_argument("--mem-limit-gb", type=float, default=12.0,
+                   help="address-space limit of each solver phase process in GiB (default 12): a phase "
+                        "that needs more fails with MemoryError instead of exhausting the machine")
     p.add_argument("--pinvit", action="store_true", help="also run (d) NGSolve PINVIT")
     p.add_argument("--pinvit-maxit", type=int, default=60, help="PINVIT iterations (default 60)")
     a = p.parse_args(argv)
@@ -95,13 +98,16 @@ def elastic_hz(lams, n_modes):
     return nb.to_hz(lams[N_RIGID:N_RIGID + n_modes]).tolist(), lams[:N_RIGID].tolist()
 
 
-def run_in_child(fn, timeout):
-    """Run fn() in a forked process; returns its dict, or a status dict on timeout/error."""
+def run_in_child(fn, timeout, mem_limit_gb):
+    """Run fn() in a forked process (address space capped at mem_limit_gb GiB); returns its dict,
+    or a status dict on timeout/error."""
     ctx = mp.get_context("fork")
     recv, send = ctx.Pipe(duplex=False)
 
     def target():
         try:
+            cap = int(mem_limit_gb * 2**30)
+            resource.setrlimit(resource.RLIMIT_AS, (cap, cap))
             out = fn()
             out["status"] = "ok"
         except Exception as e:  # reported, not raised: one failing peer must not stop the others
@@ -114,21 +120,19 @@ def run_in_child(fn, timeout):
     proc = ctx.Process(target=target, daemon=True)
     proc.start()
     send.close()
-    out = None
-    if recv.poll(timeout):
-        try:
-            out = recv.recv()
-        except EOFError:
-            out = None
-    proc.join(5)
-    if out is None:
+    if not recv.poll(timeout):
+        proc.terminate()
+        proc.join(10)
         if proc.is_alive():
-            proc.terminate()
-            proc.join(10)
-            if proc.is_alive():
-                proc.kill()
-                proc.join()
-            return {"status": "timeout", "timeout_s": timeout, "wall_s_until_killed": time.perf_counter() - t0}
+            proc.kill()
+            proc.join()
+        return {"status": "timeout", "timeout_s": timeout, "wall_s_until_killed": time.perf_counter() - t0}
+    try:
+        out = recv.recv()
+    except EOFError:
+        out = None
+    proc.join()
+    if out is None:
         return {"status": "error", "error": f"phase process died with exit code {proc.exitcode}"}
     return out
 
@@ -138,7 +142,8 @@ def main(a):
 
     t_total = time.perf_counter()
     res = {"mesh": os.path.relpath(os.path.abspath(a.mesh), os.getcwd()), "mesh_sha256": nb.sha256_of(a.mesh),
-           "threads": a.threads, "n_modes": a.modes, "n_rigid": N_RIGID, "phases": {}, "peers": {}}
+           "threads": a.threads, "n_modes": a.modes, "n_rigid": N_RIGID, "timeout_s": a.timeout,
+           "mem_limit_gb": a.mem_limit_gb, "phases": {}, "peers": {}}
     ph = res["phases"]
 
     t = time.perf_counter()
@@ -185,7 +190,7 @@ def main(a):
     if a.skip_superlu_above is not None and ndof > a.skip_superlu_above:
         res["peers"]["scipy_eigsh_superlu"] = {"status": "skipped", "reason": f"ndof {ndof} > --skip-superlu-above {a.skip_superlu_above}"}
     else:
-        res["peers"]["scipy_eigsh_superlu"] = run_in_child(superlu, a.timeout)
+        res["peers"]["scipy_eigsh_superlu"] = run_in_child(superlu, a.timeout, a.mem_limit_gb)
     print("(b) scipy eigsh SuperLU:", summary(res["peers"]["scipy_eigsh_superlu"]), flush=True)
 
     # (c) eigsh with OPinv = NGSolve sparse Cholesky of K - sigma M.
@@ -203,14 +208,14 @@ def main(a):
 
         def solve(x):
             bv.FV().NumPy()[:] = np.ravel(x)
-            with tasks(a.threads):
-                xv.data = inv * bv
+            xv.data = inv * bv
             n_solves[0] += 1
             return xv.FV().NumPy().copy()
 
         op = spla.LinearOperator((ndof, ndof), matvec=solve, dtype=np.float64)
         t1 = time.perf_counter()
-        lam, vec = spla.eigsh(K, k=nev, M=M, sigma=sigma, which="LM", OPinv=op)
+        with tasks(a.threads):  # one thread pool for all solves (entering it per solve is costly)
+            lam, _ = spla.eigsh(K, k=nev, M=M, sigma=sigma, which="LM", OPinv=op)
         t_eig = time.perf_counter() - t1
         hz, rigid = elastic_hz(lam, a.modes)
         out = {"factor_s": t_fact, "eigsh_s": t_eig, "wall_s": t_fact + t_eig, "n_solves": n_solves[0],
@@ -219,7 +224,7 @@ def main(a):
             out["pinvit"] = pinvit(ng, k, m, inv, nev, a)
         return out
 
-    res["peers"]["scipy_eigsh_ngsolve_cholesky"] = run_in_child(shifted_cholesky, a.timeout)
+    res["peers"]["scipy_eigsh_ngsolve_cholesky"] = run_in_child(shifted_cholesky, a.timeout, a.mem_limit_gb)
     c = res["peers"]["scipy_eigsh_ngsolve_cholesky"]
     print("(c) eigsh + NGSolve sparsecholesky:", summary(c), flush=True)
     if "pinvit" in c:

@@ -45,7 +45,14 @@ fn corner_count(kind: ElementKind) -> usize {
 fn midside(kind: ElementKind, a: usize, b: usize) -> Option<usize> {
     use ElementKind::*;
     let edges: &[(usize, usize, usize)] = match kind {
-        Tet10 => &[(0, 1, 4), (1, 2, 5), (0, 2, 6), (0, 3, 7), (2, 3, 8), (1, 3, 9)],
+        Tet10 => &[
+            (0, 1, 4),
+            (1, 2, 5),
+            (0, 2, 6),
+            (0, 3, 7),
+            (2, 3, 8),
+            (1, 3, 9),
+        ],
         Hex20 | Hex27 => &[
             (0, 1, 8),
             (0, 3, 9),
@@ -147,8 +154,10 @@ fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
 /// actually points into its element, whose corners are `corners` (an inverted element).
 fn points_inward(mesh: &Mesh, corners: &[u32], face: &[u32]) -> bool {
     let pos = |i: &u32| mesh.nodes.get(*i as usize).copied();
-    let (Some(elem), Some(fc)) = (centroid(corners.iter().map(pos)), centroid(face.iter().map(pos)))
-    else {
+    let (Some(elem), Some(fc)) = (
+        centroid(corners.iter().map(pos)),
+        centroid(face.iter().map(pos)),
+    ) else {
         return false;
     };
     // Newell normal of the (possibly non-planar) face polygon.

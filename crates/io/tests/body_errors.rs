@@ -21,14 +21,28 @@ fn hdf5_with_attrs(path: &Path, strings: &[(&str, &str)], ints: &[(&str, i64)]) 
     let file = hdf5::File::create(path).unwrap();
     for (name, value) in strings {
         let v: VarLenUnicode = value.parse().unwrap();
-        file.new_attr::<VarLenUnicode>().shape(()).create(*name).unwrap().write_scalar(&v).unwrap();
+        file.new_attr::<VarLenUnicode>()
+            .shape(())
+            .create(*name)
+            .unwrap()
+            .write_scalar(&v)
+            .unwrap();
     }
     for (name, value) in ints {
-        file.new_attr::<i64>().shape(()).create(*name).unwrap().write_scalar(value).unwrap();
+        file.new_attr::<i64>()
+            .shape(())
+            .create(*name)
+            .unwrap()
+            .write_scalar(value)
+            .unwrap();
     }
 }
 
-const GOOD_STRINGS: [(&str, &str); 3] = [("format", "flexbody-body"), ("units", "SI"), ("dof_order", "interleaved xyz")];
+const GOOD_STRINGS: [(&str, &str); 3] = [
+    ("format", "flexbody-body"),
+    ("units", "SI"),
+    ("dof_order", "interleaved xyz"),
+];
 
 #[test]
 fn a_text_file_is_not_hdf5() {
@@ -36,7 +50,10 @@ fn a_text_file_is_not_hdf5() {
     let path = dir.path().join("notes.h5");
     std::fs::write(&path, "$MeshFormat\n4.1 0 8\n$EndMeshFormat\n").unwrap();
     let msg = open_error(&path);
-    assert!(msg.contains("notes.h5") && msg.contains("is not an HDF5 file"), "{msg}");
+    assert!(
+        msg.contains("notes.h5") && msg.contains("is not an HDF5 file"),
+        "{msg}"
+    );
 }
 
 #[test]
@@ -54,7 +71,10 @@ fn an_hdf5_file_of_another_format_is_rejected() {
     let path = dir.path().join("other.h5");
     hdf5_with_attrs(&path, &[("format", "other")], &[("version", 1)]);
     let msg = open_error(&path);
-    assert!(msg.contains("other.h5") && msg.contains("not a flexbody body file"), "{msg}");
+    assert!(
+        msg.contains("other.h5") && msg.contains("not a flexbody body file"),
+        "{msg}"
+    );
     assert!(msg.contains("`format` is \"other\""), "{msg}");
 
     let bare = dir.path().join("bare.h5");
@@ -70,24 +90,46 @@ fn a_newer_major_version_asks_for_an_upgrade() {
     hdf5_with_attrs(&path, &GOOD_STRINGS, &[("version", 2)]);
     let msg = open_error(&path);
     assert!(msg.contains("future.h5"), "{msg}");
-    assert!(msg.contains("version 2 is newer than this flexbody reads (1): upgrade flexbody"), "{msg}");
+    assert!(
+        msg.contains("version 2 is newer than this flexbody reads (1): upgrade flexbody"),
+        "{msg}"
+    );
 
     let zero = dir.path().join("zero.h5");
     hdf5_with_attrs(&zero, &GOOD_STRINGS, &[("version", 0)]);
     let msg = open_error(&zero);
-    assert!(msg.contains("`version` is 0, expected the integer 1"), "{msg}");
+    assert!(
+        msg.contains("`version` is 0, expected the integer 1"),
+        "{msg}"
+    );
 }
 
 #[test]
 fn other_units_or_dof_order_are_rejected() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("mm.h5");
-    hdf5_with_attrs(&path, &[("format", "flexbody-body"), ("units", "mm"), ("dof_order", "interleaved xyz")], &[("version", 1)]);
+    hdf5_with_attrs(
+        &path,
+        &[
+            ("format", "flexbody-body"),
+            ("units", "mm"),
+            ("dof_order", "interleaved xyz"),
+        ],
+        &[("version", 1)],
+    );
     let msg = open_error(&path);
     assert!(msg.contains("`units` is \"mm\", expected \"SI\""), "{msg}");
 
     let blocked = dir.path().join("blocked.h5");
-    hdf5_with_attrs(&blocked, &[("format", "flexbody-body"), ("units", "SI"), ("dof_order", "blocked")], &[("version", 1)]);
+    hdf5_with_attrs(
+        &blocked,
+        &[
+            ("format", "flexbody-body"),
+            ("units", "SI"),
+            ("dof_order", "blocked"),
+        ],
+        &[("version", 1)],
+    );
     let msg = open_error(&blocked);
     assert!(msg.contains("`dof_order` is \"blocked\""), "{msg}");
 }
@@ -97,19 +139,39 @@ fn a_missing_dataset_is_named_with_the_file() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("body.h5");
     write_body(&path, &synthetic_body(20)).unwrap();
-    hdf5::File::open_rw(&path).unwrap().group("mesh").unwrap().unlink("node_tags").unwrap();
+    hdf5::File::open_rw(&path)
+        .unwrap()
+        .group("mesh")
+        .unwrap()
+        .unlink("node_tags")
+        .unwrap();
     let err = read_body(&path).unwrap_err();
     assert!(matches!(err, BodyError::Missing { .. }), "{err:?}");
     let msg = err.to_string();
-    assert!(msg.contains("body.h5") && msg.contains("required /mesh/node_tags is missing"), "{msg}");
+    assert!(
+        msg.contains("body.h5") && msg.contains("required /mesh/node_tags is missing"),
+        "{msg}"
+    );
     // Parts that do not need the missing dataset still load.
     let reader = BodyReader::open(&path).unwrap();
     assert!(reader.modes().unwrap().is_some());
     drop(reader);
 
-    hdf5::File::open_rw(&path).unwrap().group("modes").unwrap().unlink("residuals").unwrap();
-    let msg = BodyReader::open(&path).unwrap().modes().unwrap_err().to_string();
-    assert!(msg.contains("required /modes/residuals is missing"), "{msg}");
+    hdf5::File::open_rw(&path)
+        .unwrap()
+        .group("modes")
+        .unwrap()
+        .unlink("residuals")
+        .unwrap();
+    let msg = BodyReader::open(&path)
+        .unwrap()
+        .modes()
+        .unwrap_err()
+        .to_string();
+    assert!(
+        msg.contains("required /modes/residuals is missing"),
+        "{msg}"
+    );
 }
 
 #[test]
@@ -121,15 +183,32 @@ fn a_dataset_of_the_wrong_shape_or_type_is_named() {
         let file = hdf5::File::open_rw(&path).unwrap();
         let mesh = file.group("mesh").unwrap();
         mesh.unlink("node_tags").unwrap();
-        mesh.new_dataset_builder().with_data(&[0.5f64; NODES]).create("node_tags").unwrap();
+        mesh.new_dataset_builder()
+            .with_data(&[0.5f64; NODES])
+            .create("node_tags")
+            .unwrap();
         let table = file.group("modes/table").unwrap();
         table.unlink("freq_hz").unwrap();
-        table.new_dataset_builder().with_data(&[1.0f64; 3]).create("freq_hz").unwrap();
+        table
+            .new_dataset_builder()
+            .with_data(&[1.0f64; 3])
+            .create("freq_hz")
+            .unwrap();
     }
     let msg = read_body(&path).unwrap_err().to_string();
-    assert!(msg.contains("/mesh/node_tags: has type float64, expected Int"), "{msg}");
-    let msg = BodyReader::open(&path).unwrap().modes().unwrap_err().to_string();
-    assert!(msg.contains("/modes/table/freq_hz: length 3, expected 7"), "{msg}");
+    assert!(
+        msg.contains("/mesh/node_tags: has type float64, expected Int"),
+        "{msg}"
+    );
+    let msg = BodyReader::open(&path)
+        .unwrap()
+        .modes()
+        .unwrap_err()
+        .to_string();
+    assert!(
+        msg.contains("/modes/table/freq_hz: length 3, expected 7"),
+        "{msg}"
+    );
 }
 
 #[test]
@@ -144,6 +223,10 @@ fn a_truncated_file_is_reported_as_damaged() {
         let msg = open_error(&cut_path);
         assert!(msg.contains(&format!("cut-{cut}.h5")), "{msg}");
         assert!(msg.contains("damaged or truncated HDF5 file"), "{msg}");
+        assert!(
+            msg.contains("truncated file"),
+            "HDF5's own diagnosis must be kept: {msg}"
+        );
     }
     let stub = dir.path().join("stub.h5");
     std::fs::write(&stub, &bytes[..4]).unwrap();
@@ -156,9 +239,16 @@ fn writing_into_a_missing_directory_fails_cleanly() {
     let path = dir.path().join("no-such-dir").join("body.h5");
     let err = write_body(&path, &synthetic_body(23)).unwrap_err();
     let msg = err.to_string();
-    assert!(msg.contains("directory") && msg.contains("no-such-dir does not exist"), "{msg}");
+    assert!(
+        msg.contains("directory") && msg.contains("no-such-dir does not exist"),
+        "{msg}"
+    );
     assert!(!path.exists());
-    assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0, "nothing may be left behind");
+    assert_eq!(
+        std::fs::read_dir(dir.path()).unwrap().count(),
+        0,
+        "nothing may be left behind"
+    );
 }
 
 #[test]
@@ -169,9 +259,17 @@ fn a_failed_rename_removes_the_temporary_file() {
     let path = dir.path().join("body.h5");
     std::fs::create_dir(&path).unwrap();
     std::fs::write(path.join("keep"), "x").unwrap();
-    let msg = write_body(&path, &synthetic_body(24)).unwrap_err().to_string();
-    assert!(msg.contains("cannot move the finished body file into place"), "{msg}");
-    let names: Vec<_> = std::fs::read_dir(dir.path()).unwrap().map(|e| e.unwrap().file_name()).collect();
+    let msg = write_body(&path, &synthetic_body(24))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        msg.contains("cannot move the finished body file into place"),
+        "{msg}"
+    );
+    let names: Vec<_> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
     assert_eq!(names, vec![std::ffi::OsString::from("body.h5")]);
     assert!(path.join("keep").exists());
 }
@@ -183,9 +281,16 @@ fn assert_rejected(body: &flexbody_io::body::BodyFile, dataset: &str, words: &st
     let err = write_body(&path, body).unwrap_err();
     assert!(matches!(err, BodyError::Invalid { .. }), "{err:?}");
     let msg = err.to_string();
-    assert!(msg.contains(&format!("{dataset}: ")), "expected {dataset} in: {msg}");
+    assert!(
+        msg.contains(&format!("{dataset}: ")),
+        "expected {dataset} in: {msg}"
+    );
     assert!(msg.contains(words), "expected {words:?} in: {msg}");
-    assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0, "no file may be created");
+    assert_eq!(
+        std::fs::read_dir(dir.path()).unwrap().count(),
+        0,
+        "no file may be created"
+    );
 }
 
 #[test]
@@ -228,8 +333,16 @@ fn an_existing_body_survives_a_rejected_write() {
 #[test]
 fn inconsistent_shapes_and_indices_are_rejected() {
     let mut body = synthetic_body(28);
-    body.mesh.node_sets.get_mut("left").unwrap().push(NODES as u32);
-    assert_rejected(&body, "/mesh/node_sets/left", &format!("node {NODES} but the mesh has {NODES} nodes"));
+    body.mesh
+        .node_sets
+        .get_mut("left")
+        .unwrap()
+        .push(NODES as u32);
+    assert_rejected(
+        &body,
+        "/mesh/node_sets/left",
+        &format!("node {NODES} but the mesh has {NODES} nodes"),
+    );
 
     let mut body = synthetic_body(28);
     body.mesh.node_sets.insert("unsorted".into(), vec![3, 2]);
@@ -237,7 +350,11 @@ fn inconsistent_shapes_and_indices_are_rejected() {
 
     let mut body = synthetic_body(28);
     body.mesh.node_tags.pop();
-    assert_rejected(&body, "/mesh/node_tags", &format!("has {} tags for {NODES} nodes", NODES - 1));
+    assert_rejected(
+        &body,
+        "/mesh/node_tags",
+        &format!("has {} tags for {NODES} nodes", NODES - 1),
+    );
 
     let mut body = synthetic_body(28);
     body.mesh.surface[3][2] = 1000;
@@ -250,15 +367,27 @@ fn inconsistent_shapes_and_indices_are_rejected() {
     let mut body = synthetic_body(28);
     let modes = body.modes.as_mut().unwrap();
     modes.n_dofs -= 3;
-    assert_rejected(&body, "/modes/basis", &format!("has {} rows but the mesh has {NODES} nodes", 3 * NODES - 3));
+    assert_rejected(
+        &body,
+        "/modes/basis",
+        &format!("has {} rows but the mesh has {NODES} nodes", 3 * NODES - 3),
+    );
 
     let mut body = synthetic_body(28);
     body.modes.as_mut().unwrap().table.pop();
-    assert_rejected(&body, "/modes/table", "length 6, expected 7 (one row per mode)");
+    assert_rejected(
+        &body,
+        "/modes/table",
+        "length 6, expected 7 (one row per mode)",
+    );
 
     let mut body = synthetic_body(28);
     body.modes.as_mut().unwrap().table[6].interface = Some("top".into());
-    assert_rejected(&body, "/modes/table/interface", "row 6: interface \"top\" is not a node set");
+    assert_rejected(
+        &body,
+        "/modes/table/interface",
+        "row 6: interface \"top\" is not a node set",
+    );
 
     let mut body = synthetic_body(28);
     body.modes.as_mut().unwrap().fixed_node_set = Some("clamp".into());
@@ -266,21 +395,42 @@ fn inconsistent_shapes_and_indices_are_rejected() {
 
     let mut body = synthetic_body(28);
     body.reduced.as_mut().unwrap().m = 6;
-    assert_rejected(&body, "/reduced/mass", "is 6×6 but /modes/basis has 7 modes");
+    assert_rejected(
+        &body,
+        "/reduced/mass",
+        "is 6×6 but /modes/basis has 7 modes",
+    );
 
     let mut body = synthetic_body(28);
     let k = &mut body.fe.as_mut().unwrap().stiffness;
     k.indices.swap(0, 1);
-    assert_rejected(&body, "/fe/stiffness/indices", "row 0: columns not strictly increasing");
+    assert_rejected(
+        &body,
+        "/fe/stiffness/indices",
+        "row 0: columns not strictly increasing",
+    );
 
     let mut body = synthetic_body(28);
     let k = &mut body.fe.as_mut().unwrap().mass_scalar;
     *k.indptr.last_mut().unwrap() -= 1;
-    assert_rejected(&body, "/fe/mass_scalar/indptr", "must start at 0 and end at nnz");
+    assert_rejected(
+        &body,
+        "/fe/mass_scalar/indptr",
+        "must start at 0 and end at nnz",
+    );
 
     let mut body = synthetic_body(28);
     body.fe.as_mut().unwrap().stiffness.nrows = NODES;
-    assert_rejected(&body, "/fe/stiffness", &format!("shape {NODES}×{}, expected {}×{}", 3 * NODES, 3 * NODES, 3 * NODES));
+    assert_rejected(
+        &body,
+        "/fe/stiffness",
+        &format!(
+            "shape {NODES}×{}, expected {}×{}",
+            3 * NODES,
+            3 * NODES,
+            3 * NODES
+        ),
+    );
 
     let mut body = synthetic_body(28);
     body.materials[0].poisson_ratio = 0.5;
@@ -289,6 +439,10 @@ fn inconsistent_shapes_and_indices_are_rejected() {
     let mut body = synthetic_body(28);
     body.materials[1].region = "a/b".into();
     assert_rejected(&body, "/material/a/b", "not usable as an HDF5 name");
+
+    let mut body = synthetic_body(28);
+    body.materials[0].region = String::new();
+    assert_rejected(&body, "/material/", "name is empty");
 
     let mut body = synthetic_body(28);
     body.meta.source_sha256 = "abc".into();

@@ -17,7 +17,10 @@ fn full_body_round_trips_bit_for_bit() {
     assert_bitwise_eq(&body, &back);
     assert_eq!(body, back);
     // Nothing but the body file is left in the directory (the temporary file was renamed).
-    let names: Vec<_> = std::fs::read_dir(dir.path()).unwrap().map(|e| e.unwrap().file_name()).collect();
+    let names: Vec<_> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
     assert_eq!(names, vec![std::ffi::OsString::from("body.h5")]);
 }
 
@@ -39,7 +42,14 @@ fn optional_groups_are_absent_when_none() {
     write_body(&path, &body).unwrap();
 
     let file = hdf5::File::open(&path).unwrap();
-    for group in ["fe", "modes", "reduced", "invariants", "interfaces", "stress"] {
+    for group in [
+        "fe",
+        "modes",
+        "reduced",
+        "invariants",
+        "interfaces",
+        "stress",
+    ] {
         assert!(!file.link_exists(group), "/{group} must not exist");
     }
     for group in ["mesh", "material"] {
@@ -85,7 +95,10 @@ fn clamped_basis_round_trips_with_its_node_set() {
     }
     write_body(&path, &body).unwrap();
     let back = read_body(&path).unwrap();
-    assert_eq!(back.modes.as_ref().unwrap().fixed_node_set.as_deref(), Some("clamp"));
+    assert_eq!(
+        back.modes.as_ref().unwrap().fixed_node_set.as_deref(),
+        Some("clamp")
+    );
     assert_bitwise_eq(&body, &back);
 }
 
@@ -100,8 +113,14 @@ fn reader_loads_parts_selectively() {
     assert_eq!(reader.node_count().unwrap(), NODES);
     assert_eq!(reader.mode_count().unwrap(), Some(MODES));
     assert_eq!(reader.meta().unwrap(), body.meta);
-    assert_eq!(reader.node_set_names().unwrap(), vec!["clamp", "left", "right"]);
-    assert_eq!(&reader.node_set("right").unwrap(), &body.mesh.node_sets["right"]);
+    assert_eq!(
+        reader.node_set_names().unwrap(),
+        vec!["clamp", "left", "right"]
+    );
+    assert_eq!(
+        &reader.node_set("right").unwrap(),
+        &body.mesh.node_sets["right"]
+    );
     assert_eq!(reader.materials().unwrap(), body.materials);
     assert_eq!(reader.fe().unwrap(), body.fe);
     assert_eq!(reader.reduced().unwrap(), body.reduced);
@@ -113,7 +132,11 @@ fn reader_loads_parts_selectively() {
     assert_eq!((lead.n_dofs, lead.n_modes), (3 * NODES, k));
     for i in 0..lead.n_dofs {
         for j in 0..k {
-            assert_eq!(lead.at(i, j).to_bits(), all.at(i, j).to_bits(), "Ψ[{i},{j}]");
+            assert_eq!(
+                lead.at(i, j).to_bits(),
+                all.at(i, j).to_bits(),
+                "Ψ[{i},{j}]"
+            );
         }
     }
     assert_eq!(lead.eigenvalues, all.eigenvalues[..k]);
@@ -130,12 +153,19 @@ fn unknown_node_set_and_too_many_modes_are_explained() {
     let err = reader.node_set("middle").unwrap_err();
     assert!(matches!(err, BodyError::NoSuchNodeSet { .. }), "{err:?}");
     let msg = err.to_string();
-    assert!(msg.contains("\"middle\"") && msg.contains("clamp, left, right"), "{msg}");
+    assert!(
+        msg.contains("\"middle\"") && msg.contains("clamp, left, right"),
+        "{msg}"
+    );
     assert!(msg.contains("body.h5"), "{msg}");
 
     let err = reader.leading_modes(MODES + 1).unwrap_err();
     let msg = err.to_string();
-    assert!(msg.contains(&format!("{} modes requested", MODES + 1)) && msg.contains(&format!("holds {MODES}")), "{msg}");
+    assert!(
+        msg.contains(&format!("{} modes requested", MODES + 1))
+            && msg.contains(&format!("holds {MODES}")),
+        "{msg}"
+    );
 }
 
 #[test]
@@ -148,11 +178,34 @@ fn basis_is_chunked_and_typed_as_documented() {
     assert_eq!(basis.shape(), vec![3 * NODES, MODES]);
     assert_eq!(basis.chunk(), Some(vec![3 * NODES, MODES]));
     assert!(basis.dtype().unwrap().is::<f64>());
-    assert!(file.dataset("mesh/surface").unwrap().dtype().unwrap().is::<u32>());
-    assert!(file.dataset("mesh/node_tags").unwrap().dtype().unwrap().is::<i64>());
-    assert!(file.dataset("fe/stiffness/indices").unwrap().dtype().unwrap().is::<u64>());
-    assert!(file.dataset("modes/table/dof").unwrap().dtype().unwrap().is::<i32>());
-    assert_eq!(file.attr("version").unwrap().read_scalar::<i64>().unwrap(), 1);
+    assert!(file
+        .dataset("mesh/surface")
+        .unwrap()
+        .dtype()
+        .unwrap()
+        .is::<u32>());
+    assert!(file
+        .dataset("mesh/node_tags")
+        .unwrap()
+        .dtype()
+        .unwrap()
+        .is::<i64>());
+    assert!(file
+        .dataset("fe/stiffness/indices")
+        .unwrap()
+        .dtype()
+        .unwrap()
+        .is::<u64>());
+    assert!(file
+        .dataset("modes/table/dof")
+        .unwrap()
+        .dtype()
+        .unwrap()
+        .is::<i32>());
+    assert_eq!(
+        file.attr("version").unwrap().read_scalar::<i64>().unwrap(),
+        1
+    );
 }
 
 #[test]
@@ -164,14 +217,21 @@ fn large_basis_uses_4096_row_chunks_and_slices_across_them() {
     body.fe = None;
     write_body(&path, &body).unwrap();
     let file = hdf5::File::open(&path).unwrap();
-    assert_eq!(file.dataset("modes/basis").unwrap().chunk(), Some(vec![4096, m]));
+    assert_eq!(
+        file.dataset("modes/basis").unwrap().chunk(),
+        Some(vec![4096, m])
+    );
     drop(file);
     let reader = BodyReader::open(&path).unwrap();
     let lead = reader.leading_modes(2).unwrap();
     let all = body.modes.as_ref().unwrap();
     for i in [0, 4095, 4096, 3 * n - 1] {
         for j in 0..2 {
-            assert_eq!(lead.at(i, j).to_bits(), all.at(i, j).to_bits(), "Ψ[{i},{j}]");
+            assert_eq!(
+                lead.at(i, j).to_bits(),
+                all.at(i, j).to_bits(),
+                "Ψ[{i},{j}]"
+            );
         }
     }
     assert_bitwise_eq(&body, &read_body(&path).unwrap());

@@ -80,7 +80,9 @@ fn err(bytes: &[u8], source: &str) -> MshError {
 
 /// 1-based line of the first occurrence of `needle` in `text`.
 fn line_of(text: &str, needle: &str) -> usize {
-    let at = text.find(needle).unwrap_or_else(|| panic!("{needle:?} not in text"));
+    let at = text
+        .find(needle)
+        .unwrap_or_else(|| panic!("{needle:?} not in text"));
     1 + text[..at].matches('\n').count()
 }
 
@@ -88,7 +90,10 @@ fn line_of(text: &str, needle: &str) -> usize {
 fn assert_at_line(e: &MshError, source: &str, line: usize) {
     let msg = e.to_string();
     assert_eq!(e.location(), Some(Location::Line(line)), "{msg}");
-    assert!(msg.starts_with(&format!("{source}, line {line}: ")), "{msg}");
+    assert!(
+        msg.starts_with(&format!("{source}, line {line}: ")),
+        "{msg}"
+    );
 }
 
 #[test]
@@ -151,7 +156,10 @@ fn truncated_binary_files_give_the_byte_offset() {
                 "{name} cut at {cut}: {msg}"
             );
             assert_eq!(e.location(), Some(Location::Offset(cut)), "{msg}");
-            assert!(msg.starts_with(&format!("{name}, byte offset {cut}: ")), "{msg}");
+            assert!(
+                msg.starts_with(&format!("{name}, byte offset {cut}: ")),
+                "{msg}"
+            );
         }
     }
 }
@@ -172,7 +180,10 @@ fn unknown_sections_are_skipped() {
         "$EndElements\n",
         "$EndElements\n$NodeData\n1\n\"u\"\n1\n0.0\n3\n0\n1\n4\n1 0.5\n2 0.5\n3 0.5\n4 0.5\n$EndNodeData\n",
     );
-    let text = text.replace("$Entities", "$Comments\nhello $Nodes\n$EndComments\n$Entities");
+    let text = text.replace(
+        "$Entities",
+        "$Comments\nhello $Nodes\n$EndComments\n$Entities",
+    );
     assert_eq!(parse_msh(text.as_bytes(), "b").unwrap(), reference);
 }
 
@@ -182,22 +193,40 @@ fn unsupported_element_types_are_named() {
     let text = TET41.replace("3 1 4 1\n2 1 2 3 4", "3 1 7 1\n2 1 2 3 4 4");
     let e = err(text.as_bytes(), "pyr.msh");
     let msg = e.to_string();
-    assert!(matches!(e.problem(), Some(Problem::UnsupportedElementType { code: 7, .. })), "{msg}");
-    assert!(msg.contains("unsupported element type 7 (Pyramid 5)"), "{msg}");
+    assert!(
+        matches!(
+            e.problem(),
+            Some(Problem::UnsupportedElementType { code: 7, .. })
+        ),
+        "{msg}"
+    );
+    assert!(
+        msg.contains("unsupported element type 7 (Pyramid 5)"),
+        "{msg}"
+    );
     assert!(msg.contains("supported: tet4, tet10"), "{msg}");
     assert_at_line(&e, "pyr.msh", line_of(&text, "3 1 7 1"));
 
     // A type number gmsh does not define, in a real 2.2 file.
     let real = String::from_utf8(data("block_coarse_tet10_gmsh_22_ascii.msh")).unwrap();
-    let line = real.lines().find(|l| l.split(' ').nth(1) == Some("11")).unwrap();
+    let line = real
+        .lines()
+        .find(|l| l.split(' ').nth(1) == Some("11"))
+        .unwrap();
     let bad_line = line.replacen(" 11 ", " 999 ", 1);
     let text = real.replacen(line, &bad_line, 1);
     let e = err(text.as_bytes(), "t.msh");
-    assert!(matches!(e.problem(), Some(Problem::UnknownElementType { code: 999 })));
+    assert!(matches!(
+        e.problem(),
+        Some(Problem::UnknownElementType { code: 999 })
+    ));
     assert_at_line(&e, "t.msh", line_of(&text, &bad_line));
 
     // Higher order (tet20, type 29) in the 2.2 file.
-    let text = TET22.replace("2 4 2 1 1 1 2 3 4", "2 29 2 1 1 1 2 3 4 1 2 3 4 1 2 3 4 1 2 3 4");
+    let text = TET22.replace(
+        "2 4 2 1 1 1 2 3 4",
+        "2 29 2 1 1 1 2 3 4 1 2 3 4 1 2 3 4 1 2 3 4",
+    );
     let e = err(text.as_bytes(), "t20.msh");
     assert!(e.to_string().contains("type 29 (Tetrahedron 20)"), "{e}");
 }
@@ -205,9 +234,8 @@ fn unsupported_element_types_are_named() {
 #[test]
 fn points_and_lines_are_skipped() {
     let reference = parse_msh(TET41.as_bytes(), "a").unwrap();
-    let text = TET41
-        .replace("2 2 1 2\n", "4 4 1 4\n0 1 15 1\n7 1\n1 2 1 1\n8 1 2\n")
-        .replace("1 0 0 0 1 1 0 1 2 0", "1 0 0 0 1 1 0 1 2 0");
+    // A point element (type 15) and a line element (type 1) before the surface block.
+    let text = TET41.replace("2 2 1 2\n", "4 4 1 4\n0 1 15 1\n7 1\n1 2 1 1\n8 1 2\n");
     assert_eq!(parse_msh(text.as_bytes(), "b").unwrap(), reference);
 }
 
@@ -217,8 +245,13 @@ fn unsupported_versions_say_how_to_re_export() {
         let text = TET41.replace("4.1 0 8", &format!("{v} 0 8"));
         let e = err(text.as_bytes(), "v.msh");
         let msg = e.to_string();
-        assert!(matches!(e.problem(), Some(Problem::UnsupportedVersion { version }) if version == v));
-        assert!(msg.contains("re-export as MSH 4.1 or 2.2, e.g. gmsh -save -format msh41"), "{msg}");
+        assert!(
+            matches!(e.problem(), Some(Problem::UnsupportedVersion { version }) if version == v)
+        );
+        assert!(
+            msg.contains("re-export as MSH 4.1 or 2.2, e.g. gmsh -save -format msh41"),
+            "{msg}"
+        );
         assert_at_line(&e, "v.msh", 2);
     }
     let e = err(b"$NOD\n1\n1 0 0 0\n$ENDNOD\n", "old.msh");
@@ -231,13 +264,28 @@ fn unsupported_versions_say_how_to_re_export() {
 fn undefined_nodes_name_element_and_node() {
     let text = TET41.replace("2 1 2 3 4", "2 1 2 3 99");
     let e = err(text.as_bytes(), "n.msh");
-    assert!(matches!(e.problem(), Some(Problem::UndefinedNode { element: 2, node: 99 })));
-    assert!(e.to_string().contains("element 2 references node 99"), "{e}");
+    assert!(matches!(
+        e.problem(),
+        Some(Problem::UndefinedNode {
+            element: 2,
+            node: 99
+        })
+    ));
+    assert!(
+        e.to_string().contains("element 2 references node 99"),
+        "{e}"
+    );
     assert_at_line(&e, "n.msh", line_of(&text, "2 1 2 3 99"));
 
     let text = TET22.replace("2 4 2 1 1 1 2 3 4", "2 4 2 1 1 1 2 3 5");
     let e = err(text.as_bytes(), "n22.msh");
-    assert!(matches!(e.problem(), Some(Problem::UndefinedNode { element: 2, node: 5 })));
+    assert!(matches!(
+        e.problem(),
+        Some(Problem::UndefinedNode {
+            element: 2,
+            node: 5
+        })
+    ));
     assert_at_line(&e, "n22.msh", line_of(&text, "2 4 2 1 1 1 2 3 5"));
 }
 
@@ -245,11 +293,17 @@ fn undefined_nodes_name_element_and_node() {
 fn duplicate_node_tags() {
     let text = TET22.replace("3 0 1 0", "2 0 1 0");
     let e = err(text.as_bytes(), "d.msh");
-    assert!(matches!(e.problem(), Some(Problem::DuplicateNode { tag: 2 })), "{e}");
+    assert!(
+        matches!(e.problem(), Some(Problem::DuplicateNode { tag: 2 })),
+        "{e}"
+    );
     assert_at_line(&e, "d.msh", line_of(&text, "2 0 1 0"));
     let text = TET41.replace("1\n2\n3\n4\n0 0 0", "1\n2\n2\n4\n0 0 0");
     let e = err(text.as_bytes(), "d41.msh");
-    assert!(matches!(e.problem(), Some(Problem::DuplicateNode { tag: 2 })), "{e}");
+    assert!(
+        matches!(e.problem(), Some(Problem::DuplicateNode { tag: 2 })),
+        "{e}"
+    );
 }
 
 #[test]
@@ -265,10 +319,18 @@ fn empty_node_section_is_an_empty_mesh() {
 
 #[test]
 fn surface_only_meshes_say_mesh_the_volume() {
-    let text = TET41.replace("2 2 1 2\n", "1 1 1 1\n").replace("3 1 4 1\n2 1 2 3 4\n", "");
+    let text = TET41
+        .replace("2 2 1 2\n", "1 1 1 1\n")
+        .replace("3 1 4 1\n2 1 2 3 4\n", "");
     let e = err(text.as_bytes(), "s.msh");
-    assert!(matches!(e.problem(), Some(Problem::NoVolumeElements { surfaces: 1 })), "{e}");
-    assert!(e.to_string().contains("the mesh has only surface elements"), "{e}");
+    assert!(
+        matches!(e.problem(), Some(Problem::NoVolumeElements { surfaces: 1 })),
+        "{e}"
+    );
+    assert!(
+        e.to_string().contains("the mesh has only surface elements"),
+        "{e}"
+    );
     assert!(e.to_string().contains("gmsh -3"), "{e}");
     assert_at_line(&e, "s.msh", line_of(&text, "$Elements"));
 }
@@ -277,14 +339,23 @@ fn surface_only_meshes_say_mesh_the_volume() {
 fn malformed_numbers_are_quoted() {
     let text = TET41.replace("0 1 0\n0 0 1", "0 1 0\n0 0x 1");
     let e = err(text.as_bytes(), "m.msh");
-    assert!(matches!(e.problem(), Some(Problem::MalformedNumber { found, .. }) if found == "0x"), "{e}");
+    assert!(
+        matches!(e.problem(), Some(Problem::MalformedNumber { found, .. }) if found == "0x"),
+        "{e}"
+    );
     assert_at_line(&e, "m.msh", line_of(&text, "0 0x 1"));
     let text = TET22.replace("4 0 0 1", "4 0 0 nan");
     let e = err(text.as_bytes(), "nan.msh");
-    assert!(matches!(e.problem(), Some(Problem::MalformedNumber { .. })), "{e}");
+    assert!(
+        matches!(e.problem(), Some(Problem::MalformedNumber { .. })),
+        "{e}"
+    );
     let text = TET41.replace("1 4 1 4", "1 -4 1 4");
     let e = err(text.as_bytes(), "neg.msh");
-    assert!(matches!(e.problem(), Some(Problem::MalformedNumber { .. })), "{e}");
+    assert!(
+        matches!(e.problem(), Some(Problem::MalformedNumber { .. })),
+        "{e}"
+    );
 }
 
 #[test]
@@ -303,9 +374,10 @@ fn a_volume_element_in_two_regions_is_an_error() {
     );
     assert_at_line(&e, "two.msh", line_of(&text, "3 1 4 1"));
     // 2.2: gmsh writes the element once per group.
-    let text = TET22
-        .replace("$Elements\n2\n", "$Elements\n3\n")
-        .replace("2 4 2 1 1 1 2 3 4\n", "2 4 2 1 1 1 2 3 4\n2 4 2 7 1 1 2 3 4\n");
+    let text = TET22.replace("$Elements\n2\n", "$Elements\n3\n").replace(
+        "2 4 2 1 1 1 2 3 4\n",
+        "2 4 2 1 1 1 2 3 4\n2 4 2 7 1 1 2 3 4\n",
+    );
     let e = err(text.as_bytes(), "two22.msh");
     let msg = e.to_string();
     assert!(
@@ -350,7 +422,10 @@ fn a_corrupt_endianness_word_is_reported() {
     let at = bytes.windows(8).position(|w| w == b"4.1 1 8\n").unwrap() + 8;
     bytes[at] = 7;
     let e = err(&bytes, "b.msh");
-    assert!(matches!(e.problem(), Some(Problem::BadEndianness { value: 7 })), "{e}");
+    assert!(
+        matches!(e.problem(), Some(Problem::BadEndianness { value: 7 })),
+        "{e}"
+    );
     assert_eq!(e.location(), Some(Location::Offset(at)));
 }
 
@@ -359,7 +434,10 @@ fn elements_before_nodes_are_reported() {
     let nodes = &TET22[TET22.find("$Nodes").unwrap()..TET22.find("$Elements").unwrap()];
     let text = TET22.replace(nodes, "") + nodes;
     let e = err(text.as_bytes(), "o.msh");
-    assert!(matches!(e.problem(), Some(Problem::ElementsBeforeNodes)), "{e}");
+    assert!(
+        matches!(e.problem(), Some(Problem::ElementsBeforeNodes)),
+        "{e}"
+    );
 }
 
 #[test]

@@ -27,7 +27,10 @@ fn nodes_on_plane(m: &Mesh, axis: usize, value: f64) -> Vec<u32> {
 
 /// Node sets of the box: every node on the face and nothing else.
 fn check_box_node_sets(m: &Mesh) {
-    assert_eq!(m.node_sets.keys().collect::<Vec<_>>(), ["left", "right", "top"]);
+    assert_eq!(
+        m.node_sets.keys().collect::<Vec<_>>(),
+        ["left", "right", "top"]
+    );
     assert_eq!(m.node_sets["left"], nodes_on_plane(m, 0, 0.0));
     assert_eq!(m.node_sets["right"], nodes_on_plane(m, 0, 1.0));
     assert_eq!(m.node_sets["top"], nodes_on_plane(m, 1, 0.1));
@@ -84,7 +87,10 @@ fn tet4_and_tet10_share_tetrahedra() {
                 t10.nodes[b[4 + m] as usize],
             );
             for c in 0..3 {
-                assert!((r[c] - 0.5 * (p[c] + q[c])).abs() <= 1e-15, "midside node at round-off");
+                assert!(
+                    (r[c] - 0.5 * (p[c] + q[c])).abs() <= 1e-15,
+                    "midside node at round-off"
+                );
             }
         }
     }
@@ -168,10 +174,16 @@ fn gmsh_written_variants_are_identical() {
     // round-trip a double (a relative rounding of up to 5e-16 ≈ 2.3 ε): binary and ASCII
     // agree to 3 units in the last place, and in everything else exactly.
     let ulps = max_ulps(&ascii41, &bin41);
-    assert!(ulps <= 3, "ASCII and binary coordinates differ by {ulps} ulp");
+    assert!(
+        ulps <= 3,
+        "ASCII and binary coordinates differ by {ulps} ulp"
+    );
     let mut rounded = bin41.clone();
     rounded.nodes = ascii41.nodes.clone();
-    assert!(rounded == ascii41, "binary and ASCII differ beyond coordinates");
+    assert!(
+        rounded == ascii41,
+        "binary and ASCII differ beyond coordinates"
+    );
     println!("gmsh ASCII vs binary coordinates: at most {ulps} ulp apart");
 }
 
@@ -189,7 +201,11 @@ fn meshio_written_variants_match_after_matching_nodes_by_coordinate() {
         .enumerate()
         .map(|(i, p)| (key(*p), i as u32))
         .collect();
-    assert_eq!(by_coord.len(), reference.node_count(), "distinct coordinates");
+    assert_eq!(
+        by_coord.len(),
+        reference.node_count(),
+        "distinct coordinates"
+    );
     for name in [
         "block_coarse_tet10_meshio_41_ascii.msh",
         "block_coarse_tet10_meshio_41_bin.msh",
@@ -202,7 +218,11 @@ fn meshio_written_variants_match_after_matching_nodes_by_coordinate() {
         let map: Vec<u32> = m
             .nodes
             .iter()
-            .map(|p| *by_coord.get(&key(*p)).unwrap_or_else(|| panic!("{name}: node {p:?}")))
+            .map(|p| {
+                *by_coord
+                    .get(&key(*p))
+                    .unwrap_or_else(|| panic!("{name}: node {p:?}"))
+            })
             .collect();
         single_volume_block(&m, ElementKind::Tet10);
         let mut ours: Vec<Vec<u32>> = m.volumes[0]
@@ -217,7 +237,10 @@ fn meshio_written_variants_match_after_matching_nodes_by_coordinate() {
             .collect();
         ours.sort();
         theirs.sort();
-        assert!(ours == theirs, "{name}: same tet10 elements, same node order");
+        assert!(
+            ours == theirs,
+            "{name}: same tet10 elements, same node order"
+        );
         assert_eq!(
             m.node_sets.keys().collect::<Vec<_>>(),
             reference.node_sets.keys().collect::<Vec<_>>(),
@@ -242,7 +265,11 @@ fn structured_hex_meshes_have_the_counts_of_their_grid() {
     for (name, kind, nodes) in [
         ("block_hex8.msh", ElementKind::Hex8, corners),
         ("block_hex20.msh", ElementKind::Hex20, corners + edges),
-        ("block_hex27.msh", ElementKind::Hex27, corners + edges + faces + cells),
+        (
+            "block_hex27.msh",
+            ElementKind::Hex27,
+            corners + edges + faces + cells,
+        ),
     ] {
         let m = mesh(name);
         assert_eq!(single_volume_block(&m, kind), cells, "{name}");
@@ -271,7 +298,11 @@ fn node_tags_are_kept_in_file_order() {
     let m = mesh("block_tet10.msh");
     assert_eq!(m.node_tags.len(), m.node_count());
     // gmsh numbers nodes 1..n in the order it writes them.
-    assert!(m.node_tags.iter().enumerate().all(|(i, &t)| t == i as i64 + 1));
+    assert!(m
+        .node_tags
+        .iter()
+        .enumerate()
+        .all(|(i, &t)| t == i as i64 + 1));
 }
 
 #[test]
@@ -283,7 +314,10 @@ fn block_tet10_parses_fast() {
         flexbody_io::msh::parse_msh(&bytes, "block_tet10.msh").unwrap();
     }
     let per = start.elapsed().as_secs_f64() / runs as f64;
-    println!("block_tet10.msh ({} bytes): {:.2} ms per parse", bytes.len(), per * 1e3);
+    println!(
+        "block_tet10.msh ({} bytes): {:.2} ms per parse",
+        bytes.len(),
+        per * 1e3
+    );
     assert!(per < 0.5, "{per} s per parse");
 }
-

@@ -124,7 +124,7 @@ pub enum ReduceError {
 pub fn reduce(req: &ReduceRequest, obs: &dyn Observer) -> Result<ReduceOutcome, ReduceError> {
     let mut phases = Vec::new();
     let mesh_name = req.mesh_path.display().to_string();
-    let mut timed = |name: &'static str, phases: &mut Vec<(&'static str, Duration)>, t: Instant| {
+    let timed = |name: &'static str, phases: &mut Vec<(&'static str, Duration)>, t: Instant| {
         let d = t.elapsed();
         obs.end(name, d);
         phases.push((name, d));

@@ -6,8 +6,8 @@ use faer::linalg::triangular_solve::{solve_lower_triangular_in_place, solve_uppe
 use faer::sparse::{SparseColMat, Triplet};
 use faer::{Mat, Par, Side};
 
-/// A box of nx×ny×nz cubes (edge h), each cut into 6 Kuhn tets (conforming, symmetric under axis
-/// permutations); linear isotropic tet4, consistent mass. Node (i,j,k) = i + (nx+1)(j + (ny+1)k).
+/// A box of nx×ny×nz cubes (edge h), each cut into 6 Kuhn tets, mirrored cell by cell (conforming,
+/// with the box's reflection symmetries); linear isotropic tet4, consistent mass. Node (i,j,k) = i + (nx+1)(j + (ny+1)k).
 pub struct Lattice {
     pub k: SparseColMat<usize, f64>,
     pub m_s: SparseColMat<usize, f64>,
@@ -101,12 +101,16 @@ pub fn lattice(b: &Box3) -> Lattice {
     for k in 0..nz {
         for j in 0..ny {
             for i in 0..nx {
+                // Kuhn cube mirrored in every odd cell index, so the mesh has the symmetries of the
+                // box (reflections about the mid-planes, y↔z for a square section: group D4)
+                let flip = [i % 2, j % 2, k % 2];
+                let corner = |d: [usize; 3]| node(i + (d[0] ^ flip[0]), j + (d[1] ^ flip[1]), k + (d[2] ^ flip[2]));
                 for p in perms {
-                    let mut c = [i, j, k];
-                    let mut tet = [node(c[0], c[1], c[2]); 4];
+                    let mut d = [0usize; 3];
+                    let mut tet = [corner(d); 4];
                     for (s, &ax) in p.iter().enumerate() {
-                        c[ax] += 1;
-                        tet[s + 1] = node(c[0], c[1], c[2]);
+                        d[ax] = 1;
+                        tet[s + 1] = corner(d);
                     }
                     let x = [coords[tet[0]], coords[tet[1]], coords[tet[2]], coords[tet[3]]];
                     let (ke, vol) = tet_stiffness(&x, b.e, b.nu);
@@ -167,7 +171,21 @@ pub fn dense_mass_bar(m_s: &SparseColMat<usize, f64>) -> Mat<f64> {
     Mat::from_fn(3 * n, 3 * n, |i, j| if i % 3 == j % 3 { ms[(i / 3, j / 3)] } else { 0.0 })
 }
 
-/// Reference: all eigenpairs of K x = λ M x (dense Cholesky transform, faer's symmetric EVD).
+/// Reference eigenvalues of K x = λ M x: Cholesky transform C = L⁻¹KL⁻ᵀ and faer's values-only
+/// symmetric EVD (accurate; faer 0.24's eigenvector path is not, see `dense_reference`).
+pub fn dense_reference_values(k: &Mat<f64>, m: &Mat<f64>) -> Vec<f64> {
+    let n = k.nrows();
+    let l = m.llt(Side::Lower).expect("M SPD").L().to_owned();
+    let mut x = k.clone();
+    solve_lower_triangular_in_place(l.as_ref(), x.as_mut(), Par::Seq);
+    let mut c = x.transpose().to_owned();
+    solve_lower_triangular_in_place(l.as_ref(), c.as_mut(), Par::Seq);
+    let c = Mat::from_fn(n, n, |i, j| 0.5 * (c[(i, j)] + c[(j, i)]));
+    c.self_adjoint_eigenvalues(Side::Lower).unwrap()
+}
+
+/// Reference eigenpairs (faer's EVD with vectors; its vectors are only accurate to ≈1e-6 relative
+/// residual on wide-range pencils, so tests compare vectors loosely).
 pub fn dense_reference(k: &Mat<f64>, m: &Mat<f64>) -> (Vec<f64>, Mat<f64>) {
     let n = k.nrows();
     let l = m.llt(Side::Lower).expect("M SPD").L().to_owned();

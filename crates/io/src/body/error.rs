@@ -39,8 +39,9 @@ pub enum BodyError {
         /// The file concerned.
         path: PathBuf,
     },
-    /// The file carries the HDF5 signature but HDF5 cannot open it (cut short or corrupted).
-    #[error("{} is a damaged or truncated HDF5 file ({detail}); write it again with `reduce`", path.display())]
+    /// The file carries the HDF5 signature but HDF5 cannot open it (cut short, corrupted, or
+    /// locked by a program writing it).
+    #[error("{}: HDF5 cannot open this file ({detail}): it is a damaged or truncated HDF5 file — write it again with `reduce` — or another program holds it open for writing", path.display())]
     Damaged {
         /// The file concerned.
         path: PathBuf,

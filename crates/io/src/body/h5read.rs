@@ -55,11 +55,19 @@ impl Ctx {
     }
 
     /// Sub-group `name` of `parent` (absolute path `abs`), if it exists.
-    pub fn optional_group(&self, parent: &Group, name: &str, abs: &str) -> Result<Option<Group>, BodyError> {
+    pub fn optional_group(
+        &self,
+        parent: &Group,
+        name: &str,
+        abs: &str,
+    ) -> Result<Option<Group>, BodyError> {
         if !parent.link_exists(name) {
             return Ok(None);
         }
-        parent.group(name).map(Some).map_err(|_| self.bad(abs, "exists but is not a group"))
+        parent
+            .group(name)
+            .map(Some)
+            .map_err(|_| self.bad(abs, "exists but is not a group"))
     }
 
     /// Sub-group `name` of `parent` (absolute path `abs`), required.
@@ -69,7 +77,12 @@ impl Ctx {
     }
 
     /// Dataset `name` of `parent`, if it exists.
-    pub fn optional_dataset(&self, parent: &Group, name: &str, abs: &str) -> Result<Option<Dataset>, BodyError> {
+    pub fn optional_dataset(
+        &self,
+        parent: &Group,
+        name: &str,
+        abs: &str,
+    ) -> Result<Option<Dataset>, BodyError> {
         if !parent.link_exists(name) {
             return Ok(None);
         }
@@ -87,7 +100,11 @@ impl Ctx {
 
     /// Attribute `name` of `loc`, if present.
     pub fn optional_attr(&self, loc: &Location, name: &str) -> Option<Attribute> {
-        if loc.attr_names().map(|names| names.iter().any(|n| n == name)).unwrap_or(false) {
+        if loc
+            .attr_names()
+            .map(|names| names.iter().any(|n| n == name))
+            .unwrap_or(false)
+        {
             loc.attr(name).ok()
         } else {
             None
@@ -96,14 +113,21 @@ impl Ctx {
 
     /// Attribute `name` of `loc`, required; `abs` is reported as `<group>@<name>`.
     pub fn attr(&self, loc: &Location, name: &str, abs: &str) -> Result<Attribute, BodyError> {
-        self.optional_attr(loc, name).ok_or_else(|| self.missing(abs))
+        self.optional_attr(loc, name)
+            .ok_or_else(|| self.missing(abs))
     }
 
     /// Checks the numeric class of `c` (integers are never read from floats and vice versa).
     pub fn expect_class(&self, c: &Container, class: Class, abs: &str) -> Result<(), BodyError> {
-        let desc = c.dtype().and_then(|t| t.to_descriptor()).map_err(self.h5(abs))?;
+        let desc = c
+            .dtype()
+            .and_then(|t| t.to_descriptor())
+            .map_err(self.h5(abs))?;
         let ok = match class {
-            Class::Int => matches!(desc, TypeDescriptor::Integer(_) | TypeDescriptor::Unsigned(_)),
+            Class::Int => matches!(
+                desc,
+                TypeDescriptor::Integer(_) | TypeDescriptor::Unsigned(_)
+            ),
             Class::Float => matches!(desc, TypeDescriptor::Float(_)),
         };
         if ok {
@@ -117,7 +141,10 @@ impl Ctx {
     pub fn shape(&self, ds: &Container, rank: usize, abs: &str) -> Result<Vec<usize>, BodyError> {
         let shape = ds.get_shape().map_err(self.h5(abs))?;
         if shape.len() != rank {
-            return Err(self.bad(abs, format!("has shape {shape:?}, expected {rank} dimension(s)")));
+            return Err(self.bad(
+                abs,
+                format!("has shape {shape:?}, expected {rank} dimension(s)"),
+            ));
         }
         Ok(shape)
     }
@@ -130,7 +157,11 @@ impl Ctx {
     }
 
     /// A 2-D float dataset with its shape (rows, cols), row-major.
-    pub fn floats_2d(&self, ds: &Dataset, abs: &str) -> Result<(Vec<f64>, usize, usize), BodyError> {
+    pub fn floats_2d(
+        &self,
+        ds: &Dataset,
+        abs: &str,
+    ) -> Result<(Vec<f64>, usize, usize), BodyError> {
         self.expect_class(ds, Class::Float, abs)?;
         let shape = self.shape(ds, 2, abs)?;
         let data = ds.read_raw::<f64>().map_err(self.h5(abs))?;
@@ -139,17 +170,25 @@ impl Ctx {
 
     /// Integers of a dataset of any integer type and the given rank, converted to `T` with a
     /// range check (HDF5 would silently clamp).
-    pub fn ints<T>(&self, ds: &Dataset, rank: usize, abs: &str) -> Result<(Vec<T>, Vec<usize>), BodyError>
+    pub fn ints<T>(
+        &self,
+        ds: &Dataset,
+        rank: usize,
+        abs: &str,
+    ) -> Result<(Vec<T>, Vec<usize>), BodyError>
     where
         T: TryFrom<i64> + TryFrom<u64>,
     {
         self.expect_class(ds, Class::Int, abs)?;
         let shape = self.shape(ds, rank, abs)?;
         let signed = matches!(
-            ds.dtype().and_then(|t| t.to_descriptor()).map_err(self.h5(abs))?,
+            ds.dtype()
+                .and_then(|t| t.to_descriptor())
+                .map_err(self.h5(abs))?,
             TypeDescriptor::Integer(_)
         );
-        let out_of_range = |i: usize, v: String| self.bad(abs, format!("entry {i} = {v} is out of range"));
+        let out_of_range =
+            |i: usize, v: String| self.bad(abs, format!("entry {i} = {v} is out of range"));
         let values = if signed {
             let raw = ds.read_raw::<i64>().map_err(self.h5(abs))?;
             raw.into_iter()
@@ -193,7 +232,10 @@ impl Ctx {
     pub fn attr_f64(&self, attr: &Attribute, abs: &str) -> Result<f64, BodyError> {
         self.expect_class(attr, Class::Float, abs)?;
         if !attr.is_scalar() {
-            return Err(self.bad(abs, format!("has shape {:?}, expected a scalar", attr.shape())));
+            return Err(self.bad(
+                abs,
+                format!("has shape {:?}, expected a scalar", attr.shape()),
+            ));
         }
         attr.read_scalar::<f64>().map_err(self.h5(abs))
     }
@@ -202,7 +244,10 @@ impl Ctx {
     pub fn attr_i64(&self, attr: &Attribute, abs: &str) -> Result<i64, BodyError> {
         self.expect_class(attr, Class::Int, abs)?;
         if !attr.is_scalar() {
-            return Err(self.bad(abs, format!("has shape {:?}, expected a scalar", attr.shape())));
+            return Err(self.bad(
+                abs,
+                format!("has shape {:?}, expected a scalar", attr.shape()),
+            ));
         }
         attr.read_scalar::<i64>().map_err(self.h5(abs))
     }

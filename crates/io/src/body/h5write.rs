@@ -20,7 +20,10 @@ pub fn str_attr(loc: &Location, name: &str, value: &str) -> hdf5::Result<()> {
 
 /// Scalar numeric attribute.
 pub fn scalar_attr<T: H5Type>(loc: &Location, name: &str, value: T) -> hdf5::Result<()> {
-    loc.new_attr::<T>().shape(()).create(name)?.write_scalar(&value)
+    loc.new_attr::<T>()
+        .shape(())
+        .create(name)?
+        .write_scalar(&value)
 }
 
 /// 1-D numeric attribute.

@@ -103,15 +103,18 @@ impl BodyReader {
                 found: format.map_or("missing".to_string(), |f| format!("{f:?}")),
             });
         }
-        let version = match self.ctx.optional_attr(&self.file, ATTR_VERSION) {
-            None => None,
-            Some(a) => Some(self.ctx.attr_i64(&a, "/@version").map_err(|_| BodyError::BadConvention {
-                path: path.clone(),
-                attr: ATTR_VERSION,
-                found: "not an integer".to_string(),
-                expected: format!("the integer {FORMAT_VERSION}"),
-            })?),
-        };
+        let version =
+            match self.ctx.optional_attr(&self.file, ATTR_VERSION) {
+                None => None,
+                Some(a) => Some(self.ctx.attr_i64(&a, "/@version").map_err(|_| {
+                    BodyError::BadConvention {
+                        path: path.clone(),
+                        attr: ATTR_VERSION,
+                        found: "not an integer".to_string(),
+                        expected: format!("the integer {FORMAT_VERSION}"),
+                    }
+                })?),
+            };
         match version {
             Some(FORMAT_VERSION) => {}
             Some(v) if v > FORMAT_VERSION => {
@@ -163,7 +166,9 @@ impl BodyReader {
 
     /// Number of nodes n (from the shape of `/mesh/nodes`, no data read).
     pub fn node_count(&self) -> Result<usize, BodyError> {
-        let ds = self.ctx.dataset(&self.mesh_group()?, NODES, "/mesh/nodes")?;
+        let ds = self
+            .ctx
+            .dataset(&self.mesh_group()?, NODES, "/mesh/nodes")?;
         let shape = self.ctx.shape(&ds, 2, "/mesh/nodes")?;
         Ok(shape[0])
     }
@@ -179,15 +184,21 @@ impl BodyReader {
 
     /// Names of the node sets, sorted.
     pub fn node_set_names(&self) -> Result<Vec<String>, BodyError> {
-        let sets = self.ctx.group(&self.mesh_group()?, NODE_SETS, "/mesh/node_sets")?;
-        let mut names = sets.member_names().map_err(self.ctx.h5("/mesh/node_sets"))?;
+        let sets = self
+            .ctx
+            .group(&self.mesh_group()?, NODE_SETS, "/mesh/node_sets")?;
+        let mut names = sets
+            .member_names()
+            .map_err(self.ctx.h5("/mesh/node_sets"))?;
         names.sort();
         Ok(names)
     }
 
     /// Node indices of node set `name`; the error lists the sets there are.
     pub fn node_set(&self, name: &str) -> Result<Vec<u32>, BodyError> {
-        let sets = self.ctx.group(&self.mesh_group()?, NODE_SETS, "/mesh/node_sets")?;
+        let sets = self
+            .ctx
+            .group(&self.mesh_group()?, NODE_SETS, "/mesh/node_sets")?;
         let abs = format!("/mesh/node_sets/{name}");
         if name.is_empty() || name.contains('/') || !sets.link_exists(name) {
             return Err(BodyError::NoSuchNodeSet {
@@ -207,7 +218,10 @@ impl BodyReader {
         let ds = ctx.dataset(&g, NODES, "/mesh/nodes")?;
         let (flat, _, cols) = ctx.floats_2d(&ds, "/mesh/nodes")?;
         if cols != 3 {
-            return Err(ctx.bad("/mesh/nodes", format!("has {cols} columns, expected 3 (x, y, z)")));
+            return Err(ctx.bad(
+                "/mesh/nodes",
+                format!("has {cols} columns, expected 3 (x, y, z)"),
+            ));
         }
         let nodes = flat.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect();
         let ds = ctx.dataset(&g, NODE_TAGS, "/mesh/node_tags")?;
@@ -215,7 +229,10 @@ impl BodyReader {
         let ds = ctx.dataset(&g, SURFACE, "/mesh/surface")?;
         let (flat, shape) = ctx.ints::<u32>(&ds, 2, "/mesh/surface")?;
         if shape[1] != 3 {
-            return Err(ctx.bad("/mesh/surface", format!("has {} columns, expected 3", shape[1])));
+            return Err(ctx.bad(
+                "/mesh/surface",
+                format!("has {} columns, expected 3", shape[1]),
+            ));
         }
         let surface = flat.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect();
         let elements = self.elements(&g)?;
@@ -242,14 +259,21 @@ impl BodyReader {
         for name in names {
             let abs = format!("/mesh/elements/{name}");
             let kind = ElementKind::from_name(&name).ok_or_else(|| {
-                ctx.bad(&abs, "is not an element kind flexbody knows (tet4, tet10, hex8, …)")
+                ctx.bad(
+                    &abs,
+                    "is not an element kind flexbody knows (tet4, tet10, hex8, …)",
+                )
             })?;
             let ds = ctx.dataset(&g, &name, &abs)?;
             let (conn, shape) = ctx.ints::<u32>(&ds, 2, &abs)?;
             if shape[1] != kind.node_count() {
                 return Err(ctx.bad(
                     &abs,
-                    format!("has {} columns, a {name} has {} nodes", shape[1], kind.node_count()),
+                    format!(
+                        "has {} columns, a {name} has {} nodes",
+                        shape[1],
+                        kind.node_count()
+                    ),
                 ));
             }
             out.push((kind, conn));
@@ -326,7 +350,10 @@ impl BodyReader {
         let a = ctx.attr(&g, ATTR_MASS_KIND, "/fe@mass_kind")?;
         let kind = ctx.attr_string(&a, "/fe@mass_kind")?;
         let mass_kind = MassKind::parse(&kind).ok_or_else(|| {
-            ctx.bad("/fe@mass_kind", format!("is {kind:?}, expected \"consistent\" or \"lumped\""))
+            ctx.bad(
+                "/fe@mass_kind",
+                format!("is {kind:?}, expected \"consistent\" or \"lumped\""),
+            )
         })?;
         Ok(Some(FeMatrices {
             mass_scalar: self.csr(&g, MASS_SCALAR)?,
@@ -378,7 +405,10 @@ impl BodyReader {
         let kind_abs = "/modes@basis_kind";
         let kind = ctx.attr_string(&ctx.attr(&g, ATTR_BASIS_KIND, kind_abs)?, kind_abs)?;
         let basis_kind = BasisKind::parse(&kind).ok_or_else(|| {
-            ctx.bad(kind_abs, format!("is {kind:?}, expected free-free, clamped or craig-bampton"))
+            ctx.bad(
+                kind_abs,
+                format!("is {kind:?}, expected free-free, clamped or craig-bampton"),
+            )
         })?;
         let fixed_abs = "/modes@fixed_node_set";
         let fixed_node_set = match ctx.optional_attr(&g, ATTR_FIXED_NODE_SET) {
@@ -386,7 +416,10 @@ impl BodyReader {
             None => None,
         };
         let rigid_abs = "/modes@rigid_modes_removed";
-        let rigid = ctx.attr_i64(&ctx.attr(&g, ATTR_RIGID_MODES_REMOVED, rigid_abs)?, rigid_abs)?;
+        let rigid = ctx.attr_i64(
+            &ctx.attr(&g, ATTR_RIGID_MODES_REMOVED, rigid_abs)?,
+            rigid_abs,
+        )?;
         let rigid_modes_removed = u32::try_from(rigid)
             .map_err(|_| ctx.bad(rigid_abs, format!("is {rigid}, expected a count ≥ 0")))?;
         Ok(ModeBasis {
@@ -407,16 +440,28 @@ impl BodyReader {
         let ctx = &self.ctx;
         let g = ctx.group(modes, TABLE, "/modes/table")?;
         let abs = |c: &str| format!("/modes/table/{c}");
-        let kinds = ctx.strings_1d(&ctx.dataset(&g, TABLE_KIND, &abs(TABLE_KIND))?, &abs(TABLE_KIND))?;
+        let kinds = ctx.strings_1d(
+            &ctx.dataset(&g, TABLE_KIND, &abs(TABLE_KIND))?,
+            &abs(TABLE_KIND),
+        )?;
         let kinds = leading(ctx, kinds, m, k, &abs(TABLE_KIND))?;
         let ifaces = ctx.strings_1d(
             &ctx.dataset(&g, TABLE_INTERFACE, &abs(TABLE_INTERFACE))?,
             &abs(TABLE_INTERFACE),
         )?;
         let ifaces = leading(ctx, ifaces, m, k, &abs(TABLE_INTERFACE))?;
-        let dofs = ctx.ints::<i32>(&ctx.dataset(&g, TABLE_DOF, &abs(TABLE_DOF))?, 1, &abs(TABLE_DOF))?.0;
+        let dofs = ctx
+            .ints::<i32>(
+                &ctx.dataset(&g, TABLE_DOF, &abs(TABLE_DOF))?,
+                1,
+                &abs(TABLE_DOF),
+            )?
+            .0;
         let dofs = leading(ctx, dofs, m, k, &abs(TABLE_DOF))?;
-        let freqs = ctx.floats_1d(&ctx.dataset(&g, TABLE_FREQ_HZ, &abs(TABLE_FREQ_HZ))?, &abs(TABLE_FREQ_HZ))?;
+        let freqs = ctx.floats_1d(
+            &ctx.dataset(&g, TABLE_FREQ_HZ, &abs(TABLE_FREQ_HZ))?,
+            &abs(TABLE_FREQ_HZ),
+        )?;
         let freqs = leading(ctx, freqs, m, k, &abs(TABLE_FREQ_HZ))?;
         let rows = kinds
             .into_iter()
@@ -448,16 +493,25 @@ impl BodyReader {
             Ok((v, r))
         };
         let (mass, m) = square(MASS, &ctx.dataset(&g, MASS, "/reduced/mass")?)?;
-        let (stiffness, mk) = square(STIFFNESS, &ctx.dataset(&g, STIFFNESS, "/reduced/stiffness")?)?;
+        let (stiffness, mk) = square(
+            STIFFNESS,
+            &ctx.dataset(&g, STIFFNESS, "/reduced/stiffness")?,
+        )?;
         if mk != m {
-            return Err(ctx.bad("/reduced/stiffness", format!("is {mk}×{mk} but /reduced/mass is {m}×{m}")));
+            return Err(ctx.bad(
+                "/reduced/stiffness",
+                format!("is {mk}×{mk} but /reduced/mass is {m}×{m}"),
+            ));
         }
         let damping = match ctx.optional_dataset(&g, DAMPING, "/reduced/damping")? {
             None => None,
             Some(ds) => {
                 let (d, md) = square(DAMPING, &ds)?;
                 if md != m {
-                    return Err(ctx.bad("/reduced/damping", format!("is {md}×{md} but /reduced/mass is {m}×{m}")));
+                    return Err(ctx.bad(
+                        "/reduced/damping",
+                        format!("is {md}×{md} but /reduced/mass is {m}×{m}"),
+                    ));
                 }
                 Some(d)
             }
@@ -472,9 +526,18 @@ impl BodyReader {
 }
 
 /// The first `k` of `values`, which must hold one entry per mode (`m`).
-fn leading<T>(ctx: &Ctx, mut values: Vec<T>, m: usize, k: usize, abs: &str) -> Result<Vec<T>, BodyError> {
+fn leading<T>(
+    ctx: &Ctx,
+    mut values: Vec<T>,
+    m: usize,
+    k: usize,
+    abs: &str,
+) -> Result<Vec<T>, BodyError> {
     if values.len() != m {
-        return Err(ctx.bad(abs, format!("length {}, expected {m} (one per mode)", values.len())));
+        return Err(ctx.bad(
+            abs,
+            format!("length {}, expected {m} (one per mode)", values.len()),
+        ));
     }
     values.truncate(k);
     Ok(values)

@@ -21,7 +21,7 @@ pub struct BodyFile {
     pub meta: BodyMeta,
     /// Nodes, drawing surface, elements and node sets (`/mesh`).
     pub mesh: BodyMesh,
-    /// Material of each volume region (`/material/<region>`).
+    /// Material of each volume region (`/material/<region>`); read back sorted by region name.
     pub materials: Vec<RegionMaterial>,
     /// Full-order FE matrices (`/fe`), kept for full-order formulations.
     pub fe: Option<FeMatrices>,
@@ -52,7 +52,8 @@ pub struct BodyMesh {
     /// Boundary triangles for drawing, node indices (`/mesh/surface`, t×3 u32).
     pub surface: Vec<[u32; 3]>,
     /// Volume connectivity per element kind, row-major, `kind.node_count()` node indices per
-    /// element in Gmsh order (`/mesh/elements/<kind name>`, e×k u32). At most one entry per kind.
+    /// element in Gmsh order (`/mesh/elements/<kind name>`, e×k u32). At most one entry per
+    /// kind; read back sorted by kind ([`ElementKind`]'s order).
     pub elements: Vec<(ElementKind, Vec<u32>)>,
     /// Named node sets (interfaces, clamps): sorted node indices (`/mesh/node_sets/<name>`, u32).
     pub node_sets: BTreeMap<String, Vec<u32>>,

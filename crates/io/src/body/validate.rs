@@ -52,10 +52,15 @@ fn check_text(dataset: &str, text: &str) -> Check {
 /// A name used as an HDF5 link name (region, node set): non-empty, no `/`, not `.`.
 pub(crate) fn check_name(dataset: &str, name: &str) -> Check {
     check_text(dataset, name)?;
-    if name.is_empty() || name == "." || name.contains('/') {
+    if name.is_empty() {
+        return fail(dataset, "name is empty; name it (a physical group in Gmsh)");
+    }
+    if name == "." || name.contains('/') {
         return fail(
             dataset,
-            format!("name {name:?} is not usable as an HDF5 name (must be non-empty, not \".\", without '/')"),
+            format!(
+                "name {name:?} is not usable as an HDF5 name (must not be \".\" or contain '/')"
+            ),
         );
     }
     Ok(())
@@ -65,14 +70,21 @@ fn check_meta(meta: &BodyMeta) -> Check {
     let at = |a: &str| format!("/@{a}");
     check_text(&at(ATTR_CREATED_BY), &meta.created_by)?;
     if meta.created_by.is_empty() {
-        return fail(at(ATTR_CREATED_BY), "is empty; give the program and version");
+        return fail(
+            at(ATTR_CREATED_BY),
+            "is empty; give the program and version",
+        );
     }
     check_text(&at(ATTR_SOURCE_NAME), &meta.source_name)?;
     if meta.source_name.is_empty() {
         return fail(at(ATTR_SOURCE_NAME), "is empty; give the mesh file name");
     }
     let h = &meta.source_sha256;
-    if h.len() != 64 || !h.bytes().all(|b| b.is_ascii_digit() || (b'a'..=b'f').contains(&b)) {
+    if h.len() != 64
+        || !h
+            .bytes()
+            .all(|b| b.is_ascii_digit() || (b'a'..=b'f').contains(&b))
+    {
         return fail(
             at(ATTR_SOURCE_SHA256),
             format!("{h:?} is not a SHA-256 digest (64 lower-case hex digits)"),
@@ -88,7 +100,10 @@ fn first_non_finite(values: &[f64]) -> Option<usize> {
 
 fn check_finite(dataset: &str, values: &[f64]) -> Check {
     match first_non_finite(values) {
-        Some(i) => fail(dataset, format!("entry {i} is {} (values must be finite)", values[i])),
+        Some(i) => fail(
+            dataset,
+            format!("entry {i} is {} (values must be finite)", values[i]),
+        ),
         None => Ok(()),
     }
 }
@@ -97,7 +112,10 @@ fn check_node_indices(dataset: &str, indices: &[u32], n: usize) -> Check {
     if let Some(i) = indices.iter().position(|&v| v as usize >= n) {
         return fail(
             dataset,
-            format!("entry {i} is node {} but the mesh has {n} nodes", indices[i]),
+            format!(
+                "entry {i} is node {} but the mesh has {n} nodes",
+                indices[i]
+            ),
         );
     }
     Ok(())
@@ -112,7 +130,11 @@ fn check_mesh(mesh: &BodyMesh) -> Check {
     if let Some(i) = first_non_finite(mesh.nodes.as_flattened()) {
         return fail(
             p(NODES),
-            format!("node {} has a non-finite coordinate {:?}", i / 3, mesh.nodes[i / 3]),
+            format!(
+                "node {} has a non-finite coordinate {:?}",
+                i / 3,
+                mesh.nodes[i / 3]
+            ),
         );
     }
     if mesh.node_tags.len() != n {
@@ -126,13 +148,19 @@ fn check_mesh(mesh: &BodyMesh) -> Check {
     for (kind, conn) in &mesh.elements {
         let ds = format!("/{MESH}/{ELEMENTS}/{}", kind.name());
         if !kinds.insert(*kind) {
-            return fail(ds, "appears twice; give one connectivity table per element kind");
+            return fail(
+                ds,
+                "appears twice; give one connectivity table per element kind",
+            );
         }
         let k = kind.node_count();
         if conn.len() % k != 0 {
             return fail(
                 ds,
-                format!("has {} node indices, not a multiple of {k} nodes per element", conn.len()),
+                format!(
+                    "has {} node indices, not a multiple of {k} nodes per element",
+                    conn.len()
+                ),
             );
         }
         check_node_indices(&ds, conn, n)?;
@@ -144,7 +172,12 @@ fn check_mesh(mesh: &BodyMesh) -> Check {
         if let Some(i) = set.windows(2).position(|w| w[0] >= w[1]) {
             return fail(
                 ds,
-                format!("not sorted and unique at entry {}: {} then {}", i + 1, set[i], set[i + 1]),
+                format!(
+                    "not sorted and unique at entry {}: {} then {}",
+                    i + 1,
+                    set[i],
+                    set[i + 1]
+                ),
             );
         }
     }
@@ -161,15 +194,24 @@ fn check_materials(materials: &[RegionMaterial]) -> Check {
         }
         let e = mat.youngs_modulus;
         if !(e.is_finite() && e > 0.0) {
-            return fail(format!("{ds}@{ATTR_E}"), format!("Young's modulus {e} Pa must be finite and > 0"));
+            return fail(
+                format!("{ds}@{ATTR_E}"),
+                format!("Young's modulus {e} Pa must be finite and > 0"),
+            );
         }
         let nu = mat.poisson_ratio;
         if !(nu.is_finite() && nu > -1.0 && nu < 0.5) {
-            return fail(format!("{ds}@{ATTR_NU}"), format!("Poisson's ratio {nu} must lie in (-1, 0.5)"));
+            return fail(
+                format!("{ds}@{ATTR_NU}"),
+                format!("Poisson's ratio {nu} must lie in (-1, 0.5)"),
+            );
         }
         let rho = mat.density;
         if !(rho.is_finite() && rho > 0.0) {
-            return fail(format!("{ds}@{ATTR_RHO}"), format!("density {rho} kg/m³ must be finite and > 0"));
+            return fail(
+                format!("{ds}@{ATTR_RHO}"),
+                format!("density {rho} kg/m³ must be finite and > 0"),
+            );
         }
     }
     Ok(())
@@ -180,20 +222,30 @@ pub(crate) fn check_csr(ds: &str, csr: &Csr, nrows: usize, ncols: usize) -> Chec
     if csr.nrows != nrows || csr.ncols != ncols {
         return fail(
             ds,
-            format!("shape {}×{}, expected {nrows}×{ncols}", csr.nrows, csr.ncols),
+            format!(
+                "shape {}×{}, expected {nrows}×{ncols}",
+                csr.nrows, csr.ncols
+            ),
         );
     }
     let nnz = csr.data.len();
     if csr.indptr.len() != nrows + 1 {
         return fail(
             format!("{ds}/{INDPTR}"),
-            format!("length {}, expected nrows + 1 = {}", csr.indptr.len(), nrows + 1),
+            format!(
+                "length {}, expected nrows + 1 = {}",
+                csr.indptr.len(),
+                nrows + 1
+            ),
         );
     }
     if csr.indices.len() != nnz {
         return fail(
             format!("{ds}/{INDICES}"),
-            format!("length {} differs from {ds}/{DATA} length {nnz}", csr.indices.len()),
+            format!(
+                "length {} differs from {ds}/{DATA} length {nnz}",
+                csr.indices.len()
+            ),
         );
     }
     if csr.indptr[0] != 0 || csr.indptr[nrows] != nnz {
@@ -208,7 +260,10 @@ pub(crate) fn check_csr(ds: &str, csr: &Csr, nrows: usize, ncols: usize) -> Chec
     for r in 0..nrows {
         let (a, b) = (csr.indptr[r], csr.indptr[r + 1]);
         if a > b {
-            return fail(format!("{ds}/{INDPTR}"), format!("decreases at row {r}: {a} then {b}"));
+            return fail(
+                format!("{ds}/{INDPTR}"),
+                format!("decreases at row {r}: {a} then {b}"),
+            );
         }
         let row = &csr.indices[a..b];
         if let Some(&c) = row.iter().find(|&&c| c >= ncols) {
@@ -220,7 +275,11 @@ pub(crate) fn check_csr(ds: &str, csr: &Csr, nrows: usize, ncols: usize) -> Chec
         if let Some(i) = row.windows(2).position(|w| w[0] >= w[1]) {
             return fail(
                 format!("{ds}/{INDICES}"),
-                format!("row {r}: columns not strictly increasing ({} then {})", row[i], row[i + 1]),
+                format!(
+                    "row {r}: columns not strictly increasing ({} then {})",
+                    row[i],
+                    row[i + 1]
+                ),
             );
         }
     }
@@ -248,14 +307,28 @@ fn check_modes(modes: &ModeBasis, node_sets: &BTreeMap<String, Vec<u32>>, n: usi
     if modes.n_dofs != 3 * n {
         return fail(
             p(BASIS),
-            format!("has {} rows but the mesh has {n} nodes (3n = {} DOFs)", modes.n_dofs, 3 * n),
+            format!(
+                "has {} rows but the mesh has {n} nodes (3n = {} DOFs)",
+                modes.n_dofs,
+                3 * n
+            ),
         );
     }
-    check_len(&p(BASIS), modes.basis.len(), modes.n_dofs * m, "3n × m entries")?;
+    check_len(
+        &p(BASIS),
+        modes.basis.len(),
+        modes.n_dofs * m,
+        "3n × m entries",
+    )?;
     if let Some(i) = first_non_finite(&modes.basis) {
         return fail(
             p(BASIS),
-            format!("DOF {} of mode {} is {} (values must be finite)", i / m, i % m, modes.basis[i]),
+            format!(
+                "DOF {} of mode {} is {} (values must be finite)",
+                i / m,
+                i % m,
+                modes.basis[i]
+            ),
         );
     }
     for (name, values) in [
@@ -288,7 +361,10 @@ fn check_modes(modes: &ModeBasis, node_sets: &BTreeMap<String, Vec<u32>>, n: usi
             }
         }
         if !row.freq_hz.is_finite() {
-            return fail(at(TABLE_FREQ_HZ), format!("row {j}: frequency is {}", row.freq_hz));
+            return fail(
+                at(TABLE_FREQ_HZ),
+                format!("row {j}: frequency is {}", row.freq_hz),
+            );
         }
     }
     let fixed = format!("/{MODES}@{ATTR_FIXED_NODE_SET}");
@@ -301,7 +377,10 @@ fn check_modes(modes: &ModeBasis, node_sets: &BTreeMap<String, Vec<u32>>, n: usi
         }
         (Some(set), kind) => fail(
             fixed,
-            format!("given ({set:?}) but the basis is {}, not clamped", kind.as_str()),
+            format!(
+                "given ({set:?}) but the basis is {}, not clamped",
+                kind.as_str()
+            ),
         )?,
         (None, _) => {}
     }

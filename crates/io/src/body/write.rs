@@ -140,7 +140,8 @@ fn write_mesh(file: &File, mesh: &BodyMesh) -> WriteResult {
     dataset_2d(&g, NODES, mesh.nodes.as_flattened(), n, 3, None).map_err(at("/mesh/nodes"))?;
     dataset_1d(&g, NODE_TAGS, &mesh.node_tags).map_err(at("/mesh/node_tags"))?;
     let t = mesh.surface.len();
-    dataset_2d(&g, SURFACE, mesh.surface.as_flattened(), t, 3, None).map_err(at("/mesh/surface"))?;
+    dataset_2d(&g, SURFACE, mesh.surface.as_flattened(), t, 3, None)
+        .map_err(at("/mesh/surface"))?;
     let elements = create_group(&g, ELEMENTS, "/mesh/elements")?;
     for (kind, conn) in &mesh.elements {
         let k = kind.node_count();
@@ -195,7 +196,8 @@ fn write_fe(file: &File, fe: &FeMatrices) -> WriteResult {
 fn write_modes(file: &File, modes: &ModeBasis) -> WriteResult {
     let g = create_group(file, MODES, "/modes")?;
     let (rows, m) = (modes.n_dofs, modes.n_modes);
-    dataset_2d(&g, BASIS, &modes.basis, rows, m, Some(BASIS_CHUNK_ROWS)).map_err(at("/modes/basis"))?;
+    dataset_2d(&g, BASIS, &modes.basis, rows, m, Some(BASIS_CHUNK_ROWS))
+        .map_err(at("/modes/basis"))?;
     dataset_1d(&g, EIGENVALUES, &modes.eigenvalues).map_err(at("/modes/eigenvalues"))?;
     dataset_1d(&g, FREQUENCIES_HZ, &modes.frequencies_hz).map_err(at("/modes/frequencies_hz"))?;
     dataset_1d(&g, RESIDUALS, &modes.residuals).map_err(at("/modes/residuals"))?;
@@ -212,7 +214,10 @@ fn write_table(modes: &Group, table: &[ModeRow]) -> WriteResult {
     let g = create_group(modes, TABLE, "/modes/table")?;
     let kinds: Vec<&str> = table.iter().map(|r| r.kind.as_str()).collect();
     strings_1d(&g, TABLE_KIND, &kinds).map_err(at("/modes/table/kind"))?;
-    let interfaces: Vec<&str> = table.iter().map(|r| r.interface.as_deref().unwrap_or("")).collect();
+    let interfaces: Vec<&str> = table
+        .iter()
+        .map(|r| r.interface.as_deref().unwrap_or(""))
+        .collect();
     strings_1d(&g, TABLE_INTERFACE, &interfaces).map_err(at("/modes/table/interface"))?;
     let dofs: Vec<i32> = table.iter().map(|r| r.dof.unwrap_or(-1)).collect();
     dataset_1d(&g, TABLE_DOF, &dofs).map_err(at("/modes/table/dof"))?;

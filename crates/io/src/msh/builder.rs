@@ -180,10 +180,10 @@ impl MeshBuilder {
     ) -> Result<(), Problem> {
         self.scratch.clear();
         for n in nodes {
-            let i = self
-                .node_index
-                .get(n)
-                .ok_or(Problem::UndefinedNode { element: tag, node: n })?;
+            let i = self.node_index.get(n).ok_or(Problem::UndefinedNode {
+                element: tag,
+                node: n,
+            })?;
             self.scratch.push(i);
         }
         for &b in blocks {

@@ -45,11 +45,6 @@ impl<'a> Cursor<'a> {
         }
     }
 
-    /// Current byte offset.
-    pub fn pos(&self) -> usize {
-        self.pos
-    }
-
     /// Total length of the file in bytes.
     pub fn len(&self) -> usize {
         self.bytes.len()
@@ -93,6 +88,15 @@ impl<'a> Cursor<'a> {
                 expected: expected.to_string(),
             },
         )
+    }
+
+    /// Offset where the next item starts: in ASCII files past the whitespace, so that a
+    /// message gives the item's own line; in binary files the current offset.
+    pub fn mark(&mut self) -> usize {
+        if !self.binary {
+            self.skip_ws();
+        }
+        self.pos
     }
 
     /// Skip whitespace (ASCII parts only).
@@ -192,7 +196,10 @@ impl<'a> Cursor<'a> {
 
     /// `n` raw bytes.
     pub fn take(&mut self, n: usize, expected: &str) -> Result<&'a [u8], MshError> {
-        let end = self.pos.checked_add(n).ok_or_else(|| self.truncated(expected))?;
+        let end = self
+            .pos
+            .checked_add(n)
+            .ok_or_else(|| self.truncated(expected))?;
         let s = self
             .bytes
             .get(self.pos..end)

@@ -29,8 +29,10 @@ tri3, tri6, quad4, quad8, quad9 (surfaces); points and lines are skipped";
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum Problem {
     /// The file does not start with `$MeshFormat`.
-    #[error("this is not a Gmsh MSH file (it must start with $MeshFormat, found {found:?}); \
-             export the mesh from gmsh as .msh (gmsh -save -format msh41)")]
+    #[error(
+        "this is not a Gmsh MSH file (it must start with $MeshFormat, found {found:?}); \
+             export the mesh from gmsh as .msh (gmsh -save -format msh41)"
+    )]
     NotMsh {
         /// What the file starts with.
         found: String,
@@ -42,15 +44,19 @@ pub enum Problem {
         expected: String,
     },
     /// A section has no end marker.
-    #[error("section ${section} has no ${{End{section}}} marker: the file is truncated or corrupt; \
-             export it again")]
+    #[error(
+        "section ${section} has no $End{section} marker: the file is truncated or corrupt; \
+             export it again"
+    )]
     MissingEnd {
         /// Section name without the `$`.
         section: String,
     },
     /// A token other than the expected one.
-    #[error("expected {expected}, found {found:?}: the section's counts do not match its content; \
-             the file is corrupt, export it again")]
+    #[error(
+        "expected {expected}, found {found:?}: the section's counts do not match its content; \
+             the file is corrupt, export it again"
+    )]
     Unexpected {
         /// What the reader expected.
         expected: String,
@@ -85,8 +91,10 @@ pub enum Problem {
         value: u32,
     },
     /// The mesh is partitioned.
-    #[error("partitioned meshes are not supported: save the mesh unpartitioned \
-             (Mesh.PartitionSplitMeshFiles = 0 without partitioning, or gmsh -part 0)")]
+    #[error(
+        "partitioned meshes are not supported: save the mesh unpartitioned \
+             (Mesh.PartitionSplitMeshFiles = 0 without partitioning, or gmsh -part 0)"
+    )]
     Partitioned,
     /// `$Elements` before `$Nodes`.
     #[error("$Elements comes before $Nodes: write the nodes first (gmsh always does; re-export)")]
@@ -98,8 +106,10 @@ pub enum Problem {
         code: i64,
     },
     /// A Gmsh element type flexbody does not handle.
-    #[error("unsupported element type {code} ({name}); supported: {SUPPORTED}; re-mesh with these \
-             (e.g. Mesh.ElementOrder = 1 or 2, no pyramids)")]
+    #[error(
+        "unsupported element type {code} ({name}); supported: {SUPPORTED}; re-mesh with these \
+             (e.g. Mesh.ElementOrder = 1 or 2, no pyramids)"
+    )]
     UnsupportedElementType {
         /// Gmsh element type number.
         code: i64,
@@ -107,8 +117,10 @@ pub enum Problem {
         name: &'static str,
     },
     /// An element refers to a node tag not in `$Nodes`.
-    #[error("element {element} references node {node}, which $Nodes does not define; the file is \
-             corrupt or was edited by hand, export it again")]
+    #[error(
+        "element {element} references node {node}, which $Nodes does not define; the file is \
+             corrupt or was edited by hand, export it again"
+    )]
     UndefinedNode {
         /// Element tag.
         element: i64,
@@ -116,8 +128,10 @@ pub enum Problem {
         node: i64,
     },
     /// A node tag defined twice.
-    #[error("node tag {tag} is defined twice; renumber the nodes (gmsh: Mesh.RenumberNodes / \
-             Coherence Mesh) and export again")]
+    #[error(
+        "node tag {tag} is defined twice; renumber the nodes (gmsh: Mesh.RenumberNodes / \
+             Coherence Mesh) and export again"
+    )]
     DuplicateNode {
         /// Node tag.
         tag: i64,
@@ -143,9 +157,11 @@ pub enum Problem {
     #[error("the mesh is empty (no nodes): mesh the geometry (gmsh -3) before saving")]
     EmptyMesh,
     /// Nodes and maybe surface elements, but no volume element.
-    #[error("no volume elements: the mesh has only surface elements ({surfaces} of them): mesh the \
+    #[error(
+        "no volume elements: the mesh has only surface elements ({surfaces} of them): mesh the \
              volume (gmsh -3); if you defined physical groups, add a physical volume group \
-             (gmsh saves only elements of physical groups)")]
+             (gmsh saves only elements of physical groups)"
+    )]
     NoVolumeElements {
         /// Number of surface elements read.
         surfaces: usize,

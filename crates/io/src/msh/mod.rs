@@ -131,9 +131,9 @@ fn mesh_format(c: &mut Cursor) -> Result<Version, MshError> {
             ))
         }
     };
-    let fat = c.pos();
+    let fat = c.mark();
     let file_type = c.ascii_i64("file type (0 ASCII, 1 binary)")?;
-    let dat = c.pos();
+    let dat = c.mark();
     let data_size = c.ascii_i64("data size")?;
     match file_type {
         0 => {}
@@ -150,7 +150,7 @@ fn mesh_format(c: &mut Cursor) -> Result<Version, MshError> {
                 }
             };
             c.skip_line();
-            let eat = c.pos();
+            let eat = c.mark();
             let raw = c.take(4, "the binary endianness check integer")?;
             let mut word = [0u8; 4];
             word.copy_from_slice(raw);
@@ -181,7 +181,7 @@ fn mesh_format(c: &mut Cursor) -> Result<Version, MshError> {
 fn physical_names(c: &mut Cursor, b: &mut MeshBuilder) -> Result<(), MshError> {
     let n = c.ascii_u64("number of physical names")?;
     for _ in 0..n {
-        let at = c.pos();
+        let at = c.mark();
         let dim = c.ascii_i64("dimension of a physical group")?;
         let tag = c.ascii_i64("tag of a physical group")?;
         let name = c.quoted("name of a physical group")?;

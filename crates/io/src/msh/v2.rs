@@ -15,7 +15,7 @@ pub(crate) fn nodes(c: &mut Cursor, b: &mut MeshBuilder) -> Result<(), MshError>
         c.skip_line();
     }
     for _ in 0..n {
-        let at = c.pos();
+        let at = c.mark();
         let (tag, xyz) = if c.binary {
             let t = c.bin_i32("node tag")?;
             let x = c.bin_f64("x coordinate of a node")?;
@@ -52,7 +52,8 @@ impl TypeCache {
                 return Ok((t, k));
             }
         }
-        let t = gmsh_type(code).ok_or_else(|| c.error_at(at, Problem::UnknownElementType { code }))?;
+        let t =
+            gmsh_type(code).ok_or_else(|| c.error_at(at, Problem::UnknownElementType { code }))?;
         if t.nodes == 0 {
             return Err(c.error_at(at, Problem::UnsupportedElementType { code, name: t.name }));
         }
@@ -82,7 +83,7 @@ pub(crate) fn elements(c: &mut Cursor, b: &mut MeshBuilder) -> Result<(), MshErr
         c.skip_line();
         let mut read: u64 = 0;
         while read < n {
-            let at = c.pos();
+            let at = c.mark();
             let code = i64::from(c.bin_i32("element type of an element header")?);
             let follow = c.bin_i32("number of elements following a header")?;
             let ntags = c.bin_i32("number of tags of an element header")?;
@@ -103,7 +104,7 @@ pub(crate) fn elements(c: &mut Cursor, b: &mut MeshBuilder) -> Result<(), MshErr
             };
             let (t, kind) = types.lookup(c, at, code)?;
             for _ in 0..follow {
-                let eat = c.pos();
+                let eat = c.mark();
                 let tag = i64::from(c.bin_i32("element tag")?);
                 let mut first = None;
                 for i in 0..ntags {
@@ -126,9 +127,9 @@ pub(crate) fn elements(c: &mut Cursor, b: &mut MeshBuilder) -> Result<(), MshErr
         }
     } else {
         for _ in 0..n {
-            let at = c.pos();
+            let at = c.mark();
             let tag = c.ascii_i64("element tag")?;
-            let tat = c.pos();
+            let tat = c.mark();
             let code = c.ascii_i64("element type")?;
             let ntags = c.ascii_u64("number of tags of an element")?;
             let (t, kind) = types.lookup(c, tat, code)?;

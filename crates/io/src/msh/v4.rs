@@ -74,7 +74,7 @@ pub(crate) fn nodes(c: &mut Cursor, b: &mut MeshBuilder) -> Result<(), MshError>
     for _ in 0..blocks {
         let dim = c.int("entity dimension of a node block")?;
         c.int("entity tag of a node block")?;
-        let at = c.pos();
+        let at = c.mark();
         let parametric = c.int("parametric flag of a node block")?;
         let n = c.size("number of nodes in a node block")?;
         let params = match (parametric, dim) {
@@ -92,12 +92,12 @@ pub(crate) fn nodes(c: &mut Cursor, b: &mut MeshBuilder) -> Result<(), MshError>
         tags.clear();
         tags.reserve(c.capacity_for(n, 2));
         for _ in 0..n {
-            let at = c.pos();
+            let at = c.mark();
             let t = c.size("node tag")?;
             tags.push(tag_of(c, at, t, "node tag")?);
         }
         for &tag in &tags {
-            let at = c.pos();
+            let at = c.mark();
             let x = c.real("x coordinate of a node")?;
             let y = c.real("y coordinate of a node")?;
             let z = c.real("z coordinate of a node")?;
@@ -129,7 +129,7 @@ pub(crate) fn elements(
     for _ in 0..blocks {
         c.int("entity dimension of an element block")?;
         let entity = c.int("entity tag of an element block")?;
-        let type_at = c.pos();
+        let type_at = c.mark();
         let code = c.int("element type of an element block")?;
         let n = c.size("number of elements in an element block")?;
         let gt = gmsh_type(code)
@@ -175,12 +175,12 @@ pub(crate) fn elements(
             }
         }
         for _ in 0..n {
-            let at = c.pos();
+            let at = c.mark();
             let t = c.size("element tag")?;
             let tag = tag_of(c, at, t, "element tag")?;
             nodes.clear();
             for _ in 0..per {
-                let nat = c.pos();
+                let nat = c.mark();
                 let v = c.size("node tag of an element")?;
                 nodes.push(tag_of(c, nat, v, "node tag")?);
             }
@@ -196,7 +196,7 @@ pub(crate) fn elements(
 
 /// The tag of the next element (for a message about the block it starts).
 fn first_element_tag(c: &mut Cursor) -> Result<i64, MshError> {
-    let at = c.pos();
+    let at = c.mark();
     let t = c.size("element tag")?;
     tag_of(c, at, t, "element tag")
 }

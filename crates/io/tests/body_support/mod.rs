@@ -86,13 +86,27 @@ pub fn synthetic_body_sized(seed: u64, n: usize, m: usize) -> BodyFile {
         .collect();
     nodes[0] = [-0.0, 5e-324, f64::MIN_POSITIVE];
     nodes[1] = [f64::MAX, -f64::MAX, 1.0 / 3.0];
-    let node_tags = (0..n as i64).map(|i| 1 + 7 * i + (i % 3) * (1 << 40)).collect();
+    let node_tags = (0..n as i64)
+        .map(|i| 1 + 7 * i + (i % 3) * (1 << 40))
+        .collect();
     let surface = (0..45)
-        .map(|_| [rng.below(n) as u32, rng.below(n) as u32, rng.below(n) as u32])
+        .map(|_| {
+            [
+                rng.below(n) as u32,
+                rng.below(n) as u32,
+                rng.below(n) as u32,
+            ]
+        })
         .collect();
     let elements = vec![
-        (ElementKind::Tet4, (0..12 * 4).map(|_| rng.below(n) as u32).collect()),
-        (ElementKind::Tet10, (0..5 * 10).map(|_| rng.below(n) as u32).collect()),
+        (
+            ElementKind::Tet4,
+            (0..12 * 4).map(|_| rng.below(n) as u32).collect(),
+        ),
+        (
+            ElementKind::Tet10,
+            (0..5 * 10).map(|_| rng.below(n) as u32).collect(),
+        ),
     ];
     let mut node_sets = BTreeMap::new();
     for (name, count) in [("left", 6), ("right", 9), ("clamp", 4)] {
@@ -128,7 +142,9 @@ pub fn synthetic_body_sized(seed: u64, n: usize, m: usize) -> BodyFile {
     let mut basis: Vec<f64> = (0..3 * n * m).map(|_| rng.unit() * 0.05).collect();
     basis[5] = -0.0;
     let eigenvalues: Vec<f64> = (0..m)
-        .map(|j| (2.0 * std::f64::consts::PI * 100.0 * (j + 1) as f64).powi(2) * (1.0 + 0.1 * rng.unit()))
+        .map(|j| {
+            (2.0 * std::f64::consts::PI * 100.0 * (j + 1) as f64).powi(2) * (1.0 + 0.1 * rng.unit())
+        })
         .collect();
     let frequencies_hz: Vec<f64> = eigenvalues
         .iter()
@@ -139,7 +155,12 @@ pub fn synthetic_body_sized(seed: u64, n: usize, m: usize) -> BodyFile {
         .map(|j| {
             let constraint = j >= 5;
             ModeRow {
-                kind: if constraint { "constraint" } else { "fixed-interface" }.into(),
+                kind: if constraint {
+                    "constraint"
+                } else {
+                    "fixed-interface"
+                }
+                .into(),
                 interface: constraint.then(|| "left".to_string()),
                 dof: constraint.then_some(j as i32 - 5),
                 freq_hz: frequencies_hz[j],
@@ -168,7 +189,13 @@ pub fn synthetic_body_sized(seed: u64, n: usize, m: usize) -> BodyFile {
     BodyFile {
         meta: BodyMeta {
             created_by: "flexbody-reduce 0.1.0 (test)".into(),
-            source_sha256: format!("{:016x}{:016x}{:016x}{:016x}", rng.next_u64(), rng.next_u64(), rng.next_u64(), rng.next_u64()),
+            source_sha256: format!(
+                "{:016x}{:016x}{:016x}{:016x}",
+                rng.next_u64(),
+                rng.next_u64(),
+                rng.next_u64(),
+                rng.next_u64()
+            ),
             source_name: "synthetic-ü.msh".into(),
         },
         mesh,
@@ -203,7 +230,11 @@ fn assert_bits(name: &str, a: &[f64], b: &[f64]) {
 /// Asserts `a` and `b` are equal, every float compared by its bit pattern.
 pub fn assert_bitwise_eq(a: &BodyFile, b: &BodyFile) {
     assert_eq!(a.meta, b.meta);
-    assert_bits("nodes", a.mesh.nodes.as_flattened(), b.mesh.nodes.as_flattened());
+    assert_bits(
+        "nodes",
+        a.mesh.nodes.as_flattened(),
+        b.mesh.nodes.as_flattened(),
+    );
     assert_eq!(a.mesh.node_tags, b.mesh.node_tags);
     assert_eq!(a.mesh.surface, b.mesh.surface);
     assert_eq!(a.mesh.elements, b.mesh.elements);
@@ -211,12 +242,19 @@ pub fn assert_bitwise_eq(a: &BodyFile, b: &BodyFile) {
     assert_eq!(a.materials.len(), b.materials.len());
     for (x, y) in a.materials.iter().zip(&b.materials) {
         assert_eq!(x.region, y.region);
-        assert_bits(&x.region, &[x.youngs_modulus, x.poisson_ratio, x.density], &[y.youngs_modulus, y.poisson_ratio, y.density]);
+        assert_bits(
+            &x.region,
+            &[x.youngs_modulus, x.poisson_ratio, x.density],
+            &[y.youngs_modulus, y.poisson_ratio, y.density],
+        );
     }
     assert_eq!(a.fe.is_some(), b.fe.is_some(), "fe presence");
     if let (Some(x), Some(y)) = (&a.fe, &b.fe) {
         assert_eq!(x.mass_kind, y.mass_kind);
-        for (name, p, q) in [("mass_scalar", &x.mass_scalar, &y.mass_scalar), ("stiffness", &x.stiffness, &y.stiffness)] {
+        for (name, p, q) in [
+            ("mass_scalar", &x.mass_scalar, &y.mass_scalar),
+            ("stiffness", &x.stiffness, &y.stiffness),
+        ] {
             assert_eq!((p.nrows, p.ncols), (q.nrows, q.ncols), "{name} shape");
             assert_eq!(p.indptr, q.indptr, "{name} indptr");
             assert_eq!(p.indices, q.indices, "{name} indices");
@@ -232,7 +270,10 @@ pub fn assert_bitwise_eq(a: &BodyFile, b: &BodyFile) {
         assert_bits("residuals", &x.residuals, &y.residuals);
         assert_eq!(x.table.len(), y.table.len());
         for (r, s) in x.table.iter().zip(&y.table) {
-            assert_eq!((&r.kind, &r.interface, r.dof), (&s.kind, &s.interface, s.dof));
+            assert_eq!(
+                (&r.kind, &r.interface, r.dof),
+                (&s.kind, &s.interface, s.dof)
+            );
             assert_eq!(r.freq_hz.to_bits(), s.freq_hz.to_bits());
         }
         assert_eq!(x.basis_kind, y.basis_kind);

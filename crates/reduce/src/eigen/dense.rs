@@ -32,11 +32,7 @@ pub(crate) fn generalized_eigen(a: MatRef<'_, f64>, b: MatRef<'_, f64>, par: Par
     let mut c = x.transpose().to_owned();
     solve_lower_triangular_in_place(l, c.as_mut(), par);
     let c = Mat::from_fn(k, k, |i, j| 0.5 * (c[(i, j)] + c[(j, i)]));
-    let evd = c
-        .self_adjoint_eigen(Side::Lower)
-        .map_err(|e| EigenError::Dense(format!("symmetric eigendecomposition failed ({e:?})")))?;
-    let vals: Vec<f64> = (0..k).map(|i| evd.S()[i]).collect();
-    let mut z = evd.U().to_owned();
+    let (vals, mut z) = super::jacobi::symmetric_eigen(&c);
     solve_upper_triangular_in_place(l.transpose(), z.as_mut(), par);
     Ok((vals, z))
 }

@@ -11,7 +11,7 @@ use std::time::Instant;
 
 use faer::linalg::matmul::matmul;
 use faer::reborrow::{Reborrow, ReborrowMut};
-use faer::{Accum, Mat, MatMut, MatRef, Par, Side};
+use faer::{Accum, Mat, MatMut, MatRef, Par};
 
 use super::pencil::Pencil;
 use super::rng::SplitMix64;
@@ -239,10 +239,10 @@ impl<'a> KrylovSchur<'a> {
     fn restart(&mut self, nev: usize) {
         let (b, m, par) = (self.p.block, self.m, self.p.par);
         let hs = Mat::from_fn(m, m, |i, j| 0.5 * (self.h[(i, j)] + self.h[(j, i)]));
-        let evd = hs.self_adjoint_eigen(Side::Lower).expect("symmetric tridiagonal-like eigenproblem of moderate size");
+        let (s, u) = super::jacobi::symmetric_eigen(&hs);
         // descending θ
-        let theta: Vec<f64> = (0..m).map(|i| evd.S()[m - 1 - i]).collect();
-        let y = Mat::from_fn(m, m, |i, j| evd.U()[(i, m - 1 - j)]);
+        let theta: Vec<f64> = (0..m).map(|i| s[m - 1 - i]).collect();
+        let y = Mat::from_fn(m, m, |i, j| u[(i, m - 1 - j)]);
         let spike = self.h.as_ref().submatrix(m, 0, b, m).to_owned();
         let sy = &spike * &y; // b × m
         let res: Vec<f64> = (0..m).map(|j| sy.col(j).norm_l2()).collect();

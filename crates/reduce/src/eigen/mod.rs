@@ -19,6 +19,7 @@
 mod clamp;
 mod cluster;
 mod dense;
+mod jacobi;
 mod krylov_schur;
 mod pencil;
 pub mod rigid;

@@ -199,9 +199,15 @@ fn mass_into(
         for a in 0..k {
             let fa = f * n[a];
             let row = &mut out.mass[a * k..(a + 1) * k];
-            for (m, nb) in row.iter_mut().zip(n) {
+            for (m, nb) in row[a..].iter_mut().zip(&n[a..]) {
                 *m += fa * nb;
             }
+        }
+    }
+    // mirror the upper triangle: the stored matrix is exactly symmetric
+    for a in 0..k {
+        for b in a + 1..k {
+            out.mass[b * k + a] = out.mass[a * k + b];
         }
     }
     Ok(())
@@ -236,7 +242,9 @@ fn stiffness_into(
                 let dot = wm * (ga[0] * gb[0] + ga[1] * gb[1] + ga[2] * gb[2]);
                 for i in 0..3 {
                     let row = (3 * a + i) * nd + 3 * b;
-                    for jj in 0..3 {
+                    // diagonal blocks: upper half only, mirrored below
+                    let first = if a == b { i } else { 0 };
+                    for jj in first..3 {
                         let mut v = wl * ga[i] * gb[jj] + wm * ga[jj] * gb[i];
                         if i == jj {
                             v += dot;
@@ -247,8 +255,14 @@ fn stiffness_into(
             }
         }
     }
-    // mirror the upper block triangle (b > a) into the lower one: K[(b,j),(a,i)] = K[(a,i),(b,j)]
+    // mirror the upper triangle into the lower one, K[(b,j),(a,i)] = K[(a,i),(b,j)]: the
+    // stored matrix is exactly symmetric
     for a in 0..k {
+        for i in 0..3 {
+            for jj in i + 1..3 {
+                out.stiffness[(3 * a + jj) * nd + 3 * a + i] = out.stiffness[(3 * a + i) * nd + 3 * a + jj];
+            }
+        }
         for b in a + 1..k {
             for i in 0..3 {
                 for jj in 0..3 {

@@ -1,0 +1,364 @@
+//! A body file written by flexbody is read by h5py (no flexbody involved): attributes, dtypes,
+//! shapes, values, the mode table and Gram sums ΨᵀΨ, ΨᵀM̄Ψ computed by NumPy/SciPy agree with
+//! the data in Rust. The h5py snippet of docs/body-format.md is run on the same file.
+//!
+//! Needs Python with h5py, NumPy, SciPy: `$FLEXBODY_PYTHON`, else the workspace venv
+//! `.venv/bin/python`. Without it the tests print a notice and pass, unless
+//! `FLEXBODY_REQUIRE_PYTHON=1` (set by `make test`).
+
+mod body_support;
+
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use body_support::{synthetic_body, MODES, NODES};
+use flexbody_io::body::{write_body, BodyFile, Csr};
+
+fn workspace_root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+/// The venv's Python, or `None` (after a notice) if it is missing and not required.
+fn python() -> Option<PathBuf> {
+    let py = match std::env::var_os("FLEXBODY_PYTHON") {
+        Some(p) if !p.is_empty() => PathBuf::from(p),
+        _ => workspace_root().join(".venv/bin/python"),
+    };
+    if py.exists() {
+        return Some(py);
+    }
+    let notice = format!("{} not found: h5py cross-check skipped", py.display());
+    if std::env::var("FLEXBODY_REQUIRE_PYTHON").as_deref() == Ok("1") {
+        panic!("{notice}, but FLEXBODY_REQUIRE_PYTHON=1");
+    }
+    eprintln!("NOTICE: {notice} (set FLEXBODY_REQUIRE_PYTHON=1 to make this a failure)");
+    None
+}
+
+fn run_python(py: &Path, script: &str, file: &Path) -> String {
+    let out = Command::new(py)
+        .arg("-c")
+        .arg(script)
+        .arg(file)
+        .env("PYTHONIOENCODING", "utf-8")
+        // A child inherits the HDF5 file descriptors another test thread holds open at the
+        // moment of the fork (HDF5 opens without O_CLOEXEC), and with them that thread's file
+        // lock; h5py would then refuse to open that file. The children only read.
+        .env("HDF5_USE_FILE_LOCKING", "FALSE")
+        .output()
+        .expect("cannot start python");
+    let stdout = String::from_utf8(out.stdout).unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        out.status.success(),
+        "python failed:\n{stderr}\nstdout:\n{stdout}"
+    );
+    stdout
+}
+
+/// Reads the file with h5py and prints `key<TAB>value` lines; it computes, but checks nothing.
+const H5PY_PROBE: &str = r#"
+import sys
+import h5py
+import numpy as np
+import scipy.sparse as sp
+
+def emit(key, value):
+    print(f"{key}\t{value}")
+
+def floats(values):
+    return " ".join(repr(float(v)) for v in np.ravel(values))
+
+def ints(values):
+    return " ".join(str(int(v)) for v in np.ravel(values))
+
+f = h5py.File(sys.argv[1], "r")
+for name in ["format", "units", "dof_order", "created_by", "source_sha256", "source_name"]:
+    emit(f"attr {name}", f.attrs[name])
+    emit(f"attr type {name}", type(f.attrs[name]).__name__)
+version = f.attrs["version"]
+emit("attr version", int(version))
+emit("attr version is integer", isinstance(version, (int, np.integer)))
+for path in ["mesh/nodes", "mesh/node_tags", "mesh/surface", "mesh/elements/tet4", "mesh/elements/tet10",
+             "mesh/node_sets/left", "fe/mass_scalar/indptr", "fe/stiffness/indices", "fe/stiffness/data",
+             "modes/basis", "modes/eigenvalues", "modes/residuals", "modes/table/kind", "modes/table/dof",
+             "modes/table/freq_hz", "reduced/mass", "reduced/damping"]:
+    emit(f"shape {path}", ",".join(str(s) for s in f[path].shape))
+    emit(f"dtype {path}", f[path].dtype if f[path].dtype.kind != "O" else "str")
+emit("chunks modes/basis", ",".join(str(c) for c in f["modes/basis"].chunks))
+emit("groups", " ".join(sorted(f.keys())))
+emit("nodes 0 1", floats(f["mesh/nodes"][:2]))
+emit("node_tags", ints(f["mesh/node_tags"][:]))
+emit("node_sets/left", ints(f["mesh/node_sets/left"][:]))
+emit("tet10 row 4", ints(f["mesh/elements/tet10"][4]))
+steel = f["material/steel"].attrs
+emit("steel", floats([steel["E"], steel["nu"], steel["rho"]]))
+modes = f["modes"]
+emit("basis_kind", modes.attrs["basis_kind"])
+emit("rigid_modes_removed", int(modes.attrs["rigid_modes_removed"]))
+emit("has fixed_node_set", "fixed_node_set" in modes.attrs)
+emit("fe mass_kind", f["fe"].attrs["mass_kind"])
+emit("stiffness shape", ints(f["fe/stiffness"].attrs["shape"]))
+psi = modes["basis"][:]
+emit("basis 4 2", repr(float(psi[4, 2])))
+emit("basis last", repr(float(psi[-1, -1])))
+emit("eigenvalues", floats(modes["eigenvalues"][:]))
+table = modes["table"]
+emit("table kind", " ".join(table["kind"].asstr()[:]))
+emit("table interface", " ".join(s or "-" for s in table["interface"].asstr()[:]))
+emit("table dof", ints(table["dof"][:]))
+emit("table freq_hz", floats(table["freq_hz"][:]))
+def csr(g):
+    return sp.csr_matrix((g["data"][:], g["indices"][:], g["indptr"][:]), shape=tuple(g.attrs["shape"]))
+m_bar = sp.kron(csr(f["fe/mass_scalar"]), sp.identity(3), format="csr")
+emit("gram psi psi", floats(psi.T @ psi))
+emit("gram psi mbar psi", floats(psi.T @ (m_bar @ psi)))
+emit("stiffness row sums", floats(csr(f["fe/stiffness"]) @ np.ones(psi.shape[0])))
+emit("reduced damping", floats(f["reduced/damping"][:]))
+"#;
+
+fn parse_lines(stdout: &str) -> HashMap<String, String> {
+    stdout
+        .lines()
+        .filter_map(|l| l.split_once('\t'))
+        .map(|(k, v)| (k.to_string(), v.to_string()))
+        .collect()
+}
+
+fn parse_floats(s: &str) -> Vec<f64> {
+    s.split(' ')
+        .map(|t| t.parse().unwrap_or_else(|_| panic!("bad float {t:?}")))
+        .collect()
+}
+
+fn ints_line<T: ToString>(values: &[T]) -> String {
+    values
+        .iter()
+        .map(T::to_string)
+        .collect::<Vec<_>>()
+        .join(" ")
+}
+
+/// The floats of `key` must equal `expected` bit for bit.
+fn assert_same_bits(got: &HashMap<String, String>, key: &str, expected: &[f64]) {
+    let values = parse_floats(&got[key]);
+    let a: Vec<u64> = values.iter().map(|v| v.to_bits()).collect();
+    let b: Vec<u64> = expected.iter().map(|v| v.to_bits()).collect();
+    assert_eq!(a, b, "{key}: h5py {values:?} vs Rust {expected:?}");
+}
+
+/// The floats of `key` must equal `expected` to rounding (different summation order).
+fn assert_close(got: &HashMap<String, String>, key: &str, expected: &[f64]) {
+    let values = parse_floats(&got[key]);
+    assert_eq!(values.len(), expected.len(), "{key}: length");
+    let scale = expected.iter().fold(0.0f64, |s, v| s.max(v.abs()));
+    for (i, (a, b)) in values.iter().zip(expected).enumerate() {
+        assert!(
+            (a - b).abs() <= 1e-12 * scale,
+            "{key}[{i}]: numpy {a:e} vs Rust {b:e}"
+        );
+    }
+}
+
+/// Ψᵀ A Ψ (m×m, row-major) with A applied to each column by `apply`.
+fn gram(body: &BodyFile, apply: impl Fn(&[f64]) -> Vec<f64>) -> Vec<f64> {
+    let modes = body.modes.as_ref().unwrap();
+    let (rows, m) = (modes.n_dofs, modes.n_modes);
+    let cols: Vec<Vec<f64>> = (0..m)
+        .map(|j| (0..rows).map(|i| modes.at(i, j)).collect())
+        .collect();
+    let applied: Vec<Vec<f64>> = cols.iter().map(|c| apply(c)).collect();
+    let mut g = vec![0.0; m * m];
+    for a in 0..m {
+        for b in 0..m {
+            g[a * m + b] = (0..rows).map(|i| cols[a][i] * applied[b][i]).sum();
+        }
+    }
+    g
+}
+
+/// M̄ x with M̄ = M_s ⊗ I₃.
+fn mbar_times(ms: &Csr, x: &[f64]) -> Vec<f64> {
+    let mut y = vec![0.0; x.len()];
+    for r in 0..ms.nrows {
+        for e in ms.indptr[r]..ms.indptr[r + 1] {
+            for d in 0..3 {
+                y[3 * r + d] += ms.data[e] * x[3 * ms.indices[e] + d];
+            }
+        }
+    }
+    y
+}
+
+#[test]
+fn h5py_reads_what_flexbody_wrote() {
+    let Some(py) = python() else { return };
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("body.h5");
+    let body = synthetic_body(40);
+    write_body(&path, &body).unwrap();
+    let got = parse_lines(&run_python(&py, H5PY_PROBE, &path));
+
+    let meta = &body.meta;
+    for (name, value) in [
+        ("format", "flexbody-body"),
+        ("units", "SI"),
+        ("dof_order", "interleaved xyz"),
+        ("created_by", meta.created_by.as_str()),
+        ("source_sha256", meta.source_sha256.as_str()),
+        ("source_name", meta.source_name.as_str()),
+    ] {
+        assert_eq!(got[&format!("attr {name}")], value, "attr {name}");
+        assert_eq!(
+            got[&format!("attr type {name}")],
+            "str",
+            "attr {name} must read as str"
+        );
+    }
+    assert_eq!(got["attr version"], "1");
+    assert_eq!(got["attr version is integer"], "True");
+
+    let (n, m) = (NODES, MODES);
+    let t = body.mesh.surface.len();
+    let fe = body.fe.as_ref().unwrap();
+    let nnz_k = fe.stiffness.nnz();
+    for (path, shape, dtype) in [
+        ("mesh/nodes", format!("{n},3"), "float64"),
+        ("mesh/node_tags", format!("{n}"), "int64"),
+        ("mesh/surface", format!("{t},3"), "uint32"),
+        ("mesh/elements/tet4", "12,4".to_string(), "uint32"),
+        ("mesh/elements/tet10", "5,10".to_string(), "uint32"),
+        ("mesh/node_sets/left", "6".to_string(), "uint32"),
+        ("fe/mass_scalar/indptr", format!("{}", n + 1), "uint64"),
+        ("fe/stiffness/indices", format!("{nnz_k}"), "uint64"),
+        ("fe/stiffness/data", format!("{nnz_k}"), "float64"),
+        ("modes/basis", format!("{},{m}", 3 * n), "float64"),
+        ("modes/eigenvalues", format!("{m}"), "float64"),
+        ("modes/residuals", format!("{m}"), "float64"),
+        ("modes/table/kind", format!("{m}"), "str"),
+        ("modes/table/dof", format!("{m}"), "int32"),
+        ("modes/table/freq_hz", format!("{m}"), "float64"),
+        ("reduced/mass", format!("{m},{m}"), "float64"),
+        ("reduced/damping", format!("{m},{m}"), "float64"),
+    ] {
+        assert_eq!(got[&format!("shape {path}")], shape, "shape of {path}");
+        assert_eq!(got[&format!("dtype {path}")], dtype, "dtype of {path}");
+    }
+    assert_eq!(got["chunks modes/basis"], format!("{},{m}", 3 * n));
+    assert_eq!(got["groups"], "fe material mesh modes reduced");
+
+    let mesh = &body.mesh;
+    assert_same_bits(&got, "nodes 0 1", mesh.nodes[..2].as_flattened());
+    assert_eq!(got["node_tags"], ints_line(&mesh.node_tags));
+    assert_eq!(got["node_sets/left"], ints_line(&mesh.node_sets["left"]));
+    assert_eq!(got["tet10 row 4"], ints_line(&mesh.elements[1].1[40..50]));
+    let steel = &body.materials[1];
+    assert_eq!(steel.region, "steel");
+    assert_same_bits(
+        &got,
+        "steel",
+        &[steel.youngs_modulus, steel.poisson_ratio, steel.density],
+    );
+
+    let modes = body.modes.as_ref().unwrap();
+    assert_eq!(got["basis_kind"], "craig-bampton");
+    assert_eq!(got["rigid_modes_removed"], "0");
+    assert_eq!(got["has fixed_node_set"], "False");
+    assert_eq!(got["fe mass_kind"], "consistent");
+    assert_eq!(got["stiffness shape"], format!("{} {}", 3 * n, 3 * n));
+    assert_same_bits(&got, "basis 4 2", &[modes.at(4, 2)]);
+    assert_same_bits(&got, "basis last", &[modes.at(3 * n - 1, m - 1)]);
+    assert_same_bits(&got, "eigenvalues", &modes.eigenvalues);
+    let kinds: Vec<&str> = modes.table.iter().map(|r| r.kind.as_str()).collect();
+    assert_eq!(got["table kind"], kinds.join(" "));
+    let ifaces: Vec<&str> = modes
+        .table
+        .iter()
+        .map(|r| r.interface.as_deref().unwrap_or("-"))
+        .collect();
+    assert_eq!(got["table interface"], ifaces.join(" "));
+    let dofs: Vec<i32> = modes.table.iter().map(|r| r.dof.unwrap_or(-1)).collect();
+    assert_eq!(got["table dof"], ints_line(&dofs));
+    let freqs: Vec<f64> = modes.table.iter().map(|r| r.freq_hz).collect();
+    assert_same_bits(&got, "table freq_hz", &freqs);
+    assert_same_bits(
+        &got,
+        "reduced damping",
+        body.reduced.as_ref().unwrap().damping.as_ref().unwrap(),
+    );
+
+    assert_close(&got, "gram psi psi", &gram(&body, |x| x.to_vec()));
+    assert_close(
+        &got,
+        "gram psi mbar psi",
+        &gram(&body, |x| mbar_times(&fe.mass_scalar, x)),
+    );
+    let k = &fe.stiffness;
+    let row_sums: Vec<f64> = (0..k.nrows)
+        .map(|r| k.data[k.indptr[r]..k.indptr[r + 1]].iter().sum())
+        .collect();
+    assert_close(&got, "stiffness row sums", &row_sums);
+}
+
+/// The first ```python block after the heading "## Reading without flexbody".
+fn doc_snippet() -> String {
+    let doc_path = workspace_root().join("docs/body-format.md");
+    let doc = std::fs::read_to_string(&doc_path)
+        .unwrap_or_else(|e| panic!("{}: {e}", doc_path.display()));
+    let section = doc
+        .split("## Reading without flexbody")
+        .nth(1)
+        .expect("section missing in docs/body-format.md");
+    let code = section
+        .split("```python\n")
+        .nth(1)
+        .expect("no python block in the section");
+    code.split("\n```").next().unwrap().to_string()
+}
+
+#[test]
+fn the_documented_h5py_snippet_reads_a_body() {
+    let Some(py) = python() else { return };
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("body.h5");
+    let body = synthetic_body(41);
+    write_body(&path, &body).unwrap();
+    let out = run_python(&py, &doc_snippet(), &path);
+    assert!(
+        out.contains(&format!(
+            "synthetic-ü.msh: {NODES} nodes, node sets ['clamp', 'left', 'right']"
+        )),
+        "{out}"
+    );
+    assert!(
+        out.contains("region steel: E = 2.1e+11 Pa, nu = 0.3, rho = 7850.0 kg/m3"),
+        "{out}"
+    );
+    assert!(
+        out.contains(&format!("modes: {MODES} (craig-bampton)")),
+        "{out}"
+    );
+    assert!(out.contains("constraint       left:1"), "{out}");
+    assert!(
+        out.contains(&format!(
+            "fe: M_s ({NODES}, {NODES}) nnz {}",
+            body.fe.as_ref().unwrap().mass_scalar.nnz()
+        )),
+        "{out}"
+    );
+    assert!(out.contains("max |PsiT Mbar Psi - I| = "), "{out}");
+    assert!(
+        out.contains(&format!("reduced: ({MODES}, {MODES}), damping True")),
+        "{out}"
+    );
+
+    // A body with only mesh and materials is read by the same snippet.
+    let minimal = dir.path().join("minimal.h5");
+    write_body(&minimal, &body_support::minimal_body(42)).unwrap();
+    let out = run_python(&py, &doc_snippet(), &minimal);
+    assert!(
+        out.contains(&format!("{NODES} nodes")) && !out.contains("modes:"),
+        "{out}"
+    );
+}

@@ -1,0 +1,297 @@
+//! `bench-reduce`: assembly and eigen-solve timings of flexbody against scipy `eigsh` and NGSolve
+//! on the same generated block meshes, measured in one run. Writes a Markdown table.
+//!
+//! ```text
+//! cargo run --release --bin bench-reduce -- --out bench-out [--sizes 0.03,0.012,0.0068] [--modes 20]
+//! ```
+//! Each measurement runs in its own process so that its peak memory is its own.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::time::Instant;
+
+use flexbody_reduce::assembly::assemble;
+use flexbody_reduce::eigen::{free_free_modes, EigenOptions};
+use flexbody_reduce::material::{Material, Materials};
+use serde_json::{json, Value};
+
+struct Opts {
+    out: PathBuf,
+    sizes: Vec<f64>,
+    modes: usize,
+    threads: Vec<usize>,
+    python: PathBuf,
+    peer_timeout: f64,
+    skip_superlu_above: usize,
+    skip_peers: bool,
+}
+
+fn usage() -> ! {
+    eprintln!(
+        "usage: bench-reduce [--out DIR] [--sizes H1,H2,..] [--modes N] [--threads 1,2] [--python PY]\n\
+         \x20                   [--peer-timeout S] [--skip-superlu-above NDOF] [--skip-peers]\n\
+         \x20      bench-reduce --single MESH --json OUT [--modes N] [--threads T]"
+    );
+    std::process::exit(2)
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    if args.first().map(String::as_str) == Some("--single") {
+        single(&args[1..]);
+        return;
+    }
+    let opts = parse(&args);
+    if let Err(e) = run(&opts) {
+        eprintln!("bench-reduce: error: {e}");
+        std::process::exit(1);
+    }
+}
+
+fn parse(args: &[String]) -> Opts {
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    let mut o = Opts {
+        out: root.join("bench-out"),
+        sizes: vec![0.03, 0.012, 0.0068],
+        modes: 20,
+        threads: vec![1, 2],
+        python: std::env::var_os("FLEXBODY_PYTHON")
+            .map(PathBuf::from)
+            .unwrap_or_else(|| root.join(".venv/bin/python")),
+        peer_timeout: 1800.0,
+        skip_superlu_above: 400_000,
+        skip_peers: false,
+    };
+    let mut it = args.iter();
+    while let Some(a) = it.next() {
+        let mut val = || it.next().cloned().unwrap_or_else(|| usage());
+        match a.as_str() {
+            "--out" => o.out = PathBuf::from(val()),
+            "--sizes" => o.sizes = list(&val()),
+            "--modes" => o.modes = val().parse().unwrap_or_else(|_| usage()),
+            "--threads" => o.threads = list(&val()),
+            "--python" => o.python = PathBuf::from(val()),
+            "--peer-timeout" => o.peer_timeout = val().parse().unwrap_or_else(|_| usage()),
+            "--skip-superlu-above" => o.skip_superlu_above = val().parse().unwrap_or_else(|_| usage()),
+            "--skip-peers" => o.skip_peers = true,
+            _ => usage(),
+        }
+    }
+    o
+}
+
+fn list<T: std::str::FromStr>(s: &str) -> Vec<T> {
+    s.split(',').map(|x| x.trim().parse().unwrap_or_else(|_| usage())).collect()
+}
+
+fn run(o: &Opts) -> Result<(), String> {
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    std::fs::create_dir_all(&o.out).map_err(|e| format!("{}: {e}", o.out.display()))?;
+    let exe = std::env::current_exe().map_err(|e| e.to_string())?;
+    let mut rows = Vec::new();
+    for &h in &o.sizes {
+        let mesh = o.out.join(format!("block_tet10_h{h}.msh"));
+        if !mesh.exists() {
+            eprintln!("generating {}", mesh.display());
+            let st = Command::new(&o.python)
+                .arg(root.join("scripts/gen-block.py"))
+                .args(["--size", &h.to_string(), "--order", "2", "--binary", "-o"])
+                .arg(&mesh)
+                .status()
+                .map_err(|e| format!("{}: {e}", o.python.display()))?;
+            if !st.success() {
+                return Err(format!("gen-block.py failed for size {h}"));
+            }
+        }
+        let mut ours = Vec::new();
+        for &t in &o.threads {
+            let json_path = o.out.join(format!("ours_h{h}_t{t}.json"));
+            eprintln!("flexbody, {t} thread(s): {}", mesh.display());
+            let st = Command::new(&exe)
+                .args(["--single"])
+                .arg(&mesh)
+                .arg("--json")
+                .arg(&json_path)
+                .args(["--modes", &o.modes.to_string(), "--threads", &t.to_string()])
+                .status()
+                .map_err(|e| e.to_string())?;
+            if !st.success() {
+                return Err(format!("flexbody run failed on {}", mesh.display()));
+            }
+            ours.push((t, read_json(&json_path)?));
+        }
+        let peers = if o.skip_peers {
+            None
+        } else {
+            let json_path = o.out.join(format!("peers_h{h}.json"));
+            eprintln!("peers (scipy eigsh, NGSolve): {}", mesh.display());
+            let st = Command::new(&o.python)
+                .arg(root.join("benches/peers/eigen_peers.py"))
+                .arg(&mesh)
+                .args(["--modes", &o.modes.to_string(), "--threads", "1"])
+                .args(["--timeout", &o.peer_timeout.to_string()])
+                .args(["--skip-superlu-above", &o.skip_superlu_above.to_string()])
+                .arg("--json")
+                .arg(&json_path)
+                .status()
+                .map_err(|e| format!("{}: {e}", o.python.display()))?;
+            if !st.success() {
+                return Err(format!("eigen_peers.py failed on {}", mesh.display()));
+            }
+            Some(read_json(&json_path)?)
+        };
+        rows.push((h, ours, peers));
+    }
+    let table = render(&rows, o.modes);
+    let md = o.out.join("bench-reduce.md");
+    std::fs::write(&md, &table).map_err(|e| format!("{}: {e}", md.display()))?;
+    print!("{table}");
+    eprintln!("table written to {}", md.display());
+    Ok(())
+}
+
+fn read_json(p: &Path) -> Result<Value, String> {
+    let t = std::fs::read_to_string(p).map_err(|e| format!("{}: {e}", p.display()))?;
+    serde_json::from_str(&t).map_err(|e| format!("{}: {e}", p.display()))
+}
+
+fn f(v: &Value) -> Option<f64> {
+    v.as_f64()
+}
+
+fn secs(v: Option<f64>) -> String {
+    v.map(|x| format!("{x:.2}")).unwrap_or_else(|| "–".into())
+}
+
+fn peer_time(p: &Value) -> (Option<f64>, String) {
+    match p["status"].as_str() {
+        Some("ok") => (f(&p["wall_s"]), format!("{:.2}", f(&p["wall_s"]).unwrap_or(f64::NAN))),
+        Some("timeout") => (None, format!("timeout > {:.0}", f(&p["timeout_s"]).unwrap_or(0.0))),
+        Some("skipped") => (None, "skipped".into()),
+        Some(other) => (None, other.to_string()),
+        None => (None, "–".into()),
+    }
+}
+
+fn max_rel_diff(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| ((x - y) / y).abs()).fold(0.0, f64::max)
+}
+
+fn floats(v: &Value) -> Vec<f64> {
+    v.as_array().map(|a| a.iter().filter_map(Value::as_f64).collect()).unwrap_or_default()
+}
+
+type Row = (f64, Vec<(usize, Value)>, Option<Value>);
+
+fn render(rows: &[Row], modes: usize) -> String {
+    let mut s = String::new();
+    s.push_str(&format!(
+        "Free-free eigenmodes of the tet10 steel block 1.0×0.1×0.1 m, {modes} elastic modes (+6 rigid).\n\
+         flexbody: assembly, then shift-invert block Krylov–Schur on faer's supernodal Cholesky.\n\
+         Peers (1 thread): NGSolve assembly (order 2); scipy `eigsh` shift-invert with SuperLU; `eigsh` with\n\
+         NGSolve's sparse Cholesky of K−σM as OPinv (the best peer path). Times in seconds, wall clock.\n\n"
+    ));
+    s.push_str("| H [m] | DOFs | flexbody assembly (1 thr) | flexbody eigen 1 thr (factor) | flexbody eigen 2 thr | flexbody peak RSS 1 thr | NGSolve assembly | scipy eigsh SuperLU | eigsh + NGSolve Cholesky (factor) | peer peak RSS | speed-up vs best peer (1 thr) | max rel. freq. diff |\n");
+    s.push_str("|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+    for (h, ours, peers) in rows {
+        let o1 = ours.iter().find(|(t, _)| *t == 1).map(|(_, v)| v);
+        let o2 = ours.iter().find(|(t, _)| *t == 2).map(|(_, v)| v);
+        let any = o1.or(o2).expect("at least one flexbody run");
+        let dofs = any["dofs"].as_u64().unwrap_or(0);
+        let eig = |o: Option<&Value>| o.and_then(|v| f(&v["eigen_s"]));
+        let fact = |o: Option<&Value>| o.and_then(|v| f(&v["factor_s"]));
+        let (ng_asm, superlu, chol, peer_rss, best, diff) = match peers {
+            Some(p) => {
+                let ng_asm = f(&p["phases"]["assemble_K_s"]).zip(f(&p["phases"]["assemble_M_s"])).map(|(a, b)| a + b);
+                let sl = &p["peers"]["scipy_eigsh_superlu"];
+                let ch = &p["peers"]["scipy_eigsh_ngsolve_cholesky"];
+                let (slt, sls) = peer_time(sl);
+                let (cht, chs) = peer_time(ch);
+                let best = [slt, cht].into_iter().flatten().fold(None, |acc: Option<f64>, x| Some(acc.map_or(x, |a| a.min(x))));
+                let rss = [f(&sl["peak_rss_mb"]), f(&ch["peak_rss_mb"])].into_iter().flatten().fold(0.0, f64::max);
+                let ours_f = floats(&any["freqs_hz"]);
+                let peer_f = floats(&ch["freqs_hz"]);
+                let diff = if peer_f.is_empty() { None } else { Some(max_rel_diff(&ours_f, &peer_f)) };
+                (secs(ng_asm), sls, format!("{chs} ({})", secs(f(&ch["factor_s"]))), format!("{rss:.0} MiB"), best, diff)
+            }
+            None => ("–".into(), "–".into(), "–".into(), "–".into(), None, None),
+        };
+        let speedup = match (best, eig(o1)) {
+            (Some(b), Some(e)) => format!("{:.1}×", b / e),
+            _ => "–".into(),
+        };
+        s.push_str(&format!(
+            "| {h} | {dofs} | {} | {} ({}) | {} | {} | {ng_asm} | {superlu} | {chol} | {peer_rss} | {speedup} | {} |\n",
+            secs(o1.and_then(|v| f(&v["assembly_s"]))),
+            secs(eig(o1)),
+            secs(fact(o1)),
+            secs(eig(o2)),
+            o1.and_then(|v| f(&v["peak_rss_mb"])).map(|x| format!("{x:.0} MiB")).unwrap_or_else(|| "–".into()),
+            diff.map(|d| format!("{d:.1e}")).unwrap_or_else(|| "–".into()),
+        ));
+    }
+    s
+}
+
+/// One measured flexbody run in this process: read, assemble, eigen; JSON to `--json`.
+fn single(args: &[String]) {
+    let mut mesh = None;
+    let mut out = None;
+    let mut modes = 20usize;
+    let mut threads = 1usize;
+    let mut it = args.iter();
+    while let Some(a) = it.next() {
+        let mut val = || it.next().cloned().unwrap_or_else(|| usage());
+        match a.as_str() {
+            "--json" => out = Some(PathBuf::from(val())),
+            "--modes" => modes = val().parse().unwrap_or_else(|_| usage()),
+            "--threads" => threads = val().parse().unwrap_or_else(|_| usage()),
+            s if mesh.is_none() && !s.starts_with("--") => mesh = Some(PathBuf::from(s)),
+            _ => usage(),
+        }
+    }
+    let (Some(mesh), Some(out)) = (mesh, out) else { usage() };
+    let _ = rayon::ThreadPoolBuilder::new().num_threads(threads).build_global();
+    let fail = |e: String| -> ! {
+        eprintln!("bench-reduce --single: {e}");
+        std::process::exit(1)
+    };
+    let t = Instant::now();
+    let m = flexbody_io::msh::read_msh(&mesh).unwrap_or_else(|e| fail(e.to_string()));
+    let read_s = t.elapsed().as_secs_f64();
+    let steel = Materials::uniform(Material::preset("steel").unwrap_or_else(|e| fail(e.to_string())));
+    let t = Instant::now();
+    let fe = assemble(&m, &steel).unwrap_or_else(|e| fail(e.to_string()));
+    let assembly_s = t.elapsed().as_secs_f64();
+    let opts = EigenOptions { n_modes: modes, threads, ..EigenOptions::default() };
+    let t = Instant::now();
+    let ev = free_free_modes(&fe.stiffness, &fe.mass_scalar, &opts).unwrap_or_else(|e| fail(e.to_string()));
+    let eigen_s = t.elapsed().as_secs_f64();
+    let st = &ev.stats;
+    let freqs: Vec<f64> = ev.frequencies_hz().into_iter().take(modes).collect();
+    let v = json!({
+        "mesh": mesh.display().to_string(), "dofs": 3 * m.node_count(), "threads": threads,
+        "read_s": read_s, "assembly_s": assembly_s, "eigen_s": eigen_s,
+        "factor_s": st.symbolic_seconds + st.numeric_seconds + st.assemble_shifted_seconds,
+        "solve_s": st.solve_seconds, "orthogonalisation_s": st.orthogonalisation_seconds,
+        "factor_nnz": st.factor_nnz, "restarts": st.restarts, "operator_columns": st.operator_columns,
+        "stiffness_nnz": fe.stiffness.compute_nnz(),
+        "max_residual": ev.residuals.iter().cloned().fold(0.0, f64::max),
+        "freqs_hz": freqs,
+        "peak_rss_mb": peak_rss_mb(),
+    });
+    std::fs::write(&out, serde_json::to_string_pretty(&v).unwrap_or_default())
+        .unwrap_or_else(|e| fail(format!("{}: {e}", out.display())));
+}
+
+fn peak_rss_mb() -> f64 {
+    std::fs::read_to_string("/proc/self/status")
+        .ok()
+        .and_then(|s| {
+            s.lines()
+                .find(|l| l.starts_with("VmHWM:"))
+                .and_then(|l| l.split_whitespace().nth(1).and_then(|x| x.parse::<f64>().ok()))
+        })
+        .map(|kb| kb / 1024.0)
+        .unwrap_or(f64::NAN)
+}
