@@ -19,7 +19,11 @@ fn reference(name: &str) -> Value {
 }
 
 fn floats(v: &Value) -> Vec<f64> {
-    v.as_array().expect("array").iter().map(|x| x.as_f64().expect("number")).collect()
+    v.as_array()
+        .expect("array")
+        .iter()
+        .map(|x| x.as_f64().expect("number"))
+        .collect()
 }
 
 fn steel() -> Materials {
@@ -62,9 +66,16 @@ fn check_against_ngsolve(mesh: &str, json: &str, fix: Option<&str>, key: &str, t
     for (i, (g, w)) in got.iter().zip(&want).enumerate() {
         let rel = (g - w).abs() / w;
         println!("{mesh} {key} mode {i}: flexbody {g:.9} Hz, NGSolve {w:.9} Hz, rel {rel:.2e}");
-        assert!(rel < tol, "{mesh} {key} mode {i}: {g} vs NGSolve {w} (rel {rel:.2e})");
+        assert!(
+            rel < tol,
+            "{mesh} {key} mode {i}: {g} vs NGSolve {w} (rel {rel:.2e})"
+        );
     }
-    assert!(out.orthonormality_defect < 1e-10, "ΨᵀM̄Ψ − I = {:.2e}", out.orthonormality_defect);
+    assert!(
+        out.orthonormality_defect < 1e-10,
+        "ΨᵀM̄Ψ − I = {:.2e}",
+        out.orthonormality_defect
+    );
     let worst = out.modes.residuals.iter().cloned().fold(0.0, f64::max);
     assert!(worst < 1e-8, "max residual {worst:.2e}");
     if fix.is_none() {
@@ -75,22 +86,46 @@ fn check_against_ngsolve(mesh: &str, json: &str, fix: Option<&str>, key: &str, t
 
 #[test]
 fn tet10_free_free_matches_ngsolve() {
-    check_against_ngsolve("block_tet10.msh", "ngsolve_block_tet10.json", None, "free_free_hz", 1e-6);
+    check_against_ngsolve(
+        "block_tet10.msh",
+        "ngsolve_block_tet10.json",
+        None,
+        "free_free_hz",
+        1e-6,
+    );
 }
 
 #[test]
 fn tet10_clamped_matches_ngsolve() {
-    check_against_ngsolve("block_tet10.msh", "ngsolve_block_tet10.json", Some("left"), "clamped_hz", 1e-6);
+    check_against_ngsolve(
+        "block_tet10.msh",
+        "ngsolve_block_tet10.json",
+        Some("left"),
+        "clamped_hz",
+        1e-6,
+    );
 }
 
 #[test]
 fn tet4_free_free_matches_ngsolve() {
-    check_against_ngsolve("block_tet4.msh", "ngsolve_block_tet4.json", None, "free_free_hz", 1e-6);
+    check_against_ngsolve(
+        "block_tet4.msh",
+        "ngsolve_block_tet4.json",
+        None,
+        "free_free_hz",
+        1e-6,
+    );
 }
 
 #[test]
 fn tet4_clamped_matches_ngsolve() {
-    check_against_ngsolve("block_tet4.msh", "ngsolve_block_tet4.json", Some("left"), "clamped_hz", 1e-6);
+    check_against_ngsolve(
+        "block_tet4.msh",
+        "ngsolve_block_tet4.json",
+        Some("left"),
+        "clamped_hz",
+        1e-6,
+    );
 }
 
 /// Clamped tet10 frequencies against Timoshenko beam theory (bending pairs), Saint-Venant torsion
@@ -104,14 +139,33 @@ fn tet10_clamped_matches_beam_theory() {
     let torsion = floats(&beam["torsion_saint_venant_hz"]["values"])[0];
     let axial = floats(&beam["axial_rod_hz"]["values"])[0];
     let dir = tempfile::tempdir().expect("tempdir");
-    let out = run("block_tet10.msh", Some("left"), 8, &dir.path().join("body.h5"));
+    let out = run(
+        "block_tet10.msh",
+        Some("left"),
+        8,
+        &dir.path().join("body.h5"),
+    );
     let f = out.modes.frequencies_hz();
     // Modes 0,1: first bending pair; 2,3: second bending pair; 4: torsion; 5: axial.
-    let pairs = [(0, timo[0]), (1, timo[0]), (2, timo[1]), (3, timo[1]), (4, torsion), (5, axial)];
+    let pairs = [
+        (0, timo[0]),
+        (1, timo[0]),
+        (2, timo[1]),
+        (3, timo[1]),
+        (4, torsion),
+        (5, axial),
+    ];
     for (i, theory) in pairs {
         let rel = (f[i] - theory) / theory;
-        println!("clamped mode {i}: FE {:.3} Hz, beam theory {theory:.3} Hz, rel {rel:+.4}", f[i]);
-        assert!(rel > 0.0 && rel < 0.01, "mode {i}: FE {} vs beam theory {theory} ({rel:+.4})", f[i]);
+        println!(
+            "clamped mode {i}: FE {:.3} Hz, beam theory {theory:.3} Hz, rel {rel:+.4}",
+            f[i]
+        );
+        assert!(
+            rel > 0.0 && rel < 0.01,
+            "mode {i}: FE {} vs beam theory {theory} ({rel:+.4})",
+            f[i]
+        );
     }
 }
 

@@ -72,7 +72,9 @@ fn parse(args: &[String]) -> Opts {
             "--threads" => o.threads = list(&val()),
             "--python" => o.python = PathBuf::from(val()),
             "--peer-timeout" => o.peer_timeout = val().parse().unwrap_or_else(|_| usage()),
-            "--skip-superlu-above" => o.skip_superlu_above = val().parse().unwrap_or_else(|_| usage()),
+            "--skip-superlu-above" => {
+                o.skip_superlu_above = val().parse().unwrap_or_else(|_| usage())
+            }
             "--skip-peers" => o.skip_peers = true,
             _ => usage(),
         }
@@ -81,7 +83,9 @@ fn parse(args: &[String]) -> Opts {
 }
 
 fn list<T: std::str::FromStr>(s: &str) -> Vec<T> {
-    s.split(',').map(|x| x.trim().parse().unwrap_or_else(|_| usage())).collect()
+    s.split(',')
+        .map(|x| x.trim().parse().unwrap_or_else(|_| usage()))
+        .collect()
 }
 
 fn run(o: &Opts) -> Result<(), String> {
@@ -165,8 +169,14 @@ fn secs(v: Option<f64>) -> String {
 
 fn peer_time(p: &Value) -> (Option<f64>, String) {
     match p["status"].as_str() {
-        Some("ok") => (f(&p["wall_s"]), format!("{:.2}", f(&p["wall_s"]).unwrap_or(f64::NAN))),
-        Some("timeout") => (None, format!("timeout > {:.0}", f(&p["timeout_s"]).unwrap_or(0.0))),
+        Some("ok") => (
+            f(&p["wall_s"]),
+            format!("{:.2}", f(&p["wall_s"]).unwrap_or(f64::NAN)),
+        ),
+        Some("timeout") => (
+            None,
+            format!("timeout > {:.0}", f(&p["timeout_s"]).unwrap_or(0.0)),
+        ),
         Some("skipped") => (None, "skipped".into()),
         Some(other) => (None, other.to_string()),
         None => (None, "–".into()),
@@ -174,11 +184,16 @@ fn peer_time(p: &Value) -> (Option<f64>, String) {
 }
 
 fn max_rel_diff(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| ((x - y) / y).abs()).fold(0.0, f64::max)
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| ((x - y) / y).abs())
+        .fold(0.0, f64::max)
 }
 
 fn floats(v: &Value) -> Vec<f64> {
-    v.as_array().map(|a| a.iter().filter_map(Value::as_f64).collect()).unwrap_or_default()
+    v.as_array()
+        .map(|a| a.iter().filter_map(Value::as_f64).collect())
+        .unwrap_or_default()
 }
 
 type Row = (f64, Vec<(usize, Value)>, Option<Value>);
@@ -202,17 +217,38 @@ fn render(rows: &[Row], modes: usize) -> String {
         let fact = |o: Option<&Value>| o.and_then(|v| f(&v["factor_s"]));
         let (ng_asm, superlu, chol, peer_rss, best, diff) = match peers {
             Some(p) => {
-                let ng_asm = f(&p["phases"]["assemble_K_s"]).zip(f(&p["phases"]["assemble_M_s"])).map(|(a, b)| a + b);
+                let ng_asm = f(&p["phases"]["assemble_K_s"])
+                    .zip(f(&p["phases"]["assemble_M_s"]))
+                    .map(|(a, b)| a + b);
                 let sl = &p["peers"]["scipy_eigsh_superlu"];
                 let ch = &p["peers"]["scipy_eigsh_ngsolve_cholesky"];
                 let (slt, sls) = peer_time(sl);
                 let (cht, chs) = peer_time(ch);
-                let best = [slt, cht].into_iter().flatten().fold(None, |acc: Option<f64>, x| Some(acc.map_or(x, |a| a.min(x))));
-                let rss = [f(&sl["peak_rss_mb"]), f(&ch["peak_rss_mb"])].into_iter().flatten().fold(0.0, f64::max);
+                let best = [slt, cht]
+                    .into_iter()
+                    .flatten()
+                    .fold(None, |acc: Option<f64>, x| {
+                        Some(acc.map_or(x, |a| a.min(x)))
+                    });
+                let rss = [f(&sl["peak_rss_mb"]), f(&ch["peak_rss_mb"])]
+                    .into_iter()
+                    .flatten()
+                    .fold(0.0, f64::max);
                 let ours_f = floats(&any["freqs_hz"]);
                 let peer_f = floats(&ch["freqs_hz"]);
-                let diff = if peer_f.is_empty() { None } else { Some(max_rel_diff(&ours_f, &peer_f)) };
-                (secs(ng_asm), sls, format!("{chs} ({})", secs(f(&ch["factor_s"]))), format!("{rss:.0} MiB"), best, diff)
+                let diff = if peer_f.is_empty() {
+                    None
+                } else {
+                    Some(max_rel_diff(&ours_f, &peer_f))
+                };
+                (
+                    secs(ng_asm),
+                    sls,
+                    format!("{chs} ({})", secs(f(&ch["factor_s"]))),
+                    format!("{rss:.0} MiB"),
+                    best,
+                    diff,
+                )
             }
             None => ("–".into(), "–".into(), "–".into(), "–".into(), None, None),
         };
@@ -250,8 +286,12 @@ fn single(args: &[String]) {
             _ => usage(),
         }
     }
-    let (Some(mesh), Some(out)) = (mesh, out) else { usage() };
-    let _ = rayon::ThreadPoolBuilder::new().num_threads(threads).build_global();
+    let (Some(mesh), Some(out)) = (mesh, out) else {
+        usage()
+    };
+    let _ = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build_global();
     let fail = |e: String| -> ! {
         eprintln!("bench-reduce --single: {e}");
         std::process::exit(1)
@@ -259,13 +299,19 @@ fn single(args: &[String]) {
     let t = Instant::now();
     let m = flexbody_io::msh::read_msh(&mesh).unwrap_or_else(|e| fail(e.to_string()));
     let read_s = t.elapsed().as_secs_f64();
-    let steel = Materials::uniform(Material::preset("steel").unwrap_or_else(|e| fail(e.to_string())));
+    let steel =
+        Materials::uniform(Material::preset("steel").unwrap_or_else(|e| fail(e.to_string())));
     let t = Instant::now();
     let fe = assemble(&m, &steel).unwrap_or_else(|e| fail(e.to_string()));
     let assembly_s = t.elapsed().as_secs_f64();
-    let opts = EigenOptions { n_modes: modes, threads, ..EigenOptions::default() };
+    let opts = EigenOptions {
+        n_modes: modes,
+        threads,
+        ..EigenOptions::default()
+    };
     let t = Instant::now();
-    let ev = free_free_modes(&fe.stiffness, &fe.mass_scalar, &opts).unwrap_or_else(|e| fail(e.to_string()));
+    let ev = free_free_modes(&fe.stiffness, &fe.mass_scalar, &opts)
+        .unwrap_or_else(|e| fail(e.to_string()));
     let eigen_s = t.elapsed().as_secs_f64();
     let st = &ev.stats;
     let freqs: Vec<f64> = ev.frequencies_hz().into_iter().take(modes).collect();
@@ -288,9 +334,11 @@ fn peak_rss_mb() -> f64 {
     std::fs::read_to_string("/proc/self/status")
         .ok()
         .and_then(|s| {
-            s.lines()
-                .find(|l| l.starts_with("VmHWM:"))
-                .and_then(|l| l.split_whitespace().nth(1).and_then(|x| x.parse::<f64>().ok()))
+            s.lines().find(|l| l.starts_with("VmHWM:")).and_then(|l| {
+                l.split_whitespace()
+                    .nth(1)
+                    .and_then(|x| x.parse::<f64>().ok())
+            })
         })
         .map(|kb| kb / 1024.0)
         .unwrap_or(f64::NAN)

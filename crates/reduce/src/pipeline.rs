@@ -15,9 +15,14 @@ use flexbody_io::{topology, Mesh};
 use sha2::{Digest, Sha256};
 
 use crate::assembly::{assemble, AssemblyError};
-use crate::eigen::{clamped_modes, free_free_modes, EigenError, EigenOptions, EigenProgress, Eigenmodes};
+use crate::eigen::{
+    clamped_modes, free_free_modes, EigenError, EigenOptions, EigenProgress, Eigenmodes,
+};
 use crate::material::Materials;
 use crate::reduced::{identity_defect, reduced_matrices};
+
+/// Region name stored for volume elements that belong to no physical group.
+pub const UNNAMED_REGION: &str = "default";
 
 /// What to reduce and how.
 #[derive(Debug, Clone)]
@@ -204,7 +209,11 @@ fn node_set(mesh: &Mesh, name: &str, mesh_name: &str) -> Result<Vec<u32>, Reduce
             available: if mesh.node_sets.is_empty() {
                 "none (add physical surface groups in gmsh)".to_string()
             } else {
-                mesh.node_sets.keys().cloned().collect::<Vec<_>>().join(", ")
+                mesh.node_sets
+                    .keys()
+                    .cloned()
+                    .collect::<Vec<_>>()
+                    .join(", ")
             },
         }),
     }
@@ -252,7 +261,12 @@ fn body_file(
         .map(|region| {
             let mat = req.materials.for_region(&region);
             RegionMaterial {
-                region,
+                // A volume in no physical group has the region name "" in the mesh.
+                region: if region.is_empty() {
+                    UNNAMED_REGION.to_string()
+                } else {
+                    region
+                },
                 youngs_modulus: mat.youngs_modulus,
                 poisson_ratio: mat.poisson_ratio,
                 density: mat.density,
@@ -268,7 +282,8 @@ fn body_file(
                 .mesh_path
                 .file_name()
                 .map(|s| s.to_string_lossy().into_owned())
-                .unwrap_or_default(),
+                .filter(|s| !s.is_empty())
+                .unwrap_or_else(|| "mesh".to_string()),
         },
         mesh: BodyMesh {
             nodes: mesh.nodes.clone(),
@@ -295,9 +310,17 @@ fn body_file(
                     freq_hz: f,
                 })
                 .collect(),
-            basis_kind: if clamped { BasisKind::Clamped } else { BasisKind::FreeFree },
+            basis_kind: if clamped {
+                BasisKind::Clamped
+            } else {
+                BasisKind::FreeFree
+            },
             fixed_node_set: req.fix.clone(),
-            rigid_modes_removed: if clamped { 0 } else { modes.rigid_eigenvalues.len() as u32 },
+            rigid_modes_removed: if clamped {
+                0
+            } else {
+                modes.rigid_eigenvalues.len() as u32
+            },
         }),
         reduced: Some(ReducedMatrices {
             m,

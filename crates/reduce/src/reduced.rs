@@ -8,7 +8,11 @@ use faer::{Accum, Mat, MatRef, Par};
 /// interleaved components of `x` (3n×k). Result 3n×k.
 pub fn apply_mass(m_s: &SparseColMat<usize, f64>, x: MatRef<'_, f64>) -> Mat<f64> {
     let n = m_s.nrows();
-    assert_eq!(x.nrows(), 3 * n, "apply_mass: x must have 3n rows (interleaved DOFs)");
+    assert_eq!(
+        x.nrows(),
+        3 * n,
+        "apply_mass: x must have 3n rows (interleaved DOFs)"
+    );
     let k = x.ncols();
     // Gather component c of every column into an n×(3k) matrix, multiply once, scatter back.
     let mut comp = Mat::<f64>::zeros(n, 3 * k);
@@ -20,7 +24,14 @@ pub fn apply_mass(m_s: &SparseColMat<usize, f64>, x: MatRef<'_, f64>) -> Mat<f64
         }
     }
     let mut prod = Mat::<f64>::zeros(n, 3 * k);
-    sparse_dense_matmul(prod.as_mut(), Accum::Replace, m_s.as_ref(), comp.as_ref(), 1.0, Par::Seq);
+    sparse_dense_matmul(
+        prod.as_mut(),
+        Accum::Replace,
+        m_s.as_ref(),
+        comp.as_ref(),
+        1.0,
+        Par::Seq,
+    );
     let mut out = Mat::<f64>::zeros(3 * n, k);
     for j in 0..k {
         for c in 0..3 {

@@ -16,7 +16,9 @@ pub fn run(args: &Args) -> Result<String, String> {
     let req = request(args)?;
     if let Some(t) = args.threads {
         // A second call (tests) keeps the first pool; that is fine.
-        let _ = rayon::ThreadPoolBuilder::new().num_threads(t).build_global();
+        let _ = rayon::ThreadPoolBuilder::new()
+            .num_threads(t)
+            .build_global();
     }
     let show = !args.quiet && std::io::stderr().is_terminal();
     let observer = progress::Bars::new(show);
@@ -36,7 +38,10 @@ fn request(args: &Args) -> Result<ReduceRequest, String> {
         other => return Err(format!("--length-unit {other}: use m, cm or mm")),
     };
     if !(args.tol > 0.0 && args.tol < 1e-3) {
-        return Err(format!("--tol {}: give a relative residual between 0 and 1e-3", args.tol));
+        return Err(format!(
+            "--tol {}: give a relative residual between 0 and 1e-3",
+            args.tol
+        ));
     }
     Ok(ReduceRequest {
         mesh_path: args.mesh.clone(),
@@ -63,10 +68,14 @@ fn materials(args: &Args) -> Result<Materials, String> {
     }
     let mut mats = Materials::uniform(base);
     for spec in &args.region_materials {
-        let (region, value) = spec
-            .split_once('=')
-            .ok_or_else(|| format!("--region-material '{spec}': write REGION=PRESET or REGION=E,NU,RHO"))?;
-        mats = mats.with_region(region.trim(), region_material(value.trim()).map_err(|e| format!("--region-material '{spec}': {e}"))?);
+        let (region, value) = spec.split_once('=').ok_or_else(|| {
+            format!("--region-material '{spec}': write REGION=PRESET or REGION=E,NU,RHO")
+        })?;
+        mats = mats.with_region(
+            region.trim(),
+            region_material(value.trim())
+                .map_err(|e| format!("--region-material '{spec}': {e}"))?,
+        );
     }
     mats.validate().map_err(|(region, e)| match region {
         Some(r) => format!("region '{r}': {e}"),
@@ -78,7 +87,10 @@ fn materials(args: &Args) -> Result<Materials, String> {
 fn region_material(value: &str) -> Result<Material, String> {
     let parts: Vec<&str> = value.split(',').map(str::trim).collect();
     if parts.len() == 3 {
-        let num = |s: &str, what: &str| s.parse::<f64>().map_err(|_| format!("{what} '{s}' is not a number"));
+        let num = |s: &str, what: &str| {
+            s.parse::<f64>()
+                .map_err(|_| format!("{what} '{s}' is not a number"))
+        };
         return Ok(Material {
             youngs_modulus: num(parts[0], "E")?,
             poisson_ratio: num(parts[1], "nu")?,
@@ -92,7 +104,10 @@ fn summary(req: &ReduceRequest, out: &ReduceOutcome) -> String {
     let mut t = Table::default();
     let mesh = &out.mesh;
     t.row("mesh", req.mesh_path.display().to_string());
-    t.row("nodes / DOFs", format!("{} / {}", mesh.node_count(), 3 * mesh.node_count()));
+    t.row(
+        "nodes / DOFs",
+        format!("{} / {}", mesh.node_count(), 3 * mesh.node_count()),
+    );
     let mut by_kind: Vec<(String, usize)> = Vec::new();
     for b in &mesh.volumes {
         match by_kind.iter_mut().find(|(k, _)| k == b.kind.name()) {
@@ -103,23 +118,51 @@ fn summary(req: &ReduceRequest, out: &ReduceOutcome) -> String {
     let kinds: Vec<String> = by_kind.iter().map(|(k, c)| format!("{c} {k}")).collect();
     t.row("elements", kinds.join(", "));
     t.row("regions", mesh.region_names().join(", "));
-    t.row("node sets", mesh.node_sets.keys().cloned().collect::<Vec<_>>().join(", "));
-    t.row("volume / mass", format!("{:.6e} m³ / {:.6e} kg", out.volume, out.mass));
+    t.row(
+        "node sets",
+        mesh.node_sets
+            .keys()
+            .cloned()
+            .collect::<Vec<_>>()
+            .join(", "),
+    );
+    t.row(
+        "volume / mass",
+        format!("{:.6e} m³ / {:.6e} kg", out.volume, out.mass),
+    );
     t.row("K̄ non-zeros", out.stiffness_nnz.to_string());
     let basis = match &req.fix {
         Some(s) => format!("clamped at node set '{s}'"),
-        None => format!("free-free ({} rigid modes removed)", out.modes.rigid_eigenvalues.len()),
+        None => format!(
+            "free-free ({} rigid modes removed)",
+            out.modes.rigid_eigenvalues.len()
+        ),
     };
-    t.row("modes", format!("{} elastic, {basis}", out.modes.eigenvalues.len()));
+    t.row(
+        "modes",
+        format!("{} elastic, {basis}", out.modes.eigenvalues.len()),
+    );
     if out.modes.extended_for_cluster > 0 {
-        t.row("", format!("+{} kept so that a degenerate pair is not split", out.modes.extended_for_cluster));
+        t.row(
+            "",
+            format!(
+                "+{} kept so that a degenerate pair is not split",
+                out.modes.extended_for_cluster
+            ),
+        );
     }
-    for (i, line) in frequency_list(&out.modes.frequencies_hz(), 5).into_iter().enumerate() {
+    for (i, line) in frequency_list(&out.modes.frequencies_hz(), 5)
+        .into_iter()
+        .enumerate()
+    {
         t.row(if i == 0 { "frequencies [Hz]" } else { "" }, line);
     }
     let worst = out.modes.residuals.iter().cloned().fold(0.0, f64::max);
     t.row("max residual", format!("{worst:.2e}  (‖K̄φ−λM̄φ‖/‖K̄φ‖)"));
-    t.row("orthonormality", format!("{:.2e}  (max |ΨᵀM̄Ψ − I|)", out.orthonormality_defect));
+    t.row(
+        "orthonormality",
+        format!("{:.2e}  (max |ΨᵀM̄Ψ − I|)", out.orthonormality_defect),
+    );
     let s = &out.modes.stats;
     t.row(
         "eigen solver",
@@ -134,6 +177,9 @@ fn summary(req: &ReduceRequest, out: &ReduceOutcome) -> String {
     if let Some(b) = peak_rss_bytes() {
         t.row("peak memory", human_bytes(b));
     }
-    t.row("body file", format!("{} ({})", req.output.display(), human_bytes(out.file_size)));
+    t.row(
+        "body file",
+        format!("{} ({})", req.output.display(), human_bytes(out.file_size)),
+    );
     format!("reduce: done\n{}", t.render())
 }

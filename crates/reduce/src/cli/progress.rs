@@ -17,7 +17,10 @@ pub struct Bars {
 impl Bars {
     /// Bars drawn on stderr when `show`, nothing otherwise.
     pub fn new(show: bool) -> Bars {
-        Bars { show, current: Mutex::new(None) }
+        Bars {
+            show,
+            current: Mutex::new(None),
+        }
     }
 }
 

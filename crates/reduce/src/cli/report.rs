@@ -50,7 +50,12 @@ impl Table {
 
     /// Render with aligned columns.
     pub fn render(&self) -> String {
-        let w = self.rows.iter().map(|(l, _)| l.chars().count()).max().unwrap_or(0);
+        let w = self
+            .rows
+            .iter()
+            .map(|(l, _)| l.chars().count())
+            .max()
+            .unwrap_or(0);
         let mut out = String::new();
         for (l, v) in &self.rows {
             let pad = w - l.chars().count();
@@ -68,7 +73,11 @@ pub fn frequency_list(freqs: &[f64], per_line: usize) -> Vec<String> {
         .map(|(c, chunk)| {
             let first = c * per_line + 1;
             let vals: Vec<String> = chunk.iter().map(|f| format!("{f:.4}")).collect();
-            format!("{first:>3}–{:<3} {}", first + chunk.len() - 1, vals.join("  "))
+            format!(
+                "{first:>3}–{:<3} {}",
+                first + chunk.len() - 1,
+                vals.join("  ")
+            )
         })
         .collect()
 }

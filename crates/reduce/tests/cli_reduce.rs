@@ -1,0 +1,149 @@
+//! The `reduce` binary: exit codes, one-line errors naming the entity, the summary, no partial files.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn mesh(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../data/meshes")
+        .join(name)
+}
+
+fn reduce(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_reduce"))
+        .args(args)
+        .output()
+        .expect("run reduce")
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn files_in(dir: &Path) -> Vec<String> {
+    let mut v: Vec<String> = std::fs::read_dir(dir)
+        .expect("dir")
+        .map(|e| e.expect("entry").file_name().to_string_lossy().into_owned())
+        .collect();
+    v.sort();
+    v
+}
+
+#[test]
+fn help_explains_every_option() {
+    let o = reduce(&["--help"]);
+    assert!(o.status.success());
+    let text = String::from_utf8_lossy(&o.stdout);
+    for opt in [
+        "--output",
+        "--modes",
+        "--material",
+        "--youngs-modulus",
+        "--nu",
+        "--rho",
+        "--fix",
+        "--region-material",
+        "--length-unit",
+        "--threads",
+        "--tol",
+    ] {
+        assert!(text.contains(opt), "--help does not mention {opt}");
+    }
+}
+
+#[test]
+fn clamped_run_writes_the_file_and_a_summary() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let out = dir.path().join("body.h5");
+    let m = mesh("block_tet4.msh");
+    let o = reduce(&[
+        m.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+        "--modes",
+        "4",
+        "--fix",
+        "left",
+        "--quiet",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = String::from_utf8_lossy(&o.stdout);
+    for key in [
+        "nodes / DOFs",
+        "1074 / 3222",
+        "3566 tet4",
+        "frequencies [Hz]",
+        "time: eigenmodes",
+        "peak memory",
+        "body file",
+    ] {
+        assert!(text.contains(key), "summary lacks '{key}':\n{text}");
+    }
+    assert_eq!(files_in(dir.path()), vec!["body.h5".to_string()]);
+}
+
+#[test]
+fn unknown_node_set_lists_the_available_ones() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let out = dir.path().join("body.h5");
+    let m = mesh("block_tet4.msh");
+    let o = reduce(&[
+        m.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+        "--fix",
+        "clamp",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    let e = stderr(&o);
+    assert!(
+        e.contains("'clamp'") && e.contains("left, right, top"),
+        "{e}"
+    );
+    assert_eq!(e.trim().lines().count(), 1, "one-line error expected: {e}");
+    assert!(
+        files_in(dir.path()).is_empty(),
+        "no output may be left behind"
+    );
+}
+
+#[test]
+fn bad_inputs_fail_with_a_reason() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let out = dir.path().join("body.h5");
+    let outs = out.to_str().unwrap();
+    let good = mesh("block_tet4.msh");
+    let goods = good.to_str().unwrap();
+    let missing = dir.path().join("nothing.msh");
+    let junk = dir.path().join("junk.msh");
+    std::fs::write(&junk, "$MeshFormat\n4.1 0 8\n$EndMeshFormat\n$Nodes\n1 2 1").expect("write");
+    let cases: Vec<(Vec<&str>, &str)> = vec![
+        (vec![missing.to_str().unwrap(), "-o", outs], "nothing.msh"),
+        (vec![junk.to_str().unwrap(), "-o", outs], "junk.msh"),
+        (
+            vec![goods, "-o", outs, "--material", "unobtainium"],
+            "steel",
+        ),
+        (vec![goods, "-o", outs, "--nu", "0.5"], "nu"),
+        (vec![goods, "-o", outs, "--modes", "0"], "--modes"),
+        (
+            vec![goods, "-o", outs, "--region-material", "block"],
+            "REGION=PRESET",
+        ),
+    ];
+    for (args, needle) in cases {
+        let o = reduce(&args);
+        let e = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {e}");
+        assert!(
+            e.starts_with("reduce: error:") && e.contains(needle),
+            "{args:?}: message lacks '{needle}': {e}"
+        );
+        assert!(!e.contains("panicked"), "{e}");
+    }
+    let left: Vec<String> = files_in(dir.path())
+        .into_iter()
+        .filter(|f| !f.ends_with(".msh"))
+        .collect();
+    assert!(left.is_empty(), "left behind: {left:?}");
+}
