@@ -2,7 +2,7 @@
 //! on the same generated block meshes, measured in one run. Writes a Markdown table.
 //!
 //! ```text
-//! cargo run --release --bin bench-reduce -- --out bench-out [--sizes 0.03,0.012,0.0068] [--modes 20]
+//! cargo run --release --bin bench-reduce -- --out bench-out [--sizes 0.048,0.0163,0.009] [--modes 20]
 //! ```
 //! Each measurement runs in its own process so that its peak memory is its own.
 
@@ -52,14 +52,14 @@ fn parse(args: &[String]) -> Opts {
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
     let mut o = Opts {
         out: root.join("bench-out"),
-        sizes: vec![0.03, 0.012, 0.0068],
+        sizes: vec![0.048, 0.0163, 0.009],
         modes: 20,
         threads: vec![1, 2],
         python: std::env::var_os("FLEXBODY_PYTHON")
             .map(PathBuf::from)
             .unwrap_or_else(|| root.join(".venv/bin/python")),
         peer_timeout: 1800.0,
-        skip_superlu_above: 400_000,
+        skip_superlu_above: 100_000,
         skip_peers: false,
     };
     let mut it = args.iter();

@@ -1,0 +1,127 @@
+#!/usr/bin/env python3
+"""Craig-Bampton (Hurty) reference frequencies from Exudyn's FEMinterface on flexbody's own matrices.
+
+Exudyn (pip package `exudyn`) computes the RBE2 Craig-Bampton basis with
+`FEMinterface.ComputeHurtyCraigBamptonModes` (scipy sparse path: `factorized(K_ii)` for the static
+modes, `eigsh(K_ii, M_ii, sigma=0)` for the fixed-interface modes). It is fed the mass and stiffness
+matrices that flexbody assembles (exported by `cargo run --release -p flexbody-reduce --example
+export_fe -- MESH DIR`, run by this script when DIR does not exist), so both codes reduce the same
+FE model. Exudyn does not orthonormalise its basis; here it is orthonormalised the way flexbody does
+(crates/reduce/src/modes/craig_bampton.rs): eigen-decomposition of the normalised Gram D G D,
+directions with eigenvalue <= 1e-12 max dropped, then the small eigenproblem
+(Psi^T K Psi) V = (Psi^T M Psi) V Lambda. With all static modes kept, the six eigenvalues of
+smallest magnitude are the rigid modes and are dropped (checked to be round-off).
+
+Written: frequencies (Hz) of the orthonormalised basis for
+  * "attached": interfaces left, right; interface 0 (left) static modes excluded (Exudyn default);
+  * "keep_all": both interfaces' static modes kept, six rigid modes dropped;
+plus Exudyn's fixed-interface eigenvalues and the SHA-256 of the mesh file.
+
+Usage (repository root):
+  .venv/bin/python tests/reference/exudyn_cb.py data/meshes/block_tet10.msh --modes 16 \
+      -o tests/reference/exudyn_cb_block.json
+"""
+import argparse
+import hashlib
+import json
+import os
+import subprocess
+import time
+
+import numpy as np
+import scipy
+import scipy.io
+import scipy.linalg
+import scipy.sparse as sp
+
+import exudyn
+import exudyn.FEM as FEM
+
+
+def orthonormalised_eigenvalues(psi, M, K, dependence_tol=1e-12):
+    G = psi.T @ (M @ psi)
+    Kr = psi.T @ (K @ psi)
+    G = 0.5 * (G + G.T)
+    Kr = 0.5 * (Kr + Kr.T)
+    d = 1.0 / np.sqrt(np.diag(G))
+    Gn = d[:, None] * G * d[None, :]
+    s, Q = np.linalg.eigh(Gn)
+    keep = s > dependence_tol * s.max()
+    B = (d[:, None] * Q[:, keep]) / np.sqrt(s[keep])[None, :]
+    Kt = B.T @ Kr @ B
+    lam = scipy.linalg.eigh(0.5 * (Kt + Kt.T), eigvals_only=True)
+    return np.sort(lam), float(s.max() / s.min()) if s.min() > 0 else float("inf"), int((~keep).sum())
+
+
+def hz(lam):
+    return [float(np.sqrt(max(l, 0.0)) / (2 * np.pi)) for l in lam]
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("mesh")
+    ap.add_argument("--modes", type=int, default=16)
+    ap.add_argument("--fe-dir", default=None, help="directory with the exported matrices (default /tmp/flexbody_fe_<sha>)")
+    ap.add_argument("--interfaces", default="left,right")
+    ap.add_argument("-o", "--output", required=True)
+    a = ap.parse_args()
+
+    sha = hashlib.sha256(open(a.mesh, "rb").read()).hexdigest()
+    fe_dir = a.fe_dir or f"/tmp/flexbody_fe_{sha[:16]}"
+    if not os.path.exists(os.path.join(fe_dir, "stiffness.mtx")):
+        subprocess.run(["cargo", "run", "--release", "-q", "-p", "flexbody-reduce", "--example", "export_fe", "--",
+                        a.mesh, fe_dir], check=True)
+    Ms = sp.csr_matrix(scipy.io.mmread(os.path.join(fe_dir, "mass_scalar.mtx")))
+    K = sp.csr_matrix(scipy.io.mmread(os.path.join(fe_dir, "stiffness.mtx")))
+    nodes = np.loadtxt(os.path.join(fe_dir, "nodes.txt"))
+    M = sp.csr_matrix(sp.kron(Ms, sp.identity(3)))  # interleaved DOFs: M̄ = M_s ⊗ I3
+    names = a.interfaces.split(",")
+    sets = [np.loadtxt(os.path.join(fe_dir, f"set_{n}.txt"), dtype=int) for n in names]
+
+    out = {
+        "mesh": os.path.basename(a.mesh),
+        "mesh_sha256": sha,
+        "interfaces": names,
+        "n_normal": a.modes,
+        "material": {"E": 2.1e11, "nu": 0.3, "rho": 7850.0},
+        "dofs": int(K.shape[0]),
+        "exudyn_version": exudyn.__version__,
+        "scipy_version": scipy.__version__,
+        "numpy_version": np.__version__,
+        "matrices": "flexbody's M_s (⊗ I3) and K̄ from examples/export_fe.rs",
+    }
+    for key, exclude in (("attached", True), ("keep_all", False)):
+        fem = FEM.FEMinterface()
+        fem.nodes = {"Position": nodes}
+        fem.massMatrix = M
+        fem.stiffnessMatrix = K
+        t0 = time.time()
+        fem.ComputeHurtyCraigBamptonModes(boundaryNodesList=[list(s) for s in sets], nEigenModes=a.modes,
+                                          useSparseSolver=True,
+                                          computationMode=FEM.HCBstaticModeSelection.RBE2,
+                                          excludeRigidBodyMotion=exclude)
+        t_cb = time.time() - t0
+        psi = fem.modeBasis["matrix"]
+        lam, cond, removed = orthonormalised_eigenvalues(psi, M, K)
+        rec = {"exudyn_seconds": t_cb, "columns": int(psi.shape[1]), "cond_normalised_gram": cond,
+               "removed_dependent": removed}
+        if not exclude:
+            order = np.argsort(np.abs(lam))
+            rigid = np.sort(lam[order[:6]])
+            elastic = np.sort(lam[order[6:]])
+            assert np.abs(rigid).max() < 1e-6 * elastic.min(), (rigid, elastic.min())
+            rec["rigid_eigenvalues"] = [float(x) for x in rigid]
+            lam = elastic
+        rec["eigenvalues"] = [float(x) for x in lam]
+        rec["frequencies_hz"] = hz(lam)
+        rec["fixed_interface_eigenvalues"] = [float(x) for x in np.sort(np.asarray(fem.eigenValues))]
+        out[key] = rec
+        print(key, "Exudyn CB %.2f s," % t_cb, psi.shape[1], "columns; f/Hz:",
+              " ".join("%.6g" % f for f in rec["frequencies_hz"]))
+    with open(a.output, "w") as f:
+        json.dump(out, f, indent=1)
+    print("wrote", a.output)
+
+
+if __name__ == "__main__":
+    main()
