@@ -2,7 +2,7 @@
 SHELL := /bin/bash
 VENV ?= .venv
 PY := $(VENV)/bin/python
-PY_PACKAGES := numpy scipy h5py meshio gmsh ngsolve
+PY_PACKAGES := numpy scipy h5py meshio gmsh ngsolve exudyn
 CARGO ?= cargo
 export FLEXBODY_PYTHON := $(abspath $(PY))
 
@@ -57,6 +57,7 @@ reference: pydeps
 	$(PY) tests/reference/ngsolve_block.py data/meshes/block_tet10.msh --order 2 -o tests/reference/ngsolve_block_tet10.json
 	$(PY) tests/reference/ngsolve_block.py data/meshes/block_tet4.msh --order 1 -o tests/reference/ngsolve_block_tet4.json
 	$(PY) tests/reference/beam_theory.py -o tests/reference/beam_theory_block.json
+	$(PY) tests/reference/exudyn_cb.py data/meshes/block_tet10.msh --modes 16 -o tests/reference/exudyn_cb_block.json
 
 ## Benchmarks (not tests): write tables for BENCHMARKS.md.
 bench: bench-reduce

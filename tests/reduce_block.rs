@@ -194,3 +194,52 @@ fn body_file_round_trip_of_a_reduction() {
         assert!((lam - out.modes.eigenvalues[j]).abs() < 1e-8 * lam);
     }
 }
+
+/// The committed NGSolve JSON is reproducible: where NGSolve is installed (the venv of `make test`),
+/// re-run the reference script on the tet4 mesh and compare with the committed values.
+#[test]
+fn ngsolve_reference_is_reproducible() {
+    let python = std::env::var_os("FLEXBODY_PYTHON")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| root().join(".venv/bin/python"));
+    let has_ngsolve = std::process::Command::new(&python)
+        .args(["-c", "import ngsolve"])
+        .output()
+        .map(|o| o.status.success())
+        .unwrap_or(false);
+    if !has_ngsolve {
+        assert!(
+            std::env::var("FLEXBODY_REQUIRE_PYTHON").as_deref() != Ok("1"),
+            "NGSolve is required (FLEXBODY_REQUIRE_PYTHON=1) but {} cannot import it",
+            python.display()
+        );
+        eprintln!("NGSolve not installed: reference not re-run (committed JSON used)");
+        return;
+    }
+    let dir = tempfile::tempdir().expect("tempdir");
+    let out = dir.path().join("tet4.json");
+    let st = std::process::Command::new(&python)
+        .arg(root().join("tests/reference/ngsolve_block.py"))
+        .arg(root().join("data/meshes/block_tet4.msh"))
+        .args(["--order", "1", "-o"])
+        .arg(&out)
+        .current_dir(root())
+        .output()
+        .expect("run ngsolve_block.py");
+    assert!(
+        st.status.success(),
+        "{}",
+        String::from_utf8_lossy(&st.stderr)
+    );
+    let fresh: Value =
+        serde_json::from_str(&std::fs::read_to_string(&out).expect("json")).expect("json");
+    let committed = reference("ngsolve_block_tet4.json");
+    for key in ["free_free_hz", "clamped_hz"] {
+        for (a, b) in floats(&fresh[key]).iter().zip(floats(&committed[key])) {
+            assert!(
+                (a - b).abs() < 1e-9 * b,
+                "{key}: re-run {a} vs committed {b}"
+            );
+        }
+    }
+}

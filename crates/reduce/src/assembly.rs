@@ -1,15 +1,19 @@
 //! Sparse assembly of the scalar mass matrix M_s (n×n, kg) and the stiffness K̄ (3n×3n, N/m,
 //! interleaved DOFs) of a solid mesh.
 //!
-//! Method: the CSC pattern is built once from node adjacency (both triangles, rows sorted);
-//! elements are greedily coloured so that no two elements of one colour share a node; the
-//! colours are processed one after the other, the elements of a colour in parallel (rayon),
-//! each computing its matrices into per-thread buffers and adding them straight into the value
-//! arrays. Each value slot is written by at most one element per colour, so the result is
-//! deterministic (bitwise independent of the thread count) and no element matrix is kept.
+//! Method: the CSC pattern is built once from node adjacency (both triangles stored, rows
+//! sorted; K̄'s pattern is its 3×3-block expansion). Elements are sorted along a Morton curve,
+//! cut into compact chunks and the chunks coloured so that no two chunks of one colour share a
+//! node (see `assembly/schedule.rs`); colours run one after the other, the chunks of a colour
+//! in parallel (rayon), each element computing its matrices into per-thread buffers and adding
+//! them straight into the value arrays. Each value slot is written by at most one thread per
+//! colour and in a fixed order, so the result is deterministic (bitwise independent of the
+//! thread count) and no element matrix is kept. Memory: the value and row-index arrays
+//! (≈ 18 bytes per stored entry of K̄) plus O(elements) bookkeeping.
 
 use std::collections::BTreeMap;
 use std::sync::atomic::{AtomicU64, Ordering};
+use std::time::Instant;
 
 use faer::sparse::{SparseColMat, SymbolicSparseColMat};
 use flexbody_io::{ElementKind, Mesh};
@@ -18,6 +22,11 @@ use rayon::prelude::*;
 use crate::element::matrices::{compute_into, ElementMatrices, JacobianError};
 use crate::element::{family, ElementFamily};
 use crate::material::{Material, MaterialError, Materials};
+
+mod pattern;
+mod schedule;
+
+use pattern::{incidence, node_pattern, vector_pattern};
 
 /// The assembled finite-element matrices of a mesh and a few cheap by-products.
 #[derive(Debug, Clone)]
@@ -34,6 +43,21 @@ pub struct FeMatrices {
     pub regions: BTreeMap<String, RegionSummary>,
     /// Number of element colours used by the parallel assembly.
     pub colours: usize,
+    /// Wall-clock time of each phase.
+    pub timings: AssemblyTimings,
+}
+
+/// Wall-clock seconds spent in each phase of [`assemble`].
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct AssemblyTimings {
+    /// Checks, node→element incidence and the sparsity pattern, s.
+    pub pattern: f64,
+    /// Element colouring, s.
+    pub colouring: f64,
+    /// Element matrices and their scatter into the values, s.
+    pub elements: f64,
+    /// Building the final faer matrices (3×3-block pattern of K̄), s.
+    pub finish: f64,
 }
 
 /// Size of one volume region.
@@ -88,7 +112,7 @@ pub enum AssemblyError {
         node_tag: i64,
     },
     /// Some nodes belong to no volume element (their mass and stiffness would be zero).
-    #[error("node {node_tag} (and {others} more) belongs to no volume element, so M and K would be singular: remove unused nodes (re-export from Gmsh with Mesh.SaveAll = 0) or mesh the missing volume")]
+    #[error("node {node_tag}{} belongs to no volume element, so M and K would be singular: remove unused nodes (re-export from Gmsh with Mesh.SaveAll = 0) or mesh the missing volume", and_more(*others))]
     OrphanNode {
         /// Gmsh tag of the first such node.
         node_tag: i64,
@@ -120,11 +144,19 @@ pub enum AssemblyError {
         kind: &'static str,
         /// Region name.
         region: String,
-        /// The Jacobian problem.
-        source: JacobianError,
+        /// The Jacobian problem (boxed to keep the error small).
+        source: Box<JacobianError>,
         /// How many further elements failed the same check.
         others: usize,
     },
+}
+
+fn and_more(others: usize) -> String {
+    if others == 0 {
+        String::new()
+    } else {
+        format!(" (and {others} more nodes)")
+    }
 }
 
 fn others_note(others: usize) -> String {
@@ -168,32 +200,31 @@ impl Elements<'_> {
     }
 }
 
-/// Node → incident elements, CSR.
-struct Incidence {
-    ptr: Vec<usize>,
-    elements: Vec<u32>,
-}
-
-impl Incidence {
-    fn of(&self, node: usize) -> &[u32] {
-        &self.elements[self.ptr[node]..self.ptr[node + 1]]
-    }
-}
-
 /// Assemble M_s and K̄ of `mesh` with `materials` (per volume region).
 pub fn assemble(mesh: &Mesh, materials: &Materials) -> Result<FeMatrices, AssemblyError> {
+    let mut clock = Instant::now();
+    let mut lap = move || {
+        let now = Instant::now();
+        let dt = (now - clock).as_secs_f64();
+        clock = now;
+        dt
+    };
     let elements = collect_elements(mesh, materials)?;
     let n = mesh.node_count();
     let incidence = incidence(&elements, n);
     if let Some(first) = (0..n).find(|&i| incidence.of(i).is_empty()) {
-        let others = (first + 1..n).filter(|&i| incidence.of(i).is_empty()).count();
+        let others = (first + 1..n)
+            .filter(|&i| incidence.of(i).is_empty())
+            .count();
         return Err(AssemblyError::OrphanNode {
             node_tag: node_tag(mesh, first),
             others,
         });
     }
     let (col_ptr, row_idx) = node_pattern(&elements, &incidence, n);
-    let (colour_ptr, colour_elems) = colour_elements(&elements, &incidence);
+    let pattern = lap();
+    let schedule = schedule::schedule(&mesh.nodes, &elements, &incidence);
+    let colouring = lap();
 
     let mass_vals: Vec<AtomicU64> = (0..row_idx.len()).map(|_| AtomicU64::new(0)).collect();
     let stiff_vals: Vec<AtomicU64> = (0..9 * row_idx.len()).map(|_| AtomicU64::new(0)).collect();
@@ -204,51 +235,70 @@ pub fn assemble(mesh: &Mesh, materials: &Materials) -> Result<FeMatrices, Assemb
         stiffness: &stiff_vals,
     };
 
-    let mut regions: BTreeMap<String, RegionSummary> = BTreeMap::new();
-    let mut failures: Vec<(usize, JacobianError)> = Vec::new();
-    for c in 0..colour_ptr.len() - 1 {
-        let ids = &colour_elems[colour_ptr[c]..colour_ptr[c + 1]];
-        let results: Vec<Result<(f64, f64), JacobianError>> = ids
+    // per element: Ok(volume) or the Jacobian problem; written once per element
+    let mut outcome: Vec<Result<f64, JacobianError>> = vec![Ok(0.0); elements.ids.len()];
+    for colour in 0..schedule.colours() {
+        let chunks = &schedule.chunks[schedule.colour_ptr[colour]..schedule.colour_ptr[colour + 1]];
+        let results: Vec<Vec<Result<f64, JacobianError>>> = chunks
             .par_iter()
-            .map_init(ElementMatrices::new, |scratch, &id| {
-                let id = id as usize;
-                let (b, e) = elements.ids[id];
-                let block = &elements.blocks[b as usize];
-                let conn = block.nodes(e as usize);
-                let mut coords = [[0.0; 3]; MAX_NODES];
-                for (x, &i) in coords.iter_mut().zip(conn) {
-                    *x = mesh.nodes[i as usize];
-                }
-                compute_into(block.family, &coords[..conn.len()], &block.material, scratch)?;
-                target.add(conn, scratch);
-                Ok((scratch.volume, scratch.volume * block.material.density))
+            .map_init(ElementMatrices::new, |scratch, &chunk| {
+                schedule
+                    .chunk(chunk as usize)
+                    .iter()
+                    .map(|&id| {
+                        let (b, e) = elements.ids[id as usize];
+                        let block = &elements.blocks[b as usize];
+                        let conn = block.nodes(e as usize);
+                        let mut coords = [[0.0; 3]; MAX_NODES];
+                        for (x, &i) in coords.iter_mut().zip(conn) {
+                            *x = mesh.nodes[i as usize];
+                        }
+                        compute_into(
+                            block.family,
+                            &coords[..conn.len()],
+                            &block.material,
+                            scratch,
+                        )?;
+                        target.add(conn, scratch);
+                        Ok(scratch.volume)
+                    })
+                    .collect()
             })
             .collect();
-        for (&id, r) in ids.iter().zip(results) {
-            let block = &elements.blocks[elements.ids[id as usize].0 as usize];
-            match r {
-                Ok((v, m)) => {
-                    let s = regions.entry(block.region.to_string()).or_default();
-                    s.elements += 1;
-                    s.volume += v;
-                    s.mass += m;
-                }
-                Err(err) => failures.push((id as usize, err)),
+        for (&chunk, r) in chunks.iter().zip(results) {
+            for (&id, r) in schedule.chunk(chunk as usize).iter().zip(r) {
+                outcome[id as usize] = r;
             }
         }
     }
-    if let Some(&(id, source)) = failures.iter().min_by_key(|(id, _)| *id) {
+    let failures: Vec<(usize, JacobianError)> = outcome
+        .iter()
+        .enumerate()
+        .filter_map(|(id, r)| r.err().map(|e| (id, e)))
+        .collect();
+    if let Some(&(id, source)) = failures.first() {
         let (b, e) = elements.ids[id];
         let block = &elements.blocks[b as usize];
         return Err(AssemblyError::BadElement {
             tag: block.tags[e as usize],
             kind: block.family.kind.name(),
             region: block.region.to_string(),
-            source,
+            source: Box::new(source),
             others: failures.len() - 1,
         });
     }
+    let mut regions: BTreeMap<String, RegionSummary> = BTreeMap::new();
+    for (&(b, _), r) in elements.ids.iter().zip(&outcome) {
+        let (block, Ok(v)) = (&elements.blocks[b as usize], *r) else {
+            continue; // unreachable: failures were returned above
+        };
+        let s = regions.entry(block.region.to_string()).or_default();
+        s.elements += 1;
+        s.volume += v;
+        s.mass += v * block.material.density;
+    }
 
+    let elements_time = lap();
     let volume = regions.values().map(|s| s.volume).sum();
     let mass = regions.values().map(|s| s.mass).sum();
     let (kcol_ptr, krow_idx) = vector_pattern(&col_ptr, &row_idx);
@@ -266,7 +316,13 @@ pub fn assemble(mesh: &Mesh, materials: &Materials) -> Result<FeMatrices, Assemb
         volume,
         mass,
         regions,
-        colours: colour_ptr.len() - 1,
+        colours: schedule.colours(),
+        timings: AssemblyTimings {
+            pattern,
+            colouring,
+            elements: elements_time,
+            finish: lap(),
+        },
     })
 }
 
@@ -295,7 +351,10 @@ pub fn expand_mass(mass_scalar: &SparseColMat<usize, f64>) -> SparseColMat<usize
 }
 
 fn node_tag(mesh: &Mesh, index: usize) -> i64 {
-    mesh.node_tags.get(index).copied().unwrap_or(index as i64 + 1)
+    mesh.node_tags
+        .get(index)
+        .copied()
+        .unwrap_or(index as i64 + 1)
 }
 
 /// Validate materials and connectivity; number the volume elements.
@@ -303,13 +362,15 @@ fn collect_elements<'m>(
     mesh: &'m Mesh,
     materials: &Materials,
 ) -> Result<Elements<'m>, AssemblyError> {
-    materials.validate().map_err(|(region, source)| AssemblyError::Material {
-        what: match region {
-            Some(r) => format!("region '{r}'"),
-            None => "the default material".to_string(),
-        },
-        source,
-    })?;
+    materials
+        .validate()
+        .map_err(|(region, source)| AssemblyError::Material {
+            what: match region {
+                Some(r) => format!("region '{r}'"),
+                None => "the default material".to_string(),
+            },
+            source,
+        })?;
     let known = mesh.region_names();
     if let Some(region) = materials.per_region.keys().find(|r| !known.contains(r)) {
         return Err(AssemblyError::UnknownRegion {
@@ -328,7 +389,14 @@ fn collect_elements<'m>(
                 region: block.group.clone(),
             })?;
         for e in 0..block.len() {
-            check_connectivity(mesh, block.kind, &block.group, block.tags[e], block.element(e), n)?;
+            check_connectivity(
+                mesh,
+                block.kind,
+                &block.group,
+                block.tags[e],
+                block.element(e),
+                n,
+            )?;
         }
         let b = blocks.len() as u32;
         ids.extend((0..block.len() as u32).map(|e| (b, e)));
@@ -374,114 +442,6 @@ fn check_connectivity(
         }
     }
     Ok(())
-}
-
-fn incidence(elements: &Elements, n: usize) -> Incidence {
-    let mut ptr = vec![0usize; n + 1];
-    for id in 0..elements.ids.len() {
-        for &i in elements.nodes(id) {
-            ptr[i as usize + 1] += 1;
-        }
-    }
-    for i in 0..n {
-        ptr[i + 1] += ptr[i];
-    }
-    let mut fill = ptr.clone();
-    let mut list = vec![0u32; ptr[n]];
-    for id in 0..elements.ids.len() {
-        for &i in elements.nodes(id) {
-            list[fill[i as usize]] = id as u32;
-            fill[i as usize] += 1;
-        }
-    }
-    Incidence {
-        ptr,
-        elements: list,
-    }
-}
-
-/// Scalar CSC pattern (both triangles, sorted rows): column i holds every node sharing an
-/// element with node i.
-fn node_pattern(elements: &Elements, incidence: &Incidence, n: usize) -> (Vec<usize>, Vec<usize>) {
-    let columns: Vec<Vec<usize>> = (0..n)
-        .into_par_iter()
-        .map(|i| {
-            let mut rows: Vec<usize> = incidence
-                .of(i)
-                .iter()
-                .flat_map(|&id| elements.nodes(id as usize).iter().map(|&j| j as usize))
-                .collect();
-            rows.sort_unstable();
-            rows.dedup();
-            rows
-        })
-        .collect();
-    let mut col_ptr = Vec::with_capacity(n + 1);
-    col_ptr.push(0);
-    for c in &columns {
-        col_ptr.push(col_ptr.last().unwrap() + c.len());
-    }
-    let mut row_idx = Vec::with_capacity(col_ptr[n]);
-    for c in columns {
-        row_idx.extend_from_slice(&c);
-    }
-    (col_ptr, row_idx)
-}
-
-/// 3×3-block expansion of the scalar pattern: column 3i+a holds rows 3j, 3j+1, 3j+2 for every
-/// row j of scalar column i, so entry (3j+b, 3i+a) sits at 9·ptr[i] + 3·a·len_i + 3·p + b.
-fn vector_pattern(col_ptr: &[usize], row_idx: &[usize]) -> (Vec<usize>, Vec<usize>) {
-    let n = col_ptr.len() - 1;
-    let mut kptr = Vec::with_capacity(3 * n + 1);
-    let mut krow = Vec::with_capacity(9 * row_idx.len());
-    kptr.push(0);
-    for i in 0..n {
-        let rows = &row_idx[col_ptr[i]..col_ptr[i + 1]];
-        for _ in 0..3 {
-            for &j in rows {
-                krow.extend_from_slice(&[3 * j, 3 * j + 1, 3 * j + 2]);
-            }
-            kptr.push(krow.len());
-        }
-    }
-    (kptr, krow)
-}
-
-/// Greedy colouring: no two elements of one colour share a node. Returns (colour pointers,
-/// element ids grouped by colour).
-fn colour_elements(elements: &Elements, incidence: &Incidence) -> (Vec<usize>, Vec<u32>) {
-    let ne = elements.ids.len();
-    let mut colour = vec![u32::MAX; ne];
-    let mut mark: Vec<usize> = Vec::new(); // mark[c] == id+1: colour c taken by a neighbour of id
-    let mut count: Vec<usize> = Vec::new();
-    for id in 0..ne {
-        for &node in elements.nodes(id) {
-            for &other in incidence.of(node as usize) {
-                let c = colour[other as usize];
-                if c != u32::MAX {
-                    mark[c as usize] = id + 1;
-                }
-            }
-        }
-        let c = mark.iter().position(|&m| m != id + 1).unwrap_or(mark.len());
-        if c == mark.len() {
-            mark.push(0);
-            count.push(0);
-        }
-        colour[id] = c as u32;
-        count[c] += 1;
-    }
-    let mut ptr = vec![0usize; count.len() + 1];
-    for c in 0..count.len() {
-        ptr[c + 1] = ptr[c] + count[c];
-    }
-    let mut fill = ptr.clone();
-    let mut grouped = vec![0u32; ne];
-    for (id, &c) in colour.iter().enumerate() {
-        grouped[fill[c as usize]] = id as u32;
-        fill[c as usize] += 1;
-    }
-    (ptr, grouped)
 }
 
 /// Where element matrices are added: the shared pattern and the value arrays.

@@ -1,9 +1,13 @@
-//! Offline stage of flexbody: element library, assembly of M̄ and K̄, eigenmodes.
+//! Offline stage of flexbody: element library, assembly of M̄ and K̄, eigenmodes, mode bases,
+//! invariants, and the `reduce` pipeline and command line.
 
 pub mod assembly;
+pub mod cli;
 pub mod eigen;
 pub mod element;
+pub mod interface;
+pub mod invariants;
 pub mod material;
-pub mod cli;
+pub mod modes;
 pub mod pipeline;
 pub mod reduced;

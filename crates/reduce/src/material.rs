@@ -70,14 +70,22 @@ impl Material {
     /// `aluminum` is accepted for `aluminium`).
     pub fn preset(name: &str) -> Result<Material, MaterialError> {
         let key = name.trim().to_ascii_lowercase();
-        let key = if key == "aluminum" { "aluminium".to_string() } else { key };
+        let key = if key == "aluminum" {
+            "aluminium".to_string()
+        } else {
+            key
+        };
         PRESETS
             .iter()
             .find(|(n, _)| *n == key)
             .map(|(_, m)| *m)
             .ok_or_else(|| MaterialError::UnknownPreset {
                 name: name.to_string(),
-                valid: PRESETS.iter().map(|(n, _)| *n).collect::<Vec<_>>().join(", "),
+                valid: PRESETS
+                    .iter()
+                    .map(|(n, _)| *n)
+                    .collect::<Vec<_>>()
+                    .join(", "),
             })
     }
 

@@ -21,7 +21,10 @@ fn peak_rss_mib() -> f64 {
 }
 
 fn env_usize(name: &str, default: usize) -> usize {
-    std::env::var(name).ok().and_then(|v| v.parse().ok()).unwrap_or(default)
+    std::env::var(name)
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(default)
 }
 
 fn run(label: &str, k: &SparseColMat<usize, f64>, m_s: &SparseColMat<usize, f64>) {
@@ -34,7 +37,13 @@ fn run(label: &str, k: &SparseColMat<usize, f64>, m_s: &SparseColMat<usize, f64>
         _ => Ordering::NodeAmd,
     };
     for b in blocks {
-        let opts = EigenOptions { n_modes: 20, block_size: b, ordering, threads: env_usize("FLEXBODY_EIGEN_THREADS", 0), ..Default::default() };
+        let opts = EigenOptions {
+            n_modes: 20,
+            block_size: b,
+            ordering,
+            threads: env_usize("FLEXBODY_EIGEN_THREADS", 0),
+            ..Default::default()
+        };
         let t = Instant::now();
         let modes = free_free_modes(k, m_s, &opts).expect("eigen solve");
         let s = &modes.stats;
@@ -53,15 +62,26 @@ fn run(label: &str, k: &SparseColMat<usize, f64>, m_s: &SparseColMat<usize, f64>
 #[ignore = "performance probe"]
 fn lattice_tet4_60k() {
     let t = Instant::now();
-    let lat = support::lattice(&support::Box3 { cells: [100, 13, 13], h: 0.01, ..Default::default() });
-    println!("assembled test lattice in {:.2} s", t.elapsed().as_secs_f64());
+    let lat = support::lattice(&support::Box3 {
+        cells: [100, 13, 13],
+        h: 0.01,
+        ..Default::default()
+    });
+    println!(
+        "assembled test lattice in {:.2} s",
+        t.elapsed().as_secs_f64()
+    );
     run("tet4 lattice", &lat.k, &lat.m_s);
 }
 
 #[test]
 #[ignore = "performance probe"]
 fn lattice_tet4_300k() {
-    let lat = support::lattice(&support::Box3 { cells: [200, 22, 22], h: 0.005, ..Default::default() });
+    let lat = support::lattice(&support::Box3 {
+        cells: [200, 22, 22],
+        h: 0.005,
+        ..Default::default()
+    });
     run("tet4 lattice", &lat.k, &lat.m_s);
 }
 
@@ -74,8 +94,13 @@ fn real_mesh() {
     };
     let t = Instant::now();
     let mesh = flexbody_io::msh::read_msh(std::path::Path::new(&path)).expect("mesh");
-    let mats = flexbody_reduce::material::Materials::uniform(flexbody_reduce::material::Material::preset("steel").unwrap());
+    let mats = flexbody_reduce::material::Materials::uniform(
+        flexbody_reduce::material::Material::preset("steel").unwrap(),
+    );
     let fe = flexbody_reduce::assembly::assemble(&mesh, &mats).expect("assembly");
-    println!("read + assembled {path} in {:.2} s", t.elapsed().as_secs_f64());
+    println!(
+        "read + assembled {path} in {:.2} s",
+        t.elapsed().as_secs_f64()
+    );
     run("mesh", &fe.stiffness, &fe.mass_scalar);
 }

@@ -2,7 +2,9 @@
 //! reference generalized eigensolver. Included by the eigen_* tests with `#[path]`.
 #![allow(dead_code)]
 
-use faer::linalg::triangular_solve::{solve_lower_triangular_in_place, solve_upper_triangular_in_place};
+use faer::linalg::triangular_solve::{
+    solve_lower_triangular_in_place, solve_upper_triangular_in_place,
+};
 use faer::sparse::{SparseColMat, Triplet};
 use faer::{Mat, Par, Side};
 
@@ -24,7 +26,13 @@ pub struct Box3 {
 
 impl Default for Box3 {
     fn default() -> Self {
-        Self { cells: [6, 2, 2], h: 0.05, e: 2.1e11, nu: 0.3, rho: 7850.0 }
+        Self {
+            cells: [6, 2, 2],
+            h: 0.05,
+            e: 2.1e11,
+            nu: 0.3,
+            rho: 7850.0,
+        }
     }
 }
 
@@ -34,7 +42,8 @@ fn tet_stiffness(x: &[[f64; 3]; 4], e: f64, nu: f64) -> ([[f64; 12]; 12], f64) {
         [x[1][1] - x[0][1], x[2][1] - x[0][1], x[3][1] - x[0][1]],
         [x[1][2] - x[0][2], x[2][2] - x[0][2], x[3][2] - x[0][2]],
     ];
-    let det = a[0][0] * (a[1][1] * a[2][2] - a[1][2] * a[2][1]) - a[0][1] * (a[1][0] * a[2][2] - a[1][2] * a[2][0])
+    let det = a[0][0] * (a[1][1] * a[2][2] - a[1][2] * a[2][1])
+        - a[0][1] * (a[1][0] * a[2][2] - a[1][2] * a[2][0])
         + a[0][2] * (a[1][0] * a[2][1] - a[1][1] * a[2][0]);
     let vol = det / 6.0;
     // inverse of a (columns = edge vectors): grad of barycentric λ1..3 are rows of a^{-1}
@@ -95,7 +104,14 @@ pub fn lattice(b: &Box3) -> Lattice {
             }
         }
     }
-    let perms = [[0, 1, 2], [0, 2, 1], [1, 0, 2], [1, 2, 0], [2, 0, 1], [2, 1, 0]];
+    let perms = [
+        [0, 1, 2],
+        [0, 2, 1],
+        [1, 0, 2],
+        [1, 2, 0],
+        [2, 0, 1],
+        [2, 1, 0],
+    ];
     let mut kt = Vec::new();
     let mut mt = Vec::new();
     for k in 0..nz {
@@ -104,7 +120,13 @@ pub fn lattice(b: &Box3) -> Lattice {
                 // Kuhn cube mirrored in every odd cell index, so the mesh has the symmetries of the
                 // box (reflections about the mid-planes, y↔z for a square section: group D4)
                 let flip = [i % 2, j % 2, k % 2];
-                let corner = |d: [usize; 3]| node(i + (d[0] ^ flip[0]), j + (d[1] ^ flip[1]), k + (d[2] ^ flip[2]));
+                let corner = |d: [usize; 3]| {
+                    node(
+                        i + (d[0] ^ flip[0]),
+                        j + (d[1] ^ flip[1]),
+                        k + (d[2] ^ flip[2]),
+                    )
+                };
                 for p in perms {
                     let mut d = [0usize; 3];
                     let mut tet = [corner(d); 4];
@@ -112,13 +134,22 @@ pub fn lattice(b: &Box3) -> Lattice {
                         d[ax] = 1;
                         tet[s + 1] = corner(d);
                     }
-                    let x = [coords[tet[0]], coords[tet[1]], coords[tet[2]], coords[tet[3]]];
+                    let x = [
+                        coords[tet[0]],
+                        coords[tet[1]],
+                        coords[tet[2]],
+                        coords[tet[3]],
+                    ];
                     let (ke, vol) = tet_stiffness(&x, b.e, b.nu);
                     for a_ in 0..4 {
                         for bb in 0..4 {
                             for i3 in 0..3 {
                                 for j3 in 0..3 {
-                                    kt.push(Triplet::new(3 * tet[a_] + i3, 3 * tet[bb] + j3, ke[3 * a_ + i3][3 * bb + j3]));
+                                    kt.push(Triplet::new(
+                                        3 * tet[a_] + i3,
+                                        3 * tet[bb] + j3,
+                                        ke[3 * a_ + i3][3 * bb + j3],
+                                    ));
                                 }
                             }
                             let mv = b.rho * vol.abs() / 20.0 * if a_ == bb { 2.0 } else { 1.0 };
@@ -135,7 +166,10 @@ pub fn lattice(b: &Box3) -> Lattice {
 }
 
 /// Block-diagonal union of two pencils (two disconnected bodies).
-pub fn disjoint_union(a: &Lattice, b: &Lattice) -> (SparseColMat<usize, f64>, SparseColMat<usize, f64>) {
+pub fn disjoint_union(
+    a: &Lattice,
+    b: &Lattice,
+) -> (SparseColMat<usize, f64>, SparseColMat<usize, f64>) {
     let (na, nb) = (a.m_s.nrows(), b.m_s.nrows());
     let mut kt = triplets(&a.k, 0);
     kt.extend(triplets(&b.k, 3 * na));
@@ -168,7 +202,13 @@ pub fn dense(a: &SparseColMat<usize, f64>) -> Mat<f64> {
 pub fn dense_mass_bar(m_s: &SparseColMat<usize, f64>) -> Mat<f64> {
     let ms = dense(m_s);
     let n = ms.nrows();
-    Mat::from_fn(3 * n, 3 * n, |i, j| if i % 3 == j % 3 { ms[(i / 3, j / 3)] } else { 0.0 })
+    Mat::from_fn(3 * n, 3 * n, |i, j| {
+        if i % 3 == j % 3 {
+            ms[(i / 3, j / 3)]
+        } else {
+            0.0
+        }
+    })
 }
 
 /// Reference eigenvalues of K x = λ M x: Cholesky transform C = L⁻¹KL⁻ᵀ and faer's values-only

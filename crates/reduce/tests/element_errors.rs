@@ -30,7 +30,13 @@ fn inverted_elements_are_named_by_tag_and_region() {
         let text = err.to_string();
         println!("{kind:?}: {text}");
         match &err {
-            AssemblyError::BadElement { tag, region, source, others, .. } => {
+            AssemblyError::BadElement {
+                tag,
+                region,
+                source,
+                others,
+                ..
+            } => {
                 assert_eq!(*tag, 4711);
                 assert_eq!(region, "crank arm");
                 assert_eq!(source.problem, JacobianProblem::Inverted);
@@ -55,7 +61,12 @@ fn one_inverted_element_in_a_mesh_is_found() {
         lo.swap_with_slice(hi);
     }
     match assemble(&mesh, &steel()).unwrap_err() {
-        AssemblyError::BadElement { tag, others, region, .. } => {
+        AssemblyError::BadElement {
+            tag,
+            others,
+            region,
+            ..
+        } => {
             assert_eq!((tag, others, region.as_str()), (105, 1, "solid"));
         }
         e => panic!("unexpected {e:?}"),
@@ -89,18 +100,47 @@ fn connectivity_errors() {
     let mut mesh = single_element_mesh(ElementKind::Tet4, x.clone(), "r", 3);
     mesh.volumes[0].connectivity = vec![0, 1, 1, 3];
     let err = assemble(&mesh, &steel()).unwrap_err();
-    assert!(matches!(err, AssemblyError::RepeatedNode { tag: 3, node_tag: 2, .. }), "{err:?}");
+    assert!(
+        matches!(
+            err,
+            AssemblyError::RepeatedNode {
+                tag: 3,
+                node_tag: 2,
+                ..
+            }
+        ),
+        "{err:?}"
+    );
 
     mesh.volumes[0].connectivity = vec![0, 1, 2, 9];
     let err = assemble(&mesh, &steel()).unwrap_err();
-    assert!(matches!(err, AssemblyError::NodeOutOfRange { tag: 3, index: 9, .. }), "{err:?}");
+    assert!(
+        matches!(
+            err,
+            AssemblyError::NodeOutOfRange {
+                tag: 3,
+                index: 9,
+                ..
+            }
+        ),
+        "{err:?}"
+    );
 
     let mut mesh = single_element_mesh(ElementKind::Tet4, x, "r", 3);
     mesh.nodes.push([5.0, 5.0, 5.0]);
     mesh.node_tags.push(77);
     let err = assemble(&mesh, &steel()).unwrap_err();
     println!("{err}");
-    assert!(matches!(err, AssemblyError::OrphanNode { node_tag: 77, others: 0 }), "{err:?}");
+    assert!(
+        matches!(
+            err,
+            AssemblyError::OrphanNode {
+                node_tag: 77,
+                others: 0
+            }
+        ),
+        "{err:?}"
+    );
 
     let mut mesh = single_element_mesh(ElementKind::Tet4, vec![[0.0; 3]; 3], "r", 3);
     mesh.volumes[0] = ElementBlock {
@@ -110,21 +150,36 @@ fn connectivity_errors() {
         connectivity: vec![0, 1, 2],
     };
     let err = assemble(&mesh, &steel()).unwrap_err();
-    assert!(matches!(err, AssemblyError::UnsupportedKind { kind: "tri3", .. }), "{err:?}");
+    assert!(
+        matches!(err, AssemblyError::UnsupportedKind { kind: "tri3", .. }),
+        "{err:?}"
+    );
 
     let mut mesh = single_element_mesh(ElementKind::Tet4, vec![[0.0; 3]; 4], "r", 3);
     mesh.volumes.clear();
-    assert_eq!(assemble(&mesh, &steel()).unwrap_err(), AssemblyError::NoVolumeElements);
+    assert_eq!(
+        assemble(&mesh, &steel()).unwrap_err(),
+        AssemblyError::NoVolumeElements
+    );
 }
 
 #[test]
 fn material_presets_and_validation() {
     let s = Material::preset("steel").unwrap();
-    assert_eq!((s.youngs_modulus, s.poisson_ratio, s.density), (2.1e11, 0.3, 7850.0));
+    assert_eq!(
+        (s.youngs_modulus, s.poisson_ratio, s.density),
+        (2.1e11, 0.3, 7850.0)
+    );
     let a = Material::preset("Aluminium").unwrap();
-    assert_eq!((a.youngs_modulus, a.poisson_ratio, a.density), (7.0e10, 0.33, 2700.0));
+    assert_eq!(
+        (a.youngs_modulus, a.poisson_ratio, a.density),
+        (7.0e10, 0.33, 2700.0)
+    );
     let t = Material::preset("titanium").unwrap();
-    assert_eq!((t.youngs_modulus, t.poisson_ratio, t.density), (1.1e11, 0.34, 4430.0));
+    assert_eq!(
+        (t.youngs_modulus, t.poisson_ratio, t.density),
+        (1.1e11, 0.34, 4430.0)
+    );
     let err = Material::preset("unobtainium").unwrap_err();
     let text = err.to_string();
     assert!(matches!(err, MaterialError::UnknownPreset { .. }));
@@ -135,12 +190,42 @@ fn material_presets_and_validation() {
     assert!((s.lame_mu() - 2.1e11 / 2.6).abs() < 1.0);
 
     for (bad, what) in [
-        (Material { youngs_modulus: -1.0, ..s }, "E"),
-        (Material { poisson_ratio: 0.5, ..s }, "nu"),
-        (Material { poisson_ratio: -1.0, ..s }, "nu"),
+        (
+            Material {
+                youngs_modulus: -1.0,
+                ..s
+            },
+            "E",
+        ),
+        (
+            Material {
+                poisson_ratio: 0.5,
+                ..s
+            },
+            "nu",
+        ),
+        (
+            Material {
+                poisson_ratio: -1.0,
+                ..s
+            },
+            "nu",
+        ),
         (Material { density: 0.0, ..s }, "rho"),
-        (Material { density: f64::NAN, ..s }, "rho"),
-        (Material { youngs_modulus: f64::INFINITY, ..s }, "E"),
+        (
+            Material {
+                density: f64::NAN,
+                ..s
+            },
+            "rho",
+        ),
+        (
+            Material {
+                youngs_modulus: f64::INFINITY,
+                ..s
+            },
+            "E",
+        ),
     ] {
         match bad.validate().unwrap_err() {
             MaterialError::OutOfRange { parameter, .. } => assert_eq!(parameter, what),
@@ -157,9 +242,14 @@ fn material_map_errors_name_the_region() {
     let m = Materials::uniform(steel).with_region("soild", steel);
     let err = assemble(&mesh, &m).unwrap_err();
     println!("{err}");
-    assert!(matches!(&err, AssemblyError::UnknownRegion { region, known } if region == "soild" && known == "solid"));
+    assert!(
+        matches!(&err, AssemblyError::UnknownRegion { region, known } if region == "soild" && known == "solid")
+    );
 
-    let bad = Material { poisson_ratio: 0.7, ..steel };
+    let bad = Material {
+        poisson_ratio: 0.7,
+        ..steel
+    };
     let m = Materials::uniform(steel).with_region("solid", bad);
     let err = assemble(&mesh, &m).unwrap_err();
     println!("{err}");

@@ -17,7 +17,12 @@ fn steel() -> Material {
 
 /// Curved (bent) variants exist for the quadratic families.
 fn curved(kind: ElementKind, seed: u64) -> Vec<[f64; 3]> {
-    distorted_element(kind, seed, 0.15, if is_quadratic(kind) { 0.04 } else { 0.0 })
+    distorted_element(
+        kind,
+        seed,
+        0.15,
+        if is_quadratic(kind) { 0.04 } else { 0.0 },
+    )
 }
 
 #[test]
@@ -26,13 +31,19 @@ fn total_mass_is_density_times_exact_volume_on_distorted_elements() {
     for kind in KINDS {
         for seed in 1..4 {
             let x = curved(kind, seed);
-            let exact_volume: f64 = high_order_rule(kind).iter().map(|(p, w)| w * det_j(kind, &x, *p)).sum();
+            let exact_volume: f64 = high_order_rule(kind)
+                .iter()
+                .map(|(p, w)| w * det_j(kind, &x, *p))
+                .sum();
             let em = element_matrices(family(kind).unwrap(), &x, &mat).unwrap();
             let total: f64 = em.mass.iter().sum();
             let rel = (total - mat.density * exact_volume).abs() / (mat.density * exact_volume);
             let relv = (em.volume - exact_volume).abs() / exact_volume;
             println!("{kind:?} seed {seed}: V = {exact_volume:.6}, rel error of ΣM = {rel:.1e}, of V = {relv:.1e}");
-            assert!(rel < 1e-13 && relv < 1e-13, "{kind:?} seed {seed}: {rel} {relv}");
+            assert!(
+                rel < 1e-13 && relv < 1e-13,
+                "{kind:?} seed {seed}: {rel} {relv}"
+            );
         }
     }
 }
@@ -51,7 +62,10 @@ fn tet4_volume_and_mass_matrix_are_the_closed_forms() {
     for a in 0..4 {
         for b in 0..4 {
             let exact = mat.density * vol / 20.0 * if a == b { 2.0 } else { 1.0 };
-            assert!((em.mass[a * 4 + b] - exact).abs() < 1e-13 * exact, "{a} {b}");
+            assert!(
+                (em.mass[a * 4 + b] - exact).abs() < 1e-13 * exact,
+                "{a} {b}"
+            );
         }
     }
 }
@@ -90,10 +104,25 @@ fn mass_and_stiffness_entries_are_exact_on_affine_elements() {
         }
         let max_m = m_ref.iter().fold(0.0f64, |a, v| a.max(v.abs()));
         let max_k = k_ref.iter().fold(0.0f64, |a, v| a.max(v.abs()));
-        let em_err = em.mass.iter().zip(&m_ref).fold(0.0f64, |a, (x, y)| a.max((x - y).abs())) / max_m;
-        let ek_err = em.stiffness.iter().zip(&k_ref).fold(0.0f64, |a, (x, y)| a.max((x - y).abs())) / max_k;
-        println!("{kind:?}: affine element, max entry error mass {em_err:.1e}, stiffness {ek_err:.1e}");
-        assert!(em_err < 1e-13 && ek_err < 1e-12, "{kind:?}: {em_err} {ek_err}");
+        let em_err = em
+            .mass
+            .iter()
+            .zip(&m_ref)
+            .fold(0.0f64, |a, (x, y)| a.max((x - y).abs()))
+            / max_m;
+        let ek_err = em
+            .stiffness
+            .iter()
+            .zip(&k_ref)
+            .fold(0.0f64, |a, (x, y)| a.max((x - y).abs()))
+            / max_k;
+        println!(
+            "{kind:?}: affine element, max entry error mass {em_err:.1e}, stiffness {ek_err:.1e}"
+        );
+        assert!(
+            em_err < 1e-13 && ek_err < 1e-12,
+            "{kind:?}: {em_err} {ek_err}"
+        );
     }
 }
 
@@ -152,7 +181,9 @@ fn rigid_motions_give_zero_force() {
         let max_k = em.stiffness.iter().fold(0.0f64, |a, v| a.max(v.abs()));
         let mut worst = 0.0f64;
         for u in rigid_modes(&x) {
-            let f: Vec<f64> = (0..nd).map(|r| (0..nd).map(|c| em.stiffness[r * nd + c] * u[c]).sum()).collect();
+            let f: Vec<f64> = (0..nd)
+                .map(|r| (0..nd).map(|c| em.stiffness[r * nd + c] * u[c]).sum())
+                .collect();
             worst = worst.max(norm(&f) / (max_k * norm(&u)));
         }
         println!("{kind:?}: max ‖K r‖/(max|K| ‖r‖) = {worst:.1e}");
@@ -180,7 +211,11 @@ fn uniaxial_strain_energy_matches_lame_parameters() {
         }
         let e: f64 = 0.5
             * (0..nd)
-                .map(|r| u[r] * (0..nd).map(|c| em.stiffness[r * nd + c] * u[c]).sum::<f64>())
+                .map(|r| {
+                    u[r] * (0..nd)
+                        .map(|c| em.stiffness[r * nd + c] * u[c])
+                        .sum::<f64>()
+                })
                 .sum::<f64>();
         let exact = 0.5 * (mat.lame_lambda() + 2.0 * mat.lame_mu()) * eps * eps * em.volume;
         let rel = (e - exact).abs() / exact;

@@ -11,7 +11,11 @@ use flexbody_reduce::assembly::assemble;
 use flexbody_reduce::element::{family, physical_gradients};
 use flexbody_reduce::material::{Material, Materials};
 
-const A: [[f64; 3]; 3] = [[1.0e-3, 2.0e-4, -3.0e-4], [-1.0e-4, -5.0e-4, 4.0e-4], [3.0e-4, 1.5e-4, 8.0e-4]];
+const A: [[f64; 3]; 3] = [
+    [1.0e-3, 2.0e-4, -3.0e-4],
+    [-1.0e-4, -5.0e-4, 4.0e-4],
+    [3.0e-4, 1.5e-4, 8.0e-4],
+];
 const C: [f64; 3] = [1.0e-4, -2.0e-4, 3.0e-4];
 
 fn linear_field(x: &[f64; 3]) -> [f64; 3] {
@@ -28,15 +32,25 @@ fn linear_field(x: &[f64; 3]) -> [f64; 3] {
 fn patch_errors(mesh: &Mesh, mat: &Material) -> (f64, f64) {
     let fe = assemble(mesh, &Materials::uniform(*mat)).unwrap();
     let n = mesh.node_count();
-    let on_boundary = |p: &[f64; 3]| p.iter().any(|&c| c.abs() < 1e-12 || (c - 1.0).abs() < 1e-12);
+    let on_boundary = |p: &[f64; 3]| {
+        p.iter()
+            .any(|&c| c.abs() < 1e-12 || (c - 1.0).abs() < 1e-12)
+    };
     let exact: Vec<f64> = mesh.nodes.iter().flat_map(linear_field).collect();
-    let free: Vec<usize> = (0..3 * n).filter(|&d| !on_boundary(&mesh.nodes[d / 3])).collect();
-    let fixed: Vec<usize> = (0..3 * n).filter(|&d| on_boundary(&mesh.nodes[d / 3])).collect();
+    let free: Vec<usize> = (0..3 * n)
+        .filter(|&d| !on_boundary(&mesh.nodes[d / 3]))
+        .collect();
+    let fixed: Vec<usize> = (0..3 * n)
+        .filter(|&d| on_boundary(&mesh.nodes[d / 3]))
+        .collect();
     assert!(!free.is_empty());
     let k = dense(&fe.stiffness);
     let kii = Mat::<f64>::from_fn(free.len(), free.len(), |r, c| k[(free[r], free[c])]);
     let rhs = Mat::<f64>::from_fn(free.len(), 1, |r, _| {
-        -fixed.iter().map(|&c| k[(free[r], c)] * exact[c]).sum::<f64>()
+        -fixed
+            .iter()
+            .map(|&c| k[(free[r], c)] * exact[c])
+            .sum::<f64>()
     });
     let sol = kii.llt(Side::Lower).unwrap().solve(&rhs);
     let mut u = exact.clone();
@@ -44,7 +58,10 @@ fn patch_errors(mesh: &Mesh, mat: &Material) -> (f64, f64) {
         u[d] = sol[(r, 0)];
     }
     let umax = exact.iter().fold(0.0f64, |a, v| a.max(v.abs()));
-    let uerr = free.iter().fold(0.0f64, |a, &d| a.max((u[d] - exact[d]).abs())) / umax;
+    let uerr = free
+        .iter()
+        .fold(0.0f64, |a, &d| a.max((u[d] - exact[d]).abs()))
+        / umax;
 
     let mut strain_exact = [[0.0; 3]; 3];
     for i in 0..3 {
@@ -94,9 +111,18 @@ fn det_j_spread(mesh: &Mesh) -> f64 {
     let block = &mesh.volumes[0];
     let mut worst = 0.0f64;
     for e in 0..block.len() {
-        let x: Vec<[f64; 3]> = block.element(e).iter().map(|&i| mesh.nodes[i as usize]).collect();
-        let d: Vec<f64> = high_order_rule(block.kind).iter().map(|(p, _)| det_j(block.kind, &x, *p)).collect();
-        let (lo, hi) = d.iter().fold((f64::INFINITY, 0.0f64), |(l, h), &v| (l.min(v), h.max(v)));
+        let x: Vec<[f64; 3]> = block
+            .element(e)
+            .iter()
+            .map(|&i| mesh.nodes[i as usize])
+            .collect();
+        let d: Vec<f64> = high_order_rule(block.kind)
+            .iter()
+            .map(|(p, _)| det_j(block.kind, &x, *p))
+            .collect();
+        let (lo, hi) = d
+            .iter()
+            .fold((f64::INFINITY, 0.0f64), |(l, h), &v| (l.min(v), h.max(v)));
         worst = worst.max((hi - lo) / hi);
     }
     worst
@@ -129,7 +155,12 @@ fn curved_quadratic_patches() {
         let s = (pi * x[0]).sin() * (pi * x[1]).sin() * (pi * x[2]).sin();
         [0.03 * s, -0.02 * s, 0.025 * s]
     };
-    for kind in [ElementKind::Tet10, ElementKind::Hex20, ElementKind::Hex27, ElementKind::Wedge15] {
+    for kind in [
+        ElementKind::Tet10,
+        ElementKind::Hex20,
+        ElementKind::Hex27,
+        ElementKind::Wedge15,
+    ] {
         let mesh = box_mesh(kind, [3, 3, 3], [1.0, 1.0, 1.0], 0.1, 5, Some(&bend));
         let (uerr, serr) = patch_errors(&mesh, &mat);
         let curvature = det_j_spread(&mesh);

@@ -47,7 +47,12 @@ fn gmsh_table(kind: ElementKind) -> Vec<[f64; 3]> {
         [0.0, 0.0, 1.0],
         [0.0, 0.0, 0.0],
     ];
-    let tet = vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+    let tet = vec![
+        [0.0, 0.0, 0.0],
+        [1.0, 0.0, 0.0],
+        [0.0, 1.0, 0.0],
+        [0.0, 0.0, 1.0],
+    ];
     let tet_edges = vec![
         [0.5, 0.0, 0.0],
         [0.5, 0.5, 0.0],
@@ -120,7 +125,11 @@ fn random_point(kind: ElementKind, r: &mut Lcg) -> [f64; 3] {
     match linear_of(kind) {
         ElementKind::Hex8 => [r.next(), r.next(), r.next()],
         ElementKind::Tet4 => loop {
-            let p = [0.5 * (r.next() + 1.0), 0.5 * (r.next() + 1.0), 0.5 * (r.next() + 1.0)];
+            let p = [
+                0.5 * (r.next() + 1.0),
+                0.5 * (r.next() + 1.0),
+                0.5 * (r.next() + 1.0),
+            ];
             if p[0] + p[1] + p[2] < 1.0 {
                 break p;
             }
@@ -153,9 +162,14 @@ fn partition_of_unity_and_linear_completeness() {
                 worst = worst.max((interp - xi[d]).abs());
                 let gsum: f64 = dn.iter().map(|g| g[d]).sum();
                 worst = worst.max(gsum.abs());
-                for e in 0..3 {
-                    let g: f64 = (0..k).map(|i| dn[i][e] * fam.reference_nodes[i][d]).sum();
-                    worst = worst.max((g - if d == e { 1.0 } else { 0.0 }).abs());
+                let mut gd = [0.0; 3];
+                for (g, x) in dn.iter().zip(fam.reference_nodes) {
+                    for (acc, gv) in gd.iter_mut().zip(g) {
+                        *acc += gv * x[d];
+                    }
+                }
+                for (e, v) in gd.iter().enumerate() {
+                    worst = worst.max((v - if d == e { 1.0 } else { 0.0 }).abs());
                 }
             }
         }
@@ -207,13 +221,18 @@ fn tetrahedron_rules_are_exact_to_their_degree() {
                         .points
                         .iter()
                         .zip(&rule.weights)
-                        .map(|(p, w)| w * p[0].powi(a as i32) * p[1].powi(b as i32) * p[2].powi(c as i32))
+                        .map(|(p, w)| {
+                            w * p[0].powi(a as i32) * p[1].powi(b as i32) * p[2].powi(c as i32)
+                        })
                         .sum();
                     worst = worst.max((q - exact).abs() / exact);
                 }
             }
         }
-        println!("tet rule degree {deg} ({} points): max rel error {worst:.1e}", rule.len());
+        println!(
+            "tet rule degree {deg} ({} points): max rel error {worst:.1e}",
+            rule.len()
+        );
         assert!(worst < 1e-13, "degree {deg}: {worst}");
         assert!(rule.weights.iter().all(|&w| w > 0.0));
     }
@@ -221,15 +240,28 @@ fn tetrahedron_rules_are_exact_to_their_degree() {
 
 #[test]
 fn triangle_hex_and_wedge_rules_are_exact_to_their_degree() {
-    let line = |a: usize| if a % 2 == 1 { 0.0 } else { 2.0 / (a as f64 + 1.0) };
+    let line = |a: usize| {
+        if a % 2 == 1 {
+            0.0
+        } else {
+            2.0 / (a as f64 + 1.0)
+        }
+    };
     for deg in [1, 2, 5] {
         let (p, w, d) = triangle_rule(deg);
         assert_eq!(d, deg);
         for a in 0..=deg {
             for b in 0..=deg - a {
                 let exact = fact(a) * fact(b) / fact(a + b + 2);
-                let q: f64 = p.iter().zip(&w).map(|(p, w)| w * p[0].powi(a as i32) * p[1].powi(b as i32)).sum();
-                assert!((q - exact).abs() < 1e-14, "triangle degree {deg}: x^{a} y^{b}");
+                let q: f64 = p
+                    .iter()
+                    .zip(&w)
+                    .map(|(p, w)| w * p[0].powi(a as i32) * p[1].powi(b as i32))
+                    .sum();
+                assert!(
+                    (q - exact).abs() < 1e-14,
+                    "triangle degree {deg}: x^{a} y^{b}"
+                );
             }
         }
     }
@@ -244,7 +276,9 @@ fn triangle_hex_and_wedge_rules_are_exact_to_their_degree() {
                         .points
                         .iter()
                         .zip(&rule.weights)
-                        .map(|(p, w)| w * p[0].powi(a as i32) * p[1].powi(b as i32) * p[2].powi(c as i32))
+                        .map(|(p, w)| {
+                            w * p[0].powi(a as i32) * p[1].powi(b as i32) * p[2].powi(c as i32)
+                        })
                         .sum();
                     assert!((q - exact).abs() < 1e-13, "gauss {n}: {a} {b} {c}");
                 }
@@ -260,7 +294,9 @@ fn triangle_hex_and_wedge_rules_are_exact_to_their_degree() {
                     .points
                     .iter()
                     .zip(&rule.weights)
-                    .map(|(p, w)| w * p[0].powi(a as i32) * p[1].powi(b as i32) * p[2].powi(c as i32))
+                    .map(|(p, w)| {
+                        w * p[0].powi(a as i32) * p[1].powi(b as i32) * p[2].powi(c as i32)
+                    })
                     .sum();
                 assert!((q - exact).abs() < 1e-14, "wedge: {a} {b} {c}");
             }

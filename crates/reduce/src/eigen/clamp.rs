@@ -20,7 +20,10 @@ impl Reduction {
         for &f in fixed_nodes {
             let f_us = f as usize;
             if f_us >= n {
-                return Err(EigenError::FixedNode { node: f, n_nodes: n });
+                return Err(EigenError::FixedNode {
+                    node: f,
+                    n_nodes: n,
+                });
             }
             fixed[f_us] = true;
         }
@@ -33,7 +36,9 @@ impl Reduction {
             }
         }
         if free.is_empty() {
-            return Err(EigenError::Option("every node is fixed: nothing left to vibrate".into()));
+            return Err(EigenError::Option(
+                "every node is fixed: nothing left to vibrate".into(),
+            ));
         }
         Ok(Self { new_of_old, free })
     }
@@ -53,8 +58,15 @@ impl Reduction {
                 3 * a + old % 3
             }
         };
-        let kff = restrict(k, 3 * nf, (0..3 * nf).map(|j| 3 * self.free[j / 3] + j % 3), dof_new);
-        let mff = restrict(m_s, nf, self.free.iter().copied(), |old| self.new_of_old[old]);
+        let kff = restrict(
+            k,
+            3 * nf,
+            (0..3 * nf).map(|j| 3 * self.free[j / 3] + j % 3),
+            dof_new,
+        );
+        let mff = restrict(m_s, nf, self.free.iter().copied(), |old| {
+            self.new_of_old[old]
+        });
         (kff, mff)
     }
 

@@ -40,11 +40,17 @@ mod tests {
 
     #[test]
     fn pair_at_cut_is_kept_whole() {
-        assert_eq!(cut_after_cluster(&[1.0, 2.0, 2.0 * (1.0 + 1e-12), 3.0], 2, 1e-8), Cut::At(3));
+        assert_eq!(
+            cut_after_cluster(&[1.0, 2.0, 2.0 * (1.0 + 1e-12), 3.0], 2, 1e-8),
+            Cut::At(3)
+        );
     }
 
     #[test]
     fn cluster_at_end_needs_more() {
-        assert_eq!(cut_after_cluster(&[1.0, 2.0, 2.0], 2, 1e-8), Cut::NeedMore(2));
+        assert_eq!(
+            cut_after_cluster(&[1.0, 2.0, 2.0], 2, 1e-8),
+            Cut::NeedMore(2)
+        );
     }
 }

@@ -1,7 +1,9 @@
 //! Small dense generalized eigenproblems: Rayleigh–Ritz clean-up of a computed subspace, residuals,
 //! and the whole problem for tiny meshes.
 
-use faer::linalg::triangular_solve::{solve_lower_triangular_in_place, solve_upper_triangular_in_place};
+use faer::linalg::triangular_solve::{
+    solve_lower_triangular_in_place, solve_upper_triangular_in_place,
+};
 use faer::{Accum, Mat, MatRef, Par, Side};
 
 use super::pencil::Pencil;
@@ -20,11 +22,17 @@ pub(crate) struct Ritz {
 }
 
 /// Solves `A z = λ B z` for symmetric A and SPD B (small, dense): λ ascending, Zᵀ B Z = I.
-pub(crate) fn generalized_eigen(a: MatRef<'_, f64>, b: MatRef<'_, f64>, par: Par) -> Result<(Vec<f64>, Mat<f64>), EigenError> {
+pub(crate) fn generalized_eigen(
+    a: MatRef<'_, f64>,
+    b: MatRef<'_, f64>,
+    par: Par,
+) -> Result<(Vec<f64>, Mat<f64>), EigenError> {
     let k = a.nrows();
-    let llt = b
-        .llt(Side::Lower)
-        .map_err(|e| EigenError::Dense(format!("projected mass matrix is not positive definite ({e:?})")))?;
+    let llt = b.llt(Side::Lower).map_err(|e| {
+        EigenError::Dense(format!(
+            "projected mass matrix is not positive definite ({e:?})"
+        ))
+    })?;
     let l = llt.L();
     // C = L⁻¹ A L⁻ᵀ
     let mut x = a.to_owned();
@@ -38,7 +46,11 @@ pub(crate) fn generalized_eigen(a: MatRef<'_, f64>, b: MatRef<'_, f64>, par: Par
 }
 
 /// Rayleigh–Ritz of (K̄, M̄) on the span of `phi` (3n × k); returns pairs with residuals.
-pub(crate) fn rayleigh_ritz(pencil: &Pencil, phi: MatRef<'_, f64>, par: Par) -> Result<Ritz, EigenError> {
+pub(crate) fn rayleigh_ritz(
+    pencil: &Pencil,
+    phi: MatRef<'_, f64>,
+    par: Par,
+) -> Result<Ritz, EigenError> {
     let (n, k) = (phi.nrows(), phi.ncols());
     let mut kphi = Mat::zeros(n, k);
     let mut mphi = Mat::zeros(n, k);
@@ -46,16 +58,35 @@ pub(crate) fn rayleigh_ritz(pencil: &Pencil, phi: MatRef<'_, f64>, par: Par) -> 
     pencil.apply_mass(phi, mphi.as_mut());
     let mut kr = Mat::zeros(k, k);
     let mut mr = Mat::zeros(k, k);
-    faer::linalg::matmul::matmul(kr.as_mut(), Accum::Replace, phi.transpose(), kphi.as_ref(), 1.0, par);
-    faer::linalg::matmul::matmul(mr.as_mut(), Accum::Replace, phi.transpose(), mphi.as_ref(), 1.0, par);
+    faer::linalg::matmul::matmul(
+        kr.as_mut(),
+        Accum::Replace,
+        phi.transpose(),
+        kphi.as_ref(),
+        1.0,
+        par,
+    );
+    faer::linalg::matmul::matmul(
+        mr.as_mut(),
+        Accum::Replace,
+        phi.transpose(),
+        mphi.as_ref(),
+        1.0,
+        par,
+    );
     let kr = Mat::from_fn(k, k, |i, j| 0.5 * (kr[(i, j)] + kr[(j, i)]));
     let mr = Mat::from_fn(k, k, |i, j| 0.5 * (mr[(i, j)] + mr[(j, i)]));
     let (vals, z) = generalized_eigen(kr.as_ref(), mr.as_ref(), par)?;
-    let vectors = &phi * &z;
+    let vectors = phi * &z;
     let kv = &kphi * &z;
     let mv = &mphi * &z;
     let (residuals, rigid_residuals) = residuals(&vals, kv.as_ref(), mv.as_ref());
-    Ok(Ritz { eigenvalues: vals, vectors, residuals, rigid_residuals })
+    Ok(Ritz {
+        eigenvalues: vals,
+        vectors,
+        residuals,
+        rigid_residuals,
+    })
 }
 
 fn residuals(vals: &[f64], kv: MatRef<'_, f64>, mv: MatRef<'_, f64>) -> (Vec<f64>, Vec<f64>) {
@@ -92,5 +123,10 @@ pub(crate) fn all_modes(pencil: &Pencil, par: Par) -> Result<Ritz, EigenError> {
     let kv = &kd * &z;
     let mv = &md * &z;
     let (residuals, rigid_residuals) = residuals(&vals, kv.as_ref(), mv.as_ref());
-    Ok(Ritz { eigenvalues: vals, vectors: z, residuals, rigid_residuals })
+    Ok(Ritz {
+        eigenvalues: vals,
+        vectors: z,
+        residuals,
+        rigid_residuals,
+    })
 }

@@ -67,11 +67,17 @@ mod tests {
     #[test]
     fn wide_range_matrix_is_resolved() {
         let n = 40;
-        let a = Mat::from_fn(n, n, |i, j| if i == j { 10f64.powi(i as i32 % 13) } else { 1.0 / (1.0 + (i + j) as f64) });
+        let a = Mat::from_fn(n, n, |i, j| {
+            if i == j {
+                10f64.powi(i as i32 % 13)
+            } else {
+                1.0 / (1.0 + (i + j) as f64)
+            }
+        });
         let (vals, v) = symmetric_eigen(&a);
         let norm = vals.iter().fold(0.0f64, |m, x| m.max(x.abs()));
-        for j in 0..n {
-            let r = &a * v.col(j) - v.col(j) * faer::Scale(vals[j]);
+        for (j, &l) in vals.iter().enumerate() {
+            let r = &a * v.col(j) - v.col(j) * faer::Scale(l);
             assert!(r.norm_l2() < 1e-13 * norm, "residual {}", r.norm_l2());
         }
         let g = v.transpose() * &v;

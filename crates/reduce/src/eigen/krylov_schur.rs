@@ -57,7 +57,13 @@ pub(crate) struct KrylovSchur<'a> {
 
 impl<'a> KrylovSchur<'a> {
     /// New iteration on `op` for a problem of dimension `n`; `window` = active basis size.
-    pub(crate) fn new(op: &'a ShiftInvert, pencil: &'a Pencil<'a>, p: KsParams, n: usize, window: usize) -> Self {
+    pub(crate) fn new(
+        op: &'a ShiftInvert,
+        pencil: &'a Pencil<'a>,
+        p: KsParams,
+        n: usize,
+        window: usize,
+    ) -> Self {
         let b = p.block;
         Self {
             op,
@@ -90,7 +96,12 @@ impl<'a> KrylovSchur<'a> {
     }
 
     /// Iterates until `nev` pairs are locked.
-    pub(crate) fn run(&mut self, nev: usize, stats: &mut EigenStats, progress: &dyn Fn(usize, usize)) -> Result<(), EigenError> {
+    pub(crate) fn run(
+        &mut self,
+        nev: usize,
+        stats: &mut EigenStats,
+        progress: &dyn Fn(usize, usize),
+    ) -> Result<(), EigenError> {
         let b = self.p.block;
         if !self.started {
             let w = self.rng.block(self.n, b);
@@ -108,7 +119,11 @@ impl<'a> KrylovSchur<'a> {
             stats.restarts = self.restarts;
             progress(self.restarts, self.nlocked);
             if self.nlocked < nev && self.restarts >= self.p.max_restarts {
-                return Err(EigenError::NotConverged { converged: self.nlocked, wanted: nev, restarts: self.restarts });
+                return Err(EigenError::NotConverged {
+                    converged: self.nlocked,
+                    wanted: nev,
+                    restarts: self.restarts,
+                });
             }
         }
         Ok(())
@@ -145,9 +160,14 @@ impl<'a> KrylovSchur<'a> {
 
     /// M̄-orthogonalises the block `w` against X and V[:, ..cur] (coefficients on V added to `c`),
     /// then M̄-orthonormalises it in place: w_in = X(..) + V c + w_out B. Returns (M̄ w_out, B).
-    fn orthonormalise(&mut self, w: &mut Mat<f64>, cur: usize, c: &mut Mat<f64>, stats: &mut EigenStats) -> (Mat<f64>, Mat<f64>) {
+    fn orthonormalise(
+        &mut self,
+        w: &mut Mat<f64>,
+        cur: usize,
+        c: &mut Mat<f64>,
+        stats: &mut EigenStats,
+    ) -> (Mat<f64>, Mat<f64>) {
         let b = w.ncols();
-        let par = self.p.par;
         let mut mw = Mat::zeros(self.n, b);
         let t = Instant::now();
         self.pencil.apply_mass(w.as_ref(), mw.as_mut());
@@ -178,7 +198,6 @@ impl<'a> KrylovSchur<'a> {
                 bb[(j, j)] = 0.0;
             }
         }
-        let _ = par;
         stats.orthogonalisation_seconds += t.elapsed().as_secs_f64();
         (mw, bb)
     }
@@ -216,14 +235,28 @@ impl<'a> KrylovSchur<'a> {
             let x = self.x.as_ref().subcols(0, self.nlocked);
             let mx = self.mx.as_ref().subcols(0, self.nlocked);
             let mut cx = Mat::zeros(self.nlocked, k);
-            matmul(cx.as_mut(), Accum::Replace, mx.transpose(), w.rb(), 1.0, par);
+            matmul(
+                cx.as_mut(),
+                Accum::Replace,
+                mx.transpose(),
+                w.rb(),
+                1.0,
+                par,
+            );
             matmul(w.rb_mut(), Accum::Add, x, cx.as_ref(), -1.0, par);
         }
         if cur > 0 {
             let v = self.v.as_ref().subcols(0, cur);
             let mv = self.mv.as_ref().subcols(0, cur);
             let mut cv = Mat::zeros(cur, k);
-            matmul(cv.as_mut(), Accum::Replace, mv.transpose(), w.rb(), 1.0, par);
+            matmul(
+                cv.as_mut(),
+                Accum::Replace,
+                mv.transpose(),
+                w.rb(),
+                1.0,
+                par,
+            );
             matmul(w.rb_mut(), Accum::Add, v, cv.as_ref(), -1.0, par);
             if let Some(mut c) = c {
                 for j in 0..k {
@@ -252,31 +285,63 @@ impl<'a> KrylovSchur<'a> {
             k += 1;
         }
         let rem = nev - self.nlocked - k;
-        let keep = (rem + (self.window.saturating_sub(rem)) / 2).max(rem + 1).min(self.window - b).min(m - k);
+        let keep = (rem + (self.window.saturating_sub(rem)) / 2)
+            .max(rem + 1)
+            .min(self.window - b)
+            .min(m - k);
         let ysel = y.as_ref().subcols(0, k + keep);
         let mut t = Mat::zeros(self.n, k + keep);
         let mut mt = Mat::zeros(self.n, k + keep);
-        matmul(t.as_mut(), Accum::Replace, self.v.as_ref().subcols(0, m), ysel, 1.0, par);
-        matmul(mt.as_mut(), Accum::Replace, self.mv.as_ref().subcols(0, m), ysel, 1.0, par);
+        matmul(
+            t.as_mut(),
+            Accum::Replace,
+            self.v.as_ref().subcols(0, m),
+            ysel,
+            1.0,
+            par,
+        );
+        matmul(
+            mt.as_mut(),
+            Accum::Replace,
+            self.mv.as_ref().subcols(0, m),
+            ysel,
+            1.0,
+            par,
+        );
         if k > 0 {
             let nl = self.nlocked;
             self.x.resize_with(self.n, nl + k, |_, _| 0.0);
             self.mx.resize_with(self.n, nl + k, |_, _| 0.0);
-            self.x.as_mut().subcols_mut(nl, k).copy_from(t.as_ref().subcols(0, k));
-            self.mx.as_mut().subcols_mut(nl, k).copy_from(mt.as_ref().subcols(0, k));
+            self.x
+                .as_mut()
+                .subcols_mut(nl, k)
+                .copy_from(t.as_ref().subcols(0, k));
+            self.mx
+                .as_mut()
+                .subcols_mut(nl, k)
+                .copy_from(mt.as_ref().subcols(0, k));
             self.nlocked += k;
         }
         let q = self.v.as_ref().subcols(m, b).to_owned();
         let mq = self.mv.as_ref().subcols(m, b).to_owned();
-        self.v.as_mut().subcols_mut(0, keep).copy_from(t.as_ref().subcols(k, keep));
-        self.mv.as_mut().subcols_mut(0, keep).copy_from(mt.as_ref().subcols(k, keep));
+        self.v
+            .as_mut()
+            .subcols_mut(0, keep)
+            .copy_from(t.as_ref().subcols(k, keep));
+        self.mv
+            .as_mut()
+            .subcols_mut(0, keep)
+            .copy_from(mt.as_ref().subcols(k, keep));
         self.v.as_mut().subcols_mut(keep, b).copy_from(&q);
         self.mv.as_mut().subcols_mut(keep, b).copy_from(&mq);
         self.h.fill(0.0);
         for i in 0..keep {
             self.h[(i, i)] = theta[k + i];
         }
-        self.h.as_mut().submatrix_mut(keep, 0, b, keep).copy_from(sy.as_ref().subcols(k, keep));
+        self.h
+            .as_mut()
+            .submatrix_mut(keep, 0, b, keep)
+            .copy_from(sy.as_ref().subcols(k, keep));
         self.m = keep;
     }
 }
@@ -296,7 +361,12 @@ fn scale_col(mut w: MatMut<'_, f64>, mut mw: MatMut<'_, f64>, j: usize, s: f64) 
 }
 
 /// Column j of the block against the already orthonormal columns 0..j (M̄-inner product, MGS).
-fn intra_block_project(mut w: MatMut<'_, f64>, mut mw: MatMut<'_, f64>, j: usize, mut bb: Option<MatMut<'_, f64>>) {
+fn intra_block_project(
+    mut w: MatMut<'_, f64>,
+    mut mw: MatMut<'_, f64>,
+    j: usize,
+    mut bb: Option<MatMut<'_, f64>>,
+) {
     for i in 0..j {
         let r = mw.rb().col(i).transpose() * w.rb().col(j);
         if let Some(bb) = bb.as_mut() {

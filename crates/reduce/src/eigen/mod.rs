@@ -21,6 +21,7 @@ mod cluster;
 mod dense;
 mod jacobi;
 mod krylov_schur;
+mod ordering;
 mod pencil;
 pub mod rigid;
 mod rng;
@@ -309,7 +310,8 @@ pub fn clamped_modes(
     let n = m_s.nrows();
     if fixed_nodes.is_empty() {
         return Err(EigenError::Option(
-            "clamped_modes needs at least one fixed node (use free_free_modes for a free body)".into(),
+            "clamped_modes needs at least one fixed node (use free_free_modes for a free body)"
+                .into(),
         ));
     }
     let reduction = clamp::Reduction::new(n, fixed_nodes)?;
@@ -336,7 +338,11 @@ fn validate(
     let n = m_s.nrows();
     if m_s.ncols() != n {
         return Err(EigenError::Shape {
-            what: format!("the scalar mass matrix M_s is {}×{}, it must be square (n×n)", n, m_s.ncols()),
+            what: format!(
+                "the scalar mass matrix M_s is {}×{}, it must be square (n×n)",
+                n,
+                m_s.ncols()
+            ),
         });
     }
     if k.nrows() != 3 * n || k.ncols() != 3 * n {
@@ -353,7 +359,9 @@ fn validate(
         });
     }
     if n == 0 {
-        return Err(EigenError::Shape { what: "the matrices are empty (no nodes)".into() });
+        return Err(EigenError::Shape {
+            what: "the matrices are empty (no nodes)".into(),
+        });
     }
     pencil::check_finite(k, "the stiffness matrix K")?;
     pencil::check_finite(m_s, "the scalar mass matrix M_s")?;
@@ -362,10 +370,16 @@ fn validate(
         return Err(EigenError::Option("n_modes must be at least 1".into()));
     }
     if !(opts.tol > 0.0 && opts.tol < 1.0) {
-        return Err(EigenError::Option(format!("tol must be in (0, 1), got {}", opts.tol)));
+        return Err(EigenError::Option(format!(
+            "tol must be in (0, 1), got {}",
+            opts.tol
+        )));
     }
     if opts.block_size == 0 || opts.block_size > 64 {
-        return Err(EigenError::Option(format!("block_size must be in 1..=64, got {}", opts.block_size)));
+        return Err(EigenError::Option(format!(
+            "block_size must be in 1..=64, got {}",
+            opts.block_size
+        )));
     }
     if let Some(s) = opts.shift {
         if !s.is_finite() {
@@ -373,7 +387,9 @@ fn validate(
         }
     }
     if !(opts.cluster_tol >= 0.0 && opts.rigid_tol > 0.0 && opts.rigid_tol < 1.0) {
-        return Err(EigenError::Option("cluster_tol must be >= 0 and rigid_tol in (0, 1)".into()));
+        return Err(EigenError::Option(
+            "cluster_tol must be >= 0 and rigid_tol in (0, 1)".into(),
+        ));
     }
     Ok(())
 }
@@ -391,17 +407,37 @@ fn solve(
     opts: &EigenOptions,
     t0: Instant,
 ) -> Result<Eigenmodes, EigenError> {
-    let par = if opts.threads == 1 { faer::Par::Seq } else { faer::Par::rayon(opts.threads) };
+    let par = if opts.threads == 1 {
+        faer::Par::Seq
+    } else {
+        faer::Par::rayon(opts.threads)
+    };
     let dofs = pencil.dofs();
     let n_rigid = if problem == Problem::FreeFree { 6 } else { 0 };
     // rigid modes + wanted + one look-ahead to see the gap at the cut
     let mut nev = n_rigid + opts.n_modes + 1;
     if n_rigid + opts.n_modes > dofs {
-        return Err(EigenError::TooFewDofs { wanted: n_rigid + opts.n_modes, dofs });
+        return Err(EigenError::TooFewDofs {
+            wanted: n_rigid + opts.n_modes,
+            dofs,
+        });
     }
     nev = nev.min(dofs);
-    let mut stats = EigenStats { shift: sigma, dofs, block_size: opts.block_size, ..Default::default() };
-    report(opts, EigenProgress { phase: EigenPhase::Factorising, iteration: 0, converged: 0, wanted: nev });
+    let mut stats = EigenStats {
+        shift: sigma,
+        dofs,
+        block_size: opts.block_size,
+        ..Default::default()
+    };
+    report(
+        opts,
+        EigenProgress {
+            phase: EigenPhase::Factorising,
+            iteration: 0,
+            converged: 0,
+            wanted: nev,
+        },
+    );
 
     let window = KrylovSchur::window_for(nev, opts.block_size);
     let noise_scale = pencil.diagonal_ratio_max();
@@ -428,27 +464,53 @@ fn solve(
         })?),
     };
 
-    let params = KsParams { block: opts.block_size, tol: opts.tol, max_restarts: opts.max_restarts, par };
-    let mut ks = si.as_ref().map(|si| KrylovSchur::new(si, pencil, params, dofs, window));
+    // thin (3n × b) block products are memory-bound: faer's threads only added synchronisation
+    // cost there (measured 5.2 s → 0.8 s of orthogonalisation at 53k DOF), so they run sequentially
+    let params = KsParams {
+        block: opts.block_size,
+        tol: opts.tol,
+        max_restarts: opts.max_restarts,
+        par: faer::Par::Seq,
+    };
+    let mut ks = si
+        .as_ref()
+        .map(|si| KrylovSchur::new(si, pencil, params, dofs, window));
     loop {
-        let ritz = match (&mut ks, &dense_all) {
-            (Some(ks), _) => {
-                ks.run(nev, &mut stats, &|it, conv| {
-                    report(opts, EigenProgress { phase: EigenPhase::Iterating, iteration: it, converged: conv, wanted: nev })
-                })?;
-        report(opts, EigenProgress { phase: EigenPhase::Finalising, iteration: stats.restarts, converged: nev, wanted: nev });
-                let tf = Instant::now();
-                let ritz = dense::rayleigh_ritz(pencil, ks.locked(nev), par)?;
-                stats.finalise_seconds += tf.elapsed().as_secs_f64();
-                ritz
-            }
-            (None, Some(all)) => dense::Ritz {
+        let ritz = if let Some(ks) = ks.as_mut() {
+            ks.run(nev, &mut stats, &|it, conv| {
+                report(
+                    opts,
+                    EigenProgress {
+                        phase: EigenPhase::Iterating,
+                        iteration: it,
+                        converged: conv,
+                        wanted: nev,
+                    },
+                )
+            })?;
+            report(
+                opts,
+                EigenProgress {
+                    phase: EigenPhase::Finalising,
+                    iteration: stats.restarts,
+                    converged: nev,
+                    wanted: nev,
+                },
+            );
+            let tf = Instant::now();
+            let ritz = dense::rayleigh_ritz(pencil, ks.locked(nev), par)?;
+            stats.finalise_seconds += tf.elapsed().as_secs_f64();
+            ritz
+        } else {
+            let all = dense_all
+                .as_ref()
+                .expect("no Krylov iteration means the dense solution exists");
+            dense::Ritz {
                 eigenvalues: all.eigenvalues[..nev].to_vec(),
                 vectors: all.vectors.as_ref().subcols(0, nev).to_owned(),
                 residuals: all.residuals[..nev].to_vec(),
                 rigid_residuals: all.rigid_residuals[..nev].to_vec(),
-            },
-            (None, None) => unreachable!("either the Krylov iteration or the dense solution exists"),
+            }
         };
         // rigid classification
         let n_zero = rigid::count_rigid(&ritz.eigenvalues, opts.rigid_tol, noise_scale);
@@ -471,18 +533,13 @@ fn solve(
         };
         let cut = n_skip + opts.n_modes;
         match cluster::cut_after_cluster(&ritz.eigenvalues, cut, opts.cluster_tol) {
-            cluster::Cut::At(end) if end <= dofs => {
-                stats.total_seconds = t0.elapsed().as_secs_f64();
-                return Ok(finish(ritz, n_skip, end, opts.n_modes, stats));
-            }
             cluster::Cut::At(end) => {
-                // the cluster extends to the whole space: keep what exists
-                let end = end.min(dofs);
                 stats.total_seconds = t0.elapsed().as_secs_f64();
                 return Ok(finish(ritz, n_skip, end, opts.n_modes, stats));
             }
             cluster::Cut::NeedMore(more) => {
                 if nev >= dofs {
+                    // the cluster reaches the end of the whole space: keep all
                     stats.total_seconds = t0.elapsed().as_secs_f64();
                     return Ok(finish(ritz, n_skip, dofs, opts.n_modes, stats));
                 }
@@ -492,7 +549,13 @@ fn solve(
     }
 }
 
-fn finish(ritz: dense::Ritz, n_skip: usize, end: usize, n_modes: usize, stats: EigenStats) -> Eigenmodes {
+fn finish(
+    ritz: dense::Ritz,
+    n_skip: usize,
+    end: usize,
+    n_modes: usize,
+    stats: EigenStats,
+) -> Eigenmodes {
     let m = end - n_skip;
     let vectors = ritz.vectors.as_ref().subcols(n_skip, m).to_owned();
     Eigenmodes {

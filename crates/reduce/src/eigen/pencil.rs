@@ -1,7 +1,7 @@
 //! The matrix pencil (K̄, M̄ = M_s ⊗ I₃): products, the shifted matrix K̄ − σM̄ and the node graph.
 
-use faer::sparse::{SparseColMat, SymbolicSparseColMat};
 use faer::reborrow::ReborrowMut;
+use faer::sparse::{SparseColMat, SymbolicSparseColMat};
 use faer::{MatMut, MatRef};
 
 use super::EigenError;
@@ -54,7 +54,6 @@ impl<'a> Pencil<'a> {
                 let vals = m.val_of_col(a);
                 let (mut s0, mut s1, mut s2) = (0.0, 0.0, 0.0);
                 for (&b, &v) in rows.iter().zip(vals) {
-                    let b = b;
                     s0 += v * xc[3 * b];
                     s1 += v * xc[3 * b + 1];
                     s2 += v * xc[3 * b + 2];
@@ -98,7 +97,6 @@ impl<'a> Pencil<'a> {
             buf.clear();
             let (a, c) = (j / 3, j % 3);
             for (&r, &v) in k.row_idx_of_col_raw(j).iter().zip(k.val_of_col(j)) {
-                let r = r;
                 if r >= j {
                     buf.push((r, v));
                 }
@@ -163,12 +161,21 @@ impl<'a> Pencil<'a> {
     }
 }
 
-fn symmetrise_pattern(n: usize, col_ptr: &[usize], row_idx: &[usize]) -> SymbolicSparseColMat<usize> {
-    let mut cols: Vec<Vec<usize>> = (0..n).map(|a| row_idx[col_ptr[a]..col_ptr[a + 1]].to_vec()).collect();
+fn symmetrise_pattern(
+    n: usize,
+    col_ptr: &[usize],
+    row_idx: &[usize],
+) -> SymbolicSparseColMat<usize> {
+    let mut cols: Vec<Vec<usize>> = (0..n)
+        .map(|a| row_idx[col_ptr[a]..col_ptr[a + 1]].to_vec())
+        .collect();
     let mut needs = false;
     for a in 0..n {
         for &b in &row_idx[col_ptr[a]..col_ptr[a + 1]] {
-            if row_idx[col_ptr[b]..col_ptr[b + 1]].binary_search(&a).is_err() {
+            if row_idx[col_ptr[b]..col_ptr[b + 1]]
+                .binary_search(&a)
+                .is_err()
+            {
                 cols[b].push(a);
                 needs = true;
             }
@@ -199,12 +206,19 @@ fn diag_entry(a: &SparseColMat<usize, f64>, j: usize) -> f64 {
 }
 
 /// Checks that every stored value is finite; names the matrix and the entry otherwise.
-pub(crate) fn check_finite(a: &SparseColMat<usize, f64>, name: &'static str) -> Result<(), EigenError> {
+pub(crate) fn check_finite(
+    a: &SparseColMat<usize, f64>,
+    name: &'static str,
+) -> Result<(), EigenError> {
     let a = a.as_ref();
     for j in 0..a.ncols() {
         for (&r, &v) in a.row_idx_of_col_raw(j).iter().zip(a.val_of_col(j)) {
             if !v.is_finite() {
-                return Err(EigenError::NonFinite { matrix: name, row: r, col: j });
+                return Err(EigenError::NonFinite {
+                    matrix: name,
+                    row: r,
+                    col: j,
+                });
             }
         }
     }

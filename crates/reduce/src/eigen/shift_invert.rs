@@ -4,10 +4,11 @@ use std::time::Instant;
 
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::cholesky::llt::factor::LltRegularization;
-use faer::sparse::linalg::cholesky::{
-    factorize_symbolic_cholesky, CholeskySymbolicParams, LltRef, SymbolicCholesky, SymmetricOrdering,
-};
 use faer::sparse::linalg::amd;
+use faer::sparse::linalg::cholesky::{
+    factorize_symbolic_cholesky, CholeskySymbolicParams, LltRef, SymbolicCholesky,
+    SymmetricOrdering,
+};
 use faer::{Conj, MatMut, Par, Side};
 
 use super::pencil::Pencil;
@@ -22,6 +23,9 @@ pub enum Ordering {
     NodeAmd,
     /// faer's AMD on the full 3n×3n pattern.
     DofAmd,
+    /// Nested dissection (recursive BFS level-structure bisection) of the node graph, AMD on
+    /// the leaves, expanded to the 3 DOFs of each node.
+    NestedDissection,
 }
 
 /// Why the factorisation failed.
@@ -64,9 +68,21 @@ impl ShiftInvert {
                 // the borrow lives as long as node_perm
                 SymmetricOrdering::Custom(p)
             }
+            Ordering::NestedDissection => {
+                node_perm = expand_to_dofs(&super::ordering::nested_dissection(
+                    pencil.node_graph().as_ref(),
+                )?);
+                let (fwd, inv) = &node_perm;
+                SymmetricOrdering::Custom(faer::perm::PermRef::new_checked(fwd, inv, nd))
+            }
         };
-        let symbolic = factorize_symbolic_cholesky(a.symbolic(), Side::Lower, ord, CholeskySymbolicParams::default())
-            .map_err(|e| FactorError::Faer(format!("{e:?}")))?;
+        let symbolic = factorize_symbolic_cholesky(
+            a.symbolic(),
+            Side::Lower,
+            ord,
+            CholeskySymbolicParams::default(),
+        )
+        .map_err(|e| FactorError::Faer(format!("{e:?}")))?;
         stats.symbolic_seconds += t.elapsed().as_secs_f64();
 
         let t = Instant::now();
@@ -76,7 +92,8 @@ impl ShiftInvert {
             .map_err(|_| FactorError::Faer("out of memory for the Cholesky factor".into()))?;
         values.resize(symbolic.len_val(), 0.0);
         let req = symbolic.factorize_numeric_llt_scratch::<f64>(par, Default::default());
-        let mut mem = MemBuffer::try_new(req).map_err(|_| FactorError::Faer("out of memory (scratch)".into()))?;
+        let mut mem = MemBuffer::try_new(req)
+            .map_err(|_| FactorError::Faer("out of memory (scratch)".into()))?;
         symbolic
             .factorize_numeric_llt(
                 &mut values,
@@ -93,18 +110,26 @@ impl ShiftInvert {
         if values.iter().any(|v| !v.is_finite()) {
             return Err(FactorError::NotPositiveDefinite);
         }
-        Ok(Self { symbolic, values, par })
+        Ok(Self {
+            symbolic,
+            values,
+            par,
+        })
     }
 
     /// rhs ← (K̄ − σM̄)⁻¹ rhs for a block of right-hand sides.
     pub(crate) fn solve_in_place(&self, rhs: MatMut<'_, f64>) {
+        self.solve_seq(rhs, self.par);
+    }
+
+    fn solve_seq(&self, rhs: MatMut<'_, f64>, par: Par) {
         let k = rhs.ncols();
-        let req = self.symbolic.solve_in_place_scratch::<f64>(k, self.par);
+        let req = self.symbolic.solve_in_place_scratch::<f64>(k, par);
         let mut mem = MemBuffer::new(req);
         LltRef::new(&self.symbolic, &self.values).solve_in_place_with_conj(
             Conj::No,
             rhs,
-            self.par,
+            par,
             MemStack::new(&mut mem),
         );
     }
@@ -119,15 +144,27 @@ fn node_amd(pencil: &Pencil) -> Result<(Vec<usize>, Vec<usize>), FactorError> {
     let nnz = g.compute_nnz();
     let mut mem = MemBuffer::try_new(amd::order_scratch::<usize>(n, nnz))
         .map_err(|_| FactorError::Faer("out of memory (ordering)".into()))?;
-    amd::order(&mut fwd, &mut inv, g.as_ref(), amd::Control::default(), MemStack::new(&mut mem))
-        .map_err(|e| FactorError::Faer(format!("{e:?}")))?;
+    amd::order(
+        &mut fwd,
+        &mut inv,
+        g.as_ref(),
+        amd::Control::default(),
+        MemStack::new(&mut mem),
+    )
+    .map_err(|e| FactorError::Faer(format!("{e:?}")))?;
+    Ok(expand_to_dofs(&fwd))
+}
+
+/// Node permutation (`fwd[k]` = k-th node) to (forward, inverse) DOF permutations.
+fn expand_to_dofs(fwd: &[usize]) -> (Vec<usize>, Vec<usize>) {
+    let n = fwd.len();
     let mut fwd3 = vec![0usize; 3 * n];
     let mut inv3 = vec![0usize; 3 * n];
-    for i in 0..n {
+    for (k, &node) in fwd.iter().enumerate() {
         for c in 0..3 {
-            fwd3[3 * i + c] = 3 * fwd[i] + c;
-            inv3[3 * i + c] = 3 * inv[i] + c;
+            fwd3[3 * k + c] = 3 * node + c;
+            inv3[3 * node + c] = 3 * k + c;
         }
     }
-    Ok((fwd3, inv3))
+    (fwd3, inv3)
 }

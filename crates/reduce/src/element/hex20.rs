@@ -38,11 +38,7 @@ pub fn shape(xi: [f64; 3], n: &mut [f64]) {
         n[i] = match c.iter().position(|&v| v == 0.0) {
             None => {
                 let s = xi[0] * c[0] + xi[1] * c[1] + xi[2] * c[2] - 2.0;
-                0.125
-                    * (1.0 + xi[0] * c[0])
-                    * (1.0 + xi[1] * c[1])
-                    * (1.0 + xi[2] * c[2])
-                    * s
+                0.125 * (1.0 + xi[0] * c[0]) * (1.0 + xi[1] * c[1]) * (1.0 + xi[2] * c[2]) * s
             }
             Some(d) => {
                 let (p, q) = ((d + 1) % 3, (d + 2) % 3);
@@ -57,11 +53,7 @@ pub fn gradients(xi: [f64; 3], dn: &mut [[f64; 3]]) {
     for (i, c) in REFERENCE_NODES.iter().enumerate() {
         dn[i] = match c.iter().position(|&v| v == 0.0) {
             None => {
-                let f = [
-                    1.0 + xi[0] * c[0],
-                    1.0 + xi[1] * c[1],
-                    1.0 + xi[2] * c[2],
-                ];
+                let f = [1.0 + xi[0] * c[0], 1.0 + xi[1] * c[1], 1.0 + xi[2] * c[2]];
                 let s = xi[0] * c[0] + xi[1] * c[1] + xi[2] * c[2] - 2.0;
                 let mut g = [0.0; 3];
                 for (d, gd) in g.iter_mut().enumerate() {

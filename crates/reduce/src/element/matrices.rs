@@ -99,7 +99,8 @@ fn jacobian(coords: &[[f64; 3]], dn: &[[f64; 3]]) -> [[f64; 3]; 3] {
 }
 
 fn det3(j: &[[f64; 3]; 3]) -> f64 {
-    j[0][0] * (j[1][1] * j[2][2] - j[1][2] * j[2][1]) - j[0][1] * (j[1][0] * j[2][2] - j[1][2] * j[2][0])
+    j[0][0] * (j[1][1] * j[2][2] - j[1][2] * j[2][1])
+        - j[0][1] * (j[1][0] * j[2][2] - j[1][2] * j[2][0])
         + j[0][2] * (j[1][0] * j[2][1] - j[1][1] * j[2][0])
 }
 
@@ -112,7 +113,11 @@ fn checked_det(
 ) -> Result<f64, JacobianError> {
     let det = det3(j);
     let scaled = det.abs() * family.reference_volume;
-    let problem = if !(scaled > DEGENERACY_TOLERANCE * size.powi(3)) || !size.is_finite() {
+    let degenerate = match scaled.partial_cmp(&(DEGENERACY_TOLERANCE * size.powi(3))) {
+        Some(std::cmp::Ordering::Greater) => !size.is_finite(),
+        _ => true, // too small, or NaN
+    };
+    let problem = if degenerate {
         Some(JacobianProblem::Degenerate)
     } else if det < 0.0 {
         Some(JacobianProblem::Inverted)
@@ -237,37 +242,40 @@ fn stiffness_into(
         let (wl, wm) = (wd * lambda, wd * mu);
         for a in 0..k {
             let ga = out.gradients[a];
-            for b in a..k {
+            let la = [wl * ga[0], wl * ga[1], wl * ga[2]];
+            let ma = [wm * ga[0], wm * ga[1], wm * ga[2]];
+            // diagonal block in a form that is exactly symmetric: (λ+μ) gᵢgⱼ + μ|g|² δᵢⱼ
+            let wlm = wl + wm;
+            let dot = wm * (ga[0] * ga[0] + ga[1] * ga[1] + ga[2] * ga[2]);
+            for i in 0..3 {
+                let row = (3 * a + i) * nd + 3 * a;
+                let dst = &mut out.stiffness[row..row + 3];
+                for j in 0..3 {
+                    dst[j] += wlm * (ga[i] * ga[j]);
+                }
+                dst[i] += dot;
+            }
+            for b in a + 1..k {
                 let gb = out.gradients[b];
-                let dot = wm * (ga[0] * gb[0] + ga[1] * gb[1] + ga[2] * gb[2]);
+                let dot = ma[0] * gb[0] + ma[1] * gb[1] + ma[2] * gb[2];
                 for i in 0..3 {
                     let row = (3 * a + i) * nd + 3 * b;
-                    // diagonal blocks: upper half only, mirrored below
-                    let first = if a == b { i } else { 0 };
-                    for jj in first..3 {
-                        let mut v = wl * ga[i] * gb[jj] + wm * ga[jj] * gb[i];
-                        if i == jj {
-                            v += dot;
-                        }
-                        out.stiffness[row + jj] += v;
+                    let dst = &mut out.stiffness[row..row + 3];
+                    for j in 0..3 {
+                        dst[j] += la[i] * gb[j] + ma[j] * gb[i];
                     }
+                    dst[i] += dot;
                 }
             }
         }
     }
-    // mirror the upper triangle into the lower one, K[(b,j),(a,i)] = K[(a,i),(b,j)]: the
-    // stored matrix is exactly symmetric
+    // mirror the upper block triangle into the lower one, K[(b,j),(a,i)] = K[(a,i),(b,j)]
     for a in 0..k {
-        for i in 0..3 {
-            for jj in i + 1..3 {
-                out.stiffness[(3 * a + jj) * nd + 3 * a + i] = out.stiffness[(3 * a + i) * nd + 3 * a + jj];
-            }
-        }
         for b in a + 1..k {
             for i in 0..3 {
-                for jj in 0..3 {
-                    out.stiffness[(3 * b + jj) * nd + 3 * a + i] =
-                        out.stiffness[(3 * a + i) * nd + 3 * b + jj];
+                for j in 0..3 {
+                    out.stiffness[(3 * b + j) * nd + 3 * a + i] =
+                        out.stiffness[(3 * a + i) * nd + 3 * b + j];
                 }
             }
         }

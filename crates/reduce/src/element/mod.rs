@@ -2,8 +2,22 @@
 //! gradients, quadrature rules, and the element mass and stiffness matrices.
 //!
 //! Every family is isoparametric: the geometry is interpolated with the same shape functions as
-//! the displacement, so curved (non-midpoint) edge nodes of quadratic elements are supported.
-//! What each rule integrates exactly is documented in the family's module.
+//! the displacement, so curved (non-midpoint) edge nodes of quadratic elements (tet10, hex20,
+//! hex27, wedge15) are supported; det J is then checked at every quadrature point of both rules.
+//! What each rule integrates exactly is documented in the family's module; in short, with full
+//! integration everywhere:
+//!
+//! | family | mass rule | stiffness rule | exact for |
+//! |---|---|---|---|
+//! | tet4 | 4 pt (deg 2) | 1 pt | every tet4 |
+//! | tet10 | 14 pt (deg 5) | 4 pt (deg 2) | straight-sided; total mass also curved |
+//! | hex8 | 3×3×3 | 2×2×2 | mass: every hex8; stiffness: parallelepipeds |
+//! | hex20, hex27 | 3×3×3 | 3×3×3 | parallelepipeds; total mass any geometry |
+//! | wedge6 | tri 7 pt × 3 | tri 3 pt × 2 | mass: every wedge6; stiffness: affine prisms |
+//! | wedge15 | tri 7 pt × 3 | tri 7 pt × 3 | affine prisms; total mass any geometry |
+//!
+//! On non-affine geometry the stiffness integrand is rational and no rule is exact; all families
+//! still pass the patch test there (see `tests/element_patch.rs`).
 
 pub mod hex20;
 pub mod hex27;

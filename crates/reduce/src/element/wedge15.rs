@@ -3,8 +3,9 @@
 //! 11:(2,5) 12:(3,4) 13:(3,5) 14:(4,5).
 //!
 //! Quadrature: 7-point degree-5 triangle rule × 3 Gauss points in ζ for mass and stiffness:
-//! the stiffness is exact on affine prisms, the mass nearly so (NᵢNⱼ has triangle degree 4 and
-//! ζ-degree 4); the total mass ρ∫det J is exact on affine prisms.
+//! the stiffness is exact on affine prisms; the mass matrix entries (NᵢNⱼ of triangle degree 4,
+//! ζ-degree 4) are exact on affine prisms; the total mass ρ∫det J is exact for any wedge15
+//! geometry, curved included (det J has triangle degree ≤ 4 and ζ-degree ≤ 5).
 
 use super::quadrature::{wedge_rule, QuadratureRule};
 use super::wedge6::triangle;

@@ -15,7 +15,9 @@ pub struct Lcg(u64);
 
 impl Lcg {
     pub fn new(seed: u64) -> Lcg {
-        Lcg(seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407))
+        Lcg(seed
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407))
     }
     pub fn next(&mut self) -> f64 {
         self.0 = self
@@ -47,7 +49,10 @@ pub fn corner_weights(kind: ElementKind) -> Vec<Vec<(usize, f64)>> {
         .iter()
         .map(|xi| {
             lin.shape(*xi, &mut n);
-            (0..kc).filter(|&c| n[c].abs() > 1e-12).map(|c| (c, n[c])).collect()
+            (0..kc)
+                .filter(|&c| n[c].abs() > 1e-12)
+                .map(|c| (c, n[c]))
+                .collect()
         })
         .collect()
 }
@@ -91,7 +96,11 @@ pub fn distorted_element(kind: ElementKind, seed: u64, warp: f64, bend: f64) -> 
     let mut a = [[0.0; 3]; 3];
     for (i, row) in a.iter_mut().enumerate() {
         for (j, v) in row.iter_mut().enumerate() {
-            *v = if i == j { 1.0 + 0.3 * r.next() } else { 0.25 * r.next() };
+            *v = if i == j {
+                1.0 + 0.3 * r.next()
+            } else {
+                0.25 * r.next()
+            };
         }
     }
     let shift = [r.next(), r.next(), r.next()];
@@ -136,12 +145,33 @@ fn cube_cells(kind: ElementKind) -> Vec<Vec<[usize; 3]>> {
             [0, 1, 1],
         ]],
         ElementKind::Wedge6 => vec![
-            vec![[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 0, 1], [1, 0, 1], [1, 1, 1]],
-            vec![[0, 0, 0], [1, 1, 0], [0, 1, 0], [0, 0, 1], [1, 1, 1], [0, 1, 1]],
+            vec![
+                [0, 0, 0],
+                [1, 0, 0],
+                [1, 1, 0],
+                [0, 0, 1],
+                [1, 0, 1],
+                [1, 1, 1],
+            ],
+            vec![
+                [0, 0, 0],
+                [1, 1, 0],
+                [0, 1, 0],
+                [0, 0, 1],
+                [1, 1, 1],
+                [0, 1, 1],
+            ],
         ],
         ElementKind::Tet4 => {
             // Kuhn (Freudenthal) split: one tet per axis permutation, conforming across cubes.
-            let perms = [[0, 1, 2], [0, 2, 1], [1, 0, 2], [1, 2, 0], [2, 0, 1], [2, 1, 0]];
+            let perms = [
+                [0, 1, 2],
+                [0, 2, 1],
+                [1, 0, 2],
+                [1, 2, 0],
+                [2, 0, 1],
+                [2, 1, 0],
+            ];
             perms
                 .iter()
                 .map(|p| {
@@ -180,7 +210,11 @@ pub fn box_mesh(
     bend: Option<&dyn Fn([f64; 3]) -> [f64; 3]>,
 ) -> Mesh {
     let [nx, ny, nz] = cells;
-    let h = [size[0] / nx as f64, size[1] / ny as f64, size[2] / nz as f64];
+    let h = [
+        size[0] / nx as f64,
+        size[1] / ny as f64,
+        size[2] / nz as f64,
+    ];
     let vid = |i: usize, j: usize, k: usize| (k * (ny + 1) + j) * (nx + 1) + i;
     let mut rng = Lcg::new(seed);
     let mut nodes = Vec::with_capacity((nx + 1) * (ny + 1) * (nz + 1));
@@ -390,12 +424,18 @@ pub fn det_j(kind: ElementKind, coords: &[[f64; 3]], xi: [f64; 3]) -> f64 {
             }
         }
     }
-    j[0][0] * (j[1][1] * j[2][2] - j[1][2] * j[2][1]) - j[0][1] * (j[1][0] * j[2][2] - j[1][2] * j[2][0])
+    j[0][0] * (j[1][1] * j[2][2] - j[1][2] * j[2][1])
+        - j[0][1] * (j[1][0] * j[2][2] - j[1][2] * j[2][0])
         + j[0][2] * (j[1][0] * j[2][1] - j[1][1] * j[2][0])
 }
 
 /// A one-element mesh (region `region`, element tag `tag`).
-pub fn single_element_mesh(kind: ElementKind, coords: Vec<[f64; 3]>, region: &str, tag: i64) -> Mesh {
+pub fn single_element_mesh(
+    kind: ElementKind,
+    coords: Vec<[f64; 3]>,
+    region: &str,
+    tag: i64,
+) -> Mesh {
     let n = coords.len();
     Mesh {
         nodes: coords,
