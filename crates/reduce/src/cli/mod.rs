@@ -130,7 +130,7 @@ fn summary(req: &ReduceRequest, out: &ReduceOutcome) -> String {
         "volume / mass",
         format!("{:.6e} m³ / {:.6e} kg", out.volume, out.mass),
     );
-    t.row("K̄ non-zeros", out.stiffness_nnz.to_string());
+    t.row("stiffness non-zeros", out.stiffness_nnz.to_string());
     let basis = match &req.fix {
         Some(s) => format!("clamped at node set '{s}'"),
         None => format!(
