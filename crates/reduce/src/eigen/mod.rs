@@ -103,7 +103,7 @@ impl Default for EigenOptions<'_> {
             block_size: 4,
             cluster_tol: 1e-8,
             rigid_tol: 1e-6,
-            ordering: Ordering::NodeAmd,
+            ordering: Ordering::Auto,
             progress: None,
         }
     }

@@ -1,8 +1,9 @@
 //! Nested-dissection fill-reducing ordering of the node graph (purely graph based).
 //!
-//! Recursive bisection: a BFS level structure from a pseudo-peripheral node, a level near the
-//! median (the thinnest one in a balanced window) taken as the vertex separator, refined by
-//! moving separator nodes that touch only one side into that side. Parts are numbered first,
+//! Recursive bisection: BFS level structures from a pseudo-peripheral node and then from the whole
+//! far level (flatter fronts); the thinnest level in a balanced window is chosen, and the
+//! separator is a minimum vertex cover (König) of the edges between it and a neighbouring level,
+//! which is never wider than the level itself. Parts are numbered first,
 //! the separator last; leaves of at most [`LEAF_NODES`] nodes are ordered with AMD.
 //! Deterministic; each recursion level costs O(nnz), so O(nnz log n) overall.
 
@@ -18,10 +19,15 @@ const LEAF_NODES: usize = 128;
 /// Most BFS passes spent looking for a pseudo-peripheral start node.
 const PERIPHERAL_PASSES: usize = 6;
 
+/// BFS passes started from the whole far level of the previous pass.
+const FAR_LEVEL_PASSES: usize = 3;
+
 /// Each side of a bisection keeps at least this fraction of the subgraph's nodes.
 const MIN_SIDE_FRACTION: f64 = 0.35;
 
 const UNSEEN: usize = usize::MAX;
+const SEPARATOR: usize = usize::MAX - 1;
+const NONE: usize = usize::MAX;
 
 /// Nested-dissection order of a symmetric graph (CSC of both triangles; diagonal allowed).
 /// Returns `fwd` with `fwd[k]` = the node eliminated k-th.
@@ -96,11 +102,13 @@ struct Split {
     sep: Vec<usize>,
 }
 
-/// BFS inside region `id`: returns the visit order and level starts (`levels[l]..levels[l+1]`).
-fn bfs(g: &Graph<'_>, start: usize, id: usize, w: &mut Work) -> (Vec<usize>, Vec<usize>) {
-    let mut visit = vec![start];
+/// BFS inside region `id` from the level-0 set `starts`: returns the visit order and level starts (`levels[l]..levels[l+1]`).
+fn bfs(g: &Graph<'_>, starts: &[usize], id: usize, w: &mut Work) -> (Vec<usize>, Vec<usize>) {
+    let mut visit = starts.to_vec();
     let mut levels = vec![0];
-    w.dist[start] = 0;
+    for &s in starts {
+        w.dist[s] = 0;
+    }
     let mut head = 0;
     let mut level = 0;
     while head < visit.len() {
@@ -129,7 +137,7 @@ fn clear(visit: &[usize], w: &mut Work) {
 
 /// Level-structure bisection of `verts` (region `id`), or `None` if it is too shallow to split.
 fn bisect(g: &Graph<'_>, verts: &[usize], id: usize, w: &mut Work) -> Option<Split> {
-    let (mut visit, mut levels) = bfs(g, verts[0], id, w);
+    let (mut visit, mut levels) = bfs(g, &verts[..1], id, w);
     if visit.len() < verts.len() {
         // disconnected: one component against the rest, no separator needed
         let b: Vec<usize> = verts
@@ -145,31 +153,185 @@ fn bisect(g: &Graph<'_>, verts: &[usize], id: usize, w: &mut Work) -> Option<Spl
         });
     }
     // pseudo-peripheral start: restart from a min-degree node of the last level while the
-    // eccentricity grows
-    for _ in 0..PERIPHERAL_PASSES {
+    // eccentricity grows; then also try the whole far level as the start set (flatter fronts).
+    // Keep the level structure with the thinnest balanced separator level.
+    let width = |c: Option<(usize, usize)>| c.map_or(usize::MAX, |c| c.1);
+    let mut starts = verts[..1].to_vec();
+    let mut best = (choose_level(&levels), starts.clone());
+    for pass in 0..=PERIPHERAL_PASSES {
         let last = &visit[levels[levels.len() - 2]..];
-        let degree = |v: usize| g.ptr[v + 1] - g.ptr[v];
-        let start = *last
-            .iter()
-            .min_by_key(|&&v| (degree(v), v))
-            .expect("a BFS level is never empty");
+        let next = if pass < PERIPHERAL_PASSES {
+            let degree = |v: usize| g.ptr[v + 1] - g.ptr[v];
+            vec![*last
+                .iter()
+                .min_by_key(|&&v| (degree(v), v))
+                .expect("a BFS level is never empty")]
+        } else {
+            last.to_vec()
+        };
         clear(&visit, w);
-        let (v2, l2) = bfs(g, start, id, w);
+        let (v2, l2) = bfs(g, &next, id, w);
         let grew = l2.len() > levels.len();
-        visit = v2;
-        levels = l2;
-        if !grew {
+        (visit, levels, starts) = (v2, l2, next);
+        let cand = choose_level(&levels);
+        if width(cand) < width(best.0) {
+            best = (cand, starts.clone());
+        }
+        if !grew && pass < PERIPHERAL_PASSES {
+            // a few more passes, each from the far level of the previous one
+            for _ in 0..FAR_LEVEL_PASSES {
+                let last = visit[levels[levels.len() - 2]..].to_vec();
+                clear(&visit, w);
+                let (v2, l2) = bfs(g, &last, id, w);
+                (visit, levels, starts) = (v2, l2, last);
+                let cand = choose_level(&levels);
+                if width(cand) < width(best.0) {
+                    best = (cand, starts.clone());
+                }
+            }
             break;
         }
     }
-    let height = levels.len() - 1;
-    if height < 3 {
+    let Some((m, _)) = best.0 else {
         clear(&visit, w);
         return None;
+    };
+    if starts != best.1 {
+        clear(&visit, w);
+        (visit, levels) = bfs(g, &best.1, id, w);
     }
-    let total = visit.len();
+    // narrow the wide separator: a minimum vertex cover of the edges between two consecutive
+    // levels separates everything up to the lower level from everything beyond the upper one
+    let level = |l: usize| &visit[levels[l]..levels[l + 1]];
+    let mut pick: Option<(usize, Vec<usize>)> = None;
+    for lower in [m - 1, m] {
+        let cover = min_vertex_cover(g, level(lower), level(lower + 1), id, w);
+        if pick.as_ref().is_none_or(|(_, c)| cover.len() < c.len()) {
+            pick = Some((lower, cover));
+        }
+    }
+    let (lower, cover) = pick.expect("level m always has a successor");
+    for &v in &cover {
+        w.dist[v] = SEPARATOR;
+    }
+    let (mut a, mut b, mut sep) = (Vec::new(), Vec::new(), Vec::new());
+    for &v in &visit {
+        if w.dist[v] == SEPARATOR {
+            sep.push(v);
+        } else if w.dist[v] <= lower {
+            a.push(v);
+        } else {
+            b.push(v);
+        }
+    }
+    clear(&visit, w);
+    if a.is_empty() || b.is_empty() {
+        return None;
+    }
+    Some(Split { a, b, sep })
+}
+
+/// Minimum vertex cover (König, from a maximum matching) of the bipartite graph of edges between
+/// BFS levels `xs` (level l) and `ys` (level l+1); `w.dist` holds the levels.
+fn min_vertex_cover(
+    g: &Graph<'_>,
+    xs: &[usize],
+    ys: &[usize],
+    id: usize,
+    w: &mut Work,
+) -> Vec<usize> {
+    let upper = w.dist[ys[0]];
+    for (j, &y) in ys.iter().enumerate() {
+        w.local[y] = j;
+    }
+    let adj: Vec<Vec<usize>> = xs
+        .iter()
+        .map(|&x| {
+            g.neighbours(x)
+                .iter()
+                .filter(|&&u| w.region[u] == id && w.dist[u] == upper)
+                .map(|&u| w.local[u])
+                .collect()
+        })
+        .collect();
+    let (p, q) = (xs.len(), ys.len());
+    let mut match_x = vec![NONE; p];
+    let mut match_y = vec![NONE; q];
+    for x in 0..p {
+        if let Some(&y) = adj[x].iter().find(|&&y| match_y[y] == NONE) {
+            match_x[x] = y;
+            match_y[y] = x;
+        }
+    }
+    // augmenting paths (Kuhn), iterative DFS; frames are (x, next edge, y it was reached by)
+    let mut seen = vec![NONE; q];
+    let mut stack: Vec<(usize, usize, usize)> = Vec::new();
+    for x0 in 0..p {
+        if match_x[x0] != NONE || adj[x0].is_empty() {
+            continue;
+        }
+        stack.clear();
+        stack.push((x0, 0, NONE));
+        while let Some(top) = stack.last_mut() {
+            let x = top.0;
+            if top.1 == adj[x].len() {
+                stack.pop();
+                continue;
+            }
+            let y = adj[x][top.1];
+            top.1 += 1;
+            if seen[y] == x0 {
+                continue;
+            }
+            seen[y] = x0;
+            if match_y[y] == NONE {
+                let mut y_cur = y;
+                for &(fx, _, via) in stack.iter().rev() {
+                    match_x[fx] = y_cur;
+                    match_y[y_cur] = fx;
+                    y_cur = via;
+                }
+                break;
+            }
+            stack.push((match_y[y], 0, y));
+        }
+    }
+    // König: Z = reachable from free X by alternating paths; cover = (X \ Z) ∪ (Y ∩ Z)
+    let mut vis_x = vec![false; p];
+    let mut vis_y = vec![false; q];
+    let mut queue: Vec<usize> = (0..p).filter(|&x| match_x[x] == NONE).collect();
+    for &x in &queue {
+        vis_x[x] = true;
+    }
+    let mut head = 0;
+    while head < queue.len() {
+        let x = queue[head];
+        head += 1;
+        for &y in &adj[x] {
+            if !vis_y[y] {
+                vis_y[y] = true;
+                let x2 = match_y[y];
+                if x2 != NONE && !vis_x[x2] {
+                    vis_x[x2] = true;
+                    queue.push(x2);
+                }
+            }
+        }
+    }
+    let mut cover: Vec<usize> = (0..p).filter(|&x| !vis_x[x]).map(|x| xs[x]).collect();
+    cover.extend((0..q).filter(|&y| vis_y[y]).map(|y| ys[y]));
+    cover
+}
+
+/// Separator level `(m, |L_m|)` of a level structure: the thinnest level leaving at least
+/// [`MIN_SIDE_FRACTION`] of the nodes on each side, else the median level; `None` if too shallow.
+fn choose_level(levels: &[usize]) -> Option<(usize, usize)> {
+    let height = levels.len() - 1;
+    if height < 3 {
+        return None;
+    }
+    let total = levels[height];
     let min_side = (MIN_SIDE_FRACTION * total as f64) as usize;
-    // thinnest level with both sides at least min_side; else the median level
     let mut best: Option<(usize, usize)> = None;
     for m in 1..height - 1 {
         let below = levels[m];
@@ -179,49 +341,12 @@ fn bisect(g: &Graph<'_>, verts: &[usize], id: usize, w: &mut Work) -> Option<Spl
             best = Some((m, size));
         }
     }
-    let m = match best {
-        Some((m, _)) => m,
-        None => (1..height - 1)
+    best.or_else(|| {
+        let m = (1..height - 1)
             .find(|&m| levels[m + 1] >= total / 2)
-            .unwrap_or(height / 2),
-    };
-    // refine: a separator node with no neighbour beyond goes to A; then one with no neighbour
-    // in (the enlarged) A goes to B. Each pass only moves nodes towards a side it leaves fixed.
-    let sep_level = &visit[levels[m]..levels[m + 1]];
-    for &v in sep_level {
-        let touches_b = g
-            .neighbours(v)
-            .iter()
-            .any(|&u| w.region[u] == id && w.dist[u] == m + 1);
-        if !touches_b {
-            w.dist[v] = m - 1;
-        }
-    }
-    for &v in sep_level {
-        if w.dist[v] != m {
-            continue;
-        }
-        let touches_a = g
-            .neighbours(v)
-            .iter()
-            .any(|&u| w.region[u] == id && w.dist[u] < m);
-        if !touches_a {
-            w.dist[v] = m + 1;
-        }
-    }
-    let (mut a, mut b, mut sep) = (Vec::new(), Vec::new(), Vec::new());
-    for &v in &visit {
-        match w.dist[v].cmp(&m) {
-            std::cmp::Ordering::Less => a.push(v),
-            std::cmp::Ordering::Greater => b.push(v),
-            std::cmp::Ordering::Equal => sep.push(v),
-        }
-    }
-    clear(&visit, w);
-    if a.is_empty() || b.is_empty() {
-        return None;
-    }
-    Some(Split { a, b, sep })
+            .unwrap_or(height / 2);
+        Some((m, levels[m + 1] - levels[m]))
+    })
 }
 
 /// AMD on the subgraph induced by `verts`; writes the global node order into `out`.

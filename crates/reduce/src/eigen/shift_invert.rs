@@ -9,6 +9,7 @@ use faer::sparse::linalg::cholesky::{
     factorize_symbolic_cholesky, CholeskySymbolicParams, LltRef, SymbolicCholesky,
     SymmetricOrdering,
 };
+use faer::sparse::SparseColMat;
 use faer::{Conj, MatMut, Par, Side};
 
 use super::pencil::Pencil;
@@ -18,14 +19,18 @@ use super::EigenStats;
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Ordering {
     /// AMD on the n×n node graph, expanded to the 3 DOFs of each node (cheaper ordering, DOF
-    /// triplets stay together in supernodes). Default.
-    #[default]
+    /// triplets stay together in supernodes).
     NodeAmd,
     /// faer's AMD on the full 3n×3n pattern.
     DofAmd,
-    /// Nested dissection (recursive BFS level-structure bisection) of the node graph, AMD on
-    /// the leaves, expanded to the 3 DOFs of each node.
+    /// Nested dissection (recursive BFS level-structure bisection with minimum-vertex-cover
+    /// separators) of the node graph, AMD on the leaves, expanded to the 3 DOFs of each node.
+    /// Less fill than node AMD on large 3-D meshes (≈300k DOF), more on small slender ones.
     NestedDissection,
+    /// Both node AMD and nested dissection; keeps the one with the smaller symbolic factor
+    /// (costs one extra ordering + symbolic analysis). Default.
+    #[default]
+    Auto,
 }
 
 /// Why the factorisation failed.
@@ -57,32 +62,18 @@ impl ShiftInvert {
         stats.assemble_shifted_seconds += t.elapsed().as_secs_f64();
 
         let t = Instant::now();
-        let nd = pencil.dofs();
-        let node_perm;
-        let ord = match ordering {
-            Ordering::DofAmd => SymmetricOrdering::Amd,
-            Ordering::NodeAmd => {
-                node_perm = node_amd(pencil)?;
-                let (fwd, inv) = &node_perm;
-                let p = faer::perm::PermRef::new_checked(fwd, inv, nd);
-                // the borrow lives as long as node_perm
-                SymmetricOrdering::Custom(p)
+        let symbolic = match ordering {
+            Ordering::Auto => {
+                let amd = symbolic_factor(pencil, &a, Ordering::NodeAmd)?;
+                let nd = symbolic_factor(pencil, &a, Ordering::NestedDissection)?;
+                if nd.len_val() < amd.len_val() {
+                    nd
+                } else {
+                    amd
+                }
             }
-            Ordering::NestedDissection => {
-                node_perm = expand_to_dofs(&super::ordering::nested_dissection(
-                    pencil.node_graph().as_ref(),
-                )?);
-                let (fwd, inv) = &node_perm;
-                SymmetricOrdering::Custom(faer::perm::PermRef::new_checked(fwd, inv, nd))
-            }
+            other => symbolic_factor(pencil, &a, other)?,
         };
-        let symbolic = factorize_symbolic_cholesky(
-            a.symbolic(),
-            Side::Lower,
-            ord,
-            CholeskySymbolicParams::default(),
-        )
-        .map_err(|e| FactorError::Faer(format!("{e:?}")))?;
         stats.symbolic_seconds += t.elapsed().as_secs_f64();
 
         let t = Instant::now();
@@ -133,6 +124,35 @@ impl ShiftInvert {
             MemStack::new(&mut mem),
         );
     }
+}
+
+/// Fill-reducing ordering and symbolic Cholesky of `a` (lower triangle of K̄ − σM̄).
+fn symbolic_factor(
+    pencil: &Pencil,
+    a: &SparseColMat<usize, f64>,
+    ordering: Ordering,
+) -> Result<SymbolicCholesky<usize>, FactorError> {
+    let nd = pencil.dofs();
+    let node_perm = match ordering {
+        Ordering::DofAmd => None,
+        Ordering::NodeAmd | Ordering::Auto => Some(node_amd(pencil)?),
+        Ordering::NestedDissection => Some(expand_to_dofs(&super::ordering::nested_dissection(
+            pencil.node_graph().as_ref(),
+        )?)),
+    };
+    let ord = match &node_perm {
+        None => SymmetricOrdering::Amd,
+        Some((fwd, inv)) => {
+            SymmetricOrdering::Custom(faer::perm::PermRef::new_checked(fwd, inv, nd))
+        }
+    };
+    factorize_symbolic_cholesky(
+        a.symbolic(),
+        Side::Lower,
+        ord,
+        CholeskySymbolicParams::default(),
+    )
+    .map_err(|e| FactorError::Faer(format!("{e:?}")))
 }
 
 /// AMD on the node graph, expanded to DOFs: returns (forward, inverse) DOF permutations.
