@@ -31,17 +31,19 @@ fn steel() -> Materials {
 }
 
 fn run(mesh: &str, fix: Option<&str>, n_modes: usize, out: &Path) -> ReduceOutcome {
-    let req = ReduceRequest {
-        mesh_path: root().join("data/meshes").join(mesh),
-        output: out.to_path_buf(),
-        n_modes,
-        materials: steel(),
-        fix: fix.map(str::to_string),
-        length_scale: 1.0,
-        tol: 1e-12,
-        threads: 0,
-    };
+    let mut req = ReduceRequest::new(root().join("data/meshes").join(mesh), out, n_modes, steel());
+    req.fix = fix.map(str::to_string);
     reduce(&req, &Silent).unwrap_or_else(|e| panic!("reduce {mesh}: {e}"))
+}
+
+fn frequencies(out: &ReduceOutcome) -> Vec<f64> {
+    out.basis
+        .as_ref()
+        .expect("basis")
+        .table
+        .iter()
+        .map(|r| r.freq_hz)
+        .collect()
 }
 
 fn sha256_hex(path: &Path) -> String {
@@ -61,7 +63,7 @@ fn check_against_ngsolve(mesh: &str, json: &str, fix: Option<&str>, key: &str, t
     let want = floats(&refj[key]);
     let dir = tempfile::tempdir().expect("tempdir");
     let out = run(mesh, fix, want.len(), &dir.path().join("body.h5"));
-    let got = out.modes.frequencies_hz();
+    let got = frequencies(&out);
     assert!(got.len() >= want.len());
     for (i, (g, w)) in got.iter().zip(&want).enumerate() {
         let rel = (g - w).abs() / w;
@@ -71,15 +73,13 @@ fn check_against_ngsolve(mesh: &str, json: &str, fix: Option<&str>, key: &str, t
             "{mesh} {key} mode {i}: {g} vs NGSolve {w} (rel {rel:.2e})"
         );
     }
-    assert!(
-        out.orthonormality_defect < 1e-10,
-        "ΨᵀM̄Ψ − I = {:.2e}",
-        out.orthonormality_defect
-    );
-    let worst = out.modes.residuals.iter().cloned().fold(0.0, f64::max);
+    let defect = out.orthonormality_defect.expect("defect");
+    assert!(defect < 1e-10, "ΨᵀM̄Ψ − I = {defect:.2e}");
+    let basis = out.basis.as_ref().expect("basis");
+    let worst = basis.residuals.iter().cloned().fold(0.0, f64::max);
     assert!(worst < 1e-8, "max residual {worst:.2e}");
     if fix.is_none() {
-        assert_eq!(out.modes.rigid_eigenvalues.len(), 6);
+        assert_eq!(basis.rigid_removed, 6);
     }
     assert!((out.mass - 78.5).abs() < 1e-9 * 78.5, "mass {}", out.mass);
 }
@@ -145,7 +145,7 @@ fn tet10_clamped_matches_beam_theory() {
         8,
         &dir.path().join("body.h5"),
     );
-    let f = out.modes.frequencies_hz();
+    let f = frequencies(&out);
     // Modes 0,1: first bending pair; 2,3: second bending pair; 4: torsion; 5: axial.
     let pairs = [
         (0, timo[0]),
@@ -178,10 +178,11 @@ fn body_file_round_trip_of_a_reduction() {
     let reader = BodyReader::open(&path).expect("open body");
     let modes = reader.modes().expect("modes").expect("modes present");
     assert_eq!(modes.n_dofs, 3 * out.mesh.node_count());
-    assert_eq!(modes.n_modes, out.modes.eigenvalues.len());
+    let basis = out.basis.as_ref().expect("basis");
+    assert_eq!(modes.n_modes, basis.eigenvalues.len());
     for j in 0..modes.n_modes {
         for i in (0..modes.n_dofs).step_by(97) {
-            assert_eq!(modes.at(i, j), out.modes.vectors[(i, j)]);
+            assert_eq!(modes.at(i, j), basis.vectors[(i, j)]);
         }
     }
     let mesh = reader.mesh().expect("mesh");
@@ -191,7 +192,7 @@ fn body_file_round_trip_of_a_reduction() {
     let red = reader.reduced().expect("reduced").expect("reduced present");
     for j in 0..red.m {
         let lam = red.stiffness[j * red.m + j];
-        assert!((lam - out.modes.eigenvalues[j]).abs() < 1e-8 * lam);
+        assert!((lam - basis.eigenvalues[j]).abs() < 1e-8 * lam);
     }
 }
 

@@ -15,7 +15,11 @@ smallest magnitude are the rigid modes and are dropped (checked to be round-off)
 Written: frequencies (Hz) of the orthonormalised basis for
   * "attached": interfaces left, right; interface 0 (left) static modes excluded (Exudyn default);
   * "keep_all": both interfaces' static modes kept, six rigid modes dropped;
-plus Exudyn's fixed-interface eigenvalues and the SHA-256 of the mesh file.
+plus Exudyn's fixed-interface eigenvalues and the SHA-256 of the mesh file. The same two records for
+Exudyn's RBE3 variant (computationMode=RBE3, both interfaces averaging, equal node weights 1/n_B passed
+explicitly; flexbody's test builds its interfaces with the same weights) go under "rbe3"; Exudyn's RBE3
+prescribes unit weighted mean displacement and *moment* w_j (x_j - p) x u_j, flexbody unit mean rotation
+(moment rows scaled by J^-1): the static-mode spans and the constrained eigenproblem are the same.
 
 Usage (repository root):
   .venv/bin/python tests/reference/exudyn_cb.py data/meshes/block_tet10.msh --modes 16 \
@@ -90,34 +94,43 @@ def main():
         "numpy_version": np.__version__,
         "matrices": "flexbody's M_s (⊗ I3) and K̄ from examples/export_fe.rs",
     }
-    for key, exclude in (("attached", True), ("keep_all", False)):
-        fem = FEM.FEMinterface()
-        fem.nodes = {"Position": nodes}
-        fem.massMatrix = M
-        fem.stiffnessMatrix = K
-        t0 = time.time()
-        fem.ComputeHurtyCraigBamptonModes(boundaryNodesList=[list(s) for s in sets], nEigenModes=a.modes,
-                                          useSparseSolver=True,
-                                          computationMode=FEM.HCBstaticModeSelection.RBE2,
-                                          excludeRigidBodyMotion=exclude)
-        t_cb = time.time() - t0
-        psi = fem.modeBasis["matrix"]
-        lam, cond, removed = orthonormalised_eigenvalues(psi, M, K)
-        rec = {"exudyn_seconds": t_cb, "columns": int(psi.shape[1]), "cond_normalised_gram": cond,
-               "removed_dependent": removed}
-        if not exclude:
-            order = np.argsort(np.abs(lam))
-            rigid = np.sort(lam[order[:6]])
-            elastic = np.sort(lam[order[6:]])
-            assert np.abs(rigid).max() < 1e-6 * elastic.min(), (rigid, elastic.min())
-            rec["rigid_eigenvalues"] = [float(x) for x in rigid]
-            lam = elastic
-        rec["eigenvalues"] = [float(x) for x in lam]
-        rec["frequencies_hz"] = hz(lam)
-        rec["fixed_interface_eigenvalues"] = [float(x) for x in np.sort(np.asarray(fem.eigenValues))]
-        out[key] = rec
-        print(key, "Exudyn CB %.2f s," % t_cb, psi.shape[1], "columns; f/Hz:",
-              " ".join("%.6g" % f for f in rec["frequencies_hz"]))
+    # RBE2 records at the top level (as before), RBE3 records under "rbe3"
+    for label, mode, target in (("rbe2", FEM.HCBstaticModeSelection.RBE2, out),
+                                ("rbe3", FEM.HCBstaticModeSelection.RBE3, out.setdefault("rbe3", {}))):
+        weights = [] if mode == FEM.HCBstaticModeSelection.RBE2 else [np.full(len(s), 1.0 / len(s)) for s in sets]
+        if label == "rbe3":
+            target["weights"] = "equal"
+            target["note"] = ("Exudyn RBE3: rows w_j [I; Skew(x_j - p)] (unit weighted mean displacement / moment "
+                              "prescribed), equal weights 1/n_B passed explicitly; eigenmodes on the null space of "
+                              "every interface's rows")
+        for key, exclude in (("attached", True), ("keep_all", False)):
+            fem = FEM.FEMinterface()
+            fem.nodes = {"Position": nodes}
+            fem.massMatrix = M
+            fem.stiffnessMatrix = K
+            t0 = time.time()
+            fem.ComputeHurtyCraigBamptonModes(boundaryNodesList=[list(s) for s in sets], nEigenModes=a.modes,
+                                              useSparseSolver=True, computationMode=mode,
+                                              boundaryNodesWeights=weights,
+                                              excludeRigidBodyMotion=exclude)
+            t_cb = time.time() - t0
+            psi = fem.modeBasis["matrix"]
+            lam, cond, removed = orthonormalised_eigenvalues(psi, M, K)
+            rec = {"exudyn_seconds": t_cb, "columns": int(psi.shape[1]), "cond_normalised_gram": cond,
+                   "removed_dependent": removed}
+            if not exclude:
+                order = np.argsort(np.abs(lam))
+                rigid = np.sort(lam[order[:6]])
+                elastic = np.sort(lam[order[6:]])
+                assert np.abs(rigid).max() < 1e-6 * elastic.min(), (rigid, elastic.min())
+                rec["rigid_eigenvalues"] = [float(x) for x in rigid]
+                lam = elastic
+            rec["eigenvalues"] = [float(x) for x in lam]
+            rec["frequencies_hz"] = hz(lam)
+            rec["fixed_interface_eigenvalues"] = [float(x) for x in np.sort(np.asarray(fem.eigenValues))]
+            target[key] = rec
+            print(label, key, "Exudyn CB %.2f s," % t_cb, psi.shape[1], "columns; f/Hz:",
+                  " ".join("%.6g" % f for f in rec["frequencies_hz"]))
     with open(a.output, "w") as f:
         json.dump(out, f, indent=1)
     print("wrote", a.output)

@@ -1,7 +1,8 @@
 //! Body file (HDF5), schema v1 — the full layout is in `docs/body-format.md`.
 //!
 //! [`write_body`] validates a [`BodyFile`] and writes it atomically; [`BodyReader`] opens a
-//! file, checks its format markers and loads one group at a time; [`read_body`] loads it all.
+//! file, checks its format markers and loads one group at a time; [`read_body`] loads it all;
+//! [`group_sizes`] tells how much storage each part takes.
 //! Everything is plain data: matrices are row-major `Vec<f64>` with their shapes, sparse
 //! matrices are [`Csr`].
 
@@ -9,15 +10,22 @@ mod error;
 mod h5read;
 mod h5write;
 mod names;
+mod parts_read;
+mod parts_schema;
+mod parts_validate;
+mod parts_write;
 mod read;
 mod schema;
+mod sizes;
 mod validate;
 mod write;
 
 pub use error::BodyError;
 pub use read::{read_body, BodyReader};
 pub use schema::{
-    BasisKind, BodyFile, BodyMesh, BodyMeta, Csr, FeMatrices, MassKind, ModeBasis, ModeRow,
-    ReducedMatrices, RegionMaterial, DOF_ORDER, FORMAT_NAME, FORMAT_VERSION, UNITS,
+    BasisKind, BodyFile, BodyMesh, BodyMeta, Csr, FeMatrices, FfrfInvariantsData, GcmsData,
+    InterfaceData, InterfaceKind, MassKind, ModeBasis, ModeRow, ReducedMatrices, RegionMaterial,
+    StressModes, DOF_ORDER, FORMAT_NAME, FORMAT_VERSION, KNOWN_USES, UNITS,
 };
+pub use sizes::group_sizes;
 pub use write::write_body;

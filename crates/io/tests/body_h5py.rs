@@ -246,7 +246,10 @@ fn h5py_reads_what_flexbody_wrote() {
         assert_eq!(got[&format!("dtype {path}")], dtype, "dtype of {path}");
     }
     assert_eq!(got["chunks modes/basis"], format!("{},{m}", 3 * n));
-    assert_eq!(got["groups"], "fe material mesh modes reduced");
+    assert_eq!(
+        got["groups"],
+        "fe interfaces invariants material mesh modes reduced stress"
+    );
 
     let mesh = &body.mesh;
     assert_same_bits(&got, "nodes 0 1", mesh.nodes[..2].as_flattened());
@@ -301,6 +304,164 @@ fn h5py_reads_what_flexbody_wrote() {
     assert_close(&got, "stiffness row sums", &row_sums);
 }
 
+/// Reads the optional parts with h5py: dtypes, shapes, attributes and a few entries picked by
+/// the documented index conventions; it computes, but checks nothing.
+const H5PY_PARTS_PROBE: &str = r#"
+import sys
+import h5py
+import numpy as np
+
+def emit(key, value):
+    print(f"{key}\t{value}")
+
+def floats(values):
+    return " ".join(repr(float(v)) for v in np.ravel(values))
+
+f = h5py.File(sys.argv[1], "r")
+emit("uses", f.attrs["uses"])
+emit("uses type", type(f.attrs["uses"]).__name__)
+emit("interfaces", " ".join(sorted(f["interfaces"].keys())))
+emit("invariants", " ".join(sorted(f["invariants"].keys())))
+for path in ["interfaces/left/nodes", "interfaces/left/weights", "interfaces/right/nodes",
+             "invariants/ffrf/mass", "invariants/ffrf/first_moment", "invariants/ffrf/second_moment",
+             "invariants/ffrf/inertia", "invariants/ffrf/phit_psi", "invariants/ffrf/x_psi",
+             "invariants/ffrf/psi_psi", "invariants/gcms/fields", "invariants/gcms/field_names",
+             "invariants/gcms/mass", "invariants/gcms/stiffness", "invariants/gcms/gravity",
+             "stress/modes"]:
+    emit(f"shape {path}", ",".join(str(s) for s in f[path].shape))
+    emit(f"dtype {path}", f[path].dtype if f[path].dtype.kind != "O" else "str")
+right = f["interfaces/right"]
+emit("right kind", right.attrs["kind"])
+emit("right weight_rule", right.attrs["weight_rule"])
+emit("right reference_point", floats(right.attrs["reference_point"]))
+emit("right area", floats([right.attrs["area"]]))
+emit("right weight sum", floats([right["weights"][:].sum()]))
+emit("left kind", f["interfaces/left"].attrs["kind"])
+ffrf = f["invariants/ffrf"]
+emit("ffrf mass", floats([ffrf["mass"][()]]))
+emit("ffrf n_modes", int(ffrf.attrs["n_modes"]))
+emit("ffrf frame_origin", floats(ffrf.attrs["frame_origin"]))
+emit("ffrf inertia 1 2", floats([ffrf["inertia"][1, 2]]))
+emit("ffrf x_psi zy 4", floats([ffrf["x_psi"][3 * 2 + 1, 4]]))
+emit("ffrf psi_psi yz 2 5", floats([ffrf["psi_psi"][3 * 1 + 2, 2, 5]]))
+gcms = f["invariants/gcms"]
+emit("gcms field_names", "|".join(gcms["field_names"].asstr()[:]))
+for a in ["reference_node", "removed_fields"]:
+    emit(f"gcms {a}", int(gcms.attrs[a]))
+for a in ["length_scale", "cond_before", "cond_after", "dependence_tol"]:
+    emit(f"gcms {a}", floats([gcms.attrs[a]]))
+emit("gcms fields 3 4", floats([gcms["fields"][3, 4]]))
+emit("gcms stiffness 13 2", floats([gcms["stiffness"][13, 2]]))
+stress = f["stress"]
+emit("stress components", stress.attrs["components"])
+emit("stress averaging", stress.attrs["averaging"])
+emit("stress chunks", ",".join(str(c) for c in stress["modes"].chunks))
+sigma = stress["modes"][:].reshape(stress["modes"].shape[0], -1, 6)  # (n, m, 6)
+emit("stress node 9 mode 3 yz", floats([sigma[9, 3, 3]]))
+emit("stress node 0 mode 1 xx", floats([sigma[0, 1, 0]]))
+"#;
+
+#[test]
+fn h5py_reads_the_optional_parts() {
+    let Some(py) = python() else { return };
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("parts.h5");
+    let body = synthetic_body(43);
+    write_body(&path, &body).unwrap();
+    let got = parse_lines(&run_python(&py, H5PY_PARTS_PROBE, &path));
+
+    assert_eq!(got["uses"], "ffrf,gcms,full");
+    assert_eq!(got["uses type"], "str");
+    assert_eq!(got["interfaces"], "left right");
+    assert_eq!(got["invariants"], "ffrf gcms");
+    let (n, m) = (NODES, MODES);
+    let left = &body.interfaces[0];
+    let right = &body.interfaces[1];
+    let gcms = body.gcms.as_ref().unwrap();
+    let s = gcms.n_fields;
+    for (path, shape, dtype) in [
+        (
+            "interfaces/left/nodes",
+            format!("{}", left.nodes.len()),
+            "uint32",
+        ),
+        (
+            "interfaces/left/weights",
+            format!("{}", left.nodes.len()),
+            "float64",
+        ),
+        (
+            "interfaces/right/nodes",
+            format!("{}", right.nodes.len()),
+            "uint32",
+        ),
+        ("invariants/ffrf/mass", String::new(), "float64"),
+        ("invariants/ffrf/first_moment", "3".to_string(), "float64"),
+        (
+            "invariants/ffrf/second_moment",
+            "3,3".to_string(),
+            "float64",
+        ),
+        ("invariants/ffrf/inertia", "3,3".to_string(), "float64"),
+        ("invariants/ffrf/phit_psi", format!("3,{m}"), "float64"),
+        ("invariants/ffrf/x_psi", format!("9,{m}"), "float64"),
+        ("invariants/ffrf/psi_psi", format!("9,{m},{m}"), "float64"),
+        ("invariants/gcms/fields", format!("{n},{s}"), "float64"),
+        ("invariants/gcms/field_names", format!("{s}"), "str"),
+        ("invariants/gcms/mass", format!("{s},{s}"), "float64"),
+        (
+            "invariants/gcms/stiffness",
+            format!("{},{}", 3 * s, 3 * s),
+            "float64",
+        ),
+        ("invariants/gcms/gravity", format!("{s}"), "float64"),
+        ("stress/modes", format!("{n},{}", 6 * m), "float64"),
+    ] {
+        assert_eq!(got[&format!("shape {path}")], shape, "shape of {path}");
+        assert_eq!(got[&format!("dtype {path}")], dtype, "dtype of {path}");
+    }
+
+    assert_eq!(got["right kind"], "rbe3");
+    assert_eq!(got["left kind"], "rbe2");
+    assert_eq!(got["right weight_rule"], right.weight_rule);
+    assert_same_bits(&got, "right reference_point", &right.reference_point);
+    assert_same_bits(&got, "right area", &[right.area]);
+    assert_close(&got, "right weight sum", &[1.0]);
+
+    let ffrf = body.ffrf_invariants.as_ref().unwrap();
+    assert_same_bits(&got, "ffrf mass", &[ffrf.mass]);
+    assert_eq!(got["ffrf n_modes"], m.to_string());
+    assert_same_bits(&got, "ffrf frame_origin", &ffrf.frame_origin);
+    assert_same_bits(&got, "ffrf inertia 1 2", &[ffrf.inertia[3 + 2]]);
+    assert_same_bits(&got, "ffrf x_psi zy 4", &[ffrf.x_psi[(3 * 2 + 1) * m + 4]]);
+    assert_same_bits(
+        &got,
+        "ffrf psi_psi yz 2 5",
+        &[ffrf.psi_psi[((3 + 2) * m + 2) * m + 5]],
+    );
+
+    assert_eq!(got["gcms field_names"], gcms.field_names.join("|"));
+    assert_eq!(got["gcms reference_node"], gcms.reference_node.to_string());
+    assert_eq!(got["gcms removed_fields"], gcms.removed_fields.to_string());
+    assert_same_bits(&got, "gcms length_scale", &[gcms.length_scale]);
+    assert_same_bits(&got, "gcms cond_before", &[gcms.cond_before]);
+    assert_same_bits(&got, "gcms cond_after", &[gcms.cond_after]);
+    assert_same_bits(&got, "gcms dependence_tol", &[gcms.dependence_tol]);
+    assert_same_bits(&got, "gcms fields 3 4", &[gcms.fields[3 * s + 4]]);
+    assert_same_bits(
+        &got,
+        "gcms stiffness 13 2",
+        &[gcms.stiffness[13 * 3 * s + 2]],
+    );
+
+    let stress = body.stress.as_ref().unwrap();
+    assert_eq!(got["stress components"], "xx yy zz yz xz xy");
+    assert_eq!(got["stress averaging"], "volume-weighted");
+    assert_eq!(got["stress chunks"], format!("{n},{}", 6 * m));
+    assert_same_bits(&got, "stress node 9 mode 3 yz", &[stress.at(9, 3, 3)]);
+    assert_same_bits(&got, "stress node 0 mode 1 xx", &[stress.at(0, 1, 0)]);
+}
+
 /// The first ```python block after the heading "## Reading without flexbody".
 fn doc_snippet() -> String {
     let doc_path = workspace_root().join("docs/body-format.md");
@@ -353,6 +514,43 @@ fn the_documented_h5py_snippet_reads_a_body() {
         "{out}"
     );
 
+    assert!(out.contains("uses: ffrf,gcms,full"), "{out}");
+    for iface in &body.interfaces {
+        assert!(
+            out.contains(&format!(
+                "interface {}: {}, {} nodes, sum w = 1.000000000000",
+                iface.name,
+                iface.kind.as_str(),
+                iface.nodes.len()
+            )),
+            "{out}"
+        );
+    }
+    let ffrf = body.ffrf_invariants.as_ref().unwrap();
+    assert!(
+        out.contains(&format!("ffrf: mass {} kg", ffrf.mass))
+            && out.contains(&format!("psi_psi (9, {MODES}, {MODES})")),
+        "{out}"
+    );
+    assert!(
+        out.contains(
+            "gcms: 5 fields ['1', 'x', 'y', 'mode3.y', 'combination 7'], cond inf -> 41.5"
+        ),
+        "{out}"
+    );
+    let stress = body.stress.as_ref().unwrap();
+    let max_sxx = (0..NODES)
+        .flat_map(|i| (0..MODES).map(move |j| (i, j)))
+        .map(|(i, j)| stress.at(i, j, 0).abs())
+        .fold(0.0f64, f64::max);
+    assert!(
+        out.contains(&format!(
+            "stress: {MODES} modes at {NODES} nodes, max |sxx| = {} Pa",
+            py_g3(max_sxx)
+        )),
+        "{out}"
+    );
+
     // A body with only mesh and materials is read by the same snippet.
     let minimal = dir.path().join("minimal.h5");
     write_body(&minimal, &body_support::minimal_body(42)).unwrap();
@@ -361,4 +559,21 @@ fn the_documented_h5py_snippet_reads_a_body() {
         out.contains(&format!("{NODES} nodes")) && !out.contains("modes:"),
         "{out}"
     );
+    assert!(out.contains("uses: (not stated)"), "{out}");
+    for part in ["interface ", "ffrf:", "gcms:", "stress:"] {
+        assert!(
+            !out.contains(part),
+            "{part} printed for a minimal body: {out}"
+        );
+    }
+}
+
+/// Python's `f"{x:.3g}"` for a positive `x` of magnitude 1e5 … 1e15 (exponent form, trailing
+/// zeros of the mantissa dropped).
+fn py_g3(x: f64) -> String {
+    let s = format!("{x:.2e}"); // e.g. 9.87e7, 1.00e8
+    let (mantissa, exp) = s.split_once('e').unwrap();
+    let mantissa = mantissa.trim_end_matches('0').trim_end_matches('.');
+    let exp: i32 = exp.parse().unwrap();
+    format!("{mantissa}e+{exp:02}")
 }

@@ -73,7 +73,7 @@ fn clamped_run_writes_the_file_and_a_summary() {
         "1074 / 3222",
         "3566 tet4",
         "frequencies [Hz]",
-        "time: eigenmodes",
+        "time: mode basis",
         "peak memory",
         "body file",
     ] {
@@ -146,4 +146,94 @@ fn bad_inputs_fail_with_a_reason() {
         .filter(|f| !f.ends_with(".msh"))
         .collect();
     assert!(left.is_empty(), "left behind: {left:?}");
+}
+
+/// `--for` decides the content: ffrf → modes, reduced, FFRF invariants, no GCMS, no FE matrices;
+/// gcms → GCMS data, no FFRF invariants; acf → FE matrices and no modes at all.
+#[test]
+fn for_option_decides_what_is_stored() {
+    use flexbody_io::body::BodyReader;
+    let dir = tempfile::tempdir().expect("tempdir");
+    let m = mesh("block_tet4.msh");
+    let run = |uses: &str, name: &str| {
+        let out = dir.path().join(name);
+        let o = reduce(&[
+            m.to_str().unwrap(),
+            "-o",
+            out.to_str().unwrap(),
+            "--modes",
+            "6",
+            "--for",
+            uses,
+            "--interface",
+            "left",
+            "--quiet",
+        ]);
+        assert!(o.status.success(), "--for {uses}: {}", stderr(&o));
+        (
+            BodyReader::open(&out).expect("open"),
+            String::from_utf8_lossy(&o.stdout).into_owned(),
+        )
+    };
+    let (ffrf, text) = run("ffrf", "ffrf.h5");
+    assert_eq!(ffrf.uses().unwrap(), vec!["ffrf".to_string()]);
+    assert!(ffrf.modes().unwrap().is_some() && ffrf.reduced().unwrap().is_some());
+    assert!(ffrf.ffrf_invariants().unwrap().is_some());
+    assert!(ffrf.gcms().unwrap().is_none() && ffrf.fe().unwrap().is_none());
+    assert_eq!(ffrf.interfaces().unwrap().len(), 1);
+    assert!(
+        text.contains("/invariants/ffrf")
+            && !text.contains("/invariants/gcms")
+            && !text.contains("/fe ")
+    );
+
+    let (gcms, text) = run("gcms", "gcms.h5");
+    assert!(gcms.gcms().unwrap().is_some());
+    assert!(gcms.ffrf_invariants().unwrap().is_none() && gcms.fe().unwrap().is_none());
+    assert!(text.contains("/invariants/gcms") && !text.contains("/invariants/ffrf"));
+
+    let (acf, text) = run("acf", "acf.h5");
+    assert!(acf.fe().unwrap().is_some());
+    assert!(
+        acf.modes().unwrap().is_none()
+            && acf.ffrf_invariants().unwrap().is_none()
+            && acf.gcms().unwrap().is_none()
+    );
+    assert!(text.contains("none (not needed"));
+}
+
+#[test]
+fn bad_interface_names_list_the_available_sets() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let out = dir.path().join("body.h5");
+    let m = mesh("block_tet4.msh");
+    for spec in ["hinge", "left:rbe9"] {
+        let o = reduce(&[
+            m.to_str().unwrap(),
+            "-o",
+            out.to_str().unwrap(),
+            "--basis",
+            "cb",
+            "--interface",
+            spec,
+        ]);
+        let e = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{spec}: {e}");
+        assert!(!e.contains("panicked"), "{e}");
+        if spec == "hinge" {
+            assert!(
+                e.contains("hinge")
+                    && e.contains("left")
+                    && e.contains("right")
+                    && e.contains("top"),
+                "{e}"
+            );
+        } else {
+            assert!(
+                e.contains("rbe9") && e.contains("rbe2") && e.contains("rbe3"),
+                "{e}"
+            );
+        }
+    }
+    assert!(files_in(dir.path()).is_empty());
 }

@@ -184,12 +184,6 @@ fn interface_errors_name_the_problem() {
         e.to_string().contains(&format!("share {shared} node(s)")),
         "{e}"
     );
-    // rbe3 is refused with a hint
-    let (mesh, fe) = block("block_tet4.msh");
-    let mut itf = rbe2(&mesh, &["left", "right"]);
-    itf[1].kind = InterfaceKind::Rbe3;
-    let e = craig_bampton(&fe, &mesh.nodes, &itf, 4, &CbOptions::default()).unwrap_err();
-    assert!(e.to_string().contains("right:rbe2"), "{e}");
 }
 
 /// Weights sum to one, the reference point of the x = 0 face is its centre, and the three rules

@@ -97,6 +97,16 @@ pub enum BodyError {
         /// Names of the node sets in the file.
         available: Vec<String>,
     },
+    /// An interface that the caller asked for does not exist.
+    #[error("{}: no interface named {name:?}; available: {}", path.display(), list_or_none(available))]
+    NoSuchInterface {
+        /// The file concerned.
+        path: PathBuf,
+        /// The name asked for.
+        name: String,
+        /// Names of the interfaces in the file.
+        available: Vec<String>,
+    },
     /// More modes were asked for than the file holds.
     #[error("{}: {requested} modes requested but /modes/basis holds {available}", path.display())]
     TooFewModes {

@@ -168,6 +168,23 @@ impl Ctx {
         Ok((data, shape[0], shape[1]))
     }
 
+    /// A float dataset of the given rank with its shape, row-major (rank 0: one value).
+    pub fn floats(
+        &self,
+        ds: &Dataset,
+        rank: usize,
+        abs: &str,
+    ) -> Result<(Vec<f64>, Vec<usize>), BodyError> {
+        self.expect_class(ds, Class::Float, abs)?;
+        let shape = self.shape(ds, rank, abs)?;
+        let data = if rank == 0 {
+            vec![ds.read_scalar::<f64>().map_err(self.h5(abs))?]
+        } else {
+            ds.read_raw::<f64>().map_err(self.h5(abs))?
+        };
+        Ok((data, shape))
+    }
+
     /// Integers of a dataset of any integer type and the given rank, converted to `T` with a
     /// range check (HDF5 would silently clamp).
     pub fn ints<T>(
@@ -238,6 +255,21 @@ impl Ctx {
             ));
         }
         attr.read_scalar::<f64>().map_err(self.h5(abs))
+    }
+
+    /// A 1-D float attribute of exactly `len` entries.
+    pub fn attr_f64s(
+        &self,
+        attr: &Attribute,
+        len: usize,
+        abs: &str,
+    ) -> Result<Vec<f64>, BodyError> {
+        self.expect_class(attr, Class::Float, abs)?;
+        let shape = self.shape(attr, 1, abs)?;
+        if shape[0] != len {
+            return Err(self.bad(abs, format!("has {} entries, expected {len}", shape[0])));
+        }
+        attr.read_raw::<f64>().map_err(self.h5(abs))
     }
 
     /// A scalar integer attribute.

@@ -2,7 +2,7 @@
 
 use hdf5::types::VarLenUnicode;
 use hdf5::{Dataset, Group, H5Type, Location};
-use ndarray::{ArrayView1, ArrayView2};
+use ndarray::{ArrayView1, ArrayView2, ArrayView3};
 
 /// An HDF5 string (validation has excluded NUL characters).
 pub fn vlen(text: &str) -> hdf5::Result<VarLenUnicode> {
@@ -34,6 +34,13 @@ pub fn array_attr<T: H5Type>(loc: &Location, name: &str, values: &[T]) -> hdf5::
         .map(|_| ())
 }
 
+/// Scalar (rank-0) dataset.
+pub fn dataset_scalar<T: H5Type>(group: &Group, name: &str, value: T) -> hdf5::Result<Dataset> {
+    let ds = group.new_dataset::<T>().shape(()).create(name)?;
+    ds.write_scalar(&value)?;
+    Ok(ds)
+}
+
 /// 1-D dataset.
 pub fn dataset_1d<T: H5Type>(group: &Group, name: &str, values: &[T]) -> hdf5::Result<Dataset> {
     group
@@ -58,6 +65,18 @@ pub fn dataset_2d<T: H5Type>(
         Some(r) if rows > 0 && cols > 0 => builder.chunk((r.clamp(1, rows), cols)).create(name),
         _ => builder.create(name),
     }
+}
+
+/// 3-D dataset of shape `shape`, `values` row-major (C order).
+pub fn dataset_3d<T: H5Type>(
+    group: &Group,
+    name: &str,
+    values: &[T],
+    shape: [usize; 3],
+) -> hdf5::Result<Dataset> {
+    let view = ArrayView3::from_shape(shape, values)
+        .map_err(|e| hdf5::Error::from(format!("{name}: {e}")))?;
+    group.new_dataset_builder().with_data(view).create(name)
 }
 
 /// 1-D dataset of variable-length UTF-8 strings.

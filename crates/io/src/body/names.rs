@@ -49,3 +49,42 @@ pub const DAMPING: &str = "damping";
 
 /// Rows of a basis chunk: chunks of (min(3n, BASIS_CHUNK_ROWS), m).
 pub const BASIS_CHUNK_ROWS: usize = 4096;
+
+pub const ATTR_USES: &str = "uses";
+
+pub const INTERFACES: &str = "interfaces";
+pub const NODES_OF_INTERFACE: &str = "nodes";
+pub const WEIGHTS: &str = "weights";
+pub const ATTR_KIND: &str = "kind";
+pub const ATTR_REFERENCE_POINT: &str = "reference_point";
+pub const ATTR_AREA: &str = "area";
+pub const ATTR_WEIGHT_RULE: &str = "weight_rule";
+
+pub const INVARIANTS: &str = "invariants";
+pub const FFRF: &str = "ffrf";
+pub const FIRST_MOMENT: &str = "first_moment";
+pub const SECOND_MOMENT: &str = "second_moment";
+pub const INERTIA: &str = "inertia";
+pub const PHIT_PSI: &str = "phit_psi";
+pub const X_PSI: &str = "x_psi";
+pub const PSI_PSI: &str = "psi_psi";
+pub const ATTR_FRAME_ORIGIN: &str = "frame_origin";
+pub const ATTR_N_MODES: &str = "n_modes";
+
+pub const GCMS: &str = "gcms";
+pub const FIELDS: &str = "fields";
+pub const FIELD_NAMES: &str = "field_names";
+pub const GRAVITY: &str = "gravity";
+pub const ATTR_REFERENCE_NODE: &str = "reference_node";
+pub const ATTR_LENGTH_SCALE: &str = "length_scale";
+pub const ATTR_COND_BEFORE: &str = "cond_before";
+pub const ATTR_COND_AFTER: &str = "cond_after";
+pub const ATTR_REMOVED_FIELDS: &str = "removed_fields";
+pub const ATTR_DEPENDENCE_TOL: &str = "dependence_tol";
+
+pub const STRESS: &str = "stress";
+pub const STRESS_MODES: &str = "modes";
+pub const ATTR_COMPONENTS: &str = "components";
+pub const ATTR_AVERAGING: &str = "averaging";
+/// Value of `/stress@components`: the Voigt order of the six columns of each mode.
+pub const STRESS_COMPONENTS: &str = "xx yy zz yz xz xy";

@@ -16,8 +16,8 @@ use crate::mesh::ElementKind;
 
 /// An open body file. Cheap to open: only the root attributes are read.
 pub struct BodyReader {
-    file: File,
-    ctx: Ctx,
+    pub(super) file: File,
+    pub(super) ctx: Ctx,
 }
 
 /// Reads a whole body file and checks its consistency (as [`write_body`](super::write_body)
@@ -31,6 +31,10 @@ pub fn read_body(path: &Path) -> Result<BodyFile, BodyError> {
         fe: reader.fe()?,
         modes: reader.modes()?,
         reduced: reader.reduced()?,
+        interfaces: reader.interfaces()?,
+        ffrf_invariants: reader.ffrf_invariants()?,
+        gcms: reader.gcms()?,
+        stress: reader.stress()?,
     };
     validate(&body).map_err(|p| reader.ctx.bad(&p.dataset, p.reason))?;
     Ok(body)
@@ -86,7 +90,7 @@ impl BodyReader {
         &self.ctx.path
     }
 
-    fn root_string(&self, name: &'static str) -> Result<Option<String>, BodyError> {
+    pub(super) fn root_string(&self, name: &'static str) -> Result<Option<String>, BodyError> {
         let abs = format!("/@{name}");
         match self.ctx.optional_attr(&self.file, name) {
             Some(a) => self.ctx.attr_string(&a, &abs).map(Some),
@@ -147,7 +151,7 @@ impl BodyReader {
         Ok(())
     }
 
-    /// Provenance: `created_by`, `source_sha256`, `source_name`.
+    /// Provenance: `created_by`, `source_sha256`, `source_name`, `uses`.
     pub fn meta(&self) -> Result<BodyMeta, BodyError> {
         let get = |name: &'static str| {
             self.root_string(name)?
@@ -157,6 +161,7 @@ impl BodyReader {
             created_by: get(ATTR_CREATED_BY)?,
             source_sha256: get(ATTR_SOURCE_SHA256)?,
             source_name: get(ATTR_SOURCE_NAME)?,
+            uses: self.uses()?,
         })
     }
 

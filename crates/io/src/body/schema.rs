@@ -5,6 +5,10 @@ use std::collections::BTreeMap;
 
 use crate::mesh::ElementKind;
 
+pub use super::parts_schema::{
+    FfrfInvariantsData, GcmsData, InterfaceData, InterfaceKind, StressModes, KNOWN_USES,
+};
+
 /// Value of the root attribute `format`.
 pub const FORMAT_NAME: &str = "flexbody-body";
 /// Major schema version this build writes and reads (root attribute `version`).
@@ -29,6 +33,14 @@ pub struct BodyFile {
     pub modes: Option<ModeBasis>,
     /// Reduced matrices Ψᵀ M̄ Ψ, Ψᵀ K̄ Ψ (`/reduced`).
     pub reduced: Option<ReducedMatrices>,
+    /// Interfaces (`/interfaces/<name>`); read back sorted by name. Empty = no group.
+    pub interfaces: Vec<InterfaceData>,
+    /// FFRF invariants as component Grams (`/invariants/ffrf`).
+    pub ffrf_invariants: Option<FfrfInvariantsData>,
+    /// GCMS scalar fields and constant matrices (`/invariants/gcms`).
+    pub gcms: Option<GcmsData>,
+    /// Nodal stress modes (`/stress`).
+    pub stress: Option<StressModes>,
 }
 
 /// Provenance of a body file (root attributes besides the fixed format markers).
@@ -40,6 +52,9 @@ pub struct BodyMeta {
     pub source_sha256: String,
     /// File name of the mesh the body was made from (as given to `reduce`).
     pub source_name: String,
+    /// Formulations the file was made for (root attribute `uses`, comma-separated): each one
+    /// of [`KNOWN_USES`], no repeats. Empty = attribute not written.
+    pub uses: Vec<String>,
 }
 
 /// The mesh part of a body file. Coordinates in metres; node index = row of `nodes`.

@@ -4,8 +4,9 @@
 use std::collections::{BTreeMap, BTreeSet};
 
 use super::names::*;
+use super::parts_validate::{check_parts, check_uses};
 use super::schema::{BasisKind, BodyFile, BodyMesh, BodyMeta, Csr, ModeBasis, ReducedMatrices};
-use super::schema::{FeMatrices, RegionMaterial};
+use super::schema::{FeMatrices, InterfaceData, RegionMaterial};
 
 /// One inconsistency: the dataset concerned and what is wrong.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -14,9 +15,9 @@ pub(crate) struct Problem {
     pub reason: String,
 }
 
-type Check = Result<(), Problem>;
+pub(crate) type Check = Result<(), Problem>;
 
-fn fail(dataset: impl Into<String>, reason: impl Into<String>) -> Check {
+pub(crate) fn fail(dataset: impl Into<String>, reason: impl Into<String>) -> Check {
     Err(Problem {
         dataset: dataset.into(),
         reason: reason.into(),
@@ -33,16 +34,16 @@ pub(crate) fn validate(body: &BodyFile) -> Check {
         check_fe(fe, n)?;
     }
     if let Some(modes) = &body.modes {
-        check_modes(modes, &body.mesh.node_sets, n)?;
+        check_modes(modes, &body.mesh.node_sets, &body.interfaces, n)?;
     }
     if let Some(reduced) = &body.reduced {
         check_reduced(reduced, body.modes.as_ref())?;
     }
-    Ok(())
+    check_parts(body)
 }
 
 /// A text stored as an HDF5 string: no NUL character.
-fn check_text(dataset: &str, text: &str) -> Check {
+pub(crate) fn check_text(dataset: &str, text: &str) -> Check {
     if text.contains('\0') {
         return fail(dataset, format!("text {text:?} contains a NUL character"));
     }
@@ -90,7 +91,7 @@ fn check_meta(meta: &BodyMeta) -> Check {
             format!("{h:?} is not a SHA-256 digest (64 lower-case hex digits)"),
         );
     }
-    Ok(())
+    check_uses(&meta.uses)
 }
 
 /// Index of the first non-finite value, if any.
@@ -98,7 +99,7 @@ fn first_non_finite(values: &[f64]) -> Option<usize> {
     values.iter().position(|v| !v.is_finite())
 }
 
-fn check_finite(dataset: &str, values: &[f64]) -> Check {
+pub(crate) fn check_finite(dataset: &str, values: &[f64]) -> Check {
     match first_non_finite(values) {
         Some(i) => fail(
             dataset,
@@ -108,7 +109,7 @@ fn check_finite(dataset: &str, values: &[f64]) -> Check {
     }
 }
 
-fn check_node_indices(dataset: &str, indices: &[u32], n: usize) -> Check {
+pub(crate) fn check_node_indices(dataset: &str, indices: &[u32], n: usize) -> Check {
     if let Some(i) = indices.iter().position(|&v| v as usize >= n) {
         return fail(
             dataset,
@@ -291,14 +292,19 @@ fn check_fe(fe: &FeMatrices, n: usize) -> Check {
     check_csr(&format!("/{FE}/{STIFFNESS}"), &fe.stiffness, 3 * n, 3 * n)
 }
 
-fn check_len(ds: &str, len: usize, expected: usize, what: &str) -> Check {
+pub(crate) fn check_len(ds: &str, len: usize, expected: usize, what: &str) -> Check {
     if len != expected {
         return fail(ds, format!("length {len}, expected {expected} ({what})"));
     }
     Ok(())
 }
 
-fn check_modes(modes: &ModeBasis, node_sets: &BTreeMap<String, Vec<u32>>, n: usize) -> Check {
+fn check_modes(
+    modes: &ModeBasis,
+    node_sets: &BTreeMap<String, Vec<u32>>,
+    interfaces: &[InterfaceData],
+    n: usize,
+) -> Check {
     let p = |name: &str| format!("/{MODES}/{name}");
     let m = modes.n_modes;
     if m == 0 {
@@ -348,10 +354,14 @@ fn check_modes(modes: &ModeBasis, node_sets: &BTreeMap<String, Vec<u32>>, n: usi
             return fail(at(TABLE_KIND), format!("row {j}: kind is empty"));
         }
         if let Some(iface) = &row.interface {
-            if !node_sets.contains_key(iface) {
+            let known =
+                node_sets.contains_key(iface) || interfaces.iter().any(|i| &i.name == iface);
+            if !known {
                 return fail(
                     at(TABLE_INTERFACE),
-                    format!("row {j}: interface {iface:?} is not a node set of the mesh"),
+                    format!(
+                        "row {j}: interface {iface:?} is not a node set of the mesh nor an interface"
+                    ),
                 );
             }
         }

@@ -8,6 +8,7 @@ use hdf5::{File, Group};
 use super::error::BodyError;
 use super::h5write::{array_attr, dataset_1d, dataset_2d, scalar_attr, str_attr, strings_1d};
 use super::names::*;
+use super::parts_write::write_parts;
 use super::schema::*;
 use super::validate::validate;
 
@@ -92,9 +93,9 @@ fn write_then_rename(tmp: &Path, path: &Path, body: &BodyFile) -> Result<u64, Bo
 }
 
 /// An HDF5 failure with the path of the object being written.
-type WriteResult = Result<(), (String, hdf5::Error)>;
+pub(super) type WriteResult = Result<(), (String, hdf5::Error)>;
 
-fn at(dataset: impl Into<String>) -> impl FnOnce(hdf5::Error) -> (String, hdf5::Error) {
+pub(super) fn at(dataset: impl Into<String>) -> impl FnOnce(hdf5::Error) -> (String, hdf5::Error) {
     let dataset = dataset.into();
     move |e| (dataset, e)
 }
@@ -112,7 +113,7 @@ fn write_all(file: &File, body: &BodyFile) -> WriteResult {
     if let Some(reduced) = &body.reduced {
         write_reduced(file, reduced)?;
     }
-    Ok(())
+    write_parts(file, body)
 }
 
 fn write_root(file: &File, meta: &BodyMeta) -> WriteResult {
@@ -127,10 +128,17 @@ fn write_root(file: &File, meta: &BodyMeta) -> WriteResult {
     for (name, value) in strings {
         str_attr(file, name, value).map_err(at(format!("/@{name}")))?;
     }
+    if !meta.uses.is_empty() {
+        str_attr(file, ATTR_USES, &meta.uses.join(",")).map_err(at(format!("/@{ATTR_USES}")))?;
+    }
     scalar_attr(file, ATTR_VERSION, FORMAT_VERSION).map_err(at(format!("/@{ATTR_VERSION}")))
 }
 
-fn create_group(parent: &Group, name: &str, abs: &str) -> Result<Group, (String, hdf5::Error)> {
+pub(super) fn create_group(
+    parent: &Group,
+    name: &str,
+    abs: &str,
+) -> Result<Group, (String, hdf5::Error)> {
     parent.create_group(name).map_err(at(abs))
 }
 

@@ -2,7 +2,11 @@
 //! and a bit-for-bit comparison of two bodies.
 #![allow(dead_code)]
 
+mod parts;
+
 use std::collections::BTreeMap;
+
+pub use parts::{assert_parts_bitwise_eq, synthetic_parts};
 
 use flexbody_io::body::{
     BasisKind, BodyFile, BodyMesh, BodyMeta, Csr, FeMatrices, MassKind, ModeBasis, ModeRow,
@@ -186,7 +190,7 @@ pub fn synthetic_body_sized(seed: u64, n: usize, m: usize) -> BodyFile {
         stiffness: square(&mut rng),
         damping: Some(square(&mut rng)),
     };
-    BodyFile {
+    let mut body = BodyFile {
         meta: BodyMeta {
             created_by: "flexbody-reduce 0.1.0 (test)".into(),
             source_sha256: format!(
@@ -197,21 +201,33 @@ pub fn synthetic_body_sized(seed: u64, n: usize, m: usize) -> BodyFile {
                 rng.next_u64()
             ),
             source_name: "synthetic-ü.msh".into(),
+            uses: vec!["ffrf".into(), "gcms".into(), "full".into()],
         },
         mesh,
         materials,
         fe: Some(fe),
         modes: Some(modes),
         reduced: Some(reduced),
-    }
+        interfaces: Vec::new(),
+        ffrf_invariants: None,
+        gcms: None,
+        stress: None,
+    };
+    synthetic_parts(&mut body, seed);
+    body
 }
 
-/// A minimal valid body: mesh and materials only (every optional part `None`).
+/// A minimal valid body: mesh and materials only (every optional part `None` or empty).
 pub fn minimal_body(seed: u64) -> BodyFile {
     let mut body = synthetic_body(seed);
+    body.meta.uses.clear();
     body.fe = None;
     body.modes = None;
     body.reduced = None;
+    body.interfaces.clear();
+    body.ffrf_invariants = None;
+    body.gcms = None;
+    body.stress = None;
     body
 }
 
@@ -219,7 +235,7 @@ fn bits(values: &[f64]) -> Vec<u64> {
     values.iter().map(|v| v.to_bits()).collect()
 }
 
-fn assert_bits(name: &str, a: &[f64], b: &[f64]) {
+pub fn assert_bits(name: &str, a: &[f64], b: &[f64]) {
     assert_eq!(a.len(), b.len(), "{name}: lengths differ");
     if let Some(i) = (0..a.len()).find(|&i| a[i].to_bits() != b[i].to_bits()) {
         panic!("{name}: entry {i} differs: {:e} vs {:e}", a[i], b[i]);
@@ -229,6 +245,7 @@ fn assert_bits(name: &str, a: &[f64], b: &[f64]) {
 
 /// Asserts `a` and `b` are equal, every float compared by its bit pattern.
 pub fn assert_bitwise_eq(a: &BodyFile, b: &BodyFile) {
+    assert_parts_bitwise_eq(a, b);
     assert_eq!(a.meta, b.meta);
     assert_bits(
         "nodes",
@@ -290,4 +307,27 @@ pub fn assert_bitwise_eq(a: &BodyFile, b: &BodyFile) {
             assert_bits("reduced damping", p, q);
         }
     }
+}
+
+/// Writes `body` (expected invalid) and checks the error is `Invalid`, its message names
+/// `dataset` and contains `words`, and no file appears.
+pub fn assert_write_rejected(body: &BodyFile, dataset: &str, words: &str) {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("body.h5");
+    let err = flexbody_io::body::write_body(&path, body).unwrap_err();
+    assert!(
+        matches!(err, flexbody_io::body::BodyError::Invalid { .. }),
+        "{err:?}"
+    );
+    let msg = err.to_string();
+    assert!(
+        msg.contains(&format!("{dataset}: ")),
+        "expected {dataset} in: {msg}"
+    );
+    assert!(msg.contains(words), "expected {words:?} in: {msg}");
+    assert_eq!(
+        std::fs::read_dir(dir.path()).unwrap().count(),
+        0,
+        "no file may be created"
+    );
 }

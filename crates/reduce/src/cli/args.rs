@@ -52,6 +52,47 @@ pub struct Args {
     #[arg(long, value_name = "NODESET")]
     pub fix: Option<String>,
 
+    /// Local mode basis: `free` (free-free eigenmodes; clamped ones with --fix), `cb`
+    /// (Craig–Bampton/Hurty modes on the --interface node sets: 6 static modes per interface,
+    /// the first interface's left out so the body frame is attached to it, plus --modes
+    /// fixed-interface normal modes, orthonormalised), or `gcms` (generalized component modes
+    /// built from the free-free basis; same as --for gcms).
+    #[arg(long, default_value = "free", value_parser = ["free", "cb", "gcms"])]
+    pub basis: String,
+
+    /// Interface node set (physical surface group), repeatable, in order: NAME, NAME:rbe2 (rigid,
+    /// default) or NAME:rbe3 (averaging). Stored with area-based node weights and a reference
+    /// point; the Craig–Bampton basis is built on them.
+    #[arg(long = "interface", value_name = "NAME[:rbe2|:rbe3]")]
+    pub interfaces: Vec<String>,
+
+    /// Node weights of interfaces: `subcell` (area of the sub-cells on each face's nodes,
+    /// all positive; default), `consistent` (∫N dA / A), `corner` (Exudyn's corner-triangle
+    /// area/3; midside nodes get 0).
+    #[arg(long = "weight-rule", default_value = "subcell", value_parser = ["subcell", "consistent", "corner"])]
+    pub weight_rule: String,
+
+    /// Craig–Bampton: keep the first interface's six static modes too; the six rigid modes are
+    /// then removed from the span (Buckens frame instead of a frame attached to interface 1).
+    #[arg(long = "keep-all-static")]
+    pub keep_all_static: bool,
+
+    /// Add residual (static) modes of six unit wrenches on this node set to the free-free basis
+    /// (inertia relief, M̄-orthogonal to rigid and eigenmodes), repeatable.
+    #[arg(long = "static-modes", value_name = "NODESET")]
+    pub static_modes: Vec<String>,
+
+    /// Compute and store nodal stress modes (σxx σyy σzz σyz σxz σxy per mode, Pa per unit
+    /// modal coordinate, volume-weighted nodal averages per material region).
+    #[arg(long = "stress-modes")]
+    pub stress_modes: bool,
+
+    /// Formulations the file is for, comma-separated: ffrf (mode basis, reduced matrices, FFRF
+    /// invariants), gcms (GCMS fields and matrices), acf and full (the FE matrices M_s, K̄ as
+    /// CSR). Only what they need is computed and stored.
+    #[arg(long = "for", default_value = "ffrf", value_name = "LIST")]
+    pub uses: String,
+
     /// Length unit of the mesh coordinates; they are converted to metres on read.
     #[arg(long = "length-unit", default_value = "m", value_parser = ["m", "cm", "mm"])]
     pub length_unit: String,

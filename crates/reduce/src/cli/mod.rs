@@ -6,8 +6,9 @@ pub mod report;
 
 use std::io::IsTerminal;
 
+use crate::interface::{parse_spec, WeightRule};
 use crate::material::{Material, MaterialError, Materials};
-use crate::pipeline::{reduce, ReduceOutcome, ReduceRequest};
+use crate::pipeline::{reduce, BasisChoice, ReduceOutcome, ReduceRequest, Use};
 pub use args::Args;
 use report::{frequency_list, human_bytes, peak_rss_bytes, Table};
 
@@ -28,9 +29,6 @@ pub fn run(args: &Args) -> Result<String, String> {
 
 fn request(args: &Args) -> Result<ReduceRequest, String> {
     let materials = materials(args).map_err(|e| format!("material: {e}"))?;
-    if args.modes == 0 {
-        return Err("--modes must be at least 1".into());
-    }
     let length_scale = match args.length_unit.as_str() {
         "m" => 1.0,
         "cm" => 1e-2,
@@ -43,16 +41,41 @@ fn request(args: &Args) -> Result<ReduceRequest, String> {
             args.tol
         ));
     }
-    Ok(ReduceRequest {
-        mesh_path: args.mesh.clone(),
-        output: args.output.clone(),
-        n_modes: args.modes,
-        materials,
-        fix: args.fix.clone(),
-        length_scale,
-        tol: args.tol,
-        threads: args.threads.unwrap_or(0),
-    })
+    let mut uses = Use::parse_list(&args.uses)?;
+    let basis = match args.basis.as_str() {
+        "cb" => BasisChoice::CraigBampton,
+        "gcms" => {
+            if !uses.contains(&Use::Gcms) {
+                uses.push(Use::Gcms);
+                uses.sort();
+            }
+            BasisChoice::Free
+        }
+        _ => BasisChoice::Free,
+    };
+    let interfaces = args
+        .interfaces
+        .iter()
+        .map(|s| parse_spec(s).map_err(|e| format!("--interface: {e}")))
+        .collect::<Result<Vec<_>, _>>()?;
+    let weight_rule = match args.weight_rule.as_str() {
+        "consistent" => WeightRule::Consistent,
+        "corner" => WeightRule::CornerArea,
+        _ => WeightRule::SubCellArea,
+    };
+    let mut req = ReduceRequest::new(&args.mesh, &args.output, args.modes, materials);
+    req.fix = args.fix.clone();
+    req.length_scale = length_scale;
+    req.tol = args.tol;
+    req.threads = args.threads.unwrap_or(0);
+    req.basis = basis;
+    req.interfaces = interfaces;
+    req.weight_rule = weight_rule;
+    req.keep_all_static = args.keep_all_static;
+    req.static_modes = args.static_modes.clone();
+    req.stress_modes = args.stress_modes;
+    req.uses = uses;
+    Ok(req)
 }
 
 fn materials(args: &Args) -> Result<Materials, String> {
@@ -131,46 +154,83 @@ fn summary(req: &ReduceRequest, out: &ReduceOutcome) -> String {
         format!("{:.6e} m³ / {:.6e} kg", out.volume, out.mass),
     );
     t.row("stiffness non-zeros", out.stiffness_nnz.to_string());
-    let basis = match &req.fix {
-        Some(s) => format!("clamped at node set '{s}'"),
-        None => format!(
-            "free-free ({} rigid modes removed)",
-            out.modes.rigid_eigenvalues.len()
-        ),
-    };
     t.row(
-        "modes",
-        format!("{} elastic, {basis}", out.modes.eigenvalues.len()),
+        "for",
+        out.plan
+            .uses
+            .iter()
+            .map(|u| u.name())
+            .collect::<Vec<_>>()
+            .join(", "),
     );
-    if out.modes.extended_for_cluster > 0 {
+    for i in &out.interfaces {
         t.row(
-            "",
+            format!("interface {}", i.name),
             format!(
-                "+{} kept so that a degenerate pair is not split",
-                out.modes.extended_for_cluster
+                "{}, {} nodes, area {:.4e} m², reference point ({:.4}, {:.4}, {:.4}) m",
+                i.kind.name(),
+                i.nodes.len(),
+                i.area,
+                i.reference_point[0],
+                i.reference_point[1],
+                i.reference_point[2]
             ),
         );
     }
-    for (i, line) in frequency_list(&out.modes.frequencies_hz(), 5)
-        .into_iter()
-        .enumerate()
-    {
-        t.row(if i == 0 { "frequencies [Hz]" } else { "" }, line);
+    match &out.basis {
+        None => t.row("modes", "none (not needed for these formulations)"),
+        Some(b) => {
+            let what = match (req.basis, &req.fix) {
+                (BasisChoice::CraigBampton, _) => "Craig–Bampton".to_string(),
+                (_, Some(s)) => format!("clamped at node set '{s}'"),
+                _ => format!("free-free ({} rigid modes removed)", b.rigid_removed),
+            };
+            t.row("modes", format!("{} columns, {what}", b.vectors.ncols()));
+            for note in &b.notes {
+                t.row("", note.clone());
+            }
+            let f: Vec<f64> = b.table.iter().map(|r| r.freq_hz).collect();
+            for (i, line) in frequency_list(&f, 5).into_iter().enumerate() {
+                t.row(if i == 0 { "frequencies [Hz]" } else { "" }, line);
+            }
+            let worst = b.residuals.iter().cloned().fold(0.0, f64::max);
+            t.row("max residual", format!("{worst:.2e}  (‖K̄φ−λM̄φ‖/‖K̄φ‖)"));
+            if let Some(d) = out.orthonormality_defect {
+                t.row("orthonormality", format!("{d:.2e}  (max |ΨᵀM̄Ψ − I|)"));
+            }
+            if let Some(s) = &b.stats {
+                t.row(
+                    "eigen solver",
+                    format!(
+                        "shift {:.3e}, factor nnz {}, {} restarts, {} operator columns",
+                        s.shift, s.factor_nnz, s.restarts, s.operator_columns
+                    ),
+                );
+            }
+        }
     }
-    let worst = out.modes.residuals.iter().cloned().fold(0.0, f64::max);
-    t.row("max residual", format!("{worst:.2e}  (‖K̄φ−λM̄φ‖/‖K̄φ‖)"));
-    t.row(
-        "orthonormality",
-        format!("{:.2e}  (max |ΨᵀM̄Ψ − I|)", out.orthonormality_defect),
-    );
-    let s = &out.modes.stats;
-    t.row(
-        "eigen solver",
-        format!(
-            "shift {:.3e}, factor nnz {}, {} restarts, {} operator columns",
-            s.shift, s.factor_nnz, s.restarts, s.operator_columns
-        ),
-    );
+    if let Some(inv) = &out.ffrf {
+        let c = inv.centre_of_mass();
+        t.row(
+            "FFRF invariants",
+            format!(
+                "mass {:.6e} kg, COM ({:.4e}, {:.4e}, {:.4e}) m",
+                inv.mass, c[0], c[1], c[2]
+            ),
+        );
+    }
+    if let Some(g) = &out.gcms {
+        t.row(
+            "GCMS fields",
+            format!(
+                "{} kept ({} removed), cond(SᵀM_sS) {:.3e} (before removal {:.3e})",
+                g.fields.ncols(),
+                g.removed_fields,
+                g.cond_after,
+                g.cond_before
+            ),
+        );
+    }
     for (name, d) in &out.phases {
         t.row(format!("time: {name}"), format!("{:.3} s", d.as_secs_f64()));
     }
@@ -181,5 +241,8 @@ fn summary(req: &ReduceRequest, out: &ReduceOutcome) -> String {
         "body file",
         format!("{} ({})", req.output.display(), human_bytes(out.file_size)),
     );
+    for (group, bytes) in &out.group_sizes {
+        t.row("", format!("{group:<18} {}", human_bytes(*bytes)));
+    }
     format!("reduce: done\n{}", t.render())
 }

@@ -1,7 +1,11 @@
-//! Mode bases beyond the free-free eigenmodes: Craig–Bampton (Hurty) with RBE2 interfaces, and
-//! the small dense eigenproblem that orthonormalises a combined basis (THEORY §11.2).
+//! Mode bases beyond the free-free eigenmodes: Craig–Bampton (Hurty) with RBE2/RBE3 interfaces,
+//! residual (static) modes, GCMS fields, stress modes, and the small dense eigenproblem that
+//! orthonormalises a combined basis (THEORY §8, §11.2–11.5).
 
 pub mod craig_bampton;
+pub mod gcms;
+pub mod static_;
+pub mod stress;
 
 use faer::Mat;
 

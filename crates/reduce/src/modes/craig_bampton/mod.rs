@@ -1,14 +1,22 @@
-//! Craig–Bampton (Hurty) basis with RBE2 interfaces, orthonormalised by the small reduced
-//! eigenproblem (THEORY §11.2, §3.5, §12.1).
+//! Craig–Bampton (Hurty) basis with RBE2 (rigid) and RBE3 (averaging) interfaces, in any mix,
+//! orthonormalised by the small reduced eigenproblem (THEORY §11.2, §3.5, §12.1).
 //!
-//! DOFs are split into b (all nodes of all interfaces) and i (the rest). Per interface B with
-//! reference point `p_B`, the six interface coordinates map to the boundary by
-//! `T_B = [Φt_B, e_a × (x̄_j − p_B)]` (translations x, y, z, then rotations about x, y, z; the
-//! NGSolve-variant sign). Static (constraint) modes `Ψ_s = [T_all; −K_ii⁻¹ K_ib T_all]` use one
-//! sparse Cholesky of `K_ii`; every other interface is held fixed. The normal modes are the
-//! fixed-interface modes `(K_ii − ω² M_ii) φ = 0` ([`crate::eigen::clamped_modes`] with all
-//! interface nodes fixed). By default interface 0's six static modes are left out, which attaches
-//! the body frame to interface 0 (§3.5); [`CbOptions::keep_all_static`] keeps them all.
+//! Every interface B has six coordinates (translations x, y, z, then rotations about x, y, z, the
+//! NGSolve-variant sign `e_a × (x̄_j − p_B)`):
+//! * **RBE2**: the nodes follow the rigid motion `T_B` of the reference point `p_B`;
+//! * **RBE3**: the weighted least-squares rigid fit of the node motion equals the coordinates
+//!   (rows `w_j [I; J⁻¹ Skew(x̄_j − p_B)]`, see [`rbe3`]); the nodes stay free otherwise.
+//!
+//! Static (constraint) modes: unit value of one coordinate, every other interface coordinate
+//! held at zero, `K̄u + Cᵀλ = 0` elsewhere. With RBE2 interfaces only, `[T_all; −K_ii⁻¹K_ib T_all]`
+//! from one sparse Cholesky of `K_ii` ([`rbe2`]); with an RBE3 interface the saddle point is
+//! solved by the sparse Cholesky of `K_rr` plus a 6-per-RBE3-interface Schur complement
+//! ([`constrained`]; a 3-2-1 support and the rigid modes close the system of a body with RBE3
+//! interfaces only). Normal modes: the fixed-interface modes — RBE2 nodes clamped, RBE3 weighted
+//! mean motions zero — from [`crate::eigen::clamped_modes`] (RBE2 only) or from block Lanczos on
+//! the constrained inverse ([`lanczos`], sparse throughout, never densified at 3n). By default
+//! interface 0's six static modes are left out, which attaches the body frame to interface 0's
+//! (rigid or mean) motion (§3.5); [`CbOptions::keep_all_static`] keeps them all.
 //!
 //! Orthonormalisation: with `G = ΨᵀM̄Ψ` and `D = diag(G)^{-1/2}`, the normalised Gram `DGD` is
 //! eigen-decomposed and directions with eigenvalue `≤ dependence_tol · max` are dropped
@@ -22,15 +30,17 @@
 //! M̄-norm share `(V_kj)² G_kk / Σ_l (V_lj)² G_ll` (a share, not an exact decomposition, since the
 //! original columns are not M̄-orthogonal).
 
-use faer::linalg::solvers::Solve;
-use faer::sparse::linalg::solvers::{Llt, SymbolicLlt};
-use faer::sparse::{SparseColMat, SymbolicSparseColMat};
-use faer::{Mat, Side};
+mod constrained;
+mod lanczos;
+mod rbe2;
+mod rbe3;
+
+use faer::Mat;
 
 use crate::assembly::FeMatrices;
 use crate::eigen::{clamped_modes, rigid, EigenError, EigenOptions};
 use crate::interface::{check_disjoint, Interface, InterfaceError, InterfaceKind};
-use crate::reduced::{apply_stiffness, reduced_matrices};
+use crate::reduced::{apply_mass, reduced_matrices};
 
 use super::symmetric_eigen;
 
@@ -152,12 +162,25 @@ pub enum CbError {
     /// Shapes of matrices and coordinates disagree.
     #[error("shape mismatch: {0}")]
     Shape(String),
-    /// RBE3 static modes are not available.
-    #[error("interface `{name}` is rbe3: Craig–Bampton static modes are implemented for rbe2 interfaces only; use `{name}:rbe2`")]
-    Rbe3NotSupported {
-        /// Interface name.
+    /// An RBE3 node set cannot define six independent mean motions (collinear nodes, …).
+    #[error("RBE3 interface `{name}`: {what}")]
+    DegenerateInterface {
+        /// Interface name(s).
         name: String,
+        /// What is wrong and what to do.
+        what: String,
     },
+    /// The fixed-interface Lanczos iteration (RBE3) did not converge within its basis limit.
+    #[error("fixed-interface normal modes (RBE3): {wanted} modes not converged with a Krylov basis of {basis} vectors; ask for fewer modes or loosen the tolerance")]
+    NotConverged {
+        /// Modes wanted.
+        wanted: usize,
+        /// Krylov basis size reached.
+        basis: usize,
+    },
+    /// The Krylov basis became dependent before convergence.
+    #[error("fixed-interface normal modes (RBE3): Krylov breakdown (the constrained problem has fewer independent DOFs than asked for); ask for fewer modes")]
+    KrylovBreakdown,
     /// `K_ii` is not positive definite.
     #[error("the interior stiffness K_ii is not positive definite ({0}); the interfaces do not hold the body (check the mesh for disconnected parts)")]
     InteriorNotPositiveDefinite(String),
@@ -177,7 +200,7 @@ pub enum CbError {
     },
 }
 
-/// The Craig–Bampton basis of `fe` with the given RBE2 interfaces and `n_normal` fixed-interface
+/// The Craig–Bampton basis of `fe` with the given RBE2/RBE3 interfaces and `n_normal` fixed-interface
 /// normal modes, orthonormalised (see the module documentation). `nodes` are the reference
 /// coordinates x̄ (m), one per mesh node.
 pub fn craig_bampton(
@@ -187,28 +210,12 @@ pub fn craig_bampton(
     n_normal: usize,
     opts: &CbOptions,
 ) -> Result<CbBasis, CbError> {
-    if let Some(i) = interfaces.iter().find(|i| i.kind == InterfaceKind::Rbe3) {
-        return Err(CbError::Rbe3NotSupported {
-            name: i.name.clone(),
-        });
-    }
     let (psi_s, mut origins) = static_modes(fe, nodes, interfaces, !opts.keep_all_static)?;
     let n_static = psi_s.ncols();
-    let (phi, normal_eigenvalues) = if n_normal > 0 {
-        let fixed: Vec<u32> = interfaces
-            .iter()
-            .flat_map(|i| i.nodes.iter().copied())
-            .collect();
-        let eo = EigenOptions {
-            n_modes: n_normal,
-            tol: opts.tol,
-            threads: opts.threads,
-            ..Default::default()
-        };
-        let modes = clamped_modes(&fe.stiffness, &fe.mass_scalar, &fixed, &eo)?;
-        (modes.vectors, modes.eigenvalues)
-    } else {
+    let (phi, normal_eigenvalues) = if n_normal == 0 {
         (Mat::zeros(psi_s.nrows(), 0), Vec::new())
+    } else {
+        fixed_interface_modes(fe, nodes, interfaces, n_normal, opts)?
     };
     origins.extend((0..phi.ncols()).map(|index| CbOrigin::Normal { index }));
     let m0 = n_static + phi.ncols();
@@ -345,14 +352,88 @@ fn orthonormalise(
     })
 }
 
-/// The RBE2 static (constraint) modes `[T_all; −K_ii⁻¹ K_ib T_all]` (3n × 6·k), interleaved DOFs,
-/// with the origin of every column. With `skip_first` interface 0's six columns are left out.
+/// The static (constraint) modes (3n × 6·k, interleaved DOFs) with the origin of every column:
+/// unit value of one interface coordinate, all other interface coordinates zero (RBE2: rigid
+/// interface motion; RBE3: weighted least-squares mean motion, the nodes otherwise free). With
+/// `skip_first` interface 0's six columns are left out.
 pub fn static_modes(
     fe: &FeMatrices,
     nodes: &[[f64; 3]],
     interfaces: &[Interface],
     skip_first: bool,
 ) -> Result<(Mat<f64>, Vec<CbOrigin>), CbError> {
+    let boundary = validate(fe, nodes, interfaces)?;
+    let first = usize::from(skip_first);
+    let mut origins = Vec::new();
+    for k in first..interfaces.len() {
+        origins.extend((0..6).map(|dof| CbOrigin::Static { interface: k, dof }));
+    }
+    let psi = if has_rbe3(interfaces) {
+        constrained::Constrained::new(fe, nodes, interfaces)?
+            .static_modes(nodes, interfaces, &origins)
+    } else {
+        rbe2::static_modes(fe, nodes, interfaces, &boundary, &origins)?
+    };
+    Ok((psi, origins))
+}
+
+/// The `n_normal` lowest fixed-interface normal modes (3n × m, M̄-orthonormal, ascending) and
+/// their eigenvalues λ (rad²/s²): RBE2 nodes clamped, RBE3 weighted mean translations and
+/// rotations zero, all other DOFs free. A degenerate cluster at the cut is kept whole.
+pub fn fixed_interface_modes(
+    fe: &FeMatrices,
+    nodes: &[[f64; 3]],
+    interfaces: &[Interface],
+    n_normal: usize,
+    opts: &CbOptions,
+) -> Result<(Mat<f64>, Vec<f64>), CbError> {
+    validate(fe, nodes, interfaces)?;
+    if !has_rbe3(interfaces) {
+        let fixed: Vec<u32> = interfaces
+            .iter()
+            .flat_map(|i| i.nodes.iter().copied())
+            .collect();
+        let eo = EigenOptions {
+            n_modes: n_normal,
+            tol: opts.tol,
+            threads: opts.threads,
+            ..Default::default()
+        };
+        let modes = clamped_modes(&fe.stiffness, &fe.mass_scalar, &fixed, &eo)?;
+        return Ok((modes.vectors, modes.eigenvalues));
+    }
+    let cs = constrained::Constrained::new(fe, nodes, interfaces)?;
+    let op = |x: faer::MatRef<'_, f64>| {
+        let f = apply_mass(&fe.mass_scalar, x);
+        cs.solve(x.ncols(), Some(f.as_ref()), None, None)
+    };
+    let params = lanczos::LanczosParams {
+        n_wanted: n_normal,
+        block: 4,
+        tol: opts.tol.max(1e-13),
+        cluster_tol: 1e-8,
+        dofs: cs.dofs(),
+    };
+    let x = lanczos::lowest_modes(&op, &fe.mass_scalar, &params)?;
+    // Rayleigh–Ritz with (K̄, M̄) on the converged subspace
+    let o = orthonormalise(fe, &x, 1e-12)?;
+    let r = o.eigenvalues.len();
+    if r < x.ncols() {
+        return Err(CbError::KrylovBreakdown);
+    }
+    Ok((&x * &o.v, o.eigenvalues))
+}
+
+fn has_rbe3(interfaces: &[Interface]) -> bool {
+    interfaces.iter().any(|i| i.kind == InterfaceKind::Rbe3)
+}
+
+/// Checks shapes and interfaces; returns the boundary-node mask (nodes of all interfaces).
+fn validate(
+    fe: &FeMatrices,
+    nodes: &[[f64; 3]],
+    interfaces: &[Interface],
+) -> Result<Vec<bool>, CbError> {
     let n = fe.mass_scalar.nrows();
     if nodes.len() != n || fe.stiffness.nrows() != 3 * n || fe.stiffness.ncols() != 3 * n {
         return Err(CbError::Shape(format!(
@@ -386,118 +467,5 @@ pub fn static_modes(
             boundary[a as usize] = true;
         }
     }
-    let first = usize::from(skip_first);
-    let mut origins = Vec::new();
-    for k in first..interfaces.len() {
-        origins.extend((0..6).map(|dof| CbOrigin::Static { interface: k, dof }));
-    }
-    let ns = origins.len();
-    let mut psi = Mat::<f64>::zeros(3 * n, ns);
-    for (col, o) in origins.iter().enumerate() {
-        let CbOrigin::Static { interface, dof } = *o else {
-            unreachable!("only static origins here")
-        };
-        let itf = &interfaces[interface];
-        for &a in &itf.nodes {
-            let a = a as usize;
-            let u = interface_motion(dof, nodes[a], itf.reference_point);
-            for c in 0..3 {
-                psi[(3 * a + c, col)] = u[c];
-            }
-        }
-    }
-    if ns == 0 {
-        return Ok((psi, origins));
-    }
-    // interior part: K_ii x = −(K̄ T)_i
-    let interior: Vec<usize> = (0..n).filter(|&a| !boundary[a]).collect();
-    if interior.is_empty() {
-        return Ok((psi, origins));
-    }
-    let kt = apply_stiffness(&fe.stiffness, psi.as_ref());
-    let ni = interior.len();
-    let mut rhs = Mat::from_fn(3 * ni, ns, |r, c| -kt[(3 * interior[r / 3] + r % 3, c)]);
-    let kii = restrict_to_interior(&fe.stiffness, &boundary, &interior);
-    let sym = SymbolicLlt::try_new(kii.symbolic(), Side::Lower).map_err(|e| {
-        CbError::InteriorNotPositiveDefinite(format!("symbolic factorisation: {e:?}"))
-    })?;
-    let llt = Llt::try_new_with_symbolic(sym, kii.as_ref(), Side::Lower)
-        .map_err(|e| CbError::InteriorNotPositiveDefinite(format!("{e:?}")))?;
-    llt.solve_in_place(rhs.as_mut());
-    for (new, &a) in interior.iter().enumerate() {
-        for c in 0..3 {
-            for col in 0..ns {
-                psi[(3 * a + c, col)] = rhs[(3 * new + c, col)];
-            }
-        }
-    }
-    Ok((psi, origins))
-}
-
-/// Displacement of a node at `x` for a unit value of interface coordinate `dof` about `p`:
-/// translation e_a (dof 0..3) or rotation e_a × (x − p) (dof 3..6).
-fn interface_motion(dof: usize, x: [f64; 3], p: [f64; 3]) -> [f64; 3] {
-    let mut u = [0.0; 3];
-    if dof < 3 {
-        u[dof] = 1.0;
-    } else {
-        let r = [x[0] - p[0], x[1] - p[1], x[2] - p[2]];
-        let a = dof - 3;
-        let (b, c) = ((a + 1) % 3, (a + 2) % 3);
-        // e_a × r: component b = −r_c, component c = r_b
-        u[b] = -r[c];
-        u[c] = r[b];
-    }
-    u
-}
-
-/// K_ii: rows and columns of the interior nodes' DOFs (interleaved, interior node order).
-fn restrict_to_interior(
-    k: &SparseColMat<usize, f64>,
-    boundary: &[bool],
-    interior: &[usize],
-) -> SparseColMat<usize, f64> {
-    let mut new_of_old = vec![usize::MAX; boundary.len()];
-    for (new, &a) in interior.iter().enumerate() {
-        new_of_old[a] = new;
-    }
-    let k = k.as_ref();
-    let size = 3 * interior.len();
-    let mut col_ptr = Vec::with_capacity(size + 1);
-    col_ptr.push(0usize);
-    let (mut row_idx, mut val) = (Vec::new(), Vec::new());
-    let mut buf: Vec<(usize, f64)> = Vec::new();
-    for j in 0..size {
-        let old = 3 * interior[j / 3] + j % 3;
-        buf.clear();
-        for (r, &v) in k.row_idx_of_col(old).zip(k.val_of_col(old)) {
-            let a = new_of_old[r / 3];
-            if a != usize::MAX {
-                buf.push((3 * a + r % 3, v));
-            }
-        }
-        buf.sort_unstable_by_key(|e| e.0);
-        for &(r, v) in &buf {
-            row_idx.push(r);
-            val.push(v);
-        }
-        col_ptr.push(row_idx.len());
-    }
-    let symbolic = SymbolicSparseColMat::new_checked(size, size, col_ptr, None, row_idx);
-    SparseColMat::new(symbolic, val)
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn rotation_columns_are_e_cross_r() {
-        let x = [1.0, 2.0, 3.0];
-        let p = [0.0; 3];
-        assert_eq!(interface_motion(3, x, p), [0.0, -3.0, 2.0]);
-        assert_eq!(interface_motion(4, x, p), [3.0, 0.0, -1.0]);
-        assert_eq!(interface_motion(5, x, p), [-2.0, 1.0, 0.0]);
-        assert_eq!(interface_motion(1, x, p), [0.0, 1.0, 0.0]);
-    }
+    Ok(boundary)
 }

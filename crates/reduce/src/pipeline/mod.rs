@@ -1,0 +1,523 @@
+//! The offline pipeline behind `reduce`: mesh → M̄, K̄ → mode basis → invariants → body file.
+//!
+//! Library form so that tests, benchmarks and embedding code run exactly what the binary runs.
+//! What is computed follows the [`plan::Plan`] made from `--for`: nothing a named formulation
+//! does not need is computed or stored.
+
+pub mod basis;
+mod body;
+pub mod plan;
+
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+use faer::Mat;
+use flexbody_io::body::{group_sizes, write_body, BodyError, BodyFile};
+use flexbody_io::msh::{read_msh, MshError};
+use flexbody_io::Mesh;
+use sha2::{Digest, Sha256};
+
+use crate::assembly::{assemble, AssemblyError};
+use crate::eigen::{EigenError, EigenOptions, EigenProgress};
+use crate::interface::{
+    check_disjoint, interfaces_from_mesh, Interface, InterfaceError, InterfaceKind, WeightRule,
+};
+use crate::invariants::{ffrf_invariants, FfrfInvariants};
+use crate::material::Materials;
+use crate::modes::craig_bampton::{CbError, CbOptions};
+use crate::modes::gcms::{gcms_basis, GcmsBasis, GcmsError, GcmsOptions};
+use crate::modes::static_::{augment_with_static, static_modes, StaticError};
+use crate::modes::stress::{stress_modes, StressError, StressModes};
+use crate::reduced::{identity_defect, reduced_matrices};
+use basis::Basis;
+pub use plan::{BasisChoice, Plan, Use};
+
+/// Region name stored for volume elements that belong to no physical group.
+pub const UNNAMED_REGION: &str = "default";
+
+/// What to reduce and how.
+#[derive(Debug, Clone)]
+pub struct ReduceRequest {
+    /// Input Gmsh mesh.
+    pub mesh_path: PathBuf,
+    /// Output body file.
+    pub output: PathBuf,
+    /// Elastic eigenmodes wanted (free-free / clamped), or fixed-interface normal modes (CB).
+    pub n_modes: usize,
+    /// Materials per region.
+    pub materials: Materials,
+    /// Node set to clamp (clamped eigenmodes, for verification) or `None`.
+    pub fix: Option<String>,
+    /// Factor converting mesh coordinates to metres (1 for m, 1e-3 for mm).
+    pub length_scale: f64,
+    /// Convergence target of the shift-inverted Ritz pairs (`EigenOptions::tol`, default 1e-12).
+    pub tol: f64,
+    /// Threads for assembly and factorisation (0 = all).
+    pub threads: usize,
+    /// Local basis.
+    pub basis: BasisChoice,
+    /// Interfaces (node set name, coupling kind), in order; the first one carries the frame of a
+    /// Craig–Bampton basis.
+    pub interfaces: Vec<(String, InterfaceKind)>,
+    /// Node weights of the interfaces.
+    pub weight_rule: WeightRule,
+    /// Craig–Bampton: keep the first interface's static modes too (Buckens frame).
+    pub keep_all_static: bool,
+    /// Node sets whose static (residual) modes augment a free-free basis.
+    pub static_modes: Vec<String>,
+    /// Compute and store stress modes.
+    pub stress_modes: bool,
+    /// Formulations the file is for.
+    pub uses: Vec<Use>,
+}
+
+impl ReduceRequest {
+    /// A free-free FFRF reduction of `mesh` with `n_modes` modes and defaults for everything else.
+    pub fn new(
+        mesh: impl Into<PathBuf>,
+        output: impl Into<PathBuf>,
+        n_modes: usize,
+        materials: Materials,
+    ) -> Self {
+        ReduceRequest {
+            mesh_path: mesh.into(),
+            output: output.into(),
+            n_modes,
+            materials,
+            fix: None,
+            length_scale: 1.0,
+            tol: EigenOptions::default().tol,
+            threads: 0,
+            basis: BasisChoice::Free,
+            interfaces: Vec::new(),
+            weight_rule: WeightRule::default(),
+            keep_all_static: false,
+            static_modes: Vec::new(),
+            stress_modes: false,
+            uses: vec![Use::Ffrf],
+        }
+    }
+}
+
+/// Phase hooks for progress display (no-ops by default).
+pub trait Observer: Sync {
+    /// A phase starts.
+    fn begin(&self, _phase: &'static str) {}
+    /// Eigen-solver progress.
+    fn eigen(&self, _p: EigenProgress) {}
+    /// The phase ends.
+    fn end(&self, _phase: &'static str, _time: Duration) {}
+}
+
+/// An observer that shows nothing.
+pub struct Silent;
+impl Observer for Silent {}
+
+/// Everything `reduce` measured, for the summary table.
+#[derive(Debug, Clone)]
+pub struct ReduceOutcome {
+    /// The mesh as read (after unit conversion).
+    pub mesh: Mesh,
+    /// What was computed.
+    pub plan: Plan,
+    /// Total mass ∑ M_s (kg).
+    pub mass: f64,
+    /// Volume of the mesh (m³).
+    pub volume: f64,
+    /// Non-zeros of K̄.
+    pub stiffness_nnz: usize,
+    /// The mode basis, if the plan has one.
+    pub basis: Option<Basis>,
+    /// max |ΨᵀM̄Ψ − I| of the basis.
+    pub orthonormality_defect: Option<f64>,
+    /// FFRF invariants, if computed.
+    pub ffrf: Option<FfrfInvariants>,
+    /// GCMS basis, if computed.
+    pub gcms: Option<GcmsBasis>,
+    /// Interfaces with their weights.
+    pub interfaces: Vec<Interface>,
+    /// Timed phases in order.
+    pub phases: Vec<(&'static str, Duration)>,
+    /// Bytes written.
+    pub file_size: u64,
+    /// Storage bytes per top-level group of the written file.
+    pub group_sizes: Vec<(String, u64)>,
+}
+
+/// Why a reduction failed. Each message names the file or entity and what to do.
+#[derive(Debug, thiserror::Error)]
+pub enum ReduceError {
+    /// The mesh could not be read.
+    #[error(transparent)]
+    Mesh(#[from] MshError),
+    /// A requested node set does not exist.
+    #[error("node set '{name}' is not in {mesh}; node sets (physical surface groups) there: {available}")]
+    UnknownNodeSet {
+        /// The name asked for.
+        name: String,
+        /// Mesh file.
+        mesh: String,
+        /// Comma-separated names that exist.
+        available: String,
+    },
+    /// Options that do not fit together.
+    #[error("{0}")]
+    Options(String),
+    /// An interface could not be built.
+    #[error("{mesh}: {source}")]
+    Interface {
+        /// Mesh file.
+        mesh: String,
+        /// Cause.
+        source: InterfaceError,
+    },
+    /// Assembly failed (inverted element, bad material, …).
+    #[error("{mesh}: {source}")]
+    Assembly {
+        /// Mesh file.
+        mesh: String,
+        /// Cause.
+        source: AssemblyError,
+    },
+    /// The eigen solve failed.
+    #[error("{mesh}: eigen solve failed: {source}")]
+    Eigen {
+        /// Mesh file.
+        mesh: String,
+        /// Cause.
+        source: EigenError,
+    },
+    /// The Craig–Bampton basis failed.
+    #[error("{mesh}: Craig–Bampton basis: {source}")]
+    CraigBampton {
+        /// Mesh file.
+        mesh: String,
+        /// Cause.
+        source: CbError,
+    },
+    /// Static modes failed.
+    #[error("{mesh}: static modes: {source}")]
+    Static {
+        /// Mesh file.
+        mesh: String,
+        /// Cause.
+        source: StaticError,
+    },
+    /// The GCMS basis failed.
+    #[error("{mesh}: GCMS basis: {source}")]
+    Gcms {
+        /// Mesh file.
+        mesh: String,
+        /// Cause.
+        source: GcmsError,
+    },
+    /// Stress modes failed.
+    #[error("{mesh}: stress modes: {source}")]
+    Stress {
+        /// Mesh file.
+        mesh: String,
+        /// Cause.
+        source: StressError,
+    },
+    /// The body file could not be written.
+    #[error(transparent)]
+    Body(#[from] BodyError),
+    /// Reading the mesh file for its checksum failed.
+    #[error("cannot read {path}: {source}")]
+    Io {
+        /// File.
+        path: String,
+        /// Cause.
+        source: std::io::Error,
+    },
+}
+
+/// Check option combinations before any work; returns the plan.
+pub fn plan(req: &ReduceRequest) -> Result<Plan, ReduceError> {
+    let opt = |s: String| Err(ReduceError::Options(s));
+    if req.n_modes == 0 && req.basis == BasisChoice::Free {
+        return opt("--modes must be at least 1 for a free-free or clamped basis".into());
+    }
+    let plan = Plan::new(&req.uses, req.stress_modes, !req.static_modes.is_empty())
+        .map_err(ReduceError::Options)?;
+    if req.basis == BasisChoice::CraigBampton {
+        if req.interfaces.is_empty() {
+            return opt("--basis cb needs at least one --interface NODESET".into());
+        }
+        if req.fix.is_some() {
+            return opt("--fix goes with the free basis (clamped eigenmodes); a Craig–Bampton basis fixes its interfaces itself".into());
+        }
+        if !req.static_modes.is_empty() {
+            return opt("--static-modes augments a free-free basis; a Craig–Bampton basis already holds its interfaces' static modes".into());
+        }
+    }
+    if req.fix.is_some() && !req.static_modes.is_empty() {
+        return opt(
+            "--static-modes augments a free-free basis, not a clamped one (drop --fix)".into(),
+        );
+    }
+    if req.fix.is_some() && plan.gcms {
+        return opt("GCMS needs a free-floating local basis: drop --fix, or use --basis cb".into());
+    }
+    Ok(plan)
+}
+
+/// Run the whole offline pipeline and write the body file.
+pub fn reduce(req: &ReduceRequest, obs: &dyn Observer) -> Result<ReduceOutcome, ReduceError> {
+    let plan = plan(req)?;
+    let mut phases = Vec::new();
+    let mesh_name = req.mesh_path.display().to_string();
+    let timed = |name: &'static str, phases: &mut Vec<(&'static str, Duration)>, t: Instant| {
+        let d = t.elapsed();
+        obs.end(name, d);
+        phases.push((name, d));
+    };
+
+    obs.begin("read mesh");
+    let t = Instant::now();
+    let mut mesh = read_msh(&req.mesh_path)?;
+    if req.length_scale != 1.0 {
+        mesh.scale(req.length_scale);
+    }
+    let sha = sha256_of(&req.mesh_path)?;
+    let fixed_nodes = match &req.fix {
+        Some(name) => Some(node_set(&mesh, name, &mesh_name)?),
+        None => None,
+    };
+    for name in &req.static_modes {
+        node_set(&mesh, name, &mesh_name)?;
+    }
+    let iface_err = |source| ReduceError::Interface {
+        mesh: mesh_name.clone(),
+        source,
+    };
+    let interfaces =
+        interfaces_from_mesh(&mesh, &req.interfaces, req.weight_rule).map_err(iface_err)?;
+    check_disjoint(&interfaces).map_err(iface_err)?;
+    let static_sets = interfaces_from_mesh(
+        &mesh,
+        &req.static_modes
+            .iter()
+            .map(|n| (n.clone(), InterfaceKind::Rbe3))
+            .collect::<Vec<_>>(),
+        req.weight_rule,
+    )
+    .map_err(iface_err)?;
+    timed("read mesh", &mut phases, t);
+
+    obs.begin("assemble");
+    let t = Instant::now();
+    let fe = assemble(&mesh, &req.materials).map_err(|source| ReduceError::Assembly {
+        mesh: mesh_name.clone(),
+        source,
+    })?;
+    timed("assemble", &mut phases, t);
+
+    let mut basis = None;
+    if plan.modes {
+        obs.begin("mode basis");
+        let t = Instant::now();
+        let progress = |p: EigenProgress| obs.eigen(p);
+        let eopts = EigenOptions {
+            n_modes: req.n_modes,
+            tol: req.tol,
+            threads: req.threads,
+            progress: Some(&progress),
+            ..EigenOptions::default()
+        };
+        let b = match req.basis {
+            BasisChoice::Free => {
+                let fixed = fixed_nodes
+                    .as_deref()
+                    .map(|n| (req.fix.as_deref().unwrap_or_default(), n));
+                let b = basis::eigen_basis(&fe, fixed, &eopts, &mesh_name)?;
+                if static_sets.is_empty() {
+                    b
+                } else {
+                    with_static_modes(&fe, &mesh, b, &static_sets, &mesh_name)?
+                }
+            }
+            BasisChoice::CraigBampton => {
+                let copts = CbOptions {
+                    keep_all_static: req.keep_all_static,
+                    tol: req.tol,
+                    threads: req.threads,
+                    ..CbOptions::default()
+                };
+                basis::cb_basis(
+                    &fe,
+                    &mesh.nodes,
+                    &interfaces,
+                    req.n_modes,
+                    &copts,
+                    &mesh_name,
+                )?
+            }
+        };
+        basis = Some(b);
+        timed("mode basis", &mut phases, t);
+    }
+
+    let mut reduced = None;
+    let mut orthonormality_defect = None;
+    if let Some(b) = &basis {
+        obs.begin("reduced matrices");
+        let t = Instant::now();
+        let (m_red, k_red) = reduced_matrices(&fe.stiffness, &fe.mass_scalar, b.vectors.as_ref());
+        orthonormality_defect = Some(identity_defect(m_red.as_ref()));
+        reduced = Some((m_red, k_red));
+        timed("reduced matrices", &mut phases, t);
+    }
+
+    let mut ffrf = None;
+    if let (true, Some(b)) = (plan.ffrf_invariants, &basis) {
+        obs.begin("FFRF invariants");
+        let t = Instant::now();
+        ffrf = Some(ffrf_invariants(
+            &fe.mass_scalar,
+            &mesh.nodes,
+            b.vectors.as_ref(),
+        ));
+        timed("FFRF invariants", &mut phases, t);
+    }
+
+    let mut gcms = None;
+    let gopts = GcmsOptions::default();
+    if let (true, Some(b)) = (plan.gcms, &basis) {
+        obs.begin("GCMS fields");
+        let t = Instant::now();
+        gcms = Some(
+            gcms_basis(&fe, &mesh.nodes, b.vectors.as_ref(), &gopts).map_err(|source| {
+                ReduceError::Gcms {
+                    mesh: mesh_name.clone(),
+                    source,
+                }
+            })?,
+        );
+        timed("GCMS fields", &mut phases, t);
+    }
+
+    let mut stress: Option<StressModes> = None;
+    if let (true, Some(b)) = (plan.stress_modes, &basis) {
+        obs.begin("stress modes");
+        let t = Instant::now();
+        stress = Some(
+            stress_modes(&mesh, &req.materials, b.vectors.as_ref()).map_err(|source| {
+                ReduceError::Stress {
+                    mesh: mesh_name.clone(),
+                    source,
+                }
+            })?,
+        );
+        timed("stress modes", &mut phases, t);
+    }
+
+    obs.begin("write body file");
+    let t = Instant::now();
+    let weight_rule = match req.weight_rule {
+        WeightRule::SubCellArea => "sub-cell-area",
+        WeightRule::Consistent => "consistent",
+        WeightRule::CornerArea => "corner-area",
+    };
+    let file = BodyFile {
+        meta: body::meta(
+            &sha,
+            source_name(&req.mesh_path),
+            plan.uses.iter().map(|u| u.name().to_string()).collect(),
+        ),
+        mesh: body::body_mesh(&mesh),
+        materials: body::materials(&mesh, &req.materials),
+        fe: plan.fe_matrices.then(|| body::fe(&fe)),
+        modes: basis.as_ref().map(|b| body::modes(b, req.fix.clone())),
+        reduced: reduced.as_ref().map(|(m, k)| body::reduced(m, k)),
+        interfaces: interfaces
+            .iter()
+            .map(|i| body::interface(i, weight_rule))
+            .collect(),
+        ffrf_invariants: ffrf.as_ref().map(body::ffrf),
+        gcms: gcms.as_ref().map(|g| body::gcms(g, gopts.dependence_tol)),
+        stress: stress.as_ref().map(body::stress),
+    };
+    let file_size = write_body(&req.output, &file)?;
+    let group_sizes = group_sizes(&req.output)?;
+    timed("write body file", &mut phases, t);
+
+    Ok(ReduceOutcome {
+        mass: fe.mass,
+        volume: fe.volume,
+        stiffness_nnz: fe.stiffness.compute_nnz(),
+        plan,
+        mesh,
+        basis,
+        orthonormality_defect,
+        ffrf,
+        gcms,
+        interfaces,
+        phases,
+        file_size,
+        group_sizes,
+    })
+}
+
+fn with_static_modes(
+    fe: &crate::assembly::FeMatrices,
+    mesh: &Mesh,
+    eigen: Basis,
+    sets: &[Interface],
+    mesh_name: &str,
+) -> Result<Basis, ReduceError> {
+    let err = |source| ReduceError::Static {
+        mesh: mesh_name.to_string(),
+        source,
+    };
+    let statics = sets
+        .iter()
+        .map(|s| static_modes(fe, &mesh.nodes, s))
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(err)?;
+    let aug = augment_with_static(fe, &mesh.nodes, eigen.vectors.as_ref(), &statics, 1e-10)
+        .map_err(err)?;
+    basis::from_augmented(fe, eigen, aug)
+}
+
+fn node_set(mesh: &Mesh, name: &str, mesh_name: &str) -> Result<Vec<u32>, ReduceError> {
+    match mesh.node_sets.get(name) {
+        Some(nodes) => Ok(nodes.clone()),
+        None => Err(ReduceError::UnknownNodeSet {
+            name: name.to_string(),
+            mesh: mesh_name.to_string(),
+            available: if mesh.node_sets.is_empty() {
+                "none (add physical surface groups in gmsh)".to_string()
+            } else {
+                mesh.node_sets
+                    .keys()
+                    .cloned()
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            },
+        }),
+    }
+}
+
+fn source_name(path: &Path) -> String {
+    path.file_name()
+        .map(|s| s.to_string_lossy().into_owned())
+        .filter(|s| !s.is_empty())
+        .unwrap_or_else(|| "mesh".to_string())
+}
+
+fn sha256_of(path: &Path) -> Result<String, ReduceError> {
+    let bytes = std::fs::read(path).map_err(|source| ReduceError::Io {
+        path: path.display().to_string(),
+        source,
+    })?;
+    Ok(Sha256::digest(&bytes)
+        .iter()
+        .map(|b| format!("{b:02x}"))
+        .collect())
+}
+
+/// Convenience for callers holding a dense basis: its orthonormality defect.
+pub fn defect(m_red: &Mat<f64>) -> f64 {
+    identity_defect(m_red.as_ref())
+}
