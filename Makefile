@@ -4,6 +4,7 @@ VENV ?= .venv
 PY := $(VENV)/bin/python
 PY_PACKAGES := numpy scipy h5py meshio gmsh ngsolve exudyn
 CARGO ?= cargo
+BIN := $(or $(CARGO_TARGET_DIR),target)/release
 export FLEXBODY_PYTHON := $(abspath $(PY))
 
 .PHONY: all deps sysdeps pydeps build demo test lint fmt bench bench-reduce reference meshes clean-out
@@ -33,8 +34,9 @@ build: sysdeps
 ## Reduce the bundled mesh to a body file (the simulate step joins when the runtime lands).
 demo: deps build
 	mkdir -p out
-	./target/release/reduce data/meshes/block_tet10.msh -o out/block.h5 --modes 12 --material steel
-	./target/release/reduce data/meshes/block_tet10.msh -o out/block_clamped.h5 --modes 10 --fix left
+	$(BIN)/reduce data/meshes/block_tet10.msh -o out/block.h5 --modes 12 --material steel
+	$(BIN)/reduce data/meshes/block_tet10.msh -o out/block_clamped.h5 --modes 10 --fix left
+	$(BIN)/reduce data/meshes/block_tet10.msh -o out/block_cb.h5 --basis cb --interface left --interface right:rbe3 --modes 8 --stress-modes
 	$(PY) -c "import h5py; f=h5py.File('out/block.h5'); print('out/block.h5:', dict(f.attrs)['format'], 'modes', f['modes/basis'].shape)"
 
 ## All tests, release profile (heavy numerics). Python references are required here.

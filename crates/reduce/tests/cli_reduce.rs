@@ -237,3 +237,67 @@ fn bad_interface_names_list_the_available_sets() {
     }
     assert!(files_in(dir.path()).is_empty());
 }
+
+/// A Craig–Bampton file: the mode table names the dominant origin of every column (constraint
+/// modes with their interface and DOF, fixed-interface normal modes), interfaces are stored, and
+/// the basis is M̄-orthonormal with one frequency per column.
+#[test]
+fn craig_bampton_file_has_a_complete_mode_table() {
+    use flexbody_io::body::{BasisKind, BodyReader};
+    let dir = tempfile::tempdir().expect("tempdir");
+    let out = dir.path().join("cb.h5");
+    let m = mesh("block_tet4.msh");
+    let o = reduce(&[
+        m.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+        "--basis",
+        "cb",
+        "--interface",
+        "left",
+        "--interface",
+        "right:rbe3",
+        "--modes",
+        "12",
+        "--quiet",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let r = BodyReader::open(&out).expect("open");
+    let modes = r.modes().unwrap().expect("modes");
+    assert_eq!(modes.basis_kind, BasisKind::CraigBampton);
+    assert_eq!(
+        modes.n_modes,
+        6 + 12,
+        "6 static modes of 'right' + 12 normal modes"
+    );
+    let constraint: Vec<_> = modes
+        .table
+        .iter()
+        .filter(|r| r.kind == "constraint")
+        .collect();
+    let normal = modes
+        .table
+        .iter()
+        .filter(|r| r.kind == "fixed-interface")
+        .count();
+    assert_eq!(constraint.len() + normal, modes.n_modes);
+    assert!(!constraint.is_empty() && normal > 0);
+    assert!(constraint
+        .iter()
+        .all(|r| r.interface.as_deref() == Some("right") && r.dof.is_some()));
+    assert!(modes.frequencies_hz.windows(2).all(|w| w[0] <= w[1]));
+    let names: Vec<String> = r
+        .interfaces()
+        .unwrap()
+        .into_iter()
+        .map(|i| i.name)
+        .collect();
+    assert_eq!(names, vec!["left".to_string(), "right".to_string()]);
+    let red = r.reduced().unwrap().expect("reduced");
+    for i in 0..red.m {
+        for j in 0..red.m {
+            let want = if i == j { 1.0 } else { 0.0 };
+            assert!((red.mass[i * red.m + j] - want).abs() < 1e-10);
+        }
+    }
+}

@@ -7,7 +7,7 @@ use flexbody_io::body::{BasisKind, ModeRow};
 use crate::assembly::FeMatrices;
 use crate::eigen::{clamped_modes, free_free_modes, EigenOptions, EigenStats};
 use crate::interface::Interface;
-use crate::modes::craig_bampton::{craig_bampton, CbOptions, CbOrigin, KIND};
+use crate::modes::craig_bampton::{craig_bampton, CbOptions, CbOrigin};
 use crate::modes::static_::{AugmentedBasis, AugmentedOrigin, WRENCH_DOFS};
 use crate::reduced::{apply_mass, apply_stiffness};
 
@@ -92,6 +92,8 @@ pub fn eigen_basis(
 }
 
 /// Craig–Bampton basis on `interfaces` with `n_normal` fixed-interface modes, orthonormalised.
+/// Each column is a mixture after orthonormalisation; its table row names the dominant original
+/// column: `constraint` (static mode of an interface DOF) or `fixed-interface` (normal mode).
 pub fn cb_basis(
     fe: &FeMatrices,
     nodes: &[[f64; 3]],
@@ -110,14 +112,16 @@ pub fn cb_basis(
         .table
         .iter()
         .map(|c| {
-            let (interface, dof) = match c.origin {
-                CbOrigin::Static { interface, dof } => {
-                    (Some(interfaces[interface].name.clone()), Some(dof as i32))
-                }
-                CbOrigin::Normal { .. } => (None, None),
+            let (kind, interface, dof) = match c.origin {
+                CbOrigin::Static { interface, dof } => (
+                    "constraint",
+                    Some(interfaces[interface].name.clone()),
+                    Some(dof as i32),
+                ),
+                CbOrigin::Normal { .. } => ("fixed-interface", None, None),
             };
             ModeRow {
-                kind: KIND.to_string(),
+                kind: kind.to_string(),
                 interface,
                 dof,
                 freq_hz: c.frequency_hz,
