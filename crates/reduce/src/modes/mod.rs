@@ -4,6 +4,7 @@
 
 pub mod craig_bampton;
 pub mod gcms;
+pub mod orthonormal;
 pub mod static_;
 pub mod stress;
 

@@ -35,6 +35,7 @@ use crate::assembly::FeMatrices;
 use crate::interface::Interface;
 use crate::reduced::{apply_mass, apply_stiffness, identity_defect, reduced_matrices};
 
+use super::orthonormal::{dominant, orthonormalise, ZeroColumn};
 use super::symmetric_eigen;
 
 /// Names of the six unit-wrench load patterns, in column order (forces N, moments N·m).
@@ -490,11 +491,13 @@ pub fn augment_with_static(
             residuals[c - me][(r, 0)]
         }
     });
-    let o = orthonormalise(fe, psi.as_ref(), tol)?;
+    let o = orthonormalise(fe, psi.as_ref(), tol)
+        .map_err(|ZeroColumn(i)| StaticError::ZeroColumn(i))?;
     // a second pass on the (nearly orthonormal) result removes the round-off of ill-conditioned
     // residual sets: ΨᵀM̄Ψ = I to machine precision
     let first = &psi * &o.coefficients;
-    let o2 = orthonormalise(fe, first.as_ref(), tol)?;
+    let o2 = orthonormalise(fe, first.as_ref(), tol)
+        .map_err(|ZeroColumn(i)| StaticError::ZeroColumn(i))?;
     let v = &o.coefficients * &o2.coefficients;
     let vectors = &psi * &v;
     let kinds = (0..v.ncols())
@@ -521,75 +524,6 @@ fn mass_norms(m_s: &SparseColMat<usize, f64>, u: MatRef<'_, f64>) -> Vec<f64> {
     (0..u.ncols())
         .map(|j| (u.col(j).transpose() * mu.col(j)).max(0.0).sqrt())
         .collect()
-}
-
-/// Index and M̄-norm share of the dominant original column of combination column `j`.
-fn dominant(v: &Mat<f64>, gram_diag: &[f64], j: usize) -> (usize, f64) {
-    let parts: Vec<f64> = (0..v.nrows())
-        .map(|k| v[(k, j)] * v[(k, j)] * gram_diag[k])
-        .collect();
-    let total: f64 = parts.iter().sum();
-    let (k, best) = parts.iter().enumerate().fold(
-        (0, -1.0),
-        |acc, (k, &p)| if p > acc.1 { (k, p) } else { acc },
-    );
-    (k, if total > 0.0 { best / total } else { 0.0 })
-}
-
-/// Result of [`orthonormalise`].
-#[derive(Debug, Clone)]
-pub struct Orthonormalisation {
-    /// Coefficients V (m0 × r): ΨV is M̄-orthonormal and K̄-diagonal.
-    pub coefficients: Mat<f64>,
-    /// λ = ω² (rad²/s²) per column of ΨV, ascending.
-    pub eigenvalues: Vec<f64>,
-    /// Diagonal of ΨᵀM̄Ψ of the input columns.
-    pub gram_diag: Vec<f64>,
-    /// Condition number of the normalised Gram `D ΨᵀM̄Ψ D`, `D = diag(G)^{-1/2}` (∞ if singular).
-    pub cond_before: f64,
-    /// Directions dropped as numerically dependent.
-    pub removed: usize,
-}
-
-/// Orthonormalises a basis by the small eigenproblem: eigen-decompose the normalised Gram, drop
-/// directions with eigenvalue ≤ `dependence_tol`·max, then solve `(ΨᵀK̄Ψ)V = (ΨᵀM̄Ψ)VΛ` on the
-/// rest. (The same recipe as the Craig–Bampton basis, whose helper is private to that module.)
-pub fn orthonormalise(
-    fe: &FeMatrices,
-    psi: MatRef<'_, f64>,
-    dependence_tol: f64,
-) -> Result<Orthonormalisation, StaticError> {
-    let (g, kr) = reduced_matrices(&fe.stiffness, &fe.mass_scalar, psi);
-    let m0 = g.nrows();
-    let gram_diag: Vec<f64> = (0..m0).map(|i| g[(i, i)]).collect();
-    if let Some(i) = gram_diag.iter().position(|&d| d.is_nan() || d <= 0.0) {
-        return Err(StaticError::ZeroColumn(i));
-    }
-    let d: Vec<f64> = gram_diag.iter().map(|x| 1.0 / x.sqrt()).collect();
-    let gn = Mat::from_fn(m0, m0, |i, j| d[i] * g[(i, j)] * d[j]);
-    let (sig, q) = symmetric_eigen(&gn);
-    let smax = sig.last().copied().unwrap_or(0.0);
-    let smin = sig.first().copied().unwrap_or(0.0);
-    let cond_before = if smin > 0.0 {
-        smax / smin
-    } else {
-        f64::INFINITY
-    };
-    let keep: Vec<usize> = (0..m0)
-        .filter(|&k| sig[k] > dependence_tol * smax)
-        .collect();
-    let b = Mat::from_fn(m0, keep.len(), |i, c| {
-        d[i] * q[(i, keep[c])] / sig[keep[c]].sqrt()
-    });
-    let kt = b.transpose() * &kr * &b;
-    let (eigenvalues, w) = symmetric_eigen(&kt);
-    Ok(Orthonormalisation {
-        coefficients: &b * &w,
-        eigenvalues,
-        gram_diag,
-        cond_before,
-        removed: m0 - keep.len(),
-    })
 }
 
 fn unit(a: usize) -> [f64; 3] {

@@ -40,9 +40,9 @@ use faer::Mat;
 use crate::assembly::FeMatrices;
 use crate::eigen::{clamped_modes, rigid, EigenError, EigenOptions};
 use crate::interface::{check_disjoint, Interface, InterfaceError, InterfaceKind};
-use crate::reduced::{apply_mass, reduced_matrices};
+use crate::reduced::apply_mass;
 
-use super::symmetric_eigen;
+use super::orthonormal::{dominant, orthonormalise, ZeroColumn};
 
 /// Kind recorded in the mode table for every column of a Craig–Bampton basis.
 pub const KIND: &str = "craig-bampton";
@@ -229,7 +229,7 @@ pub fn craig_bampton(
             phi[(r, c - n_static)]
         }
     });
-    let o = orthonormalise(fe, &psi, opts.dependence_tol)?;
+    let o = orthonormalise(fe, psi.as_ref(), opts.dependence_tol).map_err(zero_column)?;
 
     // rigid columns
     let scale = diagonal_ratio_max(fe);
@@ -239,12 +239,12 @@ pub fn craig_bampton(
         return Err(CbError::RigidCount { found, expected });
     }
     let m = o.eigenvalues.len() - found;
-    let vectors = &psi * o.v.as_ref().subcols(found, m);
-    let rigid_vectors = &psi * o.v.as_ref().subcols(0, found);
+    let vectors = &psi * o.coefficients.as_ref().subcols(found, m);
+    let rigid_vectors = &psi * o.coefficients.as_ref().subcols(0, found);
     let eigenvalues = o.eigenvalues[found..].to_vec();
     let table = (found..o.eigenvalues.len())
         .map(|j| {
-            let (k, share) = dominant(&o.v, &o.gram_diag, j);
+            let (k, share) = dominant(&o.coefficients, &o.gram_diag, j);
             CbColumn {
                 origin: origins[k],
                 share,
@@ -263,19 +263,6 @@ pub fn craig_bampton(
         normal_eigenvalues,
         n_static,
     })
-}
-
-/// Index and M̄-norm share of the dominant original column of orthonormalised column `j`.
-fn dominant(v: &Mat<f64>, gram_diag: &[f64], j: usize) -> (usize, f64) {
-    let parts: Vec<f64> = (0..v.nrows())
-        .map(|k| v[(k, j)] * v[(k, j)] * gram_diag[k])
-        .collect();
-    let total: f64 = parts.iter().sum();
-    let (k, best) = parts.iter().enumerate().fold(
-        (0, -1.0),
-        |acc, (k, &p)| if p > acc.1 { (k, p) } else { acc },
-    );
-    (k, if total > 0.0 { best / total } else { 0.0 })
 }
 
 /// max_i K̄_ii / M̄_ii (≈ the mesh's highest eigenvalue; scale of the rigid-mode floor).
@@ -298,58 +285,6 @@ fn diagonal_ratio_max(fe: &FeMatrices) -> f64 {
             }
         })
         .fold(0.0, f64::max)
-}
-
-/// Result of the small eigenproblem on a basis.
-struct Orthonormalised {
-    /// Coefficients (m0 × r): Ψ V is M̄-orthonormal.
-    v: Mat<f64>,
-    eigenvalues: Vec<f64>,
-    gram_diag: Vec<f64>,
-    cond_before: f64,
-    removed: usize,
-}
-
-/// Dependence removal on the normalised Gram, then `(ΨᵀK̄Ψ) V = (ΨᵀM̄Ψ) V Λ`.
-fn orthonormalise(
-    fe: &FeMatrices,
-    psi: &Mat<f64>,
-    dependence_tol: f64,
-) -> Result<Orthonormalised, CbError> {
-    let (g, kr) = reduced_matrices(&fe.stiffness, &fe.mass_scalar, psi.as_ref());
-    let m0 = g.nrows();
-    let gram_diag: Vec<f64> = (0..m0).map(|i| g[(i, i)]).collect();
-    if let Some(i) = gram_diag.iter().position(|&d| d.is_nan() || d <= 0.0) {
-        return Err(CbError::Shape(format!(
-            "basis column {i} has zero mass norm (an all-zero mode)"
-        )));
-    }
-    let d: Vec<f64> = gram_diag.iter().map(|x| 1.0 / x.sqrt()).collect();
-    let gn = Mat::from_fn(m0, m0, |i, j| d[i] * g[(i, j)] * d[j]);
-    let (sig, q) = symmetric_eigen(&gn);
-    let smax = sig.last().copied().unwrap_or(0.0);
-    let smin = sig.first().copied().unwrap_or(0.0);
-    let cond_before = if smin > 0.0 {
-        smax / smin
-    } else {
-        f64::INFINITY
-    };
-    let keep: Vec<usize> = (0..m0)
-        .filter(|&k| sig[k] > dependence_tol * smax)
-        .collect();
-    let r = keep.len();
-    // B = D Q_k Σ_k^{-1/2}: Ψ B is M̄-orthonormal (up to round-off)
-    let b = Mat::from_fn(m0, r, |i, c| d[i] * q[(i, keep[c])] / sig[keep[c]].sqrt());
-    let kt = b.transpose() * &kr * &b;
-    let (lam, w) = symmetric_eigen(&kt);
-    let v = &b * &w;
-    Ok(Orthonormalised {
-        v,
-        eigenvalues: lam,
-        gram_diag,
-        cond_before,
-        removed: m0 - r,
-    })
 }
 
 /// The static (constraint) modes (3n × 6·k, interleaved DOFs) with the origin of every column:
@@ -416,12 +351,12 @@ pub fn fixed_interface_modes(
     };
     let x = lanczos::lowest_modes(&op, &fe.mass_scalar, &params)?;
     // Rayleigh–Ritz with (K̄, M̄) on the converged subspace
-    let o = orthonormalise(fe, &x, 1e-12)?;
+    let o = orthonormalise(fe, x.as_ref(), 1e-12).map_err(zero_column)?;
     let r = o.eigenvalues.len();
     if r < x.ncols() {
         return Err(CbError::KrylovBreakdown);
     }
-    Ok((&x * &o.v, o.eigenvalues))
+    Ok((&x * &o.coefficients, o.eigenvalues))
 }
 
 fn has_rbe3(interfaces: &[Interface]) -> bool {
@@ -468,4 +403,10 @@ fn validate(
         }
     }
     Ok(boundary)
+}
+
+fn zero_column(ZeroColumn(i): ZeroColumn) -> CbError {
+    CbError::Shape(format!(
+        "basis column {i} has zero mass norm (an all-zero mode)"
+    ))
 }
