@@ -4,9 +4,12 @@
 //! Conventions (asserted at the boundaries): SI units, 0-based node indices that are rows of
 //! the node table, interleaved DOF order `x₀ y₀ z₀ x₁ …`, element node order as in Gmsh.
 
+pub mod abaqus;
 pub mod body;
+pub mod matrix_market;
 pub mod mesh;
 pub mod msh;
+pub mod nodes_csv;
 pub mod topology;
 
 pub use mesh::{ElementBlock, ElementKind, Mesh};

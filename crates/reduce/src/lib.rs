@@ -4,6 +4,7 @@
 pub mod assembly;
 pub mod cli;
 pub mod eigen;
+pub mod external;
 pub mod element;
 pub mod interface;
 pub mod invariants;

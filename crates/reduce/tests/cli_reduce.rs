@@ -301,3 +301,102 @@ fn craig_bampton_file_has_a_complete_mode_table() {
         }
     }
 }
+
+/// `--export-matrices` then `--mass/--stiffness/--nodes/--node-sets`: the re-imported body has
+/// the same frequencies and invariants; `--add-mass` raises the total mass by exactly its value.
+#[test]
+fn exported_matrices_reimport_to_the_same_body() {
+    use flexbody_io::body::BodyReader;
+    let dir = tempfile::tempdir().expect("tempdir");
+    let d = dir.path();
+    let m = mesh("block_tet4.msh");
+    let p = |name: &str| d.join(name).to_str().unwrap().to_string();
+    let o = reduce(&[
+        m.to_str().unwrap(),
+        "-o",
+        &p("mesh.h5"),
+        "--modes",
+        "6",
+        "--export-matrices",
+        &p("fe"),
+        "--quiet",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let external = |out: &str, extra: &[&str]| {
+        let mut args = vec![
+            "--mass".to_string(),
+            p("fe/mass.mtx"),
+            "--stiffness".into(),
+            p("fe/stiffness.mtx"),
+            "--nodes".into(),
+            p("fe/nodes.csv"),
+            "--node-sets".into(),
+            p("fe/sets.csv"),
+            "-o".into(),
+            p(out),
+            "--modes".into(),
+            "6".into(),
+            "--quiet".into(),
+        ];
+        args.extend(extra.iter().map(|s| s.to_string()));
+        let refs: Vec<&str> = args.iter().map(String::as_str).collect();
+        let o = reduce(&refs);
+        assert!(o.status.success(), "{}", stderr(&o));
+        BodyReader::open(&d.join(out)).expect("open")
+    };
+    let a = BodyReader::open(&d.join("mesh.h5")).expect("open");
+    let b = external("ext.h5", &[]);
+    let fa = a.modes().unwrap().unwrap().frequencies_hz;
+    let fb = b.modes().unwrap().unwrap().frequencies_hz;
+    for (x, y) in fa.iter().zip(&fb) {
+        assert!((x - y).abs() < 1e-12 * x, "{x} vs {y}");
+    }
+    let (ia, ib) = (
+        a.ffrf_invariants().unwrap().unwrap(),
+        b.ffrf_invariants().unwrap().unwrap(),
+    );
+    assert!((ia.mass - ib.mass).abs() < 1e-12 * ia.mass);
+    for (x, y) in ia.inertia.iter().zip(&ib.inertia) {
+        assert!((x - y).abs() < 1e-12 * ia.inertia[0].abs());
+    }
+    let c = external("added.h5", &["--add-mass", "5:0.1"]);
+    let ic = c.ffrf_invariants().unwrap().unwrap();
+    assert!(
+        (ic.mass - ia.mass - 0.1).abs() < 1e-12 * ia.mass,
+        "{} vs {}",
+        ic.mass,
+        ia.mass
+    );
+    // structure checks refuse a stiffness with a support spring
+    let text = std::fs::read_to_string(d.join("fe/stiffness.mtx")).expect("read");
+    let mut lines: Vec<String> = text.lines().map(str::to_string).collect();
+    let first_entry = lines
+        .iter()
+        .position(|l| !l.starts_with('%'))
+        .expect("size line")
+        + 1;
+    let parts: Vec<&str> = lines[first_entry].split_whitespace().collect();
+    let (i, j, v): (usize, usize, f64) = (
+        parts[0].parse().unwrap(),
+        parts[1].parse().unwrap(),
+        parts[2].parse().unwrap(),
+    );
+    assert_eq!(i, j, "first stored entry is a diagonal one");
+    lines[first_entry] = format!("{i} {j} {:e}", v * 1.5);
+    std::fs::write(d.join("fe/stiffness.mtx"), lines.join("\n") + "\n").expect("write");
+    let o = reduce(&[
+        "--mass",
+        &p("fe/mass.mtx"),
+        "--stiffness",
+        &p("fe/stiffness.mtx"),
+        "--nodes",
+        &p("fe/nodes.csv"),
+        "-o",
+        &p("bad.h5"),
+        "--quiet",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    let e = stderr(&o);
+    assert!(e.contains("rigid") && !e.contains("panicked"), "{e}");
+    assert!(!d.join("bad.h5").exists());
+}

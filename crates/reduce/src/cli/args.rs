@@ -14,7 +14,40 @@ use std::path::PathBuf;
 pub struct Args {
     /// Input mesh: Gmsh .msh (4.1 or 2.2, ASCII or binary). Physical volume groups are regions
     /// (materials), physical surface groups become node sets (interfaces, supports).
-    pub mesh: PathBuf,
+    /// Leave it out when the FE matrices come from another code (--mass, --stiffness, --nodes).
+    #[arg(required_unless_present_all = ["mass", "stiffness", "nodes"])]
+    pub mesh: Option<PathBuf>,
+
+    /// External mass matrix M̄ (3n×3n): MatrixMarket coordinate file (general or symmetric,
+    /// 1-based, interleaved DOFs x0 y0 z0 x1 …), or Abaqus `*MATRIX GENERATE` output
+    /// (`node, dof, node, dof, value`) when --nodes is an .inp file. Checked before any work:
+    /// square, symmetric, 3 DOFs per node, M̄ = M_s ⊗ I₃, positive definite.
+    #[arg(long, value_name = "M.mtx", requires_all = ["stiffness", "nodes"], conflicts_with = "mesh")]
+    pub mass: Option<PathBuf>,
+
+    /// External stiffness matrix K̄ (3n×3n), same format as --mass; must be free (K̄ annihilates
+    /// the rigid motions: no supports or MPCs).
+    #[arg(long, value_name = "K.mtx", requires_all = ["mass", "nodes"], conflicts_with = "mesh")]
+    pub stiffness: Option<PathBuf>,
+
+    /// Node coordinates of external matrices: nodes.csv (x,y,z per line, line = node, metres)
+    /// or an Abaqus .inp (`*Node`, `*Nset`).
+    #[arg(long, value_name = "nodes.csv|model.inp", requires_all = ["mass", "stiffness"], conflicts_with = "mesh")]
+    pub nodes: Option<PathBuf>,
+
+    /// Node sets of external matrices: CSV lines `name,node` (0-based node = line of nodes.csv).
+    #[arg(long = "node-sets", value_name = "sets.csv", requires = "nodes")]
+    pub node_sets: Option<PathBuf>,
+
+    /// Add a point mass to M̄, repeatable: NODE:KG (0-based node index) or NODESET:KG (spread
+    /// over the set by its area weights, or equally without surface elements).
+    #[arg(long = "add-mass", value_name = "NODE_OR_SET:KG")]
+    pub added_masses: Vec<String>,
+
+    /// Also write M_s, M̄, K̄ (MatrixMarket), the DOF map, nodes and node sets (CSV) into DIR,
+    /// to check the matrices in another tool or re-import them.
+    #[arg(long = "export-matrices", value_name = "DIR")]
+    pub export_matrices: Option<PathBuf>,
 
     /// Output body file (HDF5). Written to a temporary file beside it, then renamed.
     #[arg(short, long, value_name = "BODY.h5")]

@@ -8,7 +8,7 @@ use std::io::IsTerminal;
 
 use crate::interface::{parse_spec, WeightRule};
 use crate::material::{Material, MaterialError, Materials};
-use crate::pipeline::{reduce, BasisChoice, ReduceOutcome, ReduceRequest, Use};
+use crate::pipeline::{reduce, BasisChoice, ExternalInput, ReduceOutcome, ReduceRequest, Use};
 pub use args::Args;
 use report::{frequency_list, human_bytes, peak_rss_bytes, Table};
 
@@ -63,7 +63,23 @@ fn request(args: &Args) -> Result<ReduceRequest, String> {
         "corner" => WeightRule::CornerArea,
         _ => WeightRule::SubCellArea,
     };
-    let mut req = ReduceRequest::new(&args.mesh, &args.output, args.modes, materials);
+    let (source, external) = match (&args.mesh, &args.mass, &args.stiffness, &args.nodes) {
+        (Some(mesh), None, None, None) => (mesh.clone(), None),
+        (None, Some(m), Some(k), Some(n)) => (
+            n.clone(),
+            Some(ExternalInput {
+                mass: m.clone(),
+                stiffness: k.clone(),
+                nodes: n.clone(),
+                node_sets: args.node_sets.clone(),
+            }),
+        ),
+        _ => return Err("give a mesh, or all of --mass, --stiffness and --nodes".into()),
+    };
+    let mut req = ReduceRequest::new(source, &args.output, args.modes, materials);
+    req.external = external;
+    req.added_masses = args.added_masses.clone();
+    req.export_matrices = args.export_matrices.clone();
     req.fix = args.fix.clone();
     req.length_scale = length_scale;
     req.tol = args.tol;
@@ -149,10 +165,29 @@ fn summary(req: &ReduceRequest, out: &ReduceOutcome) -> String {
             .collect::<Vec<_>>()
             .join(", "),
     );
-    t.row(
-        "volume / mass",
-        format!("{:.6e} m³ / {:.6e} kg", out.volume, out.mass),
-    );
+    if out.volume.is_finite() {
+        t.row(
+            "volume / mass",
+            format!("{:.6e} m³ / {:.6e} kg", out.volume, out.mass),
+        );
+    } else {
+        t.row("mass", format!("{:.6e} kg (external matrices)", out.mass));
+    }
+    if let Some(c) = &out.checks {
+        t.row(
+            "matrix checks",
+            format!(
+                "asymmetry M {:.1e} K {:.1e}, ‖M̄ − M_s⊗I₃‖ {:.1e}, ‖K̄R‖ {:.1e} (relative)",
+                c.mass_asymmetry, c.stiffness_asymmetry, c.kronecker_defect, c.rigid_residual
+            ),
+        );
+    }
+    for a in &out.added_masses {
+        t.row(
+            "added mass",
+            format!("{} kg at {} ({} nodes)", a.mass, a.target, a.nodes.len()),
+        );
+    }
     t.row("stiffness non-zeros", out.stiffness_nnz.to_string());
     t.row(
         "for",

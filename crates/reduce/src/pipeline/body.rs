@@ -193,12 +193,15 @@ pub fn stress(s: &StressModes) -> StressData {
     }
 }
 
-/// `/fe`: M_s and K̄ as CSR (consistent mass).
-pub fn fe(fe: &FeMatrices) -> FeData {
+/// `/fe`: M_s and K̄ as CSR.
+pub fn fe(fe: &FeMatrices, kind: crate::external::MassKind) -> FeData {
     FeData {
         mass_scalar: symmetric_csr(&fe.mass_scalar),
         stiffness: symmetric_csr(&fe.stiffness),
-        mass_kind: MassKind::Consistent,
+        mass_kind: match kind {
+            crate::external::MassKind::Consistent => MassKind::Consistent,
+            crate::external::MassKind::Lumped => MassKind::Lumped,
+        },
     }
 }
 

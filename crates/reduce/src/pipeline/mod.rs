@@ -7,18 +7,19 @@
 pub mod basis;
 mod body;
 pub mod plan;
+pub mod source;
 
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 use faer::Mat;
 use flexbody_io::body::{group_sizes, write_body, BodyError, BodyFile};
-use flexbody_io::msh::{read_msh, MshError};
+use flexbody_io::msh::MshError;
 use flexbody_io::Mesh;
-use sha2::{Digest, Sha256};
 
-use crate::assembly::{assemble, AssemblyError};
+use crate::assembly::AssemblyError;
 use crate::eigen::{EigenError, EigenOptions, EigenProgress};
+use crate::external::{AddedMass, ExternalError, StructureChecks};
 use crate::interface::{
     check_disjoint, interfaces_from_mesh, Interface, InterfaceError, InterfaceKind, WeightRule,
 };
@@ -31,6 +32,7 @@ use crate::modes::stress::{stress_modes, StressError, StressModes};
 use crate::reduced::{identity_defect, reduced_matrices};
 use basis::Basis;
 pub use plan::{BasisChoice, Plan, Use};
+pub use source::ExternalInput;
 
 /// Region name stored for volume elements that belong to no physical group.
 pub const UNNAMED_REGION: &str = "default";
@@ -69,6 +71,12 @@ pub struct ReduceRequest {
     pub stress_modes: bool,
     /// Formulations the file is for.
     pub uses: Vec<Use>,
+    /// External matrices instead of the mesh (`mesh_path` then names the nodes file).
+    pub external: Option<ExternalInput>,
+    /// Point masses `NODE_OR_SET:KG` added to M_s.
+    pub added_masses: Vec<String>,
+    /// Write M_s, M̄, K̄, the DOF map, nodes and node sets as MatrixMarket/CSV into this folder.
+    pub export_matrices: Option<PathBuf>,
 }
 
 impl ReduceRequest {
@@ -95,6 +103,9 @@ impl ReduceRequest {
             static_modes: Vec::new(),
             stress_modes: false,
             uses: vec![Use::Ffrf],
+            external: None,
+            added_masses: Vec::new(),
+            export_matrices: None,
         }
     }
 }
@@ -136,6 +147,10 @@ pub struct ReduceOutcome {
     pub gcms: Option<GcmsBasis>,
     /// Interfaces with their weights.
     pub interfaces: Vec<Interface>,
+    /// Structure-check figures of external matrices.
+    pub checks: Option<StructureChecks>,
+    /// Point masses added to M_s.
+    pub added_masses: Vec<AddedMass>,
     /// Timed phases in order.
     pub phases: Vec<(&'static str, Duration)>,
     /// Bytes written.
@@ -219,6 +234,14 @@ pub enum ReduceError {
         /// Cause.
         source: StressError,
     },
+    /// External matrices refused by a structure check, a bad added mass, or a failed export.
+    #[error("{source_name}: {source}")]
+    External {
+        /// Source named in the message (mesh or nodes file).
+        source_name: String,
+        /// Cause.
+        source: ExternalError,
+    },
     /// The body file could not be written.
     #[error(transparent)]
     Body(#[from] BodyError),
@@ -256,6 +279,11 @@ pub fn plan(req: &ReduceRequest) -> Result<Plan, ReduceError> {
             "--static-modes augments a free-free basis, not a clamped one (drop --fix)".into(),
         );
     }
+    if req.external.is_some() && req.stress_modes {
+        return opt(
+            "--stress-modes needs the elements of a mesh; external matrices have none".into(),
+        );
+    }
     if req.fix.is_some() && plan.gcms {
         return opt("GCMS needs a free-floating local basis: drop --fix, or use --basis cb".into());
     }
@@ -273,45 +301,32 @@ pub fn reduce(req: &ReduceRequest, obs: &dyn Observer) -> Result<ReduceOutcome, 
         phases.push((name, d));
     };
 
-    obs.begin("read mesh");
+    let read_phase = if req.external.is_some() {
+        "read and check matrices"
+    } else {
+        "read mesh and assemble"
+    };
+    obs.begin(read_phase);
     let t = Instant::now();
-    let mut mesh = read_msh(&req.mesh_path)?;
-    if req.length_scale != 1.0 {
-        mesh.scale(req.length_scale);
-    }
-    let sha = sha256_of(&req.mesh_path)?;
+    let loaded = source::load(req, &mesh_name)?;
+    let mesh = &loaded.mesh;
+    let fe = &loaded.fe;
     let fixed_nodes = match &req.fix {
-        Some(name) => Some(node_set(&mesh, name, &mesh_name)?),
+        Some(name) => Some(node_set(mesh, name, &mesh_name)?),
         None => None,
     };
     for name in &req.static_modes {
-        node_set(&mesh, name, &mesh_name)?;
+        node_set(mesh, name, &mesh_name)?;
     }
-    let iface_err = |source| ReduceError::Interface {
-        mesh: mesh_name.clone(),
-        source,
-    };
-    let interfaces =
-        interfaces_from_mesh(&mesh, &req.interfaces, req.weight_rule).map_err(iface_err)?;
-    check_disjoint(&interfaces).map_err(iface_err)?;
-    let static_sets = interfaces_from_mesh(
-        &mesh,
-        &req.static_modes
-            .iter()
-            .map(|n| (n.clone(), InterfaceKind::Rbe3))
-            .collect::<Vec<_>>(),
-        req.weight_rule,
-    )
-    .map_err(iface_err)?;
-    timed("read mesh", &mut phases, t);
-
-    obs.begin("assemble");
-    let t = Instant::now();
-    let fe = assemble(&mesh, &req.materials).map_err(|source| ReduceError::Assembly {
-        mesh: mesh_name.clone(),
-        source,
-    })?;
-    timed("assemble", &mut phases, t);
+    let (interfaces, weight_rule) =
+        build_interfaces(mesh, &req.interfaces, req.weight_rule, &mesh_name)?;
+    let static_specs: Vec<(String, InterfaceKind)> = req
+        .static_modes
+        .iter()
+        .map(|n| (n.clone(), InterfaceKind::Rbe3))
+        .collect();
+    let (static_sets, _) = build_interfaces(mesh, &static_specs, req.weight_rule, &mesh_name)?;
+    timed(read_phase, &mut phases, t);
 
     let mut basis = None;
     if plan.modes {
@@ -330,11 +345,11 @@ pub fn reduce(req: &ReduceRequest, obs: &dyn Observer) -> Result<ReduceOutcome, 
                 let fixed = fixed_nodes
                     .as_deref()
                     .map(|n| (req.fix.as_deref().unwrap_or_default(), n));
-                let b = basis::eigen_basis(&fe, fixed, &eopts, &mesh_name)?;
+                let b = basis::eigen_basis(fe, fixed, &eopts, &mesh_name)?;
                 if static_sets.is_empty() {
                     b
                 } else {
-                    with_static_modes(&fe, &mesh, b, &static_sets, &mesh_name)?
+                    with_static_modes(fe, mesh, b, &static_sets, &mesh_name)?
                 }
             }
             BasisChoice::CraigBampton => {
@@ -387,7 +402,7 @@ pub fn reduce(req: &ReduceRequest, obs: &dyn Observer) -> Result<ReduceOutcome, 
         obs.begin("GCMS fields");
         let t = Instant::now();
         gcms = Some(
-            gcms_basis(&fe, &mesh.nodes, b.vectors.as_ref(), &gopts).map_err(|source| {
+            gcms_basis(fe, &mesh.nodes, b.vectors.as_ref(), &gopts).map_err(|source| {
                 ReduceError::Gcms {
                     mesh: mesh_name.clone(),
                     source,
@@ -402,7 +417,7 @@ pub fn reduce(req: &ReduceRequest, obs: &dyn Observer) -> Result<ReduceOutcome, 
         obs.begin("stress modes");
         let t = Instant::now();
         stress = Some(
-            stress_modes(&mesh, &req.materials, b.vectors.as_ref()).map_err(|source| {
+            stress_modes(mesh, &req.materials, b.vectors.as_ref()).map_err(|source| {
                 ReduceError::Stress {
                     mesh: mesh_name.clone(),
                     source,
@@ -414,20 +429,15 @@ pub fn reduce(req: &ReduceRequest, obs: &dyn Observer) -> Result<ReduceOutcome, 
 
     obs.begin("write body file");
     let t = Instant::now();
-    let weight_rule = match req.weight_rule {
-        WeightRule::SubCellArea => "sub-cell-area",
-        WeightRule::Consistent => "consistent",
-        WeightRule::CornerArea => "corner-area",
-    };
     let file = BodyFile {
         meta: body::meta(
-            &sha,
+            &loaded.sha256,
             source_name(&req.mesh_path),
             plan.uses.iter().map(|u| u.name().to_string()).collect(),
         ),
-        mesh: body::body_mesh(&mesh),
-        materials: body::materials(&mesh, &req.materials),
-        fe: plan.fe_matrices.then(|| body::fe(&fe)),
+        mesh: body::body_mesh(mesh),
+        materials: body::materials(mesh, &req.materials),
+        fe: plan.fe_matrices.then(|| body::fe(fe, loaded.mass_kind)),
         modes: basis.as_ref().map(|b| body::modes(b, req.fix.clone())),
         reduced: reduced.as_ref().map(|(m, k)| body::reduced(m, k)),
         interfaces: interfaces
@@ -447,7 +457,9 @@ pub fn reduce(req: &ReduceRequest, obs: &dyn Observer) -> Result<ReduceOutcome, 
         volume: fe.volume,
         stiffness_nnz: fe.stiffness.compute_nnz(),
         plan,
-        mesh,
+        checks: loaded.checks.clone(),
+        added_masses: loaded.added_masses.clone(),
+        mesh: loaded.mesh.clone(),
         basis,
         orthonormality_defect,
         ffrf,
@@ -480,6 +492,40 @@ fn with_static_modes(
     basis::from_augmented(fe, eigen, aug)
 }
 
+/// Interfaces from node sets: area weights from the mesh's surface elements, or equal weights
+/// when there are none (external matrices). Returns the weight rule's name for the file.
+fn build_interfaces(
+    mesh: &Mesh,
+    specs: &[(String, InterfaceKind)],
+    rule: WeightRule,
+    mesh_name: &str,
+) -> Result<(Vec<Interface>, &'static str), ReduceError> {
+    let iface_err = |source| ReduceError::Interface {
+        mesh: mesh_name.to_string(),
+        source,
+    };
+    let (list, rule_name) = if mesh.surfaces.is_empty() {
+        let mut list = Vec::new();
+        for (name, kind) in specs {
+            let nodes = node_set(mesh, name, mesh_name)?;
+            list.push(Interface::equal_weights(name, *kind, nodes, &mesh.nodes));
+        }
+        (list, "equal")
+    } else {
+        let name = match rule {
+            WeightRule::SubCellArea => "sub-cell-area",
+            WeightRule::Consistent => "consistent",
+            WeightRule::CornerArea => "corner-area",
+        };
+        (
+            interfaces_from_mesh(mesh, specs, rule).map_err(iface_err)?,
+            name,
+        )
+    };
+    check_disjoint(&list).map_err(iface_err)?;
+    Ok((list, rule_name))
+}
+
 fn node_set(mesh: &Mesh, name: &str, mesh_name: &str) -> Result<Vec<u32>, ReduceError> {
     match mesh.node_sets.get(name) {
         Some(nodes) => Ok(nodes.clone()),
@@ -504,17 +550,6 @@ fn source_name(path: &Path) -> String {
         .map(|s| s.to_string_lossy().into_owned())
         .filter(|s| !s.is_empty())
         .unwrap_or_else(|| "mesh".to_string())
-}
-
-fn sha256_of(path: &Path) -> Result<String, ReduceError> {
-    let bytes = std::fs::read(path).map_err(|source| ReduceError::Io {
-        path: path.display().to_string(),
-        source,
-    })?;
-    Ok(Sha256::digest(&bytes)
-        .iter()
-        .map(|b| format!("{b:02x}"))
-        .collect())
 }
 
 /// Convenience for callers holding a dense basis: its orthonormality defect.
