@@ -7,7 +7,7 @@ CARGO ?= cargo
 BIN := $(or $(CARGO_TARGET_DIR),target)/release
 export FLEXBODY_PYTHON := $(abspath $(PY))
 
-.PHONY: all deps sysdeps pydeps build demo test lint fmt bench bench-reduce reference meshes clean-out
+.PHONY: all deps sysdeps pydeps build demo test lint fmt bench bench-reduce bench-cb reference meshes clean-out
 
 all: build
 
@@ -62,9 +62,11 @@ reference: pydeps
 	$(PY) tests/reference/exudyn_cb.py data/meshes/block_tet10.msh --modes 16 -o tests/reference/exudyn_cb_block.json
 
 ## Benchmarks (not tests): write tables for BENCHMARKS.md.
-bench: bench-reduce
+bench: bench-reduce bench-cb
 bench-reduce: deps build
 	$(CARGO) run --release --bin bench-reduce -- --out bench-out
+bench-cb: deps build
+	$(CARGO) run --release --bin bench-cb -- --out bench-out
 
 clean-out:
 	rm -rf out bench-out

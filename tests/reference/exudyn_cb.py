@@ -26,39 +26,17 @@ Usage (repository root):
       -o tests/reference/exudyn_cb_block.json
 """
 import argparse
-import hashlib
 import json
 import os
-import subprocess
-import time
+import sys
 
 import numpy as np
 import scipy
-import scipy.io
-import scipy.linalg
-import scipy.sparse as sp
 
 import exudyn
-import exudyn.FEM as FEM
 
-
-def orthonormalised_eigenvalues(psi, M, K, dependence_tol=1e-12):
-    G = psi.T @ (M @ psi)
-    Kr = psi.T @ (K @ psi)
-    G = 0.5 * (G + G.T)
-    Kr = 0.5 * (Kr + Kr.T)
-    d = 1.0 / np.sqrt(np.diag(G))
-    Gn = d[:, None] * G * d[None, :]
-    s, Q = np.linalg.eigh(Gn)
-    keep = s > dependence_tol * s.max()
-    B = (d[:, None] * Q[:, keep]) / np.sqrt(s[keep])[None, :]
-    Kt = B.T @ Kr @ B
-    lam = scipy.linalg.eigh(0.5 * (Kt + Kt.T), eigvals_only=True)
-    return np.sort(lam), float(s.max() / s.min()) if s.min() > 0 else float("inf"), int((~keep).sum())
-
-
-def hz(lam):
-    return [float(np.sqrt(max(l, 0.0)) / (2 * np.pi)) for l in lam]
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "benches", "peers"))
+import exudyn_common as ec  # noqa: E402
 
 
 def main():
@@ -70,17 +48,11 @@ def main():
     ap.add_argument("-o", "--output", required=True)
     a = ap.parse_args()
 
-    sha = hashlib.sha256(open(a.mesh, "rb").read()).hexdigest()
-    fe_dir = a.fe_dir or f"/tmp/flexbody_fe_{sha[:16]}"
-    if not os.path.exists(os.path.join(fe_dir, "stiffness.mtx")):
-        subprocess.run(["cargo", "run", "--release", "-q", "-p", "flexbody-reduce", "--example", "export_fe", "--",
-                        a.mesh, fe_dir], check=True)
-    Ms = sp.csr_matrix(scipy.io.mmread(os.path.join(fe_dir, "mass_scalar.mtx")))
-    K = sp.csr_matrix(scipy.io.mmread(os.path.join(fe_dir, "stiffness.mtx")))
-    nodes = np.loadtxt(os.path.join(fe_dir, "nodes.txt"))
-    M = sp.csr_matrix(sp.kron(Ms, sp.identity(3)))  # interleaved DOFs: M̄ = M_s ⊗ I3
+    sha = ec.sha256_of(a.mesh)
+    fe_dir = a.fe_dir or ec.default_fe_dir(sha)
+    ec.export_fe(a.mesh, fe_dir)
     names = a.interfaces.split(",")
-    sets = [np.loadtxt(os.path.join(fe_dir, f"set_{n}.txt"), dtype=int) for n in names]
+    _, K, M, nodes, sets = ec.load_fe(fe_dir, names)
 
     out = {
         "mesh": os.path.basename(a.mesh),
@@ -95,38 +67,23 @@ def main():
         "matrices": "flexbody's M_s (⊗ I3) and K̄ from examples/export_fe.rs",
     }
     # RBE2 records at the top level (as before), RBE3 records under "rbe3"
-    for label, mode, target in (("rbe2", FEM.HCBstaticModeSelection.RBE2, out),
-                                ("rbe3", FEM.HCBstaticModeSelection.RBE3, out.setdefault("rbe3", {}))):
-        weights = [] if mode == FEM.HCBstaticModeSelection.RBE2 else [np.full(len(s), 1.0 / len(s)) for s in sets]
+    for label, target in (("rbe2", out), ("rbe3", out.setdefault("rbe3", {}))):
         if label == "rbe3":
             target["weights"] = "equal"
             target["note"] = ("Exudyn RBE3: rows w_j [I; Skew(x_j - p)] (unit weighted mean displacement / moment "
                               "prescribed), equal weights 1/n_B passed explicitly; eigenmodes on the null space of "
                               "every interface's rows")
         for key, exclude in (("attached", True), ("keep_all", False)):
-            fem = FEM.FEMinterface()
-            fem.nodes = {"Position": nodes}
-            fem.massMatrix = M
-            fem.stiffnessMatrix = K
-            t0 = time.time()
-            fem.ComputeHurtyCraigBamptonModes(boundaryNodesList=[list(s) for s in sets], nEigenModes=a.modes,
-                                              useSparseSolver=True, computationMode=mode,
-                                              boundaryNodesWeights=weights,
-                                              excludeRigidBodyMotion=exclude)
-            t_cb = time.time() - t0
-            psi = fem.modeBasis["matrix"]
-            lam, cond, removed = orthonormalised_eigenvalues(psi, M, K)
+            fem = ec.fem_interface(nodes, M, K)
+            psi, t_cb = ec.hurty_craig_bampton(fem, sets, a.modes, label, exclude)
+            lam, cond, removed = ec.orthonormalised_eigenvalues(psi, M, K)
             rec = {"exudyn_seconds": t_cb, "columns": int(psi.shape[1]), "cond_normalised_gram": cond,
                    "removed_dependent": removed}
             if not exclude:
-                order = np.argsort(np.abs(lam))
-                rigid = np.sort(lam[order[:6]])
-                elastic = np.sort(lam[order[6:]])
-                assert np.abs(rigid).max() < 1e-6 * elastic.min(), (rigid, elastic.min())
+                rigid, lam = ec.split_rigid(lam)
                 rec["rigid_eigenvalues"] = [float(x) for x in rigid]
-                lam = elastic
             rec["eigenvalues"] = [float(x) for x in lam]
-            rec["frequencies_hz"] = hz(lam)
+            rec["frequencies_hz"] = ec.hz(lam)
             rec["fixed_interface_eigenvalues"] = [float(x) for x in np.sort(np.asarray(fem.eigenValues))]
             target[key] = rec
             print(label, key, "Exudyn CB %.2f s," % t_cb, psi.shape[1], "columns; f/Hz:",

@@ -1,0 +1,443 @@
+//! `bench-cb`: Craig–Bampton (Hurty) basis timings of flexbody against Exudyn's
+//! `FEMinterface.ComputeHurtyCraigBamptonModes` on the same generated block meshes and the same
+//! FE matrices, measured in one run; the frequencies of both bases, orthonormalised the same way,
+//! are compared, so the benchmark doubles as a correctness check. Writes a Markdown table.
+//!
+//! ```text
+//! cargo run --release --bin bench-cb -- --out bench-out [--sizes 0.048,0.0163] [--modes 16]
+//!     [--kinds rbe2,rbe3] [--threads 1,2]
+//! ```
+//! Each measurement runs in its own process so that its peak memory is its own.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::time::{Duration, Instant};
+
+use flexbody_reduce::assembly::assemble;
+use flexbody_reduce::interface::{interfaces_from_mesh, Interface, InterfaceKind, WeightRule};
+use flexbody_reduce::material::{Material, Materials};
+use flexbody_reduce::modes::craig_bampton::{craig_bampton, CbOptions};
+use flexbody_reduce::reduced::{identity_defect, reduced_matrices};
+use serde_json::{json, Value};
+
+/// The two interfaces of the block (x = 0 and x = 1 faces); the first carries the body frame.
+const INTERFACES: [&str; 2] = ["left", "right"];
+
+struct Opts {
+    out: PathBuf,
+    sizes: Vec<f64>,
+    modes: usize,
+    threads: Vec<usize>,
+    kinds: Vec<String>,
+    python: PathBuf,
+    peer_timeout: f64,
+    skip_peers: bool,
+}
+
+fn usage() -> ! {
+    eprintln!(
+        "usage: bench-cb [--out DIR] [--sizes H1,H2,..] [--modes N] [--threads 1,2] [--kinds rbe2,rbe3]\n\
+         \x20               [--python PY] [--peer-timeout S] [--skip-peers]\n\
+         \x20      bench-cb --single MESH --json OUT [--modes N] [--threads T] [--kind rbe2|rbe3]"
+    );
+    std::process::exit(2)
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    if args.first().map(String::as_str) == Some("--single") {
+        single(&args[1..]);
+        return;
+    }
+    let opts = parse(&args);
+    if let Err(e) = run(&opts) {
+        eprintln!("bench-cb: error: {e}");
+        std::process::exit(1);
+    }
+}
+
+fn parse(args: &[String]) -> Opts {
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    let mut o = Opts {
+        out: root.join("bench-out"),
+        sizes: vec![0.048, 0.0163],
+        modes: 16,
+        threads: vec![1, 2],
+        kinds: vec!["rbe2".into(), "rbe3".into()],
+        python: std::env::var_os("FLEXBODY_PYTHON")
+            .map(PathBuf::from)
+            .unwrap_or_else(|| root.join(".venv/bin/python")),
+        peer_timeout: 1800.0,
+        skip_peers: false,
+    };
+    let mut it = args.iter();
+    while let Some(a) = it.next() {
+        let mut val = || it.next().cloned().unwrap_or_else(|| usage());
+        match a.as_str() {
+            "--out" => o.out = PathBuf::from(val()),
+            "--sizes" => o.sizes = list(&val()),
+            "--modes" => o.modes = val().parse().unwrap_or_else(|_| usage()),
+            "--threads" => o.threads = list(&val()),
+            "--kinds" => {
+                o.kinds = list(&val());
+                if o.kinds.iter().any(|k| kind(k).is_none()) {
+                    usage()
+                }
+            }
+            "--python" => o.python = PathBuf::from(val()),
+            "--peer-timeout" => o.peer_timeout = val().parse().unwrap_or_else(|_| usage()),
+            "--skip-peers" => o.skip_peers = true,
+            _ => usage(),
+        }
+    }
+    o
+}
+
+fn list<T: std::str::FromStr>(s: &str) -> Vec<T> {
+    s.split(',')
+        .map(|x| x.trim().parse().unwrap_or_else(|_| usage()))
+        .collect()
+}
+
+fn kind(name: &str) -> Option<InterfaceKind> {
+    match name {
+        "rbe2" => Some(InterfaceKind::Rbe2),
+        "rbe3" => Some(InterfaceKind::Rbe3),
+        _ => None,
+    }
+}
+
+/// One table row: mesh size, interface kind, flexbody runs per thread count, the peer's record.
+struct Row {
+    h: f64,
+    kind: String,
+    ours: Vec<(usize, Value)>,
+    peer: Option<Value>,
+}
+
+fn run(o: &Opts) -> Result<(), String> {
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    std::fs::create_dir_all(&o.out).map_err(|e| format!("{}: {e}", o.out.display()))?;
+    let exe = std::env::current_exe().map_err(|e| e.to_string())?;
+    let mut rows = Vec::new();
+    for &h in &o.sizes {
+        let mesh = o.out.join(format!("block_tet10_h{h}.msh"));
+        if !mesh.exists() {
+            eprintln!("generating {}", mesh.display());
+            let st = Command::new(&o.python)
+                .arg(root.join("scripts/gen-block.py"))
+                .args(["--size", &h.to_string(), "--order", "2", "--binary", "-o"])
+                .arg(&mesh)
+                .status()
+                .map_err(|e| format!("{}: {e}", o.python.display()))?;
+            if !st.success() {
+                return Err(format!("gen-block.py failed for size {h}"));
+            }
+        }
+        for k in &o.kinds {
+            let mut ours = Vec::new();
+            for &t in &o.threads {
+                let json_path = o.out.join(format!("cb_ours_h{h}_{k}_t{t}.json"));
+                eprintln!("flexbody CB {k}, {t} thread(s): {}", mesh.display());
+                let st = Command::new(&exe)
+                    .arg("--single")
+                    .arg(&mesh)
+                    .arg("--json")
+                    .arg(&json_path)
+                    .args(["--modes", &o.modes.to_string(), "--threads", &t.to_string()])
+                    .args(["--kind", k])
+                    .status()
+                    .map_err(|e| e.to_string())?;
+                if !st.success() {
+                    return Err(format!("flexbody CB run failed on {}", mesh.display()));
+                }
+                ours.push((t, read_json(&json_path)?));
+            }
+            let peer = if o.skip_peers {
+                None
+            } else {
+                let json_path = o.out.join(format!("cb_peer_h{h}_{k}.json"));
+                eprintln!("peer (Exudyn CB {k}): {}", mesh.display());
+                let mut cmd = Command::new(&o.python);
+                cmd.arg(root.join("benches/peers/cb_peers.py"))
+                    .arg(&mesh)
+                    .args([
+                        "--kind",
+                        k,
+                        "--modes",
+                        &o.modes.to_string(),
+                        "--threads",
+                        "1",
+                    ])
+                    .args(["--interfaces", &INTERFACES.join(",")])
+                    .arg("--json")
+                    .arg(&json_path);
+                Some(run_peer(cmd, o.peer_timeout, &json_path)?)
+            };
+            rows.push(Row {
+                h,
+                kind: k.clone(),
+                ours,
+                peer,
+            });
+        }
+    }
+    let table = render(&rows, o.modes);
+    let md = o.out.join("bench-cb.md");
+    std::fs::write(&md, &table).map_err(|e| format!("{}: {e}", md.display()))?;
+    print!("{table}");
+    eprintln!("table written to {}", md.display());
+    Ok(())
+}
+
+/// Runs the peer process with a wall-clock limit; its JSON, or a status record on timeout/failure.
+fn run_peer(mut cmd: Command, timeout_s: f64, json_path: &Path) -> Result<Value, String> {
+    let _ = std::fs::remove_file(json_path);
+    let t0 = Instant::now();
+    let mut child = cmd.spawn().map_err(|e| format!("peer: {e}"))?;
+    loop {
+        if let Some(st) = child.try_wait().map_err(|e| e.to_string())? {
+            if st.success() {
+                return read_json(json_path);
+            }
+            return Ok(json!({"status": "error", "error": format!("peer exited with {st}")}));
+        }
+        if t0.elapsed().as_secs_f64() > timeout_s {
+            let _ = child.kill();
+            let _ = child.wait();
+            return Ok(json!({"status": "timeout", "timeout_s": timeout_s}));
+        }
+        std::thread::sleep(Duration::from_millis(200));
+    }
+}
+
+fn read_json(p: &Path) -> Result<Value, String> {
+    let t = std::fs::read_to_string(p).map_err(|e| format!("{}: {e}", p.display()))?;
+    serde_json::from_str(&t).map_err(|e| format!("{}: {e}", p.display()))
+}
+
+fn secs(v: Option<f64>) -> String {
+    v.map(|x| format!("{x:.2}")).unwrap_or_else(|| "–".into())
+}
+
+fn mib(v: Option<f64>) -> String {
+    v.map(|x| format!("{x:.0} MiB"))
+        .unwrap_or_else(|| "–".into())
+}
+
+fn floats(v: &Value) -> Vec<f64> {
+    v.as_array()
+        .map(|a| a.iter().filter_map(Value::as_f64).collect())
+        .unwrap_or_default()
+}
+
+/// max |a − b| / |b| over the common columns, and whether the column counts agree.
+fn max_rel_diff(a: &[f64], b: &[f64]) -> (f64, bool) {
+    let d = a
+        .iter()
+        .zip(b)
+        .map(|(x, y)| ((x - y) / y).abs())
+        .fold(0.0, f64::max);
+    (d, a.len() == b.len())
+}
+
+fn render(rows: &[Row], modes: usize) -> String {
+    let exudyn = rows
+        .iter()
+        .filter_map(|r| r.peer.as_ref()?["exudyn_version"].as_str())
+        .next()
+        .unwrap_or("?");
+    let mut s = format!(
+        "Craig–Bampton (Hurty) basis of the tet10 steel block 1.0×0.1×0.1 m with interfaces `left` (x = 0) and\n\
+         `right` (x = 1), {modes} fixed-interface normal modes; interface 0's static modes left out (frame\n\
+         attached to `left`), so 6 static + {modes} normal columns. Same FE matrices for both codes (flexbody's\n\
+         assembly, exported for Exudyn). flexbody: `craig_bampton` (static modes, fixed-interface modes,\n\
+         orthonormalisation by the small reduced eigenproblem) on the assembled matrices; assembly timed\n\
+         separately. Exudyn {exudyn}: `FEMinterface.ComputeHurtyCraigBamptonModes` (scipy sparse path: SuperLU,\n\
+         ARPACK), single-threaded (BLAS threads 1; SuperLU and ARPACK are sequential); its basis is then\n\
+         orthonormalised the way flexbody does (time in its own column, not in the speed-up). RBE3: equal node\n\
+         weights 1/n_B in both codes. Frequency difference: max over all columns of |f_flexbody − f_Exudyn| / f_Exudyn.\n\
+         Peak RSS per process (Exudyn's includes the matrices it loads). Times in seconds, wall clock.\n\n"
+    );
+    s.push_str("| H [m] | DOFs | interfaces | flexbody assembly (1 thr) | flexbody CB 1 thr | flexbody CB 2 thr | flexbody peak RSS 1 / 2 thr | Exudyn CB (1 thr) | Exudyn orthonormalisation | Exudyn peak RSS | speed-up 1 thr | speed-up 2 thr | columns | max rel. freq. diff |\n");
+    s.push_str("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+    for r in rows {
+        let by_t = |t: usize| r.ours.iter().find(|(n, _)| *n == t).map(|(_, v)| v);
+        let (o1, o2) = (by_t(1), by_t(2));
+        let Some(any) = o1.or(o2).or(r.ours.first().map(|(_, v)| v)) else {
+            continue;
+        };
+        let cb = |o: Option<&Value>| o.and_then(|v| v["cb_s"].as_f64());
+        let rss = |o: Option<&Value>| o.and_then(|v| v["peak_rss_mb"].as_f64());
+        let ours_f = floats(&any["freqs_hz"]);
+        let (peer_cb, peer_cell, ortho, peer_rss, diff, cols) = match &r.peer {
+            Some(p) if p["status"].is_null() => {
+                let t = p["exudyn_cb_s"].as_f64();
+                let (d, same) = max_rel_diff(&ours_f, &floats(&p["freqs_hz"]));
+                let cols = format!(
+                    "{} / {}",
+                    ours_f.len(),
+                    p["freqs_hz"].as_array().map_or(0, Vec::len)
+                );
+                (
+                    t,
+                    secs(t),
+                    secs(p["orthonormalise_s"].as_f64()),
+                    mib(p["peak_rss_mb"].as_f64()),
+                    if same {
+                        format!("{d:.1e}")
+                    } else {
+                        format!("{d:.1e} (column counts differ)")
+                    },
+                    cols,
+                )
+            }
+            Some(p) => {
+                let cell = match p["status"].as_str() {
+                    Some("timeout") => {
+                        format!("timeout > {:.0}", p["timeout_s"].as_f64().unwrap_or(0.0))
+                    }
+                    Some(other) => other.to_string(),
+                    None => "–".into(),
+                };
+                let c = format!("{} / –", ours_f.len());
+                (None, cell, "–".into(), "–".into(), "–".into(), c)
+            }
+            None => (
+                None,
+                "–".into(),
+                "–".into(),
+                "–".into(),
+                "–".into(),
+                format!("{} / –", ours_f.len()),
+            ),
+        };
+        let speedup = |o: Option<&Value>| match (peer_cb, cb(o)) {
+            (Some(p), Some(c)) => format!("{:.1}×", p / c),
+            _ => "–".into(),
+        };
+        s.push_str(&format!(
+            "| {} | {} | {} ({}) | {} | {} | {} | {} / {} | {peer_cell} | {ortho} | {peer_rss} | {} | {} | {cols} | {diff} |\n",
+            r.h,
+            any["dofs"].as_u64().unwrap_or(0),
+            INTERFACES.join(", "),
+            r.kind,
+            secs(o1.and_then(|v| v["assembly_s"].as_f64())),
+            secs(cb(o1)),
+            secs(cb(o2)),
+            mib(rss(o1)),
+            mib(rss(o2)),
+            speedup(o1),
+            speedup(o2),
+        ));
+    }
+    s
+}
+
+/// One measured flexbody run in this process: read, assemble, interfaces, Craig–Bampton; JSON to
+/// `--json`.
+fn single(args: &[String]) {
+    let mut mesh = None;
+    let mut out = None;
+    let mut modes = 16usize;
+    let mut threads = 1usize;
+    let mut kind_name = "rbe2".to_string();
+    let mut it = args.iter();
+    while let Some(a) = it.next() {
+        let mut val = || it.next().cloned().unwrap_or_else(|| usage());
+        match a.as_str() {
+            "--json" => out = Some(PathBuf::from(val())),
+            "--modes" => modes = val().parse().unwrap_or_else(|_| usage()),
+            "--threads" => threads = val().parse().unwrap_or_else(|_| usage()),
+            "--kind" => kind_name = val(),
+            s if mesh.is_none() && !s.starts_with("--") => mesh = Some(PathBuf::from(s)),
+            _ => usage(),
+        }
+    }
+    let (Some(mesh), Some(out), Some(itf_kind)) = (mesh, out, kind(&kind_name)) else {
+        usage()
+    };
+    let _ = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build_global();
+    let fail = |e: String| -> ! {
+        eprintln!("bench-cb --single: {}: {e}", mesh.display());
+        std::process::exit(1)
+    };
+    let t = Instant::now();
+    let m = flexbody_io::msh::read_msh(&mesh).unwrap_or_else(|e| fail(e.to_string()));
+    let read_s = t.elapsed().as_secs_f64();
+
+    let t = Instant::now();
+    let specs: Vec<(String, InterfaceKind)> = INTERFACES
+        .iter()
+        .map(|n| (n.to_string(), itf_kind))
+        .collect();
+    let mut interfaces = interfaces_from_mesh(&m, &specs, WeightRule::default())
+        .unwrap_or_else(|e| fail(e.to_string()));
+    if itf_kind == InterfaceKind::Rbe3 {
+        // Exudyn's RBE3 is compared with equal weights 1/n_B (RBE2 spans do not depend on weights)
+        interfaces = interfaces
+            .iter()
+            .map(|i| Interface::equal_weights(&i.name, i.kind, i.nodes.clone(), &m.nodes))
+            .collect();
+    }
+    let interfaces_s = t.elapsed().as_secs_f64();
+
+    let steel =
+        Materials::uniform(Material::preset("steel").unwrap_or_else(|e| fail(e.to_string())));
+    let t = Instant::now();
+    let fe = assemble(&m, &steel).unwrap_or_else(|e| fail(e.to_string()));
+    let assembly_s = t.elapsed().as_secs_f64();
+
+    let opts = CbOptions {
+        threads,
+        ..CbOptions::default()
+    };
+    let t = Instant::now();
+    let cb = craig_bampton(&fe, &m.nodes, &interfaces, modes, &opts)
+        .unwrap_or_else(|e| fail(e.to_string()));
+    let cb_s = t.elapsed().as_secs_f64();
+
+    // correctness evidence, not timed: max |ΨᵀM̄Ψ − I| and max |ΨᵀK̄Ψ − diag(λ)| / max λ
+    let (m_red, k_red) = reduced_matrices(&fe.stiffness, &fe.mass_scalar, cb.vectors.as_ref());
+    let lam_max = cb.eigenvalues.iter().cloned().fold(0.0, f64::max);
+    let k_defect = (0..k_red.nrows())
+        .flat_map(|i| (0..k_red.ncols()).map(move |j| (i, j)))
+        .map(|(i, j)| {
+            let d = if i == j { cb.eigenvalues[i] } else { 0.0 };
+            (k_red[(i, j)] - d).abs()
+        })
+        .fold(0.0, f64::max)
+        / lam_max;
+    let v = json!({
+        "mesh": mesh.display().to_string(), "dofs": 3 * m.node_count(), "threads": threads,
+        "kind": kind_name, "interfaces": INTERFACES,
+        "interface_nodes": interfaces.iter().map(|i| i.nodes.len()).collect::<Vec<_>>(),
+        "n_normal": modes, "n_static": cb.n_static, "columns": cb.vectors.ncols(),
+        "read_s": read_s, "interfaces_s": interfaces_s, "assembly_s": assembly_s, "cb_s": cb_s,
+        "cond_before": cb.cond_before, "removed_dependent": cb.removed_dependent,
+        "eigenvalues": cb.eigenvalues, "freqs_hz": cb.frequencies_hz(),
+        "normal_eigenvalues": cb.normal_eigenvalues,
+        "orthonormality_defect": identity_defect(m_red.as_ref()),
+        "stiffness_diagonal_defect": k_defect,
+        "stiffness_nnz": fe.stiffness.compute_nnz(),
+        "peak_rss_mb": peak_rss_mb(),
+    });
+    std::fs::write(&out, serde_json::to_string_pretty(&v).unwrap_or_default())
+        .unwrap_or_else(|e| fail(format!("{}: {e}", out.display())));
+}
+
+fn peak_rss_mb() -> f64 {
+    std::fs::read_to_string("/proc/self/status")
+        .ok()
+        .and_then(|s| {
+            s.lines().find(|l| l.starts_with("VmHWM:")).and_then(|l| {
+                l.split_whitespace()
+                    .nth(1)
+                    .and_then(|x| x.parse::<f64>().ok())
+            })
+        })
+        .map(|kb| kb / 1024.0)
+        .unwrap_or(f64::NAN)
+}
