@@ -360,6 +360,9 @@ fn exported_matrices_reimport_to_the_same_body() {
         assert!((x - y).abs() < 1e-12 * ia.inertia[0].abs());
     }
     let c = external("added.h5", &["--add-mass", "5:0.1"]);
+    let meta = c.meta().unwrap();
+    assert_eq!(meta.added_masses, vec!["5:0.1".to_string()]);
+    assert_eq!(meta.mass_kind.as_deref(), Some("consistent"));
     let ic = c.ffrf_invariants().unwrap().unwrap();
     assert!(
         (ic.mass - ia.mass - 0.1).abs() < 1e-12 * ia.mass,

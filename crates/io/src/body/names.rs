@@ -51,6 +51,8 @@ pub const DAMPING: &str = "damping";
 pub const BASIS_CHUNK_ROWS: usize = 4096;
 
 pub const ATTR_USES: &str = "uses";
+/// Root attribute: point masses added to M̄, `target:kg` entries separated by `;`.
+pub const ATTR_ADDED_MASSES: &str = "added_masses";
 
 pub const INTERFACES: &str = "interfaces";
 pub const NODES_OF_INTERFACE: &str = "nodes";

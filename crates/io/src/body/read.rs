@@ -151,7 +151,8 @@ impl BodyReader {
         Ok(())
     }
 
-    /// Provenance: `created_by`, `source_sha256`, `source_name`, `uses`.
+    /// Provenance: `created_by`, `source_sha256`, `source_name`, `uses`, `mass_kind`,
+    /// `added_masses`.
     pub fn meta(&self) -> Result<BodyMeta, BodyError> {
         let get = |name: &'static str| {
             self.root_string(name)?
@@ -162,6 +163,11 @@ impl BodyReader {
             source_sha256: get(ATTR_SOURCE_SHA256)?,
             source_name: get(ATTR_SOURCE_NAME)?,
             uses: self.uses()?,
+            mass_kind: self.root_string(ATTR_MASS_KIND)?,
+            added_masses: self
+                .root_string(ATTR_ADDED_MASSES)?
+                .map(|s| s.split(';').map(str::to_string).collect())
+                .unwrap_or_default(),
         })
     }
 

@@ -55,6 +55,12 @@ pub struct BodyMeta {
     /// Formulations the file was made for (root attribute `uses`, comma-separated): each one
     /// of [`KNOWN_USES`], no repeats. Empty = attribute not written.
     pub uses: Vec<String>,
+    /// How M_s was built: `"consistent"` or `"lumped"` (root attribute `mass_kind`); `None` =
+    /// not written.
+    pub mass_kind: Option<String>,
+    /// Point masses added to M̄ before the reduction, as `target:kg` (node index or node set);
+    /// root attribute `added_masses`, `;`-separated. Empty = none.
+    pub added_masses: Vec<String>,
 }
 
 /// The mesh part of a body file. Coordinates in metres; node index = row of `nodes`.

@@ -6,7 +6,7 @@ use std::collections::{BTreeMap, BTreeSet};
 use super::names::*;
 use super::parts_validate::{check_parts, check_uses};
 use super::schema::{BasisKind, BodyFile, BodyMesh, BodyMeta, Csr, ModeBasis, ReducedMatrices};
-use super::schema::{FeMatrices, InterfaceData, RegionMaterial};
+use super::schema::{FeMatrices, InterfaceData, MassKind, RegionMaterial};
 
 /// One inconsistency: the dataset concerned and what is wrong.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -89,6 +89,24 @@ fn check_meta(meta: &BodyMeta) -> Check {
         return fail(
             at(ATTR_SOURCE_SHA256),
             format!("{h:?} is not a SHA-256 digest (64 lower-case hex digits)"),
+        );
+    }
+    if let Some(kind) = &meta.mass_kind {
+        if MassKind::parse(kind).is_none() {
+            return fail(
+                at(ATTR_MASS_KIND),
+                format!("'{kind}' is not a mass kind (consistent, lumped)"),
+            );
+        }
+    }
+    if meta
+        .added_masses
+        .iter()
+        .any(|a| a.is_empty() || a.contains(';'))
+    {
+        return fail(
+            at(ATTR_ADDED_MASSES),
+            "entries must be non-empty `target:kg` without ';'",
         );
     }
     check_uses(&meta.uses)

@@ -128,6 +128,13 @@ fn write_root(file: &File, meta: &BodyMeta) -> WriteResult {
     for (name, value) in strings {
         str_attr(file, name, value).map_err(at(format!("/@{name}")))?;
     }
+    if let Some(kind) = &meta.mass_kind {
+        str_attr(file, ATTR_MASS_KIND, kind).map_err(at(format!("/@{ATTR_MASS_KIND}")))?;
+    }
+    if !meta.added_masses.is_empty() {
+        str_attr(file, ATTR_ADDED_MASSES, &meta.added_masses.join(";"))
+            .map_err(at(format!("/@{ATTR_ADDED_MASSES}")))?;
+    }
     if !meta.uses.is_empty() {
         str_attr(file, ATTR_USES, &meta.uses.join(",")).map_err(at(format!("/@{ATTR_USES}")))?;
     }

@@ -202,6 +202,8 @@ pub fn synthetic_body_sized(seed: u64, n: usize, m: usize) -> BodyFile {
             ),
             source_name: "synthetic-ü.msh".into(),
             uses: vec!["ffrf".into(), "gcms".into(), "full".into()],
+            mass_kind: Some("consistent".into()),
+            added_masses: vec!["tip:0.5".into(), "12:0.1".into()],
         },
         mesh,
         materials,

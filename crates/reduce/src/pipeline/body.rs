@@ -206,11 +206,22 @@ pub fn fe(fe: &FeMatrices, kind: crate::external::MassKind) -> FeData {
 }
 
 /// Provenance attributes.
-pub fn meta(source_sha256: &str, source_name: String, uses: Vec<String>) -> BodyMeta {
+pub fn meta(
+    source_sha256: &str,
+    source_name: String,
+    uses: Vec<String>,
+    mass_kind: crate::external::MassKind,
+    added: &[crate::external::AddedMass],
+) -> BodyMeta {
     BodyMeta {
         created_by: format!("flexbody-reduce {}", env!("CARGO_PKG_VERSION")),
         source_sha256: source_sha256.to_string(),
         source_name,
         uses,
+        mass_kind: Some(mass_kind.name().to_string()),
+        added_masses: added
+            .iter()
+            .map(|a| format!("{}:{}", a.target, a.mass))
+            .collect(),
     }
 }
