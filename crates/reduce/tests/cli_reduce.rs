@@ -360,6 +360,57 @@ fn exported_matrices_reimport_to_the_same_body() {
         assert!((x - y).abs() < 1e-12 * ia.inertia[0].abs());
     }
     let c = external("added.h5", &["--add-mass", "5:0.1"]);
+    // the same matrices in blocked DOF order (x…, y…, z…) with --dof-order blocked
+    let n_nodes = a.node_count().unwrap();
+    for name in ["mass", "stiffness"] {
+        let text = std::fs::read_to_string(d.join(format!("fe/{name}.mtx"))).expect("read");
+        let mut size_seen = false;
+        let out: Vec<String> = text
+            .lines()
+            .map(|l| {
+                if l.starts_with('%') || !size_seen {
+                    size_seen |= !l.starts_with('%');
+                    return l.to_string();
+                }
+                let f: Vec<&str> = l.split_whitespace().collect();
+                let blocked = |i: &str| {
+                    let i: usize = i.parse::<usize>().unwrap() - 1;
+                    (i % 3) * n_nodes + i / 3 + 1
+                };
+                format!("{} {} {}", blocked(f[0]), blocked(f[1]), f[2])
+            })
+            .collect();
+        std::fs::write(
+            d.join(format!("fe/{name}_blocked.mtx")),
+            out.join("\n") + "\n",
+        )
+        .expect("write");
+    }
+    let o = reduce(&[
+        "--mass",
+        &p("fe/mass_blocked.mtx"),
+        "--stiffness",
+        &p("fe/stiffness_blocked.mtx"),
+        "--nodes",
+        &p("fe/nodes.csv"),
+        "--dof-order",
+        "blocked",
+        "-o",
+        &p("blocked.h5"),
+        "--modes",
+        "6",
+        "--quiet",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let fbl = BodyReader::open(&d.join("blocked.h5"))
+        .unwrap()
+        .modes()
+        .unwrap()
+        .unwrap()
+        .frequencies_hz;
+    for (x, y) in fa.iter().zip(&fbl) {
+        assert!((x - y).abs() < 1e-12 * x, "blocked: {x} vs {y}");
+    }
     let meta = c.meta().unwrap();
     assert_eq!(meta.added_masses, vec!["5:0.1".to_string()]);
     assert_eq!(meta.mass_kind.as_deref(), Some("consistent"));

@@ -35,6 +35,11 @@ pub struct Args {
     #[arg(long, value_name = "nodes.csv|model.inp", requires_all = ["mass", "stiffness"], conflicts_with = "mesh")]
     pub nodes: Option<PathBuf>,
 
+    /// DOF order of external MatrixMarket matrices: `interleaved` (x0 y0 z0 x1 …, default) or
+    /// `blocked` (all x, then all y, then all z, e.g. NGSolve's VectorH1 export).
+    #[arg(long = "dof-order", default_value = "interleaved", value_parser = ["interleaved", "blocked"])]
+    pub dof_order: String,
+
     /// Node sets of external matrices: CSV lines `name,node` (0-based node = line of nodes.csv).
     #[arg(long = "node-sets", value_name = "sets.csv", requires = "nodes")]
     pub node_sets: Option<PathBuf>,

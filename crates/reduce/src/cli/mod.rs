@@ -72,6 +72,7 @@ fn request(args: &Args) -> Result<ReduceRequest, String> {
                 stiffness: k.clone(),
                 nodes: n.clone(),
                 node_sets: args.node_sets.clone(),
+                blocked: args.dof_order == "blocked",
             }),
         ),
         _ => return Err("give a mesh, or all of --mass, --stiffness and --nodes".into()),

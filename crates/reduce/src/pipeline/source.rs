@@ -32,6 +32,9 @@ pub struct ExternalInput {
     pub nodes: PathBuf,
     /// Node sets `name,node` (CSV route only; the Abaqus route reads `*Nset`).
     pub node_sets: Option<PathBuf>,
+    /// DOF order of the MatrixMarket files: interleaved `x0 y0 z0 x1 …` (false) or blocked
+    /// `x0 x1 … y0 y1 … z0 …` (true, e.g. NGSolve's export). The Abaqus route maps by label.
+    pub blocked: bool,
 }
 
 impl ExternalInput {
@@ -162,7 +165,7 @@ fn from_matrices(x: &ExternalInput, source_name: &str) -> Result<Loaded, ReduceE
             &k.matrix,
             nodes,
             sets,
-            &DofMap::interleaved(n),
+            &dof_map(x.blocked, n),
             &tol,
         )
         .map_err(|source| ReduceError::External {
@@ -187,6 +190,14 @@ fn from_matrices(x: &ExternalInput, source_name: &str) -> Result<Loaded, ReduceE
         checks: Some(body.checks),
         added_masses: body.added_masses,
     })
+}
+
+fn dof_map(blocked: bool, n: usize) -> DofMap {
+    if blocked {
+        DofMap::blocked(n)
+    } else {
+        DofMap::interleaved(n)
+    }
 }
 
 fn sha256_of(paths: &[&Path]) -> Result<String, ReduceError> {
