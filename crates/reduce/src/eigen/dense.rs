@@ -56,30 +56,17 @@ pub(crate) fn rayleigh_ritz(
     let mut mphi = Mat::zeros(n, k);
     pencil.apply_stiffness(phi, kphi.as_mut());
     pencil.apply_mass(phi, mphi.as_mut());
-    let mut kr = Mat::zeros(k, k);
-    let mut mr = Mat::zeros(k, k);
-    faer::linalg::matmul::matmul(
-        kr.as_mut(),
-        Accum::Replace,
-        phi.transpose(),
-        kphi.as_ref(),
-        1.0,
-        par,
-    );
-    faer::linalg::matmul::matmul(
-        mr.as_mut(),
-        Accum::Replace,
-        phi.transpose(),
-        mphi.as_ref(),
-        1.0,
-        par,
-    );
+    // the tall (3n × k) products run sequentially: faer's threads made them ≈5× slower
+    // (measured 0.57 s vs 0.1 s for k = 27 at 60k DOF)
+    let seq = Par::Seq;
+    let kr = tall_product(phi.transpose(), kphi.as_ref(), seq);
+    let mr = tall_product(phi.transpose(), mphi.as_ref(), seq);
     let kr = Mat::from_fn(k, k, |i, j| 0.5 * (kr[(i, j)] + kr[(j, i)]));
     let mr = Mat::from_fn(k, k, |i, j| 0.5 * (mr[(i, j)] + mr[(j, i)]));
     let (vals, z) = generalized_eigen(kr.as_ref(), mr.as_ref(), par)?;
-    let vectors = phi * &z;
-    let kv = &kphi * &z;
-    let mv = &mphi * &z;
+    let vectors = tall_product(phi, z.as_ref(), seq);
+    let kv = tall_product(kphi.as_ref(), z.as_ref(), seq);
+    let mv = tall_product(mphi.as_ref(), z.as_ref(), seq);
     let (residuals, rigid_residuals) = residuals(&vals, kv.as_ref(), mv.as_ref());
     Ok(Ritz {
         eigenvalues: vals,
@@ -87,6 +74,13 @@ pub(crate) fn rayleigh_ritz(
         residuals,
         rigid_residuals,
     })
+}
+
+/// a · b as a new matrix.
+fn tall_product(a: MatRef<'_, f64>, b: MatRef<'_, f64>, par: Par) -> Mat<f64> {
+    let mut c = Mat::zeros(a.nrows(), b.ncols());
+    faer::linalg::matmul::matmul(c.as_mut(), Accum::Replace, a, b, 1.0, par);
+    c
 }
 
 fn residuals(vals: &[f64], kv: MatRef<'_, f64>, mv: MatRef<'_, f64>) -> (Vec<f64>, Vec<f64>) {

@@ -27,7 +27,7 @@ pub(crate) struct KsParams {
     pub tol: f64,
     /// Restart limit.
     pub max_restarts: usize,
-    /// Parallelism of dense kernels.
+    /// Parallelism of the tall block products (3n rows).
     pub par: Par,
 }
 
@@ -90,6 +90,14 @@ impl<'a> KrylovSchur<'a> {
         w.div_ceil(b) * b
     }
 
+    /// Locks known M̄-orthonormal eigenvectors `x` (with `mx` = M̄x) before the iteration starts,
+    /// so that the Krylov space is kept M̄-orthogonal to them (deflation).
+    pub(crate) fn lock_known(&mut self, x: MatRef<'_, f64>, mx: MatRef<'_, f64>) {
+        self.x = x.to_owned();
+        self.mx = mx.to_owned();
+        self.nlocked = x.ncols();
+    }
+
     /// The first `k` locked (converged) vectors, θ descending (λ ascending).
     pub(crate) fn locked(&self, k: usize) -> MatRef<'_, f64> {
         self.x.as_ref().subcols(0, k)
@@ -111,6 +119,17 @@ impl<'a> KrylovSchur<'a> {
         while self.nlocked < nev {
             while self.m + b <= self.window {
                 self.expand(stats);
+                // stop filling the window as soon as every wanted pair has converged
+                // (a Jacobi solve of the small projected matrix: saves 8 of 100 operator columns
+                // at 60k DOF, 20 modes, compared with always filling the window)
+                if self.m >= nev - self.nlocked {
+                    let t = Instant::now();
+                    let done = self.leading_converged(nev) + self.nlocked >= nev;
+                    stats.orthogonalisation_seconds += t.elapsed().as_secs_f64();
+                    if done {
+                        break;
+                    }
+                }
             }
             let t = Instant::now();
             self.restart(nev);
@@ -230,60 +249,57 @@ impl<'a> KrylovSchur<'a> {
     /// w ← w − X (MXᵀ w) − V (MVᵀ w) over the active columns V[:, ..cur]; adds V coefficients to c.
     fn project_out(&self, mut w: MatMut<'_, f64>, cur: usize, c: Option<MatMut<'_, f64>>) {
         let par = self.p.par;
-        let k = w.ncols();
         if self.nlocked > 0 {
             let x = self.x.as_ref().subcols(0, self.nlocked);
             let mx = self.mx.as_ref().subcols(0, self.nlocked);
-            let mut cx = Mat::zeros(self.nlocked, k);
-            matmul(
-                cx.as_mut(),
-                Accum::Replace,
-                mx.transpose(),
-                w.rb(),
-                1.0,
-                par,
-            );
-            matmul(w.rb_mut(), Accum::Add, x, cx.as_ref(), -1.0, par);
+            let cx = transpose_times(mx, w.rb(), par);
+            times_add(w.rb_mut(), x, cx.as_ref(), -1.0, par);
         }
         if cur > 0 {
             let v = self.v.as_ref().subcols(0, cur);
             let mv = self.mv.as_ref().subcols(0, cur);
-            let mut cv = Mat::zeros(cur, k);
-            matmul(
-                cv.as_mut(),
-                Accum::Replace,
-                mv.transpose(),
-                w.rb(),
-                1.0,
-                par,
-            );
-            matmul(w.rb_mut(), Accum::Add, v, cv.as_ref(), -1.0, par);
+            let cv = transpose_times(mv, w.rb(), par);
+            times_add(w.rb_mut(), v, cv.as_ref(), -1.0, par);
             if let Some(mut c) = c {
-                for j in 0..k {
-                    for i in 0..cur {
-                        c[(i, j)] += cv[(i, j)];
-                    }
-                }
+                c += &cv;
             }
         }
     }
 
-    /// Rayleigh–Ritz on the active basis, locking of converged leading pairs, thick restart.
-    fn restart(&mut self, nev: usize) {
-        let (b, m, par) = (self.p.block, self.m, self.p.par);
+    /// Ritz pairs of the active basis, θ descending: (θ, Y, S Y) with S the coupling of the next
+    /// block, so that column j of S Y is the residual of pair j.
+    fn ritz(&self) -> (Vec<f64>, Mat<f64>, Mat<f64>) {
+        let (b, m) = (self.p.block, self.m);
         let hs = Mat::from_fn(m, m, |i, j| 0.5 * (self.h[(i, j)] + self.h[(j, i)]));
         let (s, u) = super::jacobi::symmetric_eigen(&hs);
-        // descending θ
         let theta: Vec<f64> = (0..m).map(|i| s[m - 1 - i]).collect();
         let y = Mat::from_fn(m, m, |i, j| u[(i, m - 1 - j)]);
         let spike = self.h.as_ref().submatrix(m, 0, b, m).to_owned();
         let sy = &spike * &y; // b × m
-        let res: Vec<f64> = (0..m).map(|j| sy.col(j).norm_l2()).collect();
+        (theta, y, sy)
+    }
 
+    /// Number of leading Ritz pairs of the active basis that are converged (at most nev − locked).
+    fn leading_converged(&self, nev: usize) -> usize {
+        let (theta, _, sy) = self.ritz();
+        self.count_converged(&theta, &sy, nev)
+    }
+
+    fn count_converged(&self, theta: &[f64], sy: &Mat<f64>, nev: usize) -> usize {
+        let m = theta.len();
         let mut k = 0;
-        while k < m && self.nlocked + k < nev && res[k] <= self.p.tol * theta[k].abs() {
+        while k < m && self.nlocked + k < nev && sy.col(k).norm_l2() <= self.p.tol * theta[k].abs()
+        {
             k += 1;
         }
+        k
+    }
+
+    /// Rayleigh–Ritz on the active basis, locking of converged leading pairs, thick restart.
+    fn restart(&mut self, nev: usize) {
+        let (b, m) = (self.p.block, self.m);
+        let (theta, y, sy) = self.ritz();
+        let k = self.count_converged(&theta, &sy, nev);
         let rem = nev - self.nlocked - k;
         let keep = (rem + (self.window.saturating_sub(rem)) / 2)
             .max(rem + 1)
@@ -292,22 +308,9 @@ impl<'a> KrylovSchur<'a> {
         let ysel = y.as_ref().subcols(0, k + keep);
         let mut t = Mat::zeros(self.n, k + keep);
         let mut mt = Mat::zeros(self.n, k + keep);
-        matmul(
-            t.as_mut(),
-            Accum::Replace,
-            self.v.as_ref().subcols(0, m),
-            ysel,
-            1.0,
-            par,
-        );
-        matmul(
-            mt.as_mut(),
-            Accum::Replace,
-            self.mv.as_ref().subcols(0, m),
-            ysel,
-            1.0,
-            par,
-        );
+        let par = self.p.par;
+        times_add(t.as_mut(), self.v.as_ref().subcols(0, m), ysel, 1.0, par);
+        times_add(mt.as_mut(), self.mv.as_ref().subcols(0, m), ysel, 1.0, par);
         if k > 0 {
             let nl = self.nlocked;
             self.x.resize_with(self.n, nl + k, |_, _| 0.0);
@@ -377,4 +380,16 @@ fn intra_block_project(
         let (mwi, mut mwj) = mw.rb_mut().two_cols_mut(i, j);
         mwj += faer::Scale(-r) * mwi.rb();
     }
+}
+
+/// aᵀ w for tall a (n×p) and w (n×k): p×k.
+fn transpose_times(a: MatRef<'_, f64>, w: MatRef<'_, f64>, par: Par) -> Mat<f64> {
+    let mut c = Mat::zeros(a.ncols(), w.ncols());
+    matmul(c.as_mut(), Accum::Replace, a.transpose(), w, 1.0, par);
+    c
+}
+
+/// y ← y + alpha · a c for tall a (n×p), c (p×k), y (n×k).
+fn times_add(y: MatMut<'_, f64>, a: MatRef<'_, f64>, c: MatRef<'_, f64>, alpha: f64, par: Par) {
+    matmul(y, Accum::Add, a, c, alpha, par);
 }

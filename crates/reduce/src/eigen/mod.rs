@@ -10,6 +10,8 @@
 //! * [`free_free_modes`]: `σ = −α` with `α = 1e-8 · max_i K̄_ii / M̄_ii` (a bound of the mesh's highest
 //!   eigenvalue, so `K̄ + αM̄` is SPD with a condition number ≈ 1e8 independent of the mesh); the
 //!   six rigid modes are detected (see [`rigid`]) and removed.
+//! * [`free_free_modes_with_nodes`]: the same with the six rigid motions built from the node
+//!   coordinates and deflated (locked before the iteration starts; module `deflate`).
 //! * [`clamped_modes`]: all three DOFs of the given nodes fixed; `σ = 0` by default (`K_ff` is SPD).
 //!
 //! Degenerate pairs are never split at the cut: if `λ_m` and `λ_{m+1}` agree to a relative
@@ -18,6 +20,7 @@
 
 mod clamp;
 mod cluster;
+mod deflate;
 mod dense;
 mod jacobi;
 mod krylov_schur;
@@ -296,6 +299,27 @@ pub fn free_free_modes(
     solve(&pencil, sigma, Problem::FreeFree, opts, t0)
 }
 
+/// Free-free eigenmodes like [`free_free_modes`], with the six rigid motions built from the node
+/// coordinates `nodes` (m, row = node index) and deflated: the Krylov iteration starts with them
+/// locked, so it spends no operator columns on them. Same checks and results (rigid eigenvalues are
+/// the Rayleigh quotients of the rigid space); a supported or disconnected body is still reported.
+pub fn free_free_modes_with_nodes(
+    k: &SparseColMat<usize, f64>,
+    m_s: &SparseColMat<usize, f64>,
+    nodes: &[[f64; 3]],
+    opts: &EigenOptions,
+) -> Result<Eigenmodes, EigenError> {
+    let t0 = Instant::now();
+    validate(k, m_s, opts)?;
+    let pencil = Pencil::new(k, m_s);
+    let rigid = deflate::rigid_space(&pencil, nodes)?;
+    let sigma = match opts.shift {
+        Some(s) => s,
+        None => -1e-8 * pencil.diagonal_ratio_max(),
+    };
+    solve_deflated(&pencil, sigma, Problem::FreeFree, opts, t0, Some(&rigid))
+}
+
 /// Clamped eigenmodes: all three DOFs of `fixed_nodes` are zero; the `n_modes` lowest modes.
 ///
 /// Vectors are padded with zeros to 3n rows.
@@ -407,6 +431,18 @@ fn solve(
     opts: &EigenOptions,
     t0: Instant,
 ) -> Result<Eigenmodes, EigenError> {
+    solve_deflated(pencil, sigma, problem, opts, t0, None)
+}
+
+/// The solve, with an optional known rigid space locked from the start.
+fn solve_deflated(
+    pencil: &Pencil,
+    sigma: f64,
+    problem: Problem,
+    opts: &EigenOptions,
+    t0: Instant,
+    rigid: Option<&deflate::RigidSpace>,
+) -> Result<Eigenmodes, EigenError> {
     let par = if opts.threads == 1 {
         faer::Par::Seq
     } else {
@@ -472,9 +508,13 @@ fn solve(
         max_restarts: opts.max_restarts,
         par: faer::Par::Seq,
     };
-    let mut ks = si
-        .as_ref()
-        .map(|si| KrylovSchur::new(si, pencil, params, dofs, window));
+    let mut ks = si.as_ref().map(|si| {
+        let mut ks = KrylovSchur::new(si, pencil, params, dofs, window);
+        if let Some(r) = rigid {
+            ks.lock_known(r.basis.as_ref(), r.mass_times_basis.as_ref());
+        }
+        ks
+    });
     loop {
         let ritz = if let Some(ks) = ks.as_mut() {
             ks.run(nev, &mut stats, &|it, conv| {

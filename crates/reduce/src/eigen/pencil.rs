@@ -3,8 +3,16 @@
 use faer::reborrow::ReborrowMut;
 use faer::sparse::{SparseColMat, SymbolicSparseColMat};
 use faer::{MatMut, MatRef};
+use rayon::prelude::*;
 
 use super::EigenError;
+
+/// Columns of X multiplied per pass over M_s in [`Pencil::apply_mass`].
+const MASS_CHUNK: usize = 4;
+/// Columns of X multiplied per pass over K̄ in [`Pencil::apply_stiffness`].
+const STIFFNESS_CHUNK: usize = 8;
+/// Rows of K̄ X per parallel task in [`Pencil::apply_stiffness`].
+const STIFFNESS_ROWS_PER_TASK: usize = 4096;
 
 /// K̄ (3n×3n, both triangles) and the scalar mass M_s (n×n), interleaved DOFs.
 pub(crate) struct Pencil<'a> {
@@ -43,43 +51,89 @@ impl<'a> Pencil<'a> {
     }
 
     /// Y = M̄ X for a block X (3n×b).
+    ///
+    /// M_s is read once per [`MASS_CHUNK`] columns; each entry is summed in the same order as a
+    /// column-by-column product.
     pub(crate) fn apply_mass(&self, x: MatRef<'_, f64>, mut y: MatMut<'_, f64>) {
         let m = self.m_s.as_ref();
         let n = self.nodes();
-        for col in 0..x.ncols() {
-            let xc = x.col(col);
-            let mut yc = y.rb_mut().col_mut(col);
+        let nc = x.ncols();
+        let mut c0 = 0;
+        while c0 < nc {
+            let w = MASS_CHUNK.min(nc - c0);
+            let xs: Vec<&[f64]> = (0..w)
+                .map(|c| {
+                    x.col(c0 + c)
+                        .try_as_col_major()
+                        .expect("a column of a matrix is contiguous")
+                        .as_slice()
+                })
+                .collect();
             for a in 0..n {
                 let rows = m.row_idx_of_col_raw(a);
                 let vals = m.val_of_col(a);
-                let (mut s0, mut s1, mut s2) = (0.0, 0.0, 0.0);
+                let mut acc = [[0.0f64; 3]; MASS_CHUNK];
                 for (&b, &v) in rows.iter().zip(vals) {
-                    s0 += v * xc[3 * b];
-                    s1 += v * xc[3 * b + 1];
-                    s2 += v * xc[3 * b + 2];
+                    for (s, xc) in acc.iter_mut().zip(&xs) {
+                        s[0] += v * xc[3 * b];
+                        s[1] += v * xc[3 * b + 1];
+                        s[2] += v * xc[3 * b + 2];
+                    }
                 }
-                yc[3 * a] = s0;
-                yc[3 * a + 1] = s1;
-                yc[3 * a + 2] = s2;
+                for (c, s) in acc.iter().take(w).enumerate() {
+                    let mut yc = y.rb_mut().col_mut(c0 + c);
+                    yc[3 * a] = s[0];
+                    yc[3 * a + 1] = s[1];
+                    yc[3 * a + 2] = s[2];
+                }
             }
+            c0 += w;
         }
     }
 
     /// Y = K̄ X for a block X (3n×b) (K̄ symmetric: column i is row i).
+    ///
+    /// K̄ is read once per [`STIFFNESS_CHUNK`] columns of X (packed row-major), and row ranges are
+    /// shared among rayon's threads. Each entry is summed in the same order as a plain column-by-
+    /// column product, so the result does not depend on the thread count.
     pub(crate) fn apply_stiffness(&self, x: MatRef<'_, f64>, mut y: MatMut<'_, f64>) {
         let k = self.k.as_ref();
-        for col in 0..x.ncols() {
-            let xc = x.col(col);
-            let mut yc = y.rb_mut().col_mut(col);
-            for i in 0..self.dofs() {
-                let rows = k.row_idx_of_col_raw(i);
-                let vals = k.val_of_col(i);
-                let mut s = 0.0;
-                for (&r, &v) in rows.iter().zip(vals) {
-                    s += v * xc[r];
+        let nd = self.dofs();
+        let nc = x.ncols();
+        let mut c0 = 0;
+        while c0 < nc {
+            let w = STIFFNESS_CHUNK.min(nc - c0);
+            let mut xt = vec![0.0; nd * w];
+            for c in 0..w {
+                let col = x.col(c0 + c);
+                for i in 0..nd {
+                    xt[i * w + c] = col[i];
                 }
-                yc[i] = s;
             }
+            let mut yt = vec![0.0; nd * w];
+            yt.par_chunks_mut(w * STIFFNESS_ROWS_PER_TASK)
+                .enumerate()
+                .for_each(|(task, out)| {
+                    let r0 = task * STIFFNESS_ROWS_PER_TASK;
+                    for (li, o) in out.chunks_mut(w).enumerate() {
+                        let i = r0 + li;
+                        let mut acc = [0.0f64; STIFFNESS_CHUNK];
+                        for (&r, &v) in k.row_idx_of_col_raw(i).iter().zip(k.val_of_col(i)) {
+                            let xr = &xt[r * w..r * w + w];
+                            for (a, &xv) in acc.iter_mut().zip(xr) {
+                                *a += v * xv;
+                            }
+                        }
+                        o.copy_from_slice(&acc[..w]);
+                    }
+                });
+            for c in 0..w {
+                let mut col = y.rb_mut().col_mut(c0 + c);
+                for i in 0..nd {
+                    col[i] = yt[i * w + c];
+                }
+            }
+            c0 += w;
         }
     }
 

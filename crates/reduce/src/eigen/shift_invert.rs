@@ -45,7 +45,6 @@ pub(crate) enum FactorError {
 pub(crate) struct ShiftInvert {
     symbolic: SymbolicCholesky<usize>,
     values: Vec<f64>,
-    par: Par,
 }
 
 impl ShiftInvert {
@@ -101,26 +100,22 @@ impl ShiftInvert {
         if values.iter().any(|v| !v.is_finite()) {
             return Err(FactorError::NotPositiveDefinite);
         }
-        Ok(Self {
-            symbolic,
-            values,
-            par,
-        })
+        Ok(Self { symbolic, values })
     }
 
     /// rhs ← (K̄ − σM̄)⁻¹ rhs for a block of right-hand sides.
+    ///
+    /// The supernodal multi-right-hand-side solve runs sequentially: its per-supernode kernels are
+    /// thin (b ≤ 8 columns) and faer's threads cost more in hand-offs than they gain (measured at
+    /// 60k DOF, b = 4: 150 ms sequential vs 175–220 ms with two threads per block solve).
     pub(crate) fn solve_in_place(&self, rhs: MatMut<'_, f64>) {
-        self.solve_seq(rhs, self.par);
-    }
-
-    fn solve_seq(&self, rhs: MatMut<'_, f64>, par: Par) {
         let k = rhs.ncols();
-        let req = self.symbolic.solve_in_place_scratch::<f64>(k, par);
+        let req = self.symbolic.solve_in_place_scratch::<f64>(k, Par::Seq);
         let mut mem = MemBuffer::new(req);
         LltRef::new(&self.symbolic, &self.values).solve_in_place_with_conj(
             Conj::No,
             rhs,
-            par,
+            Par::Seq,
             MemStack::new(&mut mem),
         );
     }
