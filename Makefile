@@ -40,13 +40,13 @@ demo: deps build
 	$(PY) -c "import h5py; f=h5py.File('out/block.h5'); print('out/block.h5:', dict(f.attrs)['format'], 'modes', f['modes/basis'].shape)"
 
 ## All tests, release profile (heavy numerics). Python references are required here.
-test: deps
+test: deps lint
 	FLEXBODY_REQUIRE_PYTHON=1 $(CARGO) test --release --workspace --all-targets
 	FLEXBODY_REQUIRE_PYTHON=1 $(CARGO) test --release --workspace --doc
 
-lint:
+lint: sysdeps
 	$(CARGO) fmt --all -- --check
-	$(CARGO) clippy --workspace --all-targets -- -D warnings
+	$(CARGO) clippy --release --workspace --all-targets -- -D warnings
 
 fmt:
 	$(CARGO) fmt --all

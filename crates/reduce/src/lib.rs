@@ -4,8 +4,8 @@
 pub mod assembly;
 pub mod cli;
 pub mod eigen;
-pub mod external;
 pub mod element;
+pub mod external;
 pub mod interface;
 pub mod invariants;
 pub mod material;

@@ -98,7 +98,8 @@ fn check_interfaces(interfaces: &[InterfaceData], n: usize) -> Check {
         let area = iface.area;
         // `equal` weights (no surface elements, e.g. external matrices) record area 0 = unknown.
         let unknown_area = iface.weight_rule == "equal" && area == 0.0;
-        if !(area.is_finite() && area > 0.0) && !unknown_area {
+        let known_area = area.is_finite() && area > 0.0;
+        if !(known_area || unknown_area) {
             return fail(
                 format!("{ds}@{ATTR_AREA}"),
                 format!("area {area} m² must be finite and > 0"),

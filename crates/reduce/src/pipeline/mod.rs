@@ -360,7 +360,7 @@ pub fn reduce(req: &ReduceRequest, obs: &dyn Observer) -> Result<ReduceOutcome, 
                     ..CbOptions::default()
                 };
                 basis::cb_basis(
-                    &fe,
+                    fe,
                     &mesh.nodes,
                     &interfaces,
                     req.n_modes,
@@ -459,7 +459,7 @@ pub fn reduce(req: &ReduceRequest, obs: &dyn Observer) -> Result<ReduceOutcome, 
         volume: fe.volume,
         stiffness_nnz: fe.stiffness.compute_nnz(),
         plan,
-        checks: loaded.checks.clone(),
+        checks: loaded.checks,
         added_masses: loaded.added_masses.clone(),
         mesh: loaded.mesh.clone(),
         basis,
