@@ -22,7 +22,7 @@ mod clamp;
 mod cluster;
 mod deflate;
 mod dense;
-mod jacobi;
+pub(crate) mod jacobi;
 mod krylov_schur;
 mod ordering;
 mod pencil;
