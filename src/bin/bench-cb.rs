@@ -13,6 +13,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::time::{Duration, Instant};
 
+use flexbody::bench::{block_mesh, floats, peak_rss_mb, read_json, secs};
 use flexbody_reduce::assembly::assemble;
 use flexbody_reduce::interface::{interfaces_from_mesh, Interface, InterfaceKind, WeightRule};
 use flexbody_reduce::material::{Material, Materials};
@@ -121,19 +122,7 @@ fn run(o: &Opts) -> Result<(), String> {
     let exe = std::env::current_exe().map_err(|e| e.to_string())?;
     let mut rows = Vec::new();
     for &h in &o.sizes {
-        let mesh = o.out.join(format!("block_tet10_h{h}.msh"));
-        if !mesh.exists() {
-            eprintln!("generating {}", mesh.display());
-            let st = Command::new(&o.python)
-                .arg(root.join("scripts/gen-block.py"))
-                .args(["--size", &h.to_string(), "--order", "2", "--binary", "-o"])
-                .arg(&mesh)
-                .status()
-                .map_err(|e| format!("{}: {e}", o.python.display()))?;
-            if !st.success() {
-                return Err(format!("gen-block.py failed for size {h}"));
-            }
-        }
+        let mesh = block_mesh(&o.python, &o.out, h)?;
         for k in &o.kinds {
             let mut ours = Vec::new();
             for &t in &o.threads {
@@ -211,24 +200,9 @@ fn run_peer(mut cmd: Command, timeout_s: f64, json_path: &Path) -> Result<Value,
     }
 }
 
-fn read_json(p: &Path) -> Result<Value, String> {
-    let t = std::fs::read_to_string(p).map_err(|e| format!("{}: {e}", p.display()))?;
-    serde_json::from_str(&t).map_err(|e| format!("{}: {e}", p.display()))
-}
-
-fn secs(v: Option<f64>) -> String {
-    v.map(|x| format!("{x:.2}")).unwrap_or_else(|| "–".into())
-}
-
 fn mib(v: Option<f64>) -> String {
     v.map(|x| format!("{x:.0} MiB"))
         .unwrap_or_else(|| "–".into())
-}
-
-fn floats(v: &Value) -> Vec<f64> {
-    v.as_array()
-        .map(|a| a.iter().filter_map(Value::as_f64).collect())
-        .unwrap_or_default()
 }
 
 /// max |a − b| / |b| over the common columns, and whether the column counts agree.
@@ -426,18 +400,4 @@ fn single(args: &[String]) {
     });
     std::fs::write(&out, serde_json::to_string_pretty(&v).unwrap_or_default())
         .unwrap_or_else(|e| fail(format!("{}: {e}", out.display())));
-}
-
-fn peak_rss_mb() -> f64 {
-    std::fs::read_to_string("/proc/self/status")
-        .ok()
-        .and_then(|s| {
-            s.lines().find(|l| l.starts_with("VmHWM:")).and_then(|l| {
-                l.split_whitespace()
-                    .nth(1)
-                    .and_then(|x| x.parse::<f64>().ok())
-            })
-        })
-        .map(|kb| kb / 1024.0)
-        .unwrap_or(f64::NAN)
 }

@@ -6,10 +6,11 @@
 //! ```
 //! Each measurement runs in its own process so that its peak memory is its own.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::process::Command;
 use std::time::Instant;
 
+use flexbody::bench::{block_mesh, floats, peak_rss_mb, read_json, secs};
 use flexbody_reduce::assembly::assemble;
 use flexbody_reduce::eigen::{free_free_modes, EigenOptions};
 use flexbody_reduce::material::{Material, Materials};
@@ -94,19 +95,7 @@ fn run(o: &Opts) -> Result<(), String> {
     let exe = std::env::current_exe().map_err(|e| e.to_string())?;
     let mut rows = Vec::new();
     for &h in &o.sizes {
-        let mesh = o.out.join(format!("block_tet10_h{h}.msh"));
-        if !mesh.exists() {
-            eprintln!("generating {}", mesh.display());
-            let st = Command::new(&o.python)
-                .arg(root.join("scripts/gen-block.py"))
-                .args(["--size", &h.to_string(), "--order", "2", "--binary", "-o"])
-                .arg(&mesh)
-                .status()
-                .map_err(|e| format!("{}: {e}", o.python.display()))?;
-            if !st.success() {
-                return Err(format!("gen-block.py failed for size {h}"));
-            }
-        }
+        let mesh = block_mesh(&o.python, &o.out, h)?;
         let mut ours = Vec::new();
         for &t in &o.threads {
             let json_path = o.out.join(format!("ours_h{h}_t{t}.json"));
@@ -154,17 +143,8 @@ fn run(o: &Opts) -> Result<(), String> {
     Ok(())
 }
 
-fn read_json(p: &Path) -> Result<Value, String> {
-    let t = std::fs::read_to_string(p).map_err(|e| format!("{}: {e}", p.display()))?;
-    serde_json::from_str(&t).map_err(|e| format!("{}: {e}", p.display()))
-}
-
 fn f(v: &Value) -> Option<f64> {
     v.as_f64()
-}
-
-fn secs(v: Option<f64>) -> String {
-    v.map(|x| format!("{x:.2}")).unwrap_or_else(|| "–".into())
 }
 
 fn peer_time(p: &Value) -> (Option<f64>, String) {
@@ -188,12 +168,6 @@ fn max_rel_diff(a: &[f64], b: &[f64]) -> f64 {
         .zip(b)
         .map(|(x, y)| ((x - y) / y).abs())
         .fold(0.0, f64::max)
-}
-
-fn floats(v: &Value) -> Vec<f64> {
-    v.as_array()
-        .map(|a| a.iter().filter_map(Value::as_f64).collect())
-        .unwrap_or_default()
 }
 
 type Row = (f64, Vec<(usize, Value)>, Option<Value>);
@@ -328,18 +302,4 @@ fn single(args: &[String]) {
     });
     std::fs::write(&out, serde_json::to_string_pretty(&v).unwrap_or_default())
         .unwrap_or_else(|e| fail(format!("{}: {e}", out.display())));
-}
-
-fn peak_rss_mb() -> f64 {
-    std::fs::read_to_string("/proc/self/status")
-        .ok()
-        .and_then(|s| {
-            s.lines().find(|l| l.starts_with("VmHWM:")).and_then(|l| {
-                l.split_whitespace()
-                    .nth(1)
-                    .and_then(|x| x.parse::<f64>().ok())
-            })
-        })
-        .map(|kb| kb / 1024.0)
-        .unwrap_or(f64::NAN)
 }

@@ -1,0 +1,61 @@
+//! Helpers shared by the benchmark binaries (`bench-reduce`, `bench-cb`): generated meshes,
+//! JSON exchange with the measuring subprocesses and the Python peers, table formatting.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use serde_json::Value;
+
+/// The tet10 block mesh of size `h` in `out` (`block_tet10_h{h}.msh`), generated with
+/// `scripts/gen-block.py` if it does not exist yet.
+pub fn block_mesh(python: &Path, out: &Path, h: f64) -> Result<PathBuf, String> {
+    let mesh = out.join(format!("block_tet10_h{h}.msh"));
+    if mesh.exists() {
+        return Ok(mesh);
+    }
+    eprintln!("generating {}", mesh.display());
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    let st = Command::new(python)
+        .arg(root.join("scripts/gen-block.py"))
+        .args(["--size", &h.to_string(), "--order", "2", "--binary", "-o"])
+        .arg(&mesh)
+        .status()
+        .map_err(|e| format!("{}: {e}", python.display()))?;
+    if !st.success() {
+        return Err(format!("gen-block.py failed for size {h}"));
+    }
+    Ok(mesh)
+}
+
+/// Read a JSON file written by a measuring subprocess or a peer script.
+pub fn read_json(p: &Path) -> Result<Value, String> {
+    let t = std::fs::read_to_string(p).map_err(|e| format!("{}: {e}", p.display()))?;
+    serde_json::from_str(&t).map_err(|e| format!("{}: {e}", p.display()))
+}
+
+/// Seconds with two decimals, or `–`.
+pub fn secs(v: Option<f64>) -> String {
+    v.map(|x| format!("{x:.2}")).unwrap_or_else(|| "–".into())
+}
+
+/// The numbers of a JSON array (non-numbers skipped; empty if not an array).
+pub fn floats(v: &Value) -> Vec<f64> {
+    v.as_array()
+        .map(|a| a.iter().filter_map(Value::as_f64).collect())
+        .unwrap_or_default()
+}
+
+/// Peak resident memory of this process in MiB (Linux `VmHWM`), NaN if unknown.
+pub fn peak_rss_mb() -> f64 {
+    std::fs::read_to_string("/proc/self/status")
+        .ok()
+        .and_then(|s| {
+            s.lines().find(|l| l.starts_with("VmHWM:")).and_then(|l| {
+                l.split_whitespace()
+                    .nth(1)
+                    .and_then(|x| x.parse::<f64>().ok())
+            })
+        })
+        .map(|kb| kb / 1024.0)
+        .unwrap_or(f64::NAN)
+}
