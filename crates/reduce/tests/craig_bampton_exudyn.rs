@@ -7,15 +7,7 @@ mod support;
 
 use flexbody_reduce::modes::craig_bampton::{craig_bampton, CbOptions, KIND};
 use serde_json::Value;
-use support::{block, orthonormality, rbe2, root};
-
-fn floats(v: &Value) -> Vec<f64> {
-    v.as_array()
-        .expect("array")
-        .iter()
-        .map(|x| x.as_f64().expect("number"))
-        .collect()
-}
+use support::{block, floats, max_rel_diff, orthonormality, rbe2, root};
 
 fn sha256_hex(path: &std::path::Path) -> String {
     use sha2::{Digest, Sha256};
@@ -55,21 +47,12 @@ fn block_two_interfaces_matches_exudyn() {
         );
         // fixed-interface eigenvalues
         let fi = floats(&refr["fixed_interface_eigenvalues"]);
-        let worst_fi = cb
-            .normal_eigenvalues
-            .iter()
-            .zip(&fi)
-            .map(|(a, b)| (a / b - 1.0).abs())
-            .fold(0.0, f64::max);
+        let worst_fi = max_rel_diff(&cb.normal_eigenvalues, &fi);
         // orthonormalised frequencies
         let f_ref = floats(&refr["frequencies_hz"]);
         let f = cb.frequencies_hz();
         assert_eq!(f.len(), f_ref.len(), "{key}: column counts differ");
-        let worst = f
-            .iter()
-            .zip(&f_ref)
-            .map(|(a, b)| (a / b - 1.0).abs())
-            .fold(0.0, f64::max);
+        let worst = max_rel_diff(&f, &f_ref);
         println!(
             "{key}: {} columns in {secs:.2} s (Exudyn {:.2} s); max rel. freq. diff {worst:.2e}, fixed-interface λ {worst_fi:.2e}; cond_before {:.3e}",
             f.len(),

@@ -16,7 +16,7 @@ use flexbody_reduce::modes::craig_bampton::{
 };
 use flexbody_reduce::reduced::apply_stiffness;
 use serde_json::Value;
-use support::{block, orthonormality, root};
+use support::{block, floats, max_rel_diff, orthonormality, root};
 
 fn interfaces(mesh: &Mesh, spec: &[(&str, InterfaceKind)]) -> Vec<Interface> {
     let specs: Vec<(String, InterfaceKind)> =
@@ -348,14 +348,6 @@ fn rbe3_frequencies_are_upper_bounds_and_converge() {
     }
 }
 
-fn floats(v: &Value) -> Vec<f64> {
-    v.as_array()
-        .expect("array")
-        .iter()
-        .map(|x| x.as_f64().expect("number"))
-        .collect()
-}
-
 /// Against Exudyn's `ComputeHurtyCraigBamptonModes(computationMode=RBE3)` on the same tet10
 /// matrices, both interfaces rbe3 with equal node weights 1/n_B (Exudyn's default; ours set
 /// the same way), 16 normal modes, both orthonormalised the same way: frequencies to 1e-6.
@@ -389,20 +381,11 @@ fn rbe3_block_matches_exudyn() {
         let rk = &refr[key];
         let fi = floats(&rk["fixed_interface_eigenvalues"]);
         assert_eq!(cb.normal_eigenvalues.len(), n_normal);
-        let worst_fi = cb
-            .normal_eigenvalues
-            .iter()
-            .zip(&fi)
-            .map(|(a, b)| (a / b - 1.0).abs())
-            .fold(0.0, f64::max);
+        let worst_fi = max_rel_diff(&cb.normal_eigenvalues, &fi);
         let f_ref = floats(&rk["frequencies_hz"]);
         let f = cb.frequencies_hz();
         assert_eq!(f.len(), f_ref.len(), "{key}: column counts differ");
-        let worst = f
-            .iter()
-            .zip(&f_ref)
-            .map(|(a, b)| (a / b - 1.0).abs())
-            .fold(0.0, f64::max);
+        let worst = max_rel_diff(&f, &f_ref);
         println!(
             "rbe3 {key}: {} columns in {secs:.2} s (Exudyn {:.2} s); max rel. freq. diff {worst:.2e}, fixed-interface λ {worst_fi:.2e}; cond_before {:.3e} (Exudyn basis {:.3e})",
             f.len(),

@@ -52,3 +52,20 @@ pub fn orthonormality(fe: &FeMatrices, psi: &Mat<f64>, lam: &[f64]) -> (f64, f64
     }
     (em, ek)
 }
+
+/// The numbers of a JSON array (panics on anything else: reference files are ours).
+pub fn floats(v: &serde_json::Value) -> Vec<f64> {
+    v.as_array()
+        .expect("array")
+        .iter()
+        .map(|x| x.as_f64().expect("number"))
+        .collect()
+}
+
+/// max |a/b − 1| over the common entries.
+pub fn max_rel_diff(a: &[f64], b: &[f64]) -> f64 {
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (x / y - 1.0).abs())
+        .fold(0.0, f64::max)
+}
