@@ -15,6 +15,7 @@ mod parts_schema;
 mod parts_validate;
 mod parts_write;
 mod read;
+mod rows;
 mod schema;
 mod sizes;
 mod validate;

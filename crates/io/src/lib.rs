@@ -10,6 +10,8 @@ pub mod matrix_market;
 pub mod mesh;
 pub mod msh;
 pub mod nodes_csv;
+pub mod results;
+pub mod scene;
 pub mod topology;
 
 pub use mesh::{ElementBlock, ElementKind, Mesh};

@@ -1,0 +1,89 @@
+//! The recorder: rows of every output at each recorded time, kept compactly in memory.
+
+use super::error::ResultsError;
+use super::spec::{OutputSpec, ResultsSpec};
+
+/// Collects the values of every output at each recorded time (row-major, one `Vec<f64>` per
+/// output), to be written by [`write_hdf5`](super::write_hdf5) or
+/// [`write_csv`](super::write_csv).
+#[derive(Debug, Clone)]
+pub struct Recorder {
+    spec: ResultsSpec,
+    times: Vec<f64>,
+    rows: Vec<Vec<f64>>,
+}
+
+impl Recorder {
+    /// A recorder for `spec`, with room for `capacity_hint` rows (e.g. steps + 1) reserved.
+    /// Fails with [`ResultsError::BadSpec`] if the spec cannot be stored (see
+    /// [`ResultsSpec::validate`]).
+    pub fn new(spec: ResultsSpec, capacity_hint: usize) -> Result<Self, ResultsError> {
+        spec.validate()?;
+        let rows = spec
+            .outputs
+            .iter()
+            .map(|o| Vec::with_capacity(capacity_hint.saturating_mul(o.width())))
+            .collect();
+        Ok(Recorder {
+            spec,
+            times: Vec::with_capacity(capacity_hint),
+            rows,
+        })
+    }
+
+    /// Appends one row: `time` in s and one slice per output (in spec order) with exactly
+    /// that output's number of columns. Values are stored as given (NaN and ±∞ included).
+    ///
+    /// # Panics
+    /// If the number of slices or a slice length does not match the spec (a programming
+    /// error of the caller, not of the user's input).
+    pub fn record(&mut self, time: f64, values: &[&[f64]]) {
+        assert_eq!(
+            values.len(),
+            self.spec.outputs.len(),
+            "Recorder::record: {} value slices for {} outputs",
+            values.len(),
+            self.spec.outputs.len()
+        );
+        for ((out, row), store) in self.spec.outputs.iter().zip(values).zip(&mut self.rows) {
+            assert_eq!(
+                row.len(),
+                out.width(),
+                "Recorder::record: output {:?} has {} columns, got {} values",
+                out.name,
+                out.width(),
+                row.len()
+            );
+            store.extend_from_slice(row);
+        }
+        self.times.push(time);
+    }
+
+    /// The spec this recorder was made for.
+    pub fn spec(&self) -> &ResultsSpec {
+        &self.spec
+    }
+
+    /// Recorded times, s.
+    pub fn times(&self) -> &[f64] {
+        &self.times
+    }
+
+    /// Number of recorded rows.
+    pub fn len(&self) -> usize {
+        self.times.len()
+    }
+
+    /// True if nothing has been recorded.
+    pub fn is_empty(&self) -> bool {
+        self.times.is_empty()
+    }
+
+    /// Outputs with their rows: (spec, values row-major `len() × width`).
+    pub fn outputs(&self) -> impl Iterator<Item = (&OutputSpec, &[f64])> {
+        self.spec
+            .outputs
+            .iter()
+            .zip(self.rows.iter().map(Vec::as_slice))
+    }
+}

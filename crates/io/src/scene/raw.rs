@@ -1,0 +1,191 @@
+//! The scene file as serde reads it: every table denies unknown keys, values keep their spans,
+//! and nothing is checked beyond TOML types. [`super::validate`] turns this into the typed
+//! [`super::Scene`].
+
+use std::collections::BTreeMap;
+use std::fmt;
+
+use serde::de::{self, Deserializer, SeqAccess, Visitor};
+use serde::Deserialize;
+use toml::Spanned;
+
+use super::schema::{ForceFrame, Integrator, JacobianKind};
+
+/// The whole file.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawScene {
+    pub simulation: Spanned<RawSimulation>,
+    #[serde(default)]
+    pub body: Vec<Spanned<RawBody>>,
+    #[serde(default)]
+    pub joint: Vec<Spanned<RawJoint>>,
+    #[serde(default)]
+    pub force: Vec<Spanned<RawForce>>,
+    #[serde(default)]
+    pub output: Vec<Spanned<RawOutput>>,
+}
+
+/// `[simulation]`.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawSimulation {
+    pub end_time: Spanned<f64>,
+    pub step: Spanned<f64>,
+    pub integrator: Spanned<Integrator>,
+    pub rho_inf: Option<Spanned<f64>>,
+    pub gravity: Option<Spanned<[f64; 3]>>,
+    pub newton: Option<Spanned<RawNewton>>,
+    pub max_step_halvings: Option<Spanned<u32>>,
+    pub output_every: Option<Spanned<usize>>,
+}
+
+/// `[simulation.newton]` / `newton = { ... }`.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawNewton {
+    pub tolerance: Option<Spanned<f64>>,
+    pub max_iterations: Option<Spanned<usize>>,
+    pub jacobian: Option<JacobianKind>,
+    pub modified: Option<bool>,
+}
+
+/// One `[[body]]`.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawBody {
+    pub name: Spanned<String>,
+    pub formulation: Spanned<String>,
+    pub file: Option<Spanned<String>>,
+    pub modes: Option<Spanned<usize>>,
+    pub position: Option<Spanned<[f64; 3]>>,
+    pub orientation: Option<Spanned<RawOrientation>>,
+    pub velocity: Option<Spanned<[f64; 3]>>,
+    pub angular_velocity: Option<Spanned<[f64; 3]>>,
+    pub initial_modal_coordinates: Option<Spanned<Vec<f64>>>,
+    pub damping: Option<Spanned<RawDamping>>,
+    pub mass: Option<Spanned<f64>>,
+    pub com: Option<Spanned<[f64; 3]>>,
+    pub inertia: Option<Spanned<[[f64; 3]; 3]>>,
+    pub markers: Option<BTreeMap<String, Spanned<[f64; 3]>>>,
+}
+
+/// `orientation = { ... }`: exactly one of the three forms is checked later.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawOrientation {
+    pub axis: Option<Spanned<[f64; 3]>>,
+    pub angle_deg: Option<Spanned<f64>>,
+    pub euler_parameters: Option<Spanned<[f64; 4]>>,
+    pub matrix: Option<Spanned<[[f64; 3]; 3]>>,
+}
+
+/// `damping = { ... }`: exactly one of the two forms is checked later.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawDamping {
+    pub rayleigh: Option<Spanned<[f64; 2]>>,
+    pub modal: Option<Spanned<NumberOrList>>,
+}
+
+/// The joint kinds as written.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum RawJointKind {
+    Spherical,
+    Revolute,
+    Prismatic,
+    Cylindrical,
+    Fixed,
+    Generic,
+}
+
+/// One `[[joint]]`.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawJoint {
+    pub name: Option<Spanned<String>>,
+    pub kind: Spanned<RawJointKind>,
+    pub between: Spanned<Vec<Spanned<String>>>,
+    pub axis: Option<Spanned<[f64; 3]>>,
+    pub lock: Option<Spanned<[bool; 6]>>,
+    pub position: Option<Spanned<[f64; 3]>>,
+}
+
+/// The force kinds as written.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum RawForceKind {
+    Point,
+    Torque,
+    SpringDamper,
+    RotationalSpringDamper,
+}
+
+/// One `[[force]]`: which keys apply depends on `kind`, checked later.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawForce {
+    pub name: Option<Spanned<String>>,
+    pub kind: Spanned<RawForceKind>,
+    pub at: Option<Spanned<String>>,
+    pub value: Option<Spanned<[f64; 3]>>,
+    pub table: Option<Spanned<Vec<Spanned<Vec<f64>>>>>,
+    pub frame: Option<Spanned<ForceFrame>>,
+    pub between: Option<Spanned<Vec<Spanned<String>>>>,
+    pub stiffness: Option<Spanned<NumberOrList>>,
+    pub damping: Option<Spanned<NumberOrList>>,
+    pub length: Option<Spanned<f64>>,
+}
+
+/// One `[[output]]`.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawOutput {
+    pub name: Spanned<String>,
+    pub at: Spanned<String>,
+    pub quantity: Spanned<String>,
+}
+
+/// A value written either as one number or as a list of numbers.
+#[derive(Debug, Clone, PartialEq)]
+pub enum NumberOrList {
+    Number(f64),
+    List(Vec<f64>),
+}
+
+impl<'de> Deserialize<'de> for NumberOrList {
+    fn deserialize<D: Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        deserializer.deserialize_any(NumberOrListVisitor)
+    }
+}
+
+struct NumberOrListVisitor;
+
+impl<'de> Visitor<'de> for NumberOrListVisitor {
+    type Value = NumberOrList;
+
+    fn expecting(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str("a number or a list of numbers")
+    }
+
+    fn visit_f64<E: de::Error>(self, v: f64) -> Result<NumberOrList, E> {
+        Ok(NumberOrList::Number(v))
+    }
+
+    fn visit_i64<E: de::Error>(self, v: i64) -> Result<NumberOrList, E> {
+        Ok(NumberOrList::Number(v as f64))
+    }
+
+    fn visit_u64<E: de::Error>(self, v: u64) -> Result<NumberOrList, E> {
+        Ok(NumberOrList::Number(v as f64))
+    }
+
+    fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<NumberOrList, A::Error> {
+        let mut values = Vec::new();
+        while let Some(v) = seq.next_element::<f64>()? {
+            values.push(v);
+        }
+        Ok(NumberOrList::List(values))
+    }
+}

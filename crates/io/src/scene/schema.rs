@@ -1,0 +1,505 @@
+//! The validated scene: typed data in SI units, defaults filled in, names checked, references
+//! parsed. Values that the runtime still has to check against body files (file paths, mode
+//! counts, marker references, output targets) keep their [`Located`] span.
+
+use std::fmt;
+use std::path::{Path, PathBuf};
+
+use serde::Deserialize;
+
+use super::source::{Located, Location, SourceMap, Span};
+
+/// A validated scene file (`system.toml`): what `simulate` runs.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Scene {
+    /// Time span, integrator and solver settings.
+    pub simulation: Simulation,
+    /// The bodies, in file order (names unique, none is "ground").
+    pub bodies: Vec<Body>,
+    /// The joints, in file order (names unique).
+    pub joints: Vec<Joint>,
+    /// The applied forces and force elements, in file order (names unique).
+    pub forces: Vec<Force>,
+    /// The requested outputs, in file order (names unique).
+    pub outputs: Vec<Output>,
+    pub(crate) source: SourceMap,
+}
+
+impl Scene {
+    /// The scene file's path as given to the reader.
+    pub fn path(&self) -> &Path {
+        self.source.path()
+    }
+
+    /// `"<file>:<line>:<col>"` of the start of `span`, to prefix messages about a value.
+    pub fn locate(&self, span: &Span) -> String {
+        self.source.location(span).to_string()
+    }
+
+    /// The structured [`Location`] of the start of `span`.
+    pub fn location(&self, span: &Span) -> Location {
+        self.source.location(span)
+    }
+
+    /// The body called `name`.
+    pub fn body(&self, name: &str) -> Option<&Body> {
+        self.bodies.iter().find(|b| b.name.value == name)
+    }
+
+    /// The joint called `name`.
+    pub fn joint(&self, name: &str) -> Option<&Joint> {
+        self.joints.iter().find(|j| j.name.value == name)
+    }
+}
+
+/// `[simulation]`: time span, integrator and Newton settings.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Simulation {
+    /// End time \[s\] (> 0); the run starts at t = 0.
+    pub end_time: f64,
+    /// Time step \[s\] (> 0, ≤ `end_time`).
+    pub step: f64,
+    /// Time integrator.
+    pub integrator: Integrator,
+    /// Spectral radius at infinity of generalized-α (0 ≤ ρ∞ ≤ 1, default 0.8).
+    pub rho_inf: f64,
+    /// Gravitational acceleration, global \[m/s²\] (default zero).
+    pub gravity: [f64; 3],
+    /// Newton iteration settings (implicit integrators).
+    pub newton: Newton,
+    /// How often a failed step may be halved before the run stops (default 8).
+    pub max_step_halvings: u32,
+    /// Write every k-th step to the outputs (≥ 1, default 1).
+    pub output_every: usize,
+}
+
+/// Time integrators.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Integrator {
+    /// Generalized-α for the index-3 DAE (Arnold–Brüls), implicit.
+    GeneralizedAlpha,
+    /// Classical explicit Runge–Kutta of order 4.
+    Rk4,
+}
+
+/// Newton iteration settings.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Newton {
+    /// Relative convergence tolerance (> 0, default 1e-10).
+    pub tolerance: f64,
+    /// Iterations per step before the step counts as failed (≥ 1, default 12).
+    pub max_iterations: usize,
+    /// How the iteration matrix is obtained (default analytic).
+    pub jacobian: JacobianKind,
+    /// Reuse the iteration matrix while Newton converges (default true).
+    pub modified: bool,
+}
+
+/// How Newton's iteration matrix is obtained.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum JacobianKind {
+    /// Analytic derivatives of the formulations, joints and forces.
+    Analytic,
+    /// Forward finite differences of the residual.
+    FiniteDifference,
+}
+
+/// Body formulations that this version implements.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Formulation {
+    /// Reduced floating frame of reference (modal body from a body file).
+    Ffrf,
+    /// Rigid body (mass properties given or taken from a body file).
+    Rigid,
+}
+
+impl Formulation {
+    /// Names accepted in `formulation = "..."`, with their formulation.
+    pub const AVAILABLE: [(&'static str, Formulation); 2] =
+        [("ffrf", Formulation::Ffrf), ("rigid", Formulation::Rigid)];
+    /// Names that belong to the design but are not implemented in this version.
+    pub const PLANNED: [&'static str; 3] = ["ffrf-full", "acf", "gcms"];
+
+    /// The name as written in scene files.
+    pub fn name(self) -> &'static str {
+        match self {
+            Formulation::Ffrf => "ffrf",
+            Formulation::Rigid => "rigid",
+        }
+    }
+}
+
+/// One `[[body]]`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Body {
+    /// Unique name (`[A-Za-z0-9_-]+`, not "ground").
+    pub name: Located<String>,
+    /// Formulation and its data.
+    pub model: BodyModel,
+    /// Initial position of the body frame origin, global \[m\].
+    pub position: [f64; 3],
+    /// Initial orientation of the body frame (body → global).
+    pub orientation: Orientation,
+    /// Initial velocity of the body frame origin, global \[m/s\].
+    pub velocity: [f64; 3],
+    /// Initial angular velocity of the body frame, global \[rad/s\].
+    pub angular_velocity: [f64; 3],
+    /// Named points of the body frame, sorted by name.
+    pub markers: Vec<NamedMarker>,
+}
+
+impl Body {
+    /// The formulation of this body.
+    pub fn formulation(&self) -> Formulation {
+        match self.model {
+            BodyModel::Ffrf(_) => Formulation::Ffrf,
+            BodyModel::Rigid(_) => Formulation::Rigid,
+        }
+    }
+
+    /// The body file, resolved against the scene file's folder, if the body has one.
+    pub fn file(&self) -> Option<&Located<PathBuf>> {
+        match &self.model {
+            BodyModel::Ffrf(f) => Some(&f.file),
+            BodyModel::Rigid(RigidMass::FromFile(file)) => Some(file),
+            BodyModel::Rigid(RigidMass::Given(_)) => None,
+        }
+    }
+
+    /// The named marker `name` of this body (not an interface of its file).
+    pub fn marker(&self, name: &str) -> Option<&NamedMarker> {
+        self.markers.iter().find(|m| m.name == name)
+    }
+}
+
+/// A named body-frame point: `markers = { pin = [x, y, z] }`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct NamedMarker {
+    /// Its name (referenced as `"<body>:<name>"`).
+    pub name: String,
+    /// Position in body coordinates \[m\].
+    pub point: Located<[f64; 3]>,
+}
+
+/// A body's formulation with the data only that formulation has.
+#[derive(Debug, Clone, PartialEq)]
+pub enum BodyModel {
+    /// Reduced FFRF body.
+    Ffrf(FfrfBody),
+    /// Rigid body.
+    Rigid(RigidMass),
+}
+
+/// Data of a reduced FFRF body.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FfrfBody {
+    /// Body file, resolved against the scene's folder; it exists when the scene was read.
+    pub file: Located<PathBuf>,
+    /// Use the first k modes of the file (≥ 1); `None` = all.
+    pub modes: Option<Located<usize>>,
+    /// Initial modal coordinates (one per used mode); `None` = zero.
+    pub initial_modal_coordinates: Option<Located<Vec<f64>>>,
+    /// Structural damping; `None` = undamped (or as stored in the file's `/reduced/damping`,
+    /// as the runtime decides).
+    pub damping: Option<Located<Damping>>,
+}
+
+/// Where a rigid body's mass properties come from.
+#[derive(Debug, Clone, PartialEq)]
+pub enum RigidMass {
+    /// Given in the scene.
+    Given(MassProperties),
+    /// Taken from a body file's invariants (resolved path; it exists).
+    FromFile(Located<PathBuf>),
+}
+
+/// Rigid-body mass properties, as given in the scene.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MassProperties {
+    /// Mass \[kg\] (> 0).
+    pub mass: f64,
+    /// Centre of mass in body coordinates \[m\].
+    pub com: [f64; 3],
+    /// Inertia tensor about the centre of mass in body axes \[kg·m²\], rows as written:
+    /// symmetric, positive definite, principal moments obeying the triangle inequality.
+    /// Off-diagonal entries are −(products of inertia).
+    pub inertia: [[f64; 3]; 3],
+}
+
+/// Initial orientation of a body frame (body → global).
+#[derive(Debug, Clone, PartialEq)]
+pub enum Orientation {
+    /// Rotation by `angle` about `axis` (right hand).
+    AxisAngle {
+        /// Unit axis, global (normalised from the input).
+        axis: [f64; 3],
+        /// Angle \[rad\] (converted from `angle_deg`).
+        angle: f64,
+    },
+    /// Euler parameters (e₀, e₁, e₂, e₃), scalar first, normalised. The default, identity,
+    /// is `[1, 0, 0, 0]`.
+    EulerParameters([f64; 4]),
+    /// Rotation matrix A (rows as written), orthonormal with det +1; its columns are the body
+    /// axes in global coordinates.
+    Matrix([[f64; 3]; 3]),
+}
+
+/// Structural damping of a flexible body.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Damping {
+    /// D = α M + β K on the elastic coordinates.
+    Rayleigh {
+        /// Mass-proportional coefficient α \[1/s\] (≥ 0).
+        alpha: f64,
+        /// Stiffness-proportional coefficient β \[s\] (≥ 0).
+        beta: f64,
+    },
+    /// The same modal damping ratio ζ (≥ 0, dimensionless) for every mode.
+    ModalUniform(f64),
+    /// One modal damping ratio per used mode (each ≥ 0).
+    ModalPerMode(Vec<f64>),
+}
+
+/// A reference to a point (with frame) in the scene, as written in `between`, `at`.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum MarkerRef {
+    /// `"ground"`: the fixed global frame.
+    Ground,
+    /// `"<body>"`: the body frame origin.
+    Frame {
+        /// Body name.
+        body: String,
+    },
+    /// `"<body>:<name>"`: a named marker of the body if it has one of that name, else an
+    /// interface of its body file (resolved by the runtime).
+    Named {
+        /// Body name.
+        body: String,
+        /// Marker or interface name.
+        name: String,
+    },
+    /// `"<body>#<node>"`: mesh node `index` (0-based row of `/mesh/nodes`).
+    Node {
+        /// Body name.
+        body: String,
+        /// 0-based node index (range checked by the runtime).
+        index: usize,
+    },
+}
+
+impl MarkerRef {
+    /// The body this reference is on (`None` for ground).
+    pub fn body(&self) -> Option<&str> {
+        match self {
+            MarkerRef::Ground => None,
+            MarkerRef::Frame { body }
+            | MarkerRef::Named { body, .. }
+            | MarkerRef::Node { body, .. } => Some(body),
+        }
+    }
+}
+
+impl fmt::Display for MarkerRef {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            MarkerRef::Ground => f.write_str("ground"),
+            MarkerRef::Frame { body } => f.write_str(body),
+            MarkerRef::Named { body, name } => write!(f, "{body}:{name}"),
+            MarkerRef::Node { body, index } => write!(f, "{body}#{index}"),
+        }
+    }
+}
+
+/// One `[[joint]]`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Joint {
+    /// Unique name (given, or `joint<i>` with i the 1-based position in the file; then the
+    /// span is the `[[joint]]` header).
+    pub name: Located<String>,
+    /// Kind and its data.
+    pub kind: JointKind,
+    /// The two markers it connects (not both ground, not the same body twice).
+    pub between: [Located<MarkerRef>; 2],
+    /// The joint point at t = 0, global \[m\]; `None` = the second marker's initial position.
+    pub position: Option<Located<[f64; 3]>>,
+}
+
+/// Joint kinds. Axes are unit vectors (normalised from the input), global at t = 0.
+#[derive(Debug, Clone, PartialEq)]
+pub enum JointKind {
+    /// Coincident points, free rotation.
+    Spherical,
+    /// Coincident points, rotation only about `axis`.
+    Revolute {
+        /// Hinge axis.
+        axis: [f64; 3],
+    },
+    /// Translation only along `axis`, no rotation.
+    Prismatic {
+        /// Slide axis.
+        axis: [f64; 3],
+    },
+    /// Translation along and rotation about `axis`.
+    Cylindrical {
+        /// Joint axis.
+        axis: [f64; 3],
+    },
+    /// No relative motion.
+    Fixed,
+    /// Locks chosen relative coordinates of the second marker's frame: x y z rx ry rz.
+    Generic {
+        /// `true` = locked, order x y z rx ry rz.
+        lock: [bool; 6],
+    },
+}
+
+/// One `[[force]]`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Force {
+    /// Unique name (given, or `force<i>` with i the 1-based position in the file).
+    pub name: Located<String>,
+    /// Kind and its data.
+    pub kind: ForceKind,
+}
+
+/// Force kinds.
+#[derive(Debug, Clone, PartialEq)]
+pub enum ForceKind {
+    /// A force \[N\] applied at a marker.
+    Point(AppliedLoad),
+    /// A torque \[N·m\] applied to a marker's frame.
+    Torque(AppliedLoad),
+    /// A translational spring-damper along the line between two markers.
+    SpringDamper(SpringDamper),
+    /// A rotational spring-damper on the relative rotation of two marker frames.
+    RotationalSpringDamper(RotationalSpringDamper),
+}
+
+/// A point force or torque.
+#[derive(Debug, Clone, PartialEq)]
+pub struct AppliedLoad {
+    /// Where it acts (never ground).
+    pub at: Located<MarkerRef>,
+    /// Its value over time \[N\] or \[N·m\].
+    pub history: LoadHistory,
+    /// The frame its components are given in.
+    pub frame: ForceFrame,
+}
+
+/// A load's value over time.
+#[derive(Debug, Clone, PartialEq)]
+pub enum LoadHistory {
+    /// The same vector at all times.
+    Constant([f64; 3]),
+    /// Rows `[t, x, y, z]` with strictly increasing t \[s\] (at least one row); linear
+    /// interpolation in between, the first/last row's value before/after the table.
+    Table(Vec<[f64; 4]>),
+}
+
+/// The frame the components of a point force or torque are given in.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ForceFrame {
+    /// Global axes (the default).
+    Global,
+    /// The axes of the marker's frame (follower load).
+    Marker,
+}
+
+/// A translational spring-damper between two markers.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SpringDamper {
+    /// The two markers (not both ground).
+    pub between: [Located<MarkerRef>; 2],
+    /// Stiffness \[N/m\] (≥ 0).
+    pub stiffness: f64,
+    /// Damping \[N·s/m\] (≥ 0, default 0).
+    pub damping: f64,
+    /// Unstretched length \[m\] (≥ 0); `None` = the initial distance.
+    pub length: Option<f64>,
+}
+
+/// A rotational spring-damper between two marker frames, per axis of the first marker.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RotationalSpringDamper {
+    /// The two markers (not both ground).
+    pub between: [Located<MarkerRef>; 2],
+    /// Stiffness about x y z \[N·m/rad\] (each ≥ 0; a scalar in the file applies to all three).
+    pub stiffness: [f64; 3],
+    /// Damping about x y z \[N·m·s/rad\] (each ≥ 0, default 0).
+    pub damping: [f64; 3],
+}
+
+/// One `[[output]]`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Output {
+    /// Unique name, also a file name (`[A-Za-z0-9_.-]+`).
+    pub name: Located<String>,
+    /// What it is measured at (checked to fit `quantity`).
+    pub target: Located<OutputTarget>,
+    /// What is measured.
+    pub quantity: Quantity,
+}
+
+/// What an output is measured at.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum OutputTarget {
+    /// A marker (kinematic quantities).
+    Marker(MarkerRef),
+    /// A joint, by name (reaction force).
+    Joint(String),
+    /// A body, by name (modal coordinates, energy of that body).
+    Body(String),
+    /// The whole system (energy).
+    System,
+}
+
+/// Output quantities. Units: m, m/s, rad/s, N and N·m, J.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Quantity {
+    /// Global position \[m\].
+    Position,
+    /// Global velocity \[m/s\].
+    Velocity,
+    /// Global displacement from the initial position \[m\].
+    Displacement,
+    /// Elastic displacement in body axes \[m\].
+    DisplacementLocal,
+    /// Orientation of the marker frame.
+    Rotation,
+    /// Global angular velocity \[rad/s\].
+    AngularVelocity,
+    /// Modal coordinates of a flexible body.
+    ModalCoordinates,
+    /// Joint reaction force and torque \[N, N·m\].
+    ReactionForce,
+    /// Energy of a body or of the system \[J\].
+    Energy,
+}
+
+impl Quantity {
+    /// Names accepted in `quantity = "..."`, with their quantity.
+    pub const AVAILABLE: [(&'static str, Quantity); 9] = [
+        ("position", Quantity::Position),
+        ("velocity", Quantity::Velocity),
+        ("displacement", Quantity::Displacement),
+        ("displacement_local", Quantity::DisplacementLocal),
+        ("rotation", Quantity::Rotation),
+        ("angular_velocity", Quantity::AngularVelocity),
+        ("modal_coordinates", Quantity::ModalCoordinates),
+        ("reaction_force", Quantity::ReactionForce),
+        ("energy", Quantity::Energy),
+    ];
+    /// Names that belong to the design but are not implemented in this version.
+    pub const PLANNED: [&'static str; 1] = ["stress"];
+
+    /// The name as written in scene files.
+    pub fn name(self) -> &'static str {
+        Quantity::AVAILABLE
+            .iter()
+            .find(|(_, q)| *q == self)
+            .map_or("?", |(n, _)| n)
+    }
+}

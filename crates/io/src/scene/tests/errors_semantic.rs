@@ -1,0 +1,559 @@
+//! Mistakes only the validator catches: references, duplicates, tables, files, planned
+//! features, orientations, inertias, ranges and conflicting keys.
+
+use super::{line_of, with, Folder, BASE};
+use crate::scene::{load_scene, ProblemKind, SceneError};
+
+#[test]
+fn unknown_body_in_a_reference_lists_the_bodies() {
+    let f = Folder::new();
+    let text = with(
+        BASE,
+        "[\"ground\", \"arm:left\"]",
+        "[\"ground\", \"arn:left\"]",
+    );
+    f.expect(
+        &text,
+        "between",
+        ProblemKind::UnknownReference,
+        &["unknown body \"arn\"", "bodies: arm, crank"],
+    );
+    let text = with(BASE, "at = \"arm#4\"", "at = \"beam#4\"");
+    f.expect(
+        &text,
+        "at = \"beam#4\"",
+        ProblemKind::UnknownReference,
+        &["\"beam\"", "bodies: arm, crank"],
+    );
+    let text = with(BASE, "at = \"arm#4\"", "at = \"arm#tip\"");
+    f.expect(
+        &text,
+        "at = \"arm#tip\"",
+        ProblemKind::UnknownReference,
+        &["0-based mesh node index"],
+    );
+    // A rigid body without a file has only its named markers and no mesh nodes.
+    let text = with(BASE, "at = \"arm#4\"", "at = \"crank:pinn\"");
+    f.expect(
+        &text,
+        "at = \"crank:pinn\"",
+        ProblemKind::UnknownReference,
+        &["no marker \"pinn\"", "its markers: pin"],
+    );
+    let text = with(BASE, "at = \"arm#4\"", "at = \"crank#0\"");
+    f.expect(
+        &text,
+        "at = \"crank#0\"",
+        ProblemKind::UnknownReference,
+        &["has no mesh"],
+    );
+    // Outputs whose target does not fit the quantity.
+    let text = with(
+        BASE,
+        "at = \"arm#4\"\nquantity = \"position\"",
+        "at = \"hinj\"\nquantity = \"reaction_force\"",
+    );
+    f.expect(
+        &text,
+        "at = \"hinj\"",
+        ProblemKind::UnknownReference,
+        &["no joint \"hinj\"", "joints: hinge"],
+    );
+    let text = with(
+        BASE,
+        "at = \"arm#4\"\nquantity = \"position\"",
+        "at = \"crank\"\nquantity = \"modal_coordinates\"",
+    );
+    f.expect(
+        &text,
+        "at = \"crank\"",
+        ProblemKind::UnknownReference,
+        &["flexible body", "ffrf bodies: arm"],
+    );
+    let text = with(BASE, "at = \"arm:right\"", "at = \"ground\"");
+    f.expect(
+        &text,
+        "at = \"ground\"",
+        ProblemKind::UnknownReference,
+        &["cannot be \"ground\""],
+    );
+}
+
+#[test]
+fn joint_between_ground_and_ground_or_one_body_twice_is_rejected() {
+    let f = Folder::new();
+    let text = with(
+        BASE,
+        "[\"ground\", \"arm:left\"]",
+        "[\"ground\", \"ground\"]",
+    );
+    f.expect(
+        &text,
+        "between",
+        ProblemKind::UnknownReference,
+        &["ground and ground"],
+    );
+    let text = with(
+        BASE,
+        "[\"ground\", \"arm:left\"]",
+        "[\"arm:left\", \"arm#3\"]",
+    );
+    f.expect(
+        &text,
+        "between",
+        ProblemKind::UnknownReference,
+        &["body \"arm\" to itself"],
+    );
+    let text = with(
+        BASE,
+        "[\"ground\", \"arm:left\"]",
+        "[\"ground\", \"arm:left\", \"crank\"]",
+    );
+    f.expect(
+        &text,
+        "between",
+        ProblemKind::WrongType,
+        &["exactly 2", "found 3"],
+    );
+}
+
+#[test]
+fn duplicate_names_are_rejected() {
+    let f = Folder::new();
+    let text = with(BASE, "name = \"crank\"", "name = \"arm\"");
+    let d = f.expect(
+        &text,
+        "name = \"arm\"\nformulation = \"rigid\"",
+        ProblemKind::Duplicate,
+        &["body name \"arm\" is used twice"],
+    );
+    assert!(
+        d.message
+            .contains(&format!("line {}", line_of(&text, "name = \"arm\""))),
+        "{}",
+        d.message
+    );
+    // An explicit name that collides with a default one ("joint3" is the third joint's).
+    let extra = "[[joint]]\nname = \"joint3\"\nkind = \"fixed\"\nbetween = [\"ground\", \"crank\"]\n\n[[joint]]\nkind = \"spherical\"\nbetween = [\"arm:right\", \"crank:pin\"]\n\n[[force]]";
+    let text = with(BASE, "[[force]]", extra);
+    f.expect(
+        &text,
+        "[[joint]]\nkind = \"spherical\"",
+        ProblemKind::Duplicate,
+        &["joint name \"joint3\""],
+    );
+    let text = with(BASE, "quantity = \"position\"\n", "quantity = \"position\"\n\n[[output]]\nname = \"tip\"\nat = \"arm\"\nquantity = \"velocity\"\n");
+    f.expect(
+        &text,
+        "name = \"tip\"\nat = \"arm\"",
+        ProblemKind::Duplicate,
+        &["output name \"tip\""],
+    );
+}
+
+#[test]
+fn reserved_and_malformed_names_are_rejected() {
+    let f = Folder::new();
+    let text = with(BASE, "name = \"crank\"", "name = \"ground\"");
+    f.expect(
+        &text,
+        "name = \"ground\"",
+        ProblemKind::BadName,
+        &["cannot be called \"ground\""],
+    );
+    let text = with(BASE, "name = \"crank\"", "name = \"crank:1\"");
+    f.expect(
+        &text,
+        "name = \"crank:1\"",
+        ProblemKind::BadName,
+        &["letters, digits, '_' and '-'"],
+    );
+    let text = with(BASE, "name = \"tip\"", "name = \"tip/x\"");
+    f.expect(
+        &text,
+        "name = \"tip/x\"",
+        ProblemKind::BadName,
+        &["output name", "'.'"],
+    );
+}
+
+#[test]
+fn bad_tables_are_rejected() {
+    let f = Folder::new();
+    let table = |rows: &str| {
+        with(
+            BASE,
+            "value = [0.0, -100.0, 0.0]",
+            &format!("table = [\n  [0.0, 0.0, 0.0, 0.0],\n  {rows}\n]"),
+        )
+    };
+    let text = table("[0.5, 1.0, 0.0, 0.0],\n  [0.5, 2.0, 0.0, 0.0],");
+    f.expect(
+        &text,
+        "[0.5, 2.0",
+        ProblemKind::BadTable,
+        &["increase strictly", "row 3", "t = 0.5 after t = 0.5"],
+    );
+    let text = table("[0.2, 1.0, 0.0, 0.0],\n  [0.1, 2.0, 0.0, 0.0],");
+    f.expect(
+        &text,
+        "[0.1, 2.0",
+        ProblemKind::BadTable,
+        &["increase strictly"],
+    );
+    let text = table("[0.5, 1.0, 0.0],");
+    f.expect(
+        &text,
+        "[0.5, 1.0, 0.0]",
+        ProblemKind::BadTable,
+        &["row 2 has 3 numbers", "[t, x, y, z]"],
+    );
+    let text = with(BASE, "value = [0.0, -100.0, 0.0]", "table = []");
+    f.expect(&text, "table = []", ProblemKind::BadTable, &["empty"]);
+    let text = with(
+        BASE,
+        "value = [0.0, -100.0, 0.0]",
+        "value = [0.0, -100.0, 0.0]\ntable = [[0.0, 1, 2, 3]]",
+    );
+    f.expect(
+        &text,
+        "value =",
+        ProblemKind::Conflict,
+        &["exactly one of `value` and `table`"],
+    );
+}
+
+#[test]
+fn missing_body_file_names_the_resolved_path() {
+    let f = Folder::new();
+    let text = with(BASE, "file = \"arm.h5\"", "file = \"bodies/arm.h5\"");
+    let d = f.expect(
+        &text,
+        "file = \"bodies/arm.h5\"",
+        ProblemKind::MissingFile,
+        &["does not exist", "reduce"],
+    );
+    let resolved = f.path().join("bodies/arm.h5");
+    assert!(
+        d.message.contains(&resolved.display().to_string()),
+        "{}",
+        d.message
+    );
+    let err = load_scene(&f.path().join("nowhere.toml")).expect_err("no scene file");
+    assert!(matches!(err, SceneError::Read { .. }), "{err}");
+    assert!(
+        err.to_string()
+            .contains("nowhere.toml: cannot read the scene file"),
+        "{err}"
+    );
+}
+
+#[test]
+fn load_scene_reads_a_file_from_disk() {
+    let f = Folder::new();
+    std::fs::write(f.scene_path(), BASE).unwrap();
+    let scene = load_scene(&f.scene_path()).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(scene.path(), f.scene_path());
+    assert_eq!(
+        scene.body("arm").unwrap().file().unwrap().value,
+        f.path().join("arm.h5")
+    );
+}
+
+#[test]
+fn planned_features_say_they_are_not_implemented() {
+    let f = Folder::new();
+    for planned in ["ffrf-full", "acf", "gcms"] {
+        let text = with(
+            BASE,
+            "formulation = \"ffrf\"",
+            &format!("formulation = \"{planned}\""),
+        );
+        f.expect(
+            &text,
+            "formulation = \"",
+            ProblemKind::NotImplemented,
+            &[
+                "not implemented in this version",
+                "available: ffrf, rigid",
+                planned,
+            ],
+        );
+    }
+    let text = with(BASE, "quantity = \"position\"", "quantity = \"stress\"");
+    f.expect(
+        &text,
+        "quantity",
+        ProblemKind::NotImplemented,
+        &[
+            "not implemented in this version",
+            "available: position, velocity",
+        ],
+    );
+}
+
+#[test]
+fn bad_orientations_are_rejected() {
+    let f = Folder::new();
+    let cases: [(&str, ProblemKind, &[&str]); 6] = [
+        (
+            "{ euler_parameters = [1.0, 0.0, 0.0, 0.01] }",
+            ProblemKind::BadOrientation,
+            &["norm 1", "1.0000"],
+        ),
+        (
+            "{ matrix = [[1, 0, 0], [0, 1, 0], [0, 0, -1]] }",
+            ProblemKind::BadOrientation,
+            &["not a rotation", "det A = -1"],
+        ),
+        (
+            "{ matrix = [[0.7071, -0.7071, 0], [0.7071, 0.7071, 0], [0, 0, 1]] }",
+            ProblemKind::BadOrientation,
+            &["not a rotation", "give all digits"],
+        ),
+        (
+            "{ axis = [0, 0, 0], angle_deg = 30 }",
+            ProblemKind::OutOfRange,
+            &["non-zero direction"],
+        ),
+        (
+            "{ axis = [0, 0, 1] }",
+            ProblemKind::MissingKey,
+            &["`angle_deg"],
+        ),
+        (
+            "{ axis = [0, 0, 1], angle_deg = 3, euler_parameters = [1, 0, 0, 0] }",
+            ProblemKind::Conflict,
+            &["exactly one of", "euler_parameters", "matrix"],
+        ),
+    ];
+    for (orientation, kind, needles) in cases {
+        let text = with(
+            BASE,
+            "file = \"arm.h5\"",
+            &format!("file = \"arm.h5\"\norientation = {orientation}"),
+        );
+        f.expect(&text, "orientation", kind, needles);
+    }
+}
+
+#[test]
+fn bad_inertias_are_rejected() {
+    let f = Folder::new();
+    let cases: [(&str, &[&str]); 3] = [
+        (
+            "[[1e-3, 1e-4, 0], [0, 4e-3, 0], [0, 0, 4e-3]]",
+            &["symmetric"],
+        ),
+        (
+            "[[1e-3, 0, 0], [0, -4e-3, 0], [0, 0, 4e-3]]",
+            &["positive definite", "principal moments"],
+        ),
+        (
+            "[[1e-3, 0, 0], [0, 1e-3, 0], [0, 0, 4e-3]]",
+            &["triangle inequality"],
+        ),
+    ];
+    for (inertia, needles) in cases {
+        let text = with(
+            BASE,
+            "inertia = [[1e-3, 0, 0], [0, 4e-3, 0], [0, 0, 4e-3]]",
+            &format!("inertia = {inertia}"),
+        );
+        f.expect(&text, "inertia", ProblemKind::BadInertia, needles);
+    }
+    // A thin plate sits exactly on the triangle inequality (I_z = I_x + I_y) and is accepted.
+    let text = with(
+        BASE,
+        "inertia = [[1e-3, 0, 0], [0, 4e-3, 0], [0, 0, 4e-3]]",
+        "inertia = [[1e-3, 0, 0], [0, 3e-3, 0], [0, 0, 4e-3]]",
+    );
+    f.parse(&text).unwrap_or_else(|e| panic!("{e}"));
+    let text = with(BASE, "mass = 2.0", "mass = 0.0");
+    f.expect(
+        &text,
+        "mass = 0.0",
+        ProblemKind::OutOfRange,
+        &["positive number in kg"],
+    );
+}
+
+#[test]
+fn principal_moments_match_a_rotated_diagonal_tensor() {
+    // diag(1, 2, 3) rotated by 30° about z: same eigenvalues.
+    let (s, c) = (30f64.to_radians().sin(), 30f64.to_radians().cos());
+    let j = [
+        [c * c + 2.0 * s * s, (1.0 - 2.0) * c * s, 0.0],
+        [(1.0 - 2.0) * c * s, s * s + 2.0 * c * c, 0.0],
+        [0.0, 0.0, 3.0],
+    ];
+    let e = crate::scene::validate::inertia_principal_moments(&j);
+    for (got, want) in e.iter().zip([1.0, 2.0, 3.0]) {
+        assert!((got - want).abs() < 1e-12, "{e:?}");
+    }
+}
+
+#[test]
+fn keys_that_do_not_apply_or_conflict_are_rejected() {
+    let f = Folder::new();
+    let text = with(BASE, "file = \"arm.h5\"", "file = \"arm.h5\"\nmass = 3.0");
+    f.expect(
+        &text,
+        "mass = 3.0",
+        ProblemKind::Conflict,
+        &["`mass` does not apply to an ffrf body"],
+    );
+    let text = with(
+        BASE,
+        "com = [0.05, 0.0, 0.0]",
+        "com = [0.05, 0.0, 0.0]\nfile = \"arm.h5\"\n",
+    );
+    f.expect(
+        &text,
+        "mass = 2.0",
+        ProblemKind::Conflict,
+        &["conflicts with `file`"],
+    );
+    let text = with(
+        BASE,
+        "com = [0.05, 0.0, 0.0]",
+        "com = [0.05, 0.0, 0.0]\nmodes = 4",
+    );
+    f.expect(
+        &text,
+        "modes = 4",
+        ProblemKind::Conflict,
+        &["`modes` does not apply to a rigid body"],
+    );
+    let text = with(BASE, "kind = \"revolute\"", "kind = \"spherical\"");
+    f.expect(
+        &text,
+        "axis = [0.0, 0.0, 1.0]",
+        ProblemKind::Conflict,
+        &[
+            "`axis` does not apply to a spherical joint",
+            "name, kind, between, position",
+        ],
+    );
+    let text = with(
+        BASE,
+        "value = [0.0, -100.0, 0.0]",
+        "value = [0.0, -100.0, 0.0]\nstiffness = 3",
+    );
+    f.expect(
+        &text,
+        "stiffness",
+        ProblemKind::Conflict,
+        &["a point force", "at, value, table, frame"],
+    );
+    let text = with(
+        BASE,
+        "file = \"arm.h5\"",
+        "file = \"arm.h5\"\nmodes = 2\ninitial_modal_coordinates = [0.0, 0.0, 0.0]",
+    );
+    f.expect(
+        &text,
+        "initial_modal_coordinates",
+        ProblemKind::WrongType,
+        &["3 entries", "`modes` = 2"],
+    );
+}
+
+#[test]
+fn out_of_range_numbers_are_rejected() {
+    let f = Folder::new();
+    let cases: [(&str, &str, &str, &[&str]); 5] = [
+        (
+            "step = 1e-3",
+            "step = 2.0",
+            "step",
+            &["longer than `end_time`"],
+        ),
+        (
+            "end_time = 1.0",
+            "end_time = -1.0",
+            "end_time",
+            &["positive number of seconds"],
+        ),
+        (
+            "step = 1e-3",
+            "step = 1e-3\nrho_inf = 1.5",
+            "rho_inf",
+            &["[0, 1]"],
+        ),
+        (
+            "step = 1e-3",
+            "step = 1e-3\noutput_every = 0",
+            "output_every",
+            &["≥ 1"],
+        ),
+        (
+            "axis = [0.0, 0.0, 1.0]",
+            "axis = [0.0, 0.0, 0.0]",
+            "axis",
+            &["non-zero direction"],
+        ),
+    ];
+    for (old, new, at, needles) in cases {
+        f.expect(&with(BASE, old, new), at, ProblemKind::OutOfRange, needles);
+    }
+    let text = with(
+        BASE,
+        "file = \"arm.h5\"",
+        "file = \"arm.h5\"\ndamping = { modal = -0.1 }",
+    );
+    f.expect(
+        &text,
+        "damping",
+        ProblemKind::OutOfRange,
+        &["≥ 0", "damping ratio"],
+    );
+}
+
+#[test]
+fn all_problems_are_reported_in_file_order() {
+    let f = Folder::new();
+    let text = with(BASE, "step = 1e-3", "step = -1e-3");
+    let text = with(&text, "mass = 2.0", "mass = -2.0");
+    let text = with(&text, "quantity = \"position\"", "quantity = \"stress\"");
+    let err = f.parse(&text).expect_err("invalid");
+    let lines: Vec<usize> = err.problems().iter().map(|p| p.location.line).collect();
+    assert_eq!(
+        lines,
+        [
+            line_of(&text, "step ="),
+            line_of(&text, "mass ="),
+            line_of(&text, "quantity =")
+        ]
+    );
+    assert_eq!(err.to_string().lines().count(), 3, "{err}");
+}
+
+#[test]
+fn columns_count_characters() {
+    let f = Folder::new();
+    let text = with(
+        BASE,
+        "name = \"tip\"",
+        "name = \"tip\" # Spitze, Länge ü\nbad = 1",
+    );
+    let err = f.parse(&text).expect_err("invalid");
+    let loc = &err.problems()[0].location;
+    assert_eq!((loc.line, loc.column), (line_of(&text, "bad = 1"), 1));
+    let text = with(BASE, "name = \"tip\"", "name = \"tïp\"");
+    let err = f.parse(&text).expect_err("invalid");
+    let loc = &err.problems()[0].location;
+    assert_eq!(
+        (loc.line, loc.column),
+        (line_of(&text, "name = \"tïp\""), 8)
+    );
+    let text = with(BASE, "at = \"arm#4\"", "at = \"ärm#4\"");
+    let scene_err = f.parse(&text).expect_err("invalid");
+    assert!(
+        scene_err.to_string().contains(&format!(
+            ":{}:6: unknown body \"ärm\"",
+            line_of(&text, "ärm")
+        )),
+        "{scene_err}"
+    );
+}

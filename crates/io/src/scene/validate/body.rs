@@ -1,0 +1,366 @@
+//! `[[body]]`: name, formulation, body file, initial state, markers, and the data only one
+//! formulation takes (modes and damping for ffrf, mass properties for rigid).
+
+use std::path::PathBuf;
+
+use toml::Spanned;
+
+use super::values::{self, list, not_applicable};
+use super::{inertia, names, orientation, Checked, Checker};
+use crate::scene::error::ProblemKind;
+use crate::scene::raw::{NumberOrList, RawBody, RawDamping};
+use crate::scene::schema::{
+    Body, BodyModel, Damping, FfrfBody, Formulation, NamedMarker, RigidMass,
+};
+use crate::scene::source::{Located, Span};
+
+/// Keys of an ffrf body.
+const FFRF_KEYS: [&str; 11] = [
+    "name",
+    "formulation",
+    "file",
+    "modes",
+    "position",
+    "orientation",
+    "velocity",
+    "angular_velocity",
+    "initial_modal_coordinates",
+    "damping",
+    "markers",
+];
+/// Keys of a rigid body.
+const RIGID_KEYS: [&str; 11] = [
+    "name",
+    "formulation",
+    "file",
+    "mass",
+    "com",
+    "inertia",
+    "position",
+    "orientation",
+    "velocity",
+    "angular_velocity",
+    "markers",
+];
+
+/// Validates all bodies (at least one), then the uniqueness of their names.
+pub(crate) fn bodies(c: &mut Checker, raw: &[Spanned<RawBody>], at: Span) -> Checked<Body> {
+    if raw.is_empty() {
+        c.report(
+            &at,
+            ProblemKind::MissingKey,
+            "the scene has no body: add at least one [[body]] table",
+        );
+    }
+    let mut out = Checked {
+        valid: Vec::new(),
+        failed: Vec::new(),
+    };
+    for b in raw {
+        match body(c, b.get_ref()) {
+            Some(body) => out.valid.push(body),
+            None => out.failed.push(b.get_ref().name.get_ref().clone()),
+        }
+    }
+    names::unique(c, "body", out.valid.iter().map(|b| &b.name));
+    out
+}
+
+fn body(c: &mut Checker, b: &RawBody) -> Option<Body> {
+    let name = names::body_name(c, &b.name);
+    let formulation = formulation(c, &b.formulation);
+    let position = values::finite_or(c, "position", b.position.as_ref(), [0.0; 3]);
+    let orientation = orientation::orientation(c, b.orientation.as_ref());
+    let velocity = values::finite_or(c, "velocity", b.velocity.as_ref(), [0.0; 3]);
+    let angular_velocity =
+        values::finite_or(c, "angular_velocity", b.angular_velocity.as_ref(), [0.0; 3]);
+    let markers = markers(c, b);
+    let model = match formulation? {
+        Formulation::Ffrf => ffrf(c, b).map(BodyModel::Ffrf),
+        Formulation::Rigid => rigid(c, b).map(BodyModel::Rigid),
+    };
+    Some(Body {
+        name: name?,
+        model: model?,
+        position: position?,
+        orientation: orientation?,
+        velocity: velocity?,
+        angular_velocity: angular_velocity?,
+        markers: markers?,
+    })
+}
+
+fn formulation(c: &mut Checker, f: &Spanned<String>) -> Option<Formulation> {
+    let name = f.get_ref().as_str();
+    if let Some((_, f)) = Formulation::AVAILABLE.iter().find(|(n, _)| *n == name) {
+        return Some(*f);
+    }
+    let available = list(Formulation::AVAILABLE.iter().map(|(n, _)| *n));
+    if Formulation::PLANNED.contains(&name) {
+        c.report(
+            &f.span(),
+            ProblemKind::NotImplemented,
+            format!(
+                "formulation {name:?} is part of the design but not implemented in this version; \
+                 available: {available}"
+            ),
+        );
+    } else {
+        c.report(
+            &f.span(),
+            ProblemKind::BadChoice,
+            format!(
+                "unknown formulation {name:?}; available: {available} (planned, not yet \
+                 implemented: {})",
+                list(Formulation::PLANNED)
+            ),
+        );
+    }
+    None
+}
+
+fn markers(c: &mut Checker, b: &RawBody) -> Option<Vec<NamedMarker>> {
+    let mut out = Vec::new();
+    let mut ok = true;
+    for (name, point) in b.markers.iter().flatten() {
+        let name = names::file_name(c, "marker", name, &point.span());
+        let p = values::finite(c, "markers", point);
+        match (name, p) {
+            (Some(name), Some(p)) => out.push(NamedMarker {
+                name: name.value,
+                point: Located::new(p, point.span()),
+            }),
+            _ => ok = false,
+        }
+    }
+    ok.then_some(out)
+}
+
+/// The body file: resolved against the scene's folder and required to exist.
+fn file(c: &mut Checker, f: &Spanned<String>) -> Option<Located<PathBuf>> {
+    let resolved = c.folder().join(f.get_ref());
+    if resolved.is_file() {
+        return Some(Located::new(resolved, f.span()));
+    }
+    let why = if resolved.exists() {
+        "is not a file"
+    } else {
+        "does not exist"
+    };
+    c.report(
+        &f.span(),
+        ProblemKind::MissingFile,
+        format!(
+            "body file {} {why} (`file` = {:?} is relative to the scene file's folder {}); \
+             write it with `reduce` or fix the path",
+            resolved.display(),
+            f.get_ref(),
+            c.folder().display()
+        ),
+    );
+    None
+}
+
+fn ffrf(c: &mut Checker, b: &RawBody) -> Option<FfrfBody> {
+    let mut ok = true;
+    for (key, span) in [
+        ("mass", b.mass.as_ref().map(|v| v.span())),
+        ("com", b.com.as_ref().map(|v| v.span())),
+        ("inertia", b.inertia.as_ref().map(|v| v.span())),
+    ] {
+        if let Some(span) = span {
+            not_applicable(
+                c,
+                &span,
+                key,
+                "an ffrf body (its mass comes from its file)",
+                &FFRF_KEYS,
+            );
+            ok = false;
+        }
+    }
+    let Some(raw_file) = &b.file else {
+        c.report(
+            &b.formulation.span(),
+            ProblemKind::MissingKey,
+            "an ffrf body needs `file = \"<body>.h5\"` (a body file written by `reduce`, \
+             relative to the scene file's folder)",
+        );
+        return None;
+    };
+    let file = file(c, raw_file);
+    let modes = match &b.modes {
+        Some(m) => Some(Located::new(values::at_least_one(c, "modes", m)?, m.span())),
+        None => None,
+    };
+    let count = modes.as_ref().map(|m| m.value);
+    let initial = match &b.initial_modal_coordinates {
+        Some(q) => Some(initial_modal(c, q, count)?),
+        None => None,
+    };
+    let damping = match &b.damping {
+        Some(d) => Some(Located::new(damping(c, d, count)?, d.span())),
+        None => None,
+    };
+    ok.then_some(FfrfBody {
+        file: file?,
+        modes,
+        initial_modal_coordinates: initial,
+        damping,
+    })
+}
+
+fn initial_modal(
+    c: &mut Checker,
+    q: &Spanned<Vec<f64>>,
+    modes: Option<usize>,
+) -> Option<Located<Vec<f64>>> {
+    let v = q.get_ref();
+    if !v.iter().all(|x| x.is_finite()) {
+        c.report(
+            &q.span(),
+            ProblemKind::OutOfRange,
+            "`initial_modal_coordinates` must contain finite numbers",
+        );
+        return None;
+    }
+    if let Some(m) = modes {
+        if v.len() != m {
+            c.report(
+                &q.span(),
+                ProblemKind::WrongType,
+                format!(
+                    "`initial_modal_coordinates` has {} entries but `modes` = {m}; give one per mode",
+                    v.len()
+                ),
+            );
+            return None;
+        }
+    }
+    Some(Located::new(v.clone(), q.span()))
+}
+
+fn damping(c: &mut Checker, d: &Spanned<RawDamping>, modes: Option<usize>) -> Option<Damping> {
+    let forms = "{ rayleigh = [alpha, beta] }, { modal = ratio } or { modal = [ratio per mode] }";
+    let raw = d.get_ref();
+    match (&raw.rayleigh, &raw.modal) {
+        (Some(r), None) => {
+            let [a, b] = *r.get_ref();
+            let unit = " (rayleigh = [alpha in 1/s, beta in s])";
+            let alpha =
+                values::non_negative(c, "damping.rayleigh", unit, &Spanned::new(r.span(), a));
+            let beta =
+                values::non_negative(c, "damping.rayleigh", unit, &Spanned::new(r.span(), b));
+            Some(Damping::Rayleigh {
+                alpha: alpha?,
+                beta: beta?,
+            })
+        }
+        (None, Some(m)) => {
+            match m.get_ref() {
+                NumberOrList::Number(z) => values::non_negative(
+                    c,
+                    "damping.modal",
+                    " (damping ratio)",
+                    &Spanned::new(m.span(), *z),
+                )
+                .map(Damping::ModalUniform),
+                NumberOrList::List(z) => {
+                    if let Some(n) = modes.filter(|n| *n != z.len()) {
+                        c.report(
+                        &m.span(),
+                        ProblemKind::WrongType,
+                        format!("`damping.modal` has {} ratios but `modes` = {n}; give one per mode", z.len()),
+                    );
+                        return None;
+                    }
+                    if z.iter().any(|x| !(x.is_finite() && *x >= 0.0)) {
+                        c.report(
+                            &m.span(),
+                            ProblemKind::OutOfRange,
+                            format!("`damping.modal` ratios must be numbers ≥ 0, found {z:?}"),
+                        );
+                        return None;
+                    }
+                    Some(Damping::ModalPerMode(z.clone()))
+                }
+            }
+        }
+        (Some(_), Some(_)) => {
+            c.report(
+                &d.span(),
+                ProblemKind::Conflict,
+                format!("`damping` mixes two forms; write one of {forms}"),
+            );
+            None
+        }
+        (None, None) => {
+            c.report(
+                &d.span(),
+                ProblemKind::MissingKey,
+                format!("`damping` is empty; write one of {forms}"),
+            );
+            None
+        }
+    }
+}
+
+fn rigid(c: &mut Checker, b: &RawBody) -> Option<RigidMass> {
+    let mut ok = true;
+    for (key, span) in [
+        ("modes", b.modes.as_ref().map(|v| v.span())),
+        (
+            "initial_modal_coordinates",
+            b.initial_modal_coordinates.as_ref().map(|v| v.span()),
+        ),
+        ("damping", b.damping.as_ref().map(|v| v.span())),
+    ] {
+        if let Some(span) = span {
+            not_applicable(c, &span, key, "a rigid body (it has no modes)", &RIGID_KEYS);
+            ok = false;
+        }
+    }
+    let given = [
+        ("mass", b.mass.as_ref().map(|v| v.span())),
+        ("com", b.com.as_ref().map(|v| v.span())),
+        ("inertia", b.inertia.as_ref().map(|v| v.span())),
+    ];
+    if let Some(f) = &b.file {
+        for (key, span) in given.iter().filter_map(|(k, s)| s.clone().map(|s| (k, s))) {
+            c.report(
+                &span,
+                ProblemKind::Conflict,
+                format!(
+                    "`{key}` conflicts with `file`: this rigid body takes mass, com and inertia \
+                     from its body file; remove `{key}` or remove `file`"
+                ),
+            );
+            ok = false;
+        }
+        let file = file(c, f)?;
+        return ok.then_some(RigidMass::FromFile(file));
+    }
+    match (&b.mass, &b.com, &b.inertia) {
+        (Some(m), Some(x), Some(j)) => {
+            let props = inertia::mass_properties(c, m, x, j)?;
+            ok.then_some(RigidMass::Given(props))
+        }
+        _ => {
+            let missing: Vec<&str> = given
+                .iter()
+                .filter(|(_, s)| s.is_none())
+                .map(|(k, _)| *k)
+                .collect();
+            c.report(
+                &b.formulation.span(),
+                ProblemKind::MissingKey,
+                format!(
+                    "a rigid body needs `mass`, `com` and `inertia` (missing: {}), or `file` to \
+                     take them from a body file",
+                    list(missing)
+                ),
+            );
+            None
+        }
+    }
+}

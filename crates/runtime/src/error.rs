@@ -1,0 +1,56 @@
+//! Errors of the runtime: building a system from bodies and markers, and integrating it.
+
+use thiserror::Error;
+
+/// A runtime error, with the entity it concerns and what to do.
+#[derive(Debug, Error)]
+pub enum RuntimeError {
+    /// A marker refers to something the body does not have.
+    #[error("body '{body}': {what}")]
+    Marker {
+        /// Body name.
+        body: String,
+        /// What is wrong and the valid choices.
+        what: String,
+    },
+    /// A body's data are inconsistent or unusable.
+    #[error("body '{body}': {what}")]
+    Body {
+        /// Body name.
+        body: String,
+        /// What is wrong and what to do.
+        what: String,
+    },
+    /// A body file could not be read.
+    #[error(transparent)]
+    BodyFile(#[from] flexbody_io::body::BodyError),
+    /// The system cannot be built as described.
+    #[error("{0}")]
+    System(String),
+    /// Newton failed to converge even after all step halvings.
+    #[error("t = {time:.6e} s: Newton did not converge after {halvings} step halvings (step {step:.3e} s); last error {error:.3e} (tolerance 1). {hint}")]
+    Divergence {
+        /// Time of the start of the failing step \[s\].
+        time: f64,
+        /// Step size at the last attempt \[s\].
+        step: f64,
+        /// Number of halvings tried.
+        halvings: u32,
+        /// Last scaled Newton error.
+        error: f64,
+        /// What to try.
+        hint: String,
+    },
+    /// A non-finite number appeared in the state or the forces.
+    #[error("t = {time:.6e} s: {what} of body '{body}' is not finite ({value}); the motion diverged — reduce the step, check stiffness and loads")]
+    NotFinite {
+        /// Time \[s\].
+        time: f64,
+        /// Body whose coordinates or forces went non-finite.
+        body: String,
+        /// Which quantity.
+        what: String,
+        /// The value found.
+        value: f64,
+    },
+}

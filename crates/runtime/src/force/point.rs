@@ -1,0 +1,205 @@
+//! A force and/or torque applied at one marker.
+
+use nalgebra::{DMatrix, Vector3};
+
+use super::error::LoadError;
+use super::time_table::TimeTable;
+use crate::interaction::{Load, LoadEval};
+use crate::marker::MarkerKinematics;
+use crate::rotation::skew;
+
+/// A 3-vector load value: constant or a piecewise-linear function of time.
+#[derive(Debug, Clone, PartialEq)]
+pub enum LoadValue {
+    /// The same value at all times.
+    Constant(Vector3<f64>),
+    /// Interpolated from a table.
+    Table(TimeTable),
+}
+
+impl LoadValue {
+    /// The value at time `t` \[s\].
+    pub fn at(&self, t: f64) -> Vector3<f64> {
+        match self {
+            LoadValue::Constant(v) => *v,
+            LoadValue::Table(table) => table.value(t),
+        }
+    }
+
+    fn check(&self, what: &'static str) -> Result<(), LoadError> {
+        match self {
+            LoadValue::Constant(v) if v.iter().any(|x| !x.is_finite()) => {
+                Err(LoadError::NonFiniteVector {
+                    what,
+                    value: [v.x, v.y, v.z],
+                })
+            }
+            _ => Ok(()),
+        }
+    }
+
+    fn is_zero(&self) -> bool {
+        matches!(self, LoadValue::Constant(v) if *v == Vector3::zeros())
+    }
+}
+
+/// Frame in which the components of a point load are given.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LoadFrame {
+    /// Global components: the load keeps its direction.
+    Global,
+    /// Marker components (follower load): F = R f_local, T = R τ_local.
+    Marker,
+}
+
+/// Force f \[N\] and torque τ \[N·m\] at one marker, in the global or the marker frame.
+///
+/// A follower load depends on the marker rotation: ∂F/∂θ = −(R f)~ and ∂T/∂θ = −(R τ)~
+/// (δR = θ~ R). A constant global force without torque is conservative with potential −F·p;
+/// any other point load reports potential 0 (its work is not a function of the state).
+#[derive(Debug, Clone, PartialEq)]
+pub struct PointLoad {
+    force: LoadValue,
+    torque: LoadValue,
+    frame: LoadFrame,
+}
+
+impl PointLoad {
+    /// A force \[N\] and a torque \[N·m\] in `frame`; constant values must be finite.
+    pub fn new(
+        force: LoadValue,
+        torque: LoadValue,
+        frame: LoadFrame,
+    ) -> Result<PointLoad, LoadError> {
+        force.check("point force [N]")?;
+        torque.check("point torque [N·m]")?;
+        Ok(PointLoad {
+            force,
+            torque,
+            frame,
+        })
+    }
+
+    /// A force only \[N\].
+    pub fn force(force: LoadValue, frame: LoadFrame) -> Result<PointLoad, LoadError> {
+        PointLoad::new(force, LoadValue::Constant(Vector3::zeros()), frame)
+    }
+
+    /// A torque only \[N·m\].
+    pub fn torque(torque: LoadValue, frame: LoadFrame) -> Result<PointLoad, LoadError> {
+        PointLoad::new(LoadValue::Constant(Vector3::zeros()), torque, frame)
+    }
+
+    /// Frame of the components.
+    pub fn frame(&self) -> LoadFrame {
+        self.frame
+    }
+
+    /// Whether the load has a potential (constant global force, no torque).
+    pub fn is_conservative(&self) -> bool {
+        self.frame == LoadFrame::Global
+            && matches!(self.force, LoadValue::Constant(_))
+            && self.torque.is_zero()
+    }
+}
+
+fn set_block(m: &mut DMatrix<f64>, row: usize, col: usize, b: &nalgebra::Matrix3<f64>) {
+    m.fixed_view_mut::<3, 3>(row, col).copy_from(b);
+}
+
+impl Load for PointLoad {
+    fn markers(&self) -> usize {
+        1
+    }
+
+    fn state_dependent(&self) -> bool {
+        self.frame == LoadFrame::Marker
+    }
+
+    fn evaluate(&self, t: f64, markers: &[&MarkerKinematics], out: &mut LoadEval) {
+        let m = markers[0];
+        let (f, tau) = (self.force.at(t), self.torque.at(t));
+        out.d_pose.fill(0.0);
+        out.d_twist.fill(0.0);
+        let (force, torque) = match self.frame {
+            LoadFrame::Global => (f, tau),
+            LoadFrame::Marker => {
+                let (force, torque) = (m.rotation * f, m.rotation * tau);
+                set_block(&mut out.d_pose, 0, 3, &-skew(&force));
+                set_block(&mut out.d_pose, 3, 3, &-skew(&torque));
+                (force, torque)
+            }
+        };
+        out.force[0] = force;
+        out.torque[0] = torque;
+        out.potential = if self.is_conservative() {
+            -force.dot(&m.position)
+        } else {
+            0.0
+        };
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::joint::test_support::{load_tangents_fd, relative_error, Lcg};
+
+    fn evaluate(load: &PointLoad, t: f64, m: &MarkerKinematics) -> LoadEval {
+        let mut out = LoadEval::zeros(1);
+        load.evaluate(t, &[m], &mut out);
+        out
+    }
+
+    #[test]
+    fn follower_load_tangent_matches_central_differences() {
+        let mut rng = Lcg::new(99);
+        let m = rng.marker();
+        let table = TimeTable::from_rows(&[[0.0, 1.0, 2.0, 3.0], [1.0, -4.0, 5.0, 0.5]]).unwrap();
+        let load = PointLoad::new(
+            LoadValue::Table(table),
+            LoadValue::Constant(Vector3::new(0.3, -0.7, 2.0)),
+            LoadFrame::Marker,
+        )
+        .unwrap();
+        assert!(load.state_dependent());
+        let e = evaluate(&load, 0.3, &m);
+        let f_local = Vector3::new(1.0 - 5.0 * 0.3, 2.0 + 3.0 * 0.3, 3.0 - 2.5 * 0.3);
+        assert!((e.force[0] - m.rotation * f_local).norm() < 1e-14);
+        let (d_pose, d_twist) = load_tangents_fd(&load, 0.3, std::slice::from_ref(&m), 1e-6);
+        let err = relative_error(&e.d_pose, &d_pose);
+        assert!(err < 1e-6, "{err:.2e}");
+        assert_eq!(d_twist.norm(), 0.0);
+        assert_eq!(e.potential, 0.0);
+    }
+
+    #[test]
+    fn global_load_is_constant_and_its_potential_gradient_is_the_force() {
+        let mut rng = Lcg::new(5);
+        let m = rng.marker();
+        let f = Vector3::new(3.0, -100.0, 7.0);
+        let load = PointLoad::force(LoadValue::Constant(f), LoadFrame::Global).unwrap();
+        assert!(!load.state_dependent() && load.is_conservative());
+        let e = evaluate(&load, 0.0, &m);
+        assert_eq!((e.force[0], e.torque[0]), (f, Vector3::zeros()));
+        assert_eq!(e.d_pose.norm(), 0.0);
+        let h = 1e-6;
+        let grad = Vector3::from_fn(|i, _| {
+            let mut p = m.clone();
+            let mut q = m.clone();
+            p.position[i] += h;
+            q.position[i] -= h;
+            (evaluate(&load, 0.0, &p).potential - evaluate(&load, 0.0, &q).potential) / (2.0 * h)
+        });
+        assert!((grad + f).norm() < 1e-6 * f.norm());
+        let torque = PointLoad::torque(LoadValue::Constant(f), LoadFrame::Global).unwrap();
+        assert!(!torque.is_conservative());
+        assert!(matches!(
+            PointLoad::force(
+                LoadValue::Constant(Vector3::new(f64::NAN, 0.0, 0.0)),
+                LoadFrame::Global
+            ),
+            Err(LoadError::NonFiniteVector { .. })
+        ));
+    }
+}

@@ -1,0 +1,578 @@
+//! Reduced nodal-based FFRF body (THEORY §5) with Euler parameters and their normalisation
+//! constraint; a rigid body is the same with zero modes. q = [r0 (3), θ (4), ζ (m)].
+//!
+//! Markers are all of one form: a body-frame point s with a constant orientation, plus the
+//! modal translation Ψ_p (3×m) and modal small rotation T (3×m) of the point: p = s + Ψ_p ζ,
+//! R = A exp((Tζ)~) R_m. A frame point has Ψ_p = T = 0, a mesh node Ψ_p = Ψ_i, T = 0; an
+//! interface the weighted mean Ψ_p = Σ wᵢ Ψᵢ and the least-squares rotation
+//! T = W⁻¹ Σ wᵢ (x̄ᵢ − s)~ Ψᵢ, W = Σ wᵢ (|dᵢ|² I − dᵢ dᵢᵀ) (exact for rigid interface motions).
+
+use nalgebra::{DMatrix, DVector, Matrix3, Matrix3x4, Matrix4, Vector3, Vector4};
+
+use super::inertia::{Deformed, ModalDamping, ReducedInertia};
+use super::{BodyConstraintEval, BodyEnergy, Formulation};
+use crate::error::RuntimeError;
+use crate::marker::{MarkerJacobian, MarkerKinematics, MarkerSpec};
+use crate::rotation::{
+    ep_from_rotation, ep_g_local, ep_rotation, exp_left_tangent, exp_left_tangent_derivative,
+    exp_rotation, skew,
+};
+
+/// Modal kinematics of an interface marker, in body coordinates relative to the frame origin.
+#[derive(Debug, Clone, PartialEq)]
+pub struct InterfaceMarkerData {
+    /// Reference point s \[m\].
+    pub point: Vector3<f64>,
+    /// Translation of the reference point per modal coordinate Ψ_p (3×m).
+    pub translation_modes: DMatrix<f64>,
+    /// Small rotation of the interface per modal coordinate T (3×m) \[rad per unit ζ\].
+    pub rotation_modes: DMatrix<f64>,
+}
+
+/// Where a flexible body finds the data of node and interface markers (a body file, or
+/// memory in tests). Coordinates are relative to the body-frame origin.
+pub trait MarkerSource: Send + Sync {
+    /// Undeformed position x̄ᵢ \[m\] and mode rows Ψᵢ (3×m) of mesh node `index`.
+    fn node(&self, index: usize) -> Result<(Vector3<f64>, DMatrix<f64>), String>;
+    /// The interface `name` as an averaged marker.
+    fn interface(&self, name: &str) -> Result<InterfaceMarkerData, String>;
+}
+
+/// Everything a reduced FFRF body needs besides its markers.
+#[derive(Debug, Clone)]
+pub struct FfrfData {
+    /// Invariants of the kept modes.
+    pub inertia: ReducedInertia,
+    /// K_ΨΨ (m×m) \[N/m per unit ζ²\], symmetric.
+    pub stiffness: DMatrix<f64>,
+    /// Damping of the modal coordinates.
+    pub damping: ModalDamping,
+}
+
+/// Initial pose and velocity of a body (global).
+#[derive(Debug, Clone, PartialEq)]
+pub struct InitialState {
+    /// Position of the frame origin \[m\].
+    pub position: Vector3<f64>,
+    /// Orientation (body axes → global), orthonormal.
+    pub rotation: Matrix3<f64>,
+    /// Velocity of the frame origin \[m/s\].
+    pub velocity: Vector3<f64>,
+    /// Angular velocity \[rad/s\], global.
+    pub angular_velocity: Vector3<f64>,
+    /// Initial modal coordinates (empty = zero).
+    pub modal: Vec<f64>,
+}
+
+impl Default for InitialState {
+    fn default() -> Self {
+        InitialState {
+            position: Vector3::zeros(),
+            rotation: Matrix3::identity(),
+            velocity: Vector3::zeros(),
+            angular_velocity: Vector3::zeros(),
+            modal: Vec::new(),
+        }
+    }
+}
+
+#[derive(Debug, Clone)]
+struct MarkerGeom {
+    point: Vector3<f64>,
+    orientation: Matrix3<f64>,
+    translation: Option<DMatrix<f64>>,
+    rotation: Option<DMatrix<f64>>,
+}
+
+/// A reduced FFRF body (or a rigid body when it has no modes).
+pub struct FfrfBody {
+    name: String,
+    kind: &'static str,
+    inertia: ReducedInertia,
+    stiffness: DMatrix<f64>,
+    damping: DMatrix<f64>,
+    q0: DVector<f64>,
+    v0: DVector<f64>,
+    markers: Vec<MarkerGeom>,
+    source: Option<Box<dyn MarkerSource>>,
+    frame_only_gravity: bool,
+    length_scale: f64,
+}
+
+/// Split of a body's coordinates.
+struct Coords<'a> {
+    r0: Vector3<f64>,
+    theta: Vector4<f64>,
+    zeta: &'a [f64],
+}
+
+fn split(q: &[f64]) -> Coords<'_> {
+    Coords {
+        r0: Vector3::new(q[0], q[1], q[2]),
+        theta: Vector4::new(q[3], q[4], q[5], q[6]),
+        zeta: &q[7..],
+    }
+}
+
+/// H(x) = ∂(G_b(θ)ᵀ x)/∂θ (4×4); G_b is linear in θ.
+fn gbt_derivative(x: &Vector3<f64>) -> Matrix4<f64> {
+    let mut h = Matrix4::zeros();
+    for k in 0..4 {
+        let mut e = Vector4::zeros();
+        e[k] = 1.0;
+        let col = ep_g_local(&e).transpose() * x;
+        h.set_column(k, &col);
+    }
+    h
+}
+
+fn mat_vec3(m: &DMatrix<f64>, x: &[f64]) -> Vector3<f64> {
+    let mut out = Vector3::zeros();
+    for (j, xj) in x.iter().enumerate() {
+        out += m.column(j) * *xj;
+    }
+    out
+}
+
+impl FfrfBody {
+    /// A reduced FFRF body named `name` (`kind` "ffrf") from its data and initial state;
+    /// `source` provides node and interface markers (None: only frame markers).
+    pub fn new(
+        name: &str,
+        data: FfrfData,
+        initial: &InitialState,
+        source: Option<Box<dyn MarkerSource>>,
+    ) -> Result<FfrfBody, RuntimeError> {
+        let m = data.inertia.n_modes();
+        let bad = |what: String| RuntimeError::Body {
+            body: name.to_string(),
+            what,
+        };
+        if data.stiffness.shape() != (m, m) {
+            return Err(bad(format!(
+                "stiffness is {}×{}, expected {m}×{m}",
+                data.stiffness.nrows(),
+                data.stiffness.ncols()
+            )));
+        }
+        if !(data.inertia.mass > 0.0 && data.inertia.mass.is_finite()) {
+            return Err(bad(format!("mass {} is not positive", data.inertia.mass)));
+        }
+        let mass_ff = data.inertia.modal_mass();
+        let damping = data.damping.matrix(&mass_ff, &data.stiffness).map_err(bad)?;
+        if !initial.modal.is_empty() && initial.modal.len() != m {
+            return Err(bad(format!(
+                "{} initial modal coordinates given, the body has {m} modes",
+                initial.modal.len()
+            )));
+        }
+        let theta = ep_from_rotation(&initial.rotation);
+        let a = ep_rotation(&theta);
+        let wb = a.transpose() * initial.angular_velocity;
+        let theta_dot = ep_g_local(&theta).transpose() * wb * 0.25;
+        let mut q0 = DVector::zeros(7 + m);
+        let mut v0 = DVector::zeros(7 + m);
+        q0.rows_mut(0, 3).copy_from(&initial.position);
+        q0.rows_mut(3, 4).copy_from(&theta);
+        if !initial.modal.is_empty() {
+            q0.rows_mut(7, m).copy_from_slice(&initial.modal);
+        }
+        v0.rows_mut(0, 3).copy_from(&initial.velocity);
+        v0.rows_mut(3, 4).copy_from(&theta_dot);
+        let inertia_com = data.inertia.inertia_about_com();
+        let length_scale = (inertia_com.trace() / data.inertia.mass).sqrt().max(1e-6);
+        Ok(FfrfBody {
+            name: name.to_string(),
+            kind: if m == 0 { "rigid" } else { "ffrf" },
+            inertia: data.inertia,
+            stiffness: data.stiffness,
+            damping,
+            q0,
+            v0,
+            markers: Vec::new(),
+            source,
+            frame_only_gravity: false,
+            length_scale,
+        })
+    }
+
+    /// Use Exudyn's gravity approximation (rotational row without the modal part M_ΦtΨ ζ,
+    /// THEORY §5.4). Off by default; only for comparisons with that peer.
+    pub fn set_frame_only_gravity(&mut self, on: bool) {
+        self.frame_only_gravity = on;
+    }
+
+    /// The invariants this body evaluates.
+    pub fn inertia(&self) -> &ReducedInertia {
+        &self.inertia
+    }
+
+    /// Reduced stiffness K_ΨΨ (m×m).
+    pub fn stiffness(&self) -> &DMatrix<f64> {
+        &self.stiffness
+    }
+
+    /// Reduced damping D_ΨΨ (m×m) \[1/s for mass-normalised modes\].
+    pub fn damping(&self) -> &DMatrix<f64> {
+        &self.damping
+    }
+
+    fn n_modes(&self) -> usize {
+        self.inertia.n_modes()
+    }
+
+    fn add_geom(&mut self, g: MarkerGeom) -> usize {
+        self.markers.push(g);
+        self.markers.len() - 1
+    }
+
+    fn marker_error(&self, what: String) -> RuntimeError {
+        RuntimeError::Marker {
+            body: self.name.clone(),
+            what,
+        }
+    }
+
+    fn quadratic_velocity_only(&self, theta: &Vector4<f64>, d: &Deformed, v: &[f64], out: &mut [f64]) {
+        let theta_dot = Vector4::new(v[3], v[4], v[5], v[6]);
+        self.inertia
+            .quadratic_velocity(theta, &theta_dot, d, &v[7..], out);
+    }
+
+    /// Local position p = s + Ψ_p ζ and small modal rotation φ = T ζ of marker `g`.
+    fn local(&self, g: &MarkerGeom, zeta: &[f64]) -> (Vector3<f64>, Vector3<f64>) {
+        let p = match &g.translation {
+            Some(t) => g.point + mat_vec3(t, zeta),
+            None => g.point,
+        };
+        let phi = match &g.rotation {
+            Some(t) => mat_vec3(t, zeta),
+            None => Vector3::zeros(),
+        };
+        (p, phi)
+    }
+}
+
+impl Formulation for FfrfBody {
+    fn name(&self) -> &str {
+        &self.name
+    }
+
+    fn kind(&self) -> &'static str {
+        self.kind
+    }
+
+    fn n_coordinates(&self) -> usize {
+        7 + self.n_modes()
+    }
+
+    fn initial_state(&self) -> (DVector<f64>, DVector<f64>) {
+        (self.q0.clone(), self.v0.clone())
+    }
+
+    fn coordinate_scales(&self) -> DVector<f64> {
+        let m = self.n_modes();
+        let l = self.length_scale;
+        let zeta = l * self.inertia.mass.sqrt();
+        DVector::from_fn(7 + m, |i, _| match i {
+            0..=2 => l,
+            3..=6 => 1.0,
+            _ => zeta,
+        })
+    }
+
+    fn mass(&self, q: &[f64], out: &mut DMatrix<f64>) {
+        let c = split(q);
+        let d = self.inertia.deformed(c.zeta);
+        self.inertia.mass_matrix(&c.theta, &d, out, 0);
+    }
+
+    fn forces(&self, q: &[f64], v: &[f64], gravity: &Vector3<f64>, out: &mut [f64]) {
+        let m = self.n_modes();
+        let c = split(q);
+        let d = self.inertia.deformed(c.zeta);
+        self.quadratic_velocity_only(&c.theta, &d, v, out);
+        self.inertia
+            .add_gravity(&c.theta, &d, gravity, self.frame_only_gravity, out);
+        if m > 0 {
+            let z = DVector::from_column_slice(c.zeta);
+            let zd = DVector::from_column_slice(&v[7..]);
+            let el = &self.stiffness * z + &self.damping * zd;
+            for j in 0..m {
+                out[7 + j] -= el[j];
+            }
+        }
+    }
+
+    fn tangent(&self, q: &[f64], v: &[f64], stiffness: &mut DMatrix<f64>, damping: &mut DMatrix<f64>) {
+        let m = self.n_modes();
+        let n = 7 + m;
+        let c = split(q);
+        let d = self.inertia.deformed(c.zeta);
+        for r in 0..m {
+            for s in 0..m {
+                stiffness[(7 + r, 7 + s)] += self.stiffness[(r, s)];
+                damping[(7 + r, 7 + s)] += self.damping[(r, s)];
+            }
+        }
+        // f_v is a quadratic form in (θ̇, ζ̇): ∂f_v/∂q̇ e_j = (f_v(q̇ + e_j) − f_v(q̇ − e_j)) / 2
+        // holds exactly (no truncation error).
+        let mut plus = vec![0.0; n];
+        let mut minus = vec![0.0; n];
+        let mut vp = v.to_vec();
+        for j in 3..n {
+            vp[j] = v[j] + 1.0;
+            self.quadratic_velocity_only(&c.theta, &d, &vp, &mut plus);
+            vp[j] = v[j] - 1.0;
+            self.quadratic_velocity_only(&c.theta, &d, &vp, &mut minus);
+            vp[j] = v[j];
+            for i in 0..n {
+                damping[(i, j)] -= 0.5 * (plus[i] - minus[i]);
+            }
+        }
+    }
+
+    fn stiffness_is_partial(&self) -> bool {
+        true
+    }
+
+    fn n_constraints(&self) -> usize {
+        1
+    }
+
+    fn constraints(&self, q: &[f64], v: &[f64], out: &mut BodyConstraintEval) {
+        let t = Vector4::new(q[3], q[4], q[5], q[6]);
+        let td = Vector4::new(v[3], v[4], v[5], v[6]);
+        out.residual[0] = t.dot(&t) - 1.0;
+        out.jacobian.fill(0.0);
+        for k in 0..4 {
+            out.jacobian[(0, 3 + k)] = 2.0 * t[k];
+        }
+        out.convective[0] = 2.0 * td.dot(&td);
+    }
+
+    fn add_marker(&mut self, spec: &MarkerSpec) -> Result<usize, RuntimeError> {
+        let m = self.n_modes();
+        match spec {
+            MarkerSpec::Frame { point, orientation } => Ok(self.add_geom(MarkerGeom {
+                point: *point,
+                orientation: *orientation,
+                translation: None,
+                rotation: None,
+            })),
+            MarkerSpec::Node(i) => {
+                let Some(src) = &self.source else {
+                    return Err(self.marker_error(format!(
+                        "node marker #{i}: a {} body has no mesh nodes; use a named body-frame point",
+                        self.kind
+                    )));
+                };
+                let (x, rows) = src.node(*i).map_err(|e| self.marker_error(e))?;
+                assert_eq!(rows.shape(), (3, m), "node rows must be 3×m");
+                Ok(self.add_geom(MarkerGeom {
+                    point: x,
+                    orientation: Matrix3::identity(),
+                    translation: (m > 0).then_some(rows),
+                    rotation: None,
+                }))
+            }
+            MarkerSpec::Interface(name) => {
+                let Some(src) = &self.source else {
+                    return Err(self.marker_error(format!(
+                        "marker '{name}': a {} body has no interfaces; named points are given in its `markers` table",
+                        self.kind
+                    )));
+                };
+                let data = src.interface(name).map_err(|e| self.marker_error(e))?;
+                assert_eq!(data.translation_modes.shape(), (3, m));
+                assert_eq!(data.rotation_modes.shape(), (3, m));
+                let nonzero = |t: &DMatrix<f64>| t.iter().any(|x| *x != 0.0);
+                let translation = nonzero(&data.translation_modes).then_some(data.translation_modes);
+                let rotation = nonzero(&data.rotation_modes).then_some(data.rotation_modes);
+                Ok(self.add_geom(MarkerGeom {
+                    point: data.point,
+                    orientation: Matrix3::identity(),
+                    translation,
+                    rotation,
+                }))
+            }
+        }
+    }
+
+    fn marker(
+        &self,
+        id: usize,
+        q: &[f64],
+        v: &[f64],
+        kin: &mut MarkerKinematics,
+        jac: &mut MarkerJacobian,
+    ) {
+        let g = &self.markers[id];
+        let c = split(q);
+        let a = ep_rotation(&c.theta);
+        let gb = ep_g_local(&c.theta);
+        let theta_dot = Vector4::new(v[3], v[4], v[5], v[6]);
+        let w = gb * theta_dot;
+        let zd = &v[7..];
+        let (p, phi) = self.local(g, c.zeta);
+        kin.position = c.r0 + a * p;
+        let mut u_dot = w.cross(&p);
+        let mut gamma_p = w.cross(&w.cross(&p));
+        if let Some(t) = &g.translation {
+            let ud = mat_vec3(t, zd);
+            u_dot += ud;
+            gamma_p += w.cross(&ud) * 2.0;
+        }
+        kin.velocity = Vector3::new(v[0], v[1], v[2]) + a * u_dot;
+        kin.acceleration_convective = a * gamma_p;
+        jac.position.fill(0.0);
+        jac.rotation.fill(0.0);
+        for i in 0..3 {
+            jac.position[(i, i)] = 1.0;
+        }
+        let jp_theta = -(a * skew(&p) * gb);
+        let jr_theta = a * gb;
+        for i in 0..3 {
+            for k in 0..4 {
+                jac.position[(i, 3 + k)] = jp_theta[(i, k)];
+                jac.rotation[(i, 3 + k)] = jr_theta[(i, k)];
+            }
+        }
+        if let Some(t) = &g.translation {
+            let at = a * t;
+            jac.position.view_mut((0, 7), (3, t.ncols())).copy_from(&at);
+        }
+        match &g.rotation {
+            Some(t) => {
+                let tl = exp_left_tangent(&phi);
+                let phi_dot = mat_vec3(t, zd);
+                let rel = tl * phi_dot;
+                kin.rotation = a * exp_rotation(&phi) * g.orientation;
+                kin.angular_velocity = a * (w + rel);
+                kin.angular_acceleration_convective =
+                    a * (w.cross(&rel) + exp_left_tangent_derivative(&phi, &phi_dot) * phi_dot);
+                let atl = a * tl * t;
+                jac.rotation.view_mut((0, 7), (3, t.ncols())).copy_from(&atl);
+            }
+            None => {
+                kin.rotation = a * g.orientation;
+                kin.angular_velocity = a * w;
+                kin.angular_acceleration_convective = Vector3::zeros();
+            }
+        }
+    }
+
+    fn marker_load_tangent(
+        &self,
+        id: usize,
+        q: &[f64],
+        force: &Vector3<f64>,
+        torque: &Vector3<f64>,
+        out: &mut DMatrix<f64>,
+    ) {
+        let g = &self.markers[id];
+        let c = split(q);
+        let a = ep_rotation(&c.theta);
+        let gb = ep_g_local(&c.theta);
+        let (p, phi) = self.local(g, c.zeta);
+        let f = a.transpose() * force;
+        let tau = a.transpose() * torque;
+        let m = self.n_modes();
+        // Q_θ = G_bᵀ (p × f + τ)
+        let d_theta_theta = gbt_derivative(&(p.cross(&f) + tau))
+            + gb.transpose() * (skew(&p) * skew(&f) + skew(&tau)) * gb;
+        for k in 0..4 {
+            for l in 0..4 {
+                out[(3 + k, 3 + l)] += d_theta_theta[(k, l)];
+            }
+        }
+        if m == 0 {
+            return;
+        }
+        let mut q_zeta_theta = DMatrix::<f64>::zeros(m, 4);
+        if let Some(t) = &g.translation {
+            let d_theta_zeta = gb.transpose() * (-skew(&f)) * t;
+            for k in 0..4 {
+                for j in 0..m {
+                    out[(3 + k, 7 + j)] += d_theta_zeta[(k, j)];
+                }
+            }
+            q_zeta_theta += t.transpose() * (skew(&f) * gb);
+        }
+        if let Some(t) = &g.rotation {
+            let tl = exp_left_tangent(&phi);
+            q_zeta_theta += t.transpose() * (tl.transpose() * skew(&tau) * gb);
+            let mut dt = Matrix3::zeros();
+            for col in 0..3 {
+                let mut e = Vector3::zeros();
+                e[col] = 1.0;
+                let c = exp_left_tangent_derivative(&phi, &e).transpose() * tau;
+                dt.set_column(col, &c);
+            }
+            let zz = t.transpose() * dt * t;
+            for r in 0..m {
+                for s in 0..m {
+                    out[(7 + r, 7 + s)] += zz[(r, s)];
+                }
+            }
+        }
+        for j in 0..m {
+            for k in 0..4 {
+                out[(7 + j, 3 + k)] += q_zeta_theta[(j, k)];
+            }
+        }
+    }
+
+    fn marker_local_displacement(&self, id: usize, q: &[f64]) -> Vector3<f64> {
+        let g = &self.markers[id];
+        match &g.translation {
+            Some(t) => mat_vec3(t, &q[7..]),
+            None => Vector3::zeros(),
+        }
+    }
+
+    fn modal_coordinates<'a>(&self, q: &'a [f64]) -> &'a [f64] {
+        &q[7..]
+    }
+
+    fn energy(&self, q: &[f64], v: &[f64], gravity: &Vector3<f64>) -> BodyEnergy {
+        let n = self.n_coordinates();
+        let mut mm = DMatrix::zeros(n, n);
+        self.mass(q, &mut mm);
+        let vv = DVector::from_column_slice(v);
+        let kinetic = 0.5 * vv.dot(&(&mm * &vv));
+        let c = split(q);
+        let z = DVector::from_column_slice(c.zeta);
+        let elastic = 0.5 * z.dot(&(&self.stiffness * &z));
+        let d = self.inertia.deformed(c.zeta);
+        let a = ep_rotation(&c.theta);
+        let moment = c.r0 * self.inertia.mass + a * d.first_moment;
+        BodyEnergy {
+            kinetic,
+            elastic,
+            gravity: -gravity.dot(&moment),
+        }
+    }
+
+    fn project(&self, q: &mut [f64], v: &mut [f64]) {
+        let t = Vector4::new(q[3], q[4], q[5], q[6]).normalize();
+        let td = Vector4::new(v[3], v[4], v[5], v[6]);
+        let td = td - t * t.dot(&td);
+        q[3..7].copy_from_slice(t.as_slice());
+        v[3..7].copy_from_slice(td.as_slice());
+    }
+
+    fn momentum(&self, q: &[f64], v: &[f64]) -> (Vector3<f64>, Vector3<f64>) {
+        let n = self.n_coordinates();
+        let mut mm = DMatrix::zeros(n, n);
+        self.mass(q, &mut mm);
+        let mv = mm * DVector::from_column_slice(v);
+        let c = split(q);
+        let linear = Vector3::new(mv[0], mv[1], mv[2]);
+        // (M v)_θ = G_bᵀ h_b with G_b G_bᵀ = 4 I
+        let gb: Matrix3x4<f64> = ep_g_local(&c.theta);
+        let h_b = gb * Vector4::new(mv[3], mv[4], mv[5], mv[6]) * 0.25;
+        let angular = c.r0.cross(&linear) + ep_rotation(&c.theta) * h_b;
+        (linear, angular)
+    }
+}

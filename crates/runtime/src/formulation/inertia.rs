@@ -1,0 +1,352 @@
+//! Inertia of a floating-frame body from the FFRF invariants (THEORY §5.2–5.4): the generalized
+//! mass, the quadratic velocity vector and the exact gravity load in O(m²) per evaluation, for
+//! Euler parameters. A rigid body is the case m = 0.
+//!
+//! Coordinates q = [r0 (3, m), θ (4), ζ (m)]. Everything rests on M̄ = M_s ⊗ I₃; the invariants
+//! are scalar component Grams, so Ψ and M̄ are never needed here.
+
+use flexbody_io::body::FfrfInvariantsData;
+use nalgebra::{DMatrix, DVector, Matrix3, Vector3, Vector4};
+
+use crate::rotation::{ep_g_local, ep_rotation, skew};
+
+/// FFRF invariants of a body with m modes (units as in `docs/body-format.md`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ReducedInertia {
+    /// Total mass m \[kg\].
+    pub mass: f64,
+    /// First moment m χ \[kg·m\] (χ = centre of mass, body frame).
+    pub first_moment: Vector3<f64>,
+    /// Second moments x̄^(a)ᵀ M_s x̄^(b) \[kg·m²\].
+    pub second_moment: Matrix3<f64>,
+    /// M_ΦtΨ (3×m).
+    pub phit_psi: DMatrix<f64>,
+    /// x̄–Ψ Grams: `x_psi[3a+b][j]` = x̄^(a)ᵀ M_s ψ_j^(b) (9 vectors of m).
+    pub x_psi: Vec<DVector<f64>>,
+    /// Ψ–Ψ Grams S_ab = Ψ^(a)ᵀ M_s Ψ^(b) (9 blocks m×m, index 3a+b).
+    pub psi_psi: Vec<DMatrix<f64>>,
+}
+
+/// ζ-dependent Grams of the deformed positions p = x̄ + Ψζ.
+#[derive(Debug, Clone)]
+pub struct Deformed {
+    /// c = mχ + M_ΦtΨ ζ \[kg·m\].
+    pub first_moment: Vector3<f64>,
+    /// P_j = Gram(p, ψ_j) (m of them): `P_j[(a,b)]` = p^(a)ᵀ M_s ψ_j^(b).
+    pub p_psi: Vec<Matrix3<f64>>,
+    /// J(ζ) = p~ᵀ M̄ p~, inertia tensor about the frame origin \[kg·m²\].
+    pub inertia: Matrix3<f64>,
+    /// b_j = p~ᵀ M̄ ψ_j (m of them).
+    pub p_tilde_psi: Vec<Vector3<f64>>,
+}
+
+/// `u~ᵀ M̄ v~` from a component Gram C: tr(C) I − Cᵀ.
+fn tilde_tilde(c: &Matrix3<f64>) -> Matrix3<f64> {
+    Matrix3::identity() * c.trace() - c.transpose()
+}
+
+/// `u~ᵀ M̄ v` from a component Gram C: (·)_c = −ε_cab C_ab.
+fn tilde_plain(c: &Matrix3<f64>) -> Vector3<f64> {
+    Vector3::new(
+        c[(2, 1)] - c[(1, 2)],
+        c[(0, 2)] - c[(2, 0)],
+        c[(1, 0)] - c[(0, 1)],
+    )
+}
+
+impl ReducedInertia {
+    /// Invariants of the first `k` modes of a body file's `/invariants/ffrf` (k ≤ m of the file).
+    pub fn from_data(data: &FfrfInvariantsData, k: usize) -> ReducedInertia {
+        let m = data.m;
+        assert!(k <= m, "ReducedInertia: {k} modes requested, {m} stored");
+        let first_moment = Vector3::from_column_slice(&data.first_moment);
+        let second_moment = Matrix3::from_row_slice(&data.second_moment);
+        let phit_psi = DMatrix::from_fn(3, k, |a, j| data.phit_psi[a * m + j]);
+        let x_psi = (0..9)
+            .map(|ab| DVector::from_fn(k, |j, _| data.x_psi[ab * m + j]))
+            .collect();
+        let psi_psi = (0..9)
+            .map(|ab| DMatrix::from_fn(k, k, |r, c| data.psi_psi[(ab * m + r) * m + c]))
+            .collect();
+        ReducedInertia {
+            mass: data.mass,
+            first_moment,
+            second_moment,
+            phit_psi,
+            x_psi,
+            psi_psi,
+        }
+    }
+
+    /// A rigid body: mass \[kg\], centre of mass χ (body frame, m) and inertia tensor about the
+    /// centre of mass in body axes \[kg·m²\].
+    pub fn rigid(mass: f64, com: Vector3<f64>, inertia_com: Matrix3<f64>) -> ReducedInertia {
+        // Θ = tr(S) I − S with S = ∫ρ x xᵀ dV ⇒ S = ½ tr(Θ) I − Θ; shift to the frame origin.
+        let s_com = Matrix3::identity() * (0.5 * inertia_com.trace()) - inertia_com;
+        ReducedInertia {
+            mass,
+            first_moment: com * mass,
+            second_moment: s_com + com * com.transpose() * mass,
+            phit_psi: DMatrix::zeros(3, 0),
+            x_psi: vec![DVector::zeros(0); 9],
+            psi_psi: vec![DMatrix::zeros(0, 0); 9],
+        }
+    }
+
+    /// Number of modes m.
+    pub fn n_modes(&self) -> usize {
+        self.phit_psi.ncols()
+    }
+
+    /// Inertia tensor about the frame origin of the undeformed body Θ \[kg·m²\].
+    pub fn inertia_undeformed(&self) -> Matrix3<f64> {
+        tilde_tilde(&self.second_moment)
+    }
+
+    /// Gram(Ψα, ψ_j) for all j: the m matrices `Σ_k α_k S_ab[k, j]`.
+    pub fn combination_psi(&self, alpha: &[f64]) -> Vec<Matrix3<f64>> {
+        let m = self.n_modes();
+        let alpha = DVector::from_column_slice(alpha);
+        let mut out = vec![Matrix3::zeros(); m];
+        for ab in 0..9 {
+            let col = self.psi_psi[ab].tr_mul(&alpha);
+            for (j, o) in out.iter_mut().enumerate() {
+                o[(ab / 3, ab % 3)] = col[j];
+            }
+        }
+        out
+    }
+
+    /// The ζ-dependent Grams at modal coordinates ζ (m).
+    pub fn deformed(&self, zeta: &[f64]) -> Deformed {
+        let m = self.n_modes();
+        assert_eq!(zeta.len(), m, "ReducedInertia: one modal coordinate per mode");
+        let z = DVector::from_column_slice(zeta);
+        let first_moment = self.first_moment + &self.phit_psi * &z;
+        let mut p_psi = self.combination_psi(zeta);
+        for (j, pj) in p_psi.iter_mut().enumerate() {
+            for ab in 0..9 {
+                pj[(ab / 3, ab % 3)] += self.x_psi[ab][j];
+            }
+        }
+        // Gram(p, p) = Gram(x̄, x̄) + Gram(u, x̄) + Gram(p, u), u = Ψζ
+        let mut gpp = self.second_moment;
+        for a in 0..3 {
+            for b in 0..3 {
+                let u_x = self.x_psi[3 * b + a].dot(&z);
+                let p_u: f64 = p_psi.iter().zip(zeta).map(|(pj, zj)| pj[(a, b)] * zj).sum();
+                gpp[(a, b)] += u_x + p_u;
+            }
+        }
+        let p_tilde_psi = p_psi.iter().map(tilde_plain).collect();
+        Deformed {
+            first_moment,
+            p_psi,
+            inertia: tilde_tilde(&gpp),
+            p_tilde_psi,
+        }
+    }
+
+    /// Sets the (7+m)×(7+m) block of `out` at (`at`, `at`) to M(q) = Lᵀ M̄ L (THEORY §5.3).
+    pub fn mass_matrix(&self, theta: &Vector4<f64>, d: &Deformed, out: &mut DMatrix<f64>, at: usize) {
+        let m = self.n_modes();
+        let a = ep_rotation(theta);
+        let g = ep_g_local(theta);
+        for i in 0..3 {
+            for j in 0..3 {
+                out[(at + i, at + j)] = if i == j { self.mass } else { 0.0 };
+            }
+        }
+        let m_tr = -(a * skew(&d.first_moment) * g);
+        let m_rr = g.transpose() * d.inertia * g;
+        for i in 0..3 {
+            for k in 0..4 {
+                out[(at + i, at + 3 + k)] = m_tr[(i, k)];
+                out[(at + 3 + k, at + i)] = m_tr[(i, k)];
+            }
+        }
+        for k in 0..4 {
+            for l in 0..4 {
+                out[(at + 3 + k, at + 3 + l)] = m_rr[(k, l)];
+            }
+        }
+        for j in 0..m {
+            let tf = a * self.phit_psi.column(j);
+            let rf = -(g.transpose() * d.p_tilde_psi[j]);
+            for i in 0..3 {
+                out[(at + i, at + 7 + j)] = tf[i];
+                out[(at + 7 + j, at + i)] = tf[i];
+            }
+            for k in 0..4 {
+                out[(at + 3 + k, at + 7 + j)] = rf[k];
+                out[(at + 7 + j, at + 3 + k)] = rf[k];
+            }
+        }
+        for k in 0..m {
+            for l in 0..m {
+                out[(at + 7 + k, at + 7 + l)] =
+                    self.psi_psi[0][(k, l)] + self.psi_psi[4][(k, l)] + self.psi_psi[8][(k, l)];
+            }
+        }
+    }
+
+    /// Quadratic velocity vector f_v = −Lᵀ M̄ L̇ q̇ (7+m) at (θ, θ̇, ζ, ζ̇); Euler parameters have
+    /// Ġ_b θ̇ = 0, so no Ġ terms. Written to `out` (length 7+m).
+    pub fn quadratic_velocity(
+        &self,
+        theta: &Vector4<f64>,
+        theta_dot: &Vector4<f64>,
+        d: &Deformed,
+        zeta_dot: &[f64],
+        out: &mut [f64],
+    ) {
+        let m = self.n_modes();
+        let a = ep_rotation(theta);
+        let g = ep_g_local(theta);
+        let w = g * theta_dot;
+        let zd = DVector::from_column_slice(zeta_dot);
+        let rate = &self.phit_psi * &zd;
+        let rate = Vector3::new(rate[0], rate[1], rate[2]);
+        let body = w.cross(&d.first_moment.cross(&w)) + rate.cross(&w) * 2.0;
+        let ft = a * body;
+        let mut h = Matrix3::zeros();
+        for (pj, zj) in d.p_psi.iter().zip(zeta_dot) {
+            h += pj * *zj;
+        }
+        let torque = -w.cross(&(d.inertia * w)) - tilde_tilde(&h) * w * 2.0;
+        let fr = g.transpose() * torque;
+        out[..3].copy_from_slice(ft.as_slice());
+        out[3..7].copy_from_slice(fr.as_slice());
+        if m > 0 {
+            let w2 = w.dot(&w);
+            let v_psi = self.combination_psi(zeta_dot);
+            for j in 0..m {
+                let pj = &d.p_psi[j];
+                let centrifugal = pj.trace() * w2 - w.dot(&(pj * w));
+                let coriolis = w.dot(&tilde_plain(&v_psi[j]));
+                out[7 + j] = centrifugal + 2.0 * coriolis;
+            }
+        }
+    }
+
+    /// Exact gravity load Lᵀ M̄ Φt g (7+m) = [m g; G_bᵀ c~ Aᵀ g; M_ΦtΨᵀ Aᵀ g] (THEORY §5.4), added
+    /// to `out`. With `frame_only_rotation` the rotational row uses mχ instead of
+    /// c = mχ + M_ΦtΨ ζ (Exudyn's approximation; for peer comparisons only).
+    pub fn add_gravity(
+        &self,
+        theta: &Vector4<f64>,
+        d: &Deformed,
+        gravity: &Vector3<f64>,
+        frame_only_rotation: bool,
+        out: &mut [f64],
+    ) {
+        let a = ep_rotation(theta);
+        let g = ep_g_local(theta);
+        let gb = a.transpose() * gravity;
+        for i in 0..3 {
+            out[i] += self.mass * gravity[i];
+        }
+        let c = if frame_only_rotation {
+            self.first_moment
+        } else {
+            d.first_moment
+        };
+        let fr = g.transpose() * c.cross(&gb);
+        for k in 0..4 {
+            out[3 + k] += fr[k];
+        }
+        let ff = self.phit_psi.tr_mul(&DVector::from_column_slice(gb.as_slice()));
+        for (j, f) in ff.iter().enumerate() {
+            out[7 + j] += f;
+        }
+    }
+}
+
+impl ReducedInertia {
+    /// M_ΨΨ = Σ_a S_aa (m×m).
+    pub fn modal_mass(&self) -> DMatrix<f64> {
+        let m = self.n_modes();
+        if m == 0 {
+            return DMatrix::zeros(0, 0);
+        }
+        &self.psi_psi[0] + &self.psi_psi[4] + &self.psi_psi[8]
+    }
+
+    /// Inertia tensor about the centre of mass, body axes \[kg·m²\].
+    pub fn inertia_about_com(&self) -> Matrix3<f64> {
+        let chi = self.first_moment / self.mass;
+        self.inertia_undeformed()
+            - (Matrix3::identity() * chi.dot(&chi) - chi * chi.transpose()) * self.mass
+    }
+}
+
+/// Damping of the modal coordinates of a flexible body.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub enum ModalDamping {
+    /// No damping.
+    #[default]
+    None,
+    /// Rayleigh D = α M_ΨΨ + β K_ΨΨ (α in 1/s, β in s).
+    Rayleigh {
+        /// Mass-proportional factor α \[1/s\].
+        alpha: f64,
+        /// Stiffness-proportional factor β \[s\].
+        beta: f64,
+    },
+    /// Modal damping ratios ξ_i (one, or one per mode): D = M Φ diag(2 ξ_i ω_i) Φᵀ M with
+    /// the eigenpairs (ω_i², Φ) of (K_ΨΨ, M_ΨΨ).
+    Ratios(Vec<f64>),
+}
+
+impl ModalDamping {
+    /// The damping matrix (m×m) for the given reduced mass and stiffness.
+    pub fn matrix(&self, mass: &DMatrix<f64>, stiffness: &DMatrix<f64>) -> Result<DMatrix<f64>, String> {
+        let m = mass.nrows();
+        match self {
+            ModalDamping::None => Ok(DMatrix::zeros(m, m)),
+            ModalDamping::Rayleigh { alpha, beta } => {
+                if !(alpha.is_finite() && beta.is_finite() && *alpha >= 0.0 && *beta >= 0.0) {
+                    return Err(format!("Rayleigh damping [{alpha}, {beta}] must be finite and ≥ 0"));
+                }
+                Ok(mass * *alpha + stiffness * *beta)
+            }
+            ModalDamping::Ratios(r) => {
+                if r.len() != 1 && r.len() != m {
+                    return Err(format!(
+                        "modal damping has {} ratios; give one for all modes or one per mode ({m})",
+                        r.len()
+                    ));
+                }
+                if let Some(x) = r.iter().find(|x| !(x.is_finite() && **x >= 0.0)) {
+                    return Err(format!("modal damping ratio {x} must be finite and ≥ 0"));
+                }
+                if m == 0 {
+                    return Ok(DMatrix::zeros(0, 0));
+                }
+                // Whiten with the Cholesky factor of M: K̃ = L⁻¹ K L⁻ᵀ = Q Ω² Qᵀ.
+                let chol = mass
+                    .clone()
+                    .cholesky()
+                    .ok_or("the reduced mass matrix is not positive definite")?;
+                let l = chol.l();
+                let linv = l
+                    .clone()
+                    .try_inverse()
+                    .ok_or("the reduced mass matrix is singular")?;
+                let kt = &linv * stiffness * linv.transpose();
+                let kt = (&kt + kt.transpose()) * 0.5;
+                let eig = kt.symmetric_eigen();
+                // ratio k belongs to the k-th lowest eigenfrequency (eigen output is unsorted)
+                let mut order: Vec<usize> = (0..m).collect();
+                order.sort_by(|&a, &b| eig.eigenvalues[a].total_cmp(&eig.eigenvalues[b]));
+                let mut diag = DMatrix::zeros(m, m);
+                for (k, &i) in order.iter().enumerate() {
+                    let xi = if r.len() == 1 { r[0] } else { r[k] };
+                    diag[(i, i)] = 2.0 * xi * eig.eigenvalues[i].max(0.0).sqrt();
+                }
+                let lq = &l * &eig.eigenvectors;
+                Ok(&lq * diag * lq.transpose())
+            }
+        }
+    }
+}

@@ -1,0 +1,116 @@
+//! Formulations of the unified equations of motion (THEORY §1):
+//! `M(q) q̈ = f(q, q̇, t) − Jᵀ λ`, with `M = Lᵀ M̄ L` and
+//! `f = −Lᵀ M̄ L̇ q̇ − Pᵀ K̄ c̄_f − damping + Lᵀ f_gravity`.
+//!
+//! A body supplies its generalized mass, its forces without constraints and applied loads, the
+//! tangent pieces Newton needs, its own internal constraints (the Euler-parameter norm) and the
+//! kinematics of its markers. The system and the integrators see only this trait.
+
+mod ffrf;
+mod inertia;
+mod rigid;
+#[cfg(test)]
+mod tests;
+
+use nalgebra::{DMatrix, DVector, Vector3};
+
+use crate::error::RuntimeError;
+use crate::marker::{MarkerJacobian, MarkerKinematics, MarkerSpec};
+
+pub use ffrf::{FfrfBody, FfrfData, InitialState, InterfaceMarkerData, MarkerSource};
+pub use inertia::{ModalDamping, ReducedInertia};
+pub use rigid::rigid_body;
+
+/// Energies of one body \[J\].
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct BodyEnergy {
+    /// Kinetic energy ½ q̇ᵀ M q̇.
+    pub kinetic: f64,
+    /// Elastic strain energy ½ c̄_fᵀ K̄ c̄_f.
+    pub elastic: f64,
+    /// Potential of gravity −gᵀ (m · r_com).
+    pub gravity: f64,
+}
+
+/// Internal constraints of a body (e.g. the Euler-parameter normalisation) evaluated at (q, q̇).
+#[derive(Debug, Clone, PartialEq)]
+pub struct BodyConstraintEval {
+    /// Residual (rows), dimensionless.
+    pub residual: DVector<f64>,
+    /// Jacobian (rows × n_body).
+    pub jacobian: DMatrix<f64>,
+    /// g̈ − J q̈ (rows).
+    pub convective: DVector<f64>,
+}
+
+/// One body of the unified EOM. Coordinates q (n) and velocities q̇ (n) are slices of the
+/// system's vectors; matrices are n×n views written in place (`set`) or accumulated (`add`)
+/// as each method says.
+pub trait Formulation: Send + Sync {
+    /// Name of the body in the scene.
+    fn name(&self) -> &str;
+    /// Formulation name: `rigid`, `ffrf`.
+    fn kind(&self) -> &'static str;
+    /// Number of coordinates n.
+    fn n_coordinates(&self) -> usize;
+    /// Initial coordinates and velocities (set at construction from the initial pose).
+    fn initial_state(&self) -> (DVector<f64>, DVector<f64>);
+    /// Characteristic magnitude of each coordinate (m for positions, 1 for Euler parameters,
+    /// √kg·m for mass-normalised modal coordinates) for Newton's convergence test.
+    fn coordinate_scales(&self) -> DVector<f64>;
+    /// Sets `out` (n×n) to the generalized mass M(q).
+    fn mass(&self, q: &[f64], out: &mut DMatrix<f64>);
+    /// Sets `out` (n) to f = f_v − elastic − damping + gravity (no loads, no constraints) \[N, …\].
+    fn forces(&self, q: &[f64], v: &[f64], gravity: &Vector3<f64>, out: &mut [f64]);
+    /// Adds the analytic tangent pieces at (q, q̇): `stiffness += ∂(−f)/∂q` for the terms the
+    /// body differentiates analytically (elastic; inertial and gravity terms are left to
+    /// [`Formulation::stiffness_is_partial`]), `damping += −∂f/∂q̇` (gyroscopic and damping,
+    /// exact).
+    fn tangent(
+        &self,
+        q: &[f64],
+        v: &[f64],
+        stiffness: &mut DMatrix<f64>,
+        damping: &mut DMatrix<f64>,
+    );
+    /// True if [`Formulation::tangent`]'s stiffness omits q-derivatives of the inertial and
+    /// gravity terms (small at the steps used; Newton then converges linearly, to the same
+    /// solution).
+    fn stiffness_is_partial(&self) -> bool;
+    /// Number of internal constraint rows.
+    fn n_constraints(&self) -> usize;
+    /// Internal constraints at (q, q̇) into `out` (rows = [`Formulation::n_constraints`]).
+    fn constraints(&self, q: &[f64], v: &[f64], out: &mut BodyConstraintEval);
+    /// Adds a marker; returns its index on this body. Errors name the body and the valid choices.
+    fn add_marker(&mut self, spec: &MarkerSpec) -> Result<usize, RuntimeError>;
+    /// Kinematics and Jacobians of marker `id` at (q, q̇).
+    fn marker(
+        &self,
+        id: usize,
+        q: &[f64],
+        v: &[f64],
+        kin: &mut MarkerKinematics,
+        jac: &mut MarkerJacobian,
+    );
+    /// Adds to `out` (n×n) the derivative ∂(J_pᵀ F + J_θᵀ T)/∂q of the generalized load of a
+    /// fixed global force F \[N\] and torque T \[N·m\] at marker `id` (tangent to |θ| = 1).
+    fn marker_load_tangent(
+        &self,
+        id: usize,
+        q: &[f64],
+        force: &Vector3<f64>,
+        torque: &Vector3<f64>,
+        out: &mut DMatrix<f64>,
+    );
+    /// Displacement of marker `id` in body axes relative to its undeformed place \[m\].
+    fn marker_local_displacement(&self, id: usize, q: &[f64]) -> Vector3<f64>;
+    /// Modal coordinates ζ \[√kg·m for mass-normalised modes\] (empty for rigid bodies).
+    fn modal_coordinates<'a>(&self, q: &'a [f64]) -> &'a [f64];
+    /// Energies at (q, q̇).
+    fn energy(&self, q: &[f64], v: &[f64], gravity: &Vector3<f64>) -> BodyEnergy;
+    /// Projects (q, q̇) back onto the body's internal constraints (used by explicit
+    /// integrators only; default: nothing to do).
+    fn project(&self, _q: &mut [f64], _v: &mut [f64]) {}
+    /// Linear momentum \[N·s\] and angular momentum about the global origin \[N·m·s\], global.
+    fn momentum(&self, q: &[f64], v: &[f64]) -> (Vector3<f64>, Vector3<f64>);
+}

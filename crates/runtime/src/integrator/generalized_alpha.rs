@@ -1,0 +1,261 @@
+//! Generalized-α (Arnold & Brüls 2007, Chung–Hulbert parameters from ρ∞) for the index-3 DAE
+//! `M(q) q̈ = f − J̃ᵀ λ̃`, `g̃(q) = 0`, with Newton on the unknowns (q̈_{n+1}, λ̃_{n+1}):
+//!
+//! ```text
+//! q_{n+1} = q̂ + β' h² q̈_{n+1},   q̇_{n+1} = v̂ + γ' h q̈_{n+1},
+//! (1 − α_m) a_{n+1} + α_m a_n = (1 − α_f) q̈_{n+1} + α_f q̈_n
+//! ```
+//!
+//! The constraint rows are divided by β' h², so the iteration matrix
+//! `[M + γ' h C + β' h² K, J̃ᵀ; J̃, 0]` has O(1) blocks (THEORY §12.4). Modified Newton keeps the
+//! factorised matrix across iterations and steps while the contraction is good, and refreshes it
+//! otherwise; a step that still fails is redone as two half steps (recursively).
+
+use nalgebra::{DMatrix, DVector, LU, Dyn};
+
+use super::{JacobianMode, Settings, State, Stats};
+use crate::error::RuntimeError;
+use crate::system::System;
+
+/// Generalized-α integrator with its auxiliary acceleration and cached iteration matrix.
+pub struct GeneralizedAlpha {
+    settings: Settings,
+    alpha_m: f64,
+    alpha_f: f64,
+    beta: f64,
+    gamma: f64,
+    aux: DVector<f64>,
+    lu: Option<LU<f64, Dyn, Dyn>>,
+    lu_step: f64,
+    scales: DVector<f64>,
+    stats: Stats,
+}
+
+struct Failure {
+    error: f64,
+    not_finite: Option<(usize, f64, &'static str)>,
+}
+
+impl GeneralizedAlpha {
+    /// An integrator for `system` starting at `start` (whose accelerations should be consistent,
+    /// see [`super::initial_accelerations`]).
+    pub fn new(settings: Settings, system: &System, start: &State) -> GeneralizedAlpha {
+        let r = settings.rho_inf.clamp(0.0, 1.0);
+        let alpha_m = (2.0 * r - 1.0) / (r + 1.0);
+        let alpha_f = r / (r + 1.0);
+        let gamma = 0.5 + alpha_f - alpha_m;
+        let beta = 0.25 * (gamma + 0.5) * (gamma + 0.5);
+        GeneralizedAlpha {
+            settings,
+            alpha_m,
+            alpha_f,
+            beta,
+            gamma,
+            aux: start.a.clone(),
+            lu: None,
+            lu_step: 0.0,
+            scales: system.coordinate_scales(),
+            stats: Stats::default(),
+        }
+    }
+
+    /// Counters so far.
+    pub fn stats(&self) -> Stats {
+        self.stats
+    }
+
+    /// The parameters (α_m, α_f, β, γ).
+    pub fn parameters(&self) -> (f64, f64, f64, f64) {
+        (self.alpha_m, self.alpha_f, self.beta, self.gamma)
+    }
+
+    /// Advances `state` by one step of `settings.step` (halving internally if Newton fails).
+    pub fn step(&mut self, system: &System, state: &mut State) -> Result<(), RuntimeError> {
+        let h = self.settings.step;
+        self.advance(system, state, h, 0)
+    }
+
+    fn advance(&mut self, system: &System, state: &mut State, h: f64, depth: u32) -> Result<(), RuntimeError> {
+        match self.attempt(system, state, h) {
+            Ok((next, aux)) => {
+                *state = next;
+                self.aux = aux;
+                self.stats.steps += 1;
+                Ok(())
+            }
+            Err(fail) => {
+                self.stats.rejected_steps += 1;
+                self.lu = None;
+                if depth >= self.settings.max_halvings {
+                    if let Some((k, value, what)) = fail.not_finite {
+                        let b = system.body_of_coordinate(k.min(system.n_coordinates().saturating_sub(1)));
+                        let body = system
+                            .bodies()
+                            .get(b)
+                            .map_or("?".to_string(), |b| b.name().to_string());
+                        return Err(RuntimeError::NotFinite {
+                            time: state.time,
+                            body,
+                            what: what.to_string(),
+                            value,
+                        });
+                    }
+                    return Err(RuntimeError::Divergence {
+                        time: state.time,
+                        step: h,
+                        halvings: depth,
+                        error: fail.error,
+                        hint: "Reduce the step, check that the joints do not over- or under-constrain a body, and that loads and stiffnesses are physical".to_string(),
+                    });
+                }
+                self.advance(system, state, 0.5 * h, depth + 1)?;
+                self.advance(system, state, 0.5 * h, depth + 1)
+            }
+        }
+    }
+
+    fn iteration_matrix(&self, system: &System, t: f64, q: &DVector<f64>, v: &DVector<f64>, x: &DVector<f64>, h: f64, bp: f64, gp: f64) -> DMatrix<f64> {
+        let n = system.n_coordinates();
+        let c = system.constraints(t, q.as_slice(), v.as_slice());
+        let nc = c.residual.len();
+        let mut s = DMatrix::zeros(n + nc, n + nc);
+        let s11 = match self.settings.jacobian {
+            JacobianMode::Analytic => {
+                let mut m = DMatrix::zeros(n, n);
+                system.mass(q.as_slice(), &mut m);
+                let mut k = DMatrix::zeros(n, n);
+                let mut cm = DMatrix::zeros(n, n);
+                system.tangent(t, q.as_slice(), v.as_slice(), &mut k, &mut cm);
+                m + cm * (gp * h) + k * (bp * h * h)
+            }
+            JacobianMode::FiniteDifference => {
+                // ∂/∂q̈ of M(q(q̈)) q̈ − f(q(q̈), q̇(q̈)) by central differences.
+                let mut out = DMatrix::zeros(n, n);
+                let r1 = |dx: &DVector<f64>| {
+                    let xx = x + dx;
+                    let qq = q + &xx * (bp * h * h) - x * (bp * h * h);
+                    let vv = v + &xx * (gp * h) - x * (gp * h);
+                    let mut m = DMatrix::zeros(n, n);
+                    system.mass(qq.as_slice(), &mut m);
+                    let mut f = vec![0.0; n];
+                    system.forces(t, qq.as_slice(), vv.as_slice(), &mut f);
+                    m * &xx - DVector::from_vec(f)
+                };
+                for j in 0..n {
+                    let eps = 1e-6 * (1.0 + x[j].abs());
+                    let mut d = DVector::zeros(n);
+                    d[j] = eps;
+                    let col = (r1(&d) - r1(&(-&d))) / (2.0 * eps);
+                    out.set_column(j, &col);
+                }
+                out
+            }
+        };
+        s.view_mut((0, 0), (n, n)).copy_from(&s11);
+        s.view_mut((0, n), (n, nc)).copy_from(&c.jacobian.transpose());
+        s.view_mut((n, 0), (nc, n)).copy_from(&c.jacobian);
+        s
+    }
+
+    fn attempt(&mut self, system: &System, state: &State, h: f64) -> Result<(State, DVector<f64>), Failure> {
+        let n = system.n_coordinates();
+        let (am, af, b, g) = (self.alpha_m, self.alpha_f, self.beta, self.gamma);
+        let c1 = (&state.a * af - &self.aux * am) / (1.0 - am);
+        let qhat = &state.q + &state.v * h + &self.aux * (h * h * (0.5 - b)) + &c1 * (h * h * b);
+        let vhat = &state.v + &self.aux * (h * (1.0 - g)) + &c1 * (h * g);
+        let bp = b * (1.0 - af) / (1.0 - am);
+        let gp = g * (1.0 - af) / (1.0 - am);
+        let t1 = state.time + h;
+        let mut x = state.a.clone();
+        let mut lam = state.lambda.clone();
+        let tol = self.settings.tolerance;
+        let mut fresh = false;
+        if self.lu.is_none() || self.lu_step != h || !self.settings.modified_newton {
+            self.lu = None;
+        }
+        let mut prev_err = f64::INFINITY;
+        let mut m = DMatrix::zeros(n, n);
+        let mut f = vec![0.0; n];
+        for it in 0..self.settings.max_iterations {
+            let q = &qhat + &x * (bp * h * h);
+            let v = &vhat + &x * (gp * h);
+            system.mass(q.as_slice(), &mut m);
+            system.forces(t1, q.as_slice(), v.as_slice(), &mut f);
+            let c = system.constraints(t1, q.as_slice(), v.as_slice());
+            let nc = c.residual.len();
+            let mut r = DVector::zeros(n + nc);
+            let r1 = &m * &x - DVector::from_column_slice(&f) + c.jacobian.tr_mul(&lam);
+            r.rows_mut(0, n).copy_from(&r1);
+            r.rows_mut(n, nc).copy_from(&(&c.residual / (bp * h * h)));
+            if let Some(k) = r.iter().position(|z| !z.is_finite()) {
+                return Err(Failure {
+                    error: f64::INFINITY,
+                    not_finite: Some((k.min(n.saturating_sub(1)), r[k], if k < n { "the force or mass" } else { "a constraint" })),
+                });
+            }
+            if self.lu.is_none() {
+                let s = self.iteration_matrix(system, t1, &q, &v, &x, h, bp, gp);
+                self.lu = Some(s.lu());
+                self.lu_step = h;
+                self.stats.factorizations += 1;
+                fresh = true;
+            }
+            let delta = match self.lu.as_ref().and_then(|lu| lu.solve(&(-&r))) {
+                Some(d) => d,
+                None => {
+                    return Err(Failure {
+                        error: f64::INFINITY,
+                        not_finite: None,
+                    })
+                }
+            };
+            self.stats.newton_iterations += 1;
+            let dx = delta.rows(0, n);
+            x += &dx;
+            lam += delta.rows(n, nc);
+            let mut err = 0.0f64;
+            for i in 0..n {
+                err = err.max((bp * h * h * dx[i]).abs() / (tol * self.scales[i]));
+            }
+            for i in 0..nc {
+                err = err.max(c.residual[i].abs() / tol);
+            }
+            if !err.is_finite() {
+                return Err(Failure { error: err, not_finite: None });
+            }
+            if err <= 1.0 {
+                let q = &qhat + &x * (bp * h * h);
+                let v = &vhat + &x * (gp * h);
+                let cmax = system
+                    .constraints(t1, q.as_slice(), v.as_slice())
+                    .residual
+                    .amax();
+                self.stats.max_constraint = self.stats.max_constraint.max(cmax);
+                let aux = (&x * (1.0 - af) + &state.a * af - &self.aux * am) / (1.0 - am);
+                return Ok((
+                    State {
+                        time: t1,
+                        q,
+                        v,
+                        a: x,
+                        lambda: lam,
+                    },
+                    aux,
+                ));
+            }
+            let rate = err / prev_err;
+            if fresh && it > 1 && rate > 1.0 {
+                return Err(Failure { error: err, not_finite: None });
+            }
+            if !fresh && rate > 0.5 {
+                // stale matrix converges too slowly: refresh on the next iteration
+                self.lu = None;
+            }
+            prev_err = err;
+        }
+        Err(Failure {
+            error: prev_err,
+            not_finite: None,
+        })
+    }
+}

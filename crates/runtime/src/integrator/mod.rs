@@ -1,0 +1,88 @@
+//! Time integrators: generalized-α for the index-3 DAE (Arnold–Brüls, with Newton on scaled
+//! constraint rows) and explicit RK4 for unconstrained, non-stiff systems.
+
+mod generalized_alpha;
+mod rk4;
+mod start;
+
+use nalgebra::DVector;
+
+pub use generalized_alpha::GeneralizedAlpha;
+pub use rk4::Rk4;
+pub use start::initial_accelerations;
+
+/// How Newton builds its iteration matrix.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum JacobianMode {
+    /// Analytic tangent pieces (elastic, damping, gyroscopic, loads, constraint Jacobians).
+    #[default]
+    Analytic,
+    /// Central finite differences of the whole residual (fallback, slower).
+    FiniteDifference,
+}
+
+/// Settings of a run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Settings {
+    /// Step size h \[s\] (outputs are written on this grid).
+    pub step: f64,
+    /// End time \[s\].
+    pub end_time: f64,
+    /// Spectral radius at infinity ρ∞ ∈ \[0, 1\] (generalized-α).
+    pub rho_inf: f64,
+    /// Relative Newton tolerance on the coordinate increments and scaled constraint residuals.
+    pub tolerance: f64,
+    /// Newton iterations per attempt before the step is halved.
+    pub max_iterations: usize,
+    /// Reuse the factorised iteration matrix across iterations and steps while it converges.
+    pub modified_newton: bool,
+    /// How many times a failing step may be halved.
+    pub max_halvings: u32,
+    /// Jacobian mode.
+    pub jacobian: JacobianMode,
+}
+
+impl Default for Settings {
+    fn default() -> Self {
+        Settings {
+            step: 1e-3,
+            end_time: 1.0,
+            rho_inf: 0.8,
+            tolerance: 1e-10,
+            max_iterations: 12,
+            modified_newton: true,
+            max_halvings: 8,
+            jacobian: JacobianMode::Analytic,
+        }
+    }
+}
+
+/// State of the integration at time `time`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct State {
+    /// Time \[s\].
+    pub time: f64,
+    /// Coordinates q.
+    pub q: DVector<f64>,
+    /// Velocities q̇.
+    pub v: DVector<f64>,
+    /// Accelerations q̈.
+    pub a: DVector<f64>,
+    /// Scaled Lagrange multipliers λ̃ (one per constraint row).
+    pub lambda: DVector<f64>,
+}
+
+/// Counters of a run.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Stats {
+    /// Accepted steps (including sub-steps of halved steps).
+    pub steps: u64,
+    /// Newton iterations in total.
+    pub newton_iterations: u64,
+    /// Factorisations of the iteration matrix.
+    pub factorizations: u64,
+    /// Attempts that failed and were retried with half the step.
+    pub rejected_steps: u64,
+    /// Largest scaled constraint residual |g̃| after a step.
+    pub max_constraint: f64,
+}

@@ -1,0 +1,45 @@
+//! Consistent initial accelerations and multipliers: solve
+//! `[M J̃ᵀ; J̃ 0] [q̈; λ̃] = [f; −(J̃̇ q̇)]` at the initial state.
+
+use nalgebra::{DMatrix, DVector};
+
+use super::State;
+use crate::error::RuntimeError;
+use crate::system::System;
+
+/// The state at `time` with consistent accelerations and multipliers for (q, q̇).
+pub fn initial_accelerations(
+    system: &System,
+    time: f64,
+    q: DVector<f64>,
+    v: DVector<f64>,
+) -> Result<State, RuntimeError> {
+    let n = system.n_coordinates();
+    let c = system.constraints(time, q.as_slice(), v.as_slice());
+    let nc = c.residual.len();
+    let mut s = DMatrix::zeros(n + nc, n + nc);
+    let mut m = DMatrix::zeros(n, n);
+    system.mass(q.as_slice(), &mut m);
+    s.view_mut((0, 0), (n, n)).copy_from(&m);
+    s.view_mut((0, n), (n, nc)).copy_from(&c.jacobian.transpose());
+    s.view_mut((n, 0), (nc, n)).copy_from(&c.jacobian);
+    let mut rhs = DVector::zeros(n + nc);
+    let mut f = vec![0.0; n];
+    system.forces(time, q.as_slice(), v.as_slice(), &mut f);
+    rhs.rows_mut(0, n).copy_from_slice(&f);
+    rhs.rows_mut(n, nc).copy_from(&(-&c.convective));
+    let x = s.lu().solve(&rhs).ok_or_else(|| {
+        RuntimeError::System(
+            "the initial mass matrix with the constraints is singular: a body is not held \
+             (check joints for redundant or missing constraints)"
+                .to_string(),
+        )
+    })?;
+    Ok(State {
+        time,
+        q,
+        v,
+        a: x.rows(0, n).into_owned(),
+        lambda: x.rows(n, nc).into_owned(),
+    })
+}

@@ -1,0 +1,93 @@
+//! The contract between the system and the things that act between markers: index-3
+//! constraints ([`Constraint`], joints) and applied loads ([`Load`], forces and torques).
+//!
+//! Both see only [`MarkerKinematics`] and answer with derivatives with respect to each marker's
+//! global position p and global small rotation θ. The system turns those into generalized
+//! quantities with the body's marker Jacobians: `J_body = (∂g/∂p) ∂p/∂q + (∂g/∂θ) ∂θ/∂q`,
+//! `Q_body = (∂p/∂q)ᵀ F + (∂θ/∂q)ᵀ T`.
+
+use nalgebra::{DMatrix, DVector, Vector3};
+
+use crate::marker::MarkerKinematics;
+
+/// Result of evaluating a constraint with `rows` equations g(q, t) = 0 between markers 0 and 1.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ConstraintEval {
+    /// Residual g (rows) in the unit of each row (m for positions, dimensionless for angles).
+    pub residual: DVector<f64>,
+    /// ∂g/∂p_k (rows × 3) for marker k = 0, 1.
+    pub d_position: [DMatrix<f64>; 2],
+    /// ∂g/∂θ_k (rows × 3) for marker k = 0, 1 (global small rotation).
+    pub d_rotation: [DMatrix<f64>; 2],
+    /// Velocity-product part of g̈: g̈ = Σ_k (∂g/∂p_k) p̈_k + (∂g/∂θ_k) ω̇_k + `convective`
+    /// (rows; uses the marker velocities only, not their convective accelerations).
+    pub convective: DVector<f64>,
+    /// Explicit time derivative ∂g/∂t (rows; zero for scleronomic joints).
+    pub time_derivative: DVector<f64>,
+}
+
+impl ConstraintEval {
+    /// Zeroed evaluation buffers for `rows` equations.
+    pub fn zeros(rows: usize) -> ConstraintEval {
+        ConstraintEval {
+            residual: DVector::zeros(rows),
+            d_position: [DMatrix::zeros(rows, 3), DMatrix::zeros(rows, 3)],
+            d_rotation: [DMatrix::zeros(rows, 3), DMatrix::zeros(rows, 3)],
+            convective: DVector::zeros(rows),
+            time_derivative: DVector::zeros(rows),
+        }
+    }
+}
+
+/// An index-3 constraint between two markers (marker 0 may be the ground).
+pub trait Constraint: Send + Sync {
+    /// Number of equations.
+    fn rows(&self) -> usize;
+    /// Characteristic magnitude of each row's residual (m for a position row, 1 for an
+    /// angle row) used to scale Newton's constraint rows and its convergence test.
+    fn row_scale(&self, row: usize) -> f64;
+    /// Evaluate at time `t` \[s\] with the markers' kinematics; `out` has `rows()` rows.
+    fn evaluate(&self, t: f64, markers: [&MarkerKinematics; 2], out: &mut ConstraintEval);
+}
+
+/// Result of evaluating a load acting on `n` markers: a global force and torque per marker and
+/// their derivatives with respect to the marker states (for Newton's iteration matrix).
+#[derive(Debug, Clone, PartialEq)]
+pub struct LoadEval {
+    /// Force F_k on marker k \[N\], global.
+    pub force: Vec<Vector3<f64>>,
+    /// Torque T_k on marker k \[N·m\], global.
+    pub torque: Vec<Vector3<f64>>,
+    /// ∂[F_k; T_k]/∂[p_l; θ_l] as a (6n × 6n) matrix, block (k, l) at rows 6k.., columns 6l..
+    /// \[N/m, N/rad, N·m/m, N·m/rad\].
+    pub d_pose: DMatrix<f64>,
+    /// ∂[F_k; T_k]/∂[ṗ_l; ω_l] (6n × 6n) \[N·s/m, …\].
+    pub d_twist: DMatrix<f64>,
+    /// Potential energy of the load \[J\] if it is conservative (springs), else 0.
+    pub potential: f64,
+}
+
+impl LoadEval {
+    /// Zeroed buffers for a load on `n` markers.
+    pub fn zeros(n: usize) -> LoadEval {
+        LoadEval {
+            force: vec![Vector3::zeros(); n],
+            torque: vec![Vector3::zeros(); n],
+            d_pose: DMatrix::zeros(6 * n, 6 * n),
+            d_twist: DMatrix::zeros(6 * n, 6 * n),
+            potential: 0.0,
+        }
+    }
+}
+
+/// A load applied at one or two markers.
+pub trait Load: Send + Sync {
+    /// Number of markers it acts on (1 or 2).
+    fn markers(&self) -> usize;
+    /// Whether the load depends on the marker states (false: `d_pose`, `d_twist` stay zero and
+    /// the system skips the tangent).
+    fn state_dependent(&self) -> bool;
+    /// Evaluate at time `t` \[s\]; `out` was made by `LoadEval::zeros(self.markers())` and is
+    /// fully overwritten.
+    fn evaluate(&self, t: f64, markers: &[&MarkerKinematics], out: &mut LoadEval);
+}

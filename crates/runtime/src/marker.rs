@@ -1,0 +1,80 @@
+//! Markers: points with an attached frame on a body (or on the ground), and their kinematics.
+//!
+//! A joint or a force never sees a body's coordinates: it sees the [`MarkerKinematics`] of its
+//! markers — global position, orientation, velocity, angular velocity and the convective parts of
+//! the accelerations — and returns derivatives with respect to the marker's position p and its
+//! global small rotation θ (δR = θ~ R). The system chains those with the body's marker
+//! Jacobians ∂p/∂q and ∂θ/∂q ([`MarkerJacobian`]), which only the body knows.
+
+use nalgebra::{DMatrix, Matrix3, Vector3};
+
+/// Where a marker sits on its body, as the scene names it.
+#[derive(Debug, Clone, PartialEq)]
+pub enum MarkerSpec {
+    /// A point fixed in the body frame (m, body coordinates) with a frame rotated by
+    /// `orientation` (marker → body) relative to the body frame.
+    Frame {
+        /// Point in body coordinates \[m\].
+        point: Vector3<f64>,
+        /// Marker axes in body coordinates (columns), orthonormal.
+        orientation: Matrix3<f64>,
+    },
+    /// Mesh node `index` (0-based row of `/mesh/nodes`) of a flexible body; its frame is the body
+    /// frame (a solid node carries no rotation).
+    Node(usize),
+    /// Interface `name` of a flexible body file (node set with weights; rigid = RBE2-like or
+    /// averaged = RBE3-like as stored, THEORY §5.4).
+    Interface(String),
+}
+
+/// Kinematic state of one marker at (q, q̇), all global, SI units.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MarkerKinematics {
+    /// Position p \[m\].
+    pub position: Vector3<f64>,
+    /// Orientation R (marker axes → global, columns are the marker axes).
+    pub rotation: Matrix3<f64>,
+    /// Velocity ṗ \[m/s\].
+    pub velocity: Vector3<f64>,
+    /// Angular velocity ω of the marker frame \[rad/s\].
+    pub angular_velocity: Vector3<f64>,
+    /// Convective acceleration γ_p = p̈ − (∂p/∂q) q̈ \[m/s²\].
+    pub acceleration_convective: Vector3<f64>,
+    /// Convective angular acceleration γ_θ = ω̇ − (∂θ/∂q) q̈ \[rad/s²\].
+    pub angular_acceleration_convective: Vector3<f64>,
+}
+
+impl MarkerKinematics {
+    /// A marker at rest at `position` with orientation `rotation` (ground markers).
+    pub fn at_rest(position: Vector3<f64>, rotation: Matrix3<f64>) -> MarkerKinematics {
+        MarkerKinematics {
+            position,
+            rotation,
+            velocity: Vector3::zeros(),
+            angular_velocity: Vector3::zeros(),
+            acceleration_convective: Vector3::zeros(),
+            angular_acceleration_convective: Vector3::zeros(),
+        }
+    }
+}
+
+/// Jacobians of a marker with respect to its body's coordinates q (n_body columns):
+/// δp = `position` δq, δθ = `rotation` δq (global small rotation, δR = δθ~ R), so
+/// ṗ = `position` q̇ and ω = `rotation` q̇.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MarkerJacobian {
+    /// ∂p/∂q (3 × n_body) \[m per unit coordinate\].
+    pub position: DMatrix<f64>,
+    /// ∂θ/∂q (3 × n_body) \[rad per unit coordinate\].
+    pub rotation: DMatrix<f64>,
+}
+
+impl MarkerJacobian {
+    /// Zero Jacobians for a body with `n` coordinates.
+    pub fn zeros(n: usize) -> MarkerJacobian {
+        MarkerJacobian {
+            position: DMatrix::zeros(3, n),
+            rotation: DMatrix::zeros(3, n),
+        }
+    }
+}

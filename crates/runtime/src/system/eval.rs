@@ -1,0 +1,333 @@
+//! Global evaluations of a [`System`]: mass, forces, scaled constraints, Newton tangents,
+//! marker kinematics, reactions, energy and momentum.
+
+use nalgebra::{DMatrix, DVector, Vector3};
+
+use super::{MarkerRef, System};
+use crate::formulation::BodyConstraintEval;
+use crate::interaction::{ConstraintEval, LoadEval};
+use crate::marker::{MarkerJacobian, MarkerKinematics};
+
+/// Scaled constraints of the whole system: body-internal rows first, then each joint's rows.
+#[derive(Debug, Clone)]
+pub struct ConstraintSet {
+    /// g̃ = g / s (rows), dimensionless.
+    pub residual: DVector<f64>,
+    /// J̃ = ∂g̃/∂q (rows × n).
+    pub jacobian: DMatrix<f64>,
+    /// g̃̈ − J̃ q̈ (rows): velocity products, marker convective terms and ∂²g̃/∂t² parts.
+    pub convective: DVector<f64>,
+    /// Row scale s of each row.
+    pub scale: DVector<f64>,
+}
+
+/// Energies of the system \[J\].
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Energy {
+    /// Kinetic energy.
+    pub kinetic: f64,
+    /// Elastic strain energy of the flexible bodies.
+    pub elastic: f64,
+    /// Potential of gravity.
+    pub gravity: f64,
+    /// Potential energy of the springs.
+    pub springs: f64,
+}
+
+impl Energy {
+    /// Sum of all parts.
+    pub fn total(&self) -> f64 {
+        self.kinetic + self.elastic + self.gravity + self.springs
+    }
+}
+
+/// Kinematics and Jacobian of one marker (the Jacobian has the owning body's columns; ground
+/// markers have none).
+pub(crate) struct MarkerEval {
+    pub kin: MarkerKinematics,
+    pub jac: MarkerJacobian,
+    pub body: Option<usize>,
+}
+
+impl System {
+    /// Number of constraint rows (body-internal + joints).
+    pub fn n_constraints(&self) -> usize {
+        self.bodies.iter().map(|b| b.n_constraints()).sum::<usize>()
+            + self.joints.iter().map(|j| j.constraint.rows()).sum::<usize>()
+    }
+
+    /// Initial coordinates and velocities of all bodies.
+    pub fn initial_state(&self) -> (DVector<f64>, DVector<f64>) {
+        let mut q = DVector::zeros(self.n);
+        let mut v = DVector::zeros(self.n);
+        for (b, &o) in self.bodies.iter().zip(&self.offsets) {
+            let (qb, vb) = b.initial_state();
+            q.rows_mut(o, qb.len()).copy_from(&qb);
+            v.rows_mut(o, vb.len()).copy_from(&vb);
+        }
+        (q, v)
+    }
+
+    /// Characteristic magnitude of each coordinate (for Newton's convergence test).
+    pub fn coordinate_scales(&self) -> DVector<f64> {
+        let mut s = DVector::zeros(self.n);
+        for (b, &o) in self.bodies.iter().zip(&self.offsets) {
+            let sb = b.coordinate_scales();
+            s.rows_mut(o, sb.len()).copy_from(&sb);
+        }
+        s
+    }
+
+    fn range(&self, i: usize) -> std::ops::Range<usize> {
+        let o = self.offsets[i];
+        o..o + self.bodies[i].n_coordinates()
+    }
+
+    /// Kinematics of a marker at (q, q̇).
+    pub(crate) fn marker_eval(&self, m: &MarkerRef, q: &[f64], v: &[f64]) -> MarkerEval {
+        match m {
+            MarkerRef::Ground(k) => MarkerEval {
+                kin: (**k).clone(),
+                jac: MarkerJacobian::zeros(0),
+                body: None,
+            },
+            MarkerRef::Body { body, marker } => {
+                let r = self.range(*body);
+                let mut kin = MarkerKinematics::at_rest(Vector3::zeros(), nalgebra::Matrix3::identity());
+                let mut jac = MarkerJacobian::zeros(r.len());
+                self.bodies[*body].marker(*marker, &q[r.clone()], &v[r], &mut kin, &mut jac);
+                MarkerEval {
+                    kin,
+                    jac,
+                    body: Some(*body),
+                }
+            }
+        }
+    }
+
+    /// Global kinematics of a marker at (q, q̇).
+    pub fn marker_kinematics(&self, m: &MarkerRef, q: &[f64], v: &[f64]) -> MarkerKinematics {
+        self.marker_eval(m, q, v).kin
+    }
+
+    /// Sets `out` (n×n) to the mass matrix M(q).
+    pub fn mass(&self, q: &[f64], out: &mut DMatrix<f64>) {
+        out.fill(0.0);
+        for (i, b) in self.bodies.iter().enumerate() {
+            let r = self.range(i);
+            let nb = r.len();
+            let mut mb = DMatrix::zeros(nb, nb);
+            b.mass(&q[r.clone()], &mut mb);
+            out.view_mut((r.start, r.start), (nb, nb)).copy_from(&mb);
+        }
+    }
+
+    /// Sets `out` (n) to the generalized forces f(t, q, q̇) of bodies and loads.
+    pub fn forces(&self, t: f64, q: &[f64], v: &[f64], out: &mut [f64]) {
+        out.fill(0.0);
+        for (i, b) in self.bodies.iter().enumerate() {
+            let r = self.range(i);
+            b.forces(&q[r.clone()], &v[r.clone()], &self.gravity, &mut out[r]);
+        }
+        for l in &self.loads {
+            let evals: Vec<MarkerEval> = l.markers.iter().map(|m| self.marker_eval(m, q, v)).collect();
+            let kins: Vec<&MarkerKinematics> = evals.iter().map(|e| &e.kin).collect();
+            let mut le = LoadEval::zeros(l.load.markers());
+            l.load.evaluate(t, &kins, &mut le);
+            for (k, e) in evals.iter().enumerate() {
+                if let Some(b) = e.body {
+                    let o = self.offsets[b];
+                    let qf = e.jac.position.tr_mul(&le.force[k]) + e.jac.rotation.tr_mul(&le.torque[k]);
+                    for (j, x) in qf.iter().enumerate() {
+                        out[o + j] += x;
+                    }
+                }
+            }
+        }
+    }
+
+    /// Scaled constraints at (t, q, q̇).
+    pub fn constraints(&self, t: f64, q: &[f64], v: &[f64]) -> ConstraintSet {
+        let rows = self.n_constraints();
+        let mut set = ConstraintSet {
+            residual: DVector::zeros(rows),
+            jacobian: DMatrix::zeros(rows, self.n),
+            convective: DVector::zeros(rows),
+            scale: DVector::from_element(rows, 1.0),
+        };
+        let mut row = 0;
+        for (i, b) in self.bodies.iter().enumerate() {
+            let nc = b.n_constraints();
+            if nc == 0 {
+                continue;
+            }
+            let r = self.range(i);
+            let mut e = BodyConstraintEval {
+                residual: DVector::zeros(nc),
+                jacobian: DMatrix::zeros(nc, r.len()),
+                convective: DVector::zeros(nc),
+            };
+            b.constraints(&q[r.clone()], &v[r.clone()], &mut e);
+            set.residual.rows_mut(row, nc).copy_from(&e.residual);
+            set.convective.rows_mut(row, nc).copy_from(&e.convective);
+            set.jacobian
+                .view_mut((row, r.start), (nc, r.len()))
+                .copy_from(&e.jacobian);
+            row += nc;
+        }
+        for j in &self.joints {
+            let nr = j.constraint.rows();
+            let m0 = self.marker_eval(&j.markers[0], q, v);
+            let m1 = self.marker_eval(&j.markers[1], q, v);
+            let mut e = ConstraintEval::zeros(nr);
+            j.constraint.evaluate(t, [&m0.kin, &m1.kin], &mut e);
+            for k in 0..nr {
+                let s = j.constraint.row_scale(k);
+                set.scale[row + k] = s;
+                set.residual[row + k] = e.residual[k] / s;
+                let mut conv = e.convective[k];
+                for (side, m) in [&m0, &m1].into_iter().enumerate() {
+                    let dp = e.d_position[side].row(k);
+                    let dr = e.d_rotation[side].row(k);
+                    conv += (dp * m.kin.acceleration_convective)[0]
+                        + (dr * m.kin.angular_acceleration_convective)[0];
+                    if let Some(b) = m.body {
+                        let o = self.offsets[b];
+                        let jr = dp * &m.jac.position + dr * &m.jac.rotation;
+                        for (c, x) in jr.iter().enumerate() {
+                            set.jacobian[(row + k, o + c)] += x / s;
+                        }
+                    }
+                }
+                set.convective[row + k] = conv / s;
+            }
+            row += nr;
+        }
+        set
+    }
+
+    /// Adds the Newton tangent pieces: `stiffness += ∂(−f)/∂q`, `damping += −∂f/∂q̇` (analytic:
+    /// elastic, damping and gyroscopic terms of the bodies; loads with their marker Jacobians and
+    /// the geometric term of the marker Jacobians).
+    pub fn tangent(&self, t: f64, q: &[f64], v: &[f64], stiffness: &mut DMatrix<f64>, damping: &mut DMatrix<f64>) {
+        for (i, b) in self.bodies.iter().enumerate() {
+            let r = self.range(i);
+            let nb = r.len();
+            let mut kb = DMatrix::zeros(nb, nb);
+            let mut cb = DMatrix::zeros(nb, nb);
+            b.tangent(&q[r.clone()], &v[r.clone()], &mut kb, &mut cb);
+            let mut ks = stiffness.view_mut((r.start, r.start), (nb, nb));
+            ks += &kb;
+            let mut cs = damping.view_mut((r.start, r.start), (nb, nb));
+            cs += &cb;
+        }
+        for l in &self.loads {
+            let evals: Vec<MarkerEval> = l.markers.iter().map(|m| self.marker_eval(m, q, v)).collect();
+            let kins: Vec<&MarkerKinematics> = evals.iter().map(|e| &e.kin).collect();
+            let mut le = LoadEval::zeros(l.load.markers());
+            l.load.evaluate(t, &kins, &mut le);
+            for (k, ek) in evals.iter().enumerate() {
+                let Some(bk) = ek.body else { continue };
+                let ok = self.offsets[bk];
+                // geometric part: ∂(Jᵀ F)/∂q at fixed F, T
+                let rk = self.range(bk);
+                let mut geo = DMatrix::zeros(rk.len(), rk.len());
+                if let crate::system::MarkerRef::Body { marker, .. } = &l.markers[k] {
+                    self.bodies[bk].marker_load_tangent(
+                        *marker,
+                        &q[rk.clone()],
+                        &le.force[k],
+                        &le.torque[k],
+                        &mut geo,
+                    );
+                }
+                let mut ks = stiffness.view_mut((ok, ok), (rk.len(), rk.len()));
+                ks -= &geo;
+                if !l.load.state_dependent() {
+                    continue;
+                }
+                let jk = stack(&ek.jac);
+                for (m, em) in evals.iter().enumerate() {
+                    let Some(bm) = em.body else { continue };
+                    let om = self.offsets[bm];
+                    let jm = stack(&em.jac);
+                    let dp = le.d_pose.view((6 * k, 6 * m), (6, 6));
+                    let dt = le.d_twist.view((6 * k, 6 * m), (6, 6));
+                    let kk = jk.transpose() * dp * &jm;
+                    let cc = jk.transpose() * dt * &jm;
+                    let mut ks = stiffness.view_mut((ok, om), (kk.nrows(), kk.ncols()));
+                    ks -= &kk;
+                    let mut cs = damping.view_mut((ok, om), (cc.nrows(), cc.ncols()));
+                    cs -= &cc;
+                }
+            }
+        }
+    }
+
+    /// Reaction of joint `j` on its marker 1 (global force \[N\] and torque \[N·m\]) for the scaled
+    /// multipliers `lambda_scaled` of that joint's rows (body equations M q̈ = f − J̃ᵀ λ̃).
+    pub fn reaction(&self, j: usize, t: f64, q: &[f64], v: &[f64], lambda_scaled: &[f64]) -> (Vector3<f64>, Vector3<f64>) {
+        let joint = &self.joints[j];
+        let nr = joint.constraint.rows();
+        let m0 = self.marker_eval(&joint.markers[0], q, v);
+        let m1 = self.marker_eval(&joint.markers[1], q, v);
+        let mut e = ConstraintEval::zeros(nr);
+        joint.constraint.evaluate(t, [&m0.kin, &m1.kin], &mut e);
+        let mut f = Vector3::zeros();
+        let mut tq = Vector3::zeros();
+        for k in 0..nr {
+            let lam = lambda_scaled[k] / joint.constraint.row_scale(k);
+            f -= e.d_position[1].row(k).transpose() * lam;
+            tq -= e.d_rotation[1].row(k).transpose() * lam;
+        }
+        (f, tq)
+    }
+
+    /// First constraint row of joint `j` in the constraint vector.
+    pub fn joint_row(&self, j: usize) -> usize {
+        self.bodies.iter().map(|b| b.n_constraints()).sum::<usize>()
+            + self.joints[..j].iter().map(|x| x.constraint.rows()).sum::<usize>()
+    }
+
+    /// Energies at (t, q, q̇).
+    pub fn energy(&self, t: f64, q: &[f64], v: &[f64]) -> Energy {
+        let mut e = Energy::default();
+        for (i, b) in self.bodies.iter().enumerate() {
+            let r = self.range(i);
+            let be = b.energy(&q[r.clone()], &v[r], &self.gravity);
+            e.kinetic += be.kinetic;
+            e.elastic += be.elastic;
+            e.gravity += be.gravity;
+        }
+        for l in &self.loads {
+            let evals: Vec<MarkerEval> = l.markers.iter().map(|m| self.marker_eval(m, q, v)).collect();
+            let kins: Vec<&MarkerKinematics> = evals.iter().map(|e| &e.kin).collect();
+            let mut le = LoadEval::zeros(l.load.markers());
+            l.load.evaluate(t, &kins, &mut le);
+            e.springs += le.potential;
+        }
+        e
+    }
+
+    /// Total linear \[N·s\] and angular momentum about the origin \[N·m·s\].
+    pub fn momentum(&self, q: &[f64], v: &[f64]) -> (Vector3<f64>, Vector3<f64>) {
+        let mut p = Vector3::zeros();
+        let mut h = Vector3::zeros();
+        for (i, b) in self.bodies.iter().enumerate() {
+            let r = self.range(i);
+            let (pb, hb) = b.momentum(&q[r.clone()], &v[r]);
+            p += pb;
+            h += hb;
+        }
+        (p, h)
+    }
+}
+
+/// [∂p/∂q; ∂θ/∂q] (6 × n_body).
+fn stack(j: &MarkerJacobian) -> DMatrix<f64> {
+    let n = j.position.ncols();
+    let mut s = DMatrix::zeros(6, n);
+    s.rows_mut(0, 3).copy_from(&j.position);
+    s.rows_mut(3, 3).copy_from(&j.rotation);
+    s
+}

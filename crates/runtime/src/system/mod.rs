@@ -1,0 +1,187 @@
+//! The multibody system: bodies stacked block-diagonally, markers, joints (constraint rows)
+//! and loads, evaluated as the global quantities of the unified EOM
+//! `M(q) q̈ = f(t, q, q̇) − J̃ᵀ λ̃`, `g̃(q, t) = 0`.
+//!
+//! Constraint rows are scaled by their characteristic magnitude (`g̃ = g / s`, THEORY §12.4), so
+//! every row is dimensionless and O(1); λ̃ = s λ then carries force units times s.
+
+mod eval;
+
+use nalgebra::{Matrix3, Vector3};
+
+use crate::error::RuntimeError;
+use crate::formulation::Formulation;
+use crate::interaction::{Constraint, Load};
+use crate::marker::{MarkerKinematics, MarkerSpec};
+
+pub use eval::{ConstraintSet, Energy};
+
+/// A marker of the system: fixed in the ground, or marker `marker` of body `body`.
+#[derive(Debug, Clone, PartialEq)]
+pub enum MarkerRef {
+    /// A ground marker with constant kinematics.
+    Ground(Box<MarkerKinematics>),
+    /// Marker index `marker` on body index `body`.
+    Body {
+        /// Body index.
+        body: usize,
+        /// Marker index on that body.
+        marker: usize,
+    },
+}
+
+impl MarkerRef {
+    /// A ground marker at `position` \[m\] with orientation `rotation`.
+    pub fn ground(position: Vector3<f64>, rotation: Matrix3<f64>) -> MarkerRef {
+        MarkerRef::Ground(Box::new(MarkerKinematics::at_rest(position, rotation)))
+    }
+}
+
+/// A named joint: a constraint between two markers.
+pub struct JointEntry {
+    /// Name (for outputs and messages).
+    pub name: String,
+    /// The constraint equations.
+    pub constraint: Box<dyn Constraint>,
+    /// Markers 0 and 1.
+    pub markers: [MarkerRef; 2],
+}
+
+/// A named load on one or two markers.
+pub struct LoadEntry {
+    /// Name (for messages).
+    pub name: String,
+    /// The load.
+    pub load: Box<dyn Load>,
+    /// Its markers (as many as `load.markers()`).
+    pub markers: Vec<MarkerRef>,
+}
+
+/// Bodies, joints, loads and gravity.
+pub struct System {
+    bodies: Vec<Box<dyn Formulation>>,
+    offsets: Vec<usize>,
+    n: usize,
+    joints: Vec<JointEntry>,
+    loads: Vec<LoadEntry>,
+    gravity: Vector3<f64>,
+}
+
+impl Default for System {
+    fn default() -> Self {
+        System::new()
+    }
+}
+
+impl System {
+    /// An empty system without gravity.
+    pub fn new() -> System {
+        System {
+            bodies: Vec::new(),
+            offsets: Vec::new(),
+            n: 0,
+            joints: Vec::new(),
+            loads: Vec::new(),
+            gravity: Vector3::zeros(),
+        }
+    }
+
+    /// Sets the gravitational acceleration \[m/s²\], global.
+    pub fn set_gravity(&mut self, g: Vector3<f64>) {
+        self.gravity = g;
+    }
+
+    /// Gravitational acceleration \[m/s²\].
+    pub fn gravity(&self) -> Vector3<f64> {
+        self.gravity
+    }
+
+    /// Adds a body; returns its index. Body names must be unique.
+    pub fn add_body(&mut self, body: Box<dyn Formulation>) -> Result<usize, RuntimeError> {
+        if self.bodies.iter().any(|b| b.name() == body.name()) {
+            return Err(RuntimeError::System(format!(
+                "two bodies are named '{}'",
+                body.name()
+            )));
+        }
+        self.offsets.push(self.n);
+        self.n += body.n_coordinates();
+        self.bodies.push(body);
+        Ok(self.bodies.len() - 1)
+    }
+
+    /// Adds a marker on body `body` and returns its reference.
+    pub fn add_marker(&mut self, body: usize, spec: &MarkerSpec) -> Result<MarkerRef, RuntimeError> {
+        let marker = self.bodies[body].add_marker(spec)?;
+        Ok(MarkerRef::Body { body, marker })
+    }
+
+    /// Adds a joint; returns its index.
+    pub fn add_joint(&mut self, joint: JointEntry) -> Result<usize, RuntimeError> {
+        if let [MarkerRef::Ground(_), MarkerRef::Ground(_)] = &joint.markers {
+            return Err(RuntimeError::System(format!(
+                "joint '{}' connects the ground with the ground",
+                joint.name
+            )));
+        }
+        self.joints.push(joint);
+        Ok(self.joints.len() - 1)
+    }
+
+    /// Adds a load; returns its index.
+    pub fn add_load(&mut self, load: LoadEntry) -> Result<usize, RuntimeError> {
+        if load.markers.len() != load.load.markers() {
+            return Err(RuntimeError::System(format!(
+                "load '{}' needs {} markers, {} given",
+                load.name,
+                load.load.markers(),
+                load.markers.len()
+            )));
+        }
+        self.loads.push(load);
+        Ok(self.loads.len() - 1)
+    }
+
+    /// Number of coordinates n.
+    pub fn n_coordinates(&self) -> usize {
+        self.n
+    }
+
+    /// The bodies, in the order added.
+    pub fn bodies(&self) -> &[Box<dyn Formulation>] {
+        &self.bodies
+    }
+
+    /// Index of body `name`.
+    pub fn body_index(&self, name: &str) -> Option<usize> {
+        self.bodies.iter().position(|b| b.name() == name)
+    }
+
+    /// First coordinate of body `i` in q.
+    pub fn offset(&self, i: usize) -> usize {
+        self.offsets[i]
+    }
+
+    /// The joints, in the order added.
+    pub fn joints(&self) -> &[JointEntry] {
+        &self.joints
+    }
+
+    /// Index of joint `name`.
+    pub fn joint_index(&self, name: &str) -> Option<usize> {
+        self.joints.iter().position(|j| j.name == name)
+    }
+
+    /// The loads.
+    pub fn loads(&self) -> &[LoadEntry] {
+        &self.loads
+    }
+
+    /// Body owning coordinate `k` of q.
+    pub fn body_of_coordinate(&self, k: usize) -> usize {
+        self.offsets
+            .iter()
+            .rposition(|&o| o <= k)
+            .unwrap_or(0)
+    }
+}
