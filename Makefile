@@ -31,13 +31,15 @@ deps: sysdeps pydeps
 build: sysdeps
 	$(CARGO) build --release --workspace --bins
 
-## Reduce the bundled mesh to a body file (the simulate step joins when the runtime lands).
+## Reduce the bundled mesh to body files and simulate the bundled flexible pendulum.
 demo: deps build
 	mkdir -p out
 	$(BIN)/reduce data/meshes/block_tet10.msh -o out/block.h5 --modes 12 --material steel
 	$(BIN)/reduce data/meshes/block_tet10.msh -o out/block_clamped.h5 --modes 10 --fix left
 	$(BIN)/reduce data/meshes/block_tet10.msh -o out/block_cb.h5 --basis cb --interface left --interface right:rbe3 --modes 8 --stress-modes
 	$(PY) -c "import h5py; f=h5py.File('out/block.h5'); print('out/block.h5:', dict(f.attrs)['format'], 'modes', f['modes/basis'].shape)"
+	$(BIN)/reduce data/meshes/block_tet10.msh -o out/pendulum.h5 --basis cb --interface left --modes 32
+	$(BIN)/simulate data/scenes/pendulum.toml -o out/pendulum.results.h5 --csv out/pendulum-csv
 
 ## All tests, release profile (heavy numerics). Python references are required here.
 test: deps lint

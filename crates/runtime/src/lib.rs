@@ -10,5 +10,8 @@ pub mod marker;
 pub mod rotation;
 
 pub use error::RuntimeError;
-pub mod system;
 pub mod integrator;
+pub mod load;
+pub mod run;
+pub mod scene;
+pub mod system;

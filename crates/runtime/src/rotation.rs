@@ -195,12 +195,20 @@ mod tests {
 
     #[test]
     fn left_tangent_derivative_matches_finite_difference() {
-        for phi in [Vector3::new(0.3, -1.2, 0.7), Vector3::new(2e-3, 1e-3, -4e-3)] {
+        for phi in [
+            Vector3::new(0.3, -1.2, 0.7),
+            Vector3::new(2e-3, 1e-3, -4e-3),
+        ] {
             let d = Vector3::new(0.2, 0.1, -0.3);
             let h = 1e-6;
-            let fd = (exp_left_tangent(&(phi + d * h)) - exp_left_tangent(&(phi - d * h))) / (2.0 * h);
+            let fd =
+                (exp_left_tangent(&(phi + d * h)) - exp_left_tangent(&(phi - d * h))) / (2.0 * h);
             let an = exp_left_tangent_derivative(&phi, &d);
-            assert!((fd - an).norm() < 1e-8 * an.norm().max(1e-3), "{phi}: {}", (fd - an).norm());
+            assert!(
+                (fd - an).norm() < 1e-8 * an.norm().max(1e-3),
+                "{phi}: {}",
+                (fd - an).norm()
+            );
         }
     }
 

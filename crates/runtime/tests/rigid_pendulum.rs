@@ -12,6 +12,9 @@ use nalgebra::{Matrix3, Vector3};
 const MASS: f64 = 2.0;
 const D: f64 = 0.5;
 const G: f64 = 9.81;
+/// Newton tolerance: tight, so that the energy error measured is the integrator's, not Newton's
+/// (modified Newton stops on the increment; at 1e-12 its residual error adds ≈ 2e-6 here).
+const TOL: f64 = 1e-14;
 
 /// Pendulum hanging along −y, deflected by `angle` about z; returns (system, I about the hinge).
 fn pendulum(angle: f64) -> (System, f64) {
@@ -21,7 +24,14 @@ fn pendulum(angle: f64) -> (System, f64) {
         rotation,
         ..InitialState::default()
     };
-    let body = rigid_body("bob", MASS, Vector3::new(D, 0.0, 0.0), inertia_com, &initial).unwrap();
+    let body = rigid_body(
+        "bob",
+        MASS,
+        Vector3::new(D, 0.0, 0.0),
+        inertia_com,
+        &initial,
+    )
+    .unwrap();
     let mut sys = System::new();
     sys.set_gravity(Vector3::new(0.0, -G, 0.0));
     let b = sys.add_body(Box::new(body)).unwrap();
@@ -51,14 +61,16 @@ fn run(angle: f64, rho: f64, periods: f64, h: f64) -> (Vec<f64>, Vec<f64>, Vec<f
         step: h,
         end_time: periods * t_ref,
         rho_inf: rho,
-        tolerance: 1e-12,
+        tolerance: TOL,
         ..Settings::default()
     };
     let (q, v) = sys.initial_state();
     let mut state = initial_accelerations(&sys, 0.0, q, v).unwrap();
     let mut ga = GeneralizedAlpha::new(settings.clone(), &sys, &state);
     let (mut t, mut x, mut e) = (vec![0.0], vec![state.q[0]], vec![]);
-    let energy = |s: &flexbody_runtime::integrator::State| sys.energy(s.time, s.q.as_slice(), s.v.as_slice()).total();
+    let energy = |s: &flexbody_runtime::integrator::State| {
+        sys.energy(s.time, s.q.as_slice(), s.v.as_slice()).total()
+    };
     e.push(energy(&state));
     // COM x coordinate = r0 + A χ; r0 stays 0: use the body x axis' global x component
     let com_x = |s: &flexbody_runtime::integrator::State| {
@@ -68,10 +80,6 @@ fn run(angle: f64, rho: f64, periods: f64, h: f64) -> (Vec<f64>, Vec<f64>, Vec<f
     x[0] = com_x(&state);
     while state.time < settings.end_time {
         ga.step(&sys, &mut state).unwrap();
-        if std::env::var("DBG").is_ok() && t.len() % 500 == 0 {
-            let c = sys.constraints(state.time, state.q.as_slice(), state.v.as_slice());
-            println!("t {:.3} g {:.2e} lam {:?} a3 {:.3e} stats {:?}", state.time, c.residual.amax(), state.lambda.as_slice(), state.a[3], ga.stats());
-        }
         t.push(state.time);
         x.push(com_x(&state));
         e.push(energy(&state));
@@ -100,17 +108,18 @@ fn small_amplitude_period_matches_theory() {
 
 #[test]
 fn energy_is_conserved_with_rho_one() {
-    let amp = std::env::var("AMP").map(|s| s.parse().unwrap()).unwrap_or(0.5);
-    let (_, _, e, _) = run(amp, 1.0, 10.0, std::env::var("H").map(|s| s.parse().unwrap()).unwrap_or(5e-4));
+    let amp: f64 = 0.5;
+    let (_, _, e, _) = run(amp, 1.0, 10.0, 5e-4);
     let e0 = e[0];
-    let (lo, hi) = e.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| (a.min(x), b.max(x)));
+    let (lo, hi) = e
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| {
+            (a.min(x), b.max(x))
+        });
     // relative to the energy exchanged (the kinetic energy at the bottom = m g d (1 − cos θ0))
     let scale = MASS * G * D * (1.0 - amp.cos());
     let drift = (lo - e0).abs().max((hi - e0).abs()) / scale;
     let end = (e[e.len() - 1] - e0).abs() / scale;
-    for k in (0..e.len()).step_by(e.len() / 20) {
-        println!("  e[{k}] - e0 = {:.3e}", (e[k] - e0) / scale);
-    }
     println!("energy: max deviation {drift:.2e}, at the end {end:.2e} of m g d (1 − cos θ0)");
     assert!(drift < 1e-6, "energy drift {drift:.2e}");
 }

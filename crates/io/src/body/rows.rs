@@ -19,7 +19,10 @@ impl BodyReader {
             if i >= n {
                 return Err(ctx.bad(
                     "/mesh/nodes",
-                    format!("has no node {i}: node indices are 0 … {}", n.saturating_sub(1)),
+                    format!(
+                        "has no node {i}: node indices are 0 … {}",
+                        n.saturating_sub(1)
+                    ),
                 ));
             }
             let a = ds
@@ -54,7 +57,10 @@ impl BodyReader {
             if r + 3 > n_dofs {
                 return Err(ctx.bad(
                     "/modes/basis",
-                    format!("has no rows for node {i}: {n_dofs} rows = {} nodes", n_dofs / 3),
+                    format!(
+                        "has no rows for node {i}: {n_dofs} rows = {} nodes",
+                        n_dofs / 3
+                    ),
                 ));
             }
             let a = ds

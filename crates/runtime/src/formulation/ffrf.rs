@@ -159,7 +159,10 @@ impl FfrfBody {
             return Err(bad(format!("mass {} is not positive", data.inertia.mass)));
         }
         let mass_ff = data.inertia.modal_mass();
-        let damping = data.damping.matrix(&mass_ff, &data.stiffness).map_err(bad)?;
+        let damping = data
+            .damping
+            .matrix(&mass_ff, &data.stiffness)
+            .map_err(bad)?;
         if !initial.modal.is_empty() && initial.modal.len() != m {
             return Err(bad(format!(
                 "{} initial modal coordinates given, the body has {m} modes",
@@ -233,7 +236,13 @@ impl FfrfBody {
         }
     }
 
-    fn quadratic_velocity_only(&self, theta: &Vector4<f64>, d: &Deformed, v: &[f64], out: &mut [f64]) {
+    fn quadratic_velocity_only(
+        &self,
+        theta: &Vector4<f64>,
+        d: &Deformed,
+        v: &[f64],
+        out: &mut [f64],
+    ) {
         let theta_dot = Vector4::new(v[3], v[4], v[5], v[6]);
         self.inertia
             .quadratic_velocity(theta, &theta_dot, d, &v[7..], out);
@@ -304,7 +313,13 @@ impl Formulation for FfrfBody {
         }
     }
 
-    fn tangent(&self, q: &[f64], v: &[f64], stiffness: &mut DMatrix<f64>, damping: &mut DMatrix<f64>) {
+    fn tangent(
+        &self,
+        q: &[f64],
+        v: &[f64],
+        stiffness: &mut DMatrix<f64>,
+        damping: &mut DMatrix<f64>,
+    ) {
         let m = self.n_modes();
         let n = 7 + m;
         let c = split(q);
@@ -387,7 +402,8 @@ impl Formulation for FfrfBody {
                 assert_eq!(data.translation_modes.shape(), (3, m));
                 assert_eq!(data.rotation_modes.shape(), (3, m));
                 let nonzero = |t: &DMatrix<f64>| t.iter().any(|x| *x != 0.0);
-                let translation = nonzero(&data.translation_modes).then_some(data.translation_modes);
+                let translation =
+                    nonzero(&data.translation_modes).then_some(data.translation_modes);
                 let rotation = nonzero(&data.rotation_modes).then_some(data.rotation_modes);
                 Ok(self.add_geom(MarkerGeom {
                     point: data.point,
@@ -452,7 +468,9 @@ impl Formulation for FfrfBody {
                 kin.angular_acceleration_convective =
                     a * (w.cross(&rel) + exp_left_tangent_derivative(&phi, &phi_dot) * phi_dot);
                 let atl = a * tl * t;
-                jac.rotation.view_mut((0, 7), (3, t.ncols())).copy_from(&atl);
+                jac.rotation
+                    .view_mut((0, 7), (3, t.ncols()))
+                    .copy_from(&atl);
             }
             None => {
                 kin.rotation = a * g.orientation;
@@ -552,6 +570,11 @@ impl Formulation for FfrfBody {
             elastic,
             gravity: -gravity.dot(&moment),
         }
+    }
+
+    fn normalize_position(&self, q: &mut [f64]) {
+        let t = Vector4::new(q[3], q[4], q[5], q[6]).normalize();
+        q[3..7].copy_from_slice(t.as_slice());
     }
 
     fn project(&self, q: &mut [f64], v: &mut [f64]) {

@@ -120,7 +120,11 @@ impl ReducedInertia {
     /// The ζ-dependent Grams at modal coordinates ζ (m).
     pub fn deformed(&self, zeta: &[f64]) -> Deformed {
         let m = self.n_modes();
-        assert_eq!(zeta.len(), m, "ReducedInertia: one modal coordinate per mode");
+        assert_eq!(
+            zeta.len(),
+            m,
+            "ReducedInertia: one modal coordinate per mode"
+        );
         let z = DVector::from_column_slice(zeta);
         let first_moment = self.first_moment + &self.phit_psi * &z;
         let mut p_psi = self.combination_psi(zeta);
@@ -148,7 +152,13 @@ impl ReducedInertia {
     }
 
     /// Sets the (7+m)×(7+m) block of `out` at (`at`, `at`) to M(q) = Lᵀ M̄ L (THEORY §5.3).
-    pub fn mass_matrix(&self, theta: &Vector4<f64>, d: &Deformed, out: &mut DMatrix<f64>, at: usize) {
+    pub fn mass_matrix(
+        &self,
+        theta: &Vector4<f64>,
+        d: &Deformed,
+        out: &mut DMatrix<f64>,
+        at: usize,
+    ) {
         let m = self.n_modes();
         let a = ep_rotation(theta);
         let g = ep_g_local(theta);
@@ -255,7 +265,9 @@ impl ReducedInertia {
         for k in 0..4 {
             out[3 + k] += fr[k];
         }
-        let ff = self.phit_psi.tr_mul(&DVector::from_column_slice(gb.as_slice()));
+        let ff = self
+            .phit_psi
+            .tr_mul(&DVector::from_column_slice(gb.as_slice()));
         for (j, f) in ff.iter().enumerate() {
             out[7 + j] += f;
         }
@@ -300,13 +312,19 @@ pub enum ModalDamping {
 
 impl ModalDamping {
     /// The damping matrix (m×m) for the given reduced mass and stiffness.
-    pub fn matrix(&self, mass: &DMatrix<f64>, stiffness: &DMatrix<f64>) -> Result<DMatrix<f64>, String> {
+    pub fn matrix(
+        &self,
+        mass: &DMatrix<f64>,
+        stiffness: &DMatrix<f64>,
+    ) -> Result<DMatrix<f64>, String> {
         let m = mass.nrows();
         match self {
             ModalDamping::None => Ok(DMatrix::zeros(m, m)),
             ModalDamping::Rayleigh { alpha, beta } => {
                 if !(alpha.is_finite() && beta.is_finite() && *alpha >= 0.0 && *beta >= 0.0) {
-                    return Err(format!("Rayleigh damping [{alpha}, {beta}] must be finite and ≥ 0"));
+                    return Err(format!(
+                        "Rayleigh damping [{alpha}, {beta}] must be finite and ≥ 0"
+                    ));
                 }
                 Ok(mass * *alpha + stiffness * *beta)
             }

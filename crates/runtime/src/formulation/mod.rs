@@ -108,6 +108,10 @@ pub trait Formulation: Send + Sync {
     fn modal_coordinates<'a>(&self, q: &'a [f64]) -> &'a [f64];
     /// Energies at (q, q̇).
     fn energy(&self, q: &[f64], v: &[f64], gravity: &Vector3<f64>) -> BodyEnergy;
+    /// Puts the coordinates back on the internal position constraints (the Euler parameters on
+    /// the unit sphere, radially). Used by the stabilized treatment of the internal constraints
+    /// (its position correction is the closed-form GGL multiplier step); default: nothing.
+    fn normalize_position(&self, _q: &mut [f64]) {}
     /// Projects (q, q̇) back onto the body's internal constraints (used by explicit
     /// integrators only; default: nothing to do).
     fn project(&self, _q: &mut [f64], _v: &mut [f64]) {}

@@ -28,7 +28,9 @@ pub fn rigid_body(
     let (lo, hi) = (eig.eigenvalues.min(), eig.eigenvalues.max());
     let triangle = {
         let e = &eig.eigenvalues;
-        e[0] + e[1] >= e[2] * (1.0 - 1e-12) && e[1] + e[2] >= e[0] * (1.0 - 1e-12) && e[0] + e[2] >= e[1] * (1.0 - 1e-12)
+        e[0] + e[1] >= e[2] * (1.0 - 1e-12)
+            && e[1] + e[2] >= e[0] * (1.0 - 1e-12)
+            && e[0] + e[2] >= e[1] * (1.0 - 1e-12)
     };
     if sym > 1e-9 * hi.abs().max(1e-300) || lo.is_nan() || lo <= 0.0 || !triangle {
         return Err(bad(format!(

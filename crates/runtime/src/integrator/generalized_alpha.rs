@@ -11,9 +11,9 @@
 //! factorised matrix across iterations and steps while the contraction is good, and refreshes it
 //! otherwise; a step that still fails is redone as two half steps (recursively).
 
-use nalgebra::{DMatrix, DVector, LU, Dyn};
+use nalgebra::{DMatrix, DVector, Dyn, LU};
 
-use super::{JacobianMode, Settings, State, Stats};
+use super::{InternalConstraints, JacobianMode, Settings, State, Stats};
 use crate::error::RuntimeError;
 use crate::system::System;
 
@@ -75,7 +75,13 @@ impl GeneralizedAlpha {
         self.advance(system, state, h, 0)
     }
 
-    fn advance(&mut self, system: &System, state: &mut State, h: f64, depth: u32) -> Result<(), RuntimeError> {
+    fn advance(
+        &mut self,
+        system: &System,
+        state: &mut State,
+        h: f64,
+        depth: u32,
+    ) -> Result<(), RuntimeError> {
         match self.attempt(system, state, h) {
             Ok((next, aux)) => {
                 *state = next;
@@ -88,7 +94,8 @@ impl GeneralizedAlpha {
                 self.lu = None;
                 if depth >= self.settings.max_halvings {
                     if let Some((k, value, what)) = fail.not_finite {
-                        let b = system.body_of_coordinate(k.min(system.n_coordinates().saturating_sub(1)));
+                        let b = system
+                            .body_of_coordinate(k.min(system.n_coordinates().saturating_sub(1)));
                         let body = system
                             .bodies()
                             .get(b)
@@ -114,7 +121,18 @@ impl GeneralizedAlpha {
         }
     }
 
-    fn iteration_matrix(&self, system: &System, t: f64, q: &DVector<f64>, v: &DVector<f64>, x: &DVector<f64>, h: f64, bp: f64, gp: f64) -> DMatrix<f64> {
+    #[allow(clippy::too_many_arguments)] // the Newton state of one attempt, passed as is
+    fn iteration_matrix(
+        &self,
+        system: &System,
+        t: f64,
+        q: &DVector<f64>,
+        v: &DVector<f64>,
+        x: &DVector<f64>,
+        h: f64,
+        bp: f64,
+        gp: f64,
+    ) -> DMatrix<f64> {
         let n = system.n_coordinates();
         let c = system.constraints(t, q.as_slice(), v.as_slice());
         let nc = c.residual.len();
@@ -152,12 +170,18 @@ impl GeneralizedAlpha {
             }
         };
         s.view_mut((0, 0), (n, n)).copy_from(&s11);
-        s.view_mut((0, n), (n, nc)).copy_from(&c.jacobian.transpose());
+        s.view_mut((0, n), (n, nc))
+            .copy_from(&c.jacobian.transpose());
         s.view_mut((n, 0), (nc, n)).copy_from(&c.jacobian);
         s
     }
 
-    fn attempt(&mut self, system: &System, state: &State, h: f64) -> Result<(State, DVector<f64>), Failure> {
+    fn attempt(
+        &mut self,
+        system: &System,
+        state: &State,
+        h: f64,
+    ) -> Result<(State, DVector<f64>), Failure> {
         let n = system.n_coordinates();
         let (am, af, b, g) = (self.alpha_m, self.alpha_f, self.beta, self.gamma);
         let c1 = (&state.a * af - &self.aux * am) / (1.0 - am);
@@ -176,8 +200,21 @@ impl GeneralizedAlpha {
         let mut prev_err = f64::INFINITY;
         let mut m = DMatrix::zeros(n, n);
         let mut f = vec![0.0; n];
+        let stabilized = self.settings.internal_constraints == InternalConstraints::Stabilized;
+        let nb = if stabilized {
+            system.n_body_constraints()
+        } else {
+            0
+        };
+        let position = |x: &DVector<f64>| {
+            let mut q = &qhat + x * (bp * h * h);
+            if stabilized {
+                system.normalize_positions(q.as_mut_slice());
+            }
+            q
+        };
         for it in 0..self.settings.max_iterations {
-            let q = &qhat + &x * (bp * h * h);
+            let q = position(&x);
             let v = &vhat + &x * (gp * h);
             system.mass(q.as_slice(), &mut m);
             system.forces(t1, q.as_slice(), v.as_slice(), &mut f);
@@ -187,10 +224,22 @@ impl GeneralizedAlpha {
             let r1 = &m * &x - DVector::from_column_slice(&f) + c.jacobian.tr_mul(&lam);
             r.rows_mut(0, n).copy_from(&r1);
             r.rows_mut(n, nc).copy_from(&(&c.residual / (bp * h * h)));
+            let jv = c.jacobian.rows(0, nb) * &v;
+            for i in 0..nb {
+                r[n + i] = jv[i] / (gp * h);
+            }
             if let Some(k) = r.iter().position(|z| !z.is_finite()) {
                 return Err(Failure {
                     error: f64::INFINITY,
-                    not_finite: Some((k.min(n.saturating_sub(1)), r[k], if k < n { "the force or mass" } else { "a constraint" })),
+                    not_finite: Some((
+                        k.min(n.saturating_sub(1)),
+                        r[k],
+                        if k < n {
+                            "the force or mass"
+                        } else {
+                            "a constraint"
+                        },
+                    )),
                 });
             }
             if self.lu.is_none() {
@@ -220,11 +269,19 @@ impl GeneralizedAlpha {
             for i in 0..nc {
                 err = err.max(c.residual[i].abs() / tol);
             }
-            if !err.is_finite() {
-                return Err(Failure { error: err, not_finite: None });
+            for i in 0..nb {
+                err = err.max((jv[i] * h).abs() / tol);
             }
-            if err <= 1.0 {
-                let q = &qhat + &x * (bp * h * h);
+            if !err.is_finite() {
+                return Err(Failure {
+                    error: err,
+                    not_finite: None,
+                });
+            }
+            let rate = err / prev_err;
+            let converged = err <= 1.0;
+            if converged {
+                let q = position(&x);
                 let v = &vhat + &x * (gp * h);
                 let cmax = system
                     .constraints(t1, q.as_slice(), v.as_slice())
@@ -243,9 +300,11 @@ impl GeneralizedAlpha {
                     aux,
                 ));
             }
-            let rate = err / prev_err;
             if fresh && it > 1 && rate > 1.0 {
-                return Err(Failure { error: err, not_finite: None });
+                return Err(Failure {
+                    error: err,
+                    not_finite: None,
+                });
             }
             if !fresh && rate > 0.5 {
                 // stale matrix converges too slowly: refresh on the next iteration

@@ -21,6 +21,19 @@ pub enum JacobianMode {
     FiniteDifference,
 }
 
+/// How generalized-α treats the bodies' internal constraints (Euler-parameter norms).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum InternalConstraints {
+    /// Stabilized index 2 (GGL): the velocity rows θᵀθ̇ = 0 carry the multiplier, and the
+    /// positions are put back on |θ| = 1 by the closed-form multiplier step (radial). Stable for
+    /// every ρ∞ including 1.
+    #[default]
+    Stabilized,
+    /// Index 3: the position rows |θ|² − 1 = 0, like the joints. Weakly unstable for ρ∞ = 1
+    /// (the trapezoidal rule on index-3 constraints; Cardona & Géradin 1989).
+    Index3,
+}
+
 /// Settings of a run.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Settings {
@@ -40,6 +53,8 @@ pub struct Settings {
     pub max_halvings: u32,
     /// Jacobian mode.
     pub jacobian: JacobianMode,
+    /// Treatment of the bodies' internal constraints.
+    pub internal_constraints: InternalConstraints,
 }
 
 impl Default for Settings {
@@ -53,6 +68,7 @@ impl Default for Settings {
             modified_newton: true,
             max_halvings: 8,
             jacobian: JacobianMode::Analytic,
+            internal_constraints: InternalConstraints::Stabilized,
         }
     }
 }

@@ -35,7 +35,12 @@ impl Rk4 {
         self.stats
     }
 
-    fn acceleration(system: &System, t: f64, q: &DVector<f64>, v: &DVector<f64>) -> Result<(DVector<f64>, DVector<f64>), RuntimeError> {
+    fn acceleration(
+        system: &System,
+        t: f64,
+        q: &DVector<f64>,
+        v: &DVector<f64>,
+    ) -> Result<(DVector<f64>, DVector<f64>), RuntimeError> {
         let n = system.n_coordinates();
         let c = system.constraints(t, q.as_slice(), v.as_slice());
         let nc = c.residual.len();
@@ -43,7 +48,8 @@ impl Rk4 {
         let mut m = DMatrix::zeros(n, n);
         system.mass(q.as_slice(), &mut m);
         s.view_mut((0, 0), (n, n)).copy_from(&m);
-        s.view_mut((0, n), (n, nc)).copy_from(&c.jacobian.transpose());
+        s.view_mut((0, n), (n, nc))
+            .copy_from(&c.jacobian.transpose());
         s.view_mut((n, 0), (nc, n)).copy_from(&c.jacobian);
         let mut f = vec![0.0; n];
         system.forces(t, q.as_slice(), v.as_slice(), &mut f);
@@ -83,7 +89,10 @@ impl Rk4 {
         for (i, b) in system.bodies().iter().enumerate() {
             let o = system.offset(i);
             let nb = b.n_coordinates();
-            b.project(&mut qn.as_mut_slice()[o..o + nb], &mut vn.as_mut_slice()[o..o + nb]);
+            b.project(
+                &mut qn.as_mut_slice()[o..o + nb],
+                &mut vn.as_mut_slice()[o..o + nb],
+            );
         }
         let (an, lam) = Self::acceleration(system, t + h, &qn, &vn)?;
         *state = State {

@@ -21,7 +21,8 @@ pub fn initial_accelerations(
     let mut m = DMatrix::zeros(n, n);
     system.mass(q.as_slice(), &mut m);
     s.view_mut((0, 0), (n, n)).copy_from(&m);
-    s.view_mut((0, n), (n, nc)).copy_from(&c.jacobian.transpose());
+    s.view_mut((0, n), (n, nc))
+        .copy_from(&c.jacobian.transpose());
     s.view_mut((n, 0), (nc, n)).copy_from(&c.jacobian);
     let mut rhs = DVector::zeros(n + nc);
     let mut f = vec![0.0; n];

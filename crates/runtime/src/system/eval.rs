@@ -53,7 +53,24 @@ impl System {
     /// Number of constraint rows (body-internal + joints).
     pub fn n_constraints(&self) -> usize {
         self.bodies.iter().map(|b| b.n_constraints()).sum::<usize>()
-            + self.joints.iter().map(|j| j.constraint.rows()).sum::<usize>()
+            + self
+                .joints
+                .iter()
+                .map(|j| j.constraint.rows())
+                .sum::<usize>()
+    }
+
+    /// Number of body-internal constraint rows (they come first).
+    pub fn n_body_constraints(&self) -> usize {
+        self.bodies.iter().map(|b| b.n_constraints()).sum()
+    }
+
+    /// Applies every body's [`crate::formulation::Formulation::normalize_position`].
+    pub fn normalize_positions(&self, q: &mut [f64]) {
+        for (i, b) in self.bodies.iter().enumerate() {
+            let r = self.range(i);
+            b.normalize_position(&mut q[r]);
+        }
     }
 
     /// Initial coordinates and velocities of all bodies.
@@ -93,7 +110,8 @@ impl System {
             },
             MarkerRef::Body { body, marker } => {
                 let r = self.range(*body);
-                let mut kin = MarkerKinematics::at_rest(Vector3::zeros(), nalgebra::Matrix3::identity());
+                let mut kin =
+                    MarkerKinematics::at_rest(Vector3::zeros(), nalgebra::Matrix3::identity());
                 let mut jac = MarkerJacobian::zeros(r.len());
                 self.bodies[*body].marker(*marker, &q[r.clone()], &v[r], &mut kin, &mut jac);
                 MarkerEval {
@@ -130,14 +148,19 @@ impl System {
             b.forces(&q[r.clone()], &v[r.clone()], &self.gravity, &mut out[r]);
         }
         for l in &self.loads {
-            let evals: Vec<MarkerEval> = l.markers.iter().map(|m| self.marker_eval(m, q, v)).collect();
+            let evals: Vec<MarkerEval> = l
+                .markers
+                .iter()
+                .map(|m| self.marker_eval(m, q, v))
+                .collect();
             let kins: Vec<&MarkerKinematics> = evals.iter().map(|e| &e.kin).collect();
             let mut le = LoadEval::zeros(l.load.markers());
             l.load.evaluate(t, &kins, &mut le);
             for (k, e) in evals.iter().enumerate() {
                 if let Some(b) = e.body {
                     let o = self.offsets[b];
-                    let qf = e.jac.position.tr_mul(&le.force[k]) + e.jac.rotation.tr_mul(&le.torque[k]);
+                    let qf =
+                        e.jac.position.tr_mul(&le.force[k]) + e.jac.rotation.tr_mul(&le.torque[k]);
                     for (j, x) in qf.iter().enumerate() {
                         out[o + j] += x;
                     }
@@ -209,7 +232,14 @@ impl System {
     /// Adds the Newton tangent pieces: `stiffness += ∂(−f)/∂q`, `damping += −∂f/∂q̇` (analytic:
     /// elastic, damping and gyroscopic terms of the bodies; loads with their marker Jacobians and
     /// the geometric term of the marker Jacobians).
-    pub fn tangent(&self, t: f64, q: &[f64], v: &[f64], stiffness: &mut DMatrix<f64>, damping: &mut DMatrix<f64>) {
+    pub fn tangent(
+        &self,
+        t: f64,
+        q: &[f64],
+        v: &[f64],
+        stiffness: &mut DMatrix<f64>,
+        damping: &mut DMatrix<f64>,
+    ) {
         for (i, b) in self.bodies.iter().enumerate() {
             let r = self.range(i);
             let nb = r.len();
@@ -222,7 +252,11 @@ impl System {
             cs += &cb;
         }
         for l in &self.loads {
-            let evals: Vec<MarkerEval> = l.markers.iter().map(|m| self.marker_eval(m, q, v)).collect();
+            let evals: Vec<MarkerEval> = l
+                .markers
+                .iter()
+                .map(|m| self.marker_eval(m, q, v))
+                .collect();
             let kins: Vec<&MarkerKinematics> = evals.iter().map(|e| &e.kin).collect();
             let mut le = LoadEval::zeros(l.load.markers());
             l.load.evaluate(t, &kins, &mut le);
@@ -266,7 +300,14 @@ impl System {
 
     /// Reaction of joint `j` on its marker 1 (global force \[N\] and torque \[N·m\]) for the scaled
     /// multipliers `lambda_scaled` of that joint's rows (body equations M q̈ = f − J̃ᵀ λ̃).
-    pub fn reaction(&self, j: usize, t: f64, q: &[f64], v: &[f64], lambda_scaled: &[f64]) -> (Vector3<f64>, Vector3<f64>) {
+    pub fn reaction(
+        &self,
+        j: usize,
+        t: f64,
+        q: &[f64],
+        v: &[f64],
+        lambda_scaled: &[f64],
+    ) -> (Vector3<f64>, Vector3<f64>) {
         let joint = &self.joints[j];
         let nr = joint.constraint.rows();
         let m0 = self.marker_eval(&joint.markers[0], q, v);
@@ -275,8 +316,8 @@ impl System {
         joint.constraint.evaluate(t, [&m0.kin, &m1.kin], &mut e);
         let mut f = Vector3::zeros();
         let mut tq = Vector3::zeros();
-        for k in 0..nr {
-            let lam = lambda_scaled[k] / joint.constraint.row_scale(k);
+        for (k, l) in lambda_scaled.iter().enumerate().take(nr) {
+            let lam = l / joint.constraint.row_scale(k);
             f -= e.d_position[1].row(k).transpose() * lam;
             tq -= e.d_rotation[1].row(k).transpose() * lam;
         }
@@ -286,7 +327,10 @@ impl System {
     /// First constraint row of joint `j` in the constraint vector.
     pub fn joint_row(&self, j: usize) -> usize {
         self.bodies.iter().map(|b| b.n_constraints()).sum::<usize>()
-            + self.joints[..j].iter().map(|x| x.constraint.rows()).sum::<usize>()
+            + self.joints[..j]
+                .iter()
+                .map(|x| x.constraint.rows())
+                .sum::<usize>()
     }
 
     /// Energies at (t, q, q̇).
@@ -300,7 +344,11 @@ impl System {
             e.gravity += be.gravity;
         }
         for l in &self.loads {
-            let evals: Vec<MarkerEval> = l.markers.iter().map(|m| self.marker_eval(m, q, v)).collect();
+            let evals: Vec<MarkerEval> = l
+                .markers
+                .iter()
+                .map(|m| self.marker_eval(m, q, v))
+                .collect();
             let kins: Vec<&MarkerKinematics> = evals.iter().map(|e| &e.kin).collect();
             let mut le = LoadEval::zeros(l.load.markers());
             l.load.evaluate(t, &kins, &mut le);

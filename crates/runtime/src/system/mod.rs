@@ -111,7 +111,11 @@ impl System {
     }
 
     /// Adds a marker on body `body` and returns its reference.
-    pub fn add_marker(&mut self, body: usize, spec: &MarkerSpec) -> Result<MarkerRef, RuntimeError> {
+    pub fn add_marker(
+        &mut self,
+        body: usize,
+        spec: &MarkerSpec,
+    ) -> Result<MarkerRef, RuntimeError> {
         let marker = self.bodies[body].add_marker(spec)?;
         Ok(MarkerRef::Body { body, marker })
     }
@@ -179,9 +183,6 @@ impl System {
 
     /// Body owning coordinate `k` of q.
     pub fn body_of_coordinate(&self, k: usize) -> usize {
-        self.offsets
-            .iter()
-            .rposition(|&o| o <= k)
-            .unwrap_or(0)
+        self.offsets.iter().rposition(|&o| o <= k).unwrap_or(0)
     }
 }

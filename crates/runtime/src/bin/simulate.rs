@@ -1,0 +1,110 @@
+//! `simulate system.toml [-o results.h5] [--csv DIR]`: runs a scene and writes its outputs.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::Parser;
+use indicatif::{ProgressBar, ProgressStyle};
+
+/// Simulate a mechanism of reduced flexible and rigid bodies described by a scene file.
+#[derive(Parser, Debug)]
+#[command(name = "simulate", version, about)]
+struct Args {
+    /// Scene file (TOML, see docs/scene-format.md).
+    scene: PathBuf,
+    /// Results file (HDF5, see docs/results-format.md); default: <scene>.results.h5 next to the scene.
+    #[arg(short, long)]
+    output: Option<PathBuf>,
+    /// Also write one CSV file per output into this folder.
+    #[arg(long, value_name = "DIR")]
+    csv: Option<PathBuf>,
+    /// No progress bar and no summary.
+    #[arg(short, long)]
+    quiet: bool,
+}
+
+fn main() -> ExitCode {
+    let args = Args::parse();
+    match run(&args) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn run(args: &Args) -> Result<(), String> {
+    let scene = flexbody_io::scene::load_scene(&args.scene).map_err(|e| e.to_string())?;
+    let built = flexbody_runtime::scene::build(&scene).map_err(|e| e.to_string())?;
+    let end = built.settings.end_time;
+    let started = std::time::Instant::now();
+    let bar = ProgressBar::hidden();
+    let mut shown = false;
+    let mut progress = |t: f64| {
+        if args.quiet {
+            return;
+        }
+        if !shown && started.elapsed().as_secs_f64() > 1.0 {
+            bar.set_draw_target(indicatif::ProgressDrawTarget::stderr());
+            bar.set_length(1000);
+            bar.set_style(
+                ProgressStyle::with_template(
+                    "simulate [{bar:40}] {percent:>3}% t = {msg} s, eta {eta}",
+                )
+                .unwrap_or_else(|_| ProgressStyle::default_bar()),
+            );
+            shown = true;
+        }
+        if shown {
+            bar.set_position((1000.0 * t / end) as u64);
+            bar.set_message(format!("{t:.4}"));
+        }
+    };
+    let name = args.scene.display().to_string();
+    let result =
+        flexbody_runtime::run::run(&built, &name, &mut progress).map_err(|e| e.to_string())?;
+    bar.finish_and_clear();
+    let out = args
+        .output
+        .clone()
+        .unwrap_or_else(|| args.scene.with_extension("results.h5"));
+    flexbody_io::results::write_hdf5(&out, &result.recorder, &result.summary)
+        .map_err(|e| e.to_string())?;
+    if let Some(dir) = &args.csv {
+        flexbody_io::results::write_csv(dir, &result.recorder).map_err(|e| e.to_string())?;
+    }
+    if !args.quiet {
+        let s = &result.summary;
+        println!(
+            "simulated {} s with {} in {} steps of {} s",
+            s.simulated_time_s, s.integrator, s.steps, s.step
+        );
+        println!(
+            "  Newton iterations     {} ({:.2} per step), factorisations {}, rejected steps {}",
+            s.newton_iterations,
+            s.newton_iterations as f64 / s.steps.max(1) as f64,
+            result.stats.factorizations,
+            s.rejected_steps
+        );
+        println!(
+            "  wall time             {:.3} s ({:.2} µs per step), real-time factor {:.1}",
+            s.wall_time_s,
+            1e6 * s.wall_time_s / s.steps.max(1) as f64,
+            s.real_time_factor
+        );
+        println!(
+            "  energy drift          {:.3e} (max |E − E0| / max(kinetic + elastic))",
+            s.energy_drift
+        );
+        println!(
+            "  constraint drift      {:.3e} (max scaled |g|)",
+            s.constraint_drift
+        );
+        println!("  results               {}", out.display());
+        if let Some(dir) = &args.csv {
+            println!("  csv                   {}/", dir.display());
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,157 @@
+//! Loading reduced bodies from body files: only `/invariants/ffrf`, `/reduced` and, for markers,
+//! the rows of the nodes they use (never the whole mode basis).
+
+use std::path::{Path, PathBuf};
+
+use flexbody_io::body::BodyReader;
+use nalgebra::{DMatrix, Matrix3, Vector3};
+
+use crate::error::RuntimeError;
+use crate::formulation::{
+    FfrfBody, FfrfData, InitialState, InterfaceMarkerData, MarkerSource, ModalDamping,
+    ReducedInertia,
+};
+
+/// Marker data read on demand from a body file.
+pub struct FileMarkers {
+    path: PathBuf,
+    modes: usize,
+    frame_origin: Vector3<f64>,
+}
+
+impl FileMarkers {
+    fn reader(&self) -> Result<BodyReader, String> {
+        BodyReader::open(&self.path).map_err(|e| e.to_string())
+    }
+}
+
+impl MarkerSource for FileMarkers {
+    fn node(&self, index: usize) -> Result<(Vector3<f64>, DMatrix<f64>), String> {
+        let r = self.reader()?;
+        let idx = u32::try_from(index).map_err(|_| format!("node #{index} is out of range"))?;
+        let x = r.node_coordinates(&[idx]).map_err(|e| e.to_string())?[0];
+        let rows = r.mode_rows(&[idx], self.modes).map_err(|e| e.to_string())?;
+        Ok((
+            Vector3::from(x) - self.frame_origin,
+            DMatrix::from_row_slice(3, self.modes, &rows),
+        ))
+    }
+
+    fn interface(&self, name: &str) -> Result<InterfaceMarkerData, String> {
+        let r = self.reader()?;
+        let names = r.interface_names().map_err(|e| e.to_string())?;
+        if !names.iter().any(|n| n == name) {
+            return Err(format!(
+                "'{name}' is neither a named marker nor an interface of {}; interfaces: {}",
+                self.path.display(),
+                if names.is_empty() {
+                    "none (reduce with --interface NAME)".to_string()
+                } else {
+                    names.join(", ")
+                }
+            ));
+        }
+        let data = r.interface(name).map_err(|e| e.to_string())?;
+        let m = self.modes;
+        let s = Vector3::from(data.reference_point) - self.frame_origin;
+        let xs = r.node_coordinates(&data.nodes).map_err(|e| e.to_string())?;
+        let rows = r.mode_rows(&data.nodes, m).map_err(|e| e.to_string())?;
+        let mut trans = DMatrix::zeros(3, m);
+        let mut b: DMatrix<f64> = DMatrix::zeros(3, m);
+        let mut w_mat = Matrix3::zeros();
+        for (i, (x, w)) in xs.iter().zip(&data.weights).enumerate() {
+            let psi = DMatrix::from_row_slice(3, m, &rows[3 * i * m..3 * (i + 1) * m]);
+            let d = Vector3::from(*x) - self.frame_origin - s;
+            trans += &psi * *w;
+            let dt = crate::rotation::skew(&d);
+            b += dt * &psi * *w;
+            w_mat += (Matrix3::identity() * d.dot(&d) - d * d.transpose()) * *w;
+        }
+        let rot = if b.iter().all(|x| *x == 0.0) {
+            DMatrix::zeros(3, m)
+        } else {
+            let inv = w_mat.try_inverse().ok_or_else(|| {
+                format!("interface '{name}': its nodes are collinear, so it has no rotation; use a node or a spherical joint")
+            })?;
+            DMatrix::from_fn(3, m, |i, j| (0..3).map(|l| inv[(i, l)] * b[(l, j)]).sum())
+        };
+        Ok(InterfaceMarkerData {
+            point: s,
+            translation_modes: trans,
+            rotation_modes: rot,
+        })
+    }
+}
+
+/// What to take from a body file for a reduced FFRF body.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FfrfRequest {
+    /// Number of leading modes to use (`None` = all).
+    pub modes: Option<usize>,
+    /// Damping of the modal coordinates.
+    pub damping: ModalDamping,
+    /// Initial state.
+    pub initial: InitialState,
+}
+
+/// A reduced FFRF body `name` from the body file `path`; reads the invariants and the reduced
+/// stiffness only. Errors name the file and say what to do.
+pub fn load_ffrf_body(
+    path: &Path,
+    name: &str,
+    req: &FfrfRequest,
+) -> Result<FfrfBody, RuntimeError> {
+    let r = BodyReader::open(path)?;
+    let bad = |what: String| RuntimeError::Body {
+        body: name.to_string(),
+        what,
+    };
+    let inv = r.ffrf_invariants()?.ok_or_else(|| {
+        bad(format!(
+            "{} has no /invariants/ffrf; make it with `reduce … --for ffrf`",
+            path.display()
+        ))
+    })?;
+    let reduced = r.reduced()?.ok_or_else(|| {
+        bad(format!(
+            "{} has no /reduced stiffness; make it with `reduce … --for ffrf`",
+            path.display()
+        ))
+    })?;
+    let m = inv.m;
+    let k = req.modes.unwrap_or(m);
+    if k > m {
+        return Err(bad(format!(
+            "modes = {k}, but {} has {m} modes; use modes ≤ {m} or reduce with --modes {k}",
+            path.display()
+        )));
+    }
+    let stiffness = DMatrix::from_fn(k, k, |i, j| {
+        0.5 * (reduced.stiffness[i * m + j] + reduced.stiffness[j * m + i])
+    });
+    let data = FfrfData {
+        inertia: ReducedInertia::from_data(&inv, k),
+        stiffness,
+        damping: req.damping.clone(),
+    };
+    let source = FileMarkers {
+        path: path.to_path_buf(),
+        modes: k,
+        frame_origin: Vector3::from(inv.frame_origin),
+    };
+    FfrfBody::new(name, data, &req.initial, Some(Box::new(source)))
+}
+
+/// Rigid-body mass properties from a body file's invariants: (mass \[kg\], centre of mass in the
+/// body frame \[m\], inertia about the centre of mass \[kg·m²\]).
+pub fn rigid_properties(path: &Path) -> Result<(f64, Vector3<f64>, Matrix3<f64>), RuntimeError> {
+    let r = BodyReader::open(path)?;
+    let inv = r.ffrf_invariants()?.ok_or_else(|| {
+        RuntimeError::System(format!(
+            "{} has no /invariants/ffrf to take mass properties from; make it with `reduce … --for ffrf`",
+            path.display()
+        ))
+    })?;
+    let ri = ReducedInertia::from_data(&inv, 0);
+    Ok((ri.mass, ri.first_moment / ri.mass, ri.inertia_about_com()))
+}

@@ -1,0 +1,190 @@
+//! Running a built scene: integrate, record the outputs on the step grid, and summarise
+//! (steps, Newton iterations, wall time, real-time factor, energy and constraint drift).
+
+use std::time::Instant;
+
+use crate::error::RuntimeError;
+use crate::integrator::{initial_accelerations, GeneralizedAlpha, Rk4, State, Stats};
+use crate::scene::{Built, OutputSource};
+use crate::system::System;
+use flexbody_io::results::{OutputSpec, Recorder, ResultsSpec, RunSummary};
+
+/// Values of one output at a state.
+pub fn evaluate_output(system: &System, src: &OutputSource, s: &State) -> Vec<f64> {
+    let (q, v) = (s.q.as_slice(), s.v.as_slice());
+    match src {
+        OutputSource::Marker {
+            marker,
+            quantity,
+            initial,
+        } => {
+            use flexbody_io::scene::Quantity as Q;
+            let k = system.marker_kinematics(marker, q, v);
+            match quantity {
+                Q::Position => k.position.as_slice().to_vec(),
+                Q::Velocity => k.velocity.as_slice().to_vec(),
+                Q::Displacement => (k.position - initial).as_slice().to_vec(),
+                Q::AngularVelocity => k.angular_velocity.as_slice().to_vec(),
+                Q::Rotation => (0..9).map(|i| k.rotation[(i / 3, i % 3)]).collect(),
+                Q::DisplacementLocal => match marker {
+                    crate::system::MarkerRef::Body { body, marker } => {
+                        let o = system.offset(*body);
+                        let n = system.bodies()[*body].n_coordinates();
+                        system.bodies()[*body]
+                            .marker_local_displacement(*marker, &q[o..o + n])
+                            .as_slice()
+                            .to_vec()
+                    }
+                    crate::system::MarkerRef::Ground(_) => vec![0.0; 3],
+                },
+                _ => Vec::new(),
+            }
+        }
+        OutputSource::Modal(b) => {
+            let o = system.offset(*b);
+            let n = system.bodies()[*b].n_coordinates();
+            system.bodies()[*b].modal_coordinates(&q[o..o + n]).to_vec()
+        }
+        OutputSource::Reaction(j) => {
+            let row = system.joint_row(*j);
+            let rows = system.joints()[*j].constraint.rows();
+            let (f, t) = system.reaction(*j, s.time, q, v, &s.lambda.as_slice()[row..row + rows]);
+            vec![f.x, f.y, f.z, t.x, t.y, t.z]
+        }
+        OutputSource::BodyEnergy(b) => {
+            let o = system.offset(*b);
+            let n = system.bodies()[*b].n_coordinates();
+            let e = system.bodies()[*b].energy(&q[o..o + n], &v[o..o + n], &system.gravity());
+            vec![
+                e.kinetic,
+                e.elastic,
+                e.gravity,
+                0.0,
+                e.kinetic + e.elastic + e.gravity,
+            ]
+        }
+        OutputSource::SystemEnergy => {
+            let e = system.energy(s.time, q, v);
+            vec![e.kinetic, e.elastic, e.gravity, e.springs, e.total()]
+        }
+    }
+}
+
+/// Result of a run.
+pub struct RunResult {
+    /// Recorded outputs.
+    pub recorder: Recorder,
+    /// Summary.
+    pub summary: RunSummary,
+    /// Final state.
+    pub state: State,
+    /// Integrator counters.
+    pub stats: Stats,
+}
+
+enum Stepper {
+    Implicit(GeneralizedAlpha),
+    Explicit(Rk4),
+}
+
+/// Integrates a built scene from its initial state to the end time; `progress` is called after
+/// each step with the time reached.
+pub fn run(
+    built: &Built,
+    scene_name: &str,
+    progress: &mut dyn FnMut(f64),
+) -> Result<RunResult, RuntimeError> {
+    let sys = &built.system;
+    let spec = ResultsSpec {
+        created_by: format!("flexbody simulate {}", env!("CARGO_PKG_VERSION")),
+        scene: scene_name.to_string(),
+        outputs: built
+            .outputs
+            .iter()
+            .map(|o| OutputSpec {
+                name: o.name.clone(),
+                quantity: o.quantity.clone(),
+                at: o.at.clone(),
+                columns: o.columns.clone(),
+                unit: o.unit.clone(),
+            })
+            .collect(),
+    };
+    let n_steps = (built.settings.end_time / built.settings.step - 1e-9)
+        .ceil()
+        .max(0.0) as usize;
+    let mut recorder = Recorder::new(spec, n_steps / built.output_every + 1)
+        .map_err(|e| RuntimeError::System(e.to_string()))?;
+    let start = Instant::now();
+    let (q, v) = sys.initial_state();
+    let mut state = initial_accelerations(sys, 0.0, q, v)?;
+    let mut stepper = if built.explicit {
+        Stepper::Explicit(Rk4::new(built.settings.clone(), sys)?)
+    } else {
+        Stepper::Implicit(GeneralizedAlpha::new(built.settings.clone(), sys, &state))
+    };
+    let record = |rec: &mut Recorder, s: &State| {
+        let vals: Vec<Vec<f64>> = built
+            .outputs
+            .iter()
+            .map(|o| evaluate_output(sys, &o.source, s))
+            .collect();
+        let refs: Vec<&[f64]> = vals.iter().map(|v| v.as_slice()).collect();
+        rec.record(s.time, &refs);
+    };
+    record(&mut recorder, &state);
+    let e0 = sys.energy(0.0, state.q.as_slice(), state.v.as_slice());
+    let (mut de, mut escale) = (0.0f64, (e0.kinetic + e0.elastic).abs());
+    for k in 1..=n_steps {
+        match &mut stepper {
+            Stepper::Implicit(g) => g.step(sys, &mut state)?,
+            Stepper::Explicit(r) => r.step(sys, &mut state)?,
+        }
+        // the step grid is k·h exactly (sub-steps of halved steps add up to it)
+        state.time = k as f64 * built.settings.step;
+        let e = sys.energy(state.time, state.q.as_slice(), state.v.as_slice());
+        de = de.max((e.total() - e0.total()).abs());
+        escale = escale.max((e.kinetic + e.elastic).abs());
+        if k % built.output_every == 0 || k == n_steps {
+            record(&mut recorder, &state);
+        }
+        // renormalise drift of the Euler parameters is handled by the integrator; check finiteness
+        if let Some(i) = state.q.iter().position(|x| !x.is_finite()) {
+            let b = sys.body_of_coordinate(i);
+            return Err(RuntimeError::NotFinite {
+                time: state.time,
+                body: sys.bodies()[b].name().to_string(),
+                what: "a coordinate".to_string(),
+                value: state.q[i],
+            });
+        }
+        progress(state.time);
+    }
+    let wall = start.elapsed().as_secs_f64();
+    let stats = match &stepper {
+        Stepper::Implicit(g) => g.stats(),
+        Stepper::Explicit(r) => r.stats(),
+    };
+    let summary = RunSummary {
+        steps: stats.steps,
+        newton_iterations: stats.newton_iterations,
+        rejected_steps: stats.rejected_steps,
+        wall_time_s: wall,
+        simulated_time_s: state.time,
+        real_time_factor: state.time / wall.max(1e-12),
+        energy_drift: if escale > 0.0 { de / escale } else { f64::NAN },
+        constraint_drift: stats.max_constraint,
+        integrator: if built.explicit {
+            "rk4".into()
+        } else {
+            format!("generalized-alpha(rho_inf={})", built.settings.rho_inf)
+        },
+        step: built.settings.step,
+    };
+    Ok(RunResult {
+        recorder,
+        summary,
+        state,
+        stats,
+    })
+}
