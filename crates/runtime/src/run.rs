@@ -135,6 +135,7 @@ pub fn run(
     record(&mut recorder, &state);
     let e0 = sys.energy(0.0, state.q.as_slice(), state.v.as_slice());
     let (mut de, mut escale) = (0.0f64, (e0.kinetic + e0.elastic).abs());
+    let energy_every = 10;
     for k in 1..=n_steps {
         match &mut stepper {
             Stepper::Implicit(g) => g.step(sys, &mut state)?,
@@ -142,9 +143,12 @@ pub fn run(
         }
         // the step grid is k·h exactly (sub-steps of halved steps add up to it)
         state.time = k as f64 * built.settings.step;
-        let e = sys.energy(state.time, state.q.as_slice(), state.v.as_slice());
-        de = de.max((e.total() - e0.total()).abs());
-        escale = escale.max((e.kinetic + e.elastic).abs());
+        // energy drift sampled every 10th step (an energy costs about one residual evaluation)
+        if k % energy_every == 0 || k == n_steps {
+            let e = sys.energy(state.time, state.q.as_slice(), state.v.as_slice());
+            de = de.max((e.total() - e0.total()).abs());
+            escale = escale.max((e.kinetic + e.elastic).abs());
+        }
         if k % built.output_every == 0 || k == n_steps {
             record(&mut recorder, &state);
         }

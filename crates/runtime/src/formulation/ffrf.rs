@@ -91,6 +91,7 @@ pub struct FfrfBody {
     inertia: ReducedInertia,
     stiffness: DMatrix<f64>,
     damping: DMatrix<f64>,
+    damped: bool,
     q0: DVector<f64>,
     v0: DVector<f64>,
     markers: Vec<MarkerGeom>,
@@ -189,6 +190,7 @@ impl FfrfBody {
             kind: if m == 0 { "rigid" } else { "ffrf" },
             inertia: data.inertia,
             stiffness: data.stiffness,
+            damped: damping.iter().any(|x| *x != 0.0),
             damping,
             q0,
             v0,
@@ -248,6 +250,35 @@ impl FfrfBody {
             .quadratic_velocity(theta, &theta_dot, d, &v[7..], out);
     }
 
+    fn forces_with(
+        &self,
+        c: &Coords,
+        d: &Deformed,
+        v: &[f64],
+        gravity: &Vector3<f64>,
+        out: &mut [f64],
+    ) {
+        let m = self.n_modes();
+        self.quadratic_velocity_only(&c.theta, d, v, out);
+        self.inertia
+            .add_gravity(&c.theta, d, gravity, self.frame_only_gravity, out);
+        if m > 0 {
+            let zd = &v[7..];
+            for (j, o) in out[7..7 + m].iter_mut().enumerate() {
+                let mut e = 0.0;
+                for (k, zk) in c.zeta.iter().enumerate() {
+                    e += self.stiffness[(j, k)] * zk;
+                }
+                if self.damped {
+                    for (k, zk) in zd.iter().enumerate() {
+                        e += self.damping[(j, k)] * zk;
+                    }
+                }
+                *o -= e;
+            }
+        }
+    }
+
     /// Local position p = s + Ψ_p ζ and small modal rotation φ = T ζ of marker `g`.
     fn local(&self, g: &MarkerGeom, zeta: &[f64]) -> (Vector3<f64>, Vector3<f64>) {
         let p = match &g.translation {
@@ -297,20 +328,23 @@ impl Formulation for FfrfBody {
     }
 
     fn forces(&self, q: &[f64], v: &[f64], gravity: &Vector3<f64>, out: &mut [f64]) {
-        let m = self.n_modes();
         let c = split(q);
         let d = self.inertia.deformed(c.zeta);
-        self.quadratic_velocity_only(&c.theta, &d, v, out);
-        self.inertia
-            .add_gravity(&c.theta, &d, gravity, self.frame_only_gravity, out);
-        if m > 0 {
-            let z = DVector::from_column_slice(c.zeta);
-            let zd = DVector::from_column_slice(&v[7..]);
-            let el = &self.stiffness * z + &self.damping * zd;
-            for j in 0..m {
-                out[7 + j] -= el[j];
-            }
-        }
+        self.forces_with(&c, &d, v, gravity, out);
+    }
+
+    fn mass_and_forces(
+        &self,
+        q: &[f64],
+        v: &[f64],
+        gravity: &Vector3<f64>,
+        mass: &mut DMatrix<f64>,
+        forces: &mut [f64],
+    ) {
+        let c = split(q);
+        let d = self.inertia.deformed(c.zeta);
+        self.inertia.mass_matrix(&c.theta, &d, mass, 0);
+        self.forces_with(&c, &d, v, gravity, forces);
     }
 
     fn tangent(

@@ -25,6 +25,83 @@ pub struct ReducedInertia {
     pub x_psi: Vec<DVector<f64>>,
     /// Ψ–Ψ Grams S_ab = Ψ^(a)ᵀ M_s Ψ^(b) (9 blocks m×m, index 3a+b).
     pub psi_psi: Vec<DMatrix<f64>>,
+    /// The same Grams stacked for one matrix–vector product (9m × m): row 9j + ab, column k
+    /// holds S_ab\[k, j\], so `combo · α` gives Gram(Ψα, ψ_j) for every j at once.
+    combo: Vec<f64>,
+    /// M_ΨΨ = Σ_a S_aa (m×m).
+    mass_ff: DMatrix<f64>,
+    /// Antisymmetric parts for `tilde_plain` of Gram(Ψα, ψ_j), column-major (3m × m): row
+    /// 3j + c, column k = (S_{c2 c1} − S_{c1 c2})\[k, j\] with (c1, c2) = (1,2), (2,0), (0,1).
+    anti: Vec<f64>,
+}
+
+fn stack_grams(psi_psi: &[DMatrix<f64>]) -> (Vec<f64>, DMatrix<f64>) {
+    let m = psi_psi.first().map_or(0, |b| b.nrows());
+    // column-major (9m × m): column k is contiguous, so combo·α is m axpys of length 9m
+    let mut combo = vec![0.0; 9 * m * m];
+    for k in 0..m {
+        for j in 0..m {
+            for ab in 0..9 {
+                combo[k * 9 * m + 9 * j + ab] = psi_psi[ab][(k, j)];
+            }
+        }
+    }
+    let mass_ff = if m == 0 {
+        DMatrix::zeros(0, 0)
+    } else {
+        &psi_psi[0] + &psi_psi[4] + &psi_psi[8]
+    };
+    (combo, mass_ff)
+}
+
+/// `out += A α` for A stored column-major with `out.len()` rows (columns contiguous): one axpy
+/// per column. Uses AVX2+FMA when the CPU has it (checked at run time), else portable code.
+fn gemv_columns(a: &[f64], alpha: &[f64], out: &mut [f64]) {
+    let rows = out.len();
+    if rows == 0 {
+        return;
+    }
+    assert_eq!(a.len(), rows * alpha.len(), "gemv_columns: shape");
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
+        {
+            // SAFETY: the CPU supports the features the function is compiled for.
+            unsafe { gemv_columns_avx2(a, alpha, out) };
+            return;
+        }
+    }
+    gemv_columns_portable(a, alpha, out);
+}
+
+#[inline(always)]
+fn gemv_columns_portable(a: &[f64], alpha: &[f64], out: &mut [f64]) {
+    for (col, x) in a.chunks_exact(out.len()).zip(alpha) {
+        for (o, c) in out.iter_mut().zip(col) {
+            *o += c * x;
+        }
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn gemv_columns_avx2(a: &[f64], alpha: &[f64], out: &mut [f64]) {
+    gemv_columns_portable(a, alpha, out);
+}
+
+fn stack_antisymmetric(psi_psi: &[DMatrix<f64>]) -> Vec<f64> {
+    let m = psi_psi.first().map_or(0, |b| b.nrows());
+    let pairs = [(1, 2), (2, 0), (0, 1)];
+    let mut anti = vec![0.0; 3 * m * m];
+    for k in 0..m {
+        for j in 0..m {
+            for (c, &(c1, c2)) in pairs.iter().enumerate() {
+                anti[k * 3 * m + 3 * j + c] =
+                    psi_psi[3 * c2 + c1][(k, j)] - psi_psi[3 * c1 + c2][(k, j)];
+            }
+        }
+    }
+    anti
 }
 
 /// ζ-dependent Grams of the deformed positions p = x̄ + Ψζ.
@@ -65,9 +142,11 @@ impl ReducedInertia {
         let x_psi = (0..9)
             .map(|ab| DVector::from_fn(k, |j, _| data.x_psi[ab * m + j]))
             .collect();
-        let psi_psi = (0..9)
+        let psi_psi: Vec<DMatrix<f64>> = (0..9)
             .map(|ab| DMatrix::from_fn(k, k, |r, c| data.psi_psi[(ab * m + r) * m + c]))
             .collect();
+        let (combo, mass_ff) = stack_grams(&psi_psi);
+        let anti = stack_antisymmetric(&psi_psi);
         ReducedInertia {
             mass: data.mass,
             first_moment,
@@ -75,6 +154,9 @@ impl ReducedInertia {
             phit_psi,
             x_psi,
             psi_psi,
+            combo,
+            mass_ff,
+            anti,
         }
     }
 
@@ -90,6 +172,9 @@ impl ReducedInertia {
             phit_psi: DMatrix::zeros(3, 0),
             x_psi: vec![DVector::zeros(0); 9],
             psi_psi: vec![DMatrix::zeros(0, 0); 9],
+            combo: Vec::new(),
+            mass_ff: DMatrix::zeros(0, 0),
+            anti: Vec::new(),
         }
     }
 
@@ -106,15 +191,21 @@ impl ReducedInertia {
     /// Gram(Ψα, ψ_j) for all j: the m matrices `Σ_k α_k S_ab[k, j]`.
     pub fn combination_psi(&self, alpha: &[f64]) -> Vec<Matrix3<f64>> {
         let m = self.n_modes();
-        let alpha = DVector::from_column_slice(alpha);
-        let mut out = vec![Matrix3::zeros(); m];
-        for ab in 0..9 {
-            let col = self.psi_psi[ab].tr_mul(&alpha);
-            for (j, o) in out.iter_mut().enumerate() {
-                o[(ab / 3, ab % 3)] = col[j];
-            }
-        }
-        out
+        assert_eq!(alpha.len(), m, "combination_psi: one coefficient per mode");
+        let mut acc = vec![0.0; 9 * m];
+        gemv_columns(&self.combo, alpha, &mut acc);
+        acc.chunks_exact(9).map(Matrix3::from_row_slice).collect()
+    }
+
+    /// `tilde_plain(Gram(Ψα, ψ_j))` = (Ψα)~ᵀ M̄ ψ_j for all j, from the antisymmetric parts only
+    /// (a third of the work of [`ReducedInertia::combination_psi`]).
+    pub fn tilde_plain_combination(&self, alpha: &[f64]) -> Vec<Vector3<f64>> {
+        let m = self.n_modes();
+        let mut acc = vec![0.0; 3 * m];
+        gemv_columns(&self.anti, alpha, &mut acc);
+        acc.chunks_exact(3)
+            .map(Vector3::from_column_slice)
+            .collect()
     }
 
     /// The ζ-dependent Grams at modal coordinates ζ (m).
@@ -192,12 +283,8 @@ impl ReducedInertia {
                 out[(at + 7 + j, at + 3 + k)] = rf[k];
             }
         }
-        for k in 0..m {
-            for l in 0..m {
-                out[(at + 7 + k, at + 7 + l)] =
-                    self.psi_psi[0][(k, l)] + self.psi_psi[4][(k, l)] + self.psi_psi[8][(k, l)];
-            }
-        }
+        out.view_mut((at + 7, at + 7), (m, m))
+            .copy_from(&self.mass_ff);
     }
 
     /// Quadratic velocity vector f_v = −Lᵀ M̄ L̇ q̇ (7+m) at (θ, θ̇, ζ, ζ̇); Euler parameters have
@@ -229,11 +316,11 @@ impl ReducedInertia {
         out[3..7].copy_from_slice(fr.as_slice());
         if m > 0 {
             let w2 = w.dot(&w);
-            let v_psi = self.combination_psi(zeta_dot);
+            let v_psi = self.tilde_plain_combination(zeta_dot);
             for j in 0..m {
                 let pj = &d.p_psi[j];
                 let centrifugal = pj.trace() * w2 - w.dot(&(pj * w));
-                let coriolis = w.dot(&tilde_plain(&v_psi[j]));
+                let coriolis = w.dot(&v_psi[j]);
                 out[7 + j] = centrifugal + 2.0 * coriolis;
             }
         }
@@ -277,11 +364,7 @@ impl ReducedInertia {
 impl ReducedInertia {
     /// M_ΨΨ = Σ_a S_aa (m×m).
     pub fn modal_mass(&self) -> DMatrix<f64> {
-        let m = self.n_modes();
-        if m == 0 {
-            return DMatrix::zeros(0, 0);
-        }
-        &self.psi_psi[0] + &self.psi_psi[4] + &self.psi_psi[8]
+        self.mass_ff.clone()
     }
 
     /// Inertia tensor about the centre of mass, body axes \[kg·m²\].

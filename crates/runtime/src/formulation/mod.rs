@@ -62,6 +62,19 @@ pub trait Formulation: Send + Sync {
     fn mass(&self, q: &[f64], out: &mut DMatrix<f64>);
     /// Sets `out` (n) to f = f_v − elastic − damping + gravity (no loads, no constraints) \[N, …\].
     fn forces(&self, q: &[f64], v: &[f64], gravity: &Vector3<f64>, out: &mut [f64]);
+    /// Sets `mass` to M(q) and `forces` to f (as [`Formulation::mass`] and
+    /// [`Formulation::forces`]) in one pass, sharing the configuration-dependent parts.
+    fn mass_and_forces(
+        &self,
+        q: &[f64],
+        v: &[f64],
+        gravity: &Vector3<f64>,
+        mass: &mut DMatrix<f64>,
+        forces: &mut [f64],
+    ) {
+        self.mass(q, mass);
+        self.forces(q, v, gravity, forces);
+    }
     /// Adds the analytic tangent pieces at (q, q̇): `stiffness += ∂(−f)/∂q` for the terms the
     /// body differentiates analytically (elastic; inertial and gravity terms are left to
     /// [`Formulation::stiffness_is_partial`]), `damping += −∂f/∂q̇` (gyroscopic and damping,

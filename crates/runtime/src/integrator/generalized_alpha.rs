@@ -190,6 +190,8 @@ impl GeneralizedAlpha {
         let bp = b * (1.0 - af) / (1.0 - am);
         let gp = g * (1.0 - af) / (1.0 - am);
         let t1 = state.time + h;
+        // predictor q̈_{n+1} = q̈_n (linear extrapolation was measured: no fewer iterations,
+        // the predictor error is dominated by the numerically damped high modes)
         let mut x = state.a.clone();
         let mut lam = state.lambda.clone();
         let tol = self.settings.tolerance;
@@ -200,6 +202,10 @@ impl GeneralizedAlpha {
         let mut prev_err = f64::INFINITY;
         let mut m = DMatrix::zeros(n, n);
         let mut f = vec![0.0; n];
+        let mut work = system.constraint_work();
+        let mut c = system.constraint_set();
+        let nc = c.residual.len();
+        let mut r = DVector::zeros(n + nc);
         let stabilized = self.settings.internal_constraints == InternalConstraints::Stabilized;
         let nb = if stabilized {
             system.n_body_constraints()
@@ -216,17 +222,26 @@ impl GeneralizedAlpha {
         for it in 0..self.settings.max_iterations {
             let q = position(&x);
             let v = &vhat + &x * (gp * h);
-            system.mass(q.as_slice(), &mut m);
-            system.forces(t1, q.as_slice(), v.as_slice(), &mut f);
-            let c = system.constraints(t1, q.as_slice(), v.as_slice());
-            let nc = c.residual.len();
-            let mut r = DVector::zeros(n + nc);
-            let r1 = &m * &x - DVector::from_column_slice(&f) + c.jacobian.tr_mul(&lam);
-            r.rows_mut(0, n).copy_from(&r1);
-            r.rows_mut(n, nc).copy_from(&(&c.residual / (bp * h * h)));
-            let jv = c.jacobian.rows(0, nb) * &v;
-            for i in 0..nb {
-                r[n + i] = jv[i] / (gp * h);
+            system.mass_and_forces(t1, q.as_slice(), v.as_slice(), &mut m, &mut f);
+            system.constraints_into(t1, q.as_slice(), v.as_slice(), &mut work, &mut c);
+            // r = [M q̈ − f + J̃ᵀ λ̃; g̃ / (β' h²)] (body rows: J̃ q̇ / (γ' h) when stabilized)
+            for i in 0..n {
+                let mut s = -f[i];
+                for k in 0..n {
+                    s += m[(i, k)] * x[k];
+                }
+                for k in 0..nc {
+                    s += c.jacobian[(k, i)] * lam[k];
+                }
+                r[i] = s;
+            }
+            for k in 0..nc {
+                r[n + k] = c.residual[k] / (bp * h * h);
+            }
+            let mut jv = vec![0.0; nb];
+            for (i, jvi) in jv.iter_mut().enumerate() {
+                *jvi = (0..n).map(|k| c.jacobian[(i, k)] * v[k]).sum::<f64>();
+                r[n + i] = *jvi / (gp * h);
             }
             if let Some(k) = r.iter().position(|z| !z.is_finite()) {
                 return Err(Failure {
@@ -279,6 +294,9 @@ impl GeneralizedAlpha {
                 });
             }
             let rate = err / prev_err;
+            if std::env::var_os("FLEXBODY_DEBUG_NEWTON").is_some() {
+                eprintln!("t {t1:.4} it {it} err {err:.3e} fresh {fresh}");
+            }
             let converged = err <= 1.0;
             if converged {
                 let q = position(&x);

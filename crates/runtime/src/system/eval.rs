@@ -21,6 +21,12 @@ pub struct ConstraintSet {
     pub scale: DVector<f64>,
 }
 
+/// Reusable buffers of [`System::constraints_into`].
+pub struct ConstraintWork {
+    bodies: Vec<BodyConstraintEval>,
+    joints: Vec<([MarkerEval; 2], ConstraintEval)>,
+}
+
 /// Energies of the system \[J\].
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Energy {
@@ -130,14 +136,52 @@ impl System {
 
     /// Sets `out` (n×n) to the mass matrix M(q).
     pub fn mass(&self, q: &[f64], out: &mut DMatrix<f64>) {
+        out.as_mut_slice().fill(0.0);
+        for (i, b) in self.bodies.iter().enumerate() {
+            let r = self.range(i);
+            let nb = r.len();
+            if self.bodies.len() == 1 {
+                b.mass(q, out);
+            } else {
+                let mut mb = DMatrix::zeros(nb, nb);
+                b.mass(&q[r.clone()], &mut mb);
+                out.view_mut((r.start, r.start), (nb, nb)).copy_from(&mb);
+            }
+        }
+    }
+
+    /// Sets `mass` (n×n) to M(q) and `out` (n) to f(t, q, q̇) in one pass.
+    pub fn mass_and_forces(
+        &self,
+        t: f64,
+        q: &[f64],
+        v: &[f64],
+        mass: &mut DMatrix<f64>,
+        out: &mut [f64],
+    ) {
+        // a single body writes its whole block; several leave the coupling blocks at zero
+        if self.bodies.len() != 1 {
+            mass.as_mut_slice().fill(0.0);
+        }
         out.fill(0.0);
         for (i, b) in self.bodies.iter().enumerate() {
             let r = self.range(i);
             let nb = r.len();
-            let mut mb = DMatrix::zeros(nb, nb);
-            b.mass(&q[r.clone()], &mut mb);
-            out.view_mut((r.start, r.start), (nb, nb)).copy_from(&mb);
+            if self.bodies.len() == 1 {
+                b.mass_and_forces(q, v, &self.gravity, mass, out);
+            } else {
+                let mut mb = DMatrix::zeros(nb, nb);
+                b.mass_and_forces(
+                    &q[r.clone()],
+                    &v[r.clone()],
+                    &self.gravity,
+                    &mut mb,
+                    &mut out[r.clone()],
+                );
+                mass.view_mut((r.start, r.start), (nb, nb)).copy_from(&mb);
+            }
         }
+        self.add_loads(t, q, v, out);
     }
 
     /// Sets `out` (n) to the generalized forces f(t, q, q̇) of bodies and loads.
@@ -147,6 +191,10 @@ impl System {
             let r = self.range(i);
             b.forces(&q[r.clone()], &v[r.clone()], &self.gravity, &mut out[r]);
         }
+        self.add_loads(t, q, v, out);
+    }
+
+    fn add_loads(&self, t: f64, q: &[f64], v: &[f64], out: &mut [f64]) {
         for l in &self.loads {
             let evals: Vec<MarkerEval> = l
                 .markers
@@ -171,13 +219,90 @@ impl System {
 
     /// Scaled constraints at (t, q, q̇).
     pub fn constraints(&self, t: f64, q: &[f64], v: &[f64]) -> ConstraintSet {
+        let mut work = self.constraint_work();
+        let mut set = self.constraint_set();
+        self.constraints_into(t, q, v, &mut work, &mut set);
+        set
+    }
+
+    /// Buffers for [`System::constraints_into`], sized for this system.
+    pub fn constraint_work(&self) -> ConstraintWork {
+        let marker = |m: &MarkerRef| {
+            let n = match m {
+                MarkerRef::Ground(_) => 0,
+                MarkerRef::Body { body, .. } => self.bodies[*body].n_coordinates(),
+            };
+            MarkerEval {
+                kin: MarkerKinematics::at_rest(Vector3::zeros(), nalgebra::Matrix3::identity()),
+                jac: MarkerJacobian::zeros(n),
+                body: None,
+            }
+        };
+        ConstraintWork {
+            bodies: self
+                .bodies
+                .iter()
+                .map(|b| BodyConstraintEval {
+                    residual: DVector::zeros(b.n_constraints()),
+                    jacobian: DMatrix::zeros(b.n_constraints(), b.n_coordinates()),
+                    convective: DVector::zeros(b.n_constraints()),
+                })
+                .collect(),
+            joints: self
+                .joints
+                .iter()
+                .map(|j| {
+                    (
+                        [marker(&j.markers[0]), marker(&j.markers[1])],
+                        ConstraintEval::zeros(j.constraint.rows()),
+                    )
+                })
+                .collect(),
+        }
+    }
+
+    /// A zeroed [`ConstraintSet`] sized for this system.
+    pub fn constraint_set(&self) -> ConstraintSet {
         let rows = self.n_constraints();
-        let mut set = ConstraintSet {
+        ConstraintSet {
             residual: DVector::zeros(rows),
             jacobian: DMatrix::zeros(rows, self.n),
             convective: DVector::zeros(rows),
             scale: DVector::from_element(rows, 1.0),
-        };
+        }
+    }
+
+    fn marker_eval_into(&self, m: &MarkerRef, q: &[f64], v: &[f64], out: &mut MarkerEval) {
+        match m {
+            MarkerRef::Ground(k) => {
+                out.kin = (**k).clone();
+                out.body = None;
+            }
+            MarkerRef::Body { body, marker } => {
+                let r = self.range(*body);
+                self.bodies[*body].marker(
+                    *marker,
+                    &q[r.clone()],
+                    &v[r],
+                    &mut out.kin,
+                    &mut out.jac,
+                );
+                out.body = Some(*body);
+            }
+        }
+    }
+
+    /// Scaled constraints at (t, q, q̇) into `set`, reusing the buffers of `work` (both made
+    /// for this system by [`System::constraint_work`] and [`System::constraint_set`]).
+    pub fn constraints_into(
+        &self,
+        t: f64,
+        q: &[f64],
+        v: &[f64],
+        work: &mut ConstraintWork,
+        set: &mut ConstraintSet,
+    ) {
+        set.jacobian.as_mut_slice().fill(0.0);
         let mut row = 0;
         for (i, b) in self.bodies.iter().enumerate() {
             let nc = b.n_constraints();
@@ -185,39 +310,44 @@ impl System {
                 continue;
             }
             let r = self.range(i);
-            let mut e = BodyConstraintEval {
-                residual: DVector::zeros(nc),
-                jacobian: DMatrix::zeros(nc, r.len()),
-                convective: DVector::zeros(nc),
-            };
-            b.constraints(&q[r.clone()], &v[r.clone()], &mut e);
-            set.residual.rows_mut(row, nc).copy_from(&e.residual);
-            set.convective.rows_mut(row, nc).copy_from(&e.convective);
-            set.jacobian
-                .view_mut((row, r.start), (nc, r.len()))
-                .copy_from(&e.jacobian);
+            let e = &mut work.bodies[i];
+            b.constraints(&q[r.clone()], &v[r.clone()], e);
+            for k in 0..nc {
+                set.scale[row + k] = 1.0;
+                set.residual[row + k] = e.residual[k];
+                set.convective[row + k] = e.convective[k];
+                for c in 0..r.len() {
+                    set.jacobian[(row + k, r.start + c)] = e.jacobian[(k, c)];
+                }
+            }
             row += nc;
         }
-        for j in &self.joints {
+        for (j, (ms, e)) in self.joints.iter().zip(work.joints.iter_mut()) {
             let nr = j.constraint.rows();
-            let m0 = self.marker_eval(&j.markers[0], q, v);
-            let m1 = self.marker_eval(&j.markers[1], q, v);
-            let mut e = ConstraintEval::zeros(nr);
-            j.constraint.evaluate(t, [&m0.kin, &m1.kin], &mut e);
+            let [m0, m1] = ms;
+            self.marker_eval_into(&j.markers[0], q, v, m0);
+            self.marker_eval_into(&j.markers[1], q, v, m1);
+            j.constraint.evaluate(t, [&m0.kin, &m1.kin], e);
             for k in 0..nr {
                 let s = j.constraint.row_scale(k);
                 set.scale[row + k] = s;
                 set.residual[row + k] = e.residual[k] / s;
                 let mut conv = e.convective[k];
-                for (side, m) in [&m0, &m1].into_iter().enumerate() {
-                    let dp = e.d_position[side].row(k);
-                    let dr = e.d_rotation[side].row(k);
-                    conv += (dp * m.kin.acceleration_convective)[0]
-                        + (dr * m.kin.angular_acceleration_convective)[0];
+                for (side, m) in [&*m0, &*m1].into_iter().enumerate() {
+                    let dp = [0, 1, 2].map(|i| e.d_position[side][(k, i)]);
+                    let dr = [0, 1, 2].map(|i| e.d_rotation[side][(k, i)]);
+                    for i in 0..3 {
+                        conv += dp[i] * m.kin.acceleration_convective[i]
+                            + dr[i] * m.kin.angular_acceleration_convective[i];
+                    }
                     if let Some(b) = m.body {
                         let o = self.offsets[b];
-                        let jr = dp * &m.jac.position + dr * &m.jac.rotation;
-                        for (c, x) in jr.iter().enumerate() {
+                        let (jp, jr) = (&m.jac.position, &m.jac.rotation);
+                        for c in 0..jp.ncols() {
+                            let mut x = 0.0;
+                            for i in 0..3 {
+                                x += dp[i] * jp[(i, c)] + dr[i] * jr[(i, c)];
+                            }
                             set.jacobian[(row + k, o + c)] += x / s;
                         }
                     }
@@ -226,7 +356,6 @@ impl System {
             }
             row += nr;
         }
-        set
     }
 
     /// Adds the Newton tangent pieces: `stiffness += ∂(−f)/∂q`, `damping += −∂f/∂q̇` (analytic:

@@ -14,7 +14,7 @@ use crate::formulation::Formulation;
 use crate::interaction::{Constraint, Load};
 use crate::marker::{MarkerKinematics, MarkerSpec};
 
-pub use eval::{ConstraintSet, Energy};
+pub use eval::{ConstraintSet, ConstraintWork, Energy};
 
 /// A marker of the system: fixed in the ground, or marker `marker` of body `body`.
 #[derive(Debug, Clone, PartialEq)]

@@ -398,9 +398,9 @@ fn bundled_pendulum_example_is_valid_and_documented() {
     );
     assert_eq!(
         scene.outputs[0].target.value,
-        OutputTarget::Marker(MarkerRef::Named {
+        OutputTarget::Marker(MarkerRef::Node {
             body: "arm".into(),
-            name: "right".into()
+            index: 525
         })
     );
 
