@@ -475,8 +475,8 @@ impl Formulation for FfrfBody {
         }
         kin.velocity = Vector3::new(v[0], v[1], v[2]) + a * u_dot;
         kin.acceleration_convective = a * gamma_p;
-        jac.position.fill(0.0);
-        jac.rotation.fill(0.0);
+        jac.position.as_mut_slice().fill(0.0);
+        jac.rotation.as_mut_slice().fill(0.0);
         for i in 0..3 {
             jac.position[(i, i)] = 1.0;
         }

@@ -206,6 +206,7 @@ impl GeneralizedAlpha {
         let mut c = system.constraint_set();
         let nc = c.residual.len();
         let mut r = DVector::zeros(n + nc);
+        let mut delta = DVector::zeros(n + nc);
         let stabilized = self.settings.internal_constraints == InternalConstraints::Stabilized;
         let nb = if stabilized {
             system.n_body_constraints()
@@ -225,15 +226,13 @@ impl GeneralizedAlpha {
             system.mass_and_forces(t1, q.as_slice(), v.as_slice(), &mut m, &mut f);
             system.constraints_into(t1, q.as_slice(), v.as_slice(), &mut work, &mut c);
             // r = [M q̈ − f + J̃ᵀ λ̃; g̃ / (β' h²)] (body rows: J̃ q̇ / (γ' h) when stabilized)
-            for i in 0..n {
-                let mut s = -f[i];
-                for k in 0..n {
-                    s += m[(i, k)] * x[k];
+            {
+                let mut r1 = r.rows_mut(0, n);
+                r1.gemv(1.0, &m, &x, 0.0);
+                r1.gemv_tr(1.0, &c.jacobian, &lam, 1.0);
+                for (ri, fi) in r1.iter_mut().zip(&f) {
+                    *ri -= fi;
                 }
-                for k in 0..nc {
-                    s += c.jacobian[(k, i)] * lam[k];
-                }
-                r[i] = s;
             }
             for k in 0..nc {
                 r[n + k] = c.residual[k] / (bp * h * h);
@@ -264,15 +263,15 @@ impl GeneralizedAlpha {
                 self.stats.factorizations += 1;
                 fresh = true;
             }
-            let delta = match self.lu.as_ref().and_then(|lu| lu.solve(&(-&r))) {
-                Some(d) => d,
-                None => {
-                    return Err(Failure {
-                        error: f64::INFINITY,
-                        not_finite: None,
-                    })
-                }
-            };
+            delta.copy_from(&r);
+            delta.neg_mut();
+            let solved = self.lu.as_ref().is_some_and(|lu| lu.solve_mut(&mut delta));
+            if !solved {
+                return Err(Failure {
+                    error: f64::INFINITY,
+                    not_finite: None,
+                });
+            }
             self.stats.newton_iterations += 1;
             let dx = delta.rows(0, n);
             x += &dx;
@@ -301,10 +300,9 @@ impl GeneralizedAlpha {
             if converged {
                 let q = position(&x);
                 let v = &vhat + &x * (gp * h);
-                let cmax = system
-                    .constraints(t1, q.as_slice(), v.as_slice())
-                    .residual
-                    .amax();
+                // drift measure: the residual of the last evaluation (before the final
+                // increment, which is below the tolerance)
+                let cmax = c.residual.amax();
                 self.stats.max_constraint = self.stats.max_constraint.max(cmax);
                 let aux = (&x * (1.0 - af) + &state.a * af - &self.aux * am) / (1.0 - am);
                 return Ok((

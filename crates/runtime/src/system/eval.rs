@@ -342,12 +342,16 @@ impl System {
                     }
                     if let Some(b) = m.body {
                         let o = self.offsets[b];
-                        let (jp, jr) = (&m.jac.position, &m.jac.rotation);
-                        for c in 0..jp.ncols() {
-                            let mut x = 0.0;
-                            for i in 0..3 {
-                                x += dp[i] * jp[(i, c)] + dr[i] * jr[(i, c)];
-                            }
+                        // column-major 3×n: column c is the contiguous triple 3c..3c+3
+                        let jp = m.jac.position.as_slice().chunks_exact(3);
+                        let jr = m.jac.rotation.as_slice().chunks_exact(3);
+                        for (c, (p, r)) in jp.zip(jr).enumerate() {
+                            let x = dp[0] * p[0]
+                                + dp[1] * p[1]
+                                + dp[2] * p[2]
+                                + dr[0] * r[0]
+                                + dr[1] * r[1]
+                                + dr[2] * r[2];
                             set.jacobian[(row + k, o + c)] += x / s;
                         }
                     }
