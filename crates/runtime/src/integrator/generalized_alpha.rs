@@ -283,8 +283,8 @@ impl GeneralizedAlpha {
             for i in 0..nc {
                 err = err.max(c.residual[i].abs() / tol);
             }
-            for i in 0..nb {
-                err = err.max((jv[i] * h).abs() / tol);
+            for jvi in &jv {
+                err = err.max((jvi * h).abs() / tol);
             }
             if !err.is_finite() {
                 return Err(Failure {
