@@ -38,6 +38,21 @@ fn relative_difference(ours: &[Vec<f64>], peer: &[Vec<f64>]) -> f64 {
 
 #[test]
 fn flexible_pendulum_matches_exudyn() {
+    // the reference was made from this very mesh
+    let meta: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(root().join("tests/reference/exudyn_pendulum.json")).unwrap(),
+    )
+    .unwrap();
+    let mesh = std::fs::read(root().join("data/meshes/block_tet10.msh")).unwrap();
+    let sha: String = {
+        use sha2::{Digest, Sha256};
+        Sha256::digest(&mesh).iter().map(|b| format!("{b:02x}")).collect()
+    };
+    assert_eq!(
+        meta["mesh_sha256"].as_str(),
+        Some(sha.as_str()),
+        "the mesh changed: re-run `make reference`"
+    );
     let dir = tempfile::tempdir().unwrap();
     let body = dir.path().join("pendulum.h5");
     let mut req = ReduceRequest::new(
