@@ -199,6 +199,18 @@ pub fn build(scene: &Scene) -> Result<Built, RuntimeError> {
             .add_body(b)
             .map_err(|e| at(scene, &body.name.span, e))?;
     }
+    if matches!(scene.simulation.integrator, scene::Integrator::Rk4) {
+        if let Some(j) = scene.joints.first() {
+            return Err(at(
+                scene,
+                &j.name.span,
+                format!(
+                    "joint '{}': integrator \"rk4\" handles systems without joints only; use integrator = \"generalized-alpha\"",
+                    j.name.value
+                ),
+            ));
+        }
+    }
     for j in &scene.joints {
         let m0 = bld.marker(&j.between[0])?;
         let m1 = bld.marker(&j.between[1])?;

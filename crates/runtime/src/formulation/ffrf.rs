@@ -575,6 +575,65 @@ impl Formulation for FfrfBody {
         }
     }
 
+    fn marker_velocity_tangent(
+        &self,
+        id: usize,
+        q: &[f64],
+        v: &[f64],
+    ) -> (DMatrix<f64>, DMatrix<f64>) {
+        // ṗ = ṙ0 + A u, u = w × p + Ψ_p ζ̇;  ω = A ν, ν = w + T_l(φ) T ζ̇;  w = G_b(θ) θ̇ with
+        // ∂w/∂θ = −G_b(θ̇) (G_b(θ) θ̇ = −G_b(θ̇) θ for Euler parameters), δ(A x) = −A x~ G_b δθ.
+        let g = &self.markers[id];
+        let n = q.len();
+        let m = self.n_modes();
+        let c = split(q);
+        let a = ep_rotation(&c.theta);
+        let gb = ep_g_local(&c.theta);
+        let theta_dot = Vector4::new(v[3], v[4], v[5], v[6]);
+        let w = gb * theta_dot;
+        let dw = -ep_g_local(&theta_dot);
+        let zd = &v[7..];
+        let (p, phi) = self.local(g, c.zeta);
+        let mut u = w.cross(&p);
+        if let Some(t) = &g.translation {
+            u += mat_vec3(t, zd);
+        }
+        let mut nu = w;
+        let mut tl_rate = Vector3::zeros();
+        if let Some(t) = &g.rotation {
+            tl_rate = mat_vec3(t, zd);
+            nu += exp_left_tangent(&phi) * tl_rate;
+        }
+        let mut dv = DMatrix::zeros(3, n);
+        let mut dom = DMatrix::zeros(3, n);
+        let dv_theta = -(a * skew(&u) * gb) + a * skew(&p) * (-dw);
+        let dom_theta = -(a * skew(&nu) * gb) + a * dw;
+        for i in 0..3 {
+            for k in 0..4 {
+                dv[(i, 3 + k)] = dv_theta[(i, k)];
+                dom[(i, 3 + k)] = dom_theta[(i, k)];
+            }
+        }
+        if m > 0 {
+            if let Some(t) = &g.translation {
+                let dz = a * skew(&w) * t;
+                dv.view_mut((0, 7), (3, m)).copy_from(&dz);
+            }
+            if let Some(t) = &g.rotation {
+                // ∂(T_l(φ) r)/∂φ column c = dT_l(φ; e_c) r, φ = T ζ
+                let mut dt = Matrix3::zeros();
+                for col in 0..3 {
+                    let mut e = Vector3::zeros();
+                    e[col] = 1.0;
+                    dt.set_column(col, &(exp_left_tangent_derivative(&phi, &e) * tl_rate));
+                }
+                let dz = a * dt * t;
+                dom.view_mut((0, 7), (3, m)).copy_from(&dz);
+            }
+        }
+        (dv, dom)
+    }
+
     fn marker_local_displacement(&self, id: usize, q: &[f64]) -> Vector3<f64> {
         let g = &self.markers[id];
         match &g.translation {

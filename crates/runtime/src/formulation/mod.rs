@@ -115,6 +115,17 @@ pub trait Formulation: Send + Sync {
         torque: &Vector3<f64>,
         out: &mut DMatrix<f64>,
     );
+    /// ∂ṗ/∂q and ∂ω/∂q of marker `id` at fixed q̇ (3 × n each, tangent to |θ| = 1): how the
+    /// marker's velocity and angular velocity change with the configuration. Needed for the
+    /// stiffness of velocity-dependent loads (dampers). Default: zero (no dependence).
+    fn marker_velocity_tangent(
+        &self,
+        _id: usize,
+        q: &[f64],
+        _v: &[f64],
+    ) -> (DMatrix<f64>, DMatrix<f64>) {
+        (DMatrix::zeros(3, q.len()), DMatrix::zeros(3, q.len()))
+    }
     /// Displacement of marker `id` in body axes relative to its undeformed place \[m\].
     fn marker_local_displacement(&self, id: usize, q: &[f64]) -> Vector3<f64>;
     /// Modal coordinates ζ \[√kg·m for mass-normalised modes\] (empty for rigid bodies).

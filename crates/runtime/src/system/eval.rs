@@ -420,7 +420,23 @@ impl System {
                     let jm = stack(&em.jac);
                     let dp = le.d_pose.view((6 * k, 6 * m), (6, 6));
                     let dt = le.d_twist.view((6 * k, 6 * m), (6, 6));
-                    let kk = jk.transpose() * dp * &jm;
+                    // velocity-dependent loads also change with q through the marker
+                    // velocities: ∂(J q̇)/∂q at fixed q̇
+                    let (dvel, domg) = match &l.markers[m] {
+                        MarkerRef::Body { body, marker } => {
+                            let r = self.range(*body);
+                            self.bodies[*body].marker_velocity_tangent(
+                                *marker,
+                                &q[r.clone()],
+                                &v[r],
+                            )
+                        }
+                        MarkerRef::Ground(_) => unreachable!("ground markers have no body"),
+                    };
+                    let mut jv = DMatrix::zeros(6, dvel.ncols());
+                    jv.rows_mut(0, 3).copy_from(&dvel);
+                    jv.rows_mut(3, 3).copy_from(&domg);
+                    let kk = jk.transpose() * (dp * &jm + dt * jv);
                     let cc = jk.transpose() * dt * &jm;
                     let mut ks = stiffness.view_mut((ok, om), (kk.nrows(), kk.ncols()));
                     ks -= &kk;

@@ -1,0 +1,463 @@
+//! Newton's tangent pieces of the whole system against finite differences: `System::tangent`
+//! (stiffness K = −∂f/∂q along directions tangent to the Euler-parameter sphere, damping
+//! C = −∂f/∂q̇) against central differences of `System::forces`, and the Jacobian and
+//! convective term of `System::constraints` against first and second differences of the
+//! residual along a curve that stays on |θ| = 1.
+//!
+//! The system: the coarse steel block reduced to a free-free FFRF body with 6 modes and the
+//! interfaces "left" (RBE2) and "right" (RBE3), and a rigid link beyond its right end. Loads: a
+//! spring-damper between the interface "right" and a frame marker of the link, a rotational
+//! spring-damper between mesh node 300 and another (rotated) frame marker of the link, and
+//! follower (marker-frame) force-and-torque loads at the interface "left" and on the link. A
+//! revolute joint joins "right" to the link for the constraint checks. All bodies move,
+//! rotate and (the block) deform at the state of the check, so every term is exercised.
+//!
+//! What is compared for the stiffness. The FFRF body's own stiffness omits the q-derivatives of
+//! its inertial (quadratic-velocity) and gravity terms by design
+//! (`Formulation::stiffness_is_partial`), so the full −∂f/∂q can only be compared where those
+//! terms vanish: (a) at q̇ = 0 without gravity, the whole system (elastic + every load, the
+//! geometric terms of the marker Jacobians included); (b) at the moving, deformed state with
+//! gravity, the load part alone: f_loads = f − Σ f_body and K_loads = K − Σ K_body, each body's
+//! part evaluated through its own `Formulation::forces` / `Formulation::tangent`. The damping
+//! C is exact for every part and is compared for the whole system at the moving state.
+//! Run with `-- --nocapture` to see the measured errors.
+
+use std::path::{Path, PathBuf};
+
+use flexbody_reduce::interface::InterfaceKind;
+use flexbody_reduce::material::{Material, Materials};
+use flexbody_reduce::pipeline::{reduce, ReduceRequest, Silent};
+use flexbody_runtime::force::{
+    LoadFrame, LoadValue, PointLoad, RotationalSpringDamper, SpringDamper,
+};
+use flexbody_runtime::formulation::{rigid_body, InitialState, ModalDamping};
+use flexbody_runtime::joint::{joint_frames_for_axis, GenericJoint};
+use flexbody_runtime::load::{load_ffrf_body, FfrfRequest};
+use flexbody_runtime::marker::MarkerSpec;
+use flexbody_runtime::rotation::{axis_angle, ep_g_local};
+use flexbody_runtime::system::{JointEntry, LoadEntry, System};
+use nalgebra::{DMatrix, DVector, Matrix3, Vector3, Vector4};
+
+const MODES: usize = 6;
+/// Finite-difference step along a unit direction.
+const EPS: f64 = 1e-5;
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+/// Reduces the coarse block with the interfaces "left" (RBE2) and "right" (RBE3).
+fn block_file(dir: &Path) -> PathBuf {
+    let path = dir.join("block.h5");
+    let mut req = ReduceRequest::new(
+        root().join("data/meshes/block_coarse_tet10_gmsh_41_ascii.msh"),
+        &path,
+        MODES,
+        Materials::uniform(Material::preset("steel").expect("steel preset")),
+    );
+    req.interfaces = vec![
+        ("left".to_string(), InterfaceKind::Rbe2),
+        ("right".to_string(), InterfaceKind::Rbe3),
+    ];
+    reduce(&req, &Silent).expect("reduce the coarse block");
+    path
+}
+
+/// The system under test and the revolute joint's index.
+fn system(file: &Path, gravity: Vector3<f64>, dampers: f64) -> System {
+    let req = FfrfRequest {
+        modes: Some(MODES),
+        damping: ModalDamping::Rayleigh {
+            alpha: 0.5,
+            beta: 1e-5,
+        },
+        initial: InitialState {
+            position: Vector3::new(0.1, -0.05, 0.2),
+            rotation: axis_angle(&Vector3::new(0.2, 0.4, 1.0), 0.3),
+            ..InitialState::default()
+        },
+    };
+    let block = load_ffrf_body(file, "block", &req).expect("load the block");
+    let link = rigid_body(
+        "link",
+        2.5,
+        Vector3::new(0.15, 0.01, -0.02),
+        Matrix3::new(0.01, 0.001, 0.0, 0.001, 0.03, 0.002, 0.0, 0.002, 0.035),
+        &InitialState {
+            position: Vector3::new(1.05, 0.35, 0.25),
+            rotation: axis_angle(&Vector3::new(-0.3, 1.0, 0.2), 0.5),
+            ..InitialState::default()
+        },
+    )
+    .unwrap();
+    let mut sys = System::new();
+    sys.set_gravity(gravity);
+    let b = sys.add_body(Box::new(block)).unwrap();
+    let l = sys.add_body(Box::new(link)).unwrap();
+    let right = sys
+        .add_marker(b, &MarkerSpec::Interface("right".into()))
+        .unwrap();
+    let left = sys
+        .add_marker(b, &MarkerSpec::Interface("left".into()))
+        .unwrap();
+    let node = sys.add_marker(b, &MarkerSpec::Node(300)).unwrap();
+    let pin = sys
+        .add_marker(
+            l,
+            &MarkerSpec::Frame {
+                point: Vector3::new(-0.1, 0.02, 0.0),
+                orientation: Matrix3::identity(),
+            },
+        )
+        .unwrap();
+    let tilted = sys
+        .add_marker(
+            l,
+            &MarkerSpec::Frame {
+                point: Vector3::new(0.2, -0.03, 0.05),
+                orientation: axis_angle(&Vector3::new(1.0, -0.5, 0.3), 0.4),
+            },
+        )
+        .unwrap();
+    let load =
+        |name: &str, load: Box<dyn flexbody_runtime::interaction::Load>, m: Vec<_>| LoadEntry {
+            name: name.into(),
+            load,
+            markers: m,
+        };
+    sys.add_load(load(
+        "spring",
+        Box::new(SpringDamper::new(2e5, 300.0 * dampers, 0.2).unwrap()),
+        vec![right.clone(), pin.clone()],
+    ))
+    .unwrap();
+    sys.add_load(load(
+        "torsion",
+        Box::new(
+            RotationalSpringDamper::new(
+                Vector3::new(1e3, 2e3, 3e3),
+                Vector3::new(5.0, 6.0, 7.0) * dampers,
+            )
+            .unwrap(),
+        ),
+        vec![node, tilted.clone()],
+    ))
+    .unwrap();
+    let follower = |f: [f64; 3], t: [f64; 3]| {
+        PointLoad::new(
+            LoadValue::Constant(Vector3::from(f)),
+            LoadValue::Constant(Vector3::from(t)),
+            LoadFrame::Marker,
+        )
+        .unwrap()
+    };
+    sys.add_load(load(
+        "push-left",
+        Box::new(follower([100.0, -200.0, 300.0], [10.0, 20.0, -30.0])),
+        vec![left],
+    ))
+    .unwrap();
+    sys.add_load(load(
+        "push-link",
+        Box::new(follower([-40.0, 25.0, 60.0], [-3.0, 1.0, 2.0])),
+        vec![tilted],
+    ))
+    .unwrap();
+    let (q, v) = sys.initial_state();
+    let k0 = sys.marker_kinematics(&right, q.as_slice(), v.as_slice());
+    let k1 = sys.marker_kinematics(&pin, q.as_slice(), v.as_slice());
+    let (f0, f1) =
+        joint_frames_for_axis(&Vector3::new(0.0, 0.3, 1.0), &k0.rotation, &k1.rotation).unwrap();
+    sys.add_joint(JointEntry {
+        name: "hinge".into(),
+        constraint: Box::new(GenericJoint::revolute(f0, f1, 0.5).unwrap()),
+        markers: [right, pin],
+    })
+    .unwrap();
+    sys
+}
+
+/// A state away from the initial one: both bodies displaced and turned, the block deformed;
+/// velocities zero or not.
+fn state(sys: &System, moving: bool) -> (DVector<f64>, DVector<f64>) {
+    let (mut q, _) = sys.initial_state();
+    let n = sys.n_coordinates();
+    let mut v = DVector::zeros(n);
+    for (i, b) in sys.bodies().iter().enumerate() {
+        let o = sys.offset(i);
+        let nb = b.n_coordinates();
+        let s = (i + 1) as f64;
+        for k in 0..3 {
+            q[o + k] += 0.01 * s * (k as f64 - 1.0);
+        }
+        let turn = Vector4::new(0.01, 0.05 * s, -0.03, 0.04 * s);
+        let th = (Vector4::new(q[o + 3], q[o + 4], q[o + 5], q[o + 6]) + turn).normalize();
+        q.rows_mut(o + 3, 4).copy_from(&th);
+        for j in 7..nb {
+            q[o + j] = 3e-4 * ((j as f64) * 1.7).sin();
+        }
+        if moving {
+            let w_body = Vector3::new(3.0, -2.0 * s, 4.0);
+            let td = ep_g_local(&th).transpose() * w_body * 0.25;
+            v.rows_mut(o, 3)
+                .copy_from(&Vector3::new(0.5, -0.3 * s, 0.8));
+            v.rows_mut(o + 3, 4).copy_from(&td);
+            for j in 7..nb {
+                v[o + j] = 0.05 * ((j as f64) * 0.9).cos();
+            }
+        }
+    }
+    (q, v)
+}
+
+/// Directions tangent to every body's |θ| = 1 at q: unit translations and modal coordinates,
+/// and the three body-axis rotations θ' = ½ G_bᵀ eₖ.
+fn tangent_directions(sys: &System, q: &DVector<f64>) -> Vec<DVector<f64>> {
+    let n = sys.n_coordinates();
+    let mut dirs = Vec::new();
+    for (i, b) in sys.bodies().iter().enumerate() {
+        let o = sys.offset(i);
+        let th = Vector4::new(q[o + 3], q[o + 4], q[o + 5], q[o + 6]);
+        for j in (0..3).chain(7..b.n_coordinates()) {
+            let mut d = DVector::zeros(n);
+            d[o + j] = 1.0;
+            dirs.push(d);
+        }
+        for k in 0..3 {
+            let mut e = Vector3::zeros();
+            e[k] = 1.0;
+            let mut d = DVector::zeros(n);
+            d.rows_mut(o + 3, 4)
+                .copy_from(&(ep_g_local(&th).transpose() * e * 0.5));
+            dirs.push(d);
+        }
+    }
+    dirs
+}
+
+/// The curve q(s) = (q + s d, then every θ put back on the unit sphere); q'(0) = d for tangent d.
+fn on_sphere(sys: &System, q: &DVector<f64>, d: &DVector<f64>, s: f64) -> DVector<f64> {
+    let mut c = q + d * s;
+    sys.normalize_positions(c.as_mut_slice());
+    c
+}
+
+/// Fourth-order central first derivative at s = 0 of a vector function.
+fn fd1(f: impl Fn(f64) -> DVector<f64>, h: f64) -> DVector<f64> {
+    (f(-2.0 * h) - f(-h) * 8.0 + f(h) * 8.0 - f(2.0 * h)) / (12.0 * h)
+}
+
+/// Fourth-order central second derivative at s = 0 of a vector function.
+fn fd2(f: impl Fn(f64) -> DVector<f64>, h: f64) -> DVector<f64> {
+    (-f(-2.0 * h) + f(-h) * 16.0 - f(0.0) * 30.0 + f(h) * 16.0 - f(2.0 * h)) / (12.0 * h * h)
+}
+
+fn forces(sys: &System, q: &DVector<f64>, v: &DVector<f64>) -> DVector<f64> {
+    let mut f = vec![0.0; sys.n_coordinates()];
+    sys.forces(0.0, q.as_slice(), v.as_slice(), &mut f);
+    DVector::from_vec(f)
+}
+
+/// Forces of the loads alone: f − Σ f_body.
+fn load_forces(sys: &System, q: &DVector<f64>, v: &DVector<f64>) -> DVector<f64> {
+    let mut f = forces(sys, q, v);
+    for (i, b) in sys.bodies().iter().enumerate() {
+        let r = sys.offset(i)..sys.offset(i) + b.n_coordinates();
+        let mut fb = vec![0.0; r.len()];
+        b.forces(
+            &q.as_slice()[r.clone()],
+            &v.as_slice()[r.clone()],
+            &sys.gravity(),
+            &mut fb,
+        );
+        for (k, x) in r.zip(fb) {
+            f[k] -= x;
+        }
+    }
+    f
+}
+
+/// (K, C) of `System::tangent`, optionally minus every body's own `Formulation::tangent`.
+fn tangent(
+    sys: &System,
+    q: &DVector<f64>,
+    v: &DVector<f64>,
+    loads_only: bool,
+) -> (DMatrix<f64>, DMatrix<f64>) {
+    let n = sys.n_coordinates();
+    let (mut k, mut c) = (DMatrix::zeros(n, n), DMatrix::zeros(n, n));
+    sys.tangent(0.0, q.as_slice(), v.as_slice(), &mut k, &mut c);
+    if loads_only {
+        for (i, b) in sys.bodies().iter().enumerate() {
+            let (o, nb) = (sys.offset(i), b.n_coordinates());
+            let (mut kb, mut cb) = (DMatrix::zeros(nb, nb), DMatrix::zeros(nb, nb));
+            let r = o..o + nb;
+            b.tangent(&q.as_slice()[r.clone()], &v.as_slice()[r], &mut kb, &mut cb);
+            let mut ks = k.view_mut((o, o), (nb, nb));
+            ks -= &kb;
+            let mut cs = c.view_mut((o, o), (nb, nb));
+            cs -= &cb;
+        }
+    }
+    (k, c)
+}
+
+/// Largest ‖analytic·d − fd‖ / ‖fd‖ over the directions, printing the worst.
+fn worst(what: &str, pairs: &[(DVector<f64>, DVector<f64>)], tol: f64) {
+    let mut err = 0.0f64;
+    let mut size = 0.0f64;
+    for (_, b) in pairs {
+        size = size.max(b.norm());
+    }
+    for (a, b) in pairs {
+        // relative to the direction's own column, floored at 1e-9 of the largest column so that
+        // columns that are (nearly) zero are judged absolutely
+        err = err.max((a - b).norm() / b.norm().max(1e-9 * size));
+    }
+    println!(
+        "{what}: worst relative error {err:.3e} over {} directions (tolerance {tol:.0e})",
+        pairs.len()
+    );
+    assert!(err <= tol, "{what}: {err:.3e} > {tol:.0e}");
+}
+
+/// −∂f/∂q along the tangent directions against `System::tangent` (the load part only when
+/// `loads_only`) at the state given.
+fn stiffness_pairs(
+    sys: &System,
+    q: &DVector<f64>,
+    v: &DVector<f64>,
+    loads_only: bool,
+) -> Vec<(DVector<f64>, DVector<f64>)> {
+    let (k, _) = tangent(sys, q, v, loads_only);
+    let f = |qq: &DVector<f64>| {
+        if loads_only {
+            load_forces(sys, qq, v)
+        } else {
+            forces(sys, qq, v)
+        }
+    };
+    tangent_directions(sys, q)
+        .into_iter()
+        .map(|d| (&k * &d, -fd1(|s| f(&on_sphere(sys, q, &d, s)), EPS)))
+        .collect()
+}
+
+/// (a): at q̇ = 0 without gravity, the whole system's stiffness (elastic + all loads with the
+/// geometric terms of interface, node and frame markers) is exact.
+#[test]
+fn stiffness_at_rest_matches_finite_differences() {
+    let dir = tempfile::tempdir().unwrap();
+    let sys = system(&block_file(dir.path()), Vector3::zeros(), 1.0);
+    let (q, v) = state(&sys, false);
+    let pairs = stiffness_pairs(&sys, &q, &v, false);
+    worst(
+        "stiffness, whole system at rest (elastic + loads)",
+        &pairs,
+        1e-6,
+    );
+}
+
+/// (b): moving, deformed, with gravity: the load part of the stiffness (springs without
+/// dampers, follower loads) and the whole damping matrix are exact.
+#[test]
+fn load_stiffness_and_damping_at_a_moving_state_match_finite_differences() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = block_file(dir.path());
+    let g = Vector3::new(0.0, -9.81, 0.0);
+    let sys = system(&file, g, 0.0);
+    let (q, v) = state(&sys, true);
+    let pairs = stiffness_pairs(&sys, &q, &v, true);
+    worst(
+        "stiffness, loads (no dampers) at the moving state",
+        &pairs,
+        1e-6,
+    );
+
+    let sys = system(&file, g, 1.0);
+    let (_, c) = tangent(&sys, &q, &v, false);
+    let n = sys.n_coordinates();
+    let pairs: Vec<_> = (0..n)
+        .map(|j| {
+            let mut d = DVector::zeros(n);
+            d[j] = 1.0;
+            let fd = -fd1(|s| forces(&sys, &q, &(&v + &d * s)), EPS);
+            (&c * &d, fd)
+        })
+        .collect();
+    worst("damping, whole system at the moving state", &pairs, 1e-6);
+}
+
+/// The dampers' forces depend on the marker velocities ṗ = J_p(q) q̇, ω = J_θ(q) q̇, which change
+/// with q at fixed q̇: `System::tangent` adds Jₖᵀ (∂F/∂twist) ∂(Jₘ q̇)/∂q from the bodies'
+/// `marker_velocity_tangent` (without it the load stiffness here was off by 7.0e-3 relative).
+#[test]
+
+fn damper_stiffness_at_a_moving_state_matches_finite_differences() {
+    let dir = tempfile::tempdir().unwrap();
+    let sys = system(&block_file(dir.path()), Vector3::zeros(), 1.0);
+    let (q, v) = state(&sys, true);
+    let pairs = stiffness_pairs(&sys, &q, &v, true);
+    worst(
+        "stiffness, loads with dampers at the moving state",
+        &pairs,
+        1e-6,
+    );
+}
+
+#[test]
+fn constraint_jacobian_and_convective_term_match_finite_differences() {
+    let dir = tempfile::tempdir().unwrap();
+    let sys = system(&block_file(dir.path()), Vector3::zeros(), 1.0);
+    let (q, v) = state(&sys, true);
+    let set = sys.constraints(0.0, q.as_slice(), v.as_slice());
+    let rows = set.residual.len();
+    assert_eq!(
+        rows,
+        2 + 5,
+        "two Euler-parameter rows and five revolute rows"
+    );
+    let g = |qq: &DVector<f64>| sys.constraints(0.0, qq.as_slice(), v.as_slice()).residual;
+    let pairs: Vec<_> = tangent_directions(&sys, &q)
+        .into_iter()
+        .map(|d| {
+            let fd = fd1(|s| g(&on_sphere(&sys, &q, &d, s)), EPS);
+            (&set.jacobian * &d, fd)
+        })
+        .collect();
+    worst("constraint Jacobian J̃ (all rows)", &pairs, 1e-6);
+    // the revolute rows are not trivially zero along these directions
+    let joint = sys.joint_row(0);
+    assert!(pairs.iter().any(|(a, _)| a.rows(joint, 5).norm() > 1e-2));
+
+    // g̃̈ = J̃ q̈ + convective along the curve c(t) = sphere(q + t q̇ + ½ t² a): c'(0) = q̇
+    // (θ̇ ⊥ θ), c''(0) = a projected and corrected by the normalisation, taken numerically
+    let n = sys.n_coordinates();
+    let a = DVector::from_fn(n, |i, _| 0.7 * ((i as f64) * 2.3).sin());
+    let curve = |t: f64| {
+        let mut c = &q + &v * t + &a * (0.5 * t * t);
+        sys.normalize_positions(c.as_mut_slice());
+        c
+    };
+    let h = 1e-4;
+    let c1 = fd1(curve, h);
+    let c2 = fd2(curve, h);
+    let velocity_error = (&c1 - &v).norm() / v.norm();
+    println!("curve: |c'(0) − q̇| / |q̇| = {velocity_error:.2e}");
+    assert!(velocity_error < 1e-8);
+    let g2 = fd2(|t| g(&curve(t)), h);
+    let expected = &set.jacobian * &c2 + &set.convective;
+    let err = (&g2 - &expected).norm() / g2.norm().max(set.convective.norm());
+    println!(
+        "convective term: ‖g̃̈_fd − (J̃ q̈ + conv)‖ / ‖g̃̈‖ = {err:.3e} (‖conv‖ = {:.3e}, ‖g̃̈‖ = {:.3e})",
+        set.convective.norm(),
+        g2.norm()
+    );
+    assert!(err < 1e-5, "convective term error {err:.3e}");
+    // the convective term matters: without it the second derivative is far off
+    let without = (&g2 - &set.jacobian * &c2).norm() / g2.norm().max(set.convective.norm());
+    assert!(
+        without > 1e-2,
+        "convective term too small to be tested ({without:.2e})"
+    );
+}
