@@ -46,7 +46,10 @@ fn flexible_pendulum_matches_exudyn() {
     let mesh = std::fs::read(root().join("data/meshes/block_tet10.msh")).unwrap();
     let sha: String = {
         use sha2::{Digest, Sha256};
-        Sha256::digest(&mesh).iter().map(|b| format!("{b:02x}")).collect()
+        Sha256::digest(&mesh)
+            .iter()
+            .map(|b| format!("{b:02x}"))
+            .collect()
     };
     assert_eq!(
         meta["mesh_sha256"].as_str(),
