@@ -263,18 +263,20 @@ impl FfrfBody {
         self.inertia
             .add_gravity(&c.theta, d, gravity, self.frame_only_gravity, out);
         if m > 0 {
+            // −K ζ − D ζ̇ as axpys over the (contiguous) columns
             let zd = &v[7..];
-            for (j, o) in out[7..7 + m].iter_mut().enumerate() {
-                let mut e = 0.0;
-                for (k, zk) in c.zeta.iter().enumerate() {
-                    e += self.stiffness[(j, k)] * zk;
+            let f = &mut out[7..7 + m];
+            for (col, zk) in self.stiffness.as_slice().chunks_exact(m).zip(c.zeta) {
+                for (o, kjk) in f.iter_mut().zip(col) {
+                    *o -= kjk * zk;
                 }
-                if self.damped {
-                    for (k, zk) in zd.iter().enumerate() {
-                        e += self.damping[(j, k)] * zk;
+            }
+            if self.damped {
+                for (col, zk) in self.damping.as_slice().chunks_exact(m).zip(zd) {
+                    for (o, djk) in f.iter_mut().zip(col) {
+                        *o -= djk * zk;
                     }
                 }
-                *o -= e;
             }
         }
     }

@@ -178,6 +178,17 @@ impl ReducedInertia {
         }
     }
 
+    /// M_ΦtΨ α (3) for coefficients α (m).
+    fn phit_psi_times(&self, alpha: &[f64]) -> Vector3<f64> {
+        let mut out = Vector3::zeros();
+        for (c, a) in self.phit_psi.as_slice().chunks_exact(3).zip(alpha) {
+            out[0] += c[0] * a;
+            out[1] += c[1] * a;
+            out[2] += c[2] * a;
+        }
+        out
+    }
+
     /// Number of modes m.
     pub fn n_modes(&self) -> usize {
         self.phit_psi.ncols()
@@ -216,8 +227,7 @@ impl ReducedInertia {
             m,
             "ReducedInertia: one modal coordinate per mode"
         );
-        let z = DVector::from_column_slice(zeta);
-        let first_moment = self.first_moment + &self.phit_psi * &z;
+        let first_moment = self.first_moment + self.phit_psi_times(zeta);
         let mut p_psi = self.combination_psi(zeta);
         for (j, pj) in p_psi.iter_mut().enumerate() {
             for ab in 0..9 {
@@ -228,7 +238,11 @@ impl ReducedInertia {
         let mut gpp = self.second_moment;
         for a in 0..3 {
             for b in 0..3 {
-                let u_x = self.x_psi[3 * b + a].dot(&z);
+                let u_x: f64 = self.x_psi[3 * b + a]
+                    .iter()
+                    .zip(zeta)
+                    .map(|(x, z)| x * z)
+                    .sum();
                 let p_u: f64 = p_psi.iter().zip(zeta).map(|(pj, zj)| pj[(a, b)] * zj).sum();
                 gpp[(a, b)] += u_x + p_u;
             }
@@ -301,9 +315,7 @@ impl ReducedInertia {
         let a = ep_rotation(theta);
         let g = ep_g_local(theta);
         let w = g * theta_dot;
-        let zd = DVector::from_column_slice(zeta_dot);
-        let rate = &self.phit_psi * &zd;
-        let rate = Vector3::new(rate[0], rate[1], rate[2]);
+        let rate = self.phit_psi_times(zeta_dot);
         let body = w.cross(&d.first_moment.cross(&w)) + rate.cross(&w) * 2.0;
         let ft = a * body;
         let mut h = Matrix3::zeros();
@@ -352,11 +364,9 @@ impl ReducedInertia {
         for k in 0..4 {
             out[3 + k] += fr[k];
         }
-        let ff = self
-            .phit_psi
-            .tr_mul(&DVector::from_column_slice(gb.as_slice()));
-        for (j, f) in ff.iter().enumerate() {
-            out[7 + j] += f;
+        for (j, o) in out[7..7 + self.n_modes()].iter_mut().enumerate() {
+            let c = self.phit_psi.column(j);
+            *o += c[0] * gb[0] + c[1] * gb[1] + c[2] * gb[2];
         }
     }
 }
