@@ -133,6 +133,7 @@ pub fn run(
         rec.record(s.time, &refs);
     };
     record(&mut recorder, &state);
+    observer(sys, &state, 0)?;
     let e0 = sys.energy(0.0, state.q.as_slice(), state.v.as_slice());
     let (mut de, mut escale) = (0.0f64, (e0.kinetic + e0.elastic).abs());
     let energy_every = 10;
@@ -162,6 +163,7 @@ pub fn run(
                 value: state.q[i],
             });
         }
+        observer(sys, &state, k)?;
         progress(state.time);
     }
     let wall = start.elapsed().as_secs_f64();
