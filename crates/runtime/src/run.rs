@@ -94,6 +94,21 @@ pub fn run(
     scene_name: &str,
     progress: &mut dyn FnMut(f64),
 ) -> Result<RunResult, RuntimeError> {
+    run_with(built, scene_name, progress, &mut |_, _, _| Ok(()))
+}
+
+/// Something that looks at the state after every step (and at t = 0, step 0), e.g. a writer of
+/// animation frames; an error stops the run.
+pub type Observer<'a> = dyn FnMut(&System, &State, usize) -> Result<(), RuntimeError> + 'a;
+
+/// [`run`] with an `observer` called with (system, state, step index) at t = 0 and after each
+/// step.
+pub fn run_with(
+    built: &Built,
+    scene_name: &str,
+    progress: &mut dyn FnMut(f64),
+    observer: &mut Observer,
+) -> Result<RunResult, RuntimeError> {
     let sys = &built.system;
     let spec = ResultsSpec {
         created_by: format!("flexbody simulate {}", env!("CARGO_PKG_VERSION")),
