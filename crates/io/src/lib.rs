@@ -13,5 +13,6 @@ pub mod nodes_csv;
 pub mod results;
 pub mod scene;
 pub mod topology;
+pub mod vtu;
 
 pub use mesh::{ElementBlock, ElementKind, Mesh};

@@ -148,4 +148,11 @@ pub struct Args {
     /// Do not draw progress bars (they are also off when stderr is not a terminal).
     #[arg(long)]
     pub quiet: bool,
+
+    /// Also write the mode shapes for ParaView into DIR (created if missing): modes.vtu (the
+    /// surface with every mode ψⱼ as point field mode_<j>, stress_<j>/von_mises_<j> with
+    /// --stress-modes) and modes.pvd stepping through mode_<j>.vtu, each displaced by its
+    /// mode scaled to 10 % of the bounding-box diagonal ("time" = mode number). See docs/vtu.md.
+    #[arg(long, value_name = "DIR")]
+    pub vtu: Option<PathBuf>,
 }

@@ -3,6 +3,7 @@
 pub mod args;
 mod progress;
 pub mod report;
+pub mod vtu;
 
 use std::io::IsTerminal;
 
@@ -23,8 +24,21 @@ pub fn run(args: &Args) -> Result<String, String> {
     }
     let show = !args.quiet && std::io::stderr().is_terminal();
     let observer = progress::Bars::new(show);
+    if let Some(dir) = &args.vtu {
+        vtu::prepare_folder(dir).map_err(|e| e.to_string())?;
+    }
     let outcome = reduce(&req, &observer).map_err(|e| e.to_string())?;
-    Ok(summary(&req, &outcome))
+    let mut text = summary(&req, &outcome);
+    if let Some(dir) = &args.vtu {
+        let files = vtu::write_mode_shapes(&args.output, dir).map_err(|e| e.to_string())?;
+        text.push_str(&format!(
+            "mode shapes: {} and {} ({} modes)\n",
+            files.all_modes.display(),
+            files.series.display(),
+            files.modes
+        ));
+    }
+    Ok(text)
 }
 
 fn request(args: &Args) -> Result<ReduceRequest, String> {
