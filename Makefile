@@ -7,7 +7,7 @@ CARGO ?= cargo
 BIN := $(or $(CARGO_TARGET_DIR),target)/release
 export FLEXBODY_PYTHON := $(abspath $(PY))
 
-.PHONY: all deps sysdeps pydeps build demo test lint fmt bench bench-reduce bench-cb reference meshes clean-out
+.PHONY: all deps sysdeps pydeps build demo test lint fmt bench bench-reduce bench-cb bench-pendulum reference meshes clean-out
 
 all: build
 
@@ -39,7 +39,7 @@ demo: deps build
 	$(BIN)/reduce data/meshes/block_tet10.msh -o out/block_cb.h5 --basis cb --interface left --interface right:rbe3 --modes 8 --stress-modes
 	$(PY) -c "import h5py; f=h5py.File('out/block.h5'); print('out/block.h5:', dict(f.attrs)['format'], 'modes', f['modes/basis'].shape)"
 	$(BIN)/reduce data/meshes/block_tet10.msh -o out/pendulum.h5 --basis cb --interface left --modes 32
-	$(BIN)/simulate data/scenes/pendulum.toml -o out/pendulum.results.h5 --csv out/pendulum-csv
+	$(BIN)/simulate data/scenes/pendulum.toml -o out/pendulum.results.h5 --csv out/pendulum-csv --vtu out/pendulum-vtu --vtu-every 10 --plot
 
 ## All tests, release profile (heavy numerics). Python references are required here.
 test: deps lint
@@ -62,13 +62,17 @@ reference: pydeps
 	$(PY) tests/reference/ngsolve_block.py data/meshes/block_tet4.msh --order 1 -o tests/reference/ngsolve_block_tet4.json
 	$(PY) tests/reference/beam_theory.py -o tests/reference/beam_theory_block.json
 	$(PY) tests/reference/exudyn_cb.py data/meshes/block_tet10.msh --modes 16 -o tests/reference/exudyn_cb_block.json
+	$(CARGO) build --release -p flexbody-reduce --bin reduce
+	$(PY) tests/reference/exudyn_pendulum.py --modes 8,16,32 --outdir tests/reference
 
 ## Benchmarks (not tests): write tables for BENCHMARKS.md.
-bench: bench-reduce bench-cb
+bench: bench-reduce bench-cb bench-pendulum
 bench-reduce: deps build
 	$(CARGO) run --release --bin bench-reduce -- --out bench-out
 bench-cb: deps build
 	$(CARGO) run --release --bin bench-cb -- --out bench-out
+bench-pendulum: deps build
+	$(CARGO) run --release --bin bench-pendulum -- --out bench-out
 
 clean-out:
 	rm -rf out bench-out

@@ -43,6 +43,7 @@
 //! # }
 //! ```
 
+pub mod animation;
 pub mod error;
 pub mod force;
 pub mod formulation;
@@ -54,6 +55,7 @@ pub mod rotation;
 pub use error::RuntimeError;
 pub mod integrator;
 pub mod load;
+pub mod plot;
 pub mod run;
 pub mod scene;
 pub mod system;

@@ -1,9 +1,12 @@
-//! `simulate system.toml [-o results.h5] [--csv DIR]`: runs a scene and writes its outputs.
+//! `simulate system.toml [-o results.h5] [--csv DIR] [--vtu DIR [--vtu-every K]] [--plot]`:
+//! runs a scene and writes its outputs, optionally a ParaView animation and SVG plots.
 
 use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::Parser;
+use flexbody_runtime::animation::Animation;
+use flexbody_runtime::plot::write_plots;
 use indicatif::{ProgressBar, ProgressStyle};
 
 /// Simulate a mechanism of reduced flexible and rigid bodies described by a scene file.
@@ -18,6 +21,16 @@ struct Args {
     /// Also write one CSV file per output into this folder.
     #[arg(long, value_name = "DIR")]
     csv: Option<PathBuf>,
+    /// Write the deformed surfaces of all bodies as a ParaView animation into this folder:
+    /// `<body>_<step>.vtu` files and one `<body>.pvd` series per body (see docs/vtu.md).
+    #[arg(long, value_name = "DIR")]
+    vtu: Option<PathBuf>,
+    /// With --vtu: write every K-th step (step 0 included).
+    #[arg(long, value_name = "K", default_value_t = 1, requires = "vtu")]
+    vtu_every: usize,
+    /// Write one SVG plot per output, `<results stem>_<output>.svg` next to the results file.
+    #[arg(long)]
+    plot: bool,
     /// No progress bar and no summary.
     #[arg(short, long)]
     quiet: bool,
@@ -62,8 +75,24 @@ fn run(args: &Args) -> Result<(), String> {
         }
     };
     let name = args.scene.display().to_string();
-    let result =
-        flexbody_runtime::run::run(&built, &name, &mut progress).map_err(|e| e.to_string())?;
+    let mut vtu_files = 0;
+    let result = match &args.vtu {
+        None => flexbody_runtime::run::run(&built, &name, &mut progress),
+        Some(dir) => {
+            let mut animation = Animation::new(&scene, &built.system, dir, args.vtu_every)
+                .map_err(|e| e.to_string())?;
+            let run =
+                flexbody_runtime::run::run_with(&built, &name, &mut progress, &mut |s, st, k| {
+                    animation.observe(s, st, k)
+                });
+            // frames written so far stay a valid series even if the run failed
+            let frames = animation.finish();
+            let run = run.map_err(|e| e.to_string())?;
+            vtu_files = frames.map_err(|e| e.to_string())?;
+            Ok(run)
+        }
+    }
+    .map_err(|e| e.to_string())?;
     bar.finish_and_clear();
     let out = args
         .output
@@ -74,6 +103,16 @@ fn run(args: &Args) -> Result<(), String> {
     if let Some(dir) = &args.csv {
         flexbody_io::results::write_csv(dir, &result.recorder).map_err(|e| e.to_string())?;
     }
+    let plots = if args.plot {
+        let dir = match out.parent() {
+            Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
+            _ => PathBuf::from("."),
+        };
+        let stem = out.file_stem().unwrap_or_default().to_string_lossy();
+        write_plots(&dir, &format!("{stem}_"), &result.recorder).map_err(|e| e.to_string())?
+    } else {
+        Vec::new()
+    };
     if !args.quiet {
         let s = &result.summary;
         println!(
@@ -104,6 +143,15 @@ fn run(args: &Args) -> Result<(), String> {
         println!("  results               {}", out.display());
         if let Some(dir) = &args.csv {
             println!("  csv                   {}/", dir.display());
+        }
+        if let Some(dir) = &args.vtu {
+            println!(
+                "  animation             {vtu_files} .vtu files and one .pvd per body in {}/",
+                dir.display()
+            );
+        }
+        for p in &plots {
+            println!("  plot                  {}", p.display());
         }
     }
     Ok(())

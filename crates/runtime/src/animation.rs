@@ -1,0 +1,485 @@
+//! Animation frames of a run for ParaView: for every body its surface in global coordinates,
+//! written every K-th step as `<dir>/<body>_<step:06>.vtu` and appended to the time series
+//! `<dir>/<body>.pvd` (see docs/vtu.md for the files).
+//!
+//! A reduced FFRF body is drawn as the boundary triangles of its body file (`/mesh/surface`):
+//! the nodes they use, renumbered, at r = r0 + A (x̄ + Ψ ζ), with the point fields
+//! `displacement` = A Ψ ζ (elastic displacement in global axes) \[m\], `displacement_local`
+//! = Ψ ζ (body axes) \[m\] and `velocity` = ṙ0 + A (w × (x̄ + Ψ ζ) + Ψ ζ̇), w = G_b θ̇ \[m/s\].
+//! Only the k leading modes are read (only the rows of those nodes when they are few). A
+//! rigid body taken from a body file is drawn as that file's surface; a rigid body with mass
+//! properties given in the scene as the box of equal mass and inertia about its centre of
+//! mass (one hexahedron, principal axes).
+//!
+//! Frames are computed in the observer (cheap: surface points × modes) and written by a
+//! background thread, so on a machine with two cores writing overlaps the integration. Every
+//! file is written to a temporary file and renamed into place, and the `.pvd` is rewritten
+//! after each frame: a run that stops early leaves a valid series of the frames written.
+
+use std::path::{Path, PathBuf};
+use std::sync::mpsc::{sync_channel, Receiver, SyncSender};
+use std::thread::JoinHandle;
+
+use flexbody_io::body::BodyReader;
+use flexbody_io::scene::{BodyModel, RigidMass, Scene};
+use flexbody_io::vtu::{cell_type, write_vtu, Field, PvdSeries, VtuCells, VtuData, VtuError};
+use nalgebra::{Matrix3, Vector3, Vector4};
+
+use crate::error::RuntimeError;
+use crate::integrator::State;
+use crate::rotation::{ep_g_local, ep_rotation};
+use crate::system::System;
+
+/// Errors of preparing or writing an animation; each names the body or file concerned.
+#[derive(Debug, thiserror::Error)]
+pub enum AnimationError {
+    /// `--vtu-every` was 0.
+    #[error("--vtu-every must be at least 1 (write every K-th step), got 0")]
+    ZeroInterval,
+    /// The output folder cannot be made.
+    #[error("{}: cannot create the animation folder: {source}; check the path and that its parent is writable", path.display())]
+    Folder {
+        /// The folder asked for.
+        path: PathBuf,
+        /// The operating system's error.
+        source: std::io::Error,
+    },
+    /// The scene and the system do not match (a programming error of the caller).
+    #[error(
+        "the scene has {scene} bodies but the system {system}; build the system from this scene"
+    )]
+    SceneMismatch {
+        /// Bodies of the scene.
+        scene: usize,
+        /// Bodies of the system.
+        system: usize,
+    },
+    /// A body file lacks what the drawing needs.
+    #[error("body '{body}': {}: {what}", path.display())]
+    BodyData {
+        /// Body name.
+        body: String,
+        /// Its body file.
+        path: PathBuf,
+        /// What is missing and what to do.
+        what: String,
+    },
+    /// A body file could not be read.
+    #[error("body '{body}': {source}")]
+    BodyFile {
+        /// Body name.
+        body: String,
+        /// The reader's error (names the file and dataset).
+        source: flexbody_io::body::BodyError,
+    },
+    /// A `.vtu` or `.pvd` file could not be written.
+    #[error(transparent)]
+    Write(#[from] VtuError),
+    /// The writer thread stopped without reporting why.
+    #[error("the animation writer stopped unexpectedly; frames after step {step} are missing")]
+    WriterGone {
+        /// Last step handed to the writer.
+        step: usize,
+    },
+}
+
+/// What is drawn of one body, in body coordinates relative to the body-frame origin.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BodyShape {
+    /// Body name (file names `<name>_<step>.vtu`, `<name>.pvd`).
+    pub name: String,
+    /// Index of the body in the system.
+    pub body: usize,
+    /// Undeformed point positions x̄ \[m\], body frame.
+    pub points: Vec<Vector3<f64>>,
+    /// Mode rows of the points: 3·points × `modes`, row-major \[m per unit ζ\].
+    pub mode_rows: Vec<f64>,
+    /// Number of modal coordinates used (0 for rigid bodies).
+    pub modes: usize,
+    /// Cells on the points.
+    pub cells: VtuCells,
+}
+
+/// One frame of one body, global: point positions and the three point fields.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BodyFrame {
+    /// Positions r \[m\], global.
+    pub points: Vec<[f64; 3]>,
+    /// Elastic displacement A Ψ ζ \[m\], global axes, x y z per point.
+    pub displacement: Vec<f64>,
+    /// Elastic displacement Ψ ζ \[m\], body axes, x y z per point.
+    pub displacement_local: Vec<f64>,
+    /// Point velocity \[m/s\], global, x y z per point.
+    pub velocity: Vec<f64>,
+}
+
+impl BodyShape {
+    /// The frame of this body for its coordinates `q` and velocities `v` (the body's slices:
+    /// q = [r0, θ, ζ]); θ is normalised before use.
+    pub fn frame(&self, q: &[f64], v: &[f64]) -> BodyFrame {
+        let r0 = Vector3::new(q[0], q[1], q[2]);
+        let r0_dot = Vector3::new(v[0], v[1], v[2]);
+        let theta = Vector4::new(q[3], q[4], q[5], q[6]);
+        let theta = theta / theta.norm();
+        let theta_dot = Vector4::new(v[3], v[4], v[5], v[6]);
+        let a: Matrix3<f64> = ep_rotation(&theta);
+        let w = ep_g_local(&theta) * theta_dot;
+        let m = self.modes;
+        let (zeta, zeta_dot) = (&q[7..7 + m], &v[7..7 + m]);
+        let n = self.points.len();
+        let mut out = BodyFrame {
+            points: Vec::with_capacity(n),
+            displacement: Vec::with_capacity(3 * n),
+            displacement_local: Vec::with_capacity(3 * n),
+            velocity: Vec::with_capacity(3 * n),
+        };
+        for (i, x) in self.points.iter().enumerate() {
+            let mut u = Vector3::zeros();
+            let mut u_dot = Vector3::zeros();
+            for c in 0..3 {
+                let row = &self.mode_rows[(3 * i + c) * m..(3 * i + c + 1) * m];
+                u[c] = row.iter().zip(zeta).map(|(p, z)| p * z).sum();
+                u_dot[c] = row.iter().zip(zeta_dot).map(|(p, z)| p * z).sum();
+            }
+            let p = x + u;
+            let r = r0 + a * p;
+            let d = a * u;
+            let vel = r0_dot + a * (w.cross(&p) + u_dot);
+            out.points.push([r.x, r.y, r.z]);
+            out.displacement.extend_from_slice(d.as_slice());
+            out.displacement_local.extend_from_slice(u.as_slice());
+            out.velocity.extend_from_slice(vel.as_slice());
+        }
+        out
+    }
+}
+
+/// The surface of body file `path` (nodes used by `/mesh/surface`, renumbered in order of
+/// first use) relative to the frame origin, with the rows of the first `modes` modes.
+fn surface_shape(
+    name: &str,
+    body: usize,
+    path: &Path,
+    modes: usize,
+) -> Result<BodyShape, AnimationError> {
+    let file_err = |source| AnimationError::BodyFile {
+        body: name.to_string(),
+        source,
+    };
+    let reader = BodyReader::open(path).map_err(file_err)?;
+    let origin = reader
+        .ffrf_invariants()
+        .map_err(file_err)?
+        .map(|inv| Vector3::from(inv.frame_origin))
+        .ok_or_else(|| AnimationError::BodyData {
+            body: name.to_string(),
+            path: path.to_path_buf(),
+            what: "has no /invariants/ffrf (its frame origin); make it with `reduce … --for ffrf`"
+                .into(),
+        })?;
+    let mesh = reader.mesh().map_err(file_err)?;
+    if mesh.surface.is_empty() {
+        return Err(AnimationError::BodyData {
+            body: name.to_string(),
+            path: path.to_path_buf(),
+            what: "/mesh/surface has no triangles, so there is nothing to draw".into(),
+        });
+    }
+    let mut renumber = vec![u32::MAX; mesh.nodes.len()];
+    let mut used: Vec<u32> = Vec::new();
+    let mut connectivity = Vec::with_capacity(3 * mesh.surface.len());
+    for tri in &mesh.surface {
+        for &node in tri {
+            let slot = renumber
+                .get_mut(node as usize)
+                .ok_or_else(|| AnimationError::BodyData {
+                    body: name.to_string(),
+                    path: path.to_path_buf(),
+                    what: format!(
+                        "/mesh/surface uses node {node}, but the mesh has {} nodes",
+                        mesh.nodes.len()
+                    ),
+                })?;
+            if *slot == u32::MAX {
+                *slot = used.len() as u32;
+                used.push(node);
+            }
+            connectivity.push(*slot);
+        }
+    }
+    let points = used
+        .iter()
+        .map(|&i| Vector3::from(mesh.nodes[i as usize]) - origin)
+        .collect();
+    let mode_rows = if modes == 0 {
+        Vec::new()
+    } else if 4 * used.len() > mesh.nodes.len() {
+        // most nodes are on the surface: one read of the k leading columns is far faster
+        // than node-by-node reads (3500 of them take ≈ 0.2 s)
+        let basis = reader.leading_modes(modes).map_err(file_err)?;
+        if basis.n_dofs != 3 * mesh.nodes.len() {
+            return Err(AnimationError::BodyData {
+                body: name.to_string(),
+                path: path.to_path_buf(),
+                what: format!(
+                    "/modes/basis has {} rows, but the mesh has {} nodes ({} DOFs)",
+                    basis.n_dofs,
+                    mesh.nodes.len(),
+                    3 * mesh.nodes.len()
+                ),
+            });
+        }
+        let row = 3 * modes;
+        used.iter()
+            .flat_map(|&i| &basis.basis[i as usize * row..(i as usize + 1) * row])
+            .copied()
+            .collect()
+    } else {
+        reader.mode_rows(&used, modes).map_err(file_err)?
+    };
+    Ok(BodyShape {
+        name: name.to_string(),
+        body,
+        points,
+        mode_rows,
+        modes,
+        cells: VtuCells::uniform(cell_type::TRIANGLE, 3, &connectivity),
+    })
+}
+
+/// The box of mass `mass` \[kg\] with the inertia `inertia_com` \[kg·m²\] about its centre
+/// `com` \[m\] (body frame): edges along the principal axes, a² = 6 (I₂ + I₃ − I₁) / m etc.
+pub fn inertia_box(
+    name: &str,
+    body: usize,
+    mass: f64,
+    com: Vector3<f64>,
+    inertia_com: Matrix3<f64>,
+) -> BodyShape {
+    let eig = ((inertia_com + inertia_com.transpose()) * 0.5).symmetric_eigen();
+    let i = eig.eigenvalues;
+    let edge = |k: usize| {
+        let (a, b) = ((k + 1) % 3, (k + 2) % 3);
+        (6.0 * (i[a] + i[b] - i[k]) / mass).max(0.0).sqrt()
+    };
+    let half = Vector3::new(edge(0), edge(1), edge(2)) * 0.5;
+    // VTK hexahedron: bottom face (z−) cyclic, then top face (z+) cyclic
+    let corners = [
+        (-1.0, -1.0, -1.0),
+        (1.0, -1.0, -1.0),
+        (1.0, 1.0, -1.0),
+        (-1.0, 1.0, -1.0),
+        (-1.0, -1.0, 1.0),
+        (1.0, -1.0, 1.0),
+        (1.0, 1.0, 1.0),
+        (-1.0, 1.0, 1.0),
+    ];
+    let axes = eig.eigenvectors;
+    let points = corners
+        .iter()
+        .map(|&(x, y, z)| com + axes * Vector3::new(x * half.x, y * half.y, z * half.z))
+        .collect();
+    let mut cells = VtuCells::default();
+    cells.push(cell_type::HEXAHEDRON, &[0, 1, 2, 3, 4, 5, 6, 7]);
+    BodyShape {
+        name: name.to_string(),
+        body,
+        points,
+        mode_rows: Vec::new(),
+        modes: 0,
+        cells,
+    }
+}
+
+/// The shapes of all bodies of `scene`, whose system (built from it by
+/// [`crate::scene::build`]) is `system`. Reads only the surfaces and their mode rows.
+pub fn body_shapes(scene: &Scene, system: &System) -> Result<Vec<BodyShape>, AnimationError> {
+    if scene.bodies.len() != system.bodies().len() {
+        return Err(AnimationError::SceneMismatch {
+            scene: scene.bodies.len(),
+            system: system.bodies().len(),
+        });
+    }
+    let mut shapes = Vec::with_capacity(scene.bodies.len());
+    for (b, body) in scene.bodies.iter().enumerate() {
+        let name = &body.name.value;
+        let modes = system.bodies()[b].n_coordinates().saturating_sub(7);
+        let shape = match &body.model {
+            BodyModel::Ffrf(f) => surface_shape(name, b, &f.file.value, modes)?,
+            BodyModel::Rigid(RigidMass::FromFile(f)) => surface_shape(name, b, &f.value, 0)?,
+            BodyModel::Rigid(RigidMass::Given(p)) => inertia_box(
+                name,
+                b,
+                p.mass,
+                Vector3::from(p.com),
+                Matrix3::from_fn(|i, j| p.inertia[i][j]),
+            ),
+        };
+        shapes.push(shape);
+    }
+    Ok(shapes)
+}
+
+/// A frame handed to the writer thread.
+struct Job {
+    body: usize,
+    step: usize,
+    time: f64,
+    frame: BodyFrame,
+}
+
+/// Writes `.vtu` files and `.pvd` series on its own thread.
+struct Writer {
+    dir: PathBuf,
+    shapes: Vec<(String, VtuCells)>,
+    series: Vec<Option<PvdSeries>>,
+}
+
+impl Writer {
+    fn write(&mut self, job: &Job) -> Result<(), AnimationError> {
+        let (name, cells) = &self.shapes[job.body];
+        let file = format!("{name}_{:06}.vtu", job.step);
+        let f = &job.frame;
+        let point = [
+            Field::new("displacement", 3, &f.displacement),
+            Field::new("displacement_local", 3, &f.displacement_local),
+            Field::new("velocity", 3, &f.velocity),
+        ];
+        let data = VtuData {
+            point: &point,
+            ..VtuData::default()
+        };
+        write_vtu(&self.dir.join(&file), &cells.mesh(&f.points), &data)?;
+        let series = match &mut self.series[job.body] {
+            Some(s) => s,
+            slot => slot.insert(PvdSeries::create(&self.dir.join(format!("{name}.pvd")))?),
+        };
+        series.append(job.time, &file)?;
+        Ok(())
+    }
+
+    fn run(mut self, jobs: Receiver<Job>) -> Result<usize, AnimationError> {
+        let mut written = 0;
+        for job in jobs {
+            self.write(&job)?;
+            written += 1;
+        }
+        Ok(written)
+    }
+}
+
+/// Writes the animation of a run: use [`Animation::observe`] as the observer of
+/// [`crate::run::run_with`] and call [`Animation::finish`] after the run.
+pub struct Animation {
+    shapes: Vec<BodyShape>,
+    every: usize,
+    last_step: usize,
+    jobs: Option<SyncSender<Job>>,
+    writer: Option<JoinHandle<Result<usize, AnimationError>>>,
+}
+
+impl Animation {
+    /// Prepares the animation of `system` (built from `scene`) into folder `dir` (created if
+    /// missing), writing every `every`-th step (step 0 included). Reads the body files'
+    /// surfaces and the mode rows of their nodes.
+    pub fn new(
+        scene: &Scene,
+        system: &System,
+        dir: &Path,
+        every: usize,
+    ) -> Result<Animation, AnimationError> {
+        if every == 0 {
+            return Err(AnimationError::ZeroInterval);
+        }
+        std::fs::create_dir_all(dir).map_err(|source| AnimationError::Folder {
+            path: dir.to_path_buf(),
+            source,
+        })?;
+        let shapes = body_shapes(scene, system)?;
+        let writer = Writer {
+            dir: dir.to_path_buf(),
+            shapes: shapes
+                .iter()
+                .map(|s| (s.name.clone(), s.cells.clone()))
+                .collect(),
+            series: shapes.iter().map(|_| None).collect(),
+        };
+        // a few frames in flight: the integrator may run ahead of the disk, not without bound
+        let (tx, rx) = sync_channel(2 * shapes.len().max(1));
+        let handle = std::thread::Builder::new()
+            .name("vtu-writer".into())
+            .spawn(move || writer.run(rx))
+            .map_err(|source| AnimationError::Folder {
+                path: dir.to_path_buf(),
+                source,
+            })?;
+        Ok(Animation {
+            shapes,
+            every,
+            last_step: 0,
+            jobs: Some(tx),
+            writer: Some(handle),
+        })
+    }
+
+    /// The shapes drawn, one per body in system order.
+    pub fn shapes(&self) -> &[BodyShape] {
+        &self.shapes
+    }
+
+    /// Observer of a run: at every `every`-th step computes the frames of all bodies at
+    /// `state` and hands them to the writer. A writer error stops the run with that error.
+    pub fn observe(
+        &mut self,
+        system: &System,
+        state: &State,
+        step: usize,
+    ) -> Result<(), RuntimeError> {
+        if !step.is_multiple_of(self.every) {
+            return Ok(());
+        }
+        let (q, v) = (state.q.as_slice(), state.v.as_slice());
+        for shape in &self.shapes {
+            let o = system.offset(shape.body);
+            let n = system.bodies()[shape.body].n_coordinates();
+            let job = Job {
+                body: shape.body,
+                step,
+                time: state.time,
+                frame: shape.frame(&q[o..o + n], &v[o..o + n]),
+            };
+            let sent = self.jobs.as_ref().is_some_and(|tx| tx.send(job).is_ok());
+            if !sent {
+                // the writer stopped: report its error
+                return Err(RuntimeError::System(match self.join() {
+                    Err(e) => e.to_string(),
+                    Ok(_) => AnimationError::WriterGone { step }.to_string(),
+                }));
+            }
+        }
+        self.last_step = step;
+        Ok(())
+    }
+
+    fn join(&mut self) -> Result<usize, AnimationError> {
+        self.jobs = None;
+        match self.writer.take() {
+            Some(h) => h.join().unwrap_or(Err(AnimationError::WriterGone {
+                step: self.last_step,
+            })),
+            None => Ok(0),
+        }
+    }
+
+    /// Waits until every frame handed over is written; returns the number of `.vtu` files.
+    pub fn finish(mut self) -> Result<usize, AnimationError> {
+        self.join()
+    }
+}
+
+impl Drop for Animation {
+    fn drop(&mut self) {
+        // an interrupted run still gets the frames already computed
+        let _ = self.join();
+    }
+}
