@@ -64,6 +64,20 @@ fn range(values: impl Iterator<Item = f64>) -> (f64, f64) {
     (lo - pad, hi + pad)
 }
 
+/// Tick label of `y` on an axis whose values reach `span` in magnitude: plain decimals for
+/// spans in 1e-2 … 1e4, otherwise scientific notation (so 1e-5 m deflections do not all read
+/// "0.0").
+fn tick_label(y: f64, span: f64) -> String {
+    if y == 0.0 {
+        return "0".to_string();
+    }
+    if (1e-2..1e4).contains(&span) {
+        format!("{y:.3}")
+    } else {
+        format!("{y:.2e}")
+    }
+}
+
 /// Draws one output (`rows`: `times.len() × width`, row-major) on `area`.
 fn draw_output<DB: DrawingBackend>(
     area: &DrawingArea<DB, plotters::coord::Shift>,
@@ -87,10 +101,13 @@ fn draw_output<DB: DrawingBackend>(
         .y_label_area_size(80)
         .build_cartesian_2d(t0..t1, y0..y1)
         .map_err(|x| e(&x))?;
+    let span = (y1 - y0).abs().max(y0.abs()).max(y1.abs());
+    let y_format = move |y: &f64| tick_label(*y, span);
     chart
         .configure_mesh()
         .x_desc("time [s]")
         .y_desc(value_axis_title(out))
+        .y_label_formatter(&y_format)
         .draw()
         .map_err(|x| e(&x))?;
     for (c, column) in out.columns.iter().enumerate() {
