@@ -7,7 +7,7 @@ use crate::error::RuntimeError;
 use crate::integrator::{initial_accelerations, GeneralizedAlpha, Rk4, State, Stats};
 use crate::scene::{Built, OutputSource};
 use crate::system::System;
-use flexbody_io::results::{OutputSpec, Recorder, ResultsSpec, RunSummary};
+use flexbody_io::results::{OutputSpec, Recorder, ResultsSpec, RunSummary, STATUS_COMPLETE};
 
 /// Values of one output at a state.
 pub fn evaluate_output(system: &System, src: &OutputSource, s: &State) -> Vec<f64> {
@@ -109,6 +109,32 @@ pub fn run_with(
     progress: &mut dyn FnMut(f64),
     observer: &mut Observer,
 ) -> Result<RunResult, RuntimeError> {
+    let outcome = run_partial(built, scene_name, progress, observer, None)?;
+    match outcome.error {
+        Some(e) => Err(e),
+        None => Ok(outcome.result),
+    }
+}
+
+/// A run that may have ended early: the results up to the last accepted step, and the error
+/// that stopped it (None: it reached its end time or was interrupted, see `summary.status`).
+pub struct RunOutcome {
+    /// Outputs and summary up to where the run got (`summary.status` says how it ended).
+    pub result: RunResult,
+    /// The error that stopped the run, if any.
+    pub error: Option<RuntimeError>,
+}
+
+/// [`run_with`] that keeps the results up to a failure, and stops cleanly (status
+/// `interrupted at t = …`) when `stop` becomes true (e.g. on Ctrl-C). Errors before the first step
+/// (inconsistent initial state) are returned as `Err`.
+pub fn run_partial(
+    built: &Built,
+    scene_name: &str,
+    progress: &mut dyn FnMut(f64),
+    observer: &mut Observer,
+    stop: Option<&std::sync::atomic::AtomicBool>,
+) -> Result<RunOutcome, RuntimeError> {
     let sys = &built.system;
     let spec = ResultsSpec {
         created_by: format!("flexbody simulate {}", env!("CARGO_PKG_VERSION")),
@@ -152,10 +178,21 @@ pub fn run_with(
     let e0 = sys.energy(0.0, state.q.as_slice(), state.v.as_slice());
     let (mut de, mut escale) = (0.0f64, (e0.kinetic + e0.elastic).abs());
     let energy_every = 10;
+    let mut failure: Option<RuntimeError> = None;
+    let mut status = STATUS_COMPLETE.to_string();
     for k in 1..=n_steps {
-        match &mut stepper {
-            Stepper::Implicit(g) => g.step(sys, &mut state)?,
-            Stepper::Explicit(r) => r.step(sys, &mut state)?,
+        if stop.is_some_and(|f| f.load(std::sync::atomic::Ordering::Relaxed)) {
+            status = format!("interrupted at t = {} s", state.time);
+            break;
+        }
+        let stepped = match &mut stepper {
+            Stepper::Implicit(g) => g.step(sys, &mut state),
+            Stepper::Explicit(r) => r.step(sys, &mut state),
+        };
+        if let Err(e) = stepped {
+            status = format!("failed at t = {} s: {e}", state.time);
+            failure = Some(e);
+            break;
         }
         // the step grid is k·h exactly (sub-steps of halved steps add up to it)
         state.time = k as f64 * built.settings.step;
@@ -171,14 +208,21 @@ pub fn run_with(
         // renormalise drift of the Euler parameters is handled by the integrator; check finiteness
         if let Some(i) = state.q.iter().position(|x| !x.is_finite()) {
             let b = sys.body_of_coordinate(i);
-            return Err(RuntimeError::NotFinite {
+            let e = RuntimeError::NotFinite {
                 time: state.time,
                 body: sys.bodies()[b].name().to_string(),
                 what: "a coordinate".to_string(),
                 value: state.q[i],
-            });
+            };
+            status = format!("failed at t = {} s: {e}", state.time);
+            failure = Some(e);
+            break;
         }
-        observer(sys, &state, k)?;
+        if let Err(e) = observer(sys, &state, k) {
+            status = format!("failed at t = {} s: {e}", state.time);
+            failure = Some(e);
+            break;
+        }
         progress(state.time);
     }
     let wall = start.elapsed().as_secs_f64();
@@ -201,11 +245,15 @@ pub fn run_with(
             format!("generalized-alpha(rho_inf={})", built.settings.rho_inf)
         },
         step: built.settings.step,
+        status,
     };
-    Ok(RunResult {
-        recorder,
-        summary,
-        state,
-        stats,
+    Ok(RunOutcome {
+        result: RunResult {
+            recorder,
+            summary,
+            state,
+            stats,
+        },
+        error: failure,
     })
 }

@@ -387,6 +387,7 @@ impl Reader {
             constraint_drift: self.scalar_f64(&g, G, ATTR_CONSTRAINT_DRIFT)?,
             integrator: self.string_attr(&g, G, ATTR_INTEGRATOR)?,
             step: self.scalar_f64(&g, G, ATTR_STEP)?,
+            status: self.string_attr(&g, G, ATTR_STATUS)?,
         })
     }
 }

@@ -143,5 +143,6 @@ fn write_summary(file: &File, s: &RunSummary) -> WriteResult {
     ] {
         scalar_attr(&g, name, value).map_err(at(format!("/summary@{name}")))?;
     }
-    str_attr(&g, ATTR_INTEGRATOR, &s.integrator).map_err(at("/summary@integrator"))
+    str_attr(&g, ATTR_INTEGRATOR, &s.integrator).map_err(at("/summary@integrator"))?;
+    str_attr(&g, ATTR_STATUS, &s.status).map_err(at("/summary@status"))
 }

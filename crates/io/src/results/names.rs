@@ -31,4 +31,5 @@ pub(super) const ATTR_REAL_TIME_FACTOR: &str = "real_time_factor";
 pub(super) const ATTR_ENERGY_DRIFT: &str = "energy_drift";
 pub(super) const ATTR_CONSTRAINT_DRIFT: &str = "constraint_drift";
 pub(super) const ATTR_INTEGRATOR: &str = "integrator";
+pub(super) const ATTR_STATUS: &str = "status";
 pub(super) const ATTR_STEP: &str = "step";

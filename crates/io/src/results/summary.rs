@@ -25,4 +25,10 @@ pub struct RunSummary {
     pub integrator: String,
     /// Nominal time step, s.
     pub step: f64,
+    /// `"complete"`, or why the run ended early (`"failed at t = … s: <error>"`,
+    /// `"interrupted at t = … s"`); the outputs then hold the steps up to that time.
+    pub status: String,
 }
+
+/// The status of a run that reached its end time.
+pub const STATUS_COMPLETE: &str = "complete";

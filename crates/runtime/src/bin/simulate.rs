@@ -76,23 +76,40 @@ fn run(args: &Args) -> Result<(), String> {
     };
     let name = args.scene.display().to_string();
     let mut vtu_files = 0;
-    let result = match &args.vtu {
-        None => flexbody_runtime::run::run(&built, &name, &mut progress),
+    // Ctrl-C stops the run after the current step; the results so far are written and marked
+    let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    {
+        let stop = stop.clone();
+        // a second handler cannot be installed (e.g. in tests); then Ctrl-C just ends the process
+        let _ = ctrlc::set_handler(move || stop.store(true, std::sync::atomic::Ordering::Relaxed));
+    }
+    let outcome = match &args.vtu {
+        None => flexbody_runtime::run::run_partial(
+            &built,
+            &name,
+            &mut progress,
+            &mut |_, _, _| Ok(()),
+            Some(&stop),
+        )
+        .map_err(|e| e.to_string())?,
         Some(dir) => {
             let mut animation = Animation::new(&scene, &built.system, dir, args.vtu_every)
                 .map_err(|e| e.to_string())?;
-            let run =
-                flexbody_runtime::run::run_with(&built, &name, &mut progress, &mut |s, st, k| {
-                    animation.observe(s, st, k)
-                });
+            let run = flexbody_runtime::run::run_partial(
+                &built,
+                &name,
+                &mut progress,
+                &mut |s, st, k| animation.observe(s, st, k),
+                Some(&stop),
+            );
             // frames written so far stay a valid series even if the run failed
             let frames = animation.finish();
             let run = run.map_err(|e| e.to_string())?;
             vtu_files = frames.map_err(|e| e.to_string())?;
-            Ok(run)
+            run
         }
-    }
-    .map_err(|e| e.to_string())?;
+    };
+    let result = outcome.result;
     bar.finish_and_clear();
     let out = args
         .output
@@ -113,6 +130,22 @@ fn run(args: &Args) -> Result<(), String> {
     } else {
         Vec::new()
     };
+    if let Some(e) = outcome.error {
+        return Err(format!(
+            "{e}\n  the results up to t = {} s are in {} (summary status: {:?})",
+            result.summary.simulated_time_s,
+            out.display(),
+            result.summary.status
+        ));
+    }
+    if result.summary.status != flexbody_io::results::STATUS_COMPLETE {
+        eprintln!(
+            "simulate: {}; the results up to there are in {}",
+            result.summary.status,
+            out.display()
+        );
+        return Err("interrupted".to_string());
+    }
     if !args.quiet {
         let s = &result.summary;
         println!(

@@ -232,6 +232,7 @@ fn the_documented_h5py_snippet_reads_results() {
         constraint_drift: 2.5e-12,
         integrator: "generalized-alpha".to_string(),
         step: 0.1,
+        status: "complete".to_string(),
     };
     write_hdf5(&path, &rec, &summary).unwrap();
     let out = run_python(&py, &doc_snippet(), &path);

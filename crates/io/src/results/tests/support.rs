@@ -119,6 +119,7 @@ pub fn sample_summary() -> RunSummary {
         constraint_drift: 3.2e-13,
         integrator: "generalized-alpha".to_string(),
         step: 1e-3,
+        status: "complete".to_string(),
     }
 }
 
