@@ -80,7 +80,7 @@ fn diverging_run_keeps_its_results_up_to_the_failure() {
         file.summary.status
     );
     let n = file.times.len();
-    assert!(n >= 1 && n < 101, "{n} rows");
+    assert!((1..101).contains(&n), "{n} rows");
     let rows = &file.output("corner").unwrap().rows;
     assert!(
         rows.iter().all(|x| x.is_finite()),
@@ -99,7 +99,7 @@ fn interrupted_run_writes_a_valid_truncated_file() {
     // long enough that SIGINT arrives during the integration
     let scene = scene(dir.path(), "generalized-alpha", 1e-5, 100.0);
     let out = dir.path().join("results.h5");
-    let mut child = Command::new(env!("CARGO_BIN_EXE_simulate"))
+    let child = Command::new(env!("CARGO_BIN_EXE_simulate"))
         .arg(&scene)
         .arg("-o")
         .arg(&out)
