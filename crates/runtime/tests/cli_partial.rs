@@ -97,7 +97,7 @@ fn diverging_run_keeps_its_results_up_to_the_failure() {
 fn interrupted_run_writes_a_valid_truncated_file() {
     let dir = tempfile::tempdir().unwrap();
     // long enough that SIGINT arrives during the integration
-    let scene = scene(dir.path(), "generalized-alpha", 1e-5, 100.0);
+    let scene = scene(dir.path(), "generalized-alpha", 1e-5, 20.0);
     let out = dir.path().join("results.h5");
     let child = Command::new(env!("CARGO_BIN_EXE_simulate"))
         .arg(&scene)
@@ -125,7 +125,7 @@ fn interrupted_run_writes_a_valid_truncated_file() {
         file.summary.status
     );
     let t_end = *file.times.last().unwrap();
-    assert!(t_end > 0.0 && t_end < 100.0, "stopped early at {t_end}");
+    assert!(t_end > 0.0 && t_end < 20.0, "stopped early at {t_end}");
     assert_eq!(
         file.times.len(),
         file.output("corner").unwrap().rows.len() / 3
