@@ -108,9 +108,10 @@ fn interrupted_run_writes_a_valid_truncated_file() {
         .spawn()
         .unwrap();
     std::thread::sleep(std::time::Duration::from_millis(1500));
-    let kill = Command::new("kill")
-        .arg("-INT")
-        .arg(child.id().to_string())
+    // the shell's builtin `kill`, so no procps binary is needed
+    let kill = Command::new("sh")
+        .arg("-c")
+        .arg(format!("kill -INT {}", child.id()))
         .status()
         .unwrap();
     assert!(kill.success());
