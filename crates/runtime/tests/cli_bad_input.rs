@@ -108,20 +108,68 @@ fn hdf5_file_that_is_not_a_body() {
     expect_clean_failure(&scene, dir.path(), &["system.toml:", "other.h5"]);
 }
 
-#[test]
-fn truncated_body_file() {
-    let dir = tempfile::tempdir().unwrap();
-    let body = dir.path().join("block.h5");
+fn coarse_body(body: &Path) {
     let mesh = root().join("data/meshes/block_coarse_tet10_gmsh_41_ascii.msh");
     let req = flexbody_reduce::pipeline::ReduceRequest::new(
         mesh,
-        &body,
+        body,
         4,
         flexbody_reduce::material::Materials::uniform(
             flexbody_reduce::material::Material::preset("steel").unwrap(),
         ),
     );
     flexbody_reduce::pipeline::reduce(&req, &flexbody_reduce::pipeline::Silent).unwrap();
+}
+
+/// The venv's python (h5py) to damage a body file; skipped with a notice unless
+/// `FLEXBODY_REQUIRE_PYTHON=1` (set by `make test`).
+fn python() -> Option<PathBuf> {
+    let py = match std::env::var_os("FLEXBODY_PYTHON") {
+        Some(p) if !p.is_empty() => PathBuf::from(p),
+        _ => root().join(".venv/bin/python"),
+    };
+    if py.exists() {
+        return Some(py);
+    }
+    if std::env::var("FLEXBODY_REQUIRE_PYTHON").as_deref() == Ok("1") {
+        panic!("{} not found, but FLEXBODY_REQUIRE_PYTHON=1", py.display());
+    }
+    eprintln!(
+        "NOTICE: {} not found: NaN body-file case skipped",
+        py.display()
+    );
+    None
+}
+
+#[test]
+fn nan_in_a_body_file_is_named_not_simulated() {
+    let Some(py) = python() else { return };
+    let dir = tempfile::tempdir().unwrap();
+    let body = dir.path().join("block.h5");
+    coarse_body(&body);
+    let damage = "import h5py, numpy as np, sys\n\
+                  f = h5py.File(sys.argv[1], 'r+'); d = f['invariants/ffrf/psi_psi']\n\
+                  a = d[...]; a.flat[5] = np.nan; d[...] = a; f.close()\n";
+    let st = Command::new(py)
+        .arg("-c")
+        .arg(damage)
+        .arg(&body)
+        .status()
+        .unwrap();
+    assert!(st.success());
+    let scene = scene_with_body(dir.path(), &body);
+    expect_clean_failure(
+        &scene,
+        dir.path(),
+        &["system.toml:", "/invariants/ffrf/psi_psi", "entry 5 is NaN"],
+    );
+}
+
+#[test]
+fn truncated_body_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let body = dir.path().join("block.h5");
+    coarse_body(&body);
     let bytes = std::fs::read(&body).unwrap();
     std::fs::write(&body, &bytes[..bytes.len() / 2]).unwrap();
     let scene = scene_with_body(dir.path(), &body);

@@ -9,7 +9,7 @@ use super::names::*;
 use super::parts_schema::{
     FfrfInvariantsData, GcmsData, InterfaceData, InterfaceKind, StressModes,
 };
-use super::parts_validate::check_uses;
+use super::parts_validate::{check_ffrf, check_uses};
 use super::read::BodyReader;
 
 impl BodyReader {
@@ -90,7 +90,7 @@ impl BodyReader {
             abs: &abs,
         };
         let mass = part.floats(MASS, &[])?.remove(0);
-        Ok(Some(FfrfInvariantsData {
+        let inv = FfrfInvariantsData {
             m,
             mass,
             first_moment: part.floats(FIRST_MOMENT, &[3])?,
@@ -100,7 +100,11 @@ impl BodyReader {
             x_psi: part.floats(X_PSI, &[9, m])?,
             psi_psi: part.floats(PSI_PSI, &[9, m, m])?,
             frame_origin: attr_point(ctx, &g, ATTR_FRAME_ORIGIN, &abs)?,
-        }))
+        };
+        // the same checks as on writing: finite values, positive mass (a NaN here would
+        // otherwise surface as a "diverged" simulation)
+        check_ffrf(&inv, None).map_err(|p| ctx.bad(&p.dataset, p.reason))?;
+        Ok(Some(inv))
     }
 
     /// GCMS fields and matrices (`/invariants/gcms`), or `None` if the file has none.

@@ -114,7 +114,7 @@ fn check_interfaces(interfaces: &[InterfaceData], n: usize) -> Check {
     Ok(())
 }
 
-fn check_ffrf(inv: &FfrfInvariantsData, modes: Option<&ModeBasis>) -> Check {
+pub(crate) fn check_ffrf(inv: &FfrfInvariantsData, modes: Option<&ModeBasis>) -> Check {
     let g = format!("/{INVARIANTS}/{FFRF}");
     let m = inv.m;
     if let Some(modes) = modes {

@@ -527,6 +527,17 @@ impl BodyReader {
                 Some(d)
             }
         };
+        for (name, values) in [
+            (MASS, Some(&mass)),
+            (STIFFNESS, Some(&stiffness)),
+            (DAMPING, damping.as_ref()),
+        ] {
+            if let Some(values) = values {
+                let abs = format!("/reduced/{name}");
+                super::validate::check_finite(&abs, values)
+                    .map_err(|p| ctx.bad(&p.dataset, p.reason))?;
+            }
+        }
         Ok(Some(ReducedMatrices {
             m,
             mass,
