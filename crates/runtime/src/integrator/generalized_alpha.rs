@@ -293,9 +293,9 @@ impl GeneralizedAlpha {
                 });
             }
             let rate = err / prev_err;
-            if std::env::var_os("FLEXBODY_DEBUG_NEWTON").is_some() {
-                eprintln!("t {t1:.4} it {it} err {err:.3e} fresh {fresh}");
-            }
+            // converged when the last increment is below the tolerance (measured: stopping on the
+            // contraction estimate κ/(1−κ)·|Δ| ≤ tol saves 22 % of the iterations but lets Newton's
+            // error spoil the integrator's second-order convergence in tests/free_flight.rs)
             let converged = err <= 1.0;
             if converged {
                 let q = position(&x);
