@@ -9,13 +9,16 @@ fn root() -> PathBuf {
 }
 
 fn simulate(scene: &Path, out: &Path) -> (Option<i32>, String) {
-    let run = Command::new(env!("CARGO_BIN_EXE_simulate"))
-        .arg(scene)
-        .arg("-o")
-        .arg(out)
-        .arg("-q")
-        .output()
-        .unwrap();
+    let run = {
+        let _turn = REDUCE.lock().unwrap_or_else(|e| e.into_inner());
+        Command::new(env!("CARGO_BIN_EXE_simulate"))
+            .arg(scene)
+            .arg("-o")
+            .arg(out)
+            .arg("-q")
+            .output()
+            .unwrap()
+    };
     (
         run.status.code(),
         String::from_utf8_lossy(&run.stderr).to_string(),
@@ -108,7 +111,14 @@ fn hdf5_file_that_is_not_a_body() {
     expect_clean_failure(&scene, dir.path(), &["system.toml:", "other.h5"]);
 }
 
+/// The tests of this file run in parallel threads. HDF5 opens its files without close-on-exec, so
+/// a `simulate` child started by one test while another test's reduction has a body file open
+/// inherits that descriptor and its lock ("unable to lock file"): reductions and child starts
+/// take turns.
+static REDUCE: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
 fn coarse_body(body: &Path) {
+    let _turn = REDUCE.lock().unwrap_or_else(|e| e.into_inner());
     let mesh = root().join("data/meshes/block_coarse_tet10_gmsh_41_ascii.msh");
     let req = flexbody_reduce::pipeline::ReduceRequest::new(
         mesh,

@@ -13,7 +13,14 @@ fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
 }
 
+/// The tests of this file run in parallel threads. HDF5 opens its files without close-on-exec, so
+/// a `simulate` child started by one test while another test's reduction has a body file open
+/// inherits that descriptor and its lock ("unable to lock file"): reductions and child starts
+/// take turns.
+static REDUCE: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
 fn block_file(dir: &Path) -> PathBuf {
+    let _turn = REDUCE.lock().unwrap_or_else(|e| e.into_inner());
     let out = dir.join("block.h5");
     let mesh = root().join("data/meshes/block_coarse_tet10_gmsh_41_ascii.msh");
     let req = ReduceRequest::new(
@@ -60,12 +67,15 @@ fn diverging_run_keeps_its_results_up_to_the_failure() {
     // explicit RK4 far beyond its stability limit for 500 Hz+ modes
     let scene = scene(dir.path(), "rk4", 1e-2, 1.0);
     let out = dir.path().join("results.h5");
-    let run = Command::new(env!("CARGO_BIN_EXE_simulate"))
-        .arg(&scene)
-        .arg("-o")
-        .arg(&out)
-        .output()
-        .unwrap();
+    let run = {
+        let _turn = REDUCE.lock().unwrap_or_else(|e| e.into_inner());
+        Command::new(env!("CARGO_BIN_EXE_simulate"))
+            .arg(&scene)
+            .arg("-o")
+            .arg(&out)
+            .output()
+            .unwrap()
+    };
     let stderr = String::from_utf8_lossy(&run.stderr);
     assert_eq!(run.status.code(), Some(1), "{stderr}");
     assert!(
@@ -99,14 +109,17 @@ fn interrupted_run_writes_a_valid_truncated_file() {
     // long enough that SIGINT arrives during the integration
     let scene = scene(dir.path(), "generalized-alpha", 1e-5, 20.0);
     let out = dir.path().join("results.h5");
-    let child = Command::new(env!("CARGO_BIN_EXE_simulate"))
-        .arg(&scene)
-        .arg("-o")
-        .arg(&out)
-        .arg("-q")
-        .stderr(std::process::Stdio::piped())
-        .spawn()
-        .unwrap();
+    let child = {
+        let _turn = REDUCE.lock().unwrap_or_else(|e| e.into_inner());
+        Command::new(env!("CARGO_BIN_EXE_simulate"))
+            .arg(&scene)
+            .arg("-o")
+            .arg(&out)
+            .arg("-q")
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap()
+    };
     std::thread::sleep(std::time::Duration::from_millis(1500));
     // the shell's builtin `kill`, so no procps binary is needed
     let kill = Command::new("sh")

@@ -2,8 +2,9 @@
 //! Euler-parameter norm rows are enforced at acceleration level, and θ is projected back to the
 //! unit sphere after each step). Only for non-stiff systems: h < 2.8/ω_max.
 
-use nalgebra::{DMatrix, DVector};
+use nalgebra::DVector;
 
+use super::start::constrained_accelerations;
 use super::{Settings, State, Stats};
 use crate::error::RuntimeError;
 use crate::system::System;
@@ -42,24 +43,9 @@ impl Rk4 {
         v: &DVector<f64>,
     ) -> Result<(DVector<f64>, DVector<f64>), RuntimeError> {
         let n = system.n_coordinates();
-        let c = system.constraints(t, q.as_slice(), v.as_slice());
-        let nc = c.residual.len();
-        let mut s = DMatrix::zeros(n + nc, n + nc);
-        let mut m = DMatrix::zeros(n, n);
-        system.mass(q.as_slice(), &mut m);
-        s.view_mut((0, 0), (n, n)).copy_from(&m);
-        s.view_mut((0, n), (n, nc))
-            .copy_from(&c.jacobian.transpose());
-        s.view_mut((n, 0), (nc, n)).copy_from(&c.jacobian);
-        let mut f = vec![0.0; n];
-        system.forces(t, q.as_slice(), v.as_slice(), &mut f);
-        let mut rhs = DVector::zeros(n + nc);
-        rhs.rows_mut(0, n).copy_from_slice(&f);
-        rhs.rows_mut(n, nc).copy_from(&(-&c.convective));
-        let x = s
-            .lu()
-            .solve(&rhs)
+        let (a, lambda) = constrained_accelerations(system, t, q, v)
             .ok_or_else(|| RuntimeError::System(format!("t = {t:.6e} s: singular mass matrix")))?;
+        let x = &a;
         if let Some(k) = x.iter().position(|z| !z.is_finite()) {
             let b = system.body_of_coordinate(k.min(n - 1));
             return Err(RuntimeError::NotFinite {
@@ -69,7 +55,7 @@ impl Rk4 {
                 value: x[k],
             });
         }
-        Ok((x.rows(0, n).into_owned(), x.rows(n, nc).into_owned()))
+        Ok((a, lambda))
     }
 
     /// Advances `state` by one step.

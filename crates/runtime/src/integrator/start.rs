@@ -7,15 +7,16 @@ use super::State;
 use crate::error::RuntimeError;
 use crate::system::System;
 
-/// The state at `time` with consistent accelerations and multipliers for (q, q̇).
-pub fn initial_accelerations(
+/// Accelerations and scaled multipliers at (t, q, q̇) from the acceleration-level system
+/// `[M J̃ᵀ; J̃ 0] [q̈; λ̃] = [f; −γ]`, or `None` if it is singular.
+pub(crate) fn constrained_accelerations(
     system: &System,
-    time: f64,
-    q: DVector<f64>,
-    v: DVector<f64>,
-) -> Result<State, RuntimeError> {
+    t: f64,
+    q: &DVector<f64>,
+    v: &DVector<f64>,
+) -> Option<(DVector<f64>, DVector<f64>)> {
     let n = system.n_coordinates();
-    let c = system.constraints(time, q.as_slice(), v.as_slice());
+    let c = system.constraints(t, q.as_slice(), v.as_slice());
     let nc = c.residual.len();
     let mut s = DMatrix::zeros(n + nc, n + nc);
     let mut m = DMatrix::zeros(n, n);
@@ -26,10 +27,21 @@ pub fn initial_accelerations(
     s.view_mut((n, 0), (nc, n)).copy_from(&c.jacobian);
     let mut rhs = DVector::zeros(n + nc);
     let mut f = vec![0.0; n];
-    system.forces(time, q.as_slice(), v.as_slice(), &mut f);
+    system.forces(t, q.as_slice(), v.as_slice(), &mut f);
     rhs.rows_mut(0, n).copy_from_slice(&f);
     rhs.rows_mut(n, nc).copy_from(&(-&c.convective));
-    let x = s.lu().solve(&rhs).ok_or_else(|| {
+    let x = s.lu().solve(&rhs)?;
+    Some((x.rows(0, n).into_owned(), x.rows(n, nc).into_owned()))
+}
+
+/// The state at `time` with consistent accelerations and multipliers for (q, q̇).
+pub fn initial_accelerations(
+    system: &System,
+    time: f64,
+    q: DVector<f64>,
+    v: DVector<f64>,
+) -> Result<State, RuntimeError> {
+    let (a, lambda) = constrained_accelerations(system, time, &q, &v).ok_or_else(|| {
         RuntimeError::System(
             "the initial mass matrix with the constraints is singular: a body is not held \
              (check joints for redundant or missing constraints)"
@@ -40,7 +52,7 @@ pub fn initial_accelerations(
         time,
         q,
         v,
-        a: x.rows(0, n).into_owned(),
-        lambda: x.rows(n, nc).into_owned(),
+        a,
+        lambda,
     })
 }
