@@ -160,12 +160,15 @@ fn nan_in_a_body_file_is_named_not_simulated() {
     let damage = "import h5py, numpy as np, sys\n\
                   f = h5py.File(sys.argv[1], 'r+'); d = f['invariants/ffrf/psi_psi']\n\
                   a = d[...]; a.flat[5] = np.nan; d[...] = a; f.close()\n";
-    let st = Command::new(py)
-        .arg("-c")
-        .arg(damage)
-        .arg(&body)
-        .status()
-        .unwrap();
+    let st = {
+        let _turn = REDUCE.lock().unwrap_or_else(|e| e.into_inner());
+        Command::new(py)
+            .arg("-c")
+            .arg(damage)
+            .arg(&body)
+            .status()
+            .unwrap()
+    };
     assert!(st.success());
     let scene = scene_with_body(dir.path(), &body);
     expect_clean_failure(
