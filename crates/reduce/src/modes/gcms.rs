@@ -34,7 +34,7 @@ use faer::{Accum, Mat, MatRef, Par};
 
 use crate::assembly::FeMatrices;
 
-use super::symmetric_eigen;
+use super::symmetric_eigen as jacobi_eigen;
 
 /// Names of the four affine scalar fields, in column order: 1, (x−x₁)/L_c, (y−y₁)/L_c, (z−z₁)/L_c.
 pub const AFFINE_FIELDS: [&str; 4] = ["1", "x", "y", "z"];
@@ -418,6 +418,34 @@ fn mass_times(m_s: &SparseColMat<usize, f64>, x: MatRef<'_, f64>) -> Mat<f64> {
     sparse_dense_matmul(out.as_mut(), Accum::Replace, m_s.as_ref(), x, 1.0, Par::Seq);
     out
 }
+
+/// Symmetric eigen-decomposition, eigenvalues ascending: cyclic Jacobi (high relative accuracy)
+/// for small Grams, faer's tridiagonal solver above [`JACOBI_MAX`] fields (Jacobi's O(n³) sweeps
+/// made 300 modes take minutes; the dependence threshold is relative to λ_max, which the
+/// tridiagonal solver resolves to machine precision).
+fn symmetric_eigen(a: &Mat<f64>) -> (Vec<f64>, Mat<f64>) {
+    if a.nrows() <= JACOBI_MAX {
+        return jacobi_eigen(a);
+    }
+    let sym = Mat::from_fn(a.nrows(), a.ncols(), |i, j| 0.5 * (a[(i, j)] + a[(j, i)]));
+    match sym.self_adjoint_eigen(faer::Side::Lower) {
+        Ok(e) => {
+            let n = a.nrows();
+            let vals: Vec<f64> = (0..n).map(|i| e.S()[i]).collect();
+            let mut order: Vec<usize> = (0..n).collect();
+            order.sort_by(|&x, &y| vals[x].total_cmp(&vals[y]));
+            let u = e.U();
+            (
+                order.iter().map(|&k| vals[k]).collect(),
+                Mat::from_fn(n, n, |i, j| u[(i, order[j])]),
+            )
+        }
+        Err(_) => jacobi_eigen(a),
+    }
+}
+
+/// Largest Gram solved by Jacobi rotations.
+const JACOBI_MAX: usize = 128;
 
 fn symmetrise(a: Mat<f64>) -> Mat<f64> {
     let m = a.nrows();

@@ -11,6 +11,7 @@ mod inertia;
 mod rigid;
 #[cfg(test)]
 mod tests;
+mod triplets;
 
 use nalgebra::{DMatrix, DVector, Vector3};
 
@@ -20,6 +21,7 @@ use crate::marker::{MarkerJacobian, MarkerKinematics, MarkerSpec};
 pub use ffrf::{FfrfBody, FfrfData, InitialState, InterfaceMarkerData, MarkerSource};
 pub use inertia::{ModalDamping, ReducedInertia};
 pub use rigid::rigid_body;
+pub use triplets::{Storage, Triplets};
 
 /// Energies of one body \[J\].
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -49,10 +51,45 @@ pub struct BodyConstraintEval {
 pub trait Formulation: Send + Sync {
     /// Name of the body in the scene.
     fn name(&self) -> &str;
-    /// Formulation name: `rigid`, `ffrf`.
+    /// Formulation name: `rigid`, `ffrf`, `ffrf-full`, `acf`, `gcms`, `linear`.
     fn kind(&self) -> &'static str;
     /// Number of coordinates n.
     fn n_coordinates(&self) -> usize;
+    /// How the body's matrices are stored: [`Storage::Dense`] bodies implement `mass` and
+    /// `tangent` on n×n matrices; [`Storage::Sparse`] bodies (thousands of coordinates) must
+    /// override [`Formulation::mass_times`], [`Formulation::iteration_matrix`] and
+    /// [`Formulation::marker_load_tangent_triplets`], which the system then uses exclusively.
+    fn storage(&self) -> Storage {
+        Storage::Dense
+    }
+    /// Sets `out` (n) to M(q) a. Default: from the dense [`Formulation::mass`].
+    fn mass_times(&self, q: &[f64], a: &[f64], out: &mut [f64]) {
+        let n = q.len();
+        let mut m = DMatrix::zeros(n, n);
+        self.mass(q, &mut m);
+        let y = m * DVector::from_column_slice(a);
+        out.copy_from_slice(y.as_slice());
+    }
+    /// Appends `c_m M(q) + c_d C + c_k K` to `out` with the body's coordinate k at row and
+    /// column `offset + k`, where `K = ∂(−f)/∂q` and `C = −∂f/∂q̇` are the analytic tangent
+    /// pieces of [`Formulation::tangent`]. Default: from the dense `mass` and `tangent`.
+    fn iteration_matrix(
+        &self,
+        q: &[f64],
+        v: &[f64],
+        [c_m, c_d, c_k]: [f64; 3],
+        offset: usize,
+        out: &mut Triplets,
+    ) {
+        let n = q.len();
+        let mut m = DMatrix::zeros(n, n);
+        self.mass(q, &mut m);
+        let mut k = DMatrix::zeros(n, n);
+        let mut c = DMatrix::zeros(n, n);
+        self.tangent(q, v, &mut k, &mut c);
+        let s = m * c_m + c * c_d + k * c_k;
+        out.push_dense(offset, offset, &s, 1.0);
+    }
     /// Initial coordinates and velocities (set at construction from the initial pose).
     fn initial_state(&self) -> (DVector<f64>, DVector<f64>);
     /// Characteristic magnitude of each coordinate (m for positions, 1 for Euler parameters,
@@ -115,6 +152,24 @@ pub trait Formulation: Send + Sync {
         torque: &Vector3<f64>,
         out: &mut DMatrix<f64>,
     );
+    /// As [`Formulation::marker_load_tangent`], appended to `out` scaled by `scale` at
+    /// rows and columns `offset + k`. Default: from the dense version.
+    #[allow(clippy::too_many_arguments)] // the load, where it goes and how it is scaled
+    fn marker_load_tangent_triplets(
+        &self,
+        id: usize,
+        q: &[f64],
+        force: &Vector3<f64>,
+        torque: &Vector3<f64>,
+        offset: usize,
+        scale: f64,
+        out: &mut Triplets,
+    ) {
+        let n = q.len();
+        let mut m = DMatrix::zeros(n, n);
+        self.marker_load_tangent(id, q, force, torque, &mut m);
+        out.push_dense(offset, offset, &m, scale);
+    }
     /// ∂ṗ/∂q and ∂ω/∂q of marker `id` at fixed q̇ (3 × n each, tangent to |θ| = 1): how the
     /// marker's velocity and angular velocity change with the configuration. Needed for the
     /// stiffness of velocity-dependent loads (dampers). Default: zero (no dependence).

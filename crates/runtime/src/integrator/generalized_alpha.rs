@@ -11,7 +11,9 @@
 //! factorised matrix across iterations and steps while the contraction is good, and refreshes it
 //! otherwise; a step that still fails is redone as two half steps (recursively).
 
-use nalgebra::{DMatrix, DVector, Dyn, LU};
+use nalgebra::{DMatrix, DVector};
+
+use super::linear::{bordered_dense, Factor, SparseCache};
 
 use super::{InternalConstraints, JacobianMode, Settings, State, Stats};
 use crate::error::RuntimeError;
@@ -25,7 +27,8 @@ pub struct GeneralizedAlpha {
     beta: f64,
     gamma: f64,
     aux: DVector<f64>,
-    lu: Option<LU<f64, Dyn, Dyn>>,
+    lu: Option<Factor>,
+    sparse: SparseCache,
     lu_step: f64,
     scales: DVector<f64>,
     stats: Stats,
@@ -53,6 +56,7 @@ impl GeneralizedAlpha {
             gamma,
             aux: start.a.clone(),
             lu: None,
+            sparse: SparseCache::default(),
             lu_step: 0.0,
             scales: system.coordinate_scales(),
             stats: Stats::default(),
@@ -121,9 +125,12 @@ impl GeneralizedAlpha {
         }
     }
 
+    /// Factorises the iteration matrix `[M + γ' h C + β' h² K, J̃ᵀ; J̃, 0]` at the current
+    /// iterate (sparse when a body is stored sparsely; the finite-difference Jacobian is
+    /// available on dense systems only).
     #[allow(clippy::too_many_arguments)] // the Newton state of one attempt, passed as is
-    fn iteration_matrix(
-        &self,
+    fn factor(
+        &mut self,
         system: &System,
         t: f64,
         q: &DVector<f64>,
@@ -132,11 +139,19 @@ impl GeneralizedAlpha {
         h: f64,
         bp: f64,
         gp: f64,
-    ) -> DMatrix<f64> {
-        let n = system.n_coordinates();
+    ) -> Option<Factor> {
         let c = system.constraints(t, q.as_slice(), v.as_slice());
-        let nc = c.residual.len();
-        let mut s = DMatrix::zeros(n + nc, n + nc);
+        if system.is_sparse() {
+            return self.sparse.factor(
+                system,
+                t,
+                q.as_slice(),
+                v.as_slice(),
+                &c,
+                [1.0, gp * h, bp * h * h],
+            );
+        }
+        let n = system.n_coordinates();
         let s11 = match self.settings.jacobian {
             JacobianMode::Analytic => {
                 let mut m = DMatrix::zeros(n, n);
@@ -169,11 +184,7 @@ impl GeneralizedAlpha {
                 out
             }
         };
-        s.view_mut((0, 0), (n, n)).copy_from(&s11);
-        s.view_mut((0, n), (n, nc))
-            .copy_from(&c.jacobian.transpose());
-        s.view_mut((n, 0), (nc, n)).copy_from(&c.jacobian);
-        s
+        Some(Factor::Dense(bordered_dense(&s11, &c).lu()))
     }
 
     fn attempt(
@@ -200,7 +211,9 @@ impl GeneralizedAlpha {
             self.lu = None;
         }
         let mut prev_err = f64::INFINITY;
-        let mut m = DMatrix::zeros(n, n);
+        let sparse = system.is_sparse();
+        // the dense path keeps M and f; the sparse one only the residual
+        let mut m = DMatrix::zeros(if sparse { 0 } else { n }, if sparse { 0 } else { n });
         let mut f = vec![0.0; n];
         let mut work = system.constraint_work();
         let mut c = system.constraint_set();
@@ -223,16 +236,29 @@ impl GeneralizedAlpha {
         for it in 0..self.settings.max_iterations {
             let q = position(&x);
             let v = &vhat + &x * (gp * h);
-            system.mass_and_forces(t1, q.as_slice(), v.as_slice(), &mut m, &mut f);
+            if !sparse {
+                system.mass_and_forces(t1, q.as_slice(), v.as_slice(), &mut m, &mut f);
+            }
             system.constraints_into(t1, q.as_slice(), v.as_slice(), &mut work, &mut c);
             // r = [M q̈ − f + J̃ᵀ λ̃; g̃ / (β' h²)] (body rows: J̃ q̇ / (γ' h) when stabilized)
             {
                 let mut r1 = r.rows_mut(0, n);
-                r1.gemv(1.0, &m, &x, 0.0);
-                r1.gemv_tr(1.0, &c.jacobian, &lam, 1.0);
-                for (ri, fi) in r1.iter_mut().zip(&f) {
-                    *ri -= fi;
+                if sparse {
+                    system.dynamic_residual(
+                        t1,
+                        q.as_slice(),
+                        v.as_slice(),
+                        x.as_slice(),
+                        &mut f,
+                    );
+                    r1.copy_from_slice(&f);
+                } else {
+                    r1.gemv(1.0, &m, &x, 0.0);
+                    for (ri, fi) in r1.iter_mut().zip(&f) {
+                        *ri -= fi;
+                    }
                 }
+                r1.gemv_tr(1.0, &c.jacobian, &lam, 1.0);
             }
             for k in 0..nc {
                 r[n + k] = c.residual[k] / (bp * h * h);
@@ -257,8 +283,13 @@ impl GeneralizedAlpha {
                 });
             }
             if self.lu.is_none() {
-                let s = self.iteration_matrix(system, t1, &q, &v, &x, h, bp, gp);
-                self.lu = Some(s.lu());
+                self.lu = self.factor(system, t1, &q, &v, &x, h, bp, gp);
+                if self.lu.is_none() {
+                    return Err(Failure {
+                        error: f64::INFINITY,
+                        not_finite: None,
+                    });
+                }
                 self.lu_step = h;
                 self.stats.factorizations += 1;
                 fresh = true;

@@ -2,6 +2,7 @@
 //! constraint rows) and explicit RK4 for unconstrained, non-stiff systems.
 
 mod generalized_alpha;
+mod linear;
 mod rk4;
 mod start;
 

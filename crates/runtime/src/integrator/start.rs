@@ -3,6 +3,7 @@
 
 use nalgebra::{DMatrix, DVector};
 
+use super::linear::{bordered_dense, Factor, SparseCache};
 use super::State;
 use crate::error::RuntimeError;
 use crate::system::System;
@@ -18,19 +19,22 @@ pub(crate) fn constrained_accelerations(
     let n = system.n_coordinates();
     let c = system.constraints(t, q.as_slice(), v.as_slice());
     let nc = c.residual.len();
-    let mut s = DMatrix::zeros(n + nc, n + nc);
-    let mut m = DMatrix::zeros(n, n);
-    system.mass(q.as_slice(), &mut m);
-    s.view_mut((0, 0), (n, n)).copy_from(&m);
-    s.view_mut((0, n), (n, nc))
-        .copy_from(&c.jacobian.transpose());
-    s.view_mut((n, 0), (nc, n)).copy_from(&c.jacobian);
     let mut rhs = DVector::zeros(n + nc);
     let mut f = vec![0.0; n];
     system.forces(t, q.as_slice(), v.as_slice(), &mut f);
     rhs.rows_mut(0, n).copy_from_slice(&f);
     rhs.rows_mut(n, nc).copy_from(&(-&c.convective));
-    let x = s.lu().solve(&rhs)?;
+    let factor = if system.is_sparse() {
+        SparseCache::default().factor(system, t, q.as_slice(), v.as_slice(), &c, [1.0, 0.0, 0.0])?
+    } else {
+        let mut m = DMatrix::zeros(n, n);
+        system.mass(q.as_slice(), &mut m);
+        Factor::Dense(bordered_dense(&m, &c).lu())
+    };
+    let mut x = rhs;
+    if !factor.solve_mut(&mut x) {
+        return None;
+    }
     Some((x.rows(0, n).into_owned(), x.rows(n, nc).into_owned()))
 }
 

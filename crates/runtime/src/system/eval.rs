@@ -101,7 +101,7 @@ impl System {
         s
     }
 
-    fn range(&self, i: usize) -> std::ops::Range<usize> {
+    pub(crate) fn range(&self, i: usize) -> std::ops::Range<usize> {
         let o = self.offsets[i];
         o..o + self.bodies[i].n_coordinates()
     }
@@ -384,67 +384,12 @@ impl System {
             let mut cs = damping.view_mut((r.start, r.start), (nb, nb));
             cs += &cb;
         }
-        for l in &self.loads {
-            let evals: Vec<MarkerEval> = l
-                .markers
-                .iter()
-                .map(|m| self.marker_eval(m, q, v))
-                .collect();
-            let kins: Vec<&MarkerKinematics> = evals.iter().map(|e| &e.kin).collect();
-            let mut le = LoadEval::zeros(l.load.markers());
-            l.load.evaluate(t, &kins, &mut le);
-            for (k, ek) in evals.iter().enumerate() {
-                let Some(bk) = ek.body else { continue };
-                let ok = self.offsets[bk];
-                // geometric part: ∂(Jᵀ F)/∂q at fixed F, T
-                let rk = self.range(bk);
-                let mut geo = DMatrix::zeros(rk.len(), rk.len());
-                if let crate::system::MarkerRef::Body { marker, .. } = &l.markers[k] {
-                    self.bodies[bk].marker_load_tangent(
-                        *marker,
-                        &q[rk.clone()],
-                        &le.force[k],
-                        &le.torque[k],
-                        &mut geo,
-                    );
-                }
-                let mut ks = stiffness.view_mut((ok, ok), (rk.len(), rk.len()));
-                ks -= &geo;
-                if !l.load.state_dependent() {
-                    continue;
-                }
-                let jk = stack(&ek.jac);
-                for (m, em) in evals.iter().enumerate() {
-                    let Some(bm) = em.body else { continue };
-                    let om = self.offsets[bm];
-                    let jm = stack(&em.jac);
-                    let dp = le.d_pose.view((6 * k, 6 * m), (6, 6));
-                    let dt = le.d_twist.view((6 * k, 6 * m), (6, 6));
-                    // velocity-dependent loads also change with q through the marker
-                    // velocities: ∂(J q̇)/∂q at fixed q̇
-                    let (dvel, domg) = match &l.markers[m] {
-                        MarkerRef::Body { body, marker } => {
-                            let r = self.range(*body);
-                            self.bodies[*body].marker_velocity_tangent(
-                                *marker,
-                                &q[r.clone()],
-                                &v[r],
-                            )
-                        }
-                        MarkerRef::Ground(_) => unreachable!("ground markers have no body"),
-                    };
-                    let mut jv = DMatrix::zeros(6, dvel.ncols());
-                    jv.rows_mut(0, 3).copy_from(&dvel);
-                    jv.rows_mut(3, 3).copy_from(&domg);
-                    let kk = jk.transpose() * (dp * &jm + dt * jv);
-                    let cc = jk.transpose() * dt * &jm;
-                    let mut ks = stiffness.view_mut((ok, om), (kk.nrows(), kk.ncols()));
-                    ks -= &kk;
-                    let mut cs = damping.view_mut((ok, om), (cc.nrows(), cc.ncols()));
-                    cs -= &cc;
-                }
-            }
-        }
+        self.load_tangents(
+            t,
+            q,
+            v,
+            &mut super::sparse::TangentSink::Dense { stiffness, damping },
+        );
     }
 
     /// Reaction of joint `j` on its marker 1 (global force \[N\] and torque \[N·m\]) for the scaled
@@ -518,13 +463,4 @@ impl System {
         }
         (p, h)
     }
-}
-
-/// [∂p/∂q; ∂θ/∂q] (6 × n_body).
-fn stack(j: &MarkerJacobian) -> DMatrix<f64> {
-    let n = j.position.ncols();
-    let mut s = DMatrix::zeros(6, n);
-    s.rows_mut(0, 3).copy_from(&j.position);
-    s.rows_mut(3, 3).copy_from(&j.rotation);
-    s
 }

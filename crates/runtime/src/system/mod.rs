@@ -6,6 +6,7 @@
 //! every row is dimensionless and O(1); λ̃ = s λ then carries force units times s.
 
 mod eval;
+mod sparse;
 
 use nalgebra::{Matrix3, Vector3};
 
