@@ -55,6 +55,8 @@ pub mod rotation;
 pub use error::RuntimeError;
 pub mod integrator;
 pub mod load;
+pub mod load_ffrf_full;
+pub mod load_full;
 pub mod plot;
 pub mod run;
 pub mod scene;

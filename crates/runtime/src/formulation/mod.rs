@@ -6,7 +6,15 @@
 //! tangent pieces Newton needs, its own internal constraints (the Euler-parameter norm) and the
 //! kinematics of its markers. The system and the integrators see only this trait.
 
+mod acf;
+#[cfg(test)]
+mod acf_tests;
+mod corotated;
 mod ffrf;
+mod ffrf_full;
+mod gcms;
+#[cfg(test)]
+mod gcms_tests;
 mod inertia;
 mod rigid;
 #[cfg(test)]
@@ -18,7 +26,14 @@ use nalgebra::{DMatrix, DVector, Vector3};
 use crate::error::RuntimeError;
 use crate::marker::{MarkerJacobian, MarkerKinematics, MarkerSpec};
 
+pub use acf::{AcfBody, AcfData};
+pub use corotated::{
+    BlockMatrix, CorotatedBody, InterfaceNodes, NodeMap, PolarFrame, RayleighDamping, ScalarMatrix,
+    StiffnessOperator, TripletModel,
+};
 pub use ffrf::{FfrfBody, FfrfData, InitialState, InterfaceMarkerData, MarkerSource};
+pub use ffrf_full::{FfrfFullBody, FfrfFullData, FullInterface};
+pub use gcms::{GcmsBody, GcmsBodyData};
 pub use inertia::{ModalDamping, ReducedInertia};
 pub use rigid::rigid_body;
 pub use triplets::{Storage, Triplets};

@@ -1,0 +1,510 @@
+//! Unreduced nodal-based FFRF body `ffrf-full` (THEORY §4): q = [r0 (3), θ (4 Euler
+//! parameters), qf (3n, nodal deformation in body axes)], sparse throughout (O(nnz) per
+//! residual and per Newton matrix; M̄ = M_s ⊗ I₃ is never expanded).
+//!
+//! The definitions are those of the reduced body ([`super::FfrfBody`]) with Ψζ replaced by
+//! qf, so that the reduced body with all free-free modes is this body restricted to
+//! qf = Ψζ: the same frame origin, Euler-parameter conventions, markers and exact gravity.
+//!
+//! Internal constraints (7 rows): the Euler-parameter norm |θ|² − 1 (as the reduced body)
+//! and the six Buckens reference conditions [Φtᵀ M̄ qf ; x̄~ᵀ M̄ qf] = 0, scaled by 1/(m L)
+//! and 1/(m L²) ([`frame`]). [`Formulation::normalize_position`] puts θ back on the unit
+//! sphere and qf on the Buckens conditions (M̄-orthogonal projection; the closed-form
+//! position correction of these rows).
+//!
+//! Newton matrix: c_m M(q) + c_d C + c_k K with the exact mass and the exact gyroscopic and
+//! damping matrix C = −∂f/∂q̇; K = K̄ on the qf block only — the q-derivatives of the inertial
+//! terms (M q̈, f_v) and of gravity are left out, as in the reduced body
+//! ([`Formulation::stiffness_is_partial`] = true).
+
+mod frame;
+mod markers;
+mod nodal;
+mod sparse;
+
+#[cfg(test)]
+#[path = "ffrf_full_tests.rs"]
+mod tests;
+
+use flexbody_io::body::Csr;
+use nalgebra::{DMatrix, DVector, Matrix3x4, Vector3, Vector4};
+
+pub use markers::FullInterface;
+
+use super::{
+    BodyConstraintEval, BodyEnergy, Formulation, InitialState, ModalDamping, Storage, Triplets,
+};
+use crate::error::RuntimeError;
+use crate::marker::{MarkerJacobian, MarkerKinematics, MarkerSpec};
+use crate::rotation::{ep_from_rotation, ep_g_local, ep_rotation};
+use frame::BuckensFrame;
+use markers::MarkerGeom;
+use nodal::{NodalInertia, Pose};
+use sparse::SparseMatrix;
+
+/// Everything an unreduced FFRF body needs besides its markers.
+#[derive(Debug, Clone)]
+pub struct FfrfFullData {
+    /// Undeformed node positions relative to the frame origin \[m\] (n).
+    pub nodes: Vec<Vector3<f64>>,
+    /// Scalar mass matrix M_s \[kg\] (n×n, symmetric).
+    pub mass_scalar: Csr,
+    /// Stiffness K̄ \[N/m\] (3n×3n, interleaved DOFs, symmetric).
+    pub stiffness: Csr,
+    /// Damping of qf: [`ModalDamping::None`] or Rayleigh D̄ = α M̄ + β K̄ (modal ratios need
+    /// eigenmodes and are rejected).
+    pub damping: ModalDamping,
+    /// Interfaces available as markers.
+    pub interfaces: Vec<FullInterface>,
+}
+
+/// An unreduced nodal-based FFRF body (kind `ffrf-full`).
+pub struct FfrfFullBody {
+    name: String,
+    inertia: NodalInertia,
+    stiffness: SparseMatrix,
+    rayleigh: [f64; 2],
+    frame: BuckensFrame,
+    interfaces: Vec<FullInterface>,
+    markers: Vec<MarkerGeom>,
+    q0: DVector<f64>,
+    v0: DVector<f64>,
+    length_scale: f64,
+}
+
+/// Relative asymmetry above which M_s or K̄ is rejected.
+const SYMMETRY_TOL: f64 = 1e-9;
+
+impl FfrfFullBody {
+    /// A body named `name` from its data and initial pose; `initial.modal`, if given, is the
+    /// initial qf (3n, body frame, m), projected onto the Buckens conditions.
+    pub fn new(
+        name: &str,
+        data: FfrfFullData,
+        initial: &InitialState,
+    ) -> Result<FfrfFullBody, RuntimeError> {
+        let bad = |what: String| RuntimeError::Body {
+            body: name.to_string(),
+            what,
+        };
+        let n = data.nodes.len();
+        if n < 3 {
+            return Err(bad(format!("{n} nodes; a flexible body needs at least 3")));
+        }
+        let mass_s =
+            SparseMatrix::from_csr(data.mass_scalar, n, "the scalar mass M_s").map_err(&bad)?;
+        let stiffness =
+            SparseMatrix::from_csr(data.stiffness, 3 * n, "the stiffness K̄").map_err(&bad)?;
+        for (m, what) in [(&mass_s, "M_s"), (&stiffness, "K̄")] {
+            let asym = m.asymmetry();
+            if asym > SYMMETRY_TOL {
+                return Err(bad(format!(
+                    "{what} is not symmetric (relative asymmetry {asym:.1e})"
+                )));
+            }
+        }
+        let row_sums = mass_s.row_sums();
+        let mass: f64 = row_sums.iter().sum();
+        if !(mass > 0.0 && mass.is_finite()) {
+            return Err(bad(format!("mass {mass} is not positive")));
+        }
+        let xbar: Vec<f64> = data.nodes.iter().flat_map(|x| [x[0], x[1], x[2]]).collect();
+        if let Some(x) = xbar.iter().find(|x| !x.is_finite()) {
+            return Err(bad(format!("a node coordinate is not finite ({x})")));
+        }
+        let inertia = NodalInertia {
+            mass_s,
+            row_sums,
+            mass,
+            xbar,
+        };
+        let rayleigh = match &data.damping {
+            ModalDamping::None => [0.0, 0.0],
+            ModalDamping::Rayleigh { alpha, beta } => {
+                if !(alpha.is_finite() && beta.is_finite() && *alpha >= 0.0 && *beta >= 0.0) {
+                    return Err(bad(format!(
+                        "Rayleigh damping [{alpha}, {beta}] must be finite and ≥ 0"
+                    )));
+                }
+                [*alpha, *beta]
+            }
+            ModalDamping::Ratios(_) => {
+                return Err(bad(
+                    "modal damping ratios need eigenmodes; an ffrf-full body takes `damping = { rayleigh = [α, β] }`".into(),
+                ))
+            }
+        };
+        let (first, theta_o) = inertia.undeformed();
+        let chi = first / mass;
+        let theta_com = theta_o
+            - (nalgebra::Matrix3::identity() * chi.dot(&chi) - chi * chi.transpose()) * mass;
+        let length_scale = (theta_com.trace() / mass).sqrt().max(1e-6);
+        let frame = BuckensFrame::new(&inertia, length_scale).ok_or_else(|| {
+            bad("the nodes lie on a line: the six rigid modes are dependent, no body frame".into())
+        })?;
+        if !initial.modal.is_empty() && initial.modal.len() != 3 * n {
+            return Err(bad(format!(
+                "{} initial coordinates given; an ffrf-full body takes none or its 3n = {} nodal displacements",
+                initial.modal.len(),
+                3 * n
+            )));
+        }
+        let theta = ep_from_rotation(&initial.rotation);
+        let a = ep_rotation(&theta);
+        let wb = a.transpose() * initial.angular_velocity;
+        let theta_dot = ep_g_local(&theta).transpose() * wb * 0.25;
+        let mut q0 = DVector::zeros(7 + 3 * n);
+        let mut v0 = DVector::zeros(7 + 3 * n);
+        q0.rows_mut(0, 3).copy_from(&initial.position);
+        q0.rows_mut(3, 4).copy_from(&theta);
+        if !initial.modal.is_empty() {
+            q0.rows_mut(7, 3 * n).copy_from_slice(&initial.modal);
+            frame.project(&mut q0.as_mut_slice()[7..]);
+        }
+        v0.rows_mut(0, 3).copy_from(&initial.velocity);
+        v0.rows_mut(3, 4).copy_from(&theta_dot);
+        Ok(FfrfFullBody {
+            name: name.to_string(),
+            inertia,
+            stiffness,
+            rayleigh,
+            frame,
+            interfaces: data.interfaces,
+            markers: Vec::new(),
+            q0,
+            v0,
+            length_scale,
+        })
+    }
+
+    /// Number of nodes n.
+    pub fn n_nodes(&self) -> usize {
+        self.inertia.n_nodes()
+    }
+
+    /// Total mass m \[kg\].
+    pub fn mass_total(&self) -> f64 {
+        self.inertia.mass
+    }
+
+    /// Characteristic length L \[m\] (radius of gyration about the centre of mass) used to
+    /// scale the Buckens rows and the coordinates.
+    pub fn length_scale(&self) -> f64 {
+        self.length_scale
+    }
+
+    /// The scaled Buckens residuals (6, dimensionless) at qf (3n).
+    pub fn buckens_residual(&self, qf: &[f64]) -> [f64; 6] {
+        let g = self.frame.residual(qf);
+        [g[0], g[1], g[2], g[3], g[4], g[5]]
+    }
+
+    fn forces_with(&self, pose: &Pose, q: &[f64], v: &[f64], g: &Vector3<f64>, out: &mut [f64]) {
+        self.inertia.quadratic_velocity(pose, v, out);
+        self.inertia.add_gravity(pose, g, out);
+        let nf = 3 * self.n_nodes();
+        let mut tmp = vec![0.0; nf];
+        self.stiffness.times(&q[7..], &mut tmp);
+        let [alpha, beta] = self.rayleigh;
+        if beta != 0.0 {
+            let mut kv = vec![0.0; nf];
+            self.stiffness.times(&v[7..], &mut kv);
+            for (t, x) in tmp.iter_mut().zip(&kv) {
+                *t += beta * x;
+            }
+        }
+        if alpha != 0.0 {
+            let mut mv = vec![0.0; nf];
+            self.inertia.mass_s.times_field(&v[7..], &mut mv);
+            for (t, x) in tmp.iter_mut().zip(&mv) {
+                *t += alpha * x;
+            }
+        }
+        for (o, t) in out[7..].iter_mut().zip(&tmp) {
+            *o -= t;
+        }
+    }
+
+    fn marker_error(&self, what: String) -> RuntimeError {
+        RuntimeError::Marker {
+            body: self.name.clone(),
+            what,
+        }
+    }
+
+    /// Appends c_d (α M̄ + β K̄) + c_k K̄ on the qf block.
+    fn push_elastic(&self, c_d: f64, c_k: f64, offset: usize, out: &mut Triplets) {
+        let o = offset + 7;
+        let [alpha, beta] = self.rayleigh;
+        let ks = c_k + c_d * beta;
+        if ks != 0.0 {
+            for (i, j, v) in self.stiffness.entries() {
+                out.push(o + i, o + j, ks * v);
+            }
+        }
+        if alpha * c_d != 0.0 {
+            for (i, j, v) in self.inertia.mass_s.entries() {
+                for c in 0..3 {
+                    out.push(o + 3 * i + c, o + 3 * j + c, alpha * c_d * v);
+                }
+            }
+        }
+    }
+}
+
+impl Formulation for FfrfFullBody {
+    fn name(&self) -> &str {
+        &self.name
+    }
+
+    fn kind(&self) -> &'static str {
+        "ffrf-full"
+    }
+
+    fn n_coordinates(&self) -> usize {
+        7 + 3 * self.n_nodes()
+    }
+
+    fn storage(&self) -> Storage {
+        Storage::Sparse
+    }
+
+    fn mass_times(&self, q: &[f64], a: &[f64], out: &mut [f64]) {
+        let pose = self.inertia.pose(q);
+        self.inertia.mass_times(&pose, a, out);
+    }
+
+    fn iteration_matrix(
+        &self,
+        q: &[f64],
+        v: &[f64],
+        [c_m, c_d, c_k]: [f64; 3],
+        offset: usize,
+        out: &mut Triplets,
+    ) {
+        let pose = self.inertia.pose(q);
+        let mo = self.inertia.moments(&pose);
+        if c_m != 0.0 {
+            self.inertia.push_mass(&pose, &mo, c_m, offset, out);
+        }
+        if c_d != 0.0 {
+            self.inertia
+                .push_gyroscopic(&pose, &mo, v, c_d, offset, out);
+        }
+        self.push_elastic(c_d, c_k, offset, out);
+    }
+
+    fn initial_state(&self) -> (DVector<f64>, DVector<f64>) {
+        (self.q0.clone(), self.v0.clone())
+    }
+
+    fn coordinate_scales(&self) -> DVector<f64> {
+        let l = self.length_scale;
+        DVector::from_fn(self.n_coordinates(), |i, _| match i {
+            3..=6 => 1.0,
+            _ => l,
+        })
+    }
+
+    fn mass(&self, q: &[f64], out: &mut DMatrix<f64>) {
+        let pose = self.inertia.pose(q);
+        let mo = self.inertia.moments(&pose);
+        let mut t = Triplets::new();
+        self.inertia.push_mass(&pose, &mo, 1.0, 0, &mut t);
+        out.fill(0.0);
+        for ((&i, &j), &v) in t.rows.iter().zip(&t.cols).zip(&t.vals) {
+            out[(i, j)] += v;
+        }
+    }
+
+    fn forces(&self, q: &[f64], v: &[f64], gravity: &Vector3<f64>, out: &mut [f64]) {
+        let pose = self.inertia.pose(q);
+        self.forces_with(&pose, q, v, gravity, out);
+    }
+
+    fn tangent(
+        &self,
+        q: &[f64],
+        v: &[f64],
+        stiffness: &mut DMatrix<f64>,
+        damping: &mut DMatrix<f64>,
+    ) {
+        let pose = self.inertia.pose(q);
+        let mo = self.inertia.moments(&pose);
+        let mut c = Triplets::new();
+        self.inertia.push_gyroscopic(&pose, &mo, v, 1.0, 0, &mut c);
+        self.push_elastic(1.0, 0.0, 0, &mut c);
+        let mut k = Triplets::new();
+        self.push_elastic(0.0, 1.0, 0, &mut k);
+        for (t, m) in [(&c, &mut *damping), (&k, &mut *stiffness)] {
+            for ((&i, &j), &x) in t.rows.iter().zip(&t.cols).zip(&t.vals) {
+                m[(i, j)] += x;
+            }
+        }
+    }
+
+    fn stiffness_is_partial(&self) -> bool {
+        true
+    }
+
+    fn n_constraints(&self) -> usize {
+        7
+    }
+
+    fn constraints(&self, q: &[f64], v: &[f64], out: &mut BodyConstraintEval) {
+        let t = Vector4::new(q[3], q[4], q[5], q[6]);
+        let td = Vector4::new(v[3], v[4], v[5], v[6]);
+        out.jacobian.fill(0.0);
+        out.residual[0] = t.dot(&t) - 1.0;
+        for k in 0..4 {
+            out.jacobian[(0, 3 + k)] = 2.0 * t[k];
+        }
+        out.convective[0] = 2.0 * td.dot(&td);
+        let g = self.frame.residual(&q[7..]);
+        let mut row = vec![0.0; 3 * self.n_nodes()];
+        for k in 0..6 {
+            out.residual[1 + k] = g[k];
+            out.convective[1 + k] = 0.0;
+            self.frame.jacobian_row(k, &mut row);
+            for (c, x) in row.iter().enumerate() {
+                out.jacobian[(1 + k, 7 + c)] = *x;
+            }
+        }
+    }
+
+    fn add_marker(&mut self, spec: &MarkerSpec) -> Result<usize, RuntimeError> {
+        let geom = match spec {
+            MarkerSpec::Frame { point, orientation } => MarkerGeom::frame(*point, *orientation),
+            MarkerSpec::Node(i) => {
+                let n = self.n_nodes();
+                if *i >= n {
+                    return Err(self.marker_error(format!(
+                        "node marker #{i}: the body has {n} nodes (0 … {})",
+                        n - 1
+                    )));
+                }
+                MarkerGeom::node(*i, nodal::node(&self.inertia.xbar, *i))
+            }
+            MarkerSpec::Interface(name) => {
+                let Some(iface) = self.interfaces.iter().find(|f| &f.name == name) else {
+                    let names: Vec<&str> =
+                        self.interfaces.iter().map(|f| f.name.as_str()).collect();
+                    return Err(self.marker_error(format!(
+                        "'{name}' is neither a named marker nor an interface of the body; interfaces: {}",
+                        if names.is_empty() {
+                            "none (reduce with --interface NAME)".to_string()
+                        } else {
+                            names.join(", ")
+                        }
+                    )));
+                };
+                MarkerGeom::interface(iface, &self.inertia.xbar)
+                    .map_err(|e| self.marker_error(e))?
+            }
+        };
+        self.markers.push(geom);
+        Ok(self.markers.len() - 1)
+    }
+
+    fn marker(
+        &self,
+        id: usize,
+        q: &[f64],
+        v: &[f64],
+        kin: &mut MarkerKinematics,
+        jac: &mut MarkerJacobian,
+    ) {
+        self.markers[id].evaluate(q, v, kin, jac);
+    }
+
+    fn marker_load_tangent(
+        &self,
+        id: usize,
+        q: &[f64],
+        force: &Vector3<f64>,
+        torque: &Vector3<f64>,
+        out: &mut DMatrix<f64>,
+    ) {
+        let mut t = Triplets::new();
+        self.markers[id].push_load_tangent(q, force, torque, 0, 1.0, &mut t);
+        for ((&i, &j), &x) in t.rows.iter().zip(&t.cols).zip(&t.vals) {
+            out[(i, j)] += x;
+        }
+    }
+
+    fn marker_load_tangent_triplets(
+        &self,
+        id: usize,
+        q: &[f64],
+        force: &Vector3<f64>,
+        torque: &Vector3<f64>,
+        offset: usize,
+        scale: f64,
+        out: &mut Triplets,
+    ) {
+        self.markers[id].push_load_tangent(q, force, torque, offset, scale, out);
+    }
+
+    fn marker_velocity_tangent(
+        &self,
+        id: usize,
+        q: &[f64],
+        v: &[f64],
+    ) -> (DMatrix<f64>, DMatrix<f64>) {
+        self.markers[id].velocity_tangent(q, v)
+    }
+
+    fn marker_local_displacement(&self, id: usize, q: &[f64]) -> Vector3<f64> {
+        self.markers[id].displacement(&q[7..])
+    }
+
+    /// The nodal deformation qf (3n, body axes, m): the "modal" coordinates of this body.
+    fn modal_coordinates<'a>(&self, q: &'a [f64]) -> &'a [f64] {
+        &q[7..]
+    }
+
+    fn energy(&self, q: &[f64], v: &[f64], gravity: &Vector3<f64>) -> BodyEnergy {
+        let pose = self.inertia.pose(q);
+        let mut mv = vec![0.0; v.len()];
+        self.inertia.mass_times(&pose, v, &mut mv);
+        let kinetic = 0.5 * v.iter().zip(&mv).map(|(a, b)| a * b).sum::<f64>();
+        let mut kq = vec![0.0; 3 * self.n_nodes()];
+        self.stiffness.times(&q[7..], &mut kq);
+        let elastic = 0.5 * q[7..].iter().zip(&kq).map(|(a, b)| a * b).sum::<f64>();
+        let r0 = Vector3::new(q[0], q[1], q[2]);
+        let moment = r0 * self.inertia.mass + pose.a * self.inertia.first_moment(&pose);
+        BodyEnergy {
+            kinetic,
+            elastic,
+            gravity: -gravity.dot(&moment),
+        }
+    }
+
+    fn normalize_position(&self, q: &mut [f64]) {
+        let t = Vector4::new(q[3], q[4], q[5], q[6]).normalize();
+        q[3..7].copy_from_slice(t.as_slice());
+        self.frame.project(&mut q[7..]);
+    }
+
+    fn project(&self, q: &mut [f64], v: &mut [f64]) {
+        let t = Vector4::new(q[3], q[4], q[5], q[6]).normalize();
+        let td = Vector4::new(v[3], v[4], v[5], v[6]);
+        let td = td - t * t.dot(&td);
+        q[3..7].copy_from_slice(t.as_slice());
+        v[3..7].copy_from_slice(td.as_slice());
+        self.frame.project(&mut q[7..]);
+        self.frame.project(&mut v[7..]);
+    }
+
+    fn momentum(&self, q: &[f64], v: &[f64]) -> (Vector3<f64>, Vector3<f64>) {
+        let pose = self.inertia.pose(q);
+        let mut mv = vec![0.0; v.len()];
+        self.inertia.mass_times(&pose, v, &mut mv);
+        let r0 = Vector3::new(q[0], q[1], q[2]);
+        let linear = Vector3::new(mv[0], mv[1], mv[2]);
+        // (M v)_θ = G_bᵀ h_b with G_b G_bᵀ = 4 I
+        let gb: Matrix3x4<f64> = pose.gb;
+        let h_b = gb * Vector4::new(mv[3], mv[4], mv[5], mv[6]) * 0.25;
+        (linear, r0.cross(&linear) + pose.a * h_b)
+    }
+}

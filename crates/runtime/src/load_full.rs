@@ -1,0 +1,118 @@
+//! Loading full-order (ACF, linear FEM) and GCMS bodies from body files: the nodes, the
+//! interfaces and `/fe` (M_s, K̄) or `/invariants/gcms`.
+
+use std::path::Path;
+
+use flexbody_io::body::BodyReader;
+use nalgebra::Vector3;
+
+use crate::error::RuntimeError;
+use crate::formulation::{
+    AcfBody, AcfData, CorotatedBody, GcmsBody, GcmsBodyData, InitialState, InterfaceNodes,
+    RayleighDamping,
+};
+
+/// What to take from a body file for an ACF or linear-FEM body.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FullRequest {
+    /// Initial pose and velocity (modal coordinates must be empty).
+    pub initial: InitialState,
+    /// Co-rotated Rayleigh damping α M̄ + β K̄, or none.
+    pub damping: Option<RayleighDamping>,
+}
+
+/// What to take from a body file for a GCMS body.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GcmsRequest {
+    /// Initial pose and velocity (modal coordinates must be empty).
+    pub initial: InitialState,
+    /// Co-rotated Rayleigh damping α M_G + β K_G, or none.
+    pub damping: Option<RayleighDamping>,
+}
+
+fn nodes_and_interfaces(
+    r: &BodyReader,
+) -> Result<(Vec<Vector3<f64>>, Vec<InterfaceNodes>), RuntimeError> {
+    let n = r.node_count()?;
+    let all: Vec<u32> = (0..n as u32).collect();
+    let nodes = r
+        .node_coordinates(&all)?
+        .into_iter()
+        .map(Vector3::from)
+        .collect();
+    let interfaces = r
+        .interfaces()?
+        .into_iter()
+        .map(|i| InterfaceNodes {
+            name: i.name,
+            nodes: i.nodes.iter().map(|&k| k as usize).collect(),
+            weights: i.weights,
+        })
+        .collect();
+    Ok((nodes, interfaces))
+}
+
+fn full_data(
+    path: &Path,
+    name: &str,
+    damping: Option<RayleighDamping>,
+    formulation: &str,
+) -> Result<AcfData, RuntimeError> {
+    let r = BodyReader::open(path)?;
+    let fe = r.fe()?.ok_or_else(|| RuntimeError::Body {
+        body: name.to_string(),
+        what: format!(
+            "{} has no /fe matrices (M_s, K̄) for formulation {formulation}; make it with `reduce … --for acf`",
+            path.display()
+        ),
+    })?;
+    let (nodes, interfaces) = nodes_and_interfaces(&r)?;
+    Ok(AcfData {
+        nodes,
+        mass_scalar: fe.mass_scalar,
+        stiffness: fe.stiffness,
+        damping,
+        interfaces,
+    })
+}
+
+/// An ACF body `name` from the body file `path` (needs `/fe`: `reduce … --for acf`).
+pub fn load_acf_body(path: &Path, name: &str, req: &FullRequest) -> Result<AcfBody, RuntimeError> {
+    let data = full_data(path, name, req.damping, "acf")?;
+    CorotatedBody::acf(name, &data, &req.initial)
+}
+
+/// The linear-FEM body (frame off) `name` from the body file `path` (needs `/fe`).
+pub fn load_linear_body(
+    path: &Path,
+    name: &str,
+    req: &FullRequest,
+) -> Result<AcfBody, RuntimeError> {
+    let data = full_data(path, name, req.damping, "linear")?;
+    CorotatedBody::linear_fem(name, &data, &req.initial)
+}
+
+/// A GCMS body `name` from the body file `path` (needs `/invariants/gcms`: `reduce … --for
+/// gcms`). Reads the whole field matrix S (n×s) for node and interface markers.
+pub fn load_gcms_body(
+    path: &Path,
+    name: &str,
+    req: &GcmsRequest,
+) -> Result<GcmsBody, RuntimeError> {
+    let r = BodyReader::open(path)?;
+    let gcms = r.gcms()?.ok_or_else(|| RuntimeError::Body {
+        body: name.to_string(),
+        what: format!(
+            "{} has no /invariants/gcms; make it with `reduce … --for gcms`",
+            path.display()
+        ),
+    })?;
+    let (nodes, interfaces) = nodes_and_interfaces(&r)?;
+    let data = GcmsBodyData {
+        nodes,
+        gcms,
+        damping: req.damping,
+        interfaces,
+    };
+    CorotatedBody::gcms(name, &data, &req.initial)
+}
