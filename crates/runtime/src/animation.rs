@@ -306,6 +306,17 @@ pub fn body_shapes(scene: &Scene, system: &System) -> Result<Vec<BodyShape>, Ani
         let modes = system.bodies()[b].n_coordinates().saturating_sub(7);
         let shape = match &body.model {
             BodyModel::Ffrf(f) => surface_shape(name, b, &f.file.value, modes)?,
+            BodyModel::Full(f) => {
+                return Err(AnimationError::BodyData {
+                    body: name.clone(),
+                    path: f.file.value.clone(),
+                    what: format!(
+                        "VTU animation of {} bodies is not implemented yet (reduced FFRF and rigid \
+                         bodies only); leave out --vtu or use formulation = \"ffrf\"",
+                        f.formulation.name()
+                    ),
+                })
+            }
             BodyModel::Rigid(RigidMass::FromFile(f)) => surface_shape(name, b, &f.value, 0)?,
             BodyModel::Rigid(RigidMass::Given(p)) => inertia_box(
                 name,

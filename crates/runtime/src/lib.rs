@@ -60,4 +60,5 @@ pub mod load_full;
 pub mod plot;
 pub mod run;
 pub mod scene;
+pub mod study;
 pub mod system;

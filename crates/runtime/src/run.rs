@@ -83,7 +83,7 @@ pub struct RunResult {
 }
 
 enum Stepper {
-    Implicit(GeneralizedAlpha),
+    Implicit(Box<GeneralizedAlpha>),
     Explicit(Rk4),
 }
 
@@ -162,7 +162,11 @@ pub fn run_partial(
     let mut stepper = if built.explicit {
         Stepper::Explicit(Rk4::new(built.settings.clone(), sys)?)
     } else {
-        Stepper::Implicit(GeneralizedAlpha::new(built.settings.clone(), sys, &state))
+        Stepper::Implicit(Box::new(GeneralizedAlpha::new(
+            built.settings.clone(),
+            sys,
+            &state,
+        )))
     };
     let record = |rec: &mut Recorder, s: &State| {
         let vals: Vec<Vec<f64>> = built

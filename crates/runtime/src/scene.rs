@@ -5,8 +5,9 @@
 use std::collections::HashMap;
 
 use flexbody_io::scene::{
-    self, BodyModel, Damping, ForceFrame, ForceKind, LoadHistory, Located, MarkerRef as SceneRef,
-    Orientation, OutputTarget, Quantity, RigidMass, Scene,
+    self, BodyModel, Damping, ForceFrame, ForceKind, Formulation as SceneFormulation, FullBody,
+    LoadHistory, Located, MarkerRef as SceneRef, Orientation, OutputTarget, Quantity, RigidMass,
+    Scene,
 };
 use nalgebra::{Matrix3, Vector3, Vector4};
 
@@ -14,10 +15,12 @@ use crate::error::RuntimeError;
 use crate::force::{
     LoadFrame, LoadValue, PointLoad, RotationalSpringDamper, SpringDamper, TimeTable,
 };
-use crate::formulation::{rigid_body, InitialState, ModalDamping};
+use crate::formulation::{rigid_body, InitialState, ModalDamping, RayleighDamping};
 use crate::integrator::{InternalConstraints, JacobianMode, Settings};
 use crate::joint::{joint_frames_for_axis, GenericJoint, JointKind};
 use crate::load::{load_ffrf_body, rigid_properties, FfrfRequest};
+use crate::load_ffrf_full::{load_ffrf_full_body, FfrfFullRequest};
+use crate::load_full::{load_acf_body, load_gcms_body, load_linear_body, FullRequest, GcmsRequest};
 use crate::marker::MarkerSpec;
 use crate::rotation::{axis_angle, ep_rotation};
 use crate::system::{JointEntry, LoadEntry, MarkerRef, System};
@@ -179,6 +182,9 @@ pub fn build(scene: &Scene) -> Result<Built, RuntimeError> {
                 };
                 let span = f.modes.as_ref().map_or(&f.file.span, |m| &m.span);
                 Box::new(load_ffrf_body(&f.file.value, name, &req).map_err(|e| at(scene, span, e))?)
+            }
+            BodyModel::Full(f) => {
+                full_body(name, f, initial).map_err(|e| at(scene, &f.file.span, e))?
             }
             BodyModel::Rigid(RigidMass::Given(p)) => Box::new(
                 rigid_body(
@@ -459,4 +465,59 @@ fn target_text(t: &OutputTarget) -> String {
         OutputTarget::Joint(j) | OutputTarget::Body(j) => j.clone(),
         OutputTarget::System => "system".to_string(),
     }
+}
+
+/// A full-order or GCMS body from its scene data.
+fn full_body(
+    name: &str,
+    f: &FullBody,
+    initial: InitialState,
+) -> Result<Box<dyn crate::formulation::Formulation>, RuntimeError> {
+    let rayleigh = match f.damping.as_ref().map(|d| &d.value) {
+        Some(Damping::Rayleigh { alpha, beta }) => Some((*alpha, *beta)),
+        _ => None,
+    };
+    let corotated = rayleigh.map(|(alpha, beta)| RayleighDamping { alpha, beta });
+    let path = &f.file.value;
+    Ok(match f.formulation {
+        SceneFormulation::FfrfFull => {
+            let req = FfrfFullRequest {
+                damping: rayleigh.map_or(ModalDamping::None, |(alpha, beta)| {
+                    ModalDamping::Rayleigh { alpha, beta }
+                }),
+                initial,
+            };
+            Box::new(load_ffrf_full_body(path, name, &req)?)
+        }
+        SceneFormulation::Acf => Box::new(load_acf_body(
+            path,
+            name,
+            &FullRequest {
+                initial,
+                damping: corotated,
+            },
+        )?),
+        SceneFormulation::Linear => Box::new(load_linear_body(
+            path,
+            name,
+            &FullRequest {
+                initial,
+                damping: corotated,
+            },
+        )?),
+        SceneFormulation::Gcms => Box::new(load_gcms_body(
+            path,
+            name,
+            &GcmsRequest {
+                initial,
+                damping: corotated,
+            },
+        )?),
+        other => {
+            return Err(RuntimeError::System(format!(
+                "formulation {} is not a full-order or GCMS formulation",
+                other.name()
+            )))
+        }
+    })
 }

@@ -149,13 +149,20 @@ fn system(sparse: bool) -> System {
         orientation: Matrix3::identity(),
     };
     let hinge = sys.add_marker(a, &frame(Vector3::zeros())).unwrap();
-    let tip = sys.add_marker(a, &frame(Vector3::new(1.0, 0.0, 0.0))).unwrap();
-    let eye = sys.add_marker(b, &frame(Vector3::new(0.0, 0.02, 0.0))).unwrap();
+    let tip = sys
+        .add_marker(a, &frame(Vector3::new(1.0, 0.0, 0.0)))
+        .unwrap();
+    let eye = sys
+        .add_marker(b, &frame(Vector3::new(0.0, 0.02, 0.0)))
+        .unwrap();
     let (f0, f1) = joint_frames_for_axis(&Vector3::z(), &Matrix3::identity(), &rot).unwrap();
     sys.add_joint(JointEntry {
         name: "hinge".into(),
         constraint: Box::new(GenericJoint::revolute(f0, f1, 1.0).unwrap()),
-        markers: [MarkerRef::ground(Vector3::zeros(), Matrix3::identity()), hinge],
+        markers: [
+            MarkerRef::ground(Vector3::zeros(), Matrix3::identity()),
+            hinge,
+        ],
     })
     .unwrap();
     sys.add_load(LoadEntry {

@@ -21,9 +21,9 @@ use std::path::Path;
 pub use error::{Diagnostic, ProblemKind, SceneError};
 pub use schema::{
     AppliedLoad, Body, BodyModel, Damping, FfrfBody, Force, ForceFrame, ForceKind, Formulation,
-    Integrator, JacobianKind, Joint, JointKind, LoadHistory, MarkerRef, MassProperties,
+    FullBody, Integrator, JacobianKind, Joint, JointKind, LoadHistory, MarkerRef, MassProperties,
     NamedMarker, Newton, Orientation, Output, OutputTarget, Quantity, RigidMass,
-    RotationalSpringDamper, Scene, Simulation, SpringDamper,
+    RotationalSpringDamper, Scene, Simulation, SpringDamper, Study, StudyRun,
 };
 pub use source::{Located, Location, Span};
 

@@ -24,6 +24,7 @@ pub struct RawScene {
     pub force: Vec<Spanned<RawForce>>,
     #[serde(default)]
     pub output: Vec<Spanned<RawOutput>>,
+    pub study: Option<Spanned<RawStudy>>,
 }
 
 /// `[simulation]`.
@@ -187,5 +188,65 @@ impl<'de> Visitor<'de> for NumberOrListVisitor {
             values.push(v);
         }
         Ok(NumberOrList::List(values))
+    }
+}
+
+/// `[study]`: the reference run and the variants, as written (lists not yet expanded).
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawStudy {
+    pub reference: Option<Spanned<RawStudyRun>>,
+    pub variants: Option<Spanned<Vec<Spanned<RawStudyRun>>>>,
+}
+
+/// One entry of `variants = [...]`, or `reference = { ... }`: overrides of the scene.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawStudyRun {
+    pub bodies: Option<Spanned<Vec<Spanned<String>>>>,
+    pub formulation: Option<Spanned<String>>,
+    pub modes: Option<Spanned<CountOrList>>,
+    pub step: Option<Spanned<NumberOrList>>,
+    pub rho_inf: Option<Spanned<NumberOrList>>,
+}
+
+/// A count written either as one integer or as a list of integers (range checked later).
+#[derive(Debug, Clone, PartialEq)]
+pub enum CountOrList {
+    Count(i64),
+    List(Vec<i64>),
+}
+
+impl<'de> Deserialize<'de> for CountOrList {
+    fn deserialize<D: Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        deserializer.deserialize_any(CountOrListVisitor)
+    }
+}
+
+struct CountOrListVisitor;
+
+impl<'de> Visitor<'de> for CountOrListVisitor {
+    type Value = CountOrList;
+
+    fn expecting(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str("an integer or a list of integers")
+    }
+
+    fn visit_i64<E: de::Error>(self, v: i64) -> Result<CountOrList, E> {
+        Ok(CountOrList::Count(v))
+    }
+
+    fn visit_u64<E: de::Error>(self, v: u64) -> Result<CountOrList, E> {
+        i64::try_from(v)
+            .map(CountOrList::Count)
+            .map_err(|_| E::custom(format!("invalid value: {v} is too large for a count")))
+    }
+
+    fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<CountOrList, A::Error> {
+        let mut values = Vec::new();
+        while let Some(v) = seq.next_element::<i64>()? {
+            values.push(v);
+        }
+        Ok(CountOrList::List(values))
     }
 }

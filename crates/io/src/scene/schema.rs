@@ -22,6 +22,8 @@ pub struct Scene {
     pub forces: Vec<Force>,
     /// The requested outputs, in file order (names unique).
     pub outputs: Vec<Output>,
+    /// `[study]`, if the file has one (what `simulate --study` runs).
+    pub study: Option<Study>,
     pub(crate) source: SourceMap,
 }
 
@@ -111,23 +113,45 @@ pub enum JacobianKind {
 pub enum Formulation {
     /// Reduced floating frame of reference (modal body from a body file).
     Ffrf,
+    /// Unreduced nodal-based floating frame of reference (every node of the mesh; Buckens frame).
+    FfrfFull,
+    /// Absolute nodal coordinates with the co-rotated elastic force of the best-fit frame.
+    Acf,
+    /// Generalized component mode synthesis (constant mass matrix, fields of the body file).
+    Gcms,
+    /// Small-displacement linear finite elements (no frame; a comparison baseline).
+    Linear,
     /// Rigid body (mass properties given or taken from a body file).
     Rigid,
 }
 
 impl Formulation {
     /// Names accepted in `formulation = "..."`, with their formulation.
-    pub const AVAILABLE: [(&'static str, Formulation); 2] =
-        [("ffrf", Formulation::Ffrf), ("rigid", Formulation::Rigid)];
+    pub const AVAILABLE: [(&'static str, Formulation); 6] = [
+        ("ffrf", Formulation::Ffrf),
+        ("ffrf-full", Formulation::FfrfFull),
+        ("acf", Formulation::Acf),
+        ("gcms", Formulation::Gcms),
+        ("linear", Formulation::Linear),
+        ("rigid", Formulation::Rigid),
+    ];
     /// Names that belong to the design but are not implemented in this version.
-    pub const PLANNED: [&'static str; 3] = ["ffrf-full", "acf", "gcms"];
+    pub const PLANNED: [&'static str; 1] = ["fncf"];
 
     /// The name as written in scene files.
     pub fn name(self) -> &'static str {
-        match self {
-            Formulation::Ffrf => "ffrf",
-            Formulation::Rigid => "rigid",
-        }
+        Formulation::AVAILABLE
+            .iter()
+            .find(|(_, f)| *f == self)
+            .map_or("?", |(n, _)| n)
+    }
+
+    /// True for the formulations with one coordinate triple per mesh node (full order).
+    pub fn is_full_order(self) -> bool {
+        matches!(
+            self,
+            Formulation::FfrfFull | Formulation::Acf | Formulation::Linear
+        )
     }
 }
 
@@ -153,8 +177,9 @@ pub struct Body {
 impl Body {
     /// The formulation of this body.
     pub fn formulation(&self) -> Formulation {
-        match self.model {
+        match &self.model {
             BodyModel::Ffrf(_) => Formulation::Ffrf,
+            BodyModel::Full(f) => f.formulation,
             BodyModel::Rigid(_) => Formulation::Rigid,
         }
     }
@@ -163,6 +188,7 @@ impl Body {
     pub fn file(&self) -> Option<&Located<PathBuf>> {
         match &self.model {
             BodyModel::Ffrf(f) => Some(&f.file),
+            BodyModel::Full(f) => Some(&f.file),
             BodyModel::Rigid(RigidMass::FromFile(file)) => Some(file),
             BodyModel::Rigid(RigidMass::Given(_)) => None,
         }
@@ -188,6 +214,9 @@ pub struct NamedMarker {
 pub enum BodyModel {
     /// Reduced FFRF body.
     Ffrf(FfrfBody),
+    /// Full-order (`ffrf-full`, `acf`, `linear`) or GCMS body: its coordinates are fixed by
+    /// the body file (all nodes, or the file's GCMS fields).
+    Full(FullBody),
     /// Rigid body.
     Rigid(RigidMass),
 }
@@ -203,6 +232,18 @@ pub struct FfrfBody {
     pub initial_modal_coordinates: Option<Located<Vec<f64>>>,
     /// Structural damping; `None` = undamped (or as stored in the file's `/reduced/damping`,
     /// as the runtime decides).
+    pub damping: Option<Located<Damping>>,
+}
+
+/// Data of a full-order or GCMS body.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FullBody {
+    /// `FfrfFull`, `Acf`, `Gcms` or `Linear`.
+    pub formulation: Formulation,
+    /// Body file, resolved against the scene's folder; it exists when the scene was read.
+    pub file: Located<PathBuf>,
+    /// Structural damping, Rayleigh only (D̄ = α M̄ + β K̄ on the elastic motion); `None` =
+    /// undamped.
     pub damping: Option<Located<Damping>>,
 }
 
@@ -501,5 +542,58 @@ impl Quantity {
             .iter()
             .find(|(_, q)| *q == self)
             .map_or("?", |(n, _)| n)
+    }
+}
+
+/// `[study]`: runs of the scene with overrides, compared against a reference run
+/// (`simulate --study`, error against run time). Lists in the file are expanded here: one
+/// [`StudyRun`] per run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Study {
+    /// The run the others are compared with (default: `formulation = "ffrf-full"` for every
+    /// flexible body, spanning the `[study]` header).
+    pub reference: StudyRun,
+    /// The variants, in file order, lists expanded (modes × step × rho_inf); at least one.
+    pub variants: Vec<StudyRun>,
+}
+
+/// One run of a study: the scene with these overrides. Formulation names are passed through
+/// to the runtime (it decides which it has); this reader only checks they are known names.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StudyRun {
+    /// Where it was written: the inline table (`{ ... }`) it came from.
+    pub span: Span,
+    /// Bodies whose `formulation` / `modes` change (names of scene bodies); `None` = every
+    /// flexible (non-rigid) body of the scene.
+    pub bodies: Option<Vec<Located<String>>>,
+    /// New formulation of those bodies, e.g. `"ffrf"`, `"gcms"`; `None` = unchanged.
+    pub formulation: Option<Located<String>>,
+    /// New number of modes of those bodies (≥ 1); `None` = unchanged.
+    pub modes: Option<Located<usize>>,
+    /// Time step for the whole run \[s\] (> 0, ≤ `end_time`); `None` = `[simulation].step`.
+    pub step: Option<Located<f64>>,
+    /// Spectral radius at infinity for the run (0 ≤ ρ∞ ≤ 1); `None` = `[simulation].rho_inf`.
+    pub rho_inf: Option<Located<f64>>,
+}
+
+impl StudyRun {
+    /// True if the run changes no body (`formulation` and `modes` absent).
+    pub fn keeps_bodies(&self) -> bool {
+        self.formulation.is_none() && self.modes.is_none()
+    }
+
+    /// True if the two runs make the same overrides (spans ignored).
+    pub fn same_overrides(&self, other: &StudyRun) -> bool {
+        let names = |r: &StudyRun| {
+            r.bodies
+                .as_ref()
+                .map(|b| b.iter().map(|n| n.value.clone()).collect::<Vec<_>>())
+        };
+        names(self) == names(other)
+            && self.formulation.as_ref().map(|f| &f.value)
+                == other.formulation.as_ref().map(|f| &f.value)
+            && self.modes.as_ref().map(|m| m.value) == other.modes.as_ref().map(|m| m.value)
+            && self.step.as_ref().map(|s| s.value) == other.step.as_ref().map(|s| s.value)
+            && self.rho_inf.as_ref().map(|r| r.value) == other.rho_inf.as_ref().map(|r| r.value)
     }
 }

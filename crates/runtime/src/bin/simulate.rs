@@ -1,5 +1,6 @@
-//! `simulate system.toml [-o results.h5] [--csv DIR] [--vtu DIR [--vtu-every K]] [--plot]`:
-//! runs a scene and writes its outputs, optionally a ParaView animation and SVG plots.
+//! `simulate system.toml [-o results.h5] [--csv DIR] [--vtu DIR [--vtu-every K]] [--plot] [--study]`:
+//! runs a scene and writes its outputs, optionally a ParaView animation, SVG plots and the
+//! error-against-run-time study of its `[study]` table.
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -31,6 +32,10 @@ struct Args {
     /// Write one SVG plot per output, `<results stem>_<output>.svg` next to the results file.
     #[arg(long)]
     plot: bool,
+    /// Also run the scene's `[study]` (reference and variants) and write `study.csv` and
+    /// `study.svg` (error against wall time) next to the results file.
+    #[arg(long)]
+    study: bool,
     /// No progress bar and no summary.
     #[arg(short, long)]
     quiet: bool,
@@ -49,6 +54,10 @@ fn main() -> ExitCode {
 
 fn run(args: &Args) -> Result<(), String> {
     let scene = flexbody_io::scene::load_scene(&args.scene).map_err(|e| e.to_string())?;
+    if args.study && scene.study.is_none() {
+        let scene = args.scene.display().to_string();
+        return Err(flexbody_runtime::study::StudyError::NoStudy { scene }.to_string());
+    }
     let built = flexbody_runtime::scene::build(&scene).map_err(|e| e.to_string())?;
     let end = built.settings.end_time;
     let started = std::time::Instant::now();
@@ -186,6 +195,57 @@ fn run(args: &Args) -> Result<(), String> {
         for p in &plots {
             println!("  plot                  {}", p.display());
         }
+    }
+    if args.study {
+        study(args, &scene, &out)?;
+    }
+    Ok(())
+}
+
+/// `--study`: runs the reference and the variants, prints one line per run, writes
+/// `study.csv` and `study.svg` in the folder of the results file `out`.
+fn study(
+    args: &Args,
+    scene: &flexbody_io::scene::Scene,
+    out: &std::path::Path,
+) -> Result<(), String> {
+    use flexbody_runtime::study::{run_study, write_study, StudyRow};
+    let quiet = args.quiet;
+    let mut print = |row: &StudyRow| {
+        if quiet {
+            return;
+        }
+        let what = format!(
+            "{} {}{}, step {} s, rho_inf {}",
+            row.id,
+            row.formulation,
+            row.modes.map_or(String::new(), |m| format!(" {m} modes")),
+            row.step,
+            row.rho_inf
+        );
+        match &row.outcome {
+            Ok(r) => println!(
+                "study  {what}: {:.3} s, {} steps, {} Newton iterations, error {:.3e}",
+                r.wall_time_s, r.steps, r.newton_iterations, r.error
+            ),
+            Err(why) => println!("study  {what}: FAILED: {why}"),
+        }
+    };
+    let report = run_study(scene, &mut print).map_err(|e| e.to_string())?;
+    let dir = match out.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    let [csv, svg] = write_study(&dir, &report).map_err(|e| e.to_string())?;
+    if !quiet {
+        if !report.still.is_empty() {
+            println!(
+                "  not compared (no motion in the reference): {}",
+                report.still.join(", ")
+            );
+        }
+        println!("  study table           {}", csv.display());
+        println!("  study plot            {}", svg.display());
     }
     Ok(())
 }

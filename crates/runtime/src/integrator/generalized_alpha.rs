@@ -244,13 +244,7 @@ impl GeneralizedAlpha {
             {
                 let mut r1 = r.rows_mut(0, n);
                 if sparse {
-                    system.dynamic_residual(
-                        t1,
-                        q.as_slice(),
-                        v.as_slice(),
-                        x.as_slice(),
-                        &mut f,
-                    );
+                    system.dynamic_residual(t1, q.as_slice(), v.as_slice(), x.as_slice(), &mut f);
                     r1.copy_from_slice(&f);
                 } else {
                     r1.gemv(1.0, &m, &x, 0.0);

@@ -16,7 +16,7 @@ pub(crate) enum Factor {
     /// Dense LU with partial pivoting.
     Dense(LU<f64, Dyn, Dyn>),
     /// Sparse LU.
-    Sparse(SparseLu<usize, f64>),
+    Sparse(Box<SparseLu<usize, f64>>),
 }
 
 impl Factor {
@@ -92,7 +92,7 @@ impl SparseCache {
         let symbolic = self.symbolic.clone()?;
         SparseLu::try_new_with_symbolic(symbolic, mat.as_ref())
             .ok()
-            .map(Factor::Sparse)
+            .map(|lu| Factor::Sparse(Box::new(lu)))
     }
 }
 

@@ -38,13 +38,55 @@ pub(crate) fn constrained_accelerations(
     Some((x.rows(0, n).into_owned(), x.rows(n, nc).into_owned()))
 }
 
-/// The state at `time` with consistent accelerations and multipliers for (q, q̇).
+/// The velocities `q̇ + Δq̇` closest to `q̇` in the kinetic-energy norm that satisfy the
+/// velocity constraints `J̃ (q̇ + Δq̇) = 0`: `[M J̃ᵀ; J̃ 0] [Δq̇; μ] = [0; −J̃ q̇]`. Unchanged if
+/// they already hold (to 1e-14 relative); `None` if the system is singular.
+pub(crate) fn consistent_velocities(
+    system: &System,
+    t: f64,
+    q: &DVector<f64>,
+    v: &DVector<f64>,
+) -> Option<DVector<f64>> {
+    let n = system.n_coordinates();
+    let c = system.constraints(t, q.as_slice(), v.as_slice());
+    let nc = c.residual.len();
+    let jv = &c.jacobian * v;
+    let scale = v.amax().max(1e-300);
+    if nc == 0 || jv.amax() <= 1e-14 * scale {
+        return Some(v.clone());
+    }
+    let factor = if system.is_sparse() {
+        SparseCache::default().factor(system, t, q.as_slice(), v.as_slice(), &c, [1.0, 0.0, 0.0])?
+    } else {
+        let mut m = DMatrix::zeros(n, n);
+        system.mass(q.as_slice(), &mut m);
+        Factor::Dense(bordered_dense(&m, &c).lu())
+    };
+    let mut x = DVector::zeros(n + nc);
+    x.rows_mut(n, nc).copy_from(&(-jv));
+    if !factor.solve_mut(&mut x) {
+        return None;
+    }
+    Some(v + x.rows(0, n))
+}
+
+/// The state at `time` with consistent velocities (the given ones projected onto the joints'
+/// velocity constraints in the kinetic-energy norm, so that an initial angular velocity about a
+/// point that a joint holds does not make a velocity jump at the first step), accelerations and
+/// multipliers for (q, q̇).
 pub fn initial_accelerations(
     system: &System,
     time: f64,
     q: DVector<f64>,
     v: DVector<f64>,
 ) -> Result<State, RuntimeError> {
+    let v = consistent_velocities(system, time, &q, &v).ok_or_else(|| {
+        RuntimeError::System(
+            "the initial mass matrix with the constraints is singular: a body is not held \
+             (check joints for redundant or missing constraints)"
+                .to_string(),
+        )
+    })?;
     let (a, lambda) = constrained_accelerations(system, time, &q, &v).ok_or_else(|| {
         RuntimeError::System(
             "the initial mass matrix with the constraints is singular: a body is not held \

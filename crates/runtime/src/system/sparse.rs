@@ -88,13 +88,7 @@ impl System {
     ) {
         for (i, b) in self.bodies.iter().enumerate() {
             let r = self.range(i);
-            b.iteration_matrix(
-                &q[r.clone()],
-                &v[r.clone()],
-                [c_m, c_d, c_k],
-                r.start,
-                out,
-            );
+            b.iteration_matrix(&q[r.clone()], &v[r.clone()], [c_m, c_d, c_k], r.start, out);
         }
         if c_d != 0.0 || c_k != 0.0 {
             self.load_tangents(t, q, v, &mut TangentSink::Sparse { out, c_d, c_k });

@@ -283,7 +283,10 @@ fn bad_enum_value_lists_the_choices() {
         &text,
         "formulation = \"flexible\"",
         ProblemKind::BadChoice,
-        &["available: ffrf, rigid", "ffrf-full, acf, gcms"],
+        &[
+            "available: ffrf, ffrf-full, acf, gcms, linear, rigid",
+            "planned, not yet implemented: fncf",
+        ],
     );
     let text = with(BASE, "quantity = \"position\"", "quantity = \"pos\"");
     f.expect(

@@ -263,23 +263,17 @@ fn load_scene_reads_a_file_from_disk() {
 #[test]
 fn planned_features_say_they_are_not_implemented() {
     let f = Folder::new();
-    for planned in ["ffrf-full", "acf", "gcms"] {
-        let text = with(
-            BASE,
-            "formulation = \"ffrf\"",
-            &format!("formulation = \"{planned}\""),
-        );
-        f.expect(
-            &text,
-            "formulation = \"",
-            ProblemKind::NotImplemented,
-            &[
-                "not implemented in this version",
-                "available: ffrf, rigid",
-                planned,
-            ],
-        );
-    }
+    let text = with(BASE, "formulation = \"ffrf\"", "formulation = \"fncf\"");
+    f.expect(
+        &text,
+        "formulation = \"",
+        ProblemKind::NotImplemented,
+        &[
+            "not implemented in this version",
+            "available: ffrf, ffrf-full, acf, gcms, linear, rigid",
+            "fncf",
+        ],
+    );
     let text = with(BASE, "quantity = \"position\"", "quantity = \"stress\"");
     f.expect(
         &text,

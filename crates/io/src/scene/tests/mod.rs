@@ -3,6 +3,7 @@
 
 mod errors_schema;
 mod errors_semantic;
+mod study;
 mod valid;
 
 use std::path::{Path, PathBuf};

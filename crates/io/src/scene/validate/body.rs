@@ -10,7 +10,7 @@ use super::{inertia, names, orientation, Checked, Checker};
 use crate::scene::error::ProblemKind;
 use crate::scene::raw::{NumberOrList, RawBody, RawDamping};
 use crate::scene::schema::{
-    Body, BodyModel, Damping, FfrfBody, Formulation, NamedMarker, RigidMass,
+    Body, BodyModel, Damping, FfrfBody, Formulation, FullBody, NamedMarker, RigidMass,
 };
 use crate::scene::source::{Located, Span};
 
@@ -25,6 +25,18 @@ const FFRF_KEYS: [&str; 11] = [
     "velocity",
     "angular_velocity",
     "initial_modal_coordinates",
+    "damping",
+    "markers",
+];
+/// Keys of a full-order or GCMS body.
+const FULL_KEYS: [&str; 9] = [
+    "name",
+    "formulation",
+    "file",
+    "position",
+    "orientation",
+    "velocity",
+    "angular_velocity",
     "damping",
     "markers",
 ];
@@ -78,6 +90,7 @@ fn body(c: &mut Checker, b: &RawBody) -> Option<Body> {
     let model = match formulation? {
         Formulation::Ffrf => ffrf(c, b).map(BodyModel::Ffrf),
         Formulation::Rigid => rigid(c, b).map(BodyModel::Rigid),
+        f => full(c, b, f).map(BodyModel::Full),
     };
     Some(Body {
         name: name?,
@@ -206,6 +219,70 @@ fn ffrf(c: &mut Checker, b: &RawBody) -> Option<FfrfBody> {
         file: file?,
         modes,
         initial_modal_coordinates: initial,
+        damping,
+    })
+}
+
+fn full(c: &mut Checker, b: &RawBody, formulation: Formulation) -> Option<FullBody> {
+    let name = formulation.name();
+    let what = if formulation == Formulation::Gcms {
+        format!("a {name} body (its fields are fixed when the file is made: `reduce --for gcms --modes K`)")
+    } else {
+        format!("a {name} body (it uses every node of its mesh)")
+    };
+    let mut ok = true;
+    for (key, span) in [
+        ("modes", b.modes.as_ref().map(|v| v.span())),
+        (
+            "initial_modal_coordinates",
+            b.initial_modal_coordinates.as_ref().map(|v| v.span()),
+        ),
+        ("mass", b.mass.as_ref().map(|v| v.span())),
+        ("com", b.com.as_ref().map(|v| v.span())),
+        ("inertia", b.inertia.as_ref().map(|v| v.span())),
+    ] {
+        if let Some(span) = span {
+            not_applicable(c, &span, key, &what, &FULL_KEYS);
+            ok = false;
+        }
+    }
+    let Some(raw_file) = &b.file else {
+        let make = if formulation == Formulation::Gcms {
+            "--for gcms"
+        } else {
+            "--for full"
+        };
+        c.report(
+            &b.formulation.span(),
+            ProblemKind::MissingKey,
+            format!(
+                "a {name} body needs `file = \"<body>.h5\"` (a body file written by                  `reduce … {make}`, relative to the scene file's folder)"
+            ),
+        );
+        return None;
+    };
+    let file = file(c, raw_file);
+    let damping = match &b.damping {
+        Some(d) => {
+            let value = damping(c, d, None)?;
+            if !matches!(value, Damping::Rayleigh { .. }) {
+                c.report(
+                    &d.span(),
+                    ProblemKind::BadChoice,
+                    format!(
+                        "a {name} body takes `damping = {{ rayleigh = [alpha, beta] }}` only \
+                         (modal ratios need modes: use formulation = \"ffrf\")"
+                    ),
+                );
+                return None;
+            }
+            Some(Located::new(value, d.span()))
+        }
+        None => None,
+    };
+    ok.then_some(FullBody {
+        formulation,
+        file: file?,
         damping,
     })
 }

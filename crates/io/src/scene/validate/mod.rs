@@ -10,6 +10,7 @@ mod orientation;
 mod output;
 mod refs;
 mod simulation;
+mod study;
 mod values;
 
 #[cfg(test)]
@@ -65,6 +66,7 @@ pub(crate) fn validate(raw: RawScene, source: SourceMap) -> Result<Scene, SceneE
     let joints = joint::joints(&mut c, &raw.joint, &bodies);
     let forces = force::forces(&mut c, &raw.force, &bodies);
     let outputs = output::outputs(&mut c, &raw.output, &bodies, &joints);
+    let study = study::study(&mut c, raw.study.as_ref(), &bodies, &simulation);
     let mut problems = c.problems;
     if !problems.is_empty() {
         problems.sort_by_key(|p| (p.location.line, p.location.column));
@@ -76,6 +78,7 @@ pub(crate) fn validate(raw: RawScene, source: SourceMap) -> Result<Scene, SceneE
         joints: joints.valid,
         forces,
         outputs,
+        study,
         source,
     })
 }

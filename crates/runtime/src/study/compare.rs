@@ -1,0 +1,305 @@
+//! Comparing a run with the reference: output times on a common grid (the coarser run's), the
+//! error of positions relative to the reference's range of motion, and the relative error of
+//! stresses.
+
+use flexbody_io::results::Recorder;
+use flexbody_io::scene::Quantity;
+
+/// Outputs whose reference range of motion is below this fraction of the largest one do not
+/// move (e.g. a point on a fixed hinge) and are left out of the error.
+pub const STILL_FRACTION: f64 = 1e-9;
+
+/// Quantity name of stress outputs (compared as relative stress error).
+pub const STRESS: &str = "stress";
+
+/// True if outputs of quantity `q` (as written in scene files) enter the position error.
+pub fn is_compared(q: &str) -> bool {
+    q == Quantity::Position.name() || q == Quantity::DisplacementLocal.name()
+}
+
+/// The output times a run records: every `every`-th multiple of `step` from 0, and the end
+/// (the rule of [`crate::run::run`]).
+pub fn output_times(end_time: f64, step: f64, every: usize) -> Vec<f64> {
+    let n_steps = (end_time / step - 1e-9).ceil().max(0.0) as usize;
+    let every = every.max(1);
+    (0..=n_steps)
+        .filter(|k| k % every == 0 || *k == n_steps)
+        .map(|k| k as f64 * step)
+        .collect()
+}
+
+/// Index pairs (reference row, variant row) at the times of the run with fewer output times
+/// (the coarser step); every one of them must be a time of the other run (to 1e-6 of the
+/// smallest spacing). `Err` says which time is missing.
+pub fn common_times(reference: &[f64], variant: &[f64]) -> Result<Vec<(usize, usize)>, String> {
+    let (coarse, fine, coarse_is_ref) = if reference.len() <= variant.len() {
+        (reference, variant, true)
+    } else {
+        (variant, reference, false)
+    };
+    let spacing = |t: &[f64]| {
+        t.windows(2)
+            .map(|w| w[1] - w[0])
+            .fold(f64::INFINITY, f64::min)
+    };
+    let tol = 1e-6 * spacing(fine).min(spacing(coarse)).min(1.0);
+    let mut pairs = Vec::with_capacity(coarse.len());
+    let mut j = 0;
+    for (i, &t) in coarse.iter().enumerate() {
+        while j < fine.len() && fine[j] < t - tol {
+            j += 1;
+        }
+        if j == fine.len() || (fine[j] - t).abs() > tol {
+            let (who, other) = if coarse_is_ref {
+                ("the reference", "the variant")
+            } else {
+                ("the variant", "the reference")
+            };
+            return Err(format!(
+                "{who} records t = {t} s, which {other} (output times {}) does not",
+                describe(fine)
+            ));
+        }
+        pairs.push(if coarse_is_ref { (i, j) } else { (j, i) });
+    }
+    Ok(pairs)
+}
+
+/// `0, h, 2h, …, T` in words, for messages.
+fn describe(t: &[f64]) -> String {
+    match t {
+        [] => "none".to_string(),
+        [a] => format!("{a} s"),
+        [a, b, .., z] => format!("{a}, {b}, … {z} s"),
+        [a, b] => format!("{a}, {b} s"),
+    }
+}
+
+/// One output that enters the position error.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ComparedOutput {
+    /// Output name.
+    pub name: String,
+    /// Index in the recorder's outputs.
+    pub index: usize,
+    /// Reference range of motion max_t |p_ref(t) − p_ref(0)| \[m\].
+    pub range: f64,
+}
+
+/// The rows of output `index` of a recorder, as (width, row-major values).
+fn rows(rec: &Recorder, index: usize) -> Option<(usize, &[f64])> {
+    rec.outputs()
+        .nth(index)
+        .map(|(spec, values)| (spec.width(), values))
+}
+
+fn distance(a: &[f64], b: &[f64]) -> f64 {
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (x - y) * (x - y))
+        .sum::<f64>()
+        .sqrt()
+}
+
+/// The position-like outputs of the reference with their range of motion, and the names of
+/// those left out because they do not move (range below [`STILL_FRACTION`] of the largest).
+pub fn compared_outputs(reference: &Recorder) -> (Vec<ComparedOutput>, Vec<String>) {
+    let mut all = Vec::new();
+    for (index, (spec, values)) in reference.outputs().enumerate() {
+        if !is_compared(&spec.quantity) || values.is_empty() {
+            continue;
+        }
+        let w = spec.width();
+        let first = &values[..w];
+        let range = values
+            .chunks(w)
+            .map(|row| distance(row, first))
+            .fold(0.0, f64::max);
+        all.push(ComparedOutput {
+            name: spec.name.clone(),
+            index,
+            range,
+        });
+    }
+    let largest = all.iter().map(|o| o.range).fold(0.0, f64::max);
+    let (moving, still): (Vec<_>, Vec<_>) = all
+        .into_iter()
+        .partition(|o| largest > 0.0 && o.range.is_finite() && o.range > STILL_FRACTION * largest);
+    (moving, still.into_iter().map(|o| o.name).collect())
+}
+
+/// Errors of a variant against the reference.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Errors {
+    /// max over outputs of [`Errors::per_output`] (NaN if any is NaN).
+    pub error: f64,
+    /// Per compared output: max_t |p_var(t) − p_ref(t)| / range of motion.
+    pub per_output: Vec<f64>,
+    /// max over stress outputs of max_t |σ_var − σ_ref| / max_t |σ_ref|; `None` when the runs
+    /// have no stress output.
+    pub stress: Option<f64>,
+}
+
+/// max over the common times of the row distance of output `index`, and of the reference's
+/// row norm.
+fn max_deviation(
+    reference: &Recorder,
+    variant: &Recorder,
+    index: usize,
+    pairs: &[(usize, usize)],
+) -> Option<(f64, f64)> {
+    let (w, r) = rows(reference, index)?;
+    let (wv, v) = rows(variant, index)?;
+    if w != wv {
+        return None;
+    }
+    let zero = vec![0.0; w];
+    let (mut dev, mut size) = (0.0f64, 0.0f64);
+    for &(i, j) in pairs {
+        let (a, b) = (&r[i * w..(i + 1) * w], &v[j * w..(j + 1) * w]);
+        let d = distance(a, b);
+        dev = if d.is_nan() { f64::NAN } else { dev.max(d) };
+        size = size.max(distance(a, &zero));
+    }
+    Some((dev, size))
+}
+
+/// The errors of `variant` against `reference` at the row pairs `pairs` (from
+/// [`common_times`]); `outputs` from [`compared_outputs`] of the reference. `Err` if the
+/// variant lacks an output or has another width (it ran another scene).
+pub fn errors(
+    reference: &Recorder,
+    variant: &Recorder,
+    outputs: &[ComparedOutput],
+    pairs: &[(usize, usize)],
+) -> Result<Errors, String> {
+    let same_outputs = reference.spec().outputs.len() == variant.spec().outputs.len()
+        && reference
+            .outputs()
+            .zip(variant.outputs())
+            .all(|((a, _), (b, _))| a.name == b.name && a.width() == b.width());
+    if !same_outputs {
+        return Err("the variant's outputs are not the reference's".to_string());
+    }
+    let mut per_output = Vec::with_capacity(outputs.len());
+    for o in outputs {
+        let (dev, _) = max_deviation(reference, variant, o.index, pairs)
+            .ok_or_else(|| format!("output '{}' is missing", o.name))?;
+        per_output.push(dev / o.range);
+    }
+    let error = per_output.iter().fold(0.0f64, |m, e| {
+        if e.is_nan() || m.is_nan() {
+            f64::NAN
+        } else {
+            m.max(*e)
+        }
+    });
+    let mut stress: Option<f64> = None;
+    for (index, (spec, _)) in reference.outputs().enumerate() {
+        if spec.quantity != STRESS {
+            continue;
+        }
+        let (dev, size) = max_deviation(reference, variant, index, pairs)
+            .ok_or_else(|| format!("output '{}' is missing", spec.name))?;
+        let rel = if size > 0.0 { dev / size } else { dev };
+        stress = Some(stress.map_or(rel, |s| s.max(rel)));
+    }
+    Ok(Errors {
+        error,
+        per_output,
+        stress,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use flexbody_io::results::{OutputSpec, ResultsSpec};
+
+    fn spec(name: &str, quantity: &str) -> OutputSpec {
+        OutputSpec {
+            name: name.into(),
+            quantity: quantity.into(),
+            at: "arm#1".into(),
+            columns: vec!["x".into(), "y".into(), "z".into()],
+            unit: "m".into(),
+        }
+    }
+
+    /// A recorder with outputs tip (position), still (position), sigma (stress), speed
+    /// (velocity) at times `t`, values from `f(t)` per output.
+    fn recorder(t: &[f64], f: impl Fn(usize, f64) -> [f64; 3]) -> Recorder {
+        let s = ResultsSpec {
+            created_by: "test".into(),
+            scene: "test".into(),
+            outputs: vec![
+                spec("tip", "position"),
+                spec("still", "position"),
+                spec("sigma", STRESS),
+                spec("speed", "velocity"),
+            ],
+        };
+        let mut r = Recorder::new(s, t.len()).unwrap();
+        for &ti in t {
+            let v: Vec<[f64; 3]> = (0..4).map(|o| f(o, ti)).collect();
+            let refs: Vec<&[f64]> = v.iter().map(|x| x.as_slice()).collect();
+            r.record(ti, &refs);
+        }
+        r
+    }
+
+    #[test]
+    fn output_times_follow_the_run_grid() {
+        assert_eq!(output_times(1.0, 0.25, 1), vec![0.0, 0.25, 0.5, 0.75, 1.0]);
+        assert_eq!(output_times(1.0, 0.25, 3), vec![0.0, 0.75, 1.0]);
+        // a step that does not divide the end: the last step goes past it
+        assert_eq!(output_times(1.0, 0.3, 1).len(), 5);
+    }
+
+    #[test]
+    fn common_times_take_the_coarser_grid_and_refuse_others() {
+        let fine = output_times(0.01, 5e-4, 1);
+        let coarse = output_times(0.01, 1e-3, 1);
+        let pairs = common_times(&fine, &coarse).unwrap();
+        assert_eq!(pairs.len(), coarse.len());
+        assert!(pairs
+            .iter()
+            .all(|&(i, j)| (fine[i] - coarse[j]).abs() < 1e-15));
+        assert_eq!(pairs[3], (6, 3));
+        let pairs = common_times(&coarse, &fine).unwrap();
+        assert_eq!(pairs[3], (3, 6));
+        let odd = output_times(0.01, 3e-4, 1);
+        let e = common_times(&coarse, &odd).unwrap_err();
+        assert!(e.contains("the reference records t = 0.001 s"), "{e}");
+    }
+
+    #[test]
+    fn position_error_is_relative_to_the_reference_motion() {
+        let t: Vec<f64> = (0..=10).map(|k| k as f64 * 0.1).collect();
+        // reference: tip moves along x by t (range 1), still sits at 1 (range 0)
+        let reference = recorder(&t, |o, t| match o {
+            0 => [t, 0.0, 0.0],
+            1 => [1.0, 0.0, 0.0],
+            2 => [100.0 * (1.0 + t), 0.0, 0.0],
+            _ => [t, t, t],
+        });
+        // variant: tip off by 0.02·t in y (max 0.02), stress 1 % high, velocity way off
+        let variant = recorder(&t, |o, t| match o {
+            0 => [t, 0.02 * t, 0.0],
+            1 => [1.0, 1e-3, 0.0],
+            2 => [101.0 * (1.0 + t), 0.0, 0.0],
+            _ => [0.0; 3],
+        });
+        let (outputs, still) = compared_outputs(&reference);
+        assert_eq!(still, vec!["still".to_string()]);
+        assert_eq!(outputs.len(), 1);
+        assert!((outputs[0].range - 1.0).abs() < 1e-15);
+        let pairs = common_times(reference.times(), variant.times()).unwrap();
+        let e = errors(&reference, &variant, &outputs, &pairs).unwrap();
+        assert!((e.error - 0.02).abs() < 1e-15, "{e:?}");
+        assert!((e.stress.unwrap() - 0.01).abs() < 1e-12, "{e:?}");
+        // against itself: zero
+        let z = errors(&reference, &reference, &outputs, &pairs).unwrap();
+        assert_eq!((z.error, z.stress), (0.0, Some(0.0)));
+    }
+}

@@ -1,0 +1,88 @@
+//! `study.csv`: one line per run (reference first), header
+//! `variant,formulation,modes,step,rho_inf,wall_time_s,steps,newton_iterations,error,stress_error,status`
+//! followed by `error_<output>` per compared output. Empty fields: not applicable (no stress
+//! output, failed run, mode count not one number); `status` is `ok` or `failed: <why>`.
+
+use flexbody_io::results::format_value;
+
+use super::{StudyReport, StudyRow};
+
+/// The fixed leading columns of `study.csv`.
+pub const COLUMNS: [&str; 11] = [
+    "variant",
+    "formulation",
+    "modes",
+    "step",
+    "rho_inf",
+    "wall_time_s",
+    "steps",
+    "newton_iterations",
+    "error",
+    "stress_error",
+    "status",
+];
+
+/// A CSV field, quoted (RFC 4180) when it holds a comma, quote or line break.
+pub fn field(s: &str) -> String {
+    if s.contains([',', '"', '\n', '\r']) {
+        format!("\"{}\"", s.replace('"', "\"\""))
+    } else {
+        s.to_string()
+    }
+}
+
+fn line(row: &StudyRow, n_outputs: usize) -> String {
+    let opt = |x: Option<String>| x.unwrap_or_default();
+    let mut f = vec![
+        field(&row.id),
+        field(&row.formulation),
+        opt(row.modes.map(|m| m.to_string())),
+        format_value(row.step),
+        format_value(row.rho_inf),
+    ];
+    match &row.outcome {
+        Ok(r) => {
+            f.push(format_value(r.wall_time_s));
+            f.push(r.steps.to_string());
+            f.push(r.newton_iterations.to_string());
+            f.push(format_value(r.error));
+            f.push(opt(r.stress_error.map(format_value)));
+            f.push("ok".to_string());
+            f.extend(r.output_errors.iter().map(|e| format_value(*e)));
+        }
+        Err(why) => {
+            f.extend(std::iter::repeat_n(String::new(), 5));
+            f.push(field(&format!(
+                "failed: {}",
+                why.replace(['\n', '\r'], " ")
+            )));
+            f.extend(std::iter::repeat_n(String::new(), n_outputs));
+        }
+    }
+    f.join(",")
+}
+
+/// The text of `study.csv`.
+pub fn study_csv(report: &StudyReport) -> String {
+    let mut header: Vec<String> = COLUMNS.iter().map(|c| c.to_string()).collect();
+    header.extend(report.compared.iter().map(|o| format!("error_{o}")));
+    let mut out = header.join(",");
+    out.push('\n');
+    for row in report.rows() {
+        out.push_str(&line(row, report.compared.len()));
+        out.push('\n');
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn fields_with_commas_or_quotes_are_quoted() {
+        assert_eq!(field("ffrf"), "ffrf");
+        assert_eq!(field("a, b"), "\"a, b\"");
+        assert_eq!(field("say \"x\""), "\"say \"\"x\"\"\"");
+    }
+}

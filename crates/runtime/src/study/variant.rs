@@ -1,0 +1,177 @@
+//! A study run as a transformation of the parsed scene: clone it, override the step, ρ∞ and the
+//! targeted bodies' formulation and modes. No new build path: the result is built like any
+//! scene. [`with_formulation`] is the one place that knows how a body changes formulation.
+
+use flexbody_io::scene::{
+    Body, BodyModel, Damping, FfrfBody, Formulation, FullBody, Located, RigidMass, Scene, StudyRun,
+};
+
+use super::error::VariantError;
+
+/// The scene of one study run: `scene` with the overrides of `run` applied.
+pub fn apply(scene: &Scene, run: &StudyRun) -> Result<Scene, VariantError> {
+    let mut out = scene.clone();
+    if let Some(h) = &run.step {
+        out.simulation.step = h.value;
+    }
+    if let Some(r) = &run.rho_inf {
+        out.simulation.rho_inf = r.value;
+    }
+    if run.keeps_bodies() {
+        return Ok(out);
+    }
+    let targets = targets(scene, run);
+    for body in out.bodies.iter_mut() {
+        if !targets.contains(&body.name.value) {
+            continue;
+        }
+        let name = match &run.formulation {
+            Some(f) => f.value.clone(),
+            None => body.formulation().name().to_string(),
+        };
+        *body = with_formulation(body, &name, run.modes.clone())?;
+    }
+    Ok(out)
+}
+
+/// Names of the bodies whose formulation / modes `run` changes: those it names, else every
+/// flexible (non-rigid) body of `scene`.
+pub fn targets(scene: &Scene, run: &StudyRun) -> Vec<String> {
+    match &run.bodies {
+        Some(names) => names.iter().map(|n| n.value.clone()).collect(),
+        None => scene
+            .bodies
+            .iter()
+            .filter(|b| is_flexible(b))
+            .map(|b| b.name.value.clone())
+            .collect(),
+    }
+}
+
+/// True if the body deforms (every formulation but rigid).
+pub fn is_flexible(body: &Body) -> bool {
+    match body.model {
+        BodyModel::Ffrf(_) | BodyModel::Full(_) => true,
+        BodyModel::Rigid(_) => false,
+    }
+}
+
+/// The mode count a body uses as written (`None`: all of its file, or not modal).
+pub fn body_modes(body: &Body) -> Option<usize> {
+    match &body.model {
+        BodyModel::Ffrf(f) => f.modes.as_ref().map(|m| m.value),
+        BodyModel::Full(_) | BodyModel::Rigid(_) => None,
+    }
+}
+
+/// `body` switched to formulation `name` (as written in scene files) with `modes` (`None`:
+/// keep the body's mode count). The body file, initial state and markers are kept; initial
+/// modal coordinates are cut or zero-padded to the new mode count, per-mode damping ratios cut.
+/// Switching to a full-order or GCMS formulation keeps Rayleigh damping (modal ratios do not
+/// carry over). Names that this build does not implement are [`VariantError::NotAvailable`].
+pub fn with_formulation(
+    body: &Body,
+    name: &str,
+    modes: Option<Located<usize>>,
+) -> Result<Body, VariantError> {
+    let who = || body.name.value.clone();
+    let Some(&(_, formulation)) = Formulation::AVAILABLE.iter().find(|(n, _)| *n == name) else {
+        return Err(VariantError::NotAvailable {
+            body: who(),
+            formulation: name.to_string(),
+            available: Formulation::AVAILABLE.map(|(n, _)| n).join(", "),
+        });
+    };
+    if let Some(m) = &modes {
+        if !matches!(formulation, Formulation::Ffrf) {
+            return Err(VariantError::ModesNotApplicable {
+                body: who(),
+                formulation: name.to_string(),
+                modes: m.value,
+            });
+        }
+    }
+    let file = || {
+        body.file().cloned().ok_or_else(|| VariantError::NoFile {
+            body: who(),
+            formulation: name.to_string(),
+        })
+    };
+    let model = match (formulation, &body.model) {
+        (Formulation::Rigid, BodyModel::Rigid(r)) => BodyModel::Rigid(r.clone()),
+        (Formulation::Rigid, _) => BodyModel::Rigid(RigidMass::FromFile(file()?)),
+        (Formulation::Ffrf, BodyModel::Ffrf(f)) => BodyModel::Ffrf(with_modes(body, f, modes)?),
+        (Formulation::Ffrf, _) => BodyModel::Ffrf(FfrfBody {
+            file: file()?,
+            modes,
+            initial_modal_coordinates: None,
+            damping: rayleigh(body, name)?,
+        }),
+        (_, _) => BodyModel::Full(FullBody {
+            formulation,
+            file: file()?,
+            damping: rayleigh(body, name)?,
+        }),
+    };
+    Ok(Body {
+        model,
+        ..body.clone()
+    })
+}
+
+/// The body's damping if it carries over to formulation `name` (Rayleigh, or none).
+fn rayleigh(body: &Body, name: &str) -> Result<Option<Located<Damping>>, VariantError> {
+    let damping = match &body.model {
+        BodyModel::Ffrf(f) => f.damping.as_ref(),
+        BodyModel::Full(f) => f.damping.as_ref(),
+        BodyModel::Rigid(_) => None,
+    };
+    match damping {
+        Some(d) if !matches!(d.value, Damping::Rayleigh { .. }) => {
+            Err(VariantError::ModalDamping {
+                body: body.name.value.clone(),
+                formulation: name.to_string(),
+            })
+        }
+        d => Ok(d.cloned()),
+    }
+}
+
+/// An FFRF body with another mode count (`None`: unchanged).
+fn with_modes(
+    body: &Body,
+    f: &FfrfBody,
+    modes: Option<Located<usize>>,
+) -> Result<FfrfBody, VariantError> {
+    let Some(k) = modes else {
+        return Ok(f.clone());
+    };
+    let initial = f.initial_modal_coordinates.as_ref().map(|z| {
+        let mut v = z.value.clone();
+        v.resize(k.value, 0.0);
+        Located::new(v, z.span.clone())
+    });
+    let damping = match &f.damping {
+        Some(d) => match &d.value {
+            Damping::ModalPerMode(z) if z.len() < k.value => {
+                return Err(VariantError::DampingRatios {
+                    body: body.name.value.clone(),
+                    given: z.len(),
+                    modes: k.value,
+                })
+            }
+            Damping::ModalPerMode(z) => Some(Located::new(
+                Damping::ModalPerMode(z[..k.value].to_vec()),
+                d.span.clone(),
+            )),
+            _ => Some(d.clone()),
+        },
+        None => None,
+    };
+    Ok(FfrfBody {
+        file: f.file.clone(),
+        modes: Some(k),
+        initial_modal_coordinates: initial,
+        damping,
+    })
+}
