@@ -1,0 +1,203 @@
+//! End to end, the formulations of the unified EOM against each other on the small block
+//! `data/meshes/block_hex8.msh` (99 nodes, 297 DOF), reduced once with every free-free mode
+//! (291) and the data of every formulation (`reduce --modes 291 --for ffrf,gcms,acf,full`):
+//!
+//! - reduced FFRF with all modes = `ffrf-full` (same Buckens frame, a linear change of
+//!   coordinates): 1e-8 of the motion;
+//! - `acf` = `ffrf-full` on a large-rotation, small-strain scene (a block on a spherical joint
+//!   swinging past 90° under gravity, a spin and a tip load): 1e-3; the linear FEM run of the same
+//!   scene is far off (negative control);
+//! - `gcms` with all modes (all 99 scalar fields kept) = `acf`: 1e-6;
+//! - energy with ρ∞ = 1 and no damping: drift < 1e-5 of the kinetic + elastic energy for every
+//!   formulation on a free tumbling scene (spin about a non-principal axis, centrifugal
+//!   stretching).
+
+use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
+
+use flexbody_reduce::interface::InterfaceKind;
+use flexbody_reduce::material::{Material, Materials};
+use flexbody_reduce::pipeline::{reduce, BasisChoice, ReduceRequest, Silent, Use};
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// The body file (made once per test binary) and the folder it lives in.
+fn body_file() -> &'static Path {
+    static FILE: OnceLock<(tempfile::TempDir, PathBuf)> = OnceLock::new();
+    &FILE
+        .get_or_init(|| {
+            let dir = tempfile::tempdir().unwrap();
+            let out = dir.path().join("block.h5");
+            let mut req = ReduceRequest::new(
+                root().join("data/meshes/block_hex8.msh"),
+                &out,
+                291,
+                Materials::uniform(Material::preset("steel").expect("steel preset")),
+            );
+            req.basis = BasisChoice::Free;
+            req.interfaces = vec![("left".to_string(), InterfaceKind::Rbe2)];
+            req.uses = vec![Use::Ffrf, Use::Gcms, Use::Acf, Use::Full];
+            reduce(&req, &Silent).unwrap();
+            (dir, out)
+        })
+        .1
+}
+
+/// Tip node of block_hex8 at (1, 0.05, 0.05) m.
+const TIP: usize = 53;
+
+/// A scene on the block with `formulation`; `extra` goes into `[[body]]`, `rest` after it.
+fn scene(formulation: &str, sim: &str, extra: &str, rest: &str) -> String {
+    format!(
+        "[simulation]\n{sim}\nintegrator = \"generalized-alpha\"\n\n[[body]]\nname = \"arm\"\n\
+         formulation = \"{formulation}\"\nfile = {file:?}\n{extra}\n{rest}\n\
+         [[output]]\nname = \"tip\"\nat = \"arm#{TIP}\"\nquantity = \"position\"\n",
+        file = body_file().display().to_string()
+    )
+}
+
+struct Run {
+    tip: Vec<[f64; 3]>,
+    energy_drift: f64,
+    newton_per_step: f64,
+    wall: f64,
+}
+
+fn run(text: &str) -> Run {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("scene.toml");
+    std::fs::write(&path, text).unwrap();
+    let scene = flexbody_io::scene::load_scene(&path).unwrap_or_else(|e| panic!("{e}"));
+    let built = flexbody_runtime::scene::build(&scene).unwrap_or_else(|e| panic!("{e}"));
+    let r =
+        flexbody_runtime::run::run(&built, "scene", &mut |_| {}).unwrap_or_else(|e| panic!("{e}"));
+    let (_, tip) = r.recorder.outputs().next().unwrap();
+    Run {
+        tip: tip.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect(),
+        energy_drift: r.summary.energy_drift,
+        newton_per_step: r.summary.newton_iterations as f64 / r.summary.steps as f64,
+        wall: r.summary.wall_time_s,
+    }
+}
+
+/// Max |a(t) − b(t)| over time relative to b's range of motion max |b(t) − b(0)|.
+fn relative(a: &Run, b: &Run) -> f64 {
+    assert_eq!(a.tip.len(), b.tip.len());
+    let (mut d, mut range) = (0.0f64, 0.0f64);
+    for (x, y) in a.tip.iter().zip(&b.tip) {
+        for c in 0..3 {
+            d = d.max((x[c] - y[c]).abs());
+            range = range.max((y[c] - b.tip[0][c]).abs());
+        }
+    }
+    d / range
+}
+
+const SWING_SIM: &str = "end_time = 1.0\nstep = 1e-3\nrho_inf = 0.8\ngravity = [0.0, -9.81, 0.0]";
+const SWING_BODY: &str = "angular_velocity = [0.0, 1.5, 0.0]";
+const SWING_REST: &str = "[[joint]]\nname = \"ball\"\nkind = \"spherical\"\n\
+    between = [\"ground\", \"arm:left\"]\n\n[[force]]\nname = \"push\"\nkind = \"point\"\n\
+    at = \"arm#53\"\nvalue = [0.0, -200.0, 0.0]\n";
+
+fn swing(formulation: &str) -> Run {
+    run(&scene(formulation, SWING_SIM, SWING_BODY, SWING_REST))
+}
+
+#[test]
+fn reduced_ffrf_with_all_modes_reproduces_ffrf_full() {
+    let sim = "end_time = 0.3\nstep = 1e-3\nrho_inf = 0.8\ngravity = [0.0, -9.81, 0.0]\n\
+               newton = { tolerance = 1e-12 }";
+    let full = run(&scene("ffrf-full", sim, SWING_BODY, SWING_REST));
+    let reduced = run(&scene("ffrf", sim, SWING_BODY, SWING_REST));
+    let e = relative(&reduced, &full);
+    println!(
+        "ffrf (291 modes) vs ffrf-full: {e:.2e} of the motion; {:.2} / {:.2} Newton its/step, \
+         {:.2} s / {:.2} s",
+        reduced.newton_per_step, full.newton_per_step, reduced.wall, full.wall
+    );
+    assert!(
+        e < 1e-8,
+        "reduced FFRF with all modes differs from ffrf-full by {e:.3e}"
+    );
+}
+
+#[test]
+fn acf_matches_ffrf_full_past_90_degrees_and_linear_fem_does_not() {
+    let full = swing("ffrf-full");
+    let acf = swing("acf");
+    let linear = swing("linear");
+    // the arm swings past 90°: the angle between the initial and the final arm direction
+    // (pivot at the left face centre (0, 0.05, 0.05))
+    let pivot = [0.0, 0.05, 0.05];
+    let dir = |p: &[f64; 3]| {
+        let d = [p[0] - pivot[0], p[1] - pivot[1], p[2] - pivot[2]];
+        let n = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+        [d[0] / n, d[1] / n, d[2] / n]
+    };
+    let (a, b) = (dir(&full.tip[0]), dir(full.tip.last().unwrap()));
+    let angle = (a[0] * b[0] + a[1] * b[1] + a[2] * b[2])
+        .acos()
+        .to_degrees();
+    let e_acf = relative(&acf, &full);
+    let e_lin = relative(&linear, &full);
+    println!(
+        "swing past {angle:.0}°: acf vs ffrf-full {e_acf:.2e}, linear FEM vs ffrf-full {e_lin:.2e} \
+         (Newton its/step: ffrf-full {:.2}, acf {:.2}, linear {:.2}; wall {:.2} / {:.2} / {:.2} s)",
+        full.newton_per_step,
+        acf.newton_per_step,
+        linear.newton_per_step,
+        full.wall,
+        acf.wall,
+        linear.wall
+    );
+    assert!(
+        angle > 90.0,
+        "the scene must rotate past 90°, it reached {angle:.1}°"
+    );
+    assert!(e_acf < 1e-3, "acf differs from ffrf-full by {e_acf:.3e}");
+    assert!(
+        e_lin > 0.3,
+        "linear FEM should be far off at large rotation: {e_lin:.3e}"
+    );
+}
+
+#[test]
+fn gcms_with_all_modes_reproduces_acf() {
+    let meta = flexbody_io::body::BodyReader::open(body_file())
+        .unwrap()
+        .gcms()
+        .unwrap()
+        .unwrap();
+    assert_eq!(
+        meta.n_fields, meta.n_nodes,
+        "all scalar fields are kept (the span is every nodal field)"
+    );
+    let acf = swing("acf");
+    let gcms = swing("gcms");
+    let e = relative(&gcms, &acf);
+    println!(
+        "gcms (99 fields) vs acf: {e:.2e} of the motion ({:.2} / {:.2} Newton its/step, {:.2} s / {:.2} s)",
+        gcms.newton_per_step, acf.newton_per_step, gcms.wall, acf.wall
+    );
+    assert!(e < 1e-6, "gcms differs from acf by {e:.3e}");
+}
+
+#[test]
+fn energy_is_conserved_with_rho_inf_one() {
+    let sim = "end_time = 1.0\nstep = 1e-3\nrho_inf = 1.0\nnewton = { tolerance = 1e-12 }";
+    let body = "angular_velocity = [0.5, 2.0, 3.0]";
+    for f in ["ffrf", "ffrf-full", "acf", "gcms", "linear"] {
+        let r = run(&scene(f, sim, body, ""));
+        println!(
+            "{f}: energy drift {:.2e} ({:.2} Newton its/step, {:.2} s)",
+            r.energy_drift, r.newton_per_step, r.wall
+        );
+        assert!(
+            r.energy_drift.is_finite() && r.energy_drift < 1e-5,
+            "{f}: energy drift {:.3e}",
+            r.energy_drift
+        );
+    }
+}
