@@ -2,3 +2,4 @@
 //! (`src/bin/`), with the helpers they share.
 
 pub mod bench;
+pub mod stability;
