@@ -551,3 +551,44 @@ fn columns_count_characters() {
         "{scene_err}"
     );
 }
+
+#[test]
+fn full_order_and_gcms_bodies_take_their_keys_only() {
+    let f = Folder::new();
+    for (name, article) in [("acf", "an"), ("ffrf-full", "an"), ("linear", "a")] {
+        let body = format!("formulation = \"{name}\"\nfile = \"arm.h5\"\nmodes = 4");
+        let text = with(BASE, "formulation = \"ffrf\"\nfile = \"arm.h5\"", &body);
+        f.expect(
+            &text,
+            "modes = 4",
+            ProblemKind::Conflict,
+            &[
+                &format!("`modes` does not apply to {article} {name} body"),
+                "every node of its mesh",
+            ],
+        );
+    }
+    let body = "formulation = \"gcms\"\nfile = \"arm.h5\"\ndamping = { modal = 0.01 }";
+    let text = with(BASE, "formulation = \"ffrf\"\nfile = \"arm.h5\"", body);
+    f.expect(
+        &text,
+        "damping",
+        ProblemKind::BadChoice,
+        &["a gcms body takes `damping = { rayleigh = [alpha, beta] }` only"],
+    );
+    let body = "formulation = \"acf\"";
+    let text = with(BASE, "formulation = \"ffrf\"\nfile = \"arm.h5\"", body);
+    f.expect(
+        &text,
+        "formulation = \"acf\"",
+        ProblemKind::MissingKey,
+        &["an acf body needs `file", "--for full"],
+    );
+    // the valid forms are read with their formulation
+    let body = "formulation = \"acf\"\nfile = \"arm.h5\"\ndamping = { rayleigh = [0.0, 1e-4] }";
+    let text = with(BASE, "formulation = \"ffrf\"\nfile = \"arm.h5\"", body);
+    let scene = f.parse(&text).unwrap();
+    let arm = &scene.bodies[0];
+    assert_eq!(arm.formulation(), crate::scene::Formulation::Acf);
+    assert!(arm.formulation().is_full_order());
+}

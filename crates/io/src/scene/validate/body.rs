@@ -225,10 +225,16 @@ fn ffrf(c: &mut Checker, b: &RawBody) -> Option<FfrfBody> {
 
 fn full(c: &mut Checker, b: &RawBody, formulation: Formulation) -> Option<FullBody> {
     let name = formulation.name();
-    let what = if formulation == Formulation::Gcms {
-        format!("a {name} body (its fields are fixed when the file is made: `reduce --for gcms --modes K`)")
+    // "an acf body", "an ffrf-full body", "a gcms body", "a linear body"
+    let a = if name.starts_with(['a', 'e', 'f', 'i', 'o', 'u']) {
+        "an"
     } else {
-        format!("a {name} body (it uses every node of its mesh)")
+        "a"
+    };
+    let what = if formulation == Formulation::Gcms {
+        format!("{a} {name} body (its fields are fixed when the file is made: `reduce --for gcms --modes K`)")
+    } else {
+        format!("{a} {name} body (it uses every node of its mesh)")
     };
     let mut ok = true;
     for (key, span) in [
@@ -256,7 +262,8 @@ fn full(c: &mut Checker, b: &RawBody, formulation: Formulation) -> Option<FullBo
             &b.formulation.span(),
             ProblemKind::MissingKey,
             format!(
-                "a {name} body needs `file = \"<body>.h5\"` (a body file written by                  `reduce … {make}`, relative to the scene file's folder)"
+                "{a} {name} body needs `file = \"<body>.h5\"` (a body file written by `reduce … {make}`, \
+                 relative to the scene file's folder)"
             ),
         );
         return None;
@@ -270,7 +277,7 @@ fn full(c: &mut Checker, b: &RawBody, formulation: Formulation) -> Option<FullBo
                     &d.span(),
                     ProblemKind::BadChoice,
                     format!(
-                        "a {name} body takes `damping = {{ rayleigh = [alpha, beta] }}` only \
+                        "{a} {name} body takes `damping = {{ rayleigh = [alpha, beta] }}` only \
                          (modal ratios need modes: use formulation = \"ffrf\")"
                     ),
                 );
