@@ -123,3 +123,81 @@ fn energy_is_conserved_with_rho_one() {
     println!("energy: max deviation {drift:.2e}, at the end {end:.2e} of m g d (1 − cos θ0)");
     assert!(drift < 1e-6, "energy drift {drift:.2e}");
 }
+
+/// A block spinning about its frame origin while a spherical joint holds a point 5 cm away: the
+/// scene's velocities violate the joint, and the start projects them onto it (kinetic-energy
+/// norm). Before that projection the first step jumped and lost 3.8 % of the energy.
+#[test]
+fn inconsistent_initial_velocity_is_projected_and_energy_is_kept() {
+    let pivot = Vector3::new(0.0, 0.05, 0.05);
+    let initial = InitialState {
+        angular_velocity: Vector3::new(0.0, 1.5, 0.0),
+        ..InitialState::default()
+    };
+    let body = rigid_body(
+        "block",
+        78.5,
+        Vector3::new(0.5, 0.05, 0.05),
+        Matrix3::from_diagonal(&Vector3::new(0.13, 6.6, 6.6)),
+        &initial,
+    )
+    .unwrap();
+    let mut sys = System::new();
+    sys.set_gravity(Vector3::new(0.0, -G, 0.0));
+    let b = sys.add_body(Box::new(body)).unwrap();
+    let m1 = sys
+        .add_marker(
+            b,
+            &MarkerSpec::Frame {
+                point: pivot,
+                orientation: Matrix3::identity(),
+            },
+        )
+        .unwrap();
+    sys.add_joint(JointEntry {
+        name: "ball".into(),
+        constraint: Box::new(
+            GenericJoint::spherical(Matrix3::identity(), Matrix3::identity(), 1.0).unwrap(),
+        ),
+        markers: [MarkerRef::ground(pivot, Matrix3::identity()), m1],
+    })
+    .unwrap();
+    let settings = Settings {
+        step: 1e-3,
+        end_time: 1.0,
+        rho_inf: 1.0,
+        tolerance: 1e-12,
+        ..Settings::default()
+    };
+    let (q, v) = sys.initial_state();
+    let mut state = initial_accelerations(&sys, 0.0, q, v.clone()).unwrap();
+    // the projected velocity satisfies the joint: the pivot does not move
+    let c = sys.constraints(0.0, state.q.as_slice(), state.v.as_slice());
+    let jv = (&c.jacobian * &state.v).amax();
+    assert!(jv < 1e-12, "J q̇ = {jv:.3e} after the projection");
+    assert!(
+        (&state.v - &v).amax() > 1e-3,
+        "the given velocity was inconsistent"
+    );
+    let e0 = sys.energy(0.0, state.q.as_slice(), state.v.as_slice());
+    let mut ga = GeneralizedAlpha::new(settings.clone(), &sys, &state);
+    let (mut drift, mut scale) = (0.0f64, e0.kinetic);
+    while state.time < settings.end_time - 1e-9 {
+        ga.step(&sys, &mut state).unwrap();
+        let e = sys.energy(state.time, state.q.as_slice(), state.v.as_slice());
+        drift = drift.max((e.total() - e0.total()).abs());
+        scale = scale.max(e.kinetic);
+    }
+    let rel = drift / scale;
+    println!(
+        "spinning block on a spherical joint, ρ∞ = 1: energy drift {rel:.2e}, {} rejected steps",
+        ga.stats().rejected_steps
+    );
+    // (without the projection: thousands of halvings and 3.8e-2)
+    assert!(
+        ga.stats().rejected_steps <= 2,
+        "{} rejected steps",
+        ga.stats().rejected_steps
+    );
+    assert!(rel < 1e-5, "energy drift {rel:.3e}");
+}
