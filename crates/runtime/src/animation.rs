@@ -6,10 +6,16 @@
 //! the nodes they use, renumbered, at r = r0 + A (x̄ + Ψ ζ), with the point fields
 //! `displacement` = A Ψ ζ (elastic displacement in global axes) \[m\], `displacement_local`
 //! = Ψ ζ (body axes) \[m\] and `velocity` = ṙ0 + A (w × (x̄ + Ψ ζ) + Ψ ζ̇), w = G_b θ̇ \[m/s\].
-//! Only the k leading modes are read (only the rows of those nodes when they are few). A
-//! rigid body taken from a body file is drawn as that file's surface; a rigid body with mass
-//! properties given in the scene as the box of equal mass and inertia about its centre of
-//! mass (one hexahedron, principal axes).
+//! Only the k leading modes are read (only the rows of those nodes when they are few).
+//! A full-order or GCMS body (`ffrf-full`, `acf`, `gcms`, `linear`) is drawn as the same
+//! surface with the node positions and velocities its formulation gives
+//! ([`Formulation::node_motion`]); `displacement_local` is the elastic displacement in its
+//! body frame (the Buckens frame of `ffrf-full`, the mass-weighted best-fit frame of the
+//! co-rotated bodies) and `displacement` that in global axes.
+//!
+//! A rigid body taken from a body file is drawn as that file's surface; a rigid body with
+//! mass properties given in the scene as the box of equal mass and inertia about its centre
+//! of mass (one hexahedron, principal axes).
 //!
 //! Frames are computed in the observer (cheap: surface points × modes) and written by a
 //! background thread, so on a machine with two cores writing overlaps the integration. Every
@@ -26,6 +32,7 @@ use flexbody_io::vtu::{cell_type, write_vtu, Field, PvdSeries, VtuCells, VtuData
 use nalgebra::{Matrix3, Vector3, Vector4};
 
 use crate::error::RuntimeError;
+use crate::formulation::{Formulation, NodeMotion, NodeMotionError};
 use crate::integrator::State;
 use crate::rotation::{ep_g_local, ep_rotation};
 use crate::system::System;
@@ -83,19 +90,36 @@ pub enum AnimationError {
     },
 }
 
-/// What is drawn of one body, in body coordinates relative to the body-frame origin.
+/// How the points of a drawn body move.
+#[derive(Debug, Clone, PartialEq)]
+pub enum ShapeMotion {
+    /// Body-frame points moved by mode rows, r = r0 + A (x̄ + Ψ ζ), q = [r0, θ, ζ]
+    /// (reduced FFRF and rigid bodies).
+    Modal {
+        /// Undeformed point positions x̄ \[m\], body frame (relative to its origin).
+        points: Vec<Vector3<f64>>,
+        /// Mode rows of the points: 3·points × `modes`, row-major \[m per unit ζ\].
+        mode_rows: Vec<f64>,
+        /// Number of modal coordinates used (0 for rigid bodies).
+        modes: usize,
+    },
+    /// Mesh nodes whose motion the body's formulation gives
+    /// ([`Formulation::node_motion`]: `ffrf-full`, `acf`, `gcms`, `linear`).
+    Nodal {
+        /// Mesh node of each point (rows of `/mesh/nodes`).
+        nodes: Vec<usize>,
+    },
+}
+
+/// What is drawn of one body: its points, how they move, and the cells on them.
 #[derive(Debug, Clone, PartialEq)]
 pub struct BodyShape {
     /// Body name (file names `<name>_<step>.vtu`, `<name>.pvd`).
     pub name: String,
     /// Index of the body in the system.
     pub body: usize,
-    /// Undeformed point positions x̄ \[m\], body frame.
-    pub points: Vec<Vector3<f64>>,
-    /// Mode rows of the points: 3·points × `modes`, row-major \[m per unit ζ\].
-    pub mode_rows: Vec<f64>,
-    /// Number of modal coordinates used (0 for rigid bodies).
-    pub modes: usize,
+    /// The points and how they follow the body's coordinates.
+    pub motion: ShapeMotion,
     /// Cells on the points.
     pub cells: VtuCells,
 }
@@ -114,70 +138,97 @@ pub struct BodyFrame {
 }
 
 impl BodyShape {
-    /// The frame of this body for its coordinates `q` and velocities `v` (the body's slices:
-    /// q = [r0, θ, ζ]); θ is normalised before use.
-    pub fn frame(&self, q: &[f64], v: &[f64]) -> BodyFrame {
-        let r0 = Vector3::new(q[0], q[1], q[2]);
-        let r0_dot = Vector3::new(v[0], v[1], v[2]);
-        let theta = Vector4::new(q[3], q[4], q[5], q[6]);
-        let theta = theta / theta.norm();
-        let theta_dot = Vector4::new(v[3], v[4], v[5], v[6]);
-        let a: Matrix3<f64> = ep_rotation(&theta);
-        let w = ep_g_local(&theta) * theta_dot;
-        let m = self.modes;
-        let (zeta, zeta_dot) = (&q[7..7 + m], &v[7..7 + m]);
-        let n = self.points.len();
-        let mut out = BodyFrame {
-            points: Vec::with_capacity(n),
-            displacement: Vec::with_capacity(3 * n),
-            displacement_local: Vec::with_capacity(3 * n),
-            velocity: Vec::with_capacity(3 * n),
-        };
-        for (i, x) in self.points.iter().enumerate() {
-            let mut u = Vector3::zeros();
-            let mut u_dot = Vector3::zeros();
-            for c in 0..3 {
-                let row = &self.mode_rows[(3 * i + c) * m..(3 * i + c + 1) * m];
-                u[c] = row.iter().zip(zeta).map(|(p, z)| p * z).sum();
-                u_dot[c] = row.iter().zip(zeta_dot).map(|(p, z)| p * z).sum();
-            }
-            let p = x + u;
-            let r = r0 + a * p;
-            let d = a * u;
-            let vel = r0_dot + a * (w.cross(&p) + u_dot);
-            out.points.push([r.x, r.y, r.z]);
-            out.displacement.extend_from_slice(d.as_slice());
-            out.displacement_local.extend_from_slice(u.as_slice());
-            out.velocity.extend_from_slice(vel.as_slice());
+    /// The frame of this body for its coordinates `q` and velocities `v` (the body's slices)
+    /// with `body` its formulation (used by [`ShapeMotion::Nodal`] shapes only). Errors if a
+    /// nodal shape's body gives no node motion (a shape not made for this body).
+    pub fn frame(
+        &self,
+        body: &dyn Formulation,
+        q: &[f64],
+        v: &[f64],
+    ) -> Result<BodyFrame, NodeMotionError> {
+        match &self.motion {
+            ShapeMotion::Modal {
+                points,
+                mode_rows,
+                modes,
+            } => Ok(modal_frame(points, mode_rows, *modes, q, v)),
+            ShapeMotion::Nodal { nodes } => body.node_motion(q, v, nodes).map(nodal_frame),
         }
-        out
     }
 }
 
-/// The surface of body file `path` (nodes used by `/mesh/surface`, renumbered in order of
-/// first use) relative to the frame origin, with the rows of the first `modes` modes.
-fn surface_shape(
-    name: &str,
-    body: usize,
-    path: &Path,
-    modes: usize,
-) -> Result<BodyShape, AnimationError> {
-    let file_err = |source| AnimationError::BodyFile {
-        body: name.to_string(),
-        source,
+/// The frame of body-frame points `points` with mode rows `mode_rows` (3·points × `modes`)
+/// at q = [r0, θ, ζ], q̇; θ is normalised before use.
+fn modal_frame(
+    points: &[Vector3<f64>],
+    mode_rows: &[f64],
+    m: usize,
+    q: &[f64],
+    v: &[f64],
+) -> BodyFrame {
+    let r0 = Vector3::new(q[0], q[1], q[2]);
+    let r0_dot = Vector3::new(v[0], v[1], v[2]);
+    let theta = Vector4::new(q[3], q[4], q[5], q[6]);
+    let theta = theta / theta.norm();
+    let theta_dot = Vector4::new(v[3], v[4], v[5], v[6]);
+    let a: Matrix3<f64> = ep_rotation(&theta);
+    let w = ep_g_local(&theta) * theta_dot;
+    let (zeta, zeta_dot) = (&q[7..7 + m], &v[7..7 + m]);
+    let n = points.len();
+    let mut out = BodyFrame {
+        points: Vec::with_capacity(n),
+        displacement: Vec::with_capacity(3 * n),
+        displacement_local: Vec::with_capacity(3 * n),
+        velocity: Vec::with_capacity(3 * n),
     };
-    let reader = BodyReader::open(path).map_err(file_err)?;
-    let origin = reader
-        .ffrf_invariants()
-        .map_err(file_err)?
-        .map(|inv| Vector3::from(inv.frame_origin))
-        .ok_or_else(|| AnimationError::BodyData {
-            body: name.to_string(),
-            path: path.to_path_buf(),
-            what: "has no /invariants/ffrf (its frame origin); make it with `reduce … --for ffrf`"
-                .into(),
-        })?;
-    let mesh = reader.mesh().map_err(file_err)?;
+    for (i, x) in points.iter().enumerate() {
+        let mut u = Vector3::zeros();
+        let mut u_dot = Vector3::zeros();
+        for c in 0..3 {
+            let row = &mode_rows[(3 * i + c) * m..(3 * i + c + 1) * m];
+            u[c] = row.iter().zip(zeta).map(|(p, z)| p * z).sum();
+            u_dot[c] = row.iter().zip(zeta_dot).map(|(p, z)| p * z).sum();
+        }
+        let p = x + u;
+        let r = r0 + a * p;
+        let d = a * u;
+        let vel = r0_dot + a * (w.cross(&p) + u_dot);
+        out.points.push([r.x, r.y, r.z]);
+        out.displacement.extend_from_slice(d.as_slice());
+        out.displacement_local.extend_from_slice(u.as_slice());
+        out.velocity.extend_from_slice(vel.as_slice());
+    }
+    out
+}
+
+/// The frame of the nodes of a [`ShapeMotion::Nodal`] shape from their motion:
+/// `displacement` = A u, `displacement_local` = u.
+fn nodal_frame(m: NodeMotion) -> BodyFrame {
+    let a = m.frame_rotation;
+    BodyFrame {
+        points: m.position.iter().map(|r| [r.x, r.y, r.z]).collect(),
+        displacement: m
+            .displacement_local
+            .iter()
+            .flat_map(|u| (a * u).data.0[0])
+            .collect(),
+        displacement_local: m
+            .displacement_local
+            .iter()
+            .flat_map(|u| u.data.0[0])
+            .collect(),
+        velocity: m.velocity.iter().flat_map(|u| u.data.0[0]).collect(),
+    }
+}
+
+/// The boundary triangles of `mesh` (`/mesh/surface` of body file `path`): the nodes they
+/// use in order of first use, and the triangles on those renumbered points.
+fn surface(
+    name: &str,
+    path: &Path,
+    mesh: &flexbody_io::body::BodyMesh,
+) -> Result<(Vec<u32>, VtuCells), AnimationError> {
     if mesh.surface.is_empty() {
         return Err(AnimationError::BodyData {
             body: name.to_string(),
@@ -207,6 +258,37 @@ fn surface_shape(
             connectivity.push(*slot);
         }
     }
+    Ok((
+        used,
+        VtuCells::uniform(cell_type::TRIANGLE, 3, &connectivity),
+    ))
+}
+
+/// The surface of body file `path` (nodes used by `/mesh/surface`, renumbered in order of
+/// first use) relative to the frame origin, with the rows of the first `modes` modes.
+fn surface_shape(
+    name: &str,
+    body: usize,
+    path: &Path,
+    modes: usize,
+) -> Result<BodyShape, AnimationError> {
+    let file_err = |source| AnimationError::BodyFile {
+        body: name.to_string(),
+        source,
+    };
+    let reader = BodyReader::open(path).map_err(file_err)?;
+    let origin = reader
+        .ffrf_invariants()
+        .map_err(file_err)?
+        .map(|inv| Vector3::from(inv.frame_origin))
+        .ok_or_else(|| AnimationError::BodyData {
+            body: name.to_string(),
+            path: path.to_path_buf(),
+            what: "has no /invariants/ffrf (its frame origin); make it with `reduce … --for ffrf`"
+                .into(),
+        })?;
+    let mesh = reader.mesh().map_err(file_err)?;
+    let (used, cells) = surface(name, path, &mesh)?;
     let points = used
         .iter()
         .map(|&i| Vector3::from(mesh.nodes[i as usize]) - origin)
@@ -240,10 +322,48 @@ fn surface_shape(
     Ok(BodyShape {
         name: name.to_string(),
         body,
-        points,
-        mode_rows,
-        modes,
-        cells: VtuCells::uniform(cell_type::TRIANGLE, 3, &connectivity),
+        motion: ShapeMotion::Modal {
+            points,
+            mode_rows,
+            modes,
+        },
+        cells,
+    })
+}
+
+/// The surface of body file `path` drawn at the node motion of the full-order or GCMS body
+/// `formulation` (index `body`); checked once at the body's initial state.
+fn nodal_shape(
+    name: &str,
+    body: usize,
+    path: &Path,
+    formulation: &dyn Formulation,
+) -> Result<BodyShape, AnimationError> {
+    let file_err = |source| AnimationError::BodyFile {
+        body: name.to_string(),
+        source,
+    };
+    let mesh = BodyReader::open(path)
+        .and_then(|r| r.mesh())
+        .map_err(file_err)?;
+    let (used, cells) = surface(name, path, &mesh)?;
+    let nodes: Vec<usize> = used.iter().map(|&i| i as usize).collect();
+    let (q0, v0) = formulation.initial_state();
+    formulation
+        .node_motion(q0.as_slice(), v0.as_slice(), &nodes)
+        .map_err(|e| AnimationError::BodyData {
+            body: name.to_string(),
+            path: path.to_path_buf(),
+            what: format!(
+                "the {} body cannot draw the surface of /mesh: {e}; check that the scene uses this body file",
+                formulation.kind()
+            ),
+        })?;
+    Ok(BodyShape {
+        name: name.to_string(),
+        body,
+        motion: ShapeMotion::Nodal { nodes },
+        cells,
     })
 }
 
@@ -284,9 +404,11 @@ pub fn inertia_box(
     BodyShape {
         name: name.to_string(),
         body,
-        points,
-        mode_rows: Vec::new(),
-        modes: 0,
+        motion: ShapeMotion::Modal {
+            points,
+            mode_rows: Vec::new(),
+            modes: 0,
+        },
         cells,
     }
 }
@@ -306,17 +428,7 @@ pub fn body_shapes(scene: &Scene, system: &System) -> Result<Vec<BodyShape>, Ani
         let modes = system.bodies()[b].n_coordinates().saturating_sub(7);
         let shape = match &body.model {
             BodyModel::Ffrf(f) => surface_shape(name, b, &f.file.value, modes)?,
-            BodyModel::Full(f) => {
-                return Err(AnimationError::BodyData {
-                    body: name.clone(),
-                    path: f.file.value.clone(),
-                    what: format!(
-                        "VTU animation of {} bodies is not implemented yet (reduced FFRF and rigid \
-                         bodies only); leave out --vtu or use formulation = \"ffrf\"",
-                        f.formulation.name()
-                    ),
-                })
-            }
+            BodyModel::Full(f) => nodal_shape(name, b, &f.file.value, system.bodies()[b].as_ref())?,
             BodyModel::Rigid(RigidMass::FromFile(f)) => surface_shape(name, b, &f.value, 0)?,
             BodyModel::Rigid(RigidMass::Given(p)) => inertia_box(
                 name,
@@ -452,12 +564,18 @@ impl Animation {
         let (q, v) = (state.q.as_slice(), state.v.as_slice());
         for shape in &self.shapes {
             let o = system.offset(shape.body);
-            let n = system.bodies()[shape.body].n_coordinates();
+            let body = &system.bodies()[shape.body];
+            let n = body.n_coordinates();
+            let frame = shape
+                .frame(body.as_ref(), &q[o..o + n], &v[o..o + n])
+                .map_err(|e| {
+                    RuntimeError::System(format!("animation of body '{}': {e}", shape.name))
+                })?;
             let job = Job {
                 body: shape.body,
                 step,
                 time: state.time,
-                frame: shape.frame(&q[o..o + n], &v[o..o + n]),
+                frame,
             };
             let sent = self.jobs.as_ref().is_some_and(|tx| tx.send(job).is_ok());
             if !sent {

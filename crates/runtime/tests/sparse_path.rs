@@ -1,7 +1,8 @@
 //! The sparse evaluation path (used when a body is stored sparsely) gives the same motion as the
 //! dense one: the same rigid bodies, joint and spring-damper, once as they are (dense) and once
 //! wrapped so that they report `Storage::Sparse` (the system then uses `mass_times`,
-//! `iteration_matrix`, `marker_load_tangent_triplets` and faer's sparse LU).
+//! `iteration_matrix`, `marker_load_tangent_triplets` and the bordered sparse solve: positions in
+//! the sparse LU block, Euler parameters and multipliers in the Schur-complement border).
 
 use flexbody_runtime::force::SpringDamper;
 use flexbody_runtime::formulation::{
@@ -29,6 +30,11 @@ impl Formulation for AsSparse {
     }
     fn storage(&self) -> Storage {
         Storage::Sparse
+    }
+    fn border_coordinates(&self) -> Vec<usize> {
+        // the Euler parameters (their mass block has rank 3 of 4); the positions go to the
+        // sparse block, so both halves of the bordered solve are exercised
+        (3..7).collect()
     }
     fn initial_state(&self) -> (DVector<f64>, DVector<f64>) {
         self.0.initial_state()

@@ -32,7 +32,8 @@ use nalgebra::{DMatrix, DVector, Matrix3x4, Vector3, Vector4};
 pub use markers::FullInterface;
 
 use super::{
-    BodyConstraintEval, BodyEnergy, Formulation, InitialState, ModalDamping, Storage, Triplets,
+    BodyConstraintEval, BodyEnergy, Formulation, InitialState, ModalDamping, NodeMotion,
+    NodeMotionError, Storage, Triplets,
 };
 use crate::error::RuntimeError;
 use crate::marker::{MarkerJacobian, MarkerKinematics, MarkerSpec};
@@ -267,6 +268,12 @@ impl Formulation for FfrfFullBody {
 
     fn storage(&self) -> Storage {
         Storage::Sparse
+    }
+
+    fn border_coordinates(&self) -> Vec<usize> {
+        // r0 and θ: dense rows and columns (M_tf, M_rf), and the Euler-parameter mass block has
+        // rank 3 of 4, so they cannot be in the sparse block
+        (0..7).collect()
     }
 
     fn mass_times(&self, q: &[f64], a: &[f64], out: &mut [f64]) {
@@ -506,5 +513,37 @@ impl Formulation for FfrfFullBody {
         let gb: Matrix3x4<f64> = pose.gb;
         let h_b = gb * Vector4::new(mv[3], mv[4], mv[5], mv[6]) * 0.25;
         (linear, r0.cross(&linear) + pose.a * h_b)
+    }
+
+    /// Node i at r0 + A (x̄ᵢ + qfᵢ), velocity ṙ0 + A (w × (x̄ᵢ + qfᵢ) + q̇fᵢ) (as a node
+    /// marker); the elastic displacement is qfᵢ in the Buckens body frame.
+    fn node_motion(
+        &self,
+        q: &[f64],
+        v: &[f64],
+        nodes: &[usize],
+    ) -> Result<NodeMotion, NodeMotionError> {
+        let n_nodes = self.n_nodes();
+        let theta = Vector4::new(q[3], q[4], q[5], q[6]);
+        let a = ep_rotation(&theta);
+        let w = ep_g_local(&theta) * Vector4::new(v[3], v[4], v[5], v[6]);
+        let (r0, r0_dot) = (
+            Vector3::new(q[0], q[1], q[2]),
+            Vector3::new(v[0], v[1], v[2]),
+        );
+        let (qf, vf) = (&q[7..], &v[7..]);
+        let mut out = NodeMotion::with_capacity(nodes.len(), a);
+        for &i in nodes {
+            if i >= n_nodes {
+                return Err(NodeMotionError::NoSuchNode { node: i, n_nodes });
+            }
+            let u = nodal::node(qf, i);
+            let p = nodal::node(&self.inertia.xbar, i) + u;
+            out.position.push(r0 + a * p);
+            out.velocity
+                .push(r0_dot + a * (w.cross(&p) + nodal::node(vf, i)));
+            out.displacement_local.push(u);
+        }
+        Ok(out)
     }
 }

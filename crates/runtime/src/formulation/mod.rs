@@ -16,6 +16,7 @@ mod gcms;
 #[cfg(test)]
 mod gcms_tests;
 mod inertia;
+mod node_motion;
 mod rigid;
 #[cfg(test)]
 mod tests;
@@ -35,6 +36,7 @@ pub use ffrf::{FfrfBody, FfrfData, InitialState, InterfaceMarkerData, MarkerSour
 pub use ffrf_full::{FfrfFullBody, FfrfFullData, FullInterface};
 pub use gcms::{GcmsBody, GcmsBodyData};
 pub use inertia::{ModalDamping, ReducedInertia};
+pub use node_motion::{NodeMotion, NodeMotionError};
 pub use rigid::rigid_body;
 pub use triplets::{Storage, Triplets};
 
@@ -76,6 +78,16 @@ pub trait Formulation: Send + Sync {
     /// [`Formulation::marker_load_tangent_triplets`], which the system then uses exclusively.
     fn storage(&self) -> Storage {
         Storage::Dense
+    }
+    /// Coordinates (local) that the bordered sparse solve must keep out of its sparse block
+    /// (integrator/linear.rs): those with dense rows or columns in the iteration matrix, or whose
+    /// mass block alone is singular (Euler parameters). Default: every coordinate of a dense
+    /// body, none of a sparse one.
+    fn border_coordinates(&self) -> Vec<usize> {
+        match self.storage() {
+            Storage::Dense => (0..self.n_coordinates()).collect(),
+            Storage::Sparse => Vec::new(),
+        }
     }
     /// Sets `out` (n) to M(q) a. Default: from the dense [`Formulation::mass`].
     fn mass_times(&self, q: &[f64], a: &[f64], out: &mut [f64]) {
@@ -211,4 +223,16 @@ pub trait Formulation: Send + Sync {
     fn project(&self, _q: &mut [f64], _v: &mut [f64]) {}
     /// Linear momentum \[N·s\] and angular momentum about the global origin \[N·m·s\], global.
     fn momentum(&self, q: &[f64], v: &[f64]) -> (Vector3<f64>, Vector3<f64>);
+    /// Motion of the mesh nodes `nodes` (rows of `/mesh/nodes`) at (q, q̇): global positions
+    /// \[m\] and velocities \[m/s\], elastic displacement in body axes \[m\], for bodies whose
+    /// coordinates determine every node (full-order and GCMS). Default:
+    /// [`NodeMotionError::Unsupported`].
+    fn node_motion(
+        &self,
+        _q: &[f64],
+        _v: &[f64],
+        _nodes: &[usize],
+    ) -> Result<NodeMotion, NodeMotionError> {
+        Err(NodeMotionError::Unsupported { kind: self.kind() })
+    }
 }

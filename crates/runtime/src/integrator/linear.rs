@@ -1,22 +1,51 @@
 //! The linear systems of the integrators, `[S J̃ᵀ; J̃ 0] [x; λ̃] = r` with
-//! `S = c_m M + c_d C + c_k K`: dense LU for systems of small bodies, sparse LU (faer, fill-reducing
-//! column ordering, symbolic analysis reused while the pattern stays the same) when a body is
-//! stored sparsely. The sparse path never forms an n×n dense matrix, so its cost follows nnz.
+//! `S = c_m M + c_d C + c_k K`: dense LU for systems of small bodies; for systems with a sparsely
+//! stored body a **bordered** solve that never densifies:
+//!
+//! ```text
+//! [A  B] [x_A]   [r_A]      A: the coordinates whose columns are sparse (sparse LU, faer),
+//! [C  D] [x_B] = [r_B]      border: the dense coordinate columns (the rigid-frame coordinates
+//!                           of `ffrf-full`: M_tf, M_rf) and every constraint row / multiplier,
+//! ```
+//!
+//! solved by the Schur complement `Σ = D − C A⁻¹ B` (k × k dense, k = border size, a few tens):
+//! `y = A⁻¹ r_A`, `x_B = Σ⁻¹ (r_B − C y)`, `x_A = y − (A⁻¹ B) x_B`. A is a principal block of
+//! `M + γ'h C + β'h² K` (positive definite mass), so it is regular without the saddle-point rows,
+//! and its LU has the fill of the sparse FE matrices alone: dense rows and columns would fill
+//! the whole factor (measured: 9 s per Newton iteration at 19770 DOF before this split). The
+//! symbolic analysis of A is reused while its pattern stays the same.
 
+use faer::linalg::solvers::SolveCore;
 use faer::sparse::linalg::solvers::{Lu as SparseLu, SymbolicLu};
 use faer::sparse::{SparseColMat, Triplet};
-use faer::MatMut;
+use faer::{Mat, MatMut};
 use nalgebra::{DMatrix, DVector, Dyn, LU};
 
 use crate::formulation::Triplets;
 use crate::system::{ConstraintSet, System};
 
+/// The sparse block and its Schur complement.
+pub(crate) struct Bordered {
+    /// Global index of each A unknown.
+    a_index: Vec<usize>,
+    /// Global index of each border unknown.
+    b_index: Vec<usize>,
+    /// Sparse LU of A (None if A is empty).
+    lu_a: Option<SparseLu<usize, f64>>,
+    /// A⁻¹ B (|A| × k).
+    a_inv_b: Mat<f64>,
+    /// C (k × |A|) as triplets (row in border, column in A, value).
+    c: Vec<(usize, usize, f64)>,
+    /// LU of Σ = D − C A⁻¹ B.
+    schur: LU<f64, Dyn, Dyn>,
+}
+
 /// A factorised iteration matrix.
 pub(crate) enum Factor {
     /// Dense LU with partial pivoting.
     Dense(LU<f64, Dyn, Dyn>),
-    /// Sparse LU.
-    Sparse(Box<SparseLu<usize, f64>>),
+    /// Bordered sparse solve.
+    Sparse(Box<Bordered>),
 }
 
 impl Factor {
@@ -24,18 +53,43 @@ impl Factor {
     pub(crate) fn solve_mut(&self, x: &mut DVector<f64>) -> bool {
         match self {
             Factor::Dense(lu) => lu.solve_mut(x),
-            Factor::Sparse(lu) => {
-                use faer::linalg::solvers::SolveCore;
-                let n = x.len();
-                let mat = MatMut::from_column_major_slice_mut(x.as_mut_slice(), n, 1);
-                lu.solve_in_place_with_conj(faer::Conj::No, mat);
-                x.iter().all(|z| z.is_finite())
-            }
+            Factor::Sparse(b) => b.solve_mut(x),
         }
     }
 }
 
-/// Reuses the symbolic analysis of the sparse LU while the pattern does not change.
+impl Bordered {
+    fn solve_mut(&self, x: &mut DVector<f64>) -> bool {
+        let na = self.a_index.len();
+        let k = self.b_index.len();
+        let mut y: Vec<f64> = self.a_index.iter().map(|&g| x[g]).collect();
+        if let Some(lu) = &self.lu_a {
+            let m = MatMut::from_column_major_slice_mut(&mut y, na, 1);
+            lu.solve_in_place_with_conj(faer::Conj::No, m);
+        }
+        let mut z = DVector::from_iterator(k, self.b_index.iter().map(|&g| x[g]));
+        for &(i, j, v) in &self.c {
+            z[i] -= v * y[j];
+        }
+        // (nalgebra's LU solve does not take 0 × 0 systems: no border, nothing to solve)
+        if k > 0 && !self.schur.solve_mut(&mut z) {
+            return false;
+        }
+        for (r, &g) in self.a_index.iter().enumerate() {
+            let mut s = y[r];
+            for c in 0..k {
+                s -= self.a_inv_b[(r, c)] * z[c];
+            }
+            x[g] = s;
+        }
+        for (c, &g) in self.b_index.iter().enumerate() {
+            x[g] = z[c];
+        }
+        x.iter().all(|v| v.is_finite())
+    }
+}
+
+/// Reuses the symbolic analysis of the sparse LU of A while its pattern does not change.
 #[derive(Default)]
 pub(crate) struct SparseCache {
     pattern: Option<(Vec<usize>, Vec<usize>)>,
@@ -58,8 +112,15 @@ fn push_constraints(t: &mut Triplets, c: &ConstraintSet, n: usize) {
     }
 }
 
+/// Coordinates whose column has more entries than this fraction of the dimension (and at
+/// least [`DENSE_MIN`]) go to the border.
+const DENSE_FRACTION: usize = 8;
+/// Smallest entry count of a border column.
+const DENSE_MIN: usize = 500;
+
 impl SparseCache {
-    /// Factorises `[c_m M + c_d C + c_k K, J̃ᵀ; J̃, 0]` of `system` at (t, q, q̇) sparsely.
+    /// Factorises `[c_m M + c_d C + c_k K, J̃ᵀ; J̃, 0]` of `system` at (t, q, q̇) by the bordered
+    /// sparse solve; `None` if it is singular.
     pub(crate) fn factor(
         &mut self,
         system: &System,
@@ -74,25 +135,91 @@ impl SparseCache {
         self.triplets.clear();
         system.iteration_triplets(t, q, v, coeffs, &mut self.triplets);
         push_constraints(&mut self.triplets, c, n);
-        let tr = &self.triplets;
-        let entries: Vec<Triplet<usize, usize, f64>> = (0..tr.len())
-            .map(|k| Triplet::new(tr.rows[k], tr.cols[k], tr.vals[k]))
-            .collect();
-        let mat = SparseColMat::<usize, f64>::try_new_from_triplets(dim, dim, &entries).ok()?;
-        let same = self.pattern.as_ref().is_some_and(|(cp, ri)| {
-            cp.as_slice() == mat.symbolic().col_ptr() && ri.as_slice() == mat.symbolic().row_idx()
-        });
-        if !same || self.symbolic.is_none() {
-            self.symbolic = Some(SymbolicLu::try_new(mat.symbolic()).ok()?);
-            self.pattern = Some((
-                mat.symbolic().col_ptr().to_vec(),
-                mat.symbolic().row_idx().to_vec(),
-            ));
+        // the border: what the bodies name, dense coordinate columns and every multiplier
+        let mut border = vec![false; n];
+        for (i, b) in system.bodies().iter().enumerate() {
+            let o = system.offset(i);
+            for k in b.border_coordinates() {
+                border[o + k] = true;
+            }
         }
-        let symbolic = self.symbolic.clone()?;
-        SparseLu::try_new_with_symbolic(symbolic, mat.as_ref())
-            .ok()
-            .map(|lu| Factor::Sparse(Box::new(lu)))
+        let mut count = vec![0usize; n];
+        for &j in &self.triplets.cols {
+            if j < n {
+                count[j] += 1;
+            }
+        }
+        let limit = (dim / DENSE_FRACTION).max(DENSE_MIN);
+        // position of each unknown: Ok(index in A) or Err(index in the border)
+        let mut place: Vec<Result<usize, usize>> = Vec::with_capacity(dim);
+        let (mut a_index, mut b_index) = (Vec::new(), Vec::new());
+        for (j, &cnt) in count.iter().enumerate() {
+            if border[j] || cnt > limit {
+                place.push(Err(b_index.len()));
+                b_index.push(j);
+            } else {
+                place.push(Ok(a_index.len()));
+                a_index.push(j);
+            }
+        }
+        for j in n..dim {
+            place.push(Err(b_index.len()));
+            b_index.push(j);
+        }
+        let (na, k) = (a_index.len(), b_index.len());
+        let tr = &self.triplets;
+        let mut a_entries = Vec::with_capacity(tr.len());
+        let mut b = Mat::<f64>::zeros(na, k);
+        let mut cc = Vec::new();
+        let mut d = DMatrix::<f64>::zeros(k, k);
+        for e in 0..tr.len() {
+            let (i, j, x) = (tr.rows[e], tr.cols[e], tr.vals[e]);
+            match (place[i], place[j]) {
+                (Ok(r), Ok(s)) => a_entries.push(Triplet::new(r, s, x)),
+                (Ok(r), Err(s)) => b[(r, s)] += x,
+                (Err(r), Ok(s)) => cc.push((r, s, x)),
+                (Err(r), Err(s)) => d[(r, s)] += x,
+            }
+        }
+        let lu_a = if na > 0 {
+            let mat = SparseColMat::<usize, f64>::try_new_from_triplets(na, na, &a_entries).ok()?;
+            let same = self.pattern.as_ref().is_some_and(|(cp, ri)| {
+                cp.as_slice() == mat.symbolic().col_ptr()
+                    && ri.as_slice() == mat.symbolic().row_idx()
+            });
+            if !same || self.symbolic.is_none() {
+                self.symbolic = Some(SymbolicLu::try_new(mat.symbolic()).ok()?);
+                self.pattern = Some((
+                    mat.symbolic().col_ptr().to_vec(),
+                    mat.symbolic().row_idx().to_vec(),
+                ));
+            }
+            let symbolic = self.symbolic.clone()?;
+            Some(SparseLu::try_new_with_symbolic(symbolic, mat.as_ref()).ok()?)
+        } else {
+            None
+        };
+        // A⁻¹ B and Σ = D − C A⁻¹ B
+        let mut a_inv_b = b;
+        if let Some(lu) = &lu_a {
+            lu.solve_in_place_with_conj(faer::Conj::No, a_inv_b.as_mut());
+        }
+        if !(0..k).all(|c| (0..na).all(|r| a_inv_b[(r, c)].is_finite())) {
+            return None;
+        }
+        for &(r, s, x) in &cc {
+            for col in 0..k {
+                d[(r, col)] -= x * a_inv_b[(s, col)];
+            }
+        }
+        Some(Factor::Sparse(Box::new(Bordered {
+            a_index,
+            b_index,
+            lu_a,
+            a_inv_b,
+            c: cc,
+            schur: d.lu(),
+        })))
     }
 }
 

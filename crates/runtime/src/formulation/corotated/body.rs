@@ -15,7 +15,8 @@ use super::ops::{BlockMatrix, ScalarMatrix};
 use super::{PolarFrame, TripletModel};
 use crate::error::RuntimeError;
 use crate::formulation::{
-    BodyConstraintEval, BodyEnergy, Formulation, InitialState, Storage, Triplets,
+    BodyConstraintEval, BodyEnergy, Formulation, InitialState, NodeMotion, NodeMotionError,
+    Storage, Triplets,
 };
 use crate::marker::{MarkerJacobian, MarkerKinematics, MarkerSpec};
 
@@ -420,5 +421,41 @@ impl Formulation for CorotatedBody {
             angular += rb.cross(&pb);
         }
         (linear, angular)
+    }
+
+    /// Node i at rᵢ = Σ_b S_ib R_b (ACF, linear: R_i), velocity Σ_b S_ib Ṙ_b; the elastic
+    /// displacement is Aᵀ (rᵢ − r_c) − (x̄ᵢ − x_c) in the mass-weighted best-fit frame (A, r_c)
+    /// of the triplets — for `linear` too, although its dynamics use no frame.
+    fn node_motion(
+        &self,
+        q: &[f64],
+        v: &[f64],
+        nodes: &[usize],
+    ) -> Result<NodeMotion, NodeMotionError> {
+        let model = &self.p.model;
+        let n_nodes = self.p.node_positions.len();
+        let r = self.triplets(q);
+        let a = PolarFrame::of(&model.frame_matrix(&r)).rotation;
+        let rc = model.centre_of(&r);
+        let xc = model.reference_centre;
+        let mut out = NodeMotion::with_capacity(nodes.len(), a);
+        for &i in nodes {
+            let row = self
+                .p
+                .node_map
+                .row(i, model.len())
+                .filter(|_| i < n_nodes)
+                .ok_or(NodeMotionError::NoSuchNode { node: i, n_nodes })?;
+            let (mut pos, mut vel) = (Vector3::zeros(), Vector3::zeros());
+            for (b, s) in row {
+                pos += Vector3::new(r[3 * b], r[3 * b + 1], r[3 * b + 2]) * s;
+                vel += Vector3::new(v[3 * b], v[3 * b + 1], v[3 * b + 2]) * s;
+            }
+            out.displacement_local
+                .push(a.transpose() * (pos - rc) - (self.p.node_positions[i] - xc));
+            out.position.push(pos);
+            out.velocity.push(vel);
+        }
+        Ok(out)
     }
 }
