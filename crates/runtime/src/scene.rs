@@ -16,7 +16,7 @@ use crate::force::{
     LoadFrame, LoadValue, PointLoad, RotationalSpringDamper, SpringDamper, TimeTable,
 };
 use crate::formulation::{rigid_body, InitialState, ModalDamping, RayleighDamping};
-use crate::integrator::{InternalConstraints, JacobianMode, Settings};
+use crate::integrator::{InternalConstraints, JacobianMode, Rk4, Settings};
 use crate::joint::{joint_frames_for_axis, GenericJoint, JointKind};
 use crate::load::{load_ffrf_body, rigid_properties, FfrfRequest};
 use crate::load_ffrf_full::{load_ffrf_full_body, FfrfFullRequest};
@@ -216,6 +216,9 @@ pub fn build(scene: &Scene) -> Result<Built, RuntimeError> {
                 ),
             ));
         }
+    }
+    if matches!(scene.simulation.integrator, scene::Integrator::Rk4) {
+        rk4_step_check(scene, &bld.system)?;
     }
     for j in &scene.joints {
         let m0 = bld.marker(&j.between[0])?;
@@ -450,6 +453,28 @@ pub fn build(scene: &Scene) -> Result<Built, RuntimeError> {
         output_every: sim.output_every.max(1),
         outputs,
     })
+}
+
+/// Refuses explicit RK4 when the step exceeds its stability limit 2√2/ω_max for the highest
+/// frequency of the bodies at the initial state (RK4 would amplify that mode every step).
+fn rk4_step_check(scene: &Scene, system: &System) -> Result<(), RuntimeError> {
+    let (q, v) = system.initial_state();
+    let h = scene.simulation.step;
+    if let Some((omega, b)) = Rk4::highest_frequency(system, 0.0, &q, &v) {
+        let limit = Rk4::STABILITY_LIMIT / omega;
+        if h > limit {
+            return Err(RuntimeError::System(format!(
+                "{}: [simulation] step = {h:e} s is beyond the stability limit of integrator \"rk4\": \
+                 body '{}' has its highest frequency at {:.4e} Hz (ω = {omega:.4e} rad/s), so rk4 needs \
+                 step ≤ 2√2/ω = {limit:.3e} s; use a smaller step, fewer modes, or \
+                 integrator = \"generalized-alpha\" (implicit, with rho_inf < 1 to damp unresolved modes)",
+                scene.path().display(),
+                system.bodies()[b].name(),
+                omega / (2.0 * std::f64::consts::PI),
+            )));
+        }
+    }
+    Ok(())
 }
 
 fn energy_columns() -> Vec<String> {

@@ -34,6 +34,10 @@ fn block_file(dir: &Path) -> PathBuf {
 }
 
 fn scene(dir: &Path, integrator: &str, step: f64, end: f64) -> PathBuf {
+    scene_with(dir, integrator, step, end, "")
+}
+
+fn scene_with(dir: &Path, integrator: &str, step: f64, end: f64, extra: &str) -> PathBuf {
     let body = block_file(dir);
     let text = format!(
         r#"
@@ -53,6 +57,7 @@ initial_modal_coordinates = [1e-3, 0.0, 0.0, 0.0, 0.0, 0.0]
 name = "corner"
 at = "block#0"
 quantity = "position"
+{extra}
 "#,
         body.display()
     );
@@ -64,8 +69,11 @@ quantity = "position"
 #[test]
 fn diverging_run_keeps_its_results_up_to_the_failure() {
     let dir = tempfile::tempdir().unwrap();
-    // explicit RK4 far beyond its stability limit for 500 Hz+ modes
-    let scene = scene(dir.path(), "rk4", 1e-2, 1.0);
+    // a load that jumps to 1e308 N at t = 0.05 s overflows the accelerations (RK4 beyond its
+    // step limit, the earlier way to diverge, is now refused before the run)
+    let blow_up = "[[force]]\nname = \"blow-up\"\nkind = \"point\"\nat = \"block#0\"\n\
+                   table = [[0.0, 0.0, 0.0, 0.0], [0.05, 0.0, 0.0, 0.0], [0.0500001, 1e308, 1e308, 0.0]]\n";
+    let scene = scene_with(dir.path(), "generalized-alpha", 1e-2, 1.0, blow_up);
     let out = dir.path().join("results.h5");
     let run = {
         let _turn = REDUCE.lock().unwrap_or_else(|e| e.into_inner());

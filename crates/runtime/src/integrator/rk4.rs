@@ -1,6 +1,7 @@
 //! Classical explicit Runge–Kutta 4 on `q̈ = a(q, q̇)` for systems without joints (the
 //! Euler-parameter norm rows are enforced at acceleration level, and θ is projected back to the
-//! unit sphere after each step). Only for non-stiff systems: h < 2.8/ω_max.
+//! unit sphere after each step). Only for non-stiff systems: h < 2√2/ω_max
+//! ([`Rk4::STABILITY_LIMIT`]); [`Rk4::highest_frequency`] estimates ω_max of a system.
 
 use nalgebra::DVector;
 
@@ -9,6 +10,10 @@ use super::{Settings, State, Stats};
 use crate::error::RuntimeError;
 use crate::system::System;
 
+/// Power iterations of [`Rk4::highest_frequency`] at most, and its relative stopping change.
+const POWER_ITERATIONS: usize = 300;
+const POWER_TOLERANCE: f64 = 1e-4;
+
 /// Explicit RK4 integrator.
 pub struct Rk4 {
     settings: Settings,
@@ -16,6 +21,10 @@ pub struct Rk4 {
 }
 
 impl Rk4 {
+    /// RK4 is stable for an undamped mode of angular frequency ω while ω h ≤ 2√2 ≈ 2.83 (the end
+    /// of its stability region on the imaginary axis); the largest stable step is this over ω_max.
+    pub const STABILITY_LIMIT: f64 = 2.0 * std::f64::consts::SQRT_2;
+
     /// An RK4 integrator; errors if the system has joints (use generalized-α for those).
     pub fn new(settings: Settings, system: &System) -> Result<Rk4, RuntimeError> {
         if !system.joints().is_empty() {
@@ -29,6 +38,56 @@ impl Rk4 {
             settings,
             stats: Stats::default(),
         })
+    }
+
+    /// Highest natural angular frequency ω_max \[rad/s\] of the system linearised at (t, q, q̇),
+    /// and the body whose coordinates carry that mode: power iteration on the stiffness part of
+    /// the acceleration operator, x ↦ −(q̈(q + εx) − q̈(q − εx))/(2ε) (central differences of the
+    /// constrained accelerations, in coordinates scaled by [`System::coordinate_scales`]).
+    /// Converges from below; `None` if the system has no stiffness (rigid bodies only) or its
+    /// mass matrix is singular.
+    pub fn highest_frequency(
+        system: &System,
+        t: f64,
+        q: &DVector<f64>,
+        v: &DVector<f64>,
+    ) -> Option<(f64, usize)> {
+        let n = system.n_coordinates();
+        let scales = system.coordinate_scales().map(|s| s.max(1e-12));
+        let eps = 1e-7;
+        let apply = |y: &DVector<f64>| -> Option<DVector<f64>> {
+            let dx = y.component_mul(&scales) * eps;
+            let (ap, _) = constrained_accelerations(system, t, &(q + &dx), v)?;
+            let (am, _) = constrained_accelerations(system, t, &(q - &dx), v)?;
+            Some((am - ap).component_div(&scales) / (2.0 * eps))
+        };
+        // deterministic start with a component along every coordinate
+        let mut y = DVector::from_fn(n, |i, _| 1.0 + 0.5 * ((i as f64) * 0.618_034).sin());
+        y /= y.norm();
+        let mut lambda = 0.0f64;
+        for _ in 0..POWER_ITERATIONS {
+            let z = apply(&y)?;
+            let next = z.norm();
+            if !next.is_finite() {
+                return None;
+            }
+            if next == 0.0 {
+                return None;
+            }
+            y = z / next;
+            let done = (next - lambda).abs() <= POWER_TOLERANCE * next;
+            lambda = next;
+            if done {
+                break;
+            }
+        }
+        // ω² = |λ| ≥ the rigid-body and gravity terms (≈ g/L): below 1e-6 of a 1 rad/s mode there
+        // is no stiffness to speak of
+        if lambda < 1e-6 {
+            return None;
+        }
+        let k = y.iamax();
+        Some((lambda.sqrt(), system.body_of_coordinate(k)))
     }
 
     /// Counters so far.
