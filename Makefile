@@ -7,7 +7,7 @@ CARGO ?= cargo
 BIN := $(or $(CARGO_TARGET_DIR),target)/release
 export FLEXBODY_PYTHON := $(abspath $(PY))
 
-.PHONY: all deps sysdeps pydeps build demo test lint fmt bench bench-reduce bench-cb bench-pendulum reference meshes clean-out
+.PHONY: all deps sysdeps pydeps build demo test lint fmt bench bench-reduce bench-cb bench-pendulum bench-full reference meshes clean-out
 
 all: build
 
@@ -40,11 +40,24 @@ demo: deps build
 	$(PY) -c "import h5py; f=h5py.File('out/block.h5'); print('out/block.h5:', dict(f.attrs)['format'], 'modes', f['modes/basis'].shape)"
 	$(BIN)/reduce data/meshes/block_tet10.msh -o out/pendulum.h5 --basis cb --interface left --modes 32
 	$(BIN)/simulate data/scenes/pendulum.toml -o out/pendulum.results.h5 --csv out/pendulum-csv --vtu out/pendulum-vtu --vtu-every 10 --plot
+	mkdir -p out/pendulum-study
+	$(BIN)/simulate data/scenes/pendulum.toml --study -o out/pendulum-study/pendulum.results.h5
+	@echo "study of the pendulum ([study] of data/scenes/pendulum.toml): out/pendulum-study/study.csv, out/pendulum-study/study.svg"
 
 ## All tests, release profile (heavy numerics). Python references are required here.
 test: deps lint
 	FLEXBODY_REQUIRE_PYTHON=1 $(CARGO) test --release --workspace --all-targets
 	FLEXBODY_REQUIRE_PYTHON=1 $(CARGO) test --release --workspace --doc
+
+## Stability suite (issue 6): every case, fast and long tier (old rows cleared first), then the report.
+stability: sysdeps
+	rm -rf target/stability
+	$(CARGO) test --release --test stability -- --include-ignored
+	$(MAKE) stability-report
+
+## docs/stability.md from the rows in target/stability/.
+stability-report:
+	$(CARGO) run --release --bin stability-report -- -o docs/stability.md
 
 lint: sysdeps
 	$(CARGO) fmt --all -- --check
@@ -66,13 +79,15 @@ reference: pydeps
 	$(PY) tests/reference/exudyn_pendulum.py --modes 8,16,32 --outdir tests/reference
 
 ## Benchmarks (not tests): write tables for BENCHMARKS.md.
-bench: bench-reduce bench-cb bench-pendulum
+bench: bench-reduce bench-cb bench-pendulum bench-full
 bench-reduce: deps build
 	$(CARGO) run --release --bin bench-reduce -- --out bench-out
 bench-cb: deps build
 	$(CARGO) run --release --bin bench-cb -- --out bench-out
 bench-pendulum: deps build
 	$(CARGO) run --release --bin bench-pendulum -- --out bench-out
+bench-full: deps build
+	$(CARGO) run --release --bin bench-full -- --out bench-out
 
 clean-out:
 	rm -rf out bench-out

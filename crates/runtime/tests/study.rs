@@ -83,6 +83,11 @@ at = "arm#{tip}"
 quantity = "displacement_local"
 
 [[output]]
+name = "right"
+at = "arm#0"
+quantity = "position"
+
+[[output]]
 name = "pivot"
 at = "arm:left"
 quantity = "position"
@@ -171,7 +176,7 @@ fn study_writes_table_and_plot_and_errors_fall_with_modes() {
     assert_eq!(
         lines[0],
         "variant,formulation,modes,step,rho_inf,wall_time_s,steps,newton_iterations,error,\
-         stress_error,status,error_tip,error_tip_deflection"
+         stress_error,status,error_tip,error_right"
     );
     assert_eq!(lines.len(), 1 + 1 + 6, "header, reference, 6 variants");
     let rows: Vec<Vec<String>> = lines[1..].iter().map(|l| split_csv(l)).collect();
@@ -240,7 +245,7 @@ fn study_writes_table_and_plot_and_errors_fall_with_modes() {
     // the max over outputs is the overall error
     for r in rows[1..5].iter() {
         let e: f64 = r[err].parse().unwrap();
-        let per: Vec<f64> = [col("error_tip"), col("error_tip_deflection")]
+        let per: Vec<f64> = [col("error_tip"), col("error_right")]
             .iter()
             .map(|c| r[*c].parse().unwrap())
             .collect();

@@ -12,9 +12,12 @@ pub const STILL_FRACTION: f64 = 1e-9;
 /// Quantity name of stress outputs (compared as relative stress error).
 pub const STRESS: &str = "stress";
 
-/// True if outputs of quantity `q` (as written in scene files) enter the position error.
+/// True if outputs of quantity `q` (as written in scene files) enter the position error: global
+/// `position` only. Body-frame quantities (`displacement_local`) depend on the frame definition,
+/// which differs between formulations (an interface-attached Craig–Bampton frame, the Buckens
+/// frame of `ffrf-full`, the best-fit frame of ACF/GCMS), so they are not comparable across them.
 pub fn is_compared(q: &str) -> bool {
-    q == Quantity::Position.name() || q == Quantity::DisplacementLocal.name()
+    q == Quantity::Position.name()
 }
 
 /// The output times a run records: every `every`-th multiple of `step` from 0, and the end

@@ -85,7 +85,7 @@ pub enum StudyError {
     },
     /// No output the error can be measured on.
     #[error(
-        "{scene}: nothing to compare: the study measures `position` and `displacement_local` \
+        "{scene}: nothing to compare: the study measures `position` outputs \
          outputs and the scene has none; add e.g. [[output]] with quantity = \"position\" at \
          a mesh node \"<body>#<node>\""
     )]
