@@ -1,0 +1,653 @@
+//! `bench-full`: time per step of the full-order formulations `ffrf-full` (unreduced nodal FFRF)
+//! and `acf` (absolute coordinates, co-rotated best-fit frame) on generated steel blocks
+//! (`scripts/gen-block.py`, tet10) of several mesh sizes, and Exudyn's unreduced `ObjectFFRF` on
+//! the smallest one (`benches/peers/full_peers.py`), in the same run. Scene: the block hanging
+//! from its `left` face on a spherical joint, gravity −y, a tip point load, generalized-α
+//! ρ∞ = 0.8, h = 1 ms, `--steps` steps. Writes a Markdown table to stdout and `OUT/full.md`.
+//!
+//! ```text
+//! cargo run --release --bin bench-full -- --out bench-out [--sizes 0.048,0.0163] [--steps 30]
+//!     [--steps-large 3] [--peer-steps 20] [--peer-timeout 300] [--child-timeout 600]
+//!     [--skip-peers] [--python PY]
+//! ```
+//! Each (mesh, formulation) runs in a child process of this binary (`--measure`), so that the
+//! peak RSS is the run's own. The child builds the scene through the library, times `run::run`
+//! alone, then times the pieces of a Newton iteration at the final state with the same calls the
+//! sparse path makes (`System::dynamic_residual` + `constraints_into`; `iteration_triplets` +
+//! the constraint border; faer sparse LU with the symbolic analysis reused; the LU solve).
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::time::{Duration, Instant};
+
+use faer::sparse::linalg::solvers::{Lu, SymbolicLu};
+use faer::sparse::{SparseColMat, Triplet};
+use faer::MatMut;
+use flexbody::bench::{block_mesh, peak_rss_mb, read_json};
+use flexbody_reduce::interface::InterfaceKind;
+use flexbody_reduce::material::{Material, Materials};
+use flexbody_reduce::pipeline::{reduce, ReduceRequest, Silent, Use};
+use flexbody_runtime::formulation::Triplets;
+use flexbody_runtime::integrator::{initial_accelerations, GeneralizedAlpha};
+use flexbody_runtime::run::evaluate_output;
+use flexbody_runtime::system::System;
+use serde_json::{json, Value};
+
+/// Formulations measured, in table order.
+const FORMULATIONS: [&str; 2] = ["ffrf-full", "acf"];
+/// Point load at the tip node, N (global).
+const TIP_LOAD: [f64; 3] = [0.0, -200.0, 0.0];
+/// The tip: the mesh node nearest to this point, m (free end, on the top edge's middle).
+const TIP_POINT: [f64; 3] = [1.0, 0.05, 0.05];
+/// Time step, s.
+const STEP: f64 = 1e-3;
+/// Meshes with more DOFs than this run `--steps-large` steps instead of `--steps`.
+const LARGE_DOFS: usize = 20_000;
+
+struct Opts {
+    out: PathBuf,
+    sizes: Vec<f64>,
+    steps: usize,
+    steps_large: usize,
+    peer_steps: usize,
+    peer_timeout: f64,
+    child_timeout: f64,
+    python: PathBuf,
+    skip_peers: bool,
+}
+
+fn usage() -> ! {
+    eprintln!(
+        "usage: bench-full [--out DIR] [--sizes H1,H2,..] [--steps N] [--steps-large N] [--peer-steps N]\n\
+         \x20                 [--peer-timeout S] [--child-timeout S] [--python PY] [--skip-peers]"
+    );
+    std::process::exit(2)
+}
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let result = if args.first().map(String::as_str) == Some("--measure") {
+        measure_child(&args[1..])
+    } else {
+        run(&parse(&args))
+    };
+    if let Err(e) = result {
+        eprintln!("bench-full: error: {e}");
+        std::process::exit(1);
+    }
+}
+
+fn parse(args: &[String]) -> Opts {
+    let mut o = Opts {
+        out: root().join("bench-out"),
+        sizes: vec![0.048, 0.0163],
+        steps: 30,
+        steps_large: 3,
+        peer_steps: 20,
+        peer_timeout: 300.0,
+        child_timeout: 600.0,
+        python: std::env::var_os("FLEXBODY_PYTHON")
+            .map(PathBuf::from)
+            .unwrap_or_else(|| root().join(".venv/bin/python")),
+        skip_peers: false,
+    };
+    let mut it = args.iter();
+    while let Some(a) = it.next() {
+        let mut val = || it.next().cloned().unwrap_or_else(|| usage());
+        match a.as_str() {
+            "--out" => o.out = PathBuf::from(val()),
+            "--sizes" => {
+                o.sizes = val()
+                    .split(',')
+                    .map(|x| x.trim().parse().unwrap_or_else(|_| usage()))
+                    .collect()
+            }
+            "--steps" => o.steps = val().parse().unwrap_or_else(|_| usage()),
+            "--steps-large" => o.steps_large = val().parse().unwrap_or_else(|_| usage()),
+            "--peer-steps" => o.peer_steps = val().parse().unwrap_or_else(|_| usage()),
+            "--peer-timeout" => o.peer_timeout = val().parse().unwrap_or_else(|_| usage()),
+            "--child-timeout" => o.child_timeout = val().parse().unwrap_or_else(|_| usage()),
+            "--python" => o.python = PathBuf::from(val()),
+            "--skip-peers" => o.skip_peers = true,
+            _ => usage(),
+        }
+    }
+    if o.steps == 0 || o.steps_large == 0 || o.peer_steps == 0 || o.sizes.is_empty() {
+        eprintln!("bench-full: --steps, --peer-steps ≥ 1 and at least one size");
+        usage()
+    }
+    o
+}
+
+/// One generated mesh: its facts, the body file and the measurements on it.
+struct SizeRow {
+    h: f64,
+    dofs: usize,
+    tip: usize,
+    reduce_s: f64,
+    nnz_k: usize,
+    nnz_ms: usize,
+    runs: Vec<(String, Value)>,
+    peer: Option<Value>,
+}
+
+fn run(o: &Opts) -> Result<(), String> {
+    std::fs::create_dir_all(&o.out).map_err(|e| format!("{}: {e}", o.out.display()))?;
+    let out = std::fs::canonicalize(&o.out).map_err(|e| format!("{}: {e}", o.out.display()))?;
+    let exe = std::env::current_exe().map_err(|e| format!("this executable: {e}"))?;
+    let mut rows = Vec::new();
+    for (i, &h) in o.sizes.iter().enumerate() {
+        let mesh_path = block_mesh(&o.python, &out, h)?;
+        let mesh = flexbody_io::msh::read_msh(&mesh_path)
+            .map_err(|e| format!("{}: {e}", mesh_path.display()))?;
+        let tip = nearest_node(&mesh.nodes, TIP_POINT);
+        let body = out.join(format!("full_h{h}.h5"));
+        let reduce_s = make_body(&mesh_path, &body)?;
+        let (nnz_k, nnz_ms) = fe_sizes(&body)?;
+        let mut runs = Vec::new();
+        let steps = if 3 * mesh.node_count() > LARGE_DOFS {
+            o.steps_large
+        } else {
+            o.steps
+        };
+        for f in FORMULATIONS {
+            eprintln!(
+                "flexbody {f}: {} DOFs, {} steps (child process)",
+                3 * mesh.node_count(),
+                steps
+            );
+            let json_path = out.join(format!("full_{f}_h{h}.json"));
+            let _ = std::fs::remove_file(&json_path);
+            let mut cmd = Command::new(&exe);
+            cmd.arg("--measure")
+                .arg(f)
+                .arg(&body)
+                .arg(tip.to_string())
+                .arg(steps.to_string())
+                .arg(&json_path);
+            let v = run_limited(cmd, o.child_timeout, &json_path)?;
+            if v["status"].is_null() {
+                eprintln!(
+                    "  {:.1} ms/step, {:.2} Newton its/step, {} factorisations",
+                    1e3 * num(&v, "run_s") / steps as f64,
+                    num(&v, "newton_iterations") / steps as f64,
+                    v["factorizations"]
+                );
+            } else {
+                eprintln!("  {}", status_text(&v));
+            }
+            runs.push((f.to_string(), v));
+        }
+        let peer = if o.skip_peers || i > 0 {
+            None
+        } else {
+            let json_path = out.join(format!("full_peer_h{h}.json"));
+            eprintln!(
+                "peer (Exudyn ObjectFFRF): {}, {} steps",
+                mesh_path.display(),
+                o.peer_steps
+            );
+            let mut cmd = Command::new(&o.python);
+            cmd.current_dir(root())
+                .arg(root().join("benches/peers/full_peers.py"))
+                .arg("--mesh")
+                .arg(&mesh_path)
+                .args(["--tip", &tip.to_string()])
+                .args(["--steps", &o.peer_steps.to_string()])
+                .args(["--load", &TIP_LOAD[1].to_string()])
+                .arg("--out")
+                .arg(&json_path);
+            Some(run_limited(cmd, o.peer_timeout, &json_path)?)
+        };
+        rows.push(SizeRow {
+            h,
+            dofs: 3 * mesh.node_count(),
+            tip,
+            reduce_s,
+            nnz_k,
+            nnz_ms,
+            runs,
+            peer,
+        });
+    }
+    let table = render(o, &rows);
+    let md = o.out.join("full.md");
+    std::fs::write(&md, &table).map_err(|e| format!("{}: {e}", md.display()))?;
+    print!("{table}");
+    eprintln!("table written to {}", md.display());
+    Ok(())
+}
+
+/// 0-based index of the node of `nodes` nearest to `at` (m).
+fn nearest_node(nodes: &[[f64; 3]], at: [f64; 3]) -> usize {
+    let d2 = |p: &[f64; 3]| (0..3).map(|i| (p[i] - at[i]).powi(2)).sum::<f64>();
+    (0..nodes.len())
+        .min_by(|&a, &b| d2(&nodes[a]).total_cmp(&d2(&nodes[b])))
+        .unwrap_or(0)
+}
+
+/// `reduce MESH -o BODY --for acf,full --interface left --material steel`; its wall time, s.
+fn make_body(mesh: &Path, body: &Path) -> Result<f64, String> {
+    eprintln!(
+        "reducing {} → {} (--for acf,full)",
+        mesh.display(),
+        body.display()
+    );
+    let steel = Material::preset("steel").map_err(|e| e.to_string())?;
+    let mut req = ReduceRequest::new(mesh, body, 1, Materials::uniform(steel)); // modes: not computed for acf,full
+    req.uses = vec![Use::Acf, Use::Full];
+    req.interfaces = vec![("left".to_string(), InterfaceKind::Rbe2)];
+    let t = Instant::now();
+    reduce(&req, &Silent).map_err(|e| format!("reduce {}: {e}", mesh.display()))?;
+    Ok(t.elapsed().as_secs_f64())
+}
+
+/// Stored non-zeros of K̄ (3n×3n) and of M_s (n×n) in the body file's `/fe`.
+fn fe_sizes(body: &Path) -> Result<(usize, usize), String> {
+    let reader = flexbody_io::body::BodyReader::open(body).map_err(|e| e.to_string())?;
+    let fe = reader
+        .fe()
+        .map_err(|e| e.to_string())?
+        .ok_or_else(|| format!("{}: no /fe group", body.display()))?;
+    Ok((fe.stiffness.indices.len(), fe.mass_scalar.indices.len()))
+}
+
+/// The bench scene for `formulation` on `body` with the tip node `tip`, `steps` steps.
+fn scene_text(formulation: &str, body: &Path, tip: usize, steps: usize) -> Result<String, String> {
+    let body = body.to_str().filter(|s| !s.contains('\'')).ok_or_else(|| {
+        format!(
+            "body path {} is not representable as a TOML literal string",
+            body.display()
+        )
+    })?;
+    Ok(format!(
+        "[simulation]\nend_time = {end}\nstep = {STEP}\nintegrator = \"generalized-alpha\"\n\
+         rho_inf = 0.8\ngravity = [0.0, -9.81, 0.0]\n\n\
+         [[body]]\nname = \"arm\"\nformulation = \"{formulation}\"\nfile = '{body}'\n\n\
+         [[joint]]\nname = \"ball\"\nkind = \"spherical\"\nbetween = [\"ground\", \"arm:left\"]\n\n\
+         [[force]]\nname = \"push\"\nkind = \"point\"\nat = \"arm#{tip}\"\n\
+         value = [{}, {}, {}]\n\n\
+         [[output]]\nname = \"tip\"\nat = \"arm#{tip}\"\nquantity = \"position\"\n",
+        TIP_LOAD[0],
+        TIP_LOAD[1],
+        TIP_LOAD[2],
+        end = steps as f64 * STEP,
+    ))
+}
+
+/// Child: `--measure FORMULATION BODY TIP STEPS JSON`.
+fn measure_child(args: &[String]) -> Result<(), String> {
+    let [formulation, body, tip, steps, json_path] = args else {
+        return Err("--measure FORMULATION BODY TIP STEPS JSON".into());
+    };
+    let tip: usize = tip.parse().map_err(|_| format!("bad tip node {tip}"))?;
+    let steps: usize = steps
+        .parse()
+        .map_err(|_| format!("bad step count {steps}"))?;
+    let text = scene_text(formulation, Path::new(body), tip, steps)?;
+    let scene_path = Path::new(json_path).with_extension("toml");
+    let scene = flexbody_io::scene::parse_scene(&text, &scene_path).map_err(|e| e.to_string())?;
+    let t = Instant::now();
+    let built = flexbody_runtime::scene::build(&scene).map_err(|e| e.to_string())?;
+    let build_s = t.elapsed().as_secs_f64();
+    let sys = &built.system;
+    let t = Instant::now();
+    let (q0, v0) = sys.initial_state();
+    let mut state = initial_accelerations(sys, 0.0, q0, v0).map_err(|e| e.to_string())?;
+    let start_s = t.elapsed().as_secs_f64();
+    let mut gen_alpha = GeneralizedAlpha::new(built.settings.clone(), sys, &state);
+    let mut step_s = Vec::with_capacity(steps);
+    for _ in 0..steps {
+        let t = Instant::now();
+        gen_alpha
+            .step(sys, &mut state)
+            .map_err(|e| format!("{formulation}: {e}"))?;
+        step_s.push(t.elapsed().as_secs_f64());
+    }
+    let rss_run = peak_rss_mb();
+    let tip_marker = built
+        .outputs
+        .iter()
+        .find(|o| o.name == "tip")
+        .map(|o| evaluate_output(sys, &o.source, &state))
+        .unwrap_or_default();
+    let pieces = time_pieces(sys, &state, gen_alpha.parameters())?;
+    let s = gen_alpha.stats();
+    let v = json!({
+        "formulation": formulation,
+        "coordinates": sys.n_coordinates(),
+        "constraints": sys.n_constraints(),
+        "build_s": build_s,
+        "start_s": start_s,
+        "run_s": step_s.iter().sum::<f64>(),
+        "first_step_s": step_s.first().copied().unwrap_or(f64::NAN),
+        "median_step_s": median(&step_s),
+        "step_s": step_s,
+        "steps": steps,
+        "accepted_substeps": s.steps,
+        "newton_iterations": s.newton_iterations,
+        "factorizations": s.factorizations,
+        "rejected_steps": s.rejected_steps,
+        "peak_rss_mb": rss_run,
+        "tip_end": tip_marker,
+        "pieces": pieces,
+    });
+    std::fs::write(
+        json_path,
+        serde_json::to_string_pretty(&v).unwrap_or_default(),
+    )
+    .map_err(|e| format!("{json_path}: {e}"))
+}
+
+/// Seconds per call of `f`, the mean over `reps` calls after one warm-up call.
+fn per_call(reps: usize, mut f: impl FnMut()) -> f64 {
+    f();
+    let t = Instant::now();
+    for _ in 0..reps {
+        f();
+    }
+    t.elapsed().as_secs_f64() / reps as f64
+}
+
+/// Median of `x` (NaN if empty).
+fn median(x: &[f64]) -> f64 {
+    let mut v = x.to_vec();
+    v.sort_by(f64::total_cmp);
+    match v.len() {
+        0 => f64::NAN,
+        n if n % 2 == 1 => v[n / 2],
+        n => 0.5 * (v[n / 2 - 1] + v[n / 2]),
+    }
+}
+
+/// Seconds of one call of `f` (for the expensive pieces: no warm-up, no repeat).
+fn once(f: impl FnOnce()) -> f64 {
+    let t = Instant::now();
+    f();
+    t.elapsed().as_secs_f64()
+}
+
+/// Times the pieces of one Newton iteration of generalized-α at `state` with the calls of the
+/// sparse path: the residual (`dynamic_residual` + `constraints_into`), the iteration-matrix
+/// triplets (`iteration_triplets` + constraint border), the compressed-column matrix, the
+/// numeric LU with the symbolic analysis reused, the symbolic analysis, and a solve.
+fn time_pieces(
+    sys: &System,
+    state: &flexbody_runtime::integrator::State,
+    (am, af, b, g): (f64, f64, f64, f64),
+) -> Result<Value, String> {
+    let (t, q, v, a) = (
+        state.time,
+        state.q.as_slice(),
+        state.v.as_slice(),
+        state.a.as_slice(),
+    );
+    let n = sys.n_coordinates();
+    let bp = b * (1.0 - af) / (1.0 - am);
+    let gp = g * (1.0 - af) / (1.0 - am);
+    let coeffs = [1.0, gp * STEP, bp * STEP * STEP];
+    let mut f = vec![0.0; n];
+    let mut work = sys.constraint_work();
+    let mut c = sys.constraint_set();
+    let residual_s = per_call(10, || {
+        sys.dynamic_residual(t, q, v, a, &mut f);
+        sys.constraints_into(t, q, v, &mut work, &mut c);
+    });
+    let nc = c.residual.len();
+    let dim = n + nc;
+    let mut tr = Triplets::new();
+    let assemble = |tr: &mut Triplets| {
+        tr.clear();
+        sys.iteration_triplets(t, q, v, coeffs, tr);
+        for j in 0..n {
+            for i in 0..nc {
+                let x = c.jacobian[(i, j)];
+                if x != 0.0 {
+                    tr.push(n + i, j, x);
+                    tr.push(j, n + i, x);
+                }
+            }
+        }
+    };
+    let triplets_s = once(|| assemble(&mut tr));
+    let to_csc = |tr: &Triplets| {
+        let entries: Vec<Triplet<usize, usize, f64>> = (0..tr.len())
+            .map(|k| Triplet::new(tr.rows[k], tr.cols[k], tr.vals[k]))
+            .collect();
+        SparseColMat::<usize, f64>::try_new_from_triplets(dim, dim, &entries)
+    };
+    let mut mat = to_csc(&tr).map_err(|e| format!("iteration matrix: {e:?}"))?;
+    let csc_s = once(|| {
+        if let Ok(m) = to_csc(&tr) {
+            mat = m;
+        }
+    });
+    let ts = Instant::now();
+    let symbolic = SymbolicLu::try_new(mat.symbolic()).map_err(|e| format!("{e:?}"))?;
+    let symbolic_s = ts.elapsed().as_secs_f64();
+    let mut lu = None;
+    let numeric_s = once(|| {
+        lu = Lu::try_new_with_symbolic(symbolic.clone(), mat.as_ref()).ok();
+    });
+    let lu = lu.ok_or("sparse LU of the iteration matrix failed")?;
+    let mut rhs = vec![1.0; dim];
+    let solve_s = per_call(5, || {
+        use faer::linalg::solvers::SolveCore;
+        let x = MatMut::from_column_major_slice_mut(&mut rhs, dim, 1);
+        lu.solve_in_place_with_conj(faer::Conj::No, x);
+    });
+    // fill proxy: nnz(L) of the symbolic Cholesky (AMD) of the same pattern
+    let llt = faer::sparse::linalg::cholesky::factorize_symbolic_cholesky(
+        mat.symbolic(),
+        faer::Side::Lower,
+        Default::default(),
+        Default::default(),
+    )
+    .map_err(|e| format!("{e:?}"))?;
+    Ok(json!({
+        "dim": dim,
+        "nnz_iteration_matrix": mat.compute_nnz(),
+        "triplets": tr.len(),
+        "nnz_l_cholesky_amd": llt.len_val(),
+        "residual_s": residual_s,
+        "triplets_s": triplets_s,
+        "csc_s": csc_s,
+        "symbolic_s": symbolic_s,
+        "numeric_lu_s": numeric_s,
+        "solve_s": solve_s,
+    }))
+}
+
+/// Runs a measuring process (child or peer) with a wall-clock limit; its JSON, or a status
+/// record (`status` = error | timeout).
+fn run_limited(mut cmd: Command, timeout_s: f64, json_path: &Path) -> Result<Value, String> {
+    let _ = std::fs::remove_file(json_path);
+    let t0 = Instant::now();
+    let mut child = cmd.spawn().map_err(|e| format!("peer: {e}"))?;
+    loop {
+        if let Some(st) = child.try_wait().map_err(|e| e.to_string())? {
+            if st.success() {
+                return read_json(json_path);
+            }
+            return Ok(json!({"status": "error", "error": format!("exited with {st}")}));
+        }
+        if t0.elapsed().as_secs_f64() > timeout_s {
+            let _ = child.kill();
+            let _ = child.wait();
+            return Ok(json!({"status": "timeout", "timeout_s": timeout_s}));
+        }
+        std::thread::sleep(Duration::from_millis(200));
+    }
+}
+
+/// "timeout (> N s)" or "error: …" of a status record.
+fn status_text(v: &Value) -> String {
+    match v["status"].as_str() {
+        Some("timeout") => format!("timeout (> {:.0} s)", num(v, "timeout_s")),
+        Some(s) => format!("{s}: {}", v["error"].as_str().unwrap_or("")),
+        None => "–".into(),
+    }
+}
+
+fn num(v: &Value, key: &str) -> f64 {
+    v[key].as_f64().unwrap_or(f64::NAN)
+}
+
+fn render(o: &Opts, rows: &[SizeRow]) -> String {
+    let mut s = format!(
+        "Scene: steel tet10 block 1.0×0.1×0.1 m (`scripts/gen-block.py --size H --order 2`), body file\n\
+         `reduce --for acf,full --interface left` (M_s and K̄ only), spherical joint ground–`arm:left`,\n\
+         gravity −y, point load {TIP_LOAD:?} N at the node nearest {TIP_POINT:?} m, generalized-α\n\
+         ρ∞ = 0.8, h = 1 ms, {steps} steps ({large} above {LARGE_DOFS} DOFs), Newton tolerance 1e-10, modified Newton (sparse LU, symbolic\n\
+         analysis reused). Child process per row (peak RSS = its VmHWM after the steps): the calls of\n\
+         `run::run` without output recording — `initial_accelerations` (consistent start, timed\n\
+         alone) then `GeneralizedAlpha::step` timed per step; ms/step = mean over all steps (the\n\
+         factorisations included), median step = a typical step without a factorisation.\n\
+         Pieces: one call each at the final state, the same calls as the sparse path (mean of repeats).\n\n",
+        steps = o.steps,
+        large = o.steps_large
+    );
+    s.push_str(
+        "| H [m] | DOFs | formulation | coordinates + constraints | nnz K̄ | nnz iteration matrix | nnz L (AMD Cholesky of its pattern) | consistent start [s] | first step [ms] | median step [ms] | ms/step (mean) | ns/step per nnz(K̄) | Newton its/step | factorisations | peak RSS [MiB] |\n\
+         |---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
+    );
+    for r in rows {
+        for (f, v) in &r.runs {
+            if !v["status"].is_null() {
+                s.push_str(&format!(
+                    "| {} | {} | {f} | – | {} | – | – | – | – | – | {} | – | – | – | – |\n",
+                    r.h,
+                    r.dofs,
+                    r.nnz_k,
+                    status_text(v)
+                ));
+                continue;
+            }
+            let p = &v["pieces"];
+            let ms = 1e3 * num(v, "run_s") / num(v, "steps");
+            s.push_str(&format!(
+                "| {} | {} | {f} | {} + {} | {} | {} | {} | {:.1} | {:.0} | {:.1} | {:.1} | {:.2} | {:.2} ({} rejected) | {} | {:.0} |\n",
+                r.h,
+                r.dofs,
+                v["coordinates"],
+                v["constraints"],
+                r.nnz_k,
+                p["nnz_iteration_matrix"],
+                p["nnz_l_cholesky_amd"],
+                num(v, "start_s"),
+                1e3 * num(v, "first_step_s"),
+                1e3 * num(v, "median_step_s"),
+                ms,
+                1e6 * ms / r.nnz_k as f64,
+                num(v, "newton_iterations") / num(v, "steps"),
+                v["rejected_steps"],
+                v["factorizations"],
+                num(v, "peak_rss_mb"),
+            ));
+        }
+    }
+    s.push_str(
+        "\nWhere a step's time goes (per call, ms; estimate = its/step × (residual + solve) +\n\
+         factorisations/step × (triplets + CSC + numeric LU), against the measured ms/step):\n\n\
+         | H [m] | formulation | residual | triplets | CSC | symbolic LU | numeric LU | solve | estimate / measured [ms/step] |\n\
+         |---|---|---|---|---|---|---|---|---|\n",
+    );
+    for r in rows {
+        for (f, v) in r.runs.iter().filter(|(_, v)| v["status"].is_null()) {
+            let p = &v["pieces"];
+            let steps = num(v, "steps");
+            let its = num(v, "newton_iterations") / steps;
+            let fac = num(v, "factorizations") / steps;
+            let est = its * (num(p, "residual_s") + num(p, "solve_s"))
+                + fac * (num(p, "triplets_s") + num(p, "csc_s") + num(p, "numeric_lu_s"));
+            s.push_str(&format!(
+                "| {} | {f} | {:.2} | {:.1} | {:.1} | {:.0} | {:.0} | {:.2} | {:.1} / {:.1} |\n",
+                r.h,
+                1e3 * num(p, "residual_s"),
+                1e3 * num(p, "triplets_s"),
+                1e3 * num(p, "csc_s"),
+                1e3 * num(p, "symbolic_s"),
+                1e3 * num(p, "numeric_lu_s"),
+                1e3 * num(p, "solve_s"),
+                1e3 * est,
+                1e3 * num(v, "run_s") / steps,
+            ));
+        }
+    }
+    if rows.len() >= 2 {
+        let (a, b) = (&rows[0], &rows[rows.len() - 1]);
+        s.push_str(&format!(
+            "\nScaling H = {} → {}: nnz(K̄) × {:.1}, DOFs × {:.1}",
+            a.h,
+            b.h,
+            b.nnz_k as f64 / a.nnz_k as f64,
+            b.dofs as f64 / a.dofs as f64
+        ));
+        for (i, (f, va)) in a.runs.iter().enumerate() {
+            if let Some((_, vb)) = b
+                .runs
+                .get(i)
+                .filter(|(_, vb)| vb["status"].is_null() && va["status"].is_null())
+            {
+                let ta = num(va, "run_s") / num(va, "steps");
+                let tb = num(vb, "run_s") / num(vb, "steps");
+                let la = num(&va["pieces"], "nnz_l_cholesky_amd");
+                let lb = num(&vb["pieces"], "nnz_l_cholesky_amd");
+                s.push_str(&format!(
+                    "; {f}: time/step × {:.1}, nnz(L) × {:.1}",
+                    tb / ta,
+                    lb / la
+                ));
+            }
+        }
+        s.push_str(".\n");
+    }
+    for r in rows {
+        let Some(p) = &r.peer else { continue };
+        s.push_str(&format!(
+            "\nPeer on H = {} ({} DOFs, tip node {}): ",
+            r.h, r.dofs, r.tip
+        ));
+        if let Some(st) = p["status"].as_str() {
+            s.push_str(&format!(
+                "Exudyn `ObjectFFRF`: {st} {}\n",
+                p["error"].as_str().map_or_else(
+                    || format!("(> {:.0} s)", p["timeout_s"].as_f64().unwrap_or(0.0)),
+                    str::to_string
+                )
+            ));
+            continue;
+        }
+        let peer_ms = 1e3 * num(p, "solve_s") / num(p, "steps");
+        s.push_str(&format!(
+            "Exudyn {} `ObjectFFRF` ({}): {} coordinates, {} steps, {:.1} ms/step, {:.2} Newton its/step, \
+             {} Jacobians, build {:.1} s, peak RSS {:.0} MiB",
+            p["exudyn_version"].as_str().unwrap_or("?"),
+            p["solver"].as_str().unwrap_or("?"),
+            p["coordinates"],
+            p["steps"],
+            peer_ms,
+            num(p, "newton_iterations") / num(p, "steps"),
+            p["jacobians"],
+            num(p, "build_s"),
+            num(p, "peak_rss_mb"),
+        ));
+        for (f, v) in &r.runs {
+            let ours = 1e3 * num(v, "run_s") / num(v, "steps");
+            s.push_str(&format!("; Exudyn ÷ {f} = {:.1}×", peer_ms / ours));
+        }
+        s.push_str(".\n");
+    }
+    s.push_str(&format!(
+        "\nReduce (assembly only, `--for acf,full`): {}.\n",
+        rows.iter()
+            .map(|r| format!("H = {}: {:.1} s, nnz M_s {}", r.h, r.reduce_s, r.nnz_ms))
+            .collect::<Vec<_>>()
+            .join("; ")
+    ));
+    s
+}
