@@ -42,7 +42,10 @@ pub fn record(row: &Row) -> std::io::Result<()> {
     std::fs::create_dir_all(&dir)?;
     let path = dir.join(format!("{}.json", row.id));
     let tmp = dir.join(format!(".{}.json.tmp", row.id));
-    std::fs::write(&tmp, serde_json::to_string_pretty(row).map_err(std::io::Error::other)?)?;
+    std::fs::write(
+        &tmp,
+        serde_json::to_string_pretty(row).map_err(std::io::Error::other)?,
+    )?;
     std::fs::rename(tmp, path)
 }
 
@@ -56,9 +59,8 @@ pub fn read_rows() -> std::io::Result<Vec<Row>> {
         let p = e?.path();
         if p.extension().is_some_and(|x| x == "json") {
             let text = std::fs::read_to_string(&p)?;
-            let row: Row = serde_json::from_str(&text).map_err(|e| {
-                std::io::Error::other(format!("{}: {e}", p.display()))
-            })?;
+            let row: Row = serde_json::from_str(&text)
+                .map_err(|e| std::io::Error::other(format!("{}: {e}", p.display())))?;
             rows.push(row);
         }
     }

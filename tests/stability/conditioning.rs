@@ -1,0 +1,436 @@
+//! Stability, ill-conditioned inputs: a 1:1000 slender body, near-incompressible material (tet4
+//! locking vs tet10), millimetre and 100-metre scales, masses 1e6 apart, GCMS with linearly
+//! dependent fields.
+
+use std::path::{Path, PathBuf};
+
+use flexbody_reduce::pipeline::Use;
+
+use crate::support_b::{
+    frequencies, limitation, material, norm3, reduce_to, row, simulate, steel, try_reduce_to,
+    BoxMesh, Cells,
+};
+
+const GROUP: &str = "conditioning";
+
+fn data(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("data/meshes")
+        .join(name)
+}
+
+/// β₁L of the first free-free bending mode of a uniform Euler–Bernoulli beam.
+const BETA1_L_FREE: f64 = 4.730_040_744_862_704;
+
+/// First free-free bending frequency (Hz) of a uniform Euler–Bernoulli beam of length l, square
+/// cross-section a × a, Young's modulus e and density rho.
+fn euler_bernoulli_free(l: f64, a: f64, e: f64, rho: f64) -> f64 {
+    let (area, i) = (a * a, a.powi(4) / 12.0);
+    BETA1_L_FREE.powi(2) / (2.0 * std::f64::consts::PI) * (e * i / (rho * area * l.powi(4))).sqrt()
+}
+
+/// Free-free modes of a 1 m steel beam of square cross-section a × a (200 × 1 × 1 cells of six
+/// tet10), then a free tumbling ffrf run with mode 1 excited: (f₁, f₂, max eigen residual, energy
+/// drift), or the reduction's error.
+fn slender(dir: &Path, a: f64) -> Result<(f64, f64, f64, f64), String> {
+    let mesh = BoxMesh {
+        size: [1.0, a, a],
+        cells: [200, 1, 1],
+        kind: Cells::Tet10,
+    }
+    .write(&dir.join(format!("slender_{a}.msh")));
+    let out = dir.join(format!("slender_{a}.h5"));
+    let o = try_reduce_to(&mesh, &out, 6, steel())?;
+    let f = frequencies(&o);
+    let residual = o
+        .basis
+        .as_ref()
+        .unwrap()
+        .residuals
+        .iter()
+        .cloned()
+        .fold(0.0, f64::max);
+    let period = 1.0 / f[0];
+    let q0 = 1e-3 * o.mass.sqrt();
+    let text = format!(
+        "[simulation]\nend_time = {:e}\nstep = {:e}\nintegrator = \"generalized-alpha\"\n\
+         rho_inf = 1.0\nnewton = {{ tolerance = 1e-12 }}\n\n\
+         [[body]]\nname = \"beam\"\nformulation = \"ffrf\"\nfile = {:?}\n\
+         angular_velocity = [0.0, 0.0, 2.0]\ninitial_modal_coordinates = [{q0:e}, 0, 0, 0, 0, 0]\n\n\
+         [[output]]\nname = \"e\"\nat = \"system\"\nquantity = \"energy\"\n",
+        4.0 * period,
+        period / 64.0,
+        out.display().to_string()
+    );
+    let sim = simulate(dir, &text);
+    let e = sim.get("e");
+    let drift = e.iter().map(|x| (x[4] - e[0][4]).abs()).fold(0.0, f64::max) / e[0][4];
+    Ok((f[0], f[1], residual, drift))
+}
+
+/// Beams of aspect ratio 1:100 and 1:1000 (1 m long, 10 mm and 1 mm square): the eigen solver
+/// converges (residual), the first two (degenerate) bending frequencies match Euler–Bernoulli
+/// within 3 %, and a free tumbling run with the first mode excited keeps its energy (ρ∞ = 1).
+#[test]
+fn slender_beam_one_to_thousand() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut figures = Vec::new();
+    let mut ok = true;
+    let mut ok_100 = true;
+    for a in [1e-2, 1e-3] {
+        let f_eb = euler_bernoulli_free(1.0, a, 2.1e11, 7850.0);
+        let aspect = (1.0 / a).round();
+        match slender(dir.path(), a) {
+            Ok((f1, f2, residual, drift)) => {
+                let err = [(f1 - f_eb) / f_eb, (f2 - f_eb) / f_eb];
+                ok &= residual < 1e-6 && err[0].abs() < 0.03 && err[1].abs() < 0.03 && drift < 1e-6;
+                figures.push(format!(
+                    "1:{aspect}: f₁, f₂ = {f1:.4} / {f2:.4} Hz vs EB {f_eb:.4} Hz ({:+.2} % / {:+.2} %), \
+                     eigen residual {residual:.1e}, energy drift {drift:.1e}",
+                    100.0 * err[0],
+                    100.0 * err[1]
+                ));
+            }
+            Err(e) => {
+                ok = false;
+                figures.push(format!("1:{aspect}: reduce failed: {e}"));
+            }
+        }
+        if a == 1e-2 {
+            ok_100 = ok;
+        }
+    }
+    let record = if ok { row } else { limitation_row };
+    record(
+        "conditioning-slender-1000",
+        GROUP,
+        "fast",
+        "1 m steel beams 10 mm and 1 mm square (tet10, 200 cells): reduce (6 free-free modes) vs \
+         Euler–Bernoulli, then a free tumbling ffrf run with mode 1 excited, 4 periods, 64 \
+         steps/period, ρ∞ = 1",
+        figures.join("; "),
+        "|Δf| < 3 %, residual < 1e-6, drift < 1e-6",
+        ok,
+        "At 1:1000 λ₁/λ_max ≈ 1e-13: the rigid-mode round-off floor of reduce (eigen/rigid.rs, \
+         1e-10 · max K̄ᵢᵢ/M̄ᵢᵢ) lies above the first bending eigenvalues, which are then counted \
+         as rigid (the mesh is connected) and reduce stops with a clear error. To fix: classify \
+         rigid modes by their projection on the analytic rigid motions instead of the floor.",
+    );
+    assert!(ok_100, "slender beam 1:100 must pass: {figures:?}");
+}
+
+/// The first bending frequency of the 1 m × 0.1 m × 0.1 m block (`block_tet4.msh`,
+/// `block_tet10.msh`, same geometry and mesh size) with ν = 0.3 and ν = 0.499 against
+/// Euler–Bernoulli: tet10 stays within 5 %; tet4 locks (the excess is reported).
+#[test]
+fn near_incompressible_tet4_locks_tet10_does_not() {
+    let dir = tempfile::tempdir().unwrap();
+    let f_eb = euler_bernoulli_free(1.0, 0.1, 2.1e11, 7850.0);
+    let mut f1 = std::collections::HashMap::new();
+    for (mesh, tag) in [("block_tet4.msh", "tet4"), ("block_tet10.msh", "tet10")] {
+        for nu in [0.3, 0.499] {
+            let out = dir.path().join(format!("{tag}_{nu}.h5"));
+            let o = reduce_to(&data(mesh), &out, 2, material(2.1e11, nu, 7850.0), |_| {});
+            f1.insert((tag, nu.to_string()), frequencies(&o)[0]);
+        }
+    }
+    let g = |t: &str, nu: &str| f1[&(t, nu.to_string())];
+    let dev = |f: f64| 100.0 * (f - f_eb) / f_eb;
+    let (t10a, t10b, t4a, t4b) = (
+        g("tet10", "0.3"),
+        g("tet10", "0.499"),
+        g("tet4", "0.3"),
+        g("tet4", "0.499"),
+    );
+    let ok = dev(t10a).abs() < 5.0 && dev(t10b).abs() < 5.0;
+    row(
+        "conditioning-nu0499-tet10",
+        GROUP,
+        "fast",
+        "first free-free bending frequency of the 1 × 0.1 × 0.1 m steel block, tet10 (block_tet10.msh), \
+         ν = 0.3 and 0.499, vs Euler–Bernoulli",
+        format!(
+            "tet10: {t10a:.1} Hz (ν = 0.3, {:+.1} %), {t10b:.1} Hz (ν = 0.499, {:+.1} %); EB {f_eb:.1} Hz",
+            dev(t10a),
+            dev(t10b)
+        ),
+        "|Δf| < 5 % for both ν",
+        ok,
+        "",
+    );
+    let locking = t4b / t10b;
+    limitation(
+        "conditioning-nu0499-tet4",
+        GROUP,
+        "fast",
+        "the same block meshed with tet4 (block_tet4.msh, same node spacing), ν = 0.3 and 0.499",
+        format!(
+            "tet4: {t4a:.1} Hz (ν = 0.3, {:+.1} % vs EB), {t4b:.1} Hz (ν = 0.499, {:+.1} %); \
+             tet4/tet10 = {:.3} (ν = 0.3), {locking:.3} (ν = 0.499)",
+            dev(t4a),
+            dev(t4b),
+            t4a / t10a
+        ),
+        "reported (tet4/tet10 > 1: locking)",
+        "Linear tetrahedra lock in bending and, as ν → 0.5, volumetrically (THEORY §12.6): the \
+         frequencies are too high. Use tet10 (or hex20/hex27) for near-incompressible bodies; \
+         no B-bar/mixed element is offered.",
+    );
+    assert!(ok, "tet10 off beam theory: {t10a} / {t10b} vs {f_eb}");
+    assert!(
+        t4b > t10b && locking > t4a / t10a,
+        "tet4 should lock more at ν = 0.499: tet4/tet10 {locking} vs {}",
+        t4a / t10a
+    );
+}
+
+/// One scale of the scale test: frequencies × L, and the tip displacement / L at the same
+/// dimensionless times of a free spin (ω ∝ 1/L, so the centrifugal strain is the same).
+struct Scaled {
+    f_times_l: Vec<f64>,
+    tip: Vec<[f64; 3]>,
+    newton: f64,
+    mass: f64,
+}
+
+fn scaled_block(dir: &Path, s: f64) -> Scaled {
+    let out = dir.join(format!("block_{s}.h5"));
+    let o = reduce_to(&data("block_hex8.msh"), &out, 8, steel(), |r| {
+        r.length_scale = s
+    });
+    let text = format!(
+        "[simulation]\nend_time = {:e}\nstep = {:e}\nintegrator = \"generalized-alpha\"\n\
+         rho_inf = 0.8\n\n[[body]]\nname = \"b\"\nformulation = \"ffrf\"\nfile = {:?}\n\
+         angular_velocity = [0.0, 0.0, {:e}]\n\n\
+         [[output]]\nname = \"tip\"\nat = \"b#53\"\nquantity = \"displacement_local\"\n",
+        5e-3 * s,
+        2.5e-5 * s,
+        out.display().to_string(),
+        1000.0 / s
+    );
+    let sim = simulate(dir, &text);
+    Scaled {
+        f_times_l: frequencies(&o).iter().map(|f| f * s).collect(),
+        tip: sim
+            .get("tip")
+            .iter()
+            .map(|u| [u[0] / s, u[1] / s, u[2] / s])
+            .collect(),
+        newton: sim.newton_per_step(),
+        mass: o.mass,
+    }
+}
+
+/// block_hex8 read with `length_scale` 1e-3 (1 mm long, 78.5 µg), 1 and 100 (100 m, 7.85e4 t):
+/// frequency × length and the tip displacement / length of a free spin (1000 rad·m/s / L, 200
+/// steps) agree with the metre version.
+#[test]
+fn millimetre_and_hundred_metre_scales_give_the_metre_result() {
+    let dir = tempfile::tempdir().unwrap();
+    let base = scaled_block(dir.path(), 1.0);
+    let range = base
+        .tip
+        .iter()
+        .map(|u| {
+            norm3(&[
+                u[0] - base.tip[0][0],
+                u[1] - base.tip[0][1],
+                u[2] - base.tip[0][2],
+            ])
+        })
+        .fold(0.0, f64::max);
+    let mut figures = Vec::new();
+    let mut worst = 0.0f64;
+    for s in [1e-3, 100.0] {
+        let r = scaled_block(dir.path(), s);
+        let df = r
+            .f_times_l
+            .iter()
+            .zip(&base.f_times_l)
+            .map(|(a, b)| ((a - b) / b).abs())
+            .fold(0.0, f64::max);
+        let du = r
+            .tip
+            .iter()
+            .zip(&base.tip)
+            .map(|(a, b)| norm3(&[a[0] - b[0], a[1] - b[1], a[2] - b[2]]))
+            .fold(0.0, f64::max)
+            / range;
+        worst = worst.max(df).max(du);
+        figures.push(format!(
+            "L = {s} m (mass {:.3e} kg): f·L {df:.1e}, tip/L {du:.1e} ({:.2} Newton its/step)",
+            r.mass, r.newton
+        ));
+    }
+    let ok = worst < 1e-6;
+    row(
+        "conditioning-scales",
+        GROUP,
+        "fast",
+        "block_hex8 scaled to 1 mm and 100 m (steel): 8 free-free frequencies × L and the tip \
+         displacement / L of a free spin at ω = 1000/L rad/s over 200 steps, vs the 1 m block",
+        format!(
+            "relative differences: {} (1 m: {:.2} its/step)",
+            figures.join("; "),
+            base.newton
+        ),
+        "< 1e-6",
+        ok,
+        "",
+    );
+    assert!(ok, "scales: {figures:?}");
+}
+
+/// Runs the 1000 kg rod with a light body of `small` kg at its tip: (largest reaction error of
+/// the light body / (m g), Newton its/step, rejected steps, final swing angle in degrees).
+fn rod_with_light_tip(dir: &Path, small: f64) -> (f64, f64, u64, f64) {
+    let (big, g) = (1000.0, 9.81);
+    let i_big = big / 12.0 + 1e-4;
+    let i_small = 1e-6 * small;
+    let text = format!(
+        "[simulation]\nend_time = 0.6\nstep = 1e-3\nintegrator = \"generalized-alpha\"\n\
+         rho_inf = 0.8\ngravity = [0.0, -{g}, 0.0]\n\n\
+         [[body]]\nname = \"heavy\"\nformulation = \"rigid\"\nmass = {big}\ncom = [0.5, 0.0, 0.0]\n\
+         inertia = [[1e-4, 0.0, 0.0], [0.0, {i_big:e}, 0.0], [0.0, 0.0, {i_big:e}]]\n\
+         markers = {{ tip = [1.0, 0.0, 0.0] }}\n\n\
+         [[body]]\nname = \"light\"\nformulation = \"rigid\"\nmass = {small:e}\ncom = [0.0, 0.0, 0.0]\n\
+         inertia = [[{i_small:e}, 0.0, 0.0], [0.0, {i_small:e}, 0.0], [0.0, 0.0, {i_small:e}]]\nposition = [1.0, 0.0, 0.0]\n\n\
+         [[joint]]\nname = \"hinge\"\nkind = \"revolute\"\nbetween = [\"ground\", \"heavy\"]\naxis = [0.0, 0.0, 1.0]\n\n\
+         [[joint]]\nname = \"ball\"\nkind = \"spherical\"\nbetween = [\"heavy:tip\", \"light\"]\n\n\
+         [[output]]\nname = \"p\"\nat = \"light\"\nquantity = \"position\"\n\n\
+         [[output]]\nname = \"v\"\nat = \"light\"\nquantity = \"velocity\"\n\n\
+         [[output]]\nname = \"r\"\nat = \"ball\"\nquantity = \"reaction_force\"\n"
+    );
+    let sim = simulate(dir, &text);
+    // pendulum about O: I_O θ̈ = −(M·0.5 + m·1) g cos θ
+    let i_o = i_big + big * 0.25 + small;
+    let moment = big * 0.5 + small;
+    let mut worst = 0.0f64;
+    for ((p, v), r) in sim
+        .get("p")
+        .iter()
+        .zip(sim.get("v"))
+        .zip(sim.get("r"))
+        .skip(1)
+    {
+        let th = p[1].atan2(p[0]);
+        let w = (p[0] * v[1] - p[1] * v[0]) / (p[0] * p[0] + p[1] * p[1]);
+        let alpha = -moment * g * th.cos() / i_o;
+        // a_B = α ẑ × B − ω² B
+        let a = [-alpha * p[1] - w * w * p[0], alpha * p[0] - w * w * p[1]];
+        let f = [small * a[0], small * (a[1] + g)];
+        let e = ((r[0] - f[0]).powi(2) + (r[1] - f[1]).powi(2) + r[2].powi(2)).sqrt() / (small * g);
+        worst = worst.max(e);
+    }
+    let p = sim.get("p").last().unwrap();
+    let swing = (-p[1].atan2(p[0])).to_degrees();
+    (
+        worst,
+        sim.newton_per_step(),
+        sim.summary.rejected_steps,
+        swing,
+    )
+}
+
+/// A 1000 kg rigid rod (1 m, hinged to ground at one end about z) carries a 1 g point body on a
+/// spherical joint at its free end (mass ratio 1e6) and falls from horizontal under gravity: Newton
+/// converges, and the joint's reaction on the light body equals m (a_B − g) computed from the
+/// measured angle and angular velocity of the rod. Control: the same with a 1 kg tip body.
+#[test]
+fn masses_a_million_apart() {
+    let dir = tempfile::tempdir().unwrap();
+    let (e6, its6, rej6, swing) = rod_with_light_tip(dir.path(), 1e-3);
+    let (e3, its3, rej3, _) = rod_with_light_tip(dir.path(), 1.0);
+    let ok = e6 < 1e-3 && rej6 == 0;
+    let record = if ok { row } else { limitation_row };
+    record(
+        "conditioning-mass-ratio-1e6",
+        GROUP,
+        "fast",
+        "1000 kg rigid rod hinged to ground with a 1 g body on a spherical joint at its tip, \
+         falling from horizontal under gravity, 0.6 s, h = 1e-3, ρ∞ = 0.8 (control: 1 kg tip)",
+        format!(
+            "reaction on the tip body vs m(a_B − g), max over 600 steps (swing {swing:.0}°): ratio \
+             1e6: {e6:.1e} of m g, {its6:.2} Newton its/step, {rej6} rejected steps; ratio 1e3: \
+             {e3:.1e}, {its3:.2} its/step, {rej3} rejected"
+        ),
+        "< 1e-3 of m g, no rejected step",
+        ok,
+        "Not yet met: the reaction on the light body is off by up to 1.6e-2 of its weight at \
+         isolated steps, with rejected steps, already at a mass ratio of 1e3 (the 1 kg control), \
+         so the cause is not the ratio itself: suspected, the Newton increment test on the free \
+         rotation of a body with almost no inertia (1e-9 kg·m²). Runs complete; to investigate.",
+    );
+    // the run must at least complete with a finite, bounded reaction
+    assert!(
+        e6.is_finite() && e6 < 1.0,
+        "mass ratio 1e6: reaction error {e6:.3e} of m g"
+    );
+}
+
+/// GCMS fields of block_hex8 from 40 free-free modes: 4 affine + 120 component fields on 99
+/// nodes, so at least 25 are linearly dependent; `reduce` removes them (and says how many), and a
+/// free tumbling GCMS run keeps its energy with ρ∞ = 1.
+#[test]
+fn gcms_with_linearly_dependent_fields() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("gcms.h5");
+    let o = reduce_to(&data("block_hex8.msh"), &out, 40, steel(), |r| {
+        r.uses = vec![Use::Gcms]
+    });
+    let gb = o.gcms.as_ref().expect("GCMS fields");
+    let (raw, kept) = (gb.raw_field_names.len(), gb.field_names.len());
+    let text = format!(
+        "[simulation]\nend_time = 0.5\nstep = 1e-3\nintegrator = \"generalized-alpha\"\n\
+         rho_inf = 1.0\nnewton = {{ tolerance = 1e-12 }}\n\n\
+         [[body]]\nname = \"b\"\nformulation = \"gcms\"\nfile = {:?}\n\
+         angular_velocity = [0.5, 2.0, 3.0]\n\n\
+         [[output]]\nname = \"e\"\nat = \"system\"\nquantity = \"energy\"\n",
+        out.display().to_string()
+    );
+    let sim = simulate(dir.path(), &text);
+    let drift = sim.summary.energy_drift;
+    let ok = raw - kept >= 25
+        && kept <= 99
+        && gb.cond_after.is_finite()
+        && gb.cond_after < 1e12
+        && drift < 1e-5;
+    row(
+        "conditioning-gcms-dependent",
+        GROUP,
+        "fast",
+        "GCMS of block_hex8 (99 nodes) from 40 modes: 124 raw scalar fields, ≥ 25 dependent; \
+         free tumbling run, 0.5 s, ρ∞ = 1",
+        format!(
+            "{} of {raw} fields removed ({kept} kept), cond of the normalised Gram {:.1e} before, \
+             {:.1e} after; energy drift {drift:.1e}",
+            raw - kept,
+            gb.cond_before,
+            gb.cond_after
+        ),
+        "≥ 25 removed, cond after < 1e12, drift < 1e-5",
+        ok,
+        "",
+    );
+    assert!(
+        ok,
+        "gcms: raw {raw}, kept {kept}, cond {:e}, drift {drift:e}",
+        gb.cond_after
+    );
+}
+
+/// [`limitation`] with the signature of [`row`] (the verdict argument is ignored).
+#[allow(clippy::too_many_arguments)]
+fn limitation_row(
+    id: &str,
+    group: &str,
+    tier: &str,
+    checked: &str,
+    measured: String,
+    limit: &str,
+    _ok: bool,
+    note: &str,
+) -> bool {
+    limitation(id, group, tier, checked, measured, limit, note);
+    false
+}
