@@ -7,8 +7,8 @@ use std::path::{Path, PathBuf};
 use flexbody_reduce::pipeline::Use;
 
 use crate::support_b::{
-    frequencies, limitation, material, norm3, reduce_to, row, simulate, steel, try_reduce_to,
-    BoxMesh, Cells,
+    frequencies, limitation, limitation_row, material, norm3, reduce_to, row, simulate, steel,
+    try_reduce_to, BoxMesh, Cells,
 };
 
 const GROUP: &str = "conditioning";
@@ -417,20 +417,4 @@ fn gcms_with_linearly_dependent_fields() {
         "gcms: raw {raw}, kept {kept}, cond {:e}, drift {drift:e}",
         gb.cond_after
     );
-}
-
-/// [`limitation`] with the signature of [`row`] (the verdict argument is ignored).
-#[allow(clippy::too_many_arguments)]
-fn limitation_row(
-    id: &str,
-    group: &str,
-    tier: &str,
-    checked: &str,
-    measured: String,
-    limit: &str,
-    _ok: bool,
-    note: &str,
-) -> bool {
-    limitation(id, group, tier, checked, measured, limit, note);
-    false
 }

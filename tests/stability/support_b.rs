@@ -388,3 +388,19 @@ fn write_row(
 pub fn norm3(v: &[f64]) -> f64 {
     (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt()
 }
+
+/// [`limitation`] with the signature of [`row`] (the verdict argument is ignored).
+#[allow(clippy::too_many_arguments)]
+pub fn limitation_row(
+    id: &str,
+    group: &str,
+    tier: &str,
+    checked: &str,
+    measured: String,
+    limit: &str,
+    _ok: bool,
+    note: &str,
+) -> bool {
+    limitation(id, group, tier, checked, measured, limit, note);
+    false
+}

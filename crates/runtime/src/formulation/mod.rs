@@ -89,6 +89,20 @@ pub trait Formulation: Send + Sync {
             Storage::Sparse => Vec::new(),
         }
     }
+    /// For bodies whose iteration block is `R S₀ Rᵀ` with `R = I ⊗ A` (one rotation A for
+    /// every coordinate triple) and `S₀` independent of q (ACF, linear FEM: M̄ and A K̄ Aᵀ):
+    /// appends `S₀` for these coefficients at `offset` and returns A. The bordered solve then
+    /// factorises S₀ once per step size and rotates vectors instead of refactorising as the
+    /// body turns. Default: `None` (use [`Formulation::iteration_matrix`]).
+    fn rotated_iteration_matrix(
+        &self,
+        _q: &[f64],
+        _coeffs: [f64; 3],
+        _offset: usize,
+        _out: &mut Triplets,
+    ) -> Option<nalgebra::Matrix3<f64>> {
+        None
+    }
     /// Sets `out` (n) to M(q) a. Default: from the dense [`Formulation::mass`].
     fn mass_times(&self, q: &[f64], a: &[f64], out: &mut [f64]) {
         let n = q.len();

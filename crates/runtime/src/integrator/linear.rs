@@ -19,7 +19,7 @@ use faer::linalg::solvers::SolveCore;
 use faer::sparse::linalg::solvers::{Lu as SparseLu, SymbolicLu};
 use faer::sparse::{SparseColMat, Triplet};
 use faer::{Mat, MatMut};
-use nalgebra::{DMatrix, DVector, Dyn, LU};
+use nalgebra::{DMatrix, DVector, Dyn, Matrix3, Vector3, LU};
 
 use crate::formulation::Triplets;
 use crate::system::{ConstraintSet, System};
@@ -30,14 +30,54 @@ pub(crate) struct Bordered {
     a_index: Vec<usize>,
     /// Global index of each border unknown.
     b_index: Vec<usize>,
-    /// Sparse LU of A (None if A is empty).
-    lu_a: Option<SparseLu<usize, f64>>,
+    /// How A is solved (None if A is empty).
+    lu_a: Option<ASolve>,
     /// A⁻¹ B (|A| × k).
     a_inv_b: Mat<f64>,
     /// C (k × |A|) as triplets (row in border, column in A, value).
     c: Vec<(usize, usize, f64)>,
     /// LU of Σ = D − C A⁻¹ B.
     schur: LU<f64, Dyn, Dyn>,
+}
+
+/// The solve with the sparse block A.
+pub(crate) enum ASolve {
+    /// Its own sparse LU.
+    Lu(Box<SparseLu<usize, f64>>),
+    /// `A = R S₀ Rᵀ` with the LU of the constant S₀ (shared across refreshes) and the rotation
+    /// of each coordinate triple (first index in A, rotation).
+    Rotated {
+        lu: std::sync::Arc<SparseLu<usize, f64>>,
+        blocks: Vec<(usize, Matrix3<f64>)>,
+    },
+}
+
+impl ASolve {
+    /// Solves `A x = b` in place for the columns of `b` (|A| × k).
+    fn solve_in_place(&self, mut b: MatMut<'_, f64>) {
+        match self {
+            ASolve::Lu(lu) => lu.solve_in_place_with_conj(faer::Conj::No, b),
+            ASolve::Rotated { lu, blocks } => {
+                // x = R S₀⁻¹ Rᵀ b
+                rotate(&mut b, blocks, true);
+                lu.solve_in_place_with_conj(faer::Conj::No, b.as_mut());
+                rotate(&mut b, blocks, false);
+            }
+        }
+    }
+}
+
+/// Applies Rᵀ (`transpose`) or R to every column of `b`, triple by triple.
+fn rotate(b: &mut MatMut<'_, f64>, blocks: &[(usize, Matrix3<f64>)], transpose: bool) {
+    for c in 0..b.ncols() {
+        for (start, a) in blocks {
+            let x = Vector3::new(b[(*start, c)], b[(start + 1, c)], b[(start + 2, c)]);
+            let y = if transpose { a.tr_mul(&x) } else { a * x };
+            for d in 0..3 {
+                b[(start + d, c)] = y[d];
+            }
+        }
+    }
 }
 
 /// A factorised iteration matrix.
@@ -64,8 +104,7 @@ impl Bordered {
         let k = self.b_index.len();
         let mut y: Vec<f64> = self.a_index.iter().map(|&g| x[g]).collect();
         if let Some(lu) = &self.lu_a {
-            let m = MatMut::from_column_major_slice_mut(&mut y, na, 1);
-            lu.solve_in_place_with_conj(faer::Conj::No, m);
+            lu.solve_in_place(MatMut::from_column_major_slice_mut(&mut y, na, 1));
         }
         let mut z = DVector::from_iterator(k, self.b_index.iter().map(|&g| x[g]));
         for &(i, j, v) in &self.c {
@@ -89,12 +128,74 @@ impl Bordered {
     }
 }
 
-/// Reuses the symbolic analysis of the sparse LU of A while its pattern does not change.
+/// Reuses the symbolic analysis of the sparse LU of A while its pattern does not change, and
+/// the LU of the constant S₀ of rotated bodies while the coefficients stay the same.
 #[derive(Default)]
 pub(crate) struct SparseCache {
     pattern: Option<(Vec<usize>, Vec<usize>)>,
     symbolic: Option<SymbolicLu<usize>>,
     triplets: Triplets,
+    /// (coefficients, |A|, LU of S₀).
+    rotated: Option<RotatedLu>,
+}
+
+/// The LU of S₀ for (coefficients, |A|).
+type RotatedLu = ([f64; 3], usize, std::sync::Arc<SparseLu<usize, f64>>);
+
+/// S₀ in A indices and the rotation of each coordinate triple (first index in A).
+type RotatedForm = (Vec<Triplet<usize, usize, f64>>, Vec<(usize, Matrix3<f64>)>);
+
+/// The rotated form of A if every coordinate of A belongs to a body with a
+/// [`crate::formulation::Formulation::rotated_iteration_matrix`] and no load adds to A:
+/// (S₀ triplets in A indices, the rotation of each coordinate triple).
+#[allow(clippy::too_many_arguments)] // the state and the partition of one factorisation
+fn rotated_form(
+    system: &System,
+    t: f64,
+    q: &[f64],
+    v: &[f64],
+    coeffs: [f64; 3],
+    place: &[Result<usize, usize>],
+    na: usize,
+) -> Option<RotatedForm> {
+    let mut loads = Triplets::new();
+    system.load_triplets(t, q, v, coeffs[1], coeffs[2], &mut loads);
+    if (0..loads.len()).any(|e| place[loads.rows[e]].is_ok() && place[loads.cols[e]].is_ok()) {
+        return None;
+    }
+    let mut s0 = Triplets::new();
+    let mut blocks = Vec::new();
+    let mut covered = 0;
+    for (i, b) in system.bodies().iter().enumerate() {
+        let o = system.offset(i);
+        let nb = b.n_coordinates();
+        let in_a = (o..o + nb).filter(|&k| place[k].is_ok()).count();
+        if in_a == 0 {
+            continue;
+        }
+        if in_a != nb || nb % 3 != 0 {
+            return None;
+        }
+        let r = o..o + nb;
+        let a = b.rotated_iteration_matrix(&q[r.clone()], coeffs, o, &mut s0)?;
+        for k in (o..o + nb).step_by(3) {
+            blocks.push((place[k].ok()?, a));
+        }
+        covered += nb;
+    }
+    if covered != na {
+        return None;
+    }
+    let entries = (0..s0.len())
+        .map(|e| {
+            Some(Triplet::new(
+                place[s0.rows[e]].ok()?,
+                place[s0.cols[e]].ok()?,
+                s0.vals[e],
+            ))
+        })
+        .collect::<Option<Vec<_>>>()?;
+    Some((entries, blocks))
 }
 
 /// Appends the constraint blocks J̃ and J̃ᵀ (non-zeros only) of `c` to `t` for a system
@@ -181,7 +282,29 @@ impl SparseCache {
                 (Err(r), Err(s)) => d[(r, s)] += x,
             }
         }
-        let lu_a = if na > 0 {
+        let rotated = if na > 0 {
+            rotated_form(system, t, q, v, coeffs, &place, na)
+        } else {
+            None
+        };
+        let lu_a = if let Some((s0, blocks)) = rotated {
+            let cached = self
+                .rotated
+                .as_ref()
+                .filter(|(c, n, _)| *c == coeffs && *n == na)
+                .map(|(_, _, lu)| lu.clone());
+            let lu = match cached {
+                Some(lu) => lu,
+                None => {
+                    let mat =
+                        SparseColMat::<usize, f64>::try_new_from_triplets(na, na, &s0).ok()?;
+                    let lu = std::sync::Arc::new(mat.sp_lu().ok()?);
+                    self.rotated = Some((coeffs, na, lu.clone()));
+                    lu
+                }
+            };
+            Some(ASolve::Rotated { lu, blocks })
+        } else if na > 0 {
             let mat = SparseColMat::<usize, f64>::try_new_from_triplets(na, na, &a_entries).ok()?;
             let same = self.pattern.as_ref().is_some_and(|(cp, ri)| {
                 cp.as_slice() == mat.symbolic().col_ptr()
@@ -195,14 +318,16 @@ impl SparseCache {
                 ));
             }
             let symbolic = self.symbolic.clone()?;
-            Some(SparseLu::try_new_with_symbolic(symbolic, mat.as_ref()).ok()?)
+            Some(ASolve::Lu(Box::new(
+                SparseLu::try_new_with_symbolic(symbolic, mat.as_ref()).ok()?,
+            )))
         } else {
             None
         };
         // A⁻¹ B and Σ = D − C A⁻¹ B
         let mut a_inv_b = b;
         if let Some(lu) = &lu_a {
-            lu.solve_in_place_with_conj(faer::Conj::No, a_inv_b.as_mut());
+            lu.solve_in_place(a_inv_b.as_mut());
         }
         if !(0..k).all(|c| (0..na).all(|r| a_inv_b[(r, c)].is_finite())) {
             return None;

@@ -95,6 +95,21 @@ impl System {
         }
     }
 
+    /// Appends the loads' part `c_d C + c_k K` of the iteration matrix (global indices) to `out`.
+    pub(crate) fn load_triplets(
+        &self,
+        t: f64,
+        q: &[f64],
+        v: &[f64],
+        c_d: f64,
+        c_k: f64,
+        out: &mut Triplets,
+    ) {
+        if c_d != 0.0 || c_k != 0.0 {
+            self.load_tangents(t, q, v, &mut TangentSink::Sparse { out, c_d, c_k });
+        }
+    }
+
     /// The loads' part of the Newton tangent: the geometric term ∂(Jᵀ F)/∂q at fixed F, T and,
     /// for state-dependent loads, Jᵀ (∂F/∂pose J + ∂F/∂twist ∂(J q̇)/∂q) and Jᵀ ∂F/∂twist J,
     /// restricted to the non-zero columns of the marker Jacobians.

@@ -264,6 +264,29 @@ impl Formulation for CorotatedBody {
             .push_rotated(&a, offset, c_k + c_d * beta, out);
     }
 
+    fn rotated_iteration_matrix(
+        &self,
+        q: &[f64],
+        [c_m, c_d, c_k]: [f64; 3],
+        offset: usize,
+        out: &mut Triplets,
+    ) -> Option<nalgebra::Matrix3<f64>> {
+        // only the nodal (sparse) bodies: their coordinate triples are nodal positions, rotated
+        // by the frame as a whole; GCMS is dense and factorised with its border
+        if self.p.storage != Storage::Sparse {
+            return None;
+        }
+        let (alpha, beta) = self.p.damping.map_or((0.0, 0.0), |d| (d.alpha, d.beta));
+        self.p.mass.push3(offset, c_m + c_d * alpha, out);
+        self.p.stiffness.push_rotated(
+            &nalgebra::Matrix3::identity(),
+            offset,
+            c_k + c_d * beta,
+            out,
+        );
+        Some(self.frame_rotation(q))
+    }
+
     fn initial_state(&self) -> (DVector<f64>, DVector<f64>) {
         (self.q0.clone(), self.v0.clone())
     }
