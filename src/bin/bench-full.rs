@@ -433,13 +433,19 @@ fn time_pieces(
     let numeric_s = once(|| {
         lu = Lu::try_new_with_symbolic(symbolic.clone(), mat.as_ref()).ok();
     });
-    let lu = lu.ok_or("sparse LU of the iteration matrix failed")?;
+    // the whole bordered matrix in one LU, as the runtime did before its Schur-complement
+    // border: kept as a fill comparison; it may fail (singular pivots, memory) at 60k DOF,
+    // which does not affect the integrator's timings above
     let mut rhs = vec![1.0; dim];
-    let solve_s = per_call(5, || {
-        use faer::linalg::solvers::SolveCore;
-        let x = MatMut::from_column_major_slice_mut(&mut rhs, dim, 1);
-        lu.solve_in_place_with_conj(faer::Conj::No, x);
-    });
+    let solve_s = match &lu {
+        Some(lu) => per_call(5, || {
+            use faer::linalg::solvers::SolveCore;
+            let x = MatMut::from_column_major_slice_mut(&mut rhs, dim, 1);
+            lu.solve_in_place_with_conj(faer::Conj::No, x);
+        }),
+        None => f64::NAN,
+    };
+    let numeric_s = if lu.is_some() { numeric_s } else { f64::NAN };
     // fill proxy: nnz(L) of the symbolic Cholesky (AMD) of the same pattern
     let llt = faer::sparse::linalg::cholesky::factorize_symbolic_cholesky(
         mat.symbolic(),

@@ -135,8 +135,9 @@ pub(crate) struct SparseCache {
     pattern: Option<(Vec<usize>, Vec<usize>)>,
     symbolic: Option<SymbolicLu<usize>>,
     triplets: Triplets,
-    /// (coefficients, |A|, LU of S₀).
-    rotated: Option<RotatedLu>,
+    /// (coefficients, |A|, LU of S₀) of the last [`ROTATED_KEPT`] step sizes (a halved step
+    /// and the step it returns to each keep theirs).
+    rotated: Vec<RotatedLu>,
 }
 
 /// The LU of S₀ for (coefficients, |A|).
@@ -218,6 +219,8 @@ fn push_constraints(t: &mut Triplets, c: &ConstraintSet, n: usize) {
 const DENSE_FRACTION: usize = 8;
 /// Smallest entry count of a border column.
 const DENSE_MIN: usize = 500;
+/// Factorisations of S₀ kept for different step sizes.
+const ROTATED_KEPT: usize = 3;
 
 impl SparseCache {
     /// Factorises `[c_m M + c_d C + c_k K, J̃ᵀ; J̃, 0]` of `system` at (t, q, q̇) by the bordered
@@ -290,8 +293,8 @@ impl SparseCache {
         let lu_a = if let Some((s0, blocks)) = rotated {
             let cached = self
                 .rotated
-                .as_ref()
-                .filter(|(c, n, _)| *c == coeffs && *n == na)
+                .iter()
+                .find(|(c, n, _)| *c == coeffs && *n == na)
                 .map(|(_, _, lu)| lu.clone());
             let lu = match cached {
                 Some(lu) => lu,
@@ -299,7 +302,10 @@ impl SparseCache {
                     let mat =
                         SparseColMat::<usize, f64>::try_new_from_triplets(na, na, &s0).ok()?;
                     let lu = std::sync::Arc::new(mat.sp_lu().ok()?);
-                    self.rotated = Some((coeffs, na, lu.clone()));
+                    if self.rotated.len() >= ROTATED_KEPT {
+                        self.rotated.remove(0);
+                    }
+                    self.rotated.push((coeffs, na, lu.clone()));
                     lu
                 }
             };
