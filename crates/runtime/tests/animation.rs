@@ -11,9 +11,10 @@
 //! Without it the meshio part prints a notice and is skipped, unless
 //! `FLEXBODY_REQUIRE_PYTHON=1` (set by `make test`).
 
+mod support;
+
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
 use flexbody_io::body::BodyReader;
 use flexbody_reduce::interface::InterfaceKind;
@@ -22,50 +23,7 @@ use flexbody_reduce::pipeline::{reduce, BasisChoice, ReduceRequest, Silent};
 use flexbody_runtime::animation::Animation;
 use flexbody_runtime::plot::write_plots;
 use nalgebra::{Matrix3, Vector3};
-use serde_json::Value;
-
-fn workspace_root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
-
-fn python() -> Option<PathBuf> {
-    let py = match std::env::var_os("FLEXBODY_PYTHON") {
-        Some(p) if !p.is_empty() => PathBuf::from(p),
-        _ => workspace_root().join(".venv/bin/python"),
-    };
-    if py.exists() {
-        return Some(py);
-    }
-    let notice = format!("{} not found: meshio cross-check skipped", py.display());
-    if std::env::var("FLEXBODY_REQUIRE_PYTHON").as_deref() == Ok("1") {
-        panic!("{notice}, but FLEXBODY_REQUIRE_PYTHON=1");
-    }
-    eprintln!("NOTICE: {notice} (set FLEXBODY_REQUIRE_PYTHON=1 to make this a failure)");
-    None
-}
-
-/// Reads every `.vtu` and `.pvd` of a folder with meshio / ElementTree and prints JSON; it
-/// checks nothing.
-const PROBE: &str = r#"
-import sys, os, json
-import xml.etree.ElementTree as ET
-import meshio
-d = sys.argv[1]
-out = {"vtu": {}, "pvd": {}}
-for f in sorted(os.listdir(d)):
-    p = os.path.join(d, f)
-    if f.endswith(".vtu"):
-        m = meshio.read(p)
-        out["vtu"][f] = {
-            "points": m.points.tolist(),
-            "cells": [[c.type, c.data.tolist()] for c in m.cells],
-            "point_data": {k: v.tolist() for k, v in m.point_data.items()},
-        }
-    elif f.endswith(".pvd"):
-        root = ET.parse(p).getroot()
-        out["pvd"][f] = [[float(e.get("timestep")), e.get("file")] for e in root.iter("DataSet")]
-print(json.dumps(out))
-"#;
+use support::{floats, python, run_python, workspace_root, PROBE};
 
 /// Parses SVG files as XML and lists their polylines (stroke, point count) and texts.
 const SVG_PROBE: &str = r#"
@@ -79,33 +37,6 @@ for p in sys.argv[1:]:
     out[p] = {"polylines": lines, "texts": texts}
 print(json.dumps(out))
 "#;
-
-fn run_python(py: &Path, script: &str, args: &[&Path]) -> Value {
-    let out = Command::new(py)
-        .arg("-c")
-        .arg(script)
-        .args(args)
-        .env("HDF5_USE_FILE_LOCKING", "FALSE")
-        .output()
-        .expect("cannot start python");
-    assert!(
-        out.status.success(),
-        "python failed:\n{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    serde_json::from_slice(&out.stdout).expect("python printed JSON")
-}
-
-fn floats(v: &Value) -> Vec<f64> {
-    v.as_array()
-        .unwrap()
-        .iter()
-        .flat_map(|x| match x.as_array() {
-            Some(a) => a.iter().map(|y| y.as_f64().unwrap()).collect::<Vec<_>>(),
-            None => vec![x.as_f64().unwrap()],
-        })
-        .collect()
-}
 
 const STEPS_EVERY: usize = 5;
 const N_STEPS: usize = 40;
