@@ -28,8 +28,11 @@ pub enum RuntimeError {
     #[error("{0}")]
     System(String),
     /// Newton failed to converge even after all step halvings.
-    #[error("t = {time:.6e} s: Newton did not converge after {halvings} step halvings (step {step:.3e} s); last error {error:.3e} (tolerance 1). {hint}")]
+    #[error("t = {time:.6e} s: Newton did not converge after {halvings} step halvings (step {step:.3e} s); last error {error:.3e} (tolerance 1), largest at {worst}. {hint}")]
     Divergence {
+        /// Where the last Newton error was largest: a coordinate of a body or a constraint row
+        /// (body-internal or joint), named.
+        worst: String,
         /// Time of the start of the failing step \[s\].
         time: f64,
         /// Step size at the last attempt \[s\].

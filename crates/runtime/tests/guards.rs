@@ -257,9 +257,16 @@ fn failing_newton_step_is_halved_and_recovers() {
     let e = run_spring(h, 4, 0).expect_err("without halvings the full step fails");
     println!("{e}");
     match &e {
-        RuntimeError::Divergence { time, step, .. } => {
+        RuntimeError::Divergence {
+            time, step, worst, ..
+        } => {
             assert!(*time >= 0.0 && *time < 0.02);
             assert_eq!(*step, h);
+            // the largest Newton error is named: a coordinate of the (only) body
+            assert!(
+                worst.contains("of body '") && e.to_string().contains("largest at"),
+                "{worst}"
+            );
         }
         other => panic!("expected Divergence, got {other:?}"),
     }

@@ -37,6 +37,8 @@ pub struct GeneralizedAlpha {
 struct Failure {
     error: f64,
     not_finite: Option<(usize, f64, &'static str)>,
+    /// Index of the largest Newton error: a coordinate (< n) or n + constraint row.
+    worst: Option<usize>,
 }
 
 impl GeneralizedAlpha {
@@ -112,6 +114,9 @@ impl GeneralizedAlpha {
                         });
                     }
                     return Err(RuntimeError::Divergence {
+                        worst: fail
+                            .worst
+                            .map_or("an unknown place".to_string(), |k| system.describe_unknown(k)),
                         time: state.time,
                         step: h,
                         halvings: depth,
@@ -211,6 +216,7 @@ impl GeneralizedAlpha {
             self.lu = None;
         }
         let mut prev_err = f64::INFINITY;
+        let mut worst: Option<usize> = None;
         let sparse = system.is_sparse();
         // the dense path keeps M and f; the sparse one only the residual
         let mut m = DMatrix::zeros(if sparse { 0 } else { n }, if sparse { 0 } else { n });
@@ -265,6 +271,7 @@ impl GeneralizedAlpha {
             if let Some(k) = r.iter().position(|z| !z.is_finite()) {
                 return Err(Failure {
                     error: f64::INFINITY,
+                    worst: None,
                     not_finite: Some((
                         k.min(n.saturating_sub(1)),
                         r[k],
@@ -282,6 +289,7 @@ impl GeneralizedAlpha {
                     return Err(Failure {
                         error: f64::INFINITY,
                         not_finite: None,
+                        worst: None,
                     });
                 }
                 self.lu_step = h;
@@ -295,6 +303,7 @@ impl GeneralizedAlpha {
                 return Err(Failure {
                     error: f64::INFINITY,
                     not_finite: None,
+                    worst: None,
                 });
             }
             self.stats.newton_iterations += 1;
@@ -302,19 +311,28 @@ impl GeneralizedAlpha {
             x += &dx;
             lam += delta.rows(n, nc);
             let mut err = 0.0f64;
+            let mut worst_at = 0;
+            let mut note = |e: f64, at: usize| {
+                if e > err {
+                    err = e;
+                    worst_at = at;
+                }
+            };
             for i in 0..n {
-                err = err.max((bp * h * h * dx[i]).abs() / (tol * self.scales[i]));
+                note((bp * h * h * dx[i]).abs() / (tol * self.scales[i]), i);
             }
             for i in 0..nc {
-                err = err.max(c.residual[i].abs() / tol);
+                note(c.residual[i].abs() / tol, n + i);
             }
-            for jvi in &jv {
-                err = err.max((jvi * h).abs() / tol);
+            for (i, jvi) in jv.iter().enumerate() {
+                note((jvi * h).abs() / tol, n + i);
             }
+            worst = Some(worst_at);
             if !err.is_finite() {
                 return Err(Failure {
                     error: err,
                     not_finite: None,
+                    worst,
                 });
             }
             let rate = err / prev_err;
@@ -345,6 +363,7 @@ impl GeneralizedAlpha {
                 return Err(Failure {
                     error: err,
                     not_finite: None,
+                    worst,
                 });
             }
             if !fresh && rate > 0.5 {
@@ -356,6 +375,7 @@ impl GeneralizedAlpha {
         Err(Failure {
             error: prev_err,
             not_finite: None,
+            worst,
         })
     }
 }

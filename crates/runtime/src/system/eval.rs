@@ -418,6 +418,34 @@ impl System {
         (f, tq)
     }
 
+    /// Names Newton unknown `k`: coordinate k of the body that owns it (k < n), or constraint
+    /// row k − n (a body's internal constraint or a joint's row), for error messages.
+    pub fn describe_unknown(&self, k: usize) -> String {
+        if k < self.n {
+            let b = self.body_of_coordinate(k);
+            return format!(
+                "coordinate {} of body '{}' ({})",
+                k - self.offsets[b],
+                self.bodies[b].name(),
+                self.bodies[b].kind()
+            );
+        }
+        let mut row = k - self.n;
+        for b in &self.bodies {
+            if row < b.n_constraints() {
+                return format!("internal constraint {row} of body '{}'", b.name());
+            }
+            row -= b.n_constraints();
+        }
+        for j in &self.joints {
+            if row < j.constraint.rows() {
+                return format!("row {row} of joint '{}'", j.name);
+            }
+            row -= j.constraint.rows();
+        }
+        format!("unknown {k}")
+    }
+
     /// First constraint row of joint `j` in the constraint vector.
     pub fn joint_row(&self, j: usize) -> usize {
         self.bodies.iter().map(|b| b.n_constraints()).sum::<usize>()
