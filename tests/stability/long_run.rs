@@ -85,7 +85,10 @@ fn hinged_pendulum_keeps_its_energy_over_1e5_steps() {
                  for 1e5 steps (long-free-tumbling), the joint rows are not, and with no numerical \
                  damping the multipliers grow until Newton stalls. Remedy for the runtime: stabilized \
                  index-2 (GGL) joint rows as for the internal constraints, or ρ∞ < 1 (the hinged \
-                 pendulums of the other cases run at ρ∞ = 0.8)",
+                 pendulums of the other cases run at ρ∞ = 0.8). Measured since: the last Newton \
+                 error is 1.001 × the tolerance, largest at an Euler parameter of the arm (the \
+                 message names it), at every halving; accepting iterations that stagnate within \
+                 10 × the tolerance did not get past it either (tried, not kept)",
             );
             return;
         }
