@@ -86,9 +86,11 @@ fn redundant_four_bar_is_refused_and_the_non_redundant_one_runs() {
         Ok(_) => String::new(),
         Err(e) => e.clone(),
     };
-    let names_joints = ["A", "B", "C", "D"]
-        .iter()
-        .any(|j| msg.contains(&format!("\"{j}\"")) || msg.contains(&format!("joint {j}")));
+    let names_joints = ["A", "B", "C", "D"].iter().any(|j| {
+        msg.contains(&format!("\"{j}\""))
+            || msg.contains(&format!("joint {j}"))
+            || msg.contains(&format!("joint '{j}'"))
+    });
     // the non-redundant variant: revolute at the ground pivots, spherical at the coupler ends
     let sim = simulate(
         dir.path(),
@@ -130,17 +132,20 @@ fn redundant_four_bar_is_refused_and_the_non_redundant_one_runs() {
         ),
         "refused with a message, never a wrong answer; control closure < 1e-9 m, drift < 1e-4",
         &format!(
-            "Redundant joints are refused, not handled: the start-up solve finds the bordered \
-             matrix singular. The message {} the joints; the fix would be a rank-revealing \
-             factorisation of the constraint Jacobian in the runtime's start-up (naming the \
-             first joint whose rows are dependent). Model planar loops with spherical joints at \
-             the coupler (as the control does).",
-            if names_joints { "names" } else { "does not name" }
+            "Redundant joints are refused, not handled (no rank-deficient solve): the start-up \
+             finds the bordered matrix singular and {}. Model planar loops with spherical joints \
+             at the coupler (as the control does).",
+            if names_joints {
+                "names the first joint row that depends on the rows before it (Gram–Schmidt over \
+                 the constraint Jacobian's rows)"
+            } else {
+                "does not name the joints"
+            }
         ),
     );
     assert!(
-        msg.contains("redundant"),
-        "the refusal should say the constraints may be redundant: {msg}"
+        msg.contains("redundant") && names_joints,
+        "the refusal should say the constraints are redundant and name the joint: {msg}"
     );
     assert!(
         ok,

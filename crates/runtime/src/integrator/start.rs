@@ -80,20 +80,9 @@ pub fn initial_accelerations(
     q: DVector<f64>,
     v: DVector<f64>,
 ) -> Result<State, RuntimeError> {
-    let v = consistent_velocities(system, time, &q, &v).ok_or_else(|| {
-        RuntimeError::System(
-            "the initial mass matrix with the constraints is singular: a body is not held \
-             (check joints for redundant or missing constraints)"
-                .to_string(),
-        )
-    })?;
-    let (a, lambda) = constrained_accelerations(system, time, &q, &v).ok_or_else(|| {
-        RuntimeError::System(
-            "the initial mass matrix with the constraints is singular: a body is not held \
-             (check joints for redundant or missing constraints)"
-                .to_string(),
-        )
-    })?;
+    let singular = || singular_start(system, time, &q, &v);
+    let v = consistent_velocities(system, time, &q, &v).ok_or_else(singular)?;
+    let (a, lambda) = constrained_accelerations(system, time, &q, &v).ok_or_else(singular)?;
     Ok(State {
         time,
         q,
@@ -101,4 +90,41 @@ pub fn initial_accelerations(
         a,
         lambda,
     })
+}
+
+/// Relative size under which a constraint row counts as a combination of the rows before it.
+const DEPENDENT_ROW: f64 = 1e-9;
+
+/// The error for a singular start: names the first constraint row that depends on the rows before
+/// it (redundant joints), if there is one, else says that a body is not held.
+fn singular_start(system: &System, t: f64, q: &DVector<f64>, v: &DVector<f64>) -> RuntimeError {
+    let c = system.constraints(t, q.as_slice(), v.as_slice());
+    let n = system.n_coordinates();
+    // modified Gram–Schmidt over the rows of J̃, in order (body-internal rows first)
+    let mut basis: Vec<DVector<f64>> = Vec::new();
+    for i in 0..c.jacobian.nrows() {
+        let row = c.jacobian.row(i).transpose();
+        let norm = row.norm();
+        let mut r = row.clone_owned();
+        for b in &basis {
+            let d = b.dot(&r);
+            r.axpy(-d, b, 1.0);
+        }
+        let rest = r.norm();
+        if norm == 0.0 || rest <= DEPENDENT_ROW * norm {
+            return RuntimeError::System(format!(
+                "the constraints are redundant: {} is a combination of the rows before it (an \
+                 over-constrained loop, e.g. a planar four-bar of revolute joints: replace one \
+                 revolute joint of the loop by a spherical or universal joint, or remove the \
+                 duplicate joint)",
+                system.describe_unknown(n + i)
+            ));
+        }
+        basis.push(r / rest);
+    }
+    RuntimeError::System(
+        "the initial mass matrix with the constraints is singular: a body is not held \
+         (check joints for missing constraints) or its mass matrix is singular"
+            .to_string(),
+    )
 }
