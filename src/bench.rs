@@ -1,10 +1,12 @@
-//! Helpers shared by the benchmark binaries (`bench-reduce`, `bench-cb`): generated meshes,
+//! Helpers shared by the benchmark binaries (`bench-reduce`, `bench-cb`, `bench-pendulum`, `bench-full`): generated meshes,
 //! JSON exchange with the measuring subprocesses and the Python peers, table formatting.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use serde_json::Value;
+use std::time::{Duration, Instant};
+
+use serde_json::{json, Value};
 
 /// The tet10 block mesh of size `h` in `out` (`block_tet10_h{h}.msh`), generated with
 /// `scripts/gen-block.py` if it does not exist yet.
@@ -58,4 +60,26 @@ pub fn peak_rss_mb() -> f64 {
         })
         .map(|kb| kb / 1024.0)
         .unwrap_or(f64::NAN)
+}
+
+/// Runs a measuring process (child or peer) with a wall-clock limit of `timeout_s` seconds; its
+/// JSON written to `json_path`, or a status record (`status` = error | timeout).
+pub fn run_limited(mut cmd: Command, timeout_s: f64, json_path: &Path) -> Result<Value, String> {
+    let _ = std::fs::remove_file(json_path);
+    let t0 = Instant::now();
+    let mut child = cmd.spawn().map_err(|e| format!("peer: {e}"))?;
+    loop {
+        if let Some(st) = child.try_wait().map_err(|e| e.to_string())? {
+            if st.success() {
+                return read_json(json_path);
+            }
+            return Ok(json!({"status": "error", "error": format!("exited with {st}")}));
+        }
+        if t0.elapsed().as_secs_f64() > timeout_s {
+            let _ = child.kill();
+            let _ = child.wait();
+            return Ok(json!({"status": "timeout", "timeout_s": timeout_s}));
+        }
+        std::thread::sleep(Duration::from_millis(200));
+    }
 }

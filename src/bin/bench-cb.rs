@@ -9,11 +9,11 @@
 //! ```
 //! Each measurement runs in its own process so that its peak memory is its own.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::process::Command;
-use std::time::{Duration, Instant};
+use std::time::Instant;
 
-use flexbody::bench::{block_mesh, floats, peak_rss_mb, read_json, secs};
+use flexbody::bench::{block_mesh, floats, peak_rss_mb, read_json, run_limited, secs};
 use flexbody_reduce::assembly::assemble;
 use flexbody_reduce::interface::{interfaces_from_mesh, Interface, InterfaceKind, WeightRule};
 use flexbody_reduce::material::{Material, Materials};
@@ -161,7 +161,7 @@ fn run(o: &Opts) -> Result<(), String> {
                     .args(["--interfaces", &INTERFACES.join(",")])
                     .arg("--json")
                     .arg(&json_path);
-                Some(run_peer(cmd, o.peer_timeout, &json_path)?)
+                Some(run_limited(cmd, o.peer_timeout, &json_path)?)
             };
             rows.push(Row {
                 h,
@@ -177,27 +177,6 @@ fn run(o: &Opts) -> Result<(), String> {
     print!("{table}");
     eprintln!("table written to {}", md.display());
     Ok(())
-}
-
-/// Runs the peer process with a wall-clock limit; its JSON, or a status record on timeout/failure.
-fn run_peer(mut cmd: Command, timeout_s: f64, json_path: &Path) -> Result<Value, String> {
-    let _ = std::fs::remove_file(json_path);
-    let t0 = Instant::now();
-    let mut child = cmd.spawn().map_err(|e| format!("peer: {e}"))?;
-    loop {
-        if let Some(st) = child.try_wait().map_err(|e| e.to_string())? {
-            if st.success() {
-                return read_json(json_path);
-            }
-            return Ok(json!({"status": "error", "error": format!("peer exited with {st}")}));
-        }
-        if t0.elapsed().as_secs_f64() > timeout_s {
-            let _ = child.kill();
-            let _ = child.wait();
-            return Ok(json!({"status": "timeout", "timeout_s": timeout_s}));
-        }
-        std::thread::sleep(Duration::from_millis(200));
-    }
 }
 
 fn mib(v: Option<f64>) -> String {

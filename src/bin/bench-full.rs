@@ -18,12 +18,12 @@
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
-use std::time::{Duration, Instant};
+use std::time::Instant;
 
 use faer::sparse::linalg::solvers::{Lu, SymbolicLu};
 use faer::sparse::{SparseColMat, Triplet};
 use faer::MatMut;
-use flexbody::bench::{block_mesh, peak_rss_mb, read_json};
+use flexbody::bench::{block_mesh, peak_rss_mb, run_limited};
 use flexbody_reduce::interface::InterfaceKind;
 use flexbody_reduce::material::{Material, Materials};
 use flexbody_reduce::pipeline::{reduce, ReduceRequest, Silent, Use};
@@ -466,28 +466,6 @@ fn time_pieces(
         "numeric_lu_s": numeric_s,
         "solve_s": solve_s,
     }))
-}
-
-/// Runs a measuring process (child or peer) with a wall-clock limit; its JSON, or a status
-/// record (`status` = error | timeout).
-fn run_limited(mut cmd: Command, timeout_s: f64, json_path: &Path) -> Result<Value, String> {
-    let _ = std::fs::remove_file(json_path);
-    let t0 = Instant::now();
-    let mut child = cmd.spawn().map_err(|e| format!("peer: {e}"))?;
-    loop {
-        if let Some(st) = child.try_wait().map_err(|e| e.to_string())? {
-            if st.success() {
-                return read_json(json_path);
-            }
-            return Ok(json!({"status": "error", "error": format!("exited with {st}")}));
-        }
-        if t0.elapsed().as_secs_f64() > timeout_s {
-            let _ = child.kill();
-            let _ = child.wait();
-            return Ok(json!({"status": "timeout", "timeout_s": timeout_s}));
-        }
-        std::thread::sleep(Duration::from_millis(200));
-    }
 }
 
 /// "timeout (> N s)" or "error: …" of a status record.

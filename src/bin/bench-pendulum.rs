@@ -15,9 +15,9 @@
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
-use std::time::{Duration, Instant};
+use std::time::Instant;
 
-use flexbody::bench::{block_mesh, read_json};
+use flexbody::bench::{block_mesh, run_limited};
 use flexbody_reduce::interface::InterfaceKind;
 use flexbody_reduce::material::{Material, Materials};
 use flexbody_reduce::pipeline::{reduce, BasisChoice, ReduceRequest, Silent};
@@ -199,7 +199,7 @@ fn run(o: &Opts) -> Result<(), String> {
         let modes: Vec<String> = o.modes.iter().map(usize::to_string).collect();
         let mut cmd = peer_command(o, &json_path);
         cmd.args(["--modes", &modes.join(",")]);
-        Some(run_peer(cmd, o.peer_timeout, &json_path)?)
+        Some(run_limited(cmd, o.peer_timeout, &json_path)?)
     };
 
     // flexbody (and Exudyn's interface / corner markers) on other mesh sizes, k = size_modes
@@ -241,7 +241,7 @@ fn run(o: &Opts) -> Result<(), String> {
                 .arg(&mesh_path)
                 .args(["--modes", &o.size_modes.to_string()])
                 .args(["--variants", "revolute-z/interface,revolute-z/corners"]);
-            Some(run_peer(cmd, o.peer_timeout, &json_path)?)
+            Some(run_limited(cmd, o.peer_timeout, &json_path)?)
         };
         sizes.push(SizeRow {
             label: format!("generated, H = {h} m"),
@@ -455,27 +455,6 @@ fn peer_command(o: &Opts, json_path: &Path) -> Command {
         .arg("--out")
         .arg(json_path);
     cmd
-}
-
-/// Runs the peer process with a wall-clock limit; its JSON, or a status record on timeout/failure.
-fn run_peer(mut cmd: Command, timeout_s: f64, json_path: &Path) -> Result<Value, String> {
-    let _ = std::fs::remove_file(json_path);
-    let t0 = Instant::now();
-    let mut child = cmd.spawn().map_err(|e| format!("peer: {e}"))?;
-    loop {
-        if let Some(st) = child.try_wait().map_err(|e| e.to_string())? {
-            if st.success() {
-                return read_json(json_path);
-            }
-            return Ok(json!({"status": "error", "error": format!("peer exited with {st}")}));
-        }
-        if t0.elapsed().as_secs_f64() > timeout_s {
-            let _ = child.kill();
-            let _ = child.wait();
-            return Ok(json!({"status": "timeout", "timeout_s": timeout_s}));
-        }
-        std::thread::sleep(Duration::from_millis(200));
-    }
 }
 
 /// Exudyn's (µs per step, Newton iterations per step) of `variant` at `k` modes.

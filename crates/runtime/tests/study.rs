@@ -7,6 +7,8 @@
 //! as XML by Python's ElementTree: series names, axis titles, one marker per drawn variant),
 //! and the refusals (output times that do not match, a reference that cannot run).
 
+mod support;
+
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -16,10 +18,7 @@ use flexbody_reduce::material::{Material, Materials};
 use flexbody_reduce::pipeline::{reduce, BasisChoice, ReduceRequest, Silent};
 use flexbody_runtime::study::{run_study, StudyError};
 use serde_json::Value;
-
-fn root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
+use support::{python, workspace_root as root};
 
 /// HDF5 opens files without close-on-exec: a `simulate` child started while another test has a
 /// body file open inherits its lock. The tests of this file take turns.
@@ -125,22 +124,6 @@ print(json.dumps({
     "polylines": len(list(root.iter(ns + "polyline"))),
 }))
 "#;
-
-fn python() -> Option<PathBuf> {
-    let py = match std::env::var_os("FLEXBODY_PYTHON") {
-        Some(p) if !p.is_empty() => PathBuf::from(p),
-        _ => root().join(".venv/bin/python"),
-    };
-    if py.exists() {
-        return Some(py);
-    }
-    let notice = format!("{} not found: SVG parse skipped", py.display());
-    if std::env::var("FLEXBODY_REQUIRE_PYTHON").as_deref() == Ok("1") {
-        panic!("{notice}, but FLEXBODY_REQUIRE_PYTHON=1");
-    }
-    eprintln!("NOTICE: {notice} (set FLEXBODY_REQUIRE_PYTHON=1 to make this a failure)");
-    None
-}
 
 #[test]
 fn study_writes_table_and_plot_and_errors_fall_with_modes() {

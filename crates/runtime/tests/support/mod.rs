@@ -1,4 +1,4 @@
-//! Helpers shared by the animation tests: the Python interpreter with meshio, and a probe that
+//! Helpers shared by the animation and study tests: the Python interpreter with meshio, and a probe that
 //! reads VTU/PVD files with meshio and ElementTree (so no flexbody code reads what flexbody wrote).
 #![allow(dead_code)] // each test binary uses a part
 
@@ -22,7 +22,10 @@ pub fn python() -> Option<PathBuf> {
     if py.exists() {
         return Some(py);
     }
-    let notice = format!("{} not found: meshio cross-check skipped", py.display());
+    let notice = format!(
+        "{} not found: the Python cross-check is skipped",
+        py.display()
+    );
     if std::env::var("FLEXBODY_REQUIRE_PYTHON").as_deref() == Ok("1") {
         panic!("{notice}, but FLEXBODY_REQUIRE_PYTHON=1");
     }
