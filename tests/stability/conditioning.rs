@@ -29,29 +29,65 @@ fn euler_bernoulli_free(l: f64, a: f64, e: f64, rho: f64) -> f64 {
     BETA1_L_FREE.powi(2) / (2.0 * std::f64::consts::PI) * (e * i / (rho * area * l.powi(4))).sqrt()
 }
 
-/// Free-free modes of a 1 m steel beam of square cross-section a × a (200 × 1 × 1 cells of six
-/// tet10), then a free tumbling ffrf run with mode 1 excited: (f₁, f₂, max eigen residual, energy
-/// drift), or the reduction's error.
-fn slender(dir: &Path, a: f64) -> Result<(f64, f64, f64, f64), String> {
+/// A free-free reduced 1 m steel beam (square cross-section a × a, 200 × 1 × 1 cells of six
+/// tet10, 6 modes): the first two frequencies (Hz), per mode the eigen residual
+/// ‖K̄φ − λM̄φ‖/‖K̄φ‖ and its rounding floor, and the body file.
+struct SlenderBody {
+    f: [f64; 2],
+    residuals: Vec<f64>,
+    floors: Vec<f64>,
+    file: PathBuf,
+    mass: f64,
+}
+
+/// ε ‖|K̄||φ|‖₂ / ‖K̄φ‖₂ per column φ: the floating-point floor of the residual
+/// ‖K̄φ − λM̄φ‖/‖K̄φ‖ (as in crates/reduce/tests/eigen_slender.rs).
+fn residual_floor(k: &faer::sparse::SparseColMat<usize, f64>, v: &faer::Mat<f64>) -> Vec<f64> {
+    let k = k.as_ref();
+    (0..v.ncols())
+        .map(|c| {
+            let (mut abs2, mut k2) = (0.0, 0.0);
+            for i in 0..k.ncols() {
+                let (mut a, mut kv) = (0.0, 0.0);
+                for (&r, &x) in k.row_idx_of_col_raw(i).iter().zip(k.val_of_col(i)) {
+                    a += x.abs() * v[(r, c)].abs();
+                    kv += x * v[(r, c)];
+                }
+                abs2 += a * a;
+                k2 += kv * kv;
+            }
+            f64::EPSILON * (abs2 / k2).sqrt()
+        })
+        .collect()
+}
+
+/// Reduces the 1 m beam of cross-section a × a (m), or returns the reduction's error.
+fn slender_body(dir: &Path, a: f64) -> Result<SlenderBody, String> {
     let mesh = BoxMesh {
         size: [1.0, a, a],
         cells: [200, 1, 1],
         kind: Cells::Tet10,
     }
     .write(&dir.join(format!("slender_{a}.msh")));
-    let out = dir.join(format!("slender_{a}.h5"));
-    let o = try_reduce_to(&mesh, &out, 6, steel())?;
+    let file = dir.join(format!("slender_{a}.h5"));
+    let o = try_reduce_to(&mesh, &file, 6, steel())?;
     let f = frequencies(&o);
-    let residual = o
-        .basis
-        .as_ref()
-        .unwrap()
-        .residuals
-        .iter()
-        .cloned()
-        .fold(0.0, f64::max);
-    let period = 1.0 / f[0];
-    let q0 = 1e-3 * o.mass.sqrt();
+    let basis = o.basis.as_ref().expect("a mode basis");
+    let fe = flexbody_reduce::assembly::assemble(&o.mesh, &steel()).map_err(|e| e.to_string())?;
+    Ok(SlenderBody {
+        f: [f[0], f[1]],
+        residuals: basis.residuals.clone(),
+        floors: residual_floor(&fe.stiffness, &basis.vectors),
+        file,
+        mass: o.mass,
+    })
+}
+
+/// Relative energy drift max |E − E₀|/E₀ of a free tumbling ffrf run of `body` (2 rad/s about z,
+/// mode 1 excited), 4 periods of mode 1 at `steps_per_period`, generalized-α with ρ∞ = 1.
+fn tumbling_drift(dir: &Path, body: &SlenderBody, steps_per_period: u32) -> f64 {
+    let period = 1.0 / body.f[0];
+    let q0 = 1e-3 * body.mass.sqrt();
     let text = format!(
         "[simulation]\nend_time = {:e}\nstep = {:e}\nintegrator = \"generalized-alpha\"\n\
          rho_inf = 1.0\nnewton = {{ tolerance = 1e-12 }}\n\n\
@@ -59,64 +95,132 @@ fn slender(dir: &Path, a: f64) -> Result<(f64, f64, f64, f64), String> {
          angular_velocity = [0.0, 0.0, 2.0]\ninitial_modal_coordinates = [{q0:e}, 0, 0, 0, 0, 0]\n\n\
          [[output]]\nname = \"e\"\nat = \"system\"\nquantity = \"energy\"\n",
         4.0 * period,
-        period / 64.0,
-        out.display().to_string()
+        period / f64::from(steps_per_period),
+        body.file.display().to_string()
     );
     let sim = simulate(dir, &text);
     let e = sim.get("e");
-    let drift = e.iter().map(|x| (x[4] - e[0][4]).abs()).fold(0.0, f64::max) / e[0][4];
-    Ok((f[0], f[1], residual, drift))
+    e.iter().map(|x| (x[4] - e[0][4]).abs()).fold(0.0, f64::max) / e[0][4]
 }
 
+/// Steps per period of mode 1 in the tumbling run. The drift is O(h²) truncation (halving the
+/// step divides it by 4.00 at 32 → 64 → 128 → 256, both beams); at 64 the 1:1000 beam drifts
+/// 3.0e-6, at 128 7.6e-7 (runs take milliseconds).
+const STEPS_PER_PERIOD: u32 = 128;
+
+/// A residual may be this many times its rounding floor (the solve's error, not the floor's).
+const FLOOR_FACTOR: f64 = 10.0;
+
 /// Beams of aspect ratio 1:100 and 1:1000 (1 m long, 10 mm and 1 mm square): the eigen solver
-/// converges (residual), the first two (degenerate) bending frequencies match Euler–Bernoulli
-/// within 3 %, and a free tumbling run with the first mode excited keeps its energy (ρ∞ = 1).
+/// converges (every residual within [`FLOOR_FACTOR`] of its floating-point floor), the first
+/// two (degenerate) bending frequencies match Euler–Bernoulli within 3 %, and a free tumbling
+/// run with the first mode excited keeps its energy (ρ∞ = 1); the drift at half the step is
+/// reported to show its order. The verdict follows the limits; the note names those missed.
 #[test]
 fn slender_beam_one_to_thousand() {
     let dir = tempfile::tempdir().unwrap();
     let mut figures = Vec::new();
-    let mut ok = true;
+    let mut missed = Vec::new();
     let mut ok_100 = true;
+    let mut frequencies_1000 = false;
     for a in [1e-2, 1e-3] {
         let f_eb = euler_bernoulli_free(1.0, a, 2.1e11, 7850.0);
         let aspect = (1.0 / a).round();
-        match slender(dir.path(), a) {
-            Ok((f1, f2, residual, drift)) => {
+        let before = missed.len();
+        match slender_body(dir.path(), a) {
+            Ok(body) => {
+                let [f1, f2] = body.f;
                 let err = [(f1 - f_eb) / f_eb, (f2 - f_eb) / f_eb];
-                ok &= residual < 1e-6 && err[0].abs() < 0.03 && err[1].abs() < 0.03 && drift < 1e-6;
+                let freq_ok = err[0].abs() < 0.03 && err[1].abs() < 0.03;
+                if !freq_ok {
+                    missed.push(format!("1:{aspect}: |Δf| ≥ 3 %"));
+                }
+                // the mode with the largest residual / floor ratio
+                let (worst, ratio) = body
+                    .residuals
+                    .iter()
+                    .zip(&body.floors)
+                    .map(|(r, fl)| r / fl)
+                    .enumerate()
+                    .fold((0, f64::NAN), |acc, (j, q)| {
+                        if acc.1.is_nan() || q.is_nan() || q > acc.1 {
+                            (j, q)
+                        } else {
+                            acc
+                        }
+                    });
+                let (residual, floor) = (body.residuals[worst], body.floors[worst]);
+                if ratio.is_nan() || ratio > FLOOR_FACTOR {
+                    missed.push(format!(
+                        "1:{aspect}: eigen residual {residual:.1e} > {FLOOR_FACTOR} × its floor \
+                         {floor:.1e} (mode {})",
+                        worst + 1
+                    ));
+                }
+                let drift = tumbling_drift(dir.path(), &body, STEPS_PER_PERIOD);
+                let drift_half = tumbling_drift(dir.path(), &body, 2 * STEPS_PER_PERIOD);
+                if drift.is_nan() || drift >= 1e-6 {
+                    missed.push(format!("1:{aspect}: energy drift {drift:.1e} ≥ 1e-6"));
+                }
+                if a == 1e-3 {
+                    frequencies_1000 = freq_ok;
+                }
                 figures.push(format!(
                     "1:{aspect}: f₁, f₂ = {f1:.4} / {f2:.4} Hz vs EB {f_eb:.4} Hz ({:+.2} % / {:+.2} %), \
-                     eigen residual {residual:.1e}, energy drift {drift:.1e}",
+                     largest eigen residual / floor: mode {} {residual:.1e} / {floor:.1e} = {ratio:.1}, \
+                     energy drift {drift:.1e} ({STEPS_PER_PERIOD} steps/period; {drift_half:.1e} at {}, \
+                     ratio {:.2})",
                     100.0 * err[0],
-                    100.0 * err[1]
+                    100.0 * err[1],
+                    worst + 1,
+                    2 * STEPS_PER_PERIOD,
+                    drift / drift_half
                 ));
             }
             Err(e) => {
-                ok = false;
+                missed.push(format!("1:{aspect}: reduce failed"));
                 figures.push(format!("1:{aspect}: reduce failed: {e}"));
             }
         }
         if a == 1e-2 {
-            ok_100 = ok;
+            ok_100 = missed.len() == before;
         }
     }
+    let ok = missed.is_empty();
     let record = if ok { row } else { limitation_row };
+    let mut note = String::new();
+    if !ok {
+        note = format!("Missed: {}.", missed.join("; "));
+    }
+    note.push_str(
+        " At 1:1000 λ₁/λ_max ≈ 6e-13: reduce finds exactly six rigid modes (an eigenvalue is \
+         zero when at the round-off of its own Rayleigh quotient, eigen/rigid.rs). The residual \
+         ‖K̄φ − λM̄φ‖/‖K̄φ‖ has the floating-point floor ε‖|K̄||φ|‖/‖K̄φ‖ ≈ ε·λ_max/λ (computed \
+         here per mode from K̄ and φ), so its limit is relative to that floor; a fixed 1e-6 is \
+         below the floor at 1:1000. The energy drift is O(h²) truncation (drift ratio ≈ 4 when \
+         the step is halved), hence 128 steps/period (at 64: 3.0e-6 at 1:1000).",
+    );
     record(
         "conditioning-slender-1000",
         GROUP,
         "fast",
-        "1 m steel beams 10 mm and 1 mm square (tet10, 200 cells): reduce (6 free-free modes) vs \
-         Euler–Bernoulli, then a free tumbling ffrf run with mode 1 excited, 4 periods, 64 \
-         steps/period, ρ∞ = 1",
+        &format!(
+            "1 m steel beams 10 mm and 1 mm square (tet10, 200 cells): reduce (6 free-free modes) \
+             vs Euler–Bernoulli, then a free tumbling ffrf run with mode 1 excited, 4 periods, \
+             {STEPS_PER_PERIOD} steps/period, ρ∞ = 1"
+        ),
         figures.join("; "),
-        "|Δf| < 3 %, residual < 1e-6, drift < 1e-6",
+        &format!(
+            "|Δf| < 3 %, every residual ≤ {FLOOR_FACTOR} × its floor ε‖|K̄||φ|‖/‖K̄φ‖, drift < 1e-6"
+        ),
         ok,
-        "At 1:1000 λ₁/λ_max ≈ 1e-13: the rigid-mode round-off floor of reduce (eigen/rigid.rs, \
-         1e-10 · max K̄ᵢᵢ/M̄ᵢᵢ) lies above the first bending eigenvalues, which are then counted \
-         as rigid (the mesh is connected) and reduce stops with a clear error. To fix: classify \
-         rigid modes by their projection on the analytic rigid motions instead of the floor.",
+        note.trim_start(),
     );
     assert!(ok_100, "slender beam 1:100 must pass: {figures:?}");
+    assert!(
+        frequencies_1000,
+        "slender beam 1:1000: reduce must find six rigid modes and the EB frequencies: {figures:?}"
+    );
 }
 
 /// The first bending frequency of the 1 m × 0.1 m × 0.1 m block (`block_tet4.msh`,

@@ -9,10 +9,20 @@
 //!
 //! * [`free_free_modes`]: `σ = −α` with `α = 1e-8 · max_i K̄_ii / M̄_ii` (a bound of the mesh's highest
 //!   eigenvalue, so `K̄ + αM̄` is SPD with a condition number ≈ 1e8 independent of the mesh); the
-//!   six rigid modes are detected (see [`rigid`]) and removed.
+//!   six rigid modes are detected (see [`rigid`]: a mode is rigid when its eigenvalue is at the
+//!   round-off level `ε·|φ|ᵀ|K̄||φ|` of its own Rayleigh quotient) and removed. For very slender
+//!   bodies (λ₁/λ_max ≈ 6e-13 for a 1:1000 beam) the lowest shift-inverted eigenvalues
+//!   1/(λ+α) differ only by ≈ λ₁/α, so convergence needs more restarts (70 instead of 4 at 1:1000,
+//!   still ≈ 1 s at 11k DOF), and the residuals sit at their floating-point floor
+//!   `ε‖|K̄||φ|‖/‖K̄φ‖` (≈ 2e-4 at 1:1000, 5e-8 at 1:100).
 //! * [`free_free_modes_with_nodes`]: the same with the six rigid motions built from the node
-//!   coordinates and deflated (locked before the iteration starts; module `deflate`).
+//!   coordinates and deflated (locked before the iteration starts; module `deflate`). Same rigid
+//!   rule. Measured on the 1:1000 beam, the analytic rigid space is not the rounded K̄'s numerical
+//!   null space to the precision of λ₁ and the residuals are 20–500 times their floor (plain
+//!   solve: ≈ 5 times).
 //! * [`clamped_modes`]: all three DOFs of the given nodes fixed; `σ = 0` by default (`K_ff` is SPD).
+//!   A mode at the round-off level of its own Rayleigh quotient (same rule, [`rigid`]) is a
+//!   mechanism and an error; a clamped 1:1000 beam (λ₁ ≈ 28 rad²/s², λ_max ≈ 1e15) is not one.
 //!
 //! Degenerate pairs are never split at the cut: if `λ_m` and `λ_{m+1}` agree to a relative
 //! [`EigenOptions::cluster_tol`], the whole cluster is included and the number of extra modes is
@@ -87,7 +97,8 @@ pub struct EigenOptions<'a> {
     pub block_size: usize,
     /// Relative gap below which two eigenvalues count as one cluster at the cut. Default 1e-8.
     pub cluster_tol: f64,
-    /// Relative threshold for rigid modes: `|λ| < rigid_tol · λ_ref` (see [`rigid`]). Default 1e-6.
+    /// Relative threshold for zero modes, used besides the round-off rule of [`rigid`]:
+    /// `|λ| < rigid_tol · λ_ref`. Default 1e-6.
     pub rigid_tol: f64,
     /// Fill-reducing ordering of the Cholesky factorisation.
     pub ordering: Ordering,
@@ -476,7 +487,6 @@ fn solve_deflated(
     );
 
     let window = KrylovSchur::window_for(nev, opts.block_size);
-    let noise_scale = pencil.diagonal_ratio_max();
     // tiny problems: the Krylov window would not fit, solve densely
     let dense_all = if nev + window + 2 * opts.block_size >= dofs {
         let tf = Instant::now();
@@ -553,7 +563,11 @@ fn solve_deflated(
             }
         };
         // rigid classification
-        let n_zero = rigid::count_rigid(&ritz.eigenvalues, opts.rigid_tol, noise_scale);
+        // zero modes: free-free rigid motions or clamped mechanisms, by the same round-off rule
+        let tf = Instant::now();
+        let q = pencil.abs_quotients(ritz.vectors.as_ref());
+        stats.finalise_seconds += tf.elapsed().as_secs_f64();
+        let n_zero = rigid::count_zero_modes(&ritz.eigenvalues, &q, opts.rigid_tol);
         let n_skip = match problem {
             Problem::FreeFree => {
                 if n_zero > 6 {

@@ -137,6 +137,12 @@ impl<'a> Pencil<'a> {
         }
     }
 
+    /// `|x_j|ᵀ |K̄| |x_j|` per column of X (3n×b), entry-wise absolute values (rad²/s² for M̄-unit
+    /// columns): the rounding bound of each column's Rayleigh quotient ([`super::rigid::abs_quotients`]).
+    pub(crate) fn abs_quotients(&self, x: MatRef<'_, f64>) -> Vec<f64> {
+        super::rigid::abs_quotients(self.k, x)
+    }
+
     /// Lower triangle of K̄ − σM̄ as one sparse matrix (patterns merged, duplicates summed).
     pub(crate) fn shifted_lower(&self, sigma: f64) -> SparseColMat<usize, f64> {
         let k = self.k.as_ref();

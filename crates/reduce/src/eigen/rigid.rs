@@ -1,49 +1,194 @@
-//! Rigid-mode detection for free-free solves.
+//! Zero-eigenvalue (rigid-mode, mechanism) detection.
 //!
-//! Rule: let `λ_ref` be the lowest computed eigenvalue above the round-off floor
-//! `NOISE · s`, `s = max_i K̄_ii / M̄_ii` (≈ the mesh's highest eigenvalue). An eigenvalue is rigid
-//! when `|λ| < rigid_tol · λ_ref` (default 1e-6, i.e. a frequency below 1e-3 of the first elastic
-//! one) or when `|λ| < NOISE · s`.
+//! Rule ([`count_zero_modes`]): an eigenpair `(λ, φ)`, `φᵀM̄φ = 1`, is zero when
+//! `|λ| ≤ ROUND_OFF_FACTOR · ε · b`, `b` the rounding bound of the computed Rayleigh quotient of
+//! that same pair, i.e. when its strain energy is below the floating-point uncertainty of its own
+//! computation. An eigenvalue is also zero when `|λ| < rigid_tol · λ_ref`, `λ_ref` = the lowest
+//! computed positive eigenvalue not at round-off (default `rigid_tol` 1e-6, i.e. a frequency below
+//! 1e-3 of the first elastic one).
 //!
-//! Justification: a rigid mode's computed eigenvalue is round-off, `|λ| ≈ ε·s·O(10) ≈ 1e-15·s`
-//! (Rayleigh quotient of an exact null vector with a rounded K̄). Physical elastic modes have
-//! `λ_1 / λ_max` far above 1e-10 (that would be ω_max/ω_1 > 1e5 on one mesh), so the two classes are
-//! separated by many orders of magnitude and both thresholds sit in the gap. `λ_ref` is the first
-//! elastic eigenvalue λ_7 for a connected free body; when every computed eigenvalue is round-off
-//! (e.g. two disconnected parts and few modes wanted) the floor alone classifies them all as rigid.
+//! * **Sparse solves** (free-free and clamped, [`crate::eigen`]): `b = |φ|ᵀ|K̄||φ|`
+//!   ([`abs_quotients`], entry-wise absolute values; for a clamped solve `K̄` is the restricted
+//!   `K_ff`). For a rigid motion or a mechanism `r` the exact quotient is 0 and the computed one
+//!   is pure round-off, which `ε·|r|ᵀ|K̄||r|` bounds (up to the length of a row's dot product).
+//! * **Reduced bases** (Craig–Bampton, `λ` from the dense problem `(ΨᵀK̄Ψ)V = (ΨᵀM̄Ψ)VΛ`):
+//!   `b = |v_j|ᵀ (|Ψ|ᵀ|K̄||Ψ|) |v_j| + max_k |λ_k|` ([`abs_gram`]): the rounding of the entries of
+//!   `ΨᵀK̄Ψ` carried to column `j` by its coefficients `v_j`, plus the backward error of the dense
+//!   symmetric eigensolver (`ε ‖ΨᵀK̄Ψ‖` in the M̄-orthonormal coordinates).
+//!
+//! Measured on tet10 beams (in units of `ε·b`): rigid quotients are 0.02–0.04, `λ₁` of a free
+//! 1:1000 beam (λ₁/λ_max ≈ 6e-13) is 2500–4000 and of the same beam clamped at one end
+//! (λ₁/λ_max ≈ 2e-14) 67. The factor 2 sits near the geometric middle of 0.03 and 67, leaving
+//! 1.5–1.8 decades on either side for the clamped 1:1000 beam (a factor 10 would leave 0.8 above).
+//! The rule follows each vector's own round-off, not the mesh's highest
+//! eigenvalue (the former a-priori floor `1e-10 · max K̄ᵢᵢ/M̄ᵢᵢ` assumed `λ₁/λ_max > 1e-10`, which
+//! swallowed the bending modes of slender bodies, free or clamped), so it separates the classes
+//! down to `λ₁/λ_max ≈ 1e-15`, where the first bending mode itself is at round-off. A
+//! disconnected body's extra zero modes (relative rigid motions of its parts) and a clamped
+//! body's mechanisms are exact null vectors too and are caught the same way; a supported body
+//! has no vector at round-off.
+//!
+//! When every computed eigenvalue is zero (e.g. two disconnected parts and few modes wanted) all
+//! are counted, so the count is a lower bound.
 
-/// Relative round-off floor (times `max K̄_ii/M̄_ii`) below which an eigenvalue is zero.
-pub const NOISE: f64 = 1e-10;
+use faer::sparse::SparseColMat;
+use faer::{Mat, MatRef};
+use rayon::prelude::*;
 
-/// Number of rigid (zero) eigenvalues among the ascending `eigenvalues`; `scale` = max K̄_ii/M̄_ii.
-pub fn count_rigid(eigenvalues: &[f64], rigid_tol: f64, scale: f64) -> usize {
-    let floor = NOISE * scale;
-    let reference = eigenvalues.iter().copied().find(|&l| l > floor);
+/// Multiple of `ε · b` (b the rounding bound of the pair's Rayleigh quotient, rad²/s²) below
+/// which an eigenvalue is zero in [`count_zero_modes`].
+pub const ROUND_OFF_FACTOR: f64 = 2.0;
+
+/// Rows of `|K̄||X|` per parallel task in [`abs_gram`].
+const ROWS_PER_TASK: usize = 4096;
+
+/// Number of zero eigenvalues among the ascending `eigenvalues` (rad²/s²) of M̄-unit vectors,
+/// judged against their own round-off: `bounds[i]` is the rounding bound `b` of pair `i`'s
+/// Rayleigh quotient (rad²/s², see the module documentation), `rigid_tol` the relative threshold.
+pub fn count_zero_modes(eigenvalues: &[f64], bounds: &[f64], rigid_tol: f64) -> usize {
+    let at_round_off: Vec<bool> = eigenvalues
+        .iter()
+        .zip(bounds)
+        .map(|(l, b)| l.abs() <= ROUND_OFF_FACTOR * f64::EPSILON * b)
+        .collect();
+    let reference = eigenvalues
+        .iter()
+        .zip(&at_round_off)
+        .find(|(&l, &zero)| !zero && l > 0.0)
+        .map(|(&l, _)| l);
     eigenvalues
         .iter()
-        .filter(|&&l| l.abs() < floor || reference.is_some_and(|r| l.abs() < rigid_tol * r))
+        .zip(&at_round_off)
+        .filter(|(&l, &zero)| zero || reference.is_some_and(|r| l.abs() < rigid_tol * r))
         .count()
+}
+
+/// `|X|ᵀ |K̄| |X|` (b×b) for a block X (N×b) and a symmetric sparse `k` (N×N, both triangles
+/// stored), with entry-wise absolute values (N/m times the squared units of X; rad²/s² for
+/// M̄-unit columns). `ε` times entry (i, j) bounds the rounding error of `x_iᵀ K̄ x_j`.
+///
+/// Rows are shared among rayon's threads in fixed chunks and the partial products added in
+/// order, so the result does not depend on the thread count.
+pub fn abs_gram(k: &SparseColMat<usize, f64>, x: MatRef<'_, f64>) -> Mat<f64> {
+    let k = k.as_ref();
+    let (nd, b) = (x.nrows(), x.ncols());
+    let ax = Mat::from_fn(nd, b, |i, j| x[(i, j)].abs());
+    let partial: Vec<Mat<f64>> = (0..nd.div_ceil(ROWS_PER_TASK))
+        .into_par_iter()
+        .map(|task| {
+            let start = task * ROWS_PER_TASK;
+            let rows = ROWS_PER_TASK.min(nd - start);
+            // |K̄| |X| on this chunk of rows (column i of a symmetric K̄ = row i)
+            let mut y = Mat::<f64>::zeros(rows, b);
+            for c in 0..b {
+                let col = ax.col(c);
+                for (li, i) in (start..start + rows).enumerate() {
+                    let (idx, vals) = (k.row_idx_of_col_raw(i), k.val_of_col(i));
+                    y[(li, c)] = idx.iter().zip(vals).map(|(&r, v)| v.abs() * col[r]).sum();
+                }
+            }
+            ax.as_ref().subrows(start, rows).transpose() * &y
+        })
+        .collect();
+    let mut g = Mat::<f64>::zeros(b, b);
+    for p in partial {
+        g += &p;
+    }
+    g
+}
+
+/// `|x_j|ᵀ |K̄| |x_j|` per column of X: the diagonal of [`abs_gram`] (same units).
+pub fn abs_quotients(k: &SparseColMat<usize, f64>, x: MatRef<'_, f64>) -> Vec<f64> {
+    let g = abs_gram(k, x);
+    (0..g.nrows()).map(|j| g[(j, j)]).collect()
+}
+
+/// Rounding bounds `b_j = |v_j|ᵀ E |v_j| + max_k |λ_k|` (rad²/s²) of the eigenvalues `λ_j` of a
+/// reduced problem with coefficients `v` (m0×r, columns `v_j`), `E = |Ψ|ᵀ|K̄||Ψ|` the
+/// [`abs_gram`] of the m0 basis columns (see the module documentation).
+pub fn reduced_bounds(
+    abs_gram: &Mat<f64>,
+    coefficients: MatRef<'_, f64>,
+    eigenvalues: &[f64],
+) -> Vec<f64> {
+    let dense = eigenvalues.iter().fold(0.0f64, |a, l| a.max(l.abs()));
+    let av = Mat::from_fn(coefficients.nrows(), coefficients.ncols(), |i, j| {
+        coefficients[(i, j)].abs()
+    });
+    let ev = abs_gram * &av;
+    (0..av.ncols())
+        .map(|j| {
+            let q: f64 = (0..av.nrows()).map(|i| av[(i, j)] * ev[(i, j)]).sum();
+            q + dense
+        })
+        .collect()
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use faer::sparse::Triplet;
 
+    /// Figures of the 1:1000 tet10 beam: rigid quotients ≈ 1e-2, bound ε·|φ|ᵀ|K̄||φ| ≈ 0.3–0.4,
+    /// λ₁ ≈ 1.1e3: six zero modes, the bending pairs kept.
     #[test]
-    fn six_zeros_then_elastic() {
-        let mut l = vec![1e-3, -2e-3, 5e-4, 1e-3, 0.0, 2e-3];
-        l.extend([1e6, 2e6]);
-        assert_eq!(count_rigid(&l, 1e-6, 1e12), 6);
+    fn slender_beam_figures_give_six() {
+        let l = [-8e-3, -3e-3, 2e-3, 5e-3, 5e-3, 9e-3, 1116.0, 1116.0, 8480.0];
+        let q = [
+            1.3e15, 1.3e15, 1.3e15, 2e15, 1.3e15, 5.7e14, 1.5e15, 1.5e15, 1.5e15,
+        ];
+        assert_eq!(count_zero_modes(&l, &q, 1e-6), 6);
     }
 
     #[test]
-    fn all_round_off_counts_all() {
-        let l = vec![1e-4; 9];
-        assert_eq!(count_rigid(&l, 1e-6, 1e12), 9);
+    fn round_off_rule_counts_all_when_all_are_zero() {
+        let l = [1e-4; 9];
+        assert_eq!(count_zero_modes(&l, &[1e12; 9], 1e-6), 9);
     }
 
     #[test]
-    fn soft_but_elastic_is_not_rigid() {
-        assert_eq!(count_rigid(&[0.0, 10.0, 1e6], 1e-6, 1e8), 1);
+    fn round_off_rule_keeps_soft_elastic_modes() {
+        // 10 rad²/s² is 4.5e3 times ε·|φ|ᵀ|K̄||φ| for |φ|ᵀ|K̄||φ| = 1e13
+        assert_eq!(count_zero_modes(&[0.0, 10.0, 1e6], &[1e13; 3], 1e-6), 1);
+        // a slightly negative value far below the first elastic one is zero even above the bound
+        assert_eq!(count_zero_modes(&[-1e-7, 10.0, 1e6], &[1.0; 3], 1e-6), 1);
+    }
+
+    #[test]
+    fn no_zero_mode_in_a_supported_spectrum() {
+        assert_eq!(
+            count_zero_modes(&[28.0, 1.1e3, 8.5e3], &[1.5e15; 3], 1e-6),
+            0
+        );
+    }
+
+    /// A 2×2 spring `[[2, −1], [−1, 2]]` and X = [[1, −1], [2, 0]] (column-wise):
+    /// |X|ᵀ|K||X| computed by hand.
+    #[test]
+    fn abs_gram_by_hand() {
+        let k = SparseColMat::<usize, f64>::try_new_from_triplets(
+            2,
+            2,
+            &[
+                Triplet::new(0, 0, 2.0),
+                Triplet::new(1, 0, -1.0),
+                Triplet::new(0, 1, -1.0),
+                Triplet::new(1, 1, 2.0),
+            ],
+        )
+        .unwrap();
+        let x = faer::mat![[1.0, -1.0], [2.0, 0.0]];
+        let g = abs_gram(&k, x.as_ref());
+        // |K||X| = [[2+2, 2], [1+4, 1]] = [[4, 2], [5, 1]]; |X|ᵀ· = [[4+10, 2+2], [4, 2]]
+        let expected = [[14.0, 4.0], [4.0, 2.0]];
+        for i in 0..2 {
+            for j in 0..2 {
+                assert_eq!(g[(i, j)], expected[i][j], "({i}, {j})");
+            }
+        }
+        assert_eq!(abs_quotients(&k, x.as_ref()), vec![14.0, 2.0]);
+        // one coefficient column (1, −1): |v|ᵀE|v| = 14 + 4 + 4 + 2 = 24, plus max |λ| = 3
+        let v = faer::mat![[1.0], [-1.0]];
+        assert_eq!(reduced_bounds(&g, v.as_ref(), &[3.0]), vec![27.0]);
     }
 }

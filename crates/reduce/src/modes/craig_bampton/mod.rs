@@ -22,8 +22,9 @@
 //! eigen-decomposed and directions with eigenvalue `≤ dependence_tol · max` are dropped
 //! (numerically dependent columns); on the rest `(ΨᵀK̄Ψ) V = (ΨᵀM̄Ψ) V Λ` is solved and
 //! `Ψ ← ΨV`, so `ΨᵀM̄Ψ = I`, `ΨᵀK̄Ψ = Λ` and every column has a frequency. When all static modes
-//! are kept, exactly six eigenvalues must be rigid (≈ 0, rule of [`crate::eigen::rigid`]); they
-//! are removed from the basis and returned separately.
+//! are kept, exactly six eigenvalues must be rigid (at the round-off of their own reduced Rayleigh
+//! quotient, rule of [`crate::eigen::rigid`]); they are removed from the basis and returned
+//! separately. Otherwise none may be (a rigid column means a mechanism or a disconnected part).
 //!
 //! Mode table: after orthonormalisation every column mixes static and normal modes, so its kind
 //! is `"craig-bampton"` and its origin is the *dominant* original column: the one with the largest
@@ -231,9 +232,13 @@ pub fn craig_bampton(
     });
     let o = orthonormalise(fe, psi.as_ref(), opts.dependence_tol).map_err(zero_column)?;
 
-    // rigid columns
-    let scale = diagonal_ratio_max(fe);
-    let found = rigid::count_rigid(&o.eigenvalues, opts.rigid_tol, scale);
+    // rigid columns: eigenvalues at the round-off of their own reduced Rayleigh quotient
+    let bounds = rigid::reduced_bounds(
+        &rigid::abs_gram(&fe.stiffness, psi.as_ref()),
+        o.coefficients.as_ref(),
+        &o.eigenvalues,
+    );
+    let found = rigid::count_zero_modes(&o.eigenvalues, &bounds, opts.rigid_tol);
     let expected = if opts.keep_all_static { 6 } else { 0 };
     if found != expected {
         return Err(CbError::RigidCount { found, expected });
@@ -263,28 +268,6 @@ pub fn craig_bampton(
         normal_eigenvalues,
         n_static,
     })
-}
-
-/// max_i K̄_ii / M̄_ii (≈ the mesh's highest eigenvalue; scale of the rigid-mode floor).
-fn diagonal_ratio_max(fe: &FeMatrices) -> f64 {
-    let k = fe.stiffness.as_ref();
-    let m = fe.mass_scalar.as_ref();
-    let diag = |a: faer::sparse::SparseColMatRef<'_, usize, f64>, j: usize| {
-        a.row_idx_of_col(j)
-            .zip(a.val_of_col(j))
-            .find(|(r, _)| *r == j)
-            .map_or(0.0, |(_, v)| *v)
-    };
-    (0..k.ncols())
-        .map(|d| {
-            let md = diag(m, d / 3);
-            if md > 0.0 {
-                diag(k, d) / md
-            } else {
-                0.0
-            }
-        })
-        .fold(0.0, f64::max)
 }
 
 /// The static (constraint) modes (3n × 6·k, interleaved DOFs) with the origin of every column:
