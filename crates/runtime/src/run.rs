@@ -19,14 +19,8 @@ pub fn evaluate_output(system: &System, src: &OutputSource, s: &State) -> Vec<f6
             initial,
         } => {
             use flexbody_io::scene::Quantity as Q;
-            let k = system.marker_kinematics(marker, q, v);
-            match quantity {
-                Q::Position => k.position.as_slice().to_vec(),
-                Q::Velocity => k.velocity.as_slice().to_vec(),
-                Q::Displacement => (k.position - initial).as_slice().to_vec(),
-                Q::AngularVelocity => k.angular_velocity.as_slice().to_vec(),
-                Q::Rotation => (0..9).map(|i| k.rotation[(i / 3, i % 3)]).collect(),
-                Q::DisplacementLocal => match marker {
+            if *quantity == Q::DisplacementLocal {
+                return match marker {
                     crate::system::MarkerRef::Body { body, marker } => {
                         let o = system.offset(*body);
                         let n = system.bodies()[*body].n_coordinates();
@@ -36,7 +30,15 @@ pub fn evaluate_output(system: &System, src: &OutputSource, s: &State) -> Vec<f6
                             .to_vec()
                     }
                     crate::system::MarkerRef::Ground(_) => vec![0.0; 3],
-                },
+                };
+            }
+            let k = system.marker_kinematics(marker, q, v);
+            match quantity {
+                Q::Position => k.position.as_slice().to_vec(),
+                Q::Velocity => k.velocity.as_slice().to_vec(),
+                Q::Displacement => (k.position - initial).as_slice().to_vec(),
+                Q::AngularVelocity => k.angular_velocity.as_slice().to_vec(),
+                Q::Rotation => (0..9).map(|i| k.rotation[(i / 3, i % 3)]).collect(),
                 _ => Vec::new(),
             }
         }

@@ -128,11 +128,23 @@ fn gbt_derivative(x: &Vector3<f64>) -> Matrix4<f64> {
 }
 
 fn mat_vec3(m: &DMatrix<f64>, x: &[f64]) -> Vector3<f64> {
-    let mut out = Vector3::zeros();
-    for (j, xj) in x.iter().enumerate() {
-        out += m.column(j) * *xj;
+    debug_assert_eq!(m.shape(), (3, x.len()));
+    let mut out = [0.0; 3];
+    for (col, xj) in m.as_slice().chunks_exact(3).zip(x) {
+        out[0] += col[0] * xj;
+        out[1] += col[1] * xj;
+        out[2] += col[2] * xj;
     }
-    out
+    Vector3::from(out)
+}
+
+/// Columns 7.. of the 3-row `out` set to R T (R 3×3, T 3×m column-major), without temporaries.
+fn write_rotated_columns(r: &Matrix3<f64>, t: &DMatrix<f64>, out: &mut DMatrix<f64>) {
+    for (j, col) in t.as_slice().chunks_exact(3).enumerate() {
+        for i in 0..3 {
+            out[(i, 7 + j)] = r[(i, 0)] * col[0] + r[(i, 1)] * col[1] + r[(i, 2)] * col[2];
+        }
+    }
 }
 
 impl FfrfBody {
@@ -281,6 +293,77 @@ impl FfrfBody {
         }
     }
 
+    /// Marker kinematics, and its Jacobians when `jac` is given.
+    fn marker_with(
+        &self,
+        id: usize,
+        q: &[f64],
+        v: &[f64],
+        kin: &mut MarkerKinematics,
+        jac: Option<&mut MarkerJacobian>,
+    ) {
+        let g = &self.markers[id];
+        let c = split(q);
+        let a = ep_rotation(&c.theta);
+        let gb = ep_g_local(&c.theta);
+        let theta_dot = Vector4::new(v[3], v[4], v[5], v[6]);
+        let w = gb * theta_dot;
+        let zd = &v[7..];
+        let (p, phi) = self.local(g, c.zeta);
+        kin.position = c.r0 + a * p;
+        let mut u_dot = w.cross(&p);
+        let mut gamma_p = w.cross(&w.cross(&p));
+        if let Some(t) = &g.translation {
+            let ud = mat_vec3(t, zd);
+            u_dot += ud;
+            gamma_p += w.cross(&ud) * 2.0;
+        }
+        kin.velocity = Vector3::new(v[0], v[1], v[2]) + a * u_dot;
+        kin.acceleration_convective = a * gamma_p;
+        // rotation part: the relative rotation's left tangent (if the marker rotates with modes)
+        let tl = match &g.rotation {
+            Some(t) => {
+                let tl = exp_left_tangent(&phi);
+                let phi_dot = mat_vec3(t, zd);
+                let rel = tl * phi_dot;
+                kin.rotation = a * exp_rotation(&phi) * g.orientation;
+                kin.angular_velocity = a * (w + rel);
+                kin.angular_acceleration_convective =
+                    a * (w.cross(&rel) + exp_left_tangent_derivative(&phi, &phi_dot) * phi_dot);
+                Some(tl)
+            }
+            None => {
+                kin.rotation = a * g.orientation;
+                kin.angular_velocity = a * w;
+                kin.angular_acceleration_convective = Vector3::zeros();
+                None
+            }
+        };
+        let Some(jac) = jac else {
+            return;
+        };
+        jac.position.as_mut_slice().fill(0.0);
+        jac.rotation.as_mut_slice().fill(0.0);
+        for i in 0..3 {
+            jac.position[(i, i)] = 1.0;
+        }
+        let jp_theta = -(a * skew(&p) * gb);
+        let jr_theta = a * gb;
+        for i in 0..3 {
+            for k in 0..4 {
+                jac.position[(i, 3 + k)] = jp_theta[(i, k)];
+                jac.rotation[(i, 3 + k)] = jr_theta[(i, k)];
+            }
+        }
+        // modal columns A T and A T_L T, written in place (3 × m each)
+        if let Some(t) = &g.translation {
+            write_rotated_columns(&a, t, &mut jac.position);
+        }
+        if let (Some(t), Some(tl)) = (&g.rotation, tl) {
+            write_rotated_columns(&(a * tl), t, &mut jac.rotation);
+        }
+    }
+
     /// Local position p = s + Ψ_p ζ and small modal rotation φ = T ζ of marker `g`.
     fn local(&self, g: &MarkerGeom, zeta: &[f64]) -> (Vector3<f64>, Vector3<f64>) {
         let p = match &g.translation {
@@ -366,21 +449,15 @@ impl Formulation for FfrfBody {
                 damping[(7 + r, 7 + s)] += self.damping[(r, s)];
             }
         }
-        // f_v is a quadratic form in (θ̇, ζ̇): ∂f_v/∂q̇ e_j = (f_v(q̇ + e_j) − f_v(q̇ − e_j)) / 2
-        // holds exactly (no truncation error).
-        let mut plus = vec![0.0; n];
-        let mut minus = vec![0.0; n];
-        let mut vp = v.to_vec();
-        for j in 3..n {
-            vp[j] = v[j] + 1.0;
-            self.quadratic_velocity_only(&c.theta, &d, &vp, &mut plus);
-            vp[j] = v[j] - 1.0;
-            self.quadratic_velocity_only(&c.theta, &d, &vp, &mut minus);
-            vp[j] = v[j];
-            for i in 0..n {
-                damping[(i, j)] -= 0.5 * (plus[i] - minus[i]);
-            }
-        }
+        let theta_dot = Vector4::new(v[3], v[4], v[5], v[6]);
+        self.inertia.sub_quadratic_velocity_rate_jacobian(
+            &c.theta,
+            &theta_dot,
+            &d,
+            &v[7..n],
+            damping,
+            0,
+        );
     }
 
     fn stiffness_is_partial(&self) -> bool {
@@ -459,61 +536,11 @@ impl Formulation for FfrfBody {
         kin: &mut MarkerKinematics,
         jac: &mut MarkerJacobian,
     ) {
-        let g = &self.markers[id];
-        let c = split(q);
-        let a = ep_rotation(&c.theta);
-        let gb = ep_g_local(&c.theta);
-        let theta_dot = Vector4::new(v[3], v[4], v[5], v[6]);
-        let w = gb * theta_dot;
-        let zd = &v[7..];
-        let (p, phi) = self.local(g, c.zeta);
-        kin.position = c.r0 + a * p;
-        let mut u_dot = w.cross(&p);
-        let mut gamma_p = w.cross(&w.cross(&p));
-        if let Some(t) = &g.translation {
-            let ud = mat_vec3(t, zd);
-            u_dot += ud;
-            gamma_p += w.cross(&ud) * 2.0;
-        }
-        kin.velocity = Vector3::new(v[0], v[1], v[2]) + a * u_dot;
-        kin.acceleration_convective = a * gamma_p;
-        jac.position.as_mut_slice().fill(0.0);
-        jac.rotation.as_mut_slice().fill(0.0);
-        for i in 0..3 {
-            jac.position[(i, i)] = 1.0;
-        }
-        let jp_theta = -(a * skew(&p) * gb);
-        let jr_theta = a * gb;
-        for i in 0..3 {
-            for k in 0..4 {
-                jac.position[(i, 3 + k)] = jp_theta[(i, k)];
-                jac.rotation[(i, 3 + k)] = jr_theta[(i, k)];
-            }
-        }
-        if let Some(t) = &g.translation {
-            let at = a * t;
-            jac.position.view_mut((0, 7), (3, t.ncols())).copy_from(&at);
-        }
-        match &g.rotation {
-            Some(t) => {
-                let tl = exp_left_tangent(&phi);
-                let phi_dot = mat_vec3(t, zd);
-                let rel = tl * phi_dot;
-                kin.rotation = a * exp_rotation(&phi) * g.orientation;
-                kin.angular_velocity = a * (w + rel);
-                kin.angular_acceleration_convective =
-                    a * (w.cross(&rel) + exp_left_tangent_derivative(&phi, &phi_dot) * phi_dot);
-                let atl = a * tl * t;
-                jac.rotation
-                    .view_mut((0, 7), (3, t.ncols()))
-                    .copy_from(&atl);
-            }
-            None => {
-                kin.rotation = a * g.orientation;
-                kin.angular_velocity = a * w;
-                kin.angular_acceleration_convective = Vector3::zeros();
-            }
-        }
+        self.marker_with(id, q, v, kin, Some(jac));
+    }
+
+    fn marker_kinematics_only(&self, id: usize, q: &[f64], v: &[f64], kin: &mut MarkerKinematics) {
+        self.marker_with(id, q, v, kin, None);
     }
 
     fn marker_load_tangent(

@@ -28,6 +28,8 @@ pub struct ReducedInertia {
     /// The same Grams stacked for one matrix–vector product (9m × m): row 9j + ab, column k
     /// holds S_ab\[k, j\], so `combo · α` gives Gram(Ψα, ψ_j) for every j at once.
     combo: Vec<f64>,
+    /// `x_psi` interleaved (9m): entry 9j + ab = x_psi\[ab\]\[j\].
+    x_flat: Vec<f64>,
     /// M_ΨΨ = Σ_a S_aa (m×m).
     mass_ff: DMatrix<f64>,
     /// Antisymmetric parts for `tilde_plain` of Gram(Ψα, ψ_j), column-major (3m × m): row
@@ -76,7 +78,22 @@ fn gemv_columns(a: &[f64], alpha: &[f64], out: &mut [f64]) {
 
 #[inline(always)]
 fn gemv_columns_portable(a: &[f64], alpha: &[f64], out: &mut [f64]) {
-    for (col, x) in a.chunks_exact(out.len()).zip(alpha) {
+    let rows = out.len();
+    // four columns per pass over `out` (a quarter of its loads and stores)
+    let quads = alpha.len() / 4;
+    for (cols, x) in a
+        .chunks_exact(4 * rows)
+        .zip(alpha.chunks_exact(4))
+        .take(quads)
+    {
+        let (c0, rest) = cols.split_at(rows);
+        let (c1, rest) = rest.split_at(rows);
+        let (c2, c3) = rest.split_at(rows);
+        for ((((o, a0), a1), a2), a3) in out.iter_mut().zip(c0).zip(c1).zip(c2).zip(c3) {
+            *o += a0 * x[0] + a1 * x[1] + a2 * x[2] + a3 * x[3];
+        }
+    }
+    for (col, x) in a.chunks_exact(rows).zip(alpha).skip(4 * quads) {
         for (o, c) in out.iter_mut().zip(col) {
             *o += c * x;
         }
@@ -87,6 +104,18 @@ fn gemv_columns_portable(a: &[f64], alpha: &[f64], out: &mut [f64]) {
 #[target_feature(enable = "avx2,fma")]
 unsafe fn gemv_columns_avx2(a: &[f64], alpha: &[f64], out: &mut [f64]) {
     gemv_columns_portable(a, alpha, out);
+}
+
+/// The 9 vectors x_psi\[ab\] (m each) interleaved: entry 9j + ab.
+fn interleave(x_psi: &[DVector<f64>]) -> Vec<f64> {
+    let m = x_psi.first().map_or(0, |x| x.len());
+    let mut flat = vec![0.0; 9 * m];
+    for (ab, x) in x_psi.iter().enumerate() {
+        for (j, v) in x.iter().enumerate() {
+            flat[9 * j + ab] = *v;
+        }
+    }
+    flat
 }
 
 fn stack_antisymmetric(psi_psi: &[DMatrix<f64>]) -> Vec<f64> {
@@ -139,7 +168,7 @@ impl ReducedInertia {
         let first_moment = Vector3::from_column_slice(&data.first_moment);
         let second_moment = Matrix3::from_row_slice(&data.second_moment);
         let phit_psi = DMatrix::from_fn(3, k, |a, j| data.phit_psi[a * m + j]);
-        let x_psi = (0..9)
+        let x_psi: Vec<DVector<f64>> = (0..9)
             .map(|ab| DVector::from_fn(k, |j, _| data.x_psi[ab * m + j]))
             .collect();
         let psi_psi: Vec<DMatrix<f64>> = (0..9)
@@ -147,6 +176,7 @@ impl ReducedInertia {
             .collect();
         let (combo, mass_ff) = stack_grams(&psi_psi);
         let anti = stack_antisymmetric(&psi_psi);
+        let x_flat = interleave(&x_psi);
         ReducedInertia {
             mass: data.mass,
             first_moment,
@@ -155,6 +185,7 @@ impl ReducedInertia {
             x_psi,
             psi_psi,
             combo,
+            x_flat,
             mass_ff,
             anti,
         }
@@ -173,6 +204,7 @@ impl ReducedInertia {
             x_psi: vec![DVector::zeros(0); 9],
             psi_psi: vec![DMatrix::zeros(0, 0); 9],
             combo: Vec::new(),
+            x_flat: Vec::new(),
             mass_ff: DMatrix::zeros(0, 0),
             anti: Vec::new(),
         }
@@ -228,25 +260,29 @@ impl ReducedInertia {
             "ReducedInertia: one modal coordinate per mode"
         );
         let first_moment = self.first_moment + self.phit_psi_times(zeta);
-        let mut p_psi = self.combination_psi(zeta);
-        for (j, pj) in p_psi.iter_mut().enumerate() {
+        // P_j = Gram(x̄, ψ_j) + Gram(Ψζ, ψ_j), row-major 3×3 at 9j
+        let mut acc = self.x_flat.clone();
+        gemv_columns(&self.combo, zeta, &mut acc);
+        // Gram(p, p) = Gram(x̄, x̄) + Gram(u, x̄) + Gram(p, u), u = Ψζ
+        let (mut u_x, mut p_u) = ([0.0; 9], [0.0; 9]);
+        for ((x, p), z) in self
+            .x_flat
+            .chunks_exact(9)
+            .zip(acc.chunks_exact(9))
+            .zip(zeta)
+        {
             for ab in 0..9 {
-                pj[(ab / 3, ab % 3)] += self.x_psi[ab][j];
+                u_x[ab] += x[ab] * z;
+                p_u[ab] += p[ab] * z;
             }
         }
-        // Gram(p, p) = Gram(x̄, x̄) + Gram(u, x̄) + Gram(p, u), u = Ψζ
         let mut gpp = self.second_moment;
         for a in 0..3 {
             for b in 0..3 {
-                let u_x: f64 = self.x_psi[3 * b + a]
-                    .iter()
-                    .zip(zeta)
-                    .map(|(x, z)| x * z)
-                    .sum();
-                let p_u: f64 = p_psi.iter().zip(zeta).map(|(pj, zj)| pj[(a, b)] * zj).sum();
-                gpp[(a, b)] += u_x + p_u;
+                gpp[(a, b)] += u_x[3 * b + a] + p_u[3 * a + b];
             }
         }
+        let p_psi: Vec<Matrix3<f64>> = acc.chunks_exact(9).map(Matrix3::from_row_slice).collect();
         let p_tilde_psi = p_psi.iter().map(tilde_plain).collect();
         Deformed {
             first_moment,
@@ -265,40 +301,51 @@ impl ReducedInertia {
         at: usize,
     ) {
         let m = self.n_modes();
+        let ld = out.nrows();
+        assert!(
+            at + 7 + m <= ld && at + 7 + m <= out.ncols(),
+            "mass_matrix: block outside"
+        );
         let a = ep_rotation(theta);
         let g = ep_g_local(theta);
-        for i in 0..3 {
-            for j in 0..3 {
-                out[(at + i, at + j)] = if i == j { self.mass } else { 0.0 };
-            }
-        }
         let m_tr = -(a * skew(&d.first_moment) * g);
         let m_rr = g.transpose() * d.inertia * g;
+        let o = out.as_mut_slice();
+        // column-major: entry (i, j) of the block at o[(at + j) * ld + at + i]
+        let mut set = |i: usize, j: usize, v: f64| o[(at + j) * ld + at + i] = v;
+        for i in 0..3 {
+            for j in 0..3 {
+                set(i, j, if i == j { self.mass } else { 0.0 });
+            }
+        }
         for i in 0..3 {
             for k in 0..4 {
-                out[(at + i, at + 3 + k)] = m_tr[(i, k)];
-                out[(at + 3 + k, at + i)] = m_tr[(i, k)];
+                set(i, 3 + k, m_tr[(i, k)]);
+                set(3 + k, i, m_tr[(i, k)]);
             }
         }
         for k in 0..4 {
             for l in 0..4 {
-                out[(at + 3 + k, at + 3 + l)] = m_rr[(k, l)];
+                set(3 + k, 3 + l, m_rr[(k, l)]);
             }
         }
-        for j in 0..m {
-            let tf = a * self.phit_psi.column(j);
-            let rf = -(g.transpose() * d.p_tilde_psi[j]);
+        let gt = g.transpose();
+        for (j, c) in self.phit_psi.as_slice().chunks_exact(3).enumerate() {
+            let tf = a * Vector3::new(c[0], c[1], c[2]);
+            let rf = -(gt * d.p_tilde_psi[j]);
             for i in 0..3 {
-                out[(at + i, at + 7 + j)] = tf[i];
-                out[(at + 7 + j, at + i)] = tf[i];
+                set(i, 7 + j, tf[i]);
+                set(7 + j, i, tf[i]);
             }
             for k in 0..4 {
-                out[(at + 3 + k, at + 7 + j)] = rf[k];
-                out[(at + 7 + j, at + 3 + k)] = rf[k];
+                set(3 + k, 7 + j, rf[k]);
+                set(7 + j, 3 + k, rf[k]);
             }
         }
-        out.view_mut((at + 7, at + 7), (m, m))
-            .copy_from(&self.mass_ff);
+        for (j, col) in self.mass_ff.as_slice().chunks_exact(m.max(1)).enumerate() {
+            let start = (at + 7 + j) * ld + at + 7;
+            o[start..start + m].copy_from_slice(col);
+        }
     }
 
     /// Quadratic velocity vector f_v = −Lᵀ M̄ L̇ q̇ (7+m) at (θ, θ̇, ζ, ζ̇); Euler parameters have
@@ -334,6 +381,87 @@ impl ReducedInertia {
                 let centrifugal = pj.trace() * w2 - w.dot(&(pj * w));
                 let coriolis = w.dot(&v_psi[j]);
                 out[7 + j] = centrifugal + 2.0 * coriolis;
+            }
+        }
+    }
+
+    /// Subtracts ∂f_v/∂q̇ (the gyroscopic damping, (7+m)×(7+m), columns of ṙ₀ zero) from the
+    /// block of `out` at (`at`, `at`): the analytic derivative of
+    /// [`ReducedInertia::quadratic_velocity`] with w = G θ̇,
+    ///
+    /// ```text
+    /// f_t = A [w×(c×w) + 2 (Φζ̇)×w],  f_r = Gᵀ [−w×(J w) − 2 tt(H) w],  H = Σ P_j ζ̇_j,
+    /// f_j = tr(P_j)|w|² − w·P_j w + 2 w·v_j(ζ̇),
+    /// ```
+    ///
+    /// O(m²) (was 2(4+m) evaluations of f_v; tests/system_tangent.rs checks it against finite
+    /// differences).
+    #[allow(clippy::too_many_arguments)] // the state of one body, passed as is
+    pub fn sub_quadratic_velocity_rate_jacobian(
+        &self,
+        theta: &Vector4<f64>,
+        theta_dot: &Vector4<f64>,
+        d: &Deformed,
+        zeta_dot: &[f64],
+        out: &mut DMatrix<f64>,
+        at: usize,
+    ) {
+        let m = self.n_modes();
+        let a = ep_rotation(theta);
+        let g = ep_g_local(theta);
+        let gt = g.transpose();
+        let w = g * theta_dot;
+        let rate = self.phit_psi_times(zeta_dot);
+        let c = d.first_moment;
+        let mut h = Matrix3::zeros();
+        for (pj, zj) in d.p_psi.iter().zip(zeta_dot) {
+            h += pj * *zj;
+        }
+        let sw = skew(&w);
+        // translation rows
+        let bw = -skew(&c.cross(&w)) + sw * skew(&c) + skew(&rate) * 2.0;
+        let ft_theta = a * bw * g;
+        // rotation rows
+        let jw = d.inertia * w;
+        let tw = skew(&jw) - sw * d.inertia - tilde_tilde(&h) * 2.0;
+        let fr_theta = gt * tw * g;
+        for k in 0..4 {
+            for i in 0..3 {
+                out[(at + i, at + 3 + k)] -= ft_theta[(i, k)];
+            }
+            for l in 0..4 {
+                out[(at + 3 + l, at + 3 + k)] -= fr_theta[(l, k)];
+            }
+        }
+        if m == 0 {
+            return;
+        }
+        let v_psi = self.tilde_plain_combination(zeta_dot);
+        let a_sw = a * sw;
+        for (j, pj) in d.p_psi.iter().enumerate() {
+            // ∂f/∂ζ̇_j: translation −2 A (w~) Φ_j, rotation −2 Gᵀ tt(P_j) w
+            let phi = self.phit_psi.column(j);
+            let ft = a_sw * Vector3::new(phi[0], phi[1], phi[2]) * -2.0;
+            let fr = gt * (tilde_tilde(pj) * w) * -2.0;
+            for i in 0..3 {
+                out[(at + i, at + 7 + j)] -= ft[i];
+            }
+            for l in 0..4 {
+                out[(at + 3 + l, at + 7 + j)] -= fr[l];
+            }
+            // modal row j against θ̇: (2 tr(P_j) w − (P_j + P_jᵀ) w + 2 v_j)ᵀ G
+            let dw = w * (2.0 * pj.trace()) - (pj + pj.transpose()) * w + v_psi[j] * 2.0;
+            let row = gt * dw;
+            for k in 0..4 {
+                out[(at + 7 + j, at + 3 + k)] -= row[k];
+            }
+        }
+        // modal rows against ζ̇_k: 2 w · (coefficient of ζ̇_k in v_j)
+        for k in 0..m {
+            let col = &self.anti[k * 3 * m..(k + 1) * 3 * m];
+            for j in 0..m {
+                let e = &col[3 * j..3 * j + 3];
+                out[(at + 7 + j, at + 7 + k)] -= 2.0 * (w[0] * e[0] + w[1] * e[1] + w[2] * e[2]);
             }
         }
     }

@@ -183,6 +183,12 @@ pub trait Formulation: Send + Sync {
         kin: &mut MarkerKinematics,
         jac: &mut MarkerJacobian,
     );
+    /// Kinematics of marker `id` at (q, q̇) without its Jacobians (for outputs). The default
+    /// evaluates [`Formulation::marker`] into a scratch Jacobian.
+    fn marker_kinematics_only(&self, id: usize, q: &[f64], v: &[f64], kin: &mut MarkerKinematics) {
+        let mut jac = MarkerJacobian::zeros(self.n_coordinates());
+        self.marker(id, q, v, kin, &mut jac);
+    }
     /// Adds to `out` (n×n) the derivative ∂(J_pᵀ F + J_θᵀ T)/∂q of the generalized load of a
     /// fixed global force F \[N\] and torque T \[N·m\] at marker `id` (tangent to |θ| = 1).
     fn marker_load_tangent(

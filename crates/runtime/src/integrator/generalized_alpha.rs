@@ -13,11 +13,22 @@
 
 use nalgebra::{DMatrix, DVector};
 
+use super::dense_lu::DenseLu;
 use super::linear::{bordered_dense, Factor, SparseCache};
 
 use super::{InternalConstraints, JacobianMode, Settings, State, Stats};
 use crate::error::RuntimeError;
-use crate::system::System;
+use crate::system::{ConstraintSet, ConstraintWork, System};
+
+/// Contraction of a kept (stale) dense iteration matrix above which it is refreshed. Measured on
+/// the bundled pendulum (instructions of the whole run, 16 modes): 0.5 → 4.04 Newton iterations
+/// per step and 19 factorisations; 0.1 → 3.40 and 41, 14 % fewer instructions (a refresh of the
+/// 29 × 29 matrix costs about three iterations; 0.02 → 2.95 and 118, no gain).
+const REFRESH_RATE_DENSE: f64 = 0.1;
+
+/// The same for the sparse (bordered) solve, whose refresh is a sparse LU of the FE-sized block:
+/// kept as long as it still contracts by half per iteration.
+const REFRESH_RATE_SPARSE: f64 = 0.5;
 
 /// Generalized-α integrator with its auxiliary acceleration and cached iteration matrix.
 pub struct GeneralizedAlpha {
@@ -32,6 +43,7 @@ pub struct GeneralizedAlpha {
     lu_step: f64,
     scales: DVector<f64>,
     stats: Stats,
+    work: Option<Work>,
 }
 
 struct Failure {
@@ -62,6 +74,7 @@ impl GeneralizedAlpha {
             lu_step: 0.0,
             scales: system.coordinate_scales(),
             stats: Stats::default(),
+            work: None,
         }
     }
 
@@ -88,10 +101,22 @@ impl GeneralizedAlpha {
         h: f64,
         depth: u32,
     ) -> Result<(), RuntimeError> {
-        match self.attempt(system, state, h) {
-            Ok((next, aux)) => {
-                *state = next;
-                self.aux = aux;
+        let mut w = match self.work.take() {
+            Some(w) if w.fits(system) => w,
+            _ => Work::new(system),
+        };
+        let result = self.attempt(system, state, h, &mut w);
+        if result.is_ok() {
+            state.time += h;
+            state.q.copy_from(&w.q);
+            state.v.copy_from(&w.v);
+            state.a.copy_from(&w.x);
+            state.lambda.copy_from(&w.lam);
+            self.aux.copy_from(&w.aux);
+        }
+        self.work = Some(w);
+        match result {
+            Ok(()) => {
                 self.stats.steps += 1;
                 Ok(())
             }
@@ -189,27 +214,36 @@ impl GeneralizedAlpha {
                 out
             }
         };
-        Some(Factor::Dense(bordered_dense(&s11, &c).lu()))
+        Some(Factor::Dense(
+            DenseLu::new(&bordered_dense(&s11, &c)).with_inverse(),
+        ))
     }
 
+    /// One step of size `h` from `state`; on success the new state is in the workspace (`w.q`,
+    /// `w.v`, `w.x` = q̈, `w.lam`, `w.aux`).
     fn attempt(
         &mut self,
         system: &System,
         state: &State,
         h: f64,
-    ) -> Result<(State, DVector<f64>), Failure> {
+        w: &mut Work,
+    ) -> Result<(), Failure> {
         let n = system.n_coordinates();
         let (am, af, b, g) = (self.alpha_m, self.alpha_f, self.beta, self.gamma);
-        let c1 = (&state.a * af - &self.aux * am) / (1.0 - am);
-        let qhat = &state.q + &state.v * h + &self.aux * (h * h * (0.5 - b)) + &c1 * (h * h * b);
-        let vhat = &state.v + &self.aux * (h * (1.0 - g)) + &c1 * (h * g);
         let bp = b * (1.0 - af) / (1.0 - am);
         let gp = g * (1.0 - af) / (1.0 - am);
+        let (bh2, gh) = (bp * h * h, gp * h);
+        for i in 0..n {
+            let c1 = (state.a[i] * af - self.aux[i] * am) / (1.0 - am);
+            w.qhat[i] =
+                state.q[i] + state.v[i] * h + self.aux[i] * (h * h * (0.5 - b)) + c1 * (h * h * b);
+            w.vhat[i] = state.v[i] + self.aux[i] * (h * (1.0 - g)) + c1 * (h * g);
+        }
         let t1 = state.time + h;
         // predictor q̈_{n+1} = q̈_n (linear extrapolation was measured: no fewer iterations,
         // the predictor error is dominated by the numerically damped high modes)
-        let mut x = state.a.clone();
-        let mut lam = state.lambda.clone();
+        w.x.copy_from(&state.a);
+        w.lam.copy_from(&state.lambda);
         let tol = self.settings.tolerance;
         let mut fresh = false;
         if self.lu.is_none() || self.lu_step != h || !self.settings.modified_newton {
@@ -218,63 +252,65 @@ impl GeneralizedAlpha {
         let mut prev_err = f64::INFINITY;
         let mut worst: Option<usize> = None;
         let sparse = system.is_sparse();
-        // the dense path keeps M and f; the sparse one only the residual
-        let mut m = DMatrix::zeros(if sparse { 0 } else { n }, if sparse { 0 } else { n });
-        let mut f = vec![0.0; n];
-        let mut work = system.constraint_work();
-        let mut c = system.constraint_set();
-        let nc = c.residual.len();
-        let mut r = DVector::zeros(n + nc);
-        let mut delta = DVector::zeros(n + nc);
+        let nc = w.c.residual.len();
         let stabilized = self.settings.internal_constraints == InternalConstraints::Stabilized;
         let nb = if stabilized {
             system.n_body_constraints()
         } else {
             0
         };
-        let position = |x: &DVector<f64>| {
-            let mut q = &qhat + x * (bp * h * h);
-            if stabilized {
-                system.normalize_positions(q.as_mut_slice());
-            }
-            q
-        };
         for it in 0..self.settings.max_iterations {
-            let q = position(&x);
-            let v = &vhat + &x * (gp * h);
+            w.set_position(system, bh2, gh, stabilized);
             if !sparse {
-                system.mass_and_forces(t1, q.as_slice(), v.as_slice(), &mut m, &mut f);
+                system.mass_and_forces(t1, w.q.as_slice(), w.v.as_slice(), &mut w.m, &mut w.f);
             }
-            system.constraints_into(t1, q.as_slice(), v.as_slice(), &mut work, &mut c);
+            system.constraints_into(t1, w.q.as_slice(), w.v.as_slice(), &mut w.cwork, &mut w.c);
             // r = [M q̈ − f + J̃ᵀ λ̃; g̃ / (β' h²)] (body rows: J̃ q̇ / (γ' h) when stabilized)
             {
-                let mut r1 = r.rows_mut(0, n);
+                let r1 = &mut w.r.as_mut_slice()[..n];
                 if sparse {
-                    system.dynamic_residual(t1, q.as_slice(), v.as_slice(), x.as_slice(), &mut f);
-                    r1.copy_from_slice(&f);
+                    system.dynamic_residual(
+                        t1,
+                        w.q.as_slice(),
+                        w.v.as_slice(),
+                        w.x.as_slice(),
+                        &mut w.f,
+                    );
+                    r1.copy_from_slice(&w.f);
                 } else {
-                    r1.gemv(1.0, &m, &x, 0.0);
-                    for (ri, fi) in r1.iter_mut().zip(&f) {
-                        *ri -= fi;
+                    // M x − f, one axpy per (contiguous) column of M
+                    for (ri, fi) in r1.iter_mut().zip(&w.f) {
+                        *ri = -fi;
+                    }
+                    for (col, xj) in w.m.as_slice().chunks_exact(n).zip(w.x.as_slice()) {
+                        for (ri, mij) in r1.iter_mut().zip(col) {
+                            *ri += mij * xj;
+                        }
                     }
                 }
-                r1.gemv_tr(1.0, &c.jacobian, &lam, 1.0);
+                if nc > 0 {
+                    // + J̃ᵀ λ̃: column k of J̃ (contiguous) dotted with λ̃
+                    let lam = w.lam.as_slice();
+                    for (ri, col) in r1.iter_mut().zip(w.c.jacobian.as_slice().chunks_exact(nc)) {
+                        *ri += col.iter().zip(lam).map(|(j, l)| j * l).sum::<f64>();
+                    }
+                }
             }
             for k in 0..nc {
-                r[n + k] = c.residual[k] / (bp * h * h);
+                w.r[n + k] = w.c.residual[k] / bh2;
             }
-            let mut jv = vec![0.0; nb];
-            for (i, jvi) in jv.iter_mut().enumerate() {
-                *jvi = (0..n).map(|k| c.jacobian[(i, k)] * v[k]).sum::<f64>();
-                r[n + i] = *jvi / (gp * h);
+            for i in 0..nb {
+                let jvi: f64 = (0..n).map(|k| w.c.jacobian[(i, k)] * w.v[k]).sum();
+                w.jv[i] = jvi;
+                w.r[n + i] = jvi / gh;
             }
-            if let Some(k) = r.iter().position(|z| !z.is_finite()) {
+            if let Some(k) = w.r.as_slice().iter().position(|z| !z.is_finite()) {
                 return Err(Failure {
                     error: f64::INFINITY,
                     worst: None,
                     not_finite: Some((
                         k.min(n.saturating_sub(1)),
-                        r[k],
+                        w.r[k],
                         if k < n {
                             "the force or mass"
                         } else {
@@ -284,7 +320,7 @@ impl GeneralizedAlpha {
                 });
             }
             if self.lu.is_none() {
-                self.lu = self.factor(system, t1, &q, &v, &x, h, bp, gp);
+                self.lu = self.factor(system, t1, &w.q, &w.v, &w.x, h, bp, gp);
                 if self.lu.is_none() {
                     return Err(Failure {
                         error: f64::INFINITY,
@@ -296,36 +332,54 @@ impl GeneralizedAlpha {
                 self.stats.factorizations += 1;
                 fresh = true;
             }
-            delta.copy_from(&r);
-            delta.neg_mut();
-            let solved = self.lu.as_ref().is_some_and(|lu| lu.solve_mut(&mut delta));
+            for (d, r) in w.delta.as_mut_slice().iter_mut().zip(w.r.as_slice()) {
+                *d = -r;
+            }
+            let solved = self
+                .lu
+                .as_ref()
+                .is_some_and(|lu| lu.solve_mut(&mut w.delta));
             if !solved {
+                let column = self.lu.as_ref().and_then(Factor::non_finite_column);
                 return Err(Failure {
                     error: f64::INFINITY,
-                    not_finite: None,
-                    worst: None,
+                    not_finite: column.map(|k| {
+                        let what = if k < n {
+                            "the iteration matrix (mass, forces' derivatives)"
+                        } else {
+                            "the iteration matrix (constraint Jacobian)"
+                        };
+                        (k.min(n.saturating_sub(1)), f64::INFINITY, what)
+                    }),
+                    worst: column,
                 });
             }
             self.stats.newton_iterations += 1;
-            let dx = delta.rows(0, n);
-            x += &dx;
-            lam += delta.rows(n, nc);
             let mut err = 0.0f64;
             let mut worst_at = 0;
-            let mut note = |e: f64, at: usize| {
+            for i in 0..n {
+                let dx = w.delta[i];
+                w.x[i] += dx;
+                let e = (bh2 * dx).abs() / (tol * self.scales[i]);
                 if e > err {
                     err = e;
-                    worst_at = at;
+                    worst_at = i;
                 }
-            };
-            for i in 0..n {
-                note((bp * h * h * dx[i]).abs() / (tol * self.scales[i]), i);
             }
             for i in 0..nc {
-                note(c.residual[i].abs() / tol, n + i);
+                w.lam[i] += w.delta[n + i];
+                let e = w.c.residual[i].abs() / tol;
+                if e > err {
+                    err = e;
+                    worst_at = n + i;
+                }
             }
-            for (i, jvi) in jv.iter().enumerate() {
-                note((jvi * h).abs() / tol, n + i);
+            for i in 0..nb {
+                let e = (w.jv[i] * h).abs() / tol;
+                if e > err {
+                    err = e;
+                    worst_at = n + i;
+                }
             }
             worst = Some(worst_at);
             if !err.is_finite() {
@@ -338,26 +392,21 @@ impl GeneralizedAlpha {
             let rate = err / prev_err;
             // converged when the last increment is below the tolerance (measured: stopping on the
             // contraction estimate κ/(1−κ)·|Δ| ≤ tol saves 22 % of the iterations but lets Newton's
-            // error spoil the integrator's second-order convergence in tests/free_flight.rs)
+            // error spoil the integrator's second-order convergence in tests/free_flight.rs; using
+            // it after the second increment only saved 0.5 % on the bundled pendulum and let the
+            // reduced-vs-full free flight of ffrf_full_tests.rs differ by 3.5e-7 instead of 4e-15)
             let converged = err <= 1.0;
             if converged {
-                let q = position(&x);
-                let v = &vhat + &x * (gp * h);
+                w.set_position(system, bh2, gh, stabilized);
                 // drift measure: the residual of the last evaluation (before the final
                 // increment, which is below the tolerance)
-                let cmax = c.residual.amax();
+                let cmax = w.c.residual.amax();
                 self.stats.max_constraint = self.stats.max_constraint.max(cmax);
-                let aux = (&x * (1.0 - af) + &state.a * af - &self.aux * am) / (1.0 - am);
-                return Ok((
-                    State {
-                        time: t1,
-                        q,
-                        v,
-                        a: x,
-                        lambda: lam,
-                    },
-                    aux,
-                ));
+                for i in 0..n {
+                    w.aux[i] =
+                        (w.x[i] * (1.0 - af) + state.a[i] * af - self.aux[i] * am) / (1.0 - am);
+                }
+                return Ok(());
             }
             if fresh && it > 1 && rate > 1.0 {
                 return Err(Failure {
@@ -366,7 +415,12 @@ impl GeneralizedAlpha {
                     worst,
                 });
             }
-            if !fresh && rate > 0.5 {
+            let refresh_at = if sparse {
+                REFRESH_RATE_SPARSE
+            } else {
+                REFRESH_RATE_DENSE
+            };
+            if !fresh && rate > refresh_at {
                 // stale matrix converges too slowly: refresh on the next iteration
                 self.lu = None;
             }
@@ -377,5 +431,70 @@ impl GeneralizedAlpha {
             not_finite: None,
             worst,
         })
+    }
+}
+
+/// The buffers of one Newton solve, sized for one system and reused across steps.
+pub(crate) struct Work {
+    /// Predicted coordinates and velocities q̂, v̂.
+    qhat: DVector<f64>,
+    vhat: DVector<f64>,
+    /// Iterate q, q̇ (from q̈ = x).
+    q: DVector<f64>,
+    v: DVector<f64>,
+    /// Accelerations q̈ and scaled multipliers λ̃ being solved for.
+    x: DVector<f64>,
+    lam: DVector<f64>,
+    /// Auxiliary acceleration of the converged step.
+    aux: DVector<f64>,
+    /// M(q) (dense path; 0×0 on the sparse one) and f(q, q̇) or the dynamic residual.
+    m: DMatrix<f64>,
+    f: Vec<f64>,
+    /// Residual and increment (n + constraint rows).
+    r: DVector<f64>,
+    delta: DVector<f64>,
+    /// J̃ q̇ of the body-internal rows (stabilized internal constraints).
+    jv: Vec<f64>,
+    cwork: ConstraintWork,
+    c: ConstraintSet,
+}
+
+impl Work {
+    fn new(system: &System) -> Work {
+        let n = system.n_coordinates();
+        let nc = system.n_constraints();
+        let dense = if system.is_sparse() { 0 } else { n };
+        Work {
+            qhat: DVector::zeros(n),
+            vhat: DVector::zeros(n),
+            q: DVector::zeros(n),
+            v: DVector::zeros(n),
+            x: DVector::zeros(n),
+            lam: DVector::zeros(nc),
+            aux: DVector::zeros(n),
+            m: DMatrix::zeros(dense, dense),
+            f: vec![0.0; n],
+            r: DVector::zeros(n + nc),
+            delta: DVector::zeros(n + nc),
+            jv: vec![0.0; system.n_body_constraints()],
+            cwork: system.constraint_work(),
+            c: system.constraint_set(),
+        }
+    }
+
+    /// Whether the buffers fit `system`.
+    fn fits(&self, system: &System) -> bool {
+        self.q.len() == system.n_coordinates() && self.lam.len() == system.n_constraints()
+    }
+
+    /// q = q̂ + β'h² x (normalised when stabilized), q̇ = v̂ + γ'h x.
+    fn set_position(&mut self, system: &System, bh2: f64, gh: f64, stabilized: bool) {
+        for i in 0..self.q.len() {
+            self.q[i] = self.qhat[i] + self.x[i] * bh2;
+            self.v[i] = self.vhat[i] + self.x[i] * gh;
+        }
+        if stabilized {
+            system.normalize_positions(self.q.as_mut_slice());
+        }
     }
 }

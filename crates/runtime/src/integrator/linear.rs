@@ -21,6 +21,7 @@ use faer::sparse::{SparseColMat, Triplet};
 use faer::{Mat, MatMut};
 use nalgebra::{DMatrix, DVector, Dyn, Matrix3, Vector3, LU};
 
+use super::dense_lu::DenseLu;
 use crate::formulation::Triplets;
 use crate::system::{ConstraintSet, System};
 
@@ -83,16 +84,24 @@ fn rotate(b: &mut MatMut<'_, f64>, blocks: &[(usize, Matrix3<f64>)], transpose: 
 /// A factorised iteration matrix.
 pub(crate) enum Factor {
     /// Dense LU with partial pivoting.
-    Dense(LU<f64, Dyn, Dyn>),
+    Dense(DenseLu),
     /// Bordered sparse solve.
     Sparse(Box<Bordered>),
 }
 
 impl Factor {
+    /// The first column of a dense matrix with an infinite or NaN entry.
+    pub(crate) fn non_finite_column(&self) -> Option<usize> {
+        match self {
+            Factor::Dense(lu) => lu.non_finite_column(),
+            Factor::Sparse(_) => None,
+        }
+    }
+
     /// Solves in place; false if the matrix was singular.
     pub(crate) fn solve_mut(&self, x: &mut DVector<f64>) -> bool {
         match self {
-            Factor::Dense(lu) => lu.solve_mut(x),
+            Factor::Dense(lu) => lu.solve_mut(x.as_mut_slice()),
             Factor::Sparse(b) => b.solve_mut(x),
         }
     }

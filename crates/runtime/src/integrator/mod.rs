@@ -1,6 +1,7 @@
 //! Time integrators: generalized-α for the index-3 DAE (Arnold–Brüls, with Newton on scaled
 //! constraint rows) and explicit RK4 for unconstrained, non-stiff systems.
 
+mod dense_lu;
 mod generalized_alpha;
 mod linear;
 mod rk4;

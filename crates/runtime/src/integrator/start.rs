@@ -3,6 +3,7 @@
 
 use nalgebra::{DMatrix, DVector};
 
+use super::dense_lu::DenseLu;
 use super::linear::{bordered_dense, Factor, SparseCache};
 use super::State;
 use crate::error::RuntimeError;
@@ -29,7 +30,7 @@ pub(crate) fn constrained_accelerations(
     } else {
         let mut m = DMatrix::zeros(n, n);
         system.mass(q.as_slice(), &mut m);
-        Factor::Dense(bordered_dense(&m, &c).lu())
+        Factor::Dense(DenseLu::new(&bordered_dense(&m, &c)))
     };
     let mut x = rhs;
     if !factor.solve_mut(&mut x) {
@@ -60,7 +61,7 @@ pub(crate) fn consistent_velocities(
     } else {
         let mut m = DMatrix::zeros(n, n);
         system.mass(q.as_slice(), &mut m);
-        Factor::Dense(bordered_dense(&m, &c).lu())
+        Factor::Dense(DenseLu::new(&bordered_dense(&m, &c)))
     };
     let mut x = DVector::zeros(n + nc);
     x.rows_mut(n, nc).copy_from(&(-jv));

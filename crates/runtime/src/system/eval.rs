@@ -131,7 +131,16 @@ impl System {
 
     /// Global kinematics of a marker at (q, q̇).
     pub fn marker_kinematics(&self, m: &MarkerRef, q: &[f64], v: &[f64]) -> MarkerKinematics {
-        self.marker_eval(m, q, v).kin
+        match m {
+            MarkerRef::Ground(k) => (**k).clone(),
+            MarkerRef::Body { body, marker } => {
+                let r = self.range(*body);
+                let mut kin =
+                    MarkerKinematics::at_rest(Vector3::zeros(), nalgebra::Matrix3::identity());
+                self.bodies[*body].marker_kinematics_only(*marker, &q[r.clone()], &v[r], &mut kin);
+                kin
+            }
+        }
     }
 
     /// Sets `out` (n×n) to the mass matrix M(q).
