@@ -460,10 +460,17 @@ fn masses_a_million_apart() {
         ),
         "< 1e-3 of m g, no rejected step",
         ok,
-        "Not yet met: the reaction on the light body is off by up to 1.6e-2 of its weight at \
-         isolated steps, with rejected steps, already at a mass ratio of 1e3 (the 1 kg control), \
-         so the cause is not the ratio itself: suspected, the Newton increment test on the free \
-         rotation of a body with almost no inertia (1e-9 kg·m²). Runs complete; to investigate.",
+        if ok {
+            "Before the dense Newton matrix was refreshed at a contraction above 0.1 (it was kept \
+             up to 0.5, generalized_alpha.rs), this case was off by 1.6e-2 of m g with 6 rejected \
+             steps at both ratios: the stale matrix converged slowly on the light body's rotation \
+             (1e-9 kg·m²), steps were halved, and the multipliers of the halved steps carried the \
+             error. The mass ratio itself never was the cause (the 1 kg control behaved the same)."
+        } else {
+            "Not met: the reaction on the light body is off at isolated steps, with rejected \
+             steps; compare the 1 kg control (same behaviour means the ratio is not the cause). \
+             Runs complete; to investigate."
+        },
     );
     // the run must at least complete with a finite, bounded reaction
     assert!(
