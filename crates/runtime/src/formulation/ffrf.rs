@@ -432,6 +432,38 @@ impl Formulation for FfrfBody {
         self.forces_with(&c, &d, v, gravity, forces);
     }
 
+    fn mass_times(&self, q: &[f64], a: &[f64], out: &mut [f64]) {
+        let c = split(q);
+        let d = self.inertia.deformed(c.zeta);
+        self.inertia.mass_times(&c.theta, &d, a, out);
+    }
+
+    fn dynamic_residual(
+        &self,
+        q: &[f64],
+        v: &[f64],
+        a: &[f64],
+        gravity: &Vector3<f64>,
+        out: &mut [f64],
+    ) {
+        let n = self.n_coordinates();
+        let c = split(q);
+        let d = self.inertia.deformed(c.zeta);
+        let mut f = [0.0f64; 64];
+        let mut heap = Vec::new();
+        let f: &mut [f64] = if n <= f.len() {
+            &mut f[..n]
+        } else {
+            heap.resize(n, 0.0);
+            &mut heap
+        };
+        self.forces_with(&c, &d, v, gravity, f);
+        self.inertia.mass_times(&c.theta, &d, a, out);
+        for (o, fi) in out.iter_mut().zip(f.iter()) {
+            *o -= fi;
+        }
+    }
+
     fn tangent(
         &self,
         q: &[f64],

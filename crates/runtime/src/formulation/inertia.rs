@@ -348,6 +348,51 @@ impl ReducedInertia {
         }
     }
 
+    /// `out` (7+m) = M(q) a for a = [r̈₀, θ̈, ζ̈] without forming M (the blocks of
+    /// [`ReducedInertia::mass_matrix`] applied directly; O(m²) for M_ΨΨ ζ̈, O(m) for the rest).
+    pub fn mass_times(&self, theta: &Vector4<f64>, d: &Deformed, acc: &[f64], out: &mut [f64]) {
+        let m = self.n_modes();
+        assert_eq!(
+            acc.len(),
+            7 + m,
+            "mass_times: one acceleration per coordinate"
+        );
+        let a = ep_rotation(theta);
+        let g = ep_g_local(theta);
+        let ar = Vector3::new(acc[0], acc[1], acc[2]);
+        let at = Vector4::new(acc[3], acc[4], acc[5], acc[6]);
+        let af = &acc[7..];
+        // body-frame quantities: Aᵀ r̈₀, G θ̈, Φ ζ̈ and Σ b_j ζ̈_j
+        let ar_body = a.transpose() * ar;
+        let w_dot = g * at;
+        let phi_af = self.phit_psi_times(af);
+        let mut b_af = Vector3::zeros();
+        for (b, z) in d.p_tilde_psi.iter().zip(af) {
+            b_af += b * *z;
+        }
+        let c = d.first_moment;
+        // translation: m r̈₀ − A c~ G θ̈ + A Φ ζ̈
+        let ft = ar * self.mass + a * (phi_af - c.cross(&w_dot));
+        // rotation: (−A c~ G)ᵀ r̈₀ + Gᵀ J G θ̈ − Gᵀ Σ b_j ζ̈_j
+        let fr = g.transpose() * (c.cross(&ar_body) + d.inertia * w_dot - b_af);
+        out[..3].copy_from_slice(ft.as_slice());
+        out[3..7].copy_from_slice(fr.as_slice());
+        // modal: Φ_jᵀ Aᵀ r̈₀ − b_j · G θ̈ + (M_ΨΨ ζ̈)_j
+        let mf = &mut out[7..7 + m];
+        for ((o, phi), b) in mf
+            .iter_mut()
+            .zip(self.phit_psi.as_slice().chunks_exact(3))
+            .zip(&d.p_tilde_psi)
+        {
+            *o = phi[0] * ar_body[0] + phi[1] * ar_body[1] + phi[2] * ar_body[2] - b.dot(&w_dot);
+        }
+        for (col, z) in self.mass_ff.as_slice().chunks_exact(m.max(1)).zip(af) {
+            for (o, mij) in mf.iter_mut().zip(col) {
+                *o += mij * z;
+            }
+        }
+    }
+
     /// Quadratic velocity vector f_v = −Lᵀ M̄ L̇ q̇ (7+m) at (θ, θ̇, ζ, ζ̇); Euler parameters have
     /// Ġ_b θ̇ = 0, so no Ġ terms. Written to `out` (length 7+m).
     pub fn quadratic_velocity(

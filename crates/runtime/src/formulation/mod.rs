@@ -103,6 +103,24 @@ pub trait Formulation: Send + Sync {
     ) -> Option<nalgebra::Matrix3<f64>> {
         None
     }
+    /// Sets `out` (n) to M(q) a − f(q, q̇) (the body's own forces, with `gravity` in m/s²), the
+    /// dynamic part of the Newton residual. Default: [`Formulation::mass_times`] and
+    /// [`Formulation::forces`].
+    fn dynamic_residual(
+        &self,
+        q: &[f64],
+        v: &[f64],
+        a: &[f64],
+        gravity: &Vector3<f64>,
+        out: &mut [f64],
+    ) {
+        let mut f = vec![0.0; out.len()];
+        self.forces(q, v, gravity, &mut f);
+        self.mass_times(q, a, out);
+        for (o, fi) in out.iter_mut().zip(&f) {
+            *o -= fi;
+        }
+    }
     /// Sets `out` (n) to M(q) a. Default: from the dense [`Formulation::mass`].
     fn mass_times(&self, q: &[f64], a: &[f64], out: &mut [f64]) {
         let n = q.len();

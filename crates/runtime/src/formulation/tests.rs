@@ -573,6 +573,43 @@ fn undeformed_inertia_matches_stored_tensor() {
 // 1.–5. Mass, quadratic velocity, gravity, elastic and damping rows, tangent
 // ---------------------------------------------------------------------------------------------
 
+/// The matrix-free M(q) a and the fused M(q) a − f equal the assembled mass matrix times a, and
+/// that minus the forces.
+#[test]
+fn matrix_free_mass_times_and_residual_equal_the_assembled_matrix() {
+    let full = Cloud::new();
+    let data = full.invariants();
+    for k in [N_MODES, 2, 0] {
+        let cloud = full.truncated(k);
+        let b = body(&cloud, &data, random_stiffness(k, 7), ModalDamping::None);
+        for seed in [4, 5] {
+            let (q, v) = state(k, seed);
+            let mut rng = Lcg(seed + 100);
+            let a = DVector::from_fn(7 + k, |_, _| rng.next());
+            let m = mass_of(&b, &q);
+            let expected = &m * &a;
+            let mut got = vec![0.0; 7 + k];
+            b.mass_times(q.as_slice(), a.as_slice(), &mut got);
+            report(
+                &format!("M(q) a matrix-free vs assembled, m = {k}, state {seed} (rel)"),
+                rel(&got, expected.as_slice()),
+                1e-13,
+            );
+            let g = Vector3::new(0.3, -9.81, 1.2);
+            let mut f = vec![0.0; 7 + k];
+            b.forces(q.as_slice(), v.as_slice(), &g, &mut f);
+            let expected = &expected - DVector::from_vec(f);
+            let mut got = vec![0.0; 7 + k];
+            b.dynamic_residual(q.as_slice(), v.as_slice(), a.as_slice(), &g, &mut got);
+            report(
+                &format!("M(q) a − f fused vs separate, m = {k}, state {seed} (rel)"),
+                rel(&got, expected.as_slice()),
+                1e-13,
+            );
+        }
+    }
+}
+
 #[test]
 fn mass_matrix_equals_brute_force_full_and_truncated() {
     let full = Cloud::new();

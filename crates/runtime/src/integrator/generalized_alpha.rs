@@ -261,33 +261,12 @@ impl GeneralizedAlpha {
         };
         for it in 0..self.settings.max_iterations {
             w.set_position(system, bh2, gh, stabilized);
-            if !sparse {
-                system.mass_and_forces(t1, w.q.as_slice(), w.v.as_slice(), &mut w.m, &mut w.f);
-            }
             system.constraints_into(t1, w.q.as_slice(), w.v.as_slice(), &mut w.cwork, &mut w.c);
             // r = [M q̈ − f + J̃ᵀ λ̃; g̃ / (β' h²)] (body rows: J̃ q̇ / (γ' h) when stabilized)
             {
+                // M(q) q̈ − f, matrix-free where the bodies have it (no M per iteration)
                 let r1 = &mut w.r.as_mut_slice()[..n];
-                if sparse {
-                    system.dynamic_residual(
-                        t1,
-                        w.q.as_slice(),
-                        w.v.as_slice(),
-                        w.x.as_slice(),
-                        &mut w.f,
-                    );
-                    r1.copy_from_slice(&w.f);
-                } else {
-                    // M x − f, one axpy per (contiguous) column of M
-                    for (ri, fi) in r1.iter_mut().zip(&w.f) {
-                        *ri = -fi;
-                    }
-                    for (col, xj) in w.m.as_slice().chunks_exact(n).zip(w.x.as_slice()) {
-                        for (ri, mij) in r1.iter_mut().zip(col) {
-                            *ri += mij * xj;
-                        }
-                    }
-                }
+                system.dynamic_residual(t1, w.q.as_slice(), w.v.as_slice(), w.x.as_slice(), r1);
                 if nc > 0 {
                     // + J̃ᵀ λ̃: column k of J̃ (contiguous) dotted with λ̃
                     let lam = w.lam.as_slice();
@@ -447,9 +426,6 @@ pub(crate) struct Work {
     lam: DVector<f64>,
     /// Auxiliary acceleration of the converged step.
     aux: DVector<f64>,
-    /// M(q) (dense path; 0×0 on the sparse one) and f(q, q̇) or the dynamic residual.
-    m: DMatrix<f64>,
-    f: Vec<f64>,
     /// Residual and increment (n + constraint rows).
     r: DVector<f64>,
     delta: DVector<f64>,
@@ -463,7 +439,6 @@ impl Work {
     fn new(system: &System) -> Work {
         let n = system.n_coordinates();
         let nc = system.n_constraints();
-        let dense = if system.is_sparse() { 0 } else { n };
         Work {
             qhat: DVector::zeros(n),
             vhat: DVector::zeros(n),
@@ -472,8 +447,6 @@ impl Work {
             x: DVector::zeros(n),
             lam: DVector::zeros(nc),
             aux: DVector::zeros(n),
-            m: DMatrix::zeros(dense, dense),
-            f: vec![0.0; n],
             r: DVector::zeros(n + nc),
             delta: DVector::zeros(n + nc),
             jv: vec![0.0; system.n_body_constraints()],

@@ -203,7 +203,12 @@ impl System {
         self.add_loads(t, q, v, out);
     }
 
-    fn add_loads(&self, t: f64, q: &[f64], v: &[f64], out: &mut [f64]) {
+    /// True if the system has loads (forces, springs, dampers) besides the bodies' own forces.
+    pub(crate) fn has_loads(&self) -> bool {
+        !self.loads.is_empty()
+    }
+
+    pub(crate) fn add_loads(&self, t: f64, q: &[f64], v: &[f64], out: &mut [f64]) {
         for l in &self.loads {
             let evals: Vec<MarkerEval> = l
                 .markers

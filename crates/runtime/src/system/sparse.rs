@@ -63,16 +63,26 @@ impl System {
         self.bodies.iter().any(|b| b.storage() == Storage::Sparse)
     }
 
-    /// Sets `out` (n) to `M(q) a − f(t, q, q̇)` (bodies and loads, no constraints).
+    /// Sets `out` (n) to `M(q) a − f(t, q, q̇)` (bodies and loads, no constraints): each body's
+    /// [`crate::formulation::Formulation::dynamic_residual`] (matrix-free where the body has
+    /// one), then the loads.
     pub fn dynamic_residual(&self, t: f64, q: &[f64], v: &[f64], a: &[f64], out: &mut [f64]) {
-        let mut f = vec![0.0; self.n];
-        self.forces(t, q, v, &mut f);
         for (i, b) in self.bodies.iter().enumerate() {
             let r = self.range(i);
-            b.mass_times(&q[r.clone()], &a[r.clone()], &mut out[r]);
+            b.dynamic_residual(
+                &q[r.clone()],
+                &v[r.clone()],
+                &a[r.clone()],
+                &self.gravity,
+                &mut out[r],
+            );
         }
-        for (o, fi) in out.iter_mut().zip(&f) {
-            *o -= fi;
+        if self.has_loads() {
+            let mut f = vec![0.0; self.n];
+            self.add_loads(t, q, v, &mut f);
+            for (o, fi) in out.iter_mut().zip(&f) {
+                *o -= fi;
+            }
         }
     }
 
