@@ -163,9 +163,40 @@ fn axpy_chunks(y: &mut [f64], a: f64, x: &[f64]) {
     }
 }
 
+/// y ← y − a x over whole 4-lane chunks with AVX2/FMA intrinsics (the compiler does not
+/// vectorise the portable loop reliably: measured 11 instructions per chunk).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn axpy_chunks_avx2(y: &mut [f64], a: f64, x: &[f64]) {
+    use std::arch::x86_64::{_mm256_fnmadd_pd, _mm256_loadu_pd, _mm256_set1_pd, _mm256_storeu_pd};
+    let len = y.len().min(x.len()) / 4 * 4;
+    let va = _mm256_set1_pd(a);
+    let mut i = 0;
+    while i < len {
+        // SAFETY: i + 4 ≤ len ≤ both lengths; unaligned loads and stores
+        unsafe {
+            let xv = _mm256_loadu_pd(x.as_ptr().add(i));
+            let yv = _mm256_loadu_pd(y.as_ptr().add(i));
+            _mm256_storeu_pd(y.as_mut_ptr().add(i), _mm256_fnmadd_pd(va, xv, yv));
+        }
+        i += 4;
+    }
+}
+
 /// A⁻¹ from the packed factor, column-major with columns padded to [`padded`]`(n)` rows.
 #[inline(always)]
 fn invert(n: usize, lu: &[f64], swaps: &[usize]) -> Vec<f64> {
+    invert_with(n, lu, swaps, axpy_chunks)
+}
+
+/// [`invert`] with the given chunked axpy.
+#[inline(always)]
+fn invert_with(
+    n: usize,
+    lu: &[f64],
+    swaps: &[usize],
+    axpy_chunks: impl Fn(&mut [f64], f64, &[f64]),
+) -> Vec<f64> {
     let ld = padded(n);
     // X = A⁻¹ by substitution on all n right-hand sides at once, X row-major with rows of ld
     // entries: every update is an axpy over whole rows (the padding stays zero)
@@ -236,7 +267,8 @@ unsafe fn factor_in_place_avx2(n: usize, lu: &mut [f64], swaps: &mut [usize]) ->
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
 unsafe fn invert_avx2(n: usize, lu: &[f64], swaps: &[usize]) -> Vec<f64> {
-    invert(n, lu, swaps)
+    // SAFETY: this function runs only where AVX2 and FMA are available
+    invert_with(n, lu, swaps, |y, a, x| unsafe { axpy_chunks_avx2(y, a, x) })
 }
 
 #[cfg(not(target_arch = "x86_64"))]
@@ -272,6 +304,17 @@ fn apply_inverse(n: usize, inv: &[f64], y: &mut [f64]) {
 /// out += A b for A column-major with `out.len()` (a multiple of 4) rows.
 #[inline(always)]
 fn columns_times(a: &[f64], b: &[f64], out: &mut [f64]) {
+    columns_times_with(a, b, out, axpy_chunks);
+}
+
+/// [`columns_times`] with the given chunked axpy.
+#[inline(always)]
+fn columns_times_with(
+    a: &[f64],
+    b: &[f64],
+    out: &mut [f64],
+    axpy_chunks: impl Fn(&mut [f64], f64, &[f64]),
+) {
     let ld = out.len();
     for (col, bj) in a.chunks_exact(ld.max(4)).zip(b) {
         axpy_chunks(out, -bj, col);
@@ -281,7 +324,8 @@ fn columns_times(a: &[f64], b: &[f64], out: &mut [f64]) {
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
 unsafe fn columns_times_avx2(a: &[f64], b: &[f64], out: &mut [f64]) {
-    columns_times(a, b, out);
+    // SAFETY: this function runs only where AVX2 and FMA are available
+    columns_times_with(a, b, out, |y, s, x| unsafe { axpy_chunks_avx2(y, s, x) });
 }
 
 #[cfg(not(target_arch = "x86_64"))]
