@@ -6,11 +6,9 @@ use std::f64::consts::PI;
 use std::path::{Path, PathBuf};
 
 use flexbody_reduce::interface::InterfaceKind;
-use flexbody_reduce::pipeline::{BasisChoice, Use};
+use flexbody_reduce::pipeline::{reduce, BasisChoice, ReduceOutcome, ReduceRequest, Silent, Use};
 
-use crate::support_b::{
-    frequencies, limitation, limitation_row, reduce_to, row, steel, try_simulate, Sim,
-};
+use crate::support_b::{frequencies, limitation, reduce_to, row, steel, try_simulate, Sim};
 
 const GROUP: &str = "spin";
 /// Tip node of block_hex8 at (1, 0.05, 0.05) m.
@@ -158,34 +156,26 @@ fn kane_figures(sim: &Sim, omega: f64, period: f64) -> (Vec<f64>, f64) {
     (defl, speed)
 }
 
-/// Kane's spin-up beam on block_hex8: a cantilever welded to a rigid hub (2.6e5 kg·m², 1e4 × the
-/// beam's) on a revolute joint, driven by the torque (J_hub + J_beam) α(t) of Kane's profile, with
-/// T = 57/ω₁ (Kane's ω₁T) to Ω = 0.5 ω₁ and 1.5 ω₁, 1.5 T; ffrf (Craig–Bampton, 8 modes),
-/// ffrf-full, acf. Below ω₁ the three agree; above ω₁ every linear-strain formulation misses the
-/// centrifugal stiffening and the tip deflection diverges (documented limitation).
-#[test]
-#[ignore = "long: `make stability`"]
-fn kane_spin_up_beam_with_and_without_modal_reduction() {
-    let dir = tempfile::tempdir().unwrap();
-    let clamped = reduce_to(&block(), &dir.path().join("clamped.h5"), 2, steel(), |r| {
-        r.fix = Some("left".into())
-    });
-    let w1 = 2.0 * PI * frequencies(&clamped)[0];
-    let file = dir.path().join("beam.h5");
-    let o = reduce_to(&block(), &file, 8, steel(), |r| {
-        r.basis = BasisChoice::CraigBampton;
-        r.interfaces = vec![("left".to_string(), InterfaceKind::Rbe2)];
-        r.uses = vec![Use::Ffrf, Use::Acf, Use::Full];
-    });
-    let j_beam = o.mass * (1.0 / 3.0 + 0.01 / 12.0);
-    let j_hub = 1e4 * j_beam;
-    let period = 57.0 / w1;
-    let mut below = Vec::new();
-    let mut above = Vec::new();
-    let mut runs_below: Vec<(String, Vec<f64>)> = Vec::new();
-    for ratio in [0.5, 1.5] {
-        let omega = ratio * w1;
-        let h = (0.02 / omega).min(0.05 / w1);
+/// Kane's spin-up load case: the hub driven to `omega` over `period`, run to 1.5 periods.
+struct SpinUp {
+    /// Final hub speed Ω, rad/s.
+    omega: f64,
+    /// Spin-up time T, s.
+    period: f64,
+    /// Time step, s.
+    step: f64,
+    /// Hub inertia about the axle, kg·m².
+    j_hub: f64,
+    /// Beam inertia about the axle, kg·m².
+    j_beam: f64,
+}
+
+impl SpinUp {
+    /// The scene: the rigid hub on a revolute joint, the beam `file` of formulation `f` welded
+    /// to it at `left`, the torque table (J_hub + J_beam) α(t) (401 rows), tip and hub outputs.
+    fn scene(&self, file: &Path, f: &str) -> String {
+        let (omega, period, h, j_hub, j_beam) =
+            (self.omega, self.period, self.step, self.j_hub, self.j_beam);
         let end = 1.5 * period;
         let table: Vec<String> = (0..=400)
             .map(|k| {
@@ -196,90 +186,319 @@ fn kane_spin_up_beam_with_and_without_modal_reduction() {
                 )
             })
             .collect();
-        for f in ["ffrf", "ffrf-full", "acf"] {
-            let text = format!(
-                "[simulation]\nend_time = {end:e}\nstep = {h:e}\nintegrator = \"generalized-alpha\"\n\
-                 rho_inf = 0.9\n\n\
-                 [[body]]\nname = \"hub\"\nformulation = \"rigid\"\nmass = 1.0\ncom = [0.0, 0.0, 0.0]\n\
-                 inertia = [[{j_hub:e}, 0.0, 0.0], [0.0, {j_hub:e}, 0.0], [0.0, 0.0, {j_hub:e}]]\n\n\
-                 [[body]]\nname = \"beam\"\nformulation = \"{f}\"\nfile = {:?}\nposition = [0.0, -0.05, -0.05]\n\n\
-                 [[joint]]\nname = \"axle\"\nkind = \"revolute\"\nbetween = [\"ground\", \"hub\"]\naxis = [0.0, 0.0, 1.0]\n\n\
-                 [[joint]]\nname = \"clamp\"\nkind = \"fixed\"\nbetween = [\"hub\", \"beam:left\"]\n\n\
-                 [[force]]\nname = \"drive\"\nkind = \"torque\"\nat = \"hub\"\ntable = [{}]\n\n\
-                 [[output]]\nname = \"tip\"\nat = \"beam#{TIP}\"\nquantity = \"position\"\n\n\
-                 [[output]]\nname = \"hub_rotation\"\nat = \"hub\"\nquantity = \"rotation\"\n\n\
-                 [[output]]\nname = \"hub_speed\"\nat = \"hub\"\nquantity = \"angular_velocity\"\n",
-                file.display().to_string(),
-                table.join(", ")
-            );
-            let out = match try_simulate(dir.path(), &text) {
-                Ok(sim) => {
-                    let (defl, speed) = kane_figures(&sim, omega, period);
-                    let peak = defl.iter().fold(0.0f64, |m, d| m.max(d.abs()));
-                    let end_defl = *defl.last().unwrap();
-                    if ratio < 1.0 {
-                        runs_below.push((f.to_string(), defl.clone()));
-                    }
-                    format!(
-                        "{f}: peak |δ| {peak:.2e} m, δ(1.5T) {end_defl:+.2e} m, hub speed error {speed:.1e} Ω ({:.2} its/step)",
-                        sim.newton_per_step()
-                    )
+        format!(
+            "[simulation]\nend_time = {end:e}\nstep = {h:e}\nintegrator = \"generalized-alpha\"\n\
+             rho_inf = 0.9\n\n\
+             [[body]]\nname = \"hub\"\nformulation = \"rigid\"\nmass = 1.0\ncom = [0.0, 0.0, 0.0]\n\
+             inertia = [[{j_hub:e}, 0.0, 0.0], [0.0, {j_hub:e}, 0.0], [0.0, 0.0, {j_hub:e}]]\n\n\
+             [[body]]\nname = \"beam\"\nformulation = \"{f}\"\nfile = {:?}\nposition = [0.0, -0.05, -0.05]\n\n\
+             [[joint]]\nname = \"axle\"\nkind = \"revolute\"\nbetween = [\"ground\", \"hub\"]\naxis = [0.0, 0.0, 1.0]\n\n\
+             [[joint]]\nname = \"clamp\"\nkind = \"fixed\"\nbetween = [\"hub\", \"beam:left\"]\n\n\
+             [[force]]\nname = \"drive\"\nkind = \"torque\"\nat = \"hub\"\ntable = [{}]\n\n\
+             [[output]]\nname = \"tip\"\nat = \"beam#{TIP}\"\nquantity = \"position\"\n\n\
+             [[output]]\nname = \"hub_rotation\"\nat = \"hub\"\nquantity = \"rotation\"\n\n\
+             [[output]]\nname = \"hub_speed\"\nat = \"hub\"\nquantity = \"angular_velocity\"\n",
+            file.display().to_string(),
+            table.join(", ")
+        )
+    }
+
+    /// Runs [`SpinUp::scene`] in `dir`; the error text of the stage that failed.
+    fn run(&self, dir: &Path, file: &Path, f: &str) -> Result<KaneRun, String> {
+        let sim = try_simulate(dir, &self.scene(file, f))?;
+        let (deflection, speed_error) = kane_figures(&sim, self.omega, self.period);
+        Ok(KaneRun {
+            deflection,
+            speed_error,
+            newton: sim.newton_per_step(),
+        })
+    }
+}
+
+/// What one spin-up run measured.
+struct KaneRun {
+    /// In-plane tip deflection in the hub frame at every output time, m.
+    deflection: Vec<f64>,
+    /// Largest hub-speed error over the run, relative to Ω.
+    speed_error: f64,
+    /// Newton iterations per step.
+    newton: f64,
+}
+
+impl KaneRun {
+    /// Largest |δ|, m.
+    fn peak(&self) -> f64 {
+        self.deflection.iter().fold(0.0f64, |m, d| m.max(d.abs()))
+    }
+
+    /// max_t |δ(t) − δ_ref(t)| relative to the reference's peak |δ| (NaN if the output times
+    /// differ).
+    fn off(&self, reference: &KaneRun) -> f64 {
+        if self.deflection.len() != reference.deflection.len() {
+            return f64::NAN;
+        }
+        self.deflection
+            .iter()
+            .zip(&reference.deflection)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max)
+            / reference.peak()
+    }
+
+    /// The run's figures for the measured text.
+    fn describe(&self, label: &str) -> String {
+        format!(
+            "{label}: peak |δ| {:.2e} m, δ(1.5T) {:+.2e} m, hub speed error {:.1e} Ω ({:.2} its/step)",
+            self.peak(),
+            self.deflection.last().copied().unwrap_or(f64::NAN),
+            self.speed_error,
+            self.newton
+        )
+    }
+}
+
+/// A Craig–Bampton basis of the cantilever with the clamp `left` as its only interface.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct CbBasis {
+    /// Fixed-interface normal modes.
+    modes: usize,
+    /// Coupling of the clamp face: RBE2 (rigid face) or RBE3 (averaged, as the interface marker
+    /// of ffrf-full and acf).
+    clamp: InterfaceKind,
+    /// Keep the clamp's six static modes (Buckens frame, as ffrf-full) instead of leaving them
+    /// out (frame attached to the clamp).
+    keep_all_static: bool,
+}
+
+impl CbBasis {
+    /// The basis of the original case and of `spin-kane-above`: 8 modes, RBE2 clamp, frame on it.
+    const DEFAULT_8: CbBasis = CbBasis {
+        modes: 8,
+        clamp: InterfaceKind::Rbe2,
+        keep_all_static: false,
+    };
+
+    /// Reduces the block into `out` with this basis for `uses`; the reduction's error text.
+    fn reduce(&self, out: &Path, uses: Vec<Use>) -> Result<ReduceOutcome, String> {
+        let mut req = ReduceRequest::new(block(), out, self.modes, steel());
+        req.basis = BasisChoice::CraigBampton;
+        req.interfaces = vec![("left".to_string(), self.clamp)];
+        req.keep_all_static = self.keep_all_static;
+        req.uses = uses;
+        reduce(&req, &Silent).map_err(|e| e.to_string())
+    }
+}
+
+/// Families of Craig–Bampton bases swept below ω₁: (label, clamp coupling, keep the clamp's
+/// static modes, fixed-interface mode counts).
+const SWEEP: [(&str, InterfaceKind, bool, &[usize]); 3] = [
+    (
+        "CB with RBE2 clamp, frame on the clamp (default)",
+        InterfaceKind::Rbe2,
+        false,
+        &[8, 16, 32, 64, 128],
+    ),
+    (
+        "CB + clamp static modes, RBE2 clamp (Buckens frame)",
+        InterfaceKind::Rbe2,
+        true,
+        &[8, 32],
+    ),
+    (
+        "CB + clamp static modes, RBE3 clamp (Buckens frame and averaged clamp, as ffrf-full)",
+        InterfaceKind::Rbe3,
+        true,
+        &[8, 16, 32, 64],
+    ),
+];
+
+/// The basis the verdict is taken on (chosen from the sweep): 16 fixed-interface modes plus the
+/// clamp's static modes, RBE3 clamp.
+const VERDICT_BASIS: CbBasis = CbBasis {
+    modes: 16,
+    clamp: InterfaceKind::Rbe3,
+    keep_all_static: true,
+};
+
+/// The basis whose axial modes are listed in the measured text.
+const AXIAL_LISTED: CbBasis = CbBasis {
+    modes: 32,
+    clamp: InterfaceKind::Rbe2,
+    keep_all_static: false,
+};
+
+/// 1-based numbers of the basis columns whose axial (x) share of Σψ² exceeds one half.
+fn axial_modes(o: &ReduceOutcome) -> Vec<usize> {
+    let Some(basis) = o.basis.as_ref() else {
+        return Vec::new();
+    };
+    let psi = &basis.vectors;
+    (0..psi.ncols())
+        .filter(|&c| {
+            let (mut axial, mut all) = (0.0, 0.0);
+            for r in 0..psi.nrows() {
+                let v = psi[(r, c)] * psi[(r, c)];
+                all += v;
+                if r % 3 == 0 {
+                    axial += v;
                 }
-                Err(e) => format!("{f}: run failed ({})", e.lines().next().unwrap_or("")),
+            }
+            axial > 0.5 * all
+        })
+        .map(|c| c + 1)
+        .collect()
+}
+
+/// One basis of the sweep: reduced, run with `spin` as ffrf and compared with `reference`;
+/// the disagreement (max |Δδ| / peak) and the basis' axial mode numbers, or what failed.
+fn sweep_one(
+    dir: &Path,
+    spin: &SpinUp,
+    reference: &KaneRun,
+    b: CbBasis,
+) -> Result<(f64, Vec<usize>), String> {
+    let file = dir.join(format!(
+        "cb-{}-{:?}-{}.h5",
+        b.modes, b.clamp, b.keep_all_static
+    ));
+    let o = b
+        .reduce(&file, vec![Use::Ffrf])
+        .map_err(|e| format!("reduce failed: {e}"))?;
+    let run = spin
+        .run(dir, &file, "ffrf")
+        .map_err(|e| format!("run failed: {}", e.lines().next().unwrap_or("")))?;
+    Ok((run.off(reference), axial_modes(&o)))
+}
+
+/// Kane's spin-up beam on block_hex8: a cantilever welded to a rigid hub (2.6e5 kg·m², 1e4 × the
+/// beam's) on a revolute joint, driven by the torque (J_hub + J_beam) α(t) of Kane's profile, with
+/// T = 57/ω₁ (Kane's ω₁T) to Ω = 0.5 ω₁ and 1.5 ω₁, 1.5 T; ffrf (Craig–Bampton), ffrf-full, acf.
+/// Below ω₁ the reduced ffrf is swept over basis size, clamp coupling and frame, and must agree
+/// with ffrf-full with the basis of [`VERDICT_BASIS`]; above ω₁ the 8-mode default basis diverges
+/// (documented limitation).
+#[test]
+#[ignore = "long: `make stability`"]
+fn kane_spin_up_beam_with_and_without_modal_reduction() {
+    let dir = tempfile::tempdir().unwrap();
+    let clamped = reduce_to(&block(), &dir.path().join("clamped.h5"), 2, steel(), |r| {
+        r.fix = Some("left".into())
+    });
+    let w1 = 2.0 * PI * frequencies(&clamped)[0];
+    let file = dir.path().join("beam.h5");
+    let o = CbBasis::DEFAULT_8
+        .reduce(&file, vec![Use::Ffrf, Use::Acf, Use::Full])
+        .unwrap_or_else(|e| panic!("{e}"));
+    let j_beam = o.mass * (1.0 / 3.0 + 0.01 / 12.0);
+    let spin = |ratio: f64| SpinUp {
+        omega: ratio * w1,
+        period: 57.0 / w1,
+        step: (0.02 / (ratio * w1)).min(0.05 / w1),
+        j_hub: 1e4 * j_beam,
+        j_beam,
+    };
+    let mut below = Vec::new();
+    let mut above = Vec::new();
+    let mut runs_below: Vec<(&str, KaneRun)> = Vec::new();
+    for ratio in [0.5, 1.5] {
+        let s = spin(ratio);
+        for f in ["ffrf", "ffrf-full", "acf"] {
+            // the above-ω₁ row keeps its original labels
+            let label = if f == "ffrf" && ratio < 1.0 {
+                "ffrf (CB, 8 modes)"
+            } else {
+                f
+            };
+            let text = match s.run(dir.path(), &file, f) {
+                Ok(run) => {
+                    let text = run.describe(label);
+                    if ratio < 1.0 {
+                        runs_below.push((f, run));
+                    }
+                    text
+                }
+                Err(e) => format!("{label}: run failed ({})", e.lines().next().unwrap_or("")),
             };
             if ratio < 1.0 {
-                below.push(out)
+                below.push(text)
             } else {
-                above.push(out)
+                above.push(text)
             }
         }
     }
-    // below ω₁: agreement of ffrf (8 CB modes) and acf with ffrf-full, relative to the peak
-    let reference = runs_below
-        .iter()
-        .find(|(f, _)| f == "ffrf-full")
-        .map(|(_, d)| d.clone());
+    let find = |name: &str| runs_below.iter().find(|(f, _)| *f == name).map(|(_, r)| r);
+    // below ω₁: the reduced ffrf over the bases of SWEEP against ffrf-full
     let mut agree = f64::NAN;
     let mut agree_acf = f64::NAN;
-    if let Some(r) = &reference {
-        let peak = r.iter().fold(0.0f64, |m, d| m.max(d.abs()));
-        let off = |name: &str| {
-            runs_below
-                .iter()
-                .filter(|(f, _)| f == name)
-                .map(|(_, d)| {
-                    d.iter()
-                        .zip(r)
-                        .map(|(a, b)| (a - b).abs())
-                        .fold(0.0, f64::max)
-                        / peak
-                })
-                .fold(f64::NAN, f64::max)
-        };
-        agree_acf = off("acf");
-        agree = off("ffrf").max(agree_acf);
+    let mut families = Vec::new();
+    let mut axial = String::from("not measured");
+    if let Some(full) = find("ffrf-full") {
+        agree_acf = find("acf").map_or(f64::NAN, |a| a.off(full));
+        let s = spin(0.5);
+        for (label, clamp, keep_all_static, sizes) in SWEEP {
+            let mut figures = Vec::new();
+            for &modes in sizes {
+                let b = CbBasis {
+                    modes,
+                    clamp,
+                    keep_all_static,
+                };
+                match sweep_one(dir.path(), &s, full, b) {
+                    Ok((off, ax)) => {
+                        if b == VERDICT_BASIS {
+                            agree = off;
+                        }
+                        if b == AXIAL_LISTED {
+                            axial = format!("{ax:?}");
+                        }
+                        figures.push(format!("{modes} modes {off:.1e}"));
+                    }
+                    Err(e) => figures.push(format!("{modes} modes: {e}")),
+                }
+            }
+            families.push(format!("{label}: {}", figures.join(", ")));
+        }
     }
-    let ok = runs_below.len() == 3 && agree < 0.05;
-    // the two full-order formulations must agree; the reduced one may be a documented limitation
-    let full_ok = runs_below.len() == 3 && agree_acf < 0.05;
-    let record = if ok || !full_ok { row } else { limitation_row };
-    record(
+    let ok = runs_below.len() == 3 && agree < 0.05 && agree_acf < 0.05;
+    row(
         "spin-kane-below",
         GROUP,
         "long",
         &format!(
             "Kane's spin-up of the block_hex8 cantilever (ω₁ = {w1:.0} rad/s clamped) on a driven \
-             hub to Ω = 0.5 ω₁, T = 57/ω₁, 1.5 T; ffrf (CB, 8 modes), ffrf-full, acf"
+             hub to Ω = 0.5 ω₁, T = 57/ω₁, 1.5 T; ffrf-full, acf and ffrf with Craig–Bampton \
+             bases of 8 to 128 fixed-interface modes; verdict on ffrf with {} fixed-interface \
+             modes + the clamp's 6 static modes, RBE3 clamp (Buckens frame and averaged clamp, \
+             as ffrf-full); disagreement = max_t |δ − δ_ffrf-full| / peak |δ_ffrf-full|",
+            VERDICT_BASIS.modes
         ),
-        format!("{}; ffrf and acf vs ffrf-full: {agree:.1e} of the peak deflection", below.join("; ")),
-        "all three run; differ < 5 % of the peak deflection",
+        format!(
+            "{}; ffrf vs ffrf-full — {}; acf vs ffrf-full {agree_acf:.1e}; axial modes (x share \
+             of Σψ² > ½) of the default 32-mode basis: {axial}",
+            below.join("; "),
+            families.join("; ")
+        ),
+        "all three run; ffrf (verdict basis) and acf differ from ffrf-full < 5 % of the peak deflection",
         ok,
-        "Prescribed speed: the runtime has no driven joint; a hub of 1e4 × the beam's inertia on a \
-         revolute joint is driven by the torque table (J_hub + J_beam) α(t) (401 rows); the hub-speed \
-         error is reported. ffrf-full and acf agree; the reduced ffrf (8 Craig–Bampton modes of the \
-         coarse 40-hex8 beam) is further off than 5 %: the spin-up loads the beam axially \
-         (centrifugal), which 8 bending-dominated modes represent poorly — not yet checked with \
-         more modes or static modes.",
+        &format!(
+            "Prescribed speed: the runtime has no driven joint; a hub of 1e4 × the beam's inertia \
+             on a revolute joint is driven by the torque table (J_hub + J_beam) α(t) (401 rows); \
+             the hub-speed error is reported. The default basis (the clamp's static modes left \
+             out, so the frame is attached to the RBE2 clamp) is off by the same figure at every \
+             size swept (and, in a one-off run, with all 270 fixed-interface modes, the complete \
+             basis of the clamped mesh) and holds axial modes (listed): not a truncation error. \
+             It is the frame dependence of linear-strain FFRF: ffrf-full (and acf's best-fit \
+             frame) use the Buckens frame, in which the beam's mean rotation is exact rigid-body \
+             kinematics, so part of the centrifugal loading acts through the rotated frame; in \
+             the clamp-attached frame all of the deflection is linear elastic and only the \
+             centrifugal softening acts (larger peak). Keeping the clamp's static modes (Buckens \
+             frame) leaves a smaller disagreement, again independent of the mode count: the RBE2 \
+             clamp keeps the clamp face rigid, whereas the interface marker of ffrf-full averages \
+             the face (RBE3-like). With both matched (RBE3 clamp + static modes) the reduced ffrf \
+             converges to ffrf-full as modes are added; the verdict basis has {} fixed-interface \
+             modes. Which linear frame is closer to the geometrically nonlinear answer is not \
+             checked here (THEORY §12.2: neither has the centrifugal geometric stiffness).",
+            VERDICT_BASIS.modes
+        ),
     );
     limitation(
         "spin-kane-above",
@@ -290,14 +509,20 @@ fn kane_spin_up_beam_with_and_without_modal_reduction() {
         ),
         above.join("; "),
         "reported",
-        "Linear strain has no geometric (centrifugal) stiffening (THEORY §12.2): above the first \
-         clamped bending frequency the centrifugal softening −Ω²M exceeds the bending stiffness and \
-         the in-plane tip deflection grows without bound in every formulation here (the reduced \
-         and the unreduced FFRF and the body-level corotational ACF). A geometric-stiffness term \
-         for the centrifugal prestress would be needed; not implemented.",
+        "Linear strain has no geometric (centrifugal) stiffening (THEORY §12.2). In the \
+         clamp-attached frame of the default Craig–Bampton basis (ffrf, 8 modes) all of the \
+         deflection is linear elastic, the centrifugal softening −Ω²M exceeds the bending \
+         stiffness above the first clamped bending frequency, and the tip deflection grows \
+         without bound (measured). ffrf-full and acf, whose Buckens / best-fit frame carries the \
+         beam's mean rotation as exact rigid-body kinematics, stay bounded in this run (measured \
+         peaks); whether their answer is the physical one is not checked (a geometrically \
+         nonlinear reference, or a centrifugal geometric-stiffness term, would be needed; not \
+         implemented). Below ω₁ the reduced ffrf with the clamp's static modes and an RBE3 \
+         clamp matches ffrf-full (spin-kane-below); not yet run above ω₁.",
     );
     assert!(
-        full_ok,
-        "Kane below ω₁: {below:?}, acf vs ffrf-full {agree_acf:e}"
+        ok,
+        "Kane below ω₁: {below:?}; ffrf ({} modes + clamp static, RBE3) vs ffrf-full {agree:e}, acf vs ffrf-full {agree_acf:e}; {families:?}",
+        VERDICT_BASIS.modes
     );
 }
