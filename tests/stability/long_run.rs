@@ -57,7 +57,8 @@ fn free_tumbling_body_keeps_its_energy_over_1e5_steps() {
 }
 
 #[test]
-#[ignore = "long tier: 1e5 steps (make stability)"]
+// fast tier although 1e5 steps (≈ 2.5 s in release): it guards the velocity-level joint rows
+// at ρ∞ = 1, without which this run stops at t ≈ 11 s
 fn hinged_pendulum_keeps_its_energy_over_1e5_steps() {
     let file = body_file(&BodyRecipe::ffrf("block_hex8.msh", 6));
     let hinge = "[[joint]]\nname = \"hinge\"\nkind = \"revolute\"\nbetween = [\"ground\", \"arm:left\"]\naxis = [0.0, 0.0, 1.0]\n";
@@ -86,7 +87,7 @@ fn hinged_pendulum_keeps_its_energy_over_1e5_steps() {
                   of 1e-3 s (≈ 100 swings), ρ∞ = 1, no damping: max |E(t) − E(0)| over the \
                   kinetic + elastic energy"
             .to_string(),
-        tier: "long",
+        tier: "fast",
     };
     let run = match run {
         Ok(run) => run,
@@ -100,15 +101,10 @@ fn hinged_pendulum_keeps_its_energy_over_1e5_steps() {
                      {control_text}"
                 ),
                 "energy drift < 1e-4, 1e5 steps",
-                "Cause, verified by the multiplier history: generalized-α with ρ∞ = 1 does not damp \
-                 the index-3 joint rows' multipliers and the accelerations (Cardona & Géradin 1989; \
-                 THEORY §12.4). On this pendulum max |λ̃| stays at ≈ 7e3 for 5 s, then grows about \
-                 tenfold per second (3e4 at 6.5 s, 1e6 at 8.5 s, 3e8 at 11 s, accelerations 1e7) \
-                 while the positions stay right, until the predictor is so far off that Newton stalls. \
-                 The Euler-parameter rows are stabilized (GGL) and hold for 1e5 steps \
-                 (long-free-tumbling); the joint rows are not. `simulate` prints a note for ρ∞ = 1 \
-                 with joints and recommends 0.99, which runs the 1e5 steps (control). To fix in \
-                 the runtime: stabilized index-2 (GGL) joint rows.",
+                "A regression: at ρ∞ = 1 the joint rows are solved on velocity level and \
+                 projected (docs/runtime.md) so that their undamped multipliers cannot grow; with \
+                 index-3 rows this run stopped at t = 11.26 s (multipliers ×10 per second from \
+                 t ≈ 5 s). Check generalized_alpha.rs (velocity_joints, project_joints).",
             );
             assert!(
                 control.is_ok_and(|c| c.summary.steps >= 100_000 && c.summary.energy_drift < 1e-4),
@@ -128,9 +124,13 @@ fn hinged_pendulum_keeps_its_energy_over_1e5_steps() {
         ),
         "energy drift < 1e-4, 1e5 steps",
         run.summary.steps >= 100_000 && run.summary.energy_drift < 1e-4,
-        "with joints (index-3 rows) and ρ∞ = 1 the scheme is only weakly stable (Cardona & \
-         Géradin 1989), so the limit is looser than for the free body. Newton's default tolerance \
-         1e-10: at 1e-12 this scene stalls at round-off near t = 6.6 s (error 1.001 × tolerance \
-         after 8 halvings), a tolerance below what the joint rows' round-off allows",
+        &format!(
+            "At ρ∞ = 1 the joint rows are solved on velocity level and the positions projected \
+             after each step (docs/runtime.md). With index-3 joint rows, as at ρ∞ < 1, this run \
+             stopped at t = 11.26 s: the undamped multipliers grew about tenfold per second from \
+             t ≈ 5 s (max |λ̃| 3e8 at 11 s) until Newton stalled. The constraint drift is the \
+             per-step drift the projection removes. {control_text}. Newton's default tolerance \
+             1e-10"
+        ),
     );
 }

@@ -76,9 +76,6 @@ pub struct Built {
     pub output_every: usize,
     /// Outputs in scene order.
     pub outputs: Vec<OutputPlan>,
-    /// Advice on settings that run but are known to fail on some scenes (one sentence each;
-    /// `simulate` prints them as notes before the run).
-    pub advisories: Vec<String>,
 }
 
 fn at(scene: &Scene, span: &scene::Span, what: impl std::fmt::Display) -> RuntimeError {
@@ -450,24 +447,12 @@ pub fn build(scene: &Scene) -> Result<Built, RuntimeError> {
         internal_constraints: InternalConstraints::Stabilized,
     };
     let explicit = matches!(sim.integrator, scene::Integrator::Rk4);
-    let mut advisories = Vec::new();
-    if !explicit && settings.rho_inf >= 1.0 && !scene.joints.is_empty() {
-        advisories.push(
-            "rho_inf = 1 with joints: generalized-α does not damp the joints' multipliers and \
-             accelerations, which can grow exponentially over long runs (measured on a hinged \
-             pendulum: ×10 per second from t ≈ 5 s, Newton fails at t ≈ 11 s; docs/stability.md, \
-             long-hinged-pendulum); for runs longer than a few seconds use rho_inf = 0.99 (that \
-             pendulum: 1e5 steps, energy drift 2.4e-6)"
-                .to_string(),
-        );
-    }
     Ok(Built {
         system: bld.system,
         settings,
         explicit,
         output_every: sim.output_every.max(1),
         outputs,
-        advisories,
     })
 }
 

@@ -105,31 +105,3 @@ fn reaction_at_the_bottom_is_weight_plus_centripetal_force() {
     println!("energy drift {drift:.2e} of m g d");
     assert!(drift < 1e-6);
 }
-
-/// ρ∞ = 1 with joints gets the advisory about undamped multipliers (long-hinged-pendulum of
-/// docs/stability.md); ρ∞ < 1, or no joint, gets none.
-#[test]
-fn rho_inf_one_with_joints_is_advised_against_for_long_runs() {
-    let built = |text: &str| {
-        let scene = parse_scene(text, Path::new("advice.toml")).expect("valid scene");
-        flexbody_runtime::scene::build(&scene).expect("builds")
-    };
-    let base = SCENE.replace("ANGLE", "30.0").replace("END", "0.01");
-    let with_joint = built(&base);
-    assert_eq!(
-        with_joint.advisories.len(),
-        1,
-        "{:?}",
-        with_joint.advisories
-    );
-    assert!(with_joint.advisories[0].contains("rho_inf = 0.99"));
-    let damped = built(&base.replace("rho_inf = 1.0", "rho_inf = 0.99"));
-    assert!(damped.advisories.is_empty(), "{:?}", damped.advisories);
-    let joint_start = base.find("[[joint]]").unwrap();
-    let joint_end = base.find("[[output]]").unwrap();
-    let free = format!("{}{}", &base[..joint_start], &base[joint_end..]).replace(
-        "[[output]]\nname = \"reaction\"\nat = \"hinge\"\nquantity = \"reaction_force\"\n",
-        "",
-    );
-    assert!(built(&free).advisories.is_empty());
-}

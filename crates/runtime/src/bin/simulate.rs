@@ -59,9 +59,6 @@ fn run(args: &Args) -> Result<(), String> {
         return Err(flexbody_runtime::study::StudyError::NoStudy { scene }.to_string());
     }
     let built = flexbody_runtime::scene::build(&scene).map_err(|e| e.to_string())?;
-    for note in &built.advisories {
-        eprintln!("note: {note}");
-    }
     let end = built.settings.end_time;
     let started = std::time::Instant::now();
     let bar = ProgressBar::hidden();

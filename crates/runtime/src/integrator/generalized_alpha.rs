@@ -254,8 +254,15 @@ impl GeneralizedAlpha {
         let sparse = system.is_sparse();
         let nc = w.c.residual.len();
         let stabilized = self.settings.internal_constraints == InternalConstraints::Stabilized;
-        let nb = if stabilized {
-            system.n_body_constraints()
+        let n_body = system.n_body_constraints();
+        // at ρ∞ = 1 the joint rows are solved on velocity level too (index 2) and their
+        // positions projected after the step: index-3 rows are not damped there, and their
+        // multipliers grew without bound over long runs (docs/stability.md, long-hinged-pendulum)
+        let velocity_joints = stabilized && self.settings.rho_inf >= 1.0 && nc > n_body;
+        let nb = if velocity_joints {
+            nc
+        } else if stabilized {
+            n_body
         } else {
             0
         };
@@ -347,6 +354,9 @@ impl GeneralizedAlpha {
             }
             for i in 0..nc {
                 w.lam[i] += w.delta[n + i];
+                if velocity_joints && i >= n_body {
+                    continue; // projected after the step
+                }
                 let e = w.c.residual[i].abs() / tol;
                 if e > err {
                     err = e;
@@ -381,6 +391,9 @@ impl GeneralizedAlpha {
                 // increment, which is below the tolerance)
                 let cmax = w.c.residual.amax();
                 self.stats.max_constraint = self.stats.max_constraint.max(cmax);
+                if velocity_joints {
+                    w.project_joints(system, t1, n_body, &self.scales);
+                }
                 for i in 0..n {
                     w.aux[i] =
                         (w.x[i] * (1.0 - af) + state.a[i] * af - self.aux[i] * am) / (1.0 - am);
@@ -449,7 +462,7 @@ impl Work {
             aux: DVector::zeros(n),
             r: DVector::zeros(n + nc),
             delta: DVector::zeros(n + nc),
-            jv: vec![0.0; system.n_body_constraints()],
+            jv: vec![0.0; nc],
             cwork: system.constraint_work(),
             c: system.constraint_set(),
         }
@@ -458,6 +471,42 @@ impl Work {
     /// Whether the buffers fit `system`.
     fn fits(&self, system: &System) -> bool {
         self.q.len() == system.n_coordinates() && self.lam.len() == system.n_constraints()
+    }
+
+    /// Moves q onto the joint constraints g̃(q) = 0 (rows `n_body..`) by one Gauss–Newton step
+    /// of least change in the coordinate scales W = diag(scale²): Δq = −W J̃ᵀ (J̃ W J̃ᵀ)⁻¹ g̃,
+    /// then renormalises the Euler parameters. The step's drift is O(h³), so one step leaves
+    /// O(drift²).
+    fn project_joints(&mut self, system: &System, t: f64, n_body: usize, scales: &DVector<f64>) {
+        let n = self.q.len();
+        system.constraints_into(
+            t,
+            self.q.as_slice(),
+            self.v.as_slice(),
+            &mut self.cwork,
+            &mut self.c,
+        );
+        let rows: Vec<usize> = (n_body..self.c.residual.len()).collect();
+        let k = rows.len();
+        let jac = &self.c.jacobian;
+        let mut a = DMatrix::zeros(k, k);
+        for (p, &i) in rows.iter().enumerate() {
+            for (r, &j) in rows.iter().enumerate() {
+                a[(p, r)] = (0..n)
+                    .map(|c| jac[(i, c)] * scales[c] * scales[c] * jac[(j, c)])
+                    .sum::<f64>();
+            }
+        }
+        let mut mu: Vec<f64> = rows.iter().map(|&i| self.c.residual[i]).collect();
+        if !DenseLu::new(&a).solve_mut(&mut mu) {
+            return; // dependent rows: leave q as Newton left it
+        }
+        for c in 0..n {
+            let s2 = scales[c] * scales[c];
+            let dq: f64 = rows.iter().zip(&mu).map(|(&i, m)| jac[(i, c)] * m).sum();
+            self.q[c] -= s2 * dq;
+        }
+        system.normalize_positions(self.q.as_mut_slice());
     }
 
     /// q = q̂ + β'h² x (normalised when stabilized), q̇ = v̂ + γ'h x.
