@@ -268,27 +268,28 @@ impl GeneralizedAlpha {
         };
         for it in 0..self.settings.max_iterations {
             w.set_position(system, bh2, gh, stabilized);
-            system.constraints_into(t1, w.q.as_slice(), w.v.as_slice(), &mut w.cwork, &mut w.c);
             // r = [M q̈ − f + J̃ᵀ λ̃; g̃ / (β' h²)] (body rows: J̃ q̇ / (γ' h) when stabilized)
             {
-                // M(q) q̈ − f, matrix-free where the bodies have it (no M per iteration)
+                // M(q) q̈ − f, matrix-free where the bodies have it (no M per iteration), then
+                // J̃ᵀ λ̃, g̃ and J̃ q̇ without forming J̃ (it is formed at refreshes only)
                 let r1 = &mut w.r.as_mut_slice()[..n];
                 system.dynamic_residual(t1, w.q.as_slice(), w.v.as_slice(), w.x.as_slice(), r1);
-                if nc > 0 {
-                    // + J̃ᵀ λ̃: column k of J̃ (contiguous) dotted with λ̃
-                    let lam = w.lam.as_slice();
-                    for (ri, col) in r1.iter_mut().zip(w.c.jacobian.as_slice().chunks_exact(nc)) {
-                        *ri += col.iter().zip(lam).map(|(j, l)| j * l).sum::<f64>();
-                    }
-                }
+                system.constraint_terms(
+                    t1,
+                    w.q.as_slice(),
+                    w.v.as_slice(),
+                    w.lam.as_slice(),
+                    &mut w.cwork,
+                    &mut w.g,
+                    r1,
+                    &mut w.jv,
+                );
             }
             for k in 0..nc {
-                w.r[n + k] = w.c.residual[k] / bh2;
+                w.r[n + k] = w.g[k] / bh2;
             }
             for i in 0..nb {
-                let jvi: f64 = (0..n).map(|k| w.c.jacobian[(i, k)] * w.v[k]).sum();
-                w.jv[i] = jvi;
-                w.r[n + i] = jvi / gh;
+                w.r[n + i] = w.jv[i] / gh;
             }
             if let Some(k) = w.r.as_slice().iter().position(|z| !z.is_finite()) {
                 return Err(Failure {
@@ -357,7 +358,7 @@ impl GeneralizedAlpha {
                 if velocity_joints && i >= n_body {
                     continue; // projected after the step
                 }
-                let e = w.c.residual[i].abs() / tol;
+                let e = w.g[i].abs() / tol;
                 if e > err {
                     err = e;
                     worst_at = n + i;
@@ -389,7 +390,7 @@ impl GeneralizedAlpha {
                 w.set_position(system, bh2, gh, stabilized);
                 // drift measure: the residual of the last evaluation (before the final
                 // increment, which is below the tolerance)
-                let cmax = w.c.residual.amax();
+                let cmax = w.g.iter().fold(0.0f64, |a, x| a.max(x.abs()));
                 self.stats.max_constraint = self.stats.max_constraint.max(cmax);
                 if velocity_joints {
                     w.project_joints(system, t1, n_body, &self.scales);
@@ -442,7 +443,9 @@ pub(crate) struct Work {
     /// Residual and increment (n + constraint rows).
     r: DVector<f64>,
     delta: DVector<f64>,
-    /// J̃ q̇ of the body-internal rows (stabilized internal constraints).
+    /// Scaled constraint residuals g̃ of the iterate (rows).
+    g: Vec<f64>,
+    /// J̃ q̇ of the iterate (rows; used by the velocity-level rows).
     jv: Vec<f64>,
     cwork: ConstraintWork,
     c: ConstraintSet,
@@ -462,6 +465,7 @@ impl Work {
             aux: DVector::zeros(n),
             r: DVector::zeros(n + nc),
             delta: DVector::zeros(n + nc),
+            g: vec![0.0; nc],
             jv: vec![0.0; nc],
             cwork: system.constraint_work(),
             c: system.constraint_set(),

@@ -376,6 +376,99 @@ impl System {
         }
     }
 
+    /// Newton's view of the constraints at (t, q, q̇) without forming J̃: the scaled residuals g̃
+    /// into `residual` (rows), the generalized constraint forces J̃ᵀλ̃ added to `force` (n), and
+    /// J̃ q̇ into `jv` (rows). Per joint row the marker forces Σ_k (λ̃_k/s_k) ∂g_k/∂p and torques
+    /// are summed first and mapped through the marker Jacobians once (3 + 3 products per column
+    /// instead of one per row). Same buffers as [`System::constraints_into`]; the convective
+    /// terms are not computed.
+    #[allow(clippy::too_many_arguments)] // the state, the multipliers and the three outputs
+    pub fn constraint_terms(
+        &self,
+        t: f64,
+        q: &[f64],
+        v: &[f64],
+        lambda: &[f64],
+        work: &mut ConstraintWork,
+        residual: &mut [f64],
+        force: &mut [f64],
+        jv: &mut [f64],
+    ) {
+        let mut row = 0;
+        for (i, b) in self.bodies.iter().enumerate() {
+            let nc = b.n_constraints();
+            if nc == 0 {
+                continue;
+            }
+            let r = self.range(i);
+            let e = &mut work.bodies[i];
+            b.constraints(&q[r.clone()], &v[r.clone()], e);
+            for k in 0..nc {
+                residual[row + k] = e.residual[k];
+                let (l, mut s) = (lambda[row + k], 0.0);
+                for c in 0..r.len() {
+                    let jkc = e.jacobian[(k, c)];
+                    force[r.start + c] += jkc * l;
+                    s += jkc * v[r.start + c];
+                }
+                jv[row + k] = s;
+            }
+            row += nc;
+        }
+        for (j, (ms, e)) in self.joints.iter().zip(work.joints.iter_mut()) {
+            let nr = j.constraint.rows();
+            let [m0, m1] = ms;
+            self.marker_eval_into(&j.markers[0], q, v, m0);
+            self.marker_eval_into(&j.markers[1], q, v, m1);
+            j.constraint.evaluate(t, [&m0.kin, &m1.kin], e);
+            let scales: Vec<f64> = (0..nr).map(|k| j.constraint.row_scale(k)).collect();
+            for k in 0..nr {
+                residual[row + k] = e.residual[k] / scales[k];
+                jv[row + k] = 0.0;
+            }
+            for (side, m) in [&*m0, &*m1].into_iter().enumerate() {
+                let Some(b) = m.body else {
+                    continue;
+                };
+                let o = self.offsets[b];
+                let (dp, dr) = (&e.d_position[side], &e.d_rotation[side]);
+                // marker force and torque of the multipliers, and the marker rates J q̇
+                let (mut f, mut tq) = ([0.0; 3], [0.0; 3]);
+                for k in 0..nr {
+                    let c = lambda[row + k] / scales[k];
+                    for i in 0..3 {
+                        f[i] += c * dp[(k, i)];
+                        tq[i] += c * dr[(k, i)];
+                    }
+                }
+                let (mut pv, mut rv) = ([0.0; 3], [0.0; 3]);
+                let jp = m.jac.position.as_slice().chunks_exact(3);
+                let jr = m.jac.rotation.as_slice().chunks_exact(3);
+                for (c, (p, r)) in jp.zip(jr).enumerate() {
+                    let vc = v[o + c];
+                    force[o + c] += p[0] * f[0]
+                        + p[1] * f[1]
+                        + p[2] * f[2]
+                        + r[0] * tq[0]
+                        + r[1] * tq[1]
+                        + r[2] * tq[2];
+                    for i in 0..3 {
+                        pv[i] += p[i] * vc;
+                        rv[i] += r[i] * vc;
+                    }
+                }
+                for k in 0..nr {
+                    let mut s = 0.0;
+                    for i in 0..3 {
+                        s += dp[(k, i)] * pv[i] + dr[(k, i)] * rv[i];
+                    }
+                    jv[row + k] += s / scales[k];
+                }
+            }
+            row += nr;
+        }
+    }
+
     /// Adds the Newton tangent pieces: `stiffness += ∂(−f)/∂q`, `damping += −∂f/∂q̇` (analytic:
     /// elastic, damping and gyroscopic terms of the bodies; loads with their marker Jacobians and
     /// the geometric term of the marker Jacobians).
