@@ -6,7 +6,7 @@
 //! global small rotation θ (δR = θ~ R). The system chains those with the body's marker
 //! Jacobians ∂p/∂q and ∂θ/∂q ([`MarkerJacobian`]), which only the body knows.
 
-use nalgebra::{DMatrix, Matrix3, Vector3};
+use nalgebra::{DMatrix, Matrix3, Matrix3x4, Vector3};
 
 /// Where a marker sits on its body, as the scene names it.
 #[derive(Debug, Clone, PartialEq)]
@@ -75,6 +75,25 @@ impl MarkerJacobian {
         MarkerJacobian {
             position: DMatrix::zeros(3, n),
             rotation: DMatrix::zeros(3, n),
+        }
+    }
+
+    /// Zeroes both Jacobians and writes the floating-frame columns of a point at body-frame
+    /// position `p` \[m\] on a body with coordinates [r₀ (3), θ (4), …]: ∂p/∂r₀ = I,
+    /// ∂p/∂θ = −A p~ G, ∂θ/∂θ = A G (`a` = A(θ), `g` = G(θ) of the Euler parameters).
+    pub fn set_frame_columns(&mut self, a: &Matrix3<f64>, g: &Matrix3x4<f64>, p: &Vector3<f64>) {
+        self.position.as_mut_slice().fill(0.0);
+        self.rotation.as_mut_slice().fill(0.0);
+        for i in 0..3 {
+            self.position[(i, i)] = 1.0;
+        }
+        let jp_theta = -(a * crate::rotation::skew(p) * g);
+        let jr_theta = a * g;
+        for i in 0..3 {
+            for k in 0..4 {
+                self.position[(i, 3 + k)] = jp_theta[(i, k)];
+                self.rotation[(i, 3 + k)] = jr_theta[(i, k)];
+            }
         }
     }
 }

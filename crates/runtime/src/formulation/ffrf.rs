@@ -342,19 +342,7 @@ impl FfrfBody {
         let Some(jac) = jac else {
             return;
         };
-        jac.position.as_mut_slice().fill(0.0);
-        jac.rotation.as_mut_slice().fill(0.0);
-        for i in 0..3 {
-            jac.position[(i, i)] = 1.0;
-        }
-        let jp_theta = -(a * skew(&p) * gb);
-        let jr_theta = a * gb;
-        for i in 0..3 {
-            for k in 0..4 {
-                jac.position[(i, 3 + k)] = jp_theta[(i, k)];
-                jac.rotation[(i, 3 + k)] = jr_theta[(i, k)];
-            }
-        }
+        jac.set_frame_columns(&a, &gb, &p);
         // modal columns A T and A T_L T, written in place (3 × m each)
         if let Some(t) = &g.translation {
             write_rotated_columns(&a, t, &mut jac.position);

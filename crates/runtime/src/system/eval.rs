@@ -421,9 +421,9 @@ impl System {
             self.marker_eval_into(&j.markers[0], q, v, m0);
             self.marker_eval_into(&j.markers[1], q, v, m1);
             j.constraint.evaluate(t, [&m0.kin, &m1.kin], e);
-            let scales: Vec<f64> = (0..nr).map(|k| j.constraint.row_scale(k)).collect();
+            let scale = |k: usize| j.constraint.row_scale(k);
             for k in 0..nr {
-                residual[row + k] = e.residual[k] / scales[k];
+                residual[row + k] = e.residual[k] / scale(k);
                 jv[row + k] = 0.0;
             }
             for (side, m) in [&*m0, &*m1].into_iter().enumerate() {
@@ -435,7 +435,7 @@ impl System {
                 // marker force and torque of the multipliers, and the marker rates J q̇
                 let (mut f, mut tq) = ([0.0; 3], [0.0; 3]);
                 for k in 0..nr {
-                    let c = lambda[row + k] / scales[k];
+                    let c = lambda[row + k] / scale(k);
                     for i in 0..3 {
                         f[i] += c * dp[(k, i)];
                         tq[i] += c * dr[(k, i)];
@@ -462,7 +462,7 @@ impl System {
                     for i in 0..3 {
                         s += dp[(k, i)] * pv[i] + dr[(k, i)] * rv[i];
                     }
-                    jv[row + k] += s / scales[k];
+                    jv[row + k] += s / scale(k);
                 }
             }
             row += nr;

@@ -142,19 +142,7 @@ impl MarkerGeom {
         kin.position = Vector3::new(q[0], q[1], q[2]) + a * p;
         kin.velocity = Vector3::new(v[0], v[1], v[2]) + a * (w.cross(&p) + ud);
         kin.acceleration_convective = a * (w.cross(&w.cross(&p)) + w.cross(&ud) * 2.0);
-        jac.position.as_mut_slice().fill(0.0);
-        jac.rotation.as_mut_slice().fill(0.0);
-        for i in 0..3 {
-            jac.position[(i, i)] = 1.0;
-        }
-        let jp_theta = -(a * skew(&p) * gb);
-        let jr_theta = a * gb;
-        for i in 0..3 {
-            for k in 0..4 {
-                jac.position[(i, 3 + k)] = jp_theta[(i, k)];
-                jac.rotation[(i, 3 + k)] = jr_theta[(i, k)];
-            }
-        }
+        jac.set_frame_columns(&a, &gb, &p);
         for (&n, t) in self.nodes.iter().zip(&self.translation) {
             let at = a * t;
             jac.position.view_mut((0, 7 + 3 * n), (3, 3)).copy_from(&at);
