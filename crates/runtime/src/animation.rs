@@ -17,25 +17,37 @@
 //! mass properties given in the scene as the box of equal mass and inertia about its centre
 //! of mass (one hexahedron, principal axes).
 //!
-//! Frames are computed in the observer (cheap: surface points × modes) and written by a
-//! background thread, so on a machine with two cores writing overlaps the integration. Every
-//! file is written to a temporary file and renamed into place, and the `.pvd` is rewritten
-//! after each frame: a run that stops early leaves a valid series of the frames written.
+//! The observer only copies the state of every body (q and v, a few dozen numbers) to the
+//! writer; the frames of modal shapes are evaluated there (`animation/modal.rs`: points ×
+//! modes, in blocks of points), those of nodal shapes in the observer (their formulation
+//! stays on the integration thread). The writer is a pipeline of two threads (`writer.rs`):
+//! one evaluates a frame into a reused file buffer whose header and cells are encoded once
+//! per body, the other writes it (one `write` call, temporary file + rename) and lists it
+//! in the body's `.pvd`, which is rewritten at the first frame, then at most every 0.2 s,
+//! and at the end: the `.pvd` on disk is always a valid series of complete files, lacking
+//! at most the frames of the last 0.2 s if the process is killed (see docs/vtu.md).
+//!
 
 use std::path::{Path, PathBuf};
-use std::sync::mpsc::{sync_channel, Receiver, SyncSender};
+use std::sync::mpsc::{sync_channel, SyncSender};
+use std::sync::Arc;
 use std::thread::JoinHandle;
 
 use flexbody_io::body::BodyReader;
 use flexbody_io::scene::{BodyModel, RigidMass, Scene};
-use flexbody_io::vtu::{cell_type, write_vtu, Field, PvdSeries, VtuCells, VtuData, VtuError};
-use nalgebra::{Matrix3, Vector3, Vector4};
+use flexbody_io::vtu::{cell_type, VtuCells, VtuError};
+use nalgebra::{Matrix3, Vector3};
 
 use crate::error::RuntimeError;
 use crate::formulation::{Formulation, NodeMotion, NodeMotionError};
 use crate::integrator::State;
-use crate::rotation::{ep_g_local, ep_rotation};
 use crate::system::System;
+
+mod modal;
+mod writer;
+
+use modal::ModalKernel;
+use writer::{Job, Payload, Writer};
 
 /// Errors of preparing or writing an animation; each names the body or file concerned.
 #[derive(Debug, thiserror::Error)]
@@ -82,6 +94,12 @@ pub enum AnimationError {
     /// A `.vtu` or `.pvd` file could not be written.
     #[error(transparent)]
     Write(#[from] VtuError),
+    /// A writer thread could not be started.
+    #[error("cannot start the animation writer thread: {source}; the system is out of threads or memory")]
+    Thread {
+        /// The operating system's error.
+        source: std::io::Error,
+    },
     /// The writer thread stopped without reporting why.
     #[error("the animation writer stopped unexpectedly; frames after step {step} are missing")]
     WriterGone {
@@ -158,7 +176,7 @@ impl BodyShape {
     }
 }
 
-/// The frame of body-frame points `points` with mode rows `mode_rows` (3·points × `modes`)
+/// The frame of body-frame points `points` with mode rows `mode_rows` (3·points × `m`)
 /// at q = [r0, θ, ζ], q̇; θ is normalised before use.
 fn modal_frame(
     points: &[Vector3<f64>],
@@ -167,14 +185,6 @@ fn modal_frame(
     q: &[f64],
     v: &[f64],
 ) -> BodyFrame {
-    let r0 = Vector3::new(q[0], q[1], q[2]);
-    let r0_dot = Vector3::new(v[0], v[1], v[2]);
-    let theta = Vector4::new(q[3], q[4], q[5], q[6]);
-    let theta = theta / theta.norm();
-    let theta_dot = Vector4::new(v[3], v[4], v[5], v[6]);
-    let a: Matrix3<f64> = ep_rotation(&theta);
-    let w = ep_g_local(&theta) * theta_dot;
-    let (zeta, zeta_dot) = (&q[7..7 + m], &v[7..7 + m]);
     let n = points.len();
     let mut out = BodyFrame {
         points: Vec::with_capacity(n),
@@ -182,23 +192,12 @@ fn modal_frame(
         displacement_local: Vec::with_capacity(3 * n),
         velocity: Vec::with_capacity(3 * n),
     };
-    for (i, x) in points.iter().enumerate() {
-        let mut u = Vector3::zeros();
-        let mut u_dot = Vector3::zeros();
-        for c in 0..3 {
-            let row = &mode_rows[(3 * i + c) * m..(3 * i + c + 1) * m];
-            u[c] = row.iter().zip(zeta).map(|(p, z)| p * z).sum();
-            u_dot[c] = row.iter().zip(zeta_dot).map(|(p, z)| p * z).sum();
-        }
-        let p = x + u;
-        let r = r0 + a * p;
-        let d = a * u;
-        let vel = r0_dot + a * (w.cross(&p) + u_dot);
-        out.points.push([r.x, r.y, r.z]);
-        out.displacement.extend_from_slice(d.as_slice());
-        out.displacement_local.extend_from_slice(u.as_slice());
-        out.velocity.extend_from_slice(vel.as_slice());
-    }
+    ModalKernel::new(points, mode_rows, m).eval(q, v, |r, [d, u, vel]| {
+        out.points.extend_from_slice(r);
+        out.displacement.extend_from_slice(d);
+        out.displacement_local.extend_from_slice(u);
+        out.velocity.extend_from_slice(vel);
+    });
     out
 }
 
@@ -443,58 +442,10 @@ pub fn body_shapes(scene: &Scene, system: &System) -> Result<Vec<BodyShape>, Ani
     Ok(shapes)
 }
 
-/// A frame handed to the writer thread.
-struct Job {
-    body: usize,
-    step: usize,
-    time: f64,
-    frame: BodyFrame,
-}
-
-/// Writes `.vtu` files and `.pvd` series on its own thread.
-struct Writer {
-    dir: PathBuf,
-    shapes: Vec<(String, VtuCells)>,
-    series: Vec<Option<PvdSeries>>,
-}
-
-impl Writer {
-    fn write(&mut self, job: &Job) -> Result<(), AnimationError> {
-        let (name, cells) = &self.shapes[job.body];
-        let file = format!("{name}_{:06}.vtu", job.step);
-        let f = &job.frame;
-        let point = [
-            Field::new("displacement", 3, &f.displacement),
-            Field::new("displacement_local", 3, &f.displacement_local),
-            Field::new("velocity", 3, &f.velocity),
-        ];
-        let data = VtuData {
-            point: &point,
-            ..VtuData::default()
-        };
-        write_vtu(&self.dir.join(&file), &cells.mesh(&f.points), &data)?;
-        let series = match &mut self.series[job.body] {
-            Some(s) => s,
-            slot => slot.insert(PvdSeries::create(&self.dir.join(format!("{name}.pvd")))?),
-        };
-        series.append(job.time, &file)?;
-        Ok(())
-    }
-
-    fn run(mut self, jobs: Receiver<Job>) -> Result<usize, AnimationError> {
-        let mut written = 0;
-        for job in jobs {
-            self.write(&job)?;
-            written += 1;
-        }
-        Ok(written)
-    }
-}
-
 /// Writes the animation of a run: use [`Animation::observe`] as the observer of
 /// [`crate::run::run_with`] and call [`Animation::finish`] after the run.
 pub struct Animation {
-    shapes: Vec<BodyShape>,
+    shapes: Arc<[BodyShape]>,
     every: usize,
     last_step: usize,
     jobs: Option<SyncSender<Job>>,
@@ -518,24 +469,15 @@ impl Animation {
             path: dir.to_path_buf(),
             source,
         })?;
-        let shapes = body_shapes(scene, system)?;
-        let writer = Writer {
-            dir: dir.to_path_buf(),
-            shapes: shapes
-                .iter()
-                .map(|s| (s.name.clone(), s.cells.clone()))
-                .collect(),
-            series: shapes.iter().map(|_| None).collect(),
-        };
-        // a few frames in flight: the integrator may run ahead of the disk, not without bound
-        let (tx, rx) = sync_channel(2 * shapes.len().max(1));
+        let shapes: Arc<[BodyShape]> = body_shapes(scene, system)?.into();
+        let writer = Writer::new(dir.to_path_buf(), shapes.clone())?;
+        // frames in flight: the integrator may run ahead of the writer, not without bound
+        // (a modal frame in flight is only its body's q and v)
+        let (tx, rx) = sync_channel(16 * shapes.len().max(1));
         let handle = std::thread::Builder::new()
             .name("vtu-writer".into())
             .spawn(move || writer.run(rx))
-            .map_err(|source| AnimationError::Folder {
-                path: dir.to_path_buf(),
-                source,
-            })?;
+            .map_err(|source| AnimationError::Thread { source })?;
         Ok(Animation {
             shapes,
             every,
@@ -550,8 +492,9 @@ impl Animation {
         &self.shapes
     }
 
-    /// Observer of a run: at every `every`-th step computes the frames of all bodies at
-    /// `state` and hands them to the writer. A writer error stops the run with that error.
+    /// Observer of a run: at every `every`-th step hands the state of every body to the
+    /// writer (which evaluates and writes the frames; nodal shapes are evaluated here, by
+    /// their formulation). A writer error stops the run with that error.
     pub fn observe(
         &mut self,
         system: &System,
@@ -562,20 +505,27 @@ impl Animation {
             return Ok(());
         }
         let (q, v) = (state.q.as_slice(), state.v.as_slice());
-        for shape in &self.shapes {
+        for shape in self.shapes.iter() {
             let o = system.offset(shape.body);
             let body = &system.bodies()[shape.body];
             let n = body.n_coordinates();
-            let frame = shape
-                .frame(body.as_ref(), &q[o..o + n], &v[o..o + n])
-                .map_err(|e| {
-                    RuntimeError::System(format!("animation of body '{}': {e}", shape.name))
-                })?;
+            let (q, v) = (&q[o..o + n], &v[o..o + n]);
+            let payload = match shape.motion {
+                ShapeMotion::Modal { .. } => Payload::State {
+                    q: q.to_vec(),
+                    v: v.to_vec(),
+                },
+                ShapeMotion::Nodal { .. } => {
+                    Payload::Frame(shape.frame(body.as_ref(), q, v).map_err(|e| {
+                        RuntimeError::System(format!("animation of body '{}': {e}", shape.name))
+                    })?)
+                }
+            };
             let job = Job {
                 body: shape.body,
                 step,
                 time: state.time,
-                frame,
+                payload,
             };
             let sent = self.jobs.as_ref().is_some_and(|tx| tx.send(job).is_ok());
             if !sent {

@@ -2,8 +2,7 @@
 //! the target when complete and removed on any failure (also on panic, by `Drop`). A reader
 //! (ParaView, meshio) therefore sees either the old file or the new one, never half of one.
 
-use std::fs::File;
-use std::io::{BufWriter, Write};
+use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
 
@@ -49,42 +48,54 @@ pub(super) fn check_target(target: &Path) -> Result<(), VtuError> {
     Ok(())
 }
 
-/// Writes a whole file: `fill` writes the content into a buffered temporary file next to
-/// `target`, which is then flushed and renamed onto `target`.
-pub(super) fn write_atomically(
-    target: &Path,
-    fill: impl FnOnce(&mut BufWriter<File>) -> std::io::Result<()>,
-) -> Result<(), VtuError> {
-    check_target(target)?;
+/// Writes the whole file `target` with the bytes `content`: one `write_all` into a fresh
+/// temporary file next to `target`, which is then renamed onto `target`. The target is not
+/// checked beforehand (that costs two `stat` calls per file, noticeable at one file per
+/// simulation step); when creating or renaming fails, [`check_target`] names the cause.
+pub(super) fn write_atomically(target: &Path, content: &[u8]) -> Result<(), VtuError> {
     let io = |action, source| VtuError::Io {
         path: target.to_path_buf(),
         action,
         source,
     };
-    let name = target.file_name().unwrap_or_default().to_string_lossy();
+    let Some(name) = target.file_name() else {
+        return Err(check_target(target).err().unwrap_or_else(|| {
+            io(
+                "the output path has no file name; give a file name",
+                std::io::ErrorKind::InvalidInput.into(),
+            )
+        }));
+    };
+    let name = name.to_string_lossy();
     let serial = TEMP_SERIAL.fetch_add(1, Ordering::Relaxed);
     let tmp =
         TempPath(target.with_file_name(format!(".{name}.tmp-{}-{serial}", std::process::id())));
-    let file = std::fs::OpenOptions::new()
+    let mut file = match std::fs::OpenOptions::new()
         .write(true)
         .create_new(true)
         .open(&tmp.0)
-        .map_err(|e| {
-            io(
+    {
+        Ok(f) => f,
+        Err(e) => {
+            std::mem::forget(tmp); // nothing was created
+            check_target(target)?;
+            return Err(io(
                 "cannot create a file in its folder; check that the folder is writable",
                 e,
-            )
-        })?;
-    let mut out = BufWriter::with_capacity(1 << 16, file);
-    fill(&mut out)
-        .and_then(|()| out.flush())
+            ));
+        }
+    };
+    // The content is assembled in memory by the caller: one write, no buffering layer.
+    file.write_all(content)
         .map_err(|e| io("cannot write the file; check free disk space", e))?;
     // No fsync: the rename protects against an interrupted process (the case that matters
     // for a series written while a run goes on), and syncing every step would cost more
     // than the writing itself.
-    drop(out);
-    std::fs::rename(&tmp.0, target)
-        .map_err(|e| io("cannot move the finished file into place", e))?;
+    drop(file);
+    if let Err(e) = std::fs::rename(&tmp.0, target) {
+        check_target(target)?;
+        return Err(io("cannot move the finished file into place", e));
+    }
     std::mem::forget(tmp);
     Ok(())
 }

@@ -12,7 +12,7 @@ use std::process::Command;
 
 use super::*;
 
-fn python() -> Option<PathBuf> {
+pub(super) fn python() -> Option<PathBuf> {
     let py = match std::env::var_os("FLEXBODY_PYTHON") {
         Some(p) if !p.is_empty() => PathBuf::from(p),
         _ => Path::new(env!("CARGO_MANIFEST_DIR")).join("../../.venv/bin/python"),
@@ -29,7 +29,7 @@ fn python() -> Option<PathBuf> {
 }
 
 /// Runs `script` with the arguments `args` and returns its `key<TAB>value` lines.
-fn run_python(py: &Path, script: &str, args: &[&Path]) -> HashMap<String, String> {
+pub(super) fn run_python(py: &Path, script: &str, args: &[&Path]) -> HashMap<String, String> {
     let out = Command::new(py)
         .arg("-c")
         .arg(script)
@@ -52,7 +52,7 @@ fn run_python(py: &Path, script: &str, args: &[&Path]) -> HashMap<String, String
 
 /// Reads a `.vtu` with meshio and prints every array as hex of its little-endian bytes.
 /// It checks nothing.
-const MESHIO_PROBE: &str = r#"
+pub(super) const MESHIO_PROBE: &str = r#"
 import sys
 import meshio
 import numpy as np
@@ -81,7 +81,7 @@ for name, a in m.field_data.items():
 "#;
 
 /// Reads a `.pvd` with Python's XML parser and prints its data sets.
-const PVD_PROBE: &str = r#"
+pub(super) const PVD_PROBE: &str = r#"
 import sys
 import xml.etree.ElementTree as ET
 root = ET.parse(sys.argv[1]).getroot()
@@ -92,7 +92,7 @@ for k, d in enumerate(sets):
     print(f"set {k}\t{d.get('timestep')} {d.get('part')} {d.get('file')}")
 "#;
 
-fn hex(values: &[f64]) -> String {
+pub(super) fn hex(values: &[f64]) -> String {
     values
         .iter()
         .flat_map(|x| x.to_le_bytes())
@@ -101,7 +101,7 @@ fn hex(values: &[f64]) -> String {
 }
 
 /// Deterministic numbers with varied exponents and signs (bit patterns must survive).
-fn numbers(n: usize, seed: u64) -> Vec<f64> {
+pub(super) fn numbers(n: usize, seed: u64) -> Vec<f64> {
     let mut s = seed;
     (0..n)
         .map(|_| {
@@ -115,12 +115,12 @@ fn numbers(n: usize, seed: u64) -> Vec<f64> {
 }
 
 /// A unit cube's 8 corners plus a far point: a hexahedron, two triangles, a quad.
-struct Sample {
-    points: Vec<[f64; 3]>,
-    cells: VtuCells,
+pub(super) struct Sample {
+    pub(super) points: Vec<[f64; 3]>,
+    pub(super) cells: VtuCells,
 }
 
-fn sample() -> Sample {
+pub(super) fn sample() -> Sample {
     let mut points: Vec<[f64; 3]> = (0..8)
         .map(|i| [(i & 1) as f64, ((i >> 1) & 1) as f64, ((i >> 2) & 1) as f64])
         .collect();
@@ -223,6 +223,8 @@ fn appended_blocks_are_counted_uint64_little_endian_at_the_stated_offsets() {
     let text = String::from_utf8_lossy(&bytes);
     assert!(text.contains("header_type=\"UInt64\""));
     assert!(text.contains("byte_order=\"LittleEndian\""));
+    assert!(text.contains("<DataArray type=\"Int32\" Name=\"connectivity\""));
+    assert!(text.contains("<DataArray type=\"Int32\" Name=\"offsets\""));
     let start = text.find("<AppendedData encoding=\"raw\">").unwrap();
     let underscore = start + bytes[start..].iter().position(|&b| b == b'_').unwrap() + 1;
     // Offsets in XML order: u, Points, connectivity, offsets, types.
@@ -241,14 +243,15 @@ fn appended_blocks_are_counted_uint64_little_endian_at_the_stated_offsets() {
     assert_eq!(block(0), le(&u));
     let flat: Vec<f64> = s.points.iter().flatten().copied().collect();
     assert_eq!(block(1), le(&flat));
+    // Cells as Int32 (half the bytes of Int64; meshio and ParaView read both).
     let conn: Vec<u8> = s
         .cells
         .connectivity
         .iter()
-        .flat_map(|&i| i64::from(i).to_le_bytes())
+        .flat_map(|&i| (i as i32).to_le_bytes())
         .collect();
     assert_eq!(block(2), conn);
-    let ends: Vec<u8> = [8i64, 11, 14, 18]
+    let ends: Vec<u8> = [8i32, 11, 14, 18]
         .iter()
         .flat_map(|o| o.to_le_bytes())
         .collect();

@@ -1,7 +1,9 @@
 //! The `.vtu` writer: VTK XML `UnstructuredGrid`, little-endian raw binary appended data with
-//! `UInt64` block headers (the layout ParaView writes uncompressed; meshio reads it).
+//! `UInt64` block headers (the layout ParaView writes uncompressed; meshio reads it). A file
+//! is assembled in one buffer (header, then every block encoded slice by slice) and written
+//! with one call.
 
-use std::io::Write;
+use std::fmt::Write as _;
 use std::path::Path;
 
 use super::atomic::write_atomically;
@@ -10,82 +12,290 @@ use super::field::{check_section, Field, VtuData};
 use super::mesh::VtuMesh;
 use super::xml::escape;
 
-/// VTK scalar type of an appended block.
+/// Where the numbers of one appended block come from, and as which VTK type they are stored.
 #[derive(Clone, Copy)]
-enum Scalar {
-    Float64,
-    Int64,
-    UInt8,
-}
-
-impl Scalar {
-    fn name(self) -> &'static str {
-        match self {
-            Scalar::Float64 => "Float64",
-            Scalar::Int64 => "Int64",
-            Scalar::UInt8 => "UInt8",
-        }
-    }
-
-    fn size(self) -> u64 {
-        match self {
-            Scalar::Float64 | Scalar::Int64 => 8,
-            Scalar::UInt8 => 1,
-        }
-    }
-}
-
-/// Where the bytes of one appended block come from.
-#[derive(Clone, Copy)]
-enum Source<'a> {
+pub(super) enum Source<'a> {
+    /// `Float64` values as given.
     F64(&'a [f64]),
+    /// `Float64` point coordinates x y z.
     Points(&'a [[f64; 3]]),
+    /// Indices stored as `Int32` (each known to be ≤ `i32::MAX`).
+    U32AsI32(&'a [u32]),
+    /// Indices stored as `Int64`.
     U32AsI64(&'a [u32]),
+    /// Offsets stored as `Int32` (each known to be ≤ `i32::MAX`).
+    U64AsI32(&'a [u64]),
+    /// Offsets stored as `Int64`.
     U64AsI64(&'a [u64]),
+    /// `UInt8` values as given.
     U8(&'a [u8]),
 }
 
 impl Source<'_> {
+    /// Number of values.
     fn len(&self) -> usize {
         match self {
             Source::F64(v) => v.len(),
             Source::Points(v) => 3 * v.len(),
-            Source::U32AsI64(v) => v.len(),
-            Source::U64AsI64(v) => v.len(),
+            Source::U32AsI32(v) | Source::U32AsI64(v) => v.len(),
+            Source::U64AsI32(v) | Source::U64AsI64(v) => v.len(),
             Source::U8(v) => v.len(),
+        }
+    }
+
+    /// VTK type name and bytes per value.
+    fn scalar(&self) -> (&'static str, usize) {
+        match self {
+            Source::F64(_) | Source::Points(_) => ("Float64", 8),
+            Source::U32AsI32(_) | Source::U64AsI32(_) => ("Int32", 4),
+            Source::U32AsI64(_) | Source::U64AsI64(_) => ("Int64", 8),
+            Source::U8(_) => ("UInt8", 1),
+        }
+    }
+
+    /// Size of the values in bytes.
+    pub(super) fn byte_len(&self) -> usize {
+        self.len() * self.scalar().1
+    }
+
+    /// Appends the values little-endian to `buf` (resized once, then filled in place).
+    fn encode(&self, buf: &mut Vec<u8>) {
+        let start = buf.len();
+        buf.resize(start + self.byte_len(), 0);
+        let out = &mut buf[start..];
+        match *self {
+            Source::F64(v) => {
+                for (c, x) in out.chunks_exact_mut(8).zip(v) {
+                    c.copy_from_slice(&x.to_le_bytes());
+                }
+            }
+            Source::Points(v) => {
+                for (c, x) in out.chunks_exact_mut(8).zip(v.iter().flatten()) {
+                    c.copy_from_slice(&x.to_le_bytes());
+                }
+            }
+            Source::U32AsI32(v) => {
+                for (c, &x) in out.chunks_exact_mut(4).zip(v) {
+                    c.copy_from_slice(&x.to_le_bytes()); // ≤ i32::MAX: same bytes as i32
+                }
+            }
+            Source::U32AsI64(v) => {
+                for (c, &x) in out.chunks_exact_mut(8).zip(v) {
+                    c.copy_from_slice(&i64::from(x).to_le_bytes());
+                }
+            }
+            Source::U64AsI32(v) => {
+                for (c, &x) in out.chunks_exact_mut(4).zip(v) {
+                    c.copy_from_slice(&(x as u32).to_le_bytes()); // ≤ i32::MAX
+                }
+            }
+            Source::U64AsI64(v) => {
+                for (c, &x) in out.chunks_exact_mut(8).zip(v) {
+                    c.copy_from_slice(&x.to_le_bytes()); // ≤ i64::MAX (a slice length)
+                }
+            }
+            Source::U8(v) => out.copy_from_slice(v),
         }
     }
 }
 
 /// One `<DataArray>` and its appended block.
-struct Block<'a> {
-    name: &'a str,
-    scalar: Scalar,
-    components: usize,
-    source: Source<'a>,
+#[derive(Clone, Copy)]
+pub(super) struct Block<'a> {
+    /// Array name.
+    pub name: &'a str,
+    /// Components per tuple.
+    pub components: usize,
+    /// The values.
+    pub source: Source<'a>,
 }
 
-impl Block<'_> {
-    fn byte_len(&self) -> u64 {
-        self.source.len() as u64 * self.scalar.size()
+impl<'a> Block<'a> {
+    /// A `Float64` block of the field `f`.
+    pub fn of_field(f: &Field<'a>) -> Block<'a> {
+        Block {
+            name: f.name,
+            components: f.components,
+            source: Source::F64(f.values),
+        }
     }
 }
 
-fn f64_block<'a>(f: &Field<'a>) -> Block<'a> {
-    Block {
-        name: f.name,
-        scalar: Scalar::Float64,
-        components: f.components,
-        source: Source::F64(f.values),
+/// The arrays of one `.vtu` document, section by section in document order.
+pub(super) struct Document<'a> {
+    /// Whole-data-set arrays.
+    pub field: Vec<Block<'a>>,
+    /// Point arrays.
+    pub point: Vec<Block<'a>>,
+    /// Cell arrays.
+    pub cell: Vec<Block<'a>>,
+    /// The `Points` array.
+    pub points: Block<'a>,
+    /// `connectivity`, `offsets`, `types`.
+    pub cells: [Block<'a>; 3],
+    /// Number of points.
+    pub n_points: usize,
+    /// Number of cells.
+    pub n_cells: usize,
+}
+
+/// An assembled file: its bytes, and where the values of every block start.
+pub(super) struct Assembled {
+    /// The whole file.
+    pub bytes: Vec<u8>,
+    /// Start of the values (after the `u64` count) of each `point` block, in document order.
+    pub point_starts: Vec<usize>,
+    /// Start of the values of the `Points` block.
+    pub points_start: usize,
+}
+
+const TRAILER: &str = "\n  </AppendedData>\n</VTKFile>\n";
+
+impl<'a> Document<'a> {
+    /// The cell blocks of `mesh`: `Int32` connectivity and offsets where every value fits
+    /// (always in practice), else `Int64`.
+    pub fn cell_blocks(mesh: &VtuMesh<'a>) -> [Block<'a>; 3] {
+        let small = |x: u64| x <= i32::MAX as u64;
+        let conn_fits = mesh.connectivity.iter().all(|&p| small(u64::from(p)));
+        let offs_fits = mesh.offsets.last().is_none_or(|&o| small(o));
+        let block = |name, source| Block {
+            name,
+            components: 1,
+            source,
+        };
+        [
+            block(
+                "connectivity",
+                if conn_fits {
+                    Source::U32AsI32(mesh.connectivity)
+                } else {
+                    Source::U32AsI64(mesh.connectivity)
+                },
+            ),
+            block(
+                "offsets",
+                if offs_fits {
+                    Source::U64AsI32(mesh.offsets)
+                } else {
+                    Source::U64AsI64(mesh.offsets)
+                },
+            ),
+            block("types", Source::U8(mesh.types)),
+        ]
+    }
+
+    /// The document of `mesh` with the arrays `data`.
+    pub fn new(mesh: &VtuMesh<'a>, data: &VtuData<'a>) -> Document<'a> {
+        Document {
+            field: data.field.iter().map(Block::of_field).collect(),
+            point: data.point.iter().map(Block::of_field).collect(),
+            cell: data.cell.iter().map(Block::of_field).collect(),
+            points: Block {
+                name: "Points",
+                components: 3,
+                source: Source::Points(mesh.points),
+            },
+            cells: Document::cell_blocks(mesh),
+            n_points: mesh.points.len(),
+            n_cells: mesh.cell_count(),
+        }
+    }
+
+    /// All blocks in document order.
+    fn blocks(&self) -> impl DoubleEndedIterator<Item = &Block<'a>> {
+        self.field
+            .iter()
+            .chain(&self.point)
+            .chain(&self.cell)
+            .chain(std::iter::once(&self.points))
+            .chain(&self.cells)
+    }
+
+    /// The XML header up to and including the `_` that starts the appended data.
+    fn header(&self) -> String {
+        // The blocks are appended in the reverse of their document order: meshio renumbers
+        // the offsets in place while it scans the blocks and looks each one up by its
+        // original offset, first match in document order; in forward order a renumbered
+        // offset can equal a later block's original one (e.g. three 1-tuple field arrays),
+        // in reverse it cannot.
+        let mut offset: usize = self.blocks().map(|b| 8 + b.source.byte_len()).sum();
+        let mut s = String::with_capacity(2048);
+        let mut arrays = |s: &mut String, blocks: &[Block], indent: &str, tuples: bool| {
+            for b in blocks {
+                let (kind, _) = b.source.scalar();
+                let _ = write!(
+                    s,
+                    "{indent}<DataArray type=\"{kind}\" Name=\"{}\"",
+                    escape(b.name)
+                );
+                // Absent means 1 (VTK); meshio then reads a scalar array as shape (n,).
+                if b.components != 1 {
+                    let _ = write!(s, " NumberOfComponents=\"{}\"", b.components);
+                }
+                if tuples {
+                    let _ = write!(s, " NumberOfTuples=\"{}\"", b.source.len() / b.components);
+                }
+                offset -= 8 + b.source.byte_len();
+                let _ = writeln!(s, " format=\"appended\" offset=\"{offset}\"/>");
+            }
+        };
+        s.push_str("<?xml version=\"1.0\"?>\n");
+        s.push_str("<VTKFile type=\"UnstructuredGrid\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt64\">\n");
+        s.push_str("  <UnstructuredGrid>\n");
+        if !self.field.is_empty() {
+            s.push_str("    <FieldData>\n");
+            arrays(&mut s, &self.field, "      ", true);
+            s.push_str("    </FieldData>\n");
+        }
+        let _ = writeln!(
+            s,
+            "    <Piece NumberOfPoints=\"{}\" NumberOfCells=\"{}\">",
+            self.n_points, self.n_cells
+        );
+        s.push_str("      <PointData>\n");
+        arrays(&mut s, &self.point, "        ", false);
+        s.push_str("      </PointData>\n      <CellData>\n");
+        arrays(&mut s, &self.cell, "        ", false);
+        s.push_str("      </CellData>\n      <Points>\n");
+        arrays(
+            &mut s,
+            std::slice::from_ref(&self.points),
+            "        ",
+            false,
+        );
+        s.push_str("      </Points>\n      <Cells>\n");
+        arrays(&mut s, &self.cells, "        ", false);
+        s.push_str("      </Cells>\n    </Piece>\n  </UnstructuredGrid>\n");
+        s.push_str("  <AppendedData encoding=\"raw\">\n   _");
+        s
+    }
+
+    /// The whole file in one buffer.
+    pub fn assemble(&self) -> Assembled {
+        let header = self.header();
+        let data: usize = self.blocks().map(|b| 8 + b.source.byte_len()).sum();
+        let mut bytes = Vec::with_capacity(header.len() + data + TRAILER.len());
+        bytes.extend_from_slice(header.as_bytes());
+        let mut starts = Vec::with_capacity(self.blocks().count());
+        for b in self.blocks().rev() {
+            bytes.extend_from_slice(&(b.source.byte_len() as u64).to_le_bytes());
+            starts.push(bytes.len());
+            b.source.encode(&mut bytes);
+        }
+        starts.reverse(); // now in document order
+                          // meshio drops everything after the last newline before `</AppendedData>`.
+        bytes.extend_from_slice(TRAILER.as_bytes());
+        let first_point = self.field.len();
+        Assembled {
+            bytes,
+            point_starts: starts[first_point..first_point + self.point.len()].to_vec(),
+            points_start: starts[first_point + self.point.len() + self.cell.len()],
+        }
     }
 }
 
-/// Writes `mesh` with the arrays `data` to the `.vtu` file `path` (replacing it atomically:
-/// temporary file + rename). Nothing is written if the mesh or an array is inconsistent.
-///
-/// Point arrays need one tuple per point, cell arrays one per cell; whole-data-set arrays
-/// (`data.field`) any number of tuples. All values are written as `Float64` bit for bit.
-pub fn write_vtu(path: &Path, mesh: &VtuMesh<'_>, data: &VtuData<'_>) -> Result<(), VtuError> {
+/// Checks `mesh` and the arrays `data` for the file `path`.
+pub(super) fn check(path: &Path, mesh: &VtuMesh<'_>, data: &VtuData<'_>) -> Result<(), VtuError> {
     mesh.check().map_err(|reason| VtuError::BadMesh {
         path: path.to_path_buf(),
         reason,
@@ -103,145 +313,16 @@ pub fn write_vtu(path: &Path, mesh: &VtuMesh<'_>, data: &VtuData<'_>) -> Result<
             reason,
         })?;
     }
-    write_atomically(path, |out| write_document(out, mesh, data))
+    Ok(())
 }
 
-/// Writes the XML header with every block's offset, then the appended blocks.
-fn write_document(
-    out: &mut impl Write,
-    mesh: &VtuMesh<'_>,
-    data: &VtuData<'_>,
-) -> std::io::Result<()> {
-    let field: Vec<Block> = data.field.iter().map(f64_block).collect();
-    let point: Vec<Block> = data.point.iter().map(f64_block).collect();
-    let cell: Vec<Block> = data.cell.iter().map(f64_block).collect();
-    let points = [Block {
-        name: "Points",
-        scalar: Scalar::Float64,
-        components: 3,
-        source: Source::Points(mesh.points),
-    }];
-    let cells = [
-        Block {
-            name: "connectivity",
-            scalar: Scalar::Int64,
-            components: 1,
-            source: Source::U32AsI64(mesh.connectivity),
-        },
-        Block {
-            name: "offsets",
-            scalar: Scalar::Int64,
-            components: 1,
-            source: Source::U64AsI64(mesh.offsets),
-        },
-        Block {
-            name: "types",
-            scalar: Scalar::UInt8,
-            components: 1,
-            source: Source::U8(mesh.types),
-        },
-    ];
-    // The blocks are appended in the reverse of their document order: meshio renumbers the
-    // offsets in place while it scans the blocks and looks each one up by its original
-    // offset, first match in document order; in forward order a renumbered offset can equal
-    // a later block's original one (e.g. three 1-tuple field arrays), in reverse it cannot.
-    let all = || {
-        field
-            .iter()
-            .chain(&point)
-            .chain(&cell)
-            .chain(&points)
-            .chain(&cells)
-    };
-    let mut offset: u64 = all().map(|b| 8 + b.byte_len()).sum();
-    let mut arrays = |out: &mut dyn Write, blocks: &[Block], indent: &str, tuples: bool| {
-        for b in blocks {
-            write!(
-                out,
-                "{indent}<DataArray type=\"{}\" Name=\"{}\"",
-                b.scalar.name(),
-                escape(b.name),
-            )?;
-            // Absent means 1 (VTK); meshio then reads a scalar array as shape (n,).
-            if b.components != 1 {
-                write!(out, " NumberOfComponents=\"{}\"", b.components)?;
-            }
-            if tuples {
-                write!(out, " NumberOfTuples=\"{}\"", b.source.len() / b.components)?;
-            }
-            offset -= 8 + b.byte_len();
-            writeln!(out, " format=\"appended\" offset=\"{offset}\"/>")?;
-        }
-        std::io::Result::Ok(())
-    };
-    writeln!(out, "<?xml version=\"1.0\"?>")?;
-    writeln!(
-        out,
-        "<VTKFile type=\"UnstructuredGrid\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt64\">"
-    )?;
-    writeln!(out, "  <UnstructuredGrid>")?;
-    if !field.is_empty() {
-        writeln!(out, "    <FieldData>")?;
-        arrays(out, &field, "      ", true)?;
-        writeln!(out, "    </FieldData>")?;
-    }
-    writeln!(
-        out,
-        "    <Piece NumberOfPoints=\"{}\" NumberOfCells=\"{}\">",
-        mesh.points.len(),
-        mesh.cell_count()
-    )?;
-    writeln!(out, "      <PointData>")?;
-    arrays(out, &point, "        ", false)?;
-    writeln!(out, "      </PointData>")?;
-    writeln!(out, "      <CellData>")?;
-    arrays(out, &cell, "        ", false)?;
-    writeln!(out, "      </CellData>")?;
-    writeln!(out, "      <Points>")?;
-    arrays(out, &points, "        ", false)?;
-    writeln!(out, "      </Points>")?;
-    writeln!(out, "      <Cells>")?;
-    arrays(out, &cells, "        ", false)?;
-    writeln!(out, "      </Cells>")?;
-    writeln!(out, "    </Piece>")?;
-    writeln!(out, "  </UnstructuredGrid>")?;
-    writeln!(out, "  <AppendedData encoding=\"raw\">")?;
-    write!(out, "   _")?;
-    let blocks: Vec<&Block> = all().collect();
-    for b in blocks.into_iter().rev() {
-        out.write_all(&b.byte_len().to_le_bytes())?;
-        write_source(out, b.source)?;
-    }
-    // meshio drops everything after the last newline before `</AppendedData>`.
-    writeln!(out)?;
-    writeln!(out, "  </AppendedData>")?;
-    writeln!(out, "</VTKFile>")
-}
-
-/// Writes the numbers of one block little-endian, in chunks.
-fn write_source(out: &mut impl Write, source: Source<'_>) -> std::io::Result<()> {
-    let mut buf = [0u8; 8192];
-    let mut fill = 0;
-    let mut put = |out: &mut dyn Write, bytes: &[u8]| {
-        if fill + bytes.len() > buf.len() {
-            out.write_all(&buf[..fill])?;
-            fill = 0;
-        }
-        buf[fill..fill + bytes.len()].copy_from_slice(bytes);
-        fill += bytes.len();
-        std::io::Result::Ok(())
-    };
-    match source {
-        Source::F64(v) => v.iter().try_for_each(|x| put(out, &x.to_le_bytes()))?,
-        Source::Points(v) => v
-            .iter()
-            .flatten()
-            .try_for_each(|x| put(out, &x.to_le_bytes()))?,
-        Source::U32AsI64(v) => v
-            .iter()
-            .try_for_each(|&x| put(out, &i64::from(x).to_le_bytes()))?,
-        Source::U64AsI64(v) => v.iter().try_for_each(|&x| put(out, &x.to_le_bytes()))?,
-        Source::U8(v) => out.write_all(v)?,
-    }
-    out.write_all(&buf[..fill])
+/// Writes `mesh` with the arrays `data` to the `.vtu` file `path` (replacing it atomically:
+/// temporary file + rename). Nothing is written if the mesh or an array is inconsistent.
+///
+/// Point arrays need one tuple per point, cell arrays one per cell; whole-data-set arrays
+/// (`data.field`) any number of tuples. All values are written as `Float64` bit for bit.
+/// For many files of one mesh use [`super::FrameTemplate`], which encodes the cells once.
+pub fn write_vtu(path: &Path, mesh: &VtuMesh<'_>, data: &VtuData<'_>) -> Result<(), VtuError> {
+    check(path, mesh, data)?;
+    write_atomically(path, &Document::new(mesh, data).assemble().bytes)
 }
