@@ -9,7 +9,7 @@
 
 use nalgebra::{DMatrix, DVector, Matrix3, Matrix3x4, Matrix4, Vector3, Vector4};
 
-use super::inertia::{Deformed, ModalDamping, ReducedInertia};
+use super::inertia::{gemv_columns, BodyMotion, Deformed, ModalDamping, ReducedInertia};
 use super::{BodyConstraintEval, BodyEnergy, Formulation};
 use crate::error::RuntimeError;
 use crate::marker::{MarkerJacobian, MarkerKinematics, MarkerSpec};
@@ -434,21 +434,24 @@ impl Formulation for FfrfBody {
         gravity: &Vector3<f64>,
         out: &mut [f64],
     ) {
-        let n = self.n_coordinates();
         let c = split(q);
-        let d = self.inertia.deformed(c.zeta);
-        let mut f = [0.0f64; 64];
-        let mut heap = Vec::new();
-        let f: &mut [f64] = if n <= f.len() {
-            &mut f[..n]
-        } else {
-            heap.resize(n, 0.0);
-            &mut heap
+        let theta_dot = Vector4::new(v[3], v[4], v[5], v[6]);
+        let zeta_dot = &v[7..];
+        let motion = BodyMotion {
+            theta: &c.theta,
+            theta_dot: &theta_dot,
+            zeta: c.zeta,
+            zeta_dot,
+            acc: a,
         };
-        self.forces_with(&c, &d, v, gravity, f);
-        self.inertia.mass_times(&c.theta, &d, a, out);
-        for (o, fi) in out.iter_mut().zip(f.iter()) {
-            *o -= fi;
+        self.inertia
+            .inertial_residual(&motion, gravity, self.frame_only_gravity, out);
+        if self.n_modes() > 0 {
+            // + K ζ + D ζ̇ (the elastic and damping forces are −K ζ − D ζ̇)
+            gemv_columns(self.stiffness.as_slice(), c.zeta, &mut out[7..]);
+            if self.damped {
+                gemv_columns(self.damping.as_slice(), zeta_dot, &mut out[7..]);
+            }
         }
     }
 

@@ -10,6 +10,9 @@ use nalgebra::{DMatrix, DVector, Matrix3, Vector3, Vector4};
 
 use crate::rotation::{ep_g_local, ep_rotation, skew};
 
+mod residual;
+pub use residual::BodyMotion;
+
 /// FFRF invariants of a body with m modes (units as in `docs/body-format.md`).
 #[derive(Debug, Clone, PartialEq)]
 pub struct ReducedInertia {
@@ -58,7 +61,7 @@ fn stack_grams(psi_psi: &[DMatrix<f64>]) -> (Vec<f64>, DMatrix<f64>) {
 
 /// `out += A α` for A stored column-major with `out.len()` rows (columns contiguous): one axpy
 /// per column. Uses AVX2+FMA when the CPU has it (checked at run time), else portable code.
-fn gemv_columns(a: &[f64], alpha: &[f64], out: &mut [f64]) {
+pub(crate) fn gemv_columns(a: &[f64], alpha: &[f64], out: &mut [f64]) {
     let rows = out.len();
     if rows == 0 {
         return;
@@ -100,10 +103,54 @@ fn gemv_columns_portable(a: &[f64], alpha: &[f64], out: &mut [f64]) {
     }
 }
 
+/// Register-blocked `out += A α`: 16 rows of `out` stay in four registers while every column
+/// is added to them, so each entry of A is loaded once and `out` only once per block.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
 unsafe fn gemv_columns_avx2(a: &[f64], alpha: &[f64], out: &mut [f64]) {
-    gemv_columns_portable(a, alpha, out);
+    use std::arch::x86_64::*;
+    let rows = out.len();
+    let cols = alpha.len();
+    debug_assert_eq!(a.len(), rows * cols);
+    let ap = a.as_ptr();
+    let op = out.as_mut_ptr();
+    let mut r = 0;
+    // SAFETY: every access is at row r + i < rows of a column k < cols, i.e. inside
+    // a (rows·cols entries, asserted by the caller) and out (rows entries).
+    while r + 16 <= rows {
+        let mut c0 = _mm256_loadu_pd(op.add(r));
+        let mut c1 = _mm256_loadu_pd(op.add(r + 4));
+        let mut c2 = _mm256_loadu_pd(op.add(r + 8));
+        let mut c3 = _mm256_loadu_pd(op.add(r + 12));
+        for (k, &x) in alpha.iter().enumerate() {
+            let col = ap.add(k * rows + r);
+            let b = _mm256_set1_pd(x);
+            c0 = _mm256_fmadd_pd(_mm256_loadu_pd(col), b, c0);
+            c1 = _mm256_fmadd_pd(_mm256_loadu_pd(col.add(4)), b, c1);
+            c2 = _mm256_fmadd_pd(_mm256_loadu_pd(col.add(8)), b, c2);
+            c3 = _mm256_fmadd_pd(_mm256_loadu_pd(col.add(12)), b, c3);
+        }
+        _mm256_storeu_pd(op.add(r), c0);
+        _mm256_storeu_pd(op.add(r + 4), c1);
+        _mm256_storeu_pd(op.add(r + 8), c2);
+        _mm256_storeu_pd(op.add(r + 12), c3);
+        r += 16;
+    }
+    while r + 4 <= rows {
+        let mut c0 = _mm256_loadu_pd(op.add(r));
+        for (k, &x) in alpha.iter().enumerate() {
+            c0 = _mm256_fmadd_pd(_mm256_loadu_pd(ap.add(k * rows + r)), _mm256_set1_pd(x), c0);
+        }
+        _mm256_storeu_pd(op.add(r), c0);
+        r += 4;
+    }
+    for i in r..rows {
+        let mut s = out[i];
+        for (k, &x) in alpha.iter().enumerate() {
+            s += a[k * rows + i] * x;
+        }
+        out[i] = s;
+    }
 }
 
 /// The 9 vectors x_psi\[ab\] (m each) interleaved: entry 9j + ab.
@@ -630,6 +677,53 @@ impl ModalDamping {
                 }
                 let lq = &l * &eig.eigenvectors;
                 Ok(&lq * diag * lq.transpose())
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod gemv_tests {
+    use super::{gemv_columns, gemv_columns_portable};
+
+    /// The SIMD kernel (register-blocked) and the portable one equal a plain double loop for
+    /// every shape around the block sizes 16 and 4.
+    #[test]
+    fn gemv_columns_equals_a_plain_loop() {
+        let mut seed = 1u64;
+        let mut next = move || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        for rows in [0usize, 1, 3, 4, 5, 9, 15, 16, 17, 27, 36, 48, 144, 147] {
+            for cols in [0usize, 1, 2, 3, 4, 5, 16, 17] {
+                let a: Vec<f64> = (0..rows * cols).map(|_| next()).collect();
+                let x: Vec<f64> = (0..cols).map(|_| next()).collect();
+                let y0: Vec<f64> = (0..rows).map(|_| next()).collect();
+                let mut expected = y0.clone();
+                for (i, e) in expected.iter_mut().enumerate() {
+                    for (k, xk) in x.iter().enumerate() {
+                        *e += a[k * rows + i] * xk;
+                    }
+                }
+                let mut fast = y0.clone();
+                gemv_columns(&a, &x, &mut fast);
+                let mut portable = y0.clone();
+                if rows > 0 {
+                    gemv_columns_portable(&a, &x, &mut portable);
+                }
+                for i in 0..rows {
+                    let tol = 1e-14 * (1.0 + expected[i].abs()) * (cols as f64 + 1.0);
+                    assert!(
+                        (fast[i] - expected[i]).abs() <= tol,
+                        "rows {rows} cols {cols} row {i}: {} vs {}",
+                        fast[i],
+                        expected[i]
+                    );
+                    assert!((portable[i] - expected[i]).abs() <= tol);
+                }
             }
         }
     }

@@ -579,9 +579,19 @@ fn undeformed_inertia_matches_stored_tensor() {
 fn matrix_free_mass_times_and_residual_equal_the_assembled_matrix() {
     let full = Cloud::new();
     let data = full.invariants();
-    for k in [N_MODES, 2, 0] {
+    let dampings = [
+        ModalDamping::None,
+        ModalDamping::Rayleigh {
+            alpha: 0.3,
+            beta: 2e-3,
+        },
+    ];
+    for (k, damping) in [N_MODES, 2, 0]
+        .into_iter()
+        .flat_map(|k| dampings.iter().map(move |d| (k, d.clone())))
+    {
         let cloud = full.truncated(k);
-        let b = body(&cloud, &data, random_stiffness(k, 7), ModalDamping::None);
+        let b = body(&cloud, &data, random_stiffness(k, 7), damping);
         for seed in [4, 5] {
             let (q, v) = state(k, seed);
             let mut rng = Lcg(seed + 100);
