@@ -53,7 +53,9 @@ pub mod marker;
 pub mod rotation;
 
 pub use error::RuntimeError;
+
 pub mod integrator;
+mod kernels;
 pub mod load;
 pub mod load_ffrf_full;
 pub mod load_full;

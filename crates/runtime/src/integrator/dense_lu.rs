@@ -292,45 +292,9 @@ fn apply_inverse(n: usize, inv: &[f64], y: &mut [f64]) {
         heap.resize(ld, 0.0);
         &mut heap
     };
-    if avx2() {
-        // SAFETY: the CPU supports the features the function is compiled for.
-        unsafe { columns_times_avx2(inv, y, out) };
-    } else {
-        columns_times(inv, y, out);
-    }
+    // out = A⁻¹ y over the padded columns (register-blocked: `out` stays in registers)
+    crate::kernels::gemv_columns(inv, y, out);
     y.copy_from_slice(&out[..n]);
-}
-
-/// out += A b for A column-major with `out.len()` (a multiple of 4) rows.
-#[inline(always)]
-fn columns_times(a: &[f64], b: &[f64], out: &mut [f64]) {
-    columns_times_with(a, b, out, axpy_chunks);
-}
-
-/// [`columns_times`] with the given chunked axpy.
-#[inline(always)]
-fn columns_times_with(
-    a: &[f64],
-    b: &[f64],
-    out: &mut [f64],
-    axpy_chunks: impl Fn(&mut [f64], f64, &[f64]),
-) {
-    let ld = out.len();
-    for (col, bj) in a.chunks_exact(ld.max(4)).zip(b) {
-        axpy_chunks(out, -bj, col);
-    }
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2,fma")]
-unsafe fn columns_times_avx2(a: &[f64], b: &[f64], out: &mut [f64]) {
-    // SAFETY: this function runs only where AVX2 and FMA are available
-    columns_times_with(a, b, out, |y, s, x| unsafe { axpy_chunks_avx2(y, s, x) });
-}
-
-#[cfg(not(target_arch = "x86_64"))]
-unsafe fn columns_times_avx2(a: &[f64], b: &[f64], out: &mut [f64]) {
-    columns_times(a, b, out);
 }
 
 /// Forward and back substitution with the packed factor (column-major `lu`).

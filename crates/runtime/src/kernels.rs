@@ -1,0 +1,144 @@
+//! Small dense kernels of the per-iteration work: the column-major matrix–vector product used
+//! by the FFRF Gram products and by the kept inverse of the Newton matrix (AVX2 + FMA when the
+//! CPU has them, checked at run time; portable code otherwise).
+
+/// `out += A α` for A stored column-major with `out.len()` rows (columns contiguous): one axpy
+/// per column. Uses AVX2+FMA when the CPU has it (checked at run time), else portable code.
+pub(crate) fn gemv_columns(a: &[f64], alpha: &[f64], out: &mut [f64]) {
+    let rows = out.len();
+    if rows == 0 {
+        return;
+    }
+    assert_eq!(a.len(), rows * alpha.len(), "gemv_columns: shape");
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
+        {
+            // SAFETY: the CPU supports the features the function is compiled for.
+            unsafe { gemv_columns_avx2(a, alpha, out) };
+            return;
+        }
+    }
+    gemv_columns_portable(a, alpha, out);
+}
+
+#[inline(always)]
+fn gemv_columns_portable(a: &[f64], alpha: &[f64], out: &mut [f64]) {
+    let rows = out.len();
+    // four columns per pass over `out` (a quarter of its loads and stores)
+    let quads = alpha.len() / 4;
+    for (cols, x) in a
+        .chunks_exact(4 * rows)
+        .zip(alpha.chunks_exact(4))
+        .take(quads)
+    {
+        let (c0, rest) = cols.split_at(rows);
+        let (c1, rest) = rest.split_at(rows);
+        let (c2, c3) = rest.split_at(rows);
+        for ((((o, a0), a1), a2), a3) in out.iter_mut().zip(c0).zip(c1).zip(c2).zip(c3) {
+            *o += a0 * x[0] + a1 * x[1] + a2 * x[2] + a3 * x[3];
+        }
+    }
+    for (col, x) in a.chunks_exact(rows).zip(alpha).skip(4 * quads) {
+        for (o, c) in out.iter_mut().zip(col) {
+            *o += c * x;
+        }
+    }
+}
+
+/// Register-blocked `out += A α`: 16 rows of `out` stay in four registers while every column
+/// is added to them, so each entry of A is loaded once and `out` only once per block.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn gemv_columns_avx2(a: &[f64], alpha: &[f64], out: &mut [f64]) {
+    use std::arch::x86_64::*;
+    let rows = out.len();
+    let cols = alpha.len();
+    debug_assert_eq!(a.len(), rows * cols);
+    let ap = a.as_ptr();
+    let op = out.as_mut_ptr();
+    let mut r = 0;
+    // SAFETY: every access is at row r + i < rows of a column k < cols, i.e. inside
+    // a (rows·cols entries, asserted by the caller) and out (rows entries).
+    while r + 16 <= rows {
+        let mut c0 = _mm256_loadu_pd(op.add(r));
+        let mut c1 = _mm256_loadu_pd(op.add(r + 4));
+        let mut c2 = _mm256_loadu_pd(op.add(r + 8));
+        let mut c3 = _mm256_loadu_pd(op.add(r + 12));
+        for (k, &x) in alpha.iter().enumerate() {
+            let col = ap.add(k * rows + r);
+            let b = _mm256_set1_pd(x);
+            c0 = _mm256_fmadd_pd(_mm256_loadu_pd(col), b, c0);
+            c1 = _mm256_fmadd_pd(_mm256_loadu_pd(col.add(4)), b, c1);
+            c2 = _mm256_fmadd_pd(_mm256_loadu_pd(col.add(8)), b, c2);
+            c3 = _mm256_fmadd_pd(_mm256_loadu_pd(col.add(12)), b, c3);
+        }
+        _mm256_storeu_pd(op.add(r), c0);
+        _mm256_storeu_pd(op.add(r + 4), c1);
+        _mm256_storeu_pd(op.add(r + 8), c2);
+        _mm256_storeu_pd(op.add(r + 12), c3);
+        r += 16;
+    }
+    while r + 4 <= rows {
+        let mut c0 = _mm256_loadu_pd(op.add(r));
+        for (k, &x) in alpha.iter().enumerate() {
+            c0 = _mm256_fmadd_pd(_mm256_loadu_pd(ap.add(k * rows + r)), _mm256_set1_pd(x), c0);
+        }
+        _mm256_storeu_pd(op.add(r), c0);
+        r += 4;
+    }
+    for i in r..rows {
+        let mut s = out[i];
+        for (k, &x) in alpha.iter().enumerate() {
+            s += a[k * rows + i] * x;
+        }
+        out[i] = s;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{gemv_columns, gemv_columns_portable};
+
+    /// The SIMD kernel (register-blocked) and the portable one equal a plain double loop for
+    /// every shape around the block sizes 16 and 4.
+    #[test]
+    fn gemv_columns_equals_a_plain_loop() {
+        let mut seed = 1u64;
+        let mut next = move || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        for rows in [0usize, 1, 3, 4, 5, 9, 15, 16, 17, 27, 36, 48, 144, 147] {
+            for cols in [0usize, 1, 2, 3, 4, 5, 16, 17] {
+                let a: Vec<f64> = (0..rows * cols).map(|_| next()).collect();
+                let x: Vec<f64> = (0..cols).map(|_| next()).collect();
+                let y0: Vec<f64> = (0..rows).map(|_| next()).collect();
+                let mut expected = y0.clone();
+                for (i, e) in expected.iter_mut().enumerate() {
+                    for (k, xk) in x.iter().enumerate() {
+                        *e += a[k * rows + i] * xk;
+                    }
+                }
+                let mut fast = y0.clone();
+                gemv_columns(&a, &x, &mut fast);
+                let mut portable = y0.clone();
+                if rows > 0 {
+                    gemv_columns_portable(&a, &x, &mut portable);
+                }
+                for i in 0..rows {
+                    let tol = 1e-14 * (1.0 + expected[i].abs()) * (cols as f64 + 1.0);
+                    assert!(
+                        (fast[i] - expected[i]).abs() <= tol,
+                        "rows {rows} cols {cols} row {i}: {} vs {}",
+                        fast[i],
+                        expected[i]
+                    );
+                    assert!((portable[i] - expected[i]).abs() <= tol);
+                }
+            }
+        }
+    }
+}
