@@ -283,6 +283,7 @@ impl GeneralizedAlpha {
                     &mut w.g,
                     r1,
                     &mut w.jv,
+                    velocity_joints,
                 );
             }
             for k in 0..nc {

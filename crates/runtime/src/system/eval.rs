@@ -378,7 +378,8 @@ impl System {
 
     /// Newton's view of the constraints at (t, q, q̇) without forming J̃: the scaled residuals g̃
     /// into `residual` (rows), the generalized constraint forces J̃ᵀλ̃ added to `force` (n), and
-    /// J̃ q̇ into `jv` (rows). Per joint row the marker forces Σ_k (λ̃_k/s_k) ∂g_k/∂p and torques
+    /// J̃ q̇ into `jv` (rows; for joint rows only with `joint_rates`, else they are set to 0:
+    /// Newton needs them only where joints are solved on velocity level). Per joint row the marker forces Σ_k (λ̃_k/s_k) ∂g_k/∂p and torques
     /// are summed first and mapped through the marker Jacobians once (3 + 3 products per column
     /// instead of one per row). Same buffers as [`System::constraints_into`]; the convective
     /// terms are not computed.
@@ -393,6 +394,7 @@ impl System {
         residual: &mut [f64],
         force: &mut [f64],
         jv: &mut [f64],
+        joint_rates: bool,
     ) {
         let mut row = 0;
         for (i, b) in self.bodies.iter().enumerate() {
@@ -441,17 +443,24 @@ impl System {
                         tq[i] += c * dr[(k, i)];
                     }
                 }
-                let (mut pv, mut rv) = ([0.0; 3], [0.0; 3]);
                 let jp = m.jac.position.as_slice().chunks_exact(3);
                 let jr = m.jac.rotation.as_slice().chunks_exact(3);
                 for (c, (p, r)) in jp.zip(jr).enumerate() {
-                    let vc = v[o + c];
                     force[o + c] += p[0] * f[0]
                         + p[1] * f[1]
                         + p[2] * f[2]
                         + r[0] * tq[0]
                         + r[1] * tq[1]
                         + r[2] * tq[2];
+                }
+                if !joint_rates {
+                    continue;
+                }
+                let (mut pv, mut rv) = ([0.0; 3], [0.0; 3]);
+                let jp = m.jac.position.as_slice().chunks_exact(3);
+                let jr = m.jac.rotation.as_slice().chunks_exact(3);
+                for (c, (p, r)) in jp.zip(jr).enumerate() {
+                    let vc = v[o + c];
                     for i in 0..3 {
                         pv[i] += p[i] * vc;
                         rv[i] += r[i] * vc;
