@@ -461,3 +461,53 @@ fn constraint_jacobian_and_convective_term_match_finite_differences() {
         "convective term too small to be tested ({without:.2e})"
     );
 }
+
+/// Newton's constraint terms without J̃ (`System::constraint_terms`: g̃, J̃ᵀλ̃ through the
+/// bodies' marker forces, J̃q̇) equal those of the formed J̃, with and without the joint rows'
+/// rates, on the flexible block (RBE3 interface marker) hinged to a rigid link.
+#[test]
+fn constraint_terms_equal_the_formed_jacobian() {
+    let dir = tempfile::tempdir().unwrap();
+    let sys = system(&block_file(dir.path()), Vector3::zeros(), 1.0);
+    let (q, v) = state(&sys, true);
+    let set = sys.constraints(0.0, q.as_slice(), v.as_slice());
+    let (n, rows) = (sys.n_coordinates(), set.residual.len());
+    let lambda = DVector::from_fn(rows, |i, _| 1.0 + 0.37 * (i as f64 * 1.7).cos());
+    let expected_force = set.jacobian.transpose() * &lambda;
+    let expected_rates = &set.jacobian * &v;
+    let joint = sys.joint_row(0);
+    for joint_rates in [false, true] {
+        let mut work = sys.constraint_work();
+        let (mut g, mut force, mut jv) = (vec![0.0; rows], vec![0.0; n], vec![0.0; rows]);
+        sys.constraint_terms(
+            0.0,
+            q.as_slice(),
+            v.as_slice(),
+            lambda.as_slice(),
+            &mut work,
+            &mut g,
+            &mut force,
+            &mut jv,
+            joint_rates,
+        );
+        let rel = |a: &[f64], b: &[f64]| {
+            let d: f64 = a
+                .iter()
+                .zip(b)
+                .map(|(x, y)| (x - y).powi(2))
+                .sum::<f64>()
+                .sqrt();
+            d / b.iter().map(|y| y * y).sum::<f64>().sqrt()
+        };
+        let e_g = rel(&g, set.residual.as_slice());
+        let e_f = rel(&force, expected_force.as_slice());
+        let rates_rows = if joint_rates { rows } else { joint };
+        let e_v = rel(&jv[..rates_rows], &expected_rates.as_slice()[..rates_rows]);
+        println!("joint_rates {joint_rates}: g̃ {e_g:.2e}, J̃ᵀλ̃ {e_f:.2e}, J̃q̇ {e_v:.2e}");
+        assert!(e_g < 1e-14 && e_f < 1e-13 && e_v < 1e-13);
+        assert!(expected_force.norm() > 1.0 && expected_rates.rows(joint, 5).norm() > 1e-3);
+        if !joint_rates {
+            assert!(jv[joint..].iter().all(|x| *x == 0.0));
+        }
+    }
+}

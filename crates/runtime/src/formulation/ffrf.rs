@@ -566,6 +566,44 @@ impl Formulation for FfrfBody {
         self.marker_with(id, q, v, kin, None);
     }
 
+    fn add_marker_generalized_force(
+        &self,
+        id: usize,
+        q: &[f64],
+        force: &Vector3<f64>,
+        torque: &Vector3<f64>,
+        out: &mut [f64],
+    ) {
+        // the transposed columns of `marker_with`'s Jacobians: [I, −A p~ G_b, A Ψ_p] and
+        // [0, A G_b, A T_L T] applied to (F, T) in body axes
+        let g = &self.markers[id];
+        let c = split(q);
+        let a = ep_rotation(&c.theta);
+        let gb = ep_g_local(&c.theta);
+        let (p, phi) = self.local(g, c.zeta);
+        let fb = a.transpose() * force;
+        let tb = a.transpose() * torque;
+        let q_theta = gb.transpose() * (p.cross(&fb) + tb);
+        for i in 0..3 {
+            out[i] += force[i];
+        }
+        for k in 0..4 {
+            out[3 + k] += q_theta[k];
+        }
+        let modal = &mut out[7..7 + self.n_modes()];
+        if let Some(t) = &g.translation {
+            for (o, col) in modal.iter_mut().zip(t.as_slice().chunks_exact(3)) {
+                *o += col[0] * fb[0] + col[1] * fb[1] + col[2] * fb[2];
+            }
+        }
+        if let Some(t) = &g.rotation {
+            let tt = exp_left_tangent(&phi).transpose() * tb;
+            for (o, col) in modal.iter_mut().zip(t.as_slice().chunks_exact(3)) {
+                *o += col[0] * tt[0] + col[1] * tt[1] + col[2] * tt[2];
+            }
+        }
+    }
+
     fn marker_load_tangent(
         &self,
         id: usize,

@@ -207,6 +207,25 @@ pub trait Formulation: Send + Sync {
         let mut jac = MarkerJacobian::zeros(self.n_coordinates());
         self.marker(id, q, v, kin, &mut jac);
     }
+    /// Adds to `out` (n) the generalized force J_pᵀ F + J_θᵀ T of a global force F \[N\] and
+    /// torque T \[N·m\] at marker `id` at q (Newton's constraint forces use it every
+    /// iteration). Default: through the marker Jacobians of [`Formulation::marker`].
+    fn add_marker_generalized_force(
+        &self,
+        id: usize,
+        q: &[f64],
+        force: &Vector3<f64>,
+        torque: &Vector3<f64>,
+        out: &mut [f64],
+    ) {
+        let n = self.n_coordinates();
+        let mut kin = MarkerKinematics::at_rest(Vector3::zeros(), nalgebra::Matrix3::identity());
+        let mut jac = MarkerJacobian::zeros(n);
+        self.marker(id, q, &vec![0.0; n], &mut kin, &mut jac);
+        for (c, o) in out.iter_mut().enumerate().take(n) {
+            *o += jac.position.column(c).dot(force) + jac.rotation.column(c).dot(torque);
+        }
+    }
     /// Adds to `out` (n×n) the derivative ∂(J_pᵀ F + J_θᵀ T)/∂q of the generalized load of a
     /// fixed global force F \[N\] and torque T \[N·m\] at marker `id` (tangent to |θ| = 1).
     fn marker_load_tangent(

@@ -306,6 +306,27 @@ impl System {
         }
     }
 
+    /// Kinematics of a marker at (q, q̇) into `out`, without its Jacobians (`out.jac` is left
+    /// as it was).
+    fn marker_kinematics_into(&self, m: &MarkerRef, q: &[f64], v: &[f64], out: &mut MarkerEval) {
+        match m {
+            MarkerRef::Ground(k) => {
+                out.kin = (**k).clone();
+                out.body = None;
+            }
+            MarkerRef::Body { body, marker } => {
+                let r = self.range(*body);
+                self.bodies[*body].marker_kinematics_only(
+                    *marker,
+                    &q[r.clone()],
+                    &v[r],
+                    &mut out.kin,
+                );
+                out.body = Some(*body);
+            }
+        }
+    }
+
     /// Scaled constraints at (t, q, q̇) into `set`, reusing the buffers of `work` (both made
     /// for this system by [`System::constraint_work`] and [`System::constraint_set`]).
     pub fn constraints_into(
@@ -420,8 +441,13 @@ impl System {
         for (j, (ms, e)) in self.joints.iter().zip(work.joints.iter_mut()) {
             let nr = j.constraint.rows();
             let [m0, m1] = ms;
-            self.marker_eval_into(&j.markers[0], q, v, m0);
-            self.marker_eval_into(&j.markers[1], q, v, m1);
+            if joint_rates {
+                self.marker_eval_into(&j.markers[0], q, v, m0);
+                self.marker_eval_into(&j.markers[1], q, v, m1);
+            } else {
+                self.marker_kinematics_into(&j.markers[0], q, v, m0);
+                self.marker_kinematics_into(&j.markers[1], q, v, m1);
+            }
             j.constraint.evaluate(t, [&m0.kin, &m1.kin], e);
             let scale = |k: usize| j.constraint.row_scale(k);
             for k in 0..nr {
@@ -443,6 +469,20 @@ impl System {
                         tq[i] += c * dr[(k, i)];
                     }
                 }
+                if !joint_rates {
+                    // J̃ᵀλ̃ without the Jacobians (the body maps the marker force itself)
+                    if let MarkerRef::Body { marker, .. } = &j.markers[side] {
+                        let r = self.range(b);
+                        self.bodies[b].add_marker_generalized_force(
+                            *marker,
+                            &q[r.clone()],
+                            &Vector3::from(f),
+                            &Vector3::from(tq),
+                            &mut force[r],
+                        );
+                    }
+                    continue;
+                }
                 let jp = m.jac.position.as_slice().chunks_exact(3);
                 let jr = m.jac.rotation.as_slice().chunks_exact(3);
                 for (c, (p, r)) in jp.zip(jr).enumerate() {
@@ -452,9 +492,6 @@ impl System {
                         + r[0] * tq[0]
                         + r[1] * tq[1]
                         + r[2] * tq[2];
-                }
-                if !joint_rates {
-                    continue;
                 }
                 let (mut pv, mut rv) = ([0.0; 3], [0.0; 3]);
                 let jp = m.jac.position.as_slice().chunks_exact(3);
