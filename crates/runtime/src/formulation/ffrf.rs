@@ -737,15 +737,14 @@ impl Formulation for FfrfBody {
     }
 
     fn energy(&self, q: &[f64], v: &[f64], gravity: &Vector3<f64>) -> BodyEnergy {
-        let n = self.n_coordinates();
-        let mut mm = DMatrix::zeros(n, n);
-        self.mass(q, &mut mm);
-        let vv = DVector::from_column_slice(v);
-        let kinetic = 0.5 * vv.dot(&(&mm * &vv));
+        // matrix-free: ½ q̇ᵀ (M q̇) with the Grams of one `deformed`
         let c = split(q);
+        let d = self.inertia.deformed(c.zeta);
+        let mut mv = vec![0.0; self.n_coordinates()];
+        self.inertia.mass_times(&c.theta, &d, v, &mut mv);
+        let kinetic = 0.5 * v.iter().zip(&mv).map(|(x, y)| x * y).sum::<f64>();
         let z = DVector::from_column_slice(c.zeta);
         let elastic = 0.5 * z.dot(&(&self.stiffness * &z));
-        let d = self.inertia.deformed(c.zeta);
         let a = ep_rotation(&c.theta);
         let moment = c.r0 * self.inertia.mass + a * d.first_moment;
         BodyEnergy {
