@@ -48,6 +48,11 @@ pub trait Constraint: Send + Sync {
     fn row_scale(&self, row: usize) -> f64;
     /// Evaluate at time `t` \[s\] with the markers' kinematics; `out` has `rows()` rows.
     fn evaluate(&self, t: f64, markers: [&MarkerKinematics; 2], out: &mut ConstraintEval);
+    /// The residual and the gradients of [`Constraint::evaluate`] only, for Newton's
+    /// iterations; `convective` and `time_derivative` are left unspecified. Default: evaluate.
+    fn evaluate_position(&self, t: f64, markers: [&MarkerKinematics; 2], out: &mut ConstraintEval) {
+        self.evaluate(t, markers, out);
+    }
 }
 
 /// Result of evaluating a load acting on `n` markers: a global force and torque per marker and

@@ -180,7 +180,49 @@ fn write_row(out: &mut ConstraintEval, row: usize, r: &Row) {
     out.time_derivative[row] = 0.0;
 }
 
+/// Row `row` of a rows×3 column-major gradient set to `v`.
+fn put_row(m: &mut DMatrix<f64>, row: usize, v: &Vector3<f64>) {
+    let rows = m.nrows();
+    let s = m.as_mut_slice();
+    s[row] = v[0];
+    s[rows + row] = v[1];
+    s[2 * rows + row] = v[2];
+}
+
 impl Constraint for GenericJoint {
+    fn evaluate_position(
+        &self,
+        _t: f64,
+        markers: [&MarkerKinematics; 2],
+        out: &mut ConstraintEval,
+    ) {
+        // the rows of `translation_row` and `angle_row` without their convective parts
+        let [m0, m1] = markers;
+        let e0 = m0.rotation * self.frame0;
+        let e1 = m1.rotation * self.frame1;
+        let d = m1.position - m0.position;
+        let mut row = 0;
+        for &i in &self.translation_axes {
+            let e = e0.column(i).into_owned();
+            out.residual[row] = e.dot(&d);
+            put_row(&mut out.d_position[0], row, &-e);
+            put_row(&mut out.d_position[1], row, &e);
+            put_row(&mut out.d_rotation[0], row, &e.cross(&d));
+            put_row(&mut out.d_rotation[1], row, &Vector3::zeros());
+            row += 1;
+        }
+        for &(a, b) in &self.angle_pairs {
+            let (ea, eb) = (e0.column(a).into_owned(), e1.column(b).into_owned());
+            let c = ea.cross(&eb);
+            out.residual[row] = ea.dot(&eb);
+            put_row(&mut out.d_position[0], row, &Vector3::zeros());
+            put_row(&mut out.d_position[1], row, &Vector3::zeros());
+            put_row(&mut out.d_rotation[0], row, &c);
+            put_row(&mut out.d_rotation[1], row, &-c);
+            row += 1;
+        }
+    }
+
     fn rows(&self) -> usize {
         self.translation_axes.len() + self.angle_pairs.len()
     }

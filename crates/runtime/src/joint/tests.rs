@@ -256,3 +256,26 @@ fn rows_and_scales_follow_the_lock_pattern() {
     let err = GenericJoint::fixed(i * 1.1, i, 1.0).unwrap_err();
     assert!(err.to_string().contains("frame0"), "{err}");
 }
+
+/// Newton's position-only evaluation gives the residual and gradients of the full one, for
+/// every lock pattern, into buffers holding stale values.
+#[test]
+fn position_only_evaluation_equals_the_full_one() {
+    let mut rng = Lcg::new(4242);
+    for lock in all_patterns() {
+        let joint = random_joint(&mut rng, lock);
+        let m = [rng.marker(), rng.marker()];
+        let rows = joint.rows();
+        let mut full = ConstraintEval::zeros(rows);
+        joint.evaluate(0.0, [&m[0], &m[1]], &mut full);
+        let mut fast = ConstraintEval::zeros(rows);
+        for g in fast.d_position.iter_mut().chain(fast.d_rotation.iter_mut()) {
+            g.fill(7.0);
+        }
+        fast.residual.fill(7.0);
+        joint.evaluate_position(0.0, [&m[0], &m[1]], &mut fast);
+        assert_eq!(fast.residual, full.residual, "lock {lock:?}");
+        assert_eq!(fast.d_position, full.d_position, "lock {lock:?}");
+        assert_eq!(fast.d_rotation, full.d_rotation, "lock {lock:?}");
+    }
+}

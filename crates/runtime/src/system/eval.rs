@@ -448,7 +448,7 @@ impl System {
                 self.marker_kinematics_into(&j.markers[0], q, v, m0);
                 self.marker_kinematics_into(&j.markers[1], q, v, m1);
             }
-            j.constraint.evaluate(t, [&m0.kin, &m1.kin], e);
+            j.constraint.evaluate_position(t, [&m0.kin, &m1.kin], e);
             let scale = |k: usize| j.constraint.row_scale(k);
             for k in 0..nr {
                 residual[row + k] = e.residual[k] / scale(k);
