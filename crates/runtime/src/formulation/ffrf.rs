@@ -9,7 +9,7 @@
 
 use nalgebra::{DMatrix, DVector, Matrix3, Matrix3x4, Matrix4, Vector3, Vector4};
 
-use super::inertia::{Deformed, ModalDamping, ReducedInertia};
+use super::inertia::{gemv_columns, BodyMotion, Deformed, ModalDamping, ReducedInertia};
 use super::{BodyConstraintEval, BodyEnergy, Formulation};
 use crate::error::RuntimeError;
 use crate::marker::{MarkerJacobian, MarkerKinematics, MarkerSpec};
@@ -434,21 +434,24 @@ impl Formulation for FfrfBody {
         gravity: &Vector3<f64>,
         out: &mut [f64],
     ) {
-        let n = self.n_coordinates();
         let c = split(q);
-        let d = self.inertia.deformed(c.zeta);
-        let mut f = [0.0f64; 64];
-        let mut heap = Vec::new();
-        let f: &mut [f64] = if n <= f.len() {
-            &mut f[..n]
-        } else {
-            heap.resize(n, 0.0);
-            &mut heap
+        let theta_dot = Vector4::new(v[3], v[4], v[5], v[6]);
+        let zeta_dot = &v[7..];
+        let motion = BodyMotion {
+            theta: &c.theta,
+            theta_dot: &theta_dot,
+            zeta: c.zeta,
+            zeta_dot,
+            acc: a,
         };
-        self.forces_with(&c, &d, v, gravity, f);
-        self.inertia.mass_times(&c.theta, &d, a, out);
-        for (o, fi) in out.iter_mut().zip(f.iter()) {
-            *o -= fi;
+        self.inertia
+            .inertial_residual(&motion, gravity, self.frame_only_gravity, out);
+        if self.n_modes() > 0 {
+            // + K ζ + D ζ̇ (the elastic and damping forces are −K ζ − D ζ̇)
+            gemv_columns(self.stiffness.as_slice(), c.zeta, &mut out[7..]);
+            if self.damped {
+                gemv_columns(self.damping.as_slice(), zeta_dot, &mut out[7..]);
+            }
         }
     }
 
@@ -561,6 +564,44 @@ impl Formulation for FfrfBody {
 
     fn marker_kinematics_only(&self, id: usize, q: &[f64], v: &[f64], kin: &mut MarkerKinematics) {
         self.marker_with(id, q, v, kin, None);
+    }
+
+    fn add_marker_generalized_force(
+        &self,
+        id: usize,
+        q: &[f64],
+        force: &Vector3<f64>,
+        torque: &Vector3<f64>,
+        out: &mut [f64],
+    ) {
+        // the transposed columns of `marker_with`'s Jacobians: [I, −A p~ G_b, A Ψ_p] and
+        // [0, A G_b, A T_L T] applied to (F, T) in body axes
+        let g = &self.markers[id];
+        let c = split(q);
+        let a = ep_rotation(&c.theta);
+        let gb = ep_g_local(&c.theta);
+        let (p, phi) = self.local(g, c.zeta);
+        let fb = a.transpose() * force;
+        let tb = a.transpose() * torque;
+        let q_theta = gb.transpose() * (p.cross(&fb) + tb);
+        for i in 0..3 {
+            out[i] += force[i];
+        }
+        for k in 0..4 {
+            out[3 + k] += q_theta[k];
+        }
+        let modal = &mut out[7..7 + self.n_modes()];
+        if let Some(t) = &g.translation {
+            for (o, col) in modal.iter_mut().zip(t.as_slice().chunks_exact(3)) {
+                *o += col[0] * fb[0] + col[1] * fb[1] + col[2] * fb[2];
+            }
+        }
+        if let Some(t) = &g.rotation {
+            let tt = exp_left_tangent(&phi).transpose() * tb;
+            for (o, col) in modal.iter_mut().zip(t.as_slice().chunks_exact(3)) {
+                *o += col[0] * tt[0] + col[1] * tt[1] + col[2] * tt[2];
+            }
+        }
     }
 
     fn marker_load_tangent(
@@ -696,15 +737,14 @@ impl Formulation for FfrfBody {
     }
 
     fn energy(&self, q: &[f64], v: &[f64], gravity: &Vector3<f64>) -> BodyEnergy {
-        let n = self.n_coordinates();
-        let mut mm = DMatrix::zeros(n, n);
-        self.mass(q, &mut mm);
-        let vv = DVector::from_column_slice(v);
-        let kinetic = 0.5 * vv.dot(&(&mm * &vv));
+        // matrix-free: ½ q̇ᵀ (M q̇) with the Grams of one `deformed`
         let c = split(q);
+        let d = self.inertia.deformed(c.zeta);
+        let mut mv = vec![0.0; self.n_coordinates()];
+        self.inertia.mass_times(&c.theta, &d, v, &mut mv);
+        let kinetic = 0.5 * v.iter().zip(&mv).map(|(x, y)| x * y).sum::<f64>();
         let z = DVector::from_column_slice(c.zeta);
         let elastic = 0.5 * z.dot(&(&self.stiffness * &z));
-        let d = self.inertia.deformed(c.zeta);
         let a = ep_rotation(&c.theta);
         let moment = c.r0 * self.inertia.mass + a * d.first_moment;
         BodyEnergy {

@@ -8,7 +8,11 @@
 use flexbody_io::body::FfrfInvariantsData;
 use nalgebra::{DMatrix, DVector, Matrix3, Vector3, Vector4};
 
+pub(crate) use crate::kernels::gemv_columns;
 use crate::rotation::{ep_g_local, ep_rotation, skew};
+
+mod residual;
+pub use residual::BodyMotion;
 
 /// FFRF invariants of a body with m modes (units as in `docs/body-format.md`).
 #[derive(Debug, Clone, PartialEq)]
@@ -54,56 +58,6 @@ fn stack_grams(psi_psi: &[DMatrix<f64>]) -> (Vec<f64>, DMatrix<f64>) {
         &psi_psi[0] + &psi_psi[4] + &psi_psi[8]
     };
     (combo, mass_ff)
-}
-
-/// `out += A α` for A stored column-major with `out.len()` rows (columns contiguous): one axpy
-/// per column. Uses AVX2+FMA when the CPU has it (checked at run time), else portable code.
-fn gemv_columns(a: &[f64], alpha: &[f64], out: &mut [f64]) {
-    let rows = out.len();
-    if rows == 0 {
-        return;
-    }
-    assert_eq!(a.len(), rows * alpha.len(), "gemv_columns: shape");
-    #[cfg(target_arch = "x86_64")]
-    {
-        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
-        {
-            // SAFETY: the CPU supports the features the function is compiled for.
-            unsafe { gemv_columns_avx2(a, alpha, out) };
-            return;
-        }
-    }
-    gemv_columns_portable(a, alpha, out);
-}
-
-#[inline(always)]
-fn gemv_columns_portable(a: &[f64], alpha: &[f64], out: &mut [f64]) {
-    let rows = out.len();
-    // four columns per pass over `out` (a quarter of its loads and stores)
-    let quads = alpha.len() / 4;
-    for (cols, x) in a
-        .chunks_exact(4 * rows)
-        .zip(alpha.chunks_exact(4))
-        .take(quads)
-    {
-        let (c0, rest) = cols.split_at(rows);
-        let (c1, rest) = rest.split_at(rows);
-        let (c2, c3) = rest.split_at(rows);
-        for ((((o, a0), a1), a2), a3) in out.iter_mut().zip(c0).zip(c1).zip(c2).zip(c3) {
-            *o += a0 * x[0] + a1 * x[1] + a2 * x[2] + a3 * x[3];
-        }
-    }
-    for (col, x) in a.chunks_exact(rows).zip(alpha).skip(4 * quads) {
-        for (o, c) in out.iter_mut().zip(col) {
-            *o += c * x;
-        }
-    }
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2,fma")]
-unsafe fn gemv_columns_avx2(a: &[f64], alpha: &[f64], out: &mut [f64]) {
-    gemv_columns_portable(a, alpha, out);
 }
 
 /// The 9 vectors x_psi\[ab\] (m each) interleaved: entry 9j + ab.
