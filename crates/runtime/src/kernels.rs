@@ -65,13 +65,14 @@ unsafe fn gemv_columns_avx2(a: &[f64], alpha: &[f64], out: &mut [f64]) {
         let mut c1 = _mm256_loadu_pd(op.add(r + 4));
         let mut c2 = _mm256_loadu_pd(op.add(r + 8));
         let mut c3 = _mm256_loadu_pd(op.add(r + 12));
-        for (k, &x) in alpha.iter().enumerate() {
-            let col = ap.add(k * rows + r);
+        let mut col = ap.add(r);
+        for &x in alpha {
             let b = _mm256_set1_pd(x);
             c0 = _mm256_fmadd_pd(_mm256_loadu_pd(col), b, c0);
             c1 = _mm256_fmadd_pd(_mm256_loadu_pd(col.add(4)), b, c1);
             c2 = _mm256_fmadd_pd(_mm256_loadu_pd(col.add(8)), b, c2);
             c3 = _mm256_fmadd_pd(_mm256_loadu_pd(col.add(12)), b, c3);
+            col = col.add(rows);
         }
         _mm256_storeu_pd(op.add(r), c0);
         _mm256_storeu_pd(op.add(r + 4), c1);
@@ -81,8 +82,10 @@ unsafe fn gemv_columns_avx2(a: &[f64], alpha: &[f64], out: &mut [f64]) {
     }
     while r + 4 <= rows {
         let mut c0 = _mm256_loadu_pd(op.add(r));
-        for (k, &x) in alpha.iter().enumerate() {
-            c0 = _mm256_fmadd_pd(_mm256_loadu_pd(ap.add(k * rows + r)), _mm256_set1_pd(x), c0);
+        let mut col = ap.add(r);
+        for &x in alpha {
+            c0 = _mm256_fmadd_pd(_mm256_loadu_pd(col), _mm256_set1_pd(x), c0);
+            col = col.add(rows);
         }
         _mm256_storeu_pd(op.add(r), c0);
         r += 4;

@@ -345,10 +345,16 @@ impl GeneralizedAlpha {
             self.stats.newton_iterations += 1;
             let mut err = 0.0f64;
             let mut worst_at = 0;
-            for i in 0..n {
-                let dx = w.delta[i];
-                w.x[i] += dx;
-                let e = (bh2 * dx).abs() / (tol * self.scales[i]);
+            let inv_tol = 1.0 / tol;
+            let (x, delta) = (w.x.as_mut_slice(), &w.delta.as_slice()[..n]);
+            for (i, ((x, dx), s)) in x
+                .iter_mut()
+                .zip(delta)
+                .zip(self.scales.as_slice())
+                .enumerate()
+            {
+                *x += dx;
+                let e = (bh2 * dx).abs() * inv_tol / s;
                 if e > err {
                     err = e;
                     worst_at = i;
@@ -516,9 +522,15 @@ impl Work {
 
     /// q = q̂ + β'h² x (normalised when stabilized), q̇ = v̂ + γ'h x.
     fn set_position(&mut self, system: &System, bh2: f64, gh: f64, stabilized: bool) {
-        for i in 0..self.q.len() {
-            self.q[i] = self.qhat[i] + self.x[i] * bh2;
-            self.v[i] = self.vhat[i] + self.x[i] * gh;
+        let (q, v) = (self.q.as_mut_slice(), self.v.as_mut_slice());
+        let (qhat, vhat, x) = (
+            self.qhat.as_slice(),
+            self.vhat.as_slice(),
+            self.x.as_slice(),
+        );
+        for ((((q, v), qh), vh), x) in q.iter_mut().zip(v).zip(qhat).zip(vhat).zip(x) {
+            *q = qh + x * bh2;
+            *v = vh + x * gh;
         }
         if stabilized {
             system.normalize_positions(self.q.as_mut_slice());

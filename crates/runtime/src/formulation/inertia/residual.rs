@@ -105,10 +105,13 @@ impl ReducedInertia {
         // Σ_j P_j ζ_j, Σ_j P_j ζ̇_j, Σ_j P_j ζ̈_j and Σ_j x_j ζ_j (row-major 3×3 each)
         let (mut p_u, mut h, mut p_af, mut u_x) = ([0.0; 9], [0.0; 9], [0.0; 9], [0.0; 9]);
         SCRATCH.with_borrow_mut(|buf| {
-            buf.clear();
-            buf.extend_from_slice(&self.x_flat);
-            buf.resize(12 * m, 0.0);
+            if buf.len() != 12 * m {
+                buf.clear();
+                buf.resize(12 * m, 0.0);
+            }
             let (p, v) = buf.split_at_mut(9 * m);
+            p.copy_from_slice(&self.x_flat);
+            v.fill(0.0);
             gemv_columns(&self.combo, s.zeta, p);
             gemv_columns(&self.anti, s.zeta_dot, v);
             let rows = &mut out[7..];
