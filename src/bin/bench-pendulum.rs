@@ -540,7 +540,7 @@ fn render(
         let itf = peer_cell(peer, "revolute-z/interface", *k);
         let ours_us = r.us_per_step();
         s.push_str(&format!(
-            "| {k} | {} + {} / {} | {:.0} | {} | {} | {} / {} | {:.2} / {} | {} |\n",
+            "| {k} | {} + {} / {} | {:.1} | {} | {} | {} / {} | {:.2} / {} | {} |\n",
             r.coordinates,
             r.constraints,
             peer.and_then(
@@ -580,7 +580,7 @@ fn render(
                 })
         };
         s.push_str(&format!(
-            "| {} | {} | {} | {:.0} | {:.2} | {} | {} |\n",
+            "| {} | {} | {} | {:.1} | {:.2} | {} | {} |\n",
             r.label,
             r.dofs,
             r.left_nodes,
