@@ -286,7 +286,16 @@ impl System {
         }
     }
 
-    fn marker_eval_into(&self, m: &MarkerRef, q: &[f64], v: &[f64], out: &mut MarkerEval) {
+    /// Kinematics of a marker at (q, q̇) into `out`, and its Jacobians if `jacobian` (else
+    /// `out.jac` is left as it was).
+    fn marker_eval_into(
+        &self,
+        m: &MarkerRef,
+        q: &[f64],
+        v: &[f64],
+        out: &mut MarkerEval,
+        jacobian: bool,
+    ) {
         match m {
             MarkerRef::Ground(k) => {
                 out.kin = (**k).clone();
@@ -294,34 +303,12 @@ impl System {
             }
             MarkerRef::Body { body, marker } => {
                 let r = self.range(*body);
-                self.bodies[*body].marker(
-                    *marker,
-                    &q[r.clone()],
-                    &v[r],
-                    &mut out.kin,
-                    &mut out.jac,
-                );
-                out.body = Some(*body);
-            }
-        }
-    }
-
-    /// Kinematics of a marker at (q, q̇) into `out`, without its Jacobians (`out.jac` is left
-    /// as it was).
-    fn marker_kinematics_into(&self, m: &MarkerRef, q: &[f64], v: &[f64], out: &mut MarkerEval) {
-        match m {
-            MarkerRef::Ground(k) => {
-                out.kin = (**k).clone();
-                out.body = None;
-            }
-            MarkerRef::Body { body, marker } => {
-                let r = self.range(*body);
-                self.bodies[*body].marker_kinematics_only(
-                    *marker,
-                    &q[r.clone()],
-                    &v[r],
-                    &mut out.kin,
-                );
+                let (b, qb, vb) = (&self.bodies[*body], &q[r.clone()], &v[r]);
+                if jacobian {
+                    b.marker(*marker, qb, vb, &mut out.kin, &mut out.jac);
+                } else {
+                    b.marker_kinematics_only(*marker, qb, vb, &mut out.kin);
+                }
                 out.body = Some(*body);
             }
         }
@@ -360,8 +347,8 @@ impl System {
         for (j, (ms, e)) in self.joints.iter().zip(work.joints.iter_mut()) {
             let nr = j.constraint.rows();
             let [m0, m1] = ms;
-            self.marker_eval_into(&j.markers[0], q, v, m0);
-            self.marker_eval_into(&j.markers[1], q, v, m1);
+            self.marker_eval_into(&j.markers[0], q, v, m0, true);
+            self.marker_eval_into(&j.markers[1], q, v, m1, true);
             j.constraint.evaluate(t, [&m0.kin, &m1.kin], e);
             for k in 0..nr {
                 let s = j.constraint.row_scale(k);
@@ -441,13 +428,8 @@ impl System {
         for (j, (ms, e)) in self.joints.iter().zip(work.joints.iter_mut()) {
             let nr = j.constraint.rows();
             let [m0, m1] = ms;
-            if joint_rates {
-                self.marker_eval_into(&j.markers[0], q, v, m0);
-                self.marker_eval_into(&j.markers[1], q, v, m1);
-            } else {
-                self.marker_kinematics_into(&j.markers[0], q, v, m0);
-                self.marker_kinematics_into(&j.markers[1], q, v, m1);
-            }
+            self.marker_eval_into(&j.markers[0], q, v, m0, joint_rates);
+            self.marker_eval_into(&j.markers[1], q, v, m1, joint_rates);
             j.constraint.evaluate_position(t, [&m0.kin, &m1.kin], e);
             let scale = |k: usize| j.constraint.row_scale(k);
             for k in 0..nr {

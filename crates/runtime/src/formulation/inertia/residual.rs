@@ -235,11 +235,7 @@ impl ModalSums<'_> {
             let d = _mm256_fmadd_pd(p1, wt1, _mm256_mul_pd(p0, wt0));
             let d2 = _mm_add_pd(_mm256_castpd256_pd128(d), _mm256_extractf128_pd(d, 1));
             let inner = _mm_cvtsd_f64(_mm_add_sd(d2, _mm_unpackhi_pd(d2, d2))) + p8 * wt[8];
-            let col = &phi[3 * j..3 * j + 3];
-            let vj = &v[3 * j..3 * j + 3];
-            rows[j] = col[0] * lb[0] + col[1] * lb[1] + col[2] * lb[2]
-                - inner
-                - 2.0 * (w[0] * vj[0] + w[1] * vj[1] + w[2] * vj[2]);
+            rows[j] = modal_row(&phi[3 * j..3 * j + 3], &v[3 * j..3 * j + 3], lb, w, inner);
         }
         let [s_u, s_h, s_af, s_x] = sums;
         for (out, lo, hi, last) in [
@@ -277,11 +273,7 @@ impl ModalSums<'_> {
                 u_x[ab] += xj[ab] * z;
                 inner += pj[ab] * wt[ab];
             }
-            let col = &phi[3 * j..3 * j + 3];
-            let vj = &v[3 * j..3 * j + 3];
-            rows[j] = col[0] * lb[0] + col[1] * lb[1] + col[2] * lb[2]
-                - inner
-                - 2.0 * (w[0] * vj[0] + w[1] * vj[1] + w[2] * vj[2]);
+            rows[j] = modal_row(&phi[3 * j..3 * j + 3], &v[3 * j..3 * j + 3], lb, w, inner);
         }
         let [s_u, s_h, s_af, s_x] = sums;
         for ab in 0..9 {
@@ -291,4 +283,12 @@ impl ModalSums<'_> {
             s_x[ab] += u_x[ab];
         }
     }
+}
+
+/// Modal row j without its M_ΨΨ ζ̈ part: Φ_j·Aᵀ(r̈₀ − g) − ⟨P_j, ·⟩ − 2 w·V_j.
+#[inline(always)]
+fn modal_row(phi_j: &[f64], v_j: &[f64], lin_body: [f64; 3], w: [f64; 3], inner: f64) -> f64 {
+    phi_j[0] * lin_body[0] + phi_j[1] * lin_body[1] + phi_j[2] * lin_body[2]
+        - inner
+        - 2.0 * (w[0] * v_j[0] + w[1] * v_j[1] + w[2] * v_j[2])
 }
