@@ -75,8 +75,10 @@ def sha256_of(path):
 
 def make_body(mesh, out_dir):
     """Run flexbody's `reduce` on `mesh` with the pendulum arguments into `out_dir`/pendulum.h5
-    (builds target/release/reduce first if it is missing). Returns (path, command line as a string)."""
-    exe = os.path.join(REPO_ROOT, "target", "release", "reduce")
+    (builds the release `reduce` first if it is missing; cargo's target folder is
+    $CARGO_TARGET_DIR when set, else target/). Returns (path, command line as a string)."""
+    target = os.path.join(REPO_ROOT, os.environ.get("CARGO_TARGET_DIR") or "target")
+    exe = os.path.join(target, "release", "reduce")
     if not os.path.exists(exe):
         subprocess.run(["cargo", "build", "--release", "-p", "flexbody-reduce"], check=True, cwd=REPO_ROOT)
     out = os.path.join(out_dir, "pendulum.h5")
