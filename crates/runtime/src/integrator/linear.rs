@@ -11,12 +11,12 @@
 //! solved by the Schur complement `Σ = D − C A⁻¹ B` (k × k dense, k = border size, a few tens):
 //! `y = A⁻¹ r_A`, `x_B = Σ⁻¹ (r_B − C y)`, `x_A = y − (A⁻¹ B) x_B`. A is a principal block of
 //! `M + γ'h C + β'h² K` (positive definite mass), so it is regular without the saddle-point rows,
-//! and its LU has the fill of the sparse FE matrices alone: dense rows and columns would fill
-//! the whole factor (measured: 9 s per Newton iteration at 19770 DOF before this split). The
-//! symbolic analysis of A is reused while its pattern stays the same.
+//! and its factor has the fill of the sparse FE matrices alone: dense rows and columns would fill
+//! the whole factor (measured: 9 s per Newton iteration at 19770 DOF before this split). A is
+//! factorised by supernodal Cholesky where it is symmetric (`sparse_factor.rs`), by LU otherwise;
+//! the symbolic analysis is reused while its pattern recurs.
 
-use faer::linalg::solvers::SolveCore;
-use faer::sparse::linalg::solvers::{Lu as SparseLu, SymbolicLu};
+use super::sparse_factor::{SparseFactor, SymbolicCache};
 use faer::sparse::{SparseColMat, Triplet};
 use faer::{Mat, MatMut};
 use nalgebra::{DMatrix, DVector, Dyn, Matrix3, Vector3, LU};
@@ -43,12 +43,12 @@ pub(crate) struct Bordered {
 
 /// The solve with the sparse block A.
 pub(crate) enum ASolve {
-    /// Its own sparse LU.
-    Lu(Box<SparseLu<usize, f64>>),
-    /// `A = R S₀ Rᵀ` with the LU of the constant S₀ (shared across refreshes) and the rotation
-    /// of each coordinate triple (first index in A, rotation).
+    /// Its own sparse factorisation (Cholesky if A is symmetric positive definite, else LU).
+    Own(Box<SparseFactor>),
+    /// `A = R S₀ Rᵀ` with the factorisation of the constant S₀ (shared across refreshes) and the
+    /// rotation of each coordinate triple (first index in A, rotation).
     Rotated {
-        lu: std::sync::Arc<SparseLu<usize, f64>>,
+        lu: std::sync::Arc<SparseFactor>,
         blocks: Vec<(usize, Matrix3<f64>)>,
     },
 }
@@ -57,11 +57,11 @@ impl ASolve {
     /// Solves `A x = b` in place for the columns of `b` (|A| × k).
     fn solve_in_place(&self, mut b: MatMut<'_, f64>) {
         match self {
-            ASolve::Lu(lu) => lu.solve_in_place_with_conj(faer::Conj::No, b),
+            ASolve::Own(f) => f.solve_in_place(b),
             ASolve::Rotated { lu, blocks } => {
                 // x = R S₀⁻¹ Rᵀ b
                 rotate(&mut b, blocks, true);
-                lu.solve_in_place_with_conj(faer::Conj::No, b.as_mut());
+                lu.solve_in_place(b.as_mut());
                 rotate(&mut b, blocks, false);
             }
         }
@@ -109,48 +109,68 @@ impl Factor {
 
 impl Bordered {
     fn solve_mut(&self, x: &mut DVector<f64>) -> bool {
+        if !self.solve_columns(x.as_mut_slice(), 1) {
+            return false;
+        }
+        x.iter().all(|v| v.is_finite())
+    }
+
+    /// Solves the bordered system for the `m` columns of `x` (column major, dim × m) in place;
+    /// false if the Schur complement is singular or the result not finite.
+    fn solve_columns(&self, x: &mut [f64], m: usize) -> bool {
         let na = self.a_index.len();
         let k = self.b_index.len();
-        let mut y: Vec<f64> = self.a_index.iter().map(|&g| x[g]).collect();
-        if let Some(lu) = &self.lu_a {
-            lu.solve_in_place(MatMut::from_column_major_slice_mut(&mut y, na, 1));
+        let dim = x.len() / m;
+        let mut y = Mat::<f64>::zeros(na, m);
+        for c in 0..m {
+            let xc = &x[c * dim..(c + 1) * dim];
+            for (r, &g) in self.a_index.iter().enumerate() {
+                y[(r, c)] = xc[g];
+            }
         }
-        let mut z = DVector::from_iterator(k, self.b_index.iter().map(|&g| x[g]));
+        if let Some(lu) = &self.lu_a {
+            lu.solve_in_place(y.as_mut());
+        }
+        let mut z = DMatrix::from_fn(k, m, |i, c| x[c * dim + self.b_index[i]]);
         for &(i, j, v) in &self.c {
-            z[i] -= v * y[j];
+            for c in 0..m {
+                z[(i, c)] -= v * y[(j, c)];
+            }
         }
         // (nalgebra's LU solve does not take 0 × 0 systems: no border, nothing to solve)
         if k > 0 && !self.schur.solve_mut(&mut z) {
             return false;
         }
-        for (r, &g) in self.a_index.iter().enumerate() {
-            let mut s = y[r];
-            for c in 0..k {
-                s -= self.a_inv_b[(r, c)] * z[c];
+        for c in 0..m {
+            let xc = &mut x[c * dim..(c + 1) * dim];
+            for (r, &g) in self.a_index.iter().enumerate() {
+                let mut s = y[(r, c)];
+                for j in 0..k {
+                    s -= self.a_inv_b[(r, j)] * z[(j, c)];
+                }
+                xc[g] = s;
             }
-            x[g] = s;
-        }
-        for (c, &g) in self.b_index.iter().enumerate() {
-            x[g] = z[c];
+            for (j, &g) in self.b_index.iter().enumerate() {
+                xc[g] = z[(j, c)];
+            }
         }
         x.iter().all(|v| v.is_finite())
     }
 }
 
-/// Reuses the symbolic analysis of the sparse LU of A while its pattern does not change, and
-/// the LU of the constant S₀ of rotated bodies while the coefficients stay the same.
+/// Reuses the symbolic analysis of the factorisation of A while its pattern recurs, and the
+/// factorisation of the constant S₀ of rotated bodies while the coefficients stay the same.
 #[derive(Default)]
 pub(crate) struct SparseCache {
-    pattern: Option<(Vec<usize>, Vec<usize>)>,
-    symbolic: Option<SymbolicLu<usize>>,
+    symbolic: SymbolicCache,
     triplets: Triplets,
     /// (coefficients, |A|, LU of S₀) of the last [`ROTATED_KEPT`] step sizes (a halved step
     /// and the step it returns to each keep theirs).
     rotated: Vec<RotatedLu>,
 }
 
-/// The LU of S₀ for (coefficients, |A|).
-type RotatedLu = ([f64; 3], usize, std::sync::Arc<SparseLu<usize, f64>>);
+/// The factorisation of S₀ for (coefficients, |A|).
+type RotatedLu = ([f64; 3], usize, std::sync::Arc<SparseFactor>);
 
 /// S₀ in A indices and the rotation of each coordinate triple (first index in A).
 type RotatedForm = (Vec<Triplet<usize, usize, f64>>, Vec<(usize, Matrix3<f64>)>);
@@ -310,7 +330,7 @@ impl SparseCache {
                 None => {
                     let mat =
                         SparseColMat::<usize, f64>::try_new_from_triplets(na, na, &s0).ok()?;
-                    let lu = std::sync::Arc::new(mat.sp_lu().ok()?);
+                    let lu = std::sync::Arc::new(self.symbolic.factor(&mat)?);
                     if self.rotated.len() >= ROTATED_KEPT {
                         self.rotated.remove(0);
                     }
@@ -321,21 +341,7 @@ impl SparseCache {
             Some(ASolve::Rotated { lu, blocks })
         } else if na > 0 {
             let mat = SparseColMat::<usize, f64>::try_new_from_triplets(na, na, &a_entries).ok()?;
-            let same = self.pattern.as_ref().is_some_and(|(cp, ri)| {
-                cp.as_slice() == mat.symbolic().col_ptr()
-                    && ri.as_slice() == mat.symbolic().row_idx()
-            });
-            if !same || self.symbolic.is_none() {
-                self.symbolic = Some(SymbolicLu::try_new(mat.symbolic()).ok()?);
-                self.pattern = Some((
-                    mat.symbolic().col_ptr().to_vec(),
-                    mat.symbolic().row_idx().to_vec(),
-                ));
-            }
-            let symbolic = self.symbolic.clone()?;
-            Some(ASolve::Lu(Box::new(
-                SparseLu::try_new_with_symbolic(symbolic, mat.as_ref()).ok()?,
-            )))
+            Some(ASolve::Own(Box::new(self.symbolic.factor(&mat)?)))
         } else {
             None
         };

@@ -5,6 +5,7 @@ mod dense_lu;
 mod generalized_alpha;
 mod linear;
 mod rk4;
+mod sparse_factor;
 mod start;
 
 use nalgebra::DVector;
