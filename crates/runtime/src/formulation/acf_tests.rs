@@ -690,3 +690,74 @@ fn bad_input_gives_clear_errors() {
         .to_string();
     assert!(e.contains("flange"), "{e}");
 }
+
+/// Central-difference Hessian of U from the exact gradient (3N × 3N).
+fn hessian_fd(body: &CorotatedBody, r: &[f64], k: &dyn StiffnessOperator) -> DMatrix<f64> {
+    let n = r.len();
+    let h = 1e-6;
+    let mut out = DMatrix::zeros(n, n);
+    for j in 0..n {
+        let mut rp = r.to_vec();
+        rp[j] += h;
+        let mut rm = r.to_vec();
+        rm[j] -= h;
+        let (gp, gm) = (
+            body.model().energy_gradient(&rp, k).1,
+            body.model().energy_gradient(&rm, k).1,
+        );
+        for i in 0..n {
+            out[(i, j)] = (gp[i] - gm[i]) / (2.0 * h);
+        }
+    }
+    out
+}
+
+#[test]
+fn frame_tangent_completes_the_exact_elastic_hessian() {
+    let body = acf(None);
+    let s = synthetic();
+    for (seed, strain) in [(13u64, 1.0), (14, 20.0)] {
+        // strain ≈ 1e-3 and ≈ 2e-2 at a 130° rotation
+        let r0 = body.triplets(&deformed(&body, seed));
+        let c0 = body.model().corotate(&r0);
+        // scale the deformation about the best-fit rigid placement
+        let r: Vec<f64> = (0..N)
+            .flat_map(|b| {
+                let rb = Vector3::new(r0[3 * b], r0[3 * b + 1], r0[3 * b + 2]);
+                let xb = body.model().reference[b] - body.model().reference_centre;
+                let rigid = c0.frame.rotation * xb + c0.centre;
+                (rigid + (rb - rigid) * strain)
+                    .iter()
+                    .copied()
+                    .collect::<Vec<_>>()
+            })
+            .collect();
+        let k: &dyn StiffnessOperator = &s.stiffness;
+        let c = body.model().corotate(&r);
+        let a = c.frame.rotation;
+        let mut rotated = DMatrix::zeros(3 * N, 3 * N);
+        for i in 0..N {
+            for j in 0..N {
+                let kij = s.stiffness.fixed_view::<3, 3>(3 * i, 3 * j).into_owned();
+                rotated
+                    .fixed_view_mut::<3, 3>(3 * i, 3 * j)
+                    .copy_from(&(a * kij * a.transpose()));
+            }
+        }
+        let exact = hessian_fd(&body, &r, k);
+        let (v, cm) = body.model().frame_tangent(&r, k);
+        let frame = &v * &cm * v.transpose();
+        let missing = &exact - &rotated;
+        let err = (&missing - &frame).norm() / missing.norm();
+        println!(
+            "strain scale {strain}: frame part / rotated stiffness {:.3e}",
+            missing.norm() / rotated.norm()
+        );
+        report(
+            "A K Aᵀ + V C Vᵀ vs central differences of the exact gradient (rel. to the frame part)",
+            err,
+            1e-6,
+        );
+        assert!((&cm - cm.transpose()).norm() <= 1e-12 * cm.norm());
+    }
+}

@@ -25,6 +25,7 @@
 mod body;
 mod markers;
 mod ops;
+mod tangent;
 
 use nalgebra::{Matrix3, Vector3};
 
