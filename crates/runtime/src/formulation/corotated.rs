@@ -25,7 +25,6 @@
 mod body;
 mod markers;
 mod ops;
-mod tangent;
 
 use nalgebra::{Matrix3, Vector3};
 

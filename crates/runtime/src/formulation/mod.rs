@@ -103,14 +103,6 @@ pub trait Formulation: Send + Sync {
     ) -> Option<nalgebra::Matrix3<f64>> {
         None
     }
-    /// The part `V C Vᵀ` of the stiffness tangent ∂(−f)/∂q (V: n × r, C: r × r symmetric) that
-    /// [`Formulation::iteration_matrix`] and [`Formulation::rotated_iteration_matrix`] leave out
-    /// because it is dense, though of low rank (the frame terms of the co-rotated formulations);
-    /// [`Formulation::tangent`] includes it. The bordered sparse solve adds it through the
-    /// Woodbury identity. Default: none.
-    fn low_rank_stiffness(&self, _q: &[f64]) -> Option<(DMatrix<f64>, DMatrix<f64>)> {
-        None
-    }
     /// Sets `out` (n) to M(q) a − f(q, q̇) (the body's own forces, with `gravity` in m/s²), the
     /// dynamic part of the Newton residual. Default: [`Formulation::mass_times`] and
     /// [`Formulation::forces`].

@@ -39,90 +39,6 @@ pub(crate) struct Bordered {
     c: Vec<(usize, usize, f64)>,
     /// LU of Σ = D − C A⁻¹ B.
     schur: LU<f64, Dyn, Dyn>,
-    /// The bodies' low-rank stiffness parts, if any.
-    low_rank: Option<LowRank>,
-}
-
-/// A symmetric low-rank term U W Uᵀ of the iteration matrix S (the bodies' frame stiffness,
-/// W = c_k C), solved by the Woodbury identity around the bordered solve:
-/// `(S + U W Uᵀ)⁻¹ b = y − Z G⁻¹ W Uᵀ y` with `y = S⁻¹ b`, `Z = S⁻¹ U`, `G = I + W Uᵀ Z`.
-/// No inverse of W is needed, so a singular or indefinite W (as C is) is fine.
-struct LowRank {
-    /// Each body's (first global row, first column in U, its block V).
-    blocks: Vec<(usize, usize, DMatrix<f64>)>,
-    /// W (r × r, block diagonal).
-    w: DMatrix<f64>,
-    /// Z = S⁻¹ U (dim × r, column major).
-    z: DMatrix<f64>,
-    /// LU of G = I + W Uᵀ Z.
-    g: LU<f64, Dyn, Dyn>,
-}
-
-impl LowRank {
-    /// Uᵀ x (r) for a global vector x.
-    fn project(&self, x: &[f64]) -> DVector<f64> {
-        let r = self.w.nrows();
-        let mut t = DVector::zeros(r);
-        for (row, col, v) in &self.blocks {
-            let xs = &x[*row..row + v.nrows()];
-            for c in 0..v.ncols() {
-                t[col + c] = v.column(c).iter().zip(xs).map(|(a, b)| a * b).sum();
-            }
-        }
-        t
-    }
-
-    /// Builds Z, G and the LU of G around the base solve `base`; None if G is singular or Z is
-    /// not finite.
-    fn new(
-        base: &Bordered,
-        dim: usize,
-        terms: Vec<(usize, DMatrix<f64>, DMatrix<f64>)>,
-        c_k: f64,
-    ) -> Option<LowRank> {
-        let r: usize = terms.iter().map(|(_, v, _)| v.ncols()).sum();
-        let mut w = DMatrix::zeros(r, r);
-        let mut z = DMatrix::zeros(dim, r);
-        let mut blocks = Vec::with_capacity(terms.len());
-        let mut col = 0;
-        for (row, v, c) in terms {
-            let m = v.ncols();
-            w.view_mut((col, col), (m, m)).copy_from(&(c * c_k));
-            z.view_mut((row, col), (v.nrows(), m)).copy_from(&v);
-            blocks.push((row, col, v));
-            col += m;
-        }
-        if !base.solve_columns(z.as_mut_slice(), r) {
-            return None;
-        }
-        let mut lr = LowRank {
-            blocks,
-            w,
-            z,
-            g: DMatrix::<f64>::zeros(0, 0).lu(),
-        };
-        let mut utz = DMatrix::zeros(r, r);
-        for c in 0..r {
-            let t = lr.project(lr.z.column(c).as_slice());
-            utz.set_column(c, &t);
-        }
-        let g = DMatrix::identity(r, r) + &lr.w * utz;
-        if !g.iter().all(|x| x.is_finite()) {
-            return None;
-        }
-        lr.g = g.lu();
-        Some(lr)
-    }
-
-    /// x ← x − Z G⁻¹ W Uᵀ x (x = S⁻¹ b on entry); false if G is singular.
-    fn correct(&self, x: &mut DVector<f64>) -> bool {
-        let mut s = &self.w * self.project(x.as_slice());
-        if !self.g.solve_mut(&mut s) {
-            return false;
-        }
-        x.gemv(-1.0, &self.z, &s, 1.0);
-        true
-    }
 }
 
 /// The solve with the sparse block A.
@@ -196,17 +112,11 @@ impl Bordered {
         if !self.solve_columns(x.as_mut_slice(), 1) {
             return false;
         }
-        if let Some(lr) = &self.low_rank {
-            if !lr.correct(x) {
-                return false;
-            }
-        }
         x.iter().all(|v| v.is_finite())
     }
 
-    /// Solves the bordered system without the low-rank term for the `m` columns of `x`
-    /// (column major, dim × m) in place; false if the Schur complement is singular or the
-    /// result not finite.
+    /// Solves the bordered system for the `m` columns of `x` (column major, dim × m) in place;
+    /// false if the Schur complement is singular or the result not finite.
     fn solve_columns(&self, x: &mut [f64], m: usize) -> bool {
         let na = self.a_index.len();
         let k = self.b_index.len();
@@ -448,24 +358,14 @@ impl SparseCache {
                 d[(r, col)] -= x * a_inv_b[(s, col)];
             }
         }
-        let mut bordered = Bordered {
+        Some(Factor::Sparse(Box::new(Bordered {
             a_index,
             b_index,
             lu_a,
             a_inv_b,
             c: cc,
             schur: d.lu(),
-            low_rank: None,
-        };
-        let terms = if coeffs[2] != 0.0 {
-            system.low_rank_stiffness(q)
-        } else {
-            Vec::new()
-        };
-        if !terms.is_empty() {
-            bordered.low_rank = Some(LowRank::new(&bordered, dim, terms, coeffs[2])?);
-        }
-        Some(Factor::Sparse(Box::new(bordered)))
+        })))
     }
 }
 

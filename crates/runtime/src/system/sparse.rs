@@ -86,21 +86,6 @@ impl System {
         }
     }
 
-    /// The bodies' low-rank stiffness parts V C Vᵀ that `iteration_triplets` leaves out
-    /// ([`crate::formulation::Formulation::low_rank_stiffness`]): (offset of the body's first
-    /// coordinate, V, C) for each body that has one.
-    pub(crate) fn low_rank_stiffness(&self, q: &[f64]) -> Vec<(usize, DMatrix<f64>, DMatrix<f64>)> {
-        self.bodies
-            .iter()
-            .enumerate()
-            .filter_map(|(i, b)| {
-                let r = self.range(i);
-                let o = r.start;
-                b.low_rank_stiffness(&q[r]).map(|(v, c)| (o, v, c))
-            })
-            .collect()
-    }
-
     /// Appends `c_m M(q) + c_d C + c_k K` (n×n, global indices) to `out`: each body's
     /// [`crate::formulation::Formulation::iteration_matrix`] and the load tangents.
     pub fn iteration_triplets(

@@ -3,11 +3,10 @@
 //! and GCMS (triplets = field coefficients, dense M_G, K_G); with the frame switched off it is
 //! small-displacement linear FEM (A ≡ I, force K q).
 //!
-//! Newton matrix: c_m M + (c_k + c_d β) A_bd K A_bdᵀ + c_d α M, plus c_k V C Vᵀ, the
-//! frame-derivative terms of the elastic tangent (rank ≤ 12, O(|strain|) relative to
-//! A_bd K A_bdᵀ; `corotated/tangent.rs`): dense bodies add them to their matrix, sparse ones hand
-//! them to the bordered solve ([`Formulation::low_rank_stiffness`]). The frame terms of the
-//! damping tangent are left out (`stiffness_is_partial` is true).
+//! Newton matrix: c_m M + (c_k + c_d β) A_bd K A_bdᵀ + c_d α M. The frame-derivative terms of
+//! the elastic tangent (low rank, O(|strain|) relative to A_bd K A_bdᵀ) and the frame terms of
+//! the damping tangent are left out, so Newton converges linearly near a solution — the same
+//! solution; `stiffness_is_partial` is true.
 
 use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 
@@ -327,14 +326,6 @@ impl Formulation for CorotatedBody {
         self.gravity_into(gravity, out);
     }
 
-    fn low_rank_stiffness(&self, q: &[f64]) -> Option<(DMatrix<f64>, DMatrix<f64>)> {
-        self.p.frame_on.then(|| {
-            self.p
-                .model
-                .frame_tangent(&self.triplets(q), &self.p.stiffness)
-        })
-    }
-
     fn tangent(
         &self,
         q: &[f64],
@@ -344,9 +335,6 @@ impl Formulation for CorotatedBody {
     ) {
         let a = self.frame_rotation(q);
         self.p.stiffness.add_dense_rotated(&a, 1.0, stiffness);
-        if let Some((v, c)) = self.low_rank_stiffness(q) {
-            *stiffness += &v * c * v.transpose();
-        }
         if let Some(d) = self.p.damping {
             self.p.mass.add_dense3(d.alpha, damping);
             self.p.stiffness.add_dense_rotated(&a, d.beta, damping);
