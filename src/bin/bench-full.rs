@@ -20,7 +20,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::time::Instant;
 
-use faer::sparse::linalg::solvers::{Lu, SymbolicLu};
+use faer::sparse::linalg::solvers::{Llt, Lu, SymbolicLlt, SymbolicLu};
 use faer::sparse::{SparseColMat, Triplet};
 use faer::MatMut;
 use flexbody::bench::{block_mesh, peak_rss_mb, run_limited};
@@ -397,73 +397,96 @@ fn time_pieces(
         sys.dynamic_residual(t, q, v, a, &mut f);
         sys.constraints_into(t, q, v, &mut work, &mut c);
     });
-    let nc = c.residual.len();
-    let dim = n + nc;
     let mut tr = Triplets::new();
-    let assemble = |tr: &mut Triplets| {
+    let triplets_s = once(|| {
         tr.clear();
-        sys.iteration_triplets(t, q, v, coeffs, tr);
-        for j in 0..n {
-            for i in 0..nc {
-                let x = c.jacobian[(i, j)];
-                if x != 0.0 {
-                    tr.push(n + i, j, x);
-                    tr.push(j, n + i, x);
-                }
-            }
-        }
-    };
-    let triplets_s = once(|| assemble(&mut tr));
-    let to_csc = |tr: &Triplets| {
-        let entries: Vec<Triplet<usize, usize, f64>> = (0..tr.len())
-            .map(|k| Triplet::new(tr.rows[k], tr.cols[k], tr.vals[k]))
-            .collect();
-        SparseColMat::<usize, f64>::try_new_from_triplets(dim, dim, &entries)
-    };
-    let mut mat = to_csc(&tr).map_err(|e| format!("iteration matrix: {e:?}"))?;
-    let csc_s = once(|| {
-        if let Ok(m) = to_csc(&tr) {
-            mat = m;
-        }
+        sys.iteration_triplets(t, q, v, coeffs, &mut tr);
     });
-    let ts = Instant::now();
-    let symbolic = SymbolicLu::try_new(mat.symbolic()).map_err(|e| format!("{e:?}"))?;
-    let symbolic_s = ts.elapsed().as_secs_f64();
-    let mut lu = None;
-    let numeric_s = once(|| {
-        lu = Lu::try_new_with_symbolic(symbolic.clone(), mat.as_ref()).ok();
-    });
-    // the whole bordered matrix in one LU, as the runtime did before its Schur-complement
-    // border: kept as a fill comparison; it may fail (singular pivots, memory) at 60k DOF,
-    // which does not affect the integrator's timings above
-    let mut rhs = vec![1.0; dim];
-    let solve_s = match &lu {
-        Some(lu) => per_call(5, || {
-            use faer::linalg::solvers::SolveCore;
-            let x = MatMut::from_column_major_slice_mut(&mut rhs, dim, 1);
-            lu.solve_in_place_with_conj(faer::Conj::No, x);
-        }),
-        None => f64::NAN,
+    // the sparse block the integrator factorises: every coordinate the bodies do not put in
+    // the border (ffrf-full's frame coordinates), constraint rows left out
+    let mut in_block = vec![true; n];
+    for (i, b) in sys.bodies().iter().enumerate() {
+        for k in b.border_coordinates() {
+            in_block[sys.offset(i) + k] = false;
+        }
+    }
+    let mut index = vec![usize::MAX; n];
+    let mut na = 0;
+    for (k, &inside) in in_block.iter().enumerate() {
+        if inside {
+            index[k] = na;
+            na += 1;
+        }
+    }
+    let entries: Vec<Triplet<usize, usize, f64>> = (0..tr.len())
+        .filter(|&e| in_block[tr.rows[e]] && in_block[tr.cols[e]])
+        .map(|e| Triplet::new(index[tr.rows[e]], index[tr.cols[e]], tr.vals[e]))
+        .collect();
+    let block = SparseColMat::<usize, f64>::try_new_from_triplets(na, na, &entries)
+        .map_err(|e| format!("sparse block: {e:?}"))?;
+    let transposed = block
+        .as_ref()
+        .transpose()
+        .to_col_major()
+        .map_err(|e| format!("{e:?}"))?;
+    let scale = block.val().iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    let symmetric = block.symbolic().row_idx() == transposed.symbolic().row_idx()
+        && block.symbolic().col_ptr() == transposed.symbolic().col_ptr()
+        && block
+            .val()
+            .iter()
+            .zip(transposed.val())
+            .all(|(a, b)| (a - b).abs() <= 1e-13 * scale);
+    let mut rhs = vec![1.0; na];
+    use faer::linalg::solvers::SolveCore;
+    let (kind, symbolic_s, numeric_s, solve_s, nnz_l) = if symmetric {
+        let ts = Instant::now();
+        let sym = SymbolicLlt::try_new(block.symbolic(), faer::Side::Lower)
+            .map_err(|e| format!("{e:?}"))?;
+        let symbolic_s = ts.elapsed().as_secs_f64();
+        let mut f = None;
+        let numeric_s = once(|| {
+            f = Llt::try_new_with_symbolic(sym.clone(), block.as_ref(), faer::Side::Lower).ok();
+        });
+        let f = f.ok_or("the sparse block is not positive definite")?;
+        let solve_s = per_call(5, || {
+            let x = MatMut::from_column_major_slice_mut(&mut rhs, na, 1);
+            f.solve_in_place_with_conj(faer::Conj::No, x);
+        });
+        let nnz_l = faer::sparse::linalg::cholesky::factorize_symbolic_cholesky(
+            block.symbolic(),
+            faer::Side::Lower,
+            Default::default(),
+            Default::default(),
+        )
+        .map_err(|e| format!("{e:?}"))?
+        .len_val();
+        ("cholesky", symbolic_s, numeric_s, solve_s, nnz_l as f64)
+    } else {
+        let ts = Instant::now();
+        let sym = SymbolicLu::try_new(block.symbolic()).map_err(|e| format!("{e:?}"))?;
+        let symbolic_s = ts.elapsed().as_secs_f64();
+        let mut f = None;
+        let numeric_s = once(|| {
+            f = Lu::try_new_with_symbolic(sym.clone(), block.as_ref()).ok();
+        });
+        let f = f.ok_or("the sparse block is singular")?;
+        let solve_s = per_call(5, || {
+            let x = MatMut::from_column_major_slice_mut(&mut rhs, na, 1);
+            f.solve_in_place_with_conj(faer::Conj::No, x);
+        });
+        ("lu", symbolic_s, numeric_s, solve_s, f64::NAN)
     };
-    let numeric_s = if lu.is_some() { numeric_s } else { f64::NAN };
-    // fill proxy: nnz(L) of the symbolic Cholesky (AMD) of the same pattern
-    let llt = faer::sparse::linalg::cholesky::factorize_symbolic_cholesky(
-        mat.symbolic(),
-        faer::Side::Lower,
-        Default::default(),
-        Default::default(),
-    )
-    .map_err(|e| format!("{e:?}"))?;
     Ok(json!({
-        "dim": dim,
-        "nnz_iteration_matrix": mat.compute_nnz(),
+        "block_dim": na,
+        "nnz_block": block.compute_nnz(),
         "triplets": tr.len(),
-        "nnz_l_cholesky_amd": llt.len_val(),
+        "block_factor": kind,
+        "nnz_l_block_cholesky": nnz_l,
         "residual_s": residual_s,
         "triplets_s": triplets_s,
-        "csc_s": csc_s,
         "symbolic_s": symbolic_s,
-        "numeric_lu_s": numeric_s,
+        "numeric_s": numeric_s,
         "solve_s": solve_s,
     }))
 }
@@ -486,8 +509,8 @@ fn render(o: &Opts, rows: &[SizeRow]) -> String {
         "Scene: steel tet10 block 1.0×0.1×0.1 m (`scripts/gen-block.py --size H --order 2`), body file\n\
          `reduce --for acf,full --interface left` (M_s and K̄ only), spherical joint ground–`arm:left`,\n\
          gravity −y, point load {TIP_LOAD:?} N at the node nearest {TIP_POINT:?} m, generalized-α\n\
-         ρ∞ = 0.8, h = 1 ms, {steps} steps ({large} above {LARGE_DOFS} DOFs), Newton tolerance 1e-10, modified Newton (sparse LU, symbolic\n\
-         analysis reused). Child process per row (peak RSS = its VmHWM after the steps): the calls of\n\
+         ρ∞ = 0.8, h = 1 ms, {steps} steps ({large} above {LARGE_DOFS} DOFs), Newton tolerance 1e-10, modified Newton (bordered solve: sparse\n\
+         block by supernodal Cholesky where symmetric, LU otherwise, symbolic analysis reused). Child process per row (peak RSS = its VmHWM after the steps): the calls of\n\
          `run::run` without output recording — `initial_accelerations` (consistent start, timed\n\
          alone) then `GeneralizedAlpha::step` timed per step; ms/step = mean over all steps (the\n\
          factorisations included), median step = a typical step without a factorisation.\n\
@@ -496,7 +519,7 @@ fn render(o: &Opts, rows: &[SizeRow]) -> String {
         large = o.steps_large
     );
     s.push_str(
-        "| H [m] | DOFs | formulation | coordinates + constraints | nnz K̄ | nnz iteration matrix | nnz L (AMD Cholesky of its pattern) | consistent start [s] | first step [ms] | median step [ms] | ms/step (mean) | ns/step per nnz(K̄) | Newton its/step | factorisations | peak RSS [MiB] |\n\
+        "| H [m] | DOFs | formulation | coordinates + constraints | nnz K̄ | nnz sparse block | nnz L (AMD Cholesky of the block) | consistent start [s] | first step [ms] | median step [ms] | ms/step (mean) | ns/step per nnz(K̄) | Newton its/step | factorisations | peak RSS [MiB] |\n\
          |---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
     );
     for r in rows {
@@ -520,8 +543,8 @@ fn render(o: &Opts, rows: &[SizeRow]) -> String {
                 v["coordinates"],
                 v["constraints"],
                 r.nnz_k,
-                p["nnz_iteration_matrix"],
-                p["nnz_l_cholesky_amd"],
+                p["nnz_block"],
+                p["nnz_l_block_cholesky"],
                 num(v, "start_s"),
                 1e3 * num(v, "first_step_s"),
                 1e3 * num(v, "median_step_s"),
@@ -535,30 +558,24 @@ fn render(o: &Opts, rows: &[SizeRow]) -> String {
         }
     }
     s.push_str(
-        "\nWhere a step's time goes (per call, ms; estimate = its/step × (residual + solve) +\n\
-         factorisations/step × (triplets + CSC + numeric LU), against the measured ms/step):\n\n\
-         | H [m] | formulation | residual | triplets | CSC | symbolic LU | numeric LU | solve | estimate / measured [ms/step] |\n\
-         |---|---|---|---|---|---|---|---|---|\n",
+        "\nWhere a step's time goes (one call each at the final state, ms): the residual of a Newton\n\
+         iteration, the assembly of the iteration triplets, and the symbolic analysis, numeric\n\
+         factorisation and one solve of the sparse block the bordered solve factorises:\n\n\
+         | H [m] | formulation | residual | triplets | block factor | symbolic | numeric | solve |\n\
+         |---|---|---|---|---|---|---|---|\n",
     );
     for r in rows {
         for (f, v) in r.runs.iter().filter(|(_, v)| v["status"].is_null()) {
             let p = &v["pieces"];
-            let steps = num(v, "steps");
-            let its = num(v, "newton_iterations") / steps;
-            let fac = num(v, "factorizations") / steps;
-            let est = its * (num(p, "residual_s") + num(p, "solve_s"))
-                + fac * (num(p, "triplets_s") + num(p, "csc_s") + num(p, "numeric_lu_s"));
             s.push_str(&format!(
-                "| {} | {f} | {:.2} | {:.1} | {:.1} | {:.0} | {:.0} | {:.2} | {:.1} / {:.1} |\n",
+                "| {} | {f} | {:.2} | {:.1} | {} | {:.0} | {:.0} | {:.2} |\n",
                 r.h,
                 1e3 * num(p, "residual_s"),
                 1e3 * num(p, "triplets_s"),
-                1e3 * num(p, "csc_s"),
+                p["block_factor"].as_str().unwrap_or("–"),
                 1e3 * num(p, "symbolic_s"),
-                1e3 * num(p, "numeric_lu_s"),
+                1e3 * num(p, "numeric_s"),
                 1e3 * num(p, "solve_s"),
-                1e3 * est,
-                1e3 * num(v, "run_s") / steps,
             ));
         }
     }
@@ -579,8 +596,8 @@ fn render(o: &Opts, rows: &[SizeRow]) -> String {
             {
                 let ta = num(va, "run_s") / num(va, "steps");
                 let tb = num(vb, "run_s") / num(vb, "steps");
-                let la = num(&va["pieces"], "nnz_l_cholesky_amd");
-                let lb = num(&vb["pieces"], "nnz_l_cholesky_amd");
+                let la = num(&va["pieces"], "nnz_l_block_cholesky");
+                let lb = num(&vb["pieces"], "nnz_l_block_cholesky");
                 s.push_str(&format!(
                     "; {f}: time/step × {:.1}, nnz(L) × {:.1}",
                     tb / ta,

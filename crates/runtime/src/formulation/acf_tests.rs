@@ -146,7 +146,7 @@ fn big_rotation() -> Matrix3<f64> {
 }
 
 /// Coordinates of a rotated (130°), translated body with strain ≈ 1e-3.
-fn deformed(body: &CorotatedBody, seed: u64) -> Vec<f64> {
+pub(crate) fn deformed(body: &CorotatedBody, seed: u64) -> Vec<f64> {
     let mut g = Lcg(seed);
     let a = big_rotation();
     let t = Vector3::new(0.4, -1.1, 0.7);
@@ -166,7 +166,7 @@ fn velocity(n: usize, seed: u64, scale: f64) -> Vec<f64> {
     (0..n).map(|_| g.next() * scale).collect()
 }
 
-fn acf(damping: Option<RayleighDamping>) -> CorotatedBody {
+pub(crate) fn acf(damping: Option<RayleighDamping>) -> CorotatedBody {
     CorotatedBody::acf("b", &data(damping), &InitialState::default()).expect("acf body")
 }
 

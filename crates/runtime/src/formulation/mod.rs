@@ -8,7 +8,7 @@
 
 mod acf;
 #[cfg(test)]
-mod acf_tests;
+pub(crate) mod acf_tests;
 mod corotated;
 mod ffrf;
 mod ffrf_full;
@@ -101,6 +101,11 @@ pub trait Formulation: Send + Sync {
         _offset: usize,
         _out: &mut Triplets,
     ) -> Option<nalgebra::Matrix3<f64>> {
+        None
+    }
+    /// The rotation A of [`Formulation::rotated_iteration_matrix`] at q, without appending S₀
+    /// (the bordered solve's cheap refresh). Default: `None`.
+    fn iteration_rotation(&self, _q: &[f64]) -> Option<nalgebra::Matrix3<f64>> {
         None
     }
     /// Sets `out` (n) to M(q) a − f(q, q̇) (the body's own forces, with `gravity` in m/s²), the

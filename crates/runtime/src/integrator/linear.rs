@@ -22,7 +22,7 @@ use faer::{Mat, MatMut};
 use nalgebra::{DMatrix, DVector, Dyn, Matrix3, Vector3, LU};
 
 use super::dense_lu::DenseLu;
-use crate::formulation::Triplets;
+use crate::formulation::{Storage, Triplets};
 use crate::system::{ConstraintSet, System};
 
 /// The sparse block and its Schur complement.
@@ -98,6 +98,12 @@ impl Factor {
         }
     }
 
+    /// True if refreshing costs only the border and the rotations (the sparse block is a
+    /// cached, rotated S₀): cheap enough to refresh at every step.
+    pub(crate) fn refreshes_cheaply(&self) -> bool {
+        matches!(self, Factor::Sparse(b) if matches!(b.lu_a, Some(ASolve::Rotated { .. })))
+    }
+
     /// Solves in place; false if the matrix was singular.
     pub(crate) fn solve_mut(&self, x: &mut DVector<f64>) -> bool {
         match self {
@@ -164,69 +170,26 @@ impl Bordered {
 pub(crate) struct SparseCache {
     symbolic: SymbolicCache,
     triplets: Triplets,
-    /// (coefficients, |A|, LU of S₀) of the last [`ROTATED_KEPT`] step sizes (a halved step
-    /// and the step it returns to each keep theirs).
-    rotated: Vec<RotatedLu>,
+    /// S₀ of the last [`ROTATED_KEPT`] step sizes (a halved step and the step it returns to
+    /// each keep theirs).
+    rotated: Vec<RotatedS0>,
 }
 
-/// The factorisation of S₀ for (coefficients, |A|).
-type RotatedLu = ([f64; 3], usize, std::sync::Arc<SparseFactor>);
-
-/// S₀ in A indices and the rotation of each coordinate triple (first index in A).
-type RotatedForm = (Vec<Triplet<usize, usize, f64>>, Vec<(usize, Matrix3<f64>)>);
-
-/// The rotated form of A if every coordinate of A belongs to a body with a
-/// [`crate::formulation::Formulation::rotated_iteration_matrix`] and no load adds to A:
-/// (S₀ triplets in A indices, the rotation of each coordinate triple).
-#[allow(clippy::too_many_arguments)] // the state and the partition of one factorisation
-fn rotated_form(
-    system: &System,
-    t: f64,
-    q: &[f64],
-    v: &[f64],
+/// The factorisation of S₀ for one set of coefficients.
+struct RotatedS0 {
     coeffs: [f64; 3],
-    place: &[Result<usize, usize>],
-    na: usize,
-) -> Option<RotatedForm> {
-    let mut loads = Triplets::new();
-    system.load_triplets(t, q, v, coeffs[1], coeffs[2], &mut loads);
-    if (0..loads.len()).any(|e| place[loads.rows[e]].is_ok() && place[loads.cols[e]].is_ok()) {
-        return None;
-    }
-    let mut s0 = Triplets::new();
-    let mut blocks = Vec::new();
-    let mut covered = 0;
-    for (i, b) in system.bodies().iter().enumerate() {
-        let o = system.offset(i);
-        let nb = b.n_coordinates();
-        let in_a = (o..o + nb).filter(|&k| place[k].is_ok()).count();
-        if in_a == 0 {
-            continue;
-        }
-        if in_a != nb || nb % 3 != 0 {
-            return None;
-        }
-        let r = o..o + nb;
-        let a = b.rotated_iteration_matrix(&q[r.clone()], coeffs, o, &mut s0)?;
-        for k in (o..o + nb).step_by(3) {
-            blocks.push((place[k].ok()?, a));
-        }
-        covered += nb;
-    }
-    if covered != na {
-        return None;
-    }
-    let entries = (0..s0.len())
-        .map(|e| {
-            Some(Triplet::new(
-                place[s0.rows[e]].ok()?,
-                place[s0.cols[e]].ok()?,
-                s0.vals[e],
-            ))
-        })
-        .collect::<Option<Vec<_>>>()?;
-    Some((entries, blocks))
+    /// Global index of each A unknown.
+    a_index: Vec<usize>,
+    /// Largest |diagonal entry| of S₀ (the scale of [`NEGLIGIBLE_LOAD`]).
+    diag_max: f64,
+    factor: std::sync::Arc<SparseFactor>,
 }
+
+/// Load-tangent entries inside the block of rotated bodies that are smaller than this fraction
+/// of S₀'s largest diagonal entry are left out of the iteration matrix (e.g. the frame part
+/// F·lever of a force on an averaging interface), so that the block keeps its rotated form;
+/// modified Newton converges to the same solution. Larger ones make A its own factorisation.
+const NEGLIGIBLE_LOAD: f64 = 1e-9;
 
 /// Appends the constraint blocks J̃ and J̃ᵀ (non-zeros only) of `c` to `t` for a system
 /// of n coordinates.
@@ -251,6 +214,71 @@ const DENSE_MIN: usize = 500;
 /// Factorisations of S₀ kept for different step sizes.
 const ROTATED_KEPT: usize = 3;
 
+/// The unknowns split into the sparse block and the border: `place[j]` = Ok(index in A) or
+/// Err(index in the border), with the global index of each A and border unknown.
+struct Partition {
+    place: Vec<Result<usize, usize>>,
+    a_index: Vec<usize>,
+    b_index: Vec<usize>,
+}
+
+impl Partition {
+    /// A partition from a predicate on the n coordinates; the dim − n multipliers go to the
+    /// border.
+    fn new(n: usize, dim: usize, in_a: impl Fn(usize) -> bool) -> Partition {
+        let mut place = Vec::with_capacity(dim);
+        let (mut a_index, mut b_index) = (Vec::new(), Vec::new());
+        for j in 0..dim {
+            if j < n && in_a(j) {
+                place.push(Ok(a_index.len()));
+                a_index.push(j);
+            } else {
+                place.push(Err(b_index.len()));
+                b_index.push(j);
+            }
+        }
+        Partition {
+            place,
+            a_index,
+            b_index,
+        }
+    }
+}
+
+/// The bodies with a rotated iteration block
+/// ([`crate::formulation::Formulation::iteration_rotation`]) as (first global index, number
+/// of coordinates, rotation A); `None` if a sparse body has none (it then needs its own
+/// factorisation).
+fn rotations(system: &System, q: &[f64]) -> Option<Vec<(usize, usize, Matrix3<f64>)>> {
+    let mut out = Vec::new();
+    for (i, b) in system.bodies().iter().enumerate() {
+        let o = system.offset(i);
+        let nb = b.n_coordinates();
+        match b.iteration_rotation(&q[o..o + nb]) {
+            Some(a) if nb % 3 == 0 => out.push((o, nb, a)),
+            Some(_) => return None,
+            None if b.storage() == Storage::Sparse => return None,
+            None => {}
+        }
+    }
+    Some(out)
+}
+
+/// The rotation of each coordinate triple of A (first index in A, rotation).
+fn rotation_blocks(
+    rot: &[(usize, usize, Matrix3<f64>)],
+    part: &Partition,
+) -> Option<Vec<(usize, Matrix3<f64>)>> {
+    rot.iter()
+        .flat_map(|&(o, nb, a)| (o..o + nb).step_by(3).map(move |k| (k, a)))
+        .map(|(k, a)| {
+            let first = part.place[k].ok()?;
+            let whole = (1..3).all(|d| part.place[k + d] == Ok(first + d));
+            whole.then_some((first, a))
+        })
+        .collect()
+}
+
 impl SparseCache {
     /// Factorises `[c_m M + c_d C + c_k K, J̃ᵀ; J̃, 0]` of `system` at (t, q, q̇) by the bordered
     /// sparse solve; `None` if it is singular.
@@ -263,6 +291,9 @@ impl SparseCache {
         c: &ConstraintSet,
         coeffs: [f64; 3],
     ) -> Option<Factor> {
+        if let Some(f) = self.refresh_rotated(system, t, q, v, c, coeffs) {
+            return Some(f);
+        }
         let n = system.n_coordinates();
         let dim = n + c.residual.len();
         self.triplets.clear();
@@ -282,91 +313,194 @@ impl SparseCache {
                 count[j] += 1;
             }
         }
+        // the nodal coordinates of rotated bodies stay in A however many neighbours a node
+        // has (a tet10 vertex of high valence has ≈ 660 entries per column)
+        for &(o, nb, _) in rotations(system, q).iter().flatten() {
+            count[o..o + nb].iter_mut().for_each(|x| *x = 0);
+        }
         let limit = (dim / DENSE_FRACTION).max(DENSE_MIN);
-        // position of each unknown: Ok(index in A) or Err(index in the border)
-        let mut place: Vec<Result<usize, usize>> = Vec::with_capacity(dim);
-        let (mut a_index, mut b_index) = (Vec::new(), Vec::new());
-        for (j, &cnt) in count.iter().enumerate() {
-            if border[j] || cnt > limit {
-                place.push(Err(b_index.len()));
-                b_index.push(j);
-            } else {
-                place.push(Ok(a_index.len()));
-                a_index.push(j);
-            }
-        }
-        for j in n..dim {
-            place.push(Err(b_index.len()));
-            b_index.push(j);
-        }
-        let (na, k) = (a_index.len(), b_index.len());
-        let tr = &self.triplets;
-        let mut a_entries = Vec::with_capacity(tr.len());
-        let mut b = Mat::<f64>::zeros(na, k);
-        let mut cc = Vec::new();
-        let mut d = DMatrix::<f64>::zeros(k, k);
-        for e in 0..tr.len() {
-            let (i, j, x) = (tr.rows[e], tr.cols[e], tr.vals[e]);
-            match (place[i], place[j]) {
-                (Ok(r), Ok(s)) => a_entries.push(Triplet::new(r, s, x)),
-                (Ok(r), Err(s)) => b[(r, s)] += x,
-                (Err(r), Ok(s)) => cc.push((r, s, x)),
-                (Err(r), Err(s)) => d[(r, s)] += x,
-            }
-        }
-        let rotated = if na > 0 {
-            rotated_form(system, t, q, v, coeffs, &place, na)
-        } else {
+        let part = Partition::new(n, dim, |j| !border[j] && count[j] <= limit);
+        let na = part.a_index.len();
+        let lu_a = if na == 0 {
             None
-        };
-        let lu_a = if let Some((s0, blocks)) = rotated {
-            let cached = self
-                .rotated
-                .iter()
-                .find(|(c, n, _)| *c == coeffs && *n == na)
-                .map(|(_, _, lu)| lu.clone());
-            let lu = match cached {
-                Some(lu) => lu,
-                None => {
-                    let mat =
-                        SparseColMat::<usize, f64>::try_new_from_triplets(na, na, &s0).ok()?;
-                    let lu = std::sync::Arc::new(self.symbolic.factor(&mat)?);
-                    if self.rotated.len() >= ROTATED_KEPT {
-                        self.rotated.remove(0);
-                    }
-                    self.rotated.push((coeffs, na, lu.clone()));
-                    lu
-                }
-            };
-            Some(ASolve::Rotated { lu, blocks })
-        } else if na > 0 {
+        } else if let Some((s0, blocks)) = self.rotated_s0(system, t, q, v, coeffs, &part) {
+            Some(ASolve::Rotated { lu: s0, blocks })
+        } else {
+            let tr = &self.triplets;
+            let a_entries: Vec<Triplet<usize, usize, f64>> = (0..tr.len())
+                .filter_map(|e| match (part.place[tr.rows[e]], part.place[tr.cols[e]]) {
+                    (Ok(r), Ok(s)) => Some(Triplet::new(r, s, tr.vals[e])),
+                    _ => None,
+                })
+                .collect();
             let mat = SparseColMat::<usize, f64>::try_new_from_triplets(na, na, &a_entries).ok()?;
             Some(ASolve::Own(Box::new(self.symbolic.factor(&mat)?)))
-        } else {
-            None
         };
-        // A⁻¹ B and Σ = D − C A⁻¹ B
-        let mut a_inv_b = b;
-        if let Some(lu) = &lu_a {
-            lu.solve_in_place(a_inv_b.as_mut());
-        }
-        if !(0..k).all(|c| (0..na).all(|r| a_inv_b[(r, c)].is_finite())) {
+        finish(&self.triplets, part, lu_a)
+    }
+
+    /// The cheap refresh of a system whose sparse block is the rotated S₀ of an earlier
+    /// factorisation at the same coefficients: only the rotations and the border are recomputed
+    /// (the bodies' sparse matrices are not assembled again); `None` if that does not apply.
+    fn refresh_rotated(
+        &mut self,
+        system: &System,
+        t: f64,
+        q: &[f64],
+        v: &[f64],
+        c: &ConstraintSet,
+        coeffs: [f64; 3],
+    ) -> Option<Factor> {
+        let rot = rotations(system, q)?;
+        if rot.is_empty() {
             return None;
         }
-        for &(r, s, x) in &cc {
-            for col in 0..k {
-                d[(r, col)] -= x * a_inv_b[(s, col)];
+        let n = system.n_coordinates();
+        let dim = n + c.residual.len();
+        let mut in_a = vec![false; n];
+        for &(o, nb, _) in &rot {
+            in_a[o..o + nb].iter_mut().for_each(|x| *x = true);
+        }
+        let part = Partition::new(n, dim, |j| in_a[j]);
+        let cached = self
+            .rotated
+            .iter()
+            .find(|r| r.coeffs == coeffs && r.a_index == part.a_index)?;
+        let (s0, diag_max) = (cached.factor.clone(), cached.diag_max);
+        self.triplets.clear();
+        for (i, b) in system.bodies().iter().enumerate() {
+            let o = system.offset(i);
+            if !in_a.get(o).copied().unwrap_or(false) {
+                let nb = b.n_coordinates();
+                b.iteration_matrix(&q[o..o + nb], &v[o..o + nb], coeffs, o, &mut self.triplets);
             }
         }
-        Some(Factor::Sparse(Box::new(Bordered {
-            a_index,
-            b_index,
-            lu_a,
-            a_inv_b,
-            c: cc,
-            schur: d.lu(),
-        })))
+        system.load_triplets(t, q, v, coeffs[1], coeffs[2], &mut self.triplets);
+        push_constraints(&mut self.triplets, c, n);
+        let tr = &self.triplets;
+        let inside = |e: usize| part.place[tr.rows[e]].is_ok() && part.place[tr.cols[e]].is_ok();
+        if (0..tr.len()).any(|e| inside(e) && tr.vals[e].abs() > NEGLIGIBLE_LOAD * diag_max) {
+            return None;
+        }
+        let blocks = rotation_blocks(&rot, &part)?;
+        finish(
+            &self.triplets,
+            part,
+            Some(ASolve::Rotated { lu: s0, blocks }),
+        )
     }
+
+    /// S₀'s factorisation and the rotation blocks if every A unknown belongs to a body with a
+    /// rotated iteration block and the loads add at most negligible entries to A (S₀ cached
+    /// per coefficients).
+    #[allow(clippy::type_complexity)] // (factor, blocks) of one rotated block
+    fn rotated_s0(
+        &mut self,
+        system: &System,
+        t: f64,
+        q: &[f64],
+        v: &[f64],
+        coeffs: [f64; 3],
+        part: &Partition,
+    ) -> Option<(std::sync::Arc<SparseFactor>, Vec<(usize, Matrix3<f64>)>)> {
+        let rot = rotations(system, q)?;
+        let covered: usize = rot.iter().map(|&(_, nb, _)| nb).sum();
+        if covered != part.a_index.len() {
+            return None;
+        }
+        let blocks = rotation_blocks(&rot, part)?;
+        let found = self
+            .rotated
+            .iter()
+            .position(|r| r.coeffs == coeffs && r.a_index == part.a_index);
+        let k = match found {
+            Some(k) => k,
+            None => {
+                let mut s0 = Triplets::new();
+                for (i, b) in system.bodies().iter().enumerate() {
+                    let o = system.offset(i);
+                    if rot.iter().any(|&(ro, _, _)| ro == o) {
+                        let nb = b.n_coordinates();
+                        b.rotated_iteration_matrix(&q[o..o + nb], coeffs, o, &mut s0)?;
+                    }
+                }
+                let mut diag_max = 0.0f64;
+                let mut entries = Vec::with_capacity(s0.len());
+                for e in 0..s0.len() {
+                    let (r, c) = (part.place[s0.rows[e]].ok()?, part.place[s0.cols[e]].ok()?);
+                    if r == c {
+                        diag_max = diag_max.max(s0.vals[e].abs());
+                    }
+                    entries.push(Triplet::new(r, c, s0.vals[e]));
+                }
+                let na = part.a_index.len();
+                let mat =
+                    SparseColMat::<usize, f64>::try_new_from_triplets(na, na, &entries).ok()?;
+                let factor = std::sync::Arc::new(self.symbolic.factor(&mat)?);
+                if self.rotated.len() >= ROTATED_KEPT {
+                    self.rotated.remove(0);
+                }
+                self.rotated.push(RotatedS0 {
+                    coeffs,
+                    a_index: part.a_index.clone(),
+                    diag_max,
+                    factor,
+                });
+                self.rotated.len() - 1
+            }
+        };
+        let r = &self.rotated[k];
+        let mut loads = Triplets::new();
+        system.load_triplets(t, q, v, coeffs[1], coeffs[2], &mut loads);
+        let limit = NEGLIGIBLE_LOAD * r.diag_max;
+        let inside = |e: usize| {
+            part.place[loads.rows[e]].is_ok()
+                && part.place[loads.cols[e]].is_ok()
+                && loads.vals[e].abs() > limit
+        };
+        if (0..loads.len()).any(inside) {
+            return None;
+        }
+        Some((r.factor.clone(), blocks))
+    }
+}
+
+/// The bordered factorisation from the iteration triplets `tr` (entries inside A are already
+/// in `lu_a`): B, C, D, A⁻¹ B and the LU of the Schur complement Σ = D − C A⁻¹ B.
+fn finish(tr: &Triplets, part: Partition, lu_a: Option<ASolve>) -> Option<Factor> {
+    let (na, k) = (part.a_index.len(), part.b_index.len());
+    let mut b = Mat::<f64>::zeros(na, k);
+    let mut cc = Vec::new();
+    let mut d = DMatrix::<f64>::zeros(k, k);
+    for e in 0..tr.len() {
+        let (i, j, x) = (tr.rows[e], tr.cols[e], tr.vals[e]);
+        match (part.place[i], part.place[j]) {
+            (Ok(_), Ok(_)) => {}
+            (Ok(r), Err(s)) => b[(r, s)] += x,
+            (Err(r), Ok(s)) => cc.push((r, s, x)),
+            (Err(r), Err(s)) => d[(r, s)] += x,
+        }
+    }
+    let mut a_inv_b = b;
+    if let Some(lu) = &lu_a {
+        lu.solve_in_place(a_inv_b.as_mut());
+    }
+    if !(0..k).all(|c| (0..na).all(|r| a_inv_b[(r, c)].is_finite())) {
+        return None;
+    }
+    for &(r, s, x) in &cc {
+        for col in 0..k {
+            d[(r, col)] -= x * a_inv_b[(s, col)];
+        }
+    }
+    Some(Factor::Sparse(Box::new(Bordered {
+        a_index: part.a_index,
+        b_index: part.b_index,
+        lu_a,
+        a_inv_b,
+        c: cc,
+        schur: d.lu(),
+    })))
 }
 
 /// Dense `[S J̃ᵀ; J̃ 0]` from the n×n block S.
@@ -379,4 +513,83 @@ pub(crate) fn bordered_dense(s11: &DMatrix<f64>, c: &ConstraintSet) -> DMatrix<f
         .copy_from(&c.jacobian.transpose());
     s.view_mut((n, 0), (nc, n)).copy_from(&c.jacobian);
     s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::formulation::acf_tests::{acf, deformed};
+    use crate::joint::GenericJoint;
+    use crate::marker::MarkerSpec;
+    use crate::system::{JointEntry, MarkerRef};
+
+    /// The synthetic 8-node ACF body on a spherical joint to ground at its `flange` interface.
+    fn system() -> System {
+        let mut sys = System::new();
+        let b = sys.add_body(Box::new(acf(None))).unwrap();
+        let m = sys
+            .add_marker(b, &MarkerSpec::Interface("flange".into()))
+            .unwrap();
+        let i = Matrix3::identity();
+        sys.add_joint(JointEntry {
+            name: "ball".into(),
+            constraint: Box::new(GenericJoint::spherical(i, i, 1.0).unwrap()),
+            markers: [MarkerRef::ground(Vector3::zeros(), i), m],
+        })
+        .unwrap();
+        sys
+    }
+
+    /// x = [S J̃ᵀ; J̃ 0]⁻¹ b from the dense matrix of the same triplets.
+    fn dense_solve(sys: &System, q: &[f64], coeffs: [f64; 3], b: &DVector<f64>) -> DVector<f64> {
+        let n = sys.n_coordinates();
+        let v = vec![0.0; n];
+        let mut t = Triplets::new();
+        sys.iteration_triplets(0.0, q, &v, coeffs, &mut t);
+        let mut s = DMatrix::zeros(n, n);
+        for e in 0..t.len() {
+            s[(t.rows[e], t.cols[e])] += t.vals[e];
+        }
+        let c = sys.constraints(0.0, q, &v);
+        let mut x = b.clone();
+        assert!(DenseLu::new(&bordered_dense(&s, &c)).solve_mut(x.as_mut_slice()));
+        x
+    }
+
+    #[test]
+    fn cheap_rotated_refresh_solves_like_the_dense_matrix() {
+        let sys = system();
+        let n = sys.n_coordinates();
+        let v = vec![0.0; n];
+        let coeffs = [1.0, 2e-4, 3e-7];
+        let (q0, _) = sys.initial_state();
+        let q1 = deformed(&acf(None), 21); // rotated by 130° and strained
+        let mut cache = SparseCache::default();
+        let c0 = sys.constraints(0.0, q0.as_slice(), &v);
+        let first = cache
+            .factor(&sys, 0.0, q0.as_slice(), &v, &c0, coeffs)
+            .unwrap();
+        assert!(first.refreshes_cheaply(), "the ACF block is the rotated S₀");
+        let c1 = sys.constraints(0.0, &q1, &v);
+        let refreshed = cache.factor(&sys, 0.0, &q1, &v, &c1, coeffs).unwrap();
+        assert!(refreshed.refreshes_cheaply());
+        let dim = n + c1.residual.len();
+        let b = DVector::from_fn(dim, |i, _| ((i * 37) % 11) as f64 - 5.0);
+        let mut x = b.clone();
+        assert!(refreshed.solve_mut(&mut x));
+        let reference = dense_solve(&sys, &q1, coeffs, &b);
+        let err = (&x - &reference).norm() / reference.norm();
+        println!("cheap refresh vs dense solve: {err:.3e}");
+        assert!(
+            err < 1e-10,
+            "cheap refresh differs from the dense solve: {err:.3e}"
+        );
+        // a fresh cache at the same state takes the full path and agrees as well
+        let mut y = b.clone();
+        let full = SparseCache::default()
+            .factor(&sys, 0.0, &q1, &v, &c1, coeffs)
+            .unwrap();
+        assert!(full.solve_mut(&mut y));
+        assert!((&y - &reference).norm() <= 1e-10 * reference.norm());
+    }
 }

@@ -17,7 +17,7 @@ pub(crate) enum SparseFactor {
     /// Supernodal Cholesky L Lᵀ of a symmetric positive definite matrix.
     Cholesky(Llt<usize, f64>),
     /// LU with partial pivoting.
-    Lu(Lu<usize, f64>),
+    Lu(Box<Lu<usize, f64>>),
 }
 
 impl SparseFactor {
@@ -77,7 +77,7 @@ impl SymbolicCache {
         let sym = e.lu.clone()?;
         Lu::try_new_with_symbolic(sym, mat.as_ref())
             .ok()
-            .map(SparseFactor::Lu)
+            .map(|f| SparseFactor::Lu(Box::new(f)))
     }
 
     /// The entry of `mat`'s pattern, created (and the oldest dropped) if it is new.

@@ -287,6 +287,10 @@ impl Formulation for CorotatedBody {
         Some(self.frame_rotation(q))
     }
 
+    fn iteration_rotation(&self, q: &[f64]) -> Option<nalgebra::Matrix3<f64>> {
+        (self.p.storage == Storage::Sparse).then(|| self.frame_rotation(q))
+    }
+
     fn initial_state(&self) -> (DVector<f64>, DVector<f64>) {
         (self.q0.clone(), self.v0.clone())
     }
