@@ -253,6 +253,11 @@ impl FfrfFullBody {
     }
 }
 
+/// Largest ratio c_d·2|ω| / c_m at which the nodal gyroscopic block is left out of the
+/// factorised Newton matrix (so that its symmetric part is factorised once per step size by
+/// Cholesky instead of an LU per refresh).
+const GYROSCOPIC_LEFT_OUT: f64 = 0.01;
+
 impl Formulation for FfrfFullBody {
     fn name(&self) -> &str {
         &self.name
@@ -299,6 +304,60 @@ impl Formulation for FfrfFullBody {
                 .push_gyroscopic(&pose, &mo, v, c_d, offset, out);
         }
         self.push_elastic(c_d, c_k, offset, out);
+    }
+
+    /// The nodal block (coordinates 7..) is S₀ = (c_m + c_d α) M̄ + (c_k + c_d β) K̄ with A = I
+    /// while the left-out nodal gyroscopic block c_d (M_s ⊗ 2 ω~) is below
+    /// [`GYROSCOPIC_LEFT_OUT`] of c_m M̄ (modified Newton then contracts by about that ratio per
+    /// iteration); faster spin makes the block its own (LU) factorisation.
+    fn iteration_rotation(
+        &self,
+        q: &[f64],
+        v: &[f64],
+        [c_m, c_d, _]: [f64; 3],
+    ) -> Option<(usize, nalgebra::Matrix3<f64>)> {
+        let pose = self.inertia.pose(q);
+        let w = pose.gb * Vector4::new(v[3], v[4], v[5], v[6]);
+        let gyroscopic = (c_d * 2.0 * w.norm()).abs();
+        (gyroscopic <= GYROSCOPIC_LEFT_OUT * c_m.abs())
+            .then_some((7, nalgebra::Matrix3::identity()))
+    }
+
+    fn rotated_iteration_matrix(
+        &self,
+        _q: &[f64],
+        [c_m, c_d, c_k]: [f64; 3],
+        offset: usize,
+        out: &mut Triplets,
+    ) -> bool {
+        let o = offset + 7;
+        if c_m != 0.0 {
+            for (i, j, v) in self.inertia.mass_s.entries() {
+                for c in 0..3 {
+                    out.push(o + 3 * i + c, o + 3 * j + c, c_m * v);
+                }
+            }
+        }
+        // (c_k + c_d β) K̄ + c_d α M̄
+        self.push_elastic(c_d, c_k, offset, out);
+        true
+    }
+
+    fn iteration_border(
+        &self,
+        q: &[f64],
+        v: &[f64],
+        coeffs: [f64; 3],
+        offset: usize,
+        out: &mut Triplets,
+    ) {
+        let mut all = Triplets::new();
+        self.iteration_matrix(q, v, coeffs, offset, &mut all);
+        for e in 0..all.len() {
+            if all.rows[e] < offset + 7 || all.cols[e] < offset + 7 {
+                out.push(all.rows[e], all.cols[e], all.vals[e]);
+            }
+        }
     }
 
     fn initial_state(&self) -> (DVector<f64>, DVector<f64>) {

@@ -927,3 +927,59 @@ fn free_flight_of_reduced_all_modes_and_full_body_agree() {
         1e-8,
     );
 }
+
+#[test]
+fn rotated_block_and_border_make_up_the_iteration_matrix() {
+    let f = fixture();
+    let b = full(rayleigh());
+    let n = f.xbar.len();
+    let (q, v) = state(n, 31);
+    let dim = 7 + 3 * n;
+    let dense = |t: &Triplets| {
+        let mut m = DMatrix::zeros(dim, dim);
+        for e in 0..t.len() {
+            m[(t.rows[e], t.cols[e])] += t.vals[e];
+        }
+        m
+    };
+    let coeffs = [1.0, 3e-4, 2e-7];
+    let mut all = Triplets::new();
+    b.iteration_matrix(q.as_slice(), v.as_slice(), coeffs, 0, &mut all);
+    let mut s0 = Triplets::new();
+    assert!(b.rotated_iteration_matrix(q.as_slice(), coeffs, 0, &mut s0));
+    let mut border = Triplets::new();
+    b.iteration_border(q.as_slice(), v.as_slice(), coeffs, 0, &mut border);
+    // what S₀ and the border leave out is the nodal gyroscopic block c_d (M_s ⊗ 2 ω~)
+    let th = Vector4::new(q[3], q[4], q[5], q[6]);
+    let w = ep_g_local(&th) * Vector4::new(v[3], v[4], v[5], v[6]);
+    let wt = skew(&w) * 2.0;
+    let mut gyro = DMatrix::zeros(dim, dim);
+    for i in 0..n {
+        for j in 0..n {
+            let block = wt * (coeffs[1] * f.ms[(i, j)]);
+            gyro.view_mut((7 + 3 * i, 7 + 3 * j), (3, 3))
+                .copy_from(&block);
+        }
+    }
+    let rest = dense(&all) - dense(&s0) - dense(&border);
+    // (the difference cancels S₀'s entries, ≈ 1e5 × the gyroscopic ones: round-off ≈ 1e-11)
+    report(
+        "iteration matrix − S₀ − border vs the nodal gyroscopic block",
+        mat_rel(&rest, &gyro),
+        1e-9,
+    );
+    // S₀ is symmetric (Cholesky) and the rotated form applies at this spin only
+    let s = dense(&s0);
+    assert!((&s - s.transpose()).norm() <= 1e-14 * s.norm());
+    let ratio = coeffs[1] * 2.0 * w.norm() / coeffs[0];
+    println!("c_d·2|ω|/c_m = {ratio:.3e}");
+    assert_eq!(
+        b.iteration_rotation(q.as_slice(), v.as_slice(), coeffs)
+            .map(|r| r.0),
+        Some(7)
+    );
+    let fast = [1.0, 0.02 / (2.0 * w.norm()) * 2.0, 2e-7];
+    assert!(b
+        .iteration_rotation(q.as_slice(), v.as_slice(), fast)
+        .is_none());
+}

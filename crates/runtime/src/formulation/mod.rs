@@ -89,24 +89,44 @@ pub trait Formulation: Send + Sync {
             Storage::Sparse => Vec::new(),
         }
     }
-    /// For bodies whose iteration block is `R S₀ Rᵀ` with `R = I ⊗ A` (one rotation A for
-    /// every coordinate triple) and `S₀` independent of q (ACF, linear FEM: M̄ and A K̄ Aᵀ):
-    /// appends `S₀` for these coefficients at `offset` and returns A. The bordered solve then
-    /// factorises S₀ once per step size and rotates vectors instead of refactorising as the
-    /// body turns. Default: `None` (use [`Formulation::iteration_matrix`]).
+    /// The rotated iteration block of this body at (q, q̇) for the coefficients
+    /// `[c_m, c_d, c_k]`, if it has one: the block of its coordinates `first..n` is `R S₀ Rᵀ`
+    /// with `R = I ⊗ A` (one rotation A for every coordinate triple) and `S₀` independent of
+    /// the state — exactly (ACF, linear FEM: M̄ and A K̄ Aᵀ) or up to small terms the modified
+    /// Newton tolerates (`ffrf-full`: A = I, the nodal gyroscopic block left out while it is
+    /// small). Returns (first, A). The bordered solve then factorises S₀ once per step size and
+    /// rotates vectors instead of refactorising. Default: `None` (use
+    /// [`Formulation::iteration_matrix`]).
+    fn iteration_rotation(
+        &self,
+        _q: &[f64],
+        _v: &[f64],
+        _coeffs: [f64; 3],
+    ) -> Option<(usize, nalgebra::Matrix3<f64>)> {
+        None
+    }
+    /// Appends the `S₀` of [`Formulation::iteration_rotation`] for these coefficients (rows and
+    /// columns `offset + first ..`); false if the body has no rotated block.
     fn rotated_iteration_matrix(
         &self,
         _q: &[f64],
         _coeffs: [f64; 3],
         _offset: usize,
         _out: &mut Triplets,
-    ) -> Option<nalgebra::Matrix3<f64>> {
-        None
+    ) -> bool {
+        false
     }
-    /// The rotation A of [`Formulation::rotated_iteration_matrix`] at q, without appending S₀
-    /// (the bordered solve's cheap refresh). Default: `None`.
-    fn iteration_rotation(&self, _q: &[f64]) -> Option<nalgebra::Matrix3<f64>> {
-        None
+    /// Appends the entries of [`Formulation::iteration_matrix`] outside the rotated block (a
+    /// row or column before `first`), for the bordered solve's refresh without assembling the
+    /// block. Default: nothing (the whole body is the block).
+    fn iteration_border(
+        &self,
+        _q: &[f64],
+        _v: &[f64],
+        _coeffs: [f64; 3],
+        _offset: usize,
+        _out: &mut Triplets,
+    ) {
     }
     /// Sets `out` (n) to M(q) a − f(q, q̇) (the body's own forces, with `gravity` in m/s²), the
     /// dynamic part of the Newton residual. Default: [`Formulation::mass_times`] and

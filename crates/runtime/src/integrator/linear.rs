@@ -39,6 +39,9 @@ pub(crate) struct Bordered {
     c: Vec<(usize, usize, f64)>,
     /// LU of Σ = D − C A⁻¹ B.
     schur: LU<f64, Dyn, Dyn>,
+    /// A is the rotated S₀ of bodies that are wholly rotated (acf, linear): a refresh costs
+    /// only the rotations and the border.
+    cheap: bool,
 }
 
 /// The solve with the sparse block A.
@@ -101,7 +104,7 @@ impl Factor {
     /// True if refreshing costs only the border and the rotations (the sparse block is a
     /// cached, rotated S₀): cheap enough to refresh at every step.
     pub(crate) fn refreshes_cheaply(&self) -> bool {
-        matches!(self, Factor::Sparse(b) if matches!(b.lu_a, Some(ASolve::Rotated { .. })))
+        matches!(self, Factor::Sparse(b) if b.cheap)
     }
 
     /// Solves in place; false if the matrix was singular.
@@ -245,17 +248,26 @@ impl Partition {
     }
 }
 
-/// The bodies with a rotated iteration block
-/// ([`crate::formulation::Formulation::iteration_rotation`]) as (first global index, number
-/// of coordinates, rotation A); `None` if a sparse body has none (it then needs its own
-/// factorisation).
-fn rotations(system: &System, q: &[f64]) -> Option<Vec<(usize, usize, Matrix3<f64>)>> {
+/// The rotated iteration blocks of the bodies
+/// ([`crate::formulation::Formulation::iteration_rotation`]) as (first global index, number of
+/// coordinates, rotation A, whether the block is the whole body); `None` if a sparse body has
+/// none (it then needs its own factorisation).
+#[allow(clippy::type_complexity)] // one tuple per rotated block
+fn rotations(
+    system: &System,
+    q: &[f64],
+    v: &[f64],
+    coeffs: [f64; 3],
+) -> Option<Vec<(usize, usize, Matrix3<f64>, bool)>> {
     let mut out = Vec::new();
     for (i, b) in system.bodies().iter().enumerate() {
         let o = system.offset(i);
         let nb = b.n_coordinates();
-        match b.iteration_rotation(&q[o..o + nb]) {
-            Some(a) if nb % 3 == 0 => out.push((o, nb, a)),
+        let r = o..o + nb;
+        match b.iteration_rotation(&q[r.clone()], &v[r], coeffs) {
+            Some((first, a)) if first <= nb && (nb - first) % 3 == 0 => {
+                out.push((o + first, nb - first, a, first == 0))
+            }
             Some(_) => return None,
             None if b.storage() == Storage::Sparse => return None,
             None => {}
@@ -266,11 +278,11 @@ fn rotations(system: &System, q: &[f64]) -> Option<Vec<(usize, usize, Matrix3<f6
 
 /// The rotation of each coordinate triple of A (first index in A, rotation).
 fn rotation_blocks(
-    rot: &[(usize, usize, Matrix3<f64>)],
+    rot: &[(usize, usize, Matrix3<f64>, bool)],
     part: &Partition,
 ) -> Option<Vec<(usize, Matrix3<f64>)>> {
     rot.iter()
-        .flat_map(|&(o, nb, a)| (o..o + nb).step_by(3).map(move |k| (k, a)))
+        .flat_map(|&(o, nb, a, _)| (o..o + nb).step_by(3).map(move |k| (k, a)))
         .map(|(k, a)| {
             let first = part.place[k].ok()?;
             let whole = (1..3).all(|d| part.place[k + d] == Ok(first + d));
@@ -315,15 +327,17 @@ impl SparseCache {
         }
         // the nodal coordinates of rotated bodies stay in A however many neighbours a node
         // has (a tet10 vertex of high valence has ≈ 660 entries per column)
-        for &(o, nb, _) in rotations(system, q).iter().flatten() {
+        for &(o, nb, _, _) in rotations(system, q, v, coeffs).iter().flatten() {
             count[o..o + nb].iter_mut().for_each(|x| *x = 0);
         }
         let limit = (dim / DENSE_FRACTION).max(DENSE_MIN);
         let part = Partition::new(n, dim, |j| !border[j] && count[j] <= limit);
         let na = part.a_index.len();
+        let mut cheap = false;
         let lu_a = if na == 0 {
             None
-        } else if let Some((s0, blocks)) = self.rotated_s0(system, t, q, v, coeffs, &part) {
+        } else if let Some((s0, blocks, whole)) = self.rotated_s0(system, t, q, v, coeffs, &part) {
+            cheap = whole;
             Some(ASolve::Rotated { lu: s0, blocks })
         } else {
             let tr = &self.triplets;
@@ -336,7 +350,7 @@ impl SparseCache {
             let mat = SparseColMat::<usize, f64>::try_new_from_triplets(na, na, &a_entries).ok()?;
             Some(ASolve::Own(Box::new(self.symbolic.factor(&mat)?)))
         };
-        finish(&self.triplets, part, lu_a)
+        finish(&self.triplets, part, lu_a, cheap)
     }
 
     /// The cheap refresh of a system whose sparse block is the rotated S₀ of an earlier
@@ -351,14 +365,14 @@ impl SparseCache {
         c: &ConstraintSet,
         coeffs: [f64; 3],
     ) -> Option<Factor> {
-        let rot = rotations(system, q)?;
+        let rot = rotations(system, q, v, coeffs)?;
         if rot.is_empty() {
             return None;
         }
         let n = system.n_coordinates();
         let dim = n + c.residual.len();
         let mut in_a = vec![false; n];
-        for &(o, nb, _) in &rot {
+        for &(o, nb, _, _) in &rot {
             in_a[o..o + nb].iter_mut().for_each(|x| *x = true);
         }
         let part = Partition::new(n, dim, |j| in_a[j]);
@@ -370,9 +384,12 @@ impl SparseCache {
         self.triplets.clear();
         for (i, b) in system.bodies().iter().enumerate() {
             let o = system.offset(i);
-            if !in_a.get(o).copied().unwrap_or(false) {
-                let nb = b.n_coordinates();
-                b.iteration_matrix(&q[o..o + nb], &v[o..o + nb], coeffs, o, &mut self.triplets);
+            let nb = b.n_coordinates();
+            let (qb, vb) = (&q[o..o + nb], &v[o..o + nb]);
+            if (o..o + nb).any(|k| in_a[k]) {
+                b.iteration_border(qb, vb, coeffs, o, &mut self.triplets);
+            } else {
+                b.iteration_matrix(qb, vb, coeffs, o, &mut self.triplets);
             }
         }
         system.load_triplets(t, q, v, coeffs[1], coeffs[2], &mut self.triplets);
@@ -383,10 +400,12 @@ impl SparseCache {
             return None;
         }
         let blocks = rotation_blocks(&rot, &part)?;
+        let cheap = rot.iter().all(|r| r.3);
         finish(
             &self.triplets,
             part,
             Some(ASolve::Rotated { lu: s0, blocks }),
+            cheap,
         )
     }
 
@@ -402,9 +421,9 @@ impl SparseCache {
         v: &[f64],
         coeffs: [f64; 3],
         part: &Partition,
-    ) -> Option<(std::sync::Arc<SparseFactor>, Vec<(usize, Matrix3<f64>)>)> {
-        let rot = rotations(system, q)?;
-        let covered: usize = rot.iter().map(|&(_, nb, _)| nb).sum();
+    ) -> Option<(std::sync::Arc<SparseFactor>, Vec<(usize, Matrix3<f64>)>, bool)> {
+        let rot = rotations(system, q, v, coeffs)?;
+        let covered: usize = rot.iter().map(|&(_, nb, _, _)| nb).sum();
         if covered != part.a_index.len() {
             return None;
         }
@@ -419,9 +438,11 @@ impl SparseCache {
                 let mut s0 = Triplets::new();
                 for (i, b) in system.bodies().iter().enumerate() {
                     let o = system.offset(i);
-                    if rot.iter().any(|&(ro, _, _)| ro == o) {
-                        let nb = b.n_coordinates();
-                        b.rotated_iteration_matrix(&q[o..o + nb], coeffs, o, &mut s0)?;
+                    let nb = b.n_coordinates();
+                    if rot.iter().any(|&(ro, _, _, _)| (o..o + nb).contains(&ro))
+                        && !b.rotated_iteration_matrix(&q[o..o + nb], coeffs, o, &mut s0)
+                    {
+                        return None;
                     }
                 }
                 let mut diag_max = 0.0f64;
@@ -461,13 +482,13 @@ impl SparseCache {
         if (0..loads.len()).any(inside) {
             return None;
         }
-        Some((r.factor.clone(), blocks))
+        Some((r.factor.clone(), blocks, rot.iter().all(|r| r.3)))
     }
 }
 
 /// The bordered factorisation from the iteration triplets `tr` (entries inside A are already
 /// in `lu_a`): B, C, D, A⁻¹ B and the LU of the Schur complement Σ = D − C A⁻¹ B.
-fn finish(tr: &Triplets, part: Partition, lu_a: Option<ASolve>) -> Option<Factor> {
+fn finish(tr: &Triplets, part: Partition, lu_a: Option<ASolve>, cheap: bool) -> Option<Factor> {
     let (na, k) = (part.a_index.len(), part.b_index.len());
     let mut b = Mat::<f64>::zeros(na, k);
     let mut cc = Vec::new();
@@ -500,6 +521,7 @@ fn finish(tr: &Triplets, part: Partition, lu_a: Option<ASolve>) -> Option<Factor
         a_inv_b,
         c: cc,
         schur: d.lu(),
+        cheap,
     })))
 }
 

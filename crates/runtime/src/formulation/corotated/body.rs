@@ -266,15 +266,15 @@ impl Formulation for CorotatedBody {
 
     fn rotated_iteration_matrix(
         &self,
-        q: &[f64],
+        _q: &[f64],
         [c_m, c_d, c_k]: [f64; 3],
         offset: usize,
         out: &mut Triplets,
-    ) -> Option<nalgebra::Matrix3<f64>> {
+    ) -> bool {
         // only the nodal (sparse) bodies: their coordinate triples are nodal positions, rotated
         // by the frame as a whole; GCMS is dense and factorised with its border
         if self.p.storage != Storage::Sparse {
-            return None;
+            return false;
         }
         let (alpha, beta) = self.p.damping.map_or((0.0, 0.0), |d| (d.alpha, d.beta));
         self.p.mass.push3(offset, c_m + c_d * alpha, out);
@@ -284,11 +284,16 @@ impl Formulation for CorotatedBody {
             c_k + c_d * beta,
             out,
         );
-        Some(self.frame_rotation(q))
+        true
     }
 
-    fn iteration_rotation(&self, q: &[f64]) -> Option<nalgebra::Matrix3<f64>> {
-        (self.p.storage == Storage::Sparse).then(|| self.frame_rotation(q))
+    fn iteration_rotation(
+        &self,
+        q: &[f64],
+        _v: &[f64],
+        _coeffs: [f64; 3],
+    ) -> Option<(usize, nalgebra::Matrix3<f64>)> {
+        (self.p.storage == Storage::Sparse).then(|| (0, self.frame_rotation(q)))
     }
 
     fn initial_state(&self) -> (DVector<f64>, DVector<f64>) {
