@@ -421,7 +421,11 @@ impl SparseCache {
         v: &[f64],
         coeffs: [f64; 3],
         part: &Partition,
-    ) -> Option<(std::sync::Arc<SparseFactor>, Vec<(usize, Matrix3<f64>)>, bool)> {
+    ) -> Option<(
+        std::sync::Arc<SparseFactor>,
+        Vec<(usize, Matrix3<f64>)>,
+        bool,
+    )> {
         let rot = rotations(system, q, v, coeffs)?;
         let covered: usize = rot.iter().map(|&(_, nb, _, _)| nb).sum();
         if covered != part.a_index.len() {
