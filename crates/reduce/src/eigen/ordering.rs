@@ -73,6 +73,65 @@ pub(crate) fn nested_dissection(
     Ok(order)
 }
 
+/// Entries of the Cholesky factor L (diagonal included) of a matrix with the symmetric pattern
+/// `graph` (CSC, both triangles, diagonal allowed) eliminated in the order `fwd` (`fwd[k]` = node
+/// eliminated k-th): the sum of the column counts of its elimination tree.
+pub(crate) fn factor_nnz(
+    graph: SymbolicSparseColMatRef<'_, usize>,
+    fwd: &[usize],
+) -> Result<usize, FactorError> {
+    let n = graph.nrows();
+    let mut inv = vec![0usize; n];
+    for (k, &v) in fwd.iter().enumerate() {
+        inv[v] = k;
+    }
+    // upper triangle of P G Pᵀ (strict), column j = later-eliminated node, rows sorted
+    let mut count = vec![0usize; n + 1];
+    for a in 0..n {
+        for &b in graph.row_idx_of_col_raw(a) {
+            let (pa, pb) = (inv[a], inv[b]);
+            if pb < pa {
+                count[pa + 1] += 1;
+            }
+        }
+    }
+    for j in 0..n {
+        count[j + 1] += count[j];
+    }
+    let ptr = count.clone();
+    let mut next = count;
+    let mut idx = vec![0usize; ptr[n]];
+    for a in 0..n {
+        for &b in graph.row_idx_of_col_raw(a) {
+            let (pa, pb) = (inv[a], inv[b]);
+            if pb < pa {
+                idx[next[pa]] = pb;
+                next[pa] += 1;
+            }
+        }
+    }
+    for j in 0..n {
+        idx[ptr[j]..ptr[j + 1]].sort_unstable();
+    }
+    let upper = faer::sparse::SymbolicSparseColMat::new_checked(n, n, ptr, None, idx);
+    let mut etree = vec![0isize; n];
+    let mut col_counts = vec![0usize; n];
+    let mut mem = MemBuffer::try_new(
+        faer::sparse::linalg::cholesky::simplicial::prefactorize_symbolic_cholesky_scratch::<usize>(
+            n,
+            upper.compute_nnz(),
+        ),
+    )
+    .map_err(|_| FactorError::Faer("out of memory (fill count)".into()))?;
+    faer::sparse::linalg::cholesky::simplicial::prefactorize_symbolic_cholesky(
+        &mut etree,
+        &mut col_counts,
+        upper.as_ref(),
+        MemStack::new(&mut mem),
+    );
+    Ok(col_counts.iter().sum())
+}
+
 /// Adjacency lists of the node graph.
 struct Graph<'a> {
     ptr: &'a [usize],
@@ -439,5 +498,42 @@ mod tests {
         assert!(seen.iter().all(|&s| s));
         let q = nested_dissection(g.as_ref()).unwrap_or_else(|_| panic!("ordering failed"));
         assert_eq!(p, q);
+    }
+
+    #[test]
+    fn factor_nnz_matches_faer_symbolic() {
+        use faer::sparse::linalg::cholesky::{
+            factorize_symbolic_cholesky, CholeskySymbolicParams, SymmetricOrdering,
+        };
+        use faer::sparse::linalg::SupernodalThreshold;
+        let g = grid(40, 31);
+        let n = g.nrows();
+        let natural: Vec<usize> = (0..n).collect();
+        let dissection =
+            nested_dissection(g.as_ref()).unwrap_or_else(|_| panic!("ordering failed"));
+        let mut counts = Vec::new();
+        for order in [&natural, &dissection] {
+            let mut inv = vec![0usize; n];
+            for (k, &v) in order.iter().enumerate() {
+                inv[v] = k;
+            }
+            let perm = faer::perm::PermRef::new_checked(order, &inv, n);
+            let sym = factorize_symbolic_cholesky(
+                g.as_ref(),
+                faer::Side::Lower,
+                SymmetricOrdering::Custom(perm),
+                CholeskySymbolicParams {
+                    supernodal_flop_ratio_threshold: SupernodalThreshold::FORCE_SIMPLICIAL,
+                    ..Default::default()
+                },
+            )
+            .unwrap_or_else(|e| panic!("symbolic failed: {e:?}"));
+            let ours =
+                factor_nnz(g.as_ref(), order).unwrap_or_else(|_| panic!("fill count failed"));
+            assert_eq!(ours, sym.len_val());
+            counts.push(ours);
+        }
+        // a banded 40 × 31 grid fills its band; the dissection must do better
+        assert!(counts[1] < counts[0], "fill {counts:?}");
     }
 }

@@ -52,42 +52,57 @@ impl<'a> Pencil<'a> {
 
     /// Y = M̄ X for a block X (3n×b).
     ///
-    /// M_s is read once per [`MASS_CHUNK`] columns; each entry is summed in the same order as a
-    /// column-by-column product.
+    /// M_s is read once per [`MASS_CHUNK`] columns, whose rows are packed node by node
+    /// (3 · chunk contiguous values), so that each entry of M_s meets contiguous data; each entry
+    /// of Y is summed in the same order as a column-by-column product.
     pub(crate) fn apply_mass(&self, x: MatRef<'_, f64>, mut y: MatMut<'_, f64>) {
-        let m = self.m_s.as_ref();
-        let n = self.nodes();
         let nc = x.ncols();
         let mut c0 = 0;
         while c0 < nc {
             let w = MASS_CHUNK.min(nc - c0);
-            let xs: Vec<&[f64]> = (0..w)
-                .map(|c| {
-                    x.col(c0 + c)
-                        .try_as_col_major()
-                        .expect("a column of a matrix is contiguous")
-                        .as_slice()
-                })
-                .collect();
-            for a in 0..n {
-                let rows = m.row_idx_of_col_raw(a);
-                let vals = m.val_of_col(a);
-                let mut acc = [[0.0f64; 3]; MASS_CHUNK];
-                for (&b, &v) in rows.iter().zip(vals) {
-                    for (s, xc) in acc.iter_mut().zip(&xs) {
-                        s[0] += v * xc[3 * b];
-                        s[1] += v * xc[3 * b + 1];
-                        s[2] += v * xc[3 * b + 2];
-                    }
-                }
-                for (c, s) in acc.iter().take(w).enumerate() {
-                    let mut yc = y.rb_mut().col_mut(c0 + c);
-                    yc[3 * a] = s[0];
-                    yc[3 * a + 1] = s[1];
-                    yc[3 * a + 2] = s[2];
-                }
+            let xs = x.subcols(c0, w);
+            let ys = y.rb_mut().subcols_mut(c0, w);
+            match w {
+                1 => self.apply_mass_chunk::<3>(xs, ys),
+                2 => self.apply_mass_chunk::<6>(xs, ys),
+                3 => self.apply_mass_chunk::<9>(xs, ys),
+                _ => self.apply_mass_chunk::<12>(xs, ys),
             }
             c0 += w;
+        }
+    }
+
+    /// Y = M̄ X for W/3 columns (W = 3 · columns, the packed row length).
+    fn apply_mass_chunk<const W: usize>(&self, x: MatRef<'_, f64>, mut y: MatMut<'_, f64>) {
+        let m = self.m_s.as_ref();
+        let n = self.nodes();
+        let w = W / 3;
+        let mut xt = vec![[0.0f64; W]; n];
+        for c in 0..w {
+            let col = x.col(c);
+            for (b, row) in xt.iter_mut().enumerate() {
+                for d in 0..3 {
+                    row[3 * c + d] = col[3 * b + d];
+                }
+            }
+        }
+        let mut yt = vec![[0.0f64; W]; n];
+        for (a, out) in yt.iter_mut().enumerate() {
+            let mut acc = [0.0f64; W];
+            for (&b, &v) in m.row_idx_of_col_raw(a).iter().zip(m.val_of_col(a)) {
+                for (s, &xv) in acc.iter_mut().zip(&xt[b]) {
+                    *s += v * xv;
+                }
+            }
+            *out = acc;
+        }
+        for c in 0..w {
+            let mut col = y.rb_mut().col_mut(c);
+            for (a, row) in yt.iter().enumerate() {
+                for d in 0..3 {
+                    col[3 * a + d] = row[3 * c + d];
+                }
+            }
         }
     }
 

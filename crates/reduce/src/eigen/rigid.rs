@@ -63,6 +63,9 @@ pub fn count_zero_modes(eigenvalues: &[f64], bounds: &[f64], rigid_tol: f64) -> 
         .count()
 }
 
+/// Columns of X per pass over K̄ in [`abs_quotients`].
+const QUOTIENT_CHUNK: usize = 8;
+
 /// `|X|ᵀ |K̄| |X|` (b×b) for a block X (N×b) and a symmetric sparse `k` (N×N, both triangles
 /// stored), with entry-wise absolute values (N/m times the squared units of X; rad²/s² for
 /// M̄-unit columns). `ε` times entry (i, j) bounds the rounding error of `x_iᵀ K̄ x_j`.
@@ -98,9 +101,55 @@ pub fn abs_gram(k: &SparseColMat<usize, f64>, x: MatRef<'_, f64>) -> Mat<f64> {
 }
 
 /// `|x_j|ᵀ |K̄| |x_j|` per column of X: the diagonal of [`abs_gram`] (same units).
+///
+/// Only the diagonal is formed: K̄ is read once per [`QUOTIENT_CHUNK`] columns of X (packed row
+/// by row), not once per column (at 60k DOF, 27 columns: the full Gram took ≈ 0.15 s). Row chunks
+/// are shared among rayon's threads and their partial sums added in order (thread-count
+/// independent).
 pub fn abs_quotients(k: &SparseColMat<usize, f64>, x: MatRef<'_, f64>) -> Vec<f64> {
-    let g = abs_gram(k, x);
-    (0..g.nrows()).map(|j| g[(j, j)]).collect()
+    let k = k.as_ref();
+    let (nd, b) = (x.nrows(), x.ncols());
+    let mut q = vec![0.0; b];
+    let mut c0 = 0;
+    while c0 < b {
+        let w = QUOTIENT_CHUNK.min(b - c0);
+        let mut ax = vec![0.0f64; nd * w];
+        for c in 0..w {
+            let col = x.col(c0 + c);
+            for i in 0..nd {
+                ax[i * w + c] = col[i].abs();
+            }
+        }
+        let partial: Vec<[f64; QUOTIENT_CHUNK]> = (0..nd.div_ceil(ROWS_PER_TASK))
+            .into_par_iter()
+            .map(|task| {
+                let start = task * ROWS_PER_TASK;
+                let end = (start + ROWS_PER_TASK).min(nd);
+                let mut sum = [0.0f64; QUOTIENT_CHUNK];
+                for i in start..end {
+                    // (|K̄| |X|)_i, column i of a symmetric K̄ = row i
+                    let mut acc = [0.0f64; QUOTIENT_CHUNK];
+                    for (&r, v) in k.row_idx_of_col_raw(i).iter().zip(k.val_of_col(i)) {
+                        let (va, xr) = (v.abs(), &ax[r * w..r * w + w]);
+                        for (a, &xv) in acc.iter_mut().zip(xr) {
+                            *a += va * xv;
+                        }
+                    }
+                    for (c, s) in sum.iter_mut().enumerate().take(w) {
+                        *s += ax[i * w + c] * acc[c];
+                    }
+                }
+                sum
+            })
+            .collect();
+        for p in &partial {
+            for c in 0..w {
+                q[c0 + c] += p[c];
+            }
+        }
+        c0 += w;
+    }
+    q
 }
 
 /// Rounding bounds `b_j = |v_j|ᵀ E |v_j| + max_k |λ_k|` (rad²/s²) of the eigenvalues `λ_j` of a

@@ -7,12 +7,13 @@ use faer::linalg::cholesky::llt::factor::LltRegularization;
 use faer::sparse::linalg::amd;
 use faer::sparse::linalg::cholesky::{
     factorize_symbolic_cholesky, CholeskySymbolicParams, LltRef, SymbolicCholesky,
-    SymmetricOrdering,
+    SymbolicCholeskyRaw, SymmetricOrdering,
 };
-use faer::sparse::SparseColMat;
+use faer::sparse::{SparseColMat, SymbolicSparseColMatRef};
 use faer::{Conj, MatMut, Par, Side};
 
 use super::pencil::Pencil;
+use super::supernodal_solve::SupernodalFactor;
 use super::EigenStats;
 
 /// Fill-reducing ordering of the factorisation.
@@ -27,8 +28,8 @@ pub enum Ordering {
     /// separators) of the node graph, AMD on the leaves, expanded to the 3 DOFs of each node.
     /// Less fill than node AMD on large 3-D meshes (≈300k DOF), more on small slender ones.
     NestedDissection,
-    /// Both node AMD and nested dissection; keeps the one with the smaller symbolic factor
-    /// (costs one extra ordering + symbolic analysis). Default.
+    /// Both node AMD and nested dissection; keeps the one with the smaller factor, counted on the
+    /// node graph (costs one extra ordering and an elimination-tree pass). Default.
     #[default]
     Auto,
 }
@@ -45,6 +46,8 @@ pub(crate) enum FactorError {
 pub(crate) struct ShiftInvert {
     symbolic: SymbolicCholesky<usize>,
     values: Vec<f64>,
+    /// Fill-reducing permutation (`perm[k]` = row eliminated k-th), for the supernodal solve.
+    perm: Vec<usize>,
 }
 
 impl ShiftInvert {
@@ -61,18 +64,7 @@ impl ShiftInvert {
         stats.assemble_shifted_seconds += t.elapsed().as_secs_f64();
 
         let t = Instant::now();
-        let symbolic = match ordering {
-            Ordering::Auto => {
-                let amd = symbolic_factor(pencil, &a, Ordering::NodeAmd)?;
-                let nd = symbolic_factor(pencil, &a, Ordering::NestedDissection)?;
-                if nd.len_val() < amd.len_val() {
-                    nd
-                } else {
-                    amd
-                }
-            }
-            other => symbolic_factor(pencil, &a, other)?,
-        };
+        let symbolic = symbolic_factor(pencil, &a, ordering)?;
         stats.symbolic_seconds += t.elapsed().as_secs_f64();
 
         let t = Instant::now();
@@ -100,15 +92,38 @@ impl ShiftInvert {
         if values.iter().any(|v| !v.is_finite()) {
             return Err(FactorError::NotPositiveDefinite);
         }
-        Ok(Self { symbolic, values })
+        let perm = match symbolic.perm() {
+            Some(p) => p.arrays().0.to_vec(),
+            None => (0..symbolic.nrows()).collect(),
+        };
+        Ok(Self {
+            symbolic,
+            values,
+            perm,
+        })
     }
 
     /// rhs ← (K̄ − σM̄)⁻¹ rhs for a block of right-hand sides.
     ///
-    /// The supernodal multi-right-hand-side solve runs sequentially: its per-supernode kernels are
-    /// thin (b ≤ 8 columns) and faer's threads cost more in hand-offs than they gain (measured at
-    /// 60k DOF, b = 4: 150 ms sequential vs 175–220 ms with two threads per block solve).
+    /// Sequential: a supernodal factor goes through the row-packed kernels of
+    /// [`super::supernodal_solve`] (at 60k DOF, b = 4: ≈ 50 ms per block against 93 ms with faer's
+    /// multi-right-hand-side solve, whose threads did not help either); a simplicial one (small
+    /// problems) through faer.
     pub(crate) fn solve_in_place(&self, rhs: MatMut<'_, f64>) {
+        if let SymbolicCholeskyRaw::Supernodal(sym) = self.symbolic.raw() {
+            SupernodalFactor {
+                symbolic: sym,
+                values: &self.values,
+                perm: &self.perm,
+            }
+            .solve_in_place(rhs);
+            return;
+        }
+        self.solve_in_place_faer(rhs);
+    }
+
+    /// rhs ← (K̄ − σM̄)⁻¹ rhs with faer's own solve (any factor kind).
+    fn solve_in_place_faer(&self, rhs: MatMut<'_, f64>) {
         let k = rhs.ncols();
         let req = self.symbolic.solve_in_place_scratch::<f64>(k, Par::Seq);
         let mut mem = MemBuffer::new(req);
@@ -122,19 +137,32 @@ impl ShiftInvert {
 }
 
 /// Fill-reducing ordering and symbolic Cholesky of `a` (lower triangle of K̄ − σM̄).
+///
+/// [`Ordering::Auto`] computes both node orders on one node graph and keeps the one with the
+/// smaller node-level factor (exactly 9 × its strict lower part + 6n entries at DOF level, before
+/// supernode relaxation), so only one DOF-level symbolic factorisation is done (≈ 0.12 s at 60k).
 fn symbolic_factor(
     pencil: &Pencil,
     a: &SparseColMat<usize, f64>,
     ordering: Ordering,
 ) -> Result<SymbolicCholesky<usize>, FactorError> {
     let nd = pencil.dofs();
-    let node_perm = match ordering {
+    let node_order = match ordering {
         Ordering::DofAmd => None,
-        Ordering::NodeAmd | Ordering::Auto => Some(node_amd(pencil)?),
-        Ordering::NestedDissection => Some(expand_to_dofs(&super::ordering::nested_dissection(
+        Ordering::NodeAmd => Some(node_amd(pencil.node_graph().as_ref())?),
+        Ordering::NestedDissection => Some(super::ordering::nested_dissection(
             pencil.node_graph().as_ref(),
-        )?)),
+        )?),
+        Ordering::Auto => {
+            let g = pencil.node_graph();
+            let amd = node_amd(g.as_ref())?;
+            let dissection = super::ordering::nested_dissection(g.as_ref())?;
+            let fill_amd = super::ordering::factor_nnz(g.as_ref(), &amd)?;
+            let fill_nd = super::ordering::factor_nnz(g.as_ref(), &dissection)?;
+            Some(if fill_nd < fill_amd { dissection } else { amd })
+        }
     };
+    let node_perm = node_order.map(|o| expand_to_dofs(&o));
     let ord = match &node_perm {
         None => SymmetricOrdering::Amd,
         Some((fwd, inv)) => {
@@ -150,9 +178,8 @@ fn symbolic_factor(
     .map_err(|e| FactorError::Faer(format!("{e:?}")))
 }
 
-/// AMD on the node graph, expanded to DOFs: returns (forward, inverse) DOF permutations.
-fn node_amd(pencil: &Pencil) -> Result<(Vec<usize>, Vec<usize>), FactorError> {
-    let g = pencil.node_graph();
+/// AMD order of the node graph `g` (`fwd[k]` = node eliminated k-th).
+fn node_amd(g: SymbolicSparseColMatRef<'_, usize>) -> Result<Vec<usize>, FactorError> {
     let n = g.nrows();
     let mut fwd = vec![0usize; n];
     let mut inv = vec![0usize; n];
@@ -162,12 +189,12 @@ fn node_amd(pencil: &Pencil) -> Result<(Vec<usize>, Vec<usize>), FactorError> {
     amd::order(
         &mut fwd,
         &mut inv,
-        g.as_ref(),
+        g,
         amd::Control::default(),
         MemStack::new(&mut mem),
     )
     .map_err(|e| FactorError::Faer(format!("{e:?}")))?;
-    Ok(expand_to_dofs(&fwd))
+    Ok(fwd)
 }
 
 /// Node permutation (`fwd[k]` = k-th node) to (forward, inverse) DOF permutations.

@@ -1,0 +1,469 @@
+//! Multi-right-hand-side triangular solves `L Lᵀ x = b` with faer's supernodal Cholesky factor,
+//! tuned for the thin blocks (b ≤ 8 columns) of the block Krylov iteration.
+//!
+//! faer's own solve runs one small GEMM per supernode on column-major right-hand sides; for b = 4
+//! that ran at ≈ 5 GFlop/s, twice the time of streaming L once from memory (measured at 60k DOF:
+//! 93 ms per 4-column block against 49 ms for a single column). Here the right-hand sides are
+//! packed row-major (`[f64; B]` per row, B a compile-time width), so each entry of L is loaded once
+//! and used for B fused multiply-adds on contiguous values, four columns of a supernode at a time.
+//! The kernels are compiled twice: for the baseline target and, chosen at run time, for AVX2+FMA.
+
+use faer::reborrow::ReborrowMut;
+use faer::sparse::linalg::cholesky::supernodal::SymbolicSupernodalCholesky;
+use faer::MatMut;
+
+/// Most columns of a supernode processed together (their L columns are streamed side by side).
+const GROUP: usize = 8;
+// the group split (full groups, then remainders of 4, 2, 1 columns) is written for 8
+const _: () = assert!(GROUP == 8);
+
+/// Widest right-hand-side block solved in one pass over L; wider blocks are split.
+pub(crate) const MAX_WIDTH: usize = 8;
+
+/// A supernodal factor `P A Pᵀ = L Lᵀ` ready for block solves.
+pub(crate) struct SupernodalFactor<'a> {
+    /// Symbolic structure (supernode ranges, row patterns, value offsets).
+    pub symbolic: &'a SymbolicSupernodalCholesky<usize>,
+    /// Values of L, supernode by supernode, column-major (diagonal block on top).
+    pub values: &'a [f64],
+    /// Fill-reducing permutation: `perm[k]` = original row eliminated k-th.
+    pub perm: &'a [usize],
+}
+
+impl SupernodalFactor<'_> {
+    /// rhs ← A⁻¹ rhs (rhs: n × b, any b).
+    pub(crate) fn solve_in_place(&self, mut rhs: MatMut<'_, f64>) {
+        let b = rhs.ncols();
+        let mut c0 = 0;
+        while c0 < b {
+            // widths 1, 2, 4, 8 (a block of 6 is solved as 4 + 2)
+            let w = pow2_at_most((b - c0).min(MAX_WIDTH));
+            let block = rhs.rb_mut().subcols_mut(c0, w);
+            match w {
+                1 => self.solve_width::<1>(block),
+                2 => self.solve_width::<2>(block),
+                4 => self.solve_width::<4>(block),
+                _ => self.solve_width::<8>(block),
+            }
+            c0 += w;
+        }
+    }
+
+    fn solve_width<const B: usize>(&self, mut rhs: MatMut<'_, f64>) {
+        let n = self.perm.len();
+        let mut y = vec![[0.0f64; B]; n];
+        let longest = (0..self.symbolic.n_supernodes())
+            .map(|s| {
+                self.symbolic.col_ptr_for_row_idx()[s + 1] - self.symbolic.col_ptr_for_row_idx()[s]
+            })
+            .max()
+            .unwrap_or(0);
+        let mut tmp = vec![[0.0f64; B]; longest];
+        for (k, row) in y.iter_mut().enumerate() {
+            let i = self.perm[k];
+            for (j, v) in row.iter_mut().enumerate() {
+                *v = rhs[(i, j)];
+            }
+        }
+        #[cfg(target_arch = "x86_64")]
+        {
+            if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {
+                // SAFETY: the CPU supports the features the function is compiled for.
+                unsafe { solve_avx2_fma::<B>(self, &mut y, &mut tmp) };
+            } else {
+                solve_rows::<B, Plain>(self, &mut y, &mut tmp);
+            }
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        solve_rows::<B, Plain>(self, &mut y, &mut tmp);
+        for (k, row) in y.iter().enumerate() {
+            let i = self.perm[k];
+            for (j, &v) in row.iter().enumerate() {
+                rhs[(i, j)] = v;
+            }
+        }
+    }
+}
+
+/// `a · b + c`, either rounded twice or fused.
+trait MulAdd {
+    fn mul_add(a: f64, b: f64, c: f64) -> f64;
+}
+
+/// Separate multiply and add (any target).
+struct Plain;
+impl MulAdd for Plain {
+    #[inline(always)]
+    fn mul_add(a: f64, b: f64, c: f64) -> f64 {
+        a * b + c
+    }
+}
+
+/// Fused multiply-add (only used where the CPU has FMA).
+#[cfg(target_arch = "x86_64")]
+struct Fused;
+#[cfg(target_arch = "x86_64")]
+impl MulAdd for Fused {
+    #[inline(always)]
+    fn mul_add(a: f64, b: f64, c: f64) -> f64 {
+        a.mul_add(b, c)
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn solve_avx2_fma<const B: usize>(
+    f: &SupernodalFactor<'_>,
+    y: &mut [[f64; B]],
+    tmp: &mut [[f64; B]],
+) {
+    solve_rows::<B, Fused>(f, y, tmp);
+}
+
+/// Largest power of two ≤ `k` (k ≥ 1).
+fn pow2_at_most(k: usize) -> usize {
+    1 << (usize::BITS - 1 - k.leading_zeros())
+}
+
+/// Forward then backward substitution on the permuted, row-packed right-hand sides `y`; `tmp`
+/// holds the rows of one supernode's pattern (gathered, so that the updates of all its column
+/// groups go to contiguous memory and the scattered rows of `y` are touched once per supernode).
+#[inline(always)]
+fn solve_rows<const B: usize, F: MulAdd>(
+    f: &SupernodalFactor<'_>,
+    y: &mut [[f64; B]],
+    tmp: &mut [[f64; B]],
+) {
+    let n_super = f.symbolic.n_supernodes();
+    for s in 0..n_super {
+        let sn = supernode(f, s);
+        let t = &mut tmp[..sn.pattern.len()];
+        t.fill([0.0; B]);
+        let mut c0 = 0;
+        while c0 < sn.width {
+            let g = pow2_at_most((sn.width - c0).min(GROUP));
+            match g {
+                1 => forward_group::<B, 1, F>(y, t, &sn, c0),
+                2 => forward_group::<B, 2, F>(y, t, &sn, c0),
+                4 => forward_group::<B, 4, F>(y, t, &sn, c0),
+                _ => forward_group::<B, 8, F>(y, t, &sn, c0),
+            }
+            c0 += g;
+        }
+        for (&row, tq) in sn.pattern.iter().zip(t.iter()) {
+            let yr = &mut y[row];
+            for j in 0..B {
+                yr[j] -= tq[j];
+            }
+        }
+    }
+    for s in (0..n_super).rev() {
+        let sn = supernode(f, s);
+        let t = &mut tmp[..sn.pattern.len()];
+        for (&row, tq) in sn.pattern.iter().zip(t.iter_mut()) {
+            *tq = y[row];
+        }
+        // groups from the last column backwards, the same split as the forward pass: groups of
+        // GROUP columns, then the remainder in descending powers of two
+        let full = sn.width / GROUP * GROUP;
+        let mut end = sn.width;
+        for g in [1usize, 2, 4] {
+            if (sn.width - full) & g != 0 {
+                end -= g;
+                match g {
+                    1 => backward_group::<B, 1, F>(y, t, &sn, end),
+                    2 => backward_group::<B, 2, F>(y, t, &sn, end),
+                    _ => backward_group::<B, 4, F>(y, t, &sn, end),
+                }
+            }
+        }
+        while end > 0 {
+            end -= GROUP;
+            backward_group::<B, GROUP, F>(y, t, &sn, end);
+        }
+    }
+}
+
+/// One supernode of L: columns `start..start + width`, off-diagonal rows `pattern`, values
+/// column-major with leading dimension `width + pattern.len()` (diagonal block on top).
+struct Supernode<'a> {
+    start: usize,
+    width: usize,
+    pattern: &'a [usize],
+    block: &'a [f64],
+}
+
+impl Supernode<'_> {
+    fn ld(&self) -> usize {
+        self.width + self.pattern.len()
+    }
+
+    /// L(row, col), local indices, row ≥ col.
+    #[inline(always)]
+    fn at(&self, row: usize, col: usize) -> f64 {
+        self.block[col * self.ld() + row]
+    }
+
+    /// Column `col` from local row `row0` to the end.
+    #[inline(always)]
+    fn col_from(&self, col: usize, row0: usize) -> &[f64] {
+        let ld = self.ld();
+        &self.block[col * ld + row0..(col + 1) * ld]
+    }
+}
+
+#[inline(always)]
+fn supernode<'a>(f: &SupernodalFactor<'a>, s: usize) -> Supernode<'a> {
+    let sym = f.symbolic;
+    let start = sym.supernode_begin()[s];
+    let end = sym.supernode_end()[s];
+    let p0 = sym.col_ptr_for_row_idx()[s];
+    let p1 = sym.col_ptr_for_row_idx()[s + 1];
+    let v0 = sym.col_ptr_for_val()[s];
+    let v1 = sym.col_ptr_for_val()[s + 1];
+    Supernode {
+        start,
+        width: end - start,
+        pattern: &sym.row_idx()[p0..p1],
+        block: &f.values[v0..v1],
+    }
+}
+
+/// Forward substitution of the G columns `c0..c0 + G` of a supernode: their triangle, then the
+/// rows below them (the rest of the supernode in `y`, the pattern rows accumulated in `t`).
+#[inline(always)]
+fn forward_group<const B: usize, const G: usize, F: MulAdd>(
+    y: &mut [[f64; B]],
+    t: &mut [[f64; B]],
+    sn: &Supernode<'_>,
+    c0: usize,
+) {
+    let mut x = [[0.0f64; B]; G];
+    for k in 0..G {
+        let c = c0 + k;
+        let mut v = y[sn.start + c];
+        for (kk, xk) in x.iter().enumerate().take(k) {
+            let l = sn.at(c, c0 + kk);
+            for j in 0..B {
+                v[j] = F::mul_add(-l, xk[j], v[j]);
+            }
+        }
+        let d = sn.at(c, c);
+        for vj in v.iter_mut() {
+            *vj /= d;
+        }
+        x[k] = v;
+        y[sn.start + c] = v;
+    }
+    let r0 = c0 + G;
+    let cols: [&[f64]; G] = std::array::from_fn(|k| sn.col_from(c0 + k, r0));
+    let inner = sn.width - r0;
+    let below = &mut y[sn.start + r0..sn.start + sn.width];
+    for (r, yr) in below.iter_mut().enumerate() {
+        let l: [f64; G] = std::array::from_fn(|k| cols[k][r]);
+        subtract_combination::<B, G, F>(yr, &l, &x);
+    }
+    for (q, tq) in t.iter_mut().enumerate() {
+        let l: [f64; G] = std::array::from_fn(|k| cols[k][inner + q]);
+        // t accumulates what is subtracted from the pattern rows later
+        add_combination::<B, G, F>(tq, &l, &x);
+    }
+}
+
+/// y_r ← y_r − Σ_k l_k x_k.
+#[inline(always)]
+fn subtract_combination<const B: usize, const G: usize, F: MulAdd>(
+    yr: &mut [f64; B],
+    l: &[f64; G],
+    x: &[[f64; B]; G],
+) {
+    for j in 0..B {
+        let mut v = yr[j];
+        for k in 0..G {
+            v = F::mul_add(-l[k], x[k][j], v);
+        }
+        yr[j] = v;
+    }
+}
+
+/// t_q ← t_q + Σ_k l_k x_k.
+#[inline(always)]
+fn add_combination<const B: usize, const G: usize, F: MulAdd>(
+    tq: &mut [f64; B],
+    l: &[f64; G],
+    x: &[[f64; B]; G],
+) {
+    for j in 0..B {
+        let mut v = tq[j];
+        for k in 0..G {
+            v = F::mul_add(l[k], x[k][j], v);
+        }
+        tq[j] = v;
+    }
+}
+
+/// Backward substitution (Lᵀ) of the G columns `c0..c0 + G` of a supernode, the rows below them
+/// already solved (the rest of the supernode in `y`, the pattern rows gathered in `t`).
+#[inline(always)]
+fn backward_group<const B: usize, const G: usize, F: MulAdd>(
+    y: &mut [[f64; B]],
+    t: &[[f64; B]],
+    sn: &Supernode<'_>,
+    c0: usize,
+) {
+    let r0 = c0 + G;
+    let cols: [&[f64]; G] = std::array::from_fn(|k| sn.col_from(c0 + k, r0));
+    let inner = sn.width - r0;
+    let mut acc = [[0.0f64; B]; G];
+    for (r, yr) in y[sn.start + r0..sn.start + sn.width].iter().enumerate() {
+        let l: [f64; G] = std::array::from_fn(|k| cols[k][r]);
+        accumulate_dots::<B, G, F>(&mut acc, &l, yr);
+    }
+    for (q, tq) in t.iter().enumerate() {
+        let l: [f64; G] = std::array::from_fn(|k| cols[k][inner + q]);
+        accumulate_dots::<B, G, F>(&mut acc, &l, tq);
+    }
+    for k in (0..G).rev() {
+        let c = c0 + k;
+        let mut v = y[sn.start + c];
+        for j in 0..B {
+            v[j] -= acc[k][j];
+        }
+        for kk in k + 1..G {
+            let l = sn.at(c0 + kk, c);
+            let xk = y[sn.start + c0 + kk];
+            for j in 0..B {
+                v[j] = F::mul_add(-l, xk[j], v[j]);
+            }
+        }
+        let d = sn.at(c, c);
+        for vj in v.iter_mut() {
+            *vj /= d;
+        }
+        y[sn.start + c] = v;
+    }
+}
+
+/// acc_k ← acc_k + l_k y_r.
+#[inline(always)]
+fn accumulate_dots<const B: usize, const G: usize, F: MulAdd>(
+    acc: &mut [[f64; B]; G],
+    l: &[f64; G],
+    yr: &[f64; B],
+) {
+    for k in 0..G {
+        for j in 0..B {
+            acc[k][j] = F::mul_add(l[k], yr[j], acc[k][j]);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use faer::dyn_stack::{MemBuffer, MemStack};
+    use faer::linalg::cholesky::llt::factor::LltRegularization;
+    use faer::sparse::linalg::cholesky::{
+        factorize_symbolic_cholesky, CholeskySymbolicParams, LltRef, SymbolicCholeskyRaw,
+        SymmetricOrdering,
+    };
+    use faer::sparse::linalg::SupernodalThreshold;
+    use faer::sparse::{SparseColMat, Triplet};
+    use faer::{Conj, Mat, Par, Side};
+
+    /// Lower triangle of a 3-D 7-point Laplacian (n³ unknowns) plus a varying diagonal shift:
+    /// SPD, with supernodes of all widths after AMD.
+    fn laplacian(n: usize) -> SparseColMat<usize, f64> {
+        let id = |i: usize, j: usize, k: usize| i + n * (j + n * k);
+        let mut t = Vec::new();
+        for k in 0..n {
+            for j in 0..n {
+                for i in 0..n {
+                    let a = id(i, j, k);
+                    t.push(Triplet::new(a, a, 6.5 + (a % 7) as f64 * 0.1));
+                    if i + 1 < n {
+                        t.push(Triplet::new(id(i + 1, j, k), a, -1.0));
+                    }
+                    if j + 1 < n {
+                        t.push(Triplet::new(id(i, j + 1, k), a, -1.0));
+                    }
+                    if k + 1 < n {
+                        t.push(Triplet::new(id(i, j, k + 1), a, -1.0));
+                    }
+                }
+            }
+        }
+        SparseColMat::try_new_from_triplets(n * n * n, n * n * n, &t).expect("valid triplets")
+    }
+
+    #[test]
+    fn matches_faer_solve_for_all_widths() {
+        let a = laplacian(11);
+        let nd = a.nrows();
+        let symbolic = factorize_symbolic_cholesky(
+            a.symbolic(),
+            Side::Lower,
+            SymmetricOrdering::Amd,
+            CholeskySymbolicParams {
+                supernodal_flop_ratio_threshold: SupernodalThreshold::FORCE_SUPERNODAL,
+                ..Default::default()
+            },
+        )
+        .expect("symbolic factorisation");
+        let mut values = vec![0.0; symbolic.len_val()];
+        let req = symbolic.factorize_numeric_llt_scratch::<f64>(Par::Seq, Default::default());
+        let mut mem = MemBuffer::new(req);
+        symbolic
+            .factorize_numeric_llt(
+                &mut values,
+                a.as_ref(),
+                Side::Lower,
+                LltRegularization::default(),
+                Par::Seq,
+                MemStack::new(&mut mem),
+                Default::default(),
+            )
+            .expect("SPD");
+        let SymbolicCholeskyRaw::Supernodal(sn) = symbolic.raw() else {
+            panic!("a supernodal factor was forced");
+        };
+        let widths: Vec<usize> = (0..sn.n_supernodes())
+            .map(|s| sn.supernode_end()[s] - sn.supernode_begin()[s])
+            .collect();
+        assert!(
+            widths.iter().any(|&w| w >= 16),
+            "no wide supernode: {widths:?}"
+        );
+        let perm = symbolic
+            .perm()
+            .expect("AMD permutation")
+            .arrays()
+            .0
+            .to_vec();
+        let factor = SupernodalFactor {
+            symbolic: sn,
+            values: &values,
+            perm: &perm,
+        };
+        for b in [1usize, 2, 3, 4, 5, 6, 7, 8, 9, 13] {
+            let rhs = Mat::from_fn(nd, b, |i, j| ((i * 31 + j * 17) % 23) as f64 - 11.0);
+            let mut ours = rhs.clone();
+            factor.solve_in_place(ours.as_mut());
+            let mut theirs = rhs.clone();
+            let req = symbolic.solve_in_place_scratch::<f64>(b, Par::Seq);
+            let mut mem = MemBuffer::new(req);
+            LltRef::new(&symbolic, &values).solve_in_place_with_conj(
+                Conj::No,
+                theirs.as_mut(),
+                Par::Seq,
+                MemStack::new(&mut mem),
+            );
+            let diff = (&ours - &theirs).norm_max();
+            let scale = theirs.norm_max();
+            assert!(
+                diff <= 1e-13 * scale,
+                "b = {b}: max difference {diff:e} (solution size {scale:e})"
+            );
+        }
+    }
+}
