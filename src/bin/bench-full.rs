@@ -418,9 +418,23 @@ fn time_pieces(
             na += 1;
         }
     }
-    let entries: Vec<Triplet<usize, usize, f64>> = (0..tr.len())
-        .filter(|&e| in_block[tr.rows[e]] && in_block[tr.cols[e]])
-        .map(|e| Triplet::new(index[tr.rows[e]], index[tr.cols[e]], tr.vals[e]))
+    // a body with a rotated block contributes its S₀ (what the integrator factorises), the
+    // others their iteration matrix
+    let mut own = Triplets::new();
+    for (i, b) in sys.bodies().iter().enumerate() {
+        let o = sys.offset(i);
+        let r = o..o + b.n_coordinates();
+        let rotated = b
+            .iteration_rotation(&q[r.clone()], &v[r.clone()], coeffs)
+            .is_some()
+            && b.rotated_iteration_matrix(&q[r.clone()], coeffs, o, &mut own);
+        if !rotated {
+            b.iteration_matrix(&q[r.clone()], &v[r], coeffs, o, &mut own);
+        }
+    }
+    let entries: Vec<Triplet<usize, usize, f64>> = (0..own.len())
+        .filter(|&e| in_block[own.rows[e]] && in_block[own.cols[e]])
+        .map(|e| Triplet::new(index[own.rows[e]], index[own.cols[e]], own.vals[e]))
         .collect();
     let block = SparseColMat::<usize, f64>::try_new_from_triplets(na, na, &entries)
         .map_err(|e| format!("sparse block: {e:?}"))?;
