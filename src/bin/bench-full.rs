@@ -7,7 +7,7 @@
 //!
 //! ```text
 //! cargo run --release --bin bench-full -- --out bench-out [--sizes 0.048,0.0163] [--steps 30]
-//!     [--steps-large 3] [--peer-steps 20] [--peer-timeout 300] [--child-timeout 600]
+//!     [--steps-large 10] [--peer-steps 20] [--peer-timeout 300] [--child-timeout 600]
 //!     [--skip-peers] [--python PY]
 //! ```
 //! Each (mesh, formulation) runs in a child process of this binary (`--measure`), so that the
@@ -86,7 +86,7 @@ fn parse(args: &[String]) -> Opts {
         out: root().join("bench-out"),
         sizes: vec![0.048, 0.0163],
         steps: 30,
-        steps_large: 3,
+        steps_large: 10,
         peer_steps: 20,
         peer_timeout: 300.0,
         child_timeout: 600.0,
