@@ -316,8 +316,8 @@ impl Formulation for FfrfFullBody {
         v: &[f64],
         [c_m, c_d, _]: [f64; 3],
     ) -> Option<(usize, nalgebra::Matrix3<f64>)> {
-        let pose = self.inertia.pose(q);
-        let w = pose.gb * Vector4::new(v[3], v[4], v[5], v[6]);
+        let gb = ep_g_local(&Vector4::new(q[3], q[4], q[5], q[6]));
+        let w = gb * Vector4::new(v[3], v[4], v[5], v[6]);
         let gyroscopic = (c_d * 2.0 * w.norm()).abs();
         (gyroscopic <= GYROSCOPIC_LEFT_OUT * c_m.abs())
             .then_some((7, nalgebra::Matrix3::identity()))

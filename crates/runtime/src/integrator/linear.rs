@@ -248,17 +248,15 @@ impl Partition {
     }
 }
 
+/// A rotated iteration block: (first global index, number of coordinates, rotation A, whether
+/// the block is the whole body).
+type RotatedBlock = (usize, usize, Matrix3<f64>, bool);
+
 /// The rotated iteration blocks of the bodies
 /// ([`crate::formulation::Formulation::iteration_rotation`]) as (first global index, number of
 /// coordinates, rotation A, whether the block is the whole body); `None` if a sparse body has
 /// none (it then needs its own factorisation).
-#[allow(clippy::type_complexity)] // one tuple per rotated block
-fn rotations(
-    system: &System,
-    q: &[f64],
-    v: &[f64],
-    coeffs: [f64; 3],
-) -> Option<Vec<(usize, usize, Matrix3<f64>, bool)>> {
+fn rotations(system: &System, q: &[f64], v: &[f64], coeffs: [f64; 3]) -> Option<Vec<RotatedBlock>> {
     let mut out = Vec::new();
     for (i, b) in system.bodies().iter().enumerate() {
         let o = system.offset(i);
@@ -277,10 +275,7 @@ fn rotations(
 }
 
 /// The rotation of each coordinate triple of A (first index in A, rotation).
-fn rotation_blocks(
-    rot: &[(usize, usize, Matrix3<f64>, bool)],
-    part: &Partition,
-) -> Option<Vec<(usize, Matrix3<f64>)>> {
+fn rotation_blocks(rot: &[RotatedBlock], part: &Partition) -> Option<Vec<(usize, Matrix3<f64>)>> {
     rot.iter()
         .flat_map(|&(o, nb, a, _)| (o..o + nb).step_by(3).map(move |k| (k, a)))
         .map(|(k, a)| {
@@ -303,7 +298,11 @@ impl SparseCache {
         c: &ConstraintSet,
         coeffs: [f64; 3],
     ) -> Option<Factor> {
-        if let Some(f) = self.refresh_rotated(system, t, q, v, c, coeffs) {
+        let rot = rotations(system, q, v, coeffs);
+        if let Some(f) = rot
+            .as_deref()
+            .and_then(|rot| self.refresh_rotated(system, t, q, v, c, coeffs, rot))
+        {
             return Some(f);
         }
         let n = system.n_coordinates();
@@ -327,7 +326,7 @@ impl SparseCache {
         }
         // the nodal coordinates of rotated bodies stay in A however many neighbours a node
         // has (a tet10 vertex of high valence has ≈ 660 entries per column)
-        for &(o, nb, _, _) in rotations(system, q, v, coeffs).iter().flatten() {
+        for &(o, nb, _, _) in rot.iter().flatten() {
             count[o..o + nb].iter_mut().for_each(|x| *x = 0);
         }
         let limit = (dim / DENSE_FRACTION).max(DENSE_MIN);
@@ -336,7 +335,10 @@ impl SparseCache {
         let mut cheap = false;
         let lu_a = if na == 0 {
             None
-        } else if let Some((s0, blocks, whole)) = self.rotated_s0(system, t, q, v, coeffs, &part) {
+        } else if let Some((s0, blocks, whole)) = rot
+            .as_deref()
+            .and_then(|rot| self.rotated_s0(system, t, q, v, coeffs, &part, rot))
+        {
             cheap = whole;
             Some(ASolve::Rotated { lu: s0, blocks })
         } else {
@@ -356,6 +358,7 @@ impl SparseCache {
     /// The cheap refresh of a system whose sparse block is the rotated S₀ of an earlier
     /// factorisation at the same coefficients: only the rotations and the border are recomputed
     /// (the bodies' sparse matrices are not assembled again); `None` if that does not apply.
+    #[allow(clippy::too_many_arguments)] // the state and the rotated blocks of one factorisation
     fn refresh_rotated(
         &mut self,
         system: &System,
@@ -364,15 +367,15 @@ impl SparseCache {
         v: &[f64],
         c: &ConstraintSet,
         coeffs: [f64; 3],
+        rot: &[RotatedBlock],
     ) -> Option<Factor> {
-        let rot = rotations(system, q, v, coeffs)?;
         if rot.is_empty() {
             return None;
         }
         let n = system.n_coordinates();
         let dim = n + c.residual.len();
         let mut in_a = vec![false; n];
-        for &(o, nb, _, _) in &rot {
+        for &(o, nb, _, _) in rot {
             in_a[o..o + nb].iter_mut().for_each(|x| *x = true);
         }
         let part = Partition::new(n, dim, |j| in_a[j]);
@@ -399,7 +402,7 @@ impl SparseCache {
         if (0..tr.len()).any(|e| inside(e) && tr.vals[e].abs() > NEGLIGIBLE_LOAD * diag_max) {
             return None;
         }
-        let blocks = rotation_blocks(&rot, &part)?;
+        let blocks = rotation_blocks(rot, &part)?;
         let cheap = rot.iter().all(|r| r.3);
         finish(
             &self.triplets,
@@ -412,7 +415,7 @@ impl SparseCache {
     /// S₀'s factorisation and the rotation blocks if every A unknown belongs to a body with a
     /// rotated iteration block and the loads add at most negligible entries to A (S₀ cached
     /// per coefficients).
-    #[allow(clippy::type_complexity)] // (factor, blocks) of one rotated block
+    #[allow(clippy::type_complexity, clippy::too_many_arguments)] // one rotated factorisation
     fn rotated_s0(
         &mut self,
         system: &System,
@@ -421,17 +424,17 @@ impl SparseCache {
         v: &[f64],
         coeffs: [f64; 3],
         part: &Partition,
+        rot: &[RotatedBlock],
     ) -> Option<(
         std::sync::Arc<SparseFactor>,
         Vec<(usize, Matrix3<f64>)>,
         bool,
     )> {
-        let rot = rotations(system, q, v, coeffs)?;
         let covered: usize = rot.iter().map(|&(_, nb, _, _)| nb).sum();
         if covered != part.a_index.len() {
             return None;
         }
-        let blocks = rotation_blocks(&rot, part)?;
+        let blocks = rotation_blocks(rot, part)?;
         let found = self
             .rotated
             .iter()
