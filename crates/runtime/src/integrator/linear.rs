@@ -118,50 +118,29 @@ impl Factor {
 
 impl Bordered {
     fn solve_mut(&self, x: &mut DVector<f64>) -> bool {
-        if !self.solve_columns(x.as_mut_slice(), 1) {
-            return false;
-        }
-        x.iter().all(|v| v.is_finite())
-    }
-
-    /// Solves the bordered system for the `m` columns of `x` (column major, dim × m) in place;
-    /// false if the Schur complement is singular or the result not finite.
-    fn solve_columns(&self, x: &mut [f64], m: usize) -> bool {
         let na = self.a_index.len();
         let k = self.b_index.len();
-        let dim = x.len() / m;
-        let mut y = Mat::<f64>::zeros(na, m);
-        for c in 0..m {
-            let xc = &x[c * dim..(c + 1) * dim];
-            for (r, &g) in self.a_index.iter().enumerate() {
-                y[(r, c)] = xc[g];
-            }
-        }
+        let mut y: Vec<f64> = self.a_index.iter().map(|&g| x[g]).collect();
         if let Some(lu) = &self.lu_a {
-            lu.solve_in_place(y.as_mut());
+            lu.solve_in_place(MatMut::from_column_major_slice_mut(&mut y, na, 1));
         }
-        let mut z = DMatrix::from_fn(k, m, |i, c| x[c * dim + self.b_index[i]]);
+        let mut z = DVector::from_iterator(k, self.b_index.iter().map(|&g| x[g]));
         for &(i, j, v) in &self.c {
-            for c in 0..m {
-                z[(i, c)] -= v * y[(j, c)];
-            }
+            z[i] -= v * y[j];
         }
         // (nalgebra's LU solve does not take 0 × 0 systems: no border, nothing to solve)
         if k > 0 && !self.schur.solve_mut(&mut z) {
             return false;
         }
-        for c in 0..m {
-            let xc = &mut x[c * dim..(c + 1) * dim];
-            for (r, &g) in self.a_index.iter().enumerate() {
-                let mut s = y[(r, c)];
-                for j in 0..k {
-                    s -= self.a_inv_b[(r, j)] * z[(j, c)];
-                }
-                xc[g] = s;
+        for (r, &g) in self.a_index.iter().enumerate() {
+            let mut s = y[r];
+            for c in 0..k {
+                s -= self.a_inv_b[(r, c)] * z[c];
             }
-            for (j, &g) in self.b_index.iter().enumerate() {
-                xc[g] = z[(j, c)];
-            }
+            x[g] = s;
+        }
+        for (c, &g) in self.b_index.iter().enumerate() {
+            x[g] = z[c];
         }
         x.iter().all(|v| v.is_finite())
     }
