@@ -332,6 +332,7 @@ fn measure_child(args: &[String]) -> Result<(), String> {
         "newton_iterations": s.newton_iterations,
         "factorizations": s.factorizations,
         "rejected_steps": s.rejected_steps,
+        "linear_predictors": s.linear_predictors,
         "peak_rss_mb": rss_run,
         "tip_end": tip_marker,
         "pieces": pieces,

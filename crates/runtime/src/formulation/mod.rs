@@ -79,6 +79,12 @@ pub trait Formulation: Send + Sync {
     fn storage(&self) -> Storage {
         Storage::Dense
     }
+    /// Whether the coordinates are absolute nodal positions of a full-order mesh (acf, linear
+    /// FEM). Newton then also tries the predictor q_{n+1} = q_n + h q̇_n for them and starts from
+    /// whichever of the two has the smaller residual (integrator/generalized_alpha.rs).
+    fn absolute_nodal_coordinates(&self) -> bool {
+        false
+    }
     /// Coordinates (local) that the bordered sparse solve must keep out of its sparse block
     /// (integrator/linear.rs): those with dense rows or columns in the iteration matrix, or whose
     /// mass block alone is singular (Euler parameters). Default: every coordinate of a dense

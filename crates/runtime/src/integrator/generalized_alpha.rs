@@ -271,31 +271,47 @@ impl GeneralizedAlpha {
         } else {
             0
         };
+        let pass = Pass {
+            t: t1,
+            bh2,
+            gh,
+            stabilized,
+            velocity_joints,
+            nb,
+        };
+        // Newton starts at q̈_{n+1} = q̈_n (constant acceleration), except that the absolute nodal
+        // coordinates of acf / linear FEM bodies start where q_{n+1} = q_n + h q̇_n when that
+        // start has the smaller residual (one more residual evaluation per step). The stiffest
+        // local modes of a solid mesh ring under a suddenly applied load with accelerations that
+        // change sign from step to step: the constant-acceleration guess then puts a point-loaded
+        // node centimetres off, and acf's co-rotated force converges slowly from there.
+        // Measured (docs/runtime.md): bench-full acf 5k 140 → 92 Newton iterations in 30 steps
+        // (1 → 0 rejected), 60k 150 → 95 in 10 steps (13 → 5 rejected); the smooth swing of
+        // tests/formulations.rs keeps its 2.1 per step (always the linear start: 3.0). For
+        // ffrf-full (elastic coordinates in the body frame) it never helped (5.7 → 6.0 per step
+        // on the spinning block), so it is not offered there.
+        let mut linear_residual = None;
+        if w.has_linear_predictor {
+            for i in 0..n {
+                w.x_linear[i] = if w.linear_mask[i] {
+                    (state.q[i] + state.v[i] * h - w.qhat[i]) / bh2
+                } else {
+                    state.a[i]
+                };
+            }
+            std::mem::swap(&mut w.x, &mut w.x_linear);
+            w.evaluate(system, &pass);
+            linear_residual = Some(w.r.norm());
+            std::mem::swap(&mut w.x, &mut w.x_linear);
+        }
         for it in 0..self.settings.max_iterations {
-            w.set_position(system, bh2, gh, stabilized);
-            // r = [M q̈ − f + J̃ᵀ λ̃; g̃ / (β' h²)] (body rows: J̃ q̇ / (γ' h) when stabilized)
-            {
-                // M(q) q̈ − f, matrix-free where the bodies have it (no M per iteration), then
-                // J̃ᵀ λ̃, g̃ and J̃ q̇ without forming J̃ (it is formed at refreshes only)
-                let r1 = &mut w.r.as_mut_slice()[..n];
-                system.dynamic_residual(t1, w.q.as_slice(), w.v.as_slice(), w.x.as_slice(), r1);
-                system.constraint_terms(
-                    t1,
-                    w.q.as_slice(),
-                    w.v.as_slice(),
-                    w.lam.as_slice(),
-                    &mut w.cwork,
-                    &mut w.g,
-                    r1,
-                    &mut w.jv,
-                    velocity_joints,
-                );
-            }
-            for k in 0..nc {
-                w.r[n + k] = w.g[k] / bh2;
-            }
-            for i in 0..nb {
-                w.r[n + i] = w.jv[i] / gh;
+            w.evaluate(system, &pass);
+            if let Some(linear) = linear_residual.take() {
+                if linear < w.r.norm() {
+                    w.x.copy_from(&w.x_linear);
+                    w.evaluate(system, &pass);
+                    self.stats.linear_predictors += 1;
+                }
             }
             if let Some(k) = w.r.as_slice().iter().position(|z| !z.is_finite()) {
                 return Err(Failure {
@@ -439,6 +455,19 @@ impl GeneralizedAlpha {
     }
 }
 
+/// What one Newton attempt's residual evaluations share.
+struct Pass {
+    /// Time t_{n+1}, s.
+    t: f64,
+    /// β' h² and γ' h.
+    bh2: f64,
+    gh: f64,
+    stabilized: bool,
+    velocity_joints: bool,
+    /// Constraint rows solved on velocity level.
+    nb: usize,
+}
+
 /// The buffers of one Newton solve, sized for one system and reused across steps.
 pub(crate) struct Work {
     /// Predicted coordinates and velocities q̂, v̂.
@@ -461,6 +490,31 @@ pub(crate) struct Work {
     jv: Vec<f64>,
     cwork: ConstraintWork,
     c: ConstraintSet,
+    /// Coordinates with a second, position-linear predictor (q_{n+1} = q_n + h q̇_n): those of
+    /// bodies with absolute nodal coordinates (acf, linear FEM) outside their borders.
+    linear_mask: Vec<bool>,
+    /// Whether any coordinate is in `linear_mask`.
+    has_linear_predictor: bool,
+    /// The position-linear predictor of q̈_{n+1}.
+    x_linear: DVector<f64>,
+}
+
+/// The coordinates of bodies with absolute nodal coordinates, outside their borders.
+fn linear_mask(system: &System) -> Vec<bool> {
+    let mut mask = vec![false; system.n_coordinates()];
+    for (i, b) in system.bodies().iter().enumerate() {
+        if !b.absolute_nodal_coordinates() {
+            continue;
+        }
+        let o = system.offset(i);
+        mask[o..o + b.n_coordinates()]
+            .iter_mut()
+            .for_each(|m| *m = true);
+        for k in b.border_coordinates() {
+            mask[o + k] = false;
+        }
+    }
+    mask
 }
 
 impl Work {
@@ -481,6 +535,12 @@ impl Work {
             jv: vec![0.0; nc],
             cwork: system.constraint_work(),
             c: system.constraint_set(),
+            has_linear_predictor: system
+                .bodies()
+                .iter()
+                .any(|b| b.absolute_nodal_coordinates()),
+            x_linear: DVector::zeros(n),
+            linear_mask: linear_mask(system),
         }
     }
 
@@ -523,6 +583,42 @@ impl Work {
             self.q[c] -= s2 * dq;
         }
         system.normalize_positions(self.q.as_mut_slice());
+    }
+
+    /// The Newton residual r = [M q̈ − f + J̃ᵀ λ̃; g̃ / (β' h²)] of the iterate x (body rows
+    /// J̃ q̇ / (γ' h) when stabilized), with q, q̇ set from x.
+    fn evaluate(&mut self, system: &System, p: &Pass) {
+        let n = self.qhat.len();
+        self.set_position(system, p.bh2, p.gh, p.stabilized);
+        {
+            // M(q) q̈ − f, matrix-free where the bodies have it (no M per iteration), then
+            // J̃ᵀ λ̃, g̃ and J̃ q̇ without forming J̃ (it is formed at refreshes only)
+            let r1 = &mut self.r.as_mut_slice()[..n];
+            system.dynamic_residual(
+                p.t,
+                self.q.as_slice(),
+                self.v.as_slice(),
+                self.x.as_slice(),
+                r1,
+            );
+            system.constraint_terms(
+                p.t,
+                self.q.as_slice(),
+                self.v.as_slice(),
+                self.lam.as_slice(),
+                &mut self.cwork,
+                &mut self.g,
+                r1,
+                &mut self.jv,
+                p.velocity_joints,
+            );
+        }
+        for k in 0..self.g.len() {
+            self.r[n + k] = self.g[k] / p.bh2;
+        }
+        for i in 0..p.nb {
+            self.r[n + i] = self.jv[i] / p.gh;
+        }
     }
 
     /// q = q̂ + β'h² x (normalised when stabilized), q̇ = v̂ + γ'h x.

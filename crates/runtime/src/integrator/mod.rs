@@ -104,4 +104,7 @@ pub struct Stats {
     pub rejected_steps: u64,
     /// Largest scaled constraint residual |g̃| after a step.
     pub max_constraint: f64,
+    /// Attempts whose Newton started the nodal coordinates of full-order bodies from the
+    /// position-linear predictor q_{n+1} = q_n + h q̇_n (integrator/generalized_alpha.rs).
+    pub linear_predictors: u64,
 }

@@ -235,6 +235,10 @@ impl Formulation for CorotatedBody {
         self.p.kind
     }
 
+    fn absolute_nodal_coordinates(&self) -> bool {
+        true
+    }
+
     fn n_coordinates(&self) -> usize {
         3 * self.p.model.len()
     }
