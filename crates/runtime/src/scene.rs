@@ -445,6 +445,7 @@ pub fn build(scene: &Scene) -> Result<Built, RuntimeError> {
             scene::JacobianKind::FiniteDifference => JacobianMode::FiniteDifference,
         },
         internal_constraints: InternalConstraints::Stabilized,
+        extrapolated_predictor: true,
     };
     let explicit = matches!(sim.integrator, scene::Integrator::Rk4);
     Ok(Built {

@@ -80,8 +80,9 @@ pub trait Formulation: Send + Sync {
         Storage::Dense
     }
     /// Whether the coordinates are absolute nodal positions of a full-order mesh (acf, linear
-    /// FEM). Newton then also tries the predictor q_{n+1} = q_n + h q̇_n for them and starts from
-    /// whichever of the two has the smaller residual (integrator/generalized_alpha.rs).
+    /// FEM). Newton then also tries the positions extrapolated from the last two steps for them
+    /// and starts from whichever predictor has the smaller residual
+    /// (integrator/generalized_alpha.rs).
     fn absolute_nodal_coordinates(&self) -> bool {
         false
     }

@@ -44,6 +44,9 @@ pub struct GeneralizedAlpha {
     scales: DVector<f64>,
     stats: Stats,
     work: Option<Work>,
+    /// Coordinates q_{n−1} before the last accepted step and that step's size (s), for the
+    /// position-extrapolating predictor.
+    previous: Option<(DVector<f64>, f64)>,
 }
 
 struct Failure {
@@ -75,6 +78,7 @@ impl GeneralizedAlpha {
             scales: system.coordinate_scales(),
             stats: Stats::default(),
             work: None,
+            previous: None,
         }
     }
 
@@ -107,6 +111,15 @@ impl GeneralizedAlpha {
         };
         let result = self.attempt(system, state, h, &mut w);
         if result.is_ok() {
+            if w.has_linear_predictor {
+                match &mut self.previous {
+                    Some((q, hp)) if q.len() == state.q.len() => {
+                        q.copy_from(&state.q);
+                        *hp = h;
+                    }
+                    _ => self.previous = Some((state.q.clone(), h)),
+                }
+            }
             state.time += h;
             state.q.copy_from(&w.q);
             state.v.copy_from(&w.v);
@@ -280,21 +293,29 @@ impl GeneralizedAlpha {
             nb,
         };
         // Newton starts at q̈_{n+1} = q̈_n (constant acceleration), except that the absolute nodal
-        // coordinates of acf / linear FEM bodies start where q_{n+1} = q_n + h q̇_n when that
-        // start has the smaller residual (one more residual evaluation per step). The stiffest
-        // local modes of a solid mesh ring under a suddenly applied load with accelerations that
-        // change sign from step to step: the constant-acceleration guess then puts a point-loaded
-        // node centimetres off, and acf's co-rotated force converges slowly from there.
-        // Measured (docs/runtime.md): bench-full acf 5k 140 → 92 Newton iterations in 30 steps
-        // (1 → 0 rejected), 60k 150 → 95 in 10 steps (13 → 5 rejected); the smooth swing of
-        // tests/formulations.rs keeps its 2.1 per step (always the linear start: 3.0). For
-        // ffrf-full (elastic coordinates in the body frame) it never helped (5.7 → 6.0 per step
-        // on the spinning block), so it is not offered there.
+        // coordinates of acf / linear FEM bodies start at the positions extrapolated from the
+        // last two steps, q_{n+1} = q_n + (h / h_{n−1}) (q_n − q_{n−1}) (q_n + h q̇_n in the first
+        // step), when that start has the smaller residual (one more residual evaluation per
+        // step). The stiffest local modes of a solid mesh ring under a suddenly applied load:
+        // their positions stay near the static response, but generalized-α's accelerations and
+        // velocities of them change sign from step to step, so constant acceleration (or
+        // q_n + h q̇_n) puts a point-loaded node centimetres off, and acf's co-rotated force
+        // converges slowly from there. Measured (docs/runtime.md, bench-full, 200 N on one tip
+        // node): acf 60k DOF 150 → 30 Newton iterations in 10 steps and 13 → 0 rejected substeps
+        // (q_n + h q̇_n: 94 and 5); 5k 140 → 90 in 30 steps. The smooth swing of
+        // tests/formulations.rs keeps its 2.1 per step (the extrapolated start always: 3.0).
+        // For ffrf-full (elastic coordinates in the body frame) it never helped (bench-full
+        // 96 → 97, spinning block 5.7 → 5.9 per step), so it is not offered there.
         let mut linear_residual = None;
-        if w.has_linear_predictor {
+        if w.has_linear_predictor && self.settings.extrapolated_predictor {
+            let prev = self.previous.as_ref().filter(|(q, _)| q.len() == n);
             for i in 0..n {
                 w.x_linear[i] = if w.linear_mask[i] {
-                    (state.q[i] + state.v[i] * h - w.qhat[i]) / bh2
+                    let target = match prev {
+                        Some((qp, hp)) => state.q[i] + (state.q[i] - qp[i]) * (h / hp),
+                        None => state.q[i] + state.v[i] * h,
+                    };
+                    (target - w.qhat[i]) / bh2
                 } else {
                     state.a[i]
                 };
@@ -490,12 +511,12 @@ pub(crate) struct Work {
     jv: Vec<f64>,
     cwork: ConstraintWork,
     c: ConstraintSet,
-    /// Coordinates with a second, position-linear predictor (q_{n+1} = q_n + h q̇_n): those of
-    /// bodies with absolute nodal coordinates (acf, linear FEM) outside their borders.
+    /// Coordinates with a second, position-extrapolating predictor: those of bodies with
+    /// absolute nodal coordinates (acf, linear FEM) outside their borders.
     linear_mask: Vec<bool>,
     /// Whether any coordinate is in `linear_mask`.
     has_linear_predictor: bool,
-    /// The position-linear predictor of q̈_{n+1}.
+    /// The position-extrapolating predictor of q̈_{n+1}.
     x_linear: DVector<f64>,
 }
 

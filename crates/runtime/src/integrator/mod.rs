@@ -58,6 +58,10 @@ pub struct Settings {
     pub jacobian: JacobianMode,
     /// Treatment of the bodies' internal constraints.
     pub internal_constraints: InternalConstraints,
+    /// Offer Newton the positions extrapolated from the last two steps as a second start for the
+    /// nodal coordinates of acf / linear FEM bodies (kept when its residual is smaller; default
+    /// true, integrator/generalized_alpha.rs).
+    pub extrapolated_predictor: bool,
 }
 
 impl Default for Settings {
@@ -72,6 +76,7 @@ impl Default for Settings {
             max_halvings: 8,
             jacobian: JacobianMode::Analytic,
             internal_constraints: InternalConstraints::Stabilized,
+            extrapolated_predictor: true,
         }
     }
 }
@@ -104,7 +109,7 @@ pub struct Stats {
     pub rejected_steps: u64,
     /// Largest scaled constraint residual |g̃| after a step.
     pub max_constraint: f64,
-    /// Attempts whose Newton started the nodal coordinates of full-order bodies from the
-    /// position-linear predictor q_{n+1} = q_n + h q̇_n (integrator/generalized_alpha.rs).
+    /// Attempts whose Newton started the nodal coordinates of acf / linear FEM bodies from the
+    /// positions extrapolated from the last two steps (integrator/generalized_alpha.rs).
     pub linear_predictors: u64,
 }
