@@ -3,7 +3,7 @@
 //!
 //! ```text
 //! cargo run --release -p flexbody-reduce --example eigen_split -- MESH.msh
-//!     [--modes 20] [--block 4] [--threads 1] [--repeat 3] [--ordering auto|node-amd|dof-amd|nd]
+//!     [--modes 20] [--block 4] [--threads 1] [--repeat 3] [--ordering auto|node-amd|dof-amd|nd|mlnd]
 //!     [--export-graph FILE]     write the node graph (one line per node: neighbours, 0-based)
 //!     [--deflate-rigid]         use free_free_modes_with_nodes (rigid motions locked from the start)
 //!     [--perm FILE]             symbolic + numeric factor of K̄ + αM̄ with this node order
@@ -185,6 +185,7 @@ fn main() -> Res<()> {
                     "node-amd" => Ordering::NodeAmd,
                     "dof-amd" => Ordering::DofAmd,
                     "nd" => Ordering::NestedDissection,
+                    "mlnd" => Ordering::MultilevelDissection,
                     o => return Err(format!("unknown ordering {o}").into()),
                 }
             }

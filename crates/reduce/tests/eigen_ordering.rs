@@ -54,7 +54,19 @@ fn nested_dissection_matches_node_amd_spectrum() {
         "residuals {:?}",
         nd.residuals
     );
-    // Auto keeps whichever of the two has the smaller factor
+    let ml = solve(&lat.k, &lat.m_s, Ordering::MultilevelDissection);
+    let d = max_rel_diff(&amd, &ml);
+    assert!(
+        d < 1e-10,
+        "multilevel: eigenvalues differ by {d:.2e} (relative)"
+    );
+    assert!(
+        ml.residuals.iter().all(|&r| r < 1e-8),
+        "residuals {:?}",
+        ml.residuals
+    );
+    // Auto keeps whichever of the two has the smaller factor (the multilevel dissection is a
+    // candidate from 50k nodes on only)
     let auto = solve(&lat.k, &lat.m_s, Ordering::Auto);
     assert_eq!(
         auto.stats.factor_nnz,
@@ -65,8 +77,8 @@ fn nested_dissection_matches_node_amd_spectrum() {
     );
     assert!(max_rel_diff(&amd, &auto) < 1e-10);
     println!(
-        "lattice factor nnz: AMD {} ND {}",
-        amd.stats.factor_nnz, nd.stats.factor_nnz
+        "lattice factor nnz: AMD {} ND {} multilevel ND {}",
+        amd.stats.factor_nnz, nd.stats.factor_nnz, ml.stats.factor_nnz
     );
 }
 

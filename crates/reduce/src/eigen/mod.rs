@@ -35,6 +35,7 @@ mod deflate;
 mod dense;
 pub(crate) mod jacobi;
 mod krylov_schur;
+mod multilevel;
 mod ordering;
 mod pencil;
 pub mod rigid;

@@ -28,8 +28,13 @@ pub enum Ordering {
     /// separators) of the node graph, AMD on the leaves, expanded to the 3 DOFs of each node.
     /// Less fill than node AMD on large 3-D meshes (≈300k DOF), more on small slender ones.
     NestedDissection,
-    /// Both node AMD and nested dissection; keeps the one with the smaller factor, counted on the
-    /// node graph (costs one extra ordering and an elimination-tree pass). Default.
+    /// Multilevel nested dissection of the node graph (heavy-edge-matching coarsening, greedy
+    /// initial bisections, vertex-separator Fiduccia–Mattheyses refinement at every level, AMD on
+    /// the leaves), expanded to the 3 DOFs of each node. METIS-like quality.
+    MultilevelDissection,
+    /// Node AMD and the BFS nested dissection, and from 50k nodes on also the multilevel one;
+    /// keeps the one with the smallest factor, counted on the node graph (costs the extra
+    /// orderings and one elimination-tree pass each). Default.
     #[default]
     Auto,
 }
@@ -136,10 +141,14 @@ impl ShiftInvert {
     }
 }
 
+/// Node count from which [`Ordering::Auto`] also tries the multilevel nested dissection
+/// (≈ 150k DOF; the 60k-DOF block has 20k nodes, the 300k one 100k).
+const MULTILEVEL_MIN_NODES: usize = 50_000;
+
 /// Fill-reducing ordering and symbolic Cholesky of `a` (lower triangle of K̄ − σM̄).
 ///
-/// [`Ordering::Auto`] computes both node orders on one node graph and keeps the one with the
-/// smaller node-level factor (exactly 9 × its strict lower part + 6n entries at DOF level, before
+/// [`Ordering::Auto`] computes its candidate node orders on one node graph and keeps the one with the
+/// smallest node-level factor (exactly 9 × its strict lower part + 6n entries at DOF level, before
 /// supernode relaxation), so only one DOF-level symbolic factorisation is done (≈ 0.12 s at 60k).
 fn symbolic_factor(
     pencil: &Pencil,
@@ -153,13 +162,28 @@ fn symbolic_factor(
         Ordering::NestedDissection => Some(super::ordering::nested_dissection(
             pencil.node_graph().as_ref(),
         )?),
+        Ordering::MultilevelDissection => Some(super::multilevel::multilevel_nested_dissection(
+            pencil.node_graph().as_ref(),
+        )?),
         Ordering::Auto => {
             let g = pencil.node_graph();
-            let amd = node_amd(g.as_ref())?;
-            let dissection = super::ordering::nested_dissection(g.as_ref())?;
-            let fill_amd = super::ordering::factor_nnz(g.as_ref(), &amd)?;
-            let fill_nd = super::ordering::factor_nnz(g.as_ref(), &dissection)?;
-            Some(if fill_nd < fill_amd { dissection } else { amd })
+            let mut best: Option<(usize, Vec<usize>)> = None;
+            // candidates in order of preference on ties; the multilevel dissection only on large
+            // graphs, where it pays for its ordering time (measured, eigen_split: 300k DOF fill
+            // −16.5 % against the BFS dissection, numeric factor 53 → 36 s, total 78.6 → 60.2 s;
+            // 60k DOF fill −5.9 % against AMD but 0.3 s more ordering for 0.03 s less factor)
+            let mut candidates = vec![node_amd(g.as_ref())?];
+            if g.nrows() >= MULTILEVEL_MIN_NODES {
+                candidates.push(super::multilevel::multilevel_nested_dissection(g.as_ref())?);
+            }
+            candidates.push(super::ordering::nested_dissection(g.as_ref())?);
+            for order in candidates {
+                let fill = super::ordering::factor_nnz(g.as_ref(), &order)?;
+                if best.as_ref().is_none_or(|(f, _)| fill < *f) {
+                    best = Some((fill, order));
+                }
+            }
+            best.map(|(_, order)| order)
         }
     };
     let node_perm = node_order.map(|o| expand_to_dofs(&o));
