@@ -165,6 +165,9 @@ struct RotatedS0 {
     /// Largest |diagonal entry| of S₀ (the scale of [`NEGLIGIBLE_LOAD`]).
     diag_max: f64,
     factor: std::sync::Arc<SparseFactor>,
+    /// S₀⁻¹ (w ⊗ I₃) of the last translation-like border (node weights w), see
+    /// [`structured_border`].
+    border: Option<(Vec<f64>, Mat<f64>)>,
 }
 
 /// Load-tangent entries inside the block of rotated bodies that are smaller than this fraction
@@ -361,8 +364,11 @@ impl SparseCache {
         let cached = self
             .rotated
             .iter()
-            .find(|r| r.coeffs == coeffs && r.a_index == part.a_index)?;
-        let (s0, diag_max) = (cached.factor.clone(), cached.diag_max);
+            .position(|r| r.coeffs == coeffs && r.a_index == part.a_index)?;
+        let (s0, diag_max) = (
+            self.rotated[cached].factor.clone(),
+            self.rotated[cached].diag_max,
+        );
         self.triplets.clear();
         for (i, b) in system.bodies().iter().enumerate() {
             let o = system.offset(i);
@@ -383,11 +389,17 @@ impl SparseCache {
         }
         let blocks = rotation_blocks(rot, &part)?;
         let cheap = rot.iter().all(|r| r.3);
-        finish(
+        let border = &mut self.rotated[cached].border;
+        finish_solved(
             &self.triplets,
             part,
             Some(ASolve::Rotated { lu: s0, blocks }),
             cheap,
+            |lu_a, b| {
+                if let Some(ASolve::Rotated { lu, blocks }) = lu_a {
+                    structured_border(lu, blocks, border, b);
+                }
+            },
         )
     }
 
@@ -452,6 +464,7 @@ impl SparseCache {
                     a_index: part.a_index.clone(),
                     diag_max,
                     factor,
+                    border: None,
                 });
                 self.rotated.len() - 1
             }
@@ -475,6 +488,21 @@ impl SparseCache {
 /// The bordered factorisation from the iteration triplets `tr` (entries inside A are already
 /// in `lu_a`): B, C, D, A⁻¹ B and the LU of the Schur complement Σ = D − C A⁻¹ B.
 fn finish(tr: &Triplets, part: Partition, lu_a: Option<ASolve>, cheap: bool) -> Option<Factor> {
+    finish_solved(tr, part, lu_a, cheap, |lu_a, b| {
+        if let Some(lu) = lu_a {
+            lu.solve_in_place(b);
+        }
+    })
+}
+
+/// [`finish`] with A⁻¹ B computed in place by `solve` (given A's solve and B).
+fn finish_solved(
+    tr: &Triplets,
+    part: Partition,
+    lu_a: Option<ASolve>,
+    cheap: bool,
+    solve: impl FnOnce(Option<&ASolve>, MatMut<'_, f64>),
+) -> Option<Factor> {
     let (na, k) = (part.a_index.len(), part.b_index.len());
     let mut b = Mat::<f64>::zeros(na, k);
     let mut cc = Vec::new();
@@ -489,9 +517,7 @@ fn finish(tr: &Triplets, part: Partition, lu_a: Option<ASolve>, cheap: bool) -> 
         }
     }
     let mut a_inv_b = b;
-    if let Some(lu) = &lu_a {
-        lu.solve_in_place(a_inv_b.as_mut());
-    }
+    solve(lu_a.as_ref(), a_inv_b.as_mut());
     if !(0..k).all(|c| (0..na).all(|r| a_inv_b[(r, c)].is_finite())) {
         return None;
     }
@@ -509,6 +535,95 @@ fn finish(tr: &Triplets, part: Partition, lu_a: Option<ASolve>, cheap: bool) -> 
         schur: d.lu(),
         cheap,
     })))
+}
+
+/// A⁻¹ B in place for A = R S₀ Rᵀ (the rotated block: `lu` = S₀, `blocks` = the rotation of
+/// each coordinate triple of A). When every triple t of B is w_t C (one 3×k block C; e.g. the
+/// constant J̃ᵀ rows w ⊗ I₃ of a joint on an averaging marker) and all triples share one
+/// rotation A, then A⁻¹ B = R S₀⁻¹ (w ⊗ I₃) Aᵀ C, and S₀⁻¹ (w ⊗ I₃) is kept in `cache` for the
+/// next refresh with the same weights: a cheap refresh then solves nothing (measured on the
+/// 60k bench-full acf scene: 87 ms of a 290 ms step). Otherwise the general rotated solve.
+fn structured_border(
+    lu: &SparseFactor,
+    blocks: &[(usize, Matrix3<f64>)],
+    cache: &mut Option<(Vec<f64>, Mat<f64>)>,
+    mut b: MatMut<'_, f64>,
+) {
+    let (na, k) = (b.nrows(), b.ncols());
+    let general = |mut b: MatMut<'_, f64>| {
+        rotate(&mut b, blocks, true);
+        lu.solve_in_place(b.as_mut());
+        rotate(&mut b, blocks, false);
+    };
+    let Some(&(_, a)) = blocks.first() else {
+        return general(b);
+    };
+    if k == 0 || blocks.len() * 3 != na || blocks.iter().any(|(_, r)| *r != a) {
+        return general(b);
+    }
+    // C = the largest triple block, w_t = <B_t, C> / |C|²
+    let block_norm = |s: usize| -> f64 {
+        (0..3)
+            .map(|d| (0..k).map(|c| b[(s + d, c)].powi(2)).sum::<f64>())
+            .sum()
+    };
+    let (mut top, mut top_norm) = (blocks[0].0, 0.0f64);
+    for &(s, _) in blocks {
+        let x = block_norm(s);
+        if x > top_norm {
+            (top, top_norm) = (s, x);
+        }
+    }
+    if top_norm == 0.0 {
+        return; // B = 0: A⁻¹ B = 0
+    }
+    let cmat = DMatrix::from_fn(3, k, |d, c| b[(top + d, c)]);
+    let mut w = Vec::with_capacity(blocks.len());
+    for &(s, _) in blocks {
+        let dot: f64 = (0..3)
+            .map(|d| (0..k).map(|c| b[(s + d, c)] * cmat[(d, c)]).sum::<f64>())
+            .sum();
+        let wt = dot / top_norm;
+        let off: f64 = (0..3)
+            .map(|d| {
+                (0..k)
+                    .map(|c| (b[(s + d, c)] - wt * cmat[(d, c)]).powi(2))
+                    .sum::<f64>()
+            })
+            .sum();
+        if off > 1e-26 * top_norm {
+            return general(b);
+        }
+        w.push(wt);
+    }
+    if cache.as_ref().is_none_or(|(cw, _)| *cw != w) {
+        let mut y = Mat::<f64>::zeros(na, 3);
+        for (&(s, _), &wt) in blocks.iter().zip(&w) {
+            for d in 0..3 {
+                y[(s + d, d)] = wt;
+            }
+        }
+        lu.solve_in_place(y.as_mut());
+        if !(0..3).all(|c| (0..na).all(|r| y[(r, c)].is_finite())) {
+            *cache = None;
+            return general(b);
+        }
+        *cache = Some((w, y));
+    }
+    let Some((_, y)) = cache.as_ref() else {
+        return general(b);
+    };
+    let atc = a.transpose() * cmat;
+    for &(s, _) in blocks {
+        let yt = Matrix3::from_fn(|r, c| y[(s + r, c)]);
+        let ay = a * yt;
+        for c in 0..k {
+            let v = ay * Vector3::new(atc[(0, c)], atc[(1, c)], atc[(2, c)]);
+            for d in 0..3 {
+                b[(s + d, c)] = v[d];
+            }
+        }
+    }
 }
 
 /// Dense `[S J̃ᵀ; J̃ 0]` from the n×n block S.
@@ -592,6 +707,21 @@ mod tests {
             err < 1e-10,
             "cheap refresh differs from the dense solve: {err:.3e}"
         );
+        // the joint's J̃ᵀ rows are w ⊗ I₃ (averaging marker): the border solve S₀⁻¹ (w ⊗ I₃) is
+        // kept, and a refresh at another pose reuses it and still solves like the dense matrix
+        assert!(
+            cache.rotated.iter().any(|r| r.border.is_some()),
+            "the structured border solve was not taken"
+        );
+        let q2 = deformed(&acf(None), 5);
+        let c2 = sys.constraints(0.0, &q2, &v);
+        let again = cache.factor(&sys, 0.0, &q2, &v, &c2, coeffs).unwrap();
+        let mut x2 = b.clone();
+        assert!(again.solve_mut(&mut x2));
+        let reference2 = dense_solve(&sys, &q2, coeffs, &b);
+        let err2 = (&x2 - &reference2).norm() / reference2.norm();
+        println!("cheap refresh with the kept border solve vs dense solve: {err2:.3e}");
+        assert!(err2 < 1e-10, "kept border solve differs: {err2:.3e}");
         // a fresh cache at the same state takes the full path and agrees as well
         let mut y = b.clone();
         let full = SparseCache::default()
