@@ -26,9 +26,17 @@ use crate::system::{ConstraintSet, ConstraintWork, System};
 /// 29 × 29 matrix costs about three iterations; 0.02 → 2.95 and 118, no gain).
 const REFRESH_RATE_DENSE: f64 = 0.1;
 
-/// The same for the sparse (bordered) solve, whose refresh is a sparse LU of the FE-sized block:
-/// kept as long as it still contracts by half per iteration.
+/// The same for the sparse (bordered) solve, whose refresh is a sparse LU of the FE-sized block,
+/// and for dense systems above [`DENSE_SMALL`] unknowns: kept as long as it still contracts by
+/// half per iteration.
 const REFRESH_RATE_SPARSE: f64 = 0.5;
+
+/// Dense iteration matrices up to this many unknowns are refreshed at [`REFRESH_RATE_DENSE`];
+/// larger ones (a GCMS body: hundreds of coordinates, an O(n³) LU and inverse per refresh) at
+/// [`REFRESH_RATE_SPARSE`]. Measured on the bundled pendulum with a 99-field GCMS body (≈ 300
+/// unknowns with the joint rows, 1000 steps): 0.1 → 735 refreshes, 3.66 Newton iterations per step, 8.8 s; 0.5 →
+/// 281, 4.47, 3.7 s; 0.9 → 197, 5.07 and 8 rejected steps, 2.8 s.
+const DENSE_SMALL: usize = 100;
 
 /// Generalized-α integrator with its auxiliary acceleration and cached iteration matrix.
 pub struct GeneralizedAlpha {
@@ -457,7 +465,7 @@ impl GeneralizedAlpha {
                     worst,
                 });
             }
-            let refresh_at = if sparse {
+            let refresh_at = if sparse || n + nc > DENSE_SMALL {
                 REFRESH_RATE_SPARSE
             } else {
                 REFRESH_RATE_DENSE
