@@ -1,5 +1,6 @@
 //! The `[study]` of the bundled scene (data/scenes/pendulum.toml, the file itself, unchanged) on
-//! the body `make demo` makes (data/meshes/block_tet10.msh, Craig–Bampton on "left", 32 modes),
+//! the body `make demo` makes (data/meshes/block_tet10.msh, Craig–Bampton on "left", 32 modes,
+//! and M_s, K̄ for its full-order `ffrf-full` reference),
 //! through the library (`study::run_study`, `study::write_study`): study.csv has the reference
 //! and every variant of the scene's table, all runs succeed, the FFRF errors fall strictly with
 //! the mode count, and study.svg parses as XML (Python's ElementTree) with the axis titles, the
@@ -11,7 +12,7 @@ use std::process::Command;
 use flexbody_io::scene::load_scene;
 use flexbody_reduce::interface::InterfaceKind;
 use flexbody_reduce::material::{Material, Materials};
-use flexbody_reduce::pipeline::{reduce, BasisChoice, ReduceRequest, Silent};
+use flexbody_reduce::pipeline::{reduce, BasisChoice, ReduceRequest, Silent, Use};
 use flexbody_runtime::study::{run_study, svg, write_study};
 
 fn root() -> PathBuf {
@@ -46,7 +47,8 @@ fn python() -> Option<PathBuf> {
     None
 }
 
-/// The demo's body file (Makefile `demo`: `reduce … --basis cb --interface left --modes 32`).
+/// The demo's body file (Makefile `demo`: `reduce … --basis cb --interface left --modes 32
+/// --for ffrf,full`).
 fn demo_body(path: &Path) {
     let mut req = ReduceRequest::new(
         root().join("data/meshes/block_tet10.msh"),
@@ -56,6 +58,7 @@ fn demo_body(path: &Path) {
     );
     req.basis = BasisChoice::CraigBampton;
     req.interfaces = vec![("left".to_string(), InterfaceKind::Rbe2)];
+    req.uses = vec![Use::Ffrf, Use::Full];
     reduce(&req, &Silent).expect("reduce the bundled block");
 }
 
