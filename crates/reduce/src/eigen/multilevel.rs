@@ -10,8 +10,6 @@
 
 use std::collections::BinaryHeap;
 
-use faer::dyn_stack::{MemBuffer, MemStack};
-use faer::sparse::linalg::amd;
 use faer::sparse::SymbolicSparseColMatRef;
 
 use super::rng::SplitMix64;
@@ -648,30 +646,15 @@ fn leaf_amd(g: &Graph, labels: &[usize], out: &mut [usize]) -> Result<(), Factor
         idx[start..].sort_unstable();
         ptr.push(idx.len());
     }
-    let nnz = idx.len();
-    let sub = faer::sparse::SymbolicSparseColMat::new_checked(n, n, ptr, None, idx);
-    let mut perm = vec![0usize; n];
-    let mut perm_inv = vec![0usize; n];
-    let mut mem = MemBuffer::try_new(amd::order_scratch::<usize>(n, nnz))
-        .map_err(|_| FactorError::Faer("out of memory (multilevel nested dissection)".into()))?;
-    amd::order(
-        &mut perm,
-        &mut perm_inv,
-        sub.as_ref(),
-        amd::Control::default(),
-        MemStack::new(&mut mem),
-    )
-    .map_err(|e| FactorError::Faer(format!("{e:?}")))?;
-    for (o, &p) in out.iter_mut().zip(&perm) {
-        *o = labels[p];
-    }
-    Ok(())
+    super::ordering::amd_labels(ptr, idx, labels, out, "multilevel nested dissection")
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::eigen::ordering::factor_nnz;
+    use faer::dyn_stack::{MemBuffer, MemStack};
+    use faer::sparse::linalg::amd;
 
     /// 27-point grid graph n × n × n (hexahedral-mesh node graph) with diagonal, both triangles.
     fn grid3(n: usize) -> faer::sparse::SymbolicSparseColMat<usize> {

@@ -434,12 +434,26 @@ fn leaf_amd(
         idx[start..].sort_unstable();
         ptr.push(idx.len());
     }
+    amd_labels(ptr, idx, verts, out, "nested dissection")
+}
+
+/// AMD order of a subgraph given as CSC adjacency (`ptr`, `idx`: local indices, both triangles,
+/// rows sorted), written to `out` as the `labels` of the local nodes in elimination order;
+/// `what` names the ordering in an out-of-memory error.
+pub(crate) fn amd_labels(
+    ptr: Vec<usize>,
+    idx: Vec<usize>,
+    labels: &[usize],
+    out: &mut [usize],
+    what: &str,
+) -> Result<(), FactorError> {
+    let nl = ptr.len() - 1;
     let nnz = idx.len();
     let sub = faer::sparse::SymbolicSparseColMat::new_checked(nl, nl, ptr, None, idx);
     let mut perm = vec![0usize; nl];
     let mut perm_inv = vec![0usize; nl];
     let mut mem = MemBuffer::try_new(amd::order_scratch::<usize>(nl, nnz))
-        .map_err(|_| FactorError::Faer("out of memory (nested dissection)".into()))?;
+        .map_err(|_| FactorError::Faer(format!("out of memory ({what})")))?;
     amd::order(
         &mut perm,
         &mut perm_inv,
@@ -449,7 +463,7 @@ fn leaf_amd(
     )
     .map_err(|e| FactorError::Faer(format!("{e:?}")))?;
     for (o, &p) in out.iter_mut().zip(&perm) {
-        *o = verts[p];
+        *o = labels[p];
     }
     Ok(())
 }
