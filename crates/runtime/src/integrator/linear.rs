@@ -596,22 +596,22 @@ fn structured_border(
         }
         w.push(wt);
     }
-    if cache.as_ref().is_none_or(|(cw, _)| *cw != w) {
-        let mut y = Mat::<f64>::zeros(na, 3);
-        for (&(s, _), &wt) in blocks.iter().zip(&w) {
-            for d in 0..3 {
-                y[(s + d, d)] = wt;
+    let y = match cache {
+        Some((cw, y)) if *cw == w => y,
+        _ => {
+            let mut y = Mat::<f64>::zeros(na, 3);
+            for (&(s, _), &wt) in blocks.iter().zip(&w) {
+                for d in 0..3 {
+                    y[(s + d, d)] = wt;
+                }
             }
+            lu.solve_in_place(y.as_mut());
+            if !(0..3).all(|c| (0..na).all(|r| y[(r, c)].is_finite())) {
+                *cache = None;
+                return general(b);
+            }
+            &cache.insert((w, y)).1
         }
-        lu.solve_in_place(y.as_mut());
-        if !(0..3).all(|c| (0..na).all(|r| y[(r, c)].is_finite())) {
-            *cache = None;
-            return general(b);
-        }
-        *cache = Some((w, y));
-    }
-    let Some((_, y)) = cache.as_ref() else {
-        return general(b);
     };
     let atc = a.transpose() * cmat;
     for &(s, _) in blocks {

@@ -236,7 +236,9 @@ impl Formulation for CorotatedBody {
     }
 
     fn absolute_nodal_coordinates(&self) -> bool {
-        true
+        // acf and linear FEM (sparse, nodal positions); not GCMS, whose triples are field
+        // coefficients of a dense reduced body
+        self.p.storage == Storage::Sparse
     }
 
     fn n_coordinates(&self) -> usize {
