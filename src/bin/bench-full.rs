@@ -8,13 +8,23 @@
 //! ```text
 //! cargo run --release --bin bench-full -- --out bench-out [--sizes 0.048,0.0163] [--steps 30]
 //!     [--steps-large 10] [--peer-steps 20] [--peer-timeout 300] [--child-timeout 600]
-//!     [--skip-peers] [--python PY]
+//!     [--skip-peers] [--python PY] [--linear-solver direct|iterative|both]
+//!     [--linear-tolerance 1e-6]
 //! ```
-//! Each (mesh, formulation) runs in a child process of this binary (`--measure`), so that the
-//! peak RSS is the run's own. The child builds the scene through the library, times `run::run`
-//! alone, then times the pieces of a Newton iteration at the final state with the same calls the
-//! sparse path makes (`System::dynamic_residual` + `constraints_into`; `iteration_triplets` +
-//! the constraint border; faer sparse LU with the symbolic analysis reused; the LU solve).
+//! `--sizes 0.048,0.0163,0.009` adds the ≈ 300k DOF mesh (`OUT/block_tet10_h0.009.msh`, made by
+//! `scripts/gen-block.py` if absent). `--linear-solver` picks how the sparse block of the Newton
+//! matrix is solved (`[simulation.newton] linear_solver` of the scene): `direct` (default),
+//! `iterative` (AMG-preconditioned CG to the relative residual `--linear-tolerance`), or `both`
+//! (one row of each per mesh and formulation).
+//!
+//! Each (mesh, formulation, linear solver) runs in a child process of this binary
+//! (`--measure FORMULATION BODY TIP STEPS JSON [--linear-solver S] [--linear-tolerance T]`; the
+//! trailing options default to direct), so that the peak RSS is the run's own. The child builds
+//! the scene through the library, times `run::run` alone, then times the pieces of a Newton
+//! iteration at the final state with the same calls the sparse path makes
+//! (`System::dynamic_residual` + `constraints_into`; `iteration_triplets` + the constraint
+//! border; for direct rows faer's sparse Cholesky / LU with the symbolic analysis reused and its
+//! solve — the iterative solver has no public API, so its setup and solve are not timed apart).
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -28,7 +38,7 @@ use flexbody_reduce::interface::InterfaceKind;
 use flexbody_reduce::material::{Material, Materials};
 use flexbody_reduce::pipeline::{reduce, ReduceRequest, Silent, Use};
 use flexbody_runtime::formulation::Triplets;
-use flexbody_runtime::integrator::{initial_accelerations, GeneralizedAlpha};
+use flexbody_runtime::integrator::{initial_accelerations_with, GeneralizedAlpha};
 use flexbody_runtime::run::evaluate_output;
 use flexbody_runtime::system::System;
 use serde_json::{json, Value};
@@ -43,6 +53,66 @@ const TIP_POINT: [f64; 3] = [1.0, 0.05, 0.05];
 const STEP: f64 = 1e-3;
 /// Meshes with more DOFs than this run `--steps-large` steps instead of `--steps`.
 const LARGE_DOFS: usize = 20_000;
+/// Default relative residual of the iterative linear solver (the scene's default).
+const LINEAR_TOLERANCE: f64 = 1e-6;
+
+/// How the sparse block of the Newton matrix is solved in a run
+/// (`[simulation.newton] linear_solver`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum LinearChoice {
+    /// Sparse direct factorisation (the scene default; nothing is written to the scene).
+    Direct,
+    /// AMG-preconditioned CG stopped at this relative residual.
+    Iterative { tolerance: f64 },
+}
+
+impl LinearChoice {
+    /// `direct` / `iterative`, as in the scene and the table.
+    fn name(self) -> &'static str {
+        match self {
+            LinearChoice::Direct => "direct",
+            LinearChoice::Iterative { .. } => "iterative",
+        }
+    }
+
+    /// The relative residual of the iterative solver (`None` for direct).
+    fn tolerance(self) -> Option<f64> {
+        match self {
+            LinearChoice::Direct => None,
+            LinearChoice::Iterative { tolerance } => Some(tolerance),
+        }
+    }
+
+    /// Part of the child's JSON file name: empty for direct (the names of earlier runs),
+    /// `_iterative` otherwise.
+    fn file_tag(self) -> &'static str {
+        match self {
+            LinearChoice::Direct => "",
+            LinearChoice::Iterative { .. } => "_iterative",
+        }
+    }
+
+    /// The child's trailing arguments that select this solver (none for direct).
+    fn child_args(self) -> Vec<String> {
+        match self {
+            LinearChoice::Direct => Vec::new(),
+            LinearChoice::Iterative { tolerance } => vec![
+                "--linear-solver".into(),
+                "iterative".into(),
+                "--linear-tolerance".into(),
+                format!("{tolerance:e}"),
+            ],
+        }
+    }
+}
+
+/// A `--linear-tolerance` value: finite, in (0, 0.1] (what the scene accepts).
+fn parse_tolerance(text: &str) -> Option<f64> {
+    text.trim()
+        .parse::<f64>()
+        .ok()
+        .filter(|t| t.is_finite() && *t > 0.0 && *t <= 0.1)
+}
 
 struct Opts {
     out: PathBuf,
@@ -54,12 +124,15 @@ struct Opts {
     child_timeout: f64,
     python: PathBuf,
     skip_peers: bool,
+    /// The linear solvers measured, in table order (direct before iterative).
+    linear_solvers: Vec<LinearChoice>,
 }
 
 fn usage() -> ! {
     eprintln!(
         "usage: bench-full [--out DIR] [--sizes H1,H2,..] [--steps N] [--steps-large N] [--peer-steps N]\n\
-         \x20                 [--peer-timeout S] [--child-timeout S] [--python PY] [--skip-peers]"
+         \x20                 [--peer-timeout S] [--child-timeout S] [--python PY] [--skip-peers]\n\
+         \x20                 [--linear-solver direct|iterative|both] [--linear-tolerance T (0 < T ≤ 0.1)]"
     );
     std::process::exit(2)
 }
@@ -94,7 +167,10 @@ fn parse(args: &[String]) -> Opts {
             .map(PathBuf::from)
             .unwrap_or_else(|| root().join(".venv/bin/python")),
         skip_peers: false,
+        linear_solvers: Vec::new(),
     };
+    let mut solver = "direct".to_string();
+    let mut tolerance = None;
     let mut it = args.iter();
     while let Some(a) = it.next() {
         let mut val = || it.next().cloned().unwrap_or_else(|| usage());
@@ -113,9 +189,28 @@ fn parse(args: &[String]) -> Opts {
             "--child-timeout" => o.child_timeout = val().parse().unwrap_or_else(|_| usage()),
             "--python" => o.python = PathBuf::from(val()),
             "--skip-peers" => o.skip_peers = true,
+            "--linear-solver" => solver = val(),
+            "--linear-tolerance" => {
+                tolerance = Some(parse_tolerance(&val()).unwrap_or_else(|| usage()))
+            }
             _ => usage(),
         }
     }
+    if solver == "direct" && tolerance.is_some() {
+        eprintln!(
+            "bench-full: --linear-tolerance only applies to --linear-solver iterative or both"
+        );
+        usage()
+    }
+    let iterative = LinearChoice::Iterative {
+        tolerance: tolerance.unwrap_or(LINEAR_TOLERANCE),
+    };
+    o.linear_solvers = match solver.as_str() {
+        "direct" => vec![LinearChoice::Direct],
+        "iterative" => vec![iterative],
+        "both" => vec![LinearChoice::Direct, iterative],
+        _ => usage(),
+    };
     if o.steps == 0 || o.steps_large == 0 || o.peer_steps == 0 || o.sizes.is_empty() {
         eprintln!("bench-full: --steps, --peer-steps ≥ 1 and at least one size");
         usage()
@@ -131,8 +226,15 @@ struct SizeRow {
     reduce_s: f64,
     nnz_k: usize,
     nnz_ms: usize,
-    runs: Vec<(String, Value)>,
+    runs: Vec<Run>,
     peer: Option<Value>,
+}
+
+/// One child run: formulation, linear solver, and the child's JSON (or a status record).
+struct Run {
+    formulation: String,
+    solver: LinearChoice,
+    v: Value,
 }
 
 fn run(o: &Opts) -> Result<(), String> {
@@ -154,13 +256,20 @@ fn run(o: &Opts) -> Result<(), String> {
         } else {
             o.steps
         };
-        for f in FORMULATIONS {
+        for (f, &solver) in FORMULATIONS
+            .iter()
+            .flat_map(|f| o.linear_solvers.iter().map(move |s| (*f, s)))
+        {
             eprintln!(
-                "flexbody {f}: {} DOFs, {} steps (child process)",
+                "flexbody {f} ({} linear solver{}): {} DOFs, {} steps (child process)",
+                solver.name(),
+                solver
+                    .tolerance()
+                    .map_or(String::new(), |t| format!(", relative residual {t:e}")),
                 3 * mesh.node_count(),
                 steps
             );
-            let json_path = out.join(format!("full_{f}_h{h}.json"));
+            let json_path = out.join(format!("full_{f}{}_h{h}.json", solver.file_tag()));
             let _ = std::fs::remove_file(&json_path);
             let mut cmd = Command::new(&exe);
             cmd.arg("--measure")
@@ -168,7 +277,8 @@ fn run(o: &Opts) -> Result<(), String> {
                 .arg(&body)
                 .arg(tip.to_string())
                 .arg(steps.to_string())
-                .arg(&json_path);
+                .arg(&json_path)
+                .args(solver.child_args());
             let v = run_limited(cmd, o.child_timeout, &json_path)?;
             if v["status"].is_null() {
                 eprintln!(
@@ -180,7 +290,11 @@ fn run(o: &Opts) -> Result<(), String> {
             } else {
                 eprintln!("  {}", status_text(&v));
             }
-            runs.push((f.to_string(), v));
+            runs.push(Run {
+                formulation: f.to_string(),
+                solver,
+                v,
+            });
         }
         let peer = if o.skip_peers || i > 0 {
             None
@@ -256,17 +370,30 @@ fn fe_sizes(body: &Path) -> Result<(usize, usize), String> {
     Ok((fe.stiffness.indices.len(), fe.mass_scalar.indices.len()))
 }
 
-/// The bench scene for `formulation` on `body` with the tip node `tip`, `steps` steps.
-fn scene_text(formulation: &str, body: &Path, tip: usize, steps: usize) -> Result<String, String> {
+/// The bench scene for `formulation` on `body` with the tip node `tip`, `steps` steps, the
+/// sparse block solved by `solver` (direct: no `[simulation.newton]` table, the default).
+fn scene_text(
+    formulation: &str,
+    body: &Path,
+    tip: usize,
+    steps: usize,
+    solver: LinearChoice,
+) -> Result<String, String> {
     let body = body.to_str().filter(|s| !s.contains('\'')).ok_or_else(|| {
         format!(
             "body path {} is not representable as a TOML literal string",
             body.display()
         )
     })?;
+    let newton = match solver {
+        LinearChoice::Direct => String::new(),
+        LinearChoice::Iterative { tolerance } => format!(
+            "[simulation.newton]\nlinear_solver = \"iterative\"\nlinear_tolerance = {tolerance:e}\n\n"
+        ),
+    };
     Ok(format!(
         "[simulation]\nend_time = {end}\nstep = {STEP}\nintegrator = \"generalized-alpha\"\n\
-         rho_inf = 0.8\ngravity = [0.0, -9.81, 0.0]\n\n\
+         rho_inf = 0.8\ngravity = [0.0, -9.81, 0.0]\n\n{newton}\
          [[body]]\nname = \"arm\"\nformulation = \"{formulation}\"\nfile = '{body}'\n\n\
          [[joint]]\nname = \"ball\"\nkind = \"spherical\"\nbetween = [\"ground\", \"arm:left\"]\n\n\
          [[force]]\nname = \"push\"\nkind = \"point\"\nat = \"arm#{tip}\"\n\
@@ -279,16 +406,55 @@ fn scene_text(formulation: &str, body: &Path, tip: usize, steps: usize) -> Resul
     ))
 }
 
-/// Child: `--measure FORMULATION BODY TIP STEPS JSON`.
+/// The child's usage.
+const MEASURE_USAGE: &str = "--measure FORMULATION BODY TIP STEPS JSON \
+     [--linear-solver direct|iterative] [--linear-tolerance T]";
+
+/// The child's optional trailing arguments: the linear solver (default direct) and the
+/// relative residual of the iterative one (default [`LINEAR_TOLERANCE`]).
+fn child_solver(args: &[String]) -> Result<LinearChoice, String> {
+    let mut solver = "direct";
+    let mut tolerance = None;
+    let mut it = args.iter();
+    while let Some(a) = it.next() {
+        let val = it
+            .next()
+            .ok_or_else(|| format!("{a} needs a value; {MEASURE_USAGE}"))?;
+        match a.as_str() {
+            "--linear-solver" => solver = val,
+            "--linear-tolerance" => {
+                tolerance = Some(parse_tolerance(val).ok_or_else(|| {
+                    format!("bad --linear-tolerance {val} (0 < T ≤ 0.1); {MEASURE_USAGE}")
+                })?)
+            }
+            _ => return Err(format!("unknown argument {a}; {MEASURE_USAGE}")),
+        }
+    }
+    match (solver, tolerance) {
+        ("direct", None) => Ok(LinearChoice::Direct),
+        ("direct", Some(_)) => {
+            Err("--linear-tolerance only applies to --linear-solver iterative".into())
+        }
+        ("iterative", t) => Ok(LinearChoice::Iterative {
+            tolerance: t.unwrap_or(LINEAR_TOLERANCE),
+        }),
+        (s, _) => Err(format!(
+            "unknown linear solver {s}; use direct or iterative"
+        )),
+    }
+}
+
+/// Child: `--measure FORMULATION BODY TIP STEPS JSON [--linear-solver S] [--linear-tolerance T]`.
 fn measure_child(args: &[String]) -> Result<(), String> {
-    let [formulation, body, tip, steps, json_path] = args else {
-        return Err("--measure FORMULATION BODY TIP STEPS JSON".into());
+    let [formulation, body, tip, steps, json_path, rest @ ..] = args else {
+        return Err(MEASURE_USAGE.into());
     };
+    let solver = child_solver(rest)?;
     let tip: usize = tip.parse().map_err(|_| format!("bad tip node {tip}"))?;
     let steps: usize = steps
         .parse()
         .map_err(|_| format!("bad step count {steps}"))?;
-    let text = scene_text(formulation, Path::new(body), tip, steps)?;
+    let text = scene_text(formulation, Path::new(body), tip, steps, solver)?;
     let scene_path = Path::new(json_path).with_extension("toml");
     let scene = flexbody_io::scene::parse_scene(&text, &scene_path).map_err(|e| e.to_string())?;
     let t = Instant::now();
@@ -297,7 +463,8 @@ fn measure_child(args: &[String]) -> Result<(), String> {
     let sys = &built.system;
     let t = Instant::now();
     let (q0, v0) = sys.initial_state();
-    let mut state = initial_accelerations(sys, 0.0, q0, v0).map_err(|e| e.to_string())?;
+    let mut state = initial_accelerations_with(sys, 0.0, q0, v0, built.settings.linear_solver)
+        .map_err(|e| e.to_string())?;
     let start_s = t.elapsed().as_secs_f64();
     let mut gen_alpha = GeneralizedAlpha::new(built.settings.clone(), sys, &state);
     let mut step_s = Vec::with_capacity(steps);
@@ -315,10 +482,12 @@ fn measure_child(args: &[String]) -> Result<(), String> {
         .find(|o| o.name == "tip")
         .map(|o| evaluate_output(sys, &o.source, &state))
         .unwrap_or_default();
-    let pieces = time_pieces(sys, &state, gen_alpha.parameters())?;
+    let pieces = time_pieces(sys, &state, gen_alpha.parameters(), solver)?;
     let s = gen_alpha.stats();
     let v = json!({
         "formulation": formulation,
+        "linear_solver": solver.name(),
+        "linear_tolerance": solver.tolerance(),
         "coordinates": sys.n_coordinates(),
         "constraints": sys.n_constraints(),
         "build_s": build_s,
@@ -333,6 +502,8 @@ fn measure_child(args: &[String]) -> Result<(), String> {
         "factorizations": s.factorizations,
         "rejected_steps": s.rejected_steps,
         "linear_predictors": s.linear_predictors,
+        "cg_iterations": s.linear_iterations,
+        "cg_unconverged": s.linear_unconverged,
         "peak_rss_mb": rss_run,
         "tip_end": tip_marker,
         "pieces": pieces,
@@ -374,12 +545,15 @@ fn once(f: impl FnOnce()) -> f64 {
 
 /// Times the pieces of one Newton iteration of generalized-α at `state` with the calls of the
 /// sparse path: the residual (`dynamic_residual` + `constraints_into`), the iteration-matrix
-/// triplets (`iteration_triplets` + constraint border), the compressed-column matrix, the
-/// numeric LU with the symbolic analysis reused, the symbolic analysis, and a solve.
+/// triplets (`iteration_triplets` + constraint border), the compressed-column matrix, and for
+/// `solver` = direct the numeric factorisation with the symbolic analysis reused, the symbolic
+/// analysis, and a solve. The iterative solver (AMG + CG) is internal to the integrator, so for
+/// it the setup and solve are left out (null).
 fn time_pieces(
     sys: &System,
     state: &flexbody_runtime::integrator::State,
     (am, af, b, g): (f64, f64, f64, f64),
+    solver: LinearChoice,
 ) -> Result<Value, String> {
     let (t, q, v, a) = (
         state.time,
@@ -452,6 +626,21 @@ fn time_pieces(
             .iter()
             .zip(transposed.val())
             .all(|(a, b)| (a - b).abs() <= 1e-13 * scale);
+    if let LinearChoice::Iterative { .. } = solver {
+        return Ok(json!({
+            "block_dim": na,
+            "nnz_block": block.compute_nnz(),
+            "block_symmetric": symmetric,
+            "triplets": tr.len(),
+            "block_factor": "amg-cg",
+            "nnz_l_block_cholesky": null,
+            "residual_s": residual_s,
+            "triplets_s": triplets_s,
+            "symbolic_s": null,
+            "numeric_s": null,
+            "solve_s": null,
+        }));
+    }
     let mut rhs = vec![1.0; na];
     use faer::linalg::solvers::SolveCore;
     let (kind, symbolic_s, numeric_s, solve_s, nnz_l) = if symmetric {
@@ -495,6 +684,7 @@ fn time_pieces(
     Ok(json!({
         "block_dim": na,
         "nnz_block": block.compute_nnz(),
+        "block_symmetric": symmetric,
         "triplets": tr.len(),
         "block_factor": kind,
         "nnz_l_block_cholesky": nnz_l,
@@ -519,29 +709,69 @@ fn num(v: &Value, key: &str) -> f64 {
     v[key].as_f64().unwrap_or(f64::NAN)
 }
 
+/// `1e3 · v[key]` (seconds → ms) with `digits` decimals, or `–` when absent / not a number.
+fn ms(v: &Value, key: &str, digits: usize) -> String {
+    let x = num(v, key);
+    if x.is_finite() {
+        format!("{:.*}", digits, 1e3 * x)
+    } else {
+        "–".into()
+    }
+}
+
+/// A JSON value as the table shows it: `–` for null.
+fn cell(v: &Value) -> String {
+    if v.is_null() {
+        "–".into()
+    } else {
+        v.to_string()
+    }
+}
+
+/// The solvers of the table header: the direct wording, and the iterative one if measured.
+fn solver_text(o: &Opts) -> String {
+    let mut t = "sparse block by supernodal Cholesky where symmetric, LU otherwise, symbolic \
+                 analysis reused"
+        .to_string();
+    if let Some(tol) = o.linear_solvers.iter().find_map(|s| s.tolerance()) {
+        t.push_str(&format!(
+            "; rows with linear solver `iterative`: `linear_solver = \"iterative\"`, \
+             AMG-preconditioned CG on the symmetric sparse block to the relative residual {tol:e}"
+        ));
+    }
+    t
+}
+
 fn render(o: &Opts, rows: &[SizeRow]) -> String {
     let mut s = format!(
         "Scene: steel tet10 block 1.0×0.1×0.1 m (`scripts/gen-block.py --size H --order 2`), body file\n\
          `reduce --for acf,full --interface left` (M_s and K̄ only), spherical joint ground–`arm:left`,\n\
          gravity −y, point load {TIP_LOAD:?} N at the node nearest {TIP_POINT:?} m, generalized-α\n\
-         ρ∞ = 0.8, h = 1 ms, {steps} steps ({large} above {LARGE_DOFS} DOFs), Newton tolerance 1e-10, modified Newton (bordered solve: sparse\n\
-         block by supernodal Cholesky where symmetric, LU otherwise, symbolic analysis reused). Child process per row (peak RSS = its VmHWM after the steps): the calls of\n\
+         ρ∞ = 0.8, h = 1 ms, {steps} steps ({large} above {LARGE_DOFS} DOFs), Newton tolerance 1e-10, modified Newton (bordered solve:\n\
+         {solvers}). Child process per row (peak RSS = its VmHWM after the steps): the calls of\n\
          `run::run` without output recording — `initial_accelerations` (consistent start, timed\n\
          alone) then `GeneralizedAlpha::step` timed per step; ms/step = mean over all steps (the\n\
          factorisations included), median step = a typical step without a factorisation.\n\
          Pieces: one call each at the final state, the same calls as the sparse path (mean of repeats).\n\n",
         steps = o.steps,
-        large = o.steps_large
+        large = o.steps_large,
+        solvers = solver_text(o),
     );
     s.push_str(
-        "| H [m] | DOFs | formulation | coordinates + constraints | nnz K̄ | nnz sparse block | nnz L (AMD Cholesky of the block) | consistent start [s] | first step [ms] | median step [ms] | ms/step (mean) | ns/step per nnz(K̄) | Newton its/step | factorisations | peak RSS [MiB] |\n\
-         |---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
+        "| H [m] | DOFs | formulation | linear solver | coordinates + constraints | nnz K̄ | nnz sparse block | nnz L (AMD Cholesky of the block) | consistent start [s] | first step [ms] | median step [ms] | ms/step (mean) | ns/step per nnz(K̄) | Newton its/step | factorisations | peak RSS [MiB] |\n\
+         |---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
     );
     for r in rows {
-        for (f, v) in &r.runs {
+        for Run {
+            formulation: f,
+            solver,
+            v,
+        } in &r.runs
+        {
+            let solver = solver.name();
             if !v["status"].is_null() {
                 s.push_str(&format!(
-                    "| {} | {} | {f} | – | {} | – | – | – | – | – | {} | – | – | – | – |\n",
+                    "| {} | {} | {f} | {solver} | – | {} | – | – | – | – | – | {} | – | – | – | – |\n",
                     r.h,
                     r.dofs,
                     r.nnz_k,
@@ -551,15 +781,24 @@ fn render(o: &Opts, rows: &[SizeRow]) -> String {
             }
             let p = &v["pieces"];
             let ms = 1e3 * num(v, "run_s") / num(v, "steps");
+            let cg = if solver == "iterative" {
+                format!(
+                    "; {:.1} CG its per Newton it, {} unconverged",
+                    num(v, "cg_iterations") / num(v, "newton_iterations"),
+                    v["cg_unconverged"]
+                )
+            } else {
+                String::new()
+            };
             s.push_str(&format!(
-                "| {} | {} | {f} | {} + {} | {} | {} | {} | {:.1} | {:.0} | {:.1} | {:.1} | {:.2} | {:.2} ({} rejected) | {} | {:.0} |\n",
+                "| {} | {} | {f} | {solver} | {} + {} | {} | {} | {} | {:.1} | {:.0} | {:.1} | {:.1} | {:.2} | {:.2} ({} rejected{cg}) | {} | {:.0} |\n",
                 r.h,
                 r.dofs,
                 v["coordinates"],
                 v["constraints"],
                 r.nnz_k,
                 p["nnz_block"],
-                p["nnz_l_block_cholesky"],
+                cell(&p["nnz_l_block_cholesky"]),
                 num(v, "start_s"),
                 1e3 * num(v, "first_step_s"),
                 1e3 * num(v, "median_step_s"),
@@ -575,22 +814,26 @@ fn render(o: &Opts, rows: &[SizeRow]) -> String {
     s.push_str(
         "\nWhere a step's time goes (one call each at the final state, ms): the residual of a Newton\n\
          iteration, the assembly of the iteration triplets, and the symbolic analysis, numeric\n\
-         factorisation and one solve of the sparse block the bordered solve factorises:\n\n\
-         | H [m] | formulation | residual | triplets | block factor | symbolic | numeric | solve |\n\
-         |---|---|---|---|---|---|---|---|\n",
+         factorisation (setup) and one solve of the sparse block the bordered solve factorises\n\
+         (– for the iterative solver: its AMG setup and CG solve are internal to the integrator\n\
+         and not timed apart):\n\n\
+         | H [m] | formulation | linear solver | residual | triplets | block factor | symbolic | numeric (setup) | solve |\n\
+         |---|---|---|---|---|---|---|---|---|\n",
     );
     for r in rows {
-        for (f, v) in r.runs.iter().filter(|(_, v)| v["status"].is_null()) {
-            let p = &v["pieces"];
+        for run in r.runs.iter().filter(|run| run.v["status"].is_null()) {
+            let p = &run.v["pieces"];
             s.push_str(&format!(
-                "| {} | {f} | {:.2} | {:.1} | {} | {:.0} | {:.0} | {:.2} |\n",
+                "| {} | {} | {} | {} | {} | {} | {} | {} | {} |\n",
                 r.h,
-                1e3 * num(p, "residual_s"),
-                1e3 * num(p, "triplets_s"),
+                run.formulation,
+                run.solver.name(),
+                ms(p, "residual_s", 2),
+                ms(p, "triplets_s", 1),
                 p["block_factor"].as_str().unwrap_or("–"),
-                1e3 * num(p, "symbolic_s"),
-                1e3 * num(p, "numeric_s"),
-                1e3 * num(p, "solve_s"),
+                ms(p, "symbolic_s", 0),
+                ms(p, "numeric_s", 0),
+                ms(p, "solve_s", 2),
             ));
         }
     }
@@ -603,21 +846,26 @@ fn render(o: &Opts, rows: &[SizeRow]) -> String {
             b.nnz_k as f64 / a.nnz_k as f64,
             b.dofs as f64 / a.dofs as f64
         ));
-        for (i, (f, va)) in a.runs.iter().enumerate() {
-            if let Some((_, vb)) = b
+        for (i, ra) in a.runs.iter().enumerate() {
+            if let Some(rb) = b
                 .runs
                 .get(i)
-                .filter(|(_, vb)| vb["status"].is_null() && va["status"].is_null())
+                .filter(|rb| rb.v["status"].is_null() && ra.v["status"].is_null())
             {
+                let (va, vb) = (&ra.v, &rb.v);
                 let ta = num(va, "run_s") / num(va, "steps");
                 let tb = num(vb, "run_s") / num(vb, "steps");
                 let la = num(&va["pieces"], "nnz_l_block_cholesky");
                 let lb = num(&vb["pieces"], "nnz_l_block_cholesky");
                 s.push_str(&format!(
-                    "; {f}: time/step × {:.1}, nnz(L) × {:.1}",
-                    tb / ta,
-                    lb / la
+                    "; {} ({}): time/step × {:.1}",
+                    ra.formulation,
+                    ra.solver.name(),
+                    tb / ta
                 ));
+                if (lb / la).is_finite() {
+                    s.push_str(&format!(", nnz(L) × {:.1}", lb / la));
+                }
             }
         }
         s.push_str(".\n");
@@ -652,9 +900,14 @@ fn render(o: &Opts, rows: &[SizeRow]) -> String {
             num(p, "build_s"),
             num(p, "peak_rss_mb"),
         ));
-        for (f, v) in &r.runs {
-            let ours = 1e3 * num(v, "run_s") / num(v, "steps");
-            s.push_str(&format!("; Exudyn ÷ {f} = {:.1}×", peer_ms / ours));
+        for run in &r.runs {
+            let ours = 1e3 * num(&run.v, "run_s") / num(&run.v, "steps");
+            s.push_str(&format!(
+                "; Exudyn ÷ {} ({}) = {:.1}×",
+                run.formulation,
+                run.solver.name(),
+                peer_ms / ours
+            ));
         }
         s.push_str(".\n");
     }

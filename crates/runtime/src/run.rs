@@ -4,7 +4,7 @@
 use std::time::Instant;
 
 use crate::error::RuntimeError;
-use crate::integrator::{initial_accelerations, GeneralizedAlpha, Rk4, State, Stats};
+use crate::integrator::{initial_accelerations_with, GeneralizedAlpha, Rk4, State, Stats};
 use crate::scene::{Built, OutputSource};
 use crate::system::System;
 use flexbody_io::results::{OutputSpec, Recorder, ResultsSpec, RunSummary, STATUS_COMPLETE};
@@ -160,7 +160,7 @@ pub fn run_partial(
         .map_err(|e| RuntimeError::System(e.to_string()))?;
     let start = Instant::now();
     let (q, v) = sys.initial_state();
-    let mut state = initial_accelerations(sys, 0.0, q, v)?;
+    let mut state = initial_accelerations_with(sys, 0.0, q, v, built.settings.linear_solver)?;
     let mut stepper = if built.explicit {
         Stepper::Explicit(Rk4::new(built.settings.clone(), sys)?)
     } else {

@@ -16,7 +16,7 @@ use crate::force::{
     LoadFrame, LoadValue, PointLoad, RotationalSpringDamper, SpringDamper, TimeTable,
 };
 use crate::formulation::{rigid_body, InitialState, ModalDamping, RayleighDamping};
-use crate::integrator::{InternalConstraints, JacobianMode, Rk4, Settings};
+use crate::integrator::{InternalConstraints, JacobianMode, LinearSolver, Rk4, Settings};
 use crate::joint::{joint_frames_for_axis, GenericJoint, JointKind};
 use crate::load::{load_ffrf_body, rigid_properties, FfrfRequest};
 use crate::load_ffrf_full::{load_ffrf_full_body, FfrfFullRequest};
@@ -446,6 +446,12 @@ pub fn build(scene: &Scene) -> Result<Built, RuntimeError> {
         },
         internal_constraints: InternalConstraints::Stabilized,
         extrapolated_predictor: true,
+        linear_solver: match sim.newton.linear_solver {
+            scene::LinearSolverKind::Direct => LinearSolver::Direct,
+            scene::LinearSolverKind::Iterative => LinearSolver::Iterative {
+                tolerance: sim.newton.linear_tolerance,
+            },
+        },
     };
     let explicit = matches!(sim.integrator, scene::Integrator::Rk4);
     Ok(Built {

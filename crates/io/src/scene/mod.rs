@@ -21,8 +21,8 @@ use std::path::Path;
 pub use error::{Diagnostic, ProblemKind, SceneError};
 pub use schema::{
     AppliedLoad, Body, BodyModel, Damping, FfrfBody, Force, ForceFrame, ForceKind, Formulation,
-    FullBody, Integrator, JacobianKind, Joint, JointKind, LoadHistory, MarkerRef, MassProperties,
-    NamedMarker, Newton, Orientation, Output, OutputTarget, Quantity, RigidMass,
+    FullBody, Integrator, JacobianKind, Joint, JointKind, LinearSolverKind, LoadHistory, MarkerRef,
+    MassProperties, NamedMarker, Newton, Orientation, Output, OutputTarget, Quantity, RigidMass,
     RotationalSpringDamper, Scene, Simulation, SpringDamper, Study, StudyRun,
 };
 pub use source::{Located, Location, Span};

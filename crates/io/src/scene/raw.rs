@@ -9,7 +9,7 @@ use serde::de::{self, Deserializer, SeqAccess, Visitor};
 use serde::Deserialize;
 use toml::Spanned;
 
-use super::schema::{ForceFrame, Integrator, JacobianKind};
+use super::schema::{ForceFrame, Integrator, JacobianKind, LinearSolverKind};
 
 /// The whole file.
 #[derive(Debug, Deserialize)]
@@ -49,6 +49,8 @@ pub struct RawNewton {
     pub max_iterations: Option<Spanned<usize>>,
     pub jacobian: Option<JacobianKind>,
     pub modified: Option<bool>,
+    pub linear_solver: Option<LinearSolverKind>,
+    pub linear_tolerance: Option<Spanned<f64>>,
 }
 
 /// One `[[body]]`.

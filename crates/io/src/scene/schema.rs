@@ -96,6 +96,12 @@ pub struct Newton {
     pub jacobian: JacobianKind,
     /// Reuse the iteration matrix while Newton converges (default true).
     pub modified: bool,
+    /// How the sparse block of the iteration matrix (the nodal coordinates of `acf`, `linear`
+    /// and `ffrf-full` bodies) is solved (default direct).
+    pub linear_solver: LinearSolverKind,
+    /// Relative residual ‖b − A x‖ / ‖b‖ at which the iterative solver stops \[-\]
+    /// (0 < tolerance ≤ 0.1, default 1e-6); only used with [`LinearSolverKind::Iterative`].
+    pub linear_tolerance: f64,
 }
 
 /// How Newton's iteration matrix is obtained.
@@ -106,6 +112,21 @@ pub enum JacobianKind {
     Analytic,
     /// Forward finite differences of the residual.
     FiniteDifference,
+}
+
+/// How the sparse block of Newton's iteration matrix is solved.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum LinearSolverKind {
+    /// Sparse direct factorisation (supernodal Cholesky, LU where the block is not symmetric),
+    /// reused while modified Newton converges. Exact; memory and time grow with the factor's
+    /// fill.
+    Direct,
+    /// Conjugate gradients preconditioned by algebraic multigrid, stopped at
+    /// `linear_tolerance`. Memory and cost per solve proportional to the block's non-zeros, for
+    /// meshes whose direct factor is too large; the solve is inexact, so Newton may take a few
+    /// more iterations.
+    Iterative,
 }
 
 /// Body formulations that this version implements.

@@ -323,6 +323,17 @@ impl Formulation for FfrfFullBody {
             .then_some((7, nalgebra::Matrix3::identity()))
     }
 
+    /// The undeformed node positions (the rotated block is the nodal coordinates).
+    fn rotated_block_nodes(&self) -> Option<Vec<Vector3<f64>>> {
+        Some(
+            self.inertia
+                .xbar
+                .chunks_exact(3)
+                .map(|x| Vector3::new(x[0], x[1], x[2]))
+                .collect(),
+        )
+    }
+
     fn rotated_iteration_matrix(
         &self,
         _q: &[f64],

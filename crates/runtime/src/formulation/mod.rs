@@ -112,6 +112,12 @@ pub trait Formulation: Send + Sync {
     ) -> Option<(usize, nalgebra::Matrix3<f64>)> {
         None
     }
+    /// The reference position \[m\] of every coordinate triple of the rotated block of
+    /// [`Formulation::iteration_rotation`] (coordinates `first..`), for the rigid-body near-null
+    /// space of the iterative linear solver. Default: `None` (translations only).
+    fn rotated_block_nodes(&self) -> Option<Vec<Vector3<f64>>> {
+        None
+    }
     /// Appends the `S₀` of [`Formulation::iteration_rotation`] for these coefficients (rows and
     /// columns `offset + first ..`); false if the body has no rotated block.
     fn rotated_iteration_matrix(

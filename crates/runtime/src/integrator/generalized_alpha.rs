@@ -68,6 +68,7 @@ impl GeneralizedAlpha {
     /// An integrator for `system` starting at `start` (whose accelerations should be consistent,
     /// see [`super::initial_accelerations`]).
     pub fn new(settings: Settings, system: &System, start: &State) -> GeneralizedAlpha {
+        let solver = settings.linear_solver;
         let r = settings.rho_inf.clamp(0.0, 1.0);
         let alpha_m = (2.0 * r - 1.0) / (r + 1.0);
         let alpha_f = r / (r + 1.0);
@@ -81,7 +82,7 @@ impl GeneralizedAlpha {
             gamma,
             aux: start.a.clone(),
             lu: None,
-            sparse: SparseCache::default(),
+            sparse: SparseCache::new(solver),
             lu_step: 0.0,
             scales: system.coordinate_scales(),
             stats: Stats::default(),
@@ -92,7 +93,12 @@ impl GeneralizedAlpha {
 
     /// Counters so far.
     pub fn stats(&self) -> Stats {
-        self.stats
+        let (iterations, _, unconverged) = self.sparse.cg_counts();
+        Stats {
+            linear_iterations: iterations,
+            linear_unconverged: unconverged,
+            ..self.stats
+        }
     }
 
     /// The parameters (α_m, α_f, β, γ).

@@ -16,10 +16,13 @@
 //! factorised by supernodal Cholesky where it is symmetric (`sparse_factor.rs`), by LU otherwise;
 //! the symbolic analysis is reused while its pattern recurs.
 
-use super::sparse_factor::{SparseFactor, SymbolicCache};
+use super::amg::{AmgCg, CgCounts};
+use super::sparse_factor::{is_symmetric, SparseFactor, SymbolicCache};
+use super::LinearSolver;
 use faer::sparse::{SparseColMat, Triplet};
 use faer::{Mat, MatMut};
 use nalgebra::{DMatrix, DVector, Dyn, Matrix3, Vector3, LU};
+use std::sync::Arc;
 
 use super::dense_lu::DenseLu;
 use crate::formulation::{Storage, Triplets};
@@ -150,6 +153,10 @@ impl Bordered {
 /// factorisation of the constant S₀ of rotated bodies while the coefficients stay the same.
 #[derive(Default)]
 pub(crate) struct SparseCache {
+    /// How S₀ is solved.
+    solver: LinearSolver,
+    /// CG iterations of the iterative S₀ solves.
+    cg_counts: Arc<CgCounts>,
     symbolic: SymbolicCache,
     triplets: Triplets,
     /// S₀ of the last [`ROTATED_KEPT`] step sizes (a halved step and the step it returns to
@@ -256,6 +263,37 @@ fn rotations(system: &System, q: &[f64], v: &[f64], coeffs: [f64; 3]) -> Option<
     Some(out)
 }
 
+/// The reference position of every coordinate triple of A (the bodies' rotated blocks `rot`),
+/// for the near-null space of the iterative solver; `None` if a body does not give them.
+fn block_nodes(
+    system: &System,
+    part: &Partition,
+    rot: &[RotatedBlock],
+) -> Option<Vec<nalgebra::Vector3<f64>>> {
+    let mut out = vec![nalgebra::Vector3::zeros(); part.a_index.len() / 3];
+    let mut filled = 0;
+    for (i, b) in system.bodies().iter().enumerate() {
+        let o = system.offset(i);
+        let nb = b.n_coordinates();
+        let Some(&(first, len, _, _)) = rot.iter().find(|r| (o..o + nb).contains(&r.0)) else {
+            continue;
+        };
+        let nodes = b.rotated_block_nodes()?;
+        if nodes.len() * 3 != len {
+            return None;
+        }
+        for (t, x) in nodes.into_iter().enumerate() {
+            let k = part.place[first + 3 * t].ok()?;
+            if !k.is_multiple_of(3) {
+                return None;
+            }
+            out[k / 3] = x;
+            filled += 1;
+        }
+    }
+    (filled * 3 == part.a_index.len()).then_some(out)
+}
+
 /// The rotation of each coordinate triple of A (first index in A, rotation).
 fn rotation_blocks(rot: &[RotatedBlock], part: &Partition) -> Option<Vec<(usize, Matrix3<f64>)>> {
     rot.iter()
@@ -269,6 +307,41 @@ fn rotation_blocks(rot: &[RotatedBlock], part: &Partition) -> Option<Vec<(usize,
 }
 
 impl SparseCache {
+    /// A cache whose rotated S₀ blocks are solved by `solver`.
+    pub(crate) fn new(solver: LinearSolver) -> SparseCache {
+        SparseCache {
+            solver,
+            ..Default::default()
+        }
+    }
+
+    /// (CG iterations, solves, unconverged solves) of the iterative S₀ solves so far.
+    pub(crate) fn cg_counts(&self) -> (u64, u64, u64) {
+        self.cg_counts.get()
+    }
+
+    /// The solver of S₀ (`mat`, the A block of the bodies `rot`): AMG-CG with the bodies'
+    /// reference node positions if asked for and S₀ is symmetric, else its factorisation.
+    fn s0_solver(
+        &mut self,
+        system: &System,
+        part: &Partition,
+        rot: &[RotatedBlock],
+        mat: &SparseColMat<usize, f64>,
+    ) -> Option<SparseFactor> {
+        if let LinearSolver::Iterative { tolerance } = self.solver {
+            if is_symmetric(mat) {
+                let nodes = block_nodes(system, part, rot);
+                if let Some(amg) =
+                    AmgCg::new(mat, nodes.as_deref(), tolerance, self.cg_counts.clone())
+                {
+                    return Some(SparseFactor::Iterative(Box::new(amg)));
+                }
+            }
+        }
+        self.symbolic.factor(mat)
+    }
+
     /// Factorises `[c_m M + c_d C + c_k K, J̃ᵀ; J̃, 0]` of `system` at (t, q, q̇) by the bordered
     /// sparse solve; `None` if it is singular.
     pub(crate) fn factor(
@@ -315,13 +388,15 @@ impl SparseCache {
         let part = Partition::new(n, dim, |j| !border[j] && count[j] <= limit);
         let na = part.a_index.len();
         let mut cheap = false;
+        let mut kept = None;
         let lu_a = if na == 0 {
             None
-        } else if let Some((s0, blocks, whole)) = rot
+        } else if let Some((s0, blocks, whole, k)) = rot
             .as_deref()
             .and_then(|rot| self.rotated_s0(system, t, q, v, coeffs, &part, rot))
         {
             cheap = whole;
+            kept = Some(k);
             Some(ASolve::Rotated { lu: s0, blocks })
         } else {
             let tr = &self.triplets;
@@ -334,7 +409,20 @@ impl SparseCache {
             let mat = SparseColMat::<usize, f64>::try_new_from_triplets(na, na, &a_entries).ok()?;
             Some(ASolve::Own(Box::new(self.symbolic.factor(&mat)?)))
         };
-        finish(&self.triplets, part, lu_a, cheap)
+        match kept {
+            // the rotated S₀'s kept border solve serves this factorisation too
+            Some(k) => {
+                let border = &mut self.rotated[k].border;
+                finish_solved(&self.triplets, part, lu_a, cheap, |lu_a, b| match lu_a {
+                    Some(ASolve::Rotated { lu, blocks }) => {
+                        structured_border(lu, blocks, border, b)
+                    }
+                    Some(lu) => lu.solve_in_place(b),
+                    None => {}
+                })
+            }
+            None => finish(&self.triplets, part, lu_a, cheap),
+        }
     }
 
     /// The cheap refresh of a system whose sparse block is the rotated S₀ of an earlier
@@ -403,9 +491,9 @@ impl SparseCache {
         )
     }
 
-    /// S₀'s factorisation and the rotation blocks if every A unknown belongs to a body with a
-    /// rotated iteration block and the loads add at most negligible entries to A (S₀ cached
-    /// per coefficients).
+    /// S₀'s factorisation, the rotation blocks, whether the blocks are whole bodies and S₀'s
+    /// index in the cache, if every A unknown belongs to a body with a rotated iteration block
+    /// and the loads add at most negligible entries to A (S₀ cached per coefficients).
     #[allow(clippy::type_complexity, clippy::too_many_arguments)] // one rotated factorisation
     fn rotated_s0(
         &mut self,
@@ -420,6 +508,7 @@ impl SparseCache {
         std::sync::Arc<SparseFactor>,
         Vec<(usize, Matrix3<f64>)>,
         bool,
+        usize,
     )> {
         let covered: usize = rot.iter().map(|&(_, nb, _, _)| nb).sum();
         if covered != part.a_index.len() {
@@ -455,7 +544,7 @@ impl SparseCache {
                 let na = part.a_index.len();
                 let mat =
                     SparseColMat::<usize, f64>::try_new_from_triplets(na, na, &entries).ok()?;
-                let factor = std::sync::Arc::new(self.symbolic.factor(&mat)?);
+                let factor = std::sync::Arc::new(self.s0_solver(system, part, rot, &mat)?);
                 if self.rotated.len() >= ROTATED_KEPT {
                     self.rotated.remove(0);
                 }
@@ -481,7 +570,7 @@ impl SparseCache {
         if (0..loads.len()).any(inside) {
             return None;
         }
-        Some((r.factor.clone(), blocks, rot.iter().all(|r| r.3)))
+        Some((r.factor.clone(), blocks, rot.iter().all(|r| r.3), k))
     }
 }
 

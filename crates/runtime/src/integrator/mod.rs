@@ -1,6 +1,7 @@
 //! Time integrators: generalized-α for the index-3 DAE (Arnold–Brüls, with Newton on scaled
 //! constraint rows) and explicit RK4 for unconstrained, non-stiff systems.
 
+mod amg;
 mod dense_lu;
 mod generalized_alpha;
 mod linear;
@@ -12,7 +13,7 @@ use nalgebra::DVector;
 
 pub use generalized_alpha::GeneralizedAlpha;
 pub use rk4::Rk4;
-pub use start::initial_accelerations;
+pub use start::{initial_accelerations, initial_accelerations_with};
 
 /// How Newton builds its iteration matrix.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -35,6 +36,25 @@ pub enum InternalConstraints {
     /// Index 3: the position rows |θ|² − 1 = 0, like the joints. Weakly unstable for ρ∞ = 1
     /// (the trapezoidal rule on index-3 constraints; Cardona & Géradin 1989).
     Index3,
+}
+
+/// How the sparse block A of the bordered Newton solve (the nodal coordinates of `acf`,
+/// `linear` and `ffrf-full` bodies) is solved.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub enum LinearSolver {
+    /// Supernodal Cholesky (LU where A is not symmetric), factorised once per step size for the
+    /// rotated S₀. Fastest up to several 100k DOF; memory and time grow with the factor's fill
+    /// (≈ n^1.6 on 3-D meshes).
+    #[default]
+    Direct,
+    /// Conjugate gradients preconditioned by smoothed-aggregation algebraic multigrid
+    /// (`integrator/amg`), stopped at the relative residual `tolerance` \[-\]; memory and cost
+    /// per solve O(nnz). Applies where A is the symmetric rotated S₀; other blocks (a spinning
+    /// `ffrf-full` body's gyroscopic block) stay direct.
+    Iterative {
+        /// Relative residual ‖b − A x‖ / ‖b‖ at which CG stops \[-\].
+        tolerance: f64,
+    },
 }
 
 /// Settings of a run.
@@ -62,6 +82,8 @@ pub struct Settings {
     /// nodal coordinates of acf / linear FEM bodies (kept when its residual is smaller; default
     /// true, integrator/generalized_alpha.rs).
     pub extrapolated_predictor: bool,
+    /// How the sparse block of the Newton matrix is solved.
+    pub linear_solver: LinearSolver,
 }
 
 impl Default for Settings {
@@ -77,6 +99,7 @@ impl Default for Settings {
             jacobian: JacobianMode::Analytic,
             internal_constraints: InternalConstraints::Stabilized,
             extrapolated_predictor: true,
+            linear_solver: LinearSolver::Direct,
         }
     }
 }
@@ -112,4 +135,8 @@ pub struct Stats {
     /// Attempts whose Newton started the nodal coordinates of acf / linear FEM bodies from the
     /// positions extrapolated from the last two steps (integrator/generalized_alpha.rs).
     pub linear_predictors: u64,
+    /// CG iterations of the iterative linear solver ([`LinearSolver::Iterative`]), all solves.
+    pub linear_iterations: u64,
+    /// Iterative solves that stopped above their tolerance (at the iteration limit).
+    pub linear_unconverged: u64,
 }

@@ -6,7 +6,7 @@
 use nalgebra::DVector;
 
 use super::start::constrained_accelerations;
-use super::{Settings, State, Stats};
+use super::{LinearSolver, Settings, State, Stats};
 use crate::error::RuntimeError;
 use crate::system::System;
 
@@ -57,8 +57,10 @@ impl Rk4 {
         let eps = 1e-7;
         let apply = |y: &DVector<f64>| -> Option<DVector<f64>> {
             let dx = y.component_mul(&scales) * eps;
-            let (ap, _) = constrained_accelerations(system, t, &(q + &dx), v)?;
-            let (am, _) = constrained_accelerations(system, t, &(q - &dx), v)?;
+            let (ap, _) =
+                constrained_accelerations(system, t, &(q + &dx), v, LinearSolver::Direct)?;
+            let (am, _) =
+                constrained_accelerations(system, t, &(q - &dx), v, LinearSolver::Direct)?;
             Some((am - ap).component_div(&scales) / (2.0 * eps))
         };
         // deterministic start with a component along every coordinate
@@ -102,7 +104,7 @@ impl Rk4 {
         v: &DVector<f64>,
     ) -> Result<(DVector<f64>, DVector<f64>), RuntimeError> {
         let n = system.n_coordinates();
-        let (a, lambda) = constrained_accelerations(system, t, q, v)
+        let (a, lambda) = constrained_accelerations(system, t, q, v, LinearSolver::Direct)
             .ok_or_else(|| RuntimeError::System(format!("t = {t:.6e} s: singular mass matrix")))?;
         let x = &a;
         if let Some(k) = x.iter().position(|z| !z.is_finite()) {

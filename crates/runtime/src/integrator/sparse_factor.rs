@@ -7,6 +7,7 @@
 //! to compute than the LU of the same matrix and its solves read half the entries. The symbolic
 //! analyses are kept per sparsity pattern and reused while the pattern recurs.
 
+use super::amg::AmgCg;
 use faer::linalg::solvers::SolveCore;
 use faer::sparse::linalg::solvers::{Llt, Lu, SymbolicLlt, SymbolicLu};
 use faer::sparse::SparseColMat;
@@ -18,6 +19,8 @@ pub(crate) enum SparseFactor {
     Cholesky(Llt<usize, f64>),
     /// LU with partial pivoting.
     Lu(Box<Lu<usize, f64>>),
+    /// Not a factor: AMG-preconditioned conjugate gradients ([`super::LinearSolver::Iterative`]).
+    Iterative(Box<AmgCg>),
 }
 
 impl SparseFactor {
@@ -26,6 +29,7 @@ impl SparseFactor {
         match self {
             SparseFactor::Cholesky(f) => f.solve_in_place_with_conj(faer::Conj::No, b),
             SparseFactor::Lu(f) => f.solve_in_place_with_conj(faer::Conj::No, b),
+            SparseFactor::Iterative(f) => f.solve_in_place(b),
         }
     }
 

@@ -5,7 +5,7 @@ use nalgebra::{DMatrix, DVector};
 
 use super::dense_lu::DenseLu;
 use super::linear::{bordered_dense, Factor, SparseCache};
-use super::State;
+use super::{LinearSolver, State};
 use crate::error::RuntimeError;
 use crate::system::System;
 
@@ -16,6 +16,7 @@ pub(crate) fn constrained_accelerations(
     t: f64,
     q: &DVector<f64>,
     v: &DVector<f64>,
+    solver: LinearSolver,
 ) -> Option<(DVector<f64>, DVector<f64>)> {
     let n = system.n_coordinates();
     let c = system.constraints(t, q.as_slice(), v.as_slice());
@@ -26,7 +27,14 @@ pub(crate) fn constrained_accelerations(
     rhs.rows_mut(0, n).copy_from_slice(&f);
     rhs.rows_mut(n, nc).copy_from(&(-&c.convective));
     let factor = if system.is_sparse() {
-        SparseCache::default().factor(system, t, q.as_slice(), v.as_slice(), &c, [1.0, 0.0, 0.0])?
+        SparseCache::new(solver).factor(
+            system,
+            t,
+            q.as_slice(),
+            v.as_slice(),
+            &c,
+            [1.0, 0.0, 0.0],
+        )?
     } else {
         let mut m = DMatrix::zeros(n, n);
         system.mass(q.as_slice(), &mut m);
@@ -47,6 +55,7 @@ pub(crate) fn consistent_velocities(
     t: f64,
     q: &DVector<f64>,
     v: &DVector<f64>,
+    solver: LinearSolver,
 ) -> Option<DVector<f64>> {
     let n = system.n_coordinates();
     let c = system.constraints(t, q.as_slice(), v.as_slice());
@@ -57,7 +66,14 @@ pub(crate) fn consistent_velocities(
         return Some(v.clone());
     }
     let factor = if system.is_sparse() {
-        SparseCache::default().factor(system, t, q.as_slice(), v.as_slice(), &c, [1.0, 0.0, 0.0])?
+        SparseCache::new(solver).factor(
+            system,
+            t,
+            q.as_slice(),
+            v.as_slice(),
+            &c,
+            [1.0, 0.0, 0.0],
+        )?
     } else {
         let mut m = DMatrix::zeros(n, n);
         system.mass(q.as_slice(), &mut m);
@@ -81,9 +97,22 @@ pub fn initial_accelerations(
     q: DVector<f64>,
     v: DVector<f64>,
 ) -> Result<State, RuntimeError> {
+    initial_accelerations_with(system, time, q, v, LinearSolver::Direct)
+}
+
+/// [`initial_accelerations`] with the mass blocks of nodal bodies solved by `solver` (as the
+/// run's [`super::Settings::linear_solver`]).
+pub fn initial_accelerations_with(
+    system: &System,
+    time: f64,
+    q: DVector<f64>,
+    v: DVector<f64>,
+    solver: LinearSolver,
+) -> Result<State, RuntimeError> {
     let singular = || singular_start(system, time, &q, &v);
-    let v = consistent_velocities(system, time, &q, &v).ok_or_else(singular)?;
-    let (a, lambda) = constrained_accelerations(system, time, &q, &v).ok_or_else(singular)?;
+    let v = consistent_velocities(system, time, &q, &v, solver).ok_or_else(singular)?;
+    let (a, lambda) =
+        constrained_accelerations(system, time, &q, &v, solver).ok_or_else(singular)?;
     Ok(State {
         time,
         q,

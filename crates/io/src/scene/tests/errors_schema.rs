@@ -49,6 +49,8 @@ fn unknown_key_at_every_level_lists_the_valid_keys() {
                 "`max_iterations`",
                 "`jacobian`",
                 "`modified`",
+                "`linear_solver`",
+                "`linear_tolerance`",
             ],
         ),
         (

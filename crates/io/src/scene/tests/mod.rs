@@ -3,6 +3,7 @@
 
 mod errors_schema;
 mod errors_semantic;
+mod linear_solver;
 mod study;
 mod valid;
 

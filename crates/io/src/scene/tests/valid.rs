@@ -3,7 +3,7 @@
 use super::{line_of, Folder};
 use crate::scene::{
     BodyModel, Damping, ForceFrame, ForceKind, Formulation, Integrator, JacobianKind, JointKind,
-    LoadHistory, MarkerRef, Orientation, OutputTarget, Quantity, RigidMass,
+    LinearSolverKind, LoadHistory, MarkerRef, Orientation, OutputTarget, Quantity, RigidMass,
 };
 
 const FULL: &str = r#"# every feature once
@@ -13,7 +13,7 @@ step = 5e-4
 integrator = "rk4"
 rho_inf = 0.6
 gravity = [0.0, -9.81, 0.0]
-newton = { tolerance = 1e-8, max_iterations = 20, jacobian = "finite-difference", modified = false }
+newton = { tolerance = 1e-8, max_iterations = 20, jacobian = "finite-difference", modified = false, linear_solver = "iterative", linear_tolerance = 1e-6 }
 max_step_halvings = 3
 output_every = 10
 
@@ -133,6 +133,10 @@ fn full_scene_parses_to_the_values_written() {
     assert_eq!(s.newton.max_iterations, 20);
     assert_eq!(s.newton.jacobian, JacobianKind::FiniteDifference);
     assert!(!s.newton.modified);
+    assert_eq!(
+        (s.newton.linear_solver, s.newton.linear_tolerance),
+        (LinearSolverKind::Iterative, 1e-6)
+    );
     assert_eq!((s.max_step_halvings, s.output_every), (3, 10));
 
     let arm = scene.body("arm").expect("arm");
@@ -340,6 +344,10 @@ fn defaults_are_filled_in() {
     assert_eq!(
         (s.newton.jacobian, s.newton.modified),
         (JacobianKind::Analytic, true)
+    );
+    assert_eq!(
+        (s.newton.linear_solver, s.newton.linear_tolerance),
+        (LinearSolverKind::Direct, 1e-6)
     );
     let arm = scene.body("arm").unwrap();
     assert_eq!(

@@ -6,7 +6,7 @@ use toml::Spanned;
 use super::{values, Checker};
 use crate::scene::error::ProblemKind;
 use crate::scene::raw::RawSimulation;
-use crate::scene::schema::{JacobianKind, Newton, Simulation};
+use crate::scene::schema::{JacobianKind, LinearSolverKind, Newton, Simulation};
 
 /// Default spectral radius at infinity of generalized-α.
 pub(crate) const RHO_INF: f64 = 0.8;
@@ -14,6 +14,10 @@ pub(crate) const RHO_INF: f64 = 0.8;
 pub(crate) const NEWTON_TOLERANCE: f64 = 1e-10;
 /// Default Newton iteration limit per step.
 pub(crate) const NEWTON_MAX_ITERATIONS: usize = 12;
+/// Default relative residual at which the iterative linear solver stops.
+pub(crate) const LINEAR_TOLERANCE: f64 = 1e-6;
+/// Largest accepted relative residual of the iterative linear solver.
+pub(crate) const LINEAR_TOLERANCE_MAX: f64 = 0.1;
 /// Default number of step halvings before a run stops.
 pub(crate) const MAX_STEP_HALVINGS: u32 = 8;
 
@@ -73,6 +77,8 @@ fn newton(c: &mut Checker, s: &RawSimulation) -> Newton {
             max_iterations: NEWTON_MAX_ITERATIONS,
             jacobian: JacobianKind::Analytic,
             modified: true,
+            linear_solver: LinearSolverKind::Direct,
+            linear_tolerance: LINEAR_TOLERANCE,
         };
     };
     let n = raw.get_ref();
@@ -88,10 +94,53 @@ fn newton(c: &mut Checker, s: &RawSimulation) -> Newton {
         }
         None => NEWTON_MAX_ITERATIONS,
     };
+    let linear_solver = n.linear_solver.unwrap_or(LinearSolverKind::Direct);
+    let linear_tolerance = match &n.linear_tolerance {
+        Some(t) => {
+            if linear_solver == LinearSolverKind::Direct {
+                let how = if n.linear_solver.is_some() {
+                    "`linear_solver` is \"direct\""
+                } else {
+                    "`linear_solver` is \"direct\" by default"
+                };
+                c.report(
+                    &t.span(),
+                    ProblemKind::Conflict,
+                    format!(
+                        "`newton.linear_tolerance` only applies to linear_solver = \"iterative\" \
+                         (the direct solver is exact), but {how}; add linear_solver = \"iterative\" or remove linear_tolerance"
+                    ),
+                );
+            }
+            linear_tolerance(c, t).unwrap_or(LINEAR_TOLERANCE)
+        }
+        None => LINEAR_TOLERANCE,
+    };
     Newton {
         tolerance,
         max_iterations,
         jacobian: n.jacobian.unwrap_or(JacobianKind::Analytic),
         modified: n.modified.unwrap_or(true),
+        linear_solver,
+        linear_tolerance,
+    }
+}
+
+/// `newton.linear_tolerance`: a finite relative residual in (0, [`LINEAR_TOLERANCE_MAX`]].
+fn linear_tolerance(c: &mut Checker, t: &Spanned<f64>) -> Option<f64> {
+    let x = *t.get_ref();
+    if x.is_finite() && x > 0.0 && x <= LINEAR_TOLERANCE_MAX {
+        Some(x)
+    } else {
+        c.report(
+            &t.span(),
+            ProblemKind::OutOfRange,
+            format!(
+                "`newton.linear_tolerance` (relative residual of the iterative linear solver) \
+                 must be a number in (0, {LINEAR_TOLERANCE_MAX}], found {x}; typical values are \
+                 1e-6 to 1e-10 (default {LINEAR_TOLERANCE:e})"
+            ),
+        );
+        None
     }
 }

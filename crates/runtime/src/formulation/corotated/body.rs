@@ -270,6 +270,11 @@ impl Formulation for CorotatedBody {
             .push_rotated(&a, offset, c_k + c_d * beta, out);
     }
 
+    /// The reference node positions of a nodal (sparse) body.
+    fn rotated_block_nodes(&self) -> Option<Vec<Vector3<f64>>> {
+        (self.p.storage == Storage::Sparse).then(|| self.p.model.reference.clone())
+    }
+
     fn rotated_iteration_matrix(
         &self,
         _q: &[f64],
