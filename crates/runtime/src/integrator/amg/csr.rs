@@ -233,6 +233,26 @@ mod tests {
     }
 
     #[test]
+    fn block_rows_multiply_like_the_rows() {
+        let a = sample(9, 9, 3);
+        let b = Bsr3::from_csr(&a).unwrap();
+        let x: Vec<f64> = (0..9).map(|k| (k as f64).cos()).collect();
+        let rhs: Vec<f64> = (0..9).map(|k| k as f64).collect();
+        let (mut y0, mut y1) = (vec![0.0; 9], vec![0.0; 9]);
+        a.residual(&rhs, &x, &mut y0);
+        b.apply(Some(&rhs), &x, &mut y1);
+        for (u, v) in y0.iter().zip(&y1) {
+            assert!((u - v).abs() < 1e-12);
+        }
+        a.mul(&x, &mut y0);
+        b.apply(None, &x, &mut y1);
+        for (u, v) in y0.iter().zip(&y1) {
+            assert!((u - v).abs() < 1e-12);
+        }
+        assert!(Bsr3::from_csr(&sample(8, 8, 1)).is_none());
+    }
+
+    #[test]
     fn rows_of_a_symmetric_faer_matrix() {
         let t = [
             Triplet::new(0, 0, 2.0),
@@ -252,5 +272,79 @@ mod tests {
             ]
         );
         assert_eq!(a.diagonal(), vec![2.0, 3.0, 1.0]);
+    }
+}
+
+/// A matrix of 3×3 blocks (block compressed rows) for the products with the finest level,
+/// whose unknowns are coordinate triples: one column index per 9 values, so a product reads
+/// ≈ 8.4 bytes per entry instead of 12.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct Bsr3 {
+    /// Block rows (= rows / 3).
+    nb: usize,
+    /// Start of each block row in `idx` / `val`.
+    ptr: Vec<usize>,
+    /// Block column of each block.
+    idx: Vec<u32>,
+    /// Each block, row-major.
+    val: Vec<[f64; 9]>,
+}
+
+impl Bsr3 {
+    /// The blocks of a square matrix with 3k rows (missing entries of a block are zeros);
+    /// `None` otherwise.
+    pub(crate) fn from_csr(a: &Csr) -> Option<Bsr3> {
+        if a.nrows != a.ncols || !a.nrows.is_multiple_of(3) {
+            return None;
+        }
+        let nb = a.nrows / 3;
+        let mut slot = vec![usize::MAX; nb];
+        let mut ptr = Vec::with_capacity(nb + 1);
+        ptr.push(0);
+        let (mut idx, mut val): (Vec<u32>, Vec<[f64; 9]>) = (Vec::new(), Vec::new());
+        for bi in 0..nb {
+            let start = idx.len();
+            for d in 0..3 {
+                let r = 3 * bi + d;
+                for k in a.ptr[r]..a.ptr[r + 1] {
+                    let c = a.idx[k] as usize;
+                    let bj = c / 3;
+                    if slot[bj] == usize::MAX || slot[bj] < start {
+                        slot[bj] = idx.len();
+                        idx.push(bj as u32);
+                        val.push([0.0; 9]);
+                    }
+                    val[slot[bj]][3 * d + c % 3] += a.val[k];
+                }
+            }
+            ptr.push(idx.len());
+        }
+        Some(Bsr3 { nb, ptr, idx, val })
+    }
+
+    /// y = b − A x (`b` = None: y = A x).
+    pub(crate) fn apply(&self, b: Option<&[f64]>, x: &[f64], y: &mut [f64]) {
+        debug_assert_eq!(x.len(), 3 * self.nb);
+        debug_assert_eq!(y.len(), 3 * self.nb);
+        for bi in 0..self.nb {
+            let mut acc = [0.0f64; 3];
+            for k in self.ptr[bi]..self.ptr[bi + 1] {
+                let j = 3 * self.idx[k] as usize;
+                let (x0, x1, x2) = (x[j], x[j + 1], x[j + 2]);
+                let v = &self.val[k];
+                acc[0] += v[0] * x0 + v[1] * x1 + v[2] * x2;
+                acc[1] += v[3] * x0 + v[4] * x1 + v[5] * x2;
+                acc[2] += v[6] * x0 + v[7] * x1 + v[8] * x2;
+            }
+            let out = &mut y[3 * bi..3 * bi + 3];
+            match b {
+                Some(b) => {
+                    for d in 0..3 {
+                        out[d] = b[3 * bi + d] - acc[d];
+                    }
+                }
+                None => out.copy_from_slice(&acc),
+            }
+        }
     }
 }

@@ -17,7 +17,7 @@ mod csr;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Arc;
 
-use csr::Csr;
+use csr::{Bsr3, Csr};
 use faer::sparse::SparseColMat;
 use faer::MatMut;
 use nalgebra::{DMatrix, Vector3};
@@ -48,10 +48,47 @@ const RESTARTS: usize = 2;
 /// CG iterations per solve at most.
 pub(crate) const MAX_CG_ITERATIONS: usize = 500;
 
+/// A level's matrix for the products of the solve.
+enum Operator {
+    /// Compressed rows.
+    Rows(Csr),
+    /// 3×3 blocks (the finest level of coordinate triples).
+    Blocks(Bsr3),
+}
+
+impl Operator {
+    /// The rows of `a`, as blocks where its unknowns are coordinate triples.
+    fn new(a: Csr, triples: bool) -> Operator {
+        match triples.then(|| Bsr3::from_csr(&a)).flatten() {
+            Some(b) => Operator::Blocks(b),
+            None => Operator::Rows(a),
+        }
+    }
+
+    /// y = A x.
+    fn mul(&self, x: &[f64], y: &mut [f64]) {
+        match self {
+            Operator::Rows(a) => a.mul(x, y),
+            Operator::Blocks(a) => a.apply(None, x, y),
+        }
+    }
+
+    /// y = b − A x.
+    fn residual(&self, b: &[f64], x: &[f64], y: &mut [f64]) {
+        match self {
+            Operator::Rows(a) => a.residual(b, x, y),
+            Operator::Blocks(a) => a.apply(Some(b), x, y),
+        }
+    }
+}
+
 /// One level of the hierarchy.
 struct Level {
     /// The level's matrix.
-    a: Csr,
+    a: Operator,
+    /// Rows and stored entries of the level's matrix.
+    #[cfg(test)]
+    size: (usize, usize),
     /// 1 / diag(A).
     inv_diag: Vec<f64>,
     /// Estimated ρ(D⁻¹A).
@@ -64,8 +101,11 @@ struct Level {
 /// An AMG-preconditioned CG solver for one SPD matrix.
 pub(crate) struct AmgCg {
     levels: Vec<Level>,
-    /// The finest matrix when there is no coarser level (then `levels` is empty).
-    fine: Csr,
+    /// The finest matrix when there is no coarser level (then `levels` is empty; else it is
+    /// `levels[0].a`).
+    fine: Option<Operator>,
+    /// Unknowns and stored entries of the finest matrix.
+    fine_size: (usize, usize),
     /// Cholesky factor of the coarsest matrix.
     coarse: nalgebra::Cholesky<f64, nalgebra::Dyn>,
     /// Relative residual at which CG stops.
@@ -117,11 +157,12 @@ impl AmgCg {
         tolerance: f64,
         counts: Arc<CgCounts>,
     ) -> Option<AmgCg> {
-        let fine = Csr::from_symmetric(a)?;
-        let n = fine.nrows;
+        let mut current = Csr::from_symmetric(a)?;
+        let n = current.nrows;
+        let fine_size = (n, current.nnz());
         let (mut blocks, mut null, nb) = near_null_space(n, nodes);
-        let mut levels = Vec::new();
-        let mut current = fine.clone();
+        let triples = blocks.windows(2).all(|w| w[1] - w[0] == 3);
+        let mut levels: Vec<Level> = Vec::new();
         while current.nrows > COARSE_MAX && levels.len() < MAX_LEVELS {
             let inv_diag = inverse_diagonal(&current)?;
             let rho = spectral_radius(&current, &inv_diag);
@@ -142,8 +183,11 @@ impl AmgCg {
             let p = smooth_prolongator(&current, &inv_diag, rho, &t.p);
             let r = p.transpose();
             let coarse = r.matmul(&current.matmul(&p));
+            let finest = levels.is_empty();
             levels.push(Level {
-                a: std::mem::replace(&mut current, coarse),
+                #[cfg(test)]
+                size: (current.nrows, current.nnz()),
+                a: Operator::new(std::mem::replace(&mut current, coarse), triples && finest),
                 inv_diag,
                 rho,
                 p,
@@ -161,10 +205,11 @@ impl AmgCg {
         }
         let dense = (&dense + dense.transpose()) * 0.5;
         let coarse = nalgebra::Cholesky::new(dense)?;
-        let fine = if levels.is_empty() { current } else { fine };
+        let fine = levels.is_empty().then(|| Operator::new(current, triples));
         Some(AmgCg {
             levels,
             fine,
+            fine_size,
             coarse,
             tolerance,
             counts,
@@ -174,10 +219,10 @@ impl AmgCg {
     /// Unknowns per level and operator complexity.
     #[cfg(test)]
     pub(crate) fn complexity(&self) -> Complexity {
-        let mut unknowns: Vec<usize> = self.levels.iter().map(|l| l.a.nrows).collect();
+        let mut unknowns: Vec<usize> = self.levels.iter().map(|l| l.size.0).collect();
         unknowns.push(self.coarse.l_dirty().nrows());
-        let nnz0 = self.fine.nnz() as f64;
-        let mut total: f64 = self.levels.iter().map(|l| l.a.nnz() as f64).sum();
+        let nnz0 = self.fine_size.1 as f64;
+        let mut total: f64 = self.levels.iter().map(|l| l.size.1 as f64).sum();
         let m = self.coarse.l_dirty().nrows();
         total += (m * m) as f64;
         if self.levels.is_empty() {
@@ -199,7 +244,7 @@ impl AmgCg {
     /// increment) to the tolerance, several (the border A⁻¹B of the bordered solve, kept across
     /// iterations and steps) to at most [`BORDER_TOLERANCE`].
     pub(crate) fn solve_in_place(&self, mut b: MatMut<'_, f64>) {
-        let n = self.fine.nrows;
+        let n = self.fine_size.0;
         let tolerance = if b.ncols() > 1 {
             self.tolerance.min(BORDER_TOLERANCE)
         } else {
@@ -220,6 +265,15 @@ impl AmgCg {
             for (i, v) in x.iter().enumerate() {
                 b[(i, c)] = *v;
             }
+        }
+    }
+
+    /// The finest matrix.
+    fn fine(&self) -> &Operator {
+        match (&self.fine, self.levels.first()) {
+            (Some(a), _) => a,
+            (None, Some(l)) => &l.a,
+            (None, None) => unreachable!("a hierarchy has a finest matrix"),
         }
     }
 
@@ -246,7 +300,7 @@ impl AmgCg {
         let mut converged = false;
         let mut restarts = 0;
         while its < MAX_CG_ITERATIONS {
-            self.fine.mul(&p, &mut ap);
+            self.fine().mul(&p, &mut ap);
             let pap = dot(&p, &ap);
             if pap <= 0.0 || !pap.is_finite() {
                 break;
@@ -259,7 +313,7 @@ impl AmgCg {
                 // the recurred residual drifts from b − A x in round-off: confirm, else go on
                 // from the true residual, at most [`RESTARTS`] times (below ≈ ε κ(A) the true
                 // residual cannot follow)
-                self.fine.residual(b, &x, &mut ap);
+                self.fine().residual(b, &x, &mut ap);
                 if norm(&ap) <= target || restarts == RESTARTS {
                     converged = true;
                     break;
