@@ -13,6 +13,7 @@
 
 use nalgebra::{DMatrix, DVector};
 
+use super::amg::MAX_CG_ITERATIONS;
 use super::dense_lu::DenseLu;
 use super::linear::{bordered_dense, Factor, SparseCache};
 
@@ -173,7 +174,14 @@ impl GeneralizedAlpha {
                         step: h,
                         halvings: depth,
                         error: fail.error,
-                        hint: "Reduce the step, check that the joints do not over- or under-constrain a body, and that loads and stiffnesses are physical".to_string(),
+                        hint: match self.sparse.cg_counts() {
+                            (_, _, u) if u > 0 => format!(
+                                "{u} iterative linear solves stopped above their tolerance \
+                                 (CG iteration limit {MAX_CG_ITERATIONS}): set \
+                                 [simulation.newton] linear_solver = \"direct\", or reduce the step"
+                            ),
+                            _ => "Reduce the step, check that the joints do not over- or under-constrain a body, and that loads and stiffnesses are physical".to_string(),
+                        },
                     });
                 }
                 self.advance(system, state, 0.5 * h, depth + 1)?;
