@@ -364,7 +364,7 @@ impl AmgCg {
         let n = b.len();
         x.fill(0.0);
         let mut res = b.to_vec();
-        chebyshev(level, b, x, &mut res, true);
+        chebyshev(level, x, &mut res, true);
         // coarse correction
         let m = level.p.ncols;
         let mut bc = vec![0.0; m];
@@ -380,14 +380,13 @@ impl AmgCg {
         level.p.mul(&xc, &mut corr);
         axpy(1.0, &corr, x);
         level.a.residual(b, x, &mut res);
-        chebyshev(level, b, x, &mut res, false);
+        chebyshev(level, x, &mut res, false);
     }
 }
 
 /// Chebyshev–Jacobi smoothing of `A x = b` on `level`, `res` = b − A x on entry; on return
 /// `res` is the new residual if `keep_residual`.
-fn chebyshev(level: &Level, b: &[f64], x: &mut [f64], res: &mut [f64], keep_residual: bool) {
-    let _ = b;
+fn chebyshev(level: &Level, x: &mut [f64], res: &mut [f64], keep_residual: bool) {
     let upper = CHEBYSHEV_UPPER * level.rho;
     let lower = CHEBYSHEV_LOWER * level.rho;
     let theta = 0.5 * (upper + lower);
