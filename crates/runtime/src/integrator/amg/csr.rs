@@ -169,9 +169,9 @@ mod tests {
 
     fn dense(a: &Csr) -> Vec<Vec<f64>> {
         let mut d = vec![vec![0.0; a.ncols]; a.nrows];
-        for i in 0..a.nrows {
+        for (i, row) in d.iter_mut().enumerate() {
             for k in a.ptr[i]..a.ptr[i + 1] {
-                d[i][a.idx[k] as usize] += a.val[k];
+                row[a.idx[k] as usize] += a.val[k];
             }
         }
         d
