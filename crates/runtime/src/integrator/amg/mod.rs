@@ -41,8 +41,6 @@ const CHEBYSHEV_LOWER: f64 = 1.0 / 30.0;
 const CHEBYSHEV_UPPER: f64 = 1.1;
 /// Power iterations for ρ(D⁻¹A).
 const POWER_ITERATIONS: usize = 15;
-/// Relative residual of the border solves (several right-hand sides) at most.
-const BORDER_TOLERANCE: f64 = 1e-10;
 /// Restarts of CG from the true residual when the recurred one met the tolerance but it did not.
 const RESTARTS: usize = 2;
 /// CG iterations per solve at most.
@@ -240,16 +238,13 @@ impl AmgCg {
         self.counts.get()
     }
 
-    /// Solves `A x = b` in place for every column of `b` (CG from x = 0): one column (Newton's
-    /// increment) to the tolerance, several (the border A⁻¹B of the bordered solve, kept across
-    /// iterations and steps) to at most [`BORDER_TOLERANCE`].
+    /// Solves `A x = b` in place for every column of `b` (CG from x = 0 to the tolerance; also
+    /// the border columns A⁻¹B of the bordered solve: solving them to 1e-10 instead gave the same
+    /// Newton iterations and motion to 4e-15 m on the 5k bench-full scene, for a longer first
+    /// step, ffrf-full 0.65 → 1.02 s).
     pub(crate) fn solve_in_place(&self, mut b: MatMut<'_, f64>) {
         let n = self.fine_size.0;
-        let tolerance = if b.ncols() > 1 {
-            self.tolerance.min(BORDER_TOLERANCE)
-        } else {
-            self.tolerance
-        };
+        let tolerance = self.tolerance;
         assert_eq!(
             b.nrows(),
             n,
