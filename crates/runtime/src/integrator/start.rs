@@ -7,7 +7,7 @@ use super::dense_lu::DenseLu;
 use super::linear::{bordered_dense, Factor, SparseCache};
 use super::{LinearSolver, State};
 use crate::error::RuntimeError;
-use crate::system::System;
+use crate::system::{ConstraintSet, System};
 
 /// Accelerations and scaled multipliers at (t, q, q̇) from the acceleration-level system
 /// `[M J̃ᵀ; J̃ 0] [q̈; λ̃] = [f; −γ]`, or `None` if it is singular.
@@ -18,69 +18,72 @@ pub(crate) fn constrained_accelerations(
     v: &DVector<f64>,
     solver: LinearSolver,
 ) -> Option<(DVector<f64>, DVector<f64>)> {
-    let n = system.n_coordinates();
     let c = system.constraints(t, q.as_slice(), v.as_slice());
-    let nc = c.residual.len();
-    let mut rhs = DVector::zeros(n + nc);
-    let mut f = vec![0.0; n];
-    system.forces(t, q.as_slice(), v.as_slice(), &mut f);
-    rhs.rows_mut(0, n).copy_from_slice(&f);
-    rhs.rows_mut(n, nc).copy_from(&(-&c.convective));
-    let factor = if system.is_sparse() {
-        SparseCache::new(solver).factor(
-            system,
-            t,
-            q.as_slice(),
-            v.as_slice(),
-            &c,
-            [1.0, 0.0, 0.0],
-        )?
+    let factor = mass_factor(system, t, q, v, &c, solver)?;
+    accelerations_from(system, t, q, v, &c, &factor)
+}
+
+/// The factorised `[M J̃ᵀ; J̃ 0]` at (t, q, q̇) with the constraints `c` (the bordered sparse
+/// solve when a body is stored sparsely, its S₀ blocks by `solver`; dense LU otherwise).
+fn mass_factor(
+    system: &System,
+    t: f64,
+    q: &DVector<f64>,
+    v: &DVector<f64>,
+    c: &ConstraintSet,
+    solver: LinearSolver,
+) -> Option<Factor> {
+    if system.is_sparse() {
+        SparseCache::new(solver).factor(system, t, q.as_slice(), v.as_slice(), c, [1.0, 0.0, 0.0])
     } else {
+        let n = system.n_coordinates();
         let mut m = DMatrix::zeros(n, n);
         system.mass(q.as_slice(), &mut m);
-        Factor::Dense(DenseLu::new(&bordered_dense(&m, &c)))
-    };
-    let mut x = rhs;
+        Some(Factor::Dense(DenseLu::new(&bordered_dense(&m, c))))
+    }
+}
+
+/// [`constrained_accelerations`] with the constraints `c` at (t, q, q̇) and the factorised
+/// `[M J̃ᵀ; J̃ 0]`.
+fn accelerations_from(
+    system: &System,
+    t: f64,
+    q: &DVector<f64>,
+    v: &DVector<f64>,
+    c: &ConstraintSet,
+    factor: &Factor,
+) -> Option<(DVector<f64>, DVector<f64>)> {
+    let n = system.n_coordinates();
+    let nc = c.residual.len();
+    let mut x = DVector::zeros(n + nc);
+    let mut f = vec![0.0; n];
+    system.forces(t, q.as_slice(), v.as_slice(), &mut f);
+    x.rows_mut(0, n).copy_from_slice(&f);
+    x.rows_mut(n, nc).copy_from(&(-&c.convective));
     if !factor.solve_mut(&mut x) {
         return None;
     }
     Some((x.rows(0, n).into_owned(), x.rows(n, nc).into_owned()))
 }
 
-/// The velocities `q̇ + Δq̇` closest to `q̇` in the kinetic-energy norm that satisfy the
-/// velocity constraints `J̃ (q̇ + Δq̇) = 0`: `[M J̃ᵀ; J̃ 0] [Δq̇; μ] = [0; −J̃ q̇]`. Unchanged if
-/// they already hold (to 1e-14 relative); `None` if the system is singular.
-pub(crate) fn consistent_velocities(
-    system: &System,
-    t: f64,
-    q: &DVector<f64>,
-    v: &DVector<f64>,
-    solver: LinearSolver,
-) -> Option<DVector<f64>> {
-    let n = system.n_coordinates();
-    let c = system.constraints(t, q.as_slice(), v.as_slice());
-    let nc = c.residual.len();
-    let jv = &c.jacobian * v;
+/// True if q̇ violates the velocity constraints `J̃ q̇ = 0` of `c` (beyond 1e-14 relative).
+fn violates_velocity_constraints(c: &ConstraintSet, v: &DVector<f64>) -> bool {
     let scale = v.amax().max(1e-300);
-    if nc == 0 || jv.amax() <= 1e-14 * scale {
-        return Some(v.clone());
-    }
-    let factor = if system.is_sparse() {
-        SparseCache::new(solver).factor(
-            system,
-            t,
-            q.as_slice(),
-            v.as_slice(),
-            &c,
-            [1.0, 0.0, 0.0],
-        )?
-    } else {
-        let mut m = DMatrix::zeros(n, n);
-        system.mass(q.as_slice(), &mut m);
-        Factor::Dense(DenseLu::new(&bordered_dense(&m, &c)))
-    };
+    !c.residual.is_empty() && (&c.jacobian * v).amax() > 1e-14 * scale
+}
+
+/// The velocities `q̇ + Δq̇` closest to `q̇` in the kinetic-energy norm that satisfy the
+/// velocity constraints `J̃ (q̇ + Δq̇) = 0` of `c`: `[M J̃ᵀ; J̃ 0] [Δq̇; μ] = [0; −J̃ q̇]` with
+/// that matrix factorised; `None` if it is singular.
+fn projected_velocities(
+    c: &ConstraintSet,
+    factor: &Factor,
+    v: &DVector<f64>,
+) -> Option<DVector<f64>> {
+    let n = v.len();
+    let nc = c.residual.len();
     let mut x = DVector::zeros(n + nc);
-    x.rows_mut(n, nc).copy_from(&(-jv));
+    x.rows_mut(n, nc).copy_from(&(-(&c.jacobian * v)));
     if !factor.solve_mut(&mut x) {
         return None;
     }
@@ -101,7 +104,8 @@ pub fn initial_accelerations(
 }
 
 /// [`initial_accelerations`] with the mass blocks of nodal bodies solved by `solver` (as the
-/// run's [`super::Settings::linear_solver`]).
+/// run's [`super::Settings::linear_solver`]). The factorised `[M J̃ᵀ; J̃ 0]` of the velocity
+/// projection serves the accelerations too while J̃ is unchanged by it.
 pub fn initial_accelerations_with(
     system: &System,
     time: f64,
@@ -110,9 +114,22 @@ pub fn initial_accelerations_with(
     solver: LinearSolver,
 ) -> Result<State, RuntimeError> {
     let singular = || singular_start(system, time, &q, &v);
-    let v = consistent_velocities(system, time, &q, &v, solver).ok_or_else(singular)?;
-    let (a, lambda) =
-        constrained_accelerations(system, time, &q, &v, solver).ok_or_else(singular)?;
+    let c0 = system.constraints(time, q.as_slice(), v.as_slice());
+    let mut kept = None;
+    let v = if violates_velocity_constraints(&c0, &v) {
+        let factor = mass_factor(system, time, &q, &v, &c0, solver).ok_or_else(singular)?;
+        let projected = projected_velocities(&c0, &factor, &v).ok_or_else(singular)?;
+        kept = Some(factor);
+        projected
+    } else {
+        v.clone()
+    };
+    let c = system.constraints(time, q.as_slice(), v.as_slice());
+    let factor = match kept {
+        Some(f) if c.jacobian == c0.jacobian => f,
+        _ => mass_factor(system, time, &q, &v, &c, solver).ok_or_else(singular)?,
+    };
+    let (a, lambda) = accelerations_from(system, time, &q, &v, &c, &factor).ok_or_else(singular)?;
     Ok(State {
         time,
         q,
