@@ -10,14 +10,10 @@
 //! discretisation — measured 1.8e-4), and the extrapolated one needs clearly fewer Newton
 //! iterations, without rejected steps.
 
-use std::path::PathBuf;
+mod common;
 
-use flexbody_reduce::interface::InterfaceKind;
-use flexbody_reduce::material::{Material, Materials};
-use flexbody_reduce::pipeline::{reduce, BasisChoice, ReduceRequest, Silent, Use};
-
-/// Node 525 of block_tet10.msh at (1.0, 0.0558, 0.0489) m, on the tip face.
-const TIP: usize = 525;
+use common::{block_body, point_load_scene, travel_and_difference, TIP};
+use flexbody_reduce::pipeline::Use;
 
 struct Outcome {
     tip: Vec<f64>,
@@ -28,15 +24,7 @@ struct Outcome {
 }
 
 fn run(dir: &std::path::Path, body: &std::path::Path, extrapolated: bool) -> Outcome {
-    let text = format!(
-        "[simulation]\nend_time = 0.02\nstep = 1e-3\nrho_inf = 0.8\ngravity = [0.0, -9.81, 0.0]\n\
-         integrator = \"generalized-alpha\"\n\n\
-         [[body]]\nname = \"arm\"\nformulation = \"acf\"\nfile = {file:?}\n\n\
-         [[joint]]\nname = \"ball\"\nkind = \"spherical\"\nbetween = [\"ground\", \"arm:left\"]\n\n\
-         [[force]]\nname = \"push\"\nkind = \"point\"\nat = \"arm#{TIP}\"\nvalue = [0.0, -200.0, 0.0]\n\n\
-         [[output]]\nname = \"tip\"\nat = \"arm#{TIP}\"\nquantity = \"position\"\n",
-        file = body.display().to_string()
-    );
+    let text = point_load_scene(body, "acf", 0.02, "");
     let path = dir.join("scene.toml");
     std::fs::write(&path, text).unwrap();
     let scene = flexbody_io::scene::load_scene(&path).unwrap_or_else(|e| panic!("{e}"));
@@ -56,35 +44,13 @@ fn run(dir: &std::path::Path, body: &std::path::Path, extrapolated: bool) -> Out
 
 #[test]
 fn extrapolated_predictor_cuts_acf_newton_iterations_under_a_point_load() {
-    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
     let dir = tempfile::tempdir().unwrap();
-    let body = dir.path().join("block.h5");
-    let mut req = ReduceRequest::new(
-        root.join("data/meshes/block_tet10.msh"),
-        &body,
-        1, // no basis is computed for acf alone
-        Materials::uniform(Material::preset("steel").expect("steel preset")),
-    );
-    req.basis = BasisChoice::Free;
-    req.interfaces = vec![("left".to_string(), InterfaceKind::Rbe2)];
-    req.uses = vec![Use::Acf];
-    reduce(&req, &Silent).unwrap();
+    let body = block_body(dir.path(), vec![Use::Acf]);
 
     let old = run(dir.path(), &body, false);
     let new = run(dir.path(), &body, true);
     let per_step = |o: &Outcome| o.newton_iterations as f64 / o.steps as f64;
-    // the tip's travel over the run, and the largest difference between the two runs
-    let mut travel = 0.0f64;
-    let mut diff = 0.0f64;
-    for (a, b) in old.tip.chunks_exact(3).zip(new.tip.chunks_exact(3)) {
-        let d0: f64 = (0..3)
-            .map(|k| (a[k] - old.tip[k]).powi(2))
-            .sum::<f64>()
-            .sqrt();
-        travel = travel.max(d0);
-        let d: f64 = (0..3).map(|k| (a[k] - b[k]).powi(2)).sum::<f64>().sqrt();
-        diff = diff.max(d);
-    }
+    let (travel, diff) = travel_and_difference(&old.tip, &new.tip);
     println!(
         "acf, 200 N on node {TIP}: constant-acceleration start {:.2} Newton its/step ({} rejected), \
          extrapolated {:.2} ({} rejected, chosen in {} of {} attempts); tip difference {:.2e} of its \

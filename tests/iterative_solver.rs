@@ -8,14 +8,12 @@
 //! tolerance 1e-10 of the body size, ≈ 3e-11 m; measured 3e-8 of the travel), and Newton needs no
 //! more iterations than with the direct solve plus one per step.
 
-use std::path::{Path, PathBuf};
+mod common;
 
-use flexbody_reduce::interface::InterfaceKind;
-use flexbody_reduce::material::{Material, Materials};
-use flexbody_reduce::pipeline::{reduce, BasisChoice, ReduceRequest, Silent, Use};
+use std::path::Path;
 
-/// Node 525 of block_tet10.msh at (1.0, 0.0558, 0.0489) m, on the tip face.
-const TIP: usize = 525;
+use common::{block_body, point_load_scene, travel_and_difference};
+use flexbody_reduce::pipeline::Use;
 
 struct Outcome {
     tip: Vec<f64>,
@@ -26,16 +24,7 @@ struct Outcome {
 }
 
 fn run(dir: &Path, body: &Path, formulation: &str, solver: &str) -> Outcome {
-    let text = format!(
-        "[simulation]\nend_time = 0.01\nstep = 1e-3\nrho_inf = 0.8\ngravity = [0.0, -9.81, 0.0]\n\
-         integrator = \"generalized-alpha\"\n\n\
-         [simulation.newton]\n{solver}\n\n\
-         [[body]]\nname = \"arm\"\nformulation = \"{formulation}\"\nfile = {file:?}\n\n\
-         [[joint]]\nname = \"ball\"\nkind = \"spherical\"\nbetween = [\"ground\", \"arm:left\"]\n\n\
-         [[force]]\nname = \"push\"\nkind = \"point\"\nat = \"arm#{TIP}\"\nvalue = [0.0, -200.0, 0.0]\n\n\
-         [[output]]\nname = \"tip\"\nat = \"arm#{TIP}\"\nquantity = \"position\"\n",
-        file = body.display().to_string()
-    );
+    let text = point_load_scene(body, formulation, 0.01, solver);
     let path = dir.join("scene.toml");
     std::fs::write(&path, text).unwrap();
     let scene = flexbody_io::scene::load_scene(&path).unwrap_or_else(|e| panic!("{e}"));
@@ -54,19 +43,8 @@ fn run(dir: &Path, body: &Path, formulation: &str, solver: &str) -> Outcome {
 
 #[test]
 fn iterative_solver_reproduces_the_direct_runs_of_acf_and_ffrf_full() {
-    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
     let dir = tempfile::tempdir().unwrap();
-    let body = dir.path().join("block.h5");
-    let mut req = ReduceRequest::new(
-        root.join("data/meshes/block_tet10.msh"),
-        &body,
-        1, // no basis is computed for acf and full alone
-        Materials::uniform(Material::preset("steel").expect("steel preset")),
-    );
-    req.basis = BasisChoice::Free;
-    req.interfaces = vec![("left".to_string(), InterfaceKind::Rbe2)];
-    req.uses = vec![Use::Acf, Use::Full];
-    reduce(&req, &Silent).unwrap();
+    let body = block_body(dir.path(), vec![Use::Acf, Use::Full]);
 
     for formulation in ["acf", "ffrf-full"] {
         let direct = run(dir.path(), &body, formulation, "");
@@ -76,21 +54,7 @@ fn iterative_solver_reproduces_the_direct_runs_of_acf_and_ffrf_full() {
             formulation,
             "linear_solver = \"iterative\"\nlinear_tolerance = 1e-6",
         );
-        let mut travel = 0.0f64;
-        let mut diff = 0.0f64;
-        for (a, b) in direct
-            .tip
-            .chunks_exact(3)
-            .zip(iterative.tip.chunks_exact(3))
-        {
-            let d0: f64 = (0..3)
-                .map(|k| (a[k] - direct.tip[k]).powi(2))
-                .sum::<f64>()
-                .sqrt();
-            travel = travel.max(d0);
-            let d: f64 = (0..3).map(|k| (a[k] - b[k]).powi(2)).sum::<f64>().sqrt();
-            diff = diff.max(d);
-        }
+        let (travel, diff) = travel_and_difference(&direct.tip, &iterative.tip);
         let per_step = |o: &Outcome| o.newton_iterations as f64 / o.steps as f64;
         println!(
             "{formulation}: direct {:.2} Newton its/step; iterative {:.2} its/step, {:.1} CG its \
