@@ -121,6 +121,12 @@ pub trait Load: Send + Sync {
     /// Evaluate at time `t` \[s\]; `out` was made by `LoadEval::zeros(self.markers())` and is
     /// fully overwritten.
     fn evaluate(&self, t: f64, markers: &[&MarkerKinematics], out: &mut LoadEval);
+    /// Only the forces and torques of [`Load::evaluate`] (`force[k]`, `torque[k]` of `out`; the
+    /// tangents and the potential are left as they are), for Newton's residual, which needs no
+    /// tangents. Default: the whole [`Load::evaluate`].
+    fn evaluate_forces(&self, t: f64, markers: &[&MarkerKinematics], out: &mut LoadEval) {
+        self.evaluate(t, markers, out);
+    }
     /// The dissipated and the non-conservative power of the load at time `t` \[s\] for the
     /// markers' kinematics (positions, rotations and velocities), such that the load's power on
     /// the markers is −dV/dt − dissipated + nonconservative. Used only by the energy balance

@@ -534,6 +534,7 @@ fn settings(sim: &scene::Simulation) -> Settings {
         },
         internal_constraints: InternalConstraints::Stabilized,
         extrapolated_predictor: true,
+        body_axes: true,
         linear_solver: match sim.newton.linear_solver {
             scene::LinearSolverKind::Direct => LinearSolver::Direct,
             scene::LinearSolverKind::Iterative => LinearSolver::Iterative {

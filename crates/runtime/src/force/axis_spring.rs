@@ -85,6 +85,15 @@ impl AxisSpringDamper {
         }
     }
 
+    /// The force F₁ \[N\] on the second marker and d = p₁ − p₀ \[m\] (as in [`Load::evaluate`]).
+    fn force(&self, m0: &MarkerKinematics, m1: &MarkerKinematics) -> (Vector3<f64>, Vector3<f64>) {
+        let (e, u, u_rate, _) = self.state(m0, m1);
+        let stretch = u - self.offset;
+        let kf = self.stiffness.component_mul(&stretch);
+        let cf = self.damping.component_mul(&u_rate);
+        (e * (-kf - cf + self.preload), m1.position - m0.position)
+    }
+
     /// The axes E (I or R0), u, u̇ and the rate vector s = ḋ − ω0 × d (marker axes) of two markers.
     fn state(
         &self,
@@ -111,6 +120,18 @@ impl Load for AxisSpringDamper {
 
     fn state_dependent(&self) -> bool {
         true
+    }
+
+    fn evaluate_forces(&self, _t: f64, markers: &[&MarkerKinematics], out: &mut LoadEval) {
+        let (f1, d) = self.force(markers[0], markers[1]);
+        out.force[0] = -f1;
+        out.force[1] = f1;
+        out.torque[0] = if self.axes == ElementAxes::Marker {
+            -d.cross(&f1)
+        } else {
+            Vector3::zeros()
+        };
+        out.torque[1] = Vector3::zeros();
     }
 
     fn evaluate(&self, _t: f64, markers: &[&MarkerKinematics], out: &mut LoadEval) {
@@ -225,6 +246,31 @@ mod tests {
         let mut out = LoadEval::zeros(2);
         s.evaluate(0.0, &[&m[0], &m[1]], &mut out);
         out
+    }
+
+    /// The forces-only path of Newton's residual gives the forces and torques of `evaluate`.
+    #[test]
+    fn forces_only_match_evaluate() {
+        let mut rng = Lcg::new(17);
+        for s in springs() {
+            let m = [rng.marker(), rng.marker()];
+            let e = evaluate(&s, &m);
+            let mut f = LoadEval::zeros(2);
+            s.evaluate_forces(0.0, &[&m[0], &m[1]], &mut f);
+            for k in 0..2 {
+                let scale = e.force[1].norm().max(1.0);
+                assert!(
+                    (f.force[k] - e.force[k]).norm() <= 1e-14 * scale,
+                    "{:?}",
+                    s.axes
+                );
+                assert!(
+                    (f.torque[k] - e.torque[k]).norm() <= 1e-14 * scale,
+                    "{:?}",
+                    s.axes
+                );
+            }
+        }
     }
 
     #[test]

@@ -5,7 +5,10 @@
 //! - [`RotatedBlock`]: the structured part of such a body's iteration matrix, `R S₀ Rᵀ` with one
 //!   rotation for every coordinate triple and a state-independent S₀, together with everything
 //!   that must agree with it (where the block starts, its S₀, the entries outside it, the
-//!   reference node of every triple).
+//!   reference node of every triple);
+//! - [`FloatingFrameCoordinates`]: where a small dense body keeps its frame position r₀ and its
+//!   Euler parameters θ, so that the integrator can keep its iteration matrix in body axes
+//!   (docs/theory.md §16.7).
 //!
 //! A capability only describes the body; the integrator derives its linear-solve plan from these
 //! descriptions (integrator/linear/plan.rs). The dense fall-backs below give a body without
@@ -77,6 +80,19 @@ pub trait RotatedBlock: Send + Sync {
     /// Appends the entries of [`SparseBody::iteration_matrix`] outside the block (a row or
     /// column before `first`).
     fn outside(&self, q: &[f64], v: &[f64], coeffs: [f64; 3], offset: usize, out: &mut Triplets);
+}
+
+/// Where a dense floating-frame body (reduced FFRF, rigid) keeps its frame coordinates: the
+/// global frame position r₀ (m, 3 coordinates from `position`) and the Euler parameters θ (4
+/// from `euler`, the convention of [`crate::rotation::ep_rotation`]). Its mass matrix is then
+/// `Tᵀ M̂(ζ) T` with `T = diag(Aᵀ, [G_b/2; θᵀ], I)` orthogonal and M̂ independent of the frame's
+/// pose (docs/theory.md §16.7), which lets a kept iteration matrix follow the frame's rotation.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct FloatingFrameCoordinates {
+    /// Local index of r₀'s first coordinate.
+    pub position: usize,
+    /// Local index of θ's first coordinate.
+    pub euler: usize,
 }
 
 /// M(q) a (n) from the dense [`Formulation::mass`], for bodies without [`SparseBody`].

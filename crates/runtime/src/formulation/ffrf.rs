@@ -14,7 +14,9 @@ use std::collections::BTreeMap;
 use nalgebra::{DMatrix, DVector, Matrix3, Matrix3x4, Vector3, Vector4};
 
 use super::inertia::{gemv_columns, BodyMotion, Deformed, ModalDamping, ReducedInertia};
-use super::{BodyConstraintEval, BodyEnergy, Formulation, FormulationKind};
+use super::{
+    BodyConstraintEval, BodyEnergy, FloatingFrameCoordinates, Formulation, FormulationKind,
+};
 use crate::error::RuntimeError;
 use crate::marker::{MarkerJacobian, MarkerKinematics, MarkerSpec};
 use crate::rotation::{
@@ -412,6 +414,14 @@ impl Formulation for FfrfBody {
 
     fn kind(&self) -> FormulationKind {
         self.kind
+    }
+
+    fn floating_frame(&self) -> Option<FloatingFrameCoordinates> {
+        // q = [r₀, θ, ζ] (docs/theory.md §6.1)
+        Some(FloatingFrameCoordinates {
+            position: 0,
+            euler: 3,
+        })
     }
 
     fn n_coordinates(&self) -> usize {

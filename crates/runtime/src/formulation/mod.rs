@@ -34,7 +34,7 @@ use nalgebra::{DMatrix, DVector, Vector3};
 use crate::error::RuntimeError;
 use crate::marker::{MarkerJacobian, MarkerKinematics, MarkerSpec};
 
-pub use capability::{RotatedBlock, SparseBody};
+pub use capability::{FloatingFrameCoordinates, RotatedBlock, SparseBody};
 pub use flexbody_io::formulation::FormulationKind;
 
 pub use acf::{AcfBody, AcfData};
@@ -87,6 +87,11 @@ pub trait Formulation: Send + Sync {
     /// (thousands of coordinates); the system then never calls [`Formulation::mass`] or
     /// [`Formulation::tangent`] of this body. `None` (the default): a small dense body.
     fn sparse(&self) -> Option<&dyn SparseBody> {
+        None
+    }
+    /// Where a dense body keeps its floating-frame position and Euler parameters, if its mass
+    /// matrix has the body-axes form of [`FloatingFrameCoordinates`]. Default: none.
+    fn floating_frame(&self) -> Option<FloatingFrameCoordinates> {
         None
     }
     /// Sets `out` (n) to M(q) a − f(q, q̇) (the body's own forces, with `gravity` in m/s²), the

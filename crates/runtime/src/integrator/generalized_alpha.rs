@@ -15,7 +15,7 @@ use nalgebra::{DMatrix, DVector};
 
 use super::amg::MAX_CG_ITERATIONS;
 use super::dense_lu::DenseLu;
-use super::linear::{bordered_dense, Factor, SparseCache};
+use super::linear::{bordered_dense, BodyAxes, Factor, SparseCache};
 
 use super::{InternalConstraints, JacobianMode, Settings, State, Stats};
 use crate::error::RuntimeError;
@@ -246,9 +246,22 @@ impl GeneralizedAlpha {
                 out
             }
         };
-        Some(Factor::Dense(
-            DenseLu::new(&bordered_dense(&s11, &c)).with_inverse(),
-        ))
+        let mut s = bordered_dense(&s11, &c);
+        if self.settings.body_axes
+            && self.settings.internal_constraints == InternalConstraints::Stabilized
+        {
+            // the velocity-level body rows J q̇ / (γ'h) also move with q = q̂ + β'h² x
+            // (docs/theory.md §16.7)
+            for (row, col, d) in system.body_rate_jacobian(q.as_slice(), v.as_slice()) {
+                s[(n + row, col)] += d * bp * h / gp;
+            }
+        }
+        let lu = DenseLu::new(&s).with_inverse();
+        // kept in body axes where the bodies allow it (docs/theory.md §16.7)
+        match BodyAxes::new(&system.body_axes_frames(), q.as_slice()) {
+            Some(axes) if self.settings.body_axes => Some(Factor::DenseBodyAxes(lu, axes)),
+            _ => Some(Factor::Dense(lu)),
+        }
     }
 
     /// One step of size `h` from `state`; on success the new state is in the workspace (`w.q`,
@@ -461,7 +474,7 @@ impl GeneralizedAlpha {
         let solved = self
             .lu
             .as_ref()
-            .is_some_and(|lu| lu.solve_mut(&mut w.delta));
+            .is_some_and(|lu| lu.solve_at(w.q.as_slice(), &mut w.delta));
         if solved {
             return Ok(());
         }

@@ -84,6 +84,11 @@ pub struct Settings {
     pub extrapolated_predictor: bool,
     /// How the sparse block of the Newton matrix is solved.
     pub linear_solver: LinearSolver,
+    /// The dense iteration matrix of docs/theory.md §16.7 (default true): kept in the body axes
+    /// of the floating frames of unjointed reduced-FFRF and rigid bodies, so that it follows
+    /// their rotation, and with the q-derivative of the velocity-level body rows. False: the
+    /// earlier matrix (global axes, rows J only), for comparisons.
+    pub body_axes: bool,
 }
 
 impl Default for Settings {
@@ -100,6 +105,7 @@ impl Default for Settings {
             internal_constraints: InternalConstraints::Stabilized,
             extrapolated_predictor: true,
             linear_solver: LinearSolver::Direct,
+            body_axes: true,
         }
     }
 }

@@ -121,6 +121,32 @@ impl System {
         }
     }
 
+    /// The floating frames (global indices of r₀ and θ) of the dense bodies whose kept iteration
+    /// matrix may follow their rotation in body axes (docs/theory.md §16.7): bodies offering
+    /// [`crate::formulation::FloatingFrameCoordinates`] that no joint holds. A joint's rows are
+    /// written in its own (often global) axes, so for a jointed body the body-axes form would
+    /// turn the rows' translation columns instead of the frame block; such bodies keep the
+    /// global form.
+    pub(crate) fn body_axes_frames(&self) -> Vec<(usize, usize)> {
+        let jointed = |i: usize| {
+            self.joints.iter().any(|j| {
+                j.markers
+                    .iter()
+                    .any(|m| matches!(m, super::MarkerRef::Body { body, .. } if *body == i))
+            })
+        };
+        self.bodies
+            .iter()
+            .enumerate()
+            .filter(|(i, b)| b.sparse().is_none() && !jointed(*i))
+            .filter_map(|(i, b)| {
+                let f = b.floating_frame()?;
+                let start = self.offsets[i];
+                Some((start + f.position, start + f.euler))
+            })
+            .collect()
+    }
+
     /// Coordinates (n) that are absolute nodal positions of a mesh (acf, linear FEM bodies,
     /// without their dense coordinates), for the position-extrapolating predictor.
     pub fn absolute_nodal_coordinates(&self) -> Vec<bool> {

@@ -243,6 +243,35 @@ impl System {
         }
     }
 
+    /// Adds to `out` (n) the generalized forces of the loads at (t, q, q̇) as [`System::add_loads`]
+    /// does, but without marker Jacobians: each load's marker forces and torques are mapped by
+    /// the body ([`crate::formulation::Formulation::add_marker_generalized_force`]), as the
+    /// joints' constraint forces are. This is the per-iteration path of Newton's residual
+    /// (measured on the spinning rotor of data/scenes/rotor.toml, two per-axis spring-dampers on
+    /// interface markers: 17k → 4k instructions per residual, docs/runtime.md).
+    pub(crate) fn add_load_forces(&self, t: f64, q: &[f64], v: &[f64], out: &mut [f64]) {
+        let mut kins: Vec<MarkerKinematics> = Vec::with_capacity(2);
+        for l in &self.loads {
+            kins.clear();
+            kins.extend(l.markers.iter().map(|m| self.marker_kinematics(m, q, v)));
+            let refs: Vec<&MarkerKinematics> = kins.iter().collect();
+            let mut le = LoadEval::zeros(l.load.markers());
+            l.load.evaluate_forces(t, &refs, &mut le);
+            for (k, m) in l.markers.iter().enumerate() {
+                if let MarkerRef::Body { body, marker } = m {
+                    let r = self.range(*body);
+                    self.bodies[*body].add_marker_generalized_force(
+                        *marker,
+                        &q[r.clone()],
+                        &le.force[k],
+                        &le.torque[k],
+                        &mut out[r],
+                    );
+                }
+            }
+        }
+    }
+
     /// Scaled constraints at (t, q, q̇).
     pub fn constraints(&self, t: f64, q: &[f64], v: &[f64]) -> ConstraintSet {
         let mut work = self.constraint_work();

@@ -7,6 +7,7 @@
 
 mod acceleration;
 mod blocks;
+mod constraint_rate;
 mod eval;
 mod joint_state;
 mod power;

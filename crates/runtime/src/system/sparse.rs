@@ -73,7 +73,7 @@ impl System {
         }
         if self.has_loads() {
             let mut f = vec![0.0; self.n];
-            self.add_loads(t, q, v, &mut f);
+            self.add_load_forces(t, q, v, &mut f);
             for (o, fi) in out.iter_mut().zip(&f) {
                 *o -= fi;
             }

@@ -21,6 +21,7 @@
 //! (`bordered.rs`), the rotated block `R S₀ Rᵀ` with its kept factorisations of S₀
 //! (`rotated.rs`); the dense LU is `../dense_lu.rs`.
 
+mod body_axes;
 mod bordered;
 mod plan;
 mod rotated;
@@ -31,6 +32,7 @@ use nalgebra::{DMatrix, DVector};
 
 use super::dense_lu::DenseLu;
 use crate::system::ConstraintSet;
+pub(crate) use body_axes::BodyAxes;
 use bordered::Bordered;
 pub(crate) use plan::SparseCache;
 
@@ -38,6 +40,9 @@ pub(crate) use plan::SparseCache;
 pub(crate) enum Factor {
     /// Dense LU with partial pivoting.
     Dense(DenseLu),
+    /// Dense LU kept in the body axes of the floating frames at its factorisation
+    /// (docs/theory.md §16.7): solved at a later state through the frames' rotations.
+    DenseBodyAxes(DenseLu, BodyAxes),
     /// Bordered sparse solve.
     Sparse(Box<Bordered>),
 }
@@ -46,7 +51,7 @@ impl Factor {
     /// The first column of a dense matrix with an infinite or NaN entry.
     pub(crate) fn non_finite_column(&self) -> Option<usize> {
         match self {
-            Factor::Dense(lu) => lu.non_finite_column(),
+            Factor::Dense(lu) | Factor::DenseBodyAxes(lu, _) => lu.non_finite_column(),
             Factor::Sparse(_) => None,
         }
     }
@@ -57,11 +62,28 @@ impl Factor {
         matches!(self, Factor::Sparse(b) if b.cheap)
     }
 
-    /// Solves in place; false if the matrix was singular.
+    /// Solves in place; false if the matrix was singular. A matrix kept in body axes is solved
+    /// at the state of its factorisation (use [`Factor::solve_at`] at a later state).
     pub(crate) fn solve_mut(&self, x: &mut DVector<f64>) -> bool {
         match self {
-            Factor::Dense(lu) => lu.solve_mut(x.as_mut_slice()),
+            Factor::Dense(lu) | Factor::DenseBodyAxes(lu, _) => lu.solve_mut(x.as_mut_slice()),
             Factor::Sparse(b) => b.solve_mut(x),
+        }
+    }
+
+    /// Solves in place at the state q: a matrix kept in body axes is first moved to the
+    /// frames' current rotation, `S⁻¹ r ≈ P S_k⁻¹ Pᵀ r` (docs/theory.md §16.7); others as
+    /// [`Factor::solve_mut`].
+    pub(crate) fn solve_at(&self, q: &[f64], x: &mut DVector<f64>) -> bool {
+        match self {
+            Factor::DenseBodyAxes(lu, axes) => {
+                let maps = axes.maps(q);
+                axes.apply(&maps, x.as_mut_slice(), true);
+                let ok = lu.solve_mut(x.as_mut_slice());
+                axes.apply(&maps, x.as_mut_slice(), false);
+                ok
+            }
+            _ => self.solve_mut(x),
         }
     }
 }
