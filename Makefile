@@ -7,7 +7,7 @@ CARGO ?= cargo
 BIN := $(or $(CARGO_TARGET_DIR),target)/release
 export FLEXBODY_PYTHON := $(abspath $(PY))
 
-.PHONY: all deps sysdeps pydeps build demo test lint fmt bench bench-reduce bench-cb bench-pendulum bench-full reference meshes clean-out
+.PHONY: all deps sysdeps pydeps build demo test lint fmt bench bench-reduce bench-cb bench-pendulum bench-full bench-rotor reference meshes clean-out
 
 all: build
 
@@ -84,7 +84,7 @@ reference: pydeps
 	$(PY) tests/reference/exudyn_pendulum.py --modes 8,16,32 --outdir tests/reference
 
 ## Benchmarks (not tests): write tables for BENCHMARKS.md.
-bench: bench-reduce bench-cb bench-pendulum bench-full
+bench: bench-reduce bench-cb bench-pendulum bench-full bench-rotor
 bench-reduce: deps build
 	$(CARGO) run --release --bin bench-reduce -- --out bench-out
 bench-cb: deps build
@@ -93,6 +93,8 @@ bench-pendulum: deps build
 	$(CARGO) run --release --bin bench-pendulum -- --out bench-out
 bench-full: deps build
 	$(CARGO) run --release --bin bench-full -- --out bench-out
+bench-rotor: deps build
+	$(CARGO) run --release --bin bench-rotor -- --out bench-out
 
 clean-out:
 	rm -rf out bench-out
