@@ -1,67 +1,69 @@
-//! The Newton tangents of the bushing and the per-axis spring-damper (docs/theory.md §15.5)
-//! through the whole system against central differences, on the markers of every kind: the
-//! interfaces "left" (RBE2) and "right" (RBE3) and mesh node 300 of a reduced FFRF block, frame
-//! markers (one with rotated axes) of a rigid link, and a ground frame with rotated axes.
-//! Bushings in marker and in global axes with offsets and preloads, a per-axis bearing spring
-//! from the ground. As in tests/system_tangent.rs: (a) at rest without gravity the whole
-//! stiffness, (b) at a moving deformed state with gravity the load part of the stiffness
-//! (dampers on, so the marker-velocity terms are exercised) and the whole damping matrix.
+//! The Newton tangents of the force elements — bushing, per-axis spring-damper
+//! (docs/theory.md §15.5), spring-damper and rotational spring-damper (§15.2) — through the
+//! whole system against central differences, on the markers of every kind and of every
+//! formulation: the interfaces "left" (RBE2) and "right" (RBE3), a mesh node and a frame
+//! marker of a flexible block, frame markers (one with rotated axes) of a rigid link, and a
+//! ground frame with rotated axes. Bushings in marker and in global axes with offsets and
+//! preloads, one between two markers of the same flexible body, a per-axis bearing spring from
+//! the ground.
+//!
+//! The reduced FFRF block (coarse tet10): as in tests/system_tangent.rs, (a) at rest without
+//! gravity the whole stiffness, (b) at a moving deformed state with gravity the load part of
+//! the stiffness (dampers on, so the marker-velocity terms are exercised) and the whole damping
+//! matrix. Every other formulation (block_hex8, 99 nodes: ffrf-lumped, fncf, ffrf-full with
+//! the Buckens frame and with the frame on the rigid RBE2 face, acf, gcms, linear): the load
+//! part of the stiffness and of the damping at a moving deformed state — each body's own
+//! tangent is that formulation's business (tests/conformance.rs), the elements' is checked here.
 //! Run with `-- --nocapture` to see the measured errors.
 
-use std::path::{Path, PathBuf};
+mod fd_harness;
 
-use flexbody_reduce::interface::InterfaceKind;
-use flexbody_reduce::material::{Material, Materials};
-use flexbody_reduce::pipeline::{reduce, ReduceRequest, Silent};
-use flexbody_runtime::force::{AxisSpringDamper, Bushing, BushingParameters, ElementAxes};
-use flexbody_runtime::formulation::{rigid_body, InitialState, ModalDamping};
+use std::path::Path;
+
+use fd_harness::{block_file, block_file_for, damping_pairs, state, stiffness_pairs, worst, MODES};
+use flexbody_runtime::force::{
+    AxisSpringDamper, Bushing, BushingParameters, ElementAxes, RotationalSpringDamper, SpringDamper,
+};
+use flexbody_runtime::formulation::{
+    rigid_body, Formulation, FormulationKind, InitialState, ModalDamping, RayleighDamping,
+};
 use flexbody_runtime::interaction::Load;
-use flexbody_runtime::load::{load_ffrf_body, FfrfRequest};
+use flexbody_runtime::load::{load_ffrf_body, load_ffrf_body_with, FfrfRequest, InvariantSet};
+use flexbody_runtime::load_ffrf_full::{
+    load_ffrf_full_body, FfrfFullRequest, FrameChoice, ModelChoice,
+};
+use flexbody_runtime::load_fncf::load_fncf_body;
+use flexbody_runtime::load_full::{
+    load_acf_body, load_gcms_body, load_linear_body, FullRequest, GcmsRequest,
+};
 use flexbody_runtime::marker::MarkerSpec;
-use flexbody_runtime::rotation::{axis_angle, ep_g_local};
+use flexbody_runtime::rotation::axis_angle;
 use flexbody_runtime::system::{LoadEntry, MarkerRef, System};
-use nalgebra::{DMatrix, DVector, Matrix3, Vector3, Vector4};
+use nalgebra::{Matrix3, Vector3};
 
-const MODES: usize = 6;
-/// Finite-difference step along a unit direction.
-const EPS: f64 = 1e-5;
+/// Relative tolerance of every comparison.
+const TOL: f64 = 1e-6;
 
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
+/// The initial pose of the flexible block: moved and turned about a skew axis.
+fn block_pose() -> InitialState {
+    InitialState {
+        position: Vector3::new(0.1, -0.05, 0.2),
+        rotation: axis_angle(&Vector3::new(0.2, 0.4, 1.0), 0.3),
+        ..InitialState::default()
+    }
 }
 
-/// Reduces the coarse block with the interfaces "left" (RBE2) and "right" (RBE3).
-fn block_file(dir: &Path) -> PathBuf {
-    let path = dir.join("block.h5");
-    let mut req = ReduceRequest::new(
-        root().join("data/meshes/block_coarse_tet10_gmsh_41_ascii.msh"),
-        &path,
-        MODES,
-        Materials::uniform(Material::preset("steel").expect("steel preset")),
-    );
-    req.interfaces = vec![
-        ("left".to_string(), InterfaceKind::Rbe2),
-        ("right".to_string(), InterfaceKind::Rbe3),
-    ];
-    reduce(&req, &Silent).expect("reduce the coarse block");
-    path
+/// Rayleigh damping of the modal bodies.
+fn modal_damping() -> ModalDamping {
+    ModalDamping::Rayleigh {
+        alpha: 0.5,
+        beta: 1e-5,
+    }
 }
 
-/// The system under test: the block and the link, joined by the new force elements only.
-fn system(file: &Path, gravity: Vector3<f64>, dampers: f64) -> System {
-    let req = FfrfRequest {
-        modes: Some(MODES),
-        damping: ModalDamping::Rayleigh {
-            alpha: 0.5,
-            beta: 1e-5,
-        },
-        initial: InitialState {
-            position: Vector3::new(0.1, -0.05, 0.2),
-            rotation: axis_angle(&Vector3::new(0.2, 0.4, 1.0), 0.3),
-            ..InitialState::default()
-        },
-    };
-    let block = load_ffrf_body(file, "block", &req).expect("load the block");
+/// The system under test: the flexible block `block` (its node `node` a marker) and a rigid
+/// link, joined by the force elements only.
+fn system(block: Box<dyn Formulation>, node: usize, gravity: Vector3<f64>, dampers: f64) -> System {
     let link = rigid_body(
         "link",
         2.5,
@@ -76,7 +78,7 @@ fn system(file: &Path, gravity: Vector3<f64>, dampers: f64) -> System {
     .unwrap();
     let mut sys = System::new();
     sys.set_gravity(gravity);
-    let b = sys.add_body(Box::new(block)).unwrap();
+    let b = sys.add_body(block).unwrap();
     let l = sys.add_body(Box::new(link)).unwrap();
     let right = sys
         .add_marker(b, &MarkerSpec::Interface("right".into()))
@@ -84,23 +86,31 @@ fn system(file: &Path, gravity: Vector3<f64>, dampers: f64) -> System {
     let left = sys
         .add_marker(b, &MarkerSpec::Interface("left".into()))
         .unwrap();
-    let node = sys.add_marker(b, &MarkerSpec::Node(300)).unwrap();
+    let node = sys.add_marker(b, &MarkerSpec::Node(node)).unwrap();
+    let eye = sys
+        .add_marker(
+            b,
+            &MarkerSpec::Frame {
+                point: Vector3::new(0.6, 0.08, 0.02),
+                orientation: axis_angle(&Vector3::new(0.5, 1.0, -0.2), 0.6),
+            },
+        )
+        .unwrap();
+    let frame =
+        |point: Vector3<f64>, orientation: Matrix3<f64>| MarkerSpec::Frame { point, orientation };
     let pin = sys
         .add_marker(
             l,
-            &MarkerSpec::Frame {
-                point: Vector3::new(-0.1, 0.02, 0.0),
-                orientation: Matrix3::identity(),
-            },
+            &frame(Vector3::new(-0.1, 0.02, 0.0), Matrix3::identity()),
         )
         .unwrap();
     let tilted = sys
         .add_marker(
             l,
-            &MarkerSpec::Frame {
-                point: Vector3::new(0.2, -0.03, 0.05),
-                orientation: axis_angle(&Vector3::new(1.0, -0.5, 0.3), 0.4),
-            },
+            &frame(
+                Vector3::new(0.2, -0.03, 0.05),
+                axis_angle(&Vector3::new(1.0, -0.5, 0.3), 0.4),
+            ),
         )
         .unwrap();
     let ground = MarkerRef::ground(
@@ -109,27 +119,23 @@ fn system(file: &Path, gravity: Vector3<f64>, dampers: f64) -> System {
     );
     let params = |scale: f64| BushingParameters {
         stiffness: [2e5, 3e5, 1e5, 1e3, 2e3, 3e3],
-        damping: [
-            300.0 * dampers,
-            200.0 * dampers,
-            100.0 * dampers,
-            5.0 * dampers,
-            6.0 * dampers,
-            7.0 * dampers,
-        ],
+        damping: [300.0, 200.0, 100.0, 5.0, 6.0, 7.0].map(|c| c * dampers),
         offset: [0.01 * scale, -0.02, 0.03, 0.05, -0.04 * scale, 0.02],
         preload: [10.0, -20.0 * scale, 5.0, 1.0, 0.5, -2.0],
+    };
+    let bushing = |scale: f64, axes: ElementAxes| -> Box<dyn Load> {
+        Box::new(Bushing::new(&params(scale), axes).unwrap())
     };
     let entries: Vec<(&str, Box<dyn Load>, Vec<MarkerRef>)> = vec![
         (
             "bushing-marker",
-            Box::new(Bushing::new(&params(1.0), ElementAxes::Marker).unwrap()),
-            vec![right, tilted.clone()],
+            bushing(1.0, ElementAxes::Marker),
+            vec![right.clone(), tilted.clone()],
         ),
         (
             "bushing-global",
-            Box::new(Bushing::new(&params(-1.0), ElementAxes::Global).unwrap()),
-            vec![tilted, node],
+            bushing(-1.0, ElementAxes::Global),
+            vec![tilted.clone(), node.clone()],
         ),
         (
             "bearing",
@@ -147,8 +153,41 @@ fn system(file: &Path, gravity: Vector3<f64>, dampers: f64) -> System {
         ),
         (
             "mount",
-            Box::new(Bushing::new(&params(0.5), ElementAxes::Marker).unwrap()),
-            vec![ground, pin],
+            bushing(0.5, ElementAxes::Marker),
+            vec![ground, pin.clone()],
+        ),
+        // both markers on the flexible block: the cross terms within one body
+        (
+            "across",
+            bushing(0.3, ElementAxes::Marker),
+            vec![left.clone(), right],
+        ),
+        (
+            "spring",
+            Box::new(SpringDamper::new(2e5, 300.0 * dampers, 0.2).unwrap()),
+            vec![eye.clone(), pin.clone()],
+        ),
+        (
+            "torsion",
+            Box::new(
+                RotationalSpringDamper::new(
+                    Vector3::new(1e3, 2e3, 3e3),
+                    Vector3::new(5.0, 6.0, 7.0) * dampers,
+                )
+                .unwrap(),
+            ),
+            vec![node, tilted],
+        ),
+        (
+            "torsion-face",
+            Box::new(
+                RotationalSpringDamper::new(
+                    Vector3::new(2e3, 1e3, 4e3),
+                    Vector3::new(3.0, 8.0, 2.0) * dampers,
+                )
+                .unwrap(),
+            ),
+            vec![left, eye],
         ),
     ];
     for (name, load, markers) in entries {
@@ -162,177 +201,27 @@ fn system(file: &Path, gravity: Vector3<f64>, dampers: f64) -> System {
     sys
 }
 
-/// A state away from the initial one: both bodies displaced and turned, the block deformed;
-/// velocities zero or not.
-fn state(sys: &System, moving: bool) -> (DVector<f64>, DVector<f64>) {
-    let (mut q, _) = sys.initial_state();
-    let n = sys.n_coordinates();
-    let mut v = DVector::zeros(n);
-    for (i, b) in sys.bodies().iter().enumerate() {
-        let o = sys.offset(i);
-        let nb = b.n_coordinates();
-        let s = (i + 1) as f64;
-        for k in 0..3 {
-            q[o + k] += 0.01 * s * (k as f64 - 1.0);
-        }
-        let turn = Vector4::new(0.01, 0.05 * s, -0.03, 0.04 * s);
-        let th = (Vector4::new(q[o + 3], q[o + 4], q[o + 5], q[o + 6]) + turn).normalize();
-        q.rows_mut(o + 3, 4).copy_from(&th);
-        for j in 7..nb {
-            q[o + j] = 3e-4 * ((j as f64) * 1.7).sin();
-        }
-        if moving {
-            let w_body = Vector3::new(3.0, -2.0 * s, 4.0);
-            let td = ep_g_local(&th).transpose() * w_body * 0.25;
-            v.rows_mut(o, 3)
-                .copy_from(&Vector3::new(0.5, -0.3 * s, 0.8));
-            v.rows_mut(o + 3, 4).copy_from(&td);
-            for j in 7..nb {
-                v[o + j] = 0.05 * ((j as f64) * 0.9).cos();
-            }
-        }
-    }
-    (q, v)
-}
-
-/// Directions tangent to every body's |θ| = 1 at q: unit translations and modal coordinates,
-/// and the three body-axis rotations θ' = ½ G_bᵀ eₖ.
-fn tangent_directions(sys: &System, q: &DVector<f64>) -> Vec<DVector<f64>> {
-    let n = sys.n_coordinates();
-    let mut dirs = Vec::new();
-    for (i, b) in sys.bodies().iter().enumerate() {
-        let o = sys.offset(i);
-        let th = Vector4::new(q[o + 3], q[o + 4], q[o + 5], q[o + 6]);
-        for j in (0..3).chain(7..b.n_coordinates()) {
-            let mut d = DVector::zeros(n);
-            d[o + j] = 1.0;
-            dirs.push(d);
-        }
-        for k in 0..3 {
-            let mut e = Vector3::zeros();
-            e[k] = 1.0;
-            let mut d = DVector::zeros(n);
-            d.rows_mut(o + 3, 4)
-                .copy_from(&(ep_g_local(&th).transpose() * e * 0.5));
-            dirs.push(d);
-        }
-    }
-    dirs
-}
-
-/// The curve q(s) = (q + s d, then every θ put back on the unit sphere); q'(0) = d for tangent d.
-fn on_sphere(sys: &System, q: &DVector<f64>, d: &DVector<f64>, s: f64) -> DVector<f64> {
-    let mut c = q + d * s;
-    sys.normalize_positions(c.as_mut_slice());
-    c
-}
-
-/// Fourth-order central first derivative at s = 0 of a vector function.
-fn fd1(f: impl Fn(f64) -> DVector<f64>, h: f64) -> DVector<f64> {
-    (f(-2.0 * h) - f(-h) * 8.0 + f(h) * 8.0 - f(2.0 * h)) / (12.0 * h)
-}
-
-fn forces(sys: &System, q: &DVector<f64>, v: &DVector<f64>) -> DVector<f64> {
-    let mut f = vec![0.0; sys.n_coordinates()];
-    sys.forces(0.0, q.as_slice(), v.as_slice(), &mut f);
-    DVector::from_vec(f)
-}
-
-/// Forces of the loads alone: f − Σ f_body.
-fn load_forces(sys: &System, q: &DVector<f64>, v: &DVector<f64>) -> DVector<f64> {
-    let mut f = forces(sys, q, v);
-    for (i, b) in sys.bodies().iter().enumerate() {
-        let r = sys.offset(i)..sys.offset(i) + b.n_coordinates();
-        let mut fb = vec![0.0; r.len()];
-        b.forces(
-            &q.as_slice()[r.clone()],
-            &v.as_slice()[r.clone()],
-            &sys.gravity(),
-            &mut fb,
-        );
-        for (k, x) in r.zip(fb) {
-            f[k] -= x;
-        }
-    }
-    f
-}
-
-/// (K, C) of `System::tangent`, optionally minus every body's own `Formulation::tangent`.
-fn tangent(
-    sys: &System,
-    q: &DVector<f64>,
-    v: &DVector<f64>,
-    loads_only: bool,
-) -> (DMatrix<f64>, DMatrix<f64>) {
-    let n = sys.n_coordinates();
-    let (mut k, mut c) = (DMatrix::zeros(n, n), DMatrix::zeros(n, n));
-    sys.tangent(0.0, q.as_slice(), v.as_slice(), &mut k, &mut c);
-    if loads_only {
-        for (i, b) in sys.bodies().iter().enumerate() {
-            let (o, nb) = (sys.offset(i), b.n_coordinates());
-            let (mut kb, mut cb) = (DMatrix::zeros(nb, nb), DMatrix::zeros(nb, nb));
-            let r = o..o + nb;
-            b.tangent(&q.as_slice()[r.clone()], &v.as_slice()[r], &mut kb, &mut cb);
-            let mut ks = k.view_mut((o, o), (nb, nb));
-            ks -= &kb;
-            let mut cs = c.view_mut((o, o), (nb, nb));
-            cs -= &cb;
-        }
-    }
-    (k, c)
-}
-
-/// Largest ‖analytic·d − fd‖ / ‖fd‖ over the directions, printing the worst.
-fn worst(what: &str, pairs: &[(DVector<f64>, DVector<f64>)], tol: f64) {
-    let mut err = 0.0f64;
-    let mut size = 0.0f64;
-    for (_, b) in pairs {
-        size = size.max(b.norm());
-    }
-    for (a, b) in pairs {
-        // relative to the direction's own column, floored at 1e-9 of the largest column so that
-        // columns that are (nearly) zero are judged absolutely
-        err = err.max((a - b).norm() / b.norm().max(1e-9 * size));
-    }
-    println!(
-        "{what}: worst relative error {err:.3e} over {} directions (tolerance {tol:.0e})",
-        pairs.len()
-    );
-    assert!(err <= tol, "{what}: {err:.3e} > {tol:.0e}");
-}
-
-/// −∂f/∂q along the tangent directions against `System::tangent` (the load part only when
-/// `loads_only`) at the state given.
-fn stiffness_pairs(
-    sys: &System,
-    q: &DVector<f64>,
-    v: &DVector<f64>,
-    loads_only: bool,
-) -> Vec<(DVector<f64>, DVector<f64>)> {
-    let (k, _) = tangent(sys, q, v, loads_only);
-    let f = |qq: &DVector<f64>| {
-        if loads_only {
-            load_forces(sys, qq, v)
-        } else {
-            forces(sys, qq, v)
-        }
+/// The reduced FFRF block (coarse tet10, node 300) and the link.
+fn ffrf_system(file: &Path, gravity: Vector3<f64>, dampers: f64) -> System {
+    let req = FfrfRequest {
+        modes: Some(MODES),
+        damping: modal_damping(),
+        initial: block_pose(),
     };
-    tangent_directions(sys, q)
-        .into_iter()
-        .map(|d| (&k * &d, -fd1(|s| f(&on_sphere(sys, q, &d, s)), EPS)))
-        .collect()
+    let block = load_ffrf_body(file, "block", &req).expect("load the block");
+    system(Box::new(block), 300, gravity, dampers)
 }
 
 #[test]
 fn stiffness_at_rest_matches_finite_differences() {
     let dir = tempfile::tempdir().unwrap();
-    let sys = system(&block_file(dir.path()), Vector3::zeros(), 1.0);
+    let sys = ffrf_system(&block_file(dir.path()), Vector3::zeros(), 1.0);
     let (q, v) = state(&sys, false);
     let pairs = stiffness_pairs(&sys, &q, &v, false);
     worst(
-        "stiffness at rest, elastic + bushings + bearing",
+        "ffrf: stiffness at rest, elastic + force elements",
         &pairs,
-        1e-6,
+        TOL,
     );
 }
 
@@ -341,23 +230,153 @@ fn load_stiffness_and_damping_at_a_moving_state_match_finite_differences() {
     let dir = tempfile::tempdir().unwrap();
     let file = block_file(dir.path());
     let g = Vector3::new(0.0, -9.81, 0.0);
-    let sys = system(&file, g, 1.0);
+    let sys = ffrf_system(&file, g, 1.0);
     let (q, v) = state(&sys, true);
     let pairs = stiffness_pairs(&sys, &q, &v, true);
     worst(
-        "stiffness of the elements with dampers, moving state",
+        "ffrf: stiffness of the elements with dampers, moving state",
         &pairs,
-        1e-6,
+        TOL,
     );
-    let (_, c) = tangent(&sys, &q, &v, false);
-    let n = sys.n_coordinates();
-    let pairs: Vec<_> = (0..n)
-        .map(|j| {
-            let mut d = DVector::zeros(n);
-            d[j] = 1.0;
-            let fd = -fd1(|s| forces(&sys, &q, &(&v + &d * s)), EPS);
-            (&c * &d, fd)
-        })
-        .collect();
-    worst("damping, whole system at the moving state", &pairs, 1e-6);
+    let pairs = damping_pairs(&sys, &q, &v, false);
+    worst(
+        "ffrf: damping, whole system at the moving state",
+        &pairs,
+        TOL,
+    );
+}
+
+/// A rubber-like material for the hex8 block (E = 2e7 Pa, steel's density): its elastic
+/// forces stay small, so that the load forces f − f_body lose no digits to the body's own.
+fn soft() -> flexbody_reduce::material::Material {
+    flexbody_reduce::material::Material {
+        youngs_modulus: 2e7,
+        poisson_ratio: 0.3,
+        density: 7850.0,
+    }
+}
+
+/// Node of block_hex8 used as a marker (inside the block, away from both faces).
+const HEX8_NODE: usize = 50;
+
+/// The flexible block of formulation `kind` from the block_hex8 file `file`; `interface_frame`:
+/// ffrf-full with its frame on the rigid RBE2 face "left" (else the Buckens frame).
+fn hex8_block(file: &Path, kind: FormulationKind, interface_frame: bool) -> Box<dyn Formulation> {
+    let modal = FfrfRequest {
+        modes: Some(MODES),
+        damping: modal_damping(),
+        initial: block_pose(),
+    };
+    let rayleigh = Some(RayleighDamping {
+        alpha: 0.5,
+        beta: 1e-5,
+    });
+    let full = FullRequest {
+        initial: block_pose(),
+        damping: rayleigh,
+    };
+    match kind {
+        FormulationKind::FfrfLumped => Box::new(
+            load_ffrf_body_with(file, "block", &modal, InvariantSet::Lumped).expect("ffrf-lumped"),
+        ),
+        FormulationKind::Fncf => Box::new(load_fncf_body(file, "block", &modal).expect("fncf")),
+        FormulationKind::FfrfFull => {
+            let model = if interface_frame {
+                ModelChoice {
+                    frame: Some(FrameChoice::Interface("left".into())),
+                    rigid_rbe2: Some(true),
+                }
+            } else {
+                ModelChoice::default()
+            };
+            let req = FfrfFullRequest {
+                damping: modal_damping(),
+                initial: block_pose(),
+                model,
+            };
+            Box::new(load_ffrf_full_body(file, "block", &req).expect("ffrf-full"))
+        }
+        FormulationKind::Acf => Box::new(load_acf_body(file, "block", &full).expect("acf")),
+        FormulationKind::Linear => {
+            Box::new(load_linear_body(file, "block", &full).expect("linear"))
+        }
+        FormulationKind::Gcms => {
+            let req = GcmsRequest {
+                initial: block_pose(),
+                damping: rayleigh,
+            };
+            Box::new(load_gcms_body(file, "block", &req).expect("gcms"))
+        }
+        other => panic!("no hex8 block of {other:?} in this test"),
+    }
+}
+
+/// The load parts of the stiffness and of the damping at a moving deformed state, the force
+/// elements on the markers of a `kind` block; returns the two worst relative errors.
+fn check_elements_on(kind: FormulationKind, interface_frame: bool) -> (f64, f64) {
+    let dir = tempfile::tempdir().unwrap();
+    let uses = match kind {
+        FormulationKind::Fncf => vec![FormulationKind::Ffrf],
+        FormulationKind::FfrfLumped => vec![FormulationKind::Ffrf, FormulationKind::FfrfLumped],
+        k => vec![k],
+    };
+    let file = block_file_for(dir.path(), "block_hex8.msh", soft(), uses);
+    let block = hex8_block(&file, kind, interface_frame);
+    let what = format!(
+        "{}{}",
+        block.kind().name(),
+        if interface_frame {
+            " (frame on the RBE2 face)"
+        } else {
+            ""
+        }
+    );
+    let sys = system(block, HEX8_NODE, Vector3::zeros(), 1.0);
+    let (q, v) = state(&sys, true);
+    let k = worst(
+        &format!("{what}: stiffness of the elements with dampers, moving state"),
+        &stiffness_pairs(&sys, &q, &v, true),
+        TOL,
+    );
+    let c = worst(
+        &format!("{what}: damping of the elements, moving state"),
+        &damping_pairs(&sys, &q, &v, true),
+        TOL,
+    );
+    (k, c)
+}
+
+#[test]
+fn element_tangents_on_ffrf_lumped_markers() {
+    check_elements_on(FormulationKind::FfrfLumped, false);
+}
+
+#[test]
+fn element_tangents_on_fncf_markers() {
+    check_elements_on(FormulationKind::Fncf, false);
+}
+
+#[test]
+fn element_tangents_on_ffrf_full_markers_buckens_frame() {
+    check_elements_on(FormulationKind::FfrfFull, false);
+}
+
+#[test]
+fn element_tangents_on_ffrf_full_markers_frame_on_a_rigid_face() {
+    check_elements_on(FormulationKind::FfrfFull, true);
+}
+
+#[test]
+fn element_tangents_on_acf_markers() {
+    check_elements_on(FormulationKind::Acf, false);
+}
+
+#[test]
+fn element_tangents_on_gcms_markers() {
+    check_elements_on(FormulationKind::Gcms, false);
+}
+
+#[test]
+fn element_tangents_on_linear_markers() {
+    check_elements_on(FormulationKind::Linear, false);
 }
