@@ -3,11 +3,13 @@
 //!
 //! ```text
 //!   max over t of |E(t) + W_diss(t) − W_ext(t) − E(0)| / scale,
-//!   scale = max over t of max(T(t) + U(t), W_diss(t), |W_ext(t)|),
+//!   scale = max over t of max(T(t) + U(t), |V(t) − V(0)|, W_diss(t), |W_ext(t)|),
 //! ```
 //!
 //! which, with the physical flows booked, is the integrator's own energy error in every scene
-//! (T kinetic, U elastic energy; E = T + U + gravity + spring potentials).
+//! (T kinetic, U elastic energy, V = V_g + V_s the potentials of gravity and of the loads;
+//! E = T + U + V). The scale is the largest energy seen in any one form or flow
+//! (docs/theory.md §17.5).
 //!
 //! The work is the trapezoidal rule of the power over each accepted step on its end states,
 //! W_{k+1} = W_k + (t_{k+1} − t_k)/2 · (P_k + P_{k+1}): second order, like the integrators'
@@ -35,6 +37,7 @@ pub struct EnergyBalance {
     time: f64,
     max_error: f64,
     scale: f64,
+    potential0: f64,
 }
 
 impl EnergyBalance {
@@ -49,6 +52,7 @@ impl EnergyBalance {
             time: start.time,
             max_error: 0.0,
             scale: (e.kinetic + e.elastic).abs(),
+            potential0: potential(&e),
         }
     }
 
@@ -70,7 +74,10 @@ impl EnergyBalance {
     /// Compares the energy `e` of the last accepted state with the balance (updates the drift).
     pub fn check(&mut self, e: &Energy) {
         self.max_error = self.max_error.max(self.error(e.total()).abs());
-        self.scale = self.scale.max((e.kinetic + e.elastic).abs());
+        self.scale = self
+            .scale
+            .max((e.kinetic + e.elastic).abs())
+            .max((potential(e) - self.potential0).abs());
     }
 
     /// E(t) + W_diss(t) − W_ext(t) − E(0) for the energy `total` = E(t) of the last accepted
@@ -89,7 +96,8 @@ impl EnergyBalance {
         self.e0
     }
 
-    /// The scale of the drift so far, max over t of max(T + U, W_diss, |W_ext|) \[J\].
+    /// The scale of the drift so far, max over t of max(T + U, |V − V(0)|, W_diss, |W_ext|)
+    /// \[J\] (docs/theory.md §17.5).
     pub fn scale(&self) -> f64 {
         self.scale
     }
@@ -114,6 +122,12 @@ impl EnergyBalance {
             self.error(e.total()),
         ]
     }
+}
+
+/// V = V_g + V_s: the potentials of gravity and of the loads in `e` \[J\] (their zero is
+/// arbitrary, so the scale takes V − V(0)).
+fn potential(e: &Energy) -> f64 {
+    e.gravity + e.springs
 }
 
 /// The power flows at `state`, the drives' power (docs/theory.md §14.4) booked as external.

@@ -88,8 +88,15 @@ pub fn evaluate_output(system: &System, src: &OutputSource, s: &State) -> Vec<f6
             .joint_coordinates(*j, q, v)
             .map_or(vec![f64::NAN; 6], |c| c.to_vec()),
         OutputSource::Drive(j) => match system.drive_state(*j, s.time, q, v, s.lambda.as_slice()) {
-            Some(d) => vec![d.coordinate, d.prescribed, d.rate, d.reaction, d.power],
-            None => vec![f64::NAN; 5],
+            Some(d) => vec![
+                d.coordinate,
+                d.prescribed,
+                d.rate,
+                d.reaction,
+                d.power,
+                d.prescribed_rate,
+            ],
+            None => vec![f64::NAN; 6],
         },
         OutputSource::Force { load, frame } => {
             let (f, t) = load_on_last_marker(system, *load, s.time, q, v, *frame);
@@ -271,7 +278,7 @@ pub struct BalanceSummary {
     pub work: Work,
     /// Energy E(0) at the start \[J\].
     pub initial_energy: f64,
-    /// The drift's scale max over t of max(T + U, W_diss, |W_ext|) \[J\].
+    /// The drift's scale max over t of max(T + U, |V − V(0)|, W_diss, |W_ext|) \[J\].
     pub scale: f64,
 }
 

@@ -441,7 +441,8 @@ fn simulate_prints_the_balance_and_a_real_time_factor_with_three_significant_dig
     );
     assert!(
         text.contains("energy drift")
-            && text.contains("max |E + W_diss − W_ext − E0| / max(T + U, W_diss, |W_ext|)"),
+            && text
+                .contains("max |E + W_diss − W_ext − E0| / max(T + U, |V − V0|, W_diss, |W_ext|)"),
         "{text}"
     );
     let work = text
@@ -616,4 +617,110 @@ quantity = "energy"
     let first = e[1][0] / static_energy;
     println!("load rising over the first step: kinetic / static strain energy {first:.3e}");
     assert!(first < 1.0, "{first}");
+}
+
+/// A rigid mass (3 kg) on a bushing to the ground, damped at ζ = 0.1 on every axis, released
+/// from an offset and a turn at rest (the bushing relaxed where the frames coincide), ρ∞ = 1,
+/// 0.05 s at step `h`.
+fn damped_bushing(h: f64) -> String {
+    let (m, inertia, k): (f64, [f64; 3], [f64; 6]) = (
+        3.0,
+        [0.02, 0.05, 0.06],
+        [1e5, 2e5, 4e5, 300.0, 500.0, 700.0],
+    );
+    let mut c = [0.0; 6];
+    for i in 0..3 {
+        c[i] = 0.2 * (k[i] * m).sqrt();
+        c[i + 3] = 0.2 * (k[i + 3] * inertia[i]).sqrt();
+    }
+    let list = |v: &[f64]| {
+        v.iter()
+            .map(|x| format!("{x:e}"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    free_body(0.05, h, "[0.0, 0.0, 0.0]", "")
+        .replace(
+            "mass = 2.0",
+            &format!(
+                "mass = {m}\norientation = {{ axis = [0.3, -0.5, 0.8], angle_deg = 4.0 }}\n\
+                 velocity = [0.0, 0.0, 0.0]"
+            ),
+        )
+        .replace(
+            "inertia = [[0.1, 0.0, 0.0], [0.0, 0.1, 0.0], [0.0, 0.0, 0.1]]",
+            &format!(
+                "inertia = [[{}, 0, 0], [0, {}, 0], [0, 0, {}]]",
+                inertia[0], inertia[1], inertia[2]
+            ),
+        )
+        .replace(
+            "position = [0.0, 0.0, 0.0]",
+            "position = [0.004, -0.003, 0.002]",
+        )
+        + &format!(
+            "\n[[force]]\nname = \"mount\"\nkind = \"bushing\"\nbetween = [\"ground\", \"mass\"]\n\
+             stiffness = [{}]\ndamping = [{}]\noffset = [0, 0, 0, 0, 0, 0]\n",
+            list(&k),
+            list(&c)
+        )
+}
+
+/// The drift's scale (docs/theory.md §17.5) recomputed from the `energy` and `work` outputs at
+/// the rows the balance checks (every 10th step and the last; every step is output):
+/// max(T + U, |V − V(0)|, W_diss, |W_ext|), V = gravity + springs columns; and the scale without
+/// the potentials, max(T + U, W_diss, |W_ext|).
+fn scales_from_outputs(r: &RunResult) -> (f64, f64) {
+    let (e, w) = (output(r, "energy"), output(r, "work"));
+    let v0 = e[0][2] + e[0][3];
+    let last = e.len() - 1;
+    let (mut with, mut without) = (0.0f64, 0.0f64);
+    for (k, (er, wr)) in e.iter().zip(&w).enumerate() {
+        let flows = (er[0] + er[1]).abs().max(wr[0].abs()).max(wr[1].abs());
+        without = without.max(flows);
+        if k % 10 == 0 || k == last {
+            with = with.max(flows).max((er[2] + er[3] - v0).abs());
+        }
+    }
+    (with, without)
+}
+
+#[test]
+fn damped_bushing_drift_counts_the_potentials_and_falls_with_the_step_squared() {
+    let steps = [1e-3, 5e-4, 2.5e-4];
+    let mut drifts = Vec::new();
+    for h in steps {
+        let r = run_text(&damped_bushing(h), "damped_bushing");
+        let (with, without) = scales_from_outputs(&r);
+        let worst_balance = output(&r, "work")
+            .iter()
+            .map(|w| w[2].abs())
+            .fold(0.0, f64::max);
+        println!(
+            "damped bushing, h = {h:e} s: drift {:.3e} (scale {:.4e} J; over the scale without \
+             the potentials {:.4e} J it would be {:.3e}), W_diss {:.4e} J, E(0) {:.4e} J",
+            r.summary.energy_drift,
+            r.balance.scale,
+            without,
+            worst_balance / without,
+            r.balance.work.dissipated,
+            r.balance.initial_energy
+        );
+        assert!(
+            (r.balance.scale - with).abs() <= 1e-12 * with,
+            "scale {} vs recomputed {with}",
+            r.balance.scale
+        );
+        check_work_output(&r, "damped bushing");
+        drifts.push(r.summary.energy_drift);
+    }
+    for pair in drifts.windows(2) {
+        let ratio = pair[0] / pair[1];
+        println!("drift ratio per step halving {ratio:.3}");
+        assert!(
+            (3.5..4.5).contains(&ratio),
+            "drift ratio {ratio:.3}: not the second order of the integrator"
+        );
+    }
+    assert!(drifts[2] < 1e-3, "drift {:.2e} at h = 2.5e-4 s", drifts[2]);
 }

@@ -16,9 +16,10 @@ pub struct RunSummary {
     /// `simulated_time_s / wall_time_s` (> 1: faster than real time).
     pub real_time_factor: f64,
     /// Energy balance error of the integration, dimensionless: max over t of
-    /// |E(t) + W_diss(t) − W_ext(t) − E(0)| / max over t of max(T + U, W_diss, |W_ext|), with
-    /// the dissipated work W_diss and the work W_ext of loads without a potential booked over
-    /// the accepted steps (docs/results-format.md); NaN if the scale is 0 (nothing moves).
+    /// |E(t) + W_diss(t) − W_ext(t) − E(0)| / max over t of max(T + U, |V − V(0)|, W_diss,
+    /// |W_ext|), with V the potentials of gravity and of the loads and the dissipated work
+    /// W_diss and the work W_ext of loads without a potential booked over the accepted steps
+    /// (docs/results-format.md); NaN if the scale is 0 (nothing moves).
     pub energy_drift: f64,
     /// Largest scaled constraint violation max |g| over the run (position level), as scaled
     /// by the integrator; 0 without constraints.

@@ -18,13 +18,15 @@ struct Args {
     /// Scene file (TOML, see docs/scene-format.md).
     scene: PathBuf,
     /// Results file (HDF5, see docs/results-format.md); default: <scene>.results.h5 next to the scene.
+    /// Its folder is created if missing (as for --csv and --vtu).
     #[arg(short, long)]
     output: Option<PathBuf>,
-    /// Also write one CSV file per output into this folder.
+    /// Also write one CSV file per output into this folder (created with its parents if missing).
     #[arg(long, value_name = "DIR")]
     csv: Option<PathBuf>,
     /// Write the deformed surfaces of all bodies as a ParaView animation into this folder:
-    /// `<body>_<step>.vtu` files and one `<body>.pvd` series per body (see docs/vtu.md).
+    /// `<body>_<step>.vtu` files and one `<body>.pvd` series per body (see docs/vtu.md); the
+    /// folder is created with its parents if missing.
     #[arg(long, value_name = "DIR")]
     vtu: Option<PathBuf>,
     /// With --vtu: write every K-th step (step 0 included).
@@ -62,6 +64,13 @@ fn run(args: &Args) -> Result<(), String> {
         return Err(flexbody_runtime::study::StudyError::NoStudy { scene }.to_string());
     }
     let built = flexbody_runtime::scene::build(&scene).map_err(|e| e.to_string())?;
+    let out = args
+        .output
+        .clone()
+        .unwrap_or_else(|| args.scene.with_extension("results.h5"));
+    // the folder of the results file is made before the run, so a long run cannot fail at
+    // its end for a missing folder (the file itself is still written atomically)
+    create_folder_of(&out)?;
     if !args.quiet {
         for pick in &built.node_picks {
             eprintln!("simulate: {pick}");
@@ -128,10 +137,6 @@ fn run(args: &Args) -> Result<(), String> {
     };
     let result = outcome.result;
     bar.finish_and_clear();
-    let out = args
-        .output
-        .clone()
-        .unwrap_or_else(|| args.scene.with_extension("results.h5"));
     flexbody_io::results::write_hdf5(&out, &result.recorder, &result.summary)
         .map_err(|e| e.to_string())?;
     if let Some(dir) = &args.csv {
@@ -188,7 +193,7 @@ fn run(args: &Args) -> Result<(), String> {
             significant(s.real_time_factor, 3)
         );
         println!(
-            "  energy drift          {:.3e} (max |E + W_diss − W_ext − E0| / max(T + U, W_diss, |W_ext|))",
+            "  energy drift          {:.3e} (max |E + W_diss − W_ext − E0| / max(T + U, |V − V0|, W_diss, |W_ext|))",
             s.energy_drift
         );
         let b = &result.balance;
@@ -228,6 +233,28 @@ fn run(args: &Args) -> Result<(), String> {
         study(args, &scene, &out)?;
     }
     Ok(())
+}
+
+/// Creates the folder of the results file `out` and its parents if missing (as `--csv` and
+/// `--vtu` do for theirs); an error names the folder and says what to check.
+fn create_folder_of(out: &std::path::Path) -> Result<(), String> {
+    let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty()) else {
+        return Ok(());
+    };
+    if dir.exists() && !dir.is_dir() {
+        return Err(format!(
+            "{}: cannot write the results: {} exists and is not a folder; choose another output path",
+            out.display(),
+            dir.display()
+        ));
+    }
+    std::fs::create_dir_all(dir).map_err(|e| {
+        format!(
+            "{}: cannot create the folder {} of the results file: {e}; check the path and that its parent is writable",
+            out.display(),
+            dir.display()
+        )
+    })
 }
 
 /// `--study`: runs the reference and the variants, prints one line per run, writes
