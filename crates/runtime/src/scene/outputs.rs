@@ -109,12 +109,19 @@ fn joint_output(bld: &Builder, o: &Output, j: usize) -> Result<Planned, RuntimeE
                 )
             })?;
             let unit = match d.axis() {
-                crate::joint::JointAxis::Translation(_) => "m, m, m/s, N, W",
-                crate::joint::JointAxis::Rotation(_) => "rad, rad, rad/s, N*m, W",
+                crate::joint::JointAxis::Translation(_) => "m, m, m/s, N, W, m/s",
+                crate::joint::JointAxis::Rotation(_) => "rad, rad, rad/s, N*m, W, rad/s",
             };
             (
                 OutputSource::Drive(j),
-                names(&["coordinate", "prescribed", "rate", "reaction", "power"]),
+                names(&[
+                    "coordinate",
+                    "prescribed",
+                    "rate",
+                    "reaction",
+                    "power",
+                    "prescribed_rate",
+                ]),
                 unit,
             )
         }

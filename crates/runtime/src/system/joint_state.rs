@@ -11,8 +11,10 @@ pub struct DriveState {
     pub coordinate: f64,
     /// The prescribed s(t) \[rad or m\].
     pub prescribed: f64,
-    /// The coordinate's rate from the bodies' velocities \[rad/s or m/s\].
+    /// The coordinate's rate measured from the bodies' velocities \[rad/s or m/s\].
     pub rate: f64,
+    /// The prescribed rate ṡ(t), the profile's time derivative \[rad/s or m/s\].
+    pub prescribed_rate: f64,
     /// The drive's reaction τ = −λ: the torque \[N·m\] or force \[N\] the drive applies to the
     /// body of marker 1 about / along the joint axis (marker 0's body receives −τ).
     pub reaction: f64,
@@ -64,6 +66,7 @@ impl System {
             coordinate: s + e.residual[k],
             prescribed: s,
             rate,
+            prescribed_rate: s_dot,
             reaction,
             power: reaction * s_dot,
         })
