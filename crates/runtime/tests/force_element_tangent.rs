@@ -1,5 +1,5 @@
 //! The Newton tangents of the force elements — bushing, per-axis spring-damper
-//! (docs/theory.md §15.5), spring-damper and rotational spring-damper (§15.2) — through the
+//! (docs/theory.md §15.5), spring-damper and rotational spring-damper (docs/theory.md §15.2) — through the
 //! whole system against central differences, on the markers of every kind and of every
 //! formulation: the interfaces "left" (RBE2) and "right" (RBE3), a mesh node and a frame
 //! marker of a flexible block, frame markers (one with rotated axes) of a rigid link, and a
