@@ -137,7 +137,10 @@ fn run(o: &Opts) -> Result<(), String> {
     let text = scene_text(&template, &body, o.steps, None)?;
     eprintln!("flexbody: rotor, body axes, best of {}", o.repeat);
     let new = measure(&text, o.repeat, true)?;
-    eprintln!("flexbody: rotor, global axes (earlier matrix), best of {}", o.repeat);
+    eprintln!(
+        "flexbody: rotor, global axes (earlier matrix), best of {}",
+        o.repeat
+    );
     let old = measure(&text, o.repeat, false)?;
     // the two paths at a tight Newton tolerance: their difference is then round-off
     let tight = scene_text(&template, &body, o.steps, Some(1e-13))?;
@@ -291,9 +294,11 @@ fn relative_difference(a: &[[f64; 4]], b: &[[f64; 4]], what: &str) -> Result<f64
     }
     let mut range = 0.0f64;
     for d in 1..4 {
-        let (lo, hi) = a.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), r| {
-            (l.min(r[d]), h.max(r[d]))
-        });
+        let (lo, hi) = a
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), r| {
+                (l.min(r[d]), h.max(r[d]))
+            });
         range = range.max(hi - lo);
     }
     let diff = a
@@ -325,7 +330,11 @@ fn peer_difference(ours: &[[f64; 4]], peer: &Value) -> Result<f64, String> {
             ours.len()
         ));
     }
-    if let Some((a, b)) = ours.iter().zip(&rows).find(|(a, b)| (a[0] - b[0]).abs() > 1e-9) {
+    if let Some((a, b)) = ours
+        .iter()
+        .zip(&rows)
+        .find(|(a, b)| (a[0] - b[0]).abs() > 1e-9)
+    {
         return Err(format!("output times differ: {} s and {} s", a[0], b[0]));
     }
     relative_difference(ours, &rows, "peer")
@@ -373,10 +382,7 @@ fn render(
         rep = o.repeat,
         prep = o.peer_repeat,
     );
-    for (name, r) in [
-        ("flexbody, body axes", new),
-        ("flexbody, global axes", old),
-    ] {
+    for (name, r) in [("flexbody, body axes", new), ("flexbody, global axes", old)] {
         s.push_str(&format!(
             "| {name} | {:.1} | {:.3} | {:.2} | {} | {:.2} |\n",
             r.us_per_step(),
