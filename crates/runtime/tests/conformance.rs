@@ -13,7 +13,7 @@ use flexbody_reduce::interface::InterfaceKind;
 use flexbody_reduce::material::{Material, Materials};
 use flexbody_reduce::pipeline::{reduce, BasisChoice, FormulationKind, ReduceRequest, Silent};
 use flexbody_runtime::formulation::{
-    BodyConstraintEval, Formulation, InitialState, ModalDamping, RayleighDamping,
+    BodyConstraintEval, BodyConstraints, Formulation, InitialState, ModalDamping, RayleighDamping,
 };
 use flexbody_runtime::framework::evaluator as ev;
 use flexbody_runtime::framework::{
@@ -178,7 +178,7 @@ fn marker_specs() -> Vec<(&'static str, MarkerSpec)> {
 #[derive(Clone, Copy)]
 enum TangentScope {
     /// stiffness = elastic + damping-force pieces, damping = gyroscopic + damping (floating frame;
-    /// the inertial and gravity q-derivatives are left out, `stiffness_is_partial`).
+    /// the inertial and gravity q-derivatives are left out).
     FloatingFrame,
     /// Everything exact (`linear`).
     Exact,

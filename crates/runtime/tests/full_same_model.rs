@@ -20,7 +20,9 @@ use flexbody_io::body::BodyReader;
 use flexbody_reduce::interface::InterfaceKind;
 use flexbody_reduce::material::{Material, Materials};
 use flexbody_reduce::pipeline::{reduce, BasisChoice, FormulationKind, ReduceRequest, Silent};
-use flexbody_runtime::formulation::{Formulation, InitialState, ModalDamping};
+use flexbody_runtime::formulation::{
+    BodyConstraints, BodyMarkers, Formulation, InitialState, ModalDamping,
+};
 use flexbody_runtime::load_ffrf_full::{load_ffrf_full_body, FfrfFullRequest};
 use flexbody_runtime::marker::MarkerSpec;
 use flexbody_runtime::study::{run_study_with, StudyOptions};

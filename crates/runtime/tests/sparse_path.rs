@@ -6,8 +6,8 @@
 
 use flexbody_runtime::force::SpringDamper;
 use flexbody_runtime::formulation::{
-    capability, rigid_body, BodyConstraintEval, BodyEnergy, Formulation, FormulationKind,
-    InitialState, SparseBody, Triplets,
+    capability, rigid_body, BodyConstraintEval, BodyConstraints, BodyEnergy, BodyMarkers,
+    Formulation, FormulationKind, InitialState, SparseBody, Triplets,
 };
 use flexbody_runtime::integrator::{initial_accelerations, GeneralizedAlpha, Settings};
 use flexbody_runtime::joint::{joint_frames_for_axis, GenericJoint};
@@ -47,15 +47,33 @@ impl Formulation for AsSparse {
     fn tangent(&self, q: &[f64], v: &[f64], k: &mut DMatrix<f64>, c: &mut DMatrix<f64>) {
         self.0.tangent(q, v, k, c)
     }
-    fn stiffness_is_partial(&self) -> bool {
-        self.0.stiffness_is_partial()
+    fn modal_coordinates<'a>(&self, q: &'a [f64]) -> &'a [f64] {
+        self.0.modal_coordinates(q)
     }
+    fn energy(&self, q: &[f64], v: &[f64], g: &Vector3<f64>) -> BodyEnergy {
+        self.0.energy(q, v, g)
+    }
+    fn damping_power(&self, q: &[f64], v: &[f64]) -> f64 {
+        self.0.damping_power(q, v)
+    }
+    fn momentum(&self, q: &[f64], v: &[f64]) -> (Vector3<f64>, Vector3<f64>) {
+        self.0.momentum(q, v)
+    }
+}
+
+impl BodyConstraints for AsSparse {
     fn n_constraints(&self) -> usize {
         self.0.n_constraints()
     }
     fn constraints(&self, q: &[f64], v: &[f64], out: &mut BodyConstraintEval) {
         self.0.constraints(q, v, out)
     }
+    fn normalize_position(&self, q: &mut [f64]) {
+        self.0.normalize_position(q)
+    }
+}
+
+impl BodyMarkers for AsSparse {
     fn add_marker(
         &mut self,
         spec: &MarkerSpec,
@@ -92,21 +110,6 @@ impl Formulation for AsSparse {
     }
     fn marker_local_displacement(&self, id: usize, q: &[f64]) -> Vector3<f64> {
         self.0.marker_local_displacement(id, q)
-    }
-    fn modal_coordinates<'a>(&self, q: &'a [f64]) -> &'a [f64] {
-        self.0.modal_coordinates(q)
-    }
-    fn energy(&self, q: &[f64], v: &[f64], g: &Vector3<f64>) -> BodyEnergy {
-        self.0.energy(q, v, g)
-    }
-    fn damping_power(&self, q: &[f64], v: &[f64]) -> f64 {
-        self.0.damping_power(q, v)
-    }
-    fn normalize_position(&self, q: &mut [f64]) {
-        self.0.normalize_position(q)
-    }
-    fn momentum(&self, q: &[f64], v: &[f64]) -> (Vector3<f64>, Vector3<f64>) {
-        self.0.momentum(q, v)
     }
 }
 

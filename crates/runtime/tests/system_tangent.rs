@@ -14,7 +14,7 @@
 //!
 //! What is compared for the stiffness. The FFRF body's own stiffness omits the q-derivatives of
 //! its inertial (quadratic-velocity) and gravity terms by design
-//! (`Formulation::stiffness_is_partial`), so the full −∂f/∂q can only be compared where those
+//! (`Formulation::tangent`), so the full −∂f/∂q can only be compared where those
 //! terms vanish: (a) at q̇ = 0 without gravity, the whole system (elastic + every load, the
 //! geometric terms of the marker Jacobians included); (b) at the moving, deformed state with
 //! gravity, the load part alone: f_loads = f − Σ f_body and K_loads = K − Σ K_body, each body's

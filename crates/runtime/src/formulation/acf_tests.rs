@@ -10,6 +10,7 @@
 use flexbody_io::body::Csr;
 use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 
+use super::BodyMarkers;
 use super::{
     AcfData, CorotatedBody, Formulation, FormulationKind, InitialState, InterfaceNodes,
     RayleighDamping, SparseBody, StiffnessOperator,

@@ -32,7 +32,7 @@ pub trait SparseBody: Send + Sync {
         offset: usize,
         out: &mut Triplets,
     );
-    /// As [`Formulation::marker_load_tangent`], appended to `out` scaled by `scale` at rows and
+    /// As [`BodyMarkers::marker_load_tangent`], appended to `out` scaled by `scale` at rows and
     /// columns `offset + k`.
     #[allow(clippy::too_many_arguments)] // the load, where it goes and how it is scaled
     fn marker_load_tangent_triplets(
@@ -111,7 +111,7 @@ pub fn iteration_triplets<B: Formulation + ?Sized>(
     out.push_dense(offset, offset, &s, 1.0);
 }
 
-/// [`Formulation::marker_load_tangent`] as triplets scaled by `scale` at `offset`: the body's
+/// [`BodyMarkers::marker_load_tangent`] as triplets scaled by `scale` at `offset`: the body's
 /// [`SparseBody::marker_load_tangent_triplets`] if it has one, else from the dense matrix.
 #[allow(clippy::too_many_arguments)] // the load, where it goes and how it is scaled
 pub fn marker_load_tangent_triplets<B: Formulation + ?Sized>(

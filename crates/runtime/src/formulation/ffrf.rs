@@ -16,6 +16,7 @@ use nalgebra::{DMatrix, DVector, Matrix3, Matrix3x4, Vector3, Vector4};
 use super::inertia::{gemv_columns, BodyMotion, Deformed, ModalDamping, ReducedInertia};
 use super::{BodyConstraintEval, BodyEnergy, Formulation, FormulationKind};
 use crate::error::RuntimeError;
+use crate::formulation::{BodyConstraints, BodyMarkers};
 use crate::marker::{MarkerJacobian, MarkerKinematics, MarkerSpec};
 use crate::rotation::{
     ep_from_rotation, ep_g_local, ep_g_local_transpose_derivative, ep_rotation, exp_left_tangent,
@@ -409,19 +410,15 @@ impl Formulation for FfrfBody {
     fn name(&self) -> &str {
         &self.name
     }
-
     fn kind(&self) -> FormulationKind {
         self.kind
     }
-
     fn n_coordinates(&self) -> usize {
         7 + self.n_modes()
     }
-
     fn initial_state(&self) -> (DVector<f64>, DVector<f64>) {
         (self.q0.clone(), self.v0.clone())
     }
-
     fn coordinate_scales(&self) -> DVector<f64> {
         let m = self.n_modes();
         let l = self.length_scale;
@@ -432,19 +429,16 @@ impl Formulation for FfrfBody {
             _ => zeta,
         })
     }
-
     fn mass(&self, q: &[f64], out: &mut DMatrix<f64>) {
         let c = split(q);
         let d = self.inertia.deformed(c.zeta);
         self.inertia.mass_matrix(&c.theta, &d, out, 0);
     }
-
     fn forces(&self, q: &[f64], v: &[f64], gravity: &Vector3<f64>, out: &mut [f64]) {
         let c = split(q);
         let d = self.inertia.deformed(c.zeta);
         self.forces_with(&c, &d, v, gravity, out);
     }
-
     fn mass_and_forces(
         &self,
         q: &[f64],
@@ -458,7 +452,6 @@ impl Formulation for FfrfBody {
         self.inertia.mass_matrix(&c.theta, &d, mass, 0);
         self.forces_with(&c, &d, v, gravity, forces);
     }
-
     fn dynamic_residual(
         &self,
         q: &[f64],
@@ -487,7 +480,6 @@ impl Formulation for FfrfBody {
             }
         }
     }
-
     fn tangent(
         &self,
         q: &[f64],
@@ -515,15 +507,66 @@ impl Formulation for FfrfBody {
             0,
         );
     }
-
-    fn stiffness_is_partial(&self) -> bool {
-        true
+    fn modal_coordinates<'a>(&self, q: &'a [f64]) -> &'a [f64] {
+        &q[7..]
     }
+    fn energy(&self, q: &[f64], v: &[f64], gravity: &Vector3<f64>) -> BodyEnergy {
+        // matrix-free: ½ q̇ᵀ (M q̇) with the Grams of one `deformed`
+        let c = split(q);
+        let d = self.inertia.deformed(c.zeta);
+        let mut mv = vec![0.0; self.n_coordinates()];
+        self.inertia.mass_times(&c.theta, &d, v, &mut mv);
+        let kinetic = 0.5 * v.iter().zip(&mv).map(|(x, y)| x * y).sum::<f64>();
+        let z = DVector::from_column_slice(c.zeta);
+        let elastic = 0.5 * z.dot(&(&self.stiffness * &z));
+        let a = ep_rotation(&c.theta);
+        let moment = c.r0 * self.inertia.mass + a * d.first_moment;
+        BodyEnergy {
+            kinetic,
+            elastic,
+            gravity: -gravity.dot(&moment),
+        }
+    }
+    /// ζ̇ᵀ D ζ̇: the modal (or Rayleigh) damping acts on the modal coordinates only.
+    fn damping_power(&self, _q: &[f64], v: &[f64]) -> f64 {
+        if !self.damped {
+            return 0.0;
+        }
+        let zeta_dot = &v[7..];
+        let mut dz = vec![0.0; zeta_dot.len()];
+        gemv_columns(self.damping.as_slice(), zeta_dot, &mut dz);
+        zeta_dot.iter().zip(&dz).map(|(a, b)| a * b).sum()
+    }
+    fn prepare_node_motion(&mut self, nodes: &[usize]) -> Result<(), RuntimeError> {
+        self.prepare_nodes(nodes)
+    }
+    fn node_motion(
+        &self,
+        q: &[f64],
+        v: &[f64],
+        nodes: &[usize],
+    ) -> Result<super::NodeMotion, super::NodeMotionError> {
+        self.prepared_node_motion(q, v, nodes)
+    }
+    fn momentum(&self, q: &[f64], v: &[f64]) -> (Vector3<f64>, Vector3<f64>) {
+        let n = self.n_coordinates();
+        let mut mm = DMatrix::zeros(n, n);
+        self.mass(q, &mut mm);
+        let mv = mm * DVector::from_column_slice(v);
+        let c = split(q);
+        let linear = Vector3::new(mv[0], mv[1], mv[2]);
+        // (M v)_θ = G_bᵀ h_b with G_b G_bᵀ = 4 I
+        let gb: Matrix3x4<f64> = ep_g_local(&c.theta);
+        let h_b = gb * Vector4::new(mv[3], mv[4], mv[5], mv[6]) * 0.25;
+        let angular = c.r0.cross(&linear) + ep_rotation(&c.theta) * h_b;
+        (linear, angular)
+    }
+}
 
+impl BodyConstraints for FfrfBody {
     fn n_constraints(&self) -> usize {
         1
     }
-
     fn constraints(&self, q: &[f64], v: &[f64], out: &mut BodyConstraintEval) {
         let t = Vector4::new(q[3], q[4], q[5], q[6]);
         let td = Vector4::new(v[3], v[4], v[5], v[6]);
@@ -534,7 +577,20 @@ impl Formulation for FfrfBody {
         }
         out.convective[0] = 2.0 * td.dot(&td);
     }
+    fn normalize_position(&self, q: &mut [f64]) {
+        let t = Vector4::new(q[3], q[4], q[5], q[6]).normalize();
+        q[3..7].copy_from_slice(t.as_slice());
+    }
+    fn project(&self, q: &mut [f64], v: &mut [f64]) {
+        let t = Vector4::new(q[3], q[4], q[5], q[6]).normalize();
+        let td = Vector4::new(v[3], v[4], v[5], v[6]);
+        let td = td - t * t.dot(&td);
+        q[3..7].copy_from_slice(t.as_slice());
+        v[3..7].copy_from_slice(td.as_slice());
+    }
+}
 
+impl BodyMarkers for FfrfBody {
     fn add_marker(&mut self, spec: &MarkerSpec) -> Result<usize, RuntimeError> {
         let m = self.n_modes();
         match spec {
@@ -583,7 +639,6 @@ impl Formulation for FfrfBody {
             }
         }
     }
-
     fn marker(
         &self,
         id: usize,
@@ -594,11 +649,9 @@ impl Formulation for FfrfBody {
     ) {
         self.marker_with(id, q, v, kin, Some(jac));
     }
-
     fn marker_kinematics_only(&self, id: usize, q: &[f64], v: &[f64], kin: &mut MarkerKinematics) {
         self.marker_with(id, q, v, kin, None);
     }
-
     fn add_marker_generalized_force(
         &self,
         id: usize,
@@ -636,7 +689,6 @@ impl Formulation for FfrfBody {
             }
         }
     }
-
     fn marker_load_tangent(
         &self,
         id: usize,
@@ -697,7 +749,6 @@ impl Formulation for FfrfBody {
             }
         }
     }
-
     fn marker_velocity_tangent(
         &self,
         id: usize,
@@ -756,85 +807,11 @@ impl Formulation for FfrfBody {
         }
         (dv, dom)
     }
-
     fn marker_local_displacement(&self, id: usize, q: &[f64]) -> Vector3<f64> {
         let g = &self.markers[id];
         match &g.translation {
             Some(t) => mat_vec3(t, &q[7..]),
             None => Vector3::zeros(),
         }
-    }
-
-    fn modal_coordinates<'a>(&self, q: &'a [f64]) -> &'a [f64] {
-        &q[7..]
-    }
-
-    fn energy(&self, q: &[f64], v: &[f64], gravity: &Vector3<f64>) -> BodyEnergy {
-        // matrix-free: ½ q̇ᵀ (M q̇) with the Grams of one `deformed`
-        let c = split(q);
-        let d = self.inertia.deformed(c.zeta);
-        let mut mv = vec![0.0; self.n_coordinates()];
-        self.inertia.mass_times(&c.theta, &d, v, &mut mv);
-        let kinetic = 0.5 * v.iter().zip(&mv).map(|(x, y)| x * y).sum::<f64>();
-        let z = DVector::from_column_slice(c.zeta);
-        let elastic = 0.5 * z.dot(&(&self.stiffness * &z));
-        let a = ep_rotation(&c.theta);
-        let moment = c.r0 * self.inertia.mass + a * d.first_moment;
-        BodyEnergy {
-            kinetic,
-            elastic,
-            gravity: -gravity.dot(&moment),
-        }
-    }
-
-    /// ζ̇ᵀ D ζ̇: the modal (or Rayleigh) damping acts on the modal coordinates only.
-    fn damping_power(&self, _q: &[f64], v: &[f64]) -> f64 {
-        if !self.damped {
-            return 0.0;
-        }
-        let zeta_dot = &v[7..];
-        let mut dz = vec![0.0; zeta_dot.len()];
-        gemv_columns(self.damping.as_slice(), zeta_dot, &mut dz);
-        zeta_dot.iter().zip(&dz).map(|(a, b)| a * b).sum()
-    }
-
-    fn normalize_position(&self, q: &mut [f64]) {
-        let t = Vector4::new(q[3], q[4], q[5], q[6]).normalize();
-        q[3..7].copy_from_slice(t.as_slice());
-    }
-
-    fn project(&self, q: &mut [f64], v: &mut [f64]) {
-        let t = Vector4::new(q[3], q[4], q[5], q[6]).normalize();
-        let td = Vector4::new(v[3], v[4], v[5], v[6]);
-        let td = td - t * t.dot(&td);
-        q[3..7].copy_from_slice(t.as_slice());
-        v[3..7].copy_from_slice(td.as_slice());
-    }
-
-    fn prepare_node_motion(&mut self, nodes: &[usize]) -> Result<(), RuntimeError> {
-        self.prepare_nodes(nodes)
-    }
-
-    fn node_motion(
-        &self,
-        q: &[f64],
-        v: &[f64],
-        nodes: &[usize],
-    ) -> Result<super::NodeMotion, super::NodeMotionError> {
-        self.prepared_node_motion(q, v, nodes)
-    }
-
-    fn momentum(&self, q: &[f64], v: &[f64]) -> (Vector3<f64>, Vector3<f64>) {
-        let n = self.n_coordinates();
-        let mut mm = DMatrix::zeros(n, n);
-        self.mass(q, &mut mm);
-        let mv = mm * DVector::from_column_slice(v);
-        let c = split(q);
-        let linear = Vector3::new(mv[0], mv[1], mv[2]);
-        // (M v)_θ = G_bᵀ h_b with G_b G_bᵀ = 4 I
-        let gb: Matrix3x4<f64> = ep_g_local(&c.theta);
-        let h_b = gb * Vector4::new(mv[3], mv[4], mv[5], mv[6]) * 0.25;
-        let angular = c.r0.cross(&linear) + ep_rotation(&c.theta) * h_b;
-        (linear, angular)
     }
 }

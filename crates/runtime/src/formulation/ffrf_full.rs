@@ -8,14 +8,13 @@
 //!
 //! Internal constraints (7 rows): the Euler-parameter norm |θ|² − 1 (as the reduced body)
 //! and the six Buckens reference conditions [Φtᵀ M̄ qf ; x̄~ᵀ M̄ qf] = 0, scaled by 1/(m L)
-//! and 1/(m L²) ([`frame`]). [`Formulation::normalize_position`] puts θ back on the unit
+//! and 1/(m L²) ([`frame`]). [`BodyConstraints::normalize_position`] puts θ back on the unit
 //! sphere and qf on the Buckens conditions (M̄-orthogonal projection; the closed-form
 //! position correction of these rows).
 //!
 //! Newton matrix: c_m M(q) + c_d C + c_k K with the exact mass and the exact gyroscopic and
 //! damping matrix C = −∂f/∂q̇; K = K̄ on the qf block only — the q-derivatives of the inertial
-//! terms (M q̈, f_v) and of gravity are left out, as in the reduced body
-//! ([`Formulation::stiffness_is_partial`] = true).
+//! terms (M q̈, f_v) and of gravity are left out, as in the reduced body.
 
 mod faces;
 mod frame;
@@ -38,6 +37,7 @@ use super::{
     NodeMotion, NodeMotionError, RotatedBlock, SparseBody, Triplets,
 };
 use crate::error::RuntimeError;
+use crate::formulation::{BodyConstraints, BodyMarkers};
 use crate::marker::{MarkerJacobian, MarkerKinematics, MarkerSpec};
 use crate::rotation::{ep_from_rotation, ep_g_local, ep_rotation};
 use faces::{FaceMap, RigidFace};
@@ -546,23 +546,18 @@ impl Formulation for FfrfFullBody {
     fn name(&self) -> &str {
         &self.name
     }
-
     fn kind(&self) -> FormulationKind {
         FormulationKind::FfrfFull
     }
-
     fn sparse(&self) -> Option<&dyn SparseBody> {
         Some(self)
     }
-
     fn n_coordinates(&self) -> usize {
         7 + self.faces.n_reduced()
     }
-
     fn initial_state(&self) -> (DVector<f64>, DVector<f64>) {
         (self.q0.clone(), self.v0.clone())
     }
-
     fn coordinate_scales(&self) -> DVector<f64> {
         let l = self.length_scale;
         DVector::from_fn(self.n_coordinates(), |i, _| match i {
@@ -570,7 +565,6 @@ impl Formulation for FfrfFullBody {
             _ => l,
         })
     }
-
     fn mass(&self, q: &[f64], out: &mut DMatrix<f64>) {
         let mut t = Triplets::new();
         let zero = vec![0.0; q.len()];
@@ -580,11 +574,9 @@ impl Formulation for FfrfFullBody {
             out[(i, j)] += v;
         }
     }
-
     fn forces(&self, q: &[f64], v: &[f64], gravity: &Vector3<f64>, out: &mut [f64]) {
         self.forces_with(q, v, gravity, out);
     }
-
     fn tangent(
         &self,
         q: &[f64],
@@ -603,11 +595,94 @@ impl Formulation for FfrfFullBody {
             }
         }
     }
-
-    fn stiffness_is_partial(&self) -> bool {
-        true
+    /// The nodal coordinates q_r (body axes, m): the nodal deformation qf (3n) without rigid
+    /// or clamped faces; with them the free nodes' deformation followed by the six master
+    /// coordinates (t, θ) of each rigid face (docs/theory.md §5.5).
+    fn modal_coordinates<'a>(&self, q: &'a [f64]) -> &'a [f64] {
+        &q[7..]
     }
+    /// q̇_fᵀ (α M̄ + β K̄) q̇_f: the Rayleigh damping acts on the nodal deformation rates.
+    fn damping_power(&self, _q: &[f64], v: &[f64]) -> f64 {
+        let [alpha, beta] = self.rayleigh;
+        let vf = &v[7..];
+        let dot = |x: &[f64]| vf.iter().zip(x).map(|(a, b)| a * b).sum::<f64>();
+        let mut p = 0.0;
+        if beta != 0.0 {
+            let mut kv = vec![0.0; vf.len()];
+            self.stiffness.times(vf, &mut kv);
+            p += beta * dot(&kv);
+        }
+        if alpha != 0.0 {
+            let mut mv = vec![0.0; vf.len()];
+            self.nodal_mass_times(vf, &mut mv);
+            p += alpha * dot(&mv);
+        }
+        p
+    }
+    fn energy(&self, q: &[f64], v: &[f64], gravity: &Vector3<f64>) -> BodyEnergy {
+        let mut mv = vec![0.0; v.len()];
+        self.mass_times(q, v, &mut mv);
+        let kinetic = 0.5 * v.iter().zip(&mv).map(|(a, b)| a * b).sum::<f64>();
+        let mut kq = vec![0.0; self.faces.n_reduced()];
+        self.stiffness.times(&q[7..], &mut kq);
+        let elastic = 0.5 * q[7..].iter().zip(&kq).map(|(a, b)| a * b).sum::<f64>();
+        let qx = self.full_coords(q);
+        let pose = self.inertia.pose(&qx);
+        let r0 = Vector3::new(q[0], q[1], q[2]);
+        let moment = r0 * self.inertia.mass + pose.a * self.inertia.first_moment(&pose);
+        BodyEnergy {
+            kinetic,
+            elastic,
+            gravity: -gravity.dot(&moment),
+        }
+    }
+    fn momentum(&self, q: &[f64], v: &[f64]) -> (Vector3<f64>, Vector3<f64>) {
+        let (qx, vx) = (self.full_coords(q), self.full_coords(v));
+        let pose = self.inertia.pose(&qx);
+        let mut mv = vec![0.0; vx.len()];
+        self.inertia.mass_times(&pose, &vx, &mut mv);
+        let r0 = Vector3::new(q[0], q[1], q[2]);
+        let linear = Vector3::new(mv[0], mv[1], mv[2]);
+        // (M v)_θ = G_bᵀ h_b with G_b G_bᵀ = 4 I
+        let gb: Matrix3x4<f64> = pose.gb;
+        let h_b = gb * Vector4::new(mv[3], mv[4], mv[5], mv[6]) * 0.25;
+        (linear, r0.cross(&linear) + pose.a * h_b)
+    }
+    /// Node i at r0 + A (x̄ᵢ + qfᵢ), velocity ṙ0 + A (w × (x̄ᵢ + qfᵢ) + q̇fᵢ) (as a node
+    /// marker); the elastic displacement is qfᵢ in the body frame (qf = P q_r).
+    fn node_motion(
+        &self,
+        q: &[f64],
+        v: &[f64],
+        nodes: &[usize],
+    ) -> Result<NodeMotion, NodeMotionError> {
+        let n_nodes = self.n_nodes();
+        let theta = Vector4::new(q[3], q[4], q[5], q[6]);
+        let a = ep_rotation(&theta);
+        let w = ep_g_local(&theta) * Vector4::new(v[3], v[4], v[5], v[6]);
+        let (r0, r0_dot) = (
+            Vector3::new(q[0], q[1], q[2]),
+            Vector3::new(v[0], v[1], v[2]),
+        );
+        let (qx, vx) = (self.full_coords(q), self.full_coords(v));
+        let (qf, vf) = (&qx[7..], &vx[7..]);
+        let mut out = NodeMotion::with_capacity(nodes.len(), a);
+        for &i in nodes {
+            if i >= n_nodes {
+                return Err(NodeMotionError::NoSuchNode { node: i, n_nodes });
+            }
+            let u = nodal::node(qf, i);
+            let p = nodal::node(&self.inertia.xbar, i) + u;
+            out.position.push(r0 + a * p);
+            out.velocity
+                .push(r0_dot + a * (w.cross(&p) + nodal::node(vf, i)));
+            out.displacement_local.push(u);
+        }
+        Ok(out)
+    }
+}
 
+impl BodyConstraints for FfrfFullBody {
     fn n_constraints(&self) -> usize {
         if self.frame.is_some() {
             7
@@ -615,7 +690,6 @@ impl Formulation for FfrfFullBody {
             1
         }
     }
-
     fn constraints(&self, q: &[f64], v: &[f64], out: &mut BodyConstraintEval) {
         let t = Vector4::new(q[3], q[4], q[5], q[6]);
         let td = Vector4::new(v[3], v[4], v[5], v[6]);
@@ -635,7 +709,27 @@ impl Formulation for FfrfFullBody {
             }
         }
     }
+    fn normalize_position(&self, q: &mut [f64]) {
+        let t = Vector4::new(q[3], q[4], q[5], q[6]).normalize();
+        q[3..7].copy_from_slice(t.as_slice());
+        if let Some(f) = &self.frame {
+            f.project(&mut q[7..]);
+        }
+    }
+    fn project(&self, q: &mut [f64], v: &mut [f64]) {
+        let t = Vector4::new(q[3], q[4], q[5], q[6]).normalize();
+        let td = Vector4::new(v[3], v[4], v[5], v[6]);
+        let td = td - t * t.dot(&td);
+        q[3..7].copy_from_slice(t.as_slice());
+        v[3..7].copy_from_slice(td.as_slice());
+        if let Some(f) = &self.frame {
+            f.project(&mut q[7..]);
+            f.project(&mut v[7..]);
+        }
+    }
+}
 
+impl BodyMarkers for FfrfFullBody {
     fn add_marker(&mut self, spec: &MarkerSpec) -> Result<usize, RuntimeError> {
         let geom = match spec {
             MarkerSpec::Frame { point, orientation } => MarkerGeom::frame(*point, *orientation),
@@ -669,7 +763,6 @@ impl Formulation for FfrfFullBody {
         self.markers.push(geom.remapped(&self.faces));
         Ok(self.markers.len() - 1)
     }
-
     fn marker(
         &self,
         id: usize,
@@ -680,7 +773,6 @@ impl Formulation for FfrfFullBody {
     ) {
         self.markers[id].evaluate(q, v, kin, jac);
     }
-
     fn marker_load_tangent(
         &self,
         id: usize,
@@ -695,7 +787,6 @@ impl Formulation for FfrfFullBody {
             out[(i, j)] += x;
         }
     }
-
     fn marker_velocity_tangent(
         &self,
         id: usize,
@@ -704,119 +795,8 @@ impl Formulation for FfrfFullBody {
     ) -> (DMatrix<f64>, DMatrix<f64>) {
         self.markers[id].velocity_tangent(q, v)
     }
-
     fn marker_local_displacement(&self, id: usize, q: &[f64]) -> Vector3<f64> {
         self.markers[id].displacement(&q[7..])
-    }
-
-    /// The nodal coordinates q_r (body axes, m): the nodal deformation qf (3n) without rigid
-    /// or clamped faces; with them the free nodes' deformation followed by the six master
-    /// coordinates (t, θ) of each rigid face (docs/theory.md §5.5).
-    fn modal_coordinates<'a>(&self, q: &'a [f64]) -> &'a [f64] {
-        &q[7..]
-    }
-
-    /// q̇_fᵀ (α M̄ + β K̄) q̇_f: the Rayleigh damping acts on the nodal deformation rates.
-    fn damping_power(&self, _q: &[f64], v: &[f64]) -> f64 {
-        let [alpha, beta] = self.rayleigh;
-        let vf = &v[7..];
-        let dot = |x: &[f64]| vf.iter().zip(x).map(|(a, b)| a * b).sum::<f64>();
-        let mut p = 0.0;
-        if beta != 0.0 {
-            let mut kv = vec![0.0; vf.len()];
-            self.stiffness.times(vf, &mut kv);
-            p += beta * dot(&kv);
-        }
-        if alpha != 0.0 {
-            let mut mv = vec![0.0; vf.len()];
-            self.nodal_mass_times(vf, &mut mv);
-            p += alpha * dot(&mv);
-        }
-        p
-    }
-
-    fn energy(&self, q: &[f64], v: &[f64], gravity: &Vector3<f64>) -> BodyEnergy {
-        let mut mv = vec![0.0; v.len()];
-        self.mass_times(q, v, &mut mv);
-        let kinetic = 0.5 * v.iter().zip(&mv).map(|(a, b)| a * b).sum::<f64>();
-        let mut kq = vec![0.0; self.faces.n_reduced()];
-        self.stiffness.times(&q[7..], &mut kq);
-        let elastic = 0.5 * q[7..].iter().zip(&kq).map(|(a, b)| a * b).sum::<f64>();
-        let qx = self.full_coords(q);
-        let pose = self.inertia.pose(&qx);
-        let r0 = Vector3::new(q[0], q[1], q[2]);
-        let moment = r0 * self.inertia.mass + pose.a * self.inertia.first_moment(&pose);
-        BodyEnergy {
-            kinetic,
-            elastic,
-            gravity: -gravity.dot(&moment),
-        }
-    }
-
-    fn normalize_position(&self, q: &mut [f64]) {
-        let t = Vector4::new(q[3], q[4], q[5], q[6]).normalize();
-        q[3..7].copy_from_slice(t.as_slice());
-        if let Some(f) = &self.frame {
-            f.project(&mut q[7..]);
-        }
-    }
-
-    fn project(&self, q: &mut [f64], v: &mut [f64]) {
-        let t = Vector4::new(q[3], q[4], q[5], q[6]).normalize();
-        let td = Vector4::new(v[3], v[4], v[5], v[6]);
-        let td = td - t * t.dot(&td);
-        q[3..7].copy_from_slice(t.as_slice());
-        v[3..7].copy_from_slice(td.as_slice());
-        if let Some(f) = &self.frame {
-            f.project(&mut q[7..]);
-            f.project(&mut v[7..]);
-        }
-    }
-
-    fn momentum(&self, q: &[f64], v: &[f64]) -> (Vector3<f64>, Vector3<f64>) {
-        let (qx, vx) = (self.full_coords(q), self.full_coords(v));
-        let pose = self.inertia.pose(&qx);
-        let mut mv = vec![0.0; vx.len()];
-        self.inertia.mass_times(&pose, &vx, &mut mv);
-        let r0 = Vector3::new(q[0], q[1], q[2]);
-        let linear = Vector3::new(mv[0], mv[1], mv[2]);
-        // (M v)_θ = G_bᵀ h_b with G_b G_bᵀ = 4 I
-        let gb: Matrix3x4<f64> = pose.gb;
-        let h_b = gb * Vector4::new(mv[3], mv[4], mv[5], mv[6]) * 0.25;
-        (linear, r0.cross(&linear) + pose.a * h_b)
-    }
-
-    /// Node i at r0 + A (x̄ᵢ + qfᵢ), velocity ṙ0 + A (w × (x̄ᵢ + qfᵢ) + q̇fᵢ) (as a node
-    /// marker); the elastic displacement is qfᵢ in the body frame (qf = P q_r).
-    fn node_motion(
-        &self,
-        q: &[f64],
-        v: &[f64],
-        nodes: &[usize],
-    ) -> Result<NodeMotion, NodeMotionError> {
-        let n_nodes = self.n_nodes();
-        let theta = Vector4::new(q[3], q[4], q[5], q[6]);
-        let a = ep_rotation(&theta);
-        let w = ep_g_local(&theta) * Vector4::new(v[3], v[4], v[5], v[6]);
-        let (r0, r0_dot) = (
-            Vector3::new(q[0], q[1], q[2]),
-            Vector3::new(v[0], v[1], v[2]),
-        );
-        let (qx, vx) = (self.full_coords(q), self.full_coords(v));
-        let (qf, vf) = (&qx[7..], &vx[7..]);
-        let mut out = NodeMotion::with_capacity(nodes.len(), a);
-        for &i in nodes {
-            if i >= n_nodes {
-                return Err(NodeMotionError::NoSuchNode { node: i, n_nodes });
-            }
-            let u = nodal::node(qf, i);
-            let p = nodal::node(&self.inertia.xbar, i) + u;
-            out.position.push(r0 + a * p);
-            out.velocity
-                .push(r0_dot + a * (w.cross(&p) + nodal::node(vf, i)));
-            out.displacement_local.push(u);
-        }
-        Ok(out)
     }
 }
 

@@ -18,6 +18,7 @@ use flexbody_reduce::pipeline::{reduce, FormulationKind, ReduceRequest, Silent};
 use nalgebra::{DMatrix, DVector, Matrix3, Vector3, Vector4};
 
 use super::FfrfFullBody;
+use super::{BodyConstraints, BodyMarkers};
 use crate::formulation::{
     BodyConstraintEval, Formulation, InitialState, ModalDamping, SparseBody, Triplets,
 };

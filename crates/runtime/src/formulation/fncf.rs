@@ -16,6 +16,7 @@ use super::{
     BodyConstraintEval, BodyEnergy, Formulation, FormulationKind, NodeMotion, NodeMotionError,
 };
 use crate::error::RuntimeError;
+use crate::formulation::{BodyConstraints, BodyMarkers};
 use crate::marker::{MarkerJacobian, MarkerKinematics, MarkerSpec};
 use crate::rotation::{
     ep_g_local, ep_rotation, exp_left_tangent, exp_left_tangent_derivative, exp_rotation, skew,
@@ -344,19 +345,15 @@ impl Formulation for FncfBody {
     fn name(&self) -> &str {
         self.ffrf.name()
     }
-
     fn kind(&self) -> FormulationKind {
         FormulationKind::Fncf
     }
-
     fn n_coordinates(&self) -> usize {
         FIRST_MODAL + self.n_modes()
     }
-
     fn initial_state(&self) -> (DVector<f64>, DVector<f64>) {
         (self.q0.clone(), self.v0.clone())
     }
-
     /// L (radius of gyration) for r₀, 1 for the dimensionless aᵢ (a change δa moves a point at
     /// distance L by L·δa, as an Euler parameter does), L√m for the modal coordinates.
     fn coordinate_scales(&self) -> DVector<f64> {
@@ -367,19 +364,16 @@ impl Formulation for FncfBody {
             _ => s[i - 5],
         })
     }
-
     fn mass(&self, q: &[f64], out: &mut DMatrix<f64>) {
         let s = split(q);
         let d = self.inertia().deformed(s.zeta);
         self.mass_into(&s, &d, out);
     }
-
     fn forces(&self, q: &[f64], v: &[f64], gravity: &Vector3<f64>, out: &mut [f64]) {
         let s = split(q);
         let d = self.inertia().deformed(s.zeta);
         self.forces_with(&s, &d, v, gravity, out);
     }
-
     fn mass_and_forces(
         &self,
         q: &[f64],
@@ -393,7 +387,6 @@ impl Formulation for FncfBody {
         self.mass_into(&s, &d, mass);
         self.forces_with(&s, &d, v, gravity, forces);
     }
-
     /// M q̈ − f with the ζ-dependent Grams formed once.
     fn dynamic_residual(
         &self,
@@ -412,7 +405,6 @@ impl Formulation for FncfBody {
             *o -= fi;
         }
     }
-
     /// C = −∂f_v/∂q̇ + D exactly (docs/theory.md §11.6); K = K_ΨΨ on the modal block (the
     /// q-derivatives of M q̈, f_v and gravity are left out, as for ffrf).
     fn tangent(
@@ -467,15 +459,86 @@ impl Formulation for FncfBody {
         let mut kf = stiffness.view_mut((FIRST_MODAL, FIRST_MODAL), (m, m));
         kf += self.ffrf.stiffness();
     }
-
-    fn stiffness_is_partial(&self) -> bool {
-        true
+    fn modal_coordinates<'a>(&self, q: &'a [f64]) -> &'a [f64] {
+        &q[FIRST_MODAL..]
     }
+    fn energy(&self, q: &[f64], v: &[f64], gravity: &Vector3<f64>) -> BodyEnergy {
+        let mut mv = vec![0.0; self.n_coordinates()];
+        self.mass_times(q, v, &mut mv);
+        let kinetic = 0.5 * v.iter().zip(&mv).map(|(x, y)| x * y).sum::<f64>();
+        let s = split(q);
+        let mut kz = vec![0.0; self.n_modes()];
+        gemv_columns(self.ffrf.stiffness().as_slice(), s.zeta, &mut kz);
+        let elastic = 0.5 * s.zeta.iter().zip(&kz).map(|(a, b)| a * b).sum::<f64>();
+        let inr = self.inertia();
+        let c = inr.first_moment + mat_vec3(&inr.phit_psi, s.zeta);
+        let moment = s.r0 * inr.mass + s.a * c;
+        BodyEnergy {
+            kinetic,
+            elastic,
+            gravity: -gravity.dot(&moment),
+        }
+    }
+    fn damping_power(&self, _q: &[f64], v: &[f64]) -> f64 {
+        if !self.damped {
+            return 0.0;
+        }
+        let zd = &v[FIRST_MODAL..];
+        let mut dz = vec![0.0; zd.len()];
+        gemv_columns(self.ffrf.damping().as_slice(), zd, &mut dz);
+        zd.iter().zip(&dz).map(|(a, b)| a * b).sum()
+    }
+    /// Linear momentum (M q̇)_r₀; angular momentum about the origin r₀ × (M q̇)_r₀ + Σₖ aₖ ×
+    /// (M q̇)_aₖ (docs/theory.md §11.4), exact for any A.
+    fn momentum(&self, q: &[f64], v: &[f64]) -> (Vector3<f64>, Vector3<f64>) {
+        let mut mv = vec![0.0; self.n_coordinates()];
+        self.mass_times(q, v, &mut mv);
+        let s = split(q);
+        let linear = Vector3::new(mv[0], mv[1], mv[2]);
+        let mut angular = s.r0.cross(&linear);
+        for k in 0..3 {
+            let h = Vector3::new(mv[3 + 3 * k], mv[4 + 3 * k], mv[5 + 3 * k]);
+            angular += s.a.column(k).cross(&h);
+        }
+        (linear, angular)
+    }
+    fn prepare_node_motion(&mut self, nodes: &[usize]) -> Result<(), RuntimeError> {
+        self.ffrf.prepare_nodes(nodes)
+    }
+    /// rᵢ = r₀ + A pᵢ, ṙᵢ = ṙ₀ + Ȧ pᵢ + A Ψᵢ ζ̇, uᵢ = Ψᵢ ζ in the frame R_A (the polar factor).
+    fn node_motion(
+        &self,
+        q: &[f64],
+        v: &[f64],
+        nodes: &[usize],
+    ) -> Result<NodeMotion, NodeMotionError> {
+        let s = split(q);
+        let sd = split(v);
+        let mut out = NodeMotion::with_capacity(nodes.len(), orthonormal_part(&s.a));
+        for &i in nodes {
+            let Some((x, rows)) = self.ffrf.node_rows(i) else {
+                return Err(NodeMotionError::Unsupported {
+                    kind: FormulationKind::Fncf.name(),
+                });
+            };
+            let (u, du) = if rows.ncols() == 0 {
+                (Vector3::zeros(), Vector3::zeros())
+            } else {
+                (mat_vec3(rows, s.zeta), mat_vec3(rows, sd.zeta))
+            };
+            let p = x + u;
+            out.position.push(s.r0 + s.a * p);
+            out.velocity.push(sd.r0 + sd.a * p + s.a * du);
+            out.displacement_local.push(u);
+        }
+        Ok(out)
+    }
+}
 
+impl BodyConstraints for FncfBody {
     fn n_constraints(&self) -> usize {
         6
     }
-
     /// ½(aᵢ·aᵢ − 1) (rows 0–2) and aᵢ·aⱼ for (i, j) = (1,2), (2,0), (0,1) (rows 3–5), all with
     /// unit-length Jacobian rows (docs/theory.md §11.2).
     fn constraints(&self, q: &[f64], v: &[f64], out: &mut BodyConstraintEval) {
@@ -499,11 +562,28 @@ impl Formulation for FncfBody {
             }
         }
     }
+    /// A → its polar factor A (AᵀA)^(-1/2) = A S (S symmetric): a correction along the rows of
+    /// the constraint Jacobian (δaᵢ = Σⱼ Sᵢⱼ aⱼ), the analogue of the radial Euler-parameter
+    /// normalisation (docs/theory.md §11.2).
+    fn normalize_position(&self, q: &mut [f64]) {
+        let a = orthonormal_part(&split(q).a);
+        q[3..FIRST_MODAL].copy_from_slice(a.as_slice());
+    }
+    /// A → its polar factor, Ȧ → Ȧ − A sym(AᵀȦ) (so that AᵀȦ is skew).
+    fn project(&self, q: &mut [f64], v: &mut [f64]) {
+        self.normalize_position(q);
+        let a = split(q).a;
+        let ad = split(v).a;
+        let w = a.transpose() * ad;
+        let ad = ad - a * (w + w.transpose()) * 0.5;
+        v[3..FIRST_MODAL].copy_from_slice(ad.as_slice());
+    }
+}
 
+impl BodyMarkers for FncfBody {
     fn add_marker(&mut self, spec: &MarkerSpec) -> Result<usize, RuntimeError> {
         self.ffrf.add_marker(spec)
     }
-
     fn marker(
         &self,
         id: usize,
@@ -514,11 +594,9 @@ impl Formulation for FncfBody {
     ) {
         self.marker_with(id, q, v, kin, Some(jac));
     }
-
     fn marker_kinematics_only(&self, id: usize, q: &[f64], v: &[f64], kin: &mut MarkerKinematics) {
         self.marker_with(id, q, v, kin, None);
     }
-
     fn add_marker_generalized_force(
         &self,
         id: usize,
@@ -556,7 +634,6 @@ impl Formulation for FncfBody {
             }
         }
     }
-
     /// ∂(J_pᵀ F + J_θᵀ T)/∂q (docs/theory.md §11.6): exact for the frame and translation
     /// parts; the modal rotation part uses δR_A = (½ Σ aₖ × δaₖ)~ R_A (exact on AᵀA = I).
     fn marker_load_tangent(
@@ -622,7 +699,6 @@ impl Formulation for FncfBody {
             blk += zz;
         }
     }
-
     fn marker_velocity_tangent(
         &self,
         id: usize,
@@ -679,109 +755,10 @@ impl Formulation for FncfBody {
         }
         (dv, dom)
     }
-
     fn marker_local_displacement(&self, id: usize, q: &[f64]) -> Vector3<f64> {
         match &self.ffrf.marker_geom(id).translation {
             Some(t) => mat_vec3(t, &q[FIRST_MODAL..]),
             None => Vector3::zeros(),
         }
-    }
-
-    fn modal_coordinates<'a>(&self, q: &'a [f64]) -> &'a [f64] {
-        &q[FIRST_MODAL..]
-    }
-
-    fn energy(&self, q: &[f64], v: &[f64], gravity: &Vector3<f64>) -> BodyEnergy {
-        let mut mv = vec![0.0; self.n_coordinates()];
-        self.mass_times(q, v, &mut mv);
-        let kinetic = 0.5 * v.iter().zip(&mv).map(|(x, y)| x * y).sum::<f64>();
-        let s = split(q);
-        let mut kz = vec![0.0; self.n_modes()];
-        gemv_columns(self.ffrf.stiffness().as_slice(), s.zeta, &mut kz);
-        let elastic = 0.5 * s.zeta.iter().zip(&kz).map(|(a, b)| a * b).sum::<f64>();
-        let inr = self.inertia();
-        let c = inr.first_moment + mat_vec3(&inr.phit_psi, s.zeta);
-        let moment = s.r0 * inr.mass + s.a * c;
-        BodyEnergy {
-            kinetic,
-            elastic,
-            gravity: -gravity.dot(&moment),
-        }
-    }
-
-    fn damping_power(&self, _q: &[f64], v: &[f64]) -> f64 {
-        if !self.damped {
-            return 0.0;
-        }
-        let zd = &v[FIRST_MODAL..];
-        let mut dz = vec![0.0; zd.len()];
-        gemv_columns(self.ffrf.damping().as_slice(), zd, &mut dz);
-        zd.iter().zip(&dz).map(|(a, b)| a * b).sum()
-    }
-
-    /// A → its polar factor A (AᵀA)^(-1/2) = A S (S symmetric): a correction along the rows of
-    /// the constraint Jacobian (δaᵢ = Σⱼ Sᵢⱼ aⱼ), the analogue of the radial Euler-parameter
-    /// normalisation (docs/theory.md §11.2).
-    fn normalize_position(&self, q: &mut [f64]) {
-        let a = orthonormal_part(&split(q).a);
-        q[3..FIRST_MODAL].copy_from_slice(a.as_slice());
-    }
-
-    /// A → its polar factor, Ȧ → Ȧ − A sym(AᵀȦ) (so that AᵀȦ is skew).
-    fn project(&self, q: &mut [f64], v: &mut [f64]) {
-        self.normalize_position(q);
-        let a = split(q).a;
-        let ad = split(v).a;
-        let w = a.transpose() * ad;
-        let ad = ad - a * (w + w.transpose()) * 0.5;
-        v[3..FIRST_MODAL].copy_from_slice(ad.as_slice());
-    }
-
-    /// Linear momentum (M q̇)_r₀; angular momentum about the origin r₀ × (M q̇)_r₀ + Σₖ aₖ ×
-    /// (M q̇)_aₖ (docs/theory.md §11.4), exact for any A.
-    fn momentum(&self, q: &[f64], v: &[f64]) -> (Vector3<f64>, Vector3<f64>) {
-        let mut mv = vec![0.0; self.n_coordinates()];
-        self.mass_times(q, v, &mut mv);
-        let s = split(q);
-        let linear = Vector3::new(mv[0], mv[1], mv[2]);
-        let mut angular = s.r0.cross(&linear);
-        for k in 0..3 {
-            let h = Vector3::new(mv[3 + 3 * k], mv[4 + 3 * k], mv[5 + 3 * k]);
-            angular += s.a.column(k).cross(&h);
-        }
-        (linear, angular)
-    }
-
-    fn prepare_node_motion(&mut self, nodes: &[usize]) -> Result<(), RuntimeError> {
-        self.ffrf.prepare_nodes(nodes)
-    }
-
-    /// rᵢ = r₀ + A pᵢ, ṙᵢ = ṙ₀ + Ȧ pᵢ + A Ψᵢ ζ̇, uᵢ = Ψᵢ ζ in the frame R_A (the polar factor).
-    fn node_motion(
-        &self,
-        q: &[f64],
-        v: &[f64],
-        nodes: &[usize],
-    ) -> Result<NodeMotion, NodeMotionError> {
-        let s = split(q);
-        let sd = split(v);
-        let mut out = NodeMotion::with_capacity(nodes.len(), orthonormal_part(&s.a));
-        for &i in nodes {
-            let Some((x, rows)) = self.ffrf.node_rows(i) else {
-                return Err(NodeMotionError::Unsupported {
-                    kind: FormulationKind::Fncf.name(),
-                });
-            };
-            let (u, du) = if rows.ncols() == 0 {
-                (Vector3::zeros(), Vector3::zeros())
-            } else {
-                (mat_vec3(rows, s.zeta), mat_vec3(rows, sd.zeta))
-            };
-            let p = x + u;
-            out.position.push(s.r0 + s.a * p);
-            out.velocity.push(sd.r0 + sd.a * p + s.a * du);
-            out.displacement_local.push(u);
-        }
-        Ok(out)
     }
 }

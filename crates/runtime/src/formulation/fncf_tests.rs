@@ -13,6 +13,7 @@ use nalgebra::{DMatrix, DVector, Matrix3, Vector3, Vector4};
 
 use super::tests::{body, fd1, fd2, random_stiffness, rel, report, state, Cloud, Lcg};
 use super::{orthonormal_part, BodyConstraintEval, FncfBody, Formulation, ModalDamping};
+use super::{BodyConstraints, BodyMarkers};
 use crate::marker::{MarkerJacobian, MarkerKinematics, MarkerSpec};
 use crate::rotation::{axis_angle, ep_g_local, ep_rotation, skew};
 
@@ -241,11 +242,10 @@ fn gyroscopic_and_elastic_tangents_equal_finite_differences() {
         c_fd.set_column(j, &(-d));
     }
     report("C vs −∂f/∂q̇", rel(c.as_slice(), c_fd.as_slice()), 1e-11);
-    // the elastic part of K: ∂(Kζ)/∂ζ; the rest is left out (stiffness_is_partial)
+    // the elastic part of K: ∂(Kζ)/∂ζ; the rest is left out (a partial stiffness)
     let ks = random_stiffness(m, 7);
     let kb = k.view((12, 12), (m, m)).into_owned();
     report("K modal block", rel(kb.as_slice(), ks.as_slice()), 1e-15);
-    assert!(b.stiffness_is_partial());
 }
 
 #[test]

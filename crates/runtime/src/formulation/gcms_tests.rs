@@ -14,6 +14,7 @@ use flexbody_reduce::pipeline::{reduce, FormulationKind, ReduceRequest, Silent};
 use nalgebra::{DMatrix, Vector3};
 
 use super::acf_tests::{check_markers, rel, report, Lcg};
+use super::BodyMarkers;
 use super::{CorotatedBody, Formulation, InitialState};
 use crate::load_full::{load_acf_body, load_gcms_body, FullRequest, GcmsRequest};
 use crate::marker::{MarkerJacobian, MarkerKinematics, MarkerSpec};

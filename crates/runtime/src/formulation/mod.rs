@@ -73,10 +73,13 @@ pub struct BodyConstraintEval {
     pub convective: DVector<f64>,
 }
 
-/// One body of the unified EOM. Coordinates q (n) and velocities q̇ (n) are slices of the
-/// system's vectors; matrices are n×n views written in place (`set`) or accumulated (`add`)
-/// as each method says.
-pub trait Formulation: Send + Sync {
+/// One body of the unified EOM: its coordinates, mass, forces, tangent and energy (the core;
+/// docs/theory.md §2.1). Coordinates q (n) and velocities q̇ (n) are slices of the system's
+/// vectors; matrices are n×n views written in place (`set`) or accumulated (`add`) as each
+/// method says. Every body also has its internal constraints ([`BodyConstraints`]) and its
+/// markers ([`BodyMarkers`]), separate traits; what only some bodies offer is a capability
+/// ([`capability`]).
+pub trait Formulation: BodyConstraints + BodyMarkers + Send + Sync {
     /// Name of the body in the scene.
     fn name(&self) -> &str;
     /// Formulation (its name in messages: `kind().name()`).
@@ -133,9 +136,11 @@ pub trait Formulation: Send + Sync {
         self.forces(q, v, gravity, forces);
     }
     /// Adds the analytic tangent pieces at (q, q̇): `stiffness += ∂(−f)/∂q` for the terms the
-    /// body differentiates analytically (elastic; inertial and gravity terms are left to
-    /// [`Formulation::stiffness_is_partial`]), `damping += −∂f/∂q̇` (gyroscopic and damping,
-    /// exact).
+    /// body differentiates analytically, `damping += −∂f/∂q̇` (gyroscopic and damping, exact).
+    /// A body may leave out the q-derivatives of its inertial and gravity terms (small at the
+    /// steps used; Newton then converges linearly, to the same solution); each implementation
+    /// says what it contains, and the conformance test (tests/conformance.rs, `TangentScope`)
+    /// checks exactly that against the reference's exact tangent.
     fn tangent(
         &self,
         q: &[f64],
@@ -143,14 +148,72 @@ pub trait Formulation: Send + Sync {
         stiffness: &mut DMatrix<f64>,
         damping: &mut DMatrix<f64>,
     );
-    /// True if [`Formulation::tangent`]'s stiffness omits q-derivatives of the inertial and
-    /// gravity terms (small at the steps used; Newton then converges linearly, to the same
-    /// solution).
-    fn stiffness_is_partial(&self) -> bool;
+    /// Modal coordinates ζ \[√kg·m for mass-normalised modes\] (empty for rigid bodies).
+    fn modal_coordinates<'a>(&self, q: &'a [f64]) -> &'a [f64];
+    /// Energies at (q, q̇).
+    fn energy(&self, q: &[f64], v: &[f64], gravity: &Vector3<f64>) -> BodyEnergy;
+    /// Power dissipated by the body's structural damping at (q, q̇), −q̇ᵀ f_damping \[W\]
+    /// (≥ 0; exactly 0 for an undamped body; docs/theory.md §17). Used by the energy balance
+    /// once per accepted step, never by Newton.
+    fn damping_power(&self, q: &[f64], v: &[f64]) -> f64;
+    /// Linear momentum \[N·s\] and angular momentum about the global origin \[N·m·s\], global.
+    fn momentum(&self, q: &[f64], v: &[f64]) -> (Vector3<f64>, Vector3<f64>);
+    /// Reads once what [`Formulation::node_motion`] needs for the mesh nodes `nodes` (reduced
+    /// FFRF and rigid bodies: their undeformed positions and mode rows from the body file).
+    /// Default: nothing to prepare (full-order and GCMS bodies know every node).
+    fn prepare_node_motion(&mut self, _nodes: &[usize]) -> Result<(), RuntimeError> {
+        Ok(())
+    }
+    /// Motion of the mesh nodes `nodes` (rows of `/mesh/nodes`) at (q, q̇): global positions
+    /// \[m\] and velocities \[m/s\], elastic displacement in body axes \[m\] — for full-order and
+    /// GCMS bodies, and for reduced FFRF and rigid bodies after
+    /// [`Formulation::prepare_node_motion`] of those nodes. Default:
+    /// [`NodeMotionError::Unsupported`].
+    fn node_motion(
+        &self,
+        _q: &[f64],
+        _v: &[f64],
+        _nodes: &[usize],
+    ) -> Result<NodeMotion, NodeMotionError> {
+        Err(NodeMotionError::Unsupported {
+            kind: self.kind().name(),
+        })
+    }
+    /// Elastic displacements of mesh nodes `nodes` in body axes \[m\], in the frame of
+    /// [`BodyMarkers::marker_local_displacement`] (so a node output equals `displacement_local`
+    /// at that node). Default: the `displacement_local` of [`Formulation::node_motion`].
+    fn node_local_displacements(
+        &self,
+        q: &[f64],
+        v: &[f64],
+        nodes: &[usize],
+    ) -> Result<Vec<Vector3<f64>>, NodeMotionError> {
+        self.node_motion(q, v, nodes).map(|m| m.displacement_local)
+    }
+}
+
+/// The body-internal constraints g(q) = 0 of a formulation (the Euler-parameter norm, the
+/// Buckens frame rows of `ffrf-full`, the orthonormality of FNCF's vectors): rows the system
+/// puts before the joint rows, with multipliers as the joints (docs/theory.md §2.1).
+pub trait BodyConstraints {
     /// Number of internal constraint rows.
     fn n_constraints(&self) -> usize;
-    /// Internal constraints at (q, q̇) into `out` (rows = [`Formulation::n_constraints`]).
+    /// Internal constraints at (q, q̇) into `out` (rows = [`BodyConstraints::n_constraints`]).
     fn constraints(&self, q: &[f64], v: &[f64], out: &mut BodyConstraintEval);
+    /// Puts the coordinates back on the internal position constraints (the Euler parameters on
+    /// the unit sphere, radially). Used by the stabilized treatment of the internal constraints
+    /// (its position correction is the closed-form GGL multiplier step); default: nothing.
+    fn normalize_position(&self, _q: &mut [f64]) {}
+    /// Projects (q, q̇) back onto the body's internal constraints: q as
+    /// [`BodyConstraints::normalize_position`], q̇ onto the tangent of g(q) = 0, each in the
+    /// body's own metric (e.g. M̄-orthogonal for the Buckens rows). Default: nothing to do.
+    fn project(&self, _q: &mut [f64], _v: &mut [f64]) {}
+}
+
+/// The markers of a body: where joints and loads attach (docs/theory.md §14.1). A joint or load
+/// sees only [`MarkerKinematics`]; the body supplies them with the Jacobians ∂p/∂q, ∂θ/∂q and
+/// the load and velocity tangents the system chains with them.
+pub trait BodyMarkers {
     /// Adds a marker; returns its index on this body. Errors name the body and the valid choices.
     fn add_marker(&mut self, spec: &MarkerSpec) -> Result<usize, RuntimeError>;
     /// Kinematics and Jacobians of marker `id` at (q, q̇).
@@ -163,14 +226,14 @@ pub trait Formulation: Send + Sync {
         jac: &mut MarkerJacobian,
     );
     /// Kinematics of marker `id` at (q, q̇) without its Jacobians (for outputs). The default
-    /// evaluates [`Formulation::marker`] into a scratch Jacobian.
+    /// evaluates [`BodyMarkers::marker`] into a scratch Jacobian.
     fn marker_kinematics_only(&self, id: usize, q: &[f64], v: &[f64], kin: &mut MarkerKinematics) {
-        let mut jac = MarkerJacobian::zeros(self.n_coordinates());
+        let mut jac = MarkerJacobian::zeros(q.len());
         self.marker(id, q, v, kin, &mut jac);
     }
     /// Adds to `out` (n) the generalized force J_pᵀ F + J_θᵀ T of a global force F \[N\] and
     /// torque T \[N·m\] at marker `id` at q (Newton's constraint forces use it every
-    /// iteration). Default: through the marker Jacobians of [`Formulation::marker`].
+    /// iteration). Default: through the marker Jacobians of [`BodyMarkers::marker`].
     fn add_marker_generalized_force(
         &self,
         id: usize,
@@ -179,7 +242,7 @@ pub trait Formulation: Send + Sync {
         torque: &Vector3<f64>,
         out: &mut [f64],
     ) {
-        let n = self.n_coordinates();
+        let n = q.len();
         let mut kin = MarkerKinematics::at_rest(Vector3::zeros(), nalgebra::Matrix3::identity());
         let mut jac = MarkerJacobian::zeros(n);
         self.marker(id, q, &vec![0.0; n], &mut kin, &mut jac);
@@ -210,53 +273,4 @@ pub trait Formulation: Send + Sync {
     }
     /// Displacement of marker `id` in body axes relative to its undeformed place \[m\].
     fn marker_local_displacement(&self, id: usize, q: &[f64]) -> Vector3<f64>;
-    /// Modal coordinates ζ \[√kg·m for mass-normalised modes\] (empty for rigid bodies).
-    fn modal_coordinates<'a>(&self, q: &'a [f64]) -> &'a [f64];
-    /// Energies at (q, q̇).
-    fn energy(&self, q: &[f64], v: &[f64], gravity: &Vector3<f64>) -> BodyEnergy;
-    /// Power dissipated by the body's structural damping at (q, q̇), −q̇ᵀ f_damping \[W\]
-    /// (≥ 0; exactly 0 for an undamped body; docs/theory.md §17). Used by the energy balance
-    /// once per accepted step, never by Newton.
-    fn damping_power(&self, q: &[f64], v: &[f64]) -> f64;
-    /// Puts the coordinates back on the internal position constraints (the Euler parameters on
-    /// the unit sphere, radially). Used by the stabilized treatment of the internal constraints
-    /// (its position correction is the closed-form GGL multiplier step); default: nothing.
-    fn normalize_position(&self, _q: &mut [f64]) {}
-    /// Projects (q, q̇) back onto the body's internal constraints (used by explicit
-    /// integrators only; default: nothing to do).
-    fn project(&self, _q: &mut [f64], _v: &mut [f64]) {}
-    /// Linear momentum \[N·s\] and angular momentum about the global origin \[N·m·s\], global.
-    fn momentum(&self, q: &[f64], v: &[f64]) -> (Vector3<f64>, Vector3<f64>);
-    /// Reads once what [`Formulation::node_motion`] needs for the mesh nodes `nodes` (reduced
-    /// FFRF and rigid bodies: their undeformed positions and mode rows from the body file).
-    /// Default: nothing to prepare (full-order and GCMS bodies know every node).
-    fn prepare_node_motion(&mut self, _nodes: &[usize]) -> Result<(), RuntimeError> {
-        Ok(())
-    }
-    /// Motion of the mesh nodes `nodes` (rows of `/mesh/nodes`) at (q, q̇): global positions
-    /// \[m\] and velocities \[m/s\], elastic displacement in body axes \[m\] — for full-order and
-    /// GCMS bodies, and for reduced FFRF and rigid bodies after
-    /// [`Formulation::prepare_node_motion`] of those nodes. Default:
-    /// [`NodeMotionError::Unsupported`].
-    fn node_motion(
-        &self,
-        _q: &[f64],
-        _v: &[f64],
-        _nodes: &[usize],
-    ) -> Result<NodeMotion, NodeMotionError> {
-        Err(NodeMotionError::Unsupported {
-            kind: self.kind().name(),
-        })
-    }
-    /// Elastic displacements of mesh nodes `nodes` in body axes \[m\], in the frame of
-    /// [`Formulation::marker_local_displacement`] (so a node output equals `displacement_local`
-    /// at that node). Default: the `displacement_local` of [`Formulation::node_motion`].
-    fn node_local_displacements(
-        &self,
-        q: &[f64],
-        v: &[f64],
-        nodes: &[usize],
-    ) -> Result<Vec<Vector3<f64>>, NodeMotionError> {
-        self.node_motion(q, v, nodes).map(|m| m.displacement_local)
-    }
 }

@@ -19,6 +19,7 @@ use super::{
     rigid_body, BodyConstraintEval, FfrfBody, FfrfData, Formulation, FormulationKind, InitialState,
     InterfaceMarkerData, MarkerSource, ModalDamping, ReducedInertia,
 };
+use super::{BodyConstraints, BodyMarkers};
 use crate::framework::evaluator as ev;
 use crate::framework::{ElasticBasis, FloatingFrame, ReferenceMesh};
 use crate::marker::{MarkerJacobian, MarkerKinematics, MarkerSpec};
@@ -879,7 +880,6 @@ fn tangent_damping_is_velocity_derivative_and_stiffness_is_k() {
             1e-13,
         );
     }
-    assert!(b.stiffness_is_partial());
 }
 
 // ---------------------------------------------------------------------------------------------

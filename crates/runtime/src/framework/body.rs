@@ -8,6 +8,7 @@ use super::evaluator as ev;
 use super::kinematics::Kinematics;
 use crate::error::RuntimeError;
 use crate::formulation::{BodyConstraintEval, BodyEnergy, Formulation, FormulationKind};
+use crate::formulation::{BodyConstraints, BodyMarkers};
 use crate::marker::{MarkerJacobian, MarkerKinematics, MarkerSpec};
 
 /// A body of the unified EOM evaluated by the reference path from its kinematics alone.
@@ -108,20 +109,53 @@ impl<K: Kinematics> Formulation for ReferenceBody<K> {
         damping: &mut DMatrix<f64>,
     ) {
         // the body's own gravity is not known here (the trait passes none): its q-derivative
-        // is left out, everything else is exact (stiffness_is_partial = true)
+        // is left out, everything else is exact (a partial stiffness)
         let (k, c) = ev::tangent(&self.kin, q, v, &Vector3::zeros());
         *stiffness += k;
         *damping += c;
     }
-    fn stiffness_is_partial(&self) -> bool {
-        true
+    fn modal_coordinates<'a>(&self, q: &'a [f64]) -> &'a [f64] {
+        &q[self.kin.modal_range()]
     }
+    fn energy(&self, q: &[f64], v: &[f64], gravity: &Vector3<f64>) -> BodyEnergy {
+        ev::energy(&self.kin, q, v, gravity)
+    }
+    fn damping_power(&self, q: &[f64], v: &[f64]) -> f64 {
+        let f = ev::forces(&self.kin, q, v, &Vector3::zeros());
+        -f.damping.dot(&DVector::from_column_slice(v))
+    }
+    fn momentum(&self, q: &[f64], v: &[f64]) -> (Vector3<f64>, Vector3<f64>) {
+        ev::momentum(&self.kin, q, v)
+    }
+}
+
+impl<K: Kinematics> BodyConstraints for ReferenceBody<K> {
     fn n_constraints(&self) -> usize {
         self.kin.n_constraints()
     }
     fn constraints(&self, q: &[f64], v: &[f64], out: &mut BodyConstraintEval) {
         *out = ev::constraints(&self.kin, q, v);
     }
+    fn normalize_position(&self, q: &mut [f64]) {
+        self.project_position(q);
+    }
+    fn project(&self, q: &mut [f64], v: &mut [f64]) {
+        self.project_position(q);
+        if self.kin.n_constraints() == 0 {
+            return;
+        }
+        let c = ev::constraints(&self.kin, q, v);
+        let jv = &c.jacobian * DVector::from_column_slice(v);
+        if let Some(y) = (&c.jacobian * c.jacobian.transpose()).lu().solve(&jv) {
+            let dv = c.jacobian.transpose() * y;
+            for (x, d) in v.iter_mut().zip(dv.iter()) {
+                *x -= d;
+            }
+        }
+    }
+}
+
+impl<K: Kinematics> BodyMarkers for ReferenceBody<K> {
     fn add_marker(&mut self, spec: &MarkerSpec) -> Result<usize, RuntimeError> {
         self.kin.add_marker(spec).map_err(|e| match e {
             RuntimeError::Marker { what, .. } => RuntimeError::Marker {
@@ -171,35 +205,5 @@ impl<K: Kinematics> Formulation for ReferenceBody<K> {
     }
     fn marker_local_displacement(&self, id: usize, q: &[f64]) -> Vector3<f64> {
         ev::marker_local_displacement(&self.kin, id, q)
-    }
-    fn modal_coordinates<'a>(&self, q: &'a [f64]) -> &'a [f64] {
-        &q[self.kin.modal_range()]
-    }
-    fn energy(&self, q: &[f64], v: &[f64], gravity: &Vector3<f64>) -> BodyEnergy {
-        ev::energy(&self.kin, q, v, gravity)
-    }
-    fn damping_power(&self, q: &[f64], v: &[f64]) -> f64 {
-        let f = ev::forces(&self.kin, q, v, &Vector3::zeros());
-        -f.damping.dot(&DVector::from_column_slice(v))
-    }
-    fn normalize_position(&self, q: &mut [f64]) {
-        self.project_position(q);
-    }
-    fn project(&self, q: &mut [f64], v: &mut [f64]) {
-        self.project_position(q);
-        if self.kin.n_constraints() == 0 {
-            return;
-        }
-        let c = ev::constraints(&self.kin, q, v);
-        let jv = &c.jacobian * DVector::from_column_slice(v);
-        if let Some(y) = (&c.jacobian * c.jacobian.transpose()).lu().solve(&jv) {
-            let dv = c.jacobian.transpose() * y;
-            for (x, d) in v.iter_mut().zip(dv.iter()) {
-                *x -= d;
-            }
-        }
-    }
-    fn momentum(&self, q: &[f64], v: &[f64]) -> (Vector3<f64>, Vector3<f64>) {
-        ev::momentum(&self.kin, q, v)
     }
 }

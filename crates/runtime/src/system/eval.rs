@@ -74,7 +74,7 @@ impl System {
         self.bodies.iter().map(|b| b.n_constraints()).sum()
     }
 
-    /// Applies every body's [`crate::formulation::Formulation::normalize_position`].
+    /// Applies every body's [`crate::formulation::BodyConstraints::normalize_position`].
     pub fn normalize_positions(&self, q: &mut [f64]) {
         for (i, b) in self.bodies.iter().enumerate() {
             let r = self.range(i);
@@ -82,7 +82,7 @@ impl System {
         }
     }
 
-    /// Applies every body's [`crate::formulation::Formulation::project`] (back onto its
+    /// Applies every body's [`crate::formulation::BodyConstraints::project`] (back onto its
     /// internal constraints; explicit integrators).
     pub fn project(&self, q: &mut [f64], v: &mut [f64]) {
         for i in 0..self.bodies.len() {

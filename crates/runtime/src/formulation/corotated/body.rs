@@ -7,7 +7,7 @@
 //! Newton matrix: c_m M + (c_k + c_d β) A_bd K A_bdᵀ + c_d α M. The frame-derivative terms of
 //! the elastic tangent (low rank, O(|strain|) relative to A_bd K A_bdᵀ) and the frame terms of
 //! the damping tangent are left out, so Newton converges linearly near a solution — the same
-//! solution; `stiffness_is_partial` is true.
+//! solution.
 
 use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 
@@ -19,6 +19,7 @@ use crate::formulation::{
     BodyConstraintEval, BodyEnergy, Formulation, FormulationKind, InitialState, NodeMotion,
     NodeMotionError, RotatedBlock, SparseBody, Storage, Triplets,
 };
+use crate::formulation::{BodyConstraints, BodyMarkers};
 use crate::marker::{MarkerJacobian, MarkerKinematics, MarkerSpec};
 
 /// Co-rotated Rayleigh damping D̄ = α M̄ + β K̄, applied as Pᵀ D̄ P q̇ (docs/theory.md §15.4).
@@ -274,17 +275,14 @@ impl Formulation for CorotatedBody {
     fn name(&self) -> &str {
         &self.p.name
     }
-
     fn kind(&self) -> FormulationKind {
         self.p.kind
     }
-
     /// acf and linear FEM (nodal positions, sparse); not GCMS, whose triples are field
     /// coefficients of a dense reduced body.
     fn sparse(&self) -> Option<&dyn SparseBody> {
         (self.p.storage == Storage::Sparse).then_some(self as &dyn SparseBody)
     }
-
     /// M̄ a (M̄ = M_s ⊗ I₃ or M_G ⊗ I₃, constant) without forming it, minus the forces.
     fn dynamic_residual(
         &self,
@@ -301,26 +299,21 @@ impl Formulation for CorotatedBody {
             *o -= fi;
         }
     }
-
     fn n_coordinates(&self) -> usize {
         3 * self.p.model.len()
     }
-
     fn initial_state(&self) -> (DVector<f64>, DVector<f64>) {
         (self.q0.clone(), self.v0.clone())
     }
-
     /// The body size L = √(tr H̄ / m) (the mass-weighted RMS radius about the centre) \[m\] for
     /// every coordinate.
     fn coordinate_scales(&self) -> DVector<f64> {
         DVector::from_element(self.n_coordinates(), self.length)
     }
-
     fn mass(&self, _q: &[f64], out: &mut DMatrix<f64>) {
         out.fill(0.0);
         self.p.mass.add_dense3(1.0, out);
     }
-
     fn forces(&self, q: &[f64], v: &[f64], gravity: &Vector3<f64>, out: &mut [f64]) {
         out.fill(0.0);
         let damping = self.p.damping;
@@ -346,7 +339,6 @@ impl Formulation for CorotatedBody {
         }
         self.gravity_into(gravity, out);
     }
-
     fn tangent(
         &self,
         q: &[f64],
@@ -361,63 +353,9 @@ impl Formulation for CorotatedBody {
             self.p.stiffness.add_dense_rotated(&a, d.beta, damping);
         }
     }
-
-    fn stiffness_is_partial(&self) -> bool {
-        true
-    }
-
-    fn n_constraints(&self) -> usize {
-        0
-    }
-
-    fn constraints(&self, _q: &[f64], _v: &[f64], _out: &mut BodyConstraintEval) {}
-
-    fn add_marker(&mut self, spec: &MarkerSpec) -> Result<usize, RuntimeError> {
-        self.add_marker_spec(spec)
-    }
-
-    fn marker(
-        &self,
-        id: usize,
-        q: &[f64],
-        v: &[f64],
-        kin: &mut MarkerKinematics,
-        jac: &mut MarkerJacobian,
-    ) {
-        self.marker_kinematics(id, q, v, kin, jac);
-    }
-
-    fn marker_load_tangent(
-        &self,
-        id: usize,
-        q: &[f64],
-        force: &Vector3<f64>,
-        torque: &Vector3<f64>,
-        out: &mut DMatrix<f64>,
-    ) {
-        self.load_tangent(id, q, force, torque, usize::MAX, &mut |b, c, m| {
-            let mut v = out.fixed_view_mut::<3, 3>(3 * b, 3 * c);
-            v += m;
-        });
-    }
-
-    fn marker_velocity_tangent(
-        &self,
-        id: usize,
-        q: &[f64],
-        v: &[f64],
-    ) -> (DMatrix<f64>, DMatrix<f64>) {
-        self.velocity_tangent(id, q, v)
-    }
-
-    fn marker_local_displacement(&self, id: usize, q: &[f64]) -> Vector3<f64> {
-        self.local_displacement(id, q)
-    }
-
     fn modal_coordinates<'a>(&self, _q: &'a [f64]) -> &'a [f64] {
         &[]
     }
-
     fn energy(&self, q: &[f64], v: &[f64], gravity: &Vector3<f64>) -> BodyEnergy {
         let mut mv = vec![0.0; v.len()];
         self.p.mass.apply3(v, 1.0, &mut mv);
@@ -429,7 +367,6 @@ impl Formulation for CorotatedBody {
             gravity: -gravity.dot(&rc) * self.p.total_mass,
         }
     }
-
     /// −q̇ᵀ f_d with f_d = −Pᵀ D̄ ẏ the co-rotated damping force exactly as [`Formulation::forces`]
     /// applies it (without the frame: q̇ᵀ (α M̄ + β K̄) q̇).
     fn damping_power(&self, q: &[f64], v: &[f64]) -> f64 {
@@ -451,7 +388,6 @@ impl Formulation for CorotatedBody {
         }
         -dot(v, &f)
     }
-
     fn momentum(&self, q: &[f64], v: &[f64]) -> (Vector3<f64>, Vector3<f64>) {
         let r = self.triplets(q);
         let mut mv = vec![0.0; v.len()];
@@ -465,7 +401,6 @@ impl Formulation for CorotatedBody {
         }
         (linear, angular)
     }
-
     /// Node i at rᵢ = Σ_b S_ib R_b (ACF, linear: R_i), velocity Σ_b S_ib Ṙ_b; the elastic
     /// displacement is Aᵀ (rᵢ − r_c) − (x̄ᵢ − x_c) in the mass-weighted best-fit frame (A, r_c)
     /// of the triplets — for `linear` too, although its dynamics use no frame.
@@ -501,7 +436,6 @@ impl Formulation for CorotatedBody {
         }
         Ok(out)
     }
-
     /// As the markers' `displacement_local`: in the best-fit frame (ACF, GCMS), or for `linear`
     /// (frame held at its initial orientation A₀) relative to the translated reference in that
     /// orientation, A₀ᵀ (rᵢ − r_c) − (x̄ᵢ − x_c).
@@ -523,6 +457,53 @@ impl Formulation for CorotatedBody {
             .zip(nodes)
             .map(|(r, &i)| a0t * (r - rc) - (self.p.node_positions[i] - xc))
             .collect())
+    }
+}
+
+impl BodyConstraints for CorotatedBody {
+    fn n_constraints(&self) -> usize {
+        0
+    }
+    fn constraints(&self, _q: &[f64], _v: &[f64], _out: &mut BodyConstraintEval) {}
+}
+
+impl BodyMarkers for CorotatedBody {
+    fn add_marker(&mut self, spec: &MarkerSpec) -> Result<usize, RuntimeError> {
+        self.add_marker_spec(spec)
+    }
+    fn marker(
+        &self,
+        id: usize,
+        q: &[f64],
+        v: &[f64],
+        kin: &mut MarkerKinematics,
+        jac: &mut MarkerJacobian,
+    ) {
+        self.marker_kinematics(id, q, v, kin, jac);
+    }
+    fn marker_load_tangent(
+        &self,
+        id: usize,
+        q: &[f64],
+        force: &Vector3<f64>,
+        torque: &Vector3<f64>,
+        out: &mut DMatrix<f64>,
+    ) {
+        self.load_tangent(id, q, force, torque, usize::MAX, &mut |b, c, m| {
+            let mut v = out.fixed_view_mut::<3, 3>(3 * b, 3 * c);
+            v += m;
+        });
+    }
+    fn marker_velocity_tangent(
+        &self,
+        id: usize,
+        q: &[f64],
+        v: &[f64],
+    ) -> (DMatrix<f64>, DMatrix<f64>) {
+        self.velocity_tangent(id, q, v)
+    }
+    fn marker_local_displacement(&self, id: usize, q: &[f64]) -> Vector3<f64> {
+        self.local_displacement(id, q)
     }
 }
 
