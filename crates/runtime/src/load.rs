@@ -7,10 +7,12 @@ use flexbody_io::body::BodyReader;
 use nalgebra::{DMatrix, Matrix3, Vector3};
 
 use crate::error::RuntimeError;
+use crate::formulation::registry::{modal_damping, BodyInput};
 use crate::formulation::{
-    FfrfBody, FfrfData, FormulationKind, InitialState, InterfaceMarkerData, MarkerSource,
-    ModalDamping, ReducedInertia,
+    FfrfBody, FfrfData, Formulation, FormulationKind, InitialState, InterfaceMarkerData,
+    MarkerSource, ModalDamping, ReducedInertia,
 };
+use flexbody_io::scene::RigidMass;
 
 /// Marker data read on demand from a body file.
 pub struct FileMarkers {
@@ -277,5 +279,53 @@ fn ffrf_invariants(path: &Path) -> Result<flexbody_io::body::FfrfInvariantsData,
             "{} has no /invariants/ffrf to take mass properties from; make it with `reduce … --for ffrf`",
             path.display()
         ))
+    })
+}
+
+/// The request of a scene's modal entry (`modes`, damping, initial modal coordinates) for
+/// formulation `kind`; an error if the entry is not modal.
+pub(crate) fn modal_request(
+    input: &BodyInput,
+    kind: FormulationKind,
+) -> Result<FfrfRequest, RuntimeError> {
+    let f = input.modal(kind)?;
+    let mut initial = input.initial.clone();
+    if let Some(z) = &f.initial_modal_coordinates {
+        initial.modal = z.value.clone();
+    }
+    Ok(FfrfRequest {
+        modes: f.modes.as_ref().map(|m| m.value),
+        damping: modal_damping(f.damping.as_ref().map(|d| &d.value)),
+        initial,
+    })
+}
+
+/// Constructor of `ffrf` (formulation/registry.rs): the consistent invariants.
+pub(crate) fn build_ffrf(input: &BodyInput) -> Result<Box<dyn Formulation>, RuntimeError> {
+    let req = modal_request(input, FormulationKind::Ffrf)?;
+    let path = &input.modal(FormulationKind::Ffrf)?.file.value;
+    let body = load_ffrf_body_with(path, input.name, &req, InvariantSet::Consistent)?;
+    Ok(Box::new(body))
+}
+
+/// Constructor of `ffrf-lumped` (formulation/registry.rs): the lumped-mass invariants.
+pub(crate) fn build_ffrf_lumped(input: &BodyInput) -> Result<Box<dyn Formulation>, RuntimeError> {
+    let req = modal_request(input, FormulationKind::FfrfLumped)?;
+    let path = &input.modal(FormulationKind::FfrfLumped)?.file.value;
+    let body = load_ffrf_body_with(path, input.name, &req, InvariantSet::Lumped)?;
+    Ok(Box::new(body))
+}
+
+/// Constructor of `rigid` (formulation/registry.rs): given mass properties or a body file's.
+pub(crate) fn build_rigid(input: &BodyInput) -> Result<Box<dyn Formulation>, RuntimeError> {
+    Ok(match input.rigid(FormulationKind::Rigid)? {
+        RigidMass::Given(p) => Box::new(crate::formulation::rigid_body(
+            input.name,
+            p.mass,
+            Vector3::from(p.com),
+            Matrix3::from_fn(|i, j| p.inertia[i][j]),
+            &input.initial,
+        )?),
+        RigidMass::FromFile(f) => Box::new(load_rigid_body(&f.value, input.name, &input.initial)?),
     })
 }

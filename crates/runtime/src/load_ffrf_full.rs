@@ -6,11 +6,14 @@
 use std::path::Path;
 
 use flexbody_io::body::{BasisKind, BodyReader, InterfaceKind};
+use flexbody_io::scene::{FrameKey, FullBody as FullEntry, Rbe2Key};
 use nalgebra::Vector3;
 
 use crate::error::RuntimeError;
+use crate::formulation::registry::{rayleigh_damping, BodyInput};
 use crate::formulation::{
-    FfrfFullBody, FfrfFullData, FullFrame, FullInterface, FullModel, InitialState, ModalDamping,
+    FfrfFullBody, FfrfFullData, Formulation, FormulationKind, FullFrame, FullInterface, FullModel,
+    InitialState, ModalDamping,
 };
 
 /// What to take from a body file for an `ffrf-full` body.
@@ -151,4 +154,34 @@ pub fn load_ffrf_full_body(
         },
         other => other,
     })
+}
+
+/// The `frame` and `rbe2` choices of a full-order body's scene entry.
+pub fn model_choice(f: &FullEntry) -> ModelChoice {
+    ModelChoice {
+        frame: f.frame.as_ref().map(|k| match &k.value {
+            FrameKey::Buckens => FrameChoice::Buckens,
+            FrameKey::Interface(n) => FrameChoice::Interface(n.clone()),
+        }),
+        rigid_rbe2: f.rbe2.as_ref().map(|k| k.value == Rbe2Key::Rigid),
+    }
+}
+
+/// Constructor of `ffrf-full` (formulation/registry.rs): Rayleigh damping of the nodal
+/// deformation, the scene's frame and RBE2 choices.
+pub(crate) fn build(input: &BodyInput) -> Result<Box<dyn Formulation>, RuntimeError> {
+    let f = input.full(FormulationKind::FfrfFull)?;
+    let req = FfrfFullRequest {
+        model: model_choice(f),
+        damping: rayleigh_damping(f).map_or(ModalDamping::None, |d| ModalDamping::Rayleigh {
+            alpha: d.alpha,
+            beta: d.beta,
+        }),
+        initial: input.initial.clone(),
+    };
+    Ok(Box::new(load_ffrf_full_body(
+        &f.file.value,
+        input.name,
+        &req,
+    )?))
 }

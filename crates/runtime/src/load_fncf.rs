@@ -5,8 +5,9 @@
 use std::path::Path;
 
 use crate::error::RuntimeError;
-use crate::formulation::FncfBody;
-use crate::load::{load_ffrf_body, FfrfRequest};
+use crate::formulation::registry::BodyInput;
+use crate::formulation::{FncfBody, Formulation, FormulationKind};
+use crate::load::{load_ffrf_body, modal_request, FfrfRequest};
 
 /// An FNCF body `name` from the body file `path` with the keys of an ffrf body (`modes`,
 /// damping, initial modal coordinates). Errors are those of [`load_ffrf_body`], saying that
@@ -26,4 +27,11 @@ pub fn load_fncf_body(
         other => other,
     })?;
     Ok(FncfBody::new(ffrf))
+}
+
+/// Constructor of `fncf` (formulation/registry.rs): the keys of a modal entry.
+pub(crate) fn build(input: &BodyInput) -> Result<Box<dyn Formulation>, RuntimeError> {
+    let req = modal_request(input, FormulationKind::Fncf)?;
+    let path = &input.modal(FormulationKind::Fncf)?.file.value;
+    Ok(Box::new(load_fncf_body(path, input.name, &req)?))
 }

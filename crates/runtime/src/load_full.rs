@@ -7,9 +7,10 @@ use flexbody_io::body::BodyReader;
 use nalgebra::Vector3;
 
 use crate::error::RuntimeError;
+use crate::formulation::registry::{rayleigh_damping, BodyInput};
 use crate::formulation::{
-    AcfBody, AcfData, CorotatedBody, GcmsBody, GcmsBodyData, InitialState, InterfaceNodes,
-    RayleighDamping,
+    AcfBody, AcfData, CorotatedBody, Formulation, FormulationKind, GcmsBody, GcmsBodyData,
+    InitialState, InterfaceNodes, RayleighDamping,
 };
 
 /// What to take from a body file for an ACF or linear-FEM body.
@@ -115,4 +116,36 @@ pub fn load_gcms_body(
         interfaces,
     };
     CorotatedBody::gcms(name, &data, &req.initial)
+}
+
+/// The request of a scene's full-order entry for formulation `kind`.
+fn full_request(input: &BodyInput, kind: FormulationKind) -> Result<FullRequest, RuntimeError> {
+    Ok(FullRequest {
+        initial: input.initial.clone(),
+        damping: rayleigh_damping(input.full(kind)?),
+    })
+}
+
+/// Constructor of `acf` (formulation/registry.rs).
+pub(crate) fn build_acf(input: &BodyInput) -> Result<Box<dyn Formulation>, RuntimeError> {
+    let req = full_request(input, FormulationKind::Acf)?;
+    let path = &input.full(FormulationKind::Acf)?.file.value;
+    Ok(Box::new(load_acf_body(path, input.name, &req)?))
+}
+
+/// Constructor of `linear` (formulation/registry.rs).
+pub(crate) fn build_linear(input: &BodyInput) -> Result<Box<dyn Formulation>, RuntimeError> {
+    let req = full_request(input, FormulationKind::Linear)?;
+    let path = &input.full(FormulationKind::Linear)?.file.value;
+    Ok(Box::new(load_linear_body(path, input.name, &req)?))
+}
+
+/// Constructor of `gcms` (formulation/registry.rs).
+pub(crate) fn build_gcms(input: &BodyInput) -> Result<Box<dyn Formulation>, RuntimeError> {
+    let f = input.full(FormulationKind::Gcms)?;
+    let req = GcmsRequest {
+        initial: input.initial.clone(),
+        damping: rayleigh_damping(f),
+    };
+    Ok(Box::new(load_gcms_body(&f.file.value, input.name, &req)?))
 }

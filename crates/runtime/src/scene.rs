@@ -5,9 +5,8 @@
 use std::collections::HashMap;
 
 use flexbody_io::scene::{
-    self, BodyModel, Damping, ForceFrame, ForceKind, Formulation as SceneFormulation, FrameKey,
-    FullBody, LoadHistory, Located, MarkerRef as SceneRef, Orientation, OutputFrame, Quantity,
-    Rbe2Key, RigidMass, Scene,
+    self, BodyModel, ForceFrame, ForceKind, LoadHistory, Located, MarkerRef as SceneRef,
+    Orientation, OutputFrame, Quantity, RigidMass, Scene,
 };
 use nalgebra::{Matrix3, Vector3, Vector4};
 
@@ -15,13 +14,11 @@ use crate::error::RuntimeError;
 use crate::force::{
     LoadFrame, LoadValue, PointLoad, RotationalSpringDamper, SpringDamper, TimeTable,
 };
-use crate::formulation::{rigid_body, InitialState, ModalDamping, RayleighDamping};
+use crate::formulation::registry::{self, BodyEntry, BodyInput};
+use crate::formulation::InitialState;
 use crate::integrator::{InternalConstraints, JacobianMode, LinearSolver, Rk4, Settings};
 use crate::joint::{joint_frames_for_axis, GenericJoint, JointKind};
-use crate::load::{load_ffrf_body_with, load_rigid_body, FfrfRequest, InvariantSet};
-use crate::load_ffrf_full::{load_ffrf_full_body, FfrfFullRequest, FrameChoice, ModelChoice};
-use crate::load_fncf::load_fncf_body;
-use crate::load_full::{load_acf_body, load_gcms_body, load_linear_body, FullRequest, GcmsRequest};
+pub use crate::load_ffrf_full::model_choice;
 use crate::marker::MarkerSpec;
 use crate::rotation::{axis_angle, ep_rotation};
 use crate::system::{JointEntry, LoadEntry, MarkerRef, System};
@@ -280,7 +277,8 @@ pub fn build(scene: &Scene) -> Result<Built, RuntimeError> {
     })
 }
 
-/// The body of one `[[body]]`, from its file or its given mass properties.
+/// The body of one `[[body]]`, by the constructor of its formulation
+/// (`formulation::registry`); errors point at the entry's file (or `modes`, or its name).
 fn body_of(
     scene: &Scene,
     body: &scene::Body,
@@ -293,74 +291,22 @@ fn body_of(
         angular_velocity: Vector3::from(body.angular_velocity),
         modal: Vec::new(),
     };
-    Ok(match &body.model {
+    let (entry, span) = match &body.model {
         BodyModel::Ffrf(f) => {
-            let damping = modal_damping(f.damping.as_ref().map(|d| &d.value));
-            let mut initial = initial;
-            if let Some(z) = &f.initial_modal_coordinates {
-                initial.modal = z.value.clone();
-            }
-            let req = FfrfRequest {
-                modes: f.modes.as_ref().map(|m| m.value),
-                damping,
-                initial,
-            };
             per_mode::check(scene, name, f)?;
             let span = f.modes.as_ref().map_or(&f.file.span, |m| &m.span);
-            modal_body(f.formulation, &f.file.value, name, &req).map_err(|e| at(scene, span, e))?
+            (BodyEntry::Modal(f), span)
         }
-        BodyModel::Full(f) => {
-            full_body(name, f, initial).map_err(|e| at(scene, &f.file.span, e))?
-        }
-        BodyModel::Rigid(RigidMass::Given(p)) => Box::new(
-            rigid_body(
-                name,
-                p.mass,
-                Vector3::from(p.com),
-                Matrix3::from_fn(|i, j| p.inertia[i][j]),
-                &initial,
-            )
-            .map_err(|e| at(scene, &body.name.span, e))?,
-        ),
-        BodyModel::Rigid(RigidMass::FromFile(f)) => {
-            Box::new(load_rigid_body(&f.value, name, &initial).map_err(|e| at(scene, &f.span, e))?)
-        }
-    })
-}
-
-/// A modal body (`ffrf`, `ffrf-lumped` or `fncf`) from its body file: the FFRF body with the
-/// consistent or the lumped-mass invariants, or the FNCF body on the same data.
-fn modal_body(
-    kind: SceneFormulation,
-    path: &std::path::Path,
-    name: &str,
-    req: &FfrfRequest,
-) -> Result<Box<dyn crate::formulation::Formulation>, RuntimeError> {
-    Ok(match kind {
-        SceneFormulation::Fncf => Box::new(load_fncf_body(path, name, req)?),
-        SceneFormulation::FfrfLumped => {
-            Box::new(load_ffrf_body_with(path, name, req, InvariantSet::Lumped)?)
-        }
-        _ => Box::new(load_ffrf_body_with(
-            path,
-            name,
-            req,
-            InvariantSet::Consistent,
-        )?),
-    })
-}
-
-/// The modal damping of an `ffrf` body.
-fn modal_damping(d: Option<&Damping>) -> ModalDamping {
-    match d {
-        None => ModalDamping::None,
-        Some(Damping::Rayleigh { alpha, beta }) => ModalDamping::Rayleigh {
-            alpha: *alpha,
-            beta: *beta,
-        },
-        Some(Damping::ModalUniform(x)) => ModalDamping::Ratios(vec![*x]),
-        Some(Damping::ModalPerMode(v)) => ModalDamping::Ratios(v.clone()),
-    }
+        BodyModel::Full(f) => (BodyEntry::Full(f), &f.file.span),
+        BodyModel::Rigid(r @ RigidMass::Given(_)) => (BodyEntry::Rigid(r), &body.name.span),
+        BodyModel::Rigid(r @ RigidMass::FromFile(f)) => (BodyEntry::Rigid(r), &f.span),
+    };
+    let input = BodyInput {
+        name,
+        initial,
+        entry,
+    };
+    registry::build(&input).map_err(|e| at(scene, span, e))
 }
 
 /// Adds one `[[joint]]`: its markers (a ground marker where one side is the ground), its lock
@@ -577,71 +523,4 @@ fn rk4_step_check(scene: &Scene, system: &System) -> Result<(), RuntimeError> {
         }
     }
     Ok(())
-}
-
-/// The `frame` and `rbe2` choices of a full-order body's scene entry.
-pub fn model_choice(f: &FullBody) -> ModelChoice {
-    ModelChoice {
-        frame: f.frame.as_ref().map(|k| match &k.value {
-            FrameKey::Buckens => FrameChoice::Buckens,
-            FrameKey::Interface(n) => FrameChoice::Interface(n.clone()),
-        }),
-        rigid_rbe2: f.rbe2.as_ref().map(|k| k.value == Rbe2Key::Rigid),
-    }
-}
-
-/// A full-order or GCMS body from its scene data.
-fn full_body(
-    name: &str,
-    f: &FullBody,
-    initial: InitialState,
-) -> Result<Box<dyn crate::formulation::Formulation>, RuntimeError> {
-    let rayleigh = match f.damping.as_ref().map(|d| &d.value) {
-        Some(Damping::Rayleigh { alpha, beta }) => Some((*alpha, *beta)),
-        _ => None,
-    };
-    let corotated = rayleigh.map(|(alpha, beta)| RayleighDamping { alpha, beta });
-    let path = &f.file.value;
-    Ok(match f.formulation {
-        SceneFormulation::FfrfFull => {
-            let req = FfrfFullRequest {
-                model: model_choice(f),
-                damping: rayleigh.map_or(ModalDamping::None, |(alpha, beta)| {
-                    ModalDamping::Rayleigh { alpha, beta }
-                }),
-                initial,
-            };
-            Box::new(load_ffrf_full_body(path, name, &req)?)
-        }
-        SceneFormulation::Acf => Box::new(load_acf_body(
-            path,
-            name,
-            &FullRequest {
-                initial,
-                damping: corotated,
-            },
-        )?),
-        SceneFormulation::Linear => Box::new(load_linear_body(
-            path,
-            name,
-            &FullRequest {
-                initial,
-                damping: corotated,
-            },
-        )?),
-        SceneFormulation::Gcms => Box::new(load_gcms_body(
-            path,
-            name,
-            &GcmsRequest {
-                initial,
-                damping: corotated,
-            },
-        )?),
-        other => {
-            return Err(RuntimeError::System(format!(
-                "formulation {} is not a full-order or GCMS formulation",
-                other.name()
-            )))
-        }
-    })
 }

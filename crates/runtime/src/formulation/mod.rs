@@ -24,6 +24,7 @@ mod gcms;
 mod gcms_tests;
 mod inertia;
 mod node_motion;
+pub mod registry;
 mod rigid;
 #[cfg(test)]
 mod tests;
@@ -36,6 +37,7 @@ use crate::marker::{MarkerJacobian, MarkerKinematics, MarkerSpec};
 
 pub use capability::{RotatedBlock, SparseBody};
 pub use flexbody_io::formulation::FormulationKind;
+pub use registry::{BodyEntry, BodyInput};
 
 pub use acf::{AcfBody, AcfData};
 pub use corotated::{
