@@ -22,6 +22,7 @@ use std::sync::{Arc, Mutex, OnceLock};
 use std::time::SystemTime;
 
 use flexbody_io::body::BodyReader;
+use flexbody_io::formulation::BodyData;
 use flexbody_io::scene::{Formulation as SceneFormulation, Scene};
 
 use crate::error::RuntimeError;
@@ -184,27 +185,25 @@ fn body_plan(
     let reader = BodyReader::open(path)?;
     let nodes = reader.all_node_coordinates()?;
     let size = bounding_box_size(&nodes);
-    let plan = match formulation {
-        SceneFormulation::Ffrf
-        | SceneFormulation::FfrfLumped
-        | SceneFormulation::Fncf
-        | SceneFormulation::Gcms => {
-            let k = match modes {
-                Some(k) => k,
-                None => reader.mode_count()?.unwrap_or(0),
-            };
-            let basis = reader.leading_modes(k)?;
-            let mut s = corner_nodes(&nodes);
-            s.extend(peak_mode_nodes(&basis, nodes.len()));
-            s.sort_unstable();
-            s.dedup();
-            // the modal bodies' elastic displacement in body axes is uᵢ = Ψᵢ ζ in each of
-            // them (ffrf, ffrf-lumped: the same modes; fncf: ζ after its natural coordinates)
-            let modal = (formulation != SceneFormulation::Gcms && basis.n_modes > 0)
-                .then(|| ModalRows::new(&basis, &s));
-            (size, s, modal)
-        }
-        _ => (size, (0..nodes.len()).collect(), None),
+    // every formulation reading a mode basis (the modal ones and GCMS) probes the corner and
+    // peak-mode nodes, the others every node
+    let plan = if formulation.needs().contains(&BodyData::ModeBasis) {
+        let k = match modes {
+            Some(k) => k,
+            None => reader.mode_count()?.unwrap_or(0),
+        };
+        let basis = reader.leading_modes(k)?;
+        let mut s = corner_nodes(&nodes);
+        s.extend(peak_mode_nodes(&basis, nodes.len()));
+        s.sort_unstable();
+        s.dedup();
+        // the modal bodies' elastic displacement in body axes is uᵢ = Ψᵢ ζ in each of
+        // them (ffrf, ffrf-lumped: the same modes; fncf: ζ after its natural coordinates)
+        let modal =
+            (formulation.is_modal() && basis.n_modes > 0).then(|| ModalRows::new(&basis, &s));
+        (size, s, modal)
+    } else {
+        (size, (0..nodes.len()).collect(), None)
     };
     let plan = Arc::new(plan);
     if let Ok(mut c) = plan_cache().lock() {
