@@ -16,6 +16,7 @@ use nalgebra::{DMatrix, DVector};
 use super::amg::MAX_CG_ITERATIONS;
 use super::dense_lu::DenseLu;
 use super::linear::{bordered_dense, Factor, SparseCache};
+use super::refresh::stale_matrix_refresh;
 
 use super::{InternalConstraints, JacobianMode, Settings, State, Stats};
 use crate::error::RuntimeError;
@@ -63,6 +64,8 @@ struct Failure {
     not_finite: Option<(usize, f64, &'static str)>,
     /// Index of the largest Newton error: a coordinate (< n) or n + constraint row.
     worst: Option<usize>,
+    /// The attempt used a kept matrix only (no refresh): worth one retry with a fresh one.
+    stale: bool,
 }
 
 impl GeneralizedAlpha {
@@ -124,7 +127,13 @@ impl GeneralizedAlpha {
             Some(w) if w.fits(system) => w,
             _ => Work::new(system),
         };
-        let result = self.attempt(system, state, h, &mut w);
+        let mut result = self.attempt(system, state, h, &mut w);
+        if result.as_ref().is_err_and(|f| f.stale) {
+            // a kept matrix that did not converge is no reason to halve the step: retry it with
+            // a fresh matrix first (docs/theory.md §18.11)
+            self.lu = None;
+            result = self.attempt(system, state, h, &mut w);
+        }
         if result.is_ok() {
             if w.has_linear_predictor {
                 match &mut self.previous {
@@ -285,6 +294,7 @@ impl GeneralizedAlpha {
         let sparse = system.is_sparse();
         let mut fresh = false;
         let mut prev_err = f64::INFINITY;
+        let mut prev_rate = 0.0;
         let mut prev_residual = f64::INFINITY;
         let mut worst: Option<usize> = None;
         for it in 0..self.settings.max_iterations {
@@ -296,7 +306,7 @@ impl GeneralizedAlpha {
                     self.stats.linear_predictors += 1;
                 }
             }
-            not_finite_residual(w, n)?;
+            not_finite_residual(w, n).map_err(|f| Failure { stale: !fresh, ..f })?;
             if self.lu.is_none() {
                 self.lu = self.factor(system, pass.t, &w.q, &w.v, &w.x, h, bp, gp);
                 if self.lu.is_none() {
@@ -304,13 +314,15 @@ impl GeneralizedAlpha {
                         error: f64::INFINITY,
                         not_finite: None,
                         worst: None,
+                        stale: false,
                     });
                 }
                 self.lu_step = h;
                 self.stats.factorizations += 1;
                 fresh = true;
             }
-            self.solve_increment(w, n)?;
+            self.solve_increment(w, n)
+                .map_err(|f| Failure { stale: !fresh, ..f })?;
             self.stats.newton_iterations += 1;
             let (err, worst_at) = self.apply_increment(w, &pass, n, h);
             worst = Some(worst_at);
@@ -319,6 +331,7 @@ impl GeneralizedAlpha {
                     error: err,
                     not_finite: None,
                     worst,
+                    stale: !fresh,
                 });
             }
             let rate = err / prev_err;
@@ -346,6 +359,7 @@ impl GeneralizedAlpha {
                     error: err,
                     not_finite: None,
                     worst,
+                    stale: !fresh,
                 });
             }
             let refresh_at = if sparse || w.r.len() > DENSE_SMALL {
@@ -353,16 +367,20 @@ impl GeneralizedAlpha {
             } else {
                 REFRESH_RATE_DENSE
             };
-            if !fresh && rate > refresh_at {
-                // stale matrix converges too slowly: refresh on the next iteration
+            let remaining = self.settings.max_iterations.saturating_sub(it + 1);
+            if !fresh && stale_matrix_refresh(err, [rate, prev_rate], refresh_at, remaining) {
+                // stale matrix converges too slowly, or too slowly to finish within this
+                // attempt (docs/theory.md §18.11): refresh on the next iteration
                 self.lu = None;
             }
             prev_err = err;
+            prev_rate = rate;
         }
         Err(Failure {
             error: prev_err,
             not_finite: None,
             worst,
+            stale: !fresh,
         })
     }
 
@@ -477,6 +495,7 @@ impl GeneralizedAlpha {
                 (k.min(n.saturating_sub(1)), f64::INFINITY, what)
             }),
             worst: column,
+            stale: false,
         })
     }
 
@@ -549,6 +568,7 @@ fn not_finite_residual(w: &Work, n: usize) -> Result<(), Failure> {
     Err(Failure {
         error: f64::INFINITY,
         worst: None,
+        stale: false,
         not_finite: Some((
             k.min(n.saturating_sub(1)),
             w.r[k],

@@ -5,6 +5,7 @@ mod amg;
 mod dense_lu;
 mod generalized_alpha;
 mod linear;
+mod refresh;
 mod rk4;
 mod sparse_factor;
 mod start;
