@@ -93,6 +93,9 @@ bench-pendulum: deps build
 	$(CARGO) run --release --bin bench-pendulum -- --out bench-out
 bench-full: deps build
 	$(CARGO) run --release --bin bench-full -- --out bench-out
+.PHONY: bench-slider-crank
+bench-slider-crank: deps build
+	$(CARGO) run --release --bin bench-slider-crank -- --out bench-out
 
 clean-out:
 	rm -rf out bench-out

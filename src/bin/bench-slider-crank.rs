@@ -1,0 +1,334 @@
+//! `bench-slider-crank`: time per step of the slider-crank with a Craig–Bampton conrod
+//! (data/scenes/slider_crank.toml: rigid crank and slider, the bundled hex8 block as conrod with
+//! RBE2 faces `left` and `right`, 10 modal coordinates, four joints, gravity from rest at 60°,
+//! generalized-α ρ∞ = 0.8, h = 1 ms, 0.5 s) in flexbody's runtime against Exudyn
+//! (`benches/peers/slider_crank_peers.py`: `ObjectFFRFreducedOrder` conrod on the same body
+//! file, interface markers over the face nodes), measured in the same run. Writes the section
+//! `## Runtime: slider-crank with a Craig–Bampton conrod (issue 21)` into `BENCHMARKS.md`
+//! (replacing it if present) and `OUT/slider_crank.md`.
+//!
+//! ```text
+//! cargo run --release --bin bench-slider-crank -- [--out bench-out] [--repeat 5]
+//!     [--peer-repeat 3] [--peer-timeout 600] [--python PY] [--skip-peers] [--no-write]
+//! ```
+//! flexbody side: the scene built through the library (`parse_scene` on the bundled text with
+//! the body file substituted, `scene::build`), then `run::run` timed alone (initial
+//! accelerations, 500 steps, outputs recorded), best of `--repeat`, a fresh build each time.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::time::Instant;
+
+use flexbody::bench::run_limited;
+use flexbody_reduce::interface::InterfaceKind;
+use flexbody_reduce::material::{Material, Materials};
+use flexbody_reduce::pipeline::{reduce, BasisChoice, FormulationKind, ReduceRequest, Silent};
+use serde_json::Value;
+
+const SCENE: &str = "data/scenes/slider_crank.toml";
+const MESH: &str = "data/meshes/block_hex8.msh";
+/// Fixed-interface modes in the conrod's body file (the scene uses its first 10 columns).
+const FILE_MODES: usize = 10;
+/// Modal coordinates the scene uses.
+const MODES: usize = 10;
+const HEADER: &str = "## Runtime: slider-crank with a Craig–Bampton conrod (issue 21)";
+
+struct Opts {
+    out: PathBuf,
+    repeat: usize,
+    peer_repeat: usize,
+    peer_timeout: f64,
+    python: PathBuf,
+    skip_peers: bool,
+    write: bool,
+}
+
+fn usage() -> ! {
+    eprintln!(
+        "usage: bench-slider-crank [--out DIR] [--repeat N] [--peer-repeat N] [--peer-timeout S]\n\
+         \x20                         [--python PY] [--skip-peers] [--no-write]"
+    );
+    std::process::exit(2)
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let opts = parse(&args);
+    if let Err(e) = run(&opts) {
+        eprintln!("bench-slider-crank: error: {e}");
+        std::process::exit(1);
+    }
+}
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn parse(args: &[String]) -> Opts {
+    let python = std::env::var_os("FLEXBODY_PYTHON")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| root().join(".venv/bin/python"));
+    let mut o = Opts {
+        out: root().join("bench-out"),
+        repeat: 5,
+        peer_repeat: 3,
+        peer_timeout: 600.0,
+        python,
+        skip_peers: false,
+        write: true,
+    };
+    let mut it = args.iter();
+    while let Some(a) = it.next() {
+        let mut value = || it.next().cloned().unwrap_or_else(|| usage());
+        match a.as_str() {
+            "--out" => o.out = PathBuf::from(value()),
+            "--repeat" => o.repeat = value().parse().unwrap_or_else(|_| usage()),
+            "--peer-repeat" => o.peer_repeat = value().parse().unwrap_or_else(|_| usage()),
+            "--peer-timeout" => o.peer_timeout = value().parse().unwrap_or_else(|_| usage()),
+            "--python" => o.python = PathBuf::from(value()),
+            "--skip-peers" => o.skip_peers = true,
+            "--no-write" => o.write = false,
+            _ => usage(),
+        }
+    }
+    if o.repeat == 0 || o.peer_repeat == 0 {
+        usage();
+    }
+    o
+}
+
+/// flexbody's fastest run.
+struct Ours {
+    run_s: f64,
+    steps: u64,
+    newton_iterations: u64,
+    factorizations: u64,
+    rejected_steps: u64,
+    coordinates: usize,
+    constraints: usize,
+    slider_x: f64,
+}
+
+fn run(o: &Opts) -> Result<(), String> {
+    std::fs::create_dir_all(&o.out).map_err(|e| format!("{}: {e}", o.out.display()))?;
+    let body = o.out.join("conrod_cb.h5");
+    make_body(&root().join(MESH), &body)?;
+    let template =
+        std::fs::read_to_string(root().join(SCENE)).map_err(|e| format!("{SCENE}: {e}"))?;
+    let ours = measure(&scene_text(&template, &body)?, o.repeat)?;
+    eprintln!(
+        "flexbody: {:.1} µs/step, {:.2} Newton its/step, {} factorisations",
+        1e6 * ours.run_s / ours.steps as f64,
+        ours.newton_iterations as f64 / ours.steps as f64,
+        ours.factorizations
+    );
+    let peer = if o.skip_peers {
+        None
+    } else {
+        let json_path = o.out.join("slider_crank_peer.json");
+        let mut cmd = Command::new(&o.python);
+        cmd.current_dir(root())
+            .arg(root().join("benches/peers/slider_crank_peers.py"))
+            .arg(&body)
+            .args(["--modes", &MODES.to_string()])
+            .args(["--repeat", &o.peer_repeat.to_string()])
+            .arg("--out")
+            .arg(&json_path);
+        Some(run_limited(cmd, o.peer_timeout, &json_path)?)
+    };
+    let table = render(o, &ours, peer.as_ref());
+    print!("{table}");
+    let md = o.out.join("slider_crank.md");
+    std::fs::write(&md, &table).map_err(|e| format!("{}: {e}", md.display()))?;
+    if o.write {
+        write_section(&root().join("BENCHMARKS.md"), &table)?;
+    }
+    Ok(())
+}
+
+/// The conrod's body file: `reduce data/meshes/block_hex8.msh --basis cb --modes 10 --interface
+/// left:rbe2 --interface right:rbe2 --material steel --for ffrf,ffrf-full` (the scene's line).
+fn make_body(mesh: &Path, body: &Path) -> Result<(), String> {
+    eprintln!("reducing {} → {}", mesh.display(), body.display());
+    let steel = Material::preset("steel").map_err(|e| e.to_string())?;
+    let mut req = ReduceRequest::new(mesh, body, FILE_MODES, Materials::uniform(steel));
+    req.basis = BasisChoice::CraigBampton;
+    req.interfaces = vec![
+        ("left".to_string(), InterfaceKind::Rbe2),
+        ("right".to_string(), InterfaceKind::Rbe2),
+    ];
+    req.uses = vec![FormulationKind::Ffrf, FormulationKind::FfrfFull];
+    reduce(&req, &Silent).map_err(|e| format!("reduce {}: {e}", mesh.display()))?;
+    Ok(())
+}
+
+/// The bundled scene text with its conrod's `file` replaced by `body`.
+fn scene_text(template: &str, body: &Path) -> Result<String, String> {
+    let body = body.to_str().filter(|s| !s.contains('\'')).ok_or_else(|| {
+        format!(
+            "body path {} is not representable as a TOML literal string",
+            body.display()
+        )
+    })?;
+    let mut seen = 0;
+    let lines: Vec<String> = template
+        .lines()
+        .map(|l| {
+            if l.split('=').next().unwrap_or("").trim() == "file" {
+                seen += 1;
+                format!("file = '{body}'")
+            } else {
+                l.to_string()
+            }
+        })
+        .collect();
+    if seen != 1 {
+        return Err(format!("{SCENE}: expected one `file =` line, found {seen}"));
+    }
+    Ok(lines.join("\n") + "\n")
+}
+
+/// Builds the scene `text` and times `run::run` `repeat` times (a fresh build each time, not
+/// timed); the fastest run.
+fn measure(text: &str, repeat: usize) -> Result<Ours, String> {
+    let scene =
+        flexbody_io::scene::parse_scene(text, &root().join(SCENE)).map_err(|e| e.to_string())?;
+    let mut best: Option<Ours> = None;
+    for _ in 0..repeat {
+        let built = flexbody_runtime::scene::build(&scene).map_err(|e| e.to_string())?;
+        let t = Instant::now();
+        let result = flexbody_runtime::run::run(&built, "slider-crank", &mut |_| {})
+            .map_err(|e| e.to_string())?;
+        let run_s = t.elapsed().as_secs_f64();
+        if best.as_ref().is_some_and(|b| b.run_s <= run_s) {
+            continue;
+        }
+        let (_, rows) = result
+            .recorder
+            .outputs()
+            .find(|(s, _)| s.name == "slider")
+            .ok_or("the scene has no output `slider`")?;
+        let slider_x = rows
+            .chunks(3)
+            .last()
+            .map(|p| p[0])
+            .ok_or("output `slider` is empty")?;
+        best = Some(Ours {
+            run_s,
+            steps: result.summary.steps,
+            newton_iterations: result.summary.newton_iterations,
+            factorizations: result.stats.factorizations,
+            rejected_steps: result.summary.rejected_steps,
+            coordinates: built.system.n_coordinates(),
+            constraints: built.system.n_constraints(),
+            slider_x,
+        });
+    }
+    best.ok_or_else(|| "no repetition ran".into())
+}
+
+/// Exudyn's row of linear solver `solver`: (µs per step, Newton iterations per step,
+/// Jacobians, slider's final x).
+fn peer_row(peer: Option<&Value>, solver: &str) -> Option<(f64, f64, f64, f64)> {
+    let p = peer?;
+    let r = &p["results"][solver];
+    let steps = p["steps"].as_f64()?;
+    Some((
+        r["us_per_step"].as_f64()?,
+        r["newton_iterations"].as_f64()? / steps,
+        r["jacobians"].as_f64()?,
+        r["slider_final_position"][0].as_f64()?,
+    ))
+}
+
+fn render(o: &Opts, ours: &Ours, peer: Option<&Value>) -> String {
+    let version = peer
+        .and_then(|p| p["exudyn_version"].as_str())
+        .unwrap_or("?");
+    let status = match peer {
+        None => Some("not run (--skip-peers)".to_string()),
+        Some(p) => p["status"].as_str().map(|s| {
+            format!(
+                "{s} {}",
+                p["error"]
+                    .as_str()
+                    .map(str::to_string)
+                    .or_else(|| p["timeout_s"].as_f64().map(|t| format!("> {t:.0} s")))
+                    .unwrap_or_default()
+            )
+        }),
+    };
+    let ours_us = 1e6 * ours.run_s / ours.steps as f64;
+    let mut s = format!(
+        "{HEADER}\n\n\
+         Slider-crank `{SCENE}`: rigid crank (2 kg, 0.2 m) on a revolute joint to ground, the conrod\n\
+         a Craig–Bampton body of `{MESH}` (steel block 1.0×0.1×0.1 m, RBE2 faces `left` on the crank\n\
+         pin and `right` on the slider, frame attached to `left`, {MODES} modal coordinates), rigid\n\
+         slider (5 kg) on a prismatic guide along x; falling under gravity from rest at a crank angle\n\
+         of 60°; generalized-α ρ∞ = 0.8, h = 1 ms, 0.5 s ({steps} steps), Newton tolerance 1e-10 on both\n\
+         sides (each code's own test; Exudyn: relative and absolute 1e-10). flexbody: `run::run` timed\n\
+         alone (initial accelerations, steps, energy bookkeeping, outputs), best of {rep},\n\
+         single-threaded; {n} coordinates + {m} constraint rows. Exudyn {version}\n\
+         (`benches/peers/slider_crank_peers.py`): `ObjectFFRFreducedOrder` conrod on the same body\n\
+         file's first {MODES} columns with `MarkerSuperElementRigid` over all nodes of each face (file\n\
+         weights), `ObjectRigidBody` crank and slider, `ObjectJointRevoluteZ` ×3 and\n\
+         `ObjectJointPrismaticX`, native gravity; `SolveDynamic` timed alone, best of {prep},\n\
+         single-threaded. Ratio = Exudyn µs/step ÷ flexbody µs/step. The slider's final x agrees\n\
+         between the codes to the printed digits' difference (Exudyn's gravity leaves out the\n\
+         conrod's modal gravity moment).\n\n",
+        steps = ours.steps,
+        rep = o.repeat,
+        prep = o.peer_repeat,
+        n = ours.coordinates,
+        m = ours.constraints,
+    );
+    if let Some(st) = status {
+        s.push_str(&format!("Exudyn: {st}.\n\n"));
+    }
+    s.push_str(
+        "| code | µs/step | Newton its/step | factorisations (Exudyn: Jacobians) | rejected steps | slider x at 0.5 s [m] | ratio |\n\
+         |---|---|---|---|---|---|---|\n",
+    );
+    s.push_str(&format!(
+        "| flexbody | {ours_us:.1} | {:.2} | {} | {} | {:.9} | 1 |\n",
+        ours.newton_iterations as f64 / ours.steps as f64,
+        ours.factorizations,
+        ours.rejected_steps,
+        ours.slider_x,
+    ));
+    for (solver, label) in [
+        ("dense", "Exudyn, EXUdense (its default)"),
+        ("sparse", "Exudyn, EigenSparse"),
+    ] {
+        if let Some((us, its, jac, x)) = peer_row(peer, solver) {
+            s.push_str(&format!(
+                "| {label} | {us:.0} | {its:.2} | {jac:.0} | – | {x:.9} | {:.1}× |\n",
+                us / ours_us
+            ));
+        }
+    }
+    s.push('\n');
+    s
+}
+
+/// Replaces the section [`HEADER`] of `path` (up to the next `## ` heading) by `table`, or
+/// appends it.
+fn write_section(path: &Path, table: &str) -> Result<(), String> {
+    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let new = match text.find(HEADER) {
+        Some(start) => {
+            let rest = &text[start + HEADER.len()..];
+            let end = rest
+                .find("\n## ")
+                .map_or(text.len(), |e| start + HEADER.len() + e + 1);
+            format!("{}{table}{}", &text[..start], &text[end..])
+        }
+        None => format!(
+            "{}\n{table}",
+            text.trim_end_matches('\n').to_string() + "\n"
+        ),
+    };
+    std::fs::write(path, new).map_err(|e| format!("{}: {e}", path.display()))?;
+    eprintln!("wrote the section into {}", path.display());
+    Ok(())
+}
