@@ -273,9 +273,10 @@ fn render(o: &Opts, ours: &Ours, peer: Option<&Value>) -> String {
          file's first {MODES} columns with `MarkerSuperElementRigid` over all nodes of each face (file\n\
          weights), `ObjectRigidBody` crank and slider, `ObjectJointRevoluteZ` ×3 and\n\
          `ObjectJointPrismaticX`, native gravity; `SolveDynamic` timed alone, best of {prep},\n\
-         single-threaded. Ratio = Exudyn µs/step ÷ flexbody µs/step. The slider's final x agrees\n\
-         between the codes to the printed digits' difference (Exudyn's gravity leaves out the\n\
-         conrod's modal gravity moment).\n\n",
+         single-threaded. Ratio = Exudyn µs/step ÷ flexbody µs/step. The slider's x at the end is\n\
+         each code's own (Exudyn's native gravity leaves out the conrod's modal gravity moment,\n\
+         docs/runtime.md \"Gravity and the peer\"). Where flexbody's step goes: docs/runtime.md,\n\
+         \"Where a step goes: slider-crank\".\n\n",
         steps = ours.steps,
         rep = o.repeat,
         prep = o.peer_repeat,
