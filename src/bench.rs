@@ -83,3 +83,28 @@ pub fn run_limited(mut cmd: Command, timeout_s: f64, json_path: &Path) -> Result
         std::thread::sleep(Duration::from_millis(200));
     }
 }
+
+/// CPU time of this process so far \[s\] (all threads, `CLOCK_PROCESS_CPUTIME_ID`): unlike the
+/// wall clock it does not count the time the process waits for a core on a loaded machine.
+pub fn process_cpu_seconds() -> f64 {
+    #[repr(C)]
+    struct Timespec {
+        tv_sec: i64,
+        tv_nsec: i64,
+    }
+    extern "C" {
+        fn clock_gettime(clock: i32, tp: *mut Timespec) -> i32;
+    }
+    /// Linux's `CLOCK_PROCESS_CPUTIME_ID`.
+    const CLOCK_PROCESS_CPUTIME_ID: i32 = 2;
+    let mut t = Timespec {
+        tv_sec: 0,
+        tv_nsec: 0,
+    };
+    // SAFETY: clock_gettime writes one timespec (two 64-bit fields on 64-bit Linux) into `t`.
+    let rc = unsafe { clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &mut t) };
+    if rc != 0 {
+        return f64::NAN;
+    }
+    t.tv_sec as f64 + 1e-9 * t.tv_nsec as f64
+}

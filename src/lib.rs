@@ -2,4 +2,5 @@
 //! (`src/bin/`), with the helpers they share.
 
 pub mod bench;
+pub mod chain;
 pub mod stability;

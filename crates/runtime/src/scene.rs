@@ -540,6 +540,8 @@ fn settings(sim: &scene::Simulation) -> Settings {
                 tolerance: sim.newton.linear_tolerance,
             },
         },
+        // chosen by the system's size (docs/runtime.md "Many bodies: the block-sparse solve")
+        system_solve: crate::integrator::SystemSolve::Auto,
     }
 }
 

@@ -15,7 +15,7 @@ use nalgebra::{DMatrix, DVector};
 
 use super::amg::MAX_CG_ITERATIONS;
 use super::dense_lu::DenseLu;
-use super::linear::{bordered_dense, Factor, SparseCache};
+use super::linear::{bordered_dense, system_solve, Factor, SolvePath, SparseCache};
 
 use super::{InternalConstraints, JacobianMode, Settings, State, Stats};
 use crate::error::RuntimeError;
@@ -203,7 +203,18 @@ impl GeneralizedAlpha {
         gp: f64,
     ) -> Option<Factor> {
         let c = system.constraints(t, q.as_slice(), v.as_slice());
-        if system.is_sparse() {
+        let path = system_solve(system, self.settings.system_solve);
+        if path == SolvePath::BlockSparse && self.settings.jacobian == JacobianMode::Analytic {
+            return self.sparse.factor_block_sparse(
+                system,
+                t,
+                q.as_slice(),
+                v.as_slice(),
+                &c,
+                [1.0, gp * h, bp * h * h],
+            );
+        }
+        if path == SolvePath::Bordered {
             return self.sparse.factor(
                 system,
                 t,

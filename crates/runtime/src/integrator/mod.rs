@@ -12,6 +12,7 @@ mod start;
 use nalgebra::DVector;
 
 pub use generalized_alpha::GeneralizedAlpha;
+pub use linear::BLOCK_SPARSE_MIN;
 pub use rk4::Rk4;
 pub use start::{initial_accelerations, initial_accelerations_with};
 
@@ -57,6 +58,20 @@ pub enum LinearSolver {
     },
 }
 
+/// How the iteration matrix of a system without sparsely stored bodies is factorised (systems
+/// with a full-order body always use the bordered sparse solve).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum SystemSolve {
+    /// Dense LU for small systems, block-sparse LU from a measured size on (docs/runtime.md,
+    /// "Many bodies: the block-sparse solve").
+    #[default]
+    Auto,
+    /// Always the dense LU with its kept inverse.
+    Dense,
+    /// Always the sparse LU of the whole saddle-point matrix over the body graph.
+    BlockSparse,
+}
+
 /// Settings of a run.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Settings {
@@ -84,6 +99,8 @@ pub struct Settings {
     pub extrapolated_predictor: bool,
     /// How the sparse block of the Newton matrix is solved.
     pub linear_solver: LinearSolver,
+    /// Dense or block-sparse factorisation of systems of small bodies (default: by size).
+    pub system_solve: SystemSolve,
 }
 
 impl Default for Settings {
@@ -100,6 +117,7 @@ impl Default for Settings {
             internal_constraints: InternalConstraints::Stabilized,
             extrapolated_predictor: true,
             linear_solver: LinearSolver::Direct,
+            system_solve: SystemSolve::Auto,
         }
     }
 }

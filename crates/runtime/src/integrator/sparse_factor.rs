@@ -84,6 +84,20 @@ impl SymbolicCache {
             .map(|f| SparseFactor::Lu(Box::new(f)))
     }
 
+    /// Factorises `mat` by sparse LU with partial pivoting (no Cholesky attempt: for matrices
+    /// known to be indefinite, such as the saddle-point matrix of `linear/block_sparse.rs`);
+    /// `None` if it is singular.
+    pub(crate) fn factor_lu(&mut self, mat: &SparseColMat<usize, f64>) -> Option<SparseFactor> {
+        let e = self.entry(mat);
+        if e.lu.is_none() {
+            e.lu = SymbolicLu::try_new(mat.symbolic()).ok();
+        }
+        let sym = e.lu.clone()?;
+        Lu::try_new_with_symbolic(sym, mat.as_ref())
+            .ok()
+            .map(|f| SparseFactor::Lu(Box::new(f)))
+    }
+
     /// The entry of `mat`'s pattern, created (and the oldest dropped) if it is new.
     fn entry(&mut self, mat: &SparseColMat<usize, f64>) -> &mut Entry {
         let (cp, ri) = (mat.symbolic().col_ptr(), mat.symbolic().row_idx());

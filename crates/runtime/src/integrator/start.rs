@@ -4,8 +4,8 @@
 use nalgebra::{DMatrix, DVector};
 
 use super::dense_lu::DenseLu;
-use super::linear::{bordered_dense, Factor, SparseCache};
-use super::{LinearSolver, State};
+use super::linear::{bordered_dense, system_solve, Factor, SolvePath, SparseCache};
+use super::{LinearSolver, State, SystemSolve};
 use crate::error::RuntimeError;
 use crate::system::{ConstraintSet, System};
 
@@ -24,7 +24,9 @@ pub(crate) fn constrained_accelerations(
 }
 
 /// The factorised `[M J̃ᵀ; J̃ 0]` at (t, q, q̇) with the constraints `c` (the bordered sparse
-/// solve when a body is stored sparsely, its S₀ blocks by `solver`; dense LU otherwise).
+/// solve when a body is stored sparsely, its S₀ blocks by `solver`; for systems of dense
+/// bodies the dense LU or, from the size of `linear::plan::BLOCK_SPARSE_MIN` on, the
+/// block-sparse LU).
 fn mass_factor(
     system: &System,
     t: f64,
@@ -33,13 +35,30 @@ fn mass_factor(
     c: &ConstraintSet,
     solver: LinearSolver,
 ) -> Option<Factor> {
-    if system.is_sparse() {
-        SparseCache::new(solver).factor(system, t, q.as_slice(), v.as_slice(), c, [1.0, 0.0, 0.0])
-    } else {
-        let n = system.n_coordinates();
-        let mut m = DMatrix::zeros(n, n);
-        system.mass(q.as_slice(), &mut m);
-        Some(Factor::Dense(DenseLu::new(&bordered_dense(&m, c))))
+    // the start is one solve: the size rule alone picks dense or block-sparse
+    match system_solve(system, SystemSolve::Auto) {
+        SolvePath::Bordered => SparseCache::new(solver).factor(
+            system,
+            t,
+            q.as_slice(),
+            v.as_slice(),
+            c,
+            [1.0, 0.0, 0.0],
+        ),
+        SolvePath::BlockSparse => SparseCache::new(solver).factor_block_sparse(
+            system,
+            t,
+            q.as_slice(),
+            v.as_slice(),
+            c,
+            [1.0, 0.0, 0.0],
+        ),
+        SolvePath::Dense => {
+            let n = system.n_coordinates();
+            let mut m = DMatrix::zeros(n, n);
+            system.mass(q.as_slice(), &mut m);
+            Some(Factor::Dense(DenseLu::new(&bordered_dense(&m, c))))
+        }
     }
 }
 

@@ -21,6 +21,7 @@
 //! (`bordered.rs`), the rotated block `R S₀ Rᵀ` with its kept factorisations of S₀
 //! (`rotated.rs`); the dense LU is `../dense_lu.rs`.
 
+mod block_sparse;
 mod bordered;
 mod plan;
 mod rotated;
@@ -31,8 +32,10 @@ use nalgebra::{DMatrix, DVector};
 
 use super::dense_lu::DenseLu;
 use crate::system::ConstraintSet;
+use block_sparse::BlockSparse;
 use bordered::Bordered;
-pub(crate) use plan::SparseCache;
+pub use plan::BLOCK_SPARSE_MIN;
+pub(crate) use plan::{system_solve, SolvePath, SparseCache};
 
 /// A factorised iteration matrix.
 pub(crate) enum Factor {
@@ -40,6 +43,9 @@ pub(crate) enum Factor {
     Dense(DenseLu),
     /// Bordered sparse solve.
     Sparse(Box<Bordered>),
+    /// Sparse LU of the whole saddle-point matrix of a system of many small bodies
+    /// (`block_sparse.rs`).
+    BlockSparse(Box<BlockSparse>),
 }
 
 impl Factor {
@@ -47,7 +53,7 @@ impl Factor {
     pub(crate) fn non_finite_column(&self) -> Option<usize> {
         match self {
             Factor::Dense(lu) => lu.non_finite_column(),
-            Factor::Sparse(_) => None,
+            Factor::Sparse(_) | Factor::BlockSparse(_) => None,
         }
     }
 
@@ -62,6 +68,7 @@ impl Factor {
         match self {
             Factor::Dense(lu) => lu.solve_mut(x.as_mut_slice()),
             Factor::Sparse(b) => b.solve_mut(x),
+            Factor::BlockSparse(b) => b.solve_mut(x),
         }
     }
 }

@@ -10,12 +10,51 @@ use nalgebra::{Matrix3, Vector3};
 
 use super::super::amg::CgCounts;
 use super::super::sparse_factor::SymbolicCache;
-use super::super::LinearSolver;
+use super::super::{LinearSolver, SystemSolve};
 use super::bordered::{finish, finish_solved, push_constraints, ASolve};
 use super::rotated::{structured_border, RotatedS0};
 use super::Factor;
 use crate::formulation::Triplets;
 use crate::system::{ConstraintSet, RotatedAt, System};
+
+/// How the iteration matrix of a system is factorised.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum SolvePath {
+    /// Dense LU of the whole matrix (`../dense_lu.rs`): small systems of dense bodies.
+    Dense,
+    /// The bordered solve around the sparse block of full-order bodies (`bordered.rs`).
+    Bordered,
+    /// Sparse LU of the whole saddle-point matrix over the body graph (`block_sparse.rs`):
+    /// systems of many dense bodies.
+    BlockSparse,
+}
+
+/// Systems of several dense bodies with at least this many unknowns (coordinates and constraint
+/// rows) are solved block-sparse under [`SystemSolve::Auto`]. Measured on the chain of flexible
+/// links (bench-chain, 16 modes per link, 29 unknowns per link; CPU µs per step dense /
+/// block-sparse): 3 links (87 unknowns) 31.7 / 44.8, 4 (116) 49.8 / 59.8, 6 (174) 81.0 / 80.4,
+/// 16 (464) 519 / 219 (docs/runtime.md "Many bodies: the block-sparse solve").
+pub const BLOCK_SPARSE_MIN: usize = 150;
+
+/// The factorisation of `system`'s iteration matrix under the run's choice `choice` (the
+/// bordered solve whenever a body is stored sparsely; else dense or block-sparse).
+pub(crate) fn system_solve(system: &System, choice: SystemSolve) -> SolvePath {
+    if system.is_sparse() {
+        return SolvePath::Bordered;
+    }
+    match choice {
+        SystemSolve::Dense => SolvePath::Dense,
+        SystemSolve::BlockSparse => SolvePath::BlockSparse,
+        SystemSolve::Auto => {
+            let unknowns = system.n_coordinates() + system.n_constraints();
+            if system.bodies().len() > 1 && unknowns >= BLOCK_SPARSE_MIN {
+                SolvePath::BlockSparse
+            } else {
+                SolvePath::Dense
+            }
+        }
+    }
+}
 
 /// Reuses the symbolic analysis of the factorisation of A while its pattern recurs, and the
 /// factorisation of the constant S₀ of rotated bodies while the coefficients stay the same.

@@ -1,0 +1,451 @@
+//! `bench-chain`: time per step of the chain of N flexible links (src/chain.rs: the bundled hex8
+//! block as a two-interface Craig–Bampton body, 16 columns per link, revolute hinges, gravity)
+//! for N = 1, 4, 16, 64 in flexbody's runtime — the automatic choice (block-sparse above
+//! `BLOCK_SPARSE_MIN` unknowns) and the dense LU forced — against Exudyn's
+//! `ObjectFFRFreducedOrder` (`benches/peers/chain_peers.py`, EigenSparse), measured in the same
+//! run. Writes the scenes, `chain.md` and `chain_ours.json` into `--out`, the table to stdout, and
+//! with `--benchmarks FILE` the section `## Runtime: chain of N flexible links (issue 21)` into
+//! FILE (replaced if present, else appended).
+//!
+//! ```text
+//! cargo run --release --bin bench-chain -- [--out DIR] [--links 1,4,16,64] [--steps 200]
+//!     [--repeat 3] [--dense-up-to 64] [--peer-repeat 1] [--skip-peers] [--python PY]
+//!     [--benchmarks BENCHMARKS.md]
+//! ```
+//! flexbody side: each scene parsed and built through the library, `run::run` timed alone
+//! (initial accelerations, steps, outputs recorded), best of `--repeat`, a fresh build each time.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::time::Instant;
+
+use flexbody::bench::{process_cpu_seconds, run_limited};
+use flexbody::chain::ChainScene;
+use flexbody_reduce::interface::InterfaceKind;
+use flexbody_reduce::material::{Material, Materials};
+use flexbody_reduce::pipeline::{reduce, BasisChoice, FormulationKind, ReduceRequest, Silent};
+use flexbody_runtime::integrator::SystemSolve;
+use serde_json::{json, Value};
+
+const MESH: &str = "data/meshes/block_hex8.msh";
+/// Fixed-interface modes in the body file, and the columns each link keeps.
+const FILE_MODES: usize = 16;
+const MODES: usize = 16;
+const STEP: f64 = 1e-3;
+const HEADING: &str = "## Runtime: chain of N flexible links (issue 21)";
+
+struct Opts {
+    out: PathBuf,
+    links: Vec<usize>,
+    steps: usize,
+    repeat: usize,
+    dense_up_to: usize,
+    peer_repeat: usize,
+    peer_timeout: f64,
+    python: PathBuf,
+    skip_peers: bool,
+    benchmarks: Option<PathBuf>,
+}
+
+fn usage() -> ! {
+    eprintln!(
+        "usage: bench-chain [--out DIR] [--links 1,4,16,64] [--steps N] [--repeat N]\n\
+         \x20                  [--dense-up-to N] [--peer-repeat N] [--peer-timeout S]\n\
+         \x20                  [--python PY] [--skip-peers] [--benchmarks FILE]"
+    );
+    std::process::exit(2)
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let opts = parse(&args);
+    if let Err(e) = run(&opts) {
+        eprintln!("bench-chain: error: {e}");
+        std::process::exit(1);
+    }
+}
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn parse(args: &[String]) -> Opts {
+    let mut o = Opts {
+        out: root().join("bench-out"),
+        links: vec![1, 4, 16, 64],
+        steps: 200,
+        repeat: 3,
+        dense_up_to: 64,
+        peer_repeat: 1,
+        peer_timeout: 1800.0,
+        python: std::env::var_os("FLEXBODY_PYTHON")
+            .map(PathBuf::from)
+            .unwrap_or_else(|| root().join(".venv/bin/python")),
+        skip_peers: false,
+        benchmarks: None,
+    };
+    let mut it = args.iter();
+    while let Some(a) = it.next() {
+        let mut val = || it.next().cloned().unwrap_or_else(|| usage());
+        let num = |v: String| v.parse().unwrap_or_else(|_| usage());
+        match a.as_str() {
+            "--out" => o.out = PathBuf::from(val()),
+            "--links" => {
+                o.links = val()
+                    .split(',')
+                    .map(|x| x.trim().parse().unwrap_or_else(|_| usage()))
+                    .collect()
+            }
+            "--steps" => o.steps = num(val()),
+            "--repeat" => o.repeat = num(val()),
+            "--dense-up-to" => o.dense_up_to = num(val()),
+            "--peer-repeat" => o.peer_repeat = num(val()),
+            "--peer-timeout" => {
+                o.peer_timeout = val().parse().unwrap_or_else(|_| usage());
+            }
+            "--python" => o.python = PathBuf::from(val()),
+            "--skip-peers" => o.skip_peers = true,
+            "--benchmarks" => o.benchmarks = Some(PathBuf::from(val())),
+            _ => usage(),
+        }
+    }
+    if o.repeat == 0 || o.peer_repeat == 0 || o.steps == 0 || o.links.contains(&0) {
+        eprintln!("bench-chain: --repeat, --peer-repeat, --steps and every link count ≥ 1");
+        usage()
+    }
+    o
+}
+
+/// The best of the repetitions of one flexbody configuration.
+struct Ours {
+    /// Wall time of `run::run` \[s\].
+    run_s: f64,
+    /// CPU time of the process during `run::run` \[s\].
+    cpu_s: f64,
+    steps: u64,
+    newton_iterations: u64,
+    factorizations: u64,
+    rejected_steps: u64,
+    unknowns: usize,
+    /// Rows time, x, y, z of the output `tip` (m).
+    tip: Vec<[f64; 4]>,
+}
+
+impl Ours {
+    /// CPU µs per step (the measure of the table: the machine may be shared).
+    fn us_per_step(&self) -> f64 {
+        1e6 * self.cpu_s / self.steps as f64
+    }
+    /// Wall-clock µs per step.
+    fn wall_us_per_step(&self) -> f64 {
+        1e6 * self.run_s / self.steps as f64
+    }
+}
+
+/// One chain length: flexbody automatic, dense (if measured), and the peer's record.
+struct Row {
+    links: usize,
+    auto: Ours,
+    dense: Option<Ours>,
+    peer: Option<Value>,
+    /// max |tip(auto) − tip(dense)| over the run / the tip's range.
+    dense_difference: Option<f64>,
+    /// max |tip(flexbody) − tip(Exudyn)| over the run / the tip's range.
+    peer_difference: Option<f64>,
+}
+
+fn run(o: &Opts) -> Result<(), String> {
+    std::fs::create_dir_all(&o.out).map_err(|e| format!("{}: {e}", o.out.display()))?;
+    let out = std::fs::canonicalize(&o.out).map_err(|e| format!("{}: {e}", o.out.display()))?;
+    let body = out.join("chain_link.h5");
+    make_body(&root().join(MESH), &body)?;
+    let body_str = body
+        .to_str()
+        .filter(|s| !s.contains('"') && !s.contains('\\'))
+        .ok_or_else(|| format!("body path {} cannot be written into TOML", body.display()))?
+        .to_string();
+
+    let peer = if o.skip_peers {
+        None
+    } else {
+        let json_path = out.join("chain_peer.json");
+        eprintln!(
+            "peer (Exudyn reduced FFRF, EigenSparse): links {:?}",
+            o.links
+        );
+        let links: Vec<String> = o.links.iter().map(usize::to_string).collect();
+        let mut cmd = Command::new(&o.python);
+        cmd.current_dir(root())
+            .arg(root().join("benches/peers/chain_peers.py"))
+            .arg("--body")
+            .arg(&body)
+            .args(["--links", &links.join(",")])
+            .args(["--modes", &MODES.to_string()])
+            .args(["--steps", &o.steps.to_string()])
+            .args(["--step", &STEP.to_string()])
+            .args(["--repeat", &o.peer_repeat.to_string()])
+            .arg("--tip-dir")
+            .arg(out.join("chain_peer_tips"))
+            .arg("--out")
+            .arg(&json_path);
+        Some(run_limited(cmd, o.peer_timeout, &json_path)?)
+    };
+
+    let mut rows = Vec::new();
+    for &n in &o.links {
+        let scene = ChainScene {
+            links: n,
+            body_file: body_str.clone(),
+            modes: MODES,
+            step: STEP,
+            steps: o.steps,
+            tolerance: 1e-10,
+        };
+        let path = out.join(format!("chain_{n}.toml"));
+        std::fs::write(&path, scene.text()).map_err(|e| format!("{}: {e}", path.display()))?;
+        eprintln!("flexbody: chain of {n}, best of {}", o.repeat);
+        let auto = measure(&path, o.repeat, SystemSolve::Auto)?;
+        eprintln!("  automatic: {:.1} µs/step", auto.us_per_step());
+        let dense = if n <= o.dense_up_to {
+            let d = measure(&path, o.repeat, SystemSolve::Dense)?;
+            eprintln!("  dense:     {:.1} µs/step", d.us_per_step());
+            Some(d)
+        } else {
+            None
+        };
+        let dense_difference = dense
+            .as_ref()
+            .map(|d| tip_difference(&auto.tip, &d.tip))
+            .transpose()?;
+        let peer_difference = match &peer {
+            Some(p) if p["status"].is_null() => {
+                let csv = out.join(format!("chain_peer_tips/chain_{n}.csv"));
+                Some(tip_difference(&auto.tip, &read_tip_csv(&csv)?)?)
+            }
+            _ => None,
+        };
+        rows.push(Row {
+            links: n,
+            auto,
+            dense,
+            peer: peer.as_ref().map(|p| p["results"][n.to_string()].clone()),
+            dense_difference,
+            peer_difference,
+        });
+    }
+
+    write_raw(&out, &rows)?;
+    let table = render(o, peer.as_ref(), &rows);
+    let md = out.join("chain.md");
+    std::fs::write(&md, &table).map_err(|e| format!("{}: {e}", md.display()))?;
+    print!("{table}");
+    if let Some(b) = &o.benchmarks {
+        write_section(b, &table)?;
+        eprintln!("section written into {}", b.display());
+    }
+    Ok(())
+}
+
+/// The link's body file: the hex8 block, Craig–Bampton on `left` and `right` (RBE2), steel,
+/// for ffrf and (for the peer's FE matrices) ffrf-full.
+fn make_body(mesh: &Path, body: &Path) -> Result<(), String> {
+    eprintln!("reducing {} → {}", mesh.display(), body.display());
+    let steel = Material::preset("steel").map_err(|e| e.to_string())?;
+    let mut req = ReduceRequest::new(mesh, body, FILE_MODES, Materials::uniform(steel));
+    req.basis = BasisChoice::CraigBampton;
+    req.interfaces = vec![
+        ("left".to_string(), InterfaceKind::Rbe2),
+        ("right".to_string(), InterfaceKind::Rbe2),
+    ];
+    req.uses = vec![FormulationKind::Ffrf, FormulationKind::FfrfFull];
+    reduce(&req, &Silent).map_err(|e| format!("reduce {}: {e}", mesh.display()))?;
+    Ok(())
+}
+
+/// Best of `repeat` runs of the scene at `path` with the system solve `solve`.
+fn measure(path: &Path, repeat: usize, solve: SystemSolve) -> Result<Ours, String> {
+    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let scene = flexbody_io::scene::parse_scene(&text, path).map_err(|e| e.to_string())?;
+    let mut best: Option<Ours> = None;
+    for _ in 0..repeat {
+        let mut built = flexbody_runtime::scene::build(&scene).map_err(|e| e.to_string())?;
+        built.settings.system_solve = solve;
+        let (t, c) = (Instant::now(), process_cpu_seconds());
+        let result =
+            flexbody_runtime::run::run(&built, "chain", &mut |_| {}).map_err(|e| e.to_string())?;
+        let (run_s, cpu_s) = (t.elapsed().as_secs_f64(), process_cpu_seconds() - c);
+        if best.as_ref().is_some_and(|b| b.cpu_s <= cpu_s) {
+            continue;
+        }
+        let times = result.recorder.times();
+        let (_, vals) = result
+            .recorder
+            .outputs()
+            .find(|(s, _)| s.name == "tip")
+            .ok_or("the scene has no output `tip`")?;
+        let tip = times
+            .iter()
+            .zip(vals.chunks(3))
+            .map(|(&t, p)| [t, p[0], p[1], p[2]])
+            .collect();
+        best = Some(Ours {
+            run_s,
+            cpu_s,
+            steps: result.summary.steps,
+            newton_iterations: result.summary.newton_iterations,
+            factorizations: result.stats.factorizations,
+            rejected_steps: result.summary.rejected_steps,
+            unknowns: built.system.n_coordinates() + built.system.n_constraints(),
+            tip,
+        });
+    }
+    best.ok_or_else(|| "no repetition ran".into())
+}
+
+fn read_tip_csv(path: &Path) -> Result<Vec<[f64; 4]>, String> {
+    let t = flexbody_io::results::read_csv(path).map_err(|e| e.to_string())?;
+    if t.columns.len() != 3 {
+        return Err(format!("{}: expected columns time,x,y,z", path.display()));
+    }
+    Ok(t.times
+        .iter()
+        .zip(t.rows.chunks(3))
+        .map(|(&time, p)| [time, p[0], p[1], p[2]])
+        .collect())
+}
+
+/// max over common times of |a − b| / the range of b's motion.
+fn tip_difference(a: &[[f64; 4]], b: &[[f64; 4]]) -> Result<f64, String> {
+    if a.len() != b.len() {
+        return Err(format!("tip histories of {} and {} rows", a.len(), b.len()));
+    }
+    let (mut d, mut range) = (0.0f64, 0.0f64);
+    for (x, y) in a.iter().zip(b) {
+        if (x[0] - y[0]).abs() > 1e-9 {
+            return Err(format!("tip histories at times {} and {}", x[0], y[0]));
+        }
+        for c in 1..4 {
+            d = d.max((x[c] - y[c]).abs());
+            range = range.max((y[c] - b[0][c]).abs());
+        }
+    }
+    Ok(d / range)
+}
+
+fn write_raw(out: &Path, rows: &[Row]) -> Result<(), String> {
+    let raw = json!(rows
+        .iter()
+        .map(|r| json!({
+            "links": r.links,
+            "unknowns": r.auto.unknowns,
+            "auto_us_per_step": r.auto.us_per_step(),
+            "auto_wall_us_per_step": r.auto.wall_us_per_step(),
+            "auto_newton_iterations": r.auto.newton_iterations,
+            "auto_factorizations": r.auto.factorizations,
+            "auto_rejected_steps": r.auto.rejected_steps,
+            "dense_us_per_step": r.dense.as_ref().map(Ours::us_per_step),
+            "dense_wall_us_per_step": r.dense.as_ref().map(Ours::wall_us_per_step),
+            "dense_newton_iterations": r.dense.as_ref().map(|d| d.newton_iterations),
+            "dense_difference": r.dense_difference,
+            "peer_difference": r.peer_difference,
+            "peer": r.peer,
+        }))
+        .collect::<Vec<_>>());
+    let p = out.join("chain_ours.json");
+    std::fs::write(&p, serde_json::to_string_pretty(&raw).unwrap_or_default())
+        .map_err(|e| format!("{}: {e}", p.display()))
+}
+
+fn opt(v: Option<f64>, f: impl Fn(f64) -> String) -> String {
+    v.map(f).unwrap_or_else(|| "–".into())
+}
+
+fn render(o: &Opts, peer: Option<&Value>, rows: &[Row]) -> String {
+    let version = peer
+        .and_then(|p| p["exudyn_version"].as_str())
+        .unwrap_or("?");
+    let mut s = format!(
+        "{HEADING}\n\n\
+         Chain of N links (`src/chain.rs`, `data/scenes/chain.toml` is N = 16): the bundled `{MESH}`\n\
+         (steel, 1 × 0.1 × 0.1 m) as a two-interface Craig–Bampton body (`left`, `right` RBE2,\n\
+         {FILE_MODES} fixed-interface modes; the first {MODES} of the 22 orthonormalised columns per link),\n\
+         revolute hinges about global z end to end, link0 to the ground, gravity, from rest;\n\
+         generalized-α ρ∞ = 0.8, h = 1 ms, {steps} steps, Newton tolerance 1e-10 on both sides.\n\
+         flexbody: scenes parsed and built through the library, `run::run` timed alone (initial\n\
+         accelerations, steps, outputs), best of {rep}; `auto` = the default choice (block-sparse LU\n\
+         over the body graph from {min} unknowns on, docs/runtime.md), `dense` = the dense LU forced\n\
+         (`Settings::system_solve`). Exudyn {version} `ObjectFFRFreducedOrder`\n\
+         (`benches/peers/chain_peers.py`: `MarkerSuperElementRigid` on 4 corner nodes per face,\n\
+         `ObjectJointRevoluteZ`, EigenSparse, index 3), `SolveDynamic` timed alone, best of {prep},\n\
+         single-threaded. Linearity = cost(N) / (N · cost(1)). Differences: max |Δ tip| over the run\n\
+         relative to the tip's range of motion (last link's node 53, (1, 0.05, 0.05) m); Exudyn's\n\
+         native gravity drops the modal part of the gravity moment (docs/runtime.md), so it differs\n\
+         at that level.\n\n",
+        steps = o.steps,
+        rep = o.repeat,
+        prep = o.peer_repeat,
+        min = flexbody_runtime::integrator::BLOCK_SPARSE_MIN,
+    );
+    if let Some(p) = peer.filter(|p| !p["status"].is_null()) {
+        s.push_str(&format!(
+            "Exudyn: {} {}.\n\n",
+            p["status"].as_str().unwrap_or("?"),
+            p["error"].as_str().unwrap_or("")
+        ));
+    }
+    s.push_str(
+        "| links N | unknowns | flexbody auto [µs/step] | linearity auto | flexbody dense [µs/step] | linearity dense | Newton its/step auto / dense | Exudyn [µs/step] | linearity Exudyn | Exudyn ÷ flexbody auto | auto vs dense | flexbody vs Exudyn |\n\
+         |---|---|---|---|---|---|---|---|---|---|---|---|\n",
+    );
+    let one = rows.iter().find(|r| r.links == 1);
+    let peer_us = |r: &Row| r.peer.as_ref().and_then(|p| p["us_per_step"].as_f64());
+    for r in rows {
+        let n = r.links as f64;
+        let lin = |c: Option<f64>, c1: Option<f64>| match (c, c1) {
+            (Some(c), Some(c1)) => format!("{:.2}", c / (n * c1)),
+            _ => "–".into(),
+        };
+        let a = r.auto.us_per_step();
+        let d = r.dense.as_ref().map(Ours::us_per_step);
+        let e = peer_us(r);
+        let its = |x: &Ours| x.newton_iterations as f64 / x.steps as f64;
+        s.push_str(&format!(
+            "| {} | {} | {:.1} | {} | {} | {} | {:.2} / {} | {} | {} | {} | {} | {} |\n",
+            r.links,
+            r.auto.unknowns,
+            a,
+            lin(Some(a), one.map(|o| o.auto.us_per_step())),
+            opt(d, |x| format!("{x:.1}")),
+            lin(d, one.and_then(|o| o.dense.as_ref().map(Ours::us_per_step))),
+            its(&r.auto),
+            opt(r.dense.as_ref().map(its), |x| format!("{x:.2}")),
+            opt(e, |x| format!("{x:.0}")),
+            lin(e, one.and_then(peer_us)),
+            opt(e, |x| format!("{:.0}×", x / a)),
+            opt(r.dense_difference, |x| format!("{x:.1e}")),
+            opt(r.peer_difference, |x| format!("{x:.1e}")),
+        ));
+    }
+    s
+}
+
+/// Replaces the section [`HEADING`] of `path` (up to the next `## ` heading) by `table`, or
+/// appends it.
+fn write_section(path: &Path, table: &str) -> Result<(), String> {
+    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let new = match text.find(HEADING) {
+        Some(start) => {
+            let rest = &text[start + HEADING.len()..];
+            let end = rest
+                .find("\n## ")
+                .map_or(text.len(), |e| start + HEADING.len() + e + 1);
+            format!("{}{}\n{}", &text[..start], table, &text[end..])
+        }
+        None => format!(
+            "{}\n{}",
+            text.trim_end_matches('\n').to_string() + "\n",
+            table
+        ),
+    };
+    std::fs::write(path, new).map_err(|e| format!("{}: {e}", path.display()))
+}
