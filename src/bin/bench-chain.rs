@@ -371,12 +371,14 @@ fn render(o: &Opts, peer: Option<&Value>, rows: &[Row]) -> String {
          {FILE_MODES} fixed-interface modes; the first {MODES} of the 22 orthonormalised columns per link),\n\
          revolute hinges about global z end to end, link0 to the ground, gravity, from rest;\n\
          generalized-α ρ∞ = 0.8, h = 1 ms, {steps} steps, Newton tolerance 1e-10 on both sides.\n\
-         flexbody: scenes parsed and built through the library, `run::run` timed alone (initial\n\
-         accelerations, steps, outputs), best of {rep}; `auto` = the default choice (block-sparse LU\n\
+         Times are process CPU times (the machine may be shared; wall times are in\n\
+         `chain_ours.json` and the peer's JSON). flexbody: scenes parsed and built through the library,\n\
+         `run::run` timed alone (initial accelerations, steps, outputs), best of {rep}; `auto` = the default choice (block-sparse LU\n\
          over the body graph from {min} unknowns on, docs/runtime.md), `dense` = the dense LU forced\n\
          (`Settings::system_solve`). Exudyn {version} `ObjectFFRFreducedOrder`\n\
          (`benches/peers/chain_peers.py`: `MarkerSuperElementRigid` on 4 corner nodes per face,\n\
-         `ObjectJointRevoluteZ`, EigenSparse, index 3), `SolveDynamic` timed alone, best of {prep},\n\
+         `ObjectJointRevoluteZ`, EigenSparse, index 3), `SolveDynamic` timed alone\n\
+         (`time.process_time`), best of {prep},\n\
          single-threaded. Linearity = cost(N) / (N · cost(1)). Differences: max |Δ tip| over the run\n\
          relative to the tip's range of motion (last link's node 53, (1, 0.05, 0.05) m); Exudyn's\n\
          native gravity drops the modal part of the gravity moment (docs/runtime.md), so it differs\n\
@@ -426,8 +428,13 @@ fn render(o: &Opts, peer: Option<&Value>, rows: &[Row]) -> String {
             opt(r.peer_difference, |x| format!("{x:.1e}")),
         ));
     }
+    s.push_str(ANALYSIS);
     s
 }
+
+/// The line after the table: where the figures are discussed.
+const ANALYSIS: &str = "\nGoals, crossover and where a step goes: docs/runtime.md, \
+                        \"Many bodies: the block-sparse solve\".\n";
 
 /// Replaces the section [`HEADING`] of `path` (up to the next `## ` heading) by `table`, or
 /// appends it.

@@ -188,8 +188,9 @@ impl GeneralizedAlpha {
     }
 
     /// Factorises the iteration matrix `[M + γ' h C + β' h² K, J̃ᵀ; J̃, 0]` at the current
-    /// iterate (sparse when a body is stored sparsely; the finite-difference Jacobian is
-    /// available on dense systems only).
+    /// iterate (bordered sparse when a body is stored sparsely, block-sparse for systems of
+    /// many small bodies, `linear::plan::system_solve`; the finite-difference Jacobian is
+    /// available on dense systems only, and keeps them dense).
     #[allow(clippy::too_many_arguments)] // the Newton state of one attempt, passed as is
     fn factor(
         &mut self,
