@@ -15,7 +15,7 @@ use nalgebra::{DMatrix, DVector};
 
 use super::amg::MAX_CG_ITERATIONS;
 use super::dense_lu::DenseLu;
-use super::linear::{bordered_dense, Factor, SparseCache};
+use super::linear::{bordered_dense, system_solve, Factor, SolvePath, SparseCache};
 use super::refresh::stale_matrix_refresh;
 
 use super::{InternalConstraints, JacobianMode, Settings, State, Stats};
@@ -197,8 +197,9 @@ impl GeneralizedAlpha {
     }
 
     /// Factorises the iteration matrix `[M + γ' h C + β' h² K, J̃ᵀ; J̃, 0]` at the current
-    /// iterate (sparse when a body is stored sparsely; the finite-difference Jacobian is
-    /// available on dense systems only).
+    /// iterate (bordered sparse when a body is stored sparsely, block-sparse for systems of
+    /// many small bodies, `linear::plan::system_solve`; the finite-difference Jacobian is
+    /// available on dense systems only, and keeps them dense).
     #[allow(clippy::too_many_arguments)] // the Newton state of one attempt, passed as is
     fn factor(
         &mut self,
@@ -212,7 +213,18 @@ impl GeneralizedAlpha {
         gp: f64,
     ) -> Option<Factor> {
         let c = system.constraints(t, q.as_slice(), v.as_slice());
-        if system.is_sparse() {
+        let path = system_solve(system, self.settings.system_solve);
+        if path == SolvePath::BlockSparse && self.settings.jacobian == JacobianMode::Analytic {
+            return self.sparse.factor_block_sparse(
+                system,
+                t,
+                q.as_slice(),
+                v.as_slice(),
+                &c,
+                [1.0, gp * h, bp * h * h],
+            );
+        }
+        if path == SolvePath::Bordered {
             return self.sparse.factor(
                 system,
                 t,
