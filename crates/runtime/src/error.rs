@@ -44,6 +44,27 @@ pub enum RuntimeError {
         /// What to try.
         hint: String,
     },
+    /// The run reached a singular position of the mechanism (docs/theory.md §14.8) that it
+    /// cannot pass: a lock-up (a drive asks for a position the linkage cannot reach, links
+    /// stretched) or a bifurcation the motion does not settle.
+    #[error(
+        "t = {time} s: the mechanism locks or bifurcates at a singular position: {rows} became \
+         dependent on the other joint rows (joints {joints}), and {why} (docs/theory.md §14.8) \
+         — check the drives of the loop (a prescribed motion beyond the linkage's reach or \
+         through a dead centre of the driven link), give the motion through that position a \
+         direction (drive another link, or a flywheel), or change the link lengths so that the \
+         links do not align"
+    )]
+    Singular {
+        /// Time of the start of the step at which it was found \[s\].
+        time: f64,
+        /// The dependent rows, named.
+        rows: String,
+        /// Their joints, named.
+        joints: String,
+        /// What showed that the run cannot pass.
+        why: String,
+    },
     /// A non-finite number appeared in the state or the forces.
     #[error("t = {time:.6e} s: {what} of body '{body}' is not finite ({value}); the motion diverged — reduce the step, check stiffness and loads")]
     NotFinite {

@@ -376,6 +376,7 @@ pub fn run_partial(
     let mut linearity = LinearityMonitor::new(&built.linearity);
     linearity.observe(sys, &state);
     let mut redundant = built.redundancy.monitor();
+    let mut singular = built.redundancy.passage();
     record(&mut recorder, &state, &balance);
     observer(sys, &state, 0)?;
     // the balance is checked against the energy every 10th step (an energy costs about one
@@ -389,7 +390,7 @@ pub fn run_partial(
             break;
         }
         let stepped = match &mut stepper {
-            Stepper::Implicit(g) => g.step(sys, &mut state),
+            Stepper::Implicit(g) => singular.step(g, sys, &mut state),
             Stepper::Explicit(r) => r.step(sys, &mut state),
         };
         if let Err(e) = stepped {
@@ -438,6 +439,7 @@ pub fn run_partial(
         Stepper::Explicit(r) => r.stats(),
     };
     let mut warnings = redundant.warnings();
+    warnings.extend(singular.warnings());
     warnings.extend(linearity.warnings());
     warnings.extend(energy_drift_warning(balance.drift()));
     let summary = RunSummary {

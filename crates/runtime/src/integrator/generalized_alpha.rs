@@ -113,6 +113,39 @@ impl GeneralizedAlpha {
         self.advance(system, state, h, 0)
     }
 
+    /// One attempt of a whole step, without halving: `state` is unchanged if it fails
+    /// (crate::joint::singular checks a failed attempt for a singular position).
+    pub fn try_step(&mut self, system: &System, state: &mut State) -> Result<(), RuntimeError> {
+        let h = self.settings.step;
+        self.advance(system, state, h, self.settings.max_halvings)
+    }
+
+    /// Whether a failed step may be halved (`max_step_halvings` > 0).
+    pub fn can_halve(&self) -> bool {
+        self.settings.max_halvings > 0
+    }
+
+    /// The step after a failed [`GeneralizedAlpha::try_step`]: two half steps, halving further
+    /// as [`GeneralizedAlpha::step`] does.
+    pub fn step_halved(&mut self, system: &System, state: &mut State) -> Result<(), RuntimeError> {
+        let h = 0.5 * self.settings.step;
+        self.advance(system, state, h, 1)?;
+        self.advance(system, state, h, 1)
+    }
+
+    /// The settings of the run.
+    pub fn settings(&self) -> &Settings {
+        &self.settings
+    }
+
+    /// The system's constraint rows changed (rows suspended or restored at a singular
+    /// position): the kept matrix and the buffers are dropped.
+    pub fn rows_changed(&mut self) {
+        self.lu = None;
+        self.work = None;
+        self.sparse = SparseCache::new(self.settings.linear_solver);
+    }
+
     fn advance(
         &mut self,
         system: &System,

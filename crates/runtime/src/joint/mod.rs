@@ -8,7 +8,8 @@
 //! A [`DrivenJoint`] adds one rheonomic row that prescribes a coordinate the joint leaves free
 //! ([`JointAxis`], [`Motion`]: a [`Profile`] at a [`DriveLevel`]).
 //! [`reaction`] turns multipliers into the force and torque the joint exerts on marker 1;
-//! [`redundancy`] removes joint rows that depend on others (docs/theory.md §14.6).
+//! [`redundancy`] removes joint rows that depend on others (docs/theory.md §14.6);
+//! [`singular`] suspends rows that become dependent during a run (§14.8).
 
 pub mod coordinate;
 pub mod drive;
@@ -20,6 +21,7 @@ pub mod profile;
 pub mod reaction;
 pub mod redundancy;
 mod rows;
+pub mod singular;
 pub mod spline;
 
 #[cfg(test)]

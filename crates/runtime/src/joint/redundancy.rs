@@ -274,6 +274,9 @@ struct Watched {
 pub struct Redundancy {
     removed: Vec<RemovedRow>,
     watched: Vec<Watched>,
+    /// Every joint's switch for rows that become dependent along the run (docs/theory.md
+    /// §14.8).
+    switches: Vec<super::singular::Switch>,
 }
 
 impl Redundancy {
@@ -316,6 +319,12 @@ impl Redundancy {
         worst
     }
 
+    /// The passage through singular positions along a run (docs/theory.md §14.8); it acts on
+    /// the joints of the system this was built for.
+    pub fn passage(&self) -> super::singular::SingularPassage<'_> {
+        super::singular::SingularPassage::new(&self.switches)
+    }
+
     /// A monitor of the removed rows along a run.
     pub fn monitor(&self) -> RedundancyMonitor<'_> {
         RedundancyMonitor {
@@ -337,8 +346,15 @@ fn joint_of_row(system: &System, row: usize) -> Option<(usize, usize)> {
 
 /// Finds the joint rows of `system` that depend on the rows before them at its initial state
 /// (docs/theory.md §14.6), removes them for the whole run and checks that the start can satisfy
-/// them while the kept rows hold. Nothing changes when no row depends on others.
+/// them while the kept rows hold. Nothing is removed when no row depends on others. Then every
+/// joint is wrapped for rows that become dependent along the run (docs/theory.md §14.8).
 pub fn remove_dependent_rows(system: &mut System) -> Result<Redundancy, RedundancyError> {
+    let mut redundancy = remove_dependent_at_start(system)?;
+    redundancy.switches = super::singular::install_switches(system);
+    Ok(redundancy)
+}
+
+fn remove_dependent_at_start(system: &mut System) -> Result<Redundancy, RedundancyError> {
     let (q, v) = system.initial_state();
     let c = system.constraints(0.0, q.as_slice(), v.as_slice());
     let weights = system.coordinate_scales();
