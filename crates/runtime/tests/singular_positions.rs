@@ -162,64 +162,93 @@ fn slider_crank_with_crank_equal_to_rod_passes_the_slider_through_the_pivot() {
     assert!(r.summary.energy_drift < 1e-4, "{}", r.summary.energy_drift);
 }
 
-#[test]
-fn parallelogram_four_bar_passes_its_change_point() {
-    // A = (0, 0), D = (1, 0); crank AB and rocker DC 0.5 m, coupler BC 1 m, crank at 90°
-    // driven at π rad/s: at t = 0.5 s all links lie on the x axis
+/// The parallelogram four-bar A = (0, 0), D = (1, 0), crank AB and rocker DC 0.5 m, coupler
+/// BC 1 m, crank at 90°, turning at π rad/s: by a drive (`driven`), else by inertia alone from
+/// consistent initial velocities, with `halvings` step halvings allowed; at t = 0.5 s all links
+/// lie on the x axis. Returns the run and the largest distance of C from the parallelogram
+/// branch C = D + 0.5 (cos θ, sin θ), θ = 90° + π t, m.
+fn parallelogram(driven: bool, halvings: u32) -> (RunResult, f64) {
     let dir = tempfile::tempdir().unwrap();
-    let mut s = header(1.0);
+    let mut s = header(1.0).replace(
+        "rho_inf = 0.9\n",
+        &format!("rho_inf = 0.9\nmax_step_halvings = {halvings}\n"),
+    );
+    let spin = |v: &str| {
+        if driven {
+            String::new()
+        } else {
+            format!("\n{v}")
+        }
+    };
     s += &rigid(
         "crank",
         1.0,
         [0.0, 0.0],
         [0.0, 0.25],
-        "markers = { b = [0.0, 0.5, 0.0] }",
+        &format!(
+            "markers = {{ b = [0.0, 0.5, 0.0] }}{}",
+            spin(&format!("angular_velocity = [0.0, 0.0, {PI:?}]"))
+        ),
     );
     s += &rigid(
         "coupler",
         1.0,
         [0.0, 0.5],
         [0.5, 0.0],
-        "markers = { b = [0.0, 0.0, 0.0], c = [1.0, 0.0, 0.0] }",
+        &format!(
+            "markers = {{ b = [0.0, 0.0, 0.0], c = [1.0, 0.0, 0.0] }}{}",
+            spin(&format!("velocity = [{:?}, 0.0, 0.0]", -0.5 * PI))
+        ),
     );
     s += &rigid(
         "rocker",
         1.0,
         [1.0, 0.0],
         [0.0, 0.25],
-        "markers = { c = [0.0, 0.5, 0.0] }",
+        &format!(
+            "markers = {{ c = [0.0, 0.5, 0.0] }}{}",
+            spin(&format!("angular_velocity = [0.0, 0.0, {PI:?}]"))
+        ),
     );
-    s += &joint(
-        "A",
-        "revolute",
-        "ground",
-        "crank",
-        &format!("{Z}\ndrive = {{ velocity = {PI:?} }}"),
-    );
+    let drive = if driven {
+        format!("{Z}\ndrive = {{ velocity = {PI:?} }}")
+    } else {
+        Z.to_string()
+    };
+    s += &joint("A", "revolute", "ground", "crank", &drive);
     s += &joint("B", "revolute", "crank:b", "coupler:b", Z);
     s += &joint("C", "revolute", "coupler:c", "rocker:c", Z);
     s += &joint("D", "revolute", "ground", "rocker", Z);
     s += &output("C", "rocker:c", "position");
-    s += &output("drive", "A", "drive");
     let r = run(&s, dir.path()).unwrap_or_else(|e| panic!("{e}"));
-    let warning = singular_warning(&r);
-    println!("{warning}");
-    // parallelogram branch: C = D + 0.5 (cos θ, sin θ), θ = 90° + driven angle
     let mut error = 0.0f64;
-    for (c, d) in column(&r, "C").iter().zip(column(&r, "drive")) {
-        let th = 0.5 * PI + d[0];
+    for (k, c) in column(&r, "C").iter().enumerate() {
+        let th = 0.5 * PI + PI * 1e-3 * k as f64;
         error = error.max((c[0] - 1.0 - 0.5 * th.cos()).hypot(c[1] - 0.5 * th.sin()));
     }
-    println!(
-        "parallelogram four-bar: |C − C_exact| ≤ {error:.3e} m, energy drift {:.3e}",
-        r.summary.energy_drift
-    );
-    assert!(error < 1e-7, "{error}");
-    assert!(
-        warning.contains("singular position at t ≈ 0.50"),
-        "{warning}"
-    );
-    assert!(r.summary.energy_drift < 1e-4, "{}", r.summary.energy_drift);
+    (r, error)
+}
+
+#[test]
+fn parallelogram_four_bar_passes_its_change_point() {
+    for (driven, halvings) in [(true, 8), (false, 0)] {
+        let (r, error) = parallelogram(driven, halvings);
+        let warning = singular_warning(&r);
+        println!("{warning}");
+        println!(
+            "parallelogram four-bar (driven {driven}, {halvings} halvings): |C − C_exact| ≤ \
+             {error:.3e} m, energy drift {:.3e}",
+            r.summary.energy_drift
+        );
+        // by inertia alone θ̇ = π rad/s is kept by the integrator only (the parallelogram's
+        // kinetic energy does not depend on θ): measured 9.7e-7 m after the 1 s turn
+        assert!(error < if driven { 1e-7 } else { 5e-6 }, "{error}");
+        assert!(
+            warning.contains("singular position at t ≈ 0.50"),
+            "{warning}"
+        );
+        assert!(r.summary.energy_drift < 1e-4, "{}", r.summary.energy_drift);
+    }
 }
 
 #[test]

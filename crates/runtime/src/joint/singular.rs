@@ -493,7 +493,7 @@ impl<'a> SingularPassage<'a> {
             }
         }
         RuntimeError::Singular {
-            time,
+            time: tidy(time),
             rows: self
                 .suspended
                 .iter()
@@ -522,8 +522,8 @@ impl<'a> SingularPassage<'a> {
                     e.remainder,
                     if e.rows.contains(", ") { "were" } else { "was" },
                     e.steps,
-                    e.from,
-                    e.to,
+                    tidy(e.from),
+                    tidy(e.to),
                     e.residual
                 )
             })
@@ -536,4 +536,9 @@ fn system_joint_name(row: &str) -> &str {
     row.strip_prefix("joint '")
         .and_then(|r| r.split("' row ").next())
         .unwrap_or(row)
+}
+
+/// A time on the step grid k·h without its round-off digits (0.697, not 0.6970000000000001) \[s\].
+fn tidy(t: f64) -> f64 {
+    (t * 1e9).round() / 1e9
 }
