@@ -2,9 +2,9 @@
 //! (docs/theory.md §14.8): a slider-crank whose crank equals its connecting rod when the slider
 //! passes the crank's pivot, a parallelogram four-bar at its change point.
 //!
-//! Every joint of a scene is wrapped in a [`Switchable`] constraint, which evaluates the joint
-//! directly while all its rows are active (one atomic load per evaluation) and drops suspended
-//! rows otherwise. [`SingularPassage`] drives the implicit integrator: a step whose first Newton
+//! Every joint of a scene whose joints close a loop is wrapped in a [`Switchable`] constraint,
+//! which evaluates the joint directly while all its rows are active (one atomic load per
+//! evaluation) and drops suspended rows otherwise; a tree of joints is left as it is. [`SingularPassage`] drives the implicit integrator: a step whose first Newton
 //! attempt fails is checked for joint rows that are (nearly) dependent on the rows before them
 //! (the Gram–Schmidt of docs/theory.md §14.6 at the tolerance [`NEAR_DEPENDENT_TOLERANCE`]);
 //! those rows are suspended, the step is taken again, and they are restored as soon as they are
@@ -53,6 +53,9 @@ struct SwitchState {
 pub struct Switchable {
     inner: Arc<dyn Constraint>,
     state: Arc<SwitchState>,
+    /// The inner constraint's row scales (asked for on every Newton iteration: kept here so
+    /// that the pass-through costs no call).
+    scales: Vec<f64>,
 }
 
 impl Switchable {
@@ -74,9 +77,15 @@ impl Switchable {
 
 impl Constraint for Switchable {
     fn rows(&self) -> usize {
+        if !self.state.any.load(Ordering::Acquire) {
+            return self.scales.len();
+        }
         self.with(|c| c.rows())
     }
     fn row_scale(&self, row: usize) -> f64 {
+        if !self.state.any.load(Ordering::Acquire) {
+            return self.scales[row];
+        }
         self.with(|c| c.row_scale(row))
     }
     fn evaluate(&self, t: f64, markers: [&MarkerKinematics; 2], out: &mut ConstraintEval) {
@@ -104,14 +113,51 @@ pub(crate) struct Switch {
     state: Arc<SwitchState>,
 }
 
-/// Wraps every joint of `system` in a [`Switchable`]; returns the switches, one per joint.
+/// Whether the joints of `system` close a loop: two bodies (the ground one node) joined by
+/// more than one path. Joint rows can become dependent only then (one joint's rows between
+/// otherwise free bodies stay independent near where they hold).
+fn has_closed_loop(system: &System) -> bool {
+    use crate::system::MarkerRef;
+    let n = system.bodies().len();
+    // union–find over the bodies and the ground (node n)
+    let mut parent: Vec<usize> = (0..=n).collect();
+    fn root(parent: &mut [usize], mut i: usize) -> usize {
+        while parent[i] != i {
+            parent[i] = parent[parent[i]];
+            i = parent[i];
+        }
+        i
+    }
+    for joint in system.joints() {
+        let node = |m: &MarkerRef| match m {
+            MarkerRef::Ground(_) => n,
+            MarkerRef::Body { body, .. } => *body,
+        };
+        let (a, b) = (
+            root(&mut parent, node(&joint.markers[0])),
+            root(&mut parent, node(&joint.markers[1])),
+        );
+        if a == b {
+            return true;
+        }
+        parent[a] = b;
+    }
+    false
+}
+
+/// Wraps every joint of `system` in a [`Switchable`] if the joints close a loop; returns the
+/// switches, one per joint (none for a tree of joints, which then runs exactly as before).
 pub(crate) fn install_switches(system: &mut System) -> Vec<Switch> {
+    if !has_closed_loop(system) {
+        return Vec::new();
+    }
     (0..system.joints().len())
         .map(|j| {
             let slot = system.joint_constraint_mut(j);
             let inner: Arc<dyn Constraint> = Arc::from(std::mem::replace(slot, Box::new(Empty)));
             let state = Arc::new(SwitchState::default());
             *slot = Box::new(Switchable {
+                scales: (0..inner.rows()).map(|r| inner.row_scale(r)).collect(),
                 inner: inner.clone(),
                 state: state.clone(),
             });
