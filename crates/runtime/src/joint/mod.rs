@@ -9,7 +9,7 @@
 //! ([`JointAxis`], [`Motion`]: a [`Profile`] at a [`DriveLevel`]).
 //! [`reaction`] turns multipliers into the force and torque the joint exerts on marker 1;
 //! [`redundancy`] removes joint rows that depend on others (docs/theory.md §14.6);
-//! [`singular`] suspends rows that become dependent during a run (§14.8).
+//! [`singular`] suspends rows that become dependent during a run (docs/theory.md §14.8).
 
 pub mod coordinate;
 pub mod drive;

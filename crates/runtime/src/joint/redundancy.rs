@@ -274,8 +274,8 @@ struct Watched {
 pub struct Redundancy {
     removed: Vec<RemovedRow>,
     watched: Vec<Watched>,
-    /// Every joint's switch for rows that become dependent along the run (docs/theory.md
-    /// §14.8).
+    /// Every joint's switch for rows that become dependent along the run
+    /// (docs/theory.md §14.8).
     switches: Vec<super::singular::Switch>,
 }
 
