@@ -95,6 +95,9 @@ bench-full: deps build
 	$(CARGO) run --release --bin bench-full -- --out bench-out
 bench-rotor: deps build
 	$(CARGO) run --release --bin bench-rotor -- --out bench-out
+.PHONY: bench-slider-crank
+bench-slider-crank: deps build
+	$(CARGO) run --release --bin bench-slider-crank -- --out bench-out
 
 clean-out:
 	rm -rf out bench-out

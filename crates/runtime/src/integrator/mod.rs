@@ -5,6 +5,7 @@ mod amg;
 mod dense_lu;
 mod generalized_alpha;
 mod linear;
+mod refresh;
 mod rk4;
 mod sparse_factor;
 mod start;
@@ -12,6 +13,7 @@ mod start;
 use nalgebra::DVector;
 
 pub use generalized_alpha::GeneralizedAlpha;
+pub use linear::BLOCK_SPARSE_MIN;
 pub use rk4::Rk4;
 pub use start::{initial_accelerations, initial_accelerations_with};
 
@@ -57,6 +59,20 @@ pub enum LinearSolver {
     },
 }
 
+/// How the iteration matrix of a system without sparsely stored bodies is factorised (systems
+/// with a full-order body always use the bordered sparse solve).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum SystemSolve {
+    /// Dense LU for small systems, block-sparse LU from a measured size on (docs/runtime.md,
+    /// "Many bodies: the block-sparse solve").
+    #[default]
+    Auto,
+    /// Always the dense LU with its kept inverse.
+    Dense,
+    /// Always the sparse LU of the whole saddle-point matrix over the body graph.
+    BlockSparse,
+}
+
 /// Settings of a run.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Settings {
@@ -89,6 +105,8 @@ pub struct Settings {
     /// their rotation, and with the q-derivative of the velocity-level body rows. False: the
     /// earlier matrix (global axes, rows J only), for comparisons.
     pub body_axes: bool,
+    /// Dense or block-sparse factorisation of systems of small bodies (default: by size).
+    pub system_solve: SystemSolve,
 }
 
 impl Default for Settings {
@@ -106,6 +124,7 @@ impl Default for Settings {
             extrapolated_predictor: true,
             linear_solver: LinearSolver::Direct,
             body_axes: true,
+            system_solve: SystemSolve::Auto,
         }
     }
 }

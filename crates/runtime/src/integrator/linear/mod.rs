@@ -21,6 +21,7 @@
 //! (`bordered.rs`), the rotated block `R S₀ Rᵀ` with its kept factorisations of S₀
 //! (`rotated.rs`); the dense LU is `../dense_lu.rs`.
 
+mod block_sparse;
 mod body_axes;
 mod bordered;
 mod plan;
@@ -32,9 +33,11 @@ use nalgebra::{DMatrix, DVector};
 
 use super::dense_lu::DenseLu;
 use crate::system::ConstraintSet;
+use block_sparse::BlockSparse;
 pub(crate) use body_axes::BodyAxes;
 use bordered::Bordered;
-pub(crate) use plan::SparseCache;
+pub use plan::BLOCK_SPARSE_MIN;
+pub(crate) use plan::{system_solve, SolvePath, SparseCache};
 
 /// A factorised iteration matrix.
 pub(crate) enum Factor {
@@ -45,6 +48,9 @@ pub(crate) enum Factor {
     DenseBodyAxes(DenseLu, BodyAxes),
     /// Bordered sparse solve.
     Sparse(Box<Bordered>),
+    /// Sparse LU of the whole saddle-point matrix of a system of many small bodies
+    /// (`block_sparse.rs`).
+    BlockSparse(Box<BlockSparse>),
 }
 
 impl Factor {
@@ -52,7 +58,7 @@ impl Factor {
     pub(crate) fn non_finite_column(&self) -> Option<usize> {
         match self {
             Factor::Dense(lu) | Factor::DenseBodyAxes(lu, _) => lu.non_finite_column(),
-            Factor::Sparse(_) => None,
+            Factor::Sparse(_) | Factor::BlockSparse(_) => None,
         }
     }
 
@@ -68,6 +74,7 @@ impl Factor {
         match self {
             Factor::Dense(lu) | Factor::DenseBodyAxes(lu, _) => lu.solve_mut(x.as_mut_slice()),
             Factor::Sparse(b) => b.solve_mut(x),
+            Factor::BlockSparse(b) => b.solve_mut(x),
         }
     }
 
