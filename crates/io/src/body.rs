@@ -16,6 +16,7 @@ mod parts_schema;
 mod parts_validate;
 mod parts_write;
 mod read;
+mod recovery;
 mod rows;
 mod schema;
 mod sizes;
@@ -24,6 +25,7 @@ mod write;
 
 pub use error::BodyError;
 pub use read::{read_body, BodyReader};
+pub use recovery::{node_rows, RecoveryRows, StressRecovery, STRAIN_COMPONENTS, STRESS_RECOVERY};
 pub use schema::{
     BasisKind, BodyFile, BodyMesh, BodyMeta, CraigBamptonColumns, Csr, FeMatrices,
     FfrfInvariantsData, GcmsData, InterfaceData, InterfaceKind, LumpedFfrfData, MassKind,

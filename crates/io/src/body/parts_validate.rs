@@ -33,6 +33,9 @@ pub(crate) fn check_parts(body: &BodyFile) -> Check {
     if let Some(stress) = &body.stress {
         check_stress(stress, n, body.modes.as_ref())?;
     }
+    if let Some(rec) = &body.stress_recovery {
+        super::recovery::check_recovery(rec, n)?;
+    }
     Ok(())
 }
 

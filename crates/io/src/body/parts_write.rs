@@ -34,6 +34,9 @@ pub(super) fn write_parts(file: &File, body: &BodyFile) -> WriteResult {
     if let Some(stress) = &body.stress {
         write_stress(file, stress)?;
     }
+    if let Some(rec) = &body.stress_recovery {
+        super::recovery::write_recovery(file, rec)?;
+    }
     Ok(())
 }
 

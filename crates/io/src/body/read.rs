@@ -36,6 +36,7 @@ pub fn read_body(path: &Path) -> Result<BodyFile, BodyError> {
         ffrf_lumped: reader.ffrf_lumped()?,
         gcms: reader.gcms()?,
         stress: reader.stress()?,
+        stress_recovery: reader.stress_recovery()?,
     };
     validate(&body).map_err(|p| reader.ctx.bad(&p.dataset, p.reason))?;
     Ok(body)
@@ -333,9 +334,16 @@ impl BodyReader {
         Ok(out)
     }
 
-    fn csr(&self, fe: &Group, name: &str) -> Result<Csr, BodyError> {
+    /// The CSR matrix `name` of group `parent` (absolute path `parent_abs`, e.g. `/fe`).
+    pub(super) fn csr(
+        &self,
+        parent: &Group,
+        parent_abs: &str,
+        name: &str,
+    ) -> Result<Csr, BodyError> {
         let ctx = &self.ctx;
-        let abs = format!("/fe/{name}");
+        let fe = parent;
+        let abs = format!("{parent_abs}/{name}");
         let g = ctx.group(fe, name, &abs)?;
         let shape_abs = format!("{abs}@{ATTR_SHAPE}");
         let a = ctx.attr(&g, ATTR_SHAPE, &shape_abs)?;
@@ -382,8 +390,8 @@ impl BodyReader {
             )
         })?;
         Ok(Some(FeMatrices {
-            mass_scalar: self.csr(&g, MASS_SCALAR)?,
-            stiffness: self.csr(&g, STIFFNESS)?,
+            mass_scalar: self.csr(&g, "/fe", MASS_SCALAR)?,
+            stiffness: self.csr(&g, "/fe", STIFFNESS)?,
             mass_kind,
         }))
     }

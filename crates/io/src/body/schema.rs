@@ -45,6 +45,8 @@ pub struct BodyFile {
     pub gcms: Option<GcmsData>,
     /// Nodal stress modes (`/stress`).
     pub stress: Option<StressModes>,
+    /// Nodal stress- and strain-recovery operators (`/stress_recovery`).
+    pub stress_recovery: Option<super::recovery::StressRecovery>,
 }
 
 /// Provenance of a body file (root attributes besides the fixed format markers).

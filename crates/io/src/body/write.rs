@@ -190,8 +190,9 @@ fn to_u64(values: &[usize]) -> Vec<u64> {
     values.iter().map(|&v| v as u64).collect()
 }
 
-fn write_csr(parent: &Group, name: &str, csr: &Csr) -> WriteResult {
-    let abs = format!("/{FE}/{name}");
+/// Writes `csr` as the CSR group `name` of `parent` (absolute path `parent_abs`, e.g. `/fe`).
+pub(super) fn write_csr(parent: &Group, parent_abs: &str, name: &str, csr: &Csr) -> WriteResult {
+    let abs = format!("{parent_abs}/{name}");
     let g = create_group(parent, name, &abs)?;
     array_attr(&g, ATTR_SHAPE, &[csr.nrows as u64, csr.ncols as u64])
         .map_err(at(format!("{abs}@{ATTR_SHAPE}")))?;
@@ -204,8 +205,8 @@ fn write_csr(parent: &Group, name: &str, csr: &Csr) -> WriteResult {
 fn write_fe(file: &File, fe: &FeMatrices) -> WriteResult {
     let g = create_group(file, FE, "/fe")?;
     str_attr(&g, ATTR_MASS_KIND, fe.mass_kind.as_str()).map_err(at("/fe@mass_kind"))?;
-    write_csr(&g, MASS_SCALAR, &fe.mass_scalar)?;
-    write_csr(&g, STIFFNESS, &fe.stiffness)
+    write_csr(&g, "/fe", MASS_SCALAR, &fe.mass_scalar)?;
+    write_csr(&g, "/fe", STIFFNESS, &fe.stiffness)
 }
 
 fn write_modes(file: &File, modes: &ModeBasis) -> WriteResult {

@@ -736,7 +736,8 @@ pub enum OutputTarget {
     System,
     /// A force element or load, by name (`force`).
     Force(String),
-    /// Mesh nodes of one body (`nodal_displacements`).
+    /// Mesh nodes of one body (`nodal_displacements`, `stress`, `von_mises`,
+    /// `principal_stress`, `strain`).
     Nodes {
         /// Body name.
         body: String,
@@ -785,11 +786,20 @@ pub enum Quantity {
     AngularAcceleration,
     /// Force and torque of a force element or load on the body of its last marker \[N, N·m\].
     Force,
+    /// Nodal Cauchy stress in body axes \[Pa\], 6 columns per node: σxx σyy σzz σyz σxz σxy.
+    Stress,
+    /// Von Mises equivalent stress of the nodal stress \[Pa\], 1 column per node.
+    VonMises,
+    /// Principal stresses of the nodal stress \[Pa\], 3 columns per node, descending.
+    PrincipalStress,
+    /// Nodal linear strain in body axes \[1\], 6 columns per node: εxx εyy εzz γyz γxz γxy
+    /// (engineering shear γ = 2ε).
+    Strain,
 }
 
 impl Quantity {
     /// Names accepted in `quantity = "..."`, with their quantity.
-    pub const AVAILABLE: [(&'static str, Quantity); 18] = [
+    pub const AVAILABLE: [(&'static str, Quantity); 22] = [
         ("position", Quantity::Position),
         ("velocity", Quantity::Velocity),
         ("displacement", Quantity::Displacement),
@@ -808,9 +818,28 @@ impl Quantity {
         ("acceleration", Quantity::Acceleration),
         ("angular_acceleration", Quantity::AngularAcceleration),
         ("force", Quantity::Force),
+        ("stress", Quantity::Stress),
+        ("von_mises", Quantity::VonMises),
+        ("principal_stress", Quantity::PrincipalStress),
+        ("strain", Quantity::Strain),
     ];
     /// Names that belong to the design but are not implemented in this version.
-    pub const PLANNED: [&'static str; 1] = ["stress"];
+    pub const PLANNED: [&'static str; 0] = [];
+
+    /// True for the quantities recovered from the body file's stress data at mesh nodes
+    /// (`stress`, `von_mises`, `principal_stress`, `strain`).
+    pub fn is_stress_like(self) -> bool {
+        matches!(
+            self,
+            Quantity::Stress | Quantity::VonMises | Quantity::PrincipalStress | Quantity::Strain
+        )
+    }
+
+    /// True for the quantities measured at mesh nodes of one body (`nodal_displacements` and
+    /// the stress-like ones): `at` is a body, a node set, a node or a list of nodes.
+    pub fn is_nodal(self) -> bool {
+        self == Quantity::NodalDisplacements || self.is_stress_like()
+    }
 
     /// The name as written in scene files.
     pub fn name(self) -> &'static str {

@@ -261,6 +261,7 @@ pub fn synthetic_body_sized(seed: u64, n: usize, m: usize) -> BodyFile {
         ffrf_lumped: None,
         gcms: None,
         stress: None,
+        stress_recovery: None,
     };
     synthetic_parts(&mut body, seed);
     body

@@ -17,11 +17,16 @@
 //! The count of such nodes is reported ([`StressModes::multi_region_nodes`]); their value is the
 //! one-sided limit from that region.
 //!
-//! Parallelism: element volumes and Jacobian checks run in parallel over elements; the averaging
-//! gathers per node (each node's row written by one task, in a fixed order), so the result is
-//! deterministic and needs no per-thread copy of the n × 6m table.
+//! The method is stored as two sparse operators ([`recovery_operators`]): S (6n × 3n, Pa/m) and
+//! E (6n × 3n, 1/m) with σ_nodal = S c̄_f, ε_nodal = E c̄_f for any elastic displacement c̄_f in
+//! body axes (docs/theory.md §13.7); the stress modes are S applied to the columns of the basis
+//! ([`apply_to_modes`]), so the modal and full-order stresses come from one code path.
+//!
+//! Parallelism: element volumes and Jacobian checks run in parallel over elements; the rows of
+//! each node are gathered by one task, in a fixed order, so the result is deterministic.
 
 use faer::MatRef;
+use flexbody_io::body::Csr;
 use flexbody_io::Mesh;
 use rayon::prelude::*;
 
@@ -128,20 +133,36 @@ impl Block<'_> {
     }
 }
 
-/// Nodal stress modes of `basis` (3n × m, m per unit modal coordinate, interleaved DOFs) on
-/// `mesh` with `materials` (see the module documentation for the method).
-pub fn stress_modes(
+/// The nodal stress- and strain-recovery operators of a mesh (docs/theory.md §13.7): for the
+/// elastic displacement c̄_f in body axes (3n, interleaved, m), σ_nodal = S c̄_f and
+/// ε_nodal = E c̄_f, rows `6i + c` = component c (xx yy zz yz xz xy) at node i, with the
+/// per-region volume-weighted nodal averaging of the module documentation baked in.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RecoveryOperators {
+    /// Number of nodes n.
+    pub n_nodes: usize,
+    /// S, 6n × 3n \[Pa/m\]; exact zeros are not stored.
+    pub stress: Csr,
+    /// E, 6n × 3n \[1/m\], engineering shear strains γ = 2ε in rows `6i+3 … 6i+5`.
+    pub strain: Csr,
+    /// Nodes that touch more than one material region (see the module documentation).
+    pub multi_region_nodes: usize,
+}
+
+/// The rows of S and E of one node: for each neighbour node k (sorted), the 6 × 3 blocks.
+struct NodeRows {
+    neighbours: Vec<usize>,
+    strain: Vec<[[f64; 3]; 6]>,
+    stress: Vec<[[f64; 3]; 6]>,
+    multi_region: bool,
+}
+
+/// The recovery operators S and E of `mesh` with `materials` (docs/theory.md §13.7).
+pub fn recovery_operators(
     mesh: &Mesh,
     materials: &Materials,
-    basis: MatRef<'_, f64>,
-) -> Result<StressModes, StressError> {
+) -> Result<RecoveryOperators, StressError> {
     let n = mesh.node_count();
-    if basis.nrows() != 3 * n {
-        return Err(StressError::Shape {
-            rows: basis.nrows(),
-            n_nodes: n,
-        });
-    }
     let blocks = collect_blocks(mesh, materials)?;
     let ids: Vec<(usize, usize)> = blocks
         .iter()
@@ -154,110 +175,235 @@ pub fn stress_modes(
         .map(|&(b, e)| element_volume(&blocks[b], e, &mesh.nodes))
         .collect();
     let volumes: Vec<f64> = volumes.into_iter().collect::<Result<_, _>>()?;
-
-    // node → (element id, local index) incidence
-    let mut start = vec![0usize; n + 1];
-    for &(b, e) in &ids {
-        for &i in blocks[b].nodes(e) {
-            start[i as usize + 1] += 1;
-        }
-    }
-    for i in 0..n {
-        start[i + 1] += start[i];
-    }
-    let mut fill = start.clone();
-    let mut incident = vec![(0u32, 0u8); start[n]];
-    for (id, &(b, e)) in ids.iter().enumerate() {
-        for (local, &i) in blocks[b].nodes(e).iter().enumerate() {
-            incident[fill[i as usize]] = (id as u32, local as u8);
-            fill[i as usize] += 1;
-        }
-    }
-    if let Some(i) = (0..n).find(|&i| start[i] == start[i + 1]) {
+    let incidence = Incidence::new(&blocks, &ids, n);
+    if let Some(i) = (0..n).find(|&i| incidence.of(i).is_empty()) {
         return Err(StressError::OrphanNode {
             node_tag: mesh.node_tags.get(i).copied().unwrap_or(i as i64 + 1),
         });
     }
-
-    let m = basis.ncols();
+    // phase 2, parallel over nodes: the averaged rows of each node
     let n_regions = blocks.iter().map(|b| b.region_id + 1).max().unwrap_or(1);
-    let mut data = vec![0.0; n * 6 * m];
-    let multi: usize = data
-        .par_chunks_mut((6 * m).max(1))
-        .enumerate()
-        .map_init(
-            || vec![[0.0; 3]; 27],
-            |grads, (node, row)| {
-                let inc = &incident[start[node]..start[node + 1]];
-                let mut per_region = vec![0.0; n_regions];
-                for &(id, _) in inc {
-                    per_region[blocks[ids[id as usize].0].region_id] += volumes[id as usize];
-                }
-                let touched = per_region.iter().filter(|&&v| v > 0.0).count();
-                // largest attached volume; equal up to round-off (1e-12 relative) is a tie,
-                // won by the region met first
-                let vmax = per_region.iter().copied().fold(0.0f64, f64::max);
-                let region = (0..n_regions)
-                    .find(|&r| per_region[r] >= vmax * (1.0 - 1e-12))
-                    .unwrap_or(0);
-                for &(id, local) in inc {
-                    let (b, e) = ids[id as usize];
-                    let blk = &blocks[b];
-                    if blk.region_id != region || m == 0 {
-                        continue;
-                    }
-                    let w = volumes[id as usize] / per_region[region];
-                    let conn = blk.nodes(e);
-                    let coords: Vec<[f64; 3]> =
-                        conn.iter().map(|&i| mesh.nodes[i as usize]).collect();
-                    let xi = blk.family.reference_nodes[local as usize];
-                    let g = &mut grads[..conn.len()];
-                    // checked in phase 1, so this cannot fail here
-                    if physical_gradients(blk.family, &coords, xi, g).is_err() {
-                        continue;
-                    }
-                    for j in 0..m {
-                        let s = nodal_stress(&blk.material, conn, g, basis, j);
-                        for c in 0..6 {
-                            row[6 * j + c] += w * s[c];
-                        }
-                    }
-                }
-                usize::from(touched > 1)
-            },
-        )
-        .sum();
-    Ok(StressModes {
+    let rows: Vec<NodeRows> = (0..n)
+        .into_par_iter()
+        .map(|node| node_rows(mesh, &blocks, &ids, &volumes, incidence.of(node), n_regions))
+        .collect();
+    let multi = rows.iter().filter(|r| r.multi_region).count();
+    Ok(RecoveryOperators {
         n_nodes: n,
-        n_modes: m,
-        data,
+        stress: to_csr(&rows, n, |r| &r.stress),
+        strain: to_csr(&rows, n, |r| &r.strain),
         multi_region_nodes: multi,
     })
 }
 
-/// Voigt stress `[σxx σyy σzz σyz σxz σxy]` (Pa) of mode `j` from the physical gradients `g`
-/// of the element's shape functions at one point.
-fn nodal_stress(
-    material: &Material,
-    conn: &[u32],
-    g: &[[f64; 3]],
+/// Nodal stress modes of `basis` (3n × m, m per unit modal coordinate, interleaved DOFs) on
+/// `mesh` with `materials`: S applied to every column (see the module documentation).
+pub fn stress_modes(
+    mesh: &Mesh,
+    materials: &Materials,
     basis: MatRef<'_, f64>,
-    j: usize,
-) -> [f64; 6] {
-    let mut h = [[0.0; 3]; 3]; // h[a][b] = ∂u_a/∂x_b
-    for (&node, gk) in conn.iter().zip(g) {
-        let r = 3 * node as usize;
-        for (a, ha) in h.iter_mut().enumerate() {
-            let u = basis[(r + a, j)];
-            for b in 0..3 {
-                ha[b] += u * gk[b];
+) -> Result<StressModes, StressError> {
+    let n = mesh.node_count();
+    if basis.nrows() != 3 * n {
+        return Err(StressError::Shape {
+            rows: basis.nrows(),
+            n_nodes: n,
+        });
+    }
+    let ops = recovery_operators(mesh, materials)?;
+    Ok(apply_to_modes(&ops, basis))
+}
+
+/// S applied to each column of `basis` (3n × m): the stress modes (n × 6m table).
+pub fn apply_to_modes(ops: &RecoveryOperators, basis: MatRef<'_, f64>) -> StressModes {
+    let (n, m) = (ops.n_nodes, basis.ncols());
+    let s = &ops.stress;
+    let mut data = vec![0.0; n * 6 * m];
+    data.par_chunks_mut((6 * m).max(1))
+        .enumerate()
+        .for_each(|(node, row)| {
+            for c in 0..6 {
+                let r = 6 * node + c;
+                for k in s.indptr[r]..s.indptr[r + 1] {
+                    let (col, v) = (s.indices[k], s.data[k]);
+                    for j in 0..m {
+                        row[6 * j + c] += v * basis[(col, j)];
+                    }
+                }
+            }
+        });
+    StressModes {
+        n_nodes: n,
+        n_modes: m,
+        data,
+        multi_region_nodes: ops.multi_region_nodes,
+    }
+}
+
+/// Node → (element id, local index) incidence, CSR-like.
+struct Incidence {
+    start: Vec<usize>,
+    incident: Vec<(u32, u8)>,
+}
+
+impl Incidence {
+    fn new(blocks: &[Block], ids: &[(usize, usize)], n: usize) -> Incidence {
+        let mut start = vec![0usize; n + 1];
+        for &(b, e) in ids {
+            for &i in blocks[b].nodes(e) {
+                start[i as usize + 1] += 1;
+            }
+        }
+        for i in 0..n {
+            start[i + 1] += start[i];
+        }
+        let mut fill = start.clone();
+        let mut incident = vec![(0u32, 0u8); start[n]];
+        for (id, &(b, e)) in ids.iter().enumerate() {
+            for (local, &i) in blocks[b].nodes(e).iter().enumerate() {
+                incident[fill[i as usize]] = (id as u32, local as u8);
+                fill[i as usize] += 1;
+            }
+        }
+        Incidence { start, incident }
+    }
+
+    fn of(&self, node: usize) -> &[(u32, u8)] {
+        &self.incident[self.start[node]..self.start[node + 1]]
+    }
+}
+
+/// The averaged strain and stress rows of one node from its incident elements `inc`: only the
+/// elements of the region with the largest attached volume count (module documentation).
+fn node_rows(
+    mesh: &Mesh,
+    blocks: &[Block],
+    ids: &[(usize, usize)],
+    volumes: &[f64],
+    inc: &[(u32, u8)],
+    n_regions: usize,
+) -> NodeRows {
+    let mut per_region = vec![0.0; n_regions];
+    for &(id, _) in inc {
+        per_region[blocks[ids[id as usize].0].region_id] += volumes[id as usize];
+    }
+    let touched = per_region.iter().filter(|&&v| v > 0.0).count();
+    // largest attached volume; equal up to round-off (1e-12 relative) is a tie, won by the
+    // region met first
+    let vmax = per_region.iter().copied().fold(0.0f64, f64::max);
+    let region = (0..n_regions)
+        .find(|&r| per_region[r] >= vmax * (1.0 - 1e-12))
+        .unwrap_or(0);
+    let mut acc: std::collections::BTreeMap<usize, [[f64; 3]; 6]> = Default::default();
+    let mut material = None;
+    let mut g = vec![[0.0; 3]; 27];
+    for &(id, local) in inc {
+        let (b, e) = ids[id as usize];
+        let blk = &blocks[b];
+        if blk.region_id != region {
+            continue;
+        }
+        material = Some(blk.material);
+        let w = volumes[id as usize] / per_region[region];
+        let conn = blk.nodes(e);
+        let coords: Vec<[f64; 3]> = conn.iter().map(|&i| mesh.nodes[i as usize]).collect();
+        let xi = blk.family.reference_nodes[local as usize];
+        let g = &mut g[..conn.len()];
+        // checked in phase 1, so this cannot fail here
+        if physical_gradients(blk.family, &coords, xi, g).is_err() {
+            continue;
+        }
+        for (&k, gk) in conn.iter().zip(g.iter()) {
+            let block = acc.entry(k as usize).or_insert([[0.0; 3]; 6]);
+            for (r, row) in strain_block(gk).iter().enumerate() {
+                for d in 0..3 {
+                    block[r][d] += w * row[d];
+                }
             }
         }
     }
-    let eps: [[f64; 3]; 3] =
-        std::array::from_fn(|a| std::array::from_fn(|b| 0.5 * (h[a][b] + h[b][a])));
-    let s = material.stress(&eps);
-    [s[0][0], s[1][1], s[2][2], s[1][2], s[0][2], s[0][1]]
+    let d = material.map_or([[0.0; 6]; 6], |m| elasticity(&m));
+    let neighbours: Vec<usize> = acc.keys().copied().collect();
+    let strain: Vec<[[f64; 3]; 6]> = acc.into_values().collect();
+    let stress = strain
+        .iter()
+        .map(|e| {
+            std::array::from_fn(|r| {
+                std::array::from_fn(|c| (0..6).map(|k| d[r][k] * e[k][c]).sum())
+            })
+        })
+        .collect();
+    NodeRows {
+        neighbours,
+        strain,
+        stress,
+        multi_region: touched > 1,
+    }
+}
+
+/// The 6 × 3 block of the strain–displacement matrix B of one element node with physical
+/// shape-function gradient `g` (1/m): Voigt strain `εxx εyy εzz γyz γxz γxy` per unit
+/// displacement of that node in x, y, z (docs/theory.md §13.7).
+fn strain_block(g: &[f64; 3]) -> [[f64; 3]; 6] {
+    [
+        [g[0], 0.0, 0.0],
+        [0.0, g[1], 0.0],
+        [0.0, 0.0, g[2]],
+        [0.0, g[2], g[1]],
+        [g[2], 0.0, g[0]],
+        [g[1], g[0], 0.0],
+    ]
+}
+
+/// The isotropic elasticity matrix D (Pa) in Voigt order `xx yy zz yz xz xy` with
+/// engineering shear strains: σ = D [εxx εyy εzz γyz γxz γxy], built from [`Material::stress`].
+fn elasticity(material: &Material) -> [[f64; 6]; 6] {
+    let mut d = [[0.0; 6]; 6];
+    for c in 0..6 {
+        let mut eps = [[0.0; 3]; 3];
+        let (a, b) = VOIGT[c];
+        if a == b {
+            eps[a][a] = 1.0;
+        } else {
+            eps[a][b] = 0.5;
+            eps[b][a] = 0.5;
+        }
+        let s = material.stress(&eps);
+        for (r, &(i, j)) in VOIGT.iter().enumerate() {
+            d[r][c] = s[i][j];
+        }
+    }
+    d
+}
+
+/// Tensor indices of the Voigt components `xx yy zz yz xz xy`.
+const VOIGT: [(usize, usize); 6] = [(0, 0), (1, 1), (2, 2), (1, 2), (0, 2), (0, 1)];
+
+/// The 6n × 3n CSR matrix of the per-node blocks `part(row)`; exact zeros are left out.
+fn to_csr(rows: &[NodeRows], n: usize, part: impl Fn(&NodeRows) -> &Vec<[[f64; 3]; 6]>) -> Csr {
+    let mut csr = Csr {
+        nrows: 6 * n,
+        ncols: 3 * n,
+        indptr: Vec::with_capacity(6 * n + 1),
+        indices: Vec::new(),
+        data: Vec::new(),
+    };
+    csr.indptr.push(0);
+    for r in rows {
+        let blocks = part(r);
+        for c in 0..6 {
+            for (&k, block) in r.neighbours.iter().zip(blocks) {
+                for d in 0..3 {
+                    if block[c][d] != 0.0 {
+                        csr.indices.push(3 * k + d);
+                        csr.data.push(block[c][d]);
+                    }
+                }
+            }
+            csr.indptr.push(csr.data.len());
+        }
+    }
+    csr
 }
 
 /// Volume of element `e` of `blk` (mass rule, m³), after checking its node indices and the

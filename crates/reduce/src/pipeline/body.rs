@@ -5,7 +5,7 @@ use faer::Mat;
 use flexbody_io::body::{
     BodyMesh, BodyMeta, Csr, FeMatrices as FeData, FfrfInvariantsData, GcmsData, InterfaceData,
     InterfaceKind as IoKind, LumpedFfrfData, MassKind, ModeBasis, ReducedMatrices, RegionMaterial,
-    StressModes as StressData,
+    StressModes as StressData, StressRecovery,
 };
 use flexbody_io::{topology, Mesh};
 
@@ -14,7 +14,7 @@ use crate::interface::{Interface, InterfaceKind};
 use crate::invariants::FfrfInvariants;
 use crate::material::Materials;
 use crate::modes::gcms::GcmsBasis;
-use crate::modes::stress::StressModes;
+use crate::modes::stress::{RecoveryOperators, StressModes};
 
 use super::basis::Basis;
 use super::{LumpedFfrf, UNNAMED_REGION};
@@ -191,15 +191,26 @@ pub fn gcms(g: &GcmsBasis, dependence_tol: f64) -> GcmsData {
     }
 }
 
+/// `/stress_recovery`: the operators S and E.
+pub fn stress_recovery(ops: &RecoveryOperators) -> StressRecovery {
+    StressRecovery {
+        stress: ops.stress.clone(),
+        strain: ops.strain.clone(),
+        averaging: AVERAGING.into(),
+    }
+}
+
+/// `@averaging` of `/stress` and `/stress_recovery`.
+const AVERAGING: &str =
+    "volume-weighted nodal average of element values at the node, per material region";
+
 /// `/stress`.
 pub fn stress(s: &StressModes) -> StressData {
     StressData {
         n_nodes: s.n_nodes,
         n_modes: s.n_modes,
         data: s.data.clone(),
-        averaging:
-            "volume-weighted nodal average of element values at the node, per material region"
-                .into(),
+        averaging: AVERAGING.into(),
     }
 }
 

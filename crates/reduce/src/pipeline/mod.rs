@@ -37,7 +37,9 @@ use crate::material::Materials;
 use crate::modes::craig_bampton::{CbError, CbOptions};
 use crate::modes::gcms::{gcms_basis, GcmsBasis, GcmsError, GcmsOptions};
 use crate::modes::static_::{augment_with_static, static_modes, StaticError};
-use crate::modes::stress::{stress_modes, StressError, StressModes};
+use crate::modes::stress::{
+    apply_to_modes, recovery_operators, RecoveryOperators, StressError, StressModes,
+};
 use crate::reduced::{identity_defect, reduced_matrices};
 use basis::Basis;
 pub use body::ffrf as ffrf_invariants_data;
@@ -506,18 +508,22 @@ pub fn reduce(req: &ReduceRequest, obs: &dyn Observer) -> Result<ReduceOutcome, 
     }
 
     let mut stress: Option<StressModes> = None;
-    if let (true, Some(b)) = (plan.stress_modes, &basis) {
-        obs.begin("stress modes");
+    let mut recovery: Option<RecoveryOperators> = None;
+    if plan.stress_modes {
+        obs.begin("stress recovery");
         let t = Instant::now();
-        stress = Some(
-            stress_modes(mesh, &req.materials, b.vectors.as_ref()).map_err(|source| {
-                ReduceError::Stress {
-                    mesh: mesh_name.clone(),
-                    source,
-                }
-            })?,
-        );
-        timed("stress modes", &mut phases, t);
+        let ops =
+            recovery_operators(mesh, &req.materials).map_err(|source| ReduceError::Stress {
+                mesh: mesh_name.clone(),
+                source,
+            })?;
+        // the stress modes are S applied to the stored columns: one code path
+        // (docs/theory.md §13.7)
+        stress = basis
+            .as_ref()
+            .map(|b| apply_to_modes(&ops, b.vectors.as_ref()));
+        recovery = Some(ops);
+        timed("stress recovery", &mut phases, t);
     }
 
     obs.begin("write body file");
@@ -544,6 +550,7 @@ pub fn reduce(req: &ReduceRequest, obs: &dyn Observer) -> Result<ReduceOutcome, 
         ffrf_lumped: ffrf_lumped.as_ref().map(body::ffrf_lumped),
         gcms: gcms.as_ref().map(|g| body::gcms(g, gopts.dependence_tol)),
         stress: stress.as_ref().map(body::stress),
+        stress_recovery: recovery.as_ref().map(body::stress_recovery),
     };
     let file_size = write_body(&req.output, &file)?;
     let group_sizes = group_sizes(&req.output)?;

@@ -56,12 +56,14 @@ pub struct Plan {
     pub gcms: bool,
     /// Store M_s and K̄ (`/fe`).
     pub fe_matrices: bool,
-    /// Compute and store stress modes.
+    /// Compute and store the stress-recovery operators (`/stress_recovery`) and, with a mode
+    /// basis, the stress modes (`/stress`).
     pub stress_modes: bool,
 }
 
 impl Plan {
-    /// The plan for `uses`; `stress_modes` and `static_modes` need a mode basis.
+    /// The plan for `uses`; `static_modes` needs a mode basis (`stress_modes` without one
+    /// stores only the recovery operators).
     pub fn new(
         uses: &[FormulationKind],
         stress_modes: bool,
@@ -72,12 +74,8 @@ impl Plan {
         let ffrf_invariants = has(BodyData::FfrfInvariants);
         let ffrf_lumped = has(BodyData::LumpedFfrfInvariants);
         let modes = has(BodyData::ModeBasis) || ffrf_invariants || ffrf_lumped;
-        if !modes && (stress_modes || static_modes) {
-            let what = if stress_modes {
-                "--stress-modes"
-            } else {
-                "--static-modes"
-            };
+        if !modes && static_modes {
+            let what = "--static-modes";
             return Err(format!(
                 "{what} needs a mode basis, but --for {} uses none: add ffrf, ffrf-lumped or gcms to --for",
                 uses.iter().map(|u| u.name()).collect::<Vec<_>>().join(",")

@@ -276,17 +276,18 @@ fn load_scene_reads_a_file_from_disk() {
 }
 
 #[test]
-fn planned_features_say_they_are_not_implemented() {
+fn stress_at_a_rigid_body_without_a_file_is_refused() {
     let f = Folder::new();
-    let text = with(BASE, "quantity = \"position\"", "quantity = \"stress\"");
+    let text = with(
+        BASE,
+        "at = \"arm#4\"\nquantity = \"position\"",
+        "at = \"crank\"\nquantity = \"stress\"",
+    );
     f.expect(
         &text,
-        "quantity",
-        ProblemKind::NotImplemented,
-        &[
-            "not implemented in this version",
-            "available: position, velocity",
-        ],
+        "at = \"crank",
+        ProblemKind::UnknownReference,
+        &["stress needs a body with a mesh", "rigid body \"crank\""],
     );
 }
 
@@ -565,7 +566,7 @@ fn all_problems_are_reported_in_file_order() {
     let f = Folder::new();
     let text = with(BASE, "step = 1e-3", "step = -1e-3");
     let text = with(&text, "mass = 2.0", "mass = -2.0");
-    let text = with(&text, "quantity = \"position\"", "quantity = \"stress\"");
+    let text = with(&text, "quantity = \"position\"", "quantity = \"stresses\"");
     let err = f.parse(&text).expect_err("invalid");
     let lines: Vec<usize> = err.problems().iter().map(|p| p.location.line).collect();
     assert_eq!(

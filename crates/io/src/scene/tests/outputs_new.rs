@@ -192,6 +192,54 @@ fn node_list_and_position_mistakes_are_named() {
         &text,
         "at = [",
         ProblemKind::WrongType,
-        &["a list of nodes is for nodal_displacements only"],
+        &["a list of nodes is for nodal_displacements, stress, von_mises, principal_stress and strain only"],
+    );
+}
+
+#[test]
+fn stress_quantities_parse_at_nodes_and_refuse_a_frame() {
+    let f = Folder::new();
+    for (name, q) in [
+        ("stress", Quantity::Stress),
+        ("von_mises", Quantity::VonMises),
+        ("principal_stress", Quantity::PrincipalStress),
+        ("strain", Quantity::Strain),
+    ] {
+        let (t, got, _) = one_output(&f, &format!("at = \"arm:left\"\nquantity = \"{name}\""));
+        assert_eq!(got, q);
+        assert_eq!(
+            t,
+            OutputTarget::Nodes {
+                body: "arm".into(),
+                nodes: NodeSelection::Named("left".into())
+            }
+        );
+        let (t, _, _) = one_output(
+            &f,
+            &format!("at = [\"arm#4\", \"arm#2\"]\nquantity = \"{name}\""),
+        );
+        assert!(
+            matches!(t, OutputTarget::Nodes { nodes: NodeSelection::List(ref l), .. } if l.len() == 2)
+        );
+        let (t, _, _) = one_output(&f, &format!("at = \"arm\"\nquantity = \"{name}\""));
+        assert!(matches!(
+            t,
+            OutputTarget::Nodes {
+                nodes: NodeSelection::All,
+                ..
+            }
+        ));
+    }
+    assert!(Quantity::PLANNED.is_empty());
+    let text = with(
+        BASE,
+        TIP,
+        "at = \"arm#4\"\nquantity = \"stress\"\nframe = \"body\"",
+    );
+    f.expect(
+        &text,
+        "frame = ",
+        ProblemKind::Conflict,
+        &["`frame` does not apply to a stress output"],
     );
 }

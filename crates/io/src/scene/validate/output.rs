@@ -172,7 +172,7 @@ fn target(
             }
             None
         }
-        Quantity::NodalDisplacements => nodes(c, at, bodies),
+        q if q.is_nodal() => nodes(c, quantity, at, bodies),
         Quantity::Energy if s == "system" => Some(OutputTarget::System),
         Quantity::Work => {
             if s == "system" {
@@ -229,7 +229,12 @@ fn target(
 
 /// `nodal_displacements` at one string: `"<body>"` (every node), `"<body>:<set>"` (a node set
 /// or interface of the body file), or one node `"<body>#<i>"` / `"<body>@[x, y, z]"`.
-fn nodes(c: &mut Checker, at: &Spanned<String>, bodies: &Checked<Body>) -> Option<OutputTarget> {
+fn nodes(
+    c: &mut Checker,
+    quantity: Quantity,
+    at: &Spanned<String>,
+    bodies: &Checked<Body>,
+) -> Option<OutputTarget> {
     let s = at.get_ref().as_str();
     let split = s.find([':', '#', '@']);
     let body_name = split.map_or(s, |i| &s[..i]);
@@ -239,8 +244,9 @@ fn nodes(c: &mut Checker, at: &Spanned<String>, bodies: &Checked<Body>) -> Optio
             &at.span(),
             ProblemKind::UnknownReference,
             format!(
-                "nodal_displacements needs a body with a mesh, and rigid body {body_name:?} has \
-                 no `file`; give it a body file or measure `displacement` at its markers"
+                "{} needs a body with a mesh, and rigid body {body_name:?} has \
+                 no `file`; give it a body file or measure `displacement` at its markers",
+                quantity.name()
             ),
         );
         return None;
@@ -269,13 +275,13 @@ fn node_list(
     at: &Spanned<RawAt>,
     bodies: &Checked<Body>,
 ) -> Option<OutputTarget> {
-    if quantity != Quantity::NodalDisplacements {
+    if !quantity.is_nodal() {
         c.report(
             &at.span(),
             ProblemKind::WrongType,
             format!(
                 "`at` of a {} output is one reference string; a list of nodes is for \
-                 nodal_displacements only",
+                 nodal_displacements, stress, von_mises, principal_stress and strain only",
                 quantity.name()
             ),
         );
@@ -322,9 +328,10 @@ fn node_list(
             &at.span(),
             ProblemKind::UnknownReference,
             format!(
-                "the `at` list mixes bodies ({body:?} and {:?}); one nodal_displacements output \
+                "the `at` list mixes bodies ({body:?} and {:?}); one {} output \
                  reports nodes of one body — write one output per body",
-                other.body().unwrap_or_default()
+                other.body().unwrap_or_default(),
+                quantity.name()
             ),
         );
         return None;
