@@ -67,5 +67,6 @@ pub mod load_full;
 pub mod plot;
 pub mod run;
 pub mod scene;
+pub mod stress;
 pub mod study;
 pub mod system;

@@ -122,6 +122,7 @@ pub fn evaluate_output(system: &System, src: &OutputSource, s: &State) -> Vec<f6
                 .collect(),
             Err(_) => vec![f64::NAN; 3 * nodes.len()],
         },
+        OutputSource::Stress(probe) => probe.evaluate(system, q, v),
         OutputSource::BodyEnergy(b) => {
             let o = system.offset(*b);
             let n = system.bodies()[*b].n_coordinates();

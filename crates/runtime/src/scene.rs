@@ -81,6 +81,8 @@ pub enum OutputSource {
         /// Global or body axes.
         frame: OutputFrame,
     },
+    /// Stress, von Mises stress, principal stresses or strain at mesh nodes of a body.
+    Stress(Box<crate::stress::StressProbe>),
     /// Energies of one body.
     BodyEnergy(usize),
     /// Energies of the system.

@@ -61,6 +61,9 @@ pub(super) fn plan(bld: &mut Builder, o: &Output) -> Result<OutputPlan, RuntimeE
             "J",
         ),
         OutputTarget::System => (OutputSource::SystemEnergy, energy_columns(), "J"),
+        OutputTarget::Nodes { body, nodes } if o.quantity.is_stress_like() => {
+            stress_output(bld, o, body, nodes)?
+        }
         OutputTarget::Nodes { body, nodes } => node_output(bld, o, body, nodes)?,
         OutputTarget::Force(name) => {
             let l = bld
@@ -178,6 +181,32 @@ fn marker_output(bld: &mut Builder, o: &Output, r: &SceneRef) -> Result<Planned,
     ))
 }
 
+/// `stress`, `von_mises`, `principal_stress`, `strain` at mesh nodes: a [`StressProbe`] of
+/// those nodes.
+///
+/// [`StressProbe`]: crate::stress::StressProbe
+fn stress_output(
+    bld: &mut Builder,
+    o: &Output,
+    body: &str,
+    selection: &NodeSelection,
+) -> Result<Planned, RuntimeError> {
+    let (b, list) = resolve_nodes(bld, o, body, selection)?;
+    let scene = bld.scene;
+    let file = nodes::body_file(scene, body).expect("resolve_nodes checked the file");
+    let probe = crate::stress::StressProbe::plan(
+        &mut bld.system,
+        b,
+        file,
+        &list,
+        o.quantity,
+        &o.name.value,
+    )
+    .map_err(|e| at(scene, &o.target.span, e))?;
+    let (columns, unit) = (probe.columns(), probe.unit());
+    Ok((OutputSource::Stress(Box::new(probe)), columns, unit))
+}
+
 /// `nodal_displacements`: the node list, their initial global positions, columns `n<i>.x` ….
 fn node_output(
     bld: &mut Builder,
@@ -185,6 +214,42 @@ fn node_output(
     body: &str,
     selection: &NodeSelection,
 ) -> Result<Planned, RuntimeError> {
+    let (b, list) = resolve_nodes(bld, o, body, selection)?;
+    let scene = bld.scene;
+    let span = &o.target.span;
+    let err = |e: &dyn std::fmt::Display| at(scene, span, e);
+    bld.system
+        .prepare_node_motion(b, &list)
+        .map_err(|e| err(&e))?;
+    let (q, v) = bld.system.initial_state();
+    let motion = bld
+        .system
+        .node_motion(b, q.as_slice(), v.as_slice(), &list)
+        .map_err(|e| err(&e))?;
+    let columns = list
+        .iter()
+        .flat_map(|i| ["x", "y", "z"].map(|c| format!("n{i}.{c}")))
+        .collect();
+    Ok((
+        OutputSource::Nodes {
+            body: b,
+            nodes: list,
+            initial: motion.position,
+            frame: o.frame,
+        },
+        columns,
+        "m",
+    ))
+}
+
+/// The body index and the mesh nodes of a node output's `at` (all nodes, a node set or
+/// interface, or a list of nodes, each at most once).
+fn resolve_nodes(
+    bld: &mut Builder,
+    o: &Output,
+    body: &str,
+    selection: &NodeSelection,
+) -> Result<(usize, Vec<usize>), RuntimeError> {
     let scene = bld.scene;
     let span = &o.target.span;
     let err = |e: &dyn std::fmt::Display| at(scene, span, e);
@@ -229,28 +294,7 @@ fn node_output(
             out
         }
     };
-    bld.system
-        .prepare_node_motion(b, &list)
-        .map_err(|e| err(&e))?;
-    let (q, v) = bld.system.initial_state();
-    let motion = bld
-        .system
-        .node_motion(b, q.as_slice(), v.as_slice(), &list)
-        .map_err(|e| err(&e))?;
-    let columns = list
-        .iter()
-        .flat_map(|i| ["x", "y", "z"].map(|c| format!("n{i}.{c}")))
-        .collect();
-    Ok((
-        OutputSource::Nodes {
-            body: b,
-            nodes: list,
-            initial: motion.position,
-            frame: o.frame,
-        },
-        columns,
-        "m",
-    ))
+    Ok((b, list))
 }
 
 fn energy_columns() -> Vec<String> {

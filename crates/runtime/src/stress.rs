@@ -1,0 +1,298 @@
+//! Runtime stress and strain outputs (`stress`, `von_mises`, `principal_stress`, `strain` at
+//! mesh nodes; docs/theory.md §13.7 and §13.8). A [`StressProbe`] is planned once per output
+//! for its own nodes and reads only what they need from the body file:
+//!
+//! - **modal bodies** (ffrf, ffrf-lumped, fncf) with stress modes (`/stress/modes`): the rows of
+//!   those nodes for the body's kept columns, σ = Σⱼ σⱼ ζⱼ (6k × m per output);
+//! - **every other case** (full-order and GCMS bodies, strains, modal bodies without stress
+//!   modes): the rows of the recovery operator S or E of those nodes (`/stress_recovery`,
+//!   6k × 3n sparse) applied to the elastic displacement in body axes of the nodes those rows
+//!   touch (the element patches around the nodes, never the whole body unless asked for), in the
+//!   frame of the formulation's `displacement_local`.
+//!
+//! The runtime does no FE assembly: S and E come from `reduce --stress-modes`.
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use flexbody_io::body::{BodyReader, Csr};
+use flexbody_io::formulation::FormulationKind as Kind;
+use flexbody_io::scene::Quantity;
+use nalgebra::{DMatrix, DVector, Matrix3, SymmetricEigen};
+
+use crate::system::System;
+
+/// How the six Voigt components of each node are obtained.
+#[derive(Debug, Clone, PartialEq)]
+enum Recovery {
+    /// 6k × m: rows of the stress modes of the output's nodes, kept columns only (Pa per unit
+    /// modal coordinate).
+    Modal(DMatrix<f64>),
+    /// Rows of S or E (6k rows) with columns renumbered to the 3 DOFs of `patch` (the nodes the
+    /// rows touch, sorted).
+    Nodal {
+        /// The rows, columns `3p + d` = direction d of `patch[p]`.
+        rows: Csr,
+        /// Mesh nodes whose displacements the rows need.
+        patch: Vec<usize>,
+    },
+}
+
+/// A planned stress-like output of one body at a list of its mesh nodes.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StressProbe {
+    body: usize,
+    nodes: Vec<usize>,
+    quantity: Quantity,
+    recovery: Recovery,
+}
+
+impl StressProbe {
+    /// Plans `quantity` (stress, von_mises, principal_stress or strain) at mesh nodes `nodes`
+    /// of body `body`, made from body file `file`. `output` names the scene output for the
+    /// messages. Errors are sentences naming the body, the file and what to do.
+    pub fn plan(
+        system: &mut System,
+        body: usize,
+        file: &Path,
+        nodes: &[usize],
+        quantity: Quantity,
+        output: &str,
+    ) -> Result<StressProbe, String> {
+        let b = &system.bodies()[body];
+        let kind = b.kind();
+        let name = system.body_name(body).to_string();
+        if kind == Kind::Rigid {
+            return Err(format!(
+                "output '{output}': body '{name}' is rigid and has no stress; {} needs a \
+                 flexible body (ffrf, ffrf-lumped, fncf, ffrf-full, acf, gcms, linear)",
+                quantity.name()
+            ));
+        }
+        // the reduced FFRF family: elastic displacement Ψζ in its frame
+        let m = if matches!(kind, Kind::Ffrf | Kind::FfrfLumped | Kind::Fncf) {
+            let (q0, _) = system.initial_state();
+            let o = system.offset(body);
+            b.modal_coordinates(&q0.as_slice()[o..o + b.n_coordinates()])
+                .len()
+        } else {
+            0
+        };
+        let fail = |e: flexbody_io::body::BodyError| format!("output '{output}': {e}");
+        let reader = BodyReader::open(file).map_err(fail)?;
+        let no_data = |what: &str| {
+            format!(
+                "output '{output}': {} has no {what}, so body '{name}' ({}) cannot output {}: \
+                 make the body file with `reduce … --stress-modes` (it stores the nodal \
+                 stress- and strain-recovery operators /stress_recovery, and the stress modes \
+                 /stress of the basis)",
+                file.display(),
+                kind.name(),
+                quantity.name()
+            )
+        };
+        if m > 0 && quantity != Quantity::Strain {
+            if let Some(modes) = reader.stress().map_err(fail)? {
+                if modes.n_modes < m {
+                    return Err(format!(
+                        "output '{output}': {} has stress modes of {} columns, but body \
+                         '{name}' uses {m} modes: make the body file again with \
+                         --stress-modes, or use at most {} modes",
+                        file.display(),
+                        modes.n_modes,
+                        modes.n_modes
+                    ));
+                }
+                let rows =
+                    DMatrix::from_fn(6 * nodes.len(), m, |r, j| modes.at(nodes[r / 6], j, r % 6));
+                return Ok(StressProbe {
+                    body,
+                    nodes: nodes.to_vec(),
+                    quantity,
+                    recovery: Recovery::Modal(rows),
+                });
+            }
+        }
+        let what = if quantity == Quantity::Strain {
+            "strain-recovery operator (/stress_recovery)"
+        } else if m > 0 {
+            "stress data (neither /stress nor /stress_recovery)"
+        } else {
+            "stress-recovery operator (/stress_recovery)"
+        };
+        let rows = reader
+            .stress_recovery_rows(nodes)
+            .map_err(fail)?
+            .ok_or_else(|| no_data(what))?;
+        let rows = if quantity == Quantity::Strain {
+            rows.strain
+        } else {
+            rows.stress
+        };
+        let (rows, patch) = renumber(rows);
+        system
+            .prepare_node_motion(body, &patch)
+            .map_err(|e| format!("output '{output}': {e}"))?;
+        Ok(StressProbe {
+            body,
+            nodes: nodes.to_vec(),
+            quantity,
+            recovery: Recovery::Nodal { rows, patch },
+        })
+    }
+
+    /// Column names: per node `n<i>.sxx … n<i>.sxy` (stress), `n<i>.von_mises`,
+    /// `n<i>.s1 n<i>.s2 n<i>.s3` (principal, descending) or `n<i>.exx … n<i>.gxy` (strain).
+    pub fn columns(&self) -> Vec<String> {
+        let names: &[&str] = match self.quantity {
+            Quantity::VonMises => &["von_mises"],
+            Quantity::PrincipalStress => &["s1", "s2", "s3"],
+            Quantity::Strain => &["exx", "eyy", "ezz", "gyz", "gxz", "gxy"],
+            _ => &["sxx", "syy", "szz", "syz", "sxz", "sxy"],
+        };
+        self.nodes
+            .iter()
+            .flat_map(|i| names.iter().map(move |c| format!("n{i}.{c}")))
+            .collect()
+    }
+
+    /// Unit of every column: `"Pa"`, or `"1"` for strains.
+    pub fn unit(&self) -> &'static str {
+        if self.quantity == Quantity::Strain {
+            "1"
+        } else {
+            "Pa"
+        }
+    }
+
+    /// The values at the system state (q, q̇), aligned with [`StressProbe::columns`]; NaN if
+    /// the body cannot give its node displacements (checked when planned).
+    pub fn evaluate(&self, system: &System, q: &[f64], v: &[f64]) -> Vec<f64> {
+        let voigt = self.voigt(system, q, v);
+        match self.quantity {
+            Quantity::VonMises => voigt.chunks(6).map(|s| von_mises(as6(s))).collect(),
+            Quantity::PrincipalStress => voigt
+                .chunks(6)
+                .flat_map(|s| principal_stresses(as6(s)))
+                .collect(),
+            _ => voigt,
+        }
+    }
+
+    /// The six Voigt components of every node (6k values).
+    fn voigt(&self, system: &System, q: &[f64], v: &[f64]) -> Vec<f64> {
+        match &self.recovery {
+            Recovery::Modal(rows) => {
+                let o = system.offset(self.body);
+                let b = &system.bodies()[self.body];
+                let zeta = b.modal_coordinates(&q[o..o + b.n_coordinates()]);
+                let zeta = DVector::from_column_slice(&zeta[..rows.ncols()]);
+                (rows * zeta).as_slice().to_vec()
+            }
+            Recovery::Nodal { rows, patch } => {
+                let Ok(u) = system.node_local_displacements(self.body, q, v, patch) else {
+                    return vec![f64::NAN; rows.nrows];
+                };
+                (0..rows.nrows)
+                    .map(|r| {
+                        (rows.indptr[r]..rows.indptr[r + 1])
+                            .map(|k| rows.data[k] * u[rows.indices[k] / 3][rows.indices[k] % 3])
+                            .sum()
+                    })
+                    .collect()
+            }
+        }
+    }
+}
+
+fn as6(s: &[f64]) -> &[f64; 6] {
+    s.try_into().expect("chunks of six")
+}
+
+/// Renumbers the columns of `rows` (global DOFs 3j + d) to the nodes they touch: returns the
+/// rows with columns `3p + d` and the sorted node list (p ↦ node).
+fn renumber(mut rows: Csr) -> (Csr, Vec<usize>) {
+    let mut local: BTreeMap<usize, usize> = rows.indices.iter().map(|&c| (c / 3, 0)).collect();
+    for (p, slot) in local.values_mut().enumerate() {
+        *slot = p;
+    }
+    for c in rows.indices.iter_mut() {
+        *c = 3 * local[&(*c / 3)] + *c % 3;
+    }
+    rows.ncols = 3 * local.len();
+    (rows, local.into_keys().collect())
+}
+
+/// The symmetric stress tensor of Voigt components `xx yy zz yz xz xy`.
+fn tensor(s: &[f64; 6]) -> Matrix3<f64> {
+    Matrix3::new(s[0], s[5], s[4], s[5], s[1], s[3], s[4], s[3], s[2])
+}
+
+/// Von Mises equivalent stress of Voigt stress `xx yy zz yz xz xy` \[Pa\] (docs/theory.md §13.8):
+/// √(½[(σxx−σyy)² + (σyy−σzz)² + (σzz−σxx)²] + 3(σyz² + σxz² + σxy²)).
+pub fn von_mises(s: &[f64; 6]) -> f64 {
+    let d = (s[0] - s[1]).powi(2) + (s[1] - s[2]).powi(2) + (s[2] - s[0]).powi(2);
+    (0.5 * d + 3.0 * (s[3] * s[3] + s[4] * s[4] + s[5] * s[5])).sqrt()
+}
+
+/// Principal stresses of Voigt stress `xx yy zz yz xz xy`, descending σ₁ ≥ σ₂ ≥ σ₃ \[Pa\]
+/// (eigenvalues of the symmetric tensor; docs/theory.md §13.8).
+pub fn principal_stresses(s: &[f64; 6]) -> [f64; 3] {
+    let e = SymmetricEigen::new(tensor(s)).eigenvalues;
+    let mut p = [e[0], e[1], e[2]];
+    p.sort_by(|a, b| b.total_cmp(a));
+    p
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn von_mises_of_uniaxial_and_pure_shear() {
+        assert!((von_mises(&[7.0, 0.0, 0.0, 0.0, 0.0, 0.0]) - 7.0).abs() < 1e-12);
+        // pure shear τ: √3 τ
+        let vm = von_mises(&[0.0, 0.0, 0.0, 0.0, 0.0, 2.0]);
+        assert!((vm - 2.0 * 3f64.sqrt()).abs() < 1e-12);
+        // hydrostatic: 0
+        assert!(von_mises(&[5.0, 5.0, 5.0, 0.0, 0.0, 0.0]).abs() < 1e-12);
+    }
+
+    #[test]
+    fn principal_stresses_are_invariant_and_descending() {
+        // a diagonal tensor rotated by R: the principal values are the diagonal, sorted
+        let d = Matrix3::from_diagonal(&nalgebra::Vector3::new(-3.0, 10.0, 2.0));
+        let r = nalgebra::Rotation3::from_euler_angles(0.3, -0.7, 1.1).into_inner();
+        let t = r * d * r.transpose();
+        let s = [
+            t[(0, 0)],
+            t[(1, 1)],
+            t[(2, 2)],
+            t[(1, 2)],
+            t[(0, 2)],
+            t[(0, 1)],
+        ];
+        let p = principal_stresses(&s);
+        for (got, want) in p.iter().zip([10.0, 2.0, -3.0]) {
+            assert!((got - want).abs() < 1e-12, "{p:?}");
+        }
+        // von Mises from the principal values equals von Mises from the components
+        let vm_p = von_mises(&[p[0], p[1], p[2], 0.0, 0.0, 0.0]);
+        assert!((vm_p - von_mises(&s)).abs() < 1e-10 * vm_p);
+    }
+
+    #[test]
+    fn renumbering_keeps_the_values_and_lists_the_touched_nodes() {
+        let rows = Csr {
+            nrows: 2,
+            ncols: 30,
+            indptr: vec![0, 2, 3],
+            indices: vec![4, 27, 13],
+            data: vec![1.0, 2.0, 3.0],
+        };
+        let (r, patch) = renumber(rows);
+        assert_eq!(patch, vec![1, 4, 9]);
+        assert_eq!(r.indices, vec![1, 6, 4]);
+        assert_eq!(r.ncols, 9);
+    }
+}
