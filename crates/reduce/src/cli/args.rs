@@ -152,8 +152,10 @@ pub struct Args {
     #[arg(long = "static-modes", value_name = "NODESET")]
     pub static_modes: Vec<String>,
 
-    /// Compute and store nodal stress modes (σxx σyy σzz σyz σxz σxy per stored column of the
-    /// --basis, Pa per unit modal coordinate, volume-weighted nodal averages per material region).
+    /// Store the nodal stress- and strain-recovery operators S, E (/stress_recovery: σ = S c̄_f,
+    /// ε = E c̄_f, volume-weighted nodal averages per material region) for the runtime's stress,
+    /// von_mises, principal_stress and strain outputs of any formulation, and with a basis the
+    /// stress modes S·Ψ (σxx σyy σzz σyz σxz σxy per stored column, Pa per unit modal coordinate).
     #[arg(long = "stress-modes")]
     pub stress_modes: bool,
 
