@@ -235,6 +235,56 @@ fn for_option_decides_what_is_stored() {
             && acf.gcms().unwrap().is_none()
     );
     assert!(text.contains("none (not needed"));
+    assert!(!acf.has_stress_recovery());
+}
+
+/// `--stress-modes` without a basis (`--for acf`): the recovery operators only, 6n × 3n, listed
+/// in the summary; with a basis also the stress modes, which are S·Ψ.
+#[test]
+fn stress_modes_store_the_recovery_operators_for_any_formulation() {
+    use flexbody_io::body::BodyReader;
+    let dir = tempfile::tempdir().expect("tempdir");
+    let m = mesh("block_hex8.msh");
+    let run = |uses: &str, name: &str| {
+        let out = dir.path().join(name);
+        let o = reduce(&[
+            m.to_str().unwrap(),
+            "-o",
+            out.to_str().unwrap(),
+            "--modes",
+            "6",
+            "--for",
+            uses,
+            "--stress-modes",
+        ]);
+        assert!(o.status.success(), "--for {uses}: {}", stderr(&o));
+        (
+            BodyReader::open(&out).expect("open"),
+            String::from_utf8_lossy(&o.stdout).into_owned(),
+        )
+    };
+    let (acf, text) = run("acf", "acf.h5");
+    let rec = acf.stress_recovery().unwrap().expect("/stress_recovery");
+    assert!(acf.stress().unwrap().is_none() && acf.modes().unwrap().is_none());
+    assert_eq!((rec.stress.nrows, rec.stress.ncols), (6 * 99, 3 * 99));
+    assert_eq!((rec.strain.nrows, rec.strain.ncols), (6 * 99, 3 * 99));
+    assert!(text.contains("/stress_recovery"), "{text}");
+
+    let (ffrf, _) = run("ffrf", "ffrf.h5");
+    let rec = ffrf.stress_recovery().unwrap().unwrap();
+    let modes = ffrf.modes().unwrap().unwrap();
+    let stress = ffrf.stress().unwrap().unwrap();
+    let peak = stress.data.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+    for j in 0..modes.n_modes {
+        for r in 0..rec.stress.nrows {
+            let s: f64 = (rec.stress.indptr[r]..rec.stress.indptr[r + 1])
+                .map(|k| {
+                    rec.stress.data[k] * modes.basis[rec.stress.indices[k] * modes.n_modes + j]
+                })
+                .sum();
+            assert!((s - stress.at(r / 6, j, r % 6)).abs() <= 1e-12 * peak);
+        }
+    }
 }
 
 #[test]

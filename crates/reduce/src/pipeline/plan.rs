@@ -121,7 +121,12 @@ mod tests {
         assert!(p.modes && p.ffrf_invariants && !p.gcms && !p.fe_matrices);
         let p = Plan::new(&parse_uses("fncf").unwrap(), false, false).unwrap();
         assert!(p.modes && p.ffrf_invariants && !p.ffrf_lumped && !p.gcms && !p.fe_matrices);
-        assert!(Plan::new(&[FormulationKind::Acf], true, false).is_err());
+        // stress recovery needs no basis (full-order formulations); static modes do
+        let p = Plan::new(&[FormulationKind::Acf], true, false).unwrap();
+        assert!(p.stress_modes && !p.modes && p.fe_matrices);
+        assert!(Plan::new(&[FormulationKind::Acf], false, true)
+            .unwrap_err()
+            .contains("--static-modes needs a mode basis"));
         assert!(parse_uses("ffrf,lumped").unwrap_err().contains("lumped"));
         assert_eq!(
             parse_uses("gcms, ffrf,gcms").unwrap(),
