@@ -6,8 +6,8 @@
 //!   −F at `left` (area weights = the consistent loads of the uniform quad4 faces, so the FE
 //!   solution is exactly uniform), the load ramped over 20 ms and held: σxx = F/A at every node
 //!   and the other components zero, von Mises F/A, principal stresses (F/A, 0, 0), strains
-//!   (σ/E, −νσ/E, −νσ/E, 0, 0, 0), for ffrf (free-free modes + static modes of both faces),
-//!   ffrf-full, acf, linear and gcms (measured: within 9e-11 of F/A);
+//!   (σ/E, −νσ/E, −νσ/E, 0, 0, 0), for ffrf, ffrf-lumped and fncf (free-free modes + static
+//!   modes of both faces), ffrf-full, acf, linear and gcms (measured: within 3.4e-10 of F/A, ffrf-lumped; the others 9e-11);
 //! - reduced ffrf with the complete Craig–Bampton basis (every fixed-interface mode, frame on
 //!   `left`) equals ffrf-full at every node of a hinged block swinging under gravity and a tip
 //!   load, to 1e-9 of the peak stress (measured 3.1e-10, the Newton tolerance's level);
@@ -86,6 +86,8 @@ fn tension_body(dir: &Path) -> PathBuf {
     req.static_modes = vec!["left".to_string(), "right".to_string()];
     req.uses = vec![
         FormulationKind::Ffrf,
+        FormulationKind::FfrfLumped,
+        FormulationKind::Fncf,
         FormulationKind::Gcms,
         FormulationKind::FfrfFull,
         FormulationKind::Acf,
@@ -116,7 +118,15 @@ fn uniform_tension_gives_f_over_a_at_every_node_in_every_formulation() {
     let file = tension_body(dir.path());
     let s0 = FORCE / AREA;
     let eps = s0 / E;
-    for formulation in ["ffrf", "ffrf-full", "acf", "linear", "gcms"] {
+    for formulation in [
+        "ffrf",
+        "ffrf-lumped",
+        "fncf",
+        "ffrf-full",
+        "acf",
+        "linear",
+        "gcms",
+    ] {
         let t = run(dir.path(), &tension_scene(&file, formulation));
         let (cols, s) = last(&t, "s");
         assert_eq!(cols.len(), 6 * 99);
