@@ -393,10 +393,10 @@ fn to_csr(rows: &[NodeRows], n: usize, part: impl Fn(&NodeRows) -> &Vec<[[f64; 3
         let blocks = part(r);
         for c in 0..6 {
             for (&k, block) in r.neighbours.iter().zip(blocks) {
-                for d in 0..3 {
-                    if block[c][d] != 0.0 {
+                for (d, &v) in block[c].iter().enumerate() {
+                    if v != 0.0 {
                         csr.indices.push(3 * k + d);
-                        csr.data.push(block[c][d]);
+                        csr.data.push(v);
                     }
                 }
             }
