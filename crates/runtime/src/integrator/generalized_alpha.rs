@@ -15,7 +15,8 @@ use nalgebra::{DMatrix, DVector};
 
 use super::amg::MAX_CG_ITERATIONS;
 use super::dense_lu::DenseLu;
-use super::linear::{bordered_dense, Factor, SparseCache};
+use super::linear::{bordered_dense, system_solve, Factor, SolvePath, SparseCache};
+use super::refresh::stale_matrix_refresh;
 
 use super::{InternalConstraints, JacobianMode, Settings, State, Stats};
 use crate::error::RuntimeError;
@@ -63,6 +64,8 @@ struct Failure {
     not_finite: Option<(usize, f64, &'static str)>,
     /// Index of the largest Newton error: a coordinate (< n) or n + constraint row.
     worst: Option<usize>,
+    /// The attempt used a kept matrix only (no refresh): worth one retry with a fresh one.
+    stale: bool,
 }
 
 impl GeneralizedAlpha {
@@ -113,6 +116,39 @@ impl GeneralizedAlpha {
         self.advance(system, state, h, 0)
     }
 
+    /// One attempt of a whole step, without halving: `state` is unchanged if it fails
+    /// (crate::joint::singular checks a failed attempt for a singular position).
+    pub fn try_step(&mut self, system: &System, state: &mut State) -> Result<(), RuntimeError> {
+        let h = self.settings.step;
+        self.advance(system, state, h, self.settings.max_halvings)
+    }
+
+    /// Whether a failed step may be halved (`max_step_halvings` > 0).
+    pub fn can_halve(&self) -> bool {
+        self.settings.max_halvings > 0
+    }
+
+    /// The step after a failed [`GeneralizedAlpha::try_step`]: two half steps, halving further
+    /// as [`GeneralizedAlpha::step`] does.
+    pub fn step_halved(&mut self, system: &System, state: &mut State) -> Result<(), RuntimeError> {
+        let h = 0.5 * self.settings.step;
+        self.advance(system, state, h, 1)?;
+        self.advance(system, state, h, 1)
+    }
+
+    /// The settings of the run.
+    pub fn settings(&self) -> &Settings {
+        &self.settings
+    }
+
+    /// The system's constraint rows changed (rows suspended or restored at a singular
+    /// position): the kept matrix and the buffers are dropped.
+    pub fn rows_changed(&mut self) {
+        self.lu = None;
+        self.work = None;
+        self.sparse = SparseCache::new(self.settings.linear_solver);
+    }
+
     fn advance(
         &mut self,
         system: &System,
@@ -124,7 +160,13 @@ impl GeneralizedAlpha {
             Some(w) if w.fits(system) => w,
             _ => Work::new(system),
         };
-        let result = self.attempt(system, state, h, &mut w);
+        let mut result = self.attempt(system, state, h, &mut w);
+        if result.as_ref().is_err_and(|f| f.stale) {
+            // a kept matrix that did not converge is no reason to halve the step: retry it with
+            // a fresh matrix first (docs/theory.md §18.11)
+            self.lu = None;
+            result = self.attempt(system, state, h, &mut w);
+        }
         if result.is_ok() {
             if w.has_linear_predictor {
                 match &mut self.previous {
@@ -188,8 +230,9 @@ impl GeneralizedAlpha {
     }
 
     /// Factorises the iteration matrix `[M + γ' h C + β' h² K, J̃ᵀ; J̃, 0]` at the current
-    /// iterate (sparse when a body is stored sparsely; the finite-difference Jacobian is
-    /// available on dense systems only).
+    /// iterate (bordered sparse when a body is stored sparsely, block-sparse for systems of
+    /// many small bodies, `linear::plan::system_solve`; the finite-difference Jacobian is
+    /// available on dense systems only, and keeps them dense).
     #[allow(clippy::too_many_arguments)] // the Newton state of one attempt, passed as is
     fn factor(
         &mut self,
@@ -203,7 +246,18 @@ impl GeneralizedAlpha {
         gp: f64,
     ) -> Option<Factor> {
         let c = system.constraints(t, q.as_slice(), v.as_slice());
-        if system.is_sparse() {
+        let path = system_solve(system, self.settings.system_solve);
+        if path == SolvePath::BlockSparse && self.settings.jacobian == JacobianMode::Analytic {
+            return self.sparse.factor_block_sparse(
+                system,
+                t,
+                q.as_slice(),
+                v.as_slice(),
+                &c,
+                [1.0, gp * h, bp * h * h],
+            );
+        }
+        if path == SolvePath::Bordered {
             return self.sparse.factor(
                 system,
                 t,
@@ -285,6 +339,7 @@ impl GeneralizedAlpha {
         let sparse = system.is_sparse();
         let mut fresh = false;
         let mut prev_err = f64::INFINITY;
+        let mut prev_rate = 0.0;
         let mut prev_residual = f64::INFINITY;
         let mut worst: Option<usize> = None;
         for it in 0..self.settings.max_iterations {
@@ -296,7 +351,7 @@ impl GeneralizedAlpha {
                     self.stats.linear_predictors += 1;
                 }
             }
-            not_finite_residual(w, n)?;
+            not_finite_residual(w, n).map_err(|f| Failure { stale: !fresh, ..f })?;
             if self.lu.is_none() {
                 self.lu = self.factor(system, pass.t, &w.q, &w.v, &w.x, h, bp, gp);
                 if self.lu.is_none() {
@@ -304,13 +359,15 @@ impl GeneralizedAlpha {
                         error: f64::INFINITY,
                         not_finite: None,
                         worst: None,
+                        stale: false,
                     });
                 }
                 self.lu_step = h;
                 self.stats.factorizations += 1;
                 fresh = true;
             }
-            self.solve_increment(w, n)?;
+            self.solve_increment(w, n)
+                .map_err(|f| Failure { stale: !fresh, ..f })?;
             self.stats.newton_iterations += 1;
             let (err, worst_at) = self.apply_increment(w, &pass, n, h);
             worst = Some(worst_at);
@@ -319,6 +376,7 @@ impl GeneralizedAlpha {
                     error: err,
                     not_finite: None,
                     worst,
+                    stale: !fresh,
                 });
             }
             let rate = err / prev_err;
@@ -346,6 +404,7 @@ impl GeneralizedAlpha {
                     error: err,
                     not_finite: None,
                     worst,
+                    stale: !fresh,
                 });
             }
             let refresh_at = if sparse || w.r.len() > DENSE_SMALL {
@@ -353,16 +412,20 @@ impl GeneralizedAlpha {
             } else {
                 REFRESH_RATE_DENSE
             };
-            if !fresh && rate > refresh_at {
-                // stale matrix converges too slowly: refresh on the next iteration
+            let remaining = self.settings.max_iterations.saturating_sub(it + 1);
+            if !fresh && stale_matrix_refresh(err, [rate, prev_rate], refresh_at, remaining) {
+                // stale matrix converges too slowly, or too slowly to finish within this
+                // attempt (docs/theory.md §18.11): refresh on the next iteration
                 self.lu = None;
             }
             prev_err = err;
+            prev_rate = rate;
         }
         Err(Failure {
             error: prev_err,
             not_finite: None,
             worst,
+            stale: !fresh,
         })
     }
 
@@ -477,6 +540,7 @@ impl GeneralizedAlpha {
                 (k.min(n.saturating_sub(1)), f64::INFINITY, what)
             }),
             worst: column,
+            stale: false,
         })
     }
 
@@ -549,6 +613,7 @@ fn not_finite_residual(w: &Work, n: usize) -> Result<(), Failure> {
     Err(Failure {
         error: f64::INFINITY,
         worst: None,
+        stale: false,
         not_finite: Some((
             k.min(n.saturating_sub(1)),
             w.r[k],
