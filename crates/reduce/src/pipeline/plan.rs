@@ -56,12 +56,14 @@ pub struct Plan {
     pub gcms: bool,
     /// Store M_s and K̄ (`/fe`).
     pub fe_matrices: bool,
-    /// Compute and store stress modes.
+    /// Compute and store the stress-recovery operators (`/stress_recovery`) and, with a mode
+    /// basis, the stress modes (`/stress`).
     pub stress_modes: bool,
 }
 
 impl Plan {
-    /// The plan for `uses`; `stress_modes` and `static_modes` need a mode basis.
+    /// The plan for `uses`; `static_modes` needs a mode basis (`stress_modes` without one
+    /// stores only the recovery operators).
     pub fn new(
         uses: &[FormulationKind],
         stress_modes: bool,
@@ -72,12 +74,8 @@ impl Plan {
         let ffrf_invariants = has(BodyData::FfrfInvariants);
         let ffrf_lumped = has(BodyData::LumpedFfrfInvariants);
         let modes = has(BodyData::ModeBasis) || ffrf_invariants || ffrf_lumped;
-        if !modes && (stress_modes || static_modes) {
-            let what = if stress_modes {
-                "--stress-modes"
-            } else {
-                "--static-modes"
-            };
+        if !modes && static_modes {
+            let what = "--static-modes";
             return Err(format!(
                 "{what} needs a mode basis, but --for {} uses none: add ffrf, ffrf-lumped or gcms to --for",
                 uses.iter().map(|u| u.name()).collect::<Vec<_>>().join(",")
@@ -123,7 +121,12 @@ mod tests {
         assert!(p.modes && p.ffrf_invariants && !p.gcms && !p.fe_matrices);
         let p = Plan::new(&parse_uses("fncf").unwrap(), false, false).unwrap();
         assert!(p.modes && p.ffrf_invariants && !p.ffrf_lumped && !p.gcms && !p.fe_matrices);
-        assert!(Plan::new(&[FormulationKind::Acf], true, false).is_err());
+        // stress recovery needs no basis (full-order formulations); static modes do
+        let p = Plan::new(&[FormulationKind::Acf], true, false).unwrap();
+        assert!(p.stress_modes && !p.modes && p.fe_matrices);
+        assert!(Plan::new(&[FormulationKind::Acf], false, true)
+            .unwrap_err()
+            .contains("--static-modes needs a mode basis"));
         assert!(parse_uses("ffrf,lumped").unwrap_err().contains("lumped"));
         assert_eq!(
             parse_uses("gcms, ffrf,gcms").unwrap(),
