@@ -24,6 +24,22 @@ pub enum RuntimeError {
     /// A body file could not be read.
     #[error(transparent)]
     BodyFile(#[from] flexbody_io::body::BodyError),
+    /// The markers of a joint do not meet where the joint holds them together.
+    #[error("joint '{joint}': its markers {marker0} and {marker1} are {distance:.3e} m apart in the directions it locks ({locked}; tolerance {tolerance:.1e} m at the initial state); place the bodies so that the two marker points coincide (give the joint's point on both bodies, or move a body), or choose a joint kind that leaves that direction free")]
+    JointPlacement {
+        /// Joint name.
+        joint: String,
+        /// Its first marker, named.
+        marker0: String,
+        /// Its second marker, named.
+        marker1: String,
+        /// Gap in the locked directions \[m\].
+        distance: f64,
+        /// The largest gap accepted \[m\].
+        tolerance: f64,
+        /// The locked translations of the joint frame, e.g. "x, y, z".
+        locked: String,
+    },
     /// The system cannot be built as described.
     #[error("{0}")]
     System(String),

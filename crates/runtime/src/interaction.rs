@@ -126,6 +126,11 @@ pub trait Load: Send + Sync {
     /// the markers is −dV/dt − dissipated + nonconservative. Used only by the energy balance
     /// (once per accepted step), never by Newton.
     fn power(&self, t: f64, markers: &[&MarkerKinematics]) -> LoadPower;
+    /// This load as a point load whose force and torque an embedding program may set between
+    /// steps (`System::set_point_load`); `None` for the other loads.
+    fn point_load_mut(&mut self) -> Option<&mut crate::force::PointLoad> {
+        None
+    }
 }
 
 /// Σ_k F_k·ṗ_k + T_k·ω_k: the power \[W\] of the forces and torques of `eval` on markers moving

@@ -57,6 +57,9 @@ pub mod orientation;
 pub mod rotation;
 
 pub use error::RuntimeError;
+/// The linear-algebra crate of the public API (vectors, matrices, states), re-exported so an
+/// embedding program uses the same version.
+pub use nalgebra;
 
 pub mod integrator;
 mod kernels;
@@ -64,6 +67,7 @@ pub mod load;
 pub mod load_ffrf_full;
 pub mod load_fncf;
 pub mod load_full;
+#[cfg(feature = "plots")]
 pub mod plot;
 pub mod run;
 pub mod scene;

@@ -28,6 +28,7 @@ use crate::system::{JointEntry, LoadEntry, MarkerRef, System};
 
 mod drives;
 mod elements;
+mod names;
 mod nodes;
 mod outputs;
 mod per_mode;
@@ -187,6 +188,7 @@ impl Builder<'_> {
             .system
             .add_marker(b, &spec)
             .map_err(|e| at(self.scene, &r.span, e))?;
+        self.system.remember_marker(key.clone(), m.clone());
         self.markers.insert(key, m.clone());
         Ok(Some(m))
     }
@@ -241,6 +243,7 @@ pub fn build(scene: &Scene) -> Result<Built, RuntimeError> {
             .add_body(b)
             .map_err(|e| at(scene, &body.name.span, e))?;
     }
+    names::register(scene, &mut bld.system)?;
     let explicit = matches!(scene.simulation.integrator, scene::Integrator::Rk4);
     if explicit {
         if let Some(j) = scene.joints.first() {

@@ -44,6 +44,9 @@ pub enum LoadError {
         /// The value given.
         value: f64,
     },
+    /// A point load with a potential cannot be set between steps.
+    #[error("the load is a constant global force with a potential (counted in the energy balance), so its value cannot change between steps; create it with LoadValue::External (in a scene: a `table` instead of `value`) to set it")]
+    HasPotential,
     /// A vector with a NaN or infinite component.
     #[error("{what} must have finite components, got {value:?}")]
     NonFiniteVector {

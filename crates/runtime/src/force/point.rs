@@ -15,20 +15,24 @@ pub enum LoadValue {
     Constant(Vector3<f64>),
     /// Interpolated from a table.
     Table(TimeTable),
+    /// Set by the embedding program between steps ([`PointLoad::set_force`],
+    /// `System::set_point_load`) and held over each step; it has no potential (its work counts
+    /// as external work in the energy balance).
+    External(Vector3<f64>),
 }
 
 impl LoadValue {
     /// The value at time `t` \[s\].
     pub fn at(&self, t: f64) -> Vector3<f64> {
         match self {
-            LoadValue::Constant(v) => *v,
+            LoadValue::Constant(v) | LoadValue::External(v) => *v,
             LoadValue::Table(table) => table.value(t),
         }
     }
 
     fn check(&self, what: &'static str) -> Result<(), LoadError> {
         match self {
-            LoadValue::Constant(v) if v.iter().any(|x| !x.is_finite()) => {
+            LoadValue::Constant(v) | LoadValue::External(v) if v.iter().any(|x| !x.is_finite()) => {
                 Err(LoadError::NonFiniteVector {
                     what,
                     value: [v.x, v.y, v.z],
@@ -95,6 +99,46 @@ impl PointLoad {
         self.frame
     }
 
+    /// Sets the force \[N\] (components in [`PointLoad::frame`]) to `force` from now on, as a
+    /// [`LoadValue::External`]; NaN or ∞ components are refused. A load with a potential
+    /// ([`PointLoad::is_conservative`]) is refused too: its potential is in the energy balance,
+    /// so changing it between steps would make the balance wrong — give it an
+    /// [`LoadValue::External`] (or, in a scene, a `table` instead of `value`) from the start.
+    pub fn set_force(&mut self, force: Vector3<f64>) -> Result<(), LoadError> {
+        self.settable()?;
+        let value = LoadValue::External(force);
+        value.check("point force [N]")?;
+        self.force = value;
+        Ok(())
+    }
+
+    /// Sets the torque \[N·m\] (components in [`PointLoad::frame`]) to `torque` from now on;
+    /// refused as [`PointLoad::set_force`] is.
+    pub fn set_torque(&mut self, torque: Vector3<f64>) -> Result<(), LoadError> {
+        self.settable()?;
+        let value = LoadValue::External(torque);
+        value.check("point torque [N·m]")?;
+        self.torque = value;
+        Ok(())
+    }
+
+    fn settable(&self) -> Result<(), LoadError> {
+        if self.is_conservative() {
+            return Err(LoadError::HasPotential);
+        }
+        Ok(())
+    }
+
+    /// The force value.
+    pub fn force_value(&self) -> &LoadValue {
+        &self.force
+    }
+
+    /// The torque value.
+    pub fn torque_value(&self) -> &LoadValue {
+        &self.torque
+    }
+
     /// Whether the load has a potential (constant global force, no torque).
     pub fn is_conservative(&self) -> bool {
         self.frame == LoadFrame::Global
@@ -110,6 +154,10 @@ fn set_block(m: &mut DMatrix<f64>, row: usize, col: usize, b: &nalgebra::Matrix3
 impl Load for PointLoad {
     fn markers(&self) -> usize {
         1
+    }
+
+    fn point_load_mut(&mut self) -> Option<&mut PointLoad> {
+        Some(self)
     }
 
     fn state_dependent(&self) -> bool {

@@ -9,11 +9,14 @@
 pub mod compare;
 pub mod csv;
 pub mod error;
+#[cfg(feature = "plots")]
 mod file;
 pub mod repeats;
+#[cfg(feature = "plots")]
 pub mod svg;
 pub mod variant;
 
+#[cfg(feature = "plots")]
 use std::path::{Path, PathBuf};
 
 use flexbody_io::results::{Recorder, RunSummary};
@@ -483,7 +486,8 @@ fn run_variant(
     compare_run(reference, &done, compared)
 }
 
-/// Writes `study.csv` and `study.svg` into `dir` (created if missing); returns their paths.
+/// Writes `study.csv` and `study.svg` into `dir` (feature `plots`, on by default) (created if missing); returns their paths.
+#[cfg(feature = "plots")]
 pub fn write_study(dir: &Path, report: &StudyReport) -> Result<[PathBuf; 2], StudyError> {
     std::fs::create_dir_all(dir).map_err(|source| StudyError::Io {
         path: dir.to_path_buf(),

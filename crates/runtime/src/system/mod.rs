@@ -9,6 +9,9 @@ mod acceleration;
 mod blocks;
 mod eval;
 mod joint_state;
+mod load_handle;
+mod lookup;
+mod placement;
 mod power;
 mod sparse;
 
@@ -22,6 +25,9 @@ use crate::marker::{MarkerKinematics, MarkerSpec};
 pub(crate) use blocks::RotatedAt;
 pub use eval::{ConstraintSet, ConstraintWork, Energy};
 pub use joint_state::DriveState;
+pub use load_handle::{LoadSetError, PointLoadHandle};
+pub use lookup::MarkerLookupError;
+pub use placement::JOINT_PLACEMENT_TOLERANCE;
 pub use power::Power;
 
 /// A marker of the system: fixed in the ground, or marker `marker` of body `body`.
@@ -73,6 +79,12 @@ pub struct System {
     joints: Vec<JointEntry>,
     loads: Vec<LoadEntry>,
     gravity: Vector3<f64>,
+    /// Named ground frames `"ground:<name>"` (lookup.rs).
+    ground_frames: Vec<(String, MarkerKinematics)>,
+    /// Named points `"<body>:<name>"`: body index, name, point in body coordinates \[m\].
+    marker_names: Vec<(usize, String, Vector3<f64>)>,
+    /// Markers already found by reference string.
+    marker_cache: std::collections::HashMap<String, MarkerRef>,
 }
 
 impl Default for System {
@@ -91,6 +103,9 @@ impl System {
             joints: Vec::new(),
             loads: Vec::new(),
             gravity: Vector3::zeros(),
+            ground_frames: Vec::new(),
+            marker_names: Vec::new(),
+            marker_cache: std::collections::HashMap::new(),
         }
     }
 
@@ -165,7 +180,9 @@ impl System {
         self.bodies[body].node_local_displacements(&q[o..o + n], &v[o..o + n], nodes)
     }
 
-    /// Adds a joint; returns its index.
+    /// Adds a joint; returns its index. Its markers must meet, at the initial state, in the
+    /// directions the joint locks (within [`JOINT_PLACEMENT_TOLERANCE`] of the system's size),
+    /// else [`RuntimeError::JointPlacement`] names them and the gap.
     pub fn add_joint(&mut self, joint: JointEntry) -> Result<usize, RuntimeError> {
         if let [MarkerRef::Ground(_), MarkerRef::Ground(_)] = &joint.markers {
             return Err(RuntimeError::System(format!(
@@ -173,6 +190,7 @@ impl System {
                 joint.name
             )));
         }
+        self.check_joint_placement(&joint)?;
         self.joints.push(joint);
         Ok(self.joints.len() - 1)
     }
