@@ -73,3 +73,8 @@ pub mod run;
 pub mod scene;
 pub mod study;
 pub mod system;
+
+/// The examples of docs/runtime.md, run as doc tests.
+#[cfg(doctest)]
+#[doc = include_str!("../../../docs/runtime.md")]
+struct RuntimeDocExamples;

@@ -108,6 +108,7 @@ impl GeneralizedAlpha {
     }
 
     /// Advances `state` by one step of `settings.step` (halving internally if Newton fails).
+    /// It does not read `settings.end_time`: it steps past it if called (the caller stops).
     pub fn step(&mut self, system: &System, state: &mut State) -> Result<(), RuntimeError> {
         let h = self.settings.step;
         self.advance(system, state, h, 0)

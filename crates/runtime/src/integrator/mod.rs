@@ -57,32 +57,38 @@ pub enum LinearSolver {
     },
 }
 
-/// Settings of a run.
+/// Settings of a run. Defaults ([`Settings::default`]) are given on each field; a scene's
+/// `[simulation]` table overrides them (docs/scene-format.md).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Settings {
-    /// Step size h \[s\] (outputs are written on this grid).
+    /// Step size h \[s\] (outputs are written on this grid). Default 1e-3 s.
     pub step: f64,
-    /// End time \[s\].
+    /// End time \[s\] of a run by [`crate::run::run`] and `simulate`. Default 1 s. The
+    /// integrators' `step` does not read it: a program stepping the system itself decides when
+    /// to stop (docs/runtime.md, "Embedding as a Rust library").
     pub end_time: f64,
-    /// Spectral radius at infinity ρ∞ ∈ \[0, 1\] (generalized-α).
+    /// Spectral radius at infinity ρ∞ ∈ \[0, 1\] (generalized-α). Default 0.8.
     pub rho_inf: f64,
-    /// Relative Newton tolerance on the coordinate increments and scaled constraint residuals.
+    /// Relative Newton tolerance on the coordinate increments and scaled constraint residuals
+    /// \[-\]. Default 1e-10.
     pub tolerance: f64,
-    /// Newton iterations per attempt before the step is halved.
+    /// Newton iterations per attempt before the step is halved. Default 12.
     pub max_iterations: usize,
     /// Reuse the factorised iteration matrix across iterations and steps while it converges.
+    /// Default true.
     pub modified_newton: bool,
-    /// How many times a failing step may be halved.
+    /// How many times a failing step may be halved. Default 8.
     pub max_halvings: u32,
-    /// Jacobian mode.
+    /// Jacobian mode. Default [`JacobianMode::Analytic`].
     pub jacobian: JacobianMode,
-    /// Treatment of the bodies' internal constraints.
+    /// Treatment of the bodies' internal constraints. Default
+    /// [`InternalConstraints::Stabilized`].
     pub internal_constraints: InternalConstraints,
     /// Offer Newton the positions extrapolated from the last two steps as a second start for the
     /// nodal coordinates of acf / linear FEM bodies (kept when its residual is smaller; default
     /// true, integrator/generalized_alpha.rs).
     pub extrapolated_predictor: bool,
-    /// How the sparse block of the Newton matrix is solved.
+    /// How the sparse block of the Newton matrix is solved. Default [`LinearSolver::Direct`].
     pub linear_solver: LinearSolver,
 }
 

@@ -119,7 +119,7 @@ impl Rk4 {
         Ok((a, lambda))
     }
 
-    /// Advances `state` by one step.
+    /// Advances `state` by one step. It does not read `Settings::end_time` (the caller stops).
     pub fn step(&mut self, system: &System, state: &mut State) -> Result<(), RuntimeError> {
         let h = self.settings.step;
         let t = state.time;
