@@ -17,10 +17,13 @@ fn system() -> System {
         .add_marker(b, &MarkerSpec::Interface("flange".into()))
         .unwrap();
     let i = Matrix3::identity();
+    // the ground point where the flange is (add_joint checks that the markers meet)
+    let (q, v) = sys.initial_state();
+    let p = sys.marker_kinematics(&m, q.as_slice(), v.as_slice()).position;
     sys.add_joint(JointEntry {
         name: "ball".into(),
         constraint: Box::new(GenericJoint::spherical(i, i, 1.0).unwrap()),
-        markers: [MarkerRef::ground(Vector3::zeros(), i), m],
+        markers: [MarkerRef::ground(p, i), m],
     })
     .unwrap();
     sys
