@@ -373,7 +373,7 @@ fn add_joint(bld: &mut Builder, j: &scene::Joint) -> Result<(), RuntimeError> {
         None => Box::new(c),
     };
     bld.system
-        .add_joint(JointEntry {
+        .add_joint_unchecked(JointEntry {
             name: j.name.value.clone(),
             constraint: c,
             markers: [m0, m1],

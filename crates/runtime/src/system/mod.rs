@@ -191,6 +191,19 @@ impl System {
             )));
         }
         self.check_joint_placement(&joint)?;
+        self.add_joint_unchecked(joint)
+    }
+
+    /// [`System::add_joint`] without the placement check, for the scene builder: its
+    /// redundancy analysis (docs/theory.md §14.6) reports joints that cannot be assembled,
+    /// naming the violated rows (crate::joint::redundancy).
+    pub(crate) fn add_joint_unchecked(&mut self, joint: JointEntry) -> Result<usize, RuntimeError> {
+        if let [MarkerRef::Ground(_), MarkerRef::Ground(_)] = &joint.markers {
+            return Err(RuntimeError::System(format!(
+                "joint '{}' connects the ground with the ground",
+                joint.name
+            )));
+        }
         self.joints.push(joint);
         Ok(self.joints.len() - 1)
     }

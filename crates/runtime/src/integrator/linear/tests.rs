@@ -7,7 +7,7 @@ use crate::joint::GenericJoint;
 use crate::marker::MarkerSpec;
 use crate::system::System;
 use crate::system::{JointEntry, MarkerRef};
-use nalgebra::{Matrix3, Vector3};
+use nalgebra::Matrix3;
 
 /// The synthetic 8-node ACF body on a spherical joint to ground at its `flange` interface.
 fn system() -> System {
@@ -19,7 +19,9 @@ fn system() -> System {
     let i = Matrix3::identity();
     // the ground point where the flange is (add_joint checks that the markers meet)
     let (q, v) = sys.initial_state();
-    let p = sys.marker_kinematics(&m, q.as_slice(), v.as_slice()).position;
+    let p = sys
+        .marker_kinematics(&m, q.as_slice(), v.as_slice())
+        .position;
     sys.add_joint(JointEntry {
         name: "ball".into(),
         constraint: Box::new(GenericJoint::spherical(i, i, 1.0).unwrap()),
