@@ -50,7 +50,7 @@ pub enum MarkerLookupError {
         /// The reference as given.
         reference: String,
         /// The body's message.
-        source: RuntimeError,
+        source: Box<RuntimeError>,
     },
 }
 
@@ -174,7 +174,7 @@ impl System {
             .add_marker(body, &spec)
             .map_err(|source| MarkerLookupError::Marker {
                 reference: reference.to_string(),
-                source,
+                source: Box::new(source),
             })?;
         self.marker_cache.insert(reference.to_string(), m.clone());
         Ok(m)

@@ -58,8 +58,8 @@ impl System {
             .max(k0.position.norm())
             .max(k1.position.norm());
         let tolerance = JOINT_PLACEMENT_TOLERANCE * size;
-        // `!(gap <= tol)` also refuses a NaN gap.
-        if !(gap <= tolerance) {
+        // a NaN gap is refused too
+        if gap.is_nan() || gap > tolerance {
             let locked: Vec<String> = rows.iter().map(|&r| c.row_name(r)).collect();
             return Err(RuntimeError::JointPlacement {
                 joint: joint.name.clone(),
