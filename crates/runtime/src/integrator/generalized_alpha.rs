@@ -15,7 +15,7 @@ use nalgebra::{DMatrix, DVector};
 
 use super::amg::MAX_CG_ITERATIONS;
 use super::dense_lu::DenseLu;
-use super::linear::{bordered_dense, Factor, SparseCache};
+use super::linear::{bordered_dense, system_solve, Factor, SolvePath, SparseCache};
 use super::refresh::stale_matrix_refresh;
 
 use super::{InternalConstraints, JacobianMode, Settings, State, Stats};
@@ -117,6 +117,39 @@ impl GeneralizedAlpha {
         self.advance(system, state, h, 0)
     }
 
+    /// One attempt of a whole step, without halving: `state` is unchanged if it fails
+    /// (crate::joint::singular checks a failed attempt for a singular position).
+    pub fn try_step(&mut self, system: &System, state: &mut State) -> Result<(), RuntimeError> {
+        let h = self.settings.step;
+        self.advance(system, state, h, self.settings.max_halvings)
+    }
+
+    /// Whether a failed step may be halved (`max_step_halvings` > 0).
+    pub fn can_halve(&self) -> bool {
+        self.settings.max_halvings > 0
+    }
+
+    /// The step after a failed [`GeneralizedAlpha::try_step`]: two half steps, halving further
+    /// as [`GeneralizedAlpha::step`] does.
+    pub fn step_halved(&mut self, system: &System, state: &mut State) -> Result<(), RuntimeError> {
+        let h = 0.5 * self.settings.step;
+        self.advance(system, state, h, 1)?;
+        self.advance(system, state, h, 1)
+    }
+
+    /// The settings of the run.
+    pub fn settings(&self) -> &Settings {
+        &self.settings
+    }
+
+    /// The system's constraint rows changed (rows suspended or restored at a singular
+    /// position): the kept matrix and the buffers are dropped.
+    pub fn rows_changed(&mut self) {
+        self.lu = None;
+        self.work = None;
+        self.sparse = SparseCache::new(self.settings.linear_solver);
+    }
+
     fn advance(
         &mut self,
         system: &System,
@@ -198,8 +231,9 @@ impl GeneralizedAlpha {
     }
 
     /// Factorises the iteration matrix `[M + γ' h C + β' h² K, J̃ᵀ; J̃, 0]` at the current
-    /// iterate (sparse when a body is stored sparsely; the finite-difference Jacobian is
-    /// available on dense systems only).
+    /// iterate (bordered sparse when a body is stored sparsely, block-sparse for systems of
+    /// many small bodies, `linear::plan::system_solve`; the finite-difference Jacobian is
+    /// available on dense systems only, and keeps them dense).
     #[allow(clippy::too_many_arguments)] // the Newton state of one attempt, passed as is
     fn factor(
         &mut self,
@@ -213,7 +247,18 @@ impl GeneralizedAlpha {
         gp: f64,
     ) -> Option<Factor> {
         let c = system.constraints(t, q.as_slice(), v.as_slice());
-        if system.is_sparse() {
+        let path = system_solve(system, self.settings.system_solve);
+        if path == SolvePath::BlockSparse && self.settings.jacobian == JacobianMode::Analytic {
+            return self.sparse.factor_block_sparse(
+                system,
+                t,
+                q.as_slice(),
+                v.as_slice(),
+                &c,
+                [1.0, gp * h, bp * h * h],
+            );
+        }
+        if path == SolvePath::Bordered {
             return self.sparse.factor(
                 system,
                 t,
