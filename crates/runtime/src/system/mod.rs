@@ -10,6 +10,9 @@ mod blocks;
 mod constraint_rate;
 mod eval;
 mod joint_state;
+mod load_handle;
+mod lookup;
+mod placement;
 mod power;
 mod sparse;
 
@@ -23,6 +26,9 @@ use crate::marker::{MarkerKinematics, MarkerSpec};
 pub(crate) use blocks::RotatedAt;
 pub use eval::{ConstraintSet, ConstraintWork, Energy};
 pub use joint_state::DriveState;
+pub use load_handle::{LoadSetError, PointLoadHandle};
+pub use lookup::MarkerLookupError;
+pub use placement::JOINT_PLACEMENT_TOLERANCE;
 pub use power::Power;
 
 /// A marker of the system: fixed in the ground, or marker `marker` of body `body`.
@@ -74,6 +80,12 @@ pub struct System {
     joints: Vec<JointEntry>,
     loads: Vec<LoadEntry>,
     gravity: Vector3<f64>,
+    /// Named ground frames `"ground:<name>"` (lookup.rs).
+    ground_frames: Vec<(String, MarkerKinematics)>,
+    /// Named points `"<body>:<name>"`: body index, name, point in body coordinates \[m\].
+    marker_names: Vec<(usize, String, Vector3<f64>)>,
+    /// Markers already found by reference string.
+    marker_cache: std::collections::HashMap<String, MarkerRef>,
 }
 
 impl Default for System {
@@ -92,6 +104,9 @@ impl System {
             joints: Vec::new(),
             loads: Vec::new(),
             gravity: Vector3::zeros(),
+            ground_frames: Vec::new(),
+            marker_names: Vec::new(),
+            marker_cache: std::collections::HashMap::new(),
         }
     }
 
@@ -166,8 +181,24 @@ impl System {
         self.bodies[body].node_local_displacements(&q[o..o + n], &v[o..o + n], nodes)
     }
 
-    /// Adds a joint; returns its index.
+    /// Adds a joint; returns its index. Its markers must meet, at the initial state, in the
+    /// directions the joint locks (within [`JOINT_PLACEMENT_TOLERANCE`] of the system's size),
+    /// else [`RuntimeError::JointPlacement`] names them and the gap.
     pub fn add_joint(&mut self, joint: JointEntry) -> Result<usize, RuntimeError> {
+        if let [MarkerRef::Ground(_), MarkerRef::Ground(_)] = &joint.markers {
+            return Err(RuntimeError::System(format!(
+                "joint '{}' connects the ground with the ground",
+                joint.name
+            )));
+        }
+        self.check_joint_placement(&joint)?;
+        self.add_joint_unchecked(joint)
+    }
+
+    /// [`System::add_joint`] without the placement check, for the scene builder: its
+    /// redundancy analysis (docs/theory.md §14.6) reports joints that cannot be assembled,
+    /// naming the violated rows (crate::joint::redundancy).
+    pub(crate) fn add_joint_unchecked(&mut self, joint: JointEntry) -> Result<usize, RuntimeError> {
         if let [MarkerRef::Ground(_), MarkerRef::Ground(_)] = &joint.markers {
             return Err(RuntimeError::System(format!(
                 "joint '{}' connects the ground with the ground",
