@@ -248,6 +248,21 @@ impl GeneralizedAlpha {
     ) -> Option<Factor> {
         let c = system.constraints(t, q.as_slice(), v.as_slice());
         let path = system_solve(system, self.settings.system_solve);
+        let n = system.n_coordinates();
+        // the velocity-level body rows J q̇ / (γ'h) also move with q = q̂ + β'h² x
+        // (docs/theory.md §16.7)
+        let rate: Vec<(usize, usize, f64)> = if path != SolvePath::Bordered
+            && self.settings.body_axes
+            && self.settings.internal_constraints == InternalConstraints::Stabilized
+        {
+            system
+                .body_rate_jacobian(q.as_slice(), v.as_slice())
+                .into_iter()
+                .map(|(row, col, d)| (n + row, col, d * bp * h / gp))
+                .collect()
+        } else {
+            Vec::new()
+        };
         if path == SolvePath::BlockSparse && self.settings.jacobian == JacobianMode::Analytic {
             return self.sparse.factor_block_sparse(
                 system,
@@ -256,6 +271,7 @@ impl GeneralizedAlpha {
                 v.as_slice(),
                 &c,
                 [1.0, gp * h, bp * h * h],
+                &rate,
             );
         }
         if path == SolvePath::Bordered {
@@ -268,7 +284,6 @@ impl GeneralizedAlpha {
                 [1.0, gp * h, bp * h * h],
             );
         }
-        let n = system.n_coordinates();
         let s11 = match self.settings.jacobian {
             JacobianMode::Analytic => {
                 let mut m = DMatrix::zeros(n, n);
@@ -302,14 +317,8 @@ impl GeneralizedAlpha {
             }
         };
         let mut s = bordered_dense(&s11, &c);
-        if self.settings.body_axes
-            && self.settings.internal_constraints == InternalConstraints::Stabilized
-        {
-            // the velocity-level body rows J q̇ / (γ'h) also move with q = q̂ + β'h² x
-            // (docs/theory.md §16.7)
-            for (row, col, d) in system.body_rate_jacobian(q.as_slice(), v.as_slice()) {
-                s[(n + row, col)] += d * bp * h / gp;
-            }
+        for &(row, col, d) in &rate {
+            s[(row, col)] += d;
         }
         let lu = DenseLu::new(&s).with_inverse();
         // kept in body axes where the bodies allow it (docs/theory.md §16.7)

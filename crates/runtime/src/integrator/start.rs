@@ -52,6 +52,7 @@ fn mass_factor(
             v.as_slice(),
             c,
             [1.0, 0.0, 0.0],
+            &[],
         ),
         SolvePath::Dense => {
             let n = system.n_coordinates();

@@ -45,7 +45,10 @@ impl BlockSparse {
 impl SparseCache {
     /// Factorises `[c_m M + c_d C + c_k K, J̃ᵀ; J̃, 0]` of a system of dense bodies at (t, q, q̇)
     /// as one sparse matrix (bodies' blocks, load couplings, the constraint rows `c`) by sparse
-    /// LU; `None` if it is singular.
+    /// LU; `None` if it is singular. `extra` holds further entries (row, column, value) of the
+    /// whole matrix, added to the assembled ones (the rate term of the velocity-level body rows,
+    /// docs/theory.md §16.7, so that this matrix is the dense path's).
+    #[allow(clippy::too_many_arguments)] // the Newton state of one factorisation, passed as is
     pub(crate) fn factor_block_sparse(
         &mut self,
         system: &System,
@@ -54,6 +57,7 @@ impl SparseCache {
         v: &[f64],
         c: &ConstraintSet,
         coeffs: [f64; 3],
+        extra: &[(usize, usize, f64)],
     ) -> Option<Factor> {
         let n = system.n_coordinates();
         let dim = n + c.residual.len();
@@ -63,6 +67,7 @@ impl SparseCache {
         let tr = &self.triplets;
         let entries: Vec<Triplet<usize, usize, f64>> = (0..tr.len())
             .map(|e| Triplet::new(tr.rows[e], tr.cols[e], tr.vals[e]))
+            .chain(extra.iter().map(|&(r, col, val)| Triplet::new(r, col, val)))
             .collect();
         let mat = SparseColMat::<usize, f64>::try_new_from_triplets(dim, dim, &entries).ok()?;
         let lu = self.symbolic.factor_lu(&mat)?;
