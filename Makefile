@@ -48,6 +48,12 @@ demo: deps build
 	mkdir -p out/beam-study
 	$(BIN)/simulate data/scenes/beam.toml --study -o out/beam-study/beam.results.h5
 	@echo "study of the falling beam ([study] of data/scenes/beam.toml): out/beam-study/study.csv, out/beam-study/study.svg"
+	$(BIN)/reduce data/meshes/rotor_hex8.msh -o out/rotor.h5 --modes 8 --interface left:rbe3 --interface right:rbe3
+	$(BIN)/simulate data/scenes/rotor.toml -o out/rotor.results.h5
+	$(BIN)/reduce data/meshes/block_hex8.msh -o out/conrod_cb.h5 --basis cb --modes 10 --interface left:rbe2 --interface right:rbe2 --material steel --for ffrf,ffrf-full
+	$(BIN)/simulate data/scenes/slider_crank.toml -o out/slider_crank.results.h5
+	$(BIN)/reduce data/meshes/block_hex8.msh -o out/chain_link.h5 --basis cb --interface left --interface right --modes 16
+	$(BIN)/simulate data/scenes/chain.toml -o out/chain.results.h5
 
 ## All tests, release profile (heavy numerics). Python references are required here.
 test: deps lint
