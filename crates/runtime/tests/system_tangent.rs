@@ -146,7 +146,9 @@ fn system(file: &Path, gravity: Vector3<f64>, dampers: f64) -> System {
     let k1 = sys.marker_kinematics(&pin, q.as_slice(), v.as_slice());
     let (f0, f1) =
         joint_frames_for_axis(&Vector3::new(0.0, 0.3, 1.0), &k0.rotation, &k1.rotation).unwrap();
-    sys.add_joint(JointEntry {
+    // the hinge's markers are 0.19 m apart on purpose: its rows and their derivatives are
+    // checked away from the assembled state, so the placement check of add_joint is skipped
+    sys.add_joint_unchecked(JointEntry {
         name: "hinge".into(),
         constraint: Box::new(GenericJoint::revolute(f0, f1, 0.5).unwrap()),
         markers: [right, pin],

@@ -195,10 +195,12 @@ impl System {
         self.add_joint_unchecked(joint)
     }
 
-    /// [`System::add_joint`] without the placement check, for the scene builder: its
+    /// [`System::add_joint`] without the placement check: for the scene builder, whose
     /// redundancy analysis (docs/theory.md §14.6) reports joints that cannot be assembled,
-    /// naming the violated rows (crate::joint::redundancy).
-    pub(crate) fn add_joint_unchecked(&mut self, joint: JointEntry) -> Result<usize, RuntimeError> {
+    /// naming the violated rows (crate::joint::redundancy), and for systems that are only
+    /// evaluated (residuals and tangents at states where the joint is not assembled). A joint
+    /// that is not assembled at the initial state makes the first step's Newton iteration fail.
+    pub fn add_joint_unchecked(&mut self, joint: JointEntry) -> Result<usize, RuntimeError> {
         if let [MarkerRef::Ground(_), MarkerRef::Ground(_)] = &joint.markers {
             return Err(RuntimeError::System(format!(
                 "joint '{}' connects the ground with the ground",
