@@ -6,6 +6,8 @@
 //! R = A exp((Tζ)~) R_m. A frame point has Ψ_p = T = 0, a mesh node Ψ_p = Ψ_i, T = 0; an
 //! interface the weighted mean Ψ_p = Σ wᵢ Ψᵢ and the least-squares rotation
 //! T = W⁻¹ Σ wᵢ (x̄ᵢ − s)~ Ψᵢ, W = Σ wᵢ (|dᵢ|² I − dᵢ dᵢᵀ) (exact for rigid interface motions).
+//! The kinematics are those of every floating-frame marker ([`super::frame_marker`]); this
+//! body's maps are dense 3×m matrices on ζ.
 
 mod nodes;
 
@@ -13,6 +15,7 @@ use std::collections::BTreeMap;
 
 use nalgebra::{DMatrix, DVector, Matrix3, Matrix3x4, Vector3, Vector4};
 
+use super::frame_marker::{euler_load_block, left_tangent_transpose_rate, FloatingMarker};
 use super::inertia::{gemv_columns, BodyMotion, Deformed, ModalDamping, ReducedInertia};
 use super::{
     BodyConstraintEval, BodyEnergy, FloatingFrameCoordinates, Formulation, FormulationKind,
@@ -20,10 +23,7 @@ use super::{
 use crate::error::RuntimeError;
 use crate::formulation::{BodyConstraints, BodyMarkers};
 use crate::marker::{MarkerJacobian, MarkerKinematics, MarkerSpec};
-use crate::rotation::{
-    ep_from_rotation, ep_g_local, ep_g_local_transpose_derivative, ep_rotation, exp_left_tangent,
-    exp_left_tangent_derivative, exp_rotation, skew,
-};
+use crate::rotation::{ep_from_rotation, ep_g_local, ep_rotation, exp_left_tangent, skew};
 
 /// Modal kinematics of an interface marker, in body coordinates relative to the frame origin.
 #[derive(Debug, Clone, PartialEq)]
@@ -98,6 +98,54 @@ pub(super) struct MarkerGeom {
     pub(super) orientation: Matrix3<f64>,
     pub(super) translation: Option<DMatrix<f64>>,
     pub(super) rotation: Option<DMatrix<f64>>,
+}
+
+impl FloatingMarker for MarkerGeom {
+    fn point(&self) -> Vector3<f64> {
+        self.point
+    }
+    fn orientation(&self) -> Matrix3<f64> {
+        self.orientation
+    }
+    fn translation(&self, zeta: &[f64]) -> Option<Vector3<f64>> {
+        self.translation.as_ref().map(|t| mat_vec3(t, zeta))
+    }
+    fn rotation(&self, zeta: &[f64]) -> Option<Vector3<f64>> {
+        self.rotation.as_ref().map(|t| mat_vec3(t, zeta))
+    }
+    fn write_translation_columns(&self, b: &Matrix3<f64>, out: &mut DMatrix<f64>, first: usize) {
+        if let Some(t) = &self.translation {
+            write_rotated_columns(b, t, out, first);
+        }
+    }
+    fn write_rotation_columns(&self, b: &Matrix3<f64>, out: &mut DMatrix<f64>, first: usize) {
+        if let Some(t) = &self.rotation {
+            write_rotated_columns(b, t, out, first);
+        }
+    }
+}
+
+impl MarkerGeom {
+    /// Adds Ψ_pᵀ f to `out` (m) for a force f in body axes (nothing without Ψ_p).
+    pub(super) fn add_translation_transpose(&self, f: &Vector3<f64>, out: &mut [f64]) {
+        if let Some(t) = &self.translation {
+            add_transposed(t, f, out);
+        }
+    }
+
+    /// Adds Tᵀ τ to `out` (m) for a (tangent-mapped) torque τ in body axes (nothing without T).
+    pub(super) fn add_rotation_transpose(&self, tau: &Vector3<f64>, out: &mut [f64]) {
+        if let Some(t) = &self.rotation {
+            add_transposed(t, tau, out);
+        }
+    }
+}
+
+/// `out += Tᵀ y` for a 3×m matrix T (column-major) and y (3).
+fn add_transposed(t: &DMatrix<f64>, y: &Vector3<f64>, out: &mut [f64]) {
+    for (o, col) in out.iter_mut().zip(t.as_slice().chunks_exact(3)) {
+        *o += col[0] * y[0] + col[1] * y[1] + col[2] * y[2];
+    }
 }
 
 /// A reduced FFRF body (or a rigid body when it has no modes).
@@ -325,78 +373,6 @@ impl FfrfBody {
             }
         }
     }
-
-    /// Marker kinematics, and its Jacobians when `jac` is given.
-    fn marker_with(
-        &self,
-        id: usize,
-        q: &[f64],
-        v: &[f64],
-        kin: &mut MarkerKinematics,
-        jac: Option<&mut MarkerJacobian>,
-    ) {
-        let g = &self.markers[id];
-        let c = split(q);
-        let a = ep_rotation(&c.theta);
-        let gb = ep_g_local(&c.theta);
-        let theta_dot = Vector4::new(v[3], v[4], v[5], v[6]);
-        let w = gb * theta_dot;
-        let zd = &v[7..];
-        let (p, phi) = self.local(g, c.zeta);
-        kin.position = c.r0 + a * p;
-        let mut u_dot = w.cross(&p);
-        let mut gamma_p = w.cross(&w.cross(&p));
-        if let Some(t) = &g.translation {
-            let ud = mat_vec3(t, zd);
-            u_dot += ud;
-            gamma_p += w.cross(&ud) * 2.0;
-        }
-        kin.velocity = Vector3::new(v[0], v[1], v[2]) + a * u_dot;
-        kin.acceleration_convective = a * gamma_p;
-        // rotation part: the relative rotation's left tangent (if the marker rotates with modes)
-        let tl = match &g.rotation {
-            Some(t) => {
-                let tl = exp_left_tangent(&phi);
-                let phi_dot = mat_vec3(t, zd);
-                let rel = tl * phi_dot;
-                kin.rotation = a * exp_rotation(&phi) * g.orientation;
-                kin.angular_velocity = a * (w + rel);
-                kin.angular_acceleration_convective =
-                    a * (w.cross(&rel) + exp_left_tangent_derivative(&phi, &phi_dot) * phi_dot);
-                Some(tl)
-            }
-            None => {
-                kin.rotation = a * g.orientation;
-                kin.angular_velocity = a * w;
-                kin.angular_acceleration_convective = Vector3::zeros();
-                None
-            }
-        };
-        let Some(jac) = jac else {
-            return;
-        };
-        jac.set_frame_columns(&a, &gb, &p);
-        // modal columns A T and A T_L T, written in place (3 × m each)
-        if let Some(t) = &g.translation {
-            write_rotated_columns(&a, t, &mut jac.position, 7);
-        }
-        if let (Some(t), Some(tl)) = (&g.rotation, tl) {
-            write_rotated_columns(&(a * tl), t, &mut jac.rotation, 7);
-        }
-    }
-
-    /// Local position p = s + Ψ_p ζ and small modal rotation φ = T ζ of marker `g`.
-    fn local(&self, g: &MarkerGeom, zeta: &[f64]) -> (Vector3<f64>, Vector3<f64>) {
-        let p = match &g.translation {
-            Some(t) => g.point + mat_vec3(t, zeta),
-            None => g.point,
-        };
-        let phi = match &g.rotation {
-            Some(t) => mat_vec3(t, zeta),
-            None => Vector3::zeros(),
-        };
-        (p, phi)
-    }
 }
 
 impl FfrfBody {
@@ -592,13 +568,6 @@ impl BodyConstraints for FfrfBody {
         let t = Vector4::new(q[3], q[4], q[5], q[6]).normalize();
         q[3..7].copy_from_slice(t.as_slice());
     }
-    fn project(&self, q: &mut [f64], v: &mut [f64]) {
-        let t = Vector4::new(q[3], q[4], q[5], q[6]).normalize();
-        let td = Vector4::new(v[3], v[4], v[5], v[6]);
-        let td = td - t * t.dot(&td);
-        q[3..7].copy_from_slice(t.as_slice());
-        v[3..7].copy_from_slice(td.as_slice());
-    }
 }
 
 impl BodyMarkers for FfrfBody {
@@ -658,10 +627,10 @@ impl BodyMarkers for FfrfBody {
         kin: &mut MarkerKinematics,
         jac: &mut MarkerJacobian,
     ) {
-        self.marker_with(id, q, v, kin, Some(jac));
+        self.markers[id].evaluate(q, v, kin, Some(jac));
     }
     fn marker_kinematics_only(&self, id: usize, q: &[f64], v: &[f64], kin: &mut MarkerKinematics) {
-        self.marker_with(id, q, v, kin, None);
+        self.markers[id].evaluate(q, v, kin, None);
     }
     fn add_marker_generalized_force(
         &self,
@@ -671,13 +640,13 @@ impl BodyMarkers for FfrfBody {
         torque: &Vector3<f64>,
         out: &mut [f64],
     ) {
-        // the transposed columns of `marker_with`'s Jacobians: [I, −A p~ G_b, A Ψ_p] and
-        // [0, A G_b, A T_L T] applied to (F, T) in body axes
+        // the transposed columns of the marker Jacobians (frame_marker.rs): [I, −A p~ G_b, A Ψ_p]
+        // and [0, A G_b, A T_L T] applied to (F, T) in body axes
         let g = &self.markers[id];
         let c = split(q);
         let a = ep_rotation(&c.theta);
         let gb = ep_g_local(&c.theta);
-        let (p, phi) = self.local(g, c.zeta);
+        let (p, phi) = g.local(c.zeta);
         let fb = a.transpose() * force;
         let tb = a.transpose() * torque;
         let q_theta = gb.transpose() * (p.cross(&fb) + tb);
@@ -688,16 +657,9 @@ impl BodyMarkers for FfrfBody {
             out[3 + k] += q_theta[k];
         }
         let modal = &mut out[7..7 + self.n_modes()];
-        if let Some(t) = &g.translation {
-            for (o, col) in modal.iter_mut().zip(t.as_slice().chunks_exact(3)) {
-                *o += col[0] * fb[0] + col[1] * fb[1] + col[2] * fb[2];
-            }
-        }
-        if let Some(t) = &g.rotation {
-            let tt = exp_left_tangent(&phi).transpose() * tb;
-            for (o, col) in modal.iter_mut().zip(t.as_slice().chunks_exact(3)) {
-                *o += col[0] * tt[0] + col[1] * tt[1] + col[2] * tt[2];
-            }
+        g.add_translation_transpose(&fb, modal);
+        if g.rotation.is_some() {
+            g.add_rotation_transpose(&(exp_left_tangent(&phi).transpose() * tb), modal);
         }
     }
     fn marker_load_tangent(
@@ -712,13 +674,12 @@ impl BodyMarkers for FfrfBody {
         let c = split(q);
         let a = ep_rotation(&c.theta);
         let gb = ep_g_local(&c.theta);
-        let (p, phi) = self.local(g, c.zeta);
+        let (p, phi) = g.local(c.zeta);
         let f = a.transpose() * force;
         let tau = a.transpose() * torque;
         let m = self.n_modes();
         // Q_θ = G_bᵀ (p × f + τ)
-        let d_theta_theta = ep_g_local_transpose_derivative(&(p.cross(&f) + tau))
-            + gb.transpose() * (skew(&p) * skew(&f) + skew(&tau)) * gb;
+        let d_theta_theta = euler_load_block(&gb, &p, &f, &tau);
         for k in 0..4 {
             for l in 0..4 {
                 out[(3 + k, 3 + l)] += d_theta_theta[(k, l)];
@@ -740,13 +701,7 @@ impl BodyMarkers for FfrfBody {
         if let Some(t) = &g.rotation {
             let tl = exp_left_tangent(&phi);
             q_zeta_theta += t.transpose() * (tl.transpose() * skew(&tau) * gb);
-            let mut dt = Matrix3::zeros();
-            for col in 0..3 {
-                let mut e = Vector3::zeros();
-                e[col] = 1.0;
-                let c = exp_left_tangent_derivative(&phi, &e).transpose() * tau;
-                dt.set_column(col, &c);
-            }
+            let dt = left_tangent_transpose_rate(&phi, &tau);
             let zz = t.transpose() * dt * t;
             for r in 0..m {
                 for s in 0..m {
@@ -766,63 +721,9 @@ impl BodyMarkers for FfrfBody {
         q: &[f64],
         v: &[f64],
     ) -> (DMatrix<f64>, DMatrix<f64>) {
-        // ṗ = ṙ0 + A u, u = w × p + Ψ_p ζ̇;  ω = A ν, ν = w + T_l(φ) T ζ̇;  w = G_b(θ) θ̇ with
-        // ∂w/∂θ = −G_b(θ̇) (G_b(θ) θ̇ = −G_b(θ̇) θ for Euler parameters), δ(A x) = −A x~ G_b δθ.
-        let g = &self.markers[id];
-        let n = q.len();
-        let m = self.n_modes();
-        let c = split(q);
-        let a = ep_rotation(&c.theta);
-        let gb = ep_g_local(&c.theta);
-        let theta_dot = Vector4::new(v[3], v[4], v[5], v[6]);
-        let w = gb * theta_dot;
-        let dw = -ep_g_local(&theta_dot);
-        let zd = &v[7..];
-        let (p, phi) = self.local(g, c.zeta);
-        let mut u = w.cross(&p);
-        if let Some(t) = &g.translation {
-            u += mat_vec3(t, zd);
-        }
-        let mut nu = w;
-        let mut tl_rate = Vector3::zeros();
-        if let Some(t) = &g.rotation {
-            tl_rate = mat_vec3(t, zd);
-            nu += exp_left_tangent(&phi) * tl_rate;
-        }
-        let mut dv = DMatrix::zeros(3, n);
-        let mut dom = DMatrix::zeros(3, n);
-        let dv_theta = -(a * skew(&u) * gb) + a * skew(&p) * (-dw);
-        let dom_theta = -(a * skew(&nu) * gb) + a * dw;
-        for i in 0..3 {
-            for k in 0..4 {
-                dv[(i, 3 + k)] = dv_theta[(i, k)];
-                dom[(i, 3 + k)] = dom_theta[(i, k)];
-            }
-        }
-        if m > 0 {
-            if let Some(t) = &g.translation {
-                let dz = a * skew(&w) * t;
-                dv.view_mut((0, 7), (3, m)).copy_from(&dz);
-            }
-            if let Some(t) = &g.rotation {
-                // ∂(T_l(φ) r)/∂φ column c = dT_l(φ; e_c) r, φ = T ζ
-                let mut dt = Matrix3::zeros();
-                for col in 0..3 {
-                    let mut e = Vector3::zeros();
-                    e[col] = 1.0;
-                    dt.set_column(col, &(exp_left_tangent_derivative(&phi, &e) * tl_rate));
-                }
-                let dz = a * dt * t;
-                dom.view_mut((0, 7), (3, m)).copy_from(&dz);
-            }
-        }
-        (dv, dom)
+        self.markers[id].velocity_tangent(q, v)
     }
     fn marker_local_displacement(&self, id: usize, q: &[f64]) -> Vector3<f64> {
-        let g = &self.markers[id];
-        match &g.translation {
-            Some(t) => mat_vec3(t, &q[7..]),
-            None => Vector3::zeros(),
-        }
+        self.markers[id].displacement(&q[7..])
     }
 }

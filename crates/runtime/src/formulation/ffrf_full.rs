@@ -37,6 +37,7 @@ use super::{
     NodeMotion, NodeMotionError, RotatedBlock, SparseBody, Triplets,
 };
 use crate::error::RuntimeError;
+use crate::formulation::frame_marker::FloatingMarker;
 use crate::formulation::{BodyConstraints, BodyMarkers};
 use crate::marker::{MarkerJacobian, MarkerKinematics, MarkerSpec};
 use crate::rotation::{ep_from_rotation, ep_g_local, ep_rotation};
@@ -716,17 +717,6 @@ impl BodyConstraints for FfrfFullBody {
             f.project(&mut q[7..]);
         }
     }
-    fn project(&self, q: &mut [f64], v: &mut [f64]) {
-        let t = Vector4::new(q[3], q[4], q[5], q[6]).normalize();
-        let td = Vector4::new(v[3], v[4], v[5], v[6]);
-        let td = td - t * t.dot(&td);
-        q[3..7].copy_from_slice(t.as_slice());
-        v[3..7].copy_from_slice(td.as_slice());
-        if let Some(f) = &self.frame {
-            f.project(&mut q[7..]);
-            f.project(&mut v[7..]);
-        }
-    }
 }
 
 impl BodyMarkers for FfrfFullBody {
@@ -771,7 +761,10 @@ impl BodyMarkers for FfrfFullBody {
         kin: &mut MarkerKinematics,
         jac: &mut MarkerJacobian,
     ) {
-        self.markers[id].evaluate(q, v, kin, jac);
+        self.markers[id].evaluate(q, v, kin, Some(jac));
+    }
+    fn marker_kinematics_only(&self, id: usize, q: &[f64], v: &[f64], kin: &mut MarkerKinematics) {
+        self.markers[id].evaluate(q, v, kin, None);
     }
     fn marker_load_tangent(
         &self,

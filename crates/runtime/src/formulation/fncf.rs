@@ -10,8 +10,9 @@
 
 use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 
-use super::ffrf::{mat_vec3, write_rotated_columns, FfrfBody, MarkerGeom};
-use super::inertia::{gemv_columns, Deformed, ReducedInertia};
+use super::ffrf::{mat_vec3, FfrfBody};
+use super::frame_marker::{left_tangent_rate, left_tangent_transpose_rate, FloatingMarker};
+use super::inertia::{gemv_columns, Deformed, NaturalMotion, ReducedInertia};
 use super::{
     BodyConstraintEval, BodyEnergy, Formulation, FormulationKind, NodeMotion, NodeMotionError,
 };
@@ -254,19 +255,6 @@ impl FncfBody {
         }
     }
 
-    /// Body-frame point p = s + Ψ_p ζ and modal rotation φ = T ζ of marker `g`.
-    fn local(g: &MarkerGeom, zeta: &[f64]) -> (Vector3<f64>, Vector3<f64>) {
-        let p = match &g.translation {
-            Some(t) => g.point + mat_vec3(t, zeta),
-            None => g.point,
-        };
-        let phi = match &g.rotation {
-            Some(t) => mat_vec3(t, zeta),
-            None => Vector3::zeros(),
-        };
-        (p, phi)
-    }
-
     /// Marker kinematics (docs/theory.md §11.5), and the Jacobians when `jac` is given.
     fn marker_with(
         &self,
@@ -279,20 +267,16 @@ impl FncfBody {
         let g = self.ffrf.marker_geom(id);
         let s = split(q);
         let sd = split(v);
-        let (p, phi) = Self::local(g, s.zeta);
-        let ud = g
-            .translation
-            .as_ref()
-            .map_or(Vector3::zeros(), |t| mat_vec3(t, sd.zeta));
+        let (p, phi) = g.local(s.zeta);
+        let ud = g.displacement(sd.zeta);
         kin.position = s.r0 + s.a * p;
         kin.velocity = sd.r0 + sd.a * p + s.a * ud;
         kin.acceleration_convective = sd.a * ud * 2.0;
         let omega = frame_angular_velocity(&s.a, &sd.a);
         let ra = orthonormal_part(&s.a);
-        let tl = match &g.rotation {
-            Some(t) => {
+        let tl = match g.rotation(sd.zeta) {
+            Some(phi_dot) => {
                 let tl = exp_left_tangent(&phi);
-                let phi_dot = mat_vec3(t, sd.zeta);
                 let rel = ra * (tl * phi_dot);
                 kin.rotation = ra * exp_rotation(&phi) * g.orientation;
                 kin.angular_velocity = omega + rel;
@@ -322,11 +306,9 @@ impl FncfBody {
                 }
             }
         }
-        if let Some(t) = &g.translation {
-            write_rotated_columns(&s.a, t, &mut jac.position, FIRST_MODAL);
-        }
-        if let (Some(t), Some(tl)) = (&g.rotation, tl) {
-            write_rotated_columns(&(ra * tl), t, &mut jac.rotation, FIRST_MODAL);
+        g.write_translation_columns(&s.a, &mut jac.position, FIRST_MODAL);
+        if let Some(tl) = tl {
+            g.write_rotation_columns(&(ra * tl), &mut jac.rotation, FIRST_MODAL);
         }
     }
 }
@@ -387,7 +369,7 @@ impl Formulation for FncfBody {
         self.mass_into(&s, &d, mass);
         self.forces_with(&s, &d, v, gravity, forces);
     }
-    /// M q̈ − f with the ζ-dependent Grams formed once.
+    /// M q̈ − f in one pass over the modal Grams (docs/theory.md §11.9), then + K ζ + D ζ̇.
     fn dynamic_residual(
         &self,
         q: &[f64],
@@ -397,12 +379,29 @@ impl Formulation for FncfBody {
         out: &mut [f64],
     ) {
         let s = split(q);
-        let d = self.inertia().deformed(s.zeta);
-        let mut f = vec![0.0; out.len()];
-        self.forces_with(&s, &d, v, gravity, &mut f);
-        self.mass_times_with(&s, &d, a, out);
-        for (o, fi) in out.iter_mut().zip(&f) {
-            *o -= fi;
+        let sd = split(v);
+        let motion = NaturalMotion {
+            a: &s.a,
+            a_dot: &sd.a,
+            zeta: s.zeta,
+            zeta_dot: sd.zeta,
+            acc: a,
+        };
+        self.inertia().natural_residual(&motion, gravity, out);
+        if self.n_modes() > 0 {
+            // + K ζ + D ζ̇ (the elastic and damping forces are −K ζ − D ζ̇)
+            gemv_columns(
+                self.ffrf.stiffness().as_slice(),
+                s.zeta,
+                &mut out[FIRST_MODAL..],
+            );
+            if self.damped {
+                gemv_columns(
+                    self.ffrf.damping().as_slice(),
+                    sd.zeta,
+                    &mut out[FIRST_MODAL..],
+                );
+            }
         }
     }
     /// C = −∂f_v/∂q̇ + D exactly (docs/theory.md §11.6); K = K_ΨΨ on the modal block (the
@@ -569,15 +568,6 @@ impl BodyConstraints for FncfBody {
         let a = orthonormal_part(&split(q).a);
         q[3..FIRST_MODAL].copy_from_slice(a.as_slice());
     }
-    /// A → its polar factor, Ȧ → Ȧ − A sym(AᵀȦ) (so that AᵀȦ is skew).
-    fn project(&self, q: &mut [f64], v: &mut [f64]) {
-        self.normalize_position(q);
-        let a = split(q).a;
-        let ad = split(v).a;
-        let w = a.transpose() * ad;
-        let ad = ad - a * (w + w.transpose()) * 0.5;
-        v[3..FIRST_MODAL].copy_from_slice(ad.as_slice());
-    }
 }
 
 impl BodyMarkers for FncfBody {
@@ -609,7 +599,7 @@ impl BodyMarkers for FncfBody {
         // [0, ½ aₖ~, R_A T_l T]
         let g = self.ffrf.marker_geom(id);
         let s = split(q);
-        let (p, phi) = Self::local(g, s.zeta);
+        let (p, phi) = g.local(s.zeta);
         for i in 0..3 {
             out[i] += force[i];
         }
@@ -620,18 +610,13 @@ impl BodyMarkers for FncfBody {
             }
         }
         let modal = &mut out[FIRST_MODAL..];
-        if let Some(t) = &g.translation {
-            let fb = s.a.transpose() * force;
-            for (o, col) in modal.iter_mut().zip(t.as_slice().chunks_exact(3)) {
-                *o += col[0] * fb[0] + col[1] * fb[1] + col[2] * fb[2];
-            }
+        if g.translation.is_some() {
+            g.add_translation_transpose(&(s.a.transpose() * force), modal);
         }
-        if let Some(t) = &g.rotation {
+        if g.rotation.is_some() {
             let ra = orthonormal_part(&s.a);
             let tt = exp_left_tangent(&phi).transpose() * (ra.transpose() * torque);
-            for (o, col) in modal.iter_mut().zip(t.as_slice().chunks_exact(3)) {
-                *o += col[0] * tt[0] + col[1] * tt[1] + col[2] * tt[2];
-            }
+            g.add_rotation_transpose(&tt, modal);
         }
     }
     /// ∂(J_pᵀ F + J_θᵀ T)/∂q (docs/theory.md §11.6): exact for the frame and translation
@@ -647,7 +632,7 @@ impl BodyMarkers for FncfBody {
         let g = self.ffrf.marker_geom(id);
         let s = split(q);
         let m = self.n_modes();
-        let (_, phi) = Self::local(g, s.zeta);
+        let (_, phi) = g.local(s.zeta);
         let half_t = skew(torque) * 0.5;
         for k in 0..3 {
             for i in 0..3 {
@@ -685,15 +670,7 @@ impl BodyMarkers for FncfBody {
                     }
                 }
             }
-            let mut dt = Matrix3::zeros();
-            for col in 0..3 {
-                let mut e = Vector3::zeros();
-                e[col] = 1.0;
-                dt.set_column(
-                    col,
-                    &(exp_left_tangent_derivative(&phi, &e).transpose() * tb),
-                );
-            }
+            let dt = left_tangent_transpose_rate(&phi, &tb);
             let zz = t.transpose() * DMatrix::from_column_slice(3, 3, dt.as_slice()) * t;
             let mut blk = out.view_mut((FIRST_MODAL, FIRST_MODAL), (m, m));
             blk += zz;
@@ -711,21 +688,15 @@ impl BodyMarkers for FncfBody {
         let m = self.n_modes();
         let s = split(q);
         let sd = split(v);
-        let (_, phi) = Self::local(g, s.zeta);
+        let (_, phi) = g.local(s.zeta);
         let mut dv = DMatrix::zeros(3, n);
         let mut dom = DMatrix::zeros(3, n);
-        let ud = g
-            .translation
-            .as_ref()
-            .map_or(Vector3::zeros(), |t| mat_vec3(t, sd.zeta));
-        let (rel, rate) = match &g.rotation {
-            Some(t) => {
-                let rate = mat_vec3(t, sd.zeta);
-                (
-                    orthonormal_part(&s.a) * (exp_left_tangent(&phi) * rate),
-                    rate,
-                )
-            }
+        let ud = g.displacement(sd.zeta);
+        let (rel, rate) = match g.rotation(sd.zeta) {
+            Some(rate) => (
+                orthonormal_part(&s.a) * (exp_left_tangent(&phi) * rate),
+                rate,
+            ),
             None => (Vector3::zeros(), Vector3::zeros()),
         };
         let rel_t = skew(&rel);
@@ -740,25 +711,15 @@ impl BodyMarkers for FncfBody {
             }
         }
         if m > 0 {
-            if let Some(t) = &g.translation {
-                write_rotated_columns(&sd.a, t, &mut dv, FIRST_MODAL);
-            }
-            if let Some(t) = &g.rotation {
-                let mut dt = Matrix3::zeros();
-                for col in 0..3 {
-                    let mut e = Vector3::zeros();
-                    e[col] = 1.0;
-                    dt.set_column(col, &(exp_left_tangent_derivative(&phi, &e) * rate));
-                }
-                write_rotated_columns(&(orthonormal_part(&s.a) * dt), t, &mut dom, FIRST_MODAL);
+            g.write_translation_columns(&sd.a, &mut dv, FIRST_MODAL);
+            if g.rotation.is_some() {
+                let dt = left_tangent_rate(&phi, &rate);
+                g.write_rotation_columns(&(orthonormal_part(&s.a) * dt), &mut dom, FIRST_MODAL);
             }
         }
         (dv, dom)
     }
     fn marker_local_displacement(&self, id: usize, q: &[f64]) -> Vector3<f64> {
-        match &self.ffrf.marker_geom(id).translation {
-            Some(t) => mat_vec3(t, &q[FIRST_MODAL..]),
-            None => Vector3::zeros(),
-        }
+        self.ffrf.marker_geom(id).displacement(&q[FIRST_MODAL..])
     }
 }

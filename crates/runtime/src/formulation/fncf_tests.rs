@@ -224,6 +224,33 @@ fn mass_and_forces_equal_the_brute_force_lagrange_terms_off_the_constraints() {
 }
 
 #[test]
+fn the_one_pass_residual_equals_mass_times_acceleration_minus_forces() {
+    // the one-pass M q̈ − f (docs/theory.md §11.9) against the dense mass matrix and the
+    // separate forces, off AᵀA = I (every term of A) and on it
+    let cloud = Cloud::new();
+    let b = fncf(&cloud);
+    let m = cloud.n_modes();
+    let mut rng = Lcg(41);
+    let mut states: Vec<(DVector<f64>, DVector<f64>)> =
+        [21, 22, 23].iter().map(|&s| loose_state(m, s)).collect();
+    for seed in [24, 25] {
+        let (q, v) = state(m, seed);
+        states.push(natural(&q, &v));
+    }
+    for (q, v) in states {
+        let acc = DVector::from_fn(q.len(), |_, _| rng.next());
+        let want = mass_of(&b, &q) * &acc - forces_of(&b, &q, &v);
+        let mut got = vec![0.0; q.len()];
+        b.dynamic_residual(q.as_slice(), v.as_slice(), acc.as_slice(), &G, &mut got);
+        report(
+            "one-pass residual vs M q̈ − f",
+            rel(&got, want.as_slice()),
+            1e-12,
+        );
+    }
+}
+
+#[test]
 fn gyroscopic_and_elastic_tangents_equal_finite_differences() {
     let cloud = Cloud::new();
     let b = fncf(&cloud);
@@ -531,12 +558,12 @@ fn normalisation_is_the_polar_factor_along_the_constraint_rows() {
     // an orthonormal A is left as it is
     let q = axis_angle(&Vector3::new(1.0, 1.0, 0.0), 2.0);
     assert_eq!(orthonormal_part(&q), q);
-    // project: AᵀȦ skew after projection
+    // the explicit integrators' projection: AᵀȦ skew afterwards
     let cloud = Cloud::new();
     let b = fncf(&cloud);
     let (q, v) = loose_state(cloud.n_modes(), 9);
     let (mut q, mut v) = (q.as_slice().to_vec(), v.as_slice().to_vec());
-    b.project(&mut q, &mut v);
+    super::project_on_internal_constraints(&b, &mut q, &mut v);
     let a = Matrix3::from_column_slice(&q[3..12]);
     let ad = Matrix3::from_column_slice(&v[3..12]);
     let w = a.transpose() * ad;

@@ -11,7 +11,9 @@ use nalgebra::{DMatrix, DVector, Matrix3, Vector3, Vector4};
 pub(crate) use crate::kernels::gemv_columns;
 use crate::rotation::{ep_g_local, ep_rotation, skew};
 
+mod natural;
 mod residual;
+pub use natural::NaturalMotion;
 pub use residual::BodyMotion;
 
 /// FFRF invariants of a body with m modes (units as in `docs/body-format.md`).
@@ -39,6 +41,8 @@ pub struct ReducedInertia {
     /// Antisymmetric parts for `tilde_plain` of Gram(Ψα, ψ_j), column-major (3m × m): row
     /// 3j + c, column k = (S_{c2 c1} − S_{c1 c2})\[k, j\] with (c1, c2) = (1,2), (2,0), (0,1).
     anti: Vec<f64>,
+    /// The same Grams for the modal rows of a natural-coordinate body (built on first use).
+    natural: natural::NaturalGrams,
 }
 
 fn stack_grams(psi_psi: &[DMatrix<f64>]) -> (Vec<f64>, DMatrix<f64>) {
@@ -142,6 +146,7 @@ impl ReducedInertia {
             x_flat,
             mass_ff,
             anti,
+            natural: natural::NaturalGrams::default(),
         }
     }
 
@@ -161,6 +166,7 @@ impl ReducedInertia {
             x_flat: Vec::new(),
             mass_ff: DMatrix::zeros(0, 0),
             anti: Vec::new(),
+            natural: natural::NaturalGrams::default(),
         }
     }
 

@@ -19,6 +19,7 @@ mod ffrf_full;
 mod fncf;
 #[cfg(test)]
 mod fncf_tests;
+mod frame_marker;
 mod gcms;
 #[cfg(test)]
 mod gcms_tests;
@@ -211,10 +212,38 @@ pub trait BodyConstraints {
     /// the unit sphere, radially). Used by the stabilized treatment of the internal constraints
     /// (its position correction is the closed-form GGL multiplier step); default: nothing.
     fn normalize_position(&self, _q: &mut [f64]) {}
-    /// Projects (q, q̇) back onto the body's internal constraints: q as
-    /// [`BodyConstraints::normalize_position`], q̇ onto the tangent of g(q) = 0, each in the
-    /// body's own metric (e.g. M̄-orthogonal for the Buckens rows). Default: nothing to do.
-    fn project(&self, _q: &mut [f64], _v: &mut [f64]) {}
+}
+
+/// Puts (q, q̇) of one body back onto its internal constraints, for an explicit integrator
+/// (RK4): q by [`BodyConstraints::normalize_position`], then q̇ onto the tangent of g(q) = 0 by
+/// the minimum-norm correction q̇ ← q̇ − Jᵀ (J Jᵀ)⁻¹ J q̇ of the body's constraint rows
+/// (for Euler parameters θ̇ ← θ̇ − θ (θ·θ̇), for FNCF Ȧ ← A skew(AᵀȦ)). Nothing for a body
+/// without internal constraints, or if J Jᵀ is singular.
+pub fn project_on_internal_constraints<B: BodyConstraints + ?Sized>(
+    body: &B,
+    q: &mut [f64],
+    v: &mut [f64],
+) {
+    let rows = body.n_constraints();
+    if rows == 0 {
+        return;
+    }
+    body.normalize_position(q);
+    let n = q.len();
+    let mut c = BodyConstraintEval {
+        residual: DVector::zeros(rows),
+        jacobian: DMatrix::zeros(rows, n),
+        convective: DVector::zeros(rows),
+    };
+    body.constraints(q, v, &mut c);
+    let jv = &c.jacobian * DVector::from_column_slice(v);
+    let Some(y) = (&c.jacobian * c.jacobian.transpose()).lu().solve(&jv) else {
+        return;
+    };
+    let dv = c.jacobian.transpose() * y;
+    for (x, d) in v.iter_mut().zip(dv.iter()) {
+        *x -= d;
+    }
 }
 
 /// The markers of a body: where joints and loads attach (docs/theory.md §14.1). A joint or load

@@ -139,20 +139,6 @@ impl<K: Kinematics> BodyConstraints for ReferenceBody<K> {
     fn normalize_position(&self, q: &mut [f64]) {
         self.project_position(q);
     }
-    fn project(&self, q: &mut [f64], v: &mut [f64]) {
-        self.project_position(q);
-        if self.kin.n_constraints() == 0 {
-            return;
-        }
-        let c = ev::constraints(&self.kin, q, v);
-        let jv = &c.jacobian * DVector::from_column_slice(v);
-        if let Some(y) = (&c.jacobian * c.jacobian.transpose()).lu().solve(&jv) {
-            let dv = c.jacobian.transpose() * y;
-            for (x, d) in v.iter_mut().zip(dv.iter()) {
-                *x -= d;
-            }
-        }
-    }
 }
 
 impl<K: Kinematics> BodyMarkers for ReferenceBody<K> {

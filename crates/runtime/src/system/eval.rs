@@ -82,12 +82,16 @@ impl System {
         }
     }
 
-    /// Applies every body's [`crate::formulation::BodyConstraints::project`] (back onto its
-    /// internal constraints; explicit integrators).
+    /// Puts every body back onto its internal constraints
+    /// ([`crate::formulation::project_on_internal_constraints`]; explicit integrators).
     pub fn project(&self, q: &mut [f64], v: &mut [f64]) {
         for i in 0..self.bodies.len() {
             let r = self.range(i);
-            self.bodies[i].project(&mut q[r.clone()], &mut v[r]);
+            crate::formulation::project_on_internal_constraints(
+                self.bodies[i].as_ref(),
+                &mut q[r.clone()],
+                &mut v[r],
+            );
         }
     }
 

@@ -4,18 +4,19 @@
 //! rotation map φ = Σₖ Rₖ qf_{nₖ}; p = s + u, position r0 + A p, rotation A exp(φ~) R_m.
 //! A frame point has no blocks, a mesh node i the single block Tᵢ = I, an interface the
 //! weighted mean Tᵢ = wᵢ I and the least-squares rotation Rᵢ = W⁻¹ wᵢ dᵢ~,
-//! W = Σ wᵢ (|dᵢ|² I − dᵢ dᵢᵀ), dᵢ = x̄ᵢ − s (exact for rigid interface motions).
+//! W = Σ wᵢ (|dᵢ|² I − dᵢ dᵢᵀ), dᵢ = x̄ᵢ − s (exact for rigid interface motions). The
+//! kinematics are those of every floating-frame marker ([`crate::formulation::frame_marker`]);
+//! this body's maps are 3×3 blocks on the nodes (or face blocks) they act on.
 
 use nalgebra::{DMatrix, Matrix3, Matrix3x4, Matrix4x3, Vector3, Vector4};
 
 use super::faces::FaceMap;
 use super::nodal::node;
-use crate::formulation::Triplets;
-use crate::marker::{MarkerJacobian, MarkerKinematics};
-use crate::rotation::{
-    ep_g_local, ep_g_local_transpose_derivative, ep_rotation, exp_left_tangent,
-    exp_left_tangent_derivative, exp_rotation, skew,
+use crate::formulation::frame_marker::{
+    euler_load_block, left_tangent_transpose_rate, FloatingMarker,
 };
+use crate::formulation::Triplets;
+use crate::rotation::{ep_g_local, ep_rotation, exp_left_tangent, skew};
 
 /// An interface of a full-order body: nodes, weights and reference point (body frame).
 #[derive(Debug, Clone, PartialEq)]
@@ -153,79 +154,6 @@ impl MarkerGeom {
         rows
     }
 
-    /// Σₖ Tₖ x_{nₖ} for a nodal field x (3n).
-    fn translate(&self, x: &[f64]) -> Vector3<f64> {
-        self.nodes
-            .iter()
-            .zip(&self.translation)
-            .fold(Vector3::zeros(), |acc, (&i, t)| acc + t * node(x, i))
-    }
-
-    /// Σₖ Rₖ x_{nₖ} (zero without rotation).
-    fn rotate(&self, x: &[f64]) -> Vector3<f64> {
-        match &self.rotation {
-            Some(r) => self
-                .nodes
-                .iter()
-                .zip(r)
-                .fold(Vector3::zeros(), |acc, (&i, t)| acc + t * node(x, i)),
-            None => Vector3::zeros(),
-        }
-    }
-
-    /// Local displacement u = Σ Tₖ qf_{nₖ} \[m\].
-    pub fn displacement(&self, qf: &[f64]) -> Vector3<f64> {
-        self.translate(qf)
-    }
-
-    /// Kinematics and Jacobians at (q, q̇); `jac` is cleared and then filled.
-    pub fn evaluate(
-        &self,
-        q: &[f64],
-        v: &[f64],
-        kin: &mut MarkerKinematics,
-        jac: &mut MarkerJacobian,
-    ) {
-        let theta = Vector4::new(q[3], q[4], q[5], q[6]);
-        let a = ep_rotation(&theta);
-        let gb = ep_g_local(&theta);
-        let w = gb * Vector4::new(v[3], v[4], v[5], v[6]);
-        let (qf, vf) = (&q[7..], &v[7..]);
-        let p = self.point + self.translate(qf);
-        let phi = self.rotate(qf);
-        let ud = self.translate(vf);
-        kin.position = Vector3::new(q[0], q[1], q[2]) + a * p;
-        kin.velocity = Vector3::new(v[0], v[1], v[2]) + a * (w.cross(&p) + ud);
-        kin.acceleration_convective = a * (w.cross(&w.cross(&p)) + w.cross(&ud) * 2.0);
-        jac.set_frame_columns(&a, &gb, &p);
-        for (&n, t) in self.nodes.iter().zip(&self.translation) {
-            let at = a * t;
-            jac.position.view_mut((0, 7 + 3 * n), (3, 3)).copy_from(&at);
-        }
-        match &self.rotation {
-            Some(r) => {
-                let tl = exp_left_tangent(&phi);
-                let phi_dot = self.rotate(vf);
-                let rel = tl * phi_dot;
-                kin.rotation = a * exp_rotation(&phi) * self.orientation;
-                kin.angular_velocity = a * (w + rel);
-                kin.angular_acceleration_convective =
-                    a * (w.cross(&rel) + exp_left_tangent_derivative(&phi, &phi_dot) * phi_dot);
-                let atl = a * tl;
-                for (&n, rk) in self.nodes.iter().zip(r) {
-                    jac.rotation
-                        .view_mut((0, 7 + 3 * n), (3, 3))
-                        .copy_from(&(atl * rk));
-                }
-            }
-            None => {
-                kin.rotation = a * self.orientation;
-                kin.angular_velocity = a * w;
-                kin.angular_acceleration_convective = Vector3::zeros();
-            }
-        }
-    }
-
     /// Appends `scale · ∂(J_pᵀ F + J_θᵀ T)/∂q` (global force F, torque T) at `offset`.
     pub fn push_load_tangent(
         &self,
@@ -239,15 +167,12 @@ impl MarkerGeom {
         let theta = Vector4::new(q[3], q[4], q[5], q[6]);
         let a = ep_rotation(&theta);
         let gb = ep_g_local(&theta);
-        let qf = &q[7..];
-        let p = self.point + self.translate(qf);
-        let phi = self.rotate(qf);
+        let (p, phi) = self.local(&q[7..]);
         let f = a.transpose() * force;
         let tau = a.transpose() * torque;
         let o = offset;
         // Q_θ = G_bᵀ (p × f + τ)
-        let tt = ep_g_local_transpose_derivative(&(p.cross(&f) + tau))
-            + gb.transpose() * (skew(&p) * skew(&f) + skew(&tau)) * gb;
+        let tt = euler_load_block(&gb, &p, &f, &tau);
         for k in 0..4 {
             for l in 0..4 {
                 out.push(o + 3 + k, o + 3 + l, scale * tt[(k, l)]);
@@ -267,15 +192,7 @@ impl MarkerGeom {
         }
         let tl = exp_left_tangent(&phi);
         let r_theta = tl.transpose() * skew(&tau) * gb;
-        let mut dt = Matrix3::zeros();
-        for col in 0..3 {
-            let mut e = Vector3::zeros();
-            e[col] = 1.0;
-            dt.set_column(
-                col,
-                &(exp_left_tangent_derivative(&phi, &e).transpose() * tau),
-            );
-        }
+        let dt = left_tangent_transpose_rate(&phi, &tau);
         for (&n, rk) in self.nodes.iter().zip(r) {
             let zt = rk.transpose() * r_theta;
             push_block_3x4(out, o + 7 + 3 * n, o + 3, &zt, scale);
@@ -290,50 +207,45 @@ impl MarkerGeom {
             }
         }
     }
+}
 
-    /// ∂ṗ/∂q and ∂ω/∂q at fixed q̇ (3 × n each).
-    pub fn velocity_tangent(&self, q: &[f64], v: &[f64]) -> (DMatrix<f64>, DMatrix<f64>) {
-        // ṗ = ṙ0 + A u, u = w × p + ud; ω = A ν, ν = w + T_l(φ) φ̇; ∂w/∂θ = −G_b(θ̇)
-        let n = q.len();
-        let theta = Vector4::new(q[3], q[4], q[5], q[6]);
-        let theta_dot = Vector4::new(v[3], v[4], v[5], v[6]);
-        let a = ep_rotation(&theta);
-        let gb = ep_g_local(&theta);
-        let w = gb * theta_dot;
-        let dw = -ep_g_local(&theta_dot);
-        let (qf, vf) = (&q[7..], &v[7..]);
-        let p = self.point + self.translate(qf);
-        let phi = self.rotate(qf);
-        let u = w.cross(&p) + self.translate(vf);
-        let rate = self.rotate(vf);
-        let nu = w + exp_left_tangent(&phi) * rate;
-        let mut dv = DMatrix::zeros(3, n);
-        let mut dom = DMatrix::zeros(3, n);
-        let dv_theta = -(a * skew(&u) * gb) + a * skew(&p) * (-dw);
-        let dom_theta = -(a * skew(&nu) * gb) + a * dw;
-        for i in 0..3 {
-            for k in 0..4 {
-                dv[(i, 3 + k)] = dv_theta[(i, k)];
-                dom[(i, 3 + k)] = dom_theta[(i, k)];
-            }
+impl FloatingMarker for MarkerGeom {
+    fn point(&self) -> Vector3<f64> {
+        self.point
+    }
+    fn orientation(&self) -> Matrix3<f64> {
+        self.orientation
+    }
+    /// Σₖ Tₖ x_{nₖ} for a nodal field x (3n); `None` for a frame point (no blocks).
+    fn translation(&self, x: &[f64]) -> Option<Vector3<f64>> {
+        (!self.nodes.is_empty()).then(|| {
+            self.nodes
+                .iter()
+                .zip(&self.translation)
+                .fold(Vector3::zeros(), |acc, (&i, t)| acc + t * node(x, i))
+        })
+    }
+    /// Σₖ Rₖ x_{nₖ}, `None` without rotation blocks.
+    fn rotation(&self, x: &[f64]) -> Option<Vector3<f64>> {
+        self.rotation.as_ref().map(|r| {
+            self.nodes
+                .iter()
+                .zip(r)
+                .fold(Vector3::zeros(), |acc, (&i, t)| acc + t * node(x, i))
+        })
+    }
+    fn write_translation_columns(&self, b: &Matrix3<f64>, out: &mut DMatrix<f64>, first: usize) {
+        for (&n, t) in self.nodes.iter().zip(&self.translation) {
+            out.view_mut((0, first + 3 * n), (3, 3)).copy_from(&(b * t));
         }
-        let awt = a * skew(&w);
-        for (&k, t) in self.nodes.iter().zip(&self.translation) {
-            dv.view_mut((0, 7 + 3 * k), (3, 3)).copy_from(&(awt * t));
-        }
+    }
+    fn write_rotation_columns(&self, b: &Matrix3<f64>, out: &mut DMatrix<f64>, first: usize) {
         if let Some(r) = &self.rotation {
-            let mut dt = Matrix3::zeros();
-            for col in 0..3 {
-                let mut e = Vector3::zeros();
-                e[col] = 1.0;
-                dt.set_column(col, &(exp_left_tangent_derivative(&phi, &e) * rate));
-            }
-            let adt = a * dt;
-            for (&k, rk) in self.nodes.iter().zip(r) {
-                dom.view_mut((0, 7 + 3 * k), (3, 3)).copy_from(&(adt * rk));
+            for (&n, rk) in self.nodes.iter().zip(r) {
+                out.view_mut((0, first + 3 * n), (3, 3))
+                    .copy_from(&(b * rk));
             }
         }
-        (dv, dom)
     }
 }
 
