@@ -127,13 +127,15 @@ impl ReducedInertia {
             }
             gemv_columns(stack, weights, rows);
             // the per-mode sums over P_j
-            for (j, ((pj, xj), r)) in p
+            let phit = self.phit_psi.as_slice().chunks_exact(3);
+            for (j, (((pj, xj), r), phi)) in p
                 .chunks_exact(9)
                 .zip(self.x_flat.chunks_exact(9))
                 .zip(rows.iter_mut())
+                .zip(phit)
                 .enumerate()
             {
-                let phi = self.phit_psi.column(j);
+                let phi = Vector3::new(phi[0], phi[1], phi[2]);
                 let (z, zd, zz) = (s.zeta[j], s.zeta_dot[j], za[j]);
                 phi_z += phi * z;
                 phi_zd += phi * zd;
