@@ -1,7 +1,8 @@
 //! The block-sparse system solve (crates/runtime/src/integrator/linear/block_sparse.rs: sparse
-//! LU of the whole saddle-point matrix over the body graph) gives the dense LU's motion: every
-//! output of the same scene run with `SystemSolve::Dense` and `SystemSolve::BlockSparse` agrees
-//! to 1e-10 of its range, on a chain of 4 flexible links (src/chain.rs) and on a closed loop
+//! LU of the whole saddle-point matrix over the body graph) and the body-block solve
+//! (linear/body_blocks.rs: body blocks eliminated first, then the joint rows' Schur complement)
+//! give the dense LU's motion: every output of the same scene run with `SystemSolve::Dense`
+//! and `SystemSolve::BlockSparse` or `SystemSolve::BodyBlocks` agrees to 1e-10 of its range, on a chain of 4 flexible links (src/chain.rs) and on a closed loop
 //! (a four-bar: rigid crank and rocker, the flexible hex8 link as coupler). The two paths
 //! factorise the same matrix (assembled once densely, once as triplets), so the Newton
 //! iterates differ by round-off only; the iteration counts must be equal too.
@@ -108,29 +109,35 @@ fn allowed(quantity: &str) -> f64 {
     }
 }
 
-/// Both runs: every output agrees to [`allowed`] of its range and Newton took the same path.
-fn check(text: &str, what: &str) {
+/// The dense run and one run with each of `solves`: every output agrees to [`allowed`] of its
+/// range and Newton took the same path.
+fn check(text: &str, what: &str, solves: &[SystemSolve]) {
     let dense = run(text, SystemSolve::Dense);
-    let sparse = run(text, SystemSolve::BlockSparse);
-    let diffs = differences(&sparse, &dense);
-    eprintln!(
-        "{what}: Newton iterations block-sparse / dense {} / {}",
-        sparse.stats.newton_iterations, dense.stats.newton_iterations
-    );
-    assert!(diffs.len() >= 3);
-    for (name, quantity, d) in &diffs {
-        assert!(
-            *d <= allowed(quantity),
-            "{what}: output {name} ({quantity}) of the block-sparse run differs from the dense \
-             run by {d:e} of its range"
+    for &solve in solves {
+        let other = run(text, solve);
+        let diffs = differences(&other, &dense);
+        eprintln!(
+            "{what}: Newton iterations {solve:?} / dense {} / {}",
+            other.stats.newton_iterations, dense.stats.newton_iterations
+        );
+        assert!(diffs.len() >= 3);
+        for (name, quantity, d) in &diffs {
+            assert!(
+                *d <= allowed(quantity),
+                "{what}: output {name} ({quantity}) of the {solve:?} run differs from the dense \
+                 run by {d:e} of its range"
+            );
+        }
+        assert_eq!(other.stats.steps, dense.stats.steps, "{what}: steps");
+        assert_eq!(
+            other.stats.newton_iterations, dense.stats.newton_iterations,
+            "{what}: Newton iterations"
         );
     }
-    assert_eq!(sparse.stats.steps, dense.stats.steps, "{what}: steps");
-    assert_eq!(
-        sparse.stats.newton_iterations, dense.stats.newton_iterations,
-        "{what}: Newton iterations"
-    );
 }
+
+/// The two factorisations of systems of dense bodies besides the dense LU.
+const BOTH: [SystemSolve; 2] = [SystemSolve::BlockSparse, SystemSolve::BodyBlocks];
 
 #[test]
 fn chain_of_four_equals_dense() {
@@ -143,7 +150,23 @@ fn chain_of_four_equals_dense() {
         tolerance: 1e-12,
     }
     .text();
-    check(&text, "chain of 4");
+    check(&text, "chain of 4", &BOTH);
+}
+
+/// 13 links: 65 joint rows, above `SIGMA_DENSE_MAX`, so the body-block solve factorises its
+/// joint-row Schur complement by sparse LU.
+#[test]
+fn chain_of_thirteen_body_blocks_equal_dense() {
+    let text = ChainScene {
+        links: 13,
+        body_file: link_file().display().to_string(),
+        modes: 16,
+        step: 1e-3,
+        steps: 150,
+        tolerance: 1e-12,
+    }
+    .text();
+    check(&text, "chain of 13", &[SystemSolve::BodyBlocks]);
 }
 
 /// A four-bar in the x-y plane (all joint axes global z): ground pivots A = (0.15, −0.25, 0.05) m
@@ -230,7 +253,7 @@ quantity = "reaction_force"
 
 #[test]
 fn four_bar_loop_equals_dense() {
-    check(&four_bar(link_file()), "four-bar");
+    check(&four_bar(link_file()), "four-bar", &BOTH);
 }
 
 /// data/scenes/chain.toml is the generator's text for 16 links, 200 steps (its body file is

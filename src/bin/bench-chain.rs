@@ -1,7 +1,7 @@
 //! `bench-chain`: time per step of the chain of N flexible links (src/chain.rs: the bundled hex8
 //! block as a two-interface Craig–Bampton body, 16 columns per link, revolute hinges, gravity)
-//! for N = 1, 4, 16, 64 in flexbody's runtime — the automatic choice (block-sparse above
-//! `BLOCK_SPARSE_MIN` unknowns) and the dense LU forced — against Exudyn's
+//! for N = 1, 4, 16, 64 in flexbody's runtime — the automatic choice (from two links the body
+//! blocks and the joint rows' Schur complement) and the dense LU forced — against Exudyn's
 //! `ObjectFFRFreducedOrder` (`benches/peers/chain_peers.py`, EigenSparse), measured in the same
 //! run. Writes the scenes, `chain.md` and `chain_ours.json` into `--out`, the table to stdout, and
 //! with `--benchmarks FILE` the section `## Runtime: chain of N flexible links (issue 21)` into
@@ -373,8 +373,8 @@ fn render(o: &Opts, peer: Option<&Value>, rows: &[Row]) -> String {
          generalized-α ρ∞ = 0.8, h = 1 ms, {steps} steps, Newton tolerance 1e-10 on both sides.\n\
          Times are process CPU times (the machine may be shared; wall times are in\n\
          `chain_ours.json` and the peer's JSON). flexbody: scenes parsed and built through the library,\n\
-         `run::run` timed alone (initial accelerations, steps, outputs), best of {rep}; `auto` = the default choice (block-sparse LU\n\
-         over the body graph from {min} unknowns on, docs/runtime.md), `dense` = the dense LU forced\n\
+         `run::run` timed alone (initial accelerations, steps, outputs), best of {rep}; `auto` = the default choice (from 2 links\n\
+         the body blocks first, then the joint rows' Schur complement, docs/theory.md §16.11), `dense` = the dense LU forced\n\
          (`Settings::system_solve`). Exudyn {version} `ObjectFFRFreducedOrder`\n\
          (`benches/peers/chain_peers.py`: `MarkerSuperElementRigid` on 4 corner nodes per face,\n\
          `ObjectJointRevoluteZ`, EigenSparse, index 3), `SolveDynamic` timed alone\n\
@@ -386,7 +386,6 @@ fn render(o: &Opts, peer: Option<&Value>, rows: &[Row]) -> String {
         steps = o.steps,
         rep = o.repeat,
         prep = o.peer_repeat,
-        min = flexbody_runtime::integrator::BLOCK_SPARSE_MIN,
     );
     if let Some(p) = peer.filter(|p| !p["status"].is_null()) {
         s.push_str(&format!(

@@ -54,6 +54,12 @@ pub trait Constraint: Send + Sync {
     fn evaluate_position(&self, t: f64, markers: [&MarkerKinematics; 2], out: &mut ConstraintEval) {
         self.evaluate(t, markers, out);
     }
+    /// True if [`Constraint::evaluate_position`] reads only the markers' positions and
+    /// rotations, so that Newton's iterations may pass markers whose velocities and convective
+    /// terms were not evaluated (`System::constraint_terms`). Default: false.
+    fn pose_only(&self) -> bool {
+        false
+    }
     /// The constant joint frames (frame0, frame1) in marker 0 / marker 1 coordinates, for the
     /// `joint_coordinates` output; `None` for constraints without joint frames.
     fn joint_frames(&self) -> Option<(Matrix3<f64>, Matrix3<f64>)> {

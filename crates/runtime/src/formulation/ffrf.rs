@@ -588,6 +588,11 @@ impl BodyConstraints for FfrfBody {
         }
         out.convective[0] = 2.0 * td.dot(&td);
     }
+    /// The Euler-parameter row J q̇ = 2 θᵀθ̇ has ∂(J q̇)/∂θ = 2 θ̇ᵀ (docs/theory.md §16.7).
+    fn rate_jacobian(&self, _q: &[f64], v: &[f64], out: &mut Vec<(usize, usize, f64)>) -> bool {
+        out.extend((0..4).map(|k| (0, 3 + k, 2.0 * v[3 + k])));
+        true
+    }
     fn normalize_position(&self, q: &mut [f64]) {
         let t = Vector4::new(q[3], q[4], q[5], q[6]).normalize();
         q[3..7].copy_from_slice(t.as_slice());
@@ -662,6 +667,19 @@ impl BodyMarkers for FfrfBody {
     }
     fn marker_kinematics_only(&self, id: usize, q: &[f64], v: &[f64], kin: &mut MarkerKinematics) {
         self.marker_with(id, q, v, kin, None);
+    }
+    /// Position r0 + A p and rotation A exp(φ) R_m of `marker_with`, without the velocities
+    /// and convective terms (about half of its work on an interface marker with modes).
+    fn marker_pose(&self, id: usize, q: &[f64], _v: &[f64], kin: &mut MarkerKinematics) {
+        let g = &self.markers[id];
+        let c = split(q);
+        let a = ep_rotation(&c.theta);
+        let (p, phi) = self.local(g, c.zeta);
+        kin.position = c.r0 + a * p;
+        kin.rotation = match &g.rotation {
+            Some(_) => a * exp_rotation(&phi) * g.orientation,
+            None => a * g.orientation,
+        };
     }
     fn add_marker_generalized_force(
         &self,

@@ -215,6 +215,13 @@ pub trait BodyConstraints {
     /// [`BodyConstraints::normalize_position`], q̇ onto the tangent of g(q) = 0, each in the
     /// body's own metric (e.g. M̄-orthogonal for the Buckens rows). Default: nothing to do.
     fn project(&self, _q: &mut [f64], _v: &mut [f64]) {}
+    /// Pushes the entries (row, body coordinate, value) of ∂(J q̇)/∂q of the internal rows at
+    /// (q, q̇) onto `out` and returns true when the body has them in closed form (the rate term
+    /// of the velocity-level rows, docs/theory.md §16.7; units of the rows per unit coordinate
+    /// and time). Default: false, and the system takes central differences of the Jacobian.
+    fn rate_jacobian(&self, _q: &[f64], _v: &[f64], _out: &mut Vec<(usize, usize, f64)>) -> bool {
+        false
+    }
 }
 
 /// The markers of a body: where joints and loads attach (docs/theory.md §14.1). A joint or load
@@ -237,6 +244,13 @@ pub trait BodyMarkers {
     fn marker_kinematics_only(&self, id: usize, q: &[f64], v: &[f64], kin: &mut MarkerKinematics) {
         let mut jac = MarkerJacobian::zeros(q.len());
         self.marker(id, q, v, kin, &mut jac);
+    }
+    /// At least the global position \[m\] and rotation of marker `id` at q into `kin` (the
+    /// other fields may be left as they were), for constraints that read no more
+    /// ([`crate::interaction::Constraint::pose_only`]). Default:
+    /// [`BodyMarkers::marker_kinematics_only`] at (q, q̇).
+    fn marker_pose(&self, id: usize, q: &[f64], v: &[f64], kin: &mut MarkerKinematics) {
+        self.marker_kinematics_only(id, q, v, kin);
     }
     /// Adds to `out` (n) the generalized force J_pᵀ F + J_θᵀ T of a global force F \[N\] and
     /// torque T \[N·m\] at marker `id` at q (Newton's constraint forces use it every

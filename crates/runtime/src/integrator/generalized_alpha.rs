@@ -15,7 +15,9 @@ use nalgebra::{DMatrix, DVector};
 
 use super::amg::MAX_CG_ITERATIONS;
 use super::dense_lu::DenseLu;
-use super::linear::{bordered_dense, system_solve, BodyAxes, Factor, SolvePath, SparseCache};
+use super::linear::{
+    body_blocks_first, bordered_dense, system_solve, BodyAxes, Factor, SolvePath, SparseCache,
+};
 use super::refresh::stale_matrix_refresh;
 
 use super::{InternalConstraints, JacobianMode, Settings, State, Stats};
@@ -263,7 +265,23 @@ impl GeneralizedAlpha {
         } else {
             Vec::new()
         };
-        if path == SolvePath::BlockSparse && self.settings.jacobian == JacobianMode::Analytic {
+        let analytic = self.settings.jacobian == JacobianMode::Analytic;
+        let in_body_axes = self.settings.body_axes && !system.body_axes_frames().is_empty();
+        if analytic && body_blocks_first(system, self.settings.system_solve, in_body_axes) {
+            let f = self.sparse.factor_body_blocks(
+                system,
+                t,
+                q.as_slice(),
+                v.as_slice(),
+                &c,
+                [1.0, gp * h, bp * h * h],
+                &rate,
+            );
+            if f.is_some() {
+                return f;
+            }
+        }
+        if path == SolvePath::BlockSparse && analytic {
             return self.sparse.factor_block_sparse(
                 system,
                 t,

@@ -63,14 +63,19 @@ pub enum LinearSolver {
 /// with a full-order body always use the bordered sparse solve).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum SystemSolve {
-    /// Dense LU for small systems, block-sparse LU from a measured size on (docs/runtime.md,
-    /// "Many bodies: the block-sparse solve").
+    /// Several dense bodies: [`SystemSolve::BodyBlocks`] where it applies and no body's kept
+    /// matrix lives in body axes; otherwise dense LU for small systems, block-sparse LU from a
+    /// measured size on (docs/runtime.md, "Many bodies: the block-sparse solve").
     #[default]
     Auto,
     /// Always the dense LU with its kept inverse.
     Dense,
     /// Always the sparse LU of the whole saddle-point matrix over the body graph.
     BlockSparse,
+    /// Each body's block eliminated first, then the Schur complement over the joint rows
+    /// (docs/theory.md §16.11), wherever the matrix has that structure (no load coupling two
+    /// bodies); else as [`SystemSolve::Auto`] without it.
+    BodyBlocks,
 }
 
 /// Settings of a run. Defaults ([`Settings::default`]) are given on each field; a scene's

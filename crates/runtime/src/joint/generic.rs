@@ -230,6 +230,10 @@ impl Constraint for GenericJoint {
         Some((self.frame0, self.frame1))
     }
 
+    fn pose_only(&self) -> bool {
+        true
+    }
+
     fn rows(&self) -> usize {
         self.translation_axes.len() + self.angle_pairs.len()
     }

@@ -223,6 +223,10 @@ impl Constraint for SelectedRows {
     fn evaluate_position(&self, t: f64, markers: [&MarkerKinematics; 2], out: &mut ConstraintEval) {
         self.through(out, |full| self.inner.evaluate_position(t, markers, full));
     }
+
+    fn pose_only(&self) -> bool {
+        self.inner.pose_only()
+    }
 }
 
 /// Stands in for a joint's constraint while it is being wrapped.

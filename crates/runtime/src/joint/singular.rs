@@ -97,6 +97,9 @@ impl Constraint for Switchable {
     fn joint_frames(&self) -> Option<(Matrix3<f64>, Matrix3<f64>)> {
         self.inner.joint_frames()
     }
+    fn pose_only(&self) -> bool {
+        self.with(|c| c.pose_only())
+    }
     /// The drive of the joint: a drive row is never suspended (that is a lock-up), so it stays
     /// the last row.
     fn drive(&self) -> Option<&crate::joint::DrivenJoint> {

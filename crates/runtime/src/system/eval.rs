@@ -50,6 +50,17 @@ impl Energy {
     }
 }
 
+/// What a marker evaluation must give.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum MarkerNeed {
+    /// Kinematics and Jacobians.
+    Jacobian,
+    /// Kinematics (positions, velocities, convective terms) without Jacobians.
+    Kinematics,
+    /// Position and rotation only.
+    Pose,
+}
+
 /// Kinematics and Jacobian of one marker (the Jacobian has the owning body's columns; ground
 /// markers have none).
 pub(crate) struct MarkerEval {
@@ -328,15 +339,15 @@ impl System {
         }
     }
 
-    /// Kinematics of a marker at (q, q̇) into `out`, and its Jacobians if `jacobian` (else
-    /// `out.jac` is left as it was).
+    /// Kinematics of a marker at (q, q̇) into `out` as much as `what` asks (the rest of `out`
+    /// is left as it was).
     fn marker_eval_into(
         &self,
         m: &MarkerRef,
         q: &[f64],
         v: &[f64],
         out: &mut MarkerEval,
-        jacobian: bool,
+        what: MarkerNeed,
     ) {
         match m {
             MarkerRef::Ground(k) => {
@@ -346,10 +357,14 @@ impl System {
             MarkerRef::Body { body, marker } => {
                 let r = self.range(*body);
                 let (b, qb, vb) = (&self.bodies[*body], &q[r.clone()], &v[r]);
-                if jacobian {
-                    b.marker(*marker, qb, vb, &mut out.kin, &mut out.jac);
-                } else {
-                    b.marker_kinematics_only(*marker, qb, vb, &mut out.kin);
+                match what {
+                    MarkerNeed::Jacobian => {
+                        b.marker(*marker, qb, vb, &mut out.kin, &mut out.jac)
+                    }
+                    MarkerNeed::Kinematics => {
+                        b.marker_kinematics_only(*marker, qb, vb, &mut out.kin)
+                    }
+                    MarkerNeed::Pose => b.marker_pose(*marker, qb, vb, &mut out.kin),
                 }
                 out.body = Some(*body);
             }
@@ -390,8 +405,8 @@ impl System {
         for (j, (ms, e)) in self.joints.iter().zip(work.joints.iter_mut()) {
             let nr = j.constraint.rows();
             let [m0, m1] = ms;
-            self.marker_eval_into(&j.markers[0], q, v, m0, true);
-            self.marker_eval_into(&j.markers[1], q, v, m1, true);
+            self.marker_eval_into(&j.markers[0], q, v, m0, MarkerNeed::Jacobian);
+            self.marker_eval_into(&j.markers[1], q, v, m1, MarkerNeed::Jacobian);
             j.constraint.evaluate(t, [&m0.kin, &m1.kin], e);
             for k in 0..nr {
                 let s = j.constraint.row_scale(k);
@@ -472,8 +487,16 @@ impl System {
         for (j, (ms, e)) in self.joints.iter().zip(work.joints.iter_mut()) {
             let nr = j.constraint.rows();
             let [m0, m1] = ms;
-            self.marker_eval_into(&j.markers[0], q, v, m0, joint_rates);
-            self.marker_eval_into(&j.markers[1], q, v, m1, joint_rates);
+            // the rates need the Jacobians; a pose-only joint's rows need the poses only
+            let need = if joint_rates {
+                MarkerNeed::Jacobian
+            } else if j.constraint.pose_only() {
+                MarkerNeed::Pose
+            } else {
+                MarkerNeed::Kinematics
+            };
+            self.marker_eval_into(&j.markers[0], q, v, m0, need);
+            self.marker_eval_into(&j.markers[1], q, v, m1, need);
             j.constraint.evaluate_position(t, [&m0.kin, &m1.kin], e);
             let scale = |k: usize| j.constraint.row_scale(k);
             for k in 0..nr {

@@ -23,6 +23,7 @@
 
 mod block_sparse;
 mod body_axes;
+mod body_blocks;
 mod bordered;
 mod plan;
 mod rotated;
@@ -34,10 +35,11 @@ use nalgebra::{DMatrix, DVector};
 use super::dense_lu::DenseLu;
 use crate::system::ConstraintSet;
 use block_sparse::BlockSparse;
+use body_blocks::BodyBlocks;
 pub(crate) use body_axes::BodyAxes;
 use bordered::Bordered;
 pub use plan::BLOCK_SPARSE_MIN;
-pub(crate) use plan::{system_solve, SolvePath, SparseCache};
+pub(crate) use plan::{body_blocks_first, system_solve, SolvePath, SparseCache};
 
 /// A factorised iteration matrix.
 pub(crate) enum Factor {
@@ -51,6 +53,8 @@ pub(crate) enum Factor {
     /// Sparse LU of the whole saddle-point matrix of a system of many small bodies
     /// (`block_sparse.rs`).
     BlockSparse(Box<BlockSparse>),
+    /// Body blocks eliminated first, then the joint-row Schur complement (`body_blocks.rs`).
+    BodyBlocks(Box<BodyBlocks>),
 }
 
 impl Factor {
@@ -58,7 +62,7 @@ impl Factor {
     pub(crate) fn non_finite_column(&self) -> Option<usize> {
         match self {
             Factor::Dense(lu) | Factor::DenseBodyAxes(lu, _) => lu.non_finite_column(),
-            Factor::Sparse(_) | Factor::BlockSparse(_) => None,
+            Factor::Sparse(_) | Factor::BlockSparse(_) | Factor::BodyBlocks(_) => None,
         }
     }
 
@@ -75,6 +79,7 @@ impl Factor {
             Factor::Dense(lu) | Factor::DenseBodyAxes(lu, _) => lu.solve_mut(x.as_mut_slice()),
             Factor::Sparse(b) => b.solve_mut(x),
             Factor::BlockSparse(b) => b.solve_mut(x),
+            Factor::BodyBlocks(b) => b.solve_mut(x),
         }
     }
 

@@ -45,7 +45,8 @@ pub(crate) fn system_solve(system: &System, choice: SystemSolve) -> SolvePath {
     match choice {
         SystemSolve::Dense => SolvePath::Dense,
         SystemSolve::BlockSparse => SolvePath::BlockSparse,
-        SystemSolve::Auto => {
+        // the path when the body blocks do not apply (`body_blocks_first`)
+        SystemSolve::Auto | SystemSolve::BodyBlocks => {
             let unknowns = system.n_coordinates() + system.n_constraints();
             if system.bodies().len() > 1 && unknowns >= BLOCK_SPARSE_MIN {
                 SolvePath::BlockSparse
@@ -53,6 +54,22 @@ pub(crate) fn system_solve(system: &System, choice: SystemSolve) -> SolvePath {
                 SolvePath::Dense
             }
         }
+    }
+}
+
+/// Whether the body-block solve (`body_blocks.rs`) is tried before [`system_solve`]'s path:
+/// under [`SystemSolve::BodyBlocks`], and under [`SystemSolve::Auto`] for systems of several
+/// dense bodies unless `body_axes` (a kept matrix in body axes, which the dense LU gives).
+/// Measured (callgrind, docs/runtime.md): a refresh of the slider-crank's 54 × 54 matrix 4.5e5 →
+/// 2.6e5 instructions, a solve of the 16-link chain 2.3e5 → 6.8e4.
+pub(crate) fn body_blocks_first(system: &System, choice: SystemSolve, body_axes: bool) -> bool {
+    if system.is_sparse() {
+        return false;
+    }
+    match choice {
+        SystemSolve::BodyBlocks => true,
+        SystemSolve::Auto => system.bodies().len() > 1 && !body_axes,
+        SystemSolve::Dense | SystemSolve::BlockSparse => false,
     }
 }
 
@@ -65,6 +82,8 @@ pub(crate) struct SparseCache {
     /// CG iterations of the iterative S₀ solves.
     pub(super) cg_counts: Arc<CgCounts>,
     pub(super) symbolic: SymbolicCache,
+    /// The same for the joint-row Schur complement Σ of the body-block solve (`body_blocks.rs`).
+    pub(super) sigma_symbolic: SymbolicCache,
     pub(super) triplets: Triplets,
     /// S₀ of the last [`ROTATED_KEPT`] step sizes (a halved step and the step it returns to
     /// each keep theirs).
