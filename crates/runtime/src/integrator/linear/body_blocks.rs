@@ -6,7 +6,7 @@
 //!
 //! ```text
 //! [B  C] [x_B]   [r_B]     B = diag(B_b),  B_b = [S_b  J̃_bᵀ; J̃_b + R_b  0]: body b's coordinates
-//! [D  0] [x_J] = [r_J]     and its internal rows (R_b: their rate term, §16.7), regular alone;
+//! [D  0] [x_J] = [r_J]     and its internal rows (R_b: their rate term, docs/theory.md §16.7), regular;
 //!                          D, C = the joint rows J̃_J and their transposes, each joint touching
 //!                          the blocks of its (at most two) bodies.
 //! ```
@@ -81,7 +81,11 @@ impl BodyBlocks {
         let nj = self.dim - n - nb;
         let x = x.as_mut_slice();
         // one buffer: r_J, then each block's y_b, then a scratch of the largest coupling
-        let sizes: usize = self.blocks.iter().map(|b| b.coords.len() + b.rows.len()).sum();
+        let sizes: usize = self
+            .blocks
+            .iter()
+            .map(|b| b.coords.len() + b.rows.len())
+            .sum();
         let most = self.blocks.iter().map(|b| b.links.len()).max().unwrap_or(0);
         let mut buf = vec![0.0; nj + sizes + most];
         let (rj, rest) = buf.split_at_mut(nj);
@@ -274,10 +278,10 @@ fn couple(b: &mut Block, c: &ConstraintSet, n_body: usize) -> Option<()> {
     b.w = DMatrix::zeros(m, k);
     for (i, &l) in b.links.iter().enumerate() {
         let mut col = vec![0.0; m];
-        for j in 0..nbc {
+        for (j, cj) in col.iter_mut().take(nbc).enumerate() {
             let x = c.jacobian[(n_body + l, b.coords.start + j)];
             b.d[(i, j)] = x;
-            col[j] = x;
+            *cj = x;
         }
         if !b.lu.solve_mut(&mut col) {
             return None;
