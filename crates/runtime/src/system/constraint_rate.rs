@@ -135,6 +135,9 @@ mod tests {
                 "column {c}: differences {fd}, closed form {closed}"
             );
         }
-        assert!(own.iter().any(|e| e.2 != 0.0), "a spinning body has a rate term");
+        assert!(
+            own.iter().any(|e| e.2 != 0.0),
+            "a spinning body has a rate term"
+        );
     }
 }

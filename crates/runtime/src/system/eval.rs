@@ -358,9 +358,7 @@ impl System {
                 let r = self.range(*body);
                 let (b, qb, vb) = (&self.bodies[*body], &q[r.clone()], &v[r]);
                 match what {
-                    MarkerNeed::Jacobian => {
-                        b.marker(*marker, qb, vb, &mut out.kin, &mut out.jac)
-                    }
+                    MarkerNeed::Jacobian => b.marker(*marker, qb, vb, &mut out.kin, &mut out.jac),
                     MarkerNeed::Kinematics => {
                         b.marker_kinematics_only(*marker, qb, vb, &mut out.kin)
                     }
