@@ -564,6 +564,11 @@ impl BodyConstraints for FfrfBody {
         }
         out.convective[0] = 2.0 * td.dot(&td);
     }
+    /// The Euler-parameter row J q̇ = 2 θᵀθ̇ has ∂(J q̇)/∂θ = 2 θ̇ᵀ (docs/theory.md §16.7).
+    fn rate_jacobian(&self, _q: &[f64], v: &[f64], out: &mut Vec<(usize, usize, f64)>) -> bool {
+        out.extend((0..4).map(|k| (0, 3 + k, 2.0 * v[3 + k])));
+        true
+    }
     fn normalize_position(&self, q: &mut [f64]) {
         let t = Vector4::new(q[3], q[4], q[5], q[6]).normalize();
         q[3..7].copy_from_slice(t.as_slice());
@@ -631,6 +636,9 @@ impl BodyMarkers for FfrfBody {
     }
     fn marker_kinematics_only(&self, id: usize, q: &[f64], v: &[f64], kin: &mut MarkerKinematics) {
         self.markers[id].evaluate(q, v, kin, None);
+    }
+    fn marker_pose(&self, id: usize, q: &[f64], _v: &[f64], kin: &mut MarkerKinematics) {
+        self.markers[id].pose(q, kin);
     }
     fn add_marker_generalized_force(
         &self,

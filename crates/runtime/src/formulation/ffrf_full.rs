@@ -766,6 +766,9 @@ impl BodyMarkers for FfrfFullBody {
     fn marker_kinematics_only(&self, id: usize, q: &[f64], v: &[f64], kin: &mut MarkerKinematics) {
         self.markers[id].evaluate(q, v, kin, None);
     }
+    fn marker_pose(&self, id: usize, q: &[f64], _v: &[f64], kin: &mut MarkerKinematics) {
+        self.markers[id].pose(q, kin);
+    }
     fn marker_load_tangent(
         &self,
         id: usize,

@@ -91,6 +91,25 @@ pub(super) trait FloatingMarker {
         self.translation(x).unwrap_or_else(Vector3::zeros)
     }
 
+    /// Position r₀ + A p \[m\] and axes A exp(φ~) R_m at q into `kin`, without velocities and
+    /// convective terms (the other fields of `kin` are left as they were), for constraints
+    /// that read only the pose: about half the work of [`FloatingMarker::evaluate`] on an
+    /// interface marker with a deformation map.
+    fn pose(&self, q: &[f64], kin: &mut MarkerKinematics) {
+        let theta = Vector4::new(q[3], q[4], q[5], q[6]);
+        let a = ep_rotation(&theta);
+        let x = &q[FIRST_DEFORMATION..];
+        let p = match self.translation(x) {
+            Some(u) => self.point() + u,
+            None => self.point(),
+        };
+        kin.position = Vector3::new(q[0], q[1], q[2]) + a * p;
+        kin.rotation = match self.rotation(x) {
+            Some(phi) => a * exp_rotation(&phi) * self.orientation(),
+            None => a * self.orientation(),
+        };
+    }
+
     /// Kinematics at (q, q̇) = ([r₀, θ, x], [ṙ₀, θ̇, ẋ]) (module doc), and the Jacobians
     /// ∂r/∂q, ∂ω/∂q̇ when `jac` is given (cleared, then filled).
     fn evaluate(
