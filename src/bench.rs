@@ -1,4 +1,5 @@
-//! Helpers shared by the benchmark binaries (`bench-reduce`, `bench-cb`, `bench-pendulum`, `bench-full`): generated meshes,
+//! Helpers shared by the benchmark binaries (`src/bin/bench-*.rs`): their command-line frame
+//! ([`main`], [`Args`], [`OptionError`]), generated meshes,
 //! JSON exchange with the measuring subprocesses and the Python peers, table formatting.
 
 use std::path::{Path, PathBuf};
@@ -107,4 +108,161 @@ pub fn process_cpu_seconds() -> f64 {
         return f64::NAN;
     }
     t.tv_sec as f64 + 1e-9 * t.tv_nsec as f64
+}
+
+/// A bad command line of a benchmark binary: [`main`] prints it and the binary's usage and
+/// exits with status 2.
+#[derive(Debug, thiserror::Error)]
+pub enum OptionError {
+    /// An option given without its value.
+    #[error("{0} needs a value")]
+    MissingValue(String),
+    /// A value that does not parse as what the option takes.
+    #[error("{option}: cannot read {value:?}")]
+    BadValue {
+        /// The option.
+        option: String,
+        /// What was given.
+        value: String,
+    },
+    /// An argument the binary does not know.
+    #[error("unknown argument {0}")]
+    Unknown(String),
+    /// Values that are readable but not allowed (e.g. a zero repeat count), with the rule.
+    #[error("{0}")]
+    Invalid(String),
+}
+
+/// The command-line arguments of a benchmark binary (without the program name), read option
+/// by option.
+pub struct Args {
+    args: std::iter::Peekable<std::vec::IntoIter<String>>,
+}
+
+impl Args {
+    /// The arguments `args` (without the program name).
+    pub fn new(args: Vec<String>) -> Args {
+        Args {
+            args: args.into_iter().peekable(),
+        }
+    }
+
+    /// True (and the word consumed) if the next argument is `word` (a sub-command such as
+    /// `--single` that must come first).
+    pub fn take(&mut self, word: &str) -> bool {
+        let found = self.args.peek().is_some_and(|a| a == word);
+        if found {
+            self.args.next();
+        }
+        found
+    }
+
+    /// The next argument (an option or a positional word), `None` after the last.
+    pub fn next_arg(&mut self) -> Option<String> {
+        self.args.next()
+    }
+
+    /// The value following `option`.
+    pub fn value(&mut self, option: &str) -> Result<String, OptionError> {
+        self.args
+            .next()
+            .ok_or_else(|| OptionError::MissingValue(option.to_string()))
+    }
+
+    /// The value following `option`, parsed (a number).
+    pub fn parsed<T: std::str::FromStr>(&mut self, option: &str) -> Result<T, OptionError> {
+        let v = self.value(option)?;
+        parse_value(option, &v)
+    }
+
+    /// The value following `option` as a comma-separated list (`8,16,32`).
+    pub fn list<T: std::str::FromStr>(&mut self, option: &str) -> Result<Vec<T>, OptionError> {
+        let v = self.value(option)?;
+        v.split(',')
+            .map(|x| parse_value(option, x.trim()))
+            .collect()
+    }
+
+    /// The remaining arguments (consumed).
+    pub fn rest(&mut self) -> Vec<String> {
+        self.args.by_ref().collect()
+    }
+}
+
+/// `value` of `option` parsed, or [`OptionError::BadValue`].
+pub fn parse_value<T: std::str::FromStr>(option: &str, value: &str) -> Result<T, OptionError> {
+    value.parse().map_err(|_| OptionError::BadValue {
+        option: option.to_string(),
+        value: value.to_string(),
+    })
+}
+
+/// The package folder (`CARGO_MANIFEST_DIR` of `flexbody`): data/, BENCHMARKS.md, bench-out/.
+pub fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// The Python of the peers: `FLEXBODY_PYTHON`, else `.venv/bin/python` in the package folder.
+pub fn python() -> PathBuf {
+    std::env::var_os("FLEXBODY_PYTHON")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| root().join(".venv/bin/python"))
+}
+
+/// The frame of every benchmark binary `name`: reads the command line with `parse`, then
+/// calls `run`. A bad command line prints `name: <what is wrong>` and `usage` to stderr and
+/// exits with status 2 (so does `--help`, which no binary takes as an option); an error of the
+/// run prints `name: error: <error>` and exits with status 1.
+pub fn main<O>(
+    name: &str,
+    usage: &str,
+    parse: impl FnOnce(&mut Args) -> Result<O, OptionError>,
+    run: impl FnOnce(O) -> Result<(), String>,
+) {
+    let mut args = Args::new(std::env::args().skip(1).collect());
+    let opts = match parse(&mut args) {
+        Ok(o) => o,
+        Err(e) => {
+            // `--help` is not an error to report, only a request for the usage
+            if !matches!(&e, OptionError::Unknown(a) if a == "--help" || a == "-h") {
+                eprintln!("{name}: {e}");
+            }
+            eprintln!("{usage}");
+            std::process::exit(2)
+        }
+    };
+    if let Err(e) = run(opts) {
+        eprintln!("{name}: error: {e}");
+        std::process::exit(1);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn args(a: &[&str]) -> Args {
+        Args::new(a.iter().map(|s| s.to_string()).collect())
+    }
+
+    #[test]
+    fn options_parse_and_bad_ones_are_named() {
+        let mut a = args(&["--single", "--modes", "8,16", "--repeat", "x", "--out"]);
+        assert!(!a.take("--measure"));
+        assert!(a.take("--single"));
+        assert_eq!(a.next_arg().as_deref(), Some("--modes"));
+        assert_eq!(a.list::<usize>("--modes").unwrap(), vec![8, 16]);
+        assert_eq!(a.next_arg().as_deref(), Some("--repeat"));
+        let e = a.parsed::<usize>("--repeat").unwrap_err();
+        assert_eq!(e.to_string(), "--repeat: cannot read \"x\"");
+        assert_eq!(a.next_arg().as_deref(), Some("--out"));
+        let e = a.value("--out").unwrap_err();
+        assert_eq!(e.to_string(), "--out needs a value");
+        assert_eq!(
+            OptionError::Unknown("--fast".into()).to_string(),
+            "unknown argument --fast"
+        );
+        let e = parse_value::<f64>("--sizes", "0.1;0.2").unwrap_err();
+        assert_eq!(e.to_string(), "--sizes: cannot read \"0.1;0.2\"");
+    }
 }

@@ -13,7 +13,9 @@ use std::path::PathBuf;
 use std::process::Command;
 use std::time::Instant;
 
-use flexbody::bench::{block_mesh, floats, peak_rss_mb, read_json, run_limited, secs};
+use flexbody::bench::{
+    self, block_mesh, floats, peak_rss_mb, read_json, root, run_limited, secs, Args, OptionError,
+};
 use flexbody_reduce::assembly::assemble;
 use flexbody_reduce::interface::{interfaces_from_mesh, Interface, InterfaceKind, WeightRule};
 use flexbody_reduce::material::{Material, Materials};
@@ -35,69 +37,108 @@ struct Opts {
     skip_peers: bool,
 }
 
-fn usage() -> ! {
-    eprintln!(
-        "usage: bench-cb [--out DIR] [--sizes H1,H2,..] [--modes N] [--threads 1,2] [--kinds rbe2,rbe3]\n\
-         \x20               [--python PY] [--peer-timeout S] [--skip-peers]\n\
-         \x20      bench-cb --single MESH --json OUT [--modes N] [--threads T] [--kind rbe2|rbe3]"
-    );
-    std::process::exit(2)
+const USAGE: &str = "usage: bench-cb [--out DIR] [--sizes H1,H2,..] [--modes N] [--threads 1,2] [--kinds rbe2,rbe3]\n\
+                     \x20               [--python PY] [--peer-timeout S] [--skip-peers]\n\
+                     \x20      bench-cb --single MESH --json OUT [--modes N] [--threads T] [--kind rbe2|rbe3]";
+
+/// What the command line asks for: the table, or one measured run (`--single`, the child).
+enum Mode {
+    Table(Opts),
+    Single(Single),
+}
+
+/// The options of one `--single` run.
+struct Single {
+    mesh: PathBuf,
+    out: PathBuf,
+    modes: usize,
+    threads: usize,
+    kind_name: String,
+    kind: InterfaceKind,
 }
 
 fn main() {
-    let args: Vec<String> = std::env::args().skip(1).collect();
-    if args.first().map(String::as_str) == Some("--single") {
-        single(&args[1..]);
-        return;
-    }
-    let opts = parse(&args);
-    if let Err(e) = run(&opts) {
-        eprintln!("bench-cb: error: {e}");
-        std::process::exit(1);
-    }
+    bench::main("bench-cb", USAGE, parse, |mode| match mode {
+        Mode::Table(o) => run(&o),
+        Mode::Single(s) => {
+            single(s);
+            Ok(())
+        }
+    });
 }
 
-fn parse(args: &[String]) -> Opts {
-    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+fn parse(args: &mut Args) -> Result<Mode, OptionError> {
+    if args.take("--single") {
+        return parse_single(args).map(Mode::Single);
+    }
     let mut o = Opts {
-        out: root.join("bench-out"),
+        out: root().join("bench-out"),
         sizes: vec![0.048, 0.0163],
         modes: 16,
         threads: vec![1, 2],
         kinds: vec!["rbe2".into(), "rbe3".into()],
-        python: std::env::var_os("FLEXBODY_PYTHON")
-            .map(PathBuf::from)
-            .unwrap_or_else(|| root.join(".venv/bin/python")),
+        python: bench::python(),
         peer_timeout: 1800.0,
         skip_peers: false,
     };
-    let mut it = args.iter();
-    while let Some(a) = it.next() {
-        let mut val = || it.next().cloned().unwrap_or_else(|| usage());
+    while let Some(a) = args.next_arg() {
         match a.as_str() {
-            "--out" => o.out = PathBuf::from(val()),
-            "--sizes" => o.sizes = list(&val()),
-            "--modes" => o.modes = val().parse().unwrap_or_else(|_| usage()),
-            "--threads" => o.threads = list(&val()),
+            "--out" => o.out = PathBuf::from(args.value(&a)?),
+            "--sizes" => o.sizes = args.list(&a)?,
+            "--modes" => o.modes = args.parsed(&a)?,
+            "--threads" => o.threads = args.list(&a)?,
             "--kinds" => {
-                o.kinds = list(&val());
-                if o.kinds.iter().any(|k| kind(k).is_none()) {
-                    usage()
+                o.kinds = args.list(&a)?;
+                if let Some(k) = o.kinds.iter().find(|k| kind(k).is_none()) {
+                    return Err(OptionError::BadValue {
+                        option: a,
+                        value: k.clone(),
+                    });
                 }
             }
-            "--python" => o.python = PathBuf::from(val()),
-            "--peer-timeout" => o.peer_timeout = val().parse().unwrap_or_else(|_| usage()),
+            "--python" => o.python = PathBuf::from(args.value(&a)?),
+            "--peer-timeout" => o.peer_timeout = args.parsed(&a)?,
             "--skip-peers" => o.skip_peers = true,
-            _ => usage(),
+            _ => return Err(OptionError::Unknown(a)),
         }
     }
-    o
+    Ok(Mode::Table(o))
 }
 
-fn list<T: std::str::FromStr>(s: &str) -> Vec<T> {
-    s.split(',')
-        .map(|x| x.trim().parse().unwrap_or_else(|_| usage()))
-        .collect()
+/// The options after `--single`.
+fn parse_single(args: &mut Args) -> Result<Single, OptionError> {
+    let mut mesh = None;
+    let mut out = None;
+    let mut modes = 16usize;
+    let mut threads = 1usize;
+    let mut kind_name = "rbe2".to_string();
+    while let Some(a) = args.next_arg() {
+        match a.as_str() {
+            "--json" => out = Some(PathBuf::from(args.value(&a)?)),
+            "--modes" => modes = args.parsed(&a)?,
+            "--threads" => threads = args.parsed(&a)?,
+            "--kind" => kind_name = args.value(&a)?,
+            s if mesh.is_none() && !s.starts_with("--") => mesh = Some(PathBuf::from(s)),
+            _ => return Err(OptionError::Unknown(a)),
+        }
+    }
+    let (Some(mesh), Some(out)) = (mesh, out) else {
+        return Err(OptionError::Invalid(
+            "--single needs MESH and --json OUT".into(),
+        ));
+    };
+    let kind = kind(&kind_name).ok_or_else(|| OptionError::BadValue {
+        option: "--kind".into(),
+        value: kind_name.clone(),
+    })?;
+    Ok(Single {
+        mesh,
+        out,
+        modes,
+        threads,
+        kind_name,
+        kind,
+    })
 }
 
 fn kind(name: &str) -> Option<InterfaceKind> {
@@ -117,7 +158,7 @@ struct Row {
 }
 
 fn run(o: &Opts) -> Result<(), String> {
-    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    let root = root();
     std::fs::create_dir_all(&o.out).map_err(|e| format!("{}: {e}", o.out.display()))?;
     let exe = std::env::current_exe().map_err(|e| e.to_string())?;
     let mut rows = Vec::new();
@@ -289,27 +330,15 @@ fn render(rows: &[Row], modes: usize) -> String {
 
 /// One measured flexbody run in this process: read, assemble, interfaces, Craig–Bampton; JSON to
 /// `--json`.
-fn single(args: &[String]) {
-    let mut mesh = None;
-    let mut out = None;
-    let mut modes = 16usize;
-    let mut threads = 1usize;
-    let mut kind_name = "rbe2".to_string();
-    let mut it = args.iter();
-    while let Some(a) = it.next() {
-        let mut val = || it.next().cloned().unwrap_or_else(|| usage());
-        match a.as_str() {
-            "--json" => out = Some(PathBuf::from(val())),
-            "--modes" => modes = val().parse().unwrap_or_else(|_| usage()),
-            "--threads" => threads = val().parse().unwrap_or_else(|_| usage()),
-            "--kind" => kind_name = val(),
-            s if mesh.is_none() && !s.starts_with("--") => mesh = Some(PathBuf::from(s)),
-            _ => usage(),
-        }
-    }
-    let (Some(mesh), Some(out), Some(itf_kind)) = (mesh, out, kind(&kind_name)) else {
-        usage()
-    };
+fn single(s: Single) {
+    let Single {
+        mesh,
+        out,
+        modes,
+        threads,
+        kind_name,
+        kind: itf_kind,
+    } = s;
     let _ = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build_global();

@@ -19,7 +19,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::time::Instant;
 
-use flexbody::bench::{process_cpu_seconds, run_limited};
+use flexbody::bench::{self, process_cpu_seconds, root, run_limited, Args, OptionError};
 use flexbody::chain::ChainScene;
 use flexbody_reduce::interface::InterfaceKind;
 use flexbody_reduce::material::{Material, Materials};
@@ -47,29 +47,15 @@ struct Opts {
     benchmarks: Option<PathBuf>,
 }
 
-fn usage() -> ! {
-    eprintln!(
-        "usage: bench-chain [--out DIR] [--links 1,4,16,64] [--steps N] [--repeat N]\n\
-         \x20                  [--dense-up-to N] [--peer-repeat N] [--peer-timeout S]\n\
-         \x20                  [--python PY] [--skip-peers] [--benchmarks FILE]"
-    );
-    std::process::exit(2)
-}
+const USAGE: &str = "usage: bench-chain [--out DIR] [--links 1,4,16,64] [--steps N] [--repeat N]\n\
+                     \x20                  [--dense-up-to N] [--peer-repeat N] [--peer-timeout S]\n\
+                     \x20                  [--python PY] [--skip-peers] [--benchmarks FILE]";
 
 fn main() {
-    let args: Vec<String> = std::env::args().skip(1).collect();
-    let opts = parse(&args);
-    if let Err(e) = run(&opts) {
-        eprintln!("bench-chain: error: {e}");
-        std::process::exit(1);
-    }
+    bench::main("bench-chain", USAGE, parse, |o| run(&o));
 }
 
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
-
-fn parse(args: &[String]) -> Opts {
+fn parse(args: &mut Args) -> Result<Opts, OptionError> {
     let mut o = Opts {
         out: root().join("bench-out"),
         links: vec![1, 4, 16, 64],
@@ -78,42 +64,31 @@ fn parse(args: &[String]) -> Opts {
         dense_up_to: 64,
         peer_repeat: 1,
         peer_timeout: 1800.0,
-        python: std::env::var_os("FLEXBODY_PYTHON")
-            .map(PathBuf::from)
-            .unwrap_or_else(|| root().join(".venv/bin/python")),
+        python: bench::python(),
         skip_peers: false,
         benchmarks: None,
     };
-    let mut it = args.iter();
-    while let Some(a) = it.next() {
-        let mut val = || it.next().cloned().unwrap_or_else(|| usage());
-        let num = |v: String| v.parse().unwrap_or_else(|_| usage());
+    while let Some(a) = args.next_arg() {
         match a.as_str() {
-            "--out" => o.out = PathBuf::from(val()),
-            "--links" => {
-                o.links = val()
-                    .split(',')
-                    .map(|x| x.trim().parse().unwrap_or_else(|_| usage()))
-                    .collect()
-            }
-            "--steps" => o.steps = num(val()),
-            "--repeat" => o.repeat = num(val()),
-            "--dense-up-to" => o.dense_up_to = num(val()),
-            "--peer-repeat" => o.peer_repeat = num(val()),
-            "--peer-timeout" => {
-                o.peer_timeout = val().parse().unwrap_or_else(|_| usage());
-            }
-            "--python" => o.python = PathBuf::from(val()),
+            "--out" => o.out = PathBuf::from(args.value(&a)?),
+            "--links" => o.links = args.list(&a)?,
+            "--steps" => o.steps = args.parsed(&a)?,
+            "--repeat" => o.repeat = args.parsed(&a)?,
+            "--dense-up-to" => o.dense_up_to = args.parsed(&a)?,
+            "--peer-repeat" => o.peer_repeat = args.parsed(&a)?,
+            "--peer-timeout" => o.peer_timeout = args.parsed(&a)?,
+            "--python" => o.python = PathBuf::from(args.value(&a)?),
             "--skip-peers" => o.skip_peers = true,
-            "--benchmarks" => o.benchmarks = Some(PathBuf::from(val())),
-            _ => usage(),
+            "--benchmarks" => o.benchmarks = Some(PathBuf::from(args.value(&a)?)),
+            _ => return Err(OptionError::Unknown(a)),
         }
     }
     if o.repeat == 0 || o.peer_repeat == 0 || o.steps == 0 || o.links.contains(&0) {
-        eprintln!("bench-chain: --repeat, --peer-repeat, --steps and every link count ≥ 1");
-        usage()
+        return Err(OptionError::Invalid(
+            "--repeat, --peer-repeat, --steps and every link count ≥ 1".into(),
+        ));
     }
-    o
+    Ok(o)
 }
 
 /// The best of the repetitions of one flexbody configuration.

@@ -15,6 +15,8 @@
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
+use flexbody::bench::{self, root, Args, OptionError};
+
 use flexbody_reduce::interface::InterfaceKind;
 use flexbody_reduce::material::{Material, Materials};
 use flexbody_reduce::pipeline::{reduce, BasisChoice, ReduceRequest, Silent};
@@ -23,55 +25,38 @@ const SCENE: &str = "data/scenes/pendulum.toml";
 const MESH: &str = "data/meshes/block_tet10.msh";
 const FILE_MODES: usize = 32;
 
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
-
 struct Opts {
     out: PathBuf,
     modes: Vec<usize>,
     repeat: usize,
 }
 
-fn usage() -> ! {
-    eprintln!("usage: bench-fncf [--out DIR] [--modes 8,16,32] [--repeat N]");
-    std::process::exit(2)
-}
+const USAGE: &str = "usage: bench-fncf [--out DIR] [--modes 8,16,32] [--repeat N]";
 
-fn parse(args: &[String]) -> Opts {
+fn parse(args: &mut Args) -> Result<Opts, OptionError> {
     let mut o = Opts {
         out: root().join("bench-out"),
         modes: vec![8, 16, 32],
         repeat: 7,
     };
-    let mut it = args.iter();
-    while let Some(a) = it.next() {
-        let mut value = || it.next().cloned().unwrap_or_else(|| usage());
+    while let Some(a) = args.next_arg() {
         match a.as_str() {
-            "--out" => o.out = PathBuf::from(value()),
-            "--modes" => {
-                o.modes = value()
-                    .split(',')
-                    .map(|s| s.trim().parse().unwrap_or_else(|_| usage()))
-                    .collect()
-            }
-            "--repeat" => o.repeat = value().parse().unwrap_or_else(|_| usage()),
-            _ => usage(),
+            "--out" => o.out = PathBuf::from(args.value(&a)?),
+            "--modes" => o.modes = args.list(&a)?,
+            "--repeat" => o.repeat = args.parsed(&a)?,
+            _ => return Err(OptionError::Unknown(a)),
         }
     }
     if o.repeat == 0 || o.modes.iter().any(|&m| m == 0 || m > FILE_MODES) {
-        usage();
+        return Err(OptionError::Invalid(format!(
+            "--repeat ≥ 1 and 1 ≤ modes ≤ {FILE_MODES}"
+        )));
     }
-    o
+    Ok(o)
 }
 
 fn main() {
-    let args: Vec<String> = std::env::args().skip(1).collect();
-    let opts = parse(&args);
-    if let Err(e) = run(&opts) {
-        eprintln!("bench-fncf: error: {e}");
-        std::process::exit(1);
-    }
+    bench::main("bench-fncf", USAGE, parse, |o| run(&o));
 }
 
 /// The bundled scene with `file`, `modes` and `formulation` replaced and its `[study]` removed.

@@ -33,7 +33,7 @@ use std::time::Instant;
 use faer::sparse::linalg::solvers::{Llt, Lu, SymbolicLlt, SymbolicLu};
 use faer::sparse::{SparseColMat, Triplet};
 use faer::MatMut;
-use flexbody::bench::{block_mesh, peak_rss_mb, run_limited};
+use flexbody::bench::{self, block_mesh, peak_rss_mb, root, run_limited, Args, OptionError};
 use flexbody_reduce::interface::InterfaceKind;
 use flexbody_reduce::material::{Material, Materials};
 use flexbody_reduce::pipeline::{reduce, FormulationKind, ReduceRequest, Silent};
@@ -129,33 +129,28 @@ struct Opts {
     linear_solvers: Vec<LinearChoice>,
 }
 
-fn usage() -> ! {
-    eprintln!(
-        "usage: bench-full [--out DIR] [--sizes H1,H2,..] [--steps N] [--steps-large N] [--peer-steps N]\n\
-         \x20                 [--peer-timeout S] [--child-timeout S] [--python PY] [--skip-peers]\n\
-         \x20                 [--linear-solver direct|iterative|both] [--linear-tolerance T (0 < T ≤ 0.1)]"
-    );
-    std::process::exit(2)
-}
+const USAGE: &str = "usage: bench-full [--out DIR] [--sizes H1,H2,..] [--steps N] [--steps-large N] [--peer-steps N]\n\
+                     \x20                 [--peer-timeout S] [--child-timeout S] [--python PY] [--skip-peers]\n\
+                     \x20                 [--linear-solver direct|iterative|both] [--linear-tolerance T (0 < T ≤ 0.1)]";
 
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+/// What the command line asks for: the table, or one measured run (`--measure`, the child).
+enum Mode {
+    Table(Opts),
+    Measure(Vec<String>),
 }
 
 fn main() {
-    let args: Vec<String> = std::env::args().skip(1).collect();
-    let result = if args.first().map(String::as_str) == Some("--measure") {
-        measure_child(&args[1..])
-    } else {
-        run(&parse(&args))
-    };
-    if let Err(e) = result {
-        eprintln!("bench-full: error: {e}");
-        std::process::exit(1);
-    }
+    bench::main("bench-full", USAGE, parse, |mode| match mode {
+        Mode::Table(o) => run(&o),
+        Mode::Measure(args) => measure_child(&args),
+    });
 }
 
-fn parse(args: &[String]) -> Opts {
+fn parse(args: &mut Args) -> Result<Mode, OptionError> {
+    if args.take("--measure") {
+        // the child's own arguments (positional); its errors are errors of the run
+        return Ok(Mode::Measure(args.rest()));
+    }
     let mut o = Opts {
         out: root().join("bench-out"),
         sizes: vec![0.048, 0.0163],
@@ -164,44 +159,38 @@ fn parse(args: &[String]) -> Opts {
         peer_steps: 20,
         peer_timeout: 300.0,
         child_timeout: 600.0,
-        python: std::env::var_os("FLEXBODY_PYTHON")
-            .map(PathBuf::from)
-            .unwrap_or_else(|| root().join(".venv/bin/python")),
+        python: bench::python(),
         skip_peers: false,
         linear_solvers: Vec::new(),
     };
     let mut solver = "direct".to_string();
     let mut tolerance = None;
-    let mut it = args.iter();
-    while let Some(a) = it.next() {
-        let mut val = || it.next().cloned().unwrap_or_else(|| usage());
+    while let Some(a) = args.next_arg() {
         match a.as_str() {
-            "--out" => o.out = PathBuf::from(val()),
-            "--sizes" => {
-                o.sizes = val()
-                    .split(',')
-                    .map(|x| x.trim().parse().unwrap_or_else(|_| usage()))
-                    .collect()
-            }
-            "--steps" => o.steps = val().parse().unwrap_or_else(|_| usage()),
-            "--steps-large" => o.steps_large = val().parse().unwrap_or_else(|_| usage()),
-            "--peer-steps" => o.peer_steps = val().parse().unwrap_or_else(|_| usage()),
-            "--peer-timeout" => o.peer_timeout = val().parse().unwrap_or_else(|_| usage()),
-            "--child-timeout" => o.child_timeout = val().parse().unwrap_or_else(|_| usage()),
-            "--python" => o.python = PathBuf::from(val()),
+            "--out" => o.out = PathBuf::from(args.value(&a)?),
+            "--sizes" => o.sizes = args.list(&a)?,
+            "--steps" => o.steps = args.parsed(&a)?,
+            "--steps-large" => o.steps_large = args.parsed(&a)?,
+            "--peer-steps" => o.peer_steps = args.parsed(&a)?,
+            "--peer-timeout" => o.peer_timeout = args.parsed(&a)?,
+            "--child-timeout" => o.child_timeout = args.parsed(&a)?,
+            "--python" => o.python = PathBuf::from(args.value(&a)?),
             "--skip-peers" => o.skip_peers = true,
-            "--linear-solver" => solver = val(),
+            "--linear-solver" => solver = args.value(&a)?,
             "--linear-tolerance" => {
-                tolerance = Some(parse_tolerance(&val()).unwrap_or_else(|| usage()))
+                let v = args.value(&a)?;
+                tolerance = Some(parse_tolerance(&v).ok_or(OptionError::BadValue {
+                    option: a,
+                    value: v,
+                })?)
             }
-            _ => usage(),
+            _ => return Err(OptionError::Unknown(a)),
         }
     }
     if solver == "direct" && tolerance.is_some() {
-        eprintln!(
-            "bench-full: --linear-tolerance only applies to --linear-solver iterative or both"
-        );
-        usage()
+        return Err(OptionError::Invalid(
+            "--linear-tolerance only applies to --linear-solver iterative or both".into(),
+        ));
     }
     let iterative = LinearChoice::Iterative {
         tolerance: tolerance.unwrap_or(LINEAR_TOLERANCE),
@@ -210,13 +199,19 @@ fn parse(args: &[String]) -> Opts {
         "direct" => vec![LinearChoice::Direct],
         "iterative" => vec![iterative],
         "both" => vec![LinearChoice::Direct, iterative],
-        _ => usage(),
+        _ => {
+            return Err(OptionError::BadValue {
+                option: "--linear-solver".into(),
+                value: solver,
+            })
+        }
     };
     if o.steps == 0 || o.steps_large == 0 || o.peer_steps == 0 || o.sizes.is_empty() {
-        eprintln!("bench-full: --steps, --peer-steps ≥ 1 and at least one size");
-        usage()
+        return Err(OptionError::Invalid(
+            "--steps, --peer-steps ≥ 1 and at least one size".into(),
+        ));
     }
-    o
+    Ok(Mode::Table(o))
 }
 
 /// One generated mesh: its facts, the body file and the measurements on it.

@@ -21,6 +21,7 @@ use std::path::{Path, PathBuf};
 
 use faer::sparse::{SparseColMat, Triplet};
 use faer::Mat;
+use flexbody::bench::{self, root, Args, OptionError};
 use flexbody_io::body::{read_body, BodyFile, FfrfInvariantsData};
 use flexbody_reduce::interface::InterfaceKind;
 use flexbody_reduce::lumping::{lumped_invariants, row_sum_masses, Lumping};
@@ -35,30 +36,23 @@ struct Opts {
     end: f64,
 }
 
-fn usage() -> ! {
-    eprintln!("usage: bench-lumped [--out DIR] [--modes N] [--end SECONDS]");
-    std::process::exit(2)
-}
+const USAGE: &str = "usage: bench-lumped [--out DIR] [--modes N] [--end SECONDS]";
 
-fn parse() -> Opts {
-    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+fn parse(args: &mut Args) -> Result<Opts, OptionError> {
     let mut o = Opts {
-        out: root.join("bench-out"),
+        out: root().join("bench-out"),
         modes: 16,
         end: 1.0,
     };
-    let args: Vec<String> = std::env::args().skip(1).collect();
-    let mut it = args.iter();
-    while let Some(a) = it.next() {
-        let mut val = || it.next().cloned().unwrap_or_else(|| usage());
+    while let Some(a) = args.next_arg() {
         match a.as_str() {
-            "--out" => o.out = PathBuf::from(val()),
-            "--modes" => o.modes = val().parse().unwrap_or_else(|_| usage()),
-            "--end" => o.end = val().parse().unwrap_or_else(|_| usage()),
-            _ => usage(),
+            "--out" => o.out = PathBuf::from(args.value(&a)?),
+            "--modes" => o.modes = args.parsed(&a)?,
+            "--end" => o.end = args.parsed(&a)?,
+            _ => return Err(OptionError::Unknown(a)),
         }
     }
-    o
+    Ok(o)
 }
 
 /// Relative differences of the lumped invariants against the consistent ones.
@@ -251,8 +245,7 @@ fn run_pair(dir: &Path, file: &Path, o: &Opts, tip: usize) -> Result<(f64, f64),
 }
 
 fn measure(o: &Opts, mesh: &str) -> Result<Vec<Row>, String> {
-    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
-    let path = root.join("data/meshes").join(mesh);
+    let path = root().join("data/meshes").join(mesh);
     let dir = o.out.join("lumped");
     std::fs::create_dir_all(&dir).map_err(|e| e.to_string())?;
     let mut rows = Vec::new();
@@ -331,23 +324,19 @@ fn table(rows: &[Row], o: &Opts) -> String {
 }
 
 fn main() {
-    let o = parse();
+    bench::main("bench-lumped", USAGE, parse, |o| run(&o));
+}
+
+/// Measures the three meshes, writes the table to `OUT/lumped.md` and prints it.
+fn run(o: &Opts) -> Result<(), String> {
     let mut rows = Vec::new();
     for mesh in ["block_tet10.msh", "block_hex20.msh", "block_hex8.msh"] {
-        match measure(&o, mesh) {
-            Ok(r) => rows.extend(r),
-            Err(e) => {
-                eprintln!("bench-lumped: {mesh}: {e}");
-                std::process::exit(1);
-            }
-        }
+        rows.extend(measure(o, mesh).map_err(|e| format!("{mesh}: {e}"))?);
     }
-    let text = table(&rows, &o);
+    let text = table(&rows, o);
     let path = o.out.join("lumped.md");
-    if let Err(e) = std::fs::write(&path, &text) {
-        eprintln!("bench-lumped: {}: {e}", path.display());
-        std::process::exit(1);
-    }
+    std::fs::write(&path, &text).map_err(|e| format!("{}: {e}", path.display()))?;
     println!("{text}");
     eprintln!("bench-lumped: table in {}", path.display());
+    Ok(())
 }

@@ -17,7 +17,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::time::Instant;
 
-use flexbody::bench::{block_mesh, run_limited};
+use flexbody::bench::{self, block_mesh, root, run_limited, Args, OptionError};
 use flexbody_reduce::interface::InterfaceKind;
 use flexbody_reduce::material::{Material, Materials};
 use flexbody_reduce::pipeline::{reduce, BasisChoice, ReduceRequest, Silent};
@@ -42,29 +42,15 @@ struct Opts {
     skip_peers: bool,
 }
 
-fn usage() -> ! {
-    eprintln!(
-        "usage: bench-pendulum [--out DIR] [--modes 8,16,32] [--repeat N] [--sizes H1,H2,..]\n\
-         \x20                     [--size-modes K] [--peer-repeat N] [--peer-timeout S]\n\
-         \x20                     [--python PY] [--skip-peers]"
-    );
-    std::process::exit(2)
-}
+const USAGE: &str = "usage: bench-pendulum [--out DIR] [--modes 8,16,32] [--repeat N] [--sizes H1,H2,..]\n\
+                     \x20                     [--size-modes K] [--peer-repeat N] [--peer-timeout S]\n\
+                     \x20                     [--python PY] [--skip-peers]";
 
 fn main() {
-    let args: Vec<String> = std::env::args().skip(1).collect();
-    let opts = parse(&args);
-    if let Err(e) = run(&opts) {
-        eprintln!("bench-pendulum: error: {e}");
-        std::process::exit(1);
-    }
+    bench::main("bench-pendulum", USAGE, parse, |o| run(&o));
 }
 
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
-
-fn parse(args: &[String]) -> Opts {
+fn parse(args: &mut Args) -> Result<Opts, OptionError> {
     let mut o = Opts {
         out: root().join("bench-out"),
         modes: vec![8, 16, 32],
@@ -73,41 +59,39 @@ fn parse(args: &[String]) -> Opts {
         size_modes: 16,
         peer_repeat: 3,
         peer_timeout: 1800.0,
-        python: std::env::var_os("FLEXBODY_PYTHON")
-            .map(PathBuf::from)
-            .unwrap_or_else(|| root().join(".venv/bin/python")),
+        python: bench::python(),
         skip_peers: false,
     };
-    let mut it = args.iter();
-    while let Some(a) = it.next() {
-        let mut val = || it.next().cloned().unwrap_or_else(|| usage());
+    while let Some(a) = args.next_arg() {
         match a.as_str() {
-            "--out" => o.out = PathBuf::from(val()),
-            "--modes" => o.modes = list(&val()),
-            "--repeat" => o.repeat = val().parse().unwrap_or_else(|_| usage()),
+            "--out" => o.out = PathBuf::from(args.value(&a)?),
+            "--modes" => o.modes = args.list(&a)?,
+            "--repeat" => o.repeat = args.parsed(&a)?,
             "--sizes" => {
-                let v = val();
-                o.sizes = if v.is_empty() { Vec::new() } else { list(&v) };
+                // an empty list skips the mesh-size rows
+                let v = args.value(&a)?;
+                o.sizes = if v.is_empty() {
+                    Vec::new()
+                } else {
+                    v.split(',')
+                        .map(|x| bench::parse_value(&a, x.trim()))
+                        .collect::<Result<_, _>>()?
+                };
             }
-            "--size-modes" => o.size_modes = val().parse().unwrap_or_else(|_| usage()),
-            "--peer-repeat" => o.peer_repeat = val().parse().unwrap_or_else(|_| usage()),
-            "--peer-timeout" => o.peer_timeout = val().parse().unwrap_or_else(|_| usage()),
-            "--python" => o.python = PathBuf::from(val()),
+            "--size-modes" => o.size_modes = args.parsed(&a)?,
+            "--peer-repeat" => o.peer_repeat = args.parsed(&a)?,
+            "--peer-timeout" => o.peer_timeout = args.parsed(&a)?,
+            "--python" => o.python = PathBuf::from(args.value(&a)?),
             "--skip-peers" => o.skip_peers = true,
-            _ => usage(),
+            _ => return Err(OptionError::Unknown(a)),
         }
     }
     if o.repeat == 0 || o.peer_repeat == 0 || o.modes.iter().any(|&k| k == 0 || k > FILE_MODES) {
-        eprintln!("bench-pendulum: --repeat ≥ 1 and 1 ≤ modes ≤ {FILE_MODES}");
-        usage()
+        return Err(OptionError::Invalid(format!(
+            "--repeat ≥ 1 and 1 ≤ modes ≤ {FILE_MODES}"
+        )));
     }
-    o
-}
-
-fn list<T: std::str::FromStr>(s: &str) -> Vec<T> {
-    s.split(',')
-        .map(|x| x.trim().parse().unwrap_or_else(|_| usage()))
-        .collect()
+    Ok(o)
 }
 
 /// The best of the repetitions of one flexbody configuration.

@@ -10,7 +10,9 @@ use std::path::PathBuf;
 use std::process::Command;
 use std::time::Instant;
 
-use flexbody::bench::{block_mesh, floats, peak_rss_mb, read_json, secs};
+use flexbody::bench::{
+    self, block_mesh, floats, peak_rss_mb, read_json, root, secs, Args, OptionError,
+};
 use flexbody_reduce::assembly::assemble;
 use flexbody_reduce::eigen::{free_free_modes, EigenOptions};
 use flexbody_reduce::material::{Material, Materials};
@@ -27,70 +29,94 @@ struct Opts {
     skip_peers: bool,
 }
 
-fn usage() -> ! {
-    eprintln!(
-        "usage: bench-reduce [--out DIR] [--sizes H1,H2,..] [--modes N] [--threads 1,2] [--python PY]\n\
-         \x20                   [--peer-timeout S] [--skip-superlu-above NDOF] [--skip-peers]\n\
-         \x20      bench-reduce --single MESH --json OUT [--modes N] [--threads T]"
-    );
-    std::process::exit(2)
+const USAGE: &str = "usage: bench-reduce [--out DIR] [--sizes H1,H2,..] [--modes N] [--threads 1,2] [--python PY]\n\
+                     \x20                   [--peer-timeout S] [--skip-superlu-above NDOF] [--skip-peers]\n\
+                     \x20      bench-reduce --single MESH --json OUT [--modes N] [--threads T]";
+
+/// What the command line asks for: the table, or one measured run (`--single`, the child).
+enum Mode {
+    Table(Opts),
+    Single(Single),
+}
+
+/// The options of one `--single` run.
+struct Single {
+    mesh: PathBuf,
+    out: PathBuf,
+    modes: usize,
+    threads: usize,
 }
 
 fn main() {
-    let args: Vec<String> = std::env::args().skip(1).collect();
-    if args.first().map(String::as_str) == Some("--single") {
-        single(&args[1..]);
-        return;
-    }
-    let opts = parse(&args);
-    if let Err(e) = run(&opts) {
-        eprintln!("bench-reduce: error: {e}");
-        std::process::exit(1);
-    }
+    bench::main("bench-reduce", USAGE, parse, |mode| match mode {
+        Mode::Table(o) => run(&o),
+        Mode::Single(s) => {
+            single(s);
+            Ok(())
+        }
+    });
 }
 
-fn parse(args: &[String]) -> Opts {
-    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+fn parse(args: &mut Args) -> Result<Mode, OptionError> {
+    if args.take("--single") {
+        return parse_single(args).map(Mode::Single);
+    }
     let mut o = Opts {
-        out: root.join("bench-out"),
+        out: root().join("bench-out"),
         sizes: vec![0.048, 0.0163, 0.009],
         modes: 20,
         threads: vec![1, 2],
-        python: std::env::var_os("FLEXBODY_PYTHON")
-            .map(PathBuf::from)
-            .unwrap_or_else(|| root.join(".venv/bin/python")),
+        python: bench::python(),
         peer_timeout: 1800.0,
         skip_superlu_above: 100_000,
         skip_peers: false,
     };
-    let mut it = args.iter();
-    while let Some(a) = it.next() {
-        let mut val = || it.next().cloned().unwrap_or_else(|| usage());
+    while let Some(a) = args.next_arg() {
         match a.as_str() {
-            "--out" => o.out = PathBuf::from(val()),
-            "--sizes" => o.sizes = list(&val()),
-            "--modes" => o.modes = val().parse().unwrap_or_else(|_| usage()),
-            "--threads" => o.threads = list(&val()),
-            "--python" => o.python = PathBuf::from(val()),
-            "--peer-timeout" => o.peer_timeout = val().parse().unwrap_or_else(|_| usage()),
-            "--skip-superlu-above" => {
-                o.skip_superlu_above = val().parse().unwrap_or_else(|_| usage())
-            }
+            "--out" => o.out = PathBuf::from(args.value(&a)?),
+            "--sizes" => o.sizes = args.list(&a)?,
+            "--modes" => o.modes = args.parsed(&a)?,
+            "--threads" => o.threads = args.list(&a)?,
+            "--python" => o.python = PathBuf::from(args.value(&a)?),
+            "--peer-timeout" => o.peer_timeout = args.parsed(&a)?,
+            "--skip-superlu-above" => o.skip_superlu_above = args.parsed(&a)?,
             "--skip-peers" => o.skip_peers = true,
-            _ => usage(),
+            _ => return Err(OptionError::Unknown(a)),
         }
     }
-    o
+    Ok(Mode::Table(o))
 }
 
-fn list<T: std::str::FromStr>(s: &str) -> Vec<T> {
-    s.split(',')
-        .map(|x| x.trim().parse().unwrap_or_else(|_| usage()))
-        .collect()
+/// The options after `--single`.
+fn parse_single(args: &mut Args) -> Result<Single, OptionError> {
+    let mut mesh = None;
+    let mut out = None;
+    let mut modes = 20usize;
+    let mut threads = 1usize;
+    while let Some(a) = args.next_arg() {
+        match a.as_str() {
+            "--json" => out = Some(PathBuf::from(args.value(&a)?)),
+            "--modes" => modes = args.parsed(&a)?,
+            "--threads" => threads = args.parsed(&a)?,
+            s if mesh.is_none() && !s.starts_with("--") => mesh = Some(PathBuf::from(s)),
+            _ => return Err(OptionError::Unknown(a)),
+        }
+    }
+    let (Some(mesh), Some(out)) = (mesh, out) else {
+        return Err(OptionError::Invalid(
+            "--single needs MESH and --json OUT".into(),
+        ));
+    };
+    Ok(Single {
+        mesh,
+        out,
+        modes,
+        threads,
+    })
 }
 
 fn run(o: &Opts) -> Result<(), String> {
-    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    let root = root();
     std::fs::create_dir_all(&o.out).map_err(|e| format!("{}: {e}", o.out.display()))?;
     let exe = std::env::current_exe().map_err(|e| e.to_string())?;
     let mut rows = Vec::new();
@@ -244,25 +270,13 @@ fn render(rows: &[Row], modes: usize) -> String {
 }
 
 /// One measured flexbody run in this process: read, assemble, eigen; JSON to `--json`.
-fn single(args: &[String]) {
-    let mut mesh = None;
-    let mut out = None;
-    let mut modes = 20usize;
-    let mut threads = 1usize;
-    let mut it = args.iter();
-    while let Some(a) = it.next() {
-        let mut val = || it.next().cloned().unwrap_or_else(|| usage());
-        match a.as_str() {
-            "--json" => out = Some(PathBuf::from(val())),
-            "--modes" => modes = val().parse().unwrap_or_else(|_| usage()),
-            "--threads" => threads = val().parse().unwrap_or_else(|_| usage()),
-            s if mesh.is_none() && !s.starts_with("--") => mesh = Some(PathBuf::from(s)),
-            _ => usage(),
-        }
-    }
-    let (Some(mesh), Some(out)) = (mesh, out) else {
-        usage()
-    };
+fn single(s: Single) {
+    let Single {
+        mesh,
+        out,
+        modes,
+        threads,
+    } = s;
     let _ = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build_global();

@@ -19,7 +19,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::time::Instant;
 
-use flexbody::bench::{floats, run_limited};
+use flexbody::bench::{self, floats, root, run_limited, Args, OptionError};
 use flexbody_reduce::interface::InterfaceKind;
 use flexbody_reduce::material::{Material, Materials};
 use flexbody_reduce::pipeline::{reduce, FormulationKind, ReduceRequest, Silent};
@@ -44,61 +44,43 @@ struct Opts {
     benchmarks: PathBuf,
 }
 
-fn usage() -> ! {
-    eprintln!(
-        "usage: bench-rotor [--out DIR] [--steps N] [--repeat N] [--peer-repeat N]\n\
-         \x20                  [--peer-timeout S] [--python PY] [--skip-peers] [--benchmarks FILE]"
-    );
-    std::process::exit(2)
-}
+const USAGE: &str = "usage: bench-rotor [--out DIR] [--steps N] [--repeat N] [--peer-repeat N]\n\
+                     \x20                  [--peer-timeout S] [--python PY] [--skip-peers] [--benchmarks FILE]";
 
 fn main() {
-    let args: Vec<String> = std::env::args().skip(1).collect();
-    let opts = parse(&args);
-    if let Err(e) = run(&opts) {
-        eprintln!("bench-rotor: error: {e}");
-        std::process::exit(1);
-    }
+    bench::main("bench-rotor", USAGE, parse, |o| run(&o));
 }
 
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
-
-fn parse(args: &[String]) -> Opts {
+fn parse(args: &mut Args) -> Result<Opts, OptionError> {
     let mut o = Opts {
         out: root().join("bench-out"),
         steps: 1000,
         repeat: 5,
         peer_repeat: 3,
         peer_timeout: 1800.0,
-        python: std::env::var_os("FLEXBODY_PYTHON")
-            .map(PathBuf::from)
-            .unwrap_or_else(|| root().join(".venv/bin/python")),
+        python: bench::python(),
         skip_peers: false,
         benchmarks: root().join("BENCHMARKS.md"),
     };
-    let mut it = args.iter();
-    while let Some(a) = it.next() {
-        let mut val = || it.next().cloned().unwrap_or_else(|| usage());
-        let mut num = || val().parse::<usize>().unwrap_or_else(|_| usage());
+    while let Some(a) = args.next_arg() {
         match a.as_str() {
-            "--out" => o.out = PathBuf::from(val()),
-            "--steps" => o.steps = num(),
-            "--repeat" => o.repeat = num(),
-            "--peer-repeat" => o.peer_repeat = num(),
-            "--peer-timeout" => o.peer_timeout = val().parse().unwrap_or_else(|_| usage()),
-            "--python" => o.python = PathBuf::from(val()),
+            "--out" => o.out = PathBuf::from(args.value(&a)?),
+            "--steps" => o.steps = args.parsed(&a)?,
+            "--repeat" => o.repeat = args.parsed(&a)?,
+            "--peer-repeat" => o.peer_repeat = args.parsed(&a)?,
+            "--peer-timeout" => o.peer_timeout = args.parsed(&a)?,
+            "--python" => o.python = PathBuf::from(args.value(&a)?),
             "--skip-peers" => o.skip_peers = true,
-            "--benchmarks" => o.benchmarks = PathBuf::from(val()),
-            _ => usage(),
+            "--benchmarks" => o.benchmarks = PathBuf::from(args.value(&a)?),
+            _ => return Err(OptionError::Unknown(a)),
         }
     }
     if o.steps == 0 || o.repeat == 0 || o.peer_repeat == 0 {
-        eprintln!("bench-rotor: --steps, --repeat and --peer-repeat must be ≥ 1");
-        usage()
+        return Err(OptionError::Invalid(
+            "--steps, --repeat and --peer-repeat must be ≥ 1".into(),
+        ));
     }
-    o
+    Ok(o)
 }
 
 /// The best of the repetitions of one flexbody configuration.

@@ -19,7 +19,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::time::Instant;
 
-use flexbody::bench::run_limited;
+use flexbody::bench::{self, root, run_limited, Args, OptionError};
 use flexbody_reduce::interface::InterfaceKind;
 use flexbody_reduce::material::{Material, Materials};
 use flexbody_reduce::pipeline::{reduce, BasisChoice, FormulationKind, ReduceRequest, Silent};
@@ -43,58 +43,42 @@ struct Opts {
     write: bool,
 }
 
-fn usage() -> ! {
-    eprintln!(
-        "usage: bench-slider-crank [--out DIR] [--repeat N] [--peer-repeat N] [--peer-timeout S]\n\
-         \x20                         [--python PY] [--skip-peers] [--no-write]"
-    );
-    std::process::exit(2)
-}
+const USAGE: &str =
+    "usage: bench-slider-crank [--out DIR] [--repeat N] [--peer-repeat N] [--peer-timeout S]\n\
+                     \x20                         [--python PY] [--skip-peers] [--no-write]";
 
 fn main() {
-    let args: Vec<String> = std::env::args().skip(1).collect();
-    let opts = parse(&args);
-    if let Err(e) = run(&opts) {
-        eprintln!("bench-slider-crank: error: {e}");
-        std::process::exit(1);
-    }
+    bench::main("bench-slider-crank", USAGE, parse, |o| run(&o));
 }
 
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
-
-fn parse(args: &[String]) -> Opts {
-    let python = std::env::var_os("FLEXBODY_PYTHON")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| root().join(".venv/bin/python"));
+fn parse(args: &mut Args) -> Result<Opts, OptionError> {
     let mut o = Opts {
         out: root().join("bench-out"),
         repeat: 5,
         peer_repeat: 3,
         peer_timeout: 600.0,
-        python,
+        python: bench::python(),
         skip_peers: false,
         write: true,
     };
-    let mut it = args.iter();
-    while let Some(a) = it.next() {
-        let mut value = || it.next().cloned().unwrap_or_else(|| usage());
+    while let Some(a) = args.next_arg() {
         match a.as_str() {
-            "--out" => o.out = PathBuf::from(value()),
-            "--repeat" => o.repeat = value().parse().unwrap_or_else(|_| usage()),
-            "--peer-repeat" => o.peer_repeat = value().parse().unwrap_or_else(|_| usage()),
-            "--peer-timeout" => o.peer_timeout = value().parse().unwrap_or_else(|_| usage()),
-            "--python" => o.python = PathBuf::from(value()),
+            "--out" => o.out = PathBuf::from(args.value(&a)?),
+            "--repeat" => o.repeat = args.parsed(&a)?,
+            "--peer-repeat" => o.peer_repeat = args.parsed(&a)?,
+            "--peer-timeout" => o.peer_timeout = args.parsed(&a)?,
+            "--python" => o.python = PathBuf::from(args.value(&a)?),
             "--skip-peers" => o.skip_peers = true,
             "--no-write" => o.write = false,
-            _ => usage(),
+            _ => return Err(OptionError::Unknown(a)),
         }
     }
     if o.repeat == 0 || o.peer_repeat == 0 {
-        usage();
+        return Err(OptionError::Invalid(
+            "--repeat and --peer-repeat must be ≥ 1".into(),
+        ));
     }
-    o
+    Ok(o)
 }
 
 /// flexbody's fastest run.
