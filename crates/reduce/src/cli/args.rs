@@ -190,6 +190,19 @@ pub struct Args {
     #[arg(long, default_value_t = 1e-12, value_name = "TOL")]
     pub tol: f64,
 
+    /// Engine of the eigen solve: `builtin` (flexbody's own shift-invert block Krylov–Schur,
+    /// one process) or `slepc` (SLEPc's Krylov–Schur with MUMPS's Cholesky of K̄ − σM̄, same
+    /// shift and --tol, across the ranks of `mpiexec -n N reduce … --engine slepc`; the
+    /// Rayleigh–Ritz clean-up and checks after it are the built-in ones, so the body file is
+    /// the same to round-off). SLEPc and PETSc are opened at run time: Debian packages
+    /// petsc-dev slepc-dev libmumps-dev openmpi-bin; FLEXBODY_PETSC_LIB / FLEXBODY_SLEPC_LIB
+    /// name other library files, PETSC_OPTIONS passes PETSc/SLEPc options. Applies to
+    /// free-free and --fix eigenmodes and to Craig–Bampton's fixed-interface modes with RBE2
+    /// interfaces (RBE3 interfaces are refused); static and residual modes are solved
+    /// built-in. Only rank 0 writes files and prints. See docs/slepc.md.
+    #[arg(long, default_value = "builtin", value_name = "ENGINE", value_parser = ["builtin", "slepc"])]
+    pub engine: String,
+
     /// Worker threads for assembly and the sparse factorisation (default: all cores).
     #[arg(long, value_name = "N")]
     pub threads: Option<usize>,

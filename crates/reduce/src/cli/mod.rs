@@ -9,6 +9,7 @@ pub mod vtu;
 
 use std::io::IsTerminal;
 
+use crate::eigen::EigenEngine;
 use crate::external::DofOrder;
 use crate::interface::{parse_spec, WeightRule};
 use crate::lumping::Lumping;
@@ -21,7 +22,19 @@ use report::{human_bytes, peak_rss_bytes, Table};
 
 /// Run `reduce` with parsed arguments; returns the summary text or a one-line error.
 pub fn run(args: &Args) -> Result<String, String> {
-    let req = request(args)?;
+    let mut req = request(args)?;
+    if req.engine == EigenEngine::Slepc {
+        // started before any work, so that missing libraries are reported at once
+        let session = crate::eigen::slepc::session().map_err(|e| e.to_string())?;
+        if session.rank() != 0 {
+            // the other ranks share the eigen solves and leave files and output to rank 0
+            req.write_files = false;
+            req.export_matrices = None;
+            let observer = progress::Bars::new(false);
+            reduce(&req, &observer).map_err(|e| e.to_string())?;
+            return Ok(String::new());
+        }
+    }
     if let Some(t) = args.threads {
         // A second call (tests) keeps the first pool; that is fine.
         let _ = rayon::ThreadPoolBuilder::new()
@@ -120,6 +133,11 @@ fn request(args: &Args) -> Result<ReduceRequest, String> {
     req.length_scale = length_scale;
     req.tol = args.tol;
     req.threads = args.threads.unwrap_or(0);
+    req.engine = match args.engine.as_str() {
+        "builtin" => EigenEngine::BuiltIn,
+        "slepc" => EigenEngine::Slepc,
+        other => return Err(format!("--engine {other}: use builtin or slepc")),
+    };
     req.basis = basis;
     req.interfaces = interfaces;
     req.weight_rule = weight_rule;
@@ -274,7 +292,13 @@ fn summary(req: &ReduceRequest, out: &ReduceOutcome) -> String {
             if let Some(d) = out.orthonormality_defect {
                 t.row("orthonormality", format!("{d:.2e}  (max |ΨᵀM̄Ψ − I|)"));
             }
-            if let Some(s) = &b.stats {
+            if let Some(engine) = b.stats.as_ref().and_then(|s| s.engine.as_ref()) {
+                let s = b.stats.as_ref().expect("engine implies stats");
+                t.row(
+                    "eigen solver",
+                    format!("{engine}; shift {:.3e}, {} restarts", s.shift, s.restarts),
+                );
+            } else if let Some(s) = &b.stats {
                 t.row(
                     "eigen solver",
                     format!(

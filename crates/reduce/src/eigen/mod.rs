@@ -41,6 +41,7 @@ mod pencil;
 pub mod rigid;
 mod rng;
 mod shift_invert;
+pub mod slepc;
 mod supernodal_solve;
 
 use std::time::Instant;
@@ -80,6 +81,17 @@ pub struct EigenProgress {
 /// Progress callback type.
 pub type ProgressFn<'a> = &'a (dyn Fn(EigenProgress) + Sync);
 
+/// Which implementation runs the shift-invert Krylov–Schur iteration.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum EigenEngine {
+    /// flexbody's own block Krylov–Schur on faer's supernodal Cholesky (one process, threads).
+    #[default]
+    BuiltIn,
+    /// SLEPc's Krylov–Schur with MUMPS's Cholesky, across the MPI ranks of `mpiexec` (module
+    /// [`slepc`], docs/theory.md §13.10); the libraries are opened at run time.
+    Slepc,
+}
+
 /// Options of an eigen solve.
 #[derive(Clone, Copy)]
 pub struct EigenOptions<'a> {
@@ -107,6 +119,9 @@ pub struct EigenOptions<'a> {
     pub ordering: Ordering,
     /// Progress callback (phase, iteration, converged count).
     pub progress: Option<ProgressFn<'a>>,
+    /// The implementation of the Krylov iteration; the Rayleigh–Ritz clean-up and the checks
+    /// after it are the same for both.
+    pub engine: EigenEngine,
 }
 
 impl Default for EigenOptions<'_> {
@@ -122,6 +137,7 @@ impl Default for EigenOptions<'_> {
             rigid_tol: 1e-6,
             ordering: Ordering::Auto,
             progress: None,
+            engine: EigenEngine::BuiltIn,
         }
     }
 }
@@ -139,6 +155,7 @@ impl std::fmt::Debug for EigenOptions<'_> {
             .field("rigid_tol", &self.rigid_tol)
             .field("ordering", &self.ordering)
             .field("progress", &self.progress.is_some())
+            .field("engine", &self.engine)
             .finish()
     }
 }
@@ -174,6 +191,9 @@ pub struct EigenStats {
     pub operator_columns: usize,
     /// Block size used.
     pub block_size: usize,
+    /// The external engine that ran the iteration, e.g. `SLEPc Krylov–Schur, MUMPS Cholesky,
+    /// 2 MPI ranks`; `None` for the built-in one.
+    pub engine: Option<String>,
 }
 
 /// Result of an eigen solve.
@@ -293,6 +313,9 @@ pub enum EigenError {
     /// A dense eigen/Cholesky decomposition of a small projected matrix failed.
     #[error("dense projected problem failed: {0}")]
     Dense(String),
+    /// The SLEPc engine failed or is not installed.
+    #[error(transparent)]
+    Slepc(#[from] slepc::SlepcError),
 }
 
 /// Free-free eigenmodes of `K̄ φ = λ M̄ φ`: the `n_modes` lowest elastic modes, rigid modes removed.
@@ -488,6 +511,14 @@ fn solve_deflated(
             wanted: nev,
         },
     );
+    if opts.engine == EigenEngine::Slepc {
+        if rigid.is_some() {
+            return Err(EigenError::Option(
+                "the SLEPc engine computes the rigid modes itself: use free_free_modes, not free_free_modes_with_nodes".into(),
+            ));
+        }
+        return solve_with_slepc(pencil, sigma, problem, opts, t0, nev, stats);
+    }
 
     let window = KrylovSchur::window_for(nev, opts.block_size);
     // tiny problems: the Krylov window would not fit, solve densely
@@ -565,43 +596,128 @@ fn solve_deflated(
                 rigid_residuals: all.rigid_residuals[..nev].to_vec(),
             }
         };
-        // rigid classification
-        // zero modes: free-free rigid motions or clamped mechanisms, by the same round-off rule
-        let tf = Instant::now();
-        let q = pencil.abs_quotients(ritz.vectors.as_ref());
-        stats.finalise_seconds += tf.elapsed().as_secs_f64();
-        let n_zero = rigid::count_zero_modes(&ritz.eigenvalues, &q, opts.rigid_tol);
-        let n_skip = match problem {
-            Problem::FreeFree => {
-                if n_zero > 6 {
-                    return Err(EigenError::TooManyRigidModes { count: n_zero });
-                }
-                if n_zero < 6 {
-                    return Err(EigenError::TooFewRigidModes { count: n_zero });
-                }
-                6
-            }
-            Problem::Clamped => {
-                if n_zero > 0 {
-                    return Err(EigenError::Mechanism { count: n_zero });
-                }
-                0
-            }
-        };
-        let cut = n_skip + opts.n_modes;
-        match cluster::cut_after_cluster(&ritz.eigenvalues, cut, opts.cluster_tol) {
-            cluster::Cut::At(end) => {
+        match settle(pencil, &ritz, problem, opts, nev, dofs, &mut stats)? {
+            Settled::Done { n_skip, end } => {
                 stats.total_seconds = t0.elapsed().as_secs_f64();
                 return Ok(finish(ritz, n_skip, end, opts.n_modes, stats));
             }
-            cluster::Cut::NeedMore(more) => {
-                if nev >= dofs {
-                    // the cluster reaches the end of the whole space: keep all
-                    stats.total_seconds = t0.elapsed().as_secs_f64();
-                    return Ok(finish(ritz, n_skip, dofs, opts.n_modes, stats));
-                }
-                nev = (nev + more).min(dofs);
+            Settled::More(more) => nev = more,
+        }
+    }
+}
+
+/// Where the computed Ritz pairs are cut: done (`n_skip` zero modes, elastic ones up to `end`),
+/// or more pairs are needed so that a degenerate cluster is not split at the cut.
+enum Settled {
+    Done { n_skip: usize, end: usize },
+    More(usize),
+}
+
+/// Zero-mode classification (free-free rigid motions or clamped mechanisms, one round-off rule,
+/// [`rigid`]) and the cluster cut of the Ritz pairs of `nev` wanted pairs.
+fn settle(
+    pencil: &Pencil,
+    ritz: &dense::Ritz,
+    problem: Problem,
+    opts: &EigenOptions,
+    nev: usize,
+    dofs: usize,
+    stats: &mut EigenStats,
+) -> Result<Settled, EigenError> {
+    let tf = Instant::now();
+    let q = pencil.abs_quotients(ritz.vectors.as_ref());
+    stats.finalise_seconds += tf.elapsed().as_secs_f64();
+    let n_zero = rigid::count_zero_modes(&ritz.eigenvalues, &q, opts.rigid_tol);
+    let n_skip = match problem {
+        Problem::FreeFree => {
+            if n_zero > 6 {
+                return Err(EigenError::TooManyRigidModes { count: n_zero });
             }
+            if n_zero < 6 {
+                return Err(EigenError::TooFewRigidModes { count: n_zero });
+            }
+            6
+        }
+        Problem::Clamped => {
+            if n_zero > 0 {
+                return Err(EigenError::Mechanism { count: n_zero });
+            }
+            0
+        }
+    };
+    let cut = n_skip + opts.n_modes;
+    Ok(
+        match cluster::cut_after_cluster(&ritz.eigenvalues, cut, opts.cluster_tol) {
+            cluster::Cut::At(end) => Settled::Done { n_skip, end },
+            // the cluster reaches the end of the whole space: keep all
+            cluster::Cut::NeedMore(_) if nev >= dofs => Settled::Done { n_skip, end: dofs },
+            cluster::Cut::NeedMore(more) => Settled::More((nev + more).min(dofs)),
+        },
+    )
+}
+
+/// The iteration by SLEPc (docs/theory.md §13.10): the `nev` eigenvectors nearest σ from
+/// SLEPc's shift-invert Krylov–Schur, then the same Rayleigh–Ritz clean-up, zero-mode and
+/// cluster rules as the built-in iteration.
+fn solve_with_slepc(
+    pencil: &Pencil,
+    sigma: f64,
+    problem: Problem,
+    opts: &EigenOptions,
+    t0: Instant,
+    mut nev: usize,
+    mut stats: EigenStats,
+) -> Result<Eigenmodes, EigenError> {
+    let par = if opts.threads == 1 {
+        faer::Par::Seq
+    } else {
+        faer::Par::rayon(opts.threads)
+    };
+    let dofs = pencil.dofs();
+    loop {
+        report(
+            opts,
+            EigenProgress {
+                phase: EigenPhase::Iterating,
+                iteration: 0,
+                converged: 0,
+                wanted: nev,
+            },
+        );
+        let run = slepc::shift_invert_vectors(
+            pencil.stiffness(),
+            pencil.mass_scalar(),
+            sigma,
+            nev,
+            opts.tol,
+            opts.max_restarts,
+        )?;
+        stats.assemble_shifted_seconds += run.matrix_seconds;
+        stats.numeric_seconds += run.solve_seconds;
+        stats.finalise_seconds += run.gather_seconds;
+        stats.restarts += run.restarts;
+        stats.engine = Some(format!(
+            "SLEPc Krylov–Schur, shift-invert with MUMPS Cholesky, {} MPI rank(s), {} pairs converged, {} used ({})",
+            run.ranks, run.converged, nev, run.libraries
+        ));
+        report(
+            opts,
+            EigenProgress {
+                phase: EigenPhase::Finalising,
+                iteration: stats.restarts,
+                converged: nev,
+                wanted: nev,
+            },
+        );
+        let tf = Instant::now();
+        let ritz = dense::rayleigh_ritz(pencil, run.vectors.as_ref(), par)?;
+        stats.finalise_seconds += tf.elapsed().as_secs_f64();
+        match settle(pencil, &ritz, problem, opts, nev, dofs, &mut stats)? {
+            Settled::Done { n_skip, end } => {
+                stats.total_seconds = t0.elapsed().as_secs_f64();
+                return Ok(finish(ritz, n_skip, end, opts.n_modes, stats));
+            }
+            Settled::More(more) => nev = more,
         }
     }
 }

@@ -26,6 +26,16 @@ impl<'a> Pencil<'a> {
         Self { k, m_s }
     }
 
+    /// K̄ (3n×3n, N/m, both triangles).
+    pub(crate) fn stiffness(&self) -> &'a SparseColMat<usize, f64> {
+        self.k
+    }
+
+    /// The scalar mass M_s (n×n, kg).
+    pub(crate) fn mass_scalar(&self) -> &'a SparseColMat<usize, f64> {
+        self.m_s
+    }
+
     /// Number of DOFs 3n.
     pub(crate) fn dofs(&self) -> usize {
         self.k.nrows()

@@ -215,7 +215,7 @@ pub fn cb_basis(
         eigenvalues: cb.eigenvalues,
         residuals,
         table,
-        stats: None,
+        stats: cb.eigen_stats,
         notes,
         eigen_residual,
         craig_bampton: Some(columns),

@@ -22,7 +22,7 @@ use flexbody_io::msh::MshError;
 use flexbody_io::Mesh;
 
 use crate::assembly::AssemblyError;
-use crate::eigen::{EigenError, EigenOptions, EigenProgress};
+use crate::eigen::{EigenEngine, EigenError, EigenOptions, EigenProgress};
 use crate::external::{normalised_weights, AddedMass, ExternalError, StructureChecks};
 use crate::interface::{
     check_disjoint, interface_from_mesh, Interface, InterfaceError, InterfaceKind, WeightRule,
@@ -92,6 +92,11 @@ pub struct ReduceRequest {
     pub added_masses: Vec<String>,
     /// Write M_s, M̄, K̄, the DOF map, nodes and node sets as MatrixMarket/CSV into this folder.
     pub export_matrices: Option<PathBuf>,
+    /// Engine of the eigen solves (`--engine`).
+    pub engine: EigenEngine,
+    /// Write the body file (true); false on the MPI ranks other than 0 of an `--engine slepc`
+    /// run, which compute the same result but leave the writing to rank 0.
+    pub write_files: bool,
 }
 
 impl ReduceRequest {
@@ -122,6 +127,8 @@ impl ReduceRequest {
             external: None,
             added_masses: Vec::new(),
             export_matrices: None,
+            engine: EigenEngine::BuiltIn,
+            write_files: true,
         }
     }
 }
@@ -420,6 +427,7 @@ pub fn reduce(req: &ReduceRequest, obs: &dyn Observer) -> Result<ReduceOutcome, 
             tol: req.tol,
             threads: req.threads,
             progress: Some(&progress),
+            engine: req.engine,
             ..EigenOptions::default()
         };
         let b = match req.basis {
@@ -439,6 +447,7 @@ pub fn reduce(req: &ReduceRequest, obs: &dyn Observer) -> Result<ReduceOutcome, 
                     keep_all_static: req.keep_all_static,
                     tol: req.tol,
                     threads: req.threads,
+                    engine: req.engine,
                     ..CbOptions::default()
                 };
                 basis::cb_basis(
@@ -552,8 +561,10 @@ pub fn reduce(req: &ReduceRequest, obs: &dyn Observer) -> Result<ReduceOutcome, 
         stress: stress.as_ref().map(body::stress),
         stress_recovery: recovery.as_ref().map(body::stress_recovery),
     };
-    let file_size = write_body(&req.output, &file)?;
-    let group_sizes = group_sizes(&req.output)?;
+    let (file_size, group_sizes) = match req.write_files {
+        true => (write_body(&req.output, &file)?, group_sizes(&req.output)?),
+        false => (0, Vec::new()),
+    };
     timed("write body file", &mut phases, t);
 
     Ok(ReduceOutcome {

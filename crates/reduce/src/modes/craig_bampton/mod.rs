@@ -46,7 +46,7 @@ pub use residual::fixed_interface_residuals;
 use faer::Mat;
 
 use crate::assembly::FeMatrices;
-use crate::eigen::{clamped_modes, rigid, EigenError, EigenOptions};
+use crate::eigen::{clamped_modes, rigid, EigenEngine, EigenError, EigenOptions, EigenStats};
 use crate::interface::{check_disjoint, Interface, InterfaceError, InterfaceKind};
 use crate::reduced::apply_mass;
 
@@ -73,6 +73,10 @@ pub struct CbOptions {
     pub dependence_tol: f64,
     /// Rigid-mode threshold (see [`crate::eigen::rigid`]). Default 1e-6.
     pub rigid_tol: f64,
+    /// Engine of the fixed-interface eigen solve of RBE2 interfaces (clamped nodes); RBE3
+    /// interfaces have no SLEPc path and refuse [`EigenEngine::Slepc`]. The static (interior)
+    /// solves are always built-in.
+    pub engine: EigenEngine,
 }
 
 impl Default for CbOptions {
@@ -83,6 +87,7 @@ impl Default for CbOptions {
             threads: 0,
             dependence_tol: 1e-12,
             rigid_tol: 1e-6,
+            engine: EigenEngine::BuiltIn,
         }
     }
 }
@@ -119,6 +124,9 @@ pub struct CbColumn {
 /// A Craig–Bampton basis.
 #[derive(Debug, Clone)]
 pub struct CbBasis {
+    /// Statistics of the fixed-interface eigen solve when it ran through [`clamped_modes`]
+    /// (RBE2 interfaces only; `None` for the RBE3 Lanczos or without normal modes).
+    pub eigen_stats: Option<EigenStats>,
     /// Ψ (3n × m), M̄-orthonormal, columns ordered by ascending eigenvalue; rigid modes removed.
     pub vectors: Mat<f64>,
     /// λ = ω² of each column (rad²/s²): `ΨᵀK̄Ψ = diag(λ)`.
@@ -201,6 +209,13 @@ pub enum CbError {
     /// The Krylov basis became dependent before convergence.
     #[error("fixed-interface normal modes (RBE3): Krylov breakdown (the constrained problem has fewer independent DOFs than asked for); ask for fewer modes")]
     KrylovBreakdown,
+    /// `--engine slepc` with RBE3 interfaces, whose constrained fixed-interface problem only the
+    /// built-in Lanczos solves.
+    #[error("--engine slepc solves the fixed-interface modes with the interface nodes clamped (RBE2); interface(s) {names} are RBE3, whose mean-motion constraints only the built-in solver handles: drop --engine slepc, or give them as NAME:rbe2")]
+    EngineRbe3 {
+        /// Names of the RBE3 interfaces.
+        names: String,
+    },
     /// `K_ii` is not positive definite.
     #[error("the interior stiffness K_ii is not positive definite ({0}); the interfaces do not hold the body (check the mesh for disconnected parts)")]
     InteriorNotPositiveDefinite(String),
@@ -232,10 +247,10 @@ pub fn craig_bampton(
 ) -> Result<CbBasis, CbError> {
     let (psi_s, mut origins) = static_modes(fe, nodes, interfaces, !opts.keep_all_static)?;
     let n_static = psi_s.ncols();
-    let (phi, normal_eigenvalues) = if n_normal == 0 {
-        (Mat::zeros(psi_s.nrows(), 0), Vec::new())
+    let (phi, normal_eigenvalues, eigen_stats) = if n_normal == 0 {
+        (Mat::zeros(psi_s.nrows(), 0), Vec::new(), None)
     } else {
-        fixed_interface_modes(fe, nodes, interfaces, n_normal, opts)?
+        fixed_interface_solve(fe, nodes, interfaces, n_normal, opts)?
     };
     let normal_residuals =
         fixed_interface_residuals(fe, nodes, interfaces, &phi, &normal_eigenvalues)?;
@@ -280,6 +295,7 @@ pub fn craig_bampton(
         })
         .collect();
     Ok(CbBasis {
+        eigen_stats,
         vectors,
         eigenvalues,
         table,
@@ -331,6 +347,21 @@ pub fn fixed_interface_modes(
     n_normal: usize,
     opts: &CbOptions,
 ) -> Result<(Mat<f64>, Vec<f64>), CbError> {
+    fixed_interface_solve(fe, nodes, interfaces, n_normal, opts).map(|(v, l, _)| (v, l))
+}
+
+/// Fixed-interface modes (3n × m), their eigenvalues λ (rad²/s²) and the eigen-solve statistics.
+type FixedInterfaceSolve = (Mat<f64>, Vec<f64>, Option<EigenStats>);
+
+/// [`fixed_interface_modes`] with the statistics of the eigen solve when it ran through
+/// [`clamped_modes`] (RBE2 interfaces only).
+fn fixed_interface_solve(
+    fe: &FeMatrices,
+    nodes: &[[f64; 3]],
+    interfaces: &[Interface],
+    n_normal: usize,
+    opts: &CbOptions,
+) -> Result<FixedInterfaceSolve, CbError> {
     validate(fe, nodes, interfaces)?;
     if !has_rbe3(interfaces) {
         let fixed: Vec<u32> = interfaces
@@ -341,10 +372,21 @@ pub fn fixed_interface_modes(
             n_modes: n_normal,
             tol: opts.tol,
             threads: opts.threads,
+            engine: opts.engine,
             ..Default::default()
         };
         let modes = clamped_modes(&fe.stiffness, &fe.mass_scalar, &fixed, &eo)?;
-        return Ok((modes.vectors, modes.eigenvalues));
+        return Ok((modes.vectors, modes.eigenvalues, Some(modes.stats)));
+    }
+    if opts.engine == EigenEngine::Slepc {
+        let names: Vec<String> = interfaces
+            .iter()
+            .filter(|i| i.kind == InterfaceKind::Rbe3)
+            .map(|i| format!("'{}'", i.name))
+            .collect();
+        return Err(CbError::EngineRbe3 {
+            names: names.join(", "),
+        });
     }
     let cs = constrained::Constrained::new(fe, nodes, interfaces)?;
     let op = |x: faer::MatRef<'_, f64>| {
@@ -365,7 +407,7 @@ pub fn fixed_interface_modes(
     if r < x.ncols() {
         return Err(CbError::KrylovBreakdown);
     }
-    Ok((&x * &o.coefficients, o.eigenvalues))
+    Ok((&x * &o.coefficients, o.eigenvalues, None))
 }
 
 fn has_rbe3(interfaces: &[Interface]) -> bool {
