@@ -19,6 +19,19 @@ sysdeps:
 	  $$SUDO apt-get update -qq && DEBIAN_FRONTEND=noninteractive $$SUDO apt-get install -y -qq libhdf5-dev pkg-config >/dev/null; \
 	fi
 
+## Optional engine of `reduce --engine slepc` (docs/slepc.md): PETSc, SLEPc, MUMPS, Open MPI
+## (142 packages, 580 MB, 1 min 45 s measured the first time; nothing when installed). The product builds and
+## runs without them (`make build` does not install them); `make test` does, so that the engine
+## test runs (crates/reduce/tests/engine_slepc.rs, FLEXBODY_REQUIRE_SLEPC=1).
+SLEPC_PACKAGES := petsc-dev slepc-dev libmumps-dev openmpi-bin
+.PHONY: sysdeps-slepc
+sysdeps-slepc:
+	@if [ "$$(dpkg-query -W -f='$${Status}\n' $(SLEPC_PACKAGES) 2>/dev/null | grep -c 'ok installed')" != 4 ]; then \
+	  echo "installing $(SLEPC_PACKAGES) (apt-get, about 2 minutes)"; \
+	  SUDO=$$( [ "$$(id -u)" = 0 ] || echo sudo ); \
+	  $$SUDO apt-get update -qq && DEBIAN_FRONTEND=noninteractive $$SUDO apt-get install -y -qq $(SLEPC_PACKAGES) >/dev/null; \
+	fi
+
 ## Python venv with the reference and peer tools (never used on the product's path).
 pydeps: $(VENV)/.stamp
 $(VENV)/.stamp:
@@ -56,8 +69,8 @@ demo: deps build
 	$(BIN)/simulate data/scenes/chain.toml -o out/chain.results.h5
 
 ## All tests, release profile (heavy numerics). Python references are required here.
-test: deps lint
-	FLEXBODY_REQUIRE_PYTHON=1 $(CARGO) test --release --workspace --all-targets
+test: deps sysdeps-slepc lint
+	FLEXBODY_REQUIRE_PYTHON=1 FLEXBODY_REQUIRE_SLEPC=1 $(CARGO) test --release --workspace --all-targets
 	FLEXBODY_REQUIRE_PYTHON=1 $(CARGO) test --release --workspace --doc
 
 ## Stability suite (issue 6): every case, fast and long tier (old rows cleared first), then the report.
