@@ -807,6 +807,7 @@ fn short_runs_are_repeated_and_the_best_kept() {
     let options = StudyOptions {
         point_budget_s: 0.3,
         max_repeats: 4,
+        ..StudyOptions::default()
     };
     let mut seen = Vec::new();
     let report = run_study_with(&loaded, &options, &mut |r| seen.push(r.id.clone())).unwrap();

@@ -39,6 +39,12 @@ struct Args {
     /// `study.svg` (error against wall time) next to the results file.
     #[arg(long)]
     study: bool,
+    /// With --study: run N variants at the same time, each on its own thread (the reference
+    /// runs first, alone). study.csv and study.svg hold the same rows in the same order as a
+    /// serial study; the wall times of runs that share the cores include that contention, so
+    /// time comparisons want N ≤ cores / threads per run (or a serial study).
+    #[arg(long, value_name = "N", default_value_t = 1, requires = "study")]
+    jobs: usize,
     /// No progress bar, no notes (nodes picked by position) and no run summary: only errors,
     /// and with --study its results, one line per run (`study  v1 …: error …`); the study's
     /// notes and file names are part of the summary and left out too.
@@ -58,6 +64,11 @@ fn main() -> ExitCode {
 }
 
 fn run(args: &Args) -> Result<(), String> {
+    if args.jobs == 0 {
+        return Err(
+            "--jobs 0: give the number of variants to run at the same time, at least 1".into(),
+        );
+    }
     let scene = flexbody_io::scene::load_scene(&args.scene).map_err(|e| e.to_string())?;
     if args.study && scene.study.is_none() {
         let scene = args.scene.display().to_string();
@@ -265,7 +276,9 @@ fn study(
     out: &std::path::Path,
 ) -> Result<(), String> {
     use flexbody_runtime::linearity::{ENERGY_DRIFT_LIMIT, LINEARITY_LIMIT};
-    use flexbody_runtime::study::{run_study, write_study, StudyRow};
+    use flexbody_runtime::study::{
+        run_study_with, scene_options, write_study, StudyOptions, StudyRow,
+    };
     let above = |x: f64, limit: f64| {
         if x > limit {
             format!(" (above its limit {limit})")
@@ -318,7 +331,11 @@ fn study(
             Err(why) => println!("study  {what}: FAILED: {why}"),
         }
     };
-    let report = run_study(scene, &mut print).map_err(|e| e.to_string())?;
+    let options = StudyOptions {
+        jobs: args.jobs,
+        ..scene_options(scene)
+    };
+    let report = run_study_with(scene, &options, &mut print).map_err(|e| e.to_string())?;
     let dir = match out.parent() {
         Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
         _ => PathBuf::from("."),

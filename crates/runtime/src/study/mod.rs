@@ -311,11 +311,16 @@ pub fn run_study(
     scene: &Scene,
     on_row: &mut dyn FnMut(&StudyRow),
 ) -> Result<StudyReport, StudyError> {
+    run_study_with(scene, &scene_options(scene), on_row)
+}
+
+/// The default [`StudyOptions`] with `max_repeats` from the scene's `[study]` when it sets it.
+pub fn scene_options(scene: &Scene) -> StudyOptions {
     let mut options = StudyOptions::default();
     if let Some(n) = scene.study.as_ref().and_then(|s| s.max_repeats.as_ref()) {
         options.max_repeats = n.value;
     }
-    run_study_with(scene, &options, on_row)
+    options
 }
 
 /// Runs the `[study]` of `scene`: the reference, then every variant in order. `on_row` is
@@ -367,15 +372,21 @@ pub fn run_study_with(
     on_row(&ref_row);
     let mut rows = Vec::with_capacity(variants.len());
     let (mut labels, mut series) = (Vec::new(), Vec::new());
-    for v in &variants {
+    let context = VariantContext {
+        name: &name,
+        options,
+        reference: &done.recorder,
+        compared: &compared,
+    };
+    run_variants(&variants, &context, &mut |i, outcome| {
+        let v = &variants[i];
         let mut row = row_of(scene, v);
-        row.outcome = run_variant(v, &name, options, &done.recorder, &compared)
-            .map_err(|why| format!("variant {} ({}): {why}", v.id, v.location));
+        row.outcome = outcome.map_err(|why| format!("variant {} ({}): {why}", v.id, v.location));
         on_row(&row);
         labels.push(row.label(v.run));
         series.push(row.series(v.run));
         rows.push(row);
-    }
+    });
     Ok(StudyReport {
         scene: name,
         compared: compared.iter().map(|o| o.name.clone()).collect(),
@@ -471,6 +482,57 @@ fn scene_steps(s: &RunSummary) -> u64 {
     } else {
         s.steps
     }
+}
+
+/// What every variant run compares against.
+struct VariantContext<'a> {
+    name: &'a str,
+    options: &'a StudyOptions,
+    reference: &'a Recorder,
+    compared: &'a [ComparedOutput],
+}
+
+/// Runs every variant, `options.jobs` at a time (each on its own thread, taking the next
+/// variant when it is done), and hands the outcomes to `emit` in variant order as soon as all
+/// earlier ones are in: the same rows, in the same order, as one at a time.
+fn run_variants(
+    variants: &[Planned],
+    cx: &VariantContext,
+    emit: &mut dyn FnMut(usize, Result<RunFigures, String>),
+) {
+    let jobs = cx.options.jobs.clamp(1, variants.len().max(1));
+    let one = |v: &Planned| run_variant(v, cx.name, cx.options, cx.reference, cx.compared);
+    if jobs == 1 {
+        for (i, v) in variants.iter().enumerate() {
+            emit(i, one(v));
+        }
+        return;
+    }
+    let next = std::sync::atomic::AtomicUsize::new(0);
+    let (send, receive) = std::sync::mpsc::channel();
+    std::thread::scope(|scope| {
+        for _ in 0..jobs {
+            let send = send.clone();
+            let (next, one) = (&next, &one);
+            scope.spawn(move || loop {
+                let i = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                let Some(v) = variants.get(i) else { break };
+                if send.send((i, one(v))).is_err() {
+                    break;
+                }
+            });
+        }
+        drop(send);
+        let mut waiting = std::collections::BTreeMap::new();
+        let mut due = 0;
+        for (i, outcome) in receive {
+            waiting.insert(i, outcome);
+            while let Some(outcome) = waiting.remove(&due) {
+                emit(due, outcome);
+                due += 1;
+            }
+        }
+    });
 }
 
 /// Builds, runs and compares one variant.

@@ -9,6 +9,10 @@ pub struct StudyOptions {
     pub point_budget_s: f64,
     /// Most runs per point (default 20; 1 turns repeats off).
     pub max_repeats: usize,
+    /// Variants run at the same time, each on its own thread (`simulate --study --jobs N`;
+    /// default 1, 0 counts as 1). The rows are the same as serially; the wall times of runs that
+    /// share the cores include that contention.
+    pub jobs: usize,
 }
 
 impl Default for StudyOptions {
@@ -16,6 +20,7 @@ impl Default for StudyOptions {
         StudyOptions {
             point_budget_s: 1.0,
             max_repeats: 20,
+            jobs: 1,
         }
     }
 }
