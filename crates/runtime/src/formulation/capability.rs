@@ -14,6 +14,8 @@
 //! descriptions (integrator/linear/plan.rs). The dense fall-backs below give a body without
 //! [`SparseBody`] the same products from its n×n matrices.
 
+use std::sync::Arc;
+
 use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 
 use super::{Formulation, Triplets};
@@ -80,6 +82,29 @@ pub trait RotatedBlock: Send + Sync {
     /// Appends the entries of [`SparseBody::iteration_matrix`] outside the block (a row or
     /// column before `first`).
     fn outside(&self, q: &[f64], v: &[f64], coeffs: [f64; 3], offset: usize, out: &mut Triplets);
+    /// The state-dependent rest E of the block at (q, q̇), `block = R (S₀ + E) Rᵀ`, when S₀
+    /// alone is not a good enough model but S₀ still preconditions the block well
+    /// ([`BlockCorrection::bound`] < 1): the solver then solves `S₀ + E` exactly by iterating
+    /// with S₀'s factor (docs/theory.md §16.12). Default: none (the block is `R S₀ Rᵀ`).
+    fn correction(
+        &self,
+        _q: &[f64],
+        _v: &[f64],
+        _coeffs: [f64; 3],
+    ) -> Option<Arc<dyn BlockCorrection>> {
+        None
+    }
+}
+
+/// The part E of a rotated block that its constant S₀ leaves out (block-local indices, in the
+/// block's own axes, i.e. before the rotation R), as an operator, with a bound of its size
+/// against S₀ (docs/theory.md §16.12).
+pub trait BlockCorrection: Send + Sync + std::fmt::Debug {
+    /// Adds `scale · E x` to `out` (both of the block's length).
+    fn add_times(&self, scale: f64, x: &[f64], out: &mut [f64]);
+    /// An upper bound of ‖S₀^(−1/2) E S₀^(−1/2)‖₂ (dimensionless): the contraction per
+    /// iteration of `x ← S₀⁻¹ (b − E x)`.
+    fn bound(&self) -> f64;
 }
 
 /// Where a dense floating-frame body (reduced FFRF, rigid) keeps its frame coordinates: the

@@ -18,6 +18,7 @@
 
 mod faces;
 mod frame;
+mod gyroscopic;
 mod markers;
 mod nodal;
 mod sparse;
@@ -29,6 +30,7 @@ mod tests;
 use flexbody_io::body::Csr;
 use nalgebra::{DMatrix, DVector, Matrix3x4, Vector3, Vector4};
 use std::borrow::Cow;
+use std::sync::Arc;
 
 pub use markers::FullInterface;
 
@@ -42,6 +44,7 @@ use crate::marker::{MarkerJacobian, MarkerKinematics, MarkerSpec};
 use crate::rotation::{ep_from_rotation, ep_g_local, ep_rotation};
 use faces::{FaceMap, RigidFace};
 use frame::{BuckensFrame, FrameRows};
+use gyroscopic::{GyroscopicCorrection, NodalGyroscopic};
 use markers::MarkerGeom;
 use nodal::NodalInertia;
 use sparse::SparseMatrix;
@@ -126,6 +129,9 @@ pub struct FfrfFullBody {
     faces: FaceMap,
     frame: Option<FrameRows>,
     mass_block: Option<SparseMatrix>,
+    /// The nodal gyroscopic product (docs/theory.md §5.6), shared with the corrections handed
+    /// to the linear solver.
+    gyroscopic: Arc<NodalGyroscopic>,
     model: FullModel,
     interfaces: Vec<FullInterface>,
     markers: Vec<MarkerGeom>,
@@ -250,6 +256,11 @@ impl FfrfFullBody {
         }
         v0.rows_mut(0, 3).copy_from(&initial.velocity);
         v0.rows_mut(3, 4).copy_from(&theta_dot);
+        let gyroscopic = Arc::new(NodalGyroscopic::new(
+            inertia.mass_s.clone(),
+            faces.clone(),
+            n,
+        ));
         Ok(FfrfFullBody {
             name: name.to_string(),
             inertia,
@@ -259,6 +270,7 @@ impl FfrfFullBody {
             faces,
             frame,
             mass_block,
+            gyroscopic,
             model: data.model,
             interfaces: data.interfaces,
             markers: Vec::new(),
@@ -530,6 +542,12 @@ const GYROSCOPIC_LEFT_OUT: f64 = 0.01;
 /// rejected (1451 iterations); kept, none (1104 iterations, 3.0 → 2.1 s wall time).
 const GYROSCOPIC_LEFT_OUT_CLAMPED: f64 = 0.0;
 
+/// Largest ratio c_d·2|ω| / c_m at which a nodal gyroscopic block that is not left out is
+/// solved by iterating with the factor of the constant S₀ (docs/theory.md §16.12): each
+/// iteration contracts the error by at least this ratio, so ≤ 16 iterations reach round-off.
+/// Faster spin factorises the whole nodal block by LU.
+const GYROSCOPIC_CORRECTED: f64 = 0.1;
+
 impl FfrfFullBody {
     /// [`GYROSCOPIC_LEFT_OUT`] for a frame with rows (Buckens, averaged interface),
     /// [`GYROSCOPIC_LEFT_OUT_CLAMPED`] for a frame fixed by clamped nodes.
@@ -539,6 +557,34 @@ impl FfrfFullBody {
         } else {
             GYROSCOPIC_LEFT_OUT_CLAMPED
         }
+    }
+
+    /// True if the nodal gyroscopic block at `ratio` (c_d·2|w| / c_m) is solved by iterating
+    /// with S₀ (docs/theory.md §16.12): for a frame fixed by clamped nodes up to
+    /// [`GYROSCOPIC_CORRECTED`]. A frame with rows keeps its earlier rule (left out up to
+    /// [`GYROSCOPIC_LEFT_OUT`], LU above), whose runs the spin cases of the stability suite
+    /// measured.
+    fn corrects(&self, ratio: f64) -> bool {
+        self.frame.is_none() && ratio <= GYROSCOPIC_CORRECTED
+    }
+
+    /// The body-frame angular velocity w = G_b θ̇ \[rad/s\] and the ratio c_d·2|w| / c_m of the
+    /// nodal gyroscopic block to the mass block of the Newton matrix.
+    fn gyroscopic_ratio(
+        &self,
+        q: &[f64],
+        v: &[f64],
+        [c_m, c_d, _]: [f64; 3],
+    ) -> (Vector3<f64>, f64) {
+        let gb = ep_g_local(&Vector4::new(q[3], q[4], q[5], q[6]));
+        let w = gb * Vector4::new(v[3], v[4], v[5], v[6]);
+        let gyroscopic = (c_d * 2.0 * w.norm()).abs();
+        let ratio = if gyroscopic == 0.0 {
+            0.0
+        } else {
+            gyroscopic / c_m.abs()
+        };
+        (w, ratio)
     }
 }
 
@@ -871,19 +917,36 @@ impl RotatedBlock for FfrfFullBody {
         )
     }
 
-    /// A = I while the left-out nodal gyroscopic block c_d (M_s ⊗ 2 ω~) is below
-    /// [`GYROSCOPIC_LEFT_OUT`] of c_m M̄ (modified Newton then contracts by about that ratio per
-    /// iteration); faster spin makes the block its own (LU) factorisation.
-    fn rotation(
+    /// A = I while the nodal gyroscopic block c_d (M_s ⊗ 2 ω~) is either left out (below
+    /// [`GYROSCOPIC_LEFT_OUT`] of c_m M̄ with frame rows; modified Newton then contracts by
+    /// about that ratio per iteration) or, with a clamped frame, small enough to be solved by
+    /// iterating with S₀ ([`GYROSCOPIC_CORRECTED`], [`RotatedBlock::correction`]); faster spin
+    /// makes the block its own (LU) factorisation.
+    fn rotation(&self, q: &[f64], v: &[f64], coeffs: [f64; 3]) -> Option<nalgebra::Matrix3<f64>> {
+        let (_, ratio) = self.gyroscopic_ratio(q, v, coeffs);
+        (ratio <= self.gyroscopic_left_out() || self.corrects(ratio))
+            .then(nalgebra::Matrix3::identity)
+    }
+
+    /// The nodal gyroscopic block E = c_d Pᵀ (M_s ⊗ 2 w~) P of a clamped frame when it is at
+    /// most [`GYROSCOPIC_CORRECTED`] of c_m M̄ (docs/theory.md §5.6, §16.12): the nodal block is then
+    /// S₀ + E exactly (the centrifugal q-derivatives are left out of both paths alike).
+    fn correction(
         &self,
         q: &[f64],
         v: &[f64],
-        [c_m, c_d, _]: [f64; 3],
-    ) -> Option<nalgebra::Matrix3<f64>> {
-        let gb = ep_g_local(&Vector4::new(q[3], q[4], q[5], q[6]));
-        let w = gb * Vector4::new(v[3], v[4], v[5], v[6]);
-        let gyroscopic = (c_d * 2.0 * w.norm()).abs();
-        (gyroscopic <= self.gyroscopic_left_out() * c_m.abs()).then(nalgebra::Matrix3::identity)
+        coeffs: [f64; 3],
+    ) -> Option<Arc<dyn crate::formulation::BlockCorrection>> {
+        let (w, ratio) = self.gyroscopic_ratio(q, v, coeffs);
+        if ratio <= self.gyroscopic_left_out() || !self.corrects(ratio) {
+            return None;
+        }
+        Some(Arc::new(GyroscopicCorrection::new(
+            self.gyroscopic.clone(),
+            w,
+            coeffs[0],
+            coeffs[1],
+        )))
     }
 
     fn s0(&self, [c_m, c_d, c_k]: [f64; 3], offset: usize, out: &mut Triplets) {

@@ -20,7 +20,8 @@ use nalgebra::{DMatrix, DVector, Matrix3, Vector3, Vector4};
 use super::FfrfFullBody;
 use super::{BodyConstraints, BodyMarkers};
 use crate::formulation::{
-    BodyConstraintEval, Formulation, InitialState, ModalDamping, SparseBody, Triplets,
+    BlockCorrection, BodyConstraintEval, Formulation, InitialState, ModalDamping, SparseBody,
+    Triplets,
 };
 use crate::framework::evaluator as ev;
 use crate::framework::{ElasticBasis, FloatingFrame, ReferenceMesh};
@@ -982,6 +983,133 @@ fn rotated_block_and_border_make_up_the_iteration_matrix() {
     let ratio = coeffs[1] * 2.0 * w.norm() / coeffs[0];
     println!("c_d·2|ω|/c_m = {ratio:.3e}");
     assert!(block.rotation(q.as_slice(), v.as_slice(), coeffs).is_some());
-    let fast = [1.0, 0.02 / (2.0 * w.norm()) * 2.0, 2e-7];
-    assert!(block.rotation(q.as_slice(), v.as_slice(), fast).is_none());
+    // with frame rows (Buckens) the block is left out up to 1 % of c_m M̄ and factorised itself
+    // above; no correction
+    let spin = |ratio: f64| [1.0, ratio / (2.0 * w.norm()), 2e-7];
+    assert!(block
+        .correction(q.as_slice(), v.as_slice(), coeffs)
+        .is_none());
+    assert!(block
+        .rotation(q.as_slice(), v.as_slice(), spin(0.02))
+        .is_none());
+    assert!(block
+        .correction(q.as_slice(), v.as_slice(), spin(0.05))
+        .is_none());
+}
+
+/// The nodal block of the iteration matrix minus S₀ (in reduced coordinates q_r with clamped
+/// nodes), as a dense matrix, and the dense S₀ of the block (both 3n_r square).
+fn nodal_rest_and_s0(
+    b: &FfrfFullBody,
+    q: &DVector<f64>,
+    v: &DVector<f64>,
+    coeffs: [f64; 3],
+) -> (DMatrix<f64>, DMatrix<f64>) {
+    let dim = q.len();
+    let dense = |t: &Triplets| {
+        let mut m = DMatrix::zeros(dim, dim);
+        for e in 0..t.len() {
+            m[(t.rows[e], t.cols[e])] += t.vals[e];
+        }
+        m.view((7, 7), (dim - 7, dim - 7)).into_owned()
+    };
+    let mut all = Triplets::new();
+    b.iteration_matrix(q.as_slice(), v.as_slice(), coeffs, 0, &mut all);
+    let mut s0 = Triplets::new();
+    b.rotated_block().unwrap().s0(coeffs, 0, &mut s0);
+    let s0 = dense(&s0);
+    (dense(&all) - &s0, s0)
+}
+
+#[test]
+fn gyroscopic_correction_is_the_rest_of_the_nodal_block_and_its_bound_holds() {
+    // docs/theory.md §5.6, §16.12: nodal block = S₀ + E, E = c_d Pᵀ (M_s ⊗ 2 w~) P, and
+    // ‖S₀^(−1/2) E S₀^(−1/2)‖₂ ≤ 2 c_d |w| / c_m; for the Buckens frame (P = I) and for a frame
+    // clamped at the nodes of the left face (P drops them)
+    let f = fixture();
+    let n = f.xbar.len();
+    let left: Vec<usize> = (0..n).filter(|&i| f.xbar[i].x.abs() < 1e-9).collect();
+    assert!(left.len() >= 4, "the left face has nodes");
+    let clamped = {
+        let fe = BodyReader::open(&f.path).unwrap().fe().unwrap().unwrap();
+        let data = super::FfrfFullData {
+            nodes: f.xbar.clone(),
+            mass_scalar: fe.mass_scalar,
+            stiffness: fe.stiffness,
+            damping: rayleigh(),
+            interfaces: Vec::new(),
+            model: super::FullModel {
+                frame: super::FullFrame::Clamped {
+                    name: "left".into(),
+                    nodes: left.clone(),
+                },
+                rigid_rbe2: false,
+            },
+        };
+        FfrfFullBody::new("blk", data, &InitialState::default()).expect("clamped ffrf-full")
+    };
+    let (q, v) = state(n, 47);
+    let spin_of = |ratio: f64| {
+        let th = Vector4::new(q[3], q[4], q[5], q[6]);
+        let w = ep_g_local(&th) * Vector4::new(v[3], v[4], v[5], v[6]);
+        [1.3, ratio * 1.3 / (2.0 * w.norm()), 2e-7]
+    };
+    {
+        // the rule of the clamped frame: corrected from the first turn up to 10 %, then LU
+        let nr = clamped.n_coordinates();
+        let (qc, vc) = (q.rows(0, nr), v.rows(0, nr));
+        let block = clamped.rotated_block().unwrap();
+        for (ratio, corrected) in [(1e-6, true), (0.05, true), (0.2, false)] {
+            let c = spin_of(ratio);
+            let has = block.correction(qc.as_slice(), vc.as_slice(), c).is_some();
+            let rotated = block.rotation(qc.as_slice(), vc.as_slice(), c).is_some();
+            assert_eq!((has, rotated), (corrected, corrected), "ratio {ratio}");
+        }
+        assert!(block
+            .correction(qc.as_slice(), vc.as_slice(), [1.0, 0.0, 2e-7])
+            .is_none());
+    }
+    // the operator itself, also for P = I (a Buckens body at a spin where it would be asked)
+    let buckens = full(rayleigh());
+    let operator = |b: &FfrfFullBody, q: &[f64], v: &[f64], c: [f64; 3]| {
+        let (w, _) = b.gyroscopic_ratio(q, v, c);
+        super::gyroscopic::GyroscopicCorrection::new(b.gyroscopic.clone(), w, c[0], c[1])
+    };
+    for (what, b) in [("Buckens", buckens), ("clamped", clamped)] {
+        let nr = b.n_coordinates() - 7;
+        let mut q = q.rows(0, 7 + nr).into_owned();
+        q.rows_mut(7, nr)
+            .copy_from(&DVector::from_fn(nr, |i, _| 1e-4 * (i as f64).sin()));
+        let v = v.rows(0, 7 + nr).into_owned();
+        // c_d·2|w|/c_m = 0.05
+        let coeffs = spin_of(0.05);
+        let e = operator(&b, q.as_slice(), v.as_slice(), coeffs);
+        let (rest, s0) = nodal_rest_and_s0(&b, &q, &v, coeffs);
+        let mut op = DMatrix::zeros(nr, nr);
+        let mut col = vec![0.0; nr];
+        for j in 0..nr {
+            let mut x = vec![0.0; nr];
+            x[j] = 1.0;
+            col.iter_mut().for_each(|c| *c = 0.0);
+            e.add_times(1.0, &x, &mut col);
+            op.set_column(j, &DVector::from_column_slice(&col));
+        }
+        report(
+            &format!("{what}: E by the operator vs iteration matrix − S₀ (nodal block)"),
+            mat_rel(&op, &rest),
+            1e-9,
+        );
+        let l = s0.clone().cholesky().expect("S₀ is positive definite");
+        let li = l.l().try_inverse().unwrap();
+        let k = &li * &op * li.transpose();
+        let norm = k.singular_values().max();
+        println!(
+            "{what}: ‖S₀^(-1/2) E S₀^(-1/2)‖₂ = {norm:.4e}, bound {:.4e}",
+            e.bound()
+        );
+        assert!((e.bound() - 0.05).abs() < 1e-12);
+        assert!(norm <= e.bound() * (1.0 + 1e-12), "{what}: bound violated");
+        assert!(norm >= 0.5 * e.bound(), "{what}: the bound is not far off");
+        assert!((&k + k.transpose()).norm() <= 1e-12 * k.norm(), "E is skew");
+    }
 }

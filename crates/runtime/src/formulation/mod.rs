@@ -35,7 +35,7 @@ use nalgebra::{DMatrix, DVector, Vector3};
 use crate::error::RuntimeError;
 use crate::marker::{MarkerJacobian, MarkerKinematics, MarkerSpec};
 
-pub use capability::{FloatingFrameCoordinates, RotatedBlock, SparseBody};
+pub use capability::{BlockCorrection, FloatingFrameCoordinates, RotatedBlock, SparseBody};
 pub use flexbody_io::formulation::FormulationKind;
 pub use registry::{BodyEntry, BodyInput};
 

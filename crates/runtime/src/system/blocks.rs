@@ -4,13 +4,15 @@
 //! coordinates are absolute nodal positions. The integrator builds its plan from these
 //! descriptions (integrator/linear/plan.rs) and never reaches into a body.
 
+use std::sync::Arc;
+
 use nalgebra::{Matrix3, Vector3};
 
 use super::System;
-use crate::formulation::{capability, RotatedBlock, Triplets};
+use crate::formulation::{capability, BlockCorrection, RotatedBlock, Triplets};
 
 /// The rotated iteration block of one body at one state, in global indices.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone)]
 pub(crate) struct RotatedAt {
     /// Index of the body.
     pub body: usize,
@@ -22,6 +24,9 @@ pub(crate) struct RotatedAt {
     pub rotation: Matrix3<f64>,
     /// Whether the block is the whole body.
     pub whole: bool,
+    /// The state-dependent rest E of the block, `R (S₀ + E) Rᵀ` ([`RotatedBlock::correction`],
+    /// docs/theory.md §16.12); `None` if the block is `R S₀ Rᵀ`.
+    pub correction: Option<Arc<dyn BlockCorrection>>,
 }
 
 impl System {
@@ -67,12 +72,14 @@ impl System {
             if first > nb || (nb - first) % 3 != 0 {
                 return None;
             }
+            let correction = block.correction(&q[r.clone()], &v[r.clone()], coeffs);
             out.push(RotatedAt {
                 body: i,
                 first: r.start + first,
                 len: nb - first,
                 rotation,
                 whole: first == 0,
+                correction,
             });
         }
         Some(out)

@@ -5,6 +5,7 @@ use faer::{Mat, MatMut};
 use nalgebra::{DMatrix, DVector, Dyn, Matrix3, Vector3, LU};
 
 use super::super::sparse_factor::SparseFactor;
+use super::corrected::Correction;
 use super::plan::Partition;
 use super::Factor;
 use crate::formulation::Triplets;
@@ -38,6 +39,9 @@ pub(crate) enum ASolve {
     Rotated {
         lu: std::sync::Arc<SparseFactor>,
         blocks: Vec<(usize, Matrix3<f64>)>,
+        /// The state-dependent rest E of the blocks, `A = R (S₀ + E) Rᵀ`, solved by iterating
+        /// with S₀'s factor (`corrected.rs`, docs/theory.md §16.12).
+        correction: Option<Correction>,
     },
 }
 
@@ -46,10 +50,19 @@ impl ASolve {
     pub(super) fn solve_in_place(&self, mut b: MatMut<'_, f64>) {
         match self {
             ASolve::Own(f) => f.solve_in_place(b),
-            ASolve::Rotated { lu, blocks } => {
-                // x = R S₀⁻¹ Rᵀ b
+            ASolve::Rotated {
+                lu,
+                blocks,
+                correction,
+            } => {
+                // x = R S₀⁻¹ Rᵀ b, or R (S₀ + E)⁻¹ Rᵀ b
                 rotate(&mut b, blocks, true);
-                lu.solve_in_place(b.as_mut());
+                match correction {
+                    Some(e) => {
+                        e.solve_in_place(lu, b.as_mut());
+                    }
+                    None => lu.solve_in_place(b.as_mut()),
+                }
                 rotate(&mut b, blocks, false);
             }
         }

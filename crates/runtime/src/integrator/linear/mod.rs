@@ -19,11 +19,13 @@
 //! By concern: the plan (which unknowns go to the block, and how the block is solved, derived
 //! from the bodies' capabilities as the system describes them: `plan.rs`), the bordered solve
 //! (`bordered.rs`), the rotated block `R S₀ Rᵀ` with its kept factorisations of S₀
-//! (`rotated.rs`); the dense LU is `../dense_lu.rs`.
+//! (`rotated.rs`) and its state-dependent rest E solved by iterating with S₀'s factor
+//! (`corrected.rs`); the dense LU is `../dense_lu.rs`.
 
 mod block_sparse;
 mod body_axes;
 mod bordered;
+mod corrected;
 mod plan;
 mod rotated;
 #[cfg(test)]

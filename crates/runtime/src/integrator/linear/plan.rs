@@ -12,6 +12,7 @@ use super::super::amg::CgCounts;
 use super::super::sparse_factor::SymbolicCache;
 use super::super::{LinearSolver, SystemSolve};
 use super::bordered::{finish, finish_solved, push_constraints, ASolve};
+use super::corrected::Correction;
 use super::rotated::{structured_border, RotatedS0};
 use super::Factor;
 use crate::formulation::Triplets;
@@ -195,15 +196,25 @@ impl SparseCache {
         let na = part.a_index.len();
         let mut cheap = false;
         let mut kept = None;
+        // a block with a state-dependent rest E is solved by iterating with S₀ if it lies
+        // contiguously in A (docs/theory.md §16.12), else A is factorised itself
+        let corrected = rot.as_deref().map(|rot| Correction::of(rot, &part));
+        let rotated_usable = !matches!(corrected, Some(Err(())));
+        let correction = corrected.and_then(Result::ok).flatten();
         let lu_a = if na == 0 {
             None
         } else if let Some((s0, blocks, whole, k)) = rot
             .as_deref()
+            .filter(|_| rotated_usable)
             .and_then(|rot| self.rotated_s0(system, t, q, v, coeffs, &part, rot))
         {
             cheap = whole;
             kept = Some(k);
-            Some(ASolve::Rotated { lu: s0, blocks })
+            Some(ASolve::Rotated {
+                lu: s0,
+                blocks,
+                correction,
+            })
         } else {
             let tr = &self.triplets;
             let a_entries: Vec<Triplet<usize, usize, f64>> = (0..tr.len())
@@ -220,9 +231,11 @@ impl SparseCache {
             Some(k) => {
                 let border = &mut self.rotated[k].border;
                 finish_solved(&self.triplets, part, lu_a, cheap, |lu_a, b| match lu_a {
-                    Some(ASolve::Rotated { lu, blocks }) => {
-                        structured_border(lu, blocks, border, b)
-                    }
+                    Some(ASolve::Rotated {
+                        lu,
+                        blocks,
+                        correction: None,
+                    }) => structured_border(lu, blocks, border, b),
                     Some(lu) => lu.solve_in_place(b),
                     None => {}
                 })

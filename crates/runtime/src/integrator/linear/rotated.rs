@@ -12,6 +12,7 @@ use super::super::amg::AmgCg;
 use super::super::sparse_factor::{is_symmetric, SparseFactor};
 use super::super::LinearSolver;
 use super::bordered::{finish_solved, push_constraints, rotate, ASolve};
+use super::corrected::Correction;
 use super::plan::{block_nodes, rotation_blocks, Partition, SparseCache};
 use super::Factor;
 use crate::formulation::Triplets;
@@ -106,17 +107,26 @@ impl SparseCache {
             return None;
         }
         let blocks = rotation_blocks(rot, &part)?;
+        let correction = Correction::of(rot, &part).ok()?;
         let cheap = rot.iter().all(|r| r.whole);
         let border = &mut self.rotated[cached].border;
         finish_solved(
             &self.triplets,
             part,
-            Some(ASolve::Rotated { lu: s0, blocks }),
+            Some(ASolve::Rotated {
+                lu: s0,
+                blocks,
+                correction,
+            }),
             cheap,
-            |lu_a, b| {
-                if let Some(ASolve::Rotated { lu, blocks }) = lu_a {
-                    structured_border(lu, blocks, border, b);
-                }
+            |lu_a, b| match lu_a {
+                Some(ASolve::Rotated {
+                    lu,
+                    blocks,
+                    correction: None,
+                }) => structured_border(lu, blocks, border, b),
+                Some(lu) => lu.solve_in_place(b),
+                None => {}
             },
         )
     }
