@@ -1,7 +1,7 @@
-//! The nodal gyroscopic block of an `ffrf-full` body, `c_d Pᵀ (M_s ⊗ 2 w~) P` (docs/theory.md
-//! §5.6), as an operator: the part of the nodal Newton block that depends on the body-frame
-//! angular velocity w, left out of the constant S₀ and solved by iterating with S₀'s factor
-//! (docs/theory.md §16.12).
+//! The nodal gyroscopic block of an `ffrf-full` body, `c_d Pᵀ (M_s ⊗ 2 w~) P`
+//! (docs/theory.md §5.6), as an operator: the part of the nodal Newton block that depends on the
+//! body-frame angular velocity w, left out of the constant S₀ and solved by iterating with S₀'s
+//! factor (docs/theory.md §16.12).
 
 use std::sync::Arc;
 
