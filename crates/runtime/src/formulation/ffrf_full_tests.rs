@@ -1055,11 +1055,13 @@ fn gyroscopic_correction_is_the_rest_of_the_nodal_block_and_its_bound_holds() {
         [1.3, ratio * 1.3 / (2.0 * w.norm()), 2e-7]
     };
     {
-        // the rule of the clamped frame: corrected from the first turn up to 10 %, then LU
+        // the rule of the clamped frame: corrected from the first turn up to
+        // GYROSCOPIC_CORRECTED (off at present, see its comment), then LU
         let nr = clamped.n_coordinates();
         let (qc, vc) = (q.rows(0, nr), v.rows(0, nr));
         let block = clamped.rotated_block().unwrap();
-        for (ratio, corrected) in [(1e-6, true), (0.05, true), (0.2, false)] {
+        for ratio in [1e-6, 0.05, 0.2] {
+            let corrected = ratio <= super::GYROSCOPIC_CORRECTED;
             let c = spin_of(ratio);
             let has = block.correction(qc.as_slice(), vc.as_slice(), c).is_some();
             let rotated = block.rotation(qc.as_slice(), vc.as_slice(), c).is_some();
