@@ -60,6 +60,7 @@ pub use error::RuntimeError;
 /// The linear-algebra crate of the public API (vectors, matrices, states), re-exported so an
 /// embedding program uses the same version.
 pub use nalgebra;
+pub use simulation::{Simulation, SimulationError, Snapshot};
 
 pub mod integrator;
 mod kernels;
@@ -71,6 +72,7 @@ pub mod load_full;
 pub mod plot;
 pub mod run;
 pub mod scene;
+pub mod simulation;
 pub mod stress;
 pub mod study;
 pub mod system;

@@ -265,6 +265,7 @@ fn peak_mode_nodes(basis: &flexbody_io::body::ModeBasis, n_nodes: usize) -> Vec<
 }
 
 /// Tracks the peak figure of every probed body over a run.
+#[derive(Debug, Clone)]
 pub struct LinearityMonitor {
     probes: Vec<LinearityProbe>,
     peaks: Vec<Option<LinearityPeak>>,

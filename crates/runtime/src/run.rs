@@ -4,14 +4,14 @@
 
 use std::time::Instant;
 
-use crate::balance::{EnergyBalance, Work};
+use crate::balance::Work;
 use crate::error::RuntimeError;
-use crate::integrator::{initial_accelerations_with, GeneralizedAlpha, Rk4, State, Stats};
-use crate::linearity::{energy_drift_warning, LinearityMonitor};
+use crate::integrator::{State, Stats};
 use crate::orientation::{euler_parameters_continuous, tait_bryan_continuous, tait_bryan_xyz};
 use crate::scene::{Built, OutputSource};
+use crate::simulation::core::RunCore;
 use crate::system::System;
-use flexbody_io::results::{OutputSpec, Recorder, ResultsSpec, RunSummary, STATUS_COMPLETE};
+use flexbody_io::results::{Recorder, RunSummary, STATUS_COMPLETE};
 use flexbody_io::scene::OutputFrame;
 use nalgebra::{Vector3, Vector4};
 
@@ -184,6 +184,7 @@ fn load_on_last_marker(
 /// Euler parameters keep the sign nearest the previous row, Tait–Bryan angles are unwrapped
 /// (whole turns and the second angle branch, see [`tait_bryan_continuous`]). Every recorder
 /// of a run goes through [`OutputHistory::evaluate`] (simulate, studies, partial runs).
+#[derive(Debug, Clone)]
 pub struct OutputHistory {
     previous: Vec<Option<Vec<f64>>>,
 }
@@ -283,11 +284,6 @@ pub struct BalanceSummary {
     pub scale: f64,
 }
 
-enum Stepper {
-    Implicit(Box<GeneralizedAlpha>),
-    Explicit(Rk4),
-}
-
 /// Integrates a built scene from its initial state to the end time; `progress` is called after
 /// each step with the time reached.
 pub fn run(
@@ -337,149 +333,35 @@ pub fn run_partial(
     stop: Option<&std::sync::atomic::AtomicBool>,
 ) -> Result<RunOutcome, RuntimeError> {
     let sys = &built.system;
-    let spec = ResultsSpec {
-        created_by: format!("flexbody simulate {}", env!("CARGO_PKG_VERSION")),
-        scene: scene_name.to_string(),
-        outputs: built
-            .outputs
-            .iter()
-            .map(|o| OutputSpec {
-                name: o.name.clone(),
-                quantity: o.quantity.clone(),
-                at: o.at.clone(),
-                columns: o.columns.clone(),
-                unit: o.unit.clone(),
-            })
-            .collect(),
-    };
-    let n_steps = (built.settings.end_time / built.settings.step - 1e-9)
-        .ceil()
-        .max(0.0) as usize;
-    let mut recorder = Recorder::new(spec, n_steps / built.output_every + 1)
-        .map_err(|e| RuntimeError::System(e.to_string()))?;
     let start = Instant::now();
-    let (q, v) = sys.initial_state();
-    let mut state = initial_accelerations_with(sys, 0.0, q, v, built.settings.linear_solver)?;
-    let mut stepper = if built.explicit {
-        Stepper::Explicit(Rk4::new(built.settings.clone(), sys)?)
-    } else {
-        Stepper::Implicit(Box::new(GeneralizedAlpha::new(
-            built.settings.clone(),
-            sys,
-            &state,
-        )))
-    };
-    let mut history = OutputHistory::new(built.outputs.len());
-    let mut record = |rec: &mut Recorder, s: &State, balance: &EnergyBalance| {
-        let mut vals = history.evaluate(sys, &built.outputs, s);
-        for (o, v) in built.outputs.iter().zip(vals.iter_mut()) {
-            if matches!(o.source, OutputSource::SystemWork) {
-                *v = balance.columns(sys, s);
-            }
-        }
-        let refs: Vec<&[f64]> = vals.iter().map(|v| v.as_slice()).collect();
-        rec.record(s.time, &refs);
-    };
-    let mut balance = EnergyBalance::start(sys, &state);
-    let mut linearity = LinearityMonitor::new(&built.linearity);
-    linearity.observe(sys, &state);
-    let mut redundant = built.redundancy.monitor();
-    let mut singular = built.redundancy.passage();
-    record(&mut recorder, &state, &balance);
-    observer(sys, &state, 0)?;
-    // the balance is checked against the energy every 10th step (an energy costs about one
-    // residual evaluation); the work is booked on every accepted step
-    let energy_every = 10;
+    let mut core = RunCore::start(built, scene_name)?;
+    observer(sys, &core.at.state, 0)?;
     let mut failure: Option<RuntimeError> = None;
     let mut status = STATUS_COMPLETE.to_string();
-    for k in 1..=n_steps {
+    for k in 1..=core.n_steps {
         if stop.is_some_and(|f| f.load(std::sync::atomic::Ordering::Relaxed)) {
-            status = format!("interrupted at t = {} s", state.time);
+            status = format!("interrupted at t = {} s", core.at.state.time);
             break;
         }
-        let stepped = match &mut stepper {
-            Stepper::Implicit(g) => singular.step(g, sys, &mut state),
-            Stepper::Explicit(r) => r.step(sys, &mut state),
-        };
+        let stepped = core
+            .step(built)
+            .and_then(|()| observer(sys, &core.at.state, k));
         if let Err(e) = stepped {
-            status = format!("failed at t = {} s: {e}", state.time);
+            status = format!("failed at t = {} s: {e}", core.at.state.time);
             failure = Some(e);
             break;
         }
-        // the step grid is k·h exactly (sub-steps of halved steps add up to it)
-        state.time = k as f64 * built.settings.step;
-        balance.accept(sys, &state);
-        linearity.observe(sys, &state);
-        if let Err(e) = redundant.observe(sys, &state) {
-            status = format!("failed at t = {} s: {e}", state.time);
-            failure = Some(e);
-            break;
-        }
-        if k % energy_every == 0 || k == n_steps {
-            balance.check(&sys.energy(state.time, state.q.as_slice(), state.v.as_slice()));
-        }
-        if k % built.output_every == 0 || k == n_steps {
-            record(&mut recorder, &state, &balance);
-        }
-        // renormalise drift of the Euler parameters is handled by the integrator; check finiteness
-        if let Some(i) = state.q.iter().position(|x| !x.is_finite()) {
-            let b = sys.body_of_coordinate(i);
-            let e = RuntimeError::NotFinite {
-                time: state.time,
-                body: sys.bodies()[b].name().to_string(),
-                what: "a coordinate".to_string(),
-                value: state.q[i],
-            };
-            status = format!("failed at t = {} s: {e}", state.time);
-            failure = Some(e);
-            break;
-        }
-        if let Err(e) = observer(sys, &state, k) {
-            status = format!("failed at t = {} s: {e}", state.time);
-            failure = Some(e);
-            break;
-        }
-        progress(state.time);
+        progress(core.at.state.time);
     }
     let wall = start.elapsed().as_secs_f64();
-    let stats = match &stepper {
-        Stepper::Implicit(g) => g.stats(),
-        Stepper::Explicit(r) => r.stats(),
-    };
-    let mut warnings = redundant.warnings();
-    warnings.extend(singular.warnings());
-    warnings.extend(linearity.warnings());
-    warnings.extend(energy_drift_warning(balance.drift()));
-    let summary = RunSummary {
-        steps: stats.steps,
-        newton_iterations: stats.newton_iterations,
-        rejected_steps: stats.rejected_steps,
-        wall_time_s: wall,
-        simulated_time_s: state.time,
-        real_time_factor: state.time / wall.max(1e-12),
-        energy_drift: balance.drift(),
-        constraint_drift: stats.max_constraint,
-        integrator: if built.explicit {
-            "rk4".into()
-        } else {
-            format!("generalized-alpha(rho_inf={})", built.settings.rho_inf)
-        },
-        step: built.settings.step,
-        status,
-        linearity: linearity.figure(),
-        warnings,
-    };
+    let summary = core.summary(built, wall, status);
     Ok(RunOutcome {
         result: RunResult {
-            recorder,
             summary,
-            state,
-            stats,
-            balance: BalanceSummary {
-                work: balance.work(),
-                initial_energy: balance.initial_energy(),
-                scale: balance.scale(),
-            },
+            stats: core.stats(),
+            balance: core.balance(),
+            state: core.at.state,
+            recorder: core.recorder,
         },
         error: failure,
     })

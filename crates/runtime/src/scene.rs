@@ -27,7 +27,7 @@ mod drives;
 mod elements;
 mod names;
 mod nodes;
-mod outputs;
+pub(crate) mod outputs;
 mod per_mode;
 
 pub use nodes::{NodePick, NODE_POSITION_TOLERANCE};

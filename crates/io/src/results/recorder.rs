@@ -59,6 +59,18 @@ impl Recorder {
         self.times.push(time);
     }
 
+    /// Keeps the first `rows` rows and drops the later ones (nothing if it has fewer), e.g.
+    /// when a simulation goes back to a saved state.
+    pub fn truncate(&mut self, rows: usize) {
+        if rows >= self.times.len() {
+            return;
+        }
+        for (out, store) in self.spec.outputs.iter().zip(&mut self.rows) {
+            store.truncate(rows * out.width());
+        }
+        self.times.truncate(rows);
+    }
+
     /// The spec this recorder was made for.
     pub fn spec(&self) -> &ResultsSpec {
         &self.spec

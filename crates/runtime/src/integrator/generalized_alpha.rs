@@ -11,6 +11,8 @@
 //! keeps the factorised matrix across iterations and steps while the contraction is good, and
 //! refreshes it otherwise; a step that still fails is redone as two half steps (recursively).
 
+use std::sync::Arc;
+
 use nalgebra::{DMatrix, DVector};
 
 use super::amg::MAX_CG_ITERATIONS;
@@ -41,6 +43,12 @@ const REFRESH_RATE_SPARSE: f64 = 0.5;
 const DENSE_SMALL: usize = 100;
 
 /// Generalized-α integrator with its auxiliary acceleration and cached iteration matrix.
+///
+/// A clone is a snapshot of the integrator's history: the auxiliary accelerations a_n (the
+/// α-history), the kept factorised iteration matrix (shared, it is never changed in place) and
+/// the step it was made for, the coordinates before the last step (the extrapolating
+/// predictor) and the counters. Stepping a clone from a clone of the same state gives the same
+/// step bit for bit (crate::simulation's save and restore).
 pub struct GeneralizedAlpha {
     settings: Settings,
     alpha_m: f64,
@@ -48,7 +56,7 @@ pub struct GeneralizedAlpha {
     beta: f64,
     gamma: f64,
     aux: DVector<f64>,
-    lu: Option<Factor>,
+    lu: Option<Arc<Factor>>,
     sparse: SparseCache,
     lu_step: f64,
     scales: DVector<f64>,
@@ -57,6 +65,27 @@ pub struct GeneralizedAlpha {
     /// Coordinates q_{n−1} before the last accepted step and that step's size (s), for the
     /// position-extrapolating predictor.
     previous: Option<(DVector<f64>, f64)>,
+}
+
+impl Clone for GeneralizedAlpha {
+    fn clone(&self) -> Self {
+        GeneralizedAlpha {
+            settings: self.settings.clone(),
+            alpha_m: self.alpha_m,
+            alpha_f: self.alpha_f,
+            beta: self.beta,
+            gamma: self.gamma,
+            aux: self.aux.clone(),
+            lu: self.lu.clone(),
+            sparse: self.sparse.detached(),
+            lu_step: self.lu_step,
+            scales: self.scales.clone(),
+            stats: self.stats,
+            // scratch buffers only: every field is written before it is read in a step
+            work: None,
+            previous: self.previous.clone(),
+        }
+    }
 }
 
 struct Failure {
@@ -346,7 +375,7 @@ impl GeneralizedAlpha {
         // rotations and the border) is refreshed at every step: measured on the 5k bench-full
         // scene, 4.5 instead of 6.4 Newton iterations per step (the rotation and constraint
         // Jacobian of an older step slow the modified Newton)
-        let cheap = self.lu.as_ref().is_some_and(Factor::refreshes_cheaply);
+        let cheap = self.lu.as_deref().is_some_and(Factor::refreshes_cheaply);
         if self.lu.is_none() || self.lu_step != h || !self.settings.modified_newton || cheap {
             self.lu = None;
         }
@@ -376,7 +405,9 @@ impl GeneralizedAlpha {
             }
             not_finite_residual(w, n).map_err(|f| Failure { stale: !fresh, ..f })?;
             if self.lu.is_none() {
-                self.lu = self.factor(system, pass.t, &w.q, &w.v, &w.x, h, bp, gp);
+                self.lu = self
+                    .factor(system, pass.t, &w.q, &w.v, &w.x, h, bp, gp)
+                    .map(Arc::new);
                 if self.lu.is_none() {
                     return Err(Failure {
                         error: f64::INFINITY,
@@ -551,7 +582,7 @@ impl GeneralizedAlpha {
         if solved {
             return Ok(());
         }
-        let column = self.lu.as_ref().and_then(Factor::non_finite_column);
+        let column = self.lu.as_deref().and_then(Factor::non_finite_column);
         Err(Failure {
             error: f64::INFINITY,
             not_finite: column.map(|k| {

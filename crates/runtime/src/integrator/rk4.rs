@@ -15,6 +15,7 @@ const POWER_ITERATIONS: usize = 300;
 const POWER_TOLERANCE: f64 = 1e-4;
 
 /// Explicit RK4 integrator.
+#[derive(Debug, Clone)]
 pub struct Rk4 {
     settings: Settings,
     stats: Stats,

@@ -261,6 +261,7 @@ impl RemovedRow {
 }
 
 /// A joint that lost rows: its full constraint and the removed rows.
+#[derive(Clone)]
 struct Watched {
     joint: usize,
     inner: Arc<dyn Constraint>,
@@ -269,8 +270,9 @@ struct Watched {
     removed: Vec<usize>,
 }
 
-/// The rows removed from a system as redundant, and what is needed to watch them.
-#[derive(Default)]
+/// The rows removed from a system as redundant, and what is needed to watch them (a clone
+/// shares the joints' switches).
+#[derive(Default, Clone)]
 pub struct Redundancy {
     removed: Vec<RemovedRow>,
     watched: Vec<Watched>,
@@ -321,14 +323,14 @@ impl Redundancy {
 
     /// The passage through singular positions along a run (docs/theory.md §14.8); it acts on
     /// the joints of the system this was built for.
-    pub fn passage(&self) -> super::singular::SingularPassage<'_> {
+    pub fn passage(&self) -> super::singular::SingularPassage {
         super::singular::SingularPassage::new(&self.switches)
     }
 
     /// A monitor of the removed rows along a run.
-    pub fn monitor(&self) -> RedundancyMonitor<'_> {
+    pub fn monitor(&self) -> RedundancyMonitor {
         RedundancyMonitor {
-            redundancy: self,
+            redundancy: self.clone(),
             largest: 0.0,
             at: 0.0,
         }
@@ -478,13 +480,14 @@ fn check_consistent(
 }
 
 /// Watches the removed rows of a run: their largest residual and when it occurred.
-pub struct RedundancyMonitor<'a> {
-    redundancy: &'a Redundancy,
+#[derive(Clone)]
+pub struct RedundancyMonitor {
+    redundancy: Redundancy,
     largest: f64,
     at: f64,
 }
 
-impl RedundancyMonitor<'_> {
+impl RedundancyMonitor {
     /// Checks the removed rows at state `s`: an error if one is violated beyond
     /// [`REMOVED_ROW_LIMIT`] (the rows were dependent at the start only, e.g. a singular
     /// position of the mechanism).

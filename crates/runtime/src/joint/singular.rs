@@ -107,7 +107,9 @@ impl Constraint for Switchable {
     }
 }
 
-/// One joint's switch: its constraint (rows as after the start-up removal) and their state.
+/// One joint's switch: its constraint (rows as after the start-up removal) and their state
+/// (a clone shares both).
+#[derive(Clone)]
 pub(crate) struct Switch {
     inner: Arc<dyn Constraint>,
     state: Arc<SwitchState>,
@@ -212,8 +214,11 @@ pub struct SingularEvent {
 }
 
 /// Takes the implicit integrator's steps through singular positions (module documentation).
-pub struct SingularPassage<'a> {
-    switches: &'a [Switch],
+/// A clone shares the joints' switches (their suspended rows) with the original, so it is a
+/// snapshot of the passage only while no row is suspended ([`SingularPassage::is_suspended`]).
+#[derive(Clone)]
+pub struct SingularPassage {
+    switches: Vec<Switch>,
     suspended: Vec<Suspended>,
     events: Vec<SingularEvent>,
 }
@@ -228,10 +233,10 @@ fn layout(system: &System) -> Vec<Option<(usize, usize)>> {
     out
 }
 
-impl<'a> SingularPassage<'a> {
-    pub(crate) fn new(switches: &'a [Switch]) -> SingularPassage<'a> {
+impl SingularPassage {
+    pub(crate) fn new(switches: &[Switch]) -> SingularPassage {
         SingularPassage {
-            switches,
+            switches: switches.to_vec(),
             suspended: Vec::new(),
             events: Vec::new(),
         }
@@ -240,6 +245,11 @@ impl<'a> SingularPassage<'a> {
     /// The passages so far (the last one still open if rows are suspended).
     pub fn events(&self) -> &[SingularEvent] {
         &self.events
+    }
+
+    /// True while joint rows are suspended (the mechanism is passing a singular position).
+    pub fn is_suspended(&self) -> bool {
+        !self.suspended.is_empty()
     }
 
     /// One step of `g` from `state` (docs/theory.md §14.8). Without suspended rows the first

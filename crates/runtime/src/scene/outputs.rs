@@ -153,8 +153,28 @@ fn marker_output(bld: &mut Builder, o: &Output, r: &SceneRef) -> Result<Planned,
         None => MarkerRef::ground(Vector3::zeros(), Matrix3::identity()),
     };
     let (initial, _) = bld.initial_kinematics(&m);
+    let Some((cols, unit)) = marker_columns(o.quantity) else {
+        return Err(at(
+            bld.scene,
+            &o.target.span,
+            format!("quantity {} does not apply to a marker", o.quantity.name()),
+        ));
+    };
+    Ok((
+        OutputSource::Marker {
+            marker: m,
+            quantity: o.quantity,
+            initial,
+        },
+        cols,
+        unit,
+    ))
+}
+
+/// The column names and unit of marker quantity `q`; `None` if it does not apply to a marker.
+pub(crate) fn marker_columns(q: Quantity) -> Option<(Vec<String>, &'static str)> {
     let xyz = |p: &str| vec![format!("{p}x"), format!("{p}y"), format!("{p}z")];
-    let (cols, unit) = match o.quantity {
+    Some(match q {
         Quantity::Position => (xyz(""), "m"),
         Quantity::Velocity => (xyz("v"), "m/s"),
         Quantity::Displacement | Quantity::DisplacementLocal => (xyz("u"), "m"),
@@ -169,23 +189,8 @@ fn marker_output(bld: &mut Builder, o: &Output, r: &SceneRef) -> Result<Planned,
         Quantity::AngularVelocity => (xyz("w"), "rad/s"),
         Quantity::Acceleration => (xyz("a"), "m/s^2"),
         Quantity::AngularAcceleration => (xyz("alpha"), "rad/s^2"),
-        q => {
-            return Err(at(
-                bld.scene,
-                &o.target.span,
-                format!("quantity {} does not apply to a marker", q.name()),
-            ))
-        }
-    };
-    Ok((
-        OutputSource::Marker {
-            marker: m,
-            quantity: o.quantity,
-            initial,
-        },
-        cols,
-        unit,
-    ))
+        _ => return None,
+    })
 }
 
 /// `stress`, `von_mises`, `principal_stress`, `strain` at mesh nodes: a [`StressProbe`] of

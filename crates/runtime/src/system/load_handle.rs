@@ -88,6 +88,31 @@ impl System {
         Ok(PointLoadHandle { index })
     }
 
+    /// The point load `handle` (its present force and torque values and frame); `&mut` because
+    /// loads give access to their point load mutably only.
+    pub fn point_load(&mut self, handle: PointLoadHandle) -> Option<&PointLoad> {
+        self.loads
+            .get_mut(handle.index)
+            .and_then(|l| l.load.point_load_mut())
+            .map(|l| &*l)
+    }
+
+    /// Replaces the point load `handle` by `load` as it is (e.g. a value saved before); false
+    /// if `handle` is not a point load.
+    pub(crate) fn replace_point_load(&mut self, handle: PointLoadHandle, load: PointLoad) -> bool {
+        match self
+            .loads
+            .get_mut(handle.index)
+            .and_then(|l| l.load.point_load_mut())
+        {
+            Some(l) => {
+                *l = load;
+                true
+            }
+            None => false,
+        }
+    }
+
     /// Sets the force \[N\] and the torque \[N·m\] of the point load `handle` (components in
     /// the load's frame, global or marker) from now on: every later evaluation, i.e. the next
     /// step, uses them; they are held over the step (not interpolated). NaN or ∞ components

@@ -163,6 +163,23 @@ impl SparseCache {
         }
     }
 
+    /// An empty cache for the same solver that starts from this one's CG counts (for a
+    /// snapshot of the integrator: the kept factorisations are recomputed from the same
+    /// matrices when needed, so they give the same numbers).
+    pub(crate) fn detached(&self) -> SparseCache {
+        use std::sync::atomic::AtomicU64;
+        let (iterations, solves, unconverged) = self.cg_counts.get();
+        SparseCache {
+            solver: self.solver,
+            cg_counts: Arc::new(super::super::amg::CgCounts {
+                iterations: AtomicU64::new(iterations),
+                solves: AtomicU64::new(solves),
+                unconverged: AtomicU64::new(unconverged),
+            }),
+            ..Default::default()
+        }
+    }
+
     /// (CG iterations, solves, unconverged solves) of the iterative S₀ solves so far.
     pub(crate) fn cg_counts(&self) -> (u64, u64, u64) {
         self.cg_counts.get()
