@@ -132,6 +132,11 @@ pub trait Load: Send + Sync {
     /// the markers is −dV/dt − dissipated + nonconservative. Used only by the energy balance
     /// (once per accepted step), never by Newton.
     fn power(&self, t: f64, markers: &[&MarkerKinematics]) -> LoadPower;
+    /// True if the load is zero at time `t` whatever the markers' motion (a point load whose
+    /// value is zero then), so that its evaluation can be skipped. Default: false.
+    fn vanishes_at(&self, _t: f64) -> bool {
+        false
+    }
     /// This load as a point load whose force and torque an embedding program may set between
     /// steps (`System::set_point_load`); `None` for the other loads.
     fn point_load_mut(&mut self) -> Option<&mut crate::force::PointLoad> {

@@ -4,7 +4,7 @@ use nalgebra::{DMatrix, Vector3};
 
 use super::error::LoadError;
 use super::time_table::TimeTable;
-use crate::interaction::{marker_power, Load, LoadEval, LoadPower};
+use crate::interaction::{Load, LoadEval, LoadPower};
 use crate::marker::MarkerKinematics;
 use crate::rotation::skew;
 
@@ -139,7 +139,16 @@ impl PointLoad {
         &self.torque
     }
 
-    /// Whether the load has a potential (constant global force, no torque).
+    /// Force \[N\] and torque \[N·m\] at time `t` in global axes, for the marker `m`.
+    fn global_values(&self, t: f64, m: &MarkerKinematics) -> (Vector3<f64>, Vector3<f64>) {
+        let (f, tau) = (self.force.at(t), self.torque.at(t));
+        match self.frame {
+            LoadFrame::Global => (f, tau),
+            LoadFrame::Marker => (m.rotation * f, m.rotation * tau),
+        }
+    }
+
+        /// Whether the load has a potential (constant global force, no torque).
     pub fn is_conservative(&self) -> bool {
         self.frame == LoadFrame::Global
             && matches!(self.force, LoadValue::Constant(_))
@@ -187,6 +196,18 @@ impl Load for PointLoad {
         };
     }
 
+    /// Zero force and torque at `t` are zero in any frame.
+    fn vanishes_at(&self, t: f64) -> bool {
+        self.force.at(t) == Vector3::zeros() && self.torque.at(t) == Vector3::zeros()
+    }
+
+    /// Force and torque only: no tangents (Newton's residual, evaluated every iteration).
+    fn evaluate_forces(&self, t: f64, markers: &[&MarkerKinematics], out: &mut LoadEval) {
+        let (force, torque) = self.global_values(t, markers[0]);
+        out.force[0] = force;
+        out.torque[0] = torque;
+    }
+
     /// Nothing is dissipated; a load with a potential (constant global force) has no
     /// non-conservative power (its power F·ṗ is −dV/dt), any other point load supplies
     /// F·ṗ + T·ω (docs/theory.md §17).
@@ -194,11 +215,11 @@ impl Load for PointLoad {
         if self.is_conservative() {
             return LoadPower::default();
         }
-        let mut eval = LoadEval::zeros(1);
-        self.evaluate(t, markers, &mut eval);
+        let m = markers[0];
+        let (force, torque) = self.global_values(t, m);
         LoadPower {
             dissipated: 0.0,
-            nonconservative: marker_power(&eval, markers),
+            nonconservative: force.dot(&m.velocity) + torque.dot(&m.angular_velocity),
         }
     }
 }

@@ -113,6 +113,20 @@ impl System {
         s
     }
 
+    /// The length scale s \[m\] of the joint position rows (g̃ = g / s, docs/theory.md §16.10):
+    /// the largest coordinate scale of the bodies added so far, clamped to \[1e-3, 10\] m. The
+    /// scene builder gives it to every joint; a system built in code gets the scene's scaling,
+    /// and so the same steps bit for bit, by passing it as the `length_scale` of
+    /// [`crate::joint::GenericJoint`] (after adding the bodies).
+    pub fn joint_length_scale(&self) -> f64 {
+        self.coordinate_scales()
+            .iter()
+            .cloned()
+            .fold(0.0, f64::max)
+            .max(1e-3)
+            .min(10.0)
+    }
+
     pub(crate) fn range(&self, i: usize) -> std::ops::Range<usize> {
         let o = self.offsets[i];
         o..o + self.bodies[i].n_coordinates()
@@ -243,33 +257,52 @@ impl System {
         }
     }
 
-    /// Adds to `out` (n) the generalized forces of the loads at (t, q, q̇) as [`System::add_loads`]
-    /// does, but without marker Jacobians: each load's marker forces and torques are mapped by
-    /// the body ([`crate::formulation::Formulation::add_marker_generalized_force`]), as the
-    /// joints' constraint forces are. This is the per-iteration path of Newton's residual
-    /// (measured on the spinning rotor of data/scenes/rotor.toml, two per-axis spring-dampers on
-    /// interface markers: 17k → 4k instructions per residual, docs/runtime.md).
+    /// Adds to `out` (n) the generalized forces of the loads at (t, q, q̇) as
+    /// [`System::add_loads`] does, but without marker Jacobians: each load's marker forces and
+    /// torques are mapped by the body
+    /// ([`crate::formulation::Formulation::add_marker_generalized_force`]), as the joints'
+    /// constraint forces are. This is the per-iteration path of Newton's residual (measured on
+    /// the spinning rotor of data/scenes/rotor.toml, two per-axis spring-dampers on interface
+    /// markers: 17k → 4k instructions per residual, docs/runtime.md). It allocates nothing
+    /// (the buffers are kept per thread), and a marker whose force and torque are zero is not
+    /// mapped (BENCHMARKS.md, "Runtime: the cost of a point load on a node").
     pub(crate) fn add_load_forces(&self, t: f64, q: &[f64], v: &[f64], out: &mut [f64]) {
-        let mut kins: Vec<MarkerKinematics> = Vec::with_capacity(2);
-        for l in &self.loads {
-            kins.clear();
-            kins.extend(l.markers.iter().map(|m| self.marker_kinematics(m, q, v)));
-            let refs: Vec<&MarkerKinematics> = kins.iter().collect();
-            let mut le = LoadEval::zeros(l.load.markers());
-            l.load.evaluate_forces(t, &refs, &mut le);
-            for (k, m) in l.markers.iter().enumerate() {
-                if let MarkerRef::Body { body, marker } = m {
-                    let r = self.range(*body);
-                    self.bodies[*body].add_marker_generalized_force(
-                        *marker,
-                        &q[r.clone()],
-                        &le.force[k],
-                        &le.torque[k],
-                        &mut out[r],
-                    );
+        LOAD_SCRATCH.with(|cell| {
+            let mut guard = cell.borrow_mut();
+            let LoadScratch { kins, evals } = &mut *guard;
+            for l in &self.loads {
+                if l.load.vanishes_at(t) {
+                    continue; // adds nothing
+                }
+                kins.clear();
+                kins.extend(l.markers.iter().map(|m| self.marker_kinematics(m, q, v)));
+                let le = scratch_eval(evals, kins.len());
+                match kins.as_slice() {
+                    [a] => l.load.evaluate_forces(t, &[a], le),
+                    [a, b] => l.load.evaluate_forces(t, &[a, b], le),
+                    all => {
+                        let refs: Vec<&MarkerKinematics> = all.iter().collect();
+                        l.load.evaluate_forces(t, &refs, le);
+                    }
+                }
+                for (k, m) in l.markers.iter().enumerate() {
+                    if let MarkerRef::Body { body, marker } = m {
+                        let (f, tq) = (&le.force[k], &le.torque[k]);
+                        if *f == Vector3::zeros() && *tq == Vector3::zeros() {
+                            continue; // adds nothing
+                        }
+                        let r = self.range(*body);
+                        self.bodies[*body].add_marker_generalized_force(
+                            *marker,
+                            &q[r.clone()],
+                            f,
+                            tq,
+                            &mut out[r],
+                        );
+                    }
                 }
             }
-        }
+        });
     }
 
     /// Scaled constraints at (t, q, q̇).
@@ -675,4 +708,34 @@ impl System {
         }
         (p, h)
     }
+}
+
+/// The buffers of [`System::add_load_forces`], kept per thread so that Newton's residual
+/// allocates nothing for its loads.
+struct LoadScratch {
+    kins: Vec<MarkerKinematics>,
+    /// Load evaluations for 1, 2, … markers (made when first needed).
+    evals: Vec<LoadEval>,
+}
+
+/// A zeroed evaluation from `evals` for a load on `n` markers (its force and torque are
+/// overwritten by `evaluate_forces`; its tangents are not read).
+fn scratch_eval(evals: &mut Vec<LoadEval>, n: usize) -> &mut LoadEval {
+    if evals.len() < n {
+        let have = evals.len();
+        evals.extend((have + 1..=n).map(LoadEval::zeros));
+    }
+    let e = &mut evals[n - 1];
+    e.force.iter_mut().for_each(|f| *f = Vector3::zeros());
+    e.torque.iter_mut().for_each(|f| *f = Vector3::zeros());
+    e
+}
+
+thread_local! {
+    static LOAD_SCRATCH: std::cell::RefCell<LoadScratch> = const {
+        std::cell::RefCell::new(LoadScratch {
+            kins: Vec::new(),
+            evals: Vec::new(),
+        })
+    };
 }

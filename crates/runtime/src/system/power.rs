@@ -28,6 +28,9 @@ impl System {
             p.dissipated += b.damping_power(&q[r.clone()], &v[r]);
         }
         for l in &self.loads {
+            if l.load.vanishes_at(t) {
+                continue;
+            }
             let kins: Vec<MarkerKinematics> = l
                 .markers
                 .iter()

@@ -72,11 +72,16 @@ impl System {
             );
         }
         if self.has_loads() {
-            let mut f = vec![0.0; self.n];
-            self.add_load_forces(t, q, v, &mut f);
-            for (o, fi) in out.iter_mut().zip(&f) {
-                *o -= fi;
-            }
+            // the loads' sum first, then subtracted (the order of the sums as before)
+            LOAD_SUM.with(|cell| {
+                let mut f = cell.borrow_mut();
+                f.clear();
+                f.resize(self.n, 0.0);
+                self.add_load_forces(t, q, v, &mut f);
+                for (o, fi) in out.iter_mut().zip(f.iter()) {
+                    *o -= fi;
+                }
+            });
         }
     }
 
@@ -228,4 +233,9 @@ impl System {
             }
         }
     }
+}
+
+thread_local! {
+    /// The loads' generalized forces of [`System::dynamic_residual`], kept per thread.
+    static LOAD_SUM: std::cell::RefCell<Vec<f64>> = const { std::cell::RefCell::new(Vec::new()) };
 }
