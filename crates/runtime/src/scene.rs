@@ -357,15 +357,9 @@ fn add_joint(bld: &mut Builder, j: &scene::Joint) -> Result<(), RuntimeError> {
     };
     let (f0, f1) =
         joint_frames_for_axis(&axis, &r0, &r1).map_err(|e| at(scene, &j.name.span, e))?;
-    let scale = bld
-        .system
-        .coordinate_scales()
-        .iter()
-        .cloned()
-        .fold(0.0, f64::max)
-        .max(1e-3);
-    let c =
-        GenericJoint::new(kind, f0, f1, scale.min(10.0)).map_err(|e| at(scene, &j.name.span, e))?;
+    // the rule of the system (docs/theory.md §16.10), so a hand-built system scales the same
+    let scale = bld.system.joint_length_scale();
+    let c = GenericJoint::new(kind, f0, f1, scale).map_err(|e| at(scene, &j.name.span, e))?;
     let c: Box<dyn crate::interaction::Constraint> = match &j.drive {
         Some(d) => {
             let (p0, p1) = (bld.initial_kinematics(&m0).0, bld.initial_kinematics(&m1).0);

@@ -310,3 +310,123 @@ fn a_call_after_a_failed_step_is_refused_until_a_restore() {
     sim.set_state(q.as_slice(), v.as_slice()).unwrap();
     assert!(sim.failure().is_none());
 }
+
+/// A rigid pendulum (2 kg, centre of mass 0.5 m along x, hinged at the origin about z).
+const RIGID_PENDULUM: &str = r#"
+[simulation]
+end_time = 0.3
+step = 1e-3
+integrator = "generalized-alpha"
+rho_inf = 0.8
+gravity = [0.0, -9.81, 0.0]
+
+[[body]]
+name = "bob"
+formulation = "rigid"
+mass = 2.0
+com = [0.5, 0.0, 0.0]
+inertia = [[0.02, 0.0, 0.0], [0.0, 0.1, 0.0], [0.0, 0.0, 0.11]]
+angular_velocity = [0.0, 0.0, 1.0]
+markers = { tip = [1.0, 0.0, 0.0] }
+
+[[joint]]
+name = "hinge"
+kind = "revolute"
+between = ["ground", "bob"]
+axis = [0.0, 0.0, 1.0]
+
+[[output]]
+name = "tip"
+at = "bob:tip"
+quantity = "position"
+"#;
+
+#[test]
+fn a_hand_built_pendulum_equals_the_scene_bit_for_bit() {
+    use flexbody_runtime::formulation::{rigid_body, InitialState};
+    use flexbody_runtime::integrator::Settings;
+    use flexbody_runtime::joint::{joint_frames_for_axis, GenericJoint};
+    use flexbody_runtime::marker::MarkerSpec;
+    use flexbody_runtime::nalgebra::{Matrix3, Vector3};
+    use flexbody_runtime::scene::Built;
+    use flexbody_runtime::system::{JointEntry, MarkerRef, System};
+
+    let dir = tempfile::tempdir().unwrap();
+    let mut scene = Simulation::from_scene_str(RIGID_PENDULUM, dir.path()).unwrap();
+    scene.run_to_end(&mut |_| {}).unwrap();
+    // the same pendulum from the documented pieces only (docs/runtime.md, docs/theory.md §16.10)
+    let mut system = System::new();
+    system.set_gravity(Vector3::new(0.0, -9.81, 0.0));
+    let inertia = Matrix3::from_diagonal(&Vector3::new(0.02, 0.1, 0.11));
+    let initial = InitialState {
+        angular_velocity: Vector3::new(0.0, 0.0, 1.0),
+        ..InitialState::default()
+    };
+    let bob = rigid_body("bob", 2.0, Vector3::new(0.5, 0.0, 0.0), inertia, &initial).unwrap();
+    let b = system.add_body(Box::new(bob)).unwrap();
+    system
+        .name_marker_point(b, "tip", Vector3::new(1.0, 0.0, 0.0))
+        .unwrap();
+    let pin = system
+        .add_marker(
+            b,
+            &MarkerSpec::Frame {
+                point: Vector3::zeros(),
+                orientation: Matrix3::identity(),
+            },
+        )
+        .unwrap();
+    let (f0, f1) =
+        joint_frames_for_axis(&Vector3::z(), &Matrix3::identity(), &Matrix3::identity()).unwrap();
+    let scale = system.joint_length_scale();
+    system
+        .add_joint(JointEntry {
+            name: "hinge".into(),
+            constraint: Box::new(GenericJoint::revolute(f0, f1, scale).unwrap()),
+            markers: [
+                MarkerRef::ground(Vector3::zeros(), Matrix3::identity()),
+                pin,
+            ],
+        })
+        .unwrap();
+    let settings = Settings {
+        step: 1e-3,
+        end_time: 0.3,
+        ..Settings::default()
+    };
+    let mut built = Built::from_system(system, settings).unwrap();
+    built
+        .add_marker_output("tip", "bob:tip", "position")
+        .unwrap();
+    let e = built
+        .add_marker_output("tip2", "bob:toe", "position")
+        .err()
+        .unwrap();
+    assert!(e.to_string().contains("toe"), "{e}");
+    let e = built
+        .add_marker_output("tip3", "bob:tip", "modal_coordinates")
+        .err()
+        .unwrap();
+    assert!(e.to_string().contains("does not apply to a marker"), "{e}");
+    let mut by_hand = Simulation::from_built(built, "hand-built pendulum").unwrap();
+    by_hand.run_to_end(&mut |_| {}).unwrap();
+    let (a, b) = (scene.output("tip").unwrap(), by_hand.output("tip").unwrap());
+    assert_eq!(a.rows(), 301);
+    assert_eq!(a.columns, b.columns);
+    assert_eq!(bits(&a.values), bits(&b.values));
+    assert_eq!(
+        bits(scene.state().q.as_slice()),
+        bits(by_hand.state().q.as_slice())
+    );
+    assert_eq!(
+        scene.stats().newton_iterations,
+        by_hand.stats().newton_iterations
+    );
+    // it swung
+    assert!((a.row(300)[1] - a.row(0)[1]).abs() > 0.05);
+    // and it writes the same results file as the scene would
+    let file = dir.path().join("hand.results.h5");
+    by_hand.write_results(&file).unwrap();
+    let back = read_results(&file).unwrap();
+    assert_eq!(bits(&back.output("tip").unwrap().rows), bits(&b.values));
+}

@@ -148,7 +148,7 @@ impl PointLoad {
         }
     }
 
-        /// Whether the load has a potential (constant global force, no torque).
+    /// Whether the load has a potential (constant global force, no torque).
     pub fn is_conservative(&self) -> bool {
         self.frame == LoadFrame::Global
             && matches!(self.force, LoadValue::Constant(_))
