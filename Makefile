@@ -59,6 +59,13 @@ demo: deps build
 test: deps lint
 	FLEXBODY_REQUIRE_PYTHON=1 $(CARGO) test --release --workspace --all-targets
 	FLEXBODY_REQUIRE_PYTHON=1 $(CARGO) test --release --workspace --doc
+	$(MAKE) test-c
+
+## The C interface (crates/capi): the committed header is cbindgen's, and the C test program
+## (crates/capi/tests/c/pendulum.c, compiled with cc) equals `simulate` bit for bit.
+.PHONY: test-c
+test-c: sysdeps
+	$(CARGO) test --release -p flexbody-capi
 
 ## Stability suite (issue 6): every case, fast and long tier (old rows cleared first), then the report.
 stability: sysdeps
