@@ -7,7 +7,7 @@ CARGO ?= cargo
 BIN := $(or $(CARGO_TARGET_DIR),target)/release
 export FLEXBODY_PYTHON := $(abspath $(PY))
 
-.PHONY: all deps sysdeps pydeps build demo test lint fmt bench bench-reduce bench-cb bench-pendulum bench-full bench-rotor reference meshes clean-out
+.PHONY: all deps sysdeps pydeps build demo test lint fmt bench bench-reduce bench-cb bench-pendulum bench-full bench-rotor reference meshes clean-out python test-python bench-python
 
 all: build
 
@@ -54,11 +54,29 @@ demo: deps build
 	$(BIN)/simulate data/scenes/slider_crank.toml -o out/slider_crank.results.h5
 	$(BIN)/reduce data/meshes/block_hex8.msh -o out/chain_link.h5 --basis cb --interface left --interface right --modes 16
 	$(BIN)/simulate data/scenes/chain.toml -o out/chain.results.h5
+	$(MAKE) python
+	$(PY) crates/python/examples/mode_sweep.py --out out/python-sweep
 
 ## All tests, release profile (heavy numerics). Python references are required here.
 test: deps lint
 	FLEXBODY_REQUIRE_PYTHON=1 $(CARGO) test --release --workspace --all-targets
 	FLEXBODY_REQUIRE_PYTHON=1 $(CARGO) test --release --workspace --doc
+	$(MAKE) test-python
+
+## The Python package `flexbody` (crates/python, PyO3 + maturin): build the wheel and install it
+## into the venv, with the tools its tests, example and benchmark use.
+PY_TOOLS := maturin>=1.9.4,<2 pytest matplotlib
+WHEELS := $(or $(CARGO_TARGET_DIR),target)/wheels
+python: deps
+	$(VENV)/bin/pip install -q --disable-pip-version-check $(foreach p,$(PY_TOOLS),'$(p)')
+	rm -f $(WHEELS)/flexbody-*.whl
+	$(VENV)/bin/maturin build --release --quiet -m crates/python/Cargo.toml -i $(PY) -o $(WHEELS) --auditwheel skip
+	$(VENV)/bin/pip install -q --disable-pip-version-check --force-reinstall --no-deps $(WHEELS)/flexbody-*.whl
+
+## The Python package's tests (crates/python/tests) against the installed wheel and the CLI
+## binaries. pytest fails on no tests collected (exit 5) and on a missing package (conftest).
+test-python: python build
+	FLEXBODY_BIN_DIR=$(abspath $(BIN)) $(PY) -m pytest -q -p no:cacheprovider crates/python/tests
 
 ## Stability suite (issue 6): every case, fast and long tier (old rows cleared first), then the report.
 stability: sysdeps
@@ -101,6 +119,10 @@ bench-full: deps build
 	$(CARGO) run --release --bin bench-full -- --out bench-out
 bench-rotor: deps build
 	$(CARGO) run --release --bin bench-rotor -- --out bench-out
+## Python overhead (crates/python/bench/overhead.py): the pendulum stepped from Python against
+## the CLI; writes the `## Python overhead` section of BENCHMARKS.md.
+bench-python: python build
+	FLEXBODY_BIN_DIR=$(abspath $(BIN)) $(PY) crates/python/bench/overhead.py --out bench-out/python --benchmarks BENCHMARKS.md
 .PHONY: bench-slider-crank
 bench-slider-crank: deps build
 	$(CARGO) run --release --bin bench-slider-crank -- --out bench-out
