@@ -9,6 +9,7 @@ mod errors;
 mod external;
 mod reduce;
 mod scene;
+mod simulation;
 
 use pyo3::prelude::*;
 
@@ -18,6 +19,8 @@ fn _flexbody(m: &Bound<'_, PyModule>) -> PyResult<()> {
     errors::register(m)?;
     m.add_class::<body::Body>()?;
     m.add_class::<scene::Scene>()?;
+    m.add_class::<simulation::Simulation>()?;
+    m.add_class::<simulation::PySnapshot>()?;
     m.add_function(wrap_pyfunction!(reduce::reduce, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
