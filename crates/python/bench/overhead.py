@@ -71,8 +71,9 @@ def main():
     ap.add_argument("--out", type=pathlib.Path, default=ROOT / "bench-out" / "python")
     ap.add_argument("--benchmarks", type=pathlib.Path, default=None,
                     help="BENCHMARKS.md to write the section into")
-    ap.add_argument("--repeats", type=int, default=7)
+    ap.add_argument("--repeats", type=int, default=15)
     args = ap.parse_args()
+    args.out = args.out.resolve()
     args.out.mkdir(parents=True, exist_ok=True)
     bin_dir = pathlib.Path(os.environ.get("FLEXBODY_BIN_DIR", ROOT / "target" / "release"))
     simulate = bin_dir / "simulate"
@@ -81,7 +82,7 @@ def main():
                            basis="cb", interface="left", modes=32)
     scene = args.out / "pendulum.toml"
     scene.write_text((ROOT / "data/scenes/pendulum.toml").read_text()
-                     .replace("../../out/pendulum.h5", str(body.path)))
+                     .replace("../../out/pendulum.h5", str(pathlib.Path(body.path).resolve())))
 
     rows = {"cli": [], "step": [], "run": []}
     tips = {}
@@ -107,11 +108,11 @@ file's `wall_time_s` / steps; Python: `time.perf_counter` around the loop or the
 Python side also pays the calls). The three runs give the same tip trajectory bit for bit.
 Machine: {platform.machine()}, {os.cpu_count()} cores, shared with other jobs.
 
-| run | median µs per step | fastest µs per step | median ratio to the CLI |
-|---|---|---|---|
-| `simulate` (CLI) | {us(med['cli'])} | {us(low['cli'])} | 1.00 |
-| `Simulation.step()` in a Python loop | {us(med['step'])} | {us(low['step'])} | {med['step'] / med['cli']:.2f} |
-| `Simulation.run()` | {us(med['run'])} | {us(low['run'])} | {med['run'] / med['cli']:.2f} |
+| run | median µs per step | fastest µs per step | ratio to the CLI: median | fastest |
+|---|---|---|---|---|
+| `simulate` (CLI) | {us(med['cli'])} | {us(low['cli'])} | 1.00 | 1.00 |
+| `Simulation.step()` in a Python loop | {us(med['step'])} | {us(low['step'])} | {med['step'] / med['cli']:.2f} | {low['step'] / low['cli']:.2f} |
+| `Simulation.run()` | {us(med['run'])} | {us(low['run'])} | {med['run'] / med['cli']:.2f} | {low['run'] / low['cli']:.2f} |
 
 Each `step()` call releases and re-acquires the GIL and crosses the PyO3 boundary once;
 `run()` steps in about 100 chunks without the GIL (a progress callback and Ctrl-C are served

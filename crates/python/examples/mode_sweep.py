@@ -44,6 +44,7 @@ def main():
     ap.add_argument("--body", type=pathlib.Path, default=None,
                     help="an existing body file of the block (else it is reduced into --out)")
     args = ap.parse_args()
+    args.out = args.out.resolve()
     args.out.mkdir(parents=True, exist_ok=True)
 
     if args.body:
@@ -52,7 +53,7 @@ def main():
         body = flexbody.reduce(ROOT / "data/meshes/block_tet10.msh", args.out / "pendulum.h5",
                                basis="cb", interface="left", modes=args.reference_modes)
     scene = tomllib.loads((ROOT / "data/scenes/pendulum.toml").read_text())
-    scene["body"][0]["file"] = str(body.path)
+    scene["body"][0]["file"] = str(pathlib.Path(body.path).resolve())
     scene["simulation"]["end_time"] = args.end_time
     scene.pop("study", None)
 

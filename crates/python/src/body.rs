@@ -40,7 +40,7 @@ pub struct Body {
     /// Name of the source (mesh path, or nodes file of external matrices).
     #[pyo3(get)]
     source_name: String,
-    /// Node coordinates, (n, 3) float64 \[m\].
+    /// Node coordinates, (n, 3) float64 [m].
     #[pyo3(get)]
     nodes: Py<PyAny>,
     /// Node labels of the source file, (n,) int64.
@@ -58,17 +58,17 @@ pub struct Body {
     /// Materials by region: {"E": Pa, "nu": -, "rho": kg/m³}.
     #[pyo3(get)]
     materials: Py<PyDict>,
-    /// Interfaces by name: {"kind", "nodes", "weights", "reference_point" \[m\], "area" \[m²\],
+    /// Interfaces by name: {"kind", "nodes", "weights", "reference_point" [m], "area" [m²],
     /// "weight_rule"}.
     #[pyo3(get)]
     interfaces: Py<PyDict>,
-    /// The mode basis Ψ, (3n, m) float64 \[1/√kg\], or None (`--for acf` …).
+    /// The mode basis Ψ, (3n, m) float64 [1/√kg], or None (`--for acf` …).
     #[pyo3(get)]
     modes: Option<Py<PyAny>>,
-    /// Eigenvalues of the stored columns, (m,) \[1/s²\], or None.
+    /// Eigenvalues of the stored columns, (m,) [1/s²], or None.
     #[pyo3(get)]
     eigenvalues: Option<Py<PyAny>>,
-    /// Frequencies of the stored columns, (m,) \[Hz\], or None.
+    /// Frequencies of the stored columns, (m,) [Hz], or None.
     #[pyo3(get)]
     frequencies: Option<Py<PyAny>>,
     /// Residual ‖K̄φ − λM̄φ‖/‖K̄φ‖ of each stored column, (m,), or None.
@@ -83,17 +83,17 @@ pub struct Body {
     /// Reduced matrices {"mass": (m, m), "stiffness": (m, m), "damping": (m, m) or None}, or None.
     #[pyo3(get)]
     reduced: Option<Py<PyDict>>,
-    /// FFRF invariants (`/invariants/ffrf`): {"mass" \[kg\], "first_moment" (3,),
+    /// FFRF invariants (`/invariants/ffrf`): {"mass" [kg], "first_moment" (3,),
     /// "second_moment" (3, 3), "inertia" (3, 3), "phit_psi" (3, m), "x_psi" (9, m),
     /// "psi_psi" (9, m, m), "frame_origin" (3,)}, or None.
     #[pyo3(get)]
     invariants: Option<Py<PyDict>>,
     /// Lumped-mass FFRF invariants (`/invariants/ffrf_lumped`): the keys of `invariants` plus
-    /// "lumping" and "nodal_masses" (n,) \[kg\], or None.
+    /// "lumping" and "nodal_masses" (n,) [kg], or None.
     #[pyo3(get)]
     invariants_lumped: Option<Py<PyDict>>,
     /// FE matrices (`/fe`) as CSR parts {"mass_scalar": (data, indices, indptr, shape),
-    /// "stiffness": …, "mass_kind"}, or None; `Body.fe_matrices()` gives scipy arrays.
+    /// "stiffness": …, "mass_kind"}, or None (`scipy.sparse.csr_array(parts[:3], shape=parts[3])`).
     #[pyo3(get)]
     fe: Option<Py<PyDict>>,
 }
@@ -152,7 +152,7 @@ impl Body {
         let mut elements = BTreeMap::new();
         for (kind, conn) in f.mesh.elements {
             let k = kind.node_count();
-            let e = if k == 0 { 0 } else { conn.len() / k };
+            let e = conn.len().checked_div(k).unwrap_or(0);
             elements.insert(kind.name().to_string(), array(py, conn, &[e, k])?);
         }
         let node_sets: BTreeMap<String, Py<PyAny>> = f

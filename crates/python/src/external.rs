@@ -202,7 +202,7 @@ fn coo_of(what: &str, m: &Bound<'_, PyAny>) -> PyResult<CooMatrix> {
     Ok(coo)
 }
 
-/// The node positions, an (n, 3) array \[m\].
+/// The node positions, an (n, 3) array [m].
 fn node_rows(nodes: &Bound<'_, PyAny>) -> PyResult<Vec<[f64; 3]>> {
     let a = contiguous(nodes, "float64")?;
     let a: PyReadonlyArray2<f64> = a.extract().map_err(|_| {

@@ -63,7 +63,7 @@ impl Scene {
         &self.text
     }
 
-    /// End time of the run \[s\].
+    /// End time of the run [s].
     #[getter]
     fn end_time(&self) -> f64 {
         self.scene.simulation.end_time

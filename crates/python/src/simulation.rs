@@ -35,7 +35,7 @@ pub struct PySnapshot {
 
 #[pymethods]
 impl PySnapshot {
-    /// Time of the saved state \[s\].
+    /// Time of the saved state [s].
     #[getter]
     fn time(&self) -> f64 {
         self.snapshot.time()
@@ -72,19 +72,19 @@ impl Simulation {
         Ok(Simulation { core })
     }
 
-    /// Time of the present state \[s\].
+    /// Time of the present state [s].
     #[getter]
     fn time(&self) -> f64 {
         self.core.time()
     }
 
-    /// Step size h \[s\].
+    /// Step size h [s].
     #[getter]
     fn step_size(&self) -> f64 {
         self.core.step_size()
     }
 
-    /// The scene's end time \[s\] (stepping past it is allowed).
+    /// The scene's end time [s] (stepping past it is allowed).
     #[getter]
     fn end_time(&self) -> f64 {
         self.core.end_time()
@@ -104,7 +104,7 @@ impl Simulation {
         py.detach(|| core.step()).map_err(error)
     }
 
-    /// Step until the time `until` \[s\] (default: the scene's end time), as `simulate` does.
+    /// Step until the time `until` [s] (default: the scene's end time), as `simulate` does.
     /// `progress(t)` is called about 100 times per call, between chunks of steps; Ctrl-C
     /// (KeyboardInterrupt) and an exception raised by `progress` stop the run between chunks,
     /// with the state at the end of the last chunk.
@@ -153,7 +153,7 @@ impl Simulation {
             .collect()
     }
 
-    /// The recorded times \[s\], one per output row (a copy).
+    /// The recorded times [s], one per output row (a copy).
     #[getter]
     fn times<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
         PyArray1::from_slice(py, self.core.times())
@@ -244,7 +244,7 @@ impl Simulation {
         self.core.input(name).map_err(error)
     }
 
-    /// Set the force \[N\] (and torque \[N·m\]) of point load `load` from the next step on, in
+    /// Set the force [N] (and torque [N·m]) of point load `load` from the next step on, in
     /// the load's frame: the inputs `<load>.fx` … `<load>.tz`. Components not given keep their
     /// values.
     #[pyo3(signature = (load, force = None, torque = None))]

@@ -85,6 +85,14 @@ def test_fe_matrices_equal_h5py(hex8_body):
             same(data, g["data"][...])
             same(indices, g["indices"][...])
             same(indptr, g["indptr"][...])
+    # the parts make a scipy matrix: K̄ annihilates a rigid translation, M_s sums to the mass
+    import scipy.sparse
+
+    k = scipy.sparse.csr_array(body.fe["stiffness"][:3], shape=body.fe["stiffness"][3])
+    m = scipy.sparse.csr_array(body.fe["mass_scalar"][:3], shape=body.fe["mass_scalar"][3])
+    ux = np.tile([1.0, 0.0, 0.0], body.n_nodes)
+    assert np.abs(k @ ux).max() < 1e-6 * abs(k).max()
+    assert m.sum() == pytest.approx(body.invariants["mass"], rel=1e-12)
 
 
 def test_arrays_are_read_only_and_not_copied_on_access(hex8_body):

@@ -22,7 +22,7 @@ class StateError(Error): ...
 class Body:
     """A body file's datasets as read-only NumPy arrays (SI units, interleaved DOFs)."""
 
-    path: str
+    path: "os.PathLike[str]"  # pathlib.Path
     summary: Optional[str]
     created_by: str
     uses: List[str]
@@ -60,7 +60,7 @@ def reduce(source: Union[PathLike, Matrices, None], output: PathLike, **options:
     """The `reduce` command in-process; options are its long options with `_` for `-`."""
 
 class Scene:
-    path: str
+    path: "os.PathLike[str]"  # pathlib.Path
     toml: str
     end_time: float
     bodies: List[str]
