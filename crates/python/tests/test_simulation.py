@@ -209,3 +209,18 @@ def test_the_gil_is_released_while_stepping(pendulum, tmp_path):
     worker.join()
     assert sim.steps_taken == 20000
     assert busy > 0, (busy, free)
+
+
+def test_an_exception_in_progress_stops_the_run_between_chunks(pendulum):
+    path, results = pendulum
+    sim = flexbody.Simulation(flexbody.Scene.from_toml(path))
+
+    def stop_at_half(t):
+        if t >= 0.5:
+            raise KeyError("enough")
+
+    with pytest.raises(KeyError, match="enough"):
+        sim.run(progress=stop_at_half)
+    assert 0.5 <= sim.time < 0.6 and sim.failure is None
+    sim.run()  # and it goes on as if never stopped
+    assert_bitwise(sim.outputs(), cli_outputs(results))
