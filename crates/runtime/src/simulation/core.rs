@@ -164,12 +164,12 @@ impl RunCore {
         at.balance.accept(sys, &at.state);
         at.linearity.observe(sys, &at.state);
         at.redundant.observe(sys, &at.state)?;
-        if k % ENERGY_EVERY == 0 || k == self.n_steps {
+        if k.is_multiple_of(ENERGY_EVERY) || k == self.n_steps {
             let s = &at.state;
             at.balance
                 .check(&sys.energy(s.time, s.q.as_slice(), s.v.as_slice()));
         }
-        if k % built.output_every == 0 || k == self.n_steps {
+        if k.is_multiple_of(built.output_every) || k == self.n_steps {
             self.record(built);
         }
         // renormalise drift of the Euler parameters is handled by the integrator; check finiteness

@@ -138,8 +138,7 @@ impl System {
             .iter()
             .cloned()
             .fold(0.0, f64::max)
-            .max(1e-3)
-            .min(10.0)
+            .clamp(1e-3, 10.0)
     }
 
     pub(crate) fn range(&self, i: usize) -> std::ops::Range<usize> {
