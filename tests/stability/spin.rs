@@ -170,14 +170,19 @@ impl SpinUp {
     /// (`drive = { velocity = { profile = "spin-up", ... } }`), the beam `file` of formulation
     /// `f` welded to it at `left`, tip and hub outputs.
     fn scene(&self, file: &Path, f: &str) -> String {
+        self.scene_with(file, f, "")
+    }
+
+    /// [`SpinUp::scene`] with the lines `extra` added to the beam's body table.
+    fn scene_with(&self, file: &Path, f: &str, extra: &str) -> String {
         let (omega, period, h, j_hub) = (self.omega, self.period, self.step, self.j_hub);
         let end = 1.5 * period;
         // the full-order reference of this case: Buckens frame, averaged clamp (ffrf-full's own
         // default is now the basis's model: the clamp frame and a rigid clamp)
         let model = if f == "ffrf-full" {
-            "frame = \"buckens\"\nrbe2 = \"averaged\"\n"
+            "frame = \"buckens\"\nrbe2 = \"averaged\"\n".to_string()
         } else {
-            ""
+            extra.to_string()
         };
         format!(
             "[simulation]\nend_time = {end:e}\nstep = {h:e}\nintegrator = \"generalized-alpha\"\n\
@@ -197,7 +202,12 @@ impl SpinUp {
 
     /// Runs [`SpinUp::scene`] in `dir`; the error text of the stage that failed.
     fn run(&self, dir: &Path, file: &Path, f: &str) -> Result<KaneRun, String> {
-        let sim = try_simulate(dir, &self.scene(file, f))?;
+        self.run_with(dir, file, f, "")
+    }
+
+    /// [`SpinUp::run`] with the lines `extra` in the beam's body table.
+    fn run_with(&self, dir: &Path, file: &Path, f: &str, extra: &str) -> Result<KaneRun, String> {
+        let sim = try_simulate(dir, &self.scene_with(file, f, extra))?;
         let (deflection, speed_error) = kane_figures(&sim, self.omega, self.period);
         Ok(KaneRun {
             deflection,
@@ -527,4 +537,92 @@ fn kane_spin_up_beam_with_and_without_modal_reduction() {
         "Kane below ω₁: {below:?}; ffrf ({} modes + clamp static, RBE3) vs ffrf-full {agree:e}, acf vs ffrf-full {agree_acf:e}; {families:?}",
         VERDICT_BASIS.modes
     );
+}
+
+/// Kane's spin-up beam of [`kane_spin_up_beam_with_and_without_modal_reduction`] with the
+/// default 8-mode Craig–Bampton basis (frame on the RBE2 clamp), reduced with
+/// `--geometric-stiffness` and run as ffrf with and without `geometric_stiffness = true`
+/// (docs/theory.md §6.5) to Ω = 0.5 ω₁ and 1.5 ω₁.
+#[test]
+#[ignore = "long: `make stability`"]
+fn kane_spin_up_beam_with_geometric_stiffness() {
+    let dir = tempfile::tempdir().unwrap();
+    let clamped = reduce_to(&block(), &dir.path().join("clamped.h5"), 2, steel(), |r| {
+        r.fix = Some("left".into())
+    });
+    let w1 = 2.0 * PI * frequencies(&clamped)[0];
+    let file = dir.path().join("beam-geo.h5");
+    let b = CbBasis::DEFAULT_8;
+    let mut req = ReduceRequest::new(block(), &file, b.modes, steel());
+    req.basis = BasisChoice::CraigBampton;
+    req.interfaces = vec![("left".to_string(), b.clamp)];
+    req.geometric_stiffness = true;
+    let o = reduce(&req, &Silent).unwrap_or_else(|e| panic!("{e}"));
+    let j_beam = o.mass * (1.0 / 3.0 + 0.01 / 12.0);
+    let spin = |ratio: f64| SpinUp {
+        omega: ratio * w1,
+        period: 57.0 / w1,
+        step: (0.02 / (ratio * w1)).min(0.05 / w1),
+        j_hub: 1e4 * j_beam,
+    };
+    let on = "geometric_stiffness = true\n";
+    let mut texts = Vec::new();
+    let mut below = (None, None);
+    let mut above_peak = f64::NAN;
+    for ratio in [0.5, 1.5] {
+        let s = spin(ratio);
+        for (label, extra) in [("plain", ""), ("stiffened", on)] {
+            let label = format!("ffrf (CB, 8 modes) {label} at {ratio} ω₁");
+            match s.run_with(dir.path(), &file, "ffrf", extra) {
+                Ok(run) => {
+                    texts.push(run.describe(&label));
+                    if ratio < 1.0 {
+                        if extra.is_empty() {
+                            below.0 = Some(run);
+                        } else {
+                            below.1 = Some(run);
+                        }
+                    } else if !extra.is_empty() {
+                        above_peak = run.peak();
+                    }
+                }
+                Err(e) => texts.push(format!(
+                    "{label}: run failed ({})",
+                    e.lines().next().unwrap_or("")
+                )),
+            }
+        }
+    }
+    let change_below = match &below {
+        (Some(plain), Some(stiff)) => stiff.off(plain),
+        _ => f64::NAN,
+    };
+    texts.push(format!(
+        "below ω₁, stiffened vs plain: max |Δδ| / peak {change_below:.1e}"
+    ));
+    // bounded: the run ends, and its peak stays below twice the peak of ffrf-full's run above
+    // ω₁ in `spin-kane-above` (6.7e-2 m)
+    let ok = above_peak < 0.134;
+    row(
+        "spin-kane-stiffened",
+        GROUP,
+        "long",
+        &format!(
+            "Kane's spin-up (as spin-kane-*, ω₁ = {w1:.0} rad/s) of the 8-mode Craig–Bampton ffrf \
+             (frame on the RBE2 clamp) with the centrifugal geometric stiffness \
+             (`reduce --geometric-stiffness`, scene `geometric_stiffness = true`), to 0.5 and \
+             1.5 ω₁, against the same body without it"
+        ),
+        texts.join("; "),
+        "above ω₁ the stiffened run ends with peak |δ| < 0.134 m (twice ffrf-full's peak in spin-kane-above)",
+        ok,
+        "The centrifugal geometric stiffness (docs/theory.md §6.5, §13.11) adds Ω² K_G,zz to the \
+         bending stiffness of the rotating beam, which outweighs the softening −Ω²M above ω₁: \
+         the linear-strain ffrf no longer diverges. Whether the bounded answer is the physical \
+         one needs a geometrically nonlinear reference (not in this suite); the unstiffened \
+         ffrf's failure above ω₁ is the documented spin-kane-above limitation. Below ω₁ the key \
+         is off by default, so the runs of spin-kane-below are unchanged; the stiffened run \
+         differs from the plain one by the figure given.",
+    );
+    assert!(ok, "{texts:?}");
 }

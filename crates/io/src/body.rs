@@ -7,6 +7,7 @@
 //! matrices are [`Csr`].
 
 mod error;
+mod geometric;
 mod h5read;
 mod h5write;
 mod modes_cb;
@@ -24,6 +25,7 @@ mod validate;
 mod write;
 
 pub use error::BodyError;
+pub use geometric::{GeometricStiffnessData, GEOMETRIC_CASES, GEOMETRIC_STIFFNESS};
 pub use read::{read_body, BodyReader};
 pub use recovery::{node_rows, RecoveryRows, StressRecovery, STRAIN_COMPONENTS, STRESS_RECOVERY};
 pub use schema::{

@@ -6,6 +6,7 @@ pub mod cli;
 pub mod eigen;
 pub mod element;
 pub mod external;
+pub mod geometric;
 pub mod interface;
 pub mod invariants;
 pub mod lumping;

@@ -9,8 +9,8 @@ use nalgebra::{DMatrix, Matrix3, Vector3};
 use crate::error::RuntimeError;
 use crate::formulation::registry::{modal_damping, BodyInput};
 use crate::formulation::{
-    FfrfBody, FfrfData, Formulation, FormulationKind, InitialState, InterfaceMarkerData,
-    MarkerSource, ModalDamping, ReducedInertia,
+    CentrifugalStiffening, FfrfBody, FfrfData, Formulation, FormulationKind, InitialState,
+    InterfaceMarkerData, MarkerSource, ModalDamping, ReducedInertia,
 };
 use flexbody_io::scene::RigidMass;
 
@@ -300,20 +300,49 @@ pub(crate) fn modal_request(
     })
 }
 
+/// Switches on the centrifugal geometric stiffening of `body` (docs/theory.md §6.5) from the
+/// body file `path`'s `/geometric_stiffness`, cut to the body's modes; refused with what to do
+/// when the file has none.
+pub fn enable_geometric_stiffness(path: &Path, body: &mut FfrfBody) -> Result<(), RuntimeError> {
+    let bad = |what: String| RuntimeError::Body {
+        body: body.name().to_string(),
+        what,
+    };
+    let data = BodyReader::open(path)?.geometric_stiffness()?.ok_or_else(|| {
+        bad(format!(
+            "`geometric_stiffness = true`, but {} has no /geometric_stiffness: make it with              `reduce … --geometric-stiffness`, or drop the key",
+            path.display()
+        ))
+    })?;
+    let term = CentrifugalStiffening::from_data(&data, body.inertia().n_modes()).map_err(bad)?;
+    body.set_geometric_stiffness(Some(term));
+    Ok(())
+}
+
+/// A modal body of `set` from the scene entry, with the geometric stiffening when asked.
+fn build_modal(
+    input: &BodyInput,
+    kind: FormulationKind,
+    set: InvariantSet,
+) -> Result<Box<dyn Formulation>, RuntimeError> {
+    let req = modal_request(input, kind)?;
+    let entry = input.modal(kind)?;
+    let path = &entry.file.value;
+    let mut body = load_ffrf_body_with(path, input.name, &req, set)?;
+    if entry.geometric_stiffness.as_ref().is_some_and(|g| g.value) {
+        enable_geometric_stiffness(path, &mut body)?;
+    }
+    Ok(Box::new(body))
+}
+
 /// Constructor of `ffrf` (formulation/registry.rs): the consistent invariants.
 pub(crate) fn build_ffrf(input: &BodyInput) -> Result<Box<dyn Formulation>, RuntimeError> {
-    let req = modal_request(input, FormulationKind::Ffrf)?;
-    let path = &input.modal(FormulationKind::Ffrf)?.file.value;
-    let body = load_ffrf_body_with(path, input.name, &req, InvariantSet::Consistent)?;
-    Ok(Box::new(body))
+    build_modal(input, FormulationKind::Ffrf, InvariantSet::Consistent)
 }
 
 /// Constructor of `ffrf-lumped` (formulation/registry.rs): the lumped-mass invariants.
 pub(crate) fn build_ffrf_lumped(input: &BodyInput) -> Result<Box<dyn Formulation>, RuntimeError> {
-    let req = modal_request(input, FormulationKind::FfrfLumped)?;
-    let path = &input.modal(FormulationKind::FfrfLumped)?.file.value;
-    let body = load_ffrf_body_with(path, input.name, &req, InvariantSet::Lumped)?;
-    Ok(Box::new(body))
+    build_modal(input, FormulationKind::FfrfLumped, InvariantSet::Lumped)
 }
 
 /// Constructor of `rigid` (formulation/registry.rs): given mass properties or a body file's.

@@ -36,6 +36,9 @@ pub(crate) fn check_parts(body: &BodyFile) -> Check {
     if let Some(rec) = &body.stress_recovery {
         super::recovery::check_recovery(rec, n)?;
     }
+    if let Some(g) = &body.geometric_stiffness {
+        super::geometric::check_geometric(g, body.modes.as_ref().map(|b| b.n_modes))?;
+    }
     Ok(())
 }
 

@@ -37,6 +37,9 @@ pub(super) fn write_parts(file: &File, body: &BodyFile) -> WriteResult {
     if let Some(rec) = &body.stress_recovery {
         super::recovery::write_recovery(file, rec)?;
     }
+    if let Some(g) = &body.geometric_stiffness {
+        super::geometric::write_geometric(file, g)?;
+    }
     Ok(())
 }
 

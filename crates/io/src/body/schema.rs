@@ -47,6 +47,8 @@ pub struct BodyFile {
     pub stress: Option<StressModes>,
     /// Nodal stress- and strain-recovery operators (`/stress_recovery`).
     pub stress_recovery: Option<super::recovery::StressRecovery>,
+    /// Modal geometric stiffness of the unit inertial load cases (`/geometric_stiffness`).
+    pub geometric_stiffness: Option<super::geometric::GeometricStiffnessData>,
 }
 
 /// Provenance of a body file (root attributes besides the fixed format markers).

@@ -78,6 +78,7 @@ pub struct RawBody {
     pub angular_velocity: Option<Spanned<[f64; 3]>>,
     pub initial_modal_coordinates: Option<Spanned<Vec<f64>>>,
     pub damping: Option<Spanned<RawDamping>>,
+    pub geometric_stiffness: Option<Spanned<bool>>,
     pub frame: Option<Spanned<String>>,
     pub rbe2: Option<Spanned<String>>,
     pub mass: Option<Spanned<f64>>,

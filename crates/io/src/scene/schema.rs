@@ -237,6 +237,9 @@ pub struct FfrfBody {
     /// Structural damping; `None` = undamped (or as stored in the file's `/reduced/damping`,
     /// as the runtime decides).
     pub damping: Option<Located<Damping>>,
+    /// `geometric_stiffness = true`: add the centrifugal geometric stiffening of the body file's
+    /// `/geometric_stiffness` (docs/theory.md §6.5; ffrf and ffrf-lumped only); `None` = off.
+    pub geometric_stiffness: Option<Located<bool>>,
 }
 
 /// Data of a full-order or GCMS body.

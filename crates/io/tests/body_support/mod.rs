@@ -262,6 +262,7 @@ pub fn synthetic_body_sized(seed: u64, n: usize, m: usize) -> BodyFile {
         gcms: None,
         stress: None,
         stress_recovery: None,
+        geometric_stiffness: None,
     };
     synthetic_parts(&mut body, seed);
     body

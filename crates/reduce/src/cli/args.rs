@@ -159,6 +159,14 @@ pub struct Args {
     #[arg(long = "stress-modes")]
     pub stress_modes: bool,
 
+    /// Store the modal geometric stiffness of twelve unit inertial load cases
+    /// (/geometric_stiffness: centrifugal ωᵢωⱼ, angular accelerations αₖ, translational
+    /// accelerations aₖ − gₖ; each a k×k matrix Ψᵀ K_G Ψ of the static stress under the basis's
+    /// reference conditions), for the scene key `geometric_stiffness = true` of ffrf bodies
+    /// (centrifugal stiffening of rotating bodies). Needs a mode basis and a mesh.
+    #[arg(long = "geometric-stiffness")]
+    pub geometric_stiffness: bool,
+
     /// Formulations the file is for, comma-separated, named as in scene files: ffrf (mode
     /// basis, reduced matrices, FFRF invariants of the consistent mass), ffrf-lumped (the same
     /// modes and reduced matrices, FFRF invariants of a lumped mass as in the conventional FFRF

@@ -114,10 +114,26 @@ pub fn derived_rows(t: &mut Table, out: &ReduceOutcome) {
     if out.plan.stress_modes {
         derived.push("stress modes");
     }
+    if out.geometric.is_some() {
+        derived.push("geometric stiffness");
+    }
     if !derived.is_empty() {
         t.row(
             "built from",
             format!("{}: {}", derived.join(", "), b.description),
+        );
+    }
+    if let Some(g) = &out.geometric {
+        t.row(
+            "geometric stiffness",
+            format!(
+                "{} unit load cases × {}×{} (static stress {}; residual {:.1e})",
+                g.matrices.len(),
+                g.n_modes,
+                g.n_modes,
+                g.support,
+                g.residual
+            ),
         );
     }
 }

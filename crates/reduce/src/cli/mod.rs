@@ -126,6 +126,7 @@ fn request(args: &Args) -> Result<ReduceRequest, String> {
     req.keep_all_static = args.keep_all_static;
     req.static_modes = args.static_modes.clone();
     req.stress_modes = args.stress_modes;
+    req.geometric_stiffness = args.geometric_stiffness;
     req.uses = uses;
     req.lumping =
         match args.lumping.as_deref() {

@@ -31,6 +31,9 @@ pub fn mesh_only(args: &Args) -> Vec<String> {
     if args.stress_modes {
         out.push("--stress-modes needs the elements of a mesh (strains from shape functions); external matrices have none: drop --stress-modes".into());
     }
+    if args.geometric_stiffness {
+        out.push("--geometric-stiffness needs the elements of a mesh (the stress of the unit inertial loads comes from shape functions); external matrices have none: drop --geometric-stiffness".into());
+    }
     if args.vtu.is_some() {
         out.push("--vtu draws the surface elements of a mesh; external matrices have none to draw: drop --vtu (the mode shapes are in the body file's /modes, the nodes in /mesh/nodes)".into());
     }

@@ -19,6 +19,7 @@
 //! On non-affine geometry the stiffness integrand is rational and no rule is exact; all families
 //! still pass the patch test there (see `tests/element_patch.rs`).
 
+pub mod geometric;
 pub mod hex20;
 pub mod hex27;
 pub mod hex8;

@@ -246,3 +246,15 @@ pub fn meta(
             .collect(),
     }
 }
+
+/// The modal geometric stiffness in the body file's form (`/geometric_stiffness`).
+pub fn geometric(
+    g: &crate::geometric::GeometricStiffness,
+) -> flexbody_io::body::GeometricStiffnessData {
+    flexbody_io::body::GeometricStiffnessData {
+        n_modes: g.n_modes,
+        matrices: g.matrices.clone(),
+        support: g.support.clone(),
+        static_residual: g.residual,
+    }
+}

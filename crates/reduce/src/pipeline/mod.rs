@@ -82,6 +82,9 @@ pub struct ReduceRequest {
     pub static_modes: Vec<String>,
     /// Compute and store stress modes.
     pub stress_modes: bool,
+    /// Compute and store the modal geometric stiffness of the unit inertial load cases
+    /// (`/geometric_stiffness`, docs/theory.md §13.11); needs a mode basis and a mesh.
+    pub geometric_stiffness: bool,
     /// Formulations the file is for.
     pub uses: Vec<FormulationKind>,
     /// Lumping rule of the `ffrf-lumped` invariants (`--lumping`); `None` = not given (HRZ).
@@ -117,6 +120,7 @@ impl ReduceRequest {
             keep_all_static: false,
             static_modes: Vec::new(),
             stress_modes: false,
+            geometric_stiffness: false,
             uses: vec![FormulationKind::Ffrf],
             lumping: None,
             external: None,
@@ -163,6 +167,8 @@ pub struct ReduceOutcome {
     pub ffrf_lumped: Option<LumpedFfrf>,
     /// GCMS basis, if computed.
     pub gcms: Option<GcmsBasis>,
+    /// Modal geometric stiffness of the unit inertial loads (`--geometric-stiffness`).
+    pub geometric: Option<crate::geometric::GeometricStiffness>,
     /// Interfaces with their weights.
     pub interfaces: Vec<Interface>,
     /// The rule that made each interface's weights, as stored in the file (`sub-cell-area`, …,
@@ -275,6 +281,14 @@ pub enum ReduceError {
         /// Cause.
         source: LumpingError,
     },
+    /// The geometric stiffness failed.
+    #[error("{mesh}: geometric stiffness (--geometric-stiffness): {source}")]
+    Geometric {
+        /// Mesh file.
+        mesh: String,
+        /// Cause.
+        source: crate::geometric::GeometricError,
+    },
     /// Stress modes failed.
     #[error("{mesh}: stress modes: {source}")]
     Stress {
@@ -344,6 +358,12 @@ pub fn plan(req: &ReduceRequest) -> Result<Plan, ReduceError> {
         return opt(
             "--stress-modes needs the elements of a mesh; external matrices have none".into(),
         );
+    }
+    if req.geometric_stiffness && req.external.is_some() {
+        return opt("--geometric-stiffness needs the elements of a mesh (the stress of the unit inertial loads comes from shape functions); external matrices have none: drop --geometric-stiffness".into());
+    }
+    if req.geometric_stiffness && !plan.modes {
+        return opt(format!("--geometric-stiffness is projected on a mode basis, and --for {} stores none: add ffrf to --for, or drop --geometric-stiffness", plan.uses.iter().map(|u| u.name()).collect::<Vec<_>>().join(",")));
     }
     if let (Some(_), Some(rule)) = (&req.external, req.weight_rule) {
         if rule.needs_surfaces() {
@@ -526,6 +546,27 @@ pub fn reduce(req: &ReduceRequest, obs: &dyn Observer) -> Result<ReduceOutcome, 
         timed("stress recovery", &mut phases, t);
     }
 
+    let mut geometric = None;
+    if let (true, Some(b)) = (req.geometric_stiffness, &basis) {
+        obs.begin("geometric stiffness");
+        let t = Instant::now();
+        let support = geometric_support(req, fixed_nodes.as_deref(), &interfaces);
+        geometric = Some(
+            crate::geometric::geometric_stiffness(
+                fe,
+                mesh,
+                &req.materials,
+                &support,
+                b.vectors.as_ref(),
+            )
+            .map_err(|source| ReduceError::Geometric {
+                mesh: mesh_name.clone(),
+                source,
+            })?,
+        );
+        timed("geometric stiffness", &mut phases, t);
+    }
+
     obs.begin("write body file");
     let t = Instant::now();
     let file = BodyFile {
@@ -551,6 +592,7 @@ pub fn reduce(req: &ReduceRequest, obs: &dyn Observer) -> Result<ReduceOutcome, 
         gcms: gcms.as_ref().map(|g| body::gcms(g, gopts.dependence_tol)),
         stress: stress.as_ref().map(body::stress),
         stress_recovery: recovery.as_ref().map(body::stress_recovery),
+        geometric_stiffness: geometric.as_ref().map(body::geometric),
     };
     let file_size = write_body(&req.output, &file)?;
     let group_sizes = group_sizes(&req.output)?;
@@ -570,6 +612,7 @@ pub fn reduce(req: &ReduceRequest, obs: &dyn Observer) -> Result<ReduceOutcome, 
         ffrf,
         ffrf_lumped,
         gcms,
+        geometric,
         interfaces,
         weight_rules,
         inputs: loaded.inputs.clone(),
@@ -577,6 +620,37 @@ pub fn reduce(req: &ReduceRequest, obs: &dyn Observer) -> Result<ReduceOutcome, 
         file_size,
         group_sizes,
     })
+}
+
+/// The reference conditions of the geometric stiffness's static solves: those of the basis
+/// (docs/theory.md §13.11) — the `--fix` node set clamped, the nodes of every interface of a
+/// Craig–Bampton basis clamped, or a free body under inertia relief.
+fn geometric_support(
+    req: &ReduceRequest,
+    fixed: Option<&[u32]>,
+    interfaces: &[Interface],
+) -> crate::geometric::Support {
+    use crate::geometric::Support;
+    if let (Some(name), Some(nodes)) = (&req.fix, fixed) {
+        return Support::Clamped {
+            what: format!("node set '{name}' (the --fix of the basis)"),
+            nodes: nodes.to_vec(),
+        };
+    }
+    if req.basis == BasisChoice::CraigBampton {
+        let mut nodes: Vec<u32> = interfaces.iter().flat_map(|i| i.nodes.clone()).collect();
+        nodes.sort_unstable();
+        nodes.dedup();
+        let names: Vec<String> = interfaces.iter().map(|i| format!("'{}'", i.name)).collect();
+        return Support::Clamped {
+            what: format!(
+                "every node of the interfaces {} (the fixed-interface conditions of the Craig–Bampton basis)",
+                names.join(", ")
+            ),
+            nodes,
+        };
+    }
+    Support::Free
 }
 
 /// The nodal masses of `--for ffrf-lumped` (docs/theory.md §7.1) with their rule: HRZ from the

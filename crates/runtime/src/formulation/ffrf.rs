@@ -7,7 +7,10 @@
 //! interface the weighted mean Ψ_p = Σ wᵢ Ψᵢ and the least-squares rotation
 //! T = W⁻¹ Σ wᵢ (x̄ᵢ − s)~ Ψᵢ, W = Σ wᵢ (|dᵢ|² I − dᵢ dᵢᵀ) (exact for rigid interface motions).
 
+mod geometric;
 mod nodes;
+
+pub use geometric::CentrifugalStiffening;
 
 use std::collections::BTreeMap;
 
@@ -116,6 +119,8 @@ pub struct FfrfBody {
     length_scale: f64,
     /// Undeformed position and mode rows of the nodes prepared for [`Formulation::node_motion`].
     node_cache: BTreeMap<usize, NodeRows>,
+    /// Centrifugal geometric stiffening (docs/theory.md §6.5), off unless set.
+    geometric: Option<CentrifugalStiffening>,
 }
 
 /// Split of a body's coordinates.
@@ -131,6 +136,11 @@ fn split(q: &[f64]) -> Coords<'_> {
         theta: Vector4::new(q[3], q[4], q[5], q[6]),
         zeta: &q[7..],
     }
+}
+
+/// The frame's angular velocity in body axes ω = G_b(θ) θ̇ \[rad/s\] (docs/theory.md §3.2).
+fn body_angular_velocity(theta: &Vector4<f64>, v: &[f64]) -> Vector3<f64> {
+    ep_g_local(theta) * Vector4::new(v[3], v[4], v[5], v[6])
 }
 
 pub(super) fn mat_vec3(m: &DMatrix<f64>, x: &[f64]) -> Vector3<f64> {
@@ -227,6 +237,7 @@ impl FfrfBody {
             frame_only_gravity: false,
             length_scale,
             node_cache: BTreeMap::new(),
+            geometric: None,
         })
     }
 
@@ -240,6 +251,17 @@ impl FfrfBody {
     /// docs/theory.md §6.4). Off by default; only for comparisons with that peer.
     pub fn set_frame_only_gravity(&mut self, on: bool) {
         self.frame_only_gravity = on;
+    }
+
+    /// Adds the centrifugal geometric stiffening −Σ_c λ_c(ω) K_G,c ζ to the modal forces
+    /// (docs/theory.md §6.5); `None` switches it off (the default).
+    pub fn set_geometric_stiffness(&mut self, term: Option<CentrifugalStiffening>) {
+        self.geometric = term;
+    }
+
+    /// The centrifugal geometric stiffening, if switched on.
+    pub fn geometric_stiffness(&self) -> Option<&CentrifugalStiffening> {
+        self.geometric.as_ref()
     }
 
     /// The invariants this body evaluates.
@@ -321,6 +343,14 @@ impl FfrfBody {
                     for (o, djk) in f.iter_mut().zip(col) {
                         *o -= djk * zk;
                     }
+                }
+            }
+            if let Some(g) = &self.geometric {
+                // −Σ λ_c(ω) K_G,c ζ (docs/theory.md §6.5)
+                let mut kz = vec![0.0; m];
+                g.add_product(&body_angular_velocity(&c.theta, v), c.zeta, &mut kz);
+                for (o, x) in f.iter_mut().zip(kz) {
+                    *o -= x;
                 }
             }
         }
@@ -489,6 +519,10 @@ impl Formulation for FfrfBody {
             if self.damped {
                 gemv_columns(self.damping.as_slice(), zeta_dot, &mut out[7..]);
             }
+            if let Some(g) = &self.geometric {
+                // + Σ λ_c(ω) K_G,c ζ (docs/theory.md §6.5)
+                g.add_product(&body_angular_velocity(&c.theta, v), c.zeta, &mut out[7..]);
+            }
         }
     }
     fn tangent(
@@ -509,6 +543,9 @@ impl Formulation for FfrfBody {
             }
         }
         let theta_dot = Vector4::new(v[3], v[4], v[5], v[6]);
+        if let Some(g) = &self.geometric {
+            g.add_tangent(&c.theta, &theta_dot, c.zeta, stiffness, damping);
+        }
         self.inertia.sub_quadratic_velocity_rate_jacobian(
             &c.theta,
             &theta_dot,

@@ -44,7 +44,10 @@ pub use corotated::{
     BlockMatrix, CorotatedBody, InterfaceNodes, NodeMap, PolarFrame, RayleighDamping, ScalarMatrix,
     StiffnessOperator, TripletModel,
 };
-pub use ffrf::{FfrfBody, FfrfData, InitialState, InterfaceMarkerData, MarkerSource, NodeRows};
+pub use ffrf::{
+    CentrifugalStiffening, FfrfBody, FfrfData, InitialState, InterfaceMarkerData, MarkerSource,
+    NodeRows,
+};
 pub use ffrf_full::{FfrfFullBody, FfrfFullData, FullFrame, FullInterface, FullModel};
 pub use fncf::{orthonormal_part, FncfBody};
 pub use gcms::{GcmsBody, GcmsBodyData};

@@ -188,6 +188,7 @@ pub fn with_formulation(
             modes,
             initial_modal_coordinates: None,
             damping: rayleigh(body, name)?,
+            geometric_stiffness: None,
         }),
         (_, old) => {
             // an ffrf-full body keeps its frame and RBE2 choices
@@ -267,5 +268,6 @@ fn with_modes(
         modes: Some(k),
         initial_modal_coordinates: initial,
         damping,
+        geometric_stiffness: f.geometric_stiffness.clone(),
     })
 }

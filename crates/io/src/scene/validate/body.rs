@@ -17,7 +17,7 @@ use crate::scene::schema::{
 use crate::scene::source::{Located, Span};
 
 /// Keys of an ffrf body.
-const FFRF_KEYS: [&str; 11] = [
+const FFRF_KEYS: [&str; 12] = [
     "name",
     "formulation",
     "file",
@@ -28,6 +28,7 @@ const FFRF_KEYS: [&str; 11] = [
     "angular_velocity",
     "initial_modal_coordinates",
     "damping",
+    "geometric_stiffness",
     "markers",
 ];
 /// Keys of a full-order or GCMS body.
@@ -245,12 +246,27 @@ fn ffrf(c: &mut Checker, b: &RawBody, formulation: Formulation) -> Option<FfrfBo
         Some(d) => Some(Located::new(damping(c, d, count)?, d.span())),
         None => None,
     };
+    let geometric_stiffness = b
+        .geometric_stiffness
+        .as_ref()
+        .map(|g| Located::new(*g.get_ref(), g.span()));
+    if let (Some(g), Formulation::Fncf) = (&geometric_stiffness, formulation) {
+        c.report(
+            &g.span,
+            ProblemKind::Conflict,
+            "`geometric_stiffness` is implemented for formulation = \"ffrf\" and \"ffrf-lumped\" \
+             (docs/theory.md §6.5), not for fncf: use formulation = \"ffrf\", or drop the key"
+                .to_string(),
+        );
+        ok = false;
+    }
     ok.then_some(FfrfBody {
         formulation,
         file: file?,
         modes,
         initial_modal_coordinates: initial,
         damping,
+        geometric_stiffness,
     })
 }
 
@@ -277,6 +293,10 @@ fn full(c: &mut Checker, b: &RawBody, formulation: Formulation) -> Option<FullBo
         ("mass", b.mass.as_ref().map(|v| v.span())),
         ("com", b.com.as_ref().map(|v| v.span())),
         ("inertia", b.inertia.as_ref().map(|v| v.span())),
+        (
+            "geometric_stiffness",
+            b.geometric_stiffness.as_ref().map(|v| v.span()),
+        ),
     ] {
         if let Some(span) = span {
             let keys: &[&str] = if formulation == Formulation::FfrfFull {
@@ -507,6 +527,10 @@ fn rigid(c: &mut Checker, b: &RawBody) -> Option<RigidMass> {
         ("damping", b.damping.as_ref().map(|v| v.span())),
         ("frame", b.frame.as_ref().map(|v| v.span())),
         ("rbe2", b.rbe2.as_ref().map(|v| v.span())),
+        (
+            "geometric_stiffness",
+            b.geometric_stiffness.as_ref().map(|v| v.span()),
+        ),
     ] {
         if let Some(span) = span {
             not_applicable(c, &span, key, "a rigid body (it has no modes)", &RIGID_KEYS);

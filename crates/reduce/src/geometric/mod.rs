@@ -1,0 +1,105 @@
+//! Geometric (stress) stiffening of a reduced body by its inertial loads
+//! (docs/theory.md §13.11): twelve unit load cases — the six centrifugal combinations ωᵢωⱼ,
+//! the three angular accelerations αₖ and the three translational accelerations aₖ (frame
+//! acceleration minus gravity) — are each solved for the static stress state of the body under
+//! the reference conditions of its basis, the element geometric stiffness of that stress is
+//! formed (crate::element::geometric) and projected on the mode basis: k × k per case. The
+//! runtime combines them with the current load factors (docs/theory.md §6.5).
+//!
+//! Phases, one module each: [`loads`] (the unit inertial load vectors), [`support`] (the
+//! static solve under the basis's reference conditions), [`project`] (element geometric
+//! stiffness of each stress state, projected on the basis).
+
+pub mod loads;
+pub mod project;
+pub mod support;
+
+use faer::MatRef;
+use flexbody_io::Mesh;
+
+use crate::assembly::FeMatrices;
+use crate::element::JacobianError;
+use crate::material::Materials;
+use crate::modes::static_::StaticError;
+
+pub use loads::{unit_accelerations, unit_loads, CASES, N_CASES};
+pub use project::project_on_basis;
+pub use support::{static_states, Support};
+
+/// The projected geometric stiffness of every unit load case.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GeometricStiffness {
+    /// Number of modes m.
+    pub n_modes: usize,
+    /// One m × m row-major symmetric matrix per case of [`CASES`] (N/m per unit load factor:
+    /// per (rad/s)², rad/s² or m/s²).
+    pub matrices: Vec<Vec<f64>>,
+    /// The reference conditions of the static solves, in words.
+    pub support: String,
+    /// Largest relative residual ‖K̄u − f‖/‖f‖ of the static solves (free DOFs).
+    pub residual: f64,
+}
+
+/// Why the geometric stiffness could not be computed.
+#[derive(Debug, thiserror::Error)]
+pub enum GeometricError {
+    /// The static solve of a load case failed.
+    #[error("static stress state of the unit inertial loads: {0}")]
+    Static(#[from] StaticError),
+    /// A volume block is not a solid element kind.
+    #[error("region '{region}' holds {kind} elements, which are not solid elements; the geometric stiffness needs solid elements (tet4, tet10, hex8, hex20, hex27, wedge6, wedge15)")]
+    UnsupportedKind {
+        /// Element kind name.
+        kind: &'static str,
+        /// Region name.
+        region: String,
+    },
+    /// An element has a bad Jacobian.
+    #[error("element {tag} ({kind}) in region '{region}': {source}")]
+    BadElement {
+        /// Gmsh element tag.
+        tag: i64,
+        /// Element kind name.
+        kind: &'static str,
+        /// Region name.
+        region: String,
+        /// The Jacobian problem.
+        source: Box<JacobianError>,
+    },
+    /// Shapes of the basis and mesh disagree.
+    #[error("shape mismatch: the basis has {rows} rows, the mesh {n_nodes} nodes (3n = {} rows expected)", 3 * n_nodes)]
+    Shape {
+        /// Basis rows.
+        rows: usize,
+        /// Mesh nodes.
+        n_nodes: usize,
+    },
+}
+
+/// The geometric stiffness of the unit inertial load cases of `mesh` (its assembled matrices
+/// `fe`, its `materials`) under the reference conditions `support`, projected on `basis`
+/// (3n × m, interleaved DOFs, the body file's modes).
+pub fn geometric_stiffness(
+    fe: &FeMatrices,
+    mesh: &Mesh,
+    materials: &Materials,
+    support: &Support,
+    basis: MatRef<'_, f64>,
+) -> Result<GeometricStiffness, GeometricError> {
+    let n = mesh.node_count();
+    if basis.nrows() != 3 * n {
+        return Err(GeometricError::Shape {
+            rows: basis.nrows(),
+            n_nodes: n,
+        });
+    }
+    let loads = unit_loads(&fe.mass_scalar, &mesh.nodes);
+    let (states, residual) = static_states(fe, &mesh.nodes, support, loads.as_ref())?;
+    let matrices = project_on_basis(mesh, materials, states.as_ref(), basis)?;
+    Ok(GeometricStiffness {
+        n_modes: basis.ncols(),
+        matrices,
+        support: support.describe(),
+        residual,
+    })
+}

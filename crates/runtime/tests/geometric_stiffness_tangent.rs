@@ -1,0 +1,151 @@
+//! The centrifugal geometric stiffening term of a reduced FFRF body (docs/theory.md §6.5) and its
+//! analytic tangents against the finite-difference harness: the term alone is the difference of
+//! two bodies from one body file, with and without `geometric_stiffness`,
+//! f_G = f_with − f_without and K_G = K_with − K_without (likewise C), compared along the
+//! harness's directions (tangent to the Euler-parameter sphere) at a moving, turned, deformed
+//! state. The body file is the coarse tet10 block reduced free-free (inertia-relief stress
+//! states, docs/theory.md §13.11) with 6 modes.
+
+#[allow(dead_code)]
+mod fd_harness;
+
+use std::path::Path;
+
+use fd_harness::{
+    fd1, fd_noise, on_sphere, root, state, tangent_directions, worst, Comparison, EPS, MODES,
+};
+use flexbody_reduce::material::{Material, Materials};
+use flexbody_reduce::pipeline::{reduce, ReduceRequest, Silent};
+use flexbody_runtime::formulation::{FfrfBody, Formulation, InitialState, ModalDamping};
+use flexbody_runtime::load::{enable_geometric_stiffness, load_ffrf_body, FfrfRequest};
+use flexbody_runtime::rotation::axis_angle;
+use flexbody_runtime::system::System;
+use nalgebra::{DMatrix, DVector, Vector3};
+
+fn block(dir: &Path) -> std::path::PathBuf {
+    let out = dir.join("block.h5");
+    let mut req = ReduceRequest::new(
+        root().join("data/meshes/block_coarse_tet10_gmsh_41_ascii.msh"),
+        &out,
+        MODES,
+        Materials::uniform(Material::preset("steel").unwrap()),
+    );
+    req.geometric_stiffness = true;
+    let outcome = reduce(&req, &Silent).expect("reduce");
+    let g = outcome.geometric.unwrap();
+    assert!(g.support.starts_with("free"), "{}", g.support);
+    out
+}
+
+fn body(file: &Path, on: bool) -> FfrfBody {
+    let req = FfrfRequest {
+        modes: Some(MODES),
+        damping: ModalDamping::None,
+        initial: InitialState {
+            position: Vector3::new(0.1, -0.05, 0.2),
+            rotation: axis_angle(&Vector3::new(0.2, 0.4, 1.0), 0.3),
+            ..InitialState::default()
+        },
+    };
+    let mut b = load_ffrf_body(file, "block", &req).unwrap();
+    if on {
+        enable_geometric_stiffness(file, &mut b).unwrap();
+    }
+    b
+}
+
+fn term_forces(a: &FfrfBody, b: &FfrfBody, q: &DVector<f64>, v: &DVector<f64>) -> DVector<f64> {
+    let n = q.len();
+    let g = Vector3::new(0.0, 0.0, -9.81);
+    let (mut fa, mut fb) = (vec![0.0; n], vec![0.0; n]);
+    a.forces(q.as_slice(), v.as_slice(), &g, &mut fa);
+    b.forces(q.as_slice(), v.as_slice(), &g, &mut fb);
+    DVector::from_vec(fa) - DVector::from_vec(fb)
+}
+
+fn term_tangent(
+    a: &FfrfBody,
+    b: &FfrfBody,
+    q: &DVector<f64>,
+    v: &DVector<f64>,
+) -> (DMatrix<f64>, DMatrix<f64>) {
+    let n = q.len();
+    let (mut ka, mut ca) = (DMatrix::zeros(n, n), DMatrix::zeros(n, n));
+    let (mut kb, mut cb) = (DMatrix::zeros(n, n), DMatrix::zeros(n, n));
+    a.tangent(q.as_slice(), v.as_slice(), &mut ka, &mut ca);
+    b.tangent(q.as_slice(), v.as_slice(), &mut kb, &mut cb);
+    (ka - kb, ca - cb)
+}
+
+/// The largest force component either body evaluates at (q, q̇) (the differences' round-off
+/// scales with it).
+fn magnitude(a: &FfrfBody, b: &FfrfBody, q: &DVector<f64>, v: &DVector<f64>) -> f64 {
+    let n = q.len();
+    let g = Vector3::new(0.0, 0.0, -9.81);
+    let (mut fa, mut fb) = (vec![0.0; n], vec![0.0; n]);
+    a.forces(q.as_slice(), v.as_slice(), &g, &mut fa);
+    b.forces(q.as_slice(), v.as_slice(), &g, &mut fb);
+    fa.iter().chain(&fb).fold(0.0f64, |m, x| m.max(x.abs()))
+}
+
+#[test]
+fn centrifugal_stiffening_tangents_match_finite_differences() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = block(dir.path());
+    let on = body(&file, true);
+    let off = body(&file, false);
+    let mut sys = System::new();
+    sys.add_body(Box::new(body(&file, true))).unwrap();
+    let (q, v) = state(&sys, true);
+    let f0 = term_forces(&on, &off, &q, &v);
+    assert!(f0.norm() > 0.0, "the term is zero at the moving state");
+    let (k, c) = term_tangent(&on, &off, &q, &v);
+    let pairs: Vec<_> = tangent_directions(&sys, &q)
+        .into_iter()
+        .map(|d| {
+            let fd = -fd1(
+                |s| term_forces(&on, &off, &on_sphere(&sys, &q, &d, s), &v),
+                EPS,
+            );
+            (&k * &d, fd)
+        })
+        .collect();
+    let noise = fd_noise(magnitude(&on, &off, &q, &v));
+    let err_k = worst(
+        "geometric stiffening, stiffness",
+        &Comparison { pairs, noise },
+        1e-6,
+    );
+    let n = q.len();
+    let pairs: Vec<_> = (0..n)
+        .map(|j| {
+            let mut d = DVector::zeros(n);
+            d[j] = 1.0;
+            (
+                &c * &d,
+                -fd1(|s| term_forces(&on, &off, &q, &(&v + &d * s)), EPS),
+            )
+        })
+        .collect();
+    let err_c = worst(
+        "geometric stiffening, damping",
+        &Comparison { pairs, noise },
+        1e-6,
+    );
+    println!(
+        "geometric stiffening term: |f_G| {:.3e}; stiffness {err_k:.2e}, damping {err_c:.2e} \
+         beyond the round-off",
+        f0.norm()
+    );
+    // the residual form carries the same term with the opposite sign
+    let a = DVector::zeros(n);
+    let g = Vector3::new(0.0, 0.0, -9.81);
+    let (mut ra, mut rb) = (vec![0.0; n], vec![0.0; n]);
+    on.dynamic_residual(q.as_slice(), v.as_slice(), a.as_slice(), &g, &mut ra);
+    off.dynamic_residual(q.as_slice(), v.as_slice(), a.as_slice(), &g, &mut rb);
+    let r = DVector::from_vec(ra) - DVector::from_vec(rb);
+    assert!(
+        (r + &f0).norm() <= 1e-12 * f0.norm(),
+        "residual and forces disagree"
+    );
+}

@@ -1,0 +1,316 @@
+//! Centrifugal geometric stiffening of a reduced FFRF body (docs/theory.md §6.5, §13.11):
+//! the rotating cantilever (Southwell).
+//!
+//! The slender beam of data/meshes/beam_tet10.msh (1 × 0.02 × 0.02 m, 992 tet10, steel) is
+//! reduced clamped at its face x = 0 (`--fix left`, 12 modes) with `--geometric-stiffness`, and
+//! loaded as an FFRF body whose frame spins at a constant Ω about the body z axis through the
+//! root (the prescribed rotation of the Southwell problem; the flapwise direction is z). The
+//! first flapwise frequency is measured from the **linearised system's eigenvalues**: the modal
+//! stiffness K = −∂f_ζ/∂ζ of the body's own forces (central differences, exact since f_ζ is
+//! linear in ζ), the modal mass M_ζζ, and the symmetric problem K v = ω² M v; the flapwise mode
+//! is the one whose displacement Ψv is (almost) all along z, which the Coriolis term does not
+//! touch (checked: ‖C v‖ ≪ ‖K v‖).
+//!
+//! Reference, independent of the solid model: the Euler–Bernoulli cantilever with the exact
+//! centrifugal tension T(x) = ρAΩ²(L² − x²)/2, solved here by 60 Hermite beam elements. Its
+//! Southwell coefficient κ = (ω² − ω₀²)/Ω² tends to 1.1934 for small Ω — the literature value
+//! of the first flapwise mode of a uniform cantilever rotating about its root is 1.193 (Wright,
+//! Smith, Thresher & Wang, J. Appl. Mech. 49 (1982) 197–202; Hodges & Rutkowski, AIAA J. 19
+//! (1981) 1459–1466) — and falls to 1.128 at Ω = 3ω₀: the Southwell relation with a constant κ
+//! is itself only a small-speed law (at Ω = 3ω₀ it is 2.6 % above the beam's frequency). So the
+//! solid model is checked against the beam's frequency at every speed (1 % up to Ω = 3ω₀) and its
+//! small-speed κ against 1.193 (1 %).
+
+use std::path::Path;
+
+use flexbody_io::body::BodyReader;
+use flexbody_reduce::material::{Material, Materials};
+use flexbody_reduce::pipeline::{reduce, ReduceRequest, Silent};
+use flexbody_runtime::formulation::{FfrfBody, Formulation, InitialState, ModalDamping};
+use flexbody_runtime::load::{enable_geometric_stiffness, load_ffrf_body, FfrfRequest};
+use flexbody_runtime::rotation::ep_g_local;
+use nalgebra::{DMatrix, DVector, SymmetricEigen, Vector3, Vector4};
+
+const MODES: usize = 12;
+
+fn root() -> &'static Path {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn beam_file(dir: &Path) -> std::path::PathBuf {
+    let out = dir.join("beam.h5");
+    let mut req = ReduceRequest::new(
+        root().join("data/meshes/beam_tet10.msh"),
+        &out,
+        MODES,
+        Materials::uniform(Material::preset("steel").unwrap()),
+    );
+    req.fix = Some("left".into());
+    req.geometric_stiffness = true;
+    let outcome = reduce(&req, &Silent).expect("reduce the beam");
+    let g = outcome.geometric.expect("geometric stiffness computed");
+    assert!(g.support.contains("left"), "support: {}", g.support);
+    assert!(g.residual < 1e-6, "static residual {}", g.residual);
+    out
+}
+
+fn body(file: &Path, stiffened: bool) -> FfrfBody {
+    let req = FfrfRequest {
+        modes: None,
+        damping: ModalDamping::None,
+        initial: InitialState::default(),
+    };
+    let mut b = load_ffrf_body(file, "beam", &req).expect("load the beam");
+    if stiffened {
+        enable_geometric_stiffness(file, &mut b).expect("the file has the geometric stiffness");
+    }
+    b
+}
+
+/// State of the frame spinning at Ω about body z (θ = identity), undeformed.
+fn spinning(omega: f64) -> (Vec<f64>, Vec<f64>) {
+    let n = 7 + MODES;
+    let mut q = vec![0.0; n];
+    q[3] = 1.0;
+    let th = Vector4::new(1.0, 0.0, 0.0, 0.0);
+    let td = ep_g_local(&th).transpose() * Vector3::new(0.0, 0.0, omega) * 0.25;
+    let mut v = vec![0.0; n];
+    v[3..7].copy_from_slice(td.as_slice());
+    (q, v)
+}
+
+/// (K, C, M) of the modal rows: −∂f_ζ/∂ζ, −∂f_ζ/∂ζ̇ by central differences, and M_ζζ.
+fn linearised(b: &FfrfBody, omega: f64) -> (DMatrix<f64>, DMatrix<f64>, DMatrix<f64>) {
+    let (q, v) = spinning(omega);
+    let n = q.len();
+    let f = |q: &[f64], v: &[f64]| {
+        let mut out = vec![0.0; n];
+        b.forces(q, v, &Vector3::zeros(), &mut out);
+        DVector::from_column_slice(&out[7..])
+    };
+    let h = 1e-6;
+    let mut k = DMatrix::zeros(MODES, MODES);
+    let mut c = DMatrix::zeros(MODES, MODES);
+    for j in 0..MODES {
+        let (mut qp, mut qm) = (q.clone(), q.clone());
+        qp[7 + j] += h;
+        qm[7 + j] -= h;
+        k.set_column(j, &(-(f(&qp, &v) - f(&qm, &v)) / (2.0 * h)));
+        let (mut vp, mut vm) = (v.clone(), v.clone());
+        vp[7 + j] += h;
+        vm[7 + j] -= h;
+        c.set_column(j, &(-(f(&q, &vp) - f(&q, &vm)) / (2.0 * h)));
+    }
+    let mut mm = DMatrix::zeros(n, n);
+    b.mass(&q, &mut mm);
+    let m = mm.view((7, 7), (MODES, MODES)).into_owned();
+    (k, c, m)
+}
+
+/// The first flapwise (z) frequency of the spinning body \[rad/s\], with ‖Cv‖/‖Kv‖ of its mode.
+fn flapwise(b: &FfrfBody, psi: &DMatrix<f64>, omega: f64) -> (f64, f64) {
+    let (k, c, m) = linearised(b, omega);
+    let ks = (&k + k.transpose()) * 0.5;
+    let l = m.clone().cholesky().expect("positive modal mass").l();
+    let li = l.clone().try_inverse().unwrap();
+    let a = &li * &ks * li.transpose();
+    let eig = SymmetricEigen::new((&a + a.transpose()) * 0.5);
+    let mut best: Option<(f64, f64)> = None;
+    for (i, &lam) in eig.eigenvalues.iter().enumerate() {
+        let v = li.transpose() * eig.eigenvectors.column(i);
+        let u = psi * &v;
+        let (mut z, mut all) = (0.0, 0.0);
+        for (r, x) in u.iter().enumerate() {
+            all += x * x;
+            if r % 3 == 2 {
+                z += x * x;
+            }
+        }
+        if z / all > 0.99 && best.is_none_or(|(w, _)| lam.sqrt() < w) {
+            let coriolis = (&c * &v).norm() / (&k * &v).norm();
+            best = Some((lam.sqrt(), coriolis));
+        }
+    }
+    best.expect("a flapwise mode")
+}
+
+/// First bending frequency of the Euler–Bernoulli cantilever (EI = ρA = L = 1) spinning at the
+/// dimensionless speed `lambda` about its root, with the tension λ²(1 − x²)/2; 60 Hermite
+/// elements.
+fn beam_reference(lambda: f64) -> f64 {
+    let ne = 60;
+    let h = 1.0 / ne as f64;
+    let n = 2 * (ne + 1);
+    let mut k = DMatrix::<f64>::zeros(n, n);
+    let mut m = DMatrix::<f64>::zeros(n, n);
+    // 6-point Gauss–Legendre on [0, 1]
+    let g = [
+        (0.033765242898423975, 0.08566224618958517),
+        (0.16939530676686776, 0.18038078652406930),
+        (0.38069040695840156, 0.23395696728634552),
+        (0.61930959304159844, 0.23395696728634552),
+        (0.83060469323313224, 0.18038078652406930),
+        (0.96623475710157603, 0.08566224618958517),
+    ];
+    for e in 0..ne {
+        let x0 = e as f64 * h;
+        for &(s, w) in &g {
+            let x = x0 + s * h;
+            let wh = w * h;
+            let nn = [
+                1.0 - 3.0 * s * s + 2.0 * s.powi(3),
+                h * (s - 2.0 * s * s + s.powi(3)),
+                3.0 * s * s - 2.0 * s.powi(3),
+                h * (-s * s + s.powi(3)),
+            ];
+            let d1 = [
+                (-6.0 * s + 6.0 * s * s) / h,
+                1.0 - 4.0 * s + 3.0 * s * s,
+                (6.0 * s - 6.0 * s * s) / h,
+                -2.0 * s + 3.0 * s * s,
+            ];
+            let d2 = [
+                (-6.0 + 12.0 * s) / (h * h),
+                (-4.0 + 6.0 * s) / h,
+                (6.0 - 12.0 * s) / (h * h),
+                (-2.0 + 6.0 * s) / h,
+            ];
+            let t = lambda * lambda * (1.0 - x * x) / 2.0;
+            for a in 0..4 {
+                for b in 0..4 {
+                    let (r, c) = (2 * e + a, 2 * e + b);
+                    k[(r, c)] += wh * (d2[a] * d2[b] + t * d1[a] * d1[b]);
+                    m[(r, c)] += wh * nn[a] * nn[b];
+                }
+            }
+        }
+    }
+    let kf = k.view((2, 2), (n - 2, n - 2)).into_owned();
+    let mf = m.view((2, 2), (n - 2, n - 2)).into_owned();
+    let li = mf.cholesky().unwrap().l().try_inverse().unwrap();
+    let a = &li * kf * li.transpose();
+    let eig = SymmetricEigen::new((&a + a.transpose()) * 0.5);
+    eig.eigenvalues
+        .iter()
+        .cloned()
+        .fold(f64::INFINITY, f64::min)
+        .sqrt()
+}
+
+#[test]
+fn rotating_cantilever_follows_the_beam_and_southwell() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = beam_file(dir.path());
+    let modes = BodyReader::open(&file).unwrap().modes().unwrap().unwrap();
+    let psi = DMatrix::from_row_slice(modes.n_dofs, modes.n_modes, &modes.basis);
+    let stiff = body(&file, true);
+    let plain = body(&file, false);
+    let (w0, _) = flapwise(&stiff, &psi, 0.0);
+    let b0 = beam_reference(0.0);
+    println!("ω₀ = {w0:.4} rad/s (solid), Euler–Bernoulli ω₀ L² √(ρA/EI) = {b0:.5}");
+    // small speed: the Southwell coefficient
+    let r = 0.05;
+    let (w, _) = flapwise(&stiff, &psi, r * w0);
+    let kappa = (w * w - w0 * w0) / (r * w0).powi(2);
+    let kappa_beam = (beam_reference(r * b0).powi(2) - b0 * b0) / (r * b0).powi(2);
+    println!("Southwell κ at Ω = {r} ω₀: solid {kappa:.4}, beam {kappa_beam:.4}, literature 1.193");
+    assert!(
+        (kappa_beam - 1.193).abs() < 0.002,
+        "beam reference κ {kappa_beam}"
+    );
+    assert!((kappa / 1.193 - 1.0).abs() < 0.01, "κ = {kappa}");
+    for r in [0.5, 1.0, 2.0, 3.0] {
+        let omega = r * w0;
+        let (w, coriolis) = flapwise(&stiff, &psi, omega);
+        let beam = beam_reference(r * b0) / b0;
+        let southwell = (1.0 + 1.193 * r * r).sqrt();
+        let (wp, _) = flapwise(&plain, &psi, omega);
+        let err = w / w0 / beam - 1.0;
+        println!(
+            "Ω = {r} ω₀: ω/ω₀ solid {:.4}, beam {beam:.4} ({err:+.2e}), Southwell κ = 1.193 \
+             {southwell:.4}, unstiffened {:.4}; ‖Cv‖/‖Kv‖ = {coriolis:.1e}",
+            w / w0,
+            wp / w0
+        );
+        assert!(
+            coriolis < 1e-3,
+            "the flapwise mode is touched by Coriolis: {coriolis}"
+        );
+        assert!(
+            err.abs() < 0.01,
+            "Ω = {r} ω₀: ω/ω₀ {} vs beam {beam}",
+            w / w0
+        );
+        assert!(
+            (wp / w0 - 1.0).abs() < 0.01,
+            "without stiffening the flap frequency moved"
+        );
+    }
+}
+
+#[test]
+fn a_body_file_without_the_data_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("plain.h5");
+    let req = ReduceRequest::new(
+        root().join("data/meshes/block_hex8.msh"),
+        &out,
+        4,
+        Materials::uniform(Material::preset("steel").unwrap()),
+    );
+    reduce(&req, &Silent).unwrap();
+    let mut b = body_of(&out);
+    let err = enable_geometric_stiffness(&out, &mut b)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("/geometric_stiffness") && err.contains("--geometric-stiffness"),
+        "{err}"
+    );
+}
+
+fn body_of(file: &Path) -> FfrfBody {
+    let req = FfrfRequest {
+        modes: None,
+        damping: ModalDamping::None,
+        initial: InitialState::default(),
+    };
+    load_ffrf_body(file, "block", &req).unwrap()
+}
+
+#[test]
+fn reduce_refuses_the_option_without_a_mode_basis() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut req = ReduceRequest::new(
+        root().join("data/meshes/block_hex8.msh"),
+        dir.path().join("acf.h5"),
+        4,
+        Materials::uniform(Material::preset("steel").unwrap()),
+    );
+    req.uses = vec![flexbody_reduce::pipeline::FormulationKind::Acf];
+    req.geometric_stiffness = true;
+    let err = reduce(&req, &Silent).unwrap_err().to_string();
+    assert!(
+        err.contains("--geometric-stiffness") && err.contains("add ffrf to --for"),
+        "{err}"
+    );
+}
+
+#[test]
+fn the_scene_key_is_refused_where_it_does_not_apply() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("b.h5"), b"").unwrap();
+    for (formulation, words) in [
+        ("fncf", "not for fncf"),
+        ("acf", "`geometric_stiffness` does not apply to an acf body"),
+    ] {
+        let text = format!(
+            "[simulation]\nend_time = 0.1\nstep = 0.01\nintegrator = \"generalized-alpha\"\n\n[[body]]\nname = \"b\"\n\
+             formulation = \"{formulation}\"\nfile = \"b.h5\"\ngeometric_stiffness = true\n"
+        );
+        let err = flexbody_io::scene::parse_scene(&text, &dir.path().join("s.toml"))
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains(words), "{formulation}: {err}");
+    }
+}
