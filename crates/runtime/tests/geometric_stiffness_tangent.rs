@@ -19,8 +19,9 @@ use flexbody_reduce::pipeline::{reduce, ReduceRequest, Silent};
 use flexbody_runtime::formulation::{FfrfBody, Formulation, InitialState, ModalDamping};
 use flexbody_runtime::load::{enable_geometric_stiffness, load_ffrf_body, FfrfRequest};
 use flexbody_runtime::rotation::axis_angle;
+use flexbody_runtime::rotation::ep_g_local;
 use flexbody_runtime::system::System;
-use nalgebra::{DMatrix, DVector, Vector3};
+use nalgebra::{DMatrix, DVector, Vector3, Vector4};
 
 fn block(dir: &Path) -> std::path::PathBuf {
     let out = dir.join("block.h5");
@@ -144,8 +145,50 @@ fn centrifugal_stiffening_tangents_match_finite_differences() {
     on.dynamic_residual(q.as_slice(), v.as_slice(), a.as_slice(), &g, &mut ra);
     off.dynamic_residual(q.as_slice(), v.as_slice(), a.as_slice(), &g, &mut rb);
     let r = DVector::from_vec(ra) - DVector::from_vec(rb);
+    let scale = magnitude(&on, &off, &q, &v);
     assert!(
-        (r + &f0).norm() <= 1e-12 * f0.norm(),
+        (r + &f0).norm() <= 1e-12 * scale,
         "residual and forces disagree"
     );
+    // the term evaluated alone (no difference of two large forces): f_G = −Σ λ_c(ω) K_G,c ζ
+    // with ω = G_b(θ) θ̇, differenced along the same directions against the tangent columns
+    let term = on.geometric_stiffness().unwrap();
+    let alone = |q: &DVector<f64>, v: &DVector<f64>| {
+        let th = Vector4::new(q[3], q[4], q[5], q[6]);
+        let w = ep_g_local(&th) * Vector4::new(v[3], v[4], v[5], v[6]);
+        let z = DVector::from_column_slice(&q.as_slice()[7..]);
+        let mut f = DVector::zeros(n);
+        f.rows_mut(7, z.len())
+            .copy_from(&(-(term.combined(&w) * z)));
+        f
+    };
+    assert!((alone(&q, &v) - &f0).norm() <= 1e-12 * scale);
+    let pairs: Vec<_> = tangent_directions(&sys, &q)
+        .into_iter()
+        .map(|d| {
+            (
+                &k * &d,
+                -fd1(|s| alone(&on_sphere(&sys, &q, &d, s), &v), EPS),
+            )
+        })
+        .collect();
+    let noise = fd_noise(f0.amax());
+    let direct_k = worst(
+        "geometric stiffening alone, stiffness",
+        &Comparison { pairs, noise },
+        1e-7,
+    );
+    let pairs: Vec<_> = (0..n)
+        .map(|j| {
+            let mut d = DVector::zeros(n);
+            d[j] = 1.0;
+            (&c * &d, -fd1(|s| alone(&q, &(&v + &d * s)), EPS))
+        })
+        .collect();
+    let direct_c = worst(
+        "geometric stiffening alone, damping",
+        &Comparison { pairs, noise },
+        1e-7,
+    );
+    println!("term alone: stiffness {direct_k:.2e}, damping {direct_c:.2e}");
 }
