@@ -143,15 +143,13 @@ fn beam_reference(lambda: f64) -> f64 {
     let n = 2 * (ne + 1);
     let mut k = DMatrix::<f64>::zeros(n, n);
     let mut m = DMatrix::<f64>::zeros(n, n);
-    // 6-point Gauss–Legendre on [0, 1]
-    let g = [
-        (0.033765242898423975, 0.08566224618958517),
-        (0.16939530676686776, 0.18038078652406930),
-        (0.38069040695840156, 0.23395696728634552),
-        (0.61930959304159844, 0.23395696728634552),
-        (0.83060469323313224, 0.18038078652406930),
-        (0.96623475710157603, 0.08566224618958517),
-    ];
+    // 4-point Gauss–Legendre mapped to [0, 1]: exact for the degree-6 integrands here
+    let (gp, gw) = flexbody_reduce::element::quadrature::gauss_legendre(4);
+    let g: Vec<(f64, f64)> = gp
+        .iter()
+        .zip(&gw)
+        .map(|(p, w)| (0.5 * (p + 1.0), 0.5 * w))
+        .collect();
     for e in 0..ne {
         let x0 = e as f64 * h;
         for &(s, w) in &g {

@@ -1,5 +1,5 @@
-//! `bench-geometric`: cost per step of the centrifugal geometric stiffening (docs/theory.md
-//! §6.5) — the spinning rotor of data/scenes/rotor.toml (free-free shaft of
+//! `bench-geometric`: cost per step of the centrifugal geometric stiffening
+//! (docs/theory.md §6.5) — the spinning rotor of data/scenes/rotor.toml (free-free shaft of
 //! data/meshes/rotor_hex8.msh, 8 modes, 50 Hz, two bearings, generalized-α, h = 1e-4 s), reduced
 //! with `--geometric-stiffness`, run as plain ffrf and with `geometric_stiffness = true`, in the
 //! same process. Writes the section `## Geometric stiffening cost` of BENCHMARKS.md (replaced or

@@ -169,11 +169,7 @@ impl SpinUp {
     /// The scene: the rigid hub on a revolute joint driven by Kane's spin-up profile
     /// (`drive = { velocity = { profile = "spin-up", ... } }`), the beam `file` of formulation
     /// `f` welded to it at `left`, tip and hub outputs.
-    fn scene(&self, file: &Path, f: &str) -> String {
-        self.scene_with(file, f, "")
-    }
-
-    /// [`SpinUp::scene`] with the lines `extra` added to the beam's body table.
+    /// `extra`: lines added to the beam's body table.
     fn scene_with(&self, file: &Path, f: &str, extra: &str) -> String {
         let (omega, period, h, j_hub) = (self.omega, self.period, self.step, self.j_hub);
         let end = 1.5 * period;
@@ -200,7 +196,7 @@ impl SpinUp {
         )
     }
 
-    /// Runs [`SpinUp::scene`] in `dir`; the error text of the stage that failed.
+    /// Runs [`SpinUp::scene_with`] (no extra lines) in `dir`; the error text of the stage that failed.
     fn run(&self, dir: &Path, file: &Path, f: &str) -> Result<KaneRun, String> {
         self.run_with(dir, file, f, "")
     }
@@ -213,6 +209,7 @@ impl SpinUp {
             deflection,
             speed_error,
             newton: sim.newton_per_step(),
+            us_per_step: 1e6 * sim.summary.wall_time_s / sim.summary.steps.max(1) as f64,
         })
     }
 }
@@ -225,6 +222,8 @@ struct KaneRun {
     speed_error: f64,
     /// Newton iterations per step.
     newton: f64,
+    /// Wall time per step of the whole run (outputs included), µs.
+    us_per_step: f64,
 }
 
 impl KaneRun {
@@ -575,7 +574,11 @@ fn kane_spin_up_beam_with_geometric_stiffness() {
             let label = format!("ffrf (CB, 8 modes) {label} at {ratio} ω₁");
             match s.run_with(dir.path(), &file, "ffrf", extra) {
                 Ok(run) => {
-                    texts.push(run.describe(&label));
+                    texts.push(format!(
+                        "{}, {:.1} µs/step",
+                        run.describe(&label),
+                        run.us_per_step
+                    ));
                     if ratio < 1.0 {
                         if extra.is_empty() {
                             below.0 = Some(run);
