@@ -19,6 +19,7 @@ mod ffrf_full;
 mod fncf;
 #[cfg(test)]
 mod fncf_tests;
+mod frame_marker;
 mod gcms;
 #[cfg(test)]
 mod gcms_tests;
@@ -35,7 +36,7 @@ use nalgebra::{DMatrix, DVector, Vector3};
 use crate::error::RuntimeError;
 use crate::marker::{MarkerJacobian, MarkerKinematics, MarkerSpec};
 
-pub use capability::{FloatingFrameCoordinates, RotatedBlock, SparseBody};
+pub use capability::{BlockCorrection, FloatingFrameCoordinates, RotatedBlock, SparseBody};
 pub use flexbody_io::formulation::FormulationKind;
 pub use registry::{BodyEntry, BodyInput};
 
@@ -214,16 +215,44 @@ pub trait BodyConstraints {
     /// the unit sphere, radially). Used by the stabilized treatment of the internal constraints
     /// (its position correction is the closed-form GGL multiplier step); default: nothing.
     fn normalize_position(&self, _q: &mut [f64]) {}
-    /// Projects (q, q̇) back onto the body's internal constraints: q as
-    /// [`BodyConstraints::normalize_position`], q̇ onto the tangent of g(q) = 0, each in the
-    /// body's own metric (e.g. M̄-orthogonal for the Buckens rows). Default: nothing to do.
-    fn project(&self, _q: &mut [f64], _v: &mut [f64]) {}
     /// Pushes the entries (row, body coordinate, value) of ∂(J q̇)/∂q of the internal rows at
     /// (q, q̇) onto `out` and returns true when the body has them in closed form (the rate term
     /// of the velocity-level rows, docs/theory.md §16.7; units of the rows per unit coordinate
     /// and time). Default: false, and the system takes central differences of the Jacobian.
     fn rate_jacobian(&self, _q: &[f64], _v: &[f64], _out: &mut Vec<(usize, usize, f64)>) -> bool {
         false
+    }
+}
+
+/// Puts (q, q̇) of one body back onto its internal constraints, for an explicit integrator
+/// (RK4): q by [`BodyConstraints::normalize_position`], then q̇ onto the tangent of g(q) = 0 by
+/// the minimum-norm correction q̇ ← q̇ − Jᵀ (J Jᵀ)⁻¹ J q̇ of the body's constraint rows
+/// (for Euler parameters θ̇ ← θ̇ − θ (θ·θ̇), for FNCF Ȧ ← A skew(AᵀȦ)). Nothing for a body
+/// without internal constraints, or if J Jᵀ is singular.
+pub fn project_on_internal_constraints<B: BodyConstraints + ?Sized>(
+    body: &B,
+    q: &mut [f64],
+    v: &mut [f64],
+) {
+    let rows = body.n_constraints();
+    if rows == 0 {
+        return;
+    }
+    body.normalize_position(q);
+    let n = q.len();
+    let mut c = BodyConstraintEval {
+        residual: DVector::zeros(rows),
+        jacobian: DMatrix::zeros(rows, n),
+        convective: DVector::zeros(rows),
+    };
+    body.constraints(q, v, &mut c);
+    let jv = &c.jacobian * DVector::from_column_slice(v);
+    let Some(y) = (&c.jacobian * c.jacobian.transpose()).lu().solve(&jv) else {
+        return;
+    };
+    let dv = c.jacobian.transpose() * y;
+    for (x, d) in v.iter_mut().zip(dv.iter()) {
+        *x -= d;
     }
 }
 
