@@ -15,6 +15,7 @@
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
+use flexbody::bench::{self, root, Args, OptionError};
 use flexbody_reduce::interface::InterfaceKind;
 use flexbody_reduce::material::{Material, Materials};
 use flexbody_reduce::pipeline::{reduce, ReduceRequest, Silent};
@@ -32,49 +33,35 @@ struct Opts {
     benchmarks: PathBuf,
 }
 
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
+const USAGE: &str =
+    "usage: bench-geometric [--steps N] [--repeat N] [--out DIR] [--benchmarks FILE]";
 
-fn parse() -> Result<Opts, String> {
+fn parse(args: &mut Args) -> Result<Opts, OptionError> {
     let mut o = Opts {
         steps: 1000,
         repeat: 5,
         out: root().join("bench-out"),
         benchmarks: root().join("BENCHMARKS.md"),
     };
-    let args: Vec<String> = std::env::args().skip(1).collect();
-    let mut it = args.iter();
-    while let Some(a) = it.next() {
-        let mut value = || {
-            it.next()
-                .cloned()
-                .ok_or_else(|| format!("{a} needs a value"))
-        };
+    while let Some(a) = args.next_arg() {
         match a.as_str() {
-            "--steps" => o.steps = value()?.parse().map_err(|e| format!("--steps: {e}"))?,
-            "--repeat" => o.repeat = value()?.parse().map_err(|e| format!("--repeat: {e}"))?,
-            "--out" => o.out = PathBuf::from(value()?),
-            "--benchmarks" => o.benchmarks = PathBuf::from(value()?),
-            _ => {
-                return Err(format!(
-                    "unknown argument {a}; usage: bench-geometric [--steps N] [--repeat N] \
-                     [--out DIR] [--benchmarks FILE]"
-                ))
-            }
+            "--steps" => o.steps = args.parsed(&a)?,
+            "--repeat" => o.repeat = args.parsed(&a)?,
+            "--out" => o.out = PathBuf::from(args.value(&a)?),
+            "--benchmarks" => o.benchmarks = PathBuf::from(args.value(&a)?),
+            _ => return Err(OptionError::Unknown(a)),
         }
     }
     if o.steps == 0 || o.repeat == 0 {
-        return Err("--steps and --repeat must be at least 1".into());
+        return Err(OptionError::Invalid(
+            "--steps and --repeat must be at least 1".into(),
+        ));
     }
     Ok(o)
 }
 
 fn main() {
-    if let Err(e) = parse().and_then(|o| run(&o)) {
-        eprintln!("bench-geometric: error: {e}");
-        std::process::exit(1);
-    }
+    bench::main("bench-geometric", USAGE, parse, |o| run(&o));
 }
 
 /// The rotor scene with the body file, `end_time` and (when `stiffened`) the key set.
