@@ -15,6 +15,13 @@
 //! body frame (the Buckens frame of `ffrf-full`, the mass-weighted best-fit frame of the
 //! co-rotated bodies) and `displacement` that in global axes.
 //!
+//! A flexible body whose body file has stress data (`/stress_recovery` or the stress modes
+//! `/stress`, written by `reduce … --stress-modes`) also gets the point fields `von_mises`
+//! \[Pa\] and `stress` \[Pa\] (the nodal Cauchy stress in body axes, 6 components in VTK's
+//! symmetric-tensor order xx yy zz xy yz xz), the values of the scene outputs `von_mises` and
+//! `stress` at those nodes ([`StressProbe`] of the surface nodes, evaluated by the observer);
+//! bodies without stress data get neither.
+//!
 //! A rigid body taken from a body file is drawn as that file's surface; a rigid body with
 //! mass properties given in the scene as the box of equal mass and inertia about its centre
 //! of mass (one hexahedron, principal axes).
@@ -43,6 +50,7 @@ use nalgebra::{Matrix3, Vector3};
 use crate::error::RuntimeError;
 use crate::formulation::{Formulation, NodeMotion, NodeMotionError};
 use crate::integrator::State;
+use crate::stress::StressProbe;
 use crate::system::System;
 
 mod modal;
@@ -473,10 +481,68 @@ pub fn body_shapes(scene: &Scene, system: &System) -> Result<Vec<BodyShape>, Ani
     Ok(shapes)
 }
 
+/// The nodes of the surface drawn for `shape` (rows of `/mesh/nodes`, in point order) with
+/// the stress probe of those nodes, if its body's file has stress data; `None` for rigid
+/// bodies and body files without `/stress_recovery` and `/stress`.
+fn surface_stress(
+    scene: &Scene,
+    system: &System,
+    shape: &BodyShape,
+) -> Result<Option<StressProbe>, AnimationError> {
+    let body = &scene.bodies[shape.body];
+    let path = match &body.model {
+        BodyModel::Ffrf(f) => &f.file.value,
+        BodyModel::Full(f) => &f.file.value,
+        BodyModel::Rigid(_) => return Ok(None),
+    };
+    let name = &body.name.value;
+    let file_err = |source| AnimationError::BodyFile {
+        body: name.to_string(),
+        source,
+    };
+    let reader = BodyReader::open(path).map_err(file_err)?;
+    if !reader.has_stress_recovery() && !reader.has_stress_modes() {
+        return Ok(None);
+    }
+    let nodes: Vec<usize> = match &shape.motion {
+        ShapeMotion::Nodal { nodes } => nodes.clone(),
+        ShapeMotion::Modal { .. } => {
+            let mesh = reader.mesh().map_err(file_err)?;
+            let (used, _) = surface(name, path, &mesh)?;
+            used.into_iter().map(|i| i as usize).collect()
+        }
+    };
+    StressProbe::plan(
+        system,
+        shape.body,
+        path,
+        &nodes,
+        flexbody_io::scene::Quantity::Stress,
+        "--vtu",
+    )
+    .map(Some)
+    .map_err(|what| AnimationError::BodyData {
+        body: name.to_string(),
+        path: path.to_path_buf(),
+        what,
+    })
+}
+
+/// Voigt stresses `xx yy zz yz xz xy` per point reordered to VTK's symmetric-tensor order
+/// `xx yy zz xy yz xz`.
+fn vtk_tensor_order(voigt: &[f64]) -> Vec<f64> {
+    voigt
+        .chunks_exact(6)
+        .flat_map(|s| [s[0], s[1], s[2], s[5], s[3], s[4]])
+        .collect()
+}
+
 /// Writes the animation of a run: use [`Animation::observe`] as the observer of
 /// [`crate::run::run_with`] and call [`Animation::finish`] after the run.
 pub struct Animation {
     shapes: Arc<[BodyShape]>,
+    /// Per shape: the stress of its drawn points, for bodies with stress data.
+    stress: Vec<Option<StressProbe>>,
     every: usize,
     last_step: usize,
     jobs: Option<SyncSender<Job>>,
@@ -501,7 +567,12 @@ impl Animation {
             source,
         })?;
         let shapes: Arc<[BodyShape]> = body_shapes(scene, system)?.into();
-        let writer = Writer::new(dir.to_path_buf(), shapes.clone())?;
+        let stress = shapes
+            .iter()
+            .map(|shape| surface_stress(scene, system, shape))
+            .collect::<Result<Vec<_>, _>>()?;
+        let stressed: Vec<bool> = stress.iter().map(Option::is_some).collect();
+        let writer = Writer::new(dir.to_path_buf(), shapes.clone(), &stressed)?;
         // frames in flight: the integrator may run ahead of the writer, not without bound
         // (a modal frame in flight is only its body's q and v)
         let (tx, rx) = sync_channel(16 * shapes.len().max(1));
@@ -511,6 +582,7 @@ impl Animation {
             .map_err(|source| AnimationError::Thread { source })?;
         Ok(Animation {
             shapes,
+            stress,
             every,
             last_step: 0,
             jobs: Some(tx),
@@ -535,8 +607,12 @@ impl Animation {
         if !step.is_multiple_of(self.every) {
             return Ok(());
         }
-        let (q, v) = (state.q.as_slice(), state.v.as_slice());
-        for shape in self.shapes.iter() {
+        let (q_all, v_all) = (state.q.as_slice(), state.v.as_slice());
+        for (shape, probe) in self.shapes.iter().zip(&self.stress) {
+            let (q, v) = (q_all, v_all);
+            let stress = probe
+                .as_ref()
+                .map(|p| vtk_tensor_order(&p.voigt_all(system, q, v)));
             let o = system.offset(shape.body);
             let body = &system.bodies()[shape.body];
             let n = body.n_coordinates();
@@ -557,6 +633,7 @@ impl Animation {
                 step,
                 time: state.time,
                 payload,
+                stress,
             };
             let sent = self.jobs.as_ref().is_some_and(|tx| tx.send(job).is_ok());
             if !sent {

@@ -11,8 +11,10 @@ use crate::linearity::{energy_drift_warning, LinearityMonitor};
 use crate::orientation::{euler_parameters_continuous, tait_bryan_continuous, tait_bryan_xyz};
 use crate::scene::{Built, OutputSource};
 use crate::system::System;
-use flexbody_io::results::{OutputSpec, Recorder, ResultsSpec, RunSummary, STATUS_COMPLETE};
-use flexbody_io::scene::OutputFrame;
+use flexbody_io::results::{
+    HotSpot, HotSpots, OutputSpec, Recorder, ResultsSpec, RunSummary, STATUS_COMPLETE,
+};
+use flexbody_io::scene::{OutputFrame, Quantity};
 use nalgebra::{Vector3, Vector4};
 
 /// Values of one output at a state (orientation outputs in their principal values; a
@@ -184,8 +186,12 @@ fn load_on_last_marker(
 /// Euler parameters keep the sign nearest the previous row, Tait–Bryan angles are unwrapped
 /// (whole turns and the second angle branch, see [`tait_bryan_continuous`]). Every recorder
 /// of a run goes through [`OutputHistory::evaluate`] (simulate, studies, partial runs).
+///
+/// It also keeps the peak von Mises stress of every node of each `max_von_mises` output over
+/// the rows evaluated, for the run's hot-spot tables ([`OutputHistory::hot_spots`]).
 pub struct OutputHistory {
     previous: Vec<Option<Vec<f64>>>,
+    peaks: Vec<Option<NodePeaks>>,
 }
 
 impl OutputHistory {
@@ -193,6 +199,7 @@ impl OutputHistory {
     pub fn new(n: usize) -> OutputHistory {
         OutputHistory {
             previous: vec![None; n],
+            peaks: (0..n).map(|_| None).collect(),
         }
     }
 
@@ -206,12 +213,101 @@ impl OutputHistory {
         let rows: Vec<Vec<f64>> = outputs
             .iter()
             .zip(&self.previous)
-            .map(|(o, prev)| continuous(system, &o.source, s, prev.as_deref()))
+            .zip(&mut self.peaks)
+            .map(|((o, prev), peaks)| match &o.source {
+                OutputSource::Stress(p) if p.quantity() == Quantity::MaxVonMises => {
+                    // every node's von Mises stress once: the row and the peaks
+                    let vm = p.von_mises_all(system, s.q.as_slice(), s.v.as_slice());
+                    peaks
+                        .get_or_insert_with(|| NodePeaks::new(vm.len()))
+                        .observe(s.time, &vm);
+                    p.max_row(&vm)
+                }
+                _ => continuous(system, &o.source, s, prev.as_deref()),
+            })
             .collect();
         for (p, r) in self.previous.iter_mut().zip(&rows) {
             *p = Some(r.clone());
         }
         rows
+    }
+
+    /// The hot-spot table of every `max_von_mises` output of `outputs` (the plans this
+    /// history evaluated), in output order: the `n` nodes with the largest peak von Mises
+    /// stress over the rows evaluated (`hot_spots = n` of the output,
+    /// [`crate::stress::StressProbe::hot_spots`]), largest first.
+    pub fn hot_spots(&self, outputs: &[crate::scene::OutputPlan]) -> Vec<HotSpots> {
+        outputs
+            .iter()
+            .zip(&self.peaks)
+            .filter_map(|(o, peaks)| {
+                let OutputSource::Stress(p) = &o.source else {
+                    return None;
+                };
+                if p.quantity() != Quantity::MaxVonMises {
+                    return None;
+                }
+                let rows = peaks
+                    .as_ref()
+                    .map(|pk| pk.largest(p.hot_spots()))
+                    .unwrap_or_default()
+                    .into_iter()
+                    .map(|(k, peak, time)| HotSpot {
+                        node: p.nodes()[k],
+                        peak,
+                        time,
+                        position: p.position(k),
+                    })
+                    .collect();
+                Some(HotSpots {
+                    output: o.name.clone(),
+                    at: o.at.clone(),
+                    rows,
+                })
+            })
+            .collect()
+    }
+}
+
+/// The largest von Mises stress of each node of a probe over a run, and when it was first
+/// reached.
+struct NodePeaks {
+    /// Peak per node \[Pa\] (−∞ before the first row).
+    peak: Vec<f64>,
+    /// Time of each peak \[s\].
+    time: Vec<f64>,
+}
+
+impl NodePeaks {
+    fn new(n: usize) -> NodePeaks {
+        NodePeaks {
+            peak: vec![f64::NEG_INFINITY; n],
+            time: vec![f64::NAN; n],
+        }
+    }
+
+    /// Books the von Mises stresses `vm` of every node at time `t` (NaN values are skipped).
+    fn observe(&mut self, t: f64, vm: &[f64]) {
+        for ((p, tp), &x) in self.peak.iter_mut().zip(&mut self.time).zip(vm) {
+            if x > *p {
+                *p = x;
+                *tp = t;
+            }
+        }
+    }
+
+    /// The `n` nodes (indices into the probe) of largest peak, largest first (ties: lower
+    /// index first), as (index, peak, time); nodes never booked are left out.
+    fn largest(&self, n: usize) -> Vec<(usize, f64, f64)> {
+        let mut order: Vec<usize> = (0..self.peak.len())
+            .filter(|&k| self.peak[k].is_finite())
+            .collect();
+        order.sort_by(|&a, &b| self.peak[b].total_cmp(&self.peak[a]).then(a.cmp(&b)));
+        order
+            .into_iter()
+            .take(n)
+            .map(|k| (k, self.peak[k], self.time[k]))
+            .collect()
     }
 }
 
@@ -468,6 +564,7 @@ pub fn run_partial(
         status,
         linearity: linearity.figure(),
         warnings,
+        hot_spots: history.hot_spots(&built.outputs),
     };
     Ok(RunOutcome {
         result: RunResult {

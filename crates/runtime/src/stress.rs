@@ -4,11 +4,16 @@
 //!
 //! - **modal bodies** (ffrf, ffrf-lumped, fncf) with stress modes (`/stress/modes`): the rows of
 //!   those nodes for the body's kept columns, σ = Σⱼ σⱼ ζⱼ (6k × m per output);
-//! - **every other case** (full-order and GCMS bodies, strains, modal bodies without stress
-//!   modes): the rows of the recovery operator S or E of those nodes (`/stress_recovery`,
-//!   6k × 3n sparse) applied to the elastic displacement in body axes of the nodes those rows
-//!   touch (the element patches around the nodes, never the whole body unless asked for), in the
-//!   frame of the formulation's `displacement_local`.
+//! - **modal bodies without stress modes, and strains of modal bodies**: the same modal rows
+//!   made when planned, S Ψ (or E Ψ) with the rows of S or E of those nodes and the mode rows
+//!   Ψ of the nodes they touch, since u = Ψζ;
+//! - **full-order and GCMS bodies**: the rows of the recovery operator S or E of those nodes
+//!   (`/stress_recovery`, 6k × 3n sparse) applied to the elastic displacement in body axes of
+//!   the nodes those rows touch (the element patches around the nodes, never the whole body
+//!   unless asked for), in the frame of the formulation's `displacement_local`.
+//!
+//! A probe needs no preparation of the system (it is planned from `&System`), so the
+//! animation plans one for the surface nodes of a body (von Mises and stress point data).
 //!
 //! The runtime does no FE assembly: S and E come from `reduce --stress-modes`.
 
@@ -45,14 +50,18 @@ pub struct StressProbe {
     nodes: Vec<usize>,
     quantity: Quantity,
     recovery: Recovery,
+    /// `max_von_mises` only: mesh position of each node \[m\] (body file coordinates).
+    positions: Vec<[f64; 3]>,
+    /// `max_von_mises` only: rows of the run's hot-spot table.
+    hot_spots: usize,
 }
 
 impl StressProbe {
-    /// Plans `quantity` (stress, von_mises, principal_stress or strain) at mesh nodes `nodes`
-    /// of body `body`, made from body file `file`. `output` names the scene output for the
-    /// messages. Errors are sentences naming the body, the file and what to do.
+    /// Plans `quantity` (stress, von_mises, principal_stress, strain or max_von_mises) at mesh
+    /// nodes `nodes` of body `body`, made from body file `file`. `output` names the scene
+    /// output for the messages. Errors are sentences naming the body, the file and what to do.
     pub fn plan(
-        system: &mut System,
+        system: &System,
         body: usize,
         file: &Path,
         nodes: &[usize],
@@ -80,6 +89,20 @@ impl StressProbe {
         };
         let fail = |e: flexbody_io::body::BodyError| format!("output '{output}': {e}");
         let reader = BodyReader::open(file).map_err(fail)?;
+        let positions = if quantity == Quantity::MaxVonMises {
+            let mesh = reader.mesh().map_err(fail)?;
+            nodes.iter().map(|&i| mesh.nodes[i]).collect()
+        } else {
+            Vec::new()
+        };
+        let probe = |recovery| StressProbe {
+            body,
+            nodes: nodes.to_vec(),
+            quantity,
+            recovery,
+            positions: positions.clone(),
+            hot_spots: flexbody_io::scene::DEFAULT_HOT_SPOTS,
+        };
         let no_data = |what: &str| {
             format!(
                 "output '{output}': {} has no {what}, so body '{name}' ({}) cannot output {}: \
@@ -105,12 +128,7 @@ impl StressProbe {
                 }
                 let rows =
                     DMatrix::from_fn(6 * nodes.len(), m, |r, j| modes.at(nodes[r / 6], j, r % 6));
-                return Ok(StressProbe {
-                    body,
-                    nodes: nodes.to_vec(),
-                    quantity,
-                    recovery: Recovery::Modal(rows),
-                });
+                return Ok(probe(Recovery::Modal(rows)));
             }
         }
         let what = if quantity == Quantity::Strain {
@@ -129,22 +147,22 @@ impl StressProbe {
         } else {
             rows.stress
         };
+        let mesh_nodes = rows.ncols / 3;
         let (rows, patch) = renumber(rows);
-        system
-            .prepare_node_motion(body, &patch)
-            .map_err(|e| format!("output '{output}': {e}"))?;
-        Ok(StressProbe {
-            body,
-            nodes: nodes.to_vec(),
-            quantity,
-            recovery: Recovery::Nodal { rows, patch },
-        })
+        if m > 0 {
+            // u = Ψζ on the patch: the rows times the patch's mode rows are modal rows
+            // (S Ψ, or E Ψ for strains), evaluated like stress modes
+            let psi = patch_mode_rows(&reader, &patch, mesh_nodes, m).map_err(fail)?;
+            return Ok(probe(Recovery::Modal(sparse_times_rows(&rows, &psi, m))));
+        }
+        Ok(probe(Recovery::Nodal { rows, patch }))
     }
 
     /// Column names: per node `n<i>.sxx … n<i>.sxy` (stress), `n<i>.von_mises`,
     /// `n<i>.s1 n<i>.s2 n<i>.s3` (principal, descending) or `n<i>.exx … n<i>.gxy` (strain).
     pub fn columns(&self) -> Vec<String> {
         let names: &[&str] = match self.quantity {
+            Quantity::MaxVonMises => return MAX_COLUMNS.iter().map(|c| c.to_string()).collect(),
             Quantity::VonMises => &["von_mises"],
             Quantity::PrincipalStress => &["s1", "s2", "s3"],
             Quantity::Strain => &["exx", "eyy", "ezz", "gyz", "gxz", "gxy"],
@@ -156,12 +174,68 @@ impl StressProbe {
             .collect()
     }
 
-    /// Unit of every column: `"Pa"`, or `"1"` for strains.
+    /// Unit of every column: `"Pa"`, `"1"` for strains, `"Pa, 1, m, m, m"` for
+    /// `max_von_mises`.
     pub fn unit(&self) -> &'static str {
-        if self.quantity == Quantity::Strain {
-            "1"
-        } else {
-            "Pa"
+        match self.quantity {
+            Quantity::Strain => "1",
+            Quantity::MaxVonMises => "Pa, 1, m, m, m",
+            _ => "Pa",
+        }
+    }
+
+    /// The probe with `n` rows in its run's hot-spot table (`hot_spots` of a
+    /// `max_von_mises` output; default [`flexbody_io::scene::DEFAULT_HOT_SPOTS`]).
+    pub fn with_hot_spots(mut self, n: usize) -> StressProbe {
+        self.hot_spots = n;
+        self
+    }
+
+    /// Rows of the run's hot-spot table (`max_von_mises` probes).
+    pub fn hot_spots(&self) -> usize {
+        self.hot_spots
+    }
+
+    /// The quantity planned.
+    pub fn quantity(&self) -> Quantity {
+        self.quantity
+    }
+
+    /// The mesh nodes of the probe, in column order.
+    pub fn nodes(&self) -> &[usize] {
+        &self.nodes
+    }
+
+    /// Mesh position of the k-th node of the probe \[m\] (body file coordinates;
+    /// `max_von_mises` probes only, zeros otherwise).
+    pub fn position(&self, k: usize) -> [f64; 3] {
+        self.positions.get(k).copied().unwrap_or([0.0; 3])
+    }
+
+    /// The von Mises stress of every node of the probe \[Pa\] (docs/theory.md §13.8), in
+    /// node order; for stress-like probes other than strain.
+    pub fn von_mises_all(&self, system: &System, q: &[f64], v: &[f64]) -> Vec<f64> {
+        self.voigt(system, q, v)
+            .chunks(6)
+            .map(|s| von_mises(as6(s)))
+            .collect()
+    }
+
+    /// The six Voigt stress components of every node \[Pa\] (`xx yy zz yz xz xy`, body axes),
+    /// 6 values per node in node order (strains for a strain probe).
+    pub fn voigt_all(&self, system: &System, q: &[f64], v: &[f64]) -> Vec<f64> {
+        self.voigt(system, q, v)
+    }
+
+    /// The `max_von_mises` row `value node x y z` of the per-node von Mises stresses `vm`:
+    /// the largest (the first node of a tie), its mesh node and that node's mesh position.
+    pub fn max_row(&self, vm: &[f64]) -> Vec<f64> {
+        match peak_index(vm) {
+            Some(k) => {
+                let [x, y, z] = self.position(k);
+                vec![vm[k], self.nodes[k] as f64, x, y, z]
+            }
+            None => vec![f64::NAN; MAX_COLUMNS.len()],
         }
     }
 
@@ -170,6 +244,10 @@ impl StressProbe {
     pub fn evaluate(&self, system: &System, q: &[f64], v: &[f64]) -> Vec<f64> {
         let voigt = self.voigt(system, q, v);
         match self.quantity {
+            Quantity::MaxVonMises => {
+                let vm: Vec<f64> = voigt.chunks(6).map(|s| von_mises(as6(s))).collect();
+                self.max_row(&vm)
+            }
             Quantity::VonMises => voigt.chunks(6).map(|s| von_mises(as6(s))).collect(),
             Quantity::PrincipalStress => voigt
                 .chunks(6)
@@ -203,6 +281,61 @@ impl StressProbe {
             }
         }
     }
+}
+
+/// Columns of a `max_von_mises` output: the value \[Pa\], the mesh node, its mesh position
+/// \[m\].
+pub const MAX_COLUMNS: [&str; 5] = ["value", "node", "x", "y", "z"];
+
+/// Index of the largest finite value (the first of a tie); NaN entries make it `None`.
+fn peak_index(vm: &[f64]) -> Option<usize> {
+    if vm.iter().any(|x| x.is_nan()) {
+        return None;
+    }
+    let mut best: Option<usize> = None;
+    for (k, &x) in vm.iter().enumerate() {
+        if best.is_none_or(|b| x > vm[b]) {
+            best = Some(k);
+        }
+    }
+    best
+}
+
+/// Mode rows Ψ of the nodes `patch` for the first `m` modes (3·patch × m, row-major): one read
+/// of the leading columns when the patch is a good part of the `mesh_nodes` nodes, else node
+/// by node.
+fn patch_mode_rows(
+    reader: &BodyReader,
+    patch: &[usize],
+    mesh_nodes: usize,
+    m: usize,
+) -> Result<Vec<f64>, flexbody_io::body::BodyError> {
+    if 4 * patch.len() > mesh_nodes {
+        let basis = reader.leading_modes(m)?;
+        let row = 3 * m;
+        return Ok(patch
+            .iter()
+            .flat_map(|&i| &basis.basis[i * row..(i + 1) * row])
+            .copied()
+            .collect());
+    }
+    let nodes: Vec<u32> = patch.iter().map(|&i| i as u32).collect();
+    reader.mode_rows(&nodes, m)
+}
+
+/// The dense product of sparse `rows` (columns `3p + d`) with the row-major block `psi`
+/// (rows `3p + d`, `m` columns).
+fn sparse_times_rows(rows: &Csr, psi: &[f64], m: usize) -> DMatrix<f64> {
+    let mut out = DMatrix::zeros(rows.nrows, m);
+    for r in 0..rows.nrows {
+        for k in rows.indptr[r]..rows.indptr[r + 1] {
+            let (c, a) = (rows.indices[k], rows.data[k]);
+            for j in 0..m {
+                out[(r, j)] += a * psi[c * m + j];
+            }
+        }
+    }
+    out
 }
 
 fn as6(s: &[f64]) -> &[f64; 6] {

@@ -107,6 +107,7 @@ fn hdf5_file_that_is_not_a_body() {
         status: "complete".into(),
         linearity: f64::NAN,
         warnings: Vec::new(),
+        hot_spots: Vec::new(),
     };
     flexbody_io::results::write_hdf5(&h5, &rec, &summary).unwrap();
     let scene = scene_with_body(dir.path(), &h5);

@@ -107,6 +107,11 @@ impl BodyReader {
         self.file.link_exists(STRESS_RECOVERY)
     }
 
+    /// True if the file has stress modes (`/stress`), without reading them.
+    pub fn has_stress_modes(&self) -> bool {
+        self.file.link_exists(STRESS)
+    }
+
     /// The recovery operators (`/stress_recovery`), or `None` if the file has none.
     pub fn stress_recovery(&self) -> Result<Option<StressRecovery>, BodyError> {
         let ctx = &self.ctx;

@@ -10,7 +10,7 @@ use hdf5::{Attribute, Container, File, Location};
 use super::error::ResultsError;
 use super::names::*;
 use super::spec::OutputSpec;
-use super::summary::RunSummary;
+use super::summary::{HotSpot, HotSpots, RunSummary, HOT_SPOT_COLUMNS};
 
 /// One output read back: its description and its values.
 #[derive(Debug, Clone, PartialEq)]
@@ -397,6 +397,48 @@ impl Reader {
                 Some(_) => self.strings_attr(&g, G, ATTR_WARNINGS)?,
                 None => Vec::new(),
             },
+            hot_spots: self.hot_spots(&g)?,
         })
+    }
+
+    /// `/summary/hot_spots/<output>` (absent: no `max_von_mises` output), in the order of
+    /// `/summary/hot_spots@order`.
+    fn hot_spots(&self, summary: &hdf5::Group) -> Result<Vec<HotSpots>, ResultsError> {
+        const G: &str = "/summary/hot_spots";
+        if !summary.link_exists(HOT_SPOTS) {
+            return Ok(Vec::new());
+        }
+        let g = summary
+            .group(HOT_SPOTS)
+            .map_err(|_| self.bad(G, "exists but is not a group"))?;
+        let names = self.strings_attr(&g, G, ATTR_ORDER)?;
+        let width = HOT_SPOT_COLUMNS.len();
+        let mut out = Vec::with_capacity(names.len());
+        for name in names {
+            let abs = format!("{G}/{name}");
+            let (values, shape) = self.floats(&g, &name, &abs, 2)?;
+            if shape[1] != width {
+                return Err(self.bad(
+                    &abs,
+                    format!("has shape {shape:?}, expected [N, {width}] (node peak time x y z)"),
+                ));
+            }
+            let ds = g.dataset(&name).map_err(self.h5(&abs))?;
+            let rows = values
+                .chunks(width)
+                .map(|r| HotSpot {
+                    node: r[0] as usize,
+                    peak: r[1],
+                    time: r[2],
+                    position: [r[3], r[4], r[5]],
+                })
+                .collect();
+            out.push(HotSpots {
+                at: self.string_attr(&ds, &abs, ATTR_AT)?,
+                output: name,
+                rows,
+            });
+        }
+        Ok(out)
     }
 }

@@ -10,7 +10,7 @@ use super::atomic::TempFile;
 use super::error::ResultsError;
 use super::names::*;
 use super::recorder::Recorder;
-use super::summary::RunSummary;
+use super::summary::{HotSpots, RunSummary, HOT_SPOT_COLUMNS};
 
 /// Writes the recorded results and the run summary to `path` (HDF5, results schema v1,
 /// `docs/results-format.md`).
@@ -149,5 +149,42 @@ fn write_summary(file: &File, s: &RunSummary) -> WriteResult {
     if !s.warnings.is_empty() {
         strings_attr(&g, ATTR_WARNINGS, &s.warnings).map_err(at("/summary@warnings"))?;
     }
-    str_attr(&g, ATTR_STATUS, &s.status).map_err(at("/summary@status"))
+    str_attr(&g, ATTR_STATUS, &s.status).map_err(at("/summary@status"))?;
+    write_hot_spots(&g, &s.hot_spots)
+}
+
+/// `/summary/hot_spots/<output>`: one row `node peak time x y z` per hot spot (written only
+/// when the run has `max_von_mises` outputs).
+fn write_hot_spots(summary: &Group, tables: &[HotSpots]) -> WriteResult {
+    if tables.is_empty() {
+        return Ok(());
+    }
+    let g = summary
+        .create_group(HOT_SPOTS)
+        .map_err(at("/summary/hot_spots"))?;
+    let order: Vec<String> = tables.iter().map(|t| t.output.clone()).collect();
+    strings_attr(&g, ATTR_ORDER, &order).map_err(at("/summary/hot_spots@order"))?;
+    for t in tables {
+        let abs = format!("/summary/hot_spots/{}", t.output);
+        let rows: Vec<f64> = t
+            .rows
+            .iter()
+            .flat_map(|r| {
+                let [x, y, z] = r.position;
+                [r.node as f64, r.peak, r.time, x, y, z]
+            })
+            .collect();
+        let view = ArrayView2::from_shape((t.rows.len(), HOT_SPOT_COLUMNS.len()), &rows)
+            .map_err(|e| (abs.clone(), hdf5::Error::from(e.to_string())))?;
+        let ds = g
+            .new_dataset_builder()
+            .with_data(view)
+            .create(t.output.as_str())
+            .map_err(at(&abs))?;
+        let columns: Vec<String> = HOT_SPOT_COLUMNS.iter().map(|c| c.to_string()).collect();
+        strings_attr(&ds, ATTR_COLUMNS, &columns).map_err(at(format!("{abs}@columns")))?;
+        str_attr(&ds, ATTR_UNIT, "1, Pa, s, m, m, m").map_err(at(format!("{abs}@unit")))?;
+        str_attr(&ds, ATTR_AT, &t.at).map_err(at(format!("{abs}@at")))?;
+    }
+    Ok(())
 }

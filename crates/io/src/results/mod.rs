@@ -25,4 +25,4 @@ pub use h5write::write_hdf5;
 pub use names::{FORMAT_NAME, FORMAT_VERSION, UNITS};
 pub use recorder::Recorder;
 pub use spec::{OutputSpec, ResultsSpec};
-pub use summary::{significant, RunSummary, STATUS_COMPLETE};
+pub use summary::{significant, HotSpot, HotSpots, RunSummary, HOT_SPOT_COLUMNS, STATUS_COMPLETE};

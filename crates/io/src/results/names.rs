@@ -35,3 +35,4 @@ pub(super) const ATTR_STATUS: &str = "status";
 pub(super) const ATTR_STEP: &str = "step";
 pub(super) const ATTR_LINEARITY: &str = "linearity";
 pub(super) const ATTR_WARNINGS: &str = "warnings";
+pub(super) const HOT_SPOTS: &str = "hot_spots";

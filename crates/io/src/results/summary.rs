@@ -38,7 +38,37 @@ pub struct RunSummary {
     /// `"complete"`, or why the run ended early (`"failed at t = … s: <error>"`,
     /// `"interrupted at t = … s"`); the outputs then hold the steps up to that time.
     pub status: String,
+    /// The hot-spot table of every `max_von_mises` output, in output order (empty without
+    /// such outputs); stored as `/summary/hot_spots/<output>`.
+    pub hot_spots: Vec<HotSpots>,
 }
+
+/// The most loaded nodes of one `max_von_mises` output over a run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct HotSpots {
+    /// Name of the output.
+    pub output: String,
+    /// Its `at` (a body, or `<body>:<set>`).
+    pub at: String,
+    /// The nodes with the largest peak von Mises stress, largest first.
+    pub rows: Vec<HotSpot>,
+}
+
+/// One node of a hot-spot table.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HotSpot {
+    /// Mesh node (row of `/mesh/nodes` of the body file).
+    pub node: usize,
+    /// Its largest von Mises stress over the run \[Pa\].
+    pub peak: f64,
+    /// When it was reached \[s\] (the first time, if several steps reach it).
+    pub time: f64,
+    /// The node's mesh position (undeformed, body file coordinates) \[m\].
+    pub position: [f64; 3],
+}
+
+/// Columns of a `/summary/hot_spots/<output>` dataset.
+pub const HOT_SPOT_COLUMNS: [&str; 6] = ["node", "peak", "time", "x", "y", "z"];
 
 /// The status of a run that reached its end time.
 pub const STATUS_COMPLETE: &str = "complete";

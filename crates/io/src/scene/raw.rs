@@ -231,6 +231,7 @@ pub struct RawOutput {
     pub at: Spanned<RawAt>,
     pub quantity: Spanned<String>,
     pub frame: Option<Spanned<String>>,
+    pub hot_spots: Option<Spanned<i64>>,
 }
 
 /// `at` of an output: one reference, or a list of node references.

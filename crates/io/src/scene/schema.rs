@@ -686,7 +686,13 @@ pub struct Output {
     /// Axes of the values (`frame = ...`): `Global` unless given; `Marker` for
     /// `reaction_force` only, `Body` for `nodal_displacements` only.
     pub frame: OutputFrame,
+    /// `max_von_mises` only: how many of the most loaded nodes the run's summary lists
+    /// (`hot_spots = N`, ≥ 1, default [`DEFAULT_HOT_SPOTS`]); `None` for other quantities.
+    pub hot_spots: Option<usize>,
 }
+
+/// Rows of the hot-spot table of a `max_von_mises` output when `hot_spots` is not given.
+pub const DEFAULT_HOT_SPOTS: usize = 10;
 
 /// Axes an output's vector values are given in.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -795,11 +801,14 @@ pub enum Quantity {
     /// Nodal linear strain in body axes \[1\], 6 columns per node: εxx εyy εzz γyz γxz γxy
     /// (engineering shear γ = 2ε).
     Strain,
+    /// The largest nodal von Mises stress of a body (or node set) at each step \[Pa\], with
+    /// the node it is at and that node's mesh position \[m\]: `value node x y z`.
+    MaxVonMises,
 }
 
 impl Quantity {
     /// Names accepted in `quantity = "..."`, with their quantity.
-    pub const AVAILABLE: [(&'static str, Quantity); 22] = [
+    pub const AVAILABLE: [(&'static str, Quantity); 23] = [
         ("position", Quantity::Position),
         ("velocity", Quantity::Velocity),
         ("displacement", Quantity::Displacement),
@@ -822,16 +831,21 @@ impl Quantity {
         ("von_mises", Quantity::VonMises),
         ("principal_stress", Quantity::PrincipalStress),
         ("strain", Quantity::Strain),
+        ("max_von_mises", Quantity::MaxVonMises),
     ];
     /// Names that belong to the design but are not implemented in this version.
     pub const PLANNED: [&'static str; 0] = [];
 
     /// True for the quantities recovered from the body file's stress data at mesh nodes
-    /// (`stress`, `von_mises`, `principal_stress`, `strain`).
+    /// (`stress`, `von_mises`, `principal_stress`, `strain`, `max_von_mises`).
     pub fn is_stress_like(self) -> bool {
         matches!(
             self,
-            Quantity::Stress | Quantity::VonMises | Quantity::PrincipalStress | Quantity::Strain
+            Quantity::Stress
+                | Quantity::VonMises
+                | Quantity::PrincipalStress
+                | Quantity::Strain
+                | Quantity::MaxVonMises
         )
     }
 

@@ -21,6 +21,11 @@ pub(super) const POINT_FIELDS: [(&str, usize); 3] = [
     ("velocity", 3),
 ];
 
+/// The point arrays added to the frames of a body with stress data (after [`POINT_FIELDS`]):
+/// von Mises stress \[Pa\] and the stress tensor \[Pa\], body axes, in VTK's symmetric-tensor
+/// order xx yy zz xy yz xz (ParaView shows it as a tensor).
+pub(super) const STRESS_FIELDS: [(&str, usize); 2] = [("von_mises", 1), ("stress", 6)];
+
 /// Least wall time between two rewrites of a body's `.pvd` during a run \[s\]; it is also
 /// rewritten after the first frame and at the end.
 const PVD_INTERVAL: std::time::Duration = std::time::Duration::from_millis(200);
@@ -51,6 +56,9 @@ pub(super) struct Job {
     pub time: f64,
     /// The state or the evaluated frame.
     pub payload: Payload,
+    /// Bodies with stress data: the stress of every drawn point, 6 values per point in
+    /// [`STRESS_FIELDS`]'s tensor order \[Pa\]; `None` for the others.
+    pub stress: Option<Vec<f64>>,
 }
 
 /// A filled frame on its way to the saver.
@@ -73,12 +81,26 @@ pub(super) struct Writer {
     pools: Vec<Vec<FrameTemplate>>,
 }
 
+/// The von Mises stress of each point of `stress` (6 values per point, VTK tensor order
+/// xx yy zz xy yz xz) \[Pa\].
+fn von_mises_of(stress: &[f64]) -> Vec<f64> {
+    stress
+        .chunks_exact(6)
+        .map(|t| crate::stress::von_mises(&[t[0], t[1], t[2], t[4], t[5], t[3]]))
+        .collect()
+}
+
 impl Writer {
-    /// The writer of `shapes` into folder `dir` (`<body>_<step>.vtu`, `<body>.pvd`).
-    pub(super) fn new(dir: PathBuf, shapes: Arc<[BodyShape]>) -> Result<Writer, AnimationError> {
+    /// The writer of `shapes` into folder `dir` (`<body>_<step>.vtu`, `<body>.pvd`); the
+    /// frames of the bodies with `stressed[b]` also carry [`STRESS_FIELDS`].
+    pub(super) fn new(
+        dir: PathBuf,
+        shapes: Arc<[BodyShape]>,
+        stressed: &[bool],
+    ) -> Result<Writer, AnimationError> {
         let mut kernels = Vec::with_capacity(shapes.len());
         let mut pools = Vec::with_capacity(shapes.len());
-        for s in shapes.iter() {
+        for (s, &stressed) in shapes.iter().zip(stressed) {
             let (n, kernel) = match &s.motion {
                 ShapeMotion::Modal {
                     points,
@@ -92,7 +114,11 @@ impl Writer {
                 ShapeMotion::Nodal { nodes } => (nodes.len(), None),
             };
             let pvd = dir.join(format!("{}.pvd", s.name));
-            let template = FrameTemplate::new(&pvd, &s.cells, n, &POINT_FIELDS)?;
+            let mut fields = POINT_FIELDS.to_vec();
+            if stressed {
+                fields.extend_from_slice(&STRESS_FIELDS);
+            }
+            let template = FrameTemplate::new(&pvd, &s.cells, n, &fields)?;
             kernels.push(kernel);
             pools.push(vec![template; BUFFERS]);
         }
@@ -174,15 +200,30 @@ impl Writer {
         file: &str,
     ) -> Result<(), AnimationError> {
         let path = self.dir.join(file);
+        let stress = job.stress.as_deref().map(|s| (von_mises_of(s), s));
         match (&job.payload, &self.kernels[job.body]) {
             (Payload::State { q, v }, Some(kernel)) => template.fill_with(&path, |f| {
-                kernel.eval(q, v, |r, fields| f.push_many(r, &fields))
+                let mut at = 0;
+                kernel.eval(q, v, |r, [d, u, vel]| {
+                    let k = r.len();
+                    match &stress {
+                        Some((vm, s)) => {
+                            f.push_many(r, &[d, u, vel, &vm[at..at + k], &s[6 * at..6 * (at + k)]])
+                        }
+                        None => f.push_many(r, &[d, u, vel]),
+                    }
+                    at += k;
+                })
             })?,
-            (Payload::Frame(f), _) => template.fill(
-                &path,
-                &f.points,
-                &[&f.displacement, &f.displacement_local, &f.velocity],
-            )?,
+            (Payload::Frame(f), _) => {
+                let mut fields: Vec<&[f64]> =
+                    vec![&f.displacement, &f.displacement_local, &f.velocity];
+                if let Some((vm, s)) = &stress {
+                    fields.push(vm);
+                    fields.push(s);
+                }
+                template.fill(&path, &f.points, &fields)?
+            }
             // the observer sends states only for modal shapes
             (Payload::State { .. }, None) => {
                 return Err(AnimationError::WriterGone { step: job.step })

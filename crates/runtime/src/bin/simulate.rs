@@ -215,6 +215,9 @@ fn run(args: &Args) -> Result<(), String> {
         for w in &s.warnings {
             println!("  warning               {w}");
         }
+        for t in &s.hot_spots {
+            print_hot_spots(t);
+        }
         println!("  results               {}", out.display());
         if let Some(dir) = &args.csv {
             println!("  csv                   {}/", dir.display());
@@ -233,6 +236,31 @@ fn run(args: &Args) -> Result<(), String> {
         study(args, &scene, &out)?;
     }
     Ok(())
+}
+
+/// The hot-spot table of a `max_von_mises` output in the run's summary: rank, node, peak von
+/// Mises stress, when, and where (mesh coordinates).
+fn print_hot_spots(t: &flexbody_io::results::HotSpots) {
+    println!(
+        "  hot spots             output '{}' at {}: {} most loaded nodes (peak von Mises over the run)",
+        t.output,
+        t.at,
+        t.rows.len()
+    );
+    println!(
+        "    {:>4} {:>8} {:>12} {:>10}   mesh position (x, y, z) m",
+        "rank", "node", "peak Pa", "time s"
+    );
+    for (k, r) in t.rows.iter().enumerate() {
+        let [x, y, z] = r.position;
+        println!(
+            "    {:>4} {:>8} {:>12.4e} {:>10.4}   ({x:.4}, {y:.4}, {z:.4})",
+            k + 1,
+            r.node,
+            r.peak,
+            r.time
+        );
+    }
 }
 
 /// Creates the folder of the results file `out` and its parents if missing (as `--csv` and
@@ -295,7 +323,7 @@ fn study(
         match &row.outcome {
             Ok(r) => println!(
                 "study  {what}: {:.3} s (best of {}), {} steps, {} rejected, {} Newton \
-                 iterations, energy drift {:.2e}{}{}, error {:.3e}",
+                 iterations, energy drift {:.2e}{}{}, error {:.3e}{}",
                 r.wall_time_s,
                 r.repeats,
                 r.steps,
@@ -313,7 +341,9 @@ fn study(
                 } else {
                     String::new()
                 },
-                r.error
+                r.error,
+                r.stress_error
+                    .map_or(String::new(), |e| format!(", stress error {e:.3e}"))
             ),
             Err(why) => println!("study  {what}: FAILED: {why}"),
         }

@@ -188,8 +188,8 @@ fn marker_output(bld: &mut Builder, o: &Output, r: &SceneRef) -> Result<Planned,
     ))
 }
 
-/// `stress`, `von_mises`, `principal_stress`, `strain` at mesh nodes: a [`StressProbe`] of
-/// those nodes.
+/// `stress`, `von_mises`, `principal_stress`, `strain`, `max_von_mises` at mesh nodes: a
+/// [`StressProbe`] of those nodes.
 ///
 /// [`StressProbe`]: crate::stress::StressProbe
 fn stress_output(
@@ -201,15 +201,13 @@ fn stress_output(
     let (b, list) = resolve_nodes(bld, o, body, selection)?;
     let scene = bld.scene;
     let file = nodes::body_file(scene, body).expect("resolve_nodes checked the file");
-    let probe = crate::stress::StressProbe::plan(
-        &mut bld.system,
-        b,
-        file,
-        &list,
-        o.quantity,
-        &o.name.value,
-    )
-    .map_err(|e| at(scene, &o.target.span, e))?;
+    let probe =
+        crate::stress::StressProbe::plan(&bld.system, b, file, &list, o.quantity, &o.name.value)
+            .map_err(|e| at(scene, &o.target.span, e))?;
+    let probe = match o.hot_spots {
+        Some(n) => probe.with_hot_spots(n),
+        None => probe,
+    };
     let (columns, unit) = (probe.columns(), probe.unit());
     Ok((OutputSource::Stress(Box::new(probe)), columns, unit))
 }

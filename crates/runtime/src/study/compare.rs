@@ -12,6 +12,26 @@ pub const STILL_FRACTION: f64 = 1e-9;
 /// Quantity name of stress outputs (compared as relative stress error).
 pub const STRESS: &str = "stress";
 
+/// Quantities whose outputs enter the stress error (docs/theory.md §13.9): the stress
+/// tensor, von Mises and principal stresses at nodes, and a body's peak von Mises stress.
+pub const STRESS_QUANTITIES: [&str; 4] = [STRESS, "von_mises", "principal_stress", "max_von_mises"];
+
+/// True if outputs of quantity `q` enter the stress error.
+pub fn is_stress_compared(q: &str) -> bool {
+    STRESS_QUANTITIES.contains(&q)
+}
+
+/// The columns of a stress output of quantity `q` that the stress error compares: all of
+/// them, except for `max_von_mises`, whose value only (column 0) is compared (its node and
+/// position say where the peak is, not how large).
+fn stress_columns(q: &str, width: usize) -> std::ops::Range<usize> {
+    if q == "max_von_mises" {
+        0..1.min(width)
+    } else {
+        0..width
+    }
+}
+
 /// True if outputs of quantity `q` (as written in scene files) enter the position error: global
 /// `position` only. Body-frame quantities (`displacement_local`) depend on the frame definition,
 /// which differs between formulations (an interface-attached Craig–Bampton frame, the Buckens
@@ -24,7 +44,7 @@ pub fn is_compared(q: &str) -> bool {
 /// which are compared). Each run records them with its own columns; the study does not compare
 /// them across formulations.
 pub fn left_out_reason(q: &str) -> Option<&'static str> {
-    if is_compared(q) || q == STRESS {
+    if is_compared(q) || is_stress_compared(q) {
         return None;
     }
     Some(if q == Quantity::ModalCoordinates.name() {
@@ -161,8 +181,9 @@ pub struct Errors {
     pub error: f64,
     /// Per compared output: max_t |p_var(t) − p_ref(t)| / range of motion.
     pub per_output: Vec<f64>,
-    /// max over stress outputs of max_t |σ_var − σ_ref| / max_t |σ_ref|; `None` when the runs
-    /// have no stress output.
+    /// max over stress outputs ([`STRESS_QUANTITIES`]) of max_t |σ_var − σ_ref| / max_t
+    /// |σ_ref| (row norms; `max_von_mises`: its value only), docs/theory.md §13.9; `None`
+    /// when the runs have no stress output.
     pub stress: Option<f64>,
 }
 
@@ -175,6 +196,17 @@ fn max_deviation(
     index: usize,
     pairs: &[(usize, usize)],
 ) -> Result<(f64, f64), String> {
+    max_deviation_of(reference, variant, index, pairs, None)
+}
+
+/// [`max_deviation`] over the columns `columns` of each row only (all when `None`).
+fn max_deviation_of(
+    reference: &Recorder,
+    variant: &Recorder,
+    index: usize,
+    pairs: &[(usize, usize)],
+    columns: Option<std::ops::Range<usize>>,
+) -> Result<(f64, f64), String> {
     let (w, r) = rows(reference, index).ok_or("the reference lost an output")?;
     let name = &reference.spec().outputs[index].name;
     let j = index_of(variant, name)
@@ -185,10 +217,12 @@ fn max_deviation(
             "output '{name}' has {wv} columns in the variant and {w} in the reference"
         ));
     }
-    let zero = vec![0.0; w];
+    let cols = columns.unwrap_or(0..w);
+    let zero = vec![0.0; cols.len()];
     let (mut dev, mut size) = (0.0f64, 0.0f64);
     for &(i, j) in pairs {
         let (a, b) = (&r[i * w..(i + 1) * w], &v[j * w..(j + 1) * w]);
+        let (a, b) = (&a[cols.clone()], &b[cols.clone()]);
         let d = distance(a, b);
         dev = if d.is_nan() { f64::NAN } else { dev.max(d) };
         size = size.max(distance(a, &zero));
@@ -221,10 +255,11 @@ pub fn errors(
     });
     let mut stress: Option<f64> = None;
     for (index, (spec, _)) in reference.outputs().enumerate() {
-        if spec.quantity != STRESS {
+        if !is_stress_compared(&spec.quantity) {
             continue;
         }
-        let (dev, size) = max_deviation(reference, variant, index, pairs)?;
+        let cols = stress_columns(&spec.quantity, spec.columns.len());
+        let (dev, size) = max_deviation_of(reference, variant, index, pairs, Some(cols))?;
         let rel = if size > 0.0 { dev / size } else { dev };
         stress = Some(stress.map_or(rel, |s| s.max(rel)));
     }
@@ -325,6 +360,47 @@ mod tests {
         // against itself: zero
         let z = errors(&reference, &reference, &outputs, &pairs).unwrap();
         assert_eq!((z.error, z.stress), (0.0, Some(0.0)));
+    }
+
+    #[test]
+    fn peak_von_mises_is_compared_on_its_value_and_von_mises_on_every_column() {
+        let t: Vec<f64> = (0..=4).map(|k| k as f64 * 0.25).collect();
+        let make = |peak: &dyn Fn(f64) -> [f64; 5], vm: &dyn Fn(f64) -> [f64; 2]| {
+            let s = ResultsSpec {
+                created_by: "test".into(),
+                scene: "test".into(),
+                outputs: vec![
+                    spec("tip", "position"),
+                    OutputSpec {
+                        columns: ["value", "node", "x", "y", "z"].map(String::from).to_vec(),
+                        ..spec("peak", "max_von_mises")
+                    },
+                    OutputSpec {
+                        columns: vec!["n1.von_mises".into(), "n2.von_mises".into()],
+                        ..spec("vm", "von_mises")
+                    },
+                ],
+            };
+            let mut r = Recorder::new(s, t.len()).unwrap();
+            for &ti in &t {
+                r.record(ti, &[&[ti, 0.0, 0.0], &peak(ti), &vm(ti)]);
+            }
+            r
+        };
+        // reference peak 200 at node 7; the variant finds 202 at another node elsewhere
+        let reference = make(&|_| [200.0, 7.0, 1.0, 0.0, 0.0], &|_| [30.0, 40.0]);
+        let variant = make(&|_| [202.0, 9.0, 0.5, 0.1, 0.0], &|_| [30.0, 40.0]);
+        let (outputs, _) = compared_outputs(&reference);
+        let pairs = common_times(reference.times(), variant.times()).unwrap();
+        let e = errors(&reference, &variant, &outputs, &pairs).unwrap();
+        assert!((e.stress.unwrap() - 0.01).abs() < 1e-15, "{e:?}");
+        // von Mises at nodes: the row distance over its reference's largest row norm (50)
+        let variant = make(&|_| [200.0, 7.0, 1.0, 0.0, 0.0], &|_| [33.0, 44.0]);
+        let e = errors(&reference, &variant, &outputs, &pairs).unwrap();
+        assert!((e.stress.unwrap() - 0.1).abs() < 1e-12, "{e:?}");
+        assert!(
+            left_out_reason("von_mises").is_none() && left_out_reason("max_von_mises").is_none()
+        );
     }
 
     #[test]

@@ -44,6 +44,24 @@ pub struct Point {
 /// series in order of mode count (runs without one last), ties by wall time: the line of a
 /// series is its cost–accuracy curve, not the order in which the machine happened to run.
 pub fn series(report: &StudyReport) -> Vec<(String, Vec<Point>)> {
+    series_of(report, |r| Some(r.error))
+}
+
+/// [`series`] of the stress error (docs/theory.md §13.9): the variants with a positive
+/// stress error; empty when the scene has no stress output.
+pub fn stress_series(report: &StudyReport) -> Vec<(String, Vec<Point>)> {
+    series_of(report, |r| r.stress_error)
+}
+
+/// Title of the y axis when stress errors are drawn too.
+pub const Y_TITLE_WITH_STRESS: &str =
+    "error: position ● (max |p − p_ref| / range), stress ○ (max |σ − σ_ref| / max |σ_ref|) [-]";
+
+/// [`series`] of the figure `pick` of each run (`None`: not drawn).
+fn series_of(
+    report: &StudyReport,
+    pick: impl Fn(&super::RunFigures) -> Option<f64>,
+) -> Vec<(String, Vec<Point>)> {
     let mut out: Vec<(String, Vec<Point>)> = Vec::new();
     let rows = report
         .variants
@@ -52,12 +70,13 @@ pub fn series(report: &StudyReport) -> Vec<(String, Vec<Point>)> {
         .zip(&report.series);
     for ((row, label), name) in rows {
         let Ok(r) = &row.outcome else { continue };
-        if !(r.error.is_finite() && r.error > 0.0 && r.wall_time_s > 0.0) {
+        let Some(error) = pick(r) else { continue };
+        if !(error.is_finite() && error > 0.0 && r.wall_time_s > 0.0) {
             continue;
         }
         let p = Point {
             wall: r.wall_time_s,
-            error: r.error,
+            error,
             label: with_linearity(label, r.linearity),
             modes: row.modes,
         };
@@ -194,7 +213,9 @@ fn draw<DB: DrawingBackend>(
     area.fill(&WHITE).map_err(|x| e(&x))?;
     let (plot, legend) = area.split_horizontally(PLOT_WIDTH);
     let groups = series(report);
+    let stress = stress_series(report);
     let points = || groups.iter().flat_map(|(_, p)| p.iter());
+    let stress_points = || stress.iter().flat_map(|(_, p)| p.iter());
     let ref_wall = report
         .reference
         .outcome
@@ -202,7 +223,10 @@ fn draw<DB: DrawingBackend>(
         .ok()
         .map(|r| r.wall_time_s);
     let (x0, x1) = log_range(points().map(|p| p.wall).chain(ref_wall), (1e-3, 1.0));
-    let (y0, y1) = log_range(points().map(|p| p.error), (1e-6, 1.0));
+    let (y0, y1) = log_range(
+        points().chain(stress_points()).map(|p| p.error),
+        (1e-6, 1.0),
+    );
     let scene = Path::new(&report.scene)
         .file_name()
         .map_or(report.scene.clone(), |n| n.to_string_lossy().to_string());
@@ -220,7 +244,11 @@ fn draw<DB: DrawingBackend>(
     chart
         .configure_mesh()
         .x_desc(X_TITLE)
-        .y_desc(Y_TITLE)
+        .y_desc(if stress.is_empty() {
+            Y_TITLE
+        } else {
+            Y_TITLE_WITH_STRESS
+        })
         .x_label_formatter(&ticks)
         .y_label_formatter(&ticks)
         .draw()
@@ -245,6 +273,26 @@ fn draw<DB: DrawingBackend>(
             )
             .map_err(|x| e(&x))?;
     }
+    // stress errors: the same series' colours, a thin line through hollow circles
+    for (name, pts) in &stress {
+        let i = groups
+            .iter()
+            .position(|(g, _)| g == name)
+            .unwrap_or(groups.len());
+        chart
+            .draw_series(LineSeries::new(
+                pts.iter().map(|p| (p.wall, p.error)),
+                color(i).stroke_width(1),
+            ))
+            .map_err(|x| e(&x))?;
+        chart
+            .draw_series(
+                pts.iter().map(|p| {
+                    Circle::new((p.wall, p.error), POINT_RADIUS, color(i).stroke_width(2))
+                }),
+            )
+            .map_err(|x| e(&x))?;
+    }
     let pixels: Vec<((i32, i32), String)> = points()
         .map(|p| (chart.backend_coord(&(p.wall, p.error)), p.label.clone()))
         .collect();
@@ -260,17 +308,20 @@ fn draw<DB: DrawingBackend>(
         report,
         groups.iter().map(|(s, _)| s.as_str()),
         ref_wall,
+        !stress.is_empty(),
     )?;
     area.present().map_err(|x| e(&x))?;
     Ok(())
 }
 
-/// The legend panel: the reference's grey line, then one coloured line per series.
+/// The legend panel: the reference's grey line, then one coloured line per series, and with
+/// `stress` what filled and hollow circles are.
 fn draw_legend<'a, DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     report: &StudyReport,
     names: impl Iterator<Item = &'a str>,
     ref_wall: Option<f64>,
+    stress: bool,
 ) -> Result<(), String> {
     let e = |x: &dyn std::fmt::Display| x.to_string();
     let font = ("sans-serif", 14).into_font();
@@ -292,6 +343,24 @@ fn draw_legend<'a, DB: DrawingBackend>(
             .map_err(|x| e(&x))?;
         area.draw(&Text::new(name.clone(), (44, y - 8), font.clone()))
             .map_err(|x| e(&x))?;
+    }
+    if stress {
+        let y = 60 + 24 * entries.len() as i32 + 12;
+        for (k, (text, filled)) in [("position error", true), ("stress error", false)]
+            .into_iter()
+            .enumerate()
+        {
+            let y = y + 24 * k as i32;
+            let style = if filled {
+                GREY.filled()
+            } else {
+                GREY.stroke_width(2)
+            };
+            area.draw(&Circle::new((22, y), POINT_RADIUS, style))
+                .map_err(|x| e(&x))?;
+            area.draw(&Text::new(text, (44, y - 8), font.clone()))
+                .map_err(|x| e(&x))?;
+        }
     }
     Ok(())
 }

@@ -238,6 +238,7 @@ fn the_documented_h5py_snippet_reads_results() {
         status: "complete".to_string(),
         linearity: f64::NAN,
         warnings: Vec::new(),
+        hot_spots: Vec::new(),
     };
     write_hdf5(&path, &rec, &summary).unwrap();
     let out = run_python(&py, &doc_snippet(), &path);

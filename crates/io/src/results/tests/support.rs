@@ -1,6 +1,6 @@
 //! Sample specs, recorders and summaries for the result tests.
 
-use crate::results::{OutputSpec, Recorder, ResultsSpec, RunSummary};
+use crate::results::{HotSpot, HotSpots, OutputSpec, Recorder, ResultsSpec, RunSummary};
 
 /// An output description.
 pub fn output(name: &str, quantity: &str, at: &str, columns: &[&str], unit: &str) -> OutputSpec {
@@ -125,6 +125,31 @@ pub fn sample_summary() -> RunSummary {
             "energy drift 2.000e-2 above the limit 0.01: …".to_string(),
             "linearité ≥ 5 %".to_string(),
         ],
+        hot_spots: vec![
+            HotSpots {
+                output: "peak".to_string(),
+                at: "arm".to_string(),
+                rows: vec![
+                    HotSpot {
+                        node: 17,
+                        peak: 3.25e7,
+                        time: 0.125,
+                        position: [0.0, 0.05, -0.05],
+                    },
+                    HotSpot {
+                        node: 3,
+                        peak: 1.5e7,
+                        time: 0.5,
+                        position: [1.0, 0.0, 0.1],
+                    },
+                ],
+            },
+            HotSpots {
+                output: "a_set_peak".to_string(),
+                at: "arm:left".to_string(),
+                rows: vec![],
+            },
+        ],
     }
 }
 
@@ -134,7 +159,7 @@ pub fn bits(values: &[f64]) -> Vec<u64> {
 }
 
 /// The summary's floats as bits, and its other fields, for exact comparison.
-pub fn summary_key(s: &RunSummary) -> (Vec<u64>, [u64; 3], String, Vec<String>) {
+pub fn summary_key(s: &RunSummary) -> (Vec<u64>, [u64; 3], String, Vec<String>, Vec<HotSpots>) {
     (
         bits(&[
             s.wall_time_s,
@@ -148,6 +173,7 @@ pub fn summary_key(s: &RunSummary) -> (Vec<u64>, [u64; 3], String, Vec<String>) 
         [s.steps, s.newton_iterations, s.rejected_steps],
         s.integrator.clone(),
         s.warnings.clone(),
+        s.hot_spots.clone(),
     )
 }
 

@@ -11,6 +11,7 @@ use crate::scene::error::ProblemKind;
 use crate::scene::raw::{RawAt, RawOutput};
 use crate::scene::schema::{
     Body, Force, Joint, MarkerRef, NodeSelection, Output, OutputFrame, OutputTarget, Quantity,
+    DEFAULT_HOT_SPOTS,
 };
 use crate::scene::source::Located;
 
@@ -47,6 +48,7 @@ fn output(
     let name = names::file_name(c, "output", o.name.get_ref(), &o.name.span());
     let quantity = quantity(c, &o.quantity)?;
     let frame = frame(c, quantity, o.frame.as_ref());
+    let hot_spots = hot_spots(c, quantity, o.hot_spots.as_ref());
     let target = match o.at.get_ref() {
         RawAt::One(s) => {
             let at = Spanned::new(o.at.span(), s.clone());
@@ -59,7 +61,46 @@ fn output(
         target: Located::new(target?, o.at.span()),
         quantity,
         frame: frame?,
+        hot_spots: hot_spots?,
     })
+}
+
+/// `hot_spots`: rows of the hot-spot table of a `max_von_mises` output (integer ≥ 1, default
+/// [`DEFAULT_HOT_SPOTS`]); refused on every other quantity. `None`: reported.
+fn hot_spots(
+    c: &mut Checker,
+    quantity: Quantity,
+    n: Option<&Spanned<i64>>,
+) -> Option<Option<usize>> {
+    match (quantity, n) {
+        (Quantity::MaxVonMises, None) => Some(Some(DEFAULT_HOT_SPOTS)),
+        (Quantity::MaxVonMises, Some(n)) if *n.get_ref() >= 1 => Some(Some(*n.get_ref() as usize)),
+        (Quantity::MaxVonMises, Some(n)) => {
+            c.report(
+                &n.span(),
+                ProblemKind::OutOfRange,
+                format!(
+                    "`hot_spots` must be an integer ≥ 1 (the most loaded nodes listed in the \
+                     run's summary; default {DEFAULT_HOT_SPOTS}), found {}",
+                    n.get_ref()
+                ),
+            );
+            None
+        }
+        (_, None) => Some(None),
+        (q, Some(n)) => {
+            c.report(
+                &n.span(),
+                ProblemKind::Conflict,
+                format!(
+                    "`hot_spots` does not apply to a {} output; it is a key of max_von_mises \
+                     outputs (the number of most loaded nodes the summary lists)",
+                    q.name()
+                ),
+            );
+            None
+        }
+    }
 }
 
 fn quantity(c: &mut Checker, q: &Spanned<String>) -> Option<Quantity> {
@@ -281,7 +322,7 @@ fn node_list(
             ProblemKind::WrongType,
             format!(
                 "`at` of a {} output is one reference string; a list of nodes is for \
-                 nodal_displacements, stress, von_mises, principal_stress and strain only",
+                 nodal_displacements, stress, von_mises, principal_stress, strain and max_von_mises only",
                 quantity.name()
             ),
         );
@@ -380,5 +421,6 @@ fn force_output(c: &mut Checker, o: &RawOutput, forces: &Checked<Force>) -> Opti
         target: Located::new(target?, o.at.span()),
         quantity: Quantity::Force,
         frame: frame?,
+        hot_spots: None,
     })
 }

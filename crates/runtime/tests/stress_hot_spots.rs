@@ -1,0 +1,280 @@
+//! Hot spots and stress in the animation, on the small hex8 block (`data/meshes/block_hex8.msh`,
+//! 99 nodes, 1 × 0.1 × 0.1 m steel) hinged at `left` and swinging under gravity and a tip load:
+//!
+//! - `max_von_mises` at the whole body equals, at every step, the brute-force maximum over the
+//!   whole-body `von_mises` output of the same run (value, node, the node's mesh position), and
+//!   the run's hot-spot table (`/summary/hot_spots/<output>`, written and read back) lists the
+//!   nodes of largest peak over the run, with their peak and its first time, as a brute-force
+//!   per-node maximum over that output's rows gives them — for a reduced body with stress modes
+//!   (`ffrf`) and a full-order body with the recovery operator (`ffrf-full`);
+//! - `--vtu` frames of a body with stress data carry `von_mises` and `stress` point data equal
+//!   to the `von_mises` and `stress` outputs at that step (read back with meshio; the tensor in
+//!   VTK's order xx yy zz xy yz xz), and frames of a body without stress data carry neither;
+//! - `hot_spots` = 0 is refused naming the key.
+//!
+//! The VTU part needs Python with meshio (`$FLEXBODY_PYTHON`, else the workspace venv); without
+//! it that part prints a notice and is skipped, unless `FLEXBODY_REQUIRE_PYTHON=1`.
+
+mod support;
+
+use std::collections::BTreeSet;
+use std::path::{Path, PathBuf};
+
+use flexbody_io::body::BodyReader;
+use flexbody_reduce::interface::InterfaceKind;
+use flexbody_reduce::material::{Material, Materials};
+use flexbody_reduce::pipeline::{reduce, BasisChoice, FormulationKind, ReduceRequest, Silent};
+use flexbody_runtime::animation::Animation;
+use support::{floats, python, read_folder, workspace_root};
+
+const N_STEPS: usize = 30;
+const EVERY: usize = 10;
+const HOT_SPOTS: usize = 4;
+
+fn body_file(dir: &Path, name: &str, stress: bool) -> PathBuf {
+    let out = dir.join(name);
+    let mut req = ReduceRequest::new(
+        workspace_root().join("data/meshes/block_hex8.msh"),
+        &out,
+        12,
+        Materials::uniform(Material::preset("steel").expect("steel")),
+    );
+    req.basis = BasisChoice::CraigBampton;
+    req.interfaces = vec![("left".to_string(), InterfaceKind::Rbe2)];
+    req.uses = vec![FormulationKind::Ffrf, FormulationKind::FfrfFull];
+    req.stress_modes = stress;
+    reduce(&req, &Silent).expect("reduce");
+    out
+}
+
+fn scene_text(file: &Path, formulation: &str, outputs: &str) -> String {
+    format!(
+        "[simulation]\nend_time = {end}\nstep = 1e-3\ngravity = [0.0, -9.81, 0.0]\nintegrator = \"generalized-alpha\"\n\n\
+         [[body]]\nname = \"arm\"\nformulation = \"{formulation}\"\nfile = {file:?}\n\n\
+         [[joint]]\nkind = \"revolute\"\nbetween = [\"ground\", \"arm:left\"]\naxis = [0.0, 0.0, 1.0]\n\n\
+         [[force]]\nkind = \"point\"\nat = \"arm#53\"\ntable = [[0.0, 0.0, 0.0, 0.0], [0.01, 0.0, -2000.0, 1000.0], [0.02, 0.0, 500.0, 0.0]]\n\n\
+         {outputs}",
+        end = N_STEPS as f64 * 1e-3,
+        file = file.display().to_string()
+    )
+}
+
+const OUTPUTS: &str = "[[output]]\nname = \"vm\"\nat = \"arm\"\nquantity = \"von_mises\"\n\n\
+     [[output]]\nname = \"s\"\nat = \"arm\"\nquantity = \"stress\"\n\n\
+     [[output]]\nname = \"peak\"\nat = \"arm\"\nquantity = \"max_von_mises\"\nhot_spots = 4\n";
+
+/// A run of `text` (scene file in `dir`), animated into `vtu` if given.
+fn run(dir: &Path, text: &str, vtu: Option<&Path>) -> flexbody_runtime::run::RunResult {
+    let path = dir.join("scene.toml");
+    std::fs::write(&path, text).unwrap();
+    let scene = flexbody_io::scene::load_scene(&path).unwrap_or_else(|e| panic!("{e}"));
+    let built = flexbody_runtime::scene::build(&scene).unwrap_or_else(|e| panic!("{e}"));
+    match vtu {
+        None => flexbody_runtime::run::run(&built, "scene", &mut |_| {}),
+        Some(dir) => {
+            let mut anim = Animation::new(&scene, &built.system, dir, EVERY).unwrap();
+            let r =
+                flexbody_runtime::run::run_with(&built, "scene", &mut |_| {}, &mut |s, st, k| {
+                    anim.observe(s, st, k)
+                });
+            assert_eq!(anim.finish().unwrap(), N_STEPS / EVERY + 1);
+            r
+        }
+    }
+    .unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// Rows of output `name`: (columns, rows).
+fn rows(r: &flexbody_runtime::run::RunResult, name: &str) -> (Vec<String>, Vec<Vec<f64>>) {
+    let (spec, values) = r.recorder.outputs().find(|(s, _)| s.name == name).unwrap();
+    let w = spec.columns.len();
+    (
+        spec.columns.clone(),
+        values.chunks(w).map(|c| c.to_vec()).collect(),
+    )
+}
+
+/// Mesh node of each `n<i>.<c>` column group.
+fn column_nodes(cols: &[String], per_node: usize) -> Vec<usize> {
+    cols.iter()
+        .step_by(per_node)
+        .map(|c| c[1..c.find('.').unwrap()].parse().unwrap())
+        .collect()
+}
+
+#[test]
+fn peak_von_mises_and_hot_spots_equal_a_brute_force_maximum() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = body_file(dir.path(), "cb.h5", true);
+    let mesh = BodyReader::open(&file).unwrap().mesh().unwrap().nodes;
+    for formulation in ["ffrf", "ffrf-full"] {
+        let r = run(dir.path(), &scene_text(&file, formulation, OUTPUTS), None);
+        let (vm_cols, vm) = rows(&r, "vm");
+        let nodes = column_nodes(&vm_cols, 1);
+        assert_eq!(nodes.len(), 99);
+        let (peak_cols, peak) = rows(&r, "peak");
+        assert_eq!(peak_cols, ["value", "node", "x", "y", "z"]);
+        assert_eq!(peak.len(), N_STEPS + 1);
+        let times = r.recorder.times().to_vec();
+        // every step: the largest von Mises stress of the body, where it is
+        for (k, (p, v)) in peak.iter().zip(&vm).enumerate() {
+            let (at, max) =
+                v.iter().enumerate().fold(
+                    (0, f64::NEG_INFINITY),
+                    |b, (i, &x)| if x > b.1 { (i, x) } else { b },
+                );
+            let node = nodes[at];
+            assert_eq!(p[0], max, "{formulation} step {k}: value");
+            assert_eq!(p[1], node as f64, "{formulation} step {k}: node");
+            assert_eq!(&p[2..], &mesh[node][..], "{formulation} step {k}: position");
+        }
+        assert!(peak[N_STEPS][0] > 1e5, "the load stresses the block");
+        // the hot spots: per-node peak over the run and its first time, largest first
+        let mut per_node: Vec<(usize, f64, f64)> = (0..nodes.len())
+            .map(|i| {
+                let (k, m) = vm
+                    .iter()
+                    .enumerate()
+                    .fold((0, f64::NEG_INFINITY), |b, (k, row)| {
+                        if row[i] > b.1 {
+                            (k, row[i])
+                        } else {
+                            b
+                        }
+                    });
+                (nodes[i], m, times[k])
+            })
+            .collect();
+        per_node.sort_by(|a, b| b.1.total_cmp(&a.1));
+        let tables = &r.summary.hot_spots;
+        assert_eq!(tables.len(), 1);
+        assert_eq!(
+            (tables[0].output.as_str(), tables[0].at.as_str()),
+            ("peak", "arm")
+        );
+        assert_eq!(tables[0].rows.len(), HOT_SPOTS);
+        for (got, want) in tables[0].rows.iter().zip(&per_node) {
+            assert_eq!((got.node, got.peak, got.time), *want, "{formulation}");
+            assert_eq!(got.position, mesh[got.node]);
+        }
+        let largest = peak.iter().map(|p| p[0]).fold(f64::NEG_INFINITY, f64::max);
+        assert_eq!(
+            tables[0].rows[0].peak, largest,
+            "the first hot spot is the run's peak"
+        );
+        eprintln!("{formulation}: hot spots {:?}", tables[0].rows);
+        // written into /summary and read back
+        let h5 = dir.path().join(format!("{formulation}.results.h5"));
+        flexbody_io::results::write_hdf5(&h5, &r.recorder, &r.summary).unwrap();
+        let back = flexbody_io::results::read_results(&h5).unwrap();
+        assert_eq!(back.summary.hot_spots, r.summary.hot_spots);
+    }
+}
+
+#[test]
+fn vtu_frames_carry_the_stress_outputs_of_their_step() {
+    let dir = tempfile::tempdir().unwrap();
+    let py = python();
+    let with = body_file(dir.path(), "cb.h5", true);
+    let without = body_file(dir.path(), "plain.h5", false);
+    for formulation in ["ffrf", "ffrf-full"] {
+        let vtu = dir.path().join(format!("{formulation}-vtu"));
+        let r = run(
+            dir.path(),
+            &scene_text(&with, formulation, OUTPUTS),
+            Some(&vtu),
+        );
+        let plain_vtu = dir.path().join(format!("{formulation}-plain"));
+        let outputs = "[[output]]\nname = \"tip\"\nat = \"arm#53\"\nquantity = \"position\"\n";
+        run(
+            dir.path(),
+            &scene_text(&without, formulation, outputs),
+            Some(&plain_vtu),
+        );
+        let Some(py) = &py else { continue };
+        let (vm_cols, vm) = rows(&r, "vm");
+        let (s_cols, s) = rows(&r, "s");
+        let vm_nodes = column_nodes(&vm_cols, 1);
+        let s_nodes = column_nodes(&s_cols, 6);
+        let surface = BodyReader::open(&with).unwrap().mesh().unwrap().surface;
+        let read = read_folder(py, &vtu);
+        let peak = vm.iter().flatten().fold(0.0f64, |a, &b| a.max(b));
+        let mut worst = 0.0f64;
+        for step in (0..=N_STEPS).step_by(EVERY) {
+            let frame = &read["vtu"][format!("arm_{step:06}.vtu")];
+            let point_node = point_nodes(frame, &surface);
+            let data = &frame["point_data"];
+            let vm_pts = floats(&data["von_mises"]);
+            let s_pts = floats(&data["stress"]);
+            assert_eq!(vm_pts.len(), point_node.len());
+            assert_eq!(s_pts.len(), 6 * point_node.len());
+            for (p, &n) in point_node.iter().enumerate() {
+                let i = vm_nodes.iter().position(|&m| m == n).unwrap();
+                worst = worst.max((vm_pts[p] - vm[step][i]).abs());
+                let j = s_nodes.iter().position(|&m| m == n).unwrap();
+                let v = &s[step][6 * j..6 * j + 6];
+                // VTK order xx yy zz xy yz xz from the Voigt order xx yy zz yz xz xy
+                let want = [v[0], v[1], v[2], v[5], v[3], v[4]];
+                for c in 0..6 {
+                    worst = worst.max((s_pts[6 * p + c] - want[c]).abs());
+                }
+            }
+        }
+        eprintln!(
+            "{formulation}: largest |VTU point data - output| {worst:.3e} Pa (peak {peak:.3e} Pa)"
+        );
+        assert!(peak > 1e5);
+        assert!(worst <= 1e-12 * peak, "{formulation}: {worst:.3e} Pa");
+        // a body without stress data: no stress point data
+        let plain = read_folder(py, &plain_vtu);
+        let frame = &plain["vtu"][format!("arm_{:06}.vtu", EVERY)];
+        let names: BTreeSet<&str> = frame["point_data"]
+            .as_object()
+            .unwrap()
+            .keys()
+            .map(|k| k.as_str())
+            .collect();
+        assert_eq!(
+            names,
+            BTreeSet::from(["displacement", "displacement_local", "velocity"]),
+            "{formulation}"
+        );
+    }
+}
+
+/// Mesh node of every point of a frame (read off its triangles against `/mesh/surface`).
+fn point_nodes(frame: &serde_json::Value, surface: &[[u32; 3]]) -> Vec<usize> {
+    let tris = frame["cells"][0][1].as_array().unwrap();
+    assert_eq!(tris.len(), surface.len());
+    let n = frame["points"].as_array().unwrap().len();
+    let mut node_of = vec![usize::MAX; n];
+    for (t, s) in tris.iter().zip(surface) {
+        for (k, &m) in t.as_array().unwrap().iter().zip(s) {
+            node_of[k.as_u64().unwrap() as usize] = m as usize;
+        }
+    }
+    assert!(node_of.iter().all(|&m| m != usize::MAX));
+    node_of
+}
+
+#[test]
+fn hot_spots_zero_or_on_another_quantity_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("none.h5");
+    for (outputs, want) in [
+        (
+            "[[output]]\nname = \"peak\"\nat = \"arm\"\nquantity = \"max_von_mises\"\nhot_spots = 0\n",
+            "`hot_spots` must be an integer ≥ 1",
+        ),
+        (
+            "[[output]]\nname = \"vm\"\nat = \"arm\"\nquantity = \"von_mises\"\nhot_spots = 3\n",
+            "`hot_spots` does not apply to a von_mises output",
+        ),
+    ] {
+        let path = dir.path().join("scene.toml");
+        std::fs::write(&path, scene_text(&file, "ffrf", outputs)).unwrap();
+        let msg = flexbody_io::scene::load_scene(&path).unwrap_err().to_string();
+        eprintln!("{msg}");
+        assert!(msg.contains(want) && msg.contains("scene.toml:"), "{msg}");
+    }
+}
