@@ -32,7 +32,8 @@ build: sysdeps
 	$(CARGO) build --release --workspace --bins
 
 ## Reduce the bundled meshes to body files, simulate the bundled flexible pendulum, and run the
-## studies of the pendulum and of the falling beam.
+## studies of the pendulum and of the falling beam (positions, and stresses with and without
+## static modes).
 demo: deps build
 	mkdir -p out
 	$(BIN)/reduce data/meshes/block_tet10.msh -o out/block.h5 --modes 12 --material steel
@@ -48,6 +49,11 @@ demo: deps build
 	mkdir -p out/beam-study
 	$(BIN)/simulate data/scenes/beam.toml --study -o out/beam-study/beam.results.h5
 	@echo "study of the falling beam ([study] of data/scenes/beam.toml): out/beam-study/study.csv, out/beam-study/study.svg"
+	$(BIN)/reduce data/meshes/beam_tet10.msh -o out/beam_stress.h5 --modes 32 --interface left:rbe3 --interface right:rbe3 -E 2e8 --nu 0.3 --rho 1000 --for ffrf,ffrf-full --stress-modes
+	for n in 4 8 16 32; do $(BIN)/reduce data/meshes/beam_tet10.msh -o out/beam_static$$n.h5 --modes $$n --interface left:rbe3 --interface right:rbe3 --static-modes left --static-modes right -E 2e8 --nu 0.3 --rho 1000 --stress-modes || exit 1; done
+	mkdir -p out/beam-stress-study
+	$(BIN)/simulate data/scenes/beam_stress.toml --study -o out/beam-stress-study/beam_stress.results.h5
+	@echo "stress study of the falling beam ([study] of data/scenes/beam_stress.toml): out/beam-stress-study/study.csv, out/beam-stress-study/study.svg"
 	$(BIN)/reduce data/meshes/rotor_hex8.msh -o out/rotor.h5 --modes 8 --interface left:rbe3 --interface right:rbe3
 	$(BIN)/simulate data/scenes/rotor.toml -o out/rotor.results.h5
 	$(BIN)/reduce data/meshes/block_hex8.msh -o out/conrod_cb.h5 --basis cb --modes 10 --interface left:rbe2 --interface right:rbe2 --material steel --for ffrf,ffrf-full
@@ -104,6 +110,9 @@ bench-rotor: deps build
 .PHONY: bench-slider-crank
 bench-slider-crank: deps build
 	$(CARGO) run --release --bin bench-slider-crank -- --out bench-out
+.PHONY: bench-stress
+bench-stress: deps build
+	$(CARGO) run --release --bin bench-stress -- --out bench-out
 
 clean-out:
 	rm -rf out bench-out
