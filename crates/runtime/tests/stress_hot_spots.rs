@@ -10,6 +10,8 @@
 //! - `--vtu` frames of a body with stress data carry `von_mises` and `stress` point data equal
 //!   to the `von_mises` and `stress` outputs at that step (read back with meshio; the tensor in
 //!   VTK's order xx yy zz xy yz xz), and frames of a body without stress data carry neither;
+//! - a few nodes read only their rows of `/stress_recovery` (hyperslabs), equal to the rows of
+//!   the whole operators;
 //! - `hot_spots` = 0 is refused naming the key.
 //!
 //! The VTU part needs Python with meshio (`$FLEXBODY_PYTHON`, else the workspace venv); without
@@ -255,6 +257,22 @@ fn point_nodes(frame: &serde_json::Value, surface: &[[u32; 3]]) -> Vec<usize> {
     }
     assert!(node_of.iter().all(|&m| m != usize::MAX));
     node_of
+}
+
+#[test]
+fn a_few_nodes_read_only_their_rows_of_the_recovery_operators() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = body_file(dir.path(), "cb.h5", true);
+    let reader = BodyReader::open(&file).unwrap();
+    let full = reader.stress_recovery().unwrap().unwrap();
+    // 4 of 99 nodes: hyperslab reads; 40: one read of the whole operators
+    for nodes in [vec![53, 0, 20, 98], (0..40).rev().collect::<Vec<usize>>()] {
+        let rows = reader.stress_recovery_rows(&nodes).unwrap().unwrap();
+        assert_eq!(rows.stress, flexbody_io::body::node_rows(&full.stress, &nodes));
+        assert_eq!(rows.strain, flexbody_io::body::node_rows(&full.strain, &nodes));
+    }
+    let e = reader.stress_recovery_rows(&[3, 99]).unwrap_err().to_string();
+    assert!(e.contains("has 99 nodes; node #99 was asked for"), "{e}");
 }
 
 #[test]

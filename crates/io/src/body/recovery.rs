@@ -143,22 +143,111 @@ impl BodyReader {
         Ok(Some(rec))
     }
 
-    /// The rows of the recovery operators for the mesh nodes `nodes` (in that order), or
-    /// `None` if the file has no `/stress_recovery`.
+    /// The rows of S and E of the mesh nodes `nodes` (in that order), or `None` if the file
+    /// has no `/stress_recovery`. Reads only those rows (HDF5 hyperslabs of `indices` and
+    /// `data`, node by node) unless the nodes are a good part of the mesh, when one read of the
+    /// whole operators is faster. An error names a node beyond the operators' rows.
     pub fn stress_recovery_rows(&self, nodes: &[usize]) -> Result<Option<RecoveryRows>, BodyError> {
-        let Some(rec) = self.stress_recovery()? else {
+        let ctx = &self.ctx;
+        let abs = format!("/{STRESS_RECOVERY}");
+        let Some(g) = ctx.optional_group(&self.file, STRESS_RECOVERY, &abs)? else {
             return Ok(None);
         };
-        let n = rec.stress.nrows / 6;
+        let n = self.csr_rows_count(&g, &abs, RECOVERY_STRESS)? / 6;
         if let Some(&i) = nodes.iter().find(|&&i| i >= n) {
             return Err(self.ctx.bad(
                 &format!("/{STRESS_RECOVERY}/{RECOVERY_STRESS}"),
                 format!("has {n} nodes; node #{i} was asked for"),
             ));
         }
+        if 4 * nodes.len() > n {
+            let rec = self
+                .stress_recovery()?
+                .expect("the group exists (checked above)");
+            return Ok(Some(RecoveryRows {
+                stress: node_rows(&rec.stress, nodes),
+                strain: node_rows(&rec.strain, nodes),
+            }));
+        }
         Ok(Some(RecoveryRows {
-            stress: node_rows(&rec.stress, nodes),
-            strain: node_rows(&rec.strain, nodes),
+            stress: self.csr_node_rows(&g, &abs, RECOVERY_STRESS, nodes)?,
+            strain: self.csr_node_rows(&g, &abs, RECOVERY_STRAIN, nodes)?,
         }))
+    }
+
+    /// Rows of the CSR group `name` (its `@shape`'s first entry).
+    fn csr_rows_count(&self, parent: &hdf5::Group, parent_abs: &str, name: &str) -> Result<usize, BodyError> {
+        let ctx = &self.ctx;
+        let abs = format!("{parent_abs}/{name}");
+        let g = ctx.group(parent, name, &abs)?;
+        let shape_abs = format!("{abs}@{ATTR_SHAPE}");
+        let shape = ctx
+            .attr(&g, ATTR_SHAPE, &shape_abs)?
+            .read_raw::<u64>()
+            .map_err(ctx.h5(&shape_abs))?;
+        match shape[..] {
+            [rows, _] => usize::try_from(rows).map_err(|_| ctx.bad(&shape_abs, "too large")),
+            _ => Err(ctx.bad(&shape_abs, format!("is {shape:?}, expected [nrows, ncols]"))),
+        }
+    }
+
+    /// Rows `6i … 6i+5` of the CSR group `name` for each node i of `nodes`, read as hyperslabs
+    /// (the whole `indptr`, then per node its slice of `indices` and `data`); checked as a CSR
+    /// of 6·nodes rows.
+    fn csr_node_rows(
+        &self,
+        parent: &hdf5::Group,
+        parent_abs: &str,
+        name: &str,
+        nodes: &[usize],
+    ) -> Result<Csr, BodyError> {
+        let ctx = &self.ctx;
+        let abs = format!("{parent_abs}/{name}");
+        let g = ctx.group(parent, name, &abs)?;
+        let shape_abs = format!("{abs}@{ATTR_SHAPE}");
+        let shape = ctx
+            .attr(&g, ATTR_SHAPE, &shape_abs)?
+            .read_raw::<u64>()
+            .map_err(ctx.h5(&shape_abs))?;
+        let [nrows, ncols] = shape[..] else {
+            return Err(ctx.bad(&shape_abs, format!("is {shape:?}, expected [nrows, ncols]")));
+        };
+        let (nrows, ncols) = (nrows as usize, ncols as usize);
+        let p = format!("{abs}/{INDPTR}");
+        let indptr = ctx.ints::<usize>(&ctx.dataset(&g, INDPTR, &p)?, 1, &p)?.0;
+        if indptr.len() != nrows + 1 {
+            return Err(ctx.bad(&p, format!("has {} entries, expected {}", indptr.len(), nrows + 1)));
+        }
+        let pi = format!("{abs}/{INDICES}");
+        let pd = format!("{abs}/{DATA}");
+        let ds_i = ctx.dataset(&g, INDICES, &pi)?;
+        let ds_d = ctx.dataset(&g, DATA, &pd)?;
+        let mut out = Csr {
+            nrows: 6 * nodes.len(),
+            ncols,
+            indptr: vec![0],
+            indices: Vec::new(),
+            data: Vec::new(),
+        };
+        for &i in nodes {
+            let (a, b) = (indptr[6 * i], indptr[6 * i + 6]);
+            if a > b {
+                return Err(ctx.bad(&p, format!("decreases in the rows of node #{i}")));
+            }
+            let idx = ds_i
+                .read_slice_1d::<u64, _>(a..b)
+                .map_err(ctx.h5(&pi))?;
+            let val = ds_d
+                .read_slice_1d::<f64, _>(a..b)
+                .map_err(ctx.h5(&pd))?;
+            out.indices.extend(idx.iter().map(|&c| c as usize));
+            out.data.extend(val.iter().copied());
+            for r in 6 * i + 1..=6 * i + 6 {
+                out.indptr.push(out.indptr.last().copied().unwrap_or(0) + indptr[r] - indptr[r - 1]);
+            }
+        }
+        check_csr(&abs, &out, out.nrows, out.ncols).map_err(|p| ctx.bad(&p.dataset, p.reason))?;
+        check_finite(&pd, &out.data).map_err(|p| ctx.bad(&p.dataset, p.reason))?;
+        Ok(out)
     }
 }

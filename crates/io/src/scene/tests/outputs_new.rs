@@ -192,7 +192,7 @@ fn node_list_and_position_mistakes_are_named() {
         &text,
         "at = [",
         ProblemKind::WrongType,
-        &["a list of nodes is for nodal_displacements, stress, von_mises, principal_stress and strain only"],
+        &["a list of nodes is for nodal_displacements, stress, von_mises, principal_stress, strain and max_von_mises only"],
     );
 }
 
