@@ -125,14 +125,17 @@ fn main() {
         ),
         (
             "max_von_mises of all 6590 nodes",
-            "[[output]]\nname = \"peak\"\nat = \"arm\"\nquantity = \"max_von_mises\"\n"
-                .to_string(),
+            "[[output]]\nname = \"peak\"\nat = \"arm\"\nquantity = \"max_von_mises\"\n".to_string(),
         ),
     ];
     let mut rows = Vec::new();
     for (k, (label, outputs)) in cases.iter().enumerate() {
-        let (wall, steps, width) =
-            time_run(&o.out, &format!("stress{k}"), &scene(&file, &o, outputs), o.repeats);
+        let (wall, steps, width) = time_run(
+            &o.out,
+            &format!("stress{k}"),
+            &scene(&file, &o, outputs),
+            o.repeats,
+        );
         eprintln!("bench-stress: {label}: {wall:.4} s for {steps} steps ({width} values per row)");
         rows.push((label, wall, steps, width));
     }

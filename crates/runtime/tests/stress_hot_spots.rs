@@ -268,10 +268,19 @@ fn a_few_nodes_read_only_their_rows_of_the_recovery_operators() {
     // 4 of 99 nodes: hyperslab reads; 40: one read of the whole operators
     for nodes in [vec![53, 0, 20, 98], (0..40).rev().collect::<Vec<usize>>()] {
         let rows = reader.stress_recovery_rows(&nodes).unwrap().unwrap();
-        assert_eq!(rows.stress, flexbody_io::body::node_rows(&full.stress, &nodes));
-        assert_eq!(rows.strain, flexbody_io::body::node_rows(&full.strain, &nodes));
+        assert_eq!(
+            rows.stress,
+            flexbody_io::body::node_rows(&full.stress, &nodes)
+        );
+        assert_eq!(
+            rows.strain,
+            flexbody_io::body::node_rows(&full.strain, &nodes)
+        );
     }
-    let e = reader.stress_recovery_rows(&[3, 99]).unwrap_err().to_string();
+    let e = reader
+        .stress_recovery_rows(&[3, 99])
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("has 99 nodes; node #99 was asked for"), "{e}");
 }
 

@@ -176,7 +176,12 @@ impl BodyReader {
     }
 
     /// Rows of the CSR group `name` (its `@shape`'s first entry).
-    fn csr_rows_count(&self, parent: &hdf5::Group, parent_abs: &str, name: &str) -> Result<usize, BodyError> {
+    fn csr_rows_count(
+        &self,
+        parent: &hdf5::Group,
+        parent_abs: &str,
+        name: &str,
+    ) -> Result<usize, BodyError> {
         let ctx = &self.ctx;
         let abs = format!("{parent_abs}/{name}");
         let g = ctx.group(parent, name, &abs)?;
@@ -216,7 +221,10 @@ impl BodyReader {
         let p = format!("{abs}/{INDPTR}");
         let indptr = ctx.ints::<usize>(&ctx.dataset(&g, INDPTR, &p)?, 1, &p)?.0;
         if indptr.len() != nrows + 1 {
-            return Err(ctx.bad(&p, format!("has {} entries, expected {}", indptr.len(), nrows + 1)));
+            return Err(ctx.bad(
+                &p,
+                format!("has {} entries, expected {}", indptr.len(), nrows + 1),
+            ));
         }
         let pi = format!("{abs}/{INDICES}");
         let pd = format!("{abs}/{DATA}");
@@ -234,16 +242,13 @@ impl BodyReader {
             if a > b {
                 return Err(ctx.bad(&p, format!("decreases in the rows of node #{i}")));
             }
-            let idx = ds_i
-                .read_slice_1d::<u64, _>(a..b)
-                .map_err(ctx.h5(&pi))?;
-            let val = ds_d
-                .read_slice_1d::<f64, _>(a..b)
-                .map_err(ctx.h5(&pd))?;
+            let idx = ds_i.read_slice_1d::<u64, _>(a..b).map_err(ctx.h5(&pi))?;
+            let val = ds_d.read_slice_1d::<f64, _>(a..b).map_err(ctx.h5(&pd))?;
             out.indices.extend(idx.iter().map(|&c| c as usize));
             out.data.extend(val.iter().copied());
             for r in 6 * i + 1..=6 * i + 6 {
-                out.indptr.push(out.indptr.last().copied().unwrap_or(0) + indptr[r] - indptr[r - 1]);
+                out.indptr
+                    .push(out.indptr.last().copied().unwrap_or(0) + indptr[r] - indptr[r - 1]);
             }
         }
         check_csr(&abs, &out, out.nrows, out.ncols).map_err(|p| ctx.bad(&p.dataset, p.reason))?;
