@@ -54,6 +54,12 @@ pub trait Constraint: Send + Sync {
     fn evaluate_position(&self, t: f64, markers: [&MarkerKinematics; 2], out: &mut ConstraintEval) {
         self.evaluate(t, markers, out);
     }
+    /// True if [`Constraint::evaluate_position`] reads only the markers' positions and
+    /// rotations, so that Newton's iterations may pass markers whose velocities and convective
+    /// terms were not evaluated (`System::constraint_terms`). Default: false.
+    fn pose_only(&self) -> bool {
+        false
+    }
     /// The constant joint frames (frame0, frame1) in marker 0 / marker 1 coordinates, for the
     /// `joint_coordinates` output; `None` for constraints without joint frames.
     fn joint_frames(&self) -> Option<(Matrix3<f64>, Matrix3<f64>)> {
@@ -132,6 +138,11 @@ pub trait Load: Send + Sync {
     /// the markers is −dV/dt − dissipated + nonconservative. Used only by the energy balance
     /// (once per accepted step), never by Newton.
     fn power(&self, t: f64, markers: &[&MarkerKinematics]) -> LoadPower;
+    /// True if the load is zero at time `t` whatever the markers' motion (a point load whose
+    /// value is zero then), so that its evaluation can be skipped. Default: false.
+    fn vanishes_at(&self, _t: f64) -> bool {
+        false
+    }
     /// This load as a point load whose force and torque an embedding program may set between
     /// steps (`System::set_point_load`); `None` for the other loads.
     fn point_load_mut(&mut self) -> Option<&mut crate::force::PointLoad> {

@@ -19,6 +19,7 @@ mod ffrf_full;
 mod fncf;
 #[cfg(test)]
 mod fncf_tests;
+mod frame_marker;
 mod gcms;
 #[cfg(test)]
 mod gcms_tests;
@@ -35,7 +36,7 @@ use nalgebra::{DMatrix, DVector, Vector3};
 use crate::error::RuntimeError;
 use crate::marker::{MarkerJacobian, MarkerKinematics, MarkerSpec};
 
-pub use capability::{FloatingFrameCoordinates, RotatedBlock, SparseBody};
+pub use capability::{BlockCorrection, FloatingFrameCoordinates, RotatedBlock, SparseBody};
 pub use flexbody_io::formulation::FormulationKind;
 pub use registry::{BodyEntry, BodyInput};
 
@@ -211,10 +212,45 @@ pub trait BodyConstraints {
     /// the unit sphere, radially). Used by the stabilized treatment of the internal constraints
     /// (its position correction is the closed-form GGL multiplier step); default: nothing.
     fn normalize_position(&self, _q: &mut [f64]) {}
-    /// Projects (q, q̇) back onto the body's internal constraints: q as
-    /// [`BodyConstraints::normalize_position`], q̇ onto the tangent of g(q) = 0, each in the
-    /// body's own metric (e.g. M̄-orthogonal for the Buckens rows). Default: nothing to do.
-    fn project(&self, _q: &mut [f64], _v: &mut [f64]) {}
+    /// Pushes the entries (row, body coordinate, value) of ∂(J q̇)/∂q of the internal rows at
+    /// (q, q̇) onto `out` and returns true when the body has them in closed form (the rate term
+    /// of the velocity-level rows, docs/theory.md §16.7; units of the rows per unit coordinate
+    /// and time). Default: false, and the system takes central differences of the Jacobian.
+    fn rate_jacobian(&self, _q: &[f64], _v: &[f64], _out: &mut Vec<(usize, usize, f64)>) -> bool {
+        false
+    }
+}
+
+/// Puts (q, q̇) of one body back onto its internal constraints, for an explicit integrator
+/// (RK4): q by [`BodyConstraints::normalize_position`], then q̇ onto the tangent of g(q) = 0 by
+/// the minimum-norm correction q̇ ← q̇ − Jᵀ (J Jᵀ)⁻¹ J q̇ of the body's constraint rows
+/// (for Euler parameters θ̇ ← θ̇ − θ (θ·θ̇), for FNCF Ȧ ← A skew(AᵀȦ)). Nothing for a body
+/// without internal constraints, or if J Jᵀ is singular.
+pub fn project_on_internal_constraints<B: BodyConstraints + ?Sized>(
+    body: &B,
+    q: &mut [f64],
+    v: &mut [f64],
+) {
+    let rows = body.n_constraints();
+    if rows == 0 {
+        return;
+    }
+    body.normalize_position(q);
+    let n = q.len();
+    let mut c = BodyConstraintEval {
+        residual: DVector::zeros(rows),
+        jacobian: DMatrix::zeros(rows, n),
+        convective: DVector::zeros(rows),
+    };
+    body.constraints(q, v, &mut c);
+    let jv = &c.jacobian * DVector::from_column_slice(v);
+    let Some(y) = (&c.jacobian * c.jacobian.transpose()).lu().solve(&jv) else {
+        return;
+    };
+    let dv = c.jacobian.transpose() * y;
+    for (x, d) in v.iter_mut().zip(dv.iter()) {
+        *x -= d;
+    }
 }
 
 /// The markers of a body: where joints and loads attach (docs/theory.md §14.1). A joint or load
@@ -237,6 +273,13 @@ pub trait BodyMarkers {
     fn marker_kinematics_only(&self, id: usize, q: &[f64], v: &[f64], kin: &mut MarkerKinematics) {
         let mut jac = MarkerJacobian::zeros(q.len());
         self.marker(id, q, v, kin, &mut jac);
+    }
+    /// At least the global position \[m\] and rotation of marker `id` at q into `kin` (the
+    /// other fields may be left as they were), for constraints that read no more
+    /// ([`crate::interaction::Constraint::pose_only`]). Default:
+    /// [`BodyMarkers::marker_kinematics_only`] at (q, q̇).
+    fn marker_pose(&self, id: usize, q: &[f64], v: &[f64], kin: &mut MarkerKinematics) {
+        self.marker_kinematics_only(id, q, v, kin);
     }
     /// Adds to `out` (n) the generalized force J_pᵀ F + J_θᵀ T of a global force F \[N\] and
     /// torque T \[N·m\] at marker `id` at q (Newton's constraint forces use it every

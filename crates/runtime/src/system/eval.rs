@@ -50,6 +50,17 @@ impl Energy {
     }
 }
 
+/// What a marker evaluation must give.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum MarkerNeed {
+    /// Kinematics and Jacobians.
+    Jacobian,
+    /// Kinematics (positions, velocities, convective terms) without Jacobians.
+    Kinematics,
+    /// Position and rotation only.
+    Pose,
+}
+
 /// Kinematics and Jacobian of one marker (the Jacobian has the owning body's columns; ground
 /// markers have none).
 pub(crate) struct MarkerEval {
@@ -82,12 +93,16 @@ impl System {
         }
     }
 
-    /// Applies every body's [`crate::formulation::BodyConstraints::project`] (back onto its
-    /// internal constraints; explicit integrators).
+    /// Puts every body back onto its internal constraints
+    /// ([`crate::formulation::project_on_internal_constraints`]; explicit integrators).
     pub fn project(&self, q: &mut [f64], v: &mut [f64]) {
         for i in 0..self.bodies.len() {
             let r = self.range(i);
-            self.bodies[i].project(&mut q[r.clone()], &mut v[r]);
+            crate::formulation::project_on_internal_constraints(
+                self.bodies[i].as_ref(),
+                &mut q[r.clone()],
+                &mut v[r],
+            );
         }
     }
 
@@ -111,6 +126,20 @@ impl System {
             s.rows_mut(o, sb.len()).copy_from(&sb);
         }
         s
+    }
+
+    /// The length scale s \[m\] of the joint position rows (g̃ = g / s, docs/theory.md §16.10):
+    /// the largest coordinate scale of the bodies added so far, clamped to \[1e-3, 10\] m. The
+    /// scene builder gives it to every joint; a system built in code gets the scene's scaling,
+    /// and so the same steps bit for bit, by passing it as the `length_scale` of
+    /// [`crate::joint::GenericJoint`] (after adding the bodies).
+    pub fn joint_length_scale(&self) -> f64 {
+        self.coordinate_scales()
+            .iter()
+            .cloned()
+            .fold(0.0, f64::max)
+            .max(1e-3)
+            .min(10.0)
     }
 
     pub(crate) fn range(&self, i: usize) -> std::ops::Range<usize> {
@@ -243,33 +272,52 @@ impl System {
         }
     }
 
-    /// Adds to `out` (n) the generalized forces of the loads at (t, q, q̇) as [`System::add_loads`]
-    /// does, but without marker Jacobians: each load's marker forces and torques are mapped by
-    /// the body ([`crate::formulation::Formulation::add_marker_generalized_force`]), as the
-    /// joints' constraint forces are. This is the per-iteration path of Newton's residual
-    /// (measured on the spinning rotor of data/scenes/rotor.toml, two per-axis spring-dampers on
-    /// interface markers: 17k → 4k instructions per residual, docs/runtime.md).
+    /// Adds to `out` (n) the generalized forces of the loads at (t, q, q̇) as
+    /// [`System::add_loads`] does, but without marker Jacobians: each load's marker forces and
+    /// torques are mapped by the body
+    /// ([`crate::formulation::Formulation::add_marker_generalized_force`]), as the joints'
+    /// constraint forces are. This is the per-iteration path of Newton's residual (measured on
+    /// the spinning rotor of data/scenes/rotor.toml, two per-axis spring-dampers on interface
+    /// markers: 17k → 4k instructions per residual, docs/runtime.md). It allocates nothing
+    /// (the buffers are kept per thread), and a marker whose force and torque are zero is not
+    /// mapped (BENCHMARKS.md, "Runtime: the cost of a point load on a node").
     pub(crate) fn add_load_forces(&self, t: f64, q: &[f64], v: &[f64], out: &mut [f64]) {
-        let mut kins: Vec<MarkerKinematics> = Vec::with_capacity(2);
-        for l in &self.loads {
-            kins.clear();
-            kins.extend(l.markers.iter().map(|m| self.marker_kinematics(m, q, v)));
-            let refs: Vec<&MarkerKinematics> = kins.iter().collect();
-            let mut le = LoadEval::zeros(l.load.markers());
-            l.load.evaluate_forces(t, &refs, &mut le);
-            for (k, m) in l.markers.iter().enumerate() {
-                if let MarkerRef::Body { body, marker } = m {
-                    let r = self.range(*body);
-                    self.bodies[*body].add_marker_generalized_force(
-                        *marker,
-                        &q[r.clone()],
-                        &le.force[k],
-                        &le.torque[k],
-                        &mut out[r],
-                    );
+        LOAD_SCRATCH.with(|cell| {
+            let mut guard = cell.borrow_mut();
+            let LoadScratch { kins, evals } = &mut *guard;
+            for l in &self.loads {
+                if l.load.vanishes_at(t) {
+                    continue; // adds nothing
+                }
+                kins.clear();
+                kins.extend(l.markers.iter().map(|m| self.marker_kinematics(m, q, v)));
+                let le = scratch_eval(evals, kins.len());
+                match kins.as_slice() {
+                    [a] => l.load.evaluate_forces(t, &[a], le),
+                    [a, b] => l.load.evaluate_forces(t, &[a, b], le),
+                    all => {
+                        let refs: Vec<&MarkerKinematics> = all.iter().collect();
+                        l.load.evaluate_forces(t, &refs, le);
+                    }
+                }
+                for (k, m) in l.markers.iter().enumerate() {
+                    if let MarkerRef::Body { body, marker } = m {
+                        let (f, tq) = (&le.force[k], &le.torque[k]);
+                        if *f == Vector3::zeros() && *tq == Vector3::zeros() {
+                            continue; // adds nothing
+                        }
+                        let r = self.range(*body);
+                        self.bodies[*body].add_marker_generalized_force(
+                            *marker,
+                            &q[r.clone()],
+                            f,
+                            tq,
+                            &mut out[r],
+                        );
+                    }
                 }
             }
-        }
+        });
     }
 
     /// Scaled constraints at (t, q, q̇).
@@ -328,15 +376,15 @@ impl System {
         }
     }
 
-    /// Kinematics of a marker at (q, q̇) into `out`, and its Jacobians if `jacobian` (else
-    /// `out.jac` is left as it was).
+    /// Kinematics of a marker at (q, q̇) into `out` as much as `what` asks (the rest of `out`
+    /// is left as it was).
     fn marker_eval_into(
         &self,
         m: &MarkerRef,
         q: &[f64],
         v: &[f64],
         out: &mut MarkerEval,
-        jacobian: bool,
+        what: MarkerNeed,
     ) {
         match m {
             MarkerRef::Ground(k) => {
@@ -346,10 +394,12 @@ impl System {
             MarkerRef::Body { body, marker } => {
                 let r = self.range(*body);
                 let (b, qb, vb) = (&self.bodies[*body], &q[r.clone()], &v[r]);
-                if jacobian {
-                    b.marker(*marker, qb, vb, &mut out.kin, &mut out.jac);
-                } else {
-                    b.marker_kinematics_only(*marker, qb, vb, &mut out.kin);
+                match what {
+                    MarkerNeed::Jacobian => b.marker(*marker, qb, vb, &mut out.kin, &mut out.jac),
+                    MarkerNeed::Kinematics => {
+                        b.marker_kinematics_only(*marker, qb, vb, &mut out.kin)
+                    }
+                    MarkerNeed::Pose => b.marker_pose(*marker, qb, vb, &mut out.kin),
                 }
                 out.body = Some(*body);
             }
@@ -390,8 +440,8 @@ impl System {
         for (j, (ms, e)) in self.joints.iter().zip(work.joints.iter_mut()) {
             let nr = j.constraint.rows();
             let [m0, m1] = ms;
-            self.marker_eval_into(&j.markers[0], q, v, m0, true);
-            self.marker_eval_into(&j.markers[1], q, v, m1, true);
+            self.marker_eval_into(&j.markers[0], q, v, m0, MarkerNeed::Jacobian);
+            self.marker_eval_into(&j.markers[1], q, v, m1, MarkerNeed::Jacobian);
             j.constraint.evaluate(t, [&m0.kin, &m1.kin], e);
             for k in 0..nr {
                 let s = j.constraint.row_scale(k);
@@ -472,8 +522,16 @@ impl System {
         for (j, (ms, e)) in self.joints.iter().zip(work.joints.iter_mut()) {
             let nr = j.constraint.rows();
             let [m0, m1] = ms;
-            self.marker_eval_into(&j.markers[0], q, v, m0, joint_rates);
-            self.marker_eval_into(&j.markers[1], q, v, m1, joint_rates);
+            // the rates need the Jacobians; a pose-only joint's rows need the poses only
+            let need = if joint_rates {
+                MarkerNeed::Jacobian
+            } else if j.constraint.pose_only() {
+                MarkerNeed::Pose
+            } else {
+                MarkerNeed::Kinematics
+            };
+            self.marker_eval_into(&j.markers[0], q, v, m0, need);
+            self.marker_eval_into(&j.markers[1], q, v, m1, need);
             j.constraint.evaluate_position(t, [&m0.kin, &m1.kin], e);
             let scale = |k: usize| j.constraint.row_scale(k);
             for k in 0..nr {
@@ -675,4 +733,34 @@ impl System {
         }
         (p, h)
     }
+}
+
+/// The buffers of [`System::add_load_forces`], kept per thread so that Newton's residual
+/// allocates nothing for its loads.
+struct LoadScratch {
+    kins: Vec<MarkerKinematics>,
+    /// Load evaluations for 1, 2, … markers (made when first needed).
+    evals: Vec<LoadEval>,
+}
+
+/// A zeroed evaluation from `evals` for a load on `n` markers (its force and torque are
+/// overwritten by `evaluate_forces`; its tangents are not read).
+fn scratch_eval(evals: &mut Vec<LoadEval>, n: usize) -> &mut LoadEval {
+    if evals.len() < n {
+        let have = evals.len();
+        evals.extend((have + 1..=n).map(LoadEval::zeros));
+    }
+    let e = &mut evals[n - 1];
+    e.force.iter_mut().for_each(|f| *f = Vector3::zeros());
+    e.torque.iter_mut().for_each(|f| *f = Vector3::zeros());
+    e
+}
+
+thread_local! {
+    static LOAD_SCRATCH: std::cell::RefCell<LoadScratch> = const {
+        std::cell::RefCell::new(LoadScratch {
+            kins: Vec::new(),
+            evals: Vec::new(),
+        })
+    };
 }

@@ -12,6 +12,7 @@ use super::super::amg::CgCounts;
 use super::super::sparse_factor::SymbolicCache;
 use super::super::{LinearSolver, SystemSolve};
 use super::bordered::{finish, finish_solved, push_constraints, ASolve};
+use super::corrected::Correction;
 use super::rotated::{structured_border, RotatedS0};
 use super::Factor;
 use crate::formulation::Triplets;
@@ -45,7 +46,8 @@ pub(crate) fn system_solve(system: &System, choice: SystemSolve) -> SolvePath {
     match choice {
         SystemSolve::Dense => SolvePath::Dense,
         SystemSolve::BlockSparse => SolvePath::BlockSparse,
-        SystemSolve::Auto => {
+        // the path when the body blocks do not apply (`body_blocks_first`)
+        SystemSolve::Auto | SystemSolve::BodyBlocks => {
             let unknowns = system.n_coordinates() + system.n_constraints();
             if system.bodies().len() > 1 && unknowns >= BLOCK_SPARSE_MIN {
                 SolvePath::BlockSparse
@@ -53,6 +55,22 @@ pub(crate) fn system_solve(system: &System, choice: SystemSolve) -> SolvePath {
                 SolvePath::Dense
             }
         }
+    }
+}
+
+/// Whether the body-block solve (`body_blocks.rs`) is tried before [`system_solve`]'s path:
+/// under [`SystemSolve::BodyBlocks`], and under [`SystemSolve::Auto`] for systems of several
+/// dense bodies unless `body_axes` (a kept matrix in body axes, which the dense LU gives).
+/// Measured (callgrind, docs/runtime.md): a refresh of the slider-crank's 54 × 54 matrix 4.5e5 →
+/// 2.6e5 instructions, a solve of the 16-link chain 2.3e5 → 6.8e4.
+pub(crate) fn body_blocks_first(system: &System, choice: SystemSolve, body_axes: bool) -> bool {
+    if system.is_sparse() {
+        return false;
+    }
+    match choice {
+        SystemSolve::BodyBlocks => true,
+        SystemSolve::Auto => system.bodies().len() > 1 && !body_axes,
+        SystemSolve::Dense | SystemSolve::BlockSparse => false,
     }
 }
 
@@ -65,6 +83,8 @@ pub(crate) struct SparseCache {
     /// CG iterations of the iterative S₀ solves.
     pub(super) cg_counts: Arc<CgCounts>,
     pub(super) symbolic: SymbolicCache,
+    /// The same for the joint-row Schur complement Σ of the body-block solve (`body_blocks.rs`).
+    pub(super) sigma_symbolic: SymbolicCache,
     pub(super) triplets: Triplets,
     /// S₀ of the last [`ROTATED_KEPT`] step sizes (a halved step and the step it returns to
     /// each keep theirs).
@@ -163,6 +183,23 @@ impl SparseCache {
         }
     }
 
+    /// An empty cache for the same solver that starts from this one's CG counts (for a
+    /// snapshot of the integrator: the kept factorisations are recomputed from the same
+    /// matrices when needed, so they give the same numbers).
+    pub(crate) fn detached(&self) -> SparseCache {
+        use std::sync::atomic::AtomicU64;
+        let (iterations, solves, unconverged) = self.cg_counts.get();
+        SparseCache {
+            solver: self.solver,
+            cg_counts: Arc::new(super::super::amg::CgCounts {
+                iterations: AtomicU64::new(iterations),
+                solves: AtomicU64::new(solves),
+                unconverged: AtomicU64::new(unconverged),
+            }),
+            ..Default::default()
+        }
+    }
+
     /// (CG iterations, solves, unconverged solves) of the iterative S₀ solves so far.
     pub(crate) fn cg_counts(&self) -> (u64, u64, u64) {
         self.cg_counts.get()
@@ -195,15 +232,25 @@ impl SparseCache {
         let na = part.a_index.len();
         let mut cheap = false;
         let mut kept = None;
+        // a block with a state-dependent rest E is solved by iterating with S₀ if it lies
+        // contiguously in A (docs/theory.md §16.12), else A is factorised itself
+        let corrected = rot.as_deref().map(|rot| Correction::of(rot, &part));
+        let rotated_usable = !matches!(corrected, Some(Err(())));
+        let correction = corrected.and_then(Result::ok).flatten();
         let lu_a = if na == 0 {
             None
         } else if let Some((s0, blocks, whole, k)) = rot
             .as_deref()
+            .filter(|_| rotated_usable)
             .and_then(|rot| self.rotated_s0(system, t, q, v, coeffs, &part, rot))
         {
             cheap = whole;
             kept = Some(k);
-            Some(ASolve::Rotated { lu: s0, blocks })
+            Some(ASolve::Rotated {
+                lu: s0,
+                blocks,
+                correction,
+            })
         } else {
             let tr = &self.triplets;
             let a_entries: Vec<Triplet<usize, usize, f64>> = (0..tr.len())
@@ -220,9 +267,11 @@ impl SparseCache {
             Some(k) => {
                 let border = &mut self.rotated[k].border;
                 finish_solved(&self.triplets, part, lu_a, cheap, |lu_a, b| match lu_a {
-                    Some(ASolve::Rotated { lu, blocks }) => {
-                        structured_border(lu, blocks, border, b)
-                    }
+                    Some(ASolve::Rotated {
+                        lu,
+                        blocks,
+                        correction: None,
+                    }) => structured_border(lu, blocks, border, b),
                     Some(lu) => lu.solve_in_place(b),
                     None => {}
                 })
