@@ -235,6 +235,7 @@ impl RunCore {
             status,
             linearity: at.linearity.figure(),
             warnings,
+            hot_spots: at.history.hot_spots(&built.outputs),
         }
     }
 }
