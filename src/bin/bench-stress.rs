@@ -14,6 +14,7 @@
 
 use std::path::{Path, PathBuf};
 
+use flexbody::bench::{self, root, Args, OptionError};
 use flexbody_reduce::interface::InterfaceKind;
 use flexbody_reduce::material::{Material, Materials};
 use flexbody_reduce::pipeline::{reduce, BasisChoice, FormulationKind, ReduceRequest, Silent};
@@ -25,35 +26,34 @@ struct Opts {
     repeats: usize,
 }
 
-fn usage() -> ! {
-    eprintln!("usage: bench-stress [--out DIR] [--modes N] [--end SECONDS] [--repeats N]");
-    std::process::exit(2)
-}
+const USAGE: &str = "usage: bench-stress [--out DIR] [--modes N] [--end SECONDS] [--repeats N]";
 
-fn parse() -> Opts {
-    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+fn parse(args: &mut Args) -> Result<Opts, OptionError> {
     let mut o = Opts {
-        out: root.join("bench-out"),
+        out: root().join("bench-out"),
         modes: 16,
         end: 1.0,
         repeats: 3,
     };
-    let args: Vec<String> = std::env::args().skip(1).collect();
-    let mut it = args.iter();
-    while let Some(a) = it.next() {
-        let mut val = || it.next().cloned().unwrap_or_else(|| usage());
+    while let Some(a) = args.next_arg() {
         match a.as_str() {
-            "--out" => o.out = PathBuf::from(val()),
-            "--modes" => o.modes = val().parse().unwrap_or_else(|_| usage()),
-            "--end" => o.end = val().parse().unwrap_or_else(|_| usage()),
-            "--repeats" => o.repeats = val().parse().unwrap_or_else(|_| usage()),
-            _ => usage(),
+            "--out" => o.out = PathBuf::from(args.value(&a)?),
+            "--modes" => o.modes = args.parsed(&a)?,
+            "--end" => o.end = args.parsed(&a)?,
+            "--repeats" => o.repeats = args.parsed(&a)?,
+            _ => return Err(OptionError::Unknown(a)),
         }
     }
     if o.repeats == 0 || o.modes == 0 || o.end.is_nan() || o.end <= 0.0 {
-        usage();
+        return Err(OptionError::Invalid(
+            "--repeats and --modes must be at least 1 and --end positive".into(),
+        ));
     }
-    o
+    Ok(o)
+}
+
+fn main() {
+    bench::main("bench-stress", USAGE, parse, |o| run(&o));
 }
 
 /// The pendulum scene on body file `file` with the extra `outputs` (TOML text).
@@ -71,41 +71,45 @@ fn scene(file: &Path, o: &Opts, outputs: &str) -> String {
 }
 
 /// Best integration wall time over the repeats \[s\], the steps, and the outputs' values per row.
-fn time_run(dir: &Path, name: &str, text: &str, repeats: usize) -> (f64, u64, usize) {
+fn time_run(
+    dir: &Path,
+    name: &str,
+    text: &str,
+    repeats: usize,
+) -> Result<(f64, u64, usize), String> {
     let path = dir.join(format!("{name}.toml"));
-    std::fs::write(&path, text).expect("write scene");
-    let scene = flexbody_io::scene::load_scene(&path).unwrap_or_else(|e| panic!("{e}"));
-    let built = flexbody_runtime::scene::build(&scene).unwrap_or_else(|e| panic!("{e}"));
+    std::fs::write(&path, text).map_err(|e| format!("{}: {e}", path.display()))?;
+    let scene = flexbody_io::scene::load_scene(&path).map_err(|e| e.to_string())?;
+    let built = flexbody_runtime::scene::build(&scene).map_err(|e| e.to_string())?;
     let mut best = f64::INFINITY;
     let mut steps = 0;
     let mut width = 0;
     for _ in 0..repeats {
         let r = flexbody_runtime::run::run(&built, name, &mut |_| {})
-            .unwrap_or_else(|e| panic!("{name}: {e}"));
+            .map_err(|e| format!("{name}: {e}"))?;
         best = best.min(r.summary.wall_time_s);
         steps = r.summary.steps;
         width = r.recorder.outputs().map(|(s, _)| s.columns.len()).sum();
     }
-    (best, steps, width)
+    Ok((best, steps, width))
 }
 
-fn main() {
-    let o = parse();
-    std::fs::create_dir_all(&o.out).expect("create the output folder");
-    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+fn run(o: &Opts) -> Result<(), String> {
+    std::fs::create_dir_all(&o.out).map_err(|e| format!("{}: {e}", o.out.display()))?;
+    let root = root();
     let file = o.out.join(format!("stress_block_cb{}.h5", o.modes));
     let started = std::time::Instant::now();
     let mut req = ReduceRequest::new(
         root.join("data/meshes/block_tet10.msh"),
         &file,
         o.modes,
-        Materials::uniform(Material::preset("steel").expect("steel")),
+        Materials::uniform(Material::preset("steel").map_err(|e| e.to_string())?),
     );
     req.basis = BasisChoice::CraigBampton;
     req.interfaces = vec![("left".to_string(), InterfaceKind::Rbe2)];
     req.uses = vec![FormulationKind::Ffrf];
     req.stress_modes = true;
-    reduce(&req, &Silent).expect("reduce");
+    reduce(&req, &Silent).map_err(|e| e.to_string())?;
     eprintln!(
         "bench-stress: reduced {} in {:.1} s",
         file.display(),
@@ -133,9 +137,9 @@ fn main() {
         let (wall, steps, width) = time_run(
             &o.out,
             &format!("stress{k}"),
-            &scene(&file, &o, outputs),
+            &scene(&file, o, outputs),
             o.repeats,
-        );
+        )?;
         eprintln!("bench-stress: {label}: {wall:.4} s for {steps} steps ({width} values per row)");
         rows.push((label, wall, steps, width));
     }
@@ -153,4 +157,5 @@ fn main() {
             wall / base
         );
     }
+    Ok(())
 }
