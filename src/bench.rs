@@ -209,6 +209,23 @@ pub fn python() -> PathBuf {
         .unwrap_or_else(|| root().join(".venv/bin/python"))
 }
 
+/// Replaces the section `heading` of the Markdown file `path` (from the heading up to the next
+/// `## ` heading) by `md`, followed by one newline, or appends `md` at the end of the file.
+pub fn write_section(path: &Path, heading: &str, md: &str) -> Result<(), String> {
+    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let new = match text.find(heading) {
+        Some(start) => {
+            let rest = &text[start + heading.len()..];
+            let end = rest
+                .find("\n## ")
+                .map_or(text.len(), |e| start + heading.len() + e + 1);
+            format!("{}{md}\n{}", &text[..start], &text[end..])
+        }
+        None => format!("{}\n{md}", text.trim_end_matches('\n').to_string() + "\n"),
+    };
+    std::fs::write(path, new).map_err(|e| format!("{}: {e}", path.display()))
+}
+
 /// The frame of every benchmark binary `name`: reads the command line with `parse`, then
 /// calls `run`. A bad command line prints `name: <what is wrong>` and `usage` to stderr and
 /// exits with status 2 (so does `--help`, which no binary takes as an option); an error of the
@@ -243,6 +260,24 @@ mod tests {
 
     fn args(a: &[&str]) -> Args {
         Args::new(a.iter().map(|s| s.to_string()).collect())
+    }
+
+    #[test]
+    fn a_section_is_replaced_up_to_the_next_heading_or_appended() {
+        let dir = std::env::temp_dir().join(format!("bench-section-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("B.md");
+        std::fs::write(&path, "# B\n\n## one\nold\n\n## two\nkept\n").unwrap();
+        write_section(&path, "## one", "## one\nnew\n").unwrap();
+        let text = std::fs::read_to_string(&path).unwrap();
+        assert_eq!(text, "# B\n\n## one\nnew\n\n## two\nkept\n");
+        write_section(&path, "## three", "## three\nadded\n").unwrap();
+        let text = std::fs::read_to_string(&path).unwrap();
+        assert!(
+            text.ends_with("## two\nkept\n\n## three\nadded\n"),
+            "{text}"
+        );
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 
     #[test]

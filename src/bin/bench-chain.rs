@@ -215,7 +215,7 @@ fn run(o: &Opts) -> Result<(), String> {
     std::fs::write(&md, &table).map_err(|e| format!("{}: {e}", md.display()))?;
     print!("{table}");
     if let Some(b) = &o.benchmarks {
-        write_section(b, &table)?;
+        bench::write_section(b, HEADING, &table)?;
         eprintln!("section written into {}", b.display());
     }
     Ok(())
@@ -409,24 +409,3 @@ fn render(o: &Opts, peer: Option<&Value>, rows: &[Row]) -> String {
 /// The line after the table: where the figures are discussed.
 const ANALYSIS: &str = "\nGoals, crossover and where a step goes: docs/runtime.md, \
                         \"Many bodies: the block-sparse solve\".\n";
-
-/// Replaces the section [`HEADING`] of `path` (up to the next `## ` heading) by `table`, or
-/// appends it.
-fn write_section(path: &Path, table: &str) -> Result<(), String> {
-    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
-    let new = match text.find(HEADING) {
-        Some(start) => {
-            let rest = &text[start + HEADING.len()..];
-            let end = rest
-                .find("\n## ")
-                .map_or(text.len(), |e| start + HEADING.len() + e + 1);
-            format!("{}{}\n{}", &text[..start], table, &text[end..])
-        }
-        None => format!(
-            "{}\n{}",
-            text.trim_end_matches('\n').to_string() + "\n",
-            table
-        ),
-    };
-    std::fs::write(path, new).map_err(|e| format!("{}: {e}", path.display()))
-}

@@ -150,22 +150,5 @@ fn run(o: &Opts) -> Result<(), String> {
         rep = o.repeat,
     );
     print!("{md}");
-    write_section(&o.benchmarks, &md)
-}
-
-/// Replaces the section [`HEADING`] of `path` (up to the next `## ` heading) by `md`, or appends
-/// it.
-fn write_section(path: &Path, md: &str) -> Result<(), String> {
-    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
-    let new = match text.find(HEADING) {
-        Some(start) => {
-            let rest = &text[start + HEADING.len()..];
-            let end = rest
-                .find("\n## ")
-                .map_or(text.len(), |e| start + HEADING.len() + e + 1);
-            format!("{}{md}\n{}", &text[..start], &text[end..])
-        }
-        None => format!("{}\n{md}", text.trim_end_matches('\n').to_string() + "\n"),
-    };
-    std::fs::write(path, new).map_err(|e| format!("{}: {e}", path.display()))
+    bench::write_section(&o.benchmarks, HEADING, &md)
 }

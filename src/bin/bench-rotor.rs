@@ -153,7 +153,7 @@ fn run(o: &Opts) -> Result<(), String> {
     let md = render(o, &new, &old, same, same_default, peer.as_ref(), motion);
     print!("{md}");
     std::fs::write(out.join("rotor.md"), &md).map_err(|e| e.to_string())?;
-    write_section(&o.benchmarks, &md)
+    bench::write_section(&o.benchmarks, HEADING, &md)
 }
 
 /// The free-free body file of the scene: `reduce MESH --modes 8 --interface left:rbe3
@@ -408,21 +408,4 @@ fn render(
         ));
     }
     s
-}
-
-/// Replaces the section [`HEADING`] of `path` (up to the next `## ` heading) by `md`, or appends
-/// it.
-fn write_section(path: &Path, md: &str) -> Result<(), String> {
-    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
-    let new = match text.find(HEADING) {
-        Some(start) => {
-            let rest = &text[start + HEADING.len()..];
-            let end = rest
-                .find("\n## ")
-                .map_or(text.len(), |e| start + HEADING.len() + e + 1);
-            format!("{}{md}\n{}", &text[..start], &text[end..])
-        }
-        None => format!("{}\n{md}", text.trim_end_matches('\n').to_string() + "\n"),
-    };
-    std::fs::write(path, new).map_err(|e| format!("{}: {e}", path.display()))
 }

@@ -296,24 +296,9 @@ fn render(o: &Opts, ours: &Ours, peer: Option<&Value>) -> String {
     s
 }
 
-/// Replaces the section [`HEADER`] of `path` (up to the next `## ` heading) by `table`, or
-/// appends it.
+/// Replaces the section [`HEADER`] of `path` by `table` (bench::write_section) and says so.
 fn write_section(path: &Path, table: &str) -> Result<(), String> {
-    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
-    let new = match text.find(HEADER) {
-        Some(start) => {
-            let rest = &text[start + HEADER.len()..];
-            let end = rest
-                .find("\n## ")
-                .map_or(text.len(), |e| start + HEADER.len() + e + 1);
-            format!("{}{table}{}", &text[..start], &text[end..])
-        }
-        None => format!(
-            "{}\n{table}",
-            text.trim_end_matches('\n').to_string() + "\n"
-        ),
-    };
-    std::fs::write(path, new).map_err(|e| format!("{}: {e}", path.display()))?;
+    bench::write_section(path, HEADER, table.strip_suffix('\n').unwrap_or(table))?;
     eprintln!("wrote the section into {}", path.display());
     Ok(())
 }
