@@ -68,8 +68,8 @@ pub(crate) fn results_spec(built: &Built, scene_name: &str) -> ResultsSpec {
 }
 
 impl RunCore {
-    /// The run of `built` at its initial state (consistent accelerations, docs/theory.md
-    /// §16.4), with the first row recorded.
+    /// The run of `built` at its initial state (consistent accelerations,
+    /// docs/theory.md §16.4), with the first row recorded.
     pub(crate) fn start(built: &Built, scene_name: &str) -> Result<RunCore, RuntimeError> {
         let sys = &built.system;
         let n_steps = (built.settings.end_time / built.settings.step - 1e-9)

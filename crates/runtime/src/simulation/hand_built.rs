@@ -13,7 +13,7 @@ impl Built {
     /// `system` with the integrator `settings` (generalized-α), no outputs yet, recording every
     /// step. Its joint rows go through the scene's start-up analysis (rows dependent at the
     /// start removed, docs/theory.md §14.6; switches for singular positions of closed loops,
-    /// §14.8), so it runs as the same mechanism from a scene does.
+    /// docs/theory.md §14.8), so it runs as the same mechanism from a scene does.
     pub fn from_system(mut system: System, settings: Settings) -> Result<Built, RuntimeError> {
         let redundancy = crate::joint::redundancy::remove_dependent_rows(&mut system)
             .map_err(|e| RuntimeError::System(e.to_string()))?;
