@@ -226,6 +226,26 @@ pub fn write_section(path: &Path, heading: &str, md: &str) -> Result<(), String>
     std::fs::write(path, new).map_err(|e| format!("{}: {e}", path.display()))
 }
 
+/// Reduces `mesh` to the body file `body`: a Craig–Bampton basis with `modes` fixed-interface
+/// modes on the RBE2 interfaces `left` and `right`, steel, for ffrf and (for a peer's FE
+/// matrices) ffrf-full — the two-interface link of the chain and slider-crank benches.
+pub fn reduce_two_interface_link(mesh: &Path, body: &Path, modes: usize) -> Result<(), String> {
+    use flexbody_reduce::interface::InterfaceKind;
+    use flexbody_reduce::material::{Material, Materials};
+    use flexbody_reduce::pipeline::{reduce, BasisChoice, FormulationKind, ReduceRequest, Silent};
+    eprintln!("reducing {} → {}", mesh.display(), body.display());
+    let steel = Material::preset("steel").map_err(|e| e.to_string())?;
+    let mut req = ReduceRequest::new(mesh, body, modes, Materials::uniform(steel));
+    req.basis = BasisChoice::CraigBampton;
+    req.interfaces = vec![
+        ("left".to_string(), InterfaceKind::Rbe2),
+        ("right".to_string(), InterfaceKind::Rbe2),
+    ];
+    req.uses = vec![FormulationKind::Ffrf, FormulationKind::FfrfFull];
+    reduce(&req, &Silent).map_err(|e| format!("reduce {}: {e}", mesh.display()))?;
+    Ok(())
+}
+
 /// The frame of every benchmark binary `name`: reads the command line with `parse`, then
 /// calls `run`. A bad command line prints `name: <what is wrong>` and `usage` to stderr and
 /// exits with status 2 (so does `--help`, which no binary takes as an option); an error of the

@@ -21,9 +21,6 @@ use std::time::Instant;
 
 use flexbody::bench::{self, process_cpu_seconds, root, run_limited, Args, OptionError};
 use flexbody::chain::ChainScene;
-use flexbody_reduce::interface::InterfaceKind;
-use flexbody_reduce::material::{Material, Materials};
-use flexbody_reduce::pipeline::{reduce, BasisChoice, FormulationKind, ReduceRequest, Silent};
 use flexbody_runtime::integrator::SystemSolve;
 use serde_json::{json, Value};
 
@@ -224,17 +221,7 @@ fn run(o: &Opts) -> Result<(), String> {
 /// The link's body file: the hex8 block, Craig–Bampton on `left` and `right` (RBE2), steel,
 /// for ffrf and (for the peer's FE matrices) ffrf-full.
 fn make_body(mesh: &Path, body: &Path) -> Result<(), String> {
-    eprintln!("reducing {} → {}", mesh.display(), body.display());
-    let steel = Material::preset("steel").map_err(|e| e.to_string())?;
-    let mut req = ReduceRequest::new(mesh, body, FILE_MODES, Materials::uniform(steel));
-    req.basis = BasisChoice::CraigBampton;
-    req.interfaces = vec![
-        ("left".to_string(), InterfaceKind::Rbe2),
-        ("right".to_string(), InterfaceKind::Rbe2),
-    ];
-    req.uses = vec![FormulationKind::Ffrf, FormulationKind::FfrfFull];
-    reduce(&req, &Silent).map_err(|e| format!("reduce {}: {e}", mesh.display()))?;
-    Ok(())
+    bench::reduce_two_interface_link(mesh, body, FILE_MODES)
 }
 
 /// Best of `repeat` runs of the scene at `path` with the system solve `solve`.

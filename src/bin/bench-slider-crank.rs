@@ -20,9 +20,6 @@ use std::process::Command;
 use std::time::Instant;
 
 use flexbody::bench::{self, root, run_limited, Args, OptionError};
-use flexbody_reduce::interface::InterfaceKind;
-use flexbody_reduce::material::{Material, Materials};
-use flexbody_reduce::pipeline::{reduce, BasisChoice, FormulationKind, ReduceRequest, Silent};
 use serde_json::Value;
 
 const SCENE: &str = "data/scenes/slider_crank.toml";
@@ -133,17 +130,7 @@ fn run(o: &Opts) -> Result<(), String> {
 /// The conrod's body file: `reduce data/meshes/block_hex8.msh --basis cb --modes 10 --interface
 /// left:rbe2 --interface right:rbe2 --material steel --for ffrf,ffrf-full` (the scene's line).
 fn make_body(mesh: &Path, body: &Path) -> Result<(), String> {
-    eprintln!("reducing {} → {}", mesh.display(), body.display());
-    let steel = Material::preset("steel").map_err(|e| e.to_string())?;
-    let mut req = ReduceRequest::new(mesh, body, FILE_MODES, Materials::uniform(steel));
-    req.basis = BasisChoice::CraigBampton;
-    req.interfaces = vec![
-        ("left".to_string(), InterfaceKind::Rbe2),
-        ("right".to_string(), InterfaceKind::Rbe2),
-    ];
-    req.uses = vec![FormulationKind::Ffrf, FormulationKind::FfrfFull];
-    reduce(&req, &Silent).map_err(|e| format!("reduce {}: {e}", mesh.display()))?;
-    Ok(())
+    bench::reduce_two_interface_link(mesh, body, FILE_MODES)
 }
 
 /// The bundled scene text with its conrod's `file` replaced by `body`.
