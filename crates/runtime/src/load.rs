@@ -3,16 +3,16 @@
 
 use std::path::{Path, PathBuf};
 
-use flexbody_io::body::BodyReader;
+use flexbody_io::body::{BodyReader, GeometricStiffnessData};
 use nalgebra::{DMatrix, Matrix3, Vector3};
 
 use crate::error::RuntimeError;
 use crate::formulation::registry::{modal_damping, BodyInput};
 use crate::formulation::{
-    CentrifugalStiffening, FfrfBody, FfrfData, Formulation, FormulationKind, InitialState,
-    InterfaceMarkerData, MarkerSource, ModalDamping, ReducedInertia,
+    AccelerationStiffening, CentrifugalStiffening, FfrfBody, FfrfData, Formulation,
+    FormulationKind, InitialState, InterfaceMarkerData, MarkerSource, ModalDamping, ReducedInertia,
 };
-use flexbody_io::scene::RigidMass;
+use flexbody_io::scene::{GeometricCases, RigidMass};
 
 /// Marker data read on demand from a body file.
 pub struct FileMarkers {
@@ -300,23 +300,49 @@ pub(crate) fn modal_request(
     })
 }
 
+/// The body file `path`'s `/geometric_stiffness` for `body`; refused with what to do when the
+/// file has none.
+fn geometric_data(path: &Path, body: &FfrfBody) -> Result<GeometricStiffnessData, RuntimeError> {
+    BodyReader::open(path)?
+        .geometric_stiffness()?
+        .ok_or_else(|| RuntimeError::Body {
+            body: body.name().to_string(),
+            what: format!(
+                "`geometric_stiffness` is set, but {} has no /geometric_stiffness: make it with \
+                 `reduce … --geometric-stiffness`, or drop the key",
+                path.display()
+            ),
+        })
+}
+
 /// Switches on the centrifugal geometric stiffening of `body` (docs/theory.md §6.5) from the
 /// body file `path`'s `/geometric_stiffness`, cut to the body's modes; refused with what to do
 /// when the file has none.
 pub fn enable_geometric_stiffness(path: &Path, body: &mut FfrfBody) -> Result<(), RuntimeError> {
-    let bad = |what: String| RuntimeError::Body {
-        body: body.name().to_string(),
-        what,
-    };
-    let data = BodyReader::open(path)?.geometric_stiffness()?.ok_or_else(|| {
-        bad(format!(
-            "`geometric_stiffness = true`, but {} has no /geometric_stiffness: make it with              `reduce … --geometric-stiffness`, or drop the key",
-            path.display()
-        ))
-    })?;
-    let term = CentrifugalStiffening::from_data(&data, body.inertia().n_modes()).map_err(bad)?;
+    let data = geometric_data(path, body)?;
+    let term = CentrifugalStiffening::from_data(&data, body.inertia().n_modes())
+        .map_err(|what| body_error(body, what))?;
     body.set_geometric_stiffness(Some(term));
     Ok(())
+}
+
+/// Switches on the geometric stiffening of `body` by its frame's angular and translational
+/// accelerations and gravity (docs/theory.md §6.6) from the body file `path`'s
+/// `/geometric_stiffness`, cut to the body's modes; refused as
+/// [`enable_geometric_stiffness`].
+pub fn enable_acceleration_stiffness(path: &Path, body: &mut FfrfBody) -> Result<(), RuntimeError> {
+    let data = geometric_data(path, body)?;
+    let term = AccelerationStiffening::from_data(&data, body.inertia().n_modes())
+        .map_err(|what| body_error(body, what))?;
+    body.set_acceleration_stiffness(Some(term));
+    Ok(())
+}
+
+fn body_error(body: &FfrfBody, what: String) -> RuntimeError {
+    RuntimeError::Body {
+        body: body.name().to_string(),
+        what,
+    }
 }
 
 /// A modal body of `set` from the scene entry, with the geometric stiffening when asked.
@@ -329,8 +355,15 @@ fn build_modal(
     let entry = input.modal(kind)?;
     let path = &entry.file.value;
     let mut body = load_ffrf_body_with(path, input.name, &req, set)?;
-    if entry.geometric_stiffness.as_ref().is_some_and(|g| g.value) {
+    let cases = entry
+        .geometric_stiffness
+        .as_ref()
+        .map_or(GeometricCases::Off, |g| g.value);
+    if cases.centrifugal() {
         enable_geometric_stiffness(path, &mut body)?;
+    }
+    if cases.accelerations() {
+        enable_acceleration_stiffness(path, &mut body)?;
     }
     Ok(Box::new(body))
 }

@@ -17,7 +17,9 @@ use fd_harness::{
 use flexbody_reduce::material::{Material, Materials};
 use flexbody_reduce::pipeline::{reduce, ReduceRequest, Silent};
 use flexbody_runtime::formulation::{FfrfBody, Formulation, InitialState, ModalDamping};
-use flexbody_runtime::load::{enable_geometric_stiffness, load_ffrf_body, FfrfRequest};
+use flexbody_runtime::load::{
+    enable_acceleration_stiffness, enable_geometric_stiffness, load_ffrf_body, FfrfRequest,
+};
 use flexbody_runtime::rotation::axis_angle;
 use flexbody_runtime::rotation::ep_g_local;
 use flexbody_runtime::system::System;
@@ -191,4 +193,147 @@ fn centrifugal_stiffening_tangents_match_finite_differences() {
         1e-7,
     );
     println!("term alone: stiffness {direct_k:.2e}, damping {direct_c:.2e}");
+}
+
+/// The coarse tet10 block clamped at its face "left" (clamped modes, so the translational
+/// cases have a stress; a free body relieves them entirely), with the geometric stiffness.
+fn clamped_block(dir: &Path) -> std::path::PathBuf {
+    let out = dir.join("clamped.h5");
+    let mut req = ReduceRequest::new(
+        root().join("data/meshes/block_coarse_tet10_gmsh_41_ascii.msh"),
+        &out,
+        MODES,
+        Materials::uniform(Material::preset("steel").unwrap()),
+    );
+    req.fix = Some("left".into());
+    req.geometric_stiffness = true;
+    let g = reduce(&req, &Silent).expect("reduce").geometric.unwrap();
+    assert!(g.support.contains("left"), "{}", g.support);
+    out
+}
+
+/// The clamped block with only the acceleration stiffening (`on`) or without it.
+fn accelerated_body(file: &Path, on: bool) -> FfrfBody {
+    let mut b = body(file, false);
+    if on {
+        enable_acceleration_stiffness(file, &mut b).unwrap();
+    }
+    b
+}
+
+/// Residual difference r_G(q, q̇, q̈) = r_with − r_without (the acceleration term alone).
+fn term_residual(
+    a: &FfrfBody,
+    b: &FfrfBody,
+    q: &DVector<f64>,
+    v: &DVector<f64>,
+    acc: &DVector<f64>,
+) -> DVector<f64> {
+    let n = q.len();
+    let g = Vector3::new(3.0, -4.0, -9.81);
+    let (mut ra, mut rb) = (vec![0.0; n], vec![0.0; n]);
+    a.dynamic_residual(q.as_slice(), v.as_slice(), acc.as_slice(), &g, &mut ra);
+    b.dynamic_residual(q.as_slice(), v.as_slice(), acc.as_slice(), &g, &mut rb);
+    DVector::from_vec(ra) - DVector::from_vec(rb)
+}
+
+#[test]
+fn acceleration_stiffening_residual_and_tangents_match_finite_differences() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = clamped_block(dir.path());
+    let on = accelerated_body(&file, true);
+    let off = accelerated_body(&file, false);
+    let mut sys = System::new();
+    sys.add_body(Box::new(accelerated_body(&file, true)))
+        .unwrap();
+    let (q, v) = state(&sys, true);
+    let n = q.len();
+    // frame accelerations of a few hundred m/s² and rad/s², modal accelerations
+    let mut acc = DVector::zeros(n);
+    acc.rows_mut(0, 3)
+        .copy_from(&Vector3::new(200.0, -150.0, 300.0));
+    let th = Vector4::new(q[3], q[4], q[5], q[6]);
+    let alpha_body = Vector3::new(-120.0, 250.0, 80.0);
+    acc.rows_mut(3, 4)
+        .copy_from(&(ep_g_local(&th).transpose() * alpha_body * 0.25));
+    for j in 7..n {
+        acc[j] = 40.0 * (j as f64).cos();
+    }
+    let r0 = term_residual(&on, &off, &q, &v, &acc);
+    assert!(r0.rows(7, n - 7).norm() > 0.0, "the term is zero");
+    assert!(r0.rows(0, 7).norm() == 0.0, "the term has frame rows");
+    // the differences' round-off scales with the whole residual (the frame's inertia)
+    let g = Vector3::new(3.0, -4.0, -9.81);
+    let mut r = vec![0.0; n];
+    on.dynamic_residual(q.as_slice(), v.as_slice(), acc.as_slice(), &g, &mut r);
+    let big = r.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    // ∂/∂q̈ = N = M_with − M_without (the residual is linear in q̈: unit steps)
+    let (mut ma, mut mb) = (DMatrix::zeros(n, n), DMatrix::zeros(n, n));
+    on.mass(q.as_slice(), &mut ma);
+    off.mass(q.as_slice(), &mut mb);
+    let nmat = &ma - &mb;
+    assert!(nmat.amax() > 0.0);
+    let pairs: Vec<_> = (0..n)
+        .map(|j| {
+            let mut d = DVector::zeros(n);
+            d[j] = 1.0;
+            (
+                &nmat * &d,
+                fd1(|s| term_residual(&on, &off, &q, &v, &(&acc + &d * s)), 1.0),
+            )
+        })
+        .collect();
+    let noise = fd_noise(big) * EPS;
+    let err_m = worst(
+        "acceleration stiffening, mass block N",
+        &Comparison { pairs, noise },
+        1e-7,
+    );
+    // ∂/∂q̇ = 0 (unit steps)
+    let mut rate = 0.0f64;
+    for j in 0..n {
+        let mut d = DVector::zeros(n);
+        d[j] = 1.0;
+        let fd = fd1(|s| term_residual(&on, &off, &q, &(&v + &d * s), &acc), 1.0);
+        rate = rate.max(fd.norm());
+    }
+    assert!(rate <= 10.0 * noise, "the term depends on q̇: {rate:.3e}");
+    // ∂/∂q along the tangent directions against the analytic stiffness at (q, q̈, g)
+    let noise = fd_noise(big);
+    let mut k = DMatrix::zeros(n, n);
+    on.add_acceleration_stiffness_tangent(q.as_slice(), acc.as_slice(), &g, &mut k);
+    let pairs: Vec<_> = tangent_directions(&sys, &q)
+        .into_iter()
+        .map(|d| {
+            (
+                &k * &d,
+                fd1(
+                    |s| term_residual(&on, &off, &on_sphere(&sys, &q, &d, s), &v, &acc),
+                    EPS,
+                ),
+            )
+        })
+        .collect();
+    let err_k = worst(
+        "acceleration stiffening, stiffness",
+        &Comparison { pairs, noise },
+        1e-6,
+    );
+    // the one-pass residual equals M q̈ − f of the same body (start, RK4 and the finite-
+    // difference Newton matrix use those), and the matrix-free product equals the matrix
+    let mut f = vec![0.0; n];
+    on.forces(q.as_slice(), v.as_slice(), &g, &mut f);
+    let split = &ma * &acc - DVector::from_vec(f);
+    assert!(
+        (split - DVector::from_vec(r)).amax() <= 1e-11 * big,
+        "M q̈ − f differs from the residual"
+    );
+    let mut mt = vec![0.0; n];
+    on.mass_times(q.as_slice(), acc.as_slice(), &mut mt);
+    assert!((DVector::from_vec(mt) - &ma * &acc).amax() <= 1e-11 * big);
+    println!(
+        "acceleration term: |r_G| {:.3e} (residual {big:.3e}); mass block {err_m:.2e}, stiffness {err_k:.2e} beyond \
+         the round-off; ∂/∂q̇ {rate:.1e}",
+        r0.norm()
+    );
 }

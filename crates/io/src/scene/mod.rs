@@ -22,9 +22,9 @@ pub use error::{Diagnostic, ProblemKind, SceneError};
 pub use schema::{
     AppliedLoad, AxisSpringDamper, Body, BodyModel, Bushing, Damping, Drive, DriveLevel,
     DriveProfile, FfrfBody, Force, ForceFrame, ForceKind, Formulation, FrameKey, FullBody,
-    GroundFrame, Integrator, JacobianKind, Joint, JointKind, LinearSolverKind, LoadHistory,
-    MarkerRef, MassProperties, NamedMarker, Newton, NodeSelection, Orientation, Output,
-    OutputFrame, OutputTarget, Quantity, Rbe2Key, RigidMass, RotationalSpringDamper, Scene,
+    GeometricCases, GroundFrame, Integrator, JacobianKind, Joint, JointKind, LinearSolverKind,
+    LoadHistory, MarkerRef, MassProperties, NamedMarker, Newton, NodeSelection, Orientation,
+    Output, OutputFrame, OutputTarget, Quantity, Rbe2Key, RigidMass, RotationalSpringDamper, Scene,
     Simulation, SpringDamper, Study, StudyRun, DEFAULT_HOT_SPOTS,
 };
 pub use source::{Located, Location, Span};

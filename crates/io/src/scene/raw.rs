@@ -78,7 +78,7 @@ pub struct RawBody {
     pub angular_velocity: Option<Spanned<[f64; 3]>>,
     pub initial_modal_coordinates: Option<Spanned<Vec<f64>>>,
     pub damping: Option<Spanned<RawDamping>>,
-    pub geometric_stiffness: Option<Spanned<bool>>,
+    pub geometric_stiffness: Option<Spanned<FlagOrName>>,
     pub frame: Option<Spanned<String>>,
     pub rbe2: Option<Spanned<String>>,
     pub mass: Option<Spanned<f64>>,
@@ -409,5 +409,37 @@ impl<'de> Visitor<'de> for CountOrListVisitor {
             values.push(v);
         }
         Ok(CountOrList::List(values))
+    }
+}
+
+/// `geometric_stiffness = true | false | "<cases>"`: a flag or the name of a case set (the
+/// name is checked later).
+#[derive(Debug, Clone, PartialEq)]
+pub enum FlagOrName {
+    Flag(bool),
+    Name(String),
+}
+
+impl<'de> Deserialize<'de> for FlagOrName {
+    fn deserialize<D: Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        deserializer.deserialize_any(FlagOrNameVisitor)
+    }
+}
+
+struct FlagOrNameVisitor;
+
+impl<'de> Visitor<'de> for FlagOrNameVisitor {
+    type Value = FlagOrName;
+
+    fn expecting(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str("true, false or a string")
+    }
+
+    fn visit_bool<E: de::Error>(self, v: bool) -> Result<FlagOrName, E> {
+        Ok(FlagOrName::Flag(v))
+    }
+
+    fn visit_str<E: de::Error>(self, v: &str) -> Result<FlagOrName, E> {
+        Ok(FlagOrName::Name(v.to_string()))
     }
 }

@@ -237,9 +237,38 @@ pub struct FfrfBody {
     /// Structural damping; `None` = undamped (or as stored in the file's `/reduced/damping`,
     /// as the runtime decides).
     pub damping: Option<Located<Damping>>,
-    /// `geometric_stiffness = true`: add the centrifugal geometric stiffening of the body file's
-    /// `/geometric_stiffness` (docs/theory.md §6.5; ffrf and ffrf-lumped only); `None` = off.
-    pub geometric_stiffness: Option<Located<bool>>,
+    /// `geometric_stiffness`: which unit load cases of the body file's `/geometric_stiffness`
+    /// the body combines at run time (docs/theory.md §6.5, §6.6; ffrf and ffrf-lumped only);
+    /// `None` = off.
+    pub geometric_stiffness: Option<Located<GeometricCases>>,
+}
+
+/// The unit load cases of `/geometric_stiffness` a body combines at run time (scene key
+/// `geometric_stiffness`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum GeometricCases {
+    /// `false`: none.
+    Off,
+    /// `true` or `"centrifugal"`: the six centrifugal cases ωᵢωⱼ (docs/theory.md §6.5).
+    Centrifugal,
+    /// `"all"`: the centrifugal cases and the angular- and translational-acceleration cases
+    /// with gravity (docs/theory.md §6.6).
+    All,
+}
+
+impl GeometricCases {
+    /// The names the scene key takes besides `true` and `false`.
+    pub const NAMES: [&'static str; 2] = ["centrifugal", "all"];
+
+    /// True unless [`GeometricCases::Off`].
+    pub fn centrifugal(self) -> bool {
+        self != GeometricCases::Off
+    }
+
+    /// True for [`GeometricCases::All`].
+    pub fn accelerations(self) -> bool {
+        self == GeometricCases::All
+    }
 }
 
 /// Data of a full-order or GCMS body.

@@ -10,9 +10,11 @@
 //! body's maps are dense 3×m matrices on ζ.
 
 mod geometric;
+mod geometric_accel;
 mod nodes;
 
 pub use geometric::CentrifugalStiffening;
+pub use geometric_accel::AccelerationStiffening;
 
 use std::collections::BTreeMap;
 
@@ -169,6 +171,9 @@ pub struct FfrfBody {
     node_cache: BTreeMap<usize, NodeRows>,
     /// Centrifugal geometric stiffening (docs/theory.md §6.5), off unless set.
     geometric: Option<CentrifugalStiffening>,
+    /// Geometric stiffening by the frame's accelerations and gravity (docs/theory.md §6.6),
+    /// off unless set.
+    geometric_acceleration: Option<AccelerationStiffening>,
 }
 
 /// Split of a body's coordinates.
@@ -286,6 +291,7 @@ impl FfrfBody {
             length_scale,
             node_cache: BTreeMap::new(),
             geometric: None,
+            geometric_acceleration: None,
         })
     }
 
@@ -310,6 +316,35 @@ impl FfrfBody {
     /// The centrifugal geometric stiffening, if switched on.
     pub fn geometric_stiffness(&self) -> Option<&CentrifugalStiffening> {
         self.geometric.as_ref()
+    }
+
+    /// Adds the geometric stiffening by the frame's angular and translational accelerations and
+    /// gravity, Σ_k λ_k(q̈, g) K_G,k ζ, to the modal residual rows (docs/theory.md §6.6): its q̈
+    /// part as the non-symmetric mass block N of [`Formulation::mass`], its gravity part as a
+    /// force; `None` switches it off (the default).
+    pub fn set_acceleration_stiffness(&mut self, term: Option<AccelerationStiffening>) {
+        self.geometric_acceleration = term;
+    }
+
+    /// The acceleration geometric stiffening, if switched on.
+    pub fn acceleration_stiffness(&self) -> Option<&AccelerationStiffening> {
+        self.geometric_acceleration.as_ref()
+    }
+
+    /// Adds to `stiffness` (n×n) the q-derivative at (q, q̈) under `gravity` of the
+    /// acceleration stiffening (docs/theory.md §6.6), which [`Formulation::tangent`] leaves
+    /// out because it sees neither q̈ nor g; nothing when that term is off.
+    pub fn add_acceleration_stiffness_tangent(
+        &self,
+        q: &[f64],
+        a: &[f64],
+        gravity: &Vector3<f64>,
+        stiffness: &mut DMatrix<f64>,
+    ) {
+        if let Some(g) = &self.geometric_acceleration {
+            let c = split(q);
+            g.add_stiffness(&c.theta, c.zeta, a, gravity, stiffness);
+        }
     }
 
     /// The invariants this body evaluates.
@@ -401,16 +436,32 @@ impl FfrfBody {
                     *o -= x;
                 }
             }
+            if let Some(g) = &self.geometric_acceleration {
+                // −Σ_k (−Aᵀ g)_k K_G,a,k ζ (docs/theory.md §6.6)
+                g.add_gravity_force(&c.theta, gravity, c.zeta, f);
+            }
+        }
+    }
+
+    /// Adds the acceleration stiffening's mass block N (docs/theory.md §6.6) to the body's
+    /// `mass` (n×n), if that term is on.
+    fn add_acceleration_mass(&self, c: &Coords, mass: &mut DMatrix<f64>) {
+        if let Some(g) = &self.geometric_acceleration {
+            g.add_mass(&c.theta, c.zeta, mass);
         }
     }
 }
 
 impl FfrfBody {
-    /// Sets `out` (n) to M(q) a without forming M (O(m²), `ReducedInertia::mass_times`).
+    /// Sets `out` (n) to M(q) a without forming M (O(m²), `ReducedInertia::mass_times`), with
+    /// the acceleration stiffening's block N a when that term is on (docs/theory.md §6.6).
     pub fn mass_times(&self, q: &[f64], a: &[f64], out: &mut [f64]) {
         let c = split(q);
         let d = self.inertia.deformed(c.zeta);
         self.inertia.mass_times(&c.theta, &d, a, out);
+        if let Some(g) = &self.geometric_acceleration {
+            g.add_residual(&c.theta, a, &Vector3::zeros(), c.zeta, &mut out[7..]);
+        }
     }
 }
 
@@ -450,6 +501,7 @@ impl Formulation for FfrfBody {
         let c = split(q);
         let d = self.inertia.deformed(c.zeta);
         self.inertia.mass_matrix(&c.theta, &d, out, 0);
+        self.add_acceleration_mass(&c, out);
     }
     fn forces(&self, q: &[f64], v: &[f64], gravity: &Vector3<f64>, out: &mut [f64]) {
         let c = split(q);
@@ -467,6 +519,7 @@ impl Formulation for FfrfBody {
         let c = split(q);
         let d = self.inertia.deformed(c.zeta);
         self.inertia.mass_matrix(&c.theta, &d, mass, 0);
+        self.add_acceleration_mass(&c, mass);
         self.forces_with(&c, &d, v, gravity, forces);
     }
     fn dynamic_residual(
@@ -498,6 +551,10 @@ impl Formulation for FfrfBody {
             if let Some(g) = &self.geometric {
                 // + Σ λ_c(ω) K_G,c ζ (docs/theory.md §6.5)
                 g.add_product(&body_angular_velocity(&c.theta, v), c.zeta, &mut out[7..]);
+            }
+            if let Some(g) = &self.geometric_acceleration {
+                // + Σ_k λ_k(q̈, g) K_G,k ζ (docs/theory.md §6.6)
+                g.add_residual(&c.theta, a, gravity, c.zeta, &mut out[7..]);
             }
         }
     }

@@ -46,8 +46,8 @@ pub use corotated::{
     StiffnessOperator, TripletModel,
 };
 pub use ffrf::{
-    CentrifugalStiffening, FfrfBody, FfrfData, InitialState, InterfaceMarkerData, MarkerSource,
-    NodeRows,
+    AccelerationStiffening, CentrifugalStiffening, FfrfBody, FfrfData, InitialState,
+    InterfaceMarkerData, MarkerSource, NodeRows,
 };
 pub use ffrf_full::{FfrfFullBody, FfrfFullData, FullFrame, FullInterface, FullModel};
 pub use fncf::{orthonormal_part, FncfBody};

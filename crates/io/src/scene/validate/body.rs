@@ -9,10 +9,10 @@ use super::values::{self, list, not_applicable};
 use super::{inertia, names, orientation, Checked, Checker};
 use crate::formulation::{KINDS, PLANNED};
 use crate::scene::error::ProblemKind;
-use crate::scene::raw::{NumberOrList, RawBody, RawDamping};
+use crate::scene::raw::{FlagOrName, NumberOrList, RawBody, RawDamping};
 use crate::scene::schema::{
-    Body, BodyModel, Damping, FfrfBody, Formulation, FrameKey, FullBody, NamedMarker, Rbe2Key,
-    RigidMass,
+    Body, BodyModel, Damping, FfrfBody, Formulation, FrameKey, FullBody, GeometricCases,
+    NamedMarker, Rbe2Key, RigidMass,
 };
 use crate::scene::source::{Located, Span};
 
@@ -246,10 +246,16 @@ fn ffrf(c: &mut Checker, b: &RawBody, formulation: Formulation) -> Option<FfrfBo
         Some(d) => Some(Located::new(damping(c, d, count)?, d.span())),
         None => None,
     };
-    let geometric_stiffness = b
-        .geometric_stiffness
-        .as_ref()
-        .map(|g| Located::new(*g.get_ref(), g.span()));
+    let geometric_stiffness = match &b.geometric_stiffness {
+        Some(g) => match geometric_cases(c, g) {
+            Some(cases) => Some(Located::new(cases, g.span())),
+            None => {
+                ok = false;
+                None
+            }
+        },
+        None => None,
+    };
     if let (Some(g), Formulation::Fncf) = (&geometric_stiffness, formulation) {
         c.report(
             &g.span,
@@ -575,6 +581,27 @@ fn rigid(c: &mut Checker, b: &RawBody) -> Option<RigidMass> {
                     "a rigid body needs `mass`, `com` and `inertia` (missing: {}), or `file` to \
                      take them from a body file",
                     list(missing)
+                ),
+            );
+            None
+        }
+    }
+}
+
+/// `geometric_stiffness = true | false | "centrifugal" | "all"` (docs/scene-format.md).
+fn geometric_cases(c: &mut Checker, g: &Spanned<FlagOrName>) -> Option<GeometricCases> {
+    match g.get_ref() {
+        FlagOrName::Flag(true) => Some(GeometricCases::Centrifugal),
+        FlagOrName::Flag(false) => Some(GeometricCases::Off),
+        FlagOrName::Name(n) if n == "centrifugal" => Some(GeometricCases::Centrifugal),
+        FlagOrName::Name(n) if n == "all" => Some(GeometricCases::All),
+        FlagOrName::Name(n) => {
+            c.report(
+                &g.span(),
+                ProblemKind::BadChoice,
+                format!(
+                    "unknown geometric_stiffness {n:?}; use true (= \"centrifugal\"), false or                      one of {}",
+                    GeometricCases::NAMES.map(|x| format!("{x:?}")).join(", ")
                 ),
             );
             None
