@@ -27,7 +27,9 @@ use flexbody_io::body::BodyReader;
 use flexbody_reduce::material::{Material, Materials};
 use flexbody_reduce::pipeline::{reduce, ReduceRequest, Silent};
 use flexbody_runtime::formulation::{FfrfBody, Formulation, InitialState, ModalDamping};
-use flexbody_runtime::load::{enable_geometric_stiffness, load_ffrf_body, FfrfRequest};
+use flexbody_runtime::load::{
+    enable_acceleration_stiffness, enable_geometric_stiffness, load_ffrf_body, FfrfRequest,
+};
 use flexbody_runtime::rotation::ep_g_local;
 use nalgebra::{DMatrix, DVector, SymmetricEigen, Vector3, Vector4};
 
@@ -110,7 +112,18 @@ fn linearised(b: &FfrfBody, omega: f64) -> (DMatrix<f64>, DMatrix<f64>, DMatrix<
 /// The first flapwise (z) frequency of the spinning body \[rad/s\], with ‖Cv‖/‖Kv‖ of its mode.
 fn flapwise(b: &FfrfBody, psi: &DMatrix<f64>, omega: f64) -> (f64, f64) {
     let (k, c, m) = linearised(b, omega);
-    let ks = (&k + k.transpose()) * 0.5;
+    lowest_z_mode(&k, &c, &m, psi)
+}
+
+/// The lowest mode of K v = ω² M v (symmetric part of K) whose displacement Ψv is (almost)
+/// all along z \[rad/s\], with ‖Cv‖/‖Kv‖ of that mode.
+fn lowest_z_mode(
+    k: &DMatrix<f64>,
+    c: &DMatrix<f64>,
+    m: &DMatrix<f64>,
+    psi: &DMatrix<f64>,
+) -> (f64, f64) {
+    let ks = (k + k.transpose()) * 0.5;
     let l = m.clone().cholesky().expect("positive modal mass").l();
     let li = l.clone().try_inverse().unwrap();
     let a = &li * &ks * li.transpose();
@@ -127,7 +140,7 @@ fn flapwise(b: &FfrfBody, psi: &DMatrix<f64>, omega: f64) -> (f64, f64) {
             }
         }
         if z / all > 0.99 && best.is_none_or(|(w, _)| lam.sqrt() < w) {
-            let coriolis = (&c * &v).norm() / (&k * &v).norm();
+            let coriolis = (c * &v).norm() / (k * &v).norm();
             best = Some((lam.sqrt(), coriolis));
         }
     }
@@ -138,6 +151,12 @@ fn flapwise(b: &FfrfBody, psi: &DMatrix<f64>, omega: f64) -> (f64, f64) {
 /// dimensionless speed `lambda` about its root, with the tension λ²(1 − x²)/2; 60 Hermite
 /// elements.
 fn beam_reference(lambda: f64) -> f64 {
+    beam_frequency(|x| lambda * lambda * (1.0 - x * x) / 2.0)
+}
+
+/// First bending frequency of the Euler–Bernoulli cantilever (EI = ρA = L = 1, clamped at
+/// x = 0) with the axial tension `tension(x)` (negative: compression); 60 Hermite elements.
+fn beam_frequency(tension: impl Fn(f64) -> f64) -> f64 {
     let ne = 60;
     let h = 1.0 / ne as f64;
     let n = 2 * (ne + 1);
@@ -173,7 +192,7 @@ fn beam_reference(lambda: f64) -> f64 {
                 (6.0 - 12.0 * s) / (h * h),
                 (-2.0 + 6.0 * s) / h,
             ];
-            let t = lambda * lambda * (1.0 - x * x) / 2.0;
+            let t = tension(x);
             for a in 0..4 {
                 for b in 0..4 {
                     let (r, c) = (2 * e + a, 2 * e + b);
@@ -310,5 +329,118 @@ fn the_scene_key_is_refused_where_it_does_not_apply() {
             .unwrap_err()
             .to_string();
         assert!(err.contains(words), "{formulation}: {err}");
+    }
+}
+
+/// Greenhill's critical self-weight of a uniform cantilever standing on its clamp,
+/// (q L³ / EI)_cr = 7.837 (Timoshenko & Gere, *Theory of Elastic Stability*, 2nd ed. (1961),
+/// §2.10).
+const GREENHILL: f64 = 7.837;
+
+/// First-order coefficient of the frequency under a distributed axial load, ω²/ω₀² ≈ 1 + c γ
+/// with γ = q L³/EI (q > 0 a tension towards the free end): Rayleigh's quotient
+/// c = ∫(1 − x) φ'² dx / (β₁⁴ ∫ φ² dx) of the exact first cantilever mode φ (β₁ = 1.8751),
+/// integrated with scipy for this test: 0.12707, so c·7.837 = 0.996 — the Euler-buckling
+/// relation ω² ≈ ω₀²(1 − P/P_cr) with P/P_cr = −γ/7.837 holds to 0.4 % in its slope.
+const AXIAL_SLOPE: f64 = 0.12707;
+
+/// The beam's modal stiffness ∂r_ζ/∂ζ and modal mass with its frame at rest (θ = identity,
+/// undeformed), the frame origin accelerating at `accel` and gravity `gravity` (m/s², body =
+/// global axes): central differences of the dynamic residual at q̈ = (accel, 0, 0), exact
+/// since the residual is linear in ζ.
+fn axial_linearised(b: &FfrfBody, accel: Vector3<f64>, gravity: Vector3<f64>) -> [DMatrix<f64>; 2] {
+    let n = 7 + MODES;
+    let mut q = vec![0.0; n];
+    q[3] = 1.0;
+    let v = vec![0.0; n];
+    let mut a = vec![0.0; n];
+    a[..3].copy_from_slice(accel.as_slice());
+    let r = |q: &[f64]| {
+        let mut out = vec![0.0; n];
+        b.dynamic_residual(q, &v, &a, &gravity, &mut out);
+        DVector::from_column_slice(&out[7..])
+    };
+    let h = 1e-6;
+    let mut k = DMatrix::zeros(MODES, MODES);
+    for j in 0..MODES {
+        let (mut qp, mut qm) = (q.clone(), q.clone());
+        qp[7 + j] += h;
+        qm[7 + j] -= h;
+        k.set_column(j, &((r(&qp) - r(&qm)) / (2.0 * h)));
+    }
+    let mut mm = DMatrix::zeros(n, n);
+    b.mass(&q, &mut mm);
+    [k, mm.view((7, 7), (MODES, MODES)).into_owned()]
+}
+
+/// The first z-bending frequency of the beam under the axial case of [`axial_linearised`].
+fn axial_frequency(
+    b: &FfrfBody,
+    psi: &DMatrix<f64>,
+    accel: Vector3<f64>,
+    gravity: Vector3<f64>,
+) -> f64 {
+    let [k, m] = axial_linearised(b, accel, gravity);
+    lowest_z_mode(&k, &DMatrix::zeros(MODES, MODES), &m, psi).0
+}
+
+#[test]
+fn axially_loaded_cantilever_follows_the_beam_and_euler_buckling() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = beam_file(dir.path());
+    let modes = BodyReader::open(&file).unwrap().modes().unwrap().unwrap();
+    let psi = DMatrix::from_row_slice(modes.n_dofs, modes.n_modes, &modes.basis);
+    let mut stiff = body(&file, false);
+    enable_acceleration_stiffness(&file, &mut stiff).expect("the acceleration cases");
+    let plain = body(&file, false);
+    let zero = Vector3::zeros();
+    let w0 = axial_frequency(&stiff, &psi, zero, zero);
+    // the reference beam: its buckling load and first-order slope
+    let b0 = beam_frequency(|_| 0.0);
+    let at_greenhill = beam_frequency(|x| -GREENHILL * (1.0 - x)) / b0;
+    let g_small = 0.01;
+    let slope = ((beam_frequency(|x| g_small * (1.0 - x)) / b0).powi(2) - 1.0) / g_small;
+    println!(
+        "beam: ω/ω₀ at Greenhill's load {at_greenhill:.2e}, slope c = {slope:.5} (Rayleigh \
+         {AXIAL_SLOPE})"
+    );
+    assert!(at_greenhill < 0.03, "the beam does not buckle at 7.837");
+    assert!(
+        (slope / AXIAL_SLOPE - 1.0).abs() < 2e-3,
+        "beam slope {slope}"
+    );
+    // the solid: γ = q L³/EI = g ρA L³/EI = g β₁⁴/(ω₀² L) with its own ω₀ (L = 1 m)
+    let to_g = |gamma: f64| gamma * w0 * w0 / (b0 * b0);
+    let gamma = 0.05 * GREENHILL;
+    let w = axial_frequency(&stiff, &psi, zero, Vector3::new(to_g(gamma), 0.0, 0.0));
+    let c = ((w / w0).powi(2) - 1.0) / gamma;
+    println!("solid: ω₀ = {w0:.3} rad/s, slope c = {c:.5} at γ = {gamma:.3}");
+    assert!((c / AXIAL_SLOPE - 1.0).abs() < 2e-3, "solid slope {c}");
+    for frac in [-0.5, -0.2, 0.2, 0.5, 1.0] {
+        let gamma = frac * GREENHILL;
+        let g = to_g(gamma);
+        // gravity along +x pulls the free end away from the clamp (tension for g > 0); a frame
+        // accelerating at −g is the same load (λ = Aᵀ(r̈₀ − g))
+        let by_gravity = axial_linearised(&stiff, zero, Vector3::new(g, 0.0, 0.0));
+        let by_frame = axial_linearised(&stiff, Vector3::new(-g, 0.0, 0.0), zero);
+        let diff = (&by_gravity[0] - &by_frame[0]).amax() / by_gravity[0].amax();
+        assert!(
+            diff < 1e-8,
+            "gravity and frame acceleration differ by {diff:.1e}"
+        );
+        let w = axial_frequency(&stiff, &psi, zero, Vector3::new(g, 0.0, 0.0));
+        let wp = axial_frequency(&plain, &psi, zero, Vector3::new(g, 0.0, 0.0));
+        let beam = beam_frequency(|x| gamma * (1.0 - x)) / b0;
+        let euler = (1.0 + gamma / GREENHILL).max(0.0).sqrt();
+        let err = w / w0 / beam - 1.0;
+        println!(
+            "P/P_cr = {:+.2} (g = {g:.0} m/s²): ω/ω₀ solid {:.4}, beam {beam:.4} ({err:+.2e}), \
+             √(1 − P/P_cr) {euler:.4}, unstiffened {:.4}",
+            -frac,
+            w / w0,
+            wp / w0
+        );
+        assert!(err.abs() < 1e-3, "P/P_cr = {}: {} vs {beam}", -frac, w / w0);
+        assert!((wp / w0 - 1.0).abs() < 1e-9, "unstiffened moved");
     }
 }

@@ -42,6 +42,28 @@ fn load_factor_gradient(w: &Vector3<f64>) -> [[f64; 3]; CENTRIFUGAL_CASES] {
     ]
 }
 
+/// `out` += Σ_c λ_c K_c ζ over the column-major m × m matrices `matrices` (axpys over
+/// contiguous columns; cases with λ_c = 0 skipped).
+pub(super) fn add_combined_product(
+    matrices: &[DMatrix<f64>],
+    lambda: &[f64],
+    zeta: &[f64],
+    out: &mut [f64],
+) {
+    let m = zeta.len();
+    for (kc, &l) in matrices.iter().zip(lambda) {
+        if l == 0.0 {
+            continue;
+        }
+        for (col, z) in kc.as_slice().chunks_exact(m).zip(zeta) {
+            let lz = l * z;
+            for (o, k) in out[..m].iter_mut().zip(col) {
+                *o += lz * k;
+            }
+        }
+    }
+}
+
 impl CentrifugalStiffening {
     /// The centrifugal cases of `data` cut to the leading `m` modes; an error text if the file's
     /// matrices have fewer modes.
@@ -78,18 +100,7 @@ impl CentrifugalStiffening {
     /// `out` += Σ_c λ_c(ω) K_G,c ζ (the stiffening part of the residual; the force is its
     /// negative) for the body-axes angular velocity `w`.
     pub fn add_product(&self, w: &Vector3<f64>, zeta: &[f64], out: &mut [f64]) {
-        let lambda = load_factors(w);
-        for (kc, l) in self.matrices.iter().zip(lambda) {
-            if l == 0.0 {
-                continue;
-            }
-            for (col, z) in kc.column_iter().zip(zeta) {
-                let lz = l * z;
-                for (o, k) in out.iter_mut().zip(col.iter()) {
-                    *o += lz * k;
-                }
-            }
-        }
+        add_combined_product(&self.matrices, &load_factors(w), zeta, out);
     }
 
     /// Adds the tangents of the force −Σ λ_c(ω) K_G,c ζ, ω = G_b(θ) θ̇, to the body's

@@ -9,7 +9,7 @@
 use flexbody_io::body::GeometricStiffnessData;
 use nalgebra::{DMatrix, DVector, Matrix3, Matrix3x4, Vector3, Vector4};
 
-use super::geometric::CENTRIFUGAL_CASES;
+use super::geometric::{add_combined_product, CENTRIFUGAL_CASES};
 use crate::rotation::{ep_g_local, ep_rotation};
 
 /// Number of acceleration cases (angular x, y, z, then translational x, y, z).
@@ -104,18 +104,12 @@ impl AccelerationStiffening {
         zeta: &[f64],
         out: &mut [f64],
     ) {
-        let lambda = load_factors(theta, acc, gravity);
-        for (kc, l) in self.matrices.iter().zip(lambda) {
-            if l == 0.0 {
-                continue;
-            }
-            for (col, z) in kc.column_iter().zip(zeta) {
-                let lz = l * z;
-                for (o, k) in out.iter_mut().zip(col.iter()) {
-                    *o += lz * k;
-                }
-            }
-        }
+        add_combined_product(
+            &self.matrices,
+            &load_factors(theta, acc, gravity),
+            zeta,
+            out,
+        );
     }
 
     /// `f` (m) += Σ_k (Aᵀ g)_k K_G,a,k ζ: the gravity part of the term as a force (the
@@ -127,12 +121,9 @@ impl AccelerationStiffening {
         zeta: &[f64],
         f: &mut [f64],
     ) {
-        let zero = [0.0; 7];
-        let mut r = vec![0.0; zeta.len()];
-        self.add_residual(theta, &zero, gravity, zeta, &mut r);
-        for (o, x) in f.iter_mut().zip(r) {
-            *o -= x;
-        }
+        // the residual at q̈ = 0 is Σ_k λ_k K_G,k ζ with λ = (0, −Aᵀ g); its negative
+        let lambda = load_factors(theta, &[0.0; 7], &-gravity);
+        add_combined_product(&self.matrices, &lambda, zeta, f);
     }
 
     /// Adds the mass block N = ∂(Σ λ_k K_G,k ζ)/∂q̈ to `mass` (rows of ζ from 7):
