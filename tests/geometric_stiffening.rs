@@ -1,5 +1,6 @@
-//! Centrifugal geometric stiffening of a reduced FFRF body (docs/theory.md §6.5, §13.11):
-//! the rotating cantilever (Southwell).
+//! Geometric stiffening of a reduced FFRF body (docs/theory.md §6.5, §6.6, §13.11): the
+//! rotating cantilever (Southwell), and the cantilever under an axial gravity or frame
+//! acceleration (Euler buckling, Greenhill's self-weight load), linearised and in a run.
 //!
 //! The slender beam of data/meshes/beam_tet10.msh (1 × 0.02 × 0.02 m, 992 tet10, steel) is
 //! reduced clamped at its face x = 0 (`--fix left`, 12 modes) with `--geometric-stiffness`, and
@@ -443,4 +444,93 @@ fn axially_loaded_cantilever_follows_the_beam_and_euler_buckling() {
         assert!(err.abs() < 1e-3, "P/P_cr = {}: {} vs {beam}", -frac, w / w0);
         assert!((wp / w0 - 1.0).abs() < 1e-9, "unstiffened moved");
     }
+}
+
+/// Newton iterations, steps, and the first modal coordinate's mean period \[s\] from its
+/// zero crossings, of the beam clamped through its frame (a generic joint locking all six
+/// coordinates to the ground) under gravity `g` along its axis, started in its first mode.
+fn clamped_run(dir: &Path, key: &str, g: f64, jacobian: &str) -> (u64, u64, f64) {
+    let mut modal = vec!["0.0"; MODES];
+    modal[0] = "1e-3";
+    let text = format!(
+        "[simulation]\nend_time = 0.34\nstep = 5e-4\nintegrator = \"generalized-alpha\"\n\
+         rho_inf = 0.95\ngravity = [{g}, 0.0, 0.0]\nnewton = {{ jacobian = \"{jacobian}\" }}\n\n\
+         [[body]]\nname = \"beam\"\nformulation = \"ffrf\"\nfile = \"beam.h5\"\n\
+         initial_modal_coordinates = [{}]\n{key}\n\n\
+         [[joint]]\nname = \"clamp\"\nkind = \"generic\"\nbetween = [\"ground\", \"beam\"]\n\
+         lock = [true, true, true, true, true, true]\n\n\
+         [[output]]\nname = \"modes\"\nat = \"beam\"\nquantity = \"modal_coordinates\"\n",
+        modal.join(", ")
+    );
+    let scene = flexbody_io::scene::parse_scene(&text, &dir.join("clamped.toml"))
+        .unwrap_or_else(|e| panic!("{e}"));
+    let built = flexbody_runtime::scene::build(&scene).unwrap_or_else(|e| panic!("{e}"));
+    let r = flexbody_runtime::run::run(&built, "clamped", &mut |_| {})
+        .unwrap_or_else(|e| panic!("{e}"));
+    let (_, rows) = r.recorder.outputs().next().unwrap();
+    let times = r.recorder.times();
+    let z0: Vec<f64> = rows.chunks_exact(MODES).map(|row| row[0]).collect();
+    let mut crossings = Vec::new();
+    for i in 1..z0.len() {
+        if z0[i - 1] * z0[i] < 0.0 {
+            let s = z0[i - 1] / (z0[i - 1] - z0[i]);
+            crossings.push(times[i - 1] + s * (times[i] - times[i - 1]));
+        }
+    }
+    assert!(crossings.len() >= 4, "{} zero crossings", crossings.len());
+    let period =
+        2.0 * (crossings[crossings.len() - 1] - crossings[0]) / (crossings.len() - 1) as f64;
+    (r.stats.newton_iterations, r.stats.steps, period)
+}
+
+#[test]
+fn a_clamped_beam_under_axial_gravity_rings_at_the_stiffened_frequency() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = beam_file(dir.path());
+    assert_eq!(file, dir.path().join("beam.h5"));
+    let modes = BodyReader::open(&file).unwrap().modes().unwrap().unwrap();
+    let psi = DMatrix::from_row_slice(modes.n_dofs, modes.n_modes, &modes.basis);
+    let mut stiff = body(&file, false);
+    enable_acceleration_stiffness(&file, &mut stiff).unwrap();
+    let zero = Vector3::zeros();
+    let w0 = axial_frequency(&stiff, &psi, zero, zero);
+    let b0 = beam_frequency(|_| 0.0);
+    // compression to half of Greenhill's load: gravity towards the clamp
+    let g = -0.5 * GREENHILL * w0 * w0 / (b0 * b0);
+    let expected = axial_frequency(&stiff, &psi, zero, Vector3::new(g, 0.0, 0.0));
+    let two_pi = 2.0 * std::f64::consts::PI;
+    let (its, steps, period) =
+        clamped_run(dir.path(), "geometric_stiffness = \"all\"", g, "analytic");
+    let (its_fd, _, period_fd) = clamped_run(
+        dir.path(),
+        "geometric_stiffness = \"all\"",
+        g,
+        "finite-difference",
+    );
+    let (_, _, period_centrifugal) =
+        clamped_run(dir.path(), "geometric_stiffness = true", g, "analytic");
+    let (w, w_fd, w_c) = (
+        two_pi / period,
+        two_pi / period_fd,
+        two_pi / period_centrifugal,
+    );
+    println!(
+        "g = {g:.0} m/s² (P/P_cr = 0.5): ω from the run {w:.3} rad/s ({:.2} Newton its/step, \
+         analytic; finite-difference matrix {w_fd:.3}, {:.2} its/step), linearised {expected:.3}; \
+         centrifugal cases only {w_c:.3} (ω₀ = {w0:.3})",
+        its as f64 / steps as f64,
+        its_fd as f64 / steps as f64
+    );
+    assert!(
+        (w / expected - 1.0).abs() < 5e-3,
+        "run {w} vs linearised {expected}"
+    );
+    assert!(
+        (w_fd / w - 1.0).abs() < 1e-6,
+        "the Newton matrix changed the answer"
+    );
+    assert!(
+        (w_c / w0 - 1.0).abs() < 5e-3,
+        "without the acceleration cases {w_c} vs {w0}"
+    );
 }
