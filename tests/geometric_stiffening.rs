@@ -335,7 +335,7 @@ fn the_scene_key_is_refused_where_it_does_not_apply() {
 
 /// Greenhill's critical self-weight of a uniform cantilever standing on its clamp,
 /// (q L³ / EI)_cr = 7.837 (Timoshenko & Gere, *Theory of Elastic Stability*, 2nd ed. (1961),
-/// §2.10).
+/// section 2.10).
 const GREENHILL: f64 = 7.837;
 
 /// First-order coefficient of the frequency under a distributed axial load, ω²/ω₀² ≈ 1 + c γ
@@ -532,5 +532,41 @@ fn a_clamped_beam_under_axial_gravity_rings_at_the_stiffened_frequency() {
     assert!(
         (w_c / w0 - 1.0).abs() < 5e-3,
         "without the acceleration cases {w_c} vs {w0}"
+    );
+}
+
+#[test]
+fn the_scene_key_names_the_cases_and_refuses_other_names() {
+    use flexbody_io::scene::{BodyModel, GeometricCases};
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("b.h5"), b"").unwrap();
+    let scene = |value: &str| {
+        format!(
+            "[simulation]\nend_time = 0.1\nstep = 0.01\nintegrator = \"generalized-alpha\"\n\n\
+             [[body]]\nname = \"b\"\nformulation = \"ffrf\"\nfile = \"b.h5\"\n\
+             geometric_stiffness = {value}\n"
+        )
+    };
+    for (value, cases) in [
+        ("true", GeometricCases::Centrifugal),
+        ("false", GeometricCases::Off),
+        ("\"centrifugal\"", GeometricCases::Centrifugal),
+        ("\"all\"", GeometricCases::All),
+    ] {
+        let s = flexbody_io::scene::parse_scene(&scene(value), &dir.path().join("s.toml"))
+            .unwrap_or_else(|e| panic!("{value}: {e}"));
+        let BodyModel::Ffrf(f) = &s.bodies[0].model else {
+            panic!("not an ffrf body")
+        };
+        assert_eq!(f.geometric_stiffness.as_ref().map(|g| g.value), Some(cases));
+    }
+    let err = flexbody_io::scene::parse_scene(&scene("\"gravity\""), &dir.path().join("s.toml"))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("s.toml:10:")
+            && err.contains("unknown geometric_stiffness \"gravity\"")
+            && err.contains("\"centrifugal\", \"all\""),
+        "{err}"
     );
 }

@@ -259,7 +259,7 @@ fn section(o: &Opts, rows: &[(f64, f64)], counts: &[f64], geo_s: f64, reduce_s: 
          stress states; the phase took {geo_s:.3} s of the {reduce_s:.2} s reduction), run as \
          plain ffrf, with `geometric_stiffness = true` (docs/theory.md §6.5: six k×k products in \
          the forces, the combined matrix and its θ, θ̇ columns in the tangent) and with \
-         `geometric_stiffness = \"all\"` (§6.6: six more k×k products in the residual and the \
+         `geometric_stiffness = \"all\"` (docs/theory.md §6.6: six more k×k products in the residual and the \
          forces, the mass block N at every refresh). `run::run` timed alone, best of {rep}, in \
          one process on a shared 2-core machine",
         steps = o.steps,

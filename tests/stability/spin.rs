@@ -621,7 +621,10 @@ fn kane_spin_up_beam_with_geometric_stiffness() {
         ok,
         "The centrifugal geometric stiffness (docs/theory.md §6.5, §13.11) adds Ω² K_G,zz to the \
          bending stiffness of the rotating beam, which outweighs the softening −Ω²M above ω₁: \
-         the linear-strain ffrf no longer diverges. Whether the bounded answer is the physical \
+         the linear-strain ffrf no longer diverges. The term itself is checked in \
+         tests/geometric_stiffening.rs against the exact rotating Euler–Bernoulli beam at every \
+         speed up to 3 ω₀ (4.4e-4) and against a constant Southwell coefficient κ = 1.193 only \
+         at small speed (constant-κ Southwell is itself 2.6 % off at 3 ω₀). Whether the bounded answer is the physical \
          one needs a geometrically nonlinear reference (not in this suite); the unstiffened \
          ffrf's failure above ω₁ is the documented spin-kane-above limitation. Below ω₁ the key \
          is off by default, so the runs of spin-kane-below are unchanged; the stiffened run \

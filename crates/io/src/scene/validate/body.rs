@@ -600,7 +600,7 @@ fn geometric_cases(c: &mut Checker, g: &Spanned<FlagOrName>) -> Option<Geometric
                 &g.span(),
                 ProblemKind::BadChoice,
                 format!(
-                    "unknown geometric_stiffness {n:?}; use true (= \"centrifugal\"), false or                      one of {}",
+                    "unknown geometric_stiffness {n:?}; use true (= \"centrifugal\"), false or one of {}",
                     GeometricCases::NAMES.map(|x| format!("{x:?}")).join(", ")
                 ),
             );
