@@ -25,6 +25,16 @@ pub fn create(path: &Path) -> hdf5::Result<File> {
     builder.create(path)
 }
 
+/// [`create`] with the HDF5 1.8 object format as the earliest one written, so an attribute
+/// may exceed the 64 KiB of the compact format (stored densely instead): the column names of
+/// a stress output at a thousand nodes (6000 names) are about 96 KiB. Readers since HDF5 1.8
+/// (2008; h5py, MATLAB, ParaView) read it.
+pub fn create_large_attributes(path: &Path) -> hdf5::Result<File> {
+    let mut builder = File::with_options();
+    builder.fapl().file_locking(false).libver_v18();
+    builder.create(path)
+}
+
 /// Opens the existing HDF5 file at `path` for reading and writing, without the advisory lock.
 pub fn open_rw(path: &Path) -> hdf5::Result<File> {
     let mut builder = File::with_options();

@@ -182,13 +182,90 @@ impl BodyReader {
 
     /// Nodal stress modes (`/stress`), or `None` if the file has none.
     pub fn stress(&self) -> Result<Option<StressModes>, BodyError> {
+        let Some((g, ds, n, n_modes)) = self.stress_dataset()? else {
+            return Ok(None);
+        };
+        let ctx = &self.ctx;
+        let abs = format!("/{STRESS}");
+        let (data, _) = ctx.floats(&ds, 2, &format!("{abs}/{STRESS_MODES}"))?;
+        let avg_abs = format!("{abs}@{ATTR_AVERAGING}");
+        let averaging = ctx.attr_string(&ctx.attr(&g, ATTR_AVERAGING, &avg_abs)?, &avg_abs)?;
+        Ok(Some(StressModes {
+            n_nodes: n,
+            n_modes,
+            data,
+            averaging,
+        }))
+    }
+
+    /// Number of stress modes in `/stress/modes` (checked as [`BodyReader::stress`] checks
+    /// them), or `None` if the file has none; reads no values.
+    pub fn stress_mode_count(&self) -> Result<Option<usize>, BodyError> {
+        Ok(self.stress_dataset()?.map(|(_, _, _, m)| m))
+    }
+
+    /// The stress-mode rows of the mesh nodes `nodes` (in that order) for the first `k` modes:
+    /// `nodes.len() × k × 6` values, `[p, j, c]` = component c (`@components` order) of mode j
+    /// at node `nodes[p]` \[Pa per unit modal coordinate\], or `None` if the file has no
+    /// `/stress`. Reads only the first `k` modes of the rows from the first to the last node
+    /// asked for, in bands of at most 4096 rows (HDF5 hyperslabs): a few scattered
+    /// nodes cost a few small reads, never the whole dataset. An error names a node beyond the
+    /// rows, or `k` above the modes stored.
+    pub fn stress_mode_rows(
+        &self,
+        nodes: &[usize],
+        k: usize,
+    ) -> Result<Option<Vec<f64>>, BodyError> {
+        let Some((_, ds, n, stored)) = self.stress_dataset()? else {
+            return Ok(None);
+        };
+        let ctx = &self.ctx;
+        let abs = format!("/{STRESS}/{STRESS_MODES}");
+        if k > stored {
+            return Err(ctx.bad(&abs, format!("has {stored} modes; {k} were asked for")));
+        }
+        if let Some(&i) = nodes.iter().find(|&&i| i >= n) {
+            return Err(ctx.bad(&abs, format!("has {n} nodes; node #{i} was asked for")));
+        }
+        let w = 6 * k;
+        let mut out = vec![0.0; w * nodes.len()];
+        if k == 0 {
+            return Ok(Some(out));
+        }
+        // nodes in row order, read as bands of at most STRESS_BAND consecutive rows (the
+        // first to the last node asked for in the band): few reads, never the whole dataset
+        let mut order: Vec<usize> = (0..nodes.len()).collect();
+        order.sort_by_key(|&p| nodes[p]);
+        let mut q = 0;
+        while q < order.len() {
+            let first = nodes[order[q]];
+            let r = q + order[q..].partition_point(|&p| nodes[p] < first + STRESS_BAND);
+            let last = nodes[order[r - 1]];
+            let band = ds
+                .read_slice_2d::<f64, _>((first..last + 1, 0..w))
+                .map_err(ctx.h5(&abs))?;
+            let band = band.as_standard_layout();
+            let band = band.as_slice().expect("standard layout");
+            for &p in &order[q..r] {
+                let i = nodes[p] - first;
+                out[p * w..(p + 1) * w].copy_from_slice(&band[i * w..(i + 1) * w]);
+            }
+            q = r;
+        }
+        Ok(Some(out))
+    }
+
+    /// `/stress` and its `modes` dataset, checked (six columns per mode, `@components` as
+    /// written), with the node count n and the mode count; `None` if the file has no `/stress`.
+    fn stress_dataset(&self) -> Result<Option<(Group, Dataset, usize, usize)>, BodyError> {
         let ctx = &self.ctx;
         let abs = format!("/{STRESS}");
         let Some(g) = ctx.optional_group(&self.file, STRESS, &abs)? else {
             return Ok(None);
         };
         let ds_abs = format!("{abs}/{STRESS_MODES}");
-        let (data, shape) = ctx.floats(&ctx.dataset(&g, STRESS_MODES, &ds_abs)?, 2, &ds_abs)?;
+        let ds = ctx.dataset(&g, STRESS_MODES, &ds_abs)?;
+        let shape = ctx.shape(&ds, 2, &ds_abs)?;
         let (n, cols) = (shape[0], shape[1]);
         if cols % 6 != 0 {
             return Err(ctx.bad(
@@ -204,16 +281,13 @@ impl BodyReader {
                 format!("is {components:?}, expected {STRESS_COMPONENTS:?}"),
             ));
         }
-        let avg_abs = format!("{abs}@{ATTR_AVERAGING}");
-        let averaging = ctx.attr_string(&ctx.attr(&g, ATTR_AVERAGING, &avg_abs)?, &avg_abs)?;
-        Ok(Some(StressModes {
-            n_nodes: n,
-            n_modes: cols / 6,
-            data,
-            averaging,
-        }))
+        Ok(Some((g, ds, n, cols / 6)))
     }
 }
+
+/// Rows of `/stress/modes` one read of [`BodyReader::stress_mode_rows`] spans at most (the
+/// writer's chunk height).
+const STRESS_BAND: usize = 4096;
 
 /// A group being read: float datasets of a required shape.
 struct Part<'a> {

@@ -33,7 +33,8 @@ pub fn write_hdf5(
             source,
         }
     };
-    let file = crate::h5file::create(tmp.path()).map_err(h5("/"))?;
+    // columns of wide outputs (a stress output at many nodes) exceed a compact attribute
+    let file = crate::h5file::create_large_attributes(tmp.path()).map_err(h5("/"))?;
     write_all(&file, recorder, summary).map_err(|(object, source)| ResultsError::Hdf5 {
         path: path.to_path_buf(),
         object,

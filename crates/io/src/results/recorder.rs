@@ -59,6 +59,18 @@ impl Recorder {
         self.times.push(time);
     }
 
+    /// Appends one row at `time` \[s\] written in place: `fill(k, row)` is called for each
+    /// output k in spec order with that output's slot of the new row (its width, zeros), so
+    /// a row goes straight into the recorder's storage (reserved by [`Recorder::new`]).
+    pub fn record_with(&mut self, time: f64, mut fill: impl FnMut(usize, &mut [f64])) {
+        for (k, (out, store)) in self.spec.outputs.iter().zip(&mut self.rows).enumerate() {
+            let start = store.len();
+            store.resize(start + out.width(), 0.0);
+            fill(k, &mut store[start..]);
+        }
+        self.times.push(time);
+    }
+
     /// Keeps the first `rows` rows and drops the later ones (nothing if it has fewer), e.g.
     /// when a simulation goes back to a saved state.
     pub fn truncate(&mut self, rows: usize) {

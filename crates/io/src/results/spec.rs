@@ -78,6 +78,8 @@ fn check_columns(spec: &OutputSpec) -> Result<(), ResultsError> {
             "it has no columns; list at least one column name",
         ));
     }
+    // a set, not a scan of the earlier names: a stress output at 1000 nodes has 6000 columns
+    let mut seen = std::collections::HashSet::with_capacity(spec.columns.len());
     for (i, col) in spec.columns.iter().enumerate() {
         if col.is_empty() {
             return Err(bad(name, format!("column {i} has an empty name")));
@@ -97,7 +99,7 @@ fn check_columns(spec: &OutputSpec) -> Result<(), ResultsError> {
                 format!("column {i} ({col:?}) contains {c:?}, which a CSV header cannot hold"),
             ));
         }
-        if spec.columns[..i].contains(col) {
+        if !seen.insert(col.as_str()) {
             return Err(bad(name, format!("column name {col:?} appears twice")));
         }
     }

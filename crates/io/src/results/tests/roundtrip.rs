@@ -161,3 +161,50 @@ fn format_value_is_short_and_round_trips() {
     }
     assert!(format_value(f64::NAN).parse::<f64>().unwrap().is_nan());
 }
+
+#[test]
+fn rows_written_in_place_equal_rows_recorded_from_slices() {
+    let given = sample_recorder(7, false);
+    let mut in_place = Recorder::new(sample_spec(), 2).unwrap();
+    for (r, &t) in given.times().iter().enumerate() {
+        in_place.record_with(t, |k, row| {
+            let (_, values) = given.outputs().nth(k).unwrap();
+            let w = row.len();
+            row.copy_from_slice(&values[r * w..(r + 1) * w]);
+        });
+    }
+    assert_eq!(bits(in_place.times()), bits(given.times()));
+    for ((a, ra), (b, rb)) in in_place.outputs().zip(given.outputs()) {
+        assert_eq!(a.name, b.name);
+        assert_eq!(bits(ra), bits(rb), "{}", a.name);
+    }
+}
+
+/// The column names of a stress output at 1000 nodes (6000 names, about 96 KiB: more than a
+/// compact HDF5 attribute holds) are written and read back.
+#[test]
+fn an_output_with_six_thousand_columns_round_trips() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("wide.h5");
+    let names: Vec<String> = (0..1000)
+        .flat_map(|i| ["sxx", "syy", "szz", "syz", "sxz", "sxy"].map(|c| format!("n{i}.{c}")))
+        .collect();
+    let refs: Vec<&str> = names.iter().map(String::as_str).collect();
+    let spec = ResultsSpec {
+        outputs: vec![output("s", "stress", "arm", &refs, "Pa")],
+        ..sample_spec()
+    };
+    let mut rec = Recorder::new(spec, 2).unwrap();
+    for t in [0.0, 1e-3] {
+        rec.record_with(t, |_, row| {
+            for (c, x) in row.iter_mut().enumerate() {
+                *x = t * c as f64;
+            }
+        });
+    }
+    let summary = sample_summary();
+    write_hdf5(&path, &rec, &summary).unwrap();
+    let file = read_results(&path).unwrap();
+    assert_same_file(&file, &rec, &summary);
+    assert_eq!(file.output("s").unwrap().spec.columns, names);
+}
