@@ -209,26 +209,48 @@ impl OutputHistory {
         outputs: &[crate::scene::OutputPlan],
         s: &State,
     ) -> Vec<Vec<f64>> {
-        let rows: Vec<Vec<f64>> = outputs
+        outputs
             .iter()
-            .zip(&self.previous)
-            .zip(&mut self.peaks)
-            .map(|((o, prev), peaks)| match &o.source {
-                OutputSource::Stress(p) if p.quantity() == Quantity::MaxVonMises => {
-                    // every node's von Mises stress once: the row and the peaks
-                    let vm = p.von_mises_all(system, s.q.as_slice(), s.v.as_slice());
-                    peaks
-                        .get_or_insert_with(|| NodePeaks::new(vm.len()))
-                        .observe(s.time, &vm);
-                    p.max_row(&vm)
-                }
-                _ => continuous(system, &o.source, s, prev.as_deref()),
+            .enumerate()
+            .map(|(k, o)| {
+                let mut row = vec![0.0; o.columns.len()];
+                self.evaluate_row(system, k, o, s, &mut row);
+                row
             })
-            .collect();
-        for (p, r) in self.previous.iter_mut().zip(&rows) {
-            *p = Some(r.clone());
+            .collect()
+    }
+
+    /// The row of output `k` (`output`, the k-th plan this history evaluates) at state `s`
+    /// into `row` (its width, e.g. a slot of [`Recorder::record_with`]), continuous with the
+    /// previous call's row of the same output. A stress output is evaluated in one pass over
+    /// its nodes straight into `row` (docs/theory.md §13.12); only the orientation and joint
+    /// outputs keep a copy of their row for the next one.
+    pub fn evaluate_row(
+        &mut self,
+        system: &System,
+        k: usize,
+        output: &crate::scene::OutputPlan,
+        s: &State,
+        row: &mut [f64],
+    ) {
+        let (q, v) = (s.q.as_slice(), s.v.as_slice());
+        if let OutputSource::Stress(p) = &output.source {
+            if p.quantity() == Quantity::MaxVonMises {
+                // every node's von Mises stress once: the row and the peaks
+                let peaks = self.peaks[k].get_or_insert_with(|| NodePeaks::new(p.nodes().len()));
+                p.evaluate_peak_into(system, q, v, |i, vm| peaks.observe(i, s.time, vm), row);
+            } else {
+                p.evaluate_into(system, q, v, row);
+            }
+            return;
         }
-        rows
+        let values = continuous(system, &output.source, s, self.previous[k].as_deref());
+        row.copy_from_slice(&values);
+        if needs_previous(&output.source) {
+            let prev = self.previous[k].get_or_insert_with(Vec::new);
+            prev.clear();
+            prev.extend_from_slice(row);
+        }
     }
 
     /// The hot-spot table of every `max_von_mises` output of `outputs` (the plans this
@@ -286,13 +308,12 @@ impl NodePeaks {
         }
     }
 
-    /// Books the von Mises stresses `vm` of every node at time `t` (NaN values are skipped).
-    fn observe(&mut self, t: f64, vm: &[f64]) {
-        for ((p, tp), &x) in self.peak.iter_mut().zip(&mut self.time).zip(vm) {
-            if x > *p {
-                *p = x;
-                *tp = t;
-            }
+    /// Books the von Mises stress `vm` of node `k` at time `t` (a NaN value is skipped).
+    #[inline]
+    fn observe(&mut self, k: usize, t: f64, vm: f64) {
+        if vm > self.peak[k] {
+            self.peak[k] = vm;
+            self.time[k] = t;
         }
     }
 
@@ -309,6 +330,18 @@ impl NodePeaks {
             .map(|k| (k, self.peak[k], self.time[k]))
             .collect()
     }
+}
+
+/// True for the outputs whose row depends on the previous one ([`continuous`]).
+fn needs_previous(src: &OutputSource) -> bool {
+    matches!(
+        src,
+        OutputSource::JointCoordinates(_)
+            | OutputSource::Marker {
+                quantity: Quantity::EulerParameters | Quantity::TaitBryan,
+                ..
+            }
+    )
 }
 
 /// [`evaluate_output`], with orientation outputs continuous with `previous`.

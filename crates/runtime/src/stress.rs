@@ -23,16 +23,20 @@ use std::path::Path;
 use flexbody_io::body::{BodyReader, Csr};
 use flexbody_io::formulation::FormulationKind as Kind;
 use flexbody_io::scene::Quantity;
-use nalgebra::{DMatrix, DVector, Matrix3, SymmetricEigen};
+use nalgebra::{Matrix3, SymmetricEigen};
 
 use crate::system::System;
+
+mod modal_rows;
+
+use modal_rows::ModalRows;
 
 /// How the six Voigt components of each node are obtained.
 #[derive(Debug, Clone, PartialEq)]
 enum Recovery {
-    /// 6k × m: rows of the stress modes of the output's nodes, kept columns only (Pa per unit
-    /// modal coordinate).
-    Modal(DMatrix<f64>),
+    /// Rows of the stress modes of the output's nodes, kept columns only (Pa per unit modal
+    /// coordinate), packed node by node (docs/theory.md §13.12).
+    Modal(ModalRows),
     /// Rows of S or E (6k rows) with columns renumbered to the 3 DOFs of `patch` (the nodes the
     /// rows touch, sorted).
     Nodal {
@@ -115,19 +119,21 @@ impl StressProbe {
             )
         };
         if m > 0 && quantity != Quantity::Strain {
-            if let Some(modes) = reader.stress().map_err(fail)? {
-                if modes.n_modes < m {
+            if let Some(stored) = reader.stress_mode_count().map_err(fail)? {
+                if stored < m {
                     return Err(format!(
-                        "output '{output}': {} has stress modes of {} columns, but body \
+                        "output '{output}': {} has stress modes of {stored} columns, but body \
                          '{name}' uses {m} modes: make the body file again with \
-                         --stress-modes, or use at most {} modes",
+                         --stress-modes, or use at most {stored} modes",
                         file.display(),
-                        modes.n_modes,
-                        modes.n_modes
                     ));
                 }
-                let rows =
-                    DMatrix::from_fn(6 * nodes.len(), m, |r, j| modes.at(nodes[r / 6], j, r % 6));
+                // only the rows of these nodes, already node-major in the file
+                let data = reader
+                    .stress_mode_rows(nodes, m)
+                    .map_err(fail)?
+                    .ok_or_else(|| no_data("stress modes (/stress)"))?;
+                let rows = ModalRows::from_packed(m, nodes.len(), data);
                 return Ok(probe(Recovery::Modal(rows)));
             }
         }
@@ -215,70 +221,179 @@ impl StressProbe {
     /// The von Mises stress of every node of the probe \[Pa\] (docs/theory.md §13.8), in
     /// node order; for stress-like probes other than strain.
     pub fn von_mises_all(&self, system: &System, q: &[f64], v: &[f64]) -> Vec<f64> {
-        self.voigt(system, q, v)
-            .chunks(6)
-            .map(|s| von_mises(as6(s)))
-            .collect()
+        let mut vm = vec![f64::NAN; self.nodes.len()];
+        self.for_each_voigt(system, q, v, |k, s| vm[k] = von_mises(s));
+        vm
     }
 
     /// The six Voigt stress components of every node \[Pa\] (`xx yy zz yz xz xy`, body axes),
     /// 6 values per node in node order (strains for a strain probe).
     pub fn voigt_all(&self, system: &System, q: &[f64], v: &[f64]) -> Vec<f64> {
-        self.voigt(system, q, v)
+        let mut out = vec![f64::NAN; 6 * self.nodes.len()];
+        self.for_each_voigt(system, q, v, |k, s| {
+            out[6 * k..6 * k + 6].copy_from_slice(s)
+        });
+        out
     }
 
     /// The `max_von_mises` row `value node x y z` of the per-node von Mises stresses `vm`:
     /// the largest (the first node of a tie), its mesh node and that node's mesh position.
     pub fn max_row(&self, vm: &[f64]) -> Vec<f64> {
-        match peak_index(vm) {
-            Some(k) => {
-                let [x, y, z] = self.position(k);
-                vec![vm[k], self.nodes[k] as f64, x, y, z]
-            }
-            None => vec![f64::NAN; MAX_COLUMNS.len()],
-        }
+        let mut peak = Peak::default();
+        vm.iter().enumerate().for_each(|(k, &x)| peak.observe(k, x));
+        let mut row = vec![0.0; MAX_COLUMNS.len()];
+        self.write_max_row(&peak, &mut row);
+        row
     }
 
     /// The values at the system state (q, q̇), aligned with [`StressProbe::columns`]; NaN if
     /// the body cannot give its node displacements (checked when planned).
     pub fn evaluate(&self, system: &System, q: &[f64], v: &[f64]) -> Vec<f64> {
-        let voigt = self.voigt(system, q, v);
-        match self.quantity {
+        let mut row = vec![0.0; self.width()];
+        self.evaluate_into(system, q, v, &mut row);
+        row
+    }
+
+    /// Number of columns of a row ([`StressProbe::columns`]).
+    pub fn width(&self) -> usize {
+        let per_node = match self.quantity {
+            Quantity::MaxVonMises => return MAX_COLUMNS.len(),
+            Quantity::VonMises => 1,
+            Quantity::PrincipalStress => 3,
+            _ => 6,
+        };
+        per_node * self.nodes.len()
+    }
+
+    /// [`StressProbe::evaluate`] into `row` (length [`StressProbe::width`]) in one pass over
+    /// the nodes, without allocating for modal bodies (docs/theory.md §13.12).
+    pub fn evaluate_into(&self, system: &System, q: &[f64], v: &[f64], row: &mut [f64]) {
+        self.evaluate_peak_into(system, q, v, |_, _| {}, row);
+    }
+
+    /// [`StressProbe::evaluate_into`] that also hands every node's von Mises stress to
+    /// `book(k, σ_vM)` in the same pass (`max_von_mises` probes; for other quantities
+    /// `book` is not called).
+    pub fn evaluate_peak_into(
+        &self,
+        system: &System,
+        q: &[f64],
+        v: &[f64],
+        mut book: impl FnMut(usize, f64),
+        row: &mut [f64],
+    ) {
+        assert_eq!(
+            row.len(),
+            self.width(),
+            "StressProbe: row of the wrong width"
+        );
+        let done = match self.quantity {
             Quantity::MaxVonMises => {
-                let vm: Vec<f64> = voigt.chunks(6).map(|s| von_mises(as6(s))).collect();
-                self.max_row(&vm)
+                let mut peak = Peak::default();
+                let done = self.for_each_voigt(system, q, v, |k, s| {
+                    let vm = von_mises(s);
+                    book(k, vm);
+                    peak.observe(k, vm);
+                });
+                self.write_max_row(&peak, row);
+                done
             }
-            Quantity::VonMises => voigt.chunks(6).map(|s| von_mises(as6(s))).collect(),
-            Quantity::PrincipalStress => voigt
-                .chunks(6)
-                .flat_map(|s| principal_stresses(as6(s)))
-                .collect(),
-            _ => voigt,
+            Quantity::VonMises => self.for_each_voigt(system, q, v, |k, s| row[k] = von_mises(s)),
+            Quantity::PrincipalStress => self.for_each_voigt(system, q, v, |k, s| {
+                row[3 * k..3 * k + 3].copy_from_slice(&principal_stresses(s))
+            }),
+            _ => self.for_each_voigt(system, q, v, |k, s| {
+                row[6 * k..6 * k + 6].copy_from_slice(s)
+            }),
+        };
+        if !done {
+            row.fill(f64::NAN);
         }
     }
 
-    /// The six Voigt components of every node (6k values).
-    fn voigt(&self, system: &System, q: &[f64], v: &[f64]) -> Vec<f64> {
+    /// Writes `value node x y z` of the largest von Mises stress `peak` into `row` (NaN if a
+    /// node had none or there are no nodes).
+    fn write_max_row(&self, peak: &Peak, row: &mut [f64]) {
+        match peak.best() {
+            Some((k, value)) => {
+                let [x, y, z] = self.position(k);
+                row.copy_from_slice(&[value, self.nodes[k] as f64, x, y, z]);
+            }
+            None => row.fill(f64::NAN),
+        }
+    }
+
+    /// Calls `f(k, σ_k)` with the six Voigt components of every node k of the probe in node
+    /// order; false (and no calls) if the body cannot give its node displacements.
+    fn for_each_voigt(
+        &self,
+        system: &System,
+        q: &[f64],
+        v: &[f64],
+        mut f: impl FnMut(usize, &[f64; 6]),
+    ) -> bool {
         match &self.recovery {
             Recovery::Modal(rows) => {
                 let o = system.offset(self.body);
                 let b = &system.bodies()[self.body];
-                let zeta = b.modal_coordinates(&q[o..o + b.n_coordinates()]);
-                let zeta = DVector::from_column_slice(&zeta[..rows.ncols()]);
-                (rows * zeta).as_slice().to_vec()
+                rows.for_each_node(b.modal_coordinates(&q[o..o + b.n_coordinates()]), f);
+                true
             }
             Recovery::Nodal { rows, patch } => {
+                // the body's node motion of the patch: one allocation inside the formulation
                 let Ok(u) = system.node_local_displacements(self.body, q, v, patch) else {
-                    return vec![f64::NAN; rows.nrows];
+                    return false;
                 };
-                (0..rows.nrows)
-                    .map(|r| {
-                        (rows.indptr[r]..rows.indptr[r + 1])
-                            .map(|k| rows.data[k] * u[rows.indices[k] / 3][rows.indices[k] % 3])
-                            .sum()
-                    })
-                    .collect()
+                let mut s = [0.0; 6];
+                for k in 0..rows.nrows / 6 {
+                    for (c, sc) in s.iter_mut().enumerate() {
+                        let r = 6 * k + c;
+                        *sc = (rows.indptr[r]..rows.indptr[r + 1])
+                            .map(|e| rows.data[e] * u[rows.indices[e] / 3][rows.indices[e] % 3])
+                            .sum();
+                    }
+                    f(k, &s);
+                }
+                true
             }
+        }
+    }
+
+    /// Bytes of recovery data one evaluation reads (the packed rows of a modal probe, the
+    /// values and column indices of the sparse rows otherwise).
+    pub fn bytes_per_evaluation(&self) -> usize {
+        match &self.recovery {
+            Recovery::Modal(rows) => rows.bytes(),
+            Recovery::Nodal { rows, .. } => {
+                std::mem::size_of_val(rows.data.as_slice())
+                    + std::mem::size_of_val(rows.indices.as_slice())
+            }
+        }
+    }
+}
+
+/// The largest von Mises stress seen in a pass over the nodes: the first node of a tie; a
+/// NaN anywhere makes it none.
+#[derive(Debug, Default)]
+struct Peak {
+    best: Option<(usize, f64)>,
+    nan: bool,
+}
+
+impl Peak {
+    fn observe(&mut self, k: usize, x: f64) {
+        if x.is_nan() {
+            self.nan = true;
+        } else if self.best.is_none_or(|(_, b)| x > b) {
+            self.best = Some((k, x));
+        }
+    }
+
+    fn best(&self) -> Option<(usize, f64)> {
+        if self.nan {
+            None
+        } else {
+            self.best
         }
     }
 }
@@ -286,20 +401,6 @@ impl StressProbe {
 /// Columns of a `max_von_mises` output: the value \[Pa\], the mesh node, its mesh position
 /// \[m\].
 pub const MAX_COLUMNS: [&str; 5] = ["value", "node", "x", "y", "z"];
-
-/// Index of the largest finite value (the first of a tie); NaN entries make it `None`.
-fn peak_index(vm: &[f64]) -> Option<usize> {
-    if vm.iter().any(|x| x.is_nan()) {
-        return None;
-    }
-    let mut best: Option<usize> = None;
-    for (k, &x) in vm.iter().enumerate() {
-        if best.is_none_or(|b| x > vm[b]) {
-            best = Some(k);
-        }
-    }
-    best
-}
 
 /// Mode rows Ψ of the nodes `patch` for the first `m` modes (3·patch × m, row-major): one read
 /// of the leading columns when the patch is a good part of the `mesh_nodes` nodes, else node
@@ -323,23 +424,19 @@ fn patch_mode_rows(
     reader.mode_rows(&nodes, m)
 }
 
-/// The dense product of sparse `rows` (columns `3p + d`) with the row-major block `psi`
-/// (rows `3p + d`, `m` columns).
-fn sparse_times_rows(rows: &Csr, psi: &[f64], m: usize) -> DMatrix<f64> {
-    let mut out = DMatrix::zeros(rows.nrows, m);
+/// The dense product of sparse `rows` (columns `3p + d`, rows `6k + c`) with the row-major
+/// block `psi` (rows `3p + d`, `m` columns), packed node by node.
+fn sparse_times_rows(rows: &Csr, psi: &[f64], m: usize) -> ModalRows {
+    let mut out = vec![0.0; rows.nrows * m];
     for r in 0..rows.nrows {
         for k in rows.indptr[r]..rows.indptr[r + 1] {
             let (c, a) = (rows.indices[k], rows.data[k]);
             for j in 0..m {
-                out[(r, j)] += a * psi[c * m + j];
+                out[r * m + j] += a * psi[c * m + j];
             }
         }
     }
-    out
-}
-
-fn as6(s: &[f64]) -> &[f64; 6] {
-    s.try_into().expect("chunks of six")
+    ModalRows::from_fn(rows.nrows / 6, m, |k, j, c| out[(6 * k + c) * m + j])
 }
 
 /// Renumbers the columns of `rows` (global DOFs 3j + d) to the nodes they touch: returns the

@@ -12,7 +12,11 @@
 //!   VTK's order xx yy zz xy yz xz), and frames of a body without stress data carry neither;
 //! - a few nodes read only their rows of `/stress_recovery` (hyperslabs), equal to the rows of
 //!   the whole operators;
-//! - `hot_spots` = 0 is refused naming the key.
+//! - `hot_spots` = 0 is refused naming the key;
+//! - the node-major packed evaluation of a modal body (docs/theory.md §13.12) equals the plain
+//!   sum Σⱼ σⱼ(i) ζⱼ over `/stress/modes` at every recorded row, to 1e-12 of the peak, for
+//!   `stress`, `von_mises`, `principal_stress`, `max_von_mises`, and the strain E Ψ ζ from
+//!   `/stress_recovery` and `/modes/basis`.
 //!
 //! The VTU part needs Python with meshio (`$FLEXBODY_PYTHON`, else the workspace venv); without
 //! it that part prints a notice and is skipped, unless `FLEXBODY_REQUIRE_PYTHON=1`.
@@ -282,6 +286,41 @@ fn a_few_nodes_read_only_their_rows_of_the_recovery_operators() {
         .unwrap_err()
         .to_string();
     assert!(e.contains("has 99 nodes; node #99 was asked for"), "{e}");
+    // the stress-mode rows likewise, node-major as the runtime packs them
+    let modes = reader.stress().unwrap().unwrap();
+    let k = 5;
+    for nodes in [vec![53, 0, 20, 98], (0..40).rev().collect::<Vec<usize>>()] {
+        let rows = reader.stress_mode_rows(&nodes, k).unwrap().unwrap();
+        let want: Vec<f64> = nodes
+            .iter()
+            .flat_map(|&i| (0..6 * k).map(move |jc| (i, jc)))
+            .map(|(i, jc)| modes.at(i, jc / 6, jc % 6))
+            .collect();
+        assert_eq!(rows, want);
+    }
+    assert_eq!(reader.stress_mode_count().unwrap(), Some(modes.n_modes));
+    let e = reader
+        .stress_mode_rows(&[3, 99], k)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("/stress/modes") && e.contains("has 99 nodes; node #99 was asked for"),
+        "{e}"
+    );
+    let e = reader
+        .stress_mode_rows(&[3], modes.n_modes + 1)
+        .unwrap_err()
+        .to_string();
+    let want = format!(
+        "has {} modes; {} were asked for",
+        modes.n_modes,
+        modes.n_modes + 1
+    );
+    assert!(e.contains("/stress/modes") && e.contains(&want), "{e}");
+    let plain = body_file(dir.path(), "plain.h5", false);
+    let plain = BodyReader::open(&plain).unwrap();
+    assert_eq!(plain.stress_mode_count().unwrap(), None);
+    assert_eq!(plain.stress_mode_rows(&[3], k).unwrap(), None);
 }
 
 #[test]
@@ -303,5 +342,99 @@ fn hot_spots_zero_or_on_another_quantity_is_refused() {
         let msg = flexbody_io::scene::load_scene(&path).unwrap_err().to_string();
         eprintln!("{msg}");
         assert!(msg.contains(want) && msg.contains("scene.toml:"), "{msg}");
+    }
+}
+
+/// The packed modal evaluation against the stress modes (and E Ψ) summed plainly from the body
+/// file at every recorded row of a loaded swing: 99 nodes, so the four-node, two-node and
+/// single-node passes of the kernel all run.
+#[test]
+fn modal_outputs_equal_the_stress_modes_times_the_coordinates() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = body_file(dir.path(), "cb.h5", true);
+    let outputs = format!(
+        "{OUTPUTS}\n[[output]]\nname = \"p\"\nat = \"arm\"\nquantity = \"principal_stress\"\n\n\
+         [[output]]\nname = \"e\"\nat = \"arm\"\nquantity = \"strain\"\n\n\
+         [[output]]\nname = \"z\"\nat = \"arm\"\nquantity = \"modal_coordinates\"\n"
+    );
+    let r = run(dir.path(), &scene_text(&file, "ffrf", &outputs), None);
+    let reader = BodyReader::open(&file).unwrap();
+    let modes = reader.stress().unwrap().unwrap();
+    let strain = reader.stress_recovery().unwrap().unwrap().strain;
+    let (_, z) = rows(&r, "z");
+    let m = z[0].len();
+    let psi = reader.leading_modes(m).unwrap().basis;
+    let (s_cols, s) = rows(&r, "s");
+    let nodes = column_nodes(&s_cols, 6);
+    let (_, vm) = rows(&r, "vm");
+    let (_, p) = rows(&r, "p");
+    let (_, e) = rows(&r, "e");
+    let (_, peak) = rows(&r, "peak");
+    // the plain sums at every row: σ(i) = Σⱼ σⱼ(i) ζⱼ and ε = E (Ψ ζ)
+    let sigma: Vec<Vec<[f64; 6]>> = z
+        .iter()
+        .map(|zeta| {
+            let at = |i: usize| {
+                std::array::from_fn(|c| (0..m).map(|j| modes.at(i, j, c) * zeta[j]).sum())
+            };
+            nodes.iter().map(|&i| at(i)).collect()
+        })
+        .collect();
+    let eps: Vec<Vec<f64>> = z
+        .iter()
+        .map(|zeta| {
+            let u: Vec<f64> = psi
+                .chunks(m)
+                .map(|row| row.iter().zip(zeta).map(|(a, b)| a * b).sum())
+                .collect();
+            (0..strain.nrows)
+                .map(|r| {
+                    (strain.indptr[r]..strain.indptr[r + 1])
+                        .map(|k| strain.data[k] * u[strain.indices[k]])
+                        .sum()
+                })
+                .collect()
+        })
+        .collect();
+    let max_abs = |rows: &mut dyn Iterator<Item = f64>| rows.fold(0.0f64, |a, x| a.max(x.abs()));
+    let s_peak = max_abs(&mut sigma.iter().flatten().flatten().copied());
+    let e_peak = max_abs(&mut eps.iter().flatten().copied());
+    assert!(s_peak > 1e5 && e_peak > 1e-7, "the load strains the block");
+    let (tol, e_tol) = (1e-12 * s_peak, 1e-12 * e_peak);
+    for t in 0..z.len() {
+        let mut best = (0, f64::NEG_INFINITY);
+        for (k, &i) in nodes.iter().enumerate() {
+            let want = &sigma[t][k];
+            for c in 0..6 {
+                assert!(
+                    (s[t][6 * k + c] - want[c]).abs() <= tol,
+                    "row {t} node {i} stress {c}"
+                );
+                let want_e = eps[t][6 * i + c];
+                assert!(
+                    (e[t][6 * k + c] - want_e).abs() <= e_tol,
+                    "row {t} node {i} strain {c}"
+                );
+            }
+            let want_vm = flexbody_runtime::stress::von_mises(want);
+            assert!(
+                (vm[t][k] - want_vm).abs() <= tol,
+                "row {t} node {i} von Mises"
+            );
+            let want_p = flexbody_runtime::stress::principal_stresses(want);
+            for c in 0..3 {
+                assert!(
+                    (p[t][3 * k + c] - want_p[c]).abs() <= tol,
+                    "row {t} node {i} s{c}"
+                );
+            }
+            if want_vm > best.1 {
+                best = (i, want_vm);
+            }
+        }
+        assert!((peak[t][0] - best.1).abs() <= tol, "row {t}: peak value");
+        let at = nodes.iter().position(|&i| i as f64 == peak[t][1]).unwrap();
+        let vm_there = flexbody_runtime::stress::von_mises(&sigma[t][at]);
+        assert!((vm_there - best.1).abs() <= tol, "row {t}: the peak's node");
     }
 }

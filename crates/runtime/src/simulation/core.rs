@@ -137,14 +137,16 @@ impl RunCore {
     /// Records one row of every output at the current state.
     fn record(&mut self, built: &Built) {
         let (sys, s) = (&built.system, &self.at.state);
-        let mut vals = self.at.history.evaluate(sys, &built.outputs, s);
-        for (o, v) in built.outputs.iter().zip(vals.iter_mut()) {
+        let (history, balance) = (&mut self.at.history, &self.at.balance);
+        // each output's row written straight into the recorder's storage
+        self.recorder.record_with(s.time, |k, row| {
+            let o = &built.outputs[k];
             if matches!(o.source, OutputSource::SystemWork) {
-                *v = self.at.balance.columns(sys, s);
+                row.copy_from_slice(&balance.columns(sys, s));
+            } else {
+                history.evaluate_row(sys, k, o, s, row);
             }
-        }
-        let refs: Vec<&[f64]> = vals.iter().map(|v| v.as_slice()).collect();
-        self.recorder.record(s.time, &refs);
+        });
     }
 
     /// One step of `built.settings.step` onto the grid time (k + 1) h: the integrator's step,
