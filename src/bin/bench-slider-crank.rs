@@ -10,7 +10,12 @@
 //! ```text
 //! cargo run --release --bin bench-slider-crank -- [--out bench-out] [--repeat 5]
 //!     [--peer-repeat 3] [--peer-timeout 600] [--python PY] [--skip-peers] [--no-write]
+//!     [--reference OUT/slider_crank_outputs.json]
 //! ```
+//! Every run writes its recorded outputs to `OUT/slider_crank_outputs.json` (time and every
+//! output's rows); `--reference FILE` compares them with an earlier run's file and prints the
+//! largest difference of each output relative to its range over the run (a change of the
+//! integrator that should not change the motion: ≤ 1e-10).
 //! flexbody side: the scene built through the library (`parse_scene` on the bundled text with
 //! the body file substituted, `scene::build`), then `run::run` timed alone (initial
 //! accelerations, 500 steps, outputs recorded), best of `--repeat`, a fresh build each time.
@@ -38,11 +43,12 @@ struct Opts {
     python: PathBuf,
     skip_peers: bool,
     write: bool,
+    reference: Option<PathBuf>,
 }
 
 const USAGE: &str =
     "usage: bench-slider-crank [--out DIR] [--repeat N] [--peer-repeat N] [--peer-timeout S]\n\
-                     \x20                         [--python PY] [--skip-peers] [--no-write]";
+                     \x20                         [--python PY] [--skip-peers] [--no-write] [--reference FILE]";
 
 fn main() {
     bench::main("bench-slider-crank", USAGE, parse, |o| run(&o));
@@ -57,6 +63,7 @@ fn parse(args: &mut Args) -> Result<Opts, OptionError> {
         python: bench::python(),
         skip_peers: false,
         write: true,
+        reference: None,
     };
     while let Some(a) = args.next_arg() {
         match a.as_str() {
@@ -67,6 +74,7 @@ fn parse(args: &mut Args) -> Result<Opts, OptionError> {
             "--python" => o.python = PathBuf::from(args.value(&a)?),
             "--skip-peers" => o.skip_peers = true,
             "--no-write" => o.write = false,
+            "--reference" => o.reference = Some(PathBuf::from(args.value(&a)?)),
             _ => return Err(OptionError::Unknown(a)),
         }
     }
@@ -88,6 +96,8 @@ struct Ours {
     coordinates: usize,
     constraints: usize,
     slider_x: f64,
+    /// The recorded outputs: `{"time": [..], "outputs": {name: [[row], ..]}}`.
+    outputs: Value,
 }
 
 fn run(o: &Opts) -> Result<(), String> {
@@ -103,6 +113,19 @@ fn run(o: &Opts) -> Result<(), String> {
         ours.newton_iterations as f64 / ours.steps as f64,
         ours.factorizations
     );
+    let outputs_path = o.out.join("slider_crank_outputs.json");
+    let text = serde_json::to_string(&ours.outputs).map_err(|e| e.to_string())?;
+    std::fs::write(&outputs_path, text).map_err(|e| format!("{}: {e}", outputs_path.display()))?;
+    if let Some(reference) = &o.reference {
+        let worst = compare_outputs(&ours.outputs, &bench::read_json(reference)?)
+            .map_err(|e| format!("{}: {e}", reference.display()))?;
+        for (name, d) in &worst {
+            eprintln!(
+                "output {name}: max |Δ| / range = {d:.2e} against {}",
+                reference.display()
+            );
+        }
+    }
     let peer = if o.skip_peers {
         None
     } else {
@@ -184,6 +207,12 @@ fn measure(text: &str, repeat: usize) -> Result<Ours, String> {
             .last()
             .map(|p| p[0])
             .ok_or("output `slider` is empty")?;
+        let mut outputs = serde_json::Map::new();
+        for (spec, rows) in result.recorder.outputs() {
+            let w = spec.columns.len().max(1);
+            let rows: Vec<Value> = rows.chunks(w).map(|r| serde_json::json!(r)).collect();
+            outputs.insert(spec.name.clone(), Value::Array(rows));
+        }
         best = Some(Ours {
             run_s,
             steps: result.summary.steps,
@@ -193,9 +222,63 @@ fn measure(text: &str, repeat: usize) -> Result<Ours, String> {
             coordinates: built.system.n_coordinates(),
             constraints: built.system.n_constraints(),
             slider_x,
+            outputs: serde_json::json!({
+                "time": result.recorder.times(),
+                "outputs": outputs,
+            }),
         });
     }
     best.ok_or_else(|| "no repetition ran".into())
+}
+
+/// For each output of `reference`, the largest |ours − reference| over its rows and columns
+/// divided by the output's range: the largest max − min of one of its columns over the run (a
+/// column that barely moves, such as the slider's y on its guide, is measured against the
+/// motion of the others); 1 if nothing moves.
+fn compare_outputs(ours: &Value, reference: &Value) -> Result<Vec<(String, f64)>, String> {
+    let (a, b) = (&ours["outputs"], &reference["outputs"]);
+    let names = b.as_object().ok_or("no `outputs` object")?;
+    let mut worst = Vec::new();
+    for (name, rows_b) in names {
+        let rows_a = a[name]
+            .as_array()
+            .ok_or(format!("output `{name}` missing in this run"))?;
+        let rows_b = rows_b
+            .as_array()
+            .ok_or(format!("output `{name}` is not an array"))?;
+        if rows_a.len() != rows_b.len() {
+            return Err(format!(
+                "output `{name}`: {} rows here, {} in the reference",
+                rows_a.len(),
+                rows_b.len()
+            ));
+        }
+        let ra: Vec<Vec<f64>> = rows_a.iter().map(bench::floats).collect();
+        let rb: Vec<Vec<f64>> = rows_b.iter().map(bench::floats).collect();
+        let width = rb.first().map_or(0, Vec::len);
+        let mut range = 0.0f64;
+        for c in 0..width {
+            let col = rb.iter().filter_map(|r| r.get(c).copied());
+            let (lo, hi) = col.fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), x| {
+                (l.min(x), h.max(x))
+            });
+            range = range.max(hi - lo);
+        }
+        if range <= 0.0 {
+            range = 1.0;
+        }
+        let mut d = 0.0f64;
+        for (x, y) in ra.iter().zip(&rb) {
+            if x.len() != y.len() {
+                return Err(format!("output `{name}`: rows of different width"));
+            }
+            for (x, y) in x.iter().zip(y) {
+                d = d.max((x - y).abs() / range);
+            }
+        }
+        worst.push((name.clone(), d));
+    }
+    Ok(worst)
 }
 
 /// Exudyn's row of linear solver `solver`: (µs per step, Newton iterations per step,
