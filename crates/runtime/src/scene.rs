@@ -358,7 +358,7 @@ fn add_joint(bld: &mut Builder, j: &scene::Joint) -> Result<(), RuntimeError> {
     let (f0, f1) =
         joint_frames_for_axis(&axis, &r0, &r1).map_err(|e| at(scene, &j.name.span, e))?;
     // the rule of the system (docs/theory.md §16.10), so a hand-built system scales the same
-    let scale = bld.system.joint_length_scale();
+    let scale = bld.system.joint_length_scale(&[m0.clone(), m1.clone()]);
     let c = GenericJoint::new(kind, f0, f1, scale).map_err(|e| at(scene, &j.name.span, e))?;
     let c: Box<dyn crate::interaction::Constraint> = match &j.drive {
         Some(d) => {

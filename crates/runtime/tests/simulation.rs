@@ -378,15 +378,16 @@ fn a_hand_built_pendulum_equals_the_scene_bit_for_bit() {
         .unwrap();
     let (f0, f1) =
         joint_frames_for_axis(&Vector3::z(), &Matrix3::identity(), &Matrix3::identity()).unwrap();
-    let scale = system.joint_length_scale();
+    let markers = [
+        MarkerRef::ground(Vector3::zeros(), Matrix3::identity()),
+        pin,
+    ];
+    let scale = system.joint_length_scale(&markers);
     system
         .add_joint(JointEntry {
             name: "hinge".into(),
             constraint: Box::new(GenericJoint::revolute(f0, f1, scale).unwrap()),
-            markers: [
-                MarkerRef::ground(Vector3::zeros(), Matrix3::identity()),
-                pin,
-            ],
+            markers,
         })
         .unwrap();
     let settings = Settings {

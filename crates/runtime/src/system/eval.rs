@@ -128,17 +128,30 @@ impl System {
         s
     }
 
-    /// The length scale s \[m\] of the joint position rows (g̃ = g / s, docs/theory.md §16.10):
-    /// the largest coordinate scale of the bodies added so far, clamped to \[1e-3, 10\] m. The
-    /// scene builder gives it to every joint; a system built in code gets the scene's scaling,
-    /// and so the same steps bit for bit, by passing it as the `length_scale` of
-    /// [`crate::joint::GenericJoint`] (after adding the bodies).
-    pub fn joint_length_scale(&self) -> f64 {
-        self.coordinate_scales()
-            .iter()
-            .cloned()
-            .fold(0.0, f64::max)
-            .clamp(1e-3, 10.0)
+    /// The length scale s \[m\] of the position rows of a joint between `markers` (g̃ = g / s,
+    /// docs/theory.md §16.10): the largest displacement of one of its markers that a change of
+    /// one coordinate of the marker's body by that coordinate's scale w_k makes at the initial
+    /// state, s = max over both markers and the body's coordinates k of |∂p/∂q_k| w_k (a ground
+    /// marker contributes nothing), kept within \[1e-3, 10\] m. It is what the convergence test
+    /// of the coordinates already allows the joint's residual to be, so |g̃| ≤ tol asks of the
+    /// joint what the coordinates' test asks of them. The scene builder gives it to every joint;
+    /// a system built in code scales its joints the same, and so takes the same steps bit for
+    /// bit, by passing it as the `length_scale` of [`crate::joint::GenericJoint`] (after adding
+    /// the bodies and markers).
+    pub fn joint_length_scale(&self, markers: &[MarkerRef; 2]) -> f64 {
+        let (q, v) = self.initial_state();
+        let mut s = 0.0f64;
+        for m in markers {
+            let e = self.marker_eval(m, q.as_slice(), v.as_slice());
+            let Some(b) = e.body else {
+                continue;
+            };
+            let scales = self.bodies[b].coordinate_scales();
+            for (col, w) in e.jac.position.column_iter().zip(scales.iter()) {
+                s = s.max(col.norm() * w);
+            }
+        }
+        s.clamp(1e-3, 10.0)
     }
 
     pub(crate) fn range(&self, i: usize) -> std::ops::Range<usize> {
