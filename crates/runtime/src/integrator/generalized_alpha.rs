@@ -264,7 +264,8 @@ impl GeneralizedAlpha {
     /// Factorises the iteration matrix `[M + γ' h C + β' h² K, J̃ᵀ; J̃, 0]` at the current
     /// iterate (bordered sparse when a body is stored sparsely, block-sparse for systems of
     /// many small bodies, `linear::plan::system_solve`; the finite-difference Jacobian is
-    /// available on dense systems only, and keeps them dense).
+    /// available on dense systems only, and keeps them dense). `c` holds the scaled
+    /// constraints at (t, q, q̇).
     #[allow(clippy::too_many_arguments)] // the Newton state of one attempt, passed as is
     fn factor(
         &mut self,
@@ -273,11 +274,11 @@ impl GeneralizedAlpha {
         q: &DVector<f64>,
         v: &DVector<f64>,
         x: &DVector<f64>,
+        c: &ConstraintSet,
         h: f64,
         bp: f64,
         gp: f64,
     ) -> Option<Factor> {
-        let c = system.constraints(t, q.as_slice(), v.as_slice());
         let path = system_solve(system, self.settings.system_solve);
         let n = system.n_coordinates();
         // the velocity-level body rows J q̇ / (γ'h) also move with q = q̂ + β'h² x
@@ -302,7 +303,7 @@ impl GeneralizedAlpha {
                 t,
                 q.as_slice(),
                 v.as_slice(),
-                &c,
+                c,
                 [1.0, gp * h, bp * h * h],
                 &rate,
             );
@@ -316,7 +317,7 @@ impl GeneralizedAlpha {
                 t,
                 q.as_slice(),
                 v.as_slice(),
-                &c,
+                c,
                 [1.0, gp * h, bp * h * h],
                 &rate,
             );
@@ -327,7 +328,7 @@ impl GeneralizedAlpha {
                 t,
                 q.as_slice(),
                 v.as_slice(),
-                &c,
+                c,
                 [1.0, gp * h, bp * h * h],
             );
         }
@@ -363,7 +364,7 @@ impl GeneralizedAlpha {
                 out
             }
         };
-        let mut s = bordered_dense(&s11, &c);
+        let mut s = bordered_dense(&s11, c);
         for &(row, col, d) in &rate {
             s[(row, col)] += d;
         }
@@ -423,8 +424,16 @@ impl GeneralizedAlpha {
             }
             not_finite_residual(w, n).map_err(|f| Failure { stale: !fresh, ..f })?;
             if self.lu.is_none() {
+                // the constraint Jacobian of the iterate, in the attempt's own buffers
+                system.constraints_into(
+                    pass.t,
+                    w.q.as_slice(),
+                    w.v.as_slice(),
+                    &mut w.cwork,
+                    &mut w.c,
+                );
                 self.lu = self
-                    .factor(system, pass.t, &w.q, &w.v, &w.x, h, bp, gp)
+                    .factor(system, pass.t, &w.q, &w.v, &w.x, &w.c, h, bp, gp)
                     .map(Arc::new);
                 if self.lu.is_none() {
                     return Err(Failure {

@@ -28,6 +28,8 @@ pub struct ConstraintSet {
 pub struct ConstraintWork {
     bodies: Vec<BodyConstraintEval>,
     joints: Vec<([MarkerEval; 2], ConstraintEval)>,
+    /// The row scales of the joint being evaluated (scratch of [`System::constraint_terms`]).
+    scales: Vec<f64>,
 }
 
 /// Energies of the system \[J\].
@@ -373,6 +375,7 @@ impl System {
                     )
                 })
                 .collect(),
+            scales: Vec::new(),
         }
     }
 
@@ -531,7 +534,8 @@ impl System {
             }
             row += nc;
         }
-        for (j, (ms, e)) in self.joints.iter().zip(work.joints.iter_mut()) {
+        let ConstraintWork { joints, scales, .. } = work;
+        for (j, (ms, e)) in self.joints.iter().zip(joints.iter_mut()) {
             let nr = j.constraint.rows();
             let [m0, m1] = ms;
             // the rates need the Jacobians; a pose-only joint's rows need the poses only
@@ -545,12 +549,15 @@ impl System {
             self.marker_eval_into(&j.markers[0], q, v, m0, need);
             self.marker_eval_into(&j.markers[1], q, v, m1, need);
             j.constraint.evaluate_position(t, [&m0.kin, &m1.kin], e);
-            let scale = |k: usize| j.constraint.row_scale(k);
+            // each row's scale once (a call through the joint's switch each)
+            scales.clear();
+            scales.extend((0..nr).map(|k| j.constraint.row_scale(k)));
+            let sc = &scales[..nr];
             for k in 0..nr {
-                residual[row + k] = e.residual[k] / scale(k);
+                residual[row + k] = e.residual[k] / sc[k];
                 // velocity-level joint rows are J̃ q̇ + ∂g̃/∂t = 0 (a drive's ∂g/∂t, docs/theory.md §14.4)
                 jv[row + k] = if joint_rates {
-                    e.time_derivative[k] / scale(k)
+                    e.time_derivative[k] / sc[k]
                 } else {
                     0.0
                 };
@@ -560,14 +567,17 @@ impl System {
                     continue;
                 };
                 let o = self.offsets[b];
+                // the gradients are rows × 3, column-major
                 let (dp, dr) = (&e.d_position[side], &e.d_rotation[side]);
+                let stride = dp.nrows();
+                let (dp, dr) = (dp.as_slice(), dr.as_slice());
                 // marker force and torque of the multipliers, and the marker rates J q̇
                 let (mut f, mut tq) = ([0.0; 3], [0.0; 3]);
                 for k in 0..nr {
-                    let c = lambda[row + k] / scale(k);
+                    let c = lambda[row + k] / sc[k];
                     for i in 0..3 {
-                        f[i] += c * dp[(k, i)];
-                        tq[i] += c * dr[(k, i)];
+                        f[i] += c * dp[i * stride + k];
+                        tq[i] += c * dr[i * stride + k];
                     }
                 }
                 if !joint_rates {
@@ -607,9 +617,9 @@ impl System {
                 for k in 0..nr {
                     let mut s = 0.0;
                     for i in 0..3 {
-                        s += dp[(k, i)] * pv[i] + dr[(k, i)] * rv[i];
+                        s += dp[i * stride + k] * pv[i] + dr[i * stride + k] * rv[i];
                     }
-                    jv[row + k] += s / scale(k);
+                    jv[row + k] += s / sc[k];
                 }
             }
             row += nr;
