@@ -290,5 +290,14 @@ fn section(o: &Opts, rows: &[(f64, f64)], counts: &[f64], geo_s: f64, reduce_s: 
         }
         md.push('\n');
     }
+    md.push_str(
+        "\nBefore this section the only figure for the stiffened cost was the stability suite's \
+         single run of `spin-kane-stiffened` (docs/stability.md: 112.9 µs/step plain, 122.3 \
+         stiffened, one run each at 0.5 ω₁ while other jobs shared the machine, a different \
+         body and step); the table above replaces it. Wall times on this shared machine vary \
+         by tens of per cent between runs; the instruction counts do not. The rotor is a free \
+         body, so its translational cases are zero (inertia relief) and `\"all\"` costs their \
+         products without changing the motion.\n",
+    );
     md
 }
