@@ -62,8 +62,9 @@ pub struct KindInfo {
     pub absolute_nodal: bool,
 }
 
-/// Every implemented formulation, in the order they are listed to users.
-pub const KINDS: [KindInfo; 8] = [
+/// Every implemented formulation, in the order they are listed to users (a slice: adding a
+/// row needs no length edit; the tests and messages that list kinds derive from it).
+pub const KINDS: &[KindInfo] = &[
     KindInfo {
         kind: FormulationKind::Ffrf,
         name: "ffrf",
@@ -223,16 +224,24 @@ mod tests {
             Some(FormulationKind::Fncf)
         );
         assert_eq!(FormulationKind::from_name("lumped"), None);
-        assert_eq!(
-            FormulationKind::names(),
-            "ffrf, ffrf-lumped, fncf, ffrf-full, acf, gcms, linear, rigid"
-        );
+        // the message lists every row once, in table order, comma-separated
+        let names = FormulationKind::names();
+        let listed: Vec<&str> = names.split(", ").collect();
+        let rows: Vec<&str> = KINDS.iter().map(|k| k.name).collect();
+        assert_eq!(listed, rows);
+        assert!(rows.starts_with(&["ffrf", "ffrf-lumped", "fncf"]));
     }
 
     #[test]
     fn modal_kinds_read_a_mode_basis_and_are_reduced() {
         let modal: Vec<&str> = KINDS.iter().filter(|k| k.modal).map(|k| k.name).collect();
-        assert_eq!(modal, ["ffrf", "ffrf-lumped", "fncf"]);
+        // the three original modal kinds stay modal (a new modal kind may join them)
+        for name in ["ffrf", "ffrf-lumped", "fncf"] {
+            assert!(modal.contains(&name), "{name} is modal");
+        }
+        for name in ["ffrf-full", "acf", "gcms", "linear", "rigid"] {
+            assert!(!modal.contains(&name), "{name} is not modal");
+        }
         for row in KINDS.iter().filter(|k| k.modal) {
             assert!(!row.full_order, "{}", row.name);
             assert!(row.needs.contains(&BodyData::ModeBasis), "{}", row.name);

@@ -14,7 +14,10 @@ fn bad_uses_are_rejected() {
     rejected(
         &body,
         "/@uses",
-        "\"lumped\" is not a formulation flexbody knows (one of ffrf, ffrf-lumped, fncf, ffrf-full, acf, gcms, linear, rigid)",
+        &format!(
+            "\"lumped\" is not a formulation flexbody knows (one of {})",
+            flexbody_io::formulation::FormulationKind::names()
+        ),
     );
     // the earlier spelling `full` and `ffrf-full` are one formulation
     body.meta.uses = vec!["full".into(), "ffrf-full".into()];

@@ -285,7 +285,10 @@ fn bad_enum_value_lists_the_choices() {
         &text,
         "formulation = \"flexible\"",
         ProblemKind::BadChoice,
-        &["available: ffrf, ffrf-lumped, fncf, ffrf-full, acf, gcms, linear, rigid"],
+        &[&format!(
+            "available: {}",
+            crate::formulation::FormulationKind::names()
+        )],
     );
     let text = with(BASE, "quantity = \"position\"", "quantity = \"pos\"");
     f.expect(
