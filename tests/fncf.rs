@@ -253,6 +253,42 @@ fn tumbling_free_body_equals_ffrf() {
     );
 }
 
+/// `initial_modal_velocities` (docs/scene-format.md): a free body at rest given ζ̇(0) starts
+/// with the kinetic energy ½ ζ̇ᵀ ζ̇ of its mass-normalised modes (docs/theory.md §13.6), in
+/// `ffrf` and in `fncf`, and its modal coordinates leave zero at that rate (ζ(h) = h ζ̇(0) to
+/// O(h² ω²), ω h < 0.05 for the four modes at h = 1 µs).
+#[test]
+fn initial_modal_velocities_start_with_the_modal_kinetic_energy() {
+    let rates = [0.02, -0.01, 0.015, 0.005];
+    let expect = 0.5 * rates.iter().map(|z| z * z).sum::<f64>();
+    let body = format!("modes = 4\ninitial_modal_velocities = {rates:?}");
+    let rest = "[[output]]\nname = \"energy\"\nat = \"arm\"\nquantity = \"energy\"\n";
+    let h = 1e-6;
+    let sim = format!(
+        "end_time = {:e}\nstep = {h:e}\nrho_inf = 1.0\ngravity = [0.0, 0.0, 0.0]",
+        4.0 * h
+    );
+    for f in ["ffrf", "fncf"] {
+        let r = run(&scene(f, &sim, &body, rest));
+        // energy rows: kinetic elastic gravity springs total
+        let kinetic = r.output("energy")[0];
+        println!("{f}: T(0) = {kinetic:.15e} J, ½ ζ̇ᵀζ̇ = {expect:.15e} J");
+        assert!(
+            (kinetic - expect).abs() <= 1e-9 * expect,
+            "{f}: T(0) = {kinetic:e} J, expected ½ ζ̇ᵀζ̇ = {expect:e} J"
+        );
+        let modal = r.output("modal");
+        assert_eq!(&modal[..4], &[0.0; 4], "{f}: ζ(0) = 0");
+        for (z, zd) in modal[4..8].iter().zip(rates) {
+            assert!(
+                (z - h * zd).abs() < 1e-2 * (h * zd).abs(),
+                "{f}: ζ(h) = {z:e}, h ζ̇(0) = {:e}",
+                h * zd
+            );
+        }
+    }
+}
+
 /// RSSR four-bar: the block (crank) on a revolute z at `left`; a rigid coupler (0.5 m along y,
 /// axisymmetric about its axis) with spherical joints to the block's `right` and to a rigid
 /// rocker (0.6 m along x) hinged to the ground about z at (1.6, 0.55, 0.05).

@@ -48,7 +48,7 @@ use flexbody_io::vtu::{cell_type, VtuCells, VtuError};
 use nalgebra::{Matrix3, Vector3};
 
 use crate::error::RuntimeError;
-use crate::formulation::{Formulation, NodeMotion, NodeMotionError};
+use crate::formulation::{Formulation, FormulationKind, NodeMotion, NodeMotionError};
 use crate::integrator::State;
 use crate::stress::StressProbe;
 use crate::system::System;
@@ -118,14 +118,51 @@ pub enum AnimationError {
     },
 }
 
-/// How the coordinates of a modal body carry its frame.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+/// How the coordinates of a modal body carry its frame. Each modal kind picks one in
+/// [`frame_coordinates`] (an exhaustive `match`: a new kind does not compile until it says).
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub enum FrameCoordinates {
     /// q = [r0, θ (4), ζ]: Euler parameters (`ffrf`, `ffrf-lumped`, `rigid`).
     EulerParameters,
     /// q = [r0, a₁, a₂, a₃, ζ]: natural coordinates, A = [a₁ a₂ a₃] (`fncf`,
     /// docs/theory.md §11.1).
     Natural,
+    /// q = [r0, ζ]: a frame that translates and keeps the constant orientation `rotation`
+    /// (body axes → global, row-major; e.g. the scene's `orientation` through
+    /// `scene::rotation_of`), for a formulation with no rotation coordinates (used by no
+    /// bundled kind).
+    Fixed {
+        /// The constant frame orientation A, rows.
+        rotation: [[f64; 3]; 3],
+    },
+}
+
+/// How q carries the frame of a modal body of formulation `kind` (body `name`, body file
+/// `file`). Exhaustive over the kinds: a new kind fails to compile here until it is given its
+/// frame parametrisation (or is listed with the nodal kinds, drawn from
+/// [`Formulation::node_motion`]).
+pub fn frame_coordinates(
+    name: &str,
+    file: &Path,
+    kind: FormulationKind,
+) -> Result<FrameCoordinates, AnimationError> {
+    match kind {
+        FormulationKind::Ffrf | FormulationKind::FfrfLumped | FormulationKind::Rigid => {
+            Ok(FrameCoordinates::EulerParameters)
+        }
+        FormulationKind::Fncf => Ok(FrameCoordinates::Natural),
+        FormulationKind::FfrfFull
+        | FormulationKind::Acf
+        | FormulationKind::Gcms
+        | FormulationKind::Linear => Err(AnimationError::BodyData {
+            body: name.to_string(),
+            path: file.to_path_buf(),
+            what: format!(
+                "formulation {kind} is drawn from its node motion, not as a modal shape \
+                 (animation.rs `frame_coordinates`)"
+            ),
+        }),
+    }
 }
 
 /// How the points of a drawn body move.
@@ -457,11 +494,7 @@ pub fn body_shapes(scene: &Scene, system: &System) -> Result<Vec<BodyShape>, Ani
                 let formulation = system.bodies()[b].as_ref();
                 let (q0, _) = formulation.initial_state();
                 let modes = formulation.modal_coordinates(q0.as_slice()).len();
-                let frame = if f.formulation == flexbody_io::scene::Formulation::Fncf {
-                    FrameCoordinates::Natural
-                } else {
-                    FrameCoordinates::EulerParameters
-                };
+                let frame = frame_coordinates(name, &f.file.value, f.formulation)?;
                 surface_shape(name, b, &f.file.value, modes, frame)?
             }
             BodyModel::Full(f) => nodal_shape(name, b, &f.file.value, system.bodies()[b].as_ref())?,

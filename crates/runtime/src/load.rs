@@ -282,21 +282,19 @@ fn ffrf_invariants(path: &Path) -> Result<flexbody_io::body::FfrfInvariantsData,
     })
 }
 
-/// The request of a scene's modal entry (`modes`, damping, initial modal coordinates) for
-/// formulation `kind`; an error if the entry is not modal.
-pub(crate) fn modal_request(
+/// The request of a scene's modal entry for formulation `kind`: its `modes` and damping, and
+/// the initial state of [`BodyInput::initial`] (pose, velocity and the scene's
+/// `initial_modal_coordinates`); an error if the entry is not modal. A new modal formulation's
+/// constructor reads its body file with this request (as `ffrf`, `ffrf-lumped` and `fncf` do).
+pub fn modal_request(
     input: &BodyInput,
     kind: FormulationKind,
 ) -> Result<FfrfRequest, RuntimeError> {
     let f = input.modal(kind)?;
-    let mut initial = input.initial.clone();
-    if let Some(z) = &f.initial_modal_coordinates {
-        initial.modal = z.value.clone();
-    }
     Ok(FfrfRequest {
         modes: f.modes.as_ref().map(|m| m.value),
         damping: modal_damping(f.damping.as_ref().map(|d| &d.value)),
-        initial,
+        initial: input.initial.clone(),
     })
 }
 
@@ -329,6 +327,9 @@ fn build_modal(
     let entry = input.modal(kind)?;
     let path = &entry.file.value;
     let mut body = load_ffrf_body_with(path, input.name, &req, set)?;
+    if let Some(rates) = &entry.initial_modal_velocities {
+        body.set_initial_modal_velocities(&rates.value)?;
+    }
     if entry.geometric_stiffness.as_ref().is_some_and(|g| g.value) {
         enable_geometric_stiffness(path, &mut body)?;
     }

@@ -32,6 +32,10 @@ pub fn load_fncf_body(
 /// Constructor of `fncf` (formulation/registry.rs): the keys of a modal entry.
 pub(crate) fn build(input: &BodyInput) -> Result<Box<dyn Formulation>, RuntimeError> {
     let req = modal_request(input, FormulationKind::Fncf)?;
-    let path = &input.modal(FormulationKind::Fncf)?.file.value;
-    Ok(Box::new(load_fncf_body(path, input.name, &req)?))
+    let entry = input.modal(FormulationKind::Fncf)?;
+    let mut body = load_fncf_body(&entry.file.value, input.name, &req)?;
+    if let Some(rates) = &entry.initial_modal_velocities {
+        body.set_initial_modal_velocities(&rates.value)?;
+    }
+    Ok(Box::new(body))
 }

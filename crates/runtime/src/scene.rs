@@ -132,7 +132,7 @@ fn at(scene: &Scene, span: &scene::Span, what: impl std::fmt::Display) -> Runtim
     RuntimeError::System(format!("{}: {what}", scene.locate(span)))
 }
 
-fn rotation_of(o: &Orientation) -> Matrix3<f64> {
+pub(crate) fn rotation_of(o: &Orientation) -> Matrix3<f64> {
     match o {
         Orientation::AxisAngle { axis, angle } => axis_angle(&Vector3::from(*axis), *angle),
         Orientation::EulerParameters(e) => ep_rotation(&Vector4::from(*e)),
@@ -289,12 +289,20 @@ fn body_of(
     body: &scene::Body,
 ) -> Result<Box<dyn crate::formulation::Formulation>, RuntimeError> {
     let name = &body.name.value;
+    // every key of the initial state reaches the constructor in `BodyInput::initial`
+    let modal = match &body.model {
+        BodyModel::Ffrf(f) => f
+            .initial_modal_coordinates
+            .as_ref()
+            .map_or_else(Vec::new, |z| z.value.clone()),
+        BodyModel::Full(_) | BodyModel::Rigid(_) => Vec::new(),
+    };
     let initial = InitialState {
         position: Vector3::from(body.position),
         rotation: rotation_of(&body.orientation),
         velocity: Vector3::from(body.velocity),
         angular_velocity: Vector3::from(body.angular_velocity),
-        modal: Vec::new(),
+        modal,
     };
     let (entry, span) = match &body.model {
         BodyModel::Ffrf(f) => {

@@ -77,6 +77,7 @@ pub struct RawBody {
     pub velocity: Option<Spanned<[f64; 3]>>,
     pub angular_velocity: Option<Spanned<[f64; 3]>>,
     pub initial_modal_coordinates: Option<Spanned<Vec<f64>>>,
+    pub initial_modal_velocities: Option<Spanned<Vec<f64>>>,
     pub damping: Option<Spanned<RawDamping>>,
     pub geometric_stiffness: Option<Spanned<bool>>,
     pub frame: Option<Spanned<String>>,

@@ -234,6 +234,9 @@ pub struct FfrfBody {
     pub modes: Option<Located<usize>>,
     /// Initial modal coordinates (one per used mode); `None` = zero.
     pub initial_modal_coordinates: Option<Located<Vec<f64>>>,
+    /// Initial modal velocities ζ̇(0) (one per used mode, in the units of the modal coordinates
+    /// per second); `None` = zero.
+    pub initial_modal_velocities: Option<Located<Vec<f64>>>,
     /// Structural damping; `None` = undamped (or as stored in the file's `/reduced/damping`,
     /// as the runtime decides).
     pub damping: Option<Located<Damping>>,

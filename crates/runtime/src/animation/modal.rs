@@ -82,6 +82,10 @@ impl<'a> Motion<'a> {
                 let ad = Matrix3::from_column_slice(&v[3..12]);
                 (a, FrameRate::Rate(rows3(&ad)), 12)
             }
+            FrameCoordinates::Fixed { rotation } => {
+                let a = Matrix3::from_fn(|i, j| rotation[i][j]);
+                (a, FrameRate::Spin([0.0; 3]), 3)
+            }
         };
         Motion {
             r0: [q[0], q[1], q[2]],
@@ -394,5 +398,47 @@ mod tests {
             .map(|(g, e)| (g - e).abs())
             .fold(0.0, f64::max);
         assert!(err < 1e-14, "natural vs Euler-parameter frame: {err:e}");
+    }
+
+    #[test]
+    fn a_fixed_frame_is_the_euler_frame_at_rest() {
+        // q = [r0, ζ] with A = A(θ) constant equals q = [r0, θ, ζ] with θ̇ = 0
+        let (n, m) = (11, 3);
+        let f = |k: usize| ((k as f64) * 0.3917).sin() * (1.0 + k as f64 * 1e-3);
+        let x: Vec<Vector3<f64>> = (0..n)
+            .map(|i| Vector3::new(f(3 * i), f(3 * i + 1), f(3 * i + 2)))
+            .collect();
+        let rows: Vec<f64> = (0..3 * n * m).map(|k| 1e-2 * f(k + 300)).collect();
+        let theta = Vector4::new(0.8, -0.2, 0.4, 0.1).normalize();
+        let a = ep_rotation(&theta);
+        let rotation = [0, 1, 2].map(|i| [a[(i, 0)], a[(i, 1)], a[(i, 2)]]);
+        let mut qe = vec![0.3, -0.2, 0.1];
+        qe.extend_from_slice(theta.as_slice());
+        qe.extend((0..m).map(|j| f(j + 17)));
+        let mut ve = vec![0.5, 0.25, -1.0, 0.0, 0.0, 0.0, 0.0];
+        ve.extend((0..m).map(|j| f(j + 29)));
+        let qf: Vec<f64> = qe[..3].iter().chain(&qe[7..]).copied().collect();
+        let vf: Vec<f64> = ve[..3].iter().chain(&ve[7..]).copied().collect();
+        let (mut euler, mut fixed) = (Vec::new(), Vec::new());
+        ModalKernel::new(&x, &rows, m, FrameCoordinates::EulerParameters).eval(
+            &qe,
+            &ve,
+            |r, fl| collect(&mut euler, r, fl),
+        );
+        ModalKernel::new(&x, &rows, m, FrameCoordinates::Fixed { rotation }).eval(
+            &qf,
+            &vf,
+            |r, fl| collect(&mut fixed, r, fl),
+        );
+        assert_eq!(euler.len(), fixed.len());
+        let err = euler
+            .iter()
+            .zip(&fixed)
+            .map(|(g, e)| (g - e).abs())
+            .fold(0.0, f64::max);
+        assert!(
+            err < 1e-14,
+            "fixed vs Euler-parameter frame at rest: {err:e}"
+        );
     }
 }

@@ -22,6 +22,7 @@ use super::frame_marker::{euler_load_block, left_tangent_transpose_rate, Floatin
 use super::inertia::{gemv_columns, BodyMotion, Deformed, ModalDamping, ReducedInertia};
 use super::{
     BodyConstraintEval, BodyEnergy, FloatingFrameCoordinates, Formulation, FormulationKind,
+    InitialState,
 };
 use crate::error::RuntimeError;
 use crate::formulation::{BodyConstraints, BodyMarkers};
@@ -64,33 +65,6 @@ pub struct FfrfData {
     pub stiffness: DMatrix<f64>,
     /// Damping of the modal coordinates.
     pub damping: ModalDamping,
-}
-
-/// Initial pose and velocity of a body (global).
-#[derive(Debug, Clone, PartialEq)]
-pub struct InitialState {
-    /// Position of the frame origin \[m\].
-    pub position: Vector3<f64>,
-    /// Orientation (body axes → global), orthonormal.
-    pub rotation: Matrix3<f64>,
-    /// Velocity of the frame origin \[m/s\].
-    pub velocity: Vector3<f64>,
-    /// Angular velocity \[rad/s\], global.
-    pub angular_velocity: Vector3<f64>,
-    /// Initial modal coordinates (empty = zero).
-    pub modal: Vec<f64>,
-}
-
-impl Default for InitialState {
-    fn default() -> Self {
-        InitialState {
-            position: Vector3::zeros(),
-            rotation: Matrix3::identity(),
-            velocity: Vector3::zeros(),
-            angular_velocity: Vector3::zeros(),
-            modal: Vec::new(),
-        }
-    }
 }
 
 /// A marker of a modal body: body-frame point s, axes R_m, and its modal translation Ψ_p and
@@ -299,6 +273,24 @@ impl FfrfBody {
     /// docs/theory.md §6.4). Off by default; only for comparisons with that peer.
     pub fn set_frame_only_gravity(&mut self, on: bool) {
         self.frame_only_gravity = on;
+    }
+
+    /// Sets the initial modal velocities ζ̇(0) (one per mode, in the units of ζ per second; the
+    /// scene's `initial_modal_velocities`); an error naming the body if their number is not the
+    /// body's mode count.
+    pub fn set_initial_modal_velocities(&mut self, rates: &[f64]) -> Result<(), RuntimeError> {
+        let m = self.inertia.n_modes();
+        if rates.len() != m {
+            return Err(RuntimeError::Body {
+                body: self.name.clone(),
+                what: format!(
+                    "{} initial modal velocities given, the body has {m} modes",
+                    rates.len()
+                ),
+            });
+        }
+        self.v0.rows_mut(7, m).copy_from_slice(rates);
+        Ok(())
     }
 
     /// Adds the centrifugal geometric stiffening −Σ_c λ_c(ω) K_G,c ζ to the modal forces

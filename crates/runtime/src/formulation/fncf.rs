@@ -314,6 +314,23 @@ impl FncfBody {
 }
 
 impl FncfBody {
+    /// Sets the initial modal velocities ζ̇(0) (as [`FfrfBody::set_initial_modal_velocities`]);
+    /// an error naming the body if their number is not the body's mode count.
+    pub fn set_initial_modal_velocities(&mut self, rates: &[f64]) -> Result<(), RuntimeError> {
+        let m = self.v0.len() - FIRST_MODAL;
+        if rates.len() != m {
+            return Err(RuntimeError::Body {
+                body: self.name().to_string(),
+                what: format!(
+                    "{} initial modal velocities given, the body has {m} modes",
+                    rates.len()
+                ),
+            });
+        }
+        self.v0.rows_mut(FIRST_MODAL, m).copy_from_slice(rates);
+        Ok(())
+    }
+
     /// M(q) q̈ (n) by blocks (docs/theory.md §11.3), without forming M (for the energy and
     /// the momentum).
     pub fn mass_times(&self, q: &[f64], acc: &[f64], out: &mut [f64]) {

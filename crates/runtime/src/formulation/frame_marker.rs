@@ -62,6 +62,13 @@ impl FramePose {
 
 /// A marker of a floating-frame body: its point, axes and the two column-block maps, with the
 /// kinematics of the module doc as provided methods.
+///
+/// The provided `pose`, `evaluate` and `velocity_tangent` assume an Euler-parameter frame,
+/// q = [r₀ (3), θ (4), x] ([`FramePose::at`], [`FIRST_DEFORMATION`]). A body with another frame
+/// parametrisation uses only `local` and `displacement` (and the column writers) and writes its
+/// own marker kinematics, Jacobians, load and velocity tangents from the module doc's equations
+/// with its A(q) and frame rate, as the natural-coordinate body does (fncf.rs; docs/runtime.md
+/// "Adding a formulation", step 3).
 pub(super) trait FloatingMarker {
     /// Body-frame point s \[m\].
     fn point(&self) -> Vector3<f64>;

@@ -24,6 +24,7 @@ mod gcms;
 #[cfg(test)]
 mod gcms_tests;
 mod inertia;
+mod initial;
 mod node_motion;
 pub mod registry;
 mod rigid;
@@ -46,13 +47,13 @@ pub use corotated::{
     StiffnessOperator, TripletModel,
 };
 pub use ffrf::{
-    CentrifugalStiffening, FfrfBody, FfrfData, InitialState, InterfaceMarkerData, MarkerSource,
-    NodeRows,
+    CentrifugalStiffening, FfrfBody, FfrfData, InterfaceMarkerData, MarkerSource, NodeRows,
 };
 pub use ffrf_full::{FfrfFullBody, FfrfFullData, FullFrame, FullInterface, FullModel};
 pub use fncf::{orthonormal_part, FncfBody};
 pub use gcms::{GcmsBody, GcmsBodyData};
 pub use inertia::{ModalDamping, ReducedInertia};
+pub use initial::InitialState;
 pub use node_motion::{NodeMotion, NodeMotionError};
 pub use rigid::{rigid_body, rigid_body_with_source};
 pub use triplets::{Storage, Triplets};
@@ -126,8 +127,12 @@ pub trait Formulation: BodyConstraints + BodyMarkers + Send + Sync {
     }
     /// Initial coordinates and velocities (set at construction from the initial pose).
     fn initial_state(&self) -> (DVector<f64>, DVector<f64>);
-    /// Characteristic magnitude of each coordinate (m for positions, 1 for Euler parameters,
-    /// √kg·m for mass-normalised modal coordinates) for Newton's convergence test.
+    /// Characteristic magnitude of each coordinate for Newton's convergence test
+    /// (docs/theory.md §16.3): L \[m\] for positions, with L the radius of gyration about the
+    /// centre of mass √(tr I_com / m) for a floating-frame body (the mass-weighted RMS radius
+    /// √(tr H̄ / m) for a co-rotated one), 1 for Euler parameters (and other dimensionless frame
+    /// coordinates such as FNCF's vectors), L √m \[√kg·m\] for mass-normalised modal
+    /// coordinates.
     fn coordinate_scales(&self) -> DVector<f64>;
     /// Sets `out` (n×n) to the generalized mass M(q).
     fn mass(&self, q: &[f64], out: &mut DMatrix<f64>);

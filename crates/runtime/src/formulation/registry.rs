@@ -14,7 +14,10 @@ use crate::error::RuntimeError;
 pub struct BodyInput<'a> {
     /// Name of the body in the scene.
     pub name: &'a str,
-    /// Initial pose and velocity (global, SI) and initial modal coordinates, if any.
+    /// Initial pose and velocity (global, SI) and the scene's `initial_modal_coordinates`
+    /// (`initial.modal`, empty if not given): the scene build fills it, the constructor passes it
+    /// on to its body, and [`build`] refuses a body whose initial state does not carry the given
+    /// modal coordinates.
     pub initial: InitialState,
     /// The formulation-specific part of the entry.
     pub entry: BodyEntry<'a>,
@@ -116,8 +119,9 @@ pub fn rayleigh_damping(f: &FullEntry) -> Option<RayleighDamping> {
 /// file or the entry.
 pub type Constructor = fn(&BodyInput) -> Result<Box<dyn Formulation>, RuntimeError>;
 
-/// The constructor of every kind, in the order of the kind table.
-pub const CONSTRUCTORS: [(FormulationKind, Constructor); 8] = [
+/// The constructor of every kind, in the order of the kind table (a slice: a new row needs no
+/// length edit).
+pub const CONSTRUCTORS: &[(FormulationKind, Constructor)] = &[
     (FormulationKind::Ffrf, crate::load::build_ffrf),
     (FormulationKind::FfrfLumped, crate::load::build_ffrf_lumped),
     (FormulationKind::Fncf, crate::load_fncf::build),
@@ -128,7 +132,8 @@ pub const CONSTRUCTORS: [(FormulationKind, Constructor); 8] = [
     (FormulationKind::Rigid, crate::load::build_rigid),
 ];
 
-/// The body of a scene entry, by the constructor of its kind.
+/// The body of a scene entry, by the constructor of its kind; an error naming the body if the
+/// scene gave initial modal coordinates that the constructed body does not start from.
 pub fn build(input: &BodyInput) -> Result<Box<dyn Formulation>, RuntimeError> {
     let kind = input.kind();
     let (_, constructor) = CONSTRUCTORS
@@ -140,7 +145,49 @@ pub fn build(input: &BodyInput) -> Result<Box<dyn Formulation>, RuntimeError> {
                 input.name
             ))
         })?;
-    constructor(input)
+    let body = constructor(input)?;
+    check_initial_modal(input, body.as_ref())?;
+    Ok(body)
+}
+
+/// Refuses a body that dropped the given initial modal coordinates (its constructor did not
+/// pass `input.initial` on) or the scene's `initial_modal_velocities`: the body's initial
+/// modal coordinates and their rates must equal them.
+fn check_initial_modal(input: &BodyInput, body: &dyn Formulation) -> Result<(), RuntimeError> {
+    let (q0, v0) = body.initial_state();
+    let given = &input.initial.modal;
+    let used = body.modal_coordinates(q0.as_slice());
+    if !given.is_empty() && used != given.as_slice() {
+        return Err(RuntimeError::System(format!(
+            "body '{}': formulation {} was given {} initial modal coordinates but starts from \
+             {:?}: its constructor must pass `BodyInput::initial` (or `load::modal_request`) \
+             to the body",
+            input.name,
+            input.kind(),
+            given.len(),
+            used
+        )));
+    }
+    let rates = match input.entry {
+        BodyEntry::Modal(m) => m.initial_modal_velocities.as_ref(),
+        _ => None,
+    };
+    let Some(rates) = rates else {
+        return Ok(());
+    };
+    let used = body.modal_coordinates(v0.as_slice());
+    if used == rates.value.as_slice() {
+        return Ok(());
+    }
+    Err(RuntimeError::System(format!(
+        "body '{}': formulation {} was given {} initial modal velocities \
+         (`initial_modal_velocities`) but starts from {:?}: its constructor must set them \
+         (`FfrfBody::set_initial_modal_velocities`)",
+        input.name,
+        input.kind(),
+        rates.value.len(),
+        used
+    )))
 }
 
 #[cfg(test)]
@@ -172,5 +219,43 @@ mod tests {
             e.to_string(),
             "body 'arm': formulation acf was given the keys of a rigid body"
         );
+    }
+
+    #[test]
+    fn a_body_that_drops_the_initial_modal_coordinates_is_refused_by_name() {
+        let given = flexbody_io::scene::MassProperties {
+            mass: 2.0,
+            com: [0.0; 3],
+            inertia: [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
+        };
+        let rigid = RigidMass::Given(given);
+        let input = BodyInput {
+            name: "arm",
+            initial: InitialState {
+                modal: vec![0.25, -0.5],
+                ..InitialState::default()
+            },
+            entry: BodyEntry::Rigid(&rigid),
+        };
+        // a constructor that ignored `input.initial.modal`: the body starts undeformed
+        let body = crate::formulation::rigid_body(
+            "arm",
+            2.0,
+            nalgebra::Vector3::zeros(),
+            nalgebra::Matrix3::identity(),
+            &InitialState::default(),
+        )
+        .expect("rigid body");
+        let e = check_initial_modal(&input, &body).expect_err("dropped coordinates refused");
+        assert_eq!(
+            e.to_string(),
+            "body 'arm': formulation rigid was given 2 initial modal coordinates but starts from \
+             []: its constructor must pass `BodyInput::initial` (or `load::modal_request`) to the body"
+        );
+        let kept = BodyInput {
+            initial: InitialState::default(),
+            ..input
+        };
+        assert!(check_initial_modal(&kept, &body).is_ok());
     }
 }

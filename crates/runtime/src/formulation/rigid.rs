@@ -2,8 +2,9 @@
 
 use nalgebra::{DMatrix, Matrix3, Vector3};
 
-use super::ffrf::{FfrfBody, FfrfData, InitialState, MarkerSource};
+use super::ffrf::{FfrfBody, FfrfData, MarkerSource};
 use super::inertia::{ModalDamping, ReducedInertia};
+use super::InitialState;
 use crate::error::RuntimeError;
 
 /// A rigid body named `name` of mass `mass` \[kg\] with centre of mass `com` (body frame, m)

@@ -1,7 +1,8 @@
 //! Per-mode lists of a modal body (`ffrf`, `ffrf-lumped`, `fncf`) that uses every mode of its
 //! file (`modes` absent): the
 //! scene reader cannot count them, so they are checked here against the file's mode count,
-//! and an error points at the list (`damping.modal`, `initial_modal_coordinates`), not at `file`.
+//! and an error points at the list (`damping.modal`, `initial_modal_coordinates`,
+//! `initial_modal_velocities`), not at `file`.
 
 use flexbody_io::body::BodyReader;
 use flexbody_io::scene::{Damping, FfrfBody, Formulation, Scene};
@@ -21,11 +22,15 @@ pub(super) fn check(scene: &Scene, name: &str, f: &FfrfBody) -> Result<(), Runti
         Damping::ModalPerMode(v) => Some((v.len(), &d.span)),
         _ => None,
     });
-    let initial = f
-        .initial_modal_coordinates
-        .as_ref()
-        .map(|z| (z.value.len(), &z.span));
-    if ratios.is_none() && initial.is_none() {
+    let lists = [
+        ("initial_modal_coordinates", &f.initial_modal_coordinates),
+        ("initial_modal_velocities", &f.initial_modal_velocities),
+    ];
+    let initial: Vec<_> = lists
+        .iter()
+        .filter_map(|(key, z)| z.as_ref().map(|z| (*key, z.value.len(), &z.span)))
+        .collect();
+    if ratios.is_none() && initial.is_empty() {
         return Ok(());
     }
     let m = mode_count(f).map_err(|e| at(scene, &f.file.span, e))?;
@@ -42,12 +47,12 @@ pub(super) fn check(scene: &Scene, name: &str, f: &FfrfBody) -> Result<(), Runti
             ),
         ));
     }
-    if let Some((n, span)) = initial.filter(|(n, _)| *n != m) {
+    if let Some((key, n, span)) = initial.into_iter().find(|(_, n, _)| *n != m) {
         return Err(at(
             scene,
             span,
             format!(
-                "{kind} body '{name}': `initial_modal_coordinates` has {n} entries but the body \
+                "{kind} body '{name}': `{key}` has {n} entries but the body \
                  uses all {m} modes of {file} (no `modes` key); give {m}, or set `modes = {n}`"
             ),
         ));

@@ -187,6 +187,7 @@ pub fn with_formulation(
             file: file()?,
             modes,
             initial_modal_coordinates: None,
+            initial_modal_velocities: None,
             damping: rayleigh(body, name)?,
             geometric_stiffness: None,
         }),
@@ -240,11 +241,13 @@ fn with_modes(
     let Some(k) = modes else {
         return Ok(f.clone());
     };
-    let initial = f.initial_modal_coordinates.as_ref().map(|z| {
+    let cut = |z: &Located<Vec<f64>>| {
         let mut v = z.value.clone();
         v.resize(k.value, 0.0);
         Located::new(v, z.span.clone())
-    });
+    };
+    let initial = f.initial_modal_coordinates.as_ref().map(cut);
+    let initial_rates = f.initial_modal_velocities.as_ref().map(cut);
     let damping = match &f.damping {
         Some(d) => match &d.value {
             Damping::ModalPerMode(z) if z.len() < k.value => {
@@ -267,6 +270,7 @@ fn with_modes(
         file: f.file.clone(),
         modes: Some(k),
         initial_modal_coordinates: initial,
+        initial_modal_velocities: initial_rates,
         damping,
         geometric_stiffness: f.geometric_stiffness.clone(),
     })

@@ -508,6 +508,60 @@ fn keys_that_do_not_apply_or_conflict_are_rejected() {
         ProblemKind::WrongType,
         &["3 entries", "`modes` = 2"],
     );
+    let text = with(
+        BASE,
+        "file = \"arm.h5\"",
+        "file = \"arm.h5\"\nmodes = 2\ninitial_modal_velocities = [0.5]",
+    );
+    f.expect(
+        &text,
+        "initial_modal_velocities",
+        ProblemKind::WrongType,
+        &["`initial_modal_velocities` has 1 entries but `modes` = 2"],
+    );
+    let text = with(
+        BASE,
+        "file = \"arm.h5\"",
+        "file = \"arm.h5\"\ninitial_modal_velocities = [0.5, nan]",
+    );
+    f.expect(
+        &text,
+        "initial_modal_velocities",
+        ProblemKind::OutOfRange,
+        &["`initial_modal_velocities` must contain finite numbers"],
+    );
+}
+
+#[test]
+fn initial_modal_velocities_are_refused_where_there_are_no_modes() {
+    let f = Folder::new();
+    for (name, article, why) in [
+        ("ffrf-full", "an", "every node of its mesh"),
+        ("acf", "an", "every node of its mesh"),
+        ("gcms", "a", "its fields are fixed"),
+    ] {
+        let body = format!(
+            "formulation = \"{name}\"\nfile = \"arm.h5\"\ninitial_modal_velocities = [1.0]"
+        );
+        let text = with(BASE, "formulation = \"ffrf\"\nfile = \"arm.h5\"", &body);
+        f.expect(
+            &text,
+            "initial_modal_velocities",
+            ProblemKind::Conflict,
+            &[
+                &format!("`initial_modal_velocities` does not apply to {article} {name} body"),
+                why,
+            ],
+        );
+    }
+    let body = "formulation = \"rigid\"\nfile = \"arm.h5\"\ninitial_modal_velocities = [1.0]";
+    let text = with(BASE, "formulation = \"ffrf\"\nfile = \"arm.h5\"", body);
+    f.expect(
+        &text,
+        "initial_modal_velocities",
+        ProblemKind::Conflict,
+        &["`initial_modal_velocities` does not apply to a rigid body (it has no modes)"],
+    );
 }
 
 #[test]

@@ -27,6 +27,7 @@ orientation = { axis = [0.0, 0.0, 2.0], angle_deg = 90.0 }
 velocity = [0.5, 0.0, 0.0]
 angular_velocity = [0.0, 0.0, 1.5]
 initial_modal_coordinates = [1e-3, 0.0, -2e-3]
+initial_modal_velocities = [0.5, -0.25, 0.0]
 damping = { modal = [0.01, 0.02, 0.03] }
 markers = { tip = [1.0, 0.05, 0.0] }
 
@@ -167,6 +168,10 @@ fn full_scene_parses_to_the_values_written() {
     assert_eq!(
         ffrf.initial_modal_coordinates.as_ref().unwrap().value,
         vec![1e-3, 0.0, -2e-3]
+    );
+    assert_eq!(
+        ffrf.initial_modal_velocities.as_ref().unwrap().value,
+        vec![0.5, -0.25, 0.0]
     );
     assert_eq!(
         ffrf.damping.as_ref().unwrap().value,

@@ -17,7 +17,7 @@ use crate::scene::schema::{
 use crate::scene::source::{Located, Span};
 
 /// Keys of an ffrf body.
-const FFRF_KEYS: [&str; 12] = [
+const FFRF_KEYS: [&str; 13] = [
     "name",
     "formulation",
     "file",
@@ -27,6 +27,7 @@ const FFRF_KEYS: [&str; 12] = [
     "velocity",
     "angular_velocity",
     "initial_modal_coordinates",
+    "initial_modal_velocities",
     "damping",
     "geometric_stiffness",
     "markers",
@@ -239,7 +240,11 @@ fn ffrf(c: &mut Checker, b: &RawBody, formulation: Formulation) -> Option<FfrfBo
     };
     let count = modes.as_ref().map(|m| m.value);
     let initial = match &b.initial_modal_coordinates {
-        Some(q) => Some(initial_modal(c, q, count)?),
+        Some(q) => Some(initial_modal(c, "initial_modal_coordinates", q, count)?),
+        None => None,
+    };
+    let initial_rates = match &b.initial_modal_velocities {
+        Some(q) => Some(initial_modal(c, "initial_modal_velocities", q, count)?),
         None => None,
     };
     let damping = match &b.damping {
@@ -265,6 +270,7 @@ fn ffrf(c: &mut Checker, b: &RawBody, formulation: Formulation) -> Option<FfrfBo
         file: file?,
         modes,
         initial_modal_coordinates: initial,
+        initial_modal_velocities: initial_rates,
         damping,
         geometric_stiffness,
     })
@@ -289,6 +295,10 @@ fn full(c: &mut Checker, b: &RawBody, formulation: Formulation) -> Option<FullBo
         (
             "initial_modal_coordinates",
             b.initial_modal_coordinates.as_ref().map(|v| v.span()),
+        ),
+        (
+            "initial_modal_velocities",
+            b.initial_modal_velocities.as_ref().map(|v| v.span()),
         ),
         ("mass", b.mass.as_ref().map(|v| v.span())),
         ("com", b.com.as_ref().map(|v| v.span())),
@@ -421,8 +431,11 @@ pub(crate) fn rbe2_key(c: &mut Checker, r: &Spanned<String>) -> Option<Located<R
     }
 }
 
+/// The list `key` (`initial_modal_coordinates` or `initial_modal_velocities`): finite numbers,
+/// one per used mode.
 fn initial_modal(
     c: &mut Checker,
+    key: &str,
     q: &Spanned<Vec<f64>>,
     modes: Option<usize>,
 ) -> Option<Located<Vec<f64>>> {
@@ -431,7 +444,7 @@ fn initial_modal(
         c.report(
             &q.span(),
             ProblemKind::OutOfRange,
-            "`initial_modal_coordinates` must contain finite numbers",
+            format!("`{key}` must contain finite numbers"),
         );
         return None;
     }
@@ -441,7 +454,7 @@ fn initial_modal(
                 &q.span(),
                 ProblemKind::WrongType,
                 format!(
-                    "`initial_modal_coordinates` has {} entries but `modes` = {m}; give one per mode",
+                    "`{key}` has {} entries but `modes` = {m}; give one per mode",
                     v.len()
                 ),
             );
@@ -523,6 +536,10 @@ fn rigid(c: &mut Checker, b: &RawBody) -> Option<RigidMass> {
         (
             "initial_modal_coordinates",
             b.initial_modal_coordinates.as_ref().map(|v| v.span()),
+        ),
+        (
+            "initial_modal_velocities",
+            b.initial_modal_velocities.as_ref().map(|v| v.span()),
         ),
         ("damping", b.damping.as_ref().map(|v| v.span())),
         ("frame", b.frame.as_ref().map(|v| v.span())),
