@@ -19,7 +19,12 @@
 //!      means a heading of that file; drafts under `docs/theory-parts/` refer to `docs/theory.md`;
 //!    * the cited number must be a numbered Markdown heading (`## 6.2 Title`, outside code
 //!      fences) of the cited file;
-//! 3. a relative Markdown link in `README.md` or `docs/**.md` to a file that does not exist.
+//! 3. a relative Markdown link in `README.md` or `docs/**.md` to a file that does not exist;
+//! 4. a list the docs keep by hand that differs from the code it lists: the formulation names of
+//!    README.md's "Formulations" table and of the `formulation` row of docs/scene-format.md's
+//!    `[[body]]` table against the kind table (`flexbody_io::formulation::KINDS`), and the
+//!    `Kinematics` methods of docs/runtime.md (between `<!-- kinematics-methods -->` markers)
+//!    against the trait in crates/runtime/src/framework/kinematics.rs.
 //!
 //! The parser is unit-tested below on strings that must pass and strings that must fail.
 
@@ -388,6 +393,131 @@ fn every_reference_and_link_resolves() {
         report.len(),
         report.join("\n")
     );
+}
+
+/// The text of `path` under the repository root.
+fn repo_text(path: &str) -> String {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    std::fs::read_to_string(root.join(path)).unwrap_or_else(|e| panic!("{path}: {e}"))
+}
+
+/// The names of the kind table, in table order.
+fn kind_names() -> Vec<String> {
+    flexbody_io::formulation::KINDS
+        .iter()
+        .map(|k| k.name.to_string())
+        .collect()
+}
+
+/// The backticked names in the first column of the table under the heading `heading`.
+fn first_column_names(text: &str, heading: &str) -> Vec<String> {
+    let section = text
+        .split_once(&format!("\n{heading}\n"))
+        .unwrap_or_else(|| panic!("no heading {heading:?}"))
+        .1;
+    let section = section.split("\n## ").next().unwrap_or(section);
+    section
+        .lines()
+        .filter_map(|l| l.strip_prefix("| `"))
+        .filter_map(|l| l.split_once('`').map(|(n, _)| n.to_string()))
+        .collect()
+}
+
+/// The double-quoted names of the `formulation` row of the `[[body]]` key table.
+fn scene_format_formulation_names(text: &str) -> Vec<String> {
+    let body = text
+        .split_once("\n## `[[body]]`")
+        .expect("docs/scene-format.md has a `[[body]]` section")
+        .1;
+    let row = body
+        .lines()
+        .find(|l| l.starts_with("| `formulation` |"))
+        .expect("the `[[body]]` table has a `formulation` row");
+    // the alternatives are separated by an escaped bar, `\|`, inside the cell
+    let row = row.replace("\\|", " or ");
+    let cell = row.split('|').nth(2).expect("the row has a type cell");
+    cell.split('"')
+        .skip(1)
+        .step_by(2)
+        .map(str::to_string)
+        .collect()
+}
+
+/// The method names (`fn name`) of `pub trait <name>` in Rust source `text`.
+fn trait_methods(text: &str, name: &str) -> Vec<String> {
+    let body = text
+        .split_once(&format!("pub trait {name}"))
+        .unwrap_or_else(|| panic!("no trait {name}"))
+        .1;
+    let body = body.split("\n}\n").next().unwrap_or(body);
+    body.lines()
+        .filter_map(|l| l.trim_start().strip_prefix("fn "))
+        .map(|l| {
+            l.chars()
+                .take_while(|c| c.is_alphanumeric() || *c == '_')
+                .collect()
+        })
+        .collect()
+}
+
+/// The backticked lower-case identifiers between `<!-- {marker} -->` and `<!-- /{marker} -->`.
+fn marked_identifiers(text: &str, marker: &str) -> Vec<String> {
+    let inner = text
+        .split_once(&format!("<!-- {marker} -->"))
+        .and_then(|(_, r)| r.split_once(&format!("<!-- /{marker} -->")))
+        .unwrap_or_else(|| panic!("no <!-- {marker} --> block"))
+        .0;
+    inner
+        .split('`')
+        .skip(1)
+        .step_by(2)
+        .filter(|w| !w.is_empty() && w.chars().all(|c| c.is_ascii_lowercase() || c == '_'))
+        .map(str::to_string)
+        .collect()
+}
+
+#[test]
+fn the_formulation_lists_of_the_docs_are_the_kind_table() {
+    let kinds = kind_names();
+    assert_eq!(
+        first_column_names(&repo_text("README.md"), "## Formulations"),
+        kinds,
+        "README.md \"Formulations\": one row per row of KINDS (crates/io/src/formulation.rs), in its order"
+    );
+    assert_eq!(
+        scene_format_formulation_names(&repo_text("docs/scene-format.md")),
+        kinds,
+        "docs/scene-format.md `[[body]]` table, `formulation` row: every name of KINDS, in its order"
+    );
+}
+
+#[test]
+fn the_kinematics_methods_of_runtime_md_are_the_trait_s() {
+    let mut documented = marked_identifiers(&repo_text("docs/runtime.md"), "kinematics-methods");
+    let mut declared = trait_methods(
+        &repo_text("crates/runtime/src/framework/kinematics.rs"),
+        "Kinematics",
+    );
+    assert!(declared.len() >= 10, "parsed {declared:?}");
+    documented.sort();
+    documented.dedup();
+    declared.sort();
+    assert_eq!(
+        documented, declared,
+        "docs/runtime.md \"Adding a formulation\" step 1 lists the methods of framework::Kinematics"
+    );
+}
+
+#[test]
+fn the_list_parsers_read_what_they_should() {
+    let readme = "x\n## Formulations\n\n| kind | what |\n|---|---|\n| `a` | one |\n| `b-c` | two |\n\n## Next\n| `z` | no |\n";
+    assert_eq!(first_column_names(readme, "## Formulations"), ["a", "b-c"]);
+    let scene = "| `formulation` | `\"q\"` |\n## `[[body]]` (one)\n\n| `formulation` | `\"a\"` \\| `\"b-c\"` | — | required | see \"x\" |\n";
+    assert_eq!(scene_format_formulation_names(scene), ["a", "b-c"]);
+    let src = "pub trait T: Send {\n    /// doc\n    fn one(&self) -> usize;\n    fn two_x<S>(&self) {\n        0\n    }\n}\nfn three() {}\n";
+    assert_eq!(trait_methods(src, "T"), ["one", "two_x"]);
+    let md = "`out` <!-- m --> `kind`, `Foo`, `a::b`, `two_x` <!-- /m --> `after`";
+    assert_eq!(marked_identifiers(md, "m"), ["kind", "two_x"]);
 }
 
 /// `$` stands for the section sign in the samples, so that this file holds no references.
