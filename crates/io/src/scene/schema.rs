@@ -518,6 +518,9 @@ pub enum DriveProfile {
     },
     /// Natural cubic spline through rows (t \[s\], value), t from 0, strictly increasing.
     Table(Vec<[f64; 2]>),
+    /// `profile = "steps"`: each row's value held until the next row's time (zero-order hold,
+    /// the piecewise-constant input of a co-simulation), rows as for `Table` (at least 1).
+    Steps(Vec<[f64; 2]>),
 }
 
 /// Joint kinds. Axes are unit vectors (normalised from the input), global at t = 0.

@@ -5,14 +5,18 @@
 //! without wrapping: the row is the angle difference wrapped to (−π, π], smooth wherever the
 //! drive holds, so a crank may turn any number of times), s(t) the prescribed [`Motion`].
 //! ∂g/∂t = −ṡ(t) and ∂²g/∂t² = −s̈(t) are exact; the drive's reaction is the last row's
-//! multiplier.
+//! multiplier. A set-point given between steps ([`DrivenJoint::set_point`], docs/theory.md
+//! §14.9) replaces s(t) from its time on.
+
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::RwLock;
 
 use nalgebra::Matrix3;
 
 use super::coordinate::{evaluate as coordinate, JointAxis};
 use super::error::JointError;
 use super::generic::GenericJoint;
-use super::profile::Motion;
+use super::profile::{Motion, SetPoint};
 use crate::interaction::{Constraint, ConstraintEval};
 use crate::marker::MarkerKinematics;
 
@@ -23,6 +27,44 @@ pub struct DrivenJoint {
     axis: JointAxis,
     motion: Motion,
     offset: f64,
+    set_point: SetPointCell,
+}
+
+/// The set-point that replaces the motion from its time on, if one was given. Set through a
+/// shared reference (the joint sits behind the run's shared constraint wrappers); a clone of
+/// the joint gets its own copy.
+#[derive(Debug, Default)]
+struct SetPointCell {
+    any: AtomicBool,
+    value: RwLock<Option<SetPoint>>,
+}
+
+impl SetPointCell {
+    fn get(&self) -> Option<SetPoint> {
+        if !self.any.load(Ordering::Acquire) {
+            return None;
+        }
+        *self.value.read().unwrap_or_else(|e| e.into_inner())
+    }
+
+    fn put(&self, v: Option<SetPoint>) {
+        *self.value.write().unwrap_or_else(|e| e.into_inner()) = v;
+        self.any.store(v.is_some(), Ordering::Release);
+    }
+}
+
+impl Clone for SetPointCell {
+    fn clone(&self) -> Self {
+        let c = SetPointCell::default();
+        c.put(self.get());
+        c
+    }
+}
+
+impl PartialEq for SetPointCell {
+    fn eq(&self, other: &Self) -> bool {
+        self.get() == other.get()
+    }
 }
 
 impl DrivenJoint {
@@ -43,6 +85,7 @@ impl DrivenJoint {
             axis,
             motion,
             offset,
+            set_point: SetPointCell::default(),
         })
     }
 
@@ -70,7 +113,7 @@ impl DrivenJoint {
     /// velocity-product part of g̈ plus ∂²g/∂t², and ∂g/∂t, into row `row` of `out`.
     fn write_drive_row(&self, t: f64, markers: [&MarkerKinematics; 2], out: &mut ConstraintEval) {
         let row = self.joint.rows();
-        let (s, s_dot, s_ddot) = self.motion.at(t);
+        let (s, s_dot, s_ddot) = self.prescribed(t);
         let e = coordinate(
             self.axis,
             self.joint.frame0(),
@@ -103,9 +146,34 @@ impl DrivenJoint {
         (e.row.residual, e.rate)
     }
 
-    /// The prescribed (s, ṡ, s̈) at time `t` \[s\].
+    /// The prescribed (s, ṡ, s̈) at time `t` \[s\]: the motion's, or after the set-point's
+    /// time the set-point's (docs/theory.md §14.9).
     pub fn prescribed(&self, t: f64) -> (f64, f64, f64) {
-        self.motion.at(t)
+        match self.set_point.get() {
+            Some(p) if p.holds_at(t) => p.at(t),
+            _ => self.motion.at(t),
+        }
+    }
+
+    /// Holds `value` at the drive's level (a coordinate in rad or m, a rate in rad/s or m/s,
+    /// an acceleration in rad/s² or m/s², as the drive's profile) from time `t` \[s\] on; the
+    /// prescribed coordinate (and rate) continue from their values at `t` (docs/theory.md
+    /// §14.9). Takes effect for every holder of this joint (the run's constraint wrappers).
+    pub fn set_point(&self, t: f64, value: f64) {
+        let (s, s_dot, _) = self.prescribed(t);
+        let p = SetPoint::new(self.motion.level(), t, (s, s_dot), value);
+        self.set_point.put(Some(p));
+    }
+
+    /// The set-point in force, if any (for a snapshot, [`DrivenJoint::restore_set_point`]).
+    pub fn current_set_point(&self) -> Option<SetPoint> {
+        self.set_point.get()
+    }
+
+    /// Puts back a set-point saved by [`DrivenJoint::current_set_point`] (`None`: the motion
+    /// again).
+    pub fn restore_set_point(&self, p: Option<SetPoint>) {
+        self.set_point.put(p);
     }
 }
 

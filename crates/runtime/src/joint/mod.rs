@@ -23,6 +23,7 @@ pub mod redundancy;
 mod rows;
 pub mod singular;
 pub mod spline;
+pub mod steps;
 
 #[cfg(test)]
 pub(crate) mod test_support;
@@ -33,9 +34,10 @@ pub use error::JointError;
 pub use frames::joint_frames_for_axis;
 pub use generic::GenericJoint;
 pub use kind::JointKind;
-pub use profile::{DriveLevel, Motion, Profile};
+pub use profile::{DriveLevel, Motion, Profile, SetPoint};
 pub use reaction::{reaction, reaction_on};
 pub use spline::NaturalSpline;
+pub use steps::StepTable;
 
 #[cfg(test)]
 mod tests;

@@ -6,6 +6,7 @@ use std::f64::consts::PI;
 
 use super::error::JointError;
 use super::spline::NaturalSpline;
+use super::steps::StepTable;
 
 /// A time function f(t) with its derivatives and antiderivatives in closed form. Units are those
 /// of the level it is given at (rad or m, per s, per s²).
@@ -42,6 +43,8 @@ pub enum Profile {
     },
     /// Natural cubic spline through a table (see [`NaturalSpline`]).
     Table(NaturalSpline),
+    /// Step table: each row's value held until the next row (see [`StepTable`]).
+    Steps(StepTable),
 }
 
 impl Profile {
@@ -59,6 +62,7 @@ impl Profile {
                 phase,
             } => harmonic(amplitude, 2.0 * PI * frequency, phase, t),
             Profile::Table(ref s) => s.at(t),
+            Profile::Steps(ref s) => s.at(t),
         }
     }
 }
@@ -197,6 +201,59 @@ impl Motion {
             DriveLevel::Acceleration { initial_rate } => {
                 (initial_rate * t + f2, initial_rate + f1, f)
             }
+        }
+    }
+}
+
+/// A drive's set-point given between steps (a co-simulation input, docs/theory.md §14.9): after
+/// time `start` the value at the drive's level is held, and the lower levels continue from
+/// the coordinate and rate the motion had at `start`, so s stays continuous (and ṡ too for an
+/// acceleration drive).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SetPoint {
+    /// The level the value is given at (the drive's own).
+    pub level: DriveLevel,
+    /// Time from which the value holds \[s\].
+    pub start: f64,
+    /// The prescribed coordinate at `start` (rad or m).
+    pub coordinate: f64,
+    /// The prescribed rate at `start` (rad/s or m/s).
+    pub rate: f64,
+    /// The value held: a coordinate, a rate or an acceleration, per `level`.
+    pub value: f64,
+}
+
+impl SetPoint {
+    /// The set-point `value` at `level` from `start` on, continuing from the prescribed
+    /// (s, ṡ) = (`coordinate`, `rate`) there.
+    pub fn new(level: DriveLevel, start: f64, (coordinate, rate): (f64, f64), value: f64) -> Self {
+        SetPoint {
+            level,
+            start,
+            coordinate,
+            rate,
+            value,
+        }
+    }
+
+    /// Whether the set-point is in force at `t`: after its start (the step that ends at the
+    /// start time still had the value before), or from t = 0 on for one given at t = 0.
+    pub fn holds_at(&self, t: f64) -> bool {
+        super::steps::after_switch(t, self.start) || self.start == 0.0
+    }
+
+    /// (s, ṡ, s̈) at `t` ≥ `start`: position s = u (ṡ = s̈ = 0); velocity s = s₀ + u τ, ṡ = u;
+    /// acceleration s = s₀ + ṡ₀ τ + u τ²/2, ṡ = ṡ₀ + u τ, s̈ = u (τ = t − start).
+    pub fn at(&self, t: f64) -> (f64, f64, f64) {
+        let (tau, u) = (t - self.start, self.value);
+        match self.level {
+            DriveLevel::Position => (u, 0.0, 0.0),
+            DriveLevel::Velocity => (self.coordinate + u * tau, u, 0.0),
+            DriveLevel::Acceleration { .. } => (
+                self.coordinate + self.rate * tau + u * tau * tau / 2.0,
+                self.rate + u * tau,
+                u,
+            ),
         }
     }
 }

@@ -6,6 +6,7 @@ use nalgebra::{Matrix3, Vector3};
 use crate::interaction::Constraint;
 use crate::joint::{
     DriveLevel, DrivenJoint, GenericJoint, JointAxis, JointError, Motion, NaturalSpline, Profile,
+    StepTable,
 };
 
 /// `joint` driven as `drive` says; `p0`, `p1` \[m\] and `r0` are marker 0's and 1's initial
@@ -55,6 +56,10 @@ pub(super) fn driven(
         DriveProfile::Table(rows) => {
             let rows: Vec<(f64, f64)> = rows.iter().map(|r| (r[0], r[1])).collect();
             Profile::Table(NaturalSpline::new(&rows)?)
+        }
+        DriveProfile::Steps(rows) => {
+            let rows: Vec<(f64, f64)> = rows.iter().map(|r| (r[0], r[1])).collect();
+            Profile::Steps(StepTable::new(&rows)?)
         }
     };
     let motion = Motion::new(level, profile)?;

@@ -60,13 +60,15 @@ pub enum SimulationError {
          it was saved from only)"
     )]
     ForeignSnapshot,
-    /// Joint rows are suspended at a singular position: no snapshot there.
+    /// Joint rows are suspended at a singular position: no snapshot and no input set there.
     #[error(
         "t = {time} s: the mechanism is passing a singular position (joint rows suspended, \
-         docs/theory.md §14.8); save a snapshot before or after the passage"
+         docs/theory.md §14.8); {action} before or after the passage"
     )]
     SingularPassage {
         /// Time \[s\].
         time: f64,
+        /// What to do instead, e.g. "save a snapshot".
+        action: &'static str,
     },
 }

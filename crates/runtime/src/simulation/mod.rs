@@ -34,14 +34,13 @@ use std::time::Instant;
 
 use flexbody_io::results::{Recorder, RunSummary, STATUS_COMPLETE};
 
-use crate::force::PointLoad;
 use crate::integrator::{State, Stats};
 use crate::run::BalanceSummary;
 use crate::scene::Built;
 use crate::system::System;
 use core::{Progress, RunCore};
 pub use error::SimulationError;
-pub use inputs::{InputInfo, LOAD_COMPONENTS};
+pub use inputs::{InputInfo, InputSource, LOAD_COMPONENTS};
 
 /// Distinguishes simulations, so that a snapshot restores only the one it came from.
 static NEXT_ID: AtomicU64 = AtomicU64::new(1);
@@ -67,8 +66,7 @@ pub struct Snapshot {
     owner: u64,
     progress: Progress,
     rows: usize,
-    loads: Vec<PointLoad>,
-    held: Vec<Option<[f64; 6]>>,
+    inputs: inputs::SavedInputs,
     failed: Option<(f64, String)>,
 }
 
@@ -110,9 +108,11 @@ impl OutputTable {
 /// One scalar variable of a simulation (for co-simulation wrappers: an FMU's variable list).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Variable {
-    /// Name: `<load>.<component>` for an input, `<output>.<column>` for an output.
+    /// Name: `<load>.<component>` or `<joint>.<level>` for an input, `<output>.<column>` for an
+    /// output.
     pub name: String,
-    /// Unit.
+    /// Unit (one unit: an output of mixed columns such as `joint_coordinates` gives each
+    /// column its own).
     pub unit: String,
     /// True for an input (set by [`Simulation::set_input`]), false for an output column.
     pub input: bool,
@@ -281,14 +281,16 @@ impl Simulation {
     /// mechanism passes a singular position (joint rows suspended).
     pub fn save(&mut self) -> Result<Snapshot, SimulationError> {
         if self.core.passing_singular_position() {
-            return Err(SimulationError::SingularPassage { time: self.time() });
+            return Err(SimulationError::SingularPassage {
+                time: self.time(),
+                action: "save a snapshot",
+            });
         }
         Ok(Snapshot {
             owner: self.id,
             progress: self.core.at.clone(),
             rows: self.core.recorder.len(),
-            loads: self.inputs.save(&mut self.built.system),
-            held: self.inputs.loads.iter().map(|(_, h)| *h).collect(),
+            inputs: self.inputs.save(&mut self.built.system),
             failed: self.failed.clone(),
         })
     }
@@ -301,17 +303,21 @@ impl Simulation {
             return Err(SimulationError::ForeignSnapshot);
         }
         if self.core.passing_singular_position() {
-            return Err(SimulationError::SingularPassage { time: self.time() });
+            return Err(SimulationError::SingularPassage {
+                time: self.time(),
+                action: "restore a snapshot",
+            });
         }
         self.core.at = snapshot.progress.clone();
         self.core.recorder.truncate(snapshot.rows);
         self.inputs
-            .put_back(&mut self.built.system, &snapshot.loads, &snapshot.held);
+            .put_back(&mut self.built.system, &snapshot.inputs);
         self.failed = snapshot.failed.clone();
         Ok(())
     }
 
-    /// The settable inputs (scalar), in load order.
+    /// The settable inputs (scalar): the point loads' components in load order, then the
+    /// drives' set-points in joint order.
     pub fn inputs(&self) -> &[InputInfo] {
         &self.inputs.list
     }
@@ -319,20 +325,28 @@ impl Simulation {
     /// Sets input `name` (see [`Simulation::inputs`]) to `value` from the next step on; it is
     /// held over each step (generalized-α evaluates loads at the step's end). The first set of
     /// a load's component switches the load from its own value (its table) to held values; its
-    /// other components keep the value the load has at the present time.
+    /// other components keep the value the load has at the present time. A drive's set-point
+    /// replaces its profile from the present time on: the value at the drive's level is held,
+    /// the coordinate (and rate) continue from where the profile had them (docs/theory.md
+    /// §14.9). Refused while joint rows are suspended at a singular position.
     pub fn set_input(&mut self, name: &str, value: f64) -> Result<(), SimulationError> {
         let i = self.inputs.find(name)?;
+        if self.core.passing_singular_position() {
+            return Err(SimulationError::SingularPassage {
+                time: self.time(),
+                action: "set the input",
+            });
+        }
         let t = self.time();
         self.inputs.set(&mut self.built.system, i, value, t)
     }
 
-    /// The present value of input `name` (held, or the load's own value at the present time).
+    /// The present value of input `name`: a load component (held, or the load's own value at
+    /// the present time), or a drive's prescribed value at its level now.
     pub fn input(&mut self, name: &str) -> Result<f64, SimulationError> {
         let i = self.inputs.find(name)?;
         let t = self.time();
-        let slot = i / LOAD_COMPONENTS.len();
-        let v = self.inputs.components(&mut self.built.system, slot, t);
-        Ok(v[self.inputs.list[i].component])
+        Ok(self.inputs.value(&mut self.built.system, i, t))
     }
 
     /// The output names, in scene order.
@@ -390,13 +404,35 @@ impl Simulation {
             })
             .collect();
         for o in &self.built.outputs {
-            v.extend(o.columns.iter().map(|c| Variable {
+            let units = column_units(&o.unit, o.columns.len());
+            v.extend(o.columns.iter().zip(units).map(|(c, unit)| Variable {
                 name: format!("{}.{c}", o.name),
-                unit: o.unit.clone(),
+                unit,
                 input: false,
             }));
         }
         v
+    }
+
+    /// Starts again at t = 0 with the inputs as set now (allowed before the first step only):
+    /// the consistent start (docs/theory.md §16.4) takes the loads and drive set-points given
+    /// at t = 0, and the first row is recorded again — what a co-simulation master's
+    /// initialization (inputs set, then the start) expects. Clears a failure.
+    pub fn start_again(&mut self) -> Result<(), SimulationError> {
+        if self.core.at.k != 0 {
+            return Err(SimulationError::BadValue {
+                what: format!(
+                    "start_again: allowed at t = 0 before the first step only (the present \
+                     time is {} s); open the scene again to start over",
+                    self.time()
+                ),
+            });
+        }
+        let started = Instant::now();
+        self.core = RunCore::start(&self.built, &self.name)?;
+        self.failed = None;
+        self.wall += started.elapsed().as_secs_f64();
+        Ok(())
     }
 
     /// The integrator's counters so far.
@@ -436,5 +472,18 @@ impl Simulation {
     /// The results files' scene name.
     pub fn name(&self) -> &str {
         &self.name
+    }
+}
+
+/// The unit of each of an output's `n` columns: its unit, or the comma-separated list of units
+/// split over the columns (one per column, or blocks of equal width: `"m, rad"` over the six
+/// joint coordinates gives m, m, m, rad, rad, rad).
+fn column_units(unit: &str, n: usize) -> Vec<String> {
+    let parts: Vec<&str> = unit.split(", ").collect();
+    if parts.len() > 1 && n % parts.len() == 0 {
+        let w = n / parts.len();
+        (0..n).map(|i| parts[i / w].to_string()).collect()
+    } else {
+        vec![unit.to_string(); n]
     }
 }

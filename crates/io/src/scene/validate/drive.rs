@@ -15,7 +15,7 @@ use crate::scene::source::Located;
 const AXES: [&str; 6] = ["x", "y", "z", "rx", "ry", "rz"];
 
 /// The named profiles.
-const PROFILES: [&str; 5] = ["constant", "ramp", "spin-up", "harmonic", "table"];
+const PROFILES: [&str; 6] = ["constant", "ramp", "spin-up", "harmonic", "table", "steps"];
 
 /// The coordinates a joint of `kind` leaves free, as (name, index in x y z rx ry rz).
 fn free_coordinates(kind: &JointKind) -> Vec<(&'static str, usize)> {
@@ -220,7 +220,7 @@ fn named_profile(
         "constant" => &["profile", "value"],
         "ramp" | "spin-up" => &["profile", "value", "duration"],
         "harmonic" => &["profile", "amplitude", "frequency", "phase"],
-        "table" => &["profile", "table"],
+        "table" | "steps" => &["profile", "table"],
         other => {
             let span = t.profile.as_ref().map_or(raw.span(), |p| p.span());
             c.report(
@@ -306,12 +306,16 @@ fn named_profile(
             }
         }
         _ => match &t.table {
-            Some(rows) => DriveProfile::Table(table(c, rows)?),
+            Some(rows) if name == "steps" => DriveProfile::Steps(table(c, rows, 1)?),
+            Some(rows) => DriveProfile::Table(table(c, rows, 2)?),
             None => {
                 c.report(
                     &raw.span(),
                     ProblemKind::MissingKey,
-                    "a \"table\" drive profile needs `table` = [[t, value], ...] (t in s from 0)",
+                    format!(
+                        "a \"{name}\" drive profile needs `table` = [[t, value], ...] (t in s \
+                         from 0)"
+                    ),
                 );
                 return None;
             }
@@ -334,16 +338,25 @@ fn positive_duration(c: &mut Checker, t: &RawProfileTable, d: f64) -> Option<f64
     None
 }
 
-/// Rows [t, value]: at least 2, finite, t = 0 first, strictly increasing.
-fn table(c: &mut Checker, t: &Spanned<Vec<Spanned<Vec<f64>>>>) -> Option<Vec<[f64; 2]>> {
+/// Rows [t, value]: at least `min_rows` (2 for a spline, 1 for steps), finite, t = 0 first,
+/// strictly increasing.
+fn table(
+    c: &mut Checker,
+    t: &Spanned<Vec<Spanned<Vec<f64>>>>,
+    min_rows: usize,
+) -> Option<Vec<[f64; 2]>> {
     let rows = t.get_ref();
-    if rows.len() < 2 {
+    if rows.len() < min_rows {
+        let what = if min_rows == 2 {
+            "2 rows [t, value] (a cubic spline through them)"
+        } else {
+            "1 row [t, value]"
+        };
         c.report(
             &t.span(),
             ProblemKind::BadTable,
             format!(
-                "a drive `table` needs at least 2 rows [t, value] (a cubic spline through them), \
-                 found {}",
+                "a drive `table` needs at least {what}, found {}",
                 rows.len()
             ),
         );
