@@ -2,7 +2,7 @@
 SHELL := /bin/bash
 VENV ?= .venv
 PY := $(VENV)/bin/python
-PY_PACKAGES := numpy scipy h5py meshio gmsh ngsolve exudyn
+PY_PACKAGES := numpy scipy h5py meshio gmsh ngsolve exudyn fmpy
 CARGO ?= cargo
 BIN := $(or $(CARGO_TARGET_DIR),target)/release
 export FLEXBODY_PYTHON := $(abspath $(PY))
@@ -39,7 +39,13 @@ $(VENV)/.stamp:
 	$(VENV)/bin/pip install -q --disable-pip-version-check $(PY_PACKAGES)
 	touch $@
 
-deps: sysdeps pydeps
+## fmpy (the FMU importer of crates/runtime/tests/fmu_export.rs) also into a venv made before
+## it was in PY_PACKAGES.
+.PHONY: pyfmpy
+pyfmpy: pydeps
+	@$(PY) -c "import fmpy" 2>/dev/null || $(VENV)/bin/pip install -q --disable-pip-version-check fmpy
+
+deps: sysdeps pydeps pyfmpy
 
 build: sysdeps
 	$(CARGO) build --release --workspace --bins

@@ -46,6 +46,8 @@
 pub mod animation;
 pub mod balance;
 pub mod error;
+#[cfg(feature = "cli")]
+pub mod fmu_export;
 pub mod force;
 pub mod formulation;
 pub mod framework;

@@ -1,6 +1,7 @@
 //! `simulate system.toml [-o results.h5] [--csv DIR] [--vtu DIR [--vtu-every K]] [--plot] [--study]`:
 //! runs a scene and writes its outputs, optionally a ParaView animation, SVG plots and the
-//! error-against-run-time study of its `[study]` table.
+//! error-against-run-time study of its `[study]` table. `simulate system.toml --fmu out.fmu`
+//! packages the scene as an FMI 2.0 co-simulation FMU instead (docs/embedding-fmu.md).
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -50,6 +51,13 @@ struct Args {
     /// notes and file names are part of the summary and left out too.
     #[arg(short, long)]
     quiet: bool,
+    /// Do not run: package the scene as an FMI 2.0 co-simulation FMU (docs/embedding-fmu.md):
+    /// modelDescription.xml (the scene's inputs — point-load components, drive set-points — and
+    /// output columns with units), the shared library libflexbody_fmu.so (built by `cargo
+    /// build --release -p flexbody-fmu`, found next to `simulate` or at $FLEXBODY_FMU_LIBRARY)
+    /// and the scene with its body files. Written atomically.
+    #[arg(long, value_name = "OUT.fmu", conflicts_with_all = ["study", "csv", "vtu", "plot", "output"])]
+    fmu: Option<PathBuf>,
 }
 
 fn main() -> ExitCode {
@@ -63,7 +71,29 @@ fn main() -> ExitCode {
     }
 }
 
+/// `--fmu`: the FMU of the scene.
+fn export_fmu(args: &Args, out: &std::path::Path) -> Result<(), String> {
+    use flexbody_runtime::fmu_export;
+    let library = fmu_export::find_library().map_err(|e| e.to_string())?;
+    let s = fmu_export::export_fmu(&args.scene, out, &library).map_err(|e| e.to_string())?;
+    if !args.quiet {
+        println!(
+            "FMU {} (FMI 2.0 co-simulation, model identifier {}): {} inputs, {} outputs, {} \
+             body file(s)",
+            out.display(),
+            s.model_identifier,
+            s.inputs,
+            s.outputs,
+            s.body_files.len()
+        );
+    }
+    Ok(())
+}
+
 fn run(args: &Args) -> Result<(), String> {
+    if let Some(out) = &args.fmu {
+        return export_fmu(args, out);
+    }
     if args.jobs == 0 {
         return Err(
             "--jobs 0: give the number of variants to run at the same time, at least 1".into(),
