@@ -480,7 +480,7 @@ impl Simulation {
 /// joint coordinates gives m, m, m, rad, rad, rad).
 fn column_units(unit: &str, n: usize) -> Vec<String> {
     let parts: Vec<&str> = unit.split(", ").collect();
-    if parts.len() > 1 && n % parts.len() == 0 {
+    if parts.len() > 1 && n.is_multiple_of(parts.len()) {
         let w = n / parts.len();
         (0..n).map(|i| parts[i / w].to_string()).collect()
     } else {
