@@ -50,13 +50,21 @@ pub fn reduce(
     }
     argv.push("--output".into());
     argv.push(output.clone().into());
+    // quiet by default; `quiet=False` shows the command's progress bars on stderr
+    let mut quiet = true;
     if let Some(opts) = options {
         for (key, value) in opts.iter() {
             let key: String = key.extract()?;
+            if key == "quiet" {
+                quiet = value.is_truthy()?;
+                continue;
+            }
             push_option(&mut argv, &key, &value)?;
         }
     }
-    argv.push("--quiet".into());
+    if quiet {
+        argv.push("--quiet".into());
+    }
     let args = Args::try_parse_from(&argv).map_err(|e| ReduceError::new_err(clap_message(&e)))?;
     let summary = py.detach(|| run(&args)).map_err(ReduceError::new_err)?;
     drop(written);
@@ -140,6 +148,8 @@ fn clap_message(e: &clap::Error) -> String {
     let kept: Vec<&str> = text
         .lines()
         .take_while(|l| !l.starts_with("Usage:") && !l.starts_with("For more information"))
+        // clap's hint on passing a value with `--` means nothing for keyword arguments
+        .filter(|l| !l.trim_start().starts_with("tip: to pass"))
         .collect();
     let msg = kept.join("\n").trim().to_string();
     msg.strip_prefix("error: ").unwrap_or(&msg).to_string()

@@ -167,6 +167,14 @@ impl Simulation {
         array(py, t.values, &[rows, cols])
     }
 
+    /// The last recorded row of output `name` as a (columns,) float64 array: cheap to call
+    /// after every step, unlike `output(name)[-1]`, which copies the whole history.
+    /// Raises flexbody.InputError for an unknown name.
+    fn latest<'py>(&self, py: Python<'py>, name: &str) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let row = self.core.latest_row(name).map_err(error)?;
+        Ok(PyArray1::from_slice(py, row))
+    }
+
     /// Column names of output `name` (e.g. ["x", "y", "z"]).
     fn columns(&self, name: &str) -> PyResult<Vec<String>> {
         Ok(self.core.output(name).map_err(error)?.columns)

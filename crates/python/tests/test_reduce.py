@@ -74,8 +74,9 @@ def test_missing_mesh_and_nan_material_messages_are_the_commands(tmp_path):
 
 
 def test_unknown_keyword_and_bad_choice_name_the_option(tmp_path):
-    with pytest.raises(flexbody.ReduceError, match="--colour"):
+    with pytest.raises(flexbody.ReduceError, match="--colour") as e:
         flexbody.reduce(MESHES / "block_hex8.msh", tmp_path / "x.h5", colour="red")
+    assert "tip: to pass" not in str(e.value)
     with pytest.raises(flexbody.ReduceError, match="invalid value 'nope' for '--basis"):
         flexbody.reduce(MESHES / "block_hex8.msh", tmp_path / "x.h5", basis="nope")
     assert issubclass(flexbody.ReduceError, flexbody.Error)
@@ -155,3 +156,8 @@ def test_bad_matrices_are_refused(tmp_path):
     # mesh-only options are refused with external matrices, as on the command line
     with pytest.raises(flexbody.ReduceError, match="--material"):
         flexbody.reduce((mass, stiffness, nodes), tmp_path / "x.h5", material="steel")
+
+
+def test_quiet_may_be_given(tmp_path):
+    body = flexbody.reduce(MESHES / "block_hex8.msh", tmp_path / "q.h5", modes=4, quiet=True)
+    assert body.frequencies.shape[0] >= 4

@@ -85,8 +85,13 @@ def test_outputs_by_name(pendulum):
     assert tip.shape == (1, 3) and not tip.flags.writeable
     sim.run(until=0.01)
     assert sim.output("tip").shape == (11, 3) and sim.times.shape == (11,)
+    assert np.array_equal(sim.latest("tip"), sim.output("tip")[-1])
+    assert sim.latest("tip").shape == (3,)
     with pytest.raises(flexbody.InputError) as e:
         sim.output("nope")
+    assert str(e.value) == 'unknown output "nope"; outputs: tip, tip_deflection'
+    with pytest.raises(flexbody.InputError) as e:
+        sim.latest("nope")
     assert str(e.value) == 'unknown output "nope"; outputs: tip, tip_deflection'
 
 

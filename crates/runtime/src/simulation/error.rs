@@ -20,8 +20,8 @@ pub enum SimulationError {
     Results(#[from] flexbody_io::results::ResultsError),
     /// An earlier step failed; the simulation does not go on from the state it left.
     #[error(
-        "the simulation failed at t = {time} s ({message}); restore a snapshot saved before \
-         (restore) or set a new state (set_state) to go on"
+        "the simulation failed at t = {time} s ({message}); to go on, restore a snapshot saved \
+         before the failure, or (Rust, Python) set a new state"
     )]
     Failed {
         /// Time of the failed step's start \[s\].

@@ -373,6 +373,23 @@ impl Simulation {
             })
     }
 
+    /// The last recorded row of output `name` (one value per column, no copy): what a
+    /// co-simulation loop reads after each step.
+    pub fn latest_row(&self, name: &str) -> Result<&[f64], SimulationError> {
+        self.core
+            .recorder
+            .outputs()
+            .find(|(o, _)| o.name == name)
+            .map(|(o, values)| {
+                let w = o.columns.len();
+                &values[values.len().saturating_sub(w)..]
+            })
+            .ok_or_else(|| SimulationError::UnknownOutput {
+                name: name.to_string(),
+                outputs: self.output_names().join(", "),
+            })
+    }
+
     /// The recorded rows of every output, in scene order.
     pub fn outputs(&self) -> Vec<OutputTable> {
         self.output_names()
