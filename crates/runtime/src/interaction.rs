@@ -138,6 +138,21 @@ pub trait Load: Send + Sync {
     /// the markers is −dV/dt − dissipated + nonconservative. Used only by the energy balance
     /// (once per accepted step), never by Newton.
     fn power(&self, t: f64, markers: &[&MarkerKinematics]) -> LoadPower;
+    /// The potential energy \[J\] of the load at time `t` \[s\] for the markers' kinematics
+    /// ([`LoadEval::potential`]), for the energy bookkeeping. Default: through
+    /// [`Load::evaluate`].
+    fn potential(&self, t: f64, markers: &[&MarkerKinematics]) -> f64 {
+        let mut e = LoadEval::zeros(self.markers());
+        self.evaluate(t, markers, &mut e);
+        e.potential
+    }
+    /// True if [`Load::evaluate_forces`], [`Load::power`] and [`Load::potential`] read only the
+    /// markers' positions and velocities (not their rotations, angular velocities or convective
+    /// terms): the system then evaluates only those
+    /// ([`crate::formulation::BodyMarkers::marker_translation`]). Default: false.
+    fn reads_translation_only(&self) -> bool {
+        false
+    }
     /// True if the load is zero at time `t` whatever the markers' motion (a point load whose
     /// value is zero then), so that its evaluation can be skipped. Default: false.
     fn vanishes_at(&self, _t: f64) -> bool {

@@ -106,6 +106,21 @@ unsafe fn gemv_columns_avx2(a: &[f64], alpha: &[f64], out: &mut [f64]) {
         _mm256_storeu_pd(op.add(r + 12), c3);
         r += 16;
     }
+    // 8 rows (the modal blocks of an 8-mode body) in two registers
+    if r + 8 <= rows {
+        let mut c0 = _mm256_loadu_pd(op.add(r));
+        let mut c1 = _mm256_loadu_pd(op.add(r + 4));
+        let mut col = ap.add(r);
+        for &x in alpha {
+            let b = _mm256_set1_pd(x);
+            c0 = _mm256_fmadd_pd(_mm256_loadu_pd(col), b, c0);
+            c1 = _mm256_fmadd_pd(_mm256_loadu_pd(col.add(4)), b, c1);
+            col = col.add(rows);
+        }
+        _mm256_storeu_pd(op.add(r), c0);
+        _mm256_storeu_pd(op.add(r + 4), c1);
+        r += 8;
+    }
     while r + 4 <= rows {
         let mut c0 = _mm256_loadu_pd(op.add(r));
         let mut col = ap.add(r);
@@ -130,7 +145,7 @@ mod tests {
     use super::{gemv_columns, gemv_columns_portable};
 
     /// The SIMD kernel (register-blocked) and the portable one equal a plain double loop for
-    /// every shape around the block sizes 16 and 4.
+    /// every shape around the block sizes 16, 8 and 4.
     #[test]
     fn gemv_columns_equals_a_plain_loop() {
         let mut seed = 1u64;
@@ -140,7 +155,7 @@ mod tests {
                 .wrapping_add(1442695040888963407);
             (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
         };
-        for rows in [0usize, 1, 3, 4, 5, 9, 15, 16, 17, 27, 36, 48, 144, 147] {
+        for rows in [0usize, 1, 3, 4, 5, 8, 9, 12, 15, 16, 17, 24, 27, 36, 48, 144, 147] {
             for cols in [0usize, 1, 2, 3, 4, 5, 16, 17] {
                 let a: Vec<f64> = (0..rows * cols).map(|_| next()).collect();
                 let x: Vec<f64> = (0..cols).map(|_| next()).collect();

@@ -50,7 +50,11 @@ pub fn evaluate_output(system: &System, src: &OutputSource, s: &State) -> Vec<f6
                 };
                 return x.as_slice().to_vec();
             }
-            let k = system.marker_kinematics(marker, q, v);
+            let k = if matches!(quantity, Q::Position | Q::Velocity | Q::Displacement) {
+                system.marker_translation(marker, q, v)
+            } else {
+                system.marker_kinematics(marker, q, v)
+            };
             match quantity {
                 Q::Position => k.position.as_slice().to_vec(),
                 Q::Velocity => k.velocity.as_slice().to_vec(),
@@ -225,8 +229,14 @@ impl OutputHistory {
                 _ => continuous(system, &o.source, s, prev.as_deref()),
             })
             .collect();
-        for (p, r) in self.previous.iter_mut().zip(&rows) {
-            *p = Some(r.clone());
+        // only the outputs made continuous read their previous row
+        for ((p, r), o) in self.previous.iter_mut().zip(&rows).zip(outputs) {
+            if reads_previous_row(&o.source) {
+                match p {
+                    Some(prev) => prev.clone_from(r),
+                    None => *p = Some(r.clone()),
+                }
+            }
         }
         rows
     }
@@ -309,6 +319,20 @@ impl NodePeaks {
             .map(|k| (k, self.peak[k], self.time[k]))
             .collect()
     }
+}
+
+/// True for the outputs [`continuous`] makes continuous with their previous row (joint
+/// coordinates, Euler parameters, Tait–Bryan angles).
+fn reads_previous_row(src: &OutputSource) -> bool {
+    use flexbody_io::scene::Quantity as Q;
+    matches!(
+        src,
+        OutputSource::JointCoordinates(_)
+            | OutputSource::Marker {
+                quantity: Q::EulerParameters | Q::TaitBryan,
+                ..
+            }
+    )
 }
 
 /// [`evaluate_output`], with orientation outputs continuous with `previous`.

@@ -186,6 +186,19 @@ impl Load for AxisSpringDamper {
         out.potential = 0.5 * stretch.dot(&(k * stretch)) - self.preload.dot(&u);
     }
 
+    /// ½ (u − u₀)ᵀ K (u − u₀) − f_pᵀ u, as in [`Load::evaluate`].
+    fn potential(&self, _t: f64, markers: &[&MarkerKinematics]) -> f64 {
+        let u = Self::deflection(self.axes, markers[0], markers[1]);
+        let stretch = u - self.offset;
+        let k = Matrix3::from_diagonal(&self.stiffness);
+        0.5 * stretch.dot(&(k * stretch)) - self.preload.dot(&u)
+    }
+
+    /// In global axes the element reads the markers' positions and velocities only.
+    fn reads_translation_only(&self) -> bool {
+        self.axes == ElementAxes::Global
+    }
+
     /// The damper dissipates u̇ᵀ C u̇; the spring and the preload have the potential of
     /// [`AxisSpringDamper`], so nothing is non-conservative (docs/theory.md §17).
     fn power(&self, _t: f64, markers: &[&MarkerKinematics]) -> LoadPower {

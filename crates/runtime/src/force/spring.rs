@@ -99,6 +99,17 @@ impl Load for SpringDamper {
         out.potential = 0.5 * k * stretch * stretch;
     }
 
+    /// ½ k (l − L0)², as in [`Load::evaluate`].
+    fn potential(&self, _t: f64, markers: &[&MarkerKinematics]) -> f64 {
+        let stretch = (markers[1].position - markers[0].position).norm() - self.free_length;
+        0.5 * self.stiffness * stretch * stretch
+    }
+
+    /// The element reads the markers' positions and velocities only.
+    fn reads_translation_only(&self) -> bool {
+        true
+    }
+
     /// The damper dissipates c l̇² (docs/theory.md §17); the spring force has the potential
     /// ½ k (l − L0)², so nothing is non-conservative.
     fn power(&self, _t: f64, markers: &[&MarkerKinematics]) -> LoadPower {

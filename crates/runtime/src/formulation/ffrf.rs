@@ -113,6 +113,15 @@ impl FloatingMarker for MarkerGeom {
     fn translation(&self, zeta: &[f64]) -> Option<Vector3<f64>> {
         self.translation.as_ref().map(|t| mat_vec3(t, zeta))
     }
+    fn translation_and_rate(
+        &self,
+        zeta: &[f64],
+        zeta_dot: &[f64],
+    ) -> Option<(Vector3<f64>, Vector3<f64>)> {
+        self.translation
+            .as_ref()
+            .map(|t| mat_vec3_pair(t, zeta, zeta_dot))
+    }
     fn rotation(&self, zeta: &[f64]) -> Option<Vector3<f64>> {
         self.rotation.as_ref().map(|t| mat_vec3(t, zeta))
     }
@@ -200,6 +209,23 @@ pub(super) fn mat_vec3(m: &DMatrix<f64>, x: &[f64]) -> Vector3<f64> {
         out[2] += col[2] * xj;
     }
     Vector3::from(out)
+}
+
+/// (M x, M y) for a 3×m matrix M (column-major) in one pass over M, each sum in the order of
+/// [`mat_vec3`].
+pub(super) fn mat_vec3_pair(m: &DMatrix<f64>, x: &[f64], y: &[f64]) -> (Vector3<f64>, Vector3<f64>) {
+    debug_assert_eq!(m.shape(), (3, x.len()));
+    debug_assert_eq!(x.len(), y.len());
+    let (mut a, mut b) = ([0.0; 3], [0.0; 3]);
+    for ((col, xj), yj) in m.as_slice().chunks_exact(3).zip(x).zip(y) {
+        a[0] += col[0] * xj;
+        a[1] += col[1] * xj;
+        a[2] += col[2] * xj;
+        b[0] += col[0] * yj;
+        b[1] += col[1] * yj;
+        b[2] += col[2] * yj;
+    }
+    (Vector3::from(a), Vector3::from(b))
 }
 
 /// Columns `first..` of the 3-row `out` set to R T (R 3×3, T 3×m column-major), without
@@ -677,6 +703,9 @@ impl BodyMarkers for FfrfBody {
     fn marker_pose(&self, id: usize, q: &[f64], _v: &[f64], kin: &mut MarkerKinematics) {
         self.markers[id].pose(q, kin);
     }
+    fn marker_translation(&self, id: usize, q: &[f64], v: &[f64], kin: &mut MarkerKinematics) {
+        self.markers[id].translation_kinematics(q, v, kin);
+    }
     fn add_marker_generalized_force(
         &self,
         id: usize,
@@ -691,7 +720,10 @@ impl BodyMarkers for FfrfBody {
         let c = split(q);
         let a = ep_rotation(&c.theta);
         let gb = ep_g_local(&c.theta);
-        let (p, phi) = g.local(c.zeta);
+        let p = match g.translation(c.zeta) {
+            Some(u) => g.point + u,
+            None => g.point,
+        };
         let fb = a.transpose() * force;
         let tb = a.transpose() * torque;
         let q_theta = gb.transpose() * (p.cross(&fb) + tb);
@@ -703,8 +735,11 @@ impl BodyMarkers for FfrfBody {
         }
         let modal = &mut out[7..7 + self.n_modes()];
         g.add_translation_transpose(&fb, modal);
-        if g.rotation.is_some() {
-            g.add_rotation_transpose(&(exp_left_tangent(&phi).transpose() * tb), modal);
+        // a force without torque (a spring-damper's) adds nothing through the rotation map
+        if *torque != Vector3::zeros() {
+            if let Some(phi) = g.rotation(c.zeta) {
+                g.add_rotation_transpose(&(exp_left_tangent(&phi).transpose() * tb), modal);
+            }
         }
     }
     fn marker_load_tangent(

@@ -822,6 +822,9 @@ impl BodyMarkers for FfrfFullBody {
     fn marker_pose(&self, id: usize, q: &[f64], _v: &[f64], kin: &mut MarkerKinematics) {
         self.markers[id].pose(q, kin);
     }
+    fn marker_translation(&self, id: usize, q: &[f64], v: &[f64], kin: &mut MarkerKinematics) {
+        self.markers[id].translation_kinematics(q, v, kin);
+    }
     fn marker_load_tangent(
         &self,
         id: usize,

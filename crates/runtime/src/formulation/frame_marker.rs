@@ -70,6 +70,11 @@ pub(super) trait FloatingMarker {
     /// T x \[m\] for deformation coordinates (or rates) x, `None` if the marker has no
     /// translation map.
     fn translation(&self, x: &[f64]) -> Option<Vector3<f64>>;
+    /// (T x, T ẋ) in one pass over T, `None` without a translation map. Default: two
+    /// [`FloatingMarker::translation`] calls.
+    fn translation_and_rate(&self, x: &[f64], xd: &[f64]) -> Option<(Vector3<f64>, Vector3<f64>)> {
+        Some((self.translation(x)?, self.translation(xd)?))
+    }
     /// R x \[rad\], `None` if the marker has no rotation map.
     fn rotation(&self, x: &[f64]) -> Option<Vector3<f64>>;
     /// Sets the columns `first ..` of the 3-row `out` that T acts on to B T (nothing without T).
@@ -108,6 +113,26 @@ pub(super) trait FloatingMarker {
             Some(phi) => a * exp_rotation(&phi) * self.orientation(),
             None => a * self.orientation(),
         };
+    }
+
+    /// Position r₀ + A p \[m\] and velocity ṙ₀ + A (w × p + T ẋ) \[m/s\] at (q, q̇) into `kin`
+    /// (the other fields are left as they were), for loads that read no more
+    /// ([`crate::interaction::Load::reads_translation_only`]): the same numbers as
+    /// [`FloatingMarker::evaluate`] without the rotation part (R x, exp(φ~), its left tangent
+    /// and their rates), which on an interface marker is most of its work.
+    fn translation_kinematics(&self, q: &[f64], v: &[f64], kin: &mut MarkerKinematics) {
+        let f = FramePose::at(q, v);
+        let (x, xd) = (&q[FIRST_DEFORMATION..], &v[FIRST_DEFORMATION..]);
+        let (p, ud) = match self.translation_and_rate(x, xd) {
+            Some((u, ud)) => (self.point() + u, Some(ud)),
+            None => (self.point(), None),
+        };
+        kin.position = f.r0 + f.a * p;
+        let mut u_dot = f.w.cross(&p);
+        if let Some(ud) = ud {
+            u_dot += ud;
+        }
+        kin.velocity = f.r0_dot + f.a * u_dot;
     }
 
     /// Kinematics at (q, q̇) = ([r₀, θ, x], [ṙ₀, θ̇, ẋ]) (module doc), and the Jacobians

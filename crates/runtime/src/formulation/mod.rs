@@ -277,6 +277,13 @@ pub trait BodyMarkers {
         let mut jac = MarkerJacobian::zeros(q.len());
         self.marker(id, q, v, kin, &mut jac);
     }
+    /// At least the global position \[m\] and velocity \[m/s\] of marker `id` at (q, q̇) into
+    /// `kin` (the other fields may be left as they were), for loads that read no more
+    /// ([`crate::interaction::Load::reads_translation_only`]). Default:
+    /// [`BodyMarkers::marker_kinematics_only`].
+    fn marker_translation(&self, id: usize, q: &[f64], v: &[f64], kin: &mut MarkerKinematics) {
+        self.marker_kinematics_only(id, q, v, kin);
+    }
     /// At least the global position \[m\] and rotation of marker `id` at q into `kin` (the
     /// other fields may be left as they were), for constraints that read no more
     /// ([`crate::interaction::Constraint::pose_only`]). Default:

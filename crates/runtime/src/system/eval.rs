@@ -183,6 +183,57 @@ impl System {
         }
     }
 
+    /// Global position and velocity of a marker at (q, q̇), the other fields as cheaply as the
+    /// body allows ([`crate::formulation::BodyMarkers::marker_translation`]; a ground marker's
+    /// are all given), for loads and outputs that read no more.
+    pub fn marker_translation(&self, m: &MarkerRef, q: &[f64], v: &[f64]) -> MarkerKinematics {
+        match m {
+            MarkerRef::Ground(k) => (**k).clone(),
+            MarkerRef::Body { body, marker } => {
+                let r = self.range(*body);
+                let mut kin =
+                    MarkerKinematics::at_rest(Vector3::zeros(), nalgebra::Matrix3::identity());
+                self.bodies[*body].marker_translation(*marker, &q[r.clone()], &v[r], &mut kin);
+                kin
+            }
+        }
+    }
+
+    /// The kinematics a load reads ([`crate::interaction::Load::reads_translation_only`]).
+    pub(crate) fn load_marker_kinematics(
+        &self,
+        translation_only: bool,
+        m: &MarkerRef,
+        q: &[f64],
+        v: &[f64],
+    ) -> MarkerKinematics {
+        if translation_only {
+            self.marker_translation(m, q, v)
+        } else {
+            self.marker_kinematics(m, q, v)
+        }
+    }
+
+    /// `f` of the kinematics load `l` reads at (q, q̇), held on the stack for one or two markers.
+    pub(crate) fn with_load_kinematics<R>(
+        &self,
+        l: &super::LoadEntry,
+        q: &[f64],
+        v: &[f64],
+        f: impl FnOnce(&[&MarkerKinematics]) -> R,
+    ) -> R {
+        let only = l.load.reads_translation_only();
+        let kin = |m| self.load_marker_kinematics(only, m, q, v);
+        match l.markers.as_slice() {
+            [a] => f(&[&kin(a)]),
+            [a, b] => f(&[&kin(a), &kin(b)]),
+            all => {
+                let kins: Vec<MarkerKinematics> = all.iter().map(kin).collect();
+                f(&kins.iter().collect::<Vec<_>>())
+            }
+        }
+    }
+
     /// Sets `out` (n×n) to the mass matrix M(q).
     pub fn mass(&self, q: &[f64], out: &mut DMatrix<f64>) {
         out.as_mut_slice().fill(0.0);
@@ -288,8 +339,13 @@ impl System {
                 if l.load.vanishes_at(t) {
                     continue; // adds nothing
                 }
+                let only = l.load.reads_translation_only();
                 kins.clear();
-                kins.extend(l.markers.iter().map(|m| self.marker_kinematics(m, q, v)));
+                kins.extend(
+                    l.markers
+                        .iter()
+                        .map(|m| self.load_marker_kinematics(only, m, q, v)),
+                );
                 let le = scratch_eval(evals, kins.len());
                 match kins.as_slice() {
                     [a] => l.load.evaluate_forces(t, &[a], le),
@@ -707,15 +763,7 @@ impl System {
             e.gravity += be.gravity;
         }
         for l in &self.loads {
-            let evals: Vec<MarkerEval> = l
-                .markers
-                .iter()
-                .map(|m| self.marker_eval(m, q, v))
-                .collect();
-            let kins: Vec<&MarkerKinematics> = evals.iter().map(|e| &e.kin).collect();
-            let mut le = LoadEval::zeros(l.load.markers());
-            l.load.evaluate(t, &kins, &mut le);
-            e.springs += le.potential;
+            e.springs += self.with_load_kinematics(l, q, v, |k| l.load.potential(t, k));
         }
         e
     }

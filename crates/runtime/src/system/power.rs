@@ -3,8 +3,7 @@
 //! potential (docs/theory.md §17). Gravity, springs and constant global forces are potentials
 //! in [`super::Energy`]; ideal (scleronomic) joints do no work.
 
-use super::{MarkerRef, System};
-use crate::marker::MarkerKinematics;
+use super::System;
 
 /// Power flows of the system at one instant \[W\].
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -31,13 +30,7 @@ impl System {
             if l.load.vanishes_at(t) {
                 continue;
             }
-            let kins: Vec<MarkerKinematics> = l
-                .markers
-                .iter()
-                .map(|m: &MarkerRef| self.marker_kinematics(m, q, v))
-                .collect();
-            let refs: Vec<&MarkerKinematics> = kins.iter().collect();
-            let lp = l.load.power(t, &refs);
+            let lp = self.with_load_kinematics(l, q, v, |k| l.load.power(t, k));
             p.dissipated += lp.dissipated;
             p.external += lp.nonconservative;
         }
