@@ -154,7 +154,7 @@ fn chain_of_four_equals_dense() {
 }
 
 /// 13 links: 65 joint rows, above `SIGMA_DENSE_MAX`, so the body-block solve factorises its
-/// joint-row Schur complement by sparse LU.
+/// joint-row Schur complement as a band matrix (kl = ku = 9, within `SIGMA_BAND_MAX`).
 #[test]
 fn chain_of_thirteen_body_blocks_equal_dense() {
     let text = ChainScene {

@@ -15,7 +15,9 @@
 //! share a body (a chain: block tridiagonal). Solve: y = B⁻¹ r_B body by body,
 //! x_J = Σ⁻¹ (r_J − D y), x_B = y − (B⁻¹ C) x_J. Each B_b is factorised densely with its
 //! inverse (tens of unknowns), B_b⁻¹ C_b is kept, and Σ is factorised densely (with its
-//! inverse) up to [`SIGMA_DENSE_MAX`] joint rows, by sparse LU above. A factorisation costs
+//! inverse) up to [`SIGMA_DENSE_MAX`] joint rows; above, as a band matrix when its band in the
+//! joint order is narrow ([`SIGMA_BAND_MAX`]: a chain, docs/theory.md §16.14), by sparse LU
+//! otherwise. A factorisation costs
 //! O(Σ n_b³ + joints) instead of the O(n³) of the dense LU, a solve O(Σ n_b²) with dense,
 //! vectorised products instead of the sparse triangular solves of the block-sparse LU.
 //! Applies when S is block diagonal over the bodies (no load couples two bodies' coordinates)
@@ -31,6 +33,7 @@ use nalgebra::{DMatrix, DVector};
 use crate::kernels::gemv_columns;
 
 use super::super::dense_lu::DenseLu;
+use super::banded::BandedLu;
 use super::super::sparse_factor::{SparseFactor, SymbolicCache};
 use super::plan::SparseCache;
 use super::Factor;
@@ -40,6 +43,11 @@ use crate::system::{ConstraintSet, MarkerRef, System};
 /// above, by sparse LU over its joint-graph pattern. The slider-crank has 20 joint rows, the
 /// chain 5 per link.
 pub const SIGMA_DENSE_MAX: usize = 60;
+
+/// Above [`SIGMA_DENSE_MAX`], Σ is factorised as a band matrix (banded LU with partial
+/// pivoting, docs/theory.md §16.14) when its band in the joint order, 2 kl + ku + 1 entries per
+/// row, is at most this wide (a chain of links with 5-row hinges: 28); by sparse LU otherwise.
+pub const SIGMA_BAND_MAX: usize = 48;
 
 /// One body's block B_b and its coupling to the joint rows.
 struct Block {
@@ -60,6 +68,7 @@ struct Block {
 /// How Σ is solved.
 enum Sigma {
     Dense(DenseLu),
+    Banded(BandedLu),
     Sparse(SparseFactor),
 }
 
@@ -111,6 +120,7 @@ impl BodyBlocks {
         }
         let solved = match &self.sigma {
             Sigma::Dense(lu) => lu.solve_mut(rj),
+            Sigma::Banded(lu) => lu.solve_mut(rj),
             Sigma::Sparse(f) => {
                 f.solve_in_place(MatMut::from_column_major_slice_mut(rj, nj, 1));
                 true
@@ -310,6 +320,10 @@ fn schur(blocks: &[Block], nj: usize, symbolic: &mut SymbolicCache) -> Option<Si
         }
         let lu = DenseLu::new(&s).with_inverse();
         return lu.non_finite_column().is_none().then_some(Sigma::Dense(lu));
+    }
+    let (kl, ku) = BandedLu::bandwidths(&entries);
+    if 2 * kl + ku < SIGMA_BAND_MAX {
+        return BandedLu::factor(nj, kl, ku, &entries).map(Sigma::Banded);
     }
     let trip: Vec<Triplet<usize, usize, f64>> = entries
         .into_iter()

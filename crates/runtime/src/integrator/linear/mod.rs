@@ -22,6 +22,7 @@
 //! (`rotated.rs`) and its state-dependent rest E solved by iterating with S₀'s factor
 //! (`corrected.rs`); the dense LU is `../dense_lu.rs`.
 
+mod banded;
 mod block_sparse;
 mod body_axes;
 mod body_blocks;
