@@ -155,7 +155,9 @@ mod tests {
                 .wrapping_add(1442695040888963407);
             (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
         };
-        for rows in [0usize, 1, 3, 4, 5, 8, 9, 12, 15, 16, 17, 24, 27, 36, 48, 144, 147] {
+        for rows in [
+            0usize, 1, 3, 4, 5, 8, 9, 12, 15, 16, 17, 24, 27, 36, 48, 144, 147,
+        ] {
             for cols in [0usize, 1, 2, 3, 4, 5, 16, 17] {
                 let a: Vec<f64> = (0..rows * cols).map(|_| next()).collect();
                 let x: Vec<f64> = (0..cols).map(|_| next()).collect();

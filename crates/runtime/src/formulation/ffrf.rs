@@ -213,7 +213,11 @@ pub(super) fn mat_vec3(m: &DMatrix<f64>, x: &[f64]) -> Vector3<f64> {
 
 /// (M x, M y) for a 3×m matrix M (column-major) in one pass over M, each sum in the order of
 /// [`mat_vec3`].
-pub(super) fn mat_vec3_pair(m: &DMatrix<f64>, x: &[f64], y: &[f64]) -> (Vector3<f64>, Vector3<f64>) {
+pub(super) fn mat_vec3_pair(
+    m: &DMatrix<f64>,
+    x: &[f64],
+    y: &[f64],
+) -> (Vector3<f64>, Vector3<f64>) {
     debug_assert_eq!(m.shape(), (3, x.len()));
     debug_assert_eq!(x.len(), y.len());
     let (mut a, mut b) = ([0.0; 3], [0.0; 3]);

@@ -48,7 +48,10 @@ impl BandedLu {
             pivots: vec![0; n],
         };
         for &(r, c, x) in entries {
-            debug_assert!(r < n && c < n && r <= c + kl && c <= r + ku, "entry outside the band");
+            debug_assert!(
+                r < n && c < n && r <= c + kl && c <= r + ku,
+                "entry outside the band"
+            );
             let k = lu.at(r, c);
             lu.a[k] += x;
         }
@@ -158,7 +161,14 @@ mod tests {
                 .wrapping_add(1442695040888963407);
             (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
         };
-        for (n, kl, ku) in [(1, 0, 0), (7, 2, 1), (30, 3, 5), (80, 9, 9), (12, 0, 4), (12, 4, 0)] {
+        for (n, kl, ku) in [
+            (1, 0, 0),
+            (7, 2, 1),
+            (30, 3, 5),
+            (80, 9, 9),
+            (12, 0, 4),
+            (12, 4, 0),
+        ] {
             let mut entries = Vec::new();
             let mut dense = DMatrix::zeros(n, n);
             for i in 0..n {

@@ -33,8 +33,8 @@ use nalgebra::{DMatrix, DVector};
 use crate::kernels::gemv_columns;
 
 use super::super::dense_lu::DenseLu;
-use super::banded::BandedLu;
 use super::super::sparse_factor::{SparseFactor, SymbolicCache};
+use super::banded::BandedLu;
 use super::plan::SparseCache;
 use super::Factor;
 use crate::system::{ConstraintSet, MarkerRef, System};
