@@ -50,7 +50,11 @@ pub fn evaluate_output(system: &System, src: &OutputSource, s: &State) -> Vec<f6
                 };
                 return x.as_slice().to_vec();
             }
-            let k = system.marker_kinematics(marker, q, v);
+            let k = if matches!(quantity, Q::Position | Q::Velocity | Q::Displacement) {
+                system.marker_translation(marker, q, v)
+            } else {
+                system.marker_kinematics(marker, q, v)
+            };
             match quantity {
                 Q::Position => k.position.as_slice().to_vec(),
                 Q::Velocity => k.velocity.as_slice().to_vec(),
