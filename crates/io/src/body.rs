@@ -12,6 +12,7 @@ mod h5read;
 mod h5write;
 mod modes_cb;
 mod names;
+mod nonlinear;
 mod parts_read;
 mod parts_schema;
 mod parts_validate;
@@ -26,6 +27,7 @@ mod write;
 
 pub use error::BodyError;
 pub use geometric::{GeometricStiffnessData, GEOMETRIC_CASES, GEOMETRIC_STIFFNESS};
+pub use nonlinear::{NonlinearElements, NONLINEAR};
 pub use read::{read_body, BodyReader};
 pub use recovery::{node_rows, RecoveryRows, StressRecovery, STRAIN_COMPONENTS, STRESS_RECOVERY};
 pub use schema::{

@@ -19,6 +19,9 @@ pub enum BodyData {
     GcmsInvariants,
     /// The full-order FE matrices M_s and K̄ (`/fe`).
     FeMatrices,
+    /// The per-element tables of the total-Lagrangian elastic force (`/nonlinear`: connectivity,
+    /// reference shape-function gradients and weights at the quadrature points, Lamé constants).
+    NonlinearElements,
 }
 
 /// A body formulation.
@@ -42,6 +45,9 @@ pub enum FormulationKind {
     Linear,
     /// Rigid body (mass properties given or taken from a body file).
     Rigid,
+    /// Geometrically nonlinear full-order FE: total-Lagrangian Saint Venant–Kirchhoff elements
+    /// on absolute nodal positions (the reference for large deformation and fast rotation).
+    Nonlinear,
 }
 
 /// One row of the formulation table.
@@ -63,7 +69,7 @@ pub struct KindInfo {
 }
 
 /// Every implemented formulation, in the order they are listed to users.
-pub const KINDS: [KindInfo; 8] = [
+pub const KINDS: [KindInfo; 9] = [
     KindInfo {
         kind: FormulationKind::Ffrf,
         name: "ffrf",
@@ -127,6 +133,14 @@ pub const KINDS: [KindInfo; 8] = [
         modal: false,
         full_order: false,
         absolute_nodal: false,
+    },
+    KindInfo {
+        kind: FormulationKind::Nonlinear,
+        name: "nonlinear",
+        needs: &[BodyData::FeMatrices, BodyData::NonlinearElements],
+        modal: false,
+        full_order: true,
+        absolute_nodal: true,
     },
 ];
 
@@ -225,7 +239,7 @@ mod tests {
         assert_eq!(FormulationKind::from_name("lumped"), None);
         assert_eq!(
             FormulationKind::names(),
-            "ffrf, ffrf-lumped, fncf, ffrf-full, acf, gcms, linear, rigid"
+            "ffrf, ffrf-lumped, fncf, ffrf-full, acf, gcms, linear, rigid, nonlinear"
         );
     }
 
@@ -243,7 +257,7 @@ mod tests {
     fn absolute_nodal_kinds_are_full_order() {
         for row in KINDS.iter().filter(|k| k.absolute_nodal) {
             assert!(row.full_order, "{}", row.name);
-            assert_eq!(row.needs, &[BodyData::FeMatrices]);
+            assert!(row.needs.contains(&BodyData::FeMatrices), "{}", row.name);
         }
     }
 }

@@ -12,5 +12,6 @@ pub mod invariants;
 pub mod lumping;
 pub mod material;
 pub mod modes;
+pub mod nonlinear;
 pub mod pipeline;
 pub mod reduced;

@@ -49,6 +49,8 @@ pub struct BodyFile {
     pub stress_recovery: Option<super::recovery::StressRecovery>,
     /// Modal geometric stiffness of the unit inertial load cases (`/geometric_stiffness`).
     pub geometric_stiffness: Option<super::geometric::GeometricStiffnessData>,
+    /// Element tables of the total-Lagrangian formulation `nonlinear` (`/nonlinear`).
+    pub nonlinear: Option<super::nonlinear::NonlinearElements>,
 }
 
 /// Provenance of a body file (root attributes besides the fixed format markers).

@@ -263,6 +263,7 @@ pub fn synthetic_body_sized(seed: u64, n: usize, m: usize) -> BodyFile {
         stress: None,
         stress_recovery: None,
         geometric_stiffness: None,
+        nonlinear: None,
     };
     synthetic_parts(&mut body, seed);
     body

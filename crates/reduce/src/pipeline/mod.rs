@@ -296,6 +296,14 @@ pub enum ReduceError {
         /// Cause.
         source: crate::geometric::GeometricError,
     },
+    /// The element tables of the nonlinear formulation failed.
+    #[error("{mesh}: nonlinear element tables: {source}")]
+    Nonlinear {
+        /// Mesh file.
+        mesh: String,
+        /// Cause.
+        source: crate::nonlinear::NonlinearError,
+    },
     /// Stress modes failed.
     #[error("{mesh}: stress modes: {source}")]
     Stress {
@@ -365,6 +373,9 @@ pub fn plan(req: &ReduceRequest) -> Result<Plan, ReduceError> {
         return opt(
             "--stress-modes needs the elements of a mesh; external matrices have none".into(),
         );
+    }
+    if req.external.is_some() && plan.nonlinear_elements {
+        return opt("--for nonlinear needs the elements of a mesh (its elastic force is evaluated per element and quadrature point); external matrices have none: use --for acf or linear, or give the mesh".into());
     }
     if req.geometric_stiffness && req.external.is_some() {
         return opt("--geometric-stiffness needs the elements of a mesh (the stress of the unit inertial loads comes from shape functions); external matrices have none: drop --geometric-stiffness".into());
@@ -576,6 +587,21 @@ pub fn reduce(req: &ReduceRequest, obs: &dyn Observer) -> Result<ReduceOutcome, 
         timed("geometric stiffness", &mut phases, t);
     }
 
+    let mut nonlinear = None;
+    if plan.nonlinear_elements {
+        obs.begin("nonlinear element tables");
+        let t = Instant::now();
+        nonlinear = Some(
+            crate::nonlinear::element_tables(mesh, &req.materials).map_err(|source| {
+                ReduceError::Nonlinear {
+                    mesh: mesh_name.clone(),
+                    source,
+                }
+            })?,
+        );
+        timed("nonlinear element tables", &mut phases, t);
+    }
+
     obs.begin("write body file");
     let t = Instant::now();
     let file = BodyFile {
@@ -602,6 +628,7 @@ pub fn reduce(req: &ReduceRequest, obs: &dyn Observer) -> Result<ReduceOutcome, 
         stress: stress.as_ref().map(body::stress),
         stress_recovery: recovery.as_ref().map(body::stress_recovery),
         geometric_stiffness: geometric.as_ref().map(body::geometric),
+        nonlinear,
     };
     let (file_size, group_sizes) = match req.write_files {
         true => (write_body(&req.output, &file)?, group_sizes(&req.output)?),

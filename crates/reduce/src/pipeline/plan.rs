@@ -56,6 +56,8 @@ pub struct Plan {
     pub gcms: bool,
     /// Store M_s and K̄ (`/fe`).
     pub fe_matrices: bool,
+    /// Compute and store the element tables of the nonlinear formulation (`/nonlinear`).
+    pub nonlinear_elements: bool,
     /// Compute and store the stress-recovery operators (`/stress_recovery`) and, with a mode
     /// basis, the stress modes (`/stress`).
     pub stress_modes: bool,
@@ -88,6 +90,7 @@ impl Plan {
             ffrf_lumped,
             gcms: has(BodyData::GcmsInvariants),
             fe_matrices: has(BodyData::FeMatrices),
+            nonlinear_elements: has(BodyData::NonlinearElements),
             stress_modes,
         })
     }
@@ -117,6 +120,10 @@ mod tests {
         );
         let p = Plan::new(&parse_uses("linear").unwrap(), false, false).unwrap();
         assert!(!p.modes && !p.ffrf_invariants && !p.gcms && p.fe_matrices);
+        let p = Plan::new(&parse_uses("nonlinear").unwrap(), false, false).unwrap();
+        assert!(!p.modes && p.fe_matrices && p.nonlinear_elements);
+        let p = Plan::new(&parse_uses("acf").unwrap(), false, false).unwrap();
+        assert!(!p.nonlinear_elements);
         let p = Plan::new(&parse_uses("rigid").unwrap(), false, false).unwrap();
         assert!(p.modes && p.ffrf_invariants && !p.gcms && !p.fe_matrices);
         let p = Plan::new(&parse_uses("fncf").unwrap(), false, false).unwrap();
