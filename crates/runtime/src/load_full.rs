@@ -1,5 +1,5 @@
-//! Loading full-order (ACF, linear FEM) and GCMS bodies from body files: the nodes, the
-//! interfaces and `/fe` (M_s, K̄) or `/invariants/gcms`.
+//! Loading full-order (ACF, linear FEM, nonlinear) and GCMS bodies from body files: the nodes,
+//! the interfaces and `/fe` (M_s, K̄), `/nonlinear` or `/invariants/gcms`.
 
 use std::path::Path;
 
@@ -10,7 +10,7 @@ use crate::error::RuntimeError;
 use crate::formulation::registry::{rayleigh_damping, BodyInput};
 use crate::formulation::{
     AcfBody, AcfData, CorotatedBody, Formulation, FormulationKind, GcmsBody, GcmsBodyData,
-    InitialState, InterfaceNodes, RayleighDamping,
+    InitialState, InterfaceNodes, RayleighDamping, SvkElements,
 };
 
 /// What to take from a body file for an ACF or linear-FEM body.
@@ -138,6 +138,43 @@ pub(crate) fn build_linear(input: &BodyInput) -> Result<Box<dyn Formulation>, Ru
     let req = full_request(input, FormulationKind::Linear)?;
     let path = &input.full(FormulationKind::Linear)?.file.value;
     Ok(Box::new(load_linear_body(path, input.name, &req)?))
+}
+
+/// The geometrically nonlinear body (total-Lagrangian SVK, docs/theory.md §10.2) `name` from
+/// the body file `path` (needs `/fe` and `/nonlinear`: `reduce … --for nonlinear`). Damping
+/// is refused: this version has no objective viscous law for it.
+pub fn load_nonlinear_body(
+    path: &Path,
+    name: &str,
+    req: &FullRequest,
+) -> Result<AcfBody, RuntimeError> {
+    let bad = |what: String| RuntimeError::Body {
+        body: name.to_string(),
+        what,
+    };
+    if req.damping.is_some() {
+        return Err(bad(
+            "formulation nonlinear takes no `damping` (Rayleigh damping on absolute nodal coordinates would damp rigid motion, and a viscous SVK law is not implemented): remove the key".into(),
+        ));
+    }
+    let data = full_data(path, name, None, "nonlinear")?;
+    let r = BodyReader::open(path)?;
+    let tables = r.nonlinear()?.ok_or_else(|| {
+        bad(format!(
+            "{} has no /nonlinear element tables for formulation nonlinear; make it with `reduce … --for nonlinear`",
+            path.display()
+        ))
+    })?;
+    let elements = SvkElements::new(&tables, data.nodes.len())
+        .map_err(|e| bad(format!("{}: {e}", path.display())))?;
+    CorotatedBody::nonlinear(name, &data, elements, &req.initial)
+}
+
+/// Constructor of `nonlinear` (formulation/registry.rs).
+pub(crate) fn build_nonlinear(input: &BodyInput) -> Result<Box<dyn Formulation>, RuntimeError> {
+    let req = full_request(input, FormulationKind::Nonlinear)?;
+    let path = &input.full(FormulationKind::Nonlinear)?.file.value;
+    Ok(Box::new(load_nonlinear_body(path, input.name, &req)?))
 }
 
 /// Constructor of `gcms` (formulation/registry.rs).

@@ -9,6 +9,8 @@
 //! Body frame = the mesh coordinates (`/mesh/nodes`): a frame marker at s sits at
 //! r0 + A s with r0 = r_c − A x_c; the initial pose places node i at r₀ + A₀ x̄_i.
 
+use std::sync::Arc;
+
 use flexbody_io::body::Csr;
 use nalgebra::Vector3;
 
@@ -17,6 +19,7 @@ use super::corotated::{
     BlockMatrix, CorotatedBody, InterfaceNodes, NodeMap, RayleighDamping, ScalarMatrix,
     TripletModel,
 };
+use super::nonlinear::SvkElements;
 use super::{FormulationKind, InitialState, Storage};
 use crate::error::RuntimeError;
 
@@ -45,7 +48,7 @@ impl CorotatedBody {
         data: &AcfData,
         initial: &InitialState,
     ) -> Result<CorotatedBody, RuntimeError> {
-        full_order(name, data, initial, true)
+        full_order(name, data, initial, FormulationKind::Acf, None)
     }
 
     /// The small-displacement linear FEM body (`kind` "linear") linearised about its initial
@@ -56,7 +59,30 @@ impl CorotatedBody {
         data: &AcfData,
         initial: &InitialState,
     ) -> Result<CorotatedBody, RuntimeError> {
-        full_order(name, data, initial, false)
+        full_order(name, data, initial, FormulationKind::Linear, None)
+    }
+
+    /// The geometrically nonlinear body (`kind` "nonlinear", docs/theory.md §10.2): the same
+    /// nodal coordinates, mass and polar-frame markers as ACF, with the total-Lagrangian SVK
+    /// elastic force of `elements` and its exact tangent.
+    pub fn nonlinear(
+        name: &str,
+        data: &AcfData,
+        elements: SvkElements,
+        initial: &InitialState,
+    ) -> Result<CorotatedBody, RuntimeError> {
+        if elements.n_nodes() != data.nodes.len() {
+            return Err(RuntimeError::Body {
+                body: name.to_string(),
+                what: format!(
+                    "the nonlinear element tables are for {} nodes, the mesh has {}; the body file is inconsistent (re-run `reduce … --for nonlinear`)",
+                    elements.n_nodes(),
+                    data.nodes.len()
+                ),
+            });
+        }
+        let kind = FormulationKind::Nonlinear;
+        full_order(name, data, initial, kind, Some(Arc::new(elements)))
     }
 }
 
@@ -64,8 +90,10 @@ fn full_order(
     name: &str,
     data: &AcfData,
     initial: &InitialState,
-    frame_on: bool,
+    kind: FormulationKind,
+    nonlinear: Option<Arc<SvkElements>>,
 ) -> Result<CorotatedBody, RuntimeError> {
+    let frame_on = kind != FormulationKind::Linear;
     let bad = |what: String| RuntimeError::Body {
         body: name.to_string(),
         what,
@@ -100,11 +128,7 @@ fn full_order(
     let model = TripletModel::new(data.nodes.clone(), weights, vec![1.0; n], centre);
     let parts = CorotatedParts {
         name: name.to_string(),
-        kind: if frame_on {
-            FormulationKind::Acf
-        } else {
-            FormulationKind::Linear
-        },
+        kind,
         storage: Storage::Sparse,
         frame_on,
         model,
@@ -115,6 +139,7 @@ fn full_order(
         node_map: NodeMap::Nodes,
         node_positions: data.nodes.clone(),
         interfaces: data.interfaces.clone(),
+        nonlinear,
     };
     CorotatedBody::assemble(parts, initial)
 }

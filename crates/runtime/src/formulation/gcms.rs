@@ -148,6 +148,7 @@ impl CorotatedBody {
             },
             node_positions: data.nodes.clone(),
             interfaces: data.interfaces.clone(),
+            nonlinear: None,
         };
         CorotatedBody::assemble(parts, initial)
     }

@@ -25,6 +25,7 @@ mod gcms;
 mod gcms_tests;
 mod inertia;
 mod node_motion;
+mod nonlinear;
 pub mod registry;
 mod rigid;
 #[cfg(test)]
@@ -54,6 +55,7 @@ pub use fncf::{orthonormal_part, FncfBody};
 pub use gcms::{GcmsBody, GcmsBodyData};
 pub use inertia::{ModalDamping, ReducedInertia};
 pub use node_motion::{NodeMotion, NodeMotionError};
+pub use nonlinear::SvkElements;
 pub use rigid::{rigid_body, rigid_body_with_source};
 pub use triplets::{Storage, Triplets};
 

@@ -117,7 +117,7 @@ pub fn rayleigh_damping(f: &FullEntry) -> Option<RayleighDamping> {
 pub type Constructor = fn(&BodyInput) -> Result<Box<dyn Formulation>, RuntimeError>;
 
 /// The constructor of every kind, in the order of the kind table.
-pub const CONSTRUCTORS: [(FormulationKind, Constructor); 8] = [
+pub const CONSTRUCTORS: [(FormulationKind, Constructor); 9] = [
     (FormulationKind::Ffrf, crate::load::build_ffrf),
     (FormulationKind::FfrfLumped, crate::load::build_ffrf_lumped),
     (FormulationKind::Fncf, crate::load_fncf::build),
@@ -126,6 +126,7 @@ pub const CONSTRUCTORS: [(FormulationKind, Constructor); 8] = [
     (FormulationKind::Gcms, crate::load_full::build_gcms),
     (FormulationKind::Linear, crate::load_full::build_linear),
     (FormulationKind::Rigid, crate::load::build_rigid),
+    (FormulationKind::Nonlinear, crate::load_full::build_nonlinear),
 ];
 
 /// The body of a scene entry, by the constructor of its kind.

@@ -11,7 +11,10 @@
 
 use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 
+use std::sync::Arc;
+
 use super::markers::{FrameSet, Marker};
+use crate::formulation::nonlinear::SvkElements;
 use super::ops::{BlockMatrix, ScalarMatrix};
 use super::{PolarFrame, TripletModel};
 use crate::error::RuntimeError;
@@ -93,6 +96,10 @@ pub(crate) struct CorotatedParts {
     pub node_map: NodeMap,
     pub node_positions: Vec<Vector3<f64>>,
     pub interfaces: Vec<InterfaceNodes>,
+    /// The total-Lagrangian SVK elements of `nonlinear` (docs/theory.md §10.2): the elastic
+    /// force is theirs instead of Pᵀ K̄ y, the tangent their exact K_T(q); `None` for the
+    /// co-rotated kinds.
+    pub nonlinear: Option<Arc<SvkElements>>,
 }
 
 /// ACF, GCMS or linear-FEM body (see the module documentation); q = R − R̄ (3N).
@@ -211,6 +218,11 @@ impl CorotatedBody {
 
     /// Strain energy U \[J\] and its gradient ∂U/∂q (3N) at q.
     pub fn elastic(&self, q: &[f64]) -> (f64, Vec<f64>) {
+        if let Some(svk) = &self.p.nonlinear {
+            let mut g = vec![0.0; q.len()];
+            let u = svk.add_forces(q, 1.0, &mut g);
+            return (u, g);
+        }
         if self.p.frame_on {
             let (u, g, _) = self
                 .p
@@ -317,7 +329,10 @@ impl Formulation for CorotatedBody {
     fn forces(&self, q: &[f64], v: &[f64], gravity: &Vector3<f64>, out: &mut [f64]) {
         out.fill(0.0);
         let damping = self.p.damping;
-        if self.p.frame_on {
+        if let Some(svk) = &self.p.nonlinear {
+            // docs/theory.md §10.2: −∂U/∂q of the SVK elements (q = nodal displacements)
+            svk.add_forces(q, -1.0, out);
+        } else if self.p.frame_on {
             let model = &self.p.model;
             let c = model.corotate(&self.triplets(q));
             let mut z = vec![0.0; q.len()];
@@ -346,6 +361,13 @@ impl Formulation for CorotatedBody {
         stiffness: &mut DMatrix<f64>,
         damping: &mut DMatrix<f64>,
     ) {
+        if let Some(svk) = &self.p.nonlinear {
+            svk.for_each_tangent_block(q, &mut |a, b, m| {
+                let mut v = stiffness.fixed_view_mut::<3, 3>(3 * a, 3 * b);
+                v += m;
+            });
+            return;
+        }
         let a = self.frame_rotation(q);
         self.p.stiffness.add_dense_rotated(&a, 1.0, stiffness);
         if let Some(d) = self.p.damping {
@@ -523,6 +545,17 @@ impl SparseBody for CorotatedBody {
     ) {
         let (alpha, beta) = self.p.damping.map_or((0.0, 0.0), |d| (d.alpha, d.beta));
         self.p.mass.push3(offset, c_m + c_d * alpha, out);
+        if let Some(svk) = &self.p.nonlinear {
+            // the exact SVK tangent K_T(q) (material + geometric part, docs/theory.md §10.2)
+            svk.for_each_tangent_block(q, &mut |a, b, m| {
+                for i in 0..3 {
+                    for j in 0..3 {
+                        out.push(offset + 3 * a + i, offset + 3 * b + j, c_k * m[(i, j)]);
+                    }
+                }
+            });
+            return;
+        }
         let a = self.frame_rotation(q);
         self.p
             .stiffness
@@ -552,9 +585,13 @@ impl SparseBody for CorotatedBody {
         });
     }
 
-    /// The whole body is the rotated block (nodal positions turned by the frame as a whole).
+    /// The whole body is the rotated block (nodal positions turned by the frame as a whole);
+    /// none for `nonlinear`, whose tangent K_T(q) is not a rotated constant matrix.
     fn rotated_block(&self) -> Option<&dyn RotatedBlock> {
-        Some(self)
+        match self.p.nonlinear {
+            Some(_) => None,
+            None => Some(self),
+        }
     }
 }
 
