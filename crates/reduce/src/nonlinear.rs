@@ -8,8 +8,8 @@
 use flexbody_io::body::NonlinearElements;
 use flexbody_io::Mesh;
 
-use crate::element::matrices::{physical_gradients, JacobianError};
 use crate::element::family;
+use crate::element::matrices::{physical_gradients, JacobianError};
 use crate::material::Materials;
 
 /// Why the tables could not be built.
@@ -143,7 +143,10 @@ mod tests {
             }
             // entries outside K̄'s pattern
             diff = k.values().fold(diff, |s, v| s.max(v.abs()));
-            println!("{mesh_name}: max |K(tables) − K̄| / max |K̄| = {:.2e}", diff / big);
+            println!(
+                "{mesh_name}: max |K(tables) − K̄| / max |K̄| = {:.2e}",
+                diff / big
+            );
             assert!(diff <= 1e-12 * big, "{mesh_name}: {:e}", diff / big);
             let volume: f64 = t.weights.iter().sum();
             assert!((volume - fe.volume).abs() < 1e-12 * fe.volume);

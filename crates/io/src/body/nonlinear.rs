@@ -103,7 +103,10 @@ fn check_offsets(ds: &str, offsets: &[u64], n: usize, total: usize) -> Check {
         );
     }
     if let Some(e) = offsets.windows(2).position(|w| w[1] <= w[0]) {
-        return fail(ds, format!("element {e} has no entries (offsets must increase)"));
+        return fail(
+            ds,
+            format!("element {e} has no entries (offsets must increase)"),
+        );
     }
     Ok(())
 }
@@ -120,7 +123,12 @@ pub(crate) fn check_nonlinear(t: &NonlinearElements, n_nodes: usize) -> Check {
         ne,
         t.connectivity.len(),
     )?;
-    check_offsets(&path(NL_POINT_OFFSETS), &t.point_offsets, ne, t.weights.len())?;
+    check_offsets(
+        &path(NL_POINT_OFFSETS),
+        &t.point_offsets,
+        ne,
+        t.weights.len(),
+    )?;
     if let Some(&i) = t.connectivity.iter().find(|&&i| i as usize >= n_nodes) {
         return fail(
             path(NL_CONNECTIVITY),
@@ -138,7 +146,10 @@ pub(crate) fn check_nonlinear(t: &NonlinearElements, n_nodes: usize) -> Check {
     if let Some(p) = t.weights.iter().position(|w| *w <= 0.0) {
         return fail(
             path(NL_WEIGHTS),
-            format!("point {p} has w·det J = {:e} ≤ 0 (an inverted element)", t.weights[p]),
+            format!(
+                "point {p} has w·det J = {:e} ≤ 0 (an inverted element)",
+                t.weights[p]
+            ),
         );
     }
     let flat: Vec<f64> = t.gradients.iter().flatten().copied().collect();
@@ -176,13 +187,18 @@ impl BodyReader {
         let node_offsets = ints_u64(NL_NODE_OFFSETS)?;
         let point_offsets = ints_u64(NL_POINT_OFFSETS)?;
         let p = path(NL_CONNECTIVITY);
-        let connectivity = ctx.ints::<u32>(&ctx.dataset(&g, NL_CONNECTIVITY, &p)?, 1, &p)?.0;
+        let connectivity = ctx
+            .ints::<u32>(&ctx.dataset(&g, NL_CONNECTIVITY, &p)?, 1, &p)?
+            .0;
         let p = path(NL_WEIGHTS);
         let weights = ctx.floats_1d(&ctx.dataset(&g, NL_WEIGHTS, &p)?, &p)?;
         let p = path(NL_GRADIENTS);
         let (grads, _, cols) = ctx.floats_2d(&ctx.dataset(&g, NL_GRADIENTS, &p)?, &p)?;
         if cols != 3 {
-            return Err(ctx.bad(&p, format!("has {cols} columns; expected 3 (∂N/∂X, ∂N/∂Y, ∂N/∂Z)")));
+            return Err(ctx.bad(
+                &p,
+                format!("has {cols} columns; expected 3 (∂N/∂X, ∂N/∂Y, ∂N/∂Z)"),
+            ));
         }
         let p = path(NL_LAME);
         let (lame, _, cols) = ctx.floats_2d(&ctx.dataset(&g, NL_LAME, &p)?, &p)?;

@@ -172,7 +172,9 @@ pub struct Args {
     /// modes and reduced matrices, FFRF invariants of a lumped mass as in the conventional FFRF
     /// of SID/MNF-type files, see --lumping; `--for ffrf,ffrf-lumped` stores both sets for one
     /// comparison), fncf and rigid (what ffrf stores), gcms (GCMS fields and matrices, built
-    /// from the --basis columns), ffrf-full, acf and linear (the FE matrices M_s, K̄ as CSR).
+    /// from the --basis columns), ffrf-full, acf and linear (the FE matrices M_s, K̄ as CSR),
+    /// nonlinear (M_s, K̄ and the /nonlinear element tables of the total-Lagrangian SVK body:
+    /// w·det J and ∂N/∂X at every quadrature point, λ, μ per element; needs a mesh).
     /// `full` is read as ffrf-full. Only what they need is computed and stored.
     #[arg(long = "for", default_value = "ffrf", value_name = "LIST")]
     pub uses: String,

@@ -33,6 +33,14 @@ pub struct SvkElements {
     gradient_offsets: Vec<usize>,
     gradients: Vec<Vector3<f64>>,
     lame: Vec<[f64; 2]>,
+    /// The node-pair pattern of the tangent (that of K̄): block row i holds the columns
+    /// `pattern_cols[pattern_indptr[i]..pattern_indptr[i + 1]]` (sorted).
+    pattern_indptr: Vec<usize>,
+    pattern_cols: Vec<usize>,
+    /// For element e (from `slot_offsets[e]`), the pattern slot of each node pair (a, b),
+    /// row-major k × k.
+    slot_offsets: Vec<usize>,
+    slots: Vec<usize>,
 }
 
 /// The kinematic and stress state at one quadrature point.
@@ -51,16 +59,67 @@ impl SvkElements {
                 "/nonlinear/connectivity names node {i}, but the body has {n_nodes} nodes"
             ));
         }
+        let node_offsets: Vec<usize> = t.node_offsets.iter().map(|&o| o as usize).collect();
+        let nodes: Vec<usize> = t.connectivity.iter().map(|&i| i as usize).collect();
+        let mut neighbours = vec![std::collections::BTreeSet::new(); n_nodes];
+        for e in 0..t.lame.len() {
+            let el = &nodes[node_offsets[e]..node_offsets[e + 1]];
+            for &a in el {
+                neighbours[a].extend(el.iter().copied());
+            }
+        }
+        let mut pattern_indptr = vec![0];
+        let mut pattern_cols = Vec::new();
+        for row in &neighbours {
+            pattern_cols.extend(row.iter().copied());
+            pattern_indptr.push(pattern_cols.len());
+        }
+        let mut slot_offsets = vec![0];
+        let mut slots = Vec::new();
+        for e in 0..t.lame.len() {
+            let el = &nodes[node_offsets[e]..node_offsets[e + 1]];
+            for &a in el {
+                let row = &pattern_cols[pattern_indptr[a]..pattern_indptr[a + 1]];
+                for b in el {
+                    let k = row.binary_search(b).expect("b is a neighbour of a");
+                    slots.push(pattern_indptr[a] + k);
+                }
+            }
+            slot_offsets.push(slots.len());
+        }
         Ok(SvkElements {
             n_nodes,
-            node_offsets: t.node_offsets.iter().map(|&o| o as usize).collect(),
-            nodes: t.connectivity.iter().map(|&i| i as usize).collect(),
+            node_offsets,
+            nodes,
             point_offsets: t.point_offsets.iter().map(|&o| o as usize).collect(),
             weights: t.weights.clone(),
             gradient_offsets: t.gradient_offsets(),
             gradients: t.gradients.iter().map(|g| Vector3::from(*g)).collect(),
             lame: t.lame.clone(),
+            pattern_indptr,
+            pattern_cols,
+            slot_offsets,
+            slots,
         })
+    }
+
+    /// The tangent K = ∂²U/∂u² at `u` summed into the node-pair pattern (that of K̄), and
+    /// passed block by block to `add(a, b, K_ab)` once per node pair.
+    pub fn for_each_assembled_block(
+        &self,
+        u: &[f64],
+        add: &mut dyn FnMut(usize, usize, &Matrix3<f64>),
+    ) {
+        let mut values = vec![Matrix3::zeros(); self.pattern_cols.len()];
+        self.point_blocks(u, &mut |e, a, b, kab| {
+            let k = self.node_offsets[e + 1] - self.node_offsets[e];
+            values[self.slots[self.slot_offsets[e] + a * k + b]] += kab;
+        });
+        for i in 0..self.n_nodes {
+            for s in self.pattern_indptr[i]..self.pattern_indptr[i + 1] {
+                add(i, self.pattern_cols[s], &values[s]);
+            }
+        }
     }
 
     /// Number of nodes of the mesh.
@@ -137,7 +196,21 @@ impl SvkElements {
 
     /// The tangent K = ∂²U/∂u² at `u`, block by block: `add(a, b, K_ab)` for every pair of
     /// nodes of every element and point (blocks of shared nodes come several times and add up).
-    pub fn for_each_tangent_block(&self, u: &[f64], add: &mut dyn FnMut(usize, usize, &Matrix3<f64>)) {
+    #[cfg(test)]
+    pub fn for_each_tangent_block(
+        &self,
+        u: &[f64],
+        add: &mut dyn FnMut(usize, usize, &Matrix3<f64>),
+    ) {
+        self.point_blocks(u, &mut |e, a, b, kab| {
+            let nodes = self.element_nodes(e);
+            add(nodes[a], nodes[b], kab);
+        });
+    }
+
+    /// The point contributions to K: `add(e, a, b, K_ab)` with a, b local node numbers of
+    /// element e.
+    fn point_blocks(&self, u: &[f64], add: &mut dyn FnMut(usize, usize, usize, &Matrix3<f64>)) {
         let mut h = Vec::new();
         let mut sg = Vec::new();
         for e in 0..self.n_elements() {
@@ -162,7 +235,7 @@ impl SvkElements {
                         for i in 0..3 {
                             kab[(i, i)] += geo;
                         }
-                        add(nodes[a], nodes[b], &kab);
+                        add(e, a, b, &kab);
                     }
                 }
             }
@@ -232,7 +305,8 @@ mod tests {
         let mut u = Vec::new();
         for (i, xi) in x.iter().enumerate() {
             let p = Vector3::from(*xi);
-            let stretched = Vector3::new(1.2 * p[0] + 0.3 * p[1], 0.9 * p[1], p[2] + 0.1 * i as f64);
+            let stretched =
+                Vector3::new(1.2 * p[0] + 0.3 * p[1], 0.9 * p[1], p[2] + 0.1 * i as f64);
             let d = r * stretched - p;
             u.extend(d.iter());
         }
@@ -279,9 +353,23 @@ mod tests {
                 worst_k = worst_k.max((fd - k[i * n + j]).abs() / kmax);
             }
         }
-        let asym = (0..n * n).fold(0.0f64, |s, r| {
-            s.max((k[r] - k[(r % n) * n + r / n]).abs())
+        let mut k2 = vec![0.0; n * n];
+        b.for_each_assembled_block(&u, &mut |a, c, m| {
+            for i in 0..3 {
+                for j in 0..3 {
+                    k2[(3 * a + i) * n + 3 * c + j] += m[(i, j)];
+                }
+            }
         });
+        let assembled = k
+            .iter()
+            .zip(&k2)
+            .fold(0.0f64, |s, (x, y)| s.max((x - y).abs()));
+        assert!(
+            assembled <= 1e-14 * kmax,
+            "assembled pattern: {assembled:e}"
+        );
+        let asym = (0..n * n).fold(0.0f64, |s, r| s.max((k[r] - k[(r % n) * n + r / n]).abs()));
         println!("SVK force vs FD of U: {worst_f:.2e}; tangent vs FD of f: {worst_k:.2e}; asymmetry {:.1e}", asym / kmax);
         assert!(worst_f < 1e-7, "force {worst_f:e}");
         assert!(worst_k < 1e-7, "tangent {worst_k:e}");
@@ -312,6 +400,9 @@ mod tests {
         let energy = b.add_forces(&u, 1.0, &mut f);
         let fmax = f.iter().fold(0.0f64, |s, x| s.max(x.abs()));
         // against the force scale μ·volume·|strain| of a unit strain: 1e3
-        assert!(energy.abs() < 1e-10 && fmax < 1e-10, "U {energy:e}, |f| {fmax:e}");
+        assert!(
+            energy.abs() < 1e-10 && fmax < 1e-10,
+            "U {energy:e}, |f| {fmax:e}"
+        );
     }
 }

@@ -126,7 +126,10 @@ pub const CONSTRUCTORS: [(FormulationKind, Constructor); 9] = [
     (FormulationKind::Gcms, crate::load_full::build_gcms),
     (FormulationKind::Linear, crate::load_full::build_linear),
     (FormulationKind::Rigid, crate::load::build_rigid),
-    (FormulationKind::Nonlinear, crate::load_full::build_nonlinear),
+    (
+        FormulationKind::Nonlinear,
+        crate::load_full::build_nonlinear,
+    ),
 ];
 
 /// The body of a scene entry, by the constructor of its kind.

@@ -14,10 +14,10 @@ use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 use std::sync::Arc;
 
 use super::markers::{FrameSet, Marker};
-use crate::formulation::nonlinear::SvkElements;
 use super::ops::{BlockMatrix, ScalarMatrix};
 use super::{PolarFrame, TripletModel};
 use crate::error::RuntimeError;
+use crate::formulation::nonlinear::SvkElements;
 use crate::formulation::{
     BodyConstraintEval, BodyEnergy, Formulation, FormulationKind, InitialState, NodeMotion,
     NodeMotionError, RotatedBlock, SparseBody, Storage, Triplets,
@@ -362,7 +362,7 @@ impl Formulation for CorotatedBody {
         damping: &mut DMatrix<f64>,
     ) {
         if let Some(svk) = &self.p.nonlinear {
-            svk.for_each_tangent_block(q, &mut |a, b, m| {
+            svk.for_each_assembled_block(q, &mut |a, b, m| {
                 let mut v = stiffness.fixed_view_mut::<3, 3>(3 * a, 3 * b);
                 v += m;
             });
@@ -547,7 +547,7 @@ impl SparseBody for CorotatedBody {
         self.p.mass.push3(offset, c_m + c_d * alpha, out);
         if let Some(svk) = &self.p.nonlinear {
             // the exact SVK tangent K_T(q) (material + geometric part, docs/theory.md §10.2)
-            svk.for_each_tangent_block(q, &mut |a, b, m| {
+            svk.for_each_assembled_block(q, &mut |a, b, m| {
                 for i in 0..3 {
                     for j in 0..3 {
                         out.push(offset + 3 * a + i, offset + 3 * b + j, c_k * m[(i, j)]);
