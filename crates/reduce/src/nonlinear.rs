@@ -97,12 +97,12 @@ mod tests {
     fn stiffness_from_tables(t: &NonlinearElements) -> HashMap<(usize, usize), f64> {
         let mut k = HashMap::new();
         let offsets = t.gradient_offsets();
-        for e in 0..t.n_elements() {
+        for (e, first) in offsets.iter().take(t.n_elements()).enumerate() {
             let nodes = t.nodes(e);
             let [l, m] = t.lame[e];
             for (p, qp) in t.points(e).enumerate() {
                 let w = t.weights[qp];
-                let g = &t.gradients[offsets[e] + p * nodes.len()..][..nodes.len()];
+                let g = &t.gradients[first + p * nodes.len()..][..nodes.len()];
                 for (a, &na) in nodes.iter().enumerate() {
                     for (b, &nb) in nodes.iter().enumerate() {
                         let dot: f64 = (0..3).map(|i| g[a][i] * g[b][i]).sum();

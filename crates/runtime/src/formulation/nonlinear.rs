@@ -43,6 +43,9 @@ pub struct SvkElements {
     slots: Vec<usize>,
 }
 
+/// Receives one point contribution K_ab of element e: `(e, a, b, K_ab)`, a and b local.
+type PointBlockSink<'a> = dyn FnMut(usize, usize, usize, &Matrix3<f64>) + 'a;
+
 /// The kinematic and stress state at one quadrature point.
 struct PointState {
     f: Matrix3<f64>,
@@ -115,9 +118,12 @@ impl SvkElements {
             let k = self.node_offsets[e + 1] - self.node_offsets[e];
             values[self.slots[self.slot_offsets[e] + a * k + b]] += kab;
         });
-        for i in 0..self.n_nodes {
-            for s in self.pattern_indptr[i]..self.pattern_indptr[i + 1] {
-                add(i, self.pattern_cols[s], &values[s]);
+        for (i, w) in self.pattern_indptr.windows(2).enumerate() {
+            for (j, v) in self.pattern_cols[w[0]..w[1]]
+                .iter()
+                .zip(&values[w[0]..w[1]])
+            {
+                add(i, *j, v);
             }
         }
     }
@@ -210,7 +216,7 @@ impl SvkElements {
 
     /// The point contributions to K: `add(e, a, b, K_ab)` with a, b local node numbers of
     /// element e.
-    fn point_blocks(&self, u: &[f64], add: &mut dyn FnMut(usize, usize, usize, &Matrix3<f64>)) {
+    fn point_blocks(&self, u: &[f64], add: &mut PointBlockSink<'_>) {
         let mut h = Vec::new();
         let mut sg = Vec::new();
         for e in 0..self.n_elements() {
