@@ -450,7 +450,7 @@ fn axially_loaded_cantilever_follows_the_beam_and_euler_buckling() {
 /// zero crossings, of the beam clamped through its frame (a generic joint locking all six
 /// coordinates to the ground) under gravity `g` along its axis, started in its first mode.
 fn clamped_run(dir: &Path, key: &str, g: f64, jacobian: &str) -> (u64, u64, f64) {
-    let mut modal = vec!["0.0"; MODES];
+    let mut modal = ["0.0"; MODES];
     modal[0] = "1e-3";
     let text = format!(
         "[simulation]\nend_time = 0.34\nstep = 5e-4\nintegrator = \"generalized-alpha\"\n\

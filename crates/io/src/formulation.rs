@@ -19,6 +19,9 @@ pub enum BodyData {
     GcmsInvariants,
     /// The full-order FE matrices M_s and K̄ (`/fe`).
     FeMatrices,
+    /// The per-element tables of the total-Lagrangian elastic force (`/nonlinear`: connectivity,
+    /// reference shape-function gradients and weights at the quadrature points, Lamé constants).
+    NonlinearElements,
 }
 
 /// A body formulation.
@@ -42,6 +45,9 @@ pub enum FormulationKind {
     Linear,
     /// Rigid body (mass properties given or taken from a body file).
     Rigid,
+    /// Geometrically nonlinear full-order FE: total-Lagrangian Saint Venant–Kirchhoff elements
+    /// on absolute nodal positions (the reference for large deformation and fast rotation).
+    Nonlinear,
 }
 
 /// One row of the formulation table.
@@ -128,6 +134,14 @@ pub const KINDS: &[KindInfo] = &[
         modal: false,
         full_order: false,
         absolute_nodal: false,
+    },
+    KindInfo {
+        kind: FormulationKind::Nonlinear,
+        name: "nonlinear",
+        needs: &[BodyData::FeMatrices, BodyData::NonlinearElements],
+        modal: false,
+        full_order: true,
+        absolute_nodal: true,
     },
 ];
 
@@ -252,7 +266,7 @@ mod tests {
     fn absolute_nodal_kinds_are_full_order() {
         for row in KINDS.iter().filter(|k| k.absolute_nodal) {
             assert!(row.full_order, "{}", row.name);
-            assert_eq!(row.needs, &[BodyData::FeMatrices]);
+            assert!(row.needs.contains(&BodyData::FeMatrices), "{}", row.name);
         }
     }
 }

@@ -154,7 +154,8 @@ pub fn frame_coordinates(
         FormulationKind::FfrfFull
         | FormulationKind::Acf
         | FormulationKind::Gcms
-        | FormulationKind::Linear => Err(AnimationError::BodyData {
+        | FormulationKind::Linear
+        | FormulationKind::Nonlinear => Err(AnimationError::BodyData {
             body: name.to_string(),
             path: file.to_path_buf(),
             what: format!(

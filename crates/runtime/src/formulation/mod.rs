@@ -26,6 +26,7 @@ mod gcms_tests;
 mod inertia;
 mod initial;
 mod node_motion;
+mod nonlinear;
 pub mod registry;
 mod rigid;
 #[cfg(test)]
@@ -56,6 +57,7 @@ pub use gcms::{GcmsBody, GcmsBodyData};
 pub use inertia::{ModalDamping, ReducedInertia};
 pub use initial::InitialState;
 pub use node_motion::{NodeMotion, NodeMotionError};
+pub use nonlinear::SvkElements;
 pub use rigid::{rigid_body, rigid_body_with_source};
 pub use triplets::{Storage, Triplets};
 
