@@ -1,6 +1,8 @@
 //! `simulate --study --jobs N`: variants run at the same time give the same study.csv as a
 //! serial study (every column but the wall time and its repeat count, which measure the
-//! machine), the same result lines in the same order, and `--jobs 0` is refused.
+//! machine), the same result lines in the same order, and `--jobs 0` is refused; a study emitted
+//! as a Slurm job array (`--emit-jobs`), its tasks run by a shell loop, collects (`--collect`)
+//! to the serial study.csv, and unfinished, broken or stale jobs are named.
 
 mod support;
 
@@ -187,4 +189,181 @@ fn zero_jobs_are_refused() {
         err.contains("--jobs 0") && err.contains("at least 1"),
         "{err}"
     );
+}
+
+/// `simulate` with `args`, run in `cwd`.
+fn simulate_in(cwd: &Path, args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_simulate"))
+        .current_dir(cwd)
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+fn ok(what: &str, o: &Output) -> String {
+    let stdout = String::from_utf8_lossy(&o.stdout).into_owned();
+    assert!(
+        o.status.success(),
+        "{what}: {}\n{stdout}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    stdout
+}
+
+fn failed(what: &str, o: &Output) -> String {
+    assert!(!o.status.success(), "{what} should fail");
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+/// Runs jobs `k` of the emitted array as Slurm would, one task after the other in a shell loop:
+/// `SLURM_ARRAY_TASK_ID=k bash study.sbatch`.
+fn run_tasks(jobs: &Path, tasks: &[usize]) {
+    let list: Vec<String> = tasks.iter().map(|k| k.to_string()).collect();
+    let o = Command::new("sh")
+        .arg("-c")
+        .arg(r#"for k in $TASKS; do SLURM_ARRAY_TASK_ID=$k bash "$1" || exit 1; done"#)
+        .arg("sh")
+        .arg(jobs.join("study.sbatch"))
+        .env("TASKS", list.join(" "))
+        .output()
+        .unwrap();
+    ok("the job array in a shell loop", &o);
+}
+
+#[test]
+fn emitted_job_array_collects_to_the_serial_table() {
+    let dir = tempfile::tempdir().unwrap();
+    let tip = body_file(dir.path());
+    scene(dir.path(), tip);
+    let d = dir.path();
+    let serial = ok(
+        "serial study",
+        &simulate_in(d, &["system.toml", "--study", "-q", "-o", "serial/r.h5"]),
+    );
+    let emitted = ok(
+        "--emit-jobs",
+        &simulate_in(d, &["system.toml", "--emit-jobs", "batch"]),
+    );
+    assert!(
+        emitted.contains("sbatch") && emitted.contains("--collect"),
+        "{emitted}"
+    );
+    let sbatch = std::fs::read_to_string(d.join("batch/study.sbatch")).unwrap();
+    assert!(
+        sbatch.contains("#SBATCH --array=0-5\n"),
+        "six runs: {sbatch}"
+    );
+    for k in 0..6 {
+        assert!(
+            d.join(format!("batch/jobs/job-{k}.toml")).is_file(),
+            "job {k}"
+        );
+    }
+    run_tasks(&d.join("batch"), &[0, 1, 2, 3, 4, 5]);
+    let collected = ok(
+        "--collect",
+        &simulate_in(d, &["system.toml", "--collect", "batch", "-q"]),
+    );
+    let table = |p: &str| table_without_times(&std::fs::read_to_string(d.join(p)).unwrap());
+    let (want, got) = (table("serial/study.csv"), table("batch/study.csv"));
+    println!(
+        "{}",
+        std::fs::read_to_string(d.join("batch/study.csv")).unwrap()
+    );
+    assert_eq!(want.len(), 7, "header, reference and five variants");
+    assert!(
+        got.iter()
+            .any(|r| r.iter().any(|f| f.starts_with("failed: variant v4"))),
+        "the failing variant is a failed row: {got:?}"
+    );
+    assert_eq!(got, want, "collected study.csv differs from the serial one");
+    assert_eq!(result_lines(&collected), result_lines(&serial));
+    assert!(d.join("batch/study.svg").is_file());
+    // the plain shell runner makes the same jobs
+    ok(
+        "run-jobs.sh",
+        &Command::new("sh")
+            .arg(d.join("batch/run-jobs.sh"))
+            .output()
+            .unwrap(),
+    );
+    assert!(d.join("batch/logs/job-5.log").is_file());
+    ok(
+        "--collect after run-jobs.sh",
+        &simulate_in(d, &["system.toml", "--collect", "batch", "-q"]),
+    );
+    assert_eq!(table("batch/study.csv"), want);
+}
+
+#[test]
+fn unfinished_stale_and_broken_jobs_are_named() {
+    let dir = tempfile::tempdir().unwrap();
+    let tip = body_file(dir.path());
+    let scene_file = scene(dir.path(), tip);
+    let d = dir.path();
+    ok(
+        "--emit-jobs",
+        &simulate_in(d, &["system.toml", "--emit-jobs", "batch", "-q"]),
+    );
+    run_tasks(&d.join("batch"), &[0, 2, 3, 5]);
+    let e = failed(
+        "collect with jobs 1 and 4 missing",
+        &simulate_in(d, &["system.toml", "--collect", "batch"]),
+    );
+    assert!(
+        e.contains("2 of 6 jobs have not finished")
+            && e.contains("job 1 (v1): no ")
+            && e.contains("results/job-1.toml")
+            && e.contains("logs/job-1.log")
+            && e.contains("job 4 (v4)"),
+        "{e}"
+    );
+    let e = failed(
+        "emit into a folder with results",
+        &simulate_in(d, &["system.toml", "--emit-jobs", "batch"]),
+    );
+    assert!(
+        e.contains("already holds job results") && e.contains("batch/results"),
+        "{e}"
+    );
+    // a results file that cannot be read names its job
+    std::fs::write(d.join("batch/results/job-2.h5"), b"not hdf5").unwrap();
+    run_tasks(&d.join("batch"), &[1, 4]);
+    let e = failed(
+        "collect a broken result",
+        &simulate_in(d, &["system.toml", "--collect", "batch"]),
+    );
+    assert!(
+        e.contains("job 2 (v2)") && e.contains("job-2.h5") && e.contains("--run-job"),
+        "{e}"
+    );
+    // a scene edited after emitting: the jobs and the collection refuse it
+    let text = std::fs::read_to_string(&scene_file).unwrap();
+    std::fs::write(
+        &scene_file,
+        text.replace("end_time = 0.03", "end_time = 0.02"),
+    )
+    .unwrap();
+    let e = failed(
+        "collect after the scene changed",
+        &simulate_in(d, &["system.toml", "--collect", "batch"]),
+    );
+    assert!(
+        e.contains("job-0.toml") && e.contains("changed since `--emit-jobs`"),
+        "{e}"
+    );
+    let e = failed(
+        "a job after the scene changed",
+        &simulate_in(d, &["--run-job", "batch/jobs/job-3.toml"]),
+    );
+    assert!(
+        e.contains("jobs/job-3.toml") && e.contains("changed since `--emit-jobs`"),
+        "{e}"
+    );
+    // options that would be ignored are refused
+    let e = failed(
+        "--emit-jobs with --study",
+        &simulate_in(d, &["system.toml", "--emit-jobs", "x", "--study"]),
+    );
+    assert!(e.contains("cannot be used with"), "{e}");
 }

@@ -1,6 +1,8 @@
 //! `simulate system.toml [-o results.h5] [--csv DIR] [--vtu DIR [--vtu-every K]] [--plot] [--study]`:
 //! runs a scene and writes its outputs, optionally a ParaView animation, SVG plots and the
-//! error-against-run-time study of its `[study]` table.
+//! error-against-run-time study of its `[study]` table. `simulate system.toml --emit-jobs DIR`,
+//! `simulate --run-job DIR/jobs/job-K.toml` and `simulate system.toml --collect DIR` make the
+//! same study as independent batch jobs (a Slurm job array).
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -16,7 +18,8 @@ use indicatif::{ProgressBar, ProgressStyle};
 #[command(name = "simulate", version, about)]
 struct Args {
     /// Scene file (TOML, see docs/scene-format.md).
-    scene: PathBuf,
+    #[arg(required_unless_present = "run_job")]
+    scene: Option<PathBuf>,
     /// Results file (HDF5, see docs/results-format.md); default: <scene>.results.h5 next to the scene.
     /// Its folder is created if missing (as for --csv and --vtu).
     #[arg(short, long)]
@@ -45,6 +48,23 @@ struct Args {
     /// time comparisons want N ≤ cores / threads per run (or a serial study).
     #[arg(long, value_name = "N", default_value_t = 1, requires = "study")]
     jobs: usize,
+    /// Do not run: write the scene's `[study]` as independent jobs into DIR (created if
+    /// missing): one job input per run (`jobs/job-K.toml`, K = 0 the reference, K the variant
+    /// vK), a Slurm job-array script `study.sbatch` (task K = `$SLURM_ARRAY_TASK_ID` runs job
+    /// K) and a shell runner `run-jobs.sh` (every job in turn). Then run them and `--collect DIR`.
+    #[arg(long, value_name = "DIR", conflicts_with_all = ["study", "output", "csv", "vtu", "plot", "collect"])]
+    emit_jobs: Option<PathBuf>,
+    /// Run one job of an emitted study (what study.sbatch and run-jobs.sh call): the run
+    /// alone, its best wall time measured by the job itself; writes `results/job-K.h5` and
+    /// `results/job-K.toml` in the jobs folder. A run that fails is recorded (a failed row, as
+    /// in a serial study) and the exit status is 0; it is 1 only if nothing could be recorded.
+    #[arg(long, value_name = "FILE", conflicts_with_all = ["scene", "study", "output", "csv", "vtu", "plot", "emit_jobs", "collect"])]
+    run_job: Option<PathBuf>,
+    /// Do not run: read the finished jobs in DIR (from `--emit-jobs DIR`) and write study.csv
+    /// and study.svg into DIR: the rows of a serial `--study` (every column but wall_time_s and
+    /// repeats, which are each job's own). Refused, naming each, if a job has not finished.
+    #[arg(long, value_name = "DIR", conflicts_with_all = ["study", "output", "csv", "vtu", "plot"])]
+    collect: Option<PathBuf>,
     /// No progress bar, no notes (nodes picked by position) and no run summary: only errors,
     /// and with --study its results, one line per run (`study  v1 …: error …`); the study's
     /// notes and file names are part of the summary and left out too.
@@ -69,16 +89,29 @@ fn run(args: &Args) -> Result<(), String> {
             "--jobs 0: give the number of variants to run at the same time, at least 1".into(),
         );
     }
-    let scene = flexbody_io::scene::load_scene(&args.scene).map_err(|e| e.to_string())?;
-    if args.study && scene.study.is_none() {
-        let scene = args.scene.display().to_string();
+    if let Some(job) = &args.run_job {
+        return run_job(job, args.quiet);
+    }
+    let scene_path = args
+        .scene
+        .clone()
+        .ok_or("give the scene file (simulate system.toml …)")?;
+    let scene = flexbody_io::scene::load_scene(&scene_path).map_err(|e| e.to_string())?;
+    if (args.study || args.emit_jobs.is_some() || args.collect.is_some()) && scene.study.is_none() {
+        let scene = scene_path.display().to_string();
         return Err(flexbody_runtime::study::StudyError::NoStudy { scene }.to_string());
+    }
+    if let Some(dir) = &args.emit_jobs {
+        return emit_jobs(&scene, dir, args.quiet);
+    }
+    if let Some(dir) = &args.collect {
+        return collect_jobs(&scene, dir, args.quiet);
     }
     let built = flexbody_runtime::scene::build(&scene).map_err(|e| e.to_string())?;
     let out = args
         .output
         .clone()
-        .unwrap_or_else(|| args.scene.with_extension("results.h5"));
+        .unwrap_or_else(|| scene_path.with_extension("results.h5"));
     // the folder of the results file is made before the run, so a long run cannot fail at
     // its end for a missing folder (the file itself is still written atomically)
     create_folder_of(&out)?;
@@ -111,7 +144,7 @@ fn run(args: &Args) -> Result<(), String> {
             bar.set_message(format!("{t:.4}"));
         }
     };
-    let name = args.scene.display().to_string();
+    let name = scene_path.display().to_string();
     let mut vtu_files = 0;
     // Ctrl-C stops the run after the current step; the results so far are written and marked
     let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
@@ -296,17 +329,10 @@ fn create_folder_of(out: &std::path::Path) -> Result<(), String> {
     })
 }
 
-/// `--study`: runs the reference and the variants, prints one line per run, writes
-/// `study.csv` and `study.svg` in the folder of the results file `out`.
-fn study(
-    args: &Args,
-    scene: &flexbody_io::scene::Scene,
-    out: &std::path::Path,
-) -> Result<(), String> {
+/// One result line per study run (`study  v1 …: 0.012 s (best of 20), …`), printed with -q too
+/// (`simulate --help`); the model line only without -q.
+fn print_row(row: &flexbody_runtime::study::StudyRow, quiet: bool) {
     use flexbody_runtime::linearity::{ENERGY_DRIFT_LIMIT, LINEARITY_LIMIT};
-    use flexbody_runtime::study::{
-        run_study_with, scene_options, write_study, StudyOptions, StudyRow,
-    };
     let above = |x: f64, limit: f64| {
         if x > limit {
             format!(" (above its limit {limit})")
@@ -314,63 +340,82 @@ fn study(
             String::new()
         }
     };
+    let what = format!(
+        "{} {}{}{}, step {} s, rho_inf {}",
+        row.id,
+        row.formulation,
+        row.modes.map_or(String::new(), |m| {
+            format!(" {m} mode{}", if m == 1 { "" } else { "s" })
+        }),
+        row.file
+            .as_ref()
+            .map_or(String::new(), |f| format!(", {f}")),
+        row.step,
+        row.rho_inf
+    );
+    if let (Some(m), false) = (&row.model, quiet) {
+        println!("study  {} model: {m}", row.id);
+    }
+    match &row.outcome {
+        Ok(r) => println!(
+            "study  {what}: {:.3} s (best of {}), {} steps, {} rejected, {} Newton \
+             iterations, energy drift {:.2e}{}{}, error {:.3e}{}",
+            r.wall_time_s,
+            r.repeats,
+            r.steps,
+            r.rejected_steps,
+            r.newton_iterations,
+            r.energy_drift,
+            above(r.energy_drift, ENERGY_DRIFT_LIMIT),
+            // no flexible body (rigid): no linearity figure, as in study.csv
+            if r.linearity.is_finite() {
+                format!(
+                    ", linearity {:.2e}{}",
+                    r.linearity,
+                    above(r.linearity, LINEARITY_LIMIT)
+                )
+            } else {
+                String::new()
+            },
+            r.error,
+            r.stress_error
+                .map_or(String::new(), |e| format!(", stress error {e:.3e}"))
+        ),
+        Err(why) => println!("study  {what}: FAILED: {why}"),
+    }
+}
+
+/// `--study`: runs the reference and the variants, prints one line per run, writes
+/// `study.csv` and `study.svg` in the folder of the results file `out`.
+fn study(
+    args: &Args,
+    scene: &flexbody_io::scene::Scene,
+    out: &std::path::Path,
+) -> Result<(), String> {
+    use flexbody_runtime::study::{run_study_with, scene_options, StudyOptions};
     let quiet = args.quiet;
-    // The per-run lines are the study's results, printed with -q too (`simulate --help`).
-    let mut print = |row: &StudyRow| {
-        let what = format!(
-            "{} {}{}{}, step {} s, rho_inf {}",
-            row.id,
-            row.formulation,
-            row.modes.map_or(String::new(), |m| {
-                format!(" {m} mode{}", if m == 1 { "" } else { "s" })
-            }),
-            row.file
-                .as_ref()
-                .map_or(String::new(), |f| format!(", {f}")),
-            row.step,
-            row.rho_inf
-        );
-        if let (Some(m), false) = (&row.model, quiet) {
-            println!("study  {} model: {m}", row.id);
-        }
-        match &row.outcome {
-            Ok(r) => println!(
-                "study  {what}: {:.3} s (best of {}), {} steps, {} rejected, {} Newton \
-                 iterations, energy drift {:.2e}{}{}, error {:.3e}{}",
-                r.wall_time_s,
-                r.repeats,
-                r.steps,
-                r.rejected_steps,
-                r.newton_iterations,
-                r.energy_drift,
-                above(r.energy_drift, ENERGY_DRIFT_LIMIT),
-                // no flexible body (rigid): no linearity figure, as in study.csv
-                if r.linearity.is_finite() {
-                    format!(
-                        ", linearity {:.2e}{}",
-                        r.linearity,
-                        above(r.linearity, LINEARITY_LIMIT)
-                    )
-                } else {
-                    String::new()
-                },
-                r.error,
-                r.stress_error
-                    .map_or(String::new(), |e| format!(", stress error {e:.3e}"))
-            ),
-            Err(why) => println!("study  {what}: FAILED: {why}"),
-        }
-    };
     let options = StudyOptions {
         jobs: args.jobs,
         ..scene_options(scene)
     };
-    let report = run_study_with(scene, &options, &mut print).map_err(|e| e.to_string())?;
+    let report = run_study_with(scene, &options, &mut |row| print_row(row, quiet))
+        .map_err(|e| e.to_string())?;
     let dir = match out.parent() {
         Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
         _ => PathBuf::from("."),
     };
-    let [csv, svg] = write_study(&dir, &report).map_err(|e| e.to_string())?;
+    write_and_summarise(&dir, &report, quiet)
+}
+
+/// Writes study.csv and study.svg into `dir`; without -q, lists what was not compared, the
+/// reference's model and the files.
+fn write_and_summarise(
+    dir: &std::path::Path,
+    report: &flexbody_runtime::study::StudyReport,
+    quiet: bool,
+) -> Result<(), String> {
+    let [csv, svg] =
+        flexbody_runtime::study::write_study(dir, report).map_err(|e| e.to_string())?;
     if !quiet {
         if !report.still.is_empty() {
             println!(
@@ -401,4 +446,72 @@ fn study(
         println!("  study plot            {}", svg.display());
     }
     Ok(())
+}
+
+/// `--emit-jobs DIR`: writes the study as jobs and says how to run and collect them.
+fn emit_jobs(
+    scene: &flexbody_io::scene::Scene,
+    dir: &std::path::Path,
+    quiet: bool,
+) -> Result<(), String> {
+    let simulate = std::env::current_exe()
+        .and_then(|p| p.canonicalize())
+        .map_err(|e| format!("cannot find the simulate binary for the job scripts: {e}"))?;
+    let e = flexbody_runtime::study::jobs::emit_jobs(scene, dir, &simulate)
+        .map_err(|e| e.to_string())?;
+    if !quiet {
+        println!(
+            "study jobs            {} (job 0 the reference, job K variant vK) in {}/jobs",
+            e.jobs,
+            e.folder.display()
+        );
+        println!("  Slurm job array     sbatch {}", e.sbatch.display());
+        println!("  or one after other  sh {}", e.runner.display());
+        println!(
+            "  then                simulate {} --collect {}",
+            scene.path().display(),
+            dir.display()
+        );
+    }
+    Ok(())
+}
+
+/// `--run-job FILE`: makes one job's run in the job's working folder and prints its line.
+fn run_job(job: &std::path::Path, quiet: bool) -> Result<(), String> {
+    let file = job
+        .canonicalize()
+        .map_err(|e| format!("{}: cannot read the job input: {e}", job.display()))?;
+    let input = flexbody_io::study_jobs::JobInput::read(&file).map_err(|e| e.to_string())?;
+    std::env::set_current_dir(&input.working_dir).map_err(|e| {
+        format!(
+            "{}: cannot change into the job's working folder {}: {e}; run the jobs where that \
+             folder exists (or emit them again there)",
+            file.display(),
+            input.working_dir.display()
+        )
+    })?;
+    let r = flexbody_runtime::study::jobs::run_job(&file).map_err(|e| e.to_string())?;
+    match &r.outcome {
+        Ok((wall, repeats)) => println!(
+            "study job {} ({}): {wall:.3} s (best of {repeats})",
+            r.index, r.run
+        ),
+        Err(why) => println!("study job {} ({}): FAILED: {why}", r.index, r.run),
+    }
+    if !quiet {
+        println!("  outcome             {}", r.outcome_file.display());
+    }
+    Ok(())
+}
+
+/// `--collect DIR`: the study from finished jobs, written into DIR.
+fn collect_jobs(
+    scene: &flexbody_io::scene::Scene,
+    dir: &std::path::Path,
+    quiet: bool,
+) -> Result<(), String> {
+    let report =
+        flexbody_runtime::study::jobs::collect_jobs(scene, dir, &mut |row| print_row(row, quiet))
+            .map_err(|e| e.to_string())?;
+    write_and_summarise(dir, &report, quiet)
 }

@@ -160,4 +160,75 @@ pub enum StudyError {
         /// plotters' message.
         detail: String,
     },
+    /// A job file (input or outcome) cannot be read or written.
+    #[error(transparent)]
+    JobFile(#[from] flexbody_io::study_jobs::JobFileError),
+    /// `--emit-jobs` into a folder that already holds job results.
+    #[error(
+        "{}: the folder already holds job results; collect them (`--collect`), or remove the \
+         folder or emit into another one",
+        folder.display()
+    )]
+    JobsFolderInUse {
+        /// The `results/` folder.
+        folder: PathBuf,
+    },
+    /// The scene file changed after the jobs were emitted.
+    #[error(
+        "{}: made for another version of {} (the scene file changed since `--emit-jobs`); emit \
+         the jobs again into a new folder and run them",
+        job.display(),
+        scene.display()
+    )]
+    SceneChanged {
+        /// The job input or outcome.
+        job: PathBuf,
+        /// The scene file.
+        scene: PathBuf,
+    },
+    /// The scene of a job cannot be read.
+    #[error("{}: the job's scene cannot be read: {reason}", job.display())]
+    JobScene {
+        /// The job input.
+        job: PathBuf,
+        /// The scene reader's message.
+        reason: String,
+    },
+    /// A job file that does not belong where it is.
+    #[error("{}: {detail}; emit the jobs again (`--emit-jobs`)", path.display())]
+    JobMismatch {
+        /// The job input or outcome.
+        path: PathBuf,
+        /// What does not match.
+        detail: String,
+    },
+    /// Jobs without an outcome when collecting.
+    #[error(
+        "{}: {missing} of {total} jobs have not finished: {list}; run them (sbatch \
+         study.sbatch, or sh run-jobs.sh, in that folder) and collect again",
+        folder.display()
+    )]
+    JobsMissing {
+        /// The jobs folder.
+        folder: PathBuf,
+        /// How many are missing.
+        missing: usize,
+        /// Jobs of the study.
+        total: usize,
+        /// Each missing job with its outcome file and log.
+        list: String,
+    },
+    /// A job's results file cannot be written or read back.
+    #[error(
+        "job {index} ({run}): its results cannot be used: {reason}; run the job again \
+         (simulate --run-job jobs/job-{index}.toml)"
+    )]
+    JobResults {
+        /// Job index.
+        index: usize,
+        /// `reference` or `vK`.
+        run: String,
+        /// The results reader's or writer's message (names the file).
+        reason: String,
+    },
 }

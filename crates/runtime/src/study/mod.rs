@@ -9,8 +9,8 @@
 pub mod compare;
 pub mod csv;
 pub mod error;
-#[cfg(feature = "plots")]
 mod file;
+pub mod jobs;
 pub mod repeats;
 #[cfg(feature = "plots")]
 pub mod svg;
@@ -334,6 +334,37 @@ pub fn run_study_with(
     options: &StudyOptions,
     on_row: &mut dyn FnMut(&StudyRow),
 ) -> Result<StudyReport, StudyError> {
+    let p = prepare(scene)?;
+    let done =
+        execute(&p.reference_scene, &p.name, options).map_err(|reason| StudyError::Reference {
+            at: p.reference.location.clone(),
+            reason,
+        })?;
+    assemble(scene, &p, &done, on_row, &mut |cx, emit| {
+        run_variants(&p.variants, cx, options, emit)
+    })
+}
+
+/// A study planned and checked, before any run.
+struct Prepared<'a> {
+    /// The scene file, as given.
+    name: String,
+    reference: Planned<'a>,
+    /// The reference's scene ([`prepare`] refuses a reference that cannot be made).
+    reference_scene: Scene,
+    variants: Vec<Planned<'a>>,
+}
+
+impl Prepared<'_> {
+    /// Every run, reference first: job index 0 is the reference, K is variant vK.
+    fn runs(&self) -> impl Iterator<Item = &Planned<'_>> {
+        std::iter::once(&self.reference).chain(&self.variants)
+    }
+}
+
+/// Plans the reference and the variants and refuses what can be refused before any run: no
+/// study, no position output, a reference that cannot be made, output grids that do not match.
+fn prepare(scene: &Scene) -> Result<Prepared<'_>, StudyError> {
     let name = scene.path().display().to_string();
     let study = scene.study.as_ref().ok_or_else(|| StudyError::NoStudy {
         scene: name.clone(),
@@ -342,44 +373,57 @@ pub fn run_study_with(
         return Err(StudyError::NothingToCompare { scene: name });
     }
     let reference = plan(scene, "reference".to_string(), &study.reference);
-    let ref_scene = reference
-        .scene
-        .as_ref()
-        .map_err(|e| StudyError::Reference {
-            at: reference.location.clone(),
-            reason: e.to_string(),
-        })?;
+    let reference_scene = reference.scene.clone().map_err(|e| StudyError::Reference {
+        at: reference.location.clone(),
+        reason: e.to_string(),
+    })?;
     let variants: Vec<Planned> = study
         .variants
         .iter()
         .enumerate()
         .map(|(i, run)| plan(scene, format!("v{}", i + 1), run))
         .collect();
-    check_grids(scene, ref_scene, &variants)?;
-    let mut ref_row = row_of(scene, &reference);
-    let done = execute(ref_scene, &name, options).map_err(|reason| StudyError::Reference {
-        at: reference.location.clone(),
-        reason,
-    })?;
+    check_grids(scene, &reference_scene, &variants)?;
+    Ok(Prepared {
+        name,
+        reference,
+        reference_scene,
+        variants,
+    })
+}
+
+/// What hands the variants' outcomes to the report, in any order, each with its index.
+type VariantSource<'s> =
+    dyn FnMut(&VariantContext, &mut dyn FnMut(usize, Result<RunFigures, String>)) + 's;
+
+/// The report of a study whose reference run is `done`: the reference's row, then one row per
+/// variant from `outcomes` (run here, or read from finished jobs), `on_row` after each.
+fn assemble(
+    scene: &Scene,
+    p: &Prepared,
+    done: &Executed,
+    on_row: &mut dyn FnMut(&StudyRow),
+    outcomes: &mut VariantSource,
+) -> Result<StudyReport, StudyError> {
     let (compared, still) = compared_outputs(&done.recorder);
     if compared.is_empty() {
         return Err(StudyError::NoMotion {
-            scene: name,
+            scene: p.name.clone(),
             outputs: still.join(", "),
         });
     }
-    ref_row.outcome = compare_run(&done.recorder, &done, &compared);
+    let mut ref_row = row_of(scene, &p.reference);
+    ref_row.outcome = compare_run(&done.recorder, done, &compared);
     on_row(&ref_row);
-    let mut rows = Vec::with_capacity(variants.len());
+    let mut rows = Vec::with_capacity(p.variants.len());
     let (mut labels, mut series) = (Vec::new(), Vec::new());
     let context = VariantContext {
-        name: &name,
-        options,
+        name: &p.name,
         reference: &done.recorder,
         compared: &compared,
     };
-    run_variants(&variants, &context, &mut |i, outcome| {
-        let v = &variants[i];
+    outcomes(&context, &mut |i, outcome| {
+        let v = &p.variants[i];
         let mut row = row_of(scene, v);
         row.outcome = outcome.map_err(|why| format!("variant {} ({}): {why}", v.id, v.location));
         on_row(&row);
@@ -388,10 +432,10 @@ pub fn run_study_with(
         rows.push(row);
     });
     Ok(StudyReport {
-        scene: name,
+        scene: p.name.clone(),
         compared: compared.iter().map(|o| o.name.clone()).collect(),
         still,
-        left_out: left_out(scene, &reference, &variants),
+        left_out: left_out(scene, &p.reference, &p.variants),
         reference: ref_row,
         variants: rows,
         labels,
@@ -487,7 +531,6 @@ fn scene_steps(s: &RunSummary) -> u64 {
 /// What every variant run compares against.
 struct VariantContext<'a> {
     name: &'a str,
-    options: &'a StudyOptions,
     reference: &'a Recorder,
     compared: &'a [ComparedOutput],
 }
@@ -498,10 +541,11 @@ struct VariantContext<'a> {
 fn run_variants(
     variants: &[Planned],
     cx: &VariantContext,
+    options: &StudyOptions,
     emit: &mut dyn FnMut(usize, Result<RunFigures, String>),
 ) {
-    let jobs = cx.options.jobs.clamp(1, variants.len().max(1));
-    let one = |v: &Planned| run_variant(v, cx.name, cx.options, cx.reference, cx.compared);
+    let jobs = options.jobs.clamp(1, variants.len().max(1));
+    let one = |v: &Planned| run_variant(v, cx.name, options, cx.reference, cx.compared);
     if jobs == 1 {
         for (i, v) in variants.iter().enumerate() {
             emit(i, one(v));
