@@ -14,7 +14,7 @@ use flexbody::bench::{
     self, block_mesh, floats, peak_rss_mb, read_json, root, secs, Args, OptionError,
 };
 use flexbody_reduce::assembly::assemble;
-use flexbody_reduce::eigen::{free_free_modes, EigenOptions};
+use flexbody_reduce::eigen::{free_free_modes, EigenOptions, FactorPrecision};
 use flexbody_reduce::material::{Material, Materials};
 use serde_json::{json, Value};
 
@@ -31,7 +31,7 @@ struct Opts {
 
 const USAGE: &str = "usage: bench-reduce [--out DIR] [--sizes H1,H2,..] [--modes N] [--threads 1,2] [--python PY]\n\
                      \x20                   [--peer-timeout S] [--skip-superlu-above NDOF] [--skip-peers]\n\
-                     \x20      bench-reduce --single MESH --json OUT [--modes N] [--threads T]";
+                     \x20      bench-reduce --single MESH --json OUT [--modes N] [--threads T] [--factor double|single]";
 
 /// What the command line asks for: the table, or one measured run (`--single`, the child).
 enum Mode {
@@ -45,6 +45,7 @@ struct Single {
     out: PathBuf,
     modes: usize,
     threads: usize,
+    factor: FactorPrecision,
 }
 
 fn main() {
@@ -93,11 +94,23 @@ fn parse_single(args: &mut Args) -> Result<Single, OptionError> {
     let mut out = None;
     let mut modes = 20usize;
     let mut threads = 1usize;
+    let mut factor = FactorPrecision::Double;
     while let Some(a) = args.next_arg() {
         match a.as_str() {
             "--json" => out = Some(PathBuf::from(args.value(&a)?)),
             "--modes" => modes = args.parsed(&a)?,
             "--threads" => threads = args.parsed(&a)?,
+            "--factor" => {
+                factor = match args.value(&a)?.as_str() {
+                    "double" => FactorPrecision::Double,
+                    "single" => FactorPrecision::SingleRefined,
+                    other => {
+                        return Err(OptionError::Invalid(format!(
+                            "--factor {other}: give double or single"
+                        )))
+                    }
+                }
+            }
             s if mesh.is_none() && !s.starts_with("--") => mesh = Some(PathBuf::from(s)),
             _ => return Err(OptionError::Unknown(a)),
         }
@@ -112,6 +125,7 @@ fn parse_single(args: &mut Args) -> Result<Single, OptionError> {
         out,
         modes,
         threads,
+        factor,
     })
 }
 
@@ -276,6 +290,7 @@ fn single(s: Single) {
         out,
         modes,
         threads,
+        factor,
     } = s;
     let _ = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
@@ -292,9 +307,11 @@ fn single(s: Single) {
     let t = Instant::now();
     let fe = assemble(&m, &steel).unwrap_or_else(|e| fail(e.to_string()));
     let assembly_s = t.elapsed().as_secs_f64();
+    let assembly_peak_rss_mb = peak_rss_mb();
     let opts = EigenOptions {
         n_modes: modes,
         threads,
+        factor_precision: factor,
         ..EigenOptions::default()
     };
     let t = Instant::now();
@@ -313,6 +330,10 @@ fn single(s: Single) {
         "max_residual": ev.residuals.iter().cloned().fold(0.0, f64::max),
         "freqs_hz": freqs,
         "peak_rss_mb": peak_rss_mb(),
+        "assembly_peak_rss_mb": assembly_peak_rss_mb,
+        "factor_bytes": st.factor_bytes, "refinement_solves": st.refinement_solves,
+        "numeric_s": st.numeric_seconds, "symbolic_s": st.symbolic_seconds,
+        "factor_precision": format!("{factor:?}"),
     });
     std::fs::write(&out, serde_json::to_string_pretty(&v).unwrap_or_default())
         .unwrap_or_else(|e| fail(format!("{}: {e}", out.display())));

@@ -36,7 +36,7 @@ const SEED: u64 = 0x5EED_F1E7_B0D1_0001;
 
 /// Iteration state.
 pub(crate) struct KrylovSchur<'a> {
-    op: &'a ShiftInvert,
+    op: &'a ShiftInvert<'a>,
     pencil: &'a Pencil<'a>,
     p: KsParams,
     n: usize,
@@ -58,7 +58,7 @@ pub(crate) struct KrylovSchur<'a> {
 impl<'a> KrylovSchur<'a> {
     /// New iteration on `op` for a problem of dimension `n`; `window` = active basis size.
     pub(crate) fn new(
-        op: &'a ShiftInvert,
+        op: &'a ShiftInvert<'a>,
         pencil: &'a Pencil<'a>,
         p: KsParams,
         n: usize,

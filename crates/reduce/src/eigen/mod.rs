@@ -51,8 +51,8 @@ use faer::Mat;
 
 use krylov_schur::{KrylovSchur, KsParams};
 use pencil::Pencil;
-pub use shift_invert::Ordering;
 use shift_invert::ShiftInvert;
+pub use shift_invert::{FactorPrecision, Ordering};
 
 /// Phase of an eigen solve, reported to the progress callback.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -117,6 +117,9 @@ pub struct EigenOptions<'a> {
     pub rigid_tol: f64,
     /// Fill-reducing ordering of the Cholesky factorisation.
     pub ordering: Ordering,
+    /// Precision of the stored factor of K̄ − σM̄ (single: half its memory, each solve refined
+    /// in double precision, docs/theory.md §13.13). Default double.
+    pub factor_precision: FactorPrecision,
     /// Progress callback (phase, iteration, converged count).
     pub progress: Option<ProgressFn<'a>>,
     /// The implementation of the Krylov iteration; the Rayleigh–Ritz clean-up and the checks
@@ -136,6 +139,7 @@ impl Default for EigenOptions<'_> {
             cluster_tol: 1e-8,
             rigid_tol: 1e-6,
             ordering: Ordering::Auto,
+            factor_precision: FactorPrecision::Double,
             progress: None,
             engine: EigenEngine::BuiltIn,
         }
@@ -154,6 +158,7 @@ impl std::fmt::Debug for EigenOptions<'_> {
             .field("cluster_tol", &self.cluster_tol)
             .field("rigid_tol", &self.rigid_tol)
             .field("ordering", &self.ordering)
+            .field("factor_precision", &self.factor_precision)
             .field("progress", &self.progress.is_some())
             .field("engine", &self.engine)
             .finish()
@@ -183,6 +188,11 @@ pub struct EigenStats {
     pub shift: f64,
     /// Stored entries of the Cholesky factor L.
     pub factor_nnz: usize,
+    /// Bytes of the stored entries of L (8 or 4 per entry, [`FactorPrecision`]).
+    pub factor_bytes: usize,
+    /// Extra solves of the double-precision refinement of a single-precision factor
+    /// (docs/theory.md §13.13; 0 with a double-precision factor).
+    pub refinement_solves: usize,
     /// Dimension of the factorised matrix.
     pub dofs: usize,
     /// Krylov–Schur restarts.
@@ -532,7 +542,7 @@ fn solve_deflated(
     };
     let si = match dense_all {
         Some(_) => None,
-        None => Some(ShiftInvert::new(pencil, sigma, opts.ordering, par, &mut stats).map_err(|e| match e {
+        None => Some(ShiftInvert::new(pencil, sigma, opts.ordering, opts.factor_precision, par, &mut stats).map_err(|e| match e {
             shift_invert::FactorError::NotPositiveDefinite => EigenError::NotPositiveDefinite {
                 shift: sigma,
                 hint: match problem {
@@ -596,6 +606,12 @@ fn solve_deflated(
                 rigid_residuals: all.rigid_residuals[..nev].to_vec(),
             }
         };
+        if let Some(si) = &si {
+            stats.refinement_solves = si.refinement_solves();
+            if let Some(left) = si.unrefined() {
+                return Err(unrefined_error(left));
+            }
+        }
         match settle(pencil, &ritz, problem, opts, nev, dofs, &mut stats)? {
             Settled::Done { n_skip, end } => {
                 stats.total_seconds = t0.elapsed().as_secs_f64();
@@ -604,6 +620,16 @@ fn solve_deflated(
             Settled::More(more) => nev = more,
         }
     }
+}
+
+/// The error of a single-precision factor whose refinement stopped at relative update `left`.
+fn unrefined_error(left: f64) -> EigenError {
+    EigenError::Factorisation(format!(
+        "the single-precision factor of K̄ − σM̄ does not refine to double precision (a solve \
+         stopped at a relative update of {left:.1e} after its conjugate-gradient steps, \
+         docs/theory.md §13.13): the matrix is too ill-conditioned for it; use the \
+         double-precision factor"
+    ))
 }
 
 /// Where the computed Ritz pairs are cut: done (`n_skip` zero modes, elastic ones up to `end`),

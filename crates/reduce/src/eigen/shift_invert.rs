@@ -1,16 +1,20 @@
 //! Sparse Cholesky of K̄ − σM̄ (faer supernodal) and block solves: the shift-invert operator.
+//! The factor is stored in double precision, or in single precision with every solve refined
+//! in double precision against K̄ − σM̄ (docs/theory.md §13.13).
 
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering as AtomicOrdering};
 use std::time::Instant;
 
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::cholesky::llt::factor::LltRegularization;
+use faer::reborrow::ReborrowMut;
 use faer::sparse::linalg::amd;
 use faer::sparse::linalg::cholesky::{
     factorize_symbolic_cholesky, CholeskySymbolicParams, LltRef, SymbolicCholesky,
     SymbolicCholeskyRaw, SymmetricOrdering,
 };
 use faer::sparse::{SparseColMat, SymbolicSparseColMatRef};
-use faer::{Conj, MatMut, Par, Side};
+use faer::{Conj, Mat, MatMut, MatRef, Par, Side};
 
 use super::pencil::Pencil;
 use super::supernodal_solve::SupernodalFactor;
@@ -39,6 +43,29 @@ pub enum Ordering {
     Auto,
 }
 
+/// Precision of the stored Cholesky factor of K̄ − σM̄.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum FactorPrecision {
+    /// Double precision (8 bytes per entry of L). Default.
+    #[default]
+    Double,
+    /// Single precision (4 bytes per entry: half the factor's memory, a faster factorisation);
+    /// every solve is conjugate gradients on K̄ − σM̄ in double precision preconditioned by it,
+    /// until the update is at round-off of double precision (docs/theory.md §13.13), so the
+    /// modes are those of the double-precision factor. A solve that does not converge in 40 steps is reported as an error. When the single-precision Cholesky itself
+    /// fails (K̄ − σM̄ numerically singular in single precision, e.g. a hex8 block at the automatic
+    /// shift) the factor is made in double precision instead ([`super::EigenStats::factor_bytes`]
+    /// says which).
+    SingleRefined,
+}
+
+/// Most conjugate-gradient steps of one solve with a single-precision factor.
+const MAX_REFINEMENTS: usize = 40;
+
+/// A refinement has converged when its correction is below this multiple of double-precision
+/// round-off relative to the solution (column-wise, max norm).
+const REFINED_TOL: f64 = 8.0 * f64::EPSILON;
+
 /// Why the factorisation failed.
 pub(crate) enum FactorError {
     /// A non-positive pivot.
@@ -47,20 +74,38 @@ pub(crate) enum FactorError {
     Faer(String),
 }
 
-/// The Cholesky factor of K̄ − σM̄ with its symbolic structure.
-pub(crate) struct ShiftInvert {
-    symbolic: SymbolicCholesky<usize>,
-    values: Vec<f64>,
-    /// Fill-reducing permutation (`perm[k]` = row eliminated k-th), for the supernodal solve.
-    perm: Vec<usize>,
+/// The stored entries of L.
+enum Values {
+    Double(Vec<f64>),
+    Single(Vec<f32>),
 }
 
-impl ShiftInvert {
-    /// Builds K̄ − σM̄, orders, and factorises it.
+/// The Cholesky factor of K̄ − σM̄ with its symbolic structure.
+pub(crate) struct ShiftInvert<'p> {
+    symbolic: SymbolicCholesky<usize>,
+    values: Values,
+    /// Fill-reducing permutation (`perm[k]` = row eliminated k-th), for the supernodal solve.
+    perm: Vec<usize>,
+    /// K̄ and M̄ for the residuals of the refinement (single precision only).
+    pencil: &'p Pencil<'p>,
+    sigma: f64,
+    /// Refinement solves made (each one more pass over L).
+    refinements: AtomicUsize,
+    /// Largest relative correction left when a refinement stopped converging, as f64 bits
+    /// (0: every solve converged).
+    unrefined: AtomicUsize,
+    refine_failed: AtomicBool,
+    /// Most CG steps per solve ([`MAX_REFINEMENTS`]).
+    max_steps: usize,
+}
+
+impl<'p> ShiftInvert<'p> {
+    /// Builds K̄ − σM̄, orders, and factorises it in `precision`.
     pub(crate) fn new(
-        pencil: &Pencil,
+        pencil: &'p Pencil<'p>,
         sigma: f64,
         ordering: Ordering,
+        precision: FactorPrecision,
         par: Par,
         stats: &mut EigenStats,
     ) -> Result<Self, FactorError> {
@@ -73,30 +118,38 @@ impl ShiftInvert {
         stats.symbolic_seconds += t.elapsed().as_secs_f64();
 
         let t = Instant::now();
-        let mut values = Vec::new();
-        values
-            .try_reserve_exact(symbolic.len_val())
-            .map_err(|_| FactorError::Faer("out of memory for the Cholesky factor".into()))?;
-        values.resize(symbolic.len_val(), 0.0);
-        let req = symbolic.factorize_numeric_llt_scratch::<f64>(par, Default::default());
-        let mut mem = MemBuffer::try_new(req)
-            .map_err(|_| FactorError::Faer("out of memory (scratch)".into()))?;
-        symbolic
-            .factorize_numeric_llt(
-                &mut values,
-                a.as_ref(),
-                Side::Lower,
-                LltRegularization::default(),
-                par,
-                MemStack::new(&mut mem),
-                Default::default(),
-            )
-            .map_err(|_| FactorError::NotPositiveDefinite)?;
+        let values = match precision {
+            FactorPrecision::Double => Values::Double(numeric::<f64>(&symbolic, &a, par)?),
+            FactorPrecision::SingleRefined => {
+                // the lower triangle in single precision; the double one is not needed after it
+                let single = SparseColMat::new(
+                    a.symbolic()
+                        .to_owned()
+                        .map_err(|e| FactorError::Faer(format!("{e:?}")))?,
+                    a.val().iter().map(|&v| v as f32).collect(),
+                );
+                match numeric::<f32>(&symbolic, &single, par) {
+                    Ok(v) => Values::Single(v),
+                    // K̄ − σM̄ is too close to singular for a single-precision Cholesky (the
+                    // near-rigid modes at σ): the double factor, as if asked for
+                    Err(FactorError::NotPositiveDefinite) => {
+                        drop(single);
+                        Values::Double(numeric::<f64>(&symbolic, &a, par)?)
+                    }
+                    Err(e) => return Err(e),
+                }
+            }
+        };
+        drop(a);
         stats.numeric_seconds += t.elapsed().as_secs_f64();
-        stats.factor_nnz = values.len();
-        if values.iter().any(|v| !v.is_finite()) {
-            return Err(FactorError::NotPositiveDefinite);
-        }
+        stats.factor_nnz = match &values {
+            Values::Double(v) => v.len(),
+            Values::Single(v) => v.len(),
+        };
+        stats.factor_bytes = match &values {
+            Values::Double(v) => 8 * v.len(),
+            Values::Single(v) => 4 * v.len(),
+        };
         let perm = match symbolic.perm() {
             Some(p) => p.arrays().0.to_vec(),
             None => (0..symbolic.nrows()).collect(),
@@ -105,40 +158,218 @@ impl ShiftInvert {
             symbolic,
             values,
             perm,
+            pencil,
+            sigma,
+            refinements: AtomicUsize::new(0),
+            unrefined: AtomicUsize::new(0),
+            refine_failed: AtomicBool::new(false),
+            max_steps: MAX_REFINEMENTS,
         })
     }
 
-    /// rhs ← (K̄ − σM̄)⁻¹ rhs for a block of right-hand sides.
+    /// Refinement solves made so far (0 with a double-precision factor).
+    pub(crate) fn refinement_solves(&self) -> usize {
+        self.refinements.load(AtomicOrdering::Relaxed)
+    }
+
+    /// The largest relative correction a refinement stopped at without converging, if any.
+    pub(crate) fn unrefined(&self) -> Option<f64> {
+        self.refine_failed
+            .load(AtomicOrdering::Relaxed)
+            .then(|| f64::from_bits(self.unrefined.load(AtomicOrdering::Relaxed) as u64))
+    }
+
+    /// rhs ← (K̄ − σM̄)⁻¹ rhs for a block of right-hand sides; with a single-precision factor,
+    /// conjugate gradients on K̄ − σM̄ in double precision preconditioned by that factor, one
+    /// recurrence per column (docs/theory.md §13.13).
+    pub(crate) fn solve_in_place(&self, rhs: MatMut<'_, f64>) {
+        if matches!(self.values, Values::Double(_)) {
+            self.solve_factor(rhs);
+            return;
+        }
+        self.refined_solve(rhs);
+    }
+
+    /// q = (K̄ − σM̄) p, `mp` scratch for M̄ p.
+    fn apply_shifted(&self, p: MatRef<'_, f64>, mut q: MatMut<'_, f64>, mp: &mut Mat<f64>) {
+        self.pencil.apply_stiffness(p, q.rb_mut());
+        self.pencil.apply_mass(p, mp.as_mut());
+        for j in 0..p.ncols() {
+            for i in 0..p.nrows() {
+                q[(i, j)] -= self.sigma * mp[(i, j)];
+            }
+        }
+    }
+
+    /// Preconditioned CG per column, started from x₀ = (L Lᵀ)⁻¹ b, until the update of each
+    /// column is below [`REFINED_TOL`] of it (max norms); a column that does not get there in
+    /// [`MAX_REFINEMENTS`] steps is recorded ([`Self::unrefined`]).
+    fn refined_solve(&self, mut x: MatMut<'_, f64>) {
+        let (n, k) = (x.nrows(), x.ncols());
+        let mut r = x.to_owned();
+        self.solve_factor(x.rb_mut());
+        let mut q = Mat::<f64>::zeros(n, k);
+        let mut mp = Mat::<f64>::zeros(n, k);
+        self.apply_shifted(x.as_ref(), q.as_mut(), &mut mp);
+        r -= &q;
+        let mut z = r.clone();
+        self.solve_factor(z.as_mut());
+        self.refinements.fetch_add(1, AtomicOrdering::Relaxed);
+        let mut p = z.clone();
+        let dot = |a: &Mat<f64>, b: &Mat<f64>, j: usize| -> f64 {
+            (0..n).map(|i| a[(i, j)] * b[(i, j)]).sum()
+        };
+        let mut rz: Vec<f64> = (0..k).map(|j| dot(&r, &z, j)).collect();
+        let mut done = vec![false; k];
+        let mut change = vec![f64::INFINITY; k];
+        for _ in 0..self.max_steps {
+            self.apply_shifted(p.as_ref(), q.as_mut(), &mut mp);
+            for j in 0..k {
+                if done[j] {
+                    continue;
+                }
+                let pq = dot(&p, &q, j);
+                let alpha = rz[j] / pq;
+                if !(alpha.is_finite() && pq > 0.0) {
+                    // nothing left to reduce (r = 0) or breakdown: keep x as it is
+                    done[j] = rz[j] == 0.0;
+                    change[j] = if done[j] { 0.0 } else { change[j] };
+                    continue;
+                }
+                let (mut dx, mut xm) = (0.0f64, 0.0f64);
+                for i in 0..n {
+                    let step = alpha * p[(i, j)];
+                    x[(i, j)] += step;
+                    r[(i, j)] -= alpha * q[(i, j)];
+                    dx = dx.max(step.abs());
+                    xm = xm.max(x[(i, j)].abs());
+                }
+                change[j] = if xm > 0.0 { dx / xm } else { 0.0 };
+                done[j] = change[j] <= REFINED_TOL;
+            }
+            if done.iter().all(|&d| d) {
+                return;
+            }
+            z.copy_from(&r);
+            self.solve_factor(z.as_mut());
+            self.refinements.fetch_add(1, AtomicOrdering::Relaxed);
+            for j in 0..k {
+                if done[j] {
+                    continue;
+                }
+                let rz_new = dot(&r, &z, j);
+                let beta = rz_new / rz[j];
+                rz[j] = rz_new;
+                for i in 0..n {
+                    p[(i, j)] = z[(i, j)] + beta * p[(i, j)];
+                }
+            }
+        }
+        let worst = change.iter().cloned().fold(0.0, f64::max);
+        if worst > 1e-10 {
+            self.refine_failed.store(true, AtomicOrdering::Relaxed);
+            let old = f64::from_bits(self.unrefined.load(AtomicOrdering::Relaxed) as u64);
+            if worst > old {
+                self.unrefined
+                    .store(worst.to_bits() as usize, AtomicOrdering::Relaxed);
+            }
+        }
+    }
+
+    /// rhs ← (L Lᵀ)⁻¹ rhs with the stored factor, for a block of right-hand sides.
     ///
     /// Sequential: a supernodal factor goes through the row-packed kernels of
     /// [`super::supernodal_solve`] (at 60k DOF, b = 4: ≈ 50 ms per block against 93 ms with faer's
     /// multi-right-hand-side solve, whose threads did not help either); a simplicial one (small
     /// problems) through faer.
-    pub(crate) fn solve_in_place(&self, rhs: MatMut<'_, f64>) {
+    fn solve_factor(&self, rhs: MatMut<'_, f64>) {
         if let SymbolicCholeskyRaw::Supernodal(sym) = self.symbolic.raw() {
-            SupernodalFactor {
-                symbolic: sym,
-                values: &self.values,
-                perm: &self.perm,
+            match &self.values {
+                Values::Double(values) => SupernodalFactor {
+                    symbolic: sym,
+                    values,
+                    perm: &self.perm,
+                }
+                .solve_in_place(rhs),
+                Values::Single(values) => SupernodalFactor {
+                    symbolic: sym,
+                    values,
+                    perm: &self.perm,
+                }
+                .solve_in_place(rhs),
             }
-            .solve_in_place(rhs);
             return;
         }
         self.solve_in_place_faer(rhs);
     }
 
     /// rhs ← (K̄ − σM̄)⁻¹ rhs with faer's own solve (any factor kind).
-    fn solve_in_place_faer(&self, rhs: MatMut<'_, f64>) {
+    fn solve_in_place_faer(&self, mut rhs: MatMut<'_, f64>) {
         let k = rhs.ncols();
-        let req = self.symbolic.solve_in_place_scratch::<f64>(k, Par::Seq);
-        let mut mem = MemBuffer::new(req);
-        LltRef::new(&self.symbolic, &self.values).solve_in_place_with_conj(
-            Conj::No,
-            rhs,
-            Par::Seq,
-            MemStack::new(&mut mem),
-        );
+        match &self.values {
+            Values::Double(values) => {
+                let req = self.symbolic.solve_in_place_scratch::<f64>(k, Par::Seq);
+                let mut mem = MemBuffer::new(req);
+                LltRef::new(&self.symbolic, values).solve_in_place_with_conj(
+                    Conj::No,
+                    rhs,
+                    Par::Seq,
+                    MemStack::new(&mut mem),
+                );
+            }
+            Values::Single(values) => {
+                // a simplicial (small) factor: solve in single precision on a copy
+                let mut single = Mat::<f32>::from_fn(rhs.nrows(), k, |i, j| rhs[(i, j)] as f32);
+                let req = self.symbolic.solve_in_place_scratch::<f32>(k, Par::Seq);
+                let mut mem = MemBuffer::new(req);
+                LltRef::new(&self.symbolic, values).solve_in_place_with_conj(
+                    Conj::No,
+                    single.as_mut(),
+                    Par::Seq,
+                    MemStack::new(&mut mem),
+                );
+                for j in 0..k {
+                    for i in 0..rhs.nrows() {
+                        rhs[(i, j)] = f64::from(single[(i, j)]);
+                    }
+                }
+            }
+        }
     }
+}
+
+/// The numeric Cholesky factor of `a` (lower triangle) on `symbolic`, in precision `T`.
+fn numeric<T>(
+    symbolic: &SymbolicCholesky<usize>,
+    a: &SparseColMat<usize, T>,
+    par: Par,
+) -> Result<Vec<T>, FactorError>
+where
+    T: faer::traits::ComplexField<Real = T> + faer::traits::RealField + Copy,
+{
+    let mut values = Vec::new();
+    values
+        .try_reserve_exact(symbolic.len_val())
+        .map_err(|_| FactorError::Faer("out of memory for the Cholesky factor".into()))?;
+    values.resize(symbolic.len_val(), T::zero_impl());
+    let req = symbolic.factorize_numeric_llt_scratch::<T>(par, Default::default());
+    let mut mem =
+        MemBuffer::try_new(req).map_err(|_| FactorError::Faer("out of memory (scratch)".into()))?;
+    symbolic
+        .factorize_numeric_llt(
+            &mut values,
+            a.as_ref(),
+            Side::Lower,
+            LltRegularization::default(),
+            par,
+            MemStack::new(&mut mem),
+            Default::default(),
+        )
+        .map_err(|_| FactorError::NotPositiveDefinite)?;
+    if values.iter().any(|v| !T::is_finite_impl(v)) {
+        return Err(FactorError::NotPositiveDefinite);
+    }
+    Ok(values)
 }
 
 /// Node count from which [`Ordering::Auto`] also tries the multilevel nested dissection
@@ -233,4 +464,71 @@ fn expand_to_dofs(fwd: &[usize]) -> (Vec<usize>, Vec<usize>) {
         }
     }
     (fwd3, inv3)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use faer::sparse::Triplet;
+
+    /// A chain of `n` nodes, springs of stiffness 1e3 between neighbours in each direction and
+    /// 1 to ground at node 0; unit nodal masses (K̄ SPD).
+    fn chain(n: usize) -> (SparseColMat<usize, f64>, SparseColMat<usize, f64>) {
+        let mut t = Vec::new();
+        for a in 0..n {
+            for d in 0..3 {
+                let i = 3 * a + d;
+                let mut diag = if a == 0 { 1.0 } else { 0.0 };
+                if a > 0 {
+                    diag += 1e3;
+                    t.push(Triplet::new(i, i - 3, -1e3));
+                }
+                if a + 1 < n {
+                    diag += 1e3;
+                    t.push(Triplet::new(i, i + 3, -1e3));
+                }
+                t.push(Triplet::new(i, i, diag));
+            }
+        }
+        let k = SparseColMat::try_new_from_triplets(3 * n, 3 * n, &t).unwrap();
+        let m: Vec<_> = (0..n).map(|a| Triplet::new(a, a, 1.0)).collect();
+        (k, SparseColMat::try_new_from_triplets(n, n, &m).unwrap())
+    }
+
+    fn solve(si: &ShiftInvert, n: usize) -> Mat<f64> {
+        let mut x = Mat::from_fn(3 * n, 3, |i, j| ((i * 7 + j * 3) % 11) as f64 - 5.0);
+        si.solve_in_place(x.as_mut());
+        x
+    }
+
+    #[test]
+    fn refined_single_solve_is_the_double_one_and_a_stalled_one_is_recorded() {
+        let n = 40;
+        let (k, m) = chain(n);
+        let pencil = Pencil::new(&k, &m);
+        let mut stats = EigenStats::default();
+        let new = |p, stats: &mut EigenStats| {
+            ShiftInvert::new(&pencil, -0.5, Ordering::NodeAmd, p, Par::Seq, stats)
+                .ok()
+                .unwrap()
+        };
+        let double = new(FactorPrecision::Double, &mut stats);
+        let mut single = new(FactorPrecision::SingleRefined, &mut stats);
+        let (xd, xs) = (solve(&double, n), solve(&single, n));
+        let diff = (&xd - &xs).norm_max() / xd.norm_max();
+        assert!(diff < 1e-13, "{diff:e}");
+        assert!(single.refinement_solves() > 0);
+        assert_eq!(single.unrefined(), None);
+        // no CG step allowed: the single-precision solve alone is recorded as not refined
+        single.max_steps = 0;
+        let _ = solve(&single, n);
+        let left = single.unrefined().expect("a stalled solve is recorded");
+        assert!(left > 1e-10, "{left:e}");
+        let msg = super::super::unrefined_error(left).to_string();
+        assert!(
+            msg.contains("does not refine to double precision")
+                && msg.contains("use the double-precision factor"),
+            "{msg}"
+        );
+    }
 }

@@ -20,17 +20,38 @@ const _: () = assert!(GROUP == 8);
 /// Widest right-hand-side block solved in one pass over L; wider blocks are split.
 pub(crate) const MAX_WIDTH: usize = 8;
 
+/// A stored entry of L: double, or single precision widened to double as it is loaded (the
+/// right-hand sides and all arithmetic stay in double precision).
+pub(crate) trait Entry: Copy {
+    /// The value in double precision.
+    fn widen(self) -> f64;
+}
+
+impl Entry for f64 {
+    #[inline(always)]
+    fn widen(self) -> f64 {
+        self
+    }
+}
+
+impl Entry for f32 {
+    #[inline(always)]
+    fn widen(self) -> f64 {
+        f64::from(self)
+    }
+}
+
 /// A supernodal factor `P A Pᵀ = L Lᵀ` ready for block solves.
-pub(crate) struct SupernodalFactor<'a> {
+pub(crate) struct SupernodalFactor<'a, V: Entry = f64> {
     /// Symbolic structure (supernode ranges, row patterns, value offsets).
     pub symbolic: &'a SymbolicSupernodalCholesky<usize>,
     /// Values of L, supernode by supernode, column-major (diagonal block on top).
-    pub values: &'a [f64],
+    pub values: &'a [V],
     /// Fill-reducing permutation: `perm[k]` = original row eliminated k-th.
     pub perm: &'a [usize],
 }
 
-impl SupernodalFactor<'_> {
+impl<V: Entry> SupernodalFactor<'_, V> {
     /// rhs ← A⁻¹ rhs (rhs: n × b, any b).
     pub(crate) fn solve_in_place(&self, mut rhs: MatMut<'_, f64>) {
         let b = rhs.ncols();
@@ -69,13 +90,13 @@ impl SupernodalFactor<'_> {
         {
             if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {
                 // SAFETY: the CPU supports the features the function is compiled for.
-                unsafe { solve_avx2_fma::<B>(self, &mut y, &mut tmp) };
+                unsafe { solve_avx2_fma::<B, V>(self, &mut y, &mut tmp) };
             } else {
-                solve_rows::<B, Plain>(self, &mut y, &mut tmp);
+                solve_rows::<B, Plain, V>(self, &mut y, &mut tmp);
             }
         }
         #[cfg(not(target_arch = "x86_64"))]
-        solve_rows::<B, Plain>(self, &mut y, &mut tmp);
+        solve_rows::<B, Plain, V>(self, &mut y, &mut tmp);
         for (k, row) in y.iter().enumerate() {
             let i = self.perm[k];
             for (j, &v) in row.iter().enumerate() {
@@ -112,12 +133,12 @@ impl MulAdd for Fused {
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
-unsafe fn solve_avx2_fma<const B: usize>(
-    f: &SupernodalFactor<'_>,
+unsafe fn solve_avx2_fma<const B: usize, V: Entry>(
+    f: &SupernodalFactor<'_, V>,
     y: &mut [[f64; B]],
     tmp: &mut [[f64; B]],
 ) {
-    solve_rows::<B, Fused>(f, y, tmp);
+    solve_rows::<B, Fused, V>(f, y, tmp);
 }
 
 /// Largest power of two ≤ `k` (k ≥ 1).
@@ -129,8 +150,8 @@ fn pow2_at_most(k: usize) -> usize {
 /// holds the rows of one supernode's pattern (gathered, so that the updates of all its column
 /// groups go to contiguous memory and the scattered rows of `y` are touched once per supernode).
 #[inline(always)]
-fn solve_rows<const B: usize, F: MulAdd>(
-    f: &SupernodalFactor<'_>,
+fn solve_rows<const B: usize, F: MulAdd, V: Entry>(
+    f: &SupernodalFactor<'_, V>,
     y: &mut [[f64; B]],
     tmp: &mut [[f64; B]],
 ) {
@@ -143,10 +164,10 @@ fn solve_rows<const B: usize, F: MulAdd>(
         while c0 < sn.width {
             let g = pow2_at_most((sn.width - c0).min(GROUP));
             match g {
-                1 => forward_group::<B, 1, F>(y, t, &sn, c0),
-                2 => forward_group::<B, 2, F>(y, t, &sn, c0),
-                4 => forward_group::<B, 4, F>(y, t, &sn, c0),
-                _ => forward_group::<B, 8, F>(y, t, &sn, c0),
+                1 => forward_group::<B, 1, F, V>(y, t, &sn, c0),
+                2 => forward_group::<B, 2, F, V>(y, t, &sn, c0),
+                4 => forward_group::<B, 4, F, V>(y, t, &sn, c0),
+                _ => forward_group::<B, 8, F, V>(y, t, &sn, c0),
             }
             c0 += g;
         }
@@ -171,29 +192,29 @@ fn solve_rows<const B: usize, F: MulAdd>(
             if (sn.width - full) & g != 0 {
                 end -= g;
                 match g {
-                    1 => backward_group::<B, 1, F>(y, t, &sn, end),
-                    2 => backward_group::<B, 2, F>(y, t, &sn, end),
-                    _ => backward_group::<B, 4, F>(y, t, &sn, end),
+                    1 => backward_group::<B, 1, F, V>(y, t, &sn, end),
+                    2 => backward_group::<B, 2, F, V>(y, t, &sn, end),
+                    _ => backward_group::<B, 4, F, V>(y, t, &sn, end),
                 }
             }
         }
         while end > 0 {
             end -= GROUP;
-            backward_group::<B, GROUP, F>(y, t, &sn, end);
+            backward_group::<B, GROUP, F, V>(y, t, &sn, end);
         }
     }
 }
 
 /// One supernode of L: columns `start..start + width`, off-diagonal rows `pattern`, values
 /// column-major with leading dimension `width + pattern.len()` (diagonal block on top).
-struct Supernode<'a> {
+struct Supernode<'a, V> {
     start: usize,
     width: usize,
     pattern: &'a [usize],
-    block: &'a [f64],
+    block: &'a [V],
 }
 
-impl Supernode<'_> {
+impl<V: Entry> Supernode<'_, V> {
     fn ld(&self) -> usize {
         self.width + self.pattern.len()
     }
@@ -201,19 +222,19 @@ impl Supernode<'_> {
     /// L(row, col), local indices, row ≥ col.
     #[inline(always)]
     fn at(&self, row: usize, col: usize) -> f64 {
-        self.block[col * self.ld() + row]
+        self.block[col * self.ld() + row].widen()
     }
 
     /// Column `col` from local row `row0` to the end.
     #[inline(always)]
-    fn col_from(&self, col: usize, row0: usize) -> &[f64] {
+    fn col_from(&self, col: usize, row0: usize) -> &[V] {
         let ld = self.ld();
         &self.block[col * ld + row0..(col + 1) * ld]
     }
 }
 
 #[inline(always)]
-fn supernode<'a>(f: &SupernodalFactor<'a>, s: usize) -> Supernode<'a> {
+fn supernode<'a, V: Entry>(f: &SupernodalFactor<'a, V>, s: usize) -> Supernode<'a, V> {
     let sym = f.symbolic;
     let start = sym.supernode_begin()[s];
     let end = sym.supernode_end()[s];
@@ -232,10 +253,10 @@ fn supernode<'a>(f: &SupernodalFactor<'a>, s: usize) -> Supernode<'a> {
 /// Forward substitution of the G columns `c0..c0 + G` of a supernode: their triangle, then the
 /// rows below them (the rest of the supernode in `y`, the pattern rows accumulated in `t`).
 #[inline(always)]
-fn forward_group<const B: usize, const G: usize, F: MulAdd>(
+fn forward_group<const B: usize, const G: usize, F: MulAdd, V: Entry>(
     y: &mut [[f64; B]],
     t: &mut [[f64; B]],
-    sn: &Supernode<'_>,
+    sn: &Supernode<'_, V>,
     c0: usize,
 ) {
     let mut x = [[0.0f64; B]; G];
@@ -256,15 +277,15 @@ fn forward_group<const B: usize, const G: usize, F: MulAdd>(
         y[sn.start + c] = v;
     }
     let r0 = c0 + G;
-    let cols: [&[f64]; G] = std::array::from_fn(|k| sn.col_from(c0 + k, r0));
+    let cols: [&[V]; G] = std::array::from_fn(|k| sn.col_from(c0 + k, r0));
     let inner = sn.width - r0;
     let below = &mut y[sn.start + r0..sn.start + sn.width];
     for (r, yr) in below.iter_mut().enumerate() {
-        let l: [f64; G] = std::array::from_fn(|k| cols[k][r]);
+        let l: [f64; G] = std::array::from_fn(|k| cols[k][r].widen());
         subtract_combination::<B, G, F>(yr, &l, &x);
     }
     for (q, tq) in t.iter_mut().enumerate() {
-        let l: [f64; G] = std::array::from_fn(|k| cols[k][inner + q]);
+        let l: [f64; G] = std::array::from_fn(|k| cols[k][inner + q].widen());
         // t accumulates what is subtracted from the pattern rows later
         add_combination::<B, G, F>(tq, &l, &x);
     }
@@ -305,22 +326,22 @@ fn add_combination<const B: usize, const G: usize, F: MulAdd>(
 /// Backward substitution (Lᵀ) of the G columns `c0..c0 + G` of a supernode, the rows below them
 /// already solved (the rest of the supernode in `y`, the pattern rows gathered in `t`).
 #[inline(always)]
-fn backward_group<const B: usize, const G: usize, F: MulAdd>(
+fn backward_group<const B: usize, const G: usize, F: MulAdd, V: Entry>(
     y: &mut [[f64; B]],
     t: &[[f64; B]],
-    sn: &Supernode<'_>,
+    sn: &Supernode<'_, V>,
     c0: usize,
 ) {
     let r0 = c0 + G;
-    let cols: [&[f64]; G] = std::array::from_fn(|k| sn.col_from(c0 + k, r0));
+    let cols: [&[V]; G] = std::array::from_fn(|k| sn.col_from(c0 + k, r0));
     let inner = sn.width - r0;
     let mut acc = [[0.0f64; B]; G];
     for (r, yr) in y[sn.start + r0..sn.start + sn.width].iter().enumerate() {
-        let l: [f64; G] = std::array::from_fn(|k| cols[k][r]);
+        let l: [f64; G] = std::array::from_fn(|k| cols[k][r].widen());
         accumulate_dots::<B, G, F>(&mut acc, &l, yr);
     }
     for (q, tq) in t.iter().enumerate() {
-        let l: [f64; G] = std::array::from_fn(|k| cols[k][inner + q]);
+        let l: [f64; G] = std::array::from_fn(|k| cols[k][inner + q].widen());
         accumulate_dots::<B, G, F>(&mut acc, &l, tq);
     }
     for k in (0..G).rev() {
