@@ -132,8 +132,12 @@ mod tests {
         assert!(s.contains("folder='/scratch/study jobs'"), "{s}");
         assert!(s.contains("$SLURM_ARRAY_TASK_ID") || s.contains("${SLURM_ARRAY_TASK_ID"));
         // every #SBATCH line comes before the first command (Slurm stops reading there)
-        let first_command = s.lines().position(|l| !l.starts_with('#')).unwrap();
-        let last_directive = s.lines().rposition(|l| l.starts_with("#SBATCH")).unwrap();
+        let lines: Vec<&str> = s.lines().collect();
+        let first_command = lines.iter().position(|l| !l.starts_with('#')).unwrap();
+        let last_directive = lines
+            .iter()
+            .rposition(|l| l.starts_with("#SBATCH"))
+            .unwrap();
         assert!(last_directive < first_command, "{s}");
         let r = jobs.runner();
         assert!(r.contains("-lt 7 ]"), "{r}");
