@@ -15,89 +15,32 @@
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
-use flexbody_reduce::interface::InterfaceKind;
-use flexbody_reduce::material::{Material, Materials};
-use flexbody_reduce::pipeline::{reduce, BasisChoice, FormulationKind, ReduceRequest, Silent};
+use flexbody_reduce::pipeline::FormulationKind;
 
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
+mod hex8_block;
+use hex8_block::{relative, run, Run};
 
-/// The body file (made once per test binary) and the folder it lives in.
+/// The body file (made once per test binary) of the block (`hex8_block`).
 fn body_file() -> &'static Path {
     static FILE: OnceLock<(tempfile::TempDir, PathBuf)> = OnceLock::new();
     &FILE
         .get_or_init(|| {
-            let dir = tempfile::tempdir().unwrap();
-            let out = dir.path().join("block.h5");
-            let mut req = ReduceRequest::new(
-                root().join("data/meshes/block_hex8.msh"),
-                &out,
+            hex8_block::reduce_block(
                 291,
-                Materials::uniform(Material::preset("steel").expect("steel preset")),
-            );
-            req.basis = BasisChoice::Free;
-            req.interfaces = vec![("left".to_string(), InterfaceKind::Rbe2)];
-            req.uses = vec![
-                FormulationKind::Ffrf,
-                FormulationKind::Gcms,
-                FormulationKind::Acf,
-                FormulationKind::FfrfFull,
-            ];
-            reduce(&req, &Silent).unwrap();
-            (dir, out)
+                vec![
+                    FormulationKind::Ffrf,
+                    FormulationKind::Gcms,
+                    FormulationKind::Acf,
+                    FormulationKind::FfrfFull,
+                ],
+            )
         })
         .1
 }
 
-/// Tip node of block_hex8 at (1, 0.05, 0.05) m.
-const TIP: usize = 53;
-
 /// A scene on the block with `formulation`; `extra` goes into `[[body]]`, `rest` after it.
 fn scene(formulation: &str, sim: &str, extra: &str, rest: &str) -> String {
-    format!(
-        "[simulation]\n{sim}\nintegrator = \"generalized-alpha\"\n\n[[body]]\nname = \"arm\"\n\
-         formulation = \"{formulation}\"\nfile = {file:?}\n{extra}\n{rest}\n\
-         [[output]]\nname = \"tip\"\nat = \"arm#{TIP}\"\nquantity = \"position\"\n",
-        file = body_file().display().to_string()
-    )
-}
-
-struct Run {
-    tip: Vec<[f64; 3]>,
-    energy_drift: f64,
-    newton_per_step: f64,
-    wall: f64,
-}
-
-fn run(text: &str) -> Run {
-    let dir = tempfile::tempdir().unwrap();
-    let path = dir.path().join("scene.toml");
-    std::fs::write(&path, text).unwrap();
-    let scene = flexbody_io::scene::load_scene(&path).unwrap_or_else(|e| panic!("{e}"));
-    let built = flexbody_runtime::scene::build(&scene).unwrap_or_else(|e| panic!("{e}"));
-    let r =
-        flexbody_runtime::run::run(&built, "scene", &mut |_| {}).unwrap_or_else(|e| panic!("{e}"));
-    let (_, tip) = r.recorder.outputs().next().unwrap();
-    Run {
-        tip: tip.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect(),
-        energy_drift: r.summary.energy_drift,
-        newton_per_step: r.summary.newton_iterations as f64 / r.summary.steps as f64,
-        wall: r.summary.wall_time_s,
-    }
-}
-
-/// Max |a(t) − b(t)| over time relative to b's range of motion max |b(t) − b(0)|.
-fn relative(a: &Run, b: &Run) -> f64 {
-    assert_eq!(a.tip.len(), b.tip.len());
-    let (mut d, mut range) = (0.0f64, 0.0f64);
-    for (x, y) in a.tip.iter().zip(&b.tip) {
-        for c in 0..3 {
-            d = d.max((x[c] - y[c]).abs());
-            range = range.max((y[c] - b.tip[0][c]).abs());
-        }
-    }
-    d / range
+    hex8_block::scene(body_file(), formulation, sim, extra, rest)
 }
 
 const SWING_SIM: &str = "end_time = 1.0\nstep = 1e-3\nrho_inf = 0.8\ngravity = [0.0, -9.81, 0.0]";
