@@ -147,6 +147,27 @@ pub unsafe extern "C" fn flexbody_output_values(
     })
 }
 
+/// The last recorded row of output `name` (one value per column) into `buffer` (`len` ≥
+/// columns): what a co-simulation loop reads after each step, without copying the history.
+#[no_mangle]
+pub unsafe extern "C" fn flexbody_output_latest(
+    sim: *mut FlexbodySimulation,
+    name: *const c_char,
+    buffer: *mut f64,
+    len: usize,
+) -> FlexbodyStatus {
+    with_handle(sim, |h| {
+        let name = match unsafe { text(name, "name") } {
+            Ok(n) => n,
+            Err(s) => return s,
+        };
+        match h.sim.latest_row(name) {
+            Ok(row) => copy_out(row, buffer, len, name),
+            Err(e) => fail_with(e),
+        }
+    })
+}
+
 /// Number of settable inputs (`<load>.fx` … `<load>.tz`) into `*count`.
 #[no_mangle]
 pub unsafe extern "C" fn flexbody_input_count(

@@ -21,8 +21,9 @@ pub use handle::{
 };
 pub use io::{
     flexbody_get_input, flexbody_input_count, flexbody_input_name, flexbody_input_unit,
-    flexbody_output_column, flexbody_output_columns, flexbody_output_count, flexbody_output_name,
-    flexbody_output_rows, flexbody_output_times, flexbody_output_unit, flexbody_output_values,
-    flexbody_set_input, flexbody_variable, flexbody_variable_count, flexbody_write_results,
+    flexbody_output_column, flexbody_output_columns, flexbody_output_count, flexbody_output_latest,
+    flexbody_output_name, flexbody_output_rows, flexbody_output_times, flexbody_output_unit,
+    flexbody_output_values, flexbody_set_input, flexbody_variable, flexbody_variable_count,
+    flexbody_write_results,
 };
 pub use snapshot::{flexbody_restore, flexbody_save, flexbody_snapshot_free, FlexbodySnapshot};

@@ -235,7 +235,8 @@ impl Simulation {
         self.core.restore(&snapshot.snapshot).map_err(error)
     }
 
-    /// Names of the settable inputs, `<load>.fx` … `<load>.tz` (N, N·m).
+    /// Names of the settable inputs: point-load components `<load>.fx` … `<load>.tz` (N, N·m)
+    /// and drive set-points `<joint>.position` / `.velocity` / `.acceleration`.
     #[getter]
     fn inputs(&self) -> Vec<String> {
         self.core.inputs().iter().map(|i| i.name.clone()).collect()

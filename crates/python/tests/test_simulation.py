@@ -229,3 +229,29 @@ def test_an_exception_in_progress_stops_the_run_between_chunks(pendulum):
     assert 0.5 <= sim.time < 0.6 and sim.failure is None
     sim.run()  # and it goes on as if never stopped
     assert_bitwise(sim.outputs(), cli_outputs(results))
+
+
+def test_a_drive_set_point_changed_between_steps_equals_a_steps_table():
+    """The drive's set-point `hinge.velocity` of data/scenes/driven_arm.toml, changed at 0.05 s,
+    gives the motion of the same scene whose drive is the equivalent `steps` table, bit for bit
+    (docs/theory.md §14.9)."""
+    path = SCENES / "driven_arm.toml"
+    sim = flexbody.Simulation(flexbody.Scene.from_toml(path))
+    assert "hinge.velocity" in sim.inputs
+    assert sim.input("hinge.velocity") == 2.0
+    while sim.steps_taken < 200:
+        if sim.steps_taken == 50:
+            sim.set_input("hinge.velocity", 3.0)
+        sim.step()
+    text = path.read_text().replace(
+        "drive = { velocity = 2.0 }",
+        'drive = { velocity = { profile = "steps", table = [[0.0, 2.0], [0.05, 3.0]] } }',
+    )
+    assert text != path.read_text()
+    table = flexbody.Simulation(flexbody.Scene.from_dict(tomllib.loads(text), base_dir=SCENES))
+    table.run()
+    for name in ("tip", "motor"):
+        assert np.array_equal(sim.output(name), table.output(name)), name
+    assert abs(sim.output("motor")[-1][2] - 3.0) < 1e-4
+    with pytest.raises(flexbody.InputError):
+        sim.set_input("hinge.velocity", float("nan"))

@@ -102,12 +102,20 @@ static void run_equals_simulate(const char *scene, const char *csv_dir) {
         }
         CHECK(differ == 0, "%s: %zu values differ from simulate's", name, differ);
         printf("output %s: %zu rows x %zu columns equal simulate bit for bit\n", name, got_rows, columns);
+        /* the last row alone, as a co-simulation loop reads it after each step */
+        double *last = malloc(columns * sizeof(double));
+        MUST(flexbody_output_latest(sim, name, last, columns));
+        for (size_t c = 0; c < columns; c++)
+            CHECK(same_bits(last[c], got[(got_rows - 1) * columns + c]), "%s: latest row, column %zu", name, c);
+        free(last);
         free(csv);
         free(got);
     }
     /* a buffer too small is refused */
     double small[2];
     CHECK(flexbody_output_values(sim, "tip", small, 2) == FLEXBODY_STATUS_BUFFER_TOO_SMALL, "small buffer");
+    CHECK(flexbody_output_latest(sim, "tip", small, 2) == FLEXBODY_STATUS_BUFFER_TOO_SMALL, "small buffer (latest)");
+    CHECK(flexbody_output_latest(sim, "nope", small, 2) == FLEXBODY_STATUS_UNKNOWN_NAME, "unknown output (latest)");
     free(times);
     flexbody_close(sim);
 }
