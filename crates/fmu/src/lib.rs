@@ -27,7 +27,7 @@ fn with(c: Component, f: impl FnOnce(&mut Instance) -> Status) -> Status {
         return Status::Error;
     }
     // SAFETY: a non-null component is one this library returned from fmi2Instantiate and the
-    // importer has not freed (FMI 2.0 §2.1.5).
+    // importer has not freed (FMI 2.0 standard, section 2.1.5).
     let inst = unsafe { &mut *(c as *mut Instance) };
     match catch_unwind(AssertUnwindSafe(|| f(inst))) {
         Ok(s) => s,

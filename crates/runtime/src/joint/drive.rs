@@ -5,8 +5,8 @@
 //! without wrapping: the row is the angle difference wrapped to (−π, π], smooth wherever the
 //! drive holds, so a crank may turn any number of times), s(t) the prescribed [`Motion`].
 //! ∂g/∂t = −ṡ(t) and ∂²g/∂t² = −s̈(t) are exact; the drive's reaction is the last row's
-//! multiplier. A set-point given between steps ([`DrivenJoint::set_point`], docs/theory.md
-//! §14.9) replaces s(t) from its time on.
+//! multiplier. A set-point given between steps ([`DrivenJoint::set_point`],
+//! docs/theory.md §14.9) replaces s(t) from its time on.
 
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::RwLock;
@@ -157,8 +157,8 @@ impl DrivenJoint {
 
     /// Holds `value` at the drive's level (a coordinate in rad or m, a rate in rad/s or m/s,
     /// an acceleration in rad/s² or m/s², as the drive's profile) from time `t` \[s\] on; the
-    /// prescribed coordinate (and rate) continue from their values at `t` (docs/theory.md
-    /// §14.9). Takes effect for every holder of this joint (the run's constraint wrappers).
+    /// prescribed coordinate (and rate) continue from their values at `t` (
+    /// docs/theory.md §14.9). Takes effect for every holder of this joint (the run's constraint wrappers).
     pub fn set_point(&self, t: f64, value: f64) {
         let (s, s_dot, _) = self.prescribed(t);
         let p = SetPoint::new(self.motion.level(), t, (s, s_dot), value);

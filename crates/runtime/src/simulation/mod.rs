@@ -327,8 +327,8 @@ impl Simulation {
     /// a load's component switches the load from its own value (its table) to held values; its
     /// other components keep the value the load has at the present time. A drive's set-point
     /// replaces its profile from the present time on: the value at the drive's level is held,
-    /// the coordinate (and rate) continue from where the profile had them (docs/theory.md
-    /// §14.9). Refused while joint rows are suspended at a singular position.
+    /// the coordinate (and rate) continue from where the profile had them (
+    /// docs/theory.md §14.9). Refused while joint rows are suspended at a singular position.
     pub fn set_input(&mut self, name: &str, value: f64) -> Result<(), SimulationError> {
         let i = self.inputs.find(name)?;
         if self.core.passing_singular_position() {

@@ -2,7 +2,7 @@
 //! graph (docs/theory.md §16.14): Gaussian elimination restricted to a band of `kl` rows below
 //! and `ku` columns above the diagonal, with row exchanges inside the band (the upper band of
 //! U then grows to `kl + ku`, as in LAPACK's `dgbtrf`; Golub and Van Loan, Matrix
-//! Computations, 4th ed., §4.3). A solve is O(n (2 kl + ku)) instead of the O(n²) of a dense
+//! Computations, 4th ed., section 4.3). A solve is O(n (2 kl + ku)) instead of the O(n²) of a dense
 //! inverse and without the per-column overhead of a general sparse triangular solve.
 
 /// The LU factors of an n × n band matrix, stored by rows: row i holds columns
