@@ -196,6 +196,15 @@ enum FlexbodyStatus flexbody_output_values(struct FlexbodySimulation *sim,
                                            size_t len);
 
 /*
+ The last recorded row of output `name` (one value per column) into `buffer` (`len` ≥
+ columns): what a co-simulation loop reads after each step, without copying the history.
+ */
+enum FlexbodyStatus flexbody_output_latest(struct FlexbodySimulation *sim,
+                                           const char *name,
+                                           double *buffer,
+                                           size_t len);
+
+/*
  Number of settable inputs (`<load>.fx` … `<load>.tz`) into `*count`.
  */
 enum FlexbodyStatus flexbody_input_count(struct FlexbodySimulation *sim, size_t *count);
