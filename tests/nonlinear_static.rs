@@ -3,7 +3,7 @@
 //! (every DOF of its nodes), a dead load P in −y spread equally over the nodes of `right`.
 //! The static equilibrium f_int(u) = f_ext is solved here by Newton's method with the body's own
 //! internal force (`Formulation::forces`) and tangent (`SparseBody::iteration_matrix` with
-//! c_k = 1), in load increments, to an update below 1e-14 of the displacement.
+//! c_k = 1), in load increments, to an update below 1e-11 of the displacement.
 //!
 //! - **Large deflection against NGSolve** (`tests/reference/svk_cantilever_ngsolve.py` through
 //!   `FLEXBODY_PYTHON`): NGSolve's own SVK hyperelastic energy, linearisation and Newton on the
@@ -134,7 +134,9 @@ fn nonlinear_static(body: &AcfBody, p: &Problem, load: f64, steps: usize) -> Vec
             for (qi, d) in q.iter_mut().zip(&du) {
                 *qi += d;
             }
-            if max_abs(&du) <= 1e-14 * max_abs(&q) {
+            // 1e-11 of the displacement: far below the O(P²) differences measured (≥ 1e-2 of
+            // |u| at the smallest load), above the round-off floor of the solve (≈ cond · ε)
+            if max_abs(&du) <= 1e-11 * max_abs(&q) {
                 converged = true;
                 break;
             }
