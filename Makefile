@@ -84,6 +84,7 @@ demo: deps build
 
 ## All tests, release profile (heavy numerics). Python references are required here.
 test: deps sysdeps-slepc lint
+	$(CARGO) build --release -p flexbody-fmu   # the FMU's shared library, which the fmu_export tests package
 	FLEXBODY_REQUIRE_PYTHON=1 FLEXBODY_REQUIRE_SLEPC=1 $(CARGO) test --release --workspace --all-targets
 	FLEXBODY_REQUIRE_PYTHON=1 $(CARGO) test --release --workspace --doc
 	$(MAKE) test-python
