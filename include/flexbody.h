@@ -205,7 +205,8 @@ enum FlexbodyStatus flexbody_output_latest(struct FlexbodySimulation *sim,
                                            size_t len);
 
 /*
- Number of settable inputs (`<load>.fx` … `<load>.tz`) into `*count`.
+ Number of settable inputs (`<load>.fx` … `<load>.tz`, then `<joint>.position` /
+ `.velocity` / `.acceleration` of each driven joint) into `*count`.
  */
 enum FlexbodyStatus flexbody_input_count(struct FlexbodySimulation *sim, size_t *count);
 
@@ -217,7 +218,8 @@ enum FlexbodyStatus flexbody_input_name(struct FlexbodySimulation *sim,
                                         const char **name);
 
 /*
- Unit of input `index` (`N` or `N*m`) into `*unit`.
+ Unit of input `index` into `*unit`: `N` or `N*m` for a load component, the drive's unit
+ (`rad`, `rad/s`, `m/s`, …) for a set-point.
  */
 enum FlexbodyStatus flexbody_input_unit(struct FlexbodySimulation *sim,
                                         size_t index,

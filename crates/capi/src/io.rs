@@ -168,7 +168,8 @@ pub unsafe extern "C" fn flexbody_output_latest(
     })
 }
 
-/// Number of settable inputs (`<load>.fx` … `<load>.tz`) into `*count`.
+/// Number of settable inputs (`<load>.fx` … `<load>.tz`, then `<joint>.position` /
+/// `.velocity` / `.acceleration` of each driven joint) into `*count`.
 #[no_mangle]
 pub unsafe extern "C" fn flexbody_input_count(
     sim: *mut FlexbodySimulation,
@@ -187,7 +188,8 @@ pub unsafe extern "C" fn flexbody_input_name(
     with_handle(sim, |h| name_at(&h.names.inputs, index, "input", name))
 }
 
-/// Unit of input `index` (`N` or `N*m`) into `*unit`.
+/// Unit of input `index` into `*unit`: `N` or `N*m` for a load component, the drive's unit
+/// (`rad`, `rad/s`, `m/s`, …) for a set-point.
 #[no_mangle]
 pub unsafe extern "C" fn flexbody_input_unit(
     sim: *mut FlexbodySimulation,
