@@ -285,7 +285,7 @@ fn a_few_nodes_read_only_their_rows_of_the_recovery_operators() {
         .stress_recovery_rows(&[3, 99])
         .unwrap_err()
         .to_string();
-    assert!(e.contains("has 99 nodes; node #99 was asked for"), "{e}");
+    assert!(e.contains("has no node 99: node indices are 0 … 98"), "{e}");
     // the stress-mode rows likewise, node-major as the runtime packs them
     let modes = reader.stress().unwrap().unwrap();
     let k = 5;
@@ -304,7 +304,7 @@ fn a_few_nodes_read_only_their_rows_of_the_recovery_operators() {
         .unwrap_err()
         .to_string();
     assert!(
-        e.contains("/stress/modes") && e.contains("has 99 nodes; node #99 was asked for"),
+        e.contains("/stress/modes") && e.contains("has no node 99: node indices are 0 … 98"),
         "{e}"
     );
     let e = reader

@@ -102,9 +102,9 @@ pub enum StudyError {
     },
     /// No output the error can be measured on.
     #[error(
-        "{scene}: nothing to compare: the study measures `position` outputs \
-         outputs and the scene has none; add e.g. [[output]] with quantity = \"position\" at \
-         a mesh node \"<body>#<node>\""
+        "{scene}: nothing to compare: the study's `error` column measures `position` outputs \
+         and the scene has none (stress outputs give only the `stress_error` column); add e.g. \
+         [[output]] with quantity = \"position\" at a mesh node \"<body>#<node>\""
     )]
     NothingToCompare {
         /// The scene file.
