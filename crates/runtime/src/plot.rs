@@ -1,7 +1,11 @@
 //! Plots of the outputs of a run: one SVG per output, its value against time, one line per
 //! column with a legend of the column names, axis titles with quantity and unit
-//! (`position [m]`, `time [s]`). Drawn with plotters' SVG backend (no fonts or Python
-//! needed: text is left to the SVG viewer). Files are written whole via a temporary file.
+//! (`position [m]`, `time [s]`). An output whose columns carry different units (`max_von_mises`:
+//! `Pa, 1, m, m, m`) is drawn with the columns of its first unit only; an output of more than
+//! [`MAX_LINES`] columns (a stress output at many nodes) is drawn as its envelope: the largest
+//! and smallest value at each time of each component (`sxx`, `von_mises`, …) over the nodes.
+//! Drawn with plotters' SVG backend (no fonts or Python needed: text is left to the SVG
+//! viewer). Files are written whole via a temporary file.
 
 use std::path::{Path, PathBuf};
 
@@ -10,6 +14,9 @@ use plotters::prelude::*;
 
 /// Width × height of a plot \[px\].
 pub const PLOT_SIZE: (u32, u32) = (900, 540);
+
+/// Most lines drawn one per column; above it an output is drawn as its envelope.
+pub const MAX_LINES: usize = 12;
 
 /// Errors of writing plots; each names the file.
 #[derive(Debug, thiserror::Error)]
@@ -36,14 +43,80 @@ pub enum PlotError {
     },
 }
 
-/// Axis title of an output's values: `<quantity> [<unit>]` (`[-]` when dimensionless).
+/// Axis title of an output's values: `<quantity> [<unit>]` (`[-]` when dimensionless); for
+/// columns of several units, the first (the one drawn, see [`plotted_series`]).
 pub fn value_axis_title(out: &OutputSpec) -> String {
-    let unit = if out.unit.is_empty() {
-        "-"
-    } else {
-        out.unit.as_str()
-    };
+    let unit = column_units(out).first().copied().unwrap_or("");
+    let unit = if unit.is_empty() { "-" } else { unit };
     format!("{} [{unit}]", out.quantity.replace('_', " "))
+}
+
+/// The unit of each column: `out.unit` split at commas when it lists one per column, else the
+/// one unit of every column.
+fn column_units(out: &OutputSpec) -> Vec<&str> {
+    let parts: Vec<&str> = out.unit.split(',').map(str::trim).collect();
+    if parts.len() == out.columns.len() {
+        parts
+    } else {
+        vec![out.unit.trim(); out.columns.len()]
+    }
+}
+
+/// One line of a plot: its legend label and its points (time \[s\], value).
+pub type Series = (String, Vec<(f64, f64)>);
+
+/// The lines drawn for `out` (`rows`: `times.len() × width`, row-major): the columns of the
+/// first unit, one line each, or, above [`MAX_LINES`] of them, for each component (the column
+/// name after its last `.`, e.g. `sxx` of `n12.sxx`) the largest and the smallest value over
+/// its columns at each time. Non-finite values are left out.
+pub fn plotted_series(out: &OutputSpec, times: &[f64], rows: &[f64]) -> Vec<Series> {
+    let width = out.width();
+    let units = column_units(out);
+    let kept: Vec<usize> = (0..out.columns.len())
+        .filter(|&c| units.get(c) == units.first())
+        .collect();
+    let value = |i: usize, c: usize| rows[i * width + c];
+    if kept.len() <= MAX_LINES {
+        return kept
+            .iter()
+            .map(|&c| {
+                let points = times
+                    .iter()
+                    .enumerate()
+                    .map(|(i, &t)| (t, value(i, c)))
+                    .filter(|(_, y)| y.is_finite())
+                    .collect();
+                (out.columns[c].clone(), points)
+            })
+            .collect();
+    }
+    let mut groups: Vec<(&str, Vec<usize>)> = Vec::new();
+    for &c in &kept {
+        let name = out.columns[c].as_str();
+        let component = name.rsplit_once('.').map_or(name, |(_, s)| s);
+        match groups.iter_mut().find(|(g, _)| *g == component) {
+            Some((_, cols)) => cols.push(c),
+            None => groups.push((component, vec![c])),
+        }
+    }
+    let mut series = Vec::with_capacity(2 * groups.len());
+    for (component, cols) in &groups {
+        let (mut hi, mut lo) = (Vec::new(), Vec::new());
+        for (i, &t) in times.iter().enumerate() {
+            let finite = cols.iter().map(|&c| value(i, c)).filter(|y| y.is_finite());
+            let (a, b) = finite.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), y| {
+                (a.min(y), b.max(y))
+            });
+            if a <= b {
+                lo.push((t, a));
+                hi.push((t, b));
+            }
+        }
+        let n = cols.len();
+        series.push((format!("max {component} of {n} columns"), hi));
+        series.push((format!("min {component} of {n} columns"), lo));
+    }
+    series
 }
 
 /// Range of the finite values, widened so that a constant still gets an axis.
@@ -87,13 +160,13 @@ fn draw_output<DB: DrawingBackend>(
 ) -> Result<(), String> {
     let e = |x: &dyn std::fmt::Display| x.to_string();
     area.fill(&WHITE).map_err(|x| e(&x))?;
-    let width = out.width();
+    let series = plotted_series(out, times, rows);
     let (t0, t1) = range(times.iter().copied());
     let (t0, t1) = match (times.first(), times.last()) {
         (Some(&a), Some(&b)) if b > a => (a, b),
         _ => (t0, t1),
     };
-    let (y0, y1) = range(rows.iter().copied());
+    let (y0, y1) = range(series.iter().flat_map(|(_, p)| p.iter().map(|&(_, y)| y)));
     let mut chart = ChartBuilder::on(area)
         .caption(format!("{} at {}", out.name, out.at), ("sans-serif", 22))
         .margin(12)
@@ -110,17 +183,12 @@ fn draw_output<DB: DrawingBackend>(
         .y_label_formatter(&y_format)
         .draw()
         .map_err(|x| e(&x))?;
-    for (c, column) in out.columns.iter().enumerate() {
+    for (c, (label, points)) in series.into_iter().enumerate() {
         let color = Palette99::pick(c).to_rgba();
-        let points = times
-            .iter()
-            .enumerate()
-            .map(|(i, &t)| (t, rows[i * width + c]))
-            .filter(|(_, y)| y.is_finite());
         chart
             .draw_series(LineSeries::new(points, color.stroke_width(2)))
             .map_err(|x| e(&x))?
-            .label(column.as_str())
+            .label(label)
             .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], color.stroke_width(2)));
     }
     chart
@@ -192,4 +260,76 @@ pub fn write_plots(
         written.push(path);
     }
     Ok(written)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn spec(quantity: &str, unit: &str, columns: &[&str]) -> OutputSpec {
+        OutputSpec {
+            name: "o".into(),
+            quantity: quantity.into(),
+            at: "arm".into(),
+            columns: columns.iter().map(|c| c.to_string()).collect(),
+            unit: unit.into(),
+        }
+    }
+
+    #[test]
+    fn columns_of_other_units_are_not_drawn() {
+        let out = spec(
+            "max_von_mises",
+            "Pa, 1, m, m, m",
+            &["value", "node", "x", "y", "z"],
+        );
+        let rows = [5.0, 12.0, 0.1, 0.0, 0.0, 7.0, 3.0, 0.2, 0.0, 0.0];
+        let s = plotted_series(&out, &[0.0, 1.0], &rows);
+        assert_eq!(s.len(), 1);
+        assert_eq!(s[0].0, "value");
+        assert_eq!(s[0].1, vec![(0.0, 5.0), (1.0, 7.0)]);
+        assert_eq!(value_axis_title(&out), "max von mises [Pa]");
+    }
+
+    #[test]
+    fn many_columns_are_drawn_as_the_envelope_of_each_component() {
+        let names: Vec<String> = (0..10)
+            .flat_map(|n| [format!("n{n}.sxx"), format!("n{n}.syy")])
+            .collect();
+        let cols: Vec<&str> = names.iter().map(String::as_str).collect();
+        let out = spec("stress", "Pa", &cols);
+        // node n: sxx = n·t, syy = −n (t = 0, 1); one NaN left out
+        let mut rows = Vec::new();
+        for t in [0.0, 1.0] {
+            for n in 0..10 {
+                rows.push(n as f64 * t);
+                rows.push(-(n as f64));
+            }
+        }
+        rows[2 * 10 + 2 * 9] = f64::NAN; // sxx of node 9 at t = 1
+        let s = plotted_series(&out, &[0.0, 1.0], &rows);
+        let labels: Vec<&str> = s.iter().map(|(l, _)| l.as_str()).collect();
+        assert_eq!(
+            labels,
+            [
+                "max sxx of 10 columns",
+                "min sxx of 10 columns",
+                "max syy of 10 columns",
+                "min syy of 10 columns"
+            ]
+        );
+        assert_eq!(s[0].1, vec![(0.0, 0.0), (1.0, 8.0)]);
+        assert_eq!(s[1].1, vec![(0.0, 0.0), (1.0, 0.0)]);
+        assert_eq!(s[2].1, vec![(0.0, 0.0), (1.0, 0.0)]);
+        assert_eq!(s[3].1, vec![(0.0, -9.0), (1.0, -9.0)]);
+    }
+
+    #[test]
+    fn few_columns_are_drawn_one_line_each() {
+        let out = spec("position", "m", &["x", "y", "z"]);
+        let rows = [1.0, 2.0, 3.0];
+        let s = plotted_series(&out, &[0.0], &rows);
+        let labels: Vec<&str> = s.iter().map(|(l, _)| l.as_str()).collect();
+        assert_eq!(labels, ["x", "y", "z"]);
+    }
 }
