@@ -7,7 +7,7 @@ CARGO ?= cargo
 BIN := $(or $(CARGO_TARGET_DIR),target)/release
 export FLEXBODY_PYTHON := $(abspath $(PY))
 
-.PHONY: all deps sysdeps pydeps build demo test lint fmt bench bench-reduce bench-cb bench-pendulum bench-full bench-rotor reference meshes clean-out python test-python bench-python
+.PHONY: all deps sysdeps pydeps build demo test test-long lint fmt bench bench-reduce bench-cb bench-pendulum bench-full bench-rotor reference meshes clean-out python test-python bench-python
 
 all: build
 
@@ -83,10 +83,14 @@ demo: deps build
 	$(PY) crates/python/examples/mode_sweep.py --out out/python-sweep
 
 ## All tests, release profile (heavy numerics). Python references are required here.
+## The libraries and binaries are built first, with the same features as the tests (so nothing
+## is compiled twice): the FMU's shared library, which the fmu_export tests package, and the
+## binaries the CLI tests run. `cargo test` without `--all-targets` builds no test harness for
+## binaries without tests (`test = false`) and runs the doc tests in the same call. Each
+## package's integration tests are one binary (README.md, "Tests").
 test: deps sysdeps-slepc lint
-	$(CARGO) build --release -p flexbody-fmu   # the FMU's shared library, which the fmu_export tests package
-	FLEXBODY_REQUIRE_PYTHON=1 FLEXBODY_REQUIRE_SLEPC=1 $(CARGO) test --release --workspace --all-targets
-	FLEXBODY_REQUIRE_PYTHON=1 $(CARGO) test --release --workspace --doc
+	$(CARGO) build --release --workspace --lib --bins
+	FLEXBODY_REQUIRE_PYTHON=1 FLEXBODY_REQUIRE_SLEPC=1 $(CARGO) test --release --workspace
 	$(MAKE) test-python
 
 ## The C interface (crates/capi): the committed header is cbindgen's, and the C test program
@@ -116,6 +120,15 @@ stability: sysdeps
 	rm -rf target/stability
 	$(CARGO) test --release --test stability -- --include-ignored
 	$(MAKE) stability-report
+
+## Long tier (not part of `make test`; README.md, "Tests"): the `#[ignore]`d long cases of the
+## integration tests (the bundled pendulum study on the demo's own body, ≈ 180 s), the fuzz
+## targets for 10 minutes each, and the stability suite with its long cases.
+.PHONY: test-long
+test-long: deps
+	FLEXBODY_REQUIRE_PYTHON=1 $(CARGO) test --release --test integration -- --ignored study_bundled::
+	FLEXBODY_FUZZ_SECONDS=600 $(CARGO) test --release -p flexbody-io --test integration _fuzz::
+	$(MAKE) stability
 
 ## docs/stability.md from the rows in target/stability/.
 stability-report:

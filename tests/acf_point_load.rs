@@ -10,7 +10,7 @@
 //! discretisation — measured 1.8e-4), and the extrapolated one needs clearly fewer Newton
 //! iterations, without rejected steps.
 
-mod common;
+use crate::common;
 
 use common::{block_body, point_load_scene, travel_and_difference, TIP};
 use flexbody_reduce::pipeline::FormulationKind;

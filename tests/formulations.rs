@@ -17,10 +17,10 @@ use std::sync::OnceLock;
 
 use flexbody_reduce::pipeline::FormulationKind;
 
-mod hex8_block;
+use crate::hex8_block;
 use hex8_block::{relative, run, Run};
 
-/// The body file (made once per test binary) of the block (`hex8_block`).
+/// The body file (made once per run of the tests) of the block (`hex8_block`).
 fn body_file() -> &'static Path {
     static FILE: OnceLock<(tempfile::TempDir, PathBuf)> = OnceLock::new();
     &FILE

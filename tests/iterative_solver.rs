@@ -8,7 +8,7 @@
 //! tolerance 1e-10 of the body size, ≈ 3e-11 m; measured 3e-8 of the travel), and Newton needs no
 //! more iterations than with the direct solve plus one per step.
 
-mod common;
+use crate::common;
 
 use std::path::Path;
 

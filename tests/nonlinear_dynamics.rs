@@ -19,14 +19,14 @@ use flexbody_reduce::material::{Material, Materials};
 use flexbody_reduce::pipeline::{reduce, FormulationKind, ReduceRequest, Silent};
 use flexbody_runtime::study::{run_study_with, StudyOptions};
 
-mod hex8_block;
+use crate::hex8_block;
 use hex8_block::{relative, run, TIP};
 
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
 
-/// The body file (made once per test binary) of the block (`hex8_block`).
+/// The body file (made once per run of the tests) of the block (`hex8_block`).
 fn body_file() -> &'static Path {
     static FILE: OnceLock<(tempfile::TempDir, PathBuf)> = OnceLock::new();
     &FILE

@@ -1,7 +1,7 @@
 //! Body files that are not what they claim, bodies that fail validation, and writes that fail:
 //! each gives a clear error and never leaves a partial file under the output name.
 
-mod body_support;
+use crate::body_support;
 
 use std::path::Path;
 

@@ -2,7 +2,7 @@
 //! written and read back bit for bit, cut to the leading modes, and each bad part rejected
 //! naming the dataset — before writing, and on reading a damaged file.
 
-mod body_support;
+use crate::body_support;
 
 use body_support::{assert_write_rejected as rejected, synthetic_body, Rng};
 use flexbody_io::body::{

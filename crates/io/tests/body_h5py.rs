@@ -6,7 +6,7 @@
 //! `.venv/bin/python`. Without it the tests print a notice and pass, unless
 //! `FLEXBODY_REQUIRE_PYTHON=1` (set by `make test`).
 
-mod body_support;
+use crate::body_support;
 
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};

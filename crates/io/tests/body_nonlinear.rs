@@ -1,7 +1,7 @@
 //! `/nonlinear` (the element tables of the total-Lagrangian formulation): written and read back
 //! bit for bit, absent when not written, and each bad part rejected naming the dataset.
 
-mod body_support;
+use crate::body_support;
 
 use body_support::{assert_write_rejected as rejected, synthetic_body};
 use flexbody_io::body::{read_body, write_body, BodyFile, BodyReader, NonlinearElements};

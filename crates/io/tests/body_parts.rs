@@ -2,7 +2,7 @@
 //! each round-trips bit for bit alone and together, loads on its own, is absent when empty, and
 //! files without them (as written before they existed) still read. Storage per group.
 
-mod body_support;
+use crate::body_support;
 
 use body_support::{assert_bitwise_eq, minimal_body, synthetic_body, MODES, NODES};
 use flexbody_io::body::{group_sizes, read_body, write_body, BodyError, BodyReader};

@@ -1,7 +1,7 @@
 //! Bad optional parts: invalid in memory (rejected before writing, naming the dataset) and
 //! inconsistent in a file (rejected on reading, naming the file and the dataset).
 
-mod body_support;
+use crate::body_support;
 
 use body_support::{assert_write_rejected as rejected, synthetic_body, MODES, NODES};
 use flexbody_io::body::{read_body, write_body, BodyReader};

@@ -2,7 +2,7 @@
 //! bit for bit, rows of some nodes picked in order, and each bad operator rejected naming the
 //! dataset — before writing, and on reading a damaged file.
 
-mod body_support;
+use crate::body_support;
 
 use body_support::{assert_write_rejected as rejected, random_csr, synthetic_body, Rng, NODES};
 use flexbody_io::body::{node_rows, read_body, write_body, BodyReader, StressRecovery};

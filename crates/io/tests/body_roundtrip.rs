@@ -1,7 +1,7 @@
 //! Body file round trips: everything written comes back bit for bit, optional groups are
 //! absent when `None`, the reader loads parts selectively.
 
-mod body_support;
+use crate::body_support;
 
 use body_support::{assert_bitwise_eq, minimal_body, synthetic_body, MODES, NODES};
 use flexbody_io::body::{read_body, write_body, BasisKind, BodyError, BodyReader};

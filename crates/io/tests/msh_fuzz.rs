@@ -3,7 +3,7 @@
 //! no panic, every error starts with the source name and gives a line (ASCII) or byte offset
 //! (binary), and parsing twice gives the same result. `--nocapture` prints the counts.
 
-mod fuzz_support;
+use crate::fuzz_support;
 
 use flexbody_io::msh::{parse_msh, MshError};
 use fuzz_support::{line_range, line_starts, mutated_number, number_tokens, splice, Rng, Verdict};

@@ -3,7 +3,7 @@
 //! every rejection lists at least one problem and every problem line starts with
 //! `<file>:<line>:<col>:`, and parsing twice gives the same result. `--nocapture` prints counts.
 
-mod fuzz_support;
+use crate::fuzz_support;
 
 use std::path::{Path, PathBuf};
 

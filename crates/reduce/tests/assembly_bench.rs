@@ -1,8 +1,8 @@
 //! Assembly timing and peak memory on generated tet10 boxes (~60k and ~300k DOF).
 //! Benchmarks, not checks of numbers: run with
-//! `cargo test -p flexbody-reduce --test assembly_bench -- --ignored --nocapture --test-threads=1`.
+//! `cargo test -p flexbody-reduce --test integration assembly_bench:: -- --ignored --nocapture --test-threads=1`.
 
-mod element_support;
+use crate::element_support;
 
 use std::time::Instant;
 

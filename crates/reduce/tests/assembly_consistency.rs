@@ -1,7 +1,7 @@
 //! The direct-scatter parallel assembly against a naive triplet assembly, determinism across
 //! thread counts, per-region materials, and M̄ = M_s ⊗ I₃.
 
-mod element_support;
+use crate::element_support;
 
 use element_support::{box_mesh, dense, norm, rigid_modes, spmv, KINDS};
 use faer::sparse::{SparseColMat, Triplet};

@@ -2,7 +2,7 @@
 //! scripts/make-meshes.py with Gmsh, read with flexbody_io::msh::read_msh): exact mass and
 //! volume, symmetric K̄ that annihilates the six rigid motions.
 
-mod element_support;
+use crate::element_support;
 
 use std::path::PathBuf;
 use std::time::Instant;

@@ -2,8 +2,7 @@
 //! with external matrices, every external-matrix option with a mesh. Each message names the
 //! option, says why it cannot apply and what to do; nothing is written.
 
-#[path = "external_cli_support.rs"]
-mod support;
+use crate::external_cli_support as support;
 
 use support::{mesh, reduce, Fixture};
 

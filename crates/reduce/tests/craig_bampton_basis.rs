@@ -1,8 +1,7 @@
 //! Craig–Bampton basis on the tet4 block: rigid modes from one interface, Rayleigh–Ritz upper
 //! bounds and convergence in the number of normal modes, interface errors.
 
-#[path = "craig_bampton_support.rs"]
-mod support;
+use crate::craig_bampton_support as support;
 
 use faer::linalg::solvers::Solve;
 use faer::Mat;

@@ -2,8 +2,7 @@
 //! against Exudyn's `FEMinterface.ComputeHurtyCraigBamptonModes` on the same matrices, both
 //! orthonormalised the same way (reference: tests/reference/exudyn_cb.py → exudyn_cb_block.json).
 
-#[path = "craig_bampton_support.rs"]
-mod support;
+use crate::craig_bampton_support as support;
 
 use flexbody_reduce::modes::craig_bampton::{craig_bampton, CbOptions, KIND};
 use serde_json::Value;

@@ -3,8 +3,7 @@
 //! bounds and convergence, and Exudyn's RBE3 variant on the tet10 block
 //! (tests/reference/exudyn_cb.py → exudyn_cb_block.json, key "rbe3").
 
-#[path = "craig_bampton_support.rs"]
-mod support;
+use crate::craig_bampton_support as support;
 
 use faer::{Mat, Side};
 use flexbody_io::Mesh;

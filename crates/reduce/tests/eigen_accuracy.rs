@@ -1,8 +1,7 @@
 //! Sparse shift-invert Krylov–Schur against a dense reference (faer's symmetric EVD after a
 //! Cholesky transform) on small tet4 lattices built inside the tests.
 
-#[path = "eigen_support.rs"]
-mod support;
+use crate::eigen_support as support;
 
 use flexbody_reduce::eigen::{clamped_modes, free_free_modes, EigenOptions};
 use support::{

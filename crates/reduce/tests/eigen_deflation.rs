@@ -2,8 +2,7 @@
 //! free-free solve, fewer operator columns, and the rigid-mode checks still catch a supported and a
 //! disconnected body. The ignored probe `deflation_on_mesh` times both on `FLEXBODY_EIGEN_MESH`.
 
-#[path = "eigen_support.rs"]
-mod support;
+use crate::eigen_support as support;
 
 use flexbody_reduce::eigen::{
     free_free_modes, free_free_modes_with_nodes, EigenError, EigenOptions, Eigenmodes,

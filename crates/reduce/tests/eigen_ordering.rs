@@ -1,9 +1,8 @@
 //! Fill-reducing orderings: nested dissection gives the same spectrum as node AMD, and a probe
 //! comparing factor size and timings (`FLEXBODY_EIGEN_MESH=/path/block.msh cargo test --release
-//! -p flexbody-reduce --test eigen_ordering -- --ignored --nocapture`).
+//! -p flexbody-reduce --test integration eigen_ordering:: -- --ignored --nocapture`).
 
-#[path = "eigen_support.rs"]
-mod support;
+use crate::eigen_support as support;
 
 use faer::sparse::SparseColMat;
 use flexbody_reduce::eigen::{free_free_modes, EigenOptions, Eigenmodes, Ordering};

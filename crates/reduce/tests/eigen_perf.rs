@@ -1,10 +1,9 @@
 //! Performance probes of the eigensolver (ignored; run with
-//! `cargo test -p flexbody-reduce --release --test eigen_perf -- --ignored --nocapture`).
+//! `cargo test -p flexbody-reduce --release --test integration eigen_perf:: -- --ignored --nocapture`).
 //! They report timings, factor size and peak memory; nothing is asserted about speed.
 //! `FLEXBODY_EIGEN_MESH=/path/block.msh` adds a run on a real mesh assembled by the crate.
 
-#[path = "eigen_support.rs"]
-mod support;
+use crate::eigen_support as support;
 
 use std::time::Instant;
 

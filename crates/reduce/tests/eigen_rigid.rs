@@ -1,7 +1,6 @@
 //! Rigid-mode detection, degenerate clusters at the cut, determinism and input errors.
 
-#[path = "eigen_support.rs"]
-mod support;
+use crate::eigen_support as support;
 
 use flexbody_reduce::eigen::{free_free_modes, EigenError, EigenOptions};
 use support::{disjoint_union, lattice, triplets, Box3};

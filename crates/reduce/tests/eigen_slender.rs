@@ -6,7 +6,7 @@
 //! the Craig–Bampton basis with the interface at one end must report no mechanism and the
 //! clamped Euler–Bernoulli frequency.
 
-mod element_support;
+use crate::element_support;
 
 use element_support::box_mesh;
 use faer::sparse::SparseColMat;

@@ -1,6 +1,6 @@
 //! Bad elements and bad materials give errors that name the element and say what to do.
 
-mod element_support;
+use crate::element_support;
 
 use element_support::{box_mesh, distorted_element, single_element_mesh};
 use flexbody_io::{ElementBlock, ElementKind};

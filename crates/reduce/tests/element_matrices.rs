@@ -1,7 +1,7 @@
 //! Single-element mass and stiffness: exact mass, symmetry, six rigid modes, zero force under
 //! rigid motion, agreement with an independent high-order integration, strain energy.
 
-mod element_support;
+use crate::element_support;
 
 use element_support::{
     det_j, distorted_element, high_order_rule, is_quadratic, norm, rigid_modes, KINDS,

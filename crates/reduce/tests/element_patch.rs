@@ -1,7 +1,7 @@
 //! Patch tests: a box of distorted elements with a linear displacement imposed on the boundary
 //! nodes reproduces it at the interior nodes and gives exactly the constant stress.
 
-mod element_support;
+use crate::element_support;
 
 use element_support::{box_mesh, dense, det_j, high_order_rule, KINDS};
 use faer::linalg::solvers::Solve;

@@ -1,6 +1,6 @@
 //! Shape functions, reference nodes (against Gmsh's table) and quadrature exactness.
 
-mod element_support;
+use crate::element_support;
 
 use element_support::{linear_of, Lcg, KINDS};
 use flexbody_io::ElementKind;

@@ -3,8 +3,7 @@
 //! free-free frequencies as a dense solve of the modified matrices predicts. A mass on a node
 //! set is distributed by the set's weights.
 
-#[path = "external_support.rs"]
-mod support;
+use crate::external_support as support;
 
 use faer::Mat;
 use flexbody_reduce::assembly::expand_mass;

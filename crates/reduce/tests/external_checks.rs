@@ -1,8 +1,7 @@
 //! Issue 7 item 2: every structure check of external matrices refuses a bad matrix with its
 //! message; good consistent and lumped masses pass (block_hex8, steel).
 
-#[path = "external_support.rs"]
-mod support;
+use crate::external_support as support;
 
 use std::collections::BTreeMap;
 

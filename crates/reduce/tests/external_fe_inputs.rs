@@ -4,8 +4,7 @@
 //! free-free frequencies as the plain export; each refused one names the file, the line and the
 //! format every file was read as.
 
-#[path = "external_cli_support.rs"]
-mod support;
+use crate::external_cli_support as support;
 
 use support::{frequencies, max_rel_diff, stderr, stdout, Fixture};
 

@@ -3,8 +3,7 @@
 //! Abaqus-style `.inp` + `.mtx` (permuted node numbering, 1-based labels) give the same
 //! matrices bit for bit, and the same free-free frequencies, modes and FFRF invariants.
 
-#[path = "external_support.rs"]
-mod support;
+use crate::external_support as support;
 
 use std::collections::BTreeMap;
 use std::fmt::Write as _;

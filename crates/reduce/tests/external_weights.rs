@@ -3,8 +3,7 @@
 //! (the mesh's own sub-cell weights written into the file reproduce the mesh-built body) and by
 //! `--add-mass` on the set; `--weight-rule` combinations that cannot apply are refused.
 
-#[path = "external_cli_support.rs"]
-mod support;
+use crate::external_cli_support as support;
 
 use std::fmt::Write as _;
 

@@ -3,8 +3,7 @@
 //! vector built from them are the runtime's (docs/theory.md §6.3), tested against Lᵀ M̄ L and
 //! −Lᵀ M̄ L̇ q̇ in crates/runtime/tests/reduced_inertia_brute_force.rs.
 
-#[path = "invariants_support.rs"]
-mod support;
+use crate::invariants_support as support;
 
 use faer::Mat;
 use flexbody_reduce::invariants::{ffrf_invariants, ffrf_invariants_with_stiffness};

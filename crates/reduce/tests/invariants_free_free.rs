@@ -5,8 +5,7 @@
 //! the centre of mass; with the origin at the COM also M_tr = M_tf = 0 in the docs/theory.md §6.3
 //! mass matrix. Also times `ffrf_invariants` on block_tet10 with 20 modes.
 
-#[path = "invariants_support.rs"]
-mod support;
+use crate::invariants_support as support;
 
 use std::time::Instant;
 

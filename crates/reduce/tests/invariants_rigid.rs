@@ -1,8 +1,7 @@
 //! Rigid-body mass properties from the consistent mass against the analytic values of the steel
 //! block [0, 1] × [0, 0.1] × [0, 0.1] m (the consistent mass integrates x_a x_b exactly).
 
-#[path = "invariants_support.rs"]
-mod support;
+use crate::invariants_support as support;
 
 use faer::Mat;
 use flexbody_reduce::invariants::{ffrf_invariants, Mat3};

@@ -11,7 +11,7 @@
 //! Without it the meshio part prints a notice and is skipped, unless
 //! `FLEXBODY_REQUIRE_PYTHON=1` (set by `make test`).
 
-mod support;
+use crate::support;
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};

@@ -16,7 +16,7 @@
 //! Without it the meshio part prints a notice and is skipped, unless
 //! `FLEXBODY_REQUIRE_PYTHON=1` (set by `make test`).
 
-mod support;
+use crate::support;
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};

@@ -16,7 +16,7 @@
 //! tangent is that formulation's business (tests/conformance.rs), the elements' is checked here.
 //! Run with `-- --nocapture` to see the measured errors.
 
-mod fd_harness;
+use crate::fd_harness;
 
 use std::path::Path;
 

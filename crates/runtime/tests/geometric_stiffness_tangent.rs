@@ -7,7 +7,7 @@
 //! states, docs/theory.md §13.11) with 6 modes.
 
 #[allow(dead_code)]
-mod fd_harness;
+use crate::fd_harness;
 
 use std::path::Path;
 

@@ -3,8 +3,7 @@
 //! brute force with the dense M̄ = M_s ⊗ I₃ and the dense FFRF Jacobian L of a real mesh:
 //! M = Lᵀ M̄ L and f_v = −Lᵀ M̄ L̇ q̇ (L̇ by differences and in closed form).
 
-#[path = "../../reduce/tests/invariants_support.rs"]
-mod support;
+use crate::invariants_support as support;
 
 use faer::Mat;
 use flexbody_reduce::invariants::{ffrf_invariants, FfrfInvariants};

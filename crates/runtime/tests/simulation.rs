@@ -18,7 +18,7 @@ fn root() -> PathBuf {
 }
 
 /// The Craig–Bampton body of the bundled pendulum (data/meshes/block_tet10.msh, interface
-/// "left", 32 modes: `make demo`'s out/pendulum.h5), reduced once per test binary.
+/// "left", 32 modes: `make demo`'s out/pendulum.h5), reduced once per run of the tests.
 fn pendulum_body() -> &'static Path {
     static BODY: OnceLock<(tempfile::TempDir, PathBuf)> = OnceLock::new();
     &BODY

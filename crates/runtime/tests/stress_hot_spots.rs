@@ -21,7 +21,7 @@
 //! The VTU part needs Python with meshio (`$FLEXBODY_PYTHON`, else the workspace venv); without
 //! it that part prints a notice and is skipped, unless `FLEXBODY_REQUIRE_PYTHON=1`.
 
-mod support;
+use crate::support;
 
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};

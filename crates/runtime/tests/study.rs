@@ -7,7 +7,7 @@
 //! as XML by Python's ElementTree: series names, axis titles, one marker per drawn variant),
 //! and the refusals (output times that do not match, a reference that cannot run).
 
-mod support;
+use crate::support;
 
 use std::path::{Path, PathBuf};
 use std::process::Command;

@@ -4,7 +4,7 @@
 //! as a Slurm job array (`--emit-jobs`), its tasks run by a shell loop, collects (`--collect`)
 //! to the serial study.csv, and unfinished, broken or stale jobs are named.
 
-mod support;
+use crate::support;
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};

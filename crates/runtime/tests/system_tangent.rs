@@ -22,7 +22,7 @@
 //! C is exact for every part and is compared for the whole system at the moving state.
 //! Run with `-- --nocapture` to see the measured errors.
 
-mod fd_harness;
+use crate::fd_harness;
 
 use std::path::Path;
 

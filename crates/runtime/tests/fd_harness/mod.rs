@@ -4,8 +4,8 @@
 //! them and of the velocities, and the comparison with `System::tangent` — whole, or the load
 //! part alone (each body's own `Formulation::forces` / `Formulation::tangent` taken out).
 //!
-//! Included with `mod fd_harness;` only by the test binaries that use all of it (not by
-//! tests/support, which other binaries include).
+//! A module of the tests' binary (`tests/integration.rs`), used with `use crate::fd_harness;` by
+//! the tangent tests; kept apart from tests/support, which the other files use.
 
 use std::path::{Path, PathBuf};
 

@@ -1,6 +1,6 @@
 //! Helpers shared by the animation and study tests: the Python interpreter with meshio, and a probe that
 //! reads VTU/PVD files with meshio and ElementTree (so no flexbody code reads what flexbody wrote).
-#![allow(dead_code)] // each test binary uses a part
+#![allow(dead_code)] // each test file uses a part
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
