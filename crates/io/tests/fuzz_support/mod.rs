@@ -6,13 +6,16 @@
 //! coverage guidance). Inputs that panic, break a checker rule, or take over a second are
 //! written to `target/fuzz-crashes/` and fail the test.
 //!
-//! Environment: `FLEXBODY_FUZZ_SECONDS` (budget per target, default 60 s in release builds and
-//! 5 s in debug builds), `FLEXBODY_FUZZ_SEED` (u64, default fixed), `FLEXBODY_FUZZ_SAVE_NEW`
-//! (a folder: the first input of each new error kind is written there, to grow the corpus).
+//! Environment: `FLEXBODY_FUZZ_SECONDS` (budget per target, default 15 s in release builds and
+//! 5 s in debug builds; `make test-long` gives 600 s), `FLEXBODY_FUZZ_SEED` (u64, default
+//! fixed), `FLEXBODY_FUZZ_SAVE_NEW` (a folder: the first input of each new error kind is written
+//! there, to grow the corpus).
 
+use std::cell::Cell;
 use std::collections::{BTreeMap, BTreeSet};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::{Path, PathBuf};
+use std::sync::Once;
 use std::time::{Duration, Instant};
 
 /// xorshift64*: a small deterministic generator.
@@ -93,7 +96,7 @@ pub fn load_corpus(target: &str, extension: &str) -> Vec<Seed> {
 
 /// The time budget of one target.
 pub fn budget() -> Duration {
-    let default = if cfg!(debug_assertions) { 5.0 } else { 60.0 };
+    let default = if cfg!(debug_assertions) { 5.0 } else { 15.0 };
     let seconds = std::env::var("FLEXBODY_FUZZ_SECONDS")
         .ok()
         .and_then(|s| s.parse::<f64>().ok())
@@ -195,6 +198,39 @@ const MAX_POOL: usize = 400;
 /// An input that takes longer than this to check is a failure (a near-hang).
 const SLOW: Duration = Duration::from_secs(1);
 
+thread_local! {
+    /// Whether panics on this thread are expected (a fuzz loop runs on it): no message.
+    static QUIET: Cell<bool> = const { Cell::new(false) };
+}
+
+/// Silences the panic messages of the current thread while it lives. The panic hook is
+/// process-wide and every test of the binary shares it: it is replaced once by a hook that
+/// passes a panic to the previous one (the default hook, which prints into the panicking
+/// test's captured output) unless the panicking thread is a quiet one.
+struct QuietPanics;
+
+impl QuietPanics {
+    fn on_this_thread() -> QuietPanics {
+        static INSTALL: Once = Once::new();
+        INSTALL.call_once(|| {
+            let previous = std::panic::take_hook();
+            std::panic::set_hook(Box::new(move |info| {
+                if !QUIET.with(Cell::get) {
+                    previous(info);
+                }
+            }));
+        });
+        QUIET.with(|q| q.set(true));
+        QuietPanics
+    }
+}
+
+impl Drop for QuietPanics {
+    fn drop(&mut self) {
+        QUIET.with(|q| q.set(false));
+    }
+}
+
 /// Runs the fuzz loop for `budget` (usually [`budget()`]) over `seeds`. `mutate` derives one input from a pool
 /// member; `check(input, source_name)` parses it (twice, for determinism) and returns its
 /// verdict, or `Err(rule)` if a rule (message format, determinism) is broken.
@@ -226,11 +262,9 @@ pub fn run(
     };
     let mut messages = BTreeSet::new();
     let mut failure_count = 0;
-    // runs in one test binary share the process-wide panic hook: one at a time
-    static ONE_AT_A_TIME: std::sync::Mutex<()> = std::sync::Mutex::new(());
-    let _turn = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
-    let quiet = std::panic::take_hook();
-    std::panic::set_hook(Box::new(|_| {}));
+    // the panics of the mutants are expected: silent on this thread only (the other tests of
+    // the binary run beside it and keep their messages)
+    let _quiet = QuietPanics::on_this_thread();
     let start = Instant::now();
     while report.executions < corpus_size || start.elapsed() < budget {
         // the corpus itself first, then mutants of random pool members
@@ -277,7 +311,6 @@ pub fn run(
             }
         }
     }
-    std::panic::set_hook(quiet);
     report.elapsed = start.elapsed();
     report.distinct_messages = messages.len();
     if failure_count > report.failures.len() {
