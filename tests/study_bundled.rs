@@ -1,10 +1,15 @@
 //! The `[study]` of the bundled scene (data/scenes/pendulum.toml, the file itself, unchanged) on
-//! the body `make demo` makes (data/meshes/block_tet10.msh, Craig–Bampton on "left", 32 modes,
-//! and M_s, K̄ for its full-order `ffrf-full` reference),
-//! through the library (`study::run_study`, `study::write_study`): study.csv has the reference
-//! and every variant of the scene's table, all runs succeed, the FFRF errors fall strictly with
-//! the mode count, and study.svg parses as XML (Python's ElementTree) with the axis titles, the
-//! series, the point labels and one marker per variant.
+//! a body of the kind `make demo` makes (Craig–Bampton on "left", 32 modes, and M_s, K̄ for its
+//! full-order `ffrf-full` reference), through the library (`study::run_study`,
+//! `study::write_study`): study.csv has the reference and every variant of the scene's table,
+//! all runs succeed, the FFRF errors fall strictly with the mode count, and study.svg parses as
+//! XML (Python's ElementTree) with the axis titles, the series, the point labels and one marker
+//! per variant.
+//!
+//! The fast case takes the body of the coarser data/meshes/block_tet4.msh (1074 nodes, 3222 DOF:
+//! the full-order reference runs in ≈ 6 s of CPU); the demo's own body, of block_tet10.msh (6590
+//! nodes, 19770 DOF, ≈ 180 s), is the long tier (`#[ignore]`, run by `make test-long`). The scene's
+//! outputs name mesh node 525, which both meshes have.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -47,11 +52,11 @@ fn python() -> Option<PathBuf> {
     None
 }
 
-/// The demo's body file (Makefile `demo`: `reduce … --basis cb --interface left --modes 32
-/// --for ffrf,ffrf-full`).
-fn demo_body(path: &Path) {
+/// A body file of `mesh` (in data/meshes) as the demo makes it of block_tet10.msh (Makefile
+/// `demo`: `reduce … --basis cb --interface left --modes 32 --for ffrf,ffrf-full`).
+fn demo_body(mesh: &str, path: &Path) {
     let mut req = ReduceRequest::new(
-        root().join("data/meshes/block_tet10.msh"),
+        root().join("data/meshes").join(mesh),
         path,
         32,
         Materials::uniform(Material::preset("steel").expect("steel preset")),
@@ -64,6 +69,17 @@ fn demo_body(path: &Path) {
 
 #[test]
 fn bundled_scene_study_writes_all_rows_and_errors_fall_with_modes() {
+    bundled_scene_study("block_tet4.msh");
+}
+
+#[test]
+#[ignore = "long tier (≈ 180 s): `make test-long`"]
+fn bundled_scene_study_on_the_demo_body() {
+    bundled_scene_study("block_tet10.msh");
+}
+
+/// The bundled scene's study on the body of `mesh`, with every check of the module doc.
+fn bundled_scene_study(mesh: &str) {
     // the bundled scene, byte for byte, in a tree where its relative body path resolves
     let text = std::fs::read_to_string(root().join("data/scenes/pendulum.toml")).unwrap();
     let dir = tempfile::tempdir().unwrap();
@@ -71,7 +87,7 @@ fn bundled_scene_study_writes_all_rows_and_errors_fall_with_modes() {
     std::fs::create_dir_all(dir.path().join("out")).unwrap();
     let scene_path = dir.path().join("data/scenes/pendulum.toml");
     std::fs::write(&scene_path, &text).unwrap();
-    demo_body(&dir.path().join("out/pendulum.h5"));
+    demo_body(mesh, &dir.path().join("out/pendulum.h5"));
 
     let scene = load_scene(&scene_path).unwrap_or_else(|e| panic!("{e}"));
     let study = scene
@@ -132,7 +148,8 @@ fn bundled_scene_study_writes_all_rows_and_errors_fall_with_modes() {
     // the error is the same 2.4e-8 (measured against the same-model reference). That floor is
     // Newton's tolerance of the runs (default 1e-10), not truncation: at 1e-13 8 / 16 / 32 modes
     // are 9.6e-9 / 9.9e-10 / 3.2e-10 (docs/theory.md §18.10). The scene keeps the default, so
-    // below FLOOR the order of two counts is not asserted.
+    // below FLOOR the order of two counts is not asserted. On the block_tet4 body the errors of
+    // 2 / 4 / 8 / 16 modes are 8.4e-7 / 6.8e-7 / 3.6e-8 / 3.8e-8 (measured).
     const FLOOR: f64 = 5e-8;
     assert!(
         ffrf.windows(2)
