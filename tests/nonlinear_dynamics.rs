@@ -19,6 +19,7 @@
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
+use flexbody_io::results::RunSummary;
 use flexbody_reduce::material::{Material, Materials};
 use flexbody_reduce::pipeline::{reduce, FormulationKind, ReduceRequest, Silent};
 use flexbody_runtime::study::{run_study_with, StudyOptions};
@@ -64,26 +65,36 @@ fn swing_sim(h: f64) -> String {
     )
 }
 
-/// The energy drift of the spherical swing of `formulation` at step `h`; `extra` goes into
+/// The summary of the spherical swing of `formulation` at step `h`; `extra` goes into
 /// `[[body]]` after the swing's angular velocity.
-fn swing_drift(formulation: &str, h: f64, extra: &str) -> f64 {
+fn swing(formulation: &str, h: f64, extra: &str) -> RunSummary {
     let body = format!("{SWING_BODY}\n{extra}");
-    let r = run(&scene(formulation, &swing_sim(h), &body, SWING_REST));
+    let (s, _) = run_outputs(&scene(formulation, &swing_sim(h), &body, SWING_REST));
     println!(
         "{formulation}, spherical swing, h = {h:e} s{}{extra}: energy drift {:.3e} \
          ({:.2} Newton its/step, {:.2} s)",
         if extra.is_empty() { "" } else { ", " },
-        r.energy_drift,
-        r.newton_per_step,
-        r.wall
+        s.energy_drift,
+        s.newton_iterations as f64 / s.steps as f64,
+        s.wall_time_s
     );
-    r.energy_drift
+    s
 }
 
-/// The drift of the acf swing at h = 1 ms (shared by the tests of this binary).
+/// The energy drift of [`swing`].
+fn swing_drift(formulation: &str, h: f64, extra: &str) -> f64 {
+    swing(formulation, h, extra).energy_drift
+}
+
+/// The summary of the acf swing at h = 1 ms (shared by the tests of this binary).
+fn acf_swing() -> &'static RunSummary {
+    static SUMMARY: OnceLock<RunSummary> = OnceLock::new();
+    SUMMARY.get_or_init(|| swing("acf", 1e-3, ""))
+}
+
+/// The drift of [`acf_swing`].
 fn acf_swing_drift() -> f64 {
-    static DRIFT: OnceLock<f64> = OnceLock::new();
-    *DRIFT.get_or_init(|| swing_drift("acf", 1e-3, ""))
+    acf_swing().energy_drift
 }
 
 #[test]
@@ -138,13 +149,28 @@ fn hinged_swing_energy_error_falls_with_the_step_squared() {
 /// (velocity-level rows and projection, or index 3 at ρ∞ = 0.9999) changes none of it.
 #[test]
 fn hinged_swing_energy_error_comes_from_the_ringing_left_by_the_start() {
-    let struck = acf_swing_drift();
-    let still = swing_drift("acf", 1e-3, "velocity = [-0.075, 0.0, 0.0]");
-    println!("acf swing: drift {struck:.3e} struck at the pivot, {still:.3e} with it still");
+    let struck = acf_swing();
+    let still = swing("acf", 1e-3, "velocity = [-0.075, 0.0, 0.0]");
+    let (d_struck, d_still) = (struck.energy_drift, still.energy_drift);
+    println!("acf swing: drift {d_struck:.3e} struck at the pivot, {d_still:.3e} with it still");
     assert!(
-        still < struck / 20.0,
-        "pivot still at t = 0: drift {still:.3e}, struck: {struck:.3e}"
+        d_still < d_struck / 20.0,
+        "pivot still at t = 0: drift {d_still:.3e}, struck: {d_struck:.3e}"
     );
+    // the struck run says so, naming the joint, the body and what to do; the still one does not
+    println!("{:?}", struck.warnings);
+    assert_eq!(struck.warnings.len(), 1, "{:?}", struck.warnings);
+    let w = &struck.warnings[0];
+    for part in [
+        "the initial velocities violate joint 'ball'",
+        "docs/theory.md §16.4",
+        "kinetic energy 2.97319e1 → 2.97255e1 J",
+        "strikes flexible body 'arm' at the joint",
+        "give the bodies velocities the joints allow",
+    ] {
+        assert!(w.contains(part), "'{part}' missing in: {w}");
+    }
+    assert!(still.warnings.is_empty(), "{:?}", still.warnings);
 }
 
 /// A rigid block (mass and inertia of the 1 × 0.1 × 0.1 m steel block given in the scene) on
@@ -223,6 +249,9 @@ fn energy_output_of_a_rigid_swing_is_t_plus_v_of_its_recorded_motion() {
             "drift by hand {by_hand:.6e}, summary {:.6e}",
             summary.energy_drift
         );
+        // the start projects this block's velocities too (its pivot moves at t = 0), but a
+        // rigid body takes that exactly: no warning
+        assert!(summary.warnings.is_empty(), "{:?}", summary.warnings);
         drifts.push(by_hand);
     }
     let order = (drifts[0] / drifts[1]).log2();
@@ -230,7 +259,7 @@ fn energy_output_of_a_rigid_swing_is_t_plus_v_of_its_recorded_motion() {
 }
 
 /// Runs scene text `text` and returns its summary and every output by name (rows flattened).
-fn run_outputs(text: &str) -> (flexbody_io::results::RunSummary, Vec<(String, Vec<f64>)>) {
+fn run_outputs(text: &str) -> (RunSummary, Vec<(String, Vec<f64>)>) {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("scene.toml");
     std::fs::write(&path, text).unwrap();

@@ -15,7 +15,7 @@ use nalgebra::DVector;
 pub use generalized_alpha::GeneralizedAlpha;
 pub use linear::BLOCK_SPARSE_MIN;
 pub use rk4::Rk4;
-pub use start::{initial_accelerations, initial_accelerations_with};
+pub use start::{initial_accelerations, initial_accelerations_with, struck_at_start_warning};
 
 /// How Newton builds its iteration matrix.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]

@@ -166,6 +166,64 @@ pub fn initial_accelerations_with(
     })
 }
 
+/// Relative change of a body's velocities (against the largest given velocity) above which the
+/// start's projection counts as striking it: above the round-off of the projection's solve.
+const STRUCK: f64 = 1e-9;
+
+/// The warning when the start's projection of the velocities onto the joints
+/// (docs/theory.md §16.4) changed the velocities `given` of a flexible body: it is struck at
+/// the joints and rings in its modes (docs/theory.md §16.15); `start` is the state after the
+/// projection.
+/// Names the joints whose velocity rows the given velocities violated, the kinetic energy
+/// before and after \[J\] and the struck flexible bodies; `None` when no flexible body changed.
+pub fn struck_at_start_warning(
+    system: &System,
+    start: &State,
+    given: &DVector<f64>,
+) -> Option<String> {
+    let (q, v) = (start.q.as_slice(), given.as_slice());
+    let size = given.amax().max(1e-300);
+    let struck: Vec<&str> = (0..system.bodies().len())
+        .filter(|&b| system.bodies()[b].kind() != crate::formulation::FormulationKind::Rigid)
+        .filter(|&b| {
+            let o = system.offset(b);
+            let n = system.bodies()[b].n_coordinates();
+            (o..o + n).any(|k| (start.v[k] - given[k]).abs() > STRUCK * size)
+        })
+        .map(|b| system.bodies()[b].name())
+        .collect();
+    if struck.is_empty() {
+        return None;
+    }
+    let c = system.constraints(start.time, q, v);
+    let rate = velocity_residual(&c, given);
+    let scale = given.amax().max(c.time_derivative.amax()).max(1e-300);
+    let joints: Vec<String> = (0..system.joints().len())
+        .filter(|&j| {
+            let row = system.joint_row(j);
+            let rows = system.joints()[j].constraint.rows();
+            (row..row + rows).any(|i| rate[i].abs() > 1e-14 * scale)
+        })
+        .map(|j| format!("'{}'", system.joints()[j].name))
+        .collect();
+    let before = system.energy(start.time, q, v).kinetic;
+    let after = system.energy(start.time, q, start.v.as_slice()).kinetic;
+    let quoted: Vec<String> = struck.iter().map(|b| format!("'{b}'")).collect();
+    Some(format!(
+        "the initial velocities violate {}: the start projected them onto the joints \
+         (docs/theory.md §16.4; kinetic energy {before:.5e} → {after:.5e} J), which strikes \
+         flexible body {} at the joint, and it rings in its modes (at rho_inf = 1 the energy \
+         drift grows with that ringing, docs/theory.md §16.15); give the bodies velocities the \
+         joints allow (scene-format.md, \"Initial velocities and joints\")",
+        match joints.len() {
+            0 => "the joints' rows".to_string(),
+            1 => format!("joint {}", joints[0]),
+            _ => format!("joints {}", joints.join(", ")),
+        },
+        quoted.join(", ")
+    ))
+}
+
 /// Relative size under which a constraint row counts as a combination of the rows before it.
 const DEPENDENT_ROW: f64 = 1e-9;
 

@@ -6,7 +6,9 @@
 
 use crate::balance::EnergyBalance;
 use crate::error::RuntimeError;
-use crate::integrator::{initial_accelerations_with, GeneralizedAlpha, Rk4, State, Stats};
+use crate::integrator::{
+    initial_accelerations_with, struck_at_start_warning, GeneralizedAlpha, Rk4, State, Stats,
+};
 use crate::joint::redundancy::RedundancyMonitor;
 use crate::joint::singular::SingularPassage;
 use crate::linearity::{energy_drift_warning, LinearityMonitor};
@@ -38,6 +40,8 @@ pub(crate) struct Progress {
     linearity: LinearityMonitor,
     redundant: RedundancyMonitor,
     singular: SingularPassage,
+    /// The warning of a flexible body struck by the start's velocity projection.
+    struck_at_start: Option<String>,
 }
 
 /// A run in progress: its [`Progress`] and the recorded outputs.
@@ -81,7 +85,9 @@ impl RunCore {
         )
         .map_err(|e| RuntimeError::System(e.to_string()))?;
         let (q, v) = sys.initial_state();
+        let given = v.clone();
         let state = initial_accelerations_with(sys, 0.0, q, v, built.settings.linear_solver)?;
+        let struck_at_start = struck_at_start_warning(sys, &state, &given);
         let stepper = Self::stepper(built, &state)?;
         let balance = EnergyBalance::start(sys, &state);
         let mut linearity = LinearityMonitor::new(&built.linearity);
@@ -96,6 +102,7 @@ impl RunCore {
                 linearity,
                 redundant: built.redundancy.monitor(),
                 singular: built.redundancy.passage(),
+                struck_at_start,
             },
             recorder,
             n_steps,
@@ -215,7 +222,8 @@ impl RunCore {
     pub(crate) fn summary(&self, built: &Built, wall: f64, status: String) -> RunSummary {
         let stats = self.stats();
         let at = &self.at;
-        let mut warnings = at.redundant.warnings();
+        let mut warnings: Vec<String> = at.struck_at_start.iter().cloned().collect();
+        warnings.extend(at.redundant.warnings());
         warnings.extend(at.singular.warnings());
         warnings.extend(at.linearity.warnings());
         warnings.extend(energy_drift_warning(at.balance.drift()));
