@@ -2,8 +2,10 @@
 //! Kane's spin-up beam (a cantilever on a hub driven to Ω below and above its first clamped
 //! bending frequency), with modal reduction (ffrf) and without (ffrf-full, acf).
 
+use std::collections::HashMap;
 use std::f64::consts::PI;
 use std::path::{Path, PathBuf};
+use std::sync::{Mutex, OnceLock};
 
 use flexbody_reduce::interface::InterfaceKind;
 use flexbody_reduce::pipeline::{
@@ -215,6 +217,7 @@ impl SpinUp {
 }
 
 /// What one spin-up run measured.
+#[derive(Clone)]
 struct KaneRun {
     /// In-plane tip deflection in the hub frame at every output time, m.
     deflection: Vec<f64>,
@@ -281,10 +284,22 @@ impl CbBasis {
 
     /// Reduces the block into `out` with this basis for `uses`; the reduction's error text.
     fn reduce(&self, out: &Path, uses: Vec<FormulationKind>) -> Result<ReduceOutcome, String> {
+        self.reduce_with(out, uses, false)
+    }
+
+    /// [`CbBasis::reduce`], with the unit-case geometric stiffness (`--geometric-stiffness`,
+    /// docs/theory.md §13.11) if `geometric`.
+    fn reduce_with(
+        &self,
+        out: &Path,
+        uses: Vec<FormulationKind>,
+        geometric: bool,
+    ) -> Result<ReduceOutcome, String> {
         let mut req = ReduceRequest::new(block(), out, self.modes, steel());
         req.basis = BasisChoice::CraigBampton;
         req.interfaces = vec![("left".to_string(), self.clamp)];
         req.keep_all_static = self.keep_all_static;
+        req.geometric_stiffness = geometric;
         req.uses = uses;
         reduce(&req, &Silent).map_err(|e| e.to_string())
     }
@@ -371,20 +386,197 @@ fn sweep_one(
     Ok((run.off(reference), axial_modes(&o)))
 }
 
+/// First clamped bending frequency ω₁ of the block (rad/s), from a 2-mode clamped reduction in
+/// `dir`.
+fn clamped_first_frequency(dir: &Path) -> f64 {
+    let clamped = reduce_to(&block(), &dir.join("clamped.h5"), 2, steel(), |r| {
+        r.fix = Some("left".into())
+    });
+    2.0 * PI * frequencies(&clamped)[0]
+}
+
+/// Kane's load case at `ratio` × ω₁ (`w1`, rad/s) for a beam of `mass` (kg): T = 57/ω₁,
+/// h = min(0.02/Ω, 0.05/ω₁), hub inertia 1e4 × the beam's about the axle.
+fn kane_case(w1: f64, mass: f64, ratio: f64) -> SpinUp {
+    let j_beam = mass * (1.0 / 3.0 + 0.01 / 12.0);
+    SpinUp {
+        omega: ratio * w1,
+        period: 57.0 / w1,
+        step: (0.02 / (ratio * w1)).min(0.05 / w1),
+        j_hub: 1e4 * j_beam,
+    }
+}
+
+/// Folder and body file of the geometrically nonlinear reference (block_hex8, steel, clamp
+/// `left`, `--for nonlinear`, docs/theory.md §10.2), reduced once per test binary.
+fn reference_body() -> &'static (tempfile::TempDir, PathBuf) {
+    static BODY: OnceLock<(tempfile::TempDir, PathBuf)> = OnceLock::new();
+    BODY.get_or_init(|| {
+        let dir = tempfile::tempdir().expect("a temporary folder");
+        let file = dir.path().join("nonlinear.h5");
+        CbBasis::DEFAULT_8
+            .reduce(&file, vec![FormulationKind::Nonlinear])
+            .unwrap_or_else(|e| panic!("reducing the nonlinear reference: {e}"));
+        (dir, file)
+    })
+}
+
+/// Kane's spin-up `spin` of the nonlinear reference: run once per load case per test binary
+/// (both Kane cases compare with it; a run costs several times acf's) and reused.
+fn nonlinear_reference(spin: &SpinUp) -> Result<KaneRun, String> {
+    static RUNS: OnceLock<Mutex<HashMap<String, Result<KaneRun, String>>>> = OnceLock::new();
+    let mut runs = RUNS
+        .get_or_init(Default::default)
+        .lock()
+        .unwrap_or_else(|e| e.into_inner());
+    let key = format!(
+        "{:e} {:e} {:e} {:e}",
+        spin.omega, spin.period, spin.step, spin.j_hub
+    );
+    if let Some(r) = runs.get(&key) {
+        return r.clone();
+    }
+    let (dir, file) = reference_body();
+    let r = spin.run(dir.path(), file, "nonlinear");
+    runs.insert(key, r.clone());
+    r
+}
+
+/// The first line of a run's error, or for a Newton failure only where it happened
+/// (`Newton fails at t = … s`).
+fn failure(e: &str) -> String {
+    let line = e.lines().next().unwrap_or("");
+    match line.find("t = ").and_then(|i| {
+        let rest = &line[i + 4..];
+        rest.find(" s:").map(|j| &rest[..j])
+    }) {
+        Some(t) if line.contains("Newton did not converge") => {
+            format!("diverged (Newton fails at t = {t} s)")
+        }
+        _ => format!("run failed ({line})"),
+    }
+}
+
+/// The runs of one speed: the formulation name and its run (failed runs left out) and the
+/// measured texts of all of them.
+struct SpeedRuns {
+    runs: Vec<(&'static str, KaneRun)>,
+    texts: Vec<String>,
+}
+
+impl SpeedRuns {
+    /// The run of formulation `f`, if it ran.
+    fn find(&self, f: &str) -> Option<&KaneRun> {
+        self.runs.iter().find(|(g, _)| *g == f).map(|(_, r)| r)
+    }
+
+    /// `a`'s disagreement with `b` (NaN if either did not run).
+    fn off(&self, a: &str, b: &str) -> f64 {
+        match (self.find(a), self.find(b)) {
+            (Some(a), Some(b)) => a.off(b),
+            _ => f64::NAN,
+        }
+    }
+}
+
+/// ffrf (the 8-mode default basis in `file`), ffrf-full, acf and the nonlinear reference at
+/// `spin`; `ffrf_label` names the ffrf run in the texts.
+fn run_speed(dir: &Path, file: &Path, spin: &SpinUp, ffrf_label: &str) -> SpeedRuns {
+    let mut out = SpeedRuns {
+        runs: Vec::new(),
+        texts: Vec::new(),
+    };
+    for f in ["ffrf", "ffrf-full", "acf", "nonlinear"] {
+        let label = if f == "ffrf" { ffrf_label } else { f };
+        let run = if f == "nonlinear" {
+            nonlinear_reference(spin)
+        } else {
+            spin.run(dir, file, f)
+        };
+        match run {
+            Ok(run) => {
+                out.texts.push(run.describe(label));
+                out.runs.push((f, run));
+            }
+            Err(e) => out.texts.push(format!(
+                "{label}: run failed ({})",
+                e.lines().next().unwrap_or("")
+            )),
+        }
+    }
+    out
+}
+
+/// What the sweep of [`SWEEP`] below ω₁ measured.
+struct Sweep {
+    /// The [`VERDICT_BASIS`] against ffrf-full.
+    agree: f64,
+    /// The [`VERDICT_BASIS`] against the nonlinear reference.
+    agree_nonlinear: f64,
+    /// One text per family of [`SWEEP`].
+    families: Vec<String>,
+    /// Axial modes of [`AXIAL_LISTED`].
+    axial: String,
+}
+
+/// The reduced ffrf over the bases of [`SWEEP`] at `spin` against `full` (and the verdict
+/// basis against `nonlinear`).
+fn sweep_below(dir: &Path, spin: &SpinUp, full: &KaneRun, nonlinear: Option<&KaneRun>) -> Sweep {
+    let mut out = Sweep {
+        agree: f64::NAN,
+        agree_nonlinear: f64::NAN,
+        families: Vec::new(),
+        axial: String::from("not measured"),
+    };
+    for (label, clamp, keep_all_static, sizes) in SWEEP {
+        let mut figures = Vec::new();
+        for &modes in sizes {
+            let b = CbBasis {
+                modes,
+                clamp,
+                keep_all_static,
+            };
+            match sweep_one(dir, spin, full, b) {
+                Ok((off, ax)) => {
+                    if b == AXIAL_LISTED {
+                        out.axial = format!("{ax:?}");
+                    }
+                    figures.push(format!("{modes} modes {off:.1e}"));
+                    if b == VERDICT_BASIS {
+                        out.agree = off;
+                    }
+                }
+                Err(e) => figures.push(format!("{modes} modes: {e}")),
+            }
+        }
+        out.families
+            .push(format!("{label}: {}", figures.join(", ")));
+    }
+    if let Some(nl) = nonlinear {
+        let file = dir.join(format!(
+            "cb-{}-{:?}-{}.h5",
+            VERDICT_BASIS.modes, VERDICT_BASIS.clamp, VERDICT_BASIS.keep_all_static
+        ));
+        if let Ok(run) = spin.run(dir, &file, "ffrf") {
+            out.agree_nonlinear = run.off(nl);
+        }
+    }
+    out
+}
+
 /// Kane's spin-up beam on block_hex8: a cantilever welded to a rigid hub (2.6e5 kg·m², 1e4 × the
 /// beam's) on a revolute joint whose drive prescribes Kane's speed profile, with
-/// T = 57/ω₁ (Kane's ω₁T) to Ω = 0.5 ω₁ and 1.5 ω₁, 1.5 T; ffrf (Craig–Bampton), ffrf-full, acf.
-/// Below ω₁ the reduced ffrf is swept over basis size, clamp coupling and frame, and must agree
-/// with ffrf-full with the basis of [`VERDICT_BASIS`]; above ω₁ the 8-mode default basis diverges
-/// (documented limitation).
+/// T = 57/ω₁ (Kane's ω₁T) to Ω = 0.5 ω₁ and 1.5 ω₁, 1.5 T; ffrf (Craig–Bampton), ffrf-full, acf
+/// and the geometrically nonlinear reference (`nonlinear`, docs/theory.md §10.2). Below ω₁ the
+/// reduced ffrf is swept over basis size, clamp coupling and frame, and must agree with
+/// ffrf-full with the basis of [`VERDICT_BASIS`], and ffrf-full and acf with `nonlinear`; above
+/// ω₁ the 8-mode default basis diverges and ffrf-full and acf, bounded, miss the stiffening
+/// (documented limitation; the stiffened ffrf is `spin-kane-stiffened`).
 #[test]
 #[ignore = "long: `make stability`"]
 fn kane_spin_up_beam_with_and_without_modal_reduction() {
     let dir = tempfile::tempdir().unwrap();
-    let clamped = reduce_to(&block(), &dir.path().join("clamped.h5"), 2, steel(), |r| {
-        r.fix = Some("left".into())
-    });
-    let w1 = 2.0 * PI * frequencies(&clamped)[0];
+    let w1 = clamped_first_frequency(dir.path());
     let file = dir.path().join("beam.h5");
     let o = CbBasis::DEFAULT_8
         .reduce(
@@ -396,183 +588,301 @@ fn kane_spin_up_beam_with_and_without_modal_reduction() {
             ],
         )
         .unwrap_or_else(|e| panic!("{e}"));
-    let j_beam = o.mass * (1.0 / 3.0 + 0.01 / 12.0);
-    let spin = |ratio: f64| SpinUp {
-        omega: ratio * w1,
-        period: 57.0 / w1,
-        step: (0.02 / (ratio * w1)).min(0.05 / w1),
-        j_hub: 1e4 * j_beam,
+    let spin = |ratio: f64| kane_case(w1, o.mass, ratio);
+    // the above-ω₁ row keeps its original labels
+    let below = run_speed(dir.path(), &file, &spin(0.5), "ffrf (CB, 8 modes)");
+    let above = run_speed(dir.path(), &file, &spin(1.5), "ffrf");
+    let sweep = match below.find("ffrf-full") {
+        Some(full) => sweep_below(dir.path(), &spin(0.5), full, below.find("nonlinear")),
+        None => Sweep {
+            agree: f64::NAN,
+            agree_nonlinear: f64::NAN,
+            families: Vec::new(),
+            axial: String::from("not measured"),
+        },
     };
-    let mut below = Vec::new();
-    let mut above = Vec::new();
-    let mut runs_below: Vec<(&str, KaneRun)> = Vec::new();
-    for ratio in [0.5, 1.5] {
-        let s = spin(ratio);
-        for f in ["ffrf", "ffrf-full", "acf"] {
-            // the above-ω₁ row keeps its original labels
-            let label = if f == "ffrf" && ratio < 1.0 {
-                "ffrf (CB, 8 modes)"
-            } else {
-                f
-            };
-            let text = match s.run(dir.path(), &file, f) {
-                Ok(run) => {
-                    let text = run.describe(label);
-                    if ratio < 1.0 {
-                        runs_below.push((f, run));
-                    }
-                    text
-                }
-                Err(e) => format!("{label}: run failed ({})", e.lines().next().unwrap_or("")),
-            };
-            if ratio < 1.0 {
-                below.push(text)
-            } else {
-                above.push(text)
-            }
-        }
-    }
-    let find = |name: &str| runs_below.iter().find(|(f, _)| *f == name).map(|(_, r)| r);
-    // below ω₁: the reduced ffrf over the bases of SWEEP against ffrf-full
-    let mut agree = f64::NAN;
-    let mut agree_acf = f64::NAN;
-    let mut families = Vec::new();
-    let mut axial = String::from("not measured");
-    if let Some(full) = find("ffrf-full") {
-        agree_acf = find("acf").map_or(f64::NAN, |a| a.off(full));
-        let s = spin(0.5);
-        for (label, clamp, keep_all_static, sizes) in SWEEP {
-            let mut figures = Vec::new();
-            for &modes in sizes {
-                let b = CbBasis {
-                    modes,
-                    clamp,
-                    keep_all_static,
-                };
-                match sweep_one(dir.path(), &s, full, b) {
-                    Ok((off, ax)) => {
-                        if b == VERDICT_BASIS {
-                            agree = off;
-                        }
-                        if b == AXIAL_LISTED {
-                            axial = format!("{ax:?}");
-                        }
-                        figures.push(format!("{modes} modes {off:.1e}"));
-                    }
-                    Err(e) => figures.push(format!("{modes} modes: {e}")),
-                }
-            }
-            families.push(format!("{label}: {}", figures.join(", ")));
-        }
-    }
-    let ok = runs_below.len() == 3 && agree < 0.05 && agree_acf < 0.05;
+    let agree_acf = below.off("acf", "ffrf-full");
+    let vs_nl = |r: &SpeedRuns, f: &str| r.off(f, "nonlinear");
+    let below_nl = [
+        ("ffrf-full", vs_nl(&below, "ffrf-full")),
+        ("acf", vs_nl(&below, "acf")),
+        (
+            "ffrf (CB, 8 modes, frame on the clamp)",
+            vs_nl(&below, "ffrf"),
+        ),
+        ("ffrf (verdict basis)", sweep.agree_nonlinear),
+    ];
+    let ok = below.runs.len() == 4
+        && sweep.agree < 0.05
+        && agree_acf < 0.05
+        && below_nl[0].1 < 0.05
+        && below_nl[1].1 < 0.05;
+    let list = |v: &[(&str, f64)]| {
+        v.iter()
+            .map(|(l, x)| format!("{l} {x:.1e}"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
     row(
         "spin-kane-below",
         GROUP,
         "long",
         &format!(
             "Kane's spin-up of the block_hex8 cantilever (ω₁ = {w1:.0} rad/s clamped) on a driven \
-             hub to Ω = 0.5 ω₁, T = 57/ω₁, 1.5 T; ffrf-full, acf and ffrf with Craig–Bampton \
-             bases of 8 to 128 fixed-interface modes; verdict on ffrf with {} fixed-interface \
-             modes + the clamp's 6 static modes, RBE3 clamp (Buckens frame and averaged clamp, \
-             as ffrf-full); disagreement = max_t |δ − δ_ffrf-full| / peak |δ_ffrf-full|",
+             hub to Ω = 0.5 ω₁, T = 57/ω₁, 1.5 T; ffrf-full, acf, the geometrically nonlinear \
+             reference (`nonlinear`, total-Lagrangian SVK on the same mesh) and ffrf with \
+             Craig–Bampton bases of 8 to 128 fixed-interface modes; verdict on ffrf with {} \
+             fixed-interface modes + the clamp's 6 static modes, RBE3 clamp (Buckens frame and \
+             averaged clamp, as ffrf-full); disagreement = max_t |δ − δ_ref| / peak |δ_ref|",
             VERDICT_BASIS.modes
         ),
         format!(
-            "{}; ffrf vs ffrf-full — {}; acf vs ffrf-full {agree_acf:.1e}; axial modes (x share \
-             of Σψ² > ½) of the default 32-mode basis: {axial}",
-            below.join("; "),
-            families.join("; ")
+            "{}; ffrf vs ffrf-full — {}; acf vs ffrf-full {agree_acf:.1e}; against nonlinear: \
+             {}; axial modes (x share of Σψ² > ½) of the default 32-mode basis: {}",
+            below.texts.join("; "),
+            sweep.families.join("; "),
+            list(&below_nl),
+            sweep.axial
         ),
-        "all three run; ffrf (verdict basis) and acf differ from ffrf-full < 5 % of the peak deflection",
+        "all four run; ffrf (verdict basis) and acf differ from ffrf-full, and ffrf-full and acf \
+         from nonlinear, < 5 % of the peak deflection",
         ok,
-        &format!(
-            "Prescribed speed: the hub's revolute joint is driven, drive = {{ velocity = {{ \
-             profile = \"spin-up\", value = Ω, duration = T }} }} (Kane's ω(t), \
-             docs/theory.md §14.4; before the driven joint existed, a hub of 1e4 × the beam's inertia was driven \
-             by the torque table (J_hub + J_beam) α(t), hub speed error 1.9e-5 Ω); the hub-speed \
-             error left is that of the index-3 velocities. The default basis (the clamp's static modes left \
-             out, so the frame is attached to the RBE2 clamp) is off by the same figure at every \
-             size swept (and, in a one-off run, with all 270 fixed-interface modes, the complete \
-             basis of the clamped mesh) and holds axial modes (listed): not a truncation error. \
-             It is the frame dependence of linear-strain FFRF: ffrf-full (and acf's best-fit \
-             frame) use the Buckens frame, in which the beam's mean rotation is exact rigid-body \
-             kinematics, so part of the centrifugal loading acts through the rotated frame; in \
-             the clamp-attached frame all of the deflection is linear elastic and only the \
-             centrifugal softening acts (larger peak). Keeping the clamp's static modes (Buckens \
-             frame) leaves a smaller disagreement, again independent of the mode count: the RBE2 \
-             clamp keeps the clamp face rigid, whereas the interface marker of ffrf-full averages \
-             the face (RBE3-like). With both matched (RBE3 clamp + static modes) the reduced ffrf \
-             converges to ffrf-full as modes are added; the verdict basis has {} fixed-interface \
-             modes. Which linear frame is closer to the geometrically nonlinear answer is not \
-             checked here (docs/theory.md §18.2: neither has the centrifugal geometric stiffness).",
-            VERDICT_BASIS.modes
-        ),
+        &below_note(),
     );
+    let above_nl = [
+        ("ffrf-full", vs_nl(&above, "ffrf-full")),
+        ("acf", vs_nl(&above, "acf")),
+    ];
     limitation(
         "spin-kane-above",
         GROUP,
         "long",
         &format!(
-            "the same spin-up to Ω = 1.5 ω₁ (ω₁ = {w1:.0} rad/s), ffrf (CB, 8 modes), ffrf-full, acf"
+            "the same spin-up to Ω = 1.5 ω₁ (ω₁ = {w1:.0} rad/s), ffrf (CB, 8 modes), ffrf-full, \
+             acf, against the nonlinear reference"
         ),
-        above.join("; "),
+        format!(
+            "{}; against nonlinear: {}",
+            above.texts.join("; "),
+            list(&above_nl)
+        ),
         "reported",
-        "Linear strain has no geometric (centrifugal) stiffening (docs/theory.md §18.2). In the \
-         clamp-attached frame of the default Craig–Bampton basis (ffrf, 8 modes) all of the \
-         deflection is linear elastic, the centrifugal softening −Ω²M exceeds the bending \
-         stiffness above the first clamped bending frequency, and the tip deflection grows \
-         without bound (measured: with the drive holding the hub at Kane's speed, Newton fails on \
-         the growing deflection at t ≈ 0.083 s, listed as the failed run; with the former \
-         torque-driven hub the deflection reached 1.1e2 m). ffrf-full and acf, whose Buckens / best-fit frame carries the \
-         beam's mean rotation as exact rigid-body kinematics, stay bounded in this run (measured \
-         peaks); whether their answer is the physical one is not checked (a geometrically \
-         nonlinear reference, or a centrifugal geometric-stiffness term, would be needed; not \
-         implemented). Below ω₁ the reduced ffrf with the clamp's static modes and an RBE3 \
-         clamp matches ffrf-full (spin-kane-below); not yet run above ω₁.",
+        ABOVE_NOTE,
     );
     assert!(
         ok,
-        "Kane below ω₁: {below:?}; ffrf ({} modes + clamp static, RBE3) vs ffrf-full {agree:e}, acf vs ffrf-full {agree_acf:e}; {families:?}",
-        VERDICT_BASIS.modes
+        "Kane below ω₁: {:?}; ffrf ({} modes + clamp static, RBE3) vs ffrf-full {:e}, acf vs \
+         ffrf-full {agree_acf:e}; vs nonlinear {below_nl:?}; {:?}",
+        below.texts, VERDICT_BASIS.modes, sweep.agree, sweep.families
     );
 }
 
+/// The note of `spin-kane-below`.
+fn below_note() -> String {
+    format!(
+        "Prescribed speed: the hub's revolute joint is driven, drive = {{ velocity = {{ \
+         profile = \"spin-up\", value = Ω, duration = T }} }} (Kane's ω(t), docs/theory.md \
+         §14.4; before the driven joint existed, a hub of 1e4 × the beam's inertia was driven by \
+         the torque table (J_hub + J_beam) α(t), hub speed error 1.9e-5 Ω); the hub-speed error \
+         left is that of the index-3 velocities. The default basis (the clamp's static modes \
+         left out, so the frame is attached to the RBE2 clamp) is off by the same figure at \
+         every size swept (and, in a one-off run, with all 270 fixed-interface modes, the \
+         complete basis of the clamped mesh) and holds axial modes (listed): not a truncation \
+         error. It is the frame dependence of linear-strain FFRF: ffrf-full (and acf's best-fit \
+         frame) use the Buckens frame, in which the beam's mean rotation is exact rigid-body \
+         kinematics, so part of the centrifugal loading acts through the rotated frame; in the \
+         clamp-attached frame all of the deflection is linear elastic and only the centrifugal \
+         softening acts (larger peak). Keeping the clamp's static modes (Buckens frame) leaves a \
+         smaller disagreement, again independent of the mode count: the RBE2 clamp keeps the \
+         clamp face rigid, whereas the interface marker of ffrf-full averages the face \
+         (RBE3-like). With both matched (RBE3 clamp + static modes) the reduced ffrf converges to \
+         ffrf-full as modes are added; the verdict basis has {} fixed-interface modes. Against \
+         the geometrically nonlinear reference (same mesh, same clamp marker), the Buckens-frame \
+         linear formulations are the closer ones below ω₁ (listed: a few per cent, the \
+         centrifugal stiffening they lack), the clamp-attached default basis the farthest; with \
+         the centrifugal geometric stiffness the clamp-attached basis comes closer still \
+         (spin-kane-stiffened, docs/theory.md §18.15).",
+        VERDICT_BASIS.modes
+    )
+}
+
+/// The note of `spin-kane-above`.
+const ABOVE_NOTE: &str = "Linear strain has no geometric (centrifugal) stiffening \
+     (docs/theory.md §18.2). In the clamp-attached frame of the default Craig–Bampton basis \
+     (ffrf, 8 modes) all of the deflection is linear elastic, the centrifugal softening −Ω²M \
+     exceeds the bending stiffness above the first clamped bending frequency, and the tip \
+     deflection grows without bound (measured: with the drive holding the hub at Kane's speed, \
+     Newton fails on the growing deflection at t ≈ 0.083 s, listed as the failed run; with the \
+     former torque-driven hub the deflection reached 1.1e2 m). ffrf-full and acf, whose Buckens \
+     / best-fit frame carries the beam's mean rotation as exact rigid-body kinematics, stay \
+     bounded, but against the geometrically nonlinear reference (total-Lagrangian SVK on the \
+     same mesh, which has the stiffening through its exact strain) they are off by the figures \
+     listed: bounded is not right above ω₁. The reduced ffrf with the centrifugal geometric \
+     stiffness (`geometric_stiffness = true`) matches the nonlinear reference to a few per cent \
+     there: spin-kane-stiffened, docs/theory.md §18.15.";
+
+/// A stiffened variant of the Kane case: label, basis, the scene's `geometric_stiffness` value
+/// and the speeds (× ω₁) it is run at.
+type Stiffened = (&'static str, CbBasis, &'static str, &'static [f64]);
+
+/// The stiffened variants compared with the nonlinear reference; the first is the verdict's
+/// (the 8-mode default basis, frame on the RBE2 clamp), the fourth the clamp as the nonlinear
+/// body's marker (RBE3, frame on it), which the verdict also bounds.
+const STIFFENED: [Stiffened; 8] = [
+    (
+        "CB 8 modes, RBE2 clamp, frame on the clamp",
+        CbBasis::DEFAULT_8,
+        "true",
+        &[0.5, 1.5],
+    ),
+    (
+        "CB 8 modes, RBE2 clamp, frame on the clamp",
+        CbBasis::DEFAULT_8,
+        "\"all\"",
+        &[1.5],
+    ),
+    (
+        "CB 32 modes, RBE2 clamp, frame on the clamp",
+        CbBasis {
+            modes: 32,
+            clamp: InterfaceKind::Rbe2,
+            keep_all_static: false,
+        },
+        "true",
+        &[1.5],
+    ),
+    (
+        "CB 8 modes, RBE3 clamp, frame on the clamp",
+        CbBasis {
+            modes: 8,
+            clamp: InterfaceKind::Rbe3,
+            keep_all_static: false,
+        },
+        "true",
+        &[0.5, 1.5],
+    ),
+    (
+        "CB 8 modes + clamp static modes, RBE2 clamp (Buckens frame)",
+        CbBasis {
+            modes: 8,
+            clamp: InterfaceKind::Rbe2,
+            keep_all_static: true,
+        },
+        "true",
+        &[1.5],
+    ),
+    (
+        "CB 8 modes + clamp static modes, RBE2 clamp (Buckens frame)",
+        CbBasis {
+            modes: 8,
+            clamp: InterfaceKind::Rbe2,
+            keep_all_static: true,
+        },
+        "\"all\"",
+        &[1.5],
+    ),
+    (
+        "CB 16 modes + clamp static modes, RBE3 clamp (Buckens frame)",
+        VERDICT_BASIS,
+        "true",
+        &[1.5],
+    ),
+    (
+        "CB 16 modes + clamp static modes, RBE3 clamp (Buckens frame)",
+        VERDICT_BASIS,
+        "\"all\"",
+        &[0.5, 1.5],
+    ),
+];
+
+/// Body files of `bases`, each reduced once with `--geometric-stiffness` into `dir`, and the
+/// beam's mass (kg).
+fn stiffened_files(
+    dir: &Path,
+    bases: impl Iterator<Item = CbBasis>,
+) -> (Vec<(CbBasis, PathBuf)>, f64) {
+    let mut files: Vec<(CbBasis, PathBuf)> = Vec::new();
+    let mut mass = f64::NAN;
+    for b in bases {
+        if files.iter().any(|(c, _)| *c == b) {
+            continue;
+        }
+        let file = dir.join(format!(
+            "geo-{}-{:?}-{}.h5",
+            b.modes, b.clamp, b.keep_all_static
+        ));
+        let o = b
+            .reduce_with(&file, vec![FormulationKind::Ffrf], true)
+            .unwrap_or_else(|e| panic!("{e}"));
+        mass = o.mass;
+        files.push((b, file));
+    }
+    (files, mass)
+}
+
+/// Every variant of [`STIFFENED`] at its speeds against the nonlinear reference of `spin`:
+/// per variant its text and its disagreement at each speed (NaN where a run failed).
+fn stiffened_sweep(
+    dir: &Path,
+    files: &[(CbBasis, PathBuf)],
+    spin: impl Fn(f64) -> SpinUp,
+) -> Vec<(String, Vec<(f64, f64)>)> {
+    let mut out = Vec::new();
+    for (label, basis, key, ratios) in STIFFENED {
+        let file = &files.iter().find(|(b, _)| *b == basis).expect("reduced").1;
+        let mut figures = Vec::new();
+        let mut offs = Vec::new();
+        for &ratio in ratios {
+            let s = spin(ratio);
+            let reference = nonlinear_reference(&s);
+            let run = s.run_with(dir, file, "ffrf", &format!("geometric_stiffness = {key}\n"));
+            let (text, off) = match (run, reference) {
+                (Ok(run), Ok(nl)) => {
+                    let off = run.off(&nl);
+                    (format!("{ratio} ω₁ {off:.1e}"), off)
+                }
+                (Err(e), _) => (format!("{ratio} ω₁ {}", failure(&e)), f64::NAN),
+                (_, Err(e)) => (format!("{ratio} ω₁ nonlinear {}", failure(&e)), f64::NAN),
+            };
+            figures.push(text);
+            offs.push((ratio, off));
+        }
+        out.push((
+            format!(
+                "{label}, `geometric_stiffness = {key}`: {}",
+                figures.join(", ")
+            ),
+            offs,
+        ));
+    }
+    out
+}
+
 /// Kane's spin-up beam of [`kane_spin_up_beam_with_and_without_modal_reduction`] with the
-/// default 8-mode Craig–Bampton basis (frame on the RBE2 clamp), reduced with
-/// `--geometric-stiffness` and run as ffrf with and without `geometric_stiffness = true`
-/// (docs/theory.md §6.5) to Ω = 0.5 ω₁ and 1.5 ω₁.
+/// centrifugal geometric stiffness (docs/theory.md §6.5, §13.11): the default 8-mode
+/// Craig–Bampton basis (frame on the RBE2 clamp) reduced with `--geometric-stiffness`, run as
+/// ffrf with and without `geometric_stiffness = true` to Ω = 0.5 ω₁ and 1.5 ω₁, and the
+/// variants of [`STIFFENED`] (frame, clamp coupling, mode count, unit cases), all against the
+/// geometrically nonlinear reference (`nonlinear`, docs/theory.md §10.2, §18.15).
 #[test]
 #[ignore = "long: `make stability`"]
 fn kane_spin_up_beam_with_geometric_stiffness() {
     let dir = tempfile::tempdir().unwrap();
-    let clamped = reduce_to(&block(), &dir.path().join("clamped.h5"), 2, steel(), |r| {
-        r.fix = Some("left".into())
-    });
-    let w1 = 2.0 * PI * frequencies(&clamped)[0];
-    let file = dir.path().join("beam-geo.h5");
-    let b = CbBasis::DEFAULT_8;
-    let mut req = ReduceRequest::new(block(), &file, b.modes, steel());
-    req.basis = BasisChoice::CraigBampton;
-    req.interfaces = vec![("left".to_string(), b.clamp)];
-    req.geometric_stiffness = true;
-    let o = reduce(&req, &Silent).unwrap_or_else(|e| panic!("{e}"));
-    let j_beam = o.mass * (1.0 / 3.0 + 0.01 / 12.0);
-    let spin = |ratio: f64| SpinUp {
-        omega: ratio * w1,
-        period: 57.0 / w1,
-        step: (0.02 / (ratio * w1)).min(0.05 / w1),
-        j_hub: 1e4 * j_beam,
-    };
-    let on = "geometric_stiffness = true\n";
+    let w1 = clamped_first_frequency(dir.path());
+    let (files, mass) = stiffened_files(dir.path(), STIFFENED.iter().map(|v| v.1));
+    let spin = |ratio: f64| kane_case(w1, mass, ratio);
+    let file = &files[0].1;
     let mut texts = Vec::new();
     let mut below = (None, None);
-    let mut above_peak = f64::NAN;
     for ratio in [0.5, 1.5] {
         let s = spin(ratio);
-        for (label, extra) in [("plain", ""), ("stiffened", on)] {
+        match nonlinear_reference(&s) {
+            Ok(nl) => texts.push(nl.describe(&format!("nonlinear at {ratio} ω₁"))),
+            Err(e) => texts.push(format!("nonlinear at {ratio} ω₁: {}", failure(&e))),
+        }
+        for (label, extra) in [("plain", ""), ("stiffened", "geometric_stiffness = true\n")] {
             let label = format!("ffrf (CB, 8 modes) {label} at {ratio} ω₁");
-            match s.run_with(dir.path(), &file, "ffrf", extra) {
+            match s.run_with(dir.path(), file, "ffrf", extra) {
                 Ok(run) => {
                     texts.push(format!(
                         "{}, {:.1} µs/step",
@@ -585,14 +895,9 @@ fn kane_spin_up_beam_with_geometric_stiffness() {
                         } else {
                             below.1 = Some(run);
                         }
-                    } else if !extra.is_empty() {
-                        above_peak = run.peak();
                     }
                 }
-                Err(e) => texts.push(format!(
-                    "{label}: run failed ({})",
-                    e.lines().next().unwrap_or("")
-                )),
+                Err(e) => texts.push(format!("{label}: {}", failure(&e))),
             }
         }
     }
@@ -603,32 +908,58 @@ fn kane_spin_up_beam_with_geometric_stiffness() {
     texts.push(format!(
         "below ω₁, stiffened vs plain: max |Δδ| / peak {change_below:.1e}"
     ));
-    // bounded: the run ends, and its peak stays below twice the peak of ffrf-full's run above
-    // ω₁ in `spin-kane-above` (6.7e-2 m)
-    let ok = above_peak < 0.134;
+    let sweep = stiffened_sweep(dir.path(), &files, spin);
+    texts.push(format!(
+        "against nonlinear (max_t |δ − δ_nl| / peak |δ_nl|) — {}",
+        sweep
+            .iter()
+            .map(|(t, _)| t.as_str())
+            .collect::<Vec<_>>()
+            .join("; ")
+    ));
+    // the verdict: every speed of the default basis within 5 %, of the RBE3 clamp within 1 %
+    let within = |v: usize, limit: f64| sweep[v].1.iter().all(|&(_, off)| off < limit);
+    let ok = within(0, 0.05) && within(3, 0.01);
     row(
         "spin-kane-stiffened",
         GROUP,
         "long",
         &format!(
-            "Kane's spin-up (as spin-kane-*, ω₁ = {w1:.0} rad/s) of the 8-mode Craig–Bampton ffrf \
-             (frame on the RBE2 clamp) with the centrifugal geometric stiffness \
-             (`reduce --geometric-stiffness`, scene `geometric_stiffness = true`), to 0.5 and \
-             1.5 ω₁, against the same body without it"
+            "Kane's spin-up (as spin-kane-*, ω₁ = {w1:.0} rad/s) to 0.5 and 1.5 ω₁ of the 8-mode \
+             Craig–Bampton ffrf (frame on the RBE2 clamp) with the centrifugal geometric \
+             stiffness (`reduce --geometric-stiffness`, scene `geometric_stiffness = true`), \
+             against the same body without it and against the geometrically nonlinear reference \
+             (`nonlinear`, total-Lagrangian SVK on the same mesh); variants: 32 modes, an RBE3 \
+             clamp, the Buckens frame (clamp static modes kept), `geometric_stiffness = \"all\"`; \
+             disagreement = max_t |δ − δ_nl| / peak |δ_nl|"
         ),
         texts.join("; "),
-        "above ω₁ the stiffened run ends with peak |δ| < 0.134 m (twice ffrf-full's peak in spin-kane-above)",
+        "the default basis, stiffened, within 5 % of nonlinear at 0.5 and 1.5 ω₁; with the RBE3 \
+         clamp (frame on it) within 1 %",
         ok,
-        "The centrifugal geometric stiffness (docs/theory.md §6.5, §13.11) adds Ω² K_G,zz to the \
-         bending stiffness of the rotating beam, which outweighs the softening −Ω²M above ω₁: \
-         the linear-strain ffrf no longer diverges. The term itself is checked in \
-         tests/geometric_stiffening.rs against the exact rotating Euler–Bernoulli beam at every \
-         speed up to 3 ω₀ (4.4e-4) and against a constant Southwell coefficient κ = 1.193 only \
-         at small speed (constant-κ Southwell is itself 2.6 % off at 3 ω₀). Whether the bounded answer is the physical \
-         one needs a geometrically nonlinear reference (not in this suite); the unstiffened \
-         ffrf's failure above ω₁ is the documented spin-kane-above limitation. Below ω₁ the key \
-         is off by default, so the runs of spin-kane-below are unchanged; the stiffened run \
-         differs from the plain one by the figure given.",
+        STIFFENED_NOTE,
     );
     assert!(ok, "{texts:?}");
 }
+
+/// The note of `spin-kane-stiffened`.
+const STIFFENED_NOTE: &str = "The centrifugal geometric stiffness (docs/theory.md §6.5, §13.11) \
+     adds Ω² K_G,zz to the bending stiffness of the rotating beam, which outweighs the softening \
+     −Ω²M above ω₁: the linear-strain ffrf no longer diverges, and it follows the geometrically \
+     nonlinear reference (which has the stiffening through its exact strain) at both speeds. \
+     What is left with the default basis is the clamp: the RBE2 clamp keeps the clamp face \
+     rigid, the nonlinear body's interface marker averages it (best-fit frame of the face); the \
+     same figure at 32 modes says it is not truncation, and with an RBE3 clamp (the face \
+     averaged, as by the marker) the disagreement is ten times smaller above ω₁ and a hundred \
+     times below (listed). `\"all\"` changes nothing here: the frame origin on the clamp lies on the \
+     spin axis, so the translational load factors vanish. With the clamp's static modes kept \
+     (Buckens frame), `geometric_stiffness = true` diverges above ω₁: the frame origin is then \
+     the beam's centre of mass, off the axis, the centrifugal unit cases load the beam about \
+     that origin (a fraction of the tension), and the rest of the centrifugal tension comes \
+     from the origin's centripetal acceleration, a translational case that only `\"all\"` \
+     takes; with `\"all\"` the Buckens-frame bases stay bounded and follow nonlinear (listed). \
+     docs/theory.md §18.15. The term itself is checked in tests/geometric_stiffening.rs \
+     against the exact rotating Euler–Bernoulli beam at every speed up to 3 ω₀ (4.4e-4). Below \
+     ω₁ the key is off by default, so the runs of spin-kane-below are unchanged; the stiffened \
+     run differs from the plain one by the figure given. Times per step: one run each on a \
+     shared machine; BENCHMARKS.md `## Geometric stiffening cost` has the measured cost.";
