@@ -681,8 +681,8 @@ fn kane_spin_up_beam_with_and_without_modal_reduction() {
 fn below_note() -> String {
     format!(
         "Prescribed speed: the hub's revolute joint is driven, drive = {{ velocity = {{ \
-         profile = \"spin-up\", value = Ω, duration = T }} }} (Kane's ω(t), docs/theory.md \
-         §14.4; before the driven joint existed, a hub of 1e4 × the beam's inertia was driven by \
+         profile = \"spin-up\", value = Ω, duration = T }} }} (Kane's ω(t), \
+         docs/theory.md §14.4; before the driven joint existed, a hub of 1e4 × the beam's inertia was driven by \
          the torque table (J_hub + J_beam) α(t), hub speed error 1.9e-5 Ω); the hub-speed error \
          left is that of the index-3 velocities. The default basis (the clamp's static modes \
          left out, so the frame is attached to the RBE2 clamp) is off by the same figure at \
