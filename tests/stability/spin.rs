@@ -858,6 +858,50 @@ fn stiffened_sweep(
     out
 }
 
+/// Largest relative difference between the bundled scene data/scenes/kane_spin_up.toml (the
+/// bench's) and `spin` (its end time, step, drive speed and spin-up time, hub inertia); its
+/// body file is replaced by `body`, which must exist.
+fn bundled_scene_difference(spin: &SpinUp, body: &Path) -> Result<f64, String> {
+    use flexbody_io::scene::{BodyModel, DriveProfile, RigidMass};
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("data/scenes/kane_spin_up.toml");
+    let text = std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let text = text
+        .lines()
+        .map(|l| match l.split('=').next().map(str::trim) {
+            Some("file") => format!("file = {:?}", body.display().to_string()),
+            _ => l.to_string(),
+        })
+        .collect::<Vec<_>>()
+        .join("\n");
+    let scene = flexbody_io::scene::parse_scene(&text, &path).map_err(|e| e.to_string())?;
+    let drive = scene
+        .joints
+        .iter()
+        .find_map(|j| j.drive.as_ref())
+        .ok_or("no drive")?;
+    let DriveProfile::SpinUp { value, duration } = drive.value.profile else {
+        return Err("the drive is not a spin-up".into());
+    };
+    let hub = scene
+        .bodies
+        .iter()
+        .find_map(|b| match &b.model {
+            BodyModel::Rigid(RigidMass::Given(m)) => Some(m.inertia[2][2]),
+            _ => None,
+        })
+        .ok_or("no rigid hub")?;
+    let rel = |a: f64, b: f64| ((a - b) / b).abs();
+    Ok([
+        rel(scene.simulation.end_time, 1.5 * spin.period),
+        rel(scene.simulation.step, spin.step),
+        rel(value, spin.omega),
+        rel(duration, spin.period),
+        rel(hub, spin.j_hub),
+    ]
+    .into_iter()
+    .fold(0.0, f64::max))
+}
+
 /// Kane's spin-up beam of [`kane_spin_up_beam_with_and_without_modal_reduction`] with the
 /// centrifugal geometric stiffness (docs/theory.md §6.5, §13.11): the default 8-mode
 /// Craig–Bampton basis (frame on the RBE2 clamp) reduced with `--geometric-stiffness`, run as
@@ -872,6 +916,12 @@ fn kane_spin_up_beam_with_geometric_stiffness() {
     let (files, mass) = stiffened_files(dir.path(), STIFFENED.iter().map(|v| v.1));
     let spin = |ratio: f64| kane_case(w1, mass, ratio);
     let file = &files[0].1;
+    // the bench's scene (bench-geometric) is this case at 1.5 ω₁
+    let bundled = bundled_scene_difference(&spin(1.5), file).unwrap_or_else(|e| panic!("{e}"));
+    assert!(
+        bundled < 1e-9,
+        "data/scenes/kane_spin_up.toml differs from the case at 1.5 ω₁ by {bundled:e}: update its numbers"
+    );
     let mut texts = Vec::new();
     let mut below = (None, None);
     for ratio in [0.5, 1.5] {
