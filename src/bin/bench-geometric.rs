@@ -17,12 +17,13 @@
 //! `## Geometric stiffening cost` of BENCHMARKS.md (replaced or appended) and prints it.
 //!
 //! ```text
-//! cargo run --release --bin bench-geometric -- [--steps 1000] [--repeat 5] [--out DIR]
+//! cargo run --release --bin bench-geometric -- [--steps 1000] [--kane-steps 6413] [--repeat 5] [--out DIR]
 //!     [--benchmarks BENCHMARKS.md] [--callgrind N] [--no-write]
 //!     [--only VARIANT --body FILE]
 //! ```
 //! Each run: the scene built through the library, `run::run` timed alone (initial
-//! accelerations, steps, outputs), best of `--repeat`, a fresh build each time. `--only` runs
+//! accelerations, steps, outputs), best of `--repeat`, a fresh build each time; `--steps` steps
+//! of the rotor, `--kane-steps` of Kane's beam (default its whole run). `--only` runs
 //! one variant (plain, centrifugal, all, kane-ffrf, kane-acf, kane-nonlinear) on an existing
 //! body file and prints its figures (what `--callgrind` runs under valgrind).
 
