@@ -445,6 +445,77 @@ fn table(case: Case, rows: &[Timing], counts: &[Count]) -> String {
     md
 }
 
+/// Index of the variant `name` in [`VARIANTS`].
+fn index(name: &str) -> usize {
+    VARIANTS
+        .iter()
+        .position(|v| v.name == name)
+        .expect("a variant")
+}
+
+/// `a`'s ratio to `b` of CPU time per step and (if counted) of instructions per step and per
+/// Newton iteration.
+fn ratios(rows: &[Timing], counts: &[Count], a: &str, b: &str) -> (f64, Option<(f64, f64)>) {
+    let (a, b) = (index(a), index(b));
+    let cpu = rows[a].cpu_us / rows[b].cpu_us;
+    let instr = match (counts.get(a), counts.get(b)) {
+        (Some(x), Some(y)) => Some((
+            x.per_step / y.per_step,
+            (x.per_step / x.newton) / (y.per_step / y.newton),
+        )),
+        _ => None,
+    };
+    (cpu, instr)
+}
+
+/// The sentence under the rotor's table: what the stiffening costs.
+fn rotor_reading(rows: &[Timing], counts: &[Count]) -> String {
+    let part = |v: &str, label: &str| {
+        let (cpu, instr) = ratios(rows, counts, v, "plain");
+        match instr {
+            Some((i, _)) => format!(
+                "{label} {i:.2} × plain ffrf's instructions per step ({cpu:.2} × its CPU time)"
+            ),
+            None => format!("{label} {cpu:.2} × plain ffrf's CPU time per step"),
+        }
+    };
+    format!(
+        "\nMeasured: {}, {}.\n",
+        part("centrifugal", "`geometric_stiffness = true` costs"),
+        part("all", "`\"all\"`")
+    )
+}
+
+/// The paragraph under Kane's table: the nonlinear reference and the stiffened ffrf against acf.
+/// `span`: what the timed runs covered ("the whole run", "the first N steps").
+fn kane_reading(rows: &[Timing], counts: &[Count], span: &str) -> String {
+    let (nl, acf) = (index("kane-nonlinear"), index("kane-acf"));
+    let (cpu, instr) = ratios(rows, counts, "kane-nonlinear", "kane-acf");
+    let (ffrf, _) = ratios(rows, counts, "kane-ffrf", "kane-acf");
+    let counted = match instr {
+        Some((step, iteration)) => {
+            let why = if iteration < 1.0 {
+                " Per iteration it is the cheaper one on this mesh: acf refreshes its rotated \
+                 matrix at every step (docs/runtime.md), while the nonlinear body keeps its \
+                 factorised tangent until the refresh rule asks for a new one."
+            } else {
+                ""
+            };
+            format!(
+                "; over the counted steps it executes {step:.2} × acf's instructions per step \
+                 and {iteration:.2} × per Newton iteration.{why}"
+            )
+        }
+        None => ".".to_string(),
+    };
+    format!(
+        "\nMeasured: over {span} `nonlinear` costs {cpu:.2} × acf's CPU time per step, \
+         with {:.2} against {:.2} Newton iterations per step{counted} The stiffened reduced ffrf \
+         costs {ffrf:.3} × acf's CPU time per step.\n",
+        rows[nl].newton, rows[acf].newton
+    )
+}
+
 /// The BENCHMARKS.md section of the measured `rows` and instruction `counts` per step (empty
 /// without `--callgrind`).
 fn section(o: &Opts, rows: &[Timing], counts: &[Count], geo_s: f64, reduce_s: f64) -> String {
@@ -497,9 +568,18 @@ fn section(o: &Opts, rows: &[Timing], counts: &[Count], geo_s: f64, reduce_s: f6
          frame), as `nonlinear` (total-Lagrangian SVK, docs/theory.md §10.2: the elements' \
          force and tangent at every evaluation, the body refactorised at every refresh) and as \
          the stiffened reduced ffrf that follows `nonlinear` to 2 % in the stability suite \
-         (docs/stability.md, `spin-kane-stiffened`; docs/theory.md §18.15).\n\n{}",
-        table(Case::Rotor, rows, counts),
+         (docs/stability.md, `spin-kane-stiffened`; docs/theory.md §18.15).\n\n{}\n{}",
+        table(Case::Rotor, rows, counts) + &rotor_reading(rows, counts),
         table(Case::Kane, rows, counts),
+        kane_reading(
+            rows,
+            counts,
+            &if o.kane_steps == KANE_WHOLE_RUN {
+                "the whole run".to_string()
+            } else {
+                format!("the first {} steps", o.kane_steps)
+            }
+        ),
         steps = o.steps,
         rep = o.repeat,
         kane = o.kane_steps,
