@@ -612,3 +612,39 @@ fn craig_bampton_columns_of_the_wrong_kind_or_shape_are_named() {
         "{msg}"
     );
 }
+
+#[test]
+fn an_unknown_factor_precision_is_refused_on_write_and_on_read() {
+    let mut body = synthetic_body(22);
+    body.modes.as_mut().unwrap().factor_precision = Some("half".to_string());
+    assert_rejected(
+        &body,
+        "/modes@factor_precision",
+        "expected double or single",
+    );
+
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("body.h5");
+    write_body(&path, &synthetic_body(22)).unwrap();
+    {
+        let file = flexbody_io::h5file::open_rw(&path).unwrap();
+        let modes = file.group("modes").unwrap();
+        modes.delete_attr("factor_precision").unwrap();
+        modes
+            .new_attr::<VarLenUnicode>()
+            .create("factor_precision")
+            .unwrap()
+            .write_scalar(&"quad".parse::<VarLenUnicode>().unwrap())
+            .unwrap();
+    }
+    let msg = BodyReader::open(&path)
+        .unwrap()
+        .modes()
+        .unwrap_err()
+        .to_string();
+    assert!(
+        msg.contains("/modes@factor_precision")
+            && msg.contains("is \"quad\", expected double or single"),
+        "{msg}"
+    );
+}

@@ -44,6 +44,8 @@ pub const TABLE_LABEL: &str = "label";
 pub const ATTR_BASIS_KIND: &str = "basis_kind";
 pub const ATTR_FIXED_NODE_SET: &str = "fixed_node_set";
 pub const ATTR_RIGID_MODES_REMOVED: &str = "rigid_modes_removed";
+/// Optional attribute of `/modes`: precision of the sparse factor of the eigen solve.
+pub const ATTR_FACTOR_PRECISION: &str = "factor_precision";
 
 /// Optional subgroup of `/modes`: what a Craig–Bampton basis is made of.
 pub const CRAIG_BAMPTON: &str = "craig_bampton";

@@ -458,6 +458,19 @@ impl BodyReader {
         )?;
         let rigid_modes_removed = u32::try_from(rigid)
             .map_err(|_| ctx.bad(rigid_abs, format!("is {rigid}, expected a count ≥ 0")))?;
+        let precision_abs = "/modes@factor_precision";
+        let factor_precision = match ctx.optional_attr(&g, ATTR_FACTOR_PRECISION) {
+            Some(a) => Some(ctx.attr_string(&a, precision_abs)?),
+            None => None,
+        };
+        if let Some(p) = factor_precision.as_deref() {
+            if !matches!(p, "double" | "single") {
+                return Err(ctx.bad(
+                    precision_abs,
+                    format!("is {p:?}, expected double or single"),
+                ));
+            }
+        }
         let mut craig_bampton = super::modes_cb::read_cb(ctx, &g, m)?;
         if let Some(cb) = craig_bampton.as_mut() {
             cb.truncate_columns(m, k);
@@ -474,6 +487,7 @@ impl BodyReader {
             fixed_node_set,
             rigid_modes_removed,
             craig_bampton,
+            factor_precision,
         })
     }
 

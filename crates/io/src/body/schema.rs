@@ -254,6 +254,11 @@ pub struct ModeBasis {
     /// What a Craig–Bampton basis is made of (`/modes/craig_bampton`); `None` for other bases
     /// and for files written before it existed.
     pub craig_bampton: Option<CraigBamptonColumns>,
+    /// Precision of the stored Cholesky factor of K̄ − σM̄ in the eigen solve that made the
+    /// eigen columns (`/modes@factor_precision`): `double`, or `single` (each solve refined in
+    /// double precision). `None` when no sparse factor was made (a problem small enough to be
+    /// solved densely, the SLEPc engine, the RBE3 Lanczos) and for older files.
+    pub factor_precision: Option<String>,
 }
 
 impl ModeBasis {

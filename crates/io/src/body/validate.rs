@@ -422,6 +422,14 @@ fn check_modes(
             |name: &str| node_sets.contains_key(name) || interfaces.iter().any(|i| i.name == name);
         super::modes_cb::check_cb(cb, m, &known)?;
     }
+    if let Some(p) = modes.factor_precision.as_deref() {
+        if !matches!(p, "double" | "single") {
+            return fail(
+                format!("/{MODES}@{ATTR_FACTOR_PRECISION}"),
+                format!("is {p:?}, expected double or single"),
+            );
+        }
+    }
     let fixed = format!("/{MODES}@{ATTR_FIXED_NODE_SET}");
     match (&modes.fixed_node_set, modes.basis_kind) {
         (None, BasisKind::Clamped) => fail(fixed, "a clamped basis needs the clamped node set")?,

@@ -224,6 +224,9 @@ fn write_modes(file: &File, modes: &ModeBasis) -> WriteResult {
     }
     scalar_attr(&g, ATTR_RIGID_MODES_REMOVED, modes.rigid_modes_removed)
         .map_err(at("/modes@rigid_modes_removed"))?;
+    if let Some(p) = &modes.factor_precision {
+        str_attr(&g, ATTR_FACTOR_PRECISION, p).map_err(at("/modes@factor_precision"))?;
+    }
     if let Some(cb) = &modes.craig_bampton {
         super::modes_cb::write_cb(&g, cb, m)?;
     }

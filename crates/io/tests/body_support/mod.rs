@@ -228,6 +228,7 @@ pub fn synthetic_body_sized(seed: u64, n: usize, m: usize) -> BodyFile {
         fixed_node_set: None,
         rigid_modes_removed: 0,
         craig_bampton,
+        factor_precision: Some("single".to_string()),
     };
     let square = |rng: &mut Rng| (0..m * m).map(|_| rng.unit()).collect::<Vec<f64>>();
     let reduced = ReducedMatrices {
