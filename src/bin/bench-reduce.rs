@@ -305,8 +305,10 @@ fn single(s: Single) {
     let steel =
         Materials::uniform(Material::preset("steel").unwrap_or_else(|e| fail(e.to_string())));
     let t = Instant::now();
+    let cpu0 = cpu_seconds();
     let fe = assemble(&m, &steel).unwrap_or_else(|e| fail(e.to_string()));
     let assembly_s = t.elapsed().as_secs_f64();
+    let cpu1 = cpu_seconds();
     let assembly_peak_rss_mb = peak_rss_mb();
     let opts = EigenOptions {
         n_modes: modes,
@@ -318,6 +320,7 @@ fn single(s: Single) {
     let ev = free_free_modes(&fe.stiffness, &fe.mass_scalar, &opts)
         .unwrap_or_else(|e| fail(e.to_string()));
     let eigen_s = t.elapsed().as_secs_f64();
+    let cpu2 = cpu_seconds();
     let st = &ev.stats;
     let freqs: Vec<f64> = ev.frequencies_hz().into_iter().take(modes).collect();
     let v = json!({
@@ -334,7 +337,26 @@ fn single(s: Single) {
         "factor_bytes": st.factor_bytes, "refinement_solves": st.refinement_solves,
         "numeric_s": st.numeric_seconds, "symbolic_s": st.symbolic_seconds,
         "factor_precision": format!("{factor:?}"),
+        "mass_s": st.mass_seconds, "finalise_s": st.finalise_seconds,
+        "assembly_cpu_s": cpu1 - cpu0, "eigen_cpu_s": cpu2 - cpu1,
+        "split_balance": st.split_balance, "widest_supernode": st.widest_supernode,
+        "numeric_threads": st.numeric_threads,
     });
     std::fs::write(&out, serde_json::to_string_pretty(&v).unwrap_or_default())
         .unwrap_or_else(|e| fail(format!("{}: {e}", out.display())));
+}
+
+/// User + system CPU seconds of this process so far, all threads (`/proc/self/stat`, Linux);
+/// NaN elsewhere.
+fn cpu_seconds() -> f64 {
+    let ticks = std::fs::read_to_string("/proc/self/stat")
+        .ok()
+        .and_then(|s| {
+            // fields after the command name in parentheses: utime, stime are the 12th and 13th
+            let rest = s.rsplit_once(')')?.1;
+            let f: Vec<&str> = rest.split_whitespace().collect();
+            Some(f.get(11)?.parse::<f64>().ok()? + f.get(12)?.parse::<f64>().ok()?)
+        });
+    // the kernel's USER_HZ is 100 on Linux
+    ticks.map_or(f64::NAN, |t| t / 100.0)
 }

@@ -213,11 +213,32 @@ pub struct Args {
     #[arg(long, default_value = "builtin", value_name = "ENGINE", value_parser = ["builtin", "slepc"])]
     pub engine: String,
 
-    /// Worker threads for assembly and the sparse factorisation (default: all cores).
+    /// Precision of the stored Cholesky factor of K̄ − σM̄ in the built-in eigen solves:
+    /// `double` (the default) or `single` (half the factor's memory: ≈ 1/3 less peak memory at
+    /// 300k DOF; every solve is refined in double precision by conjugate gradients against
+    /// K̄ − σM̄, docs/theory.md §13.13, so the modes are those of the double factor to ≈ 1e-12,
+    /// at about three times the CPU time: a memory option, not a speed-up). Applies to the
+    /// free-free, --fix and Craig–Bampton fixed-interface (RBE2) eigen solves; static and
+    /// constraint-mode solves keep a double factor. Refused with --engine slepc, RBE3
+    /// interfaces, and formulations that need no mode basis. A single-precision Cholesky that
+    /// fails (K̄ − σM̄ singular in single precision) falls back to double; the summary's
+    /// "eigen solver" row and the body file's /modes@factor_precision say which was used.
+    #[arg(long = "factor-precision", value_name = "PRECISION", value_parser = ["double", "single"])]
+    pub factor_precision: Option<String>,
+
+    /// Worker threads (default: all cores) for the element assembly, the triangular solves and
+    /// M̄-orthogonalisation of the eigen iteration (two independent subtrees of the factor, two
+    /// halves of the rows; docs/theory.md §13.15) and, for factors of 100 M entries or more, the
+    /// numeric factorisation (below that it runs on one thread, where extra threads only cost).
     #[arg(long, value_name = "N")]
     pub threads: Option<usize>,
 
-    /// Do not draw progress bars (they are also off when stderr is not a terminal).
+    /// Print no progress. Without it, progress goes to stderr: on a terminal a line per phase
+    /// with its elapsed time that is redrawn as the phase goes (its step: read mesh, assemble,
+    /// ordering, numeric factor, eigen iterations with converged/wanted eigenpairs and an ETA,
+    /// Craig–Bampton static solves, write); when stderr is not a terminal (a log file, a
+    /// pipe), plain lines as each step and phase ends, e.g. `reduce: mode basis: numeric
+    /// factor 1.23 s`.
     #[arg(long)]
     pub quiet: bool,
 

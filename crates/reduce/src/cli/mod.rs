@@ -9,13 +9,14 @@ pub mod vtu;
 
 use std::io::IsTerminal;
 
-use crate::eigen::EigenEngine;
+use crate::eigen::{EigenEngine, FactorPrecision};
 use crate::external::DofOrder;
 use crate::interface::{parse_spec, WeightRule};
 use crate::lumping::Lumping;
 use crate::material::{Material, MaterialError, Materials};
 use crate::pipeline::{
-    parse_uses, reduce, BasisChoice, ExternalInput, FormulationKind, ReduceOutcome, ReduceRequest,
+    parse_uses, plan, reduce, BasisChoice, ExternalInput, FormulationKind, ReduceOutcome,
+    ReduceRequest,
 };
 pub use args::Args;
 use report::{human_bytes, peak_rss_bytes, Table};
@@ -30,7 +31,7 @@ pub fn run(args: &Args) -> Result<String, String> {
             // the other ranks share the eigen solves and leave files and output to rank 0
             req.write_files = false;
             req.export_matrices = None;
-            let observer = progress::Bars::new(false);
+            let observer = progress::Progress::new(progress::Style::Quiet);
             reduce(&req, &observer).map_err(|e| e.to_string())?;
             return Ok(String::new());
         }
@@ -41,8 +42,14 @@ pub fn run(args: &Args) -> Result<String, String> {
             .num_threads(t)
             .build_global();
     }
-    let show = !args.quiet && std::io::stderr().is_terminal();
-    let observer = progress::Bars::new(show);
+    let style = if args.quiet {
+        progress::Style::Quiet
+    } else if std::io::stderr().is_terminal() {
+        progress::Style::Bars
+    } else {
+        progress::Style::Lines
+    };
+    let observer = progress::Progress::new(style);
     if let Some(dir) = &args.vtu {
         vtu::prepare_folder(dir).map_err(|e| e.to_string())?;
     }
@@ -153,7 +160,24 @@ fn request(args: &Args) -> Result<ReduceRequest, String> {
                 format!("--lumping: unknown rule '{name}'; choose hrz or row-sum")
             })?),
         };
+    req.factor_precision = factor_precision(args, &req)?;
     Ok(req)
+}
+
+/// `--factor-precision`, refused where no built-in sparse factor would use it.
+fn factor_precision(args: &Args, req: &ReduceRequest) -> Result<FactorPrecision, String> {
+    let Some(name) = args.factor_precision.as_deref() else {
+        return Ok(FactorPrecision::Double);
+    };
+    let precision = FactorPrecision::parse(name)
+        .ok_or_else(|| format!("--factor-precision {name}: use double or single"))?;
+    if precision != FactorPrecision::Double && req.engine == EigenEngine::Slepc {
+        return Err(format!("--factor-precision {name} sets the factor of the built-in eigen solve; --engine slepc factorises with MUMPS in double precision: drop one of them"));
+    }
+    if !plan(req).map_err(|e| e.to_string())?.modes {
+        return Err(format!("--factor-precision {name} sets the factor of the eigen solve, but --for {} needs no mode basis: drop --factor-precision", args.uses));
+    }
+    Ok(precision)
 }
 
 fn materials(args: &Args) -> Result<Materials, String> {
@@ -303,8 +327,12 @@ fn summary(req: &ReduceRequest, out: &ReduceOutcome) -> String {
                 t.row(
                     "eigen solver",
                     format!(
-                        "shift {:.3e}, factor nnz {}, {} restarts, {} operator columns",
-                        s.shift, s.factor_nnz, s.restarts, s.operator_columns
+                        "shift {:.3e}, factor nnz {}{}, {} restarts, {} operator columns",
+                        s.shift,
+                        s.factor_nnz,
+                        factor_text(s),
+                        s.restarts,
+                        s.operator_columns
                     ),
                 );
             }
@@ -356,6 +384,18 @@ fn summary(req: &ReduceRequest, out: &ReduceOutcome) -> String {
         t.row("", format!("{group:<width$} {}", human_bytes(*bytes)));
     }
     format!("reduce: done\n{}", t.render())
+}
+
+/// The factor precision used and, for a single-precision factor, its refinement solves.
+fn factor_text(s: &crate::eigen::EigenStats) -> String {
+    match s.factor_precision {
+        Some(FactorPrecision::SingleRefined) => format!(
+            " (single precision, {} refinement solves)",
+            s.refinement_solves
+        ),
+        Some(FactorPrecision::Double) => " (double precision)".to_string(),
+        None => String::new(),
+    }
 }
 
 /// The summary's material row: E, ν, ρ of the default material and of each region override

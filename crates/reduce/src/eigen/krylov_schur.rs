@@ -29,6 +29,9 @@ pub(crate) struct KsParams {
     pub max_restarts: usize,
     /// Parallelism of the tall block products (3n rows).
     pub par: Par,
+    /// Split the rows of the tall block products between two threads (rayon::join, each half
+    /// sequential; docs/theory.md §13.15).
+    pub split_rows: bool,
 }
 
 /// Fixed seed of the start block (determinism).
@@ -248,7 +251,7 @@ impl<'a> KrylovSchur<'a> {
 
     /// w ← w − X (MXᵀ w) − V (MVᵀ w) over the active columns V[:, ..cur]; adds V coefficients to c.
     fn project_out(&self, mut w: MatMut<'_, f64>, cur: usize, c: Option<MatMut<'_, f64>>) {
-        let par = self.p.par;
+        let par = self.tall();
         if self.nlocked > 0 {
             let x = self.x.as_ref().subcols(0, self.nlocked);
             let mx = self.mx.as_ref().subcols(0, self.nlocked);
@@ -263,6 +266,14 @@ impl<'a> KrylovSchur<'a> {
             if let Some(mut c) = c {
                 c += &cv;
             }
+        }
+    }
+
+    /// How the tall products run: faer's parallelism, or the two-way row split.
+    fn tall(&self) -> Tall {
+        Tall {
+            par: self.p.par,
+            split: self.p.split_rows,
         }
     }
 
@@ -308,7 +319,7 @@ impl<'a> KrylovSchur<'a> {
         let ysel = y.as_ref().subcols(0, k + keep);
         let mut t = Mat::zeros(self.n, k + keep);
         let mut mt = Mat::zeros(self.n, k + keep);
-        let par = self.p.par;
+        let par = self.tall();
         times_add(t.as_mut(), self.v.as_ref().subcols(0, m), ysel, 1.0, par);
         times_add(mt.as_mut(), self.mv.as_ref().subcols(0, m), ysel, 1.0, par);
         if k > 0 {
@@ -382,14 +393,68 @@ fn intra_block_project(
     }
 }
 
-/// aᵀ w for tall a (n×p) and w (n×k): p×k.
-fn transpose_times(a: MatRef<'_, f64>, w: MatRef<'_, f64>, par: Par) -> Mat<f64> {
+/// How a tall product runs: with faer's parallelism `par`, or (`split`) as two sequential
+/// halves of the rows on two threads.
+#[derive(Clone, Copy)]
+struct Tall {
+    par: Par,
+    split: bool,
+}
+
+/// Fewest rows for which a tall product is split between two threads.
+const SPLIT_MIN_ROWS: usize = 4096;
+
+/// aᵀ w for tall a (n×p) and w (n×k): p×k; split: the two halves' products summed.
+fn transpose_times(a: MatRef<'_, f64>, w: MatRef<'_, f64>, how: Tall) -> Mat<f64> {
     let mut c = Mat::zeros(a.ncols(), w.ncols());
-    matmul(c.as_mut(), Accum::Replace, a.transpose(), w, 1.0, par);
+    let n = a.nrows();
+    if how.split && n >= SPLIT_MIN_ROWS {
+        let h = n / 2;
+        let (a0, a1) = a.split_at_row(h);
+        let (w0, w1) = w.split_at_row(h);
+        let mut c1 = Mat::zeros(a.ncols(), w.ncols());
+        rayon::join(
+            || {
+                matmul(
+                    c.as_mut(),
+                    Accum::Replace,
+                    a0.transpose(),
+                    w0,
+                    1.0,
+                    Par::Seq,
+                )
+            },
+            || {
+                matmul(
+                    c1.as_mut(),
+                    Accum::Replace,
+                    a1.transpose(),
+                    w1,
+                    1.0,
+                    Par::Seq,
+                )
+            },
+        );
+        c += &c1;
+        return c;
+    }
+    matmul(c.as_mut(), Accum::Replace, a.transpose(), w, 1.0, how.par);
     c
 }
 
-/// y ← y + alpha · a c for tall a (n×p), c (p×k), y (n×k).
-fn times_add(y: MatMut<'_, f64>, a: MatRef<'_, f64>, c: MatRef<'_, f64>, alpha: f64, par: Par) {
-    matmul(y, Accum::Add, a, c, alpha, par);
+/// y ← y + alpha · a c for tall a (n×p), c (p×k), y (n×k); split: each half of the rows on
+/// its own thread.
+fn times_add(y: MatMut<'_, f64>, a: MatRef<'_, f64>, c: MatRef<'_, f64>, alpha: f64, how: Tall) {
+    let n = a.nrows();
+    if how.split && n >= SPLIT_MIN_ROWS {
+        let h = n / 2;
+        let (y0, y1) = y.split_at_row_mut(h);
+        let (a0, a1) = a.split_at_row(h);
+        rayon::join(
+            || matmul(y0, Accum::Add, a0, c, alpha, Par::Seq),
+            || matmul(y1, Accum::Add, a1, c, alpha, Par::Seq),
+        );
+        return;
+    }
+    matmul(y, Accum::Add, a, c, alpha, how.par);
 }

@@ -43,6 +43,7 @@ mod rng;
 mod shift_invert;
 pub mod slepc;
 mod supernodal_solve;
+mod tree_split;
 
 use std::time::Instant;
 
@@ -57,12 +58,18 @@ pub use shift_invert::{FactorPrecision, Ordering};
 /// Phase of an eigen solve, reported to the progress callback.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum EigenPhase {
-    /// Building `K̄ − σM̄`, the fill-reducing ordering and the Cholesky factor.
+    /// Building `K̄ − σM̄`, its fill-reducing ordering and the symbolic factorisation.
+    Ordering,
+    /// The numeric Cholesky factorisation of `K̄ − σM̄` (no count: faer reports no progress
+    /// from inside it).
     Factorising,
     /// Krylov–Schur iterations (one report per restart).
     Iterating,
     /// Rayleigh–Ritz clean-up, residuals, rigid-mode and cluster checks.
     Finalising,
+    /// Craig–Bampton static (constraint) mode solves: `converged` counts the interfaces whose
+    /// six unit-motion columns are solved, `wanted` the interfaces.
+    StaticSolves,
 }
 
 /// One progress report (for a progress bar).
@@ -190,6 +197,17 @@ pub struct EigenStats {
     pub factor_nnz: usize,
     /// Bytes of the stored entries of L (8 or 4 per entry, [`FactorPrecision`]).
     pub factor_bytes: usize,
+    /// Precision of the factor actually stored: the one asked for, except that a
+    /// single-precision Cholesky that fails falls back to double; `None` when no sparse factor
+    /// was made (a tiny problem solved densely, or the SLEPc engine).
+    pub factor_precision: Option<FactorPrecision>,
+    /// Share of the factor's entries in the smaller of the two subtree groups that the
+    /// triangular solves run on two threads (docs/theory.md §13.15); `None`: one thread.
+    pub split_balance: Option<f64>,
+    /// Columns of the widest supernode of the factor (0 for a simplicial factor).
+    pub widest_supernode: usize,
+    /// Threads of the numeric factorisation (1 below 100 M entries of L, docs/theory.md §13.15).
+    pub numeric_threads: usize,
     /// Extra solves of the double-precision refinement of a single-precision factor
     /// (docs/theory.md §13.13; 0 with a double-precision factor).
     pub refinement_solves: usize,
@@ -512,15 +530,18 @@ fn solve_deflated(
         block_size: opts.block_size,
         ..Default::default()
     };
-    report(
-        opts,
-        EigenProgress {
-            phase: EigenPhase::Factorising,
-            iteration: 0,
-            converged: 0,
-            wanted: nev,
-        },
-    );
+    let phase = |phase: EigenPhase| {
+        report(
+            opts,
+            EigenProgress {
+                phase,
+                iteration: 0,
+                converged: 0,
+                wanted: nev,
+            },
+        )
+    };
+    phase(EigenPhase::Ordering);
     if opts.engine == EigenEngine::Slepc {
         if rigid.is_some() {
             return Err(EigenError::Option(
@@ -542,7 +563,7 @@ fn solve_deflated(
     };
     let si = match dense_all {
         Some(_) => None,
-        None => Some(ShiftInvert::new(pencil, sigma, opts.ordering, opts.factor_precision, par, &mut stats).map_err(|e| match e {
+        None => Some(ShiftInvert::new(pencil, sigma, opts.ordering, opts.factor_precision, par, &mut stats, &phase).map_err(|e| match e {
             shift_invert::FactorError::NotPositiveDefinite => EigenError::NotPositiveDefinite {
                 shift: sigma,
                 hint: match problem {
@@ -555,12 +576,14 @@ fn solve_deflated(
     };
 
     // thin (3n × b) block products are memory-bound: faer's threads only added synchronisation
-    // cost there (measured 5.2 s → 0.8 s of orthogonalisation at 53k DOF), so they run sequentially
+    // cost there (measured 5.2 s → 0.8 s of orthogonalisation at 53k DOF), so they run
+    // sequentially, or with two threads or more as two halves of the rows (one join per product)
     let params = KsParams {
         block: opts.block_size,
         tol: opts.tol,
         max_restarts: opts.max_restarts,
         par: faer::Par::Seq,
+        split_rows: par.degree() > 1,
     };
     let mut ks = si.as_ref().map(|si| {
         let mut ks = KrylovSchur::new(si, pencil, params, dofs, window);
@@ -569,6 +592,18 @@ fn solve_deflated(
         }
         ks
     });
+    if ks.is_some() {
+        // the factor is done: the iterations start (with the known rigid modes locked)
+        report(
+            opts,
+            EigenProgress {
+                phase: EigenPhase::Iterating,
+                iteration: 0,
+                converged: rigid.map_or(0, |r| r.basis.ncols()),
+                wanted: nev,
+            },
+        );
+    }
     loop {
         let ritz = if let Some(ks) = ks.as_mut() {
             ks.run(nev, &mut stats, &|it, conv| {

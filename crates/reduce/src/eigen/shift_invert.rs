@@ -18,7 +18,8 @@ use faer::{Conj, Mat, MatMut, MatRef, Par, Side};
 
 use super::pencil::Pencil;
 use super::supernodal_solve::SupernodalFactor;
-use super::EigenStats;
+use super::tree_split::{self, TreeSplit};
+use super::{EigenPhase, EigenStats};
 
 /// Fill-reducing ordering of the factorisation.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -59,6 +60,32 @@ pub enum FactorPrecision {
     SingleRefined,
 }
 
+impl FactorPrecision {
+    /// The name used by `reduce --factor-precision` and the body file's
+    /// `/modes@factor_precision`: `double` or `single`.
+    pub fn name(self) -> &'static str {
+        match self {
+            FactorPrecision::Double => "double",
+            FactorPrecision::SingleRefined => "single",
+        }
+    }
+
+    /// The precision named `double` or `single` ([`Self::name`]); `None` for anything else.
+    pub fn parse(name: &str) -> Option<Self> {
+        match name {
+            "double" => Some(FactorPrecision::Double),
+            "single" => Some(FactorPrecision::SingleRefined),
+            _ => None,
+        }
+    }
+}
+
+/// Entries of L from which the numeric factorisation runs on more than one thread: measured at
+/// 60k DOF (31 M entries) two threads took longer than one (faer's threads inside small dense
+/// blocks), at 300k DOF (299 M) they paid; the limit lies between the two (BENCHMARKS.md,
+/// issue 25).
+const PARALLEL_FACTOR_MIN_ENTRIES: usize = 100_000_000;
+
 /// Most conjugate-gradient steps of one solve with a single-precision factor.
 const MAX_REFINEMENTS: usize = 40;
 
@@ -97,10 +124,14 @@ pub(crate) struct ShiftInvert<'p> {
     refine_failed: AtomicBool,
     /// Most CG steps per solve ([`MAX_REFINEMENTS`]).
     max_steps: usize,
+    /// Subtree groups of the elimination tree solved on two threads (docs/theory.md §13.15);
+    /// `None` with one thread or a tree without two balanced independent subtrees.
+    split: Option<TreeSplit>,
 }
 
 impl<'p> ShiftInvert<'p> {
-    /// Builds K̄ − σM̄, orders, and factorises it in `precision`.
+    /// Builds K̄ − σM̄, orders, and factorises it in `precision`; `phase` is told when the
+    /// numeric factorisation starts.
     pub(crate) fn new(
         pencil: &'p Pencil<'p>,
         sigma: f64,
@@ -108,6 +139,7 @@ impl<'p> ShiftInvert<'p> {
         precision: FactorPrecision,
         par: Par,
         stats: &mut EigenStats,
+        phase: &dyn Fn(EigenPhase),
     ) -> Result<Self, FactorError> {
         let t = Instant::now();
         let a = pencil.shifted_lower(sigma);
@@ -117,7 +149,18 @@ impl<'p> ShiftInvert<'p> {
         let symbolic = symbolic_factor(pencil, &a, ordering)?;
         stats.symbolic_seconds += t.elapsed().as_secs_f64();
 
+        phase(EigenPhase::Factorising);
         let t = Instant::now();
+        // faer's numeric factorisation goes supernode after supernode and uses threads inside
+        // the dense kernels of each: a gain only with large supernodes (docs/theory.md §13.15)
+        let numeric_par = if symbolic.len_val() >= PARALLEL_FACTOR_MIN_ENTRIES {
+            par
+        } else {
+            Par::Seq
+        };
+        stats.numeric_threads = numeric_par.degree();
+        let par_solve = par;
+        let par = numeric_par;
         let values = match precision {
             FactorPrecision::Double => Values::Double(numeric::<f64>(&symbolic, &a, par)?),
             FactorPrecision::SingleRefined => {
@@ -150,10 +193,25 @@ impl<'p> ShiftInvert<'p> {
             Values::Double(v) => 8 * v.len(),
             Values::Single(v) => 4 * v.len(),
         };
+        stats.factor_precision = Some(match &values {
+            Values::Double(_) => FactorPrecision::Double,
+            Values::Single(_) => FactorPrecision::SingleRefined,
+        });
         let perm = match symbolic.perm() {
             Some(p) => p.arrays().0.to_vec(),
             None => (0..symbolic.nrows()).collect(),
         };
+        let split = match symbolic.raw() {
+            SymbolicCholeskyRaw::Supernodal(sym) if par_solve.degree() > 1 => tree_split::find(sym),
+            _ => None,
+        };
+        stats.split_balance = split.map(|s| s.balance);
+        if let SymbolicCholeskyRaw::Supernodal(sym) = symbolic.raw() {
+            stats.widest_supernode = (0..sym.n_supernodes())
+                .map(|s| sym.supernode_end()[s] - sym.supernode_begin()[s])
+                .max()
+                .unwrap_or(0);
+        }
         Ok(Self {
             symbolic,
             values,
@@ -164,6 +222,7 @@ impl<'p> ShiftInvert<'p> {
             unrefined: AtomicUsize::new(0),
             refine_failed: AtomicBool::new(false),
             max_steps: MAX_REFINEMENTS,
+            split,
         })
     }
 
@@ -278,9 +337,10 @@ impl<'p> ShiftInvert<'p> {
 
     /// rhs ← (L Lᵀ)⁻¹ rhs with the stored factor, for a block of right-hand sides.
     ///
-    /// Sequential: a supernodal factor goes through the row-packed kernels of
-    /// [`super::supernodal_solve`] (at 60k DOF, b = 4: ≈ 50 ms per block against 93 ms with faer's
-    /// multi-right-hand-side solve, whose threads did not help either); a simplicial one (small
+    /// A supernodal factor goes through the row-packed kernels of [`super::supernodal_solve`]
+    /// (at 60k DOF, b = 4: ≈ 50 ms per block against 93 ms with faer's multi-right-hand-side
+    /// solve, whose threads did not help either), on two threads when the elimination tree has
+    /// two balanced independent subtrees (docs/theory.md §13.15); a simplicial one (small
     /// problems) through faer.
     fn solve_factor(&self, rhs: MatMut<'_, f64>) {
         if let SymbolicCholeskyRaw::Supernodal(sym) = self.symbolic.raw() {
@@ -289,12 +349,14 @@ impl<'p> ShiftInvert<'p> {
                     symbolic: sym,
                     values,
                     perm: &self.perm,
+                    split: self.split,
                 }
                 .solve_in_place(rhs),
                 Values::Single(values) => SupernodalFactor {
                     symbolic: sym,
                     values,
                     perm: &self.perm,
+                    split: self.split,
                 }
                 .solve_in_place(rhs),
             }
@@ -508,9 +570,17 @@ mod tests {
         let pencil = Pencil::new(&k, &m);
         let mut stats = EigenStats::default();
         let new = |p, stats: &mut EigenStats| {
-            ShiftInvert::new(&pencil, -0.5, Ordering::NodeAmd, p, Par::Seq, stats)
-                .ok()
-                .unwrap()
+            ShiftInvert::new(
+                &pencil,
+                -0.5,
+                Ordering::NodeAmd,
+                p,
+                Par::Seq,
+                stats,
+                &|_| {},
+            )
+            .ok()
+            .unwrap()
         };
         let double = new(FactorPrecision::Double, &mut stats);
         let mut single = new(FactorPrecision::SingleRefined, &mut stats);

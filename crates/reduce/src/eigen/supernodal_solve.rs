@@ -12,6 +12,8 @@ use faer::reborrow::ReborrowMut;
 use faer::sparse::linalg::cholesky::supernodal::SymbolicSupernodalCholesky;
 use faer::MatMut;
 
+use super::tree_split::TreeSplit;
+
 /// Most columns of a supernode processed together (their L columns are streamed side by side).
 const GROUP: usize = 8;
 // the group split (full groups, then remainders of 4, 2, 1 columns) is written for 8
@@ -22,7 +24,7 @@ pub(crate) const MAX_WIDTH: usize = 8;
 
 /// A stored entry of L: double, or single precision widened to double as it is loaded (the
 /// right-hand sides and all arithmetic stay in double precision).
-pub(crate) trait Entry: Copy {
+pub(crate) trait Entry: Copy + Send + Sync {
     /// The value in double precision.
     fn widen(self) -> f64;
 }
@@ -49,6 +51,9 @@ pub(crate) struct SupernodalFactor<'a, V: Entry = f64> {
     pub values: &'a [V],
     /// Fill-reducing permutation: `perm[k]` = original row eliminated k-th.
     pub perm: &'a [usize],
+    /// Two independent subtree groups solved on two threads of rayon's pool (docs/theory.md
+    /// §13.15); `None`: one thread.
+    pub split: Option<TreeSplit>,
 }
 
 impl<V: Entry> SupernodalFactor<'_, V> {
@@ -86,23 +91,81 @@ impl<V: Entry> SupernodalFactor<'_, V> {
                 *v = rhs[(i, j)];
             }
         }
-        #[cfg(target_arch = "x86_64")]
-        {
-            if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {
-                // SAFETY: the CPU supports the features the function is compiled for.
-                unsafe { solve_avx2_fma::<B, V>(self, &mut y, &mut tmp) };
-            } else {
-                solve_rows::<B, Plain, V>(self, &mut y, &mut tmp);
+        let all = 0..self.symbolic.n_supernodes();
+        match self.split {
+            None => {
+                self.pass(&mut y, &mut tmp, all.clone(), Pass::Forward);
+                self.pass(&mut y, &mut tmp, all, Pass::Backward);
             }
+            Some(split) => self.solve_split(&mut y, &mut tmp, split),
         }
-        #[cfg(not(target_arch = "x86_64"))]
-        solve_rows::<B, Plain, V>(self, &mut y, &mut tmp);
         for (k, row) in y.iter().enumerate() {
             let i = self.perm[k];
             for (j, &v) in row.iter().enumerate() {
                 rhs[(i, j)] = v;
             }
         }
+    }
+}
+
+impl<V: Entry + Sync> SupernodalFactor<'_, V> {
+    /// Forward and backward substitution with the two subtree groups of `split` on two threads
+    /// (docs/theory.md §13.15): the second group works on its own copy `yb` of its rows and of
+    /// the top rows (zero in the forward pass), whose top rows are added afterwards.
+    fn solve_split<const B: usize>(&self, y: &mut [[f64; B]], tmp: &mut [[f64; B]], sp: TreeSplit) {
+        let n = y.len();
+        let ns = self.symbolic.n_supernodes();
+        let mut yb = vec![[0.0f64; B]; n];
+        let mut tmp_b = vec![[0.0f64; B]; tmp.len()];
+        yb[sp.col_a..sp.col_b].copy_from_slice(&y[sp.col_a..sp.col_b]);
+        rayon::join(
+            || self.pass(y, tmp, 0..sp.a, Pass::Forward),
+            || self.pass(&mut yb, &mut tmp_b, sp.a..sp.b, Pass::Forward),
+        );
+        y[sp.col_a..sp.col_b].copy_from_slice(&yb[sp.col_a..sp.col_b]);
+        for (yr, br) in y[sp.col_b..].iter_mut().zip(&yb[sp.col_b..]) {
+            for j in 0..B {
+                yr[j] += br[j];
+            }
+        }
+        self.pass(y, tmp, sp.b..ns, Pass::Forward);
+        self.pass(y, tmp, sp.b..ns, Pass::Backward);
+        yb[sp.col_b..].copy_from_slice(&y[sp.col_b..]);
+        rayon::join(
+            || self.pass(y, tmp, 0..sp.a, Pass::Backward),
+            || self.pass(&mut yb, &mut tmp_b, sp.a..sp.b, Pass::Backward),
+        );
+        y[sp.col_a..sp.col_b].copy_from_slice(&yb[sp.col_a..sp.col_b]);
+    }
+}
+
+/// Direction of a substitution pass.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Pass {
+    /// L y = b over the supernodes in ascending order.
+    Forward,
+    /// Lᵀ x = y over the supernodes in descending order.
+    Backward,
+}
+
+impl<V: Entry> SupernodalFactor<'_, V> {
+    /// One pass over the supernodes `range`, with the AVX2+FMA kernel where the CPU has it.
+    fn pass<const B: usize>(
+        &self,
+        y: &mut [[f64; B]],
+        tmp: &mut [[f64; B]],
+        range: std::ops::Range<usize>,
+        dir: Pass,
+    ) {
+        #[cfg(target_arch = "x86_64")]
+        {
+            if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {
+                // SAFETY: the CPU supports the features the function is compiled for.
+                unsafe { pass_avx2_fma::<B, V>(self, y, tmp, range, dir) };
+                return;
+            }
+        }
+        pass_rows::<B, Plain, V>(self, y, tmp, range, dir);
     }
 }
 
@@ -133,12 +196,14 @@ impl MulAdd for Fused {
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
-unsafe fn solve_avx2_fma<const B: usize, V: Entry>(
+unsafe fn pass_avx2_fma<const B: usize, V: Entry>(
     f: &SupernodalFactor<'_, V>,
     y: &mut [[f64; B]],
     tmp: &mut [[f64; B]],
+    range: std::ops::Range<usize>,
+    dir: Pass,
 ) {
-    solve_rows::<B, Fused, V>(f, y, tmp);
+    pass_rows::<B, Fused, V>(f, y, tmp, range, dir);
 }
 
 /// Largest power of two ≤ `k` (k ≥ 1).
@@ -146,17 +211,23 @@ fn pow2_at_most(k: usize) -> usize {
     1 << (usize::BITS - 1 - k.leading_zeros())
 }
 
-/// Forward then backward substitution on the permuted, row-packed right-hand sides `y`; `tmp`
-/// holds the rows of one supernode's pattern (gathered, so that the updates of all its column
-/// groups go to contiguous memory and the scattered rows of `y` are touched once per supernode).
+/// Forward or backward substitution over the supernodes `range` on the permuted, row-packed
+/// right-hand sides `y`; `tmp` holds the rows of one supernode's pattern (gathered, so that the
+/// updates of all its column groups go to contiguous memory and the scattered rows of `y` are
+/// touched once per supernode).
 #[inline(always)]
-fn solve_rows<const B: usize, F: MulAdd, V: Entry>(
+fn pass_rows<const B: usize, F: MulAdd, V: Entry>(
     f: &SupernodalFactor<'_, V>,
     y: &mut [[f64; B]],
     tmp: &mut [[f64; B]],
+    range: std::ops::Range<usize>,
+    dir: Pass,
 ) {
-    let n_super = f.symbolic.n_supernodes();
-    for s in 0..n_super {
+    if dir == Pass::Backward {
+        backward_rows::<B, F, V>(f, y, tmp, range);
+        return;
+    }
+    for s in range {
         let sn = supernode(f, s);
         let t = &mut tmp[..sn.pattern.len()];
         t.fill([0.0; B]);
@@ -178,7 +249,17 @@ fn solve_rows<const B: usize, F: MulAdd, V: Entry>(
             }
         }
     }
-    for s in (0..n_super).rev() {
+}
+
+/// The backward pass of [`pass_rows`].
+#[inline(always)]
+fn backward_rows<const B: usize, F: MulAdd, V: Entry>(
+    f: &SupernodalFactor<'_, V>,
+    y: &mut [[f64; B]],
+    tmp: &mut [[f64; B]],
+    range: std::ops::Range<usize>,
+) {
+    for s in range.rev() {
         let sn = supernode(f, s);
         let t = &mut tmp[..sn.pattern.len()];
         for (&row, tq) in sn.pattern.iter().zip(t.iter_mut()) {
@@ -465,6 +546,7 @@ mod tests {
             symbolic: sn,
             values: &values,
             perm: &perm,
+            split: None,
         };
         for b in [1usize, 2, 3, 4, 5, 6, 7, 8, 9, 13] {
             let rhs = Mat::from_fn(nd, b, |i, j| ((i * 31 + j * 17) % 23) as f64 - 11.0);
@@ -486,5 +568,113 @@ mod tests {
                 "b = {b}: max difference {diff:e} (solution size {scale:e})"
             );
         }
+    }
+
+    /// The grid of [`laplacian`] ordered by one nested-dissection cut: the nodes below the
+    /// middle plane k = n/2, those above it, then the plane (the top separator).
+    fn plane_cut_order(n: usize) -> (Vec<usize>, Vec<usize>) {
+        let id = |i: usize, j: usize, k: usize| i + n * (j + n * k);
+        let mut fwd = Vec::new();
+        let mid = n / 2;
+        for part in [0..mid, mid + 1..n, mid..mid + 1] {
+            for k in part {
+                for j in 0..n {
+                    for i in 0..n {
+                        fwd.push(id(i, j, k));
+                    }
+                }
+            }
+        }
+        let mut inv = vec![0; fwd.len()];
+        for (pos, &node) in fwd.iter().enumerate() {
+            inv[node] = pos;
+        }
+        (fwd, inv)
+    }
+
+    #[test]
+    fn two_thread_subtree_solve_matches_the_one_thread_solve() {
+        let n = 9;
+        let a = laplacian(n);
+        let nd = a.nrows();
+        let (fwd, inv) = plane_cut_order(n);
+        let symbolic = factorize_symbolic_cholesky(
+            a.symbolic(),
+            Side::Lower,
+            SymmetricOrdering::Custom(faer::perm::PermRef::new_checked(&fwd, &inv, nd)),
+            CholeskySymbolicParams {
+                supernodal_flop_ratio_threshold: SupernodalThreshold::FORCE_SUPERNODAL,
+                ..Default::default()
+            },
+        )
+        .expect("symbolic factorisation");
+        let mut values = vec![0.0; symbolic.len_val()];
+        let req = symbolic.factorize_numeric_llt_scratch::<f64>(Par::Seq, Default::default());
+        let mut mem = MemBuffer::new(req);
+        symbolic
+            .factorize_numeric_llt(
+                &mut values,
+                a.as_ref(),
+                Side::Lower,
+                LltRegularization::default(),
+                Par::Seq,
+                MemStack::new(&mut mem),
+                Default::default(),
+            )
+            .expect("SPD");
+        let SymbolicCholeskyRaw::Supernodal(sn) = symbolic.raw() else {
+            panic!("a supernodal factor was forced");
+        };
+        let perm = symbolic.perm().expect("custom order").arrays().0.to_vec();
+        let split = super::super::tree_split::find(sn).expect("two halves below the plane");
+        assert!(split.balance > 0.2, "{split:?}");
+        let one = SupernodalFactor {
+            symbolic: sn,
+            values: &values,
+            perm: &perm,
+            split: None,
+        };
+        let two = SupernodalFactor {
+            split: Some(split),
+            ..one
+        };
+        for b in [1usize, 4, 8] {
+            let rhs = Mat::from_fn(nd, b, |i, j| ((i * 13 + j * 7) % 19) as f64 - 9.0);
+            let mut x1 = rhs.clone();
+            one.solve_in_place(x1.as_mut());
+            let mut x2 = rhs.clone();
+            two.solve_in_place(x2.as_mut());
+            let diff = (&x1 - &x2).norm_max();
+            assert!(diff <= 1e-13 * x1.norm_max(), "b = {b}: {diff:e}");
+        }
+    }
+
+    #[test]
+    fn a_chain_has_no_split() {
+        // tridiagonal matrix in natural order: the elimination tree is a path
+        let n = 200;
+        let mut t = Vec::new();
+        for i in 0..n {
+            t.push(Triplet::new(i, i, 2.5));
+            if i + 1 < n {
+                t.push(Triplet::new(i + 1, i, -1.0));
+            }
+        }
+        let a = SparseColMat::try_new_from_triplets(n, n, &t).expect("valid");
+        let ident: Vec<usize> = (0..n).collect();
+        let symbolic = factorize_symbolic_cholesky(
+            a.symbolic(),
+            Side::Lower,
+            SymmetricOrdering::Custom(faer::perm::PermRef::new_checked(&ident, &ident, n)),
+            CholeskySymbolicParams {
+                supernodal_flop_ratio_threshold: SupernodalThreshold::FORCE_SUPERNODAL,
+                ..Default::default()
+            },
+        )
+        .expect("symbolic factorisation");
+        let SymbolicCholeskyRaw::Supernodal(sn) = symbolic.raw() else {
+            panic!("a supernodal factor was forced");
+        };
+        assert_eq!(super::super::tree_split::find(sn), None);
     }
 }

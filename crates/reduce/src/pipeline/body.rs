@@ -117,6 +117,11 @@ pub fn modes(basis: &Basis, fixed_node_set: Option<String>) -> ModeBasis {
         fixed_node_set,
         rigid_modes_removed: basis.rigid_removed,
         craig_bampton: basis.craig_bampton.clone(),
+        factor_precision: basis
+            .stats
+            .as_ref()
+            .and_then(|s| s.factor_precision)
+            .map(|p| p.name().to_string()),
     }
 }
 

@@ -22,7 +22,7 @@ use flexbody_io::msh::MshError;
 use flexbody_io::Mesh;
 
 use crate::assembly::AssemblyError;
-use crate::eigen::{EigenEngine, EigenError, EigenOptions, EigenProgress};
+use crate::eigen::{EigenEngine, EigenError, EigenOptions, EigenProgress, FactorPrecision};
 use crate::external::{normalised_weights, AddedMass, ExternalError, StructureChecks};
 use crate::interface::{
     check_disjoint, interface_from_mesh, Interface, InterfaceError, InterfaceKind, WeightRule,
@@ -97,6 +97,9 @@ pub struct ReduceRequest {
     pub export_matrices: Option<PathBuf>,
     /// Engine of the eigen solves (`--engine`).
     pub engine: EigenEngine,
+    /// Precision of the stored factor of the built-in eigen solves (`--factor-precision`,
+    /// docs/theory.md §13.13); recorded as `/modes@factor_precision`.
+    pub factor_precision: FactorPrecision,
     /// Write the body file (true); false on the MPI ranks other than 0 of an `--engine slepc`
     /// run, which compute the same result but leave the writing to rank 0.
     pub write_files: bool,
@@ -132,6 +135,7 @@ impl ReduceRequest {
             added_masses: Vec::new(),
             export_matrices: None,
             engine: EigenEngine::BuiltIn,
+            factor_precision: FactorPrecision::Double,
             write_files: true,
         }
     }
@@ -141,7 +145,9 @@ impl ReduceRequest {
 pub trait Observer: Sync {
     /// A phase starts.
     fn begin(&self, _phase: &'static str) {}
-    /// Eigen-solver progress.
+    /// A named step inside the current phase starts (work without a count, e.g. `read mesh`).
+    fn step(&self, _what: &'static str) {}
+    /// Eigen-solver progress (its steps, and the counts of the Krylov iteration).
     fn eigen(&self, _p: EigenProgress) {}
     /// The phase ends.
     fn end(&self, _phase: &'static str, _time: Duration) {}
@@ -415,7 +421,7 @@ pub fn reduce(req: &ReduceRequest, obs: &dyn Observer) -> Result<ReduceOutcome, 
     };
     obs.begin(read_phase);
     let t = Instant::now();
-    let loaded = source::load(req, &mesh_name)?;
+    let loaded = source::load(req, &mesh_name, obs)?;
     let mesh = &loaded.mesh;
     let fe = &loaded.fe;
     let fixed_nodes = match &req.fix {
@@ -459,6 +465,7 @@ pub fn reduce(req: &ReduceRequest, obs: &dyn Observer) -> Result<ReduceOutcome, 
             threads: req.threads,
             progress: Some(&progress),
             engine: req.engine,
+            factor_precision: req.factor_precision,
             ..EigenOptions::default()
         };
         let b = match req.basis {
@@ -470,6 +477,7 @@ pub fn reduce(req: &ReduceRequest, obs: &dyn Observer) -> Result<ReduceOutcome, 
                 if static_sets.is_empty() {
                     b
                 } else {
+                    obs.step("residual (static) modes");
                     with_static_modes(fe, mesh, b, &static_sets, &mesh_name)?
                 }
             }
@@ -479,6 +487,8 @@ pub fn reduce(req: &ReduceRequest, obs: &dyn Observer) -> Result<ReduceOutcome, 
                     tol: req.tol,
                     threads: req.threads,
                     engine: req.engine,
+                    factor_precision: req.factor_precision,
+                    progress: Some(&progress),
                     ..CbOptions::default()
                 };
                 basis::cb_basis(

@@ -21,7 +21,7 @@ use crate::external::{
 use super::external_files::{
     check_label_order, read_matrix_file, read_nodes, InputError, MatrixFile, NodesRead,
 };
-use super::{ReduceError, ReduceRequest};
+use super::{Observer, ReduceError, ReduceRequest};
 
 /// External matrices given instead of a mesh.
 #[derive(Debug, Clone, PartialEq)]
@@ -80,9 +80,14 @@ pub struct Loaded {
 
 /// Read (and assemble, or import and check) the FE problem of `req`; apply added masses; export
 /// the matrices if asked.
-pub fn load(req: &ReduceRequest, source_name: &str) -> Result<Loaded, ReduceError> {
+/// `obs` is told the steps (`read mesh`, `assemble M̄, K̄`).
+pub fn load(
+    req: &ReduceRequest,
+    source_name: &str,
+    obs: &dyn Observer,
+) -> Result<Loaded, ReduceError> {
     let mut loaded = match &req.external {
-        None => from_mesh(req, source_name)?,
+        None => from_mesh(req, source_name, obs)?,
         Some(x) => from_matrices(x)?,
     };
     for spec in &req.added_masses {
@@ -158,12 +163,18 @@ pub fn read_mesh(path: &Path) -> Result<(Mesh, Vec<String>), ReduceError> {
     })
 }
 
-fn from_mesh(req: &ReduceRequest, source_name: &str) -> Result<Loaded, ReduceError> {
+fn from_mesh(
+    req: &ReduceRequest,
+    source_name: &str,
+    obs: &dyn Observer,
+) -> Result<Loaded, ReduceError> {
+    obs.step("read mesh");
     let (mut mesh, notes) = read_mesh(&req.mesh_path)?;
     if req.length_scale != 1.0 {
         mesh.scale(req.length_scale);
     }
     let sha256 = sha256_of(&[req.mesh_path.as_path()])?;
+    obs.step("assemble M̄, K̄");
     let fe = assemble(&mesh, &req.materials).map_err(|source| ReduceError::Assembly {
         mesh: source_name.to_string(),
         source,

@@ -46,7 +46,10 @@ pub use residual::fixed_interface_residuals;
 use faer::Mat;
 
 use crate::assembly::FeMatrices;
-use crate::eigen::{clamped_modes, rigid, EigenEngine, EigenError, EigenOptions, EigenStats};
+use crate::eigen::{
+    clamped_modes, rigid, EigenEngine, EigenError, EigenOptions, EigenPhase, EigenProgress,
+    EigenStats, FactorPrecision, ProgressFn,
+};
 use crate::interface::{check_disjoint, Interface, InterfaceError, InterfaceKind};
 use crate::reduced::apply_mass;
 
@@ -59,8 +62,8 @@ pub const KIND: &str = "craig-bampton";
 pub const INTERFACE_DOFS: [&str; 6] = ["ux", "uy", "uz", "rx", "ry", "rz"];
 
 /// Options of [`craig_bampton`].
-#[derive(Debug, Clone, Copy)]
-pub struct CbOptions {
+#[derive(Clone, Copy)]
+pub struct CbOptions<'a> {
     /// Keep the static modes of every interface (Buckens frame after removing the six rigid
     /// modes) instead of leaving out interface 0's (frame attached to interface 0). Default false.
     pub keep_all_static: bool,
@@ -77,9 +80,31 @@ pub struct CbOptions {
     /// interfaces have no SLEPc path and refuse [`EigenEngine::Slepc`]. The static (interior)
     /// solves are always built-in.
     pub engine: EigenEngine,
+    /// Precision of the stored factor of the fixed-interface eigen solve (RBE2 interfaces;
+    /// see [`EigenOptions::factor_precision`]). The RBE3 Lanczos refuses single precision
+    /// ([`CbError::SingleFactorRbe3`]); the static-mode solves always use a double factor.
+    pub factor_precision: FactorPrecision,
+    /// Progress callback: [`EigenPhase::StaticSolves`] around the static modes, then the
+    /// phases of the fixed-interface eigen solve.
+    pub progress: Option<ProgressFn<'a>>,
 }
 
-impl Default for CbOptions {
+impl std::fmt::Debug for CbOptions<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("CbOptions")
+            .field("keep_all_static", &self.keep_all_static)
+            .field("tol", &self.tol)
+            .field("threads", &self.threads)
+            .field("dependence_tol", &self.dependence_tol)
+            .field("rigid_tol", &self.rigid_tol)
+            .field("engine", &self.engine)
+            .field("factor_precision", &self.factor_precision)
+            .field("progress", &self.progress.is_some())
+            .finish()
+    }
+}
+
+impl Default for CbOptions<'_> {
     fn default() -> Self {
         Self {
             keep_all_static: false,
@@ -88,6 +113,8 @@ impl Default for CbOptions {
             dependence_tol: 1e-12,
             rigid_tol: 1e-6,
             engine: EigenEngine::BuiltIn,
+            factor_precision: FactorPrecision::Double,
+            progress: None,
         }
     }
 }
@@ -216,6 +243,13 @@ pub enum CbError {
         /// Names of the RBE3 interfaces.
         names: String,
     },
+    /// `--factor-precision single` with RBE3 interfaces, whose fixed-interface Lanczos has
+    /// only a double-precision factor.
+    #[error("--factor-precision single applies to the fixed-interface eigen solve with the interface nodes clamped (RBE2); interface(s) {names} are RBE3, whose constrained Lanczos solve has only a double-precision factor: drop --factor-precision single, or give them as NAME:rbe2")]
+    SingleFactorRbe3 {
+        /// Names of the RBE3 interfaces.
+        names: String,
+    },
     /// `K_ii` is not positive definite.
     #[error("the interior stiffness K_ii is not positive definite ({0}); the interfaces do not hold the body (check the mesh for disconnected parts)")]
     InteriorNotPositiveDefinite(String),
@@ -245,7 +279,26 @@ pub fn craig_bampton(
     n_normal: usize,
     opts: &CbOptions,
 ) -> Result<CbBasis, CbError> {
+    if n_normal > 0 {
+        // refused before any work (the same check guards fixed_interface_modes)
+        refuse_for_rbe3(interfaces, opts)?;
+    }
+    let solved = interfaces
+        .len()
+        .saturating_sub(usize::from(!opts.keep_all_static));
+    let report = |converged: usize| {
+        if let Some(cb) = opts.progress {
+            cb(EigenProgress {
+                phase: EigenPhase::StaticSolves,
+                iteration: 0,
+                converged,
+                wanted: solved,
+            });
+        }
+    };
+    report(0);
     let (psi_s, mut origins) = static_modes(fe, nodes, interfaces, !opts.keep_all_static)?;
+    report(solved);
     let n_static = psi_s.ncols();
     let (phi, normal_eigenvalues, eigen_stats) = if n_normal == 0 {
         (Mat::zeros(psi_s.nrows(), 0), Vec::new(), None)
@@ -373,21 +426,14 @@ fn fixed_interface_solve(
             tol: opts.tol,
             threads: opts.threads,
             engine: opts.engine,
+            factor_precision: opts.factor_precision,
+            progress: opts.progress,
             ..Default::default()
         };
         let modes = clamped_modes(&fe.stiffness, &fe.mass_scalar, &fixed, &eo)?;
         return Ok((modes.vectors, modes.eigenvalues, Some(modes.stats)));
     }
-    if opts.engine == EigenEngine::Slepc {
-        let names: Vec<String> = interfaces
-            .iter()
-            .filter(|i| i.kind == InterfaceKind::Rbe3)
-            .map(|i| format!("'{}'", i.name))
-            .collect();
-        return Err(CbError::EngineRbe3 {
-            names: names.join(", "),
-        });
-    }
+    refuse_for_rbe3(interfaces, opts)?;
     let cs = constrained::Constrained::new(fe, nodes, interfaces)?;
     let op = |x: faer::MatRef<'_, f64>| {
         let f = apply_mass(&fe.mass_scalar, x);
@@ -408,6 +454,29 @@ fn fixed_interface_solve(
         return Err(CbError::KrylovBreakdown);
     }
     Ok((&x * &o.coefficients, o.eigenvalues, None))
+}
+
+/// The options the RBE3 Lanczos cannot honour: the SLEPc engine and a single-precision factor
+/// (no-op without RBE3 interfaces).
+fn refuse_for_rbe3(interfaces: &[Interface], opts: &CbOptions) -> Result<(), CbError> {
+    if !has_rbe3(interfaces) {
+        return Ok(());
+    }
+    let names = || {
+        let names: Vec<String> = interfaces
+            .iter()
+            .filter(|i| i.kind == InterfaceKind::Rbe3)
+            .map(|i| format!("'{}'", i.name))
+            .collect();
+        names.join(", ")
+    };
+    if opts.engine == EigenEngine::Slepc {
+        return Err(CbError::EngineRbe3 { names: names() });
+    }
+    if opts.factor_precision != FactorPrecision::Double {
+        return Err(CbError::SingleFactorRbe3 { names: names() });
+    }
+    Ok(())
 }
 
 fn has_rbe3(interfaces: &[Interface]) -> bool {
