@@ -128,6 +128,8 @@ fn unknown_node_set_lists_the_available_ones() {
         out.to_str().unwrap(),
         "--fix",
         "clamp",
+        // the progress lines of the steps done before the error stay out of the way
+        "--quiet",
     ]);
     assert_eq!(o.status.code(), Some(2));
     let e = stderr(&o);
