@@ -51,8 +51,8 @@ pub(crate) struct SupernodalFactor<'a, V: Entry = f64> {
     pub values: &'a [V],
     /// Fill-reducing permutation: `perm[k]` = original row eliminated k-th.
     pub perm: &'a [usize],
-    /// Two independent subtree groups solved on two threads of rayon's pool (docs/theory.md
-    /// §13.15); `None`: one thread.
+    /// Two independent subtree groups solved on two threads of rayon's pool, docs/theory.md §13.15
+    /// (`None`: one thread).
     pub split: Option<TreeSplit>,
 }
 
