@@ -24,6 +24,7 @@ mod assembly_bench;
 mod assembly_consistency;
 mod assembly_meshes;
 mod cli_external_options;
+mod cli_factor_progress;
 mod cli_lumping;
 mod cli_reduce;
 mod cli_reduce_report;
