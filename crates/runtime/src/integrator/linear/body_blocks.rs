@@ -24,6 +24,7 @@
 //! and every extra entry sits in a body's own rows; otherwise [`SparseCache::factor_body_blocks`]
 //! returns `None` and the integrator keeps the other paths.
 
+use std::cell::RefCell;
 use std::ops::Range;
 
 use faer::sparse::{SparseColMat, Triplet};
@@ -59,10 +60,17 @@ struct Block {
     lu: DenseLu,
     /// Joint rows (0-based among the joint rows) that touch the body.
     links: Vec<usize>,
-    /// D_b: those rows of J̃ on the body's coordinates, links × n_b (column-major).
+    /// D_b: those rows of J̃ on the body's coordinates, links × n_b (column-major), its rows
+    /// padded with zeros to a multiple of 4 ([`padded`]) so that each product with it runs in
+    /// whole vector registers.
     d: DMatrix<f64>,
-    /// B_b⁻¹ C_b, (n_b + r_b) × links.
+    /// B_b⁻¹ C_b, (n_b + r_b) × links, its rows padded with zeros like `d`.
     w: DMatrix<f64>,
+}
+
+/// `k` rounded up to a multiple of 4 (the rows of one AVX register of f64).
+fn padded(k: usize) -> usize {
+    k.div_ceil(4) * 4
 }
 
 /// How Σ is solved.
@@ -80,6 +88,9 @@ pub(crate) struct BodyBlocks {
     n: usize,
     n_body: usize,
     dim: usize,
+    /// The solve's work space (r_J, each block's padded y_b, a padded scratch), kept so that a
+    /// Newton solve allocates nothing.
+    work: RefCell<Vec<f64>>,
 }
 
 impl BodyBlocks {
@@ -89,34 +100,30 @@ impl BodyBlocks {
         let (n, nb) = (self.n, self.n_body);
         let nj = self.dim - n - nb;
         let x = x.as_mut_slice();
-        // one buffer: r_J, then each block's y_b, then a scratch of the largest coupling
-        let sizes: usize = self
-            .blocks
-            .iter()
-            .map(|b| b.coords.len() + b.rows.len())
-            .sum();
-        let most = self.blocks.iter().map(|b| b.links.len()).max().unwrap_or(0);
-        let mut buf = vec![0.0; nj + sizes + most];
+        // one buffer: r_J, then each block's padded y_b, then a padded scratch of the largest
+        // coupling (`work_len`)
+        let mut buf = self.work.borrow_mut();
+        let sizes = buf.len() - nj - self.scratch_len();
         let (rj, rest) = buf.split_at_mut(nj);
         let (ys, scratch) = rest.split_at_mut(sizes);
         rj.copy_from_slice(&x[n + nb..]);
         let mut at = 0;
         for b in &self.blocks {
             let (nbc, m, k) = (b.coords.len(), b.coords.len() + b.rows.len(), b.links.len());
-            let y = &mut ys[at..at + m];
+            let y = &mut ys[at..at + padded(m)];
             y[..nbc].copy_from_slice(&x[b.coords.clone()]);
-            y[nbc..].copy_from_slice(&x[n + b.rows.start..n + b.rows.end]);
-            if !b.lu.solve_mut(y) {
+            y[nbc..m].copy_from_slice(&x[n + b.rows.start..n + b.rows.end]);
+            if !b.lu.solve_mut(&mut y[..m]) {
                 return false;
             }
             // r_J −= D_b y_b (coordinate part)
-            let t = &mut scratch[..k];
+            let t = &mut scratch[..padded(k)];
             t.fill(0.0);
             gemv_columns(b.d.as_slice(), &y[..nbc], t);
             for (&l, ti) in b.links.iter().zip(t.iter()) {
                 rj[l] -= ti;
             }
-            at += m;
+            at += padded(m);
         }
         let solved = match &self.sigma {
             Sigma::Dense(lu) => lu.solve_mut(rj),
@@ -133,18 +140,34 @@ impl BodyBlocks {
         for b in &self.blocks {
             // x_b = y_b − (B_b⁻¹ C_b) x_J
             let (nbc, m, k) = (b.coords.len(), b.coords.len() + b.rows.len(), b.links.len());
-            let y = &mut ys[at..at + m];
+            let y = &mut ys[at..at + padded(m)];
             let t = &mut scratch[..k];
             for (ti, &l) in t.iter_mut().zip(&b.links) {
                 *ti = -rj[l];
             }
             gemv_columns(b.w.as_slice(), t, y);
             x[b.coords.clone()].copy_from_slice(&y[..nbc]);
-            x[n + b.rows.start..n + b.rows.end].copy_from_slice(&y[nbc..]);
-            at += m;
+            x[n + b.rows.start..n + b.rows.end].copy_from_slice(&y[nbc..m]);
+            at += padded(m);
         }
         x[n + nb..].copy_from_slice(rj);
         x.iter().all(|v| v.is_finite())
+    }
+
+    /// Length of the solve's scratch: the largest coupling, padded.
+    fn scratch_len(&self) -> usize {
+        padded(self.blocks.iter().map(|b| b.links.len()).max().unwrap_or(0))
+    }
+
+    /// Length of the solve's work space: r_J, every block's padded y_b and the scratch.
+    fn work_len(&self) -> usize {
+        let nj = self.dim - self.n - self.n_body;
+        let sizes: usize = self
+            .blocks
+            .iter()
+            .map(|b| padded(b.coords.len() + b.rows.len()))
+            .sum();
+        nj + sizes + self.scratch_len()
     }
 }
 
@@ -195,13 +218,16 @@ impl SparseCache {
             couple(b, c, n_body)?;
         }
         let sigma = schur(&blocks, nj, &mut self.sigma_symbolic)?;
-        Some(Factor::BodyBlocks(Box::new(BodyBlocks {
+        let mut f = BodyBlocks {
             blocks,
             sigma,
             n,
             n_body,
             dim: n + nc,
-        })))
+            work: RefCell::new(Vec::new()),
+        };
+        f.work = RefCell::new(vec![0.0; f.work_len()]);
+        Some(Factor::BodyBlocks(Box::new(f)))
     }
 
     /// The factorised block B_b of every body (empty couplings), or `None` if S couples two
@@ -284,19 +310,20 @@ impl SparseCache {
 /// D_b and B_b⁻¹ C_b of block `b` for its `links` (joint rows of J̃ start at `n_body`).
 fn couple(b: &mut Block, c: &ConstraintSet, n_body: usize) -> Option<()> {
     let (nbc, m, k) = (b.coords.len(), b.coords.len() + b.rows.len(), b.links.len());
-    b.d = DMatrix::zeros(k, nbc);
-    b.w = DMatrix::zeros(m, k);
+    b.d = DMatrix::zeros(padded(k), nbc);
+    b.w = DMatrix::zeros(padded(m), k);
+    let mut col = vec![0.0; padded(m)];
     for (i, &l) in b.links.iter().enumerate() {
-        let mut col = vec![0.0; m];
+        col.fill(0.0);
         for (j, cj) in col.iter_mut().take(nbc).enumerate() {
             let x = c.jacobian[(n_body + l, b.coords.start + j)];
             b.d[(i, j)] = x;
             *cj = x;
         }
-        if !b.lu.solve_mut(&mut col) {
+        if !b.lu.solve_mut(&mut col[..m]) {
             return None;
         }
-        b.w.set_column(i, &DVector::from_vec(col));
+        b.w.set_column(i, &DVector::from_column_slice(&col));
     }
     Some(())
 }
@@ -305,8 +332,8 @@ fn couple(b: &mut Block, c: &ConstraintSet, n_body: usize) -> Option<()> {
 fn schur(blocks: &[Block], nj: usize, symbolic: &mut SymbolicCache) -> Option<Sigma> {
     let mut entries: Vec<(usize, usize, f64)> = Vec::new();
     for b in blocks {
-        let nbc = b.coords.len();
-        let dw = &b.d * b.w.rows(0, nbc);
+        let (nbc, k) = (b.coords.len(), b.links.len());
+        let dw = b.d.rows(0, k) * b.w.rows(0, nbc);
         for (s, &ls) in b.links.iter().enumerate() {
             for (p, &lp) in b.links.iter().enumerate() {
                 entries.push((lp, ls, -dw[(p, s)]));
