@@ -152,6 +152,34 @@ pub fn iteration_triplets<B: Formulation + ?Sized>(
     out.push_dense(offset, offset, &s, 1.0);
 }
 
+/// Adds `c_m M(q) + c_d C + c_k K` of a body without a [`SparseBody`] capability to the
+/// leading n × n block of `out` (n = its coordinates), the same sums as
+/// [`iteration_triplets`] without the triplets; false (nothing added) for a sparse body.
+pub fn add_dense_iteration_matrix<B: Formulation + ?Sized>(
+    body: &B,
+    q: &[f64],
+    v: &[f64],
+    [c_m, c_d, c_k]: [f64; 3],
+    out: &mut DMatrix<f64>,
+) -> bool {
+    if body.sparse().is_some() {
+        return false;
+    }
+    let n = q.len();
+    let mut m = DMatrix::zeros(n, n);
+    body.mass(q, &mut m);
+    let mut k = DMatrix::zeros(n, n);
+    let mut c = DMatrix::zeros(n, n);
+    body.tangent(q, v, &mut k, &mut c);
+    for col in 0..n {
+        let (mc, cc, kc) = (m.column(col), c.column(col), k.column(col));
+        for (r, o) in out.column_mut(col).iter_mut().take(n).enumerate() {
+            *o += mc[r] * c_m + cc[r] * c_d + kc[r] * c_k;
+        }
+    }
+    true
+}
+
 /// [`BodyMarkers::marker_load_tangent`] as triplets scaled by `scale` at `offset`: the body's
 /// [`SparseBody::marker_load_tangent_triplets`] if it has one, else from the dense matrix.
 #[allow(clippy::too_many_arguments)] // the load, where it goes and how it is scaled

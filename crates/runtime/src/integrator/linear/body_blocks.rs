@@ -38,6 +38,7 @@ use super::super::sparse_factor::{SparseFactor, SymbolicCache};
 use super::banded::BandedLu;
 use super::plan::SparseCache;
 use super::Factor;
+use crate::formulation::capability;
 use crate::system::{ConstraintSet, MarkerRef, System};
 
 /// Joint rows up to which Σ is factorised densely with its inverse (one Σ⁻¹ product per solve);
@@ -267,8 +268,24 @@ impl SparseCache {
         if row != n_body {
             return None;
         }
+        // each dense body's c_m M + c_d C + c_k K straight into its block, then the loads (and
+        // any sparse body) as triplets: the same sums in the same order as all by triplets
         self.triplets.clear();
-        system.iteration_triplets(t, q, v, coeffs, &mut self.triplets);
+        for (i, (b, m)) in system.bodies().iter().zip(mats.iter_mut()).enumerate() {
+            let r = system.range(i);
+            let (qb, vb) = (&q[r.clone()], &v[r.clone()]);
+            if !capability::add_dense_iteration_matrix(b.as_ref(), qb, vb, coeffs, m) {
+                capability::iteration_triplets(
+                    b.as_ref(),
+                    qb,
+                    vb,
+                    coeffs,
+                    r.start,
+                    &mut self.triplets,
+                );
+            }
+        }
+        system.load_triplets(t, q, v, coeffs[1], coeffs[2], &mut self.triplets);
         let owner = |j: usize| ranges.iter().position(|(cr, _)| cr.contains(&j));
         let tr = &self.triplets;
         for e in 0..tr.len() {
