@@ -19,6 +19,15 @@ pub enum LoadValue {
     /// `System::set_point_load`) and held over each step; it has no potential (its work counts
     /// as external work in the energy balance).
     External(Vector3<f64>),
+    /// The load's own value with some components set by the embedding program (the others
+    /// still follow `own`, e.g. its table): what a co-simulation master gets when it sets
+    /// one component of a load (docs/embedding-fmu.md, Variables). No potential.
+    Held {
+        /// The value the unset components follow.
+        own: Box<LoadValue>,
+        /// The set components (x, y, z); `None` follows `own`.
+        held: [Option<f64>; 3],
+    },
 }
 
 impl LoadValue {
@@ -27,6 +36,15 @@ impl LoadValue {
         match self {
             LoadValue::Constant(v) | LoadValue::External(v) => *v,
             LoadValue::Table(table) => table.value(t),
+            LoadValue::Held { own, held } => {
+                let mut v = own.at(t);
+                for (x, h) in v.iter_mut().zip(held) {
+                    if let Some(h) = h {
+                        *x = *h;
+                    }
+                }
+                v
+            }
         }
     }
 
@@ -37,6 +55,13 @@ impl LoadValue {
                     what,
                     value: [v.x, v.y, v.z],
                 })
+            }
+            LoadValue::Held { own, held } => {
+                if held.iter().flatten().any(|x| !x.is_finite()) {
+                    let value = held.map(|h| h.unwrap_or(0.0));
+                    return Err(LoadError::NonFiniteVector { what, value });
+                }
+                own.check(what)
             }
             _ => Ok(()),
         }
@@ -120,6 +145,30 @@ impl PointLoad {
         value.check("point torque [N·m]")?;
         self.torque = value;
         Ok(())
+    }
+
+    /// This load with the components given in `held` (force x, y, z \[N\], torque x, y, z
+    /// \[N·m\], in [`PointLoad::frame`]) set from now on and the others following `own`'s
+    /// values (its table): `own` is the load as it was built (never itself partly held).
+    /// Refused as [`PointLoad::set_force`] is.
+    pub fn with_held(own: &PointLoad, held: [Option<f64>; 6]) -> Result<PointLoad, LoadError> {
+        own.settable()?;
+        let part = |value: &LoadValue, h: &[Option<f64>]| {
+            let h = [h[0], h[1], h[2]];
+            match h {
+                [None, None, None] => value.clone(),
+                [Some(x), Some(y), Some(z)] => LoadValue::External(Vector3::new(x, y, z)),
+                _ => LoadValue::Held {
+                    own: Box::new(value.clone()),
+                    held: h,
+                },
+            }
+        };
+        PointLoad::new(
+            part(&own.force, &held[..3]),
+            part(&own.torque, &held[3..]),
+            own.frame,
+        )
     }
 
     fn settable(&self) -> Result<(), LoadError> {
@@ -287,6 +336,40 @@ mod tests {
                 "load {i}"
             );
         }
+    }
+
+    /// One component set: it holds, the other components follow the table (interpolated by
+    /// hand here); all three set: a plain external value; a constant global force refused.
+    #[test]
+    fn held_components_hold_and_the_others_follow_the_table() {
+        let table = TimeTable::from_rows(&[[0.0, 1.0, 2.0, 3.0], [1.0, -4.0, 5.0, 0.5]]).unwrap();
+        let own = PointLoad::force(LoadValue::Table(table), LoadFrame::Global).unwrap();
+        let mut held = [None; 6];
+        held[1] = Some(7.0);
+        held[5] = Some(-2.0);
+        let load = PointLoad::with_held(&own, held).unwrap();
+        for t in [0.0, 0.25, 1.0] {
+            let f = load.force_value().at(t);
+            assert_eq!(
+                f,
+                Vector3::new(1.0 - 5.0 * t, 7.0, 3.0 - 2.5 * t),
+                "t = {t}"
+            );
+            assert_eq!(load.torque_value().at(t), Vector3::new(0.0, 0.0, -2.0));
+        }
+        assert!(!load.is_conservative());
+        let all = PointLoad::with_held(&own, [Some(1.0), Some(2.0), Some(3.0), None, None, None])
+            .unwrap();
+        assert_eq!(
+            all.force_value(),
+            &LoadValue::External(Vector3::new(1.0, 2.0, 3.0))
+        );
+        let constant =
+            PointLoad::force(LoadValue::Constant(Vector3::x()), LoadFrame::Global).unwrap();
+        assert!(matches!(
+            PointLoad::with_held(&constant, held),
+            Err(LoadError::HasPotential)
+        ));
     }
 
     #[test]

@@ -4,12 +4,10 @@
 //! `force` output, and the set-point of each driven joint, `<joint>.position`,
 //! `<joint>.velocity` or `<joint>.acceleration` after the drive's level (docs/theory.md §14.9).
 
-use nalgebra::Vector3;
-
 use super::SimulationError;
 use crate::force::PointLoad;
 use crate::joint::{DriveLevel, DrivenJoint, JointAxis, SetPoint};
-use crate::system::{PointLoadHandle, System};
+use crate::system::{LoadSetError, PointLoadHandle, System};
 
 /// The component names of a point load's inputs, in order: force x, y, z \[N\], torque x, y,
 /// z \[N·m\].
@@ -60,9 +58,9 @@ enum Slot {
 pub(crate) struct Inputs {
     pub(crate) list: Vec<InputInfo>,
     slots: Vec<Slot>,
-    /// Per settable load: its handle and the six components held since the first set (None:
-    /// the load still follows its own value, e.g. its table).
-    pub(crate) loads: Vec<(PointLoadHandle, Option<[f64; 6]>)>,
+    /// Per settable load: its handle, the load as built (its own values, e.g. its table) and
+    /// the components set so far (None: that component still follows the load's own value).
+    pub(crate) loads: Vec<(PointLoadHandle, PointLoad, [Option<f64>; 6])>,
     /// Per driven joint: its index in the system's joints.
     drives: Vec<usize>,
 }
@@ -71,7 +69,7 @@ pub(crate) struct Inputs {
 #[derive(Clone)]
 pub(crate) struct SavedInputs {
     loads: Vec<PointLoad>,
-    held: Vec<Option<[f64; 6]>>,
+    held: Vec<[Option<f64>; 6]>,
     set_points: Vec<Option<SetPoint>>,
 }
 
@@ -117,7 +115,7 @@ impl Inputs {
                 });
                 slots.push(Slot::Load(loads.len(), component));
             }
-            loads.push((handle, None));
+            loads.push((handle, load.clone(), [None; 6]));
         }
         let mut drives = Vec::new();
         for (j, joint) in system.joints().iter().enumerate() {
@@ -191,14 +189,10 @@ impl Inputs {
             })
     }
 
-    /// The six components of load slot `slot` now: the held ones, or the load's own value at
-    /// time `t`.
+    /// The six components of load slot `slot` at time `t`: the set ones, the others the
+    /// load's own value (its table) at `t`.
     pub(crate) fn components(&self, system: &mut System, slot: usize, t: f64) -> [f64; 6] {
-        let (handle, held) = self.loads[slot];
-        if let Some(v) = held {
-            return v;
-        }
-        let load = system.point_load(handle).expect("a point load");
+        let load = system.point_load(self.loads[slot].0).expect("a point load");
         own_value(load, t)
     }
 
@@ -227,15 +221,21 @@ impl Inputs {
                 return Ok(());
             }
         };
-        let mut v = self.components(system, slot, t);
-        v[component] = value;
-        let handle = self.loads[slot].0;
-        system.set_point_load(
-            handle,
-            Vector3::new(v[0], v[1], v[2]),
-            Vector3::new(v[3], v[4], v[5]),
-        )?;
-        self.loads[slot].1 = Some(v);
+        let (handle, own, set) = &self.loads[slot];
+        let mut held = *set;
+        held[component] = Some(value);
+        let load = PointLoad::with_held(own, held).map_err(|source| {
+            SimulationError::from(LoadSetError::Value {
+                name: self.list[index]
+                    .name
+                    .rsplit_once('.')
+                    .map_or("", |(load, _)| load)
+                    .to_string(),
+                source,
+            })
+        })?;
+        system.replace_point_load(*handle, load);
+        self.loads[slot].2 = held;
         Ok(())
     }
 
@@ -245,11 +245,11 @@ impl Inputs {
         let loads = self
             .loads
             .iter()
-            .map(|(h, _)| system.point_load(*h).expect("a point load").clone())
+            .map(|(h, _, _)| system.point_load(*h).expect("a point load").clone())
             .collect();
         SavedInputs {
             loads,
-            held: self.loads.iter().map(|(_, h)| *h).collect(),
+            held: self.loads.iter().map(|(_, _, h)| *h).collect(),
             set_points: (0..self.drives.len())
                 .map(|k| self.drive(system, k).current_set_point())
                 .collect(),
@@ -258,7 +258,7 @@ impl Inputs {
 
     /// Puts back what [`Inputs::save`] kept.
     pub(crate) fn put_back(&mut self, system: &mut System, saved: &SavedInputs) {
-        for (((h, now), load), was) in self.loads.iter_mut().zip(&saved.loads).zip(&saved.held) {
+        for (((h, _, now), load), was) in self.loads.iter_mut().zip(&saved.loads).zip(&saved.held) {
             system.replace_point_load(*h, load.clone());
             *now = *was;
         }
@@ -268,7 +268,7 @@ impl Inputs {
     }
 }
 
-/// Force and torque of `load` at time `t` (its table or held value).
+/// Force and torque of `load` at time `t` (its table, with the set components held).
 fn own_value(load: &PointLoad, t: f64) -> [f64; 6] {
     let (f, m) = (load.force_value().at(t), load.torque_value().at(t));
     [f.x, f.y, f.z, m.x, m.y, m.z]
