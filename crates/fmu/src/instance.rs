@@ -22,6 +22,46 @@ enum Var {
     Output { output: usize, column: usize },
 }
 
+/// Where an instance is in the FMI 2.0 co-simulation state machine (FMI 2.0 standard,
+/// section 4.2.4): which calls it accepts.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Phase {
+    /// After fmi2Instantiate or fmi2Reset (`set_up`: fmi2SetupExperiment was called).
+    Instantiated {
+        /// fmi2SetupExperiment was called.
+        set_up: bool,
+    },
+    /// Between fmi2EnterInitializationMode and fmi2ExitInitializationMode.
+    Initialization,
+    /// After fmi2ExitInitializationMode: fmi2DoStep is allowed.
+    Stepping,
+    /// After fmi2Terminate: only fmi2GetReal, fmi2Reset and fmi2FreeInstance.
+    Terminated,
+}
+
+impl Phase {
+    /// The state as the messages name it.
+    fn describe(self) -> &'static str {
+        match self {
+            Phase::Instantiated { set_up: false } => {
+                "instantiated (after fmi2Instantiate or fmi2Reset, before fmi2SetupExperiment)"
+            }
+            Phase::Instantiated { set_up: true } => {
+                "set up (after fmi2SetupExperiment, before fmi2EnterInitializationMode)"
+            }
+            Phase::Initialization => "in initialization mode",
+            Phase::Stepping => "in step mode (after fmi2ExitInitializationMode)",
+            Phase::Terminated => "terminated (after fmi2Terminate)",
+        }
+    }
+}
+
+/// What `fmi2GetFMUstate` keeps: the facade's snapshot and the state-machine phase.
+pub struct SavedState {
+    snapshot: Snapshot,
+    phase: Phase,
+}
+
 /// An instance: the simulation, its variables and the importer's logger.
 pub struct Instance {
     name: CString,
@@ -33,6 +73,8 @@ pub struct Instance {
     /// An input was set before the first step: the start is taken again at the end of the
     /// initialization (docs/embedding-fmu.md).
     set_before_start: bool,
+    /// The state machine's phase.
+    phase: Phase,
 }
 
 /// The folder of a `file:` URI (`file:///a/b`, `file:/a/b`, `%20` escapes decoded), or the
@@ -70,6 +112,7 @@ impl Instance {
         env: ComponentEnvironment,
     ) -> Result<Instance, String> {
         let scene = resources.join(SCENE_FILE);
+        missing_body_file(resources, &scene)?;
         let sim = Simulation::from_scene_file(&scene).map_err(|e| e.to_string())?;
         let vars = variables(&sim);
         Ok(Instance {
@@ -80,7 +123,47 @@ impl Instance {
             sim,
             vars,
             set_before_start: false,
+            phase: Phase::Instantiated { set_up: false },
         })
+    }
+
+    /// Logs that `call` is not allowed in the present phase, with what to call instead, and
+    /// returns fmi2Error (the instance is unchanged).
+    fn out_of_order(&self, call: &str) -> Status {
+        let next = match (call, self.phase) {
+            (_, Phase::Terminated) => "call fmi2Reset to start over".to_string(),
+            ("fmi2EnterInitializationMode", Phase::Instantiated { set_up: false }) => {
+                "call fmi2SetupExperiment (startTime = 0) first".to_string()
+            }
+            (_, Phase::Instantiated { .. } | Phase::Initialization) => format!(
+                "{call} is allowed after fmi2ExitInitializationMode: call {}",
+                match self.phase {
+                    Phase::Instantiated { set_up: false } => {
+                        "fmi2SetupExperiment, fmi2EnterInitializationMode and \
+                         fmi2ExitInitializationMode first"
+                    }
+                    Phase::Instantiated { set_up: true } => {
+                        "fmi2EnterInitializationMode and fmi2ExitInitializationMode first"
+                    }
+                    _ => "fmi2ExitInitializationMode first",
+                }
+            ),
+            (_, Phase::Stepping) => {
+                "the initialization is over; call fmi2Reset to start over".to_string()
+            }
+        };
+        self.log(
+            Status::Error,
+            &format!(
+                "{call}: not allowed while the FMU is {}; {next}",
+                self.phase.describe()
+            ),
+        )
+    }
+
+    /// The state machine's phase.
+    pub fn phase(&self) -> Phase {
+        self.phase
     }
 
     /// Sends `message` to the importer's logger with `status` (category `logStatusError` for
@@ -116,7 +199,10 @@ impl Instance {
     }
 
     /// `fmi2SetupExperiment`: the FMU starts at t = 0 (the scene's start).
-    pub fn setup(&self, start: f64) -> Status {
+    pub fn setup(&mut self, start: f64) -> Status {
+        if !matches!(self.phase, Phase::Instantiated { .. }) {
+            return self.out_of_order("fmi2SetupExperiment");
+        }
         if start != 0.0 {
             return self.log(
                 Status::Error,
@@ -126,39 +212,77 @@ impl Instance {
                 ),
             );
         }
+        self.phase = Phase::Instantiated { set_up: true };
+        Status::Ok
+    }
+
+    /// `fmi2EnterInitializationMode`: after fmi2SetupExperiment.
+    pub fn enter_initialization(&mut self) -> Status {
+        if self.phase != (Phase::Instantiated { set_up: true }) {
+            return self.out_of_order("fmi2EnterInitializationMode");
+        }
+        self.phase = Phase::Initialization;
         Status::Ok
     }
 
     /// `fmi2ExitInitializationMode`: inputs set before the first step enter the start.
     pub fn exit_initialization(&mut self) -> Status {
+        if self.phase != Phase::Initialization {
+            return self.out_of_order("fmi2ExitInitializationMode");
+        }
         if self.set_before_start {
-            self.set_before_start = false;
+            if self.sim.steps_taken() != 0 {
+                return self.log(
+                    Status::Error,
+                    &format!(
+                        "fmi2ExitInitializationMode: the FMU's time is {} s, not 0 (a restored \
+                         state after steps): inputs enter the start at t = 0 only; call \
+                         fmi2Reset to start over",
+                        self.sim.time()
+                    ),
+                );
+            }
             if let Err(e) = self.sim.start_again() {
                 return self.fail("fmi2ExitInitializationMode", &e);
             }
+            self.set_before_start = false;
         }
+        self.phase = Phase::Stepping;
         Status::Ok
     }
 
-    /// `fmi2Reset`: the scene opened again.
+    /// `fmi2Terminate`: after fmi2ExitInitializationMode; outputs stay readable.
+    pub fn terminate(&mut self) -> Status {
+        if self.phase != Phase::Stepping {
+            return self.out_of_order("fmi2Terminate");
+        }
+        self.phase = Phase::Terminated;
+        Status::Ok
+    }
+
+    /// `fmi2Reset`: the scene opened again; the FMU is instantiated (set it up again).
     pub fn reset(&mut self) -> Status {
         match Simulation::from_scene_file(&self.scene) {
             Ok(sim) => {
                 self.sim = sim;
                 self.set_before_start = false;
+                self.phase = Phase::Instantiated { set_up: false };
                 Status::Ok
             }
             Err(e) => self.fail("fmi2Reset", &e),
         }
     }
 
-    fn var(&self, vr: u32) -> Result<&Var, Status> {
+    /// The variable of value reference `vr`; `call` names the FMI function in the message.
+    fn var(&self, call: &str, vr: u32) -> Result<&Var, Status> {
         self.vars.get(vr as usize).ok_or_else(|| {
             self.log(
                 Status::Error,
                 &format!(
-                    "value reference {vr} is out of range: the FMU has {} variables",
-                    self.vars.len()
+                    "{call}: value reference {vr} is out of range: the FMU has {} variables \
+                     (value references 0 … {}, see its modelDescription.xml)",
+                    self.vars.len(),
+                    self.vars.len().saturating_sub(1)
                 ),
             )
         })
@@ -167,7 +291,17 @@ impl Instance {
     /// `fmi2GetReal` of one variable: an input's present value, or an output column at the
     /// present time (its last recorded row).
     pub fn get(&mut self, vr: u32) -> Result<f64, Status> {
-        match self.var(vr)?.clone() {
+        if matches!(self.phase, Phase::Instantiated { .. }) {
+            return Err(self.log(
+                Status::Error,
+                &format!(
+                    "fmi2GetReal: not allowed while the FMU is {}; values are readable from \
+                     fmi2EnterInitializationMode on",
+                    self.phase.describe()
+                ),
+            ));
+        }
+        match self.var("fmi2GetReal", vr)?.clone() {
             Var::Input(name) => self
                 .sim
                 .input(&name)
@@ -200,7 +334,10 @@ impl Instance {
 
     /// `fmi2SetReal` of one variable (inputs only).
     pub fn set(&mut self, vr: u32, value: f64) -> Status {
-        let name = match self.var(vr) {
+        if self.phase == Phase::Terminated {
+            return self.out_of_order("fmi2SetReal");
+        }
+        let name = match self.var("fmi2SetReal", vr) {
             Ok(Var::Input(name)) => name.clone(),
             Ok(Var::Output { .. }) => {
                 return self.log(
@@ -212,7 +349,7 @@ impl Instance {
         };
         match self.sim.set_input(&name, value) {
             Ok(()) => {
-                if self.sim.steps_taken() == 0 {
+                if self.phase != Phase::Stepping {
                     self.set_before_start = true;
                 }
                 Status::Ok
@@ -223,6 +360,9 @@ impl Instance {
 
     /// `fmi2DoStep` from `t` over `h_comm` \[s\]: a whole number of the scene's steps h.
     pub fn do_step(&mut self, t: f64, h_comm: f64) -> Status {
+        if self.phase != Phase::Stepping {
+            return self.out_of_order("fmi2DoStep");
+        }
         let (now, h) = (self.sim.time(), self.sim.step_size());
         if (t - now).abs() > 1e-9 * h {
             return self.log(
@@ -256,20 +396,52 @@ impl Instance {
         self.sim.time()
     }
 
-    /// A saved state (`fmi2GetFMUstate`).
-    pub fn save(&mut self) -> Result<Snapshot, Status> {
+    /// A saved state (`fmi2GetFMUstate`): the facade's snapshot and the phase.
+    pub fn save(&mut self) -> Result<SavedState, Status> {
+        let phase = self.phase;
         self.sim
             .save()
+            .map(|snapshot| SavedState { snapshot, phase })
             .map_err(|e| self.fail("fmi2GetFMUstate", &e))
     }
 
-    /// Back to a saved state (`fmi2SetFMUstate`).
-    pub fn restore(&mut self, s: &Snapshot) -> Status {
-        match self.sim.restore(s) {
-            Ok(()) => Status::Ok,
+    /// Back to a saved state (`fmi2SetFMUstate`), its phase included.
+    pub fn restore(&mut self, s: &SavedState) -> Status {
+        match self.sim.restore(&s.snapshot) {
+            Ok(()) => {
+                self.phase = s.phase;
+                Status::Ok
+            }
             Err(e) => self.fail("fmi2SetFMUstate", &e),
         }
     }
+}
+
+/// The message when a body file the packaged scene names is not in the FMU's resources (an
+/// FMU copied incompletely or edited): the FMU is incomplete, export it again.
+fn missing_body_file(resources: &Path, scene: &Path) -> Result<(), String> {
+    let Ok(text) = std::fs::read_to_string(scene) else {
+        return Ok(()); // the facade's message names the missing scene file
+    };
+    let Ok(table) = text.parse::<toml::Table>() else {
+        return Ok(()); // the facade's message names the bad line
+    };
+    let files = table
+        .get("body")
+        .and_then(|b| b.as_array())
+        .into_iter()
+        .flatten()
+        .filter_map(|b| b.get("file").and_then(|f| f.as_str()));
+    for file in files {
+        if !resources.join(file).is_file() {
+            return Err(format!(
+                "the FMU is incomplete: resources/{file} (a body file of resources/{SCENE_FILE}) \
+                 is missing from {}; export the FMU again with `simulate <scene> --fmu <out.fmu>`",
+                resources.display()
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// The value references of `sim`: [`Simulation::variables`] in order (inputs, then output

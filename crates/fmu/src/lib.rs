@@ -14,8 +14,7 @@ pub mod types;
 use std::ffi::c_char;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
-use flexbody_runtime::simulation::Snapshot;
-use instance::{resource_folder, text, Instance};
+use instance::{resource_folder, text, Instance, SavedState};
 use types::{
     Boolean, CallbackFunctions, Component, FmiString, FmuState, FmuType, Integer, Real, Status,
     StatusKind, ValueReference, CO_SIMULATION,
@@ -139,7 +138,7 @@ pub extern "C" fn fmi2SetupExperiment(
 /// `fmi2EnterInitializationMode`.
 #[no_mangle]
 pub extern "C" fn fmi2EnterInitializationMode(c: Component) -> Status {
-    with(c, |_| Status::Ok)
+    with(c, |i| i.enter_initialization())
 }
 
 /// `fmi2ExitInitializationMode`: inputs set at t = 0 enter the consistent start.
@@ -151,10 +150,10 @@ pub extern "C" fn fmi2ExitInitializationMode(c: Component) -> Status {
 /// `fmi2Terminate`.
 #[no_mangle]
 pub extern "C" fn fmi2Terminate(c: Component) -> Status {
-    with(c, |_| Status::Ok)
+    with(c, |i| i.terminate())
 }
 
-/// `fmi2Reset`: the scene opened again at t = 0.
+/// `fmi2Reset`: the scene opened again at t = 0 (set up and initialize it again).
 #[no_mangle]
 pub extern "C" fn fmi2Reset(c: Component) -> Status {
     with(c, |i| i.reset())
@@ -312,7 +311,7 @@ pub unsafe extern "C" fn fmi2GetFMUstate(c: Component, state: *mut FmuState) -> 
                 let old = unsafe { *state };
                 if !old.is_null() {
                     // SAFETY: a state this library made
-                    drop(unsafe { Box::from_raw(old as *mut Snapshot) });
+                    drop(unsafe { Box::from_raw(old as *mut SavedState) });
                 }
                 // SAFETY: the caller's promise
                 unsafe { *state = Box::into_raw(Box::new(s)) as FmuState };
@@ -334,7 +333,7 @@ pub unsafe extern "C" fn fmi2SetFMUstate(c: Component, state: FmuState) -> Statu
             return i.log(Status::Error, "fmi2SetFMUstate: null state");
         }
         // SAFETY: the caller's promise
-        let s = unsafe { &*(state as *const Snapshot) };
+        let s = unsafe { &*(state as *const SavedState) };
         i.restore(s)
     })
 }
@@ -351,7 +350,7 @@ pub unsafe extern "C" fn fmi2FreeFMUstate(c: Component, state: *mut FmuState) ->
             let s = unsafe { *state };
             if !s.is_null() {
                 // SAFETY: a state this library made
-                drop(unsafe { Box::from_raw(s as *mut Snapshot) });
+                drop(unsafe { Box::from_raw(s as *mut SavedState) });
             }
             // SAFETY: the caller's promise
             unsafe { *state = std::ptr::null_mut() };

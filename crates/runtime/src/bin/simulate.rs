@@ -76,7 +76,8 @@ struct Args {
     /// modelDescription.xml (the scene's inputs — point-load components, drive set-points — and
     /// output columns with units), the shared library libflexbody_fmu.so (built by `cargo
     /// build --release -p flexbody-fmu`, found next to `simulate` or at $FLEXBODY_FMU_LIBRARY)
-    /// and the scene with its body files. Written atomically.
+    /// and the scene with its body files, deflated. Prints the inputs by name and any point
+    /// load that is none (a constant global `value`: give it a `table`). Written atomically.
     #[arg(long, value_name = "OUT.fmu", conflicts_with_all = ["study", "csv", "vtu", "plot", "output", "emit_jobs", "collect", "run_job"])]
     fmu: Option<PathBuf>,
 }
@@ -102,17 +103,34 @@ fn export_fmu(args: &Args, out: &std::path::Path) -> Result<(), String> {
         .ok_or("give the scene file to package (simulate system.toml --fmu out.fmu)")?;
     let s = fmu_export::export_fmu(scene, out, &library).map_err(|e| e.to_string())?;
     if !args.quiet {
-        println!(
-            "FMU {} (FMI 2.0 co-simulation, model identifier {}): {} inputs, {} outputs, {} \
-             body file(s)",
-            out.display(),
-            s.model_identifier,
-            s.inputs,
-            s.outputs,
-            s.body_files.len()
-        );
+        println!("{}", fmu_summary(out, &s));
     }
     Ok(())
+}
+
+/// The lines `simulate --fmu` prints: counts, the inputs by name, why a point load is none.
+fn fmu_summary(out: &std::path::Path, s: &flexbody_runtime::fmu_export::FmuSummary) -> String {
+    let plural =
+        |n: usize, one: &str, many: &str| format!("{n} {}", if n == 1 { one } else { many });
+    let mut text = format!(
+        "FMU {} (FMI 2.0 co-simulation, model identifier {}): {}, {}, {}",
+        out.display(),
+        s.model_identifier,
+        plural(s.inputs.len(), "input", "inputs"),
+        plural(s.outputs, "output", "outputs"),
+        plural(s.body_files.len(), "body file", "body files"),
+    );
+    if !s.inputs.is_empty() {
+        text += &format!("\n  inputs: {}", s.inputs.join(", "));
+    }
+    for load in &s.constant_loads {
+        text += &format!(
+            "\n  load '{load}' is no input: it has a constant global `value` (a potential in \
+             the energy balance); give it a `table` (or `frame = \"marker\"`) to set it from \
+             the master"
+        );
+    }
+    text
 }
 
 fn run(args: &Args) -> Result<(), String> {

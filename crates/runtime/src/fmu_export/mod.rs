@@ -70,8 +70,11 @@ pub enum FmuExportError {
 pub struct FmuSummary {
     /// The model identifier (the library's name in the FMU).
     pub model_identifier: String,
-    /// Number of inputs (scalar variables).
-    pub inputs: usize,
+    /// The inputs' names (scalar variables, value references 0, 1, …).
+    pub inputs: Vec<String>,
+    /// The scene's point forces and torques that are no inputs: constant global `value`
+    /// loads (they have a potential; a `table` makes a load settable).
+    pub constant_loads: Vec<String>,
     /// Number of output columns.
     pub outputs: usize,
     /// The body files packaged.
@@ -143,13 +146,40 @@ pub fn export_fmu(scene: &Path, out: &Path, library: &Path) -> Result<FmuSummary
         entries.push((format!("resources/{inside}"), read("body file", path)?));
     }
     write_atomically(out, &entries)?;
-    let n_in = sim.inputs().len();
+    let inputs: Vec<String> = sim.inputs().iter().map(|i| i.name.clone()).collect();
     Ok(FmuSummary {
         model_identifier: id,
-        inputs: n_in,
-        outputs: sim.variables().len() - n_in,
+        constant_loads: constant_loads(&text, &inputs),
+        outputs: sim.variables().len() - inputs.len(),
+        inputs,
         body_files: bodies.into_iter().map(|(_, p)| p).collect(),
     })
+}
+
+/// The names of the scene's point forces and torques (`[[force]]` of kind `point` or
+/// `torque`; unnamed: `force<i>`) that give no input among `inputs`: those with a constant
+/// global `value` (docs/embedding-fmu.md, Variables).
+fn constant_loads(scene_text: &str, inputs: &[String]) -> Vec<String> {
+    let Ok(table) = scene_text.parse::<toml::Table>() else {
+        return Vec::new();
+    };
+    let forces = table.get("force").and_then(|f| f.as_array());
+    let mut names = Vec::new();
+    for (i, f) in forces.into_iter().flatten().enumerate() {
+        let kind = f.get("kind").and_then(|k| k.as_str()).unwrap_or("");
+        if kind != "point" && kind != "torque" {
+            continue;
+        }
+        let name = f
+            .get("name")
+            .and_then(|n| n.as_str())
+            .map_or_else(|| format!("force{i}"), str::to_string);
+        let prefix = format!("{name}.");
+        if !inputs.iter().any(|n| n.starts_with(&prefix)) {
+            names.push(name);
+        }
+    }
+    names
 }
 
 /// The scene text with each `[[body]] file` pointed at `bodies/<k>_<name>` inside the FMU's

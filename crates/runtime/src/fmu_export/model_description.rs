@@ -1,7 +1,8 @@
 //! modelDescription.xml of an FMI 2.0 co-simulation FMU of a scene: the
 //! [`Simulation::variables`] in order as value references 0, 1, … (inputs with causality
 //! `input` and their value at t = 0 as start, output columns with causality `output`), their
-//! units, and a DefaultExperiment with the scene's end time and step.
+//! units, and a DefaultExperiment with the scene's end time and the recording step
+//! (`step` × `output_every`: the finest communication step whose outputs can be read).
 
 use std::fmt::Write;
 
@@ -43,7 +44,7 @@ pub fn model_description(
         x,
         r#"  <DefaultExperiment startTime="0" stopTime="{:?}" stepSize="{:?}"/>"#,
         sim.end_time(),
-        sim.step_size()
+        sim.step_size() * sim.built().output_every.max(1) as f64
     );
     let _ = writeln!(x, "  <ModelVariables>");
     let mut outputs = Vec::new();
