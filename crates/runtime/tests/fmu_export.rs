@@ -366,10 +366,11 @@ fn fmi_calls_in_order_component_inputs_and_output_every() {
         0.0,
         "a reset run repeats the first"
     );
-    assert_eq!(
-        f("component_difference"),
-        0.0,
-        "push.fx set, fy from the table"
+    // 1e-12: the fx = 3 N rows of the table interpolate to 3 up to round-off (measured 4.4e-16)
+    assert!(
+        f("component_difference") <= 1e-12,
+        "push.fx set, fy from the table: {}",
+        f("component_difference")
     );
     assert_eq!(
         f("unset_fy_vs_table"),
