@@ -24,7 +24,7 @@
 //! and every extra entry sits in a body's own rows; otherwise [`SparseCache::factor_body_blocks`]
 //! returns `None` and the integrator keeps the other paths.
 
-use std::cell::RefCell;
+use std::sync::Mutex;
 use std::ops::Range;
 
 use faer::sparse::{SparseColMat, Triplet};
@@ -90,8 +90,9 @@ pub(crate) struct BodyBlocks {
     n_body: usize,
     dim: usize,
     /// The solve's work space (r_J, each block's padded y_b, a padded scratch), kept so that a
-    /// Newton solve allocates nothing.
-    work: RefCell<Vec<f64>>,
+    /// Newton solve allocates nothing (a mutex, not a cell, so that a simulation stays `Sync`
+    /// for the Python layer, which steps it with the GIL released).
+    work: Mutex<Vec<f64>>,
 }
 
 impl BodyBlocks {
@@ -103,7 +104,7 @@ impl BodyBlocks {
         let x = x.as_mut_slice();
         // one buffer: r_J, then each block's padded y_b, then a padded scratch of the largest
         // coupling (`work_len`)
-        let mut buf = self.work.borrow_mut();
+        let mut buf = self.work.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
         let sizes = buf.len() - nj - self.scratch_len();
         let (rj, rest) = buf.split_at_mut(nj);
         let (ys, scratch) = rest.split_at_mut(sizes);
@@ -225,9 +226,9 @@ impl SparseCache {
             n,
             n_body,
             dim: n + nc,
-            work: RefCell::new(Vec::new()),
+            work: Mutex::new(Vec::new()),
         };
-        f.work = RefCell::new(vec![0.0; f.work_len()]);
+        f.work = Mutex::new(vec![0.0; f.work_len()]);
         Some(Factor::BodyBlocks(Box::new(f)))
     }
 
