@@ -18,6 +18,7 @@ pub mod msh;
 pub mod nodes_csv;
 pub mod results;
 pub mod scene;
+pub mod spelling;
 pub mod study_jobs;
 pub mod topology;
 pub mod vtu;

@@ -112,7 +112,16 @@ fn an_unknown_interface_is_explained_with_the_available_ones() {
                 && msg.contains("available: left, right"),
             "{msg}"
         );
+        assert!(!msg.contains("did you mean"), "{msg}");
     }
+    // a misspelt one names the closest
+    let msg = reader.interface("lefft").unwrap_err().to_string();
+    assert!(
+        msg.contains(
+            "no interface named \"lefft\" (did you mean \"left\"?); available: left, right"
+        ),
+        "{msg}"
+    );
     let bare = dir.path().join("bare.h5");
     write_body(&bare, &minimal_body(53)).unwrap();
     let reader = BodyReader::open(&bare).unwrap();

@@ -88,7 +88,12 @@ pub enum BodyError {
         dataset: String,
     },
     /// A node set that the caller asked for does not exist.
-    #[error("{}: no node set named {name:?}; available: {}", path.display(), list_or_none(available))]
+    #[error(
+        "{}: no node set named {name:?}{}; available: {}",
+        path.display(),
+        crate::spelling::did_you_mean(name, available),
+        list_or_none(available)
+    )]
     NoSuchNodeSet {
         /// The file concerned.
         path: PathBuf,
@@ -98,7 +103,12 @@ pub enum BodyError {
         available: Vec<String>,
     },
     /// An interface that the caller asked for does not exist.
-    #[error("{}: no interface named {name:?}; available: {}", path.display(), list_or_none(available))]
+    #[error(
+        "{}: no interface named {name:?}{}; available: {}",
+        path.display(),
+        crate::spelling::did_you_mean(name, available),
+        list_or_none(available)
+    )]
     NoSuchInterface {
         /// The file concerned.
         path: PathBuf,

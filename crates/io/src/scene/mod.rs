@@ -72,7 +72,7 @@ fn describe_toml_error(message: &str) -> (ProblemKind, String) {
     if let Some(rest) = m.strip_prefix("unknown field ") {
         (
             ProblemKind::UnknownKey,
-            format!("unknown key {}", expected_keys(rest)),
+            format!("unknown key {}", with_hint(rest, expected_keys(rest))),
         )
     } else if let Some(rest) = m.strip_prefix("missing field ") {
         let hint = if rest == "`simulation`" {
@@ -89,8 +89,11 @@ fn describe_toml_error(message: &str) -> (ProblemKind, String) {
             ProblemKind::BadChoice,
             format!(
                 "unknown value {}",
-                rest.replacen(", expected one of ", "; valid values: ", 1)
-                    .replacen(", expected ", "; valid values: ", 1)
+                with_hint(
+                    rest,
+                    rest.replacen(", expected one of ", "; valid values: ", 1)
+                        .replacen(", expected ", "; valid values: ", 1)
+                )
             ),
         )
     } else if let Some(rest) = ["invalid type: ", "invalid length ", "invalid value: "]
@@ -116,5 +119,21 @@ fn describe_toml_error(message: &str) -> (ProblemKind, String) {
         (ProblemKind::WrongType, format!("{what}{words}{hint}"))
     } else {
         (ProblemKind::Syntax, format!("TOML syntax error: {m}"))
+    }
+}
+
+/// Inserts the "did you mean" hint after the first backticked name of a serde message `rest`
+/// (`` `rhoinf`, expected one of `end_time`, … ``) into its reworded form `words`, the
+/// candidates being the other backticked names.
+fn with_hint(rest: &str, words: String) -> String {
+    let quoted: Vec<&str> = rest.split('`').skip(1).step_by(2).collect();
+    let Some((name, candidates)) = quoted.split_first() else {
+        return words;
+    };
+    let hint = crate::spelling::did_you_mean_key(name, candidates);
+    let head = format!("`{name}`");
+    match words.strip_prefix(&head) {
+        Some(tail) if !hint.is_empty() => format!("{head}{hint}{tail}"),
+        _ => words,
     }
 }

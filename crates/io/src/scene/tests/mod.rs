@@ -5,6 +5,7 @@ mod drives;
 mod errors_schema;
 mod errors_semantic;
 mod force_elements;
+mod hints;
 mod linear_solver;
 mod outputs_new;
 mod study;

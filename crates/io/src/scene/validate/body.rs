@@ -15,6 +15,7 @@ use crate::scene::schema::{
     NamedMarker, Rbe2Key, RigidMass,
 };
 use crate::scene::source::{Located, Span};
+use crate::spelling::did_you_mean;
 
 /// Keys of an ffrf body.
 const FFRF_KEYS: [&str; 13] = [
@@ -138,15 +139,19 @@ fn formulation(c: &mut Checker, f: &Spanned<String>) -> Option<Formulation> {
             ),
         );
     } else {
+        let hint = did_you_mean(
+            name,
+            KINDS.iter().map(|k| k.name).chain(PLANNED.iter().copied()),
+        );
         c.report(
             &f.span(),
             ProblemKind::BadChoice,
             if PLANNED.is_empty() {
-                format!("unknown formulation {name:?}; available: {available}")
+                format!("unknown formulation {name:?}{hint}; available: {available}")
             } else {
                 format!(
-                    "unknown formulation {name:?}; available: {available} (planned, not yet \
-                     implemented: {})",
+                    "unknown formulation {name:?}{hint}; available: {available} (planned, not \
+                     yet implemented: {})",
                     list(PLANNED)
                 )
             },
@@ -617,7 +622,9 @@ fn geometric_cases(c: &mut Checker, g: &Spanned<FlagOrName>) -> Option<Geometric
                 &g.span(),
                 ProblemKind::BadChoice,
                 format!(
-                    "unknown geometric_stiffness {n:?}; use true (= \"centrifugal\"), false or one of {}",
+                    "unknown geometric_stiffness {n:?}{}; use true (= \"centrifugal\"), false or \
+                     one of {}",
+                    did_you_mean(n, GeometricCases::NAMES),
                     GeometricCases::NAMES.map(|x| format!("{x:?}")).join(", ")
                 ),
             );

@@ -10,6 +10,7 @@ use crate::scene::error::ProblemKind;
 use crate::scene::raw::{RawDrive, RawProfile, RawProfileTable};
 use crate::scene::schema::{Drive, DriveLevel, DriveProfile, JointKind};
 use crate::scene::source::Located;
+use crate::spelling::did_you_mean;
 
 /// Names of the six joint-frame coordinates in lock order.
 const AXES: [&str; 6] = ["x", "y", "z", "rx", "ry", "rz"];
@@ -154,7 +155,8 @@ fn coordinate(
                 )
             } else {
                 format!(
-                    "unknown drive coordinate \"{n}\"; {what} leaves free: {}",
+                    "unknown drive coordinate \"{n}\"{}; {what} leaves free: {}",
+                    did_you_mean(n, &names),
                     list(&names)
                 )
             };
@@ -227,7 +229,8 @@ fn named_profile(
                 &span,
                 ProblemKind::BadChoice,
                 format!(
-                    "unknown drive profile \"{other}\"; valid profiles: {}",
+                    "unknown drive profile \"{other}\"{}; valid profiles: {}",
+                    did_you_mean(other, PROFILES),
                     list(PROFILES)
                 ),
             );

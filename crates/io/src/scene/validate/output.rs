@@ -14,6 +14,7 @@ use crate::scene::schema::{
     DEFAULT_HOT_SPOTS,
 };
 use crate::scene::source::Located;
+use crate::spelling::did_you_mean;
 
 /// Validates all outputs, then the uniqueness of their names.
 pub(crate) fn outputs(
@@ -122,7 +123,16 @@ fn quantity(c: &mut Checker, q: &Spanned<String>) -> Option<Quantity> {
         c.report(
             &q.span(),
             ProblemKind::BadChoice,
-            format!("unknown output quantity {name:?}; available: {available}"),
+            format!(
+                "unknown output quantity {name:?}{}; available: {available}",
+                did_you_mean(
+                    name,
+                    Quantity::AVAILABLE
+                        .iter()
+                        .map(|(n, _)| *n)
+                        .chain(Quantity::PLANNED.iter().copied())
+                )
+            ),
         );
     }
     None
@@ -205,8 +215,9 @@ fn target(
                     &at.span(),
                     ProblemKind::UnknownReference,
                     format!(
-                        "{q} is measured at a joint, and there is no joint {s:?}; joints: {} \
+                        "{q} is measured at a joint, and there is no joint {s:?}{}; joints: {} \
                          (unnamed joints are joint1, joint2, ... in file order)",
+                        did_you_mean(s, joints.valid.iter().map(|j| j.name.value.as_str())),
                         list(joints.valid.iter().map(|j| j.name.value.as_str()))
                     ),
                 );
@@ -401,7 +412,10 @@ fn force_output(c: &mut Checker, o: &RawOutput, forces: &Checked<Force>) -> Opti
         RawAt::One(s) if forces.failed.contains(s) => None,
         at => {
             let shown = match at {
-                RawAt::One(s) => format!("{s:?}"),
+                RawAt::One(s) => format!(
+                    "{s:?}{}",
+                    did_you_mean(s, forces.valid.iter().map(|f| f.name.value.as_str()))
+                ),
                 RawAt::List(_) => "a list".to_string(),
             };
             c.report(

@@ -9,6 +9,7 @@ use super::{Checked, Checker};
 use crate::scene::error::ProblemKind;
 use crate::scene::schema::{Body, BodyModel, MarkerRef, RigidMass};
 use crate::scene::source::Located;
+use crate::spelling::did_you_mean;
 
 /// The reference forms, for messages.
 pub(crate) const FORMS: &str =
@@ -30,7 +31,8 @@ pub(crate) fn find_body<'b>(
             &text.span(),
             ProblemKind::UnknownReference,
             format!(
-                "unknown body {name:?} in {:?}; bodies: {}",
+                "unknown body {name:?}{} in {:?}; bodies: {}",
+                did_you_mean(name, bodies.valid.iter().map(|b| b.name.value.as_str())),
                 text.get_ref(),
                 list(bodies.valid.iter().map(|b| b.name.value.as_str()))
             ),
@@ -56,7 +58,8 @@ fn ground_frame(c: &mut Checker, name: &str, text: &Spanned<String>) -> Option<M
         &text.span(),
         ProblemKind::UnknownReference,
         format!(
-            "unknown ground frame {name:?} in {:?}; ground frames: {defined}",
+            "unknown ground frame {name:?}{} in {:?}; ground frames: {defined}",
+            did_you_mean(name, c.grounds().iter()),
             text.get_ref()
         ),
     );
@@ -141,9 +144,10 @@ fn named(
             &text.span(),
             ProblemKind::UnknownReference,
             format!(
-                "rigid body {:?} has no marker {name:?} (and no body file with interfaces); \
+                "rigid body {:?} has no marker {name:?}{} (and no body file with interfaces); \
                  its markers: {markers}",
-                body.name.value
+                body.name.value,
+                did_you_mean(name, body.markers.iter().map(|m| m.name.as_str()))
             ),
         );
         return None;

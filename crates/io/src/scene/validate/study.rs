@@ -15,6 +15,7 @@ use crate::scene::error::ProblemKind;
 use crate::scene::raw::{CountOrList, FileOrList, NumberOrList, RawStudy, RawStudyRun};
 use crate::scene::schema::{Body, BodyModel, FrameKey, Rbe2Key, Simulation, Study, StudyRun};
 use crate::scene::source::{Located, Span};
+use crate::spelling::did_you_mean;
 
 /// The reference formulation when `reference` is not given: the full-order FFRF body.
 pub(crate) const DEFAULT_REFERENCE: &str = "ffrf-full";
@@ -367,8 +368,12 @@ fn body_names(
                 &n.span(),
                 ProblemKind::UnknownReference,
                 format!(
-                    "unknown body {:?} in `bodies`; bodies: {}",
+                    "unknown body {:?}{} in `bodies`; bodies: {}",
                     n.get_ref(),
+                    did_you_mean(
+                        n.get_ref(),
+                        ctx.bodies.valid.iter().map(|x| x.name.value.as_str())
+                    ),
                     list(ctx.bodies.valid.iter().map(|x| x.name.value.as_str()))
                 ),
             );
@@ -401,7 +406,8 @@ fn formulation(c: &mut Checker, f: &Spanned<String>) -> Option<Located<String>> 
         &f.span(),
         ProblemKind::BadChoice,
         format!(
-            "unknown formulation {name:?}; formulations: {}",
+            "unknown formulation {name:?}{}; formulations: {}",
+            did_you_mean(name, known.clone()),
             list(known)
         ),
     );
