@@ -45,6 +45,17 @@ def test_unknown_key_message_is_simulates(pendulum_body, tmp_path):
     assert "unknown key `rho_infinity`" in cli and f"{path}:" in cli
 
 
+def test_a_misspelt_formulation_names_the_closest(tmp_path):
+    path = tmp_path / "arm.toml"
+    text = (SCENES / "driven_arm.toml").read_text()
+    path.write_text(text.replace('formulation = "rigid"', 'formulation = "rigdi"'))
+    cli = simulate_error(path)
+    with pytest.raises(flexbody.SceneError) as e:
+        flexbody.Scene.from_toml(path)
+    assert str(e.value) == cli
+    assert 'unknown formulation "rigdi" (did you mean "rigid"?); available: ' in cli
+
+
 def test_missing_files_messages_are_simulates(pendulum_body, tmp_path):
     absent = tmp_path / "absent.toml"
     cli = simulate_error(absent)

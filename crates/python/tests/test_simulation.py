@@ -255,3 +255,16 @@ def test_a_drive_set_point_changed_between_steps_equals_a_steps_table():
     assert abs(sim.output("motor")[-1][2] - 3.0) < 1e-4
     with pytest.raises(flexbody.InputError):
         sim.set_input("hinge.velocity", float("nan"))
+
+
+def test_a_misspelt_input_or_output_name_names_the_closest():
+    """Unknown names through Python: the facade's message with the closest spelling."""
+    sim = flexbody.Simulation(flexbody.Scene.from_toml(SCENES / "driven_arm.toml"))
+    with pytest.raises(flexbody.InputError) as e:
+        sim.set_input("hinge.velocty", 1.0)
+    assert str(e.value).startswith(
+        'unknown input "hinge.velocty" (did you mean "hinge.velocity"?); inputs: push.fx, '
+    )
+    with pytest.raises(flexbody.InputError) as e:
+        sim.output("motr")
+    assert str(e.value) == 'unknown output "motr" (did you mean "motor"?); outputs: tip, motor'

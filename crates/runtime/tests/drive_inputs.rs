@@ -269,6 +269,28 @@ fn bad_drive_inputs_are_refused_with_a_message() {
     assert_eq!(sim.input("hinge.velocity").unwrap(), 2.0);
     let e = sim.set_input("hinge.position", 1.0).unwrap_err();
     assert!(e.to_string().contains("hinge.velocity"), "{e}");
+    // a misspelt input or output names the closest spelling
+    let e = sim.set_input("hinge.velocty", 1.0).unwrap_err();
+    assert!(matches!(e, SimulationError::UnknownInput { .. }), "{e}");
+    assert!(
+        e.to_string().starts_with(
+            "unknown input \"hinge.velocty\" (did you mean \"hinge.velocity\"?); inputs: \
+             push.fx, "
+        ),
+        "{e}"
+    );
+    let e = sim.input("push.fq").unwrap_err().to_string();
+    assert!(
+        e.contains("(did you mean \"push.fx\", \"push.fy\" or \"push.fz\"?)"),
+        "{e}"
+    );
+    let e = sim.output("motr").err().unwrap().to_string();
+    assert_eq!(
+        e,
+        "unknown output \"motr\" (did you mean \"motor\"?); outputs: tip, motor"
+    );
+    let e = sim.latest_row("colour").unwrap_err().to_string();
+    assert_eq!(e, "unknown output \"colour\"; outputs: tip, motor");
     sim.step().unwrap();
     let e = sim.start_again().unwrap_err();
     assert!(e.to_string().contains("before the first step only"), "{e}");

@@ -146,8 +146,17 @@ fn markers_are_found_by_the_scene_reference_strings() {
         sys.find_marker("ground").unwrap(),
         MarkerRef::Ground(_)
     ));
-    let cases: [(&str, &str); 5] = [
+    let cases: [(&str, &str); 7] = [
         ("arm#3", r#"unknown body "arm" in "arm#3"; bodies: "bob""#),
+        // misspelt: the closest spelling
+        (
+            "bobb#3",
+            r#"unknown body "bobb" (did you mean "bob"?) in "bobb#3"; bodies: "bob""#,
+        ),
+        (
+            "ground:sat",
+            r#"unknown ground frame "sat" (did you mean "seat"?) in "ground:sat""#,
+        ),
         (
             "ground:base",
             r#"unknown ground frame "base" in "ground:base"; ground frames: "seat""#,
@@ -219,6 +228,11 @@ fn refused_load_values_name_the_load_and_keep_its_value() {
     assert_eq!(
         e,
         r#"unknown load "gust"; loads: "push", "spring", "weight""#
+    );
+    let e = sys.point_load_handle("psuh").unwrap_err().to_string();
+    assert_eq!(
+        e,
+        r#"unknown load "psuh" (did you mean "push"?); loads: "push", "spring", "weight""#
     );
     let e = sys.point_load_handle("spring").unwrap_err().to_string();
     assert!(

@@ -469,7 +469,9 @@ fn faces_and_frame(
         interfaces.iter().find(|f| f.name == name).ok_or_else(|| {
             let names: Vec<&str> = interfaces.iter().map(|f| f.name.as_str()).collect();
             format!(
-                "frame = \"interface:{name}\": the body has no interface '{name}' (interfaces: {})",
+                "frame = \"interface:{name}\": the body has no interface '{name}'{} (interfaces: \
+                 {})",
+                flexbody_io::spelling::did_you_mean(name, &names),
                 if names.is_empty() {
                     "none".to_string()
                 } else {

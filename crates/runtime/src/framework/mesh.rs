@@ -148,7 +148,8 @@ impl ReferenceMesh {
             .ok_or_else(|| {
                 let names: Vec<&str> = self.interfaces.iter().map(|f| f.name.as_str()).collect();
                 format!(
-                    "'{name}' is not an interface of the reference mesh; interfaces: {}",
+                    "'{name}' is not an interface of the reference mesh{}; interfaces: {}",
+                    flexbody_io::spelling::did_you_mean(name, &names),
                     if names.is_empty() {
                         "none".to_string()
                     } else {

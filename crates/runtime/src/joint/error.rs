@@ -2,6 +2,17 @@
 
 use thiserror::Error;
 
+/// The joint kinds by scene name, for the "did you mean" hint of an unknown one.
+const KIND_NAMES: [&str; 7] = [
+    "spherical",
+    "revolute",
+    "prismatic",
+    "cylindrical",
+    "universal",
+    "fixed",
+    "generic",
+];
+
 /// Why a joint could not be built.
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum JointError {
@@ -38,8 +49,9 @@ pub enum JointError {
     },
     /// A joint kind name that is not known.
     #[error(
-        "unknown joint kind \"{name}\"; use one of spherical, revolute, prismatic, cylindrical, \
-         universal, fixed, generic"
+        "unknown joint kind \"{name}\"{}; use one of spherical, revolute, prismatic, \
+         cylindrical, universal, fixed, generic",
+        flexbody_io::spelling::did_you_mean(name, KIND_NAMES)
     )]
     UnknownKind {
         /// The name given.

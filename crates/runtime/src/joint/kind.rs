@@ -88,6 +88,12 @@ mod tests {
         }
         let err = "hinge".parse::<JointKind>().unwrap_err();
         assert!(err.to_string().contains("\"hinge\""));
+        assert!(!err.to_string().contains("did you mean"), "{err}");
+        let err = "sperical".parse::<JointKind>().unwrap_err().to_string();
+        assert!(
+            err.starts_with("unknown joint kind \"sperical\" (did you mean \"spherical\"?); use"),
+            "{err}"
+        );
         assert_eq!(JointKind::Revolute.lock().iter().filter(|&&l| l).count(), 5);
     }
 }

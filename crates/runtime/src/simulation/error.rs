@@ -30,18 +30,22 @@ pub enum SimulationError {
         message: String,
     },
     /// No input of that name.
-    #[error("unknown input {name:?}; inputs: {inputs}")]
+    #[error("unknown input {name:?}{hint}; inputs: {inputs}")]
     UnknownInput {
         /// The name given.
         name: String,
+        /// The closest valid spellings, ` (did you mean "…"?)`, or empty.
+        hint: String,
         /// The simulation's inputs.
         inputs: String,
     },
     /// No output of that name.
-    #[error("unknown output {name:?}; outputs: {outputs}")]
+    #[error("unknown output {name:?}{hint}; outputs: {outputs}")]
     UnknownOutput {
         /// The name given.
         name: String,
+        /// The closest valid spellings, ` (did you mean "…"?)`, or empty.
+        hint: String,
         /// The simulation's outputs.
         outputs: String,
     },

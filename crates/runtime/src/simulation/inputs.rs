@@ -4,6 +4,7 @@
 //! `force` output, and the set-point of each driven joint, `<joint>.position`,
 //! `<joint>.velocity` or `<joint>.acceleration` after the drive's level (docs/theory.md §14.9).
 
+use flexbody_io::spelling::did_you_mean;
 use nalgebra::Vector3;
 
 use super::SimulationError;
@@ -176,6 +177,7 @@ impl Inputs {
             .position(|i| i.name == name)
             .ok_or_else(|| SimulationError::UnknownInput {
                 name: name.to_string(),
+                hint: did_you_mean(name, self.list.iter().map(|i| i.name.as_str())),
                 inputs: if self.list.is_empty() {
                     "none (a scene's point force or torque with a `table` is settable, and \
                      the drive of a driven joint; a constant `value` in global axes has a \

@@ -33,6 +33,7 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Instant;
 
 use flexbody_io::results::{Recorder, RunSummary, STATUS_COMPLETE};
+use flexbody_io::spelling::did_you_mean;
 
 use crate::integrator::{State, Stats};
 use crate::run::BalanceSummary;
@@ -369,6 +370,7 @@ impl Simulation {
             })
             .ok_or_else(|| SimulationError::UnknownOutput {
                 name: name.to_string(),
+                hint: did_you_mean(name, self.output_names()),
                 outputs: self.output_names().join(", "),
             })
     }
@@ -386,6 +388,7 @@ impl Simulation {
             })
             .ok_or_else(|| SimulationError::UnknownOutput {
                 name: name.to_string(),
+                hint: did_you_mean(name, self.output_names()),
                 outputs: self.output_names().join(", "),
             })
     }

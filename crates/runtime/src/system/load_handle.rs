@@ -26,10 +26,12 @@ impl PointLoadHandle {
 #[derive(Debug, Error)]
 pub enum LoadSetError {
     /// No load of that name.
-    #[error("unknown load {name:?}; loads: {loads}")]
+    #[error("unknown load {name:?}{hint}; loads: {loads}")]
     UnknownLoad {
         /// The name given.
         name: String,
+        /// The closest valid spellings, ` (did you mean "…"?)`, or empty.
+        hint: String,
         /// The system's loads.
         loads: String,
     },
@@ -73,6 +75,10 @@ impl System {
             let v: Vec<String> = self.loads.iter().map(|l| format!("{:?}", l.name)).collect();
             return Err(LoadSetError::UnknownLoad {
                 name: name.to_string(),
+                hint: flexbody_io::spelling::did_you_mean(
+                    name,
+                    self.loads.iter().map(|l| l.name.as_str()),
+                ),
                 loads: if v.is_empty() {
                     "none".to_string()
                 } else {

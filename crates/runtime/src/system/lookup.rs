@@ -2,6 +2,7 @@
 //! (`"ground"`, `"ground:<name>"`, `"<body>"`, `"<body>:<marker or interface>"`,
 //! `"<body>#<node>"`), for a program that embeds the runtime (docs/runtime.md).
 
+use flexbody_io::spelling::did_you_mean;
 use nalgebra::{Matrix3, Vector3};
 use thiserror::Error;
 
@@ -25,7 +26,7 @@ pub enum MarkerLookupError {
         what: String,
     },
     /// No body of that name.
-    #[error("unknown body {body:?} in {reference:?}; bodies: {bodies}")]
+    #[error("unknown body {body:?}{hint} in {reference:?}; bodies: {bodies}")]
     UnknownBody {
         /// The reference as given.
         reference: String,
@@ -33,9 +34,11 @@ pub enum MarkerLookupError {
         body: String,
         /// The system's bodies.
         bodies: String,
+        /// The closest valid spellings, ` (did you mean "…"?)`, or empty.
+        hint: String,
     },
     /// No ground frame of that name.
-    #[error("unknown ground frame {name:?} in {reference:?}; ground frames: {defined}")]
+    #[error("unknown ground frame {name:?}{hint} in {reference:?}; ground frames: {defined}")]
     UnknownGroundFrame {
         /// The reference as given.
         reference: String,
@@ -43,6 +46,8 @@ pub enum MarkerLookupError {
         name: String,
         /// The ground frames defined.
         defined: String,
+        /// The closest valid spellings, ` (did you mean "…"?)`, or empty.
+        hint: String,
     },
     /// The body has no such marker, interface or node.
     #[error("marker reference {reference:?}: {source}")]
@@ -144,6 +149,7 @@ impl System {
                 reference: reference.to_string(),
                 body: body_name.to_string(),
                 bodies: listed(self.bodies.iter().map(|b| b.name())),
+                hint: did_you_mean(body_name, self.bodies.iter().map(|b| b.name())),
             })?;
         let spec = match split {
             None => MarkerSpec::Frame {
@@ -186,6 +192,7 @@ impl System {
             None => Err(MarkerLookupError::UnknownGroundFrame {
                 reference: reference.to_string(),
                 name: name.to_string(),
+                hint: did_you_mean(name, self.ground_frames.iter().map(|(n, _)| n.as_str())),
                 defined: if self.ground_frames.is_empty() {
                     "none (define one with a scene [[ground]] table or \
                      System::add_ground_frame)"
