@@ -1,10 +1,10 @@
-/* C test of a drive set-point as an input (run by crates/capi/tests/c_program.rs; docs/theory.md
- * §14.9, docs/embedding-c.md): steps the bundled rigid driven arm (data/scenes/driven_arm.toml)
- * and sets its input `hinge.velocity` between steps; every recorded value must equal, bit for
- * bit, the run of the same scene whose drive is the equivalent `steps` table. Then the error
- * paths of a drive input: NaN and ∞ are refused (BAD_VALUE) and leave the set-point as it was,
- * an unknown or misspelt name is refused (UNKNOWN_NAME) with the names and the closest
- * spelling, and the handle steps on afterwards.
+/* C test of a drive set-point as an input (run by crates/capi/tests/c_program.rs;
+ * docs/theory.md §14.9, docs/embedding-c.md): steps the bundled rigid driven arm
+ * (data/scenes/driven_arm.toml) and sets its input `hinge.velocity` between steps; every
+ * recorded value must equal, bit for bit, the run of the same scene whose drive is the
+ * equivalent `steps` table. Then the error paths of a drive input: NaN and ∞ are refused
+ * (BAD_VALUE) and leave the set-point as it was, an unknown or misspelt name is refused
+ * (UNKNOWN_NAME) with the names and the closest spelling, and the handle steps on afterwards.
  *
  * usage: drive ARM_SCENE STEPS_SCENE
  * Prints "NAN: <message>", "UNKNOWN: <message>" and "MISSPELT: <message>" for the caller to
