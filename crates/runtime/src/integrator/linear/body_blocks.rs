@@ -24,8 +24,8 @@
 //! and every extra entry sits in a body's own rows; otherwise [`SparseCache::factor_body_blocks`]
 //! returns `None` and the integrator keeps the other paths.
 
-use std::sync::Mutex;
 use std::ops::Range;
+use std::sync::Mutex;
 
 use faer::sparse::{SparseColMat, Triplet};
 use faer::MatMut;
@@ -104,7 +104,10 @@ impl BodyBlocks {
         let x = x.as_mut_slice();
         // one buffer: r_J, then each block's padded y_b, then a padded scratch of the largest
         // coupling (`work_len`)
-        let mut buf = self.work.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+        let mut buf = self
+            .work
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner);
         let sizes = buf.len() - nj - self.scratch_len();
         let (rj, rest) = buf.split_at_mut(nj);
         let (ys, scratch) = rest.split_at_mut(sizes);
