@@ -552,6 +552,7 @@ fn surface_stress(
         path,
         &nodes,
         flexbody_io::scene::Quantity::Stress,
+        flexbody_io::scene::StressPrecision::Double,
         "--vtu",
     )
     .map(Some)

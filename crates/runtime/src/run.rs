@@ -195,6 +195,8 @@ fn load_on_last_marker(
 pub struct OutputHistory {
     previous: Vec<Option<Vec<f64>>>,
     peaks: Vec<Option<NodePeaks>>,
+    /// Buffers each stress output reuses from row to row.
+    scratch: Vec<crate::stress::StressScratch>,
 }
 
 impl OutputHistory {
@@ -203,6 +205,7 @@ impl OutputHistory {
         OutputHistory {
             previous: vec![None; n],
             peaks: (0..n).map(|_| None).collect(),
+            scratch: vec![crate::stress::StressScratch::default(); n],
         }
     }
 
@@ -239,12 +242,14 @@ impl OutputHistory {
     ) {
         let (q, v) = (s.q.as_slice(), s.v.as_slice());
         if let OutputSource::Stress(p) = &output.source {
+            let scratch = &mut self.scratch[k];
             if p.quantity() == Quantity::MaxVonMises {
                 // every node's von Mises stress once: the row and the peaks
                 let peaks = self.peaks[k].get_or_insert_with(|| NodePeaks::new(p.nodes().len()));
-                p.evaluate_peak_into(system, q, v, |i, vm| peaks.observe(i, s.time, vm), row);
+                let book = |i, vm| peaks.observe(i, s.time, vm);
+                p.evaluate_peak_into(system, q, v, scratch, book, row);
             } else {
-                p.evaluate_into(system, q, v, row);
+                p.evaluate_peak_into(system, q, v, scratch, |_, _| {}, row);
             }
             return;
         }

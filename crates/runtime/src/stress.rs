@@ -22,14 +22,14 @@ use std::path::Path;
 
 use flexbody_io::body::{BodyReader, Csr};
 use flexbody_io::formulation::FormulationKind as Kind;
-use flexbody_io::scene::Quantity;
+use flexbody_io::scene::{Quantity, StressPrecision};
 use nalgebra::{Matrix3, SymmetricEigen};
 
 use crate::system::System;
 
 mod modal_rows;
 
-use modal_rows::ModalRows;
+use modal_rows::{ModalRows, OutOfSingleRange, RowPrecision};
 
 /// How the six Voigt components of each node are obtained.
 #[derive(Debug, Clone, PartialEq)]
@@ -42,6 +42,11 @@ enum Recovery {
     Nodal {
         /// The rows, columns `3p + d` = direction d of `patch[p]`.
         rows: Csr,
+        /// `stress_precision = "single"`: the values of `rows` rounded to f32 (read instead of
+        /// `rows.data`) and per output node the patch node whose displacement is subtracted
+        /// first (docs/theory.md §13.14); both empty for double precision.
+        single: Vec<f32>,
+        reference: Vec<usize>,
         /// Mesh nodes whose displacements the rows need.
         patch: Vec<usize>,
     },
@@ -58,18 +63,31 @@ pub struct StressProbe {
     positions: Vec<[f64; 3]>,
     /// `max_von_mises` only: rows of the run's hot-spot table.
     hot_spots: usize,
+    /// Precision of the recovery rows (docs/theory.md §13.14).
+    precision: StressPrecision,
+}
+
+/// Buffers a stress output's evaluation reuses from row to row (the elastic displacements of
+/// the patch of a full-order or GCMS body), so that recording a row allocates nothing; one per
+/// run and output ([`crate::run::OutputHistory`] keeps them).
+#[derive(Debug, Clone, Default)]
+pub struct StressScratch {
+    /// c̄_f of the patch nodes, 3 per node \[m\].
+    displacements: Vec<f64>,
 }
 
 impl StressProbe {
     /// Plans `quantity` (stress, von_mises, principal_stress, strain or max_von_mises) at mesh
-    /// nodes `nodes` of body `body`, made from body file `file`. `output` names the scene
-    /// output for the messages. Errors are sentences naming the body, the file and what to do.
+    /// nodes `nodes` of body `body`, made from body file `file`, its recovery rows kept in
+    /// `precision` (docs/theory.md §13.14). `output` names the scene output for the messages.
+    /// Errors are sentences naming the body, the file and what to do.
     pub fn plan(
         system: &System,
         body: usize,
         file: &Path,
         nodes: &[usize],
         quantity: Quantity,
+        precision: StressPrecision,
         output: &str,
     ) -> Result<StressProbe, String> {
         let b = &system.bodies()[body];
@@ -99,6 +117,11 @@ impl StressProbe {
         } else {
             Vec::new()
         };
+        let beyond_single = |e| beyond_single_message(output, file, &name, nodes, e);
+        let row_precision = match precision {
+            StressPrecision::Double => RowPrecision::Double,
+            StressPrecision::Single => RowPrecision::Single,
+        };
         let probe = |recovery| StressProbe {
             body,
             nodes: nodes.to_vec(),
@@ -106,6 +129,7 @@ impl StressProbe {
             recovery,
             positions: positions.clone(),
             hot_spots: flexbody_io::scene::DEFAULT_HOT_SPOTS,
+            precision,
         };
         let no_data = |what: &str| {
             format!(
@@ -133,7 +157,9 @@ impl StressProbe {
                     .stress_mode_rows(nodes, m)
                     .map_err(fail)?
                     .ok_or_else(|| no_data("stress modes (/stress)"))?;
-                let rows = ModalRows::from_packed(m, nodes.len(), data);
+                let rows = ModalRows::from_packed(m, nodes.len(), data)
+                    .in_precision(row_precision)
+                    .map_err(beyond_single)?;
                 return Ok(probe(Recovery::Modal(rows)));
             }
         }
@@ -159,9 +185,24 @@ impl StressProbe {
             // u = Ψζ on the patch: the rows times the patch's mode rows are modal rows
             // (S Ψ, or E Ψ for strains), evaluated like stress modes
             let psi = patch_mode_rows(&reader, &patch, mesh_nodes, m).map_err(fail)?;
-            return Ok(probe(Recovery::Modal(sparse_times_rows(&rows, &psi, m))));
+            let rows = sparse_times_rows(&rows, &psi, m)
+                .in_precision(row_precision)
+                .map_err(beyond_single)?;
+            return Ok(probe(Recovery::Modal(rows)));
         }
-        Ok(probe(Recovery::Nodal { rows, patch }))
+        let (single, reference) = match precision {
+            StressPrecision::Double => (Vec::new(), Vec::new()),
+            StressPrecision::Single => (
+                single_values(&rows).map_err(beyond_single)?,
+                reference_nodes(&rows),
+            ),
+        };
+        Ok(probe(Recovery::Nodal {
+            rows,
+            single,
+            reference,
+            patch,
+        }))
     }
 
     /// Column names: per node `n<i>.sxx … n<i>.sxy` (stress), `n<i>.von_mises`,
@@ -207,6 +248,11 @@ impl StressProbe {
         self.quantity
     }
 
+    /// The precision the recovery rows are kept in (`stress_precision`).
+    pub fn precision(&self) -> StressPrecision {
+        self.precision
+    }
+
     /// The mesh nodes of the probe, in column order.
     pub fn nodes(&self) -> &[usize] {
         &self.nodes
@@ -222,7 +268,8 @@ impl StressProbe {
     /// node order; for stress-like probes other than strain.
     pub fn von_mises_all(&self, system: &System, q: &[f64], v: &[f64]) -> Vec<f64> {
         let mut vm = vec![f64::NAN; self.nodes.len()];
-        self.for_each_voigt(system, q, v, |k, s| vm[k] = von_mises(s));
+        let mut scratch = StressScratch::default();
+        self.for_each_voigt(system, q, v, &mut scratch, |k, s| vm[k] = von_mises(s));
         vm
     }
 
@@ -230,7 +277,8 @@ impl StressProbe {
     /// 6 values per node in node order (strains for a strain probe).
     pub fn voigt_all(&self, system: &System, q: &[f64], v: &[f64]) -> Vec<f64> {
         let mut out = vec![f64::NAN; 6 * self.nodes.len()];
-        self.for_each_voigt(system, q, v, |k, s| {
+        let mut scratch = StressScratch::default();
+        self.for_each_voigt(system, q, v, &mut scratch, |k, s| {
             out[6 * k..6 * k + 6].copy_from_slice(s)
         });
         out
@@ -266,19 +314,21 @@ impl StressProbe {
     }
 
     /// [`StressProbe::evaluate`] into `row` (length [`StressProbe::width`]) in one pass over
-    /// the nodes, without allocating for modal bodies (docs/theory.md §13.12).
+    /// the nodes (docs/theory.md §13.12).
     pub fn evaluate_into(&self, system: &System, q: &[f64], v: &[f64], row: &mut [f64]) {
-        self.evaluate_peak_into(system, q, v, |_, _| {}, row);
+        let mut scratch = StressScratch::default();
+        self.evaluate_peak_into(system, q, v, &mut scratch, |_, _| {}, row);
     }
 
-    /// [`StressProbe::evaluate_into`] that also hands every node's von Mises stress to
-    /// `book(k, σ_vM)` in the same pass (`max_von_mises` probes; for other quantities
-    /// `book` is not called).
+    /// [`StressProbe::evaluate_into`] with reused buffers `scratch` (no allocation per call,
+    /// for any formulation) that also hands every node's von Mises stress to `book(k, σ_vM)`
+    /// in the same pass (`max_von_mises` probes; for other quantities `book` is not called).
     pub fn evaluate_peak_into(
         &self,
         system: &System,
         q: &[f64],
         v: &[f64],
+        scratch: &mut StressScratch,
         mut book: impl FnMut(usize, f64),
         row: &mut [f64],
     ) {
@@ -290,7 +340,7 @@ impl StressProbe {
         let done = match self.quantity {
             Quantity::MaxVonMises => {
                 let mut peak = Peak::default();
-                let done = self.for_each_voigt(system, q, v, |k, s| {
+                let done = self.for_each_voigt(system, q, v, scratch, |k, s| {
                     let vm = von_mises(s);
                     book(k, vm);
                     peak.observe(k, vm);
@@ -298,11 +348,13 @@ impl StressProbe {
                 self.write_max_row(&peak, row);
                 done
             }
-            Quantity::VonMises => self.for_each_voigt(system, q, v, |k, s| row[k] = von_mises(s)),
-            Quantity::PrincipalStress => self.for_each_voigt(system, q, v, |k, s| {
+            Quantity::VonMises => {
+                self.for_each_voigt(system, q, v, scratch, |k, s| row[k] = von_mises(s))
+            }
+            Quantity::PrincipalStress => self.for_each_voigt(system, q, v, scratch, |k, s| {
                 row[3 * k..3 * k + 3].copy_from_slice(&principal_stresses(s))
             }),
-            _ => self.for_each_voigt(system, q, v, |k, s| {
+            _ => self.for_each_voigt(system, q, v, scratch, |k, s| {
                 row[6 * k..6 * k + 6].copy_from_slice(s)
             }),
         };
@@ -330,7 +382,8 @@ impl StressProbe {
         system: &System,
         q: &[f64],
         v: &[f64],
-        mut f: impl FnMut(usize, &[f64; 6]),
+        scratch: &mut StressScratch,
+        f: impl FnMut(usize, &[f64; 6]),
     ) -> bool {
         match &self.recovery {
             Recovery::Modal(rows) => {
@@ -339,20 +392,33 @@ impl StressProbe {
                 rows.for_each_node(b.modal_coordinates(&q[o..o + b.n_coordinates()]), f);
                 true
             }
-            Recovery::Nodal { rows, patch } => {
-                // the body's node motion of the patch: one allocation inside the formulation
-                let Ok(u) = system.node_local_displacements(self.body, q, v, patch) else {
+            Recovery::Nodal {
+                rows,
+                single,
+                reference,
+                patch,
+            } => {
+                // c̄_f of the patch into the reused buffer: no allocation per row
+                let u = &mut scratch.displacements;
+                if system
+                    .node_local_displacements_into(self.body, q, v, patch, u)
+                    .is_err()
+                {
                     return false;
-                };
-                let mut s = [0.0; 6];
-                for k in 0..rows.nrows / 6 {
-                    for (c, sc) in s.iter_mut().enumerate() {
-                        let r = 6 * k + c;
-                        *sc = (rows.indptr[r]..rows.indptr[r + 1])
-                            .map(|e| rows.data[e] * u[rows.indices[e] / 3][rows.indices[e] % 3])
-                            .sum();
-                    }
-                    f(k, &s);
+                }
+                if single.is_empty() {
+                    sparse_rows(rows, |_, e| rows.data[e] * u[rows.indices[e]], f);
+                } else {
+                    // S (u − u_ref): the rows annihilate a translation, and the f32 rounding
+                    // then scales with the local differences, not the displacements
+                    sparse_rows(
+                        rows,
+                        |k, e| {
+                            let c = rows.indices[e];
+                            f64::from(single[e]) * (u[c] - u[3 * reference[k] + c % 3])
+                        },
+                        f,
+                    );
                 }
                 true
             }
@@ -364,6 +430,10 @@ impl StressProbe {
     pub fn bytes_per_evaluation(&self) -> usize {
         match &self.recovery {
             Recovery::Modal(rows) => rows.bytes(),
+            Recovery::Nodal { rows, single, .. } if !single.is_empty() => {
+                std::mem::size_of_val(single.as_slice())
+                    + std::mem::size_of_val(rows.indices.as_slice())
+            }
             Recovery::Nodal { rows, .. } => {
                 std::mem::size_of_val(rows.data.as_slice())
                     + std::mem::size_of_val(rows.indices.as_slice())
@@ -371,6 +441,85 @@ impl StressProbe {
         }
     }
 }
+
+/// Calls `f(k, σ_k)` for the nodes k of the sparse rows `rows` (6 per node), component c the
+/// sum of `term(k, e)` over the entries e of row 6k + c (the value of entry e times the
+/// displacement of its column).
+#[inline(always)]
+fn sparse_rows(
+    rows: &Csr,
+    term: impl Fn(usize, usize) -> f64,
+    mut f: impl FnMut(usize, &[f64; 6]),
+) {
+    let mut s = [0.0; 6];
+    for k in 0..rows.nrows / 6 {
+        for (c, sc) in s.iter_mut().enumerate() {
+            let r = 6 * k + c;
+            *sc = (rows.indptr[r]..rows.indptr[r + 1])
+                .map(|e| term(k, e))
+                .sum();
+        }
+        f(k, &s);
+    }
+}
+
+/// Per node of the sparse `rows` (6 rows per node, columns `3p + d`) the patch node p of its
+/// first entry: the reference whose displacement the single-precision path subtracts (0 for
+/// a node without entries, which then sums nothing).
+fn reference_nodes(rows: &Csr) -> Vec<usize> {
+    (0..rows.nrows / 6)
+        .map(|k| {
+            (6 * k..6 * k + 6)
+                .find(|&r| rows.indptr[r + 1] > rows.indptr[r])
+                .map_or(0, |r| rows.indices[rows.indptr[r]] / 3)
+        })
+        .collect()
+}
+
+/// The values of the sparse `rows` rounded to f32; an error names the first finite value
+/// beyond f32's range (as [`OutOfSingleRange`], node = the row's node, mode = the column).
+fn single_values(rows: &Csr) -> Result<Vec<f32>, OutOfSingleRange> {
+    let mut out = Vec::with_capacity(rows.data.len());
+    for r in 0..rows.nrows {
+        for e in rows.indptr[r]..rows.indptr[r + 1] {
+            let x = rows.data[e];
+            let s = x as f32;
+            if s.is_infinite() && x.is_finite() {
+                return Err(OutOfSingleRange {
+                    node: r / 6,
+                    mode: rows.indices[e],
+                    component: r % 6,
+                    value: x,
+                });
+            }
+            out.push(s);
+        }
+    }
+    Ok(out)
+}
+
+/// The error of a recovery row value `e` that f32 cannot hold, for output `output` of body
+/// `name` (file `file`, the output's mesh nodes `nodes`).
+fn beyond_single_message(
+    output: &str,
+    file: &Path,
+    name: &str,
+    nodes: &[usize],
+    e: OutOfSingleRange,
+) -> String {
+    format!(
+        "output '{output}': {} holds {:e} in the {} row of node #{}, beyond single precision's \
+         range (±3.4e38), so body '{name}' cannot keep its recovery rows in f32: use \
+         stress_precision = \"double\"",
+        file.display(),
+        e.value,
+        VOIGT[e.component],
+        nodes[e.node]
+    )
+}
+
+/// Voigt component names in row order, for the messages.
+const VOIGT: [&str; 6] = ["xx", "yy", "zz", "yz", "xz", "xy"];
 
 /// The largest von Mises stress seen in a pass over the nodes: the first node of a tie; a
 /// NaN anywhere makes it none.
@@ -509,6 +658,29 @@ mod tests {
         // von Mises from the principal values equals von Mises from the components
         let vm_p = von_mises(&[p[0], p[1], p[2], 0.0, 0.0, 0.0]);
         assert!((vm_p - von_mises(&s)).abs() < 1e-10 * vm_p);
+    }
+
+    #[test]
+    fn a_value_beyond_single_range_is_refused_naming_node_and_component() {
+        let rows = ModalRows::from_fn(2, 1, |k, _, c| if (k, c) == (1, 3) { -5e38 } else { 1.0 });
+        let e = rows.in_precision(RowPrecision::Single).unwrap_err();
+        let msg = beyond_single_message("s", Path::new("arm.h5"), "arm", &[7, 42], e);
+        assert_eq!(
+            msg,
+            "output 's': arm.h5 holds -5e38 in the yz row of node #42, beyond single \
+             precision's range (±3.4e38), so body 'arm' cannot keep its recovery rows in f32: \
+             use stress_precision = \"double\""
+        );
+        let csr = Csr {
+            nrows: 6,
+            ncols: 6,
+            indptr: vec![0, 1, 1, 1, 1, 2, 2],
+            indices: vec![1, 4],
+            data: vec![2.0, 1e300],
+        };
+        let e = single_values(&csr).unwrap_err();
+        assert_eq!((e.node, e.component, e.value), (0, 4, 1e300));
+        assert_eq!(reference_nodes(&csr), vec![0]);
     }
 
     #[test]

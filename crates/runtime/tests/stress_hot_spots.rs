@@ -438,3 +438,105 @@ fn modal_outputs_equal_the_stress_modes_times_the_coordinates() {
         assert!((vm_there - best.1).abs() <= tol, "row {t}: the peak's node");
     }
 }
+
+/// Largest |Δ| / peak |σ| of `single` against `double` over all rows, after checking each
+/// value against its bound `bound(t, col)`.
+fn single_error(
+    what: &str,
+    single: &[Vec<f64>],
+    double: &[Vec<f64>],
+    bound: &dyn Fn(usize, usize) -> f64,
+) -> f64 {
+    let peak = double.iter().flatten().fold(0.0f64, |a, x| a.max(x.abs()));
+    let mut worst = 0.0f64;
+    for (t, (rs, rd)) in single.iter().zip(double).enumerate() {
+        for (col, (a, b)) in rs.iter().zip(rd).enumerate() {
+            let d = (a - b).abs();
+            assert!(
+                d <= bound(t, col),
+                "{what} row {t} column {col}: |Δ| = {d:e} above the bound {:e}",
+                bound(t, col)
+            );
+            worst = worst.max(d / peak);
+        }
+    }
+    worst
+}
+
+#[test]
+fn single_precision_rows_stay_within_their_bound_and_double_is_unchanged() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = body_file(dir.path(), "cb.h5", true);
+    let reader = BodyReader::open(&file).unwrap();
+    let modes = reader.stress().unwrap().unwrap();
+    let recovery = reader.stress_recovery().unwrap().unwrap().stress;
+    let u24 = 2f64.powi(-24);
+    let u53 = 2f64.powi(-53);
+    let outputs = "[[output]]\nname = \"s\"\nat = \"arm\"\nquantity = \"stress\"\n\n\
+         [[output]]\nname = \"sd\"\nat = \"arm\"\nquantity = \"stress\"\nstress_precision = \"double\"\n\n\
+         [[output]]\nname = \"ss\"\nat = \"arm\"\nquantity = \"stress\"\nstress_precision = \"single\"\n\n\
+         [[output]]\nname = \"vm\"\nat = \"arm\"\nquantity = \"von_mises\"\n\n\
+         [[output]]\nname = \"vms\"\nat = \"arm\"\nquantity = \"von_mises\"\nstress_precision = \"single\"\n\n\
+         [[output]]\nname = \"u\"\nat = \"arm\"\nquantity = \"nodal_displacements\"\nframe = \"body\"\n";
+    // ffrf: rows σ_j(i) of /stress/modes, coordinates ζ
+    let modal = format!(
+        "{outputs}\n[[output]]\nname = \"z\"\nat = \"arm\"\nquantity = \"modal_coordinates\"\n"
+    );
+    let r = run(dir.path(), &scene_text(&file, "ffrf", &modal), None);
+    let ((cols, s), (_, sd), (_, ss)) = (rows(&r, "s"), rows(&r, "sd"), rows(&r, "ss"));
+    let (_, z) = rows(&r, "z");
+    let m = z[0].len();
+    assert_eq!(s, sd, "the default is double precision");
+    for (a, b) in s.iter().flatten().zip(sd.iter().flatten()) {
+        assert_eq!(a.to_bits(), b.to_bits());
+    }
+    let nodes = column_nodes(&cols, 6);
+    let modal_bound = |t: usize, col: usize| {
+        let (i, c) = (nodes[col / 6], col % 6);
+        let sum: f64 = (0..m).map(|j| (modes.at(i, j, c) * z[t][j]).abs()).sum();
+        (u24 + 2.0 * m as f64 * u53) * sum
+    };
+    let e_ffrf = single_error("ffrf stress", &ss, &s, &modal_bound);
+    // von Mises is a seminorm of σ: |Δσ_vM| ≤ √3 ‖Δσ‖₂ (docs/theory.md §13.14)
+    let (_, vm) = rows(&r, "vm");
+    let (_, vms) = rows(&r, "vms");
+    let vm_bound = |t: usize, k: usize| {
+        let b2: f64 = (0..6).map(|c| modal_bound(t, 6 * k + c).powi(2)).sum();
+        3f64.sqrt() * b2.sqrt() * (1.0 + 1e-12)
+    };
+    let e_vm = single_error("ffrf von_mises", &vms, &vm, &vm_bound);
+    // ffrf-full: rows of S on the nodal displacements in body axes
+    let r = run(dir.path(), &scene_text(&file, "ffrf-full", outputs), None);
+    let ((_, s), (_, sd), (_, ss)) = (rows(&r, "s"), rows(&r, "sd"), rows(&r, "ss"));
+    let (_, u) = rows(&r, "u");
+    assert_eq!(s, sd, "the default is double precision");
+    // the single path sums S̃ (u − u_ref), u_ref the displacement of the node's first entry
+    // (docs/theory.md §13.14): the bound there with d = u − u_ref
+    let nodal_bound = |t: usize, col: usize| {
+        let i = nodes[col / 6];
+        let first = (6 * i..6 * i + 6)
+            .find(|&r| recovery.indptr[r + 1] > recovery.indptr[r])
+            .unwrap();
+        let reference = recovery.indices[recovery.indptr[first]] / 3;
+        let row = 6 * i + col % 6;
+        let span = recovery.indptr[row]..recovery.indptr[row + 1];
+        let n = span.len() as f64;
+        let (mut shifted, mut plain, mut leak) = (0.0, 0.0, 0.0);
+        for e in span {
+            let (a, c) = (recovery.data[e], recovery.indices[e]);
+            let r = u[t][3 * reference + c % 3];
+            shifted += (a * (u[t][c] - r)).abs();
+            plain += (a * u[t][c]).abs();
+            leak += a * r;
+        }
+        (u24 + 2.0 * (n + 1.0) * u53) * shifted + n * u53 * plain * 1.01 + leak.abs()
+    };
+    let e_full = single_error("ffrf-full stress", &ss, &s, &nodal_bound);
+    eprintln!(
+        "single-precision rows, max |Δ| / peak: ffrf stress {e_ffrf:.2e}, von Mises {e_vm:.2e}, \
+         ffrf-full stress {e_full:.2e}"
+    );
+    for e in [e_ffrf, e_vm, e_full] {
+        assert!(e > 0.0 && e < 1e-6, "{e}");
+    }
+}

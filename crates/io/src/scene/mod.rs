@@ -25,7 +25,7 @@ pub use schema::{
     GeometricCases, GroundFrame, Integrator, JacobianKind, Joint, JointKind, LinearSolverKind,
     LoadHistory, MarkerRef, MassProperties, NamedMarker, Newton, NodeSelection, Orientation,
     Output, OutputFrame, OutputTarget, Quantity, Rbe2Key, RigidMass, RotationalSpringDamper, Scene,
-    Simulation, SpringDamper, Study, StudyRun, DEFAULT_HOT_SPOTS,
+    Simulation, SpringDamper, StressPrecision, Study, StudyRun, DEFAULT_HOT_SPOTS,
 };
 pub use source::{Located, Location, Span};
 

@@ -234,6 +234,7 @@ pub struct RawOutput {
     pub quantity: Spanned<String>,
     pub frame: Option<Spanned<String>>,
     pub hot_spots: Option<Spanned<i64>>,
+    pub stress_precision: Option<Spanned<String>>,
 }
 
 /// `at` of an output: one reference, or a list of node references.

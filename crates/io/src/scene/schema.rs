@@ -727,10 +727,43 @@ pub struct Output {
     /// `max_von_mises` only: how many of the most loaded nodes the run's summary lists
     /// (`hot_spots = N`, ≥ 1, default [`DEFAULT_HOT_SPOTS`]); `None` for other quantities.
     pub hot_spots: Option<usize>,
+    /// Stress-like outputs: precision of the recovery rows read at every recorded step
+    /// (`stress_precision = "double"`, the default, or `"single"`; docs/theory.md §13.14);
+    /// `Double` for other quantities.
+    pub stress_precision: StressPrecision,
 }
 
 /// Rows of the hot-spot table of a `max_von_mises` output when `hot_spots` is not given.
 pub const DEFAULT_HOT_SPOTS: usize = 10;
+
+/// Precision in which a stress-like output keeps the recovery rows it reads every recorded
+/// step (the stress-mode rows of a modal body, the rows of the recovery operator otherwise).
+/// The sums are double precision either way (docs/theory.md §13.14).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum StressPrecision {
+    /// The f64 values of the body file (the default).
+    #[default]
+    Double,
+    /// Each row value rounded to the nearest f32: half the bytes read per evaluation, an
+    /// added error of at most 2⁻²⁴ Σⱼ|σⱼ ζⱼ| per component.
+    Single,
+}
+
+impl StressPrecision {
+    /// Values of the scene key, as written in scene files.
+    pub const AVAILABLE: [(&'static str, StressPrecision); 2] = [
+        ("double", StressPrecision::Double),
+        ("single", StressPrecision::Single),
+    ];
+
+    /// The name as written in scene files.
+    pub fn name(self) -> &'static str {
+        match self {
+            StressPrecision::Double => "double",
+            StressPrecision::Single => "single",
+        }
+    }
+}
 
 /// Axes an output's vector values are given in.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

@@ -191,20 +191,28 @@ impl TripletModel {
 
     /// H = Σ_b R_b c_bᵀ of the triplets `r` (3N).
     pub fn frame_matrix(&self, r: &[f64]) -> Matrix3<f64> {
+        self.frame_matrix_by(|b| triplet(r, b))
+    }
+
+    /// [`TripletModel::frame_matrix`] of the triplets R_b = `r(b)` (no 3N vector needed).
+    pub fn frame_matrix_by(&self, r: impl Fn(usize) -> Vector3<f64>) -> Matrix3<f64> {
         self.weights
             .iter()
             .enumerate()
-            .fold(Matrix3::zeros(), |h, (b, c)| {
-                h + triplet(r, b) * c.transpose()
-            })
+            .fold(Matrix3::zeros(), |h, (b, c)| h + r(b) * c.transpose())
     }
 
     /// r_c = Σ ρ_b R_b of `r` (3N).
     pub fn centre_of(&self, r: &[f64]) -> Vector3<f64> {
+        self.centre_by(|b| triplet(r, b))
+    }
+
+    /// [`TripletModel::centre_of`] of the triplets R_b = `r(b)`.
+    pub fn centre_by(&self, r: impl Fn(usize) -> Vector3<f64>) -> Vector3<f64> {
         self.centre
             .iter()
             .enumerate()
-            .fold(Vector3::zeros(), |s, (b, w)| s + triplet(r, b) * *w)
+            .fold(Vector3::zeros(), |s, (b, w)| s + r(b) * *w)
     }
 
     /// Frame, centre, local positions and co-rotated displacement y of the triplets `r` (3N).

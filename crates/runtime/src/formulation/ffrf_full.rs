@@ -734,6 +734,25 @@ impl Formulation for FfrfFullBody {
         }
         Ok(out)
     }
+    /// qfᵢ = (P q_r)ᵢ of each node alone, in the body frame: no expansion of the whole body,
+    /// no allocation once `out` has room (the same values as [`Formulation::node_motion`]).
+    fn node_local_displacements_into(
+        &self,
+        q: &[f64],
+        _v: &[f64],
+        nodes: &[usize],
+        out: &mut Vec<f64>,
+    ) -> Result<(), NodeMotionError> {
+        let n_nodes = self.n_nodes();
+        out.clear();
+        for &i in nodes {
+            if i >= n_nodes {
+                return Err(NodeMotionError::NoSuchNode { node: i, n_nodes });
+            }
+            out.extend_from_slice(self.faces.node_of(&q[7..], i).as_slice());
+        }
+        Ok(())
+    }
 }
 
 impl BodyConstraints for FfrfFullBody {

@@ -209,6 +209,22 @@ pub trait Formulation: BodyConstraints + BodyMarkers + Send + Sync {
     ) -> Result<Vec<Vector3<f64>>, NodeMotionError> {
         self.node_motion(q, v, nodes).map(|m| m.displacement_local)
     }
+    /// [`Formulation::node_local_displacements`] into `out` (cleared first; x y z of each node
+    /// in turn) \[m\], the same values. Default: through
+    /// [`Formulation::node_local_displacements`]; full-order bodies (ffrf-full, acf, linear)
+    /// compute the nodes directly and allocate nothing once `out` has room.
+    fn node_local_displacements_into(
+        &self,
+        q: &[f64],
+        v: &[f64],
+        nodes: &[usize],
+        out: &mut Vec<f64>,
+    ) -> Result<(), NodeMotionError> {
+        let u = self.node_local_displacements(q, v, nodes)?;
+        out.clear();
+        out.extend(u.iter().flat_map(|u| [u.x, u.y, u.z]));
+        Ok(())
+    }
 }
 
 /// The body-internal constraints g(q) = 0 of a formulation (the Euler-parameter norm, the

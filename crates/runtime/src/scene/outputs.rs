@@ -206,9 +206,16 @@ fn stress_output(
     let (b, list) = resolve_nodes(bld, o, body, selection)?;
     let scene = bld.scene;
     let file = nodes::body_file(scene, body).expect("resolve_nodes checked the file");
-    let probe =
-        crate::stress::StressProbe::plan(&bld.system, b, file, &list, o.quantity, &o.name.value)
-            .map_err(|e| at(scene, &o.target.span, e))?;
+    let probe = crate::stress::StressProbe::plan(
+        &bld.system,
+        b,
+        file,
+        &list,
+        o.quantity,
+        o.stress_precision,
+        &o.name.value,
+    )
+    .map_err(|e| at(scene, &o.target.span, e))?;
     let probe = match o.hot_spots {
         Some(n) => probe.with_hot_spots(n),
         None => probe,

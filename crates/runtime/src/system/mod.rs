@@ -181,6 +181,21 @@ impl System {
         self.bodies[body].node_local_displacements(&q[o..o + n], &v[o..o + n], nodes)
     }
 
+    /// [`System::node_local_displacements`] into `out` (cleared; 3 values per node, x y z)
+    /// \[m\]: reuses `out`'s memory, and full-order bodies allocate nothing.
+    pub fn node_local_displacements_into(
+        &self,
+        body: usize,
+        q: &[f64],
+        v: &[f64],
+        nodes: &[usize],
+        out: &mut Vec<f64>,
+    ) -> Result<(), crate::formulation::NodeMotionError> {
+        let o = self.offsets[body];
+        let n = self.bodies[body].n_coordinates();
+        self.bodies[body].node_local_displacements_into(&q[o..o + n], &v[o..o + n], nodes, out)
+    }
+
     /// Adds a joint; returns its index. Its markers must meet, at the initial state, in the
     /// directions the joint locks (within [`JOINT_PLACEMENT_TOLERANCE`] of the system's size),
     /// else [`RuntimeError::JointPlacement`] names them and the gap.

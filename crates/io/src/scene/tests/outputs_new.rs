@@ -243,3 +243,55 @@ fn stress_quantities_parse_at_nodes_and_refuse_a_frame() {
         &["`frame` does not apply to a stress output"],
     );
 }
+
+#[test]
+fn stress_precision_parses_on_stress_outputs_and_is_refused_elsewhere() {
+    use crate::scene::StressPrecision;
+    let f = Folder::new();
+    let precision = |extra: &str| {
+        let text = with(
+            BASE,
+            TIP,
+            &format!("at = \"arm\"\nquantity = \"von_mises\"{extra}"),
+        );
+        f.parse(&text)
+            .unwrap_or_else(|e| panic!("{e}\n{text}"))
+            .outputs[0]
+            .stress_precision
+    };
+    assert_eq!(precision(""), StressPrecision::Double);
+    assert_eq!(
+        precision("\nstress_precision = \"double\""),
+        StressPrecision::Double
+    );
+    assert_eq!(
+        precision("\nstress_precision = \"single\""),
+        StressPrecision::Single
+    );
+    let text = with(
+        BASE,
+        TIP,
+        "at = \"arm#4\"\nquantity = \"stress\"\nstress_precision = \"half\"",
+    );
+    f.expect(
+        &text,
+        "\"half\"",
+        ProblemKind::BadChoice,
+        &[
+            "`stress_precision` must be \"double\"",
+            "\"single\"",
+            "found \"half\"",
+        ],
+    );
+    let text = with(
+        BASE,
+        TIP,
+        "at = \"arm#4\"\nquantity = \"position\"\nstress_precision = \"single\"",
+    );
+    f.expect(
+        &text,
+        "\"single\"",
+        ProblemKind::Conflict,
+        &["`stress_precision` does not apply to a position output"],
+    );
+}

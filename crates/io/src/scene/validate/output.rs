@@ -11,7 +11,7 @@ use crate::scene::error::ProblemKind;
 use crate::scene::raw::{RawAt, RawOutput};
 use crate::scene::schema::{
     Body, Force, Joint, MarkerRef, NodeSelection, Output, OutputFrame, OutputTarget, Quantity,
-    DEFAULT_HOT_SPOTS,
+    StressPrecision, DEFAULT_HOT_SPOTS,
 };
 use crate::scene::source::Located;
 
@@ -49,6 +49,7 @@ fn output(
     let quantity = quantity(c, &o.quantity)?;
     let frame = frame(c, quantity, o.frame.as_ref());
     let hot_spots = hot_spots(c, quantity, o.hot_spots.as_ref());
+    let precision = stress_precision(c, quantity, o.stress_precision.as_ref());
     let target = match o.at.get_ref() {
         RawAt::One(s) => {
             let at = Spanned::new(o.at.span(), s.clone());
@@ -62,7 +63,43 @@ fn output(
         quantity,
         frame: frame?,
         hot_spots: hot_spots?,
+        stress_precision: precision?,
     })
+}
+
+/// `stress_precision`: "double" (default) or "single" for stress-like outputs
+/// (docs/theory.md §13.14); refused on every other quantity. `None`: reported.
+fn stress_precision(
+    c: &mut Checker,
+    quantity: Quantity,
+    key: Option<&Spanned<String>>,
+) -> Option<StressPrecision> {
+    let Some(key) = key else {
+        return Some(StressPrecision::Double);
+    };
+    if !quantity.is_stress_like() {
+        c.report(
+            &key.span(),
+            ProblemKind::Conflict,
+            format!(
+                "`stress_precision` does not apply to a {} output; it is a key of stress,                  von_mises, principal_stress, strain and max_von_mises outputs (the precision                  of the recovery rows read every step)",
+                quantity.name()
+            ),
+        );
+        return None;
+    }
+    let name = key.get_ref().as_str();
+    if let Some((_, p)) = StressPrecision::AVAILABLE.iter().find(|(n, _)| *n == name) {
+        return Some(*p);
+    }
+    c.report(
+        &key.span(),
+        ProblemKind::BadChoice,
+        format!(
+            "`stress_precision` must be \"double\" (the body file's f64 rows, the default) or              \"single\" (rows rounded to f32, half the bytes read per step), found {name:?}"
+        ),
+    );
+    None
 }
 
 /// `hot_spots`: rows of the hot-spot table of a `max_von_mises` output (integer ≥ 1, default
@@ -394,6 +431,8 @@ fn has_mesh(body: &Body) -> bool {
 fn force_output(c: &mut Checker, o: &RawOutput, forces: &Checked<Force>) -> Option<Output> {
     let name = names::file_name(c, "output", o.name.get_ref(), &o.name.span());
     let frame = frame(c, Quantity::Force, o.frame.as_ref());
+    let precision = stress_precision(c, Quantity::Force, o.stress_precision.as_ref());
+    let hot_spots = hot_spots(c, Quantity::Force, o.hot_spots.as_ref());
     let target = match o.at.get_ref() {
         RawAt::One(s) if forces.valid.iter().any(|f| f.name.value == *s) => {
             Some(OutputTarget::Force(s.clone()))
@@ -421,6 +460,7 @@ fn force_output(c: &mut Checker, o: &RawOutput, forces: &Checked<Force>) -> Opti
         target: Located::new(target?, o.at.span()),
         quantity: Quantity::Force,
         frame: frame?,
-        hot_spots: None,
+        hot_spots: hot_spots?,
+        stress_precision: precision?,
     })
 }

@@ -480,6 +480,52 @@ impl Formulation for CorotatedBody {
             .map(|(r, &i)| a0t * (r - rc) - (self.p.node_positions[i] - xc))
             .collect())
     }
+    /// The values of [`Formulation::node_local_displacements`], node by node from the
+    /// triplets R_b = q_b + reference_b as they are needed (no 3N vector, no allocation once
+    /// `out` has room).
+    fn node_local_displacements_into(
+        &self,
+        q: &[f64],
+        _v: &[f64],
+        nodes: &[usize],
+        out: &mut Vec<f64>,
+    ) -> Result<(), NodeMotionError> {
+        let model = &self.p.model;
+        let n_nodes = self.p.node_positions.len();
+        let reference = &self.reference;
+        let r = |b: usize| {
+            Vector3::new(
+                q[3 * b] + reference[3 * b],
+                q[3 * b + 1] + reference[3 * b + 1],
+                q[3 * b + 2] + reference[3 * b + 2],
+            )
+        };
+        let at = if self.p.frame_on {
+            PolarFrame::of(&model.frame_matrix_by(r))
+                .rotation
+                .transpose()
+        } else {
+            self.pose0.transpose()
+        };
+        let rc = model.centre_by(r);
+        let xc = model.reference_centre;
+        out.clear();
+        for &i in nodes {
+            let row = self
+                .p
+                .node_map
+                .row(i, model.len())
+                .filter(|_| i < n_nodes)
+                .ok_or(NodeMotionError::NoSuchNode { node: i, n_nodes })?;
+            let mut pos = Vector3::zeros();
+            for (b, s) in row {
+                pos += r(b) * s;
+            }
+            let u = at * (pos - rc) - (self.p.node_positions[i] - xc);
+            out.extend_from_slice(u.as_slice());
+        }
+        Ok(())
+    }
 }
 
 impl BodyConstraints for CorotatedBody {

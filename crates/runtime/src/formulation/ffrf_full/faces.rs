@@ -128,12 +128,27 @@ impl FaceMap {
     /// qf = P q_r (3n from 3 n_blocks).
     pub fn expand(&self, qr: &[f64], qf: &mut [f64]) {
         for (i, m) in self.map.iter().enumerate() {
-            let u = match *m {
-                NodeMap::Free(b) => node(qr, b),
-                NodeMap::Clamped => Vector3::zeros(),
-                NodeMap::Rigid { t, arm } => node(qr, t) + node(qr, t + 1).cross(&arm),
-            };
+            let u = Self::follow(*m, qr);
             qf[3 * i..3 * i + 3].copy_from_slice(u.as_slice());
+        }
+    }
+
+    /// Node i's three entries of qf = P q_r alone \[m\] (the same values as
+    /// [`FaceMap::expand`]; q_r itself when P is the identity).
+    pub fn node_of(&self, qr: &[f64], i: usize) -> Vector3<f64> {
+        if self.identity {
+            return node(qr, i);
+        }
+        Self::follow(self.map[i], qr)
+    }
+
+    /// The deformation of a node mapped by `m` from q_r.
+    #[inline(always)]
+    fn follow(m: NodeMap, qr: &[f64]) -> Vector3<f64> {
+        match m {
+            NodeMap::Free(b) => node(qr, b),
+            NodeMap::Clamped => Vector3::zeros(),
+            NodeMap::Rigid { t, arm } => node(qr, t) + node(qr, t + 1).cross(&arm),
         }
     }
 
