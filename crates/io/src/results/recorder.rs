@@ -3,6 +3,37 @@
 use super::error::ResultsError;
 use super::spec::{OutputSpec, ResultsSpec};
 
+/// Size of a transparent huge page on x86-64 and aarch64 Linux \[bytes\].
+#[cfg(target_os = "linux")]
+const HUGE_PAGE: usize = 2 << 20;
+
+/// Asks the kernel to back the reserved memory of `store` with transparent huge pages
+/// (the 2 MiB-aligned part of an allocation of at least two of them). A hint: the values and
+/// the validity of the memory do not change, and where the kernel refuses (huge pages
+/// disabled) the memory stays in 4 KiB pages.
+#[cfg(target_os = "linux")]
+fn advise_huge_pages(store: &mut Vec<f64>) {
+    let bytes = store.capacity() * std::mem::size_of::<f64>();
+    if bytes < 2 * HUGE_PAGE {
+        return;
+    }
+    let start = store.as_mut_ptr() as usize;
+    let first = start.next_multiple_of(HUGE_PAGE);
+    let end = (start + bytes) / HUGE_PAGE * HUGE_PAGE;
+    if end > first {
+        // SAFETY: [first, end) lies inside the allocation of `store` (capacity `bytes`);
+        // MADV_HUGEPAGE changes only how the kernel backs those pages, never their contents,
+        // and its result (0, or an error where huge pages are off) needs no action.
+        unsafe {
+            libc::madvise(first as *mut libc::c_void, end - first, libc::MADV_HUGEPAGE);
+        }
+    }
+}
+
+/// No huge-page hint outside Linux.
+#[cfg(not(target_os = "linux"))]
+fn advise_huge_pages(_store: &mut Vec<f64>) {}
+
 /// Collects the values of every output at each recorded time (row-major, one `Vec<f64>` per
 /// output), to be written by [`write_hdf5`](super::write_hdf5) or
 /// [`write_csv`](super::write_csv).
@@ -15,14 +46,21 @@ pub struct Recorder {
 
 impl Recorder {
     /// A recorder for `spec`, with room for `capacity_hint` rows (e.g. steps + 1) reserved.
-    /// Fails with [`ResultsError::BadSpec`] if the spec cannot be stored (see
+    /// On Linux an output's storage of 4 MiB or more is backed by transparent huge pages
+    /// where the kernel allows them (`madvise(MADV_HUGEPAGE)`): recording it then takes one
+    /// first-touch page fault per 2 MiB instead of per 4 KiB (BENCHMARKS.md "Stress output
+    /// cost"). Fails with [`ResultsError::BadSpec`] if the spec cannot be stored (see
     /// [`ResultsSpec::validate`]).
     pub fn new(spec: ResultsSpec, capacity_hint: usize) -> Result<Self, ResultsError> {
         spec.validate()?;
         let rows = spec
             .outputs
             .iter()
-            .map(|o| Vec::with_capacity(capacity_hint.saturating_mul(o.width())))
+            .map(|o| {
+                let mut store = Vec::with_capacity(capacity_hint.saturating_mul(o.width()));
+                advise_huge_pages(&mut store);
+                store
+            })
             .collect();
         Ok(Recorder {
             spec,
