@@ -9,7 +9,8 @@
 //! on its hinge under gravity (1 ms steps) as `ffrf`, with one tip `position` output and then
 //! in addition: `stress` at a set of 1000 nodes (every 6th mesh node), `von_mises` at the same
 //! nodes, and `max_von_mises` of the whole body (all 6590 nodes every step, with its hot-spot
-//! table). Each case: best of `--repeats` runs of the integration (the summary's wall time,
+//! table); then the same three with `stress_precision = "single"` (f32 rows, f64 sums).
+//! Each case: best of `--repeats` runs of the integration (the summary's wall time,
 //! recording included), and the ratio to the run without stress outputs; then the stress
 //! output evaluated alone at the run's final state (µs per evaluation, bytes of recovery data
 //! read and the rate), against the rate of summing a buffer of the same size (the floor the
@@ -95,6 +96,9 @@ struct Kernel {
     /// Best CPU-time read rate of a buffer of `bytes` bytes summed alone \[bytes/s\].
     read_rate: f64,
 }
+
+/// The scene key of the single-precision cases (docs/theory.md §13.14).
+const SINGLE: &str = "stress_precision = \"single\"\n";
 
 /// Evaluations per timed pass of the kernel and of the read-rate reference.
 const KERNEL_REPS: usize = 200;
@@ -220,6 +224,20 @@ fn run(o: &Opts) -> Result<(), String> {
         (
             "max_von_mises of all 6590 nodes",
             "[[output]]\nname = \"peak\"\nat = \"arm\"\nquantity = \"max_von_mises\"\n".to_string(),
+        ),
+        (
+            "stress at 1000 nodes, single",
+            format!("[[output]]\nname = \"s\"\nat = [{set}]\nquantity = \"stress\"\n{SINGLE}"),
+        ),
+        (
+            "von_mises at 1000 nodes, single",
+            format!("[[output]]\nname = \"vm\"\nat = [{set}]\nquantity = \"von_mises\"\n{SINGLE}"),
+        ),
+        (
+            "max_von_mises of all 6590 nodes, single",
+            format!(
+                "[[output]]\nname = \"peak\"\nat = \"arm\"\nquantity = \"max_von_mises\"\n{SINGLE}"
+            ),
         ),
     ];
     let mut rows = Vec::new();
