@@ -225,7 +225,13 @@ impl BodyReader {
             return Err(ctx.bad(&abs, format!("has {stored} modes; {k} were asked for")));
         }
         if let Some(&i) = nodes.iter().find(|&&i| i >= n) {
-            return Err(ctx.bad(&abs, format!("has no node {i}: node indices are 0 … {}", n.saturating_sub(1))));
+            return Err(ctx.bad(
+                &abs,
+                format!(
+                    "has no node {i}: node indices are 0 … {}",
+                    n.saturating_sub(1)
+                ),
+            ));
         }
         let w = 6 * k;
         let mut out = vec![0.0; w * nodes.len()];

@@ -157,7 +157,10 @@ impl BodyReader {
         if let Some(&i) = nodes.iter().find(|&&i| i >= n) {
             return Err(self.ctx.bad(
                 &format!("/{STRESS_RECOVERY}/{RECOVERY_STRESS}"),
-                format!("has no node {i}: node indices are 0 … {}", n.saturating_sub(1)),
+                format!(
+                    "has no node {i}: node indices are 0 … {}",
+                    n.saturating_sub(1)
+                ),
             ));
         }
         if 4 * nodes.len() > n {
