@@ -278,9 +278,8 @@ fn stress_precision_parses_on_stress_outputs_and_is_refused_elsewhere() {
         "\"half\"",
         ProblemKind::BadChoice,
         &[
-            "`stress_precision` must be \"double\"",
-            "\"single\"",
-            "found \"half\"",
+            "`stress_precision` must be \"double\" (the body file's f64 rows, the default) or \
+           \"single\" (rows rounded to f32, half the bytes read per step), found \"half\"",
         ],
     );
     let text = with(
@@ -292,6 +291,9 @@ fn stress_precision_parses_on_stress_outputs_and_is_refused_elsewhere() {
         &text,
         "\"single\"",
         ProblemKind::Conflict,
-        &["`stress_precision` does not apply to a position output"],
+        &[
+            "`stress_precision` does not apply to a position output; it is a key of stress, \
+           von_mises, principal_stress, strain and max_von_mises outputs",
+        ],
     );
 }

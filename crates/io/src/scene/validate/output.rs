@@ -82,7 +82,9 @@ fn stress_precision(
             &key.span(),
             ProblemKind::Conflict,
             format!(
-                "`stress_precision` does not apply to a {} output; it is a key of stress,                  von_mises, principal_stress, strain and max_von_mises outputs (the precision                  of the recovery rows read every step)",
+                "`stress_precision` does not apply to a {} output; it is a key of stress, \
+                 von_mises, principal_stress, strain and max_von_mises outputs (the precision \
+                 of the recovery rows read every step)",
                 quantity.name()
             ),
         );
@@ -96,7 +98,8 @@ fn stress_precision(
         &key.span(),
         ProblemKind::BadChoice,
         format!(
-            "`stress_precision` must be \"double\" (the body file's f64 rows, the default) or              \"single\" (rows rounded to f32, half the bytes read per step), found {name:?}"
+            "`stress_precision` must be \"double\" (the body file's f64 rows, the default) or \
+             \"single\" (rows rounded to f32, half the bytes read per step), found {name:?}"
         ),
     );
     None
