@@ -2,27 +2,8 @@
 //! file; bad values and options it cannot apply to refused) and the progress on stderr (nothing
 //! with `--quiet`, plain phase lines when stderr is not a terminal).
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-
+use crate::cli_support::{mesh, reduce, stderr};
 use flexbody_io::body::read_body;
-
-fn mesh(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../../data/meshes")
-        .join(name)
-}
-
-fn reduce(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_reduce"))
-        .args(args)
-        .output()
-        .expect("run reduce")
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
 
 #[test]
 fn single_factor_gives_the_double_frequencies_and_is_recorded() {

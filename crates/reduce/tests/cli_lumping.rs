@@ -2,27 +2,8 @@
 //! the summary rows, and every refusal (row-sum where it gives non-positive nodal masses, HRZ
 //! without elements, `--lumping` without `ffrf-lumped`), each message tested.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-
+use crate::cli_support::{mesh, reduce, stderr};
 use flexbody_io::body::BodyReader;
-
-fn mesh(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../../data/meshes")
-        .join(name)
-}
-
-fn reduce(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_reduce"))
-        .args(args)
-        .output()
-        .expect("run reduce")
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
 
 #[test]
 fn both_invariant_sets_are_written_side_by_side() {

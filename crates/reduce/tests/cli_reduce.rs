@@ -1,24 +1,7 @@
 //! The `reduce` binary: exit codes, one-line errors naming the entity, the summary, no partial files.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-
-fn mesh(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../../data/meshes")
-        .join(name)
-}
-
-fn reduce(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_reduce"))
-        .args(args)
-        .output()
-        .expect("run reduce")
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
+use crate::cli_support::{mesh, reduce, stderr};
+use std::path::Path;
 
 fn files_in(dir: &Path) -> Vec<String> {
     let mut v: Vec<String> = std::fs::read_dir(dir)

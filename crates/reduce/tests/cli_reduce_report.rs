@@ -7,8 +7,9 @@
 //! unless `FLEXBODY_REQUIRE_PYTHON=1` (set by `make test`).
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Command;
 
+use crate::cli_support::reduce;
 use flexbody_io::body::{BodyReader, ModeBasis, RAW_FIXED_INTERFACE, RAW_STATIC};
 
 fn workspace() -> PathBuf {
@@ -21,13 +22,6 @@ fn mesh() -> String {
         .to_str()
         .unwrap()
         .to_string()
-}
-
-fn reduce(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_reduce"))
-        .args(args)
-        .output()
-        .expect("run reduce")
 }
 
 /// Runs `reduce <block_tet4> -o <dir>/<name> --quiet <extra>`; returns the summary and the modes.

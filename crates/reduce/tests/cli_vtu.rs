@@ -9,8 +9,9 @@
 
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Command;
 
+use crate::cli_support::reduce;
 use flexbody_io::body::BodyReader;
 
 fn workspace() -> PathBuf {
@@ -19,13 +20,6 @@ fn workspace() -> PathBuf {
 
 fn coarse_mesh() -> PathBuf {
     workspace().join("data/meshes/block_coarse_tet10_gmsh_41_ascii.msh")
-}
-
-fn reduce(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_reduce"))
-        .args(args)
-        .output()
-        .expect("run reduce")
 }
 
 fn python() -> Option<PathBuf> {

@@ -12,6 +12,7 @@
 //! `use crate::<helper>;` (README.md, "Tests").
 
 // helpers shared by several test files
+mod cli_support;
 mod craig_bampton_support;
 mod eigen_support;
 mod element_support;
