@@ -39,7 +39,11 @@ fn recovery_operators_round_trip_and_rows_are_picked_in_order() {
     assert_eq!(rows.stress.data[c..d], rec.stress.data[a..b]);
     let err = r.stress_recovery_rows(&[NODES]).unwrap_err().to_string();
     assert!(
-        err.contains("/stress_recovery/stress") && err.contains(&format!("node #{NODES}")),
+        err.contains("/stress_recovery/stress")
+            && err.contains(&format!(
+                "has no node {NODES}: node indices are 0 … {}",
+                NODES - 1
+            )),
         "{err}"
     );
     // a file without the part
