@@ -156,7 +156,15 @@ fn fixed_interface_frequencies_equal_the_clamped_solve() {
         );
         let r = max_residual(&summary);
         assert!(r < 1e-6, "{name}: max residual {r}:\n{summary}");
-        assert!(cb.fixed_interface_residuals.iter().all(|&x| x <= r));
+        // the summary prints three significant digits: the stored residuals lie at or below
+        // the printed maximum up to its rounding
+        assert!(
+            cb.fixed_interface_residuals
+                .iter()
+                .all(|&x| x <= r * (1.0 + 5e-3)),
+            "{name}: stored {:?} against the printed {r}",
+            cb.fixed_interface_residuals
+        );
         assert!(
             row(&summary, "max residual").contains("6 fixed-interface normal modes"),
             "{summary}"
