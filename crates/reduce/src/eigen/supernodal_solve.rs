@@ -466,12 +466,51 @@ mod tests {
     use faer::dyn_stack::{MemBuffer, MemStack};
     use faer::linalg::cholesky::llt::factor::LltRegularization;
     use faer::sparse::linalg::cholesky::{
-        factorize_symbolic_cholesky, CholeskySymbolicParams, LltRef, SymbolicCholeskyRaw,
-        SymmetricOrdering,
+        factorize_symbolic_cholesky, CholeskySymbolicParams, LltRef, SymbolicCholesky,
+        SymbolicCholeskyRaw, SymmetricOrdering,
     };
     use faer::sparse::linalg::SupernodalThreshold;
     use faer::sparse::{SparseColMat, Triplet};
     use faer::{Conj, Mat, Par, Side};
+
+    /// The symbolic Cholesky factor of `a` (lower triangle) in `ordering`, forced supernodal.
+    fn forced_supernodal(
+        a: &SparseColMat<usize, f64>,
+        ordering: SymmetricOrdering<'_, usize>,
+    ) -> SymbolicCholesky<usize> {
+        factorize_symbolic_cholesky(
+            a.symbolic(),
+            Side::Lower,
+            ordering,
+            CholeskySymbolicParams {
+                supernodal_flop_ratio_threshold: SupernodalThreshold::FORCE_SUPERNODAL,
+                ..Default::default()
+            },
+        )
+        .expect("symbolic factorisation")
+    }
+
+    /// The numeric values of the L Lᵀ factor of `a` on `symbolic`, on one thread.
+    fn factor_numeric(
+        symbolic: &SymbolicCholesky<usize>,
+        a: &SparseColMat<usize, f64>,
+    ) -> Vec<f64> {
+        let mut values = vec![0.0; symbolic.len_val()];
+        let req = symbolic.factorize_numeric_llt_scratch::<f64>(Par::Seq, Default::default());
+        let mut mem = MemBuffer::new(req);
+        symbolic
+            .factorize_numeric_llt(
+                &mut values,
+                a.as_ref(),
+                Side::Lower,
+                LltRegularization::default(),
+                Par::Seq,
+                MemStack::new(&mut mem),
+                Default::default(),
+            )
+            .expect("SPD");
+        values
+    }
 
     /// Lower triangle of a 3-D 7-point Laplacian (n³ unknowns) plus a varying diagonal shift:
     /// SPD, with supernodes of all widths after AMD.
@@ -502,30 +541,8 @@ mod tests {
     fn matches_faer_solve_for_all_widths() {
         let a = laplacian(11);
         let nd = a.nrows();
-        let symbolic = factorize_symbolic_cholesky(
-            a.symbolic(),
-            Side::Lower,
-            SymmetricOrdering::Amd,
-            CholeskySymbolicParams {
-                supernodal_flop_ratio_threshold: SupernodalThreshold::FORCE_SUPERNODAL,
-                ..Default::default()
-            },
-        )
-        .expect("symbolic factorisation");
-        let mut values = vec![0.0; symbolic.len_val()];
-        let req = symbolic.factorize_numeric_llt_scratch::<f64>(Par::Seq, Default::default());
-        let mut mem = MemBuffer::new(req);
-        symbolic
-            .factorize_numeric_llt(
-                &mut values,
-                a.as_ref(),
-                Side::Lower,
-                LltRegularization::default(),
-                Par::Seq,
-                MemStack::new(&mut mem),
-                Default::default(),
-            )
-            .expect("SPD");
+        let symbolic = forced_supernodal(&a, SymmetricOrdering::Amd);
+        let values = factor_numeric(&symbolic, &a);
         let SymbolicCholeskyRaw::Supernodal(sn) = symbolic.raw() else {
             panic!("a supernodal factor was forced");
         };
@@ -598,30 +615,11 @@ mod tests {
         let a = laplacian(n);
         let nd = a.nrows();
         let (fwd, inv) = plane_cut_order(n);
-        let symbolic = factorize_symbolic_cholesky(
-            a.symbolic(),
-            Side::Lower,
+        let symbolic = forced_supernodal(
+            &a,
             SymmetricOrdering::Custom(faer::perm::PermRef::new_checked(&fwd, &inv, nd)),
-            CholeskySymbolicParams {
-                supernodal_flop_ratio_threshold: SupernodalThreshold::FORCE_SUPERNODAL,
-                ..Default::default()
-            },
-        )
-        .expect("symbolic factorisation");
-        let mut values = vec![0.0; symbolic.len_val()];
-        let req = symbolic.factorize_numeric_llt_scratch::<f64>(Par::Seq, Default::default());
-        let mut mem = MemBuffer::new(req);
-        symbolic
-            .factorize_numeric_llt(
-                &mut values,
-                a.as_ref(),
-                Side::Lower,
-                LltRegularization::default(),
-                Par::Seq,
-                MemStack::new(&mut mem),
-                Default::default(),
-            )
-            .expect("SPD");
+        );
+        let values = factor_numeric(&symbolic, &a);
         let SymbolicCholeskyRaw::Supernodal(sn) = symbolic.raw() else {
             panic!("a supernodal factor was forced");
         };
@@ -662,16 +660,10 @@ mod tests {
         }
         let a = SparseColMat::try_new_from_triplets(n, n, &t).expect("valid");
         let ident: Vec<usize> = (0..n).collect();
-        let symbolic = factorize_symbolic_cholesky(
-            a.symbolic(),
-            Side::Lower,
+        let symbolic = forced_supernodal(
+            &a,
             SymmetricOrdering::Custom(faer::perm::PermRef::new_checked(&ident, &ident, n)),
-            CholeskySymbolicParams {
-                supernodal_flop_ratio_threshold: SupernodalThreshold::FORCE_SUPERNODAL,
-                ..Default::default()
-            },
-        )
-        .expect("symbolic factorisation");
+        );
         let SymbolicCholeskyRaw::Supernodal(sn) = symbolic.raw() else {
             panic!("a supernodal factor was forced");
         };
