@@ -94,6 +94,9 @@ pub(crate) fn guarded(f: impl FnOnce() -> FlexbodyStatus) -> FlexbodyStatus {
 }
 
 /// The UTF-8 text of C string `s` (`what` names the argument in the message).
+///
+/// # Safety
+/// `s` must be null or point to a NUL-terminated string that stays valid and unchanged for `'a`.
 pub(crate) unsafe fn text<'a>(s: *const c_char, what: &str) -> Result<&'a str, FlexbodyStatus> {
     if s.is_null() {
         return Err(fail(

@@ -74,6 +74,10 @@ fn gemv_columns_portable(a: &[f64], alpha: &[f64], out: &mut [f64]) {
 
 /// Register-blocked `out += A α`: 16 rows of `out` stay in four registers while every column
 /// is added to them, so each entry of A is loaded once and `out` only once per block.
+///
+/// # Safety
+/// The CPU must support AVX2 and FMA: callers check `has_avx2_fma()` (or
+/// `is_x86_feature_detected!`) before calling it.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
 unsafe fn gemv_columns_avx2(a: &[f64], alpha: &[f64], out: &mut [f64]) {

@@ -194,6 +194,9 @@ impl MulAdd for Fused {
     }
 }
 
+/// # Safety
+/// The CPU must support AVX2 and FMA: callers check `has_avx2_fma()` (or
+/// `is_x86_feature_detected!`) before calling it.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
 unsafe fn pass_avx2_fma<const B: usize, V: Entry>(

@@ -163,6 +163,10 @@ fn axpy_chunks(y: &mut [f64], a: f64, x: &[f64]) {
 
 /// y ← y − a x over whole 4-lane chunks with AVX2/FMA intrinsics (the compiler does not
 /// vectorise the portable loop reliably: measured 11 instructions per chunk).
+///
+/// # Safety
+/// The CPU must support AVX2 and FMA: callers check `has_avx2_fma()` (or
+/// `is_x86_feature_detected!`) before calling it.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
 unsafe fn axpy_chunks_avx2(y: &mut [f64], a: f64, x: &[f64]) {
@@ -249,12 +253,18 @@ fn avx2() -> bool {
     crate::kernels::has_avx2_fma()
 }
 
+/// # Safety
+/// The CPU must support AVX2 and FMA: callers check `has_avx2_fma()` (or
+/// `is_x86_feature_detected!`) before calling it.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
 unsafe fn factor_in_place_avx2(n: usize, lu: &mut [f64], swaps: &mut [usize]) -> bool {
     factor_in_place(n, lu, swaps)
 }
 
+/// # Safety
+/// The CPU must support AVX2 and FMA: callers check `has_avx2_fma()` (or
+/// `is_x86_feature_detected!`) before calling it.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
 unsafe fn invert_avx2(n: usize, lu: &[f64], swaps: &[usize]) -> Vec<f64> {
@@ -262,11 +272,15 @@ unsafe fn invert_avx2(n: usize, lu: &[f64], swaps: &[usize]) -> Vec<f64> {
     invert_with(n, lu, swaps, |y, a, x| unsafe { axpy_chunks_avx2(y, a, x) })
 }
 
+/// # Safety
+/// None: on other architectures this stand-in is never called (`has_avx2_fma()` is false there).
 #[cfg(not(target_arch = "x86_64"))]
 unsafe fn factor_in_place_avx2(n: usize, lu: &mut [f64], swaps: &mut [usize]) -> bool {
     factor_in_place(n, lu, swaps)
 }
 
+/// # Safety
+/// None: on other architectures this stand-in is never called (`has_avx2_fma()` is false there).
 #[cfg(not(target_arch = "x86_64"))]
 unsafe fn invert_avx2(n: usize, lu: &[f64], swaps: &[usize]) -> Vec<f64> {
     invert(n, lu, swaps)
@@ -315,6 +329,9 @@ fn substitute(n: usize, lu: &[f64], swaps: &[usize], y: &mut [f64]) {
     }
 }
 
+/// # Safety
+/// The CPU must support AVX2 and FMA: callers check `has_avx2_fma()` (or
+/// `is_x86_feature_detected!`) before calling it.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
 unsafe fn substitute_avx2(n: usize, lu: &[f64], swaps: &[usize], y: &mut [f64]) {

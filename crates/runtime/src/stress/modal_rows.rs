@@ -162,6 +162,9 @@ impl Entry for f64 {
     fn widen(self) -> f64 {
         self
     }
+    /// # Safety
+    /// The CPU must support AVX2 and FMA: callers check `has_avx2_fma()` (or
+    /// `is_x86_feature_detected!`) before calling it.
     #[cfg(target_arch = "x86_64")]
     #[inline(always)]
     unsafe fn quad(quad: &[f64], zeta: &[f64]) -> [[f64; 6]; 4] {
@@ -174,6 +177,9 @@ impl Entry for f32 {
     fn widen(self) -> f64 {
         f64::from(self)
     }
+    /// # Safety
+    /// The CPU must support AVX2 and FMA: callers check `has_avx2_fma()` (or
+    /// `is_x86_feature_detected!`) before calling it.
     #[cfg(target_arch = "x86_64")]
     #[inline(always)]
     unsafe fn quad(quad: &[f32], zeta: &[f64]) -> [[f64; 6]; 4] {
@@ -242,6 +248,10 @@ fn axpy6<T: Entry>(s: &mut [f64; 6], r: &[T], z: f64) {
 /// σ of four consecutive nodes (`quad`: 4 × m × 6 values, m = `zeta.len()`): per node the
 /// components xx…zz in one 256-bit and yz xz… in one 128-bit accumulator, one fused
 /// multiply-add each per mode.
+///
+/// # Safety
+/// The CPU must support AVX2 and FMA: callers check `has_avx2_fma()` (or
+/// `is_x86_feature_detected!`) before calling it.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
 unsafe fn quad_avx2(quad: &[f64], zeta: &[f64]) -> [[f64; 6]; 4] {
@@ -265,6 +275,10 @@ unsafe fn quad_avx2(quad: &[f64], zeta: &[f64]) -> [[f64; 6]; 4] {
 
 /// [`quad_avx2`] of single-precision rows: each mode row's six f32 values widened exactly to
 /// f64 (`vcvtps2pd`) and summed as in the double kernel.
+///
+/// # Safety
+/// The CPU must support AVX2 and FMA: callers check `has_avx2_fma()` (or
+/// `is_x86_feature_detected!`) before calling it.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
 unsafe fn quad_avx2_single(quad: &[f32], zeta: &[f64]) -> [[f64; 6]; 4] {
@@ -290,6 +304,10 @@ unsafe fn quad_avx2_single(quad: &[f32], zeta: &[f64]) -> [[f64; 6]; 4] {
 }
 
 /// The four nodes' six sums out of their 256-bit (xx yy zz yz) and 128-bit (xz xy) halves.
+///
+/// # Safety
+/// The CPU must support AVX2 and FMA: callers check `has_avx2_fma()` (or
+/// `is_x86_feature_detected!`) before calling it.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
 unsafe fn store_quad(

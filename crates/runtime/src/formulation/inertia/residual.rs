@@ -187,6 +187,10 @@ impl ModalSums<'_> {
     }
 
     /// [`ModalSums::run_portable`] with the 3×3 Grams as two 4-lanes and one scalar.
+    ///
+    /// # Safety
+    /// The CPU must support AVX2 and FMA: callers check `has_avx2_fma()` (or
+    /// `is_x86_feature_detected!`) before calling it.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2,fma")]
     unsafe fn run_avx2(&self, rows: &mut [f64], sums: [&mut [f64; 9]; 4]) {
