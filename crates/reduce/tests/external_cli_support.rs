@@ -4,33 +4,18 @@
 #![allow(dead_code)]
 
 use std::fmt::Write as _;
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+
+use std::process::Output;
 
 use flexbody_io::body::BodyReader;
+
+pub use crate::cli_support::{mesh, reduce, stderr};
 
 /// A temporary folder holding `mesh_cb.h5` (block_tet4, `--basis cb --interface left
 /// --interface right:rbe3 --modes 6`) and its export `fe/` (mass.mtx, stiffness.mtx,
 /// nodes.csv, sets.csv, …).
 pub struct Fixture {
     pub dir: tempfile::TempDir,
-}
-
-pub fn mesh(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../../data/meshes")
-        .join(name)
-}
-
-pub fn reduce(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_reduce"))
-        .args(args)
-        .output()
-        .expect("run reduce")
-}
-
-pub fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
 }
 
 pub fn stdout(o: &Output) -> String {
