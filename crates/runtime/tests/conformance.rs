@@ -13,7 +13,8 @@ use flexbody_reduce::interface::InterfaceKind;
 use flexbody_reduce::material::{Material, Materials};
 use flexbody_reduce::pipeline::{reduce, BasisChoice, FormulationKind, ReduceRequest, Silent};
 use flexbody_runtime::formulation::{
-    BodyConstraintEval, BodyConstraints, Formulation, InitialState, ModalDamping, RayleighDamping,
+    BodyConstraintEval, BodyConstraints, BodyMarkers, Formulation, InitialState, MarkerLoad,
+    ModalDamping, RayleighDamping,
 };
 use flexbody_runtime::framework::evaluator as ev;
 use flexbody_runtime::framework::{
@@ -1209,5 +1210,89 @@ fn reference_body_runs_a_formulation_from_its_kinematics_alone() {
         text.contains("3 entries") && text.contains("7 coordinates"),
         "{text}"
     );
+    finish();
+}
+
+/// Newton's residual maps the joints' marker forces to a body in one call for all its markers
+/// (`add_markers_generalized_force`) and takes the Euler-parameter row's terms without its
+/// Jacobian (`BodyConstraints::constraint_terms`): the first equals Σ J_pᵀF + J_θᵀT over the
+/// markers from their Jacobians (a marker listed twice counted twice), the second g, Jᵀλ and
+/// J q̇ from `constraints`, on a Craig–Bampton ffrf body (frame, node and interface markers)
+/// and on a rigid body.
+#[test]
+fn marker_loads_and_internal_rows_of_newtons_residual_conform() {
+    let f = cb();
+    let req = FfrfRequest {
+        modes: None,
+        damping: rayleigh(),
+        initial: InitialState::default(),
+    };
+    let ffrf = load_ffrf_body_with(&f.path, "f", &req, InvariantSet::Consistent).expect("ffrf");
+    let rigid = load_rigid_body(&free().path, "r", &InitialState::default()).expect("rigid");
+    for (what, mut body, e) in [("ffrf (CB)", ffrf, 0.02), ("rigid", rigid, 0.0)] {
+        let ids: Vec<usize> = marker_specs()
+            .iter()
+            .filter(|(name, _)| e > 0.0 || name.starts_with("frame"))
+            .map(|(_, s)| body.add_marker(s).expect("marker"))
+            .collect();
+        let n = body.n_coordinates();
+        let (q, v) = floating_state(n, e, 0.5, 11);
+        let loads: Vec<MarkerLoad> = ids
+            .iter()
+            .chain(ids.first())
+            .enumerate()
+            .map(|(k, &marker)| {
+                let s = k as f64 + 1.0;
+                MarkerLoad {
+                    marker,
+                    force: Vector3::new(120.0 * s, -40.0, 75.0 / s),
+                    torque: Vector3::new(-8.0, 15.0 * s, 3.0),
+                }
+            })
+            .collect();
+        let mut at_once = vec![0.0; n];
+        body.add_markers_generalized_force(&loads, &q, &mut at_once);
+        let mut by_jacobian = DVector::zeros(n);
+        for l in &loads {
+            let mut kin = MarkerKinematics::at_rest(Vector3::zeros(), Matrix3::identity());
+            let mut jac = MarkerJacobian::zeros(n);
+            body.marker(l.marker, &q, &v, &mut kin, &mut jac);
+            by_jacobian += jac.position.transpose() * l.force + jac.rotation.transpose() * l.torque;
+        }
+        report(
+            &format!(
+                "{what}: {} marker loads at once vs Σ J_pᵀF + J_θᵀT",
+                loads.len()
+            ),
+            rel(&at_once, by_jacobian.as_slice(), 0.0),
+            TOL,
+        );
+        // the internal row: g, Jᵀλ, J q̇ without the Jacobian against `constraints`
+        let nc = body.n_constraints();
+        let mut c = BodyConstraintEval {
+            residual: DVector::zeros(nc),
+            jacobian: DMatrix::zeros(nc, n),
+            convective: DVector::zeros(nc),
+        };
+        body.constraints(&q, &v, &mut c);
+        let lambda = vec![0.37; nc];
+        let (mut g, mut jv, mut force) = (vec![0.0; nc], vec![0.0; nc], vec![0.0; n]);
+        let mut scratch = c.clone();
+        body.constraint_terms(&q, &v, &lambda, &mut scratch, &mut g, &mut force, &mut jv);
+        let lam = DVector::from_vec(lambda);
+        let expected = [
+            c.residual.as_slice().to_vec(),
+            (c.jacobian.transpose() * &lam).as_slice().to_vec(),
+            (&c.jacobian * DVector::from_column_slice(&v))
+                .as_slice()
+                .to_vec(),
+        ]
+        .concat();
+        report(
+            &format!("{what}: internal rows g, Jᵀλ, J q̇ without the Jacobian"),
+            rel(&[g, force, jv].concat(), &expected, 1.0),
+            TOL,
+        );
+    }
     finish();
 }

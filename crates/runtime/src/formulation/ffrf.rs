@@ -27,7 +27,7 @@ use super::{
     InitialState,
 };
 use crate::error::RuntimeError;
-use crate::formulation::{BodyConstraints, BodyMarkers};
+use crate::formulation::{BodyConstraints, BodyMarkers, MarkerLoad};
 use crate::marker::{MarkerJacobian, MarkerKinematics, MarkerSpec};
 use crate::rotation::{ep_from_rotation, ep_g_local, ep_rotation, exp_left_tangent, skew};
 
@@ -680,6 +680,28 @@ impl BodyConstraints for FfrfBody {
         }
         out.convective[0] = 2.0 * td.dot(&td);
     }
+    /// The Euler-parameter row g = θᵀθ − 1 with J = [0, 2θᵀ, 0] written out: Jᵀλ touches θ's
+    /// four entries only (the same sums as the default, without the zero columns).
+    fn constraint_terms(
+        &self,
+        q: &[f64],
+        v: &[f64],
+        lambda: &[f64],
+        _scratch: &mut BodyConstraintEval,
+        residual: &mut [f64],
+        force: &mut [f64],
+        jv: &mut [f64],
+    ) {
+        let t = Vector4::new(q[3], q[4], q[5], q[6]);
+        residual[0] = t.dot(&t) - 1.0;
+        let mut s = 0.0;
+        for k in 0..4 {
+            let jk = 2.0 * t[k];
+            force[3 + k] += jk * lambda[0];
+            s += jk * v[3 + k];
+        }
+        jv[0] = s;
+    }
     /// The Euler-parameter row J q̇ = 2 θᵀθ̇ has ∂(J q̇)/∂θ = 2 θ̇ᵀ (docs/theory.md §16.7).
     fn rate_jacobian(&self, _q: &[f64], v: &[f64], out: &mut Vec<(usize, usize, f64)>) -> bool {
         out.extend((0..4).map(|k| (0, 3 + k, 2.0 * v[3 + k])));
@@ -767,32 +789,48 @@ impl BodyMarkers for FfrfBody {
         torque: &Vector3<f64>,
         out: &mut [f64],
     ) {
+        let load = MarkerLoad {
+            marker: id,
+            force: *force,
+            torque: *torque,
+        };
+        self.add_markers_generalized_force(&[load], q, out);
+    }
+    fn add_markers_generalized_force(&self, loads: &[MarkerLoad], q: &[f64], out: &mut [f64]) {
         // the transposed columns of the marker Jacobians (frame_marker.rs): [I, −A p~ G_b, A Ψ_p]
-        // and [0, A G_b, A T_L T] applied to (F, T) in body axes
-        let g = &self.markers[id];
+        // and [0, A G_b, A T_L T] applied to (F, T) in body axes; the frame's rows summed over
+        // the markers first, so A, G_b and G_bᵀ once per body
         let c = split(q);
         let a = ep_rotation(&c.theta);
-        let gb = ep_g_local(&c.theta);
-        let p = match g.translation(c.zeta) {
-            Some(u) => g.point + u,
-            None => g.point,
-        };
-        let fb = a.transpose() * force;
-        let tb = a.transpose() * torque;
-        let q_theta = gb.transpose() * (p.cross(&fb) + tb);
+        let at = a.transpose();
+        let (frame, modal) = out.split_at_mut(7);
+        let modal = &mut modal[..self.n_modes()];
+        let mut total = Vector3::zeros();
+        let mut moment = Vector3::zeros();
+        for l in loads {
+            let g = &self.markers[l.marker];
+            let p = match g.translation(c.zeta) {
+                Some(u) => g.point + u,
+                None => g.point,
+            };
+            let fb = at * l.force;
+            let tb = at * l.torque;
+            total += l.force;
+            moment += p.cross(&fb) + tb;
+            g.add_translation_transpose(&fb, modal);
+            // a force without torque (a spring-damper's) adds nothing through the rotation map
+            if l.torque != Vector3::zeros() {
+                if let Some(phi) = g.rotation(c.zeta) {
+                    g.add_rotation_transpose(&(exp_left_tangent(&phi).transpose() * tb), modal);
+                }
+            }
+        }
+        let q_theta = ep_g_local(&c.theta).transpose() * moment;
         for i in 0..3 {
-            out[i] += force[i];
+            frame[i] += total[i];
         }
         for k in 0..4 {
-            out[3 + k] += q_theta[k];
-        }
-        let modal = &mut out[7..7 + self.n_modes()];
-        g.add_translation_transpose(&fb, modal);
-        // a force without torque (a spring-damper's) adds nothing through the rotation map
-        if *torque != Vector3::zeros() {
-            if let Some(phi) = g.rotation(c.zeta) {
-                g.add_rotation_transpose(&(exp_left_tangent(&phi).transpose() * tb), modal);
-            }
+            frame[3 + k] += q_theta[k];
         }
     }
     fn marker_load_tangent(

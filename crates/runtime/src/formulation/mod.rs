@@ -246,6 +246,33 @@ pub trait BodyConstraints {
     fn rate_jacobian(&self, _q: &[f64], _v: &[f64], _out: &mut Vec<(usize, usize, f64)>) -> bool {
         false
     }
+    /// Newton's view of the internal rows at (q, q̇) without a Jacobian for the caller: the
+    /// residuals g into `residual` (rows), Jᵀλ for the rows' multipliers `lambda` added to
+    /// `force` (n) and J q̇ into `jv` (rows). Default: through [`BodyConstraints::constraints`]
+    /// into `scratch` (made for this body).
+    #[allow(clippy::too_many_arguments)] // the state, the multipliers, a buffer and three outputs
+    fn constraint_terms(
+        &self,
+        q: &[f64],
+        v: &[f64],
+        lambda: &[f64],
+        scratch: &mut BodyConstraintEval,
+        residual: &mut [f64],
+        force: &mut [f64],
+        jv: &mut [f64],
+    ) {
+        self.constraints(q, v, scratch);
+        for k in 0..self.n_constraints() {
+            residual[k] = scratch.residual[k];
+            let (l, mut s) = (lambda[k], 0.0);
+            for c in 0..q.len() {
+                let jkc = scratch.jacobian[(k, c)];
+                force[c] += jkc * l;
+                s += jkc * v[c];
+            }
+            jv[k] = s;
+        }
+    }
 }
 
 /// Puts (q, q̇) of one body back onto its internal constraints, for an explicit integrator
@@ -278,6 +305,18 @@ pub fn project_on_internal_constraints<B: BodyConstraints + ?Sized>(
     for (x, d) in v.iter_mut().zip(dv.iter()) {
         *x -= d;
     }
+}
+
+/// A global force \[N\] and torque \[N·m\] at one marker of a body
+/// ([`BodyMarkers::add_markers_generalized_force`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MarkerLoad {
+    /// Marker index on the body.
+    pub marker: usize,
+    /// Global force \[N\].
+    pub force: Vector3<f64>,
+    /// Global torque \[N·m\].
+    pub torque: Vector3<f64>,
 }
 
 /// The markers of a body: where joints and loads attach (docs/theory.md §14.1). A joint or load
@@ -332,6 +371,15 @@ pub trait BodyMarkers {
         self.marker(id, q, &vec![0.0; n], &mut kin, &mut jac);
         for (c, o) in out.iter_mut().enumerate().take(n) {
             *o += jac.position.column(c).dot(force) + jac.rotation.column(c).dot(torque);
+        }
+    }
+    /// Adds to `out` (n) the generalized force Σ_m (J_p,mᵀ F_m + J_θ,mᵀ T_m) of global forces
+    /// F_m \[N\] and torques T_m \[N·m\] at several markers m of this body at q (Newton's
+    /// constraint forces: one call per body and residual, all joints' markers on it at once).
+    /// Default: [`BodyMarkers::add_marker_generalized_force`] per entry.
+    fn add_markers_generalized_force(&self, loads: &[MarkerLoad], q: &[f64], out: &mut [f64]) {
+        for l in loads {
+            self.add_marker_generalized_force(l.marker, q, &l.force, &l.torque, out);
         }
     }
     /// Adds to `out` (n×n) the derivative ∂(J_pᵀ F + J_θᵀ T)/∂q of the generalized load of a

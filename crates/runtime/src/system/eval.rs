@@ -4,7 +4,7 @@
 use nalgebra::{DMatrix, DVector, Vector3};
 
 use super::{MarkerRef, System};
-use crate::formulation::BodyConstraintEval;
+use crate::formulation::{BodyConstraintEval, MarkerLoad};
 use crate::interaction::{ConstraintEval, LoadEval};
 use crate::marker::{MarkerJacobian, MarkerKinematics};
 
@@ -30,6 +30,9 @@ pub struct ConstraintWork {
     joints: Vec<([MarkerEval; 2], ConstraintEval)>,
     /// The row scales of the joint being evaluated (scratch of [`System::constraint_terms`]).
     scales: Vec<f64>,
+    /// Per body, the joints' marker forces of one evaluation, mapped to the body's coordinates
+    /// in one call after all joints (scratch of [`System::constraint_terms`]).
+    marker_loads: Vec<Vec<MarkerLoad>>,
 }
 
 /// Energies of the system \[J\].
@@ -432,6 +435,7 @@ impl System {
                 })
                 .collect(),
             scales: Vec::new(),
+            marker_loads: vec![Vec::new(); self.bodies.len()],
         }
     }
 
@@ -576,21 +580,24 @@ impl System {
                 continue;
             }
             let r = self.range(i);
-            let e = &mut work.bodies[i];
-            b.constraints(&q[r.clone()], &v[r.clone()], e);
-            for k in 0..nc {
-                residual[row + k] = e.residual[k];
-                let (l, mut s) = (lambda[row + k], 0.0);
-                for c in 0..r.len() {
-                    let jkc = e.jacobian[(k, c)];
-                    force[r.start + c] += jkc * l;
-                    s += jkc * v[r.start + c];
-                }
-                jv[row + k] = s;
-            }
+            let rows = row..row + nc;
+            b.constraint_terms(
+                &q[r.clone()],
+                &v[r.clone()],
+                &lambda[rows.clone()],
+                &mut work.bodies[i],
+                &mut residual[rows.clone()],
+                &mut force[r],
+                &mut jv[rows],
+            );
             row += nc;
         }
-        let ConstraintWork { joints, scales, .. } = work;
+        let ConstraintWork {
+            joints,
+            scales,
+            marker_loads,
+            ..
+        } = work;
         for (j, (ms, e)) in self.joints.iter().zip(joints.iter_mut()) {
             let nr = j.constraint.rows();
             let [m0, m1] = ms;
@@ -637,16 +644,10 @@ impl System {
                     }
                 }
                 if !joint_rates {
-                    // J̃ᵀλ̃ without the Jacobians (the body maps the marker force itself)
+                    // J̃ᵀλ̃ without the Jacobians: the body maps its markers' forces itself,
+                    // once for all joints on it (below), a marker on several joints once
                     if let MarkerRef::Body { marker, .. } = &j.markers[side] {
-                        let r = self.range(b);
-                        self.bodies[b].add_marker_generalized_force(
-                            *marker,
-                            &q[r.clone()],
-                            &Vector3::from(f),
-                            &Vector3::from(tq),
-                            &mut force[r],
-                        );
+                        add_marker_load(&mut marker_loads[b], *marker, f, tq);
                     }
                     continue;
                 }
@@ -679,6 +680,14 @@ impl System {
                 }
             }
             row += nr;
+        }
+        for (b, loads) in marker_loads.iter_mut().enumerate() {
+            if loads.is_empty() {
+                continue;
+            }
+            let r = self.range(b);
+            self.bodies[b].add_markers_generalized_force(loads, &q[r.clone()], &mut force[r]);
+            loads.clear();
         }
     }
 
@@ -802,6 +811,23 @@ impl System {
             h += hb;
         }
         (p, h)
+    }
+}
+
+/// Adds the force `f` \[N\] and torque `t` \[N·m\] at `marker` to a body's marker loads (to
+/// the marker's entry if it has one).
+fn add_marker_load(loads: &mut Vec<MarkerLoad>, marker: usize, f: [f64; 3], t: [f64; 3]) {
+    let (f, t) = (Vector3::from(f), Vector3::from(t));
+    match loads.iter_mut().find(|l| l.marker == marker) {
+        Some(l) => {
+            l.force += f;
+            l.torque += t;
+        }
+        None => loads.push(MarkerLoad {
+            marker,
+            force: f,
+            torque: t,
+        }),
     }
 }
 
