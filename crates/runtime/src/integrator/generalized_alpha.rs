@@ -465,7 +465,9 @@ impl GeneralizedAlpha {
             // contraction estimate κ/(1−κ)·|Δ| ≤ tol saves 22 % of the iterations but lets Newton's
             // error spoil the integrator's second-order convergence in tests/free_flight.rs; using
             // it after the second increment only saved 0.5 % on the bundled pendulum and let the
-            // reduced-vs-full free flight of ffrf_full_tests.rs differ by 3.5e-7 instead of 4e-15)
+            // reduced-vs-full free flight of ffrf_full_tests.rs differ by 3.5e-7 instead of 4e-15;
+            // on the slider-crank and the chain it saves iterations only by accepting a larger
+            // Newton error, at equal accuracy none: docs/theory.md §16.16)
             if err <= 1.0 {
                 self.finish(system, state, w, &pass);
                 return Ok(());
