@@ -33,6 +33,7 @@ mod cli_vtu;
 mod craig_bampton_basis;
 mod craig_bampton_exudyn;
 mod craig_bampton_rbe3;
+mod craig_bampton_shared_factor;
 mod eigen_accuracy;
 mod eigen_deflation;
 mod eigen_ordering;

@@ -218,8 +218,9 @@ pub struct Args {
     /// 300k DOF; every solve is refined in double precision by conjugate gradients against
     /// K̄ − σM̄, docs/theory.md §13.13, so the modes are those of the double factor to ≈ 1e-12,
     /// at about three times the CPU time: a memory option, not a speed-up). Applies to the
-    /// free-free, --fix and Craig–Bampton fixed-interface (RBE2) eigen solves; static and
-    /// constraint-mode solves keep a double factor. Refused with --engine slepc, RBE3
+    /// free-free, --fix and Craig–Bampton (RBE2) eigen solves, the last with the static
+    /// (constraint) modes, which are solved with the same factor and refined the same way
+    /// (docs/theory.md §13.17); --static-modes residual modes keep a double factor. Refused with --engine slepc, RBE3
     /// interfaces, and formulations that need no mode basis. A single-precision Cholesky that
     /// fails (K̄ − σM̄ singular in single precision) falls back to double; the summary's
     /// "eigen solver" row and the body file's /modes@factor_precision say which was used.

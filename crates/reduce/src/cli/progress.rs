@@ -93,7 +93,8 @@ fn step_name(p: EigenPhase) -> &'static str {
         EigenPhase::Factorising => "numeric factor",
         EigenPhase::Iterating => "eigen iterations",
         EigenPhase::Finalising => "Rayleigh–Ritz clean-up",
-        EigenPhase::StaticSolves => "static modes (factor of K_ii, interface solves)",
+        EigenPhase::StaticSolves => "static modes (interface solves)",
+        EigenPhase::Orthonormalising => "residuals + orthonormalisation",
     }
 }
 
@@ -163,7 +164,7 @@ impl Observer for Progress {
                 }
                 EigenPhase::StaticSolves => {
                     if let Some(bar) = &st.bar {
-                        bar.set_message(format!("{name}: {}/{} interfaces", p.converged, p.wanted));
+                        bar.set_message(format!("{name}: {}/{} columns", p.converged, p.wanted));
                     }
                 }
                 _ => {}

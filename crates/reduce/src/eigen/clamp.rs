@@ -70,6 +70,14 @@ impl Reduction {
         (kff, mff)
     }
 
+    /// The rows of the free DOFs of full-length vectors (3n × m → 3n_f × m, free-node order):
+    /// the inverse of [`Self::pad`] on vectors that are zero at the fixed DOFs.
+    pub(crate) fn restrict_rows(&self, v: MatRef<'_, f64>) -> Mat<f64> {
+        Mat::from_fn(3 * self.free.len(), v.ncols(), |r, j| {
+            v[(3 * self.free[r / 3] + r % 3, j)]
+        })
+    }
+
     /// Pads reduced vectors (3n_f × m) with zero rows for the fixed DOFs (3n × m).
     pub(crate) fn pad(&self, v: MatRef<'_, f64>) -> Mat<f64> {
         let n = self.new_of_old.len();

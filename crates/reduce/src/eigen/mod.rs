@@ -24,6 +24,9 @@
 //! * [`clamped_modes`]: all three DOFs of the given nodes fixed; `σ = 0` by default (`K_ff` is SPD).
 //!   A mode at the round-off level of its own Rayleigh quotient (same rule, [`rigid`]) is a
 //!   mechanism and an error; a clamped 1:1000 beam (λ₁ ≈ 28 rad²/s², λ_max ≈ 1e15) is not one.
+//! * [`clamped_modes_and_solves`]: the same, and `K_ff⁻¹ F` for given right-hand sides with the
+//!   same factor of `K_ff` (one ordering, one symbolic and one numeric factorisation for the
+//!   Craig–Bampton static modes and fixed-interface modes, docs/theory.md §13.17).
 //!
 //! Degenerate pairs are never split at the cut: if `λ_m` and `λ_{m+1}` agree to a relative
 //! [`EigenOptions::cluster_tol`], the whole cluster is included and the number of extra modes is
@@ -67,9 +70,12 @@ pub enum EigenPhase {
     Iterating,
     /// Rayleigh–Ritz clean-up, residuals, rigid-mode and cluster checks.
     Finalising,
-    /// Craig–Bampton static (constraint) mode solves: `converged` counts the interfaces whose
-    /// six unit-motion columns are solved, `wanted` the interfaces.
+    /// Craig–Bampton static (constraint) mode solves: `converged` counts the right-hand-side
+    /// columns solved, `wanted` all of them (six per interface whose static modes are kept).
     StaticSolves,
+    /// Craig–Bampton after the eigen solve: the fixed-interface residuals, the orthonormalisation
+    /// of the combined basis and its rigid-column check.
+    Orthonormalising,
 }
 
 /// One progress report (for a progress bar).
@@ -211,6 +217,11 @@ pub struct EigenStats {
     /// Extra solves of the double-precision refinement of a single-precision factor
     /// (docs/theory.md §13.13; 0 with a double-precision factor).
     pub refinement_solves: usize,
+    /// Solves of given right-hand sides with the factor before the iteration
+    /// ([`clamped_modes_and_solves`]; the Craig–Bampton static modes) (s).
+    pub static_solve_seconds: f64,
+    /// Right-hand-side columns solved that way.
+    pub static_columns: usize,
     /// Dimension of the factorised matrix.
     pub dofs: usize,
     /// Krylov–Schur restarts.
@@ -382,7 +393,15 @@ pub fn free_free_modes_with_nodes(
         Some(s) => s,
         None => -1e-8 * pencil.diagonal_ratio_max(),
     };
-    solve_deflated(&pencil, sigma, Problem::FreeFree, opts, t0, Some(&rigid))
+    solve_deflated(
+        &pencil,
+        sigma,
+        Problem::FreeFree,
+        opts,
+        t0,
+        Some(&rigid),
+        None,
+    )
 }
 
 /// Clamped eigenmodes: all three DOFs of `fixed_nodes` are zero; the `n_modes` lowest modes.
@@ -411,6 +430,180 @@ pub fn clamped_modes(
     modes.vectors = reduction.pad(modes.vectors.as_ref());
     modes.stats.total_seconds = t0.elapsed().as_secs_f64();
     Ok(modes)
+}
+
+/// Result of [`clamped_modes_and_solves`].
+#[derive(Debug, Clone)]
+pub struct ClampedSolution {
+    /// The clamped eigenmodes (`None` when `n_modes` was 0: the solves only).
+    pub modes: Option<Eigenmodes>,
+    /// `X` (3n × s): `K_ff X_f = F_f` on the free DOFs, zero rows at the fixed nodes' DOFs.
+    pub solutions: Mat<f64>,
+    /// Timings and counters of the factor and the solves when no eigenmodes were asked for
+    /// (with eigenmodes they are in [`Eigenmodes::stats`]).
+    pub stats: EigenStats,
+}
+
+/// The clamped eigenmodes of [`clamped_modes`] and the solutions `X_f = K_ff⁻¹ F_f` of the
+/// right-hand sides `rhs` (3n × s, N; its rows at the fixed nodes' DOFs are ignored), both with
+/// one factor of `K_ff`: one ordering, one symbolic and one numeric factorisation
+/// (docs/theory.md §13.17). The solves run after the factor and before the Krylov iteration;
+/// with a single-precision factor each is refined to double precision like the iteration's
+/// (docs/theory.md §13.13). `opts.n_modes = 0` asks for the solves only. The shift must be 0
+/// (the default): the factor is that of `K_ff` itself. With [`EigenEngine::Slepc`] the solves use
+/// the built-in factor and SLEPc/MUMPS factorise again for their iteration.
+pub fn clamped_modes_and_solves(
+    k: &SparseColMat<usize, f64>,
+    m_s: &SparseColMat<usize, f64>,
+    fixed_nodes: &[u32],
+    rhs: faer::MatRef<'_, f64>,
+    opts: &EigenOptions,
+) -> Result<ClampedSolution, EigenError> {
+    let t0 = Instant::now();
+    // n_modes = 0 is valid here (solves only); the other options are checked as usual
+    validate(
+        k,
+        m_s,
+        &EigenOptions {
+            n_modes: opts.n_modes.max(1),
+            ..*opts
+        },
+    )?;
+    if rhs.nrows() != k.nrows() {
+        return Err(EigenError::Shape {
+            what: format!(
+                "the right-hand sides have {} rows, the stiffness K is {}×{}",
+                rhs.nrows(),
+                k.nrows(),
+                k.ncols()
+            ),
+        });
+    }
+    if opts.shift.is_some_and(|s| s != 0.0) {
+        return Err(EigenError::Option(format!(
+            "clamped_modes_and_solves solves with the factor of K_ff itself: the shift must be 0, got {:e}",
+            opts.shift.unwrap_or_default()
+        )));
+    }
+    if fixed_nodes.is_empty() {
+        return Err(EigenError::Option(
+            "clamped_modes_and_solves needs at least one fixed node".into(),
+        ));
+    }
+    let reduction = clamp::Reduction::new(m_s.nrows(), fixed_nodes)?;
+    let (k_ff, m_ff) = reduction.reduce(k, m_s);
+    let pencil = Pencil::new(&k_ff, &m_ff);
+    let mut x = reduction.restrict_rows(rhs);
+    if opts.n_modes == 0 {
+        let mut stats = EigenStats {
+            dofs: pencil.dofs(),
+            ..Default::default()
+        };
+        let phase = |phase: EigenPhase| {
+            report(
+                opts,
+                EigenProgress {
+                    phase,
+                    iteration: 0,
+                    converged: 0,
+                    wanted: 0,
+                },
+            )
+        };
+        phase(EigenPhase::Ordering);
+        let si = factor(&pencil, 0.0, Problem::Clamped, opts, &mut stats, &phase)?;
+        solve_given(&si, x.as_mut(), opts, &mut stats)?;
+        stats.total_seconds = t0.elapsed().as_secs_f64();
+        return Ok(ClampedSolution {
+            modes: None,
+            solutions: reduction.pad(x.as_ref()),
+            stats,
+        });
+    }
+    let mut modes = solve_deflated(
+        &pencil,
+        0.0,
+        Problem::Clamped,
+        opts,
+        t0,
+        None,
+        Some(x.as_mut()),
+    )?;
+    modes.vectors = reduction.pad(modes.vectors.as_ref());
+    modes.stats.total_seconds = t0.elapsed().as_secs_f64();
+    let stats = modes.stats.clone();
+    Ok(ClampedSolution {
+        modes: Some(modes),
+        solutions: reduction.pad(x.as_ref()),
+        stats,
+    })
+}
+
+fn parallelism(opts: &EigenOptions) -> faer::Par {
+    if opts.threads == 1 {
+        faer::Par::Seq
+    } else {
+        faer::Par::rayon(opts.threads)
+    }
+}
+
+/// The factor of `K̄ − σM̄` of `pencil` ([`ShiftInvert`]), its failures as [`EigenError`].
+fn factor<'p>(
+    pencil: &'p Pencil<'p>,
+    sigma: f64,
+    problem: Problem,
+    opts: &EigenOptions,
+    stats: &mut EigenStats,
+    phase: &dyn Fn(EigenPhase),
+) -> Result<ShiftInvert<'p>, EigenError> {
+    ShiftInvert::new(
+        pencil,
+        sigma,
+        opts.ordering,
+        opts.factor_precision,
+        parallelism(opts),
+        stats,
+        phase,
+    )
+    .map_err(|e| match e {
+        shift_invert::FactorError::NotPositiveDefinite => EigenError::NotPositiveDefinite {
+            shift: sigma,
+            hint: match problem {
+                Problem::FreeFree => "the stiffness is not positive semi-definite or the shift is above the lowest eigenvalue (check element orientation and material data)".into(),
+                Problem::Clamped => "the fixed nodes do not prevent all rigid motions (mechanism) or the stiffness is indefinite".into(),
+            },
+        },
+        shift_invert::FactorError::Faer(s) => EigenError::Factorisation(s),
+    })
+}
+
+/// `rhs ← (K̄ − σM̄)⁻¹ rhs` with the factor `si` (the given right-hand sides of
+/// [`clamped_modes_and_solves`]), reported as [`EigenPhase::StaticSolves`]; a single-precision
+/// solve that does not refine is an error.
+fn solve_given(
+    si: &ShiftInvert,
+    rhs: faer::MatMut<'_, f64>,
+    opts: &EigenOptions,
+    stats: &mut EigenStats,
+) -> Result<(), EigenError> {
+    let cols = rhs.ncols();
+    let at = |converged| EigenProgress {
+        phase: EigenPhase::StaticSolves,
+        iteration: 0,
+        converged,
+        wanted: cols,
+    };
+    report(opts, at(0));
+    let t = Instant::now();
+    si.solve_in_place(rhs);
+    stats.static_solve_seconds += t.elapsed().as_secs_f64();
+    stats.static_columns += cols;
+    stats.refinement_solves = si.refinement_solves();
+    if let Some(left) = si.unrefined() {
+        return Err(unrefined_error(left));
+    }
+    report(opts, at(cols));
+    Ok(())
 }
 
 #[derive(Clone, Copy, PartialEq, Eq)]
@@ -496,10 +689,12 @@ fn solve(
     opts: &EigenOptions,
     t0: Instant,
 ) -> Result<Eigenmodes, EigenError> {
-    solve_deflated(pencil, sigma, problem, opts, t0, None)
+    solve_deflated(pencil, sigma, problem, opts, t0, None, None)
 }
 
-/// The solve, with an optional known rigid space locked from the start.
+/// The solve, with an optional known rigid space locked from the start, and optional
+/// right-hand sides `given` solved in place with the factor before the iteration
+/// ([`clamped_modes_and_solves`]).
 fn solve_deflated(
     pencil: &Pencil,
     sigma: f64,
@@ -507,12 +702,9 @@ fn solve_deflated(
     opts: &EigenOptions,
     t0: Instant,
     rigid: Option<&deflate::RigidSpace>,
+    given: Option<faer::MatMut<'_, f64>>,
 ) -> Result<Eigenmodes, EigenError> {
-    let par = if opts.threads == 1 {
-        faer::Par::Seq
-    } else {
-        faer::Par::rayon(opts.threads)
-    };
+    let par = parallelism(opts);
     let dofs = pencil.dofs();
     let n_rigid = if problem == Problem::FreeFree { 6 } else { 0 };
     // rigid modes + wanted + one look-ahead to see the gap at the cut
@@ -548,6 +740,11 @@ fn solve_deflated(
                 "the SLEPc engine computes the rigid modes itself: use free_free_modes, not free_free_modes_with_nodes".into(),
             ));
         }
+        if let Some(rhs) = given {
+            // the built-in factor for the given solves; SLEPc's MUMPS factorises again
+            let si = factor(pencil, sigma, problem, opts, &mut stats, &phase)?;
+            solve_given(&si, rhs, opts, &mut stats)?;
+        }
         return solve_with_slepc(pencil, sigma, problem, opts, t0, nev, stats);
     }
 
@@ -561,19 +758,14 @@ fn solve_deflated(
     } else {
         None
     };
-    let si = match dense_all {
-        Some(_) => None,
-        None => Some(ShiftInvert::new(pencil, sigma, opts.ordering, opts.factor_precision, par, &mut stats, &phase).map_err(|e| match e {
-            shift_invert::FactorError::NotPositiveDefinite => EigenError::NotPositiveDefinite {
-                shift: sigma,
-                hint: match problem {
-                    Problem::FreeFree => "the stiffness is not positive semi-definite or the shift is above the lowest eigenvalue (check element orientation and material data)".into(),
-                    Problem::Clamped => "the fixed nodes do not prevent all rigid motions (mechanism) or the stiffness is indefinite".into(),
-                },
-            },
-            shift_invert::FactorError::Faer(s) => EigenError::Factorisation(s),
-        })?),
+    // a tiny problem solved densely needs the factor only for given right-hand sides
+    let si = match (&dense_all, &given) {
+        (Some(_), None) => None,
+        _ => Some(factor(pencil, sigma, problem, opts, &mut stats, &phase)?),
     };
+    if let (Some(rhs), Some(si)) = (given, &si) {
+        solve_given(si, rhs, opts, &mut stats)?;
+    }
 
     // thin (3n × b) block products are memory-bound: faer's threads only added synchronisation
     // cost there (measured 5.2 s → 0.8 s of orthogonalisation at 53k DOF), so they run
@@ -585,7 +777,7 @@ fn solve_deflated(
         par: faer::Par::Seq,
         split_rows: par.degree() > 1,
     };
-    let mut ks = si.as_ref().map(|si| {
+    let mut ks = si.as_ref().filter(|_| dense_all.is_none()).map(|si| {
         let mut ks = KrylovSchur::new(si, pencil, params, dofs, window);
         if let Some(r) = rigid {
             ks.lock_known(r.basis.as_ref(), r.mass_times_basis.as_ref());
@@ -729,11 +921,7 @@ fn solve_with_slepc(
     mut nev: usize,
     mut stats: EigenStats,
 ) -> Result<Eigenmodes, EigenError> {
-    let par = if opts.threads == 1 {
-        faer::Par::Seq
-    } else {
-        faer::Par::rayon(opts.threads)
-    };
+    let par = parallelism(opts);
     let dofs = pencil.dofs();
     loop {
         report(

@@ -76,6 +76,14 @@ pub fn abs_gram(k: &SparseColMat<usize, f64>, x: MatRef<'_, f64>) -> Mat<f64> {
     let k = k.as_ref();
     let (nd, b) = (x.nrows(), x.ncols());
     let ax = Mat::from_fn(nd, b, |i, j| x[(i, j)].abs());
+    // |X| packed row by row, so that one pass over K̄ serves all b columns (each entry of
+    // |K̄||X| is summed in the order of a column-by-column product)
+    let mut packed = vec![0.0f64; nd * b];
+    for c in 0..b {
+        for (i, &v) in ax.col(c).iter().enumerate() {
+            packed[i * b + c] = v;
+        }
+    }
     let partial: Vec<Mat<f64>> = (0..nd.div_ceil(ROWS_PER_TASK))
         .into_par_iter()
         .map(|task| {
@@ -83,14 +91,29 @@ pub fn abs_gram(k: &SparseColMat<usize, f64>, x: MatRef<'_, f64>) -> Mat<f64> {
             let rows = ROWS_PER_TASK.min(nd - start);
             // |K̄| |X| on this chunk of rows (column i of a symmetric K̄ = row i)
             let mut y = Mat::<f64>::zeros(rows, b);
-            for c in 0..b {
-                let col = ax.col(c);
-                for (li, i) in (start..start + rows).enumerate() {
-                    let (idx, vals) = (k.row_idx_of_col_raw(i), k.val_of_col(i));
-                    y[(li, c)] = idx.iter().zip(vals).map(|(&r, v)| v.abs() * col[r]).sum();
+            let mut acc = vec![0.0f64; b];
+            for (li, i) in (start..start + rows).enumerate() {
+                acc.fill(0.0);
+                for (&r, v) in k.row_idx_of_col_raw(i).iter().zip(k.val_of_col(i)) {
+                    let va = v.abs();
+                    for (a, &xv) in acc.iter_mut().zip(&packed[r * b..r * b + b]) {
+                        *a += va * xv;
+                    }
+                }
+                for (c, &a) in acc.iter().enumerate() {
+                    y[(li, c)] = a;
                 }
             }
-            ax.as_ref().subrows(start, rows).transpose() * &y
+            let mut g = Mat::<f64>::zeros(b, b);
+            faer::linalg::matmul::matmul(
+                g.as_mut(),
+                faer::Accum::Replace,
+                ax.as_ref().subrows(start, rows).transpose(),
+                y.as_ref(),
+                1.0,
+                faer::Par::Seq,
+            );
+            g
         })
         .collect();
     let mut g = Mat::<f64>::zeros(b, b);

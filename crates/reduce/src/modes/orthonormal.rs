@@ -37,6 +37,16 @@ pub fn orthonormalise(
     dependence_tol: f64,
 ) -> Result<Orthonormalisation, ZeroColumn> {
     let (g, kr) = reduced_matrices(&fe.stiffness, &fe.mass_scalar, psi);
+    orthonormalise_gram(&g, &kr, dependence_tol)
+}
+
+/// [`orthonormalise`] from the reduced matrices of the input columns: `g = ΨᵀM̄Ψ` and
+/// `kr = ΨᵀK̄Ψ` (m0 × m0, symmetric), for a caller that has formed `K̄Ψ` and `M̄Ψ` anyway.
+pub fn orthonormalise_gram(
+    g: &Mat<f64>,
+    kr: &Mat<f64>,
+    dependence_tol: f64,
+) -> Result<Orthonormalisation, ZeroColumn> {
     let m0 = g.nrows();
     let gram_diag: Vec<f64> = (0..m0).map(|i| g[(i, i)]).collect();
     if let Some(i) = gram_diag.iter().position(|&d| d.is_nan() || d <= 0.0) {
@@ -59,7 +69,7 @@ pub fn orthonormalise(
     let b = Mat::from_fn(m0, keep.len(), |i, c| {
         d[i] * q[(i, keep[c])] / sig[keep[c]].sqrt()
     });
-    let kt = b.transpose() * &kr * &b;
+    let kt = b.transpose() * kr * &b;
     let (eigenvalues, w) = symmetric_eigen(&kt);
     Ok(Orthonormalisation {
         coefficients: &b * &w,

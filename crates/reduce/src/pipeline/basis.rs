@@ -50,6 +50,9 @@ pub struct Basis {
     pub rigid_removed: u32,
     /// Eigen-solver statistics of the (main) eigen solve, if one ran.
     pub stats: Option<EigenStats>,
+    /// ΨᵀM̄Ψ and ΨᵀK̄Ψ (m × m) when the basis computation formed them already (Craig–Bampton:
+    /// from the products of its raw columns, docs/theory.md §13.17); `None`: formed from Ψ.
+    pub reduced: Option<(Mat<f64>, Mat<f64>)>,
     /// Lines for the summary table (cluster extension, conditioning, …).
     pub notes: Vec<String>,
     /// The summary's residual figure (eigen columns only).
@@ -133,6 +136,7 @@ pub fn eigen_basis(
         vectors: modes.vectors,
         table,
         stats: Some(modes.stats),
+        reduced: None,
         notes,
     })
 }
@@ -184,7 +188,7 @@ pub fn cb_basis(
             }
         })
         .collect();
-    let residuals = residuals(fe, &cb.vectors, &cb.eigenvalues);
+    let residuals = cb.residuals.clone();
     let notes = vec![format!(
         "{} static + {} normal modes, cond(normalised Gram) {:.2e} before orthonormalisation, {} dependent removed",
         cb.n_static,
@@ -216,6 +220,7 @@ pub fn cb_basis(
         residuals,
         table,
         stats: cb.eigen_stats,
+        reduced: Some((cb.reduced_mass, cb.reduced_stiffness)),
         notes,
         eigen_residual,
         craig_bampton: Some(columns),
@@ -379,6 +384,7 @@ pub fn from_augmented(
         kind: eigen.kind,
         rigid_removed: eigen.rigid_removed,
         stats: eigen.stats,
+        reduced: None,
         notes,
     })
 }

@@ -510,7 +510,10 @@ pub fn reduce(req: &ReduceRequest, obs: &dyn Observer) -> Result<ReduceOutcome, 
     if let Some(b) = &basis {
         obs.begin("reduced matrices");
         let t = Instant::now();
-        let (m_red, k_red) = reduced_matrices(&fe.stiffness, &fe.mass_scalar, b.vectors.as_ref());
+        let (m_red, k_red) = match &b.reduced {
+            Some(r) => r.clone(),
+            None => reduced_matrices(&fe.stiffness, &fe.mass_scalar, b.vectors.as_ref()),
+        };
         orthonormality_defect = Some(identity_defect(m_red.as_ref()));
         reduced = Some((m_red, k_red));
         timed("reduced matrices", &mut phases, t);

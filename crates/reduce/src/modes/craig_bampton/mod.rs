@@ -9,12 +9,13 @@
 //!
 //! Static (constraint) modes: unit value of one coordinate, every other interface coordinate
 //! held at zero, `K̄u + Cᵀλ = 0` elsewhere. With RBE2 interfaces only, `[T_all; −K_ii⁻¹K_ib T_all]`
-//! from one sparse Cholesky of `K_ii` ([`rbe2`]); with an RBE3 interface the saddle point is
-//! solved by the sparse Cholesky of `K_rr` plus a 6-per-RBE3-interface Schur complement
-//! ([`constrained`]; a 3-2-1 support and the rigid modes close the system of a body with RBE3
-//! interfaces only). Normal modes: the fixed-interface modes — RBE2 nodes clamped, RBE3 weighted
-//! mean motions zero — from [`crate::eigen::clamped_modes`] (RBE2 only) or from block Lanczos on
-//! the constrained inverse ([`lanczos`], sparse throughout, never densified at 3n). By default
+//! ([`rbe2`]); with an RBE3 interface the saddle point is solved by the sparse Cholesky of
+//! `K_rr` plus a 6-per-RBE3-interface Schur complement ([`constrained`]; a 3-2-1 support and the
+//! rigid modes close the system of a body with RBE3 interfaces only). Normal modes: the
+//! fixed-interface modes — RBE2 nodes clamped, RBE3 weighted mean motions zero — by shift-invert
+//! at σ = 0 on the same factor of `K_ii` ([`crate::eigen::clamped_modes_and_solves`], RBE2
+//! only) or by block Lanczos on the same factorised saddle point ([`lanczos`], sparse
+//! throughout, never densified at 3n): one factorisation per basis (docs/theory.md §13.17). By default
 //! interface 0's six static modes are left out, which attaches the body frame to interface 0's
 //! (rigid or mean) motion (docs/theory.md §4.2); [`CbOptions::keep_all_static`] keeps them all.
 //!
@@ -46,14 +47,18 @@ pub use residual::fixed_interface_residuals;
 use faer::Mat;
 
 use crate::assembly::FeMatrices;
+use faer::MatRef;
+
 use crate::eigen::{
-    clamped_modes, rigid, EigenEngine, EigenError, EigenOptions, EigenPhase, EigenProgress,
-    EigenStats, FactorPrecision, ProgressFn,
+    clamped_modes, clamped_modes_and_solves, rigid, EigenEngine, EigenError, EigenOptions,
+    EigenPhase, EigenProgress, EigenStats, FactorPrecision, ProgressFn,
 };
 use crate::interface::{check_disjoint, Interface, InterfaceError, InterfaceKind};
-use crate::reduced::apply_mass;
+use crate::reduced::{apply_mass, apply_stiffness, symmetrise, tall_gram, tall_times_small};
 
-use super::orthonormal::{dominant, orthonormalise, participation, ZeroColumn};
+use super::orthonormal::{
+    dominant, orthonormalise, orthonormalise_gram, participation, ZeroColumn,
+};
 
 /// Kind recorded in the mode table for every column of a Craig–Bampton basis.
 pub const KIND: &str = "craig-bampton";
@@ -78,14 +83,17 @@ pub struct CbOptions<'a> {
     pub rigid_tol: f64,
     /// Engine of the fixed-interface eigen solve of RBE2 interfaces (clamped nodes); RBE3
     /// interfaces have no SLEPc path and refuse [`EigenEngine::Slepc`]. The static (interior)
-    /// solves are always built-in.
+    /// solves are always built-in (with SLEPc: on the built-in factor of `K_ii`, and SLEPc's
+    /// MUMPS factorises again for its iteration).
     pub engine: EigenEngine,
-    /// Precision of the stored factor of the fixed-interface eigen solve (RBE2 interfaces;
-    /// see [`EigenOptions::factor_precision`]). The RBE3 Lanczos refuses single precision
-    /// ([`CbError::SingleFactorRbe3`]); the static-mode solves always use a double factor.
+    /// Precision of the one stored factor of `K_ii` (RBE2 interfaces; see
+    /// [`EigenOptions::factor_precision`]), used by the static-mode solves and the
+    /// fixed-interface eigen solve, each solve refined to double precision with a single one.
+    /// The RBE3 Lanczos refuses single precision ([`CbError::SingleFactorRbe3`]).
     pub factor_precision: FactorPrecision,
-    /// Progress callback: [`EigenPhase::StaticSolves`] around the static modes, then the
-    /// phases of the fixed-interface eigen solve.
+    /// Progress callback: the phases of the fixed-interface eigen solve with
+    /// [`EigenPhase::StaticSolves`] between its factor and its iteration (RBE2; with RBE3 the
+    /// static solves come first), then [`EigenPhase::Orthonormalising`].
     pub progress: Option<ProgressFn<'a>>,
 }
 
@@ -158,6 +166,15 @@ pub struct CbBasis {
     pub vectors: Mat<f64>,
     /// λ = ω² of each column (rad²/s²): `ΨᵀK̄Ψ = diag(λ)`.
     pub eigenvalues: Vec<f64>,
+    /// ‖K̄ψ − λM̄ψ‖ / ‖K̄ψ‖ of each column against the full (free) FE problem: not small, the
+    /// columns solve the reduced problem only.
+    pub residuals: Vec<f64>,
+    /// ΨᵀM̄Ψ of the stored columns (m × m, symmetrised; I up to round-off), formed as
+    /// `Ψᵀ((M̄Ψ_raw)V)` from the product of the raw columns.
+    pub reduced_mass: Mat<f64>,
+    /// ΨᵀK̄Ψ of the stored columns (m × m, rad²/s², symmetrised; diag(λ) up to round-off),
+    /// formed as `Ψᵀ((K̄Ψ_raw)V)`.
+    pub reduced_stiffness: Mat<f64>,
     /// Mode table, one row per column.
     pub table: Vec<CbColumn>,
     /// Condition number of the normalised Gram `D ΨᵀM̄Ψ D` of the original columns (∞ if singular).
@@ -272,6 +289,13 @@ pub enum CbError {
 /// The Craig–Bampton basis of `fe` with the given RBE2/RBE3 interfaces and `n_normal` fixed-interface
 /// normal modes, orthonormalised (see the module documentation). `nodes` are the reference
 /// coordinates x̄ (m), one per mesh node.
+///
+/// One factorisation serves the static modes and the fixed-interface modes (docs/theory.md
+/// §13.17): with RBE2 interfaces only, the factor of `K_ii` of the eigen solve
+/// ([`clamped_modes_and_solves`]); with an RBE3 interface, one saddle-point factorisation
+/// ([`constrained`]). After the solve `K̄Ψ` and `M̄Ψ` of the raw columns are formed once, for the
+/// fixed-interface residuals, the orthonormalisation and the full-problem residuals of the
+/// stored columns ([`CbBasis::residuals`]).
 pub fn craig_bampton(
     fe: &FeMatrices,
     nodes: &[[f64; 3]],
@@ -283,35 +307,33 @@ pub fn craig_bampton(
         // refused before any work (the same check guards fixed_interface_modes)
         refuse_for_rbe3(interfaces, opts)?;
     }
-    let solved = interfaces
-        .len()
-        .saturating_sub(usize::from(!opts.keep_all_static));
-    let report = |converged: usize| {
-        if let Some(cb) = opts.progress {
-            cb(EigenProgress {
-                phase: EigenPhase::StaticSolves,
-                iteration: 0,
-                converged,
-                wanted: solved,
-            });
-        }
-    };
-    report(0);
-    let (psi_s, mut origins) = static_modes(fe, nodes, interfaces, !opts.keep_all_static)?;
-    report(solved);
-    let n_static = psi_s.ncols();
-    let (phi, normal_eigenvalues, eigen_stats) = if n_normal == 0 {
-        (Mat::zeros(psi_s.nrows(), 0), Vec::new(), None)
-    } else {
-        fixed_interface_solve(fe, nodes, interfaces, n_normal, opts)?
-    };
-    let normal_residuals =
-        fixed_interface_residuals(fe, nodes, interfaces, &phi, &normal_eigenvalues)?;
-    origins.extend((0..phi.ncols()).map(|index| CbOrigin::Normal { index }));
-    let m0 = n_static + phi.ncols();
-    if m0 == 0 {
+    let boundary = validate(fe, nodes, interfaces)?;
+    let mut origins = static_origins(interfaces, !opts.keep_all_static);
+    let n_static = origins.len();
+    if n_static + n_normal == 0 {
         return Err(CbError::EmptyBasis);
     }
+    let raw = if has_rbe3(interfaces) {
+        rbe3_columns(fe, nodes, interfaces, &origins, n_normal, opts)?
+    } else {
+        rbe2_columns(fe, nodes, interfaces, &boundary, &origins, n_normal, opts)?
+    };
+    if let Some(cb) = opts.progress {
+        cb(EigenProgress {
+            phase: EigenPhase::Orthonormalising,
+            iteration: 0,
+            converged: 0,
+            wanted: 0,
+        });
+    }
+    let RawColumns {
+        psi_s,
+        phi,
+        normal_eigenvalues,
+        eigen_stats,
+    } = raw;
+    origins.extend((0..phi.ncols()).map(|index| CbOrigin::Normal { index }));
+    let m0 = n_static + phi.ncols();
     let psi = Mat::from_fn(psi_s.nrows(), m0, |r, c| {
         if c < n_static {
             psi_s[(r, c)]
@@ -319,7 +341,20 @@ pub fn craig_bampton(
             phi[(r, c - n_static)]
         }
     });
-    let o = orthonormalise(fe, psi.as_ref(), opts.dependence_tol).map_err(zero_column)?;
+    drop((psi_s, phi));
+    // one K̄ and one M̄ product of the raw columns for everything below
+    let kpsi = apply_stiffness(&fe.stiffness, psi.as_ref());
+    let mpsi = apply_mass(&fe.mass_scalar, psi.as_ref());
+    let normal_residuals = residual::residuals_of_products(
+        nodes,
+        interfaces,
+        kpsi.as_ref().subcols(n_static, m0 - n_static),
+        mpsi.as_ref().subcols(n_static, m0 - n_static),
+        &normal_eigenvalues,
+    )?;
+    let g = symmetrise(tall_gram(psi.as_ref(), mpsi.as_ref()));
+    let kr = symmetrise(tall_gram(psi.as_ref(), kpsi.as_ref()));
+    let o = orthonormalise_gram(&g, &kr, opts.dependence_tol).map_err(zero_column)?;
 
     // rigid columns: eigenvalues at the round-off of their own reduced Rayleigh quotient
     let bounds = rigid::reduced_bounds(
@@ -334,9 +369,18 @@ pub fn craig_bampton(
     }
     let m = o.eigenvalues.len() - found;
     let coefficients = o.coefficients.as_ref().subcols(found, m).to_owned();
-    let vectors = &psi * &coefficients;
-    let rigid_vectors = &psi * o.coefficients.as_ref().subcols(0, found);
+    let vectors = tall_times_small(psi.as_ref(), coefficients.as_ref());
+    let rigid_vectors = tall_times_small(psi.as_ref(), o.coefficients.as_ref().subcols(0, found));
     let eigenvalues = o.eigenvalues[found..].to_vec();
+    // K̄(ΨV) = (K̄Ψ)V, M̄(ΨV) = (M̄Ψ)V: no further sparse products for the residuals and the
+    // reduced matrices of the stored columns
+    let kv = tall_times_small(kpsi.as_ref(), coefficients.as_ref());
+    drop(kpsi);
+    let mv = tall_times_small(mpsi.as_ref(), coefficients.as_ref());
+    drop(mpsi);
+    let residuals = column_residuals(kv.as_ref(), mv.as_ref(), &eigenvalues);
+    let reduced_mass = symmetrise(tall_gram(vectors.as_ref(), mv.as_ref()));
+    let reduced_stiffness = symmetrise(tall_gram(vectors.as_ref(), kv.as_ref()));
     let table = (found..o.eigenvalues.len())
         .map(|j| {
             let (k, share) = dominant(&o.coefficients, &o.gram_diag, j);
@@ -351,6 +395,9 @@ pub fn craig_bampton(
         eigen_stats,
         vectors,
         eigenvalues,
+        residuals,
+        reduced_mass,
+        reduced_stiffness,
         table,
         cond_before: o.cond_before,
         removed_dependent: o.removed,
@@ -365,10 +412,151 @@ pub fn craig_bampton(
     })
 }
 
+/// `‖K̄ψ − λM̄ψ‖ / ‖K̄ψ‖` per column from the products `kv = K̄Ψ`, `mv = M̄Ψ` (3n × m).
+fn column_residuals(kv: MatRef<'_, f64>, mv: MatRef<'_, f64>, lambda: &[f64]) -> Vec<f64> {
+    (0..kv.ncols())
+        .map(|j| {
+            let (mut r2, mut k2) = (0.0, 0.0);
+            for i in 0..kv.nrows() {
+                let r = kv[(i, j)] - lambda[j] * mv[(i, j)];
+                r2 += r * r;
+                k2 += kv[(i, j)] * kv[(i, j)];
+            }
+            if k2 > 0.0 {
+                (r2 / k2).sqrt()
+            } else {
+                r2.sqrt()
+            }
+        })
+        .collect()
+}
+
+/// The raw columns of a Craig–Bampton basis before orthonormalisation.
+struct RawColumns {
+    /// Static modes (3n × n_static).
+    psi_s: Mat<f64>,
+    /// Fixed-interface normal modes (3n × k, M̄-orthonormal, ascending).
+    phi: Mat<f64>,
+    /// Their eigenvalues λ (rad²/s²).
+    normal_eigenvalues: Vec<f64>,
+    /// Statistics of the eigen solve ([`clamped_modes_and_solves`], RBE2 only).
+    eigen_stats: Option<EigenStats>,
+}
+
+/// Origins of the static columns: six per interface, interface 0's left out with `skip_first`.
+fn static_origins(interfaces: &[Interface], skip_first: bool) -> Vec<CbOrigin> {
+    (usize::from(skip_first)..interfaces.len())
+        .flat_map(|k| (0..6).map(move |dof| CbOrigin::Static { interface: k, dof }))
+        .collect()
+}
+
+/// RBE2 interfaces only: the static modes `T + K_ii⁻¹(−K̄T)_i` solved with the factor of the
+/// fixed-interface eigen solve, which runs right after the solves (docs/theory.md §13.17).
+fn rbe2_columns(
+    fe: &FeMatrices,
+    nodes: &[[f64; 3]],
+    interfaces: &[Interface],
+    boundary: &[bool],
+    origins: &[CbOrigin],
+    n_normal: usize,
+    opts: &CbOptions,
+) -> Result<RawColumns, CbError> {
+    let t = rbe2::interface_motions(nodes, interfaces, origins);
+    let none = |t: Mat<f64>| RawColumns {
+        phi: Mat::zeros(t.nrows(), 0),
+        psi_s: t,
+        normal_eigenvalues: Vec::new(),
+        eigen_stats: None,
+    };
+    if boundary.iter().all(|&b| b) {
+        // no interior node: the static modes are the interface motions (no normal mode exists)
+        if n_normal > 0 {
+            return Err(CbError::Eigen(EigenError::Option(
+                "every node is on an interface: nothing left to vibrate".into(),
+            )));
+        }
+        return Ok(none(t));
+    }
+    let mut rhs = apply_stiffness(&fe.stiffness, t.as_ref());
+    rhs *= faer::Scale(-1.0);
+    let fixed: Vec<u32> = interfaces
+        .iter()
+        .flat_map(|i| i.nodes.iter().copied())
+        .collect();
+    let eo = EigenOptions {
+        n_modes: n_normal,
+        tol: opts.tol,
+        threads: opts.threads,
+        engine: opts.engine,
+        factor_precision: opts.factor_precision,
+        progress: opts.progress,
+        ..Default::default()
+    };
+    let solved =
+        clamped_modes_and_solves(&fe.stiffness, &fe.mass_scalar, &fixed, rhs.as_ref(), &eo)
+            .map_err(|e| match e {
+                // the factor of K_ii failed: the static modes cannot exist either
+                EigenError::NotPositiveDefinite { .. } => {
+                    CbError::InteriorNotPositiveDefinite(e.to_string())
+                }
+                e => CbError::Eigen(e),
+            })?;
+    drop(rhs);
+    // T is zero on the interior rows, the solutions on the interface rows
+    let psi_s = t + &solved.solutions;
+    Ok(match solved.modes {
+        Some(modes) => RawColumns {
+            psi_s,
+            phi: modes.vectors,
+            normal_eigenvalues: modes.eigenvalues,
+            eigen_stats: Some(modes.stats),
+        },
+        None => none(psi_s),
+    })
+}
+
+/// With an RBE3 interface: one saddle-point factorisation ([`constrained::Constrained`]) for
+/// the static modes and the fixed-interface Lanczos.
+fn rbe3_columns(
+    fe: &FeMatrices,
+    nodes: &[[f64; 3]],
+    interfaces: &[Interface],
+    origins: &[CbOrigin],
+    n_normal: usize,
+    opts: &CbOptions,
+) -> Result<RawColumns, CbError> {
+    let report = |converged: usize| {
+        if let Some(cb) = opts.progress {
+            cb(EigenProgress {
+                phase: EigenPhase::StaticSolves,
+                iteration: 0,
+                converged,
+                wanted: origins.len(),
+            });
+        }
+    };
+    report(0);
+    let cs = constrained::Constrained::new(fe, nodes, interfaces)?;
+    let psi_s = cs.static_modes(nodes, interfaces, origins);
+    report(origins.len());
+    let (phi, normal_eigenvalues) = if n_normal == 0 {
+        (Mat::zeros(psi_s.nrows(), 0), Vec::new())
+    } else {
+        rbe3_normal_modes(fe, &cs, n_normal, opts)?
+    };
+    Ok(RawColumns {
+        psi_s,
+        phi,
+        normal_eigenvalues,
+        eigen_stats: None,
+    })
+}
+
 /// The static (constraint) modes (3n × 6·k, interleaved DOFs) with the origin of every column:
 /// unit value of one interface coordinate, all other interface coordinates zero (RBE2: rigid
 /// interface motion; RBE3: weighted least-squares mean motion, the nodes otherwise free). With
-/// `skip_first` interface 0's six columns are left out.
+/// `skip_first` interface 0's six columns are left out. A free function with its own
+/// factorisation ([`craig_bampton`] shares one with the normal modes).
 pub fn static_modes(
     fe: &FeMatrices,
     nodes: &[[f64; 3]],
@@ -376,11 +564,7 @@ pub fn static_modes(
     skip_first: bool,
 ) -> Result<(Mat<f64>, Vec<CbOrigin>), CbError> {
     let boundary = validate(fe, nodes, interfaces)?;
-    let first = usize::from(skip_first);
-    let mut origins = Vec::new();
-    for k in first..interfaces.len() {
-        origins.extend((0..6).map(|dof| CbOrigin::Static { interface: k, dof }));
-    }
+    let origins = static_origins(interfaces, skip_first);
     let psi = if has_rbe3(interfaces) {
         constrained::Constrained::new(fe, nodes, interfaces)?
             .static_modes(nodes, interfaces, &origins)
@@ -435,6 +619,18 @@ fn fixed_interface_solve(
     }
     refuse_for_rbe3(interfaces, opts)?;
     let cs = constrained::Constrained::new(fe, nodes, interfaces)?;
+    let (vectors, eigenvalues) = rbe3_normal_modes(fe, &cs, n_normal, opts)?;
+    Ok((vectors, eigenvalues, None))
+}
+
+/// The fixed-interface modes with an RBE3 interface: block Lanczos on the constrained inverse
+/// of the factorised saddle point `cs`, then Rayleigh–Ritz with (K̄, M̄).
+fn rbe3_normal_modes(
+    fe: &FeMatrices,
+    cs: &constrained::Constrained,
+    n_normal: usize,
+    opts: &CbOptions,
+) -> Result<(Mat<f64>, Vec<f64>), CbError> {
     let op = |x: faer::MatRef<'_, f64>| {
         let f = apply_mass(&fe.mass_scalar, x);
         cs.solve(x.ncols(), Some(f.as_ref()), None, None)
@@ -453,7 +649,7 @@ fn fixed_interface_solve(
     if r < x.ncols() {
         return Err(CbError::KrylovBreakdown);
     }
-    Ok((&x * &o.coefficients, o.eigenvalues, None))
+    Ok((&x * &o.coefficients, o.eigenvalues))
 }
 
 /// The options the RBE3 Lanczos cannot honour: the SLEPc engine and a single-precision factor

@@ -1,5 +1,7 @@
 //! RBE2 (rigid) interfaces: the interface motion `T_B` and the static modes
-//! `[T_all; −K_ii⁻¹ K_ib T_all]` with one sparse Cholesky of `K_ii` (docs/theory.md §13.2).
+//! `[T_all; −K_ii⁻¹ K_ib T_all]` (docs/theory.md §13.2). [`static_modes`] factorises `K_ii` on
+//! its own (faer's sparse Cholesky: the free-function path); the Craig–Bampton basis solves the
+//! same right-hand sides with the factor of its fixed-interface eigen solve (docs/theory.md §13.17).
 
 use faer::linalg::solvers::Solve;
 use faer::sparse::linalg::solvers::{Llt, SymbolicLlt};
@@ -23,20 +25,7 @@ pub(super) fn static_modes(
 ) -> Result<Mat<f64>, CbError> {
     let n = boundary.len();
     let ns = origins.len();
-    let mut psi = Mat::<f64>::zeros(3 * n, ns);
-    for (col, o) in origins.iter().enumerate() {
-        let CbOrigin::Static { interface, dof } = *o else {
-            unreachable!("only static origins here")
-        };
-        let itf = &interfaces[interface];
-        for &a in &itf.nodes {
-            let a = a as usize;
-            let u = interface_motion(dof, nodes[a], itf.reference_point);
-            for c in 0..3 {
-                psi[(3 * a + c, col)] = u[c];
-            }
-        }
-    }
+    let mut psi = interface_motions(nodes, interfaces, origins);
     if ns == 0 {
         return Ok(psi);
     }
@@ -63,6 +52,30 @@ pub(super) fn static_modes(
         }
     }
     Ok(psi)
+}
+
+/// The interface motions `T` (3n × s) of the static columns `origins`: the rigid motion of
+/// each column's interface for its unit coordinate on that interface's nodes, zero elsewhere.
+pub(super) fn interface_motions(
+    nodes: &[[f64; 3]],
+    interfaces: &[Interface],
+    origins: &[CbOrigin],
+) -> Mat<f64> {
+    let mut t = Mat::<f64>::zeros(3 * nodes.len(), origins.len());
+    for (col, o) in origins.iter().enumerate() {
+        let CbOrigin::Static { interface, dof } = *o else {
+            unreachable!("only static origins here")
+        };
+        let itf = &interfaces[interface];
+        for &a in &itf.nodes {
+            let a = a as usize;
+            let u = interface_motion(dof, nodes[a], itf.reference_point);
+            for c in 0..3 {
+                t[(3 * a + c, col)] = u[c];
+            }
+        }
+    }
+    t
 }
 
 /// Displacement of a node at `x` for a unit value of interface coordinate `dof` about `p`:

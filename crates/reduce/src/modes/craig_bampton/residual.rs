@@ -6,7 +6,7 @@
 //! removes `G_Bᵀ(G_B G_Bᵀ)⁻¹G_B` on each RBE3 interface's nodes (interfaces are disjoint, so
 //! the projections are independent). Reported relative to `‖P K̄φ‖`.
 
-use faer::Mat;
+use faer::{Mat, MatRef};
 
 use crate::assembly::FeMatrices;
 use crate::interface::{Interface, InterfaceKind};
@@ -66,6 +66,20 @@ pub fn fixed_interface_residuals(
     phi: &Mat<f64>,
     lambda: &[f64],
 ) -> Result<Vec<f64>, CbError> {
+    let kp = apply_stiffness(&fe.stiffness, phi.as_ref());
+    let mp = apply_mass(&fe.mass_scalar, phi.as_ref());
+    residuals_of_products(nodes, interfaces, kp.as_ref(), mp.as_ref(), lambda)
+}
+
+/// [`fixed_interface_residuals`] from the products `K̄φ` and `M̄φ` (3n × k each) of the modes,
+/// for a caller that has formed them anyway.
+pub(super) fn residuals_of_products(
+    nodes: &[[f64; 3]],
+    interfaces: &[Interface],
+    kp: MatRef<'_, f64>,
+    mp: MatRef<'_, f64>,
+    lambda: &[f64],
+) -> Result<Vec<f64>, CbError> {
     let projectors = interfaces
         .iter()
         .filter(|i| i.kind == InterfaceKind::Rbe3)
@@ -84,10 +98,8 @@ pub fn fixed_interface_residuals(
             p.project(v);
         }
     };
-    let kp = apply_stiffness(&fe.stiffness, phi.as_ref());
-    let mp = apply_mass(&fe.mass_scalar, phi.as_ref());
-    let n3 = phi.nrows();
-    Ok((0..phi.ncols())
+    let n3 = kp.nrows();
+    Ok((0..kp.ncols())
         .map(|j| {
             let mut r: Vec<f64> = (0..n3)
                 .map(|i| kp[(i, j)] - lambda[j] * mp[(i, j)])
