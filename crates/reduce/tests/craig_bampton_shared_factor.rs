@@ -69,7 +69,9 @@ fn alignment(fe: &FeMatrices, a: &Mat<f64>, b: &Mat<f64>, lam: &[f64]) -> (f64, 
     }
     let apart = |j: usize| {
         let near = |k: usize| (lam[k] - lam[j]).abs() <= 1e-6 * lam[j].abs();
-        !(j > 0 && near(j - 1)) && !(j + 1 < lam.len() && near(j + 1))
+        let below = j > 0 && near(j - 1);
+        let above = j + 1 < lam.len() && near(j + 1);
+        !below && !above
     };
     let diag = (0..lam.len())
         .filter(|&j| apart(j))

@@ -290,8 +290,8 @@ pub enum CbError {
 /// normal modes, orthonormalised (see the module documentation). `nodes` are the reference
 /// coordinates x̄ (m), one per mesh node.
 ///
-/// One factorisation serves the static modes and the fixed-interface modes (docs/theory.md
-/// §13.17): with RBE2 interfaces only, the factor of `K_ii` of the eigen solve
+/// One factorisation serves the static modes and the fixed-interface modes
+/// (docs/theory.md §13.17): with RBE2 interfaces only, the factor of `K_ii` of the eigen solve
 /// ([`clamped_modes_and_solves`]); with an RBE3 interface, one saddle-point factorisation
 /// ([`constrained`]). After the solve `K̄Ψ` and `M̄Ψ` of the raw columns are formed once, for the
 /// fixed-interface residuals, the orthonormalisation and the full-problem residuals of the
