@@ -9,13 +9,19 @@
 //! on its hinge under gravity (1 ms steps) as `ffrf`, with one tip `position` output and then
 //! in addition: `stress` at a set of 1000 nodes (every 6th mesh node), `von_mises` at the same
 //! nodes, and `max_von_mises` of the whole body (all 6590 nodes every step, with its hot-spot
-//! table); then the same three with `stress_precision = "single"` (f32 rows, f64 sums).
+//! table); then the same three with `stress_precision = "single"` (f32 rows and products).
 //! Each case: best of `--repeats` runs of the integration (the summary's wall time,
 //! recording included), and the ratio to the run without stress outputs; then the stress
-//! output evaluated alone at the run's final state (µs per evaluation, bytes of recovery data
-//! read and the rate), against the rate of summing a buffer of the same size (the floor the
-//! caches set). Wall and process CPU times are both given: on a loaded machine the wall clock
-//! also counts the time the process waits for a core.
+//! output evaluated alone at the run's final state as the run evaluates it (batches of
+//! `BATCH_ROWS` rows, docs/theory.md §13.14): µs per row and GFLOP/s of its product. Wall and
+//! process CPU times are both given: on a loaded machine the wall clock also counts the time
+//! the process waits for a core.
+//!
+//! First (and alone with `--floor`): the compute floor of the batched evaluation, faer's
+//! matrix–matrix product of a 6000 × m block (1000 nodes, m = `--modes` + 6 columns of the
+//! Craig–Bampton basis) with an m × B block of modal coordinates, B = 16 … 256, in panels of
+//! 64 nodes as the runtime forms it, in f64 and f32 on one thread: GFLOP/s and µs per row
+//! (2·6000·m flop each).
 
 use std::path::{Path, PathBuf};
 
@@ -29,9 +35,12 @@ struct Opts {
     modes: usize,
     end: f64,
     repeats: usize,
+    /// Only the compute floor of the batched product.
+    floor_only: bool,
 }
 
-const USAGE: &str = "usage: bench-stress [--out DIR] [--modes N] [--end SECONDS] [--repeats N]";
+const USAGE: &str =
+    "usage: bench-stress [--out DIR] [--modes N] [--end SECONDS] [--repeats N] [--floor]";
 
 fn parse(args: &mut Args) -> Result<Opts, OptionError> {
     let mut o = Opts {
@@ -39,6 +48,7 @@ fn parse(args: &mut Args) -> Result<Opts, OptionError> {
         modes: 16,
         end: 1.0,
         repeats: 3,
+        floor_only: false,
     };
     while let Some(a) = args.next_arg() {
         match a.as_str() {
@@ -46,6 +56,7 @@ fn parse(args: &mut Args) -> Result<Opts, OptionError> {
             "--modes" => o.modes = args.parsed(&a)?,
             "--end" => o.end = args.parsed(&a)?,
             "--repeats" => o.repeats = args.parsed(&a)?,
+            "--floor" => o.floor_only = true,
             _ => return Err(OptionError::Unknown(a)),
         }
     }
@@ -86,21 +97,22 @@ struct Case {
     kernel: Option<Kernel>,
 }
 
-/// The stress output evaluated alone at the run's final state, as the run records it
-/// (`OutputHistory::evaluate_row`, the hot-spot bookkeeping included).
+/// The stress output evaluated alone at the run's final state, as the run records it (a
+/// batch of `BATCH_ROWS` rows for a modal body, `StressProbe::evaluate_block`, the hot-spot
+/// bookkeeping included), per row.
 struct Kernel {
-    /// Recovery data one evaluation reads \[bytes\].
+    /// Recovery data one evaluation reads \[bytes\] (once per batch).
     bytes: usize,
-    /// Best CPU time of one evaluation \[s\].
+    /// Best CPU time of one row \[s\].
     seconds: f64,
-    /// Best CPU-time read rate of a buffer of `bytes` bytes summed alone \[bytes/s\].
-    read_rate: f64,
+    /// Flop of one row's product, 2·6k·m.
+    flop: f64,
 }
 
 /// The scene key of the single-precision cases (docs/theory.md §13.14).
 const SINGLE: &str = "stress_precision = \"single\"\n";
 
-/// Evaluations per timed pass of the kernel and of the read-rate reference.
+/// Rows (÷ 8 batches) per timed pass of the kernel.
 const KERNEL_REPS: usize = 200;
 
 fn time_run(dir: &Path, name: &str, text: &str, repeats: usize) -> Result<Case, String> {
@@ -139,56 +151,119 @@ fn time_kernel(
     repeats: usize,
 ) -> Option<Kernel> {
     use flexbody_runtime::scene::OutputSource;
-    let (k, plan, probe) = built
-        .outputs
-        .iter()
-        .enumerate()
-        .find_map(|(k, o)| match &o.source {
-            OutputSource::Stress(p) => Some((k, o, p)),
-            _ => None,
-        })?;
-    let mut history = flexbody_runtime::run::OutputHistory::new(built.outputs.len());
-    let mut row = vec![0.0; plan.columns.len()];
+    let (plan, probe) = built.outputs.iter().find_map(|o| match &o.source {
+        OutputSource::Stress(p) => Some((o, p)),
+        _ => None,
+    })?;
+    let m = probe.batch_state()?;
+    let batch = flexbody_runtime::run::BATCH_ROWS;
+    let mut block = Vec::new();
+    for _ in 0..batch {
+        probe.push_state(&built.system, state.q.as_slice(), &mut block);
+    }
+    let mut scratch = flexbody_runtime::stress::StressScratch::default();
+    let mut out = vec![0.0; batch * plan.columns.len()];
+    let mut peaks = vec![0.0f64; probe.nodes().len()];
     let mut seconds = f64::INFINITY;
     for _ in 0..repeats {
         let t = process_cpu_seconds();
-        for _ in 0..KERNEL_REPS {
-            history.evaluate_row(&built.system, k, plan, state, &mut row);
-            std::hint::black_box(&mut row);
+        for _ in 0..KERNEL_REPS / 8 {
+            let book = |_, i: usize, vm: f64| peaks[i] = peaks[i].max(vm);
+            probe.evaluate_block(&block, batch, &mut scratch, book, &mut out);
+            std::hint::black_box(&mut out);
         }
-        seconds = seconds.min((process_cpu_seconds() - t) / KERNEL_REPS as f64);
+        let per_row = (process_cpu_seconds() - t) / (KERNEL_REPS / 8 * batch) as f64;
+        seconds = seconds.min(per_row);
     }
-    let bytes = probe.bytes_per_evaluation();
     Some(Kernel {
-        bytes,
+        bytes: probe.bytes_per_evaluation(),
         seconds,
-        read_rate: read_rate(bytes, repeats),
+        flop: 2.0 * (6 * probe.nodes().len() * m) as f64,
     })
 }
 
-/// Bytes per second of summing a buffer of `bytes` bytes of f64 (eight sums, so the adds do
-/// not limit it), best of `repeats` passes of [`KERNEL_REPS`] sums: what the caches deliver
-/// at that size on this machine.
-fn read_rate(bytes: usize, repeats: usize) -> f64 {
-    let data: Vec<f64> = (0..bytes / 8).map(|i| (i % 7) as f64).collect();
+/// Columns of the Craig–Bampton body besides its fixed-interface modes: the six constraint
+/// modes of the RBE2 interface `left`.
+const STATIC_COLUMNS: usize = 6;
+
+/// Recorded rows per batch of the floor table.
+const FLOOR_BATCHES: [usize; 5] = [16, 32, 64, 128, 256];
+
+/// Rows of a panel of the floor's product (64 nodes, as the runtime's panels).
+const FLOOR_PANEL: usize = 6 * 64;
+
+/// Best CPU seconds of one faer product C = A Z (A: `rows` × `m`, Z: `m` × `b`, one
+/// thread, in panels of [`FLOOR_PANEL`] rows) in `T`, best of `repeats` passes of enough products to last ≈ 20 ms.
+fn gemm_seconds<T: faer::traits::ComplexField + Copy + From<f32>>(
+    rows: usize,
+    m: usize,
+    b: usize,
+    repeats: usize,
+) -> f64 {
+    let value = |i: usize| T::from(((i * 7919) % 1000) as f32 * 1e-3 - 0.5);
+    let a: Vec<T> = (0..rows * m).map(value).collect();
+    let z: Vec<T> = (0..m * b).map(|i| value(i + 17)).collect();
+    let mut c: Vec<T> = vec![T::from(0.0); rows * b];
+    let reps = (2e10 / (2.0 * (rows * m * b) as f64 * 1e3)).ceil().max(1.0) as usize;
     let mut best = f64::INFINITY;
-    for _ in 0..repeats {
+    for _ in 0..repeats.max(3) {
         let t = process_cpu_seconds();
-        for _ in 0..KERNEL_REPS {
-            let mut s = [0.0; 8];
-            for c in std::hint::black_box(&data).chunks_exact(8) {
-                for i in 0..8 {
-                    s[i] += c[i];
-                }
+        let (a, z) = (
+            faer::MatRef::from_column_major_slice(&a, rows, m),
+            faer::MatRef::from_column_major_slice(&z, m, b),
+        );
+        for _ in 0..reps {
+            for first in (0..rows).step_by(FLOOR_PANEL) {
+                let h = FLOOR_PANEL.min(rows - first);
+                faer::linalg::matmul::matmul(
+                    faer::MatMut::from_column_major_slice_mut(&mut c[..h * b], h, b),
+                    faer::Accum::Replace,
+                    a.subrows(first, h),
+                    z,
+                    T::from(1.0),
+                    faer::Par::Seq,
+                );
+                std::hint::black_box(&mut c);
             }
-            std::hint::black_box(s);
         }
-        best = best.min((process_cpu_seconds() - t) / KERNEL_REPS as f64);
+        best = best.min((process_cpu_seconds() - t) / reps as f64);
     }
-    bytes as f64 / best
+    best
+}
+
+/// The floor table: per batch size B, f64 and f32 GFLOP/s and µs per recorded row of the
+/// product of the 1000-node block.
+fn floor_table(o: &Opts) -> String {
+    let (rows, m) = (6000, o.modes + STATIC_COLUMNS);
+    let flop = 2.0 * (rows * m) as f64;
+    let mut md = format!(
+        "Compute floor of the batched evaluation: faer `matmul` of the 6000 × {m} stress-mode \
+         block (1000 nodes, {} modes + {STATIC_COLUMNS} static columns) with {m} × B modal \
+         coordinates in panels of 64 nodes, one thread, CPU time, best of {} ({:.0} kflop per row):\n\n\
+         | B | f64 GFLOP/s | f64 µs per row | f32 GFLOP/s | f32 µs per row |\n|---|---|---|---|---|\n",
+        o.modes,
+        o.repeats.max(3),
+        flop / 1e3
+    );
+    for b in FLOOR_BATCHES {
+        let d = gemm_seconds::<f64>(rows, m, b, o.repeats) / b as f64;
+        let s = gemm_seconds::<f32>(rows, m, b, o.repeats) / b as f64;
+        md.push_str(&format!(
+            "| {b} | {:.1} | {:.2} | {:.1} | {:.2} |\n",
+            flop / d / 1e9,
+            1e6 * d,
+            flop / s / 1e9,
+            1e6 * s
+        ));
+    }
+    md
 }
 
 fn run(o: &Opts) -> Result<(), String> {
+    println!("{}", floor_table(o));
+    if o.floor_only {
+        return Ok(());
+    }
     std::fs::create_dir_all(&o.out).map_err(|e| format!("{}: {e}", o.out.display()))?;
     let root = root();
     let file = o.out.join(format!("stress_block_cb{}.h5", o.modes));
@@ -276,20 +351,21 @@ fn run(o: &Opts) -> Result<(), String> {
         );
     }
     println!(
-        "\nThe stress output evaluated alone at the final state ({KERNEL_REPS} evaluations, best of {}, CPU time), against summing a buffer of the same size:\n",
+        "\nThe stress output evaluated alone at the final state, batches of {} rows \
+         ({} rows, best of {}, CPU time):\n",
+        flexbody_runtime::run::BATCH_ROWS,
+        KERNEL_REPS / 8 * flexbody_runtime::run::BATCH_ROWS,
         o.repeats
     );
-    println!("| output | recovery data read per evaluation [KB] | µs per evaluation | GB/s read | GB/s summing a buffer that size | floor: bytes / that rate [µs] |");
-    println!("|---|---|---|---|---|---|");
+    println!("| output | recovery data read per batch [KB] | µs per row | GFLOP/s |");
+    println!("|---|---|---|---|");
     for (label, c) in &rows {
         if let Some(k) = &c.kernel {
             println!(
-                "| {label} | {:.0} | {:.1} | {:.1} | {:.1} | {:.1} |",
+                "| {label} | {:.0} | {:.2} | {:.1} |",
                 k.bytes as f64 / 1e3,
                 1e6 * k.seconds,
-                k.bytes as f64 / k.seconds / 1e9,
-                k.read_rate / 1e9,
-                1e6 * k.bytes as f64 / k.read_rate
+                k.flop / k.seconds / 1e9
             );
         }
     }

@@ -184,19 +184,34 @@ fn load_on_last_marker(
     }
 }
 
+/// Recorded rows a batch of modal stress rows collects before it is evaluated as one
+/// matrix–matrix product (docs/theory.md §13.14): 64, where faer's product of a 1000-node
+/// block reaches its rate (BENCHMARKS.md "Stress output cost", the floor table); the pending
+/// state is 64 × m values per output.
+pub const BATCH_ROWS: usize = 64;
+
 /// The previous recorded row of each output, to make orientation outputs continuous over time:
 /// Euler parameters keep the sign nearest the previous row, Tait–Bryan angles are unwrapped
 /// (whole turns and the second angle branch, see [`tait_bryan_continuous`]). Every recorder
-/// of a run goes through [`OutputHistory::evaluate`] (simulate, studies, partial runs).
+/// of a run goes through [`OutputHistory::record`] (simulate, studies, partial runs, the
+/// [`crate::simulation::Simulation`] facade).
 ///
 /// It also keeps the peak von Mises stress of every node of each `max_von_mises` output over
-/// the rows evaluated, for the run's hot-spot tables ([`OutputHistory::hot_spots`]).
+/// the rows evaluated, for the run's hot-spot tables ([`OutputHistory::hot_spots`]), and the
+/// state of the recorded rows of modal stress outputs not yet evaluated (a batch of up to
+/// [`BATCH_ROWS`] rows, [`OutputHistory::flush`]).
 #[derive(Debug, Clone)]
 pub struct OutputHistory {
     previous: Vec<Option<Vec<f64>>>,
     peaks: Vec<Option<NodePeaks>>,
     /// Buffers each stress output reuses from row to row.
     scratch: Vec<crate::stress::StressScratch>,
+    /// Per batched stress output the states of the pending rows (m values per row).
+    states: Vec<Vec<f64>>,
+    /// Times of the pending rows \[s\].
+    pending_times: Vec<f64>,
+    /// The recorder's row index of the first pending row.
+    pending_first: usize,
 }
 
 impl OutputHistory {
@@ -206,7 +221,84 @@ impl OutputHistory {
             previous: vec![None; n],
             peaks: (0..n).map(|_| None).collect(),
             scratch: vec![crate::stress::StressScratch::default(); n],
+            states: vec![Vec::new(); n],
+            pending_times: Vec::new(),
+            pending_first: 0,
         }
+    }
+
+    /// Records the row of every output of `outputs` at state `s` as a new row of `recorder`
+    /// (time `s.time`), continuous with the previous row; `work(row)` fills the row of a
+    /// `work` output (the run's energy balance). A modal stress output keeps only its state
+    /// (the body's modal coordinates): its values are written by [`OutputHistory::flush`],
+    /// which this calls once [`BATCH_ROWS`] rows are pending (docs/theory.md §13.14); until
+    /// then its pending rows in `recorder` hold zeros.
+    pub fn record(
+        &mut self,
+        system: &System,
+        outputs: &[crate::scene::OutputPlan],
+        s: &State,
+        recorder: &mut Recorder,
+        mut work: impl FnMut(&mut [f64]),
+    ) {
+        let batched = outputs.iter().any(|o| batched(&o.source));
+        if batched && self.pending_times.is_empty() {
+            self.pending_first = recorder.len();
+        }
+        recorder.record_with(s.time, |k, row| {
+            let o = &outputs[k];
+            match &o.source {
+                OutputSource::SystemWork => work(row),
+                OutputSource::Stress(p) if batched_probe(p) => {
+                    p.push_state(system, s.q.as_slice(), &mut self.states[k])
+                }
+                _ => self.evaluate_row(system, k, o, s, row),
+            }
+        });
+        if batched {
+            self.pending_times.push(s.time);
+            if self.pending_times.len() >= BATCH_ROWS {
+                self.flush(outputs, recorder);
+            }
+        }
+    }
+
+    /// Evaluates the pending rows of the modal stress outputs of `outputs` (the plans this
+    /// history records) into their rows of `recorder` as one matrix–matrix product per output
+    /// (docs/theory.md §13.14), and books their von Mises stresses into the hot-spot peaks.
+    /// Called by [`OutputHistory::record`] when a batch is full, and by the run before
+    /// anything reads the recorder or the hot spots (the end of a run, every step of the
+    /// [`crate::simulation::Simulation`] facade).
+    pub fn flush(&mut self, outputs: &[crate::scene::OutputPlan], recorder: &mut Recorder) {
+        let count = self.pending_times.len();
+        if count == 0 {
+            return;
+        }
+        let times = &self.pending_times;
+        for (k, o) in outputs.iter().enumerate() {
+            let OutputSource::Stress(p) = &o.source else {
+                continue;
+            };
+            if !batched_probe(p) {
+                continue;
+            }
+            let out = recorder.rows_mut(k, self.pending_first, count);
+            let (states, scratch) = (&self.states[k], &mut self.scratch[k]);
+            if p.quantity() == Quantity::MaxVonMises {
+                let peaks = self.peaks[k].get_or_insert_with(|| NodePeaks::new(p.nodes().len()));
+                let book = |r: usize, i, vm| peaks.observe(i, times[r], vm);
+                p.evaluate_block(states, count, scratch, book, out);
+            } else {
+                p.evaluate_block(states, count, scratch, |_, _, _| {}, out);
+            }
+            self.states[k].clear();
+        }
+        self.pending_times.clear();
+    }
+
+    /// Rows recorded whose modal stress values are not yet evaluated ([`OutputHistory::flush`]).
+    pub fn pending_rows(&self) -> usize {
+        self.pending_times.len()
     }
 
     /// The rows of `outputs` at state `s`, continuous with the previous call's rows.
@@ -339,6 +431,16 @@ impl NodePeaks {
             .map(|k| (k, self.peak[k], self.time[k]))
             .collect()
     }
+}
+
+/// True for a stress output whose rows are evaluated in batches ([`OutputHistory::flush`]).
+fn batched(src: &OutputSource) -> bool {
+    matches!(src, OutputSource::Stress(p) if batched_probe(p))
+}
+
+/// True for a probe whose rows are evaluated in batches (a modal body's).
+fn batched_probe(p: &crate::stress::StressProbe) -> bool {
+    p.batch_state().is_some()
 }
 
 /// True for the outputs whose row depends on the previous one ([`continuous`]).
@@ -490,6 +592,7 @@ pub fn run_partial(
         }
         progress(core.at.state.time);
     }
+    core.flush(built);
     let wall = start.elapsed().as_secs_f64();
     let summary = core.summary(built, wall, status);
     Ok(RunOutcome {

@@ -29,7 +29,7 @@ use crate::system::System;
 
 mod modal_rows;
 
-use modal_rows::{ModalRows, OutOfSingleRange, RowPrecision};
+use modal_rows::{BlockScratch, ModalRows, OutOfSingleRange, RowPrecision};
 
 /// How the six Voigt components of each node are obtained.
 #[derive(Debug, Clone, PartialEq)]
@@ -74,6 +74,10 @@ pub struct StressProbe {
 pub struct StressScratch {
     /// c̄_f of the patch nodes, 3 per node \[m\].
     displacements: Vec<f64>,
+    /// The panel products of a batched modal probe.
+    block: BlockScratch,
+    /// `max_von_mises` of a batch: the running maximum of each of its rows.
+    peaks: Vec<Peak>,
 }
 
 impl StressProbe {
@@ -157,7 +161,7 @@ impl StressProbe {
                     .stress_mode_rows(nodes, m)
                     .map_err(fail)?
                     .ok_or_else(|| no_data("stress modes (/stress)"))?;
-                let rows = ModalRows::from_packed(m, nodes.len(), data)
+                let rows = ModalRows::from_node_major(m, nodes.len(), &data)
                     .in_precision(row_precision)
                     .map_err(beyond_single)?;
                 return Ok(probe(Recovery::Modal(rows)));
@@ -425,6 +429,79 @@ impl StressProbe {
         }
     }
 
+    /// The number of values of the state a batched row of this probe needs (the body's m
+    /// modal coordinates), or None if its rows are evaluated one by one (full-order and GCMS
+    /// bodies: the sparse rows of S or E on the patch's displacements, docs/theory.md §13.14).
+    pub fn batch_state(&self) -> Option<usize> {
+        match &self.recovery {
+            Recovery::Modal(rows) => Some(rows.modes()),
+            Recovery::Nodal { .. } => None,
+        }
+    }
+
+    /// Appends the state a batched row needs at coordinates `q` (the body's m modal
+    /// coordinates, [`StressProbe::batch_state`]) to `block`; nothing for a probe evaluated
+    /// row by row.
+    pub fn push_state(&self, system: &System, q: &[f64], block: &mut Vec<f64>) {
+        if let Recovery::Modal(rows) = &self.recovery {
+            let o = system.offset(self.body);
+            let b = &system.bodies()[self.body];
+            let zeta = b.modal_coordinates(&q[o..o + b.n_coordinates()]);
+            block.extend_from_slice(&zeta[..rows.modes()]);
+        }
+    }
+
+    /// The rows of a batch of `count` recorded rows from their states `block` (m × count,
+    /// column r the state [`StressProbe::push_state`] appended for row r) into `out` (`count`
+    /// rows of [`StressProbe::width`], row-major), as one matrix–matrix product
+    /// (docs/theory.md §13.14); `book(r, k, σ_vM)` is handed every node's von Mises stress of
+    /// every row (`max_von_mises` probes; not called for other quantities), per node in row
+    /// order. Equal to [`StressProbe::evaluate_peak_into`] row by row to round-off.
+    ///
+    /// # Panics
+    /// If the probe is evaluated row by row ([`StressProbe::batch_state`] None) or the
+    /// lengths do not match (a programming error of the caller).
+    pub fn evaluate_block(
+        &self,
+        block: &[f64],
+        count: usize,
+        scratch: &mut StressScratch,
+        mut book: impl FnMut(usize, usize, f64),
+        out: &mut [f64],
+    ) {
+        let Recovery::Modal(rows) = &self.recovery else {
+            panic!("StressProbe::evaluate_block: a probe evaluated row by row");
+        };
+        let w = self.width();
+        assert_eq!(out.len(), count * w, "StressProbe: rows of the wrong width");
+        let (scratch, peaks) = (&mut scratch.block, &mut scratch.peaks);
+        match self.quantity {
+            Quantity::MaxVonMises => {
+                peaks.clear();
+                peaks.resize(count, Peak::default());
+                rows.for_each_in_block(block, count, scratch, |r, k, s| {
+                    let vm = von_mises(s);
+                    book(r, k, vm);
+                    peaks[r].observe(k, vm);
+                });
+                for (peak, row) in peaks.iter().zip(out.chunks_exact_mut(w)) {
+                    self.write_max_row(peak, row);
+                }
+            }
+            Quantity::VonMises => rows.for_each_in_block(block, count, scratch, |r, k, s| {
+                out[r * w + k] = von_mises(s)
+            }),
+            Quantity::PrincipalStress => {
+                rows.for_each_in_block(block, count, scratch, |r, k, s| {
+                    out[r * w + 3 * k..r * w + 3 * k + 3].copy_from_slice(&principal_stresses(s))
+                })
+            }
+            _ => rows.for_each_in_block(block, count, scratch, |r, k, s| {
+                out[r * w + 6 * k..r * w + 6 * k + 6].copy_from_slice(s)
+            }),
+        }
+    }
+
     /// Bytes of recovery data one evaluation reads (the packed rows of a modal probe, the
     /// values and column indices of the sparse rows otherwise).
     pub fn bytes_per_evaluation(&self) -> usize {
@@ -523,7 +600,7 @@ const VOIGT: [&str; 6] = ["xx", "yy", "zz", "yz", "xz", "xy"];
 
 /// The largest von Mises stress seen in a pass over the nodes: the first node of a tie; a
 /// NaN anywhere makes it none.
-#[derive(Debug, Default)]
+#[derive(Debug, Clone, Default)]
 struct Peak {
     best: Option<(usize, f64)>,
     nan: bool,

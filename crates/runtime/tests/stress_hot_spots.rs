@@ -491,10 +491,14 @@ fn single_precision_rows_stay_within_their_bound_and_double_is_unchanged() {
         assert_eq!(a.to_bits(), b.to_bits());
     }
     let nodes = column_nodes(&cols, 6);
+    // f32 rows, f32 coordinates, f32 sums (docs/theory.md §13.14):
+    // (2u + u² + (1 + u)² γ_m(u) + γ_m(2⁻⁵³)) Σⱼ|σⱼ ζⱼ|, u = 2⁻²⁴, γ_m(u) = m u / (1 − m u)
+    let gamma = |u: f64| m as f64 * u / (1.0 - m as f64 * u);
+    let factor = 2.0 * u24 + u24 * u24 + (1.0 + u24).powi(2) * gamma(u24) + gamma(u53);
     let modal_bound = |t: usize, col: usize| {
         let (i, c) = (nodes[col / 6], col % 6);
         let sum: f64 = (0..m).map(|j| (modes.at(i, j, c) * z[t][j]).abs()).sum();
-        (u24 + 2.0 * m as f64 * u53) * sum
+        factor * sum
     };
     let e_ffrf = single_error("ffrf stress", &ss, &s, &modal_bound);
     // von Mises is a seminorm of σ: |Δσ_vM| ≤ √3 ‖Δσ‖₂ (docs/theory.md §13.14)
@@ -537,6 +541,134 @@ fn single_precision_rows_stay_within_their_bound_and_double_is_unchanged() {
          ffrf-full stress {e_full:.2e}"
     );
     for e in [e_ffrf, e_vm, e_full] {
-        assert!(e > 0.0 && e < 1e-6, "{e}");
+        assert!(e > 0.0 && e < 1e-5, "{e}");
     }
+}
+
+/// Largest |a − b| over two sets of rows, and the largest |b|.
+fn deviation(a: &[Vec<f64>], b: &[Vec<f64>]) -> (f64, f64) {
+    assert_eq!(a.len(), b.len());
+    let mut d = 0.0f64;
+    let mut peak = 0.0f64;
+    for (ra, rb) in a.iter().zip(b) {
+        assert_eq!(ra.len(), rb.len());
+        for (x, y) in ra.iter().zip(rb) {
+            d = d.max((x - y).abs());
+            peak = peak.max(y.abs());
+        }
+    }
+    (d, peak)
+}
+
+/// The batched evaluation (docs/theory.md §13.14) over 150 steps — two full batches of
+/// `BATCH_ROWS` rows and a partial one flushed at the end: every stress-like output of a modal
+/// body equals the row-by-row evaluation at the same states (`StressProbe::evaluate`, called by
+/// the observer after every step) to 1e-12 of its peak, single-precision rows to 1e-5; the
+/// hot-spot table is the brute-force per-node maximum over the `von_mises` rows; and the
+/// `Simulation` facade gives the same rows read after every step (`latest_row`, as the Python,
+/// C and FMU wrappers read them) and after one `run_until`.
+#[test]
+fn batched_stress_rows_equal_the_row_by_row_evaluation() {
+    use flexbody_runtime::scene::OutputSource;
+    let steps = 150;
+    assert!(steps + 1 > 2 * flexbody_runtime::run::BATCH_ROWS);
+    let dir = tempfile::tempdir().unwrap();
+    let file = body_file(dir.path(), "cb.h5", true);
+    let outputs = format!(
+        "{OUTPUTS}\n[[output]]\nname = \"p\"\nat = \"arm\"\nquantity = \"principal_stress\"\n\n\
+         [[output]]\nname = \"e\"\nat = \"arm\"\nquantity = \"strain\"\n\n\
+         [[output]]\nname = \"ss\"\nat = \"arm\"\nquantity = \"stress\"\nstress_precision = \"single\"\n\n\
+         [[output]]\nname = \"vms\"\nat = \"arm\"\nquantity = \"von_mises\"\nstress_precision = \"single\"\n"
+    );
+    let text = scene_text(&file, "ffrf", &outputs).replace("end_time = 0.03", "end_time = 0.15");
+    assert!(text.contains("end_time = 0.15"));
+    let path = dir.path().join("scene.toml");
+    std::fs::write(&path, &text).unwrap();
+    let scene = flexbody_io::scene::load_scene(&path).unwrap_or_else(|e| panic!("{e}"));
+    let built = flexbody_runtime::scene::build(&scene).unwrap_or_else(|e| panic!("{e}"));
+    let mut one_by_one: Vec<Vec<Vec<f64>>> = vec![Vec::new(); built.outputs.len()];
+    let r = flexbody_runtime::run::run_with(&built, "scene", &mut |_| {}, &mut |sys, st, _| {
+        for (k, o) in built.outputs.iter().enumerate() {
+            if let OutputSource::Stress(p) = &o.source {
+                one_by_one[k].push(p.evaluate(sys, st.q.as_slice(), st.v.as_slice()));
+            }
+        }
+        Ok(())
+    })
+    .unwrap_or_else(|e| panic!("{e}"));
+    for (k, o) in built.outputs.iter().enumerate() {
+        let (_, batched) = rows(&r, &o.name);
+        assert_eq!(batched.len(), steps + 1);
+        let (d, peak) = if o.name == "peak" {
+            // the value; the node may differ only at a tie within round-off
+            let value = |rows: &[Vec<f64>]| rows.iter().map(|r| vec![r[0]]).collect::<Vec<_>>();
+            deviation(&value(&batched), &value(&one_by_one[k]))
+        } else {
+            deviation(&batched, &one_by_one[k])
+        };
+        let tol = if o.name.ends_with('s') && o.name != "s" {
+            1e-5
+        } else {
+            1e-12
+        };
+        eprintln!(
+            "{}: max |batched − row by row| / peak = {:.2e}",
+            o.name,
+            d / peak
+        );
+        assert!(
+            peak > 0.0 && d <= tol * peak,
+            "{}: {d:e} of {peak:e}",
+            o.name
+        );
+    }
+    // the hot spots over all 151 rows against the von Mises rows
+    let (_, vm) = rows(&r, "vm");
+    let times = r.recorder.times();
+    let mut per_node: Vec<(usize, f64, f64)> = (0..vm[0].len())
+        .map(|i| {
+            let (t, x) = vm
+                .iter()
+                .enumerate()
+                .fold((0, f64::NEG_INFINITY), |b, (t, row)| {
+                    if row[i] > b.1 {
+                        (t, row[i])
+                    } else {
+                        b
+                    }
+                });
+            (i, x, times[t])
+        })
+        .collect();
+    per_node.sort_by(|a, b| b.1.total_cmp(&a.1));
+    let table = &r.summary.hot_spots[0];
+    assert_eq!(table.rows.len(), HOT_SPOTS);
+    for (got, want) in table.rows.iter().zip(&per_node) {
+        assert_eq!((got.node, got.peak, got.time), *want);
+    }
+    // the facade: one row at a time, and all at once
+    let mut sim = flexbody_runtime::simulation::Simulation::from_scene_file(&path).unwrap();
+    let (_, s) = rows(&r, "s");
+    let (_, s_peak) = deviation(&s, &s);
+    for row in s.iter().skip(1) {
+        sim.step().unwrap();
+        let (d, _) = deviation(
+            &[sim.latest_row("s").unwrap().to_vec()],
+            std::slice::from_ref(row),
+        );
+        assert!(d <= 1e-12 * s_peak, "step {}: {d:e}", sim.steps_taken());
+    }
+    let spots = &sim.summary().hot_spots[0].rows;
+    assert_eq!(spots.len(), HOT_SPOTS);
+    for (a, b) in spots.iter().zip(&table.rows) {
+        assert!((a.node, a.time) == (b.node, b.time) && (a.peak - b.peak).abs() <= 1e-12 * b.peak);
+    }
+    let mut sim = flexbody_runtime::simulation::Simulation::from_scene_file(&path).unwrap();
+    sim.run_until(0.15, &mut |_| {}).unwrap();
+    let table_of = sim.output("s").unwrap();
+    let all: Vec<Vec<f64>> = (0..table_of.rows())
+        .map(|i| table_of.row(i).to_vec())
+        .collect();
+    let (d, _) = deviation(&all, &s);
+    assert!(d <= 1e-12 * s_peak, "run_until: {d:e}");
 }

@@ -109,6 +109,24 @@ impl Recorder {
         self.times.push(time);
     }
 
+    /// Rows `first .. first + count` of output `output` (spec order), row-major (`count ×
+    /// width` values), to overwrite values recorded earlier: the runtime records the rows of a
+    /// modal stress output as zeros and writes a batch of them at once.
+    ///
+    /// # Panics
+    /// If there is no such output or the rows are not all recorded (a programming error of
+    /// the caller).
+    pub fn rows_mut(&mut self, output: usize, first: usize, count: usize) -> &mut [f64] {
+        assert!(
+            first + count <= self.times.len(),
+            "Recorder::rows_mut: rows {first}..{} of {} recorded",
+            first + count,
+            self.times.len()
+        );
+        let w = self.spec.outputs[output].width();
+        &mut self.rows[output][first * w..(first + count) * w]
+    }
+
     /// Keeps the first `rows` rows and drops the later ones (nothing if it has fewer), e.g.
     /// when a simulation goes back to a saved state.
     pub fn truncate(&mut self, rows: usize) {

@@ -13,7 +13,7 @@ use crate::joint::redundancy::RedundancyMonitor;
 use crate::joint::singular::SingularPassage;
 use crate::linearity::{energy_drift_warning, LinearityMonitor};
 use crate::run::{BalanceSummary, OutputHistory};
-use crate::scene::{Built, OutputSource};
+use crate::scene::Built;
 use flexbody_io::results::{OutputSpec, Recorder, ResultsSpec, RunSummary};
 
 /// The energy balance is checked against the energy every this many steps (an energy costs
@@ -141,19 +141,21 @@ impl RunCore {
         Ok(())
     }
 
-    /// Records one row of every output at the current state.
+    /// Records one row of every output at the current state (modal stress outputs keep
+    /// their state for the batch, [`RunCore::flush`]).
     fn record(&mut self, built: &Built) {
         let (sys, s) = (&built.system, &self.at.state);
         let (history, balance) = (&mut self.at.history, &self.at.balance);
         // each output's row written straight into the recorder's storage
-        self.recorder.record_with(s.time, |k, row| {
-            let o = &built.outputs[k];
-            if matches!(o.source, OutputSource::SystemWork) {
-                row.copy_from_slice(&balance.columns(sys, s));
-            } else {
-                history.evaluate_row(sys, k, o, s, row);
-            }
+        history.record(sys, &built.outputs, s, &mut self.recorder, |row| {
+            row.copy_from_slice(&balance.columns(sys, s))
         });
+    }
+
+    /// Evaluates the pending batch of modal stress rows into the recorder
+    /// (docs/theory.md §13.14): before anything reads the recorder or the hot spots.
+    pub(crate) fn flush(&mut self, built: &Built) {
+        self.at.history.flush(&built.outputs, &mut self.recorder);
     }
 
     /// One step of `built.settings.step` onto the grid time (k + 1) h: the integrator's step,
@@ -220,6 +222,11 @@ impl RunCore {
 
     /// The run's summary with `status`, after `wall` seconds of wall time.
     pub(crate) fn summary(&self, built: &Built, wall: f64, status: String) -> RunSummary {
+        debug_assert_eq!(
+            self.at.history.pending_rows(),
+            0,
+            "flush before the summary"
+        );
         let stats = self.stats();
         let at = &self.at;
         let mut warnings: Vec<String> = at.struck_at_start.iter().cloned().collect();

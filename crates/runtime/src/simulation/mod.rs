@@ -147,7 +147,8 @@ impl Simulation {
     pub fn from_built(mut built: Built, name: &str) -> Result<Simulation, SimulationError> {
         let started = Instant::now();
         let inputs = inputs::Inputs::of(&mut built.system);
-        let core = RunCore::start(&built, name)?;
+        let mut core = RunCore::start(&built, name)?;
+        core.flush(&built);
         Ok(Simulation {
             built,
             name: name.to_string(),
@@ -196,7 +197,17 @@ impl Simulation {
 
     /// One step of h. After a failed step every further step is refused with
     /// [`SimulationError::Failed`] until [`Simulation::restore`] or [`Simulation::set_state`].
+    /// Its row (if the step records one) is complete when it returns: the pending batch of
+    /// modal stress rows is evaluated after every step (docs/theory.md §13.14).
     pub fn step(&mut self) -> Result<(), SimulationError> {
+        let result = self.step_unflushed();
+        self.core.flush(&self.built);
+        result
+    }
+
+    /// [`Simulation::step`] that leaves the modal stress rows of a batch pending
+    /// ([`RunCore::flush`] evaluates them).
+    fn step_unflushed(&mut self) -> Result<(), SimulationError> {
         if let Some((time, message)) = &self.failed {
             return Err(SimulationError::Failed {
                 time: *time,
@@ -232,11 +243,17 @@ impl Simulation {
             });
         }
         let target = (t / h - 1e-9).ceil().max(0.0) as usize;
+        // the stress rows in batches of up to BATCH_ROWS rows, all evaluated before returning
+        let mut result = Ok(());
         while self.core.at.k < target {
-            self.step()?;
+            result = self.step_unflushed();
+            if result.is_err() {
+                break;
+            }
             progress(self.time());
         }
-        Ok(())
+        self.core.flush(&self.built);
+        result
     }
 
     /// Steps to the scene's end time ([`Simulation::end_time`]).
@@ -450,6 +467,7 @@ impl Simulation {
         }
         let started = Instant::now();
         self.core = RunCore::start(&self.built, &self.name)?;
+        self.core.flush(&self.built);
         self.failed = None;
         self.wall += started.elapsed().as_secs_f64();
         Ok(())

@@ -1,18 +1,23 @@
-//! The stress-mode rows of a probe's nodes packed node by node, and the one-pass kernel
-//! σ_k = Σⱼ σ_kj ζⱼ over them (docs/theory.md §13.5, §13.12).
+//! The stress-mode rows of a probe's nodes as one column-major 6k × m block Σ_N, and its
+//! product with a block of modal coordinates, one column per recorded row
+//! (docs/theory.md §13.5, §13.12, §13.14).
 //!
-//! Node k's block is its m × 6 values contiguous, mode j's six Voigt components at
-//! `6m·k + 6j … 6m·k + 6j + 5` (the layout of a row of `/stress/modes`): one sequential read
-//! of 48·m bytes per node, the six sums of a node in registers, no per-call allocation.
+//! Row 6i + c of Σ_N is component c (xx yy zz yz xz xy) of node i, column j mode j: entry
+//! (6i + c, j) at `6k·j + 6i + c`. A block of b recorded rows is Σ_N Z with Z the m × b
+//! modal coordinates (column r = ζ of row r), formed by faer's matrix–matrix product over
+//! panels of [`PANEL_NODES`] nodes, so that the rows are read once per block instead of once
+//! per row and each panel's product stays in L2 while it is handed out node by node.
 
-/// Precision in which the packed rows are kept (docs/theory.md §13.12, §13.14). The sums are
-/// double precision either way.
+use faer::traits::ComplexField;
+use faer::{Accum, MatMut, MatRef, Par};
+
+/// Precision in which the rows are kept (docs/theory.md §13.12, §13.14).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub(crate) enum RowPrecision {
-    /// The f64 values of the body file.
+    /// The f64 values of the body file; the products in f64.
     Double,
-    /// Each value rounded to the nearest f32 (half the bytes read per evaluation), widened
-    /// exactly to f64 as it is loaded.
+    /// Each value rounded to the nearest f32 (half the bytes), the modal coordinates rounded
+    /// to f32 and the products summed in f32 (twice the SIMD width of f64).
     Single,
 }
 
@@ -36,16 +41,49 @@ pub(crate) struct OutOfSingleRange {
     pub(crate) value: f64,
 }
 
-/// Stress-mode (or strain-mode) rows of the nodes of one output, node-major (see the module
-/// doc) \[Pa, or 1 for strains, per unit modal coordinate\], in f64 or f32.
+/// A stored row value: f64, or f32 (widened exactly to f64 when handed out).
+trait Entry: ComplexField + Copy + Into<f64> {
+    const ZERO: Self;
+    const ONE: Self;
+}
+
+impl Entry for f64 {
+    const ZERO: f64 = 0.0;
+    const ONE: f64 = 1.0;
+}
+
+impl Entry for f32 {
+    const ZERO: f32 = 0.0;
+    const ONE: f32 = 1.0;
+}
+
+/// Nodes per panel of the block product: a panel's product for 64 recorded rows is 64 × 6 ×
+/// 64 values (196 KB in f64), inside a 512 KiB L2 cache with its 64 × 6 × m rows
+/// (BENCHMARKS.md "Stress output cost", the floor table).
+pub(crate) const PANEL_NODES: usize = 64;
+
+/// Stress-mode (or strain-mode) rows of the nodes of one output, column-major 6k × m (see the
+/// module doc) \[Pa, or 1 for strains, per unit modal coordinate\], in f64 or f32.
 #[derive(Debug, Clone, PartialEq)]
 pub(crate) struct ModalRows {
     /// Modal coordinates used, m.
     m: usize,
-    /// Number of nodes.
+    /// Number of nodes k.
     nodes: usize,
-    /// nodes × m × 6 values.
+    /// 6k × m values, column-major.
     values: Values,
+}
+
+/// Buffers the block product reuses from block to block (one per output and run), so that
+/// evaluating a block allocates nothing once they have grown.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct BlockScratch {
+    /// A panel's product in f64 (6·[`PANEL_NODES`] × b, column-major).
+    product: Vec<f64>,
+    /// A panel's product in f32 (single-precision rows).
+    product_single: Vec<f32>,
+    /// The modal coordinates rounded to f32 (m × b).
+    zeta_single: Vec<f32>,
 }
 
 impl ModalRows {
@@ -56,24 +94,26 @@ impl ModalRows {
         m: usize,
         mut value: impl FnMut(usize, usize, usize) -> f64,
     ) -> ModalRows {
-        let mut data = Vec::with_capacity(6 * m * nodes);
+        let mut data = vec![0.0; 6 * nodes * m];
         for k in 0..nodes {
             for j in 0..m {
-                data.extend((0..6).map(|c| value(k, j, c)));
+                for c in 0..6 {
+                    data[6 * nodes * j + 6 * k + c] = value(k, j, c);
+                }
             }
         }
-        ModalRows::from_packed(m, nodes, data)
-    }
-
-    /// Rows of `nodes` nodes for `m` modes already in this layout (`nodes × m × 6` values,
-    /// e.g. rows of `/stress/modes`).
-    pub(crate) fn from_packed(m: usize, nodes: usize, data: Vec<f64>) -> ModalRows {
-        assert_eq!(data.len(), 6 * m * nodes, "ModalRows: nodes × m × 6 values");
         ModalRows {
             m,
             nodes,
             values: Values::Double(data),
         }
+    }
+
+    /// Rows of `nodes` nodes for `m` modes from the node-major layout of `/stress/modes`
+    /// (`nodes × m × 6` values, mode j's six components of node k at `6m·k + 6j`).
+    pub(crate) fn from_node_major(m: usize, nodes: usize, data: &[f64]) -> ModalRows {
+        assert_eq!(data.len(), 6 * m * nodes, "ModalRows: nodes × m × 6 values");
+        ModalRows::from_fn(nodes, m, |k, j, c| data[6 * m * k + 6 * j + c])
     }
 
     /// The rows in `precision`: unchanged for double; for single every value rounded to the
@@ -87,15 +127,16 @@ impl ModalRows {
             (RowPrecision::Single, Values::Double(data)) => data,
             (_, values) => return Ok(ModalRows { values, ..self }),
         };
-        let block = 6 * self.m.max(1);
+        let rows = 6 * self.nodes;
         let mut single = Vec::with_capacity(data.len());
         for (e, &x) in data.iter().enumerate() {
             let s = x as f32;
             if s.is_infinite() && x.is_finite() {
+                let r = e % rows;
                 return Err(OutOfSingleRange {
-                    node: e / block,
-                    mode: e % block / 6,
-                    component: e % 6,
+                    node: r / 6,
+                    mode: e / rows,
+                    component: r % 6,
                     value: x,
                 });
             }
@@ -116,211 +157,93 @@ impl ModalRows {
         }
     }
 
-    /// Number of nodes.
-    #[cfg(test)]
-    fn nodes(&self) -> usize {
-        self.nodes
+    /// Number of modal coordinates m a column of the block has.
+    pub(crate) fn modes(&self) -> usize {
+        self.m
     }
 
-    /// Calls `f(k, σ_k)` for every node k in order with σ_k = Σⱼ σ_kj ζⱼ, `zeta` the first m
-    /// modal coordinates (j in increasing order, the order of the column-major product it
-    /// replaces; single-precision rows widened exactly to f64, the sums in f64). Four nodes
-    /// per pass with AVX2 + FMA when the CPU has them (checked at run time: eight independent
-    /// fused multiply-add chains), two per pass otherwise (twelve independent sums).
-    #[inline]
-    pub(crate) fn for_each_node(&self, zeta: &[f64], f: impl FnMut(usize, &[f64; 6])) {
+    /// Calls `f(k, σ_k)` for every node k in order with σ_k = Σⱼ σ_kj ζⱼ, `zeta` (at least)
+    /// the m modal coordinates: [`ModalRows::for_each_in_block`] of a block of one column.
+    pub(crate) fn for_each_node(&self, zeta: &[f64], mut f: impl FnMut(usize, &[f64; 6])) {
+        let mut scratch = BlockScratch::default();
+        self.for_each_in_block(&zeta[..self.m], 1, &mut scratch, |_, k, s| f(k, s));
+    }
+
+    /// Calls `f(r, k, σ)` for the `b` columns r of the block `zeta` (m × b column-major, column
+    /// r the modal coordinates of recorded row r) and every node k, σ = Σⱼ σ_kj ζⱼ(r): panel
+    /// by panel of [`PANEL_NODES`] nodes, in a panel column by column, in a column node by
+    /// node — so per column the nodes come in increasing order, and per node the columns.
+    /// Double rows: the product in f64. Single rows: ζ rounded to f32, the product in f32,
+    /// each σ widened exactly to f64 (docs/theory.md §13.14).
+    pub(crate) fn for_each_in_block(
+        &self,
+        zeta: &[f64],
+        b: usize,
+        scratch: &mut BlockScratch,
+        mut f: impl FnMut(usize, usize, &[f64; 6]),
+    ) {
+        assert_eq!(zeta.len(), self.m * b, "ModalRows: an m × b block");
+        if self.m == 0 {
+            for r in 0..b {
+                (0..self.nodes).for_each(|k| f(r, k, &[0.0; 6]));
+            }
+            return;
+        }
         match &self.values {
-            Values::Double(data) => sweep(data, self.m, self.nodes, zeta, f),
-            Values::Single(data) => sweep(data, self.m, self.nodes, zeta, f),
+            Values::Double(data) => {
+                self.panels(data, zeta, b, &mut scratch.product, &mut f);
+            }
+            Values::Single(data) => {
+                let z = &mut scratch.zeta_single;
+                z.clear();
+                z.extend(zeta.iter().map(|&x| x as f32));
+                self.panels(data, z, b, &mut scratch.product_single, &mut f);
+            }
         }
     }
 
-    /// Bytes the kernel reads per call (the rows; ζ stays in L1).
+    /// The block product panel by panel into `product`, handed out as in
+    /// [`ModalRows::for_each_in_block`].
+    fn panels<T: Entry>(
+        &self,
+        data: &[T],
+        zeta: &[T],
+        b: usize,
+        product: &mut Vec<T>,
+        f: &mut impl FnMut(usize, usize, &[f64; 6]),
+    ) {
+        let rows = 6 * self.nodes;
+        let a = MatRef::from_column_major_slice(data, rows, self.m);
+        let z = MatRef::from_column_major_slice(zeta, self.m, b);
+        for first in (0..self.nodes).step_by(PANEL_NODES) {
+            let count = PANEL_NODES.min(self.nodes - first);
+            let height = 6 * count;
+            product.clear();
+            product.resize(height * b, T::ZERO);
+            faer::linalg::matmul::matmul(
+                MatMut::from_column_major_slice_mut(product, height, b),
+                Accum::Replace,
+                a.subrows(6 * first, height),
+                z,
+                T::ONE,
+                Par::Seq,
+            );
+            for (r, column) in product.chunks_exact(height).enumerate() {
+                for (i, s) in column.chunks_exact(6).enumerate() {
+                    let s: [f64; 6] = std::array::from_fn(|c| s[c].into());
+                    f(r, first + i, &s);
+                }
+            }
+        }
+    }
+
+    /// Bytes of rows one block reads (once per block; ζ stays in L1).
     pub(crate) fn bytes(&self) -> usize {
         match &self.values {
             Values::Double(data) => std::mem::size_of_val(data.as_slice()),
             Values::Single(data) => std::mem::size_of_val(data.as_slice()),
         }
     }
-}
-
-/// A stored row value: f64, or f32 widened exactly to f64.
-trait Entry: Copy {
-    /// The value as f64 (exact).
-    fn widen(self) -> f64;
-    /// σ of four consecutive nodes (`quad`: 4 × m × 6 values, m = `zeta.len()`) with AVX2 +
-    /// FMA.
-    ///
-    /// # Safety
-    /// The CPU must have AVX2 and FMA.
-    #[cfg(target_arch = "x86_64")]
-    unsafe fn quad(quad: &[Self], zeta: &[f64]) -> [[f64; 6]; 4];
-}
-
-impl Entry for f64 {
-    #[inline(always)]
-    fn widen(self) -> f64 {
-        self
-    }
-    /// # Safety
-    /// The CPU must support AVX2 and FMA: callers check `has_avx2_fma()` (or
-    /// `is_x86_feature_detected!`) before calling it.
-    #[cfg(target_arch = "x86_64")]
-    #[inline(always)]
-    unsafe fn quad(quad: &[f64], zeta: &[f64]) -> [[f64; 6]; 4] {
-        quad_avx2(quad, zeta)
-    }
-}
-
-impl Entry for f32 {
-    #[inline(always)]
-    fn widen(self) -> f64 {
-        f64::from(self)
-    }
-    /// # Safety
-    /// The CPU must support AVX2 and FMA: callers check `has_avx2_fma()` (or
-    /// `is_x86_feature_detected!`) before calling it.
-    #[cfg(target_arch = "x86_64")]
-    #[inline(always)]
-    unsafe fn quad(quad: &[f32], zeta: &[f64]) -> [[f64; 6]; 4] {
-        quad_avx2_single(quad, zeta)
-    }
-}
-
-/// [`ModalRows::for_each_node`] over the values `data` of `nodes` nodes and `m` modes.
-#[inline(always)]
-fn sweep<T: Entry>(
-    data: &[T],
-    m: usize,
-    nodes: usize,
-    zeta: &[f64],
-    mut f: impl FnMut(usize, &[f64; 6]),
-) {
-    let zeta = &zeta[..m];
-    if m == 0 {
-        (0..nodes).for_each(|k| f(k, &[0.0; 6]));
-        return;
-    }
-    let block = 6 * m;
-    let mut k = 0;
-    #[cfg(target_arch = "x86_64")]
-    if crate::kernels::has_avx2_fma() {
-        for quad in data.chunks_exact(4 * block) {
-            // SAFETY: the CPU supports the features the function is compiled for.
-            let s = unsafe { T::quad(quad, zeta) };
-            s.iter().for_each(|si| {
-                f(k, si);
-                k += 1;
-            });
-        }
-    }
-    let rest = &data[k * block..];
-    let mut pairs = rest.chunks_exact(2 * block);
-    for pair in pairs.by_ref() {
-        let (a, b) = pair.split_at(block);
-        let (mut sa, mut sb) = ([0.0; 6], [0.0; 6]);
-        for ((ra, rb), &z) in a.chunks_exact(6).zip(b.chunks_exact(6)).zip(zeta) {
-            axpy6(&mut sa, ra, z);
-            axpy6(&mut sb, rb, z);
-        }
-        f(k, &sa);
-        f(k + 1, &sb);
-        k += 2;
-    }
-    let last = pairs.remainder();
-    if !last.is_empty() {
-        let mut s = [0.0; 6];
-        for (r, &z) in last.chunks_exact(6).zip(zeta) {
-            axpy6(&mut s, r, z);
-        }
-        f(k, &s);
-    }
-}
-
-/// s += z r for the six components of one mode row `r`.
-#[inline(always)]
-fn axpy6<T: Entry>(s: &mut [f64; 6], r: &[T], z: f64) {
-    for (sc, rc) in s.iter_mut().zip(r) {
-        *sc += rc.widen() * z;
-    }
-}
-
-/// σ of four consecutive nodes (`quad`: 4 × m × 6 values, m = `zeta.len()`): per node the
-/// components xx…zz in one 256-bit and yz xz… in one 128-bit accumulator, one fused
-/// multiply-add each per mode.
-///
-/// # Safety
-/// The CPU must support AVX2 and FMA: callers check `has_avx2_fma()` (or
-/// `is_x86_feature_detected!`) before calling it.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2,fma")]
-unsafe fn quad_avx2(quad: &[f64], zeta: &[f64]) -> [[f64; 6]; 4] {
-    use std::arch::x86_64::*;
-    let block = 6 * zeta.len();
-    assert_eq!(quad.len(), 4 * block, "quad_avx2: four node blocks");
-    let p = quad.as_ptr();
-    let mut a = [_mm256_setzero_pd(); 4];
-    let mut b = [_mm_setzero_pd(); 4];
-    // SAFETY: node n < 4, mode j < m: offsets n·block + 6j + 0…5 < 4·block = quad.len().
-    for (j, &z) in zeta.iter().enumerate() {
-        let (zv, zx) = (_mm256_set1_pd(z), _mm_set1_pd(z));
-        for (n, (an, bn)) in a.iter_mut().zip(b.iter_mut()).enumerate() {
-            let r = p.add(n * block + 6 * j);
-            *an = _mm256_fmadd_pd(_mm256_loadu_pd(r), zv, *an);
-            *bn = _mm_fmadd_pd(_mm_loadu_pd(r.add(4)), zx, *bn);
-        }
-    }
-    store_quad(a, b)
-}
-
-/// [`quad_avx2`] of single-precision rows: each mode row's six f32 values widened exactly to
-/// f64 (`vcvtps2pd`) and summed as in the double kernel.
-///
-/// # Safety
-/// The CPU must support AVX2 and FMA: callers check `has_avx2_fma()` (or
-/// `is_x86_feature_detected!`) before calling it.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2,fma")]
-unsafe fn quad_avx2_single(quad: &[f32], zeta: &[f64]) -> [[f64; 6]; 4] {
-    use std::arch::x86_64::*;
-    let block = 6 * zeta.len();
-    assert_eq!(quad.len(), 4 * block, "quad_avx2_single: four node blocks");
-    let p = quad.as_ptr();
-    let mut a = [_mm256_setzero_pd(); 4];
-    let mut b = [_mm_setzero_pd(); 4];
-    // SAFETY: node n < 4, mode j < m: offsets n·block + 6j + 0…5 < 4·block = quad.len();
-    // both loads are unaligned (loadu, loadl_epi64 reads with read_unaligned).
-    for (j, &z) in zeta.iter().enumerate() {
-        let (zv, zx) = (_mm256_set1_pd(z), _mm_set1_pd(z));
-        for (n, (an, bn)) in a.iter_mut().zip(b.iter_mut()).enumerate() {
-            let r = p.add(n * block + 6 * j);
-            let lo = _mm256_cvtps_pd(_mm_loadu_ps(r));
-            let hi = _mm_cvtps_pd(_mm_castsi128_ps(_mm_loadl_epi64(r.add(4).cast())));
-            *an = _mm256_fmadd_pd(lo, zv, *an);
-            *bn = _mm_fmadd_pd(hi, zx, *bn);
-        }
-    }
-    store_quad(a, b)
-}
-
-/// The four nodes' six sums out of their 256-bit (xx yy zz yz) and 128-bit (xz xy) halves.
-///
-/// # Safety
-/// The CPU must support AVX2 and FMA: callers check `has_avx2_fma()` (or
-/// `is_x86_feature_detected!`) before calling it.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2,fma")]
-unsafe fn store_quad(
-    a: [std::arch::x86_64::__m256d; 4],
-    b: [std::arch::x86_64::__m128d; 4],
-) -> [[f64; 6]; 4] {
-    use std::arch::x86_64::*;
-    let mut out = [[0.0; 6]; 4];
-    for ((o, an), bn) in out.iter_mut().zip(a).zip(b) {
-        _mm256_storeu_pd(o.as_mut_ptr(), an);
-        _mm_storeu_pd(o.as_mut_ptr().add(4), bn);
-    }
-    out
 }
 
 #[cfg(test)]
@@ -335,94 +258,121 @@ mod tests {
             * 1e7
     }
 
-    fn zeta(m: usize) -> Vec<f64> {
-        (0..=m)
-            .map(|j| 0.5 + j as f64 * (-1.25f64).powi(j as i32))
+    /// An m × b block of modal coordinates, column r shifted by r.
+    fn zeta(m: usize, b: usize) -> Vec<f64> {
+        (0..m * b)
+            .map(|e| {
+                let (j, r) = (e % m, e / m);
+                0.5 + j as f64 * (-1.25f64).powi(j as i32) + 0.1 * r as f64
+            })
             .collect()
     }
 
-    const SHAPES: [(usize, usize); 7] = [(0, 3), (1, 3), (2, 3), (5, 3), (9, 16), (11, 1), (3, 0)];
+    /// (nodes, m): empty, fewer than a panel, across two and three panels, no modes.
+    const SHAPES: [(usize, usize); 7] =
+        [(0, 3), (1, 3), (5, 3), (70, 16), (130, 22), (11, 1), (3, 0)];
 
-    /// The kernel against the plain double sum, odd and even node counts.
+    /// γ_n = n u / (1 − n u), the bound of a sum of n products in unit round-off u.
+    fn gamma(n: usize, u: f64) -> f64 {
+        n as f64 * u / (1.0 - n as f64 * u)
+    }
+
+    /// (plain f64 sum, Σⱼ |terms|) of node k, component c, column r.
+    fn plain(zeta: &[f64], m: usize, k: usize, c: usize, r: usize) -> (f64, f64) {
+        let z = &zeta[r * m..(r + 1) * m];
+        let want = (0..m).map(|j| value(k, j, c) * z[j]).sum();
+        let scale = (0..m).map(|j| (value(k, j, c) * z[j]).abs()).sum();
+        (want, scale)
+    }
+
+    /// The block product against the plain double sum, every node and column handed out once,
+    /// per column the nodes in increasing order and per node the columns.
     #[test]
-    fn kernel_equals_the_plain_sum() {
+    fn block_product_equals_the_plain_sum_in_order() {
+        let u = 2f64.powi(-53);
         for (nodes, m) in SHAPES {
             let rows = ModalRows::from_fn(nodes, m, value);
-            assert_eq!(rows.nodes(), nodes);
             assert_eq!(rows.precision(), RowPrecision::Double);
-            let zeta = zeta(m);
-            let mut seen = 0;
-            rows.for_each_node(&zeta, |k, s| {
-                for (c, got) in s.iter().enumerate() {
-                    let want: f64 = (0..m).map(|j| value(k, j, c) * zeta[j]).sum();
-                    let scale: f64 = (0..m).map(|j| (value(k, j, c) * zeta[j]).abs()).sum();
-                    // fused multiply-adds round once per term instead of twice
-                    assert!(
-                        (got - want).abs() <= 1e-15 * scale,
-                        "node {k} component {c}: {got} vs {want}"
-                    );
-                }
-                assert_eq!(k, seen);
-                seen += 1;
-            });
-            assert_eq!(seen, nodes);
             assert_eq!(rows.bytes(), 8 * 6 * m * nodes);
+            for b in [1, 3, 64] {
+                let z = zeta(m, b);
+                let mut scratch = BlockScratch::default();
+                let (mut last_node, mut last_column) = (vec![None; b], vec![None; nodes]);
+                let mut seen = 0;
+                rows.for_each_in_block(&z, b, &mut scratch, |r, k, s| {
+                    assert!(last_node[r].is_none_or(|p| p < k), "column {r}: node {k}");
+                    assert!(last_column[k].is_none_or(|p| p < r), "node {k}: column {r}");
+                    (last_node[r], last_column[k]) = (Some(k), Some(r));
+                    seen += 1;
+                    for (c, got) in s.iter().enumerate() {
+                        let (want, scale) = plain(&z, m, k, c, r);
+                        // both sums within γ_m Σ|terms| of the exact one
+                        let bound = 2.0 * gamma(m, u) * scale;
+                        assert!(
+                            (got - want).abs() <= bound,
+                            "{nodes} nodes, m = {m}, node {k} column {r} component {c}: \
+                             {got} vs {want}"
+                        );
+                    }
+                });
+                assert_eq!(seen, nodes * b);
+            }
+            // one column: the same values as a block column
+            let z = zeta(m, 1);
+            let mut scratch = BlockScratch::default();
+            let mut block = vec![[0.0; 6]; nodes];
+            rows.for_each_in_block(&z, 1, &mut scratch, |_, k, s| block[k] = *s);
+            let mut n = 0;
+            rows.for_each_node(&z, |k, s| {
+                assert_eq!((k, s), (n, &block[k]));
+                n += 1;
+            });
+            assert_eq!(n, nodes);
         }
     }
 
-    /// The double path, bit for bit: fused multiply-adds in mode order from zero for the
-    /// nodes of whole quads on an AVX2 + FMA CPU, plain products and sums for the rest (the
-    /// evaluation this module had before single-precision rows); `in_precision(Double)`
-    /// keeps the values.
+    /// The rows of `/stress/modes`' node-major layout are the rows of the same values.
     #[test]
-    fn double_rows_sum_bit_for_bit_as_before() {
-        for (nodes, m) in SHAPES {
-            let rows = ModalRows::from_fn(nodes, m, value)
-                .in_precision(RowPrecision::Double)
-                .unwrap();
-            let zeta = zeta(m);
-            let fused_nodes = if crate::kernels::has_avx2_fma() {
-                nodes / 4 * 4
-            } else {
-                0
-            };
-            rows.for_each_node(&zeta, |k, s| {
-                for (c, got) in s.iter().enumerate() {
-                    let want = (0..m).fold(0.0f64, |acc, j| {
-                        if k < fused_nodes {
-                            value(k, j, c).mul_add(zeta[j], acc)
-                        } else {
-                            acc + value(k, j, c) * zeta[j]
-                        }
-                    });
-                    assert_eq!(got.to_bits(), want.to_bits(), "node {k} component {c}");
-                }
-            });
-        }
+    fn node_major_rows_are_repacked_column_major() {
+        let (nodes, m) = (7, 4);
+        let data: Vec<f64> = (0..nodes * m * 6)
+            .map(|e| value(e / (6 * m), e % (6 * m) / 6, e % 6))
+            .collect();
+        assert_eq!(
+            ModalRows::from_node_major(m, nodes, &data),
+            ModalRows::from_fn(nodes, m, value)
+        );
     }
 
     /// Single-precision rows: half the bytes, and every component within the bound of
-    /// docs/theory.md §13.14, (2⁻²⁴ + 2m·2⁻⁵³) Σⱼ|σ_kj ζⱼ|, of the double sum; the bound is
-    /// reached to within a factor of ten (the rounding is not hidden by the test values).
+    /// docs/theory.md §13.14, (2u + u² + (1 + u)² γ_m(u) + γ_m(2⁻⁵³)) Σⱼ|σ_kj ζⱼ| with
+    /// u = 2⁻²⁴, of the double product; the rounding shows (the test values do not hide it).
     #[test]
     fn single_rows_stay_within_the_rounding_bound() {
+        let (u, u53) = (2f64.powi(-24), 2f64.powi(-53));
         let mut worst = 0.0f64;
         for (nodes, m) in SHAPES {
             let double = ModalRows::from_fn(nodes, m, value);
             let single = double.clone().in_precision(RowPrecision::Single).unwrap();
             assert_eq!(single.precision(), RowPrecision::Single);
             assert_eq!(single.bytes(), 4 * 6 * m * nodes);
-            let zeta = zeta(m);
-            let mut want = vec![[0.0; 6]; nodes];
-            double.for_each_node(&zeta, |k, s| want[k] = *s);
-            single.for_each_node(&zeta, |k, s| {
+            let b = 64;
+            let z = zeta(m, b);
+            let mut scratch = BlockScratch::default();
+            let mut want = vec![[0.0; 6]; nodes * b];
+            double.for_each_in_block(&z, b, &mut scratch, |r, k, s| want[r * nodes + k] = *s);
+            let factor = 2.0 * u + u * u + (1.0 + u).powi(2) * gamma(m, u) + gamma(m, u53);
+            single.for_each_in_block(&z, b, &mut scratch, |r, k, s| {
                 for (c, got) in s.iter().enumerate() {
-                    let scale: f64 = (0..m).map(|j| (value(k, j, c) * zeta[j]).abs()).sum();
-                    let bound = (2f64.powi(-24) + 2.0 * m as f64 * 2f64.powi(-53)) * scale;
-                    let d = (got - want[k][c]).abs();
-                    assert!(d <= bound, "node {k} component {c}: |Δ| {d} > {bound}");
+                    let (_, scale) = plain(&z, m, k, c, r);
+                    let d = (got - want[r * nodes + k][c]).abs();
+                    assert!(
+                        d <= factor * scale,
+                        "node {k} column {r} component {c}: |Δ| {d} > {}",
+                        factor * scale
+                    );
                     if scale > 0.0 {
-                        worst = worst.max(d / (2f64.powi(-24) * scale));
+                        worst = worst.max(d / (u * scale));
                     }
                 }
             });

@@ -129,6 +129,16 @@ fn record_with_a_wrong_width_panics() {
     rec.record(0.0, &[&[1.0, 2.0, 3.0], &[1.0, 2.0], &[0.0; 6]]);
 }
 
+#[test]
+#[should_panic(expected = "Recorder::rows_mut: rows 1..3 of 2 recorded")]
+fn rows_mut_beyond_the_recorded_rows_panics() {
+    let mut rec = Recorder::new(sample_spec(), 1).unwrap();
+    for t in [0.0, 1.0] {
+        rec.record(t, &[&[1.0, 2.0, 3.0], &[1.0], &[0.0; 6]]);
+    }
+    rec.rows_mut(1, 1, 2);
+}
+
 /// Writes a good file, then lets `edit` damage it.
 fn damaged(dir: &Path, edit: impl FnOnce(&hdf5::File)) -> std::path::PathBuf {
     let path = dir.join("edited.h5");

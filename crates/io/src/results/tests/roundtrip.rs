@@ -180,6 +180,31 @@ fn rows_written_in_place_equal_rows_recorded_from_slices() {
     }
 }
 
+/// Rows recorded as zeros and written later through `rows_mut` (a batch of rows of one
+/// output) equal rows recorded with their values; the other outputs are untouched.
+#[test]
+fn rows_written_later_equal_rows_recorded_with_their_values() {
+    let given = sample_recorder(7, false);
+    let mut later = Recorder::new(sample_spec(), 2).unwrap();
+    let (k, w) = (2, given.spec().outputs[2].width());
+    for (r, &t) in given.times().iter().enumerate() {
+        later.record_with(t, |o, row| {
+            if o != k {
+                let (_, values) = given.outputs().nth(o).unwrap();
+                row.copy_from_slice(&values[r * row.len()..(r + 1) * row.len()]);
+            }
+        });
+    }
+    let (_, values) = given.outputs().nth(k).unwrap();
+    later
+        .rows_mut(k, 2, 5)
+        .copy_from_slice(&values[2 * w..7 * w]);
+    later.rows_mut(k, 0, 2).copy_from_slice(&values[..2 * w]);
+    for ((a, ra), (_, rb)) in later.outputs().zip(given.outputs()) {
+        assert_eq!(bits(ra), bits(rb), "{}", a.name);
+    }
+}
+
 /// The column names of a stress output at 1000 nodes (6000 names, about 96 KiB: more than a
 /// compact HDF5 attribute holds) are written and read back.
 #[test]
