@@ -226,6 +226,56 @@ pub fn write_section(path: &Path, heading: &str, md: &str) -> Result<(), String>
     std::fs::write(path, new).map_err(|e| format!("{}: {e}", path.display()))
 }
 
+/// The one-minute load average of the machine (`/proc/loadavg`, runnable and waiting tasks;
+/// `None` where that file cannot be read), for saying how busy a timing run's machine was.
+pub fn load_average() -> Option<f64> {
+    std::fs::read_to_string("/proc/loadavg")
+        .ok()?
+        .split_whitespace()
+        .next()?
+        .parse()
+        .ok()
+}
+
+/// Writes the subsection `md` (starting with its own `### ` heading `sub`) into the section
+/// `heading` (a `## ` heading) of the Markdown file `path`, keeping the rest of the section and
+/// its other `### ` subsections: a subsection `sub` already there is replaced (up to the next
+/// `### ` or `## ` heading), else `md` is appended at the end of the section. A file without the
+/// section gets the section heading and `md` appended at its end.
+pub fn write_subsection(path: &Path, heading: &str, sub: &str, md: &str) -> Result<(), String> {
+    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let md = md.trim_end_matches('\n');
+    let new = match text.find(&format!("{heading}\n")) {
+        None => format!(
+            "{}\n{heading}\n\n{md}\n",
+            text.trim_end_matches('\n').to_string() + "\n"
+        ),
+        Some(start) => {
+            let body = start + heading.len();
+            let end = text[body..]
+                .find("\n## ")
+                .map_or(text.len(), |e| body + e + 1);
+            let section = &text[body..end];
+            let (cut_from, cut_to) = match section.find(&format!("\n{sub}\n")) {
+                Some(s) => {
+                    let s = body + s + 1;
+                    let after = s + sub.len();
+                    let next = text[after..end]
+                        .find("\n### ")
+                        .map_or(end, |e| after + e + 1);
+                    (s, next)
+                }
+                None => (end, end),
+            };
+            let before = text[..cut_from].trim_end_matches('\n');
+            let rest = &text[cut_to..];
+            let sep = if rest.is_empty() { "" } else { "\n" };
+            format!("{before}\n\n{md}\n{sep}{rest}")
+        }
+    };
+    std::fs::write(path, new).map_err(|e| format!("{}: {e}", path.display()))
+}
+
 /// Reduces `mesh` to the body file `body`: a Craig–Bampton basis with `modes` fixed-interface
 /// modes on the RBE2 interfaces `left` and `right`, steel, for ffrf and (for a peer's FE
 /// matrices) ffrf-full — the two-interface link of the chain and slider-crank benches.
@@ -295,6 +345,32 @@ mod tests {
         let text = std::fs::read_to_string(&path).unwrap();
         assert!(
             text.ends_with("## two\nkept\n\n## three\nadded\n"),
+            "{text}"
+        );
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn a_subsection_is_replaced_or_added_and_the_others_are_kept() {
+        let dir = std::env::temp_dir().join(format!("bench-subsection-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("B.md");
+        let start = "# B\n\n## one\nintro\n\n### a\nkept a\n\n### run\nold\n\n### b\nkept b\n\n## two\nkept\n";
+        std::fs::write(&path, start).unwrap();
+        write_subsection(&path, "## one", "### run", "### run\nnew\n").unwrap();
+        let text = std::fs::read_to_string(&path).unwrap();
+        assert_eq!(
+            text,
+            "# B\n\n## one\nintro\n\n### a\nkept a\n\n### run\nnew\n\n### b\nkept b\n\n## two\nkept\n"
+        );
+        write_subsection(&path, "## two", "### run", "### run\nfirst\n").unwrap();
+        let text = std::fs::read_to_string(&path).unwrap();
+        assert!(text.ends_with("## two\nkept\n\n### run\nfirst\n"), "{text}");
+        assert!(text.contains("### run\nnew\n\n### b\nkept b\n"), "{text}");
+        write_subsection(&path, "## three", "### run", "### run\nx\n").unwrap();
+        let text = std::fs::read_to_string(&path).unwrap();
+        assert!(
+            text.ends_with("### run\nfirst\n\n## three\n\n### run\nx\n"),
             "{text}"
         );
         std::fs::remove_dir_all(&dir).unwrap();

@@ -4,8 +4,9 @@
 //! blocks and the joint rows' Schur complement) and the dense LU forced — against Exudyn's
 //! `ObjectFFRFreducedOrder` (`benches/peers/chain_peers.py`, EigenSparse), measured in the same
 //! run. Writes the scenes, `chain.md` and `chain_ours.json` into `--out`, the table to stdout, and
-//! with `--benchmarks FILE` the section `## Runtime: chain of N flexible links (issue 21)` into
-//! FILE (replaced if present, else appended).
+//! with `--benchmarks FILE` its subsection `### Chain: the latest bench-chain run` into the
+//! section `## Runtime: chain of N flexible links (issue 21)` of FILE (that subsection replaced
+//! if present, else appended to the section; the section's other text and subsections are kept).
 //!
 //! ```text
 //! cargo run --release --bin bench-chain -- [--out DIR] [--links 1,4,16,64] [--steps 200]
@@ -30,6 +31,8 @@ const FILE_MODES: usize = 16;
 const MODES: usize = 16;
 const STEP: f64 = 1e-3;
 const HEADING: &str = "## Runtime: chain of N flexible links (issue 21)";
+/// The subsection of [`HEADING`] that `--benchmarks` rewrites.
+const SUBHEADING: &str = "### Chain: the latest bench-chain run";
 
 struct Opts {
     out: PathBuf,
@@ -127,6 +130,7 @@ struct Row {
 }
 
 fn run(o: &Opts) -> Result<(), String> {
+    let load_before = bench::load_average();
     std::fs::create_dir_all(&o.out).map_err(|e| format!("{}: {e}", o.out.display()))?;
     let out = std::fs::canonicalize(&o.out).map_err(|e| format!("{}: {e}", o.out.display()))?;
     let body = out.join("chain_link.h5");
@@ -207,12 +211,13 @@ fn run(o: &Opts) -> Result<(), String> {
     }
 
     write_raw(&out, &rows)?;
-    let table = render(o, peer.as_ref(), &rows);
+    let load = [load_before, bench::load_average()];
+    let table = render(o, peer.as_ref(), &rows, load);
     let md = out.join("chain.md");
     std::fs::write(&md, &table).map_err(|e| format!("{}: {e}", md.display()))?;
     print!("{table}");
     if let Some(b) = &o.benchmarks {
-        bench::write_section(b, HEADING, &table)?;
+        bench::write_subsection(b, HEADING, SUBHEADING, &table)?;
         eprintln!("section written into {}", b.display());
     }
     Ok(())
@@ -322,12 +327,14 @@ fn opt(v: Option<f64>, f: impl Fn(f64) -> String) -> String {
     v.map(f).unwrap_or_else(|| "–".into())
 }
 
-fn render(o: &Opts, peer: Option<&Value>, rows: &[Row]) -> String {
+/// The subsection: what was run, the machine's one-minute load average at the start and the
+/// end of the run (`load`), the table.
+fn render(o: &Opts, peer: Option<&Value>, rows: &[Row], load: [Option<f64>; 2]) -> String {
     let version = peer
         .and_then(|p| p["exudyn_version"].as_str())
         .unwrap_or("?");
     let mut s = format!(
-        "{HEADING}\n\n\
+        "{SUBHEADING}\n\n\
          Chain of N links (`src/chain.rs`, `data/scenes/chain.toml` is N = 16): the bundled `{MESH}`\n\
          (steel, 1 × 0.1 × 0.1 m) as a two-interface Craig–Bampton body (`left`, `right` RBE2,\n\
          {FILE_MODES} fixed-interface modes; the first {MODES} of the 22 orthonormalised columns per link),\n\
@@ -349,6 +356,12 @@ fn render(o: &Opts, peer: Option<&Value>, rows: &[Row]) -> String {
         rep = o.repeat,
         prep = o.peer_repeat,
     );
+    let la = |x: Option<f64>| opt(x, |v| format!("{v:.1}"));
+    s.push_str(&format!(
+        "Machine load (one-minute load average, 2 cores): {} at the start, {} at the end of the run.\n\n",
+        la(load[0]),
+        la(load[1])
+    ));
     if let Some(p) = peer.filter(|p| !p["status"].is_null()) {
         s.push_str(&format!(
             "Exudyn: {} {}.\n\n",

@@ -724,16 +724,38 @@ impl System {
     ) -> (Vector3<f64>, Vector3<f64>) {
         let joint = &self.joints[j];
         let nr = joint.constraint.rows();
-        let m0 = self.marker_eval(&joint.markers[0], q, v);
-        let m1 = self.marker_eval(&joint.markers[1], q, v);
         let mut e = ConstraintEval::zeros(nr);
-        joint.constraint.evaluate(t, [&m0.kin, &m1.kin], &mut e);
-        let mut f = Vector3::zeros();
-        let mut tq = Vector3::zeros();
+        if joint.constraint.pose_only() {
+            // the gradients need the markers' poses only: no marker Jacobians, no velocities
+            // (the same gradients as `evaluate`'s, Constraint::evaluate_position)
+            let pose = |m: &MarkerRef| {
+                let mut out = MarkerEval {
+                    kin: MarkerKinematics::at_rest(Vector3::zeros(), nalgebra::Matrix3::identity()),
+                    jac: MarkerJacobian::zeros(0),
+                    body: None,
+                };
+                self.marker_eval_into(m, q, v, &mut out, MarkerNeed::Pose);
+                out
+            };
+            let (m0, m1) = (pose(&joint.markers[0]), pose(&joint.markers[1]));
+            joint
+                .constraint
+                .evaluate_position(t, [&m0.kin, &m1.kin], &mut e);
+        } else {
+            let m0 = self.marker_eval(&joint.markers[0], q, v);
+            let m1 = self.marker_eval(&joint.markers[1], q, v);
+            joint.constraint.evaluate(t, [&m0.kin, &m1.kin], &mut e);
+        }
+        // F = −(∂g/∂p₁)ᵀ λ, T = −(∂g/∂θ₁)ᵀ λ on the rows × 3 column-major gradients (no
+        // temporaries)
+        let (dp, dr) = (e.d_position[1].as_slice(), e.d_rotation[1].as_slice());
+        let (mut f, mut tq) = (Vector3::zeros(), Vector3::zeros());
         for (k, l) in lambda_scaled.iter().enumerate().take(nr) {
             let lam = l / joint.constraint.row_scale(k);
-            f -= e.d_position[1].row(k).transpose() * lam;
-            tq -= e.d_rotation[1].row(k).transpose() * lam;
+            for i in 0..3 {
+                f[i] -= dp[i * nr + k] * lam;
+                tq[i] -= dr[i * nr + k] * lam;
+            }
         }
         (f, tq)
     }
