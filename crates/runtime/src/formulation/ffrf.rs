@@ -17,11 +17,13 @@ pub use geometric::CentrifugalStiffening;
 pub use geometric_accel::AccelerationStiffening;
 
 use std::collections::BTreeMap;
+use std::sync::Arc;
 
 use nalgebra::{DMatrix, DVector, Matrix3, Matrix3x4, Vector3, Vector4};
 
 use super::frame_marker::{euler_load_block, left_tangent_transpose_rate, FloatingMarker};
 use super::inertia::{gemv_columns, BodyMotion, Deformed, ModalDamping, ReducedInertia};
+use super::shared::Pool;
 use super::{
     BodyConstraintEval, BodyEnergy, FloatingFrameCoordinates, Formulation, FormulationKind,
     InitialState,
@@ -140,9 +142,11 @@ fn add_transposed(t: &DMatrix<f64>, y: &Vector3<f64>, out: &mut [f64]) {
 pub struct FfrfBody {
     name: String,
     kind: FormulationKind,
-    inertia: ReducedInertia,
-    stiffness: DMatrix<f64>,
-    damping: DMatrix<f64>,
+    /// The invariants, stiffness and damping, one copy for all bodies with equal ones
+    /// (`shared.rs`: bodies of one body file read the same data).
+    inertia: Arc<ReducedInertia>,
+    stiffness: Arc<DMatrix<f64>>,
+    damping: Arc<DMatrix<f64>>,
     damped: bool,
     q0: DVector<f64>,
     v0: DVector<f64>,
@@ -158,6 +162,10 @@ pub struct FfrfBody {
     /// off unless set.
     geometric_acceleration: Option<AccelerationStiffening>,
 }
+
+/// The kept invariants and modal matrices of every FFRF body (`shared.rs`).
+static INERTIAS: Pool<ReducedInertia> = Pool::new();
+static MATRICES: Pool<DMatrix<f64>> = Pool::new();
 
 /// Split of a body's coordinates.
 struct Coords<'a> {
@@ -283,10 +291,10 @@ impl FfrfBody {
             } else {
                 FormulationKind::Ffrf
             },
-            inertia: data.inertia,
-            stiffness: data.stiffness,
+            inertia: INERTIAS.share(data.inertia),
+            stiffness: MATRICES.share(data.stiffness),
             damped: damping.iter().any(|x| *x != 0.0),
-            damping,
+            damping: MATRICES.share(damping),
             q0,
             v0,
             markers: Vec::new(),
@@ -621,7 +629,7 @@ impl Formulation for FfrfBody {
         self.inertia.mass_times(&c.theta, &d, v, &mut mv);
         let kinetic = 0.5 * v.iter().zip(&mv).map(|(x, y)| x * y).sum::<f64>();
         let z = DVector::from_column_slice(c.zeta);
-        let elastic = 0.5 * z.dot(&(&self.stiffness * &z));
+        let elastic = 0.5 * z.dot(&(&*self.stiffness * &z));
         let a = ep_rotation(&c.theta);
         let moment = c.r0 * self.inertia.mass + a * d.first_moment;
         BodyEnergy {

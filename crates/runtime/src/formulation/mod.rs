@@ -29,6 +29,7 @@ mod node_motion;
 mod nonlinear;
 pub mod registry;
 mod rigid;
+mod shared;
 #[cfg(test)]
 mod tests;
 mod triplets;

@@ -156,7 +156,7 @@ impl BodyBlocks {
             at += padded(m);
         }
         x[n + nb..].copy_from_slice(rj);
-        x.iter().all(|v| v.is_finite())
+        all_finite(x)
     }
 
     /// Length of the solve's scratch: the largest coupling, padded.
@@ -174,6 +174,20 @@ impl BodyBlocks {
             .sum();
         nj + sizes + self.scratch_len()
     }
+}
+
+/// True if every entry of `x` is finite: Σ 0·xᵢ over four independent lanes (vectorised, no
+/// branch per entry) is 0 exactly when no xᵢ is infinite or NaN (0·∞ and 0·NaN are NaN).
+fn all_finite(x: &[f64]) -> bool {
+    let mut acc = [0.0f64; 4];
+    let mut chunks = x.chunks_exact(4);
+    for c in &mut chunks {
+        for i in 0..4 {
+            acc[i] += 0.0 * c[i];
+        }
+    }
+    let tail: f64 = chunks.remainder().iter().map(|v| 0.0 * v).sum();
+    acc[0] + acc[1] + acc[2] + acc[3] + tail == 0.0
 }
 
 /// The bodies each joint row touches: for joint rows `0..`, the bodies of the joint's markers.
@@ -379,4 +393,24 @@ fn schur(blocks: &[Block], nj: usize, symbolic: &mut SymbolicCache) -> Option<Si
         .collect();
     let mat = SparseColMat::<usize, f64>::try_new_from_triplets(nj, nj, &trip).ok()?;
     symbolic.factor_lu(&mat).map(Sigma::Sparse)
+}
+
+#[cfg(test)]
+mod finite_tests {
+    use super::all_finite;
+
+    #[test]
+    fn a_non_finite_entry_anywhere_is_found() {
+        let mut x: Vec<f64> = (0..11).map(|i| i as f64 * 1e300).collect();
+        assert!(all_finite(&x));
+        assert!(all_finite(&[]));
+        for k in 0..x.len() {
+            for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+                let keep = x[k];
+                x[k] = bad;
+                assert!(!all_finite(&x), "entry {k} = {bad}");
+                x[k] = keep;
+            }
+        }
+    }
 }
