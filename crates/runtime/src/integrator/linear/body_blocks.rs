@@ -182,8 +182,8 @@ fn all_finite(x: &[f64]) -> bool {
     let mut acc = [0.0f64; 4];
     let mut chunks = x.chunks_exact(4);
     for c in &mut chunks {
-        for i in 0..4 {
-            acc[i] += 0.0 * c[i];
+        for (a, v) in acc.iter_mut().zip(c) {
+            *a += 0.0 * v;
         }
     }
     let tail: f64 = chunks.remainder().iter().map(|v| 0.0 * v).sum();
