@@ -14,7 +14,7 @@ use flexbody::bench::{
     self, block_mesh, floats, peak_rss_mb, read_json, root, secs, Args, OptionError,
 };
 use flexbody_reduce::assembly::assemble;
-use flexbody_reduce::eigen::{free_free_modes, EigenOptions, FactorPrecision};
+use flexbody_reduce::eigen::{free_free_modes, EigenOptions, EigenProgress, FactorPrecision};
 use flexbody_reduce::material::{Material, Materials};
 use serde_json::{json, Value};
 
@@ -27,16 +27,20 @@ struct Opts {
     peer_timeout: f64,
     skip_superlu_above: usize,
     skip_peers: bool,
+    /// Threads of the peer run (NGSolve's task manager, BLAS).
+    peer_threads: usize,
 }
 
 const USAGE: &str = "usage: bench-reduce [--out DIR] [--sizes H1,H2,..] [--modes N] [--threads 1,2] [--python PY]\n\
-                     \x20                   [--peer-timeout S] [--skip-superlu-above NDOF] [--skip-peers]\n\
-                     \x20      bench-reduce --single MESH --json OUT [--modes N] [--threads T] [--factor double|single]";
+                     \x20                   [--peer-timeout S] [--skip-superlu-above NDOF] [--skip-peers] [--peer-threads N]\n\
+                     \x20      bench-reduce --single MESH --json OUT [--modes N] [--threads T] [--factor double|single]\n\
+                     \x20      bench-reduce --dgemm-peak [--size N] [--repeat R]";
 
 /// What the command line asks for: the table, or one measured run (`--single`, the child).
 enum Mode {
     Table(Opts),
     Single(Single),
+    DgemmPeak { size: usize, repeat: usize },
 }
 
 /// The options of one `--single` run.
@@ -55,12 +59,33 @@ fn main() {
             single(s);
             Ok(())
         }
+        Mode::DgemmPeak { size, repeat } => {
+            dgemm_peak(size, repeat);
+            read_bandwidth(repeat);
+            Ok(())
+        }
     });
 }
 
 fn parse(args: &mut Args) -> Result<Mode, OptionError> {
     if args.take("--single") {
         return parse_single(args).map(Mode::Single);
+    }
+    if args.take("--dgemm-peak") {
+        let (mut size, mut repeat) = (2048usize, 5usize);
+        while let Some(a) = args.next_arg() {
+            match a.as_str() {
+                "--size" => size = args.parsed(&a)?,
+                "--repeat" => repeat = args.parsed(&a)?,
+                _ => return Err(OptionError::Unknown(a)),
+            }
+        }
+        if size == 0 || repeat == 0 {
+            return Err(OptionError::Invalid(
+                "--dgemm-peak: --size and --repeat must be at least 1".into(),
+            ));
+        }
+        return Ok(Mode::DgemmPeak { size, repeat });
     }
     let mut o = Opts {
         out: root().join("bench-out"),
@@ -71,6 +96,7 @@ fn parse(args: &mut Args) -> Result<Mode, OptionError> {
         peer_timeout: 1800.0,
         skip_superlu_above: 100_000,
         skip_peers: false,
+        peer_threads: 1,
     };
     while let Some(a) = args.next_arg() {
         match a.as_str() {
@@ -82,8 +108,14 @@ fn parse(args: &mut Args) -> Result<Mode, OptionError> {
             "--peer-timeout" => o.peer_timeout = args.parsed(&a)?,
             "--skip-superlu-above" => o.skip_superlu_above = args.parsed(&a)?,
             "--skip-peers" => o.skip_peers = true,
+            "--peer-threads" => o.peer_threads = args.parsed(&a)?,
             _ => return Err(OptionError::Unknown(a)),
         }
+    }
+    if o.peer_threads == 0 {
+        return Err(OptionError::Invalid(
+            "--peer-threads must be at least 1".into(),
+        ));
     }
     Ok(Mode::Table(o))
 }
@@ -157,11 +189,16 @@ fn run(o: &Opts) -> Result<(), String> {
             None
         } else {
             let json_path = o.out.join(format!("peers_h{h}.json"));
-            eprintln!("peers (scipy eigsh, NGSolve): {}", mesh.display());
+            eprintln!(
+                "peers (scipy eigsh, NGSolve), {} thread(s): {}",
+                o.peer_threads,
+                mesh.display()
+            );
             let st = Command::new(&o.python)
                 .arg(root.join("benches/peers/eigen_peers.py"))
                 .arg(&mesh)
-                .args(["--modes", &o.modes.to_string(), "--threads", "1"])
+                .args(["--modes", &o.modes.to_string()])
+                .args(["--threads", &o.peer_threads.to_string()])
                 .args(["--timeout", &o.peer_timeout.to_string()])
                 .args(["--skip-superlu-above", &o.skip_superlu_above.to_string()])
                 .arg("--json")
@@ -175,7 +212,7 @@ fn run(o: &Opts) -> Result<(), String> {
         };
         rows.push((h, ours, peers));
     }
-    let table = render(&rows, o.modes);
+    let table = render(&rows, o.modes, o.peer_threads);
     let md = o.out.join("bench-reduce.md");
     std::fs::write(&md, &table).map_err(|e| format!("{}: {e}", md.display()))?;
     print!("{table}");
@@ -212,12 +249,12 @@ fn max_rel_diff(a: &[f64], b: &[f64]) -> f64 {
 
 type Row = (f64, Vec<(usize, Value)>, Option<Value>);
 
-fn render(rows: &[Row], modes: usize) -> String {
+fn render(rows: &[Row], modes: usize, peer_threads: usize) -> String {
     let mut s = String::new();
     s.push_str(&format!(
         "Free-free eigenmodes of the tet10 steel block 1.0×0.1×0.1 m, {modes} elastic modes (+6 rigid).\n\
          flexbody: assembly, then shift-invert block Krylov–Schur on faer's supernodal Cholesky.\n\
-         Peers (1 thread): NGSolve assembly (order 2); scipy `eigsh` shift-invert with SuperLU; `eigsh` with\n\
+         Peers ({peer_threads} thread(s)): NGSolve assembly (order 2); scipy `eigsh` shift-invert with SuperLU; `eigsh` with\n\
          NGSolve's sparse Cholesky of K−σM as OPinv (the best peer path). Times in seconds, wall clock.\n\n"
     ));
     s.push_str("| H [m] | DOFs | flexbody assembly (1 thr) | flexbody eigen 1 thr (factor) | flexbody eigen 2 thr | flexbody peak RSS 1 thr | NGSolve assembly | scipy eigsh SuperLU | eigsh + NGSolve Cholesky (factor) | peer peak RSS | speed-up vs best peer (1 thr) | max rel. freq. diff |\n");
@@ -310,10 +347,23 @@ fn single(s: Single) {
     let assembly_s = t.elapsed().as_secs_f64();
     let cpu1 = cpu_seconds();
     let assembly_peak_rss_mb = peak_rss_mb();
+    // the process's peak and current resident memory when each phase starts (the peak at the
+    // start of a phase is the peak up to the end of the one before)
+    // start, and the process's CPU time then (CPU per phase: differences; under load the
+    // wall time is not the work)
+    let memory = std::sync::Mutex::new(Vec::<(String, f64, f64, f64)>::new());
+    let record = |p: EigenProgress| {
+        let mut m = memory.lock().unwrap_or_else(|e| e.into_inner());
+        let name = format!("{:?}", p.phase);
+        if m.last().is_none_or(|(last, ..)| *last != name) {
+            m.push((name, peak_rss_mb(), current_rss_mb(), cpu_seconds()));
+        }
+    };
     let opts = EigenOptions {
         n_modes: modes,
         threads,
         factor_precision: factor,
+        progress: Some(&record),
         ..EigenOptions::default()
     };
     let t = Instant::now();
@@ -322,6 +372,19 @@ fn single(s: Single) {
     let eigen_s = t.elapsed().as_secs_f64();
     let cpu2 = cpu_seconds();
     let st = &ev.stats;
+    let mut memory = memory.into_inner().unwrap_or_else(|e| e.into_inner());
+    memory.push(("End".into(), peak_rss_mb(), current_rss_mb(), cpu_seconds()));
+    let phase_cpu = |from: &str, to: &str| {
+        let at = |name: &str| memory.iter().find(|m| m.0 == name).map(|m| m.3);
+        at(from).zip(at(to)).map(|(a, b)| b - a)
+    };
+    let numeric_cpu_s = phase_cpu("Factorising", "Iterating");
+    let memory: Vec<Value> = memory
+        .iter()
+        .map(|(p, hwm, rss, cpu)| {
+            json!({"phase_start": p, "peak_rss_mb": hwm, "rss_mb": rss, "cpu_s": cpu})
+        })
+        .collect();
     let freqs: Vec<f64> = ev.frequencies_hz().into_iter().take(modes).collect();
     let v = json!({
         "mesh": mesh.display().to_string(), "dofs": 3 * m.node_count(), "threads": threads,
@@ -341,9 +404,35 @@ fn single(s: Single) {
         "assembly_cpu_s": cpu1 - cpu0, "eigen_cpu_s": cpu2 - cpu1,
         "split_balance": st.split_balance, "widest_supernode": st.widest_supernode,
         "numeric_threads": st.numeric_threads,
+        "ordering_s": st.ordering_seconds,
+        "memory_by_phase": memory,
+        "factor_flops": st.factor_flops,
+        "subtree_flops": st.subtree_flops,
+        "numeric_gflops": st.factor_flops / st.numeric_seconds / 1e9,
+        "numeric_cpu_s": numeric_cpu_s,
+        "numeric_gflops_per_cpu_s": numeric_cpu_s.map(|c| st.factor_flops / c / 1e9),
     });
+    eprintln!(
+        "numeric factor: {:.3e} flop in {:.2} s on {} thread(s): {:.1} GFlop/s",
+        st.factor_flops,
+        st.numeric_seconds,
+        st.numeric_threads,
+        st.factor_flops / st.numeric_seconds / 1e9
+    );
     std::fs::write(&out, serde_json::to_string_pretty(&v).unwrap_or_default())
         .unwrap_or_else(|e| fail(format!("{}: {e}", out.display())));
+}
+
+/// Resident memory of this process now (MiB, `VmRSS` of `/proc/self/status`, Linux); NaN
+/// elsewhere.
+fn current_rss_mb() -> f64 {
+    std::fs::read_to_string("/proc/self/status")
+        .ok()
+        .and_then(|s| {
+            let l = s.lines().find(|l| l.starts_with("VmRSS:"))?;
+            l.split_whitespace().nth(1)?.parse::<f64>().ok()
+        })
+        .map_or(f64::NAN, |kb| kb / 1024.0)
 }
 
 /// User + system CPU seconds of this process so far, all threads (`/proc/self/stat`, Linux);
@@ -359,4 +448,71 @@ fn cpu_seconds() -> f64 {
         });
     // the kernel's USER_HZ is 100 on Linux
     ticks.map_or(f64::NAN, |t| t / 100.0)
+}
+
+/// The machine's read bandwidth: the sum of a 512 MiB vector of doubles on 1 and 2 threads
+/// (halves on rayon's pool), best of `repeat`, printed in GB/s (the floor of a pass over L in the
+/// triangular solves).
+fn read_bandwidth(repeat: usize) {
+    let v: Vec<f64> = (0..64usize << 20).map(|i| (i % 1000) as f64).collect();
+    for threads in [1usize, 2] {
+        let (mut best, mut best_cpu, mut sum) = (f64::INFINITY, f64::INFINITY, 0.0);
+        for _ in 0..repeat {
+            let (t, cpu) = (Instant::now(), cpu_seconds());
+            sum = if threads == 1 {
+                v.iter().sum::<f64>()
+            } else {
+                let (a, b) = v.split_at(v.len() / 2);
+                let (x, y) = rayon::join(|| a.iter().sum::<f64>(), || b.iter().sum::<f64>());
+                x + y
+            };
+            best = best.min(t.elapsed().as_secs_f64());
+            best_cpu = best_cpu.min(cpu_seconds() - cpu);
+        }
+        let bytes = (8 * v.len()) as f64;
+        println!(
+            "read {:.0} MiB, {threads} thread(s): {:.1} GB/s wall (best of {repeat}: {:.4} s, {:.2} s CPU; sum {sum:.3e})",
+            bytes / (1 << 20) as f64,
+            bytes / best / 1e9,
+            best,
+            best_cpu
+        );
+    }
+}
+
+/// The machine's dense matrix-product rate: C ← C − A B with faer on `size × size` matrices and
+/// with a rank-128 panel (`size × 128` times `128 × size`, the shape of the supernodal
+/// updates), on 1 and 2 threads; best of `repeat`, printed in GFlop/s (2 m n k flop a product).
+fn dgemm_peak(size: usize, repeat: usize) {
+    use faer::linalg::matmul::matmul;
+    use faer::{Accum, Mat, Par};
+    let _ = rayon::ThreadPoolBuilder::new().num_threads(2).build_global();
+    for threads in [1usize, 2] {
+        let par = if threads == 1 {
+            Par::Seq
+        } else {
+            Par::rayon(threads)
+        };
+        for k in [size, 128.min(size)] {
+            let a = Mat::<f64>::from_fn(size, k, |i, j| ((i * 7 + j * 13) % 17) as f64 - 8.0);
+            let b = Mat::<f64>::from_fn(k, size, |i, j| ((i * 5 + j * 3) % 11) as f64 - 5.0);
+            let mut c = Mat::<f64>::zeros(size, size);
+            let (mut best, mut best_cpu) = (f64::INFINITY, f64::INFINITY);
+            for _ in 0..repeat {
+                let (t, cpu) = (Instant::now(), cpu_seconds());
+                matmul(c.as_mut(), Accum::Add, a.as_ref(), b.as_ref(), -1.0, par);
+                best = best.min(t.elapsed().as_secs_f64());
+                best_cpu = best_cpu.min(cpu_seconds() - cpu);
+            }
+            let flop = 2.0 * (size * size * k) as f64;
+            println!(
+                "dgemm {size}×{k}·{k}×{size}, {threads} thread(s): {:.1} GFlop/s wall, {:.1} GFlop/s per CPU second (best of {repeat}: {:.4} s wall, {:.2} s CPU; checksum {:.3e})",
+                flop / best / 1e9,
+                flop / best_cpu / 1e9,
+                best,
+                best_cpu,
+                c[(size / 2, size / 3)]
+            );
+        }
+    }
 }

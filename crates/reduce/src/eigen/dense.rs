@@ -4,8 +4,9 @@
 use faer::linalg::triangular_solve::{
     solve_lower_triangular_in_place, solve_upper_triangular_in_place,
 };
-use faer::{Accum, Mat, MatRef, Par, Side};
+use faer::{Mat, MatRef, Par, Side};
 
+use super::krylov_schur::{times_add, transpose_times, Tall};
 use super::pencil::Pencil;
 use super::EigenError;
 
@@ -45,42 +46,70 @@ pub(crate) fn generalized_eigen(
     Ok((vals, z))
 }
 
+/// Columns of the 3n-row products formed at a time in [`rayleigh_ritz`] (its temporaries are
+/// 3n × this, not 3n × k).
+const RITZ_CHUNK: usize = 8;
+
 /// Rayleigh–Ritz of (K̄, M̄) on the span of `phi` (3n × k); returns pairs with residuals.
+///
+/// K̄Φ and M̄Φ are formed [`RITZ_CHUNK`] columns at a time (projected into ΦᵀK̄Φ, ΦᵀM̄Φ), and
+/// the residuals from K̄φ and M̄φ of the Ritz vectors, again a chunk at a time, so that the
+/// only 3n × k matrix made besides `phi` is the result (docs/theory.md §13.16: the finalising
+/// phase held five of them and set the run's peak memory).
 pub(crate) fn rayleigh_ritz(
     pencil: &Pencil,
     phi: MatRef<'_, f64>,
     par: Par,
 ) -> Result<Ritz, EigenError> {
     let (n, k) = (phi.nrows(), phi.ncols());
-    let mut kphi = Mat::zeros(n, k);
-    let mut mphi = Mat::zeros(n, k);
-    pencil.apply_stiffness(phi, kphi.as_mut());
-    pencil.apply_mass(phi, mphi.as_mut());
     // the tall (3n × k) products run sequentially: faer's threads made them ≈5× slower
-    // (measured 0.57 s vs 0.1 s for k = 27 at 60k DOF)
-    let seq = Par::Seq;
-    let kr = tall_product(phi.transpose(), kphi.as_ref(), seq);
-    let mr = tall_product(phi.transpose(), mphi.as_ref(), seq);
+    // (measured 0.57 s vs 0.1 s for k = 27 at 60k DOF); with two threads or more each product
+    // is split in two halves of the rows, one per thread (as in the Krylov iteration)
+    let how = || Tall {
+        par: Par::Seq,
+        split: par.degree() > 1,
+    };
+    let mut kr = Mat::<f64>::zeros(k, k);
+    let mut mr = Mat::<f64>::zeros(k, k);
+    let mut kc = Mat::<f64>::zeros(n, RITZ_CHUNK.min(k));
+    let mut mc = Mat::<f64>::zeros(n, RITZ_CHUNK.min(k));
+    for c0 in (0..k).step_by(RITZ_CHUNK) {
+        let w = RITZ_CHUNK.min(k - c0);
+        let x = phi.subcols(c0, w);
+        pencil.apply_stiffness(x, kc.as_mut().subcols_mut(0, w));
+        pencil.apply_mass(x, mc.as_mut().subcols_mut(0, w));
+        kr.as_mut()
+            .subcols_mut(c0, w)
+            .copy_from(transpose_times(phi, kc.as_ref().subcols(0, w), how()));
+        mr.as_mut()
+            .subcols_mut(c0, w)
+            .copy_from(transpose_times(phi, mc.as_ref().subcols(0, w), how()));
+    }
     let kr = Mat::from_fn(k, k, |i, j| 0.5 * (kr[(i, j)] + kr[(j, i)]));
     let mr = Mat::from_fn(k, k, |i, j| 0.5 * (mr[(i, j)] + mr[(j, i)]));
     let (vals, z) = generalized_eigen(kr.as_ref(), mr.as_ref(), par)?;
-    let vectors = tall_product(phi, z.as_ref(), seq);
-    let kv = tall_product(kphi.as_ref(), z.as_ref(), seq);
-    let mv = tall_product(mphi.as_ref(), z.as_ref(), seq);
-    let (residuals, rigid_residuals) = residuals(&vals, kv.as_ref(), mv.as_ref());
+    let mut vectors = Mat::zeros(n, z.ncols());
+    times_add(vectors.as_mut(), phi, z.as_ref(), 1.0, how());
+    let (mut residuals, mut rigid_residuals) = (Vec::new(), Vec::new());
+    for c0 in (0..vals.len()).step_by(RITZ_CHUNK) {
+        let w = RITZ_CHUNK.min(vals.len() - c0);
+        let x = vectors.as_ref().subcols(c0, w);
+        pencil.apply_stiffness(x, kc.as_mut().subcols_mut(0, w));
+        pencil.apply_mass(x, mc.as_mut().subcols_mut(0, w));
+        let (r, g) = self::residuals(
+            &vals[c0..c0 + w],
+            kc.as_ref().subcols(0, w),
+            mc.as_ref().subcols(0, w),
+        );
+        residuals.extend(r);
+        rigid_residuals.extend(g);
+    }
     Ok(Ritz {
         eigenvalues: vals,
         vectors,
         residuals,
         rigid_residuals,
     })
-}
-
-/// a · b as a new matrix.
-fn tall_product(a: MatRef<'_, f64>, b: MatRef<'_, f64>, par: Par) -> Mat<f64> {
-    let mut c = Mat::zeros(a.nrows(), b.ncols());
-    faer::linalg::matmul::matmul(c.as_mut(), Accum::Replace, a, b, 1.0, par);
-    c
 }
 
 fn residuals(vals: &[f64], kv: MatRef<'_, f64>, mv: MatRef<'_, f64>) -> (Vec<f64>, Vec<f64>) {

@@ -396,16 +396,16 @@ fn intra_block_project(
 /// How a tall product runs: with faer's parallelism `par`, or (`split`) as two sequential
 /// halves of the rows on two threads.
 #[derive(Clone, Copy)]
-struct Tall {
-    par: Par,
-    split: bool,
+pub(crate) struct Tall {
+    pub par: Par,
+    pub split: bool,
 }
 
 /// Fewest rows for which a tall product is split between two threads.
 const SPLIT_MIN_ROWS: usize = 4096;
 
 /// aᵀ w for tall a (n×p) and w (n×k): p×k; split: the two halves' products summed.
-fn transpose_times(a: MatRef<'_, f64>, w: MatRef<'_, f64>, how: Tall) -> Mat<f64> {
+pub(crate) fn transpose_times(a: MatRef<'_, f64>, w: MatRef<'_, f64>, how: Tall) -> Mat<f64> {
     let mut c = Mat::zeros(a.ncols(), w.ncols());
     let n = a.nrows();
     if how.split && n >= SPLIT_MIN_ROWS {
@@ -444,7 +444,7 @@ fn transpose_times(a: MatRef<'_, f64>, w: MatRef<'_, f64>, how: Tall) -> Mat<f64
 
 /// y ← y + alpha · a c for tall a (n×p), c (p×k), y (n×k); split: each half of the rows on
 /// its own thread.
-fn times_add(y: MatMut<'_, f64>, a: MatRef<'_, f64>, c: MatRef<'_, f64>, alpha: f64, how: Tall) {
+pub(crate) fn times_add(y: MatMut<'_, f64>, a: MatRef<'_, f64>, c: MatRef<'_, f64>, alpha: f64, how: Tall) {
     let n = a.nrows();
     if how.split && n >= SPLIT_MIN_ROWS {
         let h = n / 2;

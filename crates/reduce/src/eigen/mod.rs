@@ -33,6 +33,7 @@ mod clamp;
 mod cluster;
 mod deflate;
 mod dense;
+mod factor_cost;
 pub(crate) mod jacobi;
 mod krylov_schur;
 mod multilevel;
@@ -41,6 +42,7 @@ mod pencil;
 pub mod rigid;
 mod rng;
 mod shift_invert;
+mod subtree_factor;
 pub mod slepc;
 mod supernodal_solve;
 mod tree_split;
@@ -179,6 +181,8 @@ pub struct EigenStats {
     pub assemble_shifted_seconds: f64,
     /// Fill-reducing ordering and symbolic factorisation (s).
     pub symbolic_seconds: f64,
+    /// The fill-reducing ordering alone, part of [`Self::symbolic_seconds`] (s).
+    pub ordering_seconds: f64,
     /// Numeric Cholesky factorisation (s).
     pub numeric_seconds: f64,
     /// Triangular solves with the factor (s).
@@ -206,6 +210,12 @@ pub struct EigenStats {
     pub split_balance: Option<f64>,
     /// Columns of the widest supernode of the factor (0 for a simplicial factor).
     pub widest_supernode: usize,
+    /// Floating-point operations of the numeric factorisation, counted on the stored pattern of
+    /// L (docs/theory.md §13.16); 0 for a simplicial factor.
+    pub factor_flops: f64,
+    /// The same count split by the elimination tree's top separator (docs/theory.md §13.15):
+    /// the two independent subtree groups and the top; `None` when the tree has no such split.
+    pub subtree_flops: Option<[f64; 3]>,
     /// Threads of the numeric factorisation (1 below 100 M entries of L, docs/theory.md §13.15).
     pub numeric_threads: usize,
     /// Extra solves of the double-precision refinement of a single-precision factor

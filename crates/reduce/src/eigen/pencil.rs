@@ -9,6 +9,8 @@ use super::EigenError;
 
 /// Columns of X multiplied per pass over M_s in [`Pencil::apply_mass`].
 const MASS_CHUNK: usize = 4;
+/// Rows (nodes) of M_s X per parallel task in [`Pencil::apply_mass`].
+const MASS_ROWS_PER_TASK: usize = 4096;
 /// Columns of X multiplied per pass over K̄ in [`Pencil::apply_stiffness`].
 const STIFFNESS_CHUNK: usize = 8;
 /// Rows of K̄ X per parallel task in [`Pencil::apply_stiffness`].
@@ -97,15 +99,22 @@ impl<'a> Pencil<'a> {
             }
         }
         let mut yt = vec![[0.0f64; W]; n];
-        for (a, out) in yt.iter_mut().enumerate() {
-            let mut acc = [0.0f64; W];
-            for (&b, &v) in m.row_idx_of_col_raw(a).iter().zip(m.val_of_col(a)) {
-                for (s, &xv) in acc.iter_mut().zip(&xt[b]) {
-                    *s += v * xv;
+        // rows in chunks on rayon's threads: each row is summed in the same order on any count
+        yt.par_chunks_mut(MASS_ROWS_PER_TASK)
+            .enumerate()
+            .for_each(|(task, rows)| {
+                let a0 = task * MASS_ROWS_PER_TASK;
+                for (la, out) in rows.iter_mut().enumerate() {
+                    let a = a0 + la;
+                    let mut acc = [0.0f64; W];
+                    for (&b, &v) in m.row_idx_of_col_raw(a).iter().zip(m.val_of_col(a)) {
+                        for (s, &xv) in acc.iter_mut().zip(&xt[b]) {
+                            *s += v * xv;
+                        }
+                    }
+                    *out = acc;
                 }
-            }
-            *out = acc;
-        }
+            });
         for c in 0..w {
             let mut col = y.rb_mut().col_mut(c);
             for (a, row) in yt.iter().enumerate() {
@@ -170,6 +179,17 @@ impl<'a> Pencil<'a> {
 
     /// Lower triangle of K̄ − σM̄ as one sparse matrix (patterns merged, duplicates summed).
     pub(crate) fn shifted_lower(&self, sigma: f64) -> SparseColMat<usize, f64> {
+        self.shifted_lower_in_order(sigma, None)
+    }
+
+    /// Lower triangle of P (K̄ − σM̄) Pᵀ, `order = (fwd, inv)` with `fwd[k]` the DOF eliminated
+    /// k-th and `inv` its inverse (`None`: P = I); patterns merged, duplicates summed, rows
+    /// ascending. Built from both stored triangles of K̄, so no unpermuted copy is needed.
+    pub(crate) fn shifted_lower_in_order(
+        &self,
+        sigma: f64,
+        order: Option<(&[usize], &[usize])>,
+    ) -> SparseColMat<usize, f64> {
         let k = self.k.as_ref();
         let m = self.m_s.as_ref();
         let nd = self.dofs();
@@ -178,17 +198,21 @@ impl<'a> Pencil<'a> {
         let mut val = Vec::with_capacity(k.compute_nnz() / 2 + nd);
         let mut buf: Vec<(usize, f64)> = Vec::new();
         col_ptr.push(0usize);
+        let old = |j: usize| order.map_or(j, |(fwd, _)| fwd[j]);
+        let new = |r: usize| order.map_or(r, |(_, inv)| inv[r]);
         for j in 0..nd {
             buf.clear();
-            let (a, c) = (j / 3, j % 3);
-            for (&r, &v) in k.row_idx_of_col_raw(j).iter().zip(k.val_of_col(j)) {
+            let jo = old(j);
+            let (a, c) = (jo / 3, jo % 3);
+            for (&r, &v) in k.row_idx_of_col_raw(jo).iter().zip(k.val_of_col(jo)) {
+                let r = new(r);
                 if r >= j {
                     buf.push((r, v));
                 }
             }
             if sigma != 0.0 {
                 for (&b, &v) in m.row_idx_of_col_raw(a).iter().zip(m.val_of_col(a)) {
-                    let r = 3 * b + c;
+                    let r = new(3 * b + c);
                     if r >= j {
                         buf.push((r, -sigma * v));
                     }

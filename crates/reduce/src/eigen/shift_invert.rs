@@ -16,7 +16,9 @@ use faer::sparse::linalg::cholesky::{
 use faer::sparse::{SparseColMat, SymbolicSparseColMatRef};
 use faer::{Conj, Mat, MatMut, MatRef, Par, Side};
 
+use super::factor_cost;
 use super::pencil::Pencil;
+use super::subtree_factor;
 use super::supernodal_solve::SupernodalFactor;
 use super::tree_split::{self, TreeSplit};
 use super::{EigenPhase, EigenStats};
@@ -94,6 +96,7 @@ const MAX_REFINEMENTS: usize = 40;
 const REFINED_TOL: f64 = 8.0 * f64::EPSILON;
 
 /// Why the factorisation failed.
+#[derive(Debug)]
 pub(crate) enum FactorError {
     /// A non-positive pivot.
     NotPositiveDefinite,
@@ -146,23 +149,42 @@ impl<'p> ShiftInvert<'p> {
         stats.assemble_shifted_seconds += t.elapsed().as_secs_f64();
 
         let t = Instant::now();
-        let symbolic = symbolic_factor(pencil, &a, ordering)?;
+        let (symbolic, ordering_seconds) = symbolic_factor(pencil, &a, ordering, par)?;
         stats.symbolic_seconds += t.elapsed().as_secs_f64();
+        stats.ordering_seconds += ordering_seconds;
 
         phase(EigenPhase::Factorising);
         let t = Instant::now();
-        // faer's numeric factorisation goes supernode after supernode and uses threads inside
-        // the dense kernels of each: a gain only with large supernodes (docs/theory.md §13.15)
+        // independent subtrees on the threads of the pool, and the chain above the first fork
+        // with threads inside its dense kernels only for a large factor (docs/theory.md §13.15,
+        // §13.16)
+        let subtrees = par.degree() > 1;
         let numeric_par = if symbolic.len_val() >= PARALLEL_FACTOR_MIN_ENTRIES {
             par
         } else {
             Par::Seq
         };
-        stats.numeric_threads = numeric_par.degree();
+        stats.numeric_threads = if subtrees {
+            par.degree()
+        } else {
+            numeric_par.degree()
+        };
         let par_solve = par;
         let par = numeric_par;
+        // a supernodal factor reads the lower triangle in elimination order, built from K̄ and
+        // M̄ once the unpermuted one is freed (one copy of it at a time, none inside faer)
+        let a = match (symbolic.raw(), symbolic.perm()) {
+            (SymbolicCholeskyRaw::Supernodal(_), Some(p)) => {
+                drop(a);
+                let (fwd, inv) = p.arrays();
+                pencil.shifted_lower_in_order(sigma, Some((fwd, inv)))
+            }
+            _ => a,
+        };
         let values = match precision {
-            FactorPrecision::Double => Values::Double(numeric::<f64>(&symbolic, &a, par)?),
+            FactorPrecision::Double => {
+                Values::Double(numeric_any::<f64>(&symbolic, &a, subtrees, par)?)
+            }
             FactorPrecision::SingleRefined => {
                 // the lower triangle in single precision; the double one is not needed after it
                 let single = SparseColMat::new(
@@ -171,13 +193,13 @@ impl<'p> ShiftInvert<'p> {
                         .map_err(|e| FactorError::Faer(format!("{e:?}")))?,
                     a.val().iter().map(|&v| v as f32).collect(),
                 );
-                match numeric::<f32>(&symbolic, &single, par) {
+                match numeric_any::<f32>(&symbolic, &single, subtrees, par) {
                     Ok(v) => Values::Single(v),
                     // K̄ − σM̄ is too close to singular for a single-precision Cholesky (the
                     // near-rigid modes at σ): the double factor, as if asked for
                     Err(FactorError::NotPositiveDefinite) => {
                         drop(single);
-                        Values::Double(numeric::<f64>(&symbolic, &a, par)?)
+                        Values::Double(numeric_any::<f64>(&symbolic, &a, subtrees, par)?)
                     }
                     Err(e) => return Err(e),
                 }
@@ -201,16 +223,25 @@ impl<'p> ShiftInvert<'p> {
             Some(p) => p.arrays().0.to_vec(),
             None => (0..symbolic.nrows()).collect(),
         };
-        let split = match symbolic.raw() {
-            SymbolicCholeskyRaw::Supernodal(sym) if par_solve.degree() > 1 => tree_split::find(sym),
+        let tree = match symbolic.raw() {
+            SymbolicCholeskyRaw::Supernodal(sym) => tree_split::find(sym),
             _ => None,
         };
+        let split = tree.filter(|_| par_solve.degree() > 1);
         stats.split_balance = split.map(|s| s.balance);
         if let SymbolicCholeskyRaw::Supernodal(sym) = symbolic.raw() {
             stats.widest_supernode = (0..sym.n_supernodes())
                 .map(|s| sym.supernode_end()[s] - sym.supernode_begin()[s])
                 .max()
                 .unwrap_or(0);
+            stats.factor_flops = factor_cost::factor_flops(sym);
+            stats.subtree_flops = tree.map(|t| {
+                [
+                    factor_cost::range_flops(sym, 0..t.a),
+                    factor_cost::range_flops(sym, t.a..t.b),
+                    factor_cost::range_flops(sym, t.b..sym.n_supernodes()),
+                ]
+            });
         }
         Ok(Self {
             symbolic,
@@ -400,6 +431,28 @@ impl<'p> ShiftInvert<'p> {
     }
 }
 
+/// The numeric Cholesky factor on `symbolic` in precision `T`: a supernodal one from `a`, the
+/// lower triangle in elimination order, by [`subtree_factor`] (independent subtrees at the same
+/// time when `subtrees`); a simplicial one by faer from the unpermuted lower triangle `a`.
+fn numeric_any<T>(
+    symbolic: &SymbolicCholesky<usize>,
+    a: &SparseColMat<usize, T>,
+    subtrees: bool,
+    par: Par,
+) -> Result<Vec<T>, FactorError>
+where
+    T: faer::traits::ComplexField<Real = T> + faer::traits::RealField + Copy,
+{
+    let SymbolicCholeskyRaw::Supernodal(sym) = symbolic.raw() else {
+        return numeric(symbolic, a, par);
+    };
+    let values = subtree_factor::factorize(sym, a.as_ref(), subtrees, par)?;
+    if values.iter().any(|v| !T::is_finite_impl(v)) {
+        return Err(FactorError::NotPositiveDefinite);
+    }
+    Ok(values)
+}
+
 /// The numeric Cholesky factor of `a` (lower triangle) on `symbolic`, in precision `T`.
 fn numeric<T>(
     symbolic: &SymbolicCholesky<usize>,
@@ -447,7 +500,9 @@ fn symbolic_factor(
     pencil: &Pencil,
     a: &SparseColMat<usize, f64>,
     ordering: Ordering,
-) -> Result<SymbolicCholesky<usize>, FactorError> {
+    par: Par,
+) -> Result<(SymbolicCholesky<usize>, f64), FactorError> {
+    let t = Instant::now();
     let nd = pencil.dofs();
     let node_order = match ordering {
         Ordering::DofAmd => None,
@@ -458,27 +513,9 @@ fn symbolic_factor(
         Ordering::MultilevelDissection => Some(super::multilevel::multilevel_nested_dissection(
             pencil.node_graph().as_ref(),
         )?),
-        Ordering::Auto => {
-            let g = pencil.node_graph();
-            let mut best: Option<(usize, Vec<usize>)> = None;
-            // candidates in order of preference on ties; the multilevel dissection only on large
-            // graphs, where it pays for its ordering time (measured, eigen_split: 300k DOF fill
-            // −16.5 % against the BFS dissection, numeric factor 53 → 36 s, total 78.6 → 60.2 s;
-            // 60k DOF fill −5.9 % against AMD but 0.3 s more ordering for 0.03 s less factor)
-            let mut candidates = vec![node_amd(g.as_ref())?];
-            if g.nrows() >= MULTILEVEL_MIN_NODES {
-                candidates.push(super::multilevel::multilevel_nested_dissection(g.as_ref())?);
-            }
-            candidates.push(super::ordering::nested_dissection(g.as_ref())?);
-            for order in candidates {
-                let fill = super::ordering::factor_nnz(g.as_ref(), &order)?;
-                if best.as_ref().is_none_or(|(f, _)| fill < *f) {
-                    best = Some((fill, order));
-                }
-            }
-            best.map(|(_, order)| order)
-        }
+        Ordering::Auto => Some(auto_order(pencil, par)?),
     };
+    let ordering_seconds = t.elapsed().as_secs_f64();
     let node_perm = node_order.map(|o| expand_to_dofs(&o));
     let ord = match &node_perm {
         None => SymmetricOrdering::Amd,
@@ -486,13 +523,60 @@ fn symbolic_factor(
             SymmetricOrdering::Custom(faer::perm::PermRef::new_checked(fwd, inv, nd))
         }
     };
-    factorize_symbolic_cholesky(
+    let symbolic = factorize_symbolic_cholesky(
         a.symbolic(),
         Side::Lower,
         ord,
         CholeskySymbolicParams::default(),
     )
-    .map_err(|e| FactorError::Faer(format!("{e:?}")))
+    .map_err(|e| FactorError::Faer(format!("{e:?}")))?;
+    Ok((symbolic, ordering_seconds))
+}
+
+/// The [`Ordering::Auto`] choice: node AMD, the BFS nested dissection and, from
+/// [`MULTILEVEL_MIN_NODES`] on, the multilevel one; the smallest node-level factor wins, ties go
+/// to the earlier of that list. With two threads or more the multilevel dissection (the longest)
+/// runs beside the other two; the result is the same as on one thread.
+fn auto_order(pencil: &Pencil, par: Par) -> Result<Vec<usize>, FactorError> {
+    let g = pencil.node_graph();
+    let g = g.as_ref();
+    let with_fill = |order: Vec<usize>| -> Result<(usize, Vec<usize>), FactorError> {
+        Ok((super::ordering::factor_nnz(g, &order)?, order))
+    };
+    // the multilevel dissection only on large graphs, where it pays for its ordering time
+    // (measured, eigen_split: 300k DOF fill −16.5 % against the BFS dissection, numeric factor
+    // 53 → 36 s, total 78.6 → 60.2 s; 60k DOF fill −5.9 % against AMD but 0.3 s more ordering
+    // for 0.03 s less factor)
+    let multilevel = || -> Result<Option<(usize, Vec<usize>)>, FactorError> {
+        if g.nrows() >= MULTILEVEL_MIN_NODES {
+            Ok(Some(with_fill(
+                super::multilevel::multilevel_nested_dissection(g)?,
+            )?))
+        } else {
+            Ok(None)
+        }
+    };
+    let others = || -> Result<[(usize, Vec<usize>); 2], FactorError> {
+        Ok([
+            with_fill(node_amd(g)?)?,
+            with_fill(super::ordering::nested_dissection(g)?)?,
+        ])
+    };
+    let (ml, [amd, bfs]) = if par.degree() > 1 {
+        let (ml, others) = rayon::join(multilevel, others);
+        (ml?, others?)
+    } else {
+        let others = others()?;
+        (multilevel()?, others)
+    };
+    // preference on ties: AMD, multilevel, BFS dissection
+    let mut best = amd;
+    for cand in ml.into_iter().chain([bfs]) {
+        if cand.0 < best.0 {
+            best = cand;
+        }
+    }
+    Ok(best.1)
 }
 
 /// AMD order of the node graph `g` (`fwd[k]` = node eliminated k-th).

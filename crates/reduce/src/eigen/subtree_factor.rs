@@ -1,0 +1,507 @@
+//! Left-looking supernodal numeric Cholesky on faer's symbolic structure, with independent
+//! subtrees of the elimination tree factorised at the same time (docs/theory.md §13.16).
+//!
+//! Supernode `s` is assembled from the columns of `A` (lower triangle, already in the
+//! elimination order), updated by every earlier supernode `d` whose row pattern meets the
+//! columns of `s` (`L_s ← L_s − L_d,rows L_d,colsᵀ`, one dense product scattered through the
+//! row map of `s`), then its diagonal block is factorised and the rows below it solved — the
+//! same steps as faer's own supernodal factorisation. A supernode reads only its descendants,
+//! so two disjoint subtrees can be factorised at the same time (they read and write only their
+//! own values); their common ancestors run after them.
+
+use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::linalg::cholesky::llt::factor::{cholesky_in_place, cholesky_in_place_scratch};
+use faer::linalg::matmul::triangular::{self, BlockStructure};
+use faer::linalg::triangular_solve::solve_lower_triangular_in_place;
+use faer::reborrow::{Reborrow, ReborrowMut};
+use faer::sparse::linalg::cholesky::supernodal::SymbolicSupernodalCholesky;
+use faer::sparse::SparseColMatRef;
+use faer::{Accum, MatMut, MatRef, Par};
+
+use super::shift_invert::FactorError;
+
+const NONE: usize = usize::MAX;
+
+thread_local! {
+    /// Row map of the supernode being factorised on this thread (global row → local row, else
+    /// [`NONE`]); kept between calls so that a small forest does not fill a new n-vector.
+    static LOCAL_ROWS: std::cell::RefCell<Vec<usize>> = const { std::cell::RefCell::new(Vec::new()) };
+}
+
+/// The earlier supernodes that update each supernode (`d` is listed under `s` when the row
+/// pattern of `d` holds a column of `s`), ascending.
+pub(crate) fn descendants(sym: &SymbolicSupernodalCholesky<usize>) -> Vec<Vec<usize>> {
+    let ns = sym.n_supernodes();
+    let begin = sym.supernode_begin();
+    let end = sym.supernode_end();
+    let n = if ns == 0 { 0 } else { end[ns - 1] };
+    let mut sn_of_col = vec![0usize; n];
+    for s in 0..ns {
+        sn_of_col[begin[s]..end[s]].fill(s);
+    }
+    let mut out = vec![Vec::new(); ns];
+    for d in 0..ns {
+        let mut last = NONE;
+        for &r in pattern(sym, d) {
+            let s = sn_of_col[r];
+            if s != last {
+                out[s].push(d);
+                last = s;
+            }
+        }
+    }
+    out
+}
+
+/// Row pattern of supernode `s` below its diagonal block (ascending).
+fn pattern(sym: &SymbolicSupernodalCholesky<usize>, s: usize) -> &[usize] {
+    let p = sym.col_ptr_for_row_idx();
+    &sym.row_idx()[p[s]..p[s + 1]]
+}
+
+/// Forests with less work than this (flop) are factorised on one thread without splitting.
+const GRAIN_FLOPS: f64 = 2e7;
+
+/// Deepest nesting of parallel splits (bounds the stack; deeper forests run sequentially).
+const MAX_DEPTH: usize = 48;
+
+/// Values of L (`sym.len_val()` entries, supernode by supernode, column-major) of the lower
+/// triangle `a` of an SPD matrix in the elimination order of `sym`. With `parallel`, the
+/// independent subtrees of the elimination tree are factorised at the same time on rayon's
+/// pool (each sequentially inside), recursively: a forest of two or more trees is cut between
+/// its trees into two halves of about equal work (docs/theory.md §13.16) and the halves are
+/// joined; a forest of one tree factors the forest of its root's children first and the root
+/// after it. The chain of supernodes above the first fork runs last on `par`.
+pub(crate) fn factorize<T>(
+    sym: &SymbolicSupernodalCholesky<usize>,
+    a: SparseColMatRef<'_, usize, T>,
+    parallel: bool,
+    par: Par,
+) -> Result<Vec<T>, FactorError>
+where
+    T: faer::traits::ComplexField<Real = T> + faer::traits::RealField + Copy,
+{
+    factorize_with_grain(sym, a, parallel, par, GRAIN_FLOPS)
+}
+
+/// [`factorize`] with forests below `grain` flop not split.
+fn factorize_with_grain<T>(
+    sym: &SymbolicSupernodalCholesky<usize>,
+    a: SparseColMatRef<'_, usize, T>,
+    parallel: bool,
+    par: Par,
+    grain: f64,
+) -> Result<Vec<T>, FactorError>
+where
+    T: faer::traits::ComplexField<Real = T> + faer::traits::RealField + Copy,
+{
+    let mut values = Vec::new();
+    values
+        .try_reserve_exact(sym.len_val())
+        .map_err(|_| FactorError::Faer("out of memory for the Cholesky factor".into()))?;
+    values.resize(sym.len_val(), T::zero_impl());
+    let desc = descendants(sym);
+    let ns = sym.n_supernodes();
+    let first = first_descendants(sym);
+    let mut work = Vec::with_capacity(ns + 1);
+    work.push(0.0f64);
+    for s in 0..ns {
+        work.push(work[s] + super::factor_cost::supernode_flops(sym, s));
+    }
+    let job = Job {
+        sym,
+        a,
+        desc: &desc,
+        first: &first,
+        work: &work,
+        grain,
+    };
+    if parallel {
+        job.forest(&mut values, 0, ns, par, true, 0)?;
+    } else {
+        job.run(&mut values, 0, 0..ns, par)?;
+    }
+    Ok(values)
+}
+
+/// The first supernode of the subtree of each supernode (postorder: the subtree of `s` is
+/// `first[s]..=s`).
+fn first_descendants(sym: &SymbolicSupernodalCholesky<usize>) -> Vec<usize> {
+    let ns = sym.n_supernodes();
+    let begin = sym.supernode_begin();
+    let end = sym.supernode_end();
+    let mut first: Vec<usize> = (0..ns).collect();
+    // the parent of d is the supernode of its first pattern row; children come before parents
+    let n = if ns == 0 { 0 } else { end[ns - 1] };
+    let mut sn_of_col = vec![0usize; n];
+    for s in 0..ns {
+        sn_of_col[begin[s]..end[s]].fill(s);
+    }
+    for d in 0..ns {
+        if let Some(&r) = pattern(sym, d).first() {
+            let p = sn_of_col[r];
+            first[p] = first[p].min(first[d]);
+        }
+    }
+    first
+}
+
+/// What every range of supernodes is factorised from.
+struct Job<'a, T> {
+    sym: &'a SymbolicSupernodalCholesky<usize>,
+    a: SparseColMatRef<'a, usize, T>,
+    desc: &'a [Vec<usize>],
+    /// First supernode of each supernode's subtree.
+    first: &'a [usize],
+    /// Prefix sums of the supernodes' flop counts (`work[s]` = flop of supernodes `0..s`).
+    work: &'a [f64],
+    /// Forests with less work (flop) run sequentially.
+    grain: f64,
+}
+
+impl<T> Job<'_, T>
+where
+    T: faer::traits::ComplexField<Real = T> + faer::traits::RealField + Copy,
+{
+    /// Factorises the forest of complete subtrees `lo..hi` (`vals` holds its values), its
+    /// independent trees at the same time; `top`: nothing else runs beside it, so the chain
+    /// above its first fork uses `par`.
+    fn forest(
+        &self,
+        vals: &mut [T],
+        lo: usize,
+        hi: usize,
+        par: Par,
+        top: bool,
+        depth: usize,
+    ) -> Result<(), FactorError> {
+        if hi <= lo {
+            return Ok(());
+        }
+        let inner = if top { par } else { Par::Seq };
+        if self.work[hi] - self.work[lo] < self.grain || depth >= MAX_DEPTH {
+            return self.run(vals, lo, lo..hi, inner);
+        }
+        // strip the chain of single roots: [chain, hi) is factorised after the rest
+        let mut chain = hi;
+        while chain > lo && self.first[chain - 1] == lo {
+            chain -= 1;
+        }
+        // the roots of lo..chain, from the last: each tree is first[root]..=root
+        let mut roots = Vec::new();
+        let mut r = chain;
+        while r > lo {
+            roots.push(r - 1);
+            r = self.first[r - 1];
+        }
+        roots.reverse();
+        let vp = self.sym.col_ptr_for_val();
+        let below = &mut vals[..vp[chain] - vp[lo]];
+        if roots.len() >= 2 {
+            // cut after the root that leaves the two halves closest to equal work
+            let total = self.work[chain] - self.work[lo];
+            let cut = roots[..roots.len() - 1]
+                .iter()
+                .map(|&r| r + 1)
+                .min_by(|&x, &y| {
+                    let gx = (self.work[x] - self.work[lo] - 0.5 * total).abs();
+                    let gy = (self.work[y] - self.work[lo] - 0.5 * total).abs();
+                    gx.total_cmp(&gy)
+                })
+                .unwrap_or(chain);
+            let (left, right) = below.split_at_mut(vp[cut] - vp[lo]);
+            let (r1, r2) = rayon::join(
+                || self.forest(left, lo, cut, Par::Seq, false, depth + 1),
+                || self.forest(right, cut, chain, Par::Seq, false, depth + 1),
+            );
+            r1?;
+            r2?;
+        } else {
+            // a forest of one tree is a chain down to lo: nothing left below it
+            debug_assert!(chain == lo);
+        }
+        self.run(vals, lo, chain..hi, inner)
+    }
+
+    /// Factorises the supernodes `range`; `vals` holds the values of supernodes `lo..`
+    /// (`vals[0]` is the first entry of supernode `lo`), and every descendant of `range` is at
+    /// least `lo`.
+    fn run(
+        &self,
+        vals: &mut [T],
+        lo: usize,
+        range: std::ops::Range<usize>,
+        par: Par,
+    ) -> Result<(), FactorError> {
+        let off = self.sym.col_ptr_for_val()[lo];
+        let n = self.sym.nrows();
+        LOCAL_ROWS.with(|cell| {
+            let mut local = cell.borrow_mut();
+            if local.len() < n {
+                local.resize(n, NONE);
+            }
+            self.run_with(vals, off, range, par, &mut local[..n])
+        })
+    }
+
+    /// [`Self::run`] with the row map `local` (all [`NONE`] on entry and on return).
+    fn run_with(
+        &self,
+        vals: &mut [T],
+        off: usize,
+        range: std::ops::Range<usize>,
+        par: Par,
+        local: &mut [usize],
+    ) -> Result<(), FactorError> {
+        let sym = self.sym;
+        let vp = sym.col_ptr_for_val();
+        let begin = sym.supernode_begin();
+        let end = sym.supernode_end();
+        let widest = range
+            .clone()
+            .map(|s| end[s] - begin[s])
+            .max()
+            .unwrap_or(0);
+        let mut mem = MemBuffer::try_new(cholesky_in_place_scratch::<T>(
+            widest,
+            par,
+            Default::default(),
+        ))
+        .map_err(|_| FactorError::Faer("out of memory (scratch)".into()))?;
+        let mut tmp: Vec<T> = Vec::new();
+        for s in range {
+            let (s0, s1) = (begin[s], end[s]);
+            let s_pat = pattern(sym, s);
+            let (nc, nr) = (s1 - s0, s1 - s0 + s_pat.len());
+            for (i, &r) in s_pat.iter().enumerate() {
+                local[r] = nc + i;
+            }
+            let (head, tail) = vals.split_at_mut(vp[s] - off);
+            let head: &[T] = head;
+            let mut ls = MatMut::from_column_major_slice_mut(&mut tail[..vp[s + 1] - vp[s]], nr, nc);
+            // columns of A
+            for j in s0..s1 {
+                let a = self.a;
+                for (&i, &v) in a.row_idx_of_col_raw(j).iter().zip(a.val_of_col(j)) {
+                    if i < j {
+                        continue;
+                    }
+                    let ix = if i >= s1 { local[i] } else { i - s0 };
+                    ls[(ix, j - s0)] += v;
+                }
+            }
+            // updates from the descendants
+            for &d in &self.desc[s] {
+                debug_assert!(vp[d] >= off);
+                let d_pat = pattern(sym, d);
+                let dn = end[d] - begin[d];
+                let ld = MatRef::from_column_major_slice(
+                    &head[vp[d] - off..vp[d + 1] - off],
+                    dn + d_pat.len(),
+                    dn,
+                );
+                let first = d_pat.partition_point(|&r| r < s0);
+                let mid = d_pat[first..].partition_point(|&r| r < s1);
+                let rows = d_pat.len() - first;
+                let below = ld.subrows(dn + first, rows);
+                let ld_mid = below.subrows(0, mid);
+                tmp.resize(rows * mid, T::zero_impl());
+                let mut t = MatMut::from_column_major_slice_mut(&mut tmp[..], rows, mid);
+                let (t_mid, t_bot) = t.rb_mut().split_at_row_mut(mid);
+                triangular::matmul(
+                    t_mid,
+                    BlockStructure::TriangularLower,
+                    Accum::Replace,
+                    ld_mid,
+                    BlockStructure::Rectangular,
+                    ld_mid.transpose(),
+                    BlockStructure::Rectangular,
+                    T::one_impl(),
+                    Par::Seq,
+                );
+                faer::linalg::matmul::matmul(
+                    t_bot,
+                    Accum::Replace,
+                    below.subrows(mid, rows - mid),
+                    ld_mid.transpose(),
+                    T::one_impl(),
+                    par,
+                );
+                let t = t.rb();
+                for jj in 0..mid {
+                    let col = d_pat[first + jj] - s0;
+                    for ii in jj..rows {
+                        let r = d_pat[first + ii];
+                        let row = if ii < mid { r - s0 } else { local[r] };
+                        ls[(row, col)] -= t[(ii, jj)];
+                    }
+                }
+            }
+            let (mut top, mut bot) = ls.split_at_row_mut(nc);
+            let pivots = cholesky_in_place(
+                top.rb_mut(),
+                Default::default(),
+                par,
+                MemStack::new(&mut mem),
+                Default::default(),
+            );
+            if pivots.is_ok() {
+                solve_lower_triangular_in_place(top.rb(), bot.rb_mut().transpose_mut(), par);
+            }
+            for &r in s_pat {
+                local[r] = NONE;
+            }
+            if pivots.is_err() {
+                return Err(FactorError::NotPositiveDefinite);
+            }
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use faer::dyn_stack::MemBuffer;
+    use faer::linalg::cholesky::llt::factor::LltRegularization;
+    use faer::sparse::linalg::cholesky::{
+        factorize_symbolic_cholesky, supernodal, CholeskySymbolicParams, SymbolicCholesky,
+        SymbolicCholeskyRaw, SymmetricOrdering,
+    };
+    use faer::sparse::linalg::SupernodalThreshold;
+    use faer::sparse::{SparseColMat, Triplet};
+    use faer::Side;
+
+    /// Lower triangle of a 3-D grid Laplacian (m³ nodes, 7-point stencil, diagonally dominant)
+    /// with pseudo-random off-diagonal weights.
+    fn grid_lower(m: usize) -> SparseColMat<usize, f64> {
+        let id = |i: usize, j: usize, k: usize| (i * m + j) * m + k;
+        let n = m * m * m;
+        let mut t = Vec::new();
+        let mut diag = vec![0.1f64; n];
+        let mut w = 7u64;
+        for i in 0..m {
+            for j in 0..m {
+                for k in 0..m {
+                    let a = id(i, j, k);
+                    for b in [
+                        (i + 1 < m).then(|| id(i + 1, j, k)),
+                        (j + 1 < m).then(|| id(i, j + 1, k)),
+                        (k + 1 < m).then(|| id(i, j, k + 1)),
+                    ]
+                    .into_iter()
+                    .flatten()
+                    {
+                        w = w.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+                        let v = 0.5 + (w >> 40) as f64 / (1u64 << 24) as f64;
+                        t.push(Triplet::new(b, a, -v));
+                        diag[a] += v;
+                        diag[b] += v;
+                    }
+                }
+            }
+        }
+        for (a, d) in diag.iter().enumerate() {
+            t.push(Triplet::new(a, a, *d));
+        }
+        SparseColMat::try_new_from_triplets(n, n, &t).unwrap()
+    }
+
+    /// The symbolic factor of `a` (AMD order, forced supernodal) and the lower triangle of `a`
+    /// permuted into its elimination order.
+    fn ordered(a: &SparseColMat<usize, f64>) -> (SymbolicCholesky<usize>, SparseColMat<usize, f64>) {
+        let n = a.nrows();
+        let params = CholeskySymbolicParams {
+            supernodal_flop_ratio_threshold: SupernodalThreshold::FORCE_SUPERNODAL,
+            ..Default::default()
+        };
+        let sym =
+            factorize_symbolic_cholesky(a.symbolic(), Side::Lower, SymmetricOrdering::Amd, params)
+                .unwrap();
+        let (_, inv) = sym.perm().unwrap().arrays();
+        let mut t = Vec::new();
+        for j in 0..n {
+            for (&i, &v) in a.row_idx_of_col_raw(j).iter().zip(a.val_of_col(j)) {
+                let (pi, pj) = (inv[i], inv[j]);
+                t.push(Triplet::new(pi.max(pj), pi.min(pj), v));
+            }
+        }
+        let ap = SparseColMat::try_new_from_triplets(n, n, &t).unwrap();
+        (sym, ap)
+    }
+
+    /// The factor equals faer's own supernodal factor of the same permuted matrix to round-off,
+    /// on one thread and with the subtrees on two threads (every forest split: grain 0), and
+    /// the two schedules give the same values.
+    #[test]
+    fn equals_faers_supernodal_factor_sequential_and_by_subtrees() {
+        let a = grid_lower(9);
+        let (sym0, ap) = ordered(&a);
+        let SymbolicCholeskyRaw::Supernodal(sym) = sym0.raw() else {
+            panic!("forced supernodal");
+        };
+        assert!(sym.n_supernodes() > 20);
+        let mut reference = vec![0.0f64; sym.len_val()];
+        let req = supernodal::factorize_supernodal_numeric_llt_scratch::<usize, f64>(
+            sym,
+            Par::Seq,
+            Default::default(),
+        );
+        let mut mem = MemBuffer::new(req);
+        supernodal::factorize_supernodal_numeric_llt(
+            &mut reference,
+            ap.as_ref(),
+            LltRegularization::default(),
+            sym,
+            Par::Seq,
+            MemStack::new(&mut mem),
+            Default::default(),
+        )
+        .unwrap();
+        let scale = reference.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        let diff = |x: &[f64]| {
+            x.iter()
+                .zip(&reference)
+                .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()))
+                / scale
+        };
+        let seq = factorize_with_grain(sym, ap.as_ref(), false, Par::Seq, 0.0).unwrap();
+        assert!(diff(&seq) < 1e-13, "{:e}", diff(&seq));
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
+        let by_subtrees = pool
+            .install(|| factorize_with_grain(sym, ap.as_ref(), true, Par::rayon(2), 0.0))
+            .unwrap();
+        assert!(diff(&by_subtrees) < 1e-13, "{:e}", diff(&by_subtrees));
+        let same = seq.iter().zip(&by_subtrees).all(|(x, y)| (x - y).abs() <= 1e-14 * scale);
+        assert!(same);
+    }
+
+    /// An indefinite matrix is reported as not positive definite, on either schedule, and a
+    /// good matrix factorised after it on the same threads gives the same values as before.
+    #[test]
+    fn indefinite_matrix_is_an_error() {
+        let good = grid_lower(5);
+        let (sym_good, ap_good) = ordered(&good);
+        let SymbolicCholeskyRaw::Supernodal(sg) = sym_good.raw() else {
+            panic!("forced supernodal");
+        };
+        let before = factorize_with_grain(sg, ap_good.as_ref(), false, Par::Seq, 0.0).unwrap();
+        let mut a = good.clone();
+        let n = a.nrows();
+        // flip the sign of the last diagonal entry
+        let last = a.row_idx_of_col_raw(n - 1).iter().position(|&r| r == n - 1).unwrap();
+        let col_start = a.symbolic().col_ptr()[n - 1];
+        a.val_mut()[col_start + last] *= -1.0;
+        let (sym0, ap) = ordered(&a);
+        let SymbolicCholeskyRaw::Supernodal(sym) = sym0.raw() else {
+            panic!("forced supernodal");
+        };
+        for parallel in [false, true] {
+            let r = factorize_with_grain(sym, ap.as_ref(), parallel, Par::Seq, 0.0);
+            assert!(matches!(r, Err(FactorError::NotPositiveDefinite)));
+            let after =
+                factorize_with_grain(sg, ap_good.as_ref(), parallel, Par::Seq, 0.0).unwrap();
+            assert_eq!(before, after);
+        }
+    }
+}
