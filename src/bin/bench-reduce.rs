@@ -407,6 +407,7 @@ fn single(s: Single) {
         "ordering_s": st.ordering_seconds,
         "memory_by_phase": memory,
         "factor_flops": st.factor_flops,
+        "factor_critical_flops": st.factor_critical_flops,
         "subtree_flops": st.subtree_flops,
         "numeric_gflops": st.factor_flops / st.numeric_seconds / 1e9,
         "numeric_cpu_s": numeric_cpu_s,
@@ -486,7 +487,9 @@ fn read_bandwidth(repeat: usize) {
 fn dgemm_peak(size: usize, repeat: usize) {
     use faer::linalg::matmul::matmul;
     use faer::{Accum, Mat, Par};
-    let _ = rayon::ThreadPoolBuilder::new().num_threads(2).build_global();
+    let _ = rayon::ThreadPoolBuilder::new()
+        .num_threads(2)
+        .build_global();
     for threads in [1usize, 2] {
         let par = if threads == 1 {
             Par::Seq

@@ -78,12 +78,16 @@ pub(crate) fn rayleigh_ritz(
         let x = phi.subcols(c0, w);
         pencil.apply_stiffness(x, kc.as_mut().subcols_mut(0, w));
         pencil.apply_mass(x, mc.as_mut().subcols_mut(0, w));
-        kr.as_mut()
-            .subcols_mut(c0, w)
-            .copy_from(transpose_times(phi, kc.as_ref().subcols(0, w), how()));
-        mr.as_mut()
-            .subcols_mut(c0, w)
-            .copy_from(transpose_times(phi, mc.as_ref().subcols(0, w), how()));
+        kr.as_mut().subcols_mut(c0, w).copy_from(transpose_times(
+            phi,
+            kc.as_ref().subcols(0, w),
+            how(),
+        ));
+        mr.as_mut().subcols_mut(c0, w).copy_from(transpose_times(
+            phi,
+            mc.as_ref().subcols(0, w),
+            how(),
+        ));
     }
     let kr = Mat::from_fn(k, k, |i, j| 0.5 * (kr[(i, j)] + kr[(j, i)]));
     let mr = Mat::from_fn(k, k, |i, j| 0.5 * (mr[(i, j)] + mr[(j, i)]));

@@ -39,8 +39,7 @@ fn squares_up_to(m: f64) -> f64 {
 mod tests {
     use super::*;
     use faer::sparse::linalg::cholesky::{
-        factorize_symbolic_cholesky, CholeskySymbolicParams, SymbolicCholeskyRaw,
-        SymmetricOrdering,
+        factorize_symbolic_cholesky, CholeskySymbolicParams, SymbolicCholeskyRaw, SymmetricOrdering,
     };
     use faer::sparse::{SparseColMat, Triplet};
     use faer::Side;
@@ -73,16 +72,13 @@ mod tests {
         }
         let a = SparseColMat::<usize, f64>::try_new_from_triplets(n, n, &t).unwrap();
         let params = CholeskySymbolicParams {
-            supernodal_flop_ratio_threshold: faer::sparse::linalg::SupernodalThreshold::FORCE_SUPERNODAL,
+            supernodal_flop_ratio_threshold:
+                faer::sparse::linalg::SupernodalThreshold::FORCE_SUPERNODAL,
             ..Default::default()
         };
-        let sym = factorize_symbolic_cholesky(
-            a.symbolic(),
-            Side::Lower,
-            SymmetricOrdering::Amd,
-            params,
-        )
-        .unwrap();
+        let sym =
+            factorize_symbolic_cholesky(a.symbolic(), Side::Lower, SymmetricOrdering::Amd, params)
+                .unwrap();
         let SymbolicCholeskyRaw::Supernodal(sym) = sym.raw() else {
             panic!("forced supernodal");
         };
@@ -97,7 +93,10 @@ mod tests {
         }
         let total = factor_flops(sym);
         assert!(total > 0.0);
-        assert!((total - columnwise).abs() < 1e-9 * total, "{total} {columnwise}");
+        assert!(
+            (total - columnwise).abs() < 1e-9 * total,
+            "{total} {columnwise}"
+        );
         let ns = sym.n_supernodes();
         let split = range_flops(sym, 0..ns / 2) + range_flops(sym, ns / 2..ns);
         assert!((split - total).abs() < 1e-9 * total);

@@ -317,37 +317,29 @@ impl<'a> KrylovSchur<'a> {
             .min(self.window - b)
             .min(m - k);
         let ysel = y.as_ref().subcols(0, k + keep);
-        let mut t = Mat::zeros(self.n, k + keep);
-        let mut mt = Mat::zeros(self.n, k + keep);
         let par = self.tall();
-        times_add(t.as_mut(), self.v.as_ref().subcols(0, m), ysel, 1.0, par);
-        times_add(mt.as_mut(), self.mv.as_ref().subcols(0, m), ysel, 1.0, par);
-        if k > 0 {
-            let nl = self.nlocked;
-            self.x.resize_with(self.n, nl + k, |_, _| 0.0);
-            self.mx.resize_with(self.n, nl + k, |_, _| 0.0);
-            self.x
+        let (n, nl) = (self.n, self.nlocked);
+        // V Y and then M̄V Y, one n × (k + keep) temporary at a time (the transient memory of a
+        // restart, docs/theory.md §13.16); the first k columns are locked, the next keep are the
+        // new basis, followed by the last block
+        for (basis, locked) in [(&mut self.v, &mut self.x), (&mut self.mv, &mut self.mx)] {
+            let mut t = Mat::zeros(n, k + keep);
+            times_add(t.as_mut(), basis.as_ref().subcols(0, m), ysel, 1.0, par);
+            if k > 0 {
+                locked.resize_with(n, nl + k, |_, _| 0.0);
+                locked
+                    .as_mut()
+                    .subcols_mut(nl, k)
+                    .copy_from(t.as_ref().subcols(0, k));
+            }
+            let q = basis.as_ref().subcols(m, b).to_owned();
+            basis
                 .as_mut()
-                .subcols_mut(nl, k)
-                .copy_from(t.as_ref().subcols(0, k));
-            self.mx
-                .as_mut()
-                .subcols_mut(nl, k)
-                .copy_from(mt.as_ref().subcols(0, k));
-            self.nlocked += k;
+                .subcols_mut(0, keep)
+                .copy_from(t.as_ref().subcols(k, keep));
+            basis.as_mut().subcols_mut(keep, b).copy_from(&q);
         }
-        let q = self.v.as_ref().subcols(m, b).to_owned();
-        let mq = self.mv.as_ref().subcols(m, b).to_owned();
-        self.v
-            .as_mut()
-            .subcols_mut(0, keep)
-            .copy_from(t.as_ref().subcols(k, keep));
-        self.mv
-            .as_mut()
-            .subcols_mut(0, keep)
-            .copy_from(mt.as_ref().subcols(k, keep));
-        self.v.as_mut().subcols_mut(keep, b).copy_from(&q);
-        self.mv.as_mut().subcols_mut(keep, b).copy_from(&mq);
+        self.nlocked += k;
         self.h.fill(0.0);
         for i in 0..keep {
             self.h[(i, i)] = theta[k + i];
@@ -444,7 +436,13 @@ pub(crate) fn transpose_times(a: MatRef<'_, f64>, w: MatRef<'_, f64>, how: Tall)
 
 /// y ← y + alpha · a c for tall a (n×p), c (p×k), y (n×k); split: each half of the rows on
 /// its own thread.
-pub(crate) fn times_add(y: MatMut<'_, f64>, a: MatRef<'_, f64>, c: MatRef<'_, f64>, alpha: f64, how: Tall) {
+pub(crate) fn times_add(
+    y: MatMut<'_, f64>,
+    a: MatRef<'_, f64>,
+    c: MatRef<'_, f64>,
+    alpha: f64,
+    how: Tall,
+) {
     let n = a.nrows();
     if how.split && n >= SPLIT_MIN_ROWS {
         let h = n / 2;

@@ -42,8 +42,8 @@ mod pencil;
 pub mod rigid;
 mod rng;
 mod shift_invert;
-mod subtree_factor;
 pub mod slepc;
+mod subtree_factor;
 mod supernodal_solve;
 mod tree_split;
 
@@ -213,6 +213,9 @@ pub struct EigenStats {
     /// Floating-point operations of the numeric factorisation, counted on the stored pattern of
     /// L (docs/theory.md §13.16); 0 for a simplicial factor.
     pub factor_flops: f64,
+    /// Critical path of the numeric factorisation by subtrees in flop (docs/theory.md §13.16):
+    /// two threads need at least max(F/2, this) of one thread's flop-time; 0 when simplicial.
+    pub factor_critical_flops: f64,
     /// The same count split by the elimination tree's top separator (docs/theory.md §13.15):
     /// the two independent subtree groups and the top; `None` when the tree has no such split.
     pub subtree_flops: Option<[f64; 3]>,

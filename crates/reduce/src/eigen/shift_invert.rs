@@ -235,6 +235,7 @@ impl<'p> ShiftInvert<'p> {
                 .max()
                 .unwrap_or(0);
             stats.factor_flops = factor_cost::factor_flops(sym);
+            stats.factor_critical_flops = subtree_factor::critical_path_flops(sym);
             stats.subtree_flops = tree.map(|t| {
                 [
                     factor_cost::range_flops(sym, 0..t.a),

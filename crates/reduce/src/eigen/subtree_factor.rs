@@ -112,9 +112,11 @@ where
         sym,
         a,
         desc: &desc,
-        first: &first,
-        work: &work,
-        grain,
+        plan: Plan {
+            first: &first,
+            work: &work,
+            grain,
+        },
     };
     if parallel {
         job.forest(&mut values, 0, ns, par, true, 0)?;
@@ -122,6 +124,25 @@ where
         job.run(&mut values, 0, 0..ns, par)?;
     }
     Ok(values)
+}
+
+/// The critical path of the subtree schedule of [`factorize`] in flop: the work left on the
+/// longest chain of dependent steps however many threads run (docs/theory.md §13.16); with
+/// the total flop F, two threads need at least max(F/2, span) flop-times.
+pub(crate) fn critical_path_flops(sym: &SymbolicSupernodalCholesky<usize>) -> f64 {
+    let ns = sym.n_supernodes();
+    let first = first_descendants(sym);
+    let mut work = Vec::with_capacity(ns + 1);
+    work.push(0.0f64);
+    for s in 0..ns {
+        work.push(work[s] + super::factor_cost::supernode_flops(sym, s));
+    }
+    let plan = Plan {
+        first: &first,
+        work: &work,
+        grain: GRAIN_FLOPS,
+    };
+    plan.span(0, ns, 0)
 }
 
 /// The first supernode of the subtree of each supernode (postorder: the subtree of `s` is
@@ -146,17 +167,71 @@ fn first_descendants(sym: &SymbolicSupernodalCholesky<usize>) -> Vec<usize> {
     first
 }
 
-/// What every range of supernodes is factorised from.
-struct Job<'a, T> {
-    sym: &'a SymbolicSupernodalCholesky<usize>,
-    a: SparseColMatRef<'a, usize, T>,
-    desc: &'a [Vec<usize>],
+/// The schedule of the subtree factorisation: subtree extents, work and grain.
+struct Plan<'a> {
     /// First supernode of each supernode's subtree.
     first: &'a [usize],
     /// Prefix sums of the supernodes' flop counts (`work[s]` = flop of supernodes `0..s`).
     work: &'a [f64],
     /// Forests with less work (flop) run sequentially.
     grain: f64,
+}
+
+impl Plan<'_> {
+    /// The chain of single roots `chain..hi` at the end of the forest `lo..hi` (factorised
+    /// after the rest) and the cut `lo..cut`, `cut..chain` between two trees of the rest that
+    /// leaves the two halves closest to equal work (`None` when the forest is one chain).
+    fn cut(&self, lo: usize, hi: usize) -> (usize, Option<usize>) {
+        let mut chain = hi;
+        while chain > lo && self.first[chain - 1] == lo {
+            chain -= 1;
+        }
+        // the roots of lo..chain, from the last: each tree is first[root]..=root
+        let mut roots = Vec::new();
+        let mut r = chain;
+        while r > lo {
+            roots.push(r - 1);
+            r = self.first[r - 1];
+        }
+        if roots.len() < 2 {
+            return (chain, None);
+        }
+        let total = self.work[chain] - self.work[lo];
+        let gap = |x: usize| (self.work[x] - self.work[lo] - 0.5 * total).abs();
+        // cut after a root other than the last one (roots[0] is the last)
+        let cut = roots[1..]
+            .iter()
+            .map(|&r| r + 1)
+            .min_by(|&x, &y| gap(x).total_cmp(&gap(y)));
+        (chain, cut)
+    }
+
+    /// Critical path of [`Self::forest`] on `lo..hi` in flop (the work that no number of
+    /// threads shortens: each chain plus the longer of the two halves below it).
+    fn span(&self, lo: usize, hi: usize, depth: usize) -> f64 {
+        if hi <= lo {
+            return 0.0;
+        }
+        if self.work[hi] - self.work[lo] < self.grain || depth >= MAX_DEPTH {
+            return self.work[hi] - self.work[lo];
+        }
+        let (chain, cut) = self.cut(lo, hi);
+        let below = match cut {
+            Some(c) => self
+                .span(lo, c, depth + 1)
+                .max(self.span(c, chain, depth + 1)),
+            None => 0.0,
+        };
+        below + self.work[hi] - self.work[chain]
+    }
+}
+
+/// What every range of supernodes is factorised from.
+struct Job<'a, T> {
+    sym: &'a SymbolicSupernodalCholesky<usize>,
+    a: SparseColMatRef<'a, usize, T>,
+    desc: &'a [Vec<usize>],
+    plan: Plan<'a>,
 }
 
 impl<T> Job<'_, T>
@@ -179,36 +254,14 @@ where
             return Ok(());
         }
         let inner = if top { par } else { Par::Seq };
-        if self.work[hi] - self.work[lo] < self.grain || depth >= MAX_DEPTH {
+        let plan = &self.plan;
+        if plan.work[hi] - plan.work[lo] < plan.grain || depth >= MAX_DEPTH {
             return self.run(vals, lo, lo..hi, inner);
         }
-        // strip the chain of single roots: [chain, hi) is factorised after the rest
-        let mut chain = hi;
-        while chain > lo && self.first[chain - 1] == lo {
-            chain -= 1;
-        }
-        // the roots of lo..chain, from the last: each tree is first[root]..=root
-        let mut roots = Vec::new();
-        let mut r = chain;
-        while r > lo {
-            roots.push(r - 1);
-            r = self.first[r - 1];
-        }
-        roots.reverse();
+        let (chain, cut) = plan.cut(lo, hi);
         let vp = self.sym.col_ptr_for_val();
-        let below = &mut vals[..vp[chain] - vp[lo]];
-        if roots.len() >= 2 {
-            // cut after the root that leaves the two halves closest to equal work
-            let total = self.work[chain] - self.work[lo];
-            let cut = roots[..roots.len() - 1]
-                .iter()
-                .map(|&r| r + 1)
-                .min_by(|&x, &y| {
-                    let gx = (self.work[x] - self.work[lo] - 0.5 * total).abs();
-                    let gy = (self.work[y] - self.work[lo] - 0.5 * total).abs();
-                    gx.total_cmp(&gy)
-                })
-                .unwrap_or(chain);
+        if let Some(cut) = cut {
+            let below = &mut vals[..vp[chain] - vp[lo]];
             let (left, right) = below.split_at_mut(vp[cut] - vp[lo]);
             let (r1, r2) = rayon::join(
                 || self.forest(left, lo, cut, Par::Seq, false, depth + 1),
@@ -216,9 +269,6 @@ where
             );
             r1?;
             r2?;
-        } else {
-            // a forest of one tree is a chain down to lo: nothing left below it
-            debug_assert!(chain == lo);
         }
         self.run(vals, lo, chain..hi, inner)
     }
@@ -257,11 +307,7 @@ where
         let vp = sym.col_ptr_for_val();
         let begin = sym.supernode_begin();
         let end = sym.supernode_end();
-        let widest = range
-            .clone()
-            .map(|s| end[s] - begin[s])
-            .max()
-            .unwrap_or(0);
+        let widest = range.clone().map(|s| end[s] - begin[s]).max().unwrap_or(0);
         let mut mem = MemBuffer::try_new(cholesky_in_place_scratch::<T>(
             widest,
             par,
@@ -278,7 +324,8 @@ where
             }
             let (head, tail) = vals.split_at_mut(vp[s] - off);
             let head: &[T] = head;
-            let mut ls = MatMut::from_column_major_slice_mut(&mut tail[..vp[s + 1] - vp[s]], nr, nc);
+            let mut ls =
+                MatMut::from_column_major_slice_mut(&mut tail[..vp[s + 1] - vp[s]], nr, nc);
             // columns of A
             for j in s0..s1 {
                 let a = self.a;
@@ -392,7 +439,9 @@ mod tests {
                     .into_iter()
                     .flatten()
                     {
-                        w = w.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+                        w = w
+                            .wrapping_mul(6364136223846793005)
+                            .wrapping_add(1442695040888963407);
                         let v = 0.5 + (w >> 40) as f64 / (1u64 << 24) as f64;
                         t.push(Triplet::new(b, a, -v));
                         diag[a] += v;
@@ -409,7 +458,9 @@ mod tests {
 
     /// The symbolic factor of `a` (AMD order, forced supernodal) and the lower triangle of `a`
     /// permuted into its elimination order.
-    fn ordered(a: &SparseColMat<usize, f64>) -> (SymbolicCholesky<usize>, SparseColMat<usize, f64>) {
+    fn ordered(
+        a: &SparseColMat<usize, f64>,
+    ) -> (SymbolicCholesky<usize>, SparseColMat<usize, f64>) {
         let n = a.nrows();
         let params = CholeskySymbolicParams {
             supernodal_flop_ratio_threshold: SupernodalThreshold::FORCE_SUPERNODAL,
@@ -441,6 +492,13 @@ mod tests {
             panic!("forced supernodal");
         };
         assert!(sym.n_supernodes() > 20);
+        // the critical path is part of the work, and the whole work when nothing is split
+        let total = super::super::factor_cost::factor_flops(sym);
+        let span = critical_path_flops(sym);
+        assert!(
+            span > 0.0 && span <= total * (1.0 + 1e-12),
+            "{span} {total}"
+        );
         let mut reference = vec![0.0f64; sym.len_val()];
         let req = supernodal::factorize_supernodal_numeric_llt_scratch::<usize, f64>(
             sym,
@@ -467,12 +525,18 @@ mod tests {
         };
         let seq = factorize_with_grain(sym, ap.as_ref(), false, Par::Seq, 0.0).unwrap();
         assert!(diff(&seq) < 1e-13, "{:e}", diff(&seq));
-        let pool = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(2)
+            .build()
+            .unwrap();
         let by_subtrees = pool
             .install(|| factorize_with_grain(sym, ap.as_ref(), true, Par::rayon(2), 0.0))
             .unwrap();
         assert!(diff(&by_subtrees) < 1e-13, "{:e}", diff(&by_subtrees));
-        let same = seq.iter().zip(&by_subtrees).all(|(x, y)| (x - y).abs() <= 1e-14 * scale);
+        let same = seq
+            .iter()
+            .zip(&by_subtrees)
+            .all(|(x, y)| (x - y).abs() <= 1e-14 * scale);
         assert!(same);
     }
 
@@ -489,7 +553,11 @@ mod tests {
         let mut a = good.clone();
         let n = a.nrows();
         // flip the sign of the last diagonal entry
-        let last = a.row_idx_of_col_raw(n - 1).iter().position(|&r| r == n - 1).unwrap();
+        let last = a
+            .row_idx_of_col_raw(n - 1)
+            .iter()
+            .position(|&r| r == n - 1)
+            .unwrap();
         let col_start = a.symbolic().col_ptr()[n - 1];
         a.val_mut()[col_start + last] *= -1.0;
         let (sym0, ap) = ordered(&a);
