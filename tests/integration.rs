@@ -18,6 +18,7 @@ mod hex8_block;
 // the test files, one module each
 mod acceleration_outputs;
 mod acf_point_load;
+mod bench_reduce_options;
 mod block_sparse;
 mod doc_references;
 mod driven_joints;

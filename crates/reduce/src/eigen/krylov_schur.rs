@@ -317,27 +317,26 @@ impl<'a> KrylovSchur<'a> {
             .min(self.window - b)
             .min(m - k);
         let ysel = y.as_ref().subcols(0, k + keep);
-        let par = self.tall();
+        let split = self.p.split_rows;
         let (n, nl) = (self.n, self.nlocked);
-        // V Y and then M̄V Y, one n × (k + keep) temporary at a time (the transient memory of a
-        // restart, docs/theory.md §13.16); the first k columns are locked, the next keep are the
-        // new basis, followed by the last block
+        // V Y and M̄V Y formed in place, a block of rows at a time (no n × (k + keep)
+        // temporary, docs/theory.md §13.16): the first k columns are locked, the next keep are
+        // the new basis, followed by the last block
         for (basis, locked) in [(&mut self.v, &mut self.x), (&mut self.mv, &mut self.mx)] {
-            let mut t = Mat::zeros(n, k + keep);
-            times_add(t.as_mut(), basis.as_ref().subcols(0, m), ysel, 1.0, par);
-            if k > 0 {
-                locked.resize_with(n, nl + k, |_, _| 0.0);
-                locked
-                    .as_mut()
-                    .subcols_mut(nl, k)
-                    .copy_from(t.as_ref().subcols(0, k));
+            locked.resize_with(n, nl + k, |_, _| 0.0);
+            let new_locked = locked.as_mut().subcols_mut(nl, k);
+            let basis = basis.as_mut().subcols_mut(0, m + b);
+            if split && n >= SPLIT_MIN_ROWS {
+                let h = n / 2;
+                let (b0, b1) = basis.split_at_row_mut(h);
+                let (l0, l1) = new_locked.split_at_row_mut(h);
+                rayon::join(
+                    || restart_rows(b0, l0, ysel, k, keep),
+                    || restart_rows(b1, l1, ysel, k, keep),
+                );
+            } else {
+                restart_rows(basis, new_locked, ysel, k, keep);
             }
-            let q = basis.as_ref().subcols(m, b).to_owned();
-            basis
-                .as_mut()
-                .subcols_mut(0, keep)
-                .copy_from(t.as_ref().subcols(k, keep));
-            basis.as_mut().subcols_mut(keep, b).copy_from(&q);
         }
         self.nlocked += k;
         self.h.fill(0.0);
@@ -391,6 +390,52 @@ fn intra_block_project(
 pub(crate) struct Tall {
     pub par: Par,
     pub split: bool,
+}
+
+/// Rows of the basis restarted at a time by [`restart_rows`].
+const RESTART_ROWS: usize = 1024;
+
+/// The restart of the rows of `basis` (columns `0..m` the active basis, `m..m + b` the last
+/// block, m = `y.nrows()`), in place, [`RESTART_ROWS`] rows at a time: `locked` ← (basis Y)
+/// columns `0..k`, basis columns `0..keep` ← (basis Y) columns `k..k + keep`, and the last block
+/// moved to columns `keep..keep + b`.
+fn restart_rows(
+    mut basis: MatMut<'_, f64>,
+    mut locked: MatMut<'_, f64>,
+    y: MatRef<'_, f64>,
+    k: usize,
+    keep: usize,
+) {
+    let (rows, m) = (basis.nrows(), y.nrows());
+    let b = basis.ncols() - m;
+    let mut t = Mat::<f64>::zeros(RESTART_ROWS.min(rows), k + keep);
+    let mut q = Mat::<f64>::zeros(RESTART_ROWS.min(rows), b);
+    let mut r0 = 0;
+    while r0 < rows {
+        let r = RESTART_ROWS.min(rows - r0);
+        let mut block = basis.rb_mut().subrows_mut(r0, r);
+        let mut tr = t.as_mut().subrows_mut(0, r);
+        matmul(
+            tr.rb_mut(),
+            Accum::Replace,
+            block.rb().subcols(0, m),
+            y,
+            1.0,
+            Par::Seq,
+        );
+        let mut qr = q.as_mut().subrows_mut(0, r);
+        qr.copy_from(block.rb().subcols(m, b));
+        locked
+            .rb_mut()
+            .subrows_mut(r0, r)
+            .copy_from(tr.rb().subcols(0, k));
+        block
+            .rb_mut()
+            .subcols_mut(0, keep)
+            .copy_from(tr.rb().subcols(k, keep));
+        block.rb_mut().subcols_mut(keep, b).copy_from(qr.rb());
+        r0 += r;
+    }
 }
 
 /// Fewest rows for which a tall product is split between two threads.

@@ -219,7 +219,8 @@ pub struct EigenStats {
     /// The same count split by the elimination tree's top separator (docs/theory.md §13.15):
     /// the two independent subtree groups and the top; `None` when the tree has no such split.
     pub subtree_flops: Option<[f64; 3]>,
-    /// Threads of the numeric factorisation (1 below 100 M entries of L, docs/theory.md §13.15).
+    /// Threads of the numeric factorisation: the pool's on independent subtrees with two
+    /// threads or more (docs/theory.md §13.16), else 1.
     pub numeric_threads: usize,
     /// Extra solves of the double-precision refinement of a single-precision factor
     /// (docs/theory.md §13.13; 0 with a double-precision factor).
