@@ -106,6 +106,16 @@ impl<'a> KrylovSchur<'a> {
         self.x.as_ref().subcols(0, k)
     }
 
+    /// Frees the active basis V and M̄V (the Rayleigh–Ritz clean-up needs only the locked
+    /// vectors; docs/theory.md §13.16: it was the peak memory of the run). A later [`Self::run`]
+    /// starts a new Krylov space M̄-orthogonal to the locked vectors.
+    pub(crate) fn release_active(&mut self) {
+        self.v = Mat::zeros(0, 0);
+        self.mv = Mat::zeros(0, 0);
+        self.m = 0;
+        self.started = false;
+    }
+
     /// Iterates until `nev` pairs are locked.
     pub(crate) fn run(
         &mut self,
@@ -115,6 +125,12 @@ impl<'a> KrylovSchur<'a> {
     ) -> Result<(), EigenError> {
         let b = self.p.block;
         if !self.started {
+            if self.v.nrows() != self.n {
+                // released by `release_active`: a new space beside the locked vectors
+                self.v = Mat::zeros(self.n, self.window + b);
+                self.mv = Mat::zeros(self.n, self.window + b);
+                self.h.fill(0.0);
+            }
             let w = self.rng.block(self.n, b);
             self.install_start_block(w, stats);
             self.started = true;

@@ -640,6 +640,7 @@ fn solve_deflated(
                     wanted: nev,
                 },
             );
+            ks.release_active();
             let tf = Instant::now();
             let ritz = dense::rayleigh_ritz(pencil, ks.locked(nev), par)?;
             stats.finalise_seconds += tf.elapsed().as_secs_f64();
