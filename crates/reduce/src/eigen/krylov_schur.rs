@@ -106,6 +106,16 @@ impl<'a> KrylovSchur<'a> {
         self.x.as_ref().subcols(0, k)
     }
 
+    /// Frees the active basis V and M̄V (the Rayleigh–Ritz clean-up needs only the locked
+    /// vectors; docs/theory.md §13.16: it was the peak memory of the run). A later [`Self::run`]
+    /// starts a new Krylov space M̄-orthogonal to the locked vectors.
+    pub(crate) fn release_active(&mut self) {
+        self.v = Mat::zeros(0, 0);
+        self.mv = Mat::zeros(0, 0);
+        self.m = 0;
+        self.started = false;
+    }
+
     /// Iterates until `nev` pairs are locked.
     pub(crate) fn run(
         &mut self,
@@ -115,6 +125,12 @@ impl<'a> KrylovSchur<'a> {
     ) -> Result<(), EigenError> {
         let b = self.p.block;
         if !self.started {
+            if self.v.nrows() != self.n {
+                // released by `release_active`: a new space beside the locked vectors
+                self.v = Mat::zeros(self.n, self.window + b);
+                self.mv = Mat::zeros(self.n, self.window + b);
+                self.h.fill(0.0);
+            }
             let w = self.rng.block(self.n, b);
             self.install_start_block(w, stats);
             self.started = true;
@@ -317,37 +333,28 @@ impl<'a> KrylovSchur<'a> {
             .min(self.window - b)
             .min(m - k);
         let ysel = y.as_ref().subcols(0, k + keep);
-        let mut t = Mat::zeros(self.n, k + keep);
-        let mut mt = Mat::zeros(self.n, k + keep);
-        let par = self.tall();
-        times_add(t.as_mut(), self.v.as_ref().subcols(0, m), ysel, 1.0, par);
-        times_add(mt.as_mut(), self.mv.as_ref().subcols(0, m), ysel, 1.0, par);
-        if k > 0 {
-            let nl = self.nlocked;
-            self.x.resize_with(self.n, nl + k, |_, _| 0.0);
-            self.mx.resize_with(self.n, nl + k, |_, _| 0.0);
-            self.x
-                .as_mut()
-                .subcols_mut(nl, k)
-                .copy_from(t.as_ref().subcols(0, k));
-            self.mx
-                .as_mut()
-                .subcols_mut(nl, k)
-                .copy_from(mt.as_ref().subcols(0, k));
-            self.nlocked += k;
+        let split = self.p.split_rows;
+        let (n, nl) = (self.n, self.nlocked);
+        // V Y and M̄V Y formed in place, a block of rows at a time (no n × (k + keep)
+        // temporary, docs/theory.md §13.16): the first k columns are locked, the next keep are
+        // the new basis, followed by the last block
+        for (basis, locked) in [(&mut self.v, &mut self.x), (&mut self.mv, &mut self.mx)] {
+            locked.resize_with(n, nl + k, |_, _| 0.0);
+            let new_locked = locked.as_mut().subcols_mut(nl, k);
+            let basis = basis.as_mut().subcols_mut(0, m + b);
+            if split && n >= SPLIT_MIN_ROWS {
+                let h = n / 2;
+                let (b0, b1) = basis.split_at_row_mut(h);
+                let (l0, l1) = new_locked.split_at_row_mut(h);
+                rayon::join(
+                    || restart_rows(b0, l0, ysel, k, keep),
+                    || restart_rows(b1, l1, ysel, k, keep),
+                );
+            } else {
+                restart_rows(basis, new_locked, ysel, k, keep);
+            }
         }
-        let q = self.v.as_ref().subcols(m, b).to_owned();
-        let mq = self.mv.as_ref().subcols(m, b).to_owned();
-        self.v
-            .as_mut()
-            .subcols_mut(0, keep)
-            .copy_from(t.as_ref().subcols(k, keep));
-        self.mv
-            .as_mut()
-            .subcols_mut(0, keep)
-            .copy_from(mt.as_ref().subcols(k, keep));
-        self.v.as_mut().subcols_mut(keep, b).copy_from(&q);
-        self.mv.as_mut().subcols_mut(keep, b).copy_from(&mq);
+        self.nlocked += k;
         self.h.fill(0.0);
         for i in 0..keep {
             self.h[(i, i)] = theta[k + i];
@@ -396,16 +403,62 @@ fn intra_block_project(
 /// How a tall product runs: with faer's parallelism `par`, or (`split`) as two sequential
 /// halves of the rows on two threads.
 #[derive(Clone, Copy)]
-struct Tall {
-    par: Par,
-    split: bool,
+pub(crate) struct Tall {
+    pub par: Par,
+    pub split: bool,
+}
+
+/// Rows of the basis restarted at a time by [`restart_rows`].
+const RESTART_ROWS: usize = 1024;
+
+/// The restart of the rows of `basis` (columns `0..m` the active basis, `m..m + b` the last
+/// block, m = `y.nrows()`), in place, [`RESTART_ROWS`] rows at a time: `locked` ← (basis Y)
+/// columns `0..k`, basis columns `0..keep` ← (basis Y) columns `k..k + keep`, and the last block
+/// moved to columns `keep..keep + b`.
+fn restart_rows(
+    mut basis: MatMut<'_, f64>,
+    mut locked: MatMut<'_, f64>,
+    y: MatRef<'_, f64>,
+    k: usize,
+    keep: usize,
+) {
+    let (rows, m) = (basis.nrows(), y.nrows());
+    let b = basis.ncols() - m;
+    let mut t = Mat::<f64>::zeros(RESTART_ROWS.min(rows), k + keep);
+    let mut q = Mat::<f64>::zeros(RESTART_ROWS.min(rows), b);
+    let mut r0 = 0;
+    while r0 < rows {
+        let r = RESTART_ROWS.min(rows - r0);
+        let mut block = basis.rb_mut().subrows_mut(r0, r);
+        let mut tr = t.as_mut().subrows_mut(0, r);
+        matmul(
+            tr.rb_mut(),
+            Accum::Replace,
+            block.rb().subcols(0, m),
+            y,
+            1.0,
+            Par::Seq,
+        );
+        let mut qr = q.as_mut().subrows_mut(0, r);
+        qr.copy_from(block.rb().subcols(m, b));
+        locked
+            .rb_mut()
+            .subrows_mut(r0, r)
+            .copy_from(tr.rb().subcols(0, k));
+        block
+            .rb_mut()
+            .subcols_mut(0, keep)
+            .copy_from(tr.rb().subcols(k, keep));
+        block.rb_mut().subcols_mut(keep, b).copy_from(qr.rb());
+        r0 += r;
+    }
 }
 
 /// Fewest rows for which a tall product is split between two threads.
 const SPLIT_MIN_ROWS: usize = 4096;
 
 /// aᵀ w for tall a (n×p) and w (n×k): p×k; split: the two halves' products summed.
-fn transpose_times(a: MatRef<'_, f64>, w: MatRef<'_, f64>, how: Tall) -> Mat<f64> {
+pub(crate) fn transpose_times(a: MatRef<'_, f64>, w: MatRef<'_, f64>, how: Tall) -> Mat<f64> {
     let mut c = Mat::zeros(a.ncols(), w.ncols());
     let n = a.nrows();
     if how.split && n >= SPLIT_MIN_ROWS {
@@ -444,7 +497,13 @@ fn transpose_times(a: MatRef<'_, f64>, w: MatRef<'_, f64>, how: Tall) -> Mat<f64
 
 /// y ← y + alpha · a c for tall a (n×p), c (p×k), y (n×k); split: each half of the rows on
 /// its own thread.
-fn times_add(y: MatMut<'_, f64>, a: MatRef<'_, f64>, c: MatRef<'_, f64>, alpha: f64, how: Tall) {
+pub(crate) fn times_add(
+    y: MatMut<'_, f64>,
+    a: MatRef<'_, f64>,
+    c: MatRef<'_, f64>,
+    alpha: f64,
+    how: Tall,
+) {
     let n = a.nrows();
     if how.split && n >= SPLIT_MIN_ROWS {
         let h = n / 2;

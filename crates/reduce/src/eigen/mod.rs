@@ -36,6 +36,7 @@ mod clamp;
 mod cluster;
 mod deflate;
 mod dense;
+mod factor_cost;
 pub(crate) mod jacobi;
 mod krylov_schur;
 mod multilevel;
@@ -45,6 +46,7 @@ pub mod rigid;
 mod rng;
 mod shift_invert;
 pub mod slepc;
+mod subtree_factor;
 mod supernodal_solve;
 mod tree_split;
 
@@ -185,6 +187,8 @@ pub struct EigenStats {
     pub assemble_shifted_seconds: f64,
     /// Fill-reducing ordering and symbolic factorisation (s).
     pub symbolic_seconds: f64,
+    /// The fill-reducing ordering alone, part of [`Self::symbolic_seconds`] (s).
+    pub ordering_seconds: f64,
     /// Numeric Cholesky factorisation (s).
     pub numeric_seconds: f64,
     /// Triangular solves with the factor (s).
@@ -212,7 +216,17 @@ pub struct EigenStats {
     pub split_balance: Option<f64>,
     /// Columns of the widest supernode of the factor (0 for a simplicial factor).
     pub widest_supernode: usize,
-    /// Threads of the numeric factorisation (1 below 100 M entries of L, docs/theory.md §13.15).
+    /// Floating-point operations of the numeric factorisation, counted on the stored pattern of
+    /// L (docs/theory.md §13.16); 0 for a simplicial factor.
+    pub factor_flops: f64,
+    /// Critical path of the numeric factorisation by subtrees in flop (docs/theory.md §13.16):
+    /// two threads need at least max(F/2, this) of one thread's flop-time; 0 when simplicial.
+    pub factor_critical_flops: f64,
+    /// The same count split by the elimination tree's top separator (docs/theory.md §13.15):
+    /// the two independent subtree groups and the top; `None` when the tree has no such split.
+    pub subtree_flops: Option<[f64; 3]>,
+    /// Threads of the numeric factorisation: the pool's on independent subtrees with two
+    /// threads or more (docs/theory.md §13.16), else 1.
     pub numeric_threads: usize,
     /// Extra solves of the double-precision refinement of a single-precision factor
     /// (docs/theory.md §13.13; 0 with a double-precision factor).
@@ -818,6 +832,7 @@ fn solve_deflated(
                     wanted: nev,
                 },
             );
+            ks.release_active();
             let tf = Instant::now();
             let ritz = dense::rayleigh_ritz(pencil, ks.locked(nev), par)?;
             stats.finalise_seconds += tf.elapsed().as_secs_f64();
