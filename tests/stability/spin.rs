@@ -414,9 +414,12 @@ fn reference_body() -> &'static (tempfile::TempDir, PathBuf) {
     BODY.get_or_init(|| {
         let dir = tempfile::tempdir().expect("a temporary folder");
         let file = dir.path().join("nonlinear.h5");
-        CbBasis::DEFAULT_8
-            .reduce(&file, vec![FormulationKind::Nonlinear])
-            .unwrap_or_else(|e| panic!("reducing the nonlinear reference: {e}"));
+        // a full-order file stores no mode basis, so no --basis cb (reduce refuses it); the
+        // interface only names the clamp face for the scene's markers
+        let mut req = ReduceRequest::new(block(), &file, 8, steel());
+        req.interfaces = vec![("left".to_string(), InterfaceKind::Rbe2)];
+        req.uses = vec![FormulationKind::Nonlinear];
+        reduce(&req, &Silent).unwrap_or_else(|e| panic!("reducing the nonlinear reference: {e}"));
         (dir, file)
     })
 }

@@ -24,6 +24,7 @@ mod invariants_support;
 mod assembly_bench;
 mod assembly_consistency;
 mod assembly_meshes;
+mod cli_basis_options;
 mod cli_external_options;
 mod cli_factor_progress;
 mod cli_lumping;

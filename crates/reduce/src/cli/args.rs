@@ -111,7 +111,10 @@ pub struct Args {
 
     /// Clamp every DOF of the nodes of this node set (Gmsh physical surface group, Abaqus
     /// *NSET/*SURFACE, Nastran set1_<SID>/spc1_<SID>, …) and compute the clamped eigenmodes
-    /// instead of the free-free ones (for verification, e.g. a cantilever).
+    /// instead of the free-free ones (for verification, e.g. a cantilever). Only for a --for
+    /// list with a mode basis (ffrf, ffrf-lumped, fncf, rigid): the full-order formulations
+    /// (acf, ffrf-full, linear, nonlinear) store none and are held by joints in the scene, so
+    /// --fix (and --basis cb) is refused with them.
     #[arg(long, value_name = "NODESET")]
     pub fix: Option<String>,
 

@@ -42,7 +42,7 @@ pub fn basis_rows(t: &mut Table, req: &ReduceRequest, b: &Basis) {
         }
         None => frequency_rows(t, "frequencies [Hz]", &f),
     }
-    residual_rows(t, b);
+    residual_rows(t, b, req.tol);
 }
 
 /// The labels of the raw and the stored columns of a combined basis (Craig–Bampton or with
@@ -84,13 +84,26 @@ fn frequency_rows(t: &mut Table, label: &str, freqs: &[f64]) {
     }
 }
 
-fn residual_rows(t: &mut Table, b: &Basis) {
+/// The eigen residual row and what it measures against `--tol` (`tol`): the Krylov target is on
+/// the shift-inverted operator, the reported residual on the original problem, whose round-off
+/// floor is ε‖|K̄||φ|‖/‖K̄φ‖ ≈ ε λ_max/λ (docs/theory.md §13.1).
+fn residual_rows(t: &mut Table, b: &Basis, tol: f64) {
     let r = &b.eigen_residual;
     match r.max {
-        Some(max) => t.row(
-            "max residual",
-            format!("{max:.2e}  (‖K̄φ−λM̄φ‖/‖K̄φ‖ of the {})", r.what),
-        ),
+        Some(max) => {
+            t.row(
+                "max residual",
+                format!("{max:.2e}  (‖K̄φ−λM̄φ‖/‖K̄φ‖ of the {})", r.what),
+            );
+            t.row(
+                "",
+                format!(
+                    "(of the original problem; --tol {tol:e} bounds the shift-inverted Ritz \
+                     residual instead; round-off alone leaves about ε·λ_max/λ here \
+                     (ε = 2.2e-16, λ_max the mesh's largest eigenvalue), docs/theory.md §13.1)"
+                ),
+            );
+        }
         None => t.row("max residual", format!("none ({})", r.what)),
     }
     if let Some(note) = &r.note {
@@ -127,7 +140,8 @@ pub fn derived_rows(t: &mut Table, out: &ReduceOutcome) {
         t.row(
             "geometric stiffness",
             format!(
-                "{} unit load cases × {}×{} (static stress {}; residual {:.1e})",
+                "{} unit load cases × {}×{} (static stress {}; static-solve residual \
+                 ‖K̄u − f‖/‖f‖ {:.1e})",
                 g.matrices.len(),
                 g.n_modes,
                 g.n_modes,

@@ -400,7 +400,31 @@ pub fn plan(req: &ReduceRequest) -> Result<Plan, ReduceError> {
     if req.fix.is_some() && plan.gcms {
         return opt("GCMS needs a free-floating local basis: drop --fix, or use --basis cb".into());
     }
+    if let Some(message) = basis_options_without_basis(req, &plan) {
+        return opt(message);
+    }
     Ok(plan)
+}
+
+/// `--fix` and `--basis cb` choose the mode basis; with a `--for` list that stores none
+/// (acf, ffrf-full, linear, nonlinear) they would be ignored, so they are refused.
+fn basis_options_without_basis(req: &ReduceRequest, plan: &Plan) -> Option<String> {
+    if plan.modes {
+        return None;
+    }
+    let uses = plan
+        .uses
+        .iter()
+        .map(|u| u.name())
+        .collect::<Vec<_>>()
+        .join(",");
+    if let Some(set) = &req.fix {
+        return Some(format!("--fix {set} clamps the eigenmodes of a mode basis, and --for {uses} stores none (its bodies use every node of the mesh): drop --fix and hold the body in the scene with a joint, e.g. [[joint]] kind = \"fixed\", between = [\"ground\", \"BODY:{set}\"] (give --interface {set} so the file names the face), or add ffrf to --for for clamped eigenmodes"));
+    }
+    if req.basis == BasisChoice::CraigBampton {
+        return Some(format!("--basis cb builds a Craig–Bampton mode basis, and --for {uses} stores none (its bodies use every node of the mesh): drop --basis cb (keep --interface to name faces for markers), or add ffrf to --for"));
+    }
+    None
 }
 
 /// Run the whole offline pipeline and write the body file.
