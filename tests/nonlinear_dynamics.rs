@@ -371,6 +371,27 @@ fn a_body_file_without_tables_and_the_damping_key_are_refused_with_what_to_do() 
         e.contains("has no /nonlinear element tables") && e.contains("--for nonlinear"),
         "{e}"
     );
+    // a mode-basis file has neither /fe nor /nonlinear: the hint names --for nonlinear, not acf
+    let ffrf_only = dir.path().join("ffrf.h5");
+    let mut req = ReduceRequest::new(
+        root().join("data/meshes/block_hex8.msh"),
+        &ffrf_only,
+        3,
+        Materials::uniform(Material::preset("steel").expect("steel preset")),
+    );
+    req.uses = vec![FormulationKind::Ffrf];
+    reduce(&req, &Silent).unwrap();
+    let e = build(format!(
+        "{sim}\n[[body]]\nname = \"arm\"\nformulation = \"nonlinear\"\nfile = {:?}\n",
+        ffrf_only.display().to_string()
+    ));
+    println!("{e}");
+    assert!(
+        e.contains("has no /fe matrices (M_s, K̄) and no /nonlinear element tables")
+            && e.contains("`reduce … --for nonlinear`")
+            && !e.contains("--for acf"),
+        "{e}"
+    );
     let e = build(format!(
         "{sim}\n[[body]]\nname = \"arm\"\nformulation = \"nonlinear\"\nfile = {:?}\n\
          damping = {{ rayleigh = [0.0, 1e-4] }}\n",

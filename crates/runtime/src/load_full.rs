@@ -60,13 +60,21 @@ fn full_data(
     formulation: &str,
 ) -> Result<AcfData, RuntimeError> {
     let r = BodyReader::open(path)?;
-    let fe = r.fe()?.ok_or_else(|| RuntimeError::Body {
-        body: name.to_string(),
-        what: format!(
-            "{} has no /fe matrices (M_s, K̄) for formulation {formulation}; make it with `reduce … --for acf`",
-            path.display()
-        ),
-    })?;
+    let Some(fe) = r.fe()? else {
+        // name everything the formulation needs that the file lacks, and the --for that writes it
+        let lacks = if formulation == "nonlinear" && r.nonlinear()?.is_none() {
+            "/fe matrices (M_s, K̄) and no /nonlinear element tables"
+        } else {
+            "/fe matrices (M_s, K̄)"
+        };
+        return Err(RuntimeError::Body {
+            body: name.to_string(),
+            what: format!(
+                "{} has no {lacks} for formulation {formulation} (a file from `reduce --for ffrf` alone has none); make it with `reduce … --for {formulation}`",
+                path.display()
+            ),
+        });
+    };
     let (nodes, interfaces) = nodes_and_interfaces(&r)?;
     Ok(AcfData {
         nodes,
