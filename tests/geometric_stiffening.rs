@@ -320,7 +320,7 @@ fn the_scene_key_is_refused_where_it_does_not_apply() {
     std::fs::write(dir.path().join("b.h5"), b"").unwrap();
     for (formulation, words) in [
         ("fncf", "not for fncf"),
-        ("acf", "`geometric_stiffness` does not apply to an acf body"),
+        ("acf", "an acf body has no geometric stiffening"),
     ] {
         let text = format!(
             "[simulation]\nend_time = 0.1\nstep = 0.01\nintegrator = \"generalized-alpha\"\n\n[[body]]\nname = \"b\"\n\

@@ -703,3 +703,56 @@ fn full_order_and_gcms_bodies_take_their_keys_only() {
     assert_eq!(arm.formulation(), crate::scene::Formulation::Acf);
     assert!(arm.formulation().is_full_order());
 }
+
+#[test]
+fn geometric_stiffness_on_full_order_bodies_gives_the_formulations_own_reason() {
+    let f = Folder::new();
+    let body = |formulation: &str, key: &str| {
+        with(
+            BASE,
+            "formulation = \"ffrf\"\nfile = \"arm.h5\"",
+            &format!("formulation = \"{formulation}\"\nfile = \"arm.h5\"\n{key}"),
+        )
+    };
+    for (formulation, needles) in [
+        (
+            "nonlinear",
+            &["stiffening built in", "Green–Lagrange", "remove the key"][..],
+        ),
+        (
+            "acf",
+            &["no geometric stiffening", "Craig–Bampton", "\"nonlinear\""][..],
+        ),
+        (
+            "linear",
+            &["no geometric stiffening", "small displacements"][..],
+        ),
+        ("gcms", &["not for gcms"][..]),
+    ] {
+        let d = f.expect(
+            &body(formulation, "geometric_stiffness = true"),
+            "geometric_stiffness = ",
+            ProblemKind::Conflict,
+            needles,
+        );
+        assert!(
+            d.message.contains("set it false") || d.message.contains("key false"),
+            "{d:?}"
+        );
+        // an explicit false asks for nothing and is accepted on every formulation
+        f.parse(&body(formulation, "geometric_stiffness = false"))
+            .unwrap_or_else(|e| panic!("{formulation}: false is accepted: {e}"));
+    }
+    f.parse(&body("rigid", "geometric_stiffness = false"))
+        .unwrap_or_else(|e| panic!("rigid: false is accepted: {e}"));
+    f.parse(&body("ffrf-full", "geometric_stiffness = false"))
+        .unwrap_or_else(|e| panic!("ffrf-full: false is accepted: {e}"));
+    // the key list of a nonlinear body holds only keys it takes (no `damping`)
+    let d = f.expect(
+        &body("nonlinear", "modes = 4"),
+        "modes = 4",
+        ProblemKind::Conflict,
+        &["`modes` does not apply to a nonlinear body", "markers"],
+    );
+    assert!(!d.message.contains("damping"), "{}", d.message);
+}

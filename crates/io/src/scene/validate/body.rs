@@ -314,20 +314,14 @@ fn full(c: &mut Checker, b: &RawBody, formulation: Formulation) -> Option<FullBo
         ("mass", b.mass.as_ref().map(|v| v.span())),
         ("com", b.com.as_ref().map(|v| v.span())),
         ("inertia", b.inertia.as_ref().map(|v| v.span())),
-        (
-            "geometric_stiffness",
-            b.geometric_stiffness.as_ref().map(|v| v.span()),
-        ),
     ] {
         if let Some(span) = span {
-            let keys: &[&str] = if formulation == Formulation::FfrfFull {
-                &FFRF_FULL_KEYS
-            } else {
-                &FULL_KEYS
-            };
-            not_applicable(c, &span, key, &what, keys);
+            not_applicable(c, &span, key, &what, &full_keys(formulation));
             ok = false;
         }
+    }
+    if let Some(g) = &b.geometric_stiffness {
+        ok &= geometric_stiffness_on_full(c, g, formulation);
     }
     let Some(raw_file) = &b.file else {
         let make = format!("--for {}", formulation.name());
@@ -556,8 +550,12 @@ fn rigid(c: &mut Checker, b: &RawBody) -> Option<RigidMass> {
         ("frame", b.frame.as_ref().map(|v| v.span())),
         ("rbe2", b.rbe2.as_ref().map(|v| v.span())),
         (
+            // an explicit `false` asks for nothing and is accepted
             "geometric_stiffness",
-            b.geometric_stiffness.as_ref().map(|v| v.span()),
+            b.geometric_stiffness
+                .as_ref()
+                .filter(|g| !matches!(g.get_ref(), FlagOrName::Flag(false)))
+                .map(|v| v.span()),
         ),
     ] {
         if let Some(span) = span {
@@ -611,6 +609,55 @@ fn rigid(c: &mut Checker, b: &RawBody) -> Option<RigidMass> {
 }
 
 /// `geometric_stiffness = true | false | "centrifugal" | "all"` (docs/scene-format.md).
+/// The keys a full-order body of `formulation` takes (nonlinear takes no `damping`).
+fn full_keys(formulation: Formulation) -> Vec<&'static str> {
+    match formulation {
+        Formulation::FfrfFull => FFRF_FULL_KEYS.to_vec(),
+        Formulation::Nonlinear => FULL_KEYS.into_iter().filter(|k| *k != "damping").collect(),
+        _ => FULL_KEYS.to_vec(),
+    }
+}
+
+/// `geometric_stiffness` on a full-order body: `false` is accepted (it asks for nothing);
+/// anything else is refused with the formulation's own reason. Returns whether it is accepted.
+fn geometric_stiffness_on_full(
+    c: &mut Checker,
+    g: &Spanned<FlagOrName>,
+    formulation: Formulation,
+) -> bool {
+    if matches!(g.get_ref(), FlagOrName::Flag(false)) {
+        return true;
+    }
+    let reason = match formulation {
+        Formulation::Nonlinear => "a nonlinear body has the stiffening built in: its exact \
+             (Green–Lagrange) strain stiffens it under any prestress (docs/theory.md §10.2); \
+             remove the key or set it false"
+            .to_string(),
+        Formulation::Acf => "an acf body has no geometric stiffening (its elastic force is \
+             linear in the co-rotated frame, so a spinning acf beam is under-stiffened, \
+             docs/theory.md §18.15): use formulation = \"ffrf\" with a Craig–Bampton basis \
+             (`reduce --basis cb --geometric-stiffness`), or formulation = \"nonlinear\"; \
+             or set the key false"
+            .to_string(),
+        Formulation::Linear => "a linear body has no geometric stiffening (linear FE about the \
+             undeformed mesh, small displacements): use formulation = \"ffrf\" with \
+             `reduce --geometric-stiffness`, or formulation = \"nonlinear\"; or set the key false"
+            .to_string(),
+        other => format!(
+            "`geometric_stiffness` is implemented for formulation = \"ffrf\" and \
+             \"ffrf-lumped\" (docs/theory.md §6.5), not for {}: use formulation = \"ffrf\", \
+             or set the key false",
+            other.name()
+        ),
+    };
+    c.report(
+        &g.span(),
+        ProblemKind::Conflict,
+        format!("`geometric_stiffness`: {reason}"),
+    );
+    false
+}
+
 fn geometric_cases(c: &mut Checker, g: &Spanned<FlagOrName>) -> Option<GeometricCases> {
     match g.get_ref() {
         FlagOrName::Flag(true) => Some(GeometricCases::Centrifugal),
