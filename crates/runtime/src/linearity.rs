@@ -359,13 +359,50 @@ impl LinearityMonitor {
     }
 }
 
-/// The warning for an energy drift above [`ENERGY_DRIFT_LIMIT`], if it is.
-pub fn energy_drift_warning(drift: f64) -> Option<String> {
+/// The warning for an energy drift above [`ENERGY_DRIFT_LIMIT`], if it is. `rho_inf` is the
+/// generalized-α spectral radius at infinity (`None` for RK4): with ρ∞ < 1 the drift includes
+/// the numerical dissipation chosen on purpose (docs/theory.md §17.3), and the advice says so.
+pub fn energy_drift_warning(drift: f64, rho_inf: Option<f64>) -> Option<String> {
     (drift > ENERGY_DRIFT_LIMIT).then(|| {
-        format!(
-            "energy drift {drift:.3e} above the limit {ENERGY_DRIFT_LIMIT}: the integrator made or \
-             lost more than 1 % of the energy that went through the model (docs/theory.md §17.4); \
-             reduce the step, or raise rho_inf towards 1"
-        )
+        let head = format!(
+            "energy drift {drift:.3e} above the limit {ENERGY_DRIFT_LIMIT}: the energy balance \
+             E + W_diss − W_ext missed more than 1 % of the energy that went through the model \
+             (docs/theory.md §17.3, §17.4)"
+        );
+        match rho_inf {
+            Some(rho) if rho < 1.0 => format!(
+                "{head}; with rho_inf = {rho} < 1 the integrator damps the motions that the step \
+                 does not resolve on purpose, and this drift includes that numerical \
+                 dissipation: in a run meant to damp (a quasi-static load ramp with a step far \
+                 above the periods) it is expected; in a dynamic run, reduce the step, or raise \
+                 rho_inf towards 1 to keep the energy"
+            ),
+            _ => format!("{head}; reduce the step"),
+        }
     })
+}
+
+#[cfg(test)]
+mod drift_tests {
+    use super::energy_drift_warning;
+
+    #[test]
+    fn the_advice_depends_on_the_numerical_damping_chosen() {
+        assert!(energy_drift_warning(1e-3, Some(0.5)).is_none());
+        let damped = energy_drift_warning(7.9e-2, Some(0.0)).unwrap();
+        assert!(
+            damped.starts_with("energy drift 7.900e-2 above the limit 0.01"),
+            "{damped}"
+        );
+        assert!(damped.contains("rho_inf = 0 < 1") && damped.contains("numerical dissipation"));
+        assert!(
+            damped.contains("quasi-static") && damped.contains("raise rho_inf"),
+            "{damped}"
+        );
+        for (rho, what) in [(Some(1.0), "rho_inf = 1"), (None, "rk4")] {
+            let w = energy_drift_warning(7.9e-2, rho).unwrap();
+            assert!(w.ends_with("reduce the step"), "{what}: {w}");
+            assert!(!w.contains("rho_inf") && w.contains("§17.3"), "{what}: {w}");
+        }
+    }
 }

@@ -82,8 +82,13 @@ fn a_drifting_run_warns_with_its_figure_and_a_balanced_one_does_not() {
         )),
         "{w}"
     );
-    let cite = "docs/theory.md §17.4";
+    let cite = "docs/theory.md §17.3, §17.4";
     assert!(w.contains(cite), "{w}");
+    // the coarse run has rho_inf = 0: the drift is said to include the chosen damping
+    assert!(
+        w.contains("rho_inf = 0 < 1") && w.contains("numerical dissipation"),
+        "{w}"
+    );
     let line = stdout
         .lines()
         .find(|l| l.trim_start().starts_with("warning"))

@@ -226,7 +226,8 @@ impl RunCore {
         warnings.extend(at.redundant.warnings());
         warnings.extend(at.singular.warnings());
         warnings.extend(at.linearity.warnings());
-        warnings.extend(energy_drift_warning(at.balance.drift()));
+        let rho_inf = (!built.explicit).then_some(built.settings.rho_inf);
+        warnings.extend(energy_drift_warning(at.balance.drift(), rho_inf));
         RunSummary {
             steps: stats.steps,
             newton_iterations: stats.newton_iterations,
