@@ -238,9 +238,9 @@ impl GeneralizedAlpha {
                         });
                     }
                     return Err(RuntimeError::Divergence {
-                        worst: fail
-                            .worst
-                            .map_or("an unknown place".to_string(), |k| system.describe_unknown(k)),
+                        worst: fail.worst.map_or("an unknown place".to_string(), |k| {
+                            system.describe_unknown(k)
+                        }),
                         time: state.time,
                         step: h,
                         halvings: depth,
@@ -251,7 +251,10 @@ impl GeneralizedAlpha {
                                  (CG iteration limit {MAX_CG_ITERATIONS}): set \
                                  [simulation.newton] linear_solver = \"direct\", or reduce the step"
                             ),
-                            _ => "Reduce the step, check that the joints do not over- or under-constrain a body, and that loads and stiffnesses are physical".to_string(),
+                            _ => super::stall_hint::divergence_hint(
+                                fail.error,
+                                self.settings.tolerance,
+                            ),
                         },
                     });
                 }

@@ -8,6 +8,7 @@ mod linear;
 mod refresh;
 mod rk4;
 mod sparse_factor;
+mod stall_hint;
 mod start;
 
 use nalgebra::DVector;
