@@ -34,6 +34,7 @@ mod reduce_block;
 mod rotor_body_axes;
 mod scene_errors;
 mod simulate_pendulum;
+mod stiffening_summary;
 mod stress_outputs;
 mod stress_static;
 mod study_bundled;

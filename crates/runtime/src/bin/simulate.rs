@@ -309,6 +309,10 @@ fn run(args: &Args) -> Result<(), String> {
                 flexbody_runtime::linearity::LINEARITY_LIMIT
             );
         }
+        let system = &built.system;
+        for line in flexbody_runtime::formulation::geometric_stiffening_lines(system.bodies()) {
+            println!("  geometric stiffening  {line}");
+        }
         for w in &s.warnings {
             println!("  warning               {w}");
         }

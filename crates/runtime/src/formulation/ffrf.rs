@@ -494,6 +494,25 @@ impl Formulation for FfrfBody {
     fn kind(&self) -> FormulationKind {
         self.kind
     }
+    fn geometric_stiffening(&self) -> Option<String> {
+        // docs/theory.md §6.5 (centrifugal cases) and §6.6 (acceleration and gravity cases)
+        let m = self.inertia().n_modes();
+        match (&self.geometric, &self.geometric_acceleration) {
+            (None, None) => None,
+            (Some(_), None) => Some(format!(
+                "centrifugal: 6 unit cases ωᵢωⱼ, {m}×{m} modal (docs/theory.md §6.5)"
+            )),
+            (c, Some(_)) => Some(format!(
+                "{}angular and translational acceleration with gravity: 6 unit cases, {m}×{m} \
+                 modal (docs/theory.md §6.5, §6.6)",
+                if c.is_some() {
+                    "centrifugal (6 cases ωᵢωⱼ), "
+                } else {
+                    ""
+                }
+            )),
+        }
+    }
 
     fn floating_frame(&self) -> Option<FloatingFrameCoordinates> {
         // q = [r₀, θ, ζ] (docs/theory.md §6.1)

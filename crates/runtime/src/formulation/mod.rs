@@ -96,6 +96,11 @@ pub trait Formulation: BodyConstraints + BodyMarkers + Send + Sync {
     fn kind(&self) -> FormulationKind;
     /// Number of coordinates n.
     fn n_coordinates(&self) -> usize;
+    /// The geometric stiffening this body applies, in words for the run summary (e.g.
+    /// "centrifugal: 6 unit cases ωᵢωⱼ, 8×8 modal"); `None` when it has none.
+    fn geometric_stiffening(&self) -> Option<String> {
+        None
+    }
     /// Matrix-free products and triplet matrices, for a body too large for n×n dense matrices
     /// (thousands of coordinates); the system then never calls [`Formulation::mass`] or
     /// [`Formulation::tangent`] of this body. `None` (the default): a small dense body.
@@ -246,6 +251,15 @@ pub trait BodyConstraints {
     fn rate_jacobian(&self, _q: &[f64], _v: &[f64], _out: &mut Vec<(usize, usize, f64)>) -> bool {
         false
     }
+}
+
+/// One line per body that applies geometric stiffening, "<body>: <what and which cases>"
+/// (the `geometric stiffening` rows of `simulate`'s summary); empty when none does.
+pub fn geometric_stiffening_lines(bodies: &[Box<dyn Formulation>]) -> Vec<String> {
+    bodies
+        .iter()
+        .filter_map(|b| Some(format!("{}: {}", b.name(), b.geometric_stiffening()?)))
+        .collect()
 }
 
 /// Puts (q, q̇) of one body back onto its internal constraints, for an explicit integrator

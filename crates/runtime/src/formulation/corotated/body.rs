@@ -290,6 +290,13 @@ impl Formulation for CorotatedBody {
     fn kind(&self) -> FormulationKind {
         self.p.kind
     }
+    fn geometric_stiffening(&self) -> Option<String> {
+        (self.p.kind == FormulationKind::Nonlinear).then(|| {
+            "exact: the Green–Lagrange strain stiffens it under any prestress \
+             (docs/theory.md §10.2)"
+                .to_string()
+        })
+    }
     /// acf and linear FEM (nodal positions, sparse); not GCMS, whose triples are field
     /// coefficients of a dense reduced body.
     fn sparse(&self) -> Option<&dyn SparseBody> {

@@ -1,0 +1,63 @@
+//! `simulate`'s summary names, per body, the geometric stiffening it applies and which unit
+//! cases (docs/theory.md §6.5, §6.6): the modal ffrf body with `geometric_stiffness = true`
+//! or `"all"`, the nonlinear body (built into its strain); no line for a body without it.
+
+use std::path::PathBuf;
+
+use flexbody_reduce::material::{Material, Materials};
+use flexbody_reduce::pipeline::{reduce, FormulationKind, ReduceRequest, Silent};
+use flexbody_runtime::formulation::geometric_stiffening_lines;
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+#[test]
+fn the_summary_lines_name_each_stiffened_body_and_its_cases() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("block.h5");
+    let mut req = ReduceRequest::new(
+        root().join("data/meshes/block_hex8.msh"),
+        &file,
+        4,
+        Materials::uniform(Material::preset("steel").expect("steel preset")),
+    );
+    req.uses = vec![FormulationKind::Ffrf, FormulationKind::Nonlinear];
+    req.geometric_stiffness = true;
+    reduce(&req, &Silent).expect("reduce the block");
+    let body = |name: &str, formulation: &str, key: &str| {
+        format!(
+            "[[body]]\nname = \"{name}\"\nformulation = \"{formulation}\"\nfile = {:?}\n{key}\n\
+             position = [0.0, 0.0, {}]\n",
+            file.display().to_string(),
+            name.len()
+        )
+    };
+    let text = format!(
+        "[simulation]\nend_time = 0.01\nstep = 1e-3\nintegrator = \"generalized-alpha\"\n\n{}\n{}\n{}\n{}\n",
+        body("spun", "ffrf", "geometric_stiffness = true"),
+        body("all", "ffrf", "geometric_stiffness = \"all\""),
+        body("plain", "ffrf", "geometric_stiffness = false"),
+        body("svk", "nonlinear", ""),
+    );
+    let path = dir.path().join("scene.toml");
+    std::fs::write(&path, text).unwrap();
+    let scene = flexbody_io::scene::load_scene(&path).unwrap_or_else(|e| panic!("{e}"));
+    let built = flexbody_runtime::scene::build(&scene).unwrap_or_else(|e| panic!("{e}"));
+    let lines = geometric_stiffening_lines(built.system.bodies());
+    println!("{}", lines.join("\n"));
+    assert_eq!(lines.len(), 3, "{lines:?}");
+    assert!(
+        lines[0].starts_with("spun: centrifugal: 6 unit cases ωᵢωⱼ, 4×4 modal"),
+        "{}",
+        lines[0]
+    );
+    assert!(
+        lines[1].starts_with("all: centrifugal (6 cases ωᵢωⱼ), angular and translational")
+            && lines[1].contains("4×4 modal"),
+        "{}",
+        lines[1]
+    );
+    assert!(lines[2].starts_with("svk: exact"), "{}", lines[2]);
+    assert!(!lines.iter().any(|l| l.starts_with("plain")), "{lines:?}");
+}
