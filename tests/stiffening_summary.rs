@@ -45,16 +45,24 @@ fn the_summary_lines_name_each_stiffened_body_and_its_cases() {
     let scene = flexbody_io::scene::load_scene(&path).unwrap_or_else(|e| panic!("{e}"));
     let built = flexbody_runtime::scene::build(&scene).unwrap_or_else(|e| panic!("{e}"));
     let lines = geometric_stiffening_lines(built.system.bodies());
+    // the modal size is the file's column count
+    let k = flexbody_io::body::read_body(&file)
+        .expect("body file")
+        .modes
+        .expect("modes")
+        .frequencies_hz
+        .len();
+    let modal = format!("{k}×{k} modal");
     println!("{}", lines.join("\n"));
     assert_eq!(lines.len(), 3, "{lines:?}");
     assert!(
-        lines[0].starts_with("spun: centrifugal: 6 unit cases ωᵢωⱼ, 4×4 modal"),
+        lines[0].starts_with(&format!("spun: centrifugal: 6 unit cases ωᵢωⱼ, {modal}")),
         "{}",
         lines[0]
     );
     assert!(
         lines[1].starts_with("all: centrifugal (6 cases ωᵢωⱼ), angular and translational")
-            && lines[1].contains("4×4 modal"),
+            && lines[1].contains(&modal),
         "{}",
         lines[1]
     );

@@ -402,7 +402,10 @@ mod drift_tests {
         for (rho, what) in [(Some(1.0), "rho_inf = 1"), (None, "rk4")] {
             let w = energy_drift_warning(7.9e-2, rho).unwrap();
             assert!(w.ends_with("reduce the step"), "{what}: {w}");
-            assert!(!w.contains("rho_inf") && w.contains("§17.3"), "{what}: {w}");
+            assert!(
+                !w.contains("rho_inf") && w.contains("docs/theory.md §17.3"),
+                "{what}: {w}"
+            );
         }
     }
 }

@@ -495,7 +495,7 @@ impl Formulation for FfrfBody {
         self.kind
     }
     fn geometric_stiffening(&self) -> Option<String> {
-        // docs/theory.md §6.5 (centrifugal cases) and §6.6 (acceleration and gravity cases)
+        // the centrifugal cases: docs/theory.md §6.5; the acceleration and gravity cases: docs/theory.md §6.6
         let m = self.inertia().n_modes();
         match (&self.geometric, &self.geometric_acceleration) {
             (None, None) => None,

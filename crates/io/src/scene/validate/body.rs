@@ -608,7 +608,6 @@ fn rigid(c: &mut Checker, b: &RawBody) -> Option<RigidMass> {
     }
 }
 
-/// `geometric_stiffness = true | false | "centrifugal" | "all"` (docs/scene-format.md).
 /// The keys a full-order body of `formulation` takes (nonlinear takes no `damping`).
 fn full_keys(formulation: Formulation) -> Vec<&'static str> {
     match formulation {
@@ -658,6 +657,7 @@ fn geometric_stiffness_on_full(
     false
 }
 
+/// `geometric_stiffness = true | false | "centrifugal" | "all"` (docs/scene-format.md).
 fn geometric_cases(c: &mut Checker, g: &Spanned<FlagOrName>) -> Option<GeometricCases> {
     match g.get_ref() {
         FlagOrName::Flag(true) => Some(GeometricCases::Centrifugal),
