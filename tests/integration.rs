@@ -35,6 +35,7 @@ mod reduce_block;
 mod rotor_body_axes;
 mod scene_errors;
 mod simulate_pendulum;
+mod stiffening_summary;
 mod stress_outputs;
 mod stress_static;
 mod study_bundled;
