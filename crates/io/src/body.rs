@@ -8,6 +8,7 @@
 
 mod error;
 mod geometric;
+mod geometric_nodal;
 mod h5read;
 mod h5write;
 mod modes_cb;
@@ -27,6 +28,7 @@ mod write;
 
 pub use error::BodyError;
 pub use geometric::{GeometricStiffnessData, GEOMETRIC_CASES, GEOMETRIC_STIFFNESS};
+pub use geometric_nodal::{NodalGeometricStiffness, GEOMETRIC_STIFFNESS_NODAL};
 pub use nonlinear::{NonlinearElements, NONLINEAR};
 pub use read::{read_body, BodyReader};
 pub use recovery::{node_rows, RecoveryRows, StressRecovery, STRAIN_COMPONENTS, STRESS_RECOVERY};

@@ -39,6 +39,9 @@ pub(crate) fn check_parts(body: &BodyFile) -> Check {
     if let Some(g) = &body.geometric_stiffness {
         super::geometric::check_geometric(g, body.modes.as_ref().map(|b| b.n_modes))?;
     }
+    if let Some(g) = &body.geometric_stiffness_nodal {
+        super::geometric_nodal::check_nodal(g, n)?;
+    }
     if let Some(t) = &body.nonlinear {
         super::nonlinear::check_nonlinear(t, n)?;
     }

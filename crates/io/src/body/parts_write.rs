@@ -40,6 +40,9 @@ pub(super) fn write_parts(file: &File, body: &BodyFile) -> WriteResult {
     if let Some(g) = &body.geometric_stiffness {
         super::geometric::write_geometric(file, g)?;
     }
+    if let Some(g) = &body.geometric_stiffness_nodal {
+        super::geometric_nodal::write_nodal(file, g)?;
+    }
     if let Some(t) = &body.nonlinear {
         super::nonlinear::write_nonlinear(file, t)?;
     }

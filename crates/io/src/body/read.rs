@@ -38,6 +38,7 @@ pub fn read_body(path: &Path) -> Result<BodyFile, BodyError> {
         stress: reader.stress()?,
         stress_recovery: reader.stress_recovery()?,
         geometric_stiffness: reader.geometric_stiffness()?,
+        geometric_stiffness_nodal: reader.nodal_geometric_stiffness()?,
         nonlinear: reader.nonlinear()?,
     };
     validate(&body).map_err(|p| reader.ctx.bad(&p.dataset, p.reason))?;

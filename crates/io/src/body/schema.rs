@@ -49,6 +49,9 @@ pub struct BodyFile {
     pub stress_recovery: Option<super::recovery::StressRecovery>,
     /// Modal geometric stiffness of the unit inertial load cases (`/geometric_stiffness`).
     pub geometric_stiffness: Option<super::geometric::GeometricStiffnessData>,
+    /// Full-order geometric stiffness of the unit inertial load cases, for `ffrf-full`
+    /// (`/geometric_stiffness_nodal`).
+    pub geometric_stiffness_nodal: Option<super::geometric_nodal::NodalGeometricStiffness>,
     /// Element tables of the total-Lagrangian formulation `nonlinear` (`/nonlinear`).
     pub nonlinear: Option<super::nonlinear::NonlinearElements>,
 }

@@ -8,7 +8,7 @@ use super::error::BodyError;
 use super::read::BodyReader;
 
 /// The parts whose sizes [`group_sizes`] reports, in this order.
-const PARTS: [&str; 13] = [
+const PARTS: [&str; 14] = [
     "/mesh",
     "/material",
     "/fe",
@@ -21,12 +21,13 @@ const PARTS: [&str; 13] = [
     "/stress",
     "/stress_recovery",
     "/geometric_stiffness",
+    "/geometric_stiffness_nodal",
     "/nonlinear",
 ];
 
 /// For each part of the body file at `path` that is present (`/mesh`, `/material`, `/fe`,
 /// `/modes`, `/reduced`, `/interfaces`, `/invariants/ffrf`, `/invariants/ffrf_lumped`, `/invariants/gcms`,
-/// `/stress`, `/stress_recovery`, `/geometric_stiffness`, `/nonlinear`, in this order): its group path and the bytes of file storage allocated to all datasets in it
+/// `/stress`, `/stress_recovery`, `/geometric_stiffness`, `/geometric_stiffness_nodal`, `/nonlinear`, in this order): its group path and the bytes of file storage allocated to all datasets in it
 /// (recursively; HDF5's `H5Dget_storage_size`, excluding attributes, metadata and the
 /// heap data of variable-length strings).
 pub fn group_sizes(path: &Path) -> Result<Vec<(String, u64)>, BodyError> {

@@ -264,6 +264,7 @@ pub fn synthetic_body_sized(seed: u64, n: usize, m: usize) -> BodyFile {
         stress: None,
         stress_recovery: None,
         geometric_stiffness: None,
+        geometric_stiffness_nodal: None,
         nonlinear: None,
     };
     synthetic_parts(&mut body, seed);

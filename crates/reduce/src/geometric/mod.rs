@@ -8,13 +8,16 @@
 //!
 //! Phases, one module each: [`loads`] (the unit inertial load vectors), [`support`] (the
 //! static solve under the basis's reference conditions), [`project`] (element geometric
-//! stiffness of each stress state, projected on the basis).
+//! stiffness of each stress state, projected on the basis), [`nodal`] (the same assembled
+//! full-order, for `ffrf-full`, docs/theory.md §5.7).
 
 pub mod loads;
+pub mod nodal;
 pub mod project;
 pub mod support;
 
-use faer::MatRef;
+use faer::{Mat, MatRef};
+use flexbody_io::body::Csr;
 use flexbody_io::Mesh;
 
 use crate::assembly::FeMatrices;
@@ -23,6 +26,7 @@ use crate::material::Materials;
 use crate::modes::static_::StaticError;
 
 pub use loads::{unit_accelerations, unit_loads, CASES, N_CASES};
+pub use nodal::assemble_nodal;
 pub use project::project_on_basis;
 pub use support::{static_states, Support};
 
@@ -37,6 +41,29 @@ pub struct GeometricStiffness {
     /// The reference conditions of the static solves, in words.
     pub support: String,
     /// Largest relative residual ‖K̄u − f‖/‖f‖ of the static solves (free DOFs).
+    pub residual: f64,
+}
+
+/// The full-order geometric stiffness of every unit load case (for `ffrf-full`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct NodalGeometricStiffness {
+    /// One scalar n × n symmetric CSR matrix H_c per case of [`CASES`] (N/m per unit load
+    /// factor); the case's stiffness on the 3n interleaved DOFs is H_c ⊗ I₃.
+    pub matrices: Vec<Csr>,
+    /// The reference conditions of the static solves, in words.
+    pub support: String,
+    /// Largest relative residual ‖K̄u − f‖/‖f‖ of the static solves (free DOFs).
+    pub residual: f64,
+}
+
+/// The static displacement states of the twelve unit load cases under `support` (3n × 12, m
+/// per unit load factor) and the largest relative residual of their solves.
+pub struct UnitStates {
+    /// The displacements, one column per case of [`CASES`].
+    pub states: Mat<f64>,
+    /// The reference conditions, in words.
+    pub support: String,
+    /// Largest relative residual of the static solves.
     pub residual: f64,
 }
 
@@ -93,13 +120,58 @@ pub fn geometric_stiffness(
             n_nodes: n,
         });
     }
+    let states = unit_states(fe, mesh, support)?;
+    projected(mesh, materials, &states, basis)
+}
+
+/// The static states of the unit inertial loads of `mesh` (assembled matrices `fe`) under
+/// `support` (docs/theory.md §13.11).
+pub fn unit_states(
+    fe: &FeMatrices,
+    mesh: &Mesh,
+    support: &Support,
+) -> Result<UnitStates, GeometricError> {
     let loads = unit_loads(&fe.mass_scalar, &mesh.nodes);
     let (states, residual) = static_states(fe, &mesh.nodes, support, loads.as_ref())?;
-    let matrices = project_on_basis(mesh, materials, states.as_ref(), basis)?;
+    Ok(UnitStates {
+        states,
+        support: support.describe(),
+        residual,
+    })
+}
+
+/// The geometric stiffness of `states` projected on `basis` (3n × m).
+pub fn projected(
+    mesh: &Mesh,
+    materials: &Materials,
+    states: &UnitStates,
+    basis: MatRef<'_, f64>,
+) -> Result<GeometricStiffness, GeometricError> {
+    let n = mesh.node_count();
+    if basis.nrows() != 3 * n {
+        return Err(GeometricError::Shape {
+            rows: basis.nrows(),
+            n_nodes: n,
+        });
+    }
+    let matrices = project_on_basis(mesh, materials, states.states.as_ref(), basis)?;
     Ok(GeometricStiffness {
         n_modes: basis.ncols(),
         matrices,
-        support: support.describe(),
-        residual,
+        support: states.support.clone(),
+        residual: states.residual,
+    })
+}
+
+/// The full-order geometric stiffness of `states` (docs/theory.md §5.7), for `ffrf-full`.
+pub fn nodal(
+    mesh: &Mesh,
+    materials: &Materials,
+    states: &UnitStates,
+) -> Result<NodalGeometricStiffness, GeometricError> {
+    Ok(NodalGeometricStiffness {
+        matrices: assemble_nodal(mesh, materials, states.states.as_ref())?,
+        support: states.support.clone(),
+        residual: states.residual,
     })
 }

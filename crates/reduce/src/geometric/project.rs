@@ -20,12 +20,13 @@ use crate::material::{Material, Materials};
 /// Elements per parallel chunk.
 const CHUNK: usize = 128;
 
-struct Element<'m> {
-    family: &'static ElementFamily,
-    material: Material,
-    group: &'m str,
-    tag: i64,
-    nodes: &'m [u32],
+/// A solid element of the mesh with its family and material.
+pub(super) struct Element<'m> {
+    pub(super) family: &'static ElementFamily,
+    pub(super) material: Material,
+    pub(super) group: &'m str,
+    pub(super) tag: i64,
+    pub(super) nodes: &'m [u32],
 }
 
 /// The k × k geometric stiffness Ψᵀ K_G,c Ψ (row-major, symmetric, N/m per unit load factor)
@@ -139,7 +140,7 @@ fn add_element(
 }
 
 /// Every solid element of the mesh with its family and material.
-fn elements<'m>(mesh: &'m Mesh, materials: &Materials) -> Result<Vec<Element<'m>>, GeometricError> {
+pub(super) fn elements<'m>(mesh: &'m Mesh, materials: &Materials) -> Result<Vec<Element<'m>>, GeometricError> {
     let mut out = Vec::with_capacity(mesh.volume_element_count());
     for block in mesh.volumes.iter().filter(|b| !b.is_empty()) {
         let fam = family(block.kind)

@@ -263,3 +263,14 @@ pub fn geometric(
         static_residual: g.residual,
     }
 }
+
+/// The full-order geometric stiffness in the body file's form (`/geometric_stiffness_nodal`).
+pub fn geometric_nodal(
+    g: &crate::geometric::NodalGeometricStiffness,
+) -> flexbody_io::body::NodalGeometricStiffness {
+    flexbody_io::body::NodalGeometricStiffness {
+        matrices: g.matrices.clone(),
+        support: g.support.clone(),
+        static_residual: g.residual,
+    }
+}

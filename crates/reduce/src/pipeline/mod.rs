@@ -15,7 +15,7 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
-use faer::Mat;
+use faer::{Mat, MatRef};
 use flexbody_io::body::{group_sizes, write_body, BodyError, BodyFile};
 use flexbody_io::fe_input::FeInputError;
 use flexbody_io::msh::MshError;
@@ -182,6 +182,9 @@ pub struct ReduceOutcome {
     pub gcms: Option<GcmsBasis>,
     /// Modal geometric stiffness of the unit inertial loads (`--geometric-stiffness`).
     pub geometric: Option<crate::geometric::GeometricStiffness>,
+    /// Full-order geometric stiffness of the unit inertial loads (`--geometric-stiffness`
+    /// with `--for ffrf-full`, docs/theory.md §5.7).
+    pub geometric_nodal: Option<crate::geometric::NodalGeometricStiffness>,
     /// Interfaces with their weights.
     pub interfaces: Vec<Interface>,
     /// The rule that made each interface's weights, as stored in the file (`sub-cell-area`, …,
@@ -386,8 +389,8 @@ pub fn plan(req: &ReduceRequest) -> Result<Plan, ReduceError> {
     if req.geometric_stiffness && req.external.is_some() {
         return opt("--geometric-stiffness needs the elements of a mesh (the stress of the unit inertial loads comes from shape functions); external matrices have none: drop --geometric-stiffness".into());
     }
-    if req.geometric_stiffness && !plan.modes {
-        return opt(format!("--geometric-stiffness is projected on a mode basis, and --for {} stores none: add ffrf to --for, or drop --geometric-stiffness", plan.uses.iter().map(|u| u.name()).collect::<Vec<_>>().join(",")));
+    if req.geometric_stiffness && !plan.modes && !plan.uses.contains(&FormulationKind::FfrfFull) {
+        return opt(format!("--geometric-stiffness is projected on a mode basis (ffrf, ffrf-lumped) or assembled full-order (ffrf-full), and --for {} uses neither: add ffrf or ffrf-full to --for, or drop --geometric-stiffness", plan.uses.iter().map(|u| u.name()).collect::<Vec<_>>().join(",")));
     }
     if let (Some(_), Some(rule)) = (&req.external, req.weight_rule) {
         if rule.needs_surfaces() {
@@ -576,25 +579,25 @@ pub fn reduce(req: &ReduceRequest, obs: &dyn Observer) -> Result<ReduceOutcome, 
         timed("stress recovery", &mut phases, t);
     }
 
-    let mut geometric = None;
-    if let (true, Some(b)) = (req.geometric_stiffness, &basis) {
+    let geometric_start = Instant::now();
+    if req.geometric_stiffness {
         obs.begin("geometric stiffness");
-        let t = Instant::now();
-        let support = geometric_support(req, fixed_nodes.as_deref(), &interfaces);
-        geometric = Some(
-            crate::geometric::geometric_stiffness(
-                fe,
-                mesh,
-                &req.materials,
-                &support,
-                b.vectors.as_ref(),
-            )
-            .map_err(|source| ReduceError::Geometric {
-                mesh: mesh_name.clone(),
-                source,
-            })?,
-        );
-        timed("geometric stiffness", &mut phases, t);
+    }
+    let (geometric, geometric_nodal) = geometric_parts(
+        req,
+        &plan,
+        fe,
+        mesh,
+        basis.as_ref().map(|b| b.vectors.as_ref()),
+        fixed_nodes.as_deref(),
+        &interfaces,
+    )
+    .map_err(|source| ReduceError::Geometric {
+        mesh: mesh_name.clone(),
+        source,
+    })?;
+    if req.geometric_stiffness {
+        timed("geometric stiffness", &mut phases, geometric_start);
     }
 
     let mut nonlinear = None;
@@ -638,6 +641,7 @@ pub fn reduce(req: &ReduceRequest, obs: &dyn Observer) -> Result<ReduceOutcome, 
         stress: stress.as_ref().map(body::stress),
         stress_recovery: recovery.as_ref().map(body::stress_recovery),
         geometric_stiffness: geometric.as_ref().map(body::geometric),
+        geometric_stiffness_nodal: geometric_nodal.as_ref().map(body::geometric_nodal),
         nonlinear,
     };
     let (file_size, group_sizes) = match req.write_files {
@@ -661,6 +665,7 @@ pub fn reduce(req: &ReduceRequest, obs: &dyn Observer) -> Result<ReduceOutcome, 
         ffrf_lumped,
         gcms,
         geometric,
+        geometric_nodal,
         interfaces,
         weight_rules,
         inputs: loaded.inputs.clone(),
@@ -668,6 +673,52 @@ pub fn reduce(req: &ReduceRequest, obs: &dyn Observer) -> Result<ReduceOutcome, 
         file_size,
         group_sizes,
     })
+}
+
+/// The geometric stiffness of the unit inertial loads when `--geometric-stiffness` asks for
+/// it (docs/theory.md §13.11): projected on `basis` when there is one, and full-order
+/// (docs/theory.md §5.7) when the file is for ffrf-full. The static states are solved once
+/// for both, under the reference conditions of the basis, or of a free body (the Buckens
+/// frame of an ffrf-full body without a basis).
+#[allow(clippy::type_complexity)]
+fn geometric_parts(
+    req: &ReduceRequest,
+    plan: &Plan,
+    fe: &crate::assembly::FeMatrices,
+    mesh: &Mesh,
+    basis: Option<MatRef<'_, f64>>,
+    fixed: Option<&[u32]>,
+    interfaces: &[Interface],
+) -> Result<
+    (
+        Option<crate::geometric::GeometricStiffness>,
+        Option<crate::geometric::NodalGeometricStiffness>,
+    ),
+    crate::geometric::GeometricError,
+> {
+    let full = plan.uses.contains(&FormulationKind::FfrfFull);
+    if !req.geometric_stiffness || (basis.is_none() && !full) {
+        return Ok((None, None));
+    }
+    let support = match basis {
+        Some(_) => geometric_support(req, fixed, interfaces),
+        None => crate::geometric::Support::Free,
+    };
+    let states = crate::geometric::unit_states(fe, mesh, &support)?;
+    let projected = match basis {
+        Some(b) => Some(crate::geometric::projected(
+            mesh,
+            &req.materials,
+            &states,
+            b,
+        )?),
+        None => None,
+    };
+    let nodal = match full {
+        true => Some(crate::geometric::nodal(mesh, &req.materials, &states)?),
+        false => None,
+    };
+    Ok((projected, nodal))
 }
 
 /// The reference conditions of the geometric stiffness's static solves: those of the basis
