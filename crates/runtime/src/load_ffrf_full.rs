@@ -6,7 +6,7 @@
 use std::path::Path;
 
 use flexbody_io::body::{BasisKind, BodyReader, InterfaceKind};
-use flexbody_io::scene::{FrameKey, FullBody as FullEntry, Rbe2Key};
+use flexbody_io::scene::{FrameKey, FullBody as FullEntry, GeometricCases, Rbe2Key};
 use nalgebra::Vector3;
 
 use crate::error::RuntimeError;
@@ -179,9 +179,41 @@ pub(crate) fn build(input: &BodyInput) -> Result<Box<dyn Formulation>, RuntimeEr
         }),
         initial: input.initial.clone(),
     };
-    Ok(Box::new(load_ffrf_full_body(
-        &f.file.value,
-        input.name,
-        &req,
-    )?))
+    let mut body = load_ffrf_full_body(&f.file.value, input.name, &req)?;
+    let cases = f
+        .geometric_stiffness
+        .as_ref()
+        .map_or(GeometricCases::Off, |g| g.value);
+    if cases.centrifugal() {
+        enable_geometric_stiffness(&f.file.value, &mut body, cases.accelerations())?;
+    }
+    Ok(Box::new(body))
+}
+
+/// Switches on the geometric stiffening of the ffrf-full `body` (docs/theory.md §5.7) from the
+/// body file `path`'s `/geometric_stiffness_nodal`: the centrifugal cases, with
+/// `accelerations` also the acceleration cases. Refused with what to do when the file has none.
+pub fn enable_geometric_stiffness(
+    path: &Path,
+    body: &mut FfrfFullBody,
+    accelerations: bool,
+) -> Result<(), RuntimeError> {
+    let name = body.name().to_string();
+    let bad = |what: String| RuntimeError::Body {
+        body: name.clone(),
+        what,
+    };
+    let data = BodyReader::open(path)?
+        .nodal_geometric_stiffness()?
+        .ok_or_else(|| {
+            bad(format!(
+                "`geometric_stiffness` is set, but {} has no /geometric_stiffness_nodal (the \
+                 full-order unit-case geometric stiffness of ffrf-full): make it with `reduce … \
+                 --for ffrf-full --geometric-stiffness` (with ffrf in --for as well if needed), \
+                 or drop the key",
+                path.display()
+            ))
+        })?;
+    body.set_geometric_stiffness(&data, accelerations)
+        .map_err(|e| bad(format!("{}: {e}", path.display())))
 }

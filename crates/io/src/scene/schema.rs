@@ -241,7 +241,8 @@ pub struct FfrfBody {
     /// as the runtime decides).
     pub damping: Option<Located<Damping>>,
     /// `geometric_stiffness`: which unit load cases of the body file's `/geometric_stiffness`
-    /// the body combines at run time (docs/theory.md §6.5, §6.6; ffrf and ffrf-lumped only);
+    /// the body combines at run time (docs/theory.md §6.5, §6.6; ffrf and ffrf-lumped here,
+    /// ffrf-full in [`FullBody`]);
     /// `None` = off.
     pub geometric_stiffness: Option<Located<GeometricCases>>,
 }
@@ -288,6 +289,9 @@ pub struct FullBody {
     pub frame: Option<Located<FrameKey>>,
     /// `rbe2 = ...` of an ffrf-full body; `None` = rigid exactly for a Craig–Bampton basis.
     pub rbe2: Option<Located<Rbe2Key>>,
+    /// `geometric_stiffness` of an ffrf-full body: which unit load cases of the body file's
+    /// `/geometric_stiffness_nodal` it combines at run time (docs/theory.md §5.7); `None` = off.
+    pub geometric_stiffness: Option<Located<GeometricCases>>,
 }
 
 /// The body frame of a full-order FFRF body (`frame = "buckens"` or `"interface:<name>"`).

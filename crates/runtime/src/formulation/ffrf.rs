@@ -9,8 +9,8 @@
 //! The kinematics are those of every floating-frame marker ([`super::frame_marker`]); this
 //! body's maps are dense 3×m matrices on ζ.
 
-mod geometric;
-mod geometric_accel;
+pub(super) mod geometric;
+pub(super) mod geometric_accel;
 mod nodes;
 
 pub use geometric::CentrifugalStiffening;

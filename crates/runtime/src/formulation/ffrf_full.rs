@@ -18,6 +18,7 @@
 
 mod faces;
 mod frame;
+mod geometric;
 mod gyroscopic;
 mod markers;
 mod nodal;
@@ -32,6 +33,7 @@ use nalgebra::{DMatrix, DVector, Matrix3x4, Vector3, Vector4};
 use std::borrow::Cow;
 use std::sync::Arc;
 
+pub use geometric::NodalStiffening;
 pub use markers::FullInterface;
 
 use super::{
@@ -139,6 +141,8 @@ pub struct FfrfFullBody {
     q0: DVector<f64>,
     v0: DVector<f64>,
     length_scale: f64,
+    /// Geometric stiffening by the inertial loads (docs/theory.md §5.7), off unless set.
+    stiffening: Option<NodalStiffening>,
 }
 
 /// Relative asymmetry above which M_s or K̄ is rejected.
@@ -278,7 +282,32 @@ impl FfrfFullBody {
             q0,
             v0,
             length_scale,
+            stiffening: None,
         })
+    }
+
+    /// Switches on the geometric stiffening by the inertial loads (docs/theory.md §5.7) from
+    /// the body file's `/geometric_stiffness_nodal` `data`: the centrifugal cases, and with
+    /// `accelerations` (`geometric_stiffness = "all"`) also the angular- and
+    /// translational-acceleration cases with gravity. An error text if the part does not fit
+    /// the body.
+    pub fn set_geometric_stiffness(
+        &mut self,
+        data: &flexbody_io::body::NodalGeometricStiffness,
+        accelerations: bool,
+    ) -> Result<(), String> {
+        self.stiffening = Some(NodalStiffening::new(
+            data,
+            &self.faces,
+            self.n_nodes(),
+            accelerations,
+        )?);
+        Ok(())
+    }
+
+    /// The geometric stiffening, if switched on.
+    pub fn geometric_stiffness(&self) -> Option<&NodalStiffening> {
+        self.stiffening.as_ref()
     }
 
     /// Number of nodes n.
@@ -382,6 +411,9 @@ impl FfrfFullBody {
         for (o, t) in out[7..].iter_mut().zip(&tmp) {
             *o -= t;
         }
+        if let Some(s) = &self.stiffening {
+            s.add_forces(q, v, g, &mut out[7..]);
+        }
     }
 
     /// Appends c_m M(q) + c_d C_gyro (the inertial part of the Newton matrix) at `offset`.
@@ -411,6 +443,30 @@ impl FfrfFullBody {
         }
         if !self.faces.is_identity() {
             self.faces.push_transformed(&full, offset, out);
+        }
+        if let (Some(g), true) = (&self.stiffening, c_m != 0.0) {
+            // the acceleration cases' block N of the mass (docs/theory.md §5.7, §6.6)
+            g.push_mass(q, c_m, offset, out);
+        }
+    }
+
+    /// Appends c_d C + c_k K of the geometric stiffening (docs/theory.md §5.7), if on.
+    fn push_stiffening(&self, q: &[f64], v: &[f64], coeffs: [f64; 2], offset: usize, out: &mut Triplets) {
+        if let Some(g) = &self.stiffening {
+            g.push_tangent(q, v, coeffs, offset, out);
+        }
+    }
+
+    /// out = M(q) a without the acceleration stiffening's block N (the kinetic part).
+    fn inertia_times(&self, q: &[f64], a: &[f64], out: &mut [f64]) {
+        let (qx, ax) = (self.full_coords(q), self.full_coords(a));
+        let pose = self.inertia.pose(&qx);
+        if self.faces.is_identity() {
+            self.inertia.mass_times(&pose, &ax, out);
+        } else {
+            let mut f = vec![0.0; qx.len()];
+            self.inertia.mass_times(&pose, &ax, &mut f);
+            self.contract_into(&f, out);
         }
     }
 
@@ -645,6 +701,8 @@ impl Formulation for FfrfFullBody {
         self.push_elastic(1.0, 0.0, 0, &mut c);
         let mut k = Triplets::new();
         self.push_elastic(0.0, 1.0, 0, &mut k);
+        self.push_stiffening(q, v, [1.0, 0.0], 0, &mut c);
+        self.push_stiffening(q, v, [0.0, 1.0], 0, &mut k);
         for (t, m) in [(&c, &mut *damping), (&k, &mut *stiffness)] {
             for ((&i, &j), &x) in t.rows.iter().zip(&t.cols).zip(&t.vals) {
                 m[(i, j)] += x;
@@ -677,7 +735,7 @@ impl Formulation for FfrfFullBody {
     }
     fn energy(&self, q: &[f64], v: &[f64], gravity: &Vector3<f64>) -> BodyEnergy {
         let mut mv = vec![0.0; v.len()];
-        self.mass_times(q, v, &mut mv);
+        self.inertia_times(q, v, &mut mv);
         let kinetic = 0.5 * v.iter().zip(&mv).map(|(a, b)| a * b).sum::<f64>();
         let mut kq = vec![0.0; self.faces.n_reduced()];
         self.stiffness.times(&q[7..], &mut kq);
@@ -880,15 +938,11 @@ impl SparseBody for FfrfFullBody {
         (0..7).collect()
     }
 
+    /// M(q) a, with the acceleration stiffening's N a when that term is on (docs/theory.md §5.7).
     fn mass_times(&self, q: &[f64], a: &[f64], out: &mut [f64]) {
-        let (qx, ax) = (self.full_coords(q), self.full_coords(a));
-        let pose = self.inertia.pose(&qx);
-        if self.faces.is_identity() {
-            self.inertia.mass_times(&pose, &ax, out);
-        } else {
-            let mut f = vec![0.0; qx.len()];
-            self.inertia.mass_times(&pose, &ax, &mut f);
-            self.contract_into(&f, out);
+        self.inertia_times(q, a, out);
+        if let Some(g) = &self.stiffening {
+            g.add_mass_times(q, a, &mut out[7..]);
         }
     }
 
@@ -902,6 +956,7 @@ impl SparseBody for FfrfFullBody {
     ) {
         self.push_inertia(q, v, [c_m, c_d], offset, out);
         self.push_elastic(c_d, c_k, offset, out);
+        self.push_stiffening(q, v, [c_d, c_k], offset, out);
     }
 
     fn marker_load_tangent_triplets(
@@ -951,6 +1006,11 @@ impl RotatedBlock for FfrfFullBody {
     /// makes the block its own (LU) factorisation.
     fn rotation(&self, q: &[f64], v: &[f64], coeffs: [f64; 3]) -> Option<nalgebra::Matrix3<f64>> {
         let (_, ratio) = self.gyroscopic_ratio(q, v, coeffs);
+        // the centrifugal geometric stiffness changes the nodal block with ω: no constant S₀
+        // (docs/theory.md §5.7)
+        if self.stiffening.as_ref().is_some_and(|g| g.spins(q, v)) {
+            return None;
+        }
         (ratio <= self.gyroscopic_left_out() || self.corrects(ratio))
             .then(nalgebra::Matrix3::identity)
     }

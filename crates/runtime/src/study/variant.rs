@@ -192,12 +192,14 @@ pub fn with_formulation(
             geometric_stiffness: None,
         }),
         (_, old) => {
-            // an ffrf-full body keeps its frame and RBE2 choices
-            let (frame, rbe2) = match old {
-                BodyModel::Full(f) if f.formulation == formulation => {
-                    (f.frame.clone(), f.rbe2.clone())
-                }
-                _ => (None, None),
+            // an ffrf-full body keeps its frame, RBE2 and geometric stiffness choices
+            let (frame, rbe2, geometric_stiffness) = match old {
+                BodyModel::Full(f) if f.formulation == formulation => (
+                    f.frame.clone(),
+                    f.rbe2.clone(),
+                    f.geometric_stiffness.clone(),
+                ),
+                _ => (None, None, None),
             };
             BodyModel::Full(FullBody {
                 formulation,
@@ -205,6 +207,7 @@ pub fn with_formulation(
                 damping: rayleigh(body, name)?,
                 frame,
                 rbe2,
+                geometric_stiffness,
             })
         }
     };

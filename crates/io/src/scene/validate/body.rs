@@ -46,7 +46,7 @@ const FULL_KEYS: [&str; 9] = [
     "markers",
 ];
 /// Keys of an ffrf-full body: those of [`FULL_KEYS`] and the model choices.
-const FFRF_FULL_KEYS: [&str; 11] = [
+const FFRF_FULL_KEYS: [&str; 12] = [
     "name",
     "formulation",
     "file",
@@ -58,6 +58,7 @@ const FFRF_FULL_KEYS: [&str; 11] = [
     "markers",
     "frame",
     "rbe2",
+    "geometric_stiffness",
 ];
 /// Keys of a rigid body.
 const RIGID_KEYS: [&str; 11] = [
@@ -314,10 +315,6 @@ fn full(c: &mut Checker, b: &RawBody, formulation: Formulation) -> Option<FullBo
         ("mass", b.mass.as_ref().map(|v| v.span())),
         ("com", b.com.as_ref().map(|v| v.span())),
         ("inertia", b.inertia.as_ref().map(|v| v.span())),
-        (
-            "geometric_stiffness",
-            b.geometric_stiffness.as_ref().map(|v| v.span()),
-        ),
     ] {
         if let Some(span) = span {
             let keys: &[&str] = if formulation == Formulation::FfrfFull {
@@ -361,13 +358,58 @@ fn full(c: &mut Checker, b: &RawBody, formulation: Formulation) -> Option<FullBo
         None => None,
     };
     let (frame, rbe2) = model_keys(c, b, formulation, &what)?;
+    let geometric_stiffness = full_geometric(c, b, formulation, &what, &mut ok);
     ok.then_some(FullBody {
         formulation,
         file: file?,
         damping,
         frame,
         rbe2,
+        geometric_stiffness,
     })
+}
+
+/// `geometric_stiffness` of a full-order body: the cases for ffrf-full (docs/theory.md §5.7);
+/// refused for acf with what to use instead (docs/theory.md §18.16), and as not applicable for
+/// the other full-order formulations. Clears `ok` on a refusal.
+fn full_geometric(
+    c: &mut Checker,
+    b: &RawBody,
+    formulation: Formulation,
+    what: &str,
+    ok: &mut bool,
+) -> Option<Located<GeometricCases>> {
+    let g = b.geometric_stiffness.as_ref()?;
+    match formulation {
+        Formulation::FfrfFull => match geometric_cases(c, g) {
+            Some(cases) => Some(Located::new(cases, g.span())),
+            None => {
+                *ok = false;
+                None
+            }
+        },
+        Formulation::Acf => {
+            c.report(
+                &g.span(),
+                ProblemKind::Conflict,
+                "`geometric_stiffness` is not implemented for formulation = \"acf\": the ACF \
+                 frame is only a measurement of the nodal positions, so the centrifugal prestress \
+                 would depend on q̇ through that frame (docs/theory.md §18.16); use formulation = \
+                 \"ffrf-full\" with `geometric_stiffness` (the same mesh, file made with `reduce … \
+                 --for ffrf-full --geometric-stiffness`), or formulation = \"nonlinear\" for \
+                 large deformation"
+                    .to_string(),
+            );
+            *ok = false;
+            None
+        }
+        _ => {
+            let keys: &[&str] = &FULL_KEYS;
+            not_applicable(c, &g.span(), "geometric_stiffness", what, keys);
+            *ok = false;
+            None
+        }
+    }
 }
 
 /// `frame` and `rbe2` of a full-order body: checked values for ffrf-full, refused for the

@@ -31,7 +31,7 @@ pub fn load_factors(w: &Vector3<f64>) -> [f64; CENTRIFUGAL_CASES] {
 }
 
 /// ∂λ_c/∂ω (row c, rad/s).
-fn load_factor_gradient(w: &Vector3<f64>) -> [[f64; 3]; CENTRIFUGAL_CASES] {
+pub(crate) fn load_factor_gradient(w: &Vector3<f64>) -> [[f64; 3]; CENTRIFUGAL_CASES] {
     [
         [2.0 * w[0], 0.0, 0.0],
         [0.0, 2.0 * w[1], 0.0],

@@ -77,6 +77,16 @@ impl SparseMatrix {
         }
     }
 
+    /// Order n.
+    pub fn order(&self) -> usize {
+        self.n
+    }
+
+    /// The compressed-row pattern (row pointers, column indices) and the values.
+    pub fn parts(&self) -> (&[usize], &[usize], &[f64]) {
+        (&self.indptr, &self.indices, &self.data)
+    }
+
     /// Row sums A·1 (n).
     pub fn row_sums(&self) -> Vec<f64> {
         (0..self.n)
