@@ -34,6 +34,7 @@ mod force_element_tangent;
 mod free_flight;
 mod full_same_model;
 mod gcms_rho_one;
+mod geometric_stiffness_full;
 mod geometric_stiffness_tangent;
 mod guards;
 mod outputs;
