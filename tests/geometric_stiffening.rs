@@ -27,9 +27,14 @@ use std::path::Path;
 use flexbody_io::body::BodyReader;
 use flexbody_reduce::material::{Material, Materials};
 use flexbody_reduce::pipeline::{reduce, ReduceRequest, Silent};
-use flexbody_runtime::formulation::{FfrfBody, Formulation, InitialState, ModalDamping};
+use flexbody_runtime::formulation::{
+    FfrfBody, FfrfFullBody, Formulation, InitialState, ModalDamping, Triplets,
+};
 use flexbody_runtime::load::{
     enable_acceleration_stiffness, enable_geometric_stiffness, load_ffrf_body, FfrfRequest,
+};
+use flexbody_runtime::load_ffrf_full::{
+    enable_geometric_stiffness as enable_full, load_ffrf_full_body, FfrfFullRequest,
 };
 use flexbody_runtime::rotation::ep_g_local;
 use nalgebra::{DMatrix, DVector, SymmetricEigen, Vector3, Vector4};
@@ -309,7 +314,7 @@ fn reduce_refuses_the_option_without_a_mode_basis() {
     req.geometric_stiffness = true;
     let err = reduce(&req, &Silent).unwrap_err().to_string();
     assert!(
-        err.contains("--geometric-stiffness") && err.contains("add ffrf to --for"),
+        err.contains("--geometric-stiffness") && err.contains("add ffrf or ffrf-full to --for"),
         "{err}"
     );
 }
@@ -320,7 +325,9 @@ fn the_scene_key_is_refused_where_it_does_not_apply() {
     std::fs::write(dir.path().join("b.h5"), b"").unwrap();
     for (formulation, words) in [
         ("fncf", "not for fncf"),
-        ("acf", "`geometric_stiffness` does not apply to an acf body"),
+        ("acf", "not implemented for formulation = \"acf\""),
+        ("acf", "use formulation = \"ffrf-full\""),
+        ("gcms", "`geometric_stiffness` does not apply to a gcms body"),
     ] {
         let text = format!(
             "[simulation]\nend_time = 0.1\nstep = 0.01\nintegrator = \"generalized-alpha\"\n\n[[body]]\nname = \"b\"\n\
@@ -569,4 +576,184 @@ fn the_scene_key_names_the_cases_and_refuses_other_names() {
             && err.contains("\"centrifugal\", \"all\""),
         "{err}"
     );
+}
+
+/// The beam clamped at `left` for ffrf and ffrf-full with the unit-case geometric stiffness,
+/// projected and full-order (docs/theory.md §5.7).
+fn full_beam_file(dir: &Path) -> std::path::PathBuf {
+    let out = dir.join("beam-full.h5");
+    let mut req = ReduceRequest::new(
+        root().join("data/meshes/beam_tet10.msh"),
+        &out,
+        MODES,
+        Materials::uniform(Material::preset("steel").unwrap()),
+    );
+    req.fix = Some("left".into());
+    req.geometric_stiffness = true;
+    req.uses = vec![
+        flexbody_reduce::pipeline::FormulationKind::Ffrf,
+        flexbody_reduce::pipeline::FormulationKind::FfrfFull,
+    ];
+    let o = reduce(&req, &Silent).expect("reduce the beam");
+    assert!(o.geometric_nodal.expect("full-order part").support.contains("left"));
+    out
+}
+
+/// A sparse matrix as summed triplets, with its product.
+struct Entries(Vec<(usize, usize, f64)>);
+
+impl Entries {
+    fn times(&self, x: &DMatrix<f64>) -> DMatrix<f64> {
+        let mut out = DMatrix::zeros(x.nrows(), x.ncols());
+        for &(i, j, v) in &self.0 {
+            for c in 0..x.ncols() {
+                out[(i, c)] += v * x[(j, c)];
+            }
+        }
+        out
+    }
+}
+
+/// The nodal block (coordinates ≥ 7) of `c_m M + c_k K` of the iteration matrix at (q, v).
+fn nodal_block(b: &FfrfFullBody, q: &[f64], v: &[f64], coeffs: [f64; 3]) -> Entries {
+    let mut t = Triplets::new();
+    b.sparse()
+        .expect("ffrf-full is sparse")
+        .iteration_matrix(q, v, coeffs, 0, &mut t);
+    Entries(
+        (0..t.len())
+            .filter(|&e| t.rows[e] >= 7 && t.cols[e] >= 7)
+            .map(|e| (t.rows[e] - 7, t.cols[e] - 7, t.vals[e]))
+            .collect(),
+    )
+}
+
+/// The first flapwise (z) frequency \[rad/s\] of the full-order clamped beam spinning at Ω about
+/// body z: the lowest z-dominant eigenpair of K(Ω) v = ω² M̄_r v, K(Ω) = the nodal stiffness
+/// of the analytic tangent (K̄_r + Σ λ_c K_G,c,r) plus the centrifugal q-derivative it leaves
+/// out, M̄_r (I ⊗ w~w~) = −Ω² M̄_r on the x and y components; by subspace iteration with the
+/// sparse Cholesky factor of K(Ω), started from the file's modes `start` (rows of q_r).
+fn full_flapwise(b: &FfrfFullBody, start: &DMatrix<f64>, omega: f64) -> f64 {
+    use faer::linalg::solvers::Solve;
+    use faer::sparse::linalg::solvers::{Llt, SymbolicLlt};
+    use faer::sparse::{SparseColMat, Triplet};
+    let n = b.n_coordinates();
+    let nr = n - 7;
+    let (mut q, mut v) = (vec![0.0; n], vec![0.0; n]);
+    q[3] = 1.0;
+    let th = Vector4::new(1.0, 0.0, 0.0, 0.0);
+    let td = ep_g_local(&th).transpose() * Vector3::new(0.0, 0.0, omega) * 0.25;
+    v[3..7].copy_from_slice(td.as_slice());
+    let m = nodal_block(b, &q, &v, [1.0, 0.0, 0.0]);
+    let mut k = nodal_block(b, &q, &v, [0.0, 0.0, 1.0]);
+    for &(i, j, x) in &m.0 {
+        if i % 3 == j % 3 && i % 3 < 2 {
+            k.0.push((i, j, -omega * omega * x));
+        }
+    }
+    let trip: Vec<Triplet<usize, usize, f64>> =
+        k.0.iter().map(|&(i, j, x)| Triplet::new(i, j, x)).collect();
+    let ks = SparseColMat::<usize, f64>::try_new_from_triplets(nr, nr, &trip).unwrap();
+    let sym = SymbolicLlt::try_new(ks.symbolic(), faer::Side::Lower).unwrap();
+    let llt = Llt::try_new_with_symbolic(sym, ks.as_ref(), faer::Side::Lower)
+        .expect("K(Ω) is positive definite up to 3 ω₀");
+    let mut x = start.clone();
+    let mut best = f64::NAN;
+    for _ in 0..12 {
+        let mx = m.times(&x);
+        let mut y = faer::Mat::<f64>::from_fn(nr, x.ncols(), |r, c| mx[(r, c)]);
+        llt.solve_in_place(y.as_mut());
+        let y = DMatrix::from_fn(nr, x.ncols(), |r, c| y[(r, c)]);
+        // Rayleigh–Ritz on span(y)
+        let kr = y.transpose() * k.times(&y);
+        let mr = y.transpose() * m.times(&y);
+        let l = ((&mr + mr.transpose()) * 0.5).cholesky().unwrap().l();
+        let li = l.try_inverse().unwrap();
+        let a = &li * ((&kr + kr.transpose()) * 0.5) * li.transpose();
+        let eig = SymmetricEigen::new((&a + a.transpose()) * 0.5);
+        let vecs = li.transpose() * eig.eigenvectors;
+        x = &y * &vecs;
+        best = f64::NAN;
+        for (c, &lam) in eig.eigenvalues.iter().enumerate() {
+            let col = x.column(c);
+            let (mut z, mut all) = (0.0, 0.0);
+            for (r, s) in col.iter().enumerate() {
+                all += s * s;
+                if r % 3 == 2 {
+                    z += s * s;
+                }
+            }
+            if z / all > 0.99 && (best.is_nan() || lam.sqrt() < best) {
+                best = lam.sqrt();
+            }
+        }
+        for c in 0..x.ncols() {
+            let nrm = x.column(c).norm();
+            x.column_mut(c).scale_mut(1.0 / nrm);
+        }
+    }
+    best
+}
+
+/// The rotating cantilever of [`rotating_cantilever_follows_the_beam_and_southwell`] without
+/// modal reduction: ffrf-full (frame clamped at `left`, every free node a coordinate) with the
+/// full-order unit-case geometric stiffness (docs/theory.md §5.7), its first flapwise
+/// frequency from the full sparse eigenproblem against the Euler–Bernoulli beam with the exact
+/// centrifugal tension (1 % up to Ω = 3 ω₀) and its small-speed Southwell coefficient against
+/// 1.193 (1 %).
+#[test]
+fn rotating_cantilever_without_reduction_follows_the_beam_and_southwell() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = full_beam_file(dir.path());
+    let r = BodyReader::open(&file).unwrap();
+    let modes = r.modes().unwrap().unwrap();
+    let fixed = r.node_set("left").unwrap();
+    let req = FfrfFullRequest {
+        damping: ModalDamping::None,
+        initial: InitialState::default(),
+        model: Default::default(),
+    };
+    let mut stiff = load_ffrf_full_body(&file, "beam", &req).unwrap();
+    enable_full(&file, &mut stiff, false).unwrap();
+    let free: Vec<usize> = (0..modes.n_dofs)
+        .filter(|d| !fixed.contains(&((d / 3) as u32)))
+        .collect();
+    assert_eq!(stiff.n_coordinates(), 7 + free.len(), "the clamped model");
+    let start = DMatrix::from_fn(free.len(), 8, |i, j| modes.basis[free[i] * modes.n_modes + j]);
+    let w0 = full_flapwise(&stiff, &start, 0.0);
+    let b0 = beam_reference(0.0);
+    let rs = 0.05;
+    let w = full_flapwise(&stiff, &start, rs * w0);
+    let kappa = (w * w - w0 * w0) / (rs * w0).powi(2);
+    println!("ffrf-full: ω₀ = {w0:.4} rad/s, Southwell κ at Ω = {rs} ω₀: {kappa:.4} (literature 1.193)");
+    assert!((kappa / 1.193 - 1.0).abs() < 0.01, "κ = {kappa}");
+    for ratio in [0.5, 1.0, 2.0, 3.0] {
+        let w = full_flapwise(&stiff, &start, ratio * w0);
+        let beam = beam_reference(ratio * b0) / b0;
+        let err = w / w0 / beam - 1.0;
+        println!("ffrf-full Ω = {ratio} ω₀: ω/ω₀ {:.4}, beam {beam:.4} ({err:+.2e})", w / w0);
+        assert!(err.abs() < 0.01, "Ω = {ratio} ω₀: {} vs {beam}", w / w0);
+    }
+}
+
+#[test]
+fn the_scene_key_is_read_for_ffrf_full() {
+    use flexbody_io::scene::{BodyModel, GeometricCases};
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("b.h5"), b"").unwrap();
+    for (value, cases) in [
+        ("true", GeometricCases::Centrifugal),
+        ("\"all\"", GeometricCases::All),
+        ("false", GeometricCases::Off),
+    ] {
+        let text = format!(
+            "[simulation]\nend_time = 0.1\nstep = 0.01\nintegrator = \"generalized-alpha\"\n\n[[body]]\nname = \"b\"\n\
+             formulation = \"ffrf-full\"\nfile = \"b.h5\"\ngeometric_stiffness = {value}\n"
+        );
+        let scene = flexbody_io::scene::parse_scene(&text, &dir.path().join("s.toml")).unwrap();
+        let BodyModel::Full(f) = &scene.bodies[0].model else {
+            panic!("not a full-order body")
+        };
+        assert_eq!(f.geometric_stiffness.as_ref().map(|g| g.value), Some(cases));
+    }
 }

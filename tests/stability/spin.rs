@@ -176,8 +176,9 @@ impl SpinUp {
         let (omega, period, h, j_hub) = (self.omega, self.period, self.step, self.j_hub);
         let end = 1.5 * period;
         // the full-order reference of this case: Buckens frame, averaged clamp (ffrf-full's own
-        // default is now the basis's model: the clamp frame and a rigid clamp)
-        let model = if f == "ffrf-full" {
+        // default is now the basis's model: the clamp frame and a rigid clamp); lines given in
+        // `extra` choose the ffrf-full model themselves
+        let model = if f == "ffrf-full" && extra.is_empty() {
             "frame = \"buckens\"\nrbe2 = \"averaged\"\n".to_string()
         } else {
             extra.to_string()
@@ -1013,3 +1014,124 @@ const STIFFENED_NOTE: &str = "The centrifugal geometric stiffness (docs/theory.m
      ω₁ the key is off by default, so the runs of spin-kane-below are unchanged; the stiffened \
      run differs from the plain one by the figure given. Times per step: one run each on a \
      shared machine; BENCHMARKS.md `## Geometric stiffening cost` has the measured cost.";
+
+/// The stiffened ffrf-full variants of [`kane_spin_up_beam_full_order_with_geometric_stiffness`]:
+/// label, the lines added to the body table, the speeds (× ω₁).
+const FULL_STIFFENED: [(&str, &str, &[f64]); 4] = [
+    (
+        "ffrf-full, frame on the RBE2 clamp (the basis's model), `true`",
+        "geometric_stiffness = true\n",
+        &[0.5, 1.5],
+    ),
+    (
+        "ffrf-full, frame on the RBE2 clamp, `\"all\"`",
+        "geometric_stiffness = \"all\"\n",
+        &[1.5],
+    ),
+    (
+        "ffrf-full, Buckens frame, averaged clamp, `true`",
+        "frame = \"buckens\"\nrbe2 = \"averaged\"\ngeometric_stiffness = true\n",
+        &[1.5],
+    ),
+    (
+        "ffrf-full, Buckens frame, averaged clamp, `\"all\"`",
+        "frame = \"buckens\"\nrbe2 = \"averaged\"\ngeometric_stiffness = \"all\"\n",
+        &[0.5, 1.5],
+    ),
+];
+
+/// Kane's spin-up beam of [`kane_spin_up_beam_with_geometric_stiffness`] without modal
+/// reduction: the block reduced `--for ffrf,ffrf-full --geometric-stiffness` (the 8-mode
+/// default basis, so the unit cases' stress is that of the beam clamped at `left`), run as
+/// ffrf-full with the full-order unit-case geometric stiffness (docs/theory.md §5.7) in the
+/// variants of [`FULL_STIFFENED`], and as the stiffened 8-mode ffrf, all against the
+/// geometrically nonlinear reference (docs/theory.md §18.15, §18.16).
+#[test]
+#[ignore = "long: `make stability`"]
+fn kane_spin_up_beam_full_order_with_geometric_stiffness() {
+    let dir = tempfile::tempdir().unwrap();
+    let w1 = clamped_first_frequency(dir.path());
+    let file = dir.path().join("full-geo.h5");
+    let o = CbBasis::DEFAULT_8
+        .reduce_with(
+            &file,
+            vec![FormulationKind::Ffrf, FormulationKind::FfrfFull],
+            true,
+        )
+        .unwrap_or_else(|e| panic!("{e}"));
+    let spin = |ratio: f64| kane_case(w1, o.mass, ratio);
+    let mut texts = Vec::new();
+    let mut offs: Vec<Vec<(f64, f64)>> = Vec::new();
+    let variants = FULL_STIFFENED
+        .iter()
+        .map(|(l, e, r)| (*l, "ffrf-full", *e, *r))
+        .chain([(
+            "ffrf, CB 8 modes, RBE2 clamp, frame on the clamp, `true`",
+            "ffrf",
+            "geometric_stiffness = true\n",
+            &[0.5, 1.5][..],
+        )]);
+    for (label, f, extra, ratios) in variants {
+        let mut figures = Vec::new();
+        let mut off_v = Vec::new();
+        for &ratio in ratios {
+            let s = spin(ratio);
+            let reference = nonlinear_reference(&s);
+            let (text, off) = match (s.run_with(dir.path(), &file, f, extra), reference) {
+                (Ok(run), Ok(nl)) => {
+                    let off = run.off(&nl);
+                    (
+                        format!(
+                            "{ratio} ω₁ {off:.1e} ({:.2} its/step, {:.0} µs/step)",
+                            run.newton, run.us_per_step
+                        ),
+                        off,
+                    )
+                }
+                (Err(e), _) => (format!("{ratio} ω₁ {}", failure(&e)), f64::NAN),
+                (_, Err(e)) => (format!("{ratio} ω₁ nonlinear {}", failure(&e)), f64::NAN),
+            };
+            figures.push(text);
+            off_v.push((ratio, off));
+        }
+        texts.push(format!("{label}: {}", figures.join(", ")));
+        offs.push(off_v);
+    }
+    // the verdict: the basis's model with `true` and the Buckens model with "all" within 5 %
+    let within = |v: usize, limit: f64| offs[v].iter().all(|&(_, off)| off < limit);
+    let ok = within(0, 0.05) && within(3, 0.05);
+    row(
+        "spin-kane-full-stiffened",
+        GROUP,
+        "long",
+        &format!(
+            "Kane's spin-up (as spin-kane-*, ω₁ = {w1:.0} rad/s) to 0.5 and 1.5 ω₁ of ffrf-full \
+             with the full-order unit-case geometric stiffness (`reduce --for ffrf,ffrf-full \
+             --geometric-stiffness`, stress of the beam clamped at its RBE2 clamp; scene \
+             `geometric_stiffness`), in the basis's model (frame on the rigid clamp) and in the \
+             Buckens frame with the averaged clamp, and the stiffened 8-mode ffrf of the same file, \
+             against the geometrically nonlinear reference; disagreement = max_t |δ − δ_nl| / \
+             peak |δ_nl|"
+        ),
+        format!(
+            "against nonlinear (max_t |δ − δ_nl| / peak |δ_nl|) — {}",
+            texts.join("; ")
+        ),
+        "ffrf-full stiffened within 5 % of nonlinear at 0.5 and 1.5 ω₁ with `true` in the \
+         basis's model and with `\"all\"` in the Buckens frame",
+        ok,
+        FULL_STIFFENED_NOTE,
+    );
+    assert!(ok, "{texts:?}");
+}
+
+/// The note of `spin-kane-full-stiffened`.
+const FULL_STIFFENED_NOTE: &str = "ffrf-full combines the full-order unit-case matrices \
+     K_G,c = H_c ⊗ I₃ of `/geometric_stiffness_nodal` with the frame's ω ⊗ ω (and, with \
+     `\"all\"`, its accelerations and gravity) exactly as ffrf combines their projections \
+     Ψᵀ K_G,c Ψ (docs/theory.md §5.7); in the basis's model it is the stiffened ffrf with a \
+     complete basis. Unstiffened, ffrf-full is 0.36 off above ω₁ (spin-kane-above). In the \
+     Buckens frame the centrifugal cases alone are incomplete (the frame origin is not the \
+     spin axis's point of the beam; docs/theory.md §18.15), `\"all\"` adds the translational \
+     cases. acf has no geometric stiffness (docs/theory.md §18.16): use ffrf-full stiffened or \
+     nonlinear.";

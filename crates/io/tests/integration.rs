@@ -18,6 +18,7 @@ mod fuzz_support;
 // the test files, one module each
 mod body_errors;
 mod body_geometric;
+mod body_geometric_nodal;
 mod body_h5py;
 mod body_nonlinear;
 mod body_parts;
