@@ -7,7 +7,7 @@
 //!   centrifugal cases) and with `geometric_stiffness = "all"` (also the angular- and
 //!   translational-acceleration cases with gravity);
 //! - Kane's spin-up beam of data/scenes/kane_spin_up.toml (block_hex8 cantilever on a driven
-//!   hub, to 1.5 ω₁, h = 0.02/Ω), one body file `--for ffrf,acf,nonlinear` (8-mode
+//!   hub, to 1.5 ω₁, h = 0.02/Ω), one body file `--for ffrf,acf,nonlinear,ffrf-full` (8-mode
 //!   Craig–Bampton, RBE2 clamp, `--geometric-stiffness`), run as `acf`, as `nonlinear` and as the
 //!   stiffened ffrf that the stability suite compares with `nonlinear` (spin-kane-stiffened).
 //!
@@ -24,7 +24,7 @@
 //! Each run: the scene built through the library, `run::run` timed alone (initial
 //! accelerations, steps, outputs), best of `--repeat`, a fresh build each time; `--steps` steps
 //! of the rotor, `--kane-steps` of Kane's beam (default its whole run). `--only` runs
-//! one variant (plain, centrifugal, all, kane-ffrf, kane-acf, kane-nonlinear) on an existing
+//! one variant (plain, centrifugal, all, kane-ffrf, kane-acf, kane-nonlinear, kane-full, kane-full-stiffened) on an existing
 //! body file and prints its figures (what `--callgrind` runs under valgrind).
 
 use std::path::{Path, PathBuf};
@@ -71,7 +71,7 @@ struct Variant {
 }
 
 /// The body variants compared; within a case the first is the ratios' denominator.
-const VARIANTS: [Variant; 6] = [
+const VARIANTS: [Variant; 8] = [
     Variant {
         name: "plain",
         case: Case::Rotor,
@@ -114,6 +114,20 @@ const VARIANTS: [Variant; 6] = [
         key: "geometric_stiffness = true",
         label: "ffrf (CB, 8 modes), `geometric_stiffness = true`",
     },
+    Variant {
+        name: "kane-full",
+        case: Case::Kane,
+        formulation: Some("ffrf-full"),
+        key: "",
+        label: "ffrf-full (frame on the RBE2 clamp, 270 nodal coordinates)",
+    },
+    Variant {
+        name: "kane-full-stiffened",
+        case: Case::Kane,
+        formulation: Some("ffrf-full"),
+        key: "geometric_stiffness = true",
+        label: "ffrf-full, `geometric_stiffness = true` (docs/theory.md §5.7)",
+    },
 ];
 
 struct Opts {
@@ -131,7 +145,8 @@ struct Opts {
 
 const USAGE: &str = "usage: bench-geometric [--steps N] [--kane-steps N] [--repeat N] [--out DIR] \
      [--benchmarks FILE] [--callgrind N] [--no-write] \
-     [--only plain|centrifugal|all|kane-acf|kane-nonlinear|kane-ffrf --body FILE]";
+     [--only plain|centrifugal|all|kane-acf|kane-nonlinear|kane-ffrf|kane-full|kane-full-stiffened \
+     --body FILE]";
 
 fn parse(args: &mut Args) -> Result<Opts, OptionError> {
     let mut o = Opts {
@@ -159,7 +174,7 @@ fn parse(args: &mut Args) -> Result<Opts, OptionError> {
                 o.only = Some(VARIANTS.iter().position(|x| x.name == v).ok_or_else(|| {
                     OptionError::Invalid(format!(
                         "--only {v:?}: use one of plain, centrifugal, all, kane-acf, \
-                         kane-nonlinear, kane-ffrf"
+                         kane-nonlinear, kane-ffrf, kane-full, kane-full-stiffened"
                     ))
                 })?);
             }
@@ -304,6 +319,7 @@ fn reduce_kane_body(body: &Path) -> Result<(), String> {
         FormulationKind::Ffrf,
         FormulationKind::Acf,
         FormulationKind::Nonlinear,
+        FormulationKind::FfrfFull,
     ];
     reduce(&req, &Silent).map_err(|e| e.to_string())?;
     Ok(())
@@ -492,6 +508,14 @@ fn kane_reading(rows: &[Timing], counts: &[Count], span: &str) -> String {
     let (nl, acf) = (index("kane-nonlinear"), index("kane-acf"));
     let (cpu, instr) = ratios(rows, counts, "kane-nonlinear", "kane-acf");
     let (ffrf, _) = ratios(rows, counts, "kane-ffrf", "kane-acf");
+    let (full_cpu, full_instr) = ratios(rows, counts, "kane-full-stiffened", "kane-full");
+    let full = match full_instr {
+        Some((step, iteration)) => format!(
+            "{full_cpu:.2} × plain ffrf-full's CPU time per step, {step:.2} × its instructions \
+             per step and {iteration:.2} × per Newton iteration"
+        ),
+        None => format!("{full_cpu:.2} × plain ffrf-full's CPU time per step"),
+    };
     let counted = match instr {
         Some((step, iteration)) => {
             let why = if iteration < 1.0 {
@@ -511,7 +535,10 @@ fn kane_reading(rows: &[Timing], counts: &[Count], span: &str) -> String {
     format!(
         "\nMeasured: over {span} `nonlinear` costs {cpu:.2} × acf's CPU time per step, \
          with {:.2} against {:.2} Newton iterations per step{counted} The stiffened reduced ffrf \
-         costs {ffrf:.3} × acf's CPU time per step.\n",
+         costs {ffrf:.3} × acf's CPU time per step. The stiffened ffrf-full costs {full} \
+         (the stiffening's products on the node graph, and while the beam spins its nodal block \
+         assembled and factorised at every refresh instead of the constant S₀, docs/theory.md \
+         §5.7).\n",
         rows[nl].newton, rows[acf].newton
     )
 }
@@ -563,12 +590,13 @@ fn section(o: &Opts, rows: &[Timing], counts: &[Count], geo_s: f64, reduce_s: f6
          **The nonlinear reference against acf.** Kane's spin-up beam of `{KANE_SCENE}` \
          (`{KANE_MESH}`, 99 nodes, 40 hex8 elements, on a driven hub, spin-up to 1.5 ω₁, h = \
          0.02/Ω, ρ∞ = 0.9; timed over {kane} steps{whole}), one body file (8-mode \
-         Craig–Bampton, RBE2 clamp, `--geometric-stiffness`, `--for ffrf,acf,nonlinear`) run as \
+         Craig–Bampton, RBE2 clamp, `--geometric-stiffness`, `--for ffrf,acf,nonlinear,ffrf-full`) run as \
          `acf` (co-rotated linear strain, one factorised stiffness rotated with the best-fit \
          frame), as `nonlinear` (total-Lagrangian SVK, docs/theory.md §10.2: the elements' \
          force and tangent at every evaluation, the body refactorised at every refresh) and as \
          the stiffened reduced ffrf that follows `nonlinear` to 2 % in the stability suite \
-         (docs/stability.md, `spin-kane-stiffened`; docs/theory.md §18.15).\n\n{}\n{}",
+         (docs/stability.md, `spin-kane-stiffened`; docs/theory.md §18.15), and as ffrf-full \
+         plain and with its full-order geometric stiffness (`spin-kane-full-stiffened`).\n\n{}\n{}",
         table(Case::Rotor, rows, counts) + &rotor_reading(rows, counts),
         table(Case::Kane, rows, counts),
         kane_reading(

@@ -165,7 +165,7 @@ pub struct Args {
     /// reference conditions), for the scene key `geometric_stiffness = true` of ffrf bodies
     /// (centrifugal stiffening of rotating bodies). With ffrf-full in --for also the
     /// full-order matrices (/geometric_stiffness_nodal: per case a sparse n×n H_c, K_G = H_c ⊗ I₃,
-    /// about 1.3 × the size of /fe/stiffness) for ffrf-full bodies. Needs a mesh, and a mode
+    /// about 1.2 × the size of /fe) for ffrf-full bodies. Needs a mesh, and a mode
     /// basis or ffrf-full in --for.
     #[arg(long = "geometric-stiffness")]
     pub geometric_stiffness: bool,
