@@ -327,7 +327,10 @@ fn the_scene_key_is_refused_where_it_does_not_apply() {
         ("fncf", "not for fncf"),
         ("acf", "not implemented for formulation = \"acf\""),
         ("acf", "use formulation = \"ffrf-full\""),
-        ("gcms", "`geometric_stiffness` does not apply to a gcms body"),
+        (
+            "gcms",
+            "`geometric_stiffness` does not apply to a gcms body",
+        ),
     ] {
         let text = format!(
             "[simulation]\nend_time = 0.1\nstep = 0.01\nintegrator = \"generalized-alpha\"\n\n[[body]]\nname = \"b\"\n\
@@ -595,7 +598,11 @@ fn full_beam_file(dir: &Path) -> std::path::PathBuf {
         flexbody_reduce::pipeline::FormulationKind::FfrfFull,
     ];
     let o = reduce(&req, &Silent).expect("reduce the beam");
-    assert!(o.geometric_nodal.expect("full-order part").support.contains("left"));
+    assert!(o
+        .geometric_nodal
+        .expect("full-order part")
+        .support
+        .contains("left"));
     out
 }
 
@@ -719,19 +726,26 @@ fn rotating_cantilever_without_reduction_follows_the_beam_and_southwell() {
         .filter(|d| !fixed.contains(&((d / 3) as u32)))
         .collect();
     assert_eq!(stiff.n_coordinates(), 7 + free.len(), "the clamped model");
-    let start = DMatrix::from_fn(free.len(), 8, |i, j| modes.basis[free[i] * modes.n_modes + j]);
+    let start = DMatrix::from_fn(free.len(), 8, |i, j| {
+        modes.basis[free[i] * modes.n_modes + j]
+    });
     let w0 = full_flapwise(&stiff, &start, 0.0);
     let b0 = beam_reference(0.0);
     let rs = 0.05;
     let w = full_flapwise(&stiff, &start, rs * w0);
     let kappa = (w * w - w0 * w0) / (rs * w0).powi(2);
-    println!("ffrf-full: ω₀ = {w0:.4} rad/s, Southwell κ at Ω = {rs} ω₀: {kappa:.4} (literature 1.193)");
+    println!(
+        "ffrf-full: ω₀ = {w0:.4} rad/s, Southwell κ at Ω = {rs} ω₀: {kappa:.4} (literature 1.193)"
+    );
     assert!((kappa / 1.193 - 1.0).abs() < 0.01, "κ = {kappa}");
     for ratio in [0.5, 1.0, 2.0, 3.0] {
         let w = full_flapwise(&stiff, &start, ratio * w0);
         let beam = beam_reference(ratio * b0) / b0;
         let err = w / w0 / beam - 1.0;
-        println!("ffrf-full Ω = {ratio} ω₀: ω/ω₀ {:.4}, beam {beam:.4} ({err:+.2e})", w / w0);
+        println!(
+            "ffrf-full Ω = {ratio} ω₀: ω/ω₀ {:.4}, beam {beam:.4} ({err:+.2e})",
+            w / w0
+        );
         assert!(err.abs() < 0.01, "Ω = {ratio} ω₀: {} vs {beam}", w / w0);
     }
 }

@@ -57,8 +57,13 @@ fn nodal_geometric_stiffness_round_trips() {
     let body = with_nodal(90);
     write_body(&path, &body).unwrap();
     let back = read_body(&path).unwrap();
-    assert_eq!(back.geometric_stiffness_nodal, body.geometric_stiffness_nodal);
-    assert!(BodyReader::open(&path).unwrap().has_nodal_geometric_stiffness());
+    assert_eq!(
+        back.geometric_stiffness_nodal,
+        body.geometric_stiffness_nodal
+    );
+    assert!(BodyReader::open(&path)
+        .unwrap()
+        .has_nodal_geometric_stiffness());
     let plain = dir.path().join("plain.h5");
     write_body(&plain, &synthetic_body(91)).unwrap();
     let r = BodyReader::open(&plain).unwrap();

@@ -53,7 +53,9 @@ fn block(dir: &Path, modes: usize) -> PathBuf {
     req.uses = vec![FormulationKind::Ffrf, FormulationKind::FfrfFull];
     req.geometric_stiffness = true;
     let o = reduce(&req, &Silent).expect("reduce the block");
-    let g = o.geometric_nodal.expect("the full-order geometric stiffness");
+    let g = o
+        .geometric_nodal
+        .expect("the full-order geometric stiffness");
     assert!(g.support.contains("left"), "{}", g.support);
     assert_eq!(g.matrices.len(), 12);
     out
@@ -125,13 +127,22 @@ fn wiggle(n: usize, scale: f64, seed: f64) -> Vec<f64> {
         .collect()
 }
 
-fn forces(b: &dyn Formulation, q: &DVector<f64>, v: &DVector<f64>, g: &Vector3<f64>) -> DVector<f64> {
+fn forces(
+    b: &dyn Formulation,
+    q: &DVector<f64>,
+    v: &DVector<f64>,
+    g: &Vector3<f64>,
+) -> DVector<f64> {
     let mut f = vec![0.0; q.len()];
     b.forces(q.as_slice(), v.as_slice(), g, &mut f);
     DVector::from_vec(f)
 }
 
-fn tangents(b: &dyn Formulation, q: &DVector<f64>, v: &DVector<f64>) -> (DMatrix<f64>, DMatrix<f64>) {
+fn tangents(
+    b: &dyn Formulation,
+    q: &DVector<f64>,
+    v: &DVector<f64>,
+) -> (DMatrix<f64>, DMatrix<f64>) {
     let n = q.len();
     let (mut k, mut c) = (DMatrix::zeros(n, n), DMatrix::zeros(n, n));
     b.tangent(q.as_slice(), v.as_slice(), &mut k, &mut c);
@@ -221,7 +232,12 @@ fn ffrf_full_stiffened_equals_ffrf_stiffened_with_a_complete_basis() {
 }
 
 /// Central differences of `f` along coordinate `j` with step `h`.
-fn column(f: &dyn Fn(&DVector<f64>) -> DVector<f64>, x: &DVector<f64>, j: usize, h: f64) -> DVector<f64> {
+fn column(
+    f: &dyn Fn(&DVector<f64>) -> DVector<f64>,
+    x: &DVector<f64>,
+    j: usize,
+    h: f64,
+) -> DVector<f64> {
     let (mut p, mut m) = (x.clone(), x.clone());
     p[j] += h;
     m[j] -= h;
@@ -237,7 +253,8 @@ fn fd_errors(file: &Path, model: ModelChoice) -> [f64; 3] {
     let nr = plain.n_coordinates() - 7;
     let (q, v) = state(&wiggle(nr, 1e-5, 0.7), &wiggle(nr, 1e-3, 2.1));
     let g = Vector3::new(0.5, -9.81, 2.0);
-    let term = |q: &DVector<f64>, v: &DVector<f64>| forces(&cent, q, v, &g) - forces(&plain, q, v, &g);
+    let term =
+        |q: &DVector<f64>, v: &DVector<f64>| forces(&cent, q, v, &g) - forces(&plain, q, v, &g);
     let (ks, cs) = tangents(&cent, &q, &v);
     let (kp, cp) = tangents(&plain, &q, &v);
     let (dk, dc) = (ks - kp, cs - cp);
@@ -285,7 +302,10 @@ fn ffrf_full_stiffening_tangents_match_central_differences() {
     ] {
         let [ek, ec, en] = fd_errors(&file, model);
         println!("{label}: K {ek:.1e}, C {ec:.1e}, N {en:.1e}");
-        assert!(ek < 1e-6 && ec < 1e-6 && en < 1e-7, "{label}: {ek:e} {ec:e} {en:e}");
+        assert!(
+            ek < 1e-6 && ec < 1e-6 && en < 1e-7,
+            "{label}: {ek:e} {ec:e} {en:e}"
+        );
     }
 }
 

@@ -140,7 +140,10 @@ fn add_element(
 }
 
 /// Every solid element of the mesh with its family and material.
-pub(super) fn elements<'m>(mesh: &'m Mesh, materials: &Materials) -> Result<Vec<Element<'m>>, GeometricError> {
+pub(super) fn elements<'m>(
+    mesh: &'m Mesh,
+    materials: &Materials,
+) -> Result<Vec<Element<'m>>, GeometricError> {
     let mut out = Vec::with_capacity(mesh.volume_element_count());
     for block in mesh.volumes.iter().filter(|b| !b.is_empty()) {
         let fam = family(block.kind)

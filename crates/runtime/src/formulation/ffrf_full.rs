@@ -451,7 +451,14 @@ impl FfrfFullBody {
     }
 
     /// Appends c_d C + c_k K of the geometric stiffening (docs/theory.md §5.7), if on.
-    fn push_stiffening(&self, q: &[f64], v: &[f64], coeffs: [f64; 2], offset: usize, out: &mut Triplets) {
+    fn push_stiffening(
+        &self,
+        q: &[f64],
+        v: &[f64],
+        coeffs: [f64; 2],
+        offset: usize,
+        out: &mut Triplets,
+    ) {
         if let Some(g) = &self.stiffening {
             g.push_tangent(q, v, coeffs, offset, out);
         }

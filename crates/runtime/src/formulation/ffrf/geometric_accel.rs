@@ -37,7 +37,10 @@ pub fn load_factors(
 
 /// ∂(Aᵀ(θ) x)/∂θ (3×4) for a global vector x, exact for any θ: A is quadratic in θ, so the
 /// central difference with unit steps is its derivative.
-pub(crate) fn rotation_transpose_derivative(theta: &Vector4<f64>, x: &Vector3<f64>) -> Matrix3x4<f64> {
+pub(crate) fn rotation_transpose_derivative(
+    theta: &Vector4<f64>,
+    x: &Vector3<f64>,
+) -> Matrix3x4<f64> {
     let mut d = Matrix3x4::zeros();
     for k in 0..4 {
         let mut e = Vector4::zeros();

@@ -54,7 +54,9 @@ impl CaseMatrices {
             };
             all.push(s);
         }
-        let first = all.first().ok_or("/geometric_stiffness_nodal has no cases")?;
+        let first = all
+            .first()
+            .ok_or("/geometric_stiffness_nodal has no cases")?;
         let (indptr, indices, _) = first.parts();
         let (indptr, indices) = (indptr.to_vec(), indices.to_vec());
         let cases = all.len();
