@@ -155,6 +155,14 @@ impl CaseMatrices {
     }
 }
 
+/// The six case columns `cols` (six vectors of one length) as rows of six values.
+fn by_rows(cols: &[Vec<f64>]) -> Vec<[f64; 6]> {
+    let n = cols.first().map_or(0, Vec::len);
+    (0..n)
+        .map(|r| std::array::from_fn(|k| cols[k][r]))
+        .collect()
+}
+
 /// The geometric stiffening of an `ffrf-full` body: the centrifugal cases always, the
 /// acceleration cases with `geometric_stiffness = "all"`.
 #[derive(Debug, Clone)]
@@ -252,9 +260,9 @@ impl NodalStiffening {
         let cols = acc.case_products(&q[7..]);
         let at = ep_rotation(&theta).transpose();
         let gb = ep_g_local(&theta);
-        for r in 0..q.len() - 7 {
-            let b_alpha = Vector3::new(cols[0][r], cols[1][r], cols[2][r]);
-            let b_a = Vector3::new(cols[3][r], cols[4][r], cols[5][r]);
+        for (r, row) in by_rows(&cols).iter().enumerate() {
+            let b_alpha = Vector3::new(row[0], row[1], row[2]);
+            let b_a = Vector3::new(row[3], row[4], row[5]);
             let n_r = at.transpose() * b_a; // (B_a Aᵀ)_r = (A b_a)ᵀ
             let n_t = gb.transpose() * b_alpha;
             for k in 0..3 {
@@ -294,10 +302,10 @@ impl NodalStiffening {
         }
         let cols = self.centrifugal.case_products(&q[7..]);
         let kt: Matrix3x4<f64> = -ep_g_local(&theta_dot) * c_k + ep_g_local(&theta) * c_d;
-        for r in 0..q.len() - 7 {
+        for (r, row) in by_rows(&cols).iter().enumerate() {
             let mut d = Vector3::zeros();
-            for (col, g) in cols.iter().zip(&grad) {
-                d += Vector3::from(*g) * col[r];
+            for (x, g) in row.iter().zip(&grad) {
+                d += Vector3::from(*g) * *x;
             }
             let row = kt.transpose() * d;
             for k in 0..4 {
