@@ -537,8 +537,8 @@ fn kane_reading(rows: &[Timing], counts: &[Count], span: &str) -> String {
          with {:.2} against {:.2} Newton iterations per step{counted} The stiffened reduced ffrf \
          costs {ffrf:.3} × acf's CPU time per step. The stiffened ffrf-full costs {full} \
          (the stiffening's products on the node graph, and while the beam spins its nodal block \
-         assembled and factorised at every refresh instead of the constant S₀, docs/theory.md \
-         §5.7).\n",
+         assembled and factorised at every refresh instead of the constant S₀; \
+         docs/theory.md §5.7).\n",
         rows[nl].newton, rows[acf].newton
     )
 }

@@ -274,7 +274,7 @@ impl NodalStiffening {
         }
     }
 
-    /// Appends c_k K + c_d C of the centrifugal term (docs/theory.md §5.7, as §6.5):
+    /// Appends c_k K + c_d C of the centrifugal term (docs/theory.md §5.7, as docs/theory.md §6.5):
     /// K_ff += Σ λ_c K_G,c; K_fθ += D (−G_b(θ̇)); C_fθ̇ += D G_b(θ), with
     /// D = Σ_c (K_G,c q_r) ⊗ ∂λ_c/∂ω (n_r × 3). The acceleration cases' q-tangent is not
     /// included (it depends on q̈ and g, docs/theory.md §6.6, §18.14).
