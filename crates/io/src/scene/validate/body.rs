@@ -46,7 +46,7 @@ const FULL_KEYS: [&str; 9] = [
     "markers",
 ];
 /// Keys of an ffrf-full body: those of [`FULL_KEYS`] and the model choices.
-const FFRF_FULL_KEYS: [&str; 11] = [
+const FFRF_FULL_KEYS: [&str; 12] = [
     "name",
     "formulation",
     "file",
@@ -58,6 +58,7 @@ const FFRF_FULL_KEYS: [&str; 11] = [
     "markers",
     "frame",
     "rbe2",
+    "geometric_stiffness",
 ];
 /// Keys of a rigid body.
 const RIGID_KEYS: [&str; 11] = [
@@ -270,8 +271,9 @@ fn ffrf(c: &mut Checker, b: &RawBody, formulation: Formulation) -> Option<FfrfBo
         c.report(
             &g.span,
             ProblemKind::Conflict,
-            "`geometric_stiffness` is implemented for formulation = \"ffrf\" and \"ffrf-lumped\" \
-             (docs/theory.md §6.5), not for fncf: use formulation = \"ffrf\", or drop the key"
+            "`geometric_stiffness` is implemented for formulation = \"ffrf\", \"ffrf-lumped\" and \
+             \"ffrf-full\" (docs/theory.md §6.5), not for fncf: use formulation = \"ffrf\", or drop \
+             the key"
                 .to_string(),
         );
         ok = false;
@@ -320,9 +322,6 @@ fn full(c: &mut Checker, b: &RawBody, formulation: Formulation) -> Option<FullBo
             ok = false;
         }
     }
-    if let Some(g) = &b.geometric_stiffness {
-        ok &= geometric_stiffness_on_full(c, g, formulation);
-    }
     let Some(raw_file) = &b.file else {
         let make = format!("--for {}", formulation.name());
         c.report(
@@ -355,13 +354,42 @@ fn full(c: &mut Checker, b: &RawBody, formulation: Formulation) -> Option<FullBo
         None => None,
     };
     let (frame, rbe2) = model_keys(c, b, formulation, &what)?;
+    let geometric_stiffness = full_geometric(c, b, formulation, &mut ok);
     ok.then_some(FullBody {
         formulation,
         file: file?,
         damping,
         frame,
         rbe2,
+        geometric_stiffness,
     })
+}
+
+/// `geometric_stiffness` of a full-order body: the cases for ffrf-full (docs/theory.md §5.7);
+/// for the other full-order formulations `false` is accepted and anything else refused with the
+/// formulation's own reason (acf: docs/theory.md §18.16). Clears `ok` on a refusal.
+fn full_geometric(
+    c: &mut Checker,
+    b: &RawBody,
+    formulation: Formulation,
+    ok: &mut bool,
+) -> Option<Located<GeometricCases>> {
+    let g = b.geometric_stiffness.as_ref()?;
+    match formulation {
+        Formulation::FfrfFull => match geometric_cases(c, g) {
+            Some(cases) => Some(Located::new(cases, g.span())),
+            None => {
+                *ok = false;
+                None
+            }
+        },
+        _ => {
+            if !geometric_stiffness_on_full(c, g, formulation) {
+                *ok = false;
+            }
+            None
+        }
+    }
 }
 
 /// `frame` and `rbe2` of a full-order body: checked values for ffrf-full, refused for the
@@ -632,20 +660,23 @@ fn geometric_stiffness_on_full(
              (Green–Lagrange) strain stiffens it under any prestress (docs/theory.md §10.2); \
              remove the key or set it false"
             .to_string(),
-        Formulation::Acf => "an acf body has no geometric stiffening (its elastic force is \
-             linear in the co-rotated frame, so a spinning acf beam is under-stiffened, \
-             docs/theory.md §18.15): use formulation = \"ffrf\" with a Craig–Bampton basis \
-             (`reduce --basis cb --geometric-stiffness`), or formulation = \"nonlinear\"; \
-             or set the key false"
+        Formulation::Acf => "an acf body has no geometric stiffening: the ACF frame is only a \
+             measurement of the nodal positions, so the centrifugal prestress would depend on q̇ \
+             through that frame (docs/theory.md §18.16); use formulation = \"ffrf-full\" with \
+             `geometric_stiffness` (file made with `reduce … --for ffrf-full \
+             --geometric-stiffness`), formulation = \"ffrf\" with a Craig–Bampton basis \
+             (`reduce --basis cb --geometric-stiffness`), or formulation = \"nonlinear\"; or set \
+             the key false"
             .to_string(),
         Formulation::Linear => "a linear body has no geometric stiffening (linear FE about the \
-             undeformed mesh, small displacements): use formulation = \"ffrf\" with \
-             `reduce --geometric-stiffness`, or formulation = \"nonlinear\"; or set the key false"
+             undeformed mesh, small displacements): use formulation = \"ffrf-full\" or \"ffrf\" \
+             with `reduce --geometric-stiffness`, or formulation = \"nonlinear\"; or set the key \
+             false"
             .to_string(),
         other => format!(
-            "`geometric_stiffness` is implemented for formulation = \"ffrf\" and \
-             \"ffrf-lumped\" (docs/theory.md §6.5), not for {}: use formulation = \"ffrf\", \
-             or set the key false",
+            "`geometric_stiffness` is implemented for formulation = \"ffrf\", \"ffrf-lumped\" \
+             and \"ffrf-full\" (docs/theory.md §6.5), not for {}: use formulation = \"ffrf\" \
+             or \"ffrf-full\", or set the key false",
             other.name()
         ),
     };
