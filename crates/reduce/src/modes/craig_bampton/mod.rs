@@ -479,19 +479,8 @@ fn rbe2_columns(
     }
     let mut rhs = apply_stiffness(&fe.stiffness, t.as_ref());
     rhs *= faer::Scale(-1.0);
-    let fixed: Vec<u32> = interfaces
-        .iter()
-        .flat_map(|i| i.nodes.iter().copied())
-        .collect();
-    let eo = EigenOptions {
-        n_modes: n_normal,
-        tol: opts.tol,
-        threads: opts.threads,
-        engine: opts.engine,
-        factor_precision: opts.factor_precision,
-        progress: opts.progress,
-        ..Default::default()
-    };
+    let fixed = interface_nodes(interfaces);
+    let eo = fixed_interface_options(n_normal, opts);
     let solved =
         clamped_modes_and_solves(&fe.stiffness, &fe.mass_scalar, &fixed, rhs.as_ref(), &eo)
             .map_err(|e| match e {
@@ -601,19 +590,8 @@ fn fixed_interface_solve(
 ) -> Result<FixedInterfaceSolve, CbError> {
     validate(fe, nodes, interfaces)?;
     if !has_rbe3(interfaces) {
-        let fixed: Vec<u32> = interfaces
-            .iter()
-            .flat_map(|i| i.nodes.iter().copied())
-            .collect();
-        let eo = EigenOptions {
-            n_modes: n_normal,
-            tol: opts.tol,
-            threads: opts.threads,
-            engine: opts.engine,
-            factor_precision: opts.factor_precision,
-            progress: opts.progress,
-            ..Default::default()
-        };
+        let fixed = interface_nodes(interfaces);
+        let eo = fixed_interface_options(n_normal, opts);
         let modes = clamped_modes(&fe.stiffness, &fe.mass_scalar, &fixed, &eo)?;
         return Ok((modes.vectors, modes.eigenvalues, Some(modes.stats)));
     }
@@ -673,6 +651,28 @@ fn refuse_for_rbe3(interfaces: &[Interface], opts: &CbOptions) -> Result<(), CbE
         return Err(CbError::SingleFactorRbe3 { names: names() });
     }
     Ok(())
+}
+
+/// Every interface node, in interface order: the nodes held in the fixed-interface problem.
+fn interface_nodes(interfaces: &[Interface]) -> Vec<u32> {
+    interfaces
+        .iter()
+        .flat_map(|i| i.nodes.iter().copied())
+        .collect()
+}
+
+/// Eigen options of the fixed-interface problem: `n_normal` modes with the basis's tolerance,
+/// threads, engine, factor precision and progress.
+fn fixed_interface_options<'a>(n_normal: usize, opts: &CbOptions<'a>) -> EigenOptions<'a> {
+    EigenOptions {
+        n_modes: n_normal,
+        tol: opts.tol,
+        threads: opts.threads,
+        engine: opts.engine,
+        factor_precision: opts.factor_precision,
+        progress: opts.progress,
+        ..Default::default()
+    }
 }
 
 fn has_rbe3(interfaces: &[Interface]) -> bool {
