@@ -402,10 +402,8 @@ mod drift_tests {
         for (rho, what) in [(Some(1.0), "rho_inf = 1"), (None, "rk4")] {
             let w = energy_drift_warning(7.9e-2, rho).unwrap();
             assert!(w.ends_with("reduce the step"), "{what}: {w}");
-            assert!(
-                !w.contains("rho_inf") && w.contains("docs/theory.md §17.3"),
-                "{what}: {w}"
-            );
+            let cite = "docs/theory.md §17.3";
+            assert!(!w.contains("rho_inf") && w.contains(cite), "{what}: {w}");
         }
     }
 }
