@@ -41,7 +41,7 @@ mod tests {
     fn a_failure_just_above_the_tolerance_names_the_stall_level_and_the_key() {
         let h = divergence_hint(2.18, 1e-10);
         assert!(
-            h.contains("at 2.180e-10 relative") && h.contains("2.18 × the tolerance"),
+            h.contains("at 2.180e-10 relative") && h.contains("2.180 × the tolerance"),
             "{h}"
         );
         assert!(
