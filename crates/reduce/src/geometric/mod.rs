@@ -113,6 +113,14 @@ pub fn geometric_stiffness(
     support: &Support,
     basis: MatRef<'_, f64>,
 ) -> Result<GeometricStiffness, GeometricError> {
+    basis_rows(mesh, basis)?;
+    let states = unit_states(fe, mesh, support)?;
+    projected(mesh, materials, &states, basis)
+}
+
+/// The mesh's node count n, or the shape error if `basis` does not have 3n rows (checked before
+/// the static solves, so a wrong basis costs nothing).
+fn basis_rows(mesh: &Mesh, basis: MatRef<'_, f64>) -> Result<usize, GeometricError> {
     let n = mesh.node_count();
     if basis.nrows() != 3 * n {
         return Err(GeometricError::Shape {
@@ -120,8 +128,7 @@ pub fn geometric_stiffness(
             n_nodes: n,
         });
     }
-    let states = unit_states(fe, mesh, support)?;
-    projected(mesh, materials, &states, basis)
+    Ok(n)
 }
 
 /// The static states of the unit inertial loads of `mesh` (assembled matrices `fe`) under
@@ -147,13 +154,7 @@ pub fn projected(
     states: &UnitStates,
     basis: MatRef<'_, f64>,
 ) -> Result<GeometricStiffness, GeometricError> {
-    let n = mesh.node_count();
-    if basis.nrows() != 3 * n {
-        return Err(GeometricError::Shape {
-            rows: basis.nrows(),
-            n_nodes: n,
-        });
-    }
+    basis_rows(mesh, basis)?;
     let matrices = project_on_basis(mesh, materials, states.states.as_ref(), basis)?;
     Ok(GeometricStiffness {
         n_modes: basis.ncols(),
