@@ -37,11 +37,51 @@ fn advise_huge_pages(_store: &mut Vec<f64>) {}
 /// Collects the values of every output at each recorded time (row-major, one `Vec<f64>` per
 /// output), to be written by [`write_hdf5`](super::write_hdf5) or
 /// [`write_csv`](super::write_csv).
-#[derive(Debug, Clone)]
+///
+/// Each output's storage holds zeros beyond the recorded rows, allocated zeroed (fresh pages
+/// from the kernel for large outputs, zero without a fill): a new row's slot is zeros without
+/// being written, so a row whose values come later costs nothing when it is recorded.
+#[derive(Debug)]
 pub struct Recorder {
     spec: ResultsSpec,
     times: Vec<f64>,
+    /// Per output `capacity × width` values: the recorded rows, then zeros.
     rows: Vec<Vec<f64>>,
+    /// Rows every output's storage holds.
+    capacity: usize,
+}
+
+/// `rows × width` zeros, allocated zeroed and backed by huge pages where the kernel allows
+/// ([`advise_huge_pages`]).
+fn zeroed_store(rows: usize, width: usize) -> Vec<f64> {
+    let mut store = vec![0.0; rows.saturating_mul(width)];
+    advise_huge_pages(&mut store);
+    store
+}
+
+impl Clone for Recorder {
+    /// A copy of the recorded rows, with storage for as many rows as this one (zeros beyond
+    /// them, untouched).
+    fn clone(&self) -> Recorder {
+        let n = self.times.len();
+        let rows = self
+            .spec
+            .outputs
+            .iter()
+            .zip(&self.rows)
+            .map(|(o, store)| {
+                let mut copy = zeroed_store(self.capacity, o.width());
+                copy[..n * o.width()].copy_from_slice(&store[..n * o.width()]);
+                copy
+            })
+            .collect();
+        Recorder {
+            spec: self.spec.clone(),
+            times: self.times.clone(),
+            rows,
+            capacity: self.capacity,
+        }
+    }
 }
 
 impl Recorder {
@@ -56,17 +96,36 @@ impl Recorder {
         let rows = spec
             .outputs
             .iter()
-            .map(|o| {
-                let mut store = Vec::with_capacity(capacity_hint.saturating_mul(o.width()));
-                advise_huge_pages(&mut store);
-                store
-            })
+            .map(|o| zeroed_store(capacity_hint, o.width()))
             .collect();
         Ok(Recorder {
             spec,
             times: Vec::with_capacity(capacity_hint),
             rows,
+            capacity: capacity_hint,
         })
+    }
+
+    /// Makes room for one more row: when the storage is full, every output's storage doubles
+    /// (zeros beyond the recorded rows, as [`Recorder::new`] makes it).
+    fn grow_for_row(&mut self) {
+        let n = self.times.len();
+        if n < self.capacity {
+            return;
+        }
+        let capacity = (2 * self.capacity).max(16);
+        for (o, store) in self.spec.outputs.iter().zip(&mut self.rows) {
+            let mut bigger = zeroed_store(capacity, o.width());
+            bigger[..n * o.width()].copy_from_slice(&store[..n * o.width()]);
+            *store = bigger;
+        }
+        self.capacity = capacity;
+    }
+
+    /// Output `k`'s slot of row `row` (its width).
+    fn slot(&mut self, k: usize, row: usize) -> &mut [f64] {
+        let w = self.spec.outputs[k].width();
+        &mut self.rows[k][row * w..(row + 1) * w]
     }
 
     /// Appends one row: `time` in s and one slice per output (in spec order) with exactly
@@ -83,7 +142,7 @@ impl Recorder {
             values.len(),
             self.spec.outputs.len()
         );
-        for ((out, row), store) in self.spec.outputs.iter().zip(values).zip(&mut self.rows) {
+        for (out, row) in self.spec.outputs.iter().zip(values) {
             assert_eq!(
                 row.len(),
                 out.width(),
@@ -92,26 +151,33 @@ impl Recorder {
                 out.width(),
                 row.len()
             );
-            store.extend_from_slice(row);
+        }
+        self.grow_for_row();
+        let n = self.times.len();
+        for (k, row) in values.iter().enumerate() {
+            self.slot(k, n).copy_from_slice(row);
         }
         self.times.push(time);
     }
 
     /// Appends one row at `time` \[s\] written in place: `fill(k, row)` is called for each
     /// output k in spec order with that output's slot of the new row (its width, zeros), so
-    /// a row goes straight into the recorder's storage (reserved by [`Recorder::new`]).
+    /// a row goes straight into the recorder's storage (reserved by [`Recorder::new`]). The
+    /// slot is zeros without being written: an output whose values come later
+    /// ([`Recorder::rows_mut`]) costs nothing here if `fill` leaves its slot alone.
     pub fn record_with(&mut self, time: f64, mut fill: impl FnMut(usize, &mut [f64])) {
-        for (k, (out, store)) in self.spec.outputs.iter().zip(&mut self.rows).enumerate() {
-            let start = store.len();
-            store.resize(start + out.width(), 0.0);
-            fill(k, &mut store[start..]);
+        self.grow_for_row();
+        let n = self.times.len();
+        for k in 0..self.rows.len() {
+            fill(k, self.slot(k, n));
         }
         self.times.push(time);
     }
 
     /// Rows `first .. first + count` of output `output` (spec order), row-major (`count ×
     /// width` values), to overwrite values recorded earlier: the runtime records the rows of a
-    /// modal stress output as zeros and writes a batch of them at once.
+    /// modal stress output as zeros (leaving their slots alone) and writes a batch of them at
+    /// once.
     ///
     /// # Panics
     /// If there is no such output or the rows are not all recorded (a programming error of
@@ -130,11 +196,13 @@ impl Recorder {
     /// Keeps the first `rows` rows and drops the later ones (nothing if it has fewer), e.g.
     /// when a simulation goes back to a saved state.
     pub fn truncate(&mut self, rows: usize) {
-        if rows >= self.times.len() {
+        let n = self.times.len();
+        if rows >= n {
             return;
         }
+        // the dropped rows back to zeros: a new row's slot is zeros
         for (out, store) in self.spec.outputs.iter().zip(&mut self.rows) {
-            store.truncate(rows * out.width());
+            store[rows * out.width()..n * out.width()].fill(0.0);
         }
         self.times.truncate(rows);
     }
@@ -161,9 +229,11 @@ impl Recorder {
 
     /// Outputs with their rows: (spec, values row-major `len() × width`).
     pub fn outputs(&self) -> impl Iterator<Item = (&OutputSpec, &[f64])> {
+        let n = self.times.len();
         self.spec
             .outputs
             .iter()
-            .zip(self.rows.iter().map(Vec::as_slice))
+            .zip(&self.rows)
+            .map(move |(o, store)| (o, &store[..n * o.width()]))
     }
 }

@@ -233,3 +233,42 @@ fn an_output_with_six_thousand_columns_round_trips() {
     assert_same_file(&file, &rec, &summary);
     assert_eq!(file.output("s").unwrap().spec.columns, names);
 }
+
+/// A new row's slot is zeros without being written: at first, past the reserved rows (the
+/// storage grows), and after `truncate` dropped rows that held values; a clone keeps the
+/// recorded rows and records on its own.
+#[test]
+fn new_slots_are_zeros_after_growth_truncation_and_cloning() {
+    let mut rec = Recorder::new(sample_spec(), 2).unwrap();
+    let zeros_seen = |rec: &mut Recorder, t: f64| {
+        let mut all_zero = true;
+        rec.record_with(t, |_, row| {
+            all_zero &= row.iter().all(|&x| x.to_bits() == 0)
+        });
+        all_zero
+    };
+    let fill = |rec: &mut Recorder, t: f64| rec.record_with(t, |_, row| row.fill(t + 1.0));
+    assert!(zeros_seen(&mut rec, 0.0));
+    for r in 1..40 {
+        fill(&mut rec, r as f64);
+    }
+    assert!(zeros_seen(&mut rec, 40.0), "past the reserved rows");
+    rec.truncate(5);
+    assert_eq!(rec.len(), 5);
+    assert!(zeros_seen(&mut rec, 5.0), "after truncate");
+    let copy = rec.clone();
+    fill(&mut rec, 6.0);
+    assert_eq!(copy.len(), 6);
+    for ((_, a), (o, b)) in copy.outputs().zip(rec.outputs()) {
+        let w = o.width();
+        assert_eq!(a.len(), 6 * w);
+        assert_eq!(bits(a), bits(&b[..6 * w]));
+        assert!(b[6 * w..].iter().all(|&x| x == 7.0));
+        // rows 1 … 4 hold their values, rows 0 and 5 zeros
+        assert!(a[w..5 * w]
+            .chunks(w)
+            .enumerate()
+            .all(|(r, row)| row.iter().all(|&x| x == r as f64 + 2.0)));
+        assert!(a[..w].iter().chain(&a[5 * w..]).all(|&x| x == 0.0));
+    }
+}
