@@ -168,7 +168,7 @@ fn time_kernel(
     for _ in 0..repeats {
         let t = process_cpu_seconds();
         for _ in 0..KERNEL_REPS / 8 {
-            let book = |_, i: usize, vm: f64| peaks[i] = peaks[i].max(vm);
+            let book = |_, i: usize, squared: f64| peaks[i] = peaks[i].max(squared);
             probe.evaluate_block(&block, batch, &mut scratch, book, &mut out);
             std::hint::black_box(&mut out);
         }

@@ -286,7 +286,7 @@ impl OutputHistory {
             let (states, scratch) = (&self.states[k], &mut self.scratch[k]);
             if p.quantity() == Quantity::MaxVonMises {
                 let peaks = self.peaks[k].get_or_insert_with(|| NodePeaks::new(p.nodes().len()));
-                let book = |r: usize, i, vm| peaks.observe(i, times[r], vm);
+                let book = |r: usize, i, squared| peaks.observe_squared(i, times[r], squared);
                 p.evaluate_block(states, count, scratch, book, out);
             } else {
                 p.evaluate_block(states, count, scratch, |_, _, _| {}, out);
@@ -338,7 +338,7 @@ impl OutputHistory {
             if p.quantity() == Quantity::MaxVonMises {
                 // every node's von Mises stress once: the row and the peaks
                 let peaks = self.peaks[k].get_or_insert_with(|| NodePeaks::new(p.nodes().len()));
-                let book = |i, vm| peaks.observe(i, s.time, vm);
+                let book = |i, squared| peaks.observe_squared(i, s.time, squared);
                 p.evaluate_peak_into(system, q, v, scratch, book, row);
             } else {
                 p.evaluate_peak_into(system, q, v, scratch, |_, _| {}, row);
@@ -397,6 +397,8 @@ impl OutputHistory {
 struct NodePeaks {
     /// Peak per node \[Pa\] (−∞ before the first row).
     peak: Vec<f64>,
+    /// Square of each peak \[Pa²\] (−∞ before the first row).
+    squared: Vec<f64>,
     /// Time of each peak \[s\].
     time: Vec<f64>,
 }
@@ -405,16 +407,24 @@ impl NodePeaks {
     fn new(n: usize) -> NodePeaks {
         NodePeaks {
             peak: vec![f64::NEG_INFINITY; n],
+            squared: vec![f64::NEG_INFINITY; n],
             time: vec![f64::NAN; n],
         }
     }
 
-    /// Books the von Mises stress `vm` of node `k` at time `t` (a NaN value is skipped).
+    /// Books the von Mises stress √x of node `k` at time `t` from its square x \[Pa²\] (a
+    /// NaN value is skipped): the root is taken only when x exceeds the node's largest
+    /// square so far, and the peak moves only when the root exceeds it, so peak and time
+    /// are those of booking √x itself (the root is monotone).
     #[inline]
-    fn observe(&mut self, k: usize, t: f64, vm: f64) {
-        if vm > self.peak[k] {
-            self.peak[k] = vm;
-            self.time[k] = t;
+    fn observe_squared(&mut self, k: usize, t: f64, x: f64) {
+        if x > self.squared[k] {
+            self.squared[k] = x;
+            let vm = x.sqrt();
+            if vm > self.peak[k] {
+                self.peak[k] = vm;
+                self.time[k] = t;
+            }
         }
     }
 

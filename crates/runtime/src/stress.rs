@@ -29,7 +29,7 @@ use crate::system::System;
 
 mod modal_rows;
 
-use modal_rows::{BlockScratch, ModalRows, OutOfSingleRange, RowPrecision};
+use modal_rows::{BlockScratch, Layout, ModalRows, OutOfSingleRange, RowPrecision};
 
 /// How the six Voigt components of each node are obtained.
 #[derive(Debug, Clone, PartialEq)]
@@ -126,6 +126,12 @@ impl StressProbe {
             StressPrecision::Double => RowPrecision::Double,
             StressPrecision::Single => RowPrecision::Single,
         };
+        // stress and strain rows in the order of their columns (written straight into the
+        // recorder), the others component by component per panel (one pass for von Mises)
+        let layout = match quantity {
+            Quantity::Stress | Quantity::Strain => Layout::NodeMajor,
+            _ => Layout::ComponentPanels,
+        };
         let probe = |recovery| StressProbe {
             body,
             nodes: nodes.to_vec(),
@@ -163,7 +169,8 @@ impl StressProbe {
                     .ok_or_else(|| no_data("stress modes (/stress)"))?;
                 let rows = ModalRows::from_node_major(m, nodes.len(), &data)
                     .in_precision(row_precision)
-                    .map_err(beyond_single)?;
+                    .map_err(beyond_single)?
+                    .in_layout(layout);
                 return Ok(probe(Recovery::Modal(rows)));
             }
         }
@@ -191,7 +198,8 @@ impl StressProbe {
             let psi = patch_mode_rows(&reader, &patch, mesh_nodes, m).map_err(fail)?;
             let rows = sparse_times_rows(&rows, &psi, m)
                 .in_precision(row_precision)
-                .map_err(beyond_single)?;
+                .map_err(beyond_single)?
+                .in_layout(layout);
             return Ok(probe(Recovery::Modal(rows)));
         }
         let (single, reference) = match precision {
@@ -325,8 +333,9 @@ impl StressProbe {
     }
 
     /// [`StressProbe::evaluate_into`] with reused buffers `scratch` (no allocation per call,
-    /// for any formulation) that also hands every node's von Mises stress to `book(k, σ_vM)`
-    /// in the same pass (`max_von_mises` probes; for other quantities `book` is not called).
+    /// for any formulation) that also hands every node's squared von Mises stress to
+    /// `book(k, σ_vM²)` \[Pa²\] in the same pass ([`von_mises_squared`]; `max_von_mises`
+    /// probes; for other quantities `book` is not called).
     pub fn evaluate_peak_into(
         &self,
         system: &System,
@@ -345,9 +354,9 @@ impl StressProbe {
             Quantity::MaxVonMises => {
                 let mut peak = Peak::default();
                 let done = self.for_each_voigt(system, q, v, scratch, |k, s| {
-                    let vm = von_mises(s);
-                    book(k, vm);
-                    peak.observe(k, vm);
+                    let squared = von_mises_squared(s);
+                    book(k, squared);
+                    peak.observe_squared(k, squared);
                 });
                 self.write_max_row(&peak, row);
                 done
@@ -453,10 +462,13 @@ impl StressProbe {
 
     /// The rows of a batch of `count` recorded rows from their states `block` (m × count,
     /// column r the state [`StressProbe::push_state`] appended for row r) into `out` (`count`
-    /// rows of [`StressProbe::width`], row-major), as one matrix–matrix product
-    /// (docs/theory.md §13.14); `book(r, k, σ_vM)` is handed every node's von Mises stress of
-    /// every row (`max_von_mises` probes; not called for other quantities), per node in row
-    /// order. Equal to [`StressProbe::evaluate_peak_into`] row by row to round-off.
+    /// rows of [`StressProbe::width`], row-major, e.g. the recorder's rows of the batch), as
+    /// one matrix–matrix product (docs/theory.md §13.14): `stress` and `strain` values are
+    /// multiplied straight into `out`, von Mises and principal values are formed from each
+    /// panel's product while it is in cache (docs/theory.md §13.18). `book(r, k, σ_vM²)` is
+    /// handed every node's squared von Mises stress of every row \[Pa²\] (`max_von_mises`
+    /// probes; not called for other quantities), per node in row order. Equal to
+    /// [`StressProbe::evaluate_peak_into`] row by row to round-off.
     ///
     /// # Panics
     /// If the probe is evaluated row by row ([`StressProbe::batch_state`] None) or the
@@ -479,26 +491,31 @@ impl StressProbe {
             Quantity::MaxVonMises => {
                 peaks.clear();
                 peaks.resize(count, Peak::default());
-                rows.for_each_in_block(block, count, scratch, |r, k, s| {
-                    let vm = von_mises(s);
-                    book(r, k, vm);
-                    peaks[r].observe(k, vm);
+                rows.squared_von_mises_in_block(block, count, scratch, |r, first, squared| {
+                    let peak = &mut peaks[r];
+                    for (i, &x) in squared.iter().enumerate() {
+                        book(r, first + i, x);
+                        peak.observe_squared(first + i, x);
+                    }
                 });
                 for (peak, row) in peaks.iter().zip(out.chunks_exact_mut(w)) {
                     self.write_max_row(peak, row);
                 }
             }
-            Quantity::VonMises => rows.for_each_in_block(block, count, scratch, |r, k, s| {
-                out[r * w + k] = von_mises(s)
-            }),
+            Quantity::VonMises => {
+                rows.squared_von_mises_in_block(block, count, scratch, |r, first, squared| {
+                    let row = &mut out[r * w + first..][..squared.len()];
+                    row.iter_mut()
+                        .zip(squared)
+                        .for_each(|(o, &x)| *o = x.sqrt());
+                })
+            }
             Quantity::PrincipalStress => {
                 rows.for_each_in_block(block, count, scratch, |r, k, s| {
                     out[r * w + 3 * k..r * w + 3 * k + 3].copy_from_slice(&principal_stresses(s))
                 })
             }
-            _ => rows.for_each_in_block(block, count, scratch, |r, k, s| {
-                out[r * w + 6 * k..r * w + 6 * k + 6].copy_from_slice(s)
-            }),
+            _ => rows.write_block(block, count, scratch, out),
         }
     }
 
@@ -603,6 +620,8 @@ const VOIGT: [&str; 6] = ["xx", "yy", "zz", "yz", "xz", "xy"];
 #[derive(Debug, Clone, Default)]
 struct Peak {
     best: Option<(usize, f64)>,
+    /// The largest squared von Mises stress observed \[Pa²\] ([`Peak::observe_squared`]).
+    squared: f64,
     nan: bool,
 }
 
@@ -612,6 +631,20 @@ impl Peak {
             self.nan = true;
         } else if self.best.is_none_or(|(_, b)| x > b) {
             self.best = Some((k, x));
+        }
+    }
+
+    /// [`Peak::observe`] of node k's von Mises stress √x from its square x \[Pa²\], the root
+    /// taken only when x exceeds every square before it (the same peak and node as
+    /// observing √x: the root is monotone, and a larger square of an equal root keeps the
+    /// earlier node).
+    #[inline]
+    fn observe_squared(&mut self, k: usize, x: f64) {
+        if x.is_nan() {
+            self.nan = true;
+        } else if self.best.is_none() || x > self.squared {
+            self.squared = x;
+            self.observe(k, x.sqrt());
         }
     }
 
@@ -685,10 +718,18 @@ fn tensor(s: &[f64; 6]) -> Matrix3<f64> {
 }
 
 /// Von Mises equivalent stress of Voigt stress `xx yy zz yz xz xy` \[Pa\] (docs/theory.md §13.8):
-/// √(½[(σxx−σyy)² + (σyy−σzz)² + (σzz−σxx)²] + 3(σyz² + σxz² + σxy²)).
+/// √(½[(σxx−σyy)² + (σyy−σzz)² + (σzz−σxx)²] + 3(σyz² + σxz² + σxy²)), the root of
+/// [`von_mises_squared`].
 pub fn von_mises(s: &[f64; 6]) -> f64 {
+    von_mises_squared(s).sqrt()
+}
+
+/// The square of [`von_mises`] \[Pa²\]: ½[(σxx−σyy)² + (σyy−σzz)² + (σzz−σxx)²] + 3(σyz² +
+/// σxz² + σxy²) (docs/theory.md §13.18); its root is [`von_mises`] bit for bit.
+#[inline(always)]
+pub fn von_mises_squared(s: &[f64; 6]) -> f64 {
     let d = (s[0] - s[1]).powi(2) + (s[1] - s[2]).powi(2) + (s[2] - s[0]).powi(2);
-    (0.5 * d + 3.0 * (s[3] * s[3] + s[4] * s[4] + s[5] * s[5])).sqrt()
+    0.5 * d + 3.0 * (s[3] * s[3] + s[4] * s[4] + s[5] * s[5])
 }
 
 /// Principal stresses of Voigt stress `xx yy zz yz xz xy`, descending σ₁ ≥ σ₂ ≥ σ₃ \[Pa\]
@@ -735,6 +776,41 @@ mod tests {
         // von Mises from the principal values equals von Mises from the components
         let vm_p = von_mises(&[p[0], p[1], p[2], 0.0, 0.0, 0.0]);
         assert!((vm_p - von_mises(&s)).abs() < 1e-10 * vm_p);
+    }
+
+    /// Observing squares gives the peak and node of observing their roots: ties of the root
+    /// keep the first node even where the squares differ, NaN makes it none.
+    #[test]
+    fn peaks_of_squares_equal_peaks_of_roots() {
+        // two neighbouring squares a < b with the same correctly rounded root
+        let up = |x: f64| f64::from_bits(x.to_bits() + 1);
+        let mut a = 2.0f64;
+        while a.sqrt() != up(a).sqrt() {
+            a = up(a);
+        }
+        let b = up(a);
+        assert!(a < b && a.sqrt() == b.sqrt());
+        let cases: [&[f64]; 5] = [
+            &[1.0, 4.0, 9.0, 4.0],
+            &[a, b, 1.0],
+            &[0.0, 0.0],
+            &[3.0, f64::NAN, 5.0],
+            &[],
+        ];
+        for squares in cases {
+            let (mut roots, mut sq) = (Peak::default(), Peak::default());
+            for (k, &x) in squares.iter().enumerate() {
+                roots.observe(k, x.sqrt());
+                sq.observe_squared(k, x);
+            }
+            let bits = |p: &Peak| p.best().map(|(k, x)| (k, x.to_bits()));
+            assert_eq!(bits(&sq), bits(&roots), "{squares:?}");
+        }
+        // [a, b]: node 0 keeps the peak, as with the roots
+        let mut p = Peak::default();
+        p.observe_squared(0, a);
+        p.observe_squared(1, b);
+        assert_eq!(p.best().map(|(k, _)| k), Some(0));
     }
 
     #[test]

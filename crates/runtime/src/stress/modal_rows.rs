@@ -1,12 +1,15 @@
 //! The stress-mode rows of a probe's nodes as one column-major 6k × m block Σ_N, and its
 //! product with a block of modal coordinates, one column per recorded row
-//! (docs/theory.md §13.5, §13.12, §13.14).
+//! (docs/theory.md §13.5, §13.12, §13.14, §13.18).
 //!
-//! Row 6i + c of Σ_N is component c (xx yy zz yz xz xy) of node i, column j mode j: entry
-//! (6i + c, j) at `6k·j + 6i + c`. A block of b recorded rows is Σ_N Z with Z the m × b
-//! modal coordinates (column r = ζ of row r), formed by faer's matrix–matrix product over
-//! panels of [`PANEL_NODES`] nodes, so that the rows are read once per block instead of once
-//! per row and each panel's product stays in L2 while it is handed out node by node.
+//! Column j of Σ_N is mode j; its rows come in panels of [`PANEL_NODES`] nodes, in one of two
+//! [`Layout`]s: node by node (row 6i + c = component c, xx yy zz yz xz xy, of node i: the
+//! order of a `stress` or `strain` row, so the product goes straight into the recorder) or,
+//! inside each panel, component by component (the six components of the panel's nodes as six
+//! runs, so von Mises of a panel is one vectorised pass). A block of b recorded rows is
+//! Σ_N Z with Z the m × b modal coordinates (column r = ζ of row r), formed by faer's
+//! matrix–matrix product panel by panel, so that the rows are read once per block instead of
+//! once per row and each panel's product stays in L2 while it is handed out.
 
 use faer::traits::ComplexField;
 use faer::{Accum, MatMut, MatRef, Par};
@@ -19,6 +22,17 @@ pub(crate) enum RowPrecision {
     /// Each value rounded to the nearest f32 (half the bytes), the modal coordinates rounded
     /// to f32 and the products summed in f32 (twice the SIMD width of f64).
     Single,
+}
+
+/// Order of the rows of [`ModalRows`] inside each panel of [`PANEL_NODES`] nodes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Layout {
+    /// Node by node: row 6i + c of the panel is component c of its node i (the column order
+    /// of `stress` and `strain` rows).
+    NodeMajor,
+    /// Component by component: row c·n + i of a panel of n nodes is component c of its node i
+    /// (von Mises and principal values, computed from six runs).
+    ComponentPanels,
 }
 
 /// The stored values of [`ModalRows`].
@@ -39,6 +53,28 @@ pub(crate) struct OutOfSingleRange {
     pub(crate) component: usize,
     /// The value \[Pa, or 1 for strains, per unit modal coordinate\].
     pub(crate) value: f64,
+}
+
+/// `zeta` rounded to f32 into `buffer`.
+fn rounded<'a>(buffer: &'a mut Vec<f32>, zeta: &[f64]) -> &'a [f32] {
+    buffer.clear();
+    buffer.extend(zeta.iter().map(|&x| x as f32));
+    buffer
+}
+
+/// First node and node count of panel `p` of the rows of `nodes` nodes.
+fn panel_of(p: usize, nodes: usize) -> (usize, usize) {
+    let first = p * PANEL_NODES;
+    (first, PANEL_NODES.min(nodes - first))
+}
+
+/// Row, inside a panel of `count` nodes in `layout`, of component c of its node i.
+#[inline(always)]
+fn position(layout: Layout, count: usize, i: usize, c: usize) -> usize {
+    match layout {
+        Layout::NodeMajor => 6 * i + c,
+        Layout::ComponentPanels => c * count + i,
+    }
 }
 
 /// A stored row value: f64, or f32 (widened exactly to f64 when handed out).
@@ -70,6 +106,8 @@ pub(crate) struct ModalRows {
     m: usize,
     /// Number of nodes k.
     nodes: usize,
+    /// Order of the rows inside a panel.
+    layout: Layout,
     /// 6k × m values, column-major.
     values: Values,
 }
@@ -84,6 +122,8 @@ pub(crate) struct BlockScratch {
     product_single: Vec<f32>,
     /// The modal coordinates rounded to f32 (m × b).
     zeta_single: Vec<f32>,
+    /// Squared von Mises stresses of a panel's nodes for one recorded row \[Pa²\].
+    squared: Vec<f64>,
 }
 
 impl ModalRows {
@@ -105,7 +145,43 @@ impl ModalRows {
         ModalRows {
             m,
             nodes,
+            layout: Layout::NodeMajor,
             values: Values::Double(data),
+        }
+    }
+
+    /// The same rows in `layout` (a permutation of the rows inside each panel; the values
+    /// and the products are unchanged).
+    pub(crate) fn in_layout(self, layout: Layout) -> ModalRows {
+        if layout == self.layout {
+            return self;
+        }
+        let rows = 6 * self.nodes;
+        // (row in the new layout) ← (row in the old one), for both directions
+        let order: Vec<usize> = (0..rows)
+            .map(|new| {
+                let (first, count) = panel_of(new / (6 * PANEL_NODES), self.nodes);
+                let local = new - 6 * first;
+                let (i, c) = match layout {
+                    Layout::NodeMajor => (local / 6, local % 6),
+                    Layout::ComponentPanels => (local % count, local / count),
+                };
+                6 * first + position(self.layout, count, i, c)
+            })
+            .collect();
+        fn permute<T: Copy>(data: &[T], rows: usize, order: &[usize]) -> Vec<T> {
+            data.chunks_exact(rows.max(1))
+                .flat_map(|column| order.iter().map(|&o| column[o]))
+                .collect()
+        }
+        let values = match &self.values {
+            Values::Double(d) => Values::Double(permute(d, rows, &order)),
+            Values::Single(d) => Values::Single(permute(d, rows, &order)),
+        };
+        ModalRows {
+            layout,
+            values,
+            ..self
         }
     }
 
@@ -157,6 +233,12 @@ impl ModalRows {
         }
     }
 
+    /// The order of the rows inside a panel.
+    #[cfg(test)]
+    fn layout(&self) -> Layout {
+        self.layout
+    }
+
     /// Number of modal coordinates m a column of the block has.
     pub(crate) fn modes(&self) -> usize {
         self.m
@@ -191,26 +273,165 @@ impl ModalRows {
         }
         match &self.values {
             Values::Double(data) => {
-                self.panels(data, zeta, b, &mut scratch.product, &mut f);
+                self.hand_out(data, zeta, b, &mut scratch.product, &mut f);
             }
             Values::Single(data) => {
-                let z = &mut scratch.zeta_single;
-                z.clear();
-                z.extend(zeta.iter().map(|&x| x as f32));
-                self.panels(data, z, b, &mut scratch.product_single, &mut f);
+                let z = rounded(&mut scratch.zeta_single, zeta);
+                self.hand_out(data, z, b, &mut scratch.product_single, &mut f);
             }
         }
     }
 
-    /// The block product panel by panel into `product`, handed out as in
+    /// Calls `f(r, first, σ²_vM)` for the `b` columns r of the block `zeta` (as
+    /// [`ModalRows::for_each_in_block`]) and every panel, `first` its first node and `σ²_vM`
+    /// the squared von Mises stresses of its nodes \[Pa²\] ([`super::von_mises_squared`] of
+    /// the σ [`ModalRows::for_each_in_block`] hands out, bit for bit), formed in one pass over
+    /// the panel's product while it is in cache; in the order of
     /// [`ModalRows::for_each_in_block`].
-    fn panels<T: Entry>(
+    pub(crate) fn squared_von_mises_in_block(
+        &self,
+        zeta: &[f64],
+        b: usize,
+        scratch: &mut BlockScratch,
+        mut f: impl FnMut(usize, usize, &[f64]),
+    ) {
+        assert_eq!(zeta.len(), self.m * b, "ModalRows: an m × b block");
+        let squared = &mut scratch.squared;
+        if self.m == 0 {
+            for r in 0..b {
+                for first in (0..self.nodes).step_by(PANEL_NODES) {
+                    f(r, first, &vec![0.0; PANEL_NODES.min(self.nodes - first)]);
+                }
+            }
+            return;
+        }
+        match &self.values {
+            Values::Double(data) => {
+                self.squared_panels(data, zeta, b, &mut scratch.product, squared, &mut f);
+            }
+            Values::Single(data) => {
+                let z = rounded(&mut scratch.zeta_single, zeta);
+                let product = &mut scratch.product_single;
+                self.squared_panels(data, z, b, product, squared, &mut f);
+            }
+        }
+    }
+
+    /// The block product Σ_N Z of the `b` columns of `zeta` (as
+    /// [`ModalRows::for_each_in_block`]) written into `out`, `b` rows of 6k values (row r's
+    /// values of node i at `6k·r + 6i + c`, the order of a `stress` or `strain` row): double
+    /// rows are multiplied straight into `out`, panel by panel, with no copy; single rows are
+    /// multiplied in f32 panel by panel and widened exactly into `out`. The values equal
+    /// those [`ModalRows::for_each_in_block`] hands out, bit for bit.
+    ///
+    /// # Panics
+    /// If the rows are not node-major ([`Layout::NodeMajor`]) or the lengths do not match (a
+    /// programming error of the caller).
+    pub(crate) fn write_block(
+        &self,
+        zeta: &[f64],
+        b: usize,
+        scratch: &mut BlockScratch,
+        out: &mut [f64],
+    ) {
+        assert_eq!(self.layout, Layout::NodeMajor, "ModalRows: node-major rows");
+        let rows = 6 * self.nodes;
+        assert_eq!(zeta.len(), self.m * b, "ModalRows: an m × b block");
+        assert_eq!(out.len(), rows * b, "ModalRows: b rows of 6k values");
+        if self.m == 0 {
+            out.fill(0.0);
+            return;
+        }
+        let data = match &self.values {
+            Values::Double(data) => data,
+            Values::Single(data) => {
+                let z = rounded(&mut scratch.zeta_single, zeta);
+                let product = &mut scratch.product_single;
+                self.panels(data, z, b, product, |first, _, column, r| {
+                    let row = &mut out[r * rows + 6 * first..][..column.len()];
+                    row.iter_mut()
+                        .zip(column)
+                        .for_each(|(o, &x)| *o = f64::from(x));
+                });
+                return;
+            }
+        };
+        let a = MatRef::from_column_major_slice(data, rows, self.m);
+        let z = MatRef::from_column_major_slice(zeta, self.m, b);
+        for first in (0..self.nodes).step_by(PANEL_NODES) {
+            let height = 6 * PANEL_NODES.min(self.nodes - first);
+            // rows 6·first … of every recorded row: a height × b matrix of column stride 6k
+            let dst = MatMut::from_column_major_slice_with_stride_mut(
+                &mut out[6 * first..],
+                height,
+                b,
+                rows,
+            );
+            let panel = a.subrows(6 * first, height);
+            faer::linalg::matmul::matmul(dst, Accum::Replace, panel, z, 1.0, Par::Seq);
+        }
+    }
+
+    /// [`ModalRows::for_each_in_block`] of the rows `data` and coordinates `zeta` in `T`.
+    fn hand_out<T: Entry>(
         &self,
         data: &[T],
         zeta: &[T],
         b: usize,
         product: &mut Vec<T>,
         f: &mut impl FnMut(usize, usize, &[f64; 6]),
+    ) {
+        let layout = self.layout;
+        self.panels(data, zeta, b, product, |first, count, column, r| {
+            for i in 0..count {
+                let s = std::array::from_fn(|c| column[position(layout, count, i, c)].into());
+                f(r, first + i, &s);
+            }
+        });
+    }
+
+    /// [`ModalRows::squared_von_mises_in_block`] of the rows `data` and coordinates `zeta` in
+    /// `T`, `squared` the reused buffer of a panel's values.
+    fn squared_panels<T: Entry>(
+        &self,
+        data: &[T],
+        zeta: &[T],
+        b: usize,
+        product: &mut Vec<T>,
+        squared: &mut Vec<f64>,
+        f: &mut impl FnMut(usize, usize, &[f64]),
+    ) {
+        let layout = self.layout;
+        self.panels(data, zeta, b, product, |first, count, column, r| {
+            squared.clear();
+            if layout == Layout::ComponentPanels {
+                // six runs of `count` values: one vectorisable pass
+                let run = |c: usize| &column[c * count..(c + 1) * count];
+                let (xx, yy, zz, yz, xz, xy) = (run(0), run(1), run(2), run(3), run(4), run(5));
+                squared.extend((0..count).map(|i| {
+                    let s = [xx[i], yy[i], zz[i], yz[i], xz[i], xy[i]];
+                    super::von_mises_squared(&s.map(Into::into))
+                }));
+            } else {
+                squared.extend(
+                    column
+                        .chunks_exact(6)
+                        .map(|s| super::von_mises_squared(&std::array::from_fn(|c| s[c].into()))),
+                );
+            }
+            f(r, first, squared);
+        });
+    }
+
+    /// The block product panel by panel into `product`: `f(first, count, column, r)` for
+    /// every panel and column r of its product (6·count values).
+    fn panels<T: Entry>(
+        &self,
+        data: &[T],
+        zeta: &[T],
+        b: usize,
+        product: &mut Vec<T>,
+        mut f: impl FnMut(usize, usize, &[T], usize),
     ) {
         let rows = 6 * self.nodes;
         let a = MatRef::from_column_major_slice(data, rows, self.m);
@@ -229,10 +450,7 @@ impl ModalRows {
                 Par::Seq,
             );
             for (r, column) in product.chunks_exact(height).enumerate() {
-                for (i, s) in column.chunks_exact(6).enumerate() {
-                    let s: [f64; 6] = std::array::from_fn(|c| s[c].into());
-                    f(r, first + i, &s);
-                }
+                f(first, count, column, r);
             }
         }
     }
@@ -378,6 +596,59 @@ mod tests {
             });
         }
         assert!(worst > 0.1, "the f32 rounding shows: {worst}");
+    }
+
+    /// Both layouts and both precisions: the hand-out, the squared von Mises pass and (node
+    /// major) the block written in place give the same values bit for bit, and a layout
+    /// round trip gives the rows back.
+    #[test]
+    fn layouts_and_in_place_blocks_equal_the_hand_out_bit_for_bit() {
+        for (nodes, m) in SHAPES {
+            for precision in [RowPrecision::Double, RowPrecision::Single] {
+                let node_major = ModalRows::from_fn(nodes, m, value)
+                    .in_precision(precision)
+                    .unwrap();
+                let panels = node_major.clone().in_layout(Layout::ComponentPanels);
+                assert_eq!(panels.layout(), Layout::ComponentPanels);
+                assert_eq!(panels.clone().in_layout(Layout::NodeMajor), node_major);
+                let b = 3;
+                let z = zeta(m, b);
+                let mut scratch = BlockScratch::default();
+                let mut want = vec![0.0; 6 * nodes * b];
+                node_major.for_each_in_block(&z, b, &mut scratch, |r, k, s| {
+                    want[6 * nodes * r + 6 * k..][..6].copy_from_slice(s)
+                });
+                let mut got = vec![f64::NAN; 6 * nodes * b];
+                panels.for_each_in_block(&z, b, &mut scratch, |r, k, s| {
+                    got[6 * nodes * r + 6 * k..][..6].copy_from_slice(s)
+                });
+                let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                assert_eq!(
+                    bits(&got),
+                    bits(&want),
+                    "{nodes} nodes, m = {m}, {precision:?}"
+                );
+                let mut written = vec![f64::NAN; 6 * nodes * b];
+                node_major.write_block(&z, b, &mut scratch, &mut written);
+                assert_eq!(
+                    bits(&written),
+                    bits(&want),
+                    "write_block, {nodes} nodes, m = {m}"
+                );
+                for rows in [&node_major, &panels] {
+                    let mut seen = 0;
+                    rows.squared_von_mises_in_block(&z, b, &mut scratch, |r, first, squared| {
+                        for (i, &x) in squared.iter().enumerate() {
+                            let s: [f64; 6] =
+                                std::array::from_fn(|c| want[6 * nodes * r + 6 * (first + i) + c]);
+                            assert_eq!(x.to_bits(), super::super::von_mises_squared(&s).to_bits());
+                            seen += 1;
+                        }
+                    });
+                    assert_eq!(seen, nodes * b);
+                }
+            }
+        }
     }
 
     /// A value beyond f32's range is refused, naming where it is.
