@@ -439,8 +439,11 @@ impl ModalRows {
         for first in (0..self.nodes).step_by(PANEL_NODES) {
             let count = PANEL_NODES.min(self.nodes - first);
             let height = 6 * count;
-            product.clear();
-            product.resize(height * b, T::ZERO);
+            // grown once, never zero-filled again: the product replaces every value
+            if product.len() < height * b {
+                product.resize(height * b, T::ZERO);
+            }
+            let product = &mut product[..height * b];
             faer::linalg::matmul::matmul(
                 MatMut::from_column_major_slice_mut(product, height, b),
                 Accum::Replace,
