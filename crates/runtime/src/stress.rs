@@ -129,8 +129,10 @@ impl StressProbe {
         // stress and strain rows in the order of their columns (written straight into the
         // recorder), the others component by component per panel (one pass for von Mises)
         let layout = match quantity {
-            Quantity::Stress | Quantity::Strain => Layout::NodeMajor,
-            _ => Layout::ComponentPanels,
+            Quantity::VonMises | Quantity::PrincipalStress | Quantity::MaxVonMises => {
+                Layout::ComponentPanels
+            }
+            _ => Layout::NodeMajor,
         };
         let probe = |recovery| StressProbe {
             body,
