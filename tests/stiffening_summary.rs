@@ -1,6 +1,7 @@
 //! `simulate`'s summary names, per body, the geometric stiffening it applies and which unit
-//! cases (docs/theory.md §6.5, §6.6): the modal ffrf body with `geometric_stiffness = true`
-//! or `"all"`, the nonlinear body (built into its strain); no line for a body without it.
+//! cases (docs/theory.md §6.5, §6.6, §5.7): the modal ffrf body and the full-order ffrf-full
+//! body with `geometric_stiffness = true` or `"all"`, the nonlinear body (built into its
+//! strain); no line for a body without it.
 
 use std::path::PathBuf;
 
@@ -22,7 +23,11 @@ fn the_summary_lines_name_each_stiffened_body_and_its_cases() {
         4,
         Materials::uniform(Material::preset("steel").expect("steel preset")),
     );
-    req.uses = vec![FormulationKind::Ffrf, FormulationKind::Nonlinear];
+    req.uses = vec![
+        FormulationKind::Ffrf,
+        FormulationKind::Nonlinear,
+        FormulationKind::FfrfFull,
+    ];
     req.geometric_stiffness = true;
     reduce(&req, &Silent).expect("reduce the block");
     let body = |name: &str, formulation: &str, key: &str| {
@@ -34,11 +39,14 @@ fn the_summary_lines_name_each_stiffened_body_and_its_cases() {
         )
     };
     let text = format!(
-        "[simulation]\nend_time = 0.01\nstep = 1e-3\nintegrator = \"generalized-alpha\"\n\n{}\n{}\n{}\n{}\n",
+        "[simulation]\nend_time = 0.01\nstep = 1e-3\nintegrator = \"generalized-alpha\"\n\n{}\n{}\n{}\n{}\n{}\n{}\n{}\n",
         body("spun", "ffrf", "geometric_stiffness = true"),
         body("all", "ffrf", "geometric_stiffness = \"all\""),
         body("plain", "ffrf", "geometric_stiffness = false"),
         body("svk", "nonlinear", ""),
+        body("full-spun", "ffrf-full", "geometric_stiffness = true"),
+        body("full-all", "ffrf-full", "geometric_stiffness = \"all\""),
+        body("full-plain", "ffrf-full", "geometric_stiffness = false"),
     );
     let path = dir.path().join("scene.toml");
     std::fs::write(&path, text).unwrap();
@@ -46,15 +54,13 @@ fn the_summary_lines_name_each_stiffened_body_and_its_cases() {
     let built = flexbody_runtime::scene::build(&scene).unwrap_or_else(|e| panic!("{e}"));
     let lines = geometric_stiffening_lines(built.system.bodies());
     // the modal size is the file's column count
-    let k = flexbody_io::body::read_body(&file)
-        .expect("body file")
-        .modes
-        .expect("modes")
-        .frequencies_hz
-        .len();
+    let stored = flexbody_io::body::read_body(&file).expect("body file");
+    let k = stored.modes.expect("modes").frequencies_hz.len();
     let modal = format!("{k}×{k} modal");
+    // the full-order size is the mesh's node count
+    let full = format!("full-order ({} nodes, sparse", stored.mesh.nodes.len());
     println!("{}", lines.join("\n"));
-    assert_eq!(lines.len(), 3, "{lines:?}");
+    assert_eq!(lines.len(), 5, "{lines:?}");
     assert!(
         lines[0].starts_with(&format!("spun: centrifugal: 6 unit cases ωᵢωⱼ, {modal}")),
         "{}",
@@ -67,5 +73,23 @@ fn the_summary_lines_name_each_stiffened_body_and_its_cases() {
         lines[1]
     );
     assert!(lines[2].starts_with("svk: exact"), "{}", lines[2]);
-    assert!(!lines.iter().any(|l| l.starts_with("plain")), "{lines:?}");
+    assert!(
+        lines[3].starts_with(&format!(
+            "full-spun: centrifugal: 6 unit cases ωᵢωⱼ, {full}"
+        )),
+        "{}",
+        lines[3]
+    );
+    assert!(
+        lines[4].starts_with("full-all: centrifugal (6 cases ωᵢωⱼ), angular and translational")
+            && lines[4].contains(&full),
+        "{}",
+        lines[4]
+    );
+    assert!(
+        !lines
+            .iter()
+            .any(|l| l.starts_with("plain") || l.starts_with("full-plain")),
+        "{lines:?}"
+    );
 }

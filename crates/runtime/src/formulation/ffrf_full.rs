@@ -668,6 +668,21 @@ impl Formulation for FfrfFullBody {
     fn kind(&self) -> FormulationKind {
         FormulationKind::FfrfFull
     }
+    fn geometric_stiffening(&self) -> Option<String> {
+        // the full-order unit cases H_c ⊗ I₃ of /geometric_stiffness_nodal: docs/theory.md §5.7
+        let s = self.stiffening.as_ref()?;
+        let order = format!(
+            "full-order ({} nodes, sparse H_c ⊗ I₃; docs/theory.md §5.7)",
+            self.n_nodes()
+        );
+        Some(match s.has_accelerations() {
+            false => format!("centrifugal: 6 unit cases ωᵢωⱼ, {order}"),
+            true => format!(
+                "centrifugal (6 cases ωᵢωⱼ), angular and translational acceleration with \
+                 gravity: 6 unit cases, {order}"
+            ),
+        })
+    }
     fn sparse(&self) -> Option<&dyn SparseBody> {
         Some(self)
     }
