@@ -27,7 +27,10 @@ mod validate;
 mod write;
 
 pub use error::BodyError;
-pub use geometric::{GeometricStiffnessData, GEOMETRIC_CASES, GEOMETRIC_STIFFNESS};
+pub use geometric::{
+    is_free_support, GeometricStiffnessData, FREE_SUPPORT_PREFIX, GEOMETRIC_CASES,
+    GEOMETRIC_STIFFNESS,
+};
 pub use geometric_nodal::{NodalGeometricStiffness, GEOMETRIC_STIFFNESS_NODAL};
 pub use nonlinear::{NonlinearElements, NONLINEAR};
 pub use read::{read_body, BodyReader};

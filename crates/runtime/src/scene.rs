@@ -29,6 +29,7 @@ mod names;
 mod nodes;
 pub(crate) mod outputs;
 mod per_mode;
+pub mod stiffening;
 
 pub use nodes::{NodePick, NODE_POSITION_TOLERANCE};
 
@@ -126,6 +127,9 @@ pub struct Built {
     pub linearity: Vec<crate::linearity::LinearityProbe>,
     /// Joint rows removed as redundant at the start (docs/theory.md §14.6).
     pub redundancy: crate::joint::redundancy::Redundancy,
+    /// Warnings about the scene found while building it (a stiffened body on a free-free
+    /// basis held by a joint, [`stiffening`]); the run's summary lists them first.
+    pub warnings: Vec<String>,
 }
 
 fn at(scene: &Scene, span: &scene::Span, what: impl std::fmt::Display) -> RuntimeError {
@@ -270,7 +274,9 @@ pub fn build(scene: &Scene) -> Result<Built, RuntimeError> {
     let sim = &scene.simulation;
     let linearity = crate::linearity::plan(scene, &mut bld.system)?;
     let redundancy = redundant_rows(scene, &mut bld.system)?;
+    let warnings = stiffening::free_support_warnings(scene)?;
     Ok(Built {
+        warnings,
         system: bld.system,
         linearity,
         redundancy,

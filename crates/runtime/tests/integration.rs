@@ -31,6 +31,7 @@ mod embedding;
 mod energy_balance;
 mod fmu_export;
 mod force_element_tangent;
+mod free_basis_stiffening;
 mod free_flight;
 mod full_same_model;
 mod gcms_rho_one;

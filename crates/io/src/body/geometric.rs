@@ -129,10 +129,37 @@ pub(crate) fn check_geometric(g: &GeometricStiffnessData, modes: Option<usize>) 
     Ok(())
 }
 
+/// Start of the `@support` text of unit cases solved for a free body under inertia relief
+/// (a free-free basis, or `ffrf-full` without a basis); clamped supports start with
+/// `"clamped:"` (docs/body-format.md).
+pub const FREE_SUPPORT_PREFIX: &str = "free:";
+
+/// True if the `@support` text `support` says the unit cases were solved for a free body
+/// under inertia relief.
+pub fn is_free_support(support: &str) -> bool {
+    support.starts_with(FREE_SUPPORT_PREFIX)
+}
+
 impl BodyReader {
     /// True if the file has `/geometric_stiffness`.
     pub fn has_geometric_stiffness(&self) -> bool {
         self.file.link_exists(GEOMETRIC_STIFFNESS)
+    }
+
+    /// The `@support` text of the geometric-stiffness group `part` (`/geometric_stiffness` or
+    /// `/geometric_stiffness_nodal`) without reading its matrices; `None` if the file has no
+    /// such group.
+    pub fn geometric_support(&self, part: &str) -> Result<Option<String>, BodyError> {
+        let ctx = &self.ctx;
+        let abs = format!("/{part}");
+        let Some(g) = ctx.optional_group(&self.file, part, &abs)? else {
+            return Ok(None);
+        };
+        let sup_abs = format!("{abs}@{ATTR_SUPPORT}");
+        Ok(Some(ctx.attr_string(
+            &ctx.attr(&g, ATTR_SUPPORT, &sup_abs)?,
+            &sup_abs,
+        )?))
     }
 
     /// The modal geometric stiffness (`/geometric_stiffness`), or `None` if the file has none.

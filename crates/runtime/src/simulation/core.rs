@@ -229,7 +229,8 @@ impl RunCore {
         );
         let stats = self.stats();
         let at = &self.at;
-        let mut warnings: Vec<String> = at.struck_at_start.iter().cloned().collect();
+        let mut warnings = built.warnings.clone();
+        warnings.extend(at.struck_at_start.iter().cloned());
         warnings.extend(at.redundant.warnings());
         warnings.extend(at.singular.warnings());
         warnings.extend(at.linearity.warnings());

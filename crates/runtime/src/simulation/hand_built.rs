@@ -26,6 +26,7 @@ impl Built {
             node_picks: Vec::new(),
             linearity: Vec::new(),
             redundancy,
+            warnings: Vec::new(),
         })
     }
 
