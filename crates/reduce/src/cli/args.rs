@@ -221,9 +221,12 @@ pub struct Args {
 
     /// Precision of the stored Cholesky factor of K̄ − σM̄ in the built-in eigen solves:
     /// `double` (the default) or `single` (half the factor's memory: ≈ 1/3 less peak memory at
-    /// 300k DOF; every solve is refined in double precision by conjugate gradients against
-    /// K̄ − σM̄, docs/theory.md §13.13, so the modes are those of the double factor to ≈ 1e-12,
-    /// at about three times the CPU time: a memory option, not a speed-up). Applies to the
+    /// 300k DOF; the numeric factorisation runs in single-precision arithmetic, and every solve
+    /// is refined in double precision by conjugate gradients against K̄ − σM̄, the eigen
+    /// iteration's columns to a relative correction of 1e-10 and the static modes to round-off,
+    /// docs/theory.md §13.13 and §13.19, so the frequencies are those of the double factor to
+    /// ≈ 1e-12; the refinement's extra solves cost more CPU time than the faster factorisation
+    /// saves (BENCHMARKS.md): a memory option, not a speed-up). Applies to the
     /// free-free, --fix and Craig–Bampton (RBE2) eigen solves, the last with the static
     /// (constraint) modes, which are solved with the same factor and refined the same way
     /// (docs/theory.md §13.17); --static-modes residual modes keep a double factor. Refused with --engine slepc, RBE3

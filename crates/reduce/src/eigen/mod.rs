@@ -609,7 +609,7 @@ fn solve_given(
     };
     report(opts, at(0));
     let t = Instant::now();
-    si.solve_in_place(rhs);
+    si.solve_exact_in_place(rhs);
     stats.static_solve_seconds += t.elapsed().as_secs_f64();
     stats.static_columns += cols;
     stats.refinement_solves = si.refinement_solves();

@@ -91,9 +91,18 @@ const PARALLEL_FACTOR_MIN_ENTRIES: usize = 100_000_000;
 /// Most conjugate-gradient steps of one solve with a single-precision factor.
 const MAX_REFINEMENTS: usize = 40;
 
-/// A refinement has converged when its correction is below this multiple of double-precision
-/// round-off relative to the solution (column-wise, max norm).
+/// A refinement of a given right-hand side (the static modes) has converged when its
+/// correction is below this multiple of double-precision round-off relative to the solution
+/// (column-wise, max norm).
 const REFINED_TOL: f64 = 8.0 * f64::EPSILON;
+
+/// The same for the columns of the shift-invert operator in the Krylov iteration
+/// (docs/theory.md §13.19).
+const OPERATOR_TOL: f64 = 1e-10;
+
+/// A column whose last correction is above this relative size after [`MAX_REFINEMENTS`] steps
+/// is a failed refinement.
+const UNREFINED_LIMIT: f64 = 1e-10;
 
 /// Why the factorisation failed.
 #[derive(Debug)]
@@ -278,7 +287,18 @@ impl<'p> ShiftInvert<'p> {
             self.solve_factor(rhs);
             return;
         }
-        self.refined_solve(rhs);
+        self.refined_solve(rhs, OPERATOR_TOL);
+    }
+
+    /// rhs ← (K̄ − σM̄)⁻¹ rhs to double-precision round-off (given right-hand sides whose
+    /// solutions are kept, e.g. the static modes): with a single-precision factor the
+    /// refinement stops at [`REFINED_TOL`] instead of [`OPERATOR_TOL`].
+    pub(crate) fn solve_exact_in_place(&self, rhs: MatMut<'_, f64>) {
+        if matches!(self.values, Values::Double(_)) {
+            self.solve_factor(rhs);
+            return;
+        }
+        self.refined_solve(rhs, REFINED_TOL);
     }
 
     /// q = (K̄ − σM̄) p, `mp` scratch for M̄ p.
@@ -286,78 +306,102 @@ impl<'p> ShiftInvert<'p> {
         self.pencil.apply_stiffness(p, q.rb_mut());
         self.pencil.apply_mass(p, mp.as_mut());
         for j in 0..p.ncols() {
-            for i in 0..p.nrows() {
-                q[(i, j)] -= self.sigma * mp[(i, j)];
+            let qj = col_mut(q.rb_mut(), j);
+            for (qi, &mi) in qj.iter_mut().zip(mp.col_as_slice(j)) {
+                *qi -= self.sigma * mi;
             }
         }
     }
 
     /// Preconditioned CG per column, started from x₀ = (L Lᵀ)⁻¹ b, until the update of each
-    /// column is below [`REFINED_TOL`] of it (max norms); a column that does not get there in
-    /// [`MAX_REFINEMENTS`] steps is recorded ([`Self::unrefined`]).
-    fn refined_solve(&self, mut x: MatMut<'_, f64>) {
-        let (n, k) = (x.nrows(), x.ncols());
-        let mut r = x.to_owned();
-        self.solve_factor(x.rb_mut());
-        let mut q = Mat::<f64>::zeros(n, k);
+    /// column is below `tol` of it (max norms); only the columns not yet converged are solved
+    /// and multiplied at each step. A column that does not get there in [`MAX_REFINEMENTS`]
+    /// steps is recorded ([`Self::unrefined`]). The refinement counter counts column solves.
+    fn refined_solve(&self, mut rhs: MatMut<'_, f64>, tol: f64) {
+        let (n, k) = (rhs.nrows(), rhs.ncols());
+        let b = rhs.to_owned();
+        let mut x = b.clone();
+        self.solve_factor(x.as_mut());
+        let mut active: Vec<usize> = (0..k).collect();
         let mut mp = Mat::<f64>::zeros(n, k);
+        // r = b − A x, z = (L Lᵀ)⁻¹ r, p = z, for the active columns packed side by side
+        let mut q = Mat::<f64>::zeros(n, k);
         self.apply_shifted(x.as_ref(), q.as_mut(), &mut mp);
+        let mut r = b;
         r -= &q;
         let mut z = r.clone();
         self.solve_factor(z.as_mut());
-        self.refinements.fetch_add(1, AtomicOrdering::Relaxed);
+        self.refinements.fetch_add(k, AtomicOrdering::Relaxed);
         let mut p = z.clone();
-        let dot = |a: &Mat<f64>, b: &Mat<f64>, j: usize| -> f64 {
-            (0..n).map(|i| a[(i, j)] * b[(i, j)]).sum()
-        };
-        let mut rz: Vec<f64> = (0..k).map(|j| dot(&r, &z, j)).collect();
-        let mut done = vec![false; k];
+        let mut rz: Vec<f64> = (0..k)
+            .map(|c| dot(r.col_as_slice(c), z.col_as_slice(c)))
+            .collect();
         let mut change = vec![f64::INFINITY; k];
         for _ in 0..self.max_steps {
-            self.apply_shifted(p.as_ref(), q.as_mut(), &mut mp);
-            for j in 0..k {
-                if done[j] {
-                    continue;
-                }
-                let pq = dot(&p, &q, j);
-                let alpha = rz[j] / pq;
+            let na = active.len();
+            self.apply_shifted(
+                p.as_ref().subcols(0, na),
+                q.as_mut().subcols_mut(0, na),
+                &mut mp,
+            );
+            let mut keep = Vec::with_capacity(na);
+            for (c, &j) in active.iter().enumerate() {
+                let pq = dot(p.col_as_slice(c), q.col_as_slice(c));
+                let alpha = rz[c] / pq;
                 if !(alpha.is_finite() && pq > 0.0) {
                     // nothing left to reduce (r = 0) or breakdown: keep x as it is
-                    done[j] = rz[j] == 0.0;
-                    change[j] = if done[j] { 0.0 } else { change[j] };
+                    if rz[c] == 0.0 {
+                        change[j] = 0.0;
+                    }
                     continue;
                 }
-                let (mut dx, mut xm) = (0.0f64, 0.0f64);
-                for i in 0..n {
-                    let step = alpha * p[(i, j)];
-                    x[(i, j)] += step;
-                    r[(i, j)] -= alpha * q[(i, j)];
-                    dx = dx.max(step.abs());
-                    xm = xm.max(x[(i, j)].abs());
+                let xj = col_mut(x.as_mut(), j);
+                let (dx, xm) = axpy_max(alpha, p.col_as_slice(c), xj);
+                let rc = col_mut(r.as_mut(), c);
+                for (ri, &qi) in rc.iter_mut().zip(q.col_as_slice(c)) {
+                    *ri -= alpha * qi;
                 }
                 change[j] = if xm > 0.0 { dx / xm } else { 0.0 };
-                done[j] = change[j] <= REFINED_TOL;
-            }
-            if done.iter().all(|&d| d) {
-                return;
-            }
-            z.copy_from(&r);
-            self.solve_factor(z.as_mut());
-            self.refinements.fetch_add(1, AtomicOrdering::Relaxed);
-            for j in 0..k {
-                if done[j] {
-                    continue;
+                if change[j] > tol {
+                    keep.push(c);
                 }
-                let rz_new = dot(&r, &z, j);
-                let beta = rz_new / rz[j];
-                rz[j] = rz_new;
-                for i in 0..n {
-                    p[(i, j)] = z[(i, j)] + beta * p[(i, j)];
+            }
+            if keep.is_empty() {
+                break;
+            }
+            // pack the columns still refining to the front (keep is ascending, keep[i] ≥ i)
+            for (i, &c) in keep.iter().enumerate() {
+                if i != c {
+                    for m in [&mut r, &mut p] {
+                        let (front, back) = m.as_mut().split_at_col_mut(c);
+                        col_mut(front, i).copy_from_slice(col_mut(back, 0));
+                    }
+                    rz[i] = rz[c];
+                }
+            }
+            active = keep.iter().map(|&c| active[c]).collect();
+            let na = active.len();
+            // a block of 2^m columns is one pass over L (3 columns would be 2 + 1): the solve
+            // is rounded up to a power of two, the extra columns are not used
+            let width = na.next_power_of_two().min(k);
+            z.as_mut()
+                .subcols_mut(0, na)
+                .copy_from(r.as_ref().subcols(0, na));
+            self.solve_factor(z.as_mut().subcols_mut(0, width));
+            self.refinements.fetch_add(na, AtomicOrdering::Relaxed);
+            for c in 0..na {
+                let rz_new = dot(r.col_as_slice(c), z.col_as_slice(c));
+                let beta = rz_new / rz[c];
+                rz[c] = rz_new;
+                let pc = col_mut(p.as_mut(), c);
+                for (pi, &zi) in pc.iter_mut().zip(z.col_as_slice(c)) {
+                    *pi = zi + beta * *pi;
                 }
             }
         }
+        rhs.copy_from(&x);
         let worst = change.iter().cloned().fold(0.0, f64::max);
-        if worst > 1e-10 {
+        if worst > UNREFINED_LIMIT {
             self.refine_failed.store(true, AtomicOrdering::Relaxed);
             let old = f64::from_bits(self.unrefined.load(AtomicOrdering::Relaxed) as u64);
             if worst > old {
@@ -613,6 +657,42 @@ fn expand_to_dofs(fwd: &[usize]) -> (Vec<usize>, Vec<usize>) {
     (fwd3, inv3)
 }
 
+/// Column `j` of a column-major matrix with contiguous columns (every matrix of the
+/// refinement is an owned `Mat`).
+fn col_mut(m: MatMut<'_, f64>, j: usize) -> &mut [f64] {
+    m.col_mut(j)
+        .try_as_col_major_mut()
+        .expect("owned matrices have contiguous columns")
+        .as_slice_mut()
+}
+
+/// aᵀb.
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    // four partial sums: the loop vectorises
+    let mut acc = [0.0f64; 4];
+    let (ac, ar) = a.split_at(a.len() / 4 * 4);
+    let (bc, br) = b.split_at(ac.len());
+    for (x, y) in ac.chunks_exact(4).zip(bc.chunks_exact(4)) {
+        for ((s, &xl), &yl) in acc.iter_mut().zip(x).zip(y) {
+            *s += xl * yl;
+        }
+    }
+    let tail: f64 = ar.iter().zip(br).map(|(x, y)| x * y).sum();
+    (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail
+}
+
+/// x ← x + α p; returns (max|α p|, max|x|) after the update.
+fn axpy_max(alpha: f64, p: &[f64], x: &mut [f64]) -> (f64, f64) {
+    let (mut dx, mut xm) = (0.0f64, 0.0f64);
+    for (xi, &pi) in x.iter_mut().zip(p) {
+        let step = alpha * pi;
+        *xi += step;
+        dx = dx.max(step.abs());
+        xm = xm.max(xi.abs());
+    }
+    (dx, xm)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -670,9 +750,17 @@ mod tests {
         let double = new(FactorPrecision::Double, &mut stats);
         let mut single = new(FactorPrecision::SingleRefined, &mut stats);
         let (xd, xs) = (solve(&double, n), solve(&single, n));
+        // an operator column: refined until the correction is below OPERATOR_TOL of it, so
+        // its error is the next, smaller correction
         let diff = (&xd - &xs).norm_max() / xd.norm_max();
-        assert!(diff < 1e-13, "{diff:e}");
+        assert!(diff < OPERATOR_TOL, "{diff:e}");
         assert!(single.refinement_solves() > 0);
+        assert_eq!(single.unrefined(), None);
+        // a given right-hand side: refined to double-precision round-off
+        let mut xe = Mat::from_fn(3 * n, 3, |i, j| ((i * 7 + j * 3) % 11) as f64 - 5.0);
+        single.solve_exact_in_place(xe.as_mut());
+        let diff = (&xd - &xe).norm_max() / xd.norm_max();
+        assert!(diff < 1e-13, "{diff:e}");
         assert_eq!(single.unrefined(), None);
         // no CG step allowed: the single-precision solve alone is recorded as not refined
         single.max_steps = 0;

@@ -540,6 +540,65 @@ mod tests {
         assert!(same);
     }
 
+    /// In single precision the factor equals faer's own single-precision supernodal factor of
+    /// the same matrix to single-precision round-off, the two schedules give the same values,
+    /// and it is the double-precision factor to the accuracy single precision allows.
+    #[test]
+    fn single_precision_factor_equals_faers_single_factor() {
+        let a = grid_lower(9);
+        let (sym0, ap) = ordered(&a);
+        let SymbolicCholeskyRaw::Supernodal(sym) = sym0.raw() else {
+            panic!("forced supernodal");
+        };
+        let ap32 = SparseColMat::<usize, f32>::new(
+            ap.symbolic().to_owned().unwrap(),
+            ap.val().iter().map(|&v| v as f32).collect(),
+        );
+        let mut reference = vec![0.0f32; sym.len_val()];
+        let req = supernodal::factorize_supernodal_numeric_llt_scratch::<usize, f32>(
+            sym,
+            Par::Seq,
+            Default::default(),
+        );
+        let mut mem = MemBuffer::new(req);
+        supernodal::factorize_supernodal_numeric_llt(
+            &mut reference,
+            ap32.as_ref(),
+            LltRegularization::default(),
+            sym,
+            Par::Seq,
+            MemStack::new(&mut mem),
+            Default::default(),
+        )
+        .unwrap();
+        let scale = reference.iter().fold(0.0f32, |m, v| m.max(v.abs()));
+        let diff = |x: &[f32]| {
+            x.iter()
+                .zip(&reference)
+                .fold(0.0f32, |m, (a, b)| m.max((a - b).abs()))
+                / scale
+        };
+        let seq = factorize_with_grain(sym, ap32.as_ref(), false, Par::Seq, 0.0).unwrap();
+        // a few units of f32 round-off (6e-8) per entry, accumulated over the updates
+        assert!(diff(&seq) < 2e-6, "{:e}", diff(&seq));
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(2)
+            .build()
+            .unwrap();
+        let by_subtrees = pool
+            .install(|| factorize_with_grain(sym, ap32.as_ref(), true, Par::rayon(2), 0.0))
+            .unwrap();
+        assert_eq!(seq, by_subtrees);
+        let double = factorize_with_grain(sym, ap.as_ref(), false, Par::Seq, 0.0).unwrap();
+        let scale64 = double.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        let to_double = seq
+            .iter()
+            .zip(&double)
+            .fold(0.0f64, |m, (&a, &b)| m.max((f64::from(a) - b).abs()))
+            / scale64;
+        assert!(to_double < 2e-6 && to_double > 1e-9, "{to_double:e}");
+    }
+
     /// An indefinite matrix is reported as not positive definite, on either schedule, and a
     /// good matrix factorised after it on the same threads gives the same values as before.
     #[test]
