@@ -54,8 +54,9 @@ pub enum FactorPrecision {
     Double,
     /// Single precision (4 bytes per entry: half the factor's memory, a faster factorisation);
     /// every solve is conjugate gradients on K̄ − σM̄ in double precision preconditioned by it,
-    /// until the update is at round-off of double precision (docs/theory.md §13.13), so the
-    /// modes are those of the double-precision factor. A solve that does not converge in 40 steps is reported as an error. When the single-precision Cholesky itself
+    /// until the update is below 1e-10 of the solution for the Krylov iteration's columns and at
+    /// round-off of double precision for kept solutions (docs/theory.md §13.13, §13.19), so the
+    /// frequencies are those of the double-precision factor. A solve that does not converge in 40 steps is reported as an error. When the single-precision Cholesky itself
     /// fails (K̄ − σM̄ numerically singular in single precision, e.g. a hex8 block at the automatic
     /// shift) the factor is made in double precision instead ([`super::EigenStats::factor_bytes`]
     /// says which).
