@@ -98,6 +98,68 @@ impl MarkerJacobian {
     }
 }
 
+/// The floating frame of a body at (q, q̇), q = [r₀ (3), θ (4), …]: what every marker of the body
+/// reads of the frame (docs/theory.md §16.17).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FloatingFrame {
+    /// Frame origin r₀ \[m\].
+    pub r0: Vector3<f64>,
+    /// Its velocity ṙ₀ \[m/s\].
+    pub r0_dot: Vector3<f64>,
+    /// Rotation A(θ) (body → global).
+    pub a: Matrix3<f64>,
+    /// G_b(θ) (3×4), w = G_b θ̇.
+    pub gb: Matrix3x4<f64>,
+    /// Angular velocity in body axes w \[rad/s\].
+    pub w: Vector3<f64>,
+}
+
+/// The frame quantities and the markers' body-axes positions of one body at one (q, q̇),
+/// formed by the first marker evaluated there and read by the others and by the mapping of the
+/// markers' forces back to q (docs/theory.md §16.17): one A(θ), G_b(θ) per body and one Ψ_p ζ
+/// per marker in a residual instead of one per use. Valid for one (q, q̇) only: the caller
+/// clears it ([`MarkerFrameCache::clear`]) before using it at another state. A body without a
+/// floating frame leaves it empty.
+#[derive(Debug, Clone, Default)]
+pub struct MarkerFrameCache {
+    frame: Option<FloatingFrame>,
+    /// (marker index on the body, local position p = s + Ψ_p ζ \[m\]).
+    points: Vec<(usize, Vector3<f64>)>,
+}
+
+impl MarkerFrameCache {
+    /// Forgets the frame and the positions (before the next state).
+    pub fn clear(&mut self) {
+        self.frame = None;
+        self.points.clear();
+    }
+
+    /// The frame, formed by `at` if it is not kept yet.
+    pub fn frame_or_insert_with(&mut self, at: impl FnOnce() -> FloatingFrame) -> FloatingFrame {
+        *self.frame.get_or_insert_with(at)
+    }
+
+    /// The kept frame, if any.
+    pub fn frame(&self) -> Option<&FloatingFrame> {
+        self.frame.as_ref()
+    }
+
+    /// Keeps the local position `p` \[m\] of marker `marker`.
+    pub fn keep_point(&mut self, marker: usize, p: Vector3<f64>) {
+        if self.point(marker).is_none() {
+            self.points.push((marker, p));
+        }
+    }
+
+    /// The kept local position of marker `marker` \[m\], if it was evaluated at this state.
+    pub fn point(&self, marker: usize) -> Option<Vector3<f64>> {
+        self.points
+            .iter()
+            .find(|(m, _)| *m == marker)
+            .map(|(_, p)| *p)
+    }
+}
+
 /// W⁻¹ of an averaged interface marker, W = Σ wᵢ (|dᵢ|² I − dᵢ dᵢᵀ) for the nodes' offsets dᵢ
 /// \[m\] from the interface point and their weights wᵢ: the least-squares small rotation of the
 /// interface is T = W⁻¹ Σ wᵢ dᵢ~ uᵢ for nodal displacements uᵢ, exact for rigid motions

@@ -30,7 +30,7 @@ use super::{
 };
 use crate::error::RuntimeError;
 use crate::formulation::{BodyConstraints, BodyMarkers, MarkerLoad};
-use crate::marker::{MarkerJacobian, MarkerKinematics, MarkerSpec};
+use crate::marker::{MarkerFrameCache, MarkerJacobian, MarkerKinematics, MarkerSpec};
 use crate::rotation::{ep_from_rotation, ep_g_local, ep_rotation, exp_left_tangent, skew};
 
 /// Modal kinematics of an interface marker, in body coordinates relative to the frame origin.
@@ -740,6 +740,56 @@ impl BodyConstraints for FfrfBody {
     }
 }
 
+impl FfrfBody {
+    /// Adds the generalized force of the marker `loads` at q to `out` with the frame's A(θ) =
+    /// `a` and G_b(θ) = `gb`, a marker's local position from `kept` where it has one
+    /// ([`BodyMarkers::add_markers_generalized_force`]).
+    fn map_marker_loads(
+        &self,
+        loads: &[MarkerLoad],
+        q: &[f64],
+        a: &Matrix3<f64>,
+        gb: &Matrix3x4<f64>,
+        kept: impl Fn(usize) -> Option<Vector3<f64>>,
+        out: &mut [f64],
+    ) {
+        // the transposed columns of the marker Jacobians (frame_marker.rs): [I, −A p~ G_b, A Ψ_p]
+        // and [0, A G_b, A T_L T] applied to (F, T) in body axes; the frame's rows summed over
+        // the markers first, so G_bᵀ once per call
+        let c = split(q);
+        let at = a.transpose();
+        let (frame, modal) = out.split_at_mut(7);
+        let modal = &mut modal[..self.n_modes()];
+        let mut total = Vector3::zeros();
+        let mut moment = Vector3::zeros();
+        for l in loads {
+            let g = &self.markers[l.marker];
+            let p = kept(l.marker).unwrap_or_else(|| match g.translation(c.zeta) {
+                Some(u) => g.point + u,
+                None => g.point,
+            });
+            let fb = at * l.force;
+            let tb = at * l.torque;
+            total += l.force;
+            moment += p.cross(&fb) + tb;
+            g.add_translation_transpose(&fb, modal);
+            // a force without torque (a spring-damper's) adds nothing through the rotation map
+            if l.torque != Vector3::zeros() {
+                if let Some(phi) = g.rotation(c.zeta) {
+                    g.add_rotation_transpose(&(exp_left_tangent(&phi).transpose() * tb), modal);
+                }
+            }
+        }
+        let q_theta = gb.transpose() * moment;
+        for i in 0..3 {
+            frame[i] += total[i];
+        }
+        for k in 0..4 {
+            frame[3 + k] += q_theta[k];
+        }
+    }
+}
+
 impl BodyMarkers for FfrfBody {
     fn add_marker(&mut self, spec: &MarkerSpec) -> Result<usize, RuntimeError> {
         let m = self.n_modes();
@@ -808,6 +858,16 @@ impl BodyMarkers for FfrfBody {
     fn marker_translation(&self, id: usize, q: &[f64], v: &[f64], kin: &mut MarkerKinematics) {
         self.markers[id].translation_kinematics(q, v, kin);
     }
+    fn marker_translation_shared(
+        &self,
+        id: usize,
+        q: &[f64],
+        v: &[f64],
+        cache: &mut MarkerFrameCache,
+        kin: &mut MarkerKinematics,
+    ) {
+        self.markers[id].translation_kinematics_shared(id, q, v, cache, kin);
+    }
     fn add_marker_generalized_force(
         &self,
         id: usize,
@@ -823,42 +883,29 @@ impl BodyMarkers for FfrfBody {
         };
         self.add_markers_generalized_force(&[load], q, out);
     }
+    fn add_marker_generalized_force_shared(
+        &self,
+        id: usize,
+        q: &[f64],
+        force: &Vector3<f64>,
+        torque: &Vector3<f64>,
+        cache: &MarkerFrameCache,
+        out: &mut [f64],
+    ) {
+        let load = MarkerLoad {
+            marker: id,
+            force: *force,
+            torque: *torque,
+        };
+        match cache.frame() {
+            Some(f) => self.map_marker_loads(&[load], q, &f.a, &f.gb, |m| cache.point(m), out),
+            None => self.add_markers_generalized_force(&[load], q, out),
+        }
+    }
     fn add_markers_generalized_force(&self, loads: &[MarkerLoad], q: &[f64], out: &mut [f64]) {
-        // the transposed columns of the marker Jacobians (frame_marker.rs): [I, −A p~ G_b, A Ψ_p]
-        // and [0, A G_b, A T_L T] applied to (F, T) in body axes; the frame's rows summed over
-        // the markers first, so A, G_b and G_bᵀ once per body
-        let c = split(q);
-        let a = ep_rotation(&c.theta);
-        let at = a.transpose();
-        let (frame, modal) = out.split_at_mut(7);
-        let modal = &mut modal[..self.n_modes()];
-        let mut total = Vector3::zeros();
-        let mut moment = Vector3::zeros();
-        for l in loads {
-            let g = &self.markers[l.marker];
-            let p = match g.translation(c.zeta) {
-                Some(u) => g.point + u,
-                None => g.point,
-            };
-            let fb = at * l.force;
-            let tb = at * l.torque;
-            total += l.force;
-            moment += p.cross(&fb) + tb;
-            g.add_translation_transpose(&fb, modal);
-            // a force without torque (a spring-damper's) adds nothing through the rotation map
-            if l.torque != Vector3::zeros() {
-                if let Some(phi) = g.rotation(c.zeta) {
-                    g.add_rotation_transpose(&(exp_left_tangent(&phi).transpose() * tb), modal);
-                }
-            }
-        }
-        let q_theta = ep_g_local(&c.theta).transpose() * moment;
-        for i in 0..3 {
-            frame[i] += total[i];
-        }
-        for k in 0..4 {
-            frame[3 + k] += q_theta[k];
-        }
+        let theta = split(q).theta;
+        let (a, gb) = (ep_rotation(&theta), ep_g_local(&theta));
+        self.map_marker_loads(loads, q, &a, &gb, |_| None, out);
     }
     fn marker_load_tangent(
         &self,

@@ -22,7 +22,7 @@
 
 use nalgebra::{DMatrix, Matrix3, Matrix3x4, Matrix4, Vector3, Vector4};
 
-use crate::marker::{MarkerJacobian, MarkerKinematics};
+use crate::marker::{MarkerFrameCache, MarkerJacobian, MarkerKinematics};
 use crate::rotation::{
     ep_g_local, ep_g_local_transpose_derivative, ep_rotation, exp_left_tangent,
     exp_left_tangent_derivative, exp_rotation, skew,
@@ -32,18 +32,7 @@ use crate::rotation::{
 pub(super) const FIRST_DEFORMATION: usize = 7;
 
 /// The frame of a floating-frame body at (q, q̇), q = [r₀ (3), θ (4), x].
-pub(super) struct FramePose {
-    /// Frame origin r₀ \[m\].
-    pub(super) r0: Vector3<f64>,
-    /// Its velocity ṙ₀ \[m/s\].
-    pub(super) r0_dot: Vector3<f64>,
-    /// Rotation A(θ) (body → global).
-    pub(super) a: Matrix3<f64>,
-    /// G_b(θ) (3×4), w = G_b θ̇.
-    pub(super) gb: Matrix3x4<f64>,
-    /// Angular velocity in body axes w \[rad/s\].
-    pub(super) w: Vector3<f64>,
-}
+pub(super) use crate::marker::FloatingFrame as FramePose;
 
 impl FramePose {
     /// The frame of coordinates `q` and velocities `v`.
@@ -128,7 +117,34 @@ pub(super) trait FloatingMarker {
     /// [`FloatingMarker::evaluate`] without the rotation part (R x, exp(φ~), its left tangent
     /// and their rates), which on an interface marker is most of its work.
     fn translation_kinematics(&self, q: &[f64], v: &[f64], kin: &mut MarkerKinematics) {
-        let f = FramePose::at(q, v);
+        self.translation_in_frame(&FramePose::at(q, v), q, v, kin);
+    }
+
+    /// [`FloatingMarker::translation_kinematics`] of marker `id` with the frame kept in `cache`
+    /// (formed there if it is not), keeping the marker's local position p there for the
+    /// mapping of its force (docs/theory.md §16.17); the same numbers.
+    fn translation_kinematics_shared(
+        &self,
+        id: usize,
+        q: &[f64],
+        v: &[f64],
+        cache: &mut MarkerFrameCache,
+        kin: &mut MarkerKinematics,
+    ) {
+        let f = cache.frame_or_insert_with(|| FramePose::at(q, v));
+        let p = self.translation_in_frame(&f, q, v, kin);
+        cache.keep_point(id, p);
+    }
+
+    /// Position and velocity (as [`FloatingMarker::translation_kinematics`]) in the frame `f`
+    /// of (q, q̇); returns the local position p \[m\].
+    fn translation_in_frame(
+        &self,
+        f: &FramePose,
+        q: &[f64],
+        v: &[f64],
+        kin: &mut MarkerKinematics,
+    ) -> Vector3<f64> {
         let (x, xd) = (&q[FIRST_DEFORMATION..], &v[FIRST_DEFORMATION..]);
         let (p, ud) = match self.translation_and_rate(x, xd) {
             Some((u, ud)) => (self.point() + u, Some(ud)),
@@ -140,6 +156,7 @@ pub(super) trait FloatingMarker {
             u_dot += ud;
         }
         kin.velocity = f.r0_dot + f.a * u_dot;
+        p
     }
 
     /// Kinematics at (q, q̇) = ([r₀, θ, x], [ṙ₀, θ̇, ẋ]) (module doc), and the Jacobians

@@ -37,7 +37,7 @@ mod triplets;
 use nalgebra::{DMatrix, DVector, Vector3};
 
 use crate::error::RuntimeError;
-use crate::marker::{MarkerJacobian, MarkerKinematics, MarkerSpec};
+use crate::marker::{MarkerFrameCache, MarkerJacobian, MarkerKinematics, MarkerSpec};
 
 pub use capability::{BlockCorrection, FloatingFrameCoordinates, RotatedBlock, SparseBody};
 pub use flexbody_io::formulation::FormulationKind;
@@ -362,6 +362,20 @@ pub trait BodyMarkers {
     fn marker_translation(&self, id: usize, q: &[f64], v: &[f64], kin: &mut MarkerKinematics) {
         self.marker_kinematics_only(id, q, v, kin);
     }
+    /// [`BodyMarkers::marker_translation`] sharing this body's frame quantities at (q, q̇) in
+    /// `cache` with its other markers and with
+    /// [`BodyMarkers::add_marker_generalized_force_shared`] at the same q (docs/theory.md
+    /// §16.17); the same numbers. Default: [`BodyMarkers::marker_translation`], nothing kept.
+    fn marker_translation_shared(
+        &self,
+        id: usize,
+        q: &[f64],
+        v: &[f64],
+        _cache: &mut MarkerFrameCache,
+        kin: &mut MarkerKinematics,
+    ) {
+        self.marker_translation(id, q, v, kin);
+    }
     /// At least the global position \[m\] and rotation of marker `id` at q into `kin` (the
     /// other fields may be left as they were), for constraints that read no more
     /// ([`crate::interaction::Constraint::pose_only`]). Default:
@@ -387,6 +401,21 @@ pub trait BodyMarkers {
         for (c, o) in out.iter_mut().enumerate().take(n) {
             *o += jac.position.column(c).dot(force) + jac.rotation.column(c).dot(torque);
         }
+    }
+    /// [`BodyMarkers::add_marker_generalized_force`] with the frame quantities and the marker's
+    /// local position kept in `cache` by [`BodyMarkers::marker_translation_shared`] at the same
+    /// q (formed anew where `cache` has none); the same numbers. Default:
+    /// [`BodyMarkers::add_marker_generalized_force`].
+    fn add_marker_generalized_force_shared(
+        &self,
+        id: usize,
+        q: &[f64],
+        force: &Vector3<f64>,
+        torque: &Vector3<f64>,
+        _cache: &MarkerFrameCache,
+        out: &mut [f64],
+    ) {
+        self.add_marker_generalized_force(id, q, force, torque, out);
     }
     /// Adds to `out` (n) the generalized force Σ_m (J_p,mᵀ F_m + J_θ,mᵀ T_m) of global forces
     /// F_m \[N\] and torques T_m \[N·m\] at several markers m of this body at q (Newton's

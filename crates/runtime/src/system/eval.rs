@@ -217,41 +217,6 @@ impl System {
         }
     }
 
-    /// The kinematics a load reads ([`crate::interaction::Load::reads_translation_only`]).
-    pub(crate) fn load_marker_kinematics(
-        &self,
-        translation_only: bool,
-        m: &MarkerRef,
-        q: &[f64],
-        v: &[f64],
-    ) -> MarkerKinematics {
-        if translation_only {
-            self.marker_translation(m, q, v)
-        } else {
-            self.marker_kinematics(m, q, v)
-        }
-    }
-
-    /// `f` of the kinematics load `l` reads at (q, q̇), held on the stack for one or two markers.
-    pub(crate) fn with_load_kinematics<R>(
-        &self,
-        l: &super::LoadEntry,
-        q: &[f64],
-        v: &[f64],
-        f: impl FnOnce(&[&MarkerKinematics]) -> R,
-    ) -> R {
-        let only = l.load.reads_translation_only();
-        let kin = |m| self.load_marker_kinematics(only, m, q, v);
-        match l.markers.as_slice() {
-            [a] => f(&[&kin(a)]),
-            [a, b] => f(&[&kin(a), &kin(b)]),
-            all => {
-                let kins: Vec<MarkerKinematics> = all.iter().map(kin).collect();
-                f(&kins.iter().collect::<Vec<_>>())
-            }
-        }
-    }
-
     /// Sets `out` (n×n) to the mass matrix M(q).
     pub fn mass(&self, q: &[f64], out: &mut DMatrix<f64>) {
         out.as_mut_slice().fill(0.0);
@@ -338,59 +303,6 @@ impl System {
                 }
             }
         }
-    }
-
-    /// Adds to `out` (n) the generalized forces of the loads at (t, q, q̇) as
-    /// [`System::add_loads`] does, but without marker Jacobians: each load's marker forces and
-    /// torques are mapped by the body
-    /// ([`crate::formulation::Formulation::add_marker_generalized_force`]), as the joints'
-    /// constraint forces are. This is the per-iteration path of Newton's residual (measured on
-    /// the spinning rotor of data/scenes/rotor.toml, two per-axis spring-dampers on interface
-    /// markers: 17k → 4k instructions per residual, docs/runtime.md). It allocates nothing
-    /// (the buffers are kept per thread), and a marker whose force and torque are zero is not
-    /// mapped (BENCHMARKS.md, "Runtime: the cost of a point load on a node").
-    pub(crate) fn add_load_forces(&self, t: f64, q: &[f64], v: &[f64], out: &mut [f64]) {
-        LOAD_SCRATCH.with(|cell| {
-            let mut guard = cell.borrow_mut();
-            let LoadScratch { kins, evals } = &mut *guard;
-            for l in &self.loads {
-                if l.load.vanishes_at(t) {
-                    continue; // adds nothing
-                }
-                let only = l.load.reads_translation_only();
-                kins.clear();
-                kins.extend(
-                    l.markers
-                        .iter()
-                        .map(|m| self.load_marker_kinematics(only, m, q, v)),
-                );
-                let le = scratch_eval(evals, kins.len());
-                match kins.as_slice() {
-                    [a] => l.load.evaluate_forces(t, &[a], le),
-                    [a, b] => l.load.evaluate_forces(t, &[a, b], le),
-                    all => {
-                        let refs: Vec<&MarkerKinematics> = all.iter().collect();
-                        l.load.evaluate_forces(t, &refs, le);
-                    }
-                }
-                for (k, m) in l.markers.iter().enumerate() {
-                    if let MarkerRef::Body { body, marker } = m {
-                        let (f, tq) = (&le.force[k], &le.torque[k]);
-                        if *f == Vector3::zeros() && *tq == Vector3::zeros() {
-                            continue; // adds nothing
-                        }
-                        let r = self.range(*body);
-                        self.bodies[*body].add_marker_generalized_force(
-                            *marker,
-                            &q[r.clone()],
-                            f,
-                            tq,
-                            &mut out[r],
-                        );
-                    }
-                }
-            }
-        });
     }
 
     /// Scaled constraints at (t, q, q̇).
@@ -816,9 +728,9 @@ impl System {
             e.elastic += be.elastic;
             e.gravity += be.gravity;
         }
-        for l in &self.loads {
-            e.springs += self.with_load_kinematics(l, q, v, |k| l.load.potential(t, k));
-        }
+        self.for_each_load_kinematics(self.loads.iter(), q, v, |l, k| {
+            e.springs += l.load.potential(t, k);
+        });
         e
     }
 
@@ -851,34 +763,4 @@ fn add_marker_load(loads: &mut Vec<MarkerLoad>, marker: usize, f: [f64; 3], t: [
             torque: t,
         }),
     }
-}
-
-/// The buffers of [`System::add_load_forces`], kept per thread so that Newton's residual
-/// allocates nothing for its loads.
-struct LoadScratch {
-    kins: Vec<MarkerKinematics>,
-    /// Load evaluations for 1, 2, … markers (made when first needed).
-    evals: Vec<LoadEval>,
-}
-
-/// A zeroed evaluation from `evals` for a load on `n` markers (its force and torque are
-/// overwritten by `evaluate_forces`; its tangents are not read).
-fn scratch_eval(evals: &mut Vec<LoadEval>, n: usize) -> &mut LoadEval {
-    if evals.len() < n {
-        let have = evals.len();
-        evals.extend((have + 1..=n).map(LoadEval::zeros));
-    }
-    let e = &mut evals[n - 1];
-    e.force.iter_mut().for_each(|f| *f = Vector3::zeros());
-    e.torque.iter_mut().for_each(|f| *f = Vector3::zeros());
-    e
-}
-
-thread_local! {
-    static LOAD_SCRATCH: std::cell::RefCell<LoadScratch> = const {
-        std::cell::RefCell::new(LoadScratch {
-            kins: Vec::new(),
-            evals: Vec::new(),
-        })
-    };
 }

@@ -10,6 +10,7 @@ mod blocks;
 mod constraint_rate;
 mod eval;
 mod joint_state;
+mod load_forces;
 mod load_handle;
 mod lookup;
 mod placement;

@@ -26,14 +26,12 @@ impl System {
             let r = self.range(i);
             p.dissipated += b.damping_power(&q[r.clone()], &v[r]);
         }
-        for l in &self.loads {
-            if l.load.vanishes_at(t) {
-                continue;
-            }
-            let lp = self.with_load_kinematics(l, q, v, |k| l.load.power(t, k));
+        let loads = self.loads.iter().filter(|l| !l.load.vanishes_at(t));
+        self.for_each_load_kinematics(loads, q, v, |l, k| {
+            let lp = l.load.power(t, k);
             p.dissipated += lp.dissipated;
             p.external += lp.nonconservative;
-        }
+        });
         p
     }
 
