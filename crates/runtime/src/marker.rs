@@ -101,7 +101,7 @@ impl MarkerJacobian {
 /// The floating frame of a body at (q, q̇), q = [r₀ (3), θ (4), …]: what every marker of the body
 /// reads of the frame (docs/theory.md §16.17).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct FloatingFrame {
+pub struct FrameState {
     /// Frame origin r₀ \[m\].
     pub r0: Vector3<f64>,
     /// Its velocity ṙ₀ \[m/s\].
@@ -122,7 +122,7 @@ pub struct FloatingFrame {
 /// floating frame leaves it empty.
 #[derive(Debug, Clone, Default)]
 pub struct MarkerFrameCache {
-    frame: Option<FloatingFrame>,
+    frame: Option<FrameState>,
     /// (marker index on the body, local position p = s + Ψ_p ζ \[m\]).
     points: Vec<(usize, Vector3<f64>)>,
 }
@@ -135,12 +135,12 @@ impl MarkerFrameCache {
     }
 
     /// The frame, formed by `at` if it is not kept yet.
-    pub fn frame_or_insert_with(&mut self, at: impl FnOnce() -> FloatingFrame) -> FloatingFrame {
-        *self.frame.get_or_insert_with(at)
+    pub fn frame_or_insert_with(&mut self, at: impl FnOnce() -> FrameState) -> &FrameState {
+        self.frame.get_or_insert_with(at)
     }
 
     /// The kept frame, if any.
-    pub fn frame(&self) -> Option<&FloatingFrame> {
+    pub fn frame(&self) -> Option<&FrameState> {
         self.frame.as_ref()
     }
 

@@ -741,13 +741,14 @@ impl BodyConstraints for FfrfBody {
 }
 
 impl FfrfBody {
-    /// Adds the generalized force of the marker `loads` at q to `out` with the frame's A(θ) =
+    /// Adds the generalized force of the marker `loads` at modal coordinates `zeta` to `out`
+    /// (n) with the frame's A(θ) =
     /// `a` and G_b(θ) = `gb`, a marker's local position from `kept` where it has one
     /// ([`BodyMarkers::add_markers_generalized_force`]).
     fn map_marker_loads(
         &self,
         loads: &[MarkerLoad],
-        q: &[f64],
+        zeta: &[f64],
         a: &Matrix3<f64>,
         gb: &Matrix3x4<f64>,
         kept: impl Fn(usize) -> Option<Vector3<f64>>,
@@ -756,7 +757,6 @@ impl FfrfBody {
         // the transposed columns of the marker Jacobians (frame_marker.rs): [I, −A p~ G_b, A Ψ_p]
         // and [0, A G_b, A T_L T] applied to (F, T) in body axes; the frame's rows summed over
         // the markers first, so G_bᵀ once per call
-        let c = split(q);
         let at = a.transpose();
         let (frame, modal) = out.split_at_mut(7);
         let modal = &mut modal[..self.n_modes()];
@@ -764,7 +764,7 @@ impl FfrfBody {
         let mut moment = Vector3::zeros();
         for l in loads {
             let g = &self.markers[l.marker];
-            let p = kept(l.marker).unwrap_or_else(|| match g.translation(c.zeta) {
+            let p = kept(l.marker).unwrap_or_else(|| match g.translation(zeta) {
                 Some(u) => g.point + u,
                 None => g.point,
             });
@@ -775,7 +775,7 @@ impl FfrfBody {
             g.add_translation_transpose(&fb, modal);
             // a force without torque (a spring-damper's) adds nothing through the rotation map
             if l.torque != Vector3::zeros() {
-                if let Some(phi) = g.rotation(c.zeta) {
+                if let Some(phi) = g.rotation(zeta) {
                     g.add_rotation_transpose(&(exp_left_tangent(&phi).transpose() * tb), modal);
                 }
             }
@@ -898,14 +898,17 @@ impl BodyMarkers for FfrfBody {
             torque: *torque,
         };
         match cache.frame() {
-            Some(f) => self.map_marker_loads(&[load], q, &f.a, &f.gb, |m| cache.point(m), out),
+            Some(f) => {
+                let zeta = &q[7..];
+                self.map_marker_loads(&[load], zeta, &f.a, &f.gb, |m| cache.point(m), out)
+            }
             None => self.add_markers_generalized_force(&[load], q, out),
         }
     }
     fn add_markers_generalized_force(&self, loads: &[MarkerLoad], q: &[f64], out: &mut [f64]) {
-        let theta = split(q).theta;
-        let (a, gb) = (ep_rotation(&theta), ep_g_local(&theta));
-        self.map_marker_loads(loads, q, &a, &gb, |_| None, out);
+        let c = split(q);
+        let (a, gb) = (ep_rotation(&c.theta), ep_g_local(&c.theta));
+        self.map_marker_loads(loads, c.zeta, &a, &gb, |_| None, out);
     }
     fn marker_load_tangent(
         &self,

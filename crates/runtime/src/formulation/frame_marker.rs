@@ -32,7 +32,7 @@ use crate::rotation::{
 pub(super) const FIRST_DEFORMATION: usize = 7;
 
 /// The frame of a floating-frame body at (q, q̇), q = [r₀ (3), θ (4), x].
-pub(super) use crate::marker::FloatingFrame as FramePose;
+pub(super) use crate::marker::FrameState as FramePose;
 
 impl FramePose {
     /// The frame of coordinates `q` and velocities `v`.
@@ -131,8 +131,12 @@ pub(super) trait FloatingMarker {
         cache: &mut MarkerFrameCache,
         kin: &mut MarkerKinematics,
     ) {
-        let f = cache.frame_or_insert_with(|| FramePose::at(q, v));
-        let p = self.translation_in_frame(&f, q, v, kin);
+        let p = self.translation_in_frame(
+            cache.frame_or_insert_with(|| FramePose::at(q, v)),
+            q,
+            v,
+            kin,
+        );
         cache.keep_point(id, p);
     }
 

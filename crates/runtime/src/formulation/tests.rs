@@ -22,7 +22,7 @@ use super::{
 use super::{BodyConstraints, BodyMarkers};
 use crate::framework::evaluator as ev;
 use crate::framework::{ElasticBasis, FloatingFrame, ReferenceMesh};
-use crate::marker::{MarkerJacobian, MarkerKinematics, MarkerSpec};
+use crate::marker::{MarkerFrameCache, MarkerJacobian, MarkerKinematics, MarkerSpec};
 use std::sync::Arc;
 
 const N_NODES: usize = 7;
@@ -1182,6 +1182,59 @@ fn marker_load_tangent_each_kind() {
             worst / size,
             1e-9,
         );
+    }
+}
+
+/// The frame quantities and local positions shared in one [`MarkerFrameCache`] (all markers of
+/// the body at one state, docs/theory.md §16.17) give the same numbers as each marker on its
+/// own, and the shared force mapping equals J_pᵀ F + J_θᵀ T of the marker Jacobians.
+#[test]
+fn shared_frame_gives_the_markers_own_numbers() {
+    let cloud = Cloud::new();
+    let data = cloud.invariants();
+    let mut b = body(
+        &cloud,
+        &data,
+        random_stiffness(N_MODES, 5),
+        ModalDamping::None,
+    );
+    let (q, v) = state(N_MODES, 13);
+    let n = q.len();
+    let force = Vector3::new(3.0, -1.5, 2.2);
+    let torque = Vector3::new(-0.7, 1.1, 0.4);
+    let ids: Vec<usize> = Probe::all()
+        .iter()
+        .map(|(_, probe)| b.add_marker(&probe.spec()).expect("marker exists"))
+        .collect();
+    let mut cache = MarkerFrameCache::default();
+    let blank = || MarkerKinematics::at_rest(Vector3::zeros(), Matrix3::identity());
+    for &id in &ids {
+        let (mut own, mut shared) = (blank(), blank());
+        b.marker_translation(id, q.as_slice(), v.as_slice(), &mut own);
+        b.marker_translation_shared(id, q.as_slice(), v.as_slice(), &mut cache, &mut shared);
+        assert_eq!(own.position, shared.position, "marker {id}: position");
+        assert_eq!(own.velocity, shared.velocity, "marker {id}: velocity");
+    }
+    for &id in &ids {
+        for t in [Vector3::zeros(), torque] {
+            let (mut own, mut shared) = (vec![0.0; n], vec![0.0; n]);
+            b.add_marker_generalized_force(id, q.as_slice(), &force, &t, &mut own);
+            b.add_marker_generalized_force_shared(
+                id,
+                q.as_slice(),
+                &force,
+                &t,
+                &cache,
+                &mut shared,
+            );
+            assert_eq!(own, shared, "marker {id}: generalized force");
+            let (_, jac) = marker_eval(&b, id, &q, &v);
+            let by_jacobian = jac.position.transpose()
+                * DVector::from_column_slice(force.as_slice())
+                + jac.rotation.transpose() * DVector::from_column_slice(t.as_slice());
+            let err = abs_err(&shared, by_jacobian.as_slice()) / by_jacobian.norm();
+            assert!(err < 1e-14, "marker {id}: Jᵀ(F, T) differs by {err:e}");
+        }
     }
 }
 

@@ -23,6 +23,9 @@ impl System {
     /// nothing (the buffers are kept per thread), and a marker whose force and torque are zero
     /// is not mapped (BENCHMARKS.md, "Runtime: the cost of a point load on a node").
     pub(crate) fn add_load_forces(&self, t: f64, q: &[f64], v: &[f64], out: &mut [f64]) {
+        if self.loads.is_empty() {
+            return; // nothing to add (no buffers to clear)
+        }
         LOAD_SCRATCH.with(|cell| {
             let mut guard = cell.borrow_mut();
             let LoadScratch {
@@ -81,6 +84,9 @@ impl System {
         v: &[f64],
         mut f: impl FnMut(&super::LoadEntry, &[&MarkerKinematics]),
     ) {
+        if self.loads.is_empty() {
+            return; // nothing to evaluate (no buffers to clear)
+        }
         LOAD_SCRATCH.with(|cell| {
             let mut guard = cell.borrow_mut();
             let LoadScratch { kins, frames, .. } = &mut *guard;
