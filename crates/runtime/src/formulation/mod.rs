@@ -364,8 +364,9 @@ pub trait BodyMarkers {
     }
     /// [`BodyMarkers::marker_translation`] sharing this body's frame quantities at (q, q̇) in
     /// `cache` with its other markers and with
-    /// [`BodyMarkers::add_marker_generalized_force_shared`] at the same q (docs/theory.md
-    /// §16.17); the same numbers. Default: [`BodyMarkers::marker_translation`], nothing kept.
+    /// [`BodyMarkers::add_marker_generalized_force_shared`] at the same q
+    /// (docs/theory.md §16.17); the same numbers. Default: [`BodyMarkers::marker_translation`],
+    /// nothing kept.
     fn marker_translation_shared(
         &self,
         id: usize,

@@ -1186,8 +1186,8 @@ fn marker_load_tangent_each_kind() {
 }
 
 /// The frame quantities and local positions shared in one [`MarkerFrameCache`] (all markers of
-/// the body at one state, docs/theory.md §16.17) give the same numbers as each marker on its
-/// own, and the shared force mapping equals J_pᵀ F + J_θᵀ T of the marker Jacobians.
+/// the body at one state) give the same numbers as each marker on its own, and the shared force
+/// mapping equals J_pᵀ F + J_θᵀ T of the marker Jacobians.
 #[test]
 fn shared_frame_gives_the_markers_own_numbers() {
     let cloud = Cloud::new();
