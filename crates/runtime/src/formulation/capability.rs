@@ -171,10 +171,18 @@ pub fn add_dense_iteration_matrix<B: Formulation + ?Sized>(
     let mut k = DMatrix::zeros(n, n);
     let mut c = DMatrix::zeros(n, n);
     body.tangent(q, v, &mut k, &mut c);
+    // over contiguous column slices (the same sums as the triplets')
+    let ld = out.nrows();
+    let o = out.as_mut_slice();
+    let (ms, cs, ks) = (m.as_slice(), c.as_slice(), k.as_slice());
     for col in 0..n {
-        let (mc, cc, kc) = (m.column(col), c.column(col), k.column(col));
-        for (r, o) in out.column_mut(col).iter_mut().take(n).enumerate() {
-            *o += mc[r] * c_m + cc[r] * c_d + kc[r] * c_k;
+        let (mc, cc, kc) = (
+            &ms[col * n..(col + 1) * n],
+            &cs[col * n..(col + 1) * n],
+            &ks[col * n..(col + 1) * n],
+        );
+        for (r, x) in o[col * ld..col * ld + n].iter_mut().enumerate() {
+            *x += mc[r] * c_m + cc[r] * c_d + kc[r] * c_k;
         }
     }
     true

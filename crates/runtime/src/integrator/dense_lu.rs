@@ -72,6 +72,12 @@ impl DenseLu {
         self
     }
 
+    /// A⁻¹ when [`DenseLu::with_inverse`] formed it: column-major, each column padded with
+    /// zeros to a multiple of 4 rows.
+    pub(crate) fn inverse(&self) -> Option<&[f64]> {
+        self.inverse.as_deref()
+    }
+
     /// Solves A x = b in place (`y` holds b on entry); false if a pivot was zero.
     pub(crate) fn solve_mut(&self, y: &mut [f64]) -> bool {
         let n = self.n;

@@ -24,6 +24,9 @@
 //! and every extra entry sits in a body's own rows; otherwise [`SparseCache::factor_body_blocks`]
 //! returns `None` and the integrator keeps the other paths.
 
+#[cfg(test)]
+mod tests;
+
 use std::ops::Range;
 use std::sync::Mutex;
 
@@ -348,6 +351,7 @@ fn couple(b: &mut Block, c: &ConstraintSet, n_body: usize) -> Option<()> {
     b.d = DMatrix::zeros(padded(k), nbc);
     b.w = DMatrix::zeros(padded(m), k);
     let mut col = vec![0.0; padded(m)];
+    let rows = padded(m);
     for (i, &l) in b.links.iter().enumerate() {
         col.fill(0.0);
         for (j, cj) in col.iter_mut().take(nbc).enumerate() {
@@ -355,16 +359,49 @@ fn couple(b: &mut Block, c: &ConstraintSet, n_body: usize) -> Option<()> {
             b.d[(i, j)] = x;
             *cj = x;
         }
-        if !b.lu.solve_mut(&mut col[..m]) {
-            return None;
+        let w = &mut b.w.as_mut_slice()[i * rows..(i + 1) * rows];
+        match b.lu.inverse() {
+            // B_b⁻¹ C_b's column straight into W_b (its padding rows stay zero)
+            Some(inv) => gemv_columns(inv, &col[..m], w),
+            None => {
+                if !b.lu.solve_mut(&mut col[..m]) {
+                    return None;
+                }
+                w.copy_from_slice(&col);
+            }
         }
-        b.w.set_column(i, &DVector::from_column_slice(&col));
     }
     Some(())
 }
 
+/// Σ = −Σ_b D_b (B_b⁻¹ C_b)[coordinates] as a dense `nj` × `nj` matrix: each column of a
+/// body's product one register-blocked product with the padded D_b, added into Σ's columns.
+fn dense_schur(blocks: &[Block], nj: usize) -> DMatrix<f64> {
+    let mut s = DMatrix::zeros(nj, nj);
+    let kmax = blocks.iter().map(|b| b.links.len()).max().unwrap_or(0);
+    let mut t = vec![0.0; padded(kmax)];
+    for b in blocks {
+        let (nbc, k) = (b.coords.len(), b.links.len());
+        let rows = b.w.nrows();
+        let t = &mut t[..padded(k)];
+        for (c, &ls) in b.links.iter().enumerate() {
+            t.fill(0.0);
+            let w = &b.w.as_slice()[c * rows..c * rows + nbc];
+            gemv_columns(b.d.as_slice(), w, t);
+            for (&lp, x) in b.links.iter().zip(t.iter()) {
+                s[(lp, ls)] -= x;
+            }
+        }
+    }
+    s
+}
+
 /// Σ = −Σ_b D_b (B_b⁻¹ C_b)[coordinates] over the `nj` joint rows, factorised.
 fn schur(blocks: &[Block], nj: usize, symbolic: &mut SymbolicCache) -> Option<Sigma> {
+    if nj <= SIGMA_DENSE_MAX {
+        let lu = DenseLu::new(&dense_schur(blocks, nj)).with_inverse();
+        return lu.non_finite_column().is_none().then_some(Sigma::Dense(lu));
+    }
     let mut entries: Vec<(usize, usize, f64)> = Vec::new();
     for b in blocks {
         let (nbc, k) = (b.coords.len(), b.links.len());
@@ -374,14 +411,6 @@ fn schur(blocks: &[Block], nj: usize, symbolic: &mut SymbolicCache) -> Option<Si
                 entries.push((lp, ls, -dw[(p, s)]));
             }
         }
-    }
-    if nj <= SIGMA_DENSE_MAX {
-        let mut s = DMatrix::zeros(nj, nj);
-        for (r, col, x) in entries {
-            s[(r, col)] += x;
-        }
-        let lu = DenseLu::new(&s).with_inverse();
-        return lu.non_finite_column().is_none().then_some(Sigma::Dense(lu));
     }
     let (kl, ku) = BandedLu::bandwidths(&entries);
     if 2 * kl + ku < SIGMA_BAND_MAX {
