@@ -44,28 +44,6 @@ const REFRESH_RATE_SPARSE: f64 = 0.5;
 /// 281, 4.47, 3.7 s; 0.9 → 197, 5.07 and 8 rejected steps, 2.8 s.
 const DENSE_SMALL: usize = 100;
 
-/// The contraction above which the kept matrix of `system` (`unknowns` with the constraint
-/// rows) is refreshed: [`REFRESH_RATE_DENSE`] when no body is stored sparsely and either the
-/// whole matrix has at most [`DENSE_SMALL`] unknowns or the system has several bodies of at
-/// most [`DENSE_SMALL`] unknowns each, with their internal rows (the body-block solve, whose
-/// refresh is a dense LU of each block: a refresh costs as many iterations whatever the number
-/// of bodies, docs/theory.md §16.19); [`REFRESH_RATE_SPARSE`] otherwise.
-fn refresh_rate(system: &System, unknowns: usize) -> f64 {
-    if system.is_sparse() {
-        return REFRESH_RATE_SPARSE;
-    }
-    let small_bodies = system.bodies().len() > 1
-        && system
-            .bodies()
-            .iter()
-            .all(|b| b.n_coordinates() + b.n_constraints() <= DENSE_SMALL);
-    if unknowns <= DENSE_SMALL || small_bodies {
-        REFRESH_RATE_DENSE
-    } else {
-        REFRESH_RATE_SPARSE
-    }
-}
-
 /// Generalized-α integrator with its auxiliary acceleration and cached iteration matrix.
 ///
 /// A clone is a snapshot of the integrator's history: the auxiliary accelerations a_n (the
@@ -432,7 +410,7 @@ impl GeneralizedAlpha {
         );
         let mut linear_residual = self.extrapolated_residual(system, state, h, w, &pass);
         let n = system.n_coordinates();
-        let refresh_at = refresh_rate(system, w.r.len());
+        let sparse = system.is_sparse();
         let mut fresh = false;
         let mut prev_err = f64::INFINITY;
         let mut prev_rate = 0.0;
@@ -515,6 +493,11 @@ impl GeneralizedAlpha {
                     stale: !fresh,
                 });
             }
+            let refresh_at = if sparse || w.r.len() > DENSE_SMALL {
+                REFRESH_RATE_SPARSE
+            } else {
+                REFRESH_RATE_DENSE
+            };
             let remaining = self.settings.max_iterations.saturating_sub(it + 1);
             if !fresh && stale_matrix_refresh(err, [rate, prev_rate], refresh_at, remaining) {
                 // stale matrix converges too slowly, or too slowly to finish within this
