@@ -390,10 +390,10 @@ impl<'p> ShiftInvert<'p> {
                 .copy_from(r.as_ref().subcols(0, na));
             self.solve_factor(z.as_mut().subcols_mut(0, width));
             self.refinements.fetch_add(na, AtomicOrdering::Relaxed);
-            for c in 0..na {
+            for (c, rz_c) in rz.iter_mut().enumerate().take(na) {
                 let rz_new = dot(r.col_as_slice(c), z.col_as_slice(c));
-                let beta = rz_new / rz[c];
-                rz[c] = rz_new;
+                let beta = rz_new / *rz_c;
+                *rz_c = rz_new;
                 let pc = col_mut(p.as_mut(), c);
                 for (pi, &zi) in pc.iter_mut().zip(z.col_as_slice(c)) {
                     *pi = zi + beta * *pi;
