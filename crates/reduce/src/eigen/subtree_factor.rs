@@ -481,6 +481,42 @@ mod tests {
         (sym, ap)
     }
 
+    /// faer's own sequential supernodal factor of `ap` on `sym` (the reference values).
+    fn faers_factor<T>(
+        sym: &SymbolicSupernodalCholesky<usize>,
+        ap: SparseColMatRef<'_, usize, T>,
+    ) -> Vec<T>
+    where
+        T: faer::traits::ComplexField<Real = T> + faer::traits::RealField + Copy,
+    {
+        let mut values = vec![T::zero_impl(); sym.len_val()];
+        let req = supernodal::factorize_supernodal_numeric_llt_scratch::<usize, T>(
+            sym,
+            Par::Seq,
+            Default::default(),
+        );
+        let mut mem = MemBuffer::new(req);
+        supernodal::factorize_supernodal_numeric_llt(
+            &mut values,
+            ap,
+            LltRegularization::default(),
+            sym,
+            Par::Seq,
+            MemStack::new(&mut mem),
+            Default::default(),
+        )
+        .unwrap();
+        values
+    }
+
+    /// `ap` rounded to single precision, on the same pattern.
+    fn single(ap: &SparseColMat<usize, f64>) -> SparseColMat<usize, f32> {
+        SparseColMat::new(
+            ap.symbolic().to_owned().unwrap(),
+            ap.val().iter().map(|&v| v as f32).collect(),
+        )
+    }
+
     /// The factor equals faer's own supernodal factor of the same permuted matrix to round-off,
     /// on one thread and with the subtrees on two threads (every forest split: grain 0), and
     /// the two schedules give the same values.
@@ -499,23 +535,7 @@ mod tests {
             span > 0.0 && span <= total * (1.0 + 1e-12),
             "{span} {total}"
         );
-        let mut reference = vec![0.0f64; sym.len_val()];
-        let req = supernodal::factorize_supernodal_numeric_llt_scratch::<usize, f64>(
-            sym,
-            Par::Seq,
-            Default::default(),
-        );
-        let mut mem = MemBuffer::new(req);
-        supernodal::factorize_supernodal_numeric_llt(
-            &mut reference,
-            ap.as_ref(),
-            LltRegularization::default(),
-            sym,
-            Par::Seq,
-            MemStack::new(&mut mem),
-            Default::default(),
-        )
-        .unwrap();
+        let reference = faers_factor(sym, ap.as_ref());
         let scale = reference.iter().fold(0.0f64, |m, v| m.max(v.abs()));
         let diff = |x: &[f64]| {
             x.iter()
@@ -550,27 +570,8 @@ mod tests {
         let SymbolicCholeskyRaw::Supernodal(sym) = sym0.raw() else {
             panic!("forced supernodal");
         };
-        let ap32 = SparseColMat::<usize, f32>::new(
-            ap.symbolic().to_owned().unwrap(),
-            ap.val().iter().map(|&v| v as f32).collect(),
-        );
-        let mut reference = vec![0.0f32; sym.len_val()];
-        let req = supernodal::factorize_supernodal_numeric_llt_scratch::<usize, f32>(
-            sym,
-            Par::Seq,
-            Default::default(),
-        );
-        let mut mem = MemBuffer::new(req);
-        supernodal::factorize_supernodal_numeric_llt(
-            &mut reference,
-            ap32.as_ref(),
-            LltRegularization::default(),
-            sym,
-            Par::Seq,
-            MemStack::new(&mut mem),
-            Default::default(),
-        )
-        .unwrap();
+        let ap32 = single(&ap);
+        let reference = faers_factor(sym, ap32.as_ref());
         let scale = reference.iter().fold(0.0f32, |m, v| m.max(v.abs()));
         let diff = |x: &[f32]| {
             x.iter()
@@ -605,10 +606,7 @@ mod tests {
         let SymbolicCholeskyRaw::Supernodal(sym) = sym0.raw() else {
             panic!("forced supernodal");
         };
-        let ap32 = SparseColMat::<usize, f32>::new(
-            ap.symbolic().to_owned().unwrap(),
-            ap.val().iter().map(|&v| v as f32).collect(),
-        );
+        let ap32 = single(&ap);
         let seq = factorize_with_grain(sym, ap32.as_ref(), false, Par::Seq, 0.0).unwrap();
         let double = factorize_with_grain(sym, ap.as_ref(), false, Par::Seq, 0.0).unwrap();
         let scale64 = double.iter().fold(0.0f64, |m, v| m.max(v.abs()));
