@@ -599,7 +599,7 @@ mod tests {
     /// per operator column of the single-precision path (docs/theory.md §13.19). Ignored until
     /// that is resolved; `cargo test -- --ignored single_precision_factor_against_double` runs it.
     #[test]
-    #[ignore = "measured 1.6e-1 against the double factor, under investigation (§13.19)"]
+    #[ignore = "measured 1.6e-1 against the double factor, under investigation (docs/theory.md §13.19)"]
     fn single_precision_factor_against_double() {
         let a = grid_lower(9);
         let (sym0, ap) = ordered(&a);
