@@ -83,6 +83,9 @@ pub struct Args {
 
     /// Number of elastic eigenmodes to keep (the six rigid-body modes of a free body are removed
     /// and not counted). A degenerate pair at the cut is kept whole, so one more may be stored.
+    /// With --basis cb it counts the fixed-interface normal modes; the file stores the static
+    /// (constraint) modes besides them: six per interface after the first, whose motion is the
+    /// body frame (--keep-all-static keeps the first interface's six too).
     #[arg(long, default_value_t = 20, value_name = "N")]
     pub modes: usize,
 
