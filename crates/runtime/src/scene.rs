@@ -436,6 +436,10 @@ fn load_of<'s>(
                 LoadHistory::Table(rows) => {
                     LoadValue::Table(TimeTable::from_rows(rows).map_err(|e| err(&e))?)
                 }
+                LoadHistory::Profiled { value, profile } => LoadValue::Profiled {
+                    value: Vector3::from(*value),
+                    profile: drives::time_profile(profile).map_err(|e| err(&e))?,
+                },
             };
             let frame = match a.frame {
                 ForceFrame::Global => LoadFrame::Global,

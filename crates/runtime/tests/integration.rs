@@ -38,6 +38,7 @@ mod gcms_rho_one;
 mod geometric_stiffness_full;
 mod geometric_stiffness_tangent;
 mod guards;
+mod load_profile;
 mod outputs;
 mod reduced_inertia_brute_force;
 mod redundant_joints;

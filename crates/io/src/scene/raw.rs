@@ -216,6 +216,7 @@ pub struct RawForce {
     pub at: Option<Spanned<String>>,
     pub value: Option<Spanned<[f64; 3]>>,
     pub table: Option<Spanned<Vec<Spanned<Vec<f64>>>>>,
+    pub profile: Option<Spanned<RawProfile>>,
     pub frame: Option<Spanned<ForceFrame>>,
     pub between: Option<Spanned<Vec<Spanned<String>>>>,
     pub stiffness: Option<Spanned<NumberOrList>>,

@@ -536,7 +536,8 @@ pub enum DriveProfile {
         /// Rise time \[s\].
         duration: f64,
     },
-    /// Kane's smooth spin-up from 0 to `value` over `duration` \[s\].
+    /// Kane's smooth spin-up from 0 to `value` over `duration` \[s\] (also written
+    /// `profile = "smooth-step"`: the same S-curve, whose derivative starts and ends at 0).
     SpinUp {
         /// Final value.
         value: f64,
@@ -648,6 +649,14 @@ pub enum LoadHistory {
     /// Rows `[t, x, y, z]` with strictly increasing t \[s\] (at least one row); linear
     /// interpolation in between, the first/last row's value before/after the table.
     Table(Vec<[f64; 4]>),
+    /// `value` times the factor f(t) of a time profile (`profile = { ... }`, the forms of a
+    /// drive profile; a named profile's end value defaults to 1), e.g. a smooth step.
+    Profiled {
+        /// The load the factor scales \[N\] or \[N·m\].
+        value: [f64; 3],
+        /// The factor over time (dimensionless).
+        profile: DriveProfile,
+    },
 }
 
 /// The frame the components of a point force or torque are given in.

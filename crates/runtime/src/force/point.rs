@@ -5,6 +5,7 @@ use nalgebra::{DMatrix, Vector3};
 use super::error::LoadError;
 use super::time_table::TimeTable;
 use crate::interaction::{Load, LoadEval, LoadPower};
+use crate::joint::Profile;
 use crate::marker::MarkerKinematics;
 use crate::rotation::skew;
 
@@ -15,6 +16,14 @@ pub enum LoadValue {
     Constant(Vector3<f64>),
     /// Interpolated from a table.
     Table(TimeTable),
+    /// `value` times the factor f(t) of a time profile (e.g. a smooth step or a harmonic);
+    /// no potential (its work counts as external work in the energy balance).
+    Profiled {
+        /// The load the factor scales.
+        value: Vector3<f64>,
+        /// The dimensionless factor f(t).
+        profile: Profile,
+    },
     /// Set by the embedding program between steps ([`PointLoad::set_force`],
     /// `System::set_point_load`) and held over each step; it has no potential (its work counts
     /// as external work in the energy balance).
@@ -36,6 +45,7 @@ impl LoadValue {
         match self {
             LoadValue::Constant(v) | LoadValue::External(v) => *v,
             LoadValue::Table(table) => table.value(t),
+            LoadValue::Profiled { value, profile } => value * profile.at(t)[2],
             LoadValue::Held { own, held } => {
                 let mut v = own.at(t);
                 for (x, h) in v.iter_mut().zip(held) {
@@ -50,7 +60,11 @@ impl LoadValue {
 
     fn check(&self, what: &'static str) -> Result<(), LoadError> {
         match self {
-            LoadValue::Constant(v) | LoadValue::External(v) if v.iter().any(|x| !x.is_finite()) => {
+            LoadValue::Constant(v)
+            | LoadValue::External(v)
+            | LoadValue::Profiled { value: v, .. }
+                if v.iter().any(|x| !x.is_finite()) =>
+            {
                 Err(LoadError::NonFiniteVector {
                     what,
                     value: [v.x, v.y, v.z],

@@ -34,7 +34,13 @@ pub(super) fn driven(
             initial_rate: initial_velocity,
         },
     };
-    let profile = match &drive.profile {
+    let motion = Motion::new(level, time_profile(&drive.profile)?)?;
+    Ok(Box::new(DrivenJoint::new(joint, axis, motion, offset)?))
+}
+
+/// A scene's time profile (a drive's, or a point load's factor) as the runtime's [`Profile`].
+pub(super) fn time_profile(profile: &DriveProfile) -> Result<Profile, JointError> {
+    Ok(match profile {
         DriveProfile::Constant(value) => Profile::Constant { value: *value },
         DriveProfile::Ramp { value, duration } => Profile::Ramp {
             value: *value,
@@ -61,7 +67,5 @@ pub(super) fn driven(
             let rows: Vec<(f64, f64)> = rows.iter().map(|r| (r[0], r[1])).collect();
             Profile::Steps(StepTable::new(&rows)?)
         }
-    };
-    let motion = Motion::new(level, profile)?;
-    Ok(Box::new(DrivenJoint::new(joint, axis, motion, offset)?))
+    })
 }

@@ -198,7 +198,7 @@ fn profile_mistakes_name_the_profile_and_its_keys() {
         ProblemKind::BadChoice,
         &[
             "unknown drive profile \"sine\"",
-            "constant, ramp, spin-up, harmonic, table",
+            "constant, ramp, spin-up, smooth-step, harmonic, table, steps",
         ],
     );
     f.expect(

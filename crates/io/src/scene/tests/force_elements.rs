@@ -3,7 +3,8 @@
 
 use super::{with, Folder, BASE};
 use crate::scene::{
-    ForceFrame, ForceKind, MarkerRef, Orientation, OutputFrame, OutputTarget, ProblemKind, Quantity,
+    DriveProfile, ForceFrame, ForceKind, LoadHistory, MarkerRef, Orientation, OutputFrame,
+    OutputTarget, ProblemKind, Quantity,
 };
 
 const POINT: &str = "[[force]]\nkind = \"point\"\nat = \"arm:right\"\nvalue = [0.0, -100.0, 0.0]\n";
@@ -301,5 +302,92 @@ fn force_output_errors() {
         "frame = \"marker\"",
         ProblemKind::Conflict,
         &["reaction_force and force"],
+    );
+}
+
+#[test]
+fn a_profile_scales_a_point_load_and_its_end_value_defaults_to_one() {
+    let f = Folder::new();
+    let smooth = with(
+        BASE,
+        POINT,
+        &format!("{POINT}profile = {{ profile = \"smooth-step\", duration = 0.05 }}\n"),
+    );
+    let s = f.parse(&smooth).unwrap_or_else(|e| panic!("{e}\n{smooth}"));
+    let ForceKind::Point(p) = &s.forces[0].kind else {
+        panic!("{:?}", s.forces[0].kind)
+    };
+    assert_eq!(
+        p.history,
+        LoadHistory::Profiled {
+            value: [0.0, -100.0, 0.0],
+            profile: DriveProfile::SpinUp {
+                value: 1.0,
+                duration: 0.05
+            }
+        }
+    );
+    let harmonic = with(
+        BASE,
+        POINT,
+        &format!(
+            "{POINT}profile = {{ profile = \"harmonic\", amplitude = 0.5, frequency = 20 }}\n"
+        ),
+    );
+    let s = f
+        .parse(&harmonic)
+        .unwrap_or_else(|e| panic!("{e}\n{harmonic}"));
+    let ForceKind::Point(p) = &s.forces[0].kind else {
+        panic!()
+    };
+    assert!(matches!(
+        p.history,
+        LoadHistory::Profiled {
+            profile: DriveProfile::Harmonic { frequency, .. },
+            ..
+        } if frequency == 20.0
+    ));
+}
+
+#[test]
+fn load_profile_errors_name_the_key_and_what_to_do() {
+    let f = Folder::new();
+    let table =
+        "[[force]]\nkind = \"point\"\nat = \"arm:right\"\ntable = [[0, 0, 0, 0], [1, 0, -1, 0]]\n";
+    f.expect(
+        &with(
+            BASE,
+            POINT,
+            &format!("{table}profile = {{ profile = \"ramp\", duration = 1 }}\n"),
+        ),
+        "profile =",
+        ProblemKind::Conflict,
+        &["scales its `value` by `profile`", "drop `profile`"],
+    );
+    f.expect(
+        &with(
+            BASE,
+            POINT,
+            &format!("{POINT}profile = {{ profile = \"smoothstep\", duration = 1 }}\n"),
+        ),
+        "profile =",
+        ProblemKind::BadChoice,
+        &["unknown load profile \"smoothstep\"", "smooth-step"],
+    );
+    f.expect(
+        &with(
+            BASE,
+            POINT,
+            &format!("{POINT}profile = {{ profile = \"ramp\" }}\n"),
+        ),
+        "profile =",
+        ProblemKind::MissingKey,
+        &["a \"ramp\" load profile needs `duration`"],
+    );
+    f.expect(
+        &scene(&format!("{BUSHING}profile = 2.0\n")),
+        "profile = 2.0",
+        ProblemKind::Conflict,
+        &["`profile` does not apply to a bushing force"],
     );
 }

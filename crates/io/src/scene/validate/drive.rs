@@ -16,7 +16,34 @@ use crate::spelling::did_you_mean;
 const AXES: [&str; 6] = ["x", "y", "z", "rx", "ry", "rz"];
 
 /// The named profiles.
-const PROFILES: [&str; 6] = ["constant", "ramp", "spin-up", "harmonic", "table", "steps"];
+const PROFILES: [&str; 7] = [
+    "constant",
+    "ramp",
+    "spin-up",
+    "smooth-step",
+    "harmonic",
+    "table",
+    "steps",
+];
+
+/// What a time profile is read for: the words of its messages, and whether a named profile's
+/// end value may be left out.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum ProfileUse {
+    /// A drive's prescribed coordinate, rate or acceleration: every value is given.
+    Drive,
+    /// The dimensionless factor of a point force or torque: `value` defaults to 1.
+    LoadFactor,
+}
+
+impl ProfileUse {
+    fn noun(self) -> &'static str {
+        match self {
+            ProfileUse::Drive => "drive profile",
+            ProfileUse::LoadFactor => "load profile",
+        }
+    }
+}
 
 /// The coordinates a joint of `kind` leaves free, as (name, index in x y z rx ry rz).
 fn free_coordinates(kind: &JointKind) -> Vec<(&'static str, usize)> {
@@ -90,7 +117,7 @@ pub(crate) fn drive(
         ("position", None) => DriveLevel::Position,
         _ => DriveLevel::Velocity,
     };
-    let profile = profile(c, raw_profile, level_name)?;
+    let profile = profile(c, raw_profile, level_name, ProfileUse::Drive)?;
     Some(Located::new(
         Drive {
             coordinate: coordinate?,
@@ -179,7 +206,14 @@ fn coordinate(
     }
 }
 
-fn profile(c: &mut Checker, raw: &Spanned<RawProfile>, level: &str) -> Option<DriveProfile> {
+/// A time profile: a number (constant) or `{ profile = "...", ... }` / `{ table = [...] }`;
+/// `level` names the key it was given under, for the messages.
+pub(crate) fn profile(
+    c: &mut Checker,
+    raw: &Spanned<RawProfile>,
+    level: &str,
+    use_: ProfileUse,
+) -> Option<DriveProfile> {
     match raw.get_ref() {
         RawProfile::Constant(v) => {
             if v.is_finite() {
@@ -193,7 +227,7 @@ fn profile(c: &mut Checker, raw: &Spanned<RawProfile>, level: &str) -> Option<Dr
                 None
             }
         }
-        RawProfile::Table(t) => named_profile(c, raw, t),
+        RawProfile::Table(t) => named_profile(c, raw, t, use_),
     }
 }
 
@@ -201,7 +235,9 @@ fn named_profile(
     c: &mut Checker,
     raw: &Spanned<RawProfile>,
     t: &RawProfileTable,
+    use_: ProfileUse,
 ) -> Option<DriveProfile> {
+    let noun = use_.noun();
     let name = match (&t.profile, &t.table) {
         (Some(p), _) => p.get_ref().as_str(),
         (None, Some(_)) => "table",
@@ -210,8 +246,8 @@ fn named_profile(
                 &raw.span(),
                 ProblemKind::MissingKey,
                 format!(
-                    "a drive profile table needs `profile` = one of {} (or `table` = [[t, \
-                     value], ...])",
+                    "a {noun} table needs `profile` = one of {} (or `table` = [[t, value], \
+                     ...])",
                     list(PROFILES.iter().map(|n| format!("\"{n}\"")))
                 ),
             );
@@ -220,7 +256,7 @@ fn named_profile(
     };
     let keys: &[&str] = match name {
         "constant" => &["profile", "value"],
-        "ramp" | "spin-up" => &["profile", "value", "duration"],
+        "ramp" | "spin-up" | "smooth-step" => &["profile", "value", "duration"],
         "harmonic" => &["profile", "amplitude", "frequency", "phase"],
         "table" | "steps" => &["profile", "table"],
         other => {
@@ -229,7 +265,7 @@ fn named_profile(
                 &span,
                 ProblemKind::BadChoice,
                 format!(
-                    "unknown drive profile \"{other}\"{}; valid profiles: {}",
+                    "unknown {noun} \"{other}\"{}; valid profiles: {}",
                     did_you_mean(other, PROFILES),
                     list(PROFILES)
                 ),
@@ -237,7 +273,7 @@ fn named_profile(
             return None;
         }
     };
-    let what = format!("a \"{name}\" drive profile");
+    let what = format!("a \"{name}\" {noun}");
     let mut ok = true;
     let given = [
         ("value", t.value.as_ref().map(|v| v.span())),
@@ -267,10 +303,15 @@ fn named_profile(
             None
         }
     };
+    // A load factor's named profiles end at 1 unless told otherwise.
+    let mut end_value = |c: &mut Checker| match (&t.value, use_) {
+        (None, ProfileUse::LoadFactor) => Some(1.0),
+        _ => need(c, "value", &t.value),
+    };
     let profile = match name {
-        "constant" => DriveProfile::Constant(need(c, "value", &t.value)?),
-        "ramp" | "spin-up" => {
-            let value = need(c, "value", &t.value);
+        "constant" => DriveProfile::Constant(end_value(c)?),
+        "ramp" | "spin-up" | "smooth-step" => {
+            let value = end_value(c);
             let duration = need(c, "duration", &t.duration);
             let duration = positive_duration(c, t, duration?)?;
             if name == "ramp" {
@@ -316,8 +357,7 @@ fn named_profile(
                     &raw.span(),
                     ProblemKind::MissingKey,
                     format!(
-                        "a \"{name}\" drive profile needs `table` = [[t, value], ...] (t in s \
-                         from 0)"
+                        "a \"{name}\" {noun} needs `table` = [[t, value], ...] (t in s from 0)"
                     ),
                 );
                 return None;

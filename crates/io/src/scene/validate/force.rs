@@ -4,6 +4,7 @@
 
 use toml::Spanned;
 
+use super::drive::{profile, ProfileUse};
 use super::joint::{between, name_or};
 use super::values::{self, not_applicable};
 use super::{names, refs, Checked, Checker};
@@ -15,7 +16,7 @@ use crate::scene::schema::{
 };
 use crate::scene::source::Span;
 
-const LOAD_KEYS: [&str; 6] = ["name", "kind", "at", "value", "table", "frame"];
+const LOAD_KEYS: [&str; 7] = ["name", "kind", "at", "value", "table", "profile", "frame"];
 const SPRING_KEYS: [&str; 6] = ["name", "kind", "between", "stiffness", "damping", "length"];
 const ROTATIONAL_KEYS: [&str; 5] = ["name", "kind", "between", "stiffness", "damping"];
 const BUSHING_KEYS: [&str; 8] = [
@@ -81,10 +82,11 @@ fn force(
         RawForceKind::RotationalSpringDamper => &ROTATIONAL_KEYS,
         RawForceKind::Bushing => &BUSHING_KEYS,
     };
-    let present: [(&str, Option<Span>); 10] = [
+    let present: [(&str, Option<Span>); 11] = [
         ("at", f.at.as_ref().map(|v| v.span())),
         ("value", f.value.as_ref().map(|v| v.span())),
         ("table", f.table.as_ref().map(|v| v.span())),
+        ("profile", f.profile.as_ref().map(|v| v.span())),
         ("frame", f.frame.as_ref().map(|v| v.span())),
         ("between", f.between.as_ref().map(|v| v.span())),
         ("stiffness", f.stiffness.as_ref().map(|v| v.span())),
@@ -160,8 +162,33 @@ fn applied(
         !m.value.is_ground()
     });
     let history = match (&f.value, &f.table) {
-        (Some(v), None) => values::finite(c, "value", v).map(LoadHistory::Constant),
-        (None, Some(t)) => table(c, t).map(LoadHistory::Table),
+        (Some(v), None) => {
+            let value = values::finite(c, "value", v);
+            match &f.profile {
+                None => value.map(LoadHistory::Constant),
+                Some(p) => {
+                    let profile = profile(c, p, "profile", ProfileUse::LoadFactor);
+                    Some(LoadHistory::Profiled {
+                        value: value?,
+                        profile: profile?,
+                    })
+                }
+            }
+        }
+        (None, Some(t)) => {
+            if let Some(p) = &f.profile {
+                c.report(
+                    &p.span(),
+                    ProblemKind::Conflict,
+                    format!(
+                        "{what} scales its `value` by `profile`; a `table` gives the values \
+                         itself: drop `profile`, or give `value = [x, y, z]` with it"
+                    ),
+                );
+                return None;
+            }
+            table(c, t).map(LoadHistory::Table)
+        }
         (Some(v), Some(_)) => {
             c.report(
                 &v.span(),
