@@ -1,5 +1,5 @@
 //! The settable inputs of a simulation: the components of its settable point loads (a point
-//! force or torque with a `table`, or one with `LoadValue::External`; not a constant global
+//! force or torque with a `table` or a `profile`, or one with `LoadValue::External`; not a constant global
 //! force, which has a potential), named `<load>.fx` … `<load>.tz` like the columns of a
 //! `force` output, and the set-point of each driven joint, `<joint>.position`,
 //! `<joint>.velocity` or `<joint>.acceleration` after the drive's level (docs/theory.md §14.9).
