@@ -72,8 +72,9 @@ fn gemv_columns_portable(a: &[f64], alpha: &[f64], out: &mut [f64]) {
     }
 }
 
-/// Register-blocked `out += A α`: 16 rows of `out` stay in four registers while every column
-/// is added to them, so each entry of A is loaded once and `out` only once per block.
+/// Register-blocked `out += A α`: 48 (then 16, 8, 4) rows of `out` stay in registers while
+/// every column is added to them, so each entry of A is loaded once, `out` only once per block
+/// and each α_k broadcast once per block.
 ///
 /// # Safety
 /// The CPU must support AVX2 and FMA: callers check `has_avx2_fma()` (or
@@ -90,6 +91,27 @@ unsafe fn gemv_columns_avx2(a: &[f64], alpha: &[f64], out: &mut [f64]) {
     let mut r = 0;
     // SAFETY: every access is at row r + i < rows of a column k < cols, i.e. inside
     // a (rows·cols entries, asserted by the caller) and out (rows entries).
+    // 48 rows in twelve registers: one broadcast of α_k per 48 rows instead of per 16 (the
+    // stacked Gram products of the floating-frame bodies, 9m and 3m rows); each row's sum runs
+    // over the columns in the same order as in the smaller blocks, so the result is the same
+    while r + 48 <= rows {
+        let mut c = [_mm256_setzero_pd(); 12];
+        for (i, ci) in c.iter_mut().enumerate() {
+            *ci = _mm256_loadu_pd(op.add(r + 4 * i));
+        }
+        let mut col = ap.add(r);
+        for &x in alpha {
+            let b = _mm256_set1_pd(x);
+            for (i, ci) in c.iter_mut().enumerate() {
+                *ci = _mm256_fmadd_pd(_mm256_loadu_pd(col.add(4 * i)), b, *ci);
+            }
+            col = col.add(rows);
+        }
+        for (i, ci) in c.iter().enumerate() {
+            _mm256_storeu_pd(op.add(r + 4 * i), *ci);
+        }
+        r += 48;
+    }
     while r + 16 <= rows {
         let mut c0 = _mm256_loadu_pd(op.add(r));
         let mut c1 = _mm256_loadu_pd(op.add(r + 4));
@@ -149,7 +171,7 @@ mod tests {
     use super::{gemv_columns, gemv_columns_portable};
 
     /// The SIMD kernel (register-blocked) and the portable one equal a plain double loop for
-    /// every shape around the block sizes 16, 8 and 4.
+    /// every shape around the block sizes 48, 16, 8 and 4.
     #[test]
     fn gemv_columns_equals_a_plain_loop() {
         let mut seed = 1u64;
@@ -160,7 +182,7 @@ mod tests {
             (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
         };
         for rows in [
-            0usize, 1, 3, 4, 5, 8, 9, 12, 15, 16, 17, 24, 27, 36, 48, 144, 147,
+            0usize, 1, 3, 4, 5, 8, 9, 12, 15, 16, 17, 24, 27, 36, 47, 48, 49, 64, 90, 96, 144, 147,
         ] {
             for cols in [0usize, 1, 2, 3, 4, 5, 16, 17] {
                 let a: Vec<f64> = (0..rows * cols).map(|_| next()).collect();
@@ -189,6 +211,34 @@ mod tests {
                     assert!((portable[i] - expected[i]).abs() <= tol);
                 }
             }
+        }
+    }
+
+    /// The 48-row register block gives each row exactly the sum of the 16-row block (the same
+    /// fused multiply-adds over the columns in the same order): a product over 147 rows equals,
+    /// bit for bit, the products over its 16-row slices and its 3-row tail.
+    #[test]
+    fn the_48_row_block_sums_like_the_16_row_block() {
+        let (rows, cols) = (147usize, 17usize);
+        let a: Vec<f64> = (0..rows * cols)
+            .map(|i| ((i * 7919) % 1013) as f64 / 97.0 - 5.0)
+            .collect();
+        let x: Vec<f64> = (0..cols).map(|k| (k as f64 * 0.37).sin()).collect();
+        let y0: Vec<f64> = (0..rows).map(|i| (i as f64 * 0.11).cos()).collect();
+        let mut whole = y0.clone();
+        gemv_columns(&a, &x, &mut whole);
+        let mut start = 0;
+        while start < rows {
+            let len = (rows - start).min(16);
+            let slice: Vec<f64> = (0..cols)
+                .flat_map(|k| a[k * rows + start..k * rows + start + len].iter().copied())
+                .collect();
+            let mut part = y0[start..start + len].to_vec();
+            gemv_columns(&slice, &x, &mut part);
+            for (i, p) in part.iter().enumerate() {
+                assert_eq!(p.to_bits(), whole[start + i].to_bits(), "row {}", start + i);
+            }
+            start += len;
         }
     }
 }
