@@ -63,6 +63,21 @@ impl ReducedInertia {
             "inertial_residual: {m} modes need ζ, ζ̇ of {m} and q̈, out of {}",
             7 + m
         );
+        if m == 0 {
+            return self.rigid_residual(s, gravity, out);
+        }
+        self.flexible_residual(s, gravity, frame_only_rotation, out);
+    }
+
+    /// [`ReducedInertia::inertial_residual`] with the modal sums (any m, also m = 0).
+    fn flexible_residual(
+        &self,
+        s: &BodyMotion<'_>,
+        gravity: &Vector3<f64>,
+        frame_only_rotation: bool,
+        out: &mut [f64],
+    ) {
+        let m = self.n_modes();
         let a = ep_rotation(s.theta);
         let gl = ep_g_local(s.theta);
         let w = gl * s.theta_dot;
@@ -150,6 +165,31 @@ impl ReducedInertia {
         let torque =
             c.cross(&ar_body) + inertia * w_dot - b_af + w.cross(&jw) + tilde_tilde(&h) * w * 2.0
                 - c_gravity.cross(&g_body);
+        let rr = gl.transpose() * torque;
+        out[..3].copy_from_slice(rt.as_slice());
+        out[3..7].copy_from_slice(rr.as_slice());
+    }
+}
+
+impl ReducedInertia {
+    /// [`ReducedInertia::inertial_residual`] of a body with no modes (a rigid body): the frame
+    /// rows with the modal sums left out (they are exact zeros there: c = mχ, J = tt(Gram(x̄, x̄)),
+    /// H = 0, b(ζ̈) = 0), the same operations in the same order otherwise, so the same numbers
+    /// up to the sign of a zero.
+    fn rigid_residual(&self, s: &BodyMotion<'_>, gravity: &Vector3<f64>, out: &mut [f64]) {
+        let a = ep_rotation(s.theta);
+        let gl = ep_g_local(s.theta);
+        let w = gl * s.theta_dot;
+        let acc = s.acc;
+        let ar = Vector3::new(acc[0], acc[1], acc[2]);
+        let w_dot = gl * Vector4::new(acc[3], acc[4], acc[5], acc[6]);
+        let ar_body = a.transpose() * ar;
+        let g_body = a.transpose() * gravity;
+        let c = self.first_moment;
+        let inertia = tilde_tilde(&self.second_moment);
+        let rt = (ar - gravity) * self.mass + a * (-c.cross(&w_dot) - w.cross(&c.cross(&w)));
+        let jw = inertia * w;
+        let torque = c.cross(&ar_body) + inertia * w_dot + w.cross(&jw) - c.cross(&g_body);
         let rr = gl.transpose() * torque;
         out[..3].copy_from_slice(rt.as_slice());
         out[3..7].copy_from_slice(rr.as_slice());
@@ -293,4 +333,37 @@ fn modal_row(phi_j: &[f64], v_j: &[f64], lin_body: [f64; 3], w: [f64; 3], inner:
     phi_j[0] * lin_body[0] + phi_j[1] * lin_body[1] + phi_j[2] * lin_body[2]
         - inner
         - 2.0 * (w[0] * v_j[0] + w[1] * v_j[1] + w[2] * v_j[2])
+}
+
+#[cfg(test)]
+mod tests {
+    use nalgebra::{Matrix3, Vector3, Vector4};
+
+    use super::{BodyMotion, ReducedInertia};
+
+    /// A rigid body's residual without the modal sums equals the general pass's (whose modal
+    /// sums are exact zeros at m = 0) bit for bit, up to the sign of a zero.
+    #[test]
+    fn the_rigid_residual_equals_the_general_pass() {
+        let inertia = Matrix3::new(2.0, 0.1, -0.2, 0.1, 3.0, 0.05, -0.2, 0.05, 1.5);
+        let body = ReducedInertia::rigid(4.5, Vector3::new(0.3, -0.1, 0.2), inertia);
+        let theta = Vector4::new(0.9, 0.1, -0.3, 0.2).normalize();
+        let theta_dot = Vector4::new(0.4, -1.1, 0.7, 2.0);
+        let acc = [1.0, -2.0, 0.5, 3.0, -0.7, 1.9, -4.0];
+        let s = BodyMotion {
+            theta: &theta,
+            theta_dot: &theta_dot,
+            zeta: &[],
+            zeta_dot: &[],
+            acc: &acc,
+        };
+        let g = Vector3::new(0.3, -9.81, 1.2);
+        for frame_only in [false, true] {
+            let (mut fast, mut general) = ([0.0; 7], [0.0; 7]);
+            body.inertial_residual(&s, &g, frame_only, &mut fast);
+            body.flexible_residual(&s, &g, frame_only, &mut general);
+            assert_eq!(fast, general, "frame-only gravity {frame_only}");
+            assert!(fast.iter().all(|x| x.is_finite() && *x != 0.0));
+        }
+    }
 }
