@@ -7,6 +7,9 @@
 
 use nalgebra::DMatrix;
 
+#[cfg(target_arch = "x86_64")]
+mod left_looking;
+
 /// P A = L U of an n×n matrix; L unit lower and U upper share `lu` (column-major).
 #[derive(Debug, Clone)]
 pub(crate) struct DenseLu {
@@ -168,12 +171,13 @@ fn axpy_chunks(y: &mut [f64], a: f64, x: &[f64]) {
 }
 
 /// y ← y − a x over whole 4-lane chunks with AVX2/FMA intrinsics (the compiler does not
-/// vectorise the portable loop reliably: measured 11 instructions per chunk).
+/// vectorise the portable loop reliably: measured 11 instructions per chunk). The
+/// right-looking inverse with it is the reference of the left-looking one's test.
 ///
 /// # Safety
 /// The CPU must support AVX2 and FMA: callers check `has_avx2_fma()` (or
 /// `is_x86_feature_detected!`) before calling it.
-#[cfg(target_arch = "x86_64")]
+#[cfg(all(target_arch = "x86_64", test))]
 #[target_feature(enable = "avx2,fma")]
 unsafe fn axpy_chunks_avx2(y: &mut [f64], a: f64, x: &[f64]) {
     use std::arch::x86_64::{_mm256_fnmadd_pd, _mm256_loadu_pd, _mm256_set1_pd, _mm256_storeu_pd};
@@ -197,7 +201,7 @@ fn invert(n: usize, lu: &[f64], swaps: &[usize]) -> Vec<f64> {
     invert_with(n, lu, swaps, axpy_chunks)
 }
 
-/// [`invert`] with the given chunked axpy.
+/// [`invert`] with the given chunked axpy (right-looking: each update of a row is one axpy).
 #[inline(always)]
 fn invert_with(
     n: usize,
@@ -208,17 +212,7 @@ fn invert_with(
     let ld = padded(n);
     // X = A⁻¹ by substitution on all n right-hand sides at once, X row-major with rows of ld
     // entries: every update is an axpy over whole rows (the padding stays zero)
-    let mut x = vec![0.0; n * ld];
-    for i in 0..n {
-        x[i * ld + i] = 1.0;
-    }
-    for (k, &p) in swaps.iter().enumerate() {
-        if p != k {
-            for j in 0..ld {
-                x.swap(k * ld + j, p * ld + j);
-            }
-        }
-    }
+    let mut x = permuted_identity(n, swaps);
     for k in 0..n {
         let (top, bottom) = x.split_at_mut((k + 1) * ld);
         let row_k = &top[k * ld..];
@@ -243,7 +237,31 @@ fn invert_with(
             }
         }
     }
-    // transpose to column-major, columns of ld rows (padding zero)
+    column_major(n, &x)
+}
+
+/// P I, row-major with rows of [`padded`]`(n)` entries (the padding zero): the right-hand
+/// sides of the inverse's substitutions.
+fn permuted_identity(n: usize, swaps: &[usize]) -> Vec<f64> {
+    let ld = padded(n);
+    let mut x = vec![0.0; n * ld];
+    for i in 0..n {
+        x[i * ld + i] = 1.0;
+    }
+    for (k, &p) in swaps.iter().enumerate() {
+        if p != k {
+            for j in 0..ld {
+                x.swap(k * ld + j, p * ld + j);
+            }
+        }
+    }
+    x
+}
+
+/// The row-major X (rows of [`padded`]`(n)`) transposed to column-major, columns of
+/// [`padded`]`(n)` rows (padding zero).
+fn column_major(n: usize, x: &[f64]) -> Vec<f64> {
+    let ld = padded(n);
     let mut inv = vec![0.0; n * ld];
     for i in 0..n {
         for j in 0..n {
@@ -274,8 +292,16 @@ unsafe fn factor_in_place_avx2(n: usize, lu: &mut [f64], swaps: &mut [usize]) ->
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
 unsafe fn invert_avx2(n: usize, lu: &[f64], swaps: &[usize]) -> Vec<f64> {
-    // SAFETY: this function runs only where AVX2 and FMA are available
-    invert_with(n, lu, swaps, |y, a, x| unsafe { axpy_chunks_avx2(y, a, x) })
+    // the same fused operations in the same order as the right-looking
+    // `invert_with(n, lu, swaps, axpy_chunks_avx2)`, with each row held in registers
+    let mut x = permuted_identity(n, swaps);
+    // SAFETY: this function runs only where AVX2 and FMA are available; x holds n rows of
+    // padded(n) entries and lu n² entries
+    unsafe {
+        left_looking::forward(n, padded(n), lu, &mut x);
+        left_looking::backward(n, padded(n), lu, &mut x);
+    }
+    column_major(n, &x)
 }
 
 /// # Safety
@@ -393,6 +419,47 @@ mod tests {
                     "n = {n}: {u} vs {v}"
                 );
             }
+        }
+    }
+
+    /// The left-looking AVX2 inverse equals the right-looking one (one axpy per update) bit
+    /// for bit, with and without pivot exchanges and zero multipliers, on sizes around the
+    /// strips of 16, 8 and 4 columns.
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn left_looking_inverse_equals_the_right_looking_one_bitwise() {
+        if !avx2() {
+            return;
+        }
+        for n in [1, 3, 4, 5, 8, 12, 17, 18, 20, 29, 33, 70] {
+            let mut a = DMatrix::from_fn(n, n, |i, j| {
+                let v = ((i * 13 + j * 7) % 17) as f64 - 8.0 + 0.37 * (i as f64 - j as f64).sin();
+                if (i + 2 * j) % 5 == 0 && i != j {
+                    0.0 // zero multipliers in L and U
+                } else if i == j {
+                    v + 12.0
+                } else {
+                    v
+                }
+            });
+            if n > 1 {
+                a[(0, 0)] = 0.0; // a pivot exchange in the first column
+            }
+            let lu = DenseLu::new(&a);
+            // SAFETY: AVX2 and FMA checked above
+            let left = unsafe { invert_avx2(n, &lu.lu, &lu.swaps) };
+            let right = invert_with(n, &lu.lu, &lu.swaps, |y, s, x| unsafe {
+                axpy_chunks_avx2(y, s, x)
+            });
+            assert_eq!(left.len(), right.len());
+            for (k, (l, r)) in left.iter().zip(&right).enumerate() {
+                assert_eq!(l.to_bits(), r.to_bits(), "n = {n}, entry {k}: {l} vs {r}");
+            }
+            // and it is the inverse
+            let ld = padded(n);
+            let inv = DMatrix::from_fn(n, n, |i, j| left[j * ld + i]);
+            let err = (&a * inv - DMatrix::<f64>::identity(n, n)).amax();
+            assert!(err < 1e-10, "n = {n}: ‖A A⁻¹ − I‖ = {err}");
         }
     }
 
