@@ -9,7 +9,9 @@
 //! on its hinge under gravity (1 ms steps) as `ffrf`, with one tip `position` output and then
 //! in addition: `stress` at a set of 1000 nodes (every 6th mesh node), `von_mises` at the same
 //! nodes, and `max_von_mises` of the whole body (all 6590 nodes every step, with its hot-spot
-//! table); then the same three with `stress_precision = "single"` (f32 rows and products).
+//! table); then the same three with `stress_precision = "single"` (f32 rows and products),
+//! and with `stress_threads = 2` (the batches' panel products on two threads: single
+//! `stress` and `von_mises`, the whole-body maximum in both precisions).
 //! Each case: best of `--repeats` runs of the integration (the summary's wall time,
 //! recording included), and the ratio to the run without stress outputs; then the stress
 //! output evaluated alone at the run's final state as the run evaluates it (batches of
@@ -20,7 +22,8 @@
 //! First (and alone with `--floor`): the compute floor of the batched evaluation, faer's
 //! matrix–matrix product of a 6000 × m block (1000 nodes, m = `--modes` + 6 columns of the
 //! Craig–Bampton basis) with an m × B block of modal coordinates, B = 16 … 256, in panels of
-//! 64 nodes as the runtime forms it, in f64 and f32 on one thread: GFLOP/s and µs per row
+//! 64 nodes as the runtime forms it, in f64 and f32 on one thread, and in f32 by the
+//! runtime's own register-tiled kernel (docs/theory.md §13.20): GFLOP/s and µs per row
 //! (2·6000·m flop each).
 
 use std::path::{Path, PathBuf};
@@ -103,14 +106,19 @@ struct Case {
 struct Kernel {
     /// Recovery data one evaluation reads \[bytes\] (once per batch).
     bytes: usize,
-    /// Best CPU time of one row \[s\].
+    /// Best CPU time of one row (all threads of the process) \[s\].
     seconds: f64,
+    /// Best wall time of one row \[s\].
+    wall: f64,
     /// Flop of one row's product, 2·6k·m.
     flop: f64,
 }
 
 /// The scene key of the single-precision cases (docs/theory.md §13.14).
 const SINGLE: &str = "stress_precision = \"single\"\n";
+
+/// The scene key of the two-thread cases (docs/theory.md §13.20).
+const TWO: &str = "stress_threads = 2\n";
 
 /// Rows (÷ 8 batches) per timed pass of the kernel.
 const KERNEL_REPS: usize = 200;
@@ -164,20 +172,22 @@ fn time_kernel(
     let mut scratch = flexbody_runtime::stress::StressScratch::default();
     let mut out = vec![0.0; batch * plan.columns.len()];
     let mut peaks = vec![0.0f64; probe.nodes().len()];
-    let mut seconds = f64::INFINITY;
+    let (mut seconds, mut wall) = (f64::INFINITY, f64::INFINITY);
     for _ in 0..repeats {
-        let t = process_cpu_seconds();
+        let (t, clock) = (process_cpu_seconds(), std::time::Instant::now());
         for _ in 0..KERNEL_REPS / 8 {
             let book = |_, i: usize, squared: f64| peaks[i] = peaks[i].max(squared);
             probe.evaluate_block(&block, batch, &mut scratch, book, &mut out);
             std::hint::black_box(&mut out);
         }
-        let per_row = (process_cpu_seconds() - t) / (KERNEL_REPS / 8 * batch) as f64;
-        seconds = seconds.min(per_row);
+        let rows = (KERNEL_REPS / 8 * batch) as f64;
+        wall = wall.min(clock.elapsed().as_secs_f64() / rows);
+        seconds = seconds.min((process_cpu_seconds() - t) / rows);
     }
     Some(Kernel {
         bytes: probe.bytes_per_evaluation(),
         seconds,
+        wall,
         flop: 2.0 * (6 * probe.nodes().len() * m) as f64,
     })
 }
@@ -231,6 +241,37 @@ fn gemm_seconds<T: faer::traits::ComplexField + Copy + From<f32>>(
     best
 }
 
+/// Best CPU seconds of one product C = A Z as [`gemm_seconds`], by the runtime's
+/// single-precision panel kernel (`flexbody_runtime::stress::single_panel_product`, the
+/// register-tiled AVX2 + FMA kernel, docs/theory.md §13.20) instead of faer.
+fn kernel_seconds(rows: usize, m: usize, b: usize, repeats: usize) -> f64 {
+    use flexbody_runtime::stress::{single_panel_product, PanelShape};
+    let value = |i: usize| ((i * 7919) % 1000) as f32 * 1e-3 - 0.5;
+    let a: Vec<f32> = (0..rows * m).map(value).collect();
+    let z: Vec<f32> = (0..m * b).map(|i| value(i + 17)).collect();
+    let mut c = vec![0.0f32; rows * b];
+    let reps = (2e10 / (2.0 * (rows * m * b) as f64 * 1e3)).ceil().max(1.0) as usize;
+    let mut best = f64::INFINITY;
+    for _ in 0..repeats.max(3) {
+        let t = process_cpu_seconds();
+        for _ in 0..reps {
+            for first in (0..rows).step_by(FLOOR_PANEL) {
+                let h = FLOOR_PANEL.min(rows - first);
+                let shape = PanelShape {
+                    rows: h,
+                    inner: m,
+                    columns: b,
+                    lda: rows,
+                };
+                single_panel_product(shape, &a[first..], &z, &mut c[..h * b]);
+                std::hint::black_box(&mut c);
+            }
+        }
+        best = best.min((process_cpu_seconds() - t) / reps as f64);
+    }
+    best
+}
+
 /// The floor table: per batch size B, f64 and f32 GFLOP/s and µs per recorded row of the
 /// product of the 1000-node block.
 fn floor_table(o: &Opts) -> String {
@@ -240,7 +281,7 @@ fn floor_table(o: &Opts) -> String {
         "Compute floor of the batched evaluation: faer `matmul` of the 6000 × {m} stress-mode \
          block (1000 nodes, {} modes + {STATIC_COLUMNS} static columns) with {m} × B modal \
          coordinates in panels of 64 nodes, one thread, CPU time, best of {} ({:.0} kflop per row):\n\n\
-         | B | f64 GFLOP/s | f64 µs per row | f32 GFLOP/s | f32 µs per row |\n|---|---|---|---|---|\n",
+         | B | f64 GFLOP/s | f64 µs per row | f32 GFLOP/s | f32 µs per row | f32 kernel GFLOP/s | f32 kernel µs per row |\n|---|---|---|---|---|---|---|\n",
         o.modes,
         o.repeats.max(3),
         flop / 1e3
@@ -248,12 +289,15 @@ fn floor_table(o: &Opts) -> String {
     for b in FLOOR_BATCHES {
         let d = gemm_seconds::<f64>(rows, m, b, o.repeats) / b as f64;
         let s = gemm_seconds::<f32>(rows, m, b, o.repeats) / b as f64;
+        let k = kernel_seconds(rows, m, b, o.repeats) / b as f64;
         md.push_str(&format!(
-            "| {b} | {:.1} | {:.2} | {:.1} | {:.2} |\n",
+            "| {b} | {:.1} | {:.2} | {:.1} | {:.2} | {:.1} | {:.2} |\n",
             flop / d / 1e9,
             1e6 * d,
             flop / s / 1e9,
-            1e6 * s
+            1e6 * s,
+            flop / k / 1e9,
+            1e6 * k
         ));
     }
     md
@@ -314,6 +358,26 @@ fn run(o: &Opts) -> Result<(), String> {
                 "[[output]]\nname = \"peak\"\nat = \"arm\"\nquantity = \"max_von_mises\"\n{SINGLE}"
             ),
         ),
+        (
+            "stress at 1000 nodes, single, 2 threads",
+            format!("[[output]]\nname = \"s\"\nat = [{set}]\nquantity = \"stress\"\n{SINGLE}{TWO}"),
+        ),
+        (
+            "von_mises at 1000 nodes, single, 2 threads",
+            format!(
+                "[[output]]\nname = \"vm\"\nat = [{set}]\nquantity = \"von_mises\"\n{SINGLE}{TWO}"
+            ),
+        ),
+        (
+            "max_von_mises of all 6590 nodes, 2 threads",
+            format!("[[output]]\nname = \"peak\"\nat = \"arm\"\nquantity = \"max_von_mises\"\n{TWO}"),
+        ),
+        (
+            "max_von_mises of all 6590 nodes, single, 2 threads",
+            format!(
+                "[[output]]\nname = \"peak\"\nat = \"arm\"\nquantity = \"max_von_mises\"\n{SINGLE}{TWO}"
+            ),
+        ),
     ];
     let mut rows = Vec::new();
     for (k, (label, outputs)) in cases.iter().enumerate() {
@@ -357,15 +421,16 @@ fn run(o: &Opts) -> Result<(), String> {
         KERNEL_REPS / 8 * flexbody_runtime::run::BATCH_ROWS,
         o.repeats
     );
-    println!("| output | recovery data read per batch [KB] | µs per row | GFLOP/s |");
-    println!("|---|---|---|---|");
+    println!("| output | recovery data read per batch [KB] | CPU µs per row | GFLOP/s per CPU second | wall µs per row |");
+    println!("|---|---|---|---|---|");
     for (label, c) in &rows {
         if let Some(k) = &c.kernel {
             println!(
-                "| {label} | {:.0} | {:.2} | {:.1} |",
+                "| {label} | {:.0} | {:.2} | {:.1} | {:.2} |",
                 k.bytes as f64 / 1e3,
                 1e6 * k.seconds,
-                k.flop / k.seconds / 1e9
+                k.flop / k.seconds / 1e9,
+                1e6 * k.wall
             );
         }
     }

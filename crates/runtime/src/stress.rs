@@ -28,6 +28,9 @@ use nalgebra::{Matrix3, SymmetricEigen};
 use crate::system::System;
 
 mod modal_rows;
+mod panel_kernel;
+
+pub use panel_kernel::{panel_product as single_panel_product, PanelShape};
 
 use modal_rows::{BlockScratch, Layout, ModalRows, OutOfSingleRange, RowPrecision};
 
@@ -249,6 +252,17 @@ impl StressProbe {
     /// `max_von_mises` output; default [`flexbody_io::scene::DEFAULT_HOT_SPOTS`]).
     pub fn with_hot_spots(mut self, n: usize) -> StressProbe {
         self.hot_spots = n;
+        self
+    }
+
+    /// The probe with its batches' panel products formed by `threads` threads (the output's
+    /// `stress_threads`, at least 1; docs/theory.md §13.20): modal bodies only, whose rows are
+    /// batched — the values are the same bit for bit; full-order and GCMS bodies, evaluated
+    /// row by row, stay on one thread.
+    pub fn with_threads(mut self, threads: usize) -> StressProbe {
+        if let Recovery::Modal(rows) = self.recovery {
+            self.recovery = Recovery::Modal(rows.with_threads(threads));
+        }
         self
     }
 

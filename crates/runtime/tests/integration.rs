@@ -50,5 +50,6 @@ mod study;
 mod study_beam;
 mod study_closed_loop;
 mod study_jobs;
+mod study_stress_only;
 mod system_tangent;
 mod warnings;

@@ -26,6 +26,7 @@ pub use schema::{
     LoadHistory, MarkerRef, MassProperties, NamedMarker, Newton, NodeSelection, Orientation,
     Output, OutputFrame, OutputTarget, Quantity, Rbe2Key, RigidMass, RotationalSpringDamper, Scene,
     Simulation, SpringDamper, StressPrecision, Study, StudyRun, DEFAULT_HOT_SPOTS,
+    MAX_STRESS_THREADS,
 };
 pub use source::{Located, Location, Span};
 

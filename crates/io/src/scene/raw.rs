@@ -235,6 +235,7 @@ pub struct RawOutput {
     pub frame: Option<Spanned<String>>,
     pub hot_spots: Option<Spanned<i64>>,
     pub stress_precision: Option<Spanned<String>>,
+    pub stress_threads: Option<Spanned<i64>>,
 }
 
 /// `at` of an output: one reference, or a list of node references.

@@ -735,7 +735,14 @@ pub struct Output {
     /// (`stress_precision = "double"`, the default, or `"single"`; docs/theory.md §13.14);
     /// `Double` for other quantities.
     pub stress_precision: StressPrecision,
+    /// Stress-like outputs: threads that evaluate a batch of recorded rows of a modal body
+    /// (`stress_threads = N`, 1 … [`MAX_STRESS_THREADS`], default 1; docs/theory.md §13.20);
+    /// 1 for other quantities.
+    pub stress_threads: usize,
 }
+
+/// The largest `stress_threads` of an output.
+pub const MAX_STRESS_THREADS: usize = 64;
 
 /// Rows of the hot-spot table of a `max_von_mises` output when `hot_spots` is not given.
 pub const DEFAULT_HOT_SPOTS: usize = 10;

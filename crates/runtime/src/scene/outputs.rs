@@ -219,7 +219,8 @@ fn stress_output(
     let probe = match o.hot_spots {
         Some(n) => probe.with_hot_spots(n),
         None => probe,
-    };
+    }
+    .with_threads(o.stress_threads);
     let (columns, unit) = (probe.columns(), probe.unit());
     Ok((OutputSource::Stress(Box::new(probe)), columns, unit))
 }

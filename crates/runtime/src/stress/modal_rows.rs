@@ -11,8 +11,11 @@
 //! matrix–matrix product panel by panel, so that the rows are read once per block instead of
 //! once per row and each panel's product stays in L2 while it is handed out.
 
+use faer::prelude::ReborrowMut;
 use faer::traits::ComplexField;
 use faer::{Accum, MatMut, MatRef, Par};
+
+use super::panel_kernel::{self, PanelShape};
 
 /// Precision in which the rows are kept (docs/theory.md §13.12, §13.14).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -78,9 +81,34 @@ fn position(layout: Layout, count: usize, i: usize, c: usize) -> usize {
 }
 
 /// A stored row value: f64, or f32 (widened exactly to f64 when handed out).
-trait Entry: ComplexField + Copy + Into<f64> {
+trait Entry: ComplexField + Copy + Into<f64> + Send + Sync {
     const ZERO: Self;
     const ONE: Self;
+
+    /// The panel product C = A Z (`a` from the panel's first row, column stride `shape.lda`;
+    /// `z` m × b and `c` h × b column-major).
+    fn panel_product(shape: PanelShape, a: &[Self], z: &[Self], c: &mut [Self]) {
+        faer_panel_product(shape, a, z, c);
+    }
+}
+
+/// [`Entry::panel_product`] by faer's matrix–matrix product on one thread.
+fn faer_panel_product<T: Entry>(shape: PanelShape, a: &[T], z: &[T], c: &mut [T]) {
+    let PanelShape {
+        rows,
+        inner,
+        columns,
+        lda,
+    } = shape;
+    let a = MatRef::from_column_major_slice_with_stride(a, rows, inner, lda);
+    faer::linalg::matmul::matmul(
+        MatMut::from_column_major_slice_mut(&mut c[..rows * columns], rows, columns),
+        Accum::Replace,
+        a,
+        MatRef::from_column_major_slice(&z[..inner * columns], inner, columns),
+        T::ONE,
+        Par::Seq,
+    );
 }
 
 impl Entry for f64 {
@@ -91,6 +119,16 @@ impl Entry for f64 {
 impl Entry for f32 {
     const ZERO: f32 = 0.0;
     const ONE: f32 = 1.0;
+
+    /// The register-tiled AVX2 + FMA kernel when the CPU has it (docs/theory.md §13.20),
+    /// faer's product otherwise; both within the bound of docs/theory.md §13.14.
+    fn panel_product(shape: PanelShape, a: &[f32], z: &[f32], c: &mut [f32]) {
+        if crate::kernels::has_avx2_fma() {
+            panel_kernel::panel_product(shape, a, z, c);
+        } else {
+            faer_panel_product(shape, a, z, c);
+        }
+    }
 }
 
 /// Nodes per panel of the block product: a panel's product for 64 recorded rows is 64 × 6 ×
@@ -110,6 +148,9 @@ pub(crate) struct ModalRows {
     layout: Layout,
     /// 6k × m values, column-major.
     values: Values,
+    /// Threads that form a block's panel products (1: this thread alone; docs/theory.md
+    /// §13.20).
+    threads: usize,
 }
 
 /// Buffers the block product reuses from block to block (one per output and run), so that
@@ -147,7 +188,30 @@ impl ModalRows {
             nodes,
             layout: Layout::NodeMajor,
             values: Values::Double(data),
+            threads: 1,
         }
+    }
+
+    /// The same rows with a block's panel products formed by `threads` threads (at least 1,
+    /// at most one per panel; the values are the same bit for bit, docs/theory.md §13.20).
+    pub(crate) fn with_threads(self, threads: usize) -> ModalRows {
+        ModalRows {
+            threads: threads.max(1),
+            ..self
+        }
+    }
+
+    /// Threads of a block product: the rows' setting, at most one per panel.
+    fn block_threads(&self) -> usize {
+        self.threads
+            .clamp(1, self.nodes.div_ceil(PANEL_NODES).max(1))
+    }
+
+    /// The first panel of each of `threads` contiguous groups of panels, and the panel
+    /// count at the end (`threads` + 1 values).
+    fn group_bounds(&self, threads: usize) -> Vec<usize> {
+        let panels = self.nodes.div_ceil(PANEL_NODES);
+        (0..=threads).map(|g| g * panels / threads).collect()
     }
 
     /// The same rows in `layout` (a permutation of the rows inside each panel; the values
@@ -358,18 +422,34 @@ impl ModalRows {
         };
         let a = MatRef::from_column_major_slice(data, rows, self.m);
         let z = MatRef::from_column_major_slice(zeta, self.m, b);
-        for first in (0..self.nodes).step_by(PANEL_NODES) {
-            let height = 6 * PANEL_NODES.min(self.nodes - first);
-            // rows 6·first … of every recorded row: a height × b matrix of column stride 6k
-            let dst = MatMut::from_column_major_slice_with_stride_mut(
-                &mut out[6 * first..],
-                height,
-                b,
-                rows,
-            );
-            let panel = a.subrows(6 * first, height);
-            faer::linalg::matmul::matmul(dst, Accum::Replace, panel, z, 1.0, Par::Seq);
+        // the b rows of 6k values are a 6k × b matrix of column stride 6k; each group of
+        // panels owns its rows of it
+        let mut rest = MatMut::from_column_major_slice_mut(out, rows, b);
+        let bounds = self.group_bounds(self.block_threads());
+        let mut groups = Vec::with_capacity(bounds.len() - 1);
+        for g in bounds.windows(2) {
+            let first = g[0] * PANEL_NODES;
+            let end = (g[1] * PANEL_NODES).min(self.nodes);
+            let (mine, more) = rest.split_at_row_mut(6 * (end - first));
+            groups.push((first, end, mine));
+            rest = more;
         }
+        // rows 6·first … of every recorded row: a height × b matrix of column stride 6k
+        let group = move |(start, end, mut dst): (usize, usize, MatMut<'_, f64>)| {
+            for first in (start..end).step_by(PANEL_NODES) {
+                let height = 6 * PANEL_NODES.min(end - first);
+                let dst = dst.rb_mut().subrows_mut(6 * (first - start), height);
+                let panel = a.subrows(6 * first, height);
+                faer::linalg::matmul::matmul(dst, Accum::Replace, panel, z, 1.0, Par::Seq);
+            }
+        };
+        let mut groups = groups.into_iter();
+        let here = groups.next();
+        std::thread::scope(|scope| {
+            let others: Vec<_> = groups.map(|g| scope.spawn(move || group(g))).collect();
+            here.into_iter().for_each(group);
+            join_all(others);
+        });
     }
 
     /// [`ModalRows::for_each_in_block`] of the rows `data` and coordinates `zeta` in `T`.
@@ -424,7 +504,12 @@ impl ModalRows {
     }
 
     /// The block product panel by panel into `product`: `f(first, count, column, r)` for
-    /// every panel and column r of its product (6·count values).
+    /// every panel and column r of its product (6·count values), panel after panel. With
+    /// more than one thread ([`ModalRows::with_threads`]) the panels come in contiguous
+    /// groups: this thread forms the first group's products one panel at a time and hands
+    /// each out while the other groups' products are formed by scoped threads into their own
+    /// parts of `product`, which are handed out after them — the same panels, values and
+    /// order as on one thread.
     fn panels<T: Entry>(
         &self,
         data: &[T],
@@ -433,26 +518,58 @@ impl ModalRows {
         product: &mut Vec<T>,
         mut f: impl FnMut(usize, usize, &[T], usize),
     ) {
-        let rows = 6 * self.nodes;
-        let a = MatRef::from_column_major_slice(data, rows, self.m);
-        let z = MatRef::from_column_major_slice(zeta, self.m, b);
-        for first in (0..self.nodes).step_by(PANEL_NODES) {
-            let count = PANEL_NODES.min(self.nodes - first);
-            let height = 6 * count;
-            // grown once, never zero-filled again: the product replaces every value
-            if product.len() < height * b {
-                product.resize(height * b, T::ZERO);
+        let (rows, m, nodes) = (6 * self.nodes, self.m, self.nodes);
+        let bounds = self.group_bounds(self.block_threads());
+        let form = move |first: usize, count: usize, c: &mut [T]| {
+            let shape = PanelShape {
+                rows: 6 * count,
+                inner: m,
+                columns: b,
+                lda: rows,
+            };
+            T::panel_product(shape, &data[6 * first..], zeta, c);
+        };
+        // this thread's panel buffer, then the other groups' products one after the other
+        let own = 6 * PANEL_NODES.min(nodes) * b;
+        let split = 6 * (bounds[1] * PANEL_NODES).min(nodes);
+        let needed = own + (rows - split) * b;
+        // grown once, never zero-filled again: the products replace every value
+        if product.len() < needed {
+            product.resize(needed, T::ZERO);
+        }
+        let (here, mut rest) = product[..needed].split_at_mut(own);
+        std::thread::scope(|scope| {
+            let mut others = Vec::with_capacity(bounds.len().saturating_sub(2));
+            for g in bounds.windows(2).skip(1) {
+                let (start, end) = (g[0] * PANEL_NODES, (g[1] * PANEL_NODES).min(nodes));
+                let (mine, more) = std::mem::take(&mut rest).split_at_mut(6 * (end - start) * b);
+                rest = more;
+                others.push(scope.spawn(move || {
+                    for first in (start..end).step_by(PANEL_NODES) {
+                        let count = PANEL_NODES.min(end - first);
+                        let at = 6 * (first - start) * b;
+                        form(first, count, &mut mine[at..at + 6 * count * b]);
+                    }
+                }));
             }
-            let product = &mut product[..height * b];
-            faer::linalg::matmul::matmul(
-                MatMut::from_column_major_slice_mut(product, height, b),
-                Accum::Replace,
-                a.subrows(6 * first, height),
-                z,
-                T::ONE,
-                Par::Seq,
-            );
-            for (r, column) in product.chunks_exact(height).enumerate() {
+            for first in (0..split / 6).step_by(PANEL_NODES) {
+                let count = PANEL_NODES.min(nodes - first);
+                let c = &mut here[..6 * count * b];
+                form(first, count, c);
+                for (r, column) in c.chunks_exact(6 * count).enumerate() {
+                    f(first, count, column, r);
+                }
+            }
+            join_all(others);
+        });
+        let formed = &product[own..needed];
+        for first in (split / 6..nodes).step_by(PANEL_NODES) {
+            let count = PANEL_NODES.min(nodes - first);
+            let at = 6 * (first - split / 6) * b;
+            for (r, column) in formed[at..at + 6 * count * b]
+                .chunks_exact(6 * count)
+                .enumerate()
+            {
                 f(first, count, column, r);
             }
         }
@@ -463,6 +580,15 @@ impl ModalRows {
         match &self.values {
             Values::Double(data) => std::mem::size_of_val(data.as_slice()),
             Values::Single(data) => std::mem::size_of_val(data.as_slice()),
+        }
+    }
+}
+
+/// Waits for the scoped threads `handles`, passing a panic of one on.
+fn join_all(handles: Vec<std::thread::ScopedJoinHandle<'_, ()>>) {
+    for h in handles {
+        if let Err(panic) = h.join() {
+            std::panic::resume_unwind(panic);
         }
     }
 }
@@ -649,6 +775,56 @@ mod tests {
                         }
                     });
                     assert_eq!(seen, nodes * b);
+                }
+            }
+        }
+    }
+
+    /// Several threads: the hand-out, the squared von Mises pass and the block written in
+    /// place give the values of one thread bit for bit, in the same order, for both
+    /// precisions and layouts, with fewer, as many and more threads than panels.
+    #[test]
+    fn threads_give_the_values_of_one_thread_bit_for_bit() {
+        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        for (nodes, m) in [(130, 22), (300, 16), (64, 3), (5, 3), (0, 3)] {
+            for precision in [RowPrecision::Double, RowPrecision::Single] {
+                for layout in [Layout::NodeMajor, Layout::ComponentPanels] {
+                    let one = ModalRows::from_fn(nodes, m, value)
+                        .in_precision(precision)
+                        .unwrap()
+                        .in_layout(layout);
+                    let b = 64;
+                    let z = zeta(m, b);
+                    // (r, k, σ) in hand-out order, and (r, first, σ²) of the von Mises pass
+                    let record = |rows: &ModalRows| {
+                        let mut scratch = BlockScratch::default();
+                        let mut seen = Vec::new();
+                        rows.for_each_in_block(&z, b, &mut scratch, |r, k, s| {
+                            seen.push((r as f64, k as f64));
+                            seen.extend(s.iter().map(|&x| (x, 0.0)));
+                        });
+                        let mut squares = Vec::new();
+                        rows.squared_von_mises_in_block(&z, b, &mut scratch, |r, first, sq| {
+                            squares.push((r + 1000 * first) as f64);
+                            squares.extend_from_slice(sq);
+                        });
+                        let mut written = Vec::new();
+                        if layout == Layout::NodeMajor {
+                            written = vec![f64::NAN; 6 * nodes * b];
+                            rows.write_block(&z, b, &mut scratch, &mut written);
+                        }
+                        let flat: Vec<f64> = seen.iter().flat_map(|&(a, c)| [a, c]).collect();
+                        (bits(&flat), bits(&squares), bits(&written))
+                    };
+                    let want = record(&one);
+                    for threads in [2, 3, 64] {
+                        let many = one.clone().with_threads(threads);
+                        assert_eq!(
+                            record(&many),
+                            want,
+                            "{nodes} nodes, m = {m}, {precision:?}, {layout:?}, {threads} threads"
+                        );
+                    }
                 }
             }
         }

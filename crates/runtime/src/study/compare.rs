@@ -121,15 +121,32 @@ fn describe(t: &[f64]) -> String {
     }
 }
 
-/// One output that enters the position error.
+/// What the error of a compared output is relative to.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Measure {
+    /// A `position` output: relative to the reference's range of motion.
+    Motion,
+    /// A stress output of a scene without `position` outputs: relative to the reference's
+    /// peak row norm at the common times (the stress error's measure, docs/theory.md §13.9).
+    Peak,
+}
+
+/// One output that enters the `error` column: the scene's `position` outputs, or, in a scene
+/// without them, its stress outputs ([`STRESS_QUANTITIES`]).
 #[derive(Debug, Clone, PartialEq)]
 pub struct ComparedOutput {
     /// Output name.
     pub name: String,
     /// Index in the recorder's outputs.
     pub index: usize,
-    /// Reference range of motion max_t |p_ref(t) − p_ref(0)| \[m\].
+    /// [`Measure::Motion`]: the reference's range of motion max_t |p_ref(t) − p_ref(0)| \[m\];
+    /// [`Measure::Peak`]: the reference's peak row norm max_t |σ_ref(t)| over all its rows
+    /// \[Pa\] (what leaves an output without stress out).
     pub range: f64,
+    /// What the error is relative to.
+    pub measure: Measure,
+    /// The columns compared (all, or the value of a `max_von_mises` output).
+    pub columns: std::ops::Range<usize>,
 }
 
 /// The rows of output `index` of a recorder, as (width, row-major values).
@@ -147,24 +164,45 @@ fn distance(a: &[f64], b: &[f64]) -> f64 {
         .sqrt()
 }
 
-/// The position-like outputs of the reference with their range of motion, and the names of
-/// those left out because they do not move (range below [`STILL_FRACTION`] of the largest).
+/// The outputs of the reference the `error` column compares, and the names of those left out
+/// because they do not move (range below [`STILL_FRACTION`] of the largest): its `position`
+/// outputs with their range of motion; if it has none, its stress outputs
+/// ([`STRESS_QUANTITIES`]) with their peak row norm ([`Measure::Peak`]; an output whose peak is
+/// below [`STILL_FRACTION`] of the largest has no stress to compare and is left out the same
+/// way).
 pub fn compared_outputs(reference: &Recorder) -> (Vec<ComparedOutput>, Vec<String>) {
+    let has_positions = reference
+        .outputs()
+        .any(|(spec, _)| is_compared(&spec.quantity));
     let mut all = Vec::new();
     for (index, (spec, values)) in reference.outputs().enumerate() {
-        if !is_compared(&spec.quantity) || values.is_empty() {
+        let w = spec.width();
+        let (measure, columns) = if is_compared(&spec.quantity) {
+            (Measure::Motion, 0..w)
+        } else if !has_positions && is_stress_compared(&spec.quantity) {
+            (Measure::Peak, stress_columns(&spec.quantity, w))
+        } else {
+            continue;
+        };
+        if values.is_empty() || w == 0 {
             continue;
         }
-        let w = spec.width();
         let first = &values[..w];
+        let zero = vec![0.0; w];
+        let origin = match measure {
+            Measure::Motion => first,
+            Measure::Peak => &zero[..],
+        };
         let range = values
             .chunks(w)
-            .map(|row| distance(row, first))
+            .map(|row| distance(&row[columns.clone()], &origin[columns.clone()]))
             .fold(0.0, f64::max);
         all.push(ComparedOutput {
             name: spec.name.clone(),
             index,
             range,
+            measure,
+            columns,
         });
     }
     let largest = all.iter().map(|o| o.range).fold(0.0, f64::max);
@@ -174,12 +212,22 @@ pub fn compared_outputs(reference: &Recorder) -> (Vec<ComparedOutput>, Vec<Strin
     (moving, still.into_iter().map(|o| o.name).collect())
 }
 
+/// `dev / size`, or `dev` when the reference's peak `size` is zero.
+fn relative(dev: f64, size: f64) -> f64 {
+    if size > 0.0 {
+        dev / size
+    } else {
+        dev
+    }
+}
+
 /// Errors of a variant against the reference.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Errors {
     /// max over outputs of [`Errors::per_output`] (NaN if any is NaN).
     pub error: f64,
-    /// Per compared output: max_t |p_var(t) − p_ref(t)| / range of motion.
+    /// Per compared output: max_t |p_var(t) − p_ref(t)| / range of motion (positions), or
+    /// max_t |σ_var − σ_ref| / max_t |σ_ref| (stress outputs of a scene without positions).
     pub per_output: Vec<f64>,
     /// max over stress outputs ([`STRESS_QUANTITIES`]) of max_t |σ_var − σ_ref| / max_t
     /// |σ_ref| (row norms; `max_von_mises`: its value only), docs/theory.md §13.9; `None`
@@ -188,18 +236,9 @@ pub struct Errors {
 }
 
 /// max over the common times of the row distance of output `index` of the reference and the
-/// variant's output of the same name, and of the reference's row norm. `Err` if the variant
-/// does not record it or records it with other columns.
-fn max_deviation(
-    reference: &Recorder,
-    variant: &Recorder,
-    index: usize,
-    pairs: &[(usize, usize)],
-) -> Result<(f64, f64), String> {
-    max_deviation_of(reference, variant, index, pairs, None)
-}
-
-/// [`max_deviation`] over the columns `columns` of each row only (all when `None`).
+/// variant's output of the same name, and of the reference's row norm, over the columns
+/// `columns` of each row only (all when `None`). `Err` if the variant does not record it or
+/// records it with other columns.
 fn max_deviation_of(
     reference: &Recorder,
     variant: &Recorder,
@@ -243,8 +282,13 @@ pub fn errors(
 ) -> Result<Errors, String> {
     let mut per_output = Vec::with_capacity(outputs.len());
     for o in outputs {
-        let (dev, _) = max_deviation(reference, variant, o.index, pairs)?;
-        per_output.push(dev / o.range);
+        let cols = Some(o.columns.clone());
+        let (dev, size) = max_deviation_of(reference, variant, o.index, pairs, cols)?;
+        per_output.push(match o.measure {
+            Measure::Motion => dev / o.range,
+            // the stress error's own ratio (below), so that the two columns agree
+            Measure::Peak => relative(dev, size),
+        });
     }
     let error = per_output.iter().fold(0.0f64, |m, e| {
         if e.is_nan() || m.is_nan() {
@@ -260,7 +304,7 @@ pub fn errors(
         }
         let cols = stress_columns(&spec.quantity, spec.columns.len());
         let (dev, size) = max_deviation_of(reference, variant, index, pairs, Some(cols))?;
-        let rel = if size > 0.0 { dev / size } else { dev };
+        let rel = relative(dev, size);
         stress = Some(stress.map_or(rel, |s| s.max(rel)));
     }
     Ok(Errors {
@@ -401,6 +445,69 @@ mod tests {
         assert!(
             left_out_reason("von_mises").is_none() && left_out_reason("max_von_mises").is_none()
         );
+    }
+
+    /// A scene without `position` outputs: its stress outputs are the compared ones, each
+    /// relative to the reference's peak row norm, and `error` equals the stress error.
+    #[test]
+    fn without_positions_the_stress_outputs_are_compared_to_their_peak() {
+        let t: Vec<f64> = (0..=4).map(|k| k as f64 * 0.25).collect();
+        let make = |scale: f64, node: f64, zero: f64| {
+            let s = ResultsSpec {
+                created_by: "test".into(),
+                scene: "test".into(),
+                outputs: vec![
+                    spec("sigma", STRESS),
+                    OutputSpec {
+                        columns: ["value", "node", "x", "y", "z"].map(String::from).to_vec(),
+                        ..spec("peak", "max_von_mises")
+                    },
+                    spec("quiet", "von_mises"),
+                    spec("speed", "velocity"),
+                ],
+            };
+            let mut r = Recorder::new(s, t.len()).unwrap();
+            for &ti in &t {
+                // sigma: (3, 4, 0)·100·(1 + ti)·scale, peak 500 (1 + ti), quiet zero
+                let k = 100.0 * (1.0 + ti) * scale;
+                let p = 500.0 * (1.0 + ti) * scale;
+                r.record(
+                    ti,
+                    &[
+                        &[3.0 * k, 4.0 * k, 0.0],
+                        &[p, node, 1.0, 2.0, 3.0],
+                        &[zero; 3],
+                        &[9.0 * ti; 3],
+                    ],
+                );
+            }
+            r
+        };
+        let reference = make(1.0, 7.0, 0.0);
+        let (outputs, still) = compared_outputs(&reference);
+        let names: Vec<&str> = outputs.iter().map(|o| o.name.as_str()).collect();
+        assert_eq!(names, ["sigma", "peak"]);
+        assert_eq!(still, ["quiet"]);
+        assert!(outputs.iter().all(|o| o.measure == Measure::Peak));
+        // peaks: |(300, 400, 0)|·2 = 1000 at t = 1; the value column only: 1000
+        assert_eq!((outputs[0].range, outputs[1].range), (1000.0, 1000.0));
+        assert_eq!(
+            (outputs[0].columns.clone(), outputs[1].columns.clone()),
+            (0..3, 0..1)
+        );
+        // the variant 2 % high everywhere, its peak at another node (not compared)
+        let variant = make(1.02, 9.0, 0.0);
+        let pairs = common_times(reference.times(), variant.times()).unwrap();
+        let e = errors(&reference, &variant, &outputs, &pairs).unwrap();
+        for x in e.per_output.iter().chain([&e.error, &e.stress.unwrap()]) {
+            assert!((x - 0.02).abs() < 1e-14, "{e:?}");
+        }
+        assert_eq!(e.error, e.stress.unwrap());
+        // with a position output, the stresses are not in `error` (as before)
+        let mixed = recorder(&t, |o, t| if o == 0 { [t, 0.0, 0.0] } else { [1.0; 3] });
+        let (outputs, _) = compared_outputs(&mixed);
+        assert!(outputs.iter().all(|o| o.measure == Measure::Motion));
+        assert_eq!(outputs.len(), 1);
     }
 
     #[test]

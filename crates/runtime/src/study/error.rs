@@ -102,9 +102,10 @@ pub enum StudyError {
     },
     /// No output the error can be measured on.
     #[error(
-        "{scene}: nothing to compare: the study's `error` column measures `position` outputs \
-         and the scene has none (stress outputs give only the `stress_error` column); add e.g. \
-         [[output]] with quantity = \"position\" at a mesh node \"<body>#<node>\""
+        "{scene}: nothing to compare: the study's `error` column measures `position` outputs, \
+         or in a scene without them its stress outputs (stress, von_mises, principal_stress, \
+         max_von_mises), and the scene has neither; add e.g. [[output]] with quantity = \
+         \"position\" at a mesh node \"<body>#<node>\""
     )]
     NothingToCompare {
         /// The scene file.
@@ -134,7 +135,8 @@ pub enum StudyError {
     /// The reference does not move at any compared output.
     #[error(
         "{scene}: the reference run does not move at any compared output ({outputs}); the \
-         error is relative to the range of motion, so compare an output that moves"
+         error is relative to the range of motion (of a stress output: its peak stress), so \
+         compare an output that moves (or is stressed)"
     )]
     NoMotion {
         /// The scene file.

@@ -369,7 +369,8 @@ fn prepare(scene: &Scene) -> Result<Prepared<'_>, StudyError> {
     let study = scene.study.as_ref().ok_or_else(|| StudyError::NoStudy {
         scene: name.clone(),
     })?;
-    if !scene.outputs.iter().any(|o| is_compared(o.quantity.name())) {
+    let measured = |q: &str| is_compared(q) || compare::is_stress_compared(q);
+    if !scene.outputs.iter().any(|o| measured(o.quantity.name())) {
         return Err(StudyError::NothingToCompare { scene: name });
     }
     let reference = plan(scene, "reference".to_string(), &study.reference);

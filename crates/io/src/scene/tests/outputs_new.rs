@@ -297,3 +297,49 @@ fn stress_precision_parses_on_stress_outputs_and_is_refused_elsewhere() {
         ],
     );
 }
+
+#[test]
+fn stress_threads_parse_on_stress_outputs_and_are_refused_elsewhere_or_out_of_range() {
+    let f = Folder::new();
+    let threads = |extra: &str| {
+        let text = with(
+            BASE,
+            TIP,
+            &format!("at = \"arm\"\nquantity = \"max_von_mises\"{extra}"),
+        );
+        f.parse(&text)
+            .unwrap_or_else(|e| panic!("{e}\n{text}"))
+            .outputs[0]
+            .stress_threads
+    };
+    assert_eq!(threads(""), 1);
+    assert_eq!(threads("\nstress_threads = 2"), 2);
+    assert_eq!(threads("\nstress_threads = 64"), 64);
+    for n in ["0", "65", "-2"] {
+        let text = with(
+            BASE,
+            TIP,
+            &format!("at = \"arm#4\"\nquantity = \"stress\"\nstress_threads = {n}"),
+        );
+        f.expect(
+            &text,
+            &format!("stress_threads = {n}"),
+            ProblemKind::OutOfRange,
+            &[&format!(
+                "`stress_threads` must be an integer from 1 (the default: the run's own \
+                 thread) to 64, found {n}"
+            )],
+        );
+    }
+    let text = with(
+        BASE,
+        TIP,
+        "at = \"arm#4\"\nquantity = \"velocity\"\nstress_threads = 2",
+    );
+    f.expect(
+        &text,
+        "stress_threads = 2",
+        ProblemKind::Conflict,
+        &["`stress_threads` does not apply to a velocity output; it is a key of stress"],
+    );
+}

@@ -11,7 +11,7 @@ use crate::scene::error::ProblemKind;
 use crate::scene::raw::{RawAt, RawOutput};
 use crate::scene::schema::{
     Body, Force, Joint, MarkerRef, NodeSelection, Output, OutputFrame, OutputTarget, Quantity,
-    StressPrecision, DEFAULT_HOT_SPOTS,
+    StressPrecision, DEFAULT_HOT_SPOTS, MAX_STRESS_THREADS,
 };
 use crate::scene::source::Located;
 use crate::spelling::did_you_mean;
@@ -51,6 +51,7 @@ fn output(
     let frame = frame(c, quantity, o.frame.as_ref());
     let hot_spots = hot_spots(c, quantity, o.hot_spots.as_ref());
     let precision = stress_precision(c, quantity, o.stress_precision.as_ref());
+    let threads = stress_threads(c, quantity, o.stress_threads.as_ref());
     let target = match o.at.get_ref() {
         RawAt::One(s) => {
             let at = Spanned::new(o.at.span(), s.clone());
@@ -65,7 +66,47 @@ fn output(
         frame: frame?,
         hot_spots: hot_spots?,
         stress_precision: precision?,
+        stress_threads: threads?,
     })
+}
+
+/// `stress_threads`: threads of a stress-like output's batched evaluation (integer 1 …
+/// [`MAX_STRESS_THREADS`], default 1); refused on every other quantity. `None`: reported.
+fn stress_threads(
+    c: &mut Checker,
+    quantity: Quantity,
+    key: Option<&Spanned<i64>>,
+) -> Option<usize> {
+    let Some(key) = key else {
+        return Some(1);
+    };
+    if !quantity.is_stress_like() {
+        c.report(
+            &key.span(),
+            ProblemKind::Conflict,
+            format!(
+                "`stress_threads` does not apply to a {} output; it is a key of stress, \
+                 von_mises, principal_stress, strain and max_von_mises outputs (the threads \
+                 that evaluate a batch of recorded rows)",
+                quantity.name()
+            ),
+        );
+        return None;
+    }
+    let n = *key.get_ref();
+    if (1..=MAX_STRESS_THREADS as i64).contains(&n) {
+        return Some(n as usize);
+    }
+    c.report(
+        &key.span(),
+        ProblemKind::OutOfRange,
+        format!(
+            "`stress_threads` must be an integer from 1 (the default: the run's own thread) to \
+             {MAX_STRESS_THREADS}, found {n}; 2 uses a second core for the batches of a modal \
+             body's stress output, worth it only where that core is idle"
+        ),
+    );
+    None
 }
 
 /// `stress_precision`: "double" (default) or "single" for stress-like outputs
@@ -447,6 +488,7 @@ fn force_output(c: &mut Checker, o: &RawOutput, forces: &Checked<Force>) -> Opti
     let frame = frame(c, Quantity::Force, o.frame.as_ref());
     let precision = stress_precision(c, Quantity::Force, o.stress_precision.as_ref());
     let hot_spots = hot_spots(c, Quantity::Force, o.hot_spots.as_ref());
+    let threads = stress_threads(c, Quantity::Force, o.stress_threads.as_ref());
     let target = match o.at.get_ref() {
         RawAt::One(s) if forces.valid.iter().any(|f| f.name.value == *s) => {
             Some(OutputTarget::Force(s.clone()))
@@ -479,5 +521,6 @@ fn force_output(c: &mut Checker, o: &RawOutput, forces: &Checked<Force>) -> Opti
         frame: frame?,
         hot_spots: hot_spots?,
         stress_precision: precision?,
+        stress_threads: threads?,
     })
 }
