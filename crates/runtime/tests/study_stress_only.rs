@@ -132,6 +132,7 @@ fn a_study_of_stress_outputs_alone_measures_their_error_against_the_peak() {
 #[test]
 fn a_study_with_neither_positions_nor_stresses_is_refused_naming_both() {
     let dir = tempfile::tempdir().unwrap();
+    body_file(dir.path());
     let path = dir.path().join("system.toml");
     let outputs = "[[output]]\nname = \"modal\"\nat = \"arm\"\nquantity = \"modal_coordinates\"\n";
     std::fs::write(&path, scene_text(12, outputs, STUDY)).unwrap();
