@@ -70,6 +70,7 @@ pub mod load;
 pub mod load_ffrf_full;
 pub mod load_fncf;
 pub mod load_full;
+mod marker_rows;
 #[cfg(feature = "plots")]
 pub mod plot;
 pub mod run;

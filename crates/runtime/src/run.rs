@@ -23,23 +23,12 @@ pub fn evaluate_output(system: &System, src: &OutputSource, s: &State) -> Vec<f6
     let (q, v) = (s.q.as_slice(), s.v.as_slice());
     match src {
         OutputSource::Marker {
-            marker,
-            quantity,
-            initial,
+            marker, quantity, ..
         } => {
             use flexbody_io::scene::Quantity as Q;
-            if *quantity == Q::DisplacementLocal {
-                return match marker {
-                    crate::system::MarkerRef::Body { body, marker } => {
-                        let o = system.offset(*body);
-                        let n = system.bodies()[*body].n_coordinates();
-                        system.bodies()[*body]
-                            .marker_local_displacement(*marker, &q[o..o + n])
-                            .as_slice()
-                            .to_vec()
-                    }
-                    crate::system::MarkerRef::Ground(_) => vec![0.0; 3],
-                };
+            let mut row = [0.0; 3];
+            if crate::marker_rows::write_marker_row(system, src, s, &mut row) {
+                return row.to_vec(); // translation, angular velocity, body-axes displacement
             }
             if matches!(quantity, Q::Acceleration | Q::AngularAcceleration) {
                 let (a, alpha) = system.marker_accelerations(marker, q, v, s.a.as_slice());
@@ -50,16 +39,8 @@ pub fn evaluate_output(system: &System, src: &OutputSource, s: &State) -> Vec<f6
                 };
                 return x.as_slice().to_vec();
             }
-            let k = if matches!(quantity, Q::Position | Q::Velocity | Q::Displacement) {
-                system.marker_translation(marker, q, v)
-            } else {
-                system.marker_kinematics(marker, q, v)
-            };
+            let k = system.marker_kinematics(marker, q, v);
             match quantity {
-                Q::Position => k.position.as_slice().to_vec(),
-                Q::Velocity => k.velocity.as_slice().to_vec(),
-                Q::Displacement => (k.position - initial).as_slice().to_vec(),
-                Q::AngularVelocity => k.angular_velocity.as_slice().to_vec(),
                 Q::Rotation => (0..9).map(|i| k.rotation[(i / 3, i % 3)]).collect(),
                 Q::EulerParameters => euler_parameters_continuous(&k.rotation, None)
                     .as_slice()
@@ -344,6 +325,9 @@ impl OutputHistory {
                 p.evaluate_peak_into(system, q, v, scratch, |_, _| {}, row);
             }
             return;
+        }
+        if crate::marker_rows::write_marker_row(system, &output.source, s, row) {
+            return; // a marker's translation or angular velocity, no temporary row
         }
         let values = continuous(system, &output.source, s, self.previous[k].as_deref());
         row.copy_from_slice(&values);

@@ -858,6 +858,12 @@ impl BodyMarkers for FfrfBody {
     fn marker_translation(&self, id: usize, q: &[f64], v: &[f64], kin: &mut MarkerKinematics) {
         self.markers[id].translation_kinematics(q, v, kin);
     }
+    fn marker_position(&self, id: usize, q: &[f64], _v: &[f64]) -> Vector3<f64> {
+        self.markers[id].position(q)
+    }
+    fn marker_angular_velocity(&self, id: usize, q: &[f64], v: &[f64]) -> Vector3<f64> {
+        self.markers[id].angular_velocity(q, v)
+    }
     fn marker_translation_shared(
         &self,
         id: usize,

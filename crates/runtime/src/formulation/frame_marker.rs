@@ -111,6 +111,32 @@ pub(super) trait FloatingMarker {
         };
     }
 
+    /// Position r₀ + A p \[m\] at q alone (a position output): the same numbers as the
+    /// position of [`FloatingMarker::translation_kinematics`] without the velocity.
+    fn position(&self, q: &[f64]) -> Vector3<f64> {
+        let a = ep_rotation(&Vector4::new(q[3], q[4], q[5], q[6]));
+        let p = match self.translation(&q[FIRST_DEFORMATION..]) {
+            Some(u) => self.point() + u,
+            None => self.point(),
+        };
+        Vector3::new(q[0], q[1], q[2]) + a * p
+    }
+
+    /// Angular velocity ω = A (w + T_L(φ) R ẋ) \[rad/s\] at (q, q̇) alone (an output): the
+    /// same numbers as that of [`FloatingMarker::evaluate`] without the other kinematics.
+    fn angular_velocity(&self, q: &[f64], v: &[f64]) -> Vector3<f64> {
+        let f = FramePose::at(q, v);
+        match self.rotation(&v[FIRST_DEFORMATION..]) {
+            Some(phi_dot) => {
+                let phi = self
+                    .rotation(&q[FIRST_DEFORMATION..])
+                    .unwrap_or_else(Vector3::zeros);
+                f.a * (f.w + exp_left_tangent(&phi) * phi_dot)
+            }
+            None => f.a * f.w,
+        }
+    }
+
     /// Position r₀ + A p \[m\] and velocity ṙ₀ + A (w × p + T ẋ) \[m/s\] at (q, q̇) into `kin`
     /// (the other fields are left as they were), for loads that read no more
     /// ([`crate::interaction::Load::reads_translation_only`]): the same numbers as

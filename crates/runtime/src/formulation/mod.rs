@@ -377,6 +377,20 @@ pub trait BodyMarkers {
     ) {
         self.marker_translation(id, q, v, kin);
     }
+    /// The global position \[m\] of marker `id` at (q, q̇) alone (position outputs). Default:
+    /// the position of [`BodyMarkers::marker_translation`].
+    fn marker_position(&self, id: usize, q: &[f64], v: &[f64]) -> Vector3<f64> {
+        let mut kin = MarkerKinematics::at_rest(Vector3::zeros(), nalgebra::Matrix3::identity());
+        self.marker_translation(id, q, v, &mut kin);
+        kin.position
+    }
+    /// The angular velocity \[rad/s\] (global axes) of marker `id` at (q, q̇) alone (angular
+    /// velocity outputs). Default: that of [`BodyMarkers::marker_kinematics_only`].
+    fn marker_angular_velocity(&self, id: usize, q: &[f64], v: &[f64]) -> Vector3<f64> {
+        let mut kin = MarkerKinematics::at_rest(Vector3::zeros(), nalgebra::Matrix3::identity());
+        self.marker_kinematics_only(id, q, v, &mut kin);
+        kin.angular_velocity
+    }
     /// At least the global position \[m\] and rotation of marker `id` at q into `kin` (the
     /// other fields may be left as they were), for constraints that read no more
     /// ([`crate::interaction::Constraint::pose_only`]). Default:

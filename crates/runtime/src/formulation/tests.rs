@@ -1238,6 +1238,37 @@ fn shared_frame_gives_the_markers_own_numbers() {
     }
 }
 
+/// The one-quantity marker outputs (docs/theory.md §16.19) give the numbers of the full
+/// marker kinematics bit for bit: the position and the angular velocity of every kind of marker
+/// (body-frame point, mesh node, interfaces with translation and rotation maps).
+#[test]
+fn marker_position_and_angular_velocity_are_the_full_kinematics() {
+    let cloud = Cloud::new();
+    let data = cloud.invariants();
+    let mut b = body(
+        &cloud,
+        &data,
+        random_stiffness(N_MODES, 5),
+        ModalDamping::None,
+    );
+    let ids: Vec<usize> = Probe::all()
+        .iter()
+        .map(|(_, probe)| b.add_marker(&probe.spec()).expect("marker exists"))
+        .collect();
+    for seed in [13, 14] {
+        let (q, v) = state(N_MODES, seed);
+        for &id in &ids {
+            let mut full = MarkerKinematics::at_rest(Vector3::zeros(), Matrix3::identity());
+            b.marker_kinematics_only(id, q.as_slice(), v.as_slice(), &mut full);
+            let p = b.marker_position(id, q.as_slice(), v.as_slice());
+            let w = b.marker_angular_velocity(id, q.as_slice(), v.as_slice());
+            assert_eq!(p, full.position, "marker {id}, state {seed}: position");
+            assert_eq!(w, full.angular_velocity, "marker {id}, state {seed}: angular velocity");
+            assert!(w.norm() > 0.0, "marker {id}: the state spins");
+        }
+    }
+}
+
 // ---------------------------------------------------------------------------------------------
 // 8. Energy and momentum
 // ---------------------------------------------------------------------------------------------
