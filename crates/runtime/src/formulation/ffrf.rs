@@ -11,6 +11,7 @@
 
 pub(super) mod geometric;
 pub(super) mod geometric_accel;
+mod modal_map;
 mod nodes;
 
 pub use geometric::CentrifugalStiffening;
@@ -24,6 +25,7 @@ use nalgebra::{DMatrix, DVector, Matrix3, Matrix3x4, Vector3, Vector4};
 use super::frame_marker::{euler_load_block, left_tangent_transpose_rate, FloatingMarker};
 use super::inertia::{gemv_columns, BodyMotion, Deformed, ModalDamping, ReducedInertia};
 use super::shared::Pool;
+use modal_map::ModalMap;
 use super::{
     BodyConstraintEval, BodyEnergy, FloatingFrameCoordinates, Formulation, FormulationKind,
     InitialState,
@@ -79,6 +81,8 @@ pub(super) struct MarkerGeom {
     pub(super) orientation: Matrix3<f64>,
     pub(super) translation: Option<DMatrix<f64>>,
     pub(super) rotation: Option<DMatrix<f64>>,
+    /// `translation` packed for the products of every residual (set by `FfrfBody::add_geom`).
+    packed: Option<ModalMap>,
 }
 
 impl FloatingMarker for MarkerGeom {
@@ -89,16 +93,14 @@ impl FloatingMarker for MarkerGeom {
         self.orientation
     }
     fn translation(&self, zeta: &[f64]) -> Option<Vector3<f64>> {
-        self.translation.as_ref().map(|t| mat_vec3(t, zeta))
+        self.packed.as_ref().map(|t| t.apply(zeta))
     }
     fn translation_and_rate(
         &self,
         zeta: &[f64],
         zeta_dot: &[f64],
     ) -> Option<(Vector3<f64>, Vector3<f64>)> {
-        self.translation
-            .as_ref()
-            .map(|t| mat_vec3_pair(t, zeta, zeta_dot))
+        self.packed.as_ref().map(|t| t.apply_pair(zeta, zeta_dot))
     }
     fn rotation(&self, zeta: &[f64]) -> Option<Vector3<f64>> {
         self.rotation.as_ref().map(|t| mat_vec3(t, zeta))
@@ -196,27 +198,6 @@ pub(super) fn mat_vec3(m: &DMatrix<f64>, x: &[f64]) -> Vector3<f64> {
         out[2] += col[2] * xj;
     }
     Vector3::from(out)
-}
-
-/// (M x, M y) for a 3×m matrix M (column-major) in one pass over M, each sum in the order of
-/// [`mat_vec3`].
-pub(super) fn mat_vec3_pair(
-    m: &DMatrix<f64>,
-    x: &[f64],
-    y: &[f64],
-) -> (Vector3<f64>, Vector3<f64>) {
-    debug_assert_eq!(m.shape(), (3, x.len()));
-    debug_assert_eq!(x.len(), y.len());
-    let (mut a, mut b) = ([0.0; 3], [0.0; 3]);
-    for ((col, xj), yj) in m.as_slice().chunks_exact(3).zip(x).zip(y) {
-        a[0] += col[0] * xj;
-        a[1] += col[1] * xj;
-        a[2] += col[2] * xj;
-        b[0] += col[0] * yj;
-        b[1] += col[1] * yj;
-        b[2] += col[2] * yj;
-    }
-    (Vector3::from(a), Vector3::from(b))
 }
 
 /// Columns `first..` of the 3-row `out` set to R T (R 3×3, T 3×m column-major), without
@@ -406,7 +387,8 @@ impl FfrfBody {
         self.node_cache.get(&i)
     }
 
-    fn add_geom(&mut self, g: MarkerGeom) -> usize {
+    fn add_geom(&mut self, mut g: MarkerGeom) -> usize {
+        g.packed = g.translation.as_ref().map(ModalMap::new);
         self.markers.push(g);
         self.markers.len() - 1
     }
@@ -799,6 +781,7 @@ impl BodyMarkers for FfrfBody {
                 orientation: *orientation,
                 translation: None,
                 rotation: None,
+                packed: None,
             })),
             MarkerSpec::Node(i) => {
                 let Some(src) = &self.source else {
@@ -814,6 +797,7 @@ impl BodyMarkers for FfrfBody {
                     orientation: Matrix3::identity(),
                     translation: (m > 0).then_some(rows),
                     rotation: None,
+                    packed: None,
                 }))
             }
             MarkerSpec::Interface(name) => {
@@ -835,6 +819,7 @@ impl BodyMarkers for FfrfBody {
                     orientation: Matrix3::identity(),
                     translation,
                     rotation,
+                    packed: None,
                 }))
             }
         }
