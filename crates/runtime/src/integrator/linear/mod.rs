@@ -92,11 +92,7 @@ impl Factor {
     pub(crate) fn solve_at(&self, q: &[f64], x: &mut DVector<f64>) -> bool {
         match self {
             Factor::DenseBodyAxes(lu, axes) => {
-                let maps = axes.maps(q);
-                axes.apply(&maps, x.as_mut_slice(), true);
-                let ok = lu.solve_mut(x.as_mut_slice());
-                axes.apply(&maps, x.as_mut_slice(), false);
-                ok
+                axes.solve_at(q, x.as_mut_slice(), |y| lu.solve_mut(y))
             }
             _ => self.solve_mut(x),
         }
