@@ -13,7 +13,12 @@ use nalgebra::Vector3;
 /// Writes the row of `src` at state `s` into `row` (3 values) when it is a marker output of
 /// one state's translation or angular velocity, and returns true; returns false (and writes
 /// nothing) for any other output.
-pub(crate) fn write_marker_row(system: &System, src: &OutputSource, s: &State, row: &mut [f64]) -> bool {
+pub(crate) fn write_marker_row(
+    system: &System,
+    src: &OutputSource,
+    s: &State,
+    row: &mut [f64],
+) -> bool {
     let OutputSource::Marker {
         marker,
         quantity,

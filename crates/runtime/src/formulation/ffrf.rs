@@ -25,7 +25,6 @@ use nalgebra::{DMatrix, DVector, Matrix3, Matrix3x4, Vector3, Vector4};
 use super::frame_marker::{euler_load_block, left_tangent_transpose_rate, FloatingMarker};
 use super::inertia::{gemv_columns, BodyMotion, Deformed, ModalDamping, ReducedInertia};
 use super::shared::Pool;
-use modal_map::ModalMap;
 use super::{
     BodyConstraintEval, BodyEnergy, FloatingFrameCoordinates, Formulation, FormulationKind,
     InitialState,
@@ -34,6 +33,7 @@ use crate::error::RuntimeError;
 use crate::formulation::{BodyConstraints, BodyMarkers, MarkerLoad};
 use crate::marker::{MarkerFrameCache, MarkerJacobian, MarkerKinematics, MarkerSpec};
 use crate::rotation::{ep_from_rotation, ep_g_local, ep_rotation, exp_left_tangent, skew};
+use modal_map::ModalMap;
 
 /// Modal kinematics of an interface marker, in body coordinates relative to the frame origin.
 #[derive(Debug, Clone, PartialEq)]

@@ -1263,7 +1263,10 @@ fn marker_position_and_angular_velocity_are_the_full_kinematics() {
             let p = b.marker_position(id, q.as_slice(), v.as_slice());
             let w = b.marker_angular_velocity(id, q.as_slice(), v.as_slice());
             assert_eq!(p, full.position, "marker {id}, state {seed}: position");
-            assert_eq!(w, full.angular_velocity, "marker {id}, state {seed}: angular velocity");
+            assert_eq!(
+                w, full.angular_velocity,
+                "marker {id}, state {seed}: angular velocity"
+            );
             assert!(w.norm() > 0.0, "marker {id}: the state spins");
         }
     }

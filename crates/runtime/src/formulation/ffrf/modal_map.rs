@@ -127,7 +127,9 @@ mod tests {
         for m in [0usize, 1, 3, 4, 5, 8, 11] {
             let t = DMatrix::from_fn(3, m, |i, j| ((i * 7 + j * 3) as f64 * 0.37).sin() * 1e-3);
             let x: Vec<f64> = (0..m).map(|j| (j as f64 * 1.3).cos()).collect();
-            let y: Vec<f64> = (0..m).map(|j| (j as f64 * 0.7 + 0.2).sin() * 300.0).collect();
+            let y: Vec<f64> = (0..m)
+                .map(|j| (j as f64 * 0.7 + 0.2).sin() * 300.0)
+                .collect();
             let map = ModalMap::new(&t);
             let (mut a, mut b) = ([0.0f64; 3], [0.0f64; 3]);
             for ((col, xj), yj) in t.as_slice().chunks_exact(3).zip(&x).zip(&y) {

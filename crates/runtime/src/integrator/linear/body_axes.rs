@@ -202,7 +202,11 @@ mod tests {
             );
             let x0: Vec<f64> = (0..n).map(|i| (i as f64 * 0.9).sin()).collect();
             // the kept solve: a fixed permutation-free scaling, so that P is seen on both sides
-            let scale = |y: &mut [f64]| y.iter_mut().enumerate().for_each(|(i, v)| *v *= 1.0 + i as f64);
+            let scale = |y: &mut [f64]| {
+                y.iter_mut()
+                    .enumerate()
+                    .for_each(|(i, v)| *v *= 1.0 + i as f64)
+            };
             let mut expect = x0.clone();
             for &(p, e) in &layout {
                 let yt = pt.tr_mul(&Vector3::from_column_slice(&x0[p..p + 3]));
