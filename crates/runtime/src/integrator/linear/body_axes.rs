@@ -173,7 +173,8 @@ mod tests {
             true
         });
         assert!(seen.iter().zip(&x0).all(|(a, b)| (a - b).abs() < 1e-15));
-        assert!(x.iter().zip(&x0).all(|(a, b)| (a - b).abs() < 1e-15));
+        // P = A A_kᵀ is the identity to round-off: two applications on entries up to 7
+        assert!(x.iter().zip(&x0).all(|(a, b)| (a - b).abs() < 1e-14));
     }
 
     /// The solve applies P = diag(A A_kᵀ, Eᵀ E_k) of docs/theory.md §16.7 bit for bit: Pᵀ x
