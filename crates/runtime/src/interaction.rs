@@ -47,12 +47,52 @@ pub trait Constraint: Send + Sync {
     /// Characteristic magnitude of each row's residual (m for a position row, 1 for an
     /// angle row) used to scale Newton's constraint rows and its convergence test.
     fn row_scale(&self, row: usize) -> f64;
+    /// The scales of all rows, [`Constraint::row_scale`] of each, appended to `out`. Default:
+    /// one call per row.
+    fn row_scales(&self, out: &mut Vec<f64>) {
+        out.extend((0..self.rows()).map(|k| self.row_scale(k)));
+    }
     /// Evaluate at time `t` \[s\] with the markers' kinematics; `out` has `rows()` rows.
     fn evaluate(&self, t: f64, markers: [&MarkerKinematics; 2], out: &mut ConstraintEval);
     /// The residual, the gradients and ∂g/∂t of [`Constraint::evaluate`] only, for Newton's
     /// iterations; `convective` is left unspecified. Default: evaluate.
     fn evaluate_position(&self, t: f64, markers: [&MarkerKinematics; 2], out: &mut ConstraintEval) {
         self.evaluate(t, markers, out);
+    }
+    /// Newton's residual rows and marker forces of the weights `c` (one per row) without the
+    /// gradients: the residuals g into `residual` (rows; units as [`ConstraintEval::residual`])
+    /// and, added to `forces` = [F₀, T₀, F₁, T₁], the marker forces F_k = Σ_r c_r ∂g_r/∂p_k and
+    /// torques T_k = Σ_r c_r ∂g_r/∂θ_k, summed in row order (docs/theory.md §16.20). `scratch`
+    /// has `rows()` rows. Default: [`Constraint::evaluate_position`] into `scratch`, then the
+    /// sums over its gradients; a constraint that writes its rows in closed form overrides it
+    /// with the same sums without the zero terms.
+    fn position_forces(
+        &self,
+        t: f64,
+        markers: [&MarkerKinematics; 2],
+        c: &[f64],
+        scratch: &mut ConstraintEval,
+        residual: &mut [f64],
+        forces: &mut [Vector3<f64>; 4],
+    ) {
+        self.evaluate_position(t, markers, scratch);
+        let nr = self.rows();
+        residual[..nr].copy_from_slice(&scratch.residual.as_slice()[..nr]);
+        for (side, pair) in forces.chunks_exact_mut(2).enumerate() {
+            let (dp, dr) = (
+                scratch.d_position[side].as_slice(),
+                scratch.d_rotation[side].as_slice(),
+            );
+            let stride = scratch.d_position[side].nrows();
+            let (f, tq) = pair.split_at_mut(1);
+            let (f, tq) = (&mut f[0], &mut tq[0]);
+            for (k, &ck) in c.iter().enumerate().take(nr) {
+                for i in 0..3 {
+                    f[i] += ck * dp[i * stride + k];
+                    tq[i] += ck * dr[i * stride + k];
+                }
+            }
+        }
     }
     /// True if [`Constraint::evaluate_position`] reads only the markers' positions and
     /// rotations, so that Newton's iterations may pass markers whose velocities and convective

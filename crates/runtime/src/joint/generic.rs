@@ -226,6 +226,43 @@ impl Constraint for GenericJoint {
         }
     }
 
+    /// The rows of `evaluate_position` contracted with the weights as they are formed: a
+    /// translation row adds −c e to F₀, c e to F₁ and c (e × d) to T₀, an angle row c (a × b)
+    /// to T₀ and −c (a × b) to T₁ (docs/theory.md §16.20); the same products and sums in the
+    /// same row order as the default, without the zero gradients.
+    fn position_forces(
+        &self,
+        _t: f64,
+        markers: [&MarkerKinematics; 2],
+        c: &[f64],
+        _scratch: &mut ConstraintEval,
+        residual: &mut [f64],
+        forces: &mut [Vector3<f64>; 4],
+    ) {
+        let [m0, m1] = markers;
+        let e0 = m0.rotation * self.frame0;
+        let e1 = m1.rotation * self.frame1;
+        let d = m1.position - m0.position;
+        let [f0, t0, f1, t1] = forces;
+        let nt = self.translation_axes.len();
+        for ((&i, r), &ck) in self.translation_axes.iter().zip(&mut *residual).zip(c) {
+            let e = e0.column(i).into_owned();
+            *r = e.dot(&d);
+            // c·(−e) and c·e as the default's c times the stored gradient, bit for bit
+            *f0 += -e * ck;
+            *f1 += e * ck;
+            *t0 += e.cross(&d) * ck;
+        }
+        let rest = residual[nt..].iter_mut().zip(&c[nt..]);
+        for (&(a, b), (r, &ck)) in self.angle_pairs.iter().zip(rest) {
+            let (ea, eb) = (e0.column(a).into_owned(), e1.column(b).into_owned());
+            let n = ea.cross(&eb);
+            *r = ea.dot(&eb);
+            *t0 += n * ck;
+            *t1 += -n * ck;
+        }
+    }
+
     fn joint_frames(&self) -> Option<(Matrix3<f64>, Matrix3<f64>)> {
         Some((self.frame0, self.frame1))
     }
@@ -244,6 +281,12 @@ impl Constraint for GenericJoint {
         } else {
             1.0
         }
+    }
+
+    fn row_scales(&self, out: &mut Vec<f64>) {
+        let nt = self.translation_axes.len();
+        out.extend(std::iter::repeat_n(self.length_scale, nt));
+        out.extend(std::iter::repeat_n(1.0, self.angle_pairs.len()));
     }
 
     /// The locked relative DOF of the row in the joint frame: `x`, `y`, `z` (translations) or

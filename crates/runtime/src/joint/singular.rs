@@ -88,11 +88,29 @@ impl Constraint for Switchable {
         }
         self.with(|c| c.row_scale(row))
     }
+    fn row_scales(&self, out: &mut Vec<f64>) {
+        if !self.state.any.load(Ordering::Acquire) {
+            out.extend_from_slice(&self.scales);
+            return;
+        }
+        self.with(|c| c.row_scales(out));
+    }
     fn evaluate(&self, t: f64, markers: [&MarkerKinematics; 2], out: &mut ConstraintEval) {
         self.with(|c| c.evaluate(t, markers, out));
     }
     fn evaluate_position(&self, t: f64, markers: [&MarkerKinematics; 2], out: &mut ConstraintEval) {
         self.with(|c| c.evaluate_position(t, markers, out));
+    }
+    fn position_forces(
+        &self,
+        t: f64,
+        markers: [&MarkerKinematics; 2],
+        c: &[f64],
+        scratch: &mut ConstraintEval,
+        residual: &mut [f64],
+        forces: &mut [nalgebra::Vector3<f64>; 4],
+    ) {
+        self.with(|k| k.position_forces(t, markers, c, scratch, residual, forces));
     }
     fn joint_frames(&self) -> Option<(Matrix3<f64>, Matrix3<f64>)> {
         self.inner.joint_frames()

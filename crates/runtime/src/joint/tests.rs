@@ -287,3 +287,71 @@ fn position_only_evaluation_equals_the_full_one() {
         assert_eq!(fast.d_rotation, full.d_rotation, "lock {lock:?}");
     }
 }
+
+/// The weighted sums F_k = Σ_r c_r ∂g_r/∂p_k, T_k = Σ_r c_r ∂g_r/∂θ_k formed from the full
+/// evaluation's gradients, row by row ([F₀, T₀, F₁, T₁]).
+fn contracted(e: &ConstraintEval, c: &[f64]) -> [Vector3<f64>; 4] {
+    let mut out = [Vector3::zeros(); 4];
+    for side in 0..2 {
+        for (r, &cr) in c.iter().enumerate() {
+            for i in 0..3 {
+                out[2 * side][i] += cr * e.d_position[side][(r, i)];
+                out[2 * side + 1][i] += cr * e.d_rotation[side][(r, i)];
+            }
+        }
+    }
+    out
+}
+
+/// Newton's closed-form rows and marker forces (`position_forces`) equal the full evaluation's
+/// residual and its gradients contracted with the weights, bit for bit, and `row_scales` the
+/// scales row by row, for every lock pattern; a joint with a removed row (the default method, through `evaluate_position`)
+/// agrees with the same sums over its kept rows (docs/theory.md §16.20).
+#[test]
+fn marker_forces_of_the_rows_equal_the_contracted_gradients() {
+    let mut rng = Lcg::new(2112);
+    for lock in all_patterns() {
+        let joint = random_joint(&mut rng, lock);
+        let m = [rng.marker(), rng.marker()];
+        let rows = joint.rows();
+        let c: Vec<f64> = (0..rows).map(|_| rng.uniform() * 10.0).collect();
+        let full = evaluate(&joint, &m[0], &m[1]);
+        let mut scratch = ConstraintEval::zeros(rows);
+        let mut g = vec![7.0; rows];
+        let mut forces = [Vector3::zeros(); 4];
+        joint.position_forces(0.0, [&m[0], &m[1]], &c, &mut scratch, &mut g, &mut forces);
+        assert_eq!(g.as_slice(), full.residual.as_slice(), "lock {lock:?}");
+        assert_eq!(forces, contracted(&full, &c), "lock {lock:?}");
+        let mut scales = vec![];
+        joint.row_scales(&mut scales);
+        let each: Vec<f64> = (0..rows).map(|k| joint.row_scale(k)).collect();
+        assert_eq!(scales, each, "lock {lock:?}");
+        if rows < 2 {
+            continue;
+        }
+        // the default method on a joint that lost its first row
+        let kept: Vec<usize> = (1..rows).collect();
+        let selected = redundancy::SelectedRows::new(std::sync::Arc::new(joint.clone()), kept);
+        let mut scratch = ConstraintEval::zeros(rows - 1);
+        let mut g = vec![7.0; rows - 1];
+        let mut forces = [Vector3::zeros(); 4];
+        selected.position_forces(
+            0.0,
+            [&m[0], &m[1]],
+            &c[1..],
+            &mut scratch,
+            &mut g,
+            &mut forces,
+        );
+        let mut c_full = c.clone();
+        c_full[0] = 0.0;
+        let expected = contracted(&full, &c_full);
+        assert_eq!(
+            g.as_slice(),
+            &full.residual.as_slice()[1..],
+            "lock {lock:?}"
+        );
+        // the same sums; the removed row's zero-weight term adds a zero
+        assert_eq!(forces, expected, "lock {lock:?}");
+    }
+}

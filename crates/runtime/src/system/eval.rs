@@ -30,6 +30,8 @@ pub struct ConstraintWork {
     joints: Vec<([MarkerEval; 2], ConstraintEval)>,
     /// The row scales of the joint being evaluated (scratch of [`System::constraint_terms`]).
     scales: Vec<f64>,
+    /// The weights λ̃/s of the joint's rows (scratch of [`System::constraint_terms`]).
+    weights: Vec<f64>,
     /// Per body, the joints' marker forces of one evaluation, mapped to the body's coordinates
     /// in one call after all joints (scratch of [`System::constraint_terms`]).
     marker_loads: Vec<Vec<MarkerLoad>>,
@@ -347,6 +349,7 @@ impl System {
                 })
                 .collect(),
             scales: Vec::new(),
+            weights: Vec::new(),
             marker_loads: vec![Vec::new(); self.bodies.len()],
         }
     }
@@ -468,10 +471,12 @@ impl System {
     /// Newton's view of the constraints at (t, q, q̇) without forming J̃: the scaled residuals g̃
     /// into `residual` (rows), the generalized constraint forces J̃ᵀλ̃ added to `force` (n), and
     /// J̃ q̇ + ∂g̃/∂t into `jv` (rows; for joint rows only with `joint_rates`, else they are set to 0:
-    /// Newton needs them only where joints are solved on velocity level). Per joint row the marker forces Σ_k (λ̃_k/s_k) ∂g_k/∂p and torques
-    /// are summed first and mapped through the marker Jacobians once (3 + 3 products per column
-    /// instead of one per row). Same buffers as [`System::constraints_into`]; the convective
-    /// terms are not computed.
+    /// Newton needs them only where joints are solved on velocity level). A joint gives its
+    /// rows and the marker forces Σ_r (λ̃_r/s_r) ∂g_r/∂p and torques of its multipliers in one
+    /// pass ([`crate::interaction::Constraint::position_forces`], docs/theory.md §16.20), and
+    /// each body maps its markers' forces once; velocity-level rows take the gradients and the
+    /// marker Jacobians. Same buffers as [`System::constraints_into`]; the convective terms are
+    /// not computed.
     #[allow(clippy::too_many_arguments)] // the state, the multipliers and the three outputs
     pub fn constraint_terms(
         &self,
@@ -507,6 +512,7 @@ impl System {
         let ConstraintWork {
             joints,
             scales,
+            weights,
             marker_loads,
             ..
         } = work;
@@ -523,74 +529,45 @@ impl System {
             };
             self.marker_eval_into(&j.markers[0], q, v, m0, need);
             self.marker_eval_into(&j.markers[1], q, v, m1, need);
-            j.constraint.evaluate_position(t, [&m0.kin, &m1.kin], e);
-            // each row's scale once (a call through the joint's switch each)
+            // each row's scale once (one call through the joint's switch)
             scales.clear();
-            scales.extend((0..nr).map(|k| j.constraint.row_scale(k)));
+            j.constraint.row_scales(scales);
             let sc = &scales[..nr];
-            for k in 0..nr {
-                residual[row + k] = e.residual[k] / sc[k];
-                // velocity-level joint rows are J̃ q̇ + ∂g̃/∂t = 0 (a drive's ∂g/∂t, docs/theory.md §14.4)
-                jv[row + k] = if joint_rates {
-                    e.time_derivative[k] / sc[k]
-                } else {
-                    0.0
-                };
-            }
-            for (side, m) in [&*m0, &*m1].into_iter().enumerate() {
-                let Some(b) = m.body else {
-                    continue;
-                };
-                let o = self.offsets[b];
-                // the gradients are rows × 3, column-major
-                let (dp, dr) = (&e.d_position[side], &e.d_rotation[side]);
-                let stride = dp.nrows();
-                let (dp, dr) = (dp.as_slice(), dr.as_slice());
-                // marker force and torque of the multipliers, and the marker rates J q̇
-                let (mut f, mut tq) = ([0.0; 3], [0.0; 3]);
-                for k in 0..nr {
-                    let c = lambda[row + k] / sc[k];
-                    for i in 0..3 {
-                        f[i] += c * dp[i * stride + k];
-                        tq[i] += c * dr[i * stride + k];
-                    }
+            if !joint_rates {
+                // g̃ and the marker forces of λ̃ straight from the joint's rows (no gradient
+                // matrices); the body maps its markers' forces itself, once for all joints on
+                // it (below), a marker on several joints once
+                weights.clear();
+                weights.extend(lambda[row..row + nr].iter().zip(sc).map(|(l, s)| l / s));
+                let mut mf = [Vector3::zeros(); 4];
+                let g = &mut residual[row..row + nr];
+                j.constraint
+                    .position_forces(t, [&m0.kin, &m1.kin], weights, e, g, &mut mf);
+                for ((g, s), jv) in g.iter_mut().zip(sc).zip(&mut jv[row..row + nr]) {
+                    *g /= s;
+                    *jv = 0.0;
                 }
-                if !joint_rates {
-                    // J̃ᵀλ̃ without the Jacobians: the body maps its markers' forces itself,
-                    // once for all joints on it (below), a marker on several joints once
-                    if let MarkerRef::Body { marker, .. } = &j.markers[side] {
+                for (side, m) in [&*m0, &*m1].into_iter().enumerate() {
+                    if let (Some(b), MarkerRef::Body { marker, .. }) = (m.body, &j.markers[side]) {
+                        let (f, tq) = (mf[2 * side], mf[2 * side + 1]);
                         add_marker_load(&mut marker_loads[b], *marker, f, tq);
                     }
-                    continue;
                 }
-                let jp = m.jac.position.as_slice().chunks_exact(3);
-                let jr = m.jac.rotation.as_slice().chunks_exact(3);
-                for (c, (p, r)) in jp.zip(jr).enumerate() {
-                    force[o + c] += p[0] * f[0]
-                        + p[1] * f[1]
-                        + p[2] * f[2]
-                        + r[0] * tq[0]
-                        + r[1] * tq[1]
-                        + r[2] * tq[2];
-                }
-                let (mut pv, mut rv) = ([0.0; 3], [0.0; 3]);
-                let jp = m.jac.position.as_slice().chunks_exact(3);
-                let jr = m.jac.rotation.as_slice().chunks_exact(3);
-                for (c, (p, r)) in jp.zip(jr).enumerate() {
-                    let vc = v[o + c];
-                    for i in 0..3 {
-                        pv[i] += p[i] * vc;
-                        rv[i] += r[i] * vc;
-                    }
-                }
-                for k in 0..nr {
-                    let mut s = 0.0;
-                    for i in 0..3 {
-                        s += dp[i * stride + k] * pv[i] + dr[i * stride + k] * rv[i];
-                    }
-                    jv[row + k] += s / sc[k];
-                }
+                row += nr;
+                continue;
             }
+            j.constraint.evaluate_position(t, [&m0.kin, &m1.kin], e);
+            let rows = row..row + nr;
+            self.joint_rate_terms(
+                e,
+                [&*m0, &*m1],
+                &lambda[rows.clone()],
+                sc,
+                v,
+                force,
+                &mut residual[rows.clone()],
+                &mut jv[rows],
+            );
             row += nr;
         }
         for (b, loads) in marker_loads.iter_mut().enumerate() {
@@ -600,6 +577,75 @@ impl System {
             let r = self.range(b);
             self.bodies[b].add_markers_generalized_force(loads, &q[r.clone()], &mut force[r]);
             loads.clear();
+        }
+    }
+
+    /// One joint's rows on velocity level from its evaluation `e` (gradients and ∂g/∂t) and
+    /// its markers' Jacobians: g̃ into `residual`, J̃ q̇ + ∂g̃/∂t into `jv` (the joint's rows),
+    /// J̃ᵀλ̃ added to `force` (n) through the marker Jacobians (`sc`: the rows' scales).
+    #[allow(clippy::too_many_arguments)] // one joint's evaluation, its rows and the outputs
+    fn joint_rate_terms(
+        &self,
+        e: &ConstraintEval,
+        markers: [&MarkerEval; 2],
+        lambda: &[f64],
+        sc: &[f64],
+        v: &[f64],
+        force: &mut [f64],
+        residual: &mut [f64],
+        jv: &mut [f64],
+    ) {
+        let nr = sc.len();
+        for k in 0..nr {
+            residual[k] = e.residual[k] / sc[k];
+            // velocity-level joint rows are J̃ q̇ + ∂g̃/∂t = 0 (a drive's ∂g/∂t, docs/theory.md §14.4)
+            jv[k] = e.time_derivative[k] / sc[k];
+        }
+        for (side, m) in markers.into_iter().enumerate() {
+            let Some(b) = m.body else {
+                continue;
+            };
+            let o = self.offsets[b];
+            // the gradients are rows × 3, column-major
+            let (dp, dr) = (&e.d_position[side], &e.d_rotation[side]);
+            let stride = dp.nrows();
+            let (dp, dr) = (dp.as_slice(), dr.as_slice());
+            // marker force and torque of the multipliers, and the marker rates J q̇
+            let (mut f, mut tq) = ([0.0; 3], [0.0; 3]);
+            for k in 0..nr {
+                let c = lambda[k] / sc[k];
+                for i in 0..3 {
+                    f[i] += c * dp[i * stride + k];
+                    tq[i] += c * dr[i * stride + k];
+                }
+            }
+            let jp = m.jac.position.as_slice().chunks_exact(3);
+            let jr = m.jac.rotation.as_slice().chunks_exact(3);
+            for (c, (p, r)) in jp.zip(jr).enumerate() {
+                force[o + c] += p[0] * f[0]
+                    + p[1] * f[1]
+                    + p[2] * f[2]
+                    + r[0] * tq[0]
+                    + r[1] * tq[1]
+                    + r[2] * tq[2];
+            }
+            let (mut pv, mut rv) = ([0.0; 3], [0.0; 3]);
+            let jp = m.jac.position.as_slice().chunks_exact(3);
+            let jr = m.jac.rotation.as_slice().chunks_exact(3);
+            for (c, (p, r)) in jp.zip(jr).enumerate() {
+                let vc = v[o + c];
+                for i in 0..3 {
+                    pv[i] += p[i] * vc;
+                    rv[i] += r[i] * vc;
+                }
+            }
+            for k in 0..nr {
+                let mut s = 0.0;
+                for i in 0..3 {
+                    s += dp[i * stride + k] * pv[i] + dr[i * stride + k] * rv[i];
+                }
+                jv[k] += s / sc[k];
+            }
         }
     }
 
@@ -750,8 +796,7 @@ impl System {
 
 /// Adds the force `f` \[N\] and torque `t` \[N·m\] at `marker` to a body's marker loads (to
 /// the marker's entry if it has one).
-fn add_marker_load(loads: &mut Vec<MarkerLoad>, marker: usize, f: [f64; 3], t: [f64; 3]) {
-    let (f, t) = (Vector3::from(f), Vector3::from(t));
+fn add_marker_load(loads: &mut Vec<MarkerLoad>, marker: usize, f: Vector3<f64>, t: Vector3<f64>) {
     match loads.iter_mut().find(|l| l.marker == marker) {
         Some(l) => {
             l.force += f;
