@@ -295,10 +295,16 @@ unsafe fn invert_avx2(n: usize, lu: &[f64], swaps: &[usize]) -> Vec<f64> {
 /// y ← A⁻¹ y, one axpy per (contiguous, padded) column of A⁻¹.
 fn apply_inverse(n: usize, inv: &[f64], y: &mut [f64]) {
     let ld = padded(n);
-    let mut out = [0.0f64; 64];
+    // only the `ld` entries used are zeroed (the whole 512-byte array was, at every solve)
+    let mut out = [std::mem::MaybeUninit::<f64>::uninit(); 64];
     let mut heap = Vec::new();
     let out: &mut [f64] = if ld <= out.len() {
-        &mut out[..ld]
+        let out = &mut out[..ld];
+        for o in out.iter_mut() {
+            o.write(0.0);
+        }
+        // SAFETY: every entry of `out` was initialised just above.
+        unsafe { &mut *(out as *mut [std::mem::MaybeUninit<f64>] as *mut [f64]) }
     } else {
         heap.resize(ld, 0.0);
         &mut heap

@@ -520,11 +520,14 @@ impl GeneralizedAlpha {
     /// dominated by the numerically damped high modes).
     fn predict(&self, state: &State, h: f64, w: &mut Work) {
         let (am, af, b, g) = (self.alpha_m, self.alpha_f, self.beta, self.gamma);
-        for i in 0..state.q.len() {
-            let c1 = (state.a[i] * af - self.aux[i] * am) / (1.0 - am);
-            w.qhat[i] =
-                state.q[i] + state.v[i] * h + self.aux[i] * (h * h * (0.5 - b)) + c1 * (h * h * b);
-            w.vhat[i] = state.v[i] + self.aux[i] * (h * (1.0 - g)) + c1 * (h * g);
+        let (q, v, a) = (state.q.as_slice(), state.v.as_slice(), state.a.as_slice());
+        let (qhat, vhat) = (w.qhat.as_mut_slice(), w.vhat.as_mut_slice());
+        let outs = qhat.iter_mut().zip(vhat.iter_mut());
+        let ins = q.iter().zip(v).zip(a.iter().zip(self.aux.as_slice()));
+        for ((qh, vh), ((q, v), (a, aux))) in outs.zip(ins) {
+            let c1 = (a * af - aux * am) / (1.0 - am);
+            *qh = q + v * h + aux * (h * h * (0.5 - b)) + c1 * (h * h * b);
+            *vh = v + aux * (h * (1.0 - g)) + c1 * (h * g);
         }
         w.x.copy_from(&state.a);
         w.lam.copy_from(&state.lambda);
@@ -652,19 +655,30 @@ impl GeneralizedAlpha {
                 worst_at = i;
             }
         }
-        for i in 0..w.c.residual.len() {
-            w.lam[i] += w.delta[n + i];
-            if pass.velocity_joints && i >= pass.n_body {
-                continue; // projected after the step
-            }
-            let e = w.g[i].abs() / tol;
+        let nc = w.lam.len();
+        for (l, d) in w
+            .lam
+            .as_mut_slice()
+            .iter_mut()
+            .zip(&w.delta.as_slice()[n..n + nc])
+        {
+            *l += d;
+        }
+        // velocity-level joint rows are projected after the step: their positions are not tested
+        let tested = if pass.velocity_joints {
+            pass.n_body
+        } else {
+            nc
+        };
+        for (i, g) in w.g[..tested].iter().enumerate() {
+            let e = g.abs() / tol;
             if e > err {
                 err = e;
                 worst_at = n + i;
             }
         }
-        for i in 0..pass.nb {
-            let e = (w.jv[i] * h).abs() / tol;
+        for (i, jv) in w.jv[..pass.nb].iter().enumerate() {
+            let e = (jv * h).abs() / tol;
             if e > err {
                 err = e;
                 worst_at = n + i;
@@ -685,8 +699,9 @@ impl GeneralizedAlpha {
         if pass.velocity_joints {
             w.project_joints(system, pass.t, pass.n_body, &self.scales);
         }
-        for i in 0..state.q.len() {
-            w.aux[i] = (w.x[i] * (1.0 - af) + state.a[i] * af - self.aux[i] * am) / (1.0 - am);
+        let (aux, x, a) = (w.aux.as_mut_slice(), w.x.as_slice(), state.a.as_slice());
+        for (((y, x), a), old) in aux.iter_mut().zip(x).zip(a).zip(self.aux.as_slice()) {
+            *y = (x * (1.0 - af) + a * af - old * am) / (1.0 - am);
         }
     }
 }
@@ -852,11 +867,12 @@ impl Work {
                 p.velocity_joints,
             );
         }
-        for k in 0..self.g.len() {
-            self.r[n + k] = self.g[k] / p.bh2;
+        let rc = &mut self.r.as_mut_slice()[n..];
+        for (r, g) in rc.iter_mut().zip(&self.g) {
+            *r = g / p.bh2;
         }
-        for i in 0..p.nb {
-            self.r[n + i] = self.jv[i] / p.gh;
+        for (r, jv) in rc[..p.nb].iter_mut().zip(&self.jv) {
+            *r = jv / p.gh;
         }
     }
 
