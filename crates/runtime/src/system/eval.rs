@@ -596,10 +596,11 @@ impl System {
         jv: &mut [f64],
     ) {
         let nr = sc.len();
-        for k in 0..nr {
-            residual[k] = e.residual[k] / sc[k];
+        let rows = residual.iter_mut().zip(jv.iter_mut()).zip(sc).enumerate();
+        for (k, ((g, jv), s)) in rows {
+            *g = e.residual[k] / s;
             // velocity-level joint rows are J̃ q̇ + ∂g̃/∂t = 0 (a drive's ∂g/∂t, docs/theory.md §14.4)
-            jv[k] = e.time_derivative[k] / sc[k];
+            *jv = e.time_derivative[k] / s;
         }
         for (side, m) in markers.into_iter().enumerate() {
             let Some(b) = m.body else {
