@@ -294,10 +294,10 @@ fn contracted(e: &ConstraintEval, c: &[f64]) -> [Vector3<f64>; 4] {
     let mut out = [Vector3::zeros(); 4];
     for side in 0..2 {
         for (r, &cr) in c.iter().enumerate() {
-            for i in 0..3 {
-                out[2 * side][i] += cr * e.d_position[side][(r, i)];
-                out[2 * side + 1][i] += cr * e.d_rotation[side][(r, i)];
-            }
+            let p = Vector3::from_fn(|i, _| e.d_position[side][(r, i)]);
+            let t = Vector3::from_fn(|i, _| e.d_rotation[side][(r, i)]);
+            out[2 * side] += p * cr;
+            out[2 * side + 1] += t * cr;
         }
     }
     out
