@@ -592,14 +592,117 @@ mod tests {
         assert_eq!(seq, by_subtrees);
     }
 
-    /// The single-precision factor against the double-precision one of the same matrix: they
-    /// should agree to single-precision round-off (≤ 2e-6 relative to the largest entry).
-    /// Measured 1.6e-1 (2026-12-24) while the factor equals faer's own single-precision factor
-    /// to 2e-6 (the test above): not yet understood, and a candidate cause of the 6–8 CG steps
-    /// per operator column of the single-precision path (docs/theory.md §13.19). Ignored until
-    /// that is resolved; `cargo test -- --ignored single_precision_factor_against_double` runs it.
+    /// The entries of L in `values`, supernode by supernode, as a dense n × n matrix in the
+    /// elimination order: the lower trapezoid of each supernode only (the strictly upper part of
+    /// a diagonal block is storage that the dense Cholesky kernel uses as scratch, not part of
+    /// L, and no solve reads it).
+    fn dense_l<T: Copy + Into<f64>>(
+        sym: &SymbolicSupernodalCholesky<usize>,
+        values: &[T],
+    ) -> Vec<f64> {
+        let n = sym.nrows();
+        let vp = sym.col_ptr_for_val();
+        let mut l = vec![0.0f64; n * n];
+        for s in 0..sym.n_supernodes() {
+            let (s0, s1) = (sym.supernode_begin()[s], sym.supernode_end()[s]);
+            let pat = pattern(sym, s);
+            let nr = s1 - s0 + pat.len();
+            for j in 0..s1 - s0 {
+                for i in j..nr {
+                    let row = if i < s1 - s0 {
+                        s0 + i
+                    } else {
+                        pat[i - (s1 - s0)]
+                    };
+                    l[row * n + s0 + j] = values[vp[s] + j * nr + i].into();
+                }
+            }
+        }
+        l
+    }
+
+    /// The strictly upper entries of the diagonal blocks (the storage that is not L) set to `v`.
+    fn with_upper<T: Copy>(sym: &SymbolicSupernodalCholesky<usize>, values: &[T], v: T) -> Vec<T> {
+        let vp = sym.col_ptr_for_val();
+        let mut out = values.to_vec();
+        for s in 0..sym.n_supernodes() {
+            let nc = sym.supernode_end()[s] - sym.supernode_begin()[s];
+            let nr = nc + pattern(sym, s).len();
+            for j in 0..nc {
+                for i in 0..j {
+                    out[vp[s] + j * nr + i] = v;
+                }
+            }
+        }
+        out
+    }
+
+    /// max |L Lᵀ − A| / max |A| for the dense factor `l` and the lower triangle `ap` (both in
+    /// the elimination order): the backward error of the factorisation.
+    fn backward_error(l: &[f64], ap: &SparseColMat<usize, f64>) -> f64 {
+        let n = ap.nrows();
+        let mut a = vec![0.0f64; n * n];
+        for j in 0..n {
+            for (&i, &v) in ap.row_idx_of_col_raw(j).iter().zip(ap.val_of_col(j)) {
+                a[i * n + j] = v;
+                a[j * n + i] = v;
+            }
+        }
+        let scale = a.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        let mut worst = 0.0f64;
+        for i in 0..n {
+            for j in 0..=i {
+                let llt: f64 = (0..=j).map(|k| l[i * n + k] * l[j * n + k]).sum();
+                worst = worst.max((llt - a[i * n + j]).abs());
+            }
+        }
+        worst / scale
+    }
+
+    /// x = A⁻¹ b through the block solve of the shift-invert iteration with the factor `values`,
+    /// and the relative residual max |b − A x| / (max |A| · max |x|) for the unpermuted lower
+    /// triangle `a`.
+    fn solve_residual<V: super::super::supernodal_solve::Entry>(
+        sym: &SymbolicSupernodalCholesky<usize>,
+        values: &[V],
+        perm: &[usize],
+        a: &SparseColMat<usize, f64>,
+        b: &[f64],
+    ) -> (Vec<f64>, f64) {
+        let n = a.nrows();
+        let mut x = faer::Mat::<f64>::from_fn(n, 1, |i, _| b[i]);
+        super::super::supernodal_solve::SupernodalFactor {
+            symbolic: sym,
+            values,
+            perm,
+            split: None,
+        }
+        .solve_in_place(x.as_mut());
+        let x: Vec<f64> = (0..n).map(|i| x[(i, 0)]).collect();
+        let mut ax = vec![0.0f64; n];
+        let mut scale = 0.0f64;
+        for j in 0..n {
+            for (&i, &v) in a.row_idx_of_col_raw(j).iter().zip(a.val_of_col(j)) {
+                scale = scale.max(v.abs());
+                ax[i] += v * x[j];
+                if i != j {
+                    ax[j] += v * x[i];
+                }
+            }
+        }
+        let r = (0..n).fold(0.0f64, |m, i| m.max((b[i] - ax[i]).abs()));
+        let xm = x.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        (x, r / (scale * xm))
+    }
+
+    /// The single-precision factor against the double-precision one of the same matrix
+    /// (docs/theory.md §13.21). On the entries of L they agree to single-precision round-off
+    /// times the conditioning; both factors have the backward error of their precision
+    /// (max |L Lᵀ − P A Pᵀ| / max |A|), and so have their solves. The stored strictly upper part
+    /// of the diagonal blocks is the dense kernel's scratch, which differs between the two
+    /// precisions (this made a comparison of all stored values differ by 1.6e-1): the solve does
+    /// not read it (set to NaN, the solution is the same bit for bit).
     #[test]
-    #[ignore = "measured 1.6e-1 against the double factor, under investigation (docs/theory.md §13.19)"]
     fn single_precision_factor_against_double() {
         let a = grid_lower(9);
         let (sym0, ap) = ordered(&a);
@@ -607,15 +710,41 @@ mod tests {
             panic!("forced supernodal");
         };
         let ap32 = single(&ap);
-        let seq = factorize_with_grain(sym, ap32.as_ref(), false, Par::Seq, 0.0).unwrap();
-        let double = factorize_with_grain(sym, ap.as_ref(), false, Par::Seq, 0.0).unwrap();
-        let scale64 = double.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-        let to_double = seq
+        let l32 = factorize_with_grain(sym, ap32.as_ref(), false, Par::Seq, 0.0).unwrap();
+        let l64 = factorize_with_grain(sym, ap.as_ref(), false, Par::Seq, 0.0).unwrap();
+        let (d32, d64) = (dense_l(sym, &l32), dense_l(sym, &l64));
+        let scale = d64.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        let to_double = d32
             .iter()
-            .zip(&double)
-            .fold(0.0f64, |m, (&a, &b)| m.max((f64::from(a) - b).abs()))
-            / scale64;
+            .zip(&d64)
+            .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()))
+            / scale;
+        // f32 round-off (6e-8) amplified by the conditioning (≈ 200), and really single
         assert!(to_double < 2e-6 && to_double > 1e-9, "{to_double:e}");
+        let (e32, e64) = (backward_error(&d32, &ap), backward_error(&d64, &ap));
+        assert!(e64 < 1e-14, "double backward error {e64:e}");
+        assert!(e32 < 1e-6 && e32 > 1e-9, "single backward error {e32:e}");
+
+        let n = a.nrows();
+        let perm = sym0.perm().unwrap().arrays().0.to_vec();
+        let mut w = 11u64;
+        let b: Vec<f64> = (0..n)
+            .map(|_| {
+                w = w
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
+                (w >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+            })
+            .collect();
+        let (x64, r64) = solve_residual(sym, &l64, &perm, &a, &b);
+        let (x32, r32) = solve_residual(sym, &l32, &perm, &a, &b);
+        assert!(r64 < 1e-14, "double solve residual {r64:e}");
+        assert!(r32 < 1e-6 && r32 > 1e-10, "single solve residual {r32:e}");
+        // the scratch part of the storage is not read by the solve
+        let (y64, _) = solve_residual(sym, &with_upper(sym, &l64, f64::NAN), &perm, &a, &b);
+        let (y32, _) = solve_residual(sym, &with_upper(sym, &l32, f32::NAN), &perm, &a, &b);
+        assert_eq!(x64, y64);
+        assert_eq!(x32, y32);
     }
 
     /// An indefinite matrix is reported as not positive definite, on either schedule, and a
