@@ -231,6 +231,15 @@ pub struct EigenStats {
     /// Extra solves of the double-precision refinement of a single-precision factor
     /// (docs/theory.md §13.13; 0 with a double-precision factor).
     pub refinement_solves: usize,
+    /// Geometric mean over the refined operator columns of the first CG correction relative
+    /// to the column: the relative error e of the single-precision solve (docs/theory.md
+    /// §13.21); `None` without refinement.
+    pub refinement_first_correction: Option<f64>,
+    /// Largest first CG correction of an operator column (relative), `None` without refinement.
+    pub refinement_first_correction_max: Option<f64>,
+    /// Geometric mean of the contraction of the CG correction per step (ρ of docs/theory.md
+    /// §13.21); `None` without refinement or when every column stopped after one step.
+    pub refinement_rate: Option<f64>,
     /// Solves of given right-hand sides with the factor before the iteration
     /// ([`clamped_modes_and_solves`]; the Craig–Bampton static modes) (s).
     pub static_solve_seconds: f64,
@@ -850,6 +859,10 @@ fn solve_deflated(
         };
         if let Some(si) = &si {
             stats.refinement_solves = si.refinement_solves();
+            let prof = si.refinement_profile();
+            stats.refinement_first_correction = prof.first_correction();
+            stats.refinement_first_correction_max = (prof.columns > 0).then_some(prof.max_first);
+            stats.refinement_rate = prof.rate();
             if let Some(left) = si.unrefined() {
                 return Err(unrefined_error(left));
             }

@@ -135,6 +135,8 @@ pub(crate) struct ShiftInvert<'p> {
     /// (0: every solve converged).
     unrefined: AtomicUsize,
     refine_failed: AtomicBool,
+    /// Convergence record of the operator columns' refinement (docs/theory.md §13.21).
+    profile: std::sync::Mutex<RefinementProfile>,
     /// Most CG steps per solve ([`MAX_REFINEMENTS`]).
     max_steps: usize,
     /// Subtree groups of the elimination tree solved on two threads (docs/theory.md §13.15);
@@ -263,6 +265,7 @@ impl<'p> ShiftInvert<'p> {
             refinements: AtomicUsize::new(0),
             unrefined: AtomicUsize::new(0),
             refine_failed: AtomicBool::new(false),
+            profile: std::sync::Mutex::new(RefinementProfile::default()),
             max_steps: MAX_REFINEMENTS,
             split,
         })
@@ -271,6 +274,11 @@ impl<'p> ShiftInvert<'p> {
     /// Refinement solves made so far (0 with a double-precision factor).
     pub(crate) fn refinement_solves(&self) -> usize {
         self.refinements.load(AtomicOrdering::Relaxed)
+    }
+
+    /// How the refinement of the operator columns converged so far (docs/theory.md §13.21).
+    pub(crate) fn refinement_profile(&self) -> RefinementProfile {
+        *self.profile.lock().unwrap_or_else(|e| e.into_inner())
     }
 
     /// The largest relative correction a refinement stopped at without converging, if any.
@@ -338,6 +346,9 @@ impl<'p> ShiftInvert<'p> {
             .map(|c| dot(r.col_as_slice(c), z.col_as_slice(c)))
             .collect();
         let mut change = vec![f64::INFINITY; k];
+        // first correction and steps of each column, for the profile
+        let mut first = vec![0.0f64; k];
+        let mut steps = vec![0usize; k];
         for _ in 0..self.max_steps {
             let na = active.len();
             self.apply_shifted(
@@ -363,6 +374,10 @@ impl<'p> ShiftInvert<'p> {
                     *ri -= alpha * qi;
                 }
                 change[j] = if xm > 0.0 { dx / xm } else { 0.0 };
+                if steps[j] == 0 {
+                    first[j] = change[j];
+                }
+                steps[j] += 1;
                 if change[j] > tol {
                     keep.push(c);
                 }
@@ -401,6 +416,10 @@ impl<'p> ShiftInvert<'p> {
             }
         }
         rhs.copy_from(&x);
+        if tol == OPERATOR_TOL {
+            let mut prof = self.profile.lock().unwrap_or_else(|e| e.into_inner());
+            prof.record(&first, &change, &steps);
+        }
         let worst = change.iter().cloned().fold(0.0, f64::max);
         if worst > UNREFINED_LIMIT {
             self.refine_failed.store(true, AtomicOrdering::Relaxed);
@@ -474,6 +493,54 @@ impl<'p> ShiftInvert<'p> {
                 }
             }
         }
+    }
+}
+
+/// Convergence record of the refined operator columns (docs/theory.md §13.21): per column the
+/// relative size of the first CG correction (≈ the relative error e of the single-precision
+/// solve x₀) and the mean contraction per step from it to the last one.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub(crate) struct RefinementProfile {
+    /// Columns recorded.
+    pub columns: usize,
+    /// Σ ln(first correction) over the columns with a non-zero one.
+    sum_ln_first: f64,
+    /// Columns with a non-zero first correction.
+    first_columns: usize,
+    /// Σ ln(last / first) / (steps − 1) over the columns with two or more steps.
+    sum_ln_rate: f64,
+    /// Columns with two or more steps and non-zero corrections.
+    rate_columns: usize,
+    /// Largest first correction.
+    pub max_first: f64,
+}
+
+impl RefinementProfile {
+    /// Adds the columns with first corrections `first`, last corrections `last` and CG steps
+    /// `steps`.
+    fn record(&mut self, first: &[f64], last: &[f64], steps: &[usize]) {
+        for ((&f, &l), &k) in first.iter().zip(last).zip(steps) {
+            self.columns += 1;
+            if f > 0.0 && f.is_finite() {
+                self.sum_ln_first += f.ln();
+                self.first_columns += 1;
+                self.max_first = self.max_first.max(f);
+                if k >= 2 && l > 0.0 && l.is_finite() {
+                    self.sum_ln_rate += (l / f).ln() / (k - 1) as f64;
+                    self.rate_columns += 1;
+                }
+            }
+        }
+    }
+
+    /// Geometric mean of the first corrections relative to the column (≈ e), if any.
+    pub(crate) fn first_correction(&self) -> Option<f64> {
+        (self.first_columns > 0).then(|| (self.sum_ln_first / self.first_columns as f64).exp())
+    }
+
+    /// Geometric mean of the contraction of the correction per CG step (≈ ρ), if any.
+    pub(crate) fn rate(&self) -> Option<f64> {
+        (self.rate_columns > 0).then(|| (self.sum_ln_rate / self.rate_columns as f64).exp())
     }
 }
 
@@ -729,6 +796,17 @@ mod tests {
         x
     }
 
+    /// The profile's means by hand: a column 1e-3 → 1e-9 in 4 steps contracts by 1e-2 per step.
+    #[test]
+    fn refinement_profile_means_by_hand() {
+        let mut p = RefinementProfile::default();
+        p.record(&[1e-3, 1e-5], &[1e-9, 1e-11], &[4, 1]);
+        assert_eq!(p.columns, 2);
+        assert!((p.first_correction().unwrap() - 1e-4).abs() < 1e-16);
+        assert!((p.rate().unwrap() - 1e-2).abs() < 1e-14);
+        assert_eq!(p.max_first, 1e-3);
+    }
+
     #[test]
     fn refined_single_solve_is_the_double_one_and_a_stalled_one_is_recorded() {
         let n = 40;
@@ -757,6 +835,14 @@ mod tests {
         assert!(diff < OPERATOR_TOL, "{diff:e}");
         assert!(single.refinement_solves() > 0);
         assert_eq!(single.unrefined(), None);
+        // the three operator columns are in the profile, with a first correction of the size
+        // of single-precision round-off (docs/theory.md §13.21) and a contraction below 1
+        let prof = single.refinement_profile();
+        assert_eq!(prof.columns, 3);
+        let e = prof.first_correction().unwrap();
+        assert!(e > 1e-12 && e < 1e-3, "{e:e}");
+        assert!(prof.rate().is_none_or(|r| r < 1.0));
+        assert_eq!(double.refinement_profile().columns, 0);
         // a given right-hand side: refined to double-precision round-off
         let mut xe = Mat::from_fn(3 * n, 3, |i, j| ((i * 7 + j * 3) % 11) as f64 - 5.0);
         single.solve_exact_in_place(xe.as_mut());
