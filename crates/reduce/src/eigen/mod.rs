@@ -232,13 +232,14 @@ pub struct EigenStats {
     /// (docs/theory.md §13.13; 0 with a double-precision factor).
     pub refinement_solves: usize,
     /// Geometric mean over the refined operator columns of the first CG correction relative
-    /// to the column: the relative error e of the single-precision solve (docs/theory.md
-    /// §13.21); `None` without refinement.
+    /// to the column: the relative error e of the single-precision solve
+    /// (docs/theory.md §13.21); `None` without refinement.
     pub refinement_first_correction: Option<f64>,
     /// Largest first CG correction of an operator column (relative), `None` without refinement.
     pub refinement_first_correction_max: Option<f64>,
-    /// Geometric mean of the contraction of the CG correction per step (ρ of docs/theory.md
-    /// §13.21); `None` without refinement or when every column stopped after one step.
+    /// Geometric mean of the contraction of the CG correction per step
+    /// (ρ of docs/theory.md §13.21); `None` without refinement or when every column stopped
+    /// after one step.
     pub refinement_rate: Option<f64>,
     /// Solves of given right-hand sides with the factor before the iteration
     /// ([`clamped_modes_and_solves`]; the Craig–Bampton static modes) (s).
