@@ -148,8 +148,8 @@ pub(crate) struct ModalRows {
     layout: Layout,
     /// 6k × m values, column-major.
     values: Values,
-    /// Threads that form a block's panel products (1: this thread alone; docs/theory.md
-    /// §13.20).
+    /// Threads that form a block's panel products (1: this thread alone;
+    /// docs/theory.md §13.20).
     threads: usize,
 }
 

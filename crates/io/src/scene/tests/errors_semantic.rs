@@ -495,7 +495,7 @@ fn keys_that_do_not_apply_or_conflict_are_rejected() {
         &text,
         "stiffness",
         ProblemKind::Conflict,
-        &["a point force", "at, value, table, frame"],
+        &["a point force", "at, value, table, profile, frame"],
     );
     let text = with(
         BASE,
