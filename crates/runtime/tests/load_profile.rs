@@ -97,20 +97,22 @@ fn errors(r: &RunResult, exact: impl Fn(f64) -> (f64, f64)) -> (f64, f64) {
     (dz, df)
 }
 
-#[test]
-fn a_smooth_step_load_moves_a_free_mass_as_the_closed_form_says() {
-    let d = 0.05;
-    let profile = format!("{{ profile = \"smooth-step\", duration = {d} }}");
-    let exact = |t: f64| smooth_step(t, d);
+/// Runs `profile` at h = 1 ms and 0.5 ms and checks the recorded force (F·f(t) to round-off),
+/// the motion at 1 ms (within `tolerance` of the travel) and the second order of the error.
+fn check_against_closed_form(
+    profile: &str,
+    exact: impl Fn(f64) -> (f64, f64) + Copy,
+    tolerance: f64,
+) {
     let travel = (FORCE_Z / MASS * exact(END).1).abs();
-    let (coarse, force_err) = errors(&run(&scene(&profile, 1e-3)), exact);
-    let (fine, _) = errors(&run(&scene(&profile, 5e-4)), exact);
+    let (coarse, force_err) = errors(&run(&scene(profile, 1e-3)), exact);
+    let (fine, _) = errors(&run(&scene(profile, 5e-4)), exact);
     assert!(
         force_err <= 1e-12 * FORCE_Z.abs(),
         "the recorded force is F·f(t): off by {force_err:e} N"
     );
     assert!(
-        coarse < 1e-4 * travel,
+        coarse < tolerance * travel,
         "h = 1 ms: {coarse:e} m of {travel:e} m"
     );
     let order = (coarse / fine).log2();
@@ -121,26 +123,21 @@ fn a_smooth_step_load_moves_a_free_mass_as_the_closed_form_says() {
 }
 
 #[test]
+fn a_smooth_step_load_moves_a_free_mass_as_the_closed_form_says() {
+    let d = 0.05;
+    let profile = format!("{{ profile = \"smooth-step\", duration = {d} }}");
+    check_against_closed_form(&profile, |t| smooth_step(t, d), 1e-4);
+}
+
+#[test]
 fn a_harmonic_factor_gives_the_forced_motion_of_a_free_mass() {
     let nu = 10.0;
     let w = 2.0 * PI * nu;
     let profile = format!("{{ profile = \"harmonic\", amplitude = 1.0, frequency = {nu} }}");
     // f = sin(ωt): F₂ = t/ω − sin(ωt)/ω²
-    let exact = |t: f64| ((w * t).sin(), t / w - (w * t).sin() / (w * w));
-    let travel = (FORCE_Z / MASS * exact(END).1).abs();
-    let (coarse, force_err) = errors(&run(&scene(&profile, 1e-3)), exact);
-    let (fine, _) = errors(&run(&scene(&profile, 5e-4)), exact);
-    assert!(
-        force_err <= 1e-12 * FORCE_Z.abs(),
-        "force off by {force_err:e} N"
-    );
-    assert!(
-        coarse < 1e-2 * travel,
-        "h = 1 ms: {coarse:e} m of {travel:e} m"
-    );
-    let order = (coarse / fine).log2();
-    assert!(
-        order > 1.8,
-        "errors {coarse:e} → {fine:e} (order {order:.2})"
+    check_against_closed_form(
+        &profile,
+        |t| ((w * t).sin(), t / w - (w * t).sin() / (w * w)),
+        1e-2,
     );
 }
