@@ -13,7 +13,7 @@ use crate::scene::schema::{
     Body, Force, Joint, MarkerRef, NodeSelection, Output, OutputFrame, OutputTarget, Quantity,
     StressPrecision, DEFAULT_HOT_SPOTS, MAX_STRESS_THREADS,
 };
-use crate::scene::source::Located;
+use crate::scene::source::{Located, Span};
 use crate::spelling::did_you_mean;
 
 /// Validates all outputs, then the uniqueness of their names.
@@ -70,6 +70,30 @@ fn output(
     })
 }
 
+/// Whether `key` (a key of stress-like outputs, `meaning` what it sets) applies to `quantity`;
+/// reported as a conflict where it does not.
+fn stress_key_applies(
+    c: &mut Checker,
+    quantity: Quantity,
+    key: &str,
+    span: &Span,
+    meaning: &str,
+) -> bool {
+    if quantity.is_stress_like() {
+        return true;
+    }
+    c.report(
+        span,
+        ProblemKind::Conflict,
+        format!(
+            "`{key}` does not apply to a {} output; it is a key of stress, von_mises, \
+             principal_stress, strain and max_von_mises outputs ({meaning})",
+            quantity.name()
+        ),
+    );
+    false
+}
+
 /// `stress_threads`: threads of a stress-like output's batched evaluation (integer 1 …
 /// [`MAX_STRESS_THREADS`], default 1); refused on every other quantity. `None`: reported.
 fn stress_threads(
@@ -80,17 +104,13 @@ fn stress_threads(
     let Some(key) = key else {
         return Some(1);
     };
-    if !quantity.is_stress_like() {
-        c.report(
-            &key.span(),
-            ProblemKind::Conflict,
-            format!(
-                "`stress_threads` does not apply to a {} output; it is a key of stress, \
-                 von_mises, principal_stress, strain and max_von_mises outputs (the threads \
-                 that evaluate a batch of recorded rows)",
-                quantity.name()
-            ),
-        );
+    if !stress_key_applies(
+        c,
+        quantity,
+        "stress_threads",
+        &key.span(),
+        "the threads that evaluate a batch of recorded rows",
+    ) {
         return None;
     }
     let n = *key.get_ref();
@@ -119,17 +139,13 @@ fn stress_precision(
     let Some(key) = key else {
         return Some(StressPrecision::Double);
     };
-    if !quantity.is_stress_like() {
-        c.report(
-            &key.span(),
-            ProblemKind::Conflict,
-            format!(
-                "`stress_precision` does not apply to a {} output; it is a key of stress, \
-                 von_mises, principal_stress, strain and max_von_mises outputs (the precision \
-                 of the recovery rows read every step)",
-                quantity.name()
-            ),
-        );
+    if !stress_key_applies(
+        c,
+        quantity,
+        "stress_precision",
+        &key.span(),
+        "the precision of the recovery rows read every step",
+    ) {
         return None;
     }
     let name = key.get_ref().as_str();
