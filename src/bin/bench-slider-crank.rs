@@ -10,12 +10,15 @@
 //! ```text
 //! cargo run --release --bin bench-slider-crank -- [--out bench-out] [--repeat 5]
 //!     [--peer-repeat 3] [--peer-timeout 600] [--python PY] [--skip-peers] [--no-write]
-//!     [--reference OUT/slider_crank_outputs.json]
+//!     [--reference OUT/slider_crank_outputs.json] [--newton-tolerance T]
 //! ```
 //! Every run writes its recorded outputs to `OUT/slider_crank_outputs.json` (time and every
 //! output's rows); `--reference FILE` compares them with an earlier run's file and prints the
 //! largest difference of each output relative to its range over the run (a change of the
-//! integrator that should not change the motion: ≤ 1e-10).
+//! integrator that should not change the motion: ≤ 1e-10). `--newton-tolerance T` runs
+//! flexbody's side at Newton tolerance T instead of the scene's 1e-10: at T = 1e-14 its outputs
+//! file is the converged run against which a change of Newton's path is judged
+//! (docs/theory.md §16.22; use it with `--out` elsewhere and `--no-write`).
 //! flexbody side: the scene built through the library (`parse_scene` on the bundled text with
 //! the body file substituted, `scene::build`), then `run::run` timed alone (initial
 //! accelerations, 500 steps, outputs recorded), best of `--repeat`, a fresh build each time.
@@ -44,11 +47,14 @@ struct Opts {
     skip_peers: bool,
     write: bool,
     reference: Option<PathBuf>,
+    /// Newton tolerance of flexbody's run instead of the scene's (relative, > 0).
+    newton_tolerance: Option<f64>,
 }
 
 const USAGE: &str =
     "usage: bench-slider-crank [--out DIR] [--repeat N] [--peer-repeat N] [--peer-timeout S]\n\
-                     \x20                         [--python PY] [--skip-peers] [--no-write] [--reference FILE]";
+                     \x20                         [--python PY] [--skip-peers] [--no-write] [--reference FILE]\n\
+                     \x20                         [--newton-tolerance T]";
 
 fn main() {
     bench::main("bench-slider-crank", USAGE, parse, |o| run(&o));
@@ -64,6 +70,7 @@ fn parse(args: &mut Args) -> Result<Opts, OptionError> {
         skip_peers: false,
         write: true,
         reference: None,
+        newton_tolerance: None,
     };
     while let Some(a) = args.next_arg() {
         match a.as_str() {
@@ -75,8 +82,16 @@ fn parse(args: &mut Args) -> Result<Opts, OptionError> {
             "--skip-peers" => o.skip_peers = true,
             "--no-write" => o.write = false,
             "--reference" => o.reference = Some(PathBuf::from(args.value(&a)?)),
+            "--newton-tolerance" => o.newton_tolerance = Some(args.parsed(&a)?),
             _ => return Err(OptionError::Unknown(a)),
         }
+    }
+    if o.newton_tolerance
+        .is_some_and(|t| !t.is_finite() || t <= 0.0)
+    {
+        return Err(OptionError::Invalid(
+            "--newton-tolerance must be a positive number (e.g. 1e-14)".into(),
+        ));
     }
     if o.repeat == 0 || o.peer_repeat == 0 {
         return Err(OptionError::Invalid(
@@ -106,7 +121,7 @@ fn run(o: &Opts) -> Result<(), String> {
     make_body(&root().join(MESH), &body)?;
     let template =
         std::fs::read_to_string(root().join(SCENE)).map_err(|e| format!("{SCENE}: {e}"))?;
-    let ours = measure(&scene_text(&template, &body)?, o.repeat)?;
+    let ours = measure(&scene_text(&template, &body)?, o.repeat, o.newton_tolerance)?;
     eprintln!(
         "flexbody: {:.1} µs/step, {:.2} Newton its/step, {} factorisations",
         1e6 * ours.run_s / ours.steps as f64,
@@ -182,11 +197,14 @@ fn scene_text(template: &str, body: &Path) -> Result<String, String> {
     Ok(lines.join("\n") + "\n")
 }
 
-/// Builds the scene `text` and times `run::run` `repeat` times (a fresh build each time, not
-/// timed); the fastest run.
-fn measure(text: &str, repeat: usize) -> Result<Ours, String> {
-    let scene =
+/// Builds the scene `text` (at Newton tolerance `tolerance` if given) and times `run::run`
+/// `repeat` times (a fresh build each time, not timed); the fastest run.
+fn measure(text: &str, repeat: usize, tolerance: Option<f64>) -> Result<Ours, String> {
+    let mut scene =
         flexbody_io::scene::parse_scene(text, &root().join(SCENE)).map_err(|e| e.to_string())?;
+    if let Some(t) = tolerance {
+        scene.simulation.newton.tolerance = t;
+    }
     let mut best: Option<Ours> = None;
     for _ in 0..repeat {
         let built = flexbody_runtime::scene::build(&scene).map_err(|e| e.to_string())?;
@@ -337,6 +355,12 @@ fn render(o: &Opts, ours: &Ours, peer: Option<&Value>) -> String {
         n = ours.coordinates,
         m = ours.constraints,
     );
+    if let Some(t) = o.newton_tolerance {
+        s.push_str(&format!(
+            "flexbody's Newton tolerance set to {t:e} (`--newton-tolerance`): a reference run for \
+             `--reference`, not the timed comparison.\n\n"
+        ));
+    }
     if let Some(st) = status {
         s.push_str(&format!("Exudyn: {st}.\n\n"));
     }
