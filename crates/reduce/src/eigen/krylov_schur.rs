@@ -208,18 +208,24 @@ impl<'a> KrylovSchur<'a> {
         let b = w.ncols();
         let mut mw = Mat::zeros(self.n, b);
         let t = Instant::now();
-        self.pencil.apply_mass(w.as_ref(), mw.as_mut());
-        stats.mass_seconds += t.elapsed().as_secs_f64();
-        let before: Vec<f64> = (0..b).map(|j| m_norm(w.as_ref(), mw.as_ref(), j)).collect();
-        let t = Instant::now();
+        // squared M̄-norms of the projections on X and V (both passes), for the norm before
+        let mut projected = vec![0.0f64; b];
         for _ in 0..2 {
-            self.project_out(w.as_mut(), cur, Some(c.as_mut()));
+            self.project_out(w.as_mut(), cur, Some(c.as_mut()), Some(&mut projected));
         }
         stats.orthogonalisation_seconds += t.elapsed().as_secs_f64();
         let t = Instant::now();
         self.pencil.apply_mass(w.as_ref(), mw.as_mut());
         stats.mass_seconds += t.elapsed().as_secs_f64();
         let t = Instant::now();
+        // ‖w_in‖_M from w_in = X a + V c + w with X, V M̄-orthonormal and w M̄-orthogonal to
+        // both (Pythagoras, docs/theory.md §13.23): no M̄ product of w_in
+        let before: Vec<f64> = (0..b)
+            .map(|j| {
+                let r = m_norm(w.as_ref(), mw.as_ref(), j);
+                (projected[j] + r * r).sqrt()
+            })
+            .collect();
         let mut bb = Mat::zeros(b, b);
         for j in 0..b {
             for _ in 0..2 {
@@ -244,7 +250,7 @@ impl<'a> KrylovSchur<'a> {
         for _attempt in 0..8 {
             let mut r = self.rng.block(self.n, 1);
             for _ in 0..2 {
-                self.project_out(r.as_mut(), cur, None);
+                self.project_out(r.as_mut(), cur, None, None);
             }
             w.as_mut().col_mut(j).copy_from(r.col(0));
             let mut mr = Mat::zeros(self.n, 1);
@@ -265,20 +271,36 @@ impl<'a> KrylovSchur<'a> {
         mw.as_mut().col_mut(j).fill(0.0);
     }
 
-    /// w ← w − X (MXᵀ w) − V (MVᵀ w) over the active columns V[:, ..cur]; adds V coefficients to c.
-    fn project_out(&self, mut w: MatMut<'_, f64>, cur: usize, c: Option<MatMut<'_, f64>>) {
+    /// w ← w − X (MXᵀ w) − V (MVᵀ w) over the active columns V[:, ..cur]; adds V coefficients to
+    /// c, and the squared coefficients of each column on X and V to `squares`.
+    fn project_out(
+        &self,
+        mut w: MatMut<'_, f64>,
+        cur: usize,
+        c: Option<MatMut<'_, f64>>,
+        mut squares: Option<&mut [f64]>,
+    ) {
         let par = self.tall();
+        let mut add_squares = |coef: &Mat<f64>| {
+            if let Some(sq) = squares.as_deref_mut() {
+                for (j, s) in sq.iter_mut().enumerate() {
+                    *s += coef.col(j).squared_norm_l2();
+                }
+            }
+        };
         if self.nlocked > 0 {
             let x = self.x.as_ref().subcols(0, self.nlocked);
             let mx = self.mx.as_ref().subcols(0, self.nlocked);
             let cx = transpose_times(mx, w.rb(), par);
             times_add(w.rb_mut(), x, cx.as_ref(), -1.0, par);
+            add_squares(&cx);
         }
         if cur > 0 {
             let v = self.v.as_ref().subcols(0, cur);
             let mv = self.mv.as_ref().subcols(0, cur);
             let cv = transpose_times(mv, w.rb(), par);
             times_add(w.rb_mut(), v, cv.as_ref(), -1.0, par);
+            add_squares(&cv);
             if let Some(mut c) = c {
                 c += &cv;
             }
