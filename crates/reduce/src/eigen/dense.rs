@@ -20,6 +20,9 @@ pub(crate) struct Ritz {
     pub residuals: Vec<f64>,
     /// ‖K̄φ − λM̄φ‖ / (‖K̄φ‖ + |λ|‖M̄φ‖) per pair (meaningful for λ ≈ 0).
     pub rigid_residuals: Vec<f64>,
+    /// Rounding bound `|φ|ᵀ|K̄||φ|` of each pair's Rayleigh quotient (rad²/s²,
+    /// [`super::rigid::abs_quotients`]), for the zero-mode rule.
+    pub abs_quotients: Vec<f64>,
 }
 
 /// Solves `A z = λ B z` for symmetric A and SPD B (small, dense): λ ascending, Zᵀ B Z = I.
@@ -50,12 +53,14 @@ pub(crate) fn generalized_eigen(
 /// 3n × this, not 3n × k).
 const RITZ_CHUNK: usize = 8;
 
-/// Rayleigh–Ritz of (K̄, M̄) on the span of `phi` (3n × k); returns pairs with residuals.
+/// Rayleigh–Ritz of (K̄, M̄) on the span of `phi` (3n × k); returns pairs with residuals and
+/// the rounding bounds of their Rayleigh quotients.
 ///
 /// K̄Φ and M̄Φ are formed [`RITZ_CHUNK`] columns at a time (projected into ΦᵀK̄Φ, ΦᵀM̄Φ), and
 /// the residuals from K̄φ and M̄φ of the Ritz vectors, again a chunk at a time, so that the
 /// only 3n × k matrix made besides `phi` is the result (docs/theory.md §13.16: the finalising
-/// phase held five of them and set the run's peak memory).
+/// phase held five of them and set the run's peak memory). The bounds `|φ|ᵀ|K̄||φ|` are summed in
+/// the same pass over K̄ as K̄φ (docs/theory.md §13.23).
 pub(crate) fn rayleigh_ritz(
     pencil: &Pencil,
     phi: MatRef<'_, f64>,
@@ -95,10 +100,15 @@ pub(crate) fn rayleigh_ritz(
     let mut vectors = Mat::zeros(n, z.ncols());
     times_add(vectors.as_mut(), phi, z.as_ref(), 1.0, how());
     let (mut residuals, mut rigid_residuals) = (Vec::new(), Vec::new());
+    let mut abs_quotients = Vec::with_capacity(vals.len());
     for c0 in (0..vals.len()).step_by(RITZ_CHUNK) {
         let w = RITZ_CHUNK.min(vals.len() - c0);
         let x = vectors.as_ref().subcols(c0, w);
-        pencil.apply_stiffness(x, kc.as_mut().subcols_mut(0, w));
+        abs_quotients.extend(super::rigid::stiffness_and_abs_quotients(
+            pencil.stiffness(),
+            x,
+            kc.as_mut().subcols_mut(0, w),
+        ));
         pencil.apply_mass(x, mc.as_mut().subcols_mut(0, w));
         let (r, g) = self::residuals(
             &vals[c0..c0 + w],
@@ -113,6 +123,7 @@ pub(crate) fn rayleigh_ritz(
         vectors,
         residuals,
         rigid_residuals,
+        abs_quotients,
     })
 }
 
@@ -150,10 +161,12 @@ pub(crate) fn all_modes(pencil: &Pencil, par: Par) -> Result<Ritz, EigenError> {
     let kv = &kd * &z;
     let mv = &md * &z;
     let (residuals, rigid_residuals) = residuals(&vals, kv.as_ref(), mv.as_ref());
+    let abs_quotients = pencil.abs_quotients(z.as_ref());
     Ok(Ritz {
         eigenvalues: vals,
         vectors: z,
         residuals,
         rigid_residuals,
+        abs_quotients,
     })
 }

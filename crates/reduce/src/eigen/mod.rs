@@ -252,6 +252,9 @@ pub struct EigenStats {
     pub restarts: usize,
     /// Operator applications (columns solved).
     pub operator_columns: usize,
+    /// Passes over the stored entries of the factor L by the triangular solves (a forward and a
+    /// backward substitution of one block of ≤ 8 columns are two; refinement solves included).
+    pub factor_passes: usize,
     /// Block size used.
     pub block_size: usize,
     /// The external engine that ran the iteration, e.g. `SLEPc Krylov–Schur, MUMPS Cholesky,
@@ -623,6 +626,7 @@ fn solve_given(
     stats.static_solve_seconds += t.elapsed().as_secs_f64();
     stats.static_columns += cols;
     stats.refinement_solves = si.refinement_solves();
+    stats.factor_passes = si.factor_passes();
     if let Some(left) = si.unrefined() {
         return Err(unrefined_error(left));
     }
@@ -856,10 +860,12 @@ fn solve_deflated(
                 vectors: all.vectors.as_ref().subcols(0, nev).to_owned(),
                 residuals: all.residuals[..nev].to_vec(),
                 rigid_residuals: all.rigid_residuals[..nev].to_vec(),
+                abs_quotients: all.abs_quotients[..nev].to_vec(),
             }
         };
         if let Some(si) = &si {
             stats.refinement_solves = si.refinement_solves();
+            stats.factor_passes = si.factor_passes();
             let prof = si.refinement_profile();
             stats.refinement_first_correction = prof.first_correction();
             stats.refinement_first_correction_max = (prof.columns > 0).then_some(prof.max_first);
@@ -868,7 +874,7 @@ fn solve_deflated(
                 return Err(unrefined_error(left));
             }
         }
-        match settle(pencil, &ritz, problem, opts, nev, dofs, &mut stats)? {
+        match settle(&ritz, problem, opts, nev, dofs)? {
             Settled::Done { n_skip, end } => {
                 stats.total_seconds = t0.elapsed().as_secs_f64();
                 return Ok(finish(ritz, n_skip, end, opts.n_modes, stats));
@@ -898,18 +904,13 @@ enum Settled {
 /// Zero-mode classification (free-free rigid motions or clamped mechanisms, one round-off rule,
 /// [`rigid`]) and the cluster cut of the Ritz pairs of `nev` wanted pairs.
 fn settle(
-    pencil: &Pencil,
     ritz: &dense::Ritz,
     problem: Problem,
     opts: &EigenOptions,
     nev: usize,
     dofs: usize,
-    stats: &mut EigenStats,
 ) -> Result<Settled, EigenError> {
-    let tf = Instant::now();
-    let q = pencil.abs_quotients(ritz.vectors.as_ref());
-    stats.finalise_seconds += tf.elapsed().as_secs_f64();
-    let n_zero = rigid::count_zero_modes(&ritz.eigenvalues, &q, opts.rigid_tol);
+    let n_zero = rigid::count_zero_modes(&ritz.eigenvalues, &ritz.abs_quotients, opts.rigid_tol);
     let n_skip = match problem {
         Problem::FreeFree => {
             if n_zero > 6 {
@@ -990,7 +991,7 @@ fn solve_with_slepc(
         let tf = Instant::now();
         let ritz = dense::rayleigh_ritz(pencil, run.vectors.as_ref(), par)?;
         stats.finalise_seconds += tf.elapsed().as_secs_f64();
-        match settle(pencil, &ritz, problem, opts, nev, dofs, &mut stats)? {
+        match settle(&ritz, problem, opts, nev, dofs)? {
             Settled::Done { n_skip, end } => {
                 stats.total_seconds = t0.elapsed().as_secs_f64();
                 return Ok(finish(ritz, n_skip, end, opts.n_modes, stats));

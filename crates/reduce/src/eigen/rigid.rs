@@ -31,8 +31,9 @@
 //! When every computed eigenvalue is zero (e.g. two disconnected parts and few modes wanted) all
 //! are counted, so the count is a lower bound.
 
+use faer::reborrow::ReborrowMut;
 use faer::sparse::SparseColMat;
-use faer::{Mat, MatRef};
+use faer::{Mat, MatMut, MatRef};
 use rayon::prelude::*;
 
 /// Multiple of `ε · b` (b the rounding bound of the pair's Rayleigh quotient, rad²/s²) below
@@ -175,6 +176,71 @@ pub fn abs_quotients(k: &SparseColMat<usize, f64>, x: MatRef<'_, f64>) -> Vec<f6
     q
 }
 
+/// `Y = K̄ X` and the rounding bounds `|x_j|ᵀ|K̄||x_j|` of [`abs_quotients`] (rad²/s² for
+/// M̄-unit columns) in one pass over `k` per [`QUOTIENT_CHUNK`] columns of X (N×b), for the
+/// Rayleigh–Ritz residuals, which need both (docs/theory.md §13.23). Every entry of Y is summed in
+/// the order of a column-by-column product and every bound in the order of [`abs_quotients`], so
+/// both equal the separate products bit for bit on any thread count.
+pub(crate) fn stiffness_and_abs_quotients(
+    k: &SparseColMat<usize, f64>,
+    x: MatRef<'_, f64>,
+    mut y: MatMut<'_, f64>,
+) -> Vec<f64> {
+    let k = k.as_ref();
+    let (nd, b) = (x.nrows(), x.ncols());
+    let mut q = vec![0.0; b];
+    let mut c0 = 0;
+    while c0 < b {
+        let w = QUOTIENT_CHUNK.min(b - c0);
+        let mut xt = vec![0.0f64; nd * w];
+        for c in 0..w {
+            let col = x.col(c0 + c);
+            for i in 0..nd {
+                xt[i * w + c] = col[i];
+            }
+        }
+        let mut yt = vec![0.0f64; nd * w];
+        let partial: Vec<[f64; QUOTIENT_CHUNK]> = yt
+            .par_chunks_mut(w * ROWS_PER_TASK)
+            .enumerate()
+            .map(|(task, out)| {
+                let r0 = task * ROWS_PER_TASK;
+                let mut sum = [0.0f64; QUOTIENT_CHUNK];
+                for (li, o) in out.chunks_mut(w).enumerate() {
+                    let i = r0 + li;
+                    // row i of K̄ X and of |K̄||X| (column i of a symmetric K̄ = row i)
+                    let (mut acc, mut abs) = ([0.0f64; QUOTIENT_CHUNK], [0.0f64; QUOTIENT_CHUNK]);
+                    for (&r, &v) in k.row_idx_of_col_raw(i).iter().zip(k.val_of_col(i)) {
+                        let (va, xr) = (v.abs(), &xt[r * w..r * w + w]);
+                        for ((a, s), &xv) in acc.iter_mut().zip(abs.iter_mut()).zip(xr) {
+                            *a += v * xv;
+                            *s += va * xv.abs();
+                        }
+                    }
+                    o.copy_from_slice(&acc[..w]);
+                    for (c, s) in sum.iter_mut().enumerate().take(w) {
+                        *s += xt[i * w + c].abs() * abs[c];
+                    }
+                }
+                sum
+            })
+            .collect();
+        for p in &partial {
+            for c in 0..w {
+                q[c0 + c] += p[c];
+            }
+        }
+        for c in 0..w {
+            let mut col = y.rb_mut().col_mut(c0 + c);
+            for i in 0..nd {
+                col[i] = yt[i * w + c];
+            }
+        }
+        c0 += w;
+    }
+    q
+}
+
 /// Rounding bounds `b_j = |v_j|ᵀ E |v_j| + max_k |λ_k|` (rad²/s²) of the eigenvalues `λ_j` of a
 /// reduced problem with coefficients `v` (m0×r, columns `v_j`), `E = |Ψ|ᵀ|K̄||Ψ|` the
 /// [`abs_gram`] of the m0 basis columns (see the module documentation).
@@ -262,5 +328,55 @@ mod tests {
         // one coefficient column (1, −1): |v|ᵀE|v| = 14 + 4 + 4 + 2 = 24, plus max |λ| = 3
         let v = faer::mat![[1.0], [-1.0]];
         assert_eq!(reduced_bounds(&g, v.as_ref(), &[3.0]), vec![27.0]);
+    }
+
+    /// The fused pass equals the separate products bit for bit: K̄X against
+    /// `Pencil::apply_stiffness`, the bounds against [`abs_quotients`], on one and two threads
+    /// (9 000 rows: three row tasks; 11 columns: a full chunk and a partial one).
+    #[test]
+    fn fused_stiffness_and_bounds_equal_the_separate_products() {
+        let nodes = 3000;
+        let nd = 3 * nodes;
+        let mut rng = super::super::rng::SplitMix64::new(7);
+        let mut uniform = || (rng.next_u64() >> 11) as f64 / (1u64 << 53) as f64 - 0.5;
+        let mut t = Vec::new();
+        for i in 0..nd {
+            t.push(Triplet::new(i, i, 4.0 + uniform()));
+            for d in [1, 5, 97, 4099] {
+                if i + d < nd {
+                    let v = uniform();
+                    t.push(Triplet::new(i, i + d, v));
+                    t.push(Triplet::new(i + d, i, v));
+                }
+            }
+        }
+        let k = SparseColMat::<usize, f64>::try_new_from_triplets(nd, nd, &t).unwrap();
+        let m_s = SparseColMat::<usize, f64>::try_new_from_triplets(
+            nodes,
+            nodes,
+            &(0..nodes)
+                .map(|i| Triplet::new(i, i, 1.0))
+                .collect::<Vec<_>>(),
+        )
+        .unwrap();
+        let x = Mat::from_fn(nd, 11, |_, _| uniform());
+        let pencil = super::super::pencil::Pencil::new(&k, &m_s);
+        let mut kx = Mat::zeros(nd, 11);
+        pencil.apply_stiffness(x.as_ref(), kx.as_mut());
+        let bounds = abs_quotients(&k, x.as_ref());
+        for threads in [1, 2] {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            let mut y = Mat::zeros(nd, 11);
+            let q = pool.install(|| stiffness_and_abs_quotients(&k, x.as_ref(), y.as_mut()));
+            assert_eq!(q, bounds, "{threads} thread(s)");
+            for j in 0..11 {
+                for i in 0..nd {
+                    assert_eq!(y[(i, j)].to_bits(), kx[(i, j)].to_bits(), "({i}, {j})");
+                }
+            }
+        }
     }
 }
