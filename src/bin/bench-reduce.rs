@@ -33,7 +33,7 @@ struct Opts {
 
 const USAGE: &str = "usage: bench-reduce [--out DIR] [--sizes H1,H2,..] [--modes N] [--threads 1,2] [--python PY]\n\
                      \x20                   [--peer-timeout S] [--skip-superlu-above NDOF] [--skip-peers] [--peer-threads N]\n\
-                     \x20      bench-reduce --single MESH --json OUT [--modes N] [--threads T] [--factor double|single]\n\
+                     \x20      bench-reduce --single MESH --json OUT [--modes N] [--threads T] [--factor double|single] [--block-size B]\n\
                      \x20      bench-reduce --dgemm-peak [--size N] [--repeat R]";
 
 /// What the command line asks for: the table, or one measured run (`--single`, the child).
@@ -50,6 +50,8 @@ struct Single {
     modes: usize,
     threads: usize,
     factor: FactorPrecision,
+    /// Block size of the Krylov iteration (columns per operator application).
+    block_size: usize,
 }
 
 fn main() {
@@ -127,11 +129,13 @@ fn parse_single(args: &mut Args) -> Result<Single, OptionError> {
     let mut modes = 20usize;
     let mut threads = 1usize;
     let mut factor = FactorPrecision::Double;
+    let mut block_size = EigenOptions::default().block_size;
     while let Some(a) = args.next_arg() {
         match a.as_str() {
             "--json" => out = Some(PathBuf::from(args.value(&a)?)),
             "--modes" => modes = args.parsed(&a)?,
             "--threads" => threads = args.parsed(&a)?,
+            "--block-size" => block_size = args.parsed(&a)?,
             "--factor" => {
                 factor = match args.value(&a)?.as_str() {
                     "double" => FactorPrecision::Double,
@@ -158,6 +162,7 @@ fn parse_single(args: &mut Args) -> Result<Single, OptionError> {
         modes,
         threads,
         factor,
+        block_size,
     })
 }
 
@@ -328,6 +333,7 @@ fn single(s: Single) {
         modes,
         threads,
         factor,
+        block_size,
     } = s;
     let _ = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
@@ -363,6 +369,7 @@ fn single(s: Single) {
         n_modes: modes,
         threads,
         factor_precision: factor,
+        block_size,
         progress: Some(&record),
         ..EigenOptions::default()
     };
@@ -379,6 +386,9 @@ fn single(s: Single) {
         at(from).zip(at(to)).map(|(a, b)| b - a)
     };
     let numeric_cpu_s = phase_cpu("Factorising", "Iterating");
+    let iterating_cpu_s = phase_cpu("Iterating", "Finalising");
+    let finalising_cpu_s = phase_cpu("Finalising", "End");
+    let ordering_cpu_s = phase_cpu("Ordering", "Factorising");
     let memory: Vec<Value> = memory
         .iter()
         .map(|(p, hwm, rss, cpu)| {
@@ -386,7 +396,7 @@ fn single(s: Single) {
         })
         .collect();
     let freqs: Vec<f64> = ev.frequencies_hz().into_iter().take(modes).collect();
-    let v = json!({
+    let mut v = json!({
         "mesh": mesh.display().to_string(), "dofs": 3 * m.node_count(), "threads": threads,
         "read_s": read_s, "assembly_s": assembly_s, "eigen_s": eigen_s,
         "factor_s": st.symbolic_seconds + st.numeric_seconds + st.assemble_shifted_seconds,
@@ -416,6 +426,16 @@ fn single(s: Single) {
         "numeric_cpu_s": numeric_cpu_s,
         "numeric_gflops_per_cpu_s": numeric_cpu_s.map(|c| st.factor_flops / c / 1e9),
     });
+    // the CPU seconds of the phases around the factor and the solves' passes over L
+    for (key, value) in [
+        ("ordering_symbolic_cpu_s", json!(ordering_cpu_s)),
+        ("iterating_cpu_s", json!(iterating_cpu_s)),
+        ("finalising_cpu_s", json!(finalising_cpu_s)),
+        ("block_size", json!(st.block_size)),
+        ("passes_over_factor", json!(st.factor_passes)),
+    ] {
+        v[key] = value;
+    }
     eprintln!(
         "numeric factor: {:.3e} flop in {:.2} s on {} thread(s): {:.1} GFlop/s",
         st.factor_flops,

@@ -131,6 +131,9 @@ pub(crate) struct ShiftInvert<'p> {
     sigma: f64,
     /// Refinement solves made (each one more pass over L).
     refinements: AtomicUsize,
+    /// Passes over the stored entries of L made by the row-packed solves (forward and backward
+    /// each count one).
+    passes: AtomicUsize,
     /// Largest relative correction left when a refinement stopped converging, as f64 bits
     /// (0: every solve converged).
     unrefined: AtomicUsize,
@@ -263,6 +266,7 @@ impl<'p> ShiftInvert<'p> {
             pencil,
             sigma,
             refinements: AtomicUsize::new(0),
+            passes: AtomicUsize::new(0),
             unrefined: AtomicUsize::new(0),
             refine_failed: AtomicBool::new(false),
             profile: std::sync::Mutex::new(RefinementProfile::default()),
@@ -274,6 +278,12 @@ impl<'p> ShiftInvert<'p> {
     /// Refinement solves made so far (0 with a double-precision factor).
     pub(crate) fn refinement_solves(&self) -> usize {
         self.refinements.load(AtomicOrdering::Relaxed)
+    }
+
+    /// Passes over the stored entries of L made by the supernodal solves so far (a forward and a
+    /// backward substitution are two; 0 for a simplicial factor).
+    pub(crate) fn factor_passes(&self) -> usize {
+        self.passes.load(AtomicOrdering::Relaxed)
     }
 
     /// How the refinement of the operator columns converged so far (docs/theory.md §13.21).
@@ -440,6 +450,10 @@ impl<'p> ShiftInvert<'p> {
     /// problems) through faer.
     fn solve_factor(&self, rhs: MatMut<'_, f64>) {
         if let SymbolicCholeskyRaw::Supernodal(sym) = self.symbolic.raw() {
+            self.passes.fetch_add(
+                super::supernodal_solve::passes_for(rhs.ncols()),
+                AtomicOrdering::Relaxed,
+            );
             match &self.values {
                 Values::Double(values) => SupernodalFactor {
                     symbolic: sym,

@@ -56,6 +56,17 @@ pub(crate) struct SupernodalFactor<'a, V: Entry = f64> {
     pub split: Option<TreeSplit>,
 }
 
+/// Passes over L that [`SupernodalFactor::solve_in_place`] makes for `b` right-hand sides: one
+/// forward and one backward pass per block of width 1, 2, 4 or 8 it is split into.
+pub(crate) fn passes_for(b: usize) -> usize {
+    let (mut c0, mut blocks) = (0, 0);
+    while c0 < b {
+        c0 += pow2_at_most((b - c0).min(MAX_WIDTH));
+        blocks += 1;
+    }
+    2 * blocks
+}
+
 impl<V: Entry> SupernodalFactor<'_, V> {
     /// rhs ← A⁻¹ rhs (rhs: n × b, any b).
     pub(crate) fn solve_in_place(&self, mut rhs: MatMut<'_, f64>) {
@@ -538,6 +549,14 @@ mod tests {
             }
         }
         SparseColMat::try_new_from_triplets(n * n * n, n * n * n, &t).expect("valid triplets")
+    }
+
+    /// The pieces of `solve_in_place` (widths 8, 4, 2, 1), two passes each.
+    #[test]
+    fn passes_count_the_pieces_of_a_block() {
+        for (b, pieces) in [(0, 0), (1, 1), (4, 1), (6, 2), (8, 1), (11, 3), (16, 2), (27, 5)] {
+            assert_eq!(passes_for(b), 2 * pieces, "b = {b}");
+        }
     }
 
     #[test]
