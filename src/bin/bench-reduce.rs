@@ -156,6 +156,11 @@ fn parse_single(args: &mut Args) -> Result<Single, OptionError> {
             "--single needs MESH and --json OUT".into(),
         ));
     };
+    if !(1..=64).contains(&block_size) {
+        return Err(OptionError::Invalid(format!(
+            "--block-size {block_size}: give a block size from 1 to 64 (default 4)"
+        )));
+    }
     Ok(Single {
         mesh,
         out,

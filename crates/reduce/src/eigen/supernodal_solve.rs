@@ -554,7 +554,16 @@ mod tests {
     /// The pieces of `solve_in_place` (widths 8, 4, 2, 1), two passes each.
     #[test]
     fn passes_count_the_pieces_of_a_block() {
-        for (b, pieces) in [(0, 0), (1, 1), (4, 1), (6, 2), (8, 1), (11, 3), (16, 2), (27, 5)] {
+        for (b, pieces) in [
+            (0, 0),
+            (1, 1),
+            (4, 1),
+            (6, 2),
+            (8, 1),
+            (11, 3),
+            (16, 2),
+            (27, 5),
+        ] {
             assert_eq!(passes_for(b), 2 * pieces, "b = {b}");
         }
     }
