@@ -239,10 +239,26 @@ fn all_nodes_a_node_set_and_nodes_by_position() {
         "nearest is node #53",
         "1.000000e-3 m away",
         "write \"arm#53\"",
+        "\"arm@~[1, 0.05, 0.051]\" for the nearest node at any distance",
     ] {
         assert!(err.contains(needle), "{needle:?} missing in: {err}");
     }
     println!("{err}");
+
+    // the same point with `@~`: the nearest node whatever the distance, logged with its
+    // coordinates and distance, and recording what "arm#53" records
+    let mut s = header("ffrf", sim, "");
+    s += &output("near", "\"arm@~[1.0, 0.05, 0.051]\"", "position", "");
+    s += &output("tip", "\"arm#53\"", "position", "");
+    let b = built(&s);
+    let note = b
+        .node_picks
+        .iter()
+        .find(|p| p.starts_with("arm@~[1, 0.05, 0.051] is node #53 at [1, 0.05"))
+        .unwrap_or_else(|| panic!("{:?}", b.node_picks));
+    assert!(note.ends_with("(distance 1.000e-3 m)"), "{note}");
+    let t = run(&s);
+    assert_eq!(table(&t, "near").rows, table(&t, "tip").rows);
 
     // the same node twice in a list (once by position, once by index): refused at its line
     let mut s = header("ffrf", sim, "");

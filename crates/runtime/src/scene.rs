@@ -120,8 +120,9 @@ pub struct Built {
     pub output_every: usize,
     /// Outputs in scene order.
     pub outputs: Vec<OutputPlan>,
-    /// Nodes picked for references by position (`"arm@[x, y, z]"`), one line each, e.g.
-    /// `arm@[1, 0.05, 0.05] is node #53 (distance 0 m)`; for the run's summary.
+    /// Nodes picked for references by position (`"arm@[x, y, z]"`, `"arm@~[x, y, z]"`), one
+    /// line each with the node's mesh coordinates (m), e.g.
+    /// `arm@[1, 0.05, 0.05] is node #53 at [1, 0.05, 0.05] (distance 0 m)`; for the run's summary.
     pub node_picks: Vec<String>,
     /// The nodes of each flexible body the linearity monitor probes (docs/theory.md §18.9).
     pub linearity: Vec<crate::linearity::LinearityProbe>,
@@ -210,10 +211,15 @@ impl Builder<'_> {
             .meshes
             .nodes(file)
             .map_err(|e| at(self.scene, &r.span, e))?;
-        let pick =
-            nodes::nearest_node(mesh, point, body, file).map_err(|e| at(self.scene, &r.span, e))?;
+        let rule = match r.value {
+            SceneRef::NodeAt { nearest: true, .. } => nodes::PointRule::Nearest,
+            _ => nodes::PointRule::AtNode,
+        };
+        let pick = nodes::nearest_node(mesh, point, rule, body, file)
+            .map_err(|e| at(self.scene, &r.span, e))?;
+        let [x, y, z] = pick.position;
         let note = format!(
-            "{} is node #{} (distance {:.3e} m)",
+            "{} is node #{} at [{x}, {y}, {z}] (distance {:.3e} m)",
             r.value, pick.index, pick.distance
         );
         if !self.node_picks.contains(&note) {

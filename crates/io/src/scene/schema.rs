@@ -440,11 +440,15 @@ pub enum MarkerRef {
     },
     /// `"<body>@[x, y, z]"`: the mesh node nearest to `point` (coordinates of `/mesh/nodes`,
     /// the undeformed mesh, m); the runtime accepts it only within its stated tolerance.
+    /// `"<body>@~[x, y, z]"` (`nearest`): the nearest node at any distance (ties: the lowest
+    /// index).
     NodeAt {
         /// Body name.
         body: String,
         /// Point in mesh coordinates \[m\].
         point: [f64; 3],
+        /// `@~`: take the nearest node whatever its distance (no tolerance).
+        nearest: bool,
     },
 }
 
@@ -474,8 +478,13 @@ impl fmt::Display for MarkerRef {
             MarkerRef::Frame { body } => f.write_str(body),
             MarkerRef::Named { body, name } => write!(f, "{body}:{name}"),
             MarkerRef::Node { body, index } => write!(f, "{body}#{index}"),
-            MarkerRef::NodeAt { body, point } => {
-                write!(f, "{body}@[{}, {}, {}]", point[0], point[1], point[2])
+            MarkerRef::NodeAt {
+                body,
+                point,
+                nearest,
+            } => {
+                let tilde = if *nearest { "~" } else { "" };
+                write!(f, "{body}@{tilde}[{}, {}, {}]", point[0], point[1], point[2])
             }
         }
     }

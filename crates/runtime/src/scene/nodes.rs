@@ -1,5 +1,5 @@
 //! Mesh nodes named in a scene by position (`"arm@[x, y, z]"`: the nearest node, accepted within
-//! a tolerance) or as a group (`nodal_displacements` at a body, a node set or an interface),
+//! a tolerance; `"arm@~[x, y, z]"`: the nearest node at any distance) or as a group (`nodal_displacements` at a body, a node set or an interface),
 //! resolved against the body file's `/mesh`.
 
 use std::path::{Path, PathBuf};
@@ -36,16 +36,30 @@ pub(crate) fn mesh_nodes(path: &Path) -> Result<Vec<[f64; 3]>, RuntimeError> {
 pub struct NodePick {
     /// 0-based node index.
     pub index: usize,
+    /// Its mesh coordinates \[m\].
+    pub position: [f64; 3],
     /// Distance from the point to that node \[m\].
     pub distance: f64,
 }
 
-/// The node of `nodes` nearest to `point` (mesh coordinates, m), if it lies within
+/// How a point names a node.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum PointRule {
+    /// `@[x, y, z]`: the nearest node, accepted only within [`NODE_POSITION_TOLERANCE`] × the
+    /// mesh's bounding-box diagonal.
+    AtNode,
+    /// `@~[x, y, z]`: the nearest node at any distance.
+    Nearest,
+}
+
+/// The node of `nodes` nearest to `point` (mesh coordinates, m; of several at the same
+/// distance the lowest index). With [`PointRule::AtNode`] it must lie within
 /// [`NODE_POSITION_TOLERANCE`] × the bounding-box diagonal; otherwise an error naming the nearest
 /// node, its coordinates and distance and what to write instead.
 pub(crate) fn nearest_node(
     nodes: &[[f64; 3]],
     point: [f64; 3],
+    rule: PointRule,
     body: &str,
     file: &Path,
 ) -> Result<NodePick, String> {
@@ -59,6 +73,14 @@ pub(crate) fn nearest_node(
     else {
         return Err(format!("{} has no mesh nodes", file.display()));
     };
+    let pick = NodePick {
+        index,
+        position: *x,
+        distance: dist(x),
+    };
+    if rule == PointRule::Nearest {
+        return Ok(pick);
+    }
     let (mut lo, mut hi) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
     for n in nodes {
         for k in 0..3 {
@@ -68,24 +90,27 @@ pub(crate) fn nearest_node(
     }
     let diagonal = (0..3).map(|k| (hi[k] - lo[k]).powi(2)).sum::<f64>().sqrt();
     let tolerance = NODE_POSITION_TOLERANCE * diagonal;
-    let distance = dist(x);
+    let distance = pick.distance;
     if distance > tolerance {
         return Err(format!(
             "no mesh node of body '{body}' lies at [{}, {}, {}] (mesh coordinates of {}): the \
              nearest is node #{index} at [{}, {}, {}], {distance:.6e} m away, beyond the \
              tolerance {tolerance:.3e} m ({NODE_POSITION_TOLERANCE:e} of the mesh's \
              bounding-box diagonal {diagonal:.6} m); write \"{body}#{index}\" or that node's \
-             coordinates",
+             coordinates, or \"{body}@~[{}, {}, {}]\" for the nearest node at any distance",
             point[0],
             point[1],
             point[2],
             file.display(),
             x[0],
             x[1],
-            x[2]
+            x[2],
+            point[0],
+            point[1],
+            point[2]
         ));
     }
-    Ok(NodePick { index, distance })
+    Ok(pick)
 }
 
 /// The nodes of node set or interface `name` of a body file (node sets first), sorted.
@@ -144,5 +169,46 @@ impl MeshCache {
         let nodes = mesh_nodes(path)?;
         self.files.push((path.to_path_buf(), nodes));
         Ok(&self.files.last().expect("just pushed").1)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Four corners of a unit square (z = 0) and its centre, twice (nodes 4 and 5).
+    fn square() -> Vec<[f64; 3]> {
+        vec![
+            [0.0, 0.0, 0.0],
+            [1.0, 0.0, 0.0],
+            [1.0, 1.0, 0.0],
+            [0.0, 1.0, 0.0],
+            [0.5, 0.5, 0.0],
+            [0.5, 0.5, 0.0],
+        ]
+    }
+
+    #[test]
+    fn the_nearest_rule_takes_any_distance_and_the_lowest_index_on_ties() {
+        let file = Path::new("plate.h5");
+        let nodes = square();
+        // 0.3 m above the centre: far beyond the tolerance (1e-6 × √2 m)
+        let far = [0.5, 0.5, 0.3];
+        let e = nearest_node(&nodes, far, PointRule::AtNode, "plate", file).unwrap_err();
+        assert!(e.contains("nearest is node #4"), "{e}");
+        assert!(e.contains("\"plate@~[0.5, 0.5, 0.3]\""), "{e}");
+        let p = nearest_node(&nodes, far, PointRule::Nearest, "plate", file).unwrap();
+        assert_eq!(p.index, 4, "nodes 4 and 5 coincide: the lower index");
+        assert_eq!(p.position, [0.5, 0.5, 0.0]);
+        assert!((p.distance - 0.3).abs() < 1e-15, "{p:?}");
+        // halfway between corners 1 and 2 (both 0.5 m away, the centre 0.5 m too): node 1
+        let p = nearest_node(&nodes, [1.0, 0.5, 0.0], PointRule::Nearest, "plate", file).unwrap();
+        assert_eq!((p.index, p.distance), (1, 0.5));
+        // on a node, both rules agree
+        let on = [1.0, 1.0, 0.0];
+        for rule in [PointRule::AtNode, PointRule::Nearest] {
+            let p = nearest_node(&nodes, on, rule, "plate", file).unwrap();
+            assert_eq!((p.index, p.distance), (2, 0.0));
+        }
     }
 }

@@ -55,7 +55,7 @@ fn new_quantities_and_frames_parse() {
         }
     );
     assert_eq!(
-        nodes("at = [\"arm#4\", \"arm@[1.0, 0, -2.5e-2]\"]"),
+        nodes("at = [\"arm#4\", \"arm@[1.0, 0, -2.5e-2]\", \"arm@~[0.2, 0, 0]\"]"),
         OutputTarget::Nodes {
             body: "arm".into(),
             nodes: NodeSelection::List(vec![
@@ -65,7 +65,13 @@ fn new_quantities_and_frames_parse() {
                 },
                 MarkerRef::NodeAt {
                     body: "arm".into(),
-                    point: [1.0, 0.0, -0.025]
+                    point: [1.0, 0.0, -0.025],
+                    nearest: false
+                },
+                MarkerRef::NodeAt {
+                    body: "arm".into(),
+                    point: [0.2, 0.0, 0.0],
+                    nearest: true
                 },
             ])
         }
@@ -84,13 +90,27 @@ fn new_quantities_and_frames_parse() {
         t,
         OutputTarget::Marker(MarkerRef::NodeAt {
             body: "arm".into(),
-            point: [0.5, 0.05, 0.05]
+            point: [0.5, 0.05, 0.05],
+            nearest: false
         })
     );
+    // the nearest node at any distance: `@~`, written back the same way
+    let (t, _, _) = one_output(
+        &f,
+        "at = \"arm@~[0.5, 0.05, 0.06]\"\nquantity = \"position\"",
+    );
+    let nearest = MarkerRef::NodeAt {
+        body: "arm".into(),
+        point: [0.5, 0.05, 0.06],
+        nearest: true,
+    };
+    assert_eq!(t, OutputTarget::Marker(nearest.clone()));
+    assert_eq!(nearest.to_string(), "arm@~[0.5, 0.05, 0.06]");
     assert_eq!(
         MarkerRef::NodeAt {
             body: "arm".into(),
-            point: [0.5, 0.0, 1e-3]
+            point: [0.5, 0.0, 1e-3],
+            nearest: false
         }
         .to_string(),
         "arm@[0.5, 0, 0.001]"
@@ -139,7 +159,7 @@ fn frame_mistakes_are_named() {
 fn node_list_and_position_mistakes_are_named() {
     let f = Folder::new();
     let q = "quantity = \"nodal_displacements\"";
-    let cases: [(&str, ProblemKind, &[&str]); 7] = [
+    let cases: [(&str, ProblemKind, &[&str]); 8] = [
         (
             "at = [\"arm#4\", \"crank#1\"]",
             ProblemKind::UnknownReference,
@@ -159,7 +179,12 @@ fn node_list_and_position_mistakes_are_named() {
         (
             "at = \"arm@[1, 0]\"",
             ProblemKind::UnknownReference,
-            &["after '@' comes a point [x, y, z]", "\"[1, 0]\""],
+            &["a point [x, y, z]", "'@~' for the nearest node", "\"[1, 0]\""],
+        ),
+        (
+            "at = \"arm@~[1, 0, 0, 0]\"",
+            ProblemKind::UnknownReference,
+            &["a point [x, y, z]", "\"[1, 0, 0, 0]\""],
         ),
         (
             "at = \"arm@1,0,0\"",

@@ -377,7 +377,8 @@ fn target(
 }
 
 /// `nodal_displacements` at one string: `"<body>"` (every node), `"<body>:<set>"` (a node set
-/// or interface of the body file), or one node `"<body>#<i>"` / `"<body>@[x, y, z]"`.
+/// or interface of the body file), or one node `"<body>#<i>"` / `"<body>@[x, y, z]"` /
+/// `"<body>@~[x, y, z]"`.
 fn nodes(
     c: &mut Checker,
     quantity: Quantity,
@@ -440,8 +441,8 @@ fn node_list(
         c.report(
             &at.span(),
             ProblemKind::OutOfRange,
-            "`at` is an empty list; name at least one node (\"<body>#<i>\" or \
-             \"<body>@[x, y, z]\"), or the body for all of its nodes",
+            "`at` is an empty list; name at least one node (\"<body>#<i>\", \
+             \"<body>@[x, y, z]\" or \"<body>@~[x, y, z]\"), or the body for all of its nodes",
         );
         return None;
     }
@@ -459,8 +460,8 @@ fn node_list(
                     ProblemKind::UnknownReference,
                     format!(
                         "{item:?} in the `at` list is not a node; list nodes as \
-                         \"<body>#<i>\" or \"<body>@[x, y, z]\" (a node set: at = \
-                         \"<body>:<set>\")"
+                         \"<body>#<i>\", \"<body>@[x, y, z]\" or \"<body>@~[x, y, z]\" (a \
+                         node set: at = \"<body>:<set>\")"
                     ),
                 );
                 ok = false;

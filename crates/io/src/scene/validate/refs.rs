@@ -1,6 +1,8 @@
 //! Marker references: `"ground"`, `"<body>"`, `"<body>:<name>"`, `"<body>#<node>"`,
-//! `"<body>@[x, y, z]"` (the mesh node nearest to a point), checked against the scene's bodies. Interfaces of body files stay unresolved (the runtime knows
-//! them); named markers of rigid bodies without a file are checked here.
+//! `"<body>@[x, y, z]"` (the mesh node at a point), `"<body>@~[x, y, z]"` (the mesh node
+//! nearest to a point, at any distance), checked against the scene's bodies. Interfaces of body
+//! files stay unresolved (the runtime knows them); named markers of rigid bodies without a file
+//! are checked here.
 
 use toml::Spanned;
 
@@ -14,7 +16,8 @@ use crate::spelling::did_you_mean;
 /// The reference forms, for messages.
 pub(crate) const FORMS: &str =
     "\"ground\", \"ground:<name>\" (a [[ground]] frame), \"<body>\" (body frame), \"<body>:<marker or interface>\", \
-     \"<body>#<node>\", \"<body>@[x, y, z]\" (the node nearest to a mesh point)";
+     \"<body>#<node>\", \"<body>@[x, y, z]\" (the node at a mesh point), \"<body>@~[x, y, z]\" \
+     (the node nearest to a point, at any distance)";
 
 /// Looks up a body by name; reports an unknown one (unless it failed validation itself).
 pub(crate) fn find_body<'b>(
@@ -212,13 +215,17 @@ fn node_at(
     key: &str,
     text: &Spanned<String>,
 ) -> Option<MarkerRef> {
+    let (nearest, point) = match point.strip_prefix('~') {
+        Some(rest) => (true, rest),
+        None => (false, point),
+    };
     let Some(p) = parse_point(point) else {
         c.report(
             &text.span(),
             ProblemKind::UnknownReference,
             format!(
-                "`{key}` = {:?}: after '@' comes a point [x, y, z] in mesh coordinates (m, three \
-                 numbers), found {point:?}",
+                "`{key}` = {:?}: after '@' (or '@~' for the nearest node at any distance) comes \
+                 a point [x, y, z] in mesh coordinates (m, three numbers), found {point:?}",
                 text.get_ref()
             ),
         );
@@ -239,5 +246,6 @@ fn node_at(
     Some(MarkerRef::NodeAt {
         body: body.name.value.clone(),
         point: p,
+        nearest,
     })
 }
