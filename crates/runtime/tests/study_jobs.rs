@@ -279,6 +279,17 @@ fn emitted_job_array_collects_to_the_serial_table() {
     assert_eq!(got, want, "collected study.csv differs from the serial one");
     assert_eq!(result_lines(&collected), result_lines(&serial));
     assert!(d.join("batch/study.svg").is_file());
+    // both keep the reference's results beside study.csv, the same data
+    let kept = |p: &str| flexbody_io::results::read_results(&d.join(p)).unwrap();
+    let (a, b) = (kept("serial/reference.h5"), kept("batch/reference.h5"));
+    assert_eq!(a.times, b.times);
+    assert!(!a.outputs.is_empty());
+    for (x, y) in a.outputs.iter().zip(&b.outputs) {
+        assert_eq!(x.spec, y.spec);
+        for i in 0..a.times.len() {
+            assert_eq!(x.row(i), y.row(i), "output {} row {i}", x.spec.name);
+        }
+    }
     // the plain shell runner makes the same jobs
     ok(
         "run-jobs.sh",

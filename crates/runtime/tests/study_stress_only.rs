@@ -145,3 +145,137 @@ fn a_study_with_neither_positions_nor_stresses_is_refused_naming_both() {
         "{msg}"
     );
 }
+
+/// The tip's position and the two stress outputs: a scene with positions, where the stress
+/// outputs enter `stress_error` only.
+const MIXED: &str = "[[output]]\nname = \"tip\"\nat = \"arm#53\"\nquantity = \"position\"\n\n\
+     [[output]]\nname = \"vm\"\nat = \"arm\"\nquantity = \"von_mises\"\n\n\
+     [[output]]\nname = \"peak\"\nat = \"arm\"\nquantity = \"max_von_mises\"\n";
+
+/// The rows of every output of a results file, by name.
+fn kept_rows(path: &Path, name: &str) -> Vec<Vec<f64>> {
+    let f = flexbody_io::results::read_results(path).unwrap_or_else(|e| panic!("{e}"));
+    let d = f.outputs.iter().find(|d| d.spec.name == name).unwrap();
+    (0..f.times.len()).map(|i| d.row(i).to_vec()).collect()
+}
+
+/// A study with a position output and stress outputs, the scene's body without `modes` (all of
+/// its file): every stress output has its `error_<output>` column, equal to its error from
+/// separate runs; `modes` of a run using all of its file is the file's basis column count (the
+/// count a run with that `modes` makes the same motion with); the reference's results are kept
+/// as `reference.h5`, equal to a plain run of it, and the variants' only when asked.
+#[test]
+fn stress_columns_file_modes_and_kept_reference_results() {
+    let dir = tempfile::tempdir().unwrap();
+    body_file(dir.path());
+    let all = flexbody_io::body::BodyReader::open(&dir.path().join("block.h5"))
+        .unwrap()
+        .mode_count()
+        .unwrap()
+        .unwrap();
+    let all_modes = |text: String| text.replace("modes = 12\n", "");
+    let study = "[study]\nmax_repeats = 1\nreference = { formulation = \"ffrf\", modes = 8 }\n\
+                 variants = [{ modes = 4 }, { file = \"block.h5\" }]\n";
+    let path = dir.path().join("system.toml");
+    std::fs::write(&path, all_modes(scene_text(12, MIXED, study))).unwrap();
+    let scene = flexbody_io::scene::load_scene(&path).unwrap_or_else(|e| panic!("{e}"));
+    let out = dir.path().join("out");
+    let options = StudyOptions {
+        max_repeats: 1,
+        results_dir: Some(out.clone()),
+        ..StudyOptions::default()
+    };
+    let report = run_study_with(&scene, &options, &mut |_| {}).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(report.compared, ["tip"]);
+    assert_eq!(report.stress_columns, ["vm", "peak"]);
+    let csv = flexbody_runtime::study::csv::study_csv(&report);
+    println!("{csv}");
+    let header = csv.lines().next().unwrap();
+    assert!(
+        header.ends_with(",status,error_tip,error_vm,error_peak"),
+        "{header}"
+    );
+    // (b) the modes column: 8 and 4 as written, the file's count for the file variant
+    let modes_of = |line: &str| line.split(',').nth(2).unwrap().to_string();
+    let lines: Vec<&str> = csv.lines().skip(1).collect();
+    assert_eq!(
+        lines.iter().map(|l| modes_of(l)).collect::<Vec<_>>(),
+        ["8".to_string(), "4".to_string(), all.to_string()]
+    );
+    assert_eq!(report.variants[1].modes, Some(all));
+    let explicit = run_rows(dir.path(), "n.toml", &scene_text(all, MIXED, ""), "tip");
+    let implicit = run_rows(
+        dir.path(),
+        "a.toml",
+        &all_modes(scene_text(12, MIXED, "")),
+        "tip",
+    );
+    assert_eq!(explicit, implicit, "all of the file is {all} modes");
+    // (d) each stress output's column against separate runs
+    let reference = |name| run_rows(dir.path(), "ref.toml", &scene_text(8, MIXED, ""), name);
+    let (vm_ref, peak_ref) = (reference("vm"), reference("peak"));
+    let v1 = report.variants[0].outcome.as_ref().unwrap();
+    let text = scene_text(4, MIXED, "");
+    let vm = run_rows(dir.path(), "v1.toml", &text, "vm");
+    let peak = run_rows(dir.path(), "v1.toml", &text, "peak");
+    let (want_vm, want_peak) = (
+        relative_error(&vm_ref, &vm, vm_ref[0].len()),
+        relative_error(&peak_ref, &peak, 1),
+    );
+    println!("4 modes: vm {want_vm:.6e}, peak {want_peak:.6e}");
+    assert!(want_vm > 1e-4 && want_peak > 1e-4, "{want_vm} {want_peak}");
+    let fields: Vec<f64> = lines[1]
+        .split(',')
+        .rev()
+        .take(2)
+        .map(|f| f.parse().unwrap())
+        .collect();
+    let close = |a: f64, b: f64| (a - b).abs() <= 1e-12 * b;
+    assert!(
+        close(fields[1], want_vm) && close(fields[0], want_peak),
+        "{fields:?}"
+    );
+    assert!(
+        close(v1.stress_error.unwrap(), want_vm.max(want_peak)),
+        "{v1:?}"
+    );
+    // (e) the reference's results, bit for bit those of a plain run; no variant's
+    for name in ["tip", "vm", "peak"] {
+        assert_eq!(
+            kept_rows(&out.join("reference.h5"), name),
+            reference(name),
+            "{name}"
+        );
+    }
+    let mut files: Vec<String> = std::fs::read_dir(&out)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().to_string())
+        .collect();
+    files.sort();
+    assert_eq!(
+        files,
+        ["reference.h5"],
+        "no variant's file, no temporary file"
+    );
+    // asked for: every variant's results too
+    let keep = StudyOptions {
+        keep_variants: true,
+        ..options.clone()
+    };
+    run_study_with(&scene, &keep, &mut |_| {}).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(kept_rows(&out.join("v1.h5"), "vm"), vm);
+    assert_eq!(kept_rows(&out.join("v2.h5"), "tip"), implicit);
+    // a results folder that cannot be made: the study stops naming it, after the reference
+    let blocked = dir.path().join("blocked");
+    std::fs::write(&blocked, "a file").unwrap();
+    let bad = StudyOptions {
+        results_dir: Some(blocked.join("out")),
+        ..options
+    };
+    let e = run_study_with(&scene, &bad, &mut |_| {}).unwrap_err();
+    let msg = e.to_string();
+    assert!(
+        msg.contains("reference run: cannot keep its results") && msg.contains("blocked"),
+        "{msg}"
+    );
+}

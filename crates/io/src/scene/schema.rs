@@ -484,7 +484,11 @@ impl fmt::Display for MarkerRef {
                 nearest,
             } => {
                 let tilde = if *nearest { "~" } else { "" };
-                write!(f, "{body}@{tilde}[{}, {}, {}]", point[0], point[1], point[2])
+                write!(
+                    f,
+                    "{body}@{tilde}[{}, {}, {}]",
+                    point[0], point[1], point[2]
+                )
             }
         }
     }

@@ -40,10 +40,15 @@ struct Args {
     /// Write one SVG plot per output, `<results stem>_<output>.svg` next to the results file.
     #[arg(long)]
     plot: bool,
-    /// Also run the scene's `[study]` (reference and variants) and write `study.csv` and
-    /// `study.svg` (error against wall time) next to the results file.
+    /// Also run the scene's `[study]` (reference and variants) and write `study.csv`,
+    /// `study.svg` (error against wall time) and the reference run's results `reference.h5`
+    /// (the format of -o) next to the results file.
     #[arg(long)]
     study: bool,
+    /// With --study: keep every variant's results too, `v1.h5`, `v2.h5`, … next to
+    /// reference.h5 (each as large as a results file of its run).
+    #[arg(long, requires = "study")]
+    keep_variants: bool,
     /// With --study: run N variants at the same time, each on its own thread (the reference
     /// runs first, alone). study.csv and study.svg hold the same rows in the same order as a
     /// serial study; the wall times of runs that share the cores include that contention, so
@@ -62,9 +67,10 @@ struct Args {
     /// in a serial study) and the exit status is 0; it is 1 only if nothing could be recorded.
     #[arg(long, value_name = "FILE", conflicts_with_all = ["scene", "study", "output", "csv", "vtu", "plot", "emit_jobs", "collect"])]
     run_job: Option<PathBuf>,
-    /// Do not run: read the finished jobs in DIR (from `--emit-jobs DIR`) and write study.csv
-    /// and study.svg into DIR: the rows of a serial `--study` (every column but wall_time_s and
-    /// repeats, which are each job's own). Refused, naming each, if a job has not finished.
+    /// Do not run: read the finished jobs in DIR (from `--emit-jobs DIR`) and write study.csv,
+    /// study.svg and reference.h5 into DIR: the rows of a serial `--study` (every column but
+    /// wall_time_s and repeats, which are each job's own; every job's results stay in
+    /// DIR/results/). Refused, naming each, if a job has not finished.
     #[arg(long, value_name = "DIR", conflicts_with_all = ["study", "output", "csv", "vtu", "plot"])]
     collect: Option<PathBuf>,
     /// No progress bar, no notes (nodes picked by position) and no run summary: only errors,
@@ -451,17 +457,29 @@ fn study(
 ) -> Result<(), String> {
     use flexbody_runtime::study::{run_study_with, scene_options, StudyOptions};
     let quiet = args.quiet;
-    let options = StudyOptions {
-        jobs: args.jobs,
-        ..scene_options(scene)
-    };
-    let report = run_study_with(scene, &options, &mut |row| print_row(row, quiet))
-        .map_err(|e| e.to_string())?;
     let dir = match out.parent() {
         Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
         _ => PathBuf::from("."),
     };
-    write_and_summarise(&dir, &report, quiet)
+    let options = StudyOptions {
+        jobs: args.jobs,
+        results_dir: Some(dir.clone()),
+        keep_variants: args.keep_variants,
+        ..scene_options(scene)
+    };
+    let report = run_study_with(scene, &options, &mut |row| print_row(row, quiet))
+        .map_err(|e| e.to_string())?;
+    write_and_summarise(&dir, &report, quiet)?;
+    if !quiet {
+        println!(
+            "  reference results     {}",
+            dir.join("reference.h5").display()
+        );
+        if args.keep_variants {
+            println!("  variant results       {}", dir.join("v<K>.h5").display());
+        }
+    }
+    Ok(())
 }
 
 /// Writes study.csv and study.svg into `dir`; without -q, lists what was not compared, the
@@ -570,5 +588,12 @@ fn collect_jobs(
     let report =
         flexbody_runtime::study::jobs::collect_jobs(scene, dir, &mut |row| print_row(row, quiet))
             .map_err(|e| e.to_string())?;
-    write_and_summarise(dir, &report, quiet)
+    write_and_summarise(dir, &report, quiet)?;
+    if !quiet {
+        println!(
+            "  reference results     {}",
+            dir.join("reference.h5").display()
+        );
+    }
+    Ok(())
 }

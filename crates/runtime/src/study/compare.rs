@@ -212,6 +212,25 @@ pub fn compared_outputs(reference: &Recorder) -> (Vec<ComparedOutput>, Vec<Strin
     (moving, still.into_iter().map(|o| o.name).collect())
 }
 
+/// The reference's stress outputs ([`STRESS_QUANTITIES`]) that have no error column of their
+/// own among `compared` and are not left out as `still`: in a scene with `position` outputs,
+/// every stress output (its error enters `stress_error` only, and gets a column
+/// `error_<output>` of its own).
+pub fn stress_columns_of(
+    reference: &Recorder,
+    compared: &[ComparedOutput],
+    still: &[String],
+) -> Vec<String> {
+    reference
+        .outputs()
+        .map(|(spec, _)| spec)
+        .filter(|spec| is_stress_compared(&spec.quantity))
+        .filter(|spec| !compared.iter().any(|o| o.name == spec.name))
+        .filter(|spec| !still.contains(&spec.name))
+        .map(|spec| spec.name.clone())
+        .collect()
+}
+
 /// `dev / size`, or `dev` when the reference's peak `size` is zero.
 fn relative(dev: f64, size: f64) -> f64 {
     if size > 0.0 {
@@ -233,6 +252,9 @@ pub struct Errors {
     /// |σ_ref| (row norms; `max_von_mises`: its value only), docs/theory.md §13.9; `None`
     /// when the runs have no stress output.
     pub stress: Option<f64>,
+    /// Per stress output of the reference (name, max_t |σ_var − σ_ref| / max_t |σ_ref|), in
+    /// the reference's order: the terms of [`Errors::stress`].
+    pub per_stress: Vec<(String, f64)>,
 }
 
 /// max over the common times of the row distance of output `index` of the reference and the
@@ -298,6 +320,7 @@ pub fn errors(
         }
     });
     let mut stress: Option<f64> = None;
+    let mut per_stress = Vec::new();
     for (index, (spec, _)) in reference.outputs().enumerate() {
         if !is_stress_compared(&spec.quantity) {
             continue;
@@ -306,11 +329,13 @@ pub fn errors(
         let (dev, size) = max_deviation_of(reference, variant, index, pairs, Some(cols))?;
         let rel = relative(dev, size);
         stress = Some(stress.map_or(rel, |s| s.max(rel)));
+        per_stress.push((spec.name.clone(), rel));
     }
     Ok(Errors {
         error,
         per_output,
         stress,
+        per_stress,
     })
 }
 
@@ -396,11 +421,15 @@ mod tests {
         let (outputs, still) = compared_outputs(&reference);
         assert_eq!(still, vec!["still".to_string()]);
         assert_eq!(outputs.len(), 1);
+        assert_eq!(stress_columns_of(&reference, &outputs, &still), ["sigma"]);
         assert!((outputs[0].range - 1.0).abs() < 1e-15);
         let pairs = common_times(reference.times(), variant.times()).unwrap();
         let e = errors(&reference, &variant, &outputs, &pairs).unwrap();
         assert!((e.error - 0.02).abs() < 1e-15, "{e:?}");
         assert!((e.stress.unwrap() - 0.01).abs() < 1e-12, "{e:?}");
+        assert_eq!(e.per_stress.len(), 1);
+        assert_eq!(e.per_stress[0].0, "sigma");
+        assert!((e.per_stress[0].1 - 0.01).abs() < 1e-12, "{e:?}");
         // against itself: zero
         let z = errors(&reference, &reference, &outputs, &pairs).unwrap();
         assert_eq!((z.error, z.stress), (0.0, Some(0.0)));
@@ -488,6 +517,8 @@ mod tests {
         let names: Vec<&str> = outputs.iter().map(|o| o.name.as_str()).collect();
         assert_eq!(names, ["sigma", "peak"]);
         assert_eq!(still, ["quiet"]);
+        // each already has its column
+        assert!(stress_columns_of(&reference, &outputs, &still).is_empty());
         assert!(outputs.iter().all(|o| o.measure == Measure::Peak));
         // peaks: |(300, 400, 0)|·2 = 1000 at t = 1; the value column only: 1000
         assert_eq!((outputs[0].range, outputs[1].range), (1000.0, 1000.0));

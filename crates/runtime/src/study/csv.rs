@@ -1,9 +1,10 @@
 //! `study.csv`: one line per run (reference first), header
 //! `variant,formulation,modes,file,model,step,rho_inf,wall_time_s,repeats,steps,rejected_steps,`
 //! `newton_iterations,energy_drift,linearity,error,stress_error,status` followed by
-//! `error_<output>` per compared output. Empty fields: not applicable (no stress output, no
-//! flexible body for `linearity`, failed run, mode count not one number, no body file named);
-//! `status` is `ok` or `failed: <why>`.
+//! `error_<output>` per compared output, then per stress output whose error enters only
+//! `stress_error` ([`StudyReport::stress_columns`]). Empty fields: not applicable (no stress
+//! output, no flexible body for `linearity`, failed run, mode count not one number, no body
+//! file named); `status` is `ok` or `failed: <why>`.
 
 use flexbody_io::results::format_value;
 
@@ -42,7 +43,7 @@ pub fn field(s: &str) -> String {
     }
 }
 
-fn line(row: &StudyRow, n_outputs: usize) -> String {
+fn line(row: &StudyRow, n_outputs: usize, stress_columns: &[String]) -> String {
     let opt = |x: Option<String>| x.unwrap_or_default();
     let mut f = vec![
         field(&row.id),
@@ -70,6 +71,12 @@ fn line(row: &StudyRow, n_outputs: usize) -> String {
             f.push(opt(r.stress_error.map(format_value)));
             f.push("ok".to_string());
             f.extend(r.output_errors.iter().map(|e| format_value(*e)));
+            f.extend(stress_columns.iter().map(|name| {
+                r.stress_errors
+                    .iter()
+                    .find(|(n, _)| n == name)
+                    .map_or(String::new(), |(_, e)| format_value(*e))
+            }));
         }
         Err(why) => {
             f.extend(std::iter::repeat_n(String::new(), FIGURES));
@@ -77,7 +84,10 @@ fn line(row: &StudyRow, n_outputs: usize) -> String {
                 "failed: {}",
                 why.replace(['\n', '\r'], " ")
             )));
-            f.extend(std::iter::repeat_n(String::new(), n_outputs));
+            f.extend(std::iter::repeat_n(
+                String::new(),
+                n_outputs + stress_columns.len(),
+            ));
         }
     }
     f.join(",")
@@ -86,11 +96,12 @@ fn line(row: &StudyRow, n_outputs: usize) -> String {
 /// The text of `study.csv`.
 pub fn study_csv(report: &StudyReport) -> String {
     let mut header: Vec<String> = COLUMNS.iter().map(|c| c.to_string()).collect();
-    header.extend(report.compared.iter().map(|o| format!("error_{o}")));
+    let errors = report.compared.iter().chain(&report.stress_columns);
+    header.extend(errors.map(|o| format!("error_{o}")));
     let mut out = header.join(",");
     out.push('\n');
     for row in report.rows() {
-        out.push_str(&line(row, report.compared.len()));
+        out.push_str(&line(row, report.compared.len(), &report.stress_columns));
         out.push('\n');
     }
     out
@@ -120,8 +131,8 @@ mod tests {
             rho_inf: 0.8,
             outcome: Err("no /fe".into()),
         };
-        let l = line(&row, 2);
-        assert_eq!(l.split(',').count(), COLUMNS.len() + 2, "{l}");
+        let l = line(&row, 2, &["peak".to_string()]);
+        assert_eq!(l.split(',').count(), COLUMNS.len() + 3, "{l}");
         assert_eq!(
             l.split(',').nth(COLUMNS.len() - 1),
             Some("failed: no /fe"),

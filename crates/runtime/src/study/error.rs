@@ -233,4 +233,12 @@ pub enum StudyError {
         /// The results reader's or writer's message (names the file).
         reason: String,
     },
+    /// The reference run's results could not be kept as a file (`reference.h5`).
+    #[error("the study's {run} run: cannot keep its results: {source}")]
+    KeepResults {
+        /// `reference`.
+        run: String,
+        /// The results writer's error (names the file and what to check).
+        source: flexbody_io::results::ResultsError,
+    },
 }

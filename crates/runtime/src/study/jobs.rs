@@ -297,7 +297,8 @@ fn load_run(dir: &Path, o: &JobOutcome) -> Result<Result<Executed, String>, Stud
 }
 
 /// Reads the finished jobs of the study of `scene` from `dir` and makes its report, the rows
-/// in the order of a serial study, `on_row` after each. Refuses jobs that have not all
+/// in the order of a serial study, `on_row` after each; keeps the reference's results as
+/// `<dir>/reference.h5` (as a serial study does; every job's results stay in `results/`). Refuses jobs that have not all
 /// finished (naming each with its outcome file and log), outcomes of another version of the
 /// scene, and results that cannot be read (naming the job).
 pub fn collect_jobs(
@@ -334,6 +335,11 @@ pub fn collect_jobs(
     let done = load_run(dir, &outcomes[0])?.map_err(|reason| StudyError::Reference {
         at: p.reference.location.clone(),
         reason,
+    })?;
+    // the reference's results beside study.csv, as a serial study keeps them
+    super::keep_results(dir, &p.reference.id, &done).map_err(|source| StudyError::KeepResults {
+        run: p.reference.id.clone(),
+        source,
     })?;
     let mut failure = None;
     let report = assemble(scene, &p, &done, on_row, &mut |cx, emit| {

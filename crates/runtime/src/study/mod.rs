@@ -53,6 +53,9 @@ pub struct RunFigures {
     pub output_errors: Vec<f64>,
     /// Relative stress error, if the scene has stress outputs.
     pub stress_error: Option<f64>,
+    /// Per stress output of the reference (name, relative stress error), in scene order: the
+    /// terms of `stress_error` (those of [`StudyReport::stress_columns`] are in study.csv).
+    pub stress_errors: Vec<(String, f64)>,
 }
 
 /// One row of the study: a run and its outcome.
@@ -64,7 +67,8 @@ pub struct StudyRow {
     pub location: String,
     /// Formulation of the bodies it changes (several joined by `+`).
     pub formulation: String,
-    /// Mode count of the bodies it changes, if one count is known for all of them.
+    /// Mode count of the bodies it changes (their `modes`, else the columns of their body
+    /// file's basis), if one count is known for all of them.
     pub modes: Option<usize>,
     /// File name of the body file the run names (`file = ...`), if it names one.
     pub file: Option<String>,
@@ -135,6 +139,9 @@ pub struct StudyReport {
     pub scene: String,
     /// Names of the outputs the error is measured on.
     pub compared: Vec<String>,
+    /// Stress outputs whose error enters `stress_error` but not `error` (a scene with
+    /// `position` outputs): each has its column `error_<output>` after those of `compared`.
+    pub stress_columns: Vec<String>,
     /// Position outputs left out because the reference does not move there.
     pub still: Vec<String>,
     /// The other outputs of the scene, left out of the comparison by name, with the reason.
@@ -195,12 +202,27 @@ fn describe(original: &Scene, varied: &Scene, run: &StudyRun) -> (String, Option
         .collect();
     let mut formulations: Vec<&str> = bodies.iter().map(|b| b.formulation().name()).collect();
     formulations.dedup();
-    let modes: Vec<Option<usize>> = bodies.iter().map(|b| variant::body_modes(b)).collect();
+    let modes: Vec<Option<usize>> = bodies.iter().map(|b| used_modes(b)).collect();
     let mode = match modes.first() {
         Some(Some(m)) if modes.iter().all(|x| *x == Some(*m)) => Some(*m),
         _ => None,
     };
     (formulations.join("+"), mode)
+}
+
+/// The mode count a body runs with: its `modes`, or for an ffrf body without one the
+/// number of columns of its body file's basis (what `reduce` reports as modes; for a
+/// Craig–Bampton basis the interfaces' static modes and the fixed-interface modes together).
+/// `None` for a body without modes, or a file whose basis cannot be read (the run says why).
+fn used_modes(body: &flexbody_io::scene::Body) -> Option<usize> {
+    match (&body.model, variant::body_modes(body)) {
+        (_, Some(m)) => Some(m),
+        (BodyModel::Ffrf(f), None) => flexbody_io::body::BodyReader::open(&f.file.value)
+            .and_then(|r| r.mode_count())
+            .ok()
+            .flatten(),
+        _ => None,
+    }
 }
 
 /// The frame and interface model of the bodies `run` changes, as they are in `varied`
@@ -340,6 +362,12 @@ pub fn run_study_with(
             at: p.reference.location.clone(),
             reason,
         })?;
+    if let Some(dir) = &options.results_dir {
+        keep_results(dir, &p.reference.id, &done).map_err(|source| StudyError::KeepResults {
+            run: p.reference.id.clone(),
+            source,
+        })?;
+    }
     assemble(scene, &p, &done, on_row, &mut |cx, emit| {
         run_variants(&p.variants, cx, options, emit)
     })
@@ -435,6 +463,7 @@ fn assemble(
     Ok(StudyReport {
         scene: p.name.clone(),
         compared: compared.iter().map(|o| o.name.clone()).collect(),
+        stress_columns: compare::stress_columns_of(&done.recorder, &compared, &still),
         still,
         left_out: left_out(scene, &p.reference, &p.variants),
         reference: ref_row,
@@ -516,6 +545,7 @@ fn compare_run(
         error: e.error,
         output_errors: e.per_output,
         stress_error: e.stress,
+        stress_errors: e.per_stress,
     })
 }
 
@@ -590,7 +620,28 @@ fn run_variant(
 ) -> Result<RunFigures, String> {
     let s = v.scene.as_ref().map_err(|e| e.to_string())?;
     let done = execute(s, name, options)?;
+    if let (Some(dir), true) = (&options.results_dir, options.keep_variants) {
+        keep_results(dir, &v.id, &done).map_err(|e| format!("cannot keep its results: {e}"))?;
+    }
     compare_run(reference, &done, compared)
+}
+
+/// Writes the results of run `id` as `<dir>/<id>.h5` (the format of `simulate -o`, written
+/// whole via a temporary file), making `dir` if missing.
+fn keep_results(
+    dir: &std::path::Path,
+    id: &str,
+    run: &Executed,
+) -> Result<(), flexbody_io::results::ResultsError> {
+    if let Err(source) = std::fs::create_dir_all(dir) {
+        return Err(flexbody_io::results::ResultsError::Io {
+            path: dir.to_path_buf(),
+            action: "cannot create the study folder for the kept results",
+            source,
+        });
+    }
+    let path = dir.join(format!("{id}.h5"));
+    flexbody_io::results::write_hdf5(&path, &run.recorder, &run.summary)
 }
 
 /// Writes `study.csv` and `study.svg` into `dir` (feature `plots`, on by default) (created if missing); returns their paths.

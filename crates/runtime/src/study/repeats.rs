@@ -2,7 +2,7 @@
 //! about that long, and its best wall time is kept (the minimum is the run least disturbed by
 //! the rest of the machine). A run at or over the budget runs once.
 
-/// How a study measures wall time.
+/// How a study measures wall time, and which runs' results it keeps as files.
 #[derive(Debug, Clone, PartialEq)]
 pub struct StudyOptions {
     /// Wall time one study point may cost in repeats \[s\] (default 1 s).
@@ -13,6 +13,13 @@ pub struct StudyOptions {
     /// default 1, 0 counts as 1). The rows are the same as serially; the wall times of runs that
     /// share the cores include that contention.
     pub jobs: usize,
+    /// Folder to keep the reference run's results in, as `reference.h5` (the results format
+    /// of `simulate -o`, written whole: no half-written file on failure); `None` (default):
+    /// kept in memory only. `simulate --study` keeps it beside study.csv.
+    pub results_dir: Option<std::path::PathBuf>,
+    /// With `results_dir`: keep every variant's results too, as `v1.h5`, `v2.h5`, … (default
+    /// off; `simulate --study --keep-variants`).
+    pub keep_variants: bool,
 }
 
 impl Default for StudyOptions {
@@ -21,6 +28,8 @@ impl Default for StudyOptions {
             point_budget_s: 1.0,
             max_repeats: 20,
             jobs: 1,
+            results_dir: None,
+            keep_variants: false,
         }
     }
 }

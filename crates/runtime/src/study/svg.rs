@@ -2,9 +2,11 @@
 //! file, step and ρ∞ when a run overrides them): a line through its points in order of mode
 //! count (then wall time), a filled circle per variant labelled by formulation and modes
 //! ("ffrf 16 modes", "acf"), the reference's wall time as a vertical grey line. The legend sits
-//! in a panel right of the plot; point labels are placed where they cover no point and no other
-//! label; a run whose linearity figure passed its limit says so in its label. Failed variants and
-//! variants with zero error (equal to the reference) are not drawn (the CSV has them).
+//! in a panel right of the plot, each series' entry with its line and its point marker (a series
+//! of one point is drawn as that marker alone, with its label); point labels are placed where
+//! they cover no point and no other label; a run whose linearity figure passed its limit says so
+//! in its label. Failed variants and variants with zero error (equal to the reference) are not
+//! drawn; the legend names them under "not drawn" (the CSV has them).
 
 use std::path::Path;
 
@@ -92,6 +94,25 @@ fn series_of(
         });
     }
     out
+}
+
+/// The variants [`series`] leaves out, each with why, e.g. "v3: failed", "v4: error 0
+/// (= reference)"; listed in the legend.
+pub fn not_drawn(report: &StudyReport) -> Vec<String> {
+    report
+        .variants
+        .iter()
+        .filter_map(|row| {
+            let why = match &row.outcome {
+                Err(_) => "failed",
+                Ok(r) if r.wall_time_s <= 0.0 || !r.wall_time_s.is_finite() => "no wall time",
+                Ok(r) if r.error == 0.0 => "error 0 (= reference)",
+                Ok(r) if !r.error.is_finite() || r.error < 0.0 => "error not a number",
+                Ok(_) => return None,
+            };
+            Some(format!("{}: {why}", row.id))
+        })
+        .collect()
 }
 
 /// `label`, with the run's linearity figure when it passed its limit (docs/theory.md §18.9),
@@ -260,12 +281,15 @@ fn draw<DB: DrawingBackend>(
     }
     let color = |i: usize| Palette99::pick(i).to_rgba();
     for (i, (_, pts)) in groups.iter().enumerate() {
-        chart
-            .draw_series(LineSeries::new(
-                pts.iter().map(|p| (p.wall, p.error)),
-                color(i).stroke_width(2),
-            ))
-            .map_err(|x| e(&x))?;
+        // a one-point series has no line: its marker (and the legend's) says which it is
+        if pts.len() > 1 {
+            chart
+                .draw_series(LineSeries::new(
+                    pts.iter().map(|p| (p.wall, p.error)),
+                    color(i).stroke_width(2),
+                ))
+                .map_err(|x| e(&x))?;
+        }
         chart
             .draw_series(
                 pts.iter()
@@ -279,12 +303,14 @@ fn draw<DB: DrawingBackend>(
             .iter()
             .position(|(g, _)| g == name)
             .unwrap_or(groups.len());
-        chart
-            .draw_series(LineSeries::new(
-                pts.iter().map(|p| (p.wall, p.error)),
-                color(i).stroke_width(1),
-            ))
-            .map_err(|x| e(&x))?;
+        if pts.len() > 1 {
+            chart
+                .draw_series(LineSeries::new(
+                    pts.iter().map(|p| (p.wall, p.error)),
+                    color(i).stroke_width(1),
+                ))
+                .map_err(|x| e(&x))?;
+        }
         chart
             .draw_series(
                 pts.iter().map(|p| {
@@ -314,8 +340,9 @@ fn draw<DB: DrawingBackend>(
     Ok(())
 }
 
-/// The legend panel: the reference's grey line, then one coloured line per series, and with
-/// `stress` what filled and hollow circles are.
+/// The legend panel: the reference's grey line, then one coloured line with its filled point
+/// marker per series, with `stress` what filled and hollow circles are, and the variants that
+/// are not drawn.
 fn draw_legend<'a, DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     report: &StudyReport,
@@ -325,27 +352,35 @@ fn draw_legend<'a, DB: DrawingBackend>(
 ) -> Result<(), String> {
     let e = |x: &dyn std::fmt::Display| x.to_string();
     let font = ("sans-serif", 14).into_font();
-    let mut entries: Vec<(String, RGBAColor)> = Vec::new();
+    // (name, colour, with the point marker)
+    let mut entries: Vec<(String, RGBAColor, bool)> = Vec::new();
     if ref_wall.is_some() {
         entries.push((
             format!("reference ({})", report.reference.formulation),
             GREY.to_rgba(),
+            false,
         ));
     }
     entries.extend(
         names
             .enumerate()
-            .map(|(i, n)| (n.to_string(), Palette99::pick(i).to_rgba())),
+            .map(|(i, n)| (n.to_string(), Palette99::pick(i).to_rgba(), true)),
     );
-    for (k, (name, c)) in entries.iter().enumerate() {
+    for (k, (name, c, marker)) in entries.iter().enumerate() {
         let y = 60 + 24 * k as i32;
         area.draw(&PathElement::new([(8, y), (36, y)], c.stroke_width(3)))
             .map_err(|x| e(&x))?;
+        if *marker {
+            area.draw(&Circle::new((22, y), POINT_RADIUS, c.filled()))
+                .map_err(|x| e(&x))?;
+        }
         area.draw(&Text::new(name.clone(), (44, y - 8), font.clone()))
             .map_err(|x| e(&x))?;
     }
+    let mut next = 60 + 24 * entries.len() as i32 + 12;
     if stress {
-        let y = 60 + 24 * entries.len() as i32 + 12;
+        let y = next;
+        next += 2 * 24 + 12;
         for (k, (text, filled)) in [("position error", true), ("stress error", false)]
             .into_iter()
             .enumerate()
@@ -359,6 +394,20 @@ fn draw_legend<'a, DB: DrawingBackend>(
             area.draw(&Circle::new((22, y), POINT_RADIUS, style))
                 .map_err(|x| e(&x))?;
             area.draw(&Text::new(text, (44, y - 8), font.clone()))
+                .map_err(|x| e(&x))?;
+        }
+    }
+    let skipped = not_drawn(report);
+    if !skipped.is_empty() {
+        area.draw(&Text::new(
+            "not drawn (see study.csv):",
+            (8, next - 8),
+            font.clone(),
+        ))
+        .map_err(|x| e(&x))?;
+        for (k, line) in skipped.iter().enumerate() {
+            let y = next + 20 * (k as i32 + 1);
+            area.draw(&Text::new(line.clone(), (16, y - 8), font.clone()))
                 .map_err(|x| e(&x))?;
         }
     }

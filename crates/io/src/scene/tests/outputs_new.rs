@@ -179,7 +179,11 @@ fn node_list_and_position_mistakes_are_named() {
         (
             "at = \"arm@[1, 0]\"",
             ProblemKind::UnknownReference,
-            &["a point [x, y, z]", "'@~' for the nearest node", "\"[1, 0]\""],
+            &[
+                "a point [x, y, z]",
+                "'@~' for the nearest node",
+                "\"[1, 0]\"",
+            ],
         ),
         (
             "at = \"arm@~[1, 0, 0, 0]\"",

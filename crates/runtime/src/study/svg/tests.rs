@@ -26,6 +26,7 @@ fn row(id: &str, formulation: &str, modes: Option<usize>, wall: f64, error: f64)
             error,
             output_errors: vec![error],
             stress_error: None,
+            stress_errors: vec![],
         }),
     }
 }
@@ -53,6 +54,7 @@ fn report() -> StudyReport {
     StudyReport {
         scene: "slider_crank.toml".into(),
         compared: vec!["tip".into()],
+        stress_columns: vec![],
         still: vec![],
         left_out: vec![],
         reference: row("reference", "ffrf-full", None, 40.0, 0.0),
@@ -164,12 +166,23 @@ fn the_figure_labels_points_by_formulation_and_keeps_them_clear() {
             "duplicate tick labels: {ticks:?}"
         );
     }
-    // one circle per point; no label box touches any circle
-    let circles: Vec<(i32, i32, i32)> = elements(&svg, "circle")
+    // one circle per point in the plot (the legend's markers are right of it); no label box
+    // touches any circle
+    let all_circles: Vec<(i32, i32, i32)> = elements(&svg, "circle")
         .iter()
         .map(|(a, _)| (num(a, "cx"), num(a, "cy"), num(a, "r")))
         .collect();
+    let circles: Vec<(i32, i32, i32)> = all_circles
+        .iter()
+        .copied()
+        .filter(|c| c.0 < PLOT_WIDTH as i32)
+        .collect();
     assert_eq!(circles.len(), report.variants.len());
+    assert_eq!(
+        all_circles.len(),
+        circles.len() + 4,
+        "a marker per series in the legend"
+    );
     let right = circles.iter().map(|c| c.0 + c.2).max().unwrap();
     for (a, t) in &texts {
         if !report.labels.contains(t) || attr(a, "text-anchor") != "start" {
@@ -239,5 +252,60 @@ fn labels_move_off_crowded_points() {
                 "{text} at {b:?} on {p:?}"
             );
         }
+    }
+}
+
+/// A series of one point (a variant naming another body file) is its marker alone, with its
+/// label, and its legend entry shows that marker in its colour; a failed variant and one equal
+/// to the reference are named under "not drawn".
+#[test]
+fn a_one_point_series_has_its_marker_label_and_legend_entry() {
+    let mut file_variant = row("v1", "ffrf", Some(12), 0.03, 2e-3);
+    file_variant.file = Some("free.h5".into());
+    let mut failed = row("v2", "acf", None, 0.0, 0.0);
+    failed.outcome = Err("no /invariants/acf".into());
+    let same = row("v3", "ffrf", Some(12), 0.02, 0.0);
+    let report = StudyReport {
+        scene: "plate.toml".into(),
+        compared: vec!["tip".into()],
+        stress_columns: vec![],
+        still: vec![],
+        left_out: vec![],
+        reference: row("reference", "ffrf", Some(12), 0.02, 0.0),
+        labels: vec![
+            "ffrf 12 modes, free.h5".into(),
+            "acf".into(),
+            "ffrf 12 modes".into(),
+        ],
+        series: vec!["ffrf, free.h5".into(), "acf".into(), "ffrf".into()],
+        variants: vec![file_variant, failed, same],
+    };
+    assert_eq!(
+        not_drawn(&report),
+        ["v2: failed", "v3: error 0 (= reference)"]
+    );
+    let svg = study_svg(&report, Path::new("study.svg")).unwrap();
+    assert!(
+        elements(&svg, "polyline")
+            .iter()
+            .all(|(a, _)| attr(a, "points").split_whitespace().count() > 1),
+        "a one-point line: {svg}"
+    );
+    let circles = elements(&svg, "circle");
+    let (plot, legend): (Vec<_>, Vec<_>) = circles
+        .iter()
+        .partition(|(a, _)| num(a, "cx") < PLOT_WIDTH as i32);
+    assert_eq!((plot.len(), legend.len()), (1, 1), "{circles:?}");
+    assert_eq!(attr(&plot[0].0, "fill"), attr(&legend[0].0, "fill"));
+    let texts: Vec<String> = elements(&svg, "text").into_iter().map(|(_, t)| t).collect();
+    for want in [
+        "ffrf 12 modes, free.h5",
+        "ffrf, free.h5",
+        "reference (ffrf)",
+        "not drawn (see study.csv):",
+        "v2: failed",
+        "v3: error 0 (= reference)",
+    ] {
+        assert!(texts.iter().any(|t| t == want), "no {want:?}: {texts:?}");
     }
 }
