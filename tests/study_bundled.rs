@@ -24,14 +24,14 @@ fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
 
-/// Parses an SVG with ElementTree; prints its circle count and texts as JSON.
+/// Parses an SVG with ElementTree; prints its circles' x and its texts as JSON.
 const SVG_PROBE: &str = r#"
 import sys, json
 import xml.etree.ElementTree as ET
 ns = "{http://www.w3.org/2000/svg}"
 root = ET.parse(sys.argv[1]).getroot()
 print(json.dumps({
-    "circles": len(list(root.iter(ns + "circle"))),
+    "circles": [float(e.get("cx")) for e in root.iter(ns + "circle")],
     "texts": ["".join(e.itertext()).strip() for e in root.iter(ns + "text")],
 }))
 "#;
@@ -196,9 +196,12 @@ fn bundled_scene_study(mesh: &str) {
             "study.svg lacks text {needle:?}: {texts:?}"
         );
     }
-    assert_eq!(
-        v["circles"].as_u64(),
-        Some(variants as u64),
-        "one marker per variant"
-    );
+    // markers in the plot; the legend panel right of it shows one per series
+    let in_plot = v["circles"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|x| x.as_f64().unwrap() < f64::from(svg::PLOT_WIDTH))
+        .count();
+    assert_eq!(in_plot, variants, "one marker per variant");
 }

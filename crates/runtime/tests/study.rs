@@ -120,7 +120,7 @@ import xml.etree.ElementTree as ET
 ns = "{http://www.w3.org/2000/svg}"
 root = ET.parse(sys.argv[1]).getroot()
 print(json.dumps({
-    "circles": [[e.get("fill"), float(e.get("r"))] for e in root.iter(ns + "circle")],
+    "circles": [[e.get("fill"), float(e.get("r")), float(e.get("cx"))] for e in root.iter(ns + "circle")],
     "texts": ["".join(e.itertext()).strip() for e in root.iter(ns + "text")],
     "polylines": len(list(root.iter(ns + "polyline"))),
 }))
@@ -303,8 +303,16 @@ fn study_writes_table_and_plot_and_errors_fall_with_modes() {
         );
     }
     assert!(!texts.contains(&"gcms"), "the failed variant has no series");
-    let circles = v["circles"].as_array().unwrap().len();
-    assert_eq!(circles, 5, "one marker per variant that ran");
+    // the plot is left of the legend panel, whose entries show each series' marker
+    let plot_width = f64::from(flexbody_runtime::study::svg::PLOT_WIDTH);
+    let (plot, legend): (Vec<&Value>, Vec<&Value>) = v["circles"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .partition(|c| c[2].as_f64().unwrap() < plot_width);
+    assert_eq!(plot.len(), 5, "one marker per variant that ran");
+    assert_eq!(legend.len(), 2, "one marker per series in the legend");
+    assert!(texts.contains(&"v5: failed"), "the failed variant is named");
 }
 
 /// `-q` leaves out the progress, the notes and the summaries, not the study's results: one

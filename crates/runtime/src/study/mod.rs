@@ -212,7 +212,7 @@ fn describe(original: &Scene, varied: &Scene, run: &StudyRun) -> (String, Option
 
 /// The mode count a body runs with: its `modes`, or for an ffrf body without one the
 /// number of columns of its body file's basis (what `reduce` reports as modes; for a
-/// Craig–Bampton basis the interfaces' static modes and the fixed-interface modes together).
+/// Craig–Bampton basis the fixed-interface modes plus the static modes it keeps).
 /// `None` for a body without modes, or a file whose basis cannot be read (the run says why).
 fn used_modes(body: &flexbody_io::scene::Body) -> Option<usize> {
     match (&body.model, variant::body_modes(body)) {
