@@ -111,7 +111,7 @@ impl System {
     }
 
     /// Remembers `marker` under `reference` (the scene builder records every reference it
-    /// resolved, including `"<body>@[x, y, z]"`).
+    /// resolved, including `"<body>@[x, y, z]"` and `"<body>@~[x, y, z]"`).
     pub(crate) fn remember_marker(&mut self, reference: String, marker: MarkerRef) {
         self.marker_cache.insert(reference, marker);
     }
@@ -121,7 +121,7 @@ impl System {
     /// [`System::add_ground_frame`] or a scene `[[ground]]`), `"<body>"` (the body frame
     /// origin), `"<body>:<name>"` (a point of [`System::name_marker_point`] or a scene marker,
     /// else an interface of the body file), `"<body>#<node>"` (a mesh node, 0-based), and the
-    /// `"<body>@[x, y, z]"` references the scene used. A marker not made yet is added to its
+    /// `"<body>@[x, y, z]"` / `"<body>@~[x, y, z]"` references the scene used. A marker not made yet is added to its
     /// body (markers add no coordinates; this may be done between steps). The same string
     /// always gives the same marker.
     pub fn find_marker(&mut self, reference: &str) -> Result<MarkerRef, MarkerLookupError> {
@@ -168,8 +168,9 @@ impl System {
                     })?),
                     _ => {
                         return Err(syntax(format!(
-                            "a position reference \"<body>@[x, y, z]\" is resolved against the \
-                             mesh by the scene builder; this system's scene used none such — \
+                            "a position reference \"<body>@[x, y, z]\" or \"<body>@~[x, y, z]\" \
+                             is resolved against the mesh by the scene builder; this system's \
+                             scene used none such — \
                              name the node as \"{body_name}#<node>\""
                         )))
                     }
