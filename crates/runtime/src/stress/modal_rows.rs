@@ -15,7 +15,7 @@ use faer::prelude::ReborrowMut;
 use faer::traits::ComplexField;
 use faer::{Accum, MatMut, MatRef, Par};
 
-use super::panel_kernel::{self, PanelShape};
+use super::panel_kernel::{self, NodePanel, PanelShape};
 
 /// Precision in which the rows are kept (docs/theory.md §13.12, §13.14).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -81,8 +81,7 @@ fn position(layout: Layout, count: usize, i: usize, c: usize) -> usize {
 }
 
 /// A stored row value: f64, or f32 (widened exactly to f64 when handed out).
-trait Entry: ComplexField + Copy + Into<f64> + Send + Sync {
-    const ZERO: Self;
+trait Entry: ComplexField + Copy + Default + Into<f64> + Send + Sync {
     const ONE: Self;
 
     /// The panel product C = A Z (`a` from the panel's first row, column stride `shape.lda`;
@@ -112,12 +111,10 @@ fn faer_panel_product<T: Entry>(shape: PanelShape, a: &[T], z: &[T], c: &mut [T]
 }
 
 impl Entry for f64 {
-    const ZERO: f64 = 0.0;
     const ONE: f64 = 1.0;
 }
 
 impl Entry for f32 {
-    const ZERO: f32 = 0.0;
     const ONE: f32 = 1.0;
 
     /// The register-tiled AVX2 + FMA kernel when the CPU has it (docs/theory.md §13.20),
@@ -373,6 +370,23 @@ impl ModalRows {
             Values::Double(data) => {
                 self.squared_panels(data, zeta, b, &mut scratch.product, squared, &mut f);
             }
+            Values::Single(data)
+                if self.layout == Layout::ComponentPanels && crate::kernels::has_avx2_fma() =>
+            {
+                // fused on the register tile: no f32 panel (docs/theory.md §13.22)
+                let z = rounded(&mut scratch.zeta_single, zeta);
+                let (rows, m) = (6 * self.nodes, self.m);
+                let form = move |first: usize, count: usize, squared: &mut [f64]| {
+                    let panel = NodePanel {
+                        nodes: count,
+                        inner: m,
+                        columns: b,
+                        lda: rows,
+                    };
+                    panel_kernel::panel_von_mises_squared(panel, &data[6 * first..], z, squared);
+                };
+                self.panels_formed_by(b, 1, squared, form, |first, _, sq, r| f(r, first, sq));
+            }
             Values::Single(data) => {
                 let z = rounded(&mut scratch.zeta_single, zeta);
                 let product = &mut scratch.product_single;
@@ -385,8 +399,9 @@ impl ModalRows {
     /// [`ModalRows::for_each_in_block`]) written into `out`, `b` rows of 6k values (row r's
     /// values of node i at `6k·r + 6i + c`, the order of a `stress` or `strain` row): double
     /// rows are multiplied straight into `out`, panel by panel, with no copy; single rows are
-    /// multiplied in f32 panel by panel and widened exactly into `out`. The values equal
-    /// those [`ModalRows::for_each_in_block`] hands out, bit for bit.
+    /// multiplied in f32 on the register tile and each sum widened exactly into `out` (on a
+    /// CPU without AVX2 + FMA: into an f32 panel, then widened; docs/theory.md §13.22). The
+    /// values equal those [`ModalRows::for_each_in_block`] hands out, bit for bit.
     ///
     /// # Panics
     /// If the rows are not node-major ([`Layout::NodeMajor`]) or the lengths do not match (a
@@ -408,6 +423,21 @@ impl ModalRows {
         }
         let data = match &self.values {
             Values::Double(data) => data,
+            Values::Single(data) if crate::kernels::has_avx2_fma() => {
+                let z = rounded(&mut scratch.zeta_single, zeta);
+                let (rows, m) = (6 * self.nodes, self.m);
+                let panel = move |first: usize, dst: MatMut<'_, f64>| {
+                    let shape = PanelShape {
+                        rows: dst.nrows(),
+                        inner: m,
+                        columns: b,
+                        lda: rows,
+                    };
+                    panel_kernel::panel_product_widened(shape, &data[6 * first..], z, dst);
+                };
+                self.write_groups(out, b, panel);
+                return;
+            }
             Values::Single(data) => {
                 let z = rounded(&mut scratch.zeta_single, zeta);
                 let product = &mut scratch.product_single;
@@ -422,8 +452,24 @@ impl ModalRows {
         };
         let a = MatRef::from_column_major_slice(data, rows, self.m);
         let z = MatRef::from_column_major_slice(zeta, self.m, b);
-        // the b rows of 6k values are a 6k × b matrix of column stride 6k; each group of
-        // panels owns its rows of it
+        let panel = move |first: usize, dst: MatMut<'_, f64>| {
+            let panel = a.subrows(6 * first, dst.nrows());
+            faer::linalg::matmul::matmul(dst, Accum::Replace, panel, z, 1.0, Par::Seq);
+        };
+        self.write_groups(out, b, panel);
+    }
+
+    /// The panels of `out` (b rows of 6k values, a 6k × b matrix of column stride 6k), each
+    /// formed by `panel(first, dst)` into its rows 6·first … of every recorded row, `dst`
+    /// that 6·count × b block: one group of panels per thread, each group owning its rows
+    /// (disjoint blocks of the same matrix; docs/theory.md §13.20).
+    fn write_groups(
+        &self,
+        out: &mut [f64],
+        b: usize,
+        panel: impl Fn(usize, MatMut<'_, f64>) + Sync,
+    ) {
+        let rows = 6 * self.nodes;
         let mut rest = MatMut::from_column_major_slice_mut(out, rows, b);
         let bounds = self.group_bounds(self.block_threads());
         let mut groups = Vec::with_capacity(bounds.len() - 1);
@@ -434,13 +480,12 @@ impl ModalRows {
             groups.push((first, end, mine));
             rest = more;
         }
+        let panel = &panel;
         // rows 6·first … of every recorded row: a height × b matrix of column stride 6k
         let group = move |(start, end, mut dst): (usize, usize, MatMut<'_, f64>)| {
             for first in (start..end).step_by(PANEL_NODES) {
                 let height = 6 * PANEL_NODES.min(end - first);
-                let dst = dst.rb_mut().subrows_mut(6 * (first - start), height);
-                let panel = a.subrows(6 * first, height);
-                faer::linalg::matmul::matmul(dst, Accum::Replace, panel, z, 1.0, Par::Seq);
+                panel(first, dst.rb_mut().subrows_mut(6 * (first - start), height));
             }
         };
         let mut groups = groups.into_iter();
@@ -516,10 +561,9 @@ impl ModalRows {
         zeta: &[T],
         b: usize,
         product: &mut Vec<T>,
-        mut f: impl FnMut(usize, usize, &[T], usize),
+        f: impl FnMut(usize, usize, &[T], usize),
     ) {
-        let (rows, m, nodes) = (6 * self.nodes, self.m, self.nodes);
-        let bounds = self.group_bounds(self.block_threads());
+        let (rows, m) = (6 * self.nodes, self.m);
         let form = move |first: usize, count: usize, c: &mut [T]| {
             let shape = PanelShape {
                 rows: 6 * count,
@@ -529,45 +573,64 @@ impl ModalRows {
             };
             T::panel_product(shape, &data[6 * first..], zeta, c);
         };
+        self.panels_formed_by(b, 6, product, form, f);
+    }
+
+    /// [`ModalRows::panels`] with the values of a panel formed by `form(first, count, c)`,
+    /// `width` values per node and column (`c` is `width`·count × b, column-major), and
+    /// handed out as `f(first, count, column, r)` with `column` the `width`·count values of
+    /// column r: the same groups, threads and order as [`ModalRows::panels`].
+    fn panels_formed_by<U: Copy + Default + Send>(
+        &self,
+        b: usize,
+        width: usize,
+        product: &mut Vec<U>,
+        form: impl Fn(usize, usize, &mut [U]) + Sync,
+        mut f: impl FnMut(usize, usize, &[U], usize),
+    ) {
+        let nodes = self.nodes;
+        let bounds = self.group_bounds(self.block_threads());
+        let form = &form;
         // this thread's panel buffer, then the other groups' products one after the other
-        let own = 6 * PANEL_NODES.min(nodes) * b;
-        let split = 6 * (bounds[1] * PANEL_NODES).min(nodes);
-        let needed = own + (rows - split) * b;
+        let own = width * PANEL_NODES.min(nodes) * b;
+        let split = (bounds[1] * PANEL_NODES).min(nodes);
+        let needed = own + width * (nodes - split) * b;
         // grown once, never zero-filled again: the products replace every value
         if product.len() < needed {
-            product.resize(needed, T::ZERO);
+            product.resize(needed, U::default());
         }
         let (here, mut rest) = product[..needed].split_at_mut(own);
         std::thread::scope(|scope| {
             let mut others = Vec::with_capacity(bounds.len().saturating_sub(2));
             for g in bounds.windows(2).skip(1) {
                 let (start, end) = (g[0] * PANEL_NODES, (g[1] * PANEL_NODES).min(nodes));
-                let (mine, more) = std::mem::take(&mut rest).split_at_mut(6 * (end - start) * b);
+                let (mine, more) =
+                    std::mem::take(&mut rest).split_at_mut(width * (end - start) * b);
                 rest = more;
                 others.push(scope.spawn(move || {
                     for first in (start..end).step_by(PANEL_NODES) {
                         let count = PANEL_NODES.min(end - first);
-                        let at = 6 * (first - start) * b;
-                        form(first, count, &mut mine[at..at + 6 * count * b]);
+                        let at = width * (first - start) * b;
+                        form(first, count, &mut mine[at..at + width * count * b]);
                     }
                 }));
             }
-            for first in (0..split / 6).step_by(PANEL_NODES) {
+            for first in (0..split).step_by(PANEL_NODES) {
                 let count = PANEL_NODES.min(nodes - first);
-                let c = &mut here[..6 * count * b];
+                let c = &mut here[..width * count * b];
                 form(first, count, c);
-                for (r, column) in c.chunks_exact(6 * count).enumerate() {
+                for (r, column) in c.chunks_exact(width * count).enumerate() {
                     f(first, count, column, r);
                 }
             }
             join_all(others);
         });
         let formed = &product[own..needed];
-        for first in (split / 6..nodes).step_by(PANEL_NODES) {
+        for first in (split..nodes).step_by(PANEL_NODES) {
             let count = PANEL_NODES.min(nodes - first);
-            let at = 6 * (first - split / 6) * b;
-            for (r, column) in formed[at..at + 6 * count * b]
-                .chunks_exact(6 * count)
+            let at = width * (first - split) * b;
+            for (r, column) in formed[at..at + width * count * b]
+                .chunks_exact(width * count)
                 .enumerate()
             {
                 f(first, count, column, r);
