@@ -431,38 +431,46 @@ const VON_MISES_COLUMNS: usize = 2;
 unsafe fn von_mises_avx2(panel: NodePanel, a: &[f32], z: &[f32], squared: &mut [f64]) {
     let (n, b) = (panel.nodes, panel.columns);
     let eight = n / 8 * 8;
-    let mut r = 0;
-    while r < b {
-        let w = VON_MISES_COLUMNS.min(b - r);
-        for i in (0..eight).step_by(8) {
+    // node groups outside, columns inside: a group's 6·8·m values of A stay in L1 while
+    // every column of Z passes by
+    for i in (0..eight).step_by(8) {
+        let mut r = 0;
+        while r < b {
+            let w = VON_MISES_COLUMNS.min(b - r);
             // SAFETY: nodes i … i + 8 and columns r … r + w inside the checked shape.
             unsafe {
-                if w == 2 {
-                    von_mises_tile::<2>(panel, a, z, squared, i, r);
-                } else {
-                    von_mises_tile::<1>(panel, a, z, squared, i, r);
+                match (w, n) {
+                    (2, FULL_PANEL) => von_mises_tile::<2, FULL_PANEL>(panel, a, z, squared, i, r),
+                    (2, _) => von_mises_tile::<2, 0>(panel, a, z, squared, i, r),
+                    (_, FULL_PANEL) => von_mises_tile::<1, FULL_PANEL>(panel, a, z, squared, i, r),
+                    _ => von_mises_tile::<1, 0>(panel, a, z, squared, i, r),
                 }
             }
+            r += w;
         }
-        for i in eight..n {
-            for col in r..r + w {
-                squared[col * n + i] = node_von_mises_squared(panel, a, z, i, col);
-            }
+    }
+    for i in eight..n {
+        for r in 0..b {
+            squared[r * n + i] = node_von_mises_squared(panel, a, z, i, r);
         }
-        r += w;
     }
 }
 
+/// Nodes of a full panel (the runtime's 64): its component stride is a constant of the tile,
+/// so the six loads address one pointer plus fixed offsets.
+const FULL_PANEL: usize = 64;
+
 /// One fused tile: nodes i … i + 8, columns r … r + N; per column the six components'
 /// accumulators widened to f64 (two halves of four nodes) and reduced with the operations of
-/// [`crate::stress::von_mises_squared`] in its order (no fused multiply–add there).
+/// [`crate::stress::von_mises_squared`] in its order (no fused multiply–add there). `S` the
+/// panel's node count when known at compile time (0: `panel.nodes`).
 ///
 /// # Safety
 /// AVX2 + FMA; nodes i … i + 8 and columns r … r + N inside the checked shape.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
 #[inline]
-unsafe fn von_mises_tile<const N: usize>(
+unsafe fn von_mises_tile<const N: usize, const S: usize>(
     panel: NodePanel,
     a: &[f32],
     z: &[f32],
@@ -471,7 +479,8 @@ unsafe fn von_mises_tile<const N: usize>(
     r: usize,
 ) {
     use std::arch::x86_64::*;
-    let (m, lda, n) = (panel.inner, panel.lda, panel.nodes);
+    let (m, lda) = (panel.inner, panel.lda);
+    let n = if S > 0 { S } else { panel.nodes };
     let mut acc = [[_mm256_setzero_ps(); N]; 6];
     let (pa, pz) = (a.as_ptr(), z.as_ptr());
     for j in 0..m {
@@ -482,20 +491,23 @@ unsafe fn von_mises_tile<const N: usize>(
                 std::array::from_fn(|q| _mm256_broadcast_ss(&*pz.add((r + q) * m + j)));
             for (c, accc) in acc.iter_mut().enumerate() {
                 let av = _mm256_loadu_ps(col.add(c * n));
-                for q in 0..N {
-                    accc[q] = _mm256_fmadd_ps(av, zb[q], accc[q]);
+                for (x, &zq) in accc.iter_mut().zip(&zb) {
+                    *x = _mm256_fmadd_ps(av, zq, *x);
                 }
             }
         }
     }
     let (half, three) = (_mm256_set1_pd(0.5), _mm256_set1_pd(3.0));
-    for q in 0..N {
+    // per column its six components' accumulators
+    let columns: [[__m256; 6]; N] = std::array::from_fn(|q| std::array::from_fn(|c| acc[c][q]));
+    for (q, column) in columns.iter().enumerate() {
         for h in 0..2 {
             let s: [__m256d; 6] = std::array::from_fn(|c| {
+                let x = column[c];
                 let lanes = if h == 0 {
-                    _mm256_castps256_ps128(acc[c][q])
+                    _mm256_castps256_ps128(x)
                 } else {
-                    _mm256_extractf128_ps::<1>(acc[c][q])
+                    _mm256_extractf128_ps::<1>(x)
                 };
                 _mm256_cvtps_pd(lanes)
             });
@@ -584,6 +596,7 @@ mod tests {
         }
         for (nodes, m, b, extra) in [
             (64, 22, 64, 5616),
+            (64, 5, 3, 0),
             (40, 16, 7, 0),
             (13, 22, 5, 3),
             (1, 3, 1, 0),
