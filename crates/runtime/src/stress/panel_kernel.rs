@@ -159,9 +159,24 @@ unsafe fn tile<const V: usize, const N: usize>(
     r: usize,
 ) {
     use std::arch::x86_64::*;
-    // SAFETY: forwarded from the caller.
-    let acc = unsafe { tile_sums::<V, N>(shape, a, z, i, r) };
-    let h = shape.rows;
+    // the loop of `tile_sums`, written out: kept apart so that the accumulators stay in
+    // registers up to the stores (measured: 30 → 23 GFLOP/s when called)
+    let (m, lda, h) = (shape.inner, shape.lda, shape.rows);
+    let mut acc = [[_mm256_setzero_ps(); N]; V];
+    let (pa, pz) = (a.as_ptr(), z.as_ptr());
+    for j in 0..m {
+        // SAFETY: (j·lda + i + 8V) ≤ (m−1)·lda + h ≤ a.len(); (r + N − 1)·m + j < z.len().
+        unsafe {
+            let col = pa.add(j * lda + i);
+            let av: [__m256; V] = std::array::from_fn(|v| _mm256_loadu_ps(col.add(8 * v)));
+            for q in 0..N {
+                let zb = _mm256_broadcast_ss(&*pz.add((r + q) * m + j));
+                for (accv, &avv) in acc.iter_mut().zip(&av) {
+                    accv[q] = _mm256_fmadd_ps(avv, zb, accv[q]);
+                }
+            }
+        }
+    }
     for q in 0..N {
         for (v, row) in acc.iter().enumerate() {
             // SAFETY: (r + q)·h + i + 8V ≤ h·b ≤ c.len().
