@@ -114,10 +114,11 @@ pub struct Args {
 
     /// Clamp every DOF of the nodes of this node set (Gmsh physical surface group, Abaqus
     /// *NSET/*SURFACE, Nastran set1_<SID>/spc1_<SID>, …) and compute the clamped eigenmodes
-    /// instead of the free-free ones (for verification, e.g. a cantilever). Only for a --for
-    /// list with a mode basis (ffrf, ffrf-lumped, fncf, rigid): the full-order formulations
-    /// (acf, ffrf-full, linear, nonlinear) store none and are held by joints in the scene, so
-    /// --fix (and --basis cb) is refused with them.
+    /// instead of the free-free ones (for verification, e.g. a cantilever). Needs a --for
+    /// list with a mode basis (ffrf, ffrf-lumped, fncf, rigid; e.g. `--for ffrf,ffrf-full` is
+    /// accepted): the full-order formulations (acf, ffrf-full, linear, nonlinear) store no
+    /// basis and are held by joints in the scene, so --fix (and --basis cb) is refused when
+    /// --for names only them.
     #[arg(long, value_name = "NODESET")]
     pub fix: Option<String>,
 
@@ -154,7 +155,10 @@ pub struct Args {
     pub keep_all_static: bool,
 
     /// Add residual (static) modes of six unit wrenches on this node set to the free-free basis
-    /// (inertia relief, M̄-orthogonal to rigid and eigenmodes), repeatable.
+    /// (inertia relief, M̄-orthogonal to rigid and eigenmodes), repeatable. The set is not made
+    /// an interface by this: to hold or load the body at it in a scene (`<body>:<set>`), add
+    /// `--interface NAME` too. With `--basis cb` the interfaces' static modes are part of the
+    /// basis and this option is refused.
     #[arg(long = "static-modes", value_name = "NODESET")]
     pub static_modes: Vec<String>,
 

@@ -226,6 +226,64 @@ fn region_material(value: &str) -> Result<Material, String> {
     Material::preset(value).map_err(|e: MaterialError| e.to_string())
 }
 
+/// A number in the summary's extents: six significant digits, trailing zeros dropped (m).
+fn short_coordinate(v: f64) -> String {
+    let t = format!("{:.6}", v);
+    let t = t.trim_end_matches('0').trim_end_matches('.');
+    if t == "-0" {
+        "0".to_string()
+    } else {
+        t.to_string()
+    }
+}
+
+/// The extent of points per axis for the summary (e.g. the mesh's bounding box
+/// `x 0…1, y 0…0.1, z 0…0.1`): `x = a` where the points share a coordinate (within 1e-9 of
+/// the diagonal), else `x a…b` (m). `None` for no point.
+fn extent_of(points: impl Iterator<Item = [f64; 3]>) -> Option<String> {
+    let mut lo = [f64::INFINITY; 3];
+    let mut hi = [f64::NEG_INFINITY; 3];
+    for p in points {
+        for a in 0..3 {
+            lo[a] = lo[a].min(p[a]);
+            hi[a] = hi[a].max(p[a]);
+        }
+    }
+    if !lo[0].is_finite() {
+        return None;
+    }
+    let diag = (0..3).map(|a| (hi[a] - lo[a]).powi(2)).sum::<f64>().sqrt();
+    let axes = ["x", "y", "z"];
+    Some(
+        (0..3)
+            .map(|a| {
+                if hi[a] - lo[a] <= 1e-9 * diag.max(f64::MIN_POSITIVE) {
+                    format!("{} = {}", axes[a], short_coordinate(lo[a]))
+                } else {
+                    format!(
+                        "{} {}…{}",
+                        axes[a],
+                        short_coordinate(lo[a]),
+                        short_coordinate(hi[a])
+                    )
+                }
+            })
+            .collect::<Vec<_>>()
+            .join(", "),
+    )
+}
+
+/// A node set for the summary: its name, node count and extent, e.g.
+/// `left (66 nodes: x = 0, y 0…0.1, z 0…0.1)`; an index outside the mesh is left out of the
+/// extent (the set's checks report it).
+fn node_set_text(name: &str, set: &[u32], nodes: &[[f64; 3]]) -> String {
+    let points = set.iter().filter_map(|&i| nodes.get(i as usize).copied());
+    match extent_of(points) {
+        Some(e) => format!("{name} ({} nodes: {e})", set.len()),
+        None => format!("{name} ({} nodes)", set.len()),
+    }
+}
+
 fn summary(req: &ReduceRequest, out: &ReduceOutcome) -> String {
     let mut t = Table::default();
     let mesh = &out.mesh;
@@ -252,14 +310,18 @@ fn summary(req: &ReduceRequest, out: &ReduceOutcome) -> String {
     if out.inputs.is_empty() {
         t.row("material", material_text(&req.materials));
     }
-    t.row(
-        "node sets",
-        mesh.node_sets
-            .keys()
-            .cloned()
-            .collect::<Vec<_>>()
-            .join(", "),
-    );
+    if let Some(b) = extent_of(mesh.nodes.iter().copied()) {
+        t.row("bounding box [m]", b);
+    }
+    if mesh.node_sets.is_empty() {
+        t.row("node sets", "none");
+    }
+    for (i, (name, set)) in mesh.node_sets.iter().enumerate() {
+        t.row(
+            if i == 0 { "node sets" } else { "" },
+            node_set_text(name, set, &mesh.nodes),
+        );
+    }
     for (i, note) in out.notes.iter().enumerate() {
         t.row(if i == 0 { "notes" } else { "" }, note.clone());
     }
@@ -450,4 +512,30 @@ fn material_text(m: &Materials) -> String {
         text.push_str(&format!("; region {region}: {}", one(x)));
     }
     text
+}
+
+#[cfg(test)]
+mod summary_tests {
+    use super::{extent_of, node_set_text};
+
+    #[test]
+    fn extents_name_flat_axes_and_ranges_in_metres() {
+        let nodes = [
+            [0.0, 0.0, 0.0],
+            [1.0, 0.1, 0.0],
+            [1.0, 0.0, 0.1],
+            [0.5, -0.0, 0.05],
+        ];
+        assert_eq!(
+            extent_of(nodes.iter().copied()).unwrap(),
+            "x 0…1, y 0…0.1, z 0…0.1"
+        );
+        // a face: the flat axis as `x = 1`; an index outside the mesh is left out
+        assert_eq!(
+            node_set_text("right", &[1, 2, 99], &nodes),
+            "right (3 nodes: x = 1, y 0…0.1, z 0…0.1)"
+        );
+        assert_eq!(node_set_text("none", &[], &nodes), "none (0 nodes)");
+        assert!(extent_of(std::iter::empty()).is_none());
+    }
 }
