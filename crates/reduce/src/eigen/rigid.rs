@@ -124,6 +124,20 @@ pub fn abs_gram(k: &SparseColMat<usize, f64>, x: MatRef<'_, f64>) -> Mat<f64> {
     g
 }
 
+/// Columns `c0 .. c0 + w` of X packed row by row (`out[i·w + c] = f(X[i, c0 + c])`), so that a
+/// pass over K̄'s row i reads the w values of each of its entries' rows together.
+fn packed_rows(x: MatRef<'_, f64>, c0: usize, w: usize, f: impl Fn(f64) -> f64) -> Vec<f64> {
+    let nd = x.nrows();
+    let mut out = vec![0.0f64; nd * w];
+    for c in 0..w {
+        let col = x.col(c0 + c);
+        for i in 0..nd {
+            out[i * w + c] = f(col[i]);
+        }
+    }
+    out
+}
+
 /// `|x_j|ᵀ |K̄| |x_j|` per column of X: the diagonal of [`abs_gram`] (same units).
 ///
 /// Only the diagonal is formed: K̄ is read once per [`QUOTIENT_CHUNK`] columns of X (packed row
@@ -137,13 +151,7 @@ pub fn abs_quotients(k: &SparseColMat<usize, f64>, x: MatRef<'_, f64>) -> Vec<f6
     let mut c0 = 0;
     while c0 < b {
         let w = QUOTIENT_CHUNK.min(b - c0);
-        let mut ax = vec![0.0f64; nd * w];
-        for c in 0..w {
-            let col = x.col(c0 + c);
-            for i in 0..nd {
-                ax[i * w + c] = col[i].abs();
-            }
-        }
+        let ax = packed_rows(x, c0, w, f64::abs);
         let partial: Vec<[f64; QUOTIENT_CHUNK]> = (0..nd.div_ceil(ROWS_PER_TASK))
             .into_par_iter()
             .map(|task| {
@@ -192,13 +200,7 @@ pub(crate) fn stiffness_and_abs_quotients(
     let mut c0 = 0;
     while c0 < b {
         let w = QUOTIENT_CHUNK.min(b - c0);
-        let mut xt = vec![0.0f64; nd * w];
-        for c in 0..w {
-            let col = x.col(c0 + c);
-            for i in 0..nd {
-                xt[i * w + c] = col[i];
-            }
-        }
+        let xt = packed_rows(x, c0, w, |v| v);
         let mut yt = vec![0.0f64; nd * w];
         let partial: Vec<[f64; QUOTIENT_CHUNK]> = yt
             .par_chunks_mut(w * ROWS_PER_TASK)
