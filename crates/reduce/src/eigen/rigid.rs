@@ -138,6 +138,15 @@ fn packed_rows(x: MatRef<'_, f64>, c0: usize, w: usize, f: impl Fn(f64) -> f64) 
     out
 }
 
+/// Adds the row tasks' partial sums into `q` in task order (thread-count independent).
+fn add_partial_sums(q: &mut [f64], partial: &[[f64; QUOTIENT_CHUNK]]) {
+    for p in partial {
+        for (s, &v) in q.iter_mut().zip(p) {
+            *s += v;
+        }
+    }
+}
+
 /// `|x_j|ᵀ |K̄| |x_j|` per column of X: the diagonal of [`abs_gram`] (same units).
 ///
 /// Only the diagonal is formed: K̄ is read once per [`QUOTIENT_CHUNK`] columns of X (packed row
@@ -174,11 +183,7 @@ pub fn abs_quotients(k: &SparseColMat<usize, f64>, x: MatRef<'_, f64>) -> Vec<f6
                 sum
             })
             .collect();
-        for p in &partial {
-            for c in 0..w {
-                q[c0 + c] += p[c];
-            }
-        }
+        add_partial_sums(&mut q[c0..c0 + w], &partial);
         c0 += w;
     }
     q
@@ -227,11 +232,7 @@ pub(crate) fn stiffness_and_abs_quotients(
                 sum
             })
             .collect();
-        for p in &partial {
-            for c in 0..w {
-                q[c0 + c] += p[c];
-            }
-        }
+        add_partial_sums(&mut q[c0..c0 + w], &partial);
         for c in 0..w {
             let mut col = y.rb_mut().col_mut(c0 + c);
             for i in 0..nd {
