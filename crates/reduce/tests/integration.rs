@@ -57,5 +57,6 @@ mod invariants_brute_force;
 mod invariants_free_free;
 mod invariants_rigid;
 mod mesh_formats;
+mod modal_truncation_stress;
 mod static_modes;
 mod stress_modes;
