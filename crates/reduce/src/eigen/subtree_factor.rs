@@ -315,6 +315,7 @@ where
         ))
         .map_err(|_| FactorError::Faer("out of memory (scratch)".into()))?;
         let mut tmp: Vec<T> = Vec::new();
+        let mut rmap: Vec<usize> = Vec::new();
         for s in range {
             let (s0, s1) = (begin[s], end[s]);
             let s_pat = pattern(sym, s);
@@ -324,17 +325,18 @@ where
             }
             let (head, tail) = vals.split_at_mut(vp[s] - off);
             let head: &[T] = head;
-            let mut ls =
-                MatMut::from_column_major_slice_mut(&mut tail[..vp[s + 1] - vp[s]], nr, nc);
+            // supernode s, column-major nr × nc
+            let lsv = &mut tail[..vp[s + 1] - vp[s]];
             // columns of A
             for j in s0..s1 {
                 let a = self.a;
+                let col = &mut lsv[(j - s0) * nr..(j - s0 + 1) * nr];
                 for (&i, &v) in a.row_idx_of_col_raw(j).iter().zip(a.val_of_col(j)) {
                     if i < j {
                         continue;
                     }
                     let ix = if i >= s1 { local[i] } else { i - s0 };
-                    ls[(ix, j - s0)] += v;
+                    col[ix] += v;
                 }
             }
             // updates from the descendants
@@ -374,16 +376,13 @@ where
                     T::one_impl(),
                     par,
                 );
-                let t = t.rb();
-                for jj in 0..mid {
-                    let col = d_pat[first + jj] - s0;
-                    for ii in jj..rows {
-                        let r = d_pat[first + ii];
-                        let row = if ii < mid { r - s0 } else { local[r] };
-                        ls[(row, col)] -= t[(ii, jj)];
-                    }
-                }
+                // the rows of the update in supernode s (the first `mid` are its columns)
+                rmap.clear();
+                rmap.extend(d_pat[first..first + mid].iter().map(|&r| r - s0));
+                rmap.extend(d_pat[first + mid..].iter().map(|&r| local[r]));
+                subtract_update(lsv, nr, &tmp[..rows * mid], &rmap);
             }
+            let ls = MatMut::from_column_major_slice_mut(lsv, nr, nc);
             let (mut top, mut bot) = ls.split_at_row_mut(nc);
             let pivots = cholesky_in_place(
                 top.rb_mut(),
@@ -403,6 +402,38 @@ where
             }
         }
         Ok(())
+    }
+}
+
+/// Subtracts the lower trapezoid of the update `t` (column-major, `rmap.len()` rows × `mid`
+/// columns, `mid` ≤ rows) from the supernode `ls` (column-major with `nr` rows): row `ii` of `t`
+/// goes to row `rmap[ii]` of `ls` and column `jj` to column `rmap[jj]` (the first `mid` rows of the
+/// update are columns of the supernode), for `ii ≥ jj`. Each entry is subtracted once, in the same
+/// order as an entry-by-entry scatter; a run of consecutive target rows is one slice loop.
+fn subtract_update<T>(ls: &mut [T], nr: usize, t: &[T], rmap: &[usize])
+where
+    T: faer::traits::ComplexField<Real = T> + faer::traits::RealField + Copy,
+{
+    let rows = rmap.len();
+    if rows == 0 {
+        return;
+    }
+    let mid = t.len() / rows;
+    // both patterns ascend, so the target rows are consecutive iff the span equals the count
+    let consecutive = rmap[rows - 1] - rmap[0] == rows - 1;
+    for jj in 0..mid {
+        let dst = &mut ls[rmap[jj] * nr..(rmap[jj] + 1) * nr];
+        let src = &t[jj * rows + jj..(jj + 1) * rows];
+        if consecutive {
+            let r0 = rmap[jj];
+            for (x, &v) in dst[r0..r0 + src.len()].iter_mut().zip(src) {
+                *x -= v;
+            }
+        } else {
+            for (&r, &v) in rmap[jj..].iter().zip(src) {
+                dst[r] -= v;
+            }
+        }
     }
 }
 
