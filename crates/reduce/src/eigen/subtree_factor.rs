@@ -450,6 +450,31 @@ mod tests {
     use faer::sparse::{SparseColMat, Triplet};
     use faer::Side;
 
+    /// `subtract_update` equals the entry-by-entry scatter of the lower trapezoid bit for bit,
+    /// with consecutive and with scattered target rows.
+    #[test]
+    fn update_subtraction_equals_the_entrywise_scatter() {
+        let (nr, nc) = (11usize, 3usize);
+        // rows of the update: columns 1, 2 of the supernode, then rows below it (≥ nc)
+        for rmap in [vec![1usize, 2, 3, 4, 5, 6], vec![1, 2, 5, 7, 8, 10]] {
+            let (rows, mid) = (rmap.len(), 2usize);
+            let t: Vec<f64> = (0..rows * mid)
+                .map(|k| 0.1 + (k as f64 * 0.7).sin())
+                .collect();
+            let ls0: Vec<f64> = (0..nr * nc).map(|k| 1.0 / (k as f64 + 1.5)).collect();
+            let mut expected = ls0.clone();
+            for jj in 0..mid {
+                for (ii, &r) in rmap.iter().enumerate().skip(jj) {
+                    expected[rmap[jj] * nr + r] -= t[jj * rows + ii];
+                }
+            }
+            let mut got = ls0.clone();
+            subtract_update(&mut got, nr, &t, &rmap);
+            assert_eq!(got, expected, "rows {rmap:?}");
+            assert_ne!(got, ls0);
+        }
+    }
+
     /// Lower triangle of a 3-D grid Laplacian (m³ nodes, 7-point stencil, diagonally dominant)
     /// with pseudo-random off-diagonal weights.
     fn grid_lower(m: usize) -> SparseColMat<usize, f64> {
