@@ -9,11 +9,15 @@
 //! on its hinge under gravity (1 ms steps) as `ffrf`, with one tip `position` output and then
 //! in addition: `stress` at a set of 1000 nodes (every 6th mesh node), `von_mises` at the same
 //! nodes, and `max_von_mises` of the whole body (all 6590 nodes every step, with its hot-spot
-//! table); then the same three with `stress_precision = "single"` (f32 rows and products),
-//! and with `stress_threads = 2` (the batches' panel products on two threads: single
-//! `stress` and `von_mises`, the whole-body maximum in both precisions).
-//! Each case: best of `--repeats` runs of the integration (the summary's wall time,
-//! recording included), and the ratio to the run without stress outputs; then the stress
+//! table); each in double and in single precision (`stress_precision = "single"`: f32 rows
+//! and products), each on one thread and with `stress_threads = 2` (each batch's panels in
+//! two groups, one per thread, each thread handing out its own group, docs/theory.md
+//! §13.24). The scenes are built first and the run without stress outputs is run twice
+//! untimed (the host's warm-up); then the `--repeats` rounds run every case once in turn
+//! (round robin), so that no case pays the warm-up or a slow phase of the host alone.
+//! Each case: best of its `--repeats` runs of the integration (the summary's wall time,
+//! recording included, and the process CPU time), and the wall and CPU ratios to the run
+//! without stress outputs, one thread and two side by side; then the stress
 //! output evaluated alone at the run's final state as the run evaluates it (batches of
 //! `BATCH_ROWS` rows, docs/theory.md §13.14): µs per row and GFLOP/s of its product. Wall and
 //! process CPU times are both given: on a loaded machine the wall clock also counts the time
@@ -22,8 +26,8 @@
 //! First (and alone with `--floor`): the compute floor of the batched evaluation, faer's
 //! matrix–matrix product of a 6000 × m block (1000 nodes, m = `--modes` + 6 columns of the
 //! Craig–Bampton basis) with an m × B block of modal coordinates, B = 16 … 256, in panels of
-//! 64 nodes as the runtime forms it, in f64 and f32 on one thread, and in f32 by the
-//! runtime's own register-tiled kernel (docs/theory.md §13.20): GFLOP/s and µs per row
+//! 64 nodes as the runtime forms it, in f64 and f32 on one thread, and by the runtime's own
+//! register-tiled kernels in f64 and f32 (docs/theory.md §13.20, §13.24): GFLOP/s and µs per row
 //! (2·6000·m flop each).
 
 use std::path::{Path, PathBuf};
@@ -92,12 +96,26 @@ fn scene(file: &Path, o: &Opts, outputs: &str) -> String {
 /// One case: the best integration wall time over the repeats \[s\], the steps, the outputs'
 /// values per row, and the stress output's evaluation alone (if the case has one).
 struct Case {
+    /// Best wall time of the run (the summary's) \[s\].
     wall: f64,
     /// Best CPU time of the run (process CPU clock, page faults included) \[s\].
     cpu: f64,
     steps: u64,
     width: usize,
     kernel: Option<Kernel>,
+}
+
+impl Case {
+    /// No run yet.
+    fn new() -> Case {
+        Case {
+            wall: f64::INFINITY,
+            cpu: f64::INFINITY,
+            steps: 0,
+            width: 0,
+            kernel: None,
+        }
+    }
 }
 
 /// The stress output evaluated alone at the run's final state, as the run records it (a
@@ -123,33 +141,33 @@ const TWO: &str = "stress_threads = 2\n";
 /// Rows (÷ 8 batches) per timed pass of the kernel.
 const KERNEL_REPS: usize = 200;
 
-fn time_run(dir: &Path, name: &str, text: &str, repeats: usize) -> Result<Case, String> {
+/// The scene `text` written to `dir/name.toml`, loaded and built.
+fn build_case(
+    dir: &Path,
+    name: &str,
+    text: &str,
+) -> Result<flexbody_runtime::scene::Built, String> {
     let path = dir.join(format!("{name}.toml"));
     std::fs::write(&path, text).map_err(|e| format!("{}: {e}", path.display()))?;
     let scene = flexbody_io::scene::load_scene(&path).map_err(|e| e.to_string())?;
-    let built = flexbody_runtime::scene::build(&scene).map_err(|e| e.to_string())?;
-    let mut case = Case {
-        wall: f64::INFINITY,
-        cpu: f64::INFINITY,
-        steps: 0,
-        width: 0,
-        kernel: None,
-    };
-    let mut last = None;
-    for _ in 0..repeats {
-        let c = process_cpu_seconds();
-        let r = flexbody_runtime::run::run(&built, name, &mut |_| {})
-            .map_err(|e| format!("{name}: {e}"))?;
-        case.cpu = case.cpu.min(process_cpu_seconds() - c);
-        case.wall = case.wall.min(r.summary.wall_time_s);
-        case.steps = r.summary.steps;
-        case.width = r.recorder.outputs().map(|(s, _)| s.columns.len()).sum();
-        last = Some(r.state);
-    }
-    if let Some(state) = last {
-        case.kernel = time_kernel(&built, &state, repeats);
-    }
-    Ok(case)
+    flexbody_runtime::scene::build(&scene).map_err(|e| e.to_string())
+}
+
+/// One timed run of `built` into `case` (best wall and CPU so far), returning its final
+/// state.
+fn time_run(
+    built: &flexbody_runtime::scene::Built,
+    name: &str,
+    case: &mut Case,
+) -> Result<flexbody_runtime::integrator::State, String> {
+    let c = process_cpu_seconds();
+    let r =
+        flexbody_runtime::run::run(built, name, &mut |_| {}).map_err(|e| format!("{name}: {e}"))?;
+    case.cpu = case.cpu.min(process_cpu_seconds() - c);
+    case.wall = case.wall.min(r.summary.wall_time_s);
+    case.steps = r.summary.steps;
+    case.width = r.recorder.outputs().map(|(s, _)| s.columns.len()).sum();
+    Ok(r.state)
 }
 
 /// [`Kernel`] of the first stress output of `built` at `state`, best of `repeats` passes.
@@ -171,12 +189,13 @@ fn time_kernel(
     }
     let mut scratch = flexbody_runtime::stress::StressScratch::default();
     let mut out = vec![0.0; batch * plan.columns.len()];
-    let mut peaks = vec![0.0f64; probe.nodes().len()];
+    let mut peaks = flexbody_runtime::stress::NodePeaks::new(probe.nodes().len());
+    let times: Vec<f64> = (0..batch).map(|r| r as f64 * 1e-3).collect();
     let (mut seconds, mut wall) = (f64::INFINITY, f64::INFINITY);
     for _ in 0..repeats {
         let (t, clock) = (process_cpu_seconds(), std::time::Instant::now());
         for _ in 0..KERNEL_REPS / 8 {
-            let book = |_, i: usize, squared: f64| peaks[i] = peaks[i].max(squared);
+            let book = Some((&mut peaks, &times[..]));
             probe.evaluate_block(&block, batch, &mut scratch, book, &mut out);
             std::hint::black_box(&mut out);
         }
@@ -241,6 +260,37 @@ fn gemm_seconds<T: faer::traits::ComplexField + Copy + From<f32>>(
     best
 }
 
+/// Best CPU seconds of one product C = A Z as [`gemm_seconds`] in f64, by the runtime's
+/// double-precision register tile (`flexbody_runtime::stress::double_panel_product`,
+/// docs/theory.md §13.24) instead of faer.
+fn double_kernel_seconds(rows: usize, m: usize, b: usize, repeats: usize) -> f64 {
+    use flexbody_runtime::stress::{double_panel_product, PanelShape};
+    let value = |i: usize| ((i * 7919) % 1000) as f64 * 1e-3 - 0.5;
+    let a: Vec<f64> = (0..rows * m).map(value).collect();
+    let z: Vec<f64> = (0..m * b).map(|i| value(i + 17)).collect();
+    let mut c = vec![0.0f64; rows * b];
+    let reps = (2e10 / (2.0 * (rows * m * b) as f64 * 1e3)).ceil().max(1.0) as usize;
+    let mut best = f64::INFINITY;
+    for _ in 0..repeats.max(3) {
+        let t = process_cpu_seconds();
+        for _ in 0..reps {
+            for first in (0..rows).step_by(FLOOR_PANEL) {
+                let h = FLOOR_PANEL.min(rows - first);
+                let shape = PanelShape {
+                    rows: h,
+                    inner: m,
+                    columns: b,
+                    lda: rows,
+                };
+                double_panel_product(shape, &a[first..], &z, &mut c[..h * b]);
+                std::hint::black_box(&mut c);
+            }
+        }
+        best = best.min((process_cpu_seconds() - t) / reps as f64);
+    }
+    best
+}
+
 /// Best CPU seconds of one product C = A Z as [`gemm_seconds`], by the runtime's
 /// single-precision panel kernel (`flexbody_runtime::stress::single_panel_product`, the
 /// register-tiled AVX2 + FMA kernel, docs/theory.md §13.20) instead of faer.
@@ -281,7 +331,7 @@ fn floor_table(o: &Opts) -> String {
         "Compute floor of the batched evaluation: faer `matmul` of the 6000 × {m} stress-mode \
          block (1000 nodes, {} modes + {STATIC_COLUMNS} static columns) with {m} × B modal \
          coordinates in panels of 64 nodes, one thread, CPU time, best of {} ({:.0} kflop per row):\n\n\
-         | B | f64 GFLOP/s | f64 µs per row | f32 GFLOP/s | f32 µs per row | f32 kernel GFLOP/s | f32 kernel µs per row |\n|---|---|---|---|---|---|---|\n",
+         | B | f64 GFLOP/s | f64 µs per row | f64 kernel GFLOP/s | f64 kernel µs per row | f32 GFLOP/s | f32 µs per row | f32 kernel GFLOP/s | f32 kernel µs per row |\n|---|---|---|---|---|---|---|---|---|\n",
         o.modes,
         o.repeats.max(3),
         flop / 1e3
@@ -290,10 +340,13 @@ fn floor_table(o: &Opts) -> String {
         let d = gemm_seconds::<f64>(rows, m, b, o.repeats) / b as f64;
         let s = gemm_seconds::<f32>(rows, m, b, o.repeats) / b as f64;
         let k = kernel_seconds(rows, m, b, o.repeats) / b as f64;
+        let dk = double_kernel_seconds(rows, m, b, o.repeats) / b as f64;
         md.push_str(&format!(
-            "| {b} | {:.1} | {:.2} | {:.1} | {:.2} | {:.1} | {:.2} |\n",
+            "| {b} | {:.1} | {:.2} | {:.1} | {:.2} | {:.1} | {:.2} | {:.1} | {:.2} |\n",
             flop / d / 1e9,
             1e6 * d,
+            flop / dk / 1e9,
+            1e6 * dk,
             flop / s / 1e9,
             1e6 * s,
             flop / k / 1e9,
@@ -330,8 +383,7 @@ fn run(o: &Opts) -> Result<(), String> {
     );
     let set: Vec<String> = (0..1000).map(|k| format!("\"arm#{}\"", 6 * k)).collect();
     let set = set.join(", ");
-    let cases = [
-        ("no stress output", String::new()),
+    let outputs = [
         (
             "stress at 1000 nodes",
             format!("[[output]]\nname = \"s\"\nat = [{set}]\nquantity = \"stress\"\n"),
@@ -344,89 +396,106 @@ fn run(o: &Opts) -> Result<(), String> {
             "max_von_mises of all 6590 nodes",
             "[[output]]\nname = \"peak\"\nat = \"arm\"\nquantity = \"max_von_mises\"\n".to_string(),
         ),
-        (
-            "stress at 1000 nodes, single",
-            format!("[[output]]\nname = \"s\"\nat = [{set}]\nquantity = \"stress\"\n{SINGLE}"),
-        ),
-        (
-            "von_mises at 1000 nodes, single",
-            format!("[[output]]\nname = \"vm\"\nat = [{set}]\nquantity = \"von_mises\"\n{SINGLE}"),
-        ),
-        (
-            "max_von_mises of all 6590 nodes, single",
-            format!(
-                "[[output]]\nname = \"peak\"\nat = \"arm\"\nquantity = \"max_von_mises\"\n{SINGLE}"
-            ),
-        ),
-        (
-            "stress at 1000 nodes, single, 2 threads",
-            format!("[[output]]\nname = \"s\"\nat = [{set}]\nquantity = \"stress\"\n{SINGLE}{TWO}"),
-        ),
-        (
-            "von_mises at 1000 nodes, single, 2 threads",
-            format!(
-                "[[output]]\nname = \"vm\"\nat = [{set}]\nquantity = \"von_mises\"\n{SINGLE}{TWO}"
-            ),
-        ),
-        (
-            "max_von_mises of all 6590 nodes, 2 threads",
-            format!("[[output]]\nname = \"peak\"\nat = \"arm\"\nquantity = \"max_von_mises\"\n{TWO}"),
-        ),
-        (
-            "max_von_mises of all 6590 nodes, single, 2 threads",
-            format!(
-                "[[output]]\nname = \"peak\"\nat = \"arm\"\nquantity = \"max_von_mises\"\n{SINGLE}{TWO}"
-            ),
-        ),
     ];
-    let mut rows = Vec::new();
-    for (k, (label, outputs)) in cases.iter().enumerate() {
-        let case = time_run(
+    // (label, outputs, threads): the base, then per precision and output one and two threads
+    let mut cases = vec![("no stress output".to_string(), String::new(), 1)];
+    for (precision, key) in [("double", ""), ("single", SINGLE)] {
+        for (label, text) in &outputs {
+            for (threads, extra) in [(1, ""), (2, TWO)] {
+                cases.push((
+                    format!("{label}, {precision}"),
+                    format!("{text}{key}{extra}"),
+                    threads,
+                ));
+            }
+        }
+    }
+    let mut built = Vec::new();
+    for (k, (_, outputs, _)) in cases.iter().enumerate() {
+        built.push(build_case(
             &o.out,
             &format!("stress{k}"),
             &scene(&file, o, outputs),
-            o.repeats,
-        )?;
-        eprintln!(
-            "bench-stress: {label}: {:.4} s for {} steps ({} values per row)",
-            case.wall, case.steps, case.width
-        );
-        rows.push((label, case));
+        )?);
     }
-    let base = rows[0].1.wall;
+    // the host's warm-up: the base run twice, untimed
+    for _ in 0..2 {
+        time_run(&built[0], "warm-up", &mut Case::new())?;
+    }
+    let mut runs: Vec<Case> = cases.iter().map(|_| Case::new()).collect();
+    let mut last = vec![None; cases.len()];
+    for round in 0..o.repeats {
+        for (k, b) in built.iter().enumerate() {
+            last[k] = Some(time_run(b, &format!("stress{k}"), &mut runs[k])?);
+        }
+        eprintln!("bench-stress: round {} of {} done", round + 1, o.repeats);
+    }
+    for (k, state) in last.iter().enumerate() {
+        if let Some(state) = state {
+            runs[k].kernel = time_kernel(&built[k], state, o.repeats);
+        }
+    }
+    print_tables(o, &cases, &runs);
+    Ok(())
+}
+
+/// The run table (one and two threads side by side, wall and CPU ratios to the run without
+/// stress outputs) and the kernel table of the `cases` (label, outputs, threads) and their
+/// `runs`.
+fn print_tables(o: &Opts, cases: &[(String, String, usize)], runs: &[Case]) {
+    let base = &runs[0];
+    let per_step = |t: f64| 1e6 * t / base.steps.max(1) as f64;
     println!(
-        "Block `block_tet10.msh` (6590 nodes), Craig–Bampton on `left`, {} modes, `ffrf`, {} steps of 1 ms, best of {} (`bench-stress --modes {} --end {} --repeats {}`):\n",
-        o.modes, rows[0].1.steps, o.repeats, o.modes, o.end, o.repeats
+        "Block `block_tet10.msh` (6590 nodes), Craig–Bampton on `left`, {} modes, `ffrf`, {} steps of 1 ms, \
+         best of {} runs per case taken round robin after a warm-up (`bench-stress --modes {} --end {} --repeats {}`); \
+         ratios to the run without stress outputs ({:.1} µs per step wall, {:.1} CPU):\n",
+        o.modes,
+        base.steps,
+        o.repeats,
+        o.modes,
+        o.end,
+        o.repeats,
+        per_step(base.wall),
+        per_step(base.cpu)
     );
-    let base_cpu = rows[0].1.cpu;
-    println!("| outputs besides the tip position | values per row | run wall time [s] | µs per step | ratio to no stress output | run CPU time [s] | CPU µs per step | CPU ratio |");
-    println!("|---|---|---|---|---|---|---|---|");
-    for (label, c) in &rows {
-        let per_step = |t: f64| 1e6 * t / c.steps.max(1) as f64;
-        println!(
-            "| {label} | {} | {:.4} | {:.1} | {:.2} | {:.4} | {:.1} | {:.2} |",
-            c.width,
-            c.wall,
+    println!("| outputs besides the tip position | values per row | 1 thread: wall µs per step | wall ratio | CPU µs per step | CPU ratio | 2 threads: wall µs per step | wall ratio | CPU µs per step | CPU ratio |");
+    println!("|---|---|---|---|---|---|---|---|---|---|");
+    let cells = |c: &Case| {
+        format!(
+            "{:.1} | {:.2} | {:.1} | {:.2}",
             per_step(c.wall),
-            c.wall / base,
-            c.cpu,
+            c.wall / base.wall,
             per_step(c.cpu),
-            c.cpu / base_cpu
+            c.cpu / base.cpu
+        )
+    };
+    println!(
+        "| no stress output | {} | {} | – | – | – | – |",
+        base.width,
+        cells(base)
+    );
+    for k in (1..cases.len()).step_by(2) {
+        println!(
+            "| {} | {} | {} | {} |",
+            cases[k].0,
+            runs[k].width,
+            cells(&runs[k]),
+            cells(&runs[k + 1])
         );
     }
     println!(
         "\nThe stress output evaluated alone at the final state, batches of {} rows \
-         ({} rows, best of {}, CPU time):\n",
+         ({} rows, best of {}):\n",
         flexbody_runtime::run::BATCH_ROWS,
         KERNEL_REPS / 8 * flexbody_runtime::run::BATCH_ROWS,
         o.repeats
     );
-    println!("| output | recovery data read per batch [KB] | CPU µs per row | GFLOP/s per CPU second | wall µs per row |");
-    println!("|---|---|---|---|---|");
-    for (label, c) in &rows {
+    println!("| output | threads | recovery data read per batch [KB] | CPU µs per row | GFLOP/s per CPU second | wall µs per row |");
+    println!("|---|---|---|---|---|---|");
+    for ((label, _, threads), c) in cases.iter().zip(runs) {
         if let Some(k) = &c.kernel {
             println!(
-                "| {label} | {:.0} | {:.2} | {:.1} | {:.2} |",
+                "| {label} | {threads} | {:.0} | {:.2} | {:.1} | {:.2} |",
                 k.bytes as f64 / 1e3,
                 1e6 * k.seconds,
                 k.flop / k.seconds / 1e9,
@@ -434,5 +503,4 @@ fn run(o: &Opts) -> Result<(), String> {
             );
         }
     }
-    Ok(())
 }

@@ -184,7 +184,7 @@ pub const BATCH_ROWS: usize = 64;
 #[derive(Debug, Clone)]
 pub struct OutputHistory {
     previous: Vec<Option<Vec<f64>>>,
-    peaks: Vec<Option<NodePeaks>>,
+    peaks: Vec<Option<crate::stress::NodePeaks>>,
     /// Buffers each stress output reuses from row to row.
     scratch: Vec<crate::stress::StressScratch>,
     /// Per batched stress output the states of the pending rows (m values per row).
@@ -266,11 +266,11 @@ impl OutputHistory {
             let out = recorder.rows_mut(k, self.pending_first, count);
             let (states, scratch) = (&self.states[k], &mut self.scratch[k]);
             if p.quantity() == Quantity::MaxVonMises {
-                let peaks = self.peaks[k].get_or_insert_with(|| NodePeaks::new(p.nodes().len()));
-                let book = |r: usize, i, squared| peaks.observe_squared(i, times[r], squared);
-                p.evaluate_block(states, count, scratch, book, out);
+                let peaks = self.peaks[k]
+                    .get_or_insert_with(|| crate::stress::NodePeaks::new(p.nodes().len()));
+                p.evaluate_block(states, count, scratch, Some((peaks, times)), out);
             } else {
-                p.evaluate_block(states, count, scratch, |_, _, _| {}, out);
+                p.evaluate_block(states, count, scratch, None, out);
             }
             self.states[k].clear();
         }
@@ -318,7 +318,8 @@ impl OutputHistory {
             let scratch = &mut self.scratch[k];
             if p.quantity() == Quantity::MaxVonMises {
                 // every node's von Mises stress once: the row and the peaks
-                let peaks = self.peaks[k].get_or_insert_with(|| NodePeaks::new(p.nodes().len()));
+                let peaks = self.peaks[k]
+                    .get_or_insert_with(|| crate::stress::NodePeaks::new(p.nodes().len()));
                 let book = |i, squared| peaks.observe_squared(i, s.time, squared);
                 p.evaluate_peak_into(system, q, v, scratch, book, row);
             } else {
@@ -371,58 +372,6 @@ impl OutputHistory {
                     rows,
                 })
             })
-            .collect()
-    }
-}
-
-/// The largest von Mises stress of each node of a probe over a run, and when it was first
-/// reached.
-#[derive(Debug, Clone)]
-struct NodePeaks {
-    /// Peak per node \[Pa\] (−∞ before the first row).
-    peak: Vec<f64>,
-    /// Square of each peak \[Pa²\] (−∞ before the first row).
-    squared: Vec<f64>,
-    /// Time of each peak \[s\].
-    time: Vec<f64>,
-}
-
-impl NodePeaks {
-    fn new(n: usize) -> NodePeaks {
-        NodePeaks {
-            peak: vec![f64::NEG_INFINITY; n],
-            squared: vec![f64::NEG_INFINITY; n],
-            time: vec![f64::NAN; n],
-        }
-    }
-
-    /// Books the von Mises stress √x of node `k` at time `t` from its square x \[Pa²\] (a
-    /// NaN value is skipped): the root is taken only when x exceeds the node's largest
-    /// square so far, and the peak moves only when the root exceeds it, so peak and time
-    /// are those of booking √x itself (the root is monotone).
-    #[inline]
-    fn observe_squared(&mut self, k: usize, t: f64, x: f64) {
-        if x > self.squared[k] {
-            self.squared[k] = x;
-            let vm = x.sqrt();
-            if vm > self.peak[k] {
-                self.peak[k] = vm;
-                self.time[k] = t;
-            }
-        }
-    }
-
-    /// The `n` nodes (indices into the probe) of largest peak, largest first (ties: lower
-    /// index first), as (index, peak, time); nodes never booked are left out.
-    fn largest(&self, n: usize) -> Vec<(usize, f64, f64)> {
-        let mut order: Vec<usize> = (0..self.peak.len())
-            .filter(|&k| self.peak[k].is_finite())
-            .collect();
-        order.sort_by(|&a, &b| self.peak[b].total_cmp(&self.peak[a]).then(a.cmp(&b)));
-        order
-            .into_iter()
-            .take(n)
-            .map(|k| (k, self.peak[k], self.time[k]))
             .collect()
     }
 }

@@ -28,9 +28,23 @@ use nalgebra::{Matrix3, SymmetricEigen};
 use crate::system::System;
 
 mod modal_rows;
+mod node_peaks;
 mod panel_kernel;
+mod panel_kernel_f64;
+mod workers;
 
+pub use node_peaks::NodePeaks;
 pub use panel_kernel::{panel_product as single_panel_product, PanelShape};
+
+/// C = A Z in f64 (`a` from the panel's first row, column stride `shape.lda`; `z` m × b and
+/// `c` h × b column-major) as the runtime forms a double-precision panel: the register tile
+/// of docs/theory.md §13.24 where the CPU has AVX2 + FMA, faer's product otherwise.
+///
+/// # Panics
+/// If the slices are shorter than the shape needs.
+pub fn double_panel_product(shape: PanelShape, a: &[f64], z: &[f64], c: &mut [f64]) {
+    modal_rows::double_panel_product(shape, a, z, c);
+}
 
 use modal_rows::{BlockScratch, Layout, ModalRows, OutOfSingleRange, RowPrecision};
 
@@ -79,8 +93,8 @@ pub struct StressScratch {
     displacements: Vec<f64>,
     /// The panel products of a batched modal probe.
     block: BlockScratch,
-    /// `max_von_mises` of a batch: the running maximum of each of its rows.
-    peaks: Vec<Peak>,
+    /// `max_von_mises` of a batch: per group of panels the running maximum of each row.
+    peaks: Vec<Vec<Peak>>,
 }
 
 impl StressProbe {
@@ -481,10 +495,13 @@ impl StressProbe {
     /// rows of [`StressProbe::width`], row-major, e.g. the recorder's rows of the batch), as
     /// one matrix–matrix product (docs/theory.md §13.14): `stress` and `strain` values are
     /// multiplied straight into `out`, von Mises and principal values are formed from each
-    /// panel's product while it is in cache (docs/theory.md §13.18). `book(r, k, σ_vM²)` is
-    /// handed every node's squared von Mises stress of every row \[Pa²\] (`max_von_mises`
-    /// probes; not called for other quantities), per node in row order. Equal to
-    /// [`StressProbe::evaluate_peak_into`] row by row to round-off.
+    /// panel's product while it is in cache (docs/theory.md §13.18). `peaks` (`max_von_mises`
+    /// probes; ignored for other quantities), with `times[r]` the time of row r \[s\], books
+    /// every node's von Mises stress of every row, per node in row order. With
+    /// `stress_threads` above 1 each thread hands out its own nodes' values (roots, row
+    /// parts, node peaks, its part of each row's maximum; docs/theory.md §13.24). Equal to
+    /// [`StressProbe::evaluate_peak_into`] row by row to round-off, and to one thread bit for
+    /// bit.
     ///
     /// # Panics
     /// If the probe is evaluated row by row ([`StressProbe::batch_state`] None) or the
@@ -494,7 +511,7 @@ impl StressProbe {
         block: &[f64],
         count: usize,
         scratch: &mut StressScratch,
-        mut book: impl FnMut(usize, usize, f64),
+        peaks: Option<(&mut NodePeaks, &[f64])>,
         out: &mut [f64],
     ) {
         let Recovery::Modal(rows) = &self.recovery else {
@@ -502,36 +519,83 @@ impl StressProbe {
         };
         let w = self.width();
         assert_eq!(out.len(), count * w, "StressProbe: rows of the wrong width");
-        let (scratch, peaks) = (&mut scratch.block, &mut scratch.peaks);
+        let (block_scratch, row_peaks) = (&mut scratch.block, &mut scratch.peaks);
         match self.quantity {
             Quantity::MaxVonMises => {
-                peaks.clear();
-                peaks.resize(count, Peak::default());
-                rows.squared_von_mises_in_block(block, count, scratch, |r, first, squared| {
-                    let peak = &mut peaks[r];
-                    for (i, &x) in squared.iter().enumerate() {
-                        book(r, first + i, x);
-                        peak.observe_squared(first + i, x);
-                    }
-                });
-                for (peak, row) in peaks.iter().zip(out.chunks_exact_mut(w)) {
-                    self.write_max_row(peak, row);
+                let ranges = rows.group_nodes();
+                row_peaks.resize_with(ranges.len(), Vec::new);
+                for p in row_peaks.iter_mut() {
+                    p.clear();
+                    p.resize(count, Peak::default());
+                }
+                let (nodes, times) = match peaks {
+                    Some((n, t)) => (Some(n.split(&ranges)), t),
+                    None => (None, &[][..]),
+                };
+                let mut nodes = nodes.map(|v| v.into_iter().map(Some).collect::<Vec<_>>());
+                let mut sinks: Vec<_> = row_peaks
+                    .iter_mut()
+                    .enumerate()
+                    .map(|(g, p)| (p, nodes.as_mut().and_then(|n| n[g].take())))
+                    .collect();
+                rows.squared_von_mises_by_group(
+                    block,
+                    count,
+                    block_scratch,
+                    &mut sinks,
+                    |(peak, node), r, first, squared| {
+                        let peak = &mut peak[r];
+                        for (i, &x) in squared.iter().enumerate() {
+                            if let Some(node) = node {
+                                node.observe_squared(first + i, times[r], x);
+                            }
+                            peak.observe_squared(first + i, x);
+                        }
+                    },
+                );
+                drop(sinks);
+                for (r, row) in out.chunks_exact_mut(w).enumerate() {
+                    // the groups' maxima in group order: a tie keeps the lower group's node
+                    let mut peak = row_peaks[0][r].clone();
+                    row_peaks[1..].iter().for_each(|g| peak.merge(&g[r]));
+                    self.write_max_row(&peak, row);
                 }
             }
             Quantity::VonMises => {
-                rows.squared_von_mises_in_block(block, count, scratch, |r, first, squared| {
-                    let row = &mut out[r * w + first..][..squared.len()];
-                    row.iter_mut()
-                        .zip(squared)
-                        .for_each(|(o, &x)| *o = x.sqrt());
-                })
+                let ranges = rows.group_nodes();
+                // each group's part of every row: disjoint slices of `out`
+                let mut sinks: Vec<Vec<&mut [f64]>> = (0..ranges.len())
+                    .map(|_| Vec::with_capacity(count))
+                    .collect();
+                for row in out.chunks_exact_mut(w) {
+                    let mut rest = row;
+                    for (sink, &(first, end)) in sinks.iter_mut().zip(&ranges) {
+                        let (mine, more) = std::mem::take(&mut rest).split_at_mut(end - first);
+                        sink.push(mine);
+                        rest = more;
+                    }
+                }
+                let starts: Vec<usize> = ranges.iter().map(|g| g.0).collect();
+                let mut sinks: Vec<_> = sinks.into_iter().zip(starts).collect();
+                rows.squared_von_mises_by_group(
+                    block,
+                    count,
+                    block_scratch,
+                    &mut sinks,
+                    |(parts, start), r, first, squared| {
+                        let row = &mut parts[r][first - *start..][..squared.len()];
+                        row.iter_mut()
+                            .zip(squared)
+                            .for_each(|(o, &x)| *o = x.sqrt());
+                    },
+                );
             }
             Quantity::PrincipalStress => {
-                rows.for_each_in_block(block, count, scratch, |r, k, s| {
+                rows.for_each_in_block(block, count, block_scratch, |r, k, s| {
                     out[r * w + 3 * k..r * w + 3 * k + 3].copy_from_slice(&principal_stresses(s))
                 })
             }
-            _ => rows.write_block(block, count, scratch, out),
+            _ => rows.write_block(block, count, block_scratch, out),
         }
     }
 
@@ -661,6 +725,19 @@ impl Peak {
         } else if self.best.is_none() || x > self.squared {
             self.squared = x;
             self.observe(k, x.sqrt());
+        }
+    }
+
+    /// The peak of observing this pass's nodes and then `later`'s (a pass over nodes that
+    /// all come after this pass's): the larger root wins, an equal root keeps this node;
+    /// a NaN in either makes it none.
+    fn merge(&mut self, later: &Peak) {
+        self.nan |= later.nan;
+        if let Some((k, x)) = later.best {
+            if self.best.is_none_or(|(_, b)| x > b) {
+                self.best = Some((k, x));
+            }
+            self.squared = self.squared.max(later.squared);
         }
     }
 
@@ -827,6 +904,48 @@ mod tests {
         p.observe_squared(0, a);
         p.observe_squared(1, b);
         assert_eq!(p.best().map(|(k, _)| k), Some(0));
+    }
+
+    /// Two passes over consecutive nodes merged (the groups of panels of two threads, in
+    /// group order) give the peak and node of one pass over all of them, at every split,
+    /// ties of equal roots (equal squares and neighbouring squares of one root) and NaNs
+    /// included: an equal root keeps the earlier group's node (docs/theory.md §13.24).
+    #[test]
+    fn merged_peaks_of_two_groups_equal_one_pass() {
+        let up = |x: f64| f64::from_bits(x.to_bits() + 1);
+        let mut a = 2.0f64;
+        while a.sqrt() != up(a).sqrt() {
+            a = up(a);
+        }
+        let b = up(a);
+        let cases: [&[f64]; 7] = [
+            &[1.0, 4.0, 9.0, 4.0, 9.0],
+            &[a, b, 1.0, b, a],
+            &[b, a, a, b],
+            &[0.0, 0.0, 0.0],
+            &[3.0, f64::NAN, 5.0],
+            &[7.0, 2.0, 7.0, f64::NAN],
+            &[],
+        ];
+        let bits = |p: &Peak| p.best().map(|(k, x)| (k, x.to_bits()));
+        for squares in cases {
+            let mut whole = Peak::default();
+            for (k, &x) in squares.iter().enumerate() {
+                whole.observe_squared(k, x);
+            }
+            for split in 0..=squares.len() {
+                let (mut first, mut second) = (Peak::default(), Peak::default());
+                for (k, &x) in squares.iter().enumerate() {
+                    if k < split {
+                        first.observe_squared(k, x);
+                    } else {
+                        second.observe_squared(k, x);
+                    }
+                }
+                first.merge(&second);
+                assert_eq!(bits(&first), bits(&whole), "{squares:?} split at {split}");
+            }
+        }
     }
 
     #[test]

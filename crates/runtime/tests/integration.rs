@@ -47,6 +47,7 @@ mod simulation;
 mod singular_positions;
 mod sparse_path;
 mod stress_hot_spots;
+mod stress_threads;
 mod study;
 mod study_beam;
 mod study_closed_loop;

@@ -16,6 +16,8 @@ use faer::traits::ComplexField;
 use faer::{Accum, MatMut, MatRef, Par};
 
 use super::panel_kernel::{self, NodePanel, PanelShape};
+use super::panel_kernel_f64;
+use super::workers::Workers;
 
 /// Precision in which the rows are kept (docs/theory.md §13.12, §13.14).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -112,6 +114,21 @@ fn faer_panel_product<T: Entry>(shape: PanelShape, a: &[T], z: &[T], c: &mut [T]
 
 impl Entry for f64 {
     const ONE: f64 = 1.0;
+
+    /// The register-tiled AVX2 + FMA kernel in f64 when the CPU has it (docs/theory.md
+    /// §13.24), faer's product otherwise; both within γ_m Σ|σ_kj ζⱼ| of the exact sum.
+    fn panel_product(shape: PanelShape, a: &[f64], z: &[f64], c: &mut [f64]) {
+        if crate::kernels::has_avx2_fma() {
+            let c = MatMut::from_column_major_slice_mut(
+                &mut c[..shape.rows * shape.columns],
+                shape.rows,
+                shape.columns,
+            );
+            panel_kernel_f64::panel_product(shape, a, z, c);
+        } else {
+            faer_panel_product(shape, a, z, c);
+        }
+    }
 }
 
 impl Entry for f32 {
@@ -126,6 +143,11 @@ impl Entry for f32 {
             faer_panel_product(shape, a, z, c);
         }
     }
+}
+
+/// [`Entry::panel_product`] in f64 (the bench's floor table, `super::double_panel_product`).
+pub(crate) fn double_panel_product(shape: PanelShape, a: &[f64], z: &[f64], c: &mut [f64]) {
+    <f64 as Entry>::panel_product(shape, a, z, c);
 }
 
 /// Nodes per panel of the block product: a panel's product for 64 recorded rows is 64 × 6 ×
@@ -160,7 +182,28 @@ pub(crate) struct BlockScratch {
     product_single: Vec<f32>,
     /// The modal coordinates rounded to f32 (m × b).
     zeta_single: Vec<f32>,
-    /// Squared von Mises stresses of a panel's nodes for one recorded row \[Pa²\].
+    /// Per group of panels the buffers of its thread.
+    groups: Vec<GroupScratch>,
+    /// The parked threads of the groups after the first (docs/theory.md §13.24).
+    workers: Workers,
+}
+
+/// One group's part of a grouped block: its thread's buffers, its sink, its nodes.
+struct GroupWork<'a, S> {
+    own: &'a mut GroupScratch,
+    sink: &'a mut S,
+    /// First and end node of the group.
+    nodes: (usize, usize),
+}
+
+/// The buffers one thread reuses for its group of panels.
+#[derive(Debug, Clone, Default)]
+struct GroupScratch {
+    /// A panel's product in f64 (6·[`PANEL_NODES`] × b).
+    product: Vec<f64>,
+    /// A panel's product in f32.
+    product_single: Vec<f32>,
+    /// Squared von Mises stresses of a panel's nodes, column r at r·count \[Pa²\].
     squared: Vec<f64>,
 }
 
@@ -343,55 +386,165 @@ impl ModalRows {
         }
     }
 
-    /// Calls `f(r, first, σ²_vM)` for the `b` columns r of the block `zeta` (as
-    /// [`ModalRows::for_each_in_block`]) and every panel, `first` its first node and `σ²_vM`
-    /// the squared von Mises stresses of its nodes \[Pa²\] ([`super::von_mises_squared`] of
-    /// the σ [`ModalRows::for_each_in_block`] hands out, bit for bit), formed in one pass over
-    /// the panel's product while it is in cache; in the order of
-    /// [`ModalRows::for_each_in_block`].
-    pub(crate) fn squared_von_mises_in_block(
+    /// The node ranges (first, end) of the groups of panels a block is split into, one per
+    /// thread ([`ModalRows::with_threads`], at most one per panel; one group of no nodes
+    /// for rows of no nodes).
+    pub(crate) fn group_nodes(&self) -> Vec<(usize, usize)> {
+        self.group_bounds(self.block_threads())
+            .windows(2)
+            .map(|g| {
+                let end = (g[1] * PANEL_NODES).min(self.nodes);
+                ((g[0] * PANEL_NODES).min(end), end)
+            })
+            .collect()
+    }
+
+    /// Calls `f(&mut sinks[g], r, first, σ²_vM)` for the `b` columns r of the block `zeta`
+    /// (as [`ModalRows::for_each_in_block`]) and every panel of group g
+    /// ([`ModalRows::group_nodes`], `sinks` one per group), `first` the panel's first node
+    /// and `σ²_vM` the squared von Mises stresses of its nodes \[Pa²\]
+    /// ([`super::von_mises_squared`] of the σ [`ModalRows::for_each_in_block`] hands out, bit
+    /// for bit), formed in one pass over the panel's product while it is in cache. Group g's
+    /// panels are formed and handed out on its own thread (group 0 on this one, the others
+    /// on the parked workers of `scratch`), each in the order of
+    /// [`ModalRows::for_each_in_block`] (docs/theory.md §13.24).
+    ///
+    /// # Panics
+    /// If `sinks` does not hold one sink per group or the lengths do not match.
+    pub(crate) fn squared_von_mises_by_group<S: Send>(
+        &self,
+        zeta: &[f64],
+        b: usize,
+        scratch: &mut BlockScratch,
+        sinks: &mut [S],
+        f: impl Fn(&mut S, usize, usize, &[f64]) + Sync,
+    ) {
+        assert_eq!(zeta.len(), self.m * b, "ModalRows: an m × b block");
+        let ranges = self.group_nodes();
+        assert_eq!(sinks.len(), ranges.len(), "ModalRows: one sink per group");
+        let single = match &self.values {
+            Values::Single(_) => rounded(&mut scratch.zeta_single, zeta),
+            Values::Double(_) => &[],
+        };
+        scratch
+            .groups
+            .resize_with(ranges.len(), GroupScratch::default);
+        let mut groups: Vec<GroupWork<'_, S>> = scratch
+            .groups
+            .iter_mut()
+            .zip(sinks.iter_mut())
+            .zip(ranges)
+            .map(|((own, sink), nodes)| GroupWork { own, sink, nodes })
+            .collect();
+        let work = |_: usize, g: &mut GroupWork<'_, S>| {
+            let (start, end) = g.nodes;
+            for first in (start..end).step_by(PANEL_NODES) {
+                let count = PANEL_NODES.min(end - first);
+                let squared = self.panel_squared(first, count, zeta, single, b, g.own);
+                for (r, column) in squared.chunks_exact(count).enumerate() {
+                    f(g.sink, r, first, column);
+                }
+            }
+        };
+        scratch.workers.run(&mut groups, &work);
+    }
+
+    /// The squared von Mises stresses of the panel of `count` nodes from node `first` for the
+    /// `b` columns of the block (`zeta` in f64, `single` its f32 rounding for single rows),
+    /// column r at r·count of the returned values: fused on the register tile where the CPU
+    /// has AVX2 + FMA and the rows are component-major (docs/theory.md §13.22, §13.24), else
+    /// from the panel's product in `own`.
+    fn panel_squared<'a>(
+        &self,
+        first: usize,
+        count: usize,
+        zeta: &[f64],
+        single: &[f32],
+        b: usize,
+        own: &'a mut GroupScratch,
+    ) -> &'a [f64] {
+        let squared = &mut own.squared;
+        squared.clear();
+        squared.resize(count * b, 0.0);
+        if self.m == 0 || count == 0 {
+            return squared;
+        }
+        let fused = self.layout == Layout::ComponentPanels && crate::kernels::has_avx2_fma();
+        let (rows, m) = (6 * self.nodes, self.m);
+        let panel = NodePanel {
+            nodes: count,
+            inner: m,
+            columns: b,
+            lda: rows,
+        };
+        match &self.values {
+            Values::Double(data) if fused => {
+                panel_kernel_f64::panel_von_mises_squared(panel, &data[6 * first..], zeta, squared)
+            }
+            Values::Single(data) if fused => {
+                panel_kernel::panel_von_mises_squared(panel, &data[6 * first..], single, squared)
+            }
+            Values::Double(data) => {
+                self.squared_of_product((first, count), data, zeta, b, &mut own.product, squared)
+            }
+            Values::Single(data) => {
+                let product = &mut own.product_single;
+                self.squared_of_product((first, count), data, single, b, product, squared)
+            }
+        }
+        squared
+    }
+
+    /// The squared von Mises stresses of a panel (as [`ModalRows::panel_squared`]) from its
+    /// product C = A Z formed into `product` (the path without the fused kernels), `span`
+    /// the panel's first node and node count.
+    fn squared_of_product<T: Entry>(
+        &self,
+        (first, count): (usize, usize),
+        data: &[T],
+        zeta: &[T],
+        b: usize,
+        product: &mut Vec<T>,
+        squared: &mut [f64],
+    ) {
+        let shape = PanelShape {
+            rows: 6 * count,
+            inner: self.m,
+            columns: b,
+            lda: 6 * self.nodes,
+        };
+        product.resize(6 * count * b, T::default());
+        T::panel_product(shape, &data[6 * first..], zeta, product);
+        let layout = self.layout;
+        for (column, out) in product
+            .chunks_exact(6 * count)
+            .zip(squared.chunks_exact_mut(count))
+        {
+            for (i, o) in out.iter_mut().enumerate() {
+                let s = std::array::from_fn(|c| column[position(layout, count, i, c)].into());
+                *o = super::von_mises_squared(&s);
+            }
+        }
+    }
+
+    /// Calls `f(r, first, σ²_vM)` for the `b` columns r of the block `zeta` and every panel
+    /// in the order of [`ModalRows::for_each_in_block`] on this thread: the values of
+    /// [`ModalRows::squared_von_mises_by_group`], each group's kept until handed out.
+    #[cfg(test)]
+    fn squared_von_mises_in_block(
         &self,
         zeta: &[f64],
         b: usize,
         scratch: &mut BlockScratch,
         mut f: impl FnMut(usize, usize, &[f64]),
     ) {
-        assert_eq!(zeta.len(), self.m * b, "ModalRows: an m × b block");
-        let squared = &mut scratch.squared;
-        if self.m == 0 {
-            for r in 0..b {
-                for first in (0..self.nodes).step_by(PANEL_NODES) {
-                    f(r, first, &vec![0.0; PANEL_NODES.min(self.nodes - first)]);
-                }
-            }
-            return;
-        }
-        match &self.values {
-            Values::Double(data) => {
-                self.squared_panels(data, zeta, b, &mut scratch.product, squared, &mut f);
-            }
-            Values::Single(data)
-                if self.layout == Layout::ComponentPanels && crate::kernels::has_avx2_fma() =>
-            {
-                // fused on the register tile: no f32 panel (docs/theory.md §13.22)
-                let z = rounded(&mut scratch.zeta_single, zeta);
-                let (rows, m) = (6 * self.nodes, self.m);
-                let form = move |first: usize, count: usize, squared: &mut [f64]| {
-                    let panel = NodePanel {
-                        nodes: count,
-                        inner: m,
-                        columns: b,
-                        lda: rows,
-                    };
-                    panel_kernel::panel_von_mises_squared(panel, &data[6 * first..], z, squared);
-                };
-                self.panels_formed_by(b, 1, squared, form, |first, _, sq, r| f(r, first, sq));
-            }
-            Values::Single(data) => {
-                let z = rounded(&mut scratch.zeta_single, zeta);
-                let product = &mut scratch.product_single;
-                self.squared_panels(data, z, b, product, squared, &mut f);
-            }
+        let ranges = self.group_nodes();
+        let mut kept: Vec<Vec<(usize, usize, Vec<f64>)>> = vec![Vec::new(); ranges.len()];
+        self.squared_von_mises_by_group(zeta, b, scratch, &mut kept, |k, r, first, sq| {
+            k.push((r, first, sq.to_vec()))
+        });
+        for (r, first, sq) in kept.iter().flatten() {
+            f(*r, *first, sq);
         }
     }
 
@@ -435,7 +588,7 @@ impl ModalRows {
                     };
                     panel_kernel::panel_product_widened(shape, &data[6 * first..], z, dst);
                 };
-                self.write_groups(out, b, panel);
+                self.write_groups(out, b, &mut scratch.workers, panel);
                 return;
             }
             Values::Single(data) => {
@@ -450,23 +603,38 @@ impl ModalRows {
                 return;
             }
         };
-        let a = MatRef::from_column_major_slice(data, rows, self.m);
-        let z = MatRef::from_column_major_slice(zeta, self.m, b);
+        let m = self.m;
+        let a = MatRef::from_column_major_slice(data, rows, m);
+        let zm = MatRef::from_column_major_slice(zeta, m, b);
+        let tiled = crate::kernels::has_avx2_fma();
         let panel = move |first: usize, dst: MatMut<'_, f64>| {
-            let panel = a.subrows(6 * first, dst.nrows());
-            faer::linalg::matmul::matmul(dst, Accum::Replace, panel, z, 1.0, Par::Seq);
+            if tiled {
+                // the f64 register tile straight into the rows (docs/theory.md §13.24)
+                let shape = PanelShape {
+                    rows: dst.nrows(),
+                    inner: m,
+                    columns: b,
+                    lda: rows,
+                };
+                panel_kernel_f64::panel_product(shape, &data[6 * first..], zeta, dst);
+            } else {
+                let panel = a.subrows(6 * first, dst.nrows());
+                faer::linalg::matmul::matmul(dst, Accum::Replace, panel, zm, 1.0, Par::Seq);
+            }
         };
-        self.write_groups(out, b, panel);
+        self.write_groups(out, b, &mut scratch.workers, panel);
     }
 
     /// The panels of `out` (b rows of 6k values, a 6k × b matrix of column stride 6k), each
     /// formed by `panel(first, dst)` into its rows 6·first … of every recorded row, `dst`
     /// that 6·count × b block: one group of panels per thread, each group owning its rows
-    /// (disjoint blocks of the same matrix; docs/theory.md §13.20).
+    /// (disjoint blocks of the same matrix; docs/theory.md §13.20), the groups after the
+    /// first on the parked `workers` (docs/theory.md §13.24).
     fn write_groups(
         &self,
         out: &mut [f64],
         b: usize,
+        workers: &mut Workers,
         panel: impl Fn(usize, MatMut<'_, f64>) + Sync,
     ) {
         let rows = 6 * self.nodes;
@@ -482,19 +650,16 @@ impl ModalRows {
         }
         let panel = &panel;
         // rows 6·first … of every recorded row: a height × b matrix of column stride 6k
-        let group = move |(start, end, mut dst): (usize, usize, MatMut<'_, f64>)| {
-            for first in (start..end).step_by(PANEL_NODES) {
-                let height = 6 * PANEL_NODES.min(end - first);
-                panel(first, dst.rb_mut().subrows_mut(6 * (first - start), height));
+        let group = |_: usize, (start, end, dst): &mut (usize, usize, MatMut<'_, f64>)| {
+            for first in (*start..*end).step_by(PANEL_NODES) {
+                let height = 6 * PANEL_NODES.min(*end - first);
+                panel(
+                    first,
+                    dst.rb_mut().subrows_mut(6 * (first - *start), height),
+                );
             }
         };
-        let mut groups = groups.into_iter();
-        let here = groups.next();
-        std::thread::scope(|scope| {
-            let others: Vec<_> = groups.map(|g| scope.spawn(move || group(g))).collect();
-            here.into_iter().for_each(group);
-            join_all(others);
-        });
+        workers.run(&mut groups, &group);
     }
 
     /// [`ModalRows::for_each_in_block`] of the rows `data` and coordinates `zeta` in `T`.
@@ -512,39 +677,6 @@ impl ModalRows {
                 let s = std::array::from_fn(|c| column[position(layout, count, i, c)].into());
                 f(r, first + i, &s);
             }
-        });
-    }
-
-    /// [`ModalRows::squared_von_mises_in_block`] of the rows `data` and coordinates `zeta` in
-    /// `T`, `squared` the reused buffer of a panel's values.
-    fn squared_panels<T: Entry>(
-        &self,
-        data: &[T],
-        zeta: &[T],
-        b: usize,
-        product: &mut Vec<T>,
-        squared: &mut Vec<f64>,
-        f: &mut impl FnMut(usize, usize, &[f64]),
-    ) {
-        let layout = self.layout;
-        self.panels(data, zeta, b, product, |first, count, column, r| {
-            squared.clear();
-            if layout == Layout::ComponentPanels {
-                // six runs of `count` values: one vectorisable pass
-                let run = |c: usize| &column[c * count..(c + 1) * count];
-                let (xx, yy, zz, yz, xz, xy) = (run(0), run(1), run(2), run(3), run(4), run(5));
-                squared.extend((0..count).map(|i| {
-                    let s = [xx[i], yy[i], zz[i], yz[i], xz[i], xy[i]];
-                    super::von_mises_squared(&s.map(Into::into))
-                }));
-            } else {
-                squared.extend(
-                    column
-                        .chunks_exact(6)
-                        .map(|s| super::von_mises_squared(&std::array::from_fn(|c| s[c].into()))),
-                );
-            }
-            f(r, first, squared);
         });
     }
 
