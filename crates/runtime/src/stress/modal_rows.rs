@@ -114,21 +114,6 @@ fn faer_panel_product<T: Entry>(shape: PanelShape, a: &[T], z: &[T], c: &mut [T]
 
 impl Entry for f64 {
     const ONE: f64 = 1.0;
-
-    /// The register-tiled AVX2 + FMA kernel in f64 when the CPU has it (docs/theory.md
-    /// §13.24), faer's product otherwise; both within γ_m Σ|σ_kj ζⱼ| of the exact sum.
-    fn panel_product(shape: PanelShape, a: &[f64], z: &[f64], c: &mut [f64]) {
-        if crate::kernels::has_avx2_fma() {
-            let c = MatMut::from_column_major_slice_mut(
-                &mut c[..shape.rows * shape.columns],
-                shape.rows,
-                shape.columns,
-            );
-            panel_kernel_f64::panel_product(shape, a, z, c);
-        } else {
-            faer_panel_product(shape, a, z, c);
-        }
-    }
 }
 
 impl Entry for f32 {
@@ -145,9 +130,21 @@ impl Entry for f32 {
     }
 }
 
-/// [`Entry::panel_product`] in f64 (the bench's floor table, `super::double_panel_product`).
+/// The f64 register tile of docs/theory.md §13.24 into a contiguous panel `c` where the CPU
+/// has AVX2 + FMA, faer's product otherwise (the bench's floor table,
+/// `super::double_panel_product`; the runtime's double `stress` rows keep faer's product,
+/// which executes fewer instructions, BENCHMARKS.md issue 22).
 pub(crate) fn double_panel_product(shape: PanelShape, a: &[f64], z: &[f64], c: &mut [f64]) {
-    <f64 as Entry>::panel_product(shape, a, z, c);
+    if crate::kernels::has_avx2_fma() {
+        let c = MatMut::from_column_major_slice_mut(
+            &mut c[..shape.rows * shape.columns],
+            shape.rows,
+            shape.columns,
+        );
+        panel_kernel_f64::panel_product(shape, a, z, c);
+    } else {
+        faer_panel_product(shape, a, z, c);
+    }
 }
 
 /// Nodes per panel of the block product: a panel's product for 64 recorded rows is 64 × 6 ×
@@ -603,24 +600,11 @@ impl ModalRows {
                 return;
             }
         };
-        let m = self.m;
-        let a = MatRef::from_column_major_slice(data, rows, m);
-        let zm = MatRef::from_column_major_slice(zeta, m, b);
-        let tiled = crate::kernels::has_avx2_fma();
+        let a = MatRef::from_column_major_slice(data, rows, self.m);
+        let z = MatRef::from_column_major_slice(zeta, self.m, b);
         let panel = move |first: usize, dst: MatMut<'_, f64>| {
-            if tiled {
-                // the f64 register tile straight into the rows (docs/theory.md §13.24)
-                let shape = PanelShape {
-                    rows: dst.nrows(),
-                    inner: m,
-                    columns: b,
-                    lda: rows,
-                };
-                panel_kernel_f64::panel_product(shape, &data[6 * first..], zeta, dst);
-            } else {
-                let panel = a.subrows(6 * first, dst.nrows());
-                faer::linalg::matmul::matmul(dst, Accum::Replace, panel, zm, 1.0, Par::Seq);
-            }
+            let panel = a.subrows(6 * first, dst.nrows());
+            faer::linalg::matmul::matmul(dst, Accum::Replace, panel, z, 1.0, Par::Seq);
         };
         self.write_groups(out, b, &mut scratch.workers, panel);
     }
