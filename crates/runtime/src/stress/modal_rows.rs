@@ -460,10 +460,13 @@ impl ModalRows {
         b: usize,
         own: &'a mut GroupScratch,
     ) -> &'a [f64] {
-        let squared = &mut own.squared;
-        squared.clear();
-        squared.resize(count * b, 0.0);
+        // grown once, never zero-filled again: the kernels replace every value
+        if own.squared.len() < count * b {
+            own.squared.resize(count * b, 0.0);
+        }
+        let squared = &mut own.squared[..count * b];
         if self.m == 0 || count == 0 {
+            squared.fill(0.0);
             return squared;
         }
         let fused = self.layout == Layout::ComponentPanels && crate::kernels::has_avx2_fma();
