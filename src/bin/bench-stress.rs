@@ -11,8 +11,8 @@
 //! nodes, and `max_von_mises` of the whole body (all 6590 nodes every step, with its hot-spot
 //! table); each in double and in single precision (`stress_precision = "single"`: f32 rows
 //! and products), each on one thread and with `stress_threads = 2` (each batch's panels in
-//! two groups, one per thread, each thread handing out its own group, docs/theory.md
-//! §13.24). The scenes are built first and the run without stress outputs is run twice
+//! two groups, one per thread, each thread handing out its own group,
+//! docs/theory.md §13.24). The scenes are built first and the run without stress outputs is run twice
 //! untimed (the host's warm-up); then the `--repeats` rounds run every case once in turn
 //! (round robin), so that no case pays the warm-up or a slow phase of the host alone.
 //! Each case: best of its `--repeats` runs of the integration (the summary's wall time,

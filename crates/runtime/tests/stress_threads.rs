@@ -1,5 +1,5 @@
-//! `stress_threads = 2` gives the recorded values of one thread bit for bit (docs/theory.md
-//! §13.24): on the small hex8 block (`data/meshes/block_hex8.msh`, 99 nodes: two panels of 64
+//! `stress_threads = 2` gives the recorded values of one thread bit for bit
+//! (docs/theory.md §13.24): on the small hex8 block (`data/meshes/block_hex8.msh`, 99 nodes: two panels of 64
 //! and 35 nodes, so two groups) reduced to a Craig–Bampton body with stress modes, hinged at
 //! `left` and swinging under gravity and a tip load for 100 steps (one full batch of 64 rows
 //! and a partial one), `stress`, `von_mises` and `max_von_mises` (with its hot-spot table)
