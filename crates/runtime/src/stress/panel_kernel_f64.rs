@@ -294,8 +294,9 @@ unsafe fn von_mises_tile<const N: usize, const S: usize>(
         }
     }
     let (half, three) = (_mm256_set1_pd(0.5), _mm256_set1_pd(3.0));
-    for q in 0..N {
-        let s: [__m256d; 6] = std::array::from_fn(|c| acc[c][q]);
+    // per column its six components' accumulators
+    let columns: [[__m256d; 6]; N] = std::array::from_fn(|q| std::array::from_fn(|c| acc[c][q]));
+    for (q, s) in columns.iter().enumerate() {
         let sq = |x: __m256d| _mm256_mul_pd(x, x);
         let d01 = sq(_mm256_sub_pd(s[0], s[1]));
         let d12 = sq(_mm256_sub_pd(s[1], s[2]));
