@@ -5,6 +5,7 @@
 //! end when the pool is dropped (the run's recorder history is dropped).
 
 use std::sync::mpsc::{channel, Receiver, Sender};
+use std::sync::Mutex;
 use std::thread::JoinHandle;
 
 /// The work of one group, its borrows erased: valid until the batch that sent it has
@@ -17,7 +18,8 @@ unsafe impl Send for Job {}
 /// One parked worker: where its jobs go, where its answers come from, its thread.
 struct Worker {
     jobs: Option<Sender<Job>>,
-    answers: Receiver<std::thread::Result<()>>,
+    /// In a mutex so that a run holding the pool can be shared between threads (`Sync`).
+    answers: Mutex<Receiver<std::thread::Result<()>>>,
     handle: Option<JoinHandle<()>>,
 }
 
@@ -43,7 +45,7 @@ impl Worker {
             .ok()?;
         Some(Worker {
             jobs: Some(jobs),
-            answers,
+            answers: Mutex::new(answers),
             handle: Some(handle),
         })
     }
@@ -89,7 +91,8 @@ struct Pending<'a> {
 impl Pending<'_> {
     fn wait(&mut self) {
         for w in std::mem::take(&mut self.workers) {
-            match w.answers.recv() {
+            let answers = w.answers.lock().unwrap_or_else(|e| e.into_inner());
+            match answers.recv() {
                 Ok(Err(p)) => self.panic = self.panic.take().or(Some(p)),
                 Ok(Ok(())) => {}
                 // the worker's thread is gone: it can no longer touch the job
