@@ -256,7 +256,7 @@ fn study_writes_table_and_plot_and_errors_fall_with_modes() {
     );
     for (name, why) in [
         ("tip_deflection", "body frame"),
-        ("tip_speed", "positions only"),
+        ("tip_speed", "positions and displacements only"),
     ] {
         assert!(
             stdout.contains(&format!("not compared: {name}: ")) && stdout.contains(why),
@@ -585,14 +585,18 @@ variants = [
     let report = run_study_with(&scene, &one, &mut |_| {}).unwrap_or_else(|e| panic!("{e}"));
     let csv = flexbody_runtime::study::csv::study_csv(&report);
     println!("{csv}");
-    assert_eq!(report.compared, ["tip"], "pivot sits on the hinge");
+    // the global displacement is compared as the motion it is (docs/scene-format.md)
+    assert_eq!(
+        report.compared,
+        ["tip", "tip_motion"],
+        "pivot sits on the hinge"
+    );
     assert_eq!(report.still, ["pivot"]);
     let left: Vec<&str> = report.left_out.iter().map(|o| o.name.as_str()).collect();
     assert_eq!(
         left,
         [
             "tip_speed",
-            "tip_motion",
             "tip_deflection",
             "pivot_frame",
             "spin",
@@ -602,7 +606,7 @@ variants = [
             "total_energy"
         ]
     );
-    let modal = &report.left_out[5].reason;
+    let modal = &report.left_out[4].reason;
     println!("arm_modal: {modal}");
     assert!(modal.contains("mode count"), "{modal}");
     for (id, f) in [
@@ -645,8 +649,23 @@ variants = [
             .unwrap_or_else(|e| panic!("{e}"))
     };
     for i in 0..9 {
-        ok(i);
+        // the tip's displacement and position are one motion from two origins: one error
+        let e = &ok(i).output_errors;
+        assert!(
+            (e[0] - e[1]).abs() <= 1e-9 * e[0],
+            "v{}: position {} and displacement {} errors",
+            i + 1,
+            e[0],
+            e[1]
+        );
     }
+    assert!(
+        csv.lines()
+            .next()
+            .unwrap()
+            .ends_with("error_tip,error_tip_motion"),
+        "{csv}"
+    );
     // more modes than the file has: the variant's own failure, the loader's message
     let why = report.variants[9].outcome.as_ref().unwrap_err();
     assert!(

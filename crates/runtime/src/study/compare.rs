@@ -33,11 +33,13 @@ fn stress_columns(q: &str, width: usize) -> std::ops::Range<usize> {
 }
 
 /// True if outputs of quantity `q` (as written in scene files) enter the position error: global
-/// `position` only. Body-frame quantities (`displacement_local`) depend on the frame definition,
-/// which differs between formulations (an interface-attached Craig–Bampton frame, the Buckens
-/// frame of `ffrf-full`, the best-fit frame of ACF/GCMS), so they are not comparable across them.
+/// `position` and global `displacement` (p(t) − p(0), the same motion from another origin, so
+/// its error relative to its range of motion is the position's). Body-frame quantities
+/// (`displacement_local`) depend on the frame definition, which differs between formulations
+/// (an interface-attached Craig–Bampton frame, the Buckens frame of `ffrf-full`, the best-fit
+/// frame of ACF/GCMS), so they are not comparable across them.
 pub fn is_compared(q: &str) -> bool {
-    q == Quantity::Position.name()
+    q == Quantity::Position.name() || q == Quantity::Displacement.name()
 }
 
 /// Why outputs of quantity `q` are left out of the comparison (`None`: positions and stresses,
@@ -54,7 +56,7 @@ pub fn left_out_reason(q: &str) -> Option<&'static str> {
         "it is measured in the body frame, which each formulation defines differently \
          (interface-attached, Buckens, best-fit)"
     } else {
-        "the error is measured on positions only"
+        "the error is measured on positions and displacements only"
     })
 }
 
@@ -124,7 +126,7 @@ fn describe(t: &[f64]) -> String {
 /// What the error of a compared output is relative to.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Measure {
-    /// A `position` output: relative to the reference's range of motion.
+    /// A `position` or `displacement` output: relative to the reference's range of motion.
     Motion,
     /// A stress output of a scene without `position` outputs: relative to the reference's
     /// peak row norm at the common times (the stress error's measure, docs/theory.md §13.9).
@@ -435,6 +437,51 @@ mod tests {
         assert_eq!((z.error, z.stress), (0.0, Some(0.0)));
     }
 
+    /// A global `displacement` output is compared as a position (docs/scene-format.md, "What
+    /// is compared"): relative to its reference's range of motion, with its own column, and
+    /// its error equals that of the position of the same point.
+    #[test]
+    fn displacement_is_compared_as_the_motion_it_is() {
+        let t: Vec<f64> = (0..=8).map(|k| k as f64 * 0.125).collect();
+        let make = |dy: f64| {
+            let s = ResultsSpec {
+                created_by: "test".into(),
+                scene: "test".into(),
+                outputs: vec![
+                    spec("tip", "position"),
+                    spec("tip_disp", "displacement"),
+                    spec("tip_local", "displacement_local"),
+                ],
+            };
+            let mut r = Recorder::new(s, t.len()).unwrap();
+            for &ti in &t {
+                // the tip starts at (1, 0.1, 0) and moves by (0.5 t², −0.2 t + dy·t, 0)
+                let u = [0.5 * ti * ti, -0.2 * ti + dy * ti, 0.0];
+                let p = [1.0 + u[0], 0.1 + u[1], u[2]];
+                r.record(ti, &[&p, &u, &[9.0 * dy, 0.0, 0.0]]);
+            }
+            r
+        };
+        let reference = make(0.0);
+        let (outputs, still) = compared_outputs(&reference);
+        let names: Vec<&str> = outputs.iter().map(|o| o.name.as_str()).collect();
+        assert_eq!(names, ["tip", "tip_disp"]);
+        assert!(still.is_empty());
+        assert!(left_out_reason("displacement").is_none());
+        assert!(left_out_reason("displacement_local").is_some());
+        // range of motion: |(0.5, −0.2, 0)| at t = 1, for both
+        let range = (0.25f64 + 0.04).sqrt();
+        assert!(outputs.iter().all(|o| (o.range - range).abs() < 1e-15));
+        let variant = make(0.01);
+        let pairs = common_times(reference.times(), variant.times()).unwrap();
+        let e = errors(&reference, &variant, &outputs, &pairs).unwrap();
+        // off by 0.01·t in y: 0.01 at t = 1
+        let expected = 0.01 / range;
+        assert!((e.per_output[1] - expected).abs() < 1e-14, "{e:?}");
+        assert!((e.per_output[0] - e.per_output[1]).abs() < 1e-14, "{e:?}");
+        assert!((e.error - expected).abs() < 1e-14, "{e:?}");
+    }
+
     #[test]
     fn peak_von_mises_is_compared_on_its_value_and_von_mises_on_every_column() {
         let t: Vec<f64> = (0..=4).map(|k| k as f64 * 0.25).collect();
@@ -609,6 +656,6 @@ mod tests {
             .contains("body frame"));
         assert!(left_out_reason("energy")
             .unwrap()
-            .contains("positions only"));
+            .contains("positions and displacements only"));
     }
 }

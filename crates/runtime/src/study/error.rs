@@ -102,10 +102,10 @@ pub enum StudyError {
     },
     /// No output the error can be measured on.
     #[error(
-        "{scene}: nothing to compare: the study's `error` column measures `position` outputs, \
-         or in a scene without them its stress outputs (stress, von_mises, principal_stress, \
-         max_von_mises), and the scene has neither; add e.g. [[output]] with quantity = \
-         \"position\" at a mesh node \"<body>#<node>\""
+        "{scene}: nothing to compare: the study's `error` column measures `position` and \
+         `displacement` outputs, or in a scene without them its stress outputs (stress, \
+         von_mises, principal_stress, max_von_mises), and the scene has none of them; add e.g. \
+         [[output]] with quantity = \"position\" at a mesh node \"<body>#<node>\""
     )]
     NothingToCompare {
         /// The scene file.
@@ -233,10 +233,10 @@ pub enum StudyError {
         /// The results reader's or writer's message (names the file).
         reason: String,
     },
-    /// The reference run's results could not be kept as a file (`reference.h5`).
+    /// A run's results could not be kept as a file (`reference.h5`, or its CSV files).
     #[error("the study's {run} run: cannot keep its results: {source}")]
     KeepResults {
-        /// `reference`.
+        /// `reference`, or the variant's id (`v1`, …) when its CSV is written from a job.
         run: String,
         /// The results writer's error (names the file and what to check).
         source: flexbody_io::results::ResultsError,
