@@ -23,6 +23,7 @@ use crate::marker::MarkerSpec;
 use crate::rotation::{axis_angle, ep_rotation};
 use crate::system::{JointEntry, LoadEntry, MarkerRef, System};
 
+pub mod degenerate;
 mod drives;
 mod elements;
 mod names;
@@ -129,7 +130,8 @@ pub struct Built {
     /// Joint rows removed as redundant at the start (docs/theory.md §14.6).
     pub redundancy: crate::joint::redundancy::Redundancy,
     /// Warnings about the scene found while building it (a stiffened body on a free-free
-    /// basis held by a joint, [`stiffening`]); the run's summary lists them first.
+    /// basis held by a joint, [`stiffening`]; a `modes` that splits a degenerate pair,
+    /// [`degenerate`]); the run's summary lists them first.
     pub warnings: Vec<String>,
 }
 
@@ -280,7 +282,12 @@ pub fn build(scene: &Scene) -> Result<Built, RuntimeError> {
     let sim = &scene.simulation;
     let linearity = crate::linearity::plan(scene, &mut bld.system)?;
     let redundancy = redundant_rows(scene, &mut bld.system)?;
-    let warnings = stiffening::free_support_warnings(scene)?;
+    let mut warnings = stiffening::free_support_warnings(scene)?;
+    warnings.extend(
+        degenerate::degenerate_cuts(scene)
+            .iter()
+            .map(|c| c.to_string()),
+    );
     Ok(Built {
         warnings,
         system: bld.system,

@@ -198,6 +198,21 @@ impl BodyReader {
         Ok(Some(self.ctx.shape(&ds, 2, "/modes/basis")?[1]))
     }
 
+    /// The frequencies of every column of the mode basis, `/modes/frequencies_hz` \[Hz\] (in
+    /// column order: ascending), or `None` if the file has no mode basis. Reads that one
+    /// dataset only (not the basis).
+    pub fn mode_frequencies_hz(&self) -> Result<Option<Vec<f64>>, BodyError> {
+        let Some(g) = self.ctx.optional_group(&self.file, MODES, "/modes")? else {
+            return Ok(None);
+        };
+        let abs = "/modes/frequencies_hz";
+        let ds = self.ctx.dataset(&g, FREQUENCIES_HZ, abs)?;
+        let basis = self.ctx.dataset(&g, BASIS, "/modes/basis")?;
+        let m = self.ctx.shape(&basis, 2, "/modes/basis")?[1];
+        let f = self.ctx.floats_1d(&ds, abs)?;
+        leading(&self.ctx, f, m, m, abs).map(Some)
+    }
+
     /// Names of the node sets, sorted.
     pub fn node_set_names(&self) -> Result<Vec<String>, BodyError> {
         let sets = self
