@@ -50,6 +50,7 @@ mod stress_hot_spots;
 mod study;
 mod study_beam;
 mod study_closed_loop;
+mod study_first_hour;
 mod study_jobs;
 mod study_stress_only;
 mod system_tangent;

@@ -27,6 +27,8 @@ struct Args {
     #[arg(short, long)]
     output: Option<PathBuf>,
     /// Also write one CSV file per output into this folder (created with its parents if missing).
+    /// With --study, the reference's outputs go to DIR/reference/ too (and with --keep-variants
+    /// each variant's to DIR/v1/, DIR/v2/, …); with --collect, every run's.
     #[arg(long, value_name = "DIR")]
     csv: Option<PathBuf>,
     /// Write the deformed surfaces of all bodies as a ParaView animation into this folder:
@@ -70,8 +72,9 @@ struct Args {
     /// Do not run: read the finished jobs in DIR (from `--emit-jobs DIR`) and write study.csv,
     /// study.svg and reference.h5 into DIR: the rows of a serial `--study` (every column but
     /// wall_time_s and repeats, which are each job's own; every job's results stay in
-    /// DIR/results/). Refused, naming each, if a job has not finished.
-    #[arg(long, value_name = "DIR", conflicts_with_all = ["study", "output", "csv", "vtu", "plot"])]
+    /// DIR/results/). With --csv DIR2, every run's outputs as CSV in DIR2/reference/,
+    /// DIR2/v1/, …. Refused, naming each, if a job has not finished.
+    #[arg(long, value_name = "DIR", conflicts_with_all = ["study", "output", "vtu", "plot"])]
     collect: Option<PathBuf>,
     /// No progress bar, no notes (nodes picked by position) and no run summary: only errors,
     /// and with --study its results, one line per run (`study  v1 …: error …`); the study's
@@ -164,7 +167,7 @@ fn run(args: &Args) -> Result<(), String> {
         return emit_jobs(&scene, dir, args.quiet);
     }
     if let Some(dir) = &args.collect {
-        return collect_jobs(&scene, dir, args.quiet);
+        return collect_jobs(&scene, dir, args.csv.as_deref(), args.quiet);
     }
     let built = flexbody_runtime::scene::build(&scene).map_err(|e| e.to_string())?;
     let out = args
@@ -465,6 +468,7 @@ fn study(
         jobs: args.jobs,
         results_dir: Some(dir.clone()),
         keep_variants: args.keep_variants,
+        csv_dir: args.csv.clone(),
         ..scene_options(scene)
     };
     let report = run_study_with(scene, &options, &mut |row| print_row(row, quiet))
@@ -478,11 +482,24 @@ fn study(
         if args.keep_variants {
             println!("  variant results       {}", dir.join("v<K>.h5").display());
         }
+        if let Some(c) = &args.csv {
+            println!(
+                "  reference as CSV      {}/<output>.csv",
+                c.join("reference").display()
+            );
+            if args.keep_variants {
+                println!(
+                    "  variants as CSV       {}/<output>.csv",
+                    c.join("v<K>").display()
+                );
+            }
+        }
     }
     Ok(())
 }
 
-/// Writes study.csv and study.svg into `dir`; without -q, lists what was not compared, the
+/// Writes study.csv and study.svg into `dir`; prints the study's warnings (with -q on stderr);
+/// without -q, the variants that cost more than the reference, what was not compared, the
 /// reference's model and the files.
 fn write_and_summarise(
     dir: &std::path::Path,
@@ -491,7 +508,18 @@ fn write_and_summarise(
 ) -> Result<(), String> {
     let [csv, svg] =
         flexbody_runtime::study::write_study(dir, report).map_err(|e| e.to_string())?;
+    if quiet {
+        for w in &report.warnings {
+            eprintln!("simulate: warning: study {w}");
+        }
+    }
     if !quiet {
+        for w in &report.warnings {
+            println!("  warning               {w}");
+        }
+        if let Some(hint) = flexbody_runtime::study::notes::cost_hint(report) {
+            println!("  cost                  {hint}");
+        }
         if !report.still.is_empty() {
             println!(
                 "  not compared (no motion in the reference): {}",
@@ -583,17 +611,25 @@ fn run_job(job: &std::path::Path, quiet: bool) -> Result<(), String> {
 fn collect_jobs(
     scene: &flexbody_io::scene::Scene,
     dir: &std::path::Path,
+    csv: Option<&std::path::Path>,
     quiet: bool,
 ) -> Result<(), String> {
-    let report =
-        flexbody_runtime::study::jobs::collect_jobs(scene, dir, &mut |row| print_row(row, quiet))
-            .map_err(|e| e.to_string())?;
+    let report = flexbody_runtime::study::jobs::collect_jobs_with(scene, dir, csv, &mut |row| {
+        print_row(row, quiet)
+    })
+    .map_err(|e| e.to_string())?;
     write_and_summarise(dir, &report, quiet)?;
     if !quiet {
         println!(
             "  reference results     {}",
             dir.join("reference.h5").display()
         );
+        if let Some(c) = csv {
+            println!(
+                "  run outputs as CSV    {}/<run>/<output>.csv (reference, v1, v2, …)",
+                c.display()
+            );
+        }
     }
     Ok(())
 }

@@ -306,6 +306,19 @@ pub fn collect_jobs(
     dir: &Path,
     on_row: &mut dyn FnMut(&StudyRow),
 ) -> Result<StudyReport, StudyError> {
+    collect_jobs_with(scene, dir, None, on_row)
+}
+
+/// [`collect_jobs`], and with `csv_dir` every run's outputs as CSV too: `<csv_dir>/reference/`,
+/// `<csv_dir>/v1/`, … (one `<output>.csv` per output, the files of `simulate --csv`; every
+/// job's results are kept, so every run's CSV is written). A CSV file that cannot be written
+/// stops the collection, naming the run.
+pub fn collect_jobs_with(
+    scene: &Scene,
+    dir: &Path,
+    csv_dir: Option<&Path>,
+    on_row: &mut dyn FnMut(&StudyRow),
+) -> Result<StudyReport, StudyError> {
     let p = prepare(scene)?;
     let fingerprint = fingerprint_file(scene.path())?;
     let mut outcomes = Vec::new();
@@ -341,11 +354,25 @@ pub fn collect_jobs(
         run: p.reference.id.clone(),
         source,
     })?;
+    let csv = |id: &str, run: &Executed| match csv_dir {
+        Some(c) => super::keep_csv(c, id, run).map_err(|source| StudyError::KeepResults {
+            run: id.to_string(),
+            source,
+        }),
+        None => Ok(()),
+    };
+    csv(&p.reference.id, &done)?;
     let mut failure = None;
     let report = assemble(scene, &p, &done, on_row, &mut |cx, emit| {
         for (i, o) in outcomes[1..].iter().enumerate() {
             match load_run(dir, o) {
-                Ok(Ok(run)) => emit(i, compare_run(cx.reference, &run, cx.compared)),
+                Ok(Ok(run)) => {
+                    if let Err(e) = csv(&p.variants[i].id, &run) {
+                        failure = Some(e);
+                        return;
+                    }
+                    emit(i, compare_run(cx.reference, &run, cx.compared))
+                }
                 Ok(Err(why)) => emit(i, Err(why)),
                 Err(e) => {
                     failure = Some(e);

@@ -11,6 +11,7 @@ pub mod csv;
 pub mod error;
 mod file;
 pub mod jobs;
+pub mod notes;
 pub mod repeats;
 #[cfg(feature = "plots")]
 pub mod svg;
@@ -146,6 +147,9 @@ pub struct StudyReport {
     pub still: Vec<String>,
     /// The other outputs of the scene, left out of the comparison by name, with the reason.
     pub left_out: Vec<LeftOut>,
+    /// Warnings about runs, each prefixed with the run's id: a `modes` that splits a
+    /// degenerate pair of frequencies ([`notes::degenerate_warnings`]).
+    pub warnings: Vec<String>,
     /// The reference run (its error is against itself: 0).
     pub reference: StudyRow,
     /// The variants, in order.
@@ -368,6 +372,12 @@ pub fn run_study_with(
             source,
         })?;
     }
+    if let Some(dir) = &options.csv_dir {
+        keep_csv(dir, &p.reference.id, &done).map_err(|source| StudyError::KeepResults {
+            run: p.reference.id.clone(),
+            source,
+        })?;
+    }
     assemble(scene, &p, &done, on_row, &mut |cx, emit| {
         run_variants(&p.variants, cx, options, emit)
     })
@@ -466,6 +476,9 @@ fn assemble(
         stress_columns: compare::stress_columns_of(&done.recorder, &compared, &still),
         still,
         left_out: left_out(scene, &p.reference, &p.variants),
+        warnings: notes::degenerate_warnings(
+            p.runs().map(|r| (r.id.as_str(), r.scene.as_ref().ok())),
+        ),
         reference: ref_row,
         variants: rows,
         labels,
@@ -623,6 +636,9 @@ fn run_variant(
     if let (Some(dir), true) = (&options.results_dir, options.keep_variants) {
         keep_results(dir, &v.id, &done).map_err(|e| format!("cannot keep its results: {e}"))?;
     }
+    if let (Some(dir), true) = (&options.csv_dir, options.keep_variants) {
+        keep_csv(dir, &v.id, &done).map_err(|e| format!("cannot write its CSV files: {e}"))?;
+    }
     compare_run(reference, &done, compared)
 }
 
@@ -642,6 +658,16 @@ fn keep_results(
     }
     let path = dir.join(format!("{id}.h5"));
     flexbody_io::results::write_hdf5(&path, &run.recorder, &run.summary)
+}
+
+/// Writes the outputs of run `id` as CSV into `<dir>/<id>/` (one `<output>.csv` per output, the
+/// files of `simulate --csv`), making the folders if missing.
+fn keep_csv(
+    dir: &std::path::Path,
+    id: &str,
+    run: &Executed,
+) -> Result<(), flexbody_io::results::ResultsError> {
+    flexbody_io::results::write_csv(&dir.join(id), &run.recorder).map(|_| ())
 }
 
 /// Writes `study.csv` and `study.svg` into `dir` (feature `plots`, on by default) (created if missing); returns their paths.

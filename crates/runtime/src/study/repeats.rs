@@ -20,6 +20,10 @@ pub struct StudyOptions {
     /// With `results_dir`: keep every variant's results too, as `v1.h5`, `v2.h5`, … (default
     /// off; `simulate --study --keep-variants`).
     pub keep_variants: bool,
+    /// Folder for the runs' outputs as CSV (`simulate --study --csv DIR`): the reference's
+    /// in `<dir>/reference/<output>.csv`, with `keep_variants` each variant's in
+    /// `<dir>/v1/<output>.csv`, … (the files of `simulate --csv`); `None` (default): none.
+    pub csv_dir: Option<std::path::PathBuf>,
 }
 
 impl Default for StudyOptions {
@@ -30,6 +34,7 @@ impl Default for StudyOptions {
             jobs: 1,
             results_dir: None,
             keep_variants: false,
+            csv_dir: None,
         }
     }
 }

@@ -146,6 +146,49 @@ fn log_range(values: impl Iterator<Item = f64>, fallback: (f64, f64)) -> (f64, f
     (lo / 1.5, hi * 1.5)
 }
 
+/// Axes spanning fewer decades than this label 1, 2 and 5 × 10^k; wider ones the powers of ten
+/// (every one, or every second when there are more than [`MAX_POWER_TICKS`]).
+pub const DENSE_TICK_DECADES: f64 = 4.0;
+/// Most powers of ten labelled on one axis.
+pub const MAX_POWER_TICKS: usize = 12;
+
+/// The ticks of a log axis over `[lo, hi]` (`0 < lo < hi`): (labelled ticks, grid lines). The
+/// labels are 1, 2, 5 × 10^k when the axis spans fewer than [`DENSE_TICK_DECADES`] decades —
+/// so an axis of any range has a labelled tick within a factor 2.5 of each end (plotters' own
+/// log axis labels powers of ten only: none at all on a range inside one decade, none near an
+/// end a decade away from the next power) — else the powers of ten. The grid has a line at
+/// every d × 10^k, d = 1 … 9.
+pub fn log_ticks(lo: f64, hi: f64) -> (Vec<f64>, Vec<f64>) {
+    if !(lo > 0.0 && hi > lo && hi.is_finite()) {
+        return (Vec::new(), Vec::new());
+    }
+    let within = |v: f64| v >= lo * (1.0 - 1e-12) && v <= hi * (1.0 + 1e-12);
+    let first = lo.log10().floor() as i32;
+    let last = hi.log10().ceil() as i32;
+    let at = |k: i32, digits: &[f64]| -> Vec<f64> {
+        digits
+            .iter()
+            // a decimal literal, so that a tick's label reads back as the tick (2e-3, not
+            // 2.0000000000000004e-3)
+            .filter_map(|d| format!("{d}e{k}").parse::<f64>().ok())
+            .filter(|v| within(*v))
+            .collect()
+    };
+    let grid: Vec<f64> = (first..=last)
+        .flat_map(|k| at(k, &[1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0]))
+        .collect();
+    let labelled: Vec<f64> = if (hi / lo).log10() < DENSE_TICK_DECADES {
+        (first..=last)
+            .flat_map(|k| at(k, &[1.0, 2.0, 5.0]))
+            .collect()
+    } else {
+        let powers: Vec<f64> = (first..=last).flat_map(|k| at(k, &[1.0])).collect();
+        let every = powers.len().div_ceil(MAX_POWER_TICKS).max(1);
+        powers.into_iter().step_by(every).collect()
+    };
+    (labelled, grid)
+}
+
 /// A tick label: the shortest scientific form (up to 3 decimals) that reads back as `v` to
 /// 1e-9, so two different ticks never get the same label ("2e-3", "2.5e-3").
 pub fn tick_label(v: f64) -> String {
@@ -226,6 +269,18 @@ pub fn place_labels(points: &[((i32, i32), String)], area: Rect) -> Vec<(i32, i3
 
 const GREY: RGBColor = RGBColor(120, 120, 120);
 
+/// A log axis over `[lo, hi]` with the ticks of [`log_ticks`].
+fn log_axis(
+    lo: f64,
+    hi: f64,
+) -> plotters::coord::combinators::WithKeyPoints<plotters::coord::combinators::LogCoord<f64>> {
+    let (labelled, grid) = log_ticks(lo, hi);
+    (lo..hi)
+        .log_scale()
+        .with_key_points(labelled)
+        .with_light_points(grid)
+}
+
 fn draw<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     report: &StudyReport,
@@ -259,7 +314,7 @@ fn draw<DB: DrawingBackend>(
         .margin(14)
         .x_label_area_size(50)
         .y_label_area_size(90)
-        .build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale())
+        .build_cartesian_2d(log_axis(x0, x1), log_axis(y0, y1))
         .map_err(|x| e(&x))?;
     let ticks = |v: &f64| tick_label(*v);
     chart

@@ -57,6 +57,7 @@ fn report() -> StudyReport {
         stress_columns: vec![],
         still: vec![],
         left_out: vec![],
+        warnings: vec![],
         reference: row("reference", "ffrf-full", None, 40.0, 0.0),
         variants,
         labels,
@@ -271,6 +272,7 @@ fn a_one_point_series_has_its_marker_label_and_legend_entry() {
         stress_columns: vec![],
         still: vec![],
         left_out: vec![],
+        warnings: vec![],
         reference: row("reference", "ffrf", Some(12), 0.02, 0.0),
         labels: vec![
             "ffrf 12 modes, free.h5".into(),
@@ -307,5 +309,104 @@ fn a_one_point_series_has_its_marker_label_and_legend_entry() {
         "v3: error 0 (= reference)",
     ] {
         assert!(texts.iter().any(|t| t == want), "no {want:?}: {texts:?}");
+    }
+}
+
+/// `report()` with the variants' wall times and errors replaced by `points` (ffrf, modes
+/// 1, 2, …) and the reference's wall time `reference`.
+fn report_with(points: &[(f64, f64)], reference: f64) -> StudyReport {
+    let mut r = report();
+    r.variants = points
+        .iter()
+        .enumerate()
+        .map(|(i, &(w, e))| row(&format!("v{}", i + 1), "ffrf", Some(i + 1), w, e))
+        .collect();
+    r.labels = r
+        .variants
+        .iter()
+        .map(|v| format!("ffrf {} modes", v.modes.unwrap()))
+        .collect();
+    r.series = vec!["ffrf".into(); r.variants.len()];
+    r.reference = row("reference", "ffrf-full", None, reference, 0.0);
+    r
+}
+
+/// The tick values an axis of the SVG labels (`anchor` "end": y, "middle": x).
+fn tick_values(svg: &str, anchor: &str) -> Vec<f64> {
+    elements(svg, "text")
+        .iter()
+        .filter(|(a, _)| attr(a, "text-anchor") == anchor)
+        .filter_map(|(_, t)| t.parse::<f64>().ok())
+        .collect()
+}
+
+#[test]
+fn log_ticks_label_every_range() {
+    // inside one decade: 1, 2, 5 × 10^k
+    let (labelled, grid) = log_ticks(1.5e-3, 8e-3);
+    assert_eq!(labelled, [2e-3, 5e-3]);
+    assert_eq!(grid, [2e-3, 3e-3, 4e-3, 5e-3, 6e-3, 7e-3, 8e-3]);
+    // the newcomer's axis, 1.2e-4 … 0.15: ticks down to 2e-4 (was 1e-3 the lowest)
+    let (labelled, _) = log_ticks(1.18e-4, 0.147);
+    assert_eq!(labelled.first(), Some(&2e-4));
+    assert_eq!(labelled.last(), Some(&0.1));
+    assert_eq!(labelled.len(), 9);
+    // wide: powers of ten, at most MAX_POWER_TICKS
+    let (labelled, _) = log_ticks(1e-12, 1.0);
+    assert_eq!(labelled.len(), 7, "every second power: {labelled:?}");
+    assert!(labelled.iter().all(|v| tick_label(*v).starts_with("1e")));
+    assert!(log_ticks(0.0, 1.0).0.is_empty());
+}
+
+/// Every log axis of study.svg has labelled ticks near both of its ends, whatever its range
+/// (the case of the report: an error axis from 1.2e-4 to 0.15 had no label below 1e-3, a wall
+/// time axis from 0.011 s to 6.8 s none below 0.1 s; an axis inside one decade had one or none).
+#[test]
+fn every_axis_is_labelled_near_both_ends() {
+    let cases = [
+        // (wall time, error) of 16 variants of the clamped hex20 block, reference 1.04 s
+        report_with(
+            &[
+                (0.0167, 0.0976),
+                (0.0174, 0.0336),
+                (0.0179, 7.78e-3),
+                (0.0185, 4.22e-3),
+                (0.0212, 2.53e-3),
+                (0.0244, 1.77e-4),
+                (0.106, 2.15e-3),
+                (0.338, 1.70e-3),
+                (4.54, 1.03e-3),
+            ],
+            1.04,
+        ),
+        // every figure inside one decade
+        report_with(&[(0.5, 2e-3), (0.6, 2.5e-3), (0.7, 3e-3)], 0.55),
+    ];
+    for report in &cases {
+        let svg = study_svg(report, Path::new("study.svg")).unwrap();
+        let walls = report
+            .variants
+            .iter()
+            .chain([&report.reference])
+            .map(|r| r.outcome.as_ref().unwrap().wall_time_s);
+        let errors = report
+            .variants
+            .iter()
+            .map(|r| r.outcome.as_ref().unwrap().error);
+        let axes = [
+            ("middle", log_range(walls, (1e-3, 1.0))),
+            ("end", log_range(errors, (1e-6, 1.0))),
+        ];
+        for (anchor, (lo, hi)) in axes {
+            let ticks = tick_values(&svg, anchor);
+            assert!(ticks.len() >= 2, "axis {anchor} {lo}…{hi}: {ticks:?}");
+            let (first, last) = ticks
+                .iter()
+                .fold((f64::INFINITY, 0.0f64), |(a, b), t| (a.min(*t), b.max(*t)));
+            assert!(
+                first <= 2.5 * lo && last >= hi / 2.5,
+                "axis {anchor} {lo:.3e}…{hi:.3e}: labelled {ticks:?}"
+            );
+        }
     }
 }
