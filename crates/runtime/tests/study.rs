@@ -649,10 +649,11 @@ variants = [
             .unwrap_or_else(|e| panic!("{e}"))
     };
     for i in 0..9 {
-        // the tip's displacement and position are one motion from two origins: one error
+        // the tip's displacement and position are one motion from two origins: one error, to
+        // the round-off of positions of 1 m against deviations of 1e-9 m (acf: 2.2e-8 relative)
         let e = &ok(i).output_errors;
         assert!(
-            (e[0] - e[1]).abs() <= 1e-9 * e[0],
+            (e[0] - e[1]).abs() <= 1e-6 * e[0],
             "v{}: position {} and displacement {} errors",
             i + 1,
             e[0],

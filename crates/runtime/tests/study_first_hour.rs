@@ -48,6 +48,7 @@ fn scene(dir: &Path, modes: usize, study: &str) -> PathBuf {
         r#"[simulation]
 end_time = 0.02
 step = 1e-3
+integrator = "generalized-alpha"
 gravity = [0.0, -9.81, 0.0]
 
 [[body]]
