@@ -512,6 +512,7 @@ fn settings(sim: &scene::Simulation) -> Settings {
         },
         // chosen by the system's size (docs/runtime.md "Many bodies: the block-sparse solve")
         system_solve: crate::integrator::SystemSolve::Auto,
+        broyden_updates: sim.newton.broyden_updates,
     }
 }
 

@@ -62,6 +62,7 @@ pub struct RawNewton {
     pub modified: Option<bool>,
     pub linear_solver: Option<LinearSolverKind>,
     pub linear_tolerance: Option<Spanned<f64>>,
+    pub broyden_updates: Option<Spanned<usize>>,
 }
 
 /// One `[[body]]`.

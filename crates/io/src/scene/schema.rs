@@ -126,6 +126,9 @@ pub struct Newton {
     /// Relative residual ‖b − A x‖ / ‖b‖ at which the iterative solver stops \[-\]
     /// (0 < tolerance ≤ 0.1, default 1e-6); only used with [`LinearSolverKind::Iterative`].
     pub linear_tolerance: f64,
+    /// Rank-one (good Broyden) updates of the kept iteration matrix between refreshes, at
+    /// most this many (0 = none, the default).
+    pub broyden_updates: usize,
 }
 
 /// How Newton's iteration matrix is obtained.

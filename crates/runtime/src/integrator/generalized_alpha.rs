@@ -16,6 +16,7 @@ use std::sync::Arc;
 use nalgebra::{DMatrix, DVector};
 
 use super::amg::MAX_CG_ITERATIONS;
+use super::broyden::BroydenUpdates;
 use super::dense_lu::DenseLu;
 use super::linear::{
     body_blocks_first, bordered_dense, system_solve, BodyAxes, Factor, SolvePath, SparseCache,
@@ -67,6 +68,8 @@ pub struct GeneralizedAlpha {
     /// Coordinates q_{n−1} before the last accepted step and that step's size (s), for the
     /// position-extrapolating predictor.
     previous: Option<(DVector<f64>, f64)>,
+    /// Rank-one updates of the kept matrix (docs/theory.md §16.23), dropped at each refresh.
+    broyden: BroydenUpdates,
 }
 
 impl Clone for GeneralizedAlpha {
@@ -86,6 +89,7 @@ impl Clone for GeneralizedAlpha {
             // scratch buffers only: every field is written before it is read in a step
             work: None,
             previous: self.previous.clone(),
+            broyden: self.broyden.clone(),
         }
     }
 }
@@ -109,6 +113,10 @@ impl GeneralizedAlpha {
         let alpha_f = r / (r + 1.0);
         let gamma = 0.5 + alpha_f - alpha_m;
         let beta = 0.25 * (gamma + 0.5) * (gamma + 0.5);
+        let broyden = BroydenUpdates::new(
+            settings.broyden_updates,
+            system.n_coordinates() + system.n_constraints(),
+        );
         GeneralizedAlpha {
             settings,
             alpha_m,
@@ -123,6 +131,7 @@ impl GeneralizedAlpha {
             stats: Stats::default(),
             work: None,
             previous: None,
+            broyden,
         }
     }
 
@@ -401,6 +410,7 @@ impl GeneralizedAlpha {
         if self.lu.is_none() || self.lu_step != h || !self.settings.modified_newton || cheap {
             self.lu = None;
         }
+        self.broyden.new_attempt();
         let pass = self.pass(
             system,
             state.time + h,
@@ -448,10 +458,14 @@ impl GeneralizedAlpha {
                 }
                 self.lu_step = h;
                 self.stats.factorizations += 1;
+                self.broyden.clear();
                 fresh = true;
             }
             self.solve_increment(w, n)
                 .map_err(|f| Failure { stale: !fresh, ..f })?;
+            if self.broyden.enabled() {
+                self.broyden.update_increment(w.delta.as_mut_slice());
+            }
             self.stats.newton_iterations += 1;
             let (err, worst_at) = self.apply_increment(w, &pass, n, h);
             worst = Some(worst_at);

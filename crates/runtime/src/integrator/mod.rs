@@ -2,6 +2,7 @@
 //! constraint rows) and explicit RK4 for unconstrained, non-stiff systems.
 
 mod amg;
+mod broyden;
 mod dense_lu;
 mod generalized_alpha;
 mod linear;
@@ -120,6 +121,9 @@ pub struct Settings {
     /// Dense or block-sparse factorisation of systems of small bodies. Default
     /// [`SystemSolve::Auto`] (by size).
     pub system_solve: SystemSolve,
+    /// Rank-one (good Broyden) updates of the kept iteration matrix between refreshes, at most
+    /// this many before they are dropped (docs/theory.md §16.23). Default 0 (none).
+    pub broyden_updates: usize,
 }
 
 impl Default for Settings {
@@ -138,6 +142,7 @@ impl Default for Settings {
             linear_solver: LinearSolver::Direct,
             body_axes: true,
             system_solve: SystemSolve::Auto,
+            broyden_updates: 0,
         }
     }
 }

@@ -79,6 +79,7 @@ fn newton(c: &mut Checker, s: &RawSimulation) -> Newton {
             modified: true,
             linear_solver: LinearSolverKind::Direct,
             linear_tolerance: LINEAR_TOLERANCE,
+            broyden_updates: 0,
         };
     };
     let n = raw.get_ref();
@@ -123,6 +124,7 @@ fn newton(c: &mut Checker, s: &RawSimulation) -> Newton {
         modified: n.modified.unwrap_or(true),
         linear_solver,
         linear_tolerance,
+        broyden_updates: n.broyden_updates.as_ref().map_or(0, |b| *b.get_ref()),
     }
 }
 
