@@ -14,7 +14,8 @@
 //!     [--benchmarks BENCHMARKS.md]
 //! ```
 //! flexbody side: each scene parsed and built through the library, `run::run` timed alone
-//! (initial accelerations, steps, outputs recorded), best of `--repeat`, a fresh build each time.
+//! (initial accelerations, steps, outputs recorded), best of `--repeat` after one untimed warm-up
+//! run, the cases (link counts, automatic and dense) in turn, a fresh build each time.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -167,7 +168,9 @@ fn run(o: &Opts) -> Result<(), String> {
         Some(run_limited(cmd, o.peer_timeout, &json_path)?)
     };
 
-    let mut rows = Vec::new();
+    // every configuration's scene, then the timed runs in turn (one warm-up run first), so
+    // that no case pays the host's warm-up or a slow phase alone
+    let mut cases = Vec::new();
     for &n in &o.links {
         let scene = ChainScene {
             links: n,
@@ -179,16 +182,44 @@ fn run(o: &Opts) -> Result<(), String> {
         };
         let path = out.join(format!("chain_{n}.toml"));
         std::fs::write(&path, scene.text()).map_err(|e| format!("{}: {e}", path.display()))?;
-        eprintln!("flexbody: chain of {n}, best of {}", o.repeat);
-        let auto = measure(&path, o.repeat, SystemSolve::Auto)?;
-        eprintln!("  automatic: {:.1} µs/step", auto.us_per_step());
-        let dense = if n <= o.dense_up_to {
-            let d = measure(&path, o.repeat, SystemSolve::Dense)?;
-            eprintln!("  dense:     {:.1} µs/step", d.us_per_step());
-            Some(d)
-        } else {
-            None
+        let text =
+            std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
+        let parsed = flexbody_io::scene::parse_scene(&text, &path).map_err(|e| e.to_string())?;
+        cases.push((n, SystemSolve::Auto, parsed.clone()));
+        if n <= o.dense_up_to {
+            cases.push((n, SystemSolve::Dense, parsed));
+        }
+    }
+    eprintln!(
+        "flexbody: chains of {:?} links, one warm-up run, then best of {} in turn",
+        o.links, o.repeat
+    );
+    let mut best = bench::best_round_robin(
+        cases.len(),
+        o.repeat,
+        |k| run_once(&cases[k].2, cases[k].1),
+        |a, b| a.cpu_s < b.cpu_s,
+    )?
+    .into_iter()
+    .zip(&cases)
+    .map(|(ours, (n, solve, _))| (*n, *solve, ours))
+    .collect::<Vec<_>>();
+    let mut rows = Vec::new();
+    for &n in &o.links {
+        let mut take = |solve: SystemSolve| {
+            best.iter()
+                .position(|(m, s, _)| *m == n && *s == solve)
+                .map(|i| best.remove(i).2)
         };
+        let auto = take(SystemSolve::Auto).ok_or("a chain case did not run")?;
+        eprintln!(
+            "  chain of {n}, automatic: {:.1} µs/step",
+            auto.us_per_step()
+        );
+        let dense = take(SystemSolve::Dense);
+        if let Some(d) = &dense {
+            eprintln!("  chain of {n}, dense:     {:.1} µs/step", d.us_per_step());
+        }
         let dense_difference = dense
             .as_ref()
             .map(|d| tip_difference(&auto.tip, &d.tip))
@@ -229,44 +260,35 @@ fn make_body(mesh: &Path, body: &Path) -> Result<(), String> {
     bench::reduce_two_interface_link(mesh, body, FILE_MODES)
 }
 
-/// Best of `repeat` runs of the scene at `path` with the system solve `solve`.
-fn measure(path: &Path, repeat: usize, solve: SystemSolve) -> Result<Ours, String> {
-    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
-    let scene = flexbody_io::scene::parse_scene(&text, path).map_err(|e| e.to_string())?;
-    let mut best: Option<Ours> = None;
-    for _ in 0..repeat {
-        let mut built = flexbody_runtime::scene::build(&scene).map_err(|e| e.to_string())?;
-        built.settings.system_solve = solve;
-        let (t, c) = (Instant::now(), process_cpu_seconds());
-        let result =
-            flexbody_runtime::run::run(&built, "chain", &mut |_| {}).map_err(|e| e.to_string())?;
-        let (run_s, cpu_s) = (t.elapsed().as_secs_f64(), process_cpu_seconds() - c);
-        if best.as_ref().is_some_and(|b| b.cpu_s <= cpu_s) {
-            continue;
-        }
-        let times = result.recorder.times();
-        let (_, vals) = result
-            .recorder
-            .outputs()
-            .find(|(s, _)| s.name == "tip")
-            .ok_or("the scene has no output `tip`")?;
-        let tip = times
-            .iter()
-            .zip(vals.chunks(3))
-            .map(|(&t, p)| [t, p[0], p[1], p[2]])
-            .collect();
-        best = Some(Ours {
-            run_s,
-            cpu_s,
-            steps: result.summary.steps,
-            newton_iterations: result.summary.newton_iterations,
-            factorizations: result.stats.factorizations,
-            rejected_steps: result.summary.rejected_steps,
-            unknowns: built.system.n_coordinates() + built.system.n_constraints(),
-            tip,
-        });
-    }
-    best.ok_or_else(|| "no repetition ran".into())
+/// One timed run of `scene` (built fresh, not timed) with the system solve `solve`.
+fn run_once(scene: &flexbody_io::scene::Scene, solve: SystemSolve) -> Result<Ours, String> {
+    let mut built = flexbody_runtime::scene::build(scene).map_err(|e| e.to_string())?;
+    built.settings.system_solve = solve;
+    let (t, c) = (Instant::now(), process_cpu_seconds());
+    let result =
+        flexbody_runtime::run::run(&built, "chain", &mut |_| {}).map_err(|e| e.to_string())?;
+    let (run_s, cpu_s) = (t.elapsed().as_secs_f64(), process_cpu_seconds() - c);
+    let times = result.recorder.times();
+    let (_, vals) = result
+        .recorder
+        .outputs()
+        .find(|(s, _)| s.name == "tip")
+        .ok_or("the scene has no output `tip`")?;
+    let tip = times
+        .iter()
+        .zip(vals.chunks(3))
+        .map(|(&t, p)| [t, p[0], p[1], p[2]])
+        .collect();
+    Ok(Ours {
+        run_s,
+        cpu_s,
+        steps: result.summary.steps,
+        newton_iterations: result.summary.newton_iterations,
+        factorizations: result.stats.factorizations,
+        rejected_steps: result.summary.rejected_steps,
+        unknowns: built.system.n_coordinates() + built.system.n_constraints(),
+        tip,
+    })
 }
 
 fn read_tip_csv(path: &Path) -> Result<Vec<[f64; 4]>, String> {
@@ -342,7 +364,7 @@ fn render(o: &Opts, peer: Option<&Value>, rows: &[Row], load: [Option<f64>; 2]) 
          generalized-α ρ∞ = 0.8, h = 1 ms, {steps} steps, Newton tolerance 1e-10 on both sides.\n\
          Times are process CPU times (the machine may be shared; wall times are in\n\
          `chain_ours.json` and the peer's JSON). flexbody: scenes parsed and built through the library,\n\
-         `run::run` timed alone (initial accelerations, steps, outputs), best of {rep}; `auto` = the default choice (from 2 links\n\
+         `run::run` timed alone (initial accelerations, steps, outputs), best of {rep} after one untimed warm-up run, the cases in turn; `auto` = the default choice (from 2 links\n\
          the body blocks first, then the joint rows' Schur complement, docs/theory.md §16.11), `dense` = the dense LU forced\n\
          (`Settings::system_solve`). Exudyn {version} `ObjectFFRFreducedOrder`\n\
          (`benches/peers/chain_peers.py`: `MarkerSuperElementRigid` on 4 corner nodes per face,\n\

@@ -13,7 +13,8 @@
 //! ```
 //! flexbody side: scene built through the library (`parse_scene` on the bundled text with the
 //! body file and `end_time` substituted, `scene::build`), then `run::run` timed alone (initial
-//! accelerations, steps, outputs recorded), best of `--repeat`, a fresh build each time.
+//! accelerations, steps, outputs recorded), best of `--repeat` after one untimed warm-up run,
+//! the two configurations in turn, a fresh build each time.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -117,16 +118,25 @@ fn run(o: &Opts) -> Result<(), String> {
     make_body(&root().join(MESH), &body)?;
 
     let text = scene_text(&template, &body, o.steps, None)?;
-    eprintln!("flexbody: rotor, body axes, best of {}", o.repeat);
-    let new = measure(&text, o.repeat, true)?;
     eprintln!(
-        "flexbody: rotor, global axes (earlier matrix), best of {}",
+        "flexbody: rotor, body axes and global axes (earlier matrix), one warm-up run, then \
+         best of {} in turn",
         o.repeat
     );
-    let old = measure(&text, o.repeat, false)?;
+    let scene = parse_rotor(&text)?;
+    let mut both = bench::best_round_robin(
+        2,
+        o.repeat,
+        |case| run_once(&scene, case == 0),
+        |a, b| a.run_s < b.run_s,
+    )?;
+    let (old, new) = match (both.pop(), both.pop()) {
+        (Some(old), Some(new)) => (old, new),
+        _ => return Err("no repetition ran".into()),
+    };
     // the two paths at a tight Newton tolerance: their difference is then round-off
-    let tight = scene_text(&template, &body, o.steps, Some(1e-13))?;
-    let (new_t, old_t) = (measure(&tight, 1, true)?, measure(&tight, 1, false)?);
+    let tight = parse_rotor(&scene_text(&template, &body, o.steps, Some(1e-13))?)?;
+    let (new_t, old_t) = (run_once(&tight, true)?, run_once(&tight, false)?);
     let same = relative_difference(&new_t.centre, &old_t.centre, "tight")?;
     let same_default = relative_difference(&new.centre, &old.centre, "default")?;
 
@@ -219,49 +229,44 @@ fn scene_text(
     Ok(lines.join("\n") + "\n")
 }
 
-/// Builds the scene `text`, sets `Settings::body_axes`, and times `run::run` `repeat` times (a
-/// fresh build each time, not timed); the fastest run.
-fn measure(text: &str, repeat: usize, body_axes: bool) -> Result<Ours, String> {
-    let scene_path = root().join(SCENE);
-    let scene = flexbody_io::scene::parse_scene(text, &scene_path).map_err(|e| e.to_string())?;
-    let mut best: Option<Ours> = None;
-    for _ in 0..repeat {
-        let mut built = flexbody_runtime::scene::build(&scene).map_err(|e| e.to_string())?;
-        built.settings.body_axes = body_axes;
-        let t = Instant::now();
-        let result =
-            flexbody_runtime::run::run(&built, "rotor", &mut |_| {}).map_err(|e| e.to_string())?;
-        let run_s = t.elapsed().as_secs_f64();
-        if best.as_ref().is_some_and(|b| b.run_s <= run_s) {
-            continue;
-        }
-        let times = result.recorder.times();
-        let (_, rows) = result
-            .recorder
-            .outputs()
-            .find(|(s, _)| s.name == "centre")
-            .ok_or("the scene has no output `centre`")?;
-        if rows.len() != 3 * times.len() {
-            return Err(format!(
-                "output `centre` has {} values for {} times",
-                rows.len(),
-                times.len()
-            ));
-        }
-        best = Some(Ours {
-            run_s,
-            steps: result.summary.steps,
-            newton_iterations: result.summary.newton_iterations,
-            factorizations: result.stats.factorizations,
-            rejected_steps: result.summary.rejected_steps,
-            centre: times
-                .iter()
-                .zip(rows.chunks(3))
-                .map(|(&t, p)| [t, p[0], p[1], p[2]])
-                .collect(),
-        });
+/// The rotor scene `text`, parsed.
+fn parse_rotor(text: &str) -> Result<flexbody_io::scene::Scene, String> {
+    flexbody_io::scene::parse_scene(text, &root().join(SCENE)).map_err(|e| e.to_string())
+}
+
+/// One timed run of `scene` (built fresh, not timed) with the kept matrix in body axes or not.
+fn run_once(scene: &flexbody_io::scene::Scene, body_axes: bool) -> Result<Ours, String> {
+    let mut built = flexbody_runtime::scene::build(scene).map_err(|e| e.to_string())?;
+    built.settings.body_axes = body_axes;
+    let t = Instant::now();
+    let result =
+        flexbody_runtime::run::run(&built, "rotor", &mut |_| {}).map_err(|e| e.to_string())?;
+    let run_s = t.elapsed().as_secs_f64();
+    let times = result.recorder.times();
+    let (_, rows) = result
+        .recorder
+        .outputs()
+        .find(|(s, _)| s.name == "centre")
+        .ok_or("the scene has no output `centre`")?;
+    if rows.len() != 3 * times.len() {
+        return Err(format!(
+            "output `centre` has {} values for {} times",
+            rows.len(),
+            times.len()
+        ));
     }
-    best.ok_or_else(|| "no repetition ran".into())
+    Ok(Ours {
+        run_s,
+        steps: result.summary.steps,
+        newton_iterations: result.summary.newton_iterations,
+        factorizations: result.stats.factorizations,
+        rejected_steps: result.summary.rejected_steps,
+        centre: times
+            .iter()
+            .zip(rows.chunks(3))
+            .map(|(&t, p)| [t, p[0], p[1], p[2]])
+            .collect(),
+    })
 }
 
 /// Largest |a − b| over common rows relative to the range of motion of `a` (max over axes of
@@ -352,7 +357,7 @@ fn render(
          (2e8 N/m across the axis, 400 N·s/m, free along it) at its end-face interfaces (RBE3 markers),\n\
          gravity across the axis, generalized-α ρ∞ = 0.5, h = 1e-4 s, {steps} steps. flexbody: built\n\
          through the library, `run::run` timed alone (initial accelerations, steps, energy bookkeeping, the\n\
-         three outputs recorded every step), best of {rep}, single-threaded; \"body axes\" is the kept\n\
+         three outputs recorded every step), best of {rep} after one untimed warm-up run, the two matrices in turn, single-threaded; \"body axes\" is the kept\n\
          iteration matrix of docs/theory.md §16.7, \"global axes\" the earlier one (`Settings::body_axes =\n\
          false`). Exudyn {version} `ObjectFFRFreducedOrder` (native C++, `exudynFast`;\n\
          `benches/peers/rotor_peers.py`): same body file, `ObjectConnectorCartesianSpringDamper` bearings on\n\

@@ -21,7 +21,8 @@
 //! (docs/theory.md §16.22; use it with `--out` elsewhere and `--no-write`).
 //! flexbody side: the scene built through the library (`parse_scene` on the bundled text with
 //! the body file substituted, `scene::build`), then `run::run` timed alone (initial
-//! accelerations, 500 steps, outputs recorded), best of `--repeat`, a fresh build each time.
+//! accelerations, 500 steps, outputs recorded), best of `--repeat` after one untimed warm-up
+//! run, a fresh build each time.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -198,55 +199,57 @@ fn scene_text(template: &str, body: &Path) -> Result<String, String> {
 }
 
 /// Builds the scene `text` (at Newton tolerance `tolerance` if given) and times `run::run`
-/// `repeat` times (a fresh build each time, not timed); the fastest run.
+/// `repeat` times after one untimed warm-up run (a fresh build each time, not timed); the
+/// fastest run.
 fn measure(text: &str, repeat: usize, tolerance: Option<f64>) -> Result<Ours, String> {
     let mut scene =
         flexbody_io::scene::parse_scene(text, &root().join(SCENE)).map_err(|e| e.to_string())?;
     if let Some(t) = tolerance {
         scene.simulation.newton.tolerance = t;
     }
-    let mut best: Option<Ours> = None;
-    for _ in 0..repeat {
-        let built = flexbody_runtime::scene::build(&scene).map_err(|e| e.to_string())?;
-        let t = Instant::now();
-        let result = flexbody_runtime::run::run(&built, "slider-crank", &mut |_| {})
-            .map_err(|e| e.to_string())?;
-        let run_s = t.elapsed().as_secs_f64();
-        if best.as_ref().is_some_and(|b| b.run_s <= run_s) {
-            continue;
-        }
-        let (_, rows) = result
-            .recorder
-            .outputs()
-            .find(|(s, _)| s.name == "slider")
-            .ok_or("the scene has no output `slider`")?;
-        let slider_x = rows
-            .chunks(3)
-            .last()
-            .map(|p| p[0])
-            .ok_or("output `slider` is empty")?;
-        let mut outputs = serde_json::Map::new();
-        for (spec, rows) in result.recorder.outputs() {
-            let w = spec.columns.len().max(1);
-            let rows: Vec<Value> = rows.chunks(w).map(|r| serde_json::json!(r)).collect();
-            outputs.insert(spec.name.clone(), Value::Array(rows));
-        }
-        best = Some(Ours {
-            run_s,
-            steps: result.summary.steps,
-            newton_iterations: result.summary.newton_iterations,
-            factorizations: result.stats.factorizations,
-            rejected_steps: result.summary.rejected_steps,
-            coordinates: built.system.n_coordinates(),
-            constraints: built.system.n_constraints(),
-            slider_x,
-            outputs: serde_json::json!({
-                "time": result.recorder.times(),
-                "outputs": outputs,
-            }),
-        });
+    let best = bench::best_round_robin(1, repeat, |_| run_once(&scene), |a, b| a.run_s < b.run_s)?;
+    best.into_iter()
+        .next()
+        .ok_or_else(|| "no repetition ran".into())
+}
+
+/// One timed run of `scene` (built fresh, not timed).
+fn run_once(scene: &flexbody_io::scene::Scene) -> Result<Ours, String> {
+    let built = flexbody_runtime::scene::build(scene).map_err(|e| e.to_string())?;
+    let t = Instant::now();
+    let result = flexbody_runtime::run::run(&built, "slider-crank", &mut |_| {})
+        .map_err(|e| e.to_string())?;
+    let run_s = t.elapsed().as_secs_f64();
+    let (_, rows) = result
+        .recorder
+        .outputs()
+        .find(|(s, _)| s.name == "slider")
+        .ok_or("the scene has no output `slider`")?;
+    let slider_x = rows
+        .chunks(3)
+        .last()
+        .map(|p| p[0])
+        .ok_or("output `slider` is empty")?;
+    let mut outputs = serde_json::Map::new();
+    for (spec, rows) in result.recorder.outputs() {
+        let w = spec.columns.len().max(1);
+        let rows: Vec<Value> = rows.chunks(w).map(|r| serde_json::json!(r)).collect();
+        outputs.insert(spec.name.clone(), Value::Array(rows));
     }
-    best.ok_or_else(|| "no repetition ran".into())
+    Ok(Ours {
+        run_s,
+        steps: result.summary.steps,
+        newton_iterations: result.summary.newton_iterations,
+        factorizations: result.stats.factorizations,
+        rejected_steps: result.summary.rejected_steps,
+        coordinates: built.system.n_coordinates(),
+        constraints: built.system.n_constraints(),
+        slider_x,
+        outputs: serde_json::json!({
+            "time": result.recorder.times(),
+            "outputs": outputs,
+        }),
+    })
 }
 
 /// For each output of `reference`, the largest |ours − reference| over its rows and columns
@@ -339,7 +342,7 @@ fn render(o: &Opts, ours: &Ours, peer: Option<&Value>) -> String {
          slider (5 kg) on a prismatic guide along x; falling under gravity from rest at a crank angle\n\
          of 60°; generalized-α ρ∞ = 0.8, h = 1 ms, 0.5 s ({steps} steps), Newton tolerance 1e-10 on both\n\
          sides (each code's own test; Exudyn: relative and absolute 1e-10). flexbody: `run::run` timed\n\
-         alone (initial accelerations, steps, energy bookkeeping, outputs), best of {rep},\n\
+         alone (initial accelerations, steps, energy bookkeeping, outputs), best of {rep} after one untimed warm-up run,\n\
          single-threaded; {n} coordinates + {m} constraint rows. Exudyn {version}\n\
          (`benches/peers/slider_crank_peers.py`): `ObjectFFRFreducedOrder` conrod on the same body\n\
          file's first {MODES} columns with `MarkerSuperElementRigid` over all nodes of each face (file\n\
