@@ -324,6 +324,32 @@ pub fn main<O>(
     }
 }
 
+/// Times several cases fairly on a shared host: one untimed warm-up run of case 0 (the first
+/// timed run of a process pays the host's warm-up, measured 13.5 against 8.3 µs per step on
+/// the stress bench), then `repeat` rounds in which every case runs once, in order. Returns each
+/// case's best run, `better(new, kept)` deciding which is kept.
+pub fn best_round_robin<T>(
+    cases: usize,
+    repeat: usize,
+    mut run: impl FnMut(usize) -> Result<T, String>,
+    better: impl Fn(&T, &T) -> bool,
+) -> Result<Vec<T>, String> {
+    if cases == 0 {
+        return Ok(Vec::new());
+    }
+    run(0)?;
+    let mut best: Vec<Option<T>> = (0..cases).map(|_| None).collect();
+    for _ in 0..repeat.max(1) {
+        for (case, kept) in best.iter_mut().enumerate() {
+            let new = run(case)?;
+            if kept.as_ref().is_none_or(|k| better(&new, k)) {
+                *kept = Some(new);
+            }
+        }
+    }
+    Ok(best.into_iter().flatten().collect())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -396,30 +422,4 @@ mod tests {
         let e = parse_value::<f64>("--sizes", "0.1;0.2").unwrap_err();
         assert_eq!(e.to_string(), "--sizes: cannot read \"0.1;0.2\"");
     }
-}
-
-/// Times several cases fairly on a shared host: one untimed warm-up run of case 0 (the first
-/// timed run of a process pays the host's warm-up, measured 13.5 against 8.3 µs per step on
-/// the stress bench), then `repeat` rounds in which every case runs once, in order. Returns each
-/// case's best run, `better(new, kept)` deciding which is kept.
-pub fn best_round_robin<T>(
-    cases: usize,
-    repeat: usize,
-    mut run: impl FnMut(usize) -> Result<T, String>,
-    better: impl Fn(&T, &T) -> bool,
-) -> Result<Vec<T>, String> {
-    if cases == 0 {
-        return Ok(Vec::new());
-    }
-    run(0)?;
-    let mut best: Vec<Option<T>> = (0..cases).map(|_| None).collect();
-    for _ in 0..repeat.max(1) {
-        for (case, kept) in best.iter_mut().enumerate() {
-            let new = run(case)?;
-            if kept.as_ref().is_none_or(|k| better(&new, k)) {
-                *kept = Some(new);
-            }
-        }
-    }
-    Ok(best.into_iter().flatten().collect())
 }

@@ -30,7 +30,7 @@ impl BroydenUpdates {
         BroydenUpdates {
             cap,
             dim,
-            pairs: Vec::with_capacity(2 * cap * dim),
+            pairs: Vec::new(),
             last: vec![0.0; if cap > 0 { dim } else { 0 }],
             has_last: false,
         }
@@ -169,7 +169,7 @@ mod tests {
         let mut x = DVector::zeros(n);
         let mut b = b0.clone();
         let mut prev: Option<(DVector<f64>, DVector<f64>)> = None; // (s, F before the step)
-        for _ in 0..6 {
+        for it in 0..12 {
             let fx = f(&x);
             if let Some((s, f_old)) = &prev {
                 // explicit good Broyden: B += (y − B s) sᵀ / sᵀs
@@ -181,17 +181,23 @@ mod tests {
             }
             let mut delta = -(&h0 * &fx);
             up.update_increment(delta.as_mut_slice());
-            let explicit = -(b.clone().try_inverse().unwrap() * &fx);
-            let d = (&delta - &explicit).norm();
-            assert!(
-                d < 1e-11 * explicit.norm().max(1e-30),
-                "step differs by {d}"
-            );
+            if it < 6 {
+                // far from the root, where the two forms are well conditioned
+                let explicit = -(b.clone().try_inverse().unwrap() * &fx);
+                let d = (&delta - &explicit).norm();
+                assert!(d < 1e-11 * explicit.norm(), "step {it} differs by {d}");
+            }
             x += &delta;
             prev = Some((delta, fx));
         }
-        // and it converges superlinearly where the kept matrix alone contracts linearly
-        assert!(f(&x).norm() < 1e-9, "residual {}", f(&x).norm());
+        // and it converges superlinearly (measured with the same data: 7e-12 after 12
+        // iterations) where the kept matrix alone contracts by ≈ 0.97 per iteration
+        assert!(f(&x).norm() < 1e-10, "residual {}", f(&x).norm());
+        let mut kept = DVector::zeros(n);
+        for _ in 0..12 {
+            kept -= &h0 * f(&kept);
+        }
+        assert!(f(&kept).norm() > 0.5, "kept alone {}", f(&kept).norm());
     }
 
     #[test]
@@ -206,7 +212,7 @@ mod tests {
         let mut d = [0.0, 0.0, 1.0];
         assert!(!up.update_increment(&mut d));
         assert_eq!(up.len(), 1);
-        let mut d = [0.5, 0.0, 1.0];
+        let mut d = [0.5, 0.0, 0.5];
         assert!(up.update_increment(&mut d));
         assert_eq!(up.len(), 2);
         let mut d = [0.0, 2.0, 1.0];

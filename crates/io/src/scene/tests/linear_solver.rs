@@ -182,3 +182,25 @@ fn misspelt_linear_keys_list_the_valid_keys() {
         &["`cg_tolerance`", "`linear_tolerance`"],
     );
 }
+
+#[test]
+fn broyden_updates_parse_and_a_huge_count_is_rejected() {
+    let f = Folder::new();
+    assert_eq!(
+        newton_of(&f, &with_newton_table("tolerance = 1e-9")).broyden_updates,
+        0
+    );
+    let n = newton_of(&f, &with_newton_table("broyden_updates = 8"));
+    assert_eq!(n.broyden_updates, 8);
+    assert_eq!(
+        newton_of(&f, &with_newton_table("broyden_updates = 64")).broyden_updates,
+        64
+    );
+    let text = with_newton_table("broyden_updates = 65");
+    f.expect(
+        &text,
+        "broyden_updates",
+        ProblemKind::OutOfRange,
+        &["`newton.broyden_updates`", "[0, 64]", "found 65"],
+    );
+}

@@ -124,8 +124,32 @@ fn newton(c: &mut Checker, s: &RawSimulation) -> Newton {
         modified: n.modified.unwrap_or(true),
         linear_solver,
         linear_tolerance,
-        broyden_updates: n.broyden_updates.as_ref().map_or(0, |b| *b.get_ref()),
+        broyden_updates: n
+            .broyden_updates
+            .as_ref()
+            .map_or(0, |b| broyden_updates(c, b)),
     }
+}
+
+/// Most rank-one updates `newton.broyden_updates` may keep (each holds two vectors of the
+/// Newton unknowns, applied at every iteration).
+const BROYDEN_UPDATES_MAX: usize = 64;
+
+/// `newton.broyden_updates`: an integer in [0, [`BROYDEN_UPDATES_MAX`]] (0 if out of range).
+fn broyden_updates(c: &mut Checker, b: &Spanned<usize>) -> usize {
+    let k = *b.get_ref();
+    if k <= BROYDEN_UPDATES_MAX {
+        return k;
+    }
+    c.report(
+        &b.span(),
+        ProblemKind::OutOfRange,
+        format!(
+            "`newton.broyden_updates` must be an integer in [0, {BROYDEN_UPDATES_MAX}], found {k}; \
+             typical values are 4 or 8, 0 turns the updates off"
+        ),
+    );
+    0
 }
 
 /// `newton.linear_tolerance`: a finite relative residual in (0, [`LINEAR_TOLERANCE_MAX`]].
