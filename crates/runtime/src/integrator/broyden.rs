@@ -5,7 +5,7 @@
 //! update B_(j+1) = B_j + F_(j+1) s_jᵀ / (s_jᵀ s_j) has, by Sherman–Morrison, the inverse
 //! H_(j+1) = (I + a_j s_jᵀ) H_j with a_j = z / (s_jᵀ s_j − s_jᵀ z), z = −H_j F_(j+1), and the
 //! next step s_(j+1) = z + a_j (s_jᵀ z) (Broyden 1965; Kelley, *Iterative Methods for Linear
-//! and Nonlinear Equations*, SIAM 1995, §7.3). Only the pairs (a_j, s_j) are stored: applying
+//! and Nonlinear Equations*, SIAM 1995, section 7.3). Only the pairs (a_j, s_j) are stored: applying
 //! k updates to a solve of the kept factor costs 4 n k flops. The updates are kept across
 //! steps (a secant pair is formed only between two iterates of one step's residual) and
 //! dropped when the matrix is refreshed or their number reaches the cap.
@@ -85,7 +85,7 @@ impl BroydenUpdates {
             let ss = dot(s, s);
             let sz = dot(s, delta);
             let denom = ss - sz;
-            // a nearly singular update (s_jᵀ H_j y_j ≈ 0) is skipped (Kelley §7.3: restart)
+            // a nearly singular update (s_jᵀ H_j y_j ≈ 0) is skipped (Kelley, section 7.3: restart)
             if ss > 0.0 && denom.abs() > 1e-8 * ss {
                 if self.len() >= self.cap {
                     // at the cap: back to the kept factor alone, whose increment `delta` is
