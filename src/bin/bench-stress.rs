@@ -264,42 +264,34 @@ fn gemm_seconds<T: faer::traits::ComplexField + Copy + From<f32>>(
 /// double-precision register tile (`flexbody_runtime::stress::double_panel_product`,
 /// docs/theory.md §13.24) instead of faer.
 fn double_kernel_seconds(rows: usize, m: usize, b: usize, repeats: usize) -> f64 {
-    use flexbody_runtime::stress::{double_panel_product, PanelShape};
-    let value = |i: usize| ((i * 7919) % 1000) as f64 * 1e-3 - 0.5;
-    let a: Vec<f64> = (0..rows * m).map(value).collect();
-    let z: Vec<f64> = (0..m * b).map(|i| value(i + 17)).collect();
-    let mut c = vec![0.0f64; rows * b];
-    let reps = (2e10 / (2.0 * (rows * m * b) as f64 * 1e3)).ceil().max(1.0) as usize;
-    let mut best = f64::INFINITY;
-    for _ in 0..repeats.max(3) {
-        let t = process_cpu_seconds();
-        for _ in 0..reps {
-            for first in (0..rows).step_by(FLOOR_PANEL) {
-                let h = FLOOR_PANEL.min(rows - first);
-                let shape = PanelShape {
-                    rows: h,
-                    inner: m,
-                    columns: b,
-                    lda: rows,
-                };
-                double_panel_product(shape, &a[first..], &z, &mut c[..h * b]);
-                std::hint::black_box(&mut c);
-            }
-        }
-        best = best.min((process_cpu_seconds() - t) / reps as f64);
-    }
-    best
+    use flexbody_runtime::stress::double_panel_product;
+    tile_seconds(rows, m, b, repeats, |v| v, double_panel_product)
 }
 
 /// Best CPU seconds of one product C = A Z as [`gemm_seconds`], by the runtime's
 /// single-precision panel kernel (`flexbody_runtime::stress::single_panel_product`, the
 /// register-tiled AVX2 + FMA kernel, docs/theory.md §13.20) instead of faer.
 fn kernel_seconds(rows: usize, m: usize, b: usize, repeats: usize) -> f64 {
-    use flexbody_runtime::stress::{single_panel_product, PanelShape};
-    let value = |i: usize| ((i * 7919) % 1000) as f32 * 1e-3 - 0.5;
-    let a: Vec<f32> = (0..rows * m).map(value).collect();
-    let z: Vec<f32> = (0..m * b).map(|i| value(i + 17)).collect();
-    let mut c = vec![0.0f32; rows * b];
+    use flexbody_runtime::stress::single_panel_product;
+    tile_seconds(rows, m, b, repeats, |v| v as f32, single_panel_product)
+}
+
+/// Best CPU seconds of one product C = A Z (`rows` × `m` times `m` × `b`, the panels of
+/// `FLOOR_PANEL` rows one after the other) by one of the runtime's register-tiled panel
+/// products, on values `of(v)` of the same deterministic fill as [`gemm_seconds`].
+fn tile_seconds<T: Copy + Default>(
+    rows: usize,
+    m: usize,
+    b: usize,
+    repeats: usize,
+    of: fn(f64) -> T,
+    product: fn(flexbody_runtime::stress::PanelShape, &[T], &[T], &mut [T]),
+) -> f64 {
+    use flexbody_runtime::stress::PanelShape;
+    let value = |i: usize| of(((i * 7919) % 1000) as f64 * 1e-3 - 0.5);
+    let a: Vec<T> = (0..rows * m).map(value).collect();
+    let z: Vec<T> = (0..m * b).map(|i| value(i + 17)).collect();
+    let mut c = vec![T::default(); rows * b];
     let reps = (2e10 / (2.0 * (rows * m * b) as f64 * 1e3)).ceil().max(1.0) as usize;
     let mut best = f64::INFINITY;
     for _ in 0..repeats.max(3) {
@@ -313,7 +305,7 @@ fn kernel_seconds(rows: usize, m: usize, b: usize, repeats: usize) -> f64 {
                     columns: b,
                     lda: rows,
                 };
-                single_panel_product(shape, &a[first..], &z, &mut c[..h * b]);
+                product(shape, &a[first..], &z, &mut c[..h * b]);
                 std::hint::black_box(&mut c);
             }
         }

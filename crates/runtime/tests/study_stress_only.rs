@@ -141,7 +141,9 @@ fn a_study_with_neither_positions_nor_stresses_is_refused_naming_both() {
     assert!(matches!(e, StudyError::NothingToCompare { .. }), "{e}");
     let msg = e.to_string();
     assert!(
-        msg.contains("`position` outputs") && msg.contains("max_von_mises"),
+        msg.contains("`position`")
+            && msg.contains("`displacement` outputs")
+            && msg.contains("max_von_mises"),
         "{msg}"
     );
 }
