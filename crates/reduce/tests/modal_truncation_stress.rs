@@ -141,6 +141,14 @@ fn partial_sums(
         .collect()
 }
 
+/// The three DOFs (3n, 3n + 1, 3n + 2) of each of `nodes`, in their order.
+fn node_dofs(nodes: &[u32]) -> Vec<usize> {
+    nodes
+        .iter()
+        .flat_map(|&n| (0..3).map(move |c| 3 * n as usize + c))
+        .collect()
+}
+
 fn max_abs_diff(a: [f64; 6], b: [f64; 6]) -> f64 {
     (0..6).fold(0.0, |m, c| m.max((a[c] - b[c]).abs()))
 }
@@ -156,11 +164,7 @@ fn point_load_stress_leaks_through_the_truncated_modal_series() {
     let cite = "docs/theory.md §18.17";
     let (mesh, fe) = block("block_hex20.msh");
     let left = rbe2(&mesh, &["left"]).remove(0);
-    let fixed: Vec<usize> = left
-        .nodes
-        .iter()
-        .flat_map(|&n| (0..3).map(move |c| 3 * n as usize + c))
-        .collect();
+    let fixed = node_dofs(&left.nodes);
     let (load, root) = (
         nearest(&mesh, [1.0, 0.1, 0.05]),
         nearest(&mesh, [0.1, 0.1, 0.05]),
@@ -246,11 +250,7 @@ fn rigid_loaded_face_holds_the_far_field_static_stress() {
     let cite = "docs/theory.md §18.17";
     let (mesh, fe) = block("block_hex20.msh");
     let itfs = rbe2(&mesh, &["left", "right"]);
-    let fixed: Vec<usize> = itfs[0]
-        .nodes
-        .iter()
-        .flat_map(|&n| (0..3).map(move |c| 3 * n as usize + c))
-        .collect();
+    let fixed = node_dofs(&itfs[0].nodes);
     let (load, root) = (
         nearest(&mesh, [1.0, 0.1, 0.05]),
         nearest(&mesh, [0.1, 0.1, 0.05]),
